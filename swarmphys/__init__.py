@@ -1,0 +1,24 @@
+"""swarmphys: a physics-based 2D simulator of behavior-based robot swarms on pymunk."""
+
+__version__ = "0.1.0"
+
+from .behaviors import BehaviorParams, Observations, register_behavior  # noqa: E402
+from .errors import ScenarioError, SimulationError, SwarmphysError  # noqa: E402
+from .loading import load_scenario, scenario_from_data  # noqa: E402
+from .scenario import Scenario  # noqa: E402
+from .simulation import Simulation, Status  # noqa: E402
+
+__all__ = [
+    "BehaviorParams",
+    "Observations",
+    "Scenario",
+    "ScenarioError",
+    "Simulation",
+    "SimulationError",
+    "Status",
+    "SwarmphysError",
+    "__version__",
+    "load_scenario",
+    "register_behavior",
+    "scenario_from_data",
+]

@@ -1,0 +1,59 @@
+"""The ``swarmphys`` command line. Each subcommand is a module here with
+``add_parser(subparsers)`` that sets ``func(args) -> int`` as its handler.
+
+Exit codes: 0 success, 2 bad input or usage, 1 failure inside the simulation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from .. import __version__
+from ..errors import ScenarioError, SimulationError, SwarmphysError, UsageError
+
+COMMANDS = ["run", "validate", "schema", "bench"]
+"""Subcommand modules, in the order ``--help`` lists them."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # argparse's own usage errors: exit 2, no traceback
+        self.print_usage(sys.stderr)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="swarmphys", description=(
+        "Physics-based 2D simulator of behavior-based robot swarms (pymunk)."))
+    parser.add_argument("--version", action="version", version=f"swarmphys {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for name in COMMANDS:
+        importlib.import_module(f"{__name__}.{name}").add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (ScenarioError, UsageError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except SimulationError as e:
+        print(f"simulation failed: {e}", file=sys.stderr)
+        return 1
+    except SwarmphysError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

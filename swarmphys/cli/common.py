@@ -1,0 +1,39 @@
+"""Options and checks several subcommands share."""
+
+from __future__ import annotations
+
+import os
+
+from ..errors import UsageError
+
+
+def add_scenario_options(p) -> None:
+    p.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
+                   help="override a scenario key by dotted path, e.g. "
+                        "behaviors.move_to_goal.weight=0.5 (repeatable)")
+    p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+
+
+def check_output_path(path: str | None, option: str) -> None:
+    """Fail before any work when an output file could not be written."""
+    if path is None:
+        return
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise UsageError(f"{option} {path}: folder {folder} does not exist")
+    if os.path.isdir(path):
+        raise UsageError(f"{option} {path}: is a directory, expected a file path")
+    if not os.access(folder, os.W_OK):
+        raise UsageError(f"{option} {path}: folder {folder} is not writable")
+
+
+def has_display() -> bool:
+    """Whether a window can be opened: X11/Wayland on Linux; assumed elsewhere."""
+    import sys
+
+    if os.environ.get("SDL_VIDEODRIVER") in ("dummy", "offscreen"):
+        return False
+    if sys.platform.startswith("linux") or "bsd" in sys.platform:
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True

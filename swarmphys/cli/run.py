@@ -1,0 +1,100 @@
+"""``swarmphys run SCENARIO``: one run, a window when there is a display,
+headless otherwise, with a summary table and the files asked for."""
+
+from __future__ import annotations
+
+import sys
+
+from ..errors import ScenarioError
+from ..events import CATEGORIES, write_events_csv
+from ..loading import load_scenario
+from ..report import atomic_write, build_report, write_report, write_trajectory
+from ..simulation import Simulation
+from .common import add_scenario_options, check_output_path, has_display
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("run", help="run one scenario",
+                       description="Run a scenario. Opens a window when a display is present "
+                                   "(unless --headless); headless prints a summary table.")
+    add_scenario_options(p)
+    p.add_argument("--headless", action="store_true", help="no window, print a summary")
+    p.add_argument("--report", metavar="OUT.json", help="write the run report (JSON)")
+    p.add_argument("--events", metavar="EVENTS.csv", help="write one row per collision event")
+    p.add_argument("--trajectory", metavar="TRAJ.npz",
+                   help="write every robot's position at every step")
+    p.add_argument("--lidar", default="segment", help="lidar implementation (default: segment)")
+    p.add_argument("--quiet", action="store_true", help="no summary table")
+    p.set_defaults(func=run)
+
+
+def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs) -> Simulation:
+    """Load a scenario and build its world; world-level errors name the file too."""
+    sc = load_scenario(path, overrides, seed)
+    try:
+        return Simulation(sc, **kwargs)
+    except ScenarioError as e:
+        if e.file is None:
+            raise ScenarioError(e.message, file=path, key=e.key) from None
+        raise
+
+
+def run(args) -> int:
+    from ..errors import UsageError
+    from ..lidar import LIDARS
+
+    if args.lidar not in LIDARS:
+        raise UsageError(f"--lidar {args.lidar}: expected one of {', '.join(sorted(LIDARS))}")
+    for option in ("report", "events", "trajectory"):
+        check_output_path(getattr(args, option), f"--{option}")
+    sim = make_simulation(args.scenario, args.overrides, args.seed, lidar=args.lidar,
+                          record_trajectory=args.trajectory is not None)
+    headless = args.headless
+    if not headless and not has_display():
+        print("no display found: running headless", file=sys.stderr)
+        headless = True
+    if headless:
+        sim.run()
+    else:
+        try:
+            from ..viewer import view
+        except ImportError:
+            print("the viewer is not available: running headless", file=sys.stderr)
+            sim.run()
+        else:
+            view(sim, args)
+    report = build_report(sim)
+    if args.report:
+        write_report(report, args.report)
+    if args.events:
+        atomic_write(args.events, lambda tmp: write_events_csv(sim.collisions.events, tmp))
+    if args.trajectory:
+        write_trajectory(sim, args.trajectory)
+    if not args.quiet:
+        print(summary_table(report))
+    return 0
+
+
+def summary_table(r: dict) -> str:
+    """A short human-readable table of a report."""
+    rb = r["robots"]
+    last = r["last_arrival_step"]
+    rows = [
+        ("scenario", f"{r['scenario']} (seed {r['seed']})"),
+        ("weights", ", ".join(f"{k}={v:g}" for k, v in r["weights"].items())),
+        ("steps", f"{r['steps']} (end: {r['end_reason']})"),
+        ("robots", f"{rb['count']}: {rb['arrived']} arrived, {rb['crashed']} crashed, "
+                   f"{rb['failed']} failed, {rb['active']} still active"),
+        ("last arrival", "-" if last is None else f"step {last}"),
+    ]
+    for c in CATEGORIES:
+        n = r["collisions"][c]
+        rows.append((f"{c.replace('_', '-')} collisions",
+                     f"{n['events']} events, {n['episodes']} episodes"))
+    sep = r["min_robot_separation"]
+    rows.append(("min robot gap", "-" if sep is None else f"{sep:.4f} m"))
+    sps = r["steps_per_second"]
+    rows.append(("speed", "-" if sps is None else f"{sps:,.0f} steps/s "
+                 f"({r['wall_time_s']:.2f} s wall)"))
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)

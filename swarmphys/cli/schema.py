@@ -1,0 +1,26 @@
+"""``swarmphys schema``: print the JSON Schema of the scenario format."""
+
+from __future__ import annotations
+
+import json
+
+from ..schema import scenario_json_schema
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("schema", help="print the JSON Schema of the scenario format",
+                       description="Print the JSON Schema of scenario files. Point a YAML "
+                                   "language server at it, e.g. with a first line "
+                                   "'# yaml-language-server: $schema=scenario.schema.json'.")
+    p.add_argument("-o", "--output", default=None, help="write to this file instead of stdout")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    text = json.dumps(scenario_json_schema(), indent=2)
+    if args.output:
+        with open(args.output, "w", encoding="utf-8") as fh:
+            fh.write(text + "\n")
+    else:
+        print(text)
+    return 0

@@ -1,0 +1,45 @@
+"""``swarmphys validate SCENARIO...``: check files without running them."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from ..errors import ScenarioError
+from ..loading import load_scenario
+from ..world import build_world
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("validate", help="check scenario files without running them",
+                       description="Validate each scenario file (keys, types, ranges, and "
+                                   "that the starting formation fits). Exit 2 if any is bad.")
+    p.add_argument("scenarios", nargs="+", metavar="SCENARIO")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V")
+    p.set_defaults(func=run)
+
+
+def check(path: str, overrides: list[str] = ()) -> None:
+    """Load and build the world once (formations that do not fit are caught here)."""
+    sc = load_scenario(path, overrides)
+    formation_rng = np.random.default_rng(np.random.SeedSequence(sc.seed).spawn(3)[0])
+    try:
+        build_world(sc, formation_rng)
+    except ScenarioError as e:
+        if e.file is None:
+            e = ScenarioError(e.message, file=path, key=e.key)
+        raise e from None
+
+
+def run(args) -> int:
+    bad = 0
+    for path in args.scenarios:
+        try:
+            check(path, args.overrides)
+        except ScenarioError as e:
+            bad += 1
+            print(f"error: {e}", file=sys.stderr)
+        else:
+            print(f"{path}: ok")
+    return 2 if bad else 0

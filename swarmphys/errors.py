@@ -1,0 +1,44 @@
+"""The project's exceptions: one root, a subclass per kind of failure.
+
+The command line turns :class:`ScenarioError` and :class:`UsageError` into a
+message and exit code 2, :class:`SimulationError` into exit code 1.
+"""
+
+from __future__ import annotations
+
+
+class SwarmphysError(Exception):
+    """Root of every error swarmphys raises on purpose."""
+
+
+class UsageError(SwarmphysError):
+    """A command was called wrongly (bad option value, missing file argument)."""
+
+
+class ScenarioError(SwarmphysError):
+    """A scenario is invalid. Carries where, so the message can point at it.
+
+    file: path of the YAML file, or None for data built in Python.
+    line: 1-based line in that file, or None when unknown.
+    key: dotted key ("robots.lidar.rays"), or "" for the whole document.
+    """
+
+    def __init__(self, message: str, *, file: str | None = None, line: int | None = None,
+                 key: str = "") -> None:
+        self.message = message
+        self.file = file
+        self.line = line
+        self.key = key
+        super().__init__(self.__str__())
+
+    def __str__(self) -> str:
+        where = self.file or "<scenario>"
+        if self.line is not None:
+            where += f":{self.line}"
+        if self.key:
+            where += f": {self.key}"
+        return f"{where}: {self.message}"
+
+
+class SimulationError(SwarmphysError):
+    """Something went wrong inside a run (non-finite state, engine failure)."""

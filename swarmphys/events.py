@@ -1,0 +1,144 @@
+"""Collision events, counted physically by pymunk collision handlers (SPEC §1.6).
+
+One ``space.on_collision`` handler per pair of collision types
+(robot–robot, robot–obstacle, robot–wall). The callbacks only *record*:
+crashes they detect are applied by the simulation after the step.
+
+An *event* is one contact begin between two shapes. An *episode* groups the
+begins of one pair of entities (robot–robot, robot–obstacle k, robot–wall k)
+that come within ``debounce_steps`` of that pair's last separation, so a
+robot rattling against a wall is one episode of many events.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import asdict, dataclass, fields
+
+import pymunk
+
+from .world import OBSTACLE, ROBOT, WALL, Entity, World
+
+CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
+_CATEGORY = {ROBOT: "robot_robot", OBSTACLE: "robot_obstacle", WALL: "robot_wall"}
+
+
+@dataclass
+class CollisionEvent:
+    """One contact begin.
+
+    step: control step (1-based) during which the contact began.
+    category: one of :data:`CATEGORIES`.
+    robot: id of the (first) robot; other: the other entity ("robot:3",
+        "obstacle:0", "wall:arena", "wall:2").
+    x, y: contact point, m.
+    normal_speed: |relative velocity · contact normal| at begin, m/s.
+    impulse: |total impulse| the solver applied in the first substep of contact, N·s.
+    episode: id of the episode the event belongs to (0-based, run-wide).
+    crash: the contact's normal speed exceeded ``collisions.crash_speed``.
+    """
+
+    step: int
+    category: str
+    robot: int
+    other: str
+    x: float
+    y: float
+    normal_speed: float
+    impulse: float
+    episode: int
+    crash: bool
+
+
+@dataclass
+class _Pair:
+    episode: int
+    touching: int = 0
+    last_separation: int | None = None
+
+
+class CollisionRecorder:
+    """Installs the handlers and keeps events, episodes and pending crashes."""
+
+    def __init__(self, world: World, debounce_steps: int, crash_speed: float | None) -> None:
+        self.world = world
+        self.debounce = debounce_steps
+        self.crash_speed = crash_speed
+        self.step = 0
+        self.events: list[CollisionEvent] = []
+        self.episodes = {c: 0 for c in CATEGORIES}
+        self.crash_pending: set[int] = set()
+        self._pairs: dict[tuple, _Pair] = {}
+        self._open: dict[tuple, CollisionEvent] = {}
+        self._n_episodes = 0
+        for other in (ROBOT, OBSTACLE, WALL):
+            world.space.on_collision(ROBOT, other, begin=self._begin,
+                                     post_solve=self._post_solve, separate=self._separate)
+
+    def counts(self) -> dict[str, dict[str, int]]:
+        """Category → {"events": n, "episodes": n}."""
+        ev = {c: 0 for c in CATEGORIES}
+        for e in self.events:
+            ev[e.category] += 1
+        return {c: {"events": ev[c], "episodes": self.episodes[c]} for c in CATEGORIES}
+
+    # --- callbacks: record only ---------------------------------------------
+
+    def _key(self, arb: pymunk.Arbiter) -> tuple[Entity, Entity]:
+        a, b = arb.shapes
+        ea, eb = self.world.entity_of[a], self.world.entity_of[b]
+        if eb.kind == "robot" and eb.index < ea.index:
+            ea, eb = eb, ea
+        return ea, eb
+
+    def _begin(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        a, b = arb.shapes
+        ea, eb = self._key(arb)
+        category = _CATEGORY[b.collision_type]
+        n = arb.normal
+        rel = b.body.velocity - a.body.velocity
+        speed = abs(rel.dot(n))
+        pts = arb.contact_point_set.points
+        x, y = (pts[0].point_a if pts else a.body.position)
+        pair = self._pairs.get((ea, eb))
+        if pair is None or (pair.touching == 0
+                            and self.step - pair.last_separation > self.debounce):
+            pair = _Pair(episode=self._n_episodes)
+            self._pairs[(ea, eb)] = pair
+            self._n_episodes += 1
+            self.episodes[category] += 1
+        pair.touching += 1
+        crash = self.crash_speed is not None and speed > self.crash_speed
+        if crash:
+            for e in (ea, eb):
+                if e.kind == "robot":
+                    self.crash_pending.add(e.index)
+        ev = CollisionEvent(step=self.step, category=category, robot=ea.index, other=str(eb),
+                            x=float(x), y=float(y), normal_speed=float(speed), impulse=0.0,
+                            episode=pair.episode, crash=crash)
+        self.events.append(ev)
+        self._open[(a, b)] = ev
+
+    def _post_solve(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        if arb.is_first_contact:
+            ev = self._open.pop(arb.shapes, None)
+            if ev is not None:
+                ev.impulse = float(arb.total_impulse.length)
+
+    def _separate(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        self._open.pop(arb.shapes, None)
+        pair = self._pairs.get(self._key(arb))
+        if pair is not None and pair.touching > 0:
+            pair.touching -= 1
+            if pair.touching == 0:
+                pair.last_separation = self.step
+
+
+def write_events_csv(events: list[CollisionEvent], path: str) -> None:
+    """One row per collision event; columns are the fields of :class:`CollisionEvent`."""
+    names = [f.name for f in fields(CollisionEvent)]
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=names)
+        w.writeheader()
+        for e in events:
+            w.writerow(asdict(e))

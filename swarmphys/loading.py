@@ -1,0 +1,316 @@
+"""Reading scenarios: YAML files (safe loader only), ``--set`` overrides, and
+error messages that point at the file, the line and the dotted key.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from .errors import ScenarioError
+from .scenario import Scenario
+
+OVERRIDE = "--set"
+
+
+def _line_map(node: yaml.Node, prefix: tuple = (), out: dict | None = None) -> dict:
+    """Dotted path tuple → 1-based line of the key (or item) that starts it."""
+    out = {} if out is None else out
+    if isinstance(node, yaml.MappingNode):
+        for k, v in node.value:
+            key = k.value if isinstance(k, yaml.ScalarNode) else str(k.value)
+            path = prefix + (key,)
+            out[path] = k.start_mark.line + 1
+            out.setdefault(path + ("<value>",), v.start_mark.line + 1)
+            _line_map(v, path, out)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, v in enumerate(node.value):
+            out[prefix + (i,)] = v.start_mark.line + 1
+            _line_map(v, prefix + (i,), out)
+    return out
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses duplicate keys instead of silently keeping the last."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for k, _ in node.value:
+            key = self.construct_object(k, deep=True)
+            try:
+                dup = key in seen
+            except TypeError:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"unhashable key {k.value!r}", k.start_mark) from None
+            if dup:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", k.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _parse_yaml(text: str, file: str) -> tuple[Any, dict]:
+    try:
+        node = yaml.compose(text, Loader=_UniqueKeyLoader)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        line = mark.line + 1 if mark is not None else None
+        what = e.problem or e.context or "invalid YAML"
+        if "could not determine a constructor" in str(what):
+            what = f"{what} (only plain YAML is allowed; object tags are refused)"
+        raise ScenarioError(f"YAML error: {what}", file=file, line=line) from None
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"YAML error: {e}", file=file) from None
+    except (RecursionError, ValueError, TypeError, OverflowError) as e:
+        raise ScenarioError(f"YAML error: {type(e).__name__}: {e}", file=file) from None
+    return data, (_line_map(node) if node is not None else {})
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``"a.b.c=value"`` → ``("a.b.c", value)``, the value read as a YAML scalar/flow."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise ScenarioError(f"expected KEY=VALUE with a dotted key, found {text!r}",
+                            file=OVERRIDE)
+    try:
+        value = yaml.load(raw, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"value {raw!r} is not valid YAML: {e}", file=OVERRIDE,
+                            key=key) from None
+    except (RecursionError, ValueError, TypeError, OverflowError) as e:
+        raise ScenarioError(f"value {raw!r} is not valid YAML: {e}", file=OVERRIDE,
+                            key=key) from None
+    return key, value
+
+
+def apply_override(data: dict, key: str, value: Any) -> dict:
+    """Return a copy of ``data`` with the dotted ``key`` set to ``value``.
+
+    Integer parts index lists (``obstacles.0.radius``); missing mappings are
+    created so that validation, not this function, reports unknown keys.
+    """
+    out = copy.deepcopy(data)
+    node: Any = out
+    parts = key.split(".")
+    for depth, part in enumerate(parts):
+        last = depth == len(parts) - 1
+        where = ".".join(parts[: depth + 1])
+        if isinstance(node, list):
+            try:
+                idx = int(part)
+                node[idx]  # noqa: B018 - bounds check
+            except (ValueError, IndexError):
+                raise ScenarioError(f"expected a list index below {len(node)}, found {part!r}",
+                                    file=OVERRIDE, key=where) from None
+            if last:
+                node[idx] = value
+            else:
+                node = node[idx]
+        elif isinstance(node, dict):
+            if last:
+                node[part] = value
+            else:
+                if node.get(part) is None:
+                    node[part] = {}
+                node = node[part]
+        else:
+            raise ScenarioError(f"cannot set a key inside a {type(node).__name__}",
+                                file=OVERRIDE, key=".".join(parts[:depth]))
+    return out
+
+
+def _format_loc(loc: tuple) -> tuple[tuple, str]:
+    """pydantic loc → (path for the line map, dotted key), dropping union tags."""
+    path = []
+    for part in loc:
+        if isinstance(part, str) and (part.startswith("function-") or "[" in part):
+            continue
+        path.append(part)
+    # discriminated unions insert the tag value ("grid") after the field
+    return tuple(path), ".".join(str(p) for p in path)
+
+
+def _describe(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _validation_error(err: ValidationError, data: Any, file: str | None, lines: dict,
+                      overridden: dict[str, str]) -> ScenarioError:
+    problems = []
+    for e in err.errors(include_url=False):
+        path, key = _format_loc(tuple(e["loc"]))
+        path, key = _strip_tags(path, data)
+        found = e.get("input", None)
+        msg = e["msg"]
+        if e["type"] == "extra_forbidden":
+            msg = "unknown key" + _did_you_mean(path, data)
+        elif e["type"] != "missing":
+            msg = f"{msg}; found {_describe(found)}"
+        src, line = file, None
+        over = _override_for(key, overridden)
+        if over is not None:
+            src = f"{OVERRIDE} {over}"
+        else:
+            p = path
+            while p and p not in lines:
+                p = p[:-1]
+            line = lines.get(p)
+        problems.append(ScenarioError(msg, file=src, line=line, key=key))
+    first = problems[0]
+    if len(problems) > 1:
+        more = "\n".join(str(p) for p in problems[1:])
+        return ScenarioError(f"{first.message}\n{more}", file=first.file, line=first.line,
+                             key=first.key)
+    return first
+
+
+def _override_for(key: str, overridden: dict[str, str]) -> str | None:
+    for okey, text in overridden.items():
+        if key == okey or key.startswith(okey + ".") or okey.startswith(key + ".") or not key:
+            return text
+    return None
+
+
+def _strip_tags(path: tuple, data: Any) -> tuple[tuple, str]:
+    """Drop discriminator tags pydantic inserts into locs (``formation.grid.spacing``)."""
+    clean: list = []
+    node = data
+    for part in path:
+        if isinstance(node, dict) and part not in node and isinstance(part, str) and \
+                node.get("type") == part:
+            continue
+        clean.append(part)
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            node = node[part]
+        else:
+            node = None
+    return tuple(clean), ".".join(str(p) for p in clean)
+
+
+def _did_you_mean(path: tuple, data: Any) -> str:
+    import difflib
+
+    from .scenario import Scenario as model
+
+    name = path[-1] if path else ""
+    fields = _fields_at(model, path[:-1], data)
+    if not fields or not isinstance(name, str):
+        return ""
+    close = difflib.get_close_matches(name, fields, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return f"{hint} expected one of: {', '.join(sorted(fields))}"
+
+
+def _fields_at(model: type, path: tuple, data: Any) -> list[str]:
+    """Field names of the section at ``path``, for 'did you mean' hints."""
+    import typing
+
+    from pydantic import BaseModel
+
+    from .behaviors import registered_behaviors
+
+    current: Any = model
+    node = data
+    for part in path:
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
+            node = node[part]
+        if isinstance(part, int):
+            continue
+        if current is model and part == "behaviors":
+            current = "behaviors"
+            continue
+        if current == "behaviors":
+            entry = registered_behaviors().get(part)
+            current = entry.params if entry else None
+            continue
+        if not (isinstance(current, type) and issubclass(current, BaseModel)):
+            return []
+        field = current.model_fields.get(part)
+        if field is None:
+            return []
+        current = _pick_model(field.annotation, node)
+    if current == "behaviors":
+        return sorted(registered_behaviors())
+    if isinstance(current, type) and issubclass(current, BaseModel):
+        return list(current.model_fields)
+    del typing
+    return []
+
+
+def _pick_model(annotation: Any, node: Any) -> Any:
+    """The BaseModel class an annotation stands for, choosing a union arm by ``type``."""
+    import typing
+
+    from pydantic import BaseModel
+
+    args = typing.get_args(annotation)
+    origin = typing.get_origin(annotation)
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    if origin is typing.Annotated:
+        return _pick_model(args[0], node)
+    if origin is list:
+        return _pick_model(args[0], node)
+    candidates = [a for a in args if a is not type(None)]
+    models = [_pick_model(a, node) for a in candidates]
+    models = [m for m in models if isinstance(m, type) and issubclass(m, BaseModel)]
+    if len(models) == 1:
+        return models[0]
+    tag = node.get("type") if isinstance(node, dict) else None
+    for m in models:
+        f = m.model_fields.get("type")
+        if f is not None and tag in typing.get_args(f.annotation):
+            return m
+    return None
+
+
+def scenario_from_data(data: Any, *, file: str | None = None, lines: dict | None = None,
+                       overrides: list[str] = (), seed: int | None = None) -> Scenario:
+    """Validate plain data (plus ``--set`` texts and a seed) into a :class:`Scenario`."""
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ScenarioError(f"expected a mapping of scenario keys, found {_describe(data)}",
+                            file=file, line=1)
+    overridden: dict[str, str] = {}
+    for text in overrides:
+        key, value = parse_override(text)
+        data = apply_override(data, key, value)
+        overridden[key] = text
+    if seed is not None:
+        data = apply_override(data, "seed", seed)
+        overridden["seed"] = f"seed={seed}"
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as e:
+        raise _validation_error(e, data, file, lines or {}, overridden) from None
+
+
+def load_scenario(path: str | os.PathLike, overrides: list[str] = (),
+                  seed: int | None = None) -> Scenario:
+    """Read, override and validate a scenario file. Raises :class:`ScenarioError`."""
+    file = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError("file not found", file=file) from None
+    except IsADirectoryError:
+        raise ScenarioError("is a directory, expected a YAML file", file=file) from None
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"not UTF-8 text ({e.reason} at byte {e.start})", file=file) from None
+    except OSError as e:
+        raise ScenarioError(f"cannot read: {e.strerror}", file=file) from None
+    data, lines = _parse_yaml(text, file)
+    return scenario_from_data(data, file=file, lines=lines, overrides=overrides, seed=seed)

@@ -1,0 +1,143 @@
+"""The run report (SPEC §4) and the other files a run writes.
+
+Everything but the fields in :data:`TIMING_FIELDS` is identical for an
+identical scenario and seed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from typing import Any
+
+import numpy as np
+import pymunk
+
+from . import __version__
+from .events import CATEGORIES
+from .simulation import Simulation, Status
+
+TIMING_FIELDS = ("wall_time_s", "steps_per_second")
+
+
+def build_report(sim: Simulation) -> dict[str, Any]:
+    """The report of a finished (or stopped) run as plain JSON-able data."""
+    sc = sim.scenario
+    arrivals = sim.arrival_step
+    arrived = arrivals[arrivals >= 0]
+    counts = sim.collisions.counts()
+    status = sim.status
+    return {
+        "scenario": sc.name,
+        "scenario_hash": sc.digest(),
+        "seed": sc.seed,
+        "swarmphys_version": __version__,
+        "pymunk_version": pymunk.version,
+        "weights": sc.weights(),
+        "steps": sim.steps,
+        "end_reason": sim.end_reason,
+        "robots": {
+            "count": int(len(status)),
+            "arrived": int(len(arrived)),
+            "crashed": int(np.sum(status == Status.CRASHED)),
+            "failed": int(np.sum(status == Status.FAILED)),
+            "active": int(np.sum(status == Status.ACTIVE)),
+        },
+        "arrival_steps": [int(a) if a >= 0 else None for a in arrivals],
+        "first_arrival_step": int(arrived.min()) if len(arrived) else None,
+        "last_arrival_step": int(arrived.max()) if len(arrived) else None,
+        "collisions": counts,
+        "collisions_total": {
+            "events": sum(counts[c]["events"] for c in CATEGORIES),
+            "episodes": sum(counts[c]["episodes"] for c in CATEGORIES),
+        },
+        "crashes": list(sim.crashes),
+        "faults": list(sim.faults_applied),
+        "min_robot_separation": _finite_or_none(sim.metrics.min_separation),
+        "mean_speed": sim.metrics.mean_speed,
+        "substeps": sim.substeps,
+        "lidar": sim.lidar.name,
+        "wall_time_s": sim.wall_time,
+        "steps_per_second": sim.steps / sim.wall_time if sim.wall_time > 0 else None,
+    }
+
+
+def flat_metrics(report: dict[str, Any]) -> dict[str, Any]:
+    """One flat row of a report's metrics (for sweep results tables).
+
+    Columns: steps, end_reason, count, arrived, crashed, failed, active,
+    first_arrival_step, last_arrival_step, <category>_events and
+    <category>_episodes for each collision category, collision_events,
+    collision_episodes, crash_count, fault_count, min_robot_separation,
+    mean_speed, scenario_hash, swarmphys_version, pymunk_version, wall_time_s.
+    Missing values (no arrival) are None.
+    """
+    row: dict[str, Any] = {"steps": report["steps"], "end_reason": report["end_reason"]}
+    row.update(report["robots"])
+    row["first_arrival_step"] = report["first_arrival_step"]
+    row["last_arrival_step"] = report["last_arrival_step"]
+    for c in CATEGORIES:
+        row[f"{c}_events"] = report["collisions"][c]["events"]
+        row[f"{c}_episodes"] = report["collisions"][c]["episodes"]
+    row["collision_events"] = report["collisions_total"]["events"]
+    row["collision_episodes"] = report["collisions_total"]["episodes"]
+    row["crash_count"] = len(report["crashes"])
+    row["fault_count"] = len(report["faults"])
+    row["min_robot_separation"] = report["min_robot_separation"]
+    row["mean_speed"] = report["mean_speed"]
+    for k in ("scenario_hash", "swarmphys_version", "pymunk_version", "wall_time_s"):
+        row[k] = report[k]
+    return row
+
+
+def deterministic_part(report: dict[str, Any]) -> dict[str, Any]:
+    """The report without its timing fields (what must repeat bit for bit)."""
+    return {k: v for k, v in report.items() if k not in TIMING_FIELDS}
+
+
+def _finite_or_none(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def atomic_write(path: str | os.PathLike, write) -> None:
+    """Call ``write(tmp_path)``, then rename onto ``path``: a reader never sees half a file,
+    and a failed write leaves any earlier file untouched."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".swarmphys-", dir=folder,
+                               suffix=os.path.splitext(path)[1])
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_report(report: dict[str, Any], path: str | os.PathLike) -> None:
+    def write(tmp: str) -> None:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            json.dump(report, fh, indent=2, allow_nan=False)
+            fh.write("\n")
+
+    atomic_write(path, write)
+
+
+def write_trajectory(sim: Simulation, path: str | os.PathLike) -> None:
+    """``.npz`` with ``positions`` (steps+1, N, 2) m (NaN once removed), ``status``
+    (steps+1, N) :class:`Status` codes, ``dt``, ``radius`` and ``scenario`` (JSON)."""
+    if sim.trajectory is None:
+        raise ValueError("the simulation was not recording its trajectory")
+
+    def write(tmp: str) -> None:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(
+                fh, positions=np.stack(sim.trajectory), status=np.stack(sim.status_history),
+                dt=sim.scenario.dt, radius=sim.scenario.robots.radius,
+                scenario=json.dumps(sim.scenario.to_data(), sort_keys=True))
+
+    atomic_write(path, write)

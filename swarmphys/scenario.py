@@ -1,0 +1,319 @@
+"""The scenario: validated, immutable, pure data (SPEC §2).
+
+Every key of the YAML format is a field here; unknown keys are errors.
+Units are SI (m, s, kg, N); the world frame has its origin at the arena's
+lower-left corner, y up, angles counter-clockwise in radians.
+
+Reading files and ``--set`` overrides lives in :mod:`swarmphys.loading`;
+this module only says what a valid scenario is.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
+
+Vec2 = tuple[float, float]
+Pos = Annotated[float, Field(gt=0)]
+NonNeg = Annotated[float, Field(ge=0)]
+Prob = Annotated[float, Field(ge=0, le=1)]
+
+
+class Spec(BaseModel):
+    """Base of every scenario section: frozen, no unknown keys, finite floats."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+# --- physics and arena -----------------------------------------------------
+
+
+class Physics(Spec):
+    substeps: Annotated[int, Field(ge=1, le=1000)] = 4
+    """Minimum physics substeps per control step; raised automatically so no
+    body moves more than half the smallest robot radius per substep."""
+    damping: Annotated[float, Field(gt=0, le=1)] = 0.9
+    """pymunk linear damping: fraction of velocity kept after 1 s of free motion."""
+    iterations: Annotated[int, Field(ge=1, le=1000)] = 10
+    """pymunk solver iterations per substep."""
+
+
+class Arena(Spec):
+    size: tuple[Pos, Pos] = (8.0, 6.0)
+    """Width and height in m; the origin is the lower-left corner."""
+    walls: bool = True
+    """Solid border walls around the arena."""
+
+
+# --- robots ------------------------------------------------------------------
+
+
+class _Placed(Spec):
+    jitter: NonNeg = 0.0
+    """Each start is displaced by a uniform offset in [−jitter, jitter]² m, drawn
+    from the run's seeded formation generator, so seeds give distinct starts."""
+
+
+class GridFormation(_Placed):
+    type: Literal["grid"]
+    center: Vec2
+    spacing: Pos
+    """Centre-to-centre distance between neighbours, m. Ids are row-major,
+    top row first, left to right."""
+
+
+class LineFormation(_Placed):
+    type: Literal["line"]
+    start: Vec2
+    end: Vec2
+
+
+class CircleFormation(_Placed):
+    type: Literal["circle"]
+    center: Vec2
+    radius: Pos
+
+
+class RandomFormation(Spec):
+    type: Literal["random"]
+    region: tuple[Vec2, Vec2]
+    """Lower-left and upper-right corners of the box the centres are drawn in."""
+    min_separation: NonNeg = 0.0
+    """Minimum surface-to-surface gap between robots, m."""
+
+    @field_validator("region")
+    @classmethod
+    def _ordered(cls, v: tuple[Vec2, Vec2]) -> tuple[Vec2, Vec2]:
+        (x0, y0), (x1, y1) = v
+        if not (x1 > x0 and y1 > y0):
+            raise ValueError("region must be [[x0, y0], [x1, y1]] with x1 > x0 and y1 > y0")
+        return v
+
+
+class ExplicitFormation(_Placed):
+    type: Literal["explicit"]
+    positions: Annotated[list[Vec2], Field(min_length=1)]
+
+
+Formation = Annotated[
+    Union[GridFormation, LineFormation, CircleFormation, RandomFormation, ExplicitFormation],
+    Field(discriminator="type"),
+]
+
+
+class Lidar(Spec):
+    rays: Annotated[int, Field(ge=1, le=360)] = 12
+    """Rays evenly spaced over 360°, ray 0 along world +x."""
+    range: Pos = 0.5
+    """Detection range measured from the robot's surface, m."""
+    noise: NonNeg = 0.0
+    """Standard deviation of additive Gaussian noise on each reading, m."""
+    dropout: Prob = 0.0
+    """Probability that a reading is lost (reads as none)."""
+
+
+class Robots(Spec):
+    count: Annotated[int, Field(ge=1, le=100_000)] = 9
+    formation: Formation = GridFormation(type="grid", center=(1.5, 3.0), spacing=0.4)
+    radius: Pos = 0.1
+    mass: Pos = 1.0
+    max_speed: Pos = 1.0
+    """Upper bound of the commanded speed, m/s."""
+    max_force: Pos = 10.0
+    """Actuator force limit, N."""
+    friction: NonNeg = 0.5
+    elasticity: Annotated[float, Field(ge=0, le=1)] = 0.2
+    lidar: Lidar = Lidar()
+
+    @model_validator(mode="after")
+    def _explicit_count(self) -> Robots:
+        f = self.formation
+        if isinstance(f, ExplicitFormation) and len(f.positions) != self.count:
+            raise ValueError(
+                f"formation has {len(f.positions)} positions but count is {self.count}"
+            )
+        return self
+
+
+# --- obstacles -----------------------------------------------------------------
+
+
+class CircleObstacle(Spec):
+    type: Literal["circle"]
+    center: Vec2
+    radius: Pos
+
+
+class BoxObstacle(Spec):
+    type: Literal["box"]
+    center: Vec2
+    size: tuple[Pos, Pos]
+    angle: float = 0.0
+    """Rotation about the centre, radians counter-clockwise."""
+
+
+class PolygonObstacle(Spec):
+    type: Literal["polygon"]
+    points: Annotated[list[Vec2], Field(min_length=3)]
+    """Vertices; pymunk uses their convex hull."""
+
+
+class WallObstacle(Spec):
+    type: Literal["wall"]
+    points: Annotated[list[Vec2], Field(min_length=2)]
+    """Polyline vertices, m."""
+    thickness: Pos = 0.05
+
+
+Obstacle = Annotated[
+    Union[CircleObstacle, BoxObstacle, PolygonObstacle, WallObstacle],
+    Field(discriminator="type"),
+]
+
+
+# --- task --------------------------------------------------------------------
+
+
+class Target(Spec):
+    center: Vec2 = (6.5, 3.0)
+    radius: Pos = 0.4
+    on_arrival: Literal["remove", "stop", "continue"] = "remove"
+
+
+class VirtualLeader(Spec):
+    type: Literal["virtual"]
+
+
+class RobotLeader(Spec):
+    type: Literal["robot"]
+    id: Annotated[int, Field(ge=0)]
+
+
+Leader = Annotated[Union[VirtualLeader, RobotLeader], Field(discriminator="type")]
+
+
+class Collisions(Spec):
+    crash_speed: Pos | None = None
+    """Relative normal speed, m/s, above which a contact crashes its robot(s)."""
+    debounce_steps: Annotated[int, Field(ge=0)] = 5
+    """Begins of a pair within this many steps of its last separation are one episode."""
+
+
+class Stall(Spec):
+    steps: Annotated[int, Field(ge=1)] = 500
+    distance: NonNeg = 0.01
+    """The run stalls when no active robot's net displacement over the last
+    ``steps`` steps exceeds this, m."""
+
+
+class Communication(Spec):
+    range: Pos | None = None
+    """Radius within which a robot hears another's position, m; none = everyone."""
+    loss: Prob = 0.0
+    """Probability that one position message is lost."""
+
+
+class Fault(Spec):
+    step: Annotated[int, Field(ge=0)]
+    robot: Annotated[int, Field(ge=0)]
+    kind: Literal["fail"]
+    """``fail``: the robot stops and stays in the world as an obstacle."""
+
+
+class Scenario(Spec):
+    """A complete, validated scenario. Build one with :func:`swarmphys.load_scenario`."""
+
+    name: str = "scenario"
+    description: str = ""
+    seed: Annotated[int, Field(ge=0)] = 0
+    dt: Annotated[float, Field(gt=0, le=10)] = 0.1
+    """Control period, s (the paper's "step")."""
+    max_steps: Annotated[int, Field(ge=1)] = 10_000
+    physics: Physics = Physics()
+    arena: Arena = Arena()
+    robots: Robots = Robots()
+    obstacles: list[Obstacle] = []
+    target: Target = Target()
+    leader: Leader = VirtualLeader(type="virtual")
+    behaviors: dict[str, dict[str, Any]] = Field(
+        default={"avoid_collision": {"weight": 1.0}, "move_to_goal": {"weight": 0.2}},
+        validate_default=True,
+    )
+    """Behavior name → its parameters (always including ``weight``); names
+    come from the behavior registry, so the check happens in
+    :meth:`_known_behaviors`."""
+    collisions: Collisions = Collisions()
+    stall: Stall = Stall()
+    communication: Communication = Communication()
+    faults: list[Fault] = []
+
+    @model_validator(mode="after")
+    def _cross_checks(self) -> Scenario:
+        n = self.robots.count
+        if isinstance(self.leader, RobotLeader) and self.leader.id >= n:
+            raise ValueError(f"leader.id {self.leader.id} is not a robot id (0..{n - 1})")
+        for f in self.faults:
+            if f.robot >= n:
+                raise ValueError(f"fault robot {f.robot} is not a robot id (0..{n - 1})")
+        return self
+
+    @field_validator("behaviors", mode="after")
+    @classmethod
+    def _known_behaviors(cls, v: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+        from .behaviors import validate_behavior_params
+
+        out, problems = {}, []
+        for name, params in v.items():
+            try:
+                out[name] = validate_behavior_params(name, params)
+            except ValidationError as e:
+                for err in e.errors(include_url=False):
+                    detail = {"type": err["type"], "loc": (name, *err["loc"]),
+                              "input": err["input"]}
+                    if "ctx" in err:
+                        detail["ctx"] = err["ctx"]
+                    problems.append(detail)
+            except ValueError as e:
+                problems.append({"type": PydanticCustomError("unknown_behavior", str(e)),
+                                 "loc": (name,), "input": params})
+        if problems:
+            raise ValidationError.from_exception_data("behaviors", problems)
+        return out
+
+    # -- derived -----------------------------------------------------------
+
+    def weights(self) -> dict[str, float]:
+        """Behavior name → weight, as resolved."""
+        return {name: float(p["weight"]) for name, p in self.behaviors.items()}
+
+    def to_data(self) -> dict[str, Any]:
+        """Plain JSON-able data of the resolved scenario (defaults filled in)."""
+        return self.model_dump(mode="json")
+
+    def digest(self) -> str:
+        """SHA-256 of the resolved scenario, independent of key order and formatting."""
+        blob = json.dumps(self.to_data(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(blob.encode()).hexdigest()
+
+    def substeps(self) -> int:
+        """Physics substeps per control step (SPEC §1.5).
+
+        A robot's commanded speed is at most ``max_speed``; contacts can add
+        to it, so the bound allows twice that. Each substep then moves a body
+        at most half a radius: ``ceil(2 v dt / (r / 2))``.
+        """
+        r = self.robots.radius
+        needed = math.ceil(2.0 * self.robots.max_speed * self.dt / (0.5 * r) - 1e-12)
+        return max(self.physics.substeps, needed)

@@ -1,0 +1,231 @@
+"""One run of a scenario: the fixed sequence of phases of SPEC §1, once per step.
+
+Each step: faults due → leader (eq. 3) → lidar → behaviors and weighted sum
+(eq. 1/4) → actuation → physics substeps (collision handlers record) →
+crashes → arrivals → metrics → end check. Collision callbacks only record;
+the world changes between steps.
+"""
+
+from __future__ import annotations
+
+import time
+from enum import IntEnum
+
+import numpy as np
+
+from .behaviors import Observations
+from .controller import Controller
+from .events import CollisionRecorder
+from .leader import LeaderEstimator
+from .lidar import LIDARS, add_noise
+from .metrics import Metrics
+from .scenario import Scenario
+from .world import World, build_world
+
+
+class Status(IntEnum):
+    """A robot's state. Only ACTIVE robots sense, actuate and form the swarm."""
+
+    ACTIVE = 0
+    ARRIVED = 1
+    """Reached the target and left the swarm (``on_arrival: remove`` or ``stop``)."""
+    CRASHED = 2
+    FAILED = 3
+
+
+class Simulation:
+    """A scenario being run. ``step()`` advances one control period ``dt``.
+
+    Randomness comes from one ``SeedSequence(scenario.seed)``, spawned into
+    independent generators for the formation, the sensors and the faults, so
+    that turning on lidar noise does not move the starting positions.
+
+    lidar: name of a lidar implementation in :data:`swarmphys.lidar.LIDARS`.
+    record_trajectory: keep every robot's position at every step
+        (``trajectory``); costs 16 bytes per robot per step.
+    """
+
+    def __init__(self, scenario: Scenario, *, lidar: str = "segment",
+                 record_trajectory: bool = False) -> None:
+        self.scenario = scenario
+        formation_rng, self.sensor_rng, self.fault_rng = (
+            np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(3))
+        self.world: World = build_world(scenario, formation_rng)
+        self.lidar = LIDARS[lidar](scenario.robots.lidar, scenario.robots.radius)
+        self.controller = Controller(scenario)
+        self.leader = LeaderEstimator(scenario)
+        self.collisions = CollisionRecorder(world=self.world,
+                                            debounce_steps=scenario.collisions.debounce_steps,
+                                            crash_speed=scenario.collisions.crash_speed)
+        self.metrics = Metrics(scenario.robots.radius)
+        self.substeps = scenario.substeps()
+        n = self.world.count
+        self.status = np.full(n, Status.ACTIVE, dtype=np.int8)
+        self.arrival_step = np.full(n, -1, dtype=np.int64)
+        self.steps = 0
+        self.end_reason: str | None = None
+        self.wall_time = 0.0
+        self.phase_times = dict.fromkeys(("lidar", "controller", "physics", "bookkeeping"), 0.0)
+        """Wall time, s, spent in each phase so far (``swarmphys bench``)."""
+        self.crashes: list[dict] = []
+        self.faults_applied: list[dict] = []
+        self._faults = sorted(scenario.faults, key=lambda f: (f.step, f.robot))
+        self._fault_next = 0
+
+        pos = self.world.positions()
+        leader, has = self.leader.estimate(pos, self.active)
+        self.ref_distance = np.where(has, np.hypot(*(pos - leader).T), 0.0)
+        self.positions = pos
+        self.readings = np.full((n, scenario.robots.lidar.rays), np.inf)
+        self.command = np.zeros((n, 2))
+        self.leader_position = self.leader.global_leader(pos, self.active)
+        self._stall_ring = np.empty((scenario.stall.steps + 1, n, 2))
+        self._stall_ring[0] = pos
+        self.trajectory: list[np.ndarray] | None = [pos.copy()] if record_trajectory else None
+        self.status_history: list[np.ndarray] | None = (
+            [self.status.copy()] if record_trajectory else None)
+
+    # --- state ----------------------------------------------------------------
+
+    @property
+    def active(self) -> np.ndarray:
+        """(N,) bool: robots still in the swarm."""
+        return self.status == Status.ACTIVE
+
+    @property
+    def done(self) -> bool:
+        return self.end_reason is not None
+
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+        return self.steps * self.scenario.dt
+
+    # --- the step ---------------------------------------------------------------
+
+    def step(self) -> bool:
+        """Advance one control step; returns False once the run has ended."""
+        if self.done:
+            return False
+        clock = time.perf_counter
+        t0 = clock()
+        self._apply_faults()
+        if self._check_end_before():
+            self.wall_time += clock() - t0
+            return False
+        sc = self.scenario
+        pos = self.world.positions()
+        idx = np.flatnonzero(self.active)
+        vel = self.world.velocities()
+
+        leader, has = self.leader.estimate(pos, self.active)
+        self.leader_position = self.leader.global_leader(pos, self.active)
+        t1 = clock()
+        readings = self.sense(idx, pos[idx])
+        t2 = clock()
+        obs = Observations(positions=pos[idx], velocities=vel[idx], readings=readings,
+                           ray_angles=self.lidar.angles, leader=leader[idx],
+                           has_leader=has[idx], target=np.asarray(sc.target.center, float),
+                           ref_distance=self.ref_distance[idx])
+        command = self.controller.command(obs)
+        self.world.set_targets(idx, command)
+        self.readings = np.full_like(self.readings, np.inf)
+        self.readings[idx] = readings
+        self.command = np.zeros_like(self.command)
+        self.command[idx] = command
+        t3 = clock()
+
+        self.steps += 1
+        self.collisions.step = self.steps
+        h = sc.dt / self.substeps
+        for _ in range(self.substeps):
+            self.world.space.step(h)
+        t4 = clock()
+
+        self._apply_crashes()
+        pos = self.world.positions()
+        self._arrivals(pos)
+        pos = self.world.positions()
+        self.positions = pos
+        self.metrics.update(pos, self.world.in_world, self.world.velocities(), self.active)
+        if self.trajectory is not None:
+            self.trajectory.append(pos.copy())
+            self.status_history.append(self.status.copy())
+        self._check_end_after(pos)
+        t5 = clock()
+        pt = self.phase_times
+        pt["lidar"] += t2 - t1
+        pt["controller"] += t3 - t2
+        pt["physics"] += t4 - t3
+        pt["bookkeeping"] += (t1 - t0) + (t5 - t4)
+        self.wall_time += t5 - t0
+        return not self.done
+
+    def run(self) -> Simulation:
+        """Step until the run ends; returns self."""
+        while self.step():
+            pass
+        return self
+
+    # --- phases -------------------------------------------------------------------
+
+    def sense(self, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """Lidar readings of robots ``idx`` with the scenario's noise and dropout."""
+        exact = self.lidar.scan(self.world, idx, positions)
+        return add_noise(exact, self.scenario.robots.lidar, self.sensor_rng)
+
+    def _apply_faults(self) -> None:
+        while (self._fault_next < len(self._faults)
+               and self._faults[self._fault_next].step <= self.steps):
+            f = self._faults[self._fault_next]
+            self._fault_next += 1
+            if self.status[f.robot] != Status.ACTIVE:
+                continue
+            self.status[f.robot] = Status.FAILED
+            self.world.stop_actuating(f.robot)
+            self.faults_applied.append({"step": self.steps, "robot": f.robot, "kind": f.kind})
+
+    def _apply_crashes(self) -> None:
+        pending = self.collisions.crash_pending
+        for i in sorted(pending):
+            if self.status[i] == Status.ACTIVE:
+                self.status[i] = Status.CRASHED
+                self.world.stop_actuating(i)
+                self.crashes.append({"step": self.steps, "robot": i})
+        pending.clear()
+
+    def _arrivals(self, pos: np.ndarray) -> None:
+        t = self.scenario.target
+        d = np.hypot(pos[:, 0] - t.center[0], pos[:, 1] - t.center[1])
+        new = self.active & (d <= t.radius) & (self.arrival_step < 0)
+        for i in np.flatnonzero(new):
+            self.arrival_step[i] = self.steps
+            if t.on_arrival == "remove":
+                self.status[i] = Status.ARRIVED
+                self.world.remove(int(i))
+            elif t.on_arrival == "stop":
+                self.status[i] = Status.ARRIVED
+                self.world.stop_actuating(int(i))
+
+    def _check_end_before(self) -> bool:
+        if not np.any(self.active):
+            self.end_reason = "all_done"
+        return self.done
+
+    def _check_end_after(self, pos: np.ndarray) -> None:
+        sc = self.scenario
+        active = self.active
+        ring = self._stall_ring
+        window = len(ring) - 1
+        ring[self.steps % len(ring)] = pos
+        if not np.any(active):
+            self.end_reason = "all_done"
+        elif np.all(self.arrival_step[active] >= 0):
+            self.end_reason = "all_arrived"
+        elif self.steps >= sc.max_steps:
+            self.end_reason = "max_steps"
+        elif self.steps >= window:
+            before = ring[(self.steps - window) % len(ring)]
+            moved = np.hypot(*(pos[active] - before[active]).T)
+            if np.all(moved <= sc.stall.distance):
+                self.end_reason = "stall"

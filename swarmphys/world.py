@@ -1,0 +1,286 @@
+"""The physical world: pymunk bodies and shapes built from a scenario.
+
+Robots are dynamic circles. Each is driven by a kinematic *control body*
+joined to it by a ``PivotJoint`` whose ``max_force`` is the actuator's
+limit (pymunk's ``examples/tank.py`` idiom): the controller sets the control
+body's velocity, the joint pulls the robot toward it with at most
+``max_force`` newtons, and contacts push back (SPEC §1.4).
+
+Collision types: robots, obstacles (circle, box, polygon) and walls (the
+arena border and ``type: wall`` polylines).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pymunk
+import pymunk.batch as pb
+
+from .errors import ScenarioError
+from .formation import check_separation, formation_positions
+from .scenario import (
+    BoxObstacle,
+    CircleObstacle,
+    PolygonObstacle,
+    Scenario,
+    WallObstacle,
+)
+
+ROBOT, OBSTACLE, WALL = 1, 2, 3
+"""pymunk collision types."""
+
+BORDER_THICKNESS = 0.5
+"""Arena border walls are this thick (m), outside the arena, so nothing tunnels through."""
+
+COLLISION_SLOP_FRACTION = 0.01
+"""Allowed contact penetration, as a fraction of the robot radius."""
+
+_FIELDS = pb.BodyFields.BODY_ID | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
+
+
+@dataclass(frozen=True)
+class Entity:
+    """What a shape belongs to: a robot, an obstacle, or a wall (index into its list;
+    ``index == -1`` is the arena border)."""
+
+    kind: str
+    index: int
+
+    def __str__(self) -> str:
+        return "wall:arena" if self.index < 0 else f"{self.kind}:{self.index}"
+
+
+@dataclass
+class World:
+    """The pymunk space and the handles swarmphys needs into it.
+
+    Robot ``i`` is ``bodies[i]`` / ``shapes[i]``; its actuator is
+    ``controls[i]`` + ``joints[i]`` (None once it no longer actuates).
+    """
+
+    space: pymunk.Space
+    radius: float
+    bodies: list[pymunk.Body]
+    shapes: list[pymunk.Circle]
+    controls: list[pymunk.Body | None]
+    joints: list[pymunk.PivotJoint | None]
+    entity_of: dict[pymunk.Shape, Entity]
+    obstacle_shapes: list[list[pymunk.Shape]] = field(default_factory=list)
+    wall_shapes: list[pymunk.Shape] = field(default_factory=list)
+    in_world: np.ndarray = None  # (N,) bool: the robot's body is in the space
+    _buf: pb.Buffer = field(default_factory=pb.Buffer)
+    _rows: np.ndarray | None = None  # batch row of robot i's body (-1: not in the batch)
+    _rows_ids: np.ndarray | None = None
+    _ctl_rows: np.ndarray | None = None
+    _state: np.ndarray | None = None
+
+    @property
+    def count(self) -> int:
+        return len(self.bodies)
+
+    # --- bulk state (pymunk.batch) ------------------------------------------
+
+    def _read(self) -> np.ndarray:
+        """All bodies' [x, y, vx, vy] rows, in pymunk's iteration order."""
+        self._buf.clear()
+        pb.get_space_bodies(self.space, _FIELDS, self._buf)
+        state = np.frombuffer(self._buf.float_buf(), dtype=np.float64).reshape(-1, 4)
+        if self._rows is None or len(self._rows_ids) != len(state):
+            self._index(np.frombuffer(self._buf.int_buf(), dtype=np.uintp))
+        self._state = state
+        return state
+
+    def _index(self, ids: np.ndarray) -> None:
+        row_of = {int(b): r for r, b in enumerate(ids)}
+        self._rows_ids = ids.copy()
+        self._rows = np.array([row_of.get(b.id, -1) for b in self.bodies], dtype=np.intp)
+        self._ctl_rows = np.array([row_of.get(c.id, -1) if c is not None else -1
+                                   for c in self.controls], dtype=np.intp)
+
+    def invalidate(self) -> None:
+        """Call after adding, removing or retyping bodies: batch rows move."""
+        self._rows = None
+
+    def positions(self) -> np.ndarray:
+        """(N, 2) robot centres, m; NaN for robots no longer in the world."""
+        state = self._read()
+        out = np.full((self.count, 2), np.nan)
+        ok = self._rows >= 0
+        out[ok] = state[self._rows[ok], 0:2]
+        static = self.in_world & ~ok
+        for i in np.flatnonzero(static):
+            out[i] = self.bodies[i].position
+        return out
+
+    def velocities(self) -> np.ndarray:
+        """(N, 2) robot velocities, m/s (zero for static or removed robots).
+
+        Reuses the state read by the last :meth:`positions` call.
+        """
+        state = self._state if self._state is not None and self._rows is not None \
+            else self._read()
+        out = np.zeros((self.count, 2))
+        ok = self._rows >= 0
+        out[ok] = state[self._rows[ok], 2:4]
+        return out
+
+    def set_targets(self, idx: np.ndarray, velocity: np.ndarray) -> None:
+        """Set the control-body velocity (m/s) of robots ``idx`` in one batch write."""
+        state = self._read()
+        vel = np.ascontiguousarray(state[:, 2:4])
+        rows = self._ctl_rows[idx]
+        vel[rows] = velocity
+        buf = pb.Buffer()
+        buf.set_float_buf(vel.tobytes())
+        # the batch setter does not check lengths: vel has exactly one row per body
+        pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, buf)
+        self._state = None
+
+    # --- life cycle of a robot ------------------------------------------------
+
+    def stop_actuating(self, i: int) -> None:
+        """Robot ``i`` becomes a static obstacle: it no longer moves or actuates."""
+        if self.joints[i] is not None:
+            self.space.remove(self.joints[i], self.controls[i])
+            self.joints[i] = self.controls[i] = None
+        body = self.bodies[i]
+        if body.body_type != pymunk.Body.STATIC:
+            body.velocity = (0.0, 0.0)
+            body.angular_velocity = 0.0
+            body.body_type = pymunk.Body.STATIC
+            self.space.reindex_shapes_for_body(body)
+        self.invalidate()
+
+    def set_max_force(self, i: int, force: float) -> None:
+        if self.joints[i] is not None:
+            self.joints[i].max_force = force
+
+    def remove(self, i: int) -> None:
+        """Take robot ``i`` out of the world entirely."""
+        if not self.in_world[i]:
+            return
+        if self.joints[i] is not None:
+            self.space.remove(self.joints[i], self.controls[i])
+            self.joints[i] = self.controls[i] = None
+        self.space.remove(self.bodies[i], self.shapes[i])
+        self.in_world[i] = False
+        self.invalidate()
+
+
+def robot_filter(i: int) -> pymunk.ShapeFilter:
+    """Robot ``i``'s group: its own lidar rays skip its own shape."""
+    return pymunk.ShapeFilter(group=i + 1)
+
+
+def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
+    """Create the space, arena, obstacles and robots of ``scenario``.
+
+    Raises :class:`ScenarioError` when robots overlap each other, an obstacle
+    or the arena border at the start.
+    """
+    space = pymunk.Space(threaded=False)
+    space.gravity = (0.0, 0.0)
+    space.damping = scenario.physics.damping
+    space.iterations = scenario.physics.iterations
+    # pymunk's default slop (0.1) is meant for pixels; in metres it would let
+    # robots sink 10 cm into each other
+    space.collision_slop = COLLISION_SLOP_FRACTION * scenario.robots.radius
+    entity_of: dict[pymunk.Shape, Entity] = {}
+
+    walls = _border(space, scenario) if scenario.arena.walls else []
+    for s in walls:
+        entity_of[s] = Entity("wall", -1)
+    obstacle_shapes: list[list[pymunk.Shape]] = []
+    for k, ob in enumerate(scenario.obstacles):
+        shapes = _obstacle(space.static_body, ob)
+        kind = "wall" if isinstance(ob, WallObstacle) else "obstacle"
+        for s in shapes:
+            s.collision_type = WALL if kind == "wall" else OBSTACLE
+            s.friction = scenario.robots.friction
+            s.elasticity = scenario.robots.elasticity
+            entity_of[s] = Entity(kind, k)
+        space.add(*shapes)
+        obstacle_shapes.append(shapes)
+
+    rb = scenario.robots
+    pos = formation_positions(rb, rng)
+    _check_start(space, scenario, pos)
+    bodies, shapes, controls, joints = [], [], [], []
+    moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
+    for i, (x, y) in enumerate(pos):
+        body = pymunk.Body(rb.mass, moment)
+        body.position = (float(x), float(y))
+        shape = pymunk.Circle(body, rb.radius)
+        shape.friction = rb.friction
+        shape.elasticity = rb.elasticity
+        shape.collision_type = ROBOT
+        shape.filter = robot_filter(i)
+        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        control.position = body.position
+        joint = pymunk.PivotJoint(control, body, (0, 0), (0, 0))
+        joint.max_bias = 0.0
+        joint.max_force = rb.max_force
+        space.add(body, shape, control, joint)
+        entity_of[shape] = Entity("robot", i)
+        bodies.append(body)
+        shapes.append(shape)
+        controls.append(control)
+        joints.append(joint)
+    return World(space=space, radius=rb.radius, bodies=bodies, shapes=shapes,
+                 controls=controls, joints=joints, entity_of=entity_of,
+                 obstacle_shapes=obstacle_shapes, wall_shapes=walls,
+                 in_world=np.ones(len(bodies), dtype=bool))
+
+
+def _border(space: pymunk.Space, sc: Scenario) -> list[pymunk.Shape]:
+    w, h = sc.arena.size
+    t = BORDER_THICKNESS / 2
+    corners = [(-t, -t), (w + t, -t), (w + t, h + t), (-t, h + t)]
+    segs = []
+    for a, b in zip(corners, corners[1:] + corners[:1]):
+        s = pymunk.Segment(space.static_body, a, b, t)
+        s.collision_type = WALL
+        s.friction = sc.robots.friction
+        s.elasticity = sc.robots.elasticity
+        segs.append(s)
+    space.add(*segs)
+    return segs
+
+
+def _obstacle(body: pymunk.Body, ob) -> list[pymunk.Shape]:
+    if isinstance(ob, CircleObstacle):
+        return [pymunk.Circle(body, ob.radius, ob.center)]
+    if isinstance(ob, BoxObstacle):
+        hw, hh = ob.size[0] / 2, ob.size[1] / 2
+        c, s = math.cos(ob.angle), math.sin(ob.angle)
+        pts = [(ob.center[0] + c * x - s * y, ob.center[1] + s * x + c * y)
+               for x, y in ((-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh))]
+        return [pymunk.Poly(body, pts)]
+    if isinstance(ob, PolygonObstacle):
+        return [pymunk.Poly(body, [tuple(p) for p in ob.points])]
+    if isinstance(ob, WallObstacle):
+        r = ob.thickness / 2
+        return [pymunk.Segment(body, a, b, r) for a, b in zip(ob.points, ob.points[1:])]
+    raise TypeError(f"unhandled obstacle {type(ob).__name__}")
+
+
+def _check_start(space: pymunk.Space, sc: Scenario, pos: np.ndarray) -> None:
+    r = sc.robots.radius
+    w, h = sc.arena.size
+    outside = (pos[:, 0] - r < 0) | (pos[:, 0] + r > w) | (pos[:, 1] - r < 0) | \
+        (pos[:, 1] + r > h)
+    if np.any(outside):
+        i = int(np.flatnonzero(outside)[0])
+        raise ScenarioError(
+            f"robot {i} at ({pos[i, 0]:.4g}, {pos[i, 1]:.4g}) with radius {r:g} is not inside "
+            f"the {w:g} × {h:g} m arena", key="robots.formation")
+    check_separation(pos, r)
+    for i, p in enumerate(pos):
+        q = space.point_query_nearest((float(p[0]), float(p[1])), r, pymunk.ShapeFilter())
+        if q is not None and q.distance < r - 1e-9:
+            raise ScenarioError(
+                f"robot {i} at ({p[0]:.4g}, {p[1]:.4g}) overlaps an obstacle or wall "
+                f"(gap {q.distance - r:.4g} m); move the formation", key="robots.formation")
