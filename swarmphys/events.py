@@ -66,6 +66,9 @@ class CollisionRecorder:
         self.crash_speed = crash_speed
         self.step = 0
         self.events: list[CollisionEvent] = []
+        """Events so far; a long run may drain it (``Simulation(keep_events=False)``),
+        :meth:`counts` does not depend on it."""
+        self.event_counts = {c: 0 for c in CATEGORIES}
         self.episodes = {c: 0 for c in CATEGORIES}
         self.crash_pending: set[int] = set()
         self._pairs: dict[tuple, _Pair] = {}
@@ -77,9 +80,7 @@ class CollisionRecorder:
 
     def counts(self) -> dict[str, dict[str, int]]:
         """Category → {"events": n, "episodes": n}."""
-        ev = {c: 0 for c in CATEGORIES}
-        for e in self.events:
-            ev[e.category] += 1
+        ev = self.event_counts
         return {c: {"events": ev[c], "episodes": self.episodes[c]} for c in CATEGORIES}
 
     # --- callbacks: record only ---------------------------------------------
@@ -117,6 +118,7 @@ class CollisionRecorder:
                             x=float(x), y=float(y), normal_speed=float(speed), impulse=0.0,
                             episode=pair.episode, crash=crash)
         self.events.append(ev)
+        self.event_counts[category] += 1
         self._open[(a, b)] = ev
 
     def _post_solve(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
@@ -134,11 +136,54 @@ class CollisionRecorder:
                 pair.last_separation = self.step
 
 
+EVENT_COLUMNS = tuple(f.name for f in fields(CollisionEvent))
+"""Columns of the events CSV. Fault rows (category ``fault``) use the same columns."""
+
+
 def write_events_csv(events: list[CollisionEvent], path: str) -> None:
     """One row per collision event; columns are the fields of :class:`CollisionEvent`."""
-    names = [f.name for f in fields(CollisionEvent)]
     with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=names)
+        w = csv.DictWriter(fh, fieldnames=EVENT_COLUMNS)
         w.writeheader()
         for e in events:
             w.writerow(asdict(e))
+
+
+class EventStream:
+    """Writes event rows to a CSV as they happen, so a long run's output survives
+    a kill: at most ``flush_seconds`` of rows are lost.
+
+    Use as ``Simulation(..., event_sink=stream.write)``; close (or use as a
+    context manager) at the end. ``rows`` counts the rows written.
+    """
+
+    def __init__(self, path: str, flush_seconds: float = 1.0) -> None:
+        import time
+
+        self._clock = time.monotonic
+        self._fh = open(path, "w", newline="", encoding="utf-8")
+        self._w = csv.DictWriter(self._fh, fieldnames=EVENT_COLUMNS)
+        self._w.writeheader()
+        self._fh.flush()
+        self.flush_seconds = flush_seconds
+        self._last = self._clock()
+        self.rows = 0
+
+    def write(self, rows: list[dict]) -> None:
+        """Append rows (dicts keyed by :data:`EVENT_COLUMNS`)."""
+        if rows:
+            self._w.writerows(rows)
+            self.rows += len(rows)
+        if self._clock() - self._last >= self.flush_seconds:
+            self._fh.flush()
+            self._last = self._clock()
+
+    def close(self) -> None:
+        if not self._fh.closed:
+            self._fh.close()
+
+    def __enter__(self) -> EventStream:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -185,7 +185,7 @@ def _strip_tags(path: tuple, data: Any) -> tuple[tuple, str]:
     node = data
     for part in path:
         if isinstance(node, dict) and part not in node and isinstance(part, str) and \
-                node.get("type") == part:
+                part in (node.get("type"), node.get("kind")):
             continue
         clean.append(part)
         if isinstance(node, dict):
@@ -221,12 +221,15 @@ def _fields_at(model: type, path: tuple, data: Any) -> list[str]:
 
     current: Any = model
     node = data
+    item_annotation = None  # a list's item type, resolved once the item is known
     for part in path:
         if isinstance(node, dict):
             node = node.get(part)
         elif isinstance(node, list) and isinstance(part, int) and part < len(node):
             node = node[part]
         if isinstance(part, int):
+            if item_annotation is not None:
+                current, item_annotation = _pick_model(item_annotation, node), None
             continue
         if current is model and part == "behaviors":
             current = "behaviors"
@@ -241,11 +244,12 @@ def _fields_at(model: type, path: tuple, data: Any) -> list[str]:
         if field is None:
             return []
         current = _pick_model(field.annotation, node)
+        if typing.get_origin(field.annotation) is list and isinstance(node, list):
+            item_annotation = typing.get_args(field.annotation)[0]
     if current == "behaviors":
         return sorted(registered_behaviors())
     if isinstance(current, type) and issubclass(current, BaseModel):
         return list(current.model_fields)
-    del typing
     return []
 
 
@@ -268,11 +272,12 @@ def _pick_model(annotation: Any, node: Any) -> Any:
     models = [m for m in models if isinstance(m, type) and issubclass(m, BaseModel)]
     if len(models) == 1:
         return models[0]
-    tag = node.get("type") if isinstance(node, dict) else None
-    for m in models:
-        f = m.model_fields.get("type")
-        if f is not None and tag in typing.get_args(f.annotation):
-            return m
+    for field in ("type", "kind"):
+        tag = node.get(field) if isinstance(node, dict) else None
+        for m in models:
+            f = m.model_fields.get(field)
+            if f is not None and tag in typing.get_args(f.annotation):
+                return m
     return None
 
 

@@ -55,6 +55,7 @@ def build_report(sim: Simulation) -> dict[str, Any]:
         },
         "crashes": list(sim.crashes),
         "faults": list(sim.faults_applied),
+        "leader_spread": sim.leader.spread.as_dict(),
         "min_robot_separation": _finite_or_none(sim.metrics.min_separation),
         "mean_speed": sim.metrics.mean_speed,
         "substeps": sim.substeps,
@@ -70,8 +71,8 @@ def flat_metrics(report: dict[str, Any]) -> dict[str, Any]:
     Columns: steps, end_reason, count, arrived, crashed, failed, active,
     first_arrival_step, last_arrival_step, <category>_events and
     <category>_episodes for each collision category, collision_events,
-    collision_episodes, crash_count, fault_count, min_robot_separation,
-    mean_speed, scenario_hash, swarmphys_version, pymunk_version, wall_time_s.
+    collision_episodes, crash_count, fault_count, leader_spread_mean, leader_spread_max,
+    min_robot_separation, mean_speed, scenario_hash, swarmphys_version, pymunk_version, wall_time_s.
     Missing values (no arrival) are None.
     """
     row: dict[str, Any] = {"steps": report["steps"], "end_reason": report["end_reason"]}
@@ -85,6 +86,9 @@ def flat_metrics(report: dict[str, Any]) -> dict[str, Any]:
     row["collision_episodes"] = report["collisions_total"]["episodes"]
     row["crash_count"] = len(report["crashes"])
     row["fault_count"] = len(report["faults"])
+    spread = report.get("leader_spread") or {}
+    row["leader_spread_mean"] = spread.get("mean")
+    row["leader_spread_max"] = spread.get("max")
     row["min_robot_separation"] = report["min_robot_separation"]
     row["mean_speed"] = report["mean_speed"]
     for k in ("scenario_hash", "swarmphys_version", "pymunk_version", "wall_time_s"):

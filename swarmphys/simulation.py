@@ -9,6 +9,8 @@ the world changes between steps.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
+from dataclasses import asdict
 from enum import IntEnum
 
 import numpy as np
@@ -16,6 +18,7 @@ import numpy as np
 from .behaviors import Observations
 from .controller import Controller
 from .events import CollisionRecorder
+from .faults import LEAVES_SWARM, FaultInjector, fault_row
 from .leader import LeaderEstimator
 from .lidar import LIDARS, add_noise
 from .metrics import Metrics
@@ -37,23 +40,34 @@ class Simulation:
     """A scenario being run. ``step()`` advances one control period ``dt``.
 
     Randomness comes from one ``SeedSequence(scenario.seed)``, spawned into
-    independent generators for the formation, the sensors and the faults, so
-    that turning on lidar noise does not move the starting positions.
+    independent generators for the formation, the sensors, the faults and
+    the communication (in that order, so adding one never changes the
+    others), so that turning on lidar noise does not move the starting
+    positions.
 
     lidar: name of a lidar implementation in :data:`swarmphys.lidar.LIDARS`.
     record_trajectory: keep every robot's position at every step
         (``trajectory``); costs 16 bytes per robot per step.
+    event_sink: called at the end of every step with that step's new event
+        rows (faults, then collisions; dicts keyed by
+        :data:`swarmphys.events.EVENT_COLUMNS`), e.g. ``EventStream.write``.
+    keep_events: keep collision events in ``collisions.events``; a long run
+        with a sink can drop them (counts stay exact).
     """
 
     def __init__(self, scenario: Scenario, *, lidar: str = "segment",
-                 record_trajectory: bool = False) -> None:
+                 record_trajectory: bool = False,
+                 event_sink: Callable[[list[dict]], None] | None = None,
+                 keep_events: bool = True) -> None:
         self.scenario = scenario
+        seeds = np.random.SeedSequence(scenario.seed)
         formation_rng, self.sensor_rng, self.fault_rng = (
-            np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(3))
+            np.random.default_rng(s) for s in seeds.spawn(3))
+        self.comm_rng = np.random.default_rng(seeds.spawn(1)[0])
         self.world: World = build_world(scenario, formation_rng)
         self.lidar = LIDARS[lidar](scenario.robots.lidar, scenario.robots.radius)
         self.controller = Controller(scenario)
-        self.leader = LeaderEstimator(scenario)
+        self.leader = LeaderEstimator(scenario, self.comm_rng)
         self.collisions = CollisionRecorder(world=self.world,
                                             debounce_steps=scenario.collisions.debounce_steps,
                                             crash_speed=scenario.collisions.crash_speed)
@@ -69,8 +83,11 @@ class Simulation:
         """Wall time, s, spent in each phase so far (``swarmphys bench``)."""
         self.crashes: list[dict] = []
         self.faults_applied: list[dict] = []
-        self._faults = sorted(scenario.faults, key=lambda f: (f.step, f.robot))
-        self._fault_next = 0
+        self.faults = FaultInjector(scenario)
+        self.event_sink = event_sink
+        self.keep_events = keep_events
+        self._events_sent = 0
+        self._fault_rows: list[dict] = []
 
         pos = self.world.positions()
         leader, has = self.leader.estimate(pos, self.active)
@@ -111,6 +128,7 @@ class Simulation:
         t0 = clock()
         self._apply_faults()
         if self._check_end_before():
+            self._emit_events()
             self.wall_time += clock() - t0
             return False
         sc = self.scenario
@@ -120,6 +138,7 @@ class Simulation:
 
         leader, has = self.leader.estimate(pos, self.active)
         self.leader_position = self.leader.global_leader(pos, self.active)
+        self.leader.spread.update(leader[idx], has[idx], self.leader_position)
         t1 = clock()
         readings = self.sense(idx, pos[idx])
         t2 = clock()
@@ -152,6 +171,7 @@ class Simulation:
             self.trajectory.append(pos.copy())
             self.status_history.append(self.status.copy())
         self._check_end_after(pos)
+        self._emit_events()
         t5 = clock()
         pt = self.phase_times
         pt["lidar"] += t2 - t1
@@ -172,18 +192,37 @@ class Simulation:
     def sense(self, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """Lidar readings of robots ``idx`` with the scenario's noise and dropout."""
         exact = self.lidar.scan(self.world, idx, positions)
-        return add_noise(exact, self.scenario.robots.lidar, self.sensor_rng)
+        noisy = add_noise(exact, self.scenario.robots.lidar, self.sensor_rng)
+        return self.faults.degrade(idx, noisy, self.fault_rng)
 
     def _apply_faults(self) -> None:
-        while (self._fault_next < len(self._faults)
-               and self._faults[self._fault_next].step <= self.steps):
-            f = self._faults[self._fault_next]
-            self._fault_next += 1
-            if self.status[f.robot] != Status.ACTIVE:
+        due = self.faults.due(self.steps, self.active, self.fault_rng)
+        if not due:
+            return
+        pos = self.world.positions()
+        for f in due:
+            robot = self.faults.target(f, pos, self.active)
+            if robot is None:
                 continue
-            self.status[f.robot] = Status.FAILED
-            self.world.stop_actuating(f.robot)
-            self.faults_applied.append({"step": self.steps, "robot": f.robot, "kind": f.kind})
+            rec = self.faults.apply(f, robot, self.world, self.steps, pos[robot])
+            if f.kind in LEAVES_SWARM:
+                self.status[robot] = Status.FAILED
+            self.faults_applied.append(rec)
+            if self.event_sink is not None:
+                self._fault_rows.append(fault_row(rec))
+
+    def _emit_events(self) -> None:
+        """Hand this step's new rows to the sink; drop sent events unless kept."""
+        if self.event_sink is None:
+            return
+        events = self.collisions.events
+        rows = self._fault_rows + [asdict(e) for e in events[self._events_sent:]]
+        self._fault_rows = []
+        if self.keep_events:
+            self._events_sent = len(events)
+        else:
+            events.clear()
+        self.event_sink(rows)
 
     def _apply_crashes(self) -> None:
         pending = self.collisions.crash_pending

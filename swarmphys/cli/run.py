@@ -6,9 +6,9 @@ from __future__ import annotations
 import sys
 
 from ..errors import ScenarioError
-from ..events import CATEGORIES, write_events_csv
+from ..events import CATEGORIES, EventStream
 from ..loading import load_scenario
-from ..report import atomic_write, build_report, write_report, write_trajectory
+from ..report import build_report, write_report, write_trajectory
 from ..simulation import Simulation
 from .common import add_scenario_options, check_output_path, has_display
 
@@ -20,7 +20,8 @@ def add_parser(sub) -> None:
     add_scenario_options(p)
     p.add_argument("--headless", action="store_true", help="no window, print a summary")
     p.add_argument("--report", metavar="OUT.json", help="write the run report (JSON)")
-    p.add_argument("--events", metavar="EVENTS.csv", help="write one row per collision event")
+    p.add_argument("--events", metavar="EVENTS.csv",
+                   help="stream one row per collision event and fired fault, as they happen")
     p.add_argument("--trajectory", metavar="TRAJ.npz",
                    help="write every robot's position at every step")
     p.add_argument("--lidar", default="segment", help="lidar implementation (default: segment)")
@@ -49,25 +50,30 @@ def run(args) -> int:
         check_output_path(getattr(args, option), f"--{option}")
     sim = make_simulation(args.scenario, args.overrides, args.seed, lidar=args.lidar,
                           record_trajectory=args.trajectory is not None)
+    stream = EventStream(args.events) if args.events else None
+    if stream is not None:
+        sim.event_sink = stream.write
     headless = args.headless
     if not headless and not has_display():
         print("no display found: running headless", file=sys.stderr)
         headless = True
-    if headless:
-        sim.run()
-    else:
-        try:
-            from ..viewer import view
-        except ImportError:
-            print("the viewer is not available: running headless", file=sys.stderr)
+    try:
+        if headless:
             sim.run()
         else:
-            view(sim, args)
+            try:
+                from ..viewer import view
+            except ImportError:
+                print("the viewer is not available: running headless", file=sys.stderr)
+                sim.run()
+            else:
+                view(sim, args)
+    finally:
+        if stream is not None:
+            stream.close()
     report = build_report(sim)
     if args.report:
         write_report(report, args.report)
-    if args.events:
-        atomic_write(args.events, lambda tmp: write_events_csv(sim.collisions.events, tmp))
     if args.trajectory:
         write_trajectory(sim, args.trajectory)
     if not args.quiet:

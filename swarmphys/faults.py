@@ -1,0 +1,152 @@
+"""Faults (scenario ``faults:``): what goes wrong with which robot, and when.
+
+The paper's case for a virtual leader is fault tolerance; this module makes
+the faults it argues about happen on schedule. A fault fires at a fixed
+``step`` (at the start of control step ``step + 1``) or, with
+``probability: p``, the first step a draw from the run's seeded fault
+generator falls below p. Kinds:
+
+- ``fail``: the robot stops and stays in the world as a static obstacle.
+- ``vanish``: the robot leaves the world.
+- ``leader_loss``: the leader robot fails (``leader: {type: robot, id: K}``:
+  robot K; virtual leader: the active robot closest to it).
+- ``lidar_off``: every reading of its lidar is none from then on.
+- ``lidar_degrade``: extra Gaussian noise and dropout on its readings.
+- ``motor_weak``: its actuator force limit is scaled by ``factor``.
+
+The first three take the robot out of the swarm (status FAILED); the others
+leave it active. Only active robots are hit: a fault that comes due for a
+robot that has already arrived, crashed or failed does not fire.
+
+:class:`FaultInjector` decides what fires and applies the world and sensor
+side; the simulation applies the status change and records what fired.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .scenario import LeaderLossFault, RobotLeader, Scenario
+from .world import World
+
+LEAVES_SWARM = frozenset({"fail", "vanish", "leader_loss"})
+"""Fault kinds after which the robot no longer belongs to the swarm (FAILED)."""
+
+_PARAMS = ("noise", "dropout", "factor")
+
+
+class FaultInjector:
+    """The pending faults of one run and the per-robot sensor state they leave.
+
+    lidar_off: (N,) bool, the robot's lidar reads nothing.
+    extra_noise: (N,) extra reading noise σ, m. extra_dropout: (N,) extra loss probability.
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        faults = list(scenario.faults)
+        # file order within a step: a stable sort by step
+        self._scheduled = sorted((f for f in faults if f.step is not None), key=lambda f: f.step)
+        self._next = 0
+        self._chance = [f for f in faults if f.probability is not None]
+        n = scenario.robots.count
+        self.lidar_off = np.zeros(n, dtype=bool)
+        self.extra_noise = np.zeros(n)
+        self.extra_dropout = np.zeros(n)
+
+    def due(self, steps: int, active: np.ndarray, rng: np.random.Generator) -> list:
+        """The faults that come due before step ``steps + 1``, scheduled ones first.
+
+        Draws one number per pending probabilistic fault whose robot is still
+        active (nothing when there are none, so fault-free runs consume nothing).
+        """
+        out = []
+        while self._next < len(self._scheduled) and self._scheduled[self._next].step <= steps:
+            out.append(self._scheduled[self._next])
+            self._next += 1
+        if self._chance:
+            self._chance = [f for f in self._chance
+                            if isinstance(f, LeaderLossFault) or active[f.robot]]
+        if self._chance:
+            u = rng.random(len(self._chance))
+            fire = u < np.array([f.probability for f in self._chance])
+            out.extend(f for f, hit in zip(self._chance, fire) if hit)
+            self._chance = [f for f, hit in zip(self._chance, fire) if not hit]
+        return out
+
+    def target(self, fault, positions: np.ndarray, active: np.ndarray) -> int | None:
+        """The robot ``fault`` hits now, or None when it cannot fire (robot not active)."""
+        if isinstance(fault, LeaderLossFault):
+            leader = self.scenario.leader
+            if isinstance(leader, RobotLeader):
+                return leader.id if active[leader.id] else None
+            idx = np.flatnonzero(active)
+            if len(idx) == 0:
+                return None
+            centre = positions[idx].mean(axis=0)
+            d = np.hypot(*(positions[idx] - centre).T)
+            return int(idx[np.argmin(d)])
+        return fault.robot if active[fault.robot] else None
+
+    def apply(self, fault, robot: int, world: World, step: int,
+              position: np.ndarray) -> dict[str, Any]:
+        """Do what ``fault`` does to ``robot`` in the world and its sensors;
+        return the record for the report and the events output."""
+        kind = fault.kind
+        if kind in ("fail", "leader_loss"):
+            world.stop_actuating(robot)
+        elif kind == "vanish":
+            world.remove(robot)
+        elif kind == "lidar_off":
+            self.lidar_off[robot] = True
+        elif kind == "lidar_degrade":
+            self.extra_noise[robot] = np.hypot(self.extra_noise[robot], fault.noise)
+            self.extra_dropout[robot] = 1 - (1 - self.extra_dropout[robot]) * (1 - fault.dropout)
+        elif kind == "motor_weak":
+            world.set_max_force(robot, fault.factor * self.scenario.robots.max_force)
+        else:  # pragma: no cover - the scenario model admits no other kind
+            raise ValueError(f"unknown fault kind {kind!r}")
+        rec: dict[str, Any] = {"step": step, "robot": int(robot), "kind": kind,
+                               "x": float(position[0]), "y": float(position[1])}
+        for p in _PARAMS:
+            if hasattr(fault, p):
+                rec[p] = getattr(fault, p)
+        rec["trigger"] = "step" if fault.step is not None else "probability"
+        return rec
+
+    def degrade(self, idx: np.ndarray, readings: np.ndarray,
+                rng: np.random.Generator) -> np.ndarray:
+        """Readings (len(idx), R) of robots ``idx`` after lidar faults.
+
+        Extra noise and dropout are drawn from ``rng`` only for degraded robots,
+        and applied like ``robots.lidar``'s own: clamped to [0, range], beyond
+        range reads none.
+        """
+        off = self.lidar_off[idx]
+        sigma = self.extra_noise[idx]
+        drop = self.extra_dropout[idx]
+        if not (off.any() or sigma.any() or drop.any()):
+            return readings
+        out = readings.copy()
+        rows = np.flatnonzero((sigma > 0) & ~off)
+        if len(rows):
+            sub = out[rows]
+            noisy = np.maximum(sub + sigma[rows, None] * rng.standard_normal(sub.shape), 0.0)
+            noisy[noisy > self.scenario.robots.lidar.range] = np.inf
+            out[rows] = np.where(np.isfinite(sub), noisy, np.inf)
+        rows = np.flatnonzero((drop > 0) & ~off)
+        if len(rows):
+            lost = rng.random((len(rows), out.shape[1])) < drop[rows, None]
+            out[rows] = np.where(lost, np.inf, out[rows])
+        out[off] = np.inf
+        return out
+
+
+def fault_row(rec: dict[str, Any]) -> dict[str, Any]:
+    """A fired fault as a row of the events CSV: category ``fault``, the kind in
+    ``other``, the robot's position in x, y; the collision-only columns empty."""
+    return {"step": rec["step"], "category": "fault", "robot": rec["robot"],
+            "other": rec["kind"], "x": rec["x"], "y": rec["y"], "normal_speed": "",
+            "impulse": "", "episode": "", "crash": ""}
