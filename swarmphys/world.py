@@ -72,6 +72,7 @@ class World:
     wall_shapes: list[pymunk.Shape] = field(default_factory=list)
     in_world: np.ndarray = None  # (N,) bool: the robot's body is in the space
     _buf: pb.Buffer = field(default_factory=pb.Buffer)
+    _wbuf: pb.Buffer = field(default_factory=pb.Buffer)
     _rows: np.ndarray | None = None  # batch row of robot i's body (-1: not in the batch)
     _rows_ids: np.ndarray | None = None
     _ctl_rows: np.ndarray | None = None
@@ -133,10 +134,11 @@ class World:
         vel = np.ascontiguousarray(state[:, 2:4])
         rows = self._ctl_rows[idx]
         vel[rows] = velocity
-        buf = pb.Buffer()
-        buf.set_float_buf(vel.tobytes())
+        # one reused Buffer: pymunk never frees a Buffer's C arrays (a new one per
+        # step leaks ~150 bytes)
+        self._wbuf.set_float_buf(vel.tobytes())
         # the batch setter does not check lengths: vel has exactly one row per body
-        pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, buf)
+        pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._wbuf)
         self._state = None
 
     # --- life cycle of a robot ------------------------------------------------

@@ -1,0 +1,205 @@
+"""Soak benchmark: one very long run, memory measured at intervals, events streamed.
+
+A swarm that arrives is done, so a long run needs robots to come back:
+:class:`RespawningSimulation` puts each robot that arrived (``on_arrival:
+remove``) back at its own starting position as soon as that spot is free
+(nothing within one radius of the robot's surface), as a fresh active robot.
+A swarm can also get stuck (square9 stalls with most robots short of the
+target, SPEC §1.7): when it stalls, or nobody has arrived for ``lap_steps``
+steps, the run starts a new *lap*, every robot back at its start. Everything else is the ordinary
+:class:`~swarmphys.simulation.Simulation`.
+
+Run: ``python -m swarmphys.soak --steps 1000000 --events soak.csv --json soak.json``.
+Prints one line per interval (step, RSS, Python objects, arrivals) and a
+summary: RSS growth after warm-up is the number to watch (flat = no leak).
+The events CSV is written as the run goes (flushed every second), so it
+survives a kill.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pymunk
+
+from .events import EventStream
+from .loading import load_scenario
+from .simulation import Simulation, Status
+
+DEFAULT_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "square9.yaml"
+
+
+class RespawningSimulation(Simulation):
+    """A simulation whose arrived robots return to their starts: a run that never
+    runs out of robots. ``respawns`` counts the returns, ``arrivals`` every arrival,
+    ``laps`` the restarts after a stall."""
+
+    def __init__(self, scenario, lap_steps: int = 1000, **kwargs) -> None:
+        if scenario.target.on_arrival != "remove":
+            raise ValueError("respawning needs target.on_arrival: remove")
+        super().__init__(scenario, **kwargs)
+        self.starts = self.world.positions().copy()
+        self.respawns = 0
+        self.arrivals = 0
+        self.laps = 0
+        self.lap_steps = lap_steps
+        self._last_progress = 0
+
+    def _arrivals(self, pos: np.ndarray) -> None:
+        before = int(np.sum(self.arrival_step >= 0))
+        super()._arrivals(pos)
+        new = int(np.sum(self.arrival_step >= 0)) - before
+        self.arrivals += new
+        if new:
+            self._last_progress = self.steps
+        gone = np.flatnonzero((self.status == Status.ARRIVED) & ~self.world.in_world)
+        for i in gone:
+            self._respawn(int(i))
+
+    def _check_end_after(self, pos: np.ndarray) -> None:
+        super()._check_end_after(pos)
+        if self.end_reason == "stall":
+            self.end_reason = None
+            self._new_lap()
+        elif self.end_reason is None and self.steps - self._last_progress >= self.lap_steps:
+            self._new_lap()
+
+    def _new_lap(self) -> None:
+        """Every robot back at its start, at rest; the stall window starts over."""
+        w = self.world
+        for i in np.flatnonzero(self.status == Status.ACTIVE):
+            start = (float(self.starts[i, 0]), float(self.starts[i, 1]))
+            body = w.bodies[i]
+            body.position = start
+            body.velocity = (0.0, 0.0)
+            body.angular_velocity = 0.0
+            w.controls[i].position = start
+            w.controls[i].velocity = (0.0, 0.0)
+            w.space.reindex_shapes_for_body(body)
+        for i in np.flatnonzero((self.status == Status.ARRIVED) & ~w.in_world):
+            self._respawn(int(i))
+        self._stall_ring[:] = self.starts
+        self._last_progress = self.steps
+        self.laps += 1
+
+    def _respawn(self, i: int) -> None:
+        w, rb = self.world, self.scenario.robots
+        start = (float(self.starts[i, 0]), float(self.starts[i, 1]))
+        if w.space.point_query_nearest(start, 2 * rb.radius, pymunk.ShapeFilter()) is not None:
+            return
+        body, shape = w.bodies[i], w.shapes[i]
+        body.position = start
+        body.velocity = (0.0, 0.0)
+        body.angular_velocity = 0.0
+        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        control.position = start
+        joint = pymunk.PivotJoint(control, body, (0, 0), (0, 0))
+        joint.max_bias = 0.0
+        joint.max_force = rb.max_force
+        w.space.add(body, shape, control, joint)
+        w.controls[i], w.joints[i] = control, joint
+        w.in_world[i] = True
+        w.invalidate()
+        self.status[i] = Status.ACTIVE
+        self.arrival_step[i] = -1
+        self.respawns += 1
+
+
+def rss_bytes() -> int:
+    """Resident set size of this process, bytes."""
+    try:
+        import psutil
+    except ImportError:  # Linux without psutil
+        with open("/proc/self/statm") as fh:
+            import os
+
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    return psutil.Process().memory_info().rss
+
+
+def soak(scenario, steps: int, interval: int, events: str | None,
+         lap_steps: int = 1000, log=print) -> dict:
+    """Run ``steps`` steps of a respawning swarm; sample memory every ``interval`` steps."""
+    sc = scenario.model_copy(update={"max_steps": steps})
+    stream = EventStream(events) if events else None
+    sim = RespawningSimulation(sc, lap_steps=lap_steps, event_sink=stream.write if stream else None,
+                               keep_events=False)
+    samples = []
+
+    def sample() -> None:
+        samples.append({"step": sim.steps, "rss_mb": rss_bytes() / 2**20,
+                        "objects": len(gc.get_objects()), "arrivals": sim.arrivals,
+                        "laps": sim.laps,
+                        "events": sum(v["events"] for v in sim.collisions.counts().values()),
+                        "wall_s": time.perf_counter() - t0})
+        s = samples[-1]
+        log(f"step {s['step']:>9}  rss {s['rss_mb']:8.2f} MB  objects {s['objects']:>8}  "
+            f"arrivals {s['arrivals']:>7}  laps {s['laps']:>5}  events {s['events']:>7}  "
+            f"{s['wall_s']:8.1f} s")
+
+    t0 = time.perf_counter()
+    try:
+        sample()
+        while sim.steps < steps and sim.step():
+            if sim.steps % interval == 0:
+                sample()
+        if samples[-1]["step"] != sim.steps:
+            sample()
+    finally:
+        if stream is not None:
+            stream.close()
+    warm = samples[min(1, len(samples) - 1)]
+    rss = [s["rss_mb"] for s in samples]
+    return {
+        "scenario": sc.name, "steps": sim.steps, "end_reason": sim.end_reason,
+        "arrivals": sim.arrivals, "respawns": sim.respawns, "laps": sim.laps,
+        "events_written": stream.rows if stream else None,
+        "rss_mb_start": rss[0], "rss_mb_after_warmup": warm["rss_mb"], "rss_mb_end": rss[-1],
+        "rss_mb_max": max(rss), "rss_growth_after_warmup_mb": rss[-1] - warm["rss_mb"],
+        "objects_after_warmup": warm["objects"], "objects_end": samples[-1]["objects"],
+        "wall_s": time.perf_counter() - t0, "samples": samples,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m swarmphys.soak", description=__doc__.split(
+        "\n\n")[0])
+    p.add_argument("scenario", nargs="?", default=str(DEFAULT_SCENARIO),
+                   help="scenario YAML (default: square9)")
+    p.add_argument("--steps", type=int, default=1_000_000)
+    p.add_argument("--interval", type=int, default=None,
+                   help="steps between memory samples (default: steps / 20)")
+    p.add_argument("--events", metavar="EVENTS.csv", help="stream events here")
+    p.add_argument("--lap-steps", type=int, default=1000,
+                   help="start a new lap when nobody arrived for this many steps")
+    p.add_argument("--json", metavar="OUT.json", help="write the summary and samples")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V")
+    args = p.parse_args(argv)
+    if args.steps < 1:
+        p.error("--steps must be positive")
+    interval = args.interval or max(1, args.steps // 20)
+    from .errors import ScenarioError
+
+    try:
+        sc = load_scenario(args.scenario, args.overrides)
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    result = soak(sc, args.steps, interval, args.events, lap_steps=args.lap_steps)
+    print(f"{result['steps']} steps in {result['wall_s']:.1f} s, {result['arrivals']} arrivals; "
+          f"RSS {result['rss_mb_after_warmup']:.2f} MB after warm-up → "
+          f"{result['rss_mb_end']:.2f} MB at the end "
+          f"({result['rss_growth_after_warmup_mb']:+.2f} MB)")
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

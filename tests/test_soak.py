@@ -1,0 +1,66 @@
+"""The soak benchmark at CI size: respawns, laps, flat bookkeeping, streamed events."""
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from swarmphys import load_scenario
+from swarmphys.simulation import Status
+from swarmphys.soak import RespawningSimulation, soak
+
+ROOT = Path(__file__).resolve().parent.parent
+SQUARE9 = ROOT / "scenarios" / "square9.yaml"
+
+
+def test_respawned_robots_come_back_at_their_start_as_active_robots():
+    sim = RespawningSimulation(load_scenario(SQUARE9), lap_steps=400)
+    starts = sim.starts.copy()
+    seen = False
+    while sim.steps < 1500:
+        before = sim.respawns
+        sim.step()
+        if sim.respawns > before:
+            back = np.flatnonzero((sim.arrival_step < 0) & sim.world.in_world
+                                  & np.all(np.isclose(sim.world.positions(), starts), axis=1))
+            assert len(back) >= 1 and np.all(sim.status[back] == Status.ACTIVE)
+            seen = True
+    assert seen and sim.arrivals >= 2 and sim.laps >= 1
+    assert sim.end_reason is None  # neither the stall nor the end of the swarm stops it
+
+
+def test_soak_streams_events_and_keeps_nothing_per_step(tmp_path):
+    out = tmp_path / "ev.csv"
+    result = soak(load_scenario(SQUARE9), steps=3000, interval=1000, events=str(out),
+                  lap_steps=500, log=lambda s: None)
+    assert result["steps"] == 3000 and result["laps"] >= 2 and result["arrivals"] >= 4
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == result["events_written"]
+    assert result["events_written"] == result["samples"][-1]["events"]
+    assert [s["step"] for s in result["samples"]] == [0, 1000, 2000, 3000]
+
+
+def test_a_killed_soak_leaves_a_readable_events_file(tmp_path):
+    out = tmp_path / "ev.csv"
+    proc = subprocess.Popen([sys.executable, "-m", "swarmphys.soak", "--steps", "1000000",
+                             "--events", str(out), "--lap-steps", "300"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if out.exists() and len(out.read_text().splitlines()) > 5:
+                break
+            time.sleep(0.2)
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+    lines = out.read_text().splitlines()
+    assert len(lines) > 5
+    rows = list(csv.DictReader(lines[:-1]))  # the last line may be cut by the kill
+    assert all(r["category"] in {"robot_robot", "robot_obstacle", "robot_wall"} for r in rows)
+    assert all(int(r["step"]) >= 1 for r in rows)
