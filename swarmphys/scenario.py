@@ -25,6 +25,14 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+SUBSTEP_TRAVEL = 0.25
+"""Largest distance a body moving at twice ``max_speed`` covers in one physics
+substep, as a fraction of the robot radius (see :meth:`Scenario.substeps`)."""
+
+SUBSTEP_KICK = 4.0
+"""Largest velocity change the actuator can make in one physics substep, in
+units of ``max_speed`` (see :meth:`Scenario.substeps`)."""
+
 Vec2 = tuple[float, float]
 Pos = Annotated[float, Field(gt=0)]
 NonNeg = Annotated[float, Field(ge=0)]
@@ -382,8 +390,18 @@ class Scenario(Spec):
 
         A robot's commanded speed is at most ``max_speed``; contacts can add
         to it, so the bound allows twice that. Each substep then moves a body
-        at most half a radius: ``ceil(2 v dt / (r / 2))``.
+        at most :data:`SUBSTEP_TRAVEL` of a radius: ``ceil(2 v dt / (f r))``.
+        SPEC's half radius prevents tunnelling; a quarter also keeps the
+        overlap a contact starts with (up to one substep's travel, before the
+        solver pushes back) within 15 % of the radius. And the actuator may
+        change a robot's velocity by at most :data:`SUBSTEP_KICK` × max_speed
+        per substep (``max_force · h / mass``): a motor far stronger than its
+        robot otherwise drives it into what it touches before the contact
+        stops it.
         """
-        r = self.robots.radius
-        needed = math.ceil(2.0 * self.robots.max_speed * self.dt / (0.5 * r) - 1e-12)
-        return max(self.physics.substeps, needed)
+        rb = self.robots
+        needed = math.ceil(2.0 * rb.max_speed * self.dt / (SUBSTEP_TRAVEL * rb.radius) - 1e-12)
+        # a strong, light robot: bound the actuator's velocity change per substep
+        kick = math.ceil(rb.max_force * self.dt / (SUBSTEP_KICK * rb.mass * rb.max_speed)
+                         - 1e-12)
+        return max(self.physics.substeps, needed, kick)
