@@ -17,25 +17,90 @@ from .scenario import Scenario
 
 OVERRIDE = "--set"
 
+MAX_DEPTH = 32
+"""Deepest nesting of mappings and lists a scenario may have (a real one has ~6)."""
+MAX_VALUES = 2_000_000
+"""Most values (scalars, mappings, lists) a document may expand to once YAML
+aliases are followed; stops 'billion laughs' documents before they expand."""
+MAX_PROBLEMS = 20
+"""Validation problems listed in one error message; the rest are counted."""
 
-def _line_map(node: yaml.Node, prefix: tuple = (), out: dict | None = None) -> dict:
-    """Dotted path tuple → 1-based line of the key (or item) that starts it."""
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.MappingNode):
+        return [n for kv in node.value for n in kv]
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    return []
+
+
+def _check_size(root: yaml.Node, file: str) -> None:
+    """Refuse documents nested deeper than MAX_DEPTH, expanding (through aliases)
+    to more than MAX_VALUES values, or containing themselves. Iterative, and
+    linear in the size of the text: each node is measured once."""
+    size: dict[int, int] = {}
+    depth: dict[int, int] = {}
+    on_path: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        k = id(node)
+        kids = _children(node)
+        line = node.start_mark.line + 1
+        if done:
+            on_path.discard(k)
+            size[k] = 1 + sum(size[id(c)] for c in kids)
+            depth[k] = 1 + max((depth[id(c)] for c in kids), default=0)
+            if depth[k] > MAX_DEPTH:
+                raise ScenarioError(f"nested deeper than {MAX_DEPTH} levels", file=file,
+                                    line=line)
+            if size[k] > MAX_VALUES:
+                raise ScenarioError(f"the document expands to more than {MAX_VALUES:,} "
+                                    f"values (through YAML aliases)", file=file, line=line)
+            continue
+        if k in size:
+            continue
+        on_path.add(k)
+        stack.append((node, True))
+        for c in kids:
+            if id(c) in on_path:
+                raise ScenarioError("a YAML alias refers to the value that contains it",
+                                    file=file, line=c.start_mark.line + 1)
+            if id(c) not in size:
+                stack.append((c, False))
+
+
+def _line_map(node: yaml.Node, prefix: tuple = (), out: dict | None = None,
+              seen: set | None = None) -> dict:
+    """Dotted path tuple → 1-based line of the key (or item) that starts it.
+
+    An aliased value is mapped where it first appears only, so a document's
+    map is no larger than its text.
+    """
     out = {} if out is None else out
+    seen = set() if seen is None else seen
+    if id(node) in seen:
+        return out
+    seen.add(id(node))
     if isinstance(node, yaml.MappingNode):
         for k, v in node.value:
             key = k.value if isinstance(k, yaml.ScalarNode) else str(k.value)
             path = prefix + (key,)
             out[path] = k.start_mark.line + 1
             out.setdefault(path + ("<value>",), v.start_mark.line + 1)
-            _line_map(v, path, out)
+            _line_map(v, path, out, seen)
     elif isinstance(node, yaml.SequenceNode):
         for i, v in enumerate(node.value):
             out[prefix + (i,)] = v.start_mark.line + 1
-            _line_map(v, prefix + (i,), out)
+            _line_map(v, prefix + (i,), out, seen)
     return out
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
+_SafeLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+"""libyaml's parser when PyYAML has it (about ten times faster), else PyYAML's own."""
+
+
+class _UniqueKeyLoader(_SafeLoader):
     """SafeLoader that refuses duplicate keys instead of silently keeping the last."""
 
     def construct_mapping(self, node, deep=False):
@@ -54,10 +119,22 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+def _load_checked(text: str, file: str) -> tuple[Any, yaml.Node | None]:
+    """Parse once: compose, check the size (:func:`_check_size`), construct."""
+    loader = _UniqueKeyLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None, None
+        _check_size(node, file)
+        return loader.construct_document(node), node
+    finally:
+        loader.dispose()
+
+
 def _parse_yaml(text: str, file: str) -> tuple[Any, dict]:
     try:
-        node = yaml.compose(text, Loader=_UniqueKeyLoader)
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+        data, node = _load_checked(text, file)
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         line = mark.line + 1 if mark is not None else None
@@ -80,7 +157,9 @@ def parse_override(text: str) -> tuple[str, Any]:
         raise ScenarioError(f"expected KEY=VALUE with a dotted key, found {text!r}",
                             file=OVERRIDE)
     try:
-        value = yaml.load(raw, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+        value, _ = _load_checked(raw, OVERRIDE)
+    except ScenarioError as e:
+        raise ScenarioError(f"value {raw[:60]!r}: {e.message}", file=OVERRIDE, key=key) from None
     except yaml.YAMLError as e:
         raise ScenarioError(f"value {raw!r} is not valid YAML: {e}", file=OVERRIDE,
                             key=key) from None
@@ -145,7 +224,8 @@ def _describe(value: Any) -> str:
 def _validation_error(err: ValidationError, data: Any, file: str | None, lines: dict,
                       overridden: dict[str, str]) -> ScenarioError:
     problems = []
-    for e in err.errors(include_url=False):
+    errors = err.errors(include_url=False)
+    for e in errors[:MAX_PROBLEMS]:
         path, key = _format_loc(tuple(e["loc"]))
         path, key = _strip_tags(path, data)
         found = e.get("input", None)
@@ -167,6 +247,8 @@ def _validation_error(err: ValidationError, data: Any, file: str | None, lines: 
     first = problems[0]
     if len(problems) > 1:
         more = "\n".join(str(p) for p in problems[1:])
+        if len(errors) > MAX_PROBLEMS:
+            more += f"\n... and {len(errors) - MAX_PROBLEMS} more problems"
         return ScenarioError(f"{first.message}\n{more}", file=first.file, line=first.line,
                              key=first.key)
     return first
