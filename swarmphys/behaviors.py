@@ -73,7 +73,8 @@ class Observations:
 class BehaviorParams(BaseModel):
     """Parameters every behavior has; subclass to add more."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False,
+                              use_attribute_docstrings=True)
     weight: float = Field(1.0, ge=0)
     """w_b of eq. (1)."""
 

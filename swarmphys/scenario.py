@@ -34,7 +34,8 @@ Prob = Annotated[float, Field(ge=0, le=1)]
 class Spec(BaseModel):
     """Base of every scenario section: frozen, no unknown keys, finite floats."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False,
+                              use_attribute_docstrings=True)
 
 
 # --- physics and arena -----------------------------------------------------
