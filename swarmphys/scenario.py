@@ -30,6 +30,9 @@ Pos = Annotated[float, Field(gt=0)]
 NonNeg = Annotated[float, Field(ge=0)]
 Prob = Annotated[float, Field(ge=0, le=1)]
 
+MAX_PENETRATION = 0.1
+"""Largest overlap of two robots driven head-on, as a fraction of the radius (SPEC §1.4)."""
+
 
 class Spec(BaseModel):
     """Base of every scenario section: frozen, no unknown keys, finite floats."""
@@ -43,8 +46,8 @@ class Spec(BaseModel):
 
 class Physics(Spec):
     substeps: Annotated[int, Field(ge=1, le=1000)] = 4
-    """Minimum physics substeps per control step; raised automatically so no
-    body moves more than half the smallest robot radius per substep."""
+    """Minimum physics substeps per control step; raised automatically so two
+    robots at max_speed close by at most a tenth of a radius per substep."""
     damping: Annotated[float, Field(gt=0, le=1)] = 0.9
     """pymunk linear damping: fraction of velocity kept after 1 s of free motion."""
     iterations: Annotated[int, Field(ge=1, le=1000)] = 10
@@ -311,10 +314,15 @@ class Scenario(Spec):
     def substeps(self) -> int:
         """Physics substeps per control step (SPEC §1.5).
 
-        A robot's commanded speed is at most ``max_speed``; contacts can add
-        to it, so the bound allows twice that. Each substep then moves a body
-        at most half a radius: ``ceil(2 v dt / (r / 2))``.
+        pymunk moves bodies before it detects contacts, so a contact that
+        begins in a substep stays unresolved until the next one: the overlap
+        two robots show is as large as their relative motion in one substep.
+        Two robots at ``max_speed`` head-on close at ``2 v``; the bound keeps
+        that below :data:`MAX_PENETRATION` radii per substep,
+        ``ceil(2 v dt / (0.1 r))``, which also keeps a body from moving more
+        than half a radius (no tunnelling) even when contacts double its speed.
         """
         r = self.robots.radius
-        needed = math.ceil(2.0 * self.robots.max_speed * self.dt / (0.5 * r) - 1e-12)
+        needed = math.ceil(2.0 * self.robots.max_speed * self.dt / (MAX_PENETRATION * r)
+                           - 1e-12)
         return max(self.physics.substeps, needed)
