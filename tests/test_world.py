@@ -1,0 +1,130 @@
+"""The physical world (SPEC §1.4–1.5): force-limited actuation, contacts that push back,
+substeps against tunnelling, and robots that become obstacles."""
+
+import math
+
+import numpy as np
+import pytest
+from scenario_helpers import explicit, simulation
+
+from swarmphys import Status
+from swarmphys.errors import ScenarioError
+
+R = 0.1
+
+# two robots pulled together: keep_distance toward their virtual leader (the midpoint)
+# with a reference distance of ~0 and a gain high enough to saturate max_speed
+PULL = {"keep_distance": {"weight": 1.0, "gain": 100.0, "distance": 0.001}}
+
+
+def head_on(x1=2.0, steps=30, **robots):
+    sim = simulation(robots=explicit((1.0, 1.0), (x1, 1.0), **robots), behaviors=PULL,
+                     max_steps=steps)
+    gaps = []
+    while sim.step():
+        p = sim.positions
+        gaps.append(math.hypot(*(p[1] - p[0])) - 2 * R)
+    return sim, np.array(gaps)
+
+
+# the impact can fall anywhere within a substep: try several phases
+@pytest.mark.parametrize("x1", np.linspace(2.0, 2.05, 6))
+def test_robots_driven_head_on_overlap_less_than_a_tenth_of_a_radius(x1):
+    sim, gaps = head_on(x1)
+    assert sim.collisions.counts()["robot_robot"]["episodes"] == 1
+    assert gaps.min() > -0.1 * R
+    assert sim.metrics.min_separation > -0.1 * R
+    # and they do meet: pushing against each other, they stay in contact
+    assert gaps[-1] < 0.01 * R
+
+
+def test_strong_actuators_still_do_not_overlap():
+    sim, gaps = head_on(max_force=100.0, max_speed=2.0)
+    assert gaps.min() > -0.1 * R
+
+
+def test_actuator_force_is_bounded():
+    # from rest, max_force 1 N on 1 kg gives at most 1 m/s² (damping only slows it):
+    # after one step of 0.1 s the robot moved at most a t² / 2 = 5 mm
+    sim = simulation(robots=explicit((1.0, 1.0), max_force=1.0, max_speed=1.0),
+                     behaviors={"move_to_goal": {"weight": 1.0, "speed": 1.0}},
+                     target={"center": [3.5, 1.0]})
+    sim.step()
+    assert 0 < sim.positions[0, 0] - 1.0 <= 0.5 * 1.0 * 0.1**2 + 1e-12
+    assert sim.world.velocities()[0, 0] <= 0.1 + 1e-12
+
+
+def test_robot_reaches_commanded_speed():
+    sim = simulation(robots=explicit((1.0, 1.0), max_speed=0.5),
+                     behaviors={"move_to_goal": {"weight": 1.0, "speed": 0.5}},
+                     target={"center": [3.5, 1.0]})
+    for _ in range(5):
+        sim.step()
+    assert sim.world.velocities()[0] == pytest.approx([0.5, 0.0], abs=0.01)
+
+
+@pytest.mark.parametrize("max_speed", [1.0, 5.0, 20.0])
+def test_robot_driven_into_a_thin_wall_never_passes(max_speed):
+    # a 2 cm wall at x = 0.5 (faces at 0.49 and 0.51), the target behind it
+    sim = simulation(robots=explicit((1.0, 1.0), max_speed=max_speed),
+                     obstacles=[{"type": "wall", "points": [[0.5, 0.0], [0.5, 2.0]],
+                                 "thickness": 0.02}],
+                     behaviors={"move_to_goal": {"weight": 1.0, "speed": max_speed}},
+                     target={"center": [-3.0, 1.0], "radius": 0.1}, max_steps=40)
+    assert 2 * max_speed * sim.scenario.dt / sim.substeps <= 0.5 * R + 1e-12
+    xs = []
+    while sim.step():
+        xs.append(sim.positions[0, 0])
+    xs = np.array(xs)
+    assert xs.min() > 0.51 + R - 0.1 * R
+    assert xs[-1] == pytest.approx(0.51 + R, abs=0.02 * R)   # pressed against the wall
+    counts = sim.collisions.counts()["robot_wall"]
+    assert counts["episodes"] == 1
+    # at 20 m/s the robot bounces off (elasticity 0.2) and hits again: same episode
+    assert counts["events"] == 1 if max_speed <= 5 else counts["events"] >= 1
+    ev = sim.collisions.events[0]
+    assert (ev.category, ev.robot, ev.other) == ("robot_wall", 0, "wall:0")
+    assert ev.x == pytest.approx(0.51, abs=0.1 * R)
+
+
+def test_robot_driven_into_arena_border_stays_inside():
+    sim = simulation(robots=explicit((0.5, 1.0), max_speed=5.0),
+                     arena={"size": [4.0, 2.0], "walls": True},
+                     behaviors={"move_to_goal": {"weight": 1.0, "speed": 5.0}},
+                     target={"center": [-3.0, 1.0], "radius": 0.1}, max_steps=20)
+    while sim.step():
+        assert sim.positions[0, 0] > R - 0.1 * R
+    ev = sim.collisions.events
+    assert [(e.category, e.other) for e in ev] == [("robot_wall", "wall:arena")]
+
+
+def test_stopped_robot_is_an_immovable_obstacle():
+    # robot 1 fails at once and becomes static; robot 0 is driven into it
+    sim = simulation(robots=explicit((1.0, 1.0), (1.5, 1.0)),
+                     behaviors={"move_to_goal": {"weight": 1.0, "speed": 1.0}},
+                     target={"center": [3.5, 1.0]},
+                     faults=[{"step": 0, "robot": 1, "kind": "fail"}], max_steps=20)
+    sim.run()
+    assert sim.status[1] == Status.FAILED
+    assert tuple(sim.positions[1]) == (1.5, 1.0)
+    assert sim.positions[0, 0] == pytest.approx(1.5 - 2 * R, abs=0.02 * R)
+    assert sim.collisions.counts()["robot_robot"]["episodes"] == 1
+
+
+def test_robots_overlapping_an_obstacle_at_start_are_refused():
+    with pytest.raises(ScenarioError, match="robot 0 .* overlaps an obstacle"):
+        simulation(robots=explicit((1.0, 1.0)),
+                   obstacles=[{"type": "circle", "center": [1.15, 1.0], "radius": 0.1}])
+
+
+def test_box_obstacle_is_rotated_about_its_centre():
+    # a 0.4 × 0.1 box at (1.5, 1) rotated 90° is 0.1 wide along x: face at x = 1.45
+    from swarmphys.lidar import SegmentQueryLidar
+
+    sim = simulation(robots=explicit((1.0, 1.0), (1.0, 1.3)),
+                     obstacles=[{"type": "box", "center": [1.5, 1.0], "size": [0.4, 0.1],
+                                 "angle": math.pi / 2}])
+    lidar = SegmentQueryLidar(sim.scenario.robots.lidar, R)
+    r = lidar.scan(sim.world, np.array([0, 1]), sim.positions)
+    assert r[0, 0] == pytest.approx(1.45 - 1.0 - R, abs=1e-9)
+    assert np.isinf(r[1, 0])        # y = 1.3 passes above the box (top at y = 1.2)
