@@ -150,7 +150,16 @@ def _validation_error(err: ValidationError, data: Any, file: str | None, lines: 
         path, key = _strip_tags(path, data)
         found = e.get("input", None)
         msg = e["msg"]
-        if e["type"] == "extra_forbidden":
+        if e["type"] == "value_error":
+            # our own checks: the message says what is wrong, and checks across
+            # sections name the key they mean at its start ("leader.id 20 ...")
+            msg = msg.removeprefix("Value error, ")
+            named = _key_named_in(msg, data)
+            if named is not None and len(named) > len(path):
+                path, key = named, ".".join(str(p) for p in named)
+            if not isinstance(found, (dict, list)):
+                msg = f"{msg}; found {_describe(found)}"
+        elif e["type"] == "extra_forbidden":
             msg = "unknown key" + _did_you_mean(path, data)
         elif e["type"] != "missing":
             msg = f"{msg}; found {_describe(found)}"
@@ -170,6 +179,21 @@ def _validation_error(err: ValidationError, data: Any, file: str | None, lines: 
         return ScenarioError(f"{first.message}\n{more}", file=first.file, line=first.line,
                              key=first.key)
     return first
+
+
+def _key_named_in(msg: str, data: Any) -> tuple | None:
+    """The dotted key a message starts with (``"faults.0.robot: ..."``), if ``data`` has it."""
+    parts = tuple(int(p) if p.isdigit() else p
+                  for p in msg.split(" ", 1)[0].rstrip(":,;").split("."))
+    node = data
+    for part in parts:
+        if isinstance(node, dict) and part in node:
+            node = node[part]
+        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
+            node = node[part]
+        else:
+            return None
+    return parts
 
 
 def _override_for(key: str, overridden: dict[str, str]) -> str | None:
@@ -208,7 +232,7 @@ def _did_you_mean(path: tuple, data: Any) -> str:
         return ""
     close = difflib.get_close_matches(name, fields, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
-    return f"{hint} expected one of: {', '.join(sorted(fields))}"
+    return f"{hint or ';'} expected one of: {', '.join(sorted(fields))}"
 
 
 def _fields_at(model: type, path: tuple, data: Any) -> list[str]:
