@@ -128,3 +128,29 @@ def test_box_obstacle_is_rotated_about_its_centre():
     r = lidar.scan(sim.world, np.array([0, 1]), sim.positions)
     assert r[0, 0] == pytest.approx(1.45 - 1.0 - R, abs=1e-9)
     assert np.isinf(r[1, 0])        # y = 1.3 passes above the box (top at y = 1.2)
+
+
+def test_commands_reach_the_right_robots_after_others_stop_or_leave():
+    # four robots pulled toward their midpoint, each along its own direction; robot 1 fails
+    # at once and robot 3 is removed at the target in step 1: the batch rows of the others
+    # move, and each must still get its own command
+    pos = [(1.0, 1.0), (2.0, 1.0), (1.5, 1.6), (2.6, 1.6)]
+    sim = simulation(robots=explicit(*pos, max_speed=0.3),
+                     behaviors={"keep_distance": {"weight": 1.0, "gain": 1.0,
+                                                  "distance": 0.01}},
+                     target={"center": [2.6, 1.6], "radius": 0.05},
+                     faults=[{"step": 0, "robot": 1, "kind": "fail"}])
+    sim.step()
+    assert list(sim.status) == [Status.ACTIVE, Status.FAILED, Status.ACTIVE, Status.ARRIVED]
+    for _ in range(6):
+        sim.step()
+    v = sim.world.velocities()
+    for i in (0, 2):
+        assert v[i] == pytest.approx(sim.command[i], abs=0.02), i
+    # the leader is the mean of robots 0 and 2; each moves toward it
+    lead = sim.leader_position
+    for i in (0, 2):
+        to_leader = lead - sim.positions[i]
+        assert v[i] @ to_leader > 0.9 * np.hypot(*v[i]) * np.hypot(*to_leader)
+    assert tuple(sim.positions[1]) == (2.0, 1.0)
+    assert np.isnan(sim.positions[3]).all()
