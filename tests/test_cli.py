@@ -243,3 +243,29 @@ def test_subprocess_bad_inputs_exit_2_without_traceback(tmp_path):
         assert proc.returncode == 2, what
         assert "Traceback" not in proc.stderr and str(p) in proc.stderr, what
         assert proc.stderr.count("\n") <= 3, (what, proc.stderr)
+
+
+def _bad_files():
+    from test_loading import BAD, GOOD
+
+    for case, ((old, new), key, line, _) in sorted(BAD.items()):
+        yield case, GOOD.replace(old, new, 1), f":{line}: {key}:"
+    yield "outside the arena", GOOD.replace("start: [1.0, 1.0]", "start: [5.0, 1.0]"), \
+        ": robots.formation: robot 0"
+    yield "overlapping formation", GOOD.replace("end: [1.5, 1.0]", "end: [1.1, 1.0]"), \
+        ": robots.formation: robots 0 and 1 overlap"
+    yield "syntax", "robots: {count: 2\n", ":2: YAML error"
+    yield "python tag", "seed: !!python/object/apply:os.getpid []\n", ":1: YAML error"
+    yield "duplicate key", "seed: 1\nseed: 2\n", ":2: YAML error: duplicate key 'seed'"
+
+
+@pytest.mark.parametrize("command", ["run", "validate"])
+@pytest.mark.parametrize("case, text, where", list(_bad_files()), ids=lambda x: str(x)[:30])
+def test_every_bad_file_exits_2_naming_line_or_key(capsys, tmp_path, command, case, text,
+                                                   where):
+    p = tmp_path / "s.yaml"
+    p.write_text(text)
+    code, out, err = cli(capsys, command, p, *(["--headless"] if command == "run" else []))
+    assert code == 2, case
+    assert f"{p}{where}" in err, err
+    assert "Traceback" not in err and out == ""
