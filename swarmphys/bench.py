@@ -34,7 +34,7 @@ def time_steps(scenario, steps: int, lidar: str = "segment") -> dict:
     wall = time.perf_counter() - t
     return {
         "scenario": sc.name, "robots": sim.world.count, "steps": n, "lidar": lidar,
-        "substeps": sim.substeps, "wall_s": wall,
+        "substeps_max": sim.max_substeps, "wall_s": wall,
         "steps_per_second": n / wall if wall > 0 else None,
         "ms_per_step": 1000 * wall / n if n else None,
         "phase_share": {k: v / sim.wall_time for k, v in sim.phase_times.items()},

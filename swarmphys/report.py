@@ -57,7 +57,7 @@ def build_report(sim: Simulation) -> dict[str, Any]:
         "faults": list(sim.faults_applied),
         "min_robot_separation": _finite_or_none(sim.metrics.min_separation),
         "mean_speed": sim.metrics.mean_speed,
-        "substeps": sim.substeps,
+        "substeps_max": sim.max_substeps,
         "lidar": sim.lidar.name,
         "wall_time_s": sim.wall_time,
         "steps_per_second": sim.steps / sim.wall_time if sim.wall_time > 0 else None,

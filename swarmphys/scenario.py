@@ -30,6 +30,9 @@ Pos = Annotated[float, Field(gt=0)]
 NonNeg = Annotated[float, Field(ge=0)]
 Prob = Annotated[float, Field(ge=0, le=1)]
 
+MAX_SUBSTEPS = 1000
+"""Upper limit of substeps per step, whatever the speeds."""
+
 MAX_PENETRATION = 0.1
 """Largest overlap of two robots driven head-on, as a fraction of the radius (SPEC §1.4)."""
 
@@ -311,18 +314,19 @@ class Scenario(Spec):
         blob = json.dumps(self.to_data(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(blob.encode()).hexdigest()
 
-    def substeps(self) -> int:
-        """Physics substeps per control step (SPEC §1.5).
+    def substeps(self, speed: float | None = None) -> int:
+        """Physics substeps for a control step in which no body is faster than
+        ``speed`` m/s (default ``max_speed``, the bound for the whole run) (SPEC §1.5).
 
         pymunk moves bodies before it detects contacts, so a contact that
         begins in a substep stays unresolved until the next one: the overlap
         two robots show is as large as their relative motion in one substep.
-        Two robots at ``max_speed`` head-on close at ``2 v``; the bound keeps
+        Two robots at speed ``v`` head-on close at ``2 v``; the bound keeps
         that below :data:`MAX_PENETRATION` radii per substep,
         ``ceil(2 v dt / (0.1 r))``, which also keeps a body from moving more
         than half a radius (no tunnelling) even when contacts double its speed.
         """
+        v = self.robots.max_speed if speed is None else speed
         r = self.robots.radius
-        needed = math.ceil(2.0 * self.robots.max_speed * self.dt / (MAX_PENETRATION * r)
-                           - 1e-12)
-        return max(self.physics.substeps, needed)
+        needed = math.ceil(2.0 * v * self.dt / (MAX_PENETRATION * r) - 1e-12)
+        return min(max(self.physics.substeps, needed), MAX_SUBSTEPS)

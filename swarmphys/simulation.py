@@ -58,7 +58,9 @@ class Simulation:
                                             debounce_steps=scenario.collisions.debounce_steps,
                                             crash_speed=scenario.collisions.crash_speed)
         self.metrics = Metrics(scenario.robots.radius)
-        self.substeps = scenario.substeps()
+        self.substeps = scenario.physics.substeps
+        """Physics substeps of the last step: raised with the fastest body's speed."""
+        self.max_substeps = 0
         n = self.world.count
         self.status = np.full(n, Status.ACTIVE, dtype=np.int8)
         self.arrival_step = np.full(n, -1, dtype=np.int64)
@@ -137,6 +139,8 @@ class Simulation:
 
         self.steps += 1
         self.collisions.step = self.steps
+        self.substeps = sc.substeps(self._speed_bound(vel, command))
+        self.max_substeps = max(self.max_substeps, self.substeps)
         h = sc.dt / self.substeps
         for _ in range(self.substeps):
             self.world.space.step(h)
@@ -168,6 +172,17 @@ class Simulation:
         return self
 
     # --- phases -------------------------------------------------------------------
+
+    @staticmethod
+    def _speed_bound(velocities: np.ndarray, command: np.ndarray) -> float:
+        """Fastest speed any body has or is commanded this step, m/s.
+
+        The actuator only brings a robot toward its command, so within the step
+        no robot outruns the larger of the two, and contacts only exchange it.
+        """
+        now = float(np.max(np.hypot(velocities[:, 0], velocities[:, 1]), initial=0.0))
+        cmd = float(np.max(np.hypot(command[:, 0], command[:, 1]), initial=0.0))
+        return max(now, cmd)
 
     def sense(self, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """Lidar readings of robots ``idx`` with the scenario's noise and dropout."""

@@ -71,10 +71,11 @@ def test_robot_driven_into_a_thin_wall_never_passes(max_speed):
                                  "thickness": 0.02}],
                      behaviors={"move_to_goal": {"weight": 1.0, "speed": max_speed}},
                      target={"center": [-3.0, 1.0], "radius": 0.1}, max_steps=40)
-    assert 2 * max_speed * sim.scenario.dt / sim.substeps <= 0.5 * R + 1e-12
-    xs = []
+    xs = [sim.positions[0, 0]]
     while sim.step():
         xs.append(sim.positions[0, 0])
+        # substeps follow the speed: never more than half a radius of motion per substep
+        assert abs(xs[-1] - xs[-2]) / sim.substeps <= 0.5 * R
     xs = np.array(xs)
     assert xs.min() > 0.51 + R - 0.1 * R
     assert xs[-1] == pytest.approx(0.51 + R, abs=0.02 * R)   # pressed against the wall
