@@ -253,9 +253,14 @@ def test_scenario_is_frozen_and_hash_ignores_key_order():
 
 
 def test_substeps_rule():
-    # SPEC §1.5: 2 · 1 m/s · 0.1 s / (0.1 · 0.1 m) = 20 substeps; more than the minimum 4
+    # SPEC §1.5: 2 · v · 0.1 s / (0.1 · 0.1 m) substeps, at least physics.substeps
     sc = scenario_from_data({"physics": {"substeps": 4}})
-    assert sc.substeps() == 20
+    assert sc.substeps() == 20                      # v = max_speed = 1 m/s
+    assert sc.substeps(0.5) == 10
+    assert sc.substeps(0.1) == 4 and sc.substeps(0.0) == 4
+    assert sc.substeps(0.25) == 5
     assert scenario_from_data({"physics": {"substeps": 50}}).substeps() == 50
-    sc = scenario_from_data({"robots": {"max_speed": 0.1, "radius": 0.5}})
-    assert sc.substeps() == 4
+    assert scenario_from_data({"robots": {"max_speed": 0.1, "radius": 0.5}}).substeps() == 4
+    from swarmphys.scenario import MAX_SUBSTEPS
+
+    assert sc.substeps(1e6) == MAX_SUBSTEPS

@@ -38,8 +38,12 @@ def test_robots_driven_head_on_overlap_less_than_a_tenth_of_a_radius(x1):
     assert gaps[-1] < 0.01 * R
 
 
-def test_strong_actuators_still_do_not_overlap():
-    sim, gaps = head_on(max_force=100.0, max_speed=2.0)
+@pytest.mark.parametrize("robots", [{"max_force": 100.0, "max_speed": 2.0},
+                                    {"max_speed": 0.3}, {"max_speed": 0.1},
+                                    {"max_force": 1000.0}])
+def test_other_speeds_and_actuators_do_not_overlap(robots):
+    sim, gaps = head_on(steps=60, **robots)
+    assert sim.collisions.counts()["robot_robot"]["events"] >= 1
     assert gaps.min() > -0.1 * R
 
 
