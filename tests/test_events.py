@@ -91,6 +91,15 @@ def test_crash_disables_exactly_the_robots_involved():
     np.testing.assert_array_equal(sim.positions[:2], pos[:2])
 
 
+def test_crash_into_a_failed_robot_crashes_only_the_moving_one():
+    sim = converge([(1.0, 1.0), (2.0, 1.0)], x=3.0, collisions={"crash_speed": 0.5},
+                   faults=[{"step": 0, "robot": 1, "kind": "fail"}])
+    sim.run()
+    assert list(sim.status) == [Status.CRASHED, Status.FAILED]
+    assert sim.crashes == [{"step": sim.collisions.events[0].step, "robot": 0}]
+    assert sim.collisions.events[0].normal_speed == pytest.approx(1.0, rel=0.02)
+
+
 def test_no_crash_below_crash_speed():
     sim = converge([(1.0, 1.0), (2.0, 1.0)], collisions={"crash_speed": 2.5}).run()
     assert list(sim.status) == [Status.ACTIVE, Status.ACTIVE]
