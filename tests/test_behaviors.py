@@ -295,3 +295,50 @@ def test_clip_speed_rows_and_zero():
     np.testing.assert_allclose(out, [[0.6, 0.8], [0.0, 0.0], [0.3, 0.4], [-0.6, 0.8]])
     out = clip_speed(v, np.array([10.0, 1.0, 0.25, 5.0]))
     np.testing.assert_allclose(out, [[3.0, 4.0], [0.0, 0.0], [0.15, 0.2], [-3.0, 4.0]])
+
+
+# --- the perpendicular rule against a per-robot reading of SPEC §1.3 -------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+def spec_rule(readings, goal, gain):
+    """SPEC §1.3 read literally, one robot at a time, sides by the sign of the cross
+    product of the closest ray with each other ray."""
+    rays = len(readings)
+    hits = [j for j in range(rays) if math.isfinite(readings[j])]
+    if not hits:
+        return np.zeros(2)
+    k = min(hits, key=lambda j: (readings[j], j))
+    th = 2 * math.pi * k / rays
+    u = np.array([math.cos(th), math.sin(th)])
+    ccw_perp, cw_perp = np.array([-u[1], u[0]]), np.array([u[1], -u[0]])
+    ccw = cw = 0
+    for j in hits:
+        a = 2 * math.pi * j / rays
+        cross = u[0] * math.sin(a) - u[1] * math.cos(a)
+        if cross > 1e-9:
+            ccw += 1
+        elif cross < -1e-9:
+            cw += 1
+    if ccw != cw:
+        side = ccw_perp if ccw < cw else cw_perp
+    else:
+        side = cw_perp if cw_perp @ goal > ccw_perp @ goal else ccw_perp
+    return gain / max(readings[k], 1e-3) * side
+
+
+reading = st.one_of(st.just(INF), st.floats(0.0, 0.5), st.sampled_from([0.1, 0.2, 0.3]))
+goal_target = st.one_of(st.sampled_from([(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, 0.0)]),
+                        st.tuples(st.floats(-1, 1), st.floats(-1, 1)))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(3, 16).flatmap(lambda r: st.lists(reading, min_size=r, max_size=r)),
+       goal_target)
+def test_perpendicular_rule_matches_the_spec_text(readings, target):
+    o = obs([readings], target=target)
+    got = avoid(o, gain=0.05)[0]
+    want = spec_rule(readings, o.goal_direction[0], 0.05)
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)

@@ -187,3 +187,47 @@ def test_noiseless_lidar_draws_nothing():
 def test_scenario_merge_helper_keeps_base():
     # guards the helper the other tests rely on
     assert merge({"a": {"b": 1, "c": 2}}, {"a": {"b": 3}}) == {"a": {"b": 3, "c": 2}}
+
+
+# --- against an independent ray–circle computation ------------------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+def analytic(center, circles, rays, reach):
+    """First-hit distance from the robot's surface along each ray, by the quadratic
+    |c + t u − o|² = ρ² for every circle (o, ρ); inf beyond ``reach`` − R."""
+    out = np.full(rays, np.inf)
+    for j in range(rays):
+        u = np.array([math.cos(2 * math.pi * j / rays), math.sin(2 * math.pi * j / rays)])
+        for (ox, oy), rho in circles:
+            rel = np.array([ox, oy]) - center
+            b = rel @ u
+            disc = b * b - (rel @ rel - rho * rho)
+            if disc < 0:
+                continue
+            t = b - math.sqrt(disc)
+            if 0 <= t <= reach:
+                out[j] = min(out[j], t - R)
+    return out
+
+
+circle = st.tuples(st.floats(0.3, 1.7), st.floats(0.3, 1.7), st.floats(0.02, 0.3))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(circle, min_size=1, max_size=5), st.sampled_from([4, 7, 12, 36]))
+def test_readings_match_ray_circle_geometry(circles, rays):
+    center = np.array([1.0, 1.0])
+    # keep obstacles clear of the robot (the loader refuses overlaps) and of exact grazing
+    circles = [((x, y), rho) for x, y, rho in circles if math.hypot(x - 1, y - 1) > rho + R + 1e-3]
+    sim = Simulation(scenario(robots=explicit((1.0, 1.0), lidar={"rays": rays, "range": 0.5}),
+                              obstacles=[{"type": "circle", "center": list(c), "radius": rho}
+                                         for c, rho in circles]))
+    got = readings(sim)[0]
+    want = analytic(center, circles, rays, R + 0.5)
+    for j in range(rays):
+        if np.isfinite(want[j]) and abs(want[j] - 0.5) < 1e-7:
+            continue                                 # a hit exactly at the range: either way
+        assert got[j] == pytest.approx(want[j], abs=1e-9), (j, circles)
