@@ -1,5 +1,6 @@
 """The command line: validate, schema, run and its output files (SPEC §3, §4)."""
 
+import csv
 import json
 import os
 import subprocess
@@ -121,7 +122,8 @@ def test_schema_output_file(capsys, tmp_path, schema):
 
 def test_shipped_schema_file_is_current(schema):
     # the scenarios point their YAML language server at docs/scenario.schema.json
-    assert json.loads((ROOT / "docs/scenario.schema.json").read_text()) == schema
+    shipped = json.loads((ROOT / "docs/scenario.schema.json").read_text())
+    assert shipped == schema, "regenerate: swarmphys schema -o docs/scenario.schema.json"
 
 
 # --- run ----------------------------------------------------------------------------------
@@ -150,9 +152,11 @@ def test_run_writes_report_events_and_trajectory(capsys, tmp_path, small):
     assert len(r["arrival_steps"]) == 3 == r["robots"]["count"]
     assert r["steps"] > 0 and r["steps_per_second"] > 0
     # the events file has one row per event of the report
-    rows = ev.read_text().splitlines()
-    assert rows[0].startswith("step,category,robot,other")
-    assert len(rows) - 1 == sum(c["events"] for c in r["collisions"].values())
+    assert ev.read_text().split("\n", 1)[0].split(",")[:4] == ["step", "category", "robot",
+                                                                 "other"]
+    rows = list(csv.DictReader(ev.open(newline="")))
+    collisions = [row for row in rows if row["category"] in r["collisions"]]
+    assert len(collisions) == sum(c["events"] for c in r["collisions"].values())
     with np.load(tr) as z:
         assert z["positions"].shape == (r["steps"] + 1, 3, 2)
         assert z["status"].shape == (r["steps"] + 1, 3)

@@ -1,6 +1,8 @@
 """Same scenario and seed → the same report (timing aside), events and trajectory, bit for
 bit, across separate processes (with different hash seeds)."""
 
+import csv
+import io
 import json
 import os
 import subprocess
@@ -10,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from swarmphys.events import CATEGORIES
 from swarmphys.report import TIMING_FIELDS, deterministic_part
 
 # random starts, lidar noise and dropout, an obstacle, walls, crashes and arrivals:
@@ -67,13 +70,15 @@ def test_report_identical_except_timing(runs):
     r = a["report"]
     assert r["collisions_total"]["events"] > 0 and r["steps"] > 10
     assert r["robots"]["crashed"] > 0 and r["robots"]["arrived"] > 0
-    assert r["faults"] == [{"step": 5, "robot": 5, "kind": "fail"}]
+    assert [(f["step"], f["robot"], f["kind"]) for f in r["faults"]] == [(5, 5, "fail")]
 
 
 def test_events_csv_identical_bytes(runs):
     a, b, _ = runs
     assert a["events"] == b["events"]
-    assert a["events"].count(b"\n") == a["report"]["collisions_total"]["events"] + 1
+    rows = list(csv.DictReader(io.StringIO(a["events"].decode())))
+    collisions = [row for row in rows if row["category"] in CATEGORIES]
+    assert len(collisions) == a["report"]["collisions_total"]["events"]
 
 
 def test_trajectory_identical_bit_for_bit(runs):

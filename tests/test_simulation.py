@@ -162,7 +162,7 @@ def test_failed_robot_stays_put_as_an_obstacle():
     sim.run()
     traj = trajectory(sim)
     assert (traj[:, 1] == [1.5, 1.0]).all()
-    assert sim.faults_applied == [{"step": 0, "robot": 1, "kind": "fail"}]
+    assert [(f["step"], f["robot"], f["kind"]) for f in sim.faults_applied] == [(0, 1, "fail")]
     assert build_report(sim)["robots"]["failed"] == 1
     assert traj[-1, 0, 0] == pytest.approx(1.3, abs=0.02 * 0.1)     # pressed against it
     assert sim.collisions.counts()["robot_robot"]["episodes"] == 1
