@@ -216,15 +216,16 @@ def analytic(center, circles, rays, reach):
 circle = st.tuples(st.floats(0.3, 1.7), st.floats(0.3, 1.7), st.floats(0.02, 0.3))
 
 
+@lidars
 @settings(max_examples=60, deadline=None)
-@given(st.lists(circle, min_size=1, max_size=5), st.sampled_from([4, 7, 12, 36]))
-def test_readings_match_ray_circle_geometry(circles, rays):
+@given(circles=st.lists(circle, min_size=1, max_size=5), rays=st.sampled_from([4, 7, 12, 36]))
+def test_readings_match_ray_circle_geometry(lidar, circles, rays):
     center = np.array([1.0, 1.0])
     # keep obstacles clear of the robot (the loader refuses overlaps) and of exact grazing
     circles = [((x, y), rho) for x, y, rho in circles if math.hypot(x - 1, y - 1) > rho + R + 1e-3]
     sim = Simulation(scenario(robots=explicit((1.0, 1.0), lidar={"rays": rays, "range": 0.5}),
                               obstacles=[{"type": "circle", "center": list(c), "radius": rho}
-                                         for c, rho in circles]))
+                                         for c, rho in circles]), lidar=lidar)
     got = readings(sim)[0]
     want = analytic(center, circles, rays, R + 0.5)
     for j in range(rays):
