@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from .behaviors import Observations, get_behavior
+from .errors import SimulationError
 from .scenario import Scenario
 
 
@@ -24,10 +25,22 @@ class Controller:
     def command(self, obs: Observations, max_speed: np.ndarray | float | None = None) -> np.ndarray:
         """(N, 2) target velocities, m/s: the weighted sum, each clipped to ``max_speed``."""
         total = np.zeros((len(obs.positions), 2))
-        for _, fn, params in self.terms:
+        for name, fn, params in self.terms:
             if params.weight != 0.0:
-                total += params.weight * fn(obs, params)
+                total += params.weight * _checked(name, fn(obs, params), total.shape)
         return clip_speed(total, self.max_speed if max_speed is None else max_speed)
+
+
+def _checked(name: str, v, shape: tuple[int, int]) -> np.ndarray:
+    """A behavior's output as an (N, 2) finite array; anything else is a failure of the run
+    (a behavior added from Python can return anything)."""
+    v = np.asarray(v, dtype=float)
+    if v.shape != shape:
+        raise SimulationError(f"behavior {name!r} returned an array of shape {v.shape}, "
+                              f"expected {shape} (one velocity per active robot)")
+    if not np.all(np.isfinite(v)):
+        raise SimulationError(f"behavior {name!r} returned a non-finite velocity")
+    return v
 
 
 def clip_speed(v: np.ndarray, max_speed: np.ndarray | float) -> np.ndarray:
