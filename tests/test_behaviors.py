@@ -4,12 +4,20 @@ Observations are built by hand; 12 rays 30° apart, ray j at 30·j degrees.
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
+import yaml
 from scenario_helpers import BASE, merge, scenario
 
-from swarmphys import BehaviorParams, Observations, Simulation, register_behavior
+from swarmphys import (
+    BehaviorParams,
+    Observations,
+    Simulation,
+    register_behavior,
+    scenario_from_data,
+)
 from swarmphys.behaviors import (
     AvoidCollisionParams,
     KeepDistanceParams,
@@ -259,8 +267,6 @@ def test_unknown_behavior_is_a_scenario_error():
 def controller(behaviors, max_speed=1.0) -> Controller:
     data = merge(BASE, {"robots": {"max_speed": max_speed}})
     data["behaviors"] = behaviors
-    from swarmphys import scenario_from_data
-
     return Controller(scenario_from_data(data))
 
 
@@ -342,3 +348,35 @@ def test_perpendicular_rule_matches_the_spec_text(readings, target):
     got = avoid(o, gain=0.05)[0]
     want = spec_rule(readings, o.goal_direction[0], 0.05)
     np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+
+
+# --- a behavior from Python that returns garbage fails the run cleanly --------------------
+
+
+@pytest.mark.parametrize("output, words", [
+    (lambda n: np.full((n, 2), np.nan), "non-finite velocity"),
+    (lambda n: np.zeros(n), "shape (2,), expected (2, 2)"),
+    (lambda n: np.zeros((n + 1, 2)), "shape (3, 2), expected (2, 2)"),
+])
+def test_bad_behavior_output_is_a_simulation_error(capsys, tmp_path, output, words):
+    from swarmphys.cli import main
+    from swarmphys.errors import SimulationError
+
+    @register_behavior("test_garbage")
+    def garbage(o, p):
+        return output(len(o.positions))
+
+    try:
+        data = merge(BASE, {"robots": {"count": 2, "formation": {
+            "type": "explicit", "positions": [[1.0, 1.0], [1.5, 1.0]]}}})
+        data["behaviors"] = {"test_garbage": {"weight": 1.0}}
+        sim = Simulation(scenario_from_data(data))
+        with pytest.raises(SimulationError, match=r"behavior 'test_garbage'.*" + re.escape(words)):
+            sim.step()
+        path = tmp_path / "s.yaml"
+        path.write_text(yaml.safe_dump(data))
+        assert main(["run", str(path), "--headless"]) == 1
+        err = capsys.readouterr().err
+        assert "simulation failed: behavior 'test_garbage'" in err and words in err
+    finally:
+        unregister_behavior("test_garbage")
