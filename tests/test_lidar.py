@@ -63,6 +63,17 @@ def test_arena_border_is_seen_at_its_inner_face(lidar):
 
 
 @lidars
+def test_polygon_face_and_corner(lidar):
+    # triangle with a vertical face at x = 1.4 (y 0.8..1.2) and its apex at (1.8, 1.0);
+    # the 30° ray reaches x = 1.4 at y = 1 + 0.4 tan 30° = 1.231, above the triangle
+    sim = build(lidar, explicit((1.0, 1.0)), [{"type": "polygon", "points": [
+        [1.4, 0.8], [1.8, 1.0], [1.4, 1.2]]}])
+    r = readings(sim)[0]
+    assert r[0] == pytest.approx(1.4 - 1.0 - R, abs=1e-9)
+    assert np.isinf(np.delete(r, 0)).all()
+
+
+@lidars
 def test_shape_between_two_rays_is_missed(lidar):
     # a circle of radius 0.05 at 15°, 0.4 m from the centre (well within range):
     # its centre is 0.4 sin 15° = 0.104 m from rays 0 and 1, more than its radius
