@@ -264,3 +264,10 @@ def test_substeps_rule():
     from swarmphys.scenario import MAX_SUBSTEPS
 
     assert sc.substeps(1e6) == MAX_SUBSTEPS
+
+
+def test_empty_file_is_the_default_scenario(tmp_path):
+    from swarmphys.scenario import Scenario
+
+    assert load_scenario(write(tmp_path, "# nothing but a comment\n")).digest() == \
+        Scenario().digest()
