@@ -85,6 +85,8 @@ def test_crash_disables_exactly_the_robots_involved():
     # crashed robots no longer actuate and stay in the world as obstacles
     assert sim.world.joints[0] is None and sim.world.joints[1] is None
     assert sim.world.in_world.all()
+    # they left the swarm: the virtual leader is robot 2 alone
+    np.testing.assert_allclose(sim.leader_position, sim.positions[2], atol=1e-12)
     pos = sim.positions.copy()
     for _ in range(3):
         sim.step()
@@ -211,7 +213,10 @@ def test_crash_flags_from_relative_normal_speed(recorder):
     rec._begin(arbiter(w.shapes[0], w.shapes[1], normal=(0.0, 1.0)), None, None)
     w.bodies[1].velocity = (0.9, 0.0)        # moving along x, 0.9 < 1.0 toward the circle
     rec._begin(arbiter(w.shapes[1], w.obstacle_shapes[0][0]), None, None)
-    assert [(e.normal_speed, e.crash) for e in rec.events] == [(1.5, True), (0.9, False)]
+    w.bodies[1].velocity = (1.0, 0.0)        # exactly crash_speed: does not exceed it
+    rec._begin(arbiter(w.shapes[1], w.obstacle_shapes[0][0]), None, None)
+    assert [(e.normal_speed, e.crash) for e in rec.events] == [(1.5, True), (0.9, False),
+                                                               (1.0, False)]
     assert rec.crash_pending == {0, 1}
 
 

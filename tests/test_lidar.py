@@ -116,6 +116,31 @@ def test_neighbour_robot_reads_the_gap(lidar):
 
 
 @lidars
+def test_touching_robots_read_zero_and_the_target_is_not_seen(lidar):
+    # two robots pulled into each other end up pressed together (overlap = collision slop):
+    # the neighbour's surface is inside the robot's own circle, so the reading is 0;
+    # the target region around them is not a shape
+    sim = Simulation(scenario(
+        robots=explicit((1.0, 1.0), (1.5, 1.0)),
+        behaviors={"keep_distance": {"weight": 1.0, "gain": 100.0, "distance": 0.001}},
+        target={"center": [1.25, 1.0], "radius": 0.05, "on_arrival": "continue"}),
+        lidar=lidar)
+    for _ in range(15):
+        sim.step()
+    p = sim.world.positions()
+    d = np.hypot(*(p[1] - p[0]))
+    assert d < 2 * R
+    r = readings(sim)
+    assert r[0, 0] == 0.0 and r[1, 6] == 0.0
+    # the ±30° rays graze the neighbour: t = d cos 30° − sqrt(d² cos² 30° − (d² − R²))
+    b = d * math.cos(math.radians(30))
+    graze = b - math.sqrt(b * b - (d * d - R * R)) - R
+    for row, rays in ((0, [1, 11]), (1, [5, 7])):
+        np.testing.assert_allclose(r[row, rays], graze, atol=1e-6)
+    assert np.isinf(r[:, [2, 3, 4, 8, 9, 10]]).all()
+
+
+@lidars
 def test_shape_beyond_range_reads_none(lidar):
     # circle surface at 1.0 + 0.1 + 0.5 + 0.01 from nothing: 0.01 m beyond the range
     sim = build(lidar, explicit((1.0, 1.0)), [{"type": "circle", "center": [1.81, 1.0],
