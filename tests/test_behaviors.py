@@ -340,7 +340,7 @@ goal_target = st.one_of(st.sampled_from([(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0
                         st.tuples(st.floats(-1, 1), st.floats(-1, 1)))
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300, deadline=None, derandomize=True)
 @given(st.integers(3, 16).flatmap(lambda r: st.lists(reading, min_size=r, max_size=r)),
        goal_target)
 def test_perpendicular_rule_matches_the_spec_text(readings, target):

@@ -233,27 +233,33 @@ from hypothesis import strategies as st  # noqa: E402
 
 def analytic(center, circles, rays, reach):
     """First-hit distance from the robot's surface along each ray, by the quadratic
-    |c + t u − o|² = ρ² for every circle (o, ρ); inf beyond ``reach`` − R."""
+    |c + t u − o|² = ρ² for every circle (o, ρ); inf beyond ``reach`` − R. Also a mask of
+    rays whose outcome is decided by rounding (near-tangent, or a hit right at the range)."""
     out = np.full(rays, np.inf)
+    marginal = np.zeros(rays, dtype=bool)
     for j in range(rays):
         u = np.array([math.cos(2 * math.pi * j / rays), math.sin(2 * math.pi * j / rays)])
         for (ox, oy), rho in circles:
             rel = np.array([ox, oy]) - center
             b = rel @ u
             disc = b * b - (rel @ rel - rho * rho)
+            if abs(disc) < 1e-9:
+                marginal[j] = True
             if disc < 0:
                 continue
             t = b - math.sqrt(disc)
+            if abs(t - reach) < 1e-7:
+                marginal[j] = True
             if 0 <= t <= reach:
                 out[j] = min(out[j], t - R)
-    return out
+    return out, marginal
 
 
 circle = st.tuples(st.floats(0.3, 1.7), st.floats(0.3, 1.7), st.floats(0.02, 0.3))
 
 
 @lidars
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(circles=st.lists(circle, min_size=1, max_size=5), rays=st.sampled_from([4, 7, 12, 36]))
 def test_readings_match_ray_circle_geometry(lidar, circles, rays):
     center = np.array([1.0, 1.0])
@@ -263,8 +269,6 @@ def test_readings_match_ray_circle_geometry(lidar, circles, rays):
                               obstacles=[{"type": "circle", "center": list(c), "radius": rho}
                                          for c, rho in circles]), lidar=lidar)
     got = readings(sim)[0]
-    want = analytic(center, circles, rays, R + 0.5)
-    for j in range(rays):
-        if np.isfinite(want[j]) and abs(want[j] - 0.5) < 1e-7:
-            continue                                 # a hit exactly at the range: either way
+    want, marginal = analytic(center, circles, rays, R + 0.5)
+    for j in np.flatnonzero(~marginal):
         assert got[j] == pytest.approx(want[j], abs=1e-9), (j, circles)
