@@ -42,3 +42,8 @@ class ScenarioError(SwarmphysError):
 
 class SimulationError(SwarmphysError):
     """Something went wrong inside a run (non-finite state, engine failure)."""
+
+
+class MissingDependencyError(UsageError):
+    """An option needs an optional dependency that is not installed; the message
+    names the extra that installs it (``pip install 'swarmphys[video]'``)."""

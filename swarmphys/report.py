@@ -129,15 +129,27 @@ def write_report(report: dict[str, Any], path: str | os.PathLike) -> None:
 
 def write_trajectory(sim: Simulation, path: str | os.PathLike) -> None:
     """``.npz`` with ``positions`` (steps+1, N, 2) m (NaN once removed), ``status``
-    (steps+1, N) :class:`Status` codes, ``dt``, ``radius`` and ``scenario`` (JSON)."""
+    (steps+1, N) :class:`Status` codes, ``dt``, ``radius`` and ``scenario`` (JSON).
+
+    For drawing the run again (``swarmphys render``) it also holds ``leader``
+    (steps+1, 2) m (NaN: no leader), ``readings`` (steps+1, N, rays) float32 m
+    (inf: no hit), ``collisions`` (events, 4): step, category index into
+    :data:`~swarmphys.events.CATEGORIES`, x, y (m) of each collision event, and
+    ``end_reason`` ("" while running).
+    """
     if sim.trajectory is None:
         raise ValueError("the simulation was not recording its trajectory")
+    cat = {c: k for k, c in enumerate(CATEGORIES)}
+    collisions = np.array([(e.step, cat[e.category], e.x, e.y) for e in sim.collisions.events],
+                          dtype=float).reshape(-1, 4)
 
     def write(tmp: str) -> None:
         with open(tmp, "wb") as fh:
             np.savez_compressed(
                 fh, positions=np.stack(sim.trajectory), status=np.stack(sim.status_history),
                 dt=sim.scenario.dt, radius=sim.scenario.robots.radius,
-                scenario=json.dumps(sim.scenario.to_data(), sort_keys=True))
+                scenario=json.dumps(sim.scenario.to_data(), sort_keys=True),
+                leader=np.stack(sim.leader_history), readings=np.stack(sim.readings_history),
+                collisions=collisions, end_reason=sim.end_reason or "")
 
     atomic_write(path, write)

@@ -84,6 +84,12 @@ class Simulation:
         self.trajectory: list[np.ndarray] | None = [pos.copy()] if record_trajectory else None
         self.status_history: list[np.ndarray] | None = (
             [self.status.copy()] if record_trajectory else None)
+        self.leader_history: list[np.ndarray] | None = (
+            [self._leader_row()] if record_trajectory else None)
+        self.readings_history: list[np.ndarray] | None = (
+            [self.readings.astype(np.float32)] if record_trajectory else None)
+        """Per step: the leader the swarm steered by (NaN: none) and the lidar
+        readings (float32, m), for drawing a recorded run (``swarmphys render``)."""
 
     # --- state ----------------------------------------------------------------
 
@@ -151,6 +157,8 @@ class Simulation:
         if self.trajectory is not None:
             self.trajectory.append(pos.copy())
             self.status_history.append(self.status.copy())
+            self.leader_history.append(self._leader_row())
+            self.readings_history.append(self.readings.astype(np.float32))
         self._check_end_after(pos)
         t5 = clock()
         pt = self.phase_times
@@ -166,6 +174,10 @@ class Simulation:
         while self.step():
             pass
         return self
+
+    def _leader_row(self) -> np.ndarray:
+        lp = self.leader_position
+        return np.full(2, np.nan) if lp is None else np.asarray(lp, dtype=float).copy()
 
     # --- phases -------------------------------------------------------------------
 

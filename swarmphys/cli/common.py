@@ -15,6 +15,32 @@ def add_scenario_options(p) -> None:
     p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
 
 
+def add_recording_options(p) -> None:
+    """--fps, --every, --size: how recordings (``run --record``, ``render``) are drawn."""
+    p.add_argument("--fps", type=_positive(float), default=20.0,
+                   help="frames per second of the recording (default: 20)")
+    p.add_argument("--every", type=_positive(int), default=1, metavar="N",
+                   help="draw every N-th step (plus step 0 and the last step; default: 1)")
+    p.add_argument("--size", metavar="W[xH]", default=None,
+                   help="frame size in pixels (default: 800 wide, height from the arena)")
+
+
+def _positive(kind):
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            value = None
+        if value is None or not value > 0:
+            import argparse
+
+            raise argparse.ArgumentTypeError(f"expected a positive {kind.__name__}, got {text!r}")
+        return value
+
+    parse.__name__ = kind.__name__
+    return parse
+
+
 def check_output_path(path: str | None, option: str) -> None:
     """Fail before any work when an output file could not be written."""
     if path is None:

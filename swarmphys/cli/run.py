@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import sys
 
-from ..errors import ScenarioError
+from ..draw import import_pygame
+from ..errors import MissingDependencyError, ScenarioError
 from ..events import CATEGORIES, write_events_csv
 from ..loading import load_scenario
 from ..report import atomic_write, build_report, write_report, write_trajectory
 from ..simulation import Simulation
-from .common import add_scenario_options, check_output_path, has_display
+from .common import add_recording_options, add_scenario_options, check_output_path, has_display
 
 
 def add_parser(sub) -> None:
@@ -24,6 +25,9 @@ def add_parser(sub) -> None:
     p.add_argument("--trajectory", metavar="TRAJ.npz",
                    help="write every robot's position at every step")
     p.add_argument("--lidar", default="segment", help="lidar implementation (default: segment)")
+    add_recording_options(p)
+    p.add_argument("--record", metavar="OUT", help="record the run without a window: OUT.gif, "
+                   "OUT.mp4, or a folder FRAMES/ of PNGs (needs the 'video' extra for GIF/MP4)")
     p.add_argument("--quiet", action="store_true", help="no summary table")
     p.set_defaults(func=run)
 
@@ -47,22 +51,24 @@ def run(args) -> int:
         raise UsageError(f"--lidar {args.lidar}: expected one of {', '.join(sorted(LIDARS))}")
     for option in ("report", "events", "trajectory"):
         check_output_path(getattr(args, option), f"--{option}")
+    if args.record:
+        from ..recorder import check_output
+
+        check_output(args.record, "--record")
     sim = make_simulation(args.scenario, args.overrides, args.seed, lidar=args.lidar,
                           record_trajectory=args.trajectory is not None)
-    headless = args.headless
-    if not headless and not has_display():
-        print("no display found: running headless", file=sys.stderr)
-        headless = True
-    if headless:
+    if args.record:
+        record(sim, args)
+    elif args.headless or not window_possible():
         sim.run()
     else:
-        try:
-            from ..viewer import view
-        except ImportError:
-            print("the viewer is not available: running headless", file=sys.stderr)
+        from ..viewer import view
+
+        sim = view(sim, args)
+        if not sim.done:
+            print(f"window closed at step {sim.steps}: finishing the run headless "
+                  "(Ctrl-C stops)", file=sys.stderr)
             sim.run()
-        else:
-            view(sim, args)
     report = build_report(sim)
     if args.report:
         write_report(report, args.report)
@@ -73,6 +79,30 @@ def run(args) -> int:
     if not args.quiet:
         print(summary_table(report))
     return 0
+
+
+def window_possible() -> bool:
+    """Whether the viewer can open; says in one line why not."""
+    if not has_display():
+        print("no display found: running headless", file=sys.stderr)
+        return False
+    try:
+        import_pygame()
+    except MissingDependencyError as e:
+        print(f"no window: {e}; running headless", file=sys.stderr)
+        return False
+    return True
+
+
+def record(sim, args) -> None:
+    """Run to the end while drawing frames into ``--record`` (no window)."""
+    from ..recorder import Recorder, open_writer, parse_size, record_run
+
+    size = parse_size(args.size, sim.scenario)
+    with Recorder(open_writer(args.record, args.fps), sim.scenario, size) as rec:
+        record_run(sim, rec, every=args.every)
+    if not args.quiet:
+        print(f"recorded {rec.frames} frames to {args.record}", file=sys.stderr)
 
 
 def summary_table(r: dict) -> str:

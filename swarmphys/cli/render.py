@@ -1,0 +1,37 @@
+"""``swarmphys render TRAJ.npz -o OUT``: draw a saved trajectory again, without
+re-simulating, into a GIF, an MP4 or a folder of PNG frames."""
+
+from __future__ import annotations
+
+import sys
+
+from .common import add_recording_options
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("render", help="draw a saved trajectory into a GIF, MP4 or PNG frames",
+                       description="Draw a trajectory written by `run --trajectory` into "
+                                   "OUT.gif, OUT.mp4 or a folder FRAMES/ of PNGs. With the "
+                                   "same --fps/--every/--size it gives the frames `run "
+                                   "--record` gives.")
+    p.add_argument("trajectory", metavar="TRAJ.npz", help="trajectory file of `run --trajectory`")
+    p.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="OUT.gif, OUT.mp4 or FRAMES/ (GIF and MP4 need the 'video' extra)")
+    add_recording_options(p)
+    p.add_argument("--quiet", action="store_true", help="no summary line")
+    p.set_defaults(func=render)
+
+
+def render(args) -> int:
+    from ..recorder import Recorder, check_output, open_writer, parse_size, render_trajectory
+    from ..snapshot import Trajectory
+
+    check_output(args.output, "-o")
+    traj = Trajectory(args.trajectory)
+    size = parse_size(args.size, traj.scenario)
+    with Recorder(open_writer(args.output, args.fps), traj.scenario, size) as rec:
+        render_trajectory(traj, rec, every=args.every)
+    if not args.quiet:
+        print(f"rendered {rec.frames} frames of {traj.steps} steps to {args.output}",
+              file=sys.stderr)
+    return 0

@@ -1,0 +1,230 @@
+"""Recording a run as frames: an animated GIF, an MP4 video or a folder of PNGs.
+
+Frames are drawn off-screen on a plain pygame ``Surface`` (no window, no
+display needed) by :func:`swarmphys.draw.draw_frame`, at step 0, every
+``every``-th step and the last step (:func:`swarmphys.snapshot.frame_steps`),
+and encoded by imageio (GIF through Pillow, MP4 through imageio-ffmpeg's
+bundled ffmpeg). A PNG folder needs only pygame.
+
+GIF and MP4 files are written to a temporary file next to the output and
+renamed when complete: a failed recording leaves any earlier file intact.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import tempfile
+
+import numpy as np
+
+from .draw import DrawOptions, bar_height, draw_frame, frame_pixels, import_pygame
+from .errors import MissingDependencyError, UsageError
+from .scenario import Scenario
+from .simulation import Simulation
+from .snapshot import Trail, Trajectory, frame_steps, from_simulation
+
+VIDEO_SUFFIXES = (".mp4", ".mov", ".mkv", ".avi", ".webm")
+RECORD_WIDTH = 800
+"""Default width of recorded frames, px; the height follows the arena's aspect."""
+
+
+def output_kind(path: str) -> str:
+    """"gif", "video" or "frames" (a folder: ends with a slash, exists, or has no suffix)."""
+    suffix = os.path.splitext(path.rstrip("/\\"))[1].lower()
+    if path.endswith(("/", os.sep)) or os.path.isdir(path) or not suffix:
+        return "frames"
+    if suffix == ".gif":
+        return "gif"
+    if suffix in VIDEO_SUFFIXES:
+        return "video"
+    raise UsageError(f"{path}: cannot record to {suffix} files; expected .gif, "
+                     f"{', '.join(VIDEO_SUFFIXES)} or a folder (ending in /) for PNG frames")
+
+
+def check_output(path: str, option: str) -> str:
+    """Fail before any simulation when ``path`` cannot be recorded to; returns its kind."""
+    kind = output_kind(path)
+    import_pygame()
+    if kind in ("gif", "video"):
+        _require("imageio", f"{option} {path}")
+    if kind == "video":
+        ffmpeg = _require("imageio_ffmpeg", f"{option} {path}")
+        try:
+            ffmpeg.get_ffmpeg_exe()
+        except RuntimeError as e:
+            raise MissingDependencyError(f"{option} {path}: no ffmpeg found ({e}); "
+                                         "pip install 'swarmphys[video]'") from None
+    target = path.rstrip("/\\") if kind == "frames" else path
+    folder = os.path.dirname(os.path.abspath(target))
+    if not os.path.isdir(folder):
+        raise UsageError(f"{option} {path}: folder {folder} does not exist")
+    if kind != "frames" and os.path.isdir(path):
+        raise UsageError(f"{option} {path}: is a directory, expected a file path")
+    if kind == "frames" and os.path.exists(target) and not os.path.isdir(target):
+        raise UsageError(f"{option} {path}: exists and is not a folder")
+    return kind
+
+
+def _require(module: str, what: str):
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise MissingDependencyError(
+            f"{what} needs {module}: pip install 'swarmphys[video]'") from None
+
+
+def default_size(scenario: Scenario, width: int = RECORD_WIDTH) -> tuple[int, int]:
+    """``width`` and the height that fits the arena and a two-line status bar (even
+    numbers, as video encoders want)."""
+    from .draw import MARGIN
+
+    w, h = scenario.arena.size
+    s = (width - 2 * MARGIN) / w
+    height = round(s * h) + 2 * MARGIN + bar_height(2)
+    return width + width % 2, height + height % 2
+
+
+def parse_size(text: str | None, scenario: Scenario) -> tuple[int, int]:
+    """``WIDTH`` or ``WIDTHxHEIGHT`` in pixels (None: :func:`default_size`)."""
+    if text is None:
+        return default_size(scenario)
+    try:
+        parts = [int(p) for p in text.lower().split("x")]
+    except ValueError:
+        parts = []
+    if len(parts) == 1 and parts[0] >= 64:
+        return default_size(scenario, parts[0])
+    if len(parts) == 2 and min(parts) >= 64:
+        return parts[0], parts[1]
+    raise UsageError(f"--size {text}: expected WIDTH or WIDTHxHEIGHT in pixels, each >= 64")
+
+
+class _ImageioWriter:
+    """GIF or video through imageio, into a temporary file renamed on close."""
+
+    def __init__(self, path: str, kind: str, fps: float) -> None:
+        import imageio.v2 as iio
+
+        self.path = path
+        suffix = os.path.splitext(path)[1]
+        fd, self.tmp = tempfile.mkstemp(prefix=".swarmphys-", suffix=suffix,
+                                        dir=os.path.dirname(os.path.abspath(path)))
+        os.close(fd)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(self.tmp, 0o666 & ~umask)  # as a plain open() would create it
+        if kind == "gif":
+            # GIF delays are in 1/100 s; Pillow merges identical consecutive frames
+            self._w = iio.get_writer(self.tmp, mode="I", duration=1000.0 / fps, loop=0)
+        else:
+            self._w = iio.get_writer(self.tmp, fps=fps, macro_block_size=2,
+                                     ffmpeg_log_level="error")
+
+    def write(self, frame: np.ndarray, step: int) -> None:
+        self._w.append_data(frame)
+
+    def close(self) -> None:
+        self._w.close()
+        os.replace(self.tmp, self.path)
+
+    def abort(self) -> None:
+        try:
+            self._w.close()
+        finally:
+            if os.path.exists(self.tmp):
+                os.unlink(self.tmp)
+
+
+class _PngFolderWriter:
+    """``step_NNNNNN.png`` per frame, named by the step it shows."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path.rstrip("/\\") or "."
+        os.makedirs(self.path, exist_ok=True)
+
+    def write(self, frame: np.ndarray, step: int) -> None:
+        pygame = import_pygame()
+        h, w, _ = frame.shape
+        surf = pygame.image.frombuffer(np.ascontiguousarray(frame).tobytes(), (w, h), "RGB")
+        pygame.image.save(surf, os.path.join(self.path, f"step_{step:06d}.png"))
+
+    def close(self) -> None:
+        pass
+
+    def abort(self) -> None:
+        pass
+
+
+def open_writer(path: str, fps: float):
+    kind = output_kind(path)
+    if kind == "frames":
+        return _PngFolderWriter(path)
+    return _ImageioWriter(path, kind, fps)
+
+
+class Recorder:
+    """Draws snapshots off-screen and hands the pixels to a writer.
+
+    Call :meth:`push` with the robots' positions after every step (trails
+    need every step) and :meth:`write` for the steps to be drawn. Use as a
+    context manager: an exception discards the unfinished file.
+    """
+
+    def __init__(self, writer, scenario: Scenario, size: tuple[int, int],
+                 options: DrawOptions | None = None) -> None:
+        pygame = import_pygame()
+        self.writer = writer
+        self.scenario = scenario
+        self.options = options or DrawOptions()
+        self.surface = pygame.Surface(size)
+        self.trail = Trail()
+        self.frames = 0
+
+    def push(self, positions: np.ndarray) -> None:
+        self.trail.push(positions)
+
+    def write(self, snap) -> None:
+        draw_frame(self.surface, self.scenario, snap, self.trail.points(), self.options)
+        self.writer.write(frame_pixels(self.surface), snap.step)
+        self.frames += 1
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.writer.close()
+        else:
+            self.writer.abort()
+
+
+def record_run(sim: Simulation, recorder: Recorder, every: int = 1) -> None:
+    """Run ``sim`` to its end, drawing step 0, every ``every``-th step and the last.
+
+    The simulation runs exactly the steps it runs without recording: drawing
+    only reads its state.
+    """
+    recorder.push(sim.positions)
+    recorder.write(from_simulation(sim))
+    written = sim.steps
+    while not sim.done:
+        before = sim.steps
+        sim.step()
+        if sim.steps == before:
+            continue
+        recorder.push(sim.positions)
+        if sim.steps % every == 0:
+            recorder.write(from_simulation(sim))
+            written = sim.steps
+    if written != sim.steps:
+        recorder.write(from_simulation(sim))
+
+
+def render_trajectory(traj: Trajectory, recorder: Recorder, every: int = 1) -> None:
+    """Draw a saved run: the same frames :func:`record_run` draws for the live run."""
+    due = set(frame_steps(traj.steps, every))
+    for k in range(traj.steps + 1):
+        recorder.push(traj.positions[k])
+        if k in due:
+            recorder.write(traj.snapshot(k))
