@@ -1,0 +1,109 @@
+"""Drawing: colours land at the pixels the world→pixel transform says (worked by hand)."""
+
+import os
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from swarmphys import Simulation, Status, load_scenario, scenario_from_data  # noqa: E402
+from swarmphys.draw import (  # noqa: E402
+    LEADER,
+    OBSTACLE,
+    RAY_HIT,
+    RAY_MISS,
+    ROBOT_COLORS,
+    TARGET,
+    DrawOptions,
+    Transform,
+    draw_frame,
+    frame_pixels,
+)
+from swarmphys.snapshot import Snapshot, from_simulation  # noqa: E402
+
+pygame = pytest.importorskip("pygame")
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_transform_by_hand():
+    # 800 × 606 px for an 8 × 6 m arena, 10 px margin: scale min(780/8, 586/6) = 97.5 px/m,
+    # the arena is 780 × 585 px, centred: origin at x 10, y (606 + 585) / 2 = 595.5
+    tf = Transform.fit((8.0, 6.0), 800, 606)
+    assert tf.scale == 97.5 and tf.x0 == 10.0 and tf.y0 == 595.5
+    assert tf.to_px((6.5, 3.0)).tolist() == [644, 303]
+    assert tf.to_px([(0.0, 0.0), (8.0, 6.0)]).tolist() == [[10, 596], [790, 10]]
+
+
+def test_square9_start_frame_has_target_and_robots_where_expected():
+    sim = Simulation(load_scenario(ROOT / "scenarios/square9.yaml"))
+    surf = pygame.Surface((800, 646))  # two status lines: 40 px bar, 606 px for the arena
+    draw_frame(surf, sim.scenario, from_simulation(sim))
+    px = frame_pixels(surf)
+    assert tuple(px[303, 644]) == TARGET  # target (6.5, 3.0), see test_transform_by_hand
+    assert tuple(px[303, 400]) == OBSTACLE  # obstacle centre (4.0, 3.0)
+    # grid centre (1.5, 3.0), spacing 0.4: x 1.1 1.5 1.9 → 117 156 195; y 3.4 3.0 2.6 → 264 303 342
+    for y in (264, 303, 342):
+        for x in (117, 156, 195):
+            assert tuple(px[y, x]) == ROBOT_COLORS[Status.ACTIVE], (x, y)
+    # the virtual leader (eq. 3) sits on the middle robot: a hollow diamond around it,
+    # 1.6 radii = 16 px across, that leaves the robot visible
+    assert tuple(px[303, 156 - 16]) == LEADER
+
+
+def _one_robot(**lidar):
+    data = {"name": "one", "arena": {"size": [4.0, 3.0]},
+            "robots": {"count": 1, "formation": {"type": "explicit", "positions": [[2.0, 1.5]]},
+                       "lidar": {"rays": 4, "range": 0.5, **lidar}},
+            "target": {"center": [3.5, 1.5], "radius": 0.2}}
+    return scenario_from_data(data)
+
+
+def _snap(status, readings):
+    return Snapshot(step=0, time=0.0, positions=np.array([[2.0, 1.5]]),
+                    status=np.array([status], np.int8), leader=np.full(2, np.nan),
+                    readings=np.array([readings], np.float32), collision_counts=(0, 0, 0),
+                    flashes=np.empty((0, 3)))
+
+
+def test_hit_rays_differ_from_misses_and_stop_at_the_hit():
+    sc = _one_robot()
+    surf = pygame.Surface((420, 360))  # 420 × 320 for 4 × 3 m: 100 px/m, origin (10, 310)
+    tf = draw_frame(surf, sc, _snap(Status.ACTIVE, [0.2, np.inf, np.inf, np.inf]))
+    assert (tf.scale, tf.x0, tf.y0) == (100.0, 10.0, 310.0)
+    px = frame_pixels(surf)
+    cx, cy = tf.to_px((2.0, 1.5)).tolist()
+    # ray 0 (+x) hit 0.2 m beyond the 0.1 m surface: orange up to 0.3 m from the centre
+    assert tuple(px[cy, cx + 20]) == RAY_HIT
+    assert tuple(px[cy, cx + 40]) != RAY_HIT
+    # ray 1 (+y, up on screen) missed: pale over the whole range, to 0.6 m from the centre
+    assert tuple(px[cy - 40, cx]) == RAY_MISS
+    assert tuple(px[cy - 58, cx]) == RAY_MISS
+    no_rays = pygame.Surface((420, 360))
+    draw_frame(no_rays, sc, _snap(Status.ACTIVE, [0.2, np.inf, np.inf, np.inf]),
+               options=DrawOptions(rays=False))
+    assert tuple(frame_pixels(no_rays)[cy, cx + 20]) != RAY_HIT
+
+
+@pytest.mark.parametrize("status", list(Status))
+def test_robot_colour_follows_its_status(status):
+    sc = _one_robot()
+    surf = pygame.Surface((420, 360))
+    tf = draw_frame(surf, sc, _snap(status, [np.inf] * 4))
+    cx, cy = tf.to_px((2.0, 1.5)).tolist()
+    assert tuple(frame_pixels(surf)[cy, cx]) == ROBOT_COLORS[status]
+    assert len(set(ROBOT_COLORS.values())) == len(Status)
+
+
+def test_drawing_does_not_change_the_simulation():
+    sc = load_scenario(ROOT / "scenarios/square9.yaml", ["max_steps=40"])
+    drawn, plain = Simulation(sc), Simulation(sc)
+    surf = pygame.Surface((400, 340))
+    while drawn.step():
+        draw_frame(surf, sc, from_simulation(drawn))
+    plain.run()
+    assert drawn.steps == plain.steps == 40
+    np.testing.assert_array_equal(drawn.positions, plain.positions)
+    np.testing.assert_array_equal(drawn.readings, plain.readings)

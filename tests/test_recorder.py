@@ -1,0 +1,206 @@
+"""Recording: frame schedule, GIF/MP4/PNG output, render == record, reports unchanged."""
+
+import json
+import os
+import sys
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from swarmphys import Simulation, load_scenario  # noqa: E402
+from swarmphys.cli import main  # noqa: E402
+from swarmphys.errors import MissingDependencyError, UsageError  # noqa: E402
+from swarmphys.recorder import (  # noqa: E402
+    Recorder,
+    check_output,
+    default_size,
+    output_kind,
+    record_run,
+    render_trajectory,
+)
+from swarmphys.report import build_report, deterministic_part, write_trajectory  # noqa: E402
+from swarmphys.snapshot import Trajectory, frame_steps  # noqa: E402
+
+iio = pytest.importorskip("imageio.v3")
+ROOT = Path(__file__).resolve().parent.parent
+SQUARE9 = str(ROOT / "scenarios/square9.yaml")
+# no avoidance: the swarm runs into the obstacle, so there are collisions to flash
+BUMPY = ["behaviors.avoid_collision.weight=0", "max_steps=95"]
+
+
+class Frames:
+    """A writer that keeps the frames."""
+
+    def __init__(self):
+        self.frames, self.steps = [], []
+
+    def write(self, frame, step):
+        self.frames.append(frame)
+        self.steps.append(step)
+
+    def close(self):
+        pass
+
+    def abort(self):
+        pass
+
+
+def test_frame_schedule_is_start_every_nth_and_last():
+    assert frame_steps(30, 3) == list(range(0, 31, 3))  # 11 frames: 0, 3, ..., 30
+    assert frame_steps(31, 3) == [*range(0, 31, 3), 31]
+    assert frame_steps(0, 5) == [0]
+
+
+def test_output_kinds(tmp_path):
+    assert output_kind("a.gif") == "gif"
+    assert output_kind("a.MP4") == "video"
+    assert output_kind("frames/") == "frames"
+    assert output_kind(str(tmp_path)) == "frames"
+    with pytest.raises(UsageError, match=r"\.txt"):
+        output_kind("a.txt")
+    with pytest.raises(UsageError, match="does not exist"):
+        check_output(str(tmp_path / "no" / "a.gif"), "--record")
+
+
+def test_gif_of_30_steps_every_3_has_11_frames(tmp_path):
+    out = tmp_path / "run.gif"
+    rc = main(["run", SQUARE9, "--set", "max_steps=30", "--record", str(out), "--every", "3",
+               "--fps", "10", "--quiet"])
+    assert rc == 0
+    frames = iio.imread(out)
+    assert frames.shape == (11, *default_size(load_scenario(SQUARE9))[::-1], 3)
+    assert iio.immeta(out, index=0)["duration"] == 100  # ms, from --fps 10
+
+
+def test_render_of_the_trajectory_gives_the_recorded_frames():
+    sc = load_scenario(SQUARE9, BUMPY)
+    live = Simulation(sc, record_trajectory=True)
+    recorded = Frames()
+    with Recorder(recorded, sc, (400, 340)) as rec:
+        record_run(live, rec, every=4)
+    assert live.collisions.events, "the test needs collision flashes"
+    assert recorded.steps == frame_steps(95, 4) == [*range(0, 95, 4), 95]
+
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        write_trajectory(live, os.path.join(d, "t.npz"))
+        traj = Trajectory(os.path.join(d, "t.npz"))
+    rendered = Frames()
+    with Recorder(rendered, traj.scenario, (400, 340)) as rec:
+        render_trajectory(traj, rec, every=4)
+    assert rendered.steps == recorded.steps
+    for a, b in zip(recorded.frames, rendered.frames):
+        np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(recorded.frames[0], recorded.frames[-1])
+
+
+def test_render_command_reproduces_the_recorded_gif(tmp_path):
+    rec, traj, again = tmp_path / "rec.gif", tmp_path / "t.npz", tmp_path / "again.gif"
+    assert main(["run", SQUARE9, *sum((["--set", s] for s in BUMPY), []), "--record", str(rec),
+                 "--every", "5", "--trajectory", str(traj), "--quiet"]) == 0
+    assert main(["render", str(traj), "-o", str(again), "--every", "5", "--quiet"]) == 0
+    a, b = iio.imread(rec), iio.imread(again)
+    assert len(a) == len(frame_steps(95, 5)) == 20
+    np.testing.assert_array_equal(a, b)
+
+
+def test_png_folder_names_frames_by_step(tmp_path):
+    out = tmp_path / "frames"
+    assert main(["run", SQUARE9, "--set", "max_steps=7", "--record", f"{out}/", "--every", "3",
+                 "--size", "320x260", "--quiet"]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["step_000000.png", "step_000003.png", "step_000006.png",
+                     "step_000007.png"]
+    assert iio.imread(out / names[0]).shape == (260, 320, 3)
+
+
+def test_mp4(tmp_path):
+    pytest.importorskip("imageio_ffmpeg")
+    import imageio.v2
+
+    out = tmp_path / "run.mp4"
+    assert main(["run", SQUARE9, "--set", "max_steps=9", "--record", str(out), "--every", "3",
+                 "--quiet"]) == 0
+    with imageio.v2.get_reader(out) as r:
+        assert r.count_frames() == 4
+        assert r.get_data(0).shape == (646, 800, 3)
+
+
+def test_reports_are_identical_with_and_without_recording(tmp_path):
+    args = [SQUARE9, *sum((["--set", s] for s in BUMPY), []), "--quiet", "--headless"]
+    assert main(["run", *args, "--report", str(tmp_path / "plain.json")]) == 0
+    assert main(["run", *args, "--report", str(tmp_path / "rec.json"),
+                 "--record", str(tmp_path / "f/"), "--every", "7"]) == 0
+    plain, rec = (deterministic_part(json.loads((tmp_path / f).read_text()))
+                  for f in ("plain.json", "rec.json"))
+    assert plain["collisions_total"]["events"] > 0
+    assert plain == rec
+
+
+def test_recording_reads_state_only():
+    sc = load_scenario(SQUARE9, BUMPY)
+    plain = Simulation(sc).run()
+    drawn = Simulation(sc)
+    with Recorder(Frames(), sc, (200, 180)) as rec:
+        record_run(drawn, rec, every=1)
+    assert deterministic_part(build_report(plain)) == deterministic_part(build_report(drawn))
+    np.testing.assert_array_equal(plain.positions, drawn.positions)
+
+
+def test_missing_imageio_names_the_extra(monkeypatch, tmp_path, capsys):
+    monkeypatch.setitem(sys.modules, "imageio", None)  # import imageio now raises ImportError
+    with pytest.raises(MissingDependencyError, match=r"pip install 'swarmphys\[video\]'"):
+        check_output(str(tmp_path / "a.gif"), "--record")
+    out = tmp_path / "a.gif"
+    assert main(["run", SQUARE9, "--record", str(out), "--quiet"]) == 2
+    assert "swarmphys[video]" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_missing_pygame_names_the_extra(monkeypatch, tmp_path, capsys):
+    monkeypatch.setitem(sys.modules, "pygame", None)
+    assert main(["run", SQUARE9, "--record", str(tmp_path / "f/"), "--quiet"]) == 2
+    assert "swarmphys[viewer]" in capsys.readouterr().err
+
+
+def test_failed_recording_keeps_the_earlier_file(tmp_path):
+    out = tmp_path / "run.gif"
+    out.write_bytes(b"earlier")
+    sc = load_scenario(SQUARE9, ["max_steps=5"])
+    from swarmphys.recorder import open_writer
+
+    with pytest.raises(RuntimeError):
+        with Recorder(open_writer(str(out), 10), sc, (200, 180)) as rec:
+            rec.push(np.zeros((9, 2)))
+            raise RuntimeError("stop")
+    assert out.read_bytes() == b"earlier"
+    assert [p.name for p in tmp_path.iterdir()] == ["run.gif"]
+
+
+def test_old_trajectory_files_still_render(tmp_path):
+    sim = Simulation(load_scenario(SQUARE9, ["max_steps=6"]), record_trajectory=True).run()
+    old = tmp_path / "old.npz"
+    np.savez_compressed(old, positions=np.stack(sim.trajectory),
+                        status=np.stack(sim.status_history), dt=0.1, radius=0.1,
+                        scenario=json.dumps(sim.scenario.to_data(), sort_keys=True))
+    traj = Trajectory(old)
+    assert traj.steps == 6 and np.isnan(traj.leader).all()
+    assert main(["render", str(old), "-o", str(tmp_path / "f/"), "--quiet"]) == 0
+    assert len(list((tmp_path / "f").iterdir())) == 7
+
+
+def test_render_bad_input_exits_2(tmp_path, capsys):
+    bad = tmp_path / "bad.npz"
+    bad.write_text("not a zip")
+    assert main(["render", str(bad), "-o", str(tmp_path / "x.gif")]) == 2
+    assert "not a swarmphys trajectory" in capsys.readouterr().err
+    assert main(["render", str(tmp_path / "none.npz"), "-o", str(tmp_path / "x.gif")]) == 2
+    with pytest.raises(SystemExit) as e:  # argparse's own usage error
+        main(["run", SQUARE9, "--record", str(tmp_path / "x.gif"), "--every", "0"])
+    assert e.value.code == 2
+    assert not (tmp_path / "x.gif").exists()
