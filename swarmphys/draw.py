@@ -34,7 +34,7 @@ TARGET = (220, 20, 20)
 ROBOT_COLORS = {
     Status.ACTIVE: (30, 90, 200),
     Status.ARRIVED: (20, 150, 60),
-    Status.CRASHED: (240, 140, 0),
+    Status.CRASHED: (20, 20, 20),
     Status.FAILED: (120, 120, 120),
 }
 OUTLINE = (0, 0, 0)

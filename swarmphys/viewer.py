@@ -41,6 +41,7 @@ from .draw import (
     draw_text,
     import_pygame,
 )
+from .errors import SwarmphysError
 from .simulation import Simulation, Status
 from .snapshot import Trail, from_simulation
 
@@ -51,7 +52,7 @@ FPS = 60
 
 HELP = [
     ("space", "pause / resume"),
-    ("→", "one step (while paused)"),
+    ("right arrow", "one step (while paused)"),
     ("+ / −", "faster / slower"),
     ("L", "lidar rays on / off"),
     ("T", "trails on / off"),
@@ -60,6 +61,10 @@ HELP = [
     ("Esc / Q", "quit"),
     ("H / ?", "this help"),
 ]
+
+
+class WindowError(SwarmphysError):
+    """The display refused a window (the run can go on headless)."""
 
 
 class Viewer:
@@ -73,10 +78,14 @@ class Viewer:
     def __init__(self, sim: Simulation, *, size: tuple[int, int] = (1000, 800),
                  fps: int = FPS, screenshot_dir: str = ".") -> None:
         self.pygame = pygame = import_pygame()
-        pygame.display.init()
-        pygame.font.init()
-        pygame.display.set_caption(f"swarmphys: {sim.scenario.name}")
-        self.screen = pygame.display.set_mode(size, pygame.RESIZABLE)
+        try:
+            pygame.display.init()
+            pygame.font.init()
+            pygame.display.set_caption(f"swarmphys: {sim.scenario.name}")
+            self.screen = pygame.display.set_mode(size, pygame.RESIZABLE)
+        except pygame.error as e:
+            pygame.display.quit()
+            raise WindowError(f"cannot open a window: {e}") from None
         self.clock = pygame.time.Clock()
         self.sim = sim
         self.fps = fps
@@ -197,7 +206,7 @@ class Viewer:
             (t0, s0), (t1, s1) = self._rate[0], self._rate[-1]
             rate = f"   {(s1 - s0) / (t1 - t0):,.0f} steps/s"
         state = (f"ended: {sim.end_reason}" if sim.done
-                 else "paused (→ one step)" if self.paused else "running")
+                 else "paused (right arrow: one step)" if self.paused else "running")
         return (f"speed {per_frame}{rate}   {self.clock.get_fps():.0f} fps   "
                 f"{state}   H: keys")
 
@@ -209,16 +218,17 @@ class Viewer:
 
     def _draw_help(self) -> None:
         pg = self.pygame
-        lines = [f"{k:<9} {v}" for k, v in HELP]
+        lines = [k for k, _ in HELP]
         legend = [("target", TARGET), ("active", ROBOT_COLORS[Status.ACTIVE]),
                   ("arrived", ROBOT_COLORS[Status.ARRIVED]),
                   ("crashed", ROBOT_COLORS[Status.CRASHED]),
                   ("failed", ROBOT_COLORS[Status.FAILED]), ("leader", LEADER),
                   ("lidar hit", RAY_HIT)]
-        w, h = 300, 16 * (len(lines) + len(legend)) + 30
+        w, h = 320, 16 * (len(lines) + len(legend)) + 30
         box = pg.Surface((w, h), pg.SRCALPHA)
         box.fill((*BAR, 225))
         draw_text(box, lines, 12, 10, BAR_TEXT)
+        draw_text(box, [v for _, v in HELP], 110, 10, BAR_TEXT)
         y0 = 20 + 16 * len(lines)
         for k, (name, color) in enumerate(legend):
             pg.draw.circle(box, color, (20, y0 + 16 * k + 6), 6)

@@ -131,3 +131,41 @@ def test_report_is_the_same_with_the_window(viewer):
         deterministic_part(build_report(headless))
     viewer.tick()  # a finished run stays on screen
     assert viewer.sim.steps == 120
+
+
+def test_run_loop_returns_when_q_is_pressed(viewer):
+    press(pygame.K_q)
+    assert viewer.run() is viewer.sim
+
+
+def test_run_command_finishes_the_run_after_the_window_closes(monkeypatch, tmp_path, capsys):
+    """Closing the window early does not change the report: the run goes on headless."""
+    import json
+
+    from swarmphys import viewer as viewer_module
+    from swarmphys.cli import main
+    from swarmphys.cli import run as run_module
+
+    def quit_after_three_frames(self):
+        for _ in range(3):
+            self.tick()
+        return self.sim
+
+    monkeypatch.setattr(run_module, "window_possible", lambda: True)
+    monkeypatch.setattr(viewer_module.Viewer, "run", quit_after_three_frames)
+    args = [str(SQUARE9), "--set", "max_steps=60", "--quiet"]
+    assert main(["run", *args, "--report", str(tmp_path / "w.json")]) == 0
+    assert "window closed at step 3" in capsys.readouterr().err
+    assert main(["run", *args, "--headless", "--report", str(tmp_path / "h.json")]) == 0
+    w, h = (deterministic_part(json.loads((tmp_path / f).read_text()))
+            for f in ("w.json", "h.json"))
+    assert w == h and w["steps"] == 60
+
+
+def test_no_display_falls_back_to_headless(monkeypatch, capsys):
+    from swarmphys.cli import main
+    from swarmphys.cli import run as run_module
+
+    monkeypatch.setattr(run_module, "has_display", lambda: False)
+    assert main(["run", str(SQUARE9), "--set", "max_steps=5", "--quiet"]) == 0
+    assert "no display found: running headless" in capsys.readouterr().err

@@ -62,13 +62,17 @@ def run(args) -> int:
     elif args.headless or not window_possible():
         sim.run()
     else:
-        from ..viewer import view
+        from ..viewer import WindowError, view
 
-        sim = view(sim, args)
-        if not sim.done:
-            print(f"window closed at step {sim.steps}: finishing the run headless "
-                  "(Ctrl-C stops)", file=sys.stderr)
-            sim.run()
+        try:
+            sim = view(sim, args)
+        except WindowError as e:
+            print(f"{e}: running headless", file=sys.stderr)
+        else:
+            if not sim.done:
+                print(f"window closed at step {sim.steps}: finishing the run headless "
+                      "(Ctrl-C stops)", file=sys.stderr)
+        sim.run()
     report = build_report(sim)
     if args.report:
         write_report(report, args.report)
