@@ -50,6 +50,7 @@ MARGIN = 10
 """Pixels between the arena and the surface's edge."""
 FONT_SIZE = 18
 LINE_HEIGHT = 16
+SEPARATOR = "   |   "
 CATEGORY_LABELS = {"robot_robot": "robot-robot", "robot_obstacle": "robot-obstacle",
                    "robot_wall": "robot-wall"}
 
@@ -69,6 +70,8 @@ class DrawOptions:
     rays: bool = True
     """Lidar rays: hits to the hit point in orange, misses over the full range in pale blue."""
     trails: bool = True
+    status_bar: bool = True
+    """The text bar at the bottom (off: only the arena, e.g. for a figure)."""
 
 
 @dataclass(frozen=True)
@@ -102,17 +105,45 @@ class Transform:
 
 
 def status_lines(scenario: Scenario, snap: Snapshot) -> list[str]:
-    """The status bar's text for a snapshot: step, robots, collisions, weights."""
+    """The status bar's pieces of text for a snapshot: step, robots, collisions,
+    weights (:func:`draw_frame` packs them into lines that fit its width)."""
     st = snap.status
-    counts = [int(np.sum(st == s)) for s in (Status.ARRIVED, Status.CRASHED, Status.FAILED)]
-    collisions = "  ".join(f"{CATEGORY_LABELS[c]} {n}"
-                           for c, n in zip(CATEGORIES, snap.collision_counts))
-    weights = "  ".join(f"{k} {v:g}" for k, v in sorted(scenario.weights().items()))
-    return [
-        f"{scenario.name}   step {snap.step}   t {snap.time:.1f} s   robots {len(st)}: "
-        f"{counts[0]} arrived, {counts[1]} crashed, {counts[2]} failed",
-        f"collisions {collisions}   |   weights {weights}",
-    ]
+    return _pieces(scenario, snap.step, snap.time, len(st),
+                   *(int(np.sum(st == s)) for s in (Status.ARRIVED, Status.CRASHED,
+                                                    Status.FAILED)),
+                   snap.collision_counts)
+
+
+def _pieces(sc: Scenario, step: int, t: float, n: int, arrived: int, crashed: int,
+            failed: int, collision_counts) -> list[str]:
+    collisions = "  ".join(f"{CATEGORY_LABELS[c]} {k}"
+                           for c, k in zip(CATEGORIES, collision_counts))
+    weights = "  ".join(f"{k} {v:g}" for k, v in sorted(sc.weights().items()))
+    return [f"{sc.name}   step {step}   t {t:.1f} s",
+            f"robots {n}: {arrived} arrived, {crashed} crashed, {failed} failed",
+            f"collisions {collisions}", f"weights {weights}"]
+
+
+def widest_status_lines(sc: Scenario, n: int) -> list[str]:
+    """The status pieces with the widest numbers a run can show, so that the bar's
+    layout (and so the arena's scale) stays the same from frame to frame."""
+    return _pieces(sc, sc.max_steps, sc.max_steps * sc.dt, n, n, n, n, (88888,) * 3)
+
+
+def pack_lines(pieces: list[str], width: int, widest: list[str] | None = None) -> list[str]:
+    """Join pieces of text with wide gaps into as few lines as fit ``width`` px;
+    ``widest``: the same pieces at their widest, which decide the grouping."""
+    font = _font(FONT_SIZE)
+    groups: list[list[int]] = []
+    text = ""
+    for k, piece in enumerate(widest or pieces):
+        if groups and font.size(text + SEPARATOR + piece)[0] <= width - 16:
+            groups[-1].append(k)
+            text += SEPARATOR + piece
+        else:
+            groups.append([k])
+            text = piece
+    return [SEPARATOR.join(pieces[k] for k in g) for g in groups]
 
 
 def bar_height(lines: int) -> int:
@@ -133,19 +164,23 @@ def draw_text(surface, lines: list[str], x: int, y: int, color=BAR_TEXT) -> None
 
 
 def draw_frame(surface, scenario: Scenario, snap: Snapshot, trail: np.ndarray | None = None,
-               options: DrawOptions | None = None, extra_lines: tuple[str, ...] = ()
+               options: DrawOptions | None = None, extra_lines: list[str] | tuple[str, ...] = ()
                ) -> Transform:
     """Draw the whole picture: arena, obstacles, target, trails, rays, robots, leader,
     collision flashes, and a status bar at the bottom. Returns the transform used.
 
     trail: (K, N, 2) past centres (:meth:`~swarmphys.snapshot.Trail.points`).
-    extra_lines: more status-bar lines (the viewer's speed and keys).
+    extra_lines: more status-bar text (the viewer's speed and keys), on lines of their own.
     """
     pygame = import_pygame()
     options = options or DrawOptions()
     width, height = surface.get_size()
-    lines = status_lines(scenario, snap) + list(extra_lines)
-    bar = bar_height(len(lines))
+    lines = []
+    if options.status_bar:
+        lines = pack_lines(status_lines(scenario, snap), width,
+                           widest_status_lines(scenario, len(snap.status)))
+        lines += pack_lines(list(extra_lines), width)
+    bar = bar_height(len(lines)) if lines else 0
     surface.fill(BACKGROUND)
     tf = Transform.fit(scenario.arena.size, width, height - bar)
     _draw_arena(pygame, surface, scenario, tf)
@@ -156,8 +191,9 @@ def draw_frame(surface, scenario: Scenario, snap: Snapshot, trail: np.ndarray | 
     _draw_robots(pygame, surface, scenario, snap, tf)
     _draw_leader(pygame, surface, scenario, snap, tf)
     _draw_flashes(pygame, surface, scenario, snap, tf)
-    pygame.draw.rect(surface, BAR, (0, height - bar, width, bar))
-    draw_text(surface, lines, 8, height - bar + 5)
+    if lines:
+        pygame.draw.rect(surface, BAR, (0, height - bar, width, bar))
+        draw_text(surface, lines, 8, height - bar + 5)
     return tf
 
 
@@ -241,12 +277,15 @@ def _draw_robots(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -
 
 
 def _draw_leader(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
-    """A hollow diamond (it leaves the robot under it visible)."""
+    """A hollow diamond, magenta on a white rim so it shows on the red target too; it
+    leaves the robot under it visible."""
     if not np.all(np.isfinite(snap.leader)):
         return
     x, y = tf.to_px(snap.leader).tolist()
     k = tf.length(1.6 * sc.robots.radius, minimum=5)
-    pygame.draw.polygon(surface, LEADER, [(x - k, y), (x, y - k), (x + k, y), (x, y + k)], 2)
+    corners = [(x - k, y), (x, y - k), (x + k, y), (x, y + k)]
+    pygame.draw.polygon(surface, FLOOR, corners, 5)
+    pygame.draw.polygon(surface, LEADER, corners, 3)
 
 
 def _draw_flashes(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:

@@ -75,13 +75,14 @@ def _require(module: str, what: str):
 
 
 def default_size(scenario: Scenario, width: int = RECORD_WIDTH) -> tuple[int, int]:
-    """``width`` and the height that fits the arena and a two-line status bar (even
-    numbers, as video encoders want)."""
-    from .draw import MARGIN
+    """``width`` and the height that fits the arena and the status bar at that width
+    (even numbers, as video encoders want)."""
+    from .draw import MARGIN, pack_lines, widest_status_lines
 
     w, h = scenario.arena.size
     s = (width - 2 * MARGIN) / w
-    height = round(s * h) + 2 * MARGIN + bar_height(2)
+    widest = widest_status_lines(scenario, scenario.robots.count)
+    height = round(s * h) + 2 * MARGIN + bar_height(len(pack_lines(widest, width)))
     return width + width % 2, height + height % 2
 
 

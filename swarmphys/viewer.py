@@ -49,6 +49,8 @@ SPEEDS = (0.125, 0.25, 0.5, 1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024)
 """Steps per frame the + and − keys go through (below 1: one step every few frames)."""
 DEFAULT_SPEED = 1
 FPS = 60
+FRAME_BUDGET = 0.1
+"""s of stepping per frame at most: the window answers keys at 10 frames/s or more."""
 
 HELP = [
     ("space", "pause / resume"),
@@ -73,10 +75,14 @@ class Viewer:
     sim: the run to show; :attr:`sim` is replaced by a fresh run on restart.
     size: initial window size, px (resizable).
     fps: frames per second the window is paced to.
+    frame_budget: at most this much wall time, s, is spent stepping in one frame,
+        so that a high speed on a large swarm keeps the window responsive (the
+        steps simply spread over more frames); None: always the full speed.
     """
 
     def __init__(self, sim: Simulation, *, size: tuple[int, int] = (1000, 800),
-                 fps: int = FPS, screenshot_dir: str = ".") -> None:
+                 fps: int = FPS, screenshot_dir: str = ".",
+                 frame_budget: float | None = FRAME_BUDGET) -> None:
         self.pygame = pygame = import_pygame()
         try:
             pygame.display.init()
@@ -89,6 +95,7 @@ class Viewer:
         self.clock = pygame.time.Clock()
         self.sim = sim
         self.fps = fps
+        self.frame_budget = frame_budget
         self.screenshot_dir = screenshot_dir
         self.options = DrawOptions()
         self.paused = False
@@ -159,13 +166,14 @@ class Viewer:
             n = int(self._credit)
             self._credit -= n
         ran = 0
+        deadline = None if self.frame_budget is None else time.perf_counter() + self.frame_budget
         for _ in range(n):
             before = self.sim.steps
             self.sim.step()
             if self.sim.steps != before:
                 self.trail.push(self.sim.positions)
                 ran += 1
-            if self.sim.done:
+            if self.sim.done or (deadline is not None and time.perf_counter() > deadline):
                 break
         self._rate.append((time.perf_counter(), self.sim.steps))
         return ran
@@ -197,7 +205,7 @@ class Viewer:
 
     # --- drawing ---------------------------------------------------------------
 
-    def status_extra(self) -> str:
+    def status_extra(self) -> list[str]:
         sim = self.sim
         speed = self.speed
         per_frame = f"{speed:g} steps/frame" if speed >= 1 else f"1 step per {1 / speed:g} frames"
@@ -207,12 +215,11 @@ class Viewer:
             rate = f"   {(s1 - s0) / (t1 - t0):,.0f} steps/s"
         state = (f"ended: {sim.end_reason}" if sim.done
                  else "paused (right arrow: one step)" if self.paused else "running")
-        return (f"speed {per_frame}{rate}   {self.clock.get_fps():.0f} fps   "
-                f"{state}   H: keys")
+        return [f"speed {per_frame}{rate}   {self.clock.get_fps():.0f} fps", state, "H: keys"]
 
     def draw(self) -> None:
         draw_frame(self.screen, self.sim.scenario, from_simulation(self.sim),
-                   self.trail.points(), self.options, extra_lines=(self.status_extra(),))
+                   self.trail.points(), self.options, extra_lines=self.status_extra())
         if self.show_help:
             self._draw_help()
 

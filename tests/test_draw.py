@@ -26,6 +26,7 @@ from swarmphys.snapshot import Snapshot, from_simulation  # noqa: E402
 
 pygame = pytest.importorskip("pygame")
 ROOT = Path(__file__).resolve().parent.parent
+BARE = DrawOptions(status_bar=False)
 
 
 def test_transform_by_hand():
@@ -70,8 +71,8 @@ def _snap(status, readings):
 
 def test_hit_rays_differ_from_misses_and_stop_at_the_hit():
     sc = _one_robot()
-    surf = pygame.Surface((420, 360))  # 420 × 320 for 4 × 3 m: 100 px/m, origin (10, 310)
-    tf = draw_frame(surf, sc, _snap(Status.ACTIVE, [0.2, np.inf, np.inf, np.inf]))
+    surf = pygame.Surface((420, 320))  # 4 × 3 m + 10 px margins: 100 px/m, origin (10, 310)
+    tf = draw_frame(surf, sc, _snap(Status.ACTIVE, [0.2, np.inf, np.inf, np.inf]), options=BARE)
     assert (tf.scale, tf.x0, tf.y0) == (100.0, 10.0, 310.0)
     px = frame_pixels(surf)
     cx, cy = tf.to_px((2.0, 1.5)).tolist()
@@ -81,18 +82,19 @@ def test_hit_rays_differ_from_misses_and_stop_at_the_hit():
     # ray 1 (+y, up on screen) missed: pale over the whole range, to 0.6 m from the centre
     assert tuple(px[cy - 40, cx]) == RAY_MISS
     assert tuple(px[cy - 58, cx]) == RAY_MISS
-    no_rays = pygame.Surface((420, 360))
+    no_rays = pygame.Surface((420, 320))
     draw_frame(no_rays, sc, _snap(Status.ACTIVE, [0.2, np.inf, np.inf, np.inf]),
-               options=DrawOptions(rays=False))
+               options=DrawOptions(rays=False, status_bar=False))
     assert tuple(frame_pixels(no_rays)[cy, cx + 20]) != RAY_HIT
 
 
 @pytest.mark.parametrize("status", list(Status))
 def test_robot_colour_follows_its_status(status):
     sc = _one_robot()
-    surf = pygame.Surface((420, 360))
-    tf = draw_frame(surf, sc, _snap(status, [np.inf] * 4))
+    surf = pygame.Surface((420, 320))
+    tf = draw_frame(surf, sc, _snap(status, [np.inf] * 4), options=BARE)
     cx, cy = tf.to_px((2.0, 1.5)).tolist()
+    assert (cx, cy) == (210, 160)
     assert tuple(frame_pixels(surf)[cy, cx]) == ROBOT_COLORS[status]
     assert len(set(ROBOT_COLORS.values())) == len(Status)
 

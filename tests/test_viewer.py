@@ -21,7 +21,7 @@ SQUARE9 = ROOT / "scenarios/square9.yaml"
 @pytest.fixture
 def viewer(tmp_path):
     v = Viewer(Simulation(load_scenario(SQUARE9, ["max_steps=120"])), size=(400, 340),
-               screenshot_dir=str(tmp_path))
+               screenshot_dir=str(tmp_path), frame_budget=None)
     yield v
     pygame.display.quit()
 
@@ -131,6 +131,13 @@ def test_report_is_the_same_with_the_window(viewer):
         deterministic_part(build_report(headless))
     viewer.tick()  # a finished run stays on screen
     assert viewer.sim.steps == 120
+
+
+def test_frame_budget_spreads_steps_over_frames(viewer):
+    viewer.frame_budget = 0.0  # every frame is over budget after its first step
+    press(*[pygame.K_PLUS] * 4)
+    viewer.tick()
+    assert viewer.speed == 16 and viewer.sim.steps == 1
 
 
 def test_run_loop_returns_when_q_is_pressed(viewer):
