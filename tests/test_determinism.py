@@ -79,7 +79,8 @@ def test_events_csv_identical_bytes(runs):
 def test_trajectory_identical_bit_for_bit(runs):
     a, b, _ = runs
     ta, tb = a["trajectory"], b["trajectory"]
-    assert set(ta) == set(tb) == {"positions", "status", "dt", "radius", "scenario"}
+    assert set(ta) == set(tb) == {"positions", "status", "dt", "radius", "scenario",
+                                  "leader", "readings", "collisions", "end_reason"}
     for k in ta:
         assert ta[k].dtype == tb[k].dtype and ta[k].shape == tb[k].shape
         assert ta[k].tobytes() == tb[k].tobytes(), k
