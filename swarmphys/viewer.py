@@ -23,6 +23,7 @@ H / ?                 this list
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from collections import deque
@@ -192,8 +193,6 @@ class Viewer:
 
     def screenshot(self) -> str:
         """Save the window's picture (without the help overlay) as a PNG; returns its path."""
-        import os
-
         path = os.path.join(self.screenshot_dir,
                             f"{self.sim.scenario.name}-step{self.sim.steps:06d}.png")
         help_shown, self.show_help = self.show_help, False
