@@ -55,14 +55,14 @@ CATEGORY_LABELS = {"robot_robot": "robot-robot", "robot_obstacle": "robot-obstac
                    "robot_wall": "robot-wall"}
 
 
-def import_pygame():
-    """pygame, or a :class:`MissingDependencyError` naming the extra that installs it."""
+def import_pygame(extra: str = "viewer"):
+    """pygame, or a :class:`MissingDependencyError` naming the ``extra`` that installs it."""
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     try:
         return importlib.import_module("pygame")
     except ImportError:
         raise MissingDependencyError(
-            "drawing needs pygame: pip install 'swarmphys[viewer]'") from None
+            f"drawing needs pygame: pip install 'swarmphys[{extra}]'") from None
 
 
 @dataclass(frozen=True)

@@ -45,9 +45,9 @@ def output_kind(path: str) -> str:
 def check_output(path: str, option: str) -> str:
     """Fail before any simulation when ``path`` cannot be recorded to; returns its kind."""
     kind = output_kind(path)
-    import_pygame()
     if kind in ("gif", "video"):
         _require("imageio", f"{option} {path}")
+    import_pygame("viewer" if kind == "frames" else "video")
     if kind == "video":
         ffmpeg = _require("imageio_ffmpeg", f"{option} {path}")
         try:

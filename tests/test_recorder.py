@@ -102,10 +102,12 @@ def test_render_of_the_trajectory_gives_the_recorded_frames():
 def test_render_command_reproduces_the_recorded_gif(tmp_path):
     rec, traj, again = tmp_path / "rec.gif", tmp_path / "t.npz", tmp_path / "again.gif"
     assert main(["run", SQUARE9, *sum((["--set", s] for s in BUMPY), []), "--record", str(rec),
-                 "--every", "5", "--trajectory", str(traj), "--quiet"]) == 0
-    assert main(["render", str(traj), "-o", str(again), "--every", "5", "--quiet"]) == 0
+                 "--every", "5", "--size", "400", "--trajectory", str(traj), "--quiet"]) == 0
+    assert main(["render", str(traj), "-o", str(again), "--every", "5", "--size", "400",
+                 "--quiet"]) == 0
     a, b = iio.imread(rec), iio.imread(again)
     assert len(a) == len(frame_steps(95, 5)) == 20
+    assert a.shape[2] == 400
     np.testing.assert_array_equal(a, b)
 
 
@@ -165,7 +167,10 @@ def test_missing_imageio_names_the_extra(monkeypatch, tmp_path, capsys):
 def test_missing_pygame_names_the_extra(monkeypatch, tmp_path, capsys):
     monkeypatch.setitem(sys.modules, "pygame", None)
     assert main(["run", SQUARE9, "--record", str(tmp_path / "f/"), "--quiet"]) == 2
-    assert "swarmphys[viewer]" in capsys.readouterr().err
+    assert "pip install 'swarmphys[viewer]'" in capsys.readouterr().err
+    assert main(["render", str(tmp_path / "t.npz"), "-o", str(tmp_path / "a.gif")]) == 2
+    assert "pip install 'swarmphys[video]'" in capsys.readouterr().err
+    assert not (tmp_path / "f").exists()
 
 
 def test_failed_recording_keeps_the_earlier_file(tmp_path):
