@@ -1,5 +1,3 @@
-
-
 def test_written_files_follow_the_umask(tmp_path):
     import os
 
