@@ -73,3 +73,14 @@ def test_failed_write_keeps_the_earlier_file(tmp_path):
     with pytest.raises(ValueError):
         write_report({"x": float("nan")}, path)                    # JSON has no NaN
     assert path.read_text() == "old\n"
+
+
+def test_written_files_follow_the_umask(tmp_path):
+    import os
+
+    old = os.umask(0o022)
+    try:
+        write_report({"a": 1}, tmp_path / "r.json")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "r.json").stat().st_mode & 0o777 == 0o644
