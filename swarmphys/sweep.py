@@ -1,0 +1,617 @@
+"""Sweeps: every combination of parameter values × every seed, run serially, in
+worker processes or on a Dask cluster, each finished run appended at once to a
+results file (:mod:`swarmphys.results`) so that a stopped sweep resumes.
+
+A run is exactly ``swarmphys run SCENARIO --set ... --set KEY=VALUE ... --seed
+SEED``: the worker :func:`run_one` gets the scenario's plain data, the
+``--set`` texts and the seed, so it gives the same numbers in any process, on
+any machine with the same swarmphys and pymunk. The k-th of ``--seeds N``
+(k = 0 … N-1) is ``seed + k``, ``seed`` being the scenario's (or ``--seed``):
+the same seeds for every parameter combination (common random numbers), the
+first one the scenario's own. The simulation expands each seed through
+``numpy.random.SeedSequence``, which hashes it, so neighbouring integers give
+independent streams.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import re
+import sys
+import time
+from contextlib import closing
+from dataclasses import dataclass, field
+from decimal import Decimal
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pymunk
+import yaml
+
+from . import __version__
+from . import results as _results
+from .errors import ScenarioError, SimulationError, SwarmphysError, UsageError
+from .loading import _parse_yaml, parse_override, scenario_from_data
+from .results import read_results  # noqa: F401 - part of this module's API
+from .scenario import Scenario
+
+_NUMBER = re.compile(r"[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?")
+_INTEGER = re.compile(r"[-+]?\d+")
+MAX_VALUES = 1_000_000
+WORLD_SECTIONS = ("robots", "arena", "obstacles", "target")
+"""Parameters under these keys change the starting world: every grid point's world is
+built once up front (a formation that does not fit fails before the sweep starts)."""
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a sweep; the rows already finished are in ``out``."""
+
+    def __init__(self, out: str, done: int, total: int) -> None:
+        super().__init__(f"{done} of {total} runs in {out}")
+        self.out, self.done, self.total = out, done, total
+
+
+# --- values and grids -------------------------------------------------------------------
+
+def parse_values(text: str) -> list:
+    """``"START:STOP:STEP"`` (inclusive) or ``"v1,v2,..."`` (YAML scalars) → values.
+
+    Ranges are counted in decimal, without floating-point drift: ``0.1:10:0.1``
+    is exactly 100 values and the third is the float ``0.3``. A range of
+    integers (``1:9:2``) gives ints.
+    """
+    text = str(text).strip()
+    parts = [p.strip() for p in text.split(":")]
+    if len(parts) > 1 and "," not in text:
+        if len(parts) != 3 or not all(_NUMBER.fullmatch(p) for p in parts):
+            raise UsageError(f"range {text!r}: expected START:STOP:STEP with numbers, "
+                             "e.g. 0.1:10:0.1")
+        return _range(*parts)
+    values = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            raise UsageError(f"values {text!r}: expected v1,v2,... with no empty item")
+        try:
+            values.append(yaml.safe_load(part))
+        except yaml.YAMLError:
+            raise UsageError(f"value {part!r} in {text!r} is not a YAML scalar") from None
+    return values
+
+
+def _range(start: str, stop: str, step: str) -> list:
+    a, b, s = Decimal(start), Decimal(stop), Decimal(step)
+    where = f"range {start}:{stop}:{step}"
+    if s <= 0:
+        raise UsageError(f"{where}: STEP must be positive")
+    if b < a:
+        raise UsageError(f"{where}: STOP is below START")
+    n = int((b - a) // s) + 1
+    if n > MAX_VALUES:
+        raise UsageError(f"{where}: {n} values, more than {MAX_VALUES}")
+    kind = int if all(_INTEGER.fullmatch(p) for p in (start, stop, step)) else float
+    return [kind(a + i * s) for i in range(n)]
+
+
+def expand_grid(params: dict[str, list]) -> list[dict]:
+    """Every combination of the values, as ``{key: value}``; the first key varies slowest."""
+    keys = list(params)
+    return [dict(zip(keys, combo)) for combo in itertools.product(*(params[k] for k in keys))]
+
+
+def value_text(value: Any) -> str:
+    """The YAML text of a value, as ``--set KEY=TEXT`` reads it back exactly."""
+    text = yaml.safe_dump(value, default_flow_style=True, width=float("inf"))
+    return text.removesuffix("\n").removesuffix("\n...")
+
+
+def seed_list(base: int, n: int) -> list[int]:
+    """The seeds of a sweep with ``--seeds n`` from the scenario's seed ``base``."""
+    return [base + k for k in range(n)]
+
+
+# --- sweep files ------------------------------------------------------------------------
+
+@dataclass
+class SweepSpec:
+    """What a sweep file asks for. Format (YAML)::
+
+        sweep:
+          scenario: square9.yaml            # relative to this file
+          params:                           # a range text, a list, or one value
+            behaviors.avoid_collision.weight: 0.1:10:0.1
+            behaviors.move_to_goal.weight: [0.1, 0.2, 0.3]
+          seeds: 3                          # optional, default 1
+          seed: 1                           # optional, overrides the scenario's seed
+          set: {robots.count: 16}           # optional, like --set (or a list of "K=V")
+    """
+
+    scenario: str
+    params: dict[str, list]
+    seeds: int | None = None
+    seed: int | None = None
+    overrides: list[str] = field(default_factory=list)
+
+
+_SPEC_KEYS = ("scenario", "params", "seeds", "seed", "set")
+
+
+def read_sweep_file(path: str, data: Any, text: str) -> SweepSpec | None:
+    """The :class:`SweepSpec` of a parsed YAML file, or None if it has no ``sweep:`` block."""
+    if not (isinstance(data, dict) and "sweep" in data):
+        return None
+
+    def bad(message: str, key: str = "sweep") -> ScenarioError:
+        return ScenarioError(message, file=path, line=lines.get(tuple(key.split("."))), key=key)
+
+    lines: dict = {("sweep",): 1}
+    node = yaml.compose(text, Loader=yaml.SafeLoader)
+    raw: dict[str, str] = {}  # params given as plain text, read before YAML's base-60 ints
+    for k, v in node.value:
+        lines[(k.value,)] = k.start_mark.line + 1
+        if k.value == "sweep" and isinstance(v, yaml.MappingNode):
+            for k2, v2 in v.value:
+                lines[("sweep", k2.value)] = k2.start_mark.line + 1
+                if k2.value == "params" and isinstance(v2, yaml.MappingNode):
+                    for k3, v3 in v2.value:
+                        lines[("sweep", "params", k3.value)] = k3.start_mark.line + 1
+                        if isinstance(v3, yaml.ScalarNode):
+                            raw[k3.value] = v3.value
+    if set(data) != {"sweep"}:
+        extra = sorted(set(data) - {"sweep"})
+        raise bad(f"a sweep file holds only 'sweep:'; found also {', '.join(extra)} "
+                  "(put the scenario in its own file and name it in sweep.scenario)")
+    block = data["sweep"]
+    if not isinstance(block, dict):
+        raise bad("expected a mapping with scenario, params, seeds, seed, set")
+    for key in block:
+        if key not in _SPEC_KEYS:
+            raise bad(f"unknown key; expected one of: {', '.join(_SPEC_KEYS)}", f"sweep.{key}")
+    scenario = block.get("scenario")
+    if not isinstance(scenario, str):
+        raise bad("expected the path of the scenario file", "sweep.scenario")
+    params = block.get("params")
+    if not isinstance(params, dict) or not params:
+        raise bad("expected a mapping of dotted keys to values", "sweep.params")
+    out: dict[str, list] = {}
+    for key, value in params.items():
+        try:
+            if isinstance(value, list):
+                out[str(key)] = value
+            else:
+                out[str(key)] = parse_values(raw.get(key, value_text(value)))
+        except UsageError as e:
+            raise bad(str(e), f"sweep.params.{key}") from None
+    for key in ("seeds", "seed"):
+        v = block.get(key)
+        if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 0
+                              or (key == "seeds" and v < 1)):
+            raise bad("expected a positive integer" if key == "seeds"
+                      else "expected a non-negative integer", f"sweep.{key}")
+    sets = block.get("set") or []
+    if isinstance(sets, dict):
+        sets = [f"{k}={value_text(v)}" for k, v in sets.items()]
+    elif not (isinstance(sets, list) and all(isinstance(s, str) for s in sets)):
+        raise bad("expected a mapping of dotted keys to values, or a list of 'K=V'",
+                  "sweep.set")
+    folder = Path(path).parent
+    return SweepSpec(scenario=str(folder / scenario), params=out, seeds=block.get("seeds"),
+                     seed=block.get("seed"), overrides=list(sets))
+
+
+# --- planning: everything checked before the first run ----------------------------------
+
+@dataclass(frozen=True)
+class Run:
+    """One run of a sweep: a grid point and a seed."""
+
+    run_id: int
+    point: int
+    """Index of the grid point in :attr:`Plan.points`."""
+    seed: int
+    overrides: tuple[str, ...]
+    """Every ``--set`` text of the run: the sweep's, then one per parameter."""
+
+
+@dataclass
+class Plan:
+    """A validated sweep: scenario data, grid, seeds, the runs and the results' columns."""
+
+    scenario: str
+    data: dict
+    params: dict[str, list]
+    seeds: list[int]
+    points: list[dict]
+    scenarios: list[Scenario]
+    """The validated scenario of each grid point (with the first seed)."""
+    runs: list[Run]
+    columns: list[str]
+
+    def cells(self, run: Run, metrics: dict) -> dict[str, str]:
+        """A results row as text: parameters as ``--set`` values, then seed and metrics."""
+        row = {k: value_text(v) for k, v in self.points[run.point].items()}
+        row["seed"] = str(run.seed)
+        row.update({k: _results.cell(v) for k, v in metrics.items() if k != "seed"})
+        return row
+
+    def key(self, cells: dict[str, str]) -> tuple[str, ...]:
+        return tuple(cells[k] for k in self.params) + (cells["seed"],)
+
+    def finished(self, rows: list[dict[str, str]], path: str) -> set[int]:
+        """Run ids already in ``rows`` (a results file being resumed); refuses a file
+        from another scenario, grid or swarmphys with :class:`UsageError`."""
+        by_key = {self.key(self.cells(r, {})): r for r in self.runs}
+        done: set[int] = set()
+        for lineno, row in enumerate(rows, start=2):
+            run = by_key.get(self.key(row))
+            where = f"--resume {path}: line {lineno} ({self._describe(row)})"
+            if run is None:
+                raise UsageError(f"{where} is not a run of this sweep: the file comes from a "
+                                 "different grid or seeds. Use another --out, or rerun the "
+                                 "original command with --resume.")
+            if run.run_id in done:
+                raise UsageError(f"{where} appears twice in the file")
+            expected = self.scenarios[run.point].model_copy(update={"seed": run.seed}).digest()
+            if row["scenario_hash"] != expected:
+                raise UsageError(f"{where} has scenario hash {row['scenario_hash'][:12]}…, "
+                                 f"this sweep's is {expected[:12]}…: the file comes from a "
+                                 "different scenario or --set. Use another --out.")
+            versions = (row["swarmphys_version"], row["pymunk_version"])
+            if versions != (__version__, pymunk.version):
+                raise UsageError(f"{where} was run with swarmphys {versions[0]} and pymunk "
+                                 f"{versions[1]}, this is swarmphys {__version__} with pymunk "
+                                 f"{pymunk.version}: results would not be comparable")
+            done.add(run.run_id)
+        return done
+
+    def _describe(self, row: dict[str, str]) -> str:
+        return ", ".join(f"{k}={row[k]}" for k in [*self.params, "seed"])
+
+
+def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None = None, *,
+               seeds: int | None = None, overrides: list[str] = (),
+               seed: int | None = None) -> Plan:
+    """Read the scenario (or sweep file) and check every grid point, without running.
+
+    Bad input raises :class:`ScenarioError` or :class:`UsageError` (exit 2),
+    naming the ``--param`` or ``--set`` at fault.
+    """
+    path = os.fspath(scenario_path)
+    text, data, lines = _read_yaml(path)
+    spec = read_sweep_file(path, data, text)
+    params = dict(params or {})
+    overrides = list(overrides)
+    if spec is not None:
+        params = {**spec.params, **params}
+        overrides = spec.overrides + overrides
+        seeds = spec.seeds if seeds is None else seeds
+        seed = spec.seed if seed is None else seed
+        path = spec.scenario
+        text, data, lines = _read_yaml(path)
+        if isinstance(data, dict) and "sweep" in data:
+            raise ScenarioError("expected a scenario, found another sweep file", file=path)
+    seeds = 1 if seeds is None else seeds
+    if not isinstance(seeds, int) or seeds < 1:
+        raise UsageError(f"--seeds {seeds}: expected a positive number of seeds")
+    if not params:
+        raise UsageError("nothing to sweep: give at least one --param KEY=VALUES")
+    base = scenario_from_data(data, file=path, lines=lines, overrides=overrides, seed=seed)
+    _check_world(base, path)
+    set_keys = {parse_override(t)[0] for t in overrides}
+    for key, values in params.items():
+        parse_override(f"{key}=0")  # a well-formed dotted key
+        if key == "seed":
+            raise UsageError("--param seed: sweep seeds with --seeds N (and --seed FIRST)")
+        if key in set_keys:
+            raise UsageError(f"--param {key}: also given with --set; give it once")
+        if not isinstance(values, list | tuple) or not values:
+            raise UsageError(f"--param {key}: expected a non-empty list of values")
+        texts = [value_text(v) for v in values]
+        if len(set(texts)) != len(texts):
+            raise UsageError(f"--param {key}: a value is repeated in {', '.join(texts)}")
+    params = {k: list(v) for k, v in params.items()}
+    pre = data
+    for text in overrides:
+        pre = _apply(pre, text)
+    world = any(k.split(".")[0] in WORLD_SECTIONS for k in params)
+    points = expand_grid(params)
+    scenarios = []
+    for point in points:
+        texts = [f"{k}={value_text(v)}" for k, v in point.items()]
+        try:
+            sc = scenario_from_data(pre, file=path, lines=lines, overrides=texts, seed=base.seed)
+            if world:
+                _check_world(sc, path)
+        except ScenarioError as e:
+            raise _as_param_error(e, point) from None
+        scenarios.append(sc)
+    seed_values = seed_list(base.seed, seeds)
+    runs = []
+    for i, point in enumerate(points):
+        texts = tuple(overrides) + tuple(f"{k}={value_text(v)}" for k, v in point.items())
+        runs.extend(Run(len(runs), i, s, texts) for s in seed_values)
+    return Plan(scenario=path, data=data, params=params, seeds=seed_values, points=points,
+                scenarios=scenarios, runs=runs,
+                columns=[*params, "seed", *metric_columns(base)])
+
+
+def _read_yaml(path: str) -> tuple[str, Any, dict]:
+    """Text, data and line map of a YAML file; file errors as :class:`ScenarioError`."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError("file not found", file=path) from None
+    except IsADirectoryError:
+        raise ScenarioError("is a directory, expected a YAML file", file=path) from None
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"not UTF-8 text ({e.reason} at byte {e.start})", file=path) from None
+    except OSError as e:
+        raise ScenarioError(f"cannot read: {e.strerror}", file=path) from None
+    data, lines = _parse_yaml(text, path)
+    return text, data, lines
+
+
+def _apply(data: dict, text: str) -> dict:
+    from .loading import apply_override
+
+    return apply_override(data, *parse_override(text))
+
+
+def _check_world(sc: Scenario, path: str) -> None:
+    """Build the starting world once, as ``swarmphys validate`` does."""
+    from .world import build_world
+
+    try:
+        build_world(sc, np.random.default_rng(np.random.SeedSequence(sc.seed).spawn(3)[0]))
+    except ScenarioError as e:
+        raise ScenarioError(e.message, file=e.file or path, line=e.line, key=e.key) from None
+
+
+def _as_param_error(e: ScenarioError, point: dict) -> ScenarioError:
+    """Point an error at the ``--param`` that caused it rather than at ``--set``."""
+    for key, value in point.items():
+        if e.file == f"--set {key}={value_text(value)}":
+            return ScenarioError(e.message, file=f"--param {key} (value {value_text(value)})",
+                                 key=e.key)
+    where = ", ".join(f"{k}={value_text(v)}" for k, v in point.items())
+    return ScenarioError(f"{e.message} (grid point {where})", file=e.file, line=e.line,
+                         key=e.key)
+
+
+def metric_columns(scenario: Scenario) -> list[str]:
+    """The columns :func:`swarmphys.report.flat_metrics` gives (from a run not yet started)."""
+    from .report import build_report, flat_metrics
+    from .simulation import Simulation
+
+    return list(flat_metrics(build_report(Simulation(scenario))))
+
+
+# --- running ----------------------------------------------------------------------------
+
+def run_one(run_id: int, data: dict, overrides: tuple[str, ...], seed: int
+            ) -> tuple[int, dict]:
+    """Run one sweep point: ``swarmphys run`` with these ``--set`` texts and ``--seed``.
+
+    Module level and free of state so that worker processes and Dask workers can
+    call it. Returns ``(run_id, metrics)``, metrics as :func:`flat_metrics` gives.
+    """
+    from .report import build_report, flat_metrics
+    from .simulation import Simulation
+
+    sim = Simulation(scenario_from_data(data, overrides=list(overrides), seed=seed))
+    sim.run()
+    return run_id, flat_metrics(build_report(sim))
+
+
+def _failed(run: Run, e: BaseException) -> SwarmphysError:
+    sets = " ".join(f"--set {t}" for t in run.overrides)
+    msg = f"run {sets} --seed {run.seed}: {type(e).__name__}: {e}"
+    return ScenarioError(msg) if isinstance(e, ScenarioError) else SimulationError(msg)
+
+
+def _serial(todo: list[Run], plan: Plan):
+    for run in todo:
+        try:
+            yield run, run_one(run.run_id, plan.data, run.overrides, run.seed)[1]
+        except SwarmphysError as e:
+            raise _failed(run, e) from None
+
+
+def _ignore_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _processes(todo: list[Run], plan: Plan, jobs: int):
+    """Worker processes started with ``spawn`` (no inherited threads or state, the same on
+    every OS); they ignore Ctrl-C, which the parent handles."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_ignore_sigint) as pool:
+        futures = {pool.submit(run_one, r.run_id, plan.data, r.overrides, r.seed): r
+                   for r in todo}
+        try:
+            for future in as_completed(futures):
+                run = futures[future]
+                try:
+                    yield run, future.result()[1]
+                except Exception as e:
+                    raise _failed(run, e) from None
+        finally:
+            for future in futures:
+                future.cancel()
+
+
+def _dask(todo: list[Run], plan: Plan, scheduler):
+    """Runs on a Dask distributed cluster (``scheduler``: an address or a ``Client``)."""
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise UsageError("--scheduler needs dask.distributed: "
+                         "pip install 'swarmphys[cluster]'") from None
+    own = not isinstance(scheduler, Client)
+    if own:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as e:
+            raise UsageError(f"--scheduler {scheduler}: cannot connect: {e}") from None
+    else:
+        client = scheduler
+    futures = {}
+    try:
+        data = client.scatter(plan.data, broadcast=True, hash=False)
+        for r in todo:
+            futures[client.submit(run_one, r.run_id, data, r.overrides, r.seed, pure=False)] = r
+        for future in as_completed(futures):
+            run = futures[future]
+            try:
+                yield run, future.result()[1]
+            except Exception as e:
+                raise _failed(run, e) from None
+    finally:
+        client.cancel(list(futures))
+        if own:
+            client.close()
+
+
+def default_jobs() -> int:
+    """The cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
+def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None = None, *,
+              seeds: int | None = None, overrides: list[str] = (), jobs: int | None = None,
+              out: str | os.PathLike = "results.csv", resume: bool = False, scheduler=None,
+              progress: bool = True, seed: int | None = None) -> str:
+    """Run every (grid point, seed) and append each finished run to ``out``; return ``out``.
+
+    scenario_path: a scenario file, or a sweep file (``sweep:`` block, see
+        :class:`SweepSpec`) whose params, seeds and ``set`` the arguments extend.
+    params: dotted key → values (see :func:`parse_values`).
+    seeds: seeds per point (default 1, or the sweep file's); ``seed``: the first.
+    jobs: worker processes (default: the cores); 1 runs in this process.
+    resume: continue ``out``, running only what it lacks; a file from another
+        scenario, grid or version is refused (:class:`UsageError`).
+    scheduler: a Dask scheduler address (``tcp://host:8786``) or a
+        ``distributed.Client``; overrides ``jobs``.
+    Raises :class:`SweepInterrupted` on Ctrl-C, after the finished rows are safe.
+    """
+    out = os.fspath(out)
+    if out.endswith(".parquet"):
+        raise UsageError(f"--out {out}: results are written as CSV, which can be appended to "
+                         "safely row by row; convert a finished file with "
+                         "swarmphys.sweep.read_results(path).to_parquet(...)")
+    _check_out(out)
+    plan = plan_sweep(scenario_path, params, seeds=seeds, overrides=overrides, seed=seed)
+    exists = os.path.exists(out) and os.path.getsize(out) > 0
+    if exists and not resume:
+        raise UsageError(f"--out {out}: the file exists; add --resume to continue it, or "
+                         "choose another --out")
+    if exists:
+        writer, rows = _results.open_for_resume(out, plan.columns)
+        try:
+            done = plan.finished(rows, out)
+        except UsageError:
+            writer.close()
+            raise
+    else:
+        writer, done = _results.create(out, plan.columns), set()
+    todo = [r for r in plan.runs if r.run_id not in done]
+    jobs = default_jobs() if jobs is None else jobs
+    if jobs < 1:
+        raise UsageError(f"--jobs {jobs}: expected at least 1")
+    if scheduler is not None:
+        source = _dask(todo, plan, scheduler)
+    elif jobs == 1 or len(todo) <= 1:
+        source = _serial(todo, plan)
+    else:
+        source = _processes(todo, plan, min(jobs, len(todo)))
+    bar = Progress(len(plan.runs), len(done), enabled=progress)
+    count = len(done)
+    try:
+        with writer, closing(source):
+            for run, metrics in source:
+                writer.append(plan.cells(run, metrics))
+                count += 1
+                bar.update()
+    except KeyboardInterrupt:
+        bar.close()
+        raise SweepInterrupted(out, count, len(plan.runs)) from None
+    bar.close()
+    return out
+
+
+def _check_out(out: str) -> None:
+    folder = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(folder):
+        raise UsageError(f"--out {out}: folder {folder} does not exist")
+    if os.path.isdir(out):
+        raise UsageError(f"--out {out}: is a directory, expected a file path")
+
+
+class Progress:
+    """Runs done, rate and ETA: a tqdm bar on a terminal, a plain line every
+    ``every`` seconds (and at the end) otherwise."""
+
+    def __init__(self, total: int, initial: int = 0, *, enabled: bool = True,
+                 stream=None, every: float = 10.0) -> None:
+        self.total, self.done, self.initial = total, initial, initial
+        self.stream = stream or sys.stderr
+        self.enabled = enabled
+        self.every = every
+        self.start = self.last = time.monotonic()
+        self.bar = None
+        self._closed = False
+        if enabled and getattr(self.stream, "isatty", lambda: False)():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=initial, unit="run", desc="sweep",
+                            file=self.stream, dynamic_ncols=True, smoothing=0.05)
+        elif enabled and initial:
+            self._print(f"sweep: resuming, {initial} of {total} runs already done")
+
+    def update(self) -> None:
+        self.done += 1
+        if self.bar is not None:
+            self.bar.update()
+            return
+        now = time.monotonic()
+        if self.enabled and now - self.last >= self.every and self.done < self.total:
+            self.last = now
+            self._print(self._line(now))
+
+    def _line(self, now: float) -> str:
+        new = self.done - self.initial
+        rate = new / (now - self.start) if now > self.start else 0.0
+        left = self.total - self.done
+        eta = f", ETA {_duration(left / rate)}" if rate > 0 and left else ""
+        return (f"sweep: {self.done}/{self.total} runs ({100 * self.done / self.total:.0f}%), "
+                f"{rate:.2f} runs/s{eta}")
+
+    def _print(self, line: str) -> None:
+        print(line, file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        if self.bar is not None:
+            self.bar.close()
+        elif self.enabled:
+            now = time.monotonic()
+            self._print(self._line(now) + f" in {_duration(now - self.start)}")
+
+
+def _duration(seconds: float) -> str:
+    seconds = int(round(seconds))
+    h, rest = divmod(seconds, 3600)
+    m, s = divmod(rest, 60)
+    return f"{h}h{m:02d}m{s:02d}s" if h else f"{m}m{s:02d}s" if m else f"{s}s"
