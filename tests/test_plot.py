@@ -1,0 +1,81 @@
+"""Figures of sweep results: one line per series, one cell per parameter pair, values equal
+to means worked out by hand; PNG and SVG files from the command line."""
+
+import io
+
+import numpy as np
+import pandas as pd
+import pytest
+
+pytest.importorskip("matplotlib")
+
+from matplotlib.collections import QuadMesh  # noqa: E402
+
+from swarmphys.cli import main  # noqa: E402
+from swarmphys.plot import plot_heatmap, plot_lines  # noqa: E402
+from swarmphys.results import label  # noqa: E402
+
+W1 = "behaviors.avoid_collision.weight"
+W2 = "behaviors.move_to_goal.weight"
+
+
+@pytest.fixture
+def table():
+    """w1 ∈ {4, 6, 8, 10} × w2 ∈ {0.1, 0.2, 0.3} × seeds {1, 2}; arrived = w1 + 10 w2 + seed."""
+    rows = []
+    for w1 in (4.0, 6.0, 8.0, 10.0):
+        for w2 in (0.1, 0.2, 0.3):
+            for seed in (1, 2):
+                rows.append({W1: w1, W2: w2, "seed": seed, "arrived": w1 + 10 * w2 + seed,
+                             "steps": 100})
+    return pd.DataFrame(rows)
+
+
+def test_lines_one_per_series_with_mean_over_seeds(table):
+    fig = plot_lines(table, x=W2, y="arrived", series=(W1, [4, 8, 10]))
+    ax = fig.axes[0]
+    assert len(ax.lines) == 3
+    for line, w1 in zip(ax.lines, (4, 8, 10)):
+        np.testing.assert_array_equal(line.get_xdata(), [0.1, 0.2, 0.3])
+        np.testing.assert_allclose(line.get_ydata(), [w1 + 1 + 1.5, w1 + 2 + 1.5, w1 + 3 + 1.5])
+    assert ax.get_xlabel() == "w2 (move_to_goal.weight)"
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["4", "8", "10"]
+    assert len(ax.collections) == 3  # one spread band per line
+
+
+def test_heatmap_has_a_cell_per_pair(table):
+    fig = plot_heatmap(table, x="w1", y="w2", value="arrived")
+    meshes = [c for c in fig.axes[0].collections if isinstance(c, QuadMesh)]
+    assert len(meshes) == 1
+    cells = np.asarray(meshes[0].get_array()).reshape(3, 4)
+    expected = [[w1 + 10 * w2 + 1.5 for w1 in (4, 6, 8, 10)] for w2 in (0.1, 0.2, 0.3)]
+    np.testing.assert_allclose(cells, expected)
+
+
+def test_labels():
+    assert label(W1) == "w1 (avoid_collision.weight)"
+    assert label("robots.lidar.range") == "lidar.range"
+    assert label("collision_events") == "collision events"
+
+
+def test_plot_and_summarize_commands(table, tmp_path, capsys):
+    csv = tmp_path / "r.csv"
+    table.to_csv(csv, index=False)
+    png, svg = tmp_path / "f.png", tmp_path / "h.svg"
+    assert main(["plot", str(csv), "--x", W2, "--y", "arrived", "--series",
+                 f"{W1}=4,6,8,10", "-o", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["plot", str(csv), "--kind", "heatmap", "--x", W1, "--y", W2,
+                 "--value", "arrived", "-o", str(svg)]) == 0
+    assert "<svg" in svg.read_text()
+    assert main(["plot", str(csv), "--x", W2, "--y", "arived", "-o", str(png)]) == 2
+    assert "no column 'arived'" in capsys.readouterr().err
+    assert main(["plot", str(csv), "--x", W2, "--y", "arrived", "-o", str(tmp_path / "f.txt")]) == 2
+    capsys.readouterr()
+    assert main(["summarize", str(csv), "--metrics", "arrived", "--csv"]) == 0
+    out = pd.read_csv(io.StringIO(capsys.readouterr().out))
+    assert len(out) == 12
+    first = out.iloc[0]
+    assert (first[W1], first[W2], first["runs"]) == (4.0, 0.1, 2)
+    assert first["arrived mean"] == 6.5
+    assert first["arrived std"] == pytest.approx(np.std([6.0, 7.0], ddof=1))

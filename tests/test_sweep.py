@@ -1,0 +1,248 @@
+"""Sweeps: value parsing, grids, results equal to single runs, parallel and Dask equal to
+serial, kill -9 and Ctrl-C then resume, refusals."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from swarmphys.cli import main
+from swarmphys.errors import UsageError
+from swarmphys.report import flat_metrics
+from swarmphys.sweep import expand_grid, parse_values, read_results, run_sweep, value_text
+
+TINY = """\
+name: tiny
+seed: 5
+dt: 0.1
+max_steps: 60
+arena: {size: [4.0, 3.0], walls: true}
+robots:
+  count: 4
+  formation: {type: grid, center: [0.8, 1.5], spacing: 0.3, jitter: 0.05}
+  radius: 0.1
+  lidar: {rays: 12, range: 0.5, noise: 0.01}
+obstacles:
+  - {type: circle, center: [1.7, 1.5], radius: 0.2}
+target: {center: [2.7, 1.5], radius: 0.5}
+behaviors:
+  avoid_collision: {weight: 1.0, gain: 0.05}
+  move_to_goal: {weight: 1.0, speed: 1.0}
+"""
+W1 = "behaviors.avoid_collision.weight"
+W2 = "behaviors.move_to_goal.weight"
+GRID = {W1: [0.5, 3.0], W2: [0.5, 1.0]}
+
+
+@pytest.fixture
+def tiny(tmp_path):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(TINY)
+    return str(path)
+
+
+def deterministic(df):
+    return df.drop(columns="wall_time_s")
+
+
+def cli(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "swarmphys", *args], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+# --- values and grids ---------------------------------------------------------------------
+
+def test_range_is_inclusive_and_drift_free():
+    values = parse_values("0.1:10:0.1")
+    assert len(values) == 100
+    assert values == [k / 10 for k in range(1, 101)]  # k/10 is the float nearest to k tenths
+    assert values[2] == 0.3 and value_text(values[2]) == "0.3"
+    naive, x = [], 0.1
+    for _ in range(3):
+        naive.append(x)
+        x += 0.1
+    assert naive[2] != 0.3  # what accumulating would have given
+
+
+def test_integer_ranges_lists_and_errors():
+    assert parse_values("1:9:2") == [1, 3, 5, 7, 9]
+    assert all(type(v) is int for v in parse_values("1:9:2"))
+    assert parse_values("0:1:0.25") == [0.0, 0.25, 0.5, 0.75, 1.0]
+    assert parse_values("0.1,2,perpendicular,null") == [0.1, 2, "perpendicular", None]
+    for bad in ("0.1:10", "1:0:1", "0:1:0", "a:b:c", "1,,2"):
+        with pytest.raises(UsageError):
+            parse_values(bad)
+
+
+def test_expand_grid_every_combination_first_key_slowest():
+    grid = expand_grid({"a": [1, 2], "b": ["x", "y", "z"]})
+    assert grid == [{"a": 1, "b": "x"}, {"a": 1, "b": "y"}, {"a": 1, "b": "z"},
+                    {"a": 2, "b": "x"}, {"a": 2, "b": "y"}, {"a": 2, "b": "z"}]
+
+
+@pytest.mark.parametrize("value", [0.3, 1e-05, 10.0, 7, "repulsive", [6.0, 3.0], None, True])
+def test_value_text_reads_back_exactly(value):
+    assert yaml.safe_load(value_text(value)) == value
+
+
+# --- results ------------------------------------------------------------------------------
+
+def test_sweep_rows_equal_single_runs(tiny, tmp_path):
+    out = tmp_path / "r.csv"
+    assert main(["sweep", tiny, "--param", f"{W1}=0.5,3", "--param", f"{W2}=0.5:1:0.5",
+                 "--seeds", "2", "--jobs", "1", "--out", str(out), "--no-progress"]) == 0
+    df = read_results(out)
+    assert len(df) == 8
+    assert list(df.columns[:3]) == [W1, W2, "seed"]
+    assert sorted(set(df["seed"])) == [5, 6]  # seed k = the scenario's seed + k
+    for i, row in df.iterrows():
+        report = tmp_path / f"run{i}.json"
+        assert main(["run", tiny, "--headless", "--quiet", "--set", f"{W1}={row[W1]}",
+                     "--set", f"{W2}={row[W2]}", "--seed", str(row["seed"]),
+                     "--report", str(report)]) == 0
+        expected = flat_metrics(json.loads(report.read_text()))
+        for key, value in expected.items():
+            if key == "wall_time_s":
+                continue
+            got = row[key]
+            if value is None:
+                assert got != got, key  # NaN
+            else:
+                assert got == value, key
+    assert df["arrived"].nunique() > 1  # the grid really changes the runs
+
+
+def test_jobs_2_equals_jobs_1(tiny, tmp_path):
+    serial = run_sweep(tiny, GRID, seeds=2, jobs=1, out=tmp_path / "a.csv", progress=False)
+    parallel = run_sweep(tiny, GRID, seeds=2, jobs=2, out=tmp_path / "b.csv", progress=False)
+    a, b = read_results(serial), read_results(parallel)
+    assert len(a) == 8
+    assert deterministic(a).equals(deterministic(b))
+
+
+def test_dask_local_cluster_equals_serial(tiny, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    serial = read_results(run_sweep(tiny, GRID, jobs=1, out=tmp_path / "a.csv",
+                                    progress=False))
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        path = run_sweep(tiny, GRID, out=tmp_path / "b.csv", scheduler=cluster.scheduler_address,
+                         progress=False)
+    assert deterministic(read_results(path)).equals(deterministic(serial))
+
+
+def _start_and_stop(tiny, out, sig):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "swarmphys", "sweep", tiny, "--param", f"{W1}=0.5,1,3",
+         "--param", f"{W2}=0.5,0.75,1", "--seeds", "6", "--jobs", "1", "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        if out.exists() and out.read_text().count("\n") >= 4:  # header + 3 rows
+            break
+        time.sleep(0.005)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    return proc.returncode, err
+
+
+RESUME_ARGS = ["--param", f"{W1}=0.5,1,3", "--param", f"{W2}=0.5,0.75,1", "--seeds", "6",
+               "--jobs", "1", "--no-progress"]
+
+
+def test_kill_9_then_resume_gives_every_run_once(tiny, tmp_path):
+    out = tmp_path / "r.csv"
+    code, _ = _start_and_stop(tiny, out, signal.SIGKILL)
+    assert code == -signal.SIGKILL
+    lines = out.read_text().splitlines()
+    assert 4 <= len(lines) < 55  # stopped part-way
+    with open(out, "a") as fh:  # what a kill in the middle of a write would leave
+        fh.write("0.5,0.5,5,60,max_ste")
+    assert main(["sweep", tiny, *RESUME_ARGS, "--out", str(out), "--resume"]) == 0
+    resumed = read_results(out)
+    full = read_results(run_sweep(tiny, {W1: [0.5, 1, 3], W2: [0.5, 0.75, 1]}, seeds=6, jobs=1,
+                                  out=tmp_path / "full.csv", progress=False))
+    assert len(resumed) == 54
+    assert not resumed.duplicated([W1, W2, "seed"]).any()
+    assert deterministic(resumed).equals(deterministic(full))
+    assert out.read_text().count("max_ste\n") == 0
+
+
+def test_ctrl_c_keeps_rows_and_prints_resume_command(tiny, tmp_path):
+    out = tmp_path / "r.csv"
+    code, err = _start_and_stop(tiny, out, signal.SIGINT)
+    assert code == 130
+    assert "--resume" in err and "swarmphys sweep" in err
+    done = out.read_text().count("\n") - 1
+    assert 3 <= done < 54
+    assert main(["sweep", tiny, *RESUME_ARGS, "--out", str(out), "--resume"]) == 0
+    assert len(read_results(out)) == 54
+
+
+def test_resume_refuses_another_scenario_or_grid(tiny, tmp_path, capsys):
+    out = tmp_path / "r.csv"
+    base = ["sweep", tiny, "--param", f"{W1}=0.5,3", "--jobs", "1", "--no-progress",
+            "--out", str(out)]
+    assert main(base) == 0
+    before = out.read_bytes()
+    capsys.readouterr()
+    assert main([*base, "--resume", "--set", "robots.max_speed=0.5"]) == 2
+    assert "different scenario" in capsys.readouterr().err
+    assert main(["sweep", tiny, "--param", f"{W1}=0.5,2", "--jobs", "1", "--out", str(out),
+                 "--resume"]) == 2
+    assert "not a run of this sweep" in capsys.readouterr().err
+    assert main(["sweep", tiny, "--param", f"{W2}=0.5,3", "--jobs", "1", "--out", str(out),
+                 "--resume"]) == 2
+    assert "different grid" in capsys.readouterr().err
+    assert main(base) == 2  # exists, no --resume
+    assert out.read_bytes() == before
+    assert main([*base, "--resume"]) == 0  # complete: nothing to run, nothing changed
+    assert out.read_bytes() == before
+
+
+def test_bad_params_exit_2_before_any_run(tiny, tmp_path, capsys):
+    out = tmp_path / "r.csv"
+    assert main(["sweep", tiny, "--param", "behaviors.avoid_colision.weight=1,2",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--param behaviors.avoid_colision.weight" in err and "avoid_collision" in err
+    assert main(["sweep", tiny, "--param", "robots.count=4,-1", "--out", str(out)]) == 2
+    assert "robots.count" in capsys.readouterr().err
+    assert main(["sweep", tiny, "--param", f"{W1}=1:0.5:0.1", "--out", str(out)]) == 2
+    assert main(["sweep", tiny, "--param", "seed=1,2", "--out", str(out)]) == 2
+    assert not out.exists()
+
+
+def test_sweep_file(tiny, tmp_path):
+    spec = tmp_path / "exp.yaml"
+    spec.write_text(f"""\
+sweep:
+  scenario: {Path(tiny).name}
+  params:
+    robots.count: 3:4:1
+    {W1}: [0.5, 3.0]
+  seeds: 2
+  set: {{max_steps: 20}}
+""")
+    df = read_results(run_sweep(str(spec), jobs=1, out=tmp_path / "r.csv", progress=False))
+    assert len(df) == 8
+    assert sorted(set(df["robots.count"])) == [3, 4]  # not YAML 1.1's base-60 3:4:1
+    assert set(df["steps"]) <= set(range(1, 21))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"sweep:\n  scenario: {Path(tiny).name}\n  parms: {{}}\n")
+    assert main(["sweep", str(bad), "--out", str(tmp_path / "x.csv")]) == 2
+
+
+def test_plain_progress_lines_when_not_a_terminal(tiny, tmp_path):
+    proc = cli("sweep", tiny, "--param", f"{W1}=0.5,3", "--jobs", "1", "--out",
+               str(tmp_path / "r.csv"))
+    assert proc.returncode == 0, proc.stderr
+    assert "sweep: 2/2 runs (100%)" in proc.stderr
+    assert "\r" not in proc.stderr
+    assert os.path.exists(tmp_path / "r.csv")
