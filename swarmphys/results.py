@@ -86,13 +86,16 @@ def open_for_resume(path: str, columns: list[str]) -> tuple[ResultsWriter, list[
     removed from the file first. Raises :class:`UsageError` if the file was
     written with other columns (another grid, or another swarmphys).
     """
-    text, end = _complete_text(path)
-    if os.path.getsize(path) != end:
-        with open(path, "r+b") as fh:
-            fh.truncate(end)
-            fh.flush()
-            os.fsync(fh.fileno())
-    if not text:
+    try:
+        text, end = _complete_text(path)
+    except UnicodeDecodeError:
+        raise UsageError(f"--resume {path}: not a UTF-8 CSV file") from None
+    header_line = _line(columns)
+    if not text:  # killed while writing the header, or not a journal at all
+        with open(path, "rb") as fh:
+            if not header_line.encode().startswith(fh.read()):
+                raise UsageError(f"--resume {path}: not a sweep results file")
+        _truncate(path, 0)
         return create(path, columns), []
     reader = csv.reader(io.StringIO(text))
     header = next(reader)
@@ -101,6 +104,8 @@ def open_for_resume(path: str, columns: list[str]) -> tuple[ResultsWriter, list[
             f"--resume {path}: the file has the columns {_brief(header)}, but this sweep "
             f"writes {_brief(columns)}: it comes from a different grid (or swarmphys version). "
             "Use another --out, or rerun the original command.")
+    if os.path.getsize(path) != end:
+        _truncate(path, end)
     rows = []
     for lineno, fields in enumerate(reader, start=2):
         if len(fields) != len(header):
@@ -108,6 +113,13 @@ def open_for_resume(path: str, columns: list[str]) -> tuple[ResultsWriter, list[
                              f"expected {len(header)}: the file is not a sweep journal")
         rows.append(dict(zip(header, fields)))
     return ResultsWriter(path, columns), rows
+
+
+def _truncate(path: str, size: int) -> None:
+    with open(path, "r+b") as fh:
+        fh.truncate(size)
+        fh.flush()
+        os.fsync(fh.fileno())
 
 
 def _brief(columns: list[str]) -> str:

@@ -103,6 +103,8 @@ def expand_grid(params: dict[str, list]) -> list[dict]:
 
 def value_text(value: Any) -> str:
     """The YAML text of a value, as ``--set KEY=TEXT`` reads it back exactly."""
+    if isinstance(value, np.generic):
+        value = value.item()
     text = yaml.safe_dump(value, default_flow_style=True, width=float("inf"))
     return text.removesuffix("\n").removesuffix("\n...")
 
@@ -464,6 +466,7 @@ def _dask(todo: list[Run], plan: Plan, scheduler):
         client = scheduler
     futures = {}
     try:
+        _check_worker_versions(client)
         data = client.scatter(plan.data, broadcast=True, hash=False)
         for r in todo:
             futures[client.submit(run_one, r.run_id, data, r.overrides, r.seed, pure=False)] = r
@@ -477,6 +480,20 @@ def _dask(todo: list[Run], plan: Plan, scheduler):
         client.cancel(list(futures))
         if own:
             client.close()
+
+
+def versions() -> tuple[str, str]:
+    """(swarmphys, pymunk) versions of this process: a Dask worker's must match."""
+    return __version__, pymunk.version
+
+
+def _check_worker_versions(client) -> None:
+    here = versions()
+    for worker, theirs in client.run(versions).items():
+        if tuple(theirs) != here:
+            raise UsageError(f"Dask worker {worker} has swarmphys {theirs[0]} with pymunk "
+                             f"{theirs[1]}, this is swarmphys {here[0]} with pymunk {here[1]}: "
+                             "install the same versions on every worker")
 
 
 def default_jobs() -> int:

@@ -246,3 +246,15 @@ def test_plain_progress_lines_when_not_a_terminal(tiny, tmp_path):
     assert "sweep: 2/2 runs (100%)" in proc.stderr
     assert "\r" not in proc.stderr
     assert os.path.exists(tmp_path / "r.csv")
+
+
+def test_resume_leaves_a_foreign_file_untouched(tiny, tmp_path):
+    out = tmp_path / "notes.csv"
+    out.write_text("a,b\n1,2\n3,")  # no newline at the end: must not be cut
+    before = out.read_bytes()
+    assert main(["sweep", tiny, "--param", f"{W1}=0.5", "--out", str(out), "--resume"]) == 2
+    assert out.read_bytes() == before
+    out.write_text("half a line")
+    before2 = out.read_bytes()
+    assert main(["sweep", tiny, "--param", f"{W1}=0.5", "--out", str(out), "--resume"]) == 2
+    assert out.read_bytes() == before2
