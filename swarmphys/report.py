@@ -58,7 +58,7 @@ def build_report(sim: Simulation) -> dict[str, Any]:
         "leader_spread": sim.leader.spread.as_dict(),
         "min_robot_separation": _finite_or_none(sim.metrics.min_separation),
         "mean_speed": sim.metrics.mean_speed,
-        "substeps": sim.substeps,
+        "substeps_max": sim.max_substeps,
         "lidar": sim.lidar.name,
         "wall_time_s": sim.wall_time,
         "steps_per_second": sim.steps / sim.wall_time if sim.wall_time > 0 else None,
@@ -115,6 +115,9 @@ def atomic_write(path: str | os.PathLike, write) -> None:
     os.close(fd)
     try:
         write(tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes files private; follow the umask
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -133,15 +136,27 @@ def write_report(report: dict[str, Any], path: str | os.PathLike) -> None:
 
 def write_trajectory(sim: Simulation, path: str | os.PathLike) -> None:
     """``.npz`` with ``positions`` (steps+1, N, 2) m (NaN once removed), ``status``
-    (steps+1, N) :class:`Status` codes, ``dt``, ``radius`` and ``scenario`` (JSON)."""
+    (steps+1, N) :class:`Status` codes, ``dt``, ``radius`` and ``scenario`` (JSON).
+
+    For drawing the run again (``swarmphys render``) it also holds ``leader``
+    (steps+1, 2) m (NaN: no leader), ``readings`` (steps+1, N, rays) float32 m
+    (inf: no hit), ``collisions`` (events, 4): step, category index into
+    :data:`~swarmphys.events.CATEGORIES`, x, y (m) of each collision event, and
+    ``end_reason`` ("" while running).
+    """
     if sim.trajectory is None:
         raise ValueError("the simulation was not recording its trajectory")
+    cat = {c: k for k, c in enumerate(CATEGORIES)}
+    collisions = np.array([(e.step, cat[e.category], e.x, e.y) for e in sim.collisions.events],
+                          dtype=float).reshape(-1, 4)
 
     def write(tmp: str) -> None:
         with open(tmp, "wb") as fh:
             np.savez_compressed(
                 fh, positions=np.stack(sim.trajectory), status=np.stack(sim.status_history),
                 dt=sim.scenario.dt, radius=sim.scenario.robots.radius,
-                scenario=json.dumps(sim.scenario.to_data(), sort_keys=True))
+                scenario=json.dumps(sim.scenario.to_data(), sort_keys=True),
+                leader=np.stack(sim.leader_history), readings=np.stack(sim.readings_history),
+                collisions=collisions, end_reason=sim.end_reason or "")
 
     atomic_write(path, write)

@@ -25,10 +25,6 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-SUBSTEP_TRAVEL = 0.25
-"""Largest distance a body moving at twice ``max_speed`` covers in one physics
-substep, as a fraction of the robot radius (see :meth:`Scenario.substeps`)."""
-
 SUBSTEP_KICK = 4.0
 """Largest velocity change the actuator can make in one physics substep, in
 units of ``max_speed`` (see :meth:`Scenario.substeps`)."""
@@ -38,11 +34,18 @@ Pos = Annotated[float, Field(gt=0)]
 NonNeg = Annotated[float, Field(ge=0)]
 Prob = Annotated[float, Field(ge=0, le=1)]
 
+MAX_SUBSTEPS = 1000
+"""Upper limit of substeps per step, whatever the speeds."""
+
+MAX_PENETRATION = 0.1
+"""Largest overlap of two robots driven head-on, as a fraction of the radius (SPEC §1.4)."""
+
 
 class Spec(BaseModel):
     """Base of every scenario section: frozen, no unknown keys, finite floats."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False,
+                              use_attribute_docstrings=True)
 
 
 # --- physics and arena -----------------------------------------------------
@@ -50,8 +53,8 @@ class Spec(BaseModel):
 
 class Physics(Spec):
     substeps: Annotated[int, Field(ge=1, le=1000)] = 4
-    """Minimum physics substeps per control step; raised automatically so no
-    body moves more than half the smallest robot radius per substep."""
+    """Minimum physics substeps per control step; raised automatically so two
+    robots at max_speed close by at most a tenth of a radius per substep."""
     damping: Annotated[float, Field(gt=0, le=1)] = 0.9
     """pymunk linear damping: fraction of velocity kept after 1 s of free motion."""
     iterations: Annotated[int, Field(ge=1, le=1000)] = 10
@@ -385,23 +388,26 @@ class Scenario(Spec):
         blob = json.dumps(self.to_data(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(blob.encode()).hexdigest()
 
-    def substeps(self) -> int:
-        """Physics substeps per control step (SPEC §1.5).
+    def substeps(self, speed: float | None = None) -> int:
+        """Physics substeps for a control step in which no body is faster than
+        ``speed`` m/s (default ``max_speed``, the bound for the whole run) (SPEC §1.5).
 
-        A robot's commanded speed is at most ``max_speed``; contacts can add
-        to it, so the bound allows twice that. Each substep then moves a body
-        at most :data:`SUBSTEP_TRAVEL` of a radius: ``ceil(2 v dt / (f r))``.
-        SPEC's half radius prevents tunnelling; a quarter also keeps the
-        overlap a contact starts with (up to one substep's travel, before the
-        solver pushes back) within 15 % of the radius. And the actuator may
-        change a robot's velocity by at most :data:`SUBSTEP_KICK` × max_speed
-        per substep (``max_force · h / mass``): a motor far stronger than its
-        robot otherwise drives it into what it touches before the contact
-        stops it.
+        pymunk moves bodies before it detects contacts, so a contact that
+        begins in a substep stays unresolved until the next one: the overlap
+        two robots show is as large as their relative motion in one substep.
+        Two robots at speed ``v`` head-on close at ``2 v``; the bound keeps
+        that below :data:`MAX_PENETRATION` radii per substep,
+        ``ceil(2 v dt / (0.1 r))``, which also keeps a body from moving more
+        than half a radius (no tunnelling) even when contacts double its speed.
+        And the actuator may change a robot's velocity by at most
+        :data:`SUBSTEP_KICK` × ``max_speed`` per substep (``max_force · h /
+        mass``): a motor far stronger than its robot otherwise drives it into
+        what it touches before the contact stops it.
         """
+        v = self.robots.max_speed if speed is None else speed
+        r = self.robots.radius
+        needed = math.ceil(2.0 * v * self.dt / (MAX_PENETRATION * r) - 1e-12)
         rb = self.robots
-        needed = math.ceil(2.0 * rb.max_speed * self.dt / (SUBSTEP_TRAVEL * rb.radius) - 1e-12)
-        # a strong, light robot: bound the actuator's velocity change per substep
         kick = math.ceil(rb.max_force * self.dt / (SUBSTEP_KICK * rb.mass * rb.max_speed)
                          - 1e-12)
-        return max(self.physics.substeps, needed, kick)
+        return min(max(self.physics.substeps, needed, kick), MAX_SUBSTEPS)

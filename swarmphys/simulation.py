@@ -72,7 +72,9 @@ class Simulation:
                                             debounce_steps=scenario.collisions.debounce_steps,
                                             crash_speed=scenario.collisions.crash_speed)
         self.metrics = Metrics(scenario.robots.radius)
-        self.substeps = scenario.substeps()
+        self.substeps = scenario.physics.substeps
+        """Physics substeps of the last step: raised with the fastest body's speed."""
+        self.max_substeps = 0
         n = self.world.count
         self.status = np.full(n, Status.ACTIVE, dtype=np.int8)
         self.arrival_step = np.full(n, -1, dtype=np.int64)
@@ -101,6 +103,12 @@ class Simulation:
         self.trajectory: list[np.ndarray] | None = [pos.copy()] if record_trajectory else None
         self.status_history: list[np.ndarray] | None = (
             [self.status.copy()] if record_trajectory else None)
+        self.leader_history: list[np.ndarray] | None = (
+            [self._leader_row()] if record_trajectory else None)
+        self.readings_history: list[np.ndarray] | None = (
+            [self.readings.astype(np.float32)] if record_trajectory else None)
+        """Per step: the leader the swarm steered by (NaN: none) and the lidar
+        readings (float32, m), for drawing a recorded run (``swarmphys render``)."""
 
     # --- state ----------------------------------------------------------------
 
@@ -156,6 +164,8 @@ class Simulation:
 
         self.steps += 1
         self.collisions.step = self.steps
+        self.substeps = sc.substeps(self._speed_bound(vel, command))
+        self.max_substeps = max(self.max_substeps, self.substeps)
         h = sc.dt / self.substeps
         for _ in range(self.substeps):
             self.world.space.step(h)
@@ -170,6 +180,8 @@ class Simulation:
         if self.trajectory is not None:
             self.trajectory.append(pos.copy())
             self.status_history.append(self.status.copy())
+            self.leader_history.append(self._leader_row())
+            self.readings_history.append(self.readings.astype(np.float32))
         self._check_end_after(pos)
         self._emit_events()
         t5 = clock()
@@ -187,7 +199,22 @@ class Simulation:
             pass
         return self
 
+    def _leader_row(self) -> np.ndarray:
+        lp = self.leader_position
+        return np.full(2, np.nan) if lp is None else np.asarray(lp, dtype=float).copy()
+
     # --- phases -------------------------------------------------------------------
+
+    @staticmethod
+    def _speed_bound(velocities: np.ndarray, command: np.ndarray) -> float:
+        """Fastest speed any body has or is commanded this step, m/s.
+
+        The actuator only brings a robot toward its command, so within the step
+        no robot outruns the larger of the two, and contacts only exchange it.
+        """
+        now = float(np.max(np.hypot(velocities[:, 0], velocities[:, 1]), initial=0.0))
+        cmd = float(np.max(np.hypot(command[:, 0], command[:, 1]), initial=0.0))
+        return max(now, cmd)
 
     def sense(self, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """Lidar readings of robots ``idx`` with the scenario's noise and dropout."""

@@ -6,8 +6,9 @@ remove``) back at its own starting position as soon as that spot is free
 (nothing within one radius of the robot's surface), as a fresh active robot.
 A swarm can also get stuck (square9 stalls with most robots short of the
 target, SPEC §1.7): when it stalls, or nobody has arrived for ``lap_steps``
-steps, the run starts a new *lap*, every robot back at its start. Everything else is the ordinary
-:class:`~swarmphys.simulation.Simulation`.
+steps, the run starts a new *lap*, every robot back at its start displaced
+by up to ``lap_jitter`` m (a seeded generator of its own), so laps differ.
+Everything else is the ordinary :class:`~swarmphys.simulation.Simulation`.
 
 Run: ``python -m swarmphys.soak --steps 1000000 --events soak.csv --json soak.json``.
 Prints one line per interval (step, RSS, Python objects, arrivals) and a
@@ -40,7 +41,8 @@ class RespawningSimulation(Simulation):
     runs out of robots. ``respawns`` counts the returns, ``arrivals`` every arrival,
     ``laps`` the restarts after a stall."""
 
-    def __init__(self, scenario, lap_steps: int = 1000, **kwargs) -> None:
+    def __init__(self, scenario, lap_steps: int = 1000, lap_jitter: float = 0.05,
+                 **kwargs) -> None:
         if scenario.target.on_arrival != "remove":
             raise ValueError("respawning needs target.on_arrival: remove")
         super().__init__(scenario, **kwargs)
@@ -49,6 +51,9 @@ class RespawningSimulation(Simulation):
         self.arrivals = 0
         self.laps = 0
         self.lap_steps = lap_steps
+        self.lap_jitter = lap_jitter
+        # the fifth child: the simulation's own generators are the first four
+        self.lap_rng = np.random.default_rng(np.random.SeedSequence(scenario.seed).spawn(5)[4])
         self._last_progress = 0
 
     def _arrivals(self, pos: np.ndarray) -> None:
@@ -73,8 +78,10 @@ class RespawningSimulation(Simulation):
     def _new_lap(self) -> None:
         """Every robot back at its start, at rest; the stall window starts over."""
         w = self.world
+        starts = self.starts + self.lap_rng.uniform(-self.lap_jitter, self.lap_jitter,
+                                                    self.starts.shape)
         for i in np.flatnonzero(self.status == Status.ACTIVE):
-            start = (float(self.starts[i, 0]), float(self.starts[i, 1]))
+            start = (float(starts[i, 0]), float(starts[i, 1]))
             body = w.bodies[i]
             body.position = start
             body.velocity = (0.0, 0.0)
@@ -84,7 +91,7 @@ class RespawningSimulation(Simulation):
             w.space.reindex_shapes_for_body(body)
         for i in np.flatnonzero((self.status == Status.ARRIVED) & ~w.in_world):
             self._respawn(int(i))
-        self._stall_ring[:] = self.starts
+        self._stall_ring[:] = starts
         self._last_progress = self.steps
         self.laps += 1
 

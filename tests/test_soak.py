@@ -19,7 +19,7 @@ SQUARE9 = ROOT / "scenarios" / "square9.yaml"
 
 
 def test_respawned_robots_come_back_at_their_start_as_active_robots():
-    sim = RespawningSimulation(load_scenario(SQUARE9), lap_steps=400)
+    sim = RespawningSimulation(load_scenario(SQUARE9, ["target.radius=1.2"]), lap_steps=400)
     starts = sim.starts.copy()
     seen = False
     while sim.steps < 1500:
@@ -36,8 +36,8 @@ def test_respawned_robots_come_back_at_their_start_as_active_robots():
 
 def test_soak_streams_events_and_keeps_nothing_per_step(tmp_path):
     out = tmp_path / "ev.csv"
-    result = soak(load_scenario(SQUARE9), steps=3000, interval=1000, events=str(out),
-                  lap_steps=500, log=lambda s: None)
+    result = soak(load_scenario(SQUARE9, ["target.radius=1.2"]), steps=3000, interval=1000,
+                  events=str(out), lap_steps=500, log=lambda s: None)
     assert result["steps"] == 3000 and result["laps"] >= 2 and result["arrivals"] >= 4
     rows = list(csv.DictReader(out.open()))
     assert len(rows) == result["events_written"]
