@@ -109,8 +109,8 @@ def plot_heatmap(df, x: str, y: str, value: str, ax=None):
     mesh = ax.pcolormesh(_edges(xs), _edges(ys), np.ma.masked_invalid(table.to_numpy(float)),
                          shading="flat", cmap="viridis")
     runs = int(df.groupby([x, y]).size().max())
-    fig.colorbar(mesh, ax=ax, label=f"{label(value)} (mean over {runs} run"
-                                     f"{'s' if runs > 1 else ''})")
+    fig.colorbar(mesh, ax=ax, label=f"{label(value)} (mean over {runs} runs)" if runs > 1
+                 else f"{label(value)} (one run per cell)")
     ax.set_xlabel(label(x))
     ax.set_ylabel(label(y))
     return fig
