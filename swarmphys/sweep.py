@@ -421,20 +421,31 @@ def _serial(todo: list[Run], plan: Plan):
             raise _failed(run, e) from None
 
 
-def _ignore_sigint() -> None:
+def _init_worker(parent: int) -> None:
+    """Leave Ctrl-C to the parent, and exit when the parent is gone (``kill -9``), which
+    the pool itself would not notice: idle workers would wait for work forever."""
     import signal
+    import threading
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="swarmphys-parent-watch", daemon=True).start()
 
 
 def _processes(todo: list[Run], plan: Plan, jobs: int):
     """Worker processes started with ``spawn`` (no inherited threads or state, the same on
-    every OS); they ignore Ctrl-C, which the parent handles."""
+    every OS); see :func:`_init_worker`."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_ignore_sigint) as pool:
+    with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_init_worker,
+                             initargs=(os.getpid(),)) as pool:
         futures = {pool.submit(run_one, r.run_id, plan.data, r.overrides, r.seed): r
                    for r in todo}
         try:

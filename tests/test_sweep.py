@@ -258,3 +258,38 @@ def test_resume_leaves_a_foreign_file_untouched(tiny, tmp_path):
     before2 = out.read_bytes()
     assert main(["sweep", tiny, "--param", f"{W1}=0.5", "--out", str(out), "--resume"]) == 2
     assert out.read_bytes() == before2
+
+
+def _children(pid):
+    kids = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                kids.append(int(entry))
+    return kids
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /proc")
+def test_workers_exit_when_the_sweep_is_killed(tiny, tmp_path):
+    out = tmp_path / "r.csv"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "swarmphys", "sweep", tiny, "--param", f"{W1}=0.5:3:0.5",
+         "--param", f"{W2}=0.5:1:0.1", "--seeds", "4", "--jobs", "2", "--out", str(out),
+         "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (out.exists() and out.read_text().count("\n") > 3):
+        time.sleep(0.01)
+    workers = _children(proc.pid)
+    assert workers
+    proc.kill()
+    proc.wait()
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and any(os.path.exists(f"/proc/{w}") for w in workers):
+        time.sleep(0.1)
+    left = [w for w in workers if os.path.exists(f"/proc/{w}")
+            and Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]
+    assert not left
