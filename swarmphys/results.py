@@ -78,6 +78,12 @@ def create(path: str, columns: list[str]) -> ResultsWriter:
     return writer
 
 
+def header_only(path: str, columns: list[str]) -> bool:
+    """Whether ``path`` holds exactly the header of a results file with these columns."""
+    with open(path, "rb") as fh:
+        return fh.read() == _line(columns).encode()
+
+
 def open_for_resume(path: str, columns: list[str]) -> tuple[ResultsWriter, list[dict[str, str]]]:
     """Open an existing results file to append to, after checking its header.
 

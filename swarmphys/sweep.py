@@ -540,6 +540,9 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
     _check_out(out)
     plan = plan_sweep(scenario_path, params, seeds=seeds, overrides=overrides, seed=seed)
     exists = os.path.exists(out) and os.path.getsize(out) > 0
+    if exists and not resume and _results.header_only(out, plan.columns):
+        exists = False  # a sweep that stopped before its first run: start it again
+        os.truncate(out, 0)
     if exists and not resume:
         raise UsageError(f"--out {out}: the file exists; add --resume to continue it, or "
                          "choose another --out")

@@ -293,3 +293,18 @@ def test_workers_exit_when_the_sweep_is_killed(tiny, tmp_path):
     left = [w for w in workers if os.path.exists(f"/proc/{w}")
             and Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]
     assert not left
+
+
+def test_a_file_with_only_the_header_is_started_again(tiny, tmp_path):
+    out = tmp_path / "r.csv"
+    run_sweep(tiny, {W1: [0.5, 3.0]}, jobs=1, out=out, progress=False)
+    full = out.read_text()
+    out.write_text(full.splitlines(keepends=True)[0])  # stopped before its first run
+    run_sweep(tiny, {W1: [0.5, 3.0]}, jobs=1, out=out, progress=False)
+    assert deterministic(read_results(out)).equals(deterministic(read_results_text(full, tmp_path)))
+
+
+def read_results_text(text, tmp_path):
+    path = tmp_path / "copy.csv"
+    path.write_text(text)
+    return read_results(path)
