@@ -25,10 +25,6 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-SUBSTEP_KICK = 4.0
-"""Largest velocity change the actuator can make in one physics substep, in
-units of ``max_speed`` (see :meth:`Scenario.substeps`)."""
-
 Vec2 = tuple[float, float]
 Pos = Annotated[float, Field(gt=0)]
 NonNeg = Annotated[float, Field(ge=0)]
@@ -399,15 +395,8 @@ class Scenario(Spec):
         that below :data:`MAX_PENETRATION` radii per substep,
         ``ceil(2 v dt / (0.1 r))``, which also keeps a body from moving more
         than half a radius (no tunnelling) even when contacts double its speed.
-        And the actuator may change a robot's velocity by at most
-        :data:`SUBSTEP_KICK` × ``max_speed`` per substep (``max_force · h /
-        mass``): a motor far stronger than its robot otherwise drives it into
-        what it touches before the contact stops it.
         """
         v = self.robots.max_speed if speed is None else speed
         r = self.robots.radius
         needed = math.ceil(2.0 * v * self.dt / (MAX_PENETRATION * r) - 1e-12)
-        rb = self.robots
-        kick = math.ceil(rb.max_force * self.dt / (SUBSTEP_KICK * rb.mass * rb.max_speed)
-                         - 1e-12)
-        return min(max(self.physics.substeps, needed, kick), MAX_SUBSTEPS)
+        return min(max(self.physics.substeps, needed), MAX_SUBSTEPS)

@@ -38,13 +38,6 @@ BORDER_THICKNESS = 0.5
 COLLISION_SLOP_FRACTION = 0.01
 """Allowed contact penetration, as a fraction of the robot radius."""
 
-COLLISION_BIAS = 1e-6
-"""pymunk ``collision_bias``: fraction of an overlap left after one second of
-correction. pymunk's default (0.9⁶⁰ ≈ 0.0018) lets a robot that keeps pushing
-(an actuator force against a wall, a crowd behind it) sink ~15 % of its
-radius into what it pushes; 1e-6 halves that. Chipmunk corrects overlap
-with separate bias velocities, so this adds no kinetic energy."""
-
 _FIELDS = pb.BodyFields.BODY_ID | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
 
 
@@ -197,7 +190,6 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
     # pymunk's default slop (0.1) is meant for pixels; in metres it would let
     # robots sink 10 cm into each other
     space.collision_slop = COLLISION_SLOP_FRACTION * scenario.robots.radius
-    space.collision_bias = COLLISION_BIAS
     entity_of: dict[pymunk.Shape, Entity] = {}
 
     walls = _border(space, scenario) if scenario.arena.walls else []
