@@ -13,7 +13,7 @@ import sys
 from .. import __version__
 from ..errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 
-COMMANDS = ["run", "validate", "schema", "bench"]
+COMMANDS = ["run", "validate", "schema", "bench", "reproduce"]
 """Subcommand modules, in the order ``--help`` lists them."""
 
 

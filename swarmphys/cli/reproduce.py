@@ -1,0 +1,88 @@
+"""``swarmphys reproduce``: the paper's experiment, tables, figures and claims."""
+
+from __future__ import annotations
+
+import os
+
+from ..errors import UsageError
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "reproduce", help="reproduce the paper's experiment, tables, figures and claims",
+        description="Run the paper's experiment over the weights (w1, w2) and write the "
+                    "results CSV, Table 1/2 analogues beside the paper's numbers, Figures "
+                    "6-9 analogues, heatmaps, a collision figure and the seven claims' "
+                    "verdicts into --out. See docs/reproduction.md.")
+    p.add_argument("--quick", action="store_true",
+                   help="coarse grid (9 × 8 weights, 3 seeds; minutes) instead of the "
+                        "paper's full grid 0.1..10 step 0.1 (hours)")
+    p.add_argument("--out", default="reproduction", metavar="DIR",
+                   help="output folder (default: reproduction)")
+    p.add_argument("--check", action="store_true",
+                   help="only check the claims on DIR/results.csv (no runs) and print them")
+    p.add_argument("--sensitivity", action="store_true",
+                   help="also run the sensitivity sweeps (lidar range, robot speed, crash "
+                        "policy) into DIR/sensitivity/")
+    p.add_argument("--scenario", default=None, metavar="SCENARIO",
+                   help="scenario to use (default: scenarios/paper/square9.yaml)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
+                   help="override a scenario key for every run (repeatable)")
+    p.add_argument("--w1", type=_values, default=None, metavar="V,V,...",
+                   help="w1 values instead of the grid's (e.g. for a small test)")
+    p.add_argument("--w2", type=_values, default=None, metavar="V,V,...",
+                   help="w2 values instead of the grid's")
+    p.add_argument("--seeds", type=int, default=None, metavar="N",
+                   help="seeds per grid point (default 3)")
+    p.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="worker processes (default: all cores)")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=run)
+
+
+def _values(text: str) -> list[float]:
+    import argparse
+
+    try:
+        vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected numbers separated by commas, got {text!r}") from None
+    if not vals or any(v < 0 for v in vals):
+        raise argparse.ArgumentTypeError(f"expected non-negative numbers, got {text!r}")
+    return vals
+
+
+def run(args) -> int:
+    try:
+        from ..reproduce import pipeline
+        from ..reproduce.claims import check_claims, verdicts_text
+    except ImportError as e:
+        raise UsageError(f"reproduce needs pandas and matplotlib: pip install "
+                         f"'swarmphys[reproduce]' ({e})") from None
+    csv_path = os.path.join(args.out, "results.csv")
+    if args.check:
+        if not os.path.isfile(csv_path):
+            raise UsageError(f"--check: {csv_path} does not exist; run "
+                             f"`swarmphys reproduce --out {args.out}` first")
+        print(verdicts_text(check_claims(pipeline.read_results(csv_path))))
+        return 0
+    if args.seeds is not None and args.seeds < 1:
+        raise UsageError(f"--seeds {args.seeds}: expected at least 1")
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        raise UsageError(f"--out {args.out}: exists and is not a folder")
+    scenario = args.scenario or pipeline.PAPER_SCENARIO
+    if not os.path.isfile(scenario):
+        raise UsageError(f"scenario {scenario} not found")
+    from ..loading import load_scenario
+
+    load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run
+    meta = pipeline.reproduce(args.out, quick=args.quick, w1s=args.w1, w2s=args.w2,
+                              seeds=args.seeds, scenario=scenario, overrides=args.overrides,
+                              jobs=args.jobs, progress=not args.quiet)
+    print(f"{meta['runs']} runs in {meta['wall_time_s']:.0f} s; wrote {args.out}/README.md")
+    if args.sensitivity:
+        print(pipeline.sensitivity(args.out, scenario=scenario, overrides=args.overrides,
+                                   jobs=args.jobs, progress=not args.quiet))
+    print(verdicts_text(check_claims(pipeline.read_results(csv_path))))
+    return 0

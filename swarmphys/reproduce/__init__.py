@@ -1,0 +1,11 @@
+"""Reproduction of the paper's experiment: its numbers as data (:mod:`.paper`),
+its tables (:mod:`.tables`), figures (:mod:`.figures`) and claims
+(:mod:`.claims`) computed from a results table, and the pipeline behind
+``swarmphys reproduce`` (:mod:`.pipeline`). Needs pandas and matplotlib
+(``pip install 'swarmphys[reproduce]'``)."""
+
+from .claims import CLAIMS, check_claims, verdicts_markdown, verdicts_text
+from .pipeline import PAPER_SCENARIO, read_results, reproduce, sensitivity, write_outputs
+
+__all__ = ["CLAIMS", "PAPER_SCENARIO", "check_claims", "read_results", "reproduce",
+           "sensitivity", "verdicts_markdown", "verdicts_text", "write_outputs"]

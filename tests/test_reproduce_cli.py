@@ -1,0 +1,88 @@
+"""``swarmphys reproduce`` end to end on a tiny grid, and its bad-input paths."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+
+from swarmphys.cli import main
+from swarmphys.reproduce import PAPER_SCENARIO
+from swarmphys.reproduce.paper import W1, W2
+
+TINY = ["--w1", "0.5,4", "--w2", "0.3,2", "--seeds", "2", "--set", "max_steps=120",
+        "--jobs", "1", "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("repro")
+    assert main(["reproduce", "--out", str(out), *TINY]) == 0
+    return out
+
+
+def test_writes_every_output(tiny):
+    names = {p.name for p in tiny.iterdir()}
+    assert {"results.csv", "table1.md", "table2.md", "claims.md", "claims.json", "run.json",
+            "README.md", "figure6.png", "figure7.png", "figure8.png", "figure9.png",
+            "heatmap_arrived.png", "heatmap_steps.png", "collisions.png"} <= names
+
+
+def test_results_have_one_row_per_run_and_seed(tiny):
+    df = pd.read_csv(tiny / "results.csv")
+    assert len(df) == 2 * 2 * 2
+    assert sorted(set(zip(df[W1], df[W2]))) == [(0.5, 0.3), (0.5, 2.0), (4.0, 0.3), (4.0, 2.0)]
+    assert df.groupby([W1, W2])["seed"].nunique().eq(2).all()
+    assert (df["steps"] <= 120).all()
+    meta = json.loads((tiny / "run.json").read_text())
+    assert meta["runs"] == 8 and meta["w1"] == [0.5, 4.0] and len(meta["seeds"]) == 2
+    assert meta["overrides"] == ["max_steps=120"]
+
+
+def test_seeds_jitter_the_start(tiny):
+    """Different seeds start from different (jittered) positions, so runs differ."""
+    df = pd.read_csv(tiny / "results.csv")
+    one = df[(df[W1] == 4.0) & (df[W2] == 2.0)]
+    assert one["mean_speed"].nunique() == 2
+
+
+def test_check_prints_the_seven_verdicts(tiny, capsys):
+    assert main(["reproduce", "--check", "--out", str(tiny)]) == 0
+    out = capsys.readouterr().out
+    for n in range(1, 8):
+        assert f"claim {n}: " in out
+    claims = json.loads((tiny / "claims.json").read_text())
+    assert [c["number"] for c in claims] == list(range(1, 8))
+    assert all(c["verdict"] in ("holds", "does not hold", "not testable") for c in claims)
+
+
+def test_check_without_results_is_a_usage_error(tmp_path, capsys):
+    assert main(["reproduce", "--check", "--out", str(tmp_path)]) == 2
+    assert "results.csv does not exist" in capsys.readouterr().err
+
+
+def test_bad_override_exits_2_before_running(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["reproduce", "--out", str(out), "--set", "robots.count=-1"]) == 2
+    assert "robots.count" in capsys.readouterr().err
+    assert not (out / "results.csv").exists()
+
+
+def test_bad_weight_list_exits_2(tmp_path, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["reproduce", "--out", str(tmp_path), "--w1", "a,b"])
+    assert e.value.code == 2
+
+
+def test_paper_scenario_is_the_papers_setup():
+    from swarmphys import load_scenario
+
+    sc = load_scenario(PAPER_SCENARIO)
+    assert sc.robots.count == 9 and sc.robots.formation.type == "grid"
+    assert sc.robots.lidar.rays == 12
+    assert sc.robots.formation.jitter > 0
+    assert len(sc.obstacles) == 1
+    assert set(sc.behaviors) >= {"avoid_collision", "move_to_goal"}
+    assert sc.behaviors["avoid_collision"]["mode"] == "perpendicular"
+    assert sc.leader.type == "virtual"
