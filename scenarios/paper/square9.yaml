@@ -22,13 +22,13 @@ robots:
   elasticity: 0.2
   lidar: {rays: 12, range: 0.5, noise: 0.0, dropout: 0.0}
 obstacles:
-  - {type: circle, center: [4.0, 3.0], radius: 0.3}
-target: {center: [6.5, 3.0], radius: 0.8, on_arrival: remove}
+  - {type: circle, center: [4.0, 3.0], radius: 0.6}
+target: {center: [6.5, 3.0], radius: 1.0, on_arrival: remove}
 leader: {type: virtual}
 behaviors:
-  avoid_collision: {weight: 1.0, gain: 0.005, mode: perpendicular}   # w1; |V| = gain / d
+  avoid_collision: {weight: 1.0, gain: 0.002, mode: perpendicular}   # w1; |V| = gain / d
   move_to_goal: {weight: 0.2, speed: 0.1}                           # w2; |V| = speed
-collisions: {crash_speed: 0.05, debounce_steps: 5}
+collisions: {crash_speed: 0.001, debounce_steps: 5}
 stall: {steps: 300, distance: 0.01}
 communication: {range: null, loss: 0.0}
 faults: []
