@@ -30,6 +30,12 @@ Pos = Annotated[float, Field(gt=0)]
 NonNeg = Annotated[float, Field(ge=0)]
 Prob = Annotated[float, Field(ge=0, le=1)]
 
+MAX_SUBSTEPS = 1000
+"""Upper limit of substeps per step, whatever the speeds."""
+
+MAX_PENETRATION = 0.1
+"""Largest overlap of two robots driven head-on, as a fraction of the radius (SPEC §1.4)."""
+
 
 class Spec(BaseModel):
     """Base of every scenario section: frozen, no unknown keys, finite floats."""
@@ -43,8 +49,8 @@ class Spec(BaseModel):
 
 class Physics(Spec):
     substeps: Annotated[int, Field(ge=1, le=1000)] = 4
-    """Minimum physics substeps per control step; raised automatically so no
-    body moves more than half the smallest robot radius per substep."""
+    """Minimum physics substeps per control step; raised automatically so two
+    robots at max_speed close by at most a tenth of a radius per substep."""
     damping: Annotated[float, Field(gt=0, le=1)] = 0.9
     """pymunk linear damping: fraction of velocity kept after 1 s of free motion."""
     iterations: Annotated[int, Field(ge=1, le=1000)] = 10
@@ -308,13 +314,19 @@ class Scenario(Spec):
         blob = json.dumps(self.to_data(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(blob.encode()).hexdigest()
 
-    def substeps(self) -> int:
-        """Physics substeps per control step (SPEC §1.5).
+    def substeps(self, speed: float | None = None) -> int:
+        """Physics substeps for a control step in which no body is faster than
+        ``speed`` m/s (default ``max_speed``, the bound for the whole run) (SPEC §1.5).
 
-        A robot's commanded speed is at most ``max_speed``; contacts can add
-        to it, so the bound allows twice that. Each substep then moves a body
-        at most half a radius: ``ceil(2 v dt / (r / 2))``.
+        pymunk moves bodies before it detects contacts, so a contact that
+        begins in a substep stays unresolved until the next one: the overlap
+        two robots show is as large as their relative motion in one substep.
+        Two robots at speed ``v`` head-on close at ``2 v``; the bound keeps
+        that below :data:`MAX_PENETRATION` radii per substep,
+        ``ceil(2 v dt / (0.1 r))``, which also keeps a body from moving more
+        than half a radius (no tunnelling) even when contacts double its speed.
         """
+        v = self.robots.max_speed if speed is None else speed
         r = self.robots.radius
-        needed = math.ceil(2.0 * self.robots.max_speed * self.dt / (0.5 * r) - 1e-12)
-        return max(self.physics.substeps, needed)
+        needed = math.ceil(2.0 * v * self.dt / (MAX_PENETRATION * r) - 1e-12)
+        return min(max(self.physics.substeps, needed), MAX_SUBSTEPS)
