@@ -86,3 +86,18 @@ def test_paper_scenario_is_the_papers_setup():
     assert set(sc.behaviors) >= {"avoid_collision", "move_to_goal"}
     assert sc.behaviors["avoid_collision"]["mode"] == "perpendicular"
     assert sc.leader.type == "virtual"
+
+
+def test_sensitivity_table_has_a_column_per_variant(tmp_path):
+    from swarmphys.reproduce import sensitivity
+
+    text = sensitivity(tmp_path, variants={"short": ("max_steps=60",),
+                                           "short, long lidar": ("max_steps=60",
+                                                                 "robots.lidar.range=1.0")},
+                       w1s=(0.5, 4.0), w2s=(0.3, 2.0), seeds=2, jobs=1, progress=False)
+    rows = [line for line in text.splitlines() if line.startswith("| ")]
+    assert rows[0].startswith("| Claim | short (`max_steps=60`) | short, long lidar")
+    assert len(rows) == 1 + 7 + 2
+    assert all(r.count("|") == 4 for r in rows)
+    assert sorted(p.name for p in (tmp_path / "sensitivity").iterdir()) == [
+        "sensitivity.md", "short.csv", "short__long_lidar.csv"]

@@ -57,7 +57,7 @@ def test_table_markdown_lines():
     md2 = tables.table_markdown(t2, 2)
     assert "| 9.5 | 2 | 2 | 222 | 2.00 ± 1.41 | 2/2 | 240 |" in md2
     assert "| 1 | 3 | 0 | – | 0.50 ± 0.71 | 1/2 | 150 |" in md2
-    assert "On the 1 paper rows we ran: paper mean 2.00 robots, ours 2.00" in md2
+    assert "On the 1 paper row(s) we ran: paper mean 2.00 robots, ours 2.00" in md2
 
 
 def grid_results() -> pd.DataFrame:

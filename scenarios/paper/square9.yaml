@@ -26,7 +26,7 @@ obstacles:
 target: {center: [6.5, 3.0], radius: 1.0, on_arrival: remove}
 leader: {type: virtual}
 behaviors:
-  avoid_collision: {weight: 1.0, gain: 0.002, mode: perpendicular}   # w1; |V| = gain / d
+  avoid_collision: {weight: 1.0, gain: 0.001, mode: perpendicular}   # w1; |V| = gain / d, m²/s
   move_to_goal: {weight: 0.2, speed: 0.1}                           # w2; |V| = speed
 collisions: {crash_speed: 0.001, debounce_steps: 5}
 stall: {steps: 300, distance: 0.01}

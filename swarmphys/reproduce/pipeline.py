@@ -47,10 +47,12 @@ SENSITIVITY: dict[str, tuple[str, ...]] = {
     "baseline": (),
     "lidar range 0.25 m": ("robots.lidar.range=0.25",),
     "lidar range 1.0 m": ("robots.lidar.range=1.0",),
-    "robot speed ×0.5": ("behaviors.move_to_goal.speed=0.05", "robots.max_speed=0.15"),
-    "robot speed ×2": ("behaviors.move_to_goal.speed=0.2", "robots.max_speed=0.6"),
+    "top speed 0.15 m/s": ("robots.max_speed=0.15",),
+    "top speed 0.6 m/s": ("robots.max_speed=0.6",),
     "no crashes": ("collisions.crash_speed=null",),
-    "crash above 0.1 m/s": ("collisions.crash_speed=0.1",),
+    "crash above 0.05 m/s": ("collisions.crash_speed=0.05",),
+    "avoidance gain ×0.5": ("behaviors.avoid_collision.gain=0.0005",),
+    "avoidance gain ×2": ("behaviors.avoid_collision.gain=0.002",),
 }
 """Variant name → overrides of the paper scenario, each run on the sensitivity grid."""
 

@@ -67,6 +67,11 @@ def run_grid(scenario_path: str, params: dict[str, list], *, seeds: int = 1,
 
 
 def _progress(on: bool, done: int, total: int) -> None:
-    if on:
-        end = "\n" if done == total else ""
-        print(f"\r  {done}/{total} runs", end=end, file=sys.stderr, flush=True)
+    """``done/total`` on one rewritten line on a terminal; every 10 % into a file."""
+    if not on:
+        return
+    if sys.stderr.isatty():
+        print(f"\r  {done}/{total} runs", end="\n" if done == total else "",
+              file=sys.stderr, flush=True)
+    elif done == total or done % max(1, total // 10) == 0:
+        print(f"  {done}/{total} runs", file=sys.stderr, flush=True)

@@ -106,7 +106,7 @@ def table_markdown(table: pd.DataFrame, number: int) -> str:
     both = run[run["paper_arrived"] > 0]
     if len(both):
         ours_steps = both["steps_median"].median()
-        lines += ["", f"On the {len(both)} paper rows we ran: paper mean "
+        lines += ["", f"On the {len(both)} paper row(s) we ran: paper mean "
                       f"{both['paper_arrived'].mean():.2f} robots, ours "
                       f"{both['arrived_mean'].mean():.2f}; paper median steps "
                       f"{both['paper_steps'].median():.0f}, ours {_num(ours_steps)}."]
