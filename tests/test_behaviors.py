@@ -4,12 +4,20 @@ Observations are built by hand; 12 rays 30° apart, ray j at 30·j degrees.
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
+import yaml
 from scenario_helpers import BASE, merge, scenario
 
-from swarmphys import BehaviorParams, Observations, Simulation, register_behavior
+from swarmphys import (
+    BehaviorParams,
+    Observations,
+    Simulation,
+    register_behavior,
+    scenario_from_data,
+)
 from swarmphys.behaviors import (
     AvoidCollisionParams,
     KeepDistanceParams,
@@ -259,8 +267,6 @@ def test_unknown_behavior_is_a_scenario_error():
 def controller(behaviors, max_speed=1.0) -> Controller:
     data = merge(BASE, {"robots": {"max_speed": max_speed}})
     data["behaviors"] = behaviors
-    from swarmphys import scenario_from_data
-
     return Controller(scenario_from_data(data))
 
 
@@ -295,3 +301,82 @@ def test_clip_speed_rows_and_zero():
     np.testing.assert_allclose(out, [[0.6, 0.8], [0.0, 0.0], [0.3, 0.4], [-0.6, 0.8]])
     out = clip_speed(v, np.array([10.0, 1.0, 0.25, 5.0]))
     np.testing.assert_allclose(out, [[3.0, 4.0], [0.0, 0.0], [0.15, 0.2], [-3.0, 4.0]])
+
+
+# --- the perpendicular rule against a per-robot reading of SPEC §1.3 -------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+def spec_rule(readings, goal, gain):
+    """SPEC §1.3 read literally, one robot at a time, sides by the sign of the cross
+    product of the closest ray with each other ray."""
+    rays = len(readings)
+    hits = [j for j in range(rays) if math.isfinite(readings[j])]
+    if not hits:
+        return np.zeros(2)
+    k = min(hits, key=lambda j: (readings[j], j))
+    th = 2 * math.pi * k / rays
+    u = np.array([math.cos(th), math.sin(th)])
+    ccw_perp, cw_perp = np.array([-u[1], u[0]]), np.array([u[1], -u[0]])
+    ccw = cw = 0
+    for j in hits:
+        a = 2 * math.pi * j / rays
+        cross = u[0] * math.sin(a) - u[1] * math.cos(a)
+        if cross > 1e-9:
+            ccw += 1
+        elif cross < -1e-9:
+            cw += 1
+    if ccw != cw:
+        side = ccw_perp if ccw < cw else cw_perp
+    else:
+        side = cw_perp if cw_perp @ goal > ccw_perp @ goal else ccw_perp
+    return gain / max(readings[k], 1e-3) * side
+
+
+reading = st.one_of(st.just(INF), st.floats(0.0, 0.5), st.sampled_from([0.1, 0.2, 0.3]))
+goal_target = st.one_of(st.sampled_from([(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, 0.0)]),
+                        st.tuples(st.floats(-1, 1), st.floats(-1, 1)))
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(st.integers(3, 16).flatmap(lambda r: st.lists(reading, min_size=r, max_size=r)),
+       goal_target)
+def test_perpendicular_rule_matches_the_spec_text(readings, target):
+    o = obs([readings], target=target)
+    got = avoid(o, gain=0.05)[0]
+    want = spec_rule(readings, o.goal_direction[0], 0.05)
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+
+
+# --- a behavior from Python that returns garbage fails the run cleanly --------------------
+
+
+@pytest.mark.parametrize("output, words", [
+    (lambda n: np.full((n, 2), np.nan), "non-finite velocity"),
+    (lambda n: np.zeros(n), "shape (2,), expected (2, 2)"),
+    (lambda n: np.zeros((n + 1, 2)), "shape (3, 2), expected (2, 2)"),
+])
+def test_bad_behavior_output_is_a_simulation_error(capsys, tmp_path, output, words):
+    from swarmphys.cli import main
+    from swarmphys.errors import SimulationError
+
+    @register_behavior("test_garbage")
+    def garbage(o, p):
+        return output(len(o.positions))
+
+    try:
+        data = merge(BASE, {"robots": {"count": 2, "formation": {
+            "type": "explicit", "positions": [[1.0, 1.0], [1.5, 1.0]]}}})
+        data["behaviors"] = {"test_garbage": {"weight": 1.0}}
+        sim = Simulation(scenario_from_data(data))
+        with pytest.raises(SimulationError, match=r"behavior 'test_garbage'.*" + re.escape(words)):
+            sim.step()
+        path = tmp_path / "s.yaml"
+        path.write_text(yaml.safe_dump(data))
+        assert main(["run", str(path), "--headless"]) == 1
+        err = capsys.readouterr().err
+        assert "simulation failed: behavior 'test_garbage'" in err and words in err
+    finally:
+        unregister_behavior("test_garbage")

@@ -85,10 +85,21 @@ def test_crash_disables_exactly_the_robots_involved():
     # crashed robots no longer actuate and stay in the world as obstacles
     assert sim.world.joints[0] is None and sim.world.joints[1] is None
     assert sim.world.in_world.all()
+    # they left the swarm: the virtual leader is robot 2 alone
+    np.testing.assert_allclose(sim.leader_position, sim.positions[2], atol=1e-12)
     pos = sim.positions.copy()
     for _ in range(3):
         sim.step()
     np.testing.assert_array_equal(sim.positions[:2], pos[:2])
+
+
+def test_crash_into_a_failed_robot_crashes_only_the_moving_one():
+    sim = converge([(1.0, 1.0), (2.0, 1.0)], x=3.0, collisions={"crash_speed": 0.5},
+                   faults=[{"step": 0, "robot": 1, "kind": "fail"}])
+    sim.run()
+    assert list(sim.status) == [Status.CRASHED, Status.FAILED]
+    assert sim.crashes == [{"step": sim.collisions.events[0].step, "robot": 0}]
+    assert sim.collisions.events[0].normal_speed == pytest.approx(1.0, rel=0.02)
 
 
 def test_no_crash_below_crash_speed():
@@ -202,7 +213,10 @@ def test_crash_flags_from_relative_normal_speed(recorder):
     rec._begin(arbiter(w.shapes[0], w.shapes[1], normal=(0.0, 1.0)), None, None)
     w.bodies[1].velocity = (0.9, 0.0)        # moving along x, 0.9 < 1.0 toward the circle
     rec._begin(arbiter(w.shapes[1], w.obstacle_shapes[0][0]), None, None)
-    assert [(e.normal_speed, e.crash) for e in rec.events] == [(1.5, True), (0.9, False)]
+    w.bodies[1].velocity = (1.0, 0.0)        # exactly crash_speed: does not exceed it
+    rec._begin(arbiter(w.shapes[1], w.obstacle_shapes[0][0]), None, None)
+    assert [(e.normal_speed, e.crash) for e in rec.events] == [(1.5, True), (0.9, False),
+                                                               (1.0, False)]
     assert rec.crash_pending == {0, 1}
 
 

@@ -63,6 +63,17 @@ def test_arena_border_is_seen_at_its_inner_face(lidar):
 
 
 @lidars
+def test_polygon_face_and_corner(lidar):
+    # triangle with a vertical face at x = 1.4 (y 0.8..1.2) and its apex at (1.8, 1.0);
+    # the 30° ray reaches x = 1.4 at y = 1 + 0.4 tan 30° = 1.231, above the triangle
+    sim = build(lidar, explicit((1.0, 1.0)), [{"type": "polygon", "points": [
+        [1.4, 0.8], [1.8, 1.0], [1.4, 1.2]]}])
+    r = readings(sim)[0]
+    assert r[0] == pytest.approx(1.4 - 1.0 - R, abs=1e-9)
+    assert np.isinf(np.delete(r, 0)).all()
+
+
+@lidars
 def test_shape_between_two_rays_is_missed(lidar):
     # a circle of radius 0.05 at 15°, 0.4 m from the centre (well within range):
     # its centre is 0.4 sin 15° = 0.104 m from rays 0 and 1, more than its radius
@@ -102,6 +113,31 @@ def test_neighbour_robot_reads_the_gap(lidar):
     chord = math.sqrt(R**2 - (rel @ rel - along**2))
     assert r[1, 4] == pytest.approx(along - chord - R, abs=1e-9)
     assert np.isinf(r[1, 5])
+
+
+@lidars
+def test_touching_robots_read_zero_and_the_target_is_not_seen(lidar):
+    # two robots pulled into each other end up pressed together (overlap = collision slop):
+    # the neighbour's surface is inside the robot's own circle, so the reading is 0;
+    # the target region around them is not a shape
+    sim = Simulation(scenario(
+        robots=explicit((1.0, 1.0), (1.5, 1.0)),
+        behaviors={"keep_distance": {"weight": 1.0, "gain": 100.0, "distance": 0.001}},
+        target={"center": [1.25, 1.0], "radius": 0.05, "on_arrival": "continue"}),
+        lidar=lidar)
+    for _ in range(15):
+        sim.step()
+    p = sim.world.positions()
+    d = np.hypot(*(p[1] - p[0]))
+    assert d < 2 * R
+    r = readings(sim)
+    assert r[0, 0] == 0.0 and r[1, 6] == 0.0
+    # the ±30° rays graze the neighbour: t = d cos 30° − sqrt(d² cos² 30° − (d² − R²))
+    b = d * math.cos(math.radians(30))
+    graze = b - math.sqrt(b * b - (d * d - R * R)) - R
+    for row, rays in ((0, [1, 11]), (1, [5, 7])):
+        np.testing.assert_allclose(r[row, rays], graze, atol=1e-6)
+    assert np.isinf(r[:, [2, 3, 4, 8, 9, 10]]).all()
 
 
 @lidars
@@ -187,3 +223,52 @@ def test_noiseless_lidar_draws_nothing():
 def test_scenario_merge_helper_keeps_base():
     # guards the helper the other tests rely on
     assert merge({"a": {"b": 1, "c": 2}}, {"a": {"b": 3}}) == {"a": {"b": 3, "c": 2}}
+
+
+# --- against an independent ray–circle computation ------------------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+def analytic(center, circles, rays, reach):
+    """First-hit distance from the robot's surface along each ray, by the quadratic
+    |c + t u − o|² = ρ² for every circle (o, ρ); inf beyond ``reach`` − R. Also a mask of
+    rays whose outcome is decided by rounding (near-tangent, or a hit right at the range)."""
+    out = np.full(rays, np.inf)
+    marginal = np.zeros(rays, dtype=bool)
+    for j in range(rays):
+        u = np.array([math.cos(2 * math.pi * j / rays), math.sin(2 * math.pi * j / rays)])
+        for (ox, oy), rho in circles:
+            rel = np.array([ox, oy]) - center
+            b = rel @ u
+            disc = b * b - (rel @ rel - rho * rho)
+            if abs(disc) < 1e-9:
+                marginal[j] = True
+            if disc < 0:
+                continue
+            t = b - math.sqrt(disc)
+            if abs(t - reach) < 1e-7:
+                marginal[j] = True
+            if 0 <= t <= reach:
+                out[j] = min(out[j], t - R)
+    return out, marginal
+
+
+circle = st.tuples(st.floats(0.3, 1.7), st.floats(0.3, 1.7), st.floats(0.02, 0.3))
+
+
+@lidars
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(circles=st.lists(circle, min_size=1, max_size=5), rays=st.sampled_from([4, 7, 12, 36]))
+def test_readings_match_ray_circle_geometry(lidar, circles, rays):
+    center = np.array([1.0, 1.0])
+    # keep obstacles clear of the robot (the loader refuses overlaps) and of exact grazing
+    circles = [((x, y), rho) for x, y, rho in circles if math.hypot(x - 1, y - 1) > rho + R + 1e-3]
+    sim = Simulation(scenario(robots=explicit((1.0, 1.0), lidar={"rays": rays, "range": 0.5}),
+                              obstacles=[{"type": "circle", "center": list(c), "radius": rho}
+                                         for c, rho in circles]), lidar=lidar)
+    got = readings(sim)[0]
+    want, marginal = analytic(center, circles, rays, R + 0.5)
+    for j in np.flatnonzero(~marginal):
+        assert got[j] == pytest.approx(want[j], abs=1e-9), (j, circles)

@@ -13,7 +13,8 @@ import sys
 from .. import __version__
 from ..errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 
-COMMANDS = ["run", "validate", "schema", "bench", "reproduce"]
+COMMANDS = ["run", "render", "validate", "sweep", "summarize", "plot", "reproduce", "schema",
+            "bench"]
 """Subcommand modules, in the order ``--help`` lists them."""
 
 
