@@ -36,6 +36,8 @@ def add_parser(sub) -> None:
                    help="seeds per grid point (default 3)")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="worker processes (default: all cores)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the results files already in DIR (an interrupted run)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=run)
 
@@ -58,7 +60,7 @@ def run(args) -> int:
         from ..reproduce import pipeline
         from ..reproduce.claims import check_claims, verdicts_text
     except ImportError as e:
-        raise UsageError(f"reproduce needs pandas and matplotlib: pip install "
+        raise UsageError(f"reproduce needs matplotlib: pip install "
                          f"'swarmphys[reproduce]' ({e})") from None
     csv_path = os.path.join(args.out, "results.csv")
     if args.check:
@@ -79,10 +81,10 @@ def run(args) -> int:
     load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run
     meta = pipeline.reproduce(args.out, quick=args.quick, w1s=args.w1, w2s=args.w2,
                               seeds=args.seeds, scenario=scenario, overrides=args.overrides,
-                              jobs=args.jobs, progress=not args.quiet)
+                              jobs=args.jobs, progress=not args.quiet, resume=args.resume)
     print(f"{meta['runs']} runs in {meta['wall_time_s']:.0f} s; wrote {args.out}/README.md")
     if args.sensitivity:
         print(pipeline.sensitivity(args.out, scenario=scenario, overrides=args.overrides,
-                                   jobs=args.jobs, progress=not args.quiet))
+                                   jobs=args.jobs, progress=not args.quiet, resume=args.resume))
     print(verdicts_text(check_claims(pipeline.read_results(csv_path))))
     return 0

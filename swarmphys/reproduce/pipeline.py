@@ -57,46 +57,39 @@ SENSITIVITY: dict[str, tuple[str, ...]] = {
 """Variant name → overrides of the paper scenario, each run on the sensitivity grid."""
 
 
-def _sweep():
-    """``run_sweep`` and ``read_results`` from :mod:`swarmphys.sweep`, or the
-    internal runner and ``pandas.read_csv`` when sweep is not installed."""
-    try:
-        from ..sweep import read_results, run_sweep
-    except ImportError:
-        from .runner import run_grid
-
-        return run_grid, pd.read_csv
-    return run_sweep, read_results
-
-
 def read_results(path: str | os.PathLike) -> pd.DataFrame:
-    return _sweep()[1](path)
+    """A results CSV as a DataFrame (:func:`swarmphys.sweep.read_results`)."""
+    from ..sweep import read_results as read
+
+    return read(path)
 
 
 def full_grid() -> tuple[list[float], list[float]]:
-    try:
-        from ..sweep import parse_values
-    except ImportError:
-        values = [round(0.1 * k, 10) for k in range(1, 101)]
-    else:
-        values = parse_values(FULL_RANGE)
+    from ..sweep import parse_values
+
+    values = parse_values(FULL_RANGE)
     return list(values), list(values)
 
 
 def run_grid(out_csv: str, w1s, w2s, *, seeds: int, scenario: str = PAPER_SCENARIO,
-             overrides=(), jobs: int | None = None, progress: bool = True) -> float:
-    """Run the (w1, w2) grid into ``out_csv``; returns the wall time, s."""
-    run, _ = _sweep()
+             overrides=(), jobs: int | None = None, progress: bool = True,
+             resume: bool = False) -> float:
+    """Run the (w1, w2) grid into ``out_csv`` with :func:`swarmphys.sweep.run_sweep`
+    (``resume``: run only what the file lacks); returns the wall time, s."""
+    from ..sweep import run_sweep
+
     t0 = time.perf_counter()
-    run(scenario, {W1: list(w1s), W2: list(w2s)}, seeds=seeds, overrides=tuple(overrides),
-        jobs=jobs, out=out_csv, progress=progress)
+    run_sweep(scenario, {W1: list(w1s), W2: list(w2s)}, seeds=seeds, overrides=list(overrides),
+              jobs=jobs, out=out_csv, progress=progress, resume=resume)
     return time.perf_counter() - t0
 
 
 def reproduce(out: str | os.PathLike, *, quick: bool = True, w1s=None, w2s=None,
               seeds: int | None = None, scenario: str = PAPER_SCENARIO, overrides=(),
-              jobs: int | None = None, progress: bool = True) -> dict[str, Any]:
-    """Run the experiment and write every output into ``out``; returns run.json's data."""
+              jobs: int | None = None, progress: bool = True,
+              resume: bool = False) -> dict[str, Any]:
+    """Run the experiment and write every output into ``out``; returns run.json's data.
+    ``resume``: continue an interrupted ``out/results.csv`` instead of refusing it."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if w1s is None or w2s is None:
@@ -105,7 +98,7 @@ def reproduce(out: str | os.PathLike, *, quick: bool = True, w1s=None, w2s=None,
     seeds = seeds or (QUICK_SEEDS if quick else FULL_SEEDS)
     csv_path = str(out / "results.csv")
     wall = run_grid(csv_path, w1s, w2s, seeds=seeds, scenario=scenario, overrides=overrides,
-                    jobs=jobs, progress=progress)
+                    jobs=jobs, progress=progress, resume=resume)
     df = read_results(csv_path)
     meta = {"scenario": os.path.relpath(scenario) if os.path.isabs(scenario) else scenario,
             "overrides": list(overrides), "w1": [float(v) for v in w1s],
@@ -181,7 +174,7 @@ def _write_text(path: Path, text: str) -> None:
 def sensitivity(out: str | os.PathLike, *, variants: dict[str, tuple[str, ...]] | None = None,
                 w1s=SENSITIVITY_W1, w2s=SENSITIVITY_W2, seeds: int = SENSITIVITY_SEEDS,
                 scenario: str = PAPER_SCENARIO, overrides=(), jobs: int | None = None,
-                progress: bool = True) -> str:
+                progress: bool = True, resume: bool = False) -> str:
     """Each variant's grid into ``out/sensitivity/``; returns the Markdown verdict table
     (also written to ``sensitivity.md``): one row per claim, one column per variant."""
     folder = Path(out) / "sensitivity"
@@ -196,7 +189,7 @@ def sensitivity(out: str | os.PathLike, *, variants: dict[str, tuple[str, ...]] 
             print(f"sensitivity: {name}", flush=True)
         walls[name] = run_grid(csv_path, w1s, w2s, seeds=seeds, scenario=scenario,
                                overrides=tuple(overrides) + tuple(sets), jobs=jobs,
-                               progress=progress)
+                               progress=progress, resume=resume)
         df = read_results(csv_path)
         cols[name] = check_claims(df)
         arrived[name] = float(df["arrived"].mean())
