@@ -38,6 +38,9 @@ def test_results_have_one_row_per_run_and_seed(tiny):
     meta = json.loads((tiny / "run.json").read_text())
     assert meta["runs"] == 8 and meta["w1"] == [0.5, 4.0] and len(meta["seeds"]) == 2
     assert meta["overrides"] == ["max_steps=120"]
+    from swarmphys import load_scenario
+
+    assert meta["scenario_hash"] == load_scenario(PAPER_SCENARIO, ["max_steps=120"]).digest()
 
 
 def test_seeds_jitter_the_start(tiny):

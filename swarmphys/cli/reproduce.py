@@ -22,8 +22,8 @@ def add_parser(sub) -> None:
     p.add_argument("--check", action="store_true",
                    help="only check the claims on DIR/results.csv (no runs) and print them")
     p.add_argument("--sensitivity", action="store_true",
-                   help="also run the sensitivity sweeps (lidar range, robot speed, crash "
-                        "policy) into DIR/sensitivity/")
+                   help="also run the sensitivity sweeps (lidar range, top speed, crash "
+                        "policy, avoidance gain) into DIR/sensitivity/")
     p.add_argument("--scenario", default=None, metavar="SCENARIO",
                    help="scenario to use (default: scenarios/paper/square9.yaml)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",

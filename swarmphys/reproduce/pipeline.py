@@ -24,6 +24,7 @@ from typing import Any
 
 import pandas as pd
 
+from ..loading import load_scenario
 from ..report import atomic_write
 from .claims import check_claims, verdict_label, verdicts_markdown
 from .figures import all_figures, save
@@ -105,7 +106,7 @@ def reproduce(out: str | os.PathLike, *, quick: bool = True, w1s=None, w2s=None,
             "w2": [float(v) for v in w2s], "seeds": sorted(int(s) for s in df["seed"].unique()),
             "runs": int(len(df)), "jobs": jobs or os.cpu_count(), "wall_time_s": round(wall, 1),
             "cpu_time_s": round(float(df["wall_time_s"].sum()), 1),
-            "scenario_hash": sorted(df["scenario_hash"].unique())[:1],
+            "scenario_hash": load_scenario(scenario, list(overrides)).digest(),
             "swarmphys_version": str(df["swarmphys_version"].iloc[0]),
             "pymunk_version": str(df["pymunk_version"].iloc[0])}
     write_outputs(df, out, meta)
