@@ -9,12 +9,23 @@ is missed: that is the paper's "low sensitivity of the lidar".
 :class:`SegmentQueryLidar` casts each ray as one pymunk ``segment_query_first``
 from the robot's centre, filtered by the robot's own group so that it never
 hits its own shape. It is the reference every faster lidar must match.
+
+:class:`CastLidar` (``"fast"``, the default) gives the same readings without
+a Python call per ray: it finds each robot's candidate shapes with a k-d tree
+(other robots) and bounding boxes (obstacles, walls), keeps only the rays that
+can reach them, and casts those in numpy with pymunk's own arithmetic
+(:mod:`swarmphys.raycast`).
 """
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
+import numpy as np
+import pymunk
+from scipy.spatial import cKDTree
+
+from . import raycast
 from .scenario import Lidar as LidarSpec
 from .world import World, robot_filter
 
@@ -54,6 +65,193 @@ class SegmentQueryLidar:
         return out
 
 
+ANGLE_MARGIN = 1e-5
+"""rad: a ray is cast at a robot when it passes within this of the robot's angular
+extent. Far above floating-point error, far below the 2π/rays spacing."""
+
+_DENSE_MAX = 64
+"""Up to this many robots, robot pairs come from the full distance matrix; above, a k-d tree."""
+
+
+class CastLidar:
+    """Exact lidar without a Python call per ray (``"fast"``).
+
+    Returns what :class:`SegmentQueryLidar` returns, bit for bit: the same
+    candidate shapes, each tested with pymunk's own expressions
+    (:mod:`swarmphys.raycast`), the smallest ``alpha < 1`` kept. Culling is
+    conservative: a robot–robot pair is tested only on the rays within
+    :data:`ANGLE_MARGIN` of the target's angular extent, a static shape only
+    when its bounding box is within reach; a robot with nothing in reach
+    casts no ray at all.
+    """
+
+    name = "fast"
+
+    def __init__(self, spec: LidarSpec, radius: float) -> None:
+        self.spec = spec
+        self.radius = radius
+        self.angles = ray_angles(spec.rays)
+        self.directions = np.stack([np.cos(self.angles), np.sin(self.angles)], axis=1)
+        self._static: _StaticShapes | None = None
+        self._static_world: World | None = None
+
+    def scan(self, world: World, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """Same contract as :meth:`SegmentQueryLidar.scan`."""
+        m, rays = len(idx), self.spec.rays
+        out = np.full((m, rays), np.inf)
+        if m == 0:
+            return out
+        r, reach = self.radius, self.radius + self.spec.range
+        ends = positions[:, None, :] + reach * self.directions[None, :, :]
+        alpha = np.full(m * rays, np.inf)
+        self._robots(world, idx, positions, ends, alpha)
+        if self._static_world is not world:
+            self._static = _StaticShapes(world)
+            self._static_world = world
+        self._static.cast(positions, ends, reach, alpha)
+        alpha = alpha.reshape(m, rays)
+        hit = alpha < 1.0
+        out[hit] = np.maximum(alpha[hit] * reach - r, 0.0)
+        return out
+
+    def _robots(self, world: World, idx: np.ndarray, positions: np.ndarray,
+                ends: np.ndarray, alpha: np.ndarray) -> None:
+        rays, r = self.spec.rays, self.radius
+        reach = r + self.spec.range
+        cut = reach + r + 1e-9
+        every = world.positions()
+        present = np.flatnonzero(world.in_world)
+        m = len(idx)
+        if m * len(present) <= _DENSE_MAX * _DENSE_MAX:
+            d = every[present][None, :, :] - positions[:, None, :]
+            close = (d[..., 0] ** 2 + d[..., 1] ** 2 <= cut * cut) & \
+                (present[None, :] != idx[:, None])
+            row, col = np.nonzero(close)
+            tgt = present[col]
+        else:
+            pairs = cKDTree(every[present]).query_pairs(cut, output_type="ndarray")
+            slot = np.full(len(every), -1)
+            slot[idx] = np.arange(m)
+            a, b = present[pairs[:, 0]], present[pairs[:, 1]]
+            scan_a, scan_b = slot[a], slot[b]
+            row = np.concatenate([scan_a[scan_a >= 0], scan_b[scan_b >= 0]])
+            tgt = np.concatenate([b[scan_a >= 0], a[scan_b >= 0]])
+        if len(row) == 0:
+            return
+        cx, cy = every[tgt, 0], every[tgt, 1]
+        ax, ay = positions[row, 0], positions[row, 1]
+        dx, dy = cx - ax, cy - ay
+        dist = np.hypot(dx, dy)
+        step = 2 * math.pi / rays
+        with np.errstate(invalid="ignore", divide="ignore"):
+            half = np.arcsin(np.minimum(r / dist, 1.0)) + ANGLE_MARGIN
+        phi = np.arctan2(dy, dx)
+        lo = np.ceil((phi - half) / step).astype(np.intp)
+        count = np.floor((phi + half) / step).astype(np.intp) - lo + 1
+        whole = (dist <= r * (1 + 1e-9) + 1e-12) | (half >= math.pi / 2)
+        count = np.where(whole, rays, np.minimum(np.maximum(count, 0), rays))
+        lo = np.where(whole, 0, lo)
+        total = int(count.sum())
+        if total == 0:
+            return
+        pair = np.repeat(np.arange(len(row)), count)
+        first = np.cumsum(count) - count
+        ray = (lo[pair] + np.arange(total) - first[pair]) % rays
+        rp = row[pair]
+        got = raycast.circle_shape_alpha(ax[pair], ay[pair], ends[rp, ray, 0], ends[rp, ray, 1],
+                                         cx[pair], cy[pair], r)
+        np.minimum.at(alpha, rp * rays + ray, got)
+
+
+class _StaticShapes:
+    """The world's obstacle and wall shapes as arrays, with bounding boxes.
+
+    They sit on the static body, whose transform is the identity, so pymunk's
+    world-frame geometry equals the shapes' own coordinates.
+    """
+
+    def __init__(self, world: World) -> None:
+        circles, segments, polys = [], [], {}
+        shapes = list(world.wall_shapes) + [s for group in world.obstacle_shapes for s in group]
+        for s in shapes:
+            if isinstance(s, pymunk.Circle):
+                circles.append((*s.offset, s.radius))
+            elif isinstance(s, pymunk.Segment):
+                segments.append((*s.a, *s.b, *s.normal, s.radius))
+            elif isinstance(s, pymunk.Poly):
+                if s.radius != 0.0:
+                    raise NotImplementedError("rounded polygons are not cast; use lidar 'segment'")
+                v = np.array([tuple(p) for p in s.get_vertices()], dtype=float)
+                polys.setdefault(len(v), []).append(v)
+            else:
+                raise TypeError(f"unhandled shape {type(s).__name__}")
+        self.circles = np.array(circles, dtype=float).reshape(-1, 3)
+        self.segments = np.array(segments, dtype=float).reshape(-1, 7)
+        self.polys = []
+        for verts in polys.values():
+            v = np.stack(verts)
+            n = np.stack([np.stack(raycast.poly_normals(p[:, 0], p[:, 1]), axis=1) for p in v])
+            self.polys.append((v, n))
+        c, s = self.circles, self.segments
+        boxes = [np.stack([c[:, 0] - c[:, 2], c[:, 1] - c[:, 2],
+                           c[:, 0] + c[:, 2], c[:, 1] + c[:, 2]], axis=1),
+                 np.stack([np.minimum(s[:, 0], s[:, 2]) - s[:, 6],
+                           np.minimum(s[:, 1], s[:, 3]) - s[:, 6],
+                           np.maximum(s[:, 0], s[:, 2]) + s[:, 6],
+                           np.maximum(s[:, 1], s[:, 3]) + s[:, 6]], axis=1)]
+        boxes += [np.concatenate([v.min(axis=1), v.max(axis=1)], axis=1) for v, _ in self.polys]
+        self.boxes = boxes
+
+    @staticmethod
+    def _near(box: np.ndarray, positions: np.ndarray, reach: float):
+        """(row, shape) pairs whose box is within reach of the robot's centre."""
+        if len(box) == 0:
+            return None
+        m = 1e-9 + reach
+        px, py = positions[:, 0:1], positions[:, 1:2]
+        near = (px >= box[None, :, 0] - m) & (px <= box[None, :, 2] + m) & \
+            (py >= box[None, :, 1] - m) & (py <= box[None, :, 3] + m)
+        row, shape = np.nonzero(near)
+        return (row, shape) if len(row) else None
+
+    def cast(self, positions: np.ndarray, ends: np.ndarray, reach: float,
+             alpha: np.ndarray) -> None:
+        rays = ends.shape[1]
+        ray = np.arange(rays)
+
+        def expand(near):
+            row, shape = near
+            row = np.repeat(row, rays)
+            return row, np.repeat(shape, rays), np.tile(ray, len(near[0])), row
+
+        found = self._near(self.boxes[0], positions, reach)
+        if found is not None:
+            row, k, j, _ = expand(found)
+            c = self.circles[k]
+            got = raycast.circle_shape_alpha(positions[row, 0], positions[row, 1],
+                                             ends[row, j, 0], ends[row, j, 1],
+                                             c[:, 0], c[:, 1], c[:, 2])
+            np.minimum.at(alpha, row * rays + j, got)
+        found = self._near(self.boxes[1], positions, reach)
+        if found is not None:
+            row, k, j, _ = expand(found)
+            s = self.segments[k]
+            got = raycast.segment_shape_alpha(positions[row, 0], positions[row, 1],
+                                              ends[row, j, 0], ends[row, j, 1],
+                                              s[:, 0], s[:, 1], s[:, 2], s[:, 3],
+                                              s[:, 4], s[:, 5], s[:, 6])
+            np.minimum.at(alpha, row * rays + j, got)
+        for (v, n), box in zip(self.polys, self.boxes[2:]):
+            found = self._near(box, positions, reach)
+            if found is None:
+                continue
+            row, k, j, _ = expand(found)
+            got = raycast.poly_shape_alpha(positions[row, 0], positions[row, 1],
+                                           ends[row, j, 0], ends[row, j, 1],
+                                           v[k, :, 0], v[k, :, 1], n[k, :, 0], n[k, :, 1])
+            np.minimum.at(alpha, row * rays + j, got)
+
+
 def add_noise(readings: np.ndarray, spec: LidarSpec, rng: np.random.Generator) -> np.ndarray:
     """Gaussian noise (σ = ``noise`` m) on hits, then ``dropout``; readings stay in [0, range].
 
@@ -72,5 +270,5 @@ def add_noise(readings: np.ndarray, spec: LidarSpec, rng: np.random.Generator) -
     return out
 
 
-LIDARS = {SegmentQueryLidar.name: SegmentQueryLidar}
+LIDARS = {SegmentQueryLidar.name: SegmentQueryLidar, CastLidar.name: CastLidar}
 """Lidar implementations by name (``Simulation(lidar=...)``, ``swarmphys run --lidar``)."""
