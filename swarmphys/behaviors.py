@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
@@ -59,7 +60,7 @@ class Observations:
     target: np.ndarray
     ref_distance: np.ndarray
 
-    @property
+    @cached_property
     def goal_direction(self) -> np.ndarray:
         """(N, 2) unit vectors leader → target; zero without a leader or at the target."""
         d = self.target[None, :] - self.leader

@@ -117,50 +117,61 @@ class CastLidar:
     def _robots(self, world: World, idx: np.ndarray, positions: np.ndarray,
                 ends: np.ndarray, alpha: np.ndarray) -> None:
         rays, r = self.spec.rays, self.radius
-        reach = r + self.spec.range
-        cut = reach + r + 1e-9
+        cut = r + self.spec.range + r + 1e-9
         every = world.positions()
+        m, n = len(idx), len(every)
+        if m * n <= _DENSE_MAX * _DENSE_MAX:
+            d = every[None, :, :] - positions[:, None, :]
+            close = d[..., 0] ** 2 + d[..., 1] ** 2 <= cut * cut  # NaN rows (removed) fail
+            close[np.arange(m), idx] = False
+            row, tgt = np.nonzero(close)
+            if len(row) == 0:
+                return
+            # few pairs: cast every ray of each pair, (pairs, rays) at once
+            got = raycast.circle_shape_alpha(
+                positions[row, 0:1], positions[row, 1:2], ends[row, :, 0], ends[row, :, 1],
+                every[tgt, 0:1], every[tgt, 1:2], r)
+            np.minimum.at(alpha.reshape(m, rays), row, got)
+            return
         present = np.flatnonzero(world.in_world)
-        m = len(idx)
-        if m * len(present) <= _DENSE_MAX * _DENSE_MAX:
-            d = every[present][None, :, :] - positions[:, None, :]
-            close = (d[..., 0] ** 2 + d[..., 1] ** 2 <= cut * cut) & \
-                (present[None, :] != idx[:, None])
-            row, col = np.nonzero(close)
-            tgt = present[col]
-        else:
-            pairs = cKDTree(every[present]).query_pairs(cut, output_type="ndarray")
-            slot = np.full(len(every), -1)
-            slot[idx] = np.arange(m)
-            a, b = present[pairs[:, 0]], present[pairs[:, 1]]
-            scan_a, scan_b = slot[a], slot[b]
-            row = np.concatenate([scan_a[scan_a >= 0], scan_b[scan_b >= 0]])
-            tgt = np.concatenate([b[scan_a >= 0], a[scan_b >= 0]])
+        pairs = cKDTree(every[present]).query_pairs(cut, output_type="ndarray")
+        slot = np.full(n, -1)
+        slot[idx] = np.arange(m)
+        a, b = present[pairs[:, 0]], present[pairs[:, 1]]
+        scan_a, scan_b = slot[a], slot[b]
+        row = np.concatenate([scan_a[scan_a >= 0], scan_b[scan_b >= 0]])
+        tgt = np.concatenate([b[scan_a >= 0], a[scan_b >= 0]])
         if len(row) == 0:
             return
-        cx, cy = every[tgt, 0], every[tgt, 1]
-        ax, ay = positions[row, 0], positions[row, 1]
-        dx, dy = cx - ax, cy - ay
+        ray, pair = self._rays_toward(positions[row], every[tgt])
+        rp = row[pair]
+        got = raycast.circle_shape_alpha(positions[rp, 0], positions[rp, 1],
+                                         ends[rp, ray, 0], ends[rp, ray, 1],
+                                         every[tgt[pair], 0], every[tgt[pair], 1], r)
+        np.minimum.at(alpha, rp * rays + ray, got)
+
+    def _rays_toward(self, start: np.ndarray, centre: np.ndarray):
+        """(ray, pair) index arrays of the rays that can meet each target circle.
+
+        A ray from ``start`` meets a circle of radius r at distance D only within
+        asin(r/D) of its direction; all rays when the start is (nearly) inside.
+        """
+        rays, r = self.spec.rays, self.radius
+        dx, dy = centre[:, 0] - start[:, 0], centre[:, 1] - start[:, 1]
         dist = np.hypot(dx, dy)
+        inside = dist <= r * (1 + 1e-9) + 1e-12
         step = 2 * math.pi / rays
-        with np.errstate(invalid="ignore", divide="ignore"):
-            half = np.arcsin(np.minimum(r / dist, 1.0)) + ANGLE_MARGIN
+        half = np.arcsin(np.minimum(r / np.where(inside, 1.0, dist), 1.0)) + ANGLE_MARGIN
         phi = np.arctan2(dy, dx)
         lo = np.ceil((phi - half) / step).astype(np.intp)
         count = np.floor((phi + half) / step).astype(np.intp) - lo + 1
-        whole = (dist <= r * (1 + 1e-9) + 1e-12) | (half >= math.pi / 2)
-        count = np.where(whole, rays, np.minimum(np.maximum(count, 0), rays))
+        whole = inside | (half >= math.pi / 2)
+        count = np.where(whole, rays, np.clip(count, 0, rays))
         lo = np.where(whole, 0, lo)
-        total = int(count.sum())
-        if total == 0:
-            return
-        pair = np.repeat(np.arange(len(row)), count)
+        pair = np.repeat(np.arange(len(start)), count)
         first = np.cumsum(count) - count
-        ray = (lo[pair] + np.arange(total) - first[pair]) % rays
-        rp = row[pair]
-        got = raycast.circle_shape_alpha(ax[pair], ay[pair], ends[rp, ray, 0], ends[rp, ray, 1],
-                                         cx[pair], cy[pair], r)
-        np.minimum.at(alpha, rp * rays + ray, got)
+        ray = (lo[pair] + np.arange(len(pair)) - first[pair]) % rays
+        return ray, pair
 
 
 class _StaticShapes:
@@ -185,71 +196,59 @@ class _StaticShapes:
                 polys.setdefault(len(v), []).append(v)
             else:
                 raise TypeError(f"unhandled shape {type(s).__name__}")
-        self.circles = np.array(circles, dtype=float).reshape(-1, 3)
-        self.segments = np.array(segments, dtype=float).reshape(-1, 7)
+        c = np.array(circles, dtype=float).reshape(-1, 3)
+        g = np.array(segments, dtype=float).reshape(-1, 7)
+        self.circles, self.segments = c, g
         self.polys = []
+        boxes = [np.stack([c[:, 0] - c[:, 2], c[:, 1] - c[:, 2],
+                           c[:, 0] + c[:, 2], c[:, 1] + c[:, 2]], axis=1),
+                 np.stack([np.minimum(g[:, 0], g[:, 2]) - g[:, 6],
+                           np.minimum(g[:, 1], g[:, 3]) - g[:, 6],
+                           np.maximum(g[:, 0], g[:, 2]) + g[:, 6],
+                           np.maximum(g[:, 1], g[:, 3]) + g[:, 6]], axis=1)]
         for verts in polys.values():
             v = np.stack(verts)
             n = np.stack([np.stack(raycast.poly_normals(p[:, 0], p[:, 1]), axis=1) for p in v])
             self.polys.append((v, n))
-        c, s = self.circles, self.segments
-        boxes = [np.stack([c[:, 0] - c[:, 2], c[:, 1] - c[:, 2],
-                           c[:, 0] + c[:, 2], c[:, 1] + c[:, 2]], axis=1),
-                 np.stack([np.minimum(s[:, 0], s[:, 2]) - s[:, 6],
-                           np.minimum(s[:, 1], s[:, 3]) - s[:, 6],
-                           np.maximum(s[:, 0], s[:, 2]) + s[:, 6],
-                           np.maximum(s[:, 1], s[:, 3]) + s[:, 6]], axis=1)]
-        boxes += [np.concatenate([v.min(axis=1), v.max(axis=1)], axis=1) for v, _ in self.polys]
-        self.boxes = boxes
-
-    @staticmethod
-    def _near(box: np.ndarray, positions: np.ndarray, reach: float):
-        """(row, shape) pairs whose box is within reach of the robot's centre."""
-        if len(box) == 0:
-            return None
-        m = 1e-9 + reach
-        px, py = positions[:, 0:1], positions[:, 1:2]
-        near = (px >= box[None, :, 0] - m) & (px <= box[None, :, 2] + m) & \
-            (py >= box[None, :, 1] - m) & (py <= box[None, :, 3] + m)
-        row, shape = np.nonzero(near)
-        return (row, shape) if len(row) else None
+            boxes.append(np.concatenate([v.min(axis=1), v.max(axis=1)], axis=1))
+        sizes = [len(b) for b in boxes]
+        self.box = np.concatenate(boxes).reshape(-1, 4)
+        self.kind = np.repeat(np.arange(len(boxes)), sizes)  # 0 circle, 1 segment, 2+ polys
+        self.local = np.concatenate([np.arange(k) for k in sizes]).astype(np.intp)
 
     def cast(self, positions: np.ndarray, ends: np.ndarray, reach: float,
              alpha: np.ndarray) -> None:
+        """Lower ``alpha`` (flat, row-major (robots, rays)) where a ray meets a static shape."""
+        if len(self.box) == 0:
+            return
+        m = reach + 1e-9
+        box = self.box
+        px, py = positions[:, 0:1], positions[:, 1:2]
+        near = (px >= box[:, 0] - m) & (px <= box[:, 2] + m) & \
+            (py >= box[:, 1] - m) & (py <= box[:, 3] + m)
+        row, shape = np.nonzero(near)
+        if len(row) == 0:
+            return
         rays = ends.shape[1]
-        ray = np.arange(rays)
-
-        def expand(near):
-            row, shape = near
-            row = np.repeat(row, rays)
-            return row, np.repeat(shape, rays), np.tile(ray, len(near[0])), row
-
-        found = self._near(self.boxes[0], positions, reach)
-        if found is not None:
-            row, k, j, _ = expand(found)
-            c = self.circles[k]
-            got = raycast.circle_shape_alpha(positions[row, 0], positions[row, 1],
-                                             ends[row, j, 0], ends[row, j, 1],
-                                             c[:, 0], c[:, 1], c[:, 2])
-            np.minimum.at(alpha, row * rays + j, got)
-        found = self._near(self.boxes[1], positions, reach)
-        if found is not None:
-            row, k, j, _ = expand(found)
-            s = self.segments[k]
-            got = raycast.segment_shape_alpha(positions[row, 0], positions[row, 1],
-                                              ends[row, j, 0], ends[row, j, 1],
-                                              s[:, 0], s[:, 1], s[:, 2], s[:, 3],
-                                              s[:, 4], s[:, 5], s[:, 6])
-            np.minimum.at(alpha, row * rays + j, got)
-        for (v, n), box in zip(self.polys, self.boxes[2:]):
-            found = self._near(box, positions, reach)
-            if found is None:
-                continue
-            row, k, j, _ = expand(found)
-            got = raycast.poly_shape_alpha(positions[row, 0], positions[row, 1],
-                                           ends[row, j, 0], ends[row, j, 1],
-                                           v[k, :, 0], v[k, :, 1], n[k, :, 0], n[k, :, 1])
-            np.minimum.at(alpha, row * rays + j, got)
+        out = alpha.reshape(-1, rays)
+        kind, local = self.kind[shape], self.local[shape]
+        for k in np.unique(kind):
+            sel = kind == k
+            rw, j = row[sel], local[sel]
+            ax, ay = positions[rw, 0:1], positions[rw, 1:2]
+            bx, by = ends[rw, :, 0], ends[rw, :, 1]
+            if k == 0:
+                c = self.circles[j]
+                got = raycast.circle_shape_alpha(ax, ay, bx, by, c[:, 0:1], c[:, 1:2], c[:, 2:3])
+            elif k == 1:
+                g = self.segments[j][:, :, None]
+                got = raycast.segment_shape_alpha(ax, ay, bx, by, *g.transpose(1, 0, 2))
+            else:
+                v, n = self.polys[k - 2]
+                v, n = v[j][:, None], n[j][:, None]
+                got = raycast.poly_shape_alpha(ax, ay, bx, by, v[..., 0], v[..., 1],
+                                               n[..., 0], n[..., 1])
+            np.minimum.at(out, rw, got)
 
 
 def add_noise(readings: np.ndarray, spec: LidarSpec, rng: np.random.Generator) -> np.ndarray:

@@ -25,6 +25,12 @@ POLY_PARALLEL = 10e-6
 """Munk2D skips a polygon face when |a·n − b·n| is below this (its literal ``10e-6``)."""
 
 
+def _divide_where(num, den, mask, fill=_INF):
+    """num / den where mask, ``fill`` elsewhere (no division by zero is attempted)."""
+    num, den, mask = np.broadcast_arrays(num, den, mask)
+    return np.divide(num, den, out=np.full(num.shape, fill), where=mask)
+
+
 def _length(x, y):
     return np.sqrt(x * x + y * y)
 
@@ -44,8 +50,9 @@ def circle_alpha(ax, ay, bx, by, cx, cy, r):
     qa = aa - 2.0 * ab + (dbx * dbx + dby * dby)
     qb = ab - aa
     det = qb * qb - qa * (aa - r * r)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = (-qb - np.sqrt(det)) / qa
+    # sqrt(max(det, 0)) is sqrt(det) wherever det >= 0, the only places kept;
+    # qa = |b − a|² > 0 for a ray of non-zero length
+    t = (-qb - np.sqrt(np.maximum(det, 0.0))) / qa
     return np.where((det >= 0.0) & (t >= 0.0) & (t <= 1.0), t, _INF)
 
 
@@ -58,8 +65,7 @@ def circle_shape_alpha(ax, ay, bx, by, cx, cy, r):
 def _closest_on_segment(px, py, ax, ay, bx, by):
     """``cpClosetPointOnSegment(p, a, b)``."""
     dx, dy = ax - bx, ay - by
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = (dx * (px - bx) + dy * (py - by)) / (dx * dx + dy * dy)
+    t = (dx * (px - bx) + dy * (py - by)) / (dx * dx + dy * dy)  # shapes have length > 0
     t = np.maximum(0.0, np.minimum(t, 1.0))
     return bx + dx * t, by + dy * t
 
@@ -80,9 +86,8 @@ def segment_shape_alpha(ax, ay, bx, by, sax, say, sbx, sby, nx, ny, r):
     d_off = d + np.where(flip, -r, r)
     ad = -d_off
     bd = (dx * nx + dy * ny) - d_off
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = ad / (ad - bd)
-    face = np.where(ad * bd < 0.0, t, _INF)
+    crosses = ad * bd < 0.0  # then ad − bd ≠ 0
+    face = _divide_where(ad, ad - bd, crosses)
     caps = np.minimum(circle_alpha(ax, ay, bx, by, sax, say, r),
                       circle_alpha(ax, ay, bx, by, sbx, sby, r))
     caps = np.where(np.asarray(r) != 0.0, caps, _INF)
@@ -110,13 +115,12 @@ def poly_shape_alpha(ax, ay, bx, by, vx, vy, nx, ny):
     d = an - (vx * nx + vy * ny) - 0.0
     bn = bx * nx + by * ny
     den = an - bn
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = d / den
+    usable = ~((den < POLY_PARALLEL) & (den > -POLY_PARALLEL))
+    t = _divide_where(d, den, usable, fill=0.0)
     px = ax * (1.0 - t) + bx * t
     py = ay * (1.0 - t) + by * t
     dt = nx * py - ny * px
-    ok = ((d >= 0.0) & ~((den < POLY_PARALLEL) & (den > -POLY_PARALLEL))
-          & (t >= 0.0) & (t <= 1.0)
+    ok = ((d >= 0.0) & usable & (t >= 0.0) & (t <= 1.0)
           & (nx * pvy - ny * pvx <= dt) & (dt <= nx * vy - ny * vx))
     # Chipmunk keeps the *last* face that passes
     last = k - 1 - np.argmax(ok[..., ::-1], axis=-1)

@@ -33,6 +33,9 @@ class Status(IntEnum):
     FAILED = 3
 
 
+_ACTIVE = int(Status.ACTIVE)  # a plain int: comparing with an IntEnum member is slower
+
+
 class Simulation:
     """A scenario being run. ``step()`` advances one control period ``dt``.
 
@@ -44,6 +47,9 @@ class Simulation:
     record_trajectory: keep every robot's position at every step
         (``trajectory``); costs 16 bytes per robot per step.
     """
+
+    clock = time.perf_counter
+    """Clock of ``wall_time`` and ``phase_times`` (``swarmphys bench`` uses CPU time)."""
 
     def __init__(self, scenario: Scenario, *, lidar: str = "segment",
                  record_trajectory: bool = False) -> None:
@@ -79,8 +85,13 @@ class Simulation:
         self.readings = np.full((n, scenario.robots.lidar.rays), np.inf)
         self.command = np.zeros((n, 2))
         self.leader_position = self.leader.global_leader(pos, self.active)
-        self._stall_ring = np.empty((scenario.stall.steps + 1, n, 2))
-        self._stall_ring[0] = pos
+        self._target = np.asarray(scenario.target.center, dtype=float)
+        # positions of the last stall.steps steps; none needed when max_steps ends the
+        # run first (N × stall.steps × 16 bytes: 80 MB for 10,000 robots × 500 steps)
+        window = scenario.stall.steps
+        self._stall_ring = np.empty((window + 1, n, 2)) if window < scenario.max_steps else None
+        if self._stall_ring is not None:
+            self._stall_ring[0] = pos
         self.trajectory: list[np.ndarray] | None = [pos.copy()] if record_trajectory else None
         self.status_history: list[np.ndarray] | None = (
             [self.status.copy()] if record_trajectory else None)
@@ -90,7 +101,7 @@ class Simulation:
     @property
     def active(self) -> np.ndarray:
         """(N,) bool: robots still in the swarm."""
-        return self.status == Status.ACTIVE
+        return self.status == _ACTIVE
 
     @property
     def done(self) -> bool:
@@ -107,7 +118,7 @@ class Simulation:
         """Advance one control step; returns False once the run has ended."""
         if self.done:
             return False
-        clock = time.perf_counter
+        clock = self.clock
         t0 = clock()
         self._apply_faults()
         if self._check_end_before():
@@ -115,31 +126,33 @@ class Simulation:
             return False
         sc = self.scenario
         pos = self.world.positions()
-        idx = np.flatnonzero(self.active)
+        active = self.active
+        idx = np.flatnonzero(active)
         vel = self.world.velocities()
 
-        leader, has = self.leader.estimate(pos, self.active)
-        self.leader_position = self.leader.global_leader(pos, self.active)
+        leader, has = self.leader.estimate(pos, active)
+        self.leader_position = self.leader.global_leader(pos, active)
         t1 = clock()
         readings = self.sense(idx, pos[idx])
         t2 = clock()
         obs = Observations(positions=pos[idx], velocities=vel[idx], readings=readings,
                            ray_angles=self.lidar.angles, leader=leader[idx],
-                           has_leader=has[idx], target=np.asarray(sc.target.center, float),
+                           has_leader=has[idx], target=self._target,
                            ref_distance=self.ref_distance[idx])
         command = self.controller.command(obs)
         self.world.set_targets(idx, command)
-        self.readings = np.full_like(self.readings, np.inf)
-        self.readings[idx] = readings
-        self.command = np.zeros_like(self.command)
-        self.command[idx] = command
+        if len(idx) == len(pos):
+            self.readings, self.command = readings, command
+        else:
+            self.readings = np.full_like(self.readings, np.inf)
+            self.readings[idx] = readings
+            self.command = np.zeros_like(self.command)
+            self.command[idx] = command
         t3 = clock()
 
         self.steps += 1
         self.collisions.step = self.steps
-        h = sc.dt / self.substeps
-        for _ in range(self.substeps):
-            self.world.space.step(h)
+        self.world.step(sc.dt / self.substeps, self.substeps)
         t4 = clock()
 
         self._apply_crashes()
@@ -147,11 +160,12 @@ class Simulation:
         self._arrivals(pos)
         pos = self.world.positions()
         self.positions = pos
-        self.metrics.update(pos, self.world.in_world, self.world.velocities(), self.active)
+        active = self.active
+        self.metrics.update(pos, self.world.in_world, self.world.velocities(), active)
         if self.trajectory is not None:
             self.trajectory.append(pos.copy())
             self.status_history.append(self.status.copy())
-        self._check_end_after(pos)
+        self._check_end_after(pos, active)
         t5 = clock()
         pt = self.phase_times
         pt["lidar"] += t2 - t1
@@ -212,19 +226,19 @@ class Simulation:
             self.end_reason = "all_done"
         return self.done
 
-    def _check_end_after(self, pos: np.ndarray) -> None:
+    def _check_end_after(self, pos: np.ndarray, active: np.ndarray) -> None:
         sc = self.scenario
-        active = self.active
         ring = self._stall_ring
-        window = len(ring) - 1
-        ring[self.steps % len(ring)] = pos
+        if ring is not None:
+            window = len(ring) - 1
+            ring[self.steps % len(ring)] = pos
         if not np.any(active):
             self.end_reason = "all_done"
         elif np.all(self.arrival_step[active] >= 0):
             self.end_reason = "all_arrived"
         elif self.steps >= sc.max_steps:
             self.end_reason = "max_steps"
-        elif self.steps >= window:
+        elif ring is not None and self.steps >= window:
             before = ring[(self.steps - window) % len(ring)]
             moved = np.hypot(*(pos[active] - before[active]).T)
             if np.all(moved <= sc.stall.distance):

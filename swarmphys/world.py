@@ -72,72 +72,96 @@ class World:
     wall_shapes: list[pymunk.Shape] = field(default_factory=list)
     in_world: np.ndarray = None  # (N,) bool: the robot's body is in the space
     _buf: pb.Buffer = field(default_factory=pb.Buffer)
+    _write: pb.Buffer = field(default_factory=pb.Buffer)
     _rows: np.ndarray | None = None  # batch row of robot i's body (-1: not in the batch)
-    _rows_ids: np.ndarray | None = None
     _ctl_rows: np.ndarray | None = None
-    _state: np.ndarray | None = None
+    _raw: np.ndarray | None = None  # last batch read, (bodies, 4); None once stale
+    _pos: np.ndarray | None = None  # (N, 2) cached robot positions; None once stale
+    _vel: np.ndarray | None = None
+    _fixed: np.ndarray | None = None  # (N, 2) positions of static robots (NaN otherwise)
+    _ok: np.ndarray | None = None  # (N,) bool: robot i's body is in the batch
+    _ok_rows: np.ndarray | None = None
+    _n_rows: int = 0
 
     @property
     def count(self) -> int:
         return len(self.bodies)
 
     # --- bulk state (pymunk.batch) ------------------------------------------
+    # Robot state is read in one batch call per physics step and cached; the
+    # cache is dropped by step() and patched in place by the life-cycle
+    # methods below. Code that steps ``space`` directly must call invalidate().
+
+    def step(self, dt: float, substeps: int) -> None:
+        """Advance the physics ``substeps`` × ``space.step(dt)``."""
+        step = self.space.step
+        for _ in range(substeps):
+            step(dt)
+        self._raw = self._pos = self._vel = None
 
     def _read(self) -> np.ndarray:
         """All bodies' [x, y, vx, vy] rows, in pymunk's iteration order."""
-        self._buf.clear()
-        pb.get_space_bodies(self.space, _FIELDS, self._buf)
-        state = np.frombuffer(self._buf.float_buf(), dtype=np.float64).reshape(-1, 4)
-        if self._rows is None or len(self._rows_ids) != len(state):
-            self._index(np.frombuffer(self._buf.int_buf(), dtype=np.uintp))
-        self._state = state
+        if self._raw is not None:
+            return self._raw
+        buf = self._buf
+        buf.clear()
+        pb.get_space_bodies(self.space, _FIELDS, buf)
+        state = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 4)
+        if self._rows is None or self._n_rows != len(state):
+            self._index(np.frombuffer(buf.int_buf(), dtype=np.uintp))
+        self._raw = state
         return state
 
     def _index(self, ids: np.ndarray) -> None:
         row_of = {int(b): r for r, b in enumerate(ids)}
-        self._rows_ids = ids.copy()
+        self._n_rows = len(ids)
         self._rows = np.array([row_of.get(b.id, -1) for b in self.bodies], dtype=np.intp)
         self._ctl_rows = np.array([row_of.get(c.id, -1) if c is not None else -1
                                    for c in self.controls], dtype=np.intp)
+        self._ok = self._rows >= 0
+        self._ok_rows = self._rows[self._ok]
+        if self._fixed is None:
+            self._fixed = np.full((self.count, 2), np.nan)
 
     def invalidate(self) -> None:
-        """Call after adding, removing or retyping bodies: batch rows move."""
+        """Call after adding, removing or retyping bodies outside these methods."""
         self._rows = None
+        self._raw = self._pos = self._vel = None
+
+    def _refresh(self) -> None:
+        state = self._read()
+        pos = self._fixed.copy()
+        pos[self._ok] = state[self._ok_rows, 0:2]
+        vel = np.zeros((self.count, 2))
+        vel[self._ok] = state[self._ok_rows, 2:4]
+        self._pos, self._vel = pos, vel
 
     def positions(self) -> np.ndarray:
-        """(N, 2) robot centres, m; NaN for robots no longer in the world."""
-        state = self._read()
-        out = np.full((self.count, 2), np.nan)
-        ok = self._rows >= 0
-        out[ok] = state[self._rows[ok], 0:2]
-        static = self.in_world & ~ok
-        for i in np.flatnonzero(static):
-            out[i] = self.bodies[i].position
-        return out
+        """(N, 2) robot centres, m; NaN for robots no longer in the world.
+
+        The array is shared until the next physics step: do not modify it.
+        """
+        if self._pos is None:
+            self._refresh()
+        return self._pos
 
     def velocities(self) -> np.ndarray:
-        """(N, 2) robot velocities, m/s (zero for static or removed robots).
-
-        Reuses the state read by the last :meth:`positions` call.
-        """
-        state = self._state if self._state is not None and self._rows is not None \
-            else self._read()
-        out = np.zeros((self.count, 2))
-        ok = self._rows >= 0
-        out[ok] = state[self._rows[ok], 2:4]
-        return out
+        """(N, 2) robot velocities, m/s (zero for static or removed robots); shared like
+        :meth:`positions`."""
+        if self._vel is None:
+            self._refresh()
+        return self._vel
 
     def set_targets(self, idx: np.ndarray, velocity: np.ndarray) -> None:
         """Set the control-body velocity (m/s) of robots ``idx`` in one batch write."""
         state = self._read()
         vel = np.ascontiguousarray(state[:, 2:4])
-        rows = self._ctl_rows[idx]
-        vel[rows] = velocity
-        buf = pb.Buffer()
-        buf.set_float_buf(vel.tobytes())
+        vel[self._ctl_rows[idx]] = velocity
         # the batch setter does not check lengths: vel has exactly one row per body
-        pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, buf)
-        self._state = None
+        self._write.clear()
+        self._write.set_float_buf(vel.tobytes())
+        pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._write)
+        self._raw = None
 
     # --- life cycle of a robot ------------------------------------------------
 
@@ -152,7 +176,7 @@ class World:
             body.angular_velocity = 0.0
             body.body_type = pymunk.Body.STATIC
             self.space.reindex_shapes_for_body(body)
-        self.invalidate()
+        self._forget(i, stays=True)
 
     def set_max_force(self, i: int, force: float) -> None:
         if self.joints[i] is not None:
@@ -167,7 +191,21 @@ class World:
             self.joints[i] = self.controls[i] = None
         self.space.remove(self.bodies[i], self.shapes[i])
         self.in_world[i] = False
-        self.invalidate()
+        self._forget(i, stays=False)
+
+    def _forget(self, i: int, stays: bool) -> None:
+        """Robot ``i`` left the batch: keep cached state of the others, fix row i."""
+        if self._fixed is None:
+            self._fixed = np.full((self.count, 2), np.nan)
+        if stays:
+            self._fixed[i] = tuple(self.bodies[i].position)
+        if self._pos is not None:
+            self._pos = self._pos.copy()
+            self._vel = self._vel.copy()
+            self._pos[i] = self._fixed[i]
+            self._vel[i] = 0.0
+        self._rows = None
+        self._raw = None
 
 
 def robot_filter(i: int) -> pymunk.ShapeFilter:

@@ -1,4 +1,4 @@
-"""``swarmphys bench``: how long a step takes, and where the time goes."""
+"""``swarmphys bench``: the speed targets of docs/performance.md, measured."""
 
 from __future__ import annotations
 
@@ -6,17 +6,28 @@ import json
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("bench", help="benchmark steps per second and the step's breakdown",
-                       description="Time swarmphys steps on the shipped scenarios and split "
-                                   "one step into lidar, controller, physics and bookkeeping.")
+    p = sub.add_parser("bench", help="measure the speed targets (overhead, lidar, scale, sweep)",
+                       description="Time swarmphys against the bare pymunk engine doing the same "
+                                   "work, the fast lidar, 1,000 and 10,000 robots, the paper's "
+                                   "sweep and step time against robot count.")
     p.add_argument("--quick", action="store_true", help="a short run (under a minute)")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    p.add_argument("--sweep-runs", type=int, metavar="N",
+                   help="grid points of the sweep to run (default 16 quick, 200 full; "
+                        "10000 = the whole grid, no extrapolation)")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="also write the log–log plot of step time against robot count")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from ..bench import format_table, run_benchmarks
+    from ..bench import format_table, json_ready, plot_scaling, run_benchmarks
+    from ..errors import UsageError
 
-    results = run_benchmarks(quick=args.quick)
-    print(json.dumps(results, indent=2) if args.json else format_table(results))
+    if args.sweep_runs is not None and not 1 <= args.sweep_runs <= 10000:
+        raise UsageError(f"--sweep-runs must be between 1 and 10000, found {args.sweep_runs}")
+    results = run_benchmarks(quick=args.quick, sweep_runs=args.sweep_runs)
+    if args.plot:
+        plot_scaling(results["scaling"], args.plot)
+    print(json.dumps(json_ready(results), indent=2) if args.json else format_table(results))
     return 0
