@@ -70,7 +70,7 @@ class BareEngine:
         self.filters = [robot_filter(i) for i in range(self.world.count)]
         reach = sc.robots.radius + sc.robots.lidar.range
         self.offsets = reach * sim.lidar.directions
-        self.h, self.substeps = sc.dt / sim.substeps, sim.substeps
+        self.dt = sc.dt
 
     def prepare(self, idx: np.ndarray) -> list:
         """Untimed: the rays of robots ``idx`` as (start, ends, filter) tuples of floats."""
@@ -82,14 +82,14 @@ class BareEngine:
             out.append((start, ends, self.filters[i]))
         return out
 
-    def work(self, rays: list) -> None:
+    def work(self, rays: list, substeps: int) -> None:
         query = self.world.space.segment_query_first
         for start, ends, filt in rays:
             for end in ends:
                 query(start, end, 0.0, filt)
-        step = self.world.space.step
-        for _ in range(self.substeps):
-            step(self.h)
+        step, h = self.world.space.step, self.dt / substeps
+        for _ in range(substeps):
+            step(h)
         self.world.invalidate()
 
     def follow(self, sim: Simulation, before: bool) -> None:
@@ -138,7 +138,7 @@ def side_by_side(name: str, steps: int, lidar: str) -> dict:
         bare.world.set_targets(idx, sim.command[idx])
         rays = bare.prepare(idx)
         c = CLOCK()
-        bare.work(rays)
+        bare.work(rays, sim.substeps)
         t_bare += CLOCK() - c
         bare.follow(sim, before=False)
         if not running:
