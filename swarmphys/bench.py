@@ -232,7 +232,7 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
         speed.append(fast)
     scale = [time_steps("crowd1000", 20 if quick else 100),
              _in_fresh_process(time_steps, "crowd10000", 5 if quick else 30)]
-    sweep = sweep_sample(sweep_runs or (16 if quick else 200))
+    sweep = sweep_sample(sweep_runs or (4 if quick else 100))
     counts = [10, 30, 100, 300, 1000, 3000] + ([] if quick else [10000])
     growth = scaling(counts, 5 if quick else 30)
     return {"swarmphys": __version__, "pymunk": pymunk.version,

@@ -43,7 +43,8 @@ class Simulation:
     independent generators for the formation, the sensors and the faults, so
     that turning on lidar noise does not move the starting positions.
 
-    lidar: name of a lidar implementation in :data:`swarmphys.lidar.LIDARS`.
+    lidar: name of a lidar implementation in :data:`swarmphys.lidar.LIDARS`; ``"fast"``
+        returns exactly the readings of the reference ``"segment"``.
     record_trajectory: keep every robot's position at every step
         (``trajectory``); costs 16 bytes per robot per step.
     """
@@ -51,7 +52,7 @@ class Simulation:
     clock = time.perf_counter
     """Clock of ``wall_time`` and ``phase_times`` (``swarmphys bench`` uses CPU time)."""
 
-    def __init__(self, scenario: Scenario, *, lidar: str = "segment",
+    def __init__(self, scenario: Scenario, *, lidar: str = "fast",
                  record_trajectory: bool = False) -> None:
         self.scenario = scenario
         formation_rng, self.sensor_rng, self.fault_rng = (

@@ -13,7 +13,7 @@ def add_parser(sub) -> None:
     p.add_argument("--quick", action="store_true", help="a short run (under a minute)")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument("--sweep-runs", type=int, metavar="N",
-                   help="grid points of the sweep to run (default 16 quick, 200 full; "
+                   help="grid points of the sweep to run (default 4 quick, 100 full; "
                         "10000 = the whole grid, no extrapolation)")
     p.add_argument("--plot", metavar="FILE.png",
                    help="also write the log–log plot of step time against robot count")

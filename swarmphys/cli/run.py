@@ -24,7 +24,9 @@ def add_parser(sub) -> None:
     p.add_argument("--events", metavar="EVENTS.csv", help="write one row per collision event")
     p.add_argument("--trajectory", metavar="TRAJ.npz",
                    help="write every robot's position at every step")
-    p.add_argument("--lidar", default="segment", help="lidar implementation (default: segment)")
+    p.add_argument("--lidar", default="fast",
+                   help="lidar implementation: fast (default) or segment, the per-ray pymunk "
+                        "query it is proven equal to")
     add_recording_options(p)
     p.add_argument("--record", metavar="OUT", help="record the run without a window: OUT.gif, "
                    "OUT.mp4, or a folder FRAMES/ of PNGs (needs the 'video' extra for GIF/MP4)")

@@ -1,0 +1,128 @@
+"""The numpy ray–shape tests return pymunk's own ``alpha``, bit for bit.
+
+Each function is compared with ``Shape.segment_query`` of the same pymunk
+shape (static body, identity transform) on many seeded random rays,
+including the awkward ones: rays that start inside or exactly on a shape,
+rays parallel to a face, rays grazing a circle or a segment's rounded end.
+"""
+
+import math
+
+import numpy as np
+import pymunk
+import pytest
+
+from swarmphys import raycast
+
+RNG_SEED = 20240611
+
+
+def pymunk_alpha(shape: pymunk.Shape, a, b) -> float:
+    """alpha of pymunk's hit, inf for none (the Shape-level query, radius 0)."""
+    info = shape.segment_query(tuple(a), tuple(b), 0.0)
+    return math.inf if info is None else info.alpha
+
+
+def random_rays(rng, n, centre, spread, length):
+    a = centre + rng.uniform(-spread, spread, size=(n, 2))
+    ang = rng.uniform(0, 2 * math.pi, n)
+    b = a + length * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    return a, b
+
+
+def awkward_rays(points):
+    """Rays starting exactly at ``points`` (vertices, boundary points) in 12 directions."""
+    ang = 2 * np.pi * np.arange(12) / 12
+    d = 0.6 * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    a = np.repeat(np.asarray(points, float), 12, axis=0)
+    return a, a + np.tile(d, (len(points), 1))
+
+
+def assert_same(shape, a, b, ours):
+    theirs = np.array([pymunk_alpha(shape, p, q) for p, q in zip(a, b)])
+    bad = ~((theirs == ours) | (np.isinf(theirs) & np.isinf(ours)))
+    assert not bad.any(), (f"{bad.sum()} of {len(a)} rays differ, first: a={a[bad][0]}, "
+                           f"b={b[bad][0]}, pymunk {theirs[bad][0]!r}, ours {ours[bad][0]!r}")
+    assert np.isfinite(theirs).sum() > len(a) // 10   # the sample really hits the shape
+
+
+@pytest.mark.parametrize("radius", [0.1, 0.5, 1.3])
+def test_circle_matches_pymunk(radius):
+    rng = np.random.default_rng(RNG_SEED)
+    space = pymunk.Space()
+    c = np.array([2.0, -1.0])
+    shape = pymunk.Circle(space.static_body, radius, tuple(c))
+    space.add(shape)
+    a, b = random_rays(rng, 3000, c, radius + 0.6, 0.6)
+    ang = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    rim = c + radius * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    a2, b2 = awkward_rays(np.vstack([rim, c]))
+    a, b = np.vstack([a, a2]), np.vstack([b, b2])
+    ours = raycast.circle_shape_alpha(a[:, 0], a[:, 1], b[:, 0], b[:, 1], c[0], c[1], radius)
+    assert_same(shape, a, b, ours)
+
+
+@pytest.mark.parametrize("thickness", [0.0, 0.05, 0.5])
+def test_segment_matches_pymunk(thickness):
+    rng = np.random.default_rng(RNG_SEED + 1)
+    space = pymunk.Space()
+    p, q = np.array([1.0, 1.0]), np.array([2.3, 1.7])
+    r = thickness / 2
+    shape = pymunk.Segment(space.static_body, tuple(p), tuple(q), r)
+    space.add(shape)
+    a, b = random_rays(rng, 3000, (p + q) / 2, 1.4, 0.6)
+    along = p + np.outer(np.linspace(-0.2, 1.2, 15), q - p)
+    a2, b2 = awkward_rays(np.vstack([along, p, q]))
+    a, b = np.vstack([a, a2]), np.vstack([b, b2])
+    n = np.array(shape.normal)
+    ours = raycast.segment_shape_alpha(a[:, 0], a[:, 1], b[:, 0], b[:, 1], p[0], p[1], q[0],
+                                       q[1], n[0], n[1], r)
+    assert_same(shape, a, b, ours)
+
+
+_hw, _hh, _t = 0.6, 0.3, 0.5
+POLYGONS = {
+    "unit box": [(0, 0), (1, 0), (1, 1), (0, 1)],
+    "rotated box": [(2 + math.cos(_t) * x - math.sin(_t) * y,
+                     1 + math.sin(_t) * x + math.cos(_t) * y)
+                    for x, y in ((-_hw, -_hh), (_hw, -_hh), (_hw, _hh), (-_hw, _hh))],
+    "quad": [(13.5, 5.0), (14.5, 5.5), (14.0, 6.8), (13.2, 6.2)],
+    "clockwise triangle": [(0, 0), (0, 1), (1, 0)],
+    "hexagon": [(math.cos(k * math.pi / 3), math.sin(k * math.pi / 3)) for k in range(6)],
+}
+
+
+@pytest.mark.parametrize("name", sorted(POLYGONS))
+def test_polygon_matches_pymunk(name):
+    rng = np.random.default_rng(RNG_SEED + 2)
+    space = pymunk.Space()
+    shape = pymunk.Poly(space.static_body, POLYGONS[name])
+    space.add(shape)
+    v = np.array([tuple(p) for p in shape.get_vertices()])      # pymunk's hull order
+    nx, ny = raycast.poly_normals(v[:, 0], v[:, 1])
+    centre = v.mean(axis=0)
+    size = np.ptp(v, axis=0).max()
+    a, b = random_rays(rng, 3000, centre, size, 0.6)
+    mids = (v + np.roll(v, 1, axis=0)) / 2
+    a2, b2 = awkward_rays(np.vstack([v, mids, centre]))
+    # rays parallel to each face, just outside it
+    a3 = mids + 1e-7 * np.stack([nx, ny], axis=1)
+    b3 = a3 + 0.6 * np.stack([-ny, nx], axis=1)
+    a, b = np.vstack([a, a2, a3]), np.vstack([b, b2, b3])
+    ours = raycast.poly_shape_alpha(a[:, 0], a[:, 1], b[:, 0], b[:, 1],
+                                    v[:, 0], v[:, 1], nx, ny)
+    assert_same(shape, a, b, ours)
+
+
+def test_poly_normals_are_pymunks():
+    # pymunk's poly query reports the face normal it used: compare on face hits
+    space = pymunk.Space()
+    shape = pymunk.Poly(space.static_body, POLYGONS["rotated box"])
+    space.add(shape)
+    v = np.array([tuple(p) for p in shape.get_vertices()])
+    nx, ny = raycast.poly_normals(v[:, 0], v[:, 1])
+    mids = (v + np.roll(v, 1, axis=0)) / 2
+    for k, m in enumerate(mids):
+        n = np.array([nx[k], ny[k]])
+        info = shape.segment_query(tuple(m + 0.3 * n), tuple(m - 0.3 * n), 0.0)
+        assert (info.normal.x, info.normal.y) == (nx[k], ny[k])
