@@ -45,6 +45,7 @@ class SegmentQueryLidar:
         self.radius = radius
         self.angles = ray_angles(spec.rays)
         self.directions = np.stack([np.cos(self.angles), np.sin(self.angles)], axis=1)
+        self._filters: list = []
 
     def scan(self, world: World, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """Exact readings (no noise) for robots ``idx`` at ``positions`` (len(idx), 2).
@@ -53,13 +54,15 @@ class SegmentQueryLidar:
         """
         r, reach = self.radius, self.radius + self.spec.range
         out = np.full((len(idx), self.spec.rays), np.inf)
-        ends = positions[:, None, :] + reach * self.directions[None, :, :]
+        ends = (positions[:, None, :] + reach * self.directions[None, :, :]).tolist()
+        starts = positions.tolist()
+        if len(self._filters) < world.count:
+            self._filters = [robot_filter(i) for i in range(world.count)]
         query = world.space.segment_query_first
-        for row, i in enumerate(idx):
-            start = (float(positions[row, 0]), float(positions[row, 1]))
-            filt = robot_filter(int(i))
-            for j in range(self.spec.rays):
-                hit = query(start, (float(ends[row, j, 0]), float(ends[row, j, 1])), 0.0, filt)
+        for row, i in enumerate(idx.tolist()):
+            start, filt = tuple(starts[row]), self._filters[i]
+            for j, end in enumerate(ends[row]):
+                hit = query(start, tuple(end), 0.0, filt)
                 if hit is not None:
                     out[row, j] = max(hit.alpha * reach - r, 0.0)
         return out
