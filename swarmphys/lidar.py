@@ -75,6 +75,10 @@ extent. Far above floating-point error, far below the 2π/rays spacing."""
 _DENSE_MAX = 64
 """Up to this many robots, robot pairs come from the full distance matrix; above, a k-d tree."""
 
+QUERY_MAX = 160
+"""At most this many candidate rays (a small swarm) are cast by pymunk itself, one query
+each: cheaper than numpy's fixed cost per array operation."""
+
 
 class CastLidar:
     """Exact lidar without a Python call per ray (``"fast"``).
@@ -97,6 +101,7 @@ class CastLidar:
         self.directions = np.stack([np.cos(self.angles), np.sin(self.angles)], axis=1)
         self._static: _StaticShapes | None = None
         self._static_world: World | None = None
+        self._filters: list = []
 
     def scan(self, world: World, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """Same contract as :meth:`SegmentQueryLidar.scan`."""
@@ -106,15 +111,55 @@ class CastLidar:
             return out
         r, reach = self.radius, self.radius + self.spec.range
         ends = positions[:, None, :] + reach * self.directions[None, :, :]
-        alpha = np.full(m * rays, np.inf)
-        self._robots(world, idx, positions, ends, alpha)
         if self._static_world is not world:
             self._static = _StaticShapes(world)
             self._static_world = world
+        if m * world.count <= _DENSE_MAX * _DENSE_MAX:
+            few = self._few_candidates(world, idx, positions, reach)
+            if few is not None:
+                return self._query(world, idx, positions, ends, few, out)
+        alpha = np.full(m * rays, np.inf)
+        self._robots(world, idx, positions, ends, alpha)
         self._static.cast(positions, ends, reach, alpha)
         alpha = alpha.reshape(m, rays)
         hit = alpha < 1.0
         out[hit] = np.maximum(alpha[hit] * reach - r, 0.0)
+        return out
+
+    def _few_candidates(self, world: World, idx: np.ndarray, positions: np.ndarray,
+                        reach: float):
+        """(rows, rays) of the rays that may hit something, when there are at most
+        :data:`QUERY_MAX` of them (a small swarm); else None."""
+        r = self.radius
+        cut = reach + r + 1e-9
+        every = world.positions()
+        d = every[None, :, :] - positions[:, None, :]
+        close = d[..., 0] ** 2 + d[..., 1] ** 2 <= cut * cut
+        close[np.arange(len(idx)), idx] = False
+        row, tgt = np.nonzero(close)
+        cand = np.zeros((len(idx), self.spec.rays), dtype=bool)
+        if len(row):
+            ray, pair = self._rays_toward(positions[row], every[tgt])
+            cand[row[pair], ray] = True
+        near = self._static.near(positions, reach)
+        if near is not None:
+            cand[near[0]] = True
+        rows, rays = np.nonzero(cand)
+        return (rows.tolist(), rays.tolist()) if len(rows) <= QUERY_MAX else None
+
+    def _query(self, world: World, idx: np.ndarray, positions: np.ndarray, ends: np.ndarray,
+               few, out: np.ndarray) -> np.ndarray:
+        """pymunk's own query on the few candidate rays: the reference, call for call."""
+        r, reach = self.radius, self.radius + self.spec.range
+        if len(self._filters) < world.count:
+            self._filters = [robot_filter(i) for i in range(world.count)]
+        query = world.space.segment_query_first
+        starts, ids = positions.tolist(), idx.tolist()
+        for row, j in zip(*few):
+            hit = query(tuple(starts[row]), (float(ends[row, j, 0]), float(ends[row, j, 1])),
+                        0.0, self._filters[ids[row]])
+            if hit is not None:
+                out[row, j] = max(hit.alpha * reach - r, 0.0)
         return out
 
     def _robots(self, world: World, idx: np.ndarray, positions: np.ndarray,
@@ -219,19 +264,25 @@ class _StaticShapes:
         self.kind = np.repeat(np.arange(len(boxes)), sizes)  # 0 circle, 1 segment, 2+ polys
         self.local = np.concatenate([np.arange(k) for k in sizes]).astype(np.intp)
 
-    def cast(self, positions: np.ndarray, ends: np.ndarray, reach: float,
-             alpha: np.ndarray) -> None:
-        """Lower ``alpha`` (flat, row-major (robots, rays)) where a ray meets a static shape."""
+    def near(self, positions: np.ndarray, reach: float):
+        """(row, shape) pairs whose bounding box is within reach of the robot's centre."""
         if len(self.box) == 0:
-            return
+            return None
         m = reach + 1e-9
         box = self.box
         px, py = positions[:, 0:1], positions[:, 1:2]
         near = (px >= box[:, 0] - m) & (px <= box[:, 2] + m) & \
             (py >= box[:, 1] - m) & (py <= box[:, 3] + m)
         row, shape = np.nonzero(near)
-        if len(row) == 0:
+        return (row, shape) if len(row) else None
+
+    def cast(self, positions: np.ndarray, ends: np.ndarray, reach: float,
+             alpha: np.ndarray) -> None:
+        """Lower ``alpha`` (flat, row-major (robots, rays)) where a ray meets a static shape."""
+        found = self.near(positions, reach)
+        if found is None:
             return
+        row, shape = found
         rays = ends.shape[1]
         out = alpha.reshape(-1, rays)
         kind, local = self.kind[shape], self.local[shape]
