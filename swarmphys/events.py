@@ -71,9 +71,21 @@ class CollisionRecorder:
         self._pairs: dict[tuple, _Pair] = {}
         self._open: dict[tuple, CollisionEvent] = {}
         self._n_episodes = 0
+        self._post_solve_on = False
         for other in (ROBOT, OBSTACLE, WALL):
-            world.space.on_collision(ROBOT, other, begin=self._begin,
-                                     post_solve=self._post_solve, separate=self._separate)
+            world.space.on_collision(ROBOT, other, begin=self._begin, separate=self._separate)
+
+    def _watch_impulses(self, on: bool) -> None:
+        """Run the Python post_solve only while a begun contact waits for its impulse.
+
+        pymunk would otherwise call it for every touching pair in every substep;
+        switched off, pymunk calls a C no-op instead. Speed only: the same events
+        get the same impulses.
+        """
+        fn = self._post_solve if on else pymunk.empty_callback
+        for other in (ROBOT, OBSTACLE, WALL):
+            self.world.space.on_collision(ROBOT, other, post_solve=fn)
+        self._post_solve_on = on
 
     def counts(self) -> dict[str, dict[str, int]]:
         """Category → {"events": n, "episodes": n}."""
@@ -118,15 +130,20 @@ class CollisionRecorder:
                             episode=pair.episode, crash=crash)
         self.events.append(ev)
         self._open[(a, b)] = ev
+        if not self._post_solve_on:
+            self._watch_impulses(True)
 
     def _post_solve(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
         if arb.is_first_contact:
             ev = self._open.pop(arb.shapes, None)
             if ev is not None:
                 ev.impulse = float(arb.total_impulse.length)
+                if not self._open:
+                    self._watch_impulses(False)
 
     def _separate(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
-        self._open.pop(arb.shapes, None)
+        if self._open.pop(arb.shapes, None) is not None and not self._open:
+            self._watch_impulses(False)
         pair = self._pairs.get(self._key(arb))
         if pair is not None and pair.touching > 0:
             pair.touching -= 1
