@@ -36,6 +36,9 @@ class Status(IntEnum):
     FAILED = 3
 
 
+_ACTIVE = int(Status.ACTIVE)  # a plain int: comparing with an IntEnum member is slower
+
+
 class Simulation:
     """A scenario being run. ``step()`` advances one control period ``dt``.
 
@@ -45,7 +48,8 @@ class Simulation:
     others), so that turning on lidar noise does not move the starting
     positions.
 
-    lidar: name of a lidar implementation in :data:`swarmphys.lidar.LIDARS`.
+    lidar: name of a lidar implementation in :data:`swarmphys.lidar.LIDARS`; ``"fast"``
+        returns exactly the readings of the reference ``"segment"``.
     record_trajectory: keep every robot's position at every step
         (``trajectory``); costs 16 bytes per robot per step.
     event_sink: called at the end of every step with that step's new event
@@ -55,7 +59,10 @@ class Simulation:
         with a sink can drop them (counts stay exact).
     """
 
-    def __init__(self, scenario: Scenario, *, lidar: str = "segment",
+    clock = time.perf_counter
+    """Clock of ``wall_time`` and ``phase_times`` (``swarmphys bench`` uses CPU time)."""
+
+    def __init__(self, scenario: Scenario, *, lidar: str = "fast",
                  record_trajectory: bool = False,
                  event_sink: Callable[[list[dict]], None] | None = None,
                  keep_events: bool = True) -> None:
@@ -98,8 +105,13 @@ class Simulation:
         self.readings = np.full((n, scenario.robots.lidar.rays), np.inf)
         self.command = np.zeros((n, 2))
         self.leader_position = self.leader.global_leader(pos, self.active)
-        self._stall_ring = np.empty((scenario.stall.steps + 1, n, 2))
-        self._stall_ring[0] = pos
+        self._target = np.asarray(scenario.target.center, dtype=float)
+        # positions of the last stall.steps steps; none needed when max_steps ends the
+        # run first (N × stall.steps × 16 bytes: 80 MB for 10,000 robots × 500 steps)
+        window = scenario.stall.steps
+        self._stall_ring = np.empty((window + 1, n, 2)) if window < scenario.max_steps else None
+        if self._stall_ring is not None:
+            self._stall_ring[0] = pos
         self.trajectory: list[np.ndarray] | None = [pos.copy()] if record_trajectory else None
         self.status_history: list[np.ndarray] | None = (
             [self.status.copy()] if record_trajectory else None)
@@ -115,7 +127,7 @@ class Simulation:
     @property
     def active(self) -> np.ndarray:
         """(N,) bool: robots still in the swarm."""
-        return self.status == Status.ACTIVE
+        return self.status == _ACTIVE
 
     @property
     def done(self) -> bool:
@@ -132,7 +144,7 @@ class Simulation:
         """Advance one control step; returns False once the run has ended."""
         if self.done:
             return False
-        clock = time.perf_counter
+        clock = self.clock
         t0 = clock()
         self._apply_faults()
         if self._check_end_before():
@@ -141,34 +153,36 @@ class Simulation:
             return False
         sc = self.scenario
         pos = self.world.positions()
-        idx = np.flatnonzero(self.active)
+        active = self.active
+        idx = np.flatnonzero(active)
         vel = self.world.velocities()
 
-        leader, has = self.leader.estimate(pos, self.active)
-        self.leader_position = self.leader.global_leader(pos, self.active)
+        leader, has = self.leader.estimate(pos, active)
+        self.leader_position = self.leader.global_leader(pos, active)
         self.leader.spread.update(leader[idx], has[idx], self.leader_position)
         t1 = clock()
         readings = self.sense(idx, pos[idx])
         t2 = clock()
         obs = Observations(positions=pos[idx], velocities=vel[idx], readings=readings,
                            ray_angles=self.lidar.angles, leader=leader[idx],
-                           has_leader=has[idx], target=np.asarray(sc.target.center, float),
+                           has_leader=has[idx], target=self._target,
                            ref_distance=self.ref_distance[idx])
         command = self.controller.command(obs)
         self.world.set_targets(idx, command)
-        self.readings = np.full_like(self.readings, np.inf)
-        self.readings[idx] = readings
-        self.command = np.zeros_like(self.command)
-        self.command[idx] = command
+        if len(idx) == len(pos):
+            self.readings, self.command = readings, command
+        else:
+            self.readings = np.full_like(self.readings, np.inf)
+            self.readings[idx] = readings
+            self.command = np.zeros_like(self.command)
+            self.command[idx] = command
         t3 = clock()
 
         self.steps += 1
         self.collisions.step = self.steps
         self.substeps = sc.substeps(self._speed_bound(vel, command))
         self.max_substeps = max(self.max_substeps, self.substeps)
-        h = sc.dt / self.substeps
-        for _ in range(self.substeps):
-            self.world.space.step(h)
+        self.world.step(sc.dt / self.substeps, self.substeps)
         t4 = clock()
 
         self._apply_crashes()
@@ -176,13 +190,14 @@ class Simulation:
         self._arrivals(pos)
         pos = self.world.positions()
         self.positions = pos
-        self.metrics.update(pos, self.world.in_world, self.world.velocities(), self.active)
+        active = self.active
+        self.metrics.update(pos, self.world.in_world, self.world.velocities(), active)
         if self.trajectory is not None:
             self.trajectory.append(pos.copy())
             self.status_history.append(self.status.copy())
             self.leader_history.append(self._leader_row())
             self.readings_history.append(self.readings.astype(np.float32))
-        self._check_end_after(pos)
+        self._check_end_after(pos, active)
         self._emit_events()
         t5 = clock()
         pt = self.phase_times
@@ -226,7 +241,7 @@ class Simulation:
         due = self.faults.due(self.steps, self.active, self.fault_rng)
         if not due:
             return
-        pos = self.world.positions()
+        pos = self.world.positions().copy()
         for f in due:
             robot = self.faults.target(f, pos, self.active)
             if robot is None:
@@ -278,19 +293,19 @@ class Simulation:
             self.end_reason = "all_done"
         return self.done
 
-    def _check_end_after(self, pos: np.ndarray) -> None:
+    def _check_end_after(self, pos: np.ndarray, active: np.ndarray) -> None:
         sc = self.scenario
-        active = self.active
         ring = self._stall_ring
-        window = len(ring) - 1
-        ring[self.steps % len(ring)] = pos
+        if ring is not None:
+            window = len(ring) - 1
+            ring[self.steps % len(ring)] = pos
         if not np.any(active):
             self.end_reason = "all_done"
         elif np.all(self.arrival_step[active] >= 0):
             self.end_reason = "all_arrived"
         elif self.steps >= sc.max_steps:
             self.end_reason = "max_steps"
-        elif self.steps >= window:
+        elif ring is not None and self.steps >= window:
             before = ring[(self.steps - window) % len(ring)]
             moved = np.hypot(*(pos[active] - before[active]).T)
             if np.all(moved <= sc.stall.distance):

@@ -67,8 +67,8 @@ class RespawningSimulation(Simulation):
         for i in gone:
             self._respawn(int(i))
 
-    def _check_end_after(self, pos: np.ndarray) -> None:
-        super()._check_end_after(pos)
+    def _check_end_after(self, pos: np.ndarray, *args) -> None:
+        super()._check_end_after(pos, *args)
         if self.end_reason == "stall":
             self.end_reason = None
             self._new_lap()
@@ -89,6 +89,7 @@ class RespawningSimulation(Simulation):
             w.controls[i].position = start
             w.controls[i].velocity = (0.0, 0.0)
             w.space.reindex_shapes_for_body(body)
+        w.invalidate()
         for i in np.flatnonzero((self.status == Status.ARRIVED) & ~w.in_world):
             self._respawn(int(i))
         self._stall_ring[:] = starts
