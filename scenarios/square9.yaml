@@ -22,10 +22,13 @@ robots:
   lidar: {rays: 12, range: 0.5, noise: 0.0, dropout: 0.0}     # range from the robot's surface
 obstacles:
   - {type: circle, center: [4.0, 3.0], radius: 0.5}
-target: {center: [6.5, 3.0], radius: 0.4, on_arrival: remove}
+# The goal pull points from the leader (the swarm's mean) to the target, so
+# it vanishes once the leader sits on the target centre: the target must be
+# wide enough for the swarm to reach it around its own centre (SPEC §1.7).
+target: {center: [6.5, 3.0], radius: 1.0, on_arrival: remove}
 leader: {type: virtual}   # eq. (3): the mean position of the active robots
 behaviors:                # V = w1 · V_avoid + w2 · V_goal, eq. (4)
-  avoid_collision: {weight: 1.0, gain: 0.05, mode: perpendicular}   # w1; |V| = gain / d
+  avoid_collision: {weight: 1.0, gain: 0.01, mode: perpendicular}   # w1; |V| = gain / d, m²/s
   move_to_goal: {weight: 0.2, speed: 1.0}                          # w2
   keep_distance: {weight: 0.0, gain: 1.0}                          # eq. (2); off in the paper
 collisions: {crash_speed: null, debounce_steps: 5}
