@@ -30,15 +30,25 @@ def test_respawned_robots_come_back_at_their_start_as_active_robots():
                                   & np.all(np.isclose(sim.world.positions(), starts), axis=1))
             assert len(back) >= 1 and np.all(sim.status[back] == Status.ACTIVE)
             seen = True
-    assert seen and sim.arrivals >= 2 and sim.laps >= 1
+    assert seen and sim.arrivals >= 2
     assert sim.end_reason is None  # neither the stall nor the end of the swarm stops it
+
+
+def test_a_new_lap_starts_when_nobody_arrives_for_lap_steps():
+    sim = RespawningSimulation(load_scenario(SQUARE9), lap_steps=50)
+    starts = sim.starts.copy()
+    for _ in range(200):
+        sim.step()
+    assert sim.laps == 4 and sim.arrivals == 0  # laps at steps 50, 100, 150, 200
+    moved = np.hypot(*(sim.world.positions() - starts).T)
+    assert np.all(moved <= 0.05 * np.sqrt(2) + 1e-12)  # back at the start, jittered
 
 
 def test_soak_streams_events_and_keeps_nothing_per_step(tmp_path):
     out = tmp_path / "ev.csv"
     result = soak(load_scenario(SQUARE9, ["target.radius=1.2"]), steps=3000, interval=1000,
                   events=str(out), lap_steps=500, log=lambda s: None)
-    assert result["steps"] == 3000 and result["laps"] >= 2 and result["arrivals"] >= 4
+    assert result["steps"] == 3000 and result["arrivals"] >= 4
     rows = list(csv.DictReader(out.open()))
     assert len(rows) == result["events_written"]
     assert result["events_written"] == result["samples"][-1]["events"]
