@@ -254,17 +254,16 @@ class Simulation:
                 self._fault_rows.append(fault_row(rec))
 
     def _emit_events(self) -> None:
-        """Hand this step's new rows to the sink; drop sent events unless kept."""
-        if self.event_sink is None:
-            return
+        """Hand this step's new rows to the sink; drop the events unless kept."""
         events = self.collisions.events
-        rows = self._fault_rows + [asdict(e) for e in events[self._events_sent:]]
-        self._fault_rows = []
+        if self.event_sink is not None:
+            rows = self._fault_rows + [asdict(e) for e in events[self._events_sent:]]
+            self._fault_rows = []
+            self.event_sink(rows)
         if self.keep_events:
             self._events_sent = len(events)
         else:
             events.clear()
-        self.event_sink(rows)
 
     def _apply_crashes(self) -> None:
         pending = self.collisions.crash_pending
