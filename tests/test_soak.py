@@ -74,3 +74,11 @@ def test_a_killed_soak_leaves_a_readable_events_file(tmp_path):
     rows = list(csv.DictReader(lines[:-1]))  # the last line may be cut by the kill
     assert all(r["category"] in {"robot_robot", "robot_obstacle", "robot_wall"} for r in rows)
     assert all(int(r["step"]) >= 1 for r in rows)
+
+
+def test_dropped_events_are_still_counted_without_a_sink():
+    sim = RespawningSimulation(load_scenario(SQUARE9), keep_events=False)
+    for _ in range(2000):
+        sim.step()
+    total = sum(c["events"] for c in sim.collisions.counts().values())
+    assert total > 0 and sim.collisions.events == []
