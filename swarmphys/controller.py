@@ -47,5 +47,6 @@ def clip_speed(v: np.ndarray, max_speed: np.ndarray | float) -> np.ndarray:
     """Scale rows of ``v`` whose norm exceeds ``max_speed`` back onto it, keeping direction."""
     speed = np.hypot(v[:, 0], v[:, 1])
     limit = np.broadcast_to(np.asarray(max_speed, dtype=float), speed.shape)
-    scale = np.where(speed > limit, limit / np.where(speed > 0, speed, 1.0), 1.0)
+    over = speed > limit
+    scale = np.divide(limit, speed, out=np.ones_like(speed), where=over)
     return v * scale[:, None]
