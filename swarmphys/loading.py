@@ -409,9 +409,8 @@ def scenario_from_data(data: Any, *, file: str | None = None, lines: dict | None
         raise _validation_error(e, data, file, lines or {}, overridden) from None
 
 
-def load_scenario(path: str | os.PathLike, overrides: list[str] = (),
-                  seed: int | None = None) -> Scenario:
-    """Read, override and validate a scenario file. Raises :class:`ScenarioError`."""
+def read_yaml_file(path: str | os.PathLike) -> tuple[str, Any, dict]:
+    """Text, data and line map of a YAML file; file and YAML errors as :class:`ScenarioError`."""
     file = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -424,4 +423,11 @@ def load_scenario(path: str | os.PathLike, overrides: list[str] = (),
     except OSError as e:
         raise ScenarioError(f"cannot read: {e.strerror}", file=file) from None
     data, lines = _parse_yaml(text, file)
-    return scenario_from_data(data, file=file, lines=lines, overrides=overrides, seed=seed)
+    return text, data, lines
+
+
+def load_scenario(path: str | os.PathLike, overrides: list[str] = (),
+                  seed: int | None = None) -> Scenario:
+    """Read, override and validate a scenario file. Raises :class:`ScenarioError`."""
+    _, data, lines = read_yaml_file(path)
+    return scenario_from_data(data, file=str(path), lines=lines, overrides=overrides, seed=seed)

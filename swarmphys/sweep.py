@@ -33,7 +33,7 @@ import yaml
 from . import __version__
 from . import results as _results
 from .errors import ScenarioError, SimulationError, SwarmphysError, UsageError
-from .loading import _parse_yaml, parse_override, scenario_from_data
+from .loading import parse_override, read_yaml_file, scenario_from_data
 from .results import read_results  # noqa: F401 - part of this module's API
 from .scenario import Scenario
 
@@ -281,7 +281,7 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
     naming the ``--param`` or ``--set`` at fault.
     """
     path = os.fspath(scenario_path)
-    text, data, lines = _read_yaml(path)
+    text, data, lines = read_yaml_file(path)
     spec = read_sweep_file(path, data, text)
     params = dict(params or {})
     overrides = list(overrides)
@@ -291,7 +291,7 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
         seeds = spec.seeds if seeds is None else seeds
         seed = spec.seed if seed is None else seed
         path = spec.scenario
-        text, data, lines = _read_yaml(path)
+        text, data, lines = read_yaml_file(path)
         if isinstance(data, dict) and "sweep" in data:
             raise ScenarioError("expected a scenario, found another sweep file", file=path)
     seeds = 1 if seeds is None else seeds
@@ -337,22 +337,6 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
     return Plan(scenario=path, data=data, params=params, seeds=seed_values, points=points,
                 scenarios=scenarios, runs=runs,
                 columns=[*params, "seed", *metric_columns(base)])
-
-
-def _read_yaml(path: str) -> tuple[str, Any, dict]:
-    """Text, data and line map of a YAML file; file errors as :class:`ScenarioError`."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError("file not found", file=path) from None
-    except IsADirectoryError:
-        raise ScenarioError("is a directory, expected a YAML file", file=path) from None
-    except UnicodeDecodeError as e:
-        raise ScenarioError(f"not UTF-8 text ({e.reason} at byte {e.start})", file=path) from None
-    except OSError as e:
-        raise ScenarioError(f"cannot read: {e.strerror}", file=path) from None
-    data, lines = _parse_yaml(text, path)
-    return text, data, lines
 
 
 def _apply(data: dict, text: str) -> dict:
