@@ -195,6 +195,14 @@ class EventStream:
             self._fh.flush()
             self._last = self._clock()
 
+    def reset(self) -> None:
+        """Start the file again (header only), for a run restarted from step 0."""
+        self._fh.seek(0)
+        self._fh.truncate()
+        self._w.writeheader()
+        self._fh.flush()
+        self.rows = 0
+
     def close(self) -> None:
         if not self._fh.closed:
             self._fh.close()

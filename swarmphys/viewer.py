@@ -184,8 +184,12 @@ class Viewer:
     def restart(self) -> None:
         """A fresh run of the same scenario and seed (same lidar, same recording)."""
         old = self.sim
+        reset = getattr(old.event_sink, "__self__", None)
+        if hasattr(reset, "reset"):
+            reset.reset()  # an events file describes the run shown, not the one abandoned
         self.sim = Simulation(old.scenario, lidar=old.lidar.name,
-                              record_trajectory=old.trajectory is not None)
+                              record_trajectory=old.trajectory is not None,
+                              event_sink=old.event_sink, keep_events=old.keep_events)
         self.trail.clear()
         self.trail.push(self.sim.positions)
         self._credit = 0.0

@@ -176,3 +176,27 @@ def test_no_display_falls_back_to_headless(monkeypatch, capsys):
     monkeypatch.setattr(run_module, "has_display", lambda: False)
     assert main(["run", str(SQUARE9), "--set", "max_steps=5", "--quiet"]) == 0
     assert "no display found: running headless" in capsys.readouterr().err
+
+
+def test_restart_starts_the_events_file_again(tmp_path):
+    from swarmphys.events import EventStream
+
+    def events_of(run_in_viewer: bool) -> str:
+        path = tmp_path / f"ev-{run_in_viewer}.csv"
+        stream = EventStream(str(path))
+        sim = Simulation(load_scenario(SQUARE9, ["max_steps=150"]), event_sink=stream.write)
+        if run_in_viewer:
+            v = Viewer(sim, size=(400, 340), frame_budget=None)
+            while v.sim.steps < 140:  # past the first robot–obstacle contacts
+                v.tick()
+            press(pygame.K_r)
+            v.tick()
+            sim = v.sim
+            pygame.display.quit()
+        sim.run()
+        stream.close()
+        return path.read_text()
+
+    restarted, plain = events_of(True), events_of(False)
+    assert plain.count("\n") > 1  # the run has collision rows to compare
+    assert restarted == plain
