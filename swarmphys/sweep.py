@@ -433,15 +433,20 @@ def _processes(todo: list[Run], plan: Plan, jobs: int):
         futures = {pool.submit(run_one, r.run_id, plan.data, r.overrides, r.seed): r
                    for r in todo}
         try:
-            for future in as_completed(futures):
-                run = futures[future]
-                try:
-                    yield run, future.result()[1]
-                except Exception as e:
-                    raise _failed(run, e) from None
+            yield from _finished(futures, as_completed)
         finally:
             for future in futures:
                 future.cancel()
+
+
+def _finished(futures: dict, as_completed):
+    """(run, row) of each future as it completes (``concurrent.futures`` or Dask)."""
+    for future in as_completed(futures):
+        run = futures[future]
+        try:
+            yield run, future.result()[1]
+        except Exception as e:
+            raise _failed(run, e) from None
 
 
 def _dask(todo: list[Run], plan: Plan, scheduler):
@@ -465,12 +470,7 @@ def _dask(todo: list[Run], plan: Plan, scheduler):
         data = client.scatter(plan.data, broadcast=True, hash=False)
         for r in todo:
             futures[client.submit(run_one, r.run_id, data, r.overrides, r.seed, pure=False)] = r
-        for future in as_completed(futures):
-            run = futures[future]
-            try:
-                yield run, future.result()[1]
-            except Exception as e:
-                raise _failed(run, e) from None
+        yield from _finished(futures, as_completed)
     finally:
         client.cancel(list(futures))
         if own:
