@@ -35,10 +35,8 @@ def ray_angles(rays: int) -> np.ndarray:
     return 2 * np.pi * np.arange(rays) / rays
 
 
-class SegmentQueryLidar:
-    """One Python-level pymunk segment query per ray: simple, exact, the reference."""
-
-    name = "segment"
+class _RayLidar:
+    """What every lidar shares: ray geometry, and pymunk's own query on chosen rays."""
 
     def __init__(self, spec: LidarSpec, radius: float) -> None:
         self.spec = spec
@@ -47,25 +45,40 @@ class SegmentQueryLidar:
         self.directions = np.stack([np.cos(self.angles), np.sin(self.angles)], axis=1)
         self._filters: list = []
 
+    def _query(self, world: World, idx: np.ndarray, positions: np.ndarray,
+               ends: np.ndarray, rows: list[int], rays: list[int],
+               out: np.ndarray) -> np.ndarray:
+        """One ``segment_query_first`` per (row, ray) pair, from the robot's centre,
+        filtered by the robot's group; hits written into ``out`` as surface distances."""
+        r, reach = self.radius, self.radius + self.spec.range
+        if len(self._filters) < world.count:
+            self._filters = [robot_filter(i) for i in range(world.count)]
+        query = world.space.segment_query_first
+        starts, end_list, ids = positions.tolist(), ends.tolist(), idx.tolist()
+        for row, j in zip(rows, rays):
+            hit = query(tuple(starts[row]), tuple(end_list[row][j]), 0.0,
+                        self._filters[ids[row]])
+            if hit is not None:
+                out[row, j] = max(hit.alpha * reach - r, 0.0)
+        return out
+
+
+class SegmentQueryLidar(_RayLidar):
+    """One Python-level pymunk segment query per ray: simple, exact, the reference."""
+
+    name = "segment"
+
     def scan(self, world: World, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """Exact readings (no noise) for robots ``idx`` at ``positions`` (len(idx), 2).
 
         Returns (len(idx), rays) distances in m, ``inf`` where nothing is in range.
         """
-        r, reach = self.radius, self.radius + self.spec.range
-        out = np.full((len(idx), self.spec.rays), np.inf)
-        ends = (positions[:, None, :] + reach * self.directions[None, :, :]).tolist()
-        starts = positions.tolist()
-        if len(self._filters) < world.count:
-            self._filters = [robot_filter(i) for i in range(world.count)]
-        query = world.space.segment_query_first
-        for row, i in enumerate(idx.tolist()):
-            start, filt = tuple(starts[row]), self._filters[i]
-            for j, end in enumerate(ends[row]):
-                hit = query(start, tuple(end), 0.0, filt)
-                if hit is not None:
-                    out[row, j] = max(hit.alpha * reach - r, 0.0)
-        return out
+        m, rays = len(idx), self.spec.rays
+        out = np.full((m, rays), np.inf)
+        reach = self.radius + self.spec.range
+        ends = positions[:, None, :] + reach * self.directions[None, :, :]
+        rows = np.repeat(np.arange(m), rays).tolist()
+        return self._query(world, idx, positions, ends, rows, list(range(rays)) * m, out)
 
 
 ANGLE_MARGIN = 1e-5
@@ -80,7 +93,7 @@ QUERY_MAX = 160
 each: cheaper than numpy's fixed cost per array operation."""
 
 
-class CastLidar:
+class CastLidar(_RayLidar):
     """Exact lidar without a Python call per ray (``"fast"``).
 
     Returns what :class:`SegmentQueryLidar` returns, bit for bit: the same
@@ -95,13 +108,9 @@ class CastLidar:
     name = "fast"
 
     def __init__(self, spec: LidarSpec, radius: float) -> None:
-        self.spec = spec
-        self.radius = radius
-        self.angles = ray_angles(spec.rays)
-        self.directions = np.stack([np.cos(self.angles), np.sin(self.angles)], axis=1)
+        super().__init__(spec, radius)
         self._static: _StaticShapes | None = None
         self._static_world: World | None = None
-        self._filters: list = []
 
     def scan(self, world: World, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """Same contract as :meth:`SegmentQueryLidar.scan`."""
@@ -117,7 +126,7 @@ class CastLidar:
         if m * world.count <= _DENSE_MAX * _DENSE_MAX:
             few = self._few_candidates(world, idx, positions, reach)
             if few is not None:
-                return self._query(world, idx, positions, ends, few, out)
+                return self._query(world, idx, positions, ends, *few, out)
         alpha = np.full(m * rays, np.inf)
         self._robots(world, idx, positions, ends, alpha)
         self._static.cast(positions, ends, reach, alpha)
@@ -146,21 +155,6 @@ class CastLidar:
             cand[near[0]] = True
         rows, rays = np.nonzero(cand)
         return (rows.tolist(), rays.tolist()) if len(rows) <= QUERY_MAX else None
-
-    def _query(self, world: World, idx: np.ndarray, positions: np.ndarray, ends: np.ndarray,
-               few, out: np.ndarray) -> np.ndarray:
-        """pymunk's own query on the few candidate rays: the reference, call for call."""
-        r, reach = self.radius, self.radius + self.spec.range
-        if len(self._filters) < world.count:
-            self._filters = [robot_filter(i) for i in range(world.count)]
-        query = world.space.segment_query_first
-        starts, ids = positions.tolist(), idx.tolist()
-        for row, j in zip(*few):
-            hit = query(tuple(starts[row]), (float(ends[row, j, 0]), float(ends[row, j, 1])),
-                        0.0, self._filters[ids[row]])
-            if hit is not None:
-                out[row, j] = max(hit.alpha * reach - r, 0.0)
-        return out
 
     def _robots(self, world: World, idx: np.ndarray, positions: np.ndarray,
                 ends: np.ndarray, alpha: np.ndarray) -> None:
