@@ -47,12 +47,24 @@ class LeaderEstimator:
         Returns ((N, 2) leader positions, (N,) bool); rows of inactive robots
         are zero / False when communication is restricted.
         """
+        est, has, _ = self.estimate_all(positions, active)
+        return est, has
+
+    def estimate_all(self, positions: np.ndarray, active: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """:meth:`estimate` plus the global leader (:meth:`global_leader`), computed once."""
+        point = self.global_leader(positions, active)
         n = len(positions)
         if self.everyone_hears_everyone:
-            point = self.global_leader(positions, active)
             if point is None:
-                return np.zeros((n, 2)), np.zeros(n, dtype=bool)
-            return np.broadcast_to(point, (n, 2)).copy(), np.ones(n, dtype=bool)
+                return np.zeros((n, 2)), np.zeros(n, dtype=bool), None
+            return np.broadcast_to(point, (n, 2)).copy(), np.ones(n, dtype=bool), point
+        return (*self._heard_estimates(positions, active), point)
+
+    def _heard_estimates(self, positions: np.ndarray, active: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """Each robot's eq. (3) over the positions it hears this step (SPEC §2 communication)."""
+        n = len(positions)
         est, has = np.zeros((n, 2)), np.zeros(n, dtype=bool)
         idx = np.flatnonzero(active)
         if len(idx) == 0:

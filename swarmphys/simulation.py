@@ -99,12 +99,11 @@ class Simulation:
         self._fault_rows: list[dict] = []
 
         pos = self.world.positions()
-        leader, has = self.leader.estimate(pos, self.active)
+        leader, has, self.leader_position = self.leader.estimate_all(pos, self.active)
         self.ref_distance = np.where(has, np.hypot(*(pos - leader).T), 0.0)
         self.positions = pos
         self.readings = np.full((n, scenario.robots.lidar.rays), np.inf)
         self.command = np.zeros((n, 2))
-        self.leader_position = self.leader.global_leader(pos, self.active)
         self._target = np.asarray(scenario.target.center, dtype=float)
         # positions of the last stall.steps steps; none needed when max_steps ends the
         # run first (N × stall.steps × 16 bytes: 80 MB for 10,000 robots × 500 steps)
@@ -157,8 +156,7 @@ class Simulation:
         idx = np.flatnonzero(active)
         vel = self.world.velocities()
 
-        leader, has = self.leader.estimate(pos, active)
-        self.leader_position = self.leader.global_leader(pos, active)
+        leader, has, self.leader_position = self.leader.estimate_all(pos, active)
         self.leader.spread.update(leader[idx], has[idx], self.leader_position)
         t1 = clock()
         readings = self.sense(idx, pos[idx])
