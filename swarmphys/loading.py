@@ -5,12 +5,14 @@ error messages that point at the file, the line and the dotted key.
 from __future__ import annotations
 
 import copy
+import difflib
 import os
+import typing
 from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from .errors import ScenarioError
 from .scenario import Scenario
@@ -205,15 +207,10 @@ def apply_override(data: dict, key: str, value: Any) -> dict:
     return out
 
 
-def _format_loc(loc: tuple) -> tuple[tuple, str]:
-    """pydantic loc → (path for the line map, dotted key), dropping union tags."""
-    path = []
-    for part in loc:
-        if isinstance(part, str) and (part.startswith("function-") or "[" in part):
-            continue
-        path.append(part)
-    # discriminated unions insert the tag value ("grid") after the field
-    return tuple(path), ".".join(str(p) for p in path)
+def _loc_path(loc: tuple) -> tuple:
+    """pydantic loc without its validator and union-member parts."""
+    return tuple(part for part in loc if not (
+        isinstance(part, str) and (part.startswith("function-") or "[" in part)))
 
 
 def _describe(value: Any) -> str:
@@ -226,8 +223,7 @@ def _validation_error(err: ValidationError, data: Any, file: str | None, lines: 
     problems = []
     errors = err.errors(include_url=False)
     for e in errors[:MAX_PROBLEMS]:
-        path, key = _format_loc(tuple(e["loc"]))
-        path, key = _strip_tags(path, data)
+        path, key = _strip_tags(_loc_path(tuple(e["loc"])), data)
         found = e.get("input", None)
         msg = e["msg"]
         if e["type"] == "value_error":
@@ -304,12 +300,8 @@ def _strip_tags(path: tuple, data: Any) -> tuple[tuple, str]:
 
 
 def _did_you_mean(path: tuple, data: Any) -> str:
-    import difflib
-
-    from .scenario import Scenario as model
-
     name = path[-1] if path else ""
-    fields = _fields_at(model, path[:-1], data)
+    fields = _fields_at(Scenario, path[:-1], data)
     if not fields or not isinstance(name, str):
         return ""
     close = difflib.get_close_matches(name, fields, n=1)
@@ -319,10 +311,6 @@ def _did_you_mean(path: tuple, data: Any) -> str:
 
 def _fields_at(model: type, path: tuple, data: Any) -> list[str]:
     """Field names of the section at ``path``, for 'did you mean' hints."""
-    import typing
-
-    from pydantic import BaseModel
-
     from .behaviors import registered_behaviors
 
     current: Any = model
@@ -361,10 +349,6 @@ def _fields_at(model: type, path: tuple, data: Any) -> list[str]:
 
 def _pick_model(annotation: Any, node: Any) -> Any:
     """The BaseModel class an annotation stands for, choosing a union arm by ``type``."""
-    import typing
-
-    from pydantic import BaseModel
-
     args = typing.get_args(annotation)
     origin = typing.get_origin(annotation)
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
