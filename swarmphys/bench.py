@@ -30,6 +30,7 @@ import pymunk
 
 from . import __version__
 from .loading import load_scenario
+from .seeding import generator
 from .simulation import Simulation, Status
 from .world import build_world, robot_filter
 
@@ -63,8 +64,7 @@ class BareEngine:
 
     def __init__(self, sim: Simulation) -> None:
         sc = sim.scenario
-        formation = np.random.default_rng(np.random.SeedSequence(sc.seed).spawn(1)[0])
-        self.world = build_world(sc, formation)
+        self.world = build_world(sc, generator(sc.seed, "formation"))
         if not np.array_equal(self.world.positions(), sim.world.positions()):
             raise RuntimeError("bare engine does not start where the simulation does")
         self.filters = [robot_filter(i) for i in range(self.world.count)]

@@ -23,6 +23,7 @@ from .leader import LeaderEstimator
 from .lidar import LIDARS, add_noise
 from .metrics import Metrics
 from .scenario import Scenario
+from .seeding import generator
 from .world import World, build_world
 
 
@@ -42,11 +43,10 @@ _ACTIVE = int(Status.ACTIVE)  # a plain int: comparing with an IntEnum member is
 class Simulation:
     """A scenario being run. ``step()`` advances one control period ``dt``.
 
-    Randomness comes from one ``SeedSequence(scenario.seed)``, spawned into
-    independent generators for the formation, the sensors, the faults and
-    the communication (in that order, so adding one never changes the
-    others), so that turning on lidar noise does not move the starting
-    positions.
+    Randomness comes from one ``SeedSequence(scenario.seed)``, with one
+    child generator each (:mod:`swarmphys.seeding`) for the formation, the
+    sensors, the faults and the communication, so that turning on lidar
+    noise does not move the starting positions.
 
     lidar: name of a lidar implementation in :data:`swarmphys.lidar.LIDARS`; ``"fast"``
         returns exactly the readings of the reference ``"segment"``.
@@ -67,11 +67,11 @@ class Simulation:
                  event_sink: Callable[[list[dict]], None] | None = None,
                  keep_events: bool = True) -> None:
         self.scenario = scenario
-        seeds = np.random.SeedSequence(scenario.seed)
-        formation_rng, self.sensor_rng, self.fault_rng = (
-            np.random.default_rng(s) for s in seeds.spawn(3))
-        self.comm_rng = np.random.default_rng(seeds.spawn(1)[0])
-        self.world: World = build_world(scenario, formation_rng)
+        seed = scenario.seed
+        self.sensor_rng = generator(seed, "sensors")
+        self.fault_rng = generator(seed, "faults")
+        self.comm_rng = generator(seed, "communication")
+        self.world: World = build_world(scenario, generator(seed, "formation"))
         self.lidar = LIDARS[lidar](scenario.robots.lidar, scenario.robots.radius)
         self.controller = Controller(scenario)
         self.leader = LeaderEstimator(scenario, self.comm_rng)

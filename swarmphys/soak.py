@@ -31,6 +31,7 @@ import pymunk
 
 from .events import EventStream
 from .loading import load_scenario
+from .seeding import generator
 from .simulation import Simulation, Status
 
 DEFAULT_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "square9.yaml"
@@ -52,8 +53,7 @@ class RespawningSimulation(Simulation):
         self.laps = 0
         self.lap_steps = lap_steps
         self.lap_jitter = lap_jitter
-        # the fifth child: the simulation's own generators are the first four
-        self.lap_rng = np.random.default_rng(np.random.SeedSequence(scenario.seed).spawn(5)[4])
+        self.lap_rng = generator(scenario.seed, "soak_laps")
         self._last_progress = 0
 
     def _arrivals(self, pos: np.ndarray) -> None:

@@ -36,6 +36,7 @@ from .errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 from .loading import parse_override, read_yaml_file, scenario_from_data
 from .results import read_results  # noqa: F401 - part of this module's API
 from .scenario import Scenario
+from .seeding import generator
 
 _NUMBER = re.compile(r"[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?")
 _INTEGER = re.compile(r"[-+]?\d+")
@@ -350,7 +351,7 @@ def _check_world(sc: Scenario, path: str) -> None:
     from .world import build_world
 
     try:
-        build_world(sc, np.random.default_rng(np.random.SeedSequence(sc.seed).spawn(3)[0]))
+        build_world(sc, generator(sc.seed, "formation"))
     except ScenarioError as e:
         raise ScenarioError(e.message, file=e.file or path, line=e.line, key=e.key) from None
 

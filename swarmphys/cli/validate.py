@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import sys
 
-import numpy as np
-
 from ..errors import ScenarioError
 from ..loading import load_scenario
+from ..seeding import generator
 from ..world import build_world
 
 
@@ -23,7 +22,7 @@ def add_parser(sub) -> None:
 def check(path: str, overrides: list[str] = ()) -> None:
     """Load and build the world once (formations that do not fit are caught here)."""
     sc = load_scenario(path, overrides)
-    formation_rng = np.random.default_rng(np.random.SeedSequence(sc.seed).spawn(3)[0])
+    formation_rng = generator(sc.seed, "formation")
     try:
         build_world(sc, formation_rng)
     except ScenarioError as e:
