@@ -88,10 +88,6 @@ class Verdict:
         return sum(o.holds is True for o in self.per_seed)
 
     @property
-    def seeds_decided(self) -> int:
-        return sum(o.holds is not None for o in self.per_seed)
-
-    @property
     def spread(self) -> tuple[float, float]:
         """Mean and standard deviation of the deciding number over seeds."""
         v = np.array([o.value for o in self.per_seed if math.isfinite(o.value)])
