@@ -75,8 +75,33 @@ class CollisionRecorder:
         self._open: dict[tuple, CollisionEvent] = {}
         self._n_episodes = 0
         self._post_solve_on = False
+        self._error: BaseException | None = None
+        self._guarded_post_solve = self._guard(self._post_solve)
         for other in (ROBOT, OBSTACLE, WALL):
-            world.space.on_collision(ROBOT, other, begin=self._begin, separate=self._separate)
+            world.space.on_collision(ROBOT, other, begin=self._guard(self._begin),
+                                     separate=self._guard(self._separate))
+
+    def _guard(self, callback):
+        """``callback`` keeping what it raises for :meth:`raise_pending`.
+
+        pymunk calls handlers through cffi, which prints an exception raised in
+        one and carries on: a Ctrl-C that lands in a callback would be lost, and
+        a bug would only be a message on stderr.
+        """
+        def guarded(arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+            try:
+                callback(arb, space, data)
+            except BaseException as e:  # noqa: BLE001 - re-raised by raise_pending
+                if self._error is None:
+                    self._error = e
+        return guarded
+
+    def raise_pending(self) -> None:
+        """Re-raise the first exception a callback raised since the last call
+        (the simulation calls this after each step's physics)."""
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
 
     def _watch_impulses(self, on: bool) -> None:
         """Run the Python post_solve only while a begun contact waits for its impulse.
@@ -85,7 +110,7 @@ class CollisionRecorder:
         switched off, pymunk calls a C no-op instead. Speed only: the same events
         get the same impulses.
         """
-        fn = self._post_solve if on else pymunk.empty_callback
+        fn = self._guarded_post_solve if on else pymunk.empty_callback
         for other in (ROBOT, OBSTACLE, WALL):
             self.world.space.on_collision(ROBOT, other, post_solve=fn)
         self._post_solve_on = on

@@ -181,6 +181,7 @@ class Simulation:
         self.substeps = sc.substeps(self._speed_bound(vel, command))
         self.max_substeps = max(self.max_substeps, self.substeps)
         self.world.step(sc.dt / self.substeps, self.substeps)
+        self.collisions.raise_pending()
         t4 = clock()
 
         self._apply_crashes()

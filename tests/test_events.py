@@ -230,3 +230,15 @@ def test_events_csv_has_one_row_per_event(tmp_path, recorder):
     assert [r["other"] for r in rows] == ["robot:1", "obstacle:0"]
     assert list(rows[0]) == list(CollisionEvent.__dataclass_fields__)
     assert rows[1]["step"] == "4" and rows[1]["category"] in CATEGORIES
+
+
+def test_an_error_inside_a_collision_callback_stops_the_run(monkeypatch):
+    # pymunk calls handlers through cffi, which would print the error and go on
+    def broken(self, arb, space, data):
+        raise KeyboardInterrupt  # e.g. Ctrl-C landing while a contact begins
+
+    monkeypatch.setattr(CollisionRecorder, "_begin", broken)
+    sim = converge([(1.0, 1.0), (2.0, 1.0)])
+    with pytest.raises(KeyboardInterrupt):
+        sim.run()
+    assert sim.steps == 5  # the step of the first contact (see the head-on test above)
