@@ -20,7 +20,7 @@ import os
 import re
 import sys
 import time
-from contextlib import closing
+from contextlib import closing, contextmanager
 from dataclasses import dataclass, field
 from decimal import Decimal
 from pathlib import Path
@@ -553,16 +553,42 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
     bar = Progress(len(plan.runs), len(done), enabled=progress)
     count = len(done)
     try:
-        with writer, closing(source):
+        with writer, closing(source), _ctrl_c_noted() as ctrl_c:
             for run, metrics in source:
                 writer.append(plan.cells(run, metrics))
                 count += 1
                 bar.update()
+                if ctrl_c:
+                    raise KeyboardInterrupt
     except KeyboardInterrupt:
         bar.close()
         raise SweepInterrupted(out, count, len(plan.runs)) from None
     bar.close()
     return out
+
+
+@contextmanager
+def _ctrl_c_noted():
+    """Note each Ctrl-C as well as raising it, so that the sweep stops after the
+    current row even when the KeyboardInterrupt is swallowed: Python drops an
+    exception raised inside a cffi finalizer, such as pymunk freeing a space."""
+    import signal
+
+    noted: list[int] = []
+
+    def handler(signum, frame):
+        noted.append(signum)
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGINT, handler)
+    except ValueError:  # not the main thread: signals are not ours to handle
+        yield noted
+        return
+    try:
+        yield noted
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _check_out(out: str) -> None:
