@@ -3,9 +3,12 @@
 Layout: the swept parameters (one column each, named by the exact dotted key,
 cells written as the YAML text ``--set`` takes), then ``seed``, then every
 column of :func:`swarmphys.report.flat_metrics`. Each finished row is written
-with one ``write`` and then flushed and fsync'ed, so a crash can only leave a
-truncated *last* line; :func:`open_for_resume` cuts it off and
-:func:`read_results` ignores it.
+with one ``write`` and flushed to the operating system at once, so killing the
+sweep (``kill -9``) can only leave a truncated *last* line;
+:func:`open_for_resume` cuts it off and :func:`read_results` ignores it. The
+file is fsync'ed at most once a second and on close: a power cut or an OS
+crash loses at most the last second of rows, which ``--resume`` runs again
+(an fsync per row cost a 10,000-run sweep 8 s of its parent's time).
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import time
 from typing import Any
 
 from .errors import UsageError
@@ -34,17 +38,31 @@ def _line(cells: list[str]) -> str:
 
 
 class ResultsWriter:
-    """Appends rows to a results file; each row is on disk before :meth:`append` returns."""
+    """Appends rows to a results file; each row is in the operating system's hands (safe
+    from a killed process) before :meth:`append` returns, and on disk within
+    ``sync_seconds``."""
 
-    def __init__(self, path: str, columns: list[str]) -> None:
+    def __init__(self, path: str, columns: list[str], *, sync_seconds: float = 1.0) -> None:
         self.path = path
         self.columns = list(columns)
+        self.sync_seconds = sync_seconds
         self._fh = open(path, "a", encoding="utf-8", newline="")  # noqa: SIM115 - closed in close()
+        self._synced = time.monotonic()
+        self._dirty = False
 
     def _write(self, text: str) -> None:
         self._fh.write(text)
         self._fh.flush()
-        os.fsync(self._fh.fileno())
+        self._dirty = True
+        if time.monotonic() - self._synced >= self.sync_seconds:
+            self.sync()
+
+    def sync(self) -> None:
+        """Put every row written so far on disk."""
+        if self._dirty:
+            os.fsync(self._fh.fileno())
+            self._dirty = False
+        self._synced = time.monotonic()
 
     def write_header(self) -> None:
         self._write(_line(self.columns))
@@ -54,7 +72,11 @@ class ResultsWriter:
         self._write(_line([cells.get(c, "") for c in self.columns]))
 
     def close(self) -> None:
-        self._fh.close()
+        if not self._fh.closed:
+            try:
+                self.sync()
+            finally:
+                self._fh.close()
 
     def __enter__(self) -> ResultsWriter:
         return self

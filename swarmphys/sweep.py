@@ -231,10 +231,16 @@ class Plan:
     """The validated scenario of each grid point (with the first seed)."""
     runs: list[Run]
     columns: list[str]
+    point_texts: list[dict[str, str]] = field(default_factory=list)
+    """Each grid point's values as ``--set`` texts (YAML-dumping them once per row cost
+    the parent of a 10,000-run sweep about 8 s)."""
 
     def cells(self, run: Run, metrics: dict) -> dict[str, str]:
         """A results row as text: parameters as ``--set`` values, then seed and metrics."""
-        row = {k: value_text(v) for k, v in self.points[run.point].items()}
+        if self.point_texts:
+            row = dict(self.point_texts[run.point])
+        else:
+            row = {k: value_text(v) for k, v in self.points[run.point].items()}
         row["seed"] = str(run.seed)
         row.update({k: _results.cell(v) for k, v in metrics.items() if k != "seed"})
         return row
@@ -320,9 +326,12 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
         pre = _apply(pre, text)
     world = any(k.split(".")[0] in WORLD_SECTIONS for k in params)
     points = expand_grid(params)
+    value_texts = {k: [value_text(v) for v in vs] for k, vs in params.items()}
+    point_texts = [dict(zip(params, combo)) for combo in
+                   itertools.product(*value_texts.values())]  # the order of expand_grid
     scenarios = []
-    for point in points:
-        texts = [f"{k}={value_text(v)}" for k, v in point.items()]
+    for point, cells in zip(points, point_texts):
+        texts = [f"{k}={t}" for k, t in cells.items()]
         try:
             sc = scenario_from_data(pre, file=path, lines=lines, overrides=texts, seed=base.seed)
             if world:
@@ -332,12 +341,12 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
         scenarios.append(sc)
     seed_values = seed_list(base.seed, seeds)
     runs = []
-    for i, point in enumerate(points):
-        texts = tuple(overrides) + tuple(f"{k}={value_text(v)}" for k, v in point.items())
+    for i, cells in enumerate(point_texts):
+        texts = tuple(overrides) + tuple(f"{k}={t}" for k, t in cells.items())
         runs.extend(Run(len(runs), i, s, texts) for s in seed_values)
     return Plan(scenario=path, data=data, params=params, seeds=seed_values, points=points,
                 scenarios=scenarios, runs=runs,
-                columns=[*params, "seed", *metric_columns(base)])
+                columns=[*params, "seed", *metric_columns(base)], point_texts=point_texts)
 
 
 def _apply(data: dict, text: str) -> dict:

@@ -1,0 +1,71 @@
+"""The results journal: every row reaches the operating system at once (a killed sweep
+loses nothing finished), the disk at most every ``sync_seconds`` and on close."""
+
+import swarmphys.results as results
+from swarmphys.sweep import plan_sweep, value_text
+
+
+def _count_fsyncs(monkeypatch) -> list[int]:
+    calls: list[int] = []
+    real = results.os.fsync
+    monkeypatch.setattr(results.os, "fsync", lambda fd: (calls.append(fd), real(fd)))
+    return calls
+
+
+def test_rows_are_readable_before_close_and_synced_on_close(tmp_path, monkeypatch):
+    calls = _count_fsyncs(monkeypatch)
+    path = str(tmp_path / "r.csv")
+    writer = results.ResultsWriter(path, ["a", "b"], sync_seconds=3600.0)
+    writer.write_header()
+    for k in range(50):
+        writer.append({"a": str(k), "b": "x"})
+        # another process reading the file now (a resume after kill -9) sees the row
+        with open(path, encoding="utf-8") as fh:
+            assert fh.read().splitlines()[-1] == f"{k},x"
+    assert calls == []
+    writer.close()
+    assert len(calls) == 1
+    writer.close()  # closing twice neither syncs again nor fails
+    assert len(calls) == 1
+
+
+def test_sync_seconds_zero_syncs_every_row(tmp_path, monkeypatch):
+    calls = _count_fsyncs(monkeypatch)
+    with results.ResultsWriter(str(tmp_path / "r.csv"), ["a"], sync_seconds=0.0) as w:
+        for k in range(5):
+            w.append({"a": str(k)})
+        assert len(calls) == 5
+    assert len(calls) == 5  # nothing left to sync on close
+
+
+def test_plan_cells_are_the_yaml_texts_of_the_values(tmp_path):
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(_TINY, encoding="utf-8")
+    w1, w2 = [0.1, 0.30000000000000004, 2.5], [1, 10.0]
+    plan = plan_sweep(str(scenario), {"behaviors.avoid_collision.weight": w1,
+                                      "behaviors.move_to_goal.weight": w2})
+    assert len(plan.runs) == 6
+    for run, point in zip(plan.runs, plan.points, strict=True):
+        cells = plan.cells(run, {})
+        assert cells["behaviors.avoid_collision.weight"] == value_text(
+            point["behaviors.avoid_collision.weight"])
+        assert cells["behaviors.move_to_goal.weight"] == value_text(
+            point["behaviors.move_to_goal.weight"])
+        assert run.overrides == tuple(f"{k}={cells[k]}" for k in plan.params)
+    assert plan.cells(plan.runs[1], {})["behaviors.move_to_goal.weight"] == "10.0"
+    assert plan.cells(plan.runs[2], {})["behaviors.avoid_collision.weight"] == (
+        "0.30000000000000004")
+
+
+_TINY = """\
+name: tiny
+seed: 5
+dt: 0.1
+max_steps: 10
+arena: {size: [4.0, 3.0], walls: true}
+robots:
+  count: 2
+  formation: {type: line, start: [0.5, 1.5], end: [0.9, 1.5]}
+  radius: 0.1
+target: {center: [3.0, 1.5], radius: 0.5}
+"""
