@@ -22,12 +22,14 @@ and then ``behaviors: {spin: {weight: 1.0, speed: 0.2}}`` in a scenario.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
+from numba import njit
 from pydantic import BaseModel, ConfigDict, Field
 
 from .errors import SwarmphysError
@@ -63,12 +65,25 @@ class Observations:
     @cached_property
     def goal_direction(self) -> np.ndarray:
         """(N, 2) unit vectors leader → target; zero without a leader or at the target."""
-        d = self.target[None, :] - self.leader
-        norm = np.hypot(d[:, 0], d[:, 1])
-        ok = self.has_leader & (norm > 0)
-        out = np.zeros_like(d)
-        out[ok] = d[ok] / norm[ok, None]
-        return out
+        return _goal_direction(self.target, self.leader, self.has_leader)
+
+
+# The kernels below are the behaviors' arithmetic compiled (numba): a swarm of
+# nine robots would otherwise spend more time in numpy's per-call overhead than
+# in the physics. Each evaluates, per robot, the expressions the numpy form
+# would (same operations, same order), so results do not depend on the form.
+
+
+@njit(cache=True)
+def _goal_direction(target, leader, has_leader):
+    n = leader.shape[0]
+    out = np.zeros((n, 2))
+    for i in range(n):
+        dx, dy = target[0] - leader[i, 0], target[1] - leader[i, 1]
+        norm = math.hypot(dx, dy)
+        if has_leader[i] and norm > 0:
+            out[i, 0], out[i, 1] = dx / norm, dy / norm
+    return out
 
 
 class BehaviorParams(BaseModel):
@@ -88,18 +103,22 @@ class BehaviorEntry:
     name: str
     fn: BehaviorFn
     params: type[BehaviorParams]
+    trusted: bool = False
+    """Always returns a finite (N, 2) array (the built-in behaviors), so the
+    controller need not check its output."""
 
 
 _REGISTRY: dict[str, BehaviorEntry] = {}
 
 
-def register_behavior(name: str, params: type[BehaviorParams] = BehaviorParams):
+def register_behavior(name: str, params: type[BehaviorParams] = BehaviorParams, *,
+                      _trusted: bool = False):
     """Decorator: make ``fn`` usable from YAML as ``behaviors: {name: {...}}``."""
 
     def deco(fn: BehaviorFn) -> BehaviorFn:
         if name in _REGISTRY:
             raise SwarmphysError(f"behavior {name!r} is already registered")
-        _REGISTRY[name] = BehaviorEntry(name, fn, params)
+        _REGISTRY[name] = BehaviorEntry(name, fn, params, trusted=_trusted)
         return fn
 
     return deco
@@ -139,7 +158,7 @@ class MoveToGoalParams(BehaviorParams):
     """|V_move_to_goal|, m/s."""
 
 
-@register_behavior("move_to_goal", MoveToGoalParams)
+@register_behavior("move_to_goal", MoveToGoalParams, _trusted=True)
 def move_to_goal(obs: Observations, p: MoveToGoalParams) -> np.ndarray:
     """``speed`` × unit vector leader → target, the same for every robot (§3)."""
     return p.speed * obs.goal_direction
@@ -152,57 +171,73 @@ class AvoidCollisionParams(BehaviorParams):
     mode: Literal["perpendicular", "repulsive"] = "perpendicular"
 
 
-def _closest(readings: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Index of the closest ray (lowest index on ties), its floored reading, and a hit mask."""
-    k = np.argmin(readings, axis=1)
-    d = readings[np.arange(len(readings)), k]
-    hit = np.isfinite(d)
-    return k, np.maximum(d, MIN_READING), hit
-
-
-def perpendicular_side(readings: np.ndarray, k: np.ndarray, goal: np.ndarray,
-                       angles: np.ndarray) -> np.ndarray:
-    """+1 to turn counter-clockwise of ray k, −1 clockwise (SPEC §1.3).
-
-    The side with fewer hit rays wins; on a tie, the perpendicular closer to
-    the goal direction; on an exact tie, counter-clockwise. A ray is on the
-    counter-clockwise side when its index offset from k is in (0, R/2);
-    the ray exactly opposite (even R) is on neither side.
-    """
-    n, r = readings.shape
-    offset = (np.arange(r)[None, :] - k[:, None]) % r
-    hits = np.isfinite(readings)
-    ccw = np.sum(hits & (offset > 0) & (2 * offset < r), axis=1)
-    cw = np.sum(hits & (2 * offset > r), axis=1)
-    theta = angles[k]
-    perp_ccw = np.stack([-np.sin(theta), np.cos(theta)], axis=1)
-    goal_dot = np.einsum("ij,ij->i", perp_ccw, goal)
-    side = np.where(goal_dot < 0, -1.0, 1.0)
-    side = np.where(ccw < cw, 1.0, np.where(cw < ccw, -1.0, side))
-    return side
-
-
-@register_behavior("avoid_collision", AvoidCollisionParams)
-def avoid_collision(obs: Observations, p: AvoidCollisionParams) -> np.ndarray:
-    """Magnitude ``gain / d`` for the closest reading d (§3).
-
-    ``perpendicular`` (the paper): perpendicular to the closest ray, toward
-    the side with fewer obstacles so head-on deadlocks are avoided.
-    ``repulsive``: straight away from the closest hit, for comparison.
-    """
-    out = np.zeros((len(obs.readings), 2))
-    if out.size == 0:
-        return out
-    k, d, hit = _closest(obs.readings)
-    theta = obs.ray_angles[k]
-    mag = p.gain / d
-    if p.mode == "repulsive":
-        direction = -np.stack([np.cos(theta), np.sin(theta)], axis=1)
-    else:
-        side = perpendicular_side(obs.readings, k, obs.goal_direction, obs.ray_angles)
-        direction = side[:, None] * np.stack([-np.sin(theta), np.cos(theta)], axis=1)
-    out[hit] = mag[hit, None] * direction[hit]
+@njit(cache=True)
+def _avoid(readings, cos_ray, sin_ray, goal, gain, perpendicular):
+    """Per robot: the closest ray k (lowest index on ties), |V| = gain / max(d, 1 mm),
+    direction away from ray k (repulsive) or perpendicular to it (the rule of
+    :func:`avoid_collision`); zero when no ray hit."""
+    n, rays = readings.shape
+    out = np.zeros((n, 2))
+    for i in range(n):
+        k, d = 0, readings[i, 0]
+        for j in range(1, rays):
+            if readings[i, j] < d:
+                k, d = j, readings[i, j]
+        if not math.isfinite(d):
+            continue
+        mag = gain / max(d, MIN_READING)
+        if not perpendicular:
+            out[i, 0], out[i, 1] = mag * -cos_ray[k], mag * -sin_ray[k]
+            continue
+        ccw = cw = 0
+        for j in range(rays):
+            if math.isfinite(readings[i, j]):
+                offset = (j - k) % rays
+                if offset > 0 and 2 * offset < rays:
+                    ccw += 1
+                elif 2 * offset > rays:
+                    cw += 1
+        px, py = -sin_ray[k], cos_ray[k]
+        side = -1.0 if px * goal[i, 0] + py * goal[i, 1] < 0 else 1.0
+        if ccw < cw:
+            side = 1.0
+        elif cw < ccw:
+            side = -1.0
+        out[i, 0], out[i, 1] = mag * (side * px), mag * (side * py)
     return out
+
+
+@register_behavior("avoid_collision", AvoidCollisionParams, _trusted=True)
+def avoid_collision(obs: Observations, p: AvoidCollisionParams) -> np.ndarray:
+    """Magnitude ``gain / d`` for the closest reading d, floored at
+    :data:`MIN_READING` (§3).
+
+    ``perpendicular`` (the paper): perpendicular to the closest ray k, to the
+    side with fewer hit rays, so head-on deadlocks are avoided (SPEC §1.3);
+    on a tie, the perpendicular closer to the goal direction; on an exact
+    tie, counter-clockwise. A ray is on the counter-clockwise side when its
+    index offset from k is in (0, R/2); the ray exactly opposite (even R) is
+    on neither side. ``repulsive``: straight away from the closest hit, for
+    comparison.
+    """
+    if len(obs.readings) == 0:
+        return np.zeros((0, 2))
+    perpendicular = p.mode == "perpendicular"
+    goal = obs.goal_direction if perpendicular else np.zeros((len(obs.readings), 2))
+    cos_ray, sin_ray = _ray_trig(obs.ray_angles)
+    return _avoid(obs.readings, cos_ray, sin_ray, goal, p.gain, perpendicular)
+
+
+_TRIG: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _ray_trig(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of the ray angles, computed once per set of angles."""
+    key = angles.tobytes()
+    trig = _TRIG.get(key)
+    if trig is None:
+        trig = _TRIG[key] = (np.cos(angles), np.sin(angles))
+    return trig
 
 
 class KeepDistanceParams(BehaviorParams):
@@ -213,13 +248,21 @@ class KeepDistanceParams(BehaviorParams):
     """D_ref, m; none = each robot's distance to the leader at step 0."""
 
 
-@register_behavior("keep_distance", KeepDistanceParams)
+@register_behavior("keep_distance", KeepDistanceParams, _trusted=True)
 def keep_distance(obs: Observations, p: KeepDistanceParams) -> np.ndarray:
     """``gain × (D − D_ref)`` toward the leader, D of eq. (2)."""
-    rel = obs.leader - obs.positions
-    dist = np.hypot(rel[:, 0], rel[:, 1])
-    ref = obs.ref_distance if p.distance is None else np.full_like(dist, p.distance)
-    ok = obs.has_leader & (dist > 0)
-    out = np.zeros_like(rel)
-    out[ok] = (p.gain * (dist[ok] - ref[ok]) / dist[ok])[:, None] * rel[ok]
+    ref = obs.ref_distance if p.distance is None else np.full(len(obs.positions), p.distance)
+    return _keep_distance(obs.leader, obs.positions, obs.has_leader, ref, p.gain)
+
+
+@njit(cache=True)
+def _keep_distance(leader, positions, has_leader, ref, gain):
+    n = positions.shape[0]
+    out = np.zeros((n, 2))
+    for i in range(n):
+        rx, ry = leader[i, 0] - positions[i, 0], leader[i, 1] - positions[i, 1]
+        dist = math.hypot(rx, ry)
+        if has_leader[i] and dist > 0:
+            f = gain * (dist - ref[i]) / dist
+            out[i, 0], out[i, 1] = f * rx, f * ry
     return out

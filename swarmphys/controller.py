@@ -4,7 +4,10 @@ paper's two behaviors), clipped to ``max_speed``. The result is each robot's
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from .behaviors import Observations, get_behavior
 from .errors import SimulationError
@@ -19,15 +22,16 @@ class Controller:
         for name, raw in scenario.behaviors.items():
             entry = get_behavior(name)
             params = entry.params.model_validate(raw)
-            self.terms.append((name, entry.fn, params))
+            if params.weight != 0.0:
+                self.terms.append((name, entry.fn, params, entry.trusted))
         self.max_speed = scenario.robots.max_speed
 
     def command(self, obs: Observations, max_speed: np.ndarray | float | None = None) -> np.ndarray:
         """(N, 2) target velocities, m/s: the weighted sum, each clipped to ``max_speed``."""
         total = np.zeros((len(obs.positions), 2))
-        for name, fn, params in self.terms:
-            if params.weight != 0.0:
-                total += params.weight * _checked(name, fn(obs, params), total.shape)
+        for name, fn, params, trusted in self.terms:
+            v = fn(obs, params)
+            total += params.weight * (v if trusted else _checked(name, v, total.shape))
         return clip_speed(total, self.max_speed if max_speed is None else max_speed)
 
 
@@ -44,9 +48,19 @@ def _checked(name: str, v, shape: tuple[int, int]) -> np.ndarray:
 
 
 def clip_speed(v: np.ndarray, max_speed: np.ndarray | float) -> np.ndarray:
-    """Scale rows of ``v`` whose norm exceeds ``max_speed`` back onto it, keeping direction."""
-    speed = np.hypot(v[:, 0], v[:, 1])
-    limit = np.broadcast_to(np.asarray(max_speed, dtype=float), speed.shape)
-    over = speed > limit
-    scale = np.divide(limit, speed, out=np.ones_like(speed), where=over)
-    return v * scale[:, None]
+    """Scale rows of ``v`` whose norm exceeds ``max_speed`` back onto it, keeping direction.
+
+    max_speed: m/s, one for all rows or one per row.
+    """
+    limit = np.broadcast_to(np.asarray(max_speed, dtype=float), (len(v),))
+    return _clip(np.ascontiguousarray(v, dtype=float), np.ascontiguousarray(limit))
+
+
+@njit(cache=True)
+def _clip(v, limit):
+    out = np.empty_like(v)
+    for i in range(v.shape[0]):
+        speed = math.hypot(v[i, 0], v[i, 1])
+        scale = limit[i] / speed if speed > limit[i] else 1.0
+        out[i, 0], out[i, 1] = v[i, 0] * scale, v[i, 1] * scale
+    return out

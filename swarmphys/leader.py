@@ -58,8 +58,17 @@ class LeaderEstimator:
         if self.everyone_hears_everyone:
             if point is None:
                 return np.zeros((n, 2)), np.zeros(n, dtype=bool), None
-            return np.broadcast_to(point, (n, 2)).copy(), np.ones(n, dtype=bool), point
+            return np.tile(point, (n, 1)), np.ones(n, dtype=bool), point
         return (*self._heard_estimates(positions, active), point)
+
+    def record_spread(self, estimates: np.ndarray, has: np.ndarray,
+                      point: np.ndarray | None) -> None:
+        """:meth:`LeaderSpread.update` with this step's estimates of the active robots;
+        without restrictions every estimate *is* the global leader, and nothing is compared."""
+        if self.everyone_hears_everyone:
+            self.spread.update_exact(len(has), point)
+        else:
+            self.spread.update(estimates, has, point)
 
     def _heard_estimates(self, positions: np.ndarray, active: np.ndarray
                          ) -> tuple[np.ndarray, np.ndarray]:
@@ -114,9 +123,10 @@ class LeaderEstimator:
         if isinstance(self.spec, RobotLeader):
             k = self.spec.id
             return positions[k].copy() if active[k] else None
-        if not np.any(active):
+        p = positions[active]
+        if len(p) == 0:
             return None
-        return positions[active].mean(axis=0)
+        return p.sum(axis=0) / len(p)  # = p.mean(axis=0), bit for bit, without its overhead
 
 
 class LeaderSpread:
@@ -146,6 +156,15 @@ class LeaderSpread:
         self.steps += 1
         self._sum += d
         self.max = max(self.max, d)
+
+    def update_exact(self, active: int, point: np.ndarray | None) -> None:
+        """:meth:`update` for ``active`` robots whose estimates all equal ``point``."""
+        self._robot_steps += active
+        if point is None:
+            self._without += float(active)
+        elif active:
+            self.steps += 1
+            self.max = max(self.max, 0.0)
 
     @property
     def mean(self) -> float:

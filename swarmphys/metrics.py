@@ -3,7 +3,10 @@ the physics: the closest two robots ever came, and the robots' mean speed."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 _PAIRWISE_MAX = 96
 """Up to this many robots, all pairs are compared directly; above, a k-d tree."""
@@ -18,14 +21,22 @@ def min_gap(positions: np.ndarray, radius: float) -> float:
     if n < 2:
         return float("inf")
     if n <= _PAIRWISE_MAX:
-        d = positions[:, None, :] - positions[None, :, :]
-        dist2 = d[..., 0] ** 2 + d[..., 1] ** 2
-        dist2[np.diag_indices(n)] = np.inf
-        return float(np.sqrt(dist2.min())) - 2 * radius
+        return math.sqrt(_min_dist2(np.ascontiguousarray(positions, dtype=float))) - 2 * radius
     from scipy.spatial import cKDTree
 
     dist, _ = cKDTree(positions).query(positions, k=2)
     return float(dist[:, 1].min()) - 2 * radius
+
+
+@njit(cache=True)
+def _min_dist2(p):
+    """Smallest squared centre distance over all pairs, m²."""
+    best = np.inf
+    for i in range(p.shape[0]):
+        for j in range(i + 1, p.shape[0]):
+            dx, dy = p[j, 0] - p[i, 0], p[j, 1] - p[i, 1]
+            best = min(best, dx * dx + dy * dy)
+    return best
 
 
 class Metrics:

@@ -8,12 +8,14 @@ the world changes between steps.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict
 from enum import IntEnum
 
 import numpy as np
+from numba import njit
 
 from .behaviors import Observations
 from .controller import Controller
@@ -38,6 +40,21 @@ class Status(IntEnum):
 
 
 _ACTIVE = int(Status.ACTIVE)  # a plain int: comparing with an IntEnum member is slower
+
+
+@njit(cache=True)
+def _speed_bound(velocities, command):
+    """Fastest speed any body has or is commanded this step, m/s.
+
+    The actuator only brings a robot toward its command, so within the step
+    no robot outruns the larger of the two, and contacts only exchange it.
+    """
+    fastest = 0.0
+    for i in range(velocities.shape[0]):
+        fastest = max(fastest, math.hypot(velocities[i, 0], velocities[i, 1]))
+    for i in range(command.shape[0]):
+        fastest = max(fastest, math.hypot(command[i, 0], command[i, 1]))
+    return fastest
 
 
 class Simulation:
@@ -151,23 +168,26 @@ class Simulation:
             self.wall_time += clock() - t0
             return False
         sc = self.scenario
-        pos = self.world.positions()
+        world = self.world
+        pos = world.positions()
+        vel = world.velocities()
         active = self.active
         idx = np.flatnonzero(active)
-        vel = self.world.velocities()
+        everyone = len(idx) == len(pos)
+        rows = (lambda a: a) if everyone else (lambda a: a[idx])
 
         leader, has, self.leader_position = self.leader.estimate_all(pos, active)
-        self.leader.spread.update(leader[idx], has[idx], self.leader_position)
+        self.leader.record_spread(rows(leader), rows(has), self.leader_position)
         t1 = clock()
-        readings = self.sense(idx, pos[idx])
+        readings = self.sense(idx, rows(pos))
         t2 = clock()
-        obs = Observations(positions=pos[idx], velocities=vel[idx], readings=readings,
-                           ray_angles=self.lidar.angles, leader=leader[idx],
-                           has_leader=has[idx], target=self._target,
-                           ref_distance=self.ref_distance[idx])
+        obs = Observations(positions=rows(pos), velocities=rows(vel), readings=readings,
+                           ray_angles=self.lidar.angles, leader=rows(leader),
+                           has_leader=rows(has), target=self._target,
+                           ref_distance=rows(self.ref_distance))
         command = self.controller.command(obs)
-        self.world.set_targets(idx, command)
-        if len(idx) == len(pos):
+        world.set_targets(idx, command)
+        if everyone:
             self.readings, self.command = readings, command
         else:
             self.readings = np.full_like(self.readings, np.inf)
@@ -178,19 +198,19 @@ class Simulation:
 
         self.steps += 1
         self.collisions.step = self.steps
-        self.substeps = sc.substeps(self._speed_bound(vel, command))
+        self.substeps = sc.substeps(_speed_bound(vel, command))
         self.max_substeps = max(self.max_substeps, self.substeps)
-        self.world.step(sc.dt / self.substeps, self.substeps)
+        world.step(sc.dt / self.substeps, self.substeps)
         self.collisions.raise_pending()
         t4 = clock()
 
-        self._apply_crashes()
-        pos = self.world.positions()
-        self._arrivals(pos)
-        pos = self.world.positions()
+        if self.collisions.crash_pending:
+            self._apply_crashes()
+        self._arrivals(world.positions())
+        pos = world.positions()
         self.positions = pos
         active = self.active
-        self.metrics.update(pos, self.world.in_world, self.world.velocities(), active)
+        self.metrics.update(pos, world.in_world, world.velocities(), active)
         if self.trajectory is not None:
             self.trajectory.append(pos.copy())
             self.status_history.append(self.status.copy())
@@ -218,17 +238,6 @@ class Simulation:
         return np.full(2, np.nan) if lp is None else np.asarray(lp, dtype=float).copy()
 
     # --- phases -------------------------------------------------------------------
-
-    @staticmethod
-    def _speed_bound(velocities: np.ndarray, command: np.ndarray) -> float:
-        """Fastest speed any body has or is commanded this step, m/s.
-
-        The actuator only brings a robot toward its command, so within the step
-        no robot outruns the larger of the two, and contacts only exchange it.
-        """
-        now = float(np.max(np.hypot(velocities[:, 0], velocities[:, 1]), initial=0.0))
-        cmd = float(np.max(np.hypot(command[:, 0], command[:, 1]), initial=0.0))
-        return max(now, cmd)
 
     def sense(self, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """Lidar readings of robots ``idx`` with the scenario's noise and dropout."""
