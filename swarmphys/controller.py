@@ -52,8 +52,12 @@ def clip_speed(v: np.ndarray, max_speed: np.ndarray | float) -> np.ndarray:
 
     max_speed: m/s, one for all rows or one per row.
     """
-    limit = np.broadcast_to(np.asarray(max_speed, dtype=float), (len(v),))
-    return _clip(np.ascontiguousarray(v, dtype=float), np.ascontiguousarray(limit))
+    if isinstance(max_speed, (int, float)):
+        limit = np.full(len(v), float(max_speed))
+    else:
+        limit = np.ascontiguousarray(np.broadcast_to(np.asarray(max_speed, dtype=float),
+                                                     (len(v),)))
+    return _clip(np.ascontiguousarray(v, dtype=float), limit)
 
 
 @njit(cache=True)

@@ -55,6 +55,7 @@ class FaultInjector:
         self.lidar_off = np.zeros(n, dtype=bool)
         self.extra_noise = np.zeros(n)
         self.extra_dropout = np.zeros(n)
+        self._lidar_faults = False
 
     def due(self, steps: int, active: np.ndarray, rng: np.random.Generator) -> list:
         """The faults that come due before step ``steps + 1``, scheduled ones first.
@@ -101,7 +102,9 @@ class FaultInjector:
             world.remove(robot)
         elif kind == "lidar_off":
             self.lidar_off[robot] = True
+            self._lidar_faults = True
         elif kind == "lidar_degrade":
+            self._lidar_faults = True
             self.extra_noise[robot] = np.hypot(self.extra_noise[robot], fault.noise)
             self.extra_dropout[robot] = 1 - (1 - self.extra_dropout[robot]) * (1 - fault.dropout)
         elif kind == "motor_weak":
@@ -124,6 +127,8 @@ class FaultInjector:
         and applied like ``robots.lidar``'s own: clamped to [0, range], beyond
         range reads none.
         """
+        if not self._lidar_faults:
+            return readings
         off = self.lidar_off[idx]
         sigma = self.extra_noise[idx]
         drop = self.extra_dropout[idx]

@@ -58,7 +58,9 @@ class LeaderEstimator:
         if self.everyone_hears_everyone:
             if point is None:
                 return np.zeros((n, 2)), np.zeros(n, dtype=bool), None
-            return np.tile(point, (n, 1)), np.ones(n, dtype=bool), point
+            est = np.empty((n, 2))
+            est[:] = point
+            return est, np.ones(n, dtype=bool), point
         return (*self._heard_estimates(positions, active), point)
 
     def record_spread(self, estimates: np.ndarray, has: np.ndarray,

@@ -8,8 +8,8 @@ import math
 import numpy as np
 from numba import njit
 
-_PAIRWISE_MAX = 96
-"""Up to this many robots, all pairs are compared directly; above, a k-d tree."""
+_PAIRWISE_MAX = 500
+"""Up to this many robots, all pairs are compared; above, pairs in neighbouring grid cells."""
 
 
 def min_gap(positions: np.ndarray, radius: float) -> float:
@@ -20,11 +20,16 @@ def min_gap(positions: np.ndarray, radius: float) -> float:
     n = len(positions)
     if n < 2:
         return float("inf")
+    p = np.ascontiguousarray(positions, dtype=float)
     if n <= _PAIRWISE_MAX:
-        return math.sqrt(_min_dist2(np.ascontiguousarray(positions, dtype=float))) - 2 * radius
-    from scipy.spatial import cKDTree
+        return math.sqrt(_min_dist2(p)) - 2 * radius
+    cell = 4 * radius
+    best = _min_dist2_near(p, cell)
+    if best < cell * cell:
+        return math.sqrt(best) - 2 * radius
+    from scipy.spatial import cKDTree  # a sparse swarm: no two robots within a cell
 
-    dist, _ = cKDTree(positions).query(positions, k=2)
+    dist, _ = cKDTree(p).query(p, k=2)
     return float(dist[:, 1].min()) - 2 * radius
 
 
@@ -36,6 +41,43 @@ def _min_dist2(p):
         for j in range(i + 1, p.shape[0]):
             dx, dy = p[j, 0] - p[i, 0], p[j, 1] - p[i, 1]
             best = min(best, dx * dx + dy * dy)
+    return best
+
+
+@njit(cache=True)
+def _min_dist2_near(p, cell):
+    """:func:`_min_dist2` over the pairs in the same or adjacent square cells of side
+    ``cell``: exact whenever the closest pair is less than ``cell`` apart. inf when
+    the swarm is so sparse that the grid would have more than 16 cells per robot."""
+    n = p.shape[0]
+    x0, y0 = p[:, 0].min(), p[:, 1].min()
+    nx = int((p[:, 0].max() - x0) / cell) + 1
+    ny = int((p[:, 1].max() - y0) / cell) + 1
+    if nx * ny > 16 * n:
+        return np.inf
+    ix = ((p[:, 0] - x0) / cell).astype(np.int64)
+    iy = ((p[:, 1] - y0) / cell).astype(np.int64)
+    key = ix * ny + iy
+    start = np.zeros(nx * ny + 1, dtype=np.int64)
+    for i in range(n):
+        start[key[i] + 1] += 1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    members = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        members[fill[key[i]]] = i
+        fill[key[i]] += 1
+    best = np.inf
+    for i in range(n):
+        for cx in range(max(ix[i] - 1, 0), min(ix[i] + 2, nx)):
+            for cy in range(max(iy[i] - 1, 0), min(iy[i] + 2, ny)):
+                c = cx * ny + cy
+                for s in range(start[c], start[c + 1]):
+                    j = members[s]
+                    if j > i:
+                        ex, ey = p[j, 0] - p[i, 0], p[j, 1] - p[i, 1]
+                        best = min(best, ex * ex + ey * ey)
     return best
 
 

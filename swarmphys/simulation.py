@@ -284,9 +284,7 @@ class Simulation:
 
     def _arrivals(self, pos: np.ndarray) -> None:
         t = self.scenario.target
-        d = np.hypot(pos[:, 0] - t.center[0], pos[:, 1] - t.center[1])
-        new = self.active & (d <= t.radius) & (self.arrival_step < 0)
-        for i in np.flatnonzero(new):
+        for i in _new_arrivals(pos, self._target, t.radius, self.status, self.arrival_step):
             self.arrival_step[i] = self.steps
             if t.on_arrival == "remove":
                 self.status[i] = Status.ARRIVED
@@ -296,7 +294,7 @@ class Simulation:
                 self.world.stop_actuating(int(i))
 
     def _check_end_before(self) -> bool:
-        if not np.any(self.active):
+        if not self.active.any():
             self.end_reason = "all_done"
         return self.done
 
@@ -306,14 +304,35 @@ class Simulation:
         if ring is not None:
             window = len(ring) - 1
             ring[self.steps % len(ring)] = pos
-        if not np.any(active):
+        if not active.any():
             self.end_reason = "all_done"
-        elif np.all(self.arrival_step[active] >= 0):
+        elif (self.arrival_step[active] >= 0).all():
             self.end_reason = "all_arrived"
         elif self.steps >= sc.max_steps:
             self.end_reason = "max_steps"
         elif ring is not None and self.steps >= window:
             before = ring[(self.steps - window) % len(ring)]
-            moved = np.hypot(*(pos[active] - before[active]).T)
-            if np.all(moved <= sc.stall.distance):
+            if _still(pos, before, active, sc.stall.distance):
                 self.end_reason = "stall"
+
+
+@njit(cache=True)
+def _new_arrivals(pos, center, radius, status, arrival_step):
+    """Indices of active robots not yet arrived whose centre is within ``radius`` of
+    ``center`` (SPEC §1.7); removed robots (NaN) never are."""
+    out = []
+    for i in range(pos.shape[0]):
+        if status[i] == _ACTIVE and arrival_step[i] < 0 and \
+                math.hypot(pos[i, 0] - center[0], pos[i, 1] - center[1]) <= radius:
+            out.append(i)
+    return np.array(out, dtype=np.int64)
+
+
+@njit(cache=True)
+def _still(pos, before, active, distance):
+    """No active robot moved more than ``distance`` m between ``before`` and ``pos``."""
+    for i in range(pos.shape[0]):
+        if active[i] and not \
+                math.hypot(pos[i, 0] - before[i, 0], pos[i, 1] - before[i, 1]) <= distance:
+            return False
+    return True

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pymunk
 import pymunk.batch as pb
+from numba import njit
 
 from .errors import ScenarioError
 from .formation import check_separation, formation_positions
@@ -129,12 +130,7 @@ class World:
         self._raw = self._pos = self._vel = None
 
     def _refresh(self) -> None:
-        state = self._read()
-        pos = self._fixed.copy()
-        pos[self._ok] = state[self._ok_rows, 0:2]
-        vel = np.zeros((self.count, 2))
-        vel[self._ok] = state[self._ok_rows, 2:4]
-        self._pos, self._vel = pos, vel
+        self._pos, self._vel = _gather(self._read(), self._rows, self._fixed)
 
     def positions(self) -> np.ndarray:
         """(N, 2) robot centres, m; NaN for robots no longer in the world.
@@ -155,11 +151,10 @@ class World:
     def set_targets(self, idx: np.ndarray, velocity: np.ndarray) -> None:
         """Set the control-body velocity (m/s) of robots ``idx`` in one batch write."""
         state = self._read()
-        vel = np.ascontiguousarray(state[:, 2:4])
-        vel[self._ctl_rows[idx]] = velocity
+        vel = _with_velocities(state, self._ctl_rows[idx], np.ascontiguousarray(velocity))
         # the batch setter does not check lengths: vel has exactly one row per body
         self._write.clear()
-        self._write.set_float_buf(vel.tobytes())
+        self._write.set_float_buf(vel)
         pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._write)
         self._raw = None
 
@@ -206,6 +201,31 @@ class World:
             self._vel[i] = 0.0
         self._rows = None
         self._raw = None
+
+
+@njit(cache=True)
+def _gather(state, rows, fixed):
+    """(N, 2) positions and velocities of the robots from batch rows [x, y, vx, vy];
+    a robot with no row (-1) keeps its ``fixed`` position and has zero velocity."""
+    n = rows.shape[0]
+    pos, vel = np.empty((n, 2)), np.zeros((n, 2))
+    for i in range(n):
+        r = rows[i]
+        if r >= 0:
+            pos[i, 0], pos[i, 1] = state[r, 0], state[r, 1]
+            vel[i, 0], vel[i, 1] = state[r, 2], state[r, 3]
+        else:
+            pos[i, 0], pos[i, 1] = fixed[i, 0], fixed[i, 1]
+    return pos, vel
+
+
+@njit(cache=True)
+def _with_velocities(state, rows, velocity):
+    """Every body's velocity (bodies, 2) from the batch ``state``, rows ``rows`` replaced."""
+    vel = np.ascontiguousarray(state[:, 2:4])
+    for k in range(rows.shape[0]):
+        vel[rows[k], 0], vel[rows[k], 1] = velocity[k, 0], velocity[k, 1]
+    return vel
 
 
 def robot_filter(i: int) -> pymunk.ShapeFilter:
