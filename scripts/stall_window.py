@@ -7,7 +7,7 @@ steps) would first have ended each run, and compares the outcome counters at
 that step (arrivals, collision events and episodes by category, crashes) with
 those at the run's real end.
 
-    python scripts/stall_window.py /tmp/len_s /tmp/len_d --windows 25 50 100 200 300 500
+    python scripts/stall_window.py /tmp/len_s --windows 25 50 100 200 300 400 450 500
 """
 
 from __future__ import annotations
@@ -38,11 +38,24 @@ def main() -> None:
     ap.add_argument("dirs", nargs="+")
     ap.add_argument("--windows", type=int, nargs="+", default=[25, 50, 100, 200, 300, 500])
     ap.add_argument("--distances", type=float, nargs="+", default=[0.01])
+    ap.add_argument("--max-steps", type=int, nargs="*", default=[1000, 2000, 5000],
+                    help="also: what a lower max_steps would change")
+    ap.add_argument("--arrivals-only", action="store_true",
+                    help="compare only the arrivals (the paper's two metrics), not collisions")
     args = ap.parse_args()
     files = sorted(f for d in args.dirs for f in glob.glob(os.path.join(d, "run_*.npz")))
-    runs = [np.load(f) for f in files]
+    runs = [dict(np.load(f)) for f in files]
+    if args.arrivals_only:
+        for r in runs:
+            r["counts"] = r["counts"][:, :1]
     total = sum(len(r["positions"]) - 1 for r in runs)
     print(f"{len(runs)} runs, {total} steps")
+    print("max_steps  ended_earlier  changed_outcome  steps_after")
+    for m in args.max_steps:
+        ends = [min(len(r["counts"]) - 1, m) for r in runs]
+        earlier = sum(len(r["counts"]) - 1 > m for r in runs)
+        changed = sum(bool(np.any(r["counts"][k] != r["counts"][-1])) for r, k in zip(runs, ends))
+        print(f"{m:9d}  {earlier:13d}  {changed:15d}  {sum(ends):11d}")
     print("steps  distance  ended_earlier  changed_outcome  steps_after  saved_steps  changed")
     for dist in args.distances:
         for w in args.windows:
