@@ -8,6 +8,7 @@ one ``.npz`` per run and a CSV summary.
 
     python scripts/sweep_length.py --grid strided --out /tmp/len      # 10 × 10, 1.1 apart
     python scripts/sweep_length.py --grid dense --out /tmp/len_d       # where runs reach max_steps
+    python scripts/sweep_length.py --random 200 --out /tmp/len_r      # 200 random grid points
     python scripts/sweep_length.py --points 0.1,0.1 5.5,0.3 --out /tmp/len
     python scripts/sweep_length.py --summarize /tmp/len /tmp/len_d
 """
@@ -146,6 +147,8 @@ def main() -> None:
                     help="strided: 10 × 10 points 0.1:10:1.1; dense: w1 5.5:10:0.5 × "
                          "w2 0.1, 0.5:5.5:0.5, where runs reach max_steps")
     ap.add_argument("--points", nargs="*", default=[], help="W1,W2 pairs")
+    ap.add_argument("--random", type=int, default=0, metavar="N",
+                    help="N grid points drawn without replacement (seed 0)")
     ap.add_argument("--out")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--full-state", action="store_true",
@@ -162,6 +165,10 @@ def main() -> None:
     if args.grid == "strided":
         axis = [round(0.1 + 1.1 * k, 1) for k in range(10)]
         points += [(a, b) for a in axis for b in axis]
+    if args.random:
+        pick = np.random.default_rng(0).choice(10_000, size=args.random, replace=False)
+        points += [(round(0.1 * (1 + k // 100), 1), round(0.1 * (1 + k % 100), 1))
+                   for k in sorted(pick)]
     if args.grid == "dense":
         points += [(round(5.5 + 0.5 * i, 1), w2) for i in range(10)
                    for w2 in [0.1] + [round(0.5 * k, 1) for k in range(1, 12)]]
