@@ -10,10 +10,10 @@ is missed: that is the paper's "low sensitivity of the lidar".
 from the robot's centre, filtered by the robot's own group so that it never
 hits its own shape. It is the reference every faster lidar must match.
 
-:class:`CastLidar` (``"fast"``, the default) gives the same readings without
-a Python call per ray: it finds each robot's candidate shapes with a k-d tree
-(other robots) and bounding boxes (obstacles, walls), keeps only the rays that
-can reach them, and casts those in numpy with pymunk's own arithmetic
+:class:`CastLidar` (``"fast"``, the default) gives the same readings, bit for
+bit, from one compiled call per scan (:func:`cast_scan`): a uniform grid finds
+each robot's neighbours, bounding boxes the obstacles and walls within reach,
+and every ray is tested against those candidates with pymunk's own arithmetic
 (:mod:`swarmphys.raycast`).
 """
 
@@ -21,11 +21,11 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import pymunk
-from scipy.spatial import cKDTree
 
-from . import raycast
+from .raycast import circle_shape_alpha, poly_normals, poly_shape_alpha, segment_shape_alpha
 from .scenario import Lidar as LidarSpec
 from .world import World, robot_filter
 
@@ -36,31 +36,13 @@ def ray_angles(rays: int) -> np.ndarray:
 
 
 class _RayLidar:
-    """What every lidar shares: ray geometry, and pymunk's own query on chosen rays."""
+    """What every lidar shares: the ray geometry."""
 
     def __init__(self, spec: LidarSpec, radius: float) -> None:
         self.spec = spec
         self.radius = radius
         self.angles = ray_angles(spec.rays)
         self.directions = np.stack([np.cos(self.angles), np.sin(self.angles)], axis=1)
-        self._filters: list = []
-
-    def _query(self, world: World, idx: np.ndarray, positions: np.ndarray,
-               ends: np.ndarray, rows: list[int], rays: list[int],
-               out: np.ndarray) -> np.ndarray:
-        """One ``segment_query_first`` per (row, ray) pair, from the robot's centre,
-        filtered by the robot's group; hits written into ``out`` as surface distances."""
-        r, reach = self.radius, self.radius + self.spec.range
-        if len(self._filters) < world.count:
-            self._filters = [robot_filter(i) for i in range(world.count)]
-        query = world.space.segment_query_first
-        starts, end_list, ids = positions.tolist(), ends.tolist(), idx.tolist()
-        for row, j in zip(rows, rays):
-            hit = query(tuple(starts[row]), tuple(end_list[row][j]), 0.0,
-                        self._filters[ids[row]])
-            if hit is not None:
-                out[row, j] = max(hit.alpha * reach - r, 0.0)
-        return out
 
 
 class SegmentQueryLidar(_RayLidar):
@@ -68,163 +50,73 @@ class SegmentQueryLidar(_RayLidar):
 
     name = "segment"
 
+    def __init__(self, spec: LidarSpec, radius: float) -> None:
+        super().__init__(spec, radius)
+        self._filters: list = []
+
     def scan(self, world: World, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """Exact readings (no noise) for robots ``idx`` at ``positions`` (len(idx), 2).
 
         Returns (len(idx), rays) distances in m, ``inf`` where nothing is in range.
         """
-        m, rays = len(idx), self.spec.rays
-        out = np.full((m, rays), np.inf)
-        reach = self.radius + self.spec.range
-        ends = positions[:, None, :] + reach * self.directions[None, :, :]
-        rows = np.repeat(np.arange(m), rays).tolist()
-        return self._query(world, idx, positions, ends, rows, list(range(rays)) * m, out)
+        out = np.full((len(idx), self.spec.rays), np.inf)
+        r, reach = self.radius, self.radius + self.spec.range
+        if len(self._filters) < world.count:
+            self._filters = [robot_filter(i) for i in range(world.count)]
+        query = world.space.segment_query_first
+        ends = (positions[:, None, :] + reach * self.directions[None, :, :]).tolist()
+        for row, (start, i) in enumerate(zip(positions.tolist(), np.asarray(idx).tolist())):
+            a, f = tuple(start), self._filters[i]
+            for j, end in enumerate(ends[row]):
+                hit = query(a, tuple(end), 0.0, f)
+                if hit is not None:
+                    out[row, j] = max(hit.alpha * reach - r, 0.0)
+        return out
 
 
-ANGLE_MARGIN = 1e-5
-"""rad: a ray is cast at a robot when it passes within this of the robot's angular
-extent. Far above floating-point error, far below the 2π/rays spacing."""
-
-_DENSE_MAX = 64
-"""Up to this many robots, robot pairs come from the full distance matrix; above, a k-d tree."""
-
-QUERY_MAX = 160
-"""At most this many candidate rays (a small swarm) are cast by pymunk itself, one query
-each: cheaper than numpy's fixed cost per array operation."""
+MARGIN = 1e-9
+"""Relative rounding margin of the culling (× (1 + largest |coordinate|), m): far above
+double-precision error (~1e-16 relative), far below any distance that matters."""
 
 
 class CastLidar(_RayLidar):
-    """Exact lidar without a Python call per ray (``"fast"``).
-
-    Returns what :class:`SegmentQueryLidar` returns, bit for bit: the same
-    candidate shapes, each tested with pymunk's own expressions
-    (:mod:`swarmphys.raycast`), the smallest ``alpha < 1`` kept. Culling is
-    conservative: a robot–robot pair is tested only on the rays within
-    :data:`ANGLE_MARGIN` of the target's angular extent, a static shape only
-    when its bounding box is within reach; a robot with nothing in reach
-    casts no ray at all.
-    """
+    """Exact lidar in one compiled call per scan (``"fast"``): see :func:`cast_scan`."""
 
     name = "fast"
 
     def __init__(self, spec: LidarSpec, radius: float) -> None:
         super().__init__(spec, radius)
-        self._static: _StaticShapes | None = None
+        self._ux = np.ascontiguousarray(self.directions[:, 0])
+        self._uy = np.ascontiguousarray(self.directions[:, 1])
+        self._static: StaticShapes | None = None
         self._static_world: World | None = None
 
     def scan(self, world: World, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """Same contract as :meth:`SegmentQueryLidar.scan`."""
-        m, rays = len(idx), self.spec.rays
-        out = np.full((m, rays), np.inf)
-        if m == 0:
-            return out
-        r, reach = self.radius, self.radius + self.spec.range
-        ends = positions[:, None, :] + reach * self.directions[None, :, :]
         if self._static_world is not world:
-            self._static = _StaticShapes(world)
+            self._static = StaticShapes(world)
             self._static_world = world
-        if m * world.count <= _DENSE_MAX * _DENSE_MAX:
-            few = self._few_candidates(world, idx, positions, reach)
-            if few is not None:
-                return self._query(world, idx, positions, ends, *few, out)
-        alpha = np.full(m * rays, np.inf)
-        self._robots(world, idx, positions, ends, alpha)
-        self._static.cast(positions, ends, reach, alpha)
-        alpha = alpha.reshape(m, rays)
-        hit = alpha < 1.0
-        out[hit] = np.maximum(alpha[hit] * reach - r, 0.0)
-        return out
-
-    def _few_candidates(self, world: World, idx: np.ndarray, positions: np.ndarray,
-                        reach: float):
-        """(rows, rays) of the rays that may hit something, when there are at most
-        :data:`QUERY_MAX` of them (a small swarm); else None."""
-        r = self.radius
-        cut = reach + r + 1e-9
-        every = world.positions()
-        d = every[None, :, :] - positions[:, None, :]
-        close = d[..., 0] ** 2 + d[..., 1] ** 2 <= cut * cut
-        close[np.arange(len(idx)), idx] = False
-        row, tgt = np.nonzero(close)
-        cand = np.zeros((len(idx), self.spec.rays), dtype=bool)
-        if len(row):
-            ray, pair = self._rays_toward(positions[row], every[tgt])
-            cand[row[pair], ray] = True
-        near = self._static.near(positions, reach)
-        if near is not None:
-            cand[near[0]] = True
-        rows, rays = np.nonzero(cand)
-        return (rows.tolist(), rays.tolist()) if len(rows) <= QUERY_MAX else None
-
-    def _robots(self, world: World, idx: np.ndarray, positions: np.ndarray,
-                ends: np.ndarray, alpha: np.ndarray) -> None:
-        rays, r = self.spec.rays, self.radius
-        cut = r + self.spec.range + r + 1e-9
-        every = world.positions()
-        m, n = len(idx), len(every)
-        if m * n <= _DENSE_MAX * _DENSE_MAX:
-            d = every[None, :, :] - positions[:, None, :]
-            close = d[..., 0] ** 2 + d[..., 1] ** 2 <= cut * cut  # NaN rows (removed) fail
-            close[np.arange(m), idx] = False
-            row, tgt = np.nonzero(close)
-            if len(row) == 0:
-                return
-            # few pairs: cast every ray of each pair, (pairs, rays) at once
-            got = raycast.circle_shape_alpha(
-                positions[row, 0:1], positions[row, 1:2], ends[row, :, 0], ends[row, :, 1],
-                every[tgt, 0:1], every[tgt, 1:2], r)
-            np.minimum.at(alpha.reshape(m, rays), row, got)
-            return
-        present = np.flatnonzero(world.in_world)
-        pairs = cKDTree(every[present]).query_pairs(cut, output_type="ndarray")
-        slot = np.full(n, -1)
-        slot[idx] = np.arange(m)
-        a, b = present[pairs[:, 0]], present[pairs[:, 1]]
-        scan_a, scan_b = slot[a], slot[b]
-        row = np.concatenate([scan_a[scan_a >= 0], scan_b[scan_b >= 0]])
-        tgt = np.concatenate([b[scan_a >= 0], a[scan_b >= 0]])
-        if len(row) == 0:
-            return
-        ray, pair = self._rays_toward(positions[row], every[tgt])
-        rp = row[pair]
-        got = raycast.circle_shape_alpha(positions[rp, 0], positions[rp, 1],
-                                         ends[rp, ray, 0], ends[rp, ray, 1],
-                                         every[tgt[pair], 0], every[tgt[pair], 1], r)
-        np.minimum.at(alpha, rp * rays + ray, got)
-
-    def _rays_toward(self, start: np.ndarray, centre: np.ndarray):
-        """(ray, pair) index arrays of the rays that can meet each target circle.
-
-        A ray from ``start`` meets a circle of radius r at distance D only within
-        asin(r/D) of its direction; all rays when the start is (nearly) inside.
-        """
-        rays, r = self.spec.rays, self.radius
-        dx, dy = centre[:, 0] - start[:, 0], centre[:, 1] - start[:, 1]
-        dist = np.hypot(dx, dy)
-        inside = dist <= r * (1 + 1e-9) + 1e-12
-        step = 2 * math.pi / rays
-        half = np.arcsin(np.minimum(r / np.where(inside, 1.0, dist), 1.0)) + ANGLE_MARGIN
-        phi = np.arctan2(dy, dx)
-        lo = np.ceil((phi - half) / step).astype(np.intp)
-        count = np.floor((phi + half) / step).astype(np.intp) - lo + 1
-        whole = inside | (half >= math.pi / 2)
-        count = np.where(whole, rays, np.clip(count, 0, rays))
-        lo = np.where(whole, 0, lo)
-        pair = np.repeat(np.arange(len(start)), count)
-        first = np.cumsum(count) - count
-        ray = (lo[pair] + np.arange(len(pair)) - first[pair]) % rays
-        return ray, pair
+        s = self._static
+        return cast_scan(np.asarray(idx, dtype=np.intp),
+                         np.ascontiguousarray(positions, dtype=np.float64),
+                         world.positions(), self._ux, self._uy, self.radius,
+                         self.radius + self.spec.range, s.circles, s.segments,
+                         s.polys, s.poly_count, s.poly_box)
 
 
-class _StaticShapes:
-    """The world's obstacle and wall shapes as arrays, with bounding boxes.
+class StaticShapes:
+    """The world's obstacle and wall shapes as arrays for :func:`cast_scan`.
 
     They sit on the static body, whose transform is the identity, so pymunk's
     world-frame geometry equals the shapes' own coordinates.
+
+    circles (C, 3): x, y, radius. segments (G, 7): ax, ay, bx, by, normal x, y,
+    radius. polys (P, 4, K): rows vx, vy, nx, ny in pymunk's vertex order, the
+    first ``poly_count[p]`` columns used; poly_box (P, 4): min x, min y, max x, max y.
     """
 
     def __init__(self, world: World) -> None:
-        circles, segments, polys = [], [], {}
+        circles, segments, polys = [], [], []
         shapes = list(world.wall_shapes) + [s for group in world.obstacle_shapes for s in group]
         for s in shapes:
             if isinstance(s, pymunk.Circle):
@@ -234,69 +126,166 @@ class _StaticShapes:
             elif isinstance(s, pymunk.Poly):
                 if s.radius != 0.0:
                     raise NotImplementedError("rounded polygons are not cast; use lidar 'segment'")
-                v = np.array([tuple(p) for p in s.get_vertices()], dtype=float)
-                polys.setdefault(len(v), []).append(v)
+                polys.append(np.array([tuple(p) for p in s.get_vertices()], dtype=float))
             else:
                 raise TypeError(f"unhandled shape {type(s).__name__}")
-        c = np.array(circles, dtype=float).reshape(-1, 3)
-        g = np.array(segments, dtype=float).reshape(-1, 7)
-        self.circles, self.segments = c, g
-        self.polys = []
-        boxes = [np.stack([c[:, 0] - c[:, 2], c[:, 1] - c[:, 2],
-                           c[:, 0] + c[:, 2], c[:, 1] + c[:, 2]], axis=1),
-                 np.stack([np.minimum(g[:, 0], g[:, 2]) - g[:, 6],
-                           np.minimum(g[:, 1], g[:, 3]) - g[:, 6],
-                           np.maximum(g[:, 0], g[:, 2]) + g[:, 6],
-                           np.maximum(g[:, 1], g[:, 3]) + g[:, 6]], axis=1)]
-        for verts in polys.values():
-            v = np.stack(verts)
-            n = np.stack([np.stack(raycast.poly_normals(p[:, 0], p[:, 1]), axis=1) for p in v])
-            self.polys.append((v, n))
-            boxes.append(np.concatenate([v.min(axis=1), v.max(axis=1)], axis=1))
-        sizes = [len(b) for b in boxes]
-        self.box = np.concatenate(boxes).reshape(-1, 4)
-        self.kind = np.repeat(np.arange(len(boxes)), sizes)  # 0 circle, 1 segment, 2+ polys
-        self.local = np.concatenate([np.arange(k) for k in sizes]).astype(np.intp)
+        self.circles = np.array(circles, dtype=float).reshape(-1, 3)
+        self.segments = np.array(segments, dtype=float).reshape(-1, 7)
+        k = max((len(v) for v in polys), default=0)
+        self.polys = np.zeros((len(polys), 4, k))
+        self.poly_count = np.array([len(v) for v in polys], dtype=np.intp)
+        self.poly_box = np.zeros((len(polys), 4))
+        for p, v in enumerate(polys):
+            vx, vy = np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1])
+            self.polys[p, :, :len(v)] = (vx, vy, *poly_normals(vx, vy))
+            self.poly_box[p] = (*v.min(axis=0), *v.max(axis=0))
 
-    def near(self, positions: np.ndarray, reach: float):
-        """(row, shape) pairs whose bounding box is within reach of the robot's centre."""
-        if len(self.box) == 0:
-            return None
-        m = reach + 1e-9
-        box = self.box
-        px, py = positions[:, 0:1], positions[:, 1:2]
-        near = (px >= box[:, 0] - m) & (px <= box[:, 2] + m) & \
-            (py >= box[:, 1] - m) & (py <= box[:, 3] + m)
-        row, shape = np.nonzero(near)
-        return (row, shape) if len(row) else None
 
-    def cast(self, positions: np.ndarray, ends: np.ndarray, reach: float,
-             alpha: np.ndarray) -> None:
-        """Lower ``alpha`` (flat, row-major (robots, rays)) where a ray meets a static shape."""
-        found = self.near(positions, reach)
-        if found is None:
-            return
-        row, shape = found
-        rays = ends.shape[1]
-        out = alpha.reshape(-1, rays)
-        kind, local = self.kind[shape], self.local[shape]
-        for k in np.unique(kind):
-            sel = kind == k
-            rw, j = row[sel], local[sel]
-            ax, ay = positions[rw, 0:1], positions[rw, 1:2]
-            bx, by = ends[rw, :, 0], ends[rw, :, 1]
-            if k == 0:
-                c = self.circles[j]
-                got = raycast.circle_shape_alpha(ax, ay, bx, by, c[:, 0:1], c[:, 1:2], c[:, 2:3])
-            elif k == 1:
-                g = self.segments[j][:, :, None]
-                got = raycast.segment_shape_alpha(ax, ay, bx, by, *g.transpose(1, 0, 2))
-            else:
-                v, n = self.polys[k - 2]
-                v, n = v[j][:, None], n[j][:, None]
-                got = raycast.poly_shape_alpha(ax, ay, bx, by, v[..., 0], v[..., 1],
-                                               n[..., 0], n[..., 1])
-            np.minimum.at(out, rw, got)
+@numba.njit(cache=True)
+def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
+              poly_count, poly_box):
+    """(len(idx), rays) readings of robots ``idx`` at ``positions``, exactly as pymunk's
+    per-ray ``segment_query_first`` reads them.
+
+    ``every`` (N, 2) is every robot's centre (NaN: not in the world), ``ux, uy`` the
+    unit ray directions, ``r`` the robots' radius, ``reach`` = r + range the ray
+    length from the centre, in m; the rest is :class:`StaticShapes`.
+
+    Ray ``j`` of robot ``i`` runs from its centre p to ``p + reach·u_j``, the very
+    end points the reference hands pymunk, and is tested with
+    :mod:`swarmphys.raycast` against every shape that can possibly meet it; the
+    smallest ``alpha < 1`` is kept, as pymunk keeps it, and read as
+    ``max(alpha·reach − r, 0)``. Culling drops only shapes no ray can meet, with a
+    margin ``eps`` = MARGIN · (1 + largest |coordinate|) against rounding:
+
+    * robots: a uniform grid of square cells of side ``h ≥ cut + eps`` (``cut`` =
+      reach + r + eps, the farthest a centre can be and still be met) is built
+      by a counting sort of the robots in the world; a robot's candidates are
+      the robots in the 3 × 3 cells around its own (a centre within ``cut`` is
+      at most one cell away), then those within ``cut``, not itself; a ray is
+      cast at a candidate only if the candidate's centre lies within ``r + eps``
+      of the ray's line and not more than ``r + eps`` behind its start (a start
+      inside the candidate passes for every ray). Cells grow (× 2) when the
+      swarm is so spread out that there would be more than 4 N + 64 of them.
+    * obstacles and walls: a shape is tested when its bounding box comes within
+      ``reach + eps`` of the robot's centre in x and in y.
+    """
+    m, rays, n = len(idx), len(ux), len(every)
+    out = np.full((m, rays), np.inf)
+    if m == 0:
+        return out
+    lo_x, lo_y, hi_x, hi_y = math.inf, math.inf, -math.inf, -math.inf
+    scale, valid = 0.0, 0
+    for i in range(n):
+        x, y = every[i, 0], every[i, 1]
+        if not (math.isfinite(x) and math.isfinite(y)):
+            continue
+        valid += 1
+        lo_x, hi_x = min(lo_x, x), max(hi_x, x)
+        lo_y, hi_y = min(lo_y, y), max(hi_y, y)
+    if valid:
+        scale = max(abs(lo_x), abs(hi_x), abs(lo_y), abs(hi_y))
+    for row in range(m):
+        scale = max(scale, abs(positions[row, 0]), abs(positions[row, 1]))
+    eps = MARGIN * (1.0 + scale)
+    cut = reach + r + eps
+    near = r + eps
+
+    # the grid: robots sorted by cell (counting sort), cell c = gx * cells_y + gy
+    h = cut + eps
+    if valid == 0:
+        lo_x = lo_y = hi_x = hi_y = 0.0
+    while ((hi_x - lo_x) / h + 1.0) * ((hi_y - lo_y) / h + 1.0) > 4.0 * valid + 64.0:
+        h *= 2.0
+    cells_x = int((hi_x - lo_x) / h) + 1
+    cells_y = int((hi_y - lo_y) / h) + 1
+    start = np.zeros(cells_x * cells_y + 1, dtype=np.intp)
+    cell = np.full(n, -1, dtype=np.intp)
+    for i in range(n):
+        x, y = every[i, 0], every[i, 1]
+        if math.isfinite(x) and math.isfinite(y):
+            c = int((x - lo_x) / h) * cells_y + int((y - lo_y) / h)
+            cell[i] = c
+            start[c + 1] += 1
+    for c in range(cells_x * cells_y):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    who = np.empty(valid, dtype=np.intp)
+    gx_, gy_ = np.empty(valid), np.empty(valid)
+    for i in range(n):
+        c = cell[i]
+        if c >= 0:
+            k = fill[c]
+            fill[c] += 1
+            who[k], gx_[k], gy_[k] = i, every[i, 0], every[i, 1]
+
+    best = np.empty(rays)
+    bx, by = np.empty(rays), np.empty(rays)
+    for row in range(m):
+        px, py = positions[row, 0], positions[row, 1]
+        if not (math.isfinite(px) and math.isfinite(py)):
+            continue
+        me = idx[row]
+        for j in range(rays):
+            best[j] = math.inf
+            bx[j] = px + reach * ux[j]
+            by[j] = py + reach * uy[j]
+        fx, fy = (px - lo_x) / h, (py - lo_y) / h
+        x0, x1 = max(fx - 1.0, 0.0), min(fx + 1.0, cells_x - 1.0)
+        y0, y1 = max(fy - 1.0, 0.0), min(fy + 1.0, cells_y - 1.0)
+        for gx in range(int(x0), int(x1) + 1 if x1 >= x0 else 0):
+            for gy in range(int(y0), int(y1) + 1 if y1 >= y0 else 0):
+                c = gx * cells_y + gy
+                for k in range(start[c], start[c + 1]):
+                    if who[k] == me:
+                        continue
+                    cx, cy = gx_[k], gy_[k]
+                    dx, dy = cx - px, cy - py
+                    if dx * dx + dy * dy > cut * cut:
+                        continue
+                    for j in range(rays):
+                        side = dx * uy[j] - dy * ux[j]
+                        if side > near or side < -near or dx * ux[j] + dy * uy[j] < -near:
+                            continue
+                        a = circle_shape_alpha(px, py, bx[j], by[j], cx, cy, r)
+                        if a < best[j]:
+                            best[j] = a
+
+        m_ = reach + eps
+        for s in range(len(circles)):
+            cx, cy, cr = circles[s, 0], circles[s, 1], circles[s, 2]
+            if (px < cx - cr - m_ or px > cx + cr + m_
+                    or py < cy - cr - m_ or py > cy + cr + m_):
+                continue
+            for j in range(rays):
+                a = circle_shape_alpha(px, py, bx[j], by[j], cx, cy, cr)
+                if a < best[j]:
+                    best[j] = a
+        for s in range(len(segments)):
+            sax, say, sbx, sby = segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3]
+            sr = segments[s, 6]
+            if (px < min(sax, sbx) - sr - m_ or px > max(sax, sbx) + sr + m_
+                    or py < min(say, sby) - sr - m_ or py > max(say, sby) + sr + m_):
+                continue
+            for j in range(rays):
+                a = segment_shape_alpha(px, py, bx[j], by[j], sax, say, sbx, sby,
+                                        segments[s, 4], segments[s, 5], sr)
+                if a < best[j]:
+                    best[j] = a
+        for s in range(len(polys)):
+            if (px < poly_box[s, 0] - m_ or px > poly_box[s, 2] + m_
+                    or py < poly_box[s, 1] - m_ or py > poly_box[s, 3] + m_):
+                continue
+            k = poly_count[s]
+            vx, vy, nx, ny = polys[s, 0, :k], polys[s, 1, :k], polys[s, 2, :k], polys[s, 3, :k]
+            for j in range(rays):
+                a = poly_shape_alpha(px, py, bx[j], by[j], vx, vy, nx, ny)
+                if a < best[j]:
+                    best[j] = a
+        for j in range(rays):
+            if best[j] < 1.0:
+                out[row, j] = max(best[j] * reach - r, 0.0)
+    return out
 
 
 def add_noise(readings: np.ndarray, spec: LidarSpec, rng: np.random.Generator) -> np.ndarray:

@@ -8,7 +8,6 @@ import pytest
 from scenario_helpers import scenario
 
 from swarmphys import Simulation, load_scenario
-from swarmphys import lidar as lidar_module
 from swarmphys.lidar import CastLidar, SegmentQueryLidar
 from swarmphys.report import TIMING_FIELDS, build_report
 
@@ -99,21 +98,6 @@ def test_random_worlds_read_the_same(seed):
         assert_identical(ref, fast)
         if not sim.step():
             break
-
-
-def test_dense_and_tree_candidate_searches_agree(monkeypatch):
-    sim = Simulation(load_scenario(SCENARIOS / "crowd100.yaml"), lidar="fast")
-    for _ in range(30):
-        sim.step()
-    spec, r = sim.scenario.robots.lidar, sim.scenario.robots.radius
-    idx = np.flatnonzero(sim.active)
-    pos = sim.world.positions()[idx]
-    monkeypatch.setattr(lidar_module, "_DENSE_MAX", 1)
-    tree = CastLidar(spec, r).scan(sim.world, idx, pos)
-    monkeypatch.setattr(lidar_module, "_DENSE_MAX", 10**6)
-    dense = CastLidar(spec, r).scan(sim.world, idx, pos)
-    assert_identical(dense, tree)
-    assert_identical(SegmentQueryLidar(spec, r).scan(sim.world, idx, pos), dense)
 
 
 def test_robots_with_nothing_in_reach_cast_no_ray():

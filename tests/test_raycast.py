@@ -1,4 +1,4 @@
-"""The numpy ray–shape tests return pymunk's own ``alpha``, bit for bit.
+"""The compiled ray–shape tests return pymunk's own ``alpha``, bit for bit.
 
 Each function is compared with ``Shape.segment_query`` of the same pymunk
 shape (static body, identity transform) on many seeded random rays,
@@ -38,6 +38,11 @@ def awkward_rays(points):
     return a, a + np.tile(d, (len(points), 1))
 
 
+def each_ray(fn, a, b, *shape) -> np.ndarray:
+    """``fn`` (one ray per call) over the rays a[i] → b[i]."""
+    return np.array([fn(p[0], p[1], q[0], q[1], *shape) for p, q in zip(a, b)])
+
+
 def assert_same(shape, a, b, ours):
     theirs = np.array([pymunk_alpha(shape, p, q) for p, q in zip(a, b)])
     bad = ~((theirs == ours) | (np.isinf(theirs) & np.isinf(ours)))
@@ -58,7 +63,7 @@ def test_circle_matches_pymunk(radius):
     rim = c + radius * np.stack([np.cos(ang), np.sin(ang)], axis=1)
     a2, b2 = awkward_rays(np.vstack([rim, c]))
     a, b = np.vstack([a, a2]), np.vstack([b, b2])
-    ours = raycast.circle_shape_alpha(a[:, 0], a[:, 1], b[:, 0], b[:, 1], c[0], c[1], radius)
+    ours = each_ray(raycast.circle_shape_alpha, a, b, c[0], c[1], radius)
     assert_same(shape, a, b, ours)
 
 
@@ -75,8 +80,7 @@ def test_segment_matches_pymunk(thickness):
     a2, b2 = awkward_rays(np.vstack([along, p, q]))
     a, b = np.vstack([a, a2]), np.vstack([b, b2])
     n = np.array(shape.normal)
-    ours = raycast.segment_shape_alpha(a[:, 0], a[:, 1], b[:, 0], b[:, 1], p[0], p[1], q[0],
-                                       q[1], n[0], n[1], r)
+    ours = each_ray(raycast.segment_shape_alpha, a, b, p[0], p[1], q[0], q[1], n[0], n[1], r)
     assert_same(shape, a, b, ours)
 
 
@@ -99,7 +103,8 @@ def test_polygon_matches_pymunk(name):
     shape = pymunk.Poly(space.static_body, POLYGONS[name])
     space.add(shape)
     v = np.array([tuple(p) for p in shape.get_vertices()])      # pymunk's hull order
-    nx, ny = raycast.poly_normals(v[:, 0], v[:, 1])
+    vx, vy = np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1])
+    nx, ny = raycast.poly_normals(vx, vy)
     centre = v.mean(axis=0)
     size = np.ptp(v, axis=0).max()
     a, b = random_rays(rng, 3000, centre, size, 0.6)
@@ -109,8 +114,7 @@ def test_polygon_matches_pymunk(name):
     a3 = mids + 1e-7 * np.stack([nx, ny], axis=1)
     b3 = a3 + 0.6 * np.stack([-ny, nx], axis=1)
     a, b = np.vstack([a, a2, a3]), np.vstack([b, b2, b3])
-    ours = raycast.poly_shape_alpha(a[:, 0], a[:, 1], b[:, 0], b[:, 1],
-                                    v[:, 0], v[:, 1], nx, ny)
+    ours = each_ray(raycast.poly_shape_alpha, a, b, vx, vy, nx, ny)
     assert_same(shape, a, b, ours)
 
 
@@ -120,7 +124,7 @@ def test_poly_normals_are_pymunks():
     shape = pymunk.Poly(space.static_body, POLYGONS["rotated box"])
     space.add(shape)
     v = np.array([tuple(p) for p in shape.get_vertices()])
-    nx, ny = raycast.poly_normals(v[:, 0], v[:, 1])
+    nx, ny = raycast.poly_normals(np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1]))
     mids = (v + np.roll(v, 1, axis=0)) / 2
     for k, m in enumerate(mids):
         n = np.array([nx[k], ny[k]])
