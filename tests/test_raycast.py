@@ -113,7 +113,17 @@ def test_polygon_matches_pymunk(name):
     # rays parallel to each face, just outside it
     a3 = mids + 1e-7 * np.stack([nx, ny], axis=1)
     b3 = a3 + 0.6 * np.stack([-ny, nx], axis=1)
-    a, b = np.vstack([a, a2, a3]), np.vstack([b, b2, b3])
+    # ... and nearly parallel, crossing the face's plane (|a·n − b·n| < POLY_PARALLEL)
+    tangent, normal = np.stack([-ny, nx], axis=1), np.stack([nx, ny], axis=1)
+    a4 = np.vstack([mids + 1e-7 * normal] * 2)
+    b4 = a4 + np.vstack([0.6 * tangent - 3e-6 * normal, -0.6 * tangent - 3e-6 * normal])
+    # rays through each vertex from its outer cone: both faces at the corner can pass
+    n_next = np.roll(normal, -1, axis=0)
+    cone = [np.cos(t) * normal + np.sin(t) * n_next for t in np.linspace(0.05, 1.5, 12)]
+    d5 = np.vstack(cone) / np.linalg.norm(np.vstack(cone), axis=1)[:, None]
+    a5 = np.tile(v, (len(cone), 1)) + 0.3 * d5
+    b5 = a5 - 0.6 * d5
+    a, b = np.vstack([a, a2, a3, a4, a5]), np.vstack([b, b2, b3, b4, b5])
     ours = each_ray(raycast.poly_shape_alpha, a, b, vx, vy, nx, ny)
     assert_same(shape, a, b, ours)
 
