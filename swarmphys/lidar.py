@@ -25,7 +25,15 @@ import numba
 import numpy as np
 import pymunk
 
-from .raycast import circle_shape_alpha, poly_normals, poly_shape_alpha, segment_shape_alpha
+from .raycast import (
+    circle_alpha,
+    circle_inside,
+    poly_alpha,
+    poly_inside,
+    poly_normals,
+    segment_alpha,
+    segment_inside,
+)
 from .scenario import Lidar as LidarSpec
 from .world import World, robot_filter
 
@@ -186,7 +194,8 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
     if valid:
         scale = max(abs(lo_x), abs(hi_x), abs(lo_y), abs(hi_y))
     for row in range(m):
-        scale = max(scale, abs(positions[row, 0]), abs(positions[row, 1]))
+        if math.isfinite(positions[row, 0]) and math.isfinite(positions[row, 1]):
+            scale = max(scale, abs(positions[row, 0]), abs(positions[row, 1]))
     eps = MARGIN * (1.0 + scale)
     cut = reach + r + eps
     near = r + eps
@@ -243,11 +252,14 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
                     dx, dy = cx - px, cy - py
                     if dx * dx + dy * dy > cut * cut:
                         continue
+                    if circle_inside(px, py, cx, cy, r):
+                        best[:] = 0.0
+                        continue
                     for j in range(rays):
                         side = dx * uy[j] - dy * ux[j]
                         if side > near or side < -near or dx * ux[j] + dy * uy[j] < -near:
                             continue
-                        a = circle_shape_alpha(px, py, bx[j], by[j], cx, cy, r)
+                        a = circle_alpha(px, py, bx[j], by[j], cx, cy, r)
                         if a < best[j]:
                             best[j] = a
 
@@ -257,8 +269,11 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
             if (px < cx - cr - m_ or px > cx + cr + m_
                     or py < cy - cr - m_ or py > cy + cr + m_):
                 continue
+            if circle_inside(px, py, cx, cy, cr):
+                best[:] = 0.0
+                continue
             for j in range(rays):
-                a = circle_shape_alpha(px, py, bx[j], by[j], cx, cy, cr)
+                a = circle_alpha(px, py, bx[j], by[j], cx, cy, cr)
                 if a < best[j]:
                     best[j] = a
         for s in range(len(segments)):
@@ -267,9 +282,12 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
             if (px < min(sax, sbx) - sr - m_ or px > max(sax, sbx) + sr + m_
                     or py < min(say, sby) - sr - m_ or py > max(say, sby) + sr + m_):
                 continue
+            if segment_inside(px, py, sax, say, sbx, sby, sr):
+                best[:] = 0.0
+                continue
             for j in range(rays):
-                a = segment_shape_alpha(px, py, bx[j], by[j], sax, say, sbx, sby,
-                                        segments[s, 4], segments[s, 5], sr)
+                a = segment_alpha(px, py, bx[j], by[j], sax, say, sbx, sby,
+                                  segments[s, 4], segments[s, 5], sr)
                 if a < best[j]:
                     best[j] = a
         for s in range(len(polys)):
@@ -278,8 +296,11 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
                 continue
             k = poly_count[s]
             vx, vy, nx, ny = polys[s, 0, :k], polys[s, 1, :k], polys[s, 2, :k], polys[s, 3, :k]
+            if poly_inside(px, py, vx, vy, nx, ny):
+                best[:] = 0.0
+                continue
             for j in range(rays):
-                a = poly_shape_alpha(px, py, bx[j], by[j], vx, vy, nx, ny)
+                a = poly_alpha(px, py, bx[j], by[j], vx, vy, nx, ny)
                 if a < best[j]:
                     best[j] = a
         for j in range(rays):

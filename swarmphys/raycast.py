@@ -14,7 +14,12 @@ exactly as Chipmunk's C does. Chipmunk's ``cpfmin``/``cpfmax`` are written
 out as the same comparisons. :mod:`swarmphys.lidar` calls them from its scan
 kernel; the tests compare them with pymunk's ``Shape.segment_query``.
 
-Points are split into x and y (``ax, ay`` …); the ray runs from a to b.
+Each shape has three functions: ``*_inside`` (the point query at the ray's
+start), ``*_alpha`` (the shape's own segment test) and ``*_shape_alpha``, the
+two combined as ``cpShapeSegmentQuery`` combines them. A scan calls
+``*_inside`` once per (robot, shape) and ``*_alpha`` once per ray, which is
+the same arithmetic. Points are split into x and y (``ax, ay`` …); the ray
+runs from a to b.
 Query radius is 0 (lidar rays are thin), so Chipmunk's ``r1 + r2`` is just
 the shape's radius.
 """
@@ -36,7 +41,7 @@ _jit = numba.njit(cache=True)
 
 
 @_jit
-def circle_point_inside(px, py, cx, cy, r):
+def circle_inside(px, py, cx, cy, r):
     """``cpCircleShapePointQuery(...).distance <= 0``."""
     dx, dy = px - cx, py - cy
     return math.sqrt(dx * dx + dy * dy) - r <= 0.0
@@ -62,7 +67,7 @@ def circle_alpha(ax, ay, bx, by, cx, cy, r):
 @_jit
 def circle_shape_alpha(ax, ay, bx, by, cx, cy, r):
     """``cpShapeSegmentQuery`` for a circle: 0 from inside, else :func:`circle_alpha`."""
-    if circle_point_inside(ax, ay, cx, cy, r):
+    if circle_inside(ax, ay, cx, cy, r):
         return 0.0
     return circle_alpha(ax, ay, bx, by, cx, cy, r)
 
@@ -79,10 +84,15 @@ def closest_distance(px, py, ax, ay, bx, by):
 
 
 @_jit
-def segment_shape_alpha(ax, ay, bx, by, sax, say, sbx, sby, nx, ny, r):
-    """``cpShapeSegmentQuery`` for a segment shape (sa, sb), unit normal n, radius r."""
-    if closest_distance(ax, ay, sax, say, sbx, sby) - r <= 0.0:
-        return 0.0
+def segment_inside(px, py, sax, say, sbx, sby, r):
+    """``cpSegmentShapePointQuery(...).distance <= 0`` for the segment (sa, sb), radius r."""
+    return closest_distance(px, py, sax, say, sbx, sby) - r <= 0.0
+
+
+@_jit
+def segment_alpha(ax, ay, bx, by, sax, say, sbx, sby, nx, ny, r):
+    """``cpSegmentShapeSegmentQuery`` for (sa, sb), unit normal n, radius r (with its
+    rounded end caps): alpha of the ray a→b, inf if none."""
     d = (sax - ax) * nx + (say - ay) * ny
     flip = d > 0.0
     fnx, fny = (-nx, -ny) if flip else (nx, ny)
@@ -104,24 +114,36 @@ def segment_shape_alpha(ax, ay, bx, by, sax, say, sbx, sby, nx, ny, r):
 
 
 @_jit
-def poly_shape_alpha(ax, ay, bx, by, vx, vy, nx, ny):
-    """``cpShapeSegmentQuery`` for a polygon of radius 0.
+def segment_shape_alpha(ax, ay, bx, by, sax, say, sbx, sby, nx, ny, r):
+    """``cpShapeSegmentQuery`` for a segment shape: 0 from inside, else :func:`segment_alpha`."""
+    if segment_inside(ax, ay, sax, say, sbx, sby, r):
+        return 0.0
+    return segment_alpha(ax, ay, bx, by, sax, say, sbx, sby, nx, ny, r)
+
+
+@_jit
+def poly_inside(px, py, vx, vy, nx, ny):
+    """``cpPolyShapePointQuery(...).distance <= 0`` for a polygon of radius 0.
 
     vx, vy, nx, ny: (K,) vertices and face normals in Chipmunk's order (face k
     runs from vertex k−1 to vertex k; n is its outward unit normal).
     """
-    k = len(vx)
     outside = False
     min_dist = math.inf
-    for i in range(k):
-        outside = outside or (nx[i] * (ax - vx[i]) + ny[i] * (ay - vy[i]) > 0.0)
-        dist = closest_distance(ax, ay, vx[i - 1], vy[i - 1], vx[i], vy[i])
+    for i in range(len(vx)):
+        outside = outside or (nx[i] * (px - vx[i]) + ny[i] * (py - vy[i]) > 0.0)
+        dist = closest_distance(px, py, vx[i - 1], vy[i - 1], vx[i], vy[i])
         if dist < min_dist:
             min_dist = dist
-    if (min_dist if outside else -min_dist) <= 0.0:
-        return 0.0
+    return (min_dist if outside else -min_dist) - 0.0 <= 0.0
+
+
+@_jit
+def poly_alpha(ax, ay, bx, by, vx, vy, nx, ny):
+    """``cpPolyShapeSegmentQuery`` for a polygon of radius 0 (as :func:`poly_inside`):
+    alpha of the ray a→b, inf if none."""
     alpha = math.inf
-    for i in range(k):
+    for i in range(len(vx)):
         an = ax * nx[i] + ay * ny[i]
         d = an - (vx[i] * nx[i] + vy[i] * ny[i]) - 0.0
         if d < 0.0:
@@ -138,6 +160,15 @@ def poly_shape_alpha(ax, ay, bx, by, vx, vy, nx, ny):
         if nx[i] * vy[i - 1] - ny[i] * vx[i - 1] <= dt and dt <= nx[i] * vy[i] - ny[i] * vx[i]:
             alpha = t  # Chipmunk keeps the *last* face that passes
     return alpha
+
+
+@_jit
+def poly_shape_alpha(ax, ay, bx, by, vx, vy, nx, ny):
+    """``cpShapeSegmentQuery`` for a polygon of radius 0: 0 from inside, else
+    :func:`poly_alpha`."""
+    if poly_inside(ax, ay, vx, vy, nx, ny):
+        return 0.0
+    return poly_alpha(ax, ay, bx, by, vx, vy, nx, ny)
 
 
 @_jit

@@ -146,3 +146,21 @@ def test_a_single_robot_and_an_empty_scan():
     assert scan_both(world, spec, idx=[]).shape == (0, RAYS)
     world.remove(0)
     assert scan_both(world, spec, idx=[]).shape == (0, RAYS)
+
+
+def test_neighbours_grazing_a_ray():
+    # a neighbour whose rim touches ray j (its centre r to the side of the ray's line,
+    # give or take an ulp): whether pymunk calls it a hit is decided by rounding, so
+    # the culling must leave it to the same arithmetic
+    rng = np.random.default_rng(3)
+    pts = []
+    for k in range(240):
+        a = np.array([-20.0, 7.0]) + 1.61 * np.array([k % 16, k // 16]) + rng.uniform(0, 0.1, 2)
+        j = k % RAYS
+        side = np.array([-U[j, 1], U[j, 0]]) * (1 if k % 2 else -1)
+        pts += [a, a + rng.uniform(0.25, 0.6) * U[j] + R * (1 + rng.uniform(-3e-16, 3e-16)) * side]
+    world, spec = world_with(len(pts))
+    place(world, pts)
+    got = scan_both(world, spec)
+    grazed = np.isfinite(got[0::2]).sum()
+    assert 0 < grazed < 240     # rounding goes both ways
