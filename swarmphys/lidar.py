@@ -159,24 +159,33 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
     unit ray directions, ``r`` the robots' radius, ``reach`` = r + range the ray
     length from the centre, in m; the rest is :class:`StaticShapes`.
 
-    Ray ``j`` of robot ``i`` runs from its centre p to ``p + reach·u_j``, the very
-    end points the reference hands pymunk, and is tested with
-    :mod:`swarmphys.raycast` against every shape that can possibly meet it; the
-    smallest ``alpha < 1`` is kept, as pymunk keeps it, and read as
-    ``max(alpha·reach − r, 0)``. Culling drops only shapes no ray can meet, with a
-    margin ``eps`` = MARGIN · (1 + largest |coordinate|) against rounding:
+    Ray ``j`` of robot ``idx[i]`` runs from its centre p to ``p + reach·u_j``, the
+    very end points the reference hands pymunk, and is tested with
+    :mod:`swarmphys.raycast` against every shape that can possibly meet it: the
+    robots in the world except itself (static ones included: they keep their
+    shape), the obstacles and the walls. As in ``cpSpaceSegmentQueryFirst`` the
+    smallest ``alpha < 1`` is kept (a start inside or on a shape is ``alpha = 0``);
+    it reads ``max(alpha·reach − r, 0)``, and ``inf`` when there is none.
+
+    Culling drops only shapes that no ray can meet, with a margin ``eps`` =
+    :data:`MARGIN` · (1 + largest |coordinate|) that dwarfs rounding, so it never
+    drops a hit pymunk would report:
 
     * robots: a uniform grid of square cells of side ``h ≥ cut + eps`` (``cut`` =
-      reach + r + eps, the farthest a centre can be and still be met) is built
-      by a counting sort of the robots in the world; a robot's candidates are
-      the robots in the 3 × 3 cells around its own (a centre within ``cut`` is
-      at most one cell away), then those within ``cut``, not itself; a ray is
-      cast at a candidate only if the candidate's centre lies within ``r + eps``
-      of the ray's line and not more than ``r + eps`` behind its start (a start
-      inside the candidate passes for every ray). Cells grow (× 2) when the
-      swarm is so spread out that there would be more than 4 N + 64 of them.
+      reach + r + eps, beyond which a robot's centre is out of every ray's reach)
+      is built by a counting sort of the robots in the world, every call; a
+      robot's candidates are the robots in the 3 × 3 cells around its own (a
+      centre within ``cut`` is at most one cell away), then those within ``cut``,
+      not itself. One whose circle holds the robot's centre is hit by every ray
+      at ``alpha = 0``; otherwise a ray is cast at it only if its centre lies
+      within ``r + eps`` of the ray's line and not more than ``r + eps`` behind
+      the ray's start. Cells double in size while there would be more than
+      4 N + 64 of them (a swarm spread far apart), which keeps the grid's memory
+      and build time linear in N.
     * obstacles and walls: a shape is tested when its bounding box comes within
       ``reach + eps`` of the robot's centre in x and in y.
+
+    The cost is O(N + cells + candidate rays), with no Python per robot.
     """
     m, rays, n = len(idx), len(ux), len(every)
     out = np.full((m, rays), np.inf)
@@ -220,13 +229,13 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
         start[c + 1] += start[c]
     fill = start[:-1].copy()
     who = np.empty(valid, dtype=np.intp)
-    gx_, gy_ = np.empty(valid), np.empty(valid)
+    tx, ty = np.empty(valid), np.empty(valid)
     for i in range(n):
         c = cell[i]
         if c >= 0:
             k = fill[c]
             fill[c] += 1
-            who[k], gx_[k], gy_[k] = i, every[i, 0], every[i, 1]
+            who[k], tx[k], ty[k] = i, every[i, 0], every[i, 1]
 
     best = np.empty(rays)
     bx, by = np.empty(rays), np.empty(rays)
@@ -248,7 +257,7 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
                 for k in range(start[c], start[c + 1]):
                     if who[k] == me:
                         continue
-                    cx, cy = gx_[k], gy_[k]
+                    cx, cy = tx[k], ty[k]
                     dx, dy = cx - px, cy - py
                     if dx * dx + dy * dy > cut * cut:
                         continue
@@ -263,11 +272,11 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
                         if a < best[j]:
                             best[j] = a
 
-        m_ = reach + eps
+        box_reach = reach + eps
         for s in range(len(circles)):
             cx, cy, cr = circles[s, 0], circles[s, 1], circles[s, 2]
-            if (px < cx - cr - m_ or px > cx + cr + m_
-                    or py < cy - cr - m_ or py > cy + cr + m_):
+            if (px < cx - cr - box_reach or px > cx + cr + box_reach
+                    or py < cy - cr - box_reach or py > cy + cr + box_reach):
                 continue
             if circle_inside(px, py, cx, cy, cr):
                 best[:] = 0.0
@@ -279,8 +288,8 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
         for s in range(len(segments)):
             sax, say, sbx, sby = segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3]
             sr = segments[s, 6]
-            if (px < min(sax, sbx) - sr - m_ or px > max(sax, sbx) + sr + m_
-                    or py < min(say, sby) - sr - m_ or py > max(say, sby) + sr + m_):
+            if (px < min(sax, sbx) - sr - box_reach or px > max(sax, sbx) + sr + box_reach
+                    or py < min(say, sby) - sr - box_reach or py > max(say, sby) + sr + box_reach):
                 continue
             if segment_inside(px, py, sax, say, sbx, sby, sr):
                 best[:] = 0.0
@@ -291,8 +300,8 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
                 if a < best[j]:
                     best[j] = a
         for s in range(len(polys)):
-            if (px < poly_box[s, 0] - m_ or px > poly_box[s, 2] + m_
-                    or py < poly_box[s, 1] - m_ or py > poly_box[s, 3] + m_):
+            if (px < poly_box[s, 0] - box_reach or px > poly_box[s, 2] + box_reach
+                    or py < poly_box[s, 1] - box_reach or py > poly_box[s, 3] + box_reach):
                 continue
             k = poly_count[s]
             vx, vy, nx, ny = polys[s, 0, :k], polys[s, 1, :k], polys[s, 2, :k], polys[s, 3, :k]
