@@ -150,6 +150,38 @@ class StaticShapes:
 
 
 @numba.njit(cache=True)
+def _cell(x, y, lo_x, lo_y, h, cells_y):
+    """Grid cell of the point (x, y) ≥ (lo_x, lo_y): column-major, side h."""
+    return int((x - lo_x) / h) * cells_y + int((y - lo_y) / h)
+
+
+@numba.njit(cache=True)
+def _sort_into_cells(every, lo_x, lo_y, h, cells_x, cells_y, valid):
+    """Counting sort of the ``valid`` robots with a finite centre into grid cells.
+
+    Returns ``first`` (cells + 1,), ``who`` (valid,) and their centres ``txy``
+    (valid, 2): cell c holds robots ``who[first[c]:first[c + 1]]``, by index.
+    """
+    cells = cells_x * cells_y
+    first = np.zeros(cells + 1, dtype=np.intp)
+    for i in range(len(every)):
+        if math.isfinite(every[i, 0]) and math.isfinite(every[i, 1]):
+            first[_cell(every[i, 0], every[i, 1], lo_x, lo_y, h, cells_y)] += 1
+    for c in range(1, cells):
+        first[c] += first[c - 1]          # now the end of each cell
+    first[cells] = valid
+    who = np.empty(valid, dtype=np.intp)
+    txy = np.empty((valid, 2))
+    for i in range(len(every) - 1, -1, -1):
+        if math.isfinite(every[i, 0]) and math.isfinite(every[i, 1]):
+            c = _cell(every[i, 0], every[i, 1], lo_x, lo_y, h, cells_y)
+            first[c] -= 1
+            k = first[c]
+            who[k], txy[k, 0], txy[k, 1] = i, every[i, 0], every[i, 1]
+    return first, who, txy
+
+
+@numba.njit(cache=True)
 def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
               poly_count, poly_box):
     """(len(idx), rays) readings of robots ``idx`` at ``positions``, exactly as pymunk's
@@ -209,7 +241,6 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
     cut = reach + r + eps
     near = r + eps
 
-    # the grid: robots sorted by cell (counting sort), cell c = gx * cells_y + gy
     h = cut + eps
     if valid == 0:
         lo_x = lo_y = hi_x = hi_y = 0.0
@@ -217,28 +248,10 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
         h *= 2.0
     cells_x = int((hi_x - lo_x) / h) + 1
     cells_y = int((hi_y - lo_y) / h) + 1
-    start = np.zeros(cells_x * cells_y + 1, dtype=np.intp)
-    cell = np.full(n, -1, dtype=np.intp)
-    for i in range(n):
-        x, y = every[i, 0], every[i, 1]
-        if math.isfinite(x) and math.isfinite(y):
-            c = int((x - lo_x) / h) * cells_y + int((y - lo_y) / h)
-            cell[i] = c
-            start[c + 1] += 1
-    for c in range(cells_x * cells_y):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    who = np.empty(valid, dtype=np.intp)
-    tx, ty = np.empty(valid), np.empty(valid)
-    for i in range(n):
-        c = cell[i]
-        if c >= 0:
-            k = fill[c]
-            fill[c] += 1
-            who[k], tx[k], ty[k] = i, every[i, 0], every[i, 1]
+    first, who, txy = _sort_into_cells(every, lo_x, lo_y, h, cells_x, cells_y, valid)
 
-    best = np.empty(rays)
-    bx, by = np.empty(rays), np.empty(rays)
+    scratch = np.empty((3, rays))
+    best, bx, by = scratch[0], scratch[1], scratch[2]
     for row in range(m):
         px, py = positions[row, 0], positions[row, 1]
         if not (math.isfinite(px) and math.isfinite(py)):
@@ -254,10 +267,10 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
         for gx in range(int(x0), int(x1) + 1 if x1 >= x0 else 0):
             for gy in range(int(y0), int(y1) + 1 if y1 >= y0 else 0):
                 c = gx * cells_y + gy
-                for k in range(start[c], start[c + 1]):
+                for k in range(first[c], first[c + 1]):
                     if who[k] == me:
                         continue
-                    cx, cy = tx[k], ty[k]
+                    cx, cy = txy[k, 0], txy[k, 1]
                     dx, dy = cx - px, cy - py
                     if dx * dx + dy * dy > cut * cut:
                         continue
