@@ -60,7 +60,7 @@ def pairs_at(origin, deltas, spacing=1.93):
     k = 0
     for d in deltas:
         for j in range(RAYS):
-            a = np.asarray(origin, float) + spacing * np.array([k % 15, k // 15])
+            a = np.asarray(origin, float) + spacing * np.array([k % 8, k // 8])
             pts += [a, a + (CUT - d) * U[j]]
             cases.append((d, j))
             k += 1
@@ -86,6 +86,23 @@ def test_pairs_around_the_cut_distance(origin):
             assert np.isinf(a_row).all() and np.isinf(b_row).all()
         # no other ray reaches the neighbour this far away
         assert np.isinf(np.delete(a_row, j)).all() and np.isinf(np.delete(b_row, back)).all()
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_neighbour_just_inside_the_cut_at_every_phase_of_a_cell(axis):
+    # pair i: a at 0.5 + i·CUT/200 along the axis (so the pairs take every position in a
+    # cell of side ≥ CUT, wherever the grid starts), b CUT − 1 µm further; pairs 1 m apart
+    # across. A grid whose cells were smaller than CUT would put some b two cells away.
+    i = np.arange(200)
+    a = np.stack([0.5 + i * CUT / 200, 1.0 * i], axis=1)
+    b = a + [CUT - 1e-6, 0.0]
+    pts = np.stack([a, b], axis=1).reshape(-1, 2)[:, ::1 if axis == 0 else -1]
+    world, spec = world_with(len(pts))
+    place(world, pts)
+    got = scan_both(world, spec)
+    ray = 0 if axis == 0 else 2
+    np.testing.assert_allclose(got[0::2, ray], RANGE - 1e-6, atol=1e-9)
+    np.testing.assert_allclose(got[1::2, ray + 4], RANGE - 1e-6, atol=1e-9)
 
 
 def test_swarm_spread_over_many_cells_far_outside_the_arena():
