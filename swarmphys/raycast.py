@@ -309,8 +309,10 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
         fx, fy = (px - lo_x) / h, (py - lo_y) / h
         x0, x1 = max(fx - 1.0, 0.0), min(fx + 1.0, cells_x - 1.0)
         y0, y1 = max(fy - 1.0, 0.0), min(fy + 1.0, cells_y - 1.0)
-        for gx in range(int(x0), int(x1) + 1 if x1 >= x0 else 0):
-            for gy in range(int(y0), int(y1) + 1 if y1 >= y0 else 0):
+        if not (x0 <= x1 and y0 <= y1):   # a centre off the grid: no robot near
+            x0, x1, y0, y1 = 1.0, 0.0, 1.0, 0.0
+        for gx in range(int(x0), int(x1) + 1):
+            for gy in range(int(y0), int(y1) + 1):
                 c = gx * cells_y + gy
                 for k in range(first[c], first[c + 1]):
                     if who[k] == me:

@@ -181,3 +181,18 @@ def test_neighbours_grazing_a_ray():
     got = scan_both(world, spec)
     grazed = np.isfinite(got[0::2]).sum()
     assert 0 < grazed < 240     # rounding goes both ways
+
+
+def test_rays_start_at_the_positions_given_and_skip_the_scanner_by_index():
+    # robot 0 scanning from (0.7, 1): its own circle at (1, 1) is skipped, robot 1 beyond
+    # it is seen; robot 1 scanning from there sees robot 0; from far off the grid, nothing
+    world, spec = world_with(2)
+    place(world, [(1.0, 1.0), (1.3, 1.0)])
+    starts = np.array([[0.7, 1.0], [0.7, 1.0], [-3e3, 2.0], [1e15, -1e15]])
+    idx = np.array([0, 1, 0, 1])
+    ref = SegmentQueryLidar(spec, R).scan(world, idx, starts)
+    fast = CastLidar(spec, R).scan(world, idx, starts)
+    np.testing.assert_array_equal(fast, ref)
+    assert fast[0, 0] == pytest.approx(1.3 - 0.7 - 2 * R, abs=1e-9)
+    assert fast[1, 0] == pytest.approx(1.0 - 0.7 - 2 * R, abs=1e-9)
+    assert np.isinf(np.delete(fast[:2], 0, axis=1)).all() and np.isinf(fast[2:]).all()
