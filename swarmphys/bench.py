@@ -250,13 +250,13 @@ def format_table(res: dict) -> str:
     out = [f"swarmphys {res['swarmphys']}, pymunk {res['pymunk']}, Python {res['python']} "
            f"({res['machine']}); CPU time of one thread" + (", --quick" if res["quick"] else ""),
            "", "1. overhead: swarmphys step (segment lidar) / bare engine "
-           f"(target ≤ {t['overhead']:.2f})",
+           f"(target ≤ {t['overhead']:.2f}); last column: the same with the default fast lidar",
            f"   {'scenario':<11}{'robots':>7}{'steps':>6}{'ms/step':>9}{'bare ms':>9}"
-           f"{'ratio':>7}  sync"]
-    for r in res["overhead"]:
+           f"{'ratio':>7}  sync{'':8}{'fast':>6}"]
+    for r, f in zip(res["overhead"], res["fast"]):
         out.append(f"   {r['scenario']:<11}{r['robots']:>7}{r['steps']:>6}{r['ms_per_step']:>9.3f}"
-                   f"{r['bare_ms_per_step']:>9.3f}{r['ratio']:>7.2f}  {r['in_sync']}  "
-                   f"{_mark(r['ratio'] <= t['overhead'])}")
+                   f"{r['bare_ms_per_step']:>9.3f}{r['ratio']:>7.2f}  {r['in_sync']!s:<5} "
+                   f"{_mark(r['ratio'] <= t['overhead']):<7}{f['ratio']:>6.2f}")
     out += ["", f"2. fast lidar: bare engine / swarmphys step (target ≥ {t['fast_speedup']:.0f} "
             "on square9); same trajectory as the segment lidar",
             f"   {'scenario':<11}{'robots':>7}{'ms/step':>9}{'bare ms':>9}{'speedup':>8}  same"]

@@ -31,7 +31,10 @@ class Controller:
         total = np.zeros((len(obs.positions), 2))
         for name, fn, params, trusted in self.terms:
             v = fn(obs, params)
-            total += params.weight * (v if trusted else _checked(name, v, total.shape))
+            if trusted:
+                _add_weighted(total, params.weight, v)
+            else:
+                total += params.weight * _checked(name, v, total.shape)
         return clip_speed(total, self.max_speed if max_speed is None else max_speed)
 
 
@@ -53,7 +56,7 @@ def clip_speed(v: np.ndarray, max_speed: np.ndarray | float) -> np.ndarray:
     max_speed: m/s, one for all rows or one per row.
     """
     if isinstance(max_speed, (int, float)):
-        limit = np.full(len(v), float(max_speed))
+        limit = np.array([float(max_speed)])
     else:
         limit = np.ascontiguousarray(np.broadcast_to(np.asarray(max_speed, dtype=float),
                                                      (len(v),)))
@@ -62,9 +65,19 @@ def clip_speed(v: np.ndarray, max_speed: np.ndarray | float) -> np.ndarray:
 
 @njit(cache=True)
 def _clip(v, limit):
+    """limit: (1,) for every row, or (N,) one per row."""
     out = np.empty_like(v)
     for i in range(v.shape[0]):
+        lim = limit[i] if limit.shape[0] > 1 else limit[0]
         speed = math.hypot(v[i, 0], v[i, 1])
-        scale = limit[i] / speed if speed > limit[i] else 1.0
+        scale = lim / speed if speed > lim else 1.0
         out[i, 0], out[i, 1] = v[i, 0] * scale, v[i, 1] * scale
     return out
+
+
+@njit(cache=True)
+def _add_weighted(total, weight, v):
+    """``total += weight * v`` in place, as numpy evaluates it."""
+    for i in range(total.shape[0]):
+        total[i, 0] += weight * v[i, 0]
+        total[i, 1] += weight * v[i, 1]

@@ -57,6 +57,11 @@ class FaultInjector:
         self.extra_dropout = np.zeros(n)
         self._lidar_faults = False
 
+    @property
+    def pending(self) -> bool:
+        """Some fault may still fire."""
+        return self._next < len(self._scheduled) or bool(self._chance)
+
     def due(self, steps: int, active: np.ndarray, rng: np.random.Generator) -> list:
         """The faults that come due before step ``steps + 1``, scheduled ones first.
 

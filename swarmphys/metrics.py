@@ -81,6 +81,18 @@ def _min_dist2_near(p, cell):
     return best
 
 
+@njit(cache=True)
+def _speeds(velocities, active):
+    """|v| of the active robots, in robot order, m/s."""
+    out = np.empty(np.count_nonzero(active))
+    k = 0
+    for i in range(velocities.shape[0]):
+        if active[i]:
+            out[k] = math.hypot(velocities[i, 0], velocities[i, 1])
+            k += 1
+    return out
+
+
 class Metrics:
     """Accumulates the minimum robot–robot gap and the mean speed of active robots."""
 
@@ -94,9 +106,9 @@ class Metrics:
                active: np.ndarray) -> None:
         """positions, velocities: (N, 2); in_world, active: (N,) bool."""
         self.min_separation = min(self.min_separation, min_gap(positions[in_world], self.radius))
-        v = velocities[active]
-        self._speed_sum += float(np.hypot(v[:, 0], v[:, 1]).sum())
-        self._speed_count += len(v)
+        speeds = _speeds(velocities, active)
+        self._speed_sum += float(speeds.sum())  # numpy's pairwise sum, as ever
+        self._speed_count += len(speeds)
 
     @property
     def mean_speed(self) -> float:

@@ -171,7 +171,7 @@ class Simulation:
         world = self.world
         pos = world.positions()
         vel = world.velocities()
-        active = self.active
+        active = self.status == _ACTIVE
         idx = np.flatnonzero(active)
         everyone = len(idx) == len(pos)
         rows = (lambda a: a) if everyone else (lambda a: a[idx])
@@ -209,7 +209,7 @@ class Simulation:
         self._arrivals(world.positions())
         pos = world.positions()
         self.positions = pos
-        active = self.active
+        active = self.status == _ACTIVE
         self.metrics.update(pos, world.in_world, world.velocities(), active)
         if self.trajectory is not None:
             self.trajectory.append(pos.copy())
@@ -246,6 +246,8 @@ class Simulation:
         return self.faults.degrade(idx, noisy, self.fault_rng)
 
     def _apply_faults(self) -> None:
+        if not self.faults.pending:
+            return
         due = self.faults.due(self.steps, self.active, self.fault_rng)
         if not due:
             return
