@@ -246,31 +246,50 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
     rb = scenario.robots
     pos = formation_positions(rb, rng)
     _check_start(space, scenario, pos)
-    bodies, shapes, controls, joints = [], [], [], []
-    moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
-    for i, (x, y) in enumerate(pos):
-        body = pymunk.Body(rb.mass, moment)
-        body.position = (float(x), float(y))
+    bodies, controls, joints = _actuated_bodies(rb, pos)
+    shapes = []
+    for i, body in enumerate(bodies):
         shape = pymunk.Circle(body, rb.radius)
         shape.friction = rb.friction
         shape.elasticity = rb.elasticity
         shape.collision_type = ROBOT
         shape.filter = robot_filter(i)
+        shapes.append(shape)
+    for i, (body, shape, control, joint) in enumerate(zip(bodies, shapes, controls, joints)):
+        space.add(body, shape, control, joint)
+        entity_of[shape] = Entity("robot", i)
+    return World(space=space, radius=rb.radius, bodies=bodies, shapes=shapes,
+                 controls=controls, joints=joints, entity_of=entity_of,
+                 obstacle_shapes=obstacle_shapes, wall_shapes=walls,
+                 in_world=np.ones(len(bodies), dtype=bool))
+
+
+def _actuated_bodies(rb, pos: np.ndarray) -> tuple[list, list, list]:
+    """Each robot's body, kinematic control body and ``PivotJoint``, created in that
+    order, robot after robot, before any shape.
+
+    Chipmunk allocates each with its own ``malloc``, so creation order is memory
+    order. The solver visits every joint and both its bodies ``iterations`` times
+    a substep; packing those three next to each other, with the shapes (touched
+    once a substep, by the broadphase) elsewhere, makes that sweep stream through
+    memory: about a tenth less physics time with 10,000 robots
+    (``docs/performance.md``). The order bodies, shapes and joints are *added* to
+    the space is unchanged, and with it every number the physics computes.
+    """
+    moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
+    bodies, controls, joints = [], [], []
+    for x, y in pos:
+        body = pymunk.Body(rb.mass, moment)
+        body.position = (float(x), float(y))
         control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         control.position = body.position
         joint = pymunk.PivotJoint(control, body, (0, 0), (0, 0))
         joint.max_bias = 0.0
         joint.max_force = rb.max_force
-        space.add(body, shape, control, joint)
-        entity_of[shape] = Entity("robot", i)
         bodies.append(body)
-        shapes.append(shape)
         controls.append(control)
         joints.append(joint)
-    return World(space=space, radius=rb.radius, bodies=bodies, shapes=shapes,
-                 controls=controls, joints=joints, entity_of=entity_of,
-                 obstacle_shapes=obstacle_shapes, wall_shapes=walls,
-                 in_world=np.ones(len(bodies), dtype=bool))
+    return bodies, controls, joints
 
 
 def _border(space: pymunk.Space, sc: Scenario) -> list[pymunk.Shape]:
