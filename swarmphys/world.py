@@ -25,6 +25,7 @@ from .scenario import (
     BoxObstacle,
     CircleObstacle,
     PolygonObstacle,
+    Robots,
     Scenario,
     WallObstacle,
 )
@@ -264,17 +265,19 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
                  in_world=np.ones(len(bodies), dtype=bool))
 
 
-def _actuated_bodies(rb, pos: np.ndarray) -> tuple[list, list, list]:
+def _actuated_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
     """Each robot's body, kinematic control body and ``PivotJoint``, created in that
     order, robot after robot, before any shape.
 
-    Chipmunk allocates each with its own ``malloc``, so creation order is memory
-    order. The solver visits every joint and both its bodies ``iterations`` times
-    a substep; packing those three next to each other, with the shapes (touched
-    once a substep, by the broadphase) elsewhere, makes that sweep stream through
-    memory: about a tenth less physics time with 10,000 robots
-    (``docs/performance.md``). The order bodies, shapes and joints are *added* to
-    the space is unchanged, and with it every number the physics computes.
+    Chipmunk gives each its own ``malloc``, so creation order is memory order.
+    Every substep the solver sweeps all joints and both bodies of each
+    ``iterations`` times; with those three side by side and the shapes (read
+    once a substep, by the broadphase) elsewhere, the sweep streams through
+    memory instead of skipping over shapes. With 10,000 robots, whose joints and
+    bodies far outgrow the CPU caches, that saves about a tenth of the physics
+    time; with 1,000, which fit, nothing. The order in which bodies, shapes and
+    joints are *added* to the space is unchanged, and with it every number the
+    physics computes (``tests/test_world_build.py``).
     """
     moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
     bodies, controls, joints = [], [], []
