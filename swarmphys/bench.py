@@ -30,6 +30,7 @@ import pymunk
 
 from . import __version__
 from .loading import load_scenario
+from .scenario import Physics
 from .seeding import generator
 from .simulation import Simulation, Status
 from .world import build_world, robot_filter
@@ -38,6 +39,9 @@ SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 CLOCK = time.thread_time
 SWEEP_VALUES = [round(0.1 * k, 1) for k in range(1, 101)]
 """w1 and w2 of the paper's sweep: 0.1 .. 10 in steps of 0.1 (100 × 100 runs)."""
+
+DEFAULT_OVERLAP = Physics.model_fields["max_overlap"].default
+"""physics.max_overlap of every scenario but crowd10000 (which ships with 0.2)."""
 
 TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "steps_per_s_10000": 10.0, "memory_mb_10000": 1024.0, "sweep_minutes": 5.0}
@@ -119,8 +123,17 @@ def _lidar_rows(sim: Simulation) -> np.ndarray:
     return np.flatnonzero(scanned)
 
 
+def _warm_up(sc, lidar: str) -> None:
+    """Step a throwaway copy of the run, so that loading the compiled kernels (numba's
+    cache, a few ms once per process) is not timed as if it were a step."""
+    sim = Simulation(sc, lidar=lidar)
+    for _ in range(3):
+        sim.step()
+
+
 def side_by_side(name: str, steps: int, lidar: str) -> dict:
     """Time ``steps`` swarmphys steps and the bare engine's same steps, interleaved."""
+    _warm_up(_endless(name), lidar)
     sim = Simulation(_endless(name), lidar=lidar)
     sim.clock = CLOCK
     bare = BareEngine(sim)
@@ -153,14 +166,17 @@ def side_by_side(name: str, steps: int, lidar: str) -> dict:
 
 def time_steps(name: str, steps: int, lidar: str = "fast", overrides: list[str] = ()) -> dict:
     """CPU time of ``steps`` steps (end rules lifted) and how it splits into phases."""
+    _warm_up(_endless(name, overrides), lidar)
     sim = Simulation(_endless(name, overrides), lidar=lidar)
     sim.clock = CLOCK
     c = CLOCK()
-    n = 0
+    n = substeps = 0
     while n < steps and sim.step():
         n += 1
+        substeps += sim.substeps
     cpu = CLOCK() - c
     return {"scenario": name, "robots": sim.world.count, "lidar": lidar, "steps": n,
+            "max_overlap": sim.scenario.physics.max_overlap, "mean_substeps": substeps / n,
             "ms_per_step": 1000 * cpu / n, "steps_per_second": n / cpu,
             "phase_share": {k: v / sim.wall_time for k, v in sim.phase_times.items()},
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
@@ -205,8 +221,11 @@ def sweep_sample(runs: int, jobs: int = 2, seed: int = 0) -> dict:
 
 
 def scaling(counts: list[int], steps: int) -> dict:
-    """ms per step (fast lidar) of crowd10000's world with ``count`` robots; log–log slope."""
-    rows = [time_steps("crowd10000", steps, overrides=[f"robots.count={n}"]) for n in counts]
+    """ms per step (fast lidar) of crowd10000's world with ``count`` robots and the
+    default overlap bound; log–log slope."""
+    rows = [time_steps("crowd10000", steps,
+                       overrides=[f"robots.count={n}", f"physics.max_overlap={DEFAULT_OVERLAP}"])
+            for n in counts]
     n = np.array([r["robots"] for r in rows], float)
     t = np.array([r["ms_per_step"] for r in rows])
     big = n >= 100
@@ -231,7 +250,9 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
         overhead.append(ref)
         speed.append(fast)
     scale = [time_steps("crowd1000", 20 if quick else 100),
-             _in_fresh_process(time_steps, "crowd10000", 5 if quick else 30)]
+             _in_fresh_process(time_steps, "crowd10000", 10 if quick else 30),
+             _in_fresh_process(time_steps, "crowd10000", 10 if quick else 30, "fast",
+                               [f"physics.max_overlap={DEFAULT_OVERLAP}"])]
     sweep = sweep_sample(sweep_runs or (4 if quick else 100))
     counts = [10, 30, 100, 300, 1000, 3000] + ([] if quick else [10000])
     growth = scaling(counts, 5 if quick else 30)
@@ -269,7 +290,13 @@ def format_table(res: dict) -> str:
     out += ["", "3. scale (fast lidar, one core)"]
     for r, key in zip(res["scale"], ("steps_per_s_1000", "steps_per_s_10000")):
         out.append(f"   {r['scenario']:<11}{r['robots']:>7} robots {r['steps_per_second']:>8.1f} "
-                   f"steps/s (target ≥ {t[key]:.0f})  {_mark(r['steps_per_second'] >= t[key])}")
+                   f"steps/s (target ≥ {t[key]:.0f})  {_mark(r['steps_per_second'] >= t[key])}"
+                   f"   max_overlap {r['max_overlap']:g}, {r['mean_substeps']:.1f} substeps")
+    if len(res["scale"]) > 2:
+        r = res["scale"][2]
+        out.append(f"   {r['scenario']:<11}{r['robots']:>7} robots {r['steps_per_second']:>8.1f} "
+                   f"steps/s with the default max_overlap {r['max_overlap']:g}, "
+                   f"{r['mean_substeps']:.1f} substeps")
     big = res["scale"][1]
     out.append(f"   peak memory with 10,000 robots: {big['peak_rss_mb']:.0f} MB "
                f"(target < {t['memory_mb_10000']:.0f})  "

@@ -33,10 +33,6 @@ Prob = Annotated[float, Field(ge=0, le=1)]
 MAX_SUBSTEPS = 1000
 """Upper limit of substeps per step, whatever the speeds."""
 
-MAX_PENETRATION = 0.1
-"""Largest overlap of two robots driven head-on, as a fraction of the radius (SPEC §1.4)."""
-
-
 class Spec(BaseModel):
     """Base of every scenario section: frozen, no unknown keys, finite floats."""
 
@@ -50,7 +46,13 @@ class Spec(BaseModel):
 class Physics(Spec):
     substeps: Annotated[int, Field(ge=1, le=1000)] = 4
     """Minimum physics substeps per control step; raised automatically so two
-    robots at max_speed close by at most a tenth of a radius per substep."""
+    robots at the step's top speed close by at most ``max_overlap`` radii per substep."""
+    max_overlap: Annotated[float, Field(gt=0, le=1)] = 0.1
+    """Largest overlap two robots driven head-on may reach, as a fraction of the
+    radius: the substeps are raised to ceil(2 v dt / (max_overlap r)). 1.0 is
+    SPEC §1.5's own bound (no body moves more than half a radius per substep);
+    the default 0.1 keeps contacts within a tenth of a radius. Physics time is
+    proportional to the substeps, so 0.2 halves it for a fast crowd."""
     damping: Annotated[float, Field(gt=0, le=1)] = 0.9
     """pymunk linear damping: fraction of velocity kept after 1 s of free motion."""
     iterations: Annotated[int, Field(ge=1, le=1000)] = 10
@@ -392,11 +394,12 @@ class Scenario(Spec):
         begins in a substep stays unresolved until the next one: the overlap
         two robots show is as large as their relative motion in one substep.
         Two robots at speed ``v`` head-on close at ``2 v``; the bound keeps
-        that below :data:`MAX_PENETRATION` radii per substep,
-        ``ceil(2 v dt / (0.1 r))``, which also keeps a body from moving more
-        than half a radius (no tunnelling) even when contacts double its speed.
+        that below ``physics.max_overlap`` radii per substep,
+        ``ceil(2 v dt / (max_overlap r))``, which also keeps a body from moving
+        more than half a radius (no tunnelling, SPEC §1.5) even when contacts
+        double its speed.
         """
         v = self.robots.max_speed if speed is None else speed
         r = self.robots.radius
-        needed = math.ceil(2.0 * v * self.dt / (MAX_PENETRATION * r) - 1e-12)
+        needed = math.ceil(2.0 * v * self.dt / (self.physics.max_overlap * r) - 1e-12)
         return min(max(self.physics.substeps, needed), MAX_SUBSTEPS)

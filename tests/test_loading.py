@@ -261,6 +261,10 @@ def test_substeps_rule():
     assert sc.substeps(0.25) == 5
     assert scenario_from_data({"physics": {"substeps": 50}}).substeps() == 50
     assert scenario_from_data({"robots": {"max_speed": 0.1, "radius": 0.5}}).substeps() == 4
+    # physics.max_overlap: 2 · 1 m/s · 0.1 s / (0.5 · 0.1 m); 1.0 is SPEC §1.5's r/2 bound
+    assert scenario_from_data({"physics": {"max_overlap": 0.5}}).substeps() == 4
+    assert scenario_from_data({"physics": {"max_overlap": 0.2, "substeps": 1}}).substeps() == 10
+    assert scenario_from_data({"physics": {"max_overlap": 1.0, "substeps": 1}}).substeps() == 2
     from swarmphys.scenario import MAX_SUBSTEPS
 
     assert sc.substeps(1e6) == MAX_SUBSTEPS

@@ -17,9 +17,9 @@ R = 0.1
 PULL = {"keep_distance": {"weight": 1.0, "gain": 100.0, "distance": 0.001}}
 
 
-def head_on(x1=2.0, steps=30, **robots):
+def head_on(x1=2.0, steps=30, physics=None, **robots):
     sim = simulation(robots=explicit((1.0, 1.0), (x1, 1.0), **robots), behaviors=PULL,
-                     max_steps=steps)
+                     max_steps=steps, physics=physics or {})
     gaps = []
     while sim.step():
         p = sim.positions
@@ -45,6 +45,17 @@ def test_other_speeds_and_actuators_do_not_overlap(robots):
     sim, gaps = head_on(steps=60, **robots)
     assert sim.collisions.counts()["robot_robot"]["events"] >= 1
     assert gaps.min() > -0.1 * R
+
+
+@pytest.mark.parametrize("bound", [0.3, 1.0])
+def test_a_looser_overlap_bound_lets_head_on_robots_overlap_up_to_it(bound):
+    worst = 0.0
+    for x1 in np.linspace(2.0, 2.05, 6):
+        sim, gaps = head_on(x1, physics={"max_overlap": bound, "substeps": 1})
+        assert gaps.min() > -bound * R
+        assert sim.max_substeps == math.ceil(2 * 1.0 * 0.1 / (bound * R))   # 2 m/s closing
+        worst = min(worst, gaps.min())
+    assert worst < -0.1 * R      # beyond the default's bound: the key takes effect
 
 
 def test_actuator_force_is_bounded():
