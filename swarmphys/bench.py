@@ -187,6 +187,10 @@ def _in_fresh_process(fn, *args):
         return pool.apply(fn, args)
 
 
+def _warm_worker_done(_: int) -> None:
+    """A no-op task: returns once the worker's initializer has run."""
+
+
 def sweep_run(params: tuple[float, float]) -> dict:
     """One run of the paper's sweep; module level so that a process pool can pickle it."""
     w1, w2 = params
@@ -198,6 +202,12 @@ def sweep_run(params: tuple[float, float]) -> dict:
             "arrived": int(np.sum(sim.arrival_step >= 0)), "cpu_s": CLOCK() - c}
 
 
+def _warm_worker() -> None:
+    """Pool initializer: load the compiled kernels once per worker, untimed (a sweep pays
+    this once per process, ~0.5 s, not once per run)."""
+    Simulation(scenario("square9", ["max_steps=3"])).run()
+
+
 def sweep_sample(runs: int, jobs: int = 2, seed: int = 0) -> dict:
     """Time ``runs`` grid points of the sweep (a random sample unless all 10,000)."""
     grid = [(w1, w2) for w1 in SWEEP_VALUES for w2 in SWEEP_VALUES]
@@ -205,7 +215,10 @@ def sweep_sample(runs: int, jobs: int = 2, seed: int = 0) -> dict:
         pick = np.random.default_rng(seed).choice(len(grid), size=runs, replace=False)
         grid = [grid[i] for i in sorted(pick)]
     t = time.perf_counter()
-    with mp.get_context("spawn").Pool(jobs) as pool:
+    with mp.get_context("spawn").Pool(jobs, initializer=_warm_worker) as pool:
+        pool.map(_warm_worker_done, range(jobs), chunksize=1)
+        start = time.perf_counter() - t
+        t = time.perf_counter()
         rows = pool.map(sweep_run, grid, chunksize=1)
     wall = time.perf_counter() - t
     total = len(SWEEP_VALUES) ** 2
@@ -214,9 +227,10 @@ def sweep_sample(runs: int, jobs: int = 2, seed: int = 0) -> dict:
     for r in rows:
         ends[r["end_reason"]] = ends.get(r["end_reason"], 0) + 1
     return {"runs": len(rows), "jobs": jobs, "extrapolated": len(rows) < total,
-            "wall_s": wall, "cpu_s": cpu, "mean_steps": float(np.mean([r["steps"] for r in rows])),
+            "startup_s": start, "wall_s": wall, "cpu_s": cpu,
+            "mean_steps": float(np.mean([r["steps"] for r in rows])),
             "mean_cpu_ms_per_run": 1000 * cpu / len(rows), "end_reasons": ends,
-            "estimated_minutes_wall": wall * total / len(rows) / 60,
+            "estimated_minutes_wall": (start + wall * total / len(rows)) / 60,
             "estimated_minutes_cpu": cpu / jobs * total / len(rows) / 60}
 
 
