@@ -119,8 +119,8 @@ class Simulation:
         leader, has, self.leader_position = self.leader.estimate_all(pos, self.active)
         self.ref_distance = np.where(has, np.hypot(*(pos - leader).T), 0.0)
         self.positions = pos
-        self.readings = np.full((n, scenario.robots.lidar.rays), np.inf)
-        self.command = np.zeros((n, 2))
+        self._scan = (np.arange(n), np.full((n, scenario.robots.lidar.rays), np.inf),
+                      np.zeros((n, 2)))
         self._target = np.asarray(scenario.target.center, dtype=float)
         # positions of the last stall.steps steps; none needed when max_steps ends the
         # run first (N × stall.steps × 16 bytes: 80 MB for 10,000 robots × 500 steps)
@@ -144,6 +144,26 @@ class Simulation:
     def active(self) -> np.ndarray:
         """(N,) bool: robots still in the swarm."""
         return self.status == _ACTIVE
+
+    @property
+    def readings(self) -> np.ndarray:
+        """(N, R) the last step's lidar readings, m (``inf``: none, or not scanning)."""
+        idx, readings, _ = self._scan
+        if len(idx) == len(self.status):
+            return readings
+        out = np.full((len(self.status), readings.shape[1]), np.inf)
+        out[idx] = readings
+        return out
+
+    @property
+    def command(self) -> np.ndarray:
+        """(N, 2) the last step's target velocities, m/s (zero for robots not commanded)."""
+        idx, _, command = self._scan
+        if len(idx) == len(self.status):
+            return command
+        out = np.zeros((len(self.status), 2))
+        out[idx] = command
+        return out
 
     @property
     def done(self) -> bool:
@@ -187,13 +207,7 @@ class Simulation:
                            ref_distance=rows(self.ref_distance))
         command = self.controller.command(obs)
         world.set_targets(idx, command)
-        if everyone:
-            self.readings, self.command = readings, command
-        else:
-            self.readings = np.full_like(self.readings, np.inf)
-            self.readings[idx] = readings
-            self.command = np.zeros_like(self.command)
-            self.command[idx] = command
+        self._scan = (idx, readings, command)
         t3 = clock()
 
         self.steps += 1
@@ -296,7 +310,7 @@ class Simulation:
                 self.world.stop_actuating(int(i))
 
     def _check_end_before(self) -> bool:
-        if not self.active.any():
+        if _ACTIVE not in self.status:
             self.end_reason = "all_done"
         return self.done
 
