@@ -19,6 +19,7 @@ computed exactly as without communication.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from .scenario import RobotLeader, Scenario
 
@@ -125,10 +126,27 @@ class LeaderEstimator:
         if isinstance(self.spec, RobotLeader):
             k = self.spec.id
             return positions[k].copy() if active[k] else None
-        p = positions[active]
-        if len(p) == 0:
-            return None
-        return p.sum(axis=0) / len(p)  # = p.mean(axis=0), bit for bit, without its overhead
+        x, y, count = _active_mean(positions, active)
+        return np.array([x, y]) if count else None
+
+
+@njit(cache=True)
+def _active_mean(positions, active):
+    """Mean position of the active rows and their count: eq. (3), summed row by row
+    as ``positions[active].mean(axis=0)`` sums them, so the same bits."""
+    sx = sy = 0.0
+    count = 0
+    for i in range(positions.shape[0]):
+        if active[i]:
+            if count == 0:
+                sx, sy = positions[i, 0], positions[i, 1]
+            else:
+                sx += positions[i, 0]
+                sy += positions[i, 1]
+            count += 1
+    if count == 0:
+        return 0.0, 0.0, 0
+    return sx / count, sy / count, count
 
 
 class LeaderSpread:

@@ -45,6 +45,19 @@ def _min_dist2(p):
 
 
 @njit(cache=True)
+def _min_dist2_among(p, mask):
+    """:func:`_min_dist2` over the rows where ``mask`` is True."""
+    best = np.inf
+    for i in range(p.shape[0]):
+        if mask[i]:
+            for j in range(i + 1, p.shape[0]):
+                if mask[j]:
+                    dx, dy = p[j, 0] - p[i, 0], p[j, 1] - p[i, 1]
+                    best = min(best, dx * dx + dy * dy)
+    return best
+
+
+@njit(cache=True)
 def _min_dist2_near(p, cell):
     """:func:`_min_dist2` over the pairs in the same or adjacent square cells of side
     ``cell``: exact whenever the closest pair is less than ``cell`` apart. inf when
@@ -105,7 +118,12 @@ class Metrics:
     def update(self, positions: np.ndarray, in_world: np.ndarray, velocities: np.ndarray,
                active: np.ndarray) -> None:
         """positions, velocities: (N, 2); in_world, active: (N,) bool."""
-        self.min_separation = min(self.min_separation, min_gap(positions[in_world], self.radius))
+        if len(positions) <= _PAIRWISE_MAX:
+            d2 = _min_dist2_among(positions, in_world)
+            gap = math.sqrt(d2) - 2 * self.radius if d2 < np.inf else float("inf")
+        else:
+            gap = min_gap(positions[in_world], self.radius)
+        self.min_separation = min(self.min_separation, gap)
         speeds = _speeds(velocities, active)
         self._speed_sum += float(speeds.sum())  # numpy's pairwise sum, as ever
         self._speed_count += len(speeds)

@@ -320,9 +320,10 @@ class Simulation:
         if ring is not None:
             window = len(ring) - 1
             ring[self.steps % len(ring)] = pos
-        if not active.any():
+        remaining = _not_arrived(active, self.arrival_step)
+        if remaining < 0:
             self.end_reason = "all_done"
-        elif (self.arrival_step[active] >= 0).all():
+        elif remaining == 0:
             self.end_reason = "all_arrived"
         elif self.steps >= sc.max_steps:
             self.end_reason = "max_steps"
@@ -342,6 +343,18 @@ def _new_arrivals(pos, center, radius, status, arrival_step):
                 math.hypot(pos[i, 0] - center[0], pos[i, 1] - center[1]) <= radius:
             out.append(i)
     return np.array(out, dtype=np.int64)
+
+
+@njit(cache=True)
+def _not_arrived(active, arrival_step):
+    """Active robots that have not arrived; −1 when no robot is active."""
+    count, left = 0, 0
+    for i in range(active.shape[0]):
+        if active[i]:
+            count += 1
+            if arrival_step[i] < 0:
+                left += 1
+    return left if count else -1
 
 
 @njit(cache=True)

@@ -112,3 +112,19 @@ def test_communication_does_not_move_the_other_generators():
     assert np.array_equal(a.world.positions(), b.world.positions())
     assert a.sensor_rng.random() == b.sensor_rng.random()
     assert a.fault_rng.random() == b.fault_rng.random()
+
+
+def test_global_virtual_leader_is_numpys_mean_bit_for_bit():
+    # eq. (3) is computed by a compiled loop; it must sum as numpy does
+    from swarmphys.leader import _active_mean
+
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        n = int(rng.integers(1, 700))
+        p = rng.normal(size=(n, 2)) * rng.uniform(0.1, 100.0)
+        active = rng.random(n) < rng.uniform(0.05, 1.0)
+        x, y, count = _active_mean(p, active)
+        assert count == active.sum()
+        if count:
+            want = p[active].mean(axis=0)
+            assert (x, y) == (want[0], want[1])
