@@ -30,6 +30,7 @@ import pymunk
 
 from . import __version__
 from .loading import load_scenario
+from .scenario import Physics
 from .seeding import generator
 from .simulation import Simulation, Status
 from .world import build_world, robot_filter
@@ -38,6 +39,9 @@ SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 CLOCK = time.thread_time
 SWEEP_VALUES = [round(0.1 * k, 1) for k in range(1, 101)]
 """w1 and w2 of the paper's sweep: 0.1 .. 10 in steps of 0.1 (100 × 100 runs)."""
+
+DEFAULT_OVERLAP = Physics.model_fields["max_overlap"].default
+"""physics.max_overlap of every scenario but crowd10000 (which ships with 0.2)."""
 
 TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "steps_per_s_10000": 10.0, "memory_mb_10000": 1024.0, "sweep_minutes": 5.0}
@@ -119,8 +123,17 @@ def _lidar_rows(sim: Simulation) -> np.ndarray:
     return np.flatnonzero(scanned)
 
 
+def _warm_up(sc, lidar: str) -> None:
+    """Step a throwaway copy of the run, so that loading the compiled kernels (numba's
+    cache, a few ms once per process) is not timed as if it were a step."""
+    sim = Simulation(sc, lidar=lidar)
+    for _ in range(3):
+        sim.step()
+
+
 def side_by_side(name: str, steps: int, lidar: str) -> dict:
     """Time ``steps`` swarmphys steps and the bare engine's same steps, interleaved."""
+    _warm_up(_endless(name), lidar)
     sim = Simulation(_endless(name), lidar=lidar)
     sim.clock = CLOCK
     bare = BareEngine(sim)
@@ -153,14 +166,17 @@ def side_by_side(name: str, steps: int, lidar: str) -> dict:
 
 def time_steps(name: str, steps: int, lidar: str = "fast", overrides: list[str] = ()) -> dict:
     """CPU time of ``steps`` steps (end rules lifted) and how it splits into phases."""
+    _warm_up(_endless(name, overrides), lidar)
     sim = Simulation(_endless(name, overrides), lidar=lidar)
     sim.clock = CLOCK
     c = CLOCK()
-    n = 0
+    n = substeps = 0
     while n < steps and sim.step():
         n += 1
+        substeps += sim.substeps
     cpu = CLOCK() - c
     return {"scenario": name, "robots": sim.world.count, "lidar": lidar, "steps": n,
+            "max_overlap": sim.scenario.physics.max_overlap, "mean_substeps": substeps / n,
             "ms_per_step": 1000 * cpu / n, "steps_per_second": n / cpu,
             "phase_share": {k: v / sim.wall_time for k, v in sim.phase_times.items()},
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
@@ -169,6 +185,10 @@ def time_steps(name: str, steps: int, lidar: str = "fast", overrides: list[str] 
 def _in_fresh_process(fn, *args):
     with mp.get_context("spawn").Pool(1) as pool:
         return pool.apply(fn, args)
+
+
+def _warm_worker_done(_: int) -> None:
+    """A no-op task: returns once the worker's initializer has run."""
 
 
 def sweep_run(params: tuple[float, float]) -> dict:
@@ -182,6 +202,12 @@ def sweep_run(params: tuple[float, float]) -> dict:
             "arrived": int(np.sum(sim.arrival_step >= 0)), "cpu_s": CLOCK() - c}
 
 
+def _warm_worker() -> None:
+    """Pool initializer: load the compiled kernels once per worker, untimed (a sweep pays
+    this once per process, ~0.5 s, not once per run)."""
+    Simulation(scenario("square9", ["max_steps=3"])).run()
+
+
 def sweep_sample(runs: int, jobs: int = 2, seed: int = 0) -> dict:
     """Time ``runs`` grid points of the sweep (a random sample unless all 10,000)."""
     grid = [(w1, w2) for w1 in SWEEP_VALUES for w2 in SWEEP_VALUES]
@@ -189,7 +215,10 @@ def sweep_sample(runs: int, jobs: int = 2, seed: int = 0) -> dict:
         pick = np.random.default_rng(seed).choice(len(grid), size=runs, replace=False)
         grid = [grid[i] for i in sorted(pick)]
     t = time.perf_counter()
-    with mp.get_context("spawn").Pool(jobs) as pool:
+    with mp.get_context("spawn").Pool(jobs, initializer=_warm_worker) as pool:
+        pool.map(_warm_worker_done, range(jobs), chunksize=1)
+        start = time.perf_counter() - t
+        t = time.perf_counter()
         rows = pool.map(sweep_run, grid, chunksize=1)
     wall = time.perf_counter() - t
     total = len(SWEEP_VALUES) ** 2
@@ -198,15 +227,19 @@ def sweep_sample(runs: int, jobs: int = 2, seed: int = 0) -> dict:
     for r in rows:
         ends[r["end_reason"]] = ends.get(r["end_reason"], 0) + 1
     return {"runs": len(rows), "jobs": jobs, "extrapolated": len(rows) < total,
-            "wall_s": wall, "cpu_s": cpu, "mean_steps": float(np.mean([r["steps"] for r in rows])),
+            "startup_s": start, "wall_s": wall, "cpu_s": cpu,
+            "mean_steps": float(np.mean([r["steps"] for r in rows])),
             "mean_cpu_ms_per_run": 1000 * cpu / len(rows), "end_reasons": ends,
-            "estimated_minutes_wall": wall * total / len(rows) / 60,
+            "estimated_minutes_wall": (start + wall * total / len(rows)) / 60,
             "estimated_minutes_cpu": cpu / jobs * total / len(rows) / 60}
 
 
 def scaling(counts: list[int], steps: int) -> dict:
-    """ms per step (fast lidar) of crowd10000's world with ``count`` robots; log–log slope."""
-    rows = [time_steps("crowd10000", steps, overrides=[f"robots.count={n}"]) for n in counts]
+    """ms per step (fast lidar) of crowd10000's world with ``count`` robots and the
+    default overlap bound; log–log slope."""
+    rows = [time_steps("crowd10000", steps,
+                       overrides=[f"robots.count={n}", f"physics.max_overlap={DEFAULT_OVERLAP}"])
+            for n in counts]
     n = np.array([r["robots"] for r in rows], float)
     t = np.array([r["ms_per_step"] for r in rows])
     big = n >= 100
@@ -231,7 +264,9 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
         overhead.append(ref)
         speed.append(fast)
     scale = [time_steps("crowd1000", 20 if quick else 100),
-             _in_fresh_process(time_steps, "crowd10000", 5 if quick else 30)]
+             _in_fresh_process(time_steps, "crowd10000", 10 if quick else 30),
+             _in_fresh_process(time_steps, "crowd10000", 10 if quick else 30, "fast",
+                               [f"physics.max_overlap={DEFAULT_OVERLAP}"])]
     sweep = sweep_sample(sweep_runs or (4 if quick else 100))
     counts = [10, 30, 100, 300, 1000, 3000] + ([] if quick else [10000])
     growth = scaling(counts, 5 if quick else 30)
@@ -269,7 +304,13 @@ def format_table(res: dict) -> str:
     out += ["", "3. scale (fast lidar, one core)"]
     for r, key in zip(res["scale"], ("steps_per_s_1000", "steps_per_s_10000")):
         out.append(f"   {r['scenario']:<11}{r['robots']:>7} robots {r['steps_per_second']:>8.1f} "
-                   f"steps/s (target ≥ {t[key]:.0f})  {_mark(r['steps_per_second'] >= t[key])}")
+                   f"steps/s (target ≥ {t[key]:.0f})  {_mark(r['steps_per_second'] >= t[key])}"
+                   f"   max_overlap {r['max_overlap']:g}, {r['mean_substeps']:.1f} substeps")
+    if len(res["scale"]) > 2:
+        r = res["scale"][2]
+        out.append(f"   {r['scenario']:<11}{r['robots']:>7} robots {r['steps_per_second']:>8.1f} "
+                   f"steps/s with the default max_overlap {r['max_overlap']:g}, "
+                   f"{r['mean_substeps']:.1f} substeps")
     big = res["scale"][1]
     out.append(f"   peak memory with 10,000 robots: {big['peak_rss_mb']:.0f} MB "
                f"(target < {t['memory_mb_10000']:.0f})  "
