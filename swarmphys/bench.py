@@ -131,12 +131,45 @@ def _warm_up(sc, lidar: str) -> None:
         sim.step()
 
 
+WHOLE_SWARM_STEPS = {"square9": 140}
+"""Steps before the first robot of a scenario arrives and leaves (square9: step 148):
+the side-by-side timing repeats fresh runs of that length, so that every timed step
+has the whole swarm scanning."""
+
+
 def side_by_side(name: str, steps: int, lidar: str) -> dict:
-    """Time ``steps`` swarmphys steps and the bare engine's same steps, interleaved."""
+    """Time ``steps`` swarmphys steps and the bare engine's same steps, interleaved
+    (in fresh runs of at most :data:`WHOLE_SWARM_STEPS` steps)."""
     _warm_up(_endless(name), lidar)
-    sim = Simulation(_endless(name), lidar=lidar)
-    sim.clock = CLOCK
-    bare = BareEngine(sim)
+    window = WHOLE_SWARM_STEPS.get(name, steps)
+    t_sim = t_bare = wall = 0.0
+    phases: dict[str, float] = {}
+    n, in_sync = 0, True
+    while n < steps:
+        sim = Simulation(_endless(name), lidar=lidar)
+        sim.clock = CLOCK
+        bare = BareEngine(sim)
+        done = _interleave(sim, bare, min(window, steps - n))
+        n += done[0]
+        t_sim += done[1]
+        t_bare += done[2]
+        in_sync &= bool(np.array_equal(bare.world.positions(), sim.world.positions(),
+                                       equal_nan=True))
+        wall += sim.wall_time
+        for k, v in sim.phase_times.items():
+            phases[k] = phases.get(k, 0.0) + v
+        if done[0] == 0:
+            break
+    return {"scenario": name, "robots": sim.world.count, "lidar": lidar, "steps": n,
+            "ms_per_step": 1000 * t_sim / n, "bare_ms_per_step": 1000 * t_bare / n,
+            "ratio": t_sim / t_bare, "in_sync": in_sync,
+            "phase_share": {k: v / wall for k, v in phases.items()},
+            "final_positions": sim.world.positions()}
+
+
+def _interleave(sim: Simulation, bare: BareEngine, steps: int) -> tuple[int, float, float]:
+    """Up to ``steps`` steps of ``sim`` and of its bare twin, alternating; (steps, CPU s
+    of the simulation, CPU s of the bare engine)."""
     t_sim = t_bare = 0.0
     n = 0
     while n < steps:
@@ -156,12 +189,7 @@ def side_by_side(name: str, steps: int, lidar: str) -> dict:
         bare.follow(sim, before=False)
         if not running:
             break
-    in_sync = bool(np.array_equal(bare.world.positions(), sim.world.positions(), equal_nan=True))
-    return {"scenario": name, "robots": sim.world.count, "lidar": lidar, "steps": n,
-            "ms_per_step": 1000 * t_sim / n, "bare_ms_per_step": 1000 * t_bare / n,
-            "ratio": t_sim / t_bare, "in_sync": in_sync,
-            "phase_share": {k: v / sim.wall_time for k, v in sim.phase_times.items()},
-            "final_positions": sim.world.positions()}
+    return n, t_sim, t_bare
 
 
 def time_steps(name: str, steps: int, lidar: str = "fast", overrides: list[str] = ()) -> dict:
