@@ -61,11 +61,13 @@ class SegmentQueryLidar(_RayLidar):
         if len(self._filters) < world.count:
             self._filters = [robot_filter(i) for i in range(world.count)]
         query = world.space.segment_query_first
-        ends = (positions[:, None, :] + reach * self.directions[None, :, :]).tolist()
+        # end points converted one robot at a time: a list of lists for the whole swarm
+        # would be young garbage that every collection of the loop below traverses
+        ends = positions[:, None, :] + reach * self.directions[None, :, :]
         for row, (start, i) in enumerate(zip(positions.tolist(), np.asarray(idx).tolist())):
             a, f = tuple(start), self._filters[i]
-            for j, end in enumerate(ends[row]):
-                hit = query(a, tuple(end), 0.0, f)
+            for j, end in enumerate(ends[row].tolist()):
+                hit = query(a, end, 0.0, f)
                 if hit is not None:
                     out[row, j] = max(hit.alpha * reach - r, 0.0)
         return out
