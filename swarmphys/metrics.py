@@ -12,17 +12,20 @@ _PAIRWISE_MAX = 500
 """Up to this many robots, all pairs are compared; above, pairs in neighbouring grid cells."""
 
 
-def min_gap(positions: np.ndarray, radius: float) -> float:
+def min_gap(positions: np.ndarray, radius: float, present: np.ndarray | None = None) -> float:
     """Smallest surface-to-surface distance between any two robots, m (negative = overlap).
 
-    positions: (N, 2) centres of the robots in the world (no NaN rows). inf when N < 2.
+    positions: (N, 2) robot centres; present: (N,) bool, the rows to compare
+    (default all; rows left out may be NaN). inf when fewer than two are compared.
     """
-    n = len(positions)
-    if n < 2:
+    if present is None:
+        present = np.ones(len(positions), dtype=bool)
+    if len(positions) <= _PAIRWISE_MAX:
+        d2 = _min_dist2(np.ascontiguousarray(positions, dtype=float), present)
+        return math.sqrt(d2) - 2 * radius if d2 < np.inf else float("inf")
+    p = np.ascontiguousarray(positions[present], dtype=float)
+    if len(p) < 2:
         return float("inf")
-    p = np.ascontiguousarray(positions, dtype=float)
-    if n <= _PAIRWISE_MAX:
-        return math.sqrt(_min_dist2(p)) - 2 * radius
     cell = 4 * radius
     best = _min_dist2_near(p, cell)
     if best < cell * cell:
@@ -34,24 +37,13 @@ def min_gap(positions: np.ndarray, radius: float) -> float:
 
 
 @njit(cache=True)
-def _min_dist2(p):
-    """Smallest squared centre distance over all pairs, m²."""
+def _min_dist2(p, present):
+    """Smallest squared centre distance over all pairs of present rows, m²."""
     best = np.inf
     for i in range(p.shape[0]):
-        for j in range(i + 1, p.shape[0]):
-            dx, dy = p[j, 0] - p[i, 0], p[j, 1] - p[i, 1]
-            best = min(best, dx * dx + dy * dy)
-    return best
-
-
-@njit(cache=True)
-def _min_dist2_among(p, mask):
-    """:func:`_min_dist2` over the rows where ``mask`` is True."""
-    best = np.inf
-    for i in range(p.shape[0]):
-        if mask[i]:
+        if present[i]:
             for j in range(i + 1, p.shape[0]):
-                if mask[j]:
+                if present[j]:
                     dx, dy = p[j, 0] - p[i, 0], p[j, 1] - p[i, 1]
                     best = min(best, dx * dx + dy * dy)
     return best
@@ -118,12 +110,8 @@ class Metrics:
     def update(self, positions: np.ndarray, in_world: np.ndarray, velocities: np.ndarray,
                active: np.ndarray) -> None:
         """positions, velocities: (N, 2); in_world, active: (N,) bool."""
-        if len(positions) <= _PAIRWISE_MAX:
-            d2 = _min_dist2_among(positions, in_world)
-            gap = math.sqrt(d2) - 2 * self.radius if d2 < np.inf else float("inf")
-        else:
-            gap = min_gap(positions[in_world], self.radius)
-        self.min_separation = min(self.min_separation, gap)
+        self.min_separation = min(self.min_separation,
+                                  min_gap(positions, self.radius, in_world))
         speeds = _speeds(velocities, active)
         self._speed_sum += float(speeds.sum())  # numpy's pairwise sum, as ever
         self._speed_count += len(speeds)

@@ -48,3 +48,14 @@ def test_metrics_mean_speed_over_active_robots_only():
     m.update(pos, np.array([True, True, False]), vel, np.array([True, False, False]))
     assert m.mean_speed == pytest.approx((5 + 1 + 5) / 3)
     assert m.min_separation == pytest.approx(0.8)
+
+
+@pytest.mark.parametrize("n", [40, _PAIRWISE_MAX + 60])
+def test_rows_left_out_are_not_compared(n):
+    # removed robots are NaN rows; a left-out pair closer than any other must not count
+    rng = np.random.default_rng(3)
+    p = rng.uniform(0.0, 0.5 * np.sqrt(n), size=(n, 2))
+    present = rng.random(n) < 0.7
+    p[~present] = np.nan
+    p[np.flatnonzero(~present)[:2]] = [(1.0, 1.0), (1.0, 1.0001)]
+    assert min_gap(p, 0.1, present) == brute(p[present], 0.1)
