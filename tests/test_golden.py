@@ -1,0 +1,56 @@
+"""Results pinned bit for bit: reports, events and trajectories of the shipped scenarios
+and of a noisy, communication-limited run with faults, against the files
+``scripts/golden.py`` wrote before the code was reorganised (docs/testing.md)."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+_spec = importlib.util.spec_from_file_location("golden", ROOT / "scripts" / "golden.py")
+golden = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(golden)
+
+
+def _pinned(report: dict) -> dict:
+    return {k: v for k, v in report.items() if k not in golden.UNPINNED}
+
+
+@pytest.mark.parametrize("case", sorted(golden.CASES))
+def test_results_are_the_pinned_ones(case, tmp_path):
+    out = golden.run_case(case, tmp_path)
+    want = golden.GOLDEN / case
+    got_report = json.loads(out["report"].read_text())
+    want_report = json.loads((want / "report.json").read_text())
+    assert _pinned(got_report) == _pinned(want_report)
+    assert out["events"].read_bytes() == (want / "events.csv").read_bytes()
+    assert json.loads(out["trajectory"].read_text()) == \
+        json.loads((want / "trajectory.json").read_text())
+
+
+def test_the_pinned_runs_are_not_trivial():
+    """Each case ran, and together they exercise arrivals, faults, crashes, collisions."""
+    reports = {c: json.loads((golden.GOLDEN / c / "report.json").read_text())
+               for c in golden.CASES}
+    assert all(r["steps"] > 50 for r in reports.values())
+    noisy = reports["noisy"]
+    assert {f["kind"] for f in noisy["faults"]} >= {"lidar_degrade", "motor_weak", "lidar_off",
+                                                      "vanish", "leader_loss"}
+    assert noisy["crashes"] and noisy["leader_spread"]["max"] > 0
+    assert reports["crowd100"]["collisions_total"]["events"] > 100
+    assert reports["leader_failure_physical"]["end_reason"] != \
+        reports["leader_failure_virtual"]["end_reason"] or \
+        reports["leader_failure_physical"]["robots"] != reports["leader_failure_virtual"]["robots"]
+
+
+def test_one_changed_bit_changes_a_digest(tmp_path):
+    import numpy as np
+
+    a = np.linspace(0.0, 1.0, 7)
+    b = a.copy()
+    b[3] = np.nextafter(b[3], 2.0)
+    np.savez(tmp_path / "a.npz", positions=a)
+    np.savez(tmp_path / "b.npz", positions=b)
+    assert golden.array_digests(tmp_path / "a.npz") != golden.array_digests(tmp_path / "b.npz")
