@@ -15,18 +15,23 @@ from .scenario import Scenario
 
 
 class Controller:
-    """The scenario's behaviors with their validated parameters and weights."""
+    """The scenario's behaviors with their parameters and weights.
+
+    The parameters were validated, defaults filled in, when the scenario was
+    (:func:`swarmphys.behaviors.validate_behavior_params`); here they only
+    become the behavior's parameter objects.
+    """
 
     def __init__(self, scenario: Scenario) -> None:
         self.terms = []
         for name, raw in scenario.behaviors.items():
             entry = get_behavior(name)
-            params = entry.params.model_validate(raw)
+            params = entry.params.model_construct(**raw)
             if params.weight != 0.0:
                 self.terms.append((name, entry.fn, params, entry.trusted))
         self.max_speed = scenario.robots.max_speed
 
-    def command(self, obs: Observations, max_speed: np.ndarray | float | None = None) -> np.ndarray:
+    def command(self, obs: Observations) -> np.ndarray:
         """(N, 2) target velocities, m/s: the weighted sum, each clipped to ``max_speed``."""
         total = np.zeros((len(obs.positions), 2))
         for name, fn, params, trusted in self.terms:
@@ -35,7 +40,7 @@ class Controller:
                 _add_weighted(total, params.weight, v)
             else:
                 total += params.weight * _checked(name, v, total.shape)
-        return clip_speed(total, self.max_speed if max_speed is None else max_speed)
+        return clip_speed(total, self.max_speed)
 
 
 def _checked(name: str, v, shape: tuple[int, int]) -> np.ndarray:

@@ -23,8 +23,8 @@ from .errors import MissingDependencyError
 from .events import CATEGORIES
 from .lidar import ray_angles
 from .scenario import BoxObstacle, CircleObstacle, PolygonObstacle, Scenario, WallObstacle
-from .simulation import Status
 from .snapshot import FLASH_STEPS, Snapshot
+from .status import Status
 
 BACKGROUND = (215, 215, 210)
 FLOOR = (255, 255, 255)

@@ -6,6 +6,9 @@ message and exit code 2, :class:`SimulationError` into exit code 1.
 
 from __future__ import annotations
 
+import os
+from contextlib import contextmanager
+
 
 class SwarmphysError(Exception):
     """Root of every error swarmphys raises on purpose."""
@@ -47,3 +50,15 @@ class SimulationError(SwarmphysError):
 class MissingDependencyError(UsageError):
     """An option needs an optional dependency that is not installed; the message
     names the extra that installs it (``pip install 'swarmphys[video]'``)."""
+
+
+@contextmanager
+def naming_file(path: str | os.PathLike):
+    """Re-raise a :class:`ScenarioError` that names no file (one from building the
+    world: a formation that does not fit) as one that names ``path``."""
+    try:
+        yield
+    except ScenarioError as e:
+        if e.file is not None:
+            raise
+        raise ScenarioError(e.message, file=os.fspath(path), line=e.line, key=e.key) from None

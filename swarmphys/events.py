@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass, fields
 
 import pymunk
 
+from .faults import fault_row
 from .world import OBSTACLE, ROBOT, WALL, Entity, World
 
 CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
@@ -76,10 +77,10 @@ class CollisionRecorder:
         self._n_episodes = 0
         self._post_solve_on = False
         self._error: BaseException | None = None
-        self._guarded_post_solve = self._guard(self._post_solve)
+        self._guarded_post_solve = self._guard(self.post_solve)
         for other in (ROBOT, OBSTACLE, WALL):
-            world.space.on_collision(ROBOT, other, begin=self._guard(self._begin),
-                                     separate=self._guard(self._separate))
+            world.space.on_collision(ROBOT, other, begin=self._guard(self.begin),
+                                     separate=self._guard(self.separate))
 
     def _guard(self, callback):
         """``callback`` keeping what it raises for :meth:`raise_pending`.
@@ -120,7 +121,12 @@ class CollisionRecorder:
         ev = self.event_counts
         return {c: {"events": ev[c], "episodes": self.episodes[c]} for c in CATEGORIES}
 
-    # --- callbacks: record only ---------------------------------------------
+    @property
+    def watching_impulses(self) -> bool:
+        """The post-solve handler is installed: a begun contact waits for its impulse."""
+        return self._post_solve_on
+
+    # --- the handlers pymunk calls: they record only -------------------------
 
     def _key(self, arb: pymunk.Arbiter) -> tuple[Entity, Entity]:
         a, b = arb.shapes
@@ -129,7 +135,7 @@ class CollisionRecorder:
             ea, eb = eb, ea
         return ea, eb
 
-    def _begin(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+    def begin(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
         a, b = arb.shapes
         ea, eb = self._key(arb)
         category = _CATEGORY[b.collision_type]
@@ -160,7 +166,7 @@ class CollisionRecorder:
         if not self._post_solve_on:
             self._watch_impulses(True)
 
-    def _post_solve(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+    def post_solve(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
         if arb.is_first_contact:
             ev = self._open.pop(arb.shapes, None)
             if ev is not None:
@@ -168,7 +174,7 @@ class CollisionRecorder:
                 if not self._open:
                     self._watch_impulses(False)
 
-    def _separate(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+    def separate(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
         if self._open.pop(arb.shapes, None) is not None and not self._open:
             self._watch_impulses(False)
         pair = self._pairs.get(self._key(arb))
@@ -182,21 +188,44 @@ EVENT_COLUMNS = tuple(f.name for f in fields(CollisionEvent))
 """Columns of the events CSV. Fault rows (category ``fault``) use the same columns."""
 
 
-def write_events_csv(events: list[CollisionEvent], path: str) -> None:
-    """One row per collision event; columns are the fields of :class:`CollisionEvent`."""
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=EVENT_COLUMNS)
-        w.writeheader()
-        for e in events:
-            w.writerow(asdict(e))
+class EventFeed:
+    """Observer of a :class:`~swarmphys.simulation.Simulation`: at the end of every
+    step, hands ``sink`` that step's new event rows, the faults that fired and then
+    the collision events (dicts keyed by :data:`EVENT_COLUMNS`).
+
+    Counts what it has seen, so it works whether or not the simulation keeps its
+    collision events (``keep_events``).
+    """
+
+    phases = ("reset", "end")
+
+    def __init__(self, sink) -> None:
+        self.sink = sink
+        self._faults = 0
+        self._events = 0
+
+    def on_phase(self, sim, phase: str) -> None:
+        if phase == "reset":
+            self._faults = self._events = 0
+            return
+        faults = sim.faults_applied
+        rows = [fault_row(rec) for rec in faults[self._faults:]]
+        self._faults = len(faults)
+        total = sum(sim.collisions.event_counts.values())
+        new, self._events = total - self._events, total
+        if new:
+            events = sim.collisions.events
+            rows += [asdict(e) for e in events[len(events) - new:]]
+        self.sink(rows)
 
 
-class EventStream:
+class EventStream(EventFeed):
     """Writes event rows to a CSV as they happen, so a long run's output survives
     a kill: at most ``flush_seconds`` of rows are lost.
 
-    Use as ``Simulation(..., event_sink=stream.write)``; close (or use as a
-    context manager) at the end. ``rows`` counts the rows written.
+    Attach it to a simulation (``sim.attach(stream)``) or pass ``stream.write``
+    as ``event_sink``; when the simulation is reset the file starts again.
+    Close (or use as a context manager) at the end. ``rows`` counts the rows written.
     """
 
     def __init__(self, path: str, flush_seconds: float = 1.0) -> None:
@@ -210,6 +239,12 @@ class EventStream:
         self.flush_seconds = flush_seconds
         self._last = self._clock()
         self.rows = 0
+        super().__init__(self.write)
+
+    def on_phase(self, sim, phase: str) -> None:
+        if phase == "reset" and self.rows:
+            self.reset()  # the file describes the run from step 0, not one abandoned
+        super().on_phase(sim, phase)
 
     def write(self, rows: list[dict]) -> None:
         """Append rows (dicts keyed by :data:`EVENT_COLUMNS`)."""

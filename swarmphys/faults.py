@@ -28,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from .leader import LeaderEstimator
+from .lidar import perturb
 from .scenario import LeaderLossFault, RobotLeader, Scenario
 from .world import World
 
@@ -82,16 +84,18 @@ class FaultInjector:
             self._chance = [f for f, hit in zip(self._chance, fire) if not hit]
         return out
 
-    def target(self, fault, positions: np.ndarray, active: np.ndarray) -> int | None:
-        """The robot ``fault`` hits now, or None when it cannot fire (robot not active)."""
+    def target(self, fault, positions: np.ndarray, active: np.ndarray,
+               leader: LeaderEstimator) -> int | None:
+        """The robot ``fault`` hits now, or None when it cannot fire (robot not active);
+        ``leader_loss`` of a virtual leader hits the active robot closest to it."""
         if isinstance(fault, LeaderLossFault):
-            leader = self.scenario.leader
-            if isinstance(leader, RobotLeader):
-                return leader.id if active[leader.id] else None
-            idx = np.flatnonzero(active)
-            if len(idx) == 0:
+            spec = self.scenario.leader
+            if isinstance(spec, RobotLeader):
+                return spec.id if active[spec.id] else None
+            centre = leader.global_leader(positions, active)
+            if centre is None:
                 return None
-            centre = positions[idx].mean(axis=0)
+            idx = np.flatnonzero(active)
             d = np.hypot(*(positions[idx] - centre).T)
             return int(idx[np.argmin(d)])
         return fault.robot if active[fault.robot] else None
@@ -101,21 +105,14 @@ class FaultInjector:
         """Do what ``fault`` does to ``robot`` in the world and its sensors;
         return the record for the report and the events output."""
         kind = fault.kind
-        if kind in ("fail", "leader_loss"):
-            world.stop_actuating(robot)
-        elif kind == "vanish":
-            world.remove(robot)
-        elif kind == "lidar_off":
+        apply_to_world(kind, robot, world, getattr(fault, "factor", 1.0))
+        if kind == "lidar_off":
             self.lidar_off[robot] = True
             self._lidar_faults = True
         elif kind == "lidar_degrade":
             self._lidar_faults = True
             self.extra_noise[robot] = np.hypot(self.extra_noise[robot], fault.noise)
             self.extra_dropout[robot] = 1 - (1 - self.extra_dropout[robot]) * (1 - fault.dropout)
-        elif kind == "motor_weak":
-            world.set_max_force(robot, fault.factor * self.scenario.robots.max_force)
-        else:  # pragma: no cover - the scenario model admits no other kind
-            raise ValueError(f"unknown fault kind {kind!r}")
         rec: dict[str, Any] = {"step": step, "robot": int(robot), "kind": kind,
                                "x": float(position[0]), "y": float(position[1])}
         for p in _PARAMS:
@@ -129,8 +126,7 @@ class FaultInjector:
         """Readings (len(idx), R) of robots ``idx`` after lidar faults.
 
         Extra noise and dropout are drawn from ``rng`` only for degraded robots,
-        and applied like ``robots.lidar``'s own: clamped to [0, range], beyond
-        range reads none.
+        and applied as ``robots.lidar``'s own (:func:`swarmphys.lidar.perturb`).
         """
         if not self._lidar_faults:
             return readings
@@ -140,18 +136,30 @@ class FaultInjector:
         if not (off.any() or sigma.any() or drop.any()):
             return readings
         out = readings.copy()
+        reach = self.scenario.robots.lidar.range
         rows = np.flatnonzero((sigma > 0) & ~off)
         if len(rows):
-            sub = out[rows]
-            noisy = np.maximum(sub + sigma[rows, None] * rng.standard_normal(sub.shape), 0.0)
-            noisy[noisy > self.scenario.robots.lidar.range] = np.inf
-            out[rows] = np.where(np.isfinite(sub), noisy, np.inf)
+            out[rows] = perturb(out[rows], sigma[rows, None], 0.0, reach, rng)
         rows = np.flatnonzero((drop > 0) & ~off)
         if len(rows):
-            lost = rng.random((len(rows), out.shape[1])) < drop[rows, None]
-            out[rows] = np.where(lost, np.inf, out[rows])
+            out[rows] = perturb(out[rows], 0.0, drop[rows, None], reach, rng)
         out[off] = np.inf
         return out
+
+
+def apply_to_world(kind: str, robot: int, world: World, factor: float = 1.0) -> None:
+    """What a fault of ``kind`` does to ``robot`` in the physical world: ``fail`` and
+    ``leader_loss`` make it a static obstacle, ``vanish`` takes it out, ``motor_weak``
+    scales its actuator's force limit by ``factor``; the lidar faults change nothing
+    there. Shared with the bare-engine twin of ``swarmphys bench``."""
+    if kind in ("fail", "leader_loss"):
+        world.stop_actuating(robot)
+    elif kind == "vanish":
+        world.remove(robot)
+    elif kind == "motor_weak":
+        world.set_max_force(robot, factor * world.max_force)
+    elif kind not in ("lidar_off", "lidar_degrade"):  # pragma: no cover - no other kind
+        raise ValueError(f"unknown fault kind {kind!r}")
 
 
 def fault_row(rec: dict[str, Any]) -> dict[str, Any]:

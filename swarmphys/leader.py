@@ -34,26 +34,21 @@ class LeaderEstimator:
         self.spec = scenario.leader
         self.comm = scenario.communication
         self.rng = rng
-        self.spread = LeaderSpread()
 
     @property
     def everyone_hears_everyone(self) -> bool:
         return self.comm.range is None and self.comm.loss == 0
 
-    def estimate(self, positions: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Leader position and has-leader flag for each of the N robots.
+    def estimate_all(self, positions: np.ndarray, active: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Each robot's leader estimate and has-leader flag, and the global leader.
 
         positions: (N, 2) centres, m (rows of inactive robots are ignored).
         active: (N,) bool.
-        Returns ((N, 2) leader positions, (N,) bool); rows of inactive robots
-        are zero / False when communication is restricted.
+        Returns ((N, 2) leader positions, (N,) bool, the global leader
+        (:meth:`global_leader`) or None); rows of inactive robots are zero /
+        False when communication is restricted.
         """
-        est, has, _ = self.estimate_all(positions, active)
-        return est, has
-
-    def estimate_all(self, positions: np.ndarray, active: np.ndarray
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """:meth:`estimate` plus the global leader (:meth:`global_leader`), computed once."""
         point = self.global_leader(positions, active)
         n = len(positions)
         if self.everyone_hears_everyone:
@@ -63,15 +58,6 @@ class LeaderEstimator:
             est[:] = point
             return est, np.ones(n, dtype=bool), point
         return (*self._heard_estimates(positions, active), point)
-
-    def record_spread(self, estimates: np.ndarray, has: np.ndarray,
-                      point: np.ndarray | None) -> None:
-        """:meth:`LeaderSpread.update` with this step's estimates of the active robots;
-        without restrictions every estimate *is* the global leader, and nothing is compared."""
-        if self.everyone_hears_everyone:
-            self.spread.update_exact(len(has), point)
-        else:
-            self.spread.update(estimates, has, point)
 
     def _heard_estimates(self, positions: np.ndarray, active: np.ndarray
                          ) -> tuple[np.ndarray, np.ndarray]:
@@ -147,50 +133,3 @@ def _active_mean(positions, active):
     if count == 0:
         return 0.0, 0.0, 0
     return sx / count, sy / count, count
-
-
-class LeaderSpread:
-    """How far the robots' leader estimates stray from the global leader.
-
-    Each step: the largest distance, m, between any active robot's estimate
-    (robots that have one) and the global leader (eq. 3 over all active
-    robots, or the physical leader's position); and the fraction of active
-    robots without a leader. ``mean``/``max`` are over the steps that had a
-    global leader. Exactly 0 when everyone hears everyone.
-    """
-
-    def __init__(self) -> None:
-        self.steps = 0
-        self._sum = 0.0
-        self.max = 0.0
-        self._without = 0.0
-        self._robot_steps = 0
-
-    def update(self, estimates: np.ndarray, has: np.ndarray, point: np.ndarray | None) -> None:
-        """estimates: (M, 2) of the M active robots; has: (M,) bool; point: global leader."""
-        self._robot_steps += len(has)
-        self._without += float(np.sum(~has))
-        if point is None or not np.any(has):
-            return
-        d = float(np.max(np.hypot(*(estimates[has] - point).T)))
-        self.steps += 1
-        self._sum += d
-        self.max = max(self.max, d)
-
-    def update_exact(self, active: int, point: np.ndarray | None) -> None:
-        """:meth:`update` for ``active`` robots whose estimates all equal ``point``."""
-        self._robot_steps += active
-        if point is None:
-            self._without += float(active)
-        elif active:
-            self.steps += 1
-            self.max = max(self.max, 0.0)
-
-    @property
-    def mean(self) -> float:
-        return self._sum / self.steps if self.steps else 0.0
-
-    def as_dict(self) -> dict[str, float]:
-        return {"mean": self.mean, "max": self.max,
-                "without_leader": self._without / self._robot_steps if self._robot_steps
-                else 0.0}

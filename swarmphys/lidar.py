@@ -61,8 +61,7 @@ class SegmentQueryLidar(_RayLidar):
         if len(self._filters) < world.count:
             self._filters = [robot_filter(i) for i in range(world.count)]
         query = world.space.segment_query_first
-        # end points converted one robot at a time: a list of lists for the whole swarm
-        # would be young garbage that every collection of the loop below traverses
+        # end points converted one robot at a time (docs/performance.md)
         ends = positions[:, None, :] + reach * self.directions[None, :, :]
         for row, (start, i) in enumerate(zip(positions.tolist(), np.asarray(idx).tolist())):
             a, f = tuple(start), self._filters[i]
@@ -137,19 +136,28 @@ class StaticShapes:
 
 
 def add_noise(readings: np.ndarray, spec: LidarSpec, rng: np.random.Generator) -> np.ndarray:
-    """Gaussian noise (σ = ``noise`` m) on hits, then ``dropout``; readings stay in [0, range].
+    """``robots.lidar``'s own noise and dropout on exact readings (:func:`perturb`)."""
+    return perturb(readings, spec.noise, spec.dropout, spec.range, rng)
 
-    A noisy reading pushed beyond ``range`` reads as none. Draws from ``rng``
-    only when noise or dropout is non-zero, so noiseless runs consume nothing.
+
+def perturb(readings: np.ndarray, noise, dropout, max_range: float,
+            rng: np.random.Generator) -> np.ndarray:
+    """Gaussian noise (σ = ``noise`` m) on hits, then ``dropout``; readings stay in
+    [0, ``max_range``], and a noisy reading pushed beyond it reads as none.
+
+    noise, dropout: one value for every reading, or (M, 1) one per robot (the
+    lidar faults). Draws from ``rng`` only what is non-zero: noiseless runs
+    consume nothing. The scenario's noise and a ``lidar_degrade`` fault both
+    come through here.
     """
     out = readings
-    if spec.noise > 0:
+    if np.any(noise > 0):
         hit = np.isfinite(out)
-        noisy = out + rng.normal(0.0, spec.noise, size=out.shape)
+        noisy = out + noise * rng.standard_normal(out.shape)
         out = np.where(hit, np.maximum(noisy, 0.0), np.inf)
-        out[out > spec.range] = np.inf
-    if spec.dropout > 0:
-        lost = rng.random(out.shape) < spec.dropout
+        out[out > max_range] = np.inf
+    if np.any(dropout > 0):
+        lost = rng.random(out.shape) < dropout
         out = np.where(lost, np.inf, out)
     return out
 

@@ -1,5 +1,6 @@
 """Run-wide measurements the report needs, updated once per step from outside
-the physics: the closest two robots ever came, and the robots' mean speed."""
+the physics: the closest two robots ever came, the robots' mean speed, and how
+far their leader estimates strayed (:class:`LeaderSpread`)."""
 
 from __future__ import annotations
 
@@ -106,6 +107,7 @@ class Metrics:
         self.min_separation = float("inf")
         self._speed_sum = 0.0
         self._speed_count = 0
+        self.leader_spread = LeaderSpread()
 
     def update(self, positions: np.ndarray, in_world: np.ndarray, velocities: np.ndarray,
                active: np.ndarray) -> None:
@@ -113,10 +115,66 @@ class Metrics:
         self.min_separation = min(self.min_separation,
                                   min_gap(positions, self.radius, in_world))
         speeds = _speeds(velocities, active)
-        self._speed_sum += float(speeds.sum())  # numpy's pairwise sum, as ever
+        self._speed_sum += float(speeds.sum())  # numpy's pairwise sum: the report's bits
         self._speed_count += len(speeds)
 
     @property
     def mean_speed(self) -> float:
         """Mean |v| over every active robot at every step, m/s (0 before any step)."""
         return self._speed_sum / self._speed_count if self._speed_count else 0.0
+
+
+class LeaderSpread:
+    """How far the robots' leader estimates stray from the global leader.
+
+    Each step: the largest distance, m, between any active robot's estimate
+    (robots that have one) and the global leader (eq. 3 over all active
+    robots, or the physical leader's position); and the fraction of active
+    robots without a leader. ``mean``/``max`` are over the steps that had a
+    global leader. Exactly 0 when everyone hears everyone.
+    """
+
+    def __init__(self) -> None:
+        self.steps = 0
+        self._sum = 0.0
+        self.max = 0.0
+        self._without = 0.0
+        self._robot_steps = 0
+
+    def update(self, estimates: np.ndarray, has: np.ndarray, point: np.ndarray | None) -> None:
+        """estimates: (M, 2) of the M active robots; has: (M,) bool; point: global leader."""
+        self._robot_steps += len(has)
+        self._without += float(np.sum(~has))
+        if point is None or not np.any(has):
+            return
+        d = float(np.max(np.hypot(*(estimates[has] - point).T)))
+        self.steps += 1
+        self._sum += d
+        self.max = max(self.max, d)
+
+    def record(self, estimates: np.ndarray, has: np.ndarray, point: np.ndarray | None,
+               exact: bool) -> None:
+        """This step's estimates of the active robots; ``exact``: everyone hears everyone,
+        so every estimate *is* the global leader and nothing is compared."""
+        if exact:
+            self.update_exact(len(has), point)
+        else:
+            self.update(estimates, has, point)
+
+    def update_exact(self, active: int, point: np.ndarray | None) -> None:
+        """:meth:`update` for ``active`` robots whose estimates all equal ``point``."""
+        self._robot_steps += active
+        if point is None:
+            self._without += float(active)
+        elif active:
+            self.steps += 1
+            self.max = max(self.max, 0.0)
+
+    @property
+    def mean(self) -> float:
+        return self._sum / self.steps if self.steps else 0.0
+
+    def as_dict(self) -> dict[str, float]:
+        return {"mean": self.mean, "max": self.max,
+                "without_leader": self._without / self._robot_steps if self._robot_steps
+                else 0.0}

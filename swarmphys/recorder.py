@@ -22,7 +22,8 @@ from .draw import DrawOptions, bar_height, draw_frame, frame_pixels, import_pyga
 from .errors import MissingDependencyError, UsageError
 from .scenario import Scenario
 from .simulation import Simulation
-from .snapshot import Trail, Trajectory, frame_steps, from_simulation
+from .snapshot import Trail, frame_steps, from_simulation
+from .trajectory import Trajectory
 
 VIDEO_SUFFIXES = (".mp4", ".mov", ".mkv", ".avi", ".webm")
 RECORD_WIDTH = 800

@@ -17,12 +17,21 @@ import pymunk
 
 from . import __version__
 from .events import CATEGORIES
-from .simulation import Simulation, Status
+from .status import Status
 
 TIMING_FIELDS = ("wall_time_s", "steps_per_second")
 
+METRIC_COLUMNS = [
+    "steps", "end_reason", "count", "arrived", "crashed", "failed", "active",
+    "first_arrival_step", "last_arrival_step",
+    *(f"{c}_{k}" for c in CATEGORIES for k in ("events", "episodes")),
+    "collision_events", "collision_episodes", "crash_count", "fault_count",
+    "leader_spread_mean", "leader_spread_max", "min_robot_separation", "mean_speed",
+    "scenario_hash", "swarmphys_version", "pymunk_version", "wall_time_s"]
+"""The columns of :func:`flat_metrics`, in order (a sweep's results table)."""
 
-def build_report(sim: Simulation) -> dict[str, Any]:
+
+def build_report(sim) -> dict[str, Any]:
     """The report of a finished (or stopped) run as plain JSON-able data."""
     sc = sim.scenario
     arrivals = sim.arrival_step
@@ -55,7 +64,7 @@ def build_report(sim: Simulation) -> dict[str, Any]:
         },
         "crashes": list(sim.crashes),
         "faults": list(sim.faults_applied),
-        "leader_spread": sim.leader.spread.as_dict(),
+        "leader_spread": sim.metrics.leader_spread.as_dict(),
         "min_robot_separation": _finite_or_none(sim.metrics.min_separation),
         "mean_speed": sim.metrics.mean_speed,
         "substeps_max": sim.max_substeps,
@@ -66,15 +75,8 @@ def build_report(sim: Simulation) -> dict[str, Any]:
 
 
 def flat_metrics(report: dict[str, Any]) -> dict[str, Any]:
-    """One flat row of a report's metrics (for sweep results tables).
-
-    Columns: steps, end_reason, count, arrived, crashed, failed, active,
-    first_arrival_step, last_arrival_step, <category>_events and
-    <category>_episodes for each collision category, collision_events,
-    collision_episodes, crash_count, fault_count, leader_spread_mean, leader_spread_max,
-    min_robot_separation, mean_speed, scenario_hash, swarmphys_version, pymunk_version, wall_time_s.
-    Missing values (no arrival) are None.
-    """
+    """One flat row of a report's metrics (for sweep results tables), keyed by
+    :data:`METRIC_COLUMNS` in that order. Missing values (no arrival) are None."""
     row: dict[str, Any] = {"steps": report["steps"], "end_reason": report["end_reason"]}
     row.update(report["robots"])
     row["first_arrival_step"] = report["first_arrival_step"]
@@ -130,33 +132,5 @@ def write_report(report: dict[str, Any], path: str | os.PathLike) -> None:
         with open(tmp, "w", encoding="utf-8") as fh:
             json.dump(report, fh, indent=2, allow_nan=False)
             fh.write("\n")
-
-    atomic_write(path, write)
-
-
-def write_trajectory(sim: Simulation, path: str | os.PathLike) -> None:
-    """``.npz`` with ``positions`` (steps+1, N, 2) m (NaN once removed), ``status``
-    (steps+1, N) :class:`Status` codes, ``dt``, ``radius`` and ``scenario`` (JSON).
-
-    For drawing the run again (``swarmphys render``) it also holds ``leader``
-    (steps+1, 2) m (NaN: no leader), ``readings`` (steps+1, N, rays) float32 m
-    (inf: no hit), ``collisions`` (events, 4): step, category index into
-    :data:`~swarmphys.events.CATEGORIES`, x, y (m) of each collision event, and
-    ``end_reason`` ("" while running).
-    """
-    if sim.trajectory is None:
-        raise ValueError("the simulation was not recording its trajectory")
-    cat = {c: k for k, c in enumerate(CATEGORIES)}
-    collisions = np.array([(e.step, cat[e.category], e.x, e.y) for e in sim.collisions.events],
-                          dtype=float).reshape(-1, 4)
-
-    def write(tmp: str) -> None:
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(
-                fh, positions=np.stack(sim.trajectory), status=np.stack(sim.status_history),
-                dt=sim.scenario.dt, radius=sim.scenario.robots.radius,
-                scenario=json.dumps(sim.scenario.to_data(), sort_keys=True),
-                leader=np.stack(sim.leader_history), readings=np.stack(sim.readings_history),
-                collisions=collisions, end_reason=sim.end_reason or "")
 
     atomic_write(path, write)

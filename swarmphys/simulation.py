@@ -1,45 +1,67 @@
 """One run of a scenario: the fixed sequence of phases of SPEC §1, once per step.
 
-Each step: faults due → leader (eq. 3) → lidar → behaviors and weighted sum
-(eq. 1/4) → actuation → physics substeps (collision handlers record) →
-crashes → arrivals → metrics → end check. Collision callbacks only record;
-the world changes between steps.
+Collision callbacks only record; the world changes between phases, never
+inside the physics. Everything that watches a run (recording the trajectory,
+streaming events, timing the phases) is an observer (:mod:`swarmphys.observers`).
 """
 
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
-from dataclasses import asdict
-from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from .behaviors import Observations
 from .controller import Controller
-from .events import CollisionRecorder
-from .faults import LEAVES_SWARM, FaultInjector, fault_row
+from .end_rules import EndRules
+from .events import CollisionRecorder, EventFeed
+from .faults import LEAVES_SWARM, FaultInjector
 from .leader import LeaderEstimator
 from .lidar import LIDARS, add_noise
+from .loading import scenario_from_data
 from .metrics import Metrics
+from .observers import PhaseTimer
 from .scenario import Scenario
 from .seeding import generator
+from .status import ACTIVE, TERMINATED, TRUNCATED, Status
+from .trajectory import TrajectoryRecorder
 from .world import World, build_world
 
+__all__ = ["PHASES", "Scan", "Simulation", "Status"]
 
-class Status(IntEnum):
-    """A robot's state. Only ACTIVE robots sense, actuate and form the swarm."""
-
-    ACTIVE = 0
-    ARRIVED = 1
-    """Reached the target and left the swarm (``on_arrival: remove`` or ``stop``)."""
-    CRASHED = 2
-    FAILED = 3
+PHASES = ("faults", "leader", "scan", "behaviors", "actuation", "physics", "events",
+          "arrivals", "metrics", "end")
+"""The phases of a step, in order (observers also hear ``"reset"`` and ``"begin"``)."""
 
 
-_ACTIVE = int(Status.ACTIVE)  # a plain int: comparing with an IntEnum member is slower
+class Scan(NamedTuple):
+    """What the robots that were active at the start of the last step sensed and were
+    told to do."""
+
+    robots: np.ndarray
+    """(M,) their indices, ascending."""
+    readings: np.ndarray
+    """(M, rays) lidar readings with noise, dropout and lidar faults, m (inf: none)."""
+    command: np.ndarray
+    """(M, 2) target velocities the controller gave them, m/s."""
+
+
+class _Now(NamedTuple):
+    """The state a step's phases share: robots at the step's start, and the leader."""
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    robots: np.ndarray
+    everyone: bool
+    leader: np.ndarray
+    has_leader: np.ndarray
+
+    def rows(self, a: np.ndarray) -> np.ndarray:
+        """``a``'s rows of the scanning robots (``a`` itself when everyone scans)."""
+        return a if self.everyone else a[self.robots]
 
 
 @njit(cache=True)
@@ -60,43 +82,99 @@ def _speed_bound(velocities, command):
 class Simulation:
     """A scenario being run. ``step()`` advances one control period ``dt``.
 
-    Randomness comes from one ``SeedSequence(scenario.seed)``, with one
+    **A step** runs these phases (SPEC §1), each followed by the observers
+    that asked for it:
+
+    ============  ==================================================================
+    phase         what happens
+    ============  ==================================================================
+    faults        faults due fire (status FAILED for fail, vanish, leader_loss);
+                  if then no robot is active the run ends (``all_done``) and
+                  the step stops here, without counting
+    leader        each active robot's leader estimate (eq. 3, communication)
+    scan          lidar of the active robots, with noise, dropout, lidar faults
+    behaviors     the weighted sum of the behaviors (eq. 1/4), clipped to max_speed
+    actuation     the control bodies take the commands (force-limited, SPEC §1.4)
+    physics       ``steps`` += 1; substeps raised with the fastest speed (§1.5)
+    events        robots of contacts above ``crash_speed`` crash
+    arrivals      robots within the target radius arrive (``on_arrival``)
+    metrics       minimum gap, mean speed
+    end           the end rules decide (:mod:`swarmphys.end_rules`)
+    ============  ==================================================================
+
+    **Status codes** (``status``, one per robot; :class:`~swarmphys.status.Status`):
+    0 ACTIVE, 1 ARRIVED, 2 CRASHED, 3 FAILED.
+
+    **End reasons** (``end_reason``; None while running):
+
+    ===============  ==========  ===============================================
+    end reason       kind        when
+    ===============  ==========  ===============================================
+    ``all_done``     terminated  no robot is active
+    ``all_arrived``  terminated  every active robot has arrived (``continue``)
+    ``max_steps``    truncated   ``max_steps`` steps have run
+    ``stall``        truncated   no active robot moved more than ``stall.distance``
+                                 over the last ``stall.steps`` steps
+    ===============  ==========  ===============================================
+
+    **Randomness** comes from one ``SeedSequence(scenario.seed)``, with one
     child generator each (:mod:`swarmphys.seeding`) for the formation, the
     sensors, the faults and the communication, so that turning on lidar
-    noise does not move the starting positions.
+    noise does not move the starting positions. :meth:`reset` starts again
+    from step 0, with the same bits as a fresh ``Simulation``.
 
     lidar: name of a lidar implementation in :data:`swarmphys.lidar.LIDARS`; ``"fast"``
         returns exactly the readings of the reference ``"segment"``.
-    record_trajectory: keep every robot's position at every step
-        (``trajectory``); costs 16 bytes per robot per step.
+    record_trajectory: attach a :class:`~swarmphys.trajectory.TrajectoryRecorder`
+        as ``trajectory``.
     event_sink: called at the end of every step with that step's new event
         rows (faults, then collisions; dicts keyed by
         :data:`swarmphys.events.EVENT_COLUMNS`), e.g. ``EventStream.write``.
     keep_events: keep collision events in ``collisions.events``; a long run
         with a sink can drop them (counts stay exact).
+    end_rules: a function of (scenario, starting positions) giving the
+        :class:`~swarmphys.end_rules.EndRules`; default :meth:`EndRules.of
+        <swarmphys.end_rules.EndRules.of>`.
     """
-
-    clock = time.perf_counter
-    """Clock of ``wall_time`` and ``phase_times`` (``swarmphys bench`` uses CPU time)."""
 
     def __init__(self, scenario: Scenario, *, lidar: str = "fast",
                  record_trajectory: bool = False,
                  event_sink: Callable[[list[dict]], None] | None = None,
-                 keep_events: bool = True) -> None:
+                 keep_events: bool = True,
+                 end_rules: Callable[[Scenario, np.ndarray], EndRules] = EndRules.of) -> None:
         self.scenario = scenario
-        seed = scenario.seed
+        self.keep_events = keep_events
+        self._lidar_name = lidar
+        self._end_rules_of = end_rules
+        self._hooks: dict[str, list] = {}
+        self._observers: list = []
+        self.timer = PhaseTimer()
+        self.trajectory: TrajectoryRecorder | None = \
+            TrajectoryRecorder() if record_trajectory else None
+        self._start()
+        self.attach(self.timer)
+        if self.trajectory is not None:
+            self.attach(self.trajectory)
+        if event_sink is not None:
+            self.attach(EventFeed(event_sink))
+
+    def _start(self) -> None:
+        """Everything of a run at step 0, from the scenario and its seed."""
+        sc = self.scenario
+        seed = sc.seed
         self.sensor_rng = generator(seed, "sensors")
         self.fault_rng = generator(seed, "faults")
         self.comm_rng = generator(seed, "communication")
-        self.world: World = build_world(scenario, generator(seed, "formation"))
-        self.lidar = LIDARS[lidar](scenario.robots.lidar, scenario.robots.radius)
-        self.controller = Controller(scenario)
-        self.leader = LeaderEstimator(scenario, self.comm_rng)
+        self.world: World = build_world(sc, generator(seed, "formation"))
+        self.lidar = LIDARS[self._lidar_name](sc.robots.lidar, sc.robots.radius)
+        self.controller = Controller(sc)
+        self.leader = LeaderEstimator(sc, self.comm_rng)
         self.collisions = CollisionRecorder(world=self.world,
-                                            debounce_steps=scenario.collisions.debounce_steps,
-                                            crash_speed=scenario.collisions.crash_speed)
-        self.metrics = Metrics(scenario.robots.radius)
-        self.substeps = scenario.physics.substeps
+                                            debounce_steps=sc.collisions.debounce_steps,
+                                            crash_speed=sc.collisions.crash_speed)
+        self.metrics = Metrics(sc.robots.radius)
+        self.faults = FaultInjector(sc)
+        self.substeps = sc.physics.substeps
         """Physics substeps of the last step: raised with the fastest body's speed."""
         self.max_substeps = 0
         n = self.world.count
@@ -104,51 +182,60 @@ class Simulation:
         self.arrival_step = np.full(n, -1, dtype=np.int64)
         self.steps = 0
         self.end_reason: str | None = None
-        self.wall_time = 0.0
-        self.phase_times = dict.fromkeys(("lidar", "controller", "physics", "bookkeeping"), 0.0)
-        """Wall time, s, spent in each phase so far (``swarmphys bench``)."""
         self.crashes: list[dict] = []
         self.faults_applied: list[dict] = []
-        self.faults = FaultInjector(scenario)
-        self.event_sink = event_sink
-        self.keep_events = keep_events
-        self._events_sent = 0
-        self._fault_rows: list[dict] = []
-
         pos = self.world.positions()
         leader, has, self.leader_position = self.leader.estimate_all(pos, self.active)
         self.ref_distance = np.where(has, np.hypot(*(pos - leader).T), 0.0)
         self.positions = pos
-        self._scan = (np.arange(n), np.full((n, scenario.robots.lidar.rays), np.inf),
-                      np.zeros((n, 2)))
-        self._target = np.asarray(scenario.target.center, dtype=float)
-        # positions of the last stall.steps steps; none needed when max_steps ends the
-        # run first (N × stall.steps × 16 bytes: 80 MB for 10,000 robots × 500 steps)
-        window = scenario.stall.steps
-        self._stall_ring = np.empty((window + 1, n, 2)) if window < scenario.max_steps else None
-        if self._stall_ring is not None:
-            self._stall_ring[0] = pos
-        self.trajectory: list[np.ndarray] | None = [pos.copy()] if record_trajectory else None
-        self.status_history: list[np.ndarray] | None = (
-            [self.status.copy()] if record_trajectory else None)
-        self.leader_history: list[np.ndarray] | None = (
-            [self._leader_row()] if record_trajectory else None)
-        self.readings_history: list[np.ndarray] | None = (
-            [self.readings.astype(np.float32)] if record_trajectory else None)
-        """Per step: the leader the swarm steered by (NaN: none) and the lidar
-        readings (float32, m), for drawing a recorded run (``swarmphys render``)."""
+        self.last_scan = Scan(np.arange(n), np.full((n, sc.robots.lidar.rays), np.inf),
+                              np.zeros((n, 2)))
+        self.end_rules = self._end_rules_of(sc, pos)
+        self._target = np.asarray(sc.target.center, dtype=float)
+        self._now: _Now | None = None
+
+    def reset(self, seed: int | None = None) -> Simulation:
+        """Start the run again from step 0 (with ``seed`` instead of the scenario's own,
+        if given): the same bits as a fresh ``Simulation`` of that scenario and seed.
+        Observers stay attached and hear ``"reset"``. Returns self."""
+        if seed is not None and seed != self.scenario.seed:
+            self.scenario = scenario_from_data(self.scenario.to_data(), seed=seed)
+        self._start()
+        for observer in self._observers:
+            if "reset" in observer.phases:
+                observer.on_phase(self, "reset")
+        return self
+
+    # --- the one hook -------------------------------------------------------------
+
+    def attach(self, observer) -> None:
+        """Call ``observer.on_phase(self, phase)`` after each phase in ``observer.phases``
+        (:mod:`swarmphys.observers`); it hears ``"reset"`` at once."""
+        self._observers.append(observer)
+        for phase in observer.phases:
+            self._hooks.setdefault(phase, []).append(observer.on_phase)
+        if "reset" in observer.phases:
+            observer.on_phase(self, "reset")
+
+    def _notify(self, phase: str) -> None:
+        for hook in self._hooks.get(phase, ()):
+            hook(self, phase)
+
+    def _run(self, phase: str, run: Callable[[], None]) -> None:
+        run()
+        self._notify(phase)
 
     # --- state ----------------------------------------------------------------
 
     @property
     def active(self) -> np.ndarray:
         """(N,) bool: robots still in the swarm."""
-        return self.status == _ACTIVE
+        return self.status == ACTIVE
 
     @property
     def readings(self) -> np.ndarray:
         """(N, R) the last step's lidar readings, m (``inf``: none, or not scanning)."""
-        idx, readings, _ = self._scan
+        idx, readings, _ = self.last_scan
         if len(idx) == len(self.status):
             return readings
         out = np.full((len(self.status), readings.shape[1]), np.inf)
@@ -158,7 +245,7 @@ class Simulation:
     @property
     def command(self) -> np.ndarray:
         """(N, 2) the last step's target velocities, m/s (zero for robots not commanded)."""
-        idx, _, command = self._scan
+        idx, _, command = self.last_scan
         if len(idx) == len(self.status):
             return command
         out = np.zeros((len(self.status), 2))
@@ -170,9 +257,38 @@ class Simulation:
         return self.end_reason is not None
 
     @property
+    def terminated(self) -> bool:
+        """The run ended because the swarm had nothing left to do."""
+        return self.end_reason in TERMINATED
+
+    @property
+    def truncated(self) -> bool:
+        """The run was cut short: ``max_steps`` or a stall."""
+        return self.end_reason in TRUNCATED
+
+    @property
     def time(self) -> float:
         """Simulated time, s."""
         return self.steps * self.scenario.dt
+
+    @property
+    def wall_time(self) -> float:
+        """Wall time spent in :meth:`step`, s."""
+        return self.timer.wall_time
+
+    @property
+    def phase_times(self) -> dict[str, float]:
+        """Wall time, s, spent in lidar, controller, physics and bookkeeping so far."""
+        return self.timer.times
+
+    @property
+    def clock(self):
+        """Clock of ``wall_time`` and ``phase_times`` (``swarmphys bench`` uses CPU time)."""
+        return self.timer.clock
+
+    @clock.setter
+    def clock(self, fn) -> None:
+        self.timer.clock = fn
 
     # --- the step ---------------------------------------------------------------
 
@@ -180,65 +296,21 @@ class Simulation:
         """Advance one control step; returns False once the run has ended."""
         if self.done:
             return False
-        clock = self.clock
-        t0 = clock()
-        self._apply_faults()
-        if self._check_end_before():
-            self._emit_events()
-            self.wall_time += clock() - t0
-            return False
-        sc = self.scenario
-        world = self.world
-        pos = world.positions()
-        vel = world.velocities()
-        active = self.status == _ACTIVE
-        idx = np.flatnonzero(active)
-        everyone = len(idx) == len(pos)
-        rows = (lambda a: a) if everyone else (lambda a: a[idx])
-
-        leader, has, self.leader_position = self.leader.estimate_all(pos, active)
-        self.leader.record_spread(rows(leader), rows(has), self.leader_position)
-        t1 = clock()
-        readings = self.sense(idx, rows(pos))
-        t2 = clock()
-        obs = Observations(positions=rows(pos), velocities=rows(vel), readings=readings,
-                           ray_angles=self.lidar.angles, leader=rows(leader),
-                           has_leader=rows(has), target=self._target,
-                           ref_distance=rows(self.ref_distance))
-        command = self.controller.command(obs)
-        world.set_targets(idx, command)
-        self._scan = (idx, readings, command)
-        t3 = clock()
-
-        self.steps += 1
-        self.collisions.step = self.steps
-        self.substeps = sc.substeps(_speed_bound(vel, command))
-        self.max_substeps = max(self.max_substeps, self.substeps)
-        world.step(sc.dt / self.substeps, self.substeps)
-        self.collisions.raise_pending()
-        t4 = clock()
-
-        if self.collisions.crash_pending:
-            self._apply_crashes()
-        self._arrivals(world.positions())
-        pos = world.positions()
-        self.positions = pos
-        active = self.status == _ACTIVE
-        self.metrics.update(pos, world.in_world, world.velocities(), active)
-        if self.trajectory is not None:
-            self.trajectory.append(pos.copy())
-            self.status_history.append(self.status.copy())
-            self.leader_history.append(self._leader_row())
-            self.readings_history.append(self.readings.astype(np.float32))
-        self._check_end_after(pos, active)
-        self._emit_events()
-        t5 = clock()
-        pt = self.phase_times
-        pt["lidar"] += t2 - t1
-        pt["controller"] += t3 - t2
-        pt["physics"] += t4 - t3
-        pt["bookkeeping"] += (t1 - t0) + (t5 - t4)
-        self.wall_time += t5 - t0
+        self._notify("begin")
+        self._run("faults", self._apply_faults)
+        if not self._end(at_start=True):
+            self._run("leader", self._estimate_leader)
+            self._run("scan", self._scan)
+            self._run("behaviors", self._behaviors)
+            self._run("actuation", self._actuate)
+            self._run("physics", self._physics)
+            self._run("events", self._apply_crashes)
+            self._run("arrivals", self._arrivals)
+            self._run("metrics", self._measure)
+            self._end()
+        self._notify("end")
+        if not self.keep_events:
+            self.collisions.events.clear()
         return not self.done
 
     def run(self) -> Simulation:
@@ -246,10 +318,6 @@ class Simulation:
         while self.step():
             pass
         return self
-
-    def _leader_row(self) -> np.ndarray:
-        lp = self.leader_position
-        return np.full(2, np.nan) if lp is None else np.asarray(lp, dtype=float).copy()
 
     # --- phases -------------------------------------------------------------------
 
@@ -267,30 +335,56 @@ class Simulation:
             return
         pos = self.world.positions().copy()
         for f in due:
-            robot = self.faults.target(f, pos, self.active)
+            robot = self.faults.target(f, pos, self.active, self.leader)
             if robot is None:
                 continue
             rec = self.faults.apply(f, robot, self.world, self.steps, pos[robot])
             if f.kind in LEAVES_SWARM:
                 self.status[robot] = Status.FAILED
             self.faults_applied.append(rec)
-            if self.event_sink is not None:
-                self._fault_rows.append(fault_row(rec))
 
-    def _emit_events(self) -> None:
-        """Hand this step's new rows to the sink; drop the events unless kept."""
-        events = self.collisions.events
-        if self.event_sink is not None:
-            rows = self._fault_rows + [asdict(e) for e in events[self._events_sent:]]
-            self._fault_rows = []
-            self.event_sink(rows)
-        if self.keep_events:
-            self._events_sent = len(events)
-        else:
-            events.clear()
+    def _estimate_leader(self) -> None:
+        world = self.world
+        pos = world.positions()
+        vel = world.velocities()
+        active = self.status == ACTIVE
+        idx = np.flatnonzero(active)
+        leader, has, self.leader_position = self.leader.estimate_all(pos, active)
+        now = self._now = _Now(pos, vel, idx, len(idx) == len(pos), leader, has)
+        self.metrics.leader_spread.record(now.rows(leader), now.rows(has), self.leader_position,
+                                          exact=self.leader.everyone_hears_everyone)
+
+    def _scan(self) -> None:
+        now = self._now
+        readings = self.sense(now.robots, now.rows(now.positions))
+        self.last_scan = Scan(now.robots, readings, self.last_scan.command)
+
+    def _behaviors(self) -> None:
+        now, scan = self._now, self.last_scan
+        obs = Observations(positions=now.rows(now.positions),
+                           velocities=now.rows(now.velocities), readings=scan.readings,
+                           ray_angles=self.lidar.angles, leader=now.rows(now.leader),
+                           has_leader=now.rows(now.has_leader), target=self._target,
+                           ref_distance=now.rows(self.ref_distance))
+        self.last_scan = scan._replace(command=self.controller.command(obs))
+
+    def _actuate(self) -> None:
+        scan = self.last_scan
+        self.world.set_targets(scan.robots, scan.command)
+
+    def _physics(self) -> None:
+        self.steps += 1
+        self.collisions.step = self.steps
+        self.substeps = self.scenario.substeps(_speed_bound(self._now.velocities,
+                                                            self.last_scan.command))
+        self.max_substeps = max(self.max_substeps, self.substeps)
+        self.world.step(self.scenario.dt / self.substeps, self.substeps)
+        self.collisions.raise_pending()
 
     def _apply_crashes(self) -> None:
         pending = self.collisions.crash_pending
+        if not pending:
+            return
         for i in sorted(pending):
             if self.status[i] == Status.ACTIVE:
                 self.status[i] = Status.CRASHED
@@ -298,8 +392,9 @@ class Simulation:
                 self.crashes.append({"step": self.steps, "robot": i})
         pending.clear()
 
-    def _arrivals(self, pos: np.ndarray) -> None:
+    def _arrivals(self) -> None:
         t = self.scenario.target
+        pos = self.world.positions()
         for i in _new_arrivals(pos, self._target, t.radius, self.status, self.arrival_step):
             self.arrival_step[i] = self.steps
             if t.on_arrival == "remove":
@@ -309,28 +404,17 @@ class Simulation:
                 self.status[i] = Status.ARRIVED
                 self.world.stop_actuating(int(i))
 
-    def _check_end_before(self) -> bool:
-        if _ACTIVE not in self.status:
-            self.end_reason = "all_done"
-        return self.done
+    def _measure(self) -> None:
+        world = self.world
+        self.positions = world.positions()
+        self.metrics.update(self.positions, world.in_world, world.velocities(), self.active)
 
-    def _check_end_after(self, pos: np.ndarray, active: np.ndarray) -> None:
-        sc = self.scenario
-        ring = self._stall_ring
-        if ring is not None:
-            window = len(ring) - 1
-            ring[self.steps % len(ring)] = pos
-        remaining = _not_arrived(active, self.arrival_step)
-        if remaining < 0:
-            self.end_reason = "all_done"
-        elif remaining == 0:
-            self.end_reason = "all_arrived"
-        elif self.steps >= sc.max_steps:
-            self.end_reason = "max_steps"
-        elif ring is not None and self.steps >= window:
-            before = ring[(self.steps - window) % len(ring)]
-            if _still(pos, before, active, sc.stall.distance):
-                self.end_reason = "stall"
+    def _end(self, at_start: bool = False) -> bool:
+        """Let the end rules decide; True once the run has ended."""
+        reason = self.end_rules.decide(self, self.active, at_start=at_start)
+        if reason is not None:
+            self.end_reason = reason
+        return self.done
 
 
 @njit(cache=True)
@@ -339,29 +423,7 @@ def _new_arrivals(pos, center, radius, status, arrival_step):
     ``center`` (SPEC §1.7); removed robots (NaN) never are."""
     out = []
     for i in range(pos.shape[0]):
-        if status[i] == _ACTIVE and arrival_step[i] < 0 and \
+        if status[i] == ACTIVE and arrival_step[i] < 0 and \
                 math.hypot(pos[i, 0] - center[0], pos[i, 1] - center[1]) <= radius:
             out.append(i)
     return np.array(out, dtype=np.int64)
-
-
-@njit(cache=True)
-def _not_arrived(active, arrival_step):
-    """Active robots that have not arrived; −1 when no robot is active."""
-    count, left = 0, 0
-    for i in range(active.shape[0]):
-        if active[i]:
-            count += 1
-            if arrival_step[i] < 0:
-                left += 1
-    return left if count else -1
-
-
-@njit(cache=True)
-def _still(pos, before, active, distance):
-    """No active robot moved more than ``distance`` m between ``before`` and ``pos``."""
-    for i in range(pos.shape[0]):
-        if active[i] and not \
-                math.hypot(pos[i, 0] - before[i, 0], pos[i, 1] - before[i, 1]) <= distance:
-            return False
-    return True

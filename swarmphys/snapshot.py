@@ -1,5 +1,6 @@
 """What a picture of the swarm shows at one step, read from a running
-:class:`~swarmphys.simulation.Simulation` or from a saved trajectory file.
+:class:`~swarmphys.simulation.Simulation` or from a saved trajectory file
+(:meth:`swarmphys.trajectory.Trajectory.snapshot`).
 
 Both sources give equal :class:`Snapshot` values for the same step, so a
 recording of a run and ``swarmphys render`` of its trajectory draw the same
@@ -8,19 +9,12 @@ pixels. Nothing here imports pygame; nothing here changes the simulation.
 
 from __future__ import annotations
 
-import json
-import os
-import zipfile
 from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import UsageError
 from .events import CATEGORIES
-from .loading import scenario_from_data
-from .scenario import Scenario
-from .simulation import Simulation
 
 FLASH_STEPS = 5
 """A collision is flashed in the frames of this many steps, starting at its own."""
@@ -34,7 +28,7 @@ class Snapshot:
     """The drawable state after ``step`` control steps (step 0: the start).
 
     positions: (N, 2) robot centres, m; NaN for robots no longer in the world.
-    status: (N,) :class:`~swarmphys.simulation.Status` codes.
+    status: (N,) :class:`~swarmphys.status.Status` codes.
     leader: (2,) the leader the swarm steered by in this step, m; NaN when none.
     readings: (N, rays) float32 lidar readings of this step, m from the robot's
         surface; inf for no hit (and for robots that did not scan).
@@ -54,7 +48,7 @@ class Snapshot:
     flashes: np.ndarray
 
 
-def from_simulation(sim: Simulation) -> Snapshot:
+def from_simulation(sim) -> Snapshot:
     """The current state of ``sim`` (read only)."""
     events = sim.collisions.events
     recent = []
@@ -71,56 +65,6 @@ def from_simulation(sim: Simulation) -> Snapshot:
         readings=np.asarray(sim.readings, dtype=np.float32),
         collision_counts=tuple(counts[c]["events"] for c in CATEGORIES),
         flashes=np.array(recent[::-1], dtype=float).reshape(-1, 3))
-
-
-class Trajectory:
-    """A trajectory file written by :func:`swarmphys.report.write_trajectory`.
-
-    Files written before ``leader``, ``readings``, ``collisions`` were saved
-    still load: they draw without leader marker, rays and flashes.
-    """
-
-    def __init__(self, path: str | os.PathLike) -> None:
-        path = os.fspath(path)
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                data = {k: z[k] for k in z.files}
-        except FileNotFoundError:
-            raise UsageError(f"{path}: no such file") from None
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as e:
-            raise UsageError(f"{path}: not a swarmphys trajectory (.npz) file: {e}") from None
-        missing = [k for k in ("positions", "status", "scenario") if k not in data]
-        if missing:
-            raise UsageError(f"{path}: not a swarmphys trajectory: missing {', '.join(missing)}")
-        self.path = path
-        self.scenario: Scenario = scenario_from_data(json.loads(str(data["scenario"])),
-                                                     file=path)
-        self.positions = data["positions"]
-        self.status = data["status"]
-        steps_1, n = self.status.shape
-        rays = self.scenario.robots.lidar.rays
-        self.leader = data.get("leader", np.full((steps_1, 2), np.nan))
-        self.readings = data.get("readings", np.full((steps_1, n, rays), np.inf, np.float32))
-        self.collisions = data.get("collisions", np.empty((0, 4)))
-        self.end_reason = str(data.get("end_reason", ""))
-        self._event_steps = self.collisions[:, 0]
-        self._event_cats = self.collisions[:, 1].astype(int)
-
-    @property
-    def steps(self) -> int:
-        """Control steps in the file (its last snapshot is this step)."""
-        return len(self.positions) - 1
-
-    def snapshot(self, k: int) -> Snapshot:
-        upto = np.searchsorted(self._event_steps, k, side="right")
-        since = np.searchsorted(self._event_steps, k - FLASH_STEPS, side="right")
-        recent = self.collisions[since:upto]
-        counts = np.bincount(self._event_cats[:upto], minlength=len(CATEGORIES))
-        return Snapshot(
-            step=k, time=k * self.scenario.dt, positions=self.positions[k],
-            status=self.status[k], leader=self.leader[k], readings=self.readings[k],
-            collision_counts=tuple(int(c) for c in counts),
-            flashes=np.column_stack([recent[:, 2], recent[:, 3], k - recent[:, 0]]))
 
 
 class Trail:

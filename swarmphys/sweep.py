@@ -34,6 +34,7 @@ from . import __version__
 from . import results as _results
 from .errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 from .loading import parse_override, read_yaml_file, scenario_from_data
+from .report import METRIC_COLUMNS
 from .results import read_results  # noqa: F401 - part of this module's API
 from .scenario import Scenario
 from .seeding import generator
@@ -346,7 +347,7 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
         runs.extend(Run(len(runs), i, s, texts) for s in seed_values)
     return Plan(scenario=path, data=data, params=params, seeds=seed_values, points=points,
                 scenarios=scenarios, runs=runs,
-                columns=[*params, "seed", *metric_columns(base)], point_texts=point_texts)
+                columns=[*params, "seed", *METRIC_COLUMNS], point_texts=point_texts)
 
 
 def _apply(data: dict, text: str) -> dict:
@@ -357,12 +358,11 @@ def _apply(data: dict, text: str) -> dict:
 
 def _check_world(sc: Scenario, path: str) -> None:
     """Build the starting world once, as ``swarmphys validate`` does."""
+    from .errors import naming_file
     from .world import build_world
 
-    try:
+    with naming_file(path):
         build_world(sc, generator(sc.seed, "formation"))
-    except ScenarioError as e:
-        raise ScenarioError(e.message, file=e.file or path, line=e.line, key=e.key) from None
 
 
 def _as_param_error(e: ScenarioError, point: dict) -> ScenarioError:
@@ -374,14 +374,6 @@ def _as_param_error(e: ScenarioError, point: dict) -> ScenarioError:
     where = ", ".join(f"{k}={value_text(v)}" for k, v in point.items())
     return ScenarioError(f"{e.message} (grid point {where})", file=e.file, line=e.line,
                          key=e.key)
-
-
-def metric_columns(scenario: Scenario) -> list[str]:
-    """The columns :func:`swarmphys.report.flat_metrics` gives (from a run not yet started)."""
-    from .report import build_report, flat_metrics
-    from .simulation import Simulation
-
-    return list(flat_metrics(build_report(Simulation(scenario))))
 
 
 # --- running ----------------------------------------------------------------------------

@@ -13,7 +13,7 @@ arena border and ``type: wall`` polylines).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pymunk
@@ -55,44 +55,62 @@ class Entity:
         return "wall:arena" if self.index < 0 else f"{self.kind}:{self.index}"
 
 
-@dataclass
 class World:
     """The pymunk space and the handles swarmphys needs into it.
 
     Robot ``i`` is ``bodies[i]`` / ``shapes[i]``; its actuator is
-    ``controls[i]`` + ``joints[i]`` (None once it no longer actuates).
+    ``controls[i]`` + ``joints[i]`` (None once it no longer actuates);
+    ``in_world[i]`` says whether its body is in the space.
+
+    Robots change only through the life-cycle methods (:meth:`add`,
+    :meth:`remove`, :meth:`stop_actuating`, :meth:`teleport`,
+    :meth:`respawn`, :meth:`reset`, :meth:`set_max_force`), which keep the
+    cached bulk state right; code that steps ``space`` directly must call
+    :meth:`invalidate`.
     """
 
-    space: pymunk.Space
-    radius: float
-    bodies: list[pymunk.Body]
-    shapes: list[pymunk.Circle]
-    controls: list[pymunk.Body | None]
-    joints: list[pymunk.PivotJoint | None]
-    entity_of: dict[pymunk.Shape, Entity]
-    obstacle_shapes: list[list[pymunk.Shape]] = field(default_factory=list)
-    wall_shapes: list[pymunk.Shape] = field(default_factory=list)
-    in_world: np.ndarray = None  # (N,) bool: the robot's body is in the space
-    _buf: pb.Buffer = field(default_factory=pb.Buffer)
-    _write: pb.Buffer = field(default_factory=pb.Buffer)
-    _rows: np.ndarray | None = None  # batch row of robot i's body (-1: not in the batch)
-    _ctl_rows: np.ndarray | None = None
-    _raw: np.ndarray | None = None  # last batch read, (bodies, 4); None once stale
-    _pos: np.ndarray | None = None  # (N, 2) cached robot positions; None once stale
-    _vel: np.ndarray | None = None
-    _fixed: np.ndarray | None = None  # (N, 2) positions of static robots (NaN otherwise)
-    _ok: np.ndarray | None = None  # (N,) bool: robot i's body is in the batch
-    _ok_rows: np.ndarray | None = None
-    _n_rows: int = 0
+    def __init__(self, space: pymunk.Space, robots: Robots, bodies: list[pymunk.Body],
+                 shapes: list[pymunk.Circle], controls: list, joints: list,
+                 entity_of: dict[pymunk.Shape, Entity],
+                 obstacle_shapes: list[list[pymunk.Shape]] = (),
+                 wall_shapes: list[pymunk.Shape] = ()) -> None:
+        self.space = space
+        self.robots = robots
+        """The scenario's ``robots`` block: radius, mass, force limit, surface."""
+        self.bodies = bodies
+        self.shapes = shapes
+        self.controls: list[pymunk.Body | None] = controls
+        self.joints: list[pymunk.PivotJoint | None] = joints
+        self.entity_of = entity_of
+        self.obstacle_shapes = list(obstacle_shapes)
+        self.wall_shapes = list(wall_shapes)
+        self.in_world = np.ones(len(bodies), dtype=bool)
+        self._read_buf, self._write_buf = pb.Buffer(), pb.Buffer()
+        self._rows: np.ndarray | None = None  # batch row of robot i's body (-1: none)
+        self._ctl_rows: np.ndarray | None = None
+        self._n_rows = 0
+        self._raw: np.ndarray | None = None  # last batch read, (bodies, 4); None once stale
+        self._pos: np.ndarray | None = None  # (N, 2) cached positions; None once stale
+        self._vel: np.ndarray | None = None
+        self._fixed = np.full((len(bodies), 2), np.nan)  # positions of static robots
 
     @property
     def count(self) -> int:
         return len(self.bodies)
 
+    @property
+    def radius(self) -> float:
+        """Robot radius, m."""
+        return self.robots.radius
+
+    @property
+    def max_force(self) -> float:
+        """The actuators' force limit, N (``robots.max_force``)."""
+        return self.robots.max_force
+
     # --- bulk state (pymunk.batch) ------------------------------------------
     # Robot state is read in one batch call per physics step and cached; the
-    # cache is dropped by step() and patched in place by the life-cycle
-    # methods below. Code that steps ``space`` directly must call invalidate().
+    # cache is dropped by step() and kept right by the life-cycle methods.
 
     def step(self, dt: float, substeps: int) -> None:
         """Advance the physics ``substeps`` × ``space.step(dt)``."""
@@ -105,7 +123,7 @@ class World:
         """All bodies' [x, y, vx, vy] rows, in pymunk's iteration order."""
         if self._raw is not None:
             return self._raw
-        buf = self._buf
+        buf = self._read_buf
         buf.clear()
         pb.get_space_bodies(self.space, _FIELDS, buf)
         state = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 4)
@@ -120,13 +138,9 @@ class World:
         self._rows = np.array([row_of.get(b.id, -1) for b in self.bodies], dtype=np.intp)
         self._ctl_rows = np.array([row_of.get(c.id, -1) if c is not None else -1
                                    for c in self.controls], dtype=np.intp)
-        self._ok = self._rows >= 0
-        self._ok_rows = self._rows[self._ok]
-        if self._fixed is None:
-            self._fixed = np.full((self.count, 2), np.nan)
 
     def invalidate(self) -> None:
-        """Call after adding, removing or retyping bodies outside these methods."""
+        """Forget every cached state: call after changing bodies outside these methods."""
         self._rows = None
         self._raw = self._pos = self._vel = None
 
@@ -154,18 +168,38 @@ class World:
         state = self._read()
         vel = _with_velocities(state, self._ctl_rows[idx], np.ascontiguousarray(velocity))
         # the batch setter does not check lengths: vel has exactly one row per body
-        self._write.clear()
-        self._write.set_float_buf(vel)
-        pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._write)
+        self._write_buf.clear()
+        self._write_buf.set_float_buf(vel)
+        pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._write_buf)
         self._raw = None
 
     # --- life cycle of a robot ------------------------------------------------
 
+    def add(self, position) -> int:
+        """A new active robot at ``position`` (x, y) m, at rest; returns its index.
+
+        It is not checked for overlaps: place it where there is room.
+        """
+        i = self.count
+        rb = self.robots
+        body = pymunk.Body(rb.mass, pymunk.moment_for_circle(rb.mass, 0, rb.radius))
+        body.position = (float(position[0]), float(position[1]))
+        control, joint = _actuator(body, rb.max_force)
+        shape = _robot_shape(body, rb, i)
+        self.space.add(body, shape, control, joint)
+        self.bodies.append(body)
+        self.shapes.append(shape)
+        self.controls.append(control)
+        self.joints.append(joint)
+        self.entity_of[shape] = Entity("robot", i)
+        self.in_world = np.append(self.in_world, True)
+        self._fixed = np.vstack([self._fixed, np.full((1, 2), np.nan)])
+        self.invalidate()
+        return i
+
     def stop_actuating(self, i: int) -> None:
         """Robot ``i`` becomes a static obstacle: it no longer moves or actuates."""
-        if self.joints[i] is not None:
-            self.space.remove(self.joints[i], self.controls[i])
-            self.joints[i] = self.controls[i] = None
+        self._drop_actuator(i)
         body = self.bodies[i]
         if body.body_type != pymunk.Body.STATIC:
             body.velocity = (0.0, 0.0)
@@ -175,6 +209,7 @@ class World:
         self._forget(i, stays=True)
 
     def set_max_force(self, i: int, force: float) -> None:
+        """Robot ``i``'s actuator pulls with at most ``force`` N (nothing if it has none)."""
         if self.joints[i] is not None:
             self.joints[i].max_force = force
 
@@ -182,17 +217,71 @@ class World:
         """Take robot ``i`` out of the world entirely."""
         if not self.in_world[i]:
             return
-        if self.joints[i] is not None:
-            self.space.remove(self.joints[i], self.controls[i])
-            self.joints[i] = self.controls[i] = None
+        self._drop_actuator(i)
         self.space.remove(self.bodies[i], self.shapes[i])
         self.in_world[i] = False
         self._forget(i, stays=False)
 
+    def teleport(self, i: int, position) -> None:
+        """Put robot ``i`` at ``position`` (x, y) m, at rest; it keeps its actuator
+        (and a static robot stays static)."""
+        p = (float(position[0]), float(position[1]))
+        body = self.bodies[i]
+        body.position = p
+        if body.body_type != pymunk.Body.STATIC:
+            body.velocity = (0.0, 0.0)
+            body.angular_velocity = 0.0
+        if self.controls[i] is not None:
+            self.controls[i].position = p
+            self.controls[i].velocity = (0.0, 0.0)
+        if self.in_world[i]:
+            self.space.reindex_shapes_for_body(body)
+        if body.body_type == pymunk.Body.STATIC:
+            self._fixed[i] = p
+        self.invalidate()
+
+    def respawn(self, i: int, position) -> None:
+        """Robot ``i`` back as a fresh active robot at ``position``, at rest, with a
+        new actuator at the full force limit, whether it was removed, static or active."""
+        rb = self.robots
+        body, shape = self.bodies[i], self.shapes[i]
+        self._drop_actuator(i)
+        if body.body_type != pymunk.Body.DYNAMIC:
+            body.body_type = pymunk.Body.DYNAMIC
+            body.mass = rb.mass
+            body.moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
+        body.position = (float(position[0]), float(position[1]))
+        body.velocity = (0.0, 0.0)
+        body.angular_velocity = 0.0
+        control, joint = _actuator(body, rb.max_force)
+        if self.in_world[i]:
+            self.space.add(control, joint)
+            self.space.reindex_shapes_for_body(body)
+        else:
+            self.space.add(body, shape, control, joint)
+        self.controls[i], self.joints[i] = control, joint
+        self.in_world[i] = True
+        self._fixed[i] = np.nan
+        self.invalidate()
+
+    def reset(self, positions: np.ndarray) -> None:
+        """Every robot respawned (:meth:`respawn`) at ``positions`` (N, 2) m.
+
+        The robots are where a fresh world would put them, but pymunk keeps its
+        contact cache and its order of bodies, so the steps that follow are not
+        bit for bit those of a fresh world: :meth:`Simulation.reset
+        <swarmphys.simulation.Simulation.reset>` builds a new one.
+        """
+        for i in range(self.count):
+            self.respawn(i, positions[i])
+
+    def _drop_actuator(self, i: int) -> None:
+        if self.joints[i] is not None:
+            self.space.remove(self.joints[i], self.controls[i])
+            self.joints[i] = self.controls[i] = None
+
     def _forget(self, i: int, stays: bool) -> None:
         """Robot ``i`` left the batch: keep cached state of the others, fix row i."""
-        if self._fixed is None:
-            self._fixed = np.full((self.count, 2), np.nan)
         if stays:
             self._fixed[i] = tuple(self.bodies[i].position)
         if self._pos is not None:
@@ -268,51 +357,52 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
     pos = formation_positions(rb, rng)
     _check_start(space, scenario, pos)
     bodies, controls, joints = _actuated_bodies(rb, pos)
-    shapes = []
-    for i, body in enumerate(bodies):
-        shape = pymunk.Circle(body, rb.radius)
-        shape.friction = rb.friction
-        shape.elasticity = rb.elasticity
-        shape.collision_type = ROBOT
-        shape.filter = robot_filter(i)
-        shapes.append(shape)
+    shapes = [_robot_shape(body, rb, i) for i, body in enumerate(bodies)]
     for i, (body, shape, control, joint) in enumerate(zip(bodies, shapes, controls, joints)):
         space.add(body, shape, control, joint)
         entity_of[shape] = Entity("robot", i)
-    return World(space=space, radius=rb.radius, bodies=bodies, shapes=shapes,
+    return World(space=space, robots=rb, bodies=bodies, shapes=shapes,
                  controls=controls, joints=joints, entity_of=entity_of,
-                 obstacle_shapes=obstacle_shapes, wall_shapes=walls,
-                 in_world=np.ones(len(bodies), dtype=bool))
+                 obstacle_shapes=obstacle_shapes, wall_shapes=walls)
 
 
 def _actuated_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
     """Each robot's body, kinematic control body and ``PivotJoint``, created in that
-    order, robot after robot, before any shape.
-
-    Chipmunk gives each its own ``malloc``, so creation order is memory order.
-    Every substep the solver sweeps all joints and both bodies of each
-    ``iterations`` times; with those three side by side and the shapes (read
-    once a substep, by the broadphase) elsewhere, the sweep streams through
-    memory instead of skipping over shapes. With 10,000 robots, whose joints and
-    bodies far outgrow the CPU caches, that saves about a tenth of the physics
-    time; with 1,000, which fit, nothing. The order in which bodies, shapes and
-    joints are *added* to the space is unchanged, and with it every number the
-    physics computes (``tests/test_world_build.py``).
-    """
+    order, robot after robot, before any shape: creation order is memory order,
+    which the solver's sweep over joints and bodies streams through
+    (docs/performance.md). The order they are *added* to the space, and with it
+    every number the physics computes, does not depend on it
+    (``tests/test_world_build.py``)."""
     moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
     bodies, controls, joints = [], [], []
     for x, y in pos:
         body = pymunk.Body(rb.mass, moment)
         body.position = (float(x), float(y))
-        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        control.position = body.position
-        joint = pymunk.PivotJoint(control, body, (0, 0), (0, 0))
-        joint.max_bias = 0.0
-        joint.max_force = rb.max_force
+        control, joint = _actuator(body, rb.max_force)
         bodies.append(body)
         controls.append(control)
         joints.append(joint)
     return bodies, controls, joints
+
+
+def _actuator(body: pymunk.Body, max_force: float) -> tuple[pymunk.Body, pymunk.PivotJoint]:
+    """A kinematic control body at ``body``'s position and the joint that pulls ``body``
+    toward its velocity with at most ``max_force`` N (no positional correction)."""
+    control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+    control.position = body.position
+    joint = pymunk.PivotJoint(control, body, (0, 0), (0, 0))
+    joint.max_bias = 0.0
+    joint.max_force = max_force
+    return control, joint
+
+
+def _robot_shape(body: pymunk.Body, rb: Robots, i: int) -> pymunk.Circle:
+    shape = pymunk.Circle(body, rb.radius)
+    shape.friction = rb.friction
+    shape.elasticity = rb.elasticity
+    shape.collision_type = ROBOT
+    shape.filter = robot_filter(i)
+    return shape
 
 
 def _border(space: pymunk.Space, sc: Scenario) -> list[pymunk.Shape]:

@@ -24,7 +24,7 @@ def add_parser(sub) -> None:
 
 def render(args) -> int:
     from ..recorder import Recorder, check_output, open_writer, parse_size, render_trajectory
-    from ..snapshot import Trajectory
+    from ..trajectory import Trajectory
 
     check_output(args.output, "-o")
     traj = Trajectory(args.trajectory)

@@ -6,11 +6,12 @@ from __future__ import annotations
 import sys
 
 from ..draw import import_pygame
-from ..errors import MissingDependencyError, ScenarioError
+from ..errors import MissingDependencyError, naming_file
 from ..events import CATEGORIES, EventStream
 from ..loading import load_scenario
-from ..report import build_report, write_report, write_trajectory
+from ..report import build_report, write_report
 from ..simulation import Simulation
+from ..trajectory import write_trajectory
 from .common import add_recording_options, add_scenario_options, check_output_path, has_display
 
 
@@ -38,12 +39,8 @@ def add_parser(sub) -> None:
 def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs) -> Simulation:
     """Load a scenario and build its world; world-level errors name the file too."""
     sc = load_scenario(path, overrides, seed)
-    try:
+    with naming_file(path):
         return Simulation(sc, **kwargs)
-    except ScenarioError as e:
-        if e.file is None:
-            raise ScenarioError(e.message, file=path, key=e.key) from None
-        raise
 
 
 def run(args) -> int:
@@ -62,7 +59,7 @@ def run(args) -> int:
                           record_trajectory=args.trajectory is not None)
     stream = EventStream(args.events) if args.events else None
     if stream is not None:
-        sim.event_sink = stream.write
+        sim.attach(stream)
     try:
         if args.record:
             record(sim, args)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, naming_file
 from ..loading import load_scenario
 from ..seeding import generator
 from ..world import build_world
@@ -22,13 +22,8 @@ def add_parser(sub) -> None:
 def check(path: str, overrides: list[str] = ()) -> None:
     """Load and build the world once (formations that do not fit are caught here)."""
     sc = load_scenario(path, overrides)
-    formation_rng = generator(sc.seed, "formation")
-    try:
-        build_world(sc, formation_rng)
-    except ScenarioError as e:
-        if e.file is None:
-            e = ScenarioError(e.message, file=path, key=e.key)
-        raise e from None
+    with naming_file(path):
+        build_world(sc, generator(sc.seed, "formation"))
 
 
 def run(args) -> int:

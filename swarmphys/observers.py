@@ -1,0 +1,60 @@
+"""Watching a run from outside: the one hook of
+:class:`~swarmphys.simulation.Simulation` (``sim.attach(observer)``).
+
+An observer has a ``phases`` tuple, the phase names it wants to hear of, and
+``on_phase(sim, phase)``, called right after each of them (``"reset"``: the
+state at step 0 is ready, after construction or :meth:`Simulation.reset
+<swarmphys.simulation.Simulation.reset>`; ``"begin"``: a step starts; then
+the step's phases, ending with ``"end"``, which every step reaches). It reads
+the simulation; the ones here never change it. The others in swarmphys are
+:class:`~swarmphys.trajectory.TrajectoryRecorder` and
+:class:`~swarmphys.events.EventFeed`.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Protocol
+
+
+class Observer(Protocol):
+    phases: tuple[str, ...]
+
+    def on_phase(self, sim, phase: str) -> None: ...
+
+
+GROUPS = {"leader": "bookkeeping", "scan": "lidar", "actuation": "controller",
+          "physics": "physics", "end": "bookkeeping"}
+"""Phase that closes each timed group → group: the faults and the leader are
+bookkeeping, the scan is the lidar, behaviors and actuation the controller, then
+the physics, and the events, arrivals, metrics and end check bookkeeping again."""
+
+
+class PhaseTimer:
+    """Wall time per group of phases (``swarmphys bench``'s phase shares) and in all.
+
+    clock: a function returning seconds; ``Simulation.clock`` by default
+    (``swarmphys bench`` times CPU time).
+    """
+
+    phases = ("reset", "begin", *GROUPS)
+
+    def __init__(self, clock=time.perf_counter) -> None:
+        self.clock = clock
+        self.wall_time = 0.0
+        self.times = dict.fromkeys(("lidar", "controller", "physics", "bookkeeping"), 0.0)
+        self._start = self._mark = 0.0
+
+    def on_phase(self, sim, phase: str) -> None:
+        now = self.clock()
+        if phase == "begin":
+            self._start = self._mark = now
+            return
+        if phase == "reset":
+            self.wall_time = 0.0
+            self.times = dict.fromkeys(self.times, 0.0)
+            return
+        self.times[GROUPS[phase]] += now - self._mark
+        self._mark = now
+        if phase == "end":
+            self.wall_time += now - self._start
