@@ -6,7 +6,8 @@ from .behaviors import BehaviorParams, Observations, register_behavior  # noqa: 
 from .errors import ScenarioError, SimulationError, SwarmphysError  # noqa: E402
 from .loading import load_scenario, scenario_from_data  # noqa: E402
 from .scenario import Scenario  # noqa: E402
-from .simulation import Simulation, Status  # noqa: E402
+from .simulation import Simulation  # noqa: E402
+from .status import Status  # noqa: E402
 
 __all__ = [
     "BehaviorParams",

@@ -29,10 +29,11 @@ import numpy as np
 import pymunk
 
 from . import __version__
+from .faults import apply_to_world
 from .loading import load_scenario
 from .scenario import Physics
 from .seeding import generator
-from .simulation import Simulation, Status
+from .simulation import Simulation
 from .world import build_world, robot_filter
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
@@ -97,12 +98,13 @@ class BareEngine:
         self.world.invalidate()
 
     def follow(self, sim: Simulation, before: bool) -> None:
-        """Untimed: apply the faults (``before``) or crashes and arrivals of ``sim``'s last step."""
+        """Untimed: apply the faults (``before``) or crashes and arrivals of ``sim``'s last
+        step, each with its meaning in the world (:func:`swarmphys.faults.apply_to_world`)."""
         w, k = self.world, sim.steps
         if before:
             for f in sim.faults_applied:
                 if f["step"] == k - 1:
-                    w.stop_actuating(f["robot"])
+                    apply_to_world(f["kind"], f["robot"], w, f.get("factor", 1.0))
             return
         for c in sim.crashes:
             if c["step"] == k:
@@ -112,15 +114,6 @@ class BareEngine:
                 w.remove(int(i))
             elif sim.world.joints[i] is None:
                 w.stop_actuating(int(i))
-
-
-def _lidar_rows(sim: Simulation) -> np.ndarray:
-    """Robots that scanned during the last step: still active, or left the swarm after it."""
-    k = sim.steps
-    crashed = [c["robot"] for c in sim.crashes if c["step"] == k]
-    scanned = (sim.status == Status.ACTIVE) | (sim.arrival_step == k)
-    scanned[crashed] = True
-    return np.flatnonzero(scanned)
 
 
 def _warm_up(sc, lidar: str) -> None:
@@ -147,7 +140,7 @@ def side_by_side(name: str, steps: int, lidar: str) -> dict:
     n, in_sync = 0, True
     while n < steps:
         sim = Simulation(_endless(name), lidar=lidar)
-        sim.clock = CLOCK
+        sim.timer.clock = CLOCK
         bare = BareEngine(sim)
         done = _interleave(sim, bare, min(window, steps - n))
         n += done[0]
@@ -156,7 +149,7 @@ def side_by_side(name: str, steps: int, lidar: str) -> dict:
         in_sync &= bool(np.array_equal(bare.world.positions(), sim.world.positions(),
                                        equal_nan=True))
         wall += sim.wall_time
-        for k, v in sim.phase_times.items():
+        for k, v in sim.timer.times.items():
             phases[k] = phases.get(k, 0.0) + v
         if done[0] == 0:
             break
@@ -180,8 +173,9 @@ def _interleave(sim: Simulation, bare: BareEngine, steps: int) -> tuple[int, flo
             break
         n += 1
         bare.follow(sim, before=True)
-        idx = _lidar_rows(sim)
-        bare.world.set_targets(idx, sim.command[idx])
+        scan = sim.last_scan
+        idx = scan.robots
+        bare.world.set_targets(idx, scan.command)
         rays = bare.prepare(idx)
         c = CLOCK()
         bare.work(rays, sim.substeps)
@@ -196,7 +190,7 @@ def time_steps(name: str, steps: int, lidar: str = "fast", overrides: list[str] 
     """CPU time of ``steps`` steps (end rules lifted) and how it splits into phases."""
     _warm_up(_endless(name, overrides), lidar)
     sim = Simulation(_endless(name, overrides), lidar=lidar)
-    sim.clock = CLOCK
+    sim.timer.clock = CLOCK
     c = CLOCK()
     n = substeps = 0
     while n < steps and sim.step():
@@ -206,7 +200,7 @@ def time_steps(name: str, steps: int, lidar: str = "fast", overrides: list[str] 
     return {"scenario": name, "robots": sim.world.count, "lidar": lidar, "steps": n,
             "max_overlap": sim.scenario.physics.max_overlap, "mean_substeps": substeps / n,
             "ms_per_step": 1000 * cpu / n, "steps_per_second": n / cpu,
-            "phase_share": {k: v / sim.wall_time for k, v in sim.phase_times.items()},
+            "phase_share": {k: v / sim.wall_time for k, v in sim.timer.times.items()},
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 

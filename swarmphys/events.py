@@ -61,6 +61,10 @@ class _Pair:
 class CollisionRecorder:
     """Installs the handlers and keeps events, episodes and pending crashes."""
 
+    keep_watching_impulses = False
+    """Once the post-solve handler is on, never switch it off: the plain, slower
+    reference the impulses are tested against."""
+
     def __init__(self, world: World, debounce_steps: int, crash_speed: float | None) -> None:
         self.world = world
         self.debounce = debounce_steps
@@ -111,6 +115,7 @@ class CollisionRecorder:
         switched off, pymunk calls a C no-op instead. Speed only: the same events
         get the same impulses.
         """
+        on = on or (self.keep_watching_impulses and self._post_solve_on)
         fn = self._guarded_post_solve if on else pymunk.empty_callback
         for other in (ROBOT, OBSTACLE, WALL):
             self.world.space.on_collision(ROBOT, other, post_solve=fn)

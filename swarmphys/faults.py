@@ -18,8 +18,8 @@ The first three take the robot out of the swarm (status FAILED); the others
 leave it active. Only active robots are hit: a fault that comes due for a
 robot that has already arrived, crashed or failed does not fire.
 
-:class:`FaultInjector` decides what fires and applies the world and sensor
-side; the simulation applies the status change and records what fired.
+:class:`FaultInjector` decides what fires, applies the world and sensor
+side and the status change; the simulation keeps the records.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ import numpy as np
 from .leader import LeaderEstimator
 from .lidar import perturb
 from .scenario import LeaderLossFault, RobotLeader, Scenario
+from .status import ACTIVE, Status
 from .world import World
 
 LEAVES_SWARM = frozenset({"fail", "vanish", "leader_loss"})
@@ -83,6 +84,28 @@ class FaultInjector:
             out.extend(f for f, hit in zip(self._chance, fire) if hit)
             self._chance = [f for f, hit in zip(self._chance, fire) if not hit]
         return out
+
+    def fire(self, steps: int, world: World, status: np.ndarray, leader: LeaderEstimator,
+             rng: np.random.Generator) -> list[dict[str, Any]]:
+        """Fire the faults due before step ``steps + 1``: apply each to the world and
+        the sensors, mark the robots that leave the swarm FAILED in ``status``
+        (in place); returns the records of the faults that fired."""
+        if not self.pending:
+            return []
+        active = status == ACTIVE
+        due = self.due(steps, active, rng)
+        if not due:
+            return []
+        pos = world.positions().copy()
+        fired = []
+        for f in due:
+            robot = self.target(f, pos, status == ACTIVE, leader)
+            if robot is None:
+                continue
+            fired.append(self.apply(f, robot, world, steps, pos[robot]))
+            if f.kind in LEAVES_SWARM:
+                status[robot] = Status.FAILED
+        return fired
 
     def target(self, fault, positions: np.ndarray, active: np.ndarray,
                leader: LeaderEstimator) -> int | None:

@@ -33,8 +33,8 @@ the physics, and the events, arrivals, metrics and end check bookkeeping again."
 class PhaseTimer:
     """Wall time per group of phases (``swarmphys bench``'s phase shares) and in all.
 
-    clock: a function returning seconds; ``Simulation.clock`` by default
-    (``swarmphys bench`` times CPU time).
+    clock: a function returning seconds, ``time.perf_counter`` by default
+    (``swarmphys bench`` sets ``sim.timer.clock`` to CPU time).
     """
 
     phases = ("reset", "begin", *GROUPS)

@@ -8,7 +8,7 @@ sweep (``kill -9``) can only leave a truncated *last* line;
 :func:`open_for_resume` cuts it off and :func:`read_results` ignores it. The
 file is fsync'ed at most once a second and on close: a power cut or an OS
 crash loses at most the last second of rows, which ``--resume`` runs again
-(an fsync per row cost a 10,000-run sweep 8 s of its parent's time).
+(docs/performance.md says why not an fsync per row).
 """
 
 from __future__ import annotations

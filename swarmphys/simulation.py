@@ -18,7 +18,7 @@ from .behaviors import Observations
 from .controller import Controller
 from .end_rules import EndRules
 from .events import CollisionRecorder, EventFeed
-from .faults import LEAVES_SWARM, FaultInjector
+from .faults import FaultInjector
 from .leader import LeaderEstimator
 from .lidar import LIDARS, add_noise
 from .loading import scenario_from_data
@@ -47,6 +47,15 @@ class Scan(NamedTuple):
     """(M, rays) lidar readings with noise, dropout and lidar faults, m (inf: none)."""
     command: np.ndarray
     """(M, 2) target velocities the controller gave them, m/s."""
+
+    def whole(self, field: str, n: int, fill: float) -> np.ndarray:
+        """``field`` for all ``n`` robots, ``fill`` in the rows of those that did not scan."""
+        part = getattr(self, field)
+        if len(self.robots) == n:
+            return part
+        out = np.full((n, part.shape[1]), fill)
+        out[self.robots] = part
+        return out
 
 
 class _Now(NamedTuple):
@@ -206,6 +215,14 @@ class Simulation:
                 observer.on_phase(self, "reset")
         return self
 
+    def revive(self, i: int, position) -> None:
+        """Robot ``i`` back in the swarm as a fresh robot at ``position`` (x, y) m, at
+        rest (:meth:`World.respawn <swarmphys.world.World.respawn>`): ACTIVE, not
+        arrived. Its lidar faults, if any, stay."""
+        self.world.respawn(i, position)
+        self.status[i] = Status.ACTIVE
+        self.arrival_step[i] = -1
+
     # --- the one hook -------------------------------------------------------------
 
     def attach(self, observer) -> None:
@@ -235,22 +252,12 @@ class Simulation:
     @property
     def readings(self) -> np.ndarray:
         """(N, R) the last step's lidar readings, m (``inf``: none, or not scanning)."""
-        idx, readings, _ = self.last_scan
-        if len(idx) == len(self.status):
-            return readings
-        out = np.full((len(self.status), readings.shape[1]), np.inf)
-        out[idx] = readings
-        return out
+        return self.last_scan.whole("readings", len(self.status), np.inf)
 
     @property
     def command(self) -> np.ndarray:
         """(N, 2) the last step's target velocities, m/s (zero for robots not commanded)."""
-        idx, _, command = self.last_scan
-        if len(idx) == len(self.status):
-            return command
-        out = np.zeros((len(self.status), 2))
-        out[idx] = command
-        return out
+        return self.last_scan.whole("command", len(self.status), 0.0)
 
     @property
     def done(self) -> bool:
@@ -273,22 +280,8 @@ class Simulation:
 
     @property
     def wall_time(self) -> float:
-        """Wall time spent in :meth:`step`, s."""
+        """Wall time spent in :meth:`step`, s (``timer``: per group of phases)."""
         return self.timer.wall_time
-
-    @property
-    def phase_times(self) -> dict[str, float]:
-        """Wall time, s, spent in lidar, controller, physics and bookkeeping so far."""
-        return self.timer.times
-
-    @property
-    def clock(self):
-        """Clock of ``wall_time`` and ``phase_times`` (``swarmphys bench`` uses CPU time)."""
-        return self.timer.clock
-
-    @clock.setter
-    def clock(self, fn) -> None:
-        self.timer.clock = fn
 
     # --- the step ---------------------------------------------------------------
 
@@ -328,20 +321,8 @@ class Simulation:
         return self.faults.degrade(idx, noisy, self.fault_rng)
 
     def _apply_faults(self) -> None:
-        if not self.faults.pending:
-            return
-        due = self.faults.due(self.steps, self.active, self.fault_rng)
-        if not due:
-            return
-        pos = self.world.positions().copy()
-        for f in due:
-            robot = self.faults.target(f, pos, self.active, self.leader)
-            if robot is None:
-                continue
-            rec = self.faults.apply(f, robot, self.world, self.steps, pos[robot])
-            if f.kind in LEAVES_SWARM:
-                self.status[robot] = Status.FAILED
-            self.faults_applied.append(rec)
+        self.faults_applied += self.faults.fire(self.steps, self.world, self.status,
+                                                self.leader, self.fault_rng)
 
     def _estimate_leader(self) -> None:
         world = self.world

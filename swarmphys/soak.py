@@ -29,94 +29,106 @@ from pathlib import Path
 import numpy as np
 import pymunk
 
+from .end_rules import EndRules, Stall
 from .events import EventStream
 from .loading import load_scenario
 from .seeding import generator
-from .simulation import Simulation, Status
+from .simulation import Simulation
+from .status import Status
 
 DEFAULT_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "square9.yaml"
 
 
-class RespawningSimulation(Simulation):
-    """A simulation whose arrived robots return to their starts: a run that never
-    runs out of robots. ``respawns`` counts the returns, ``arrivals`` every arrival,
-    ``laps`` the restarts after a stall."""
+class Respawner:
+    """Observer that keeps a swarm coming back (see the module docstring); uses only
+    the simulation's and the world's public life-cycle API."""
 
-    def __init__(self, scenario, lap_steps: int = 1000, lap_jitter: float = 0.05,
-                 **kwargs) -> None:
-        if scenario.target.on_arrival != "remove":
-            raise ValueError("respawning needs target.on_arrival: remove")
-        super().__init__(scenario, **kwargs)
-        self.starts = self.world.positions().copy()
+    phases = ("arrivals", "end")
+
+    def __init__(self, sim: Simulation, lap_steps: int, lap_jitter: float) -> None:
+        sc = sim.scenario
+        self.starts = sim.world.positions().copy()
         self.respawns = 0
         self.arrivals = 0
         self.laps = 0
         self.lap_steps = lap_steps
         self.lap_jitter = lap_jitter
-        self.lap_rng = generator(scenario.seed, "soak_laps")
+        self.lap_rng = generator(sc.seed, "soak_laps")
+        self.stall = Stall(sc.stall.steps, sc.stall.distance, self.starts) \
+            if sc.stall.steps < sc.max_steps else None
+        self._arrived = 0
         self._last_progress = 0
 
-    def _arrivals(self, pos: np.ndarray) -> None:
-        before = int(np.sum(self.arrival_step >= 0))
-        super()._arrivals(pos)
-        new = int(np.sum(self.arrival_step >= 0)) - before
-        self.arrivals += new
-        if new:
-            self._last_progress = self.steps
-        gone = np.flatnonzero((self.status == Status.ARRIVED) & ~self.world.in_world)
-        for i in gone:
-            self._respawn(int(i))
+    def on_phase(self, sim: Simulation, phase: str) -> None:
+        if phase == "arrivals":
+            arrived = int(np.sum(sim.arrival_step >= 0))
+            new, self._arrived = arrived - self._arrived, arrived
+            self.arrivals += new
+            if new:
+                self._last_progress = sim.steps
+            self._respawn_gone(sim)
+        elif not sim.done:
+            stalled = self.stall is not None and self.stall.reached(sim, sim.active)
+            if stalled or sim.steps - self._last_progress >= self.lap_steps:
+                self._new_lap(sim)
 
-    def _check_end_after(self, pos: np.ndarray, *args) -> None:
-        super()._check_end_after(pos, *args)
-        if self.end_reason == "stall":
-            self.end_reason = None
-            self._new_lap()
-        elif self.end_reason is None and self.steps - self._last_progress >= self.lap_steps:
-            self._new_lap()
+    def _respawn_gone(self, sim: Simulation) -> None:
+        for i in np.flatnonzero((sim.status == Status.ARRIVED) & ~sim.world.in_world):
+            self._respawn(sim, int(i))
 
-    def _new_lap(self) -> None:
+    def _new_lap(self, sim: Simulation) -> None:
         """Every robot back at its start, at rest; the stall window starts over."""
-        w = self.world
         starts = self.starts + self.lap_rng.uniform(-self.lap_jitter, self.lap_jitter,
                                                     self.starts.shape)
-        for i in np.flatnonzero(self.status == Status.ACTIVE):
-            start = (float(starts[i, 0]), float(starts[i, 1]))
-            body = w.bodies[i]
-            body.position = start
-            body.velocity = (0.0, 0.0)
-            body.angular_velocity = 0.0
-            w.controls[i].position = start
-            w.controls[i].velocity = (0.0, 0.0)
-            w.space.reindex_shapes_for_body(body)
-        w.invalidate()
-        for i in np.flatnonzero((self.status == Status.ARRIVED) & ~w.in_world):
-            self._respawn(int(i))
-        self._stall_ring[:] = starts
-        self._last_progress = self.steps
+        for i in np.flatnonzero(sim.status == Status.ACTIVE):
+            sim.world.teleport(int(i), starts[i])
+        self._respawn_gone(sim)
+        if self.stall is not None:
+            self.stall.reset(starts)
+        self._last_progress = sim.steps
         self.laps += 1
 
-    def _respawn(self, i: int) -> None:
-        w, rb = self.world, self.scenario.robots
+    def _respawn(self, sim: Simulation, i: int) -> None:
         start = (float(self.starts[i, 0]), float(self.starts[i, 1]))
-        if w.space.point_query_nearest(start, 2 * rb.radius, pymunk.ShapeFilter()) is not None:
+        radius = sim.scenario.robots.radius
+        if sim.world.space.point_query_nearest(start, 2 * radius,
+                                               pymunk.ShapeFilter()) is not None:
             return
-        body, shape = w.bodies[i], w.shapes[i]
-        body.position = start
-        body.velocity = (0.0, 0.0)
-        body.angular_velocity = 0.0
-        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        control.position = start
-        joint = pymunk.PivotJoint(control, body, (0, 0), (0, 0))
-        joint.max_bias = 0.0
-        joint.max_force = rb.max_force
-        w.space.add(body, shape, control, joint)
-        w.controls[i], w.joints[i] = control, joint
-        w.in_world[i] = True
-        w.invalidate()
-        self.status[i] = Status.ACTIVE
-        self.arrival_step[i] = -1
+        sim.revive(i, start)
+        self._arrived -= 1
         self.respawns += 1
+
+
+class RespawningSimulation(Simulation):
+    """A simulation whose arrived robots return to their starts: a run that never
+    runs out of robots. ``respawns`` counts the returns, ``arrivals`` every arrival,
+    ``laps`` the restarts after a stall (:class:`Respawner`)."""
+
+    def __init__(self, scenario, lap_steps: int = 1000, lap_jitter: float = 0.05,
+                 **kwargs) -> None:
+        if scenario.target.on_arrival != "remove":
+            raise ValueError("respawning needs target.on_arrival: remove")
+        super().__init__(scenario, end_rules=lambda sc, pos: EndRules.of(sc, pos, stall=False),
+                         **kwargs)
+        self.respawner = Respawner(self, lap_steps, lap_jitter)
+        self.attach(self.respawner)
+
+    @property
+    def starts(self) -> np.ndarray:
+        """(N, 2) where each robot comes back, m."""
+        return self.respawner.starts
+
+    @property
+    def respawns(self) -> int:
+        return self.respawner.respawns
+
+    @property
+    def arrivals(self) -> int:
+        return self.respawner.arrivals
+
+    @property
+    def laps(self) -> int:
+        return self.respawner.laps
 
 
 def rss_bytes() -> int:

@@ -233,8 +233,8 @@ class Plan:
     runs: list[Run]
     columns: list[str]
     point_texts: list[dict[str, str]] = field(default_factory=list)
-    """Each grid point's values as ``--set`` texts (YAML-dumping them once per row cost
-    the parent of a 10,000-run sweep about 8 s)."""
+    """Each grid point's values as ``--set`` texts, made once per point rather than once
+    per row (docs/performance.md)."""
 
     def cells(self, run: Run, metrics: dict) -> dict[str, str]:
         """A results row as text: parameters as ``--set`` values, then seed and metrics."""

@@ -43,8 +43,9 @@ from .draw import (
     import_pygame,
 )
 from .errors import SwarmphysError
-from .simulation import Simulation, Status
+from .simulation import Simulation
 from .snapshot import Trail, from_simulation
+from .status import Status
 
 SPEEDS = (0.125, 0.25, 0.5, 1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024)
 """Steps per frame the + and − keys go through (below 1: one step every few frames)."""
@@ -71,9 +72,10 @@ class WindowError(SwarmphysError):
 
 
 class Viewer:
-    """A window showing ``sim``. Reads the simulation and calls only ``step()``.
+    """A window showing ``sim``. Reads the simulation and calls only ``step()`` and,
+    on restart, ``reset()``.
 
-    sim: the run to show; :attr:`sim` is replaced by a fresh run on restart.
+    sim: the run to show.
     size: initial window size, px (resizable).
     fps: frames per second the window is paced to.
     frame_budget: at most this much wall time, s, is spent stepping in one frame,
@@ -182,14 +184,9 @@ class Viewer:
     # --- actions ---------------------------------------------------------------
 
     def restart(self) -> None:
-        """A fresh run of the same scenario and seed (same lidar, same recording)."""
-        old = self.sim
-        reset = getattr(old.event_sink, "__self__", None)
-        if hasattr(reset, "reset"):
-            reset.reset()  # an events file describes the run shown, not the one abandoned
-        self.sim = Simulation(old.scenario, lidar=old.lidar.name,
-                              record_trajectory=old.trajectory is not None,
-                              event_sink=old.event_sink, keep_events=old.keep_events)
+        """The run again from step 0, same scenario and seed (:meth:`Simulation.reset`:
+        its observers, e.g. an events file, start again too)."""
+        self.sim.reset()
         self.trail.clear()
         self.trail.push(self.sim.positions)
         self._credit = 0.0
@@ -248,7 +245,7 @@ class Viewer:
     # --- the loop ----------------------------------------------------------------
 
     def run(self) -> Simulation:
-        """Show frames until quit; returns the (possibly restarted) simulation."""
+        """Show frames until quit; returns the simulation."""
         try:
             while self.tick():
                 self.clock.tick(self.fps)
@@ -267,6 +264,6 @@ def window_size(sim: Simulation, longest: int = 1000) -> tuple[int, int]:
 
 
 def view(sim: Simulation, args=None) -> Simulation:
-    """Open the window on ``sim`` and return the simulation shown last (``R``
-    restarts it). ``args`` (the ``run`` command's options) is not used yet."""
+    """Open the window on ``sim`` and return it (``R`` restarts it from step 0).
+    ``args`` (the ``run`` command's options) is not used yet."""
     return Viewer(sim, size=window_size(sim)).run()

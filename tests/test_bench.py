@@ -15,3 +15,26 @@ def test_sweep_grid_is_the_papers():
     assert len(bench.SWEEP_VALUES) == 100
     assert bench.SWEEP_VALUES[0] == 0.1 and bench.SWEEP_VALUES[-1] == 10.0
     assert bench.SWEEP_VALUES[24] == 2.5
+
+
+def test_the_bare_engine_applies_each_fault_with_its_meaning():
+    """vanish removes the robot, motor_weak lowers its force limit, fail and leader_loss
+    make a static obstacle, crashes and arrivals follow: the twin stays in sync."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from swarmphys import Simulation, load_scenario
+
+    noisy = Path(__file__).resolve().parent / "golden" / "noisy.yaml"
+    sim = Simulation(load_scenario(noisy))
+    bare = bench.BareEngine(sim)
+    steps, _, _ = bench._interleave(sim, bare, 400)
+    kinds = {f["kind"] for f in sim.faults_applied}
+    assert {"vanish", "motor_weak", "leader_loss"} <= kinds and sim.crashes and steps > 100
+    np.testing.assert_array_equal(bare.world.positions(), sim.world.positions())
+    assert list(bare.world.in_world) == list(sim.world.in_world)
+    weak = next(f for f in sim.faults_applied if f["kind"] == "motor_weak")["robot"]
+    if sim.world.joints[weak] is not None:
+        assert bare.world.joints[weak].max_force == sim.world.joints[weak].max_force == \
+            0.3 * sim.scenario.robots.max_force

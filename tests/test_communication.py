@@ -26,7 +26,7 @@ def test_everyone_hears_everyone_is_the_global_leader_bit_for_bit():
         active = rng.random(5) < 0.7
         if not active.any():
             continue
-        leader, has = est.estimate(pos, active)
+        leader, has = est.estimate_all(pos, active)[:2]
         want = pos[active].mean(axis=0)
         assert has.all()
         assert np.array_equal(leader, np.broadcast_to(want, (5, 2)))
@@ -35,7 +35,7 @@ def test_everyone_hears_everyone_is_the_global_leader_bit_for_bit():
 def test_a_huge_range_agrees_with_the_global_leader():
     pos = np.random.default_rng(2).uniform(0, 5, (5, 2))
     active = np.array([True, True, False, True, True])
-    leader, has = estimator(range=1e6, loss=0.0).estimate(pos, active)
+    leader, has = estimator(range=1e6, loss=0.0).estimate_all(pos, active)[:2]
     assert np.array_equal(has, active)
     np.testing.assert_allclose(leader[active], np.broadcast_to(pos[active].mean(0), (4, 2)),
                                rtol=0, atol=1e-12)
@@ -45,14 +45,14 @@ def test_small_range_estimates_match_a_hand_computation():
     # x = 0, 1, 2, 3.5, 4.4 on a line; range 1.2 (centre to centre)
     pos = np.array([[0, 0], [1, 0], [2, 0], [3.5, 0], [4.4, 0]], float)
     active = np.ones(5, bool)
-    leader, has = estimator(range=1.2).estimate(pos, active)
+    leader, has = estimator(range=1.2).estimate_all(pos, active)[:2]
     # 0 hears 1; 1 hears 0, 2; 2 hears 1; 3 hears 4; 4 hears 3
     want = [[0.5, 0], [1.0, 0], [1.5, 0], [3.95, 0], [3.95, 0]]
     np.testing.assert_allclose(leader, want, rtol=0, atol=1e-15)
     assert has.all()
     # robot 2 inactive: 1 hears only 0, 2 has no estimate
     active[2] = False
-    leader, has = estimator(range=1.2).estimate(pos, active)
+    leader, has = estimator(range=1.2).estimate_all(pos, active)[:2]
     np.testing.assert_allclose(leader[[0, 1, 3, 4]], [[0.5, 0], [0.5, 0], [3.95, 0],
                                                       [3.95, 0]], atol=1e-15)
     assert not has[2]
@@ -60,16 +60,18 @@ def test_small_range_estimates_match_a_hand_computation():
 
 def test_a_physical_leader_is_known_only_to_those_who_hear_it():
     pos = np.array([[0, 0], [1, 0], [2, 0], [3.5, 0], [4.4, 0]], float)
-    leader, has = estimator({"type": "robot", "id": 1}, range=1.2).estimate(pos, np.ones(5, bool))
+    est = estimator({"type": "robot", "id": 1}, range=1.2)
+    leader, has = est.estimate_all(pos, np.ones(5, bool))[:2]
     assert has.tolist() == [True, True, True, False, False]
     assert np.array_equal(leader[has], np.tile(pos[1], (3, 1)))
 
 
 def test_total_loss_leaves_each_robot_alone():
     pos = np.array([[0, 0], [1, 0], [2, 0], [3.5, 0], [4.4, 0]], float)
-    leader, has = estimator(range=None, loss=1.0).estimate(pos, np.ones(5, bool))
+    leader, has = estimator(range=None, loss=1.0).estimate_all(pos, np.ones(5, bool))[:2]
     assert np.array_equal(leader, pos) and has.all()
-    leader, has = estimator({"type": "robot", "id": 3}, loss=1.0).estimate(pos, np.ones(5, bool))
+    est = estimator({"type": "robot", "id": 3}, loss=1.0)
+    leader, has = est.estimate_all(pos, np.ones(5, bool))[:2]
     assert has.tolist() == [False, False, False, True, False]
 
 

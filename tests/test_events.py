@@ -1,6 +1,7 @@
 """Collision events, episodes, debounce and crashes (SPEC §1.6)."""
 
 import csv
+from dataclasses import asdict
 from types import SimpleNamespace
 
 import numpy as np
@@ -10,7 +11,7 @@ from scenario_helpers import explicit, simulation
 
 from swarmphys import BehaviorParams, Status, register_behavior
 from swarmphys.behaviors import unregister_behavior
-from swarmphys.events import CATEGORIES, CollisionEvent, CollisionRecorder, write_events_csv
+from swarmphys.events import CATEGORIES, CollisionEvent, CollisionRecorder, EventStream
 
 R = 0.1
 
@@ -157,10 +158,10 @@ def arbiter(a, b, normal=(1.0, 0.0)):
 
 def touch(rec, arb, begin, end):
     rec.step = begin
-    rec._begin(arb, None, None)
-    rec._post_solve(arb, None, None)
+    rec.begin(arb, None, None)
+    rec.post_solve(arb, None, None)
     rec.step = end
-    rec._separate(arb, None, None)
+    rec.separate(arb, None, None)
 
 
 def test_debounce_merges_begins_within_debounce_steps_of_separation(recorder):
@@ -193,15 +194,15 @@ def test_touching_two_segments_of_one_wall_is_one_episode(recorder):
     seg1, seg2 = w.obstacle_shapes[1]
     a1, a2 = arbiter(w.shapes[0], seg1), arbiter(w.shapes[0], seg2)
     rec.step = 1
-    rec._begin(a1, None, None)
-    rec._begin(a2, None, None)
-    rec._separate(a1, None, None)
+    rec.begin(a1, None, None)
+    rec.begin(a2, None, None)
+    rec.separate(a1, None, None)
     rec.step = 9
-    rec._begin(a1, None, None)        # still touching seg2: same episode, however late
-    rec._separate(a1, None, None)
-    rec._separate(a2, None, None)
+    rec.begin(a1, None, None)        # still touching seg2: same episode, however late
+    rec.separate(a1, None, None)
+    rec.separate(a2, None, None)
     rec.step = 13
-    rec._begin(a2, None, None)        # 4 > 3 steps after leaving the wall: new episode
+    rec.begin(a2, None, None)        # 4 > 3 steps after leaving the wall: new episode
     assert [(e.other, e.episode) for e in rec.events] == [("wall:1", 0)] * 3 + [("wall:1", 1)]
     assert rec.counts()["robot_wall"] == {"events": 4, "episodes": 2}
 
@@ -210,11 +211,11 @@ def test_crash_flags_from_relative_normal_speed(recorder):
     rec, w = recorder
     w.bodies[1].velocity = (0.0, -1.5)       # robot 1 falls onto robot 0 along −y
     rec.step = 1
-    rec._begin(arbiter(w.shapes[0], w.shapes[1], normal=(0.0, 1.0)), None, None)
+    rec.begin(arbiter(w.shapes[0], w.shapes[1], normal=(0.0, 1.0)), None, None)
     w.bodies[1].velocity = (0.9, 0.0)        # moving along x, 0.9 < 1.0 toward the circle
-    rec._begin(arbiter(w.shapes[1], w.obstacle_shapes[0][0]), None, None)
+    rec.begin(arbiter(w.shapes[1], w.obstacle_shapes[0][0]), None, None)
     w.bodies[1].velocity = (1.0, 0.0)        # exactly crash_speed: does not exceed it
-    rec._begin(arbiter(w.shapes[1], w.obstacle_shapes[0][0]), None, None)
+    rec.begin(arbiter(w.shapes[1], w.obstacle_shapes[0][0]), None, None)
     assert [(e.normal_speed, e.crash) for e in rec.events] == [(1.5, True), (0.9, False),
                                                                (1.0, False)]
     assert rec.crash_pending == {0, 1}
@@ -225,7 +226,8 @@ def test_events_csv_has_one_row_per_event(tmp_path, recorder):
     touch(rec, arbiter(w.shapes[0], w.shapes[1]), 1, 2)
     touch(rec, arbiter(w.shapes[1], w.obstacle_shapes[0][0]), 4, 5)
     path = tmp_path / "events.csv"
-    write_events_csv(rec.events, str(path))
+    with EventStream(str(path)) as stream:
+        stream.write([asdict(e) for e in rec.events])
     rows = list(csv.DictReader(path.open()))
     assert [r["other"] for r in rows] == ["robot:1", "obstacle:0"]
     assert list(rows[0]) == list(CollisionEvent.__dataclass_fields__)
@@ -237,7 +239,7 @@ def test_an_error_inside_a_collision_callback_stops_the_run(monkeypatch):
     def broken(self, arb, space, data):
         raise KeyboardInterrupt  # e.g. Ctrl-C landing while a contact begins
 
-    monkeypatch.setattr(CollisionRecorder, "_begin", broken)
+    monkeypatch.setattr(CollisionRecorder, "begin", broken)
     sim = converge([(1.0, 1.0), (2.0, 1.0)])
     with pytest.raises(KeyboardInterrupt):
         sim.run()

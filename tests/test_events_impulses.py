@@ -18,12 +18,10 @@ def events():
 
 def test_impulses_equal_with_post_solve_always_on(monkeypatch):
     fast, sim = events()
-    assert not sim.collisions._post_solve_on          # switched off again once resolved
+    assert not sim.collisions.watching_impulses       # switched off again once resolved
     assert sum(e["impulse"] > 0 for e in fast) > 10
 
     # the reference: once switched on (at the first begin), post_solve never goes off
-    switch = CollisionRecorder._watch_impulses
-    monkeypatch.setattr(CollisionRecorder, "_watch_impulses",
-                        lambda self, on: switch(self, True))
+    monkeypatch.setattr(CollisionRecorder, "keep_watching_impulses", True)
     slow, _ = events()
     assert slow == fast

@@ -118,7 +118,7 @@ def test_leader_loss_fails_the_physical_leader_or_the_robot_nearest_the_virtual_
     sim, _, _ = run(scenario([{"kind": "leader_loss", "step": 3}],
                              leader={"type": "robot", "id": 7}, **nine), steps=5)
     assert sim.status[7] == Status.FAILED and sim.faults_applied[0]["robot"] == 7
-    assert not np.any(sim.leader.estimate(sim.world.positions(), sim.active)[1])
+    assert not np.any(sim.leader.estimate_all(sim.world.positions(), sim.active)[1])
     sim, _, _ = run(scenario([{"kind": "leader_loss", "step": 0}], **nine), steps=1)
     assert sim.faults_applied[0]["robot"] == 4  # the centre of the 3 × 3 grid
     assert np.sum(sim.status == Status.FAILED) == 1

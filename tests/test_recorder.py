@@ -22,8 +22,9 @@ from swarmphys.recorder import (  # noqa: E402
     record_run,
     render_trajectory,
 )
-from swarmphys.report import build_report, deterministic_part, write_trajectory  # noqa: E402
-from swarmphys.snapshot import Trajectory, frame_steps  # noqa: E402
+from swarmphys.report import build_report, deterministic_part  # noqa: E402
+from swarmphys.snapshot import frame_steps  # noqa: E402
+from swarmphys.trajectory import Trajectory, write_trajectory  # noqa: E402
 
 iio = pytest.importorskip("imageio.v3")
 ROOT = Path(__file__).resolve().parent.parent
@@ -190,8 +191,8 @@ def test_failed_recording_keeps_the_earlier_file(tmp_path):
 def test_old_trajectory_files_still_render(tmp_path):
     sim = Simulation(load_scenario(SQUARE9, ["max_steps=6"]), record_trajectory=True).run()
     old = tmp_path / "old.npz"
-    np.savez_compressed(old, positions=np.stack(sim.trajectory),
-                        status=np.stack(sim.status_history), dt=0.1, radius=0.1,
+    np.savez_compressed(old, positions=sim.trajectory.arrays()["positions"],
+                        status=sim.trajectory.arrays()["status"], dt=0.1, radius=0.1,
                         scenario=json.dumps(sim.scenario.to_data(), sort_keys=True))
     traj = Trajectory(old)
     assert traj.steps == 6 and np.isnan(traj.leader).all()

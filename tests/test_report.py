@@ -84,3 +84,14 @@ def test_written_files_follow_the_umask(tmp_path):
     finally:
         os.umask(old)
     assert (tmp_path / "r.json").stat().st_mode & 0o777 == 0o644
+
+
+def test_metric_columns_are_the_keys_of_a_flat_row_in_order():
+    from pathlib import Path
+
+    from swarmphys import Simulation, load_scenario
+    from swarmphys.report import METRIC_COLUMNS, build_report, flat_metrics
+
+    sq = Path(__file__).resolve().parent.parent / "scenarios" / "square9.yaml"
+    row = flat_metrics(build_report(Simulation(load_scenario(sq, ["max_steps=3"])).run()))
+    assert list(row) == METRIC_COLUMNS and len(set(METRIC_COLUMNS)) == len(METRIC_COLUMNS)

@@ -13,7 +13,7 @@ GOAL = {"move_to_goal": {"weight": 1.0, "speed": 1.0}}
 
 
 def trajectory(sim) -> np.ndarray:
-    return np.stack(sim.trajectory)
+    return sim.trajectory.arrays()["positions"]
 
 
 def first_inside(traj: np.ndarray, center, radius) -> int:
@@ -113,10 +113,10 @@ def test_leader_estimator_by_hand():
     est = LeaderEstimator(sc)
     pos = np.array([[0.0, 0.0], [2.0, 0.0], [9.0, 9.0], [1.0, 3.0]])
     active = np.array([True, True, False, True])
-    lead, has = est.estimate(pos, active)
+    lead, has = est.estimate_all(pos, active)[:2]
     np.testing.assert_allclose(lead, [[1.0, 1.0]] * 4)
     assert has.all()
-    lead, has = est.estimate(pos, np.zeros(4, bool))
+    lead, has = est.estimate_all(pos, np.zeros(4, bool))[:2]
     assert not has.any() and est.global_leader(pos, np.zeros(4, bool)) is None
 
 

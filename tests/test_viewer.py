@@ -87,10 +87,10 @@ def test_toggles_restart_screenshot_help(viewer, tmp_path):
     press(pygame.K_QUESTION)
     viewer.tick()
     assert not viewer.show_help
-    first = viewer.sim
+    first, before = viewer.sim, viewer.sim.steps
     press(pygame.K_r)
     viewer.tick()
-    assert viewer.sim is not first and viewer.sim.steps == 1
+    assert before > 1 and viewer.sim is first and viewer.sim.steps == 1
     press(pygame.K_s)
     viewer.tick()
     shots = list(tmp_path.glob("*.png"))
@@ -184,7 +184,8 @@ def test_restart_starts_the_events_file_again(tmp_path):
     def events_of(run_in_viewer: bool) -> str:
         path = tmp_path / f"ev-{run_in_viewer}.csv"
         stream = EventStream(str(path))
-        sim = Simulation(load_scenario(SQUARE9, ["max_steps=150"]), event_sink=stream.write)
+        sim = Simulation(load_scenario(SQUARE9, ["max_steps=150"]))
+        sim.attach(stream)
         if run_in_viewer:
             v = Viewer(sim, size=(400, 340), frame_budget=None)
             while v.sim.steps < 140:  # past the first robot–obstacle contacts

@@ -170,3 +170,67 @@ def test_commands_reach_the_right_robots_after_others_stop_or_leave():
         assert v[i] @ to_leader > 0.9 * np.hypot(*v[i]) * np.hypot(*to_leader)
     assert tuple(sim.positions[1]) == (2.0, 1.0)
     assert np.isnan(sim.positions[3]).all()
+
+
+# --- the life-cycle API -------------------------------------------------------------
+
+
+def _lifecycle_world():
+    from scenario_helpers import scenario
+
+    from swarmphys.seeding import generator
+    from swarmphys.world import build_world
+
+    sc = scenario(robots=explicit((1.0, 1.0), (2.0, 1.0), (3.0, 1.0)))
+    return build_world(sc, generator(sc.seed, "formation"))
+
+
+def _drive(w, steps: int = 10):
+    idx = np.flatnonzero([j is not None for j in w.joints])
+    for _ in range(steps):
+        w.set_targets(idx, np.tile([0.5, 0.0], (len(idx), 1)))
+        w.step(0.025, 4)
+
+
+def test_respawn_brings_back_a_removed_or_static_robot_that_drives_again():
+    w = _lifecycle_world()
+    w.remove(0)
+    w.stop_actuating(1)
+    assert np.isnan(w.positions()[0]).all() and w.velocities()[1].tolist() == [0.0, 0.0]
+    _drive(w)
+    assert w.positions()[1].tolist() == [2.0, 1.0]         # static: did not move
+    w.respawn(0, (0.5, 0.5))
+    w.respawn(1, (2.0, 1.5))
+    assert w.in_world.all() and w.positions()[0].tolist() == [0.5, 0.5]
+    assert w.bodies[1].mass == w.robots.mass and w.joints[1].max_force == w.max_force
+    _drive(w)
+    p = w.positions()
+    assert p[0, 0] > 0.5 and p[1, 0] > 2.0 and w.velocities()[0, 0] > 0.1
+
+
+def test_teleport_moves_a_robot_at_rest_and_positions_follow_without_invalidate():
+    w = _lifecycle_world()
+    _drive(w, 5)
+    w.teleport(2, (3.5, 1.5))
+    assert w.positions()[2].tolist() == [3.5, 1.5] and w.velocities()[2].tolist() == [0, 0]
+    w.stop_actuating(1)
+    w.teleport(1, (2.0, 0.5))
+    assert w.positions()[1].tolist() == [2.0, 0.5]
+    _drive(w, 1)
+    assert w.positions()[1].tolist() == [2.0, 0.5]           # still a static obstacle
+
+
+def test_add_gives_a_new_actuated_robot_and_reset_puts_everyone_back():
+    w = _lifecycle_world()
+    i = w.add((1.0, 1.6))
+    assert i == 3 and w.count == 4 and w.positions()[3].tolist() == [1.0, 1.6]
+    from swarmphys.world import Entity
+
+    assert w.entity_of[w.shapes[3]] == Entity("robot", 3)
+    _drive(w)
+    assert w.positions()[3, 0] > 1.0
+    w.remove(1)
+    starts = np.array([[1.0, 1.0], [2.0, 1.0], [3.0, 1.0], [1.0, 1.6]])
+    w.reset(starts)
+    assert w.positions().tolist() == starts.tolist() and w.in_world.all()
+    assert not w.velocities().any()

@@ -60,9 +60,16 @@ def interleaved_world(sc) -> World:
         shapes.append(shape)
         controls.append(control)
         joints.append(joint)
-    return World(space=space, radius=rb.radius, bodies=bodies, shapes=shapes,
-                 controls=controls, joints=joints, entity_of={},
-                 in_world=np.ones(len(bodies), dtype=bool))
+    return World(space=space, robots=rb, bodies=bodies, shapes=shapes,
+                 controls=controls, joints=joints, entity_of={})
+
+
+def touching(world) -> set:
+    """The pairs of shapes in contact, through the robots' bodies."""
+    pairs = set()
+    for body in world.bodies:
+        body.each_arbiter(lambda arb: pairs.add(frozenset(arb.shapes)))
+    return pairs
 
 
 def test_world_steps_bit_for_bit_like_the_interleaved_construction():
@@ -81,7 +88,7 @@ def test_world_steps_bit_for_bit_like_the_interleaved_construction():
         for w in (fast, plain):
             w.set_targets(idx, command)
             w.step(0.1 / 20, 20)
-        contacts = max(contacts, len(fast.space._get_arbiters()))
+        contacts = max(contacts, len(touching(fast)))
         np.testing.assert_array_equal(fast.positions(), plain.positions())
         np.testing.assert_array_equal(fast.velocities(), plain.velocities())
     assert contacts > 49   # the crowd was packed: the solver order mattered

@@ -4,6 +4,7 @@ import numpy as np
 from scenario_helpers import explicit, simulation
 
 from swarmphys import Status
+from swarmphys.end_rules import Stall
 
 
 def body_state(sim):
@@ -32,7 +33,7 @@ def test_cached_state_follows_steps_stops_and_removals():
 
 def test_stall_history_is_kept_only_when_a_stall_can_end_the_run():
     short = simulation(max_steps=20, stall={"steps": 20, "distance": 0.01})
-    assert short._stall_ring is None
+    assert not any(isinstance(r, Stall) for r in short.end_rules.rules)
     short.run()
     assert short.end_reason == "max_steps" and short.steps == 20
     long = simulation(max_steps=40, stall={"steps": 10, "distance": 0.01})
