@@ -142,7 +142,7 @@ def side_by_side(name: str, steps: int, lidar: str) -> dict:
         sim = Simulation(_endless(name), lidar=lidar)
         sim.timer.clock = CLOCK
         bare = BareEngine(sim)
-        done = _interleave(sim, bare, min(window, steps - n))
+        done = interleave(sim, bare, min(window, steps - n))
         n += done[0]
         t_sim += done[1]
         t_bare += done[2]
@@ -160,7 +160,7 @@ def side_by_side(name: str, steps: int, lidar: str) -> dict:
             "final_positions": sim.world.positions()}
 
 
-def _interleave(sim: Simulation, bare: BareEngine, steps: int) -> tuple[int, float, float]:
+def interleave(sim: Simulation, bare: BareEngine, steps: int) -> tuple[int, float, float]:
     """Up to ``steps`` steps of ``sim`` and of its bare twin, alternating; (steps, CPU s
     of the simulation, CPU s of the bare engine)."""
     t_sim = t_bare = 0.0

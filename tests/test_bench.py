@@ -29,7 +29,7 @@ def test_the_bare_engine_applies_each_fault_with_its_meaning():
     noisy = Path(__file__).resolve().parent / "golden" / "noisy.yaml"
     sim = Simulation(load_scenario(noisy))
     bare = bench.BareEngine(sim)
-    steps, _, _ = bench._interleave(sim, bare, 400)
+    steps, _, _ = bench.interleave(sim, bare, 400)
     kinds = {f["kind"] for f in sim.faults_applied}
     assert {"vanish", "motor_weak", "leader_loss"} <= kinds and sim.crashes and steps > 100
     np.testing.assert_array_equal(bare.world.positions(), sim.world.positions())
