@@ -141,6 +141,7 @@ class CollisionRecorder:
         return ea, eb
 
     def begin(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        """pymunk's ``begin`` handler: a contact starts; one event, maybe an episode."""
         a, b = arb.shapes
         ea, eb = self._key(arb)
         category = _CATEGORY[b.collision_type]
@@ -172,6 +173,7 @@ class CollisionRecorder:
             self._watch_impulses(True)
 
     def post_solve(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        """pymunk's ``post_solve`` handler: the impulse of a contact's first substep."""
         if arb.is_first_contact:
             ev = self._open.pop(arb.shapes, None)
             if ev is not None:
@@ -180,6 +182,7 @@ class CollisionRecorder:
                     self._watch_impulses(False)
 
     def separate(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        """pymunk's ``separate`` handler: a contact ends (debounce counts from here)."""
         if self._open.pop(arb.shapes, None) is not None and not self._open:
             self._watch_impulses(False)
         pair = self._pairs.get(self._key(arb))
