@@ -43,24 +43,16 @@ class Respawner:
     """Observer that keeps a swarm coming back (see the module docstring); uses only
     the simulation's and the world's public life-cycle API."""
 
-    phases = ("arrivals", "end")
+    phases = ("reset", "arrivals", "end")
 
-    def __init__(self, sim: Simulation, lap_steps: int, lap_jitter: float) -> None:
-        sc = sim.scenario
-        self.starts = sim.world.positions().copy()
-        self.respawns = 0
-        self.arrivals = 0
-        self.laps = 0
+    def __init__(self, lap_steps: int, lap_jitter: float) -> None:
         self.lap_steps = lap_steps
         self.lap_jitter = lap_jitter
-        self.lap_rng = generator(sc.seed, "soak_laps")
-        self.stall = Stall(sc.stall.steps, sc.stall.distance, self.starts) \
-            if sc.stall.steps < sc.max_steps else None
-        self._arrived = 0
-        self._last_progress = 0
 
     def on_phase(self, sim: Simulation, phase: str) -> None:
-        if phase == "arrivals":
+        if phase == "reset":
+            self._start(sim)
+        elif phase == "arrivals":
             arrived = int(np.sum(sim.arrival_step >= 0))
             new, self._arrived = arrived - self._arrived, arrived
             self.arrivals += new
@@ -71,6 +63,16 @@ class Respawner:
             stalled = self.stall is not None and self.stall.reached(sim, sim.active)
             if stalled or sim.steps - self._last_progress >= self.lap_steps:
                 self._new_lap(sim)
+
+    def _start(self, sim: Simulation) -> None:
+        sc = sim.scenario
+        self.starts = sim.world.positions().copy()
+        self.respawns = self.arrivals = self.laps = 0
+        self.lap_rng = generator(sc.seed, "soak_laps")
+        self.stall = Stall(sc.stall.steps, sc.stall.distance, self.starts) \
+            if sc.stall.steps < sc.max_steps else None
+        self._arrived = 0
+        self._last_progress = 0
 
     def _respawn_gone(self, sim: Simulation) -> None:
         for i in np.flatnonzero((sim.status == Status.ARRIVED) & ~sim.world.in_world):
@@ -110,7 +112,7 @@ class RespawningSimulation(Simulation):
             raise ValueError("respawning needs target.on_arrival: remove")
         super().__init__(scenario, end_rules=lambda sc, pos: EndRules.of(sc, pos, stall=False),
                          **kwargs)
-        self.respawner = Respawner(self, lap_steps, lap_jitter)
+        self.respawner = Respawner(lap_steps, lap_jitter)
         self.attach(self.respawner)
 
     @property

@@ -82,3 +82,20 @@ def test_dropped_events_are_still_counted_without_a_sink():
         sim.step()
     total = sum(c["events"] for c in sim.collisions.counts().values())
     assert total > 0 and sim.collisions.events == []
+
+
+def test_a_reset_soak_starts_its_laps_and_counts_over():
+    sc = load_scenario(SQUARE9, ["target.radius=1.2", "max_steps=600"])
+    sim = RespawningSimulation(sc, lap_steps=400)
+    for _ in range(300):
+        sim.step()
+    assert sim.arrivals > 0
+    sim.reset()
+    assert (sim.arrivals, sim.respawns, sim.laps) == (0, 0, 0)
+    for _ in range(300):
+        sim.step()
+    fresh = RespawningSimulation(sc, lap_steps=400)
+    for _ in range(300):
+        fresh.step()
+    assert (sim.arrivals, sim.respawns, sim.laps) == (fresh.arrivals, fresh.respawns, fresh.laps)
+    np.testing.assert_array_equal(sim.world.positions(), fresh.world.positions())
