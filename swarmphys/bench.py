@@ -31,6 +31,7 @@ import pymunk
 from . import __version__
 from .faults import apply_to_world
 from .loading import load_scenario
+from .observers import PhaseTimer
 from .scenario import Physics
 from .seeding import generator
 from .simulation import Simulation
@@ -139,8 +140,8 @@ def side_by_side(name: str, steps: int, lidar: str) -> dict:
     phases: dict[str, float] = {}
     n, in_sync = 0, True
     while n < steps:
-        sim = Simulation(_endless(name), lidar=lidar)
-        sim.timer.clock = CLOCK
+        timer = PhaseTimer(CLOCK)
+        sim = Simulation(_endless(name), lidar=lidar, timer=timer)
         bare = BareEngine(sim)
         done = interleave(sim, bare, min(window, steps - n))
         n += done[0]
@@ -148,8 +149,8 @@ def side_by_side(name: str, steps: int, lidar: str) -> dict:
         t_bare += done[2]
         in_sync &= bool(np.array_equal(bare.world.positions(), sim.world.positions(),
                                        equal_nan=True))
-        wall += sim.wall_time
-        for k, v in sim.timer.times.items():
+        wall += timer.wall_time
+        for k, v in timer.times.items():
             phases[k] = phases.get(k, 0.0) + v
         if done[0] == 0:
             break
@@ -189,8 +190,8 @@ def interleave(sim: Simulation, bare: BareEngine, steps: int) -> tuple[int, floa
 def time_steps(name: str, steps: int, lidar: str = "fast", overrides: list[str] = ()) -> dict:
     """CPU time of ``steps`` steps (end rules lifted) and how it splits into phases."""
     _warm_up(_endless(name, overrides), lidar)
-    sim = Simulation(_endless(name, overrides), lidar=lidar)
-    sim.timer.clock = CLOCK
+    timer = PhaseTimer(CLOCK)
+    sim = Simulation(_endless(name, overrides), lidar=lidar, timer=timer)
     c = CLOCK()
     n = substeps = 0
     while n < steps and sim.step():
@@ -200,7 +201,7 @@ def time_steps(name: str, steps: int, lidar: str = "fast", overrides: list[str] 
     return {"scenario": name, "robots": sim.world.count, "lidar": lidar, "steps": n,
             "max_overlap": sim.scenario.physics.max_overlap, "mean_substeps": substeps / n,
             "ms_per_step": 1000 * cpu / n, "steps_per_second": n / cpu,
-            "phase_share": {k: v / sim.wall_time for k, v in sim.timer.times.items()},
+            "phase_share": {k: v / timer.wall_time for k, v in timer.times.items()},
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 

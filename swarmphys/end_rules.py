@@ -1,16 +1,35 @@
 """When a run ends (SPEC §1.8): one small object per rule, checked in a fixed order
 by :class:`EndRules`, the one place that decides. See :mod:`swarmphys.status`
 for the reasons and which of them *terminate* and which *truncate* a run.
+
+A rule's ``reached(sim, swarm)`` sees the simulation and a :class:`Swarm`
+tally counted once per decision.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from .status import ALL_ARRIVED, ALL_DONE, MAX_STEPS, STALL
+
+
+class Swarm(NamedTuple):
+    """Who is left, counted once for all rules."""
+
+    active: np.ndarray
+    """(N,) bool: the robots still in the swarm."""
+    count: int
+    """How many are active."""
+    not_arrived: int
+    """How many of them have not arrived."""
+
+    @classmethod
+    def of(cls, active: np.ndarray, arrival_step: np.ndarray) -> Swarm:
+        return cls(active, *_tally(active, arrival_step))
 
 
 class NoneActive:
@@ -20,8 +39,8 @@ class NoneActive:
     reason = ALL_DONE
     at_start = True
 
-    def reached(self, sim, active: np.ndarray) -> bool:
-        return not active.any()
+    def reached(self, sim, swarm: Swarm) -> bool:
+        return swarm.count == 0
 
 
 class AllArrived:
@@ -31,8 +50,8 @@ class AllArrived:
     reason = ALL_ARRIVED
     at_start = False
 
-    def reached(self, sim, active: np.ndarray) -> bool:
-        return not _any_left(active, sim.arrival_step)
+    def reached(self, sim, swarm: Swarm) -> bool:
+        return swarm.not_arrived == 0
 
 
 class MaxSteps:
@@ -44,7 +63,7 @@ class MaxSteps:
     def __init__(self, steps: int) -> None:
         self.steps = steps
 
-    def reached(self, sim, active: np.ndarray) -> bool:
+    def reached(self, sim, swarm: Swarm) -> bool:
         return sim.steps >= self.steps
 
 
@@ -69,13 +88,13 @@ class Stall:
         """Start the window over from ``positions`` (N, 2), m."""
         self._ring[:] = positions
 
-    def reached(self, sim, active: np.ndarray) -> bool:
+    def reached(self, sim, swarm: Swarm) -> bool:
         ring, k = self._ring, sim.steps
         ring[k % len(ring)] = sim.positions
         if k < self.window:
             return False
         before = ring[(k - self.window) % len(ring)]
-        return _still(sim.positions, before, active, self.distance)
+        return _still(sim.positions, before, swarm.active, self.distance)
 
 
 class EndRules:
@@ -101,19 +120,23 @@ class EndRules:
     def decide(self, sim, active: np.ndarray, *, at_start: bool = False) -> str | None:
         """The reason the run ends now, or None (``at_start``: only the rules
         checked before a step's physics)."""
+        swarm = Swarm.of(active, sim.arrival_step)
         for rule in self._at_start if at_start else self.rules:
-            if rule.reached(sim, active):
+            if rule.reached(sim, swarm):
                 return rule.reason
         return None
 
 
 @njit(cache=True)
-def _any_left(active, arrival_step):
-    """Some active robot has not arrived."""
+def _tally(active, arrival_step):
+    """Active robots, and active robots that have not arrived."""
+    count, left = 0, 0
     for i in range(active.shape[0]):
-        if active[i] and arrival_step[i] < 0:
-            return True
-    return False
+        if active[i]:
+            count += 1
+            if arrival_step[i] < 0:
+                left += 1
+    return count, left
 
 
 @njit(cache=True)

@@ -137,7 +137,9 @@ class StaticShapes:
 
 def add_noise(readings: np.ndarray, spec: LidarSpec, rng: np.random.Generator) -> np.ndarray:
     """``robots.lidar``'s own noise and dropout on exact readings (:func:`perturb`)."""
-    return perturb(readings, spec.noise, spec.dropout, spec.range, rng)
+    if spec.noise > 0 or spec.dropout > 0:
+        return perturb(readings, spec.noise, spec.dropout, spec.range, rng)
+    return readings
 
 
 def perturb(readings: np.ndarray, noise, dropout, max_range: float,
@@ -151,15 +153,20 @@ def perturb(readings: np.ndarray, noise, dropout, max_range: float,
     come through here.
     """
     out = readings
-    if np.any(noise > 0):
+    if _some(noise):
         hit = np.isfinite(out)
         noisy = out + noise * rng.standard_normal(out.shape)
         out = np.where(hit, np.maximum(noisy, 0.0), np.inf)
         out[out > max_range] = np.inf
-    if np.any(dropout > 0):
+    if _some(dropout):
         lost = rng.random(out.shape) < dropout
         out = np.where(lost, np.inf, out)
     return out
+
+
+def _some(x) -> bool:
+    """Any of ``x`` (a number or an array) is positive; plain numbers skip numpy."""
+    return x > 0 if isinstance(x, (int, float)) else bool(np.any(x > 0))
 
 
 LIDARS = {SegmentQueryLidar.name: SegmentQueryLidar, CastLidar.name: CastLidar}

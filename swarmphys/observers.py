@@ -23,6 +23,29 @@ class Observer(Protocol):
     def on_phase(self, sim, phase: str) -> None: ...
 
 
+class WallTimer:
+    """Wall time spent in steps, s: what the report's ``wall_time_s`` is.
+
+    clock: a function returning seconds, ``time.perf_counter`` by default
+    (``swarmphys bench`` times CPU time).
+    """
+
+    phases = ("reset", "begin", "end")
+
+    def __init__(self, clock=time.perf_counter) -> None:
+        self.clock = clock
+        self.wall_time = 0.0
+        self._start = 0.0
+
+    def on_phase(self, sim, phase: str) -> None:
+        if phase == "end":
+            self.wall_time += self.clock() - self._start
+        elif phase == "begin":
+            self._start = self.clock()
+        else:
+            self.wall_time = 0.0
+
+
 GROUPS = {"leader": "bookkeeping", "scan": "lidar", "actuation": "controller",
           "physics": "physics", "end": "bookkeeping"}
 """Phase that closes each timed group → group: the faults and the leader are
@@ -31,10 +54,11 @@ the physics, and the events, arrivals, metrics and end check bookkeeping again."
 
 
 class PhaseTimer:
-    """Wall time per group of phases (``swarmphys bench``'s phase shares) and in all.
+    """Wall time per group of phases (``times``, for ``swarmphys bench``'s phase
+    shares) and in all (``wall_time``): a profiler, attached when wanted
+    (``sim.attach(PhaseTimer(clock))``).
 
-    clock: a function returning seconds, ``time.perf_counter`` by default
-    (``swarmphys bench`` sets ``sim.timer.clock`` to CPU time).
+    clock: a function returning seconds, ``time.perf_counter`` by default.
     """
 
     phases = ("reset", "begin", *GROUPS)
@@ -47,14 +71,14 @@ class PhaseTimer:
 
     def on_phase(self, sim, phase: str) -> None:
         now = self.clock()
-        if phase == "begin":
+        group = GROUPS.get(phase)
+        if group is not None:
+            self.times[group] += now - self._mark
+            self._mark = now
+            if phase == "end":
+                self.wall_time += now - self._start
+        elif phase == "begin":
             self._start = self._mark = now
-            return
-        if phase == "reset":
+        else:
             self.wall_time = 0.0
             self.times = dict.fromkeys(self.times, 0.0)
-            return
-        self.times[GROUPS[phase]] += now - self._mark
-        self._mark = now
-        if phase == "end":
-            self.wall_time += now - self._start

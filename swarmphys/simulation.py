@@ -23,7 +23,7 @@ from .leader import LeaderEstimator
 from .lidar import LIDARS, add_noise
 from .loading import scenario_from_data
 from .metrics import Metrics
-from .observers import PhaseTimer
+from .observers import PhaseTimer, WallTimer
 from .scenario import Scenario
 from .seeding import generator
 from .status import ACTIVE, TERMINATED, TRUNCATED, Status
@@ -141,6 +141,8 @@ class Simulation:
         :data:`swarmphys.events.EVENT_COLUMNS`), e.g. ``EventStream.write``.
     keep_events: keep collision events in ``collisions.events``; a long run
         with a sink can drop them (counts stay exact).
+    timer: the observer behind ``wall_time`` (a :class:`~swarmphys.observers.WallTimer`;
+        a :class:`~swarmphys.observers.PhaseTimer` also times each group of phases).
     end_rules: a function of (scenario, starting positions) giving the
         :class:`~swarmphys.end_rules.EndRules`; default :meth:`EndRules.of
         <swarmphys.end_rules.EndRules.of>`.
@@ -150,16 +152,22 @@ class Simulation:
                  record_trajectory: bool = False,
                  event_sink: Callable[[list[dict]], None] | None = None,
                  keep_events: bool = True,
-                 end_rules: Callable[[Scenario, np.ndarray], EndRules] = EndRules.of) -> None:
+                 end_rules: Callable[[Scenario, np.ndarray], EndRules] = EndRules.of,
+                 timer: WallTimer | PhaseTimer | None = None) -> None:
         self.scenario = scenario
         self.keep_events = keep_events
         self._lidar_name = lidar
         self._end_rules_of = end_rules
-        self._hooks: dict[str, list] = {}
+        self._hooks: dict[str, list] = {p: [] for p in ("reset", "begin", *PHASES)}
         self._observers: list = []
-        self.timer = PhaseTimer()
+        self.timer = timer if timer is not None else WallTimer()
         self.trajectory: TrajectoryRecorder | None = \
             TrajectoryRecorder() if record_trajectory else None
+        self._phases = (("leader", self._estimate_leader), ("scan", self._scan),
+                        ("behaviors", self._behaviors), ("actuation", self._actuate),
+                        ("physics", self._physics), ("events", self._apply_crashes),
+                        ("arrivals", self._arrivals), ("metrics", self._measure),
+                        ("end", self._end))
         self._start()
         self.attach(self.timer)
         if self.trajectory is not None:
@@ -202,6 +210,8 @@ class Simulation:
         self.end_rules = self._end_rules_of(sc, pos)
         self._target = np.asarray(sc.target.center, dtype=float)
         self._now: _Now | None = None
+        self._readings: np.ndarray | None = None
+        self._active: np.ndarray | None = None
 
     def reset(self, seed: int | None = None) -> Simulation:
         """Start the run again from step 0 (with ``seed`` instead of the scenario's own,
@@ -228,19 +238,19 @@ class Simulation:
     def attach(self, observer) -> None:
         """Call ``observer.on_phase(self, phase)`` after each phase in ``observer.phases``
         (:mod:`swarmphys.observers`); it hears ``"reset"`` at once."""
+        unknown = set(observer.phases) - set(self._hooks)
+        if unknown:
+            raise ValueError(f"{type(observer).__name__} asks for unknown phases "
+                             f"{sorted(unknown)}; the phases are {', '.join(self._hooks)}")
         self._observers.append(observer)
         for phase in observer.phases:
-            self._hooks.setdefault(phase, []).append(observer.on_phase)
+            self._hooks[phase].append(observer.on_phase)
         if "reset" in observer.phases:
             observer.on_phase(self, "reset")
 
     def _notify(self, phase: str) -> None:
-        for hook in self._hooks.get(phase, ()):
+        for hook in self._hooks[phase]:
             hook(self, phase)
-
-    def _run(self, phase: str, run: Callable[[], None]) -> None:
-        run()
-        self._notify(phase)
 
     # --- state ----------------------------------------------------------------
 
@@ -280,7 +290,8 @@ class Simulation:
 
     @property
     def wall_time(self) -> float:
-        """Wall time spent in :meth:`step`, s (``timer``: per group of phases)."""
+        """Wall time spent in :meth:`step`, s (``timer``; per phase:
+        :class:`~swarmphys.observers.PhaseTimer`)."""
         return self.timer.wall_time
 
     # --- the step ---------------------------------------------------------------
@@ -289,19 +300,17 @@ class Simulation:
         """Advance one control step; returns False once the run has ended."""
         if self.done:
             return False
+        hooks = self._hooks
         self._notify("begin")
-        self._run("faults", self._apply_faults)
-        if not self._end(at_start=True):
-            self._run("leader", self._estimate_leader)
-            self._run("scan", self._scan)
-            self._run("behaviors", self._behaviors)
-            self._run("actuation", self._actuate)
-            self._run("physics", self._physics)
-            self._run("events", self._apply_crashes)
-            self._run("arrivals", self._arrivals)
-            self._run("metrics", self._measure)
-            self._end()
-        self._notify("end")
+        fired = self._apply_faults()
+        self._notify("faults")
+        if not (fired and self._end(self.active, at_start=True)):
+            for phase, run in self._phases:  # leader, scan, ..., end: see PHASES
+                run()
+                for hook in hooks[phase]:
+                    hook(self, phase)
+        else:
+            self._notify("end")
         if not self.keep_events:
             self.collisions.events.clear()
         return not self.done
@@ -320,9 +329,15 @@ class Simulation:
         noisy = add_noise(exact, self.scenario.robots.lidar, self.sensor_rng)
         return self.faults.degrade(idx, noisy, self.fault_rng)
 
-    def _apply_faults(self) -> None:
-        self.faults_applied += self.faults.fire(self.steps, self.world, self.status,
-                                                self.leader, self.fault_rng)
+    def _apply_faults(self) -> bool:
+        """Fire the faults due; True if any did (only then can the swarm be empty
+        before the physics: an empty swarm ended the step before)."""
+        if not self.faults.pending:
+            return False
+        fired = self.faults.fire(self.steps, self.world, self.status, self.leader,
+                                 self.fault_rng)
+        self.faults_applied += fired
+        return bool(fired)
 
     def _estimate_leader(self) -> None:
         world = self.world
@@ -337,17 +352,16 @@ class Simulation:
 
     def _scan(self) -> None:
         now = self._now
-        readings = self.sense(now.robots, now.rows(now.positions))
-        self.last_scan = Scan(now.robots, readings, self.last_scan.command)
+        self._readings = self.sense(now.robots, now.rows(now.positions))
 
     def _behaviors(self) -> None:
-        now, scan = self._now, self.last_scan
+        now, readings = self._now, self._readings
         obs = Observations(positions=now.rows(now.positions),
-                           velocities=now.rows(now.velocities), readings=scan.readings,
+                           velocities=now.rows(now.velocities), readings=readings,
                            ray_angles=self.lidar.angles, leader=now.rows(now.leader),
                            has_leader=now.rows(now.has_leader), target=self._target,
                            ref_distance=now.rows(self.ref_distance))
-        self.last_scan = scan._replace(command=self.controller.command(obs))
+        self.last_scan = Scan(now.robots, readings, self.controller.command(obs))
 
     def _actuate(self) -> None:
         scan = self.last_scan
@@ -388,11 +402,15 @@ class Simulation:
     def _measure(self) -> None:
         world = self.world
         self.positions = world.positions()
-        self.metrics.update(self.positions, world.in_world, world.velocities(), self.active)
+        self._active = self.status == ACTIVE
+        self.metrics.update(self.positions, world.in_world, world.velocities(), self._active)
 
-    def _end(self, at_start: bool = False) -> bool:
-        """Let the end rules decide; True once the run has ended."""
-        reason = self.end_rules.decide(self, self.active, at_start=at_start)
+    def _end(self, active: np.ndarray | None = None, at_start: bool = False) -> bool:
+        """Let the end rules decide (``active``: after the metrics, the robots they
+        counted); True once the run has ended."""
+        if active is None:
+            active = self._active
+        reason = self.end_rules.decide(self, active, at_start=at_start)
         if reason is not None:
             self.end_reason = reason
         return self.done

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pymunk
 
-from .end_rules import EndRules, Stall
+from .end_rules import EndRules, Stall, Swarm
 from .events import EventStream
 from .loading import load_scenario
 from .seeding import generator
@@ -60,7 +60,8 @@ class Respawner:
                 self._last_progress = sim.steps
             self._respawn_gone(sim)
         elif not sim.done:
-            stalled = self.stall is not None and self.stall.reached(sim, sim.active)
+            swarm = Swarm.of(sim.active, sim.arrival_step)
+            stalled = self.stall is not None and self.stall.reached(sim, swarm)
             if stalled or sim.steps - self._last_progress >= self.lap_steps:
                 self._new_lap(sim)
 
