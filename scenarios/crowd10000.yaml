@@ -9,7 +9,7 @@ seed: 5
 dt: 0.1
 max_steps: 8000
 # Pushing crowds may overlap by up to 20 % of a radius (default 10 %): half the
-# physics substeps, twice the speed (docs/performance.md; SPEC §1.5 allows 50 %).
+# physics substeps, twice the speed (docs/notes/performance.md; SPEC §1.5 allows 50 %).
 physics: {max_overlap: 0.2}
 arena: {size: [200.0, 80.0], walls: true}
 robots:

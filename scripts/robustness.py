@@ -1,4 +1,4 @@
-"""The sweeps and plots of docs/robustness.md.
+"""The sweeps and plots of docs/guide/robustness.md.
 
     python scripts/robustness.py --out robustness/ [--seeds 5] [--jobs 2]
 
@@ -7,7 +7,7 @@
 2. both without the fault: communication range × message loss.
 
 Runs ``swarmphys sweep`` (results CSVs in --out), then writes two PNGs
-(matplotlib) and prints the tables docs/robustness.md quotes.
+(matplotlib) and prints the tables docs/guide/robustness.md quotes.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", type=Path, default=Path("robustness"))
     p.add_argument("--seeds", type=int, default=5)
     p.add_argument("--jobs", type=int, default=2)
-    p.add_argument("--figures", type=Path, default=ROOT / "docs")
+    p.add_argument("--figures", type=Path, default=ROOT / "docs" / "assets")
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     import matplotlib

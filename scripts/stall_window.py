@@ -1,4 +1,4 @@
-"""What a different stall rule would have done to recorded runs (docs/sweep-length.md).
+"""What a different stall rule would have done to recorded runs (docs/notes/sweep-length.md).
 
 Reads the ``run_*.npz`` files of ``scripts/sweep_length.py`` and, for each
 (stall.steps, stall.distance), finds the step at which the stall rule of SPEC

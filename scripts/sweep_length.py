@@ -1,4 +1,4 @@
-"""Where the steps of the paper's square9 sweep go (docs/sweep-length.md).
+"""Where the steps of the paper's square9 sweep go (docs/notes/sweep-length.md).
 
 For each (w1, w2) it runs square9 to its end, step by step, and records per
 step: robot positions, the outcome counters (arrivals, collision events and

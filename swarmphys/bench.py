@@ -1,5 +1,5 @@
 """Benchmarks behind ``swarmphys bench``: the five speed targets of
-``docs/performance.md``, measured side by side in one process.
+``docs/notes/performance.md``, measured side by side in one process.
 
 1. overhead: a swarmphys step with the reference ``segment`` lidar against
    the *bare engine* doing the same work in the same world: the same

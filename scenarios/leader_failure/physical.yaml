@@ -2,7 +2,7 @@
 # The paper's fault-tolerance argument (§3), made measurable: nine robots
 # follow a PHYSICAL leader, robot 4 (the centre of the square); it
 # fails at step 60 and the swarm has no leader left. The
-# same swarm with a virtual leader is virtual.yaml. docs/robustness.md
+# same swarm with a virtual leader is virtual.yaml. docs/guide/robustness.md
 # sweeps the fault step, the seed and the communication range and loss.
 name: leader_failure_physical
 description: Nine robots, physical leader robot 4; robot 4 fails at step 60.

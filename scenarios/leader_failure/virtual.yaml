@@ -2,7 +2,7 @@
 # The paper's fault-tolerance argument (§3), made measurable: nine robots
 # steer by a VIRTUAL leader (the mean of the active robots, eq. 3); robot 4,
 # the centre of the square, fails at step 60 and stays as an obstacle. The
-# same swarm with a physical leader is physical.yaml. docs/robustness.md
+# same swarm with a physical leader is physical.yaml. docs/guide/robustness.md
 # sweeps the fault step, the seed and the communication range and loss.
 name: leader_failure_virtual
 description: Nine robots, virtual leader; robot 4 fails at step 60.

@@ -3,7 +3,7 @@
 # in a 3 × 3 square, twelve lidar rays 30° apart with one detection radius, a
 # virtual leader (eq. 3), one obstacle between the swarm and the target, and
 # V = w1 · V_avoid + w2 · V_goal (eq. 4); reproduce sweeps the two weights.
-# Every value the paper leaves open is explained in docs/reproduction.md.
+# Every value the paper leaves open is explained in docs/guide/reproduction.md.
 name: paper-square9
 description: The paper's nine-robot square going around one obstacle to a target (§4).
 seed: 1

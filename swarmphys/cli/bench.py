@@ -1,4 +1,4 @@
-"""``swarmphys bench``: the speed targets of docs/performance.md, measured."""
+"""``swarmphys bench``: the speed targets of docs/notes/performance.md, measured."""
 
 from __future__ import annotations
 

@@ -13,7 +13,7 @@ def add_parser(sub) -> None:
         description="Run the paper's experiment over the weights (w1, w2) and write the "
                     "results CSV, Table 1/2 analogues beside the paper's numbers, Figures "
                     "6-9 analogues, heatmaps, a collision figure and the seven claims' "
-                    "verdicts into --out. See docs/reproduction.md.")
+                    "verdicts into --out. See docs/guide/reproduction.md.")
     p.add_argument("--quick", action="store_true",
                    help="coarse grid (9 × 8 weights, 3 seeds; minutes) instead of the "
                         "paper's full grid 0.1..10 step 0.1 (hours)")

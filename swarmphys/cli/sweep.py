@@ -14,7 +14,7 @@ def add_parser(sub) -> None:
         "sweep", help="run a scenario over a grid of parameter values and seeds",
         description="Run SCENARIO for every combination of the --param values and every "
                     "seed, one results row per run. SCENARIO may also be a sweep file "
-                    "(a YAML file with a 'sweep:' block; see docs/sweep.md).",
+                    "(a YAML file with a 'sweep:' block; see docs/guide/sweep.md).",
         epilog="Example: swarmphys sweep scenarios/square9.yaml "
                "--param behaviors.avoid_collision.weight=0.1:10:0.1 "
                "--param behaviors.move_to_goal.weight=0.1,0.2,0.3 --seeds 3 --out results.csv")

@@ -8,7 +8,7 @@ check on all runs together and on each seed alone, so a verdict comes with its
 spread over seeds.
 
 The thresholds that turn the paper's words into tests ("strongly", "about
-2.5 ×", "weakly") are constants here, documented in ``docs/reproduction.md``.
+2.5 ×", "weakly") are constants here, documented in ``docs/guide/reproduction.md``.
 """
 
 from __future__ import annotations
