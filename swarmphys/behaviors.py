@@ -40,17 +40,26 @@ MIN_READING = 1e-3
 
 @dataclass(frozen=True)
 class Observations:
-    """What the behaviors see at one step, for the N active robots (rows).
+    """What the behaviors see at one step: one row per active robot.
 
-    positions: (N, 2) robot centres, m.
-    velocities: (N, 2) current robot velocities, m/s.
-    readings: (N, R) lidar surface distances, m; ``inf`` where a ray saw nothing.
-    ray_angles: (R,) ray directions in the world frame, rad (ray 0 along +x).
-    leader: (N, 2) each robot's leader position (eq. 3); rows are meaningless
-        where ``has_leader`` is False.
-    has_leader: (N,) bool.
-    target: (2,) target centre, m.
-    ref_distance: (N,) each robot's distance to the leader at step 0 (eq. 2).
+    Row ``i`` of every per-robot array is the same robot; N is the number of
+    active robots this step (robots that arrived, crashed or failed are left
+    out), R the number of lidar rays. World frame: x right, y up, angles
+    counter-clockwise in radians.
+
+    Attributes:
+        positions: (N, 2) robot centres, m.
+        velocities: (N, 2) robot velocities at the start of the step, m/s.
+        readings: (N, R) lidar readings: distance from the robot's surface to
+            the first shape hit, m, with the scenario's noise and dropout;
+            ``inf`` where a ray saw nothing within range.
+        ray_angles: (R,) ray directions, rad; ray 0 along +x.
+        leader: (N, 2) each robot's leader position, m (eq. 3: the mean of the
+            active robots it hears); meaningless where ``has_leader`` is False.
+        has_leader: (N,) bool: the robot has a leader to steer by.
+        target: (2,) target centre, m.
+        ref_distance: (N,) each robot's distance to its leader at step 0, m
+            (``D_ref`` of eq. 2).
     """
 
     positions: np.ndarray
@@ -64,7 +73,8 @@ class Observations:
 
     @cached_property
     def goal_direction(self) -> np.ndarray:
-        """(N, 2) unit vectors leader → target; zero without a leader or at the target."""
+        """(N, 2) unit vectors from each robot's leader to the target (the direction of
+        ``move_to_goal``); zero rows without a leader or with the leader on the target."""
         return _goal_direction(self.target, self.leader, self.has_leader)
 
 
@@ -87,7 +97,14 @@ def _goal_direction(target, leader, has_leader):
 
 
 class BehaviorParams(BaseModel):
-    """Parameters every behavior has; subclass to add more."""
+    """Parameters every behavior has; subclass it to add a behavior's own.
+
+    A pydantic model: the ``behaviors.<name>`` block of a scenario is validated
+    into it (unknown keys, wrong types and non-finite numbers are a
+    [ScenarioError][swarmphys.ScenarioError] naming file, line and key), and
+    the behavior function receives the instance. Fields are frozen; a field's
+    attribute docstring becomes its description in ``swarmphys schema``.
+    """
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False,
                               use_attribute_docstrings=True)
@@ -112,8 +129,41 @@ _REGISTRY: dict[str, BehaviorEntry] = {}
 
 
 def register_behavior(name: str, params: type[BehaviorParams] = BehaviorParams, *,
-                      _trusted: bool = False):
-    """Decorator: make ``fn`` usable from YAML as ``behaviors: {name: {...}}``."""
+                      _trusted: bool = False) -> Callable[[BehaviorFn], BehaviorFn]:
+    """Register a behavior under the name scenarios give it (a decorator).
+
+    A behavior is a function ``fn(obs, params)`` of the step's
+    [Observations][swarmphys.Observations] and its validated parameters that
+    returns an (N, 2) array of velocities, m/s, one row per row of ``obs``. The
+    controller adds ``params.weight`` × that array over the scenario's
+    behaviors (eq. 1) and clips each robot's sum to ``robots.max_speed``. An
+    output of the wrong shape or with a non-finite value stops the run with a
+    [SimulationError][swarmphys.SimulationError] naming the behavior.
+
+    Args:
+        name: the key under ``behaviors:`` in a scenario file.
+        params: the behavior's parameters: [BehaviorParams][swarmphys.BehaviorParams]
+            or a subclass of it.
+
+    Returns:
+        A decorator that registers ``fn`` and returns it unchanged.
+
+    Raises:
+        SwarmphysError: ``name`` is already registered.
+
+    Examples:
+        ```python
+        class SwirlParams(BehaviorParams):
+            speed: float = 0.1
+
+        @register_behavior("swirl", SwirlParams)
+        def swirl(obs, p):
+            rel = obs.positions - obs.leader
+            return p.speed * np.stack([-rel[:, 1], rel[:, 0]], axis=1)
+        ```
+
+        and then ``behaviors: {swirl: {weight: 0.5, speed: 0.2}}`` in a scenario.
+    """
 
     def deco(fn: BehaviorFn) -> BehaviorFn:
         if name in _REGISTRY:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 
 class SwarmphysError(Exception):
-    """Root of every error swarmphys raises on purpose."""
+    """Root of every error swarmphys raises on purpose: catch it to catch them all."""
 
 
 class UsageError(SwarmphysError):
@@ -16,11 +16,15 @@ class UsageError(SwarmphysError):
 
 
 class ScenarioError(SwarmphysError):
-    """A scenario is invalid. Carries where, so the message can point at it.
+    """A scenario is invalid; ``str(e)`` is one line ``file:line: key: message``.
 
-    file: path of the YAML file, or None for data built in Python.
-    line: 1-based line in that file, or None when unknown.
-    key: dotted key ("robots.lidar.rays"), or "" for the whole document.
+    The command line prints it and exits with code 2.
+
+    Attributes:
+        message: what was found and what was expected.
+        file: path of the YAML file, or None for data built in Python.
+        line: 1-based line in that file, or None when unknown.
+        key: dotted key (``"robots.lidar.rays"``), or ``""`` for the whole document.
     """
 
     def __init__(self, message: str, *, file: str | None = None, line: int | None = None,
@@ -41,7 +45,8 @@ class ScenarioError(SwarmphysError):
 
 
 class SimulationError(SwarmphysError):
-    """Something went wrong inside a run (non-finite state, engine failure)."""
+    """Something went wrong inside a run (a behavior's bad output, non-finite state,
+    an engine failure). The command line prints it and exits with code 1."""
 
 
 class MissingDependencyError(UsageError):

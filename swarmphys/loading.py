@@ -373,7 +373,26 @@ def _pick_model(annotation: Any, node: Any) -> Any:
 
 def scenario_from_data(data: Any, *, file: str | None = None, lines: dict | None = None,
                        overrides: list[str] = (), seed: int | None = None) -> Scenario:
-    """Validate plain data (plus ``--set`` texts and a seed) into a :class:`Scenario`."""
+    """Validate plain data into a [Scenario][swarmphys.Scenario].
+
+    The same checks as a file, for scenarios built in Python (a dict as the
+    YAML would give it). Missing keys take their defaults.
+
+    Args:
+        data: a mapping of scenario keys (None: the default scenario).
+        file: the file the data came from, for error messages.
+        lines: dotted key → line in ``file``, for error messages.
+        overrides: ``KEY=VALUE`` texts as ``--set`` takes them, applied in order;
+            VALUE is YAML (``behaviors.move_to_goal.weight=0.5``).
+        seed: replaces the scenario's ``seed``.
+
+    Returns:
+        The validated, immutable scenario.
+
+    Raises:
+        ScenarioError: a key, type or value is wrong; the message names the key
+            (and file and line when known) and what was expected.
+    """
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -412,6 +431,24 @@ def read_yaml_file(path: str | os.PathLike) -> tuple[str, Any, dict]:
 
 def load_scenario(path: str | os.PathLike, overrides: list[str] = (),
                   seed: int | None = None) -> Scenario:
-    """Read, override and validate a scenario file. Raises :class:`ScenarioError`."""
+    """Read, override and validate a scenario file.
+
+    Args:
+        path: the YAML file.
+        overrides: ``KEY=VALUE`` texts as ``--set`` takes them, applied in order.
+        seed: replaces the scenario's ``seed``.
+
+    Returns:
+        The validated, immutable scenario.
+
+    Raises:
+        ScenarioError: the file cannot be read, is not YAML, or is not a valid
+            scenario; the message names file, line and key.
+
+    Examples:
+        ```python
+        sc = load_scenario("scenarios/square9.yaml", ["max_steps=500"], seed=2)
+        ```
+    """
     _, data, lines = read_yaml_file(path)
     return scenario_from_data(data, file=str(path), lines=lines, overrides=overrides, seed=seed)

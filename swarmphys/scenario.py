@@ -312,7 +312,15 @@ Fault = Annotated[
 
 
 class Scenario(Spec):
-    """A complete, validated scenario. Build one with :func:`swarmphys.load_scenario`."""
+    """A complete, validated, immutable scenario: every key of a scenario file.
+
+    Build one with [load_scenario][swarmphys.load_scenario] (a file) or
+    [scenario_from_data][swarmphys.scenario_from_data] (a dict); every key,
+    its default and its unit are in the [scenario format](scenario-format.md).
+    A pydantic model: ``sc.robots.count``, ``sc.model_copy(update=...)`` for a
+    changed copy (not validated again), ``Scenario.model_json_schema()`` for
+    what ``swarmphys schema`` prints.
+    """
 
     name: str = "scenario"
     description: str = ""
