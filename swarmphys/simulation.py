@@ -30,7 +30,20 @@ from .world import World, build_world
 
 
 class Status(IntEnum):
-    """A robot's state. Only ACTIVE robots sense, actuate and form the swarm."""
+    """A robot's status: one code per robot in [Simulation.status][swarmphys.Simulation].
+
+    Only ACTIVE robots sense, actuate and count for the leader (eq. 3).
+
+    | code | name | the robot |
+    |---|---|---|
+    | 0 | `ACTIVE` | is in the swarm |
+    | 1 | `ARRIVED` | reached the target and left the swarm (1) |
+    | 2 | `CRASHED` | hit something faster than `collisions.crash_speed`; now an obstacle |
+    | 3 | `FAILED` | was taken by a `fail`, `vanish` or `leader_loss` fault |
+
+    (1) With `on_arrival: remove` or `stop`. With `continue` an arrived robot
+    stays ACTIVE: its arrival is only counted (`arrival_step`).
+    """
 
     ACTIVE = 0
     ARRIVED = 1
@@ -58,22 +71,96 @@ def _speed_bound(velocities, command):
 
 
 class Simulation:
-    """A scenario being run. ``step()`` advances one control period ``dt``.
+    """One run of a scenario: [step][swarmphys.Simulation.step] advances one control
+    period ``dt`` (the paper's "step"); [run][swarmphys.Simulation.run] steps to the end.
 
-    Randomness comes from one ``SeedSequence(scenario.seed)``, with one
-    child generator each (:mod:`swarmphys.seeding`) for the formation, the
-    sensors, the faults and the communication, so that turning on lidar
-    noise does not move the starting positions.
+    The world is built, and the robots placed, when the ``Simulation`` is
+    made: step 0 is the starting state, and ``steps`` counts the steps run.
 
-    lidar: name of a lidar implementation in :data:`swarmphys.lidar.LIDARS`; ``"fast"``
-        returns exactly the readings of the reference ``"segment"``.
-    record_trajectory: keep every robot's position at every step
-        (``trajectory``); costs 16 bytes per robot per step.
-    event_sink: called at the end of every step with that step's new event
-        rows (faults, then collisions; dicts keyed by
-        :data:`swarmphys.events.EVENT_COLUMNS`), e.g. ``EventStream.write``.
-    keep_events: keep collision events in ``collisions.events``; a long run
-        with a sink can drop them (counts stay exact).
+    **A step** runs these phases, in this order (SPEC §1, paper §3):
+
+    | phase | what happens |
+    |---|---|
+    | faults | the faults due fire (1) |
+    | leader | each active robot's leader: the mean of the robots it hears (eq. 3) |
+    | scan | lidar of the active robots, with noise, dropout and lidar faults |
+    | behaviors | the behaviors' velocities, weighted and summed (eq. 1/4), clipped to `max_speed` |
+    | actuation | the sums become target velocities, pursued with at most `max_force` |
+    | physics | `steps` += 1; pymunk advances `dt` in substeps (2) |
+    | events | robots in a contact faster than `collisions.crash_speed` crash |
+    | arrivals | robots whose centre is within the target radius arrive (`on_arrival`) |
+    | metrics | minimum robot gap, mean speed; the trajectory row when recording |
+    | end | the end rules below; then the step's event rows go to `event_sink` |
+
+    (1) `fail`, `vanish` and `leader_loss` make their robot FAILED. If then no
+    robot is active, the run ends (`all_done`) and the step is not counted.
+    (2) As many substeps as the fastest robot needs (SPEC §1.5). Collision
+    callbacks only record: the world changes between phases, never inside
+    the physics. With a physical leader (`leader: {type: robot}`) the leader
+    is that robot while it is active.
+
+    **Status codes**, one per robot in `status` ([Status][swarmphys.Status]):
+
+    | code | status | senses and actuates |
+    |---|---|---|
+    | 0 | `ACTIVE` | yes |
+    | 1 | `ARRIVED` | no (left the world, or parked as an obstacle) |
+    | 2 | `CRASHED` | no (an obstacle) |
+    | 3 | `FAILED` | no |
+
+    **End reasons**, in `end_reason` (None while running), checked in this
+    order at the end of a step. As in Gymnasium, a run is *terminated* when
+    the swarm has nothing left to do and *truncated* when a limit stopped it
+    first:
+
+    | end reason | kind | when |
+    |---|---|---|
+    | `all_done` | terminated | no robot is active (all arrived, crashed or failed) |
+    | `all_arrived` | terminated | every active robot has arrived (`on_arrival: continue`) |
+    | `max_steps` | truncated | `max_steps` steps have run |
+    | `stall` | truncated | no active robot moved over `stall.distance` in `stall.steps` steps |
+
+    **Randomness** comes from one `SeedSequence(scenario.seed)`, with one
+    child generator each for the formation, the sensors, the faults and the
+    communication, so that turning on lidar noise does not move the starting
+    positions. The same scenario and seed give the same numbers bit for bit.
+
+    Args:
+        scenario: the scenario to run.
+        lidar: the lidar implementation: `"fast"` (a compiled ray caster) or
+            `"segment"` (one pymunk segment query per ray), which give the same
+            readings bit for bit.
+        record_trajectory: keep every robot's position, status, leader and
+            readings at every step (`trajectory`, for `swarmphys render`); 16
+            bytes per robot per step for the positions alone.
+        event_sink: called at the end of every step with that step's new event
+            rows (faults, then collisions; one dict per row, keyed by the
+            columns of the events CSV).
+        keep_events: keep collision events in `collisions.events`; a long run
+            with a sink can drop them (the counts stay exact).
+
+    Attributes:
+        scenario (Scenario): the scenario being run.
+        steps (int): steps run so far.
+        status (numpy.ndarray): (N,) int8 [Status][swarmphys.Status] code of every robot.
+        arrival_step (numpy.ndarray): (N,) step at which each robot arrived; -1: not (yet).
+        end_reason (str | None): why the run ended (table above); None while running.
+        positions (numpy.ndarray): (N, 2) robot centres after the last step, m; NaN once removed.
+        leader_position (numpy.ndarray | None): (2,) the swarm's leader, m; None without one.
+        crashes (list[dict]): `{"step", "robot"}` of each crash, in order.
+        faults_applied (list[dict]): each fault that fired: step, robot, kind and position.
+        max_substeps (int): the most physics substeps a step has used.
+        wall_time (float): wall-clock time spent in `step`, s.
+
+    Examples:
+        ```python
+        from swarmphys import Simulation, load_scenario
+
+        sim = Simulation(load_scenario("scenarios/square9.yaml"))
+        while sim.step():
+            pass
+        assert sim.done and sim.end_reason in ("all_done", "stall")
+        ```
     """
 
     clock = time.perf_counter
@@ -142,7 +229,7 @@ class Simulation:
 
     @property
     def active(self) -> np.ndarray:
-        """(N,) bool: robots still in the swarm."""
+        """(N,) bool: robots still in the swarm (status ACTIVE)."""
         return self.status == _ACTIVE
 
     @property
@@ -167,6 +254,7 @@ class Simulation:
 
     @property
     def done(self) -> bool:
+        """The run has ended (``end_reason`` is set); ``step`` does nothing more."""
         return self.end_reason is not None
 
     @property
@@ -177,7 +265,12 @@ class Simulation:
     # --- the step ---------------------------------------------------------------
 
     def step(self) -> bool:
-        """Advance one control step; returns False once the run has ended."""
+        """Run one step, the phases in the class's table.
+
+        Returns:
+            True while the run goes on; False once it has ended (then, and on
+            every later call, nothing is done).
+        """
         if self.done:
             return False
         clock = self.clock
@@ -242,7 +335,11 @@ class Simulation:
         return not self.done
 
     def run(self) -> Simulation:
-        """Step until the run ends; returns self."""
+        """Step until the run ends.
+
+        Returns:
+            This simulation, ended: ``Simulation(sc).run().end_reason``.
+        """
         while self.step():
             pass
         return self
