@@ -94,6 +94,7 @@ class Simulation:
 
     (1) `fail`, `vanish` and `leader_loss` make their robot FAILED. If then no
     robot is active, the run ends (`all_done`) and the step is not counted.
+
     (2) As many substeps as the fastest robot needs (SPEC §1.5). Collision
     callbacks only record: the world changes between phases, never inside
     the physics. With a physical leader (`leader: {type: robot}`) the leader
@@ -268,8 +269,8 @@ class Simulation:
         """Run one step, the phases in the class's table.
 
         Returns:
-            True while the run goes on; False once it has ended (then, and on
-            every later call, nothing is done).
+            True while the run goes on, False once it has ended (and on every
+                later call, which does nothing).
         """
         if self.done:
             return False
