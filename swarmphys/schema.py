@@ -33,4 +33,7 @@ def scenario_json_schema() -> dict[str, Any]:
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["$id"] = SCHEMA_ID
     schema["title"] = "swarmphys scenario"
+    # for an editor's hover, not the class's API docstring (pydantic's default)
+    schema["description"] = ("A swarmphys scenario: every key, its default and its unit are in "
+                             "docs/reference/scenario-format.md.")
     return schema

@@ -7,13 +7,17 @@ mkdocs.)"""
 from __future__ import annotations
 
 import csv
+import importlib.util
 import json
 import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from swarmphys.cli import build_parser, main
 
@@ -66,6 +70,38 @@ def test_links_are_found_at_all():
     # a finder that found nothing would pass every page above
     assert len(relative_links((ROOT / "README.md").read_text(encoding="utf-8"))) >= 20
     assert len(relative_links((DOCS / "index.md").read_text(encoding="utf-8"))) >= 12
+
+
+def _nav_pages(node):
+    if isinstance(node, str):
+        yield node
+    elif isinstance(node, list):
+        for item in node:
+            yield from _nav_pages(item)
+    elif isinstance(node, dict):
+        for item in node.values():
+            yield from _nav_pages(item)
+
+
+def test_every_page_is_in_the_nav():
+    # the strict build refuses a page left out of the nav; this says so without mkdocs
+    nav = set(_nav_pages(yaml.safe_load((ROOT / "mkdocs.yml").read_text())["nav"]))
+    pages = {p.relative_to(DOCS).as_posix() for p in PAGES}
+    assert not pages - nav, f"pages missing from the nav of mkdocs.yml: {sorted(pages - nav)}"
+    assert not nav - pages, f"nav entries without a page: {sorted(nav - pages)}"
+
+
+@pytest.mark.skipif(importlib.util.find_spec("mkdocs") is None
+                    or importlib.util.find_spec("mkdocstrings_handlers") is None,
+                    reason="mkdocs and mkdocstrings not installed (pip install -e '.[docs]')")
+def test_docs_build_strictly(tmp_path):
+    # the same build as .ci/run, so that a change elsewhere that breaks it shows here too
+    done = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir",
+                           str(tmp_path / "site")], cwd=ROOT, capture_output=True, text=True)
+    warnings = [line for line in done.stderr.splitlines() if "WARNING" in line]
+    assert done.returncode == 0, "mkdocs build --strict failed:\n" + "\n".join(
+        warnings or done.stderr.splitlines()[-20:])
+    assert (tmp_path / "site" / "reference" / "api" / "index.html").is_file()
 
 
 def test_every_scenario_points_its_editor_at_the_schema():
