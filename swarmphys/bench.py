@@ -23,7 +23,6 @@ import multiprocessing as mp
 import platform
 import resource
 import time
-from pathlib import Path
 
 import numpy as np
 import pymunk
@@ -35,7 +34,6 @@ from .seeding import generator
 from .simulation import Simulation, Status
 from .world import build_world, robot_filter
 
-SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 CLOCK = time.thread_time
 SWEEP_VALUES = [round(0.1 * k, 1) for k in range(1, 101)]
 """w1 and w2 of the paper's sweep: 0.1 .. 10 in steps of 0.1 (100 × 100 runs)."""
@@ -48,7 +46,7 @@ TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
 
 
 def scenario(name: str, overrides: list[str] = ()):
-    return load_scenario(SCENARIOS / f"{name}.yaml", list(overrides))
+    return load_scenario(name, list(overrides))
 
 
 def _endless(name: str, overrides: list[str] = ()):

@@ -14,6 +14,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ValidationError
 
+from .catalog import resolve
 from .errors import ScenarioError
 from .scenario import Scenario
 
@@ -394,7 +395,9 @@ def scenario_from_data(data: Any, *, file: str | None = None, lines: dict | None
 
 
 def read_yaml_file(path: str | os.PathLike) -> tuple[str, Any, dict]:
-    """Text, data and line map of a YAML file; file and YAML errors as :class:`ScenarioError`."""
+    """Text, data and line map of a YAML file, or of the built-in scenario of that name
+    (:mod:`swarmphys.catalog`); file and YAML errors as :class:`ScenarioError`."""
+    path = resolve(path)
     file = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")

@@ -34,7 +34,8 @@ from .loading import load_scenario
 from .seeding import generator
 from .simulation import Simulation, Status
 
-DEFAULT_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "square9.yaml"
+DEFAULT_SCENARIO = "square9"
+"""A built-in scenario (:mod:`swarmphys.catalog`)."""
 
 
 class RespawningSimulation(Simulation):
@@ -179,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m swarmphys.soak", description=__doc__.split(
         "\n\n")[0])
     p.add_argument("scenario", nargs="?", default=str(DEFAULT_SCENARIO),
-                   help="scenario YAML (default: square9)")
+                   help="scenario file or built-in name (default: square9)")
     p.add_argument("--steps", type=int, default=1_000_000)
     p.add_argument("--interval", type=int, default=None,
                    help="steps between memory samples (default: steps / 20)")

@@ -32,6 +32,7 @@ import yaml
 
 from . import __version__
 from . import results as _results
+from .catalog import builtin_path
 from .errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 from .loading import parse_override, read_yaml_file, scenario_from_data
 from .results import read_results  # noqa: F401 - part of this module's API
@@ -199,8 +200,10 @@ def read_sweep_file(path: str, data: Any, text: str) -> SweepSpec | None:
     elif not (isinstance(sets, list) and all(isinstance(s, str) for s in sets)):
         raise bad("expected a mapping of dotted keys to values, or a list of 'K=V'",
                   "sweep.set")
-    folder = Path(path).parent
-    return SweepSpec(scenario=str(folder / scenario), params=out, seeds=block.get("seeds"),
+    beside = Path(path).parent / scenario  # a built-in name when no such file is there
+    if os.path.lexists(beside) or builtin_path(scenario) is None:
+        scenario = str(beside)
+    return SweepSpec(scenario=scenario, params=out, seeds=block.get("seeds"),
                      seed=block.get("seed"), overrides=list(sets))
 
 

@@ -13,8 +13,8 @@ import sys
 from .. import __version__
 from ..errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 
-COMMANDS = ["run", "render", "validate", "sweep", "summarize", "plot", "reproduce", "schema",
-            "bench"]
+COMMANDS = ["run", "render", "validate", "scenarios", "sweep", "summarize", "plot", "reproduce",
+            "schema", "bench"]
 """Subcommand modules, in the order ``--help`` lists them."""
 
 

@@ -25,7 +25,7 @@ def add_parser(sub) -> None:
                    help="also run the sensitivity sweeps (lidar range, top speed, crash "
                         "policy, avoidance gain) into DIR/sensitivity/")
     p.add_argument("--scenario", default=None, metavar="SCENARIO",
-                   help="scenario to use (default: scenarios/paper/square9.yaml)")
+                   help="scenario file or built-in name (default: paper/square9)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
                    help="override a scenario key for every run (repeatable)")
     p.add_argument("--w1", type=_values, default=None, metavar="V,V,...",
@@ -74,8 +74,6 @@ def run(args) -> int:
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         raise UsageError(f"--out {args.out}: exists and is not a folder")
     scenario = args.scenario or pipeline.PAPER_SCENARIO
-    if not os.path.isfile(scenario):
-        raise UsageError(f"scenario {scenario} not found")
     from ..loading import load_scenario
 
     load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run

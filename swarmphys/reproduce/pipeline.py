@@ -31,8 +31,8 @@ from .figures import all_figures, save
 from .paper import W1, W2
 from .tables import paper_table, table_markdown
 
-PAPER_SCENARIO = str(Path(__file__).resolve().parents[2] / "scenarios" / "paper" / "square9.yaml")
-"""The paper's §4 set-up (in the source tree)."""
+PAPER_SCENARIO = "paper/square9"
+"""The paper's §4 set-up: a built-in scenario (:mod:`swarmphys.catalog`)."""
 
 QUICK_W1 = (0.1, 0.3, 0.6, 1.0, 2.0, 4.0, 6.0, 8.0, 10.0)
 QUICK_W2 = (0.1, 0.2, 0.3, 1.0, 1.5, 2.0, 2.5, 3.0)
