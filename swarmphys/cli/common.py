@@ -8,7 +8,8 @@ from ..errors import UsageError
 
 
 def add_scenario_options(p) -> None:
-    p.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
+    p.add_argument("scenario", metavar="SCENARIO",
+                   help="scenario YAML file, or a built-in name (swarmphys scenarios)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
                    help="override a scenario key by dotted path, e.g. "
                         "behaviors.move_to_goal.weight=0.5 (repeatable)")

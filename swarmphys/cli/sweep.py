@@ -18,7 +18,9 @@ def add_parser(sub) -> None:
         epilog="Example: swarmphys sweep scenarios/square9.yaml "
                "--param behaviors.avoid_collision.weight=0.1:10:0.1 "
                "--param behaviors.move_to_goal.weight=0.1,0.2,0.3 --seeds 3 --out results.csv")
-    p.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file, or a sweep file")
+    p.add_argument("scenario", metavar="SCENARIO",
+                   help="scenario YAML file, a built-in name (swarmphys scenarios), or a sweep "
+                        "file")
     p.add_argument("--param", dest="params", action="append", default=[],
                    metavar="K=START:STOP:STEP|v1,v2,...",
                    help="a dotted scenario key and its values: an inclusive range or a "

@@ -14,7 +14,8 @@ def add_parser(sub) -> None:
     p = sub.add_parser("validate", help="check scenario files without running them",
                        description="Validate each scenario file (keys, types, ranges, and "
                                    "that the starting formation fits). Exit 2 if any is bad.")
-    p.add_argument("scenarios", nargs="+", metavar="SCENARIO")
+    p.add_argument("scenarios", nargs="+", metavar="SCENARIO",
+                   help="scenario YAML file, or a built-in name (swarmphys scenarios)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V")
     p.set_defaults(func=run)
 
