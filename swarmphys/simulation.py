@@ -17,6 +17,7 @@ from enum import IntEnum
 import numpy as np
 from numba import njit
 
+from . import jit
 from .behaviors import Observations
 from .controller import Controller
 from .events import CollisionRecorder
@@ -77,7 +78,9 @@ class Simulation:
     """
 
     clock = time.perf_counter
-    """Clock of ``wall_time`` and ``phase_times`` (``swarmphys bench`` uses CPU time)."""
+    """Clock of ``wall_time`` and ``phase_times`` (``swarmphys bench`` uses CPU time).
+    ``wall_time`` leaves out the time spent compiling or loading kernels
+    (:mod:`swarmphys.jit`): it is the simulator's time only."""
 
     def __init__(self, scenario: Scenario, *, lidar: str = "fast",
                  record_trajectory: bool = False,
@@ -182,10 +185,11 @@ class Simulation:
             return False
         clock = self.clock
         t0 = clock()
+        k0 = jit.seconds()
         self._apply_faults()
         if self._check_end_before():
             self._emit_events()
-            self.wall_time += clock() - t0
+            self.wall_time += clock() - t0 - (jit.seconds() - k0)
             return False
         sc = self.scenario
         world = self.world
@@ -238,7 +242,7 @@ class Simulation:
         pt["controller"] += t3 - t2
         pt["physics"] += t4 - t3
         pt["bookkeeping"] += (t1 - t0) + (t5 - t4)
-        self.wall_time += t5 - t0
+        self.wall_time += t5 - t0 - (jit.seconds() - k0)
         return not self.done
 
     def run(self) -> Simulation:

@@ -7,10 +7,12 @@ Exit codes: 0 success, 2 bad input or usage, 1 failure inside the simulation.
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
+import os
 import sys
 
-from .. import __version__
+from .. import __version__, jit
 from ..errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 
 COMMANDS = ["run", "render", "validate", "scenarios", "sweep", "summarize", "plot", "reproduce",
@@ -35,11 +37,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+COMPILING = ("compiling the simulator's kernels for this machine: once, numba caches them "
+             "(not counted in the speed)")
+"""Said on stderr when a command has to compile (a first run; :mod:`swarmphys.jit`)."""
+
+
+def _say_compiling(pid: int) -> None:
+    if os.getpid() == pid:  # not in a sweep's worker processes
+        print(COMPILING, file=sys.stderr, flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        with jit.on_compile(functools.partial(_say_compiling, os.getpid())):
+            return int(args.func(args) or 0)
     except (ScenarioError, UsageError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
