@@ -33,6 +33,7 @@ from numba import njit
 from pydantic import BaseModel, ConfigDict, Field
 
 from .errors import SwarmphysError
+from .scenario import MAX_GAIN, MAX_LENGTH, MAX_WEIGHT
 
 MIN_READING = 1e-3
 """Readings are floored at 1 mm before ``gain / d`` (SPEC §1.3)."""
@@ -91,7 +92,7 @@ class BehaviorParams(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False,
                               use_attribute_docstrings=True)
-    weight: float = Field(1.0, ge=0)
+    weight: float = Field(1.0, ge=0, le=MAX_WEIGHT)
     """w_b of eq. (1)."""
 
 
@@ -153,8 +154,8 @@ def validate_behavior_params(name: str, params: Any) -> dict[str, Any]:
 
 
 class MoveToGoalParams(BehaviorParams):
-    weight: float = Field(0.2, ge=0)
-    speed: float = Field(1.0, ge=0)
+    weight: float = Field(0.2, ge=0, le=MAX_WEIGHT)
+    speed: float = Field(1.0, ge=0, le=MAX_GAIN)
     """|V_move_to_goal|, m/s."""
 
 
@@ -165,8 +166,8 @@ def move_to_goal(obs: Observations, p: MoveToGoalParams) -> np.ndarray:
 
 
 class AvoidCollisionParams(BehaviorParams):
-    weight: float = Field(1.0, ge=0)
-    gain: float = Field(0.05, ge=0)
+    weight: float = Field(1.0, ge=0, le=MAX_WEIGHT)
+    gain: float = Field(0.05, ge=0, le=MAX_GAIN)
     """|V| = gain / d with d the closest reading in m, so gain is in m²/s."""
     mode: Literal["perpendicular", "repulsive"] = "perpendicular"
 
@@ -241,10 +242,10 @@ def _ray_trig(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 class KeepDistanceParams(BehaviorParams):
-    weight: float = Field(0.0, ge=0)
-    gain: float = Field(1.0, ge=0)
+    weight: float = Field(0.0, ge=0, le=MAX_WEIGHT)
+    gain: float = Field(1.0, ge=0, le=MAX_GAIN)
     """1/s: speed per metre of distance error."""
-    distance: float | None = Field(None, gt=0)
+    distance: float | None = Field(None, gt=0, le=MAX_LENGTH)
     """D_ref, m; none = each robot's distance to the leader at step 0."""
 
 

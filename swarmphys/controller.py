@@ -35,18 +35,38 @@ class Controller:
                 _add_weighted(total, params.weight, v)
             else:
                 total += params.weight * _checked(name, v, total.shape)
+                bad = np.flatnonzero(~np.isfinite(total).all(axis=1))
+                if len(bad):
+                    raise BehaviorOutputError(
+                        f"behavior {name!r} × weight {params.weight:g} overflows: the "
+                        f"velocity sum is not finite", row=int(bad[0]))
         return clip_speed(total, self.max_speed if max_speed is None else max_speed)
+
+
+class BehaviorOutputError(SimulationError):
+    """A behavior returned something that is not one finite real velocity per robot;
+    ``row`` is the first offending row (None when the whole array is wrong)."""
+
+    def __init__(self, message: str, row: int | None = None) -> None:
+        super().__init__(message)
+        self.row = row
 
 
 def _checked(name: str, v, shape: tuple[int, int]) -> np.ndarray:
     """A behavior's output as an (N, 2) finite array; anything else is a failure of the run
     (a behavior added from Python can return anything)."""
-    v = np.asarray(v, dtype=float)
+    v = np.asarray(v)
+    if v.dtype.kind not in "fiu":
+        raise BehaviorOutputError(f"behavior {name!r} returned {v.dtype} values, expected "
+                                  f"real numbers (m/s)")
+    v = v.astype(float, copy=False)
     if v.shape != shape:
-        raise SimulationError(f"behavior {name!r} returned an array of shape {v.shape}, "
-                              f"expected {shape} (one velocity per active robot)")
-    if not np.all(np.isfinite(v)):
-        raise SimulationError(f"behavior {name!r} returned a non-finite velocity")
+        raise BehaviorOutputError(f"behavior {name!r} returned an array of shape {v.shape}, "
+                                  f"expected {shape} (one velocity per active robot)")
+    bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
+    if len(bad):
+        raise BehaviorOutputError(f"behavior {name!r} returned a non-finite velocity "
+                                  f"{tuple(v[bad[0]].tolist())}", row=int(bad[0]))
     return v
 
 

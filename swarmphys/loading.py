@@ -8,7 +8,6 @@ import copy
 import difflib
 import os
 import typing
-from pathlib import Path
 from typing import Any
 
 import yaml
@@ -24,6 +23,9 @@ MAX_DEPTH = 32
 MAX_VALUES = 2_000_000
 """Most values (scalars, mappings, lists) a document may expand to once YAML
 aliases are followed; stops 'billion laughs' documents before they expand."""
+MAX_FILE_BYTES = 8 * 2**20
+"""Largest scenario file, bytes; reading stops past it (a FIFO or ``/dev/zero`` never
+ends). 8 MiB holds 100,000 explicit robot positions several times over."""
 MAX_PROBLEMS = 20
 """Validation problems listed in one error message; the rest are counted."""
 
@@ -184,12 +186,12 @@ def apply_override(data: dict, key: str, value: Any) -> dict:
         last = depth == len(parts) - 1
         where = ".".join(parts[: depth + 1])
         if isinstance(node, list):
-            try:
-                idx = int(part)
-                node[idx]  # noqa: B018 - bounds check
-            except (ValueError, IndexError):
-                raise ScenarioError(f"expected a list index below {len(node)}, found {part!r}",
-                                    file=OVERRIDE, key=where) from None
+            idx = int(part) if part.isdecimal() else -1
+            if not 0 <= idx < len(node):
+                raise ScenarioError(f"expected a list index from 0 to {len(node) - 1}, found "
+                                    f"{part!r}" if node else
+                                    f"the list is empty, found index {part!r}",
+                                    file=OVERRIDE, key=where)
             if last:
                 node[idx] = value
             else:
@@ -228,11 +230,12 @@ def _validation_error(err: ValidationError, data: Any, file: str | None, lines: 
         msg = e["msg"]
         if e["type"] == "value_error":
             # our own checks: the message says what is wrong, and checks across
-            # sections name the key they mean at its start ("leader.id 20 ...")
+            # sections name the key they mean at its start ("leader.id: 20 ...")
             msg = msg.removeprefix("Value error, ")
-            named = _key_named_in(msg, data)
+            named = _key_named_in(msg)
             if named is not None and len(named) > len(path):
                 path, key = named, ".".join(str(p) for p in named)
+                msg = msg.split(": ", 1)[1]
             if not isinstance(found, (dict, list)):
                 msg = f"{msg}; found {_describe(found)}"
         elif e["type"] == "extra_forbidden":
@@ -259,19 +262,13 @@ def _validation_error(err: ValidationError, data: Any, file: str | None, lines: 
     return first
 
 
-def _key_named_in(msg: str, data: Any) -> tuple | None:
-    """The dotted key a message starts with (``"faults.0.robot: ..."``), if ``data`` has it."""
-    parts = tuple(int(p) if p.isdigit() else p
-                  for p in msg.split(" ", 1)[0].rstrip(":,;").split("."))
-    node = data
-    for part in parts:
-        if isinstance(node, dict) and part in node:
-            node = node[part]
-        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
-            node = node[part]
-        else:
-            return None
-    return parts
+def _key_named_in(msg: str) -> tuple | None:
+    """The dotted key a message starts with (``"faults.0.robot: ..."``), if any."""
+    head, sep, _ = msg.partition(": ")
+    if not sep or not head or any(not p.isidentifier() and not p.isdecimal()
+                                  for p in head.split(".")):
+        return None
+    return tuple(int(p) if p.isdecimal() else p for p in head.split("."))
 
 
 def _override_for(key: str, overridden: dict[str, str]) -> str | None:
@@ -397,7 +394,12 @@ def read_yaml_file(path: str | os.PathLike) -> tuple[str, Any, dict]:
     """Text, data and line map of a YAML file; file and YAML errors as :class:`ScenarioError`."""
     file = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
+        if len(raw) > MAX_FILE_BYTES:
+            raise ScenarioError(f"larger than {MAX_FILE_BYTES // 2**20} MiB, the most a "
+                                f"scenario may be; stopped reading", file=file)
+        text = raw.decode("utf-8")
     except FileNotFoundError:
         raise ScenarioError("file not found", file=file) from None
     except IsADirectoryError:
@@ -406,7 +408,18 @@ def read_yaml_file(path: str | os.PathLike) -> tuple[str, Any, dict]:
         raise ScenarioError(f"not UTF-8 text ({e.reason} at byte {e.start})", file=file) from None
     except OSError as e:
         raise ScenarioError(f"cannot read: {e.strerror}", file=file) from None
+    if not text.strip():
+        raise ScenarioError("the file is empty", file=file)
+    if not text.endswith(("\n", "\r")):
+        last = text.splitlines()[-1]
+        raise ScenarioError(
+            f"the file does not end with a newline, so it may be cut short (last line "
+            f"{_describe(last)}); if it is complete, end it with a newline",
+            file=file, line=text.count("\n") + 1)
     data, lines = _parse_yaml(text, file)
+    if data is None:
+        raise ScenarioError("the file has no scenario keys (only comments or an empty "
+                            "document)", file=file)
     return text, data, lines
 
 

@@ -60,7 +60,7 @@ def circle_alpha(ax, ay, bx, by, cx, cy, r):
     qa = aa - 2.0 * ab + (dbx * dbx + dby * dby)
     qb = ab - aa
     det = qb * qb - qa * (aa - r * r)
-    if det >= 0.0:
+    if det >= 0.0 and qa != 0.0:  # qa = |b − a|² = 0: C's t is NaN or −inf, a miss
         t = (-qb - math.sqrt(det)) / qa
         if 0.0 <= t and t <= 1.0:
             return t
@@ -77,9 +77,18 @@ def circle_shape_alpha(ax, ay, bx, by, cx, cy, r):
 
 @_jit
 def closest_distance(px, py, ax, ay, bx, by):
-    """|p − ``cpClosetPointOnSegment(p, a, b)``| (segment of non-zero length)."""
+    """|p − ``cpClosetPointOnSegment(p, a, b)``|.
+
+    For a segment whose squared length is 0 (a = b, or shorter than 1.5e-154 m)
+    C's division gives NaN or ±inf, which the clamp turns into 1 (NaN, +inf) or
+    0 (−inf); the guard gives the same t without dividing by zero.
+    """
     dx, dy = ax - bx, ay - by
-    t = (dx * (px - bx) + dy * (py - by)) / (dx * dx + dy * dy)
+    num, den = dx * (px - bx) + dy * (py - by), dx * dx + dy * dy
+    if den == 0.0:
+        t = 0.0 if num < 0.0 else 1.0
+    else:
+        t = num / den
     t = t if t < 1.0 else 1.0
     t = 0.0 if 0.0 > t else t
     qx, qy = px - (bx + dx * t), py - (by + dy * t)

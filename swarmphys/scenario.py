@@ -25,13 +25,54 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-Vec2 = tuple[float, float]
-Pos = Annotated[float, Field(gt=0)]
-NonNeg = Annotated[float, Field(ge=0)]
-Prob = Annotated[float, Field(ge=0, le=1)]
+# --- bounds (docs/scenario-format.md, "Bounds") -------------------------------
+# Each keeps the physics and the controller finite; none is near a real swarm.
 
+MAX_LENGTH = 1e9
+"""Largest coordinate magnitude or length, m (1000 × the largest arena): squares of
+distances, which pymunk and the lidar form, stay below 1e18."""
+ARENA_MIN, ARENA_MAX = 1e-3, 1e6
+"""Arena sides, m: from the 1 mm floor of lidar readings (SPEC §1.3) to 1000 km."""
+RESOLUTION = 1e-9
+"""Smallest size of a shape (robot radius, obstacle sizes, wall segments and
+thickness) relative to the arena's larger side L. Doubles round a coordinate of
+size L to 1.1e-16·L, so a size ≥ 1e-9·L keeps seven significant digits in every
+difference of coordinates, and the contact slop (1 % of the radius) five."""
+MASS_MIN, MASS_MAX = 1e-150, 1e150
+"""Robot mass, kg. Chipmunk's pivot joint (the actuator) inverts a 2×2 effective
+mass whose determinant is 1/m²; outside about [1.3e-154, 6.7e153] kg that overflows
+(the joint then applies no force: the robot never moves) or underflows (NaN)."""
+DT_MIN = 1e-6
+"""Shortest control period, s: pymunk divides overlaps by the substep (≥ dt / 1000)."""
+STEP_REACH = 1e3
+"""A robot at ``max_speed`` moves at most this many arena sides in one step."""
 MAX_SUBSTEPS = 1000
 """Upper limit of substeps per step, whatever the speeds."""
+COLLISION_SLOP_FRACTION = 0.01
+"""Allowed contact penetration, as a fraction of the robot radius (pymunk's slop);
+``physics.max_overlap`` below it would ask for more than the solver resolves."""
+MAX_ROBOTS = 100_000
+"""Most robots a scenario may have (``crowd10000.yaml`` has 10,000)."""
+MAX_OBSTACLE_SHAPES = 10_000
+"""Most obstacle shapes: a circle, box or polygon is one, a wall of k points k − 1.
+pymunk's static bounding-box tree inserts coincident or nested shapes in time
+proportional to those already there (docs/scenario-format.md)."""
+MAX_POLYGON_POINTS = 100
+MAX_STALL_BYTES = 2**30
+"""Memory of the stall window: (stall.steps + 1) × robots × 16 bytes at most."""
+MAX_WEIGHT = 1e6
+"""Largest behavior weight; with the parameter bounds below a weighted velocity is at
+most 1e18 m/s before the clip to ``max_speed``, so the sum stays finite."""
+MAX_GAIN = 1e9
+"""Largest behavior speed (m/s) or gain (m²/s, 1/s)."""
+
+Vec2 = tuple[Annotated[float, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)],
+             Annotated[float, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)]]
+Pos = Annotated[float, Field(gt=0, le=MAX_LENGTH)]
+NonNeg = Annotated[float, Field(ge=0, le=MAX_LENGTH)]
+Prob = Annotated[float, Field(ge=0, le=1)]
+Weight = Annotated[float, Field(ge=0, le=MAX_WEIGHT)]
+Gain = Annotated[float, Field(ge=0, le=MAX_GAIN)]
 
 class Spec(BaseModel):
     """Base of every scenario section: frozen, no unknown keys, finite floats."""
@@ -47,7 +88,7 @@ class Physics(Spec):
     substeps: Annotated[int, Field(ge=1, le=1000)] = 4
     """Minimum physics substeps per control step; raised automatically so two
     robots at the step's top speed close by at most ``max_overlap`` radii per substep."""
-    max_overlap: Annotated[float, Field(gt=0, le=1)] = 0.1
+    max_overlap: Annotated[float, Field(ge=COLLISION_SLOP_FRACTION, le=1)] = 0.1
     """Largest overlap two robots driven head-on may reach, as a fraction of the
     radius: the substeps are raised to ceil(2 v dt / (max_overlap r)). 1.0 is
     SPEC §1.5's own bound (no body moves more than half a radius per substep);
@@ -59,8 +100,11 @@ class Physics(Spec):
     """pymunk solver iterations per substep."""
 
 
+ArenaSide = Annotated[float, Field(ge=ARENA_MIN, le=ARENA_MAX)]
+
+
 class Arena(Spec):
-    size: tuple[Pos, Pos] = (8.0, 6.0)
+    size: tuple[ArenaSide, ArenaSide] = (8.0, 6.0)
     """Width and height in m; the origin is the lower-left corner."""
     walls: bool = True
     """Solid border walls around the arena."""
@@ -134,10 +178,10 @@ class Lidar(Spec):
 
 
 class Robots(Spec):
-    count: Annotated[int, Field(ge=1, le=100_000)] = 9
+    count: Annotated[int, Field(ge=1, le=MAX_ROBOTS)] = 9
     formation: Formation = GridFormation(type="grid", center=(1.5, 3.0), spacing=0.4)
     radius: Pos = 0.1
-    mass: Pos = 1.0
+    mass: Annotated[float, Field(gt=0)] = 1.0
     max_speed: Pos = 1.0
     """Upper bound of the commanded speed, m/s."""
     max_force: Pos = 10.0
@@ -145,6 +189,14 @@ class Robots(Spec):
     friction: NonNeg = 0.5
     elasticity: Annotated[float, Field(ge=0, le=1)] = 0.2
     lidar: Lidar = Lidar()
+
+    @field_validator("mass")
+    @classmethod
+    def _mass_in_range(cls, v: float) -> float:
+        if not MASS_MIN <= v <= MASS_MAX:
+            raise ValueError(f"expected a mass from {MASS_MIN:g} to {MASS_MAX:g} kg: outside "
+                             f"it the actuator's joint cannot invert 1/mass²")
+        return v
 
     @model_validator(mode="after")
     def _explicit_count(self) -> Robots:
@@ -175,7 +227,7 @@ class BoxObstacle(Spec):
 
 class PolygonObstacle(Spec):
     type: Literal["polygon"]
-    points: Annotated[list[Vec2], Field(min_length=3)]
+    points: Annotated[list[Vec2], Field(min_length=3, max_length=MAX_POLYGON_POINTS)]
     """Vertices; pymunk uses their convex hull."""
 
 
@@ -221,7 +273,7 @@ class Collisions(Spec):
 
 
 class Stall(Spec):
-    steps: Annotated[int, Field(ge=1)] = 500
+    steps: Annotated[int, Field(ge=1, le=2**62)] = 500
     distance: NonNeg = 0.01
     """The run stalls when no active robot's net displacement over the last
     ``steps`` steps exceeds this, m."""
@@ -311,19 +363,48 @@ Fault = Annotated[
 ]
 
 
+def box_corners(ob: BoxObstacle) -> list[tuple[float, float]]:
+    """The box's four corners, m, counter-clockwise (the vertices pymunk is given)."""
+    hw, hh = ob.size[0] / 2, ob.size[1] / 2
+    c, s = math.cos(ob.angle), math.sin(ob.angle)
+    return [(ob.center[0] + c * x - s * y, ob.center[1] + s * x + c * y)
+            for x, y in ((-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh))]
+
+
+def polygon_hull(ob: PolygonObstacle) -> list[tuple[float, float]]:
+    """The convex hull pymunk makes of the points (its own ``cpConvexHull``)."""
+    import pymunk
+
+    return [tuple(v) for v in pymunk.Poly(None, [tuple(p) for p in ob.points]).get_vertices()]
+
+
+def _check_outline(key: str, pts: list[tuple[float, float]], smallest: float, rel: str) -> None:
+    """A convex outline whose every edge and whose width (2 × area / longest edge)
+    are at least ``smallest``: else the lidar's and pymunk's edge normals and
+    closest points divide by (nearly) zero."""
+    edges = [math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(pts, pts[1:] + pts[:1])]
+    loc = [(x - pts[0][0], y - pts[0][1]) for x, y in pts]  # no cancellation far from 0
+    area2 = abs(sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(loc, loc[1:] + loc[:1])))
+    width = area2 / max(edges) if len(pts) >= 3 and max(edges) > 0 else 0.0
+    if len(pts) < 3 or not min(edges) >= smallest or not width >= smallest:
+        raise ValueError(f"{key}: the outline is degenerate (shortest edge {min(edges):.4g} m, "
+                         f"width {width:.4g} m); both must be at least {smallest:.4g} m "
+                         f"({rel})")
+
+
 class Scenario(Spec):
     """A complete, validated scenario. Build one with :func:`swarmphys.load_scenario`."""
 
     name: str = "scenario"
     description: str = ""
     seed: Annotated[int, Field(ge=0)] = 0
-    dt: Annotated[float, Field(gt=0, le=10)] = 0.1
+    dt: Annotated[float, Field(ge=DT_MIN, le=10)] = 0.1
     """Control period, s (the paper's "step")."""
     max_steps: Annotated[int, Field(ge=1)] = 10_000
     physics: Physics = Physics()
     arena: Arena = Arena()
     robots: Robots = Robots()
-    obstacles: list[Obstacle] = []
+    obstacles: Annotated[list[Obstacle], Field(max_length=MAX_OBSTACLE_SHAPES)] = []
     target: Target = Target()
     leader: Leader = VirtualLeader(type="virtual")
     behaviors: dict[str, dict[str, Any]] = Field(
@@ -342,11 +423,63 @@ class Scenario(Spec):
     def _cross_checks(self) -> Scenario:
         n = self.robots.count
         if isinstance(self.leader, RobotLeader) and self.leader.id >= n:
-            raise ValueError(f"leader.id {self.leader.id} is not a robot id (0..{n - 1})")
+            raise ValueError(f"leader.id: {self.leader.id} is not a robot id (0..{n - 1})")
         for k, f in enumerate(self.faults):
             if getattr(f, "robot", None) is not None and f.robot >= n:
                 raise ValueError(f"faults.{k}.robot: {f.robot} is not a robot id (0..{n - 1})")
+        self._check_bounds()
         return self
+
+    def _check_bounds(self) -> None:
+        """The bounds that involve several keys (docs/scenario-format.md, "Bounds")."""
+        side = max(self.arena.size)
+        smallest = RESOLUTION * side
+        rel = f"{RESOLUTION:g} × the arena's larger side {side:g} m"
+
+        def small(key: str, what: str, value: float) -> None:
+            if not value >= smallest:
+                raise ValueError(f"{key}: {what} {value:.4g} m is below {smallest:.4g} m "
+                                 f"({rel}); doubles could not resolve it")
+
+        small("robots.radius", "radius", self.robots.radius)
+        step = self.robots.max_speed * self.dt
+        if step > STEP_REACH * side:
+            raise ValueError(
+                f"robots.max_speed: {self.robots.max_speed:g} m/s × dt {self.dt:g} s = "
+                f"{step:.4g} m per step, more than {STEP_REACH:g} × the arena's larger side "
+                f"({STEP_REACH * side:.4g} m)")
+        window = self.stall.steps
+        if window < self.max_steps:
+            need = (window + 1) * self.robots.count * 16
+            if need > MAX_STALL_BYTES:
+                most = MAX_STALL_BYTES // (16 * self.robots.count) - 1
+                raise ValueError(
+                    f"stall.steps: {window} steps of {self.robots.count} robots' positions "
+                    f"need {need / 2**30:.3g} GiB; at most 1 GiB, so stall.steps ≤ {most} "
+                    f"(or ≥ max_steps, which needs none)")
+        shapes = 0
+        for k, ob in enumerate(self.obstacles):
+            key = f"obstacles.{k}"
+            if isinstance(ob, CircleObstacle):
+                small(f"{key}.radius", "radius", ob.radius)
+            elif isinstance(ob, BoxObstacle):
+                small(f"{key}.size", "side", min(ob.size))
+                _check_outline(f"{key}.size", box_corners(ob), smallest, rel)
+            elif isinstance(ob, PolygonObstacle):
+                _check_outline(f"{key}.points", polygon_hull(ob), smallest, rel)
+            elif isinstance(ob, WallObstacle):
+                small(f"{key}.thickness", "thickness", ob.thickness)
+                for i, (a, b) in enumerate(zip(ob.points, ob.points[1:])):
+                    length = math.hypot(b[0] - a[0], b[1] - a[1])
+                    if not length >= smallest:
+                        raise ValueError(
+                            f"{key}.points: points {i + 1} and {i + 2} are {length:.4g} m "
+                            f"apart; a wall segment must be at least {smallest:.4g} m long "
+                            f"({rel})")
+            shapes += len(ob.points) - 1 if isinstance(ob, WallObstacle) else 1
+        if shapes > MAX_OBSTACLE_SHAPES:
+            raise ValueError(f"obstacles: {shapes:,} shapes (a wall of k points is k − 1); "
+                             f"at most {MAX_OBSTACLE_SHAPES:,}")
 
     @field_validator("behaviors", mode="after")
     @classmethod
@@ -401,5 +534,6 @@ class Scenario(Spec):
         """
         v = self.robots.max_speed if speed is None else speed
         r = self.robots.radius
-        needed = math.ceil(2.0 * v * self.dt / (self.physics.max_overlap * r) - 1e-12)
+        x = 2.0 * v * self.dt / (self.physics.max_overlap * r) - 1e-12
+        needed = math.ceil(x) if x < MAX_SUBSTEPS else MAX_SUBSTEPS  # also for inf, NaN
         return min(max(self.physics.substeps, needed), MAX_SUBSTEPS)

@@ -18,7 +18,8 @@ import numpy as np
 from numba import njit
 
 from .behaviors import Observations
-from .controller import Controller
+from .controller import BehaviorOutputError, Controller
+from .errors import SimulationError
 from .events import CollisionRecorder
 from .faults import LEAVES_SWARM, FaultInjector, fault_row
 from .leader import LeaderEstimator
@@ -205,7 +206,7 @@ class Simulation:
                            ray_angles=self.lidar.angles, leader=rows(leader),
                            has_leader=rows(has), target=self._target,
                            ref_distance=rows(self.ref_distance))
-        command = self.controller.command(obs)
+        command = self._checked_command(obs, idx)
         world.set_targets(idx, command)
         self._scan = (idx, readings, command)
         t3 = clock()
@@ -215,6 +216,7 @@ class Simulation:
         self.substeps = sc.substeps(_speed_bound(vel, command))
         self.max_substeps = max(self.max_substeps, self.substeps)
         world.step(sc.dt / self.substeps, self.substeps)
+        self._check_finite()
         self.collisions.raise_pending()
         t4 = clock()
 
@@ -252,6 +254,36 @@ class Simulation:
         return np.full(2, np.nan) if lp is None else np.asarray(lp, dtype=float).copy()
 
     # --- phases -------------------------------------------------------------------
+
+    def _checked_command(self, obs: Observations, idx: np.ndarray) -> np.ndarray:
+        """The controller's command; a non-finite one stops the run (SimulationError)
+        before it reaches the physics, naming the robot and the step."""
+        step = self.steps + 1
+        try:
+            command = self.controller.command(obs)
+        except BehaviorOutputError as e:
+            self.end_reason = "non_finite"
+            who = "" if e.row is None else f"robot {int(idx[e.row])}: "
+            raise SimulationError(f"step {step}: {who}{e}") from None
+        bad = _first_non_finite(command, command, np.ones(len(command), dtype=np.bool_))
+        if bad >= 0:
+            self.end_reason = "non_finite"
+            raise SimulationError(f"step {step}: robot {int(idx[bad])}: the controller "
+                                  f"commanded a non-finite velocity {tuple(command[bad])}")
+        return command
+
+    def _check_finite(self) -> None:
+        """Stop the run when the physics made a robot's state non-finite; the step is
+        not counted, so a report shows the state after the last good step."""
+        world = self.world
+        bad = _first_non_finite(world.positions(), world.velocities(), world.in_world)
+        if bad >= 0:
+            self.end_reason = "non_finite"
+            self.steps -= 1
+            raise SimulationError(
+                f"step {self.steps + 1}: robot {bad}: the physics made its state non-finite "
+                f"(position {tuple(world.positions()[bad])}, velocity "
+                f"{tuple(world.velocities()[bad])})")
 
     def sense(self, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """Lidar readings of robots ``idx`` with the scenario's noise and dropout."""
@@ -331,6 +363,16 @@ class Simulation:
             before = ring[(self.steps - window) % len(ring)]
             if _still(pos, before, active, sc.stall.distance):
                 self.end_reason = "stall"
+
+
+@njit(cache=True)
+def _first_non_finite(pos, vel, rows):
+    """First i with ``rows[i]`` whose position or velocity is not finite, else −1."""
+    for i in range(pos.shape[0]):
+        if rows[i] and not (math.isfinite(pos[i, 0]) and math.isfinite(pos[i, 1])
+                            and math.isfinite(vel[i, 0]) and math.isfinite(vel[i, 1])):
+            return i
+    return -1
 
 
 @njit(cache=True)

@@ -12,7 +12,6 @@ arena border and ``type: wall`` polylines).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,12 +22,14 @@ from numba import njit
 from .errors import ScenarioError
 from .formation import check_separation, formation_positions
 from .scenario import (
+    COLLISION_SLOP_FRACTION,
     BoxObstacle,
     CircleObstacle,
     PolygonObstacle,
     Robots,
     Scenario,
     WallObstacle,
+    box_corners,
 )
 
 ROBOT, OBSTACLE, WALL = 1, 2, 3
@@ -37,8 +38,6 @@ ROBOT, OBSTACLE, WALL = 1, 2, 3
 BORDER_THICKNESS = 0.5
 """Arena border walls are this thick (m), outside the arena, so nothing tunnels through."""
 
-COLLISION_SLOP_FRACTION = 0.01
-"""Allowed contact penetration, as a fraction of the robot radius."""
 
 _FIELDS = pb.BodyFields.BODY_ID | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
 
@@ -334,11 +333,7 @@ def _obstacle(body: pymunk.Body, ob) -> list[pymunk.Shape]:
     if isinstance(ob, CircleObstacle):
         return [pymunk.Circle(body, ob.radius, ob.center)]
     if isinstance(ob, BoxObstacle):
-        hw, hh = ob.size[0] / 2, ob.size[1] / 2
-        c, s = math.cos(ob.angle), math.sin(ob.angle)
-        pts = [(ob.center[0] + c * x - s * y, ob.center[1] + s * x + c * y)
-               for x, y in ((-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh))]
-        return [pymunk.Poly(body, pts)]
+        return [pymunk.Poly(body, box_corners(ob))]
     if isinstance(ob, PolygonObstacle):
         return [pymunk.Poly(body, [tuple(p) for p in ob.points])]
     if isinstance(ob, WallObstacle):

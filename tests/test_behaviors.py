@@ -377,6 +377,7 @@ def test_bad_behavior_output_is_a_simulation_error(capsys, tmp_path, output, wor
         path.write_text(yaml.safe_dump(data))
         assert main(["run", str(path), "--headless"]) == 1
         err = capsys.readouterr().err
-        assert "simulation failed: behavior 'test_garbage'" in err and words in err
+        assert "simulation failed: step 1: " in err and words in err
+        assert "behavior 'test_garbage'" in err
     finally:
         unregister_behavior("test_garbage")

@@ -198,7 +198,7 @@ def test_seed_argument_overrides_the_file(tmp_path):
     ("robots.lidar.rayz=3", "robots.lidar.rayz", ["did you mean 'rays'"]),
     ("behaviors.move_to_goal.weight=-1", "behaviors.move_to_goal.weight", ["greater than"]),
     ("leader={type: robot, id: 9}", "leader.id", ["not a robot id"]),
-    ("obstacles.3.radius=1", "obstacles.3", ["list index below 1"]),
+    ("obstacles.3.radius=1", "obstacles.3", ["list index from 0 to 0"]),
     ("name.first=1", "name", ["cannot set a key inside a str"]),
 ])
 def test_bad_override_values_name_the_override(tmp_path, override, key, words):
@@ -270,8 +270,10 @@ def test_substeps_rule():
     assert sc.substeps(1e6) == MAX_SUBSTEPS
 
 
-def test_empty_file_is_the_default_scenario(tmp_path):
+def test_an_empty_mapping_is_the_default_scenario(tmp_path):
+    """``{}`` says "all defaults" on purpose; an empty file is an error
+    (tests/test_input_bounds.py)."""
     from swarmphys.scenario import Scenario
 
-    assert load_scenario(write(tmp_path, "# nothing but a comment\n")).digest() == \
+    assert load_scenario(write(tmp_path, "# all defaults\n{}\n")).digest() == \
         Scenario().digest()

@@ -6,7 +6,7 @@ from __future__ import annotations
 import sys
 
 from ..draw import import_pygame
-from ..errors import MissingDependencyError, ScenarioError
+from ..errors import MissingDependencyError, ScenarioError, SimulationError
 from ..events import CATEGORIES, EventStream
 from ..loading import load_scenario
 from ..report import build_report, write_report, write_trajectory
@@ -63,23 +63,11 @@ def run(args) -> int:
     stream = EventStream(args.events) if args.events else None
     if stream is not None:
         sim.event_sink = stream.write
+    failure = None
     try:
-        if args.record:
-            record(sim, args)
-        elif args.headless or not window_possible():
-            sim.run()
-        else:
-            from ..viewer import WindowError, view
-
-            try:
-                sim = view(sim, args)
-            except WindowError as e:
-                print(f"{e}: running headless", file=sys.stderr)
-            else:
-                if not sim.done:
-                    print(f"window closed at step {sim.steps}: finishing the run headless "
-                          "(Ctrl-C stops)", file=sys.stderr)
-            sim.run()
+        sim = _run(sim, args)
+    except SimulationError as e:  # the outputs still get the state of the last good step
+        failure = e
     finally:
         if stream is not None:
             stream.close()
@@ -90,7 +78,31 @@ def run(args) -> int:
         write_trajectory(sim, args.trajectory)
     if not args.quiet:
         print(summary_table(report))
+    if failure is not None:
+        raise SimulationError(f"{failure}; the outputs hold the state after step "
+                              f"{sim.steps}") from None
     return 0
+
+
+def _run(sim: Simulation, args) -> Simulation:
+    """Run to the end: recording, headless or in the window (then finished headless)."""
+    if args.record:
+        record(sim, args)
+    elif args.headless or not window_possible():
+        sim.run()
+    else:
+        from ..viewer import WindowError, view
+
+        try:
+            sim = view(sim, args)
+        except WindowError as e:
+            print(f"{e}: running headless", file=sys.stderr)
+        else:
+            if not sim.done:
+                print(f"window closed at step {sim.steps}: finishing the run headless "
+                      "(Ctrl-C stops)", file=sys.stderr)
+        sim.run()
+    return sim
 
 
 def window_possible() -> bool:
