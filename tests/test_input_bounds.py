@@ -65,7 +65,8 @@ def test_an_empty_file_is_refused(capsys, tmp_path):
 
 
 def test_a_file_cut_short_is_refused(capsys, tmp_path):
-    full = open(SQUARE9).read()
+    with open(SQUARE9) as f:
+        full = f.read()
     cut = full[: full.index("max_steps") + len("max_steps: 1")]  # "max_steps: 1" of "1000"
     p = tmp_path / "cut.yaml"
     p.write_text(cut)
@@ -335,9 +336,12 @@ def test_the_fast_lidar_reads_degenerate_shapes_without_dividing_by_zero():
 # --- property: near the bounds, refused (exit 2) or finite -----------------------------
 
 
-def _near(bound: float):
-    """A value at, just inside or just outside ``bound``."""
-    return st.sampled_from([bound * f for f in (0.5, 1 - 1e-9, 1.0, 1 + 1e-9, 2.0)])
+def _near(bound: float, upper: bool = True):
+    """A value at or just inside ``bound`` (an upper or lower one), and one time in 20
+    just outside it, so that about half the scenarios are valid."""
+    inside = [1.0, 1 - 1e-9, 0.5] if upper else [1.0, 1 + 1e-9, 2.0]
+    outside = 1 + 1e-9 if upper else 1 - 1e-9
+    return st.sampled_from([bound * f for f in inside * 6 + [outside]])
 
 
 @st.composite
@@ -351,13 +355,14 @@ def near_bounds(draw):
         STEP_REACH,
     )
 
-    w = draw(st.one_of(_near(ARENA_MIN), _near(ARENA_MAX), st.just(8.0)))
-    h = draw(st.one_of(st.just(w), _near(ARENA_MIN), st.just(6.0)))
+    w = draw(st.one_of(_near(ARENA_MIN, upper=False), _near(ARENA_MAX), st.just(8.0)))
+    h = draw(st.one_of(st.just(w), _near(ARENA_MIN, upper=False), st.just(6.0)))
     side = max(w, h)
-    dt = draw(st.one_of(_near(DT_MIN), st.just(0.1), _near(10.0)))
-    radius = draw(st.one_of(_near(RESOLUTION * side), st.just(0.02 * min(w, h))))
-    speed = draw(st.one_of(_near(STEP_REACH * side / dt), st.just(1.0), st.just(1e308)))
-    size = draw(st.one_of(_near(RESOLUTION * side), st.just(0.05 * min(w, h))))
+    dt = draw(st.one_of(_near(DT_MIN, upper=False), st.just(0.1), _near(10.0)))
+    radius = draw(st.one_of(_near(RESOLUTION * side, upper=False), st.just(0.02 * min(w, h))))
+    speed = draw(st.one_of(_near(min(STEP_REACH * side / dt, 1e9)),
+                           st.sampled_from([1.0] * 9 + [1e308])))
+    size = draw(st.one_of(_near(RESOLUTION * side, upper=False), st.just(0.05 * min(w, h))))
     x, y = 0.5 * w, 0.25 * h
     obstacles = draw(st.lists(st.sampled_from([
         {"type": "circle", "center": [x, y], "radius": size},
@@ -369,9 +374,10 @@ def near_bounds(draw):
     return {
         "dt": dt, "max_steps": 3,
         "arena": {"size": [w, h], "walls": draw(st.booleans())},
-        "physics": {"max_overlap": draw(st.one_of(_near(0.01), st.just(1.0)))},
+        "physics": {"max_overlap": draw(st.one_of(_near(0.01, upper=False), st.just(1.0)))},
         "robots": {"count": 2, "radius": radius, "max_speed": speed,
-                   "mass": draw(st.one_of(_near(MASS_MIN), _near(MASS_MAX), st.just(1.0))),
+                   "mass": draw(st.one_of(_near(MASS_MIN, upper=False), _near(MASS_MAX),
+                                          st.just(1.0))),
                    "max_force": draw(st.one_of(st.just(1e9), st.just(1e-300), st.just(10.0))),
                    "formation": {"type": "line", "start": [0.3 * w, 0.7 * h],
                                  "end": [0.7 * w, 0.7 * h]},
