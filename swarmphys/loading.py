@@ -14,7 +14,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from .errors import ScenarioError
-from .scenario import Scenario
+from .scenario import MAX_OBSTACLE_SHAPES, MAX_ROBOTS, Scenario
 
 OVERRIDE = "--set"
 
@@ -23,9 +23,9 @@ MAX_DEPTH = 32
 MAX_VALUES = 2_000_000
 """Most values (scalars, mappings, lists) a document may expand to once YAML
 aliases are followed; stops 'billion laughs' documents before they expand."""
-MAX_FILE_BYTES = 8 * 2**20
+MAX_FILE_BYTES = 4 * 2**20
 """Largest scenario file, bytes; reading stops past it (a FIFO or ``/dev/zero`` never
-ends). 8 MiB holds 100,000 explicit robot positions several times over."""
+ends). 4 MiB holds 100,000 explicit robot positions of 40 characters each."""
 MAX_PROBLEMS = 20
 """Validation problems listed in one error message; the rest are counted."""
 
@@ -384,10 +384,29 @@ def scenario_from_data(data: Any, *, file: str | None = None, lines: dict | None
     if seed is not None:
         data = apply_override(data, "seed", seed)
         overridden["seed"] = f"seed={seed}"
+    _check_lengths(data, file, lines or {}, overridden)
     try:
         return Scenario.model_validate(data)
     except ValidationError as e:
         raise _validation_error(e, data, file, lines or {}, overridden) from None
+
+
+def _check_lengths(data: dict, file: str | None, lines: dict, overridden: dict) -> None:
+    """Refuse over-long obstacle and position lists before validating each item (a
+    4 MiB file holds 80,000 obstacles, which pydantic would validate one by one)."""
+    robots = data.get("robots")
+    formation = robots.get("formation") if isinstance(robots, dict) else None
+    checks = [(("obstacles",), data.get("obstacles"), MAX_OBSTACLE_SHAPES),
+              (("robots", "formation", "positions"),
+               formation.get("positions") if isinstance(formation, dict) else None,
+               MAX_ROBOTS)]
+    for path, value, most in checks:
+        if isinstance(value, list) and len(value) > most:
+            key = ".".join(path)
+            over = _override_for(key, overridden)
+            raise ScenarioError(f"{len(value):,} items; at most {most:,}",
+                                file=f"{OVERRIDE} {over}" if over else file,
+                                line=None if over else lines.get(path), key=key)
 
 
 def read_yaml_file(path: str | os.PathLike) -> tuple[str, Any, dict]:

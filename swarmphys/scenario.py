@@ -157,7 +157,7 @@ class RandomFormation(Spec):
 
 class ExplicitFormation(_Placed):
     type: Literal["explicit"]
-    positions: Annotated[list[Vec2], Field(min_length=1)]
+    positions: Annotated[list[Vec2], Field(min_length=1, max_length=MAX_ROBOTS)]
 
 
 Formation = Annotated[

@@ -81,7 +81,7 @@ def test_reading_stops_past_the_size_limit(tmp_path):
     big = tmp_path / "big.yaml"
     with open(big, "wb") as f:
         f.truncate(4 * MAX_FILE_BYTES)  # sparse: zeros, as /dev/zero would give
-    with pytest.raises(ScenarioError, match="larger than 8 MiB"):
+    with pytest.raises(ScenarioError, match="larger than 4 MiB"):
         read_yaml_file(big)
 
 
@@ -113,7 +113,7 @@ def test_obstacle_and_robot_limits():
     circle = {"type": "circle", "center": [3.0, 3.0], "radius": 0.1}
     scenario_from_data({"obstacles": [circle] * MAX_OBSTACLE_SHAPES})
     e = error_of({"obstacles": [circle] * (MAX_OBSTACLE_SHAPES + 1)})
-    assert e.key == "obstacles" and "10000" in e.message
+    assert e.key == "obstacles" and e.message == "10,001 items; at most 10,000"
     points = [[1.0 + i * 1e-3, 5.5] for i in range(MAX_OBSTACLE_SHAPES + 1)]
     wall = {"type": "wall", "points": points[:-1]}
     scenario_from_data({"obstacles": [wall, circle]})  # 9,999 segments + 1 circle
@@ -121,6 +121,9 @@ def test_obstacle_and_robot_limits():
     assert "10,001 shapes" in e.message
     e = error_of({"robots": {"count": MAX_ROBOTS + 1}})
     assert e.key == "robots.count"
+    e = error_of({"robots": {"formation": {"type": "explicit",
+                                           "positions": [[1, 1]] * (MAX_ROBOTS + 1)}}})
+    assert e.key == "robots.formation.positions" and "at most 100,000" in e.message
 
 
 def test_crowd10000_still_loads():
