@@ -34,7 +34,8 @@ class Controller:
             if trusted:
                 _add_weighted(total, params.weight, v)
             else:
-                total += params.weight * _checked(name, v, total.shape)
+                with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+                    total += params.weight * _checked(name, v, total.shape)
                 bad = np.flatnonzero(~np.isfinite(total).all(axis=1))
                 if len(bad):
                     raise BehaviorOutputError(
