@@ -17,8 +17,10 @@ from enum import IntEnum
 import numpy as np
 from numba import njit
 
+from . import jit
 from .behaviors import Observations
-from .controller import Controller
+from .controller import BehaviorOutputError, Controller
+from .errors import SimulationError
 from .events import CollisionRecorder
 from .faults import LEAVES_SWARM, FaultInjector, fault_row
 from .leader import LeaderEstimator
@@ -165,7 +167,9 @@ class Simulation:
     """
 
     clock = time.perf_counter
-    """Clock of ``wall_time`` and ``phase_times`` (``swarmphys bench`` uses CPU time)."""
+    """Clock of ``wall_time`` and ``phase_times`` (``swarmphys bench`` uses CPU time).
+    ``wall_time`` leaves out the time spent compiling or loading kernels
+    (:mod:`swarmphys.jit`): it is the simulator's time only."""
 
     def __init__(self, scenario: Scenario, *, lidar: str = "fast",
                  record_trajectory: bool = False,
@@ -276,10 +280,11 @@ class Simulation:
             return False
         clock = self.clock
         t0 = clock()
+        k0 = jit.seconds()
         self._apply_faults()
         if self._check_end_before():
             self._emit_events()
-            self.wall_time += clock() - t0
+            self.wall_time += clock() - t0 - (jit.seconds() - k0)
             return False
         sc = self.scenario
         world = self.world
@@ -299,7 +304,7 @@ class Simulation:
                            ray_angles=self.lidar.angles, leader=rows(leader),
                            has_leader=rows(has), target=self._target,
                            ref_distance=rows(self.ref_distance))
-        command = self.controller.command(obs)
+        command = self._checked_command(obs, idx)
         world.set_targets(idx, command)
         self._scan = (idx, readings, command)
         t3 = clock()
@@ -309,6 +314,7 @@ class Simulation:
         self.substeps = sc.substeps(_speed_bound(vel, command))
         self.max_substeps = max(self.max_substeps, self.substeps)
         world.step(sc.dt / self.substeps, self.substeps)
+        self._check_finite()
         self.collisions.raise_pending()
         t4 = clock()
 
@@ -332,7 +338,7 @@ class Simulation:
         pt["controller"] += t3 - t2
         pt["physics"] += t4 - t3
         pt["bookkeeping"] += (t1 - t0) + (t5 - t4)
-        self.wall_time += t5 - t0
+        self.wall_time += t5 - t0 - (jit.seconds() - k0)
         return not self.done
 
     def run(self) -> Simulation:
@@ -350,6 +356,36 @@ class Simulation:
         return np.full(2, np.nan) if lp is None else np.asarray(lp, dtype=float).copy()
 
     # --- phases -------------------------------------------------------------------
+
+    def _checked_command(self, obs: Observations, idx: np.ndarray) -> np.ndarray:
+        """The controller's command; a non-finite one stops the run (SimulationError)
+        before it reaches the physics, naming the robot and the step."""
+        step = self.steps + 1
+        try:
+            command = self.controller.command(obs)
+        except BehaviorOutputError as e:
+            self.end_reason = "non_finite"
+            who = "" if e.row is None else f"robot {int(idx[e.row])}: "
+            raise SimulationError(f"step {step}: {who}{e}") from None
+        bad = _first_non_finite(command, command, np.ones(len(command), dtype=np.bool_))
+        if bad >= 0:
+            self.end_reason = "non_finite"
+            raise SimulationError(f"step {step}: robot {int(idx[bad])}: the controller "
+                                  f"commanded a non-finite velocity {tuple(command[bad])}")
+        return command
+
+    def _check_finite(self) -> None:
+        """Stop the run when the physics made a robot's state non-finite; the step is
+        not counted, so a report shows the state after the last good step."""
+        world = self.world
+        bad = _first_non_finite(world.positions(), world.velocities(), world.in_world)
+        if bad >= 0:
+            self.end_reason = "non_finite"
+            self.steps -= 1
+            raise SimulationError(
+                f"step {self.steps + 1}: robot {bad}: the physics made its state non-finite "
+                f"(position {tuple(world.positions()[bad])}, velocity "
+                f"{tuple(world.velocities()[bad])})")
 
     def sense(self, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """Lidar readings of robots ``idx`` with the scenario's noise and dropout."""
@@ -429,6 +465,16 @@ class Simulation:
             before = ring[(self.steps - window) % len(ring)]
             if _still(pos, before, active, sc.stall.distance):
                 self.end_reason = "stall"
+
+
+@njit(cache=True)
+def _first_non_finite(pos, vel, rows):
+    """First i with ``rows[i]`` whose position or velocity is not finite, else −1."""
+    for i in range(pos.shape[0]):
+        if rows[i] and not (math.isfinite(pos[i, 0]) and math.isfinite(pos[i, 1])
+                            and math.isfinite(vel[i, 0]) and math.isfinite(vel[i, 1])):
+            return i
+    return -1
 
 
 @njit(cache=True)
