@@ -122,6 +122,11 @@ class Simulation:
     | `all_arrived` | terminated | every active robot has arrived (`on_arrival: continue`) |
     | `max_steps` | truncated | `max_steps` steps have run |
     | `stall` | truncated | no active robot moved over `stall.distance` in `stall.steps` steps |
+    | `non_finite` | failed | a command, or a robot's state after the physics, was not finite |
+
+    A `non_finite` run is neither: `step` raises a
+    [SimulationError][swarmphys.SimulationError] naming the step and the robot,
+    and `steps` counts only the good steps.
 
     **Randomness** comes from one `SeedSequence(scenario.seed)`, with one
     child generator each for the formation, the sensors, the faults and the
@@ -153,7 +158,8 @@ class Simulation:
         crashes (list[dict]): `{"step", "robot"}` of each crash, in order.
         faults_applied (list[dict]): each fault that fired: step, robot, kind and position.
         max_substeps (int): the most physics substeps a step has used.
-        wall_time (float): wall-clock time spent in `step`, s.
+        wall_time (float): wall-clock time spent in `step`, s, less the time spent
+            compiling or loading the compiled kernels.
 
     Examples:
         ```python
