@@ -466,10 +466,12 @@ def read_yaml_file(path: str | os.PathLike) -> tuple[str, Any, dict]:
 
 def load_scenario(path: str | os.PathLike, overrides: list[str] = (),
                   seed: int | None = None) -> Scenario:
-    """Read, override and validate a scenario file.
+    """Read, override and validate a scenario file or a built-in scenario.
 
     Args:
-        path: the YAML file.
+        path: the YAML file, or the name of a built-in scenario (``"square9"``,
+            ``"paper/square9"``; ``swarmphys scenarios`` lists them). An existing
+            file of that name wins.
         overrides: ``KEY=VALUE`` texts as ``--set`` takes them, applied in order.
         seed: replaces the scenario's ``seed``.
 
@@ -477,12 +479,13 @@ def load_scenario(path: str | os.PathLike, overrides: list[str] = (),
         The validated, immutable scenario.
 
     Raises:
-        ScenarioError: the file cannot be read, is not YAML, or is not a valid
-            scenario; the message names file, line and key.
+        ScenarioError: the file is neither a file nor a built-in, cannot be read,
+            is larger than 4 MiB, is not YAML, or is not a valid scenario; the
+            message names file, line and key.
 
     Examples:
         ```python
-        sc = load_scenario("scenarios/square9.yaml", ["max_steps=500"], seed=2)
+        sc = load_scenario("square9", ["max_steps=500"], seed=2)
         ```
     """
     _, data, lines = read_yaml_file(path)
