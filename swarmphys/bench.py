@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pymunk
 
-from . import __version__
+from . import __version__, output
 from .loading import load_scenario
 from .scenario import Physics
 from .seeding import generator
@@ -366,7 +366,7 @@ def format_table(res: dict) -> str:
     return "\n".join(out)
 
 
-def plot_scaling(growth: dict, path: str) -> None:
+def plot_scaling(growth: dict, path: str, what: str | None = None) -> None:
     """Write the log–log plot of step time against robot count (needs matplotlib)."""
     try:
         import matplotlib
@@ -389,8 +389,10 @@ def plot_scaling(growth: dict, path: str) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        output.write_file(path, lambda tmp: fig.savefig(tmp, dpi=120), what)
+    finally:
+        plt.close(fig)
 
 
 def json_ready(res: dict) -> dict:

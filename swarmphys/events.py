@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass, fields
 
 import pymunk
 
+from . import output
 from .world import OBSTACLE, ROBOT, WALL, Entity, World
 
 CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
@@ -184,11 +185,14 @@ EVENT_COLUMNS = tuple(f.name for f in fields(CollisionEvent))
 
 def write_events_csv(events: list[CollisionEvent], path: str) -> None:
     """One row per collision event; columns are the fields of :class:`CollisionEvent`."""
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=EVENT_COLUMNS)
-        w.writeheader()
-        for e in events:
-            w.writerow(asdict(e))
+    def write(tmp: str) -> None:
+        with open(tmp, "w", newline="", encoding="utf-8") as fh:
+            w = csv.DictWriter(fh, fieldnames=EVENT_COLUMNS)
+            w.writeheader()
+            for e in events:
+                w.writerow(asdict(e))
+
+    output.write_file(path, write)
 
 
 class EventStream:
@@ -196,41 +200,56 @@ class EventStream:
     a kill: at most ``flush_seconds`` of rows are lost.
 
     Use as ``Simulation(..., event_sink=stream.write)``; close (or use as a
-    context manager) at the end. ``rows`` counts the rows written.
+    context manager) at the end. ``rows`` counts the rows written. The file is a
+    journal, written in place (:func:`swarmphys.output.open_stream`); a write
+    that fails (a full disk) raises :class:`~swarmphys.output.OutputError`
+    naming ``what`` (default: the path).
     """
 
-    def __init__(self, path: str, flush_seconds: float = 1.0) -> None:
+    def __init__(self, path: str, flush_seconds: float = 1.0, what: str | None = None) -> None:
         import time
 
         self._clock = time.monotonic
-        self._fh = open(path, "w", newline="", encoding="utf-8")
+        self.what = what or path
+        self._fh = output.open_stream(path, "w", self.what)
         self._w = csv.DictWriter(self._fh, fieldnames=EVENT_COLUMNS)
-        self._w.writeheader()
-        self._fh.flush()
+        try:
+            self._header()
+        except BaseException:
+            self._fh.close()
+            raise
         self.flush_seconds = flush_seconds
         self._last = self._clock()
         self.rows = 0
 
+    def _header(self) -> None:
+        with output.converted(self.what):
+            self._w.writeheader()
+            self._fh.flush()
+
     def write(self, rows: list[dict]) -> None:
         """Append rows (dicts keyed by :data:`EVENT_COLUMNS`)."""
-        if rows:
-            self._w.writerows(rows)
-            self.rows += len(rows)
-        if self._clock() - self._last >= self.flush_seconds:
-            self._fh.flush()
-            self._last = self._clock()
+        with output.converted(self.what):
+            if rows:
+                self._w.writerows(rows)
+                self.rows += len(rows)
+            if self._clock() - self._last >= self.flush_seconds:
+                self._fh.flush()
+                self._last = self._clock()
 
     def reset(self) -> None:
         """Start the file again (header only), for a run restarted from step 0."""
-        self._fh.seek(0)
-        self._fh.truncate()
-        self._w.writeheader()
-        self._fh.flush()
+        with output.converted(self.what):
+            if self._fh.seekable():
+                self._fh.seek(0)
+                self._fh.truncate()
+        self._header()
         self.rows = 0
 
     def close(self) -> None:
         if not self._fh.closed:
-            self._fh.close()
+            with output.converted(self.what):  # a failed flush still releases the file
+                self._fh.close()
 
     def __enter__(self) -> EventStream:
         return self

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import output
 from .errors import UsageError
 from .results import label, resolve_column
 
@@ -116,6 +117,6 @@ def plot_heatmap(df, x: str, y: str, value: str, ax=None):
     return fig
 
 
-def save(fig, path: str) -> None:
+def save(fig, path: str, what: str | None = None) -> None:
     """Write a figure; the format follows the extension (.png, .svg, .pdf)."""
-    fig.savefig(path, dpi=150)
+    output.write_file(path, lambda tmp: fig.savefig(tmp, dpi=150), what)

@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import importlib
 import os
-import tempfile
+import re
 
 import numpy as np
 
+from . import output
 from .draw import DrawOptions, bar_height, draw_frame, frame_pixels, import_pygame
 from .errors import MissingDependencyError, UsageError
 from .scenario import Scenario
@@ -27,6 +28,10 @@ from .snapshot import Trail, Trajectory, frame_steps, from_simulation
 VIDEO_SUFFIXES = (".mp4", ".mov", ".mkv", ".avi", ".webm")
 RECORD_WIDTH = 800
 """Default width of recorded frames, px; the height follows the arena's aspect."""
+MAX_SIDE = 8192
+"""Largest frame width or height, px (see docs/viewer.md: an 8192 × 8192 frame is
+256 MiB per copy, and pygame crashes past 2 GiB)."""
+FRAME_NAME = re.compile(r"step_\d{6,}\.png")
 
 
 def output_kind(path: str) -> str:
@@ -42,8 +47,12 @@ def output_kind(path: str) -> str:
                      f"{', '.join(VIDEO_SUFFIXES)} or a folder (ending in /) for PNG frames")
 
 
-def check_output(path: str, option: str) -> str:
-    """Fail before any simulation when ``path`` cannot be recorded to; returns its kind."""
+def check_output(path: str, option: str, force: bool = False) -> str:
+    """Fail before any simulation when ``path`` cannot be recorded to; returns its kind.
+
+    A PNG folder that already holds files is refused unless ``force``: its frames
+    would be written over, or mixed with the earlier recording's.
+    """
     kind = output_kind(path)
     if kind in ("gif", "video"):
         _require("imageio", f"{option} {path}")
@@ -55,14 +64,17 @@ def check_output(path: str, option: str) -> str:
         except RuntimeError as e:
             raise MissingDependencyError(f"{option} {path}: no ffmpeg found ({e}); "
                                          "pip install 'swarmphys[video]'") from None
-    target = path.rstrip("/\\") if kind == "frames" else path
+    if kind != "frames":
+        output.check(path, option)
+        return kind
+    target = path.rstrip("/\\") or "."
     folder = os.path.dirname(os.path.abspath(target))
     if not os.path.isdir(folder):
         raise UsageError(f"{option} {path}: folder {folder} does not exist")
-    if kind != "frames" and os.path.isdir(path):
-        raise UsageError(f"{option} {path}: is a directory, expected a file path")
-    if kind == "frames" and os.path.exists(target) and not os.path.isdir(target):
-        raise UsageError(f"{option} {path}: exists and is not a folder")
+    output.check_folder(target, option)
+    if not force and os.path.isdir(target) and os.listdir(target):
+        raise UsageError(f"{option} {path}: the folder is not empty; its PNG frames would "
+                         "be written over (add --force, or choose an empty folder)")
     return kind
 
 
@@ -94,74 +106,102 @@ def parse_size(text: str | None, scenario: Scenario) -> tuple[int, int]:
         parts = [int(p) for p in text.lower().split("x")]
     except ValueError:
         parts = []
-    if len(parts) == 1 and parts[0] >= 64:
-        return default_size(scenario, parts[0])
-    if len(parts) == 2 and min(parts) >= 64:
-        return parts[0], parts[1]
-    raise UsageError(f"--size {text}: expected WIDTH or WIDTHxHEIGHT in pixels, each >= 64")
+    size = None
+    if len(parts) == 1 and 64 <= parts[0] <= MAX_SIDE:
+        size = default_size(scenario, parts[0])
+    elif len(parts) == 2 and 64 <= min(parts) and max(parts) <= MAX_SIDE:
+        size = parts[0], parts[1]
+    if size is None:
+        raise UsageError(f"--size {text}: expected WIDTH or WIDTHxHEIGHT in pixels, each "
+                         f"from 64 to {MAX_SIDE}")
+    if max(size) > MAX_SIDE:
+        raise UsageError(f"--size {text}: this arena's frames would be {size[0]}x{size[1]} "
+                         f"px, more than {MAX_SIDE} high; give a smaller width")
+    return size
 
 
 class _ImageioWriter:
-    """GIF or video through imageio, into a temporary file renamed on close."""
+    """GIF or video through imageio, into a temporary file that becomes the output on
+    close (:class:`swarmphys.output.Replacement`)."""
 
-    def __init__(self, path: str, kind: str, fps: float) -> None:
+    def __init__(self, path: str, kind: str, fps: float, what: str | None = None) -> None:
         import imageio.v2 as iio
 
         self.path = path
-        suffix = os.path.splitext(path)[1]
-        fd, self.tmp = tempfile.mkstemp(prefix=".swarmphys-", suffix=suffix,
-                                        dir=os.path.dirname(os.path.abspath(path)))
-        os.close(fd)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(self.tmp, 0o666 & ~umask)  # as a plain open() would create it
-        if kind == "gif":
-            # GIF delays are in 1/100 s; Pillow merges identical consecutive frames
-            self._w = iio.get_writer(self.tmp, mode="I", duration=1000.0 / fps, loop=0)
-        else:
-            self._w = iio.get_writer(self.tmp, fps=fps, macro_block_size=2,
-                                     ffmpeg_log_level="error")
+        self._out = output.replacing(path, what)
+        self.tmp = self._out.tmp
+        try:
+            if kind == "gif":
+                # GIF delays are in 1/100 s; Pillow merges identical consecutive frames
+                self._w = iio.get_writer(self.tmp, mode="I", duration=1000.0 / fps, loop=0)
+            else:
+                self._w = iio.get_writer(self.tmp, fps=fps, macro_block_size=2,
+                                         ffmpeg_log_level="error")
+        except BaseException:
+            self._out.discard()
+            raise
 
     def write(self, frame: np.ndarray, step: int) -> None:
-        self._w.append_data(frame)
+        with output.converted(self._out.what):
+            self._w.append_data(frame)
 
     def close(self) -> None:
-        self._w.close()
-        os.replace(self.tmp, self.path)
+        try:
+            with output.converted(self._out.what):
+                self._w.close()
+        except BaseException:
+            self._out.discard()
+            raise
+        self._out.commit()
 
     def abort(self) -> None:
         try:
             self._w.close()
         finally:
-            if os.path.exists(self.tmp):
-                os.unlink(self.tmp)
+            self._out.discard()
 
 
 class _PngFolderWriter:
-    """``step_NNNNNN.png`` per frame, named by the step it shows."""
+    """``step_NNNNNN.png`` per frame, named by the step it shows, each written by the
+    rules of :mod:`swarmphys.output`. With ``force``, frames left by an earlier
+    recording that this one did not write are removed at the end."""
 
-    def __init__(self, path: str) -> None:
+    def __init__(self, path: str, what: str | None = None, force: bool = False) -> None:
         self.path = path.rstrip("/\\") or "."
-        os.makedirs(self.path, exist_ok=True)
+        self.what = what or path
+        self.force = force
+        self.written: set[str] = set()
+        with output.converted(self.what):
+            os.makedirs(self.path, exist_ok=True)
 
     def write(self, frame: np.ndarray, step: int) -> None:
         pygame = import_pygame()
         h, w, _ = frame.shape
         surf = pygame.image.frombuffer(np.ascontiguousarray(frame).tobytes(), (w, h), "RGB")
-        pygame.image.save(surf, os.path.join(self.path, f"step_{step:06d}.png"))
+        name = f"step_{step:06d}.png"
+        output.write_file(os.path.join(self.path, name),
+                          lambda tmp: pygame.image.save(surf, tmp), self.what)
+        self.written.add(name)
 
     def close(self) -> None:
-        pass
+        if not self.force:
+            return
+        with output.converted(self.what):
+            for name in os.listdir(self.path):
+                if FRAME_NAME.fullmatch(name) and name not in self.written:
+                    os.unlink(os.path.join(self.path, name))
 
     def abort(self) -> None:
         pass
 
 
-def open_writer(path: str, fps: float):
+def open_writer(path: str, fps: float, what: str | None = None, force: bool = False):
+    """The writer of ``path``'s kind; ``what`` names it in messages (``--record out.gif``),
+    ``force`` lets a PNG folder that holds files be written over."""
     kind = output_kind(path)
     if kind == "frames":
-        return _PngFolderWriter(path)
-    return _ImageioWriter(path, kind, fps)
+        return _PngFolderWriter(path, what, force)
+    return _ImageioWriter(path, kind, fps, what)
 
 
 class Recorder:
@@ -174,11 +214,14 @@ class Recorder:
 
     def __init__(self, writer, scenario: Scenario, size: tuple[int, int],
                  options: DrawOptions | None = None) -> None:
-        pygame = import_pygame()
         self.writer = writer
         self.scenario = scenario
         self.options = options or DrawOptions()
-        self.surface = pygame.Surface(size)
+        try:
+            self.surface = import_pygame().Surface(size)
+        except BaseException:
+            writer.abort()  # no ``with`` block yet to discard the unfinished file
+            raise
         self.trail = Trail()
         self.frames = 0
 

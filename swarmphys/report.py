@@ -9,13 +9,12 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from typing import Any
 
 import numpy as np
 import pymunk
 
-from . import __version__
+from . import __version__, output
 from .events import CATEGORIES
 from .simulation import Simulation, Status
 
@@ -105,36 +104,23 @@ def _finite_or_none(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
-def atomic_write(path: str | os.PathLike, write) -> None:
-    """Call ``write(tmp_path)``, then rename onto ``path``: a reader never sees half a file,
-    and a failed write leaves any earlier file untouched."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".swarmphys-", dir=folder,
-                               suffix=os.path.splitext(path)[1])
-    os.close(fd)
-    try:
-        write(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes files private; follow the umask
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+def atomic_write(path: str | os.PathLike, write, what: str | None = None) -> None:
+    """Call ``write(tmp_path)`` and put the file at ``path`` by the rules of
+    :mod:`swarmphys.output`: a failed write leaves any earlier file untouched."""
+    output.write_file(path, write, what)
 
 
-def write_report(report: dict[str, Any], path: str | os.PathLike) -> None:
+def write_report(report: dict[str, Any], path: str | os.PathLike,
+                 what: str | None = None) -> None:
     def write(tmp: str) -> None:
         with open(tmp, "w", encoding="utf-8") as fh:
             json.dump(report, fh, indent=2, allow_nan=False)
             fh.write("\n")
 
-    atomic_write(path, write)
+    atomic_write(path, write, what)
 
 
-def write_trajectory(sim: Simulation, path: str | os.PathLike) -> None:
+def write_trajectory(sim: Simulation, path: str | os.PathLike, what: str | None = None) -> None:
     """``.npz`` with ``positions`` (steps+1, N, 2) m (NaN once removed), ``status``
     (steps+1, N) :class:`Status` codes, ``dt``, ``radius`` and ``scenario`` (JSON).
 
@@ -159,4 +145,4 @@ def write_trajectory(sim: Simulation, path: str | os.PathLike) -> None:
                 leader=np.stack(sim.leader_history), readings=np.stack(sim.readings_history),
                 collisions=collisions, end_reason=sim.end_reason or "")
 
-    atomic_write(path, write)
+    atomic_write(path, write, what)

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import pymunk
 
+from . import output
 from .events import EventStream
 from .loading import load_scenario
 from .seeding import generator
@@ -135,7 +136,7 @@ def soak(scenario, steps: int, interval: int, events: str | None,
          lap_steps: int = 1000, log=print) -> dict:
     """Run ``steps`` steps of a respawning swarm; sample memory every ``interval`` steps."""
     sc = scenario.model_copy(update={"max_steps": steps})
-    stream = EventStream(events) if events else None
+    stream = EventStream(events, what=f"--events {events}") if events else None
     sim = RespawningSimulation(sc, lap_steps=lap_steps, event_sink=stream.write if stream else None,
                                keep_events=False)
     samples = []
@@ -192,20 +193,25 @@ def main(argv: list[str] | None = None) -> int:
     if args.steps < 1:
         p.error("--steps must be positive")
     interval = args.interval or max(1, args.steps // 20)
-    from .errors import ScenarioError
+    from .errors import ScenarioError, UsageError
 
     try:
+        output.check_distinct({"--events": args.events, "--json": args.json},
+                              {"SCENARIO": args.scenario})
+        output.check(args.events, "--events")
+        output.check(args.json, "--json")
         sc = load_scenario(args.scenario, args.overrides)
-    except ScenarioError as e:
+        result = soak(sc, args.steps, interval, args.events, lap_steps=args.lap_steps)
+        if args.json:
+            output.write_text(args.json, json.dumps(result, indent=2) + "\n",
+                              f"--json {args.json}")
+    except (ScenarioError, UsageError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    result = soak(sc, args.steps, interval, args.events, lap_steps=args.lap_steps)
     print(f"{result['steps']} steps in {result['wall_s']:.1f} s, {result['arrivals']} arrivals; "
           f"RSS {result['rss_mb_after_warmup']:.2f} MB after warm-up → "
           f"{result['rss_mb_end']:.2f} MB at the end "
           f"({result['rss_growth_after_warmup_mb']:+.2f} MB)")
-    if args.json:
-        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
     return 0
 
 

@@ -30,7 +30,7 @@ import numpy as np
 import pymunk
 import yaml
 
-from . import __version__
+from . import __version__, output
 from . import results as _results
 from .errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 from .loading import parse_override, read_yaml_file, scenario_from_data
@@ -533,6 +533,16 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
                          "swarmphys.sweep.read_results(path).to_parquet(...)")
     _check_out(out)
     plan = plan_sweep(scenario_path, params, seeds=seeds, overrides=overrides, seed=seed)
+    output.check_distinct({"--out": out}, {"SCENARIO": os.fspath(scenario_path),
+                                           "sweep.scenario": plan.scenario})
+    with output.locked(out, f"--out {out}"):
+        return _run_plan(plan, out, resume=resume, jobs=jobs, scheduler=scheduler,
+                         progress=progress)
+
+
+def _run_plan(plan: Plan, out: str, *, resume: bool, jobs: int | None, scheduler,
+              progress: bool) -> str:
+    """The rest of :func:`run_sweep`, while it holds the lock on ``out``."""
     exists = os.path.exists(out) and os.path.getsize(out) > 0
     if exists and not resume and _results.header_only(out, plan.columns):
         exists = False  # a sweep that stopped before its first run: start it again
@@ -601,11 +611,7 @@ def _ctrl_c_noted():
 
 
 def _check_out(out: str) -> None:
-    folder = os.path.dirname(os.path.abspath(out))
-    if not os.path.isdir(folder):
-        raise UsageError(f"--out {out}: folder {folder} does not exist")
-    if os.path.isdir(out):
-        raise UsageError(f"--out {out}: is a directory, expected a file path")
+    output.check(out, "--out")
 
 
 class Progress:

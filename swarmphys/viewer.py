@@ -29,6 +29,7 @@ import time
 from collections import deque
 from dataclasses import replace
 
+from . import output
 from .draw import (
     BAR,
     BAR_TEXT,
@@ -195,14 +196,19 @@ class Viewer:
         self._credit = 0.0
         self._rate.clear()
 
-    def screenshot(self) -> str:
-        """Save the window's picture (without the help overlay) as a PNG; returns its path."""
+    def screenshot(self) -> str | None:
+        """Save the window's picture (without the help overlay) as a PNG; returns its path
+        (None, with a line on stderr, when it cannot be written)."""
         path = os.path.join(self.screenshot_dir,
                             f"{self.sim.scenario.name}-step{self.sim.steps:06d}.png")
         help_shown, self.show_help = self.show_help, False
         self.draw()
         self.show_help = help_shown
-        self.pygame.image.save(self.screen, path)
+        try:
+            output.write_file(path, lambda tmp: self.pygame.image.save(self.screen, tmp))
+        except output.OutputError as e:  # the run goes on; the window says nothing else
+            print(f"screenshot not saved: {e}", file=sys.stderr)
+            return None
         print(f"screenshot: {path}", file=sys.stderr)
         return path
 

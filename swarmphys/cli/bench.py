@@ -15,7 +15,7 @@ def add_parser(sub) -> None:
     p.add_argument("--sweep-runs", type=int, metavar="N",
                    help="grid points of the sweep to run (default 4 quick, 100 full; "
                         "10000 = the whole grid, no extrapolation)")
-    p.add_argument("--plot", metavar="FILE.png",
+    p.add_argument("--plot", metavar="FILE.png|FILE.svg|FILE.pdf",
                    help="also write the log–log plot of step time against robot count")
     p.set_defaults(func=run)
 
@@ -26,8 +26,29 @@ def run(args) -> int:
 
     if args.sweep_runs is not None and not 1 <= args.sweep_runs <= 10000:
         raise UsageError(f"--sweep-runs must be between 1 and 10000, found {args.sweep_runs}")
+    if args.plot:
+        check_plot(args.plot)
     results = run_benchmarks(quick=args.quick, sweep_runs=args.sweep_runs)
     if args.plot:
-        plot_scaling(results["scaling"], args.plot)
+        plot_scaling(results["scaling"], args.plot, f"--plot {args.plot}")
     print(json.dumps(json_ready(results), indent=2) if args.json else format_table(results))
     return 0
+
+
+def check_plot(path: str) -> None:
+    """Refuse a --plot that could not be written before the minutes of benchmarks."""
+    import os
+
+    from ..errors import MissingDependencyError, UsageError
+    from ..output import check
+    from .plot import FORMATS
+
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in FORMATS:
+        raise UsageError(f"--plot {path}: expected a file ending in {', '.join(FORMATS)}")
+    check(path, "--plot")
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise MissingDependencyError(f"--plot {path} needs matplotlib: "
+                                     "pip install 'swarmphys[plot]'") from None

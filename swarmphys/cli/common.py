@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import os
 
-from ..errors import UsageError
-
 
 def add_scenario_options(p) -> None:
     p.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
@@ -22,7 +20,11 @@ def add_recording_options(p) -> None:
     p.add_argument("--every", type=_positive(int), default=1, metavar="N",
                    help="draw every N-th step (plus step 0 and the last step; default: 1)")
     p.add_argument("--size", metavar="W[xH]", default=None,
-                   help="frame size in pixels (default: 800 wide, height from the arena)")
+                   help="frame size in pixels, each side 64 to 8192 (default: 800 wide, "
+                        "height from the arena)")
+    p.add_argument("--force", action="store_true",
+                   help="write PNG frames into a folder that already holds files (frames "
+                        "of an earlier recording that this one does not write are removed)")
 
 
 def _positive(kind):
@@ -43,15 +45,9 @@ def _positive(kind):
 
 def check_output_path(path: str | None, option: str) -> None:
     """Fail before any work when an output file could not be written."""
-    if path is None:
-        return
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise UsageError(f"{option} {path}: folder {folder} does not exist")
-    if os.path.isdir(path):
-        raise UsageError(f"{option} {path}: is a directory, expected a file path")
-    if not os.access(folder, os.W_OK):
-        raise UsageError(f"{option} {path}: folder {folder} is not writable")
+    from ..output import check
+
+    check(path, option)
 
 
 def has_display() -> bool:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 
 from ..errors import UsageError
+from ..output import check_distinct
 from .common import check_output_path
 
 FORMATS = (".png", ".svg", ".pdf")
@@ -43,6 +44,7 @@ def run(args) -> int:
     ext = os.path.splitext(args.output)[1].lower()
     if ext not in FORMATS:
         raise UsageError(f"-o {args.output}: expected a file ending in {', '.join(FORMATS)}")
+    check_distinct({"-o": args.output}, {"RESULTS.csv": args.results})
     check_output_path(args.output, "-o")
     df = read_results(args.results)
     if args.kind == "heatmap":
@@ -58,6 +60,6 @@ def run(args) -> int:
         if args.series is not None:
             series = parse_param(args.series) if "=" in args.series else (args.series, [])
         fig = plot_lines(df, args.x, args.y, series, spread=args.spread)
-    save(fig, args.output)
+    save(fig, args.output, f"-o {args.output}")
     print(f"wrote {args.output}")
     return 0

@@ -23,13 +23,16 @@ def add_parser(sub) -> None:
 
 
 def render(args) -> int:
+    from ..output import check_distinct
     from ..recorder import Recorder, check_output, open_writer, parse_size, render_trajectory
     from ..snapshot import Trajectory
 
-    check_output(args.output, "-o")
+    check_distinct({"-o": args.output}, {"TRAJ.npz": args.trajectory})
+    check_output(args.output, "-o", force=args.force)
     traj = Trajectory(args.trajectory)
     size = parse_size(args.size, traj.scenario)
-    with Recorder(open_writer(args.output, args.fps), traj.scenario, size) as rec:
+    writer = open_writer(args.output, args.fps, f"-o {args.output}", force=args.force)
+    with Recorder(writer, traj.scenario, size) as rec:
         render_trajectory(traj, rec, every=args.every)
     if not args.quiet:
         print(f"rendered {rec.frames} frames of {traj.steps} steps to {args.output}",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 
 from ..errors import UsageError
+from ..output import check_distinct, check_folder
 
 
 def add_parser(sub) -> None:
@@ -71,11 +72,13 @@ def run(args) -> int:
         return 0
     if args.seeds is not None and args.seeds < 1:
         raise UsageError(f"--seeds {args.seeds}: expected at least 1")
-    if os.path.exists(args.out) and not os.path.isdir(args.out):
-        raise UsageError(f"--out {args.out}: exists and is not a folder")
+    check_folder(args.out, "--out")
     scenario = args.scenario or pipeline.PAPER_SCENARIO
     if not os.path.isfile(scenario):
         raise UsageError(f"scenario {scenario} not found")
+    check_distinct({f"--out {args.out}:": os.path.join(args.out, name)
+                    for name in pipeline.output_names(args.sensitivity)},
+                   {"--scenario": scenario})
     from ..loading import load_scenario
 
     load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run

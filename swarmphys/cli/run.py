@@ -9,6 +9,7 @@ from ..draw import import_pygame
 from ..errors import MissingDependencyError, ScenarioError
 from ..events import CATEGORIES, EventStream
 from ..loading import load_scenario
+from ..output import check_distinct
 from ..report import build_report, write_report, write_trajectory
 from ..simulation import Simulation
 from .common import add_recording_options, add_scenario_options, check_output_path, has_display
@@ -52,20 +53,27 @@ def run(args) -> int:
 
     if args.lidar not in LIDARS:
         raise UsageError(f"--lidar {args.lidar}: expected one of {', '.join(sorted(LIDARS))}")
+    outputs = {f"--{o}": getattr(args, o) for o in ("report", "events", "trajectory", "record")}
+    check_distinct(outputs, {"SCENARIO": args.scenario})
     for option in ("report", "events", "trajectory"):
         check_output_path(getattr(args, option), f"--{option}")
     if args.record:
         from ..recorder import check_output
 
-        check_output(args.record, "--record")
+        check_output(args.record, "--record", force=args.force)
     sim = make_simulation(args.scenario, args.overrides, args.seed, lidar=args.lidar,
                           record_trajectory=args.trajectory is not None)
-    stream = EventStream(args.events) if args.events else None
+    size = None
+    if args.record:
+        from ..recorder import parse_size
+
+        size = parse_size(args.size, sim.scenario)  # a bad --size fails before any file opens
+    stream = EventStream(args.events, what=f"--events {args.events}") if args.events else None
     if stream is not None:
         sim.event_sink = stream.write
     try:
         if args.record:
-            record(sim, args)
+            record(sim, args, size)
         elif args.headless or not window_possible():
             sim.run()
         else:
@@ -85,9 +93,9 @@ def run(args) -> int:
             stream.close()
     report = build_report(sim)
     if args.report:
-        write_report(report, args.report)
+        write_report(report, args.report, f"--report {args.report}")
     if args.trajectory:
-        write_trajectory(sim, args.trajectory)
+        write_trajectory(sim, args.trajectory, f"--trajectory {args.trajectory}")
     if not args.quiet:
         print(summary_table(report))
     return 0
@@ -106,12 +114,12 @@ def window_possible() -> bool:
     return True
 
 
-def record(sim, args) -> None:
-    """Run to the end while drawing frames into ``--record`` (no window)."""
-    from ..recorder import Recorder, open_writer, parse_size, record_run
+def record(sim, args, size: tuple[int, int]) -> None:
+    """Run to the end while drawing ``size`` frames into ``--record`` (no window)."""
+    from ..recorder import Recorder, open_writer, record_run
 
-    size = parse_size(args.size, sim.scenario)
-    with Recorder(open_writer(args.record, args.fps), sim.scenario, size) as rec:
+    writer = open_writer(args.record, args.fps, f"--record {args.record}", force=args.force)
+    with Recorder(writer, sim.scenario, size) as rec:
         record_run(sim, rec, every=args.every)
     if not args.quiet:
         print(f"recorded {rec.frames} frames to {args.record}", file=sys.stderr)

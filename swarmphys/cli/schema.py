@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from ..output import check, write_text
 from ..schema import scenario_json_schema
 
 
@@ -19,8 +20,8 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     text = json.dumps(scenario_json_schema(), indent=2)
     if args.output:
-        with open(args.output, "w", encoding="utf-8") as fh:
-            fh.write(text + "\n")
+        check(args.output, "-o")
+        write_text(args.output, text + "\n", f"-o {args.output}")
     else:
         print(text)
     return 0

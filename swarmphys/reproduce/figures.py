@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from .. import output
 from .paper import FIGURES, W1, W2, FigureSpec
 
 LABELS = {W1: "w1 (collision avoidance weight)", W2: "w2 (goal weight)",
@@ -109,4 +110,4 @@ def all_figures(df: pd.DataFrame) -> dict[str, Figure]:
 
 
 def save(fig: Figure, path: str | os.PathLike) -> None:
-    fig.savefig(path, dpi=110)
+    output.write_file(path, lambda tmp: fig.savefig(tmp, dpi=110))

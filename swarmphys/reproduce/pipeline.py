@@ -58,6 +58,20 @@ SENSITIVITY: dict[str, tuple[str, ...]] = {
 """Variant name → overrides of the paper scenario, each run on the sensitivity grid."""
 
 
+def output_names(sensitivity: bool = False) -> list[str]:
+    """The files :func:`reproduce` (and with ``sensitivity``, :func:`sensitivity`) write
+    into the output folder, relative to it."""
+    from .paper import FIGURES
+
+    names = ["results.csv", "table1.md", "table2.md", "claims.md", "claims.json", "run.json",
+             "README.md", "heatmap_arrived.png", "heatmap_steps.png", "collisions.png"]
+    names += [f"figure{spec.number}.png" for spec in FIGURES]
+    if sensitivity:
+        names.append(os.path.join("sensitivity", "sensitivity.md"))
+        names += [os.path.join("sensitivity", _slug(n) + ".csv") for n in SENSITIVITY]
+    return names
+
+
 def read_results(path: str | os.PathLike) -> pd.DataFrame:
     """A results CSV as a DataFrame (:func:`swarmphys.sweep.read_results`)."""
     from ..sweep import read_results as read
