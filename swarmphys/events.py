@@ -216,7 +216,10 @@ class EventStream:
         try:
             self._header()
         except BaseException:
-            self._fh.close()
+            try:
+                self._fh.close()
+            except OSError:  # the header that could not be written is still buffered
+                pass
             raise
         self.flush_seconds = flush_seconds
         self._last = self._clock()

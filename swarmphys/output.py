@@ -79,6 +79,8 @@ def check(path: str | os.PathLike | None, option: str) -> None:
     target = os.path.realpath(path)
     try:
         st = _stat(target)
+    except NotADirectoryError:
+        raise OutputError(f"{what}: {_not_a_folder(target)} is not a folder") from None
     except OSError as e:
         raise OutputError(f"{what}: {e.strerror}") from None
     if st is not None and stat.S_ISDIR(st.st_mode):
@@ -92,14 +94,24 @@ def check(path: str | os.PathLike | None, option: str) -> None:
         raise OutputError(f"{what}: folder {folder} does not exist")
     if not os.path.isdir(folder):
         raise OutputError(f"{what}: {folder} is not a folder")
-    if st is not None and not os.access(target, os.W_OK):
-        raise OutputError(f"{what}: the file is read-only")
     _probe(folder, what)
+
+
+def _not_a_folder(path: str) -> str:
+    """The first ancestor of ``path`` that exists but is not a folder."""
+    parts = []
+    while path != os.path.dirname(path):
+        parts.append(path)
+        path = os.path.dirname(path)
+    for p in reversed(parts):
+        if os.path.lexists(p) and not os.path.isdir(p):
+            return p
+    return os.path.dirname(path)
 
 
 def _probe(folder: str, what: str) -> None:
     """Create and remove a file in ``folder``: ``access()`` says yes to root even in
-    /proc or on a read-only mount; only creating a file tells."""
+    /proc or /sys, where creating a file fails; only trying tells."""
     try:
         fd, probe = tempfile.mkstemp(prefix=TEMP_PREFIX, dir=folder)
     except OSError as e:

@@ -16,9 +16,11 @@ from __future__ import annotations
 import csv
 import io
 import os
+import stat
 import time
 from typing import Any
 
+from . import output
 from .errors import UsageError
 
 
@@ -46,22 +48,26 @@ class ResultsWriter:
         self.path = path
         self.columns = list(columns)
         self.sync_seconds = sync_seconds
-        self._fh = open(path, "a", encoding="utf-8", newline="")  # noqa: SIM115 - closed in close()
+        self.what = f"--out {path}"
+        self._fh = output.open_stream(path, "a", self.what)
+        self._regular = stat.S_ISREG(os.fstat(self._fh.fileno()).st_mode)  # a FIFO has no fsync
         self._synced = time.monotonic()
         self._dirty = False
 
     def _write(self, text: str) -> None:
-        self._fh.write(text)
-        self._fh.flush()
+        with output.converted(self.what):
+            self._fh.write(text)
+            self._fh.flush()
         self._dirty = True
         if time.monotonic() - self._synced >= self.sync_seconds:
             self.sync()
 
     def sync(self) -> None:
         """Put every row written so far on disk."""
-        if self._dirty:
-            os.fsync(self._fh.fileno())
-            self._dirty = False
+        if self._dirty and self._regular:
+            with output.converted(self.what):
+                os.fsync(self._fh.fileno())
+        self._dirty = False
         self._synced = time.monotonic()
 
     def write_header(self) -> None:
