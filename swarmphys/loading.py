@@ -13,6 +13,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ValidationError
 
+from .catalog import resolve
 from .errors import ScenarioError
 from .scenario import MAX_OBSTACLE_SHAPES, MAX_ROBOTS, Scenario
 
@@ -410,7 +411,9 @@ def _check_lengths(data: dict, file: str | None, lines: dict, overridden: dict) 
 
 
 def read_yaml_file(path: str | os.PathLike) -> tuple[str, Any, dict]:
-    """Text, data and line map of a YAML file; file and YAML errors as :class:`ScenarioError`."""
+    """Text, data and line map of a YAML file, or of the built-in scenario of that name
+    (:mod:`swarmphys.catalog`); file and YAML errors as :class:`ScenarioError`."""
+    path = resolve(path)
     file = str(path)
     try:
         with open(path, "rb") as f:

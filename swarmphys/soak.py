@@ -24,7 +24,6 @@ import gc
 import json
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pymunk
@@ -35,7 +34,8 @@ from .loading import load_scenario
 from .seeding import generator
 from .simulation import Simulation, Status
 
-DEFAULT_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "square9.yaml"
+DEFAULT_SCENARIO = "square9"
+"""A built-in scenario (:mod:`swarmphys.catalog`)."""
 
 
 class RespawningSimulation(Simulation):
@@ -180,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m swarmphys.soak", description=__doc__.split(
         "\n\n")[0])
     p.add_argument("scenario", nargs="?", default=str(DEFAULT_SCENARIO),
-                   help="scenario YAML (default: square9)")
+                   help="scenario file or built-in name (default: square9)")
     p.add_argument("--steps", type=int, default=1_000_000)
     p.add_argument("--interval", type=int, default=None,
                    help="steps between memory samples (default: steps / 20)")
@@ -193,11 +193,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.steps < 1:
         p.error("--steps must be positive")
     interval = args.interval or max(1, args.steps // 20)
+    from .catalog import resolve
     from .errors import ScenarioError, UsageError
 
     try:
         output.check_distinct({"--events": args.events, "--json": args.json},
-                              {"SCENARIO": args.scenario})
+                              {"SCENARIO": resolve(args.scenario)})
         output.check(args.events, "--events")
         output.check(args.json, "--json")
         sc = load_scenario(args.scenario, args.overrides)

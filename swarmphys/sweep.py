@@ -32,6 +32,7 @@ import yaml
 
 from . import __version__, output
 from . import results as _results
+from .catalog import builtin_path, resolve
 from .errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 from .loading import parse_override, read_yaml_file, scenario_from_data
 from .results import read_results  # noqa: F401 - part of this module's API
@@ -199,8 +200,10 @@ def read_sweep_file(path: str, data: Any, text: str) -> SweepSpec | None:
     elif not (isinstance(sets, list) and all(isinstance(s, str) for s in sets)):
         raise bad("expected a mapping of dotted keys to values, or a list of 'K=V'",
                   "sweep.set")
-    folder = Path(path).parent
-    return SweepSpec(scenario=str(folder / scenario), params=out, seeds=block.get("seeds"),
+    beside = Path(path).parent / scenario  # a built-in name when no such file is there
+    if os.path.lexists(beside) or builtin_path(scenario) is None:
+        scenario = str(beside)
+    return SweepSpec(scenario=scenario, params=out, seeds=block.get("seeds"),
                      seed=block.get("seed"), overrides=list(sets))
 
 
@@ -533,8 +536,8 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
                          "swarmphys.sweep.read_results(path).to_parquet(...)")
     _check_out(out)
     plan = plan_sweep(scenario_path, params, seeds=seeds, overrides=overrides, seed=seed)
-    output.check_distinct({"--out": out}, {"SCENARIO": os.fspath(scenario_path),
-                                           "sweep.scenario": plan.scenario})
+    output.check_distinct({"--out": out}, {"SCENARIO": resolve(scenario_path),
+                                           "sweep.scenario": resolve(plan.scenario)})
     with output.locked(out, f"--out {out}"):
         return _run_plan(plan, out, resume=resume, jobs=jobs, scheduler=scheduler,
                          progress=progress)

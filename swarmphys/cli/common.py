@@ -6,7 +6,8 @@ import os
 
 
 def add_scenario_options(p) -> None:
-    p.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file")
+    p.add_argument("scenario", metavar="SCENARIO",
+                   help="scenario YAML file, or a built-in name (swarmphys scenarios)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
                    help="override a scenario key by dotted path, e.g. "
                         "behaviors.move_to_goal.weight=0.5 (repeatable)")
@@ -59,3 +60,15 @@ def has_display() -> bool:
     if sys.platform.startswith("linux") or "bsd" in sys.platform:
         return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
     return True
+
+
+def scenario_file(spec: str) -> str:
+    """The file a scenario argument names (a path, or a built-in's file), for comparing
+    it with the outputs; ``spec`` itself when it names neither (loading reports that)."""
+    from ..catalog import resolve
+    from ..errors import ScenarioError
+
+    try:
+        return resolve(spec)
+    except ScenarioError:
+        return spec

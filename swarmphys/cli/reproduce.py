@@ -6,6 +6,7 @@ import os
 
 from ..errors import UsageError
 from ..output import check_distinct, check_folder
+from .common import scenario_file
 
 
 def add_parser(sub) -> None:
@@ -26,7 +27,7 @@ def add_parser(sub) -> None:
                    help="also run the sensitivity sweeps (lidar range, top speed, crash "
                         "policy, avoidance gain) into DIR/sensitivity/")
     p.add_argument("--scenario", default=None, metavar="SCENARIO",
-                   help="scenario to use (default: scenarios/paper/square9.yaml)")
+                   help="scenario file or built-in name (default: paper/square9)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
                    help="override a scenario key for every run (repeatable)")
     p.add_argument("--w1", type=_values, default=None, metavar="V,V,...",
@@ -74,11 +75,9 @@ def run(args) -> int:
         raise UsageError(f"--seeds {args.seeds}: expected at least 1")
     check_folder(args.out, "--out")
     scenario = args.scenario or pipeline.PAPER_SCENARIO
-    if not os.path.isfile(scenario):
-        raise UsageError(f"scenario {scenario} not found")
     check_distinct({f"--out {args.out}:": os.path.join(args.out, name)
                     for name in pipeline.output_names(args.sensitivity)},
-                   {"--scenario": scenario})
+                   {"--scenario": scenario_file(scenario)})
     from ..loading import load_scenario
 
     load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run

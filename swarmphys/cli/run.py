@@ -12,7 +12,13 @@ from ..loading import load_scenario
 from ..output import check_distinct
 from ..report import build_report, write_report, write_trajectory
 from ..simulation import Simulation
-from .common import add_recording_options, add_scenario_options, check_output_path, has_display
+from .common import (
+    add_recording_options,
+    add_scenario_options,
+    check_output_path,
+    has_display,
+    scenario_file,
+)
 
 
 def add_parser(sub) -> None:
@@ -54,7 +60,7 @@ def run(args) -> int:
     if args.lidar not in LIDARS:
         raise UsageError(f"--lidar {args.lidar}: expected one of {', '.join(sorted(LIDARS))}")
     outputs = {f"--{o}": getattr(args, o) for o in ("report", "events", "trajectory", "record")}
-    check_distinct(outputs, {"SCENARIO": args.scenario})
+    check_distinct(outputs, {"SCENARIO": scenario_file(args.scenario)})
     for option in ("report", "events", "trajectory"):
         check_output_path(getattr(args, option), f"--{option}")
     if args.record:
