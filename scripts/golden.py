@@ -34,7 +34,11 @@ CASES = {
 UNPINNED = ("wall_time_s", "steps_per_second", "scenario_hash", "swarmphys_version",
             "pymunk_version")
 """Report fields not compared: timing, and what other keys or versions change without
-changing a result (docs/testing.md)."""
+changing a result (docs/reference/testing.md)."""
+
+UNPINNED_ARRAYS = ("scenario",)
+"""Trajectory arrays not compared: the resolved scenario as JSON, for the same reason
+as ``scenario_hash``."""
 
 
 def array_digests(npz: Path) -> dict[str, str]:

@@ -1,5 +1,5 @@
 """Benchmarks behind ``swarmphys bench``: the five speed targets of
-``docs/performance.md``, measured side by side in one process.
+``docs/notes/performance.md``, measured side by side in one process.
 
 1. overhead: a swarmphys step with the reference ``segment`` lidar against
    the *bare engine* doing the same work in the same world: the same
@@ -23,12 +23,11 @@ import multiprocessing as mp
 import platform
 import resource
 import time
-from pathlib import Path
 
 import numpy as np
 import pymunk
 
-from . import __version__
+from . import __version__, output
 from .faults import apply_to_world
 from .loading import load_scenario
 from .observers import PhaseTimer
@@ -37,7 +36,6 @@ from .seeding import generator
 from .simulation import Simulation
 from .world import build_world, robot_filter
 
-SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 CLOCK = time.thread_time
 SWEEP_VALUES = [round(0.1 * k, 1) for k in range(1, 101)]
 """w1 and w2 of the paper's sweep: 0.1 .. 10 in steps of 0.1 (100 × 100 runs)."""
@@ -50,7 +48,7 @@ TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
 
 
 def scenario(name: str, overrides: list[str] = ()):
-    return load_scenario(SCENARIOS / f"{name}.yaml", list(overrides))
+    return load_scenario(name, list(overrides))
 
 
 def _endless(name: str, overrides: list[str] = ()):
@@ -361,7 +359,7 @@ def format_table(res: dict) -> str:
     return "\n".join(out)
 
 
-def plot_scaling(growth: dict, path: str) -> None:
+def plot_scaling(growth: dict, path: str, what: str | None = None) -> None:
     """Write the log–log plot of step time against robot count (needs matplotlib)."""
     try:
         import matplotlib
@@ -384,8 +382,10 @@ def plot_scaling(growth: dict, path: str) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        output.write_file(path, lambda tmp: fig.savefig(tmp, dpi=120), what)
+    finally:
+        plt.close(fig)
 
 
 def json_ready(res: dict) -> dict:

@@ -61,7 +61,7 @@ class SegmentQueryLidar(_RayLidar):
         if len(self._filters) < world.count:
             self._filters = [robot_filter(i) for i in range(world.count)]
         query = world.space.segment_query_first
-        # end points converted one robot at a time (docs/performance.md)
+        # end points converted one robot at a time (docs/notes/performance.md)
         ends = positions[:, None, :] + reach * self.directions[None, :, :]
         for row, (start, i) in enumerate(zip(positions.tolist(), np.asarray(idx).tolist())):
             a, f = tuple(start), self._filters[i]

@@ -16,6 +16,8 @@ from __future__ import annotations
 import time
 from typing import Protocol
 
+from . import jit
+
 
 class Observer(Protocol):
     phases: tuple[str, ...]
@@ -24,7 +26,9 @@ class Observer(Protocol):
 
 
 class WallTimer:
-    """Wall time spent in steps, s: what the report's ``wall_time_s`` is.
+    """Wall time spent in steps, s: what the report's ``wall_time_s`` is. Leaves out
+    the time spent compiling or loading kernels (:mod:`swarmphys.jit`): it is the
+    simulator's time only.
 
     clock: a function returning seconds, ``time.perf_counter`` by default
     (``swarmphys bench`` times CPU time).
@@ -35,13 +39,13 @@ class WallTimer:
     def __init__(self, clock=time.perf_counter) -> None:
         self.clock = clock
         self.wall_time = 0.0
-        self._start = 0.0
+        self._start = self._jit = 0.0
 
     def on_phase(self, sim, phase: str) -> None:
         if phase == "end":
-            self.wall_time += self.clock() - self._start
+            self.wall_time += self.clock() - self._start - (jit.seconds() - self._jit)
         elif phase == "begin":
-            self._start = self.clock()
+            self._start, self._jit = self.clock(), jit.seconds()
         else:
             self.wall_time = 0.0
 
@@ -55,8 +59,8 @@ the physics, and the events, arrivals, metrics and end check bookkeeping again."
 
 class PhaseTimer:
     """Wall time per group of phases (``times``, for ``swarmphys bench``'s phase
-    shares) and in all (``wall_time``): a profiler, attached when wanted
-    (``sim.attach(PhaseTimer(clock))``).
+    shares) and in all (``wall_time``, less compiling as :class:`WallTimer`): a
+    profiler, attached when wanted (``Simulation(timer=PhaseTimer(clock))``).
 
     clock: a function returning seconds, ``time.perf_counter`` by default.
     """
@@ -67,7 +71,7 @@ class PhaseTimer:
         self.clock = clock
         self.wall_time = 0.0
         self.times = dict.fromkeys(("lidar", "controller", "physics", "bookkeeping"), 0.0)
-        self._start = self._mark = 0.0
+        self._start = self._mark = self._jit = 0.0
 
     def on_phase(self, sim, phase: str) -> None:
         now = self.clock()
@@ -76,9 +80,10 @@ class PhaseTimer:
             self.times[group] += now - self._mark
             self._mark = now
             if phase == "end":
-                self.wall_time += now - self._start
+                self.wall_time += now - self._start - (jit.seconds() - self._jit)
         elif phase == "begin":
             self._start = self._mark = now
+            self._jit = jit.seconds()
         else:
             self.wall_time = 0.0
             self.times = dict.fromkeys(self.times, 0.0)

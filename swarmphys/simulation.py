@@ -15,8 +15,9 @@ import numpy as np
 from numba import njit
 
 from .behaviors import Observations
-from .controller import Controller
+from .controller import BehaviorOutputError, Controller
 from .end_rules import EndRules
+from .errors import SimulationError
 from .events import CollisionRecorder, EventFeed
 from .faults import FaultInjector
 from .leader import LeaderEstimator
@@ -26,7 +27,7 @@ from .metrics import Metrics
 from .observers import PhaseTimer, WallTimer
 from .scenario import Scenario
 from .seeding import generator
-from .status import ACTIVE, TERMINATED, TRUNCATED, Status
+from .status import ACTIVE, NON_FINITE, TERMINATED, TRUNCATED, Status
 from .trajectory import TrajectoryRecorder
 from .world import World, build_world
 
@@ -89,63 +90,116 @@ def _speed_bound(velocities, command):
 
 
 class Simulation:
-    """A scenario being run. ``step()`` advances one control period ``dt``.
+    """One run of a scenario: [step][swarmphys.Simulation.step] advances one control
+    period ``dt`` (the paper's "step"); [run][swarmphys.Simulation.run] steps to the end.
 
-    **A step** runs these phases (SPEC §1), each followed by the observers
-    that asked for it:
+    The world is built, and the robots placed, when the ``Simulation`` is
+    made: step 0 is the starting state, and ``steps`` counts the steps run.
+    [reset][swarmphys.Simulation.reset] goes back to step 0, with the same
+    bits as a fresh ``Simulation``.
 
-    ============  ==================================================================
-    phase         what happens
-    ============  ==================================================================
-    faults        faults due fire (status FAILED for fail, vanish, leader_loss);
-                  if then no robot is active the run ends (``all_done``) and
-                  the step stops here, without counting
-    leader        each active robot's leader estimate (eq. 3, communication)
-    scan          lidar of the active robots, with noise, dropout, lidar faults
-    behaviors     the weighted sum of the behaviors (eq. 1/4), clipped to max_speed
-    actuation     the control bodies take the commands (force-limited, SPEC §1.4)
-    physics       ``steps`` += 1; substeps raised with the fastest speed (§1.5)
-    events        robots of contacts above ``crash_speed`` crash
-    arrivals      robots within the target radius arrive (``on_arrival``)
-    metrics       minimum gap, mean speed
-    end           the end rules decide (:mod:`swarmphys.end_rules`)
-    ============  ==================================================================
+    **A step** runs these phases, in this order (SPEC §1, paper §3), each
+    followed by the observers that asked for it (one hook,
+    [attach][swarmphys.Simulation.attach]):
 
-    **Status codes** (``status``, one per robot; :class:`~swarmphys.status.Status`):
-    0 ACTIVE, 1 ARRIVED, 2 CRASHED, 3 FAILED.
+    | phase | what happens |
+    |---|---|
+    | faults | the faults due fire (1) |
+    | leader | each active robot's leader: the mean of the robots it hears (eq. 3) |
+    | scan | lidar of the active robots, with noise, dropout and lidar faults |
+    | behaviors | the behaviors' velocities, weighted and summed (eq. 1/4), clipped to `max_speed` |
+    | actuation | the sums become target velocities, pursued with at most `max_force` |
+    | physics | `steps` += 1; pymunk advances `dt` in substeps (2) |
+    | events | robots in a contact faster than `collisions.crash_speed` crash |
+    | arrivals | robots whose centre is within the target radius arrive (`on_arrival`) |
+    | metrics | minimum robot gap, mean speed |
+    | end | the end rules decide; then observers record and stream the step |
 
-    **End reasons** (``end_reason``; None while running):
+    (1) `fail`, `vanish` and `leader_loss` make their robot FAILED. If then no
+    robot is active, the run ends (`all_done`) and the step is not counted.
 
-    ===============  ==========  ===============================================
-    end reason       kind        when
-    ===============  ==========  ===============================================
-    ``all_done``     terminated  no robot is active
-    ``all_arrived``  terminated  every active robot has arrived (``continue``)
-    ``max_steps``    truncated   ``max_steps`` steps have run
-    ``stall``        truncated   no active robot moved more than ``stall.distance``
-                                 over the last ``stall.steps`` steps
-    ===============  ==========  ===============================================
+    (2) As many substeps as the fastest robot needs (SPEC §1.5). Collision
+    callbacks only record: the world changes between phases, never inside
+    the physics. With a physical leader (`leader: {type: robot}`) the leader
+    is that robot while it is active.
 
-    **Randomness** comes from one ``SeedSequence(scenario.seed)``, with one
-    child generator each (:mod:`swarmphys.seeding`) for the formation, the
-    sensors, the faults and the communication, so that turning on lidar
-    noise does not move the starting positions. :meth:`reset` starts again
-    from step 0, with the same bits as a fresh ``Simulation``.
+    **Status codes**, one per robot in `status` ([Status][swarmphys.Status]):
 
-    lidar: name of a lidar implementation in :data:`swarmphys.lidar.LIDARS`; ``"fast"``
-        returns exactly the readings of the reference ``"segment"``.
-    record_trajectory: attach a :class:`~swarmphys.trajectory.TrajectoryRecorder`
-        as ``trajectory``.
-    event_sink: called at the end of every step with that step's new event
-        rows (faults, then collisions; dicts keyed by
-        :data:`swarmphys.events.EVENT_COLUMNS`), e.g. ``EventStream.write``.
-    keep_events: keep collision events in ``collisions.events``; a long run
-        with a sink can drop them (counts stay exact).
-    timer: the observer behind ``wall_time`` (a :class:`~swarmphys.observers.WallTimer`;
-        a :class:`~swarmphys.observers.PhaseTimer` also times each group of phases).
-    end_rules: a function of (scenario, starting positions) giving the
-        :class:`~swarmphys.end_rules.EndRules`; default :meth:`EndRules.of
-        <swarmphys.end_rules.EndRules.of>`.
+    | code | status | senses and actuates |
+    |---|---|---|
+    | 0 | `ACTIVE` | yes |
+    | 1 | `ARRIVED` | no (left the world, or parked as an obstacle) |
+    | 2 | `CRASHED` | no (an obstacle) |
+    | 3 | `FAILED` | no |
+
+    **End reasons**, in `end_reason` (None while running), checked in this
+    order at the end of a step by the end rules (`swarmphys.end_rules`). As
+    in Gymnasium, a run is *terminated* when the swarm has nothing left to
+    do and *truncated* when a limit stopped it first (`terminated`,
+    `truncated`):
+
+    | end reason | kind | when |
+    |---|---|---|
+    | `all_done` | terminated | no robot is active (all arrived, crashed or failed) |
+    | `all_arrived` | terminated | every active robot has arrived (`on_arrival: continue`) |
+    | `max_steps` | truncated | `max_steps` steps have run |
+    | `stall` | truncated | no active robot moved over `stall.distance` in `stall.steps` steps |
+    | `non_finite` | failed | a command, or a robot's state after the physics, was not finite |
+
+    A `non_finite` run is neither: `step` raises a
+    [SimulationError][swarmphys.SimulationError] naming the step and the robot,
+    and `steps` counts only the good steps.
+
+    **Randomness** comes from one `SeedSequence(scenario.seed)`, with one
+    child generator each for the formation, the sensors, the faults and the
+    communication, so that turning on lidar noise does not move the starting
+    positions. The same scenario and seed give the same numbers bit for bit.
+
+    Args:
+        scenario: the scenario to run.
+        lidar: the lidar implementation: `"fast"` (a compiled ray caster) or
+            `"segment"` (one pymunk segment query per ray), which give the same
+            readings bit for bit.
+        record_trajectory: keep every robot's position, status, leader and
+            readings at every step (`trajectory`, a `TrajectoryRecorder`, for
+            `swarmphys render`); 16 bytes per robot per step for the positions alone.
+        event_sink: called at the end of every step with that step's new event
+            rows (faults, then collisions; one dict per row, keyed by the
+            columns of the events CSV).
+        keep_events: keep collision events in `collisions.events`; a long run
+            with a sink can drop them (the counts stay exact).
+        end_rules: a function of (scenario, starting positions) giving the end
+            rules; default `EndRules.of` (`swarmphys.end_rules`).
+        timer: the observer behind `wall_time`: a `WallTimer` by default, or a
+            `PhaseTimer` that also times each group of phases
+            (`swarmphys.observers`).
+
+    Attributes:
+        scenario (Scenario): the scenario being run.
+        steps (int): steps run so far.
+        status (numpy.ndarray): (N,) int8 [Status][swarmphys.Status] code of every robot.
+        arrival_step (numpy.ndarray): (N,) step at which each robot arrived; -1: not (yet).
+        end_reason (str | None): why the run ended (table above); None while running.
+        positions (numpy.ndarray): (N, 2) robot centres after the last step, m; NaN once removed.
+        leader_position (numpy.ndarray | None): (2,) the swarm's leader, m; None without one.
+        last_scan (Scan): the robots that scanned in the last step, their
+            readings and their commands.
+        crashes (list[dict]): `{"step", "robot"}` of each crash, in order.
+        faults_applied (list[dict]): each fault that fired: step, robot, kind and position.
+        max_substeps (int): the most physics substeps a step has used.
+        end_rules (EndRules): the rules that decide the end.
+        timer (WallTimer | PhaseTimer): the timing observer.
+
+    Examples:
+        ```python
+        from swarmphys import Simulation, load_scenario
+
+        sim = Simulation(load_scenario("square9"))
+        while sim.step():
+            pass
+        assert sim.done and sim.end_reason in ("all_done", "stall")
+        sim.reset(seed=2)   # step 0 again, as a fresh Simulation with seed 2
+        ```
     """
 
     def __init__(self, scenario: Scenario, *, lidar: str = "fast",
@@ -271,6 +325,7 @@ class Simulation:
 
     @property
     def done(self) -> bool:
+        """The run has ended (``end_reason`` is set); ``step`` does nothing more."""
         return self.end_reason is not None
 
     @property
@@ -297,7 +352,12 @@ class Simulation:
     # --- the step ---------------------------------------------------------------
 
     def step(self) -> bool:
-        """Advance one control step; returns False once the run has ended."""
+        """Run one step, the phases in the class's table.
+
+        Returns:
+            True while the run goes on, False once it has ended (and on every
+                later call, which does nothing).
+        """
         if self.done:
             return False
         hooks = self._hooks
@@ -316,12 +376,46 @@ class Simulation:
         return not self.done
 
     def run(self) -> Simulation:
-        """Step until the run ends; returns self."""
+        """Step until the run ends.
+
+        Returns:
+            This simulation, ended: ``Simulation(sc).run().end_reason``.
+        """
         while self.step():
             pass
         return self
 
     # --- phases -------------------------------------------------------------------
+
+    def _checked_command(self, obs: Observations, idx: np.ndarray) -> np.ndarray:
+        """The controller's command; a non-finite one stops the run (SimulationError)
+        before it reaches the physics, naming the robot and the step."""
+        step = self.steps + 1
+        try:
+            command = self.controller.command(obs)
+        except BehaviorOutputError as e:
+            self.end_reason = NON_FINITE
+            who = "" if e.row is None else f"robot {int(idx[e.row])}: "
+            raise SimulationError(f"step {step}: {who}{e}") from None
+        bad = _first_non_finite(command, command, np.ones(len(command), dtype=np.bool_))
+        if bad >= 0:
+            self.end_reason = NON_FINITE
+            raise SimulationError(f"step {step}: robot {int(idx[bad])}: the controller "
+                                  f"commanded a non-finite velocity {tuple(command[bad])}")
+        return command
+
+    def _check_finite(self) -> None:
+        """Stop the run when the physics made a robot's state non-finite; the step is
+        not counted, so a report shows the state after the last good step."""
+        world = self.world
+        bad = _first_non_finite(world.positions(), world.velocities(), world.in_world)
+        if bad >= 0:
+            self.end_reason = NON_FINITE
+            self.steps -= 1
+            raise SimulationError(
+                f"step {self.steps + 1}: robot {bad}: the physics made its state non-finite "
+                f"(position {tuple(world.positions()[bad])}, velocity "
+                f"{tuple(world.velocities()[bad])})")
 
     def sense(self, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
         """Lidar readings of robots ``idx`` with the scenario's noise and dropout."""
@@ -361,7 +455,7 @@ class Simulation:
                            ray_angles=self.lidar.angles, leader=now.rows(now.leader),
                            has_leader=now.rows(now.has_leader), target=self._target,
                            ref_distance=now.rows(self.ref_distance))
-        self.last_scan = Scan(now.robots, readings, self.controller.command(obs))
+        self.last_scan = Scan(now.robots, readings, self._checked_command(obs, now.robots))
 
     def _actuate(self) -> None:
         scan = self.last_scan
@@ -374,6 +468,7 @@ class Simulation:
                                                             self.last_scan.command))
         self.max_substeps = max(self.max_substeps, self.substeps)
         self.world.step(self.scenario.dt / self.substeps, self.substeps)
+        self._check_finite()
         self.collisions.raise_pending()
 
     def _apply_crashes(self) -> None:
@@ -414,6 +509,16 @@ class Simulation:
         if reason is not None:
             self.end_reason = reason
         return self.done
+
+
+@njit(cache=True)
+def _first_non_finite(pos, vel, rows):
+    """First i with ``rows[i]`` whose position or velocity is not finite, else −1."""
+    for i in range(pos.shape[0]):
+        if rows[i] and not (math.isfinite(pos[i, 0]) and math.isfinite(pos[i, 1])
+                            and math.isfinite(vel[i, 0]) and math.isfinite(vel[i, 1])):
+            return i
+    return -1
 
 
 @njit(cache=True)

@@ -22,6 +22,7 @@ end reason       kind        when
 ``max_steps``    truncated   ``max_steps`` steps have run
 ``stall``        truncated   no active robot moved more than ``stall.distance``
                              m over the last ``stall.steps`` steps
+``non_finite``   failed      a command or a robot's state was not finite
 ===============  ==========  ================================================
 """
 
@@ -31,7 +32,20 @@ from enum import IntEnum
 
 
 class Status(IntEnum):
-    """A robot's state. Only ACTIVE robots sense, actuate and form the swarm."""
+    """A robot's status: one code per robot in [Simulation.status][swarmphys.Simulation].
+
+    Only ACTIVE robots sense, actuate and count for the leader (eq. 3).
+
+    | code | name | the robot |
+    |---|---|---|
+    | 0 | `ACTIVE` | is in the swarm |
+    | 1 | `ARRIVED` | reached the target and left the swarm (1) |
+    | 2 | `CRASHED` | hit something faster than `collisions.crash_speed`; now an obstacle |
+    | 3 | `FAILED` | was taken by a `fail`, `vanish` or `leader_loss` fault |
+
+    (1) With `on_arrival: remove` or `stop`. With `continue` an arrived robot
+    stays ACTIVE: its arrival is only counted (`arrival_step`).
+    """
 
     ACTIVE = 0
     ARRIVED = 1
@@ -47,6 +61,9 @@ ALL_DONE = "all_done"
 ALL_ARRIVED = "all_arrived"
 MAX_STEPS = "max_steps"
 STALL = "stall"
+NON_FINITE = "non_finite"
+"""Not an end the swarm reached: the run failed (``SimulationError``), neither
+terminated nor truncated."""
 
 TERMINATED = frozenset({ALL_DONE, ALL_ARRIVED})
 """End reasons after which the swarm had nothing left to do."""

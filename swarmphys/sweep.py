@@ -30,8 +30,9 @@ import numpy as np
 import pymunk
 import yaml
 
-from . import __version__
+from . import __version__, output
 from . import results as _results
+from .catalog import builtin_path, resolve
 from .errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 from .loading import parse_override, read_yaml_file, scenario_from_data
 from .report import METRIC_COLUMNS
@@ -200,8 +201,10 @@ def read_sweep_file(path: str, data: Any, text: str) -> SweepSpec | None:
     elif not (isinstance(sets, list) and all(isinstance(s, str) for s in sets)):
         raise bad("expected a mapping of dotted keys to values, or a list of 'K=V'",
                   "sweep.set")
-    folder = Path(path).parent
-    return SweepSpec(scenario=str(folder / scenario), params=out, seeds=block.get("seeds"),
+    beside = Path(path).parent / scenario  # a built-in name when no such file is there
+    if os.path.lexists(beside) or builtin_path(scenario) is None:
+        scenario = str(beside)
+    return SweepSpec(scenario=scenario, params=out, seeds=block.get("seeds"),
                      seed=block.get("seed"), overrides=list(sets))
 
 
@@ -234,7 +237,7 @@ class Plan:
     columns: list[str]
     point_texts: list[dict[str, str]] = field(default_factory=list)
     """Each grid point's values as ``--set`` texts, made once per point rather than once
-    per row (docs/performance.md)."""
+    per row (docs/notes/performance.md)."""
 
     def cells(self, run: Run, metrics: dict) -> dict[str, str]:
         """A results row as text: parameters as ``--set`` values, then seed and metrics."""
@@ -525,6 +528,16 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
                          "swarmphys.sweep.read_results(path).to_parquet(...)")
     _check_out(out)
     plan = plan_sweep(scenario_path, params, seeds=seeds, overrides=overrides, seed=seed)
+    output.check_distinct({"--out": out}, {"SCENARIO": resolve(scenario_path),
+                                           "sweep.scenario": resolve(plan.scenario)})
+    with output.locked(out, f"--out {out}"):
+        return _run_plan(plan, out, resume=resume, jobs=jobs, scheduler=scheduler,
+                         progress=progress)
+
+
+def _run_plan(plan: Plan, out: str, *, resume: bool, jobs: int | None, scheduler,
+              progress: bool) -> str:
+    """The rest of :func:`run_sweep`, while it holds the lock on ``out``."""
     exists = os.path.exists(out) and os.path.getsize(out) > 0
     if exists and not resume and _results.header_only(out, plan.columns):
         exists = False  # a sweep that stopped before its first run: start it again
@@ -593,11 +606,7 @@ def _ctrl_c_noted():
 
 
 def _check_out(out: str) -> None:
-    folder = os.path.dirname(os.path.abspath(out))
-    if not os.path.isdir(folder):
-        raise UsageError(f"--out {out}: folder {folder} does not exist")
-    if os.path.isdir(out):
-        raise UsageError(f"--out {out}: is a directory, expected a file path")
+    output.check(out, "--out")
 
 
 class Progress:

@@ -60,9 +60,10 @@ class TrajectoryRecorder:
                 "leader": np.stack(self.leader), "readings": np.stack(self.readings)}
 
 
-def write_trajectory(sim, path: str | os.PathLike) -> None:
-    """Write the trajectory ``sim`` recorded (``record_trajectory=True``) to ``path``."""
-    from .report import atomic_write
+def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> None:
+    """Write the trajectory ``sim`` recorded (``record_trajectory=True``) to ``path``
+    (by the rules of :mod:`swarmphys.output`; ``what`` names it in errors)."""
+    from .output import write_file
 
     if sim.trajectory is None:
         raise ValueError("the simulation was not recording its trajectory")
@@ -80,7 +81,7 @@ def write_trajectory(sim, path: str | os.PathLike) -> None:
                 leader=rec["leader"], readings=rec["readings"],
                 collisions=collisions, end_reason=sim.end_reason or "")
 
-    atomic_write(path, write)
+    write_file(path, write, what)
 
 
 class Trajectory:

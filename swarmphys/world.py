@@ -12,7 +12,6 @@ arena border and ``type: wall`` polylines).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,12 +22,14 @@ from numba import njit
 from .errors import ScenarioError
 from .formation import check_separation, formation_positions
 from .scenario import (
+    COLLISION_SLOP_FRACTION,
     BoxObstacle,
     CircleObstacle,
     PolygonObstacle,
     Robots,
     Scenario,
     WallObstacle,
+    box_corners,
 )
 
 ROBOT, OBSTACLE, WALL = 1, 2, 3
@@ -37,8 +38,6 @@ ROBOT, OBSTACLE, WALL = 1, 2, 3
 BORDER_THICKNESS = 0.5
 """Arena border walls are this thick (m), outside the arena, so nothing tunnels through."""
 
-COLLISION_SLOP_FRACTION = 0.01
-"""Allowed contact penetration, as a fraction of the robot radius."""
 
 _FIELDS = pb.BodyFields.BODY_ID | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
 
@@ -370,7 +369,7 @@ def _actuated_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
     """Each robot's body, kinematic control body and ``PivotJoint``, created in that
     order, robot after robot, before any shape: creation order is memory order,
     which the solver's sweep over joints and bodies streams through
-    (docs/performance.md). The order they are *added* to the space, and with it
+    (docs/notes/performance.md). The order they are *added* to the space, and with it
     every number the physics computes, does not depend on it
     (``tests/test_world_build.py``)."""
     moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
@@ -424,11 +423,7 @@ def _obstacle(body: pymunk.Body, ob) -> list[pymunk.Shape]:
     if isinstance(ob, CircleObstacle):
         return [pymunk.Circle(body, ob.radius, ob.center)]
     if isinstance(ob, BoxObstacle):
-        hw, hh = ob.size[0] / 2, ob.size[1] / 2
-        c, s = math.cos(ob.angle), math.sin(ob.angle)
-        pts = [(ob.center[0] + c * x - s * y, ob.center[1] + s * x + c * y)
-               for x, y in ((-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh))]
-        return [pymunk.Poly(body, pts)]
+        return [pymunk.Poly(body, box_corners(ob))]
     if isinstance(ob, PolygonObstacle):
         return [pymunk.Poly(body, [tuple(p) for p in ob.points])]
     if isinstance(ob, WallObstacle):

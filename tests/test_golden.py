@@ -1,6 +1,6 @@
 """Results pinned bit for bit: reports, events and trajectories of the shipped scenarios
 and of a noisy, communication-limited run with faults, against the files
-``scripts/golden.py`` wrote before the code was reorganised (docs/testing.md)."""
+``scripts/golden.py`` wrote before the code was reorganised (docs/reference/testing.md)."""
 
 import importlib.util
 import json
@@ -26,8 +26,11 @@ def test_results_are_the_pinned_ones(case, tmp_path):
     want_report = json.loads((want / "report.json").read_text())
     assert _pinned(got_report) == _pinned(want_report)
     assert out["events"].read_bytes() == (want / "events.csv").read_bytes()
-    assert json.loads(out["trajectory"].read_text()) == \
-        json.loads((want / "trajectory.json").read_text())
+    got, pinned = (json.loads(f.read_text()) for f in (out["trajectory"],
+                                                       want / "trajectory.json"))
+    for k in golden.UNPINNED_ARRAYS:
+        got.pop(k), pinned.pop(k)
+    assert got == pinned
 
 
 def test_the_pinned_runs_are_not_trivial():

@@ -6,13 +6,20 @@ from __future__ import annotations
 import sys
 
 from ..draw import import_pygame
-from ..errors import MissingDependencyError, naming_file
+from ..errors import MissingDependencyError, SimulationError, naming_file
 from ..events import CATEGORIES, EventStream
 from ..loading import load_scenario
+from ..output import check_distinct
 from ..report import build_report, write_report
 from ..simulation import Simulation
 from ..trajectory import write_trajectory
-from .common import add_recording_options, add_scenario_options, check_output_path, has_display
+from .common import (
+    add_recording_options,
+    add_scenario_options,
+    check_output_path,
+    has_display,
+    scenario_file,
+)
 
 
 def add_parser(sub) -> None:
@@ -49,45 +56,65 @@ def run(args) -> int:
 
     if args.lidar not in LIDARS:
         raise UsageError(f"--lidar {args.lidar}: expected one of {', '.join(sorted(LIDARS))}")
+    outputs = {f"--{o}": getattr(args, o) for o in ("report", "events", "trajectory", "record")}
+    check_distinct(outputs, {"SCENARIO": scenario_file(args.scenario)})
     for option in ("report", "events", "trajectory"):
         check_output_path(getattr(args, option), f"--{option}")
     if args.record:
         from ..recorder import check_output
 
-        check_output(args.record, "--record")
+        check_output(args.record, "--record", force=args.force)
     sim = make_simulation(args.scenario, args.overrides, args.seed, lidar=args.lidar,
                           record_trajectory=args.trajectory is not None)
-    stream = EventStream(args.events) if args.events else None
+    size = None
+    if args.record:
+        from ..recorder import parse_size
+
+        size = parse_size(args.size, sim.scenario)  # a bad --size fails before any file opens
+    stream = EventStream(args.events, what=f"--events {args.events}") if args.events else None
     if stream is not None:
         sim.attach(stream)
+    failure = None
     try:
-        if args.record:
-            record(sim, args)
-        elif args.headless or not window_possible():
-            sim.run()
-        else:
-            from ..viewer import WindowError, view
-
-            try:
-                sim = view(sim, args)
-            except WindowError as e:
-                print(f"{e}: running headless", file=sys.stderr)
-            else:
-                if not sim.done:
-                    print(f"window closed at step {sim.steps}: finishing the run headless "
-                          "(Ctrl-C stops)", file=sys.stderr)
-            sim.run()
+        sim = _run(sim, args, size)
+    except SimulationError as e:  # the outputs still get the state of the last good step
+        failure = e
     finally:
         if stream is not None:
             stream.close()
     report = build_report(sim)
     if args.report:
-        write_report(report, args.report)
+        write_report(report, args.report, f"--report {args.report}")
     if args.trajectory:
-        write_trajectory(sim, args.trajectory)
+        write_trajectory(sim, args.trajectory, f"--trajectory {args.trajectory}")
     if not args.quiet:
         print(summary_table(report))
+    if failure is not None:
+        raise SimulationError(f"{failure}; the outputs hold the state after step "
+                              f"{sim.steps}") from None
     return 0
+
+
+def _run(sim: Simulation, args, size: tuple[int, int] | None) -> Simulation:
+    """Run to the end: recording ``size`` frames, headless or in the window (then finished
+    headless)."""
+    if args.record:
+        record(sim, args, size)
+    elif args.headless or not window_possible():
+        sim.run()
+    else:
+        from ..viewer import WindowError, view
+
+        try:
+            sim = view(sim, args)
+        except WindowError as e:
+            print(f"{e}: running headless", file=sys.stderr)
+        else:
+            if not sim.done:
+                print(f"window closed at step {sim.steps}: finishing the run headless "
+                      "(Ctrl-C stops)", file=sys.stderr)
+        sim.run()
+    return sim
 
 
 def window_possible() -> bool:
@@ -103,12 +130,12 @@ def window_possible() -> bool:
     return True
 
 
-def record(sim, args) -> None:
-    """Run to the end while drawing frames into ``--record`` (no window)."""
-    from ..recorder import Recorder, open_writer, parse_size, record_run
+def record(sim, args, size: tuple[int, int]) -> None:
+    """Run to the end while drawing ``size`` frames into ``--record`` (no window)."""
+    from ..recorder import Recorder, open_writer, record_run
 
-    size = parse_size(args.size, sim.scenario)
-    with Recorder(open_writer(args.record, args.fps), sim.scenario, size) as rec:
+    writer = open_writer(args.record, args.fps, f"--record {args.record}", force=args.force)
+    with Recorder(writer, sim.scenario, size) as rec:
         record_run(sim, rec, every=args.every)
     if not args.quiet:
         print(f"recorded {rec.frames} frames to {args.record}", file=sys.stderr)

@@ -14,11 +14,13 @@ def add_parser(sub) -> None:
         "sweep", help="run a scenario over a grid of parameter values and seeds",
         description="Run SCENARIO for every combination of the --param values and every "
                     "seed, one results row per run. SCENARIO may also be a sweep file "
-                    "(a YAML file with a 'sweep:' block; see docs/sweep.md).",
+                    "(a YAML file with a 'sweep:' block; see docs/guide/sweep.md).",
         epilog="Example: swarmphys sweep scenarios/square9.yaml "
                "--param behaviors.avoid_collision.weight=0.1:10:0.1 "
                "--param behaviors.move_to_goal.weight=0.1,0.2,0.3 --seeds 3 --out results.csv")
-    p.add_argument("scenario", metavar="SCENARIO", help="scenario YAML file, or a sweep file")
+    p.add_argument("scenario", metavar="SCENARIO",
+                   help="scenario YAML file, a built-in name (swarmphys scenarios), or a sweep "
+                        "file")
     p.add_argument("--param", dest="params", action="append", default=[],
                    metavar="K=START:STOP:STEP|v1,v2,...",
                    help="a dotted scenario key and its values: an inclusive range or a "

@@ -31,8 +31,8 @@ from .figures import all_figures, save
 from .paper import W1, W2
 from .tables import paper_table, table_markdown
 
-PAPER_SCENARIO = str(Path(__file__).resolve().parents[2] / "scenarios" / "paper" / "square9.yaml")
-"""The paper's §4 set-up (in the source tree)."""
+PAPER_SCENARIO = "paper/square9"
+"""The paper's §4 set-up: a built-in scenario (:mod:`swarmphys.catalog`)."""
 
 QUICK_W1 = (0.1, 0.3, 0.6, 1.0, 2.0, 4.0, 6.0, 8.0, 10.0)
 QUICK_W2 = (0.1, 0.2, 0.3, 1.0, 1.5, 2.0, 2.5, 3.0)
@@ -56,6 +56,20 @@ SENSITIVITY: dict[str, tuple[str, ...]] = {
     "avoidance gain ×2": ("behaviors.avoid_collision.gain=0.002",),
 }
 """Variant name → overrides of the paper scenario, each run on the sensitivity grid."""
+
+
+def output_names(sensitivity: bool = False) -> list[str]:
+    """The files :func:`reproduce` (and with ``sensitivity``, :func:`sensitivity`) write
+    into the output folder, relative to it."""
+    from .paper import FIGURES
+
+    names = ["results.csv", "table1.md", "table2.md", "claims.md", "claims.json", "run.json",
+             "README.md", "heatmap_arrived.png", "heatmap_steps.png", "collisions.png"]
+    names += [f"figure{spec.number}.png" for spec in FIGURES]
+    if sensitivity:
+        names.append(os.path.join("sensitivity", "sensitivity.md"))
+        names += [os.path.join("sensitivity", _slug(n) + ".csv") for n in SENSITIVITY]
+    return names
 
 
 def read_results(path: str | os.PathLike) -> pd.DataFrame:
