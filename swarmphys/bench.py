@@ -9,7 +9,9 @@
 3. scale: steps/s of 1,000 and 10,000 robots, peak memory;
 4. the paper's sweep (w1, w2 ∈ 0.1..10, 10,000 runs of square9) with two
    processes, extrapolated from a sample of grid points;
-5. step time against robot count, and the slope on a log–log scale.
+5. step time against robot count, and the slope on a log–log scale;
+6. the substep rule: ``closing`` against ``speed`` on crowd1000 and on
+   crowd10000 at the default overlap bound, steps/s and mean substeps.
 
 Times are CPU time of the measuring thread (``time.thread_time``), so that
 other load on the machine does not count against swarmphys; the sweep also
@@ -44,7 +46,8 @@ DEFAULT_OVERLAP = Physics.model_fields["max_overlap"].default
 """physics.max_overlap of every scenario but crowd10000 (which ships with 0.2)."""
 
 TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
-           "steps_per_s_10000": 10.0, "memory_mb_10000": 1024.0, "sweep_minutes": 5.0}
+           "steps_per_s_10000": 10.0, "memory_mb_10000": 1024.0, "sweep_minutes": 5.0,
+           "closing_1000": 2.0, "closing_10000": 3.0}
 
 
 def scenario(name: str, overrides: list[str] = ()):
@@ -279,6 +282,22 @@ def scaling(counts: list[int], steps: int) -> dict:
             "slope": slope_all, "slope_from_100": slope_big}
 
 
+def substep_rules(quick: bool = False) -> list[dict]:
+    """``closing`` against ``speed``: crowd1000, and crowd10000 at the default overlap
+    bound, each rule in a fresh process; rows with both timings and their ratio."""
+    rows = []
+    for name, steps in (("crowd1000", 20 if quick else 100), ("crowd10000", 10 if quick else 30)):
+        bound = [f"physics.max_overlap={DEFAULT_OVERLAP}"]
+        runs = {rule: _in_fresh_process(time_steps, name, steps, "fast",
+                                        [*bound, f"physics.substep_rule={rule}"])
+                for rule in ("speed", "closing")}
+        rows.append({"scenario": name, "robots": runs["speed"]["robots"], "steps": steps,
+                     "speed": runs["speed"], "closing": runs["closing"],
+                     "ratio": runs["closing"]["steps_per_second"]
+                     / runs["speed"]["steps_per_second"]})
+    return rows
+
+
 def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
     steps = {"square9": 150, "crowd100": 30, "crowd1000": 5} if quick else \
         {"square9": 1000, "crowd100": 200, "crowd1000": 30}
@@ -301,7 +320,7 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
     return {"swarmphys": __version__, "pymunk": pymunk.version,
             "python": platform.python_version(), "machine": platform.machine(),
             "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
-            "scale": scale, "sweep": sweep, "scaling": growth}
+            "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick)}
 
 
 def _mark(ok: bool) -> str:
@@ -358,12 +377,32 @@ def format_table(res: dict) -> str:
             "   " + "  ".join(f"{r['robots']}: {r['ms_per_step']:.3g} ms" for r in g["rows"]),
             f"   log–log slope {g['slope']:.2f} over all counts"
             + (f", {g['slope_from_100']:.2f} from 100 robots up" if g["slope_from_100"] else ""),
-            "", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
+            ""]
+    out += format_rules(res.get("rules", []), t)
+    out += ["", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
     for r in res["overhead"] + res["fast"] + res["scale"]:
         p = r["phase_share"]
         out.append(f"   {r['scenario']:<11}{r['lidar']:<8} {p['lidar']:>4.0%} "
                    f"{p['controller']:>4.0%} {p['physics']:>4.0%} {p['bookkeeping']:>4.0%}")
     return "\n".join(out)
+
+
+def format_rules(rows: list[dict], t: dict) -> list[str]:
+    """Section 6 of the table: the substep rules side by side."""
+    if not rows:
+        return []
+    out = [f"6. substep rule, closing vs speed, max_overlap {DEFAULT_OVERLAP:g} (targets: "
+           f"crowd1000 ≥ {t['closing_1000']:.0f}×, crowd10000 ≥ {t['closing_10000']:.0f}×)",
+           f"   {'scenario':<11}{'robots':>7}{'steps':>6}{'speed st/s':>11}{'substeps':>9}"
+           f"{'closing st/s':>13}{'substeps':>9}{'ratio':>7}"]
+    for r in rows:
+        goal = t["closing_1000"] if r["robots"] <= 1000 else t["closing_10000"]
+        sp, cl = r["speed"], r["closing"]
+        out.append(f"   {r['scenario']:<11}{r['robots']:>7}{r['steps']:>6}"
+                   f"{sp['steps_per_second']:>11.1f}{sp['mean_substeps']:>9.1f}"
+                   f"{cl['steps_per_second']:>13.1f}{cl['mean_substeps']:>9.1f}"
+                   f"{r['ratio']:>7.2f}  {_mark(r['ratio'] >= goal)}")
+    return out
 
 
 def plot_scaling(growth: dict, path: str) -> None:

@@ -57,6 +57,12 @@ class Physics(Spec):
     """pymunk linear damping: fraction of velocity kept after 1 s of free motion."""
     iterations: Annotated[int, Field(ge=1, le=1000)] = 10
     """pymunk solver iterations per substep."""
+    substep_rule: Literal["speed", "closing"] = "speed"
+    """How each step's substeps are raised above ``substeps``. ``speed``: from the
+    fastest speed of the step, as if any two robots could meet head-on.
+    ``closing``: from the fastest approach that can become a contact within the
+    step (robot pairs within reach, shapes within reach), same ``max_overlap``
+    bound; a swarm moving together pays only ``substeps`` (:mod:`swarmphys.closing`)."""
 
 
 class Arena(Spec):
@@ -311,6 +317,10 @@ Fault = Annotated[
 ]
 
 
+NEUTRAL_DEFAULTS: dict[tuple[str, str], Any] = {("physics", "substep_rule"): "speed"}
+"""(section, key) → default of keys added after scenario hashes were first written."""
+
+
 class Scenario(Spec):
     """A complete, validated scenario. Build one with :func:`swarmphys.load_scenario`."""
 
@@ -378,8 +388,18 @@ class Scenario(Spec):
         return {name: float(p["weight"]) for name, p in self.behaviors.items()}
 
     def to_data(self) -> dict[str, Any]:
-        """Plain JSON-able data of the resolved scenario (defaults filled in)."""
-        return self.model_dump(mode="json")
+        """Plain JSON-able data of the resolved scenario (defaults filled in).
+
+        Keys in :data:`NEUTRAL_DEFAULTS` are left out while at their default, so
+        a scenario that does not use a newer key has the data, and so the hash
+        and the trajectory file, it had before the key existed (``sweep
+        --resume`` compares hashes); loading the data gives the same scenario.
+        """
+        data = self.model_dump(mode="json")
+        for (section, key), default in NEUTRAL_DEFAULTS.items():
+            if data[section].get(key) == default:
+                del data[section][key]
+        return data
 
     def digest(self) -> str:
         """SHA-256 of the resolved scenario, independent of key order and formatting."""

@@ -18,6 +18,7 @@ import numpy as np
 from numba import njit
 
 from .behaviors import Observations
+from .closing import ClosingRule
 from .controller import Controller
 from .events import CollisionRecorder
 from .faults import LEAVES_SWARM, FaultInjector, fault_row
@@ -97,7 +98,10 @@ class Simulation:
                                             crash_speed=scenario.collisions.crash_speed)
         self.metrics = Metrics(scenario.robots.radius)
         self.substeps = scenario.physics.substeps
-        """Physics substeps of the last step: raised with the fastest body's speed."""
+        """Physics substeps of the last step: raised by ``physics.substep_rule``."""
+        self.closing: ClosingRule | None = (
+            ClosingRule(scenario, self.world) if scenario.physics.substep_rule == "closing"
+            else None)
         self.max_substeps = 0
         n = self.world.count
         self.status = np.full(n, Status.ACTIVE, dtype=np.int8)
@@ -212,7 +216,10 @@ class Simulation:
 
         self.steps += 1
         self.collisions.step = self.steps
-        self.substeps = sc.substeps(_speed_bound(vel, command))
+        if self.closing is None:
+            self.substeps = sc.substeps(_speed_bound(vel, command))
+        else:
+            self.substeps = self.closing.substeps(pos, vel, idx, command)
         self.max_substeps = max(self.max_substeps, self.substeps)
         world.step(sc.dt / self.substeps, self.substeps)
         self.collisions.raise_pending()

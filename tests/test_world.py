@@ -17,9 +17,13 @@ R = 0.1
 PULL = {"keep_distance": {"weight": 1.0, "gain": 100.0, "distance": 0.001}}
 
 
-def head_on(x1=2.0, steps=30, physics=None, **robots):
+RULES = ["speed", "closing"]
+"""physics.substep_rule: every impact test runs under both."""
+
+
+def head_on(x1=2.0, steps=30, physics=None, rule="speed", **robots):
     sim = simulation(robots=explicit((1.0, 1.0), (x1, 1.0), **robots), behaviors=PULL,
-                     max_steps=steps, physics=physics or {})
+                     max_steps=steps, physics={"substep_rule": rule, **(physics or {})})
     gaps = []
     while sim.step():
         p = sim.positions
@@ -28,9 +32,10 @@ def head_on(x1=2.0, steps=30, physics=None, **robots):
 
 
 # the impact can fall anywhere within a substep: try several phases
+@pytest.mark.parametrize("rule", RULES)
 @pytest.mark.parametrize("x1", np.linspace(2.0, 2.05, 6))
-def test_robots_driven_head_on_overlap_less_than_a_tenth_of_a_radius(x1):
-    sim, gaps = head_on(x1)
+def test_robots_driven_head_on_overlap_less_than_a_tenth_of_a_radius(x1, rule):
+    sim, gaps = head_on(x1, rule=rule)
     assert sim.collisions.counts()["robot_robot"]["episodes"] == 1
     assert gaps.min() > -0.1 * R
     assert sim.metrics.min_separation > -0.1 * R
@@ -41,17 +46,19 @@ def test_robots_driven_head_on_overlap_less_than_a_tenth_of_a_radius(x1):
 @pytest.mark.parametrize("robots", [{"max_force": 100.0, "max_speed": 2.0},
                                     {"max_speed": 0.3}, {"max_speed": 0.1},
                                     {"max_force": 1000.0}])
-def test_other_speeds_and_actuators_do_not_overlap(robots):
-    sim, gaps = head_on(steps=60, **robots)
+@pytest.mark.parametrize("rule", RULES)
+def test_other_speeds_and_actuators_do_not_overlap(robots, rule):
+    sim, gaps = head_on(steps=60, rule=rule, **robots)
     assert sim.collisions.counts()["robot_robot"]["events"] >= 1
     assert gaps.min() > -0.1 * R
 
 
+@pytest.mark.parametrize("rule", RULES)
 @pytest.mark.parametrize("bound", [0.3, 1.0])
-def test_a_looser_overlap_bound_lets_head_on_robots_overlap_up_to_it(bound):
+def test_a_looser_overlap_bound_lets_head_on_robots_overlap_up_to_it(bound, rule):
     worst = 0.0
     for x1 in np.linspace(2.0, 2.05, 6):
-        sim, gaps = head_on(x1, physics={"max_overlap": bound, "substeps": 1})
+        sim, gaps = head_on(x1, physics={"max_overlap": bound, "substeps": 1}, rule=rule)
         assert gaps.min() > -bound * R
         assert sim.max_substeps == math.ceil(2 * 1.0 * 0.1 / (bound * R))   # 2 m/s closing
         worst = min(worst, gaps.min())
@@ -78,10 +85,12 @@ def test_robot_reaches_commanded_speed():
     assert sim.world.velocities()[0] == pytest.approx([0.5, 0.0], abs=0.01)
 
 
+@pytest.mark.parametrize("rule", RULES)
 @pytest.mark.parametrize("max_speed", [1.0, 5.0, 20.0])
-def test_robot_driven_into_a_thin_wall_never_passes(max_speed):
+def test_robot_driven_into_a_thin_wall_never_passes(max_speed, rule):
     # a 2 cm wall at x = 0.5 (faces at 0.49 and 0.51), the target behind it
     sim = simulation(robots=explicit((1.0, 1.0), max_speed=max_speed),
+                     physics={"substep_rule": rule},
                      obstacles=[{"type": "wall", "points": [[0.5, 0.0], [0.5, 2.0]],
                                  "thickness": 0.02}],
                      behaviors={"move_to_goal": {"weight": 1.0, "speed": max_speed}},
@@ -103,8 +112,9 @@ def test_robot_driven_into_a_thin_wall_never_passes(max_speed):
     assert ev.x == pytest.approx(0.51, abs=0.1 * R)
 
 
-def test_robot_driven_into_arena_border_stays_inside():
-    sim = simulation(robots=explicit((0.5, 1.0), max_speed=5.0),
+@pytest.mark.parametrize("rule", RULES)
+def test_robot_driven_into_arena_border_stays_inside(rule):
+    sim = simulation(robots=explicit((0.5, 1.0), max_speed=5.0), physics={"substep_rule": rule},
                      arena={"size": [4.0, 2.0], "walls": True},
                      behaviors={"move_to_goal": {"weight": 1.0, "speed": 5.0}},
                      target={"center": [-3.0, 1.0], "radius": 0.1}, max_steps=20)
@@ -114,9 +124,10 @@ def test_robot_driven_into_arena_border_stays_inside():
     assert [(e.category, e.other) for e in ev] == [("robot_wall", "wall:arena")]
 
 
-def test_stopped_robot_is_an_immovable_obstacle():
+@pytest.mark.parametrize("rule", RULES)
+def test_stopped_robot_is_an_immovable_obstacle(rule):
     # robot 1 fails at once and becomes static; robot 0 is driven into it
-    sim = simulation(robots=explicit((1.0, 1.0), (1.5, 1.0)),
+    sim = simulation(robots=explicit((1.0, 1.0), (1.5, 1.0)), physics={"substep_rule": rule},
                      behaviors={"move_to_goal": {"weight": 1.0, "speed": 1.0}},
                      target={"center": [3.5, 1.0]},
                      faults=[{"step": 0, "robot": 1, "kind": "fail"}], max_steps=20)
