@@ -29,7 +29,7 @@ VIDEO_SUFFIXES = (".mp4", ".mov", ".mkv", ".avi", ".webm")
 RECORD_WIDTH = 800
 """Default width of recorded frames, px; the height follows the arena's aspect."""
 MAX_SIDE = 8192
-"""Largest frame width or height, px (see docs/viewer.md: an 8192 × 8192 frame is
+"""Largest frame width or height, px (see docs/guide/viewer.md: an 8192 × 8192 frame is
 256 MiB per copy, and pygame crashes past 2 GiB)."""
 FRAME_NAME = re.compile(r"step_\d{6,}\.png")
 
