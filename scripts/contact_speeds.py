@@ -4,7 +4,7 @@ Runs a scenario under the ``speed`` rule and takes, for every step, the fastest
 relative normal speed at which a contact began in it (the events' ``normal_speed``):
 an impact at u m/s needs ceil(u dt / (max_overlap r)) substeps, however the rule
 finds u. The mean of that (at least ``physics.substeps``) over the run is the
-substep count a rule with perfect hindsight would pay (docs/performance.md).
+substep count a rule with perfect hindsight would pay (docs/notes/performance.md).
 
     python scripts/contact_speeds.py crowd1000 100
     python scripts/contact_speeds.py crowd10000 30 physics.max_overlap=0.1

@@ -25,7 +25,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-# --- bounds (docs/scenario-format.md, "Bounds") -------------------------------
+# --- bounds (docs/reference/scenario-format.md, "Bounds") -------------------------------
 # Each keeps the physics and the controller finite; none is near a real swarm.
 
 MAX_LENGTH = 1e9
@@ -56,7 +56,7 @@ MAX_ROBOTS = 100_000
 MAX_OBSTACLE_SHAPES = 10_000
 """Most obstacle shapes: a circle, box or polygon is one, a wall of k points k − 1.
 pymunk's static bounding-box tree inserts coincident or nested shapes in time
-proportional to those already there (docs/scenario-format.md)."""
+proportional to those already there (docs/reference/scenario-format.md)."""
 MAX_POLYGON_POINTS = 100
 MAX_STALL_BYTES = 2**30
 """Memory of the stall window: (stall.steps + 1) × robots × 16 bytes at most."""
@@ -403,7 +403,15 @@ NEUTRAL_DEFAULTS: dict[tuple[str, str], Any] = {("physics", "substep_rule"): "sp
 
 
 class Scenario(Spec):
-    """A complete, validated scenario. Build one with :func:`swarmphys.load_scenario`."""
+    """A complete, validated, immutable scenario: every key of a scenario file.
+
+    Build one with [load_scenario][swarmphys.load_scenario] (a file) or
+    [scenario_from_data][swarmphys.scenario_from_data] (a dict); every key,
+    its default and its unit are in the [scenario format](scenario-format.md).
+    A pydantic model: ``sc.robots.count``, ``sc.model_copy(update=...)`` for a
+    changed copy (not validated again), ``Scenario.model_json_schema()`` for
+    what ``swarmphys schema`` prints.
+    """
 
     name: str = "scenario"
     description: str = ""
@@ -441,7 +449,7 @@ class Scenario(Spec):
         return self
 
     def _check_bounds(self) -> None:
-        """The bounds that involve several keys (docs/scenario-format.md, "Bounds")."""
+        """The bounds that involve several keys (docs/reference/scenario-format.md, "Bounds")."""
         side = max(self.arena.size)
         smallest = RESOLUTION * side
         rel = f"{RESOLUTION:g} × the arena's larger side {side:g} m"

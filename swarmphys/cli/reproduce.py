@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 
 from ..errors import UsageError
+from ..output import check_distinct, check_folder
+from .common import scenario_file
 
 
 def add_parser(sub) -> None:
@@ -13,7 +15,7 @@ def add_parser(sub) -> None:
         description="Run the paper's experiment over the weights (w1, w2) and write the "
                     "results CSV, Table 1/2 analogues beside the paper's numbers, Figures "
                     "6-9 analogues, heatmaps, a collision figure and the seven claims' "
-                    "verdicts into --out. See docs/reproduction.md.")
+                    "verdicts into --out. See docs/guide/reproduction.md.")
     p.add_argument("--quick", action="store_true",
                    help="coarse grid (9 × 8 weights, 3 seeds; minutes) instead of the "
                         "paper's full grid 0.1..10 step 0.1 (hours)")
@@ -71,9 +73,11 @@ def run(args) -> int:
         return 0
     if args.seeds is not None and args.seeds < 1:
         raise UsageError(f"--seeds {args.seeds}: expected at least 1")
-    if os.path.exists(args.out) and not os.path.isdir(args.out):
-        raise UsageError(f"--out {args.out}: exists and is not a folder")
+    check_folder(args.out, "--out")
     scenario = args.scenario or pipeline.PAPER_SCENARIO
+    check_distinct({f"--out {args.out}:": os.path.join(args.out, name)
+                    for name in pipeline.output_names(args.sensitivity)},
+                   {"--scenario": scenario_file(scenario)})
     from ..loading import load_scenario
 
     load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run
