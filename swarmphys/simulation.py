@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 
 from .behaviors import Observations
+from .closing import ClosingRule
 from .controller import BehaviorOutputError, Controller
 from .end_rules import EndRules
 from .errors import SimulationError
@@ -246,7 +247,9 @@ class Simulation:
         self.metrics = Metrics(sc.robots.radius)
         self.faults = FaultInjector(sc)
         self.substeps = sc.physics.substeps
-        """Physics substeps of the last step: raised with the fastest body's speed."""
+        """Physics substeps of the last step: raised by ``physics.substep_rule``."""
+        self.closing: ClosingRule | None = (
+            ClosingRule(sc, self.world) if sc.physics.substep_rule == "closing" else None)
         self.max_substeps = 0
         n = self.world.count
         self.status = np.full(n, Status.ACTIVE, dtype=np.int8)
@@ -464,8 +467,12 @@ class Simulation:
     def _physics(self) -> None:
         self.steps += 1
         self.collisions.step = self.steps
-        self.substeps = self.scenario.substeps(_speed_bound(self._now.velocities,
-                                                            self.last_scan.command))
+        now, command = self._now, self.last_scan.command
+        if self.closing is None:
+            self.substeps = self.scenario.substeps(_speed_bound(now.velocities, command))
+        else:
+            self.substeps = self.closing.substeps(now.positions, now.velocities, now.robots,
+                                                  command)
         self.max_substeps = max(self.max_substeps, self.substeps)
         self.world.step(self.scenario.dt / self.substeps, self.substeps)
         self._check_finite()
