@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import UsageError
-from .results import label, resolve_column
+from .results import label, ok_rows, param_columns, resolve_column
 
 SPREADS = ("std", "minmax", "none")
 
@@ -24,6 +24,21 @@ def _axes(ax):
         return ax.figure, ax
     fig = Figure(figsize=(6.4, 4.4), layout="constrained")
     return fig, fig.add_subplot()
+
+
+def _distinct(**columns: str) -> None:
+    """Refuse one column in two roles (``--x w1 --y w1``)."""
+    seen: dict[str, str] = {}
+    for role, column in columns.items():
+        if column in seen:
+            raise UsageError(f"--{seen[column]} and --{role} are both {column}: "
+                             "they must be different columns")
+        seen[column] = role
+
+
+def _metric(df, role: str, column: str) -> None:
+    if column in param_columns(df) or column == "seed":
+        raise UsageError(f"--{role} {column}: is a swept parameter, expected a metric")
 
 
 def _numeric_column(df, column: str) -> None:
@@ -40,18 +55,20 @@ def plot_lines(df, x: str, y: str, series: tuple[str, list] | None = None, ax=No
     series: ``(key, values)``; ``values`` None or empty for every value present.
     spread: band around the mean over seeds: ``std`` (± one standard
         deviation), ``minmax`` (lowest to highest) or ``none``.
-    Runs with other parameters varying are pooled into the same mean.
-    Returns the matplotlib Figure; one ``Line2D`` per series on its axes.
+    Runs with other parameters varying are pooled into the same mean; failed runs
+    are left out. Returns the matplotlib Figure; one ``Line2D`` per series on its axes.
     """
     if spread not in SPREADS:
         raise UsageError(f"spread {spread!r}: expected one of {', '.join(SPREADS)}")
     x, y = resolve_column(df, x), resolve_column(df, y)
+    key = None if series is None else resolve_column(df, series[0])
+    _distinct(x=x, y=y, **({} if key is None else {"series": key}))
+    _metric(df, "y", y)
     _numeric_column(df, y)
+    df = ok_rows(df)
     groups = [(None, df)]
-    key = None
     if series is not None:
-        key, values = series
-        key = resolve_column(df, key)
+        values = series[1]
         present = sorted(df[key].dropna().unique().tolist())
         values = list(values) if values else present
         groups = []
@@ -97,10 +114,14 @@ def _edges(values: np.ndarray) -> np.ndarray:
 
 def plot_heatmap(df, x: str, y: str, value: str, ax=None):
     """The mean over seeds of ``value`` per (``x``, ``y``) cell, as a ``QuadMesh`` of shape
-    (number of y values, number of x values); empty cells are blank. Returns the Figure."""
+    (number of y values, number of x values); empty cells are blank. Failed runs are
+    left out. Returns the Figure."""
     x, y, value = (resolve_column(df, c) for c in (x, y, value))
+    _distinct(x=x, y=y, value=value)
+    _metric(df, "value", value)
     for c in (x, y, value):
         _numeric_column(df, c)
+    df = ok_rows(df)
     table = df.pivot_table(index=y, columns=x, values=value, aggfunc="mean", dropna=False)
     table = table.sort_index().sort_index(axis=1)
     fig, ax = _axes(ax)

@@ -2,7 +2,10 @@
 
 Layout: the swept parameters (one column each, named by the exact dotted key,
 cells written as the YAML text ``--set`` takes), then ``seed``, then every
-column of :func:`swarmphys.report.flat_metrics`. Each finished row is written
+column of :func:`swarmphys.report.flat_metrics`, then ``status`` (``ok``, or
+``error`` for a run that raised, whose metrics are empty) and ``error`` (its
+message). A run retried by ``--resume`` gets a new row: the last row of a run
+is the one that counts (:func:`read_results`). Each finished row is written
 with one ``write`` and flushed to the operating system at once, so killing the
 sweep (``kill -9``) can only leave a truncated *last* line;
 :func:`open_for_resume` cuts it off and :func:`read_results` ignores it. The
@@ -15,11 +18,17 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import os
 import time
 from typing import Any
 
 from .errors import UsageError
+
+OK, ERROR = "ok", "error"
+STATUS_COLUMNS = ("status", "error")
+"""The last columns: a run's status (:data:`OK` or :data:`ERROR`) and error message.
+Files written before them are read as all ``ok``."""
 
 
 def cell(value: Any) -> str:
@@ -127,11 +136,12 @@ def open_for_resume(path: str, columns: list[str]) -> tuple[ResultsWriter, list[
         return create(path, columns), []
     reader = csv.reader(io.StringIO(text))
     header = next(reader)
-    if header != list(columns):
-        raise UsageError(
-            f"--resume {path}: the file has the columns {_brief(header)}, but this sweep "
-            f"writes {_brief(columns)}: it comes from a different grid (or swarmphys version). "
-            "Use another --out, or rerun the original command.")
+    legacy = [c for c in columns if c not in STATUS_COLUMNS]
+    if header == legacy:  # written before the status column: continued in its own layout
+        columns = legacy
+    elif header != list(columns):
+        raise UsageError(f"--resume {path}: {column_difference(header, list(columns))}. "
+                         "Use another --out, or rerun the original command.")
     if os.path.getsize(path) != end:
         _truncate(path, end)
     rows = []
@@ -150,11 +160,33 @@ def _truncate(path: str, size: int) -> None:
         os.fsync(fh.fileno())
 
 
-def _brief(columns: list[str]) -> str:
-    if "seed" in columns:
-        params = columns[: columns.index("seed")]
-        return "[" + ", ".join(params) + ", seed, ...]"
-    return "[" + ", ".join(columns[:6]) + (", ...]" if len(columns) > 6 else "]")
+def column_difference(header: list[str], columns: list[str]) -> str:
+    """What differs between a file's columns and a sweep's, and what that means."""
+
+    def names(cs: list[str]) -> str:
+        return ", ".join(cs) or "none"
+
+    def params(cs: list[str]) -> list[str]:
+        return cs[: cs.index("seed")] if "seed" in cs else cs
+
+    if "seed" not in header:
+        more = ", ..." if len(header) > 6 else ""
+        return f"not a sweep results file: it has no 'seed' column ({names(header[:6])}{more})"
+    if params(header) != params(columns):
+        return (f"the file sweeps {names(params(header))}, this sweep sweeps "
+                f"{names(params(columns))}: it comes from a different grid")
+    missing = [c for c in columns if c not in header]
+    extra = [c for c in header if c not in columns]
+    if missing or extra:
+        diff = "; ".join(part for part in (
+            missing and f"this sweep writes {names(missing)}, which the file lacks",
+            extra and f"the file has {names(extra)}, which this sweep does not write") if part)
+    else:
+        k = next(i for i, (a, b) in enumerate(zip(header, columns)) if a != b)
+        diff = (f"the same columns in another order: column {k + 1} is {header[k]!r} in "
+                f"the file, {columns[k]!r} here")
+    return (f"the file's metric columns differ from this sweep's ({diff}): it was written "
+            "by another swarmphys version")
 
 
 def param_columns(df) -> list[str]:
@@ -166,36 +198,85 @@ def param_columns(df) -> list[str]:
 
 
 def read_results(path: str | os.PathLike):
-    """A results file as a :class:`pandas.DataFrame`, rows sorted by (parameters, seed).
+    """A results file as a :class:`pandas.DataFrame`: one row per run, sorted by
+    (parameters, seed).
 
-    Sorting makes the table independent of the order in which runs finished,
-    so serial, ``--jobs`` and Dask sweeps read back identical (but for
-    ``wall_time_s``). A truncated last line is ignored. Empty metric cells
-    (no arrival) are NaN.
+    A run with several rows (failed, then run again by ``--resume``) is its last
+    row. Sorting makes the table independent of the order in which runs
+    finished, so serial, ``--jobs`` and Dask sweeps read back identical (but for
+    ``wall_time_s``). A truncated last line is ignored. Empty metric cells (no
+    arrival, or a failed run) are NaN. A file from before the ``status`` column
+    gets one, all ``ok``. :func:`ok_rows` leaves out the failed runs.
     """
     import pandas as pd
 
     path = os.fspath(path)
     try:
-        text, _ = _complete_text(path)
+        with open(path, "rb") as fh:
+            blob = fh.read()
     except FileNotFoundError:
         raise UsageError(f"{path}: file not found") from None
     except IsADirectoryError:
         raise UsageError(f"{path}: is a directory, expected a results CSV") from None
-    except UnicodeDecodeError:
-        raise UsageError(f"{path}: not a UTF-8 CSV file") from None
+    kind = _binary_kind(blob)
+    if kind:
+        raise UsageError(f"{path}: {kind}, not a sweep results CSV")
+    text = blob[: blob.rfind(b"\n") + 1].decode("utf-8")
     if not text.strip():
-        raise UsageError(f"{path}: empty file, expected a sweep results CSV")
+        raise UsageError(f"{path}: " + ("a line of text with no end (no newline), expected "
+                                        "a sweep results CSV" if blob.strip() else
+                                        "empty file, expected a sweep results CSV"))
     try:
         df = pd.read_csv(io.StringIO(text))
     except (pd.errors.ParserError, ValueError) as e:
         raise UsageError(f"{path}: not a readable CSV: {e}") from None
+    if "seed" not in df.columns:
+        raise UsageError(f"{path}: not a sweep results CSV: it has no 'seed' column")
     keys = param_columns(df) + ["seed"]
+    if "status" not in df.columns:
+        df["status"], df["error"] = OK, math.nan
+    df = df.drop_duplicates(keys, keep="last")
     try:
         df = df.sort_values(keys, kind="stable")
     except TypeError:  # a column mixing numbers and text: keep the file's order
         pass
     return df.reset_index(drop=True)
+
+
+_MAGIC = ((b"PK\x03\x04", "a zip archive (a trajectory .npz?)"),
+          (b"\x89PNG", "a PNG image"), (b"GIF8", "a GIF image"), (b"%PDF", "a PDF document"),
+          (b"PAR1", "a Parquet file"), (b"\x1f\x8b", "a gzip-compressed file"),
+          (b"\x93NUMPY", "a NumPy .npy array"))
+"""Leading bytes of the binary files a user may hand a results reader by mistake:
+swarmphys' own outputs (trajectories, figures, recordings) and converted results."""
+
+
+def _binary_kind(blob: bytes) -> str | None:
+    """What a file that is not UTF-8 text is, in words; None for text."""
+    for magic, kind in _MAGIC:
+        if blob.startswith(magic):
+            return kind
+    if len(blob) >= 8 and blob[4:8] == b"ftyp":
+        return "an MP4 video"
+    if b"\0" in blob:
+        return "a binary file (it holds NUL bytes)"
+    try:
+        blob.decode("utf-8")
+    except UnicodeDecodeError as e:
+        return f"a binary or non-UTF-8 file (byte {e.start} is not UTF-8)"
+    return None
+
+
+def ok_rows(df):
+    """The runs of a results table that finished (``status`` ``ok``)."""
+    if "status" not in df.columns:
+        return df
+    return df[df["status"] == OK]
+
+
+def failed_count(df) -> int:
+    """Runs of a results table whose (last) row is an error."""
+    return 0 if "status" not in df.columns else int((df["status"] != OK).sum())
 
 
 PAPER_NAMES = {
@@ -254,8 +335,10 @@ def resolve_column(df, name: str) -> str:
 def summary(df, metrics: list[str] | tuple[str, ...] = SUMMARY_METRICS,
             by: list[str] | None = None):
     """Per parameter combination (or per ``by`` columns): the number of runs and the mean
-    and standard deviation (over seeds) of each metric. NaN (no arrival) is left out of
-    the mean; ``arrived`` counts robots, so its mean is over every run."""
+    and standard deviation (over seeds) of each metric, over the runs that finished
+    (:func:`ok_rows`). NaN (no arrival) is left out of the mean; ``arrived`` counts
+    robots, so its mean is over every run."""
+    df = ok_rows(df)
     by = param_columns(df) if by is None else [resolve_column(df, b) for b in by]
     metrics = [resolve_column(df, m) for m in metrics]
     for m in metrics:

@@ -16,11 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import UsageError
+from .errors import ScenarioError, UsageError
 from .events import CATEGORIES
 from .loading import scenario_from_data
 from .scenario import Scenario
-from .simulation import Simulation
+from .simulation import Simulation, Status
 
 FLASH_STEPS = 5
 """A collision is flashed in the frames of this many steps, starting at its own."""
@@ -93,11 +93,10 @@ class Trajectory:
         if missing:
             raise UsageError(f"{path}: not a swarmphys trajectory: missing {', '.join(missing)}")
         self.path = path
-        self.scenario: Scenario = scenario_from_data(json.loads(str(data["scenario"])),
-                                                     file=path)
+        self.scenario: Scenario = _stored_scenario(path, data["scenario"])
         self.positions = data["positions"]
         self.status = data["status"]
-        steps_1, n = self.status.shape
+        steps_1, n = _check_arrays(path, data, self.scenario)
         rays = self.scenario.robots.lidar.rays
         self.leader = data.get("leader", np.full((steps_1, 2), np.nan))
         self.readings = data.get("readings", np.full((steps_1, n, rays), np.inf, np.float32))
@@ -121,6 +120,64 @@ class Trajectory:
             status=self.status[k], leader=self.leader[k], readings=self.readings[k],
             collision_counts=tuple(int(c) for c in counts),
             flashes=np.column_stack([recent[:, 2], recent[:, 3], k - recent[:, 0]]))
+
+
+def _stored_scenario(path: str, stored: np.ndarray) -> Scenario:
+    if stored.shape != () or stored.dtype.kind != "U":
+        raise UsageError(f"{path}: scenario: expected the scenario's JSON text, found an array "
+                         f"of {stored.dtype} and shape {stored.shape}")
+    try:
+        data = json.loads(str(stored))
+    except ValueError as e:
+        raise UsageError(f"{path}: scenario: not JSON ({e})") from None
+    try:
+        return scenario_from_data(data, file=path)
+    except ScenarioError as e:
+        raise ScenarioError(f"the stored scenario is not valid: {e.message}", file=path,
+                            key=e.key) from None
+
+
+def _check_arrays(path: str, data: dict, scenario: Scenario) -> tuple[int, int]:
+    """Refuse arrays whose shapes, lengths, types or codes do not fit together (a file
+    not written by :func:`swarmphys.report.write_trajectory`, or edited); returns
+    (snapshots, robots)."""
+
+    def bad(name: str, expected: str) -> UsageError:
+        a = data[name]
+        return UsageError(f"{path}: {name}: expected {expected}, found {a.dtype} of shape "
+                          f"{a.shape}")
+
+    pos, status = data["positions"], data["status"]
+    if pos.ndim != 3 or pos.shape[0] < 1 or pos.shape[2] != 2 or pos.dtype.kind != "f":
+        raise bad("positions", "floats of shape (steps + 1, robots, 2)")
+    steps_1, n = pos.shape[:2]
+    if np.isinf(pos).any():
+        raise UsageError(f"{path}: positions: infinite values (NaN marks a robot no longer "
+                         "in the world)")
+    if status.shape != (steps_1, n) or status.dtype.kind not in "iu":
+        raise bad("status", f"integers of shape {(steps_1, n)}, one per robot per snapshot "
+                            "of positions")
+    codes = {int(c) for c in Status}
+    unknown = sorted(set(np.unique(status).tolist()) - codes)
+    if unknown:
+        raise UsageError(f"{path}: status: codes {unknown} are not robot states "
+                         f"{sorted(codes)}")
+    shapes = {"leader": ((steps_1, 2), "f"),
+              "readings": ((steps_1, n, scenario.robots.lidar.rays), "f")}
+    for name, (shape, kind) in shapes.items():
+        if name in data and (data[name].shape != shape or data[name].dtype.kind != kind):
+            raise bad(name, f"floats of shape {shape}")
+    if "collisions" in data:
+        c = data["collisions"]
+        if c.ndim != 2 or c.shape[1] != 4 or c.dtype.kind != "f":
+            raise bad("collisions", "floats of shape (events, 4): step, category, x, y")
+        steps, cats = c[:, 0], c[:, 1]
+        if not (np.all((steps >= 0) & (steps < steps_1)) and np.all(np.diff(steps) >= 0)):
+            raise UsageError(f"{path}: collisions: steps must be in 0..{steps_1 - 1}, "
+                             "in order")
+        if not np.all((cats >= 0) & (cats < len(CATEGORIES)) & (cats == np.floor(cats))):
+            raise UsageError(f"{path}: collisions: categories must be 0..{len(CATEGORIES) - 1}")
+    return steps_1, n
 
 
 class Trail:

@@ -15,11 +15,13 @@ independent streams.
 
 from __future__ import annotations
 
+import importlib
 import itertools
 import os
 import re
 import sys
 import time
+import traceback
 from contextlib import closing, contextmanager
 from dataclasses import dataclass, field
 from decimal import Decimal
@@ -44,6 +46,16 @@ MAX_VALUES = 1_000_000
 WORLD_SECTIONS = ("robots", "arena", "obstacles", "target")
 """Parameters under these keys change the starting world: every grid point's world is
 built once up front (a formation that does not fit fails before the sweep starts)."""
+
+
+class SweepFailed(SimulationError):
+    """Every run of a sweep ran, but some failed: their rows in ``out`` have
+    ``status=error`` and the message; ``--resume`` runs them again."""
+
+    def __init__(self, out: str, failed: int, total: int, first: str) -> None:
+        super().__init__(f"{failed} of {total} runs failed (rows with status=error in {out}; "
+                         f"the first: {first})")
+        self.out, self.failed, self.total, self.first = out, failed, total, first
 
 
 class SweepInterrupted(KeyboardInterrupt):
@@ -243,16 +255,32 @@ class Plan:
             row = {k: value_text(v) for k, v in self.points[run.point].items()}
         row["seed"] = str(run.seed)
         row.update({k: _results.cell(v) for k, v in metrics.items() if k != "seed"})
+        row["status"] = _results.OK
         return row
+
+    def failed_cells(self, run: Run, message: str) -> dict[str, str]:
+        """The row of a run that raised: no metrics, but the hash and versions that
+        ``--resume`` checks, ``status=error`` and the message."""
+        row = self.cells(run, {})
+        row["scenario_hash"] = self.digest(run)
+        row["swarmphys_version"], row["pymunk_version"] = versions()
+        row["status"], row["error"] = _results.ERROR, message
+        return row
+
+    def digest(self, run: Run) -> str:
+        return self.scenarios[run.point].model_copy(update={"seed": run.seed}).digest()
 
     def key(self, cells: dict[str, str]) -> tuple[str, ...]:
         return tuple(cells[k] for k in self.params) + (cells["seed"],)
 
-    def finished(self, rows: list[dict[str, str]], path: str) -> set[int]:
-        """Run ids already in ``rows`` (a results file being resumed); refuses a file
-        from another scenario, grid or swarmphys with :class:`UsageError`."""
+    def finished(self, rows: list[dict[str, str]], path: str) -> tuple[set[int], set[int]]:
+        """Run ids of ``rows`` (a results file being resumed) that finished, and those
+        whose last row is an error (to run again); refuses a file from another scenario,
+        grid or swarmphys with :class:`UsageError`. A run may have several rows only
+        while it failed: error rows, then at most one ``ok`` row, the last."""
         by_key = {self.key(self.cells(r, {})): r for r in self.runs}
         done: set[int] = set()
+        failed: set[int] = set()
         for lineno, row in enumerate(rows, start=2):
             run = by_key.get(self.key(row))
             where = f"--resume {path}: line {lineno} ({self._describe(row)})"
@@ -262,7 +290,7 @@ class Plan:
                                  "original command with --resume.")
             if run.run_id in done:
                 raise UsageError(f"{where} appears twice in the file")
-            expected = self.scenarios[run.point].model_copy(update={"seed": run.seed}).digest()
+            expected = self.digest(run)
             if row["scenario_hash"] != expected:
                 raise UsageError(f"{where} has scenario hash {row['scenario_hash'][:12]}…, "
                                  f"this sweep's is {expected[:12]}…: the file comes from a "
@@ -272,11 +300,23 @@ class Plan:
                 raise UsageError(f"{where} was run with swarmphys {versions[0]} and pymunk "
                                  f"{versions[1]}, this is swarmphys {__version__} with pymunk "
                                  f"{pymunk.version}: results would not be comparable")
-            done.add(run.run_id)
-        return done
+            status = row.get("status", _results.OK)
+            if status == _results.OK:
+                done.add(run.run_id)
+                failed.discard(run.run_id)
+            elif status == _results.ERROR:
+                failed.add(run.run_id)
+            else:
+                raise UsageError(f"{where} has status {status!r}, expected "
+                                 f"{_results.OK} or {_results.ERROR}")
+        return done, failed
 
     def _describe(self, row: dict[str, str]) -> str:
         return ", ".join(f"{k}={row[k]}" for k in [*self.params, "seed"])
+
+    def describe(self, run: Run) -> str:
+        """The run's grid point and seed, as ``K=V, ..., seed=S``."""
+        return self._describe(self.cells(run, {}))
 
 
 def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None = None, *,
@@ -307,7 +347,9 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
     if not params:
         raise UsageError("nothing to sweep: give at least one --param KEY=VALUES")
     base = scenario_from_data(data, file=path, lines=lines, overrides=overrides, seed=seed)
-    _check_world(base, path)
+    seed_values = seed_list(base.seed, seeds)
+    world = any(k.split(".")[0] in WORLD_SECTIONS for k in params)
+    _check_starts(base, [base.seed] if world else seed_values, path, lines)
     set_keys = {parse_override(t)[0] for t in overrides}
     for key, values in params.items():
         parse_override(f"{key}=0")  # a well-formed dotted key
@@ -324,29 +366,32 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
     pre = data
     for text in overrides:
         pre = _apply(pre, text)
-    world = any(k.split(".")[0] in WORLD_SECTIONS for k in params)
     points = expand_grid(params)
     value_texts = {k: [value_text(v) for v in vs] for k, vs in params.items()}
     point_texts = [dict(zip(params, combo)) for combo in
                    itertools.product(*value_texts.values())]  # the order of expand_grid
     scenarios = []
+    starts_checked: set[str] = set()
     for point, cells in zip(points, point_texts):
         texts = [f"{k}={t}" for k, t in cells.items()]
         try:
             sc = scenario_from_data(pre, file=path, lines=lines, overrides=texts, seed=base.seed)
-            if world:
-                _check_world(sc, path)
         except ScenarioError as e:
             raise _as_param_error(e, point) from None
+        if world:
+            start = sc.model_dump_json(include={"arena", "obstacles", "robots"})
+            if start not in starts_checked:
+                _check_starts(sc, seed_values, path, lines, point)
+                starts_checked.add(start)
         scenarios.append(sc)
-    seed_values = seed_list(base.seed, seeds)
     runs = []
     for i, cells in enumerate(point_texts):
         texts = tuple(overrides) + tuple(f"{k}={t}" for k, t in cells.items())
         runs.extend(Run(len(runs), i, s, texts) for s in seed_values)
     return Plan(scenario=path, data=data, params=params, seeds=seed_values, points=points,
                 scenarios=scenarios, runs=runs,
-                columns=[*params, "seed", *metric_columns(base)], point_texts=point_texts)
+                columns=[*params, "seed", *metric_columns(base), *_results.STATUS_COLUMNS],
+                point_texts=point_texts)
 
 
 def _apply(data: dict, text: str) -> dict:
@@ -355,14 +400,35 @@ def _apply(data: dict, text: str) -> dict:
     return apply_override(data, *parse_override(text))
 
 
-def _check_world(sc: Scenario, path: str) -> None:
-    """Build the starting world once, as ``swarmphys validate`` does."""
-    from .world import build_world
+def _check_starts(sc: Scenario, seeds: list[int], path: str, lines: dict,
+                  point: dict | None = None) -> None:
+    """Check the start of the world of ``sc`` with every seed, as building the world in
+    the run would: a formation with ``jitter`` or ``type: random`` may fit with one seed
+    and not with another. Raises a :class:`ScenarioError` naming the file, the grid
+    point and the seeds that fail."""
+    from .world import check_start, static_space
 
-    try:
-        build_world(sc, generator(sc.seed, "formation"))
-    except ScenarioError as e:
-        raise ScenarioError(e.message, file=e.file or path, line=e.line, key=e.key) from None
+    space = static_space(sc)
+    failed: list[tuple[int, ScenarioError]] = []
+    for s in seeds:
+        try:
+            check_start(sc, generator(s, "formation"), space)
+        except ScenarioError as e:
+            failed.append((s, e))
+    if not failed:
+        return
+    s, e = failed[0]
+    where = [f"seed {s}"]
+    if len(seeds) > 1:
+        bad = ", ".join(str(f[0]) for f in failed)
+        where.append(f"{len(failed)} of the {len(seeds)} seeds {seeds[0]}..{seeds[-1]} fail: "
+                     f"{bad}" if len(failed) > 1 else
+                     f"the only one of the seeds {seeds[0]}..{seeds[-1]} that fails")
+    if point is not None:
+        where.append("grid point " + ", ".join(f"{k}={value_text(v)}" for k, v in point.items()))
+    key = e.key or "robots.formation"
+    raise ScenarioError(f"{e.message} (with {'; '.join(where)})", file=e.file or path,
+                        line=lines.get(tuple(key.split("."))), key=key)
 
 
 def _as_param_error(e: ScenarioError, point: dict) -> ScenarioError:
@@ -401,18 +467,50 @@ def run_one(run_id: int, data: dict, overrides: tuple[str, ...], seed: int
     return run_id, flat_metrics(build_report(sim))
 
 
-def _failed(run: Run, e: BaseException) -> SwarmphysError:
-    sets = " ".join(f"--set {t}" for t in run.overrides)
-    msg = f"run {sets} --seed {run.seed}: {type(e).__name__}: {e}"
-    return ScenarioError(msg) if isinstance(e, ScenarioError) else SimulationError(msg)
+def attempt(run_id: int, data: dict, overrides: tuple[str, ...], seed: int,
+            imports: tuple[str, ...] = ()) -> tuple[int, dict | None, str | None]:
+    """:func:`run_one`, with a failure caught where it happens (in the worker):
+    ``(run_id, metrics, None)``, or ``(run_id, None, message)`` if the run raised.
+
+    Anything a worker pool or a cluster raises instead (a worker that died, a lost
+    connection) is then not a failure of the run, and stops the sweep.
+    imports: modules to import first, those that register the scenario's behaviors
+        from Python (a ``spawn`` worker or a Dask worker starts without them).
+    """
+    try:
+        for module in imports:
+            importlib.import_module(module)
+        return (*run_one(run_id, data, overrides, seed), None)
+    except Exception as e:  # noqa: BLE001 - any failure of one run becomes its row
+        return run_id, None, failure_message(e)
+
+
+def failure_message(e: BaseException) -> str:
+    """One line: the exception's type and text, and for an exception swarmphys did
+    not raise on purpose (a bug) the place it was raised."""
+    text = " ".join(line.strip() for line in str(e).splitlines() if line.strip())
+    message = f"{type(e).__name__}: {text}" if text else type(e).__name__
+    if not isinstance(e, SwarmphysError) and e.__traceback__ is not None:
+        frame = traceback.extract_tb(e.__traceback__)[-1]
+        message += f" (at {os.path.basename(frame.filename)}:{frame.lineno} in {frame.name})"
+    return message
+
+
+def _plugin_modules(plan: Plan) -> tuple[str, ...]:
+    """Modules that registered the behaviors the sweep's scenarios use, but for swarmphys'
+    own and a script's ``__main__`` (which a ``spawn`` worker runs again itself)."""
+    from .behaviors import registered_behaviors
+
+    registry = registered_behaviors()
+    names = {name for sc in plan.scenarios for name in sc.behaviors}
+    modules = {registry[n].fn.__module__ for n in names if n in registry}
+    return tuple(sorted(m for m in modules if m != "__main__"
+                        and m.split(".")[0] != "swarmphys"))
 
 
 def _serial(todo: list[Run], plan: Plan):
     for run in todo:
-        try:
-            yield run, run_one(run.run_id, plan.data, run.overrides, run.seed)[1]
-        except SwarmphysError as e:
-            raise _failed(run, e) from None
+        yield run, *attempt(run.run_id, plan.data, run.overrides, run.seed)[1:]
 
 
 def _init_worker(parent: int) -> None:
@@ -440,7 +538,8 @@ def _processes(todo: list[Run], plan: Plan, jobs: int):
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_init_worker,
                              initargs=(os.getpid(),)) as pool:
-        futures = {pool.submit(run_one, r.run_id, plan.data, r.overrides, r.seed): r
+        imports = _plugin_modules(plan)
+        futures = {pool.submit(attempt, r.run_id, plan.data, r.overrides, r.seed, imports): r
                    for r in todo}
         try:
             yield from _finished(futures, as_completed)
@@ -450,13 +549,17 @@ def _processes(todo: list[Run], plan: Plan, jobs: int):
 
 
 def _finished(futures: dict, as_completed):
-    """(run, row) of each future as it completes (``concurrent.futures`` or Dask)."""
+    """(run, metrics, error) of each future as it completes (``concurrent.futures`` or
+    Dask). The run's own failures come back as ``error``; an exception here is the
+    pool's or the cluster's, and stops the sweep."""
     for future in as_completed(futures):
         run = futures[future]
         try:
-            yield run, future.result()[1]
-        except Exception as e:
-            raise _failed(run, e) from None
+            yield run, *future.result()[1:]
+        except Exception as e:  # noqa: BLE001 - reported with the run it happened in
+            sets = " ".join(f"--set {t}" for t in run.overrides)
+            raise SimulationError(f"the sweep stopped: running {sets} --seed {run.seed}: "
+                                  f"{failure_message(e)}") from None
 
 
 def _dask(todo: list[Run], plan: Plan, scheduler):
@@ -478,8 +581,10 @@ def _dask(todo: list[Run], plan: Plan, scheduler):
     try:
         _check_worker_versions(client)
         data = client.scatter(plan.data, broadcast=True, hash=False)
+        imports = _plugin_modules(plan)
         for r in todo:
-            futures[client.submit(run_one, r.run_id, data, r.overrides, r.seed, pure=False)] = r
+            futures[client.submit(attempt, r.run_id, data, r.overrides, r.seed, imports,
+                                  pure=False)] = r
         yield from _finished(futures, as_completed)
     finally:
         client.cancel(list(futures))
@@ -524,6 +629,9 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
         scenario, grid or version is refused (:class:`UsageError`).
     scheduler: a Dask scheduler address (``tcp://host:8786``) or a
         ``distributed.Client``; overrides ``jobs``.
+    A run that raises is a row with ``status=error`` and the message, and the sweep
+    goes on; after the last run, :class:`SweepFailed` (a :class:`SimulationError`)
+    says how many failed. ``resume`` runs them again: the last row of a run wins.
     Raises :class:`SweepInterrupted` on Ctrl-C, after the finished rows are safe.
     """
     out = os.fspath(out)
@@ -540,15 +648,17 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
     if exists and not resume:
         raise UsageError(f"--out {out}: the file exists; add --resume to continue it, or "
                          "choose another --out")
+    retry: set[int] = set()
     if exists:
         writer, rows = _results.open_for_resume(out, plan.columns)
         try:
-            done = plan.finished(rows, out)
+            done, retry = plan.finished(rows, out)
         except UsageError:
             writer.close()
             raise
     else:
         writer, done = _results.create(out, plan.columns), set()
+    legacy = writer.columns != plan.columns  # a file from before the status column
     todo = [r for r in plan.runs if r.run_id not in done]
     jobs = default_jobs() if jobs is None else jobs
     if jobs < 1:
@@ -559,12 +669,19 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
         source = _serial(todo, plan)
     else:
         source = _processes(todo, plan, min(jobs, len(todo)))
-    bar = Progress(len(plan.runs), len(done), enabled=progress)
+    bar = Progress(len(plan.runs), len(done), enabled=progress, retry=len(retry))
     count = len(done)
+    failures: list[str] = []
     try:
         with writer, closing(source), _ctrl_c_noted() as ctrl_c:
-            for run, metrics in source:
-                writer.append(plan.cells(run, metrics))
+            for run, metrics, error in source:
+                if error is None:
+                    writer.append(plan.cells(run, metrics))
+                else:
+                    failures.append(f"{plan.describe(run)}: {error}")
+                    bar.note(f"sweep: run failed, {failures[-1]}")
+                    if not legacy:
+                        writer.append(plan.failed_cells(run, error))
                 count += 1
                 bar.update()
                 if ctrl_c:
@@ -573,6 +690,10 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
         bar.close()
         raise SweepInterrupted(out, count, len(plan.runs)) from None
     bar.close()
+    if failures:
+        first = failures[0] + ("; not written: the file predates the status column"
+                               if legacy else "")
+        raise SweepFailed(out, len(failures), len(plan.runs), first)
     return out
 
 
@@ -613,7 +734,7 @@ class Progress:
     ``every`` seconds (and at the end) otherwise."""
 
     def __init__(self, total: int, initial: int = 0, *, enabled: bool = True,
-                 stream=None, every: float = 10.0) -> None:
+                 stream=None, every: float = 10.0, retry: int = 0) -> None:
         self.total, self.done, self.initial = total, initial, initial
         self.stream = stream or sys.stderr
         self.enabled = enabled
@@ -626,8 +747,16 @@ class Progress:
 
             self.bar = tqdm(total=total, initial=initial, unit="run", desc="sweep",
                             file=self.stream, dynamic_ncols=True, smoothing=0.05)
-        elif enabled and initial:
-            self._print(f"sweep: resuming, {initial} of {total} runs already done")
+        elif enabled and (initial or retry):
+            again = f", {retry} failed runs to run again" if retry else ""
+            self._print(f"sweep: resuming, {initial} of {total} runs already done{again}")
+
+    def note(self, line: str) -> None:
+        """A line of its own (above the bar on a terminal)."""
+        if self.bar is not None:
+            self.bar.write(line, file=self.stream)
+        elif self.enabled:
+            self._print(line)
 
     def update(self) -> None:
         self.done += 1

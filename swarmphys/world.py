@@ -364,3 +364,25 @@ def _check_start(space: pymunk.Space, sc: Scenario, pos: np.ndarray) -> None:
             raise ScenarioError(
                 f"robot {i} at ({p[0]:.4g}, {p[1]:.4g}) overlaps an obstacle or wall "
                 f"(gap {q.distance - r:.4g} m); move the formation", key="robots.formation")
+
+
+def static_space(scenario: Scenario) -> pymunk.Space:
+    """A space holding only the arena border and the obstacles: what :func:`check_start`
+    tests starting positions against, built once for many seeds."""
+    space = pymunk.Space(threaded=False)
+    if scenario.arena.walls:
+        _border(space, scenario)
+    for ob in scenario.obstacles:
+        space.add(*_obstacle(space.static_body, ob))
+    return space
+
+
+def check_start(scenario: Scenario, rng: np.random.Generator,
+                space: pymunk.Space | None = None) -> None:
+    """Raise the :class:`ScenarioError` :func:`build_world` would raise with ``rng``, at
+    about a quarter of its cost (no robot bodies): a sweep checks every seed's start.
+
+    space: :func:`static_space` of ``scenario``, to share between seeds.
+    """
+    _check_start(space or static_space(scenario), scenario,
+                 formation_positions(scenario.robots, rng))

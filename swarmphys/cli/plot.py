@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 
 from ..errors import UsageError
 from .common import check_output_path
@@ -37,7 +38,7 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     from ..plot import plot_heatmap, plot_lines, save
-    from ..results import read_results
+    from ..results import failed_count, read_results
     from .sweep import parse_param
 
     ext = os.path.splitext(args.output)[1].lower()
@@ -45,6 +46,10 @@ def run(args) -> int:
         raise UsageError(f"-o {args.output}: expected a file ending in {', '.join(FORMATS)}")
     check_output_path(args.output, "-o")
     df = read_results(args.results)
+    failed = failed_count(df)
+    if failed:
+        print(f"note: {failed} failed runs (status=error) in {args.results} are left out",
+              file=sys.stderr)
     if args.kind == "heatmap":
         if args.value is None:
             raise UsageError("--kind heatmap needs --value METRIC (the cell colour)")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 
 from ..errors import UsageError
 
@@ -67,7 +68,14 @@ def run(args) -> int:
         if not os.path.isfile(csv_path):
             raise UsageError(f"--check: {csv_path} does not exist; run "
                              f"`swarmphys reproduce --out {args.out}` first")
-        print(verdicts_text(check_claims(pipeline.read_results(csv_path))))
+        from ..results import failed_count, ok_rows, read_results
+
+        df = read_results(csv_path)
+        pipeline.check_table(df, csv_path)
+        if failed_count(df):
+            print(f"note: {failed_count(df)} failed runs (status=error) in {csv_path} are "
+                  "left out; `swarmphys reproduce --resume` runs them again", file=sys.stderr)
+        print(verdicts_text(check_claims(ok_rows(df))))
         return 0
     if args.seeds is not None and args.seeds < 1:
         raise UsageError(f"--seeds {args.seeds}: expected at least 1")
@@ -79,9 +87,17 @@ def run(args) -> int:
     from ..loading import load_scenario
 
     load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run
-    meta = pipeline.reproduce(args.out, quick=args.quick, w1s=args.w1, w2s=args.w2,
-                              seeds=args.seeds, scenario=scenario, overrides=args.overrides,
-                              jobs=args.jobs, progress=not args.quiet, resume=args.resume)
+    from ..sweep import SweepFailed
+
+    try:
+        meta = pipeline.reproduce(args.out, quick=args.quick, w1s=args.w1, w2s=args.w2,
+                                  seeds=args.seeds, scenario=scenario,
+                                  overrides=args.overrides, jobs=args.jobs,
+                                  progress=not args.quiet, resume=args.resume)
+    except SweepFailed as e:
+        print(f"reproduce: {e}; no tables or figures were written. Once the cause is fixed, "
+              "run the failed ones again with the same command and --resume", file=sys.stderr)
+        return 1
     print(f"{meta['runs']} runs in {meta['wall_time_s']:.0f} s; wrote {args.out}/README.md")
     if args.sensitivity:
         print(pipeline.sensitivity(args.out, scenario=scenario, overrides=args.overrides,

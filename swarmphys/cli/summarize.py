@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("summarize", help="print a table of a sweep's results",
@@ -19,9 +21,14 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..results import SUMMARY_METRICS, label, read_results, summary
+    from ..results import SUMMARY_METRICS, failed_count, label, ok_rows, read_results, summary
 
     df = read_results(args.results)
+    failed = failed_count(df)
+    if failed:
+        print(f"note: {failed} failed runs (status=error) in {args.results} are left out; "
+              "`swarmphys sweep ... --resume` runs them again", file=sys.stderr)
+    df = ok_rows(df)
     metrics = args.metrics.split(",") if args.metrics else list(SUMMARY_METRICS)
     by = args.by.split(",") if args.by else None
     table = summary(df, metrics, by)

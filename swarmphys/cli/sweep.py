@@ -70,7 +70,7 @@ def resume_command(args) -> str:
 
 
 def run(args) -> int:
-    from ..sweep import SweepInterrupted, run_sweep
+    from ..sweep import SweepFailed, SweepInterrupted, run_sweep
 
     params: dict[str, list] = {}
     for text in args.params:
@@ -87,5 +87,9 @@ def run(args) -> int:
         print(f"\ninterrupted: {e.done} of {e.total} runs are in {e.out}; continue with\n"
               f"  {resume_command(args)}", file=sys.stderr)
         return 130
+    except SweepFailed as e:
+        print(f"sweep: {e}; every other run is in {e.out}. Once the cause is fixed, run the "
+              f"failed ones again with\n  {resume_command(args)}", file=sys.stderr)
+        return 1
     print(f"results: {out}")
     return 0

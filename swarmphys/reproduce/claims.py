@@ -248,7 +248,10 @@ CHECKS: dict[int, Callable[[pd.DataFrame], Outcome]] = {
 
 
 def check_claims(df: pd.DataFrame) -> list[Verdict]:
-    """Every claim on all runs, and on each seed's runs alone (the spread)."""
+    """Every claim on the finished runs, all together and each seed's alone (the spread)."""
+    from ..results import ok_rows
+
+    df = ok_rows(df)
     seeds = sorted(df["seed"].unique()) if "seed" in df else []
     out = []
     for n, check in CHECKS.items():

@@ -24,6 +24,7 @@ from typing import Any
 
 import pandas as pd
 
+from ..errors import UsageError
 from ..loading import load_scenario
 from ..report import atomic_write
 from .claims import check_claims, verdict_label, verdicts_markdown
@@ -58,11 +59,38 @@ SENSITIVITY: dict[str, tuple[str, ...]] = {
 """Variant name → overrides of the paper scenario, each run on the sensitivity grid."""
 
 
-def read_results(path: str | os.PathLike) -> pd.DataFrame:
-    """A results CSV as a DataFrame (:func:`swarmphys.sweep.read_results`)."""
-    from ..sweep import read_results as read
+CLAIM_METRICS = ("arrived", "last_arrival_step", "robot_robot_episodes")
+"""The metric columns the claims are checked on."""
 
-    return read(path)
+
+def read_results(path: str | os.PathLike) -> pd.DataFrame:
+    """The finished runs of a results CSV of this experiment, as a DataFrame
+    (:func:`swarmphys.results.read_results`, then :func:`check_table`)."""
+    from ..results import ok_rows
+    from ..results import read_results as read
+
+    df = read(path)
+    check_table(df, os.fspath(path))
+    return ok_rows(df)
+
+
+def check_table(df: pd.DataFrame, path: str) -> None:
+    """Refuse, with :class:`UsageError`, a results table that does not sweep exactly
+    (w1, w2) with numbers, or lacks a metric the claims need: another sweep's file."""
+    from ..results import param_columns
+
+    params = param_columns(df)
+    if sorted(params) != sorted([W1, W2]):
+        raise UsageError(f"{path}: not the results of `swarmphys reproduce`: it sweeps "
+                         f"{', '.join(params) or 'nothing'}, the experiment sweeps exactly "
+                         f"{W1} (w1) and {W2} (w2)")
+    for column in params:
+        if not pd.api.types.is_numeric_dtype(df[column]):
+            raise UsageError(f"{path}: column {column} holds values that are not numbers")
+    missing = [c for c in CLAIM_METRICS if c not in df.columns]
+    if missing:
+        raise UsageError(f"{path}: lacks the metric columns {', '.join(missing)}: not the "
+                         "results of this swarmphys' `reproduce`")
 
 
 def full_grid() -> tuple[list[float], list[float]]:
