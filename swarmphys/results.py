@@ -227,7 +227,7 @@ def read_results(path: str | os.PathLike):
                                         "a sweep results CSV" if blob.strip() else
                                         "empty file, expected a sweep results CSV"))
     try:
-        df = pd.read_csv(io.StringIO(text))
+        df = pd.read_csv(io.StringIO(_last_rows(text)))
     except (pd.errors.ParserError, ValueError) as e:
         raise UsageError(f"{path}: not a readable CSV: {e}") from None
     if "seed" not in df.columns:
@@ -235,12 +235,26 @@ def read_results(path: str | os.PathLike):
     keys = param_columns(df) + ["seed"]
     if "status" not in df.columns:
         df["status"], df["error"] = OK, math.nan
-    df = df.drop_duplicates(keys, keep="last")
     try:
         df = df.sort_values(keys, kind="stable")
     except TypeError:  # a column mixing numbers and text: keep the file's order
         pass
     return df.reset_index(drop=True)
+
+
+def _last_rows(text: str) -> str:
+    """The CSV text with only the last row of each run (parameter and seed cells), so that
+    a run retried after an error reads back exactly as if it had never failed: the
+    column types are inferred from the rows that count."""
+    rows = list(csv.reader(io.StringIO(text)))
+    header, body = rows[0], rows[1:]
+    if "seed" not in header:
+        return text
+    k = header.index("seed") + 1
+    last = {tuple(r[:k]): i for i, r in enumerate(body)}
+    if len(last) == len(body):
+        return text
+    return "".join(_line(r) for r in [header, *(body[i] for i in sorted(last.values()))])
 
 
 _MAGIC = ((b"PK\x03\x04", "a zip archive (a trajectory .npz?)"),

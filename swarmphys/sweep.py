@@ -43,6 +43,8 @@ from .seeding import generator
 _NUMBER = re.compile(r"[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?")
 _INTEGER = re.compile(r"[-+]?\d+")
 MAX_VALUES = 1_000_000
+NOTED_FAILURES = 10
+"""Failed runs a sweep prints as they happen; the rest are only in the results file."""
 WORLD_SECTIONS = ("robots", "arena", "obstacles", "target")
 """Parameters under these keys change the starting world: every grid point's world is
 built once up front (a formation that does not fit fails before the sweep starts)."""
@@ -671,15 +673,20 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
         source = _processes(todo, plan, min(jobs, len(todo)))
     bar = Progress(len(plan.runs), len(done), enabled=progress, retry=len(retry))
     count = len(done)
-    failures: list[str] = []
+    failed, first = 0, ""
     try:
         with writer, closing(source), _ctrl_c_noted() as ctrl_c:
             for run, metrics, error in source:
                 if error is None:
                     writer.append(plan.cells(run, metrics))
                 else:
-                    failures.append(f"{plan.describe(run)}: {error}")
-                    bar.note(f"sweep: run failed, {failures[-1]}")
+                    failed += 1
+                    what = f"{plan.describe(run)}: {error}"
+                    first = first or what
+                    if failed <= NOTED_FAILURES:
+                        more = (" (further failures are not printed)"
+                                if failed == NOTED_FAILURES else "")
+                        bar.note(f"sweep: run failed, {what}{more}")
                     if not legacy:
                         writer.append(plan.failed_cells(run, error))
                 count += 1
@@ -690,10 +697,10 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
         bar.close()
         raise SweepInterrupted(out, count, len(plan.runs)) from None
     bar.close()
-    if failures:
-        first = failures[0] + ("; not written: the file predates the status column"
-                               if legacy else "")
-        raise SweepFailed(out, len(failures), len(plan.runs), first)
+    if failed:
+        if legacy:
+            first += "; failed runs are not written: the file predates the status column"
+        raise SweepFailed(out, failed, len(plan.runs), first)
     return out
 
 

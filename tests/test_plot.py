@@ -79,3 +79,22 @@ def test_plot_and_summarize_commands(table, tmp_path, capsys):
     assert (first[W1], first[W2], first["runs"]) == (4.0, 0.1, 2)
     assert first["arrived mean"] == 6.5
     assert first["arrived std"] == pytest.approx(np.std([6.0, 7.0], ddof=1))
+
+
+def test_one_column_in_two_roles_is_a_one_line_error(table, tmp_path, capsys):
+    csv = tmp_path / "r.csv"
+    table.to_csv(csv, index=False)
+    out = str(tmp_path / "f.png")
+    for args, expected in [
+            (["--kind", "heatmap", "--x", "w1", "--y", "w1", "--value", "arrived"],
+             f"--x and --y are both {W1}"),
+            (["--kind", "heatmap", "--x", "w1", "--y", "w2", "--value", "w2"],
+             f"--y and --value are both {W2}"),
+            (["--x", "w1", "--y", "arrived", "--series", "w1"],
+             f"--x and --series are both {W1}"),
+            (["--x", "w1", "--y", "w2"], f"--y {W2}: is a swept parameter, expected a metric")]:
+        assert main(["plot", str(csv), *args, "-o", out]) == 2, args
+        err = capsys.readouterr().err.strip()
+        assert err == f"error: {expected}: they must be different columns" or \
+            err == f"error: {expected}", err
+    assert not (tmp_path / "f.png").exists()

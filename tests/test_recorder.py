@@ -209,3 +209,42 @@ def test_render_bad_input_exits_2(tmp_path, capsys):
         main(["run", SQUARE9, "--record", str(tmp_path / "x.gif"), "--every", "0"])
     assert e.value.code == 2
     assert not (tmp_path / "x.gif").exists()
+
+
+def test_render_of_arrays_that_do_not_fit_is_a_one_line_error(tmp_path, capsys):
+    sim = Simulation(load_scenario(SQUARE9, ["max_steps=6"]), record_trajectory=True).run()
+    good = tmp_path / "good.npz"
+    write_trajectory(sim, good)
+    arrays = dict(np.load(good))
+    steps_1, n = arrays["status"].shape
+    cases = {
+        "positions of wrong shape": ({"positions": arrays["positions"][:, :, :1]},
+                                     "positions: expected floats of shape (steps + 1, robots, "
+                                     "2), found float64 of shape (7, 9, 1)"),
+        "status shorter than positions": ({"status": arrays["status"][:-1]},
+                                          f"status: expected integers of shape ({steps_1}, "
+                                          f"{n}), one per robot per snapshot of positions, "
+                                          f"found int8 of shape ({steps_1 - 1}, {n})"),
+        "readings of another length": ({"readings": arrays["readings"][:-2]},
+                                       "readings: expected floats of shape (7, 9, 12), "
+                                       "found float32 of shape (5, 9, 12)"),
+        "leader of wrong width": ({"leader": arrays["leader"][:, :1]},
+                                  "leader: expected floats of shape (7, 2)"),
+        "unknown status codes": ({"status": arrays["status"] + 7}, "status: codes [7] are not"),
+        "collisions past the end": ({"collisions": np.array([[99.0, 0, 1, 1]])},
+                                    "collisions: steps must be in 0..6, in order"),
+        "scenario not JSON": ({"scenario": np.array("{robots: 9")}, "scenario: not JSON"),
+        "scenario of an array": ({"scenario": np.arange(3)},
+                                 "scenario: expected the scenario's JSON text"),
+        "scenario not valid": ({"scenario": np.array(json.dumps({"robots": {"count": -1}}))},
+                               "the stored scenario is not valid"),
+    }
+    for name, (change, expected) in cases.items():
+        bad = tmp_path / "bad.npz"
+        np.savez_compressed(bad, **{**arrays, **change})
+        out = tmp_path / "x.gif"
+        assert main(["render", str(bad), "-o", str(out)]) == 2, name
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith(f"error: {bad}"), (name, err)
+        assert expected in err, (name, err)
+        assert not out.exists()

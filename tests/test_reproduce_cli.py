@@ -65,6 +65,22 @@ def test_check_without_results_is_a_usage_error(tmp_path, capsys):
     assert "results.csv does not exist" in capsys.readouterr().err
 
 
+def test_check_on_another_sweeps_results_is_a_one_line_error(tiny, tmp_path, capsys):
+    other = tmp_path / "other"
+    other.mkdir()
+    df = pd.read_csv(tiny / "results.csv")
+    df.drop(columns=W2).rename(columns={W1: "robots.count"}).to_csv(other / "results.csv",
+                                                                     index=False)
+    assert main(["reproduce", "--check", "--out", str(other)]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"error: {other / 'results.csv'}: not the results of `swarmphys reproduce`: "
+                   f"it sweeps robots.count, the experiment sweeps exactly {W1} (w1) and "
+                   f"{W2} (w2)\n")
+    df.drop(columns="robot_robot_episodes").to_csv(other / "results.csv", index=False)
+    assert main(["reproduce", "--check", "--out", str(other)]) == 2
+    assert "lacks the metric columns robot_robot_episodes" in capsys.readouterr().err
+
+
 def test_bad_override_exits_2_before_running(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["reproduce", "--out", str(out), "--set", "robots.count=-1"]) == 2

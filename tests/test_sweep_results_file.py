@@ -2,6 +2,7 @@
 loses nothing finished), the disk at most every ``sync_seconds`` and on close."""
 
 import swarmphys.results as results
+from swarmphys.cli import main
 from swarmphys.sweep import plan_sweep, value_text
 
 
@@ -69,3 +70,33 @@ robots:
   radius: 0.1
 target: {center: [3.0, 1.5], radius: 0.5}
 """
+
+
+def test_a_binary_file_is_named_for_what_it_is(tmp_path, capsys):
+    import numpy as np
+    import pytest
+
+    from swarmphys.errors import UsageError
+
+    cases = {"zeros.csv": bytes(1000), "t.npz": None, "f.png": b"\x89PNG\r\n\x1a\n" + bytes(20),
+             "latin.csv": "a,seed\né,1\n".encode("latin-1")}
+    np.savez_compressed(tmp_path / "t.npz", positions=np.zeros((3, 2, 2)))
+    for name, blob in cases.items():
+        if blob is not None:
+            (tmp_path / name).write_bytes(blob)
+    expected = {"zeros.csv": "a binary file (it holds NUL bytes)",
+                "t.npz": "a zip archive (a trajectory .npz?)", "f.png": "a PNG image",
+                "latin.csv": "a binary or non-UTF-8 file (byte 7 is not UTF-8)"}
+    for name, kind in expected.items():
+        with pytest.raises(UsageError) as e:
+            results.read_results(tmp_path / name)
+        assert str(e.value) == f"{tmp_path / name}: {kind}, not a sweep results CSV"
+    (tmp_path / "empty.csv").write_bytes(b"")
+    (tmp_path / "open.csv").write_bytes(b"a,seed")
+    with pytest.raises(UsageError, match="empty file"):
+        results.read_results(tmp_path / "empty.csv")
+    with pytest.raises(UsageError, match="no end"):
+        results.read_results(tmp_path / "open.csv")
+    assert main(["summarize", str(tmp_path / "zeros.csv")]) == 2
+    assert capsys.readouterr().err == (f"error: {tmp_path / 'zeros.csv'}: a binary file (it "
+                                       "holds NUL bytes), not a sweep results CSV\n")
