@@ -46,17 +46,20 @@ MAX_VALUES = 1_000_000
 NOTED_FAILURES = 10
 """Failed runs a sweep prints as they happen; the rest are only in the results file."""
 WORLD_SECTIONS = ("robots", "arena", "obstacles", "target")
-"""Parameters under these keys change the starting world: every grid point's world is
-built once up front (a formation that does not fit fails before the sweep starts)."""
+"""Parameters under these keys change the starting world: the start of each distinct
+world is checked with every seed up front (a formation that does not fit fails before
+the sweep starts); otherwise only the base scenario's, with every seed."""
 
 
 class SweepFailed(SimulationError):
     """Every run of a sweep ran, but some failed: their rows in ``out`` have
     ``status=error`` and the message; ``--resume`` runs them again."""
 
-    def __init__(self, out: str, failed: int, total: int, first: str) -> None:
-        super().__init__(f"{failed} of {total} runs failed (rows with status=error in {out}; "
-                         f"the first: {first})")
+    def __init__(self, out: str, failed: int, total: int, first: str, *,
+                 written: bool = True) -> None:
+        where = (f"rows with status=error in {out}" if written else
+                 f"not written: {out} predates the status column")
+        super().__init__(f"{failed} of {total} runs failed ({where}; the first: {first})")
         self.out, self.failed, self.total, self.first = out, failed, total, first
 
 
@@ -698,9 +701,7 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
         raise SweepInterrupted(out, count, len(plan.runs)) from None
     bar.close()
     if failed:
-        if legacy:
-            first += "; failed runs are not written: the file predates the status column"
-        raise SweepFailed(out, failed, len(plan.runs), first)
+        raise SweepFailed(out, failed, len(plan.runs), first, written=not legacy)
     return out
 
 

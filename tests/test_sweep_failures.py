@@ -4,12 +4,13 @@ processes, Dask); exit 1; ``--resume`` runs the failed ones again and the last r
 a run wins; files from before the status column; the column difference on resume."""
 
 import csv
+import importlib
 import io
 
 import pytest
-import tripwire  # noqa: F401 - registers the behavior that fails runs
 import yaml
 
+from swarmphys.behaviors import unregister_behavior
 from swarmphys.cli import main
 from swarmphys.errors import ScenarioError
 from swarmphys.loading import load_scenario
@@ -46,6 +47,15 @@ behaviors:
 GRID = {X: [10.0, 1.3], KIND: ["nonfinite", "raise"]}
 ARGS = ["--param", f"{X}=10.0,1.3", "--param", f"{KIND}=nonfinite,raise", "--seeds", "2",
         "--no-progress"]
+
+
+@pytest.fixture(autouse=True)
+def tripwire():
+    """The behavior that fails runs, registered for this module's tests only (the
+    registry is global: other tests, e.g. the JSON Schema's, must not see it)."""
+    importlib.import_module("tripwire").register()
+    yield
+    unregister_behavior("tripwire")
 
 
 @pytest.fixture

@@ -13,7 +13,7 @@ from typing import Literal
 
 import numpy as np
 
-from swarmphys.behaviors import BehaviorParams, register_behavior
+from swarmphys.behaviors import BehaviorParams, register_behavior, registered_behaviors
 
 
 class TripwireParams(BehaviorParams):
@@ -24,10 +24,18 @@ class TripwireParams(BehaviorParams):
     plain RuntimeError, as a bug in a behavior would."""
 
 
-@register_behavior("tripwire", TripwireParams)
+def register() -> None:
+    """Register the behavior (again, after a test unregistered it)."""
+    if "tripwire" not in registered_behaviors():
+        register_behavior("tripwire", TripwireParams)(tripwire)
+
+
 def tripwire(obs, p):
     if not os.environ.get("TRIPWIRE_DISARMED") and np.any(obs.positions[:, 0] > p.x):
         if p.kind == "raise":
             raise RuntimeError(f"tripwire at x = {p.x} m crossed")
         return np.full(obs.positions.shape, np.nan)
     return np.zeros(obs.positions.shape)
+
+
+register()
