@@ -6,6 +6,7 @@ a run wins; files from before the status column; the column difference on resume
 import csv
 import importlib
 import io
+import re
 
 import pytest
 import yaml
@@ -156,8 +157,8 @@ def check_failed_sweep(tiny, out):
         assert r["steps"] == "" and r["arrived"] == ""
         assert r["scenario_hash"] and r["swarmphys_version"]
         if r[KIND] == "nonfinite":
-            assert r["error"] == ("SimulationError: behavior 'tripwire' returned a "
-                                  "non-finite velocity")
+            assert re.fullmatch(r"SimulationError: step \d+: robot \d+: behavior 'tripwire' "
+                                r"returned a non-finite velocity \(nan, nan\)", r["error"])
         else:
             assert r["error"].startswith("RuntimeError: tripwire at x = 1.3 m crossed (at "
                                          "tripwire.py:")
