@@ -19,6 +19,7 @@ from numba import njit
 
 from . import jit
 from .behaviors import Observations
+from .closing import ClosingRule
 from .controller import BehaviorOutputError, Controller
 from .errors import SimulationError
 from .events import CollisionRecorder
@@ -195,7 +196,10 @@ class Simulation:
                                             crash_speed=scenario.collisions.crash_speed)
         self.metrics = Metrics(scenario.robots.radius)
         self.substeps = scenario.physics.substeps
-        """Physics substeps of the last step: raised with the fastest body's speed."""
+        """Physics substeps of the last step: raised by ``physics.substep_rule``."""
+        self.closing: ClosingRule | None = (
+            ClosingRule(scenario, self.world) if scenario.physics.substep_rule == "closing"
+            else None)
         self.max_substeps = 0
         n = self.world.count
         self.status = np.full(n, Status.ACTIVE, dtype=np.int8)
@@ -317,7 +321,10 @@ class Simulation:
 
         self.steps += 1
         self.collisions.step = self.steps
-        self.substeps = sc.substeps(_speed_bound(vel, command))
+        if self.closing is None:
+            self.substeps = sc.substeps(_speed_bound(vel, command))
+        else:
+            self.substeps = self.closing.substeps(pos, vel, idx, command)
         self.max_substeps = max(self.max_substeps, self.substeps)
         world.step(sc.dt / self.substeps, self.substeps)
         self._check_finite()
