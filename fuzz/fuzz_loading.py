@@ -25,8 +25,8 @@ with atheris.instrument_imports():
     import yaml  # noqa: F401 - instrument PyYAML's Python parts too
 
     from swarmphys.errors import ScenarioError
-    from swarmphys.loading import load_scenario
-    from swarmphys.scenario import Scenario
+    from swarmphys.spec.loading import load_scenario
+    from swarmphys.spec.scenario import Scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SQUARE9 = ROOT / "scenarios" / "square9.yaml"

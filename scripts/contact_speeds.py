@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from swarmphys import Simulation
-from swarmphys.bench import _endless
+from swarmphys.tools.bench import _endless
 
 
 def main(name: str, steps: int, overrides: list[str]) -> None:

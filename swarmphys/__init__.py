@@ -2,12 +2,12 @@
 
 __version__ = "0.1.0"
 
-from .behaviors import BehaviorParams, Observations, register_behavior  # noqa: E402
+from .core.simulation import Simulation  # noqa: E402
+from .core.status import Status  # noqa: E402
 from .errors import ScenarioError, SimulationError, SwarmphysError  # noqa: E402
-from .loading import load_scenario, scenario_from_data  # noqa: E402
-from .scenario import Scenario  # noqa: E402
-from .simulation import Simulation  # noqa: E402
-from .status import Status  # noqa: E402
+from .spec.behaviors import BehaviorParams, Observations, register_behavior  # noqa: E402
+from .spec.loading import load_scenario, scenario_from_data  # noqa: E402
+from .spec.scenario import Scenario  # noqa: E402
 
 __all__ = [
     "BehaviorParams",

@@ -18,7 +18,10 @@ from swarmphys import (
     register_behavior,
     scenario_from_data,
 )
-from swarmphys.behaviors import (
+from swarmphys.core.controller import Controller, clip_speed
+from swarmphys.errors import ScenarioError, SwarmphysError
+from swarmphys.sensing.lidar import ray_angles
+from swarmphys.spec.behaviors import (
     AvoidCollisionParams,
     KeepDistanceParams,
     MoveToGoalParams,
@@ -28,10 +31,7 @@ from swarmphys.behaviors import (
     registered_behaviors,
     unregister_behavior,
 )
-from swarmphys.controller import Controller, clip_speed
-from swarmphys.errors import ScenarioError, SwarmphysError
-from swarmphys.lidar import ray_angles
-from swarmphys.loading import load_scenario
+from swarmphys.spec.loading import load_scenario
 
 RAYS = 12
 INF = np.inf

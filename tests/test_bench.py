@@ -1,7 +1,7 @@
 """The benchmark's bare engine does the same work as the simulation it is compared with
 (no timing is asserted: speed targets are measured by ``swarmphys bench``)."""
 
-from swarmphys import bench
+from swarmphys.tools import bench
 
 
 def test_bare_engine_stays_in_step_with_the_simulation():

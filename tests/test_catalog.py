@@ -13,9 +13,9 @@ import pandas as pd
 import pytest
 import yaml
 
-from swarmphys import catalog
 from swarmphys.cli import main
-from swarmphys.report import TIMING_FIELDS
+from swarmphys.output.report import TIMING_FIELDS
+from swarmphys.spec import catalog
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE_SCENARIOS = ROOT / "swarmphys" / "scenarios"
@@ -134,8 +134,8 @@ def test_a_copy_of_the_package_alone_finds_its_scenarios(tmp_path):
     work.mkdir()
     env = {**os.environ, "PYTHONPATH": str(site), "NUMBA_DISABLE_JIT": "1"}
     code = ("from swarmphys import bench, catalog, soak;"
-            "from swarmphys.loading import load_scenario;"
-            "from swarmphys.reproduce import pipeline;"
+            "from swarmphys.spec.loading import load_scenario;"
+            "from swarmphys.experiments.reproduce import pipeline;"
             f"assert catalog.folder().is_relative_to({str(site)!r});"
             "print(load_scenario(pipeline.PAPER_SCENARIO).name, bench.scenario('crowd1000').name,"
             " load_scenario(soak.DEFAULT_SCENARIO).name)")

@@ -1,4 +1,4 @@
-"""The ``closing`` substep rule (swarmphys/closing.py): its bound worked out by hand for
+"""The ``closing`` substep rule (swarmphys/core/closing.py): its bound worked out by hand for
 pairs, chains, walls and far-apart robots; impacts under it (overtaking, a robot meeting
 an obstacle at an angle, a dense crowd) overlap by at most ``max_overlap`` radii; and a
 property test of the same over random impacts. The head-on tests of the overlap bound at
@@ -14,9 +14,9 @@ from hypothesis import strategies as st
 from scenario_helpers import explicit, scenario, simulation
 
 from swarmphys import Simulation
-from swarmphys.behaviors import BehaviorParams, register_behavior, unregister_behavior
-from swarmphys.closing import ClosingRule, substeps_for
-from swarmphys.simulation import _speed_bound
+from swarmphys.core.closing import ClosingRule, substeps_for
+from swarmphys.core.simulation import _speed_bound
+from swarmphys.spec.behaviors import BehaviorParams, register_behavior, unregister_behavior
 
 R = 0.1
 KEPT = 0.9 ** 0.1          # default damping 0.9 over dt = 0.1 s

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from swarmphys import Simulation, scenario_from_data
-from swarmphys.leader import LeaderEstimator
-from swarmphys.report import build_report, deterministic_part
+from swarmphys.core.leader import LeaderEstimator
+from swarmphys.output.report import build_report, deterministic_part
 
 
 def estimator(leader=None, **comm):
@@ -118,7 +118,7 @@ def test_communication_does_not_move_the_other_generators():
 
 def test_global_virtual_leader_is_numpys_mean_bit_for_bit():
     # eq. (3) is computed by a compiled loop; it must sum as numpy does
-    from swarmphys.leader import _active_mean
+    from swarmphys.core.leader import _active_mean
 
     rng = np.random.default_rng(7)
     for _ in range(300):

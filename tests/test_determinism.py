@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarmphys.events import CATEGORIES
-from swarmphys.report import TIMING_FIELDS, deterministic_part
+from swarmphys.core.events import CATEGORIES
+from swarmphys.output.report import TIMING_FIELDS, deterministic_part
 
 # random starts, lidar noise and dropout, an obstacle, walls, crashes and arrivals:
 # every source of randomness and every kind of event

@@ -10,7 +10,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from swarmphys import Simulation, Status, load_scenario, scenario_from_data  # noqa: E402
-from swarmphys.draw import (  # noqa: E402
+from swarmphys.core.snapshot import Snapshot, from_simulation  # noqa: E402
+from swarmphys.viz.draw import (  # noqa: E402
     LEADER,
     OBSTACLE,
     RAY_HIT,
@@ -22,7 +23,6 @@ from swarmphys.draw import (  # noqa: E402
     draw_frame,
     frame_pixels,
 )
-from swarmphys.snapshot import Snapshot, from_simulation  # noqa: E402
 
 pygame = pytest.importorskip("pygame")
 ROOT = Path(__file__).resolve().parent.parent

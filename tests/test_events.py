@@ -10,8 +10,8 @@ from pymunk import Vec2d
 from scenario_helpers import explicit, simulation
 
 from swarmphys import BehaviorParams, Status, register_behavior
-from swarmphys.behaviors import unregister_behavior
-from swarmphys.events import CATEGORIES, CollisionEvent, CollisionRecorder, EventStream
+from swarmphys.core.events import CATEGORIES, CollisionEvent, CollisionRecorder, EventStream
+from swarmphys.spec.behaviors import unregister_behavior
 
 R = 0.1
 

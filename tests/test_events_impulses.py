@@ -4,7 +4,7 @@ events come out exactly as with post_solve on for every touching pair."""
 from pathlib import Path
 
 from swarmphys import Simulation, load_scenario
-from swarmphys.events import CollisionRecorder
+from swarmphys.core.events import CollisionRecorder
 
 SQUARE9 = Path(__file__).resolve().parent.parent / "scenarios" / "square9.yaml"
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from swarmphys import Simulation, Status, scenario_from_data
-from swarmphys.events import EventStream
-from swarmphys.report import build_report, deterministic_part
+from swarmphys.core.events import EventStream
+from swarmphys.output.report import build_report, deterministic_part
 
 BASE = {
     "name": "faults",

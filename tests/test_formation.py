@@ -5,8 +5,8 @@ import pytest
 from scenario_helpers import scenario
 
 from swarmphys import Simulation
-from swarmphys.formation import formation_positions
-from swarmphys.metrics import min_gap
+from swarmphys.core.formation import formation_positions
+from swarmphys.core.metrics import min_gap
 
 
 def positions(formation, count, **robots):

@@ -17,8 +17,8 @@ from hypothesis import strategies as st
 
 from swarmphys import load_scenario
 from swarmphys.errors import ScenarioError
-from swarmphys.loading import OVERRIDE
-from swarmphys.scenario import Scenario
+from swarmphys.spec.loading import OVERRIDE
+from swarmphys.spec.scenario import Scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = sorted((ROOT / "scenarios").rglob("*.yaml"))

@@ -19,13 +19,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scenario_helpers import BASE, merge
 
-from swarmphys.behaviors import register_behavior, unregister_behavior
 from swarmphys.cli import main
+from swarmphys.core.simulation import Simulation
+from swarmphys.core.world import OBSTACLE
 from swarmphys.errors import ScenarioError, SimulationError
-from swarmphys.lidar import CastLidar, SegmentQueryLidar
-from swarmphys.loading import MAX_FILE_BYTES, load_scenario, read_yaml_file, scenario_from_data
-from swarmphys.raycast import circle_alpha, closest_distance, segment_shape_alpha
-from swarmphys.scenario import (
+from swarmphys.sensing.lidar import CastLidar, SegmentQueryLidar
+from swarmphys.sensing.raycast import circle_alpha, closest_distance, segment_shape_alpha
+from swarmphys.spec.behaviors import register_behavior, unregister_behavior
+from swarmphys.spec.loading import MAX_FILE_BYTES, load_scenario, read_yaml_file, scenario_from_data
+from swarmphys.spec.scenario import (
     MASS_MAX,
     MASS_MIN,
     MAX_OBSTACLE_SHAPES,
@@ -33,8 +35,6 @@ from swarmphys.scenario import (
     MAX_STALL_BYTES,
     RESOLUTION,
 )
-from swarmphys.simulation import Simulation
-from swarmphys.world import OBSTACLE
 
 SQUARE9 = os.path.join(os.path.dirname(__file__), "..", "scenarios", "square9.yaml")
 
@@ -349,7 +349,7 @@ def _near(bound: float, upper: bool = True):
 
 @st.composite
 def near_bounds(draw):
-    from swarmphys.scenario import (
+    from swarmphys.spec.scenario import (
         ARENA_MAX,
         ARENA_MIN,
         DT_MIN,

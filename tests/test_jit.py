@@ -1,4 +1,4 @@
-"""Compiling the kernels is said once and never timed as simulation (swarmphys.jit)."""
+"""Compiling the kernels is said once and never timed as simulation (swarmphys.core.jit)."""
 
 import time
 from pathlib import Path
@@ -6,8 +6,9 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from swarmphys import Simulation, jit, load_scenario
+from swarmphys import Simulation, load_scenario
 from swarmphys.cli import COMPILING, main
+from swarmphys.core import jit
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -12,8 +12,8 @@ import pytest
 from scenario_helpers import explicit, merge, scenario
 
 from swarmphys import Simulation
-from swarmphys.lidar import LIDARS, add_noise, ray_angles
-from swarmphys.scenario import Lidar
+from swarmphys.sensing.lidar import LIDARS, add_noise, ray_angles
+from swarmphys.spec.scenario import Lidar
 
 R = 0.1
 lidars = pytest.mark.parametrize("lidar", sorted(LIDARS))

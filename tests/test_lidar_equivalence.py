@@ -8,8 +8,8 @@ import pytest
 from scenario_helpers import scenario
 
 from swarmphys import Simulation, load_scenario
-from swarmphys.lidar import CastLidar, SegmentQueryLidar
-from swarmphys.report import TIMING_FIELDS, build_report
+from swarmphys.output.report import TIMING_FIELDS, build_report
+from swarmphys.sensing.lidar import CastLidar, SegmentQueryLidar
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 

@@ -16,7 +16,7 @@ import pytest
 from scenario_helpers import scenario
 
 from swarmphys import Simulation
-from swarmphys.lidar import CastLidar, SegmentQueryLidar
+from swarmphys.sensing.lidar import CastLidar, SegmentQueryLidar
 
 R, RANGE, RAYS = 0.1, 0.5, 8
 REACH = R + RANGE

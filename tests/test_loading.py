@@ -8,7 +8,7 @@ import pytest
 
 from swarmphys import Simulation, load_scenario, scenario_from_data
 from swarmphys.errors import ScenarioError
-from swarmphys.loading import apply_override, parse_override
+from swarmphys.spec.loading import apply_override, parse_override
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -265,7 +265,7 @@ def test_substeps_rule():
     assert scenario_from_data({"physics": {"max_overlap": 0.5}}).substeps() == 4
     assert scenario_from_data({"physics": {"max_overlap": 0.2, "substeps": 1}}).substeps() == 10
     assert scenario_from_data({"physics": {"max_overlap": 1.0, "substeps": 1}}).substeps() == 2
-    from swarmphys.scenario import MAX_SUBSTEPS
+    from swarmphys.spec.scenario import MAX_SUBSTEPS
 
     assert sc.substeps(1e6) == MAX_SUBSTEPS
 
@@ -273,7 +273,7 @@ def test_substeps_rule():
 def test_an_empty_mapping_is_the_default_scenario(tmp_path):
     """``{}`` says "all defaults" on purpose; an empty file is an error
     (tests/test_input_bounds.py)."""
-    from swarmphys.scenario import Scenario
+    from swarmphys.spec.scenario import Scenario
 
     assert load_scenario(write(tmp_path, "# all defaults\n{}\n")).digest() == \
         Scenario().digest()

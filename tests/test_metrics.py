@@ -4,7 +4,7 @@ brute-force minimum over all pairs, bit for bit."""
 import numpy as np
 import pytest
 
-from swarmphys.metrics import _PAIRWISE_MAX, Metrics, min_gap
+from swarmphys.core.metrics import _PAIRWISE_MAX, Metrics, min_gap
 
 
 def brute(p: np.ndarray, radius: float) -> float:

@@ -119,7 +119,7 @@ def test_report_through_a_symlink_updates_the_target(capsys, tmp_path, small):
 
 
 def test_replacing_keeps_the_old_files_mode(tmp_path):
-    from swarmphys import output
+    from swarmphys.output import files as output
 
     path = tmp_path / "r.txt"
     path.write_text("old")
@@ -218,12 +218,12 @@ def test_schema_to_a_directory_is_exit_2(capsys, tmp_path):
 
 
 def test_bench_plot_is_checked_before_the_benchmark(capsys, monkeypatch, tmp_path):
-    import swarmphys.bench
+    import swarmphys.tools.bench
 
     def ran(**kwargs):
         raise AssertionError("the benchmark ran before --plot was checked")
 
-    monkeypatch.setattr(swarmphys.bench, "run_benchmarks", ran)
+    monkeypatch.setattr(swarmphys.tools.bench, "run_benchmarks", ran)
     code, _, err = cli(capsys, "bench", "--quick", "--plot", tmp_path / "x.txt")
     assert code == 2 and "expected a file ending in .png" in err and one_line_error(err)
     code, _, err = cli(capsys, "bench", "--quick", "--plot", tmp_path / "no" / "x.png")
@@ -250,8 +250,8 @@ def test_width_whose_height_passes_the_bound_is_refused(capsys, tmp_path, small)
 def test_a_recorder_that_fails_to_start_removes_its_temp_file(monkeypatch, tmp_path, small):
     pytest.importorskip("imageio")
     from swarmphys import load_scenario
-    from swarmphys.draw import import_pygame
-    from swarmphys.recorder import Recorder, open_writer
+    from swarmphys.viz.draw import import_pygame
+    from swarmphys.viz.recorder import Recorder, open_writer
 
     pygame = import_pygame()
 
@@ -266,13 +266,13 @@ def test_a_recorder_that_fails_to_start_removes_its_temp_file(monkeypatch, tmp_p
 
 def test_ctrl_c_while_recording_leaves_no_file(capsys, monkeypatch, tmp_path, small):
     pytest.importorskip("imageio")
-    import swarmphys.recorder
+    import swarmphys.viz.recorder
 
     def interrupted(sim, recorder, every=1):
-        recorder.write(swarmphys.recorder.from_simulation(sim))
+        recorder.write(swarmphys.viz.recorder.from_simulation(sim))
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(swarmphys.recorder, "record_run", interrupted)
+    monkeypatch.setattr(swarmphys.viz.recorder, "record_run", interrupted)
     gif = tmp_path / "a.gif"
     assert cli(capsys, "run", small, "--record", gif)[0] == 130
     assert not gif.exists() and leftovers(tmp_path) == []
@@ -414,14 +414,14 @@ WRITERS = {
 def _write(name: str, inputs: dict, path: Path) -> int:
     """Run the writer ``name`` onto ``path``; its exit code."""
     if name == "bench --plot":
-        from swarmphys.bench import plot_scaling
+        from swarmphys.tools.bench import plot_scaling
 
         rows = [{"robots": n, "ms_per_step": 0.01 * n} for n in (10, 100, 1000)]
         plot_scaling({"rows": rows, "slope": 1.0, "slope_from_100": None}, str(path))
         return 0
     if name == "viewer screenshot":
         from swarmphys import Simulation, load_scenario
-        from swarmphys.viewer import Viewer
+        from swarmphys.viz.viewer import Viewer
 
         viewer = Viewer(Simulation(load_scenario(inputs["scenario"])), size=(200, 160),
                         screenshot_dir=str(path.parent), frame_budget=None)
@@ -431,7 +431,7 @@ def _write(name: str, inputs: dict, path: Path) -> int:
             viewer.pygame.display.quit()
     argv = [str(a) for a in WRITERS[name][1](inputs, path)]
     if argv[0] == "soak":
-        from swarmphys.soak import main as soak
+        from swarmphys.tools.soak import main as soak
 
         return soak(argv[1:])
     return main(argv)

@@ -12,8 +12,8 @@ pytest.importorskip("matplotlib")
 from matplotlib.collections import QuadMesh  # noqa: E402
 
 from swarmphys.cli import main  # noqa: E402
-from swarmphys.plot import plot_heatmap, plot_lines  # noqa: E402
-from swarmphys.results import label  # noqa: E402
+from swarmphys.experiments.plot import plot_heatmap, plot_lines  # noqa: E402
+from swarmphys.experiments.results import label  # noqa: E402
 
 W1 = "behaviors.avoid_collision.weight"
 W2 = "behaviors.move_to_goal.weight"

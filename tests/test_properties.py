@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from swarmphys import Simulation, Status, scenario_from_data
 from swarmphys.errors import ScenarioError
-from swarmphys.report import build_report, deterministic_part
+from swarmphys.output.report import build_report, deterministic_part
 
 TOLERANCE = 0.15
 """Largest allowed penetration of a robot into an obstacle, wall or the arena

@@ -12,7 +12,7 @@ import numpy as np
 import pymunk
 import pytest
 
-from swarmphys import raycast
+from swarmphys.sensing import raycast
 
 RNG_SEED = 20240611
 

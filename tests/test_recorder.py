@@ -13,8 +13,11 @@ import pytest  # noqa: E402
 
 from swarmphys import Simulation, load_scenario  # noqa: E402
 from swarmphys.cli import main  # noqa: E402
+from swarmphys.core.snapshot import frame_steps  # noqa: E402
+from swarmphys.core.trajectory import Trajectory, write_trajectory  # noqa: E402
 from swarmphys.errors import MissingDependencyError, UsageError  # noqa: E402
-from swarmphys.recorder import (  # noqa: E402
+from swarmphys.output.report import build_report, deterministic_part  # noqa: E402
+from swarmphys.viz.recorder import (  # noqa: E402
     Recorder,
     check_output,
     default_size,
@@ -22,9 +25,6 @@ from swarmphys.recorder import (  # noqa: E402
     record_run,
     render_trajectory,
 )
-from swarmphys.report import build_report, deterministic_part  # noqa: E402
-from swarmphys.snapshot import frame_steps  # noqa: E402
-from swarmphys.trajectory import Trajectory, write_trajectory  # noqa: E402
 
 iio = pytest.importorskip("imageio.v3")
 ROOT = Path(__file__).resolve().parent.parent
@@ -178,7 +178,7 @@ def test_failed_recording_keeps_the_earlier_file(tmp_path):
     out = tmp_path / "run.gif"
     out.write_bytes(b"earlier")
     sc = load_scenario(SQUARE9, ["max_steps=5"])
-    from swarmphys.recorder import open_writer
+    from swarmphys.viz.recorder import open_writer
 
     with pytest.raises(RuntimeError):
         with Recorder(open_writer(str(out), 10), sc, (200, 180)) as rec:

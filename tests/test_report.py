@@ -5,8 +5,8 @@ import json
 import pytest
 from scenario_helpers import explicit, simulation
 
-from swarmphys.events import CATEGORIES
-from swarmphys.report import (
+from swarmphys.core.events import CATEGORIES
+from swarmphys.output.report import (
     TIMING_FIELDS,
     atomic_write,
     build_report,
@@ -90,7 +90,7 @@ def test_metric_columns_are_the_keys_of_a_flat_row_in_order():
     from pathlib import Path
 
     from swarmphys import Simulation, load_scenario
-    from swarmphys.report import METRIC_COLUMNS, build_report, flat_metrics
+    from swarmphys.output.report import METRIC_COLUMNS, build_report, flat_metrics
 
     sq = Path(__file__).resolve().parent.parent / "scenarios" / "square9.yaml"
     row = flat_metrics(build_report(Simulation(load_scenario(sq, ["max_steps=3"])).run()))

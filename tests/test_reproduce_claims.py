@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from swarmphys.reproduce import claims
-from swarmphys.reproduce.paper import W1, W2
+from swarmphys.experiments.reproduce import claims
+from swarmphys.experiments.reproduce.paper import W1, W2
 
 W1S = (0.1, 0.2, 0.3, 0.6, 1.0, 2.0, 4.0, 6.0, 8.0, 10.0)
 W2S = (0.1, 0.2, 0.3, 1.0, 1.5, 2.0, 2.5, 3.0)

@@ -8,8 +8,8 @@ import pandas as pd
 import pytest
 
 from swarmphys.cli import main
-from swarmphys.reproduce import PAPER_SCENARIO
-from swarmphys.reproduce.paper import W1, W2
+from swarmphys.experiments.reproduce import PAPER_SCENARIO
+from swarmphys.experiments.reproduce.paper import W1, W2
 
 TINY = ["--w1", "0.5,4", "--w2", "0.3,2", "--seeds", "2", "--set", "max_steps=120",
         "--jobs", "1", "--quiet"]
@@ -108,7 +108,7 @@ def test_paper_scenario_is_the_papers_setup():
 
 
 def test_sensitivity_table_has_a_column_per_variant(tmp_path):
-    from swarmphys.reproduce import sensitivity
+    from swarmphys.experiments.reproduce import sensitivity
 
     text = sensitivity(tmp_path, variants={"short": ("max_steps=60",),
                                            "short, long lidar": ("max_steps=60",

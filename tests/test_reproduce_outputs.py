@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 from matplotlib.collections import QuadMesh
 
-from swarmphys.reproduce import figures, tables
-from swarmphys.reproduce.paper import FIGURES, TABLE_1, TABLE_2, W1, W2
+from swarmphys.experiments.reproduce import figures, tables
+from swarmphys.experiments.reproduce.paper import FIGURES, TABLE_1, TABLE_2, W1, W2
 
 
 def results(rows) -> pd.DataFrame:

@@ -5,9 +5,9 @@ import pytest
 from scenario_helpers import explicit, simulation
 
 from swarmphys import Status
-from swarmphys.leader import LeaderEstimator
-from swarmphys.report import build_report
-from swarmphys.scenario import Scenario
+from swarmphys.core.leader import LeaderEstimator
+from swarmphys.output.report import build_report
+from swarmphys.spec.scenario import Scenario
 
 GOAL = {"move_to_goal": {"weight": 1.0, "speed": 1.0}}
 

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from swarmphys import Simulation, load_scenario
-from swarmphys.report import build_report, deterministic_part
-from swarmphys.simulation import PHASES
-from swarmphys.status import TERMINATED, TRUNCATED
+from swarmphys.core.simulation import PHASES
+from swarmphys.core.status import TERMINATED, TRUNCATED
+from swarmphys.output.report import build_report, deterministic_part
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = {

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from swarmphys import load_scenario
-from swarmphys.simulation import Status
-from swarmphys.soak import RespawningSimulation, soak
+from swarmphys.core.simulation import Status
+from swarmphys.tools.soak import RespawningSimulation, soak
 
 ROOT = Path(__file__).resolve().parent.parent
 SQUARE9 = ROOT / "scenarios" / "square9.yaml"
@@ -57,7 +57,7 @@ def test_soak_streams_events_and_keeps_nothing_per_step(tmp_path):
 
 def test_a_killed_soak_leaves_a_readable_events_file(tmp_path):
     out = tmp_path / "ev.csv"
-    proc = subprocess.Popen([sys.executable, "-m", "swarmphys.soak", "--steps", "1000000",
+    proc = subprocess.Popen([sys.executable, "-m", "swarmphys.tools.soak", "--steps", "1000000",
                              "--events", str(out), "--lap-steps", "300"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path)
     try:

@@ -14,8 +14,14 @@ import yaml
 
 from swarmphys.cli import main
 from swarmphys.errors import UsageError
-from swarmphys.report import flat_metrics
-from swarmphys.sweep import expand_grid, parse_values, read_results, run_sweep, value_text
+from swarmphys.experiments.sweep import (
+    expand_grid,
+    parse_values,
+    read_results,
+    run_sweep,
+    value_text,
+)
+from swarmphys.output.report import flat_metrics
 
 TINY = """\
 name: tiny

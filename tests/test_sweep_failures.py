@@ -11,16 +11,16 @@ import re
 import pytest
 import yaml
 
-from swarmphys.behaviors import unregister_behavior
 from swarmphys.cli import main
+from swarmphys.core.simulation import Simulation
+from swarmphys.core.world import build_world, check_start, static_space
 from swarmphys.errors import ScenarioError
-from swarmphys.loading import load_scenario
-from swarmphys.report import build_report, flat_metrics
-from swarmphys.results import read_results
-from swarmphys.seeding import generator
-from swarmphys.simulation import Simulation
-from swarmphys.sweep import SweepFailed, run_sweep
-from swarmphys.world import build_world, check_start, static_space
+from swarmphys.experiments.results import read_results
+from swarmphys.experiments.sweep import SweepFailed, run_sweep
+from swarmphys.output.report import build_report, flat_metrics
+from swarmphys.spec.behaviors import unregister_behavior
+from swarmphys.spec.loading import load_scenario
+from swarmphys.spec.seeding import generator
 
 W1 = "behaviors.avoid_collision.weight"
 X = "behaviors.tripwire.x"

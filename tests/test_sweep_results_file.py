@@ -1,9 +1,9 @@
 """The results journal: every row reaches the operating system at once (a killed sweep
 loses nothing finished), the disk at most every ``sync_seconds`` and on close."""
 
-import swarmphys.results as results
+import swarmphys.experiments.results as results
 from swarmphys.cli import main
-from swarmphys.sweep import plan_sweep, value_text
+from swarmphys.experiments.sweep import plan_sweep, value_text
 
 
 def _count_fsyncs(monkeypatch) -> list[int]:

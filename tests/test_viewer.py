@@ -9,10 +9,10 @@ from pathlib import Path  # noqa: E402
 import pytest  # noqa: E402
 
 from swarmphys import Simulation, load_scenario  # noqa: E402
-from swarmphys.report import build_report, deterministic_part  # noqa: E402
+from swarmphys.output.report import build_report, deterministic_part  # noqa: E402
 
 pygame = pytest.importorskip("pygame")
-from swarmphys.viewer import Viewer  # noqa: E402
+from swarmphys.viz.viewer import Viewer  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SQUARE9 = ROOT / "scenarios/square9.yaml"
@@ -113,7 +113,7 @@ def test_window_close_quits(viewer):
 def test_resizing_rescales_the_world(viewer):
     viewer.screen = pygame.display.set_mode((800, 680), pygame.RESIZABLE)
     viewer.tick()
-    from swarmphys.draw import TARGET, Transform, bar_height, frame_pixels
+    from swarmphys.viz.draw import TARGET, Transform, bar_height, frame_pixels
 
     tf = Transform.fit((8.0, 6.0), 800, 680 - bar_height(3))
     x, y = tf.to_px((6.5, 3.0)).tolist()
@@ -149,9 +149,9 @@ def test_run_command_finishes_the_run_after_the_window_closes(monkeypatch, tmp_p
     """Closing the window early does not change the report: the run goes on headless."""
     import json
 
-    from swarmphys import viewer as viewer_module
     from swarmphys.cli import main
     from swarmphys.cli import run as run_module
+    from swarmphys.viz import viewer as viewer_module
 
     def quit_after_three_frames(self):
         for _ in range(3):
@@ -179,7 +179,7 @@ def test_no_display_falls_back_to_headless(monkeypatch, capsys):
 
 
 def test_restart_starts_the_events_file_again(tmp_path):
-    from swarmphys.events import EventStream
+    from swarmphys.core.events import EventStream
 
     def events_of(run_in_viewer: bool) -> str:
         path = tmp_path / f"ev-{run_in_viewer}.csv"

@@ -146,7 +146,7 @@ def test_robots_overlapping_an_obstacle_at_start_are_refused():
 
 def test_box_obstacle_is_rotated_about_its_centre():
     # a 0.4 × 0.1 box at (1.5, 1) rotated 90° is 0.1 wide along x: face at x = 1.45
-    from swarmphys.lidar import SegmentQueryLidar
+    from swarmphys.sensing.lidar import SegmentQueryLidar
 
     sim = simulation(robots=explicit((1.0, 1.0), (1.0, 1.3)),
                      obstacles=[{"type": "box", "center": [1.5, 1.0], "size": [0.4, 0.1],
@@ -189,8 +189,8 @@ def test_commands_reach_the_right_robots_after_others_stop_or_leave():
 def _lifecycle_world():
     from scenario_helpers import scenario
 
-    from swarmphys.seeding import generator
-    from swarmphys.world import build_world
+    from swarmphys.core.world import build_world
+    from swarmphys.spec.seeding import generator
 
     sc = scenario(robots=explicit((1.0, 1.0), (2.0, 1.0), (3.0, 1.0)))
     return build_world(sc, generator(sc.seed, "formation"))
@@ -235,7 +235,7 @@ def test_add_gives_a_new_actuated_robot_and_reset_puts_everyone_back():
     w = _lifecycle_world()
     i = w.add((1.0, 1.6))
     assert i == 3 and w.count == 4 and w.positions()[3].tolist() == [1.0, 1.6]
-    from swarmphys.world import Entity
+    from swarmphys.core.world import Entity
 
     assert w.entity_of[w.shapes[3]] == Entity("robot", 3)
     _drive(w)

@@ -5,9 +5,8 @@ import numpy as np
 import pymunk
 from scenario_helpers import scenario
 
-from swarmphys.formation import formation_positions
-from swarmphys.seeding import generator
-from swarmphys.world import (
+from swarmphys.core.formation import formation_positions
+from swarmphys.core.world import (
     COLLISION_SLOP_FRACTION,
     ROBOT,
     World,
@@ -16,6 +15,7 @@ from swarmphys.world import (
     build_world,
     robot_filter,
 )
+from swarmphys.spec.seeding import generator
 
 # 49 robots 1 mm apart with walls and an obstacle: contacts from the first substep
 CROWD = dict(

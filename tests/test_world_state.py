@@ -4,7 +4,7 @@ import numpy as np
 from scenario_helpers import explicit, simulation
 
 from swarmphys import Status
-from swarmphys.end_rules import Stall
+from swarmphys.core.end_rules import Stall
 
 
 def body_state(sim):

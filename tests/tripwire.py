@@ -1,6 +1,6 @@
 """A behavior that fails the run once a robot crosses ``x`` (m), for tests of sweeps
 whose runs fail at run time. Importable by name, so that ``spawn`` workers and Dask
-workers register it too (:func:`swarmphys.sweep.attempt` imports it). Setting the
+workers register it too (:func:`swarmphys.experiments.sweep.attempt` imports it). Setting the
 environment variable ``TRIPWIRE_DISARMED`` before the workers start stands for the
 fix of the cause (a bug in a plugin, a machine short of memory): the scenario, and so
 the runs a resume must repeat, stay the same."""
@@ -13,7 +13,7 @@ from typing import Literal
 
 import numpy as np
 
-from swarmphys.behaviors import BehaviorParams, register_behavior, registered_behaviors
+from swarmphys.spec.behaviors import BehaviorParams, register_behavior, registered_behaviors
 
 
 class TripwireParams(BehaviorParams):

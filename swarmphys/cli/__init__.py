@@ -12,7 +12,8 @@ import importlib
 import os
 import sys
 
-from .. import __version__, jit
+from .. import __version__
+from ..core import jit
 from ..errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 
 COMMANDS = ["run", "render", "validate", "scenarios", "sweep", "summarize", "plot", "reproduce",
@@ -39,7 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 COMPILING = ("compiling the simulator's kernels for this machine: once, numba caches them "
              "(not counted in the speed)")
-"""Said on stderr when a command has to compile (a first run; :mod:`swarmphys.jit`)."""
+"""Said on stderr when a command has to compile (a first run; :mod:`swarmphys.core.jit`)."""
 
 
 def _say_compiling(pid: int) -> None:

@@ -21,8 +21,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..bench import format_table, json_ready, plot_scaling, run_benchmarks
     from ..errors import UsageError
+    from ..tools.bench import format_table, json_ready, plot_scaling, run_benchmarks
 
     if args.sweep_runs is not None and not 1 <= args.sweep_runs <= 10000:
         raise UsageError(f"--sweep-runs must be between 1 and 10000, found {args.sweep_runs}")
@@ -40,7 +40,7 @@ def check_plot(path: str) -> None:
     import os
 
     from ..errors import MissingDependencyError, UsageError
-    from ..output import check
+    from ..output.files import check
     from .plot import FORMATS
 
     ext = os.path.splitext(path)[1].lower()

@@ -46,7 +46,7 @@ def _positive(kind):
 
 def check_output_path(path: str | None, option: str) -> None:
     """Fail before any work when an output file could not be written."""
-    from ..output import check
+    from ..output.files import check
 
     check(path, option)
 
@@ -65,8 +65,8 @@ def has_display() -> bool:
 def scenario_file(spec: str) -> str:
     """The file a scenario argument names (a path, or a built-in's file), for comparing
     it with the outputs; ``spec`` itself when it names neither (loading reports that)."""
-    from ..catalog import resolve
     from ..errors import ScenarioError
+    from ..spec.catalog import resolve
 
     try:
         return resolve(spec)

@@ -6,7 +6,7 @@ import os
 import sys
 
 from ..errors import UsageError
-from ..output import check_distinct
+from ..output.files import check_distinct
 from .common import check_output_path
 
 FORMATS = (".png", ".svg", ".pdf")
@@ -38,8 +38,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..plot import plot_heatmap, plot_lines, save
-    from ..results import failed_count, read_results
+    from ..experiments.plot import plot_heatmap, plot_lines, save
+    from ..experiments.results import failed_count, read_results
     from .sweep import parse_param
 
     ext = os.path.splitext(args.output)[1].lower()

@@ -23,9 +23,9 @@ def add_parser(sub) -> None:
 
 
 def render(args) -> int:
-    from ..output import check_distinct
-    from ..recorder import Recorder, check_output, open_writer, parse_size, render_trajectory
-    from ..trajectory import Trajectory
+    from ..core.trajectory import Trajectory
+    from ..output.files import check_distinct
+    from ..viz.recorder import Recorder, check_output, open_writer, parse_size, render_trajectory
 
     check_distinct({"-o": args.output}, {"TRAJ.npz": args.trajectory})
     check_output(args.output, "-o", force=args.force)

@@ -6,7 +6,7 @@ import os
 import sys
 
 from ..errors import UsageError
-from ..output import check_distinct, check_folder
+from ..output.files import check_distinct, check_folder
 from .common import scenario_file
 
 
@@ -60,8 +60,8 @@ def _values(text: str) -> list[float]:
 
 def run(args) -> int:
     try:
-        from ..reproduce import pipeline
-        from ..reproduce.claims import check_claims, verdicts_text
+        from ..experiments.reproduce import pipeline
+        from ..experiments.reproduce.claims import check_claims, verdicts_text
     except ImportError as e:
         raise UsageError(f"reproduce needs matplotlib: pip install "
                          f"'swarmphys[reproduce]' ({e})") from None
@@ -70,7 +70,7 @@ def run(args) -> int:
         if not os.path.isfile(csv_path):
             raise UsageError(f"--check: {csv_path} does not exist; run "
                              f"`swarmphys reproduce --out {args.out}` first")
-        from ..results import failed_count, ok_rows, read_results
+        from ..experiments.results import failed_count, ok_rows, read_results
 
         df = read_results(csv_path)
         pipeline.check_table(df, csv_path)
@@ -86,10 +86,10 @@ def run(args) -> int:
     check_distinct({f"--out {args.out}:": os.path.join(args.out, name)
                     for name in pipeline.output_names(args.sensitivity)},
                    {"--scenario": scenario_file(scenario)})
-    from ..loading import load_scenario
+    from ..spec.loading import load_scenario
 
     load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run
-    from ..sweep import SweepFailed
+    from ..experiments.sweep import SweepFailed
 
     try:
         meta = pipeline.reproduce(args.out, quick=args.quick, w1s=args.w1, w2s=args.w2,

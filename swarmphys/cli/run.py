@@ -5,14 +5,14 @@ from __future__ import annotations
 
 import sys
 
-from ..draw import import_pygame
+from ..core.events import CATEGORIES, EventStream
+from ..core.simulation import Simulation
+from ..core.trajectory import write_trajectory
 from ..errors import MissingDependencyError, SimulationError, naming_file
-from ..events import CATEGORIES, EventStream
-from ..loading import load_scenario
-from ..output import check_distinct
-from ..report import build_report, write_report
-from ..simulation import Simulation
-from ..trajectory import write_trajectory
+from ..output.files import check_distinct
+from ..output.report import build_report, write_report
+from ..spec.loading import load_scenario
+from ..viz.draw import import_pygame
 from .common import (
     add_recording_options,
     add_scenario_options,
@@ -52,7 +52,7 @@ def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs)
 
 def run(args) -> int:
     from ..errors import UsageError
-    from ..lidar import LIDARS
+    from ..sensing.lidar import LIDARS
 
     if args.lidar not in LIDARS:
         raise UsageError(f"--lidar {args.lidar}: expected one of {', '.join(sorted(LIDARS))}")
@@ -61,14 +61,14 @@ def run(args) -> int:
     for option in ("report", "events", "trajectory"):
         check_output_path(getattr(args, option), f"--{option}")
     if args.record:
-        from ..recorder import check_output
+        from ..viz.recorder import check_output
 
         check_output(args.record, "--record", force=args.force)
     sim = make_simulation(args.scenario, args.overrides, args.seed, lidar=args.lidar,
                           record_trajectory=args.trajectory is not None)
     size = None
     if args.record:
-        from ..recorder import parse_size
+        from ..viz.recorder import parse_size
 
         size = parse_size(args.size, sim.scenario)  # a bad --size fails before any file opens
     stream = EventStream(args.events, what=f"--events {args.events}") if args.events else None
@@ -103,7 +103,7 @@ def _run(sim: Simulation, args, size: tuple[int, int] | None) -> Simulation:
     elif args.headless or not window_possible():
         sim.run()
     else:
-        from ..viewer import WindowError, view
+        from ..viz.viewer import WindowError, view
 
         try:
             sim = view(sim, args)
@@ -132,7 +132,7 @@ def window_possible() -> bool:
 
 def record(sim, args, size: tuple[int, int]) -> None:
     """Run to the end while drawing ``size`` frames into ``--record`` (no window)."""
-    from ..recorder import Recorder, open_writer, record_run
+    from ..viz.recorder import Recorder, open_writer, record_run
 
     writer = open_writer(args.record, args.fps, f"--record {args.record}", force=args.force)
     with Recorder(writer, sim.scenario, size) as rec:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..catalog import describe
+from ..spec.catalog import describe
 
 
 def add_parser(sub) -> None:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import json
 
-from ..output import check, write_text
-from ..schema import scenario_json_schema
+from ..output.files import check, write_text
+from ..spec.schema import scenario_json_schema
 
 
 def add_parser(sub) -> None:

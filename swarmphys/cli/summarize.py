@@ -21,7 +21,14 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..results import SUMMARY_METRICS, failed_count, label, ok_rows, read_results, summary
+    from ..experiments.results import (
+        SUMMARY_METRICS,
+        failed_count,
+        label,
+        ok_rows,
+        read_results,
+        summary,
+    )
 
     df = read_results(args.results)
     failed = failed_count(df)

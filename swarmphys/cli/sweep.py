@@ -43,8 +43,9 @@ def add_parser(sub) -> None:
 
 
 def parse_param(text: str) -> tuple[str, list]:
-    """``"K=VALUES"`` → (key, values), VALUES as :func:`swarmphys.sweep.parse_values` reads."""
-    from ..sweep import parse_values
+    """``"K=VALUES"`` → (key, values), VALUES as
+    :func:`swarmphys.experiments.sweep.parse_values` reads."""
+    from ..experiments.sweep import parse_values
 
     key, sep, spec = text.partition("=")
     key = key.strip()
@@ -72,7 +73,7 @@ def resume_command(args) -> str:
 
 
 def run(args) -> int:
-    from ..sweep import SweepFailed, SweepInterrupted, run_sweep
+    from ..experiments.sweep import SweepFailed, SweepInterrupted, run_sweep
 
     params: dict[str, list] = {}
     for text in args.params:

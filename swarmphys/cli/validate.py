@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import sys
 
+from ..core.world import build_world
 from ..errors import ScenarioError, naming_file
-from ..loading import load_scenario
-from ..seeding import generator
-from ..world import build_world
+from ..spec.loading import load_scenario
+from ..spec.seeding import generator
 
 
 def add_parser(sub) -> None:

@@ -1,0 +1,109 @@
+"""The behavior-based controller: ``V = Σ_b w_b · V_b`` (eq. 1; eq. 4 with the
+paper's two behaviors), clipped to ``max_speed``. The result is each robot's
+*target* velocity, which the actuator pursues with bounded force."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..errors import SimulationError
+from ..spec.behaviors import Observations, get_behavior
+from ..spec.scenario import Scenario
+
+
+class Controller:
+    """The scenario's behaviors with their parameters and weights.
+
+    The parameters were validated, defaults filled in, when the scenario was
+    (:func:`swarmphys.spec.behaviors.validate_behavior_params`); here they only
+    become the behavior's parameter objects.
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.terms = []
+        for name, raw in scenario.behaviors.items():
+            entry = get_behavior(name)
+            params = entry.params.model_construct(**raw)
+            if params.weight != 0.0:
+                self.terms.append((name, entry.fn, params, entry.trusted))
+        self.max_speed = scenario.robots.max_speed
+
+    def command(self, obs: Observations) -> np.ndarray:
+        """(N, 2) target velocities, m/s: the weighted sum, each clipped to ``max_speed``."""
+        total = np.zeros((len(obs.positions), 2))
+        for name, fn, params, trusted in self.terms:
+            v = fn(obs, params)
+            if trusted:
+                _add_weighted(total, params.weight, v)
+            else:
+                with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+                    total += params.weight * _checked(name, v, total.shape)
+                bad = np.flatnonzero(~np.isfinite(total).all(axis=1))
+                if len(bad):
+                    raise BehaviorOutputError(
+                        f"behavior {name!r} × weight {params.weight:g} overflows: the "
+                        f"velocity sum is not finite", row=int(bad[0]))
+        return clip_speed(total, self.max_speed)
+
+
+class BehaviorOutputError(SimulationError):
+    """A behavior returned something that is not one finite real velocity per robot;
+    ``row`` is the first offending row (None when the whole array is wrong)."""
+
+    def __init__(self, message: str, row: int | None = None) -> None:
+        super().__init__(message)
+        self.row = row
+
+
+def _checked(name: str, v, shape: tuple[int, int]) -> np.ndarray:
+    """A behavior's output as an (N, 2) finite array; anything else is a failure of the run
+    (a behavior added from Python can return anything)."""
+    v = np.asarray(v)
+    if v.dtype.kind not in "fiu":
+        raise BehaviorOutputError(f"behavior {name!r} returned {v.dtype} values, expected "
+                                  f"real numbers (m/s)")
+    v = v.astype(float, copy=False)
+    if v.shape != shape:
+        raise BehaviorOutputError(f"behavior {name!r} returned an array of shape {v.shape}, "
+                                  f"expected {shape} (one velocity per active robot)")
+    bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
+    if len(bad):
+        raise BehaviorOutputError(f"behavior {name!r} returned a non-finite velocity "
+                                  f"{tuple(v[bad[0]].tolist())}", row=int(bad[0]))
+    return v
+
+
+def clip_speed(v: np.ndarray, max_speed: np.ndarray | float) -> np.ndarray:
+    """Scale rows of ``v`` whose norm exceeds ``max_speed`` back onto it, keeping direction.
+
+    max_speed: m/s, one for all rows or one per row.
+    """
+    if isinstance(max_speed, (int, float)):
+        limit = np.array([float(max_speed)])
+    else:
+        limit = np.ascontiguousarray(np.broadcast_to(np.asarray(max_speed, dtype=float),
+                                                     (len(v),)))
+    return _clip(np.ascontiguousarray(v, dtype=float), limit)
+
+
+@njit(cache=True)
+def _clip(v, limit):
+    """limit: (1,) for every row, or (N,) one per row."""
+    out = np.empty_like(v)
+    for i in range(v.shape[0]):
+        lim = limit[i] if limit.shape[0] > 1 else limit[0]
+        speed = math.hypot(v[i, 0], v[i, 1])
+        scale = lim / speed if speed > lim else 1.0
+        out[i, 0], out[i, 1] = v[i, 0] * scale, v[i, 1] * scale
+    return out
+
+
+@njit(cache=True)
+def _add_weighted(total, weight, v):
+    """``total += weight * v`` in place, as numpy evaluates it."""
+    for i in range(total.shape[0]):
+        total[i, 0] += weight * v[i, 0]
+        total[i, 1] += weight * v[i, 1]

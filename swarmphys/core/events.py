@@ -1,0 +1,301 @@
+"""Collision events, counted physically by pymunk collision handlers (SPEC §1.6).
+
+One ``space.on_collision`` handler per pair of collision types
+(robot–robot, robot–obstacle, robot–wall). The callbacks only *record*:
+crashes they detect are applied by the simulation after the step.
+
+An *event* is one contact begin between two shapes. An *episode* groups the
+begins of one pair of entities (robot–robot, robot–obstacle k, robot–wall k)
+that come within ``debounce_steps`` of that pair's last separation, so a
+robot rattling against a wall is one episode of many events.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import asdict, dataclass, fields
+
+import pymunk
+
+from ..output import files as output
+from .faults import fault_row
+from .world import OBSTACLE, ROBOT, WALL, Entity, World
+
+CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
+_CATEGORY = {ROBOT: "robot_robot", OBSTACLE: "robot_obstacle", WALL: "robot_wall"}
+
+
+@dataclass
+class CollisionEvent:
+    """One contact begin.
+
+    step: control step (1-based) during which the contact began.
+    category: one of :data:`CATEGORIES`.
+    robot: id of the (first) robot; other: the other entity ("robot:3",
+        "obstacle:0", "wall:arena", "wall:2").
+    x, y: contact point, m.
+    normal_speed: |relative velocity · contact normal| at begin, m/s.
+    impulse: |total impulse| the solver applied in the first substep of contact, N·s.
+    episode: id of the episode the event belongs to (0-based, run-wide).
+    crash: the contact's normal speed exceeded ``collisions.crash_speed``.
+    """
+
+    step: int
+    category: str
+    robot: int
+    other: str
+    x: float
+    y: float
+    normal_speed: float
+    impulse: float
+    episode: int
+    crash: bool
+
+
+@dataclass
+class _Pair:
+    episode: int
+    touching: int = 0
+    last_separation: int | None = None
+
+
+class CollisionRecorder:
+    """Installs the handlers and keeps events, episodes and pending crashes."""
+
+    keep_watching_impulses = False
+    """Once the post-solve handler is on, never switch it off: the plain, slower
+    reference the impulses are tested against."""
+
+    def __init__(self, world: World, debounce_steps: int, crash_speed: float | None) -> None:
+        self.world = world
+        self.debounce = debounce_steps
+        self.crash_speed = crash_speed
+        self.step = 0
+        self.events: list[CollisionEvent] = []
+        """Events so far; a long run may drain it (``Simulation(keep_events=False)``),
+        :meth:`counts` does not depend on it."""
+        self.event_counts = {c: 0 for c in CATEGORIES}
+        self.episodes = {c: 0 for c in CATEGORIES}
+        self.crash_pending: set[int] = set()
+        self._pairs: dict[tuple, _Pair] = {}
+        self._open: dict[tuple, CollisionEvent] = {}
+        self._n_episodes = 0
+        self._post_solve_on = False
+        self._error: BaseException | None = None
+        self._guarded_post_solve = self._guard(self.post_solve)
+        for other in (ROBOT, OBSTACLE, WALL):
+            world.space.on_collision(ROBOT, other, begin=self._guard(self.begin),
+                                     separate=self._guard(self.separate))
+
+    def _guard(self, callback):
+        """``callback`` keeping what it raises for :meth:`raise_pending`.
+
+        pymunk calls handlers through cffi, which prints an exception raised in
+        one and carries on: a Ctrl-C that lands in a callback would be lost, and
+        a bug would only be a message on stderr.
+        """
+        def guarded(arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+            try:
+                callback(arb, space, data)
+            except BaseException as e:  # noqa: BLE001 - re-raised by raise_pending
+                if self._error is None:
+                    self._error = e
+        return guarded
+
+    def raise_pending(self) -> None:
+        """Re-raise the first exception a callback raised since the last call
+        (the simulation calls this after each step's physics)."""
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
+
+    def _watch_impulses(self, on: bool) -> None:
+        """Run the Python post_solve only while a begun contact waits for its impulse.
+
+        pymunk would otherwise call it for every touching pair in every substep;
+        switched off, pymunk calls a C no-op instead. Speed only: the same events
+        get the same impulses.
+        """
+        on = on or (self.keep_watching_impulses and self._post_solve_on)
+        fn = self._guarded_post_solve if on else pymunk.empty_callback
+        for other in (ROBOT, OBSTACLE, WALL):
+            self.world.space.on_collision(ROBOT, other, post_solve=fn)
+        self._post_solve_on = on
+
+    def counts(self) -> dict[str, dict[str, int]]:
+        """Category → {"events": n, "episodes": n}."""
+        ev = self.event_counts
+        return {c: {"events": ev[c], "episodes": self.episodes[c]} for c in CATEGORIES}
+
+    @property
+    def watching_impulses(self) -> bool:
+        """The post-solve handler is installed: a begun contact waits for its impulse."""
+        return self._post_solve_on
+
+    # --- the handlers pymunk calls: they record only -------------------------
+
+    def _key(self, arb: pymunk.Arbiter) -> tuple[Entity, Entity]:
+        a, b = arb.shapes
+        ea, eb = self.world.entity_of[a], self.world.entity_of[b]
+        if eb.kind == "robot" and eb.index < ea.index:
+            ea, eb = eb, ea
+        return ea, eb
+
+    def begin(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        """pymunk's ``begin`` handler: a contact starts; one event, maybe an episode."""
+        a, b = arb.shapes
+        ea, eb = self._key(arb)
+        category = _CATEGORY[b.collision_type]
+        n = arb.normal
+        rel = b.body.velocity - a.body.velocity
+        speed = abs(rel.dot(n))
+        pts = arb.contact_point_set.points
+        x, y = (pts[0].point_a if pts else a.body.position)
+        pair = self._pairs.get((ea, eb))
+        if pair is None or (pair.touching == 0
+                            and self.step - pair.last_separation > self.debounce):
+            pair = _Pair(episode=self._n_episodes)
+            self._pairs[(ea, eb)] = pair
+            self._n_episodes += 1
+            self.episodes[category] += 1
+        pair.touching += 1
+        crash = self.crash_speed is not None and speed > self.crash_speed
+        if crash:
+            for e in (ea, eb):
+                if e.kind == "robot":
+                    self.crash_pending.add(e.index)
+        ev = CollisionEvent(step=self.step, category=category, robot=ea.index, other=str(eb),
+                            x=float(x), y=float(y), normal_speed=float(speed), impulse=0.0,
+                            episode=pair.episode, crash=crash)
+        self.events.append(ev)
+        self.event_counts[category] += 1
+        self._open[(a, b)] = ev
+        if not self._post_solve_on:
+            self._watch_impulses(True)
+
+    def post_solve(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        """pymunk's ``post_solve`` handler: the impulse of a contact's first substep."""
+        if arb.is_first_contact:
+            ev = self._open.pop(arb.shapes, None)
+            if ev is not None:
+                ev.impulse = float(arb.total_impulse.length)
+                if not self._open:
+                    self._watch_impulses(False)
+
+    def separate(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        """pymunk's ``separate`` handler: a contact ends (debounce counts from here)."""
+        if self._open.pop(arb.shapes, None) is not None and not self._open:
+            self._watch_impulses(False)
+        pair = self._pairs.get(self._key(arb))
+        if pair is not None and pair.touching > 0:
+            pair.touching -= 1
+            if pair.touching == 0:
+                pair.last_separation = self.step
+
+
+EVENT_COLUMNS = tuple(f.name for f in fields(CollisionEvent))
+"""Columns of the events CSV. Fault rows (category ``fault``) use the same columns."""
+
+
+class EventFeed:
+    """Observer of a :class:`~swarmphys.core.simulation.Simulation`: at the end of every
+    step, hands ``sink`` that step's new event rows, the faults that fired and then
+    the collision events (dicts keyed by :data:`EVENT_COLUMNS`).
+
+    Counts what it has seen, so it works whether or not the simulation keeps its
+    collision events (``keep_events``).
+    """
+
+    phases = ("reset", "end")
+
+    def __init__(self, sink) -> None:
+        self.sink = sink
+        self._faults = 0
+        self._events = 0
+
+    def on_phase(self, sim, phase: str) -> None:
+        if phase == "reset":
+            self._faults = self._events = 0
+            return
+        faults = sim.faults_applied
+        rows = [fault_row(rec) for rec in faults[self._faults:]]
+        self._faults = len(faults)
+        total = sum(sim.collisions.event_counts.values())
+        new, self._events = total - self._events, total
+        if new:
+            events = sim.collisions.events
+            rows += [asdict(e) for e in events[len(events) - new:]]
+        self.sink(rows)
+
+
+class EventStream(EventFeed):
+    """Writes event rows to a CSV as they happen, so a long run's output survives
+    a kill: at most ``flush_seconds`` of rows are lost.
+
+    Attach it to a simulation (``sim.attach(stream)``) or pass ``stream.write``
+    as ``event_sink``; when the simulation is reset the file starts again.
+    Close (or use as a context manager) at the end. ``rows`` counts the rows written.
+    The file is a journal, written in place (:func:`swarmphys.output.files.open_stream`);
+    a write that fails (a full disk) raises :class:`~swarmphys.output.files.OutputError`
+    naming ``what`` (default: the path).
+    """
+
+    def __init__(self, path: str, flush_seconds: float = 1.0, what: str | None = None) -> None:
+        import time
+
+        self._clock = time.monotonic
+        self.what = what or path
+        self._fh = output.open_stream(path, "w", self.what)
+        self._w = csv.DictWriter(self._fh, fieldnames=EVENT_COLUMNS)
+        try:
+            self._header()
+        except BaseException:
+            try:
+                self._fh.close()
+            except OSError:  # the header that could not be written is still buffered
+                pass
+            raise
+        self.flush_seconds = flush_seconds
+        self._last = self._clock()
+        self.rows = 0
+        super().__init__(self.write)
+
+    def on_phase(self, sim, phase: str) -> None:
+        if phase == "reset" and self.rows:
+            self.reset()  # the file describes the run from step 0, not one abandoned
+        super().on_phase(sim, phase)
+
+    def _header(self) -> None:
+        with output.converted(self.what):
+            self._w.writeheader()
+            self._fh.flush()
+
+    def write(self, rows: list[dict]) -> None:
+        """Append rows (dicts keyed by :data:`EVENT_COLUMNS`)."""
+        with output.converted(self.what):
+            if rows:
+                self._w.writerows(rows)
+                self.rows += len(rows)
+            if self._clock() - self._last >= self.flush_seconds:
+                self._fh.flush()
+                self._last = self._clock()
+
+    def reset(self) -> None:
+        """Start the file again (header only), for a run restarted from step 0."""
+        with output.converted(self.what):
+            if self._fh.seekable():
+                self._fh.seek(0)
+                self._fh.truncate()
+        self._header()
+        self.rows = 0
+
+    def close(self) -> None:
+        if not self._fh.closed:
+            with output.converted(self.what):  # a failed flush still releases the file
+                self._fh.close()
+
+    def __enter__(self) -> EventStream:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,135 @@
+"""The leader every robot steers by (SPEC §1.1), as each robot knows it.
+
+``virtual``: the mean position of the active robots, eq. (3).
+``robot``: robot K's position while K is active; once K is gone the swarm has
+no leader and ``move_to_goal`` gives zero (the paper's argument for a
+virtual leader, made measurable).
+
+Communication (``communication: {range: R, loss: p}``): the robots broadcast
+their positions; robot i hears robot j when their centres are at most R
+apart (any distance when R is none), and each message (one per ordered pair
+and step) is lost with probability p, drawn from the run's communication
+generator. With a virtual leader, robot i's estimate is eq. (3) over what it
+hears: the mean of its own position and the positions it received. With a
+physical leader K, robot i has a leader only when it is K or hears K.
+``range: null, loss: 0`` is everyone hears everyone: the global leader,
+computed exactly as without communication.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..spec.scenario import RobotLeader, Scenario
+
+
+class LeaderEstimator:
+    """Per-robot leader estimates.
+
+    rng: the communication generator; needed only when messages can be lost.
+    """
+
+    def __init__(self, scenario: Scenario, rng: np.random.Generator | None = None) -> None:
+        self.spec = scenario.leader
+        self.comm = scenario.communication
+        self.rng = rng
+
+    @property
+    def everyone_hears_everyone(self) -> bool:
+        return self.comm.range is None and self.comm.loss == 0
+
+    def estimate_all(self, positions: np.ndarray, active: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Each robot's leader estimate and has-leader flag, and the global leader.
+
+        positions: (N, 2) centres, m (rows of inactive robots are ignored).
+        active: (N,) bool.
+        Returns ((N, 2) leader positions, (N,) bool, the global leader
+        (:meth:`global_leader`) or None); rows of inactive robots are zero /
+        False when communication is restricted.
+        """
+        point = self.global_leader(positions, active)
+        n = len(positions)
+        if self.everyone_hears_everyone:
+            if point is None:
+                return np.zeros((n, 2)), np.zeros(n, dtype=bool), None
+            est = np.empty((n, 2))
+            est[:] = point
+            return est, np.ones(n, dtype=bool), point
+        return (*self._heard_estimates(positions, active), point)
+
+    def _heard_estimates(self, positions: np.ndarray, active: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """Each robot's eq. (3) over the positions it hears this step (SPEC §2 communication)."""
+        n = len(positions)
+        est, has = np.zeros((n, 2)), np.zeros(n, dtype=bool)
+        idx = np.flatnonzero(active)
+        if len(idx) == 0:
+            return est, has
+        p = positions[idx]
+        rx, tx = self.heard(p)
+        if isinstance(self.spec, RobotLeader):
+            k = self.spec.id
+            if not active[k]:
+                return est, has
+            kk = int(np.searchsorted(idx, k))
+            got = np.zeros(len(idx), dtype=bool)
+            got[kk] = True
+            got[rx[tx == kk]] = True
+            est[idx[got]] = positions[k]
+            has[idx[got]] = True
+            return est, has
+        m = len(idx)
+        counts = 1.0 + np.bincount(rx, minlength=m)
+        sx = p[:, 0] + np.bincount(rx, weights=p[tx, 0], minlength=m)
+        sy = p[:, 1] + np.bincount(rx, weights=p[tx, 1], minlength=m)
+        est[idx] = np.stack([sx / counts, sy / counts], axis=1)
+        has[idx] = True
+        return est, has
+
+    def heard(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Messages received this step among robots at ``p`` (M, 2): (receiver, sender)
+        index arrays into ``p``, sorted, self excluded."""
+        m = len(p)
+        if self.comm.range is None:
+            rx, tx = np.nonzero(~np.eye(m, dtype=bool))
+        else:
+            from scipy.spatial import cKDTree
+
+            pairs = cKDTree(p).query_pairs(self.comm.range, output_type="ndarray")
+            rx = np.concatenate([pairs[:, 0], pairs[:, 1]])
+            tx = np.concatenate([pairs[:, 1], pairs[:, 0]])
+            order = np.lexsort((tx, rx))  # independent of the k-d tree's traversal
+            rx, tx = rx[order], tx[order]
+        if self.comm.loss > 0 and len(rx):
+            kept = self.rng.random(len(rx)) >= self.comm.loss
+            rx, tx = rx[kept], tx[kept]
+        return rx, tx
+
+    def global_leader(self, positions: np.ndarray, active: np.ndarray) -> np.ndarray | None:
+        """The swarm's leader position (2,), or None when there is none."""
+        if isinstance(self.spec, RobotLeader):
+            k = self.spec.id
+            return positions[k].copy() if active[k] else None
+        x, y, count = _active_mean(positions, active)
+        return np.array([x, y]) if count else None
+
+
+@njit(cache=True)
+def _active_mean(positions, active):
+    """Mean position of the active rows and their count: eq. (3), summed row by row
+    as ``positions[active].mean(axis=0)`` sums them, so the same bits."""
+    sx = sy = 0.0
+    count = 0
+    for i in range(positions.shape[0]):
+        if active[i]:
+            if count == 0:
+                sx, sy = positions[i, 0], positions[i, 1]
+            else:
+                sx += positions[i, 0]
+                sy += positions[i, 1]
+            count += 1
+    if count == 0:
+        return 0.0, 0.0, 0
+    return sx / count, sy / count, count

@@ -1,0 +1,540 @@
+"""One run of a scenario: the fixed sequence of phases of SPEC §1, once per step.
+
+Collision callbacks only record; the world changes between phases, never
+inside the physics. Everything that watches a run (recording the trajectory,
+streaming events, timing the phases) is an observer (:mod:`swarmphys.core.observers`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from ..errors import SimulationError
+from ..sensing.lidar import LIDARS, add_noise
+from ..spec.behaviors import Observations
+from ..spec.loading import scenario_from_data
+from ..spec.scenario import Scenario
+from ..spec.seeding import generator
+from .closing import ClosingRule
+from .controller import BehaviorOutputError, Controller
+from .end_rules import EndRules
+from .events import CollisionRecorder, EventFeed
+from .faults import FaultInjector
+from .leader import LeaderEstimator
+from .metrics import Metrics
+from .observers import PhaseTimer, WallTimer
+from .status import ACTIVE, NON_FINITE, TERMINATED, TRUNCATED, Status
+from .trajectory import TrajectoryRecorder
+from .world import World, build_world
+
+__all__ = ["PHASES", "Scan", "Simulation", "Status"]
+
+PHASES = ("faults", "leader", "scan", "behaviors", "actuation", "physics", "events",
+          "arrivals", "metrics", "end")
+"""The phases of a step, in order (observers also hear ``"reset"`` and ``"begin"``)."""
+
+
+class Scan(NamedTuple):
+    """What the robots that were active at the start of the last step sensed and were
+    told to do."""
+
+    robots: np.ndarray
+    """(M,) their indices, ascending."""
+    readings: np.ndarray
+    """(M, rays) lidar readings with noise, dropout and lidar faults, m (inf: none)."""
+    command: np.ndarray
+    """(M, 2) target velocities the controller gave them, m/s."""
+
+    def whole(self, field: str, n: int, fill: float) -> np.ndarray:
+        """``field`` for all ``n`` robots, ``fill`` in the rows of those that did not scan."""
+        part = getattr(self, field)
+        if len(self.robots) == n:
+            return part
+        out = np.full((n, part.shape[1]), fill)
+        out[self.robots] = part
+        return out
+
+
+class _Now(NamedTuple):
+    """The state a step's phases share: robots at the step's start, and the leader."""
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    robots: np.ndarray
+    everyone: bool
+    leader: np.ndarray
+    has_leader: np.ndarray
+
+    def rows(self, a: np.ndarray) -> np.ndarray:
+        """``a``'s rows of the scanning robots (``a`` itself when everyone scans)."""
+        return a if self.everyone else a[self.robots]
+
+
+@njit(cache=True)
+def _speed_bound(velocities, command):
+    """Fastest speed any body has or is commanded this step, m/s.
+
+    The actuator only brings a robot toward its command, so within the step
+    no robot outruns the larger of the two, and contacts only exchange it.
+    """
+    fastest = 0.0
+    for i in range(velocities.shape[0]):
+        fastest = max(fastest, math.hypot(velocities[i, 0], velocities[i, 1]))
+    for i in range(command.shape[0]):
+        fastest = max(fastest, math.hypot(command[i, 0], command[i, 1]))
+    return fastest
+
+
+class Simulation:
+    """One run of a scenario: [step][swarmphys.Simulation.step] advances one control
+    period ``dt`` (the paper's "step"); [run][swarmphys.Simulation.run] steps to the end.
+
+    The world is built, and the robots placed, when the ``Simulation`` is
+    made: step 0 is the starting state, and ``steps`` counts the steps run.
+    [reset][swarmphys.Simulation.reset] goes back to step 0, with the same
+    bits as a fresh ``Simulation``.
+
+    **A step** runs these phases, in this order (SPEC §1, paper §3), each
+    followed by the observers that asked for it (one hook,
+    [attach][swarmphys.Simulation.attach]):
+
+    | phase | what happens |
+    |---|---|
+    | faults | the faults due fire (1) |
+    | leader | each active robot's leader: the mean of the robots it hears (eq. 3) |
+    | scan | lidar of the active robots, with noise, dropout and lidar faults |
+    | behaviors | the behaviors' velocities, weighted and summed (eq. 1/4), clipped to `max_speed` |
+    | actuation | the sums become target velocities, pursued with at most `max_force` |
+    | physics | `steps` += 1; pymunk advances `dt` in substeps (2) |
+    | events | robots in a contact faster than `collisions.crash_speed` crash |
+    | arrivals | robots whose centre is within the target radius arrive (`on_arrival`) |
+    | metrics | minimum robot gap, mean speed |
+    | end | the end rules decide; then observers record and stream the step |
+
+    (1) `fail`, `vanish` and `leader_loss` make their robot FAILED. If then no
+    robot is active, the run ends (`all_done`) and the step is not counted.
+
+    (2) As many substeps as the fastest robot needs (SPEC §1.5). Collision
+    callbacks only record: the world changes between phases, never inside
+    the physics. With a physical leader (`leader: {type: robot}`) the leader
+    is that robot while it is active.
+
+    **Status codes**, one per robot in `status` ([Status][swarmphys.Status]):
+
+    | code | status | senses and actuates |
+    |---|---|---|
+    | 0 | `ACTIVE` | yes |
+    | 1 | `ARRIVED` | no (left the world, or parked as an obstacle) |
+    | 2 | `CRASHED` | no (an obstacle) |
+    | 3 | `FAILED` | no |
+
+    **End reasons**, in `end_reason` (None while running), checked in this
+    order at the end of a step by the end rules (`swarmphys.core.end_rules`). As
+    in Gymnasium, a run is *terminated* when the swarm has nothing left to
+    do and *truncated* when a limit stopped it first (`terminated`,
+    `truncated`):
+
+    | end reason | kind | when |
+    |---|---|---|
+    | `all_done` | terminated | no robot is active (all arrived, crashed or failed) |
+    | `all_arrived` | terminated | every active robot has arrived (`on_arrival: continue`) |
+    | `max_steps` | truncated | `max_steps` steps have run |
+    | `stall` | truncated | no active robot moved over `stall.distance` in `stall.steps` steps |
+    | `non_finite` | failed | a command, or a robot's state after the physics, was not finite |
+
+    A `non_finite` run is neither: `step` raises a
+    [SimulationError][swarmphys.SimulationError] naming the step and the robot,
+    and `steps` counts only the good steps.
+
+    **Randomness** comes from one `SeedSequence(scenario.seed)`, with one
+    child generator each for the formation, the sensors, the faults and the
+    communication, so that turning on lidar noise does not move the starting
+    positions. The same scenario and seed give the same numbers bit for bit.
+
+    Args:
+        scenario: the scenario to run.
+        lidar: the lidar implementation: `"fast"` (a compiled ray caster) or
+            `"segment"` (one pymunk segment query per ray), which give the same
+            readings bit for bit.
+        record_trajectory: keep every robot's position, status, leader and
+            readings at every step (`trajectory`, a `TrajectoryRecorder`, for
+            `swarmphys render`); 16 bytes per robot per step for the positions alone.
+        event_sink: called at the end of every step with that step's new event
+            rows (faults, then collisions; one dict per row, keyed by the
+            columns of the events CSV).
+        keep_events: keep collision events in `collisions.events`; a long run
+            with a sink can drop them (the counts stay exact).
+        end_rules: a function of (scenario, starting positions) giving the end
+            rules; default `EndRules.of` (`swarmphys.core.end_rules`).
+        timer: the observer behind `wall_time`: a `WallTimer` by default, or a
+            `PhaseTimer` that also times each group of phases
+            (`swarmphys.core.observers`).
+
+    Attributes:
+        scenario (Scenario): the scenario being run.
+        steps (int): steps run so far.
+        status (numpy.ndarray): (N,) int8 [Status][swarmphys.Status] code of every robot.
+        arrival_step (numpy.ndarray): (N,) step at which each robot arrived; -1: not (yet).
+        end_reason (str | None): why the run ended (table above); None while running.
+        positions (numpy.ndarray): (N, 2) robot centres after the last step, m; NaN once removed.
+        leader_position (numpy.ndarray | None): (2,) the swarm's leader, m; None without one.
+        last_scan (Scan): the robots that scanned in the last step, their
+            readings and their commands.
+        crashes (list[dict]): `{"step", "robot"}` of each crash, in order.
+        faults_applied (list[dict]): each fault that fired: step, robot, kind and position.
+        max_substeps (int): the most physics substeps a step has used.
+        end_rules (EndRules): the rules that decide the end.
+        timer (WallTimer | PhaseTimer): the timing observer.
+
+    Examples:
+        ```python
+        from swarmphys import Simulation, load_scenario
+
+        sim = Simulation(load_scenario("square9"))
+        while sim.step():
+            pass
+        assert sim.done and sim.end_reason in ("all_done", "stall")
+        sim.reset(seed=2)   # step 0 again, as a fresh Simulation with seed 2
+        ```
+    """
+
+    def __init__(self, scenario: Scenario, *, lidar: str = "fast",
+                 record_trajectory: bool = False,
+                 event_sink: Callable[[list[dict]], None] | None = None,
+                 keep_events: bool = True,
+                 end_rules: Callable[[Scenario, np.ndarray], EndRules] = EndRules.of,
+                 timer: WallTimer | PhaseTimer | None = None) -> None:
+        self.scenario = scenario
+        self.keep_events = keep_events
+        self._lidar_name = lidar
+        self._end_rules_of = end_rules
+        self._hooks: dict[str, list] = {p: [] for p in ("reset", "begin", *PHASES)}
+        self._observers: list = []
+        self.timer = timer if timer is not None else WallTimer()
+        self.trajectory: TrajectoryRecorder | None = \
+            TrajectoryRecorder() if record_trajectory else None
+        self._phases = (("leader", self._estimate_leader), ("scan", self._scan),
+                        ("behaviors", self._behaviors), ("actuation", self._actuate),
+                        ("physics", self._physics), ("events", self._apply_crashes),
+                        ("arrivals", self._arrivals), ("metrics", self._measure),
+                        ("end", self._end))
+        self._start()
+        self.attach(self.timer)
+        if self.trajectory is not None:
+            self.attach(self.trajectory)
+        if event_sink is not None:
+            self.attach(EventFeed(event_sink))
+
+    def _start(self) -> None:
+        """Everything of a run at step 0, from the scenario and its seed."""
+        sc = self.scenario
+        seed = sc.seed
+        self.sensor_rng = generator(seed, "sensors")
+        self.fault_rng = generator(seed, "faults")
+        self.comm_rng = generator(seed, "communication")
+        self.world: World = build_world(sc, generator(seed, "formation"))
+        self.lidar = LIDARS[self._lidar_name](sc.robots.lidar, sc.robots.radius)
+        self.controller = Controller(sc)
+        self.leader = LeaderEstimator(sc, self.comm_rng)
+        self.collisions = CollisionRecorder(world=self.world,
+                                            debounce_steps=sc.collisions.debounce_steps,
+                                            crash_speed=sc.collisions.crash_speed)
+        self.metrics = Metrics(sc.robots.radius)
+        self.faults = FaultInjector(sc)
+        self.substeps = sc.physics.substeps
+        """Physics substeps of the last step: raised by ``physics.substep_rule``."""
+        self.closing: ClosingRule | None = (
+            ClosingRule(sc, self.world) if sc.physics.substep_rule == "closing" else None)
+        self.max_substeps = 0
+        n = self.world.count
+        self.status = np.full(n, Status.ACTIVE, dtype=np.int8)
+        self.arrival_step = np.full(n, -1, dtype=np.int64)
+        self.steps = 0
+        self.end_reason: str | None = None
+        self.crashes: list[dict] = []
+        self.faults_applied: list[dict] = []
+        pos = self.world.positions()
+        leader, has, self.leader_position = self.leader.estimate_all(pos, self.active)
+        self.ref_distance = np.where(has, np.hypot(*(pos - leader).T), 0.0)
+        self.positions = pos
+        self.last_scan = Scan(np.arange(n), np.full((n, sc.robots.lidar.rays), np.inf),
+                              np.zeros((n, 2)))
+        self.end_rules = self._end_rules_of(sc, pos)
+        self._target = np.asarray(sc.target.center, dtype=float)
+        self._now: _Now | None = None
+        self._readings: np.ndarray | None = None
+        self._active: np.ndarray | None = None
+
+    def reset(self, seed: int | None = None) -> Simulation:
+        """Start the run again from step 0 (with ``seed`` instead of the scenario's own,
+        if given): the same bits as a fresh ``Simulation`` of that scenario and seed.
+        Observers stay attached and hear ``"reset"``. Returns self."""
+        if seed is not None and seed != self.scenario.seed:
+            self.scenario = scenario_from_data(self.scenario.to_data(), seed=seed)
+        self._start()
+        for observer in self._observers:
+            if "reset" in observer.phases:
+                observer.on_phase(self, "reset")
+        return self
+
+    def revive(self, i: int, position) -> None:
+        """Robot ``i`` back in the swarm as a fresh robot at ``position`` (x, y) m, at
+        rest (:meth:`World.respawn <swarmphys.core.world.World.respawn>`): ACTIVE, not
+        arrived. Its lidar faults, if any, stay."""
+        self.world.respawn(i, position)
+        self.status[i] = Status.ACTIVE
+        self.arrival_step[i] = -1
+
+    # --- the one hook -------------------------------------------------------------
+
+    def attach(self, observer) -> None:
+        """Call ``observer.on_phase(self, phase)`` after each phase in ``observer.phases``
+        (:mod:`swarmphys.core.observers`); it hears ``"reset"`` at once."""
+        unknown = set(observer.phases) - set(self._hooks)
+        if unknown:
+            raise ValueError(f"{type(observer).__name__} asks for unknown phases "
+                             f"{sorted(unknown)}; the phases are {', '.join(self._hooks)}")
+        self._observers.append(observer)
+        for phase in observer.phases:
+            self._hooks[phase].append(observer.on_phase)
+        if "reset" in observer.phases:
+            observer.on_phase(self, "reset")
+
+    def _notify(self, phase: str) -> None:
+        for hook in self._hooks[phase]:
+            hook(self, phase)
+
+    # --- state ----------------------------------------------------------------
+
+    @property
+    def active(self) -> np.ndarray:
+        """(N,) bool: robots still in the swarm."""
+        return self.status == ACTIVE
+
+    @property
+    def readings(self) -> np.ndarray:
+        """(N, R) the last step's lidar readings, m (``inf``: none, or not scanning)."""
+        return self.last_scan.whole("readings", len(self.status), np.inf)
+
+    @property
+    def command(self) -> np.ndarray:
+        """(N, 2) the last step's target velocities, m/s (zero for robots not commanded)."""
+        return self.last_scan.whole("command", len(self.status), 0.0)
+
+    @property
+    def done(self) -> bool:
+        """The run has ended (``end_reason`` is set); ``step`` does nothing more."""
+        return self.end_reason is not None
+
+    @property
+    def terminated(self) -> bool:
+        """The run ended because the swarm had nothing left to do."""
+        return self.end_reason in TERMINATED
+
+    @property
+    def truncated(self) -> bool:
+        """The run was cut short: ``max_steps`` or a stall."""
+        return self.end_reason in TRUNCATED
+
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+        return self.steps * self.scenario.dt
+
+    @property
+    def wall_time(self) -> float:
+        """Wall time spent in :meth:`step`, s (``timer``; per phase:
+        :class:`~swarmphys.core.observers.PhaseTimer`)."""
+        return self.timer.wall_time
+
+    # --- the step ---------------------------------------------------------------
+
+    def step(self) -> bool:
+        """Run one step, the phases in the class's table.
+
+        Returns:
+            True while the run goes on, False once it has ended (and on every
+                later call, which does nothing).
+        """
+        if self.done:
+            return False
+        hooks = self._hooks
+        self._notify("begin")
+        fired = self._apply_faults()
+        self._notify("faults")
+        if not (fired and self._end(self.active, at_start=True)):
+            for phase, run in self._phases:  # leader, scan, ..., end: see PHASES
+                run()
+                for hook in hooks[phase]:
+                    hook(self, phase)
+        else:
+            self._notify("end")
+        if not self.keep_events:
+            self.collisions.events.clear()
+        return not self.done
+
+    def run(self) -> Simulation:
+        """Step until the run ends.
+
+        Returns:
+            This simulation, ended: ``Simulation(sc).run().end_reason``.
+        """
+        while self.step():
+            pass
+        return self
+
+    # --- phases -------------------------------------------------------------------
+
+    def _checked_command(self, obs: Observations, idx: np.ndarray) -> np.ndarray:
+        """The controller's command; a non-finite one stops the run (SimulationError)
+        before it reaches the physics, naming the robot and the step."""
+        step = self.steps + 1
+        try:
+            command = self.controller.command(obs)
+        except BehaviorOutputError as e:
+            self.end_reason = NON_FINITE
+            who = "" if e.row is None else f"robot {int(idx[e.row])}: "
+            raise SimulationError(f"step {step}: {who}{e}") from None
+        bad = _first_non_finite(command, command, np.ones(len(command), dtype=np.bool_))
+        if bad >= 0:
+            self.end_reason = NON_FINITE
+            raise SimulationError(f"step {step}: robot {int(idx[bad])}: the controller "
+                                  f"commanded a non-finite velocity {tuple(command[bad])}")
+        return command
+
+    def _check_finite(self) -> None:
+        """Stop the run when the physics made a robot's state non-finite; the step is
+        not counted, so a report shows the state after the last good step."""
+        world = self.world
+        bad = _first_non_finite(world.positions(), world.velocities(), world.in_world)
+        if bad >= 0:
+            self.end_reason = NON_FINITE
+            self.steps -= 1
+            raise SimulationError(
+                f"step {self.steps + 1}: robot {bad}: the physics made its state non-finite "
+                f"(position {tuple(world.positions()[bad])}, velocity "
+                f"{tuple(world.velocities()[bad])})")
+
+    def sense(self, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """Lidar readings of robots ``idx`` with the scenario's noise and dropout."""
+        exact = self.lidar.scan(self.world, idx, positions)
+        noisy = add_noise(exact, self.scenario.robots.lidar, self.sensor_rng)
+        return self.faults.degrade(idx, noisy, self.fault_rng)
+
+    def _apply_faults(self) -> bool:
+        """Fire the faults due; True if any did (only then can the swarm be empty
+        before the physics: an empty swarm ended the step before)."""
+        if not self.faults.pending:
+            return False
+        fired = self.faults.fire(self.steps, self.world, self.status, self.leader,
+                                 self.fault_rng)
+        self.faults_applied += fired
+        return bool(fired)
+
+    def _estimate_leader(self) -> None:
+        world = self.world
+        pos = world.positions()
+        vel = world.velocities()
+        active = self.status == ACTIVE
+        idx = np.flatnonzero(active)
+        leader, has, self.leader_position = self.leader.estimate_all(pos, active)
+        now = self._now = _Now(pos, vel, idx, len(idx) == len(pos), leader, has)
+        self.metrics.leader_spread.record(now.rows(leader), now.rows(has), self.leader_position,
+                                          exact=self.leader.everyone_hears_everyone)
+
+    def _scan(self) -> None:
+        now = self._now
+        self._readings = self.sense(now.robots, now.rows(now.positions))
+
+    def _behaviors(self) -> None:
+        now, readings = self._now, self._readings
+        obs = Observations(positions=now.rows(now.positions),
+                           velocities=now.rows(now.velocities), readings=readings,
+                           ray_angles=self.lidar.angles, leader=now.rows(now.leader),
+                           has_leader=now.rows(now.has_leader), target=self._target,
+                           ref_distance=now.rows(self.ref_distance))
+        self.last_scan = Scan(now.robots, readings, self._checked_command(obs, now.robots))
+
+    def _actuate(self) -> None:
+        scan = self.last_scan
+        self.world.set_targets(scan.robots, scan.command)
+
+    def _physics(self) -> None:
+        self.steps += 1
+        self.collisions.step = self.steps
+        now, command = self._now, self.last_scan.command
+        if self.closing is None:
+            self.substeps = self.scenario.substeps(_speed_bound(now.velocities, command))
+        else:
+            self.substeps = self.closing.substeps(now.positions, now.velocities, now.robots,
+                                                  command)
+        self.max_substeps = max(self.max_substeps, self.substeps)
+        self.world.step(self.scenario.dt / self.substeps, self.substeps)
+        self._check_finite()
+        self.collisions.raise_pending()
+
+    def _apply_crashes(self) -> None:
+        pending = self.collisions.crash_pending
+        if not pending:
+            return
+        for i in sorted(pending):
+            if self.status[i] == Status.ACTIVE:
+                self.status[i] = Status.CRASHED
+                self.world.stop_actuating(i)
+                self.crashes.append({"step": self.steps, "robot": i})
+        pending.clear()
+
+    def _arrivals(self) -> None:
+        t = self.scenario.target
+        pos = self.world.positions()
+        for i in _new_arrivals(pos, self._target, t.radius, self.status, self.arrival_step):
+            self.arrival_step[i] = self.steps
+            if t.on_arrival == "remove":
+                self.status[i] = Status.ARRIVED
+                self.world.remove(int(i))
+            elif t.on_arrival == "stop":
+                self.status[i] = Status.ARRIVED
+                self.world.stop_actuating(int(i))
+
+    def _measure(self) -> None:
+        world = self.world
+        self.positions = world.positions()
+        self._active = self.status == ACTIVE
+        self.metrics.update(self.positions, world.in_world, world.velocities(), self._active)
+
+    def _end(self, active: np.ndarray | None = None, at_start: bool = False) -> bool:
+        """Let the end rules decide (``active``: after the metrics, the robots they
+        counted); True once the run has ended."""
+        if active is None:
+            active = self._active
+        reason = self.end_rules.decide(self, active, at_start=at_start)
+        if reason is not None:
+            self.end_reason = reason
+        return self.done
+
+
+@njit(cache=True)
+def _first_non_finite(pos, vel, rows):
+    """First i with ``rows[i]`` whose position or velocity is not finite, else −1."""
+    for i in range(pos.shape[0]):
+        if rows[i] and not (math.isfinite(pos[i, 0]) and math.isfinite(pos[i, 1])
+                            and math.isfinite(vel[i, 0]) and math.isfinite(vel[i, 1])):
+            return i
+    return -1
+
+
+@njit(cache=True)
+def _new_arrivals(pos, center, radius, status, arrival_step):
+    """Indices of active robots not yet arrived whose centre is within ``radius`` of
+    ``center`` (SPEC §1.7); removed robots (NaN) never are."""
+    out = []
+    for i in range(pos.shape[0]):
+        if status[i] == ACTIVE and arrival_step[i] < 0 and \
+                math.hypot(pos[i, 0] - center[0], pos[i, 1] - center[1]) <= radius:
+            out.append(i)
+    return np.array(out, dtype=np.int64)

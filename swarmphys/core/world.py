@@ -1,0 +1,473 @@
+"""The physical world: pymunk bodies and shapes built from a scenario.
+
+Robots are dynamic circles. Each is driven by a kinematic *control body*
+joined to it by a ``PivotJoint`` whose ``max_force`` is the actuator's
+limit (pymunk's ``examples/tank.py`` idiom): the controller sets the control
+body's velocity, the joint pulls the robot toward it with at most
+``max_force`` newtons, and contacts push back (SPEC §1.4).
+
+Collision types: robots, obstacles (circle, box, polygon) and walls (the
+arena border and ``type: wall`` polylines).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+import pymunk.batch as pb
+from numba import njit
+
+from ..errors import ScenarioError
+from ..spec.scenario import (
+    COLLISION_SLOP_FRACTION,
+    BoxObstacle,
+    CircleObstacle,
+    PolygonObstacle,
+    Robots,
+    Scenario,
+    WallObstacle,
+    box_corners,
+)
+from .formation import check_separation, formation_positions
+
+ROBOT, OBSTACLE, WALL = 1, 2, 3
+"""pymunk collision types."""
+
+BORDER_THICKNESS = 0.5
+"""Arena border walls are this thick (m), outside the arena, so nothing tunnels through."""
+
+
+_FIELDS = pb.BodyFields.BODY_ID | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
+
+
+@dataclass(frozen=True)
+class Entity:
+    """What a shape belongs to: a robot, an obstacle, or a wall (index into its list;
+    ``index == -1`` is the arena border)."""
+
+    kind: str
+    index: int
+
+    def __str__(self) -> str:
+        return "wall:arena" if self.index < 0 else f"{self.kind}:{self.index}"
+
+
+class World:
+    """The pymunk space and the handles swarmphys needs into it.
+
+    Robot ``i`` is ``bodies[i]`` / ``shapes[i]``; its actuator is
+    ``controls[i]`` + ``joints[i]`` (None once it no longer actuates);
+    ``in_world[i]`` says whether its body is in the space.
+
+    Robots change only through the life-cycle methods (:meth:`add`,
+    :meth:`remove`, :meth:`stop_actuating`, :meth:`teleport`,
+    :meth:`respawn`, :meth:`reset`, :meth:`set_max_force`), which keep the
+    cached bulk state right; code that steps ``space`` directly must call
+    :meth:`invalidate`.
+    """
+
+    def __init__(self, space: pymunk.Space, robots: Robots, bodies: list[pymunk.Body],
+                 shapes: list[pymunk.Circle], controls: list, joints: list,
+                 entity_of: dict[pymunk.Shape, Entity],
+                 obstacle_shapes: list[list[pymunk.Shape]] = (),
+                 wall_shapes: list[pymunk.Shape] = ()) -> None:
+        self.space = space
+        self.robots = robots
+        """The scenario's ``robots`` block: radius, mass, force limit, surface."""
+        self.bodies = bodies
+        self.shapes = shapes
+        self.controls: list[pymunk.Body | None] = controls
+        self.joints: list[pymunk.PivotJoint | None] = joints
+        self.entity_of = entity_of
+        self.obstacle_shapes = list(obstacle_shapes)
+        self.wall_shapes = list(wall_shapes)
+        self.in_world = np.ones(len(bodies), dtype=bool)
+        self._read_buf, self._write_buf = pb.Buffer(), pb.Buffer()
+        self._rows: np.ndarray | None = None  # batch row of robot i's body (-1: none)
+        self._ctl_rows: np.ndarray | None = None
+        self._n_rows = 0
+        self._raw: np.ndarray | None = None  # last batch read, (bodies, 4); None once stale
+        self._pos: np.ndarray | None = None  # (N, 2) cached positions; None once stale
+        self._vel: np.ndarray | None = None
+        self._fixed = np.full((len(bodies), 2), np.nan)  # positions of static robots
+
+    @property
+    def count(self) -> int:
+        return len(self.bodies)
+
+    @property
+    def radius(self) -> float:
+        """Robot radius, m."""
+        return self.robots.radius
+
+    @property
+    def max_force(self) -> float:
+        """The actuators' force limit, N (``robots.max_force``)."""
+        return self.robots.max_force
+
+    # --- bulk state (pymunk.batch) ------------------------------------------
+    # Robot state is read in one batch call per physics step and cached; the
+    # cache is dropped by step() and kept right by the life-cycle methods.
+
+    def step(self, dt: float, substeps: int) -> None:
+        """Advance the physics ``substeps`` × ``space.step(dt)``."""
+        step = self.space.step
+        for _ in range(substeps):
+            step(dt)
+        self._raw = self._pos = self._vel = None
+
+    def _read(self) -> np.ndarray:
+        """All bodies' [x, y, vx, vy] rows, in pymunk's iteration order."""
+        if self._raw is not None:
+            return self._raw
+        buf = self._read_buf
+        buf.clear()
+        pb.get_space_bodies(self.space, _FIELDS, buf)
+        state = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 4)
+        if self._rows is None or self._n_rows != len(state):
+            self._index(np.frombuffer(buf.int_buf(), dtype=np.uintp))
+        self._raw = state
+        return state
+
+    def _index(self, ids: np.ndarray) -> None:
+        row_of = {int(b): r for r, b in enumerate(ids)}
+        self._n_rows = len(ids)
+        self._rows = np.array([row_of.get(b.id, -1) for b in self.bodies], dtype=np.intp)
+        self._ctl_rows = np.array([row_of.get(c.id, -1) if c is not None else -1
+                                   for c in self.controls], dtype=np.intp)
+
+    def invalidate(self) -> None:
+        """Forget every cached state: call after changing bodies outside these methods."""
+        self._rows = None
+        self._raw = self._pos = self._vel = None
+
+    def _refresh(self) -> None:
+        self._pos, self._vel = _gather(self._read(), self._rows, self._fixed)
+
+    def positions(self) -> np.ndarray:
+        """(N, 2) robot centres, m; NaN for robots no longer in the world.
+
+        The array is shared until the next physics step: do not modify it.
+        """
+        if self._pos is None:
+            self._refresh()
+        return self._pos
+
+    def velocities(self) -> np.ndarray:
+        """(N, 2) robot velocities, m/s (zero for static or removed robots); shared like
+        :meth:`positions`."""
+        if self._vel is None:
+            self._refresh()
+        return self._vel
+
+    def set_targets(self, idx: np.ndarray, velocity: np.ndarray) -> None:
+        """Set the control-body velocity (m/s) of robots ``idx`` in one batch write."""
+        state = self._read()
+        vel = _with_velocities(state, self._ctl_rows[idx], np.ascontiguousarray(velocity))
+        # the batch setter does not check lengths: vel has exactly one row per body
+        self._write_buf.clear()
+        self._write_buf.set_float_buf(vel)
+        pb.set_space_bodies(self.space, pb.BodyFields.VELOCITY, self._write_buf)
+        self._raw = None
+
+    # --- life cycle of a robot ------------------------------------------------
+
+    def add(self, position) -> int:
+        """A new active robot at ``position`` (x, y) m, at rest; returns its index.
+
+        It is not checked for overlaps: place it where there is room.
+        """
+        i = self.count
+        rb = self.robots
+        body = pymunk.Body(rb.mass, pymunk.moment_for_circle(rb.mass, 0, rb.radius))
+        body.position = (float(position[0]), float(position[1]))
+        control, joint = _actuator(body, rb.max_force)
+        shape = _robot_shape(body, rb, i)
+        self.space.add(body, shape, control, joint)
+        self.bodies.append(body)
+        self.shapes.append(shape)
+        self.controls.append(control)
+        self.joints.append(joint)
+        self.entity_of[shape] = Entity("robot", i)
+        self.in_world = np.append(self.in_world, True)
+        self._fixed = np.vstack([self._fixed, np.full((1, 2), np.nan)])
+        self.invalidate()
+        return i
+
+    def stop_actuating(self, i: int) -> None:
+        """Robot ``i`` becomes a static obstacle: it no longer moves or actuates."""
+        self._drop_actuator(i)
+        body = self.bodies[i]
+        if body.body_type != pymunk.Body.STATIC:
+            body.velocity = (0.0, 0.0)
+            body.angular_velocity = 0.0
+            body.body_type = pymunk.Body.STATIC
+            self.space.reindex_shapes_for_body(body)
+        self._forget(i, stays=True)
+
+    def set_max_force(self, i: int, force: float) -> None:
+        """Robot ``i``'s actuator pulls with at most ``force`` N (nothing if it has none)."""
+        if self.joints[i] is not None:
+            self.joints[i].max_force = force
+
+    def remove(self, i: int) -> None:
+        """Take robot ``i`` out of the world entirely."""
+        if not self.in_world[i]:
+            return
+        self._drop_actuator(i)
+        self.space.remove(self.bodies[i], self.shapes[i])
+        self.in_world[i] = False
+        self._forget(i, stays=False)
+
+    def teleport(self, i: int, position) -> None:
+        """Put robot ``i`` at ``position`` (x, y) m, at rest; it keeps its actuator
+        (and a static robot stays static)."""
+        p = (float(position[0]), float(position[1]))
+        body = self.bodies[i]
+        body.position = p
+        if body.body_type != pymunk.Body.STATIC:
+            body.velocity = (0.0, 0.0)
+            body.angular_velocity = 0.0
+        if self.controls[i] is not None:
+            self.controls[i].position = p
+            self.controls[i].velocity = (0.0, 0.0)
+        if self.in_world[i]:
+            self.space.reindex_shapes_for_body(body)
+        if body.body_type == pymunk.Body.STATIC:
+            self._fixed[i] = p
+        self.invalidate()
+
+    def respawn(self, i: int, position) -> None:
+        """Robot ``i`` back as a fresh active robot at ``position``, at rest, with a
+        new actuator at the full force limit, whether it was removed, static or active."""
+        rb = self.robots
+        body, shape = self.bodies[i], self.shapes[i]
+        self._drop_actuator(i)
+        if body.body_type != pymunk.Body.DYNAMIC:
+            body.body_type = pymunk.Body.DYNAMIC
+            body.mass = rb.mass
+            body.moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
+        body.position = (float(position[0]), float(position[1]))
+        body.velocity = (0.0, 0.0)
+        body.angular_velocity = 0.0
+        control, joint = _actuator(body, rb.max_force)
+        if self.in_world[i]:
+            self.space.add(control, joint)
+            self.space.reindex_shapes_for_body(body)
+        else:
+            self.space.add(body, shape, control, joint)
+        self.controls[i], self.joints[i] = control, joint
+        self.in_world[i] = True
+        self._fixed[i] = np.nan
+        self.invalidate()
+
+    def reset(self, positions: np.ndarray) -> None:
+        """Every robot respawned (:meth:`respawn`) at ``positions`` (N, 2) m.
+
+        The robots are where a fresh world would put them, but pymunk keeps its
+        contact cache and its order of bodies, so the steps that follow are not
+        bit for bit those of a fresh world: :meth:`Simulation.reset
+        <swarmphys.core.simulation.Simulation.reset>` builds a new one.
+        """
+        for i in range(self.count):
+            self.respawn(i, positions[i])
+
+    def _drop_actuator(self, i: int) -> None:
+        if self.joints[i] is not None:
+            self.space.remove(self.joints[i], self.controls[i])
+            self.joints[i] = self.controls[i] = None
+
+    def _forget(self, i: int, stays: bool) -> None:
+        """Robot ``i`` left the batch: keep cached state of the others, fix row i."""
+        if stays:
+            self._fixed[i] = tuple(self.bodies[i].position)
+        if self._pos is not None:
+            self._pos = self._pos.copy()
+            self._vel = self._vel.copy()
+            self._pos[i] = self._fixed[i]
+            self._vel[i] = 0.0
+        self._rows = None
+        self._raw = None
+
+
+@njit(cache=True)
+def _gather(state, rows, fixed):
+    """(N, 2) positions and velocities of the robots from batch rows [x, y, vx, vy];
+    a robot with no row (-1) keeps its ``fixed`` position and has zero velocity."""
+    n = rows.shape[0]
+    pos, vel = np.empty((n, 2)), np.zeros((n, 2))
+    for i in range(n):
+        r = rows[i]
+        if r >= 0:
+            pos[i, 0], pos[i, 1] = state[r, 0], state[r, 1]
+            vel[i, 0], vel[i, 1] = state[r, 2], state[r, 3]
+        else:
+            pos[i, 0], pos[i, 1] = fixed[i, 0], fixed[i, 1]
+    return pos, vel
+
+
+@njit(cache=True)
+def _with_velocities(state, rows, velocity):
+    """Every body's velocity (bodies, 2) from the batch ``state``, rows ``rows`` replaced."""
+    vel = np.ascontiguousarray(state[:, 2:4])
+    for k in range(rows.shape[0]):
+        vel[rows[k], 0], vel[rows[k], 1] = velocity[k, 0], velocity[k, 1]
+    return vel
+
+
+def robot_filter(i: int) -> pymunk.ShapeFilter:
+    """Robot ``i``'s group: its own lidar rays skip its own shape."""
+    return pymunk.ShapeFilter(group=i + 1)
+
+
+def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
+    """Create the space, arena, obstacles and robots of ``scenario``.
+
+    Raises :class:`ScenarioError` when robots overlap each other, an obstacle
+    or the arena border at the start.
+    """
+    space = pymunk.Space(threaded=False)
+    space.gravity = (0.0, 0.0)
+    space.damping = scenario.physics.damping
+    space.iterations = scenario.physics.iterations
+    # pymunk's default slop (0.1) is meant for pixels; in metres it would let
+    # robots sink 10 cm into each other
+    space.collision_slop = COLLISION_SLOP_FRACTION * scenario.robots.radius
+    entity_of: dict[pymunk.Shape, Entity] = {}
+
+    walls = _border(space, scenario) if scenario.arena.walls else []
+    for s in walls:
+        entity_of[s] = Entity("wall", -1)
+    obstacle_shapes: list[list[pymunk.Shape]] = []
+    for k, ob in enumerate(scenario.obstacles):
+        shapes = _obstacle(space.static_body, ob)
+        kind = "wall" if isinstance(ob, WallObstacle) else "obstacle"
+        for s in shapes:
+            s.collision_type = WALL if kind == "wall" else OBSTACLE
+            s.friction = scenario.robots.friction
+            s.elasticity = scenario.robots.elasticity
+            entity_of[s] = Entity(kind, k)
+        space.add(*shapes)
+        obstacle_shapes.append(shapes)
+
+    rb = scenario.robots
+    pos = formation_positions(rb, rng)
+    _check_start(space, scenario, pos)
+    bodies, controls, joints = _actuated_bodies(rb, pos)
+    shapes = [_robot_shape(body, rb, i) for i, body in enumerate(bodies)]
+    for i, (body, shape, control, joint) in enumerate(zip(bodies, shapes, controls, joints)):
+        space.add(body, shape, control, joint)
+        entity_of[shape] = Entity("robot", i)
+    return World(space=space, robots=rb, bodies=bodies, shapes=shapes,
+                 controls=controls, joints=joints, entity_of=entity_of,
+                 obstacle_shapes=obstacle_shapes, wall_shapes=walls)
+
+
+def _actuated_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
+    """Each robot's body, kinematic control body and ``PivotJoint``, created in that
+    order, robot after robot, before any shape: creation order is memory order,
+    which the solver's sweep over joints and bodies streams through
+    (docs/notes/performance.md). The order they are *added* to the space, and with it
+    every number the physics computes, does not depend on it
+    (``tests/test_world_build.py``)."""
+    moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
+    bodies, controls, joints = [], [], []
+    for x, y in pos:
+        body = pymunk.Body(rb.mass, moment)
+        body.position = (float(x), float(y))
+        control, joint = _actuator(body, rb.max_force)
+        bodies.append(body)
+        controls.append(control)
+        joints.append(joint)
+    return bodies, controls, joints
+
+
+def _actuator(body: pymunk.Body, max_force: float) -> tuple[pymunk.Body, pymunk.PivotJoint]:
+    """A kinematic control body at ``body``'s position and the joint that pulls ``body``
+    toward its velocity with at most ``max_force`` N (no positional correction)."""
+    control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+    control.position = body.position
+    joint = pymunk.PivotJoint(control, body, (0, 0), (0, 0))
+    joint.max_bias = 0.0
+    joint.max_force = max_force
+    return control, joint
+
+
+def _robot_shape(body: pymunk.Body, rb: Robots, i: int) -> pymunk.Circle:
+    shape = pymunk.Circle(body, rb.radius)
+    shape.friction = rb.friction
+    shape.elasticity = rb.elasticity
+    shape.collision_type = ROBOT
+    shape.filter = robot_filter(i)
+    return shape
+
+
+def _border(space: pymunk.Space, sc: Scenario) -> list[pymunk.Shape]:
+    w, h = sc.arena.size
+    t = BORDER_THICKNESS / 2
+    corners = [(-t, -t), (w + t, -t), (w + t, h + t), (-t, h + t)]
+    segs = []
+    for a, b in zip(corners, corners[1:] + corners[:1]):
+        s = pymunk.Segment(space.static_body, a, b, t)
+        s.collision_type = WALL
+        s.friction = sc.robots.friction
+        s.elasticity = sc.robots.elasticity
+        segs.append(s)
+    space.add(*segs)
+    return segs
+
+
+def _obstacle(body: pymunk.Body, ob) -> list[pymunk.Shape]:
+    if isinstance(ob, CircleObstacle):
+        return [pymunk.Circle(body, ob.radius, ob.center)]
+    if isinstance(ob, BoxObstacle):
+        return [pymunk.Poly(body, box_corners(ob))]
+    if isinstance(ob, PolygonObstacle):
+        return [pymunk.Poly(body, [tuple(p) for p in ob.points])]
+    if isinstance(ob, WallObstacle):
+        r = ob.thickness / 2
+        return [pymunk.Segment(body, a, b, r) for a, b in zip(ob.points, ob.points[1:])]
+    raise TypeError(f"unhandled obstacle {type(ob).__name__}")
+
+
+def _check_start(space: pymunk.Space, sc: Scenario, pos: np.ndarray) -> None:
+    r = sc.robots.radius
+    w, h = sc.arena.size
+    outside = (pos[:, 0] - r < 0) | (pos[:, 0] + r > w) | (pos[:, 1] - r < 0) | \
+        (pos[:, 1] + r > h)
+    if np.any(outside):
+        i = int(np.flatnonzero(outside)[0])
+        raise ScenarioError(
+            f"robot {i} at ({pos[i, 0]:.4g}, {pos[i, 1]:.4g}) with radius {r:g} is not inside "
+            f"the {w:g} × {h:g} m arena", key="robots.formation")
+    check_separation(pos, r)
+    for i, p in enumerate(pos):
+        q = space.point_query_nearest((float(p[0]), float(p[1])), r, pymunk.ShapeFilter())
+        if q is not None and q.distance < r - 1e-9:
+            raise ScenarioError(
+                f"robot {i} at ({p[0]:.4g}, {p[1]:.4g}) overlaps an obstacle or wall "
+                f"(gap {q.distance - r:.4g} m); move the formation", key="robots.formation")
+
+
+def static_space(scenario: Scenario) -> pymunk.Space:
+    """A space holding only the arena border and the obstacles: what :func:`check_start`
+    tests starting positions against, built once for many seeds."""
+    space = pymunk.Space(threaded=False)
+    if scenario.arena.walls:
+        _border(space, scenario)
+    for ob in scenario.obstacles:
+        space.add(*_obstacle(space.static_body, ob))
+    return space
+
+
+def check_start(scenario: Scenario, rng: np.random.Generator,
+                space: pymunk.Space | None = None) -> None:
+    """Raise the :class:`ScenarioError` :func:`build_world` would raise with ``rng``, at
+    about a quarter of its cost (no robot bodies): a sweep checks every seed's start.
+
+    space: :func:`static_space` of ``scenario``, to share between seeds.
+    """
+    _check_start(space or static_space(scenario), scenario,
+                 formation_positions(scenario.robots, rng))

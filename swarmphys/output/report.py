@@ -1,0 +1,123 @@
+"""The run report (SPEC §4) and the other files a run writes.
+
+Everything but the fields in :data:`TIMING_FIELDS` is identical for an
+identical scenario and seed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from typing import Any
+
+import numpy as np
+import pymunk
+
+from .. import __version__
+from ..core.events import CATEGORIES
+from ..core.status import Status
+from . import files as output
+
+TIMING_FIELDS = ("wall_time_s", "steps_per_second")
+
+METRIC_COLUMNS = [
+    "steps", "end_reason", "count", "arrived", "crashed", "failed", "active",
+    "first_arrival_step", "last_arrival_step",
+    *(f"{c}_{k}" for c in CATEGORIES for k in ("events", "episodes")),
+    "collision_events", "collision_episodes", "crash_count", "fault_count",
+    "leader_spread_mean", "leader_spread_max", "min_robot_separation", "mean_speed",
+    "scenario_hash", "swarmphys_version", "pymunk_version", "wall_time_s"]
+"""The columns of :func:`flat_metrics`, in order (a sweep's results table)."""
+
+
+def build_report(sim) -> dict[str, Any]:
+    """The report of a finished (or stopped) run as plain JSON-able data."""
+    sc = sim.scenario
+    arrivals = sim.arrival_step
+    arrived = arrivals[arrivals >= 0]
+    counts = sim.collisions.counts()
+    status = sim.status
+    return {
+        "scenario": sc.name,
+        "scenario_hash": sc.digest(),
+        "seed": sc.seed,
+        "swarmphys_version": __version__,
+        "pymunk_version": pymunk.version,
+        "weights": sc.weights(),
+        "steps": sim.steps,
+        "end_reason": sim.end_reason,
+        "robots": {
+            "count": int(len(status)),
+            "arrived": int(len(arrived)),
+            "crashed": int(np.sum(status == Status.CRASHED)),
+            "failed": int(np.sum(status == Status.FAILED)),
+            "active": int(np.sum(status == Status.ACTIVE)),
+        },
+        "arrival_steps": [int(a) if a >= 0 else None for a in arrivals],
+        "first_arrival_step": int(arrived.min()) if len(arrived) else None,
+        "last_arrival_step": int(arrived.max()) if len(arrived) else None,
+        "collisions": counts,
+        "collisions_total": {
+            "events": sum(counts[c]["events"] for c in CATEGORIES),
+            "episodes": sum(counts[c]["episodes"] for c in CATEGORIES),
+        },
+        "crashes": list(sim.crashes),
+        "faults": list(sim.faults_applied),
+        "leader_spread": sim.metrics.leader_spread.as_dict(),
+        "min_robot_separation": _finite_or_none(sim.metrics.min_separation),
+        "mean_speed": sim.metrics.mean_speed,
+        "substeps_max": sim.max_substeps,
+        "lidar": sim.lidar.name,
+        "wall_time_s": sim.wall_time,
+        "steps_per_second": sim.steps / sim.wall_time if sim.wall_time > 0 else None,
+    }
+
+
+def flat_metrics(report: dict[str, Any]) -> dict[str, Any]:
+    """One flat row of a report's metrics (for sweep results tables), keyed by
+    :data:`METRIC_COLUMNS` in that order. Missing values (no arrival) are None."""
+    row: dict[str, Any] = {"steps": report["steps"], "end_reason": report["end_reason"]}
+    row.update(report["robots"])
+    row["first_arrival_step"] = report["first_arrival_step"]
+    row["last_arrival_step"] = report["last_arrival_step"]
+    for c in CATEGORIES:
+        row[f"{c}_events"] = report["collisions"][c]["events"]
+        row[f"{c}_episodes"] = report["collisions"][c]["episodes"]
+    row["collision_events"] = report["collisions_total"]["events"]
+    row["collision_episodes"] = report["collisions_total"]["episodes"]
+    row["crash_count"] = len(report["crashes"])
+    row["fault_count"] = len(report["faults"])
+    spread = report.get("leader_spread") or {}
+    row["leader_spread_mean"] = spread.get("mean")
+    row["leader_spread_max"] = spread.get("max")
+    row["min_robot_separation"] = report["min_robot_separation"]
+    row["mean_speed"] = report["mean_speed"]
+    for k in ("scenario_hash", "swarmphys_version", "pymunk_version", "wall_time_s"):
+        row[k] = report[k]
+    return row
+
+
+def deterministic_part(report: dict[str, Any]) -> dict[str, Any]:
+    """The report without its timing fields (what must repeat bit for bit)."""
+    return {k: v for k, v in report.items() if k not in TIMING_FIELDS}
+
+
+def _finite_or_none(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def atomic_write(path: str | os.PathLike, write, what: str | None = None) -> None:
+    """Call ``write(tmp_path)`` and put the file at ``path`` by the rules of
+    :mod:`swarmphys.output.files`: a failed write leaves any earlier file untouched."""
+    output.write_file(path, write, what)
+
+
+def write_report(report: dict[str, Any], path: str | os.PathLike,
+                 what: str | None = None) -> None:
+    def write(tmp: str) -> None:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            json.dump(report, fh, indent=2, allow_nan=False)
+            fh.write("\n")
+
+    atomic_write(path, write, what)

@@ -1,0 +1,174 @@
+"""Lidar: ``rays`` rays per robot, readings are distances from the robot's surface.
+
+Ray ``j`` points at angle ``2πj / rays`` in the world frame (ray 0 along +x;
+robots are holonomic circles, so no heading matters). A reading is the
+distance in m from the robot's surface to the first shape the ray hits within
+``range``, or ``inf`` for none (SPEC §1.2). A shape that lies between two rays
+is missed: that is the paper's "low sensitivity of the lidar".
+
+:class:`SegmentQueryLidar` casts each ray as one pymunk ``segment_query_first``
+from the robot's centre, filtered by the robot's own group so that it never
+hits its own shape. It is the reference every faster lidar must match.
+
+:class:`CastLidar` (``"fast"``, the default) gives the same readings, bit for
+bit, from one compiled call per scan (:func:`swarmphys.sensing.raycast.cast_scan`): a
+uniform grid finds each robot's neighbours, bounding boxes the obstacles and
+walls within reach, and every ray is tested against those candidates with
+pymunk's own arithmetic, for any number of robots.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pymunk
+
+from ..core.world import World, robot_filter
+from ..spec.scenario import Lidar as LidarSpec
+from .raycast import cast_scan, poly_normals
+
+
+def ray_angles(rays: int) -> np.ndarray:
+    """(rays,) ray directions in rad, counter-clockwise from +x."""
+    return 2 * np.pi * np.arange(rays) / rays
+
+
+class _RayLidar:
+    """What every lidar shares: the ray geometry."""
+
+    def __init__(self, spec: LidarSpec, radius: float) -> None:
+        self.spec = spec
+        self.radius = radius
+        self.angles = ray_angles(spec.rays)
+        self.directions = np.stack([np.cos(self.angles), np.sin(self.angles)], axis=1)
+
+
+class SegmentQueryLidar(_RayLidar):
+    """One Python-level pymunk segment query per ray: simple, exact, the reference."""
+
+    name = "segment"
+
+    def __init__(self, spec: LidarSpec, radius: float) -> None:
+        super().__init__(spec, radius)
+        self._filters: list = []
+
+    def scan(self, world: World, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """Exact readings (no noise) for robots ``idx`` at ``positions`` (len(idx), 2).
+
+        Returns (len(idx), rays) distances in m, ``inf`` where nothing is in range.
+        """
+        out = np.full((len(idx), self.spec.rays), np.inf)
+        r, reach = self.radius, self.radius + self.spec.range
+        if len(self._filters) < world.count:
+            self._filters = [robot_filter(i) for i in range(world.count)]
+        query = world.space.segment_query_first
+        # end points converted one robot at a time (docs/notes/performance.md)
+        ends = positions[:, None, :] + reach * self.directions[None, :, :]
+        for row, (start, i) in enumerate(zip(positions.tolist(), np.asarray(idx).tolist())):
+            a, f = tuple(start), self._filters[i]
+            for j, end in enumerate(ends[row].tolist()):
+                hit = query(a, end, 0.0, f)
+                if hit is not None:
+                    out[row, j] = max(hit.alpha * reach - r, 0.0)
+        return out
+
+
+class CastLidar(_RayLidar):
+    """Exact lidar in one compiled call per scan (``"fast"``): see
+    :func:`swarmphys.sensing.raycast.cast_scan`."""
+
+    name = "fast"
+
+    def __init__(self, spec: LidarSpec, radius: float) -> None:
+        super().__init__(spec, radius)
+        self._ux = np.ascontiguousarray(self.directions[:, 0])
+        self._uy = np.ascontiguousarray(self.directions[:, 1])
+        self._static: StaticShapes | None = None
+        self._static_world: World | None = None
+
+    def scan(self, world: World, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """Same contract as :meth:`SegmentQueryLidar.scan`."""
+        if self._static_world is not world:
+            self._static = StaticShapes(world)
+            self._static_world = world
+        s = self._static
+        return cast_scan(np.asarray(idx, dtype=np.intp),
+                         np.ascontiguousarray(positions, dtype=np.float64),
+                         world.positions(), self._ux, self._uy, self.radius,
+                         self.radius + self.spec.range, s.circles, s.segments,
+                         s.polys, s.poly_count, s.poly_box)
+
+
+class StaticShapes:
+    """The world's obstacle and wall shapes as arrays for
+    :func:`~swarmphys.sensing.raycast.cast_scan`.
+
+    They sit on the static body, whose transform is the identity, so pymunk's
+    world-frame geometry equals the shapes' own coordinates.
+
+    circles (C, 3): x, y, radius. segments (G, 7): ax, ay, bx, by, normal x, y,
+    radius. polys (P, 4, K): rows vx, vy, nx, ny in pymunk's vertex order, the
+    first ``poly_count[p]`` columns used; poly_box (P, 4): min x, min y, max x, max y.
+    """
+
+    def __init__(self, world: World) -> None:
+        circles, segments, polys = [], [], []
+        shapes = list(world.wall_shapes) + [s for group in world.obstacle_shapes for s in group]
+        for s in shapes:
+            if isinstance(s, pymunk.Circle):
+                circles.append((*s.offset, s.radius))
+            elif isinstance(s, pymunk.Segment):
+                segments.append((*s.a, *s.b, *s.normal, s.radius))
+            elif isinstance(s, pymunk.Poly):
+                if s.radius != 0.0:
+                    raise NotImplementedError("rounded polygons are not cast; use lidar 'segment'")
+                polys.append(np.array([tuple(p) for p in s.get_vertices()], dtype=float))
+            else:
+                raise TypeError(f"unhandled shape {type(s).__name__}")
+        self.circles = np.array(circles, dtype=float).reshape(-1, 3)
+        self.segments = np.array(segments, dtype=float).reshape(-1, 7)
+        k = max((len(v) for v in polys), default=0)
+        self.polys = np.zeros((len(polys), 4, k))
+        self.poly_count = np.array([len(v) for v in polys], dtype=np.intp)
+        self.poly_box = np.zeros((len(polys), 4))
+        for p, v in enumerate(polys):
+            vx, vy = np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1])
+            self.polys[p, :, :len(v)] = (vx, vy, *poly_normals(vx, vy))
+            self.poly_box[p] = (*v.min(axis=0), *v.max(axis=0))
+
+
+def add_noise(readings: np.ndarray, spec: LidarSpec, rng: np.random.Generator) -> np.ndarray:
+    """``robots.lidar``'s own noise and dropout on exact readings (:func:`perturb`)."""
+    if spec.noise > 0 or spec.dropout > 0:
+        return perturb(readings, spec.noise, spec.dropout, spec.range, rng)
+    return readings
+
+
+def perturb(readings: np.ndarray, noise, dropout, max_range: float,
+            rng: np.random.Generator) -> np.ndarray:
+    """Gaussian noise (σ = ``noise`` m) on hits, then ``dropout``; readings stay in
+    [0, ``max_range``], and a noisy reading pushed beyond it reads as none.
+
+    noise, dropout: one value for every reading, or (M, 1) one per robot (the
+    lidar faults). Draws from ``rng`` only what is non-zero: noiseless runs
+    consume nothing. The scenario's noise and a ``lidar_degrade`` fault both
+    come through here.
+    """
+    out = readings
+    if _some(noise):
+        hit = np.isfinite(out)
+        noisy = out + noise * rng.standard_normal(out.shape)
+        out = np.where(hit, np.maximum(noisy, 0.0), np.inf)
+        out[out > max_range] = np.inf
+    if _some(dropout):
+        lost = rng.random(out.shape) < dropout
+        out = np.where(lost, np.inf, out)
+    return out
+
+
+def _some(x) -> bool:
+    """Any of ``x`` (a number or an array) is positive; plain numbers skip numpy."""
+    return x > 0 if isinstance(x, (int, float)) else bool(np.any(x > 0))
+
+
+LIDARS = {SegmentQueryLidar.name: SegmentQueryLidar, CastLidar.name: CastLidar}
+"""Lidar implementations by name (``Simulation(lidar=...)``, ``swarmphys run --lidar``)."""

@@ -1,0 +1,319 @@
+"""Behaviors: each maps the swarm's observations to one velocity per robot.
+
+A behavior is a function ``f(obs, params) -> (N, 2) array`` of velocities in
+m/s, registered under the name YAML uses for it, with a pydantic model of its
+parameters (which always include ``weight``, the ``w_b`` of eq. (1)).
+The controller sums ``w_b · V_b`` over the scenario's behaviors.
+
+Adding one from Python::
+
+    from swarmphys.spec.behaviors import BehaviorParams, register_behavior
+
+    class SpinParams(BehaviorParams):
+        speed: float = 0.1
+
+    @register_behavior("spin", SpinParams)
+    def spin(obs, p):
+        rel = obs.positions - obs.leader
+        return p.speed * np.stack([-rel[:, 1], rel[:, 0]], axis=1)
+
+and then ``behaviors: {spin: {weight: 1.0, speed: 0.2}}`` in a scenario.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any, Literal
+
+import numpy as np
+from numba import njit
+from pydantic import BaseModel, ConfigDict, Field
+
+from ..errors import SwarmphysError
+from .scenario import MAX_GAIN, MAX_LENGTH, MAX_WEIGHT
+
+MIN_READING = 1e-3
+"""Readings are floored at 1 mm before ``gain / d`` (SPEC §1.3)."""
+
+
+@dataclass(frozen=True)
+class Observations:
+    """What the behaviors see at one step: one row per active robot.
+
+    Row ``i`` of every per-robot array is the same robot; N is the number of
+    active robots this step (robots that arrived, crashed or failed are left
+    out), R the number of lidar rays. World frame: x right, y up, angles
+    counter-clockwise in radians.
+
+    Attributes:
+        positions: (N, 2) robot centres, m.
+        velocities: (N, 2) robot velocities at the start of the step, m/s.
+        readings: (N, R) lidar readings: distance from the robot's surface to
+            the first shape hit, m, with the scenario's noise and dropout;
+            ``inf`` where a ray saw nothing within range.
+        ray_angles: (R,) ray directions, rad; ray 0 along +x.
+        leader: (N, 2) each robot's leader position, m (eq. 3: the mean of the
+            active robots it hears); meaningless where ``has_leader`` is False.
+        has_leader: (N,) bool: the robot has a leader to steer by.
+        target: (2,) target centre, m.
+        ref_distance: (N,) each robot's distance to its leader at step 0, m
+            (``D_ref`` of eq. 2).
+    """
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    readings: np.ndarray
+    ray_angles: np.ndarray
+    leader: np.ndarray
+    has_leader: np.ndarray
+    target: np.ndarray
+    ref_distance: np.ndarray
+
+    @cached_property
+    def goal_direction(self) -> np.ndarray:
+        """(N, 2) unit vectors from each robot's leader to the target (the direction of
+        ``move_to_goal``); zero rows without a leader or with the leader on the target."""
+        return _goal_direction(self.target, self.leader, self.has_leader)
+
+
+# The kernels below are the behaviors' arithmetic compiled (numba): a swarm of
+# nine robots would otherwise spend more time in numpy's per-call overhead than
+# in the physics. Each evaluates, per robot, the expressions the numpy form
+# would (same operations, same order), so results do not depend on the form.
+
+
+@njit(cache=True)
+def _goal_direction(target, leader, has_leader):
+    n = leader.shape[0]
+    out = np.zeros((n, 2))
+    for i in range(n):
+        dx, dy = target[0] - leader[i, 0], target[1] - leader[i, 1]
+        norm = math.hypot(dx, dy)
+        if has_leader[i] and norm > 0:
+            out[i, 0], out[i, 1] = dx / norm, dy / norm
+    return out
+
+
+class BehaviorParams(BaseModel):
+    """Parameters every behavior has; subclass it to add a behavior's own.
+
+    A pydantic model: the ``behaviors.<name>`` block of a scenario is validated
+    into it (unknown keys, wrong types and non-finite numbers are a
+    [ScenarioError][swarmphys.ScenarioError] naming file, line and key), and
+    the behavior function receives the instance. Fields are frozen; a field's
+    attribute docstring becomes its description in ``swarmphys schema``.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False,
+                              use_attribute_docstrings=True)
+    weight: float = Field(1.0, ge=0, le=MAX_WEIGHT)
+    """w_b of eq. (1)."""
+
+
+BehaviorFn = Callable[[Observations, Any], np.ndarray]
+
+
+@dataclass(frozen=True)
+class BehaviorEntry:
+    name: str
+    fn: BehaviorFn
+    params: type[BehaviorParams]
+    trusted: bool = False
+    """Always returns a finite (N, 2) array (the built-in behaviors), so the
+    controller need not check its output."""
+
+
+_REGISTRY: dict[str, BehaviorEntry] = {}
+
+
+def register_behavior(name: str, params: type[BehaviorParams] = BehaviorParams, *,
+                      _trusted: bool = False) -> Callable[[BehaviorFn], BehaviorFn]:
+    """Register a behavior under the name scenarios give it (a decorator).
+
+    A behavior is a function ``fn(obs, params)`` of the step's
+    [Observations][swarmphys.Observations] and its validated parameters that
+    returns an (N, 2) array of velocities, m/s, one row per row of ``obs``. The
+    controller adds ``params.weight`` × that array over the scenario's
+    behaviors (eq. 1) and clips each robot's sum to ``robots.max_speed``. An
+    output of the wrong shape or with a non-finite value stops the run with a
+    [SimulationError][swarmphys.SimulationError] naming the behavior.
+
+    Args:
+        name: the key under ``behaviors:`` in a scenario file.
+        params: the behavior's parameters: [BehaviorParams][swarmphys.BehaviorParams]
+            or a subclass of it.
+
+    Returns:
+        A decorator that registers ``fn`` and returns it unchanged.
+
+    Raises:
+        SwarmphysError: ``name`` is already registered.
+
+    Examples:
+        ```python
+        class SwirlParams(BehaviorParams):
+            speed: float = 0.1
+
+        @register_behavior("swirl", SwirlParams)
+        def swirl(obs, p):
+            rel = obs.positions - obs.leader
+            return p.speed * np.stack([-rel[:, 1], rel[:, 0]], axis=1)
+        ```
+
+        and then ``behaviors: {swirl: {weight: 0.5, speed: 0.2}}`` in a scenario.
+    """
+
+    def deco(fn: BehaviorFn) -> BehaviorFn:
+        if name in _REGISTRY:
+            raise SwarmphysError(f"behavior {name!r} is already registered")
+        _REGISTRY[name] = BehaviorEntry(name, fn, params, trusted=_trusted)
+        return fn
+
+    return deco
+
+
+def unregister_behavior(name: str) -> None:
+    """Remove a registered behavior (for tests and interactive sessions)."""
+    _REGISTRY.pop(name, None)
+
+
+def registered_behaviors() -> dict[str, BehaviorEntry]:
+    return dict(_REGISTRY)
+
+
+def get_behavior(name: str) -> BehaviorEntry:
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        known = ", ".join(sorted(_REGISTRY))
+        raise ValueError(f"unknown behavior {name!r}; registered: {known}") from None
+
+
+def validate_behavior_params(name: str, params: Any) -> dict[str, Any]:
+    """Validate one ``behaviors.<name>`` block; returns it with defaults filled in."""
+    entry = get_behavior(name)
+    if params is None:
+        params = {}
+    return entry.params.model_validate(params).model_dump()
+
+
+# --- the paper's behaviors ----------------------------------------------------
+
+
+class MoveToGoalParams(BehaviorParams):
+    weight: float = Field(0.2, ge=0, le=MAX_WEIGHT)
+    speed: float = Field(1.0, ge=0, le=MAX_GAIN)
+    """|V_move_to_goal|, m/s."""
+
+
+@register_behavior("move_to_goal", MoveToGoalParams, _trusted=True)
+def move_to_goal(obs: Observations, p: MoveToGoalParams) -> np.ndarray:
+    """``speed`` × unit vector leader → target, the same for every robot (§3)."""
+    return p.speed * obs.goal_direction
+
+
+class AvoidCollisionParams(BehaviorParams):
+    weight: float = Field(1.0, ge=0, le=MAX_WEIGHT)
+    gain: float = Field(0.05, ge=0, le=MAX_GAIN)
+    """|V| = gain / d with d the closest reading in m, so gain is in m²/s."""
+    mode: Literal["perpendicular", "repulsive"] = "perpendicular"
+
+
+@njit(cache=True)
+def _avoid(readings, cos_ray, sin_ray, goal, gain, perpendicular):
+    """Per robot: the closest ray k (lowest index on ties), |V| = gain / max(d, 1 mm),
+    direction away from ray k (repulsive) or perpendicular to it (the rule of
+    :func:`avoid_collision`); zero when no ray hit."""
+    n, rays = readings.shape
+    out = np.zeros((n, 2))
+    for i in range(n):
+        k, d = 0, readings[i, 0]
+        for j in range(1, rays):
+            if readings[i, j] < d:
+                k, d = j, readings[i, j]
+        if not math.isfinite(d):
+            continue
+        mag = gain / max(d, MIN_READING)
+        if not perpendicular:
+            out[i, 0], out[i, 1] = mag * -cos_ray[k], mag * -sin_ray[k]
+            continue
+        ccw = cw = 0
+        for j in range(rays):
+            if math.isfinite(readings[i, j]):
+                offset = (j - k) % rays
+                if offset > 0 and 2 * offset < rays:
+                    ccw += 1
+                elif 2 * offset > rays:
+                    cw += 1
+        px, py = -sin_ray[k], cos_ray[k]
+        side = -1.0 if px * goal[i, 0] + py * goal[i, 1] < 0 else 1.0
+        if ccw < cw:
+            side = 1.0
+        elif cw < ccw:
+            side = -1.0
+        out[i, 0], out[i, 1] = mag * (side * px), mag * (side * py)
+    return out
+
+
+@register_behavior("avoid_collision", AvoidCollisionParams, _trusted=True)
+def avoid_collision(obs: Observations, p: AvoidCollisionParams) -> np.ndarray:
+    """Magnitude ``gain / d`` for the closest reading d, floored at
+    :data:`MIN_READING` (§3).
+
+    ``perpendicular`` (the paper): perpendicular to the closest ray k, to the
+    side with fewer hit rays, so head-on deadlocks are avoided (SPEC §1.3);
+    on a tie, the perpendicular closer to the goal direction; on an exact
+    tie, counter-clockwise. A ray is on the counter-clockwise side when its
+    index offset from k is in (0, R/2); the ray exactly opposite (even R) is
+    on neither side. ``repulsive``: straight away from the closest hit, for
+    comparison.
+    """
+    if len(obs.readings) == 0:
+        return np.zeros((0, 2))
+    perpendicular = p.mode == "perpendicular"
+    goal = obs.goal_direction if perpendicular else np.zeros((len(obs.readings), 2))
+    cos_ray, sin_ray = _ray_trig(obs.ray_angles)
+    return _avoid(obs.readings, cos_ray, sin_ray, goal, p.gain, perpendicular)
+
+
+_TRIG: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _ray_trig(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of the ray angles, computed once per set of angles."""
+    key = angles.tobytes()
+    trig = _TRIG.get(key)
+    if trig is None:
+        trig = _TRIG[key] = (np.cos(angles), np.sin(angles))
+    return trig
+
+
+class KeepDistanceParams(BehaviorParams):
+    weight: float = Field(0.0, ge=0, le=MAX_WEIGHT)
+    gain: float = Field(1.0, ge=0, le=MAX_GAIN)
+    """1/s: speed per metre of distance error."""
+    distance: float | None = Field(None, gt=0, le=MAX_LENGTH)
+    """D_ref, m; none = each robot's distance to the leader at step 0."""
+
+
+@register_behavior("keep_distance", KeepDistanceParams, _trusted=True)
+def keep_distance(obs: Observations, p: KeepDistanceParams) -> np.ndarray:
+    """``gain × (D − D_ref)`` toward the leader, D of eq. (2)."""
+    ref = obs.ref_distance if p.distance is None else np.full(len(obs.positions), p.distance)
+    return _keep_distance(obs.leader, obs.positions, obs.has_leader, ref, p.gain)
+
+
+@njit(cache=True)
+def _keep_distance(leader, positions, has_leader, ref, gain):
+    n = positions.shape[0]
+    out = np.zeros((n, 2))
+    for i in range(n):
+        rx, ry = leader[i, 0] - positions[i, 0], leader[i, 1] - positions[i, 1]
+        dist = math.hypot(rx, ry)
+        if has_leader[i] and dist > 0:
+            f = gain * (dist - ref[i]) / dist
+            out[i, 0], out[i, 1] = f * rx, f * ry
+    return out

@@ -1,0 +1,492 @@
+"""Reading scenarios: YAML files (safe loader only), ``--set`` overrides, and
+error messages that point at the file, the line and the dotted key.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import os
+import typing
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from ..errors import ScenarioError
+from .catalog import resolve
+from .scenario import MAX_OBSTACLE_SHAPES, MAX_ROBOTS, Scenario
+
+OVERRIDE = "--set"
+
+MAX_DEPTH = 32
+"""Deepest nesting of mappings and lists a scenario may have (a real one has ~6)."""
+MAX_VALUES = 2_000_000
+"""Most values (scalars, mappings, lists) a document may expand to once YAML
+aliases are followed; stops 'billion laughs' documents before they expand."""
+MAX_FILE_BYTES = 4 * 2**20
+"""Largest scenario file, bytes; reading stops past it (a FIFO or ``/dev/zero`` never
+ends). 4 MiB holds 100,000 explicit robot positions of 40 characters each."""
+MAX_PROBLEMS = 20
+"""Validation problems listed in one error message; the rest are counted."""
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.MappingNode):
+        return [n for kv in node.value for n in kv]
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    return []
+
+
+def _check_size(root: yaml.Node, file: str) -> None:
+    """Refuse documents nested deeper than MAX_DEPTH, expanding (through aliases)
+    to more than MAX_VALUES values, or containing themselves. Iterative, and
+    linear in the size of the text: each node is measured once."""
+    size: dict[int, int] = {}
+    depth: dict[int, int] = {}
+    on_path: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        k = id(node)
+        kids = _children(node)
+        line = node.start_mark.line + 1
+        if done:
+            on_path.discard(k)
+            size[k] = 1 + sum(size[id(c)] for c in kids)
+            depth[k] = 1 + max((depth[id(c)] for c in kids), default=0)
+            if depth[k] > MAX_DEPTH:
+                raise ScenarioError(f"nested deeper than {MAX_DEPTH} levels", file=file,
+                                    line=line)
+            if size[k] > MAX_VALUES:
+                raise ScenarioError(f"the document expands to more than {MAX_VALUES:,} "
+                                    f"values (through YAML aliases)", file=file, line=line)
+            continue
+        if k in size:
+            continue
+        on_path.add(k)
+        stack.append((node, True))
+        for c in kids:
+            if id(c) in on_path:
+                raise ScenarioError("a YAML alias refers to the value that contains it",
+                                    file=file, line=c.start_mark.line + 1)
+            if id(c) not in size:
+                stack.append((c, False))
+
+
+def _line_map(node: yaml.Node, prefix: tuple = (), out: dict | None = None,
+              seen: set | None = None) -> dict:
+    """Dotted path tuple → 1-based line of the key (or item) that starts it.
+
+    An aliased value is mapped where it first appears only, so a document's
+    map is no larger than its text.
+    """
+    out = {} if out is None else out
+    seen = set() if seen is None else seen
+    if id(node) in seen:
+        return out
+    seen.add(id(node))
+    if isinstance(node, yaml.MappingNode):
+        for k, v in node.value:
+            key = k.value if isinstance(k, yaml.ScalarNode) else str(k.value)
+            path = prefix + (key,)
+            out[path] = k.start_mark.line + 1
+            out.setdefault(path + ("<value>",), v.start_mark.line + 1)
+            _line_map(v, path, out, seen)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, v in enumerate(node.value):
+            out[prefix + (i,)] = v.start_mark.line + 1
+            _line_map(v, prefix + (i,), out, seen)
+    return out
+
+
+_SafeLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+"""libyaml's parser when PyYAML has it (about ten times faster), else PyYAML's own."""
+
+
+class _UniqueKeyLoader(_SafeLoader):
+    """SafeLoader that refuses duplicate keys instead of silently keeping the last."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for k, _ in node.value:
+            key = self.construct_object(k, deep=True)
+            try:
+                dup = key in seen
+            except TypeError:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"unhashable key {k.value!r}", k.start_mark) from None
+            if dup:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", k.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _load_checked(text: str, file: str) -> tuple[Any, yaml.Node | None]:
+    """Parse once: compose, check the size (:func:`_check_size`), construct."""
+    loader = _UniqueKeyLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None, None
+        _check_size(node, file)
+        return loader.construct_document(node), node
+    finally:
+        loader.dispose()
+
+
+def _parse_yaml(text: str, file: str) -> tuple[Any, dict]:
+    try:
+        data, node = _load_checked(text, file)
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        line = mark.line + 1 if mark is not None else None
+        what = e.problem or e.context or "invalid YAML"
+        if "could not determine a constructor" in str(what):
+            what = f"{what} (only plain YAML is allowed; object tags are refused)"
+        raise ScenarioError(f"YAML error: {what}", file=file, line=line) from None
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"YAML error: {e}", file=file) from None
+    except (RecursionError, ValueError, TypeError, OverflowError) as e:
+        raise ScenarioError(f"YAML error: {type(e).__name__}: {e}", file=file) from None
+    return data, (_line_map(node) if node is not None else {})
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``"a.b.c=value"`` → ``("a.b.c", value)``, the value read as a YAML scalar/flow."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise ScenarioError(f"expected KEY=VALUE with a dotted key, found {text!r}",
+                            file=OVERRIDE)
+    try:
+        value, _ = _load_checked(raw, OVERRIDE)
+    except ScenarioError as e:
+        raise ScenarioError(f"value {raw[:60]!r}: {e.message}", file=OVERRIDE, key=key) from None
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"value {raw!r} is not valid YAML: {e}", file=OVERRIDE,
+                            key=key) from None
+    except (RecursionError, ValueError, TypeError, OverflowError) as e:
+        raise ScenarioError(f"value {raw!r} is not valid YAML: {e}", file=OVERRIDE,
+                            key=key) from None
+    return key, value
+
+
+def apply_override(data: dict, key: str, value: Any) -> dict:
+    """Return a copy of ``data`` with the dotted ``key`` set to ``value``.
+
+    Integer parts index lists (``obstacles.0.radius``); missing mappings are
+    created so that validation, not this function, reports unknown keys.
+    """
+    out = copy.deepcopy(data)
+    node: Any = out
+    parts = key.split(".")
+    for depth, part in enumerate(parts):
+        last = depth == len(parts) - 1
+        where = ".".join(parts[: depth + 1])
+        if isinstance(node, list):
+            idx = int(part) if part.isdecimal() else -1
+            if not 0 <= idx < len(node):
+                raise ScenarioError(f"expected a list index from 0 to {len(node) - 1}, found "
+                                    f"{part!r}" if node else
+                                    f"the list is empty, found index {part!r}",
+                                    file=OVERRIDE, key=where)
+            if last:
+                node[idx] = value
+            else:
+                node = node[idx]
+        elif isinstance(node, dict):
+            if last:
+                node[part] = value
+            else:
+                if node.get(part) is None:
+                    node[part] = {}
+                node = node[part]
+        else:
+            raise ScenarioError(f"cannot set a key inside a {type(node).__name__}",
+                                file=OVERRIDE, key=".".join(parts[:depth]))
+    return out
+
+
+def _loc_path(loc: tuple) -> tuple:
+    """pydantic loc without its validator and union-member parts."""
+    return tuple(part for part in loc if not (
+        isinstance(part, str) and (part.startswith("function-") or "[" in part)))
+
+
+def _describe(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _validation_error(err: ValidationError, data: Any, file: str | None, lines: dict,
+                      overridden: dict[str, str]) -> ScenarioError:
+    problems = []
+    errors = err.errors(include_url=False)
+    for e in errors[:MAX_PROBLEMS]:
+        path, key = _strip_tags(_loc_path(tuple(e["loc"])), data)
+        found = e.get("input", None)
+        msg = e["msg"]
+        if e["type"] == "value_error":
+            # our own checks: the message says what is wrong, and checks across
+            # sections name the key they mean at its start ("leader.id: 20 ...")
+            msg = msg.removeprefix("Value error, ")
+            named = _key_named_in(msg)
+            if named is not None and len(named) > len(path):
+                path, key = named, ".".join(str(p) for p in named)
+                msg = msg.split(": ", 1)[1]
+            if not isinstance(found, (dict, list)):
+                msg = f"{msg}; found {_describe(found)}"
+        elif e["type"] == "extra_forbidden":
+            msg = "unknown key" + _did_you_mean(path, data)
+        elif e["type"] != "missing":
+            msg = f"{msg}; found {_describe(found)}"
+        src, line = file, None
+        over = _override_for(key, overridden)
+        if over is not None:
+            src = f"{OVERRIDE} {over}"
+        else:
+            p = path
+            while p and p not in lines:
+                p = p[:-1]
+            line = lines.get(p)
+        problems.append(ScenarioError(msg, file=src, line=line, key=key))
+    first = problems[0]
+    if len(problems) > 1:
+        more = "\n".join(str(p) for p in problems[1:])
+        if len(errors) > MAX_PROBLEMS:
+            more += f"\n... and {len(errors) - MAX_PROBLEMS} more problems"
+        return ScenarioError(f"{first.message}\n{more}", file=first.file, line=first.line,
+                             key=first.key)
+    return first
+
+
+def _key_named_in(msg: str) -> tuple | None:
+    """The dotted key a message starts with (``"faults.0.robot: ..."``), if any."""
+    head, sep, _ = msg.partition(": ")
+    if not sep or not head or any(not p.isidentifier() and not p.isdecimal()
+                                  for p in head.split(".")):
+        return None
+    return tuple(int(p) if p.isdecimal() else p for p in head.split("."))
+
+
+def _override_for(key: str, overridden: dict[str, str]) -> str | None:
+    for okey, text in overridden.items():
+        if key == okey or key.startswith(okey + ".") or okey.startswith(key + ".") or not key:
+            return text
+    return None
+
+
+def _strip_tags(path: tuple, data: Any) -> tuple[tuple, str]:
+    """Drop discriminator tags pydantic inserts into locs (``formation.grid.spacing``)."""
+    clean: list = []
+    node = data
+    for part in path:
+        if isinstance(node, dict) and part not in node and isinstance(part, str) and \
+                part in (node.get("type"), node.get("kind")):
+            continue
+        clean.append(part)
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            node = node[part]
+        else:
+            node = None
+    return tuple(clean), ".".join(str(p) for p in clean)
+
+
+def _did_you_mean(path: tuple, data: Any) -> str:
+    name = path[-1] if path else ""
+    fields = _fields_at(Scenario, path[:-1], data)
+    if not fields or not isinstance(name, str):
+        return ""
+    close = difflib.get_close_matches(name, fields, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return f"{hint or ';'} expected one of: {', '.join(sorted(fields))}"
+
+
+def _fields_at(model: type, path: tuple, data: Any) -> list[str]:
+    """Field names of the section at ``path``, for 'did you mean' hints."""
+    from .behaviors import registered_behaviors
+
+    current: Any = model
+    node = data
+    item_annotation = None  # a list's item type, resolved once the item is known
+    for part in path:
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
+            node = node[part]
+        if isinstance(part, int):
+            if item_annotation is not None:
+                current, item_annotation = _pick_model(item_annotation, node), None
+            continue
+        if current is model and part == "behaviors":
+            current = "behaviors"
+            continue
+        if current == "behaviors":
+            entry = registered_behaviors().get(part)
+            current = entry.params if entry else None
+            continue
+        if not (isinstance(current, type) and issubclass(current, BaseModel)):
+            return []
+        field = current.model_fields.get(part)
+        if field is None:
+            return []
+        current = _pick_model(field.annotation, node)
+        if typing.get_origin(field.annotation) is list and isinstance(node, list):
+            item_annotation = typing.get_args(field.annotation)[0]
+    if current == "behaviors":
+        return sorted(registered_behaviors())
+    if isinstance(current, type) and issubclass(current, BaseModel):
+        return list(current.model_fields)
+    return []
+
+
+def _pick_model(annotation: Any, node: Any) -> Any:
+    """The BaseModel class an annotation stands for, choosing a union arm by ``type``."""
+    args = typing.get_args(annotation)
+    origin = typing.get_origin(annotation)
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    if origin is typing.Annotated:
+        return _pick_model(args[0], node)
+    if origin is list:
+        return _pick_model(args[0], node)
+    candidates = [a for a in args if a is not type(None)]
+    models = [_pick_model(a, node) for a in candidates]
+    models = [m for m in models if isinstance(m, type) and issubclass(m, BaseModel)]
+    if len(models) == 1:
+        return models[0]
+    for field in ("type", "kind"):
+        tag = node.get(field) if isinstance(node, dict) else None
+        for m in models:
+            f = m.model_fields.get(field)
+            if f is not None and tag in typing.get_args(f.annotation):
+                return m
+    return None
+
+
+def scenario_from_data(data: Any, *, file: str | None = None, lines: dict | None = None,
+                       overrides: list[str] = (), seed: int | None = None) -> Scenario:
+    """Validate plain data into a [Scenario][swarmphys.Scenario].
+
+    The same checks as a file, for scenarios built in Python (a dict as the
+    YAML would give it). Missing keys take their defaults.
+
+    Args:
+        data: a mapping of scenario keys (None: the default scenario).
+        file: the file the data came from, for error messages.
+        lines: dotted key → line in ``file``, for error messages.
+        overrides: ``KEY=VALUE`` texts as ``--set`` takes them, applied in order;
+            VALUE is YAML (``behaviors.move_to_goal.weight=0.5``).
+        seed: replaces the scenario's ``seed``.
+
+    Returns:
+        The validated, immutable scenario.
+
+    Raises:
+        ScenarioError: a key, type or value is wrong; the message names the key
+            (and file and line when known) and what was expected.
+    """
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ScenarioError(f"expected a mapping of scenario keys, found {_describe(data)}",
+                            file=file, line=1)
+    overridden: dict[str, str] = {}
+    for text in overrides:
+        key, value = parse_override(text)
+        data = apply_override(data, key, value)
+        overridden[key] = text
+    if seed is not None:
+        data = apply_override(data, "seed", seed)
+        overridden["seed"] = f"seed={seed}"
+    _check_lengths(data, file, lines or {}, overridden)
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as e:
+        raise _validation_error(e, data, file, lines or {}, overridden) from None
+
+
+def _check_lengths(data: dict, file: str | None, lines: dict, overridden: dict) -> None:
+    """Refuse over-long obstacle and position lists before validating each item (a
+    4 MiB file holds 80,000 obstacles, which pydantic would validate one by one)."""
+    robots = data.get("robots")
+    formation = robots.get("formation") if isinstance(robots, dict) else None
+    checks = [(("obstacles",), data.get("obstacles"), MAX_OBSTACLE_SHAPES),
+              (("robots", "formation", "positions"),
+               formation.get("positions") if isinstance(formation, dict) else None,
+               MAX_ROBOTS)]
+    for path, value, most in checks:
+        if isinstance(value, list) and len(value) > most:
+            key = ".".join(path)
+            over = _override_for(key, overridden)
+            raise ScenarioError(f"{len(value):,} items; at most {most:,}",
+                                file=f"{OVERRIDE} {over}" if over else file,
+                                line=None if over else lines.get(path), key=key)
+
+
+def read_yaml_file(path: str | os.PathLike) -> tuple[str, Any, dict]:
+    """Text, data and line map of a YAML file, or of the built-in scenario of that name
+    (:mod:`swarmphys.spec.catalog`); file and YAML errors as :class:`ScenarioError`."""
+    path = resolve(path)
+    file = str(path)
+    try:
+        with open(path, "rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
+        if len(raw) > MAX_FILE_BYTES:
+            raise ScenarioError(f"larger than {MAX_FILE_BYTES // 2**20} MiB, the most a "
+                                f"scenario may be; stopped reading", file=file)
+        text = raw.decode("utf-8")
+    except FileNotFoundError:
+        raise ScenarioError("file not found", file=file) from None
+    except IsADirectoryError:
+        raise ScenarioError("is a directory, expected a YAML file", file=file) from None
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"not UTF-8 text ({e.reason} at byte {e.start})", file=file) from None
+    except OSError as e:
+        raise ScenarioError(f"cannot read: {e.strerror}", file=file) from None
+    if not text.strip():
+        raise ScenarioError("the file is empty", file=file)
+    if not text.endswith(("\n", "\r")):
+        last = text.splitlines()[-1]
+        raise ScenarioError(
+            f"the file does not end with a newline, so it may be cut short (last line "
+            f"{_describe(last)}); if it is complete, end it with a newline",
+            file=file, line=text.count("\n") + 1)
+    data, lines = _parse_yaml(text, file)
+    if data is None:
+        raise ScenarioError("the file has no scenario keys (only comments or an empty "
+                            "document)", file=file)
+    return text, data, lines
+
+
+def load_scenario(path: str | os.PathLike, overrides: list[str] = (),
+                  seed: int | None = None) -> Scenario:
+    """Read, override and validate a scenario file or a built-in scenario.
+
+    Args:
+        path: the YAML file, or the name of a built-in scenario (``"square9"``,
+            ``"paper/square9"``; ``swarmphys scenarios`` lists them). An existing
+            file of that name wins.
+        overrides: ``KEY=VALUE`` texts as ``--set`` takes them, applied in order.
+        seed: replaces the scenario's ``seed``.
+
+    Returns:
+        The validated, immutable scenario.
+
+    Raises:
+        ScenarioError: the file is neither a file nor a built-in, cannot be read,
+            is larger than 4 MiB, is not YAML, or is not a valid scenario; the
+            message names file, line and key.
+
+    Examples:
+        ```python
+        sc = load_scenario("square9", ["max_steps=500"], seed=2)
+        ```
+    """
+    _, data, lines = read_yaml_file(path)
+    return scenario_from_data(data, file=str(path), lines=lines, overrides=overrides, seed=seed)

@@ -1,0 +1,567 @@
+"""The scenario: validated, immutable, pure data (SPEC §2).
+
+Every key of the YAML format is a field here; unknown keys are errors.
+Units are SI (m, s, kg, N); the world frame has its origin at the arena's
+lower-left corner, y up, angles counter-clockwise in radians.
+
+Reading files and ``--set`` overrides lives in :mod:`swarmphys.spec.loading`;
+this module only says what a valid scenario is.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
+
+# --- bounds (docs/reference/scenario-format.md, "Bounds") -------------------------------
+# Each keeps the physics and the controller finite; none is near a real swarm.
+
+MAX_LENGTH = 1e9
+"""Largest coordinate magnitude or length, m (1000 × the largest arena): squares of
+distances, which pymunk and the lidar form, stay below 1e18."""
+ARENA_MIN, ARENA_MAX = 1e-3, 1e6
+"""Arena sides, m: from the 1 mm floor of lidar readings (SPEC §1.3) to 1000 km."""
+RESOLUTION = 1e-9
+"""Smallest size of a shape (robot radius, obstacle sizes, wall segments and
+thickness) relative to the arena's larger side L. Doubles round a coordinate of
+size L to 1.1e-16·L, so a size ≥ 1e-9·L keeps seven significant digits in every
+difference of coordinates, and the contact slop (1 % of the radius) five."""
+MASS_MIN, MASS_MAX = 1e-150, 1e150
+"""Robot mass, kg. Chipmunk's pivot joint (the actuator) inverts a 2×2 effective
+mass whose determinant is 1/m²; outside about [1.3e-154, 6.7e153] kg that overflows
+(the joint then applies no force: the robot never moves) or underflows (NaN)."""
+DT_MIN = 1e-6
+"""Shortest control period, s: pymunk divides overlaps by the substep (≥ dt / 1000)."""
+STEP_REACH = 1e3
+"""A robot at ``max_speed`` moves at most this many arena sides in one step."""
+MAX_SUBSTEPS = 1000
+"""Upper limit of substeps per step, whatever the speeds."""
+COLLISION_SLOP_FRACTION = 0.01
+"""Allowed contact penetration, as a fraction of the robot radius (pymunk's slop);
+``physics.max_overlap`` below it would ask for more than the solver resolves."""
+MAX_ROBOTS = 100_000
+"""Most robots a scenario may have (``crowd10000.yaml`` has 10,000)."""
+MAX_OBSTACLE_SHAPES = 10_000
+"""Most obstacle shapes: a circle, box or polygon is one, a wall of k points k − 1.
+pymunk's static bounding-box tree inserts coincident or nested shapes in time
+proportional to those already there (docs/reference/scenario-format.md)."""
+MAX_POLYGON_POINTS = 100
+MAX_STALL_BYTES = 2**30
+"""Memory of the stall window: (stall.steps + 1) × robots × 16 bytes at most."""
+MAX_WEIGHT = 1e6
+"""Largest behavior weight; with the parameter bounds below a weighted velocity is at
+most 1e18 m/s before the clip to ``max_speed``, so the sum stays finite."""
+MAX_GAIN = 1e9
+"""Largest behavior speed (m/s) or gain (m²/s, 1/s)."""
+
+Vec2 = tuple[Annotated[float, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)],
+             Annotated[float, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)]]
+Pos = Annotated[float, Field(gt=0, le=MAX_LENGTH)]
+NonNeg = Annotated[float, Field(ge=0, le=MAX_LENGTH)]
+Prob = Annotated[float, Field(ge=0, le=1)]
+Weight = Annotated[float, Field(ge=0, le=MAX_WEIGHT)]
+Gain = Annotated[float, Field(ge=0, le=MAX_GAIN)]
+
+class Spec(BaseModel):
+    """Base of every scenario section: frozen, no unknown keys, finite floats."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False,
+                              use_attribute_docstrings=True)
+
+
+# --- physics and arena -----------------------------------------------------
+
+
+class Physics(Spec):
+    substeps: Annotated[int, Field(ge=1, le=1000)] = 4
+    """Minimum physics substeps per control step; raised automatically so two
+    robots at the step's top speed close by at most ``max_overlap`` radii per substep."""
+    max_overlap: Annotated[float, Field(ge=COLLISION_SLOP_FRACTION, le=1)] = 0.1
+    """Largest overlap two robots driven head-on may reach, as a fraction of the
+    radius: the substeps are raised to ceil(2 v dt / (max_overlap r)). 1.0 is
+    SPEC §1.5's own bound (no body moves more than half a radius per substep);
+    the default 0.1 keeps contacts within a tenth of a radius. Physics time is
+    proportional to the substeps, so 0.2 halves it for a fast crowd."""
+    damping: Annotated[float, Field(gt=0, le=1)] = 0.9
+    """pymunk linear damping: fraction of velocity kept after 1 s of free motion."""
+    iterations: Annotated[int, Field(ge=1, le=1000)] = 10
+    """pymunk solver iterations per substep."""
+    substep_rule: Literal["speed", "closing"] = "speed"
+    """How each step's substeps are raised above ``substeps``. ``speed``: from the
+    fastest speed of the step, as if any two robots could meet head-on.
+    ``closing``: from the fastest approach that can become a contact within the
+    step (robot pairs within reach, shapes within reach), same ``max_overlap``
+    bound; a swarm moving together pays only ``substeps`` (:mod:`swarmphys.core.closing`)."""
+
+
+ArenaSide = Annotated[float, Field(ge=ARENA_MIN, le=ARENA_MAX)]
+
+
+class Arena(Spec):
+    size: tuple[ArenaSide, ArenaSide] = (8.0, 6.0)
+    """Width and height in m; the origin is the lower-left corner."""
+    walls: bool = True
+    """Solid border walls around the arena."""
+
+
+# --- robots ------------------------------------------------------------------
+
+
+class _Placed(Spec):
+    jitter: NonNeg = 0.0
+    """Each start is displaced by a uniform offset in [−jitter, jitter]² m, drawn
+    from the run's seeded formation generator, so seeds give distinct starts."""
+
+
+class GridFormation(_Placed):
+    type: Literal["grid"]
+    center: Vec2
+    spacing: Pos
+    """Centre-to-centre distance between neighbours, m. Ids are row-major,
+    top row first, left to right."""
+
+
+class LineFormation(_Placed):
+    type: Literal["line"]
+    start: Vec2
+    end: Vec2
+
+
+class CircleFormation(_Placed):
+    type: Literal["circle"]
+    center: Vec2
+    radius: Pos
+
+
+class RandomFormation(Spec):
+    type: Literal["random"]
+    region: tuple[Vec2, Vec2]
+    """Lower-left and upper-right corners of the box the centres are drawn in."""
+    min_separation: NonNeg = 0.0
+    """Minimum surface-to-surface gap between robots, m."""
+
+    @field_validator("region")
+    @classmethod
+    def _ordered(cls, v: tuple[Vec2, Vec2]) -> tuple[Vec2, Vec2]:
+        (x0, y0), (x1, y1) = v
+        if not (x1 > x0 and y1 > y0):
+            raise ValueError("region must be [[x0, y0], [x1, y1]] with x1 > x0 and y1 > y0")
+        return v
+
+
+class ExplicitFormation(_Placed):
+    type: Literal["explicit"]
+    positions: Annotated[list[Vec2], Field(min_length=1, max_length=MAX_ROBOTS)]
+
+
+Formation = Annotated[
+    Union[GridFormation, LineFormation, CircleFormation, RandomFormation, ExplicitFormation],
+    Field(discriminator="type"),
+]
+
+
+class Lidar(Spec):
+    rays: Annotated[int, Field(ge=1, le=360)] = 12
+    """Rays evenly spaced over 360°, ray 0 along world +x."""
+    range: Pos = 0.5
+    """Detection range measured from the robot's surface, m."""
+    noise: NonNeg = 0.0
+    """Standard deviation of additive Gaussian noise on each reading, m."""
+    dropout: Prob = 0.0
+    """Probability that a reading is lost (reads as none)."""
+
+
+class Robots(Spec):
+    count: Annotated[int, Field(ge=1, le=MAX_ROBOTS)] = 9
+    formation: Formation = GridFormation(type="grid", center=(1.5, 3.0), spacing=0.4)
+    radius: Pos = 0.1
+    mass: Annotated[float, Field(gt=0)] = 1.0
+    max_speed: Pos = 1.0
+    """Upper bound of the commanded speed, m/s."""
+    max_force: Pos = 10.0
+    """Actuator force limit, N."""
+    friction: NonNeg = 0.5
+    elasticity: Annotated[float, Field(ge=0, le=1)] = 0.2
+    lidar: Lidar = Lidar()
+
+    @field_validator("mass")
+    @classmethod
+    def _mass_in_range(cls, v: float) -> float:
+        if not MASS_MIN <= v <= MASS_MAX:
+            raise ValueError(f"expected a mass from {MASS_MIN:g} to {MASS_MAX:g} kg: outside "
+                             f"it the actuator's joint cannot invert 1/mass²")
+        return v
+
+    @model_validator(mode="after")
+    def _explicit_count(self) -> Robots:
+        f = self.formation
+        if isinstance(f, ExplicitFormation) and len(f.positions) != self.count:
+            raise ValueError(
+                f"formation has {len(f.positions)} positions but count is {self.count}"
+            )
+        return self
+
+
+# --- obstacles -----------------------------------------------------------------
+
+
+class CircleObstacle(Spec):
+    type: Literal["circle"]
+    center: Vec2
+    radius: Pos
+
+
+class BoxObstacle(Spec):
+    type: Literal["box"]
+    center: Vec2
+    size: tuple[Pos, Pos]
+    angle: float = 0.0
+    """Rotation about the centre, radians counter-clockwise."""
+
+
+class PolygonObstacle(Spec):
+    type: Literal["polygon"]
+    points: Annotated[list[Vec2], Field(min_length=3, max_length=MAX_POLYGON_POINTS)]
+    """Vertices; pymunk uses their convex hull."""
+
+
+class WallObstacle(Spec):
+    type: Literal["wall"]
+    points: Annotated[list[Vec2], Field(min_length=2)]
+    """Polyline vertices, m."""
+    thickness: Pos = 0.05
+
+
+Obstacle = Annotated[
+    Union[CircleObstacle, BoxObstacle, PolygonObstacle, WallObstacle],
+    Field(discriminator="type"),
+]
+
+
+# --- task --------------------------------------------------------------------
+
+
+class Target(Spec):
+    center: Vec2 = (6.5, 3.0)
+    radius: Pos = 0.4
+    on_arrival: Literal["remove", "stop", "continue"] = "remove"
+
+
+class VirtualLeader(Spec):
+    type: Literal["virtual"]
+
+
+class RobotLeader(Spec):
+    type: Literal["robot"]
+    id: Annotated[int, Field(ge=0)]
+
+
+Leader = Annotated[Union[VirtualLeader, RobotLeader], Field(discriminator="type")]
+
+
+class Collisions(Spec):
+    crash_speed: Pos | None = None
+    """Relative normal speed, m/s, above which a contact crashes its robot(s)."""
+    debounce_steps: Annotated[int, Field(ge=0)] = 5
+    """Begins of a pair within this many steps of its last separation are one episode."""
+
+
+class Stall(Spec):
+    steps: Annotated[int, Field(ge=1, le=2**62)] = 500
+    distance: NonNeg = 0.01
+    """The run stalls when no active robot's net displacement over the last
+    ``steps`` steps exceeds this, m."""
+
+
+class Communication(Spec):
+    range: Pos | None = None
+    """Radius within which a robot hears another's position, m; none = everyone."""
+    loss: Prob = 0.0
+    """Probability that one position message is lost."""
+
+
+class _FaultBase(Spec):
+    """When a fault fires: at a fixed ``step`` or, each step, with ``probability``.
+
+    ``step: s`` fires at the start of control step s + 1, i.e. after s steps
+    (``step: 0`` before the first). ``probability: p`` draws once per step
+    from the run's seeded fault generator while the fault is pending and
+    fires the first time the draw is below p. Exactly one of the two.
+    A fault whose robot is no longer active when it comes due never fires.
+    """
+
+    step: Annotated[int, Field(ge=0)] | None = None
+    probability: Prob | None = None
+
+    @model_validator(mode="after")
+    def _one_trigger(self):
+        if (self.step is None) == (self.probability is None):
+            raise ValueError("a fault needs exactly one of 'step' or 'probability'")
+        return self
+
+
+class _RobotFault(_FaultBase):
+    robot: Annotated[int, Field(ge=0)]
+    """Id of the robot the fault hits."""
+
+
+class FailFault(_RobotFault):
+    """The robot stops and stays in the world as a static obstacle."""
+
+    kind: Literal["fail"]
+
+
+class VanishFault(_RobotFault):
+    """The robot leaves the world (as if it had never been there)."""
+
+    kind: Literal["vanish"]
+
+
+class LidarOffFault(_RobotFault):
+    """From then on every reading of the robot's lidar is none."""
+
+    kind: Literal["lidar_off"]
+
+
+class LidarDegradeFault(_RobotFault):
+    """From then on the robot's readings get extra noise and dropout, on top of
+    ``robots.lidar``'s own."""
+
+    kind: Literal["lidar_degrade"]
+    noise: NonNeg = 0.05
+    """Extra Gaussian noise σ, m."""
+    dropout: Prob = 0.0
+    """Extra probability that a reading is lost."""
+
+
+class MotorWeakFault(_RobotFault):
+    """The robot's actuator force limit becomes ``factor × robots.max_force``."""
+
+    kind: Literal["motor_weak"]
+    factor: Annotated[float, Field(gt=0, le=1)] = 0.5
+
+
+class LeaderLossFault(_FaultBase):
+    """The leader robot fails (as ``fail``). With ``leader: {type: robot, id: K}``
+    that is robot K. A virtual leader is no robot; the fault then fails the
+    active robot closest to the virtual leader (lowest id on a tie), so the
+    same fault can be compared across both kinds of leader."""
+
+    kind: Literal["leader_loss"]
+
+
+Fault = Annotated[
+    Union[FailFault, VanishFault, LidarOffFault, LidarDegradeFault, MotorWeakFault,
+          LeaderLossFault],
+    Field(discriminator="kind"),
+]
+
+
+def box_corners(ob: BoxObstacle) -> list[tuple[float, float]]:
+    """The box's four corners, m, counter-clockwise (the vertices pymunk is given)."""
+    hw, hh = ob.size[0] / 2, ob.size[1] / 2
+    c, s = math.cos(ob.angle), math.sin(ob.angle)
+    return [(ob.center[0] + c * x - s * y, ob.center[1] + s * x + c * y)
+            for x, y in ((-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh))]
+
+
+def polygon_hull(ob: PolygonObstacle) -> list[tuple[float, float]]:
+    """The convex hull pymunk makes of the points (its own ``cpConvexHull``)."""
+    import pymunk
+
+    return [tuple(v) for v in pymunk.Poly(None, [tuple(p) for p in ob.points]).get_vertices()]
+
+
+def _check_outline(key: str, pts: list[tuple[float, float]], smallest: float, rel: str) -> None:
+    """A convex outline whose every edge and whose width (2 × area / longest edge)
+    are at least ``smallest``: else the lidar's and pymunk's edge normals and
+    closest points divide by (nearly) zero."""
+    edges = [math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(pts, pts[1:] + pts[:1])]
+    loc = [(x - pts[0][0], y - pts[0][1]) for x, y in pts]  # no cancellation far from 0
+    area2 = abs(sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(loc, loc[1:] + loc[:1])))
+    width = area2 / max(edges) if len(pts) >= 3 and max(edges) > 0 else 0.0
+    if len(pts) < 3 or not min(edges) >= smallest or not width >= smallest:
+        raise ValueError(f"{key}: the outline is degenerate (shortest edge {min(edges):.4g} m, "
+                         f"width {width:.4g} m); both must be at least {smallest:.4g} m "
+                         f"({rel})")
+
+
+NEUTRAL_DEFAULTS: dict[tuple[str, str], Any] = {("physics", "substep_rule"): "speed"}
+"""(section, key) → default of keys added after scenario hashes were first written."""
+
+
+class Scenario(Spec):
+    """A complete, validated, immutable scenario: every key of a scenario file.
+
+    Build one with [load_scenario][swarmphys.load_scenario] (a file) or
+    [scenario_from_data][swarmphys.scenario_from_data] (a dict); every key,
+    its default and its unit are in the [scenario format](scenario-format.md).
+    A pydantic model: ``sc.robots.count``, ``sc.model_copy(update=...)`` for a
+    changed copy (not validated again), ``Scenario.model_json_schema()`` for
+    what ``swarmphys schema`` prints.
+    """
+
+    name: str = "scenario"
+    description: str = ""
+    seed: Annotated[int, Field(ge=0)] = 0
+    dt: Annotated[float, Field(ge=DT_MIN, le=10)] = 0.1
+    """Control period, s (the paper's "step")."""
+    max_steps: Annotated[int, Field(ge=1)] = 10_000
+    physics: Physics = Physics()
+    arena: Arena = Arena()
+    robots: Robots = Robots()
+    obstacles: Annotated[list[Obstacle], Field(max_length=MAX_OBSTACLE_SHAPES)] = []
+    target: Target = Target()
+    leader: Leader = VirtualLeader(type="virtual")
+    behaviors: dict[str, dict[str, Any]] = Field(
+        default={"avoid_collision": {"weight": 1.0}, "move_to_goal": {"weight": 0.2}},
+        validate_default=True,
+    )
+    """Behavior name → its parameters (always including ``weight``); names
+    come from the behavior registry, so the check happens in
+    :meth:`_known_behaviors`."""
+    collisions: Collisions = Collisions()
+    stall: Stall = Stall()
+    communication: Communication = Communication()
+    faults: list[Fault] = []
+
+    @model_validator(mode="after")
+    def _cross_checks(self) -> Scenario:
+        n = self.robots.count
+        if isinstance(self.leader, RobotLeader) and self.leader.id >= n:
+            raise ValueError(f"leader.id: {self.leader.id} is not a robot id (0..{n - 1})")
+        for k, f in enumerate(self.faults):
+            if getattr(f, "robot", None) is not None and f.robot >= n:
+                raise ValueError(f"faults.{k}.robot: {f.robot} is not a robot id (0..{n - 1})")
+        self._check_bounds()
+        return self
+
+    def _check_bounds(self) -> None:
+        """The bounds that involve several keys (docs/reference/scenario-format.md, "Bounds")."""
+        side = max(self.arena.size)
+        smallest = RESOLUTION * side
+        rel = f"{RESOLUTION:g} × the arena's larger side {side:g} m"
+
+        def small(key: str, what: str, value: float) -> None:
+            if not value >= smallest:
+                raise ValueError(f"{key}: {what} {value:.4g} m is below {smallest:.4g} m "
+                                 f"({rel}); doubles could not resolve it")
+
+        small("robots.radius", "radius", self.robots.radius)
+        step = self.robots.max_speed * self.dt
+        if step > STEP_REACH * side:
+            raise ValueError(
+                f"robots.max_speed: {self.robots.max_speed:g} m/s × dt {self.dt:g} s = "
+                f"{step:.4g} m per step, more than {STEP_REACH:g} × the arena's larger side "
+                f"({STEP_REACH * side:.4g} m)")
+        window = self.stall.steps
+        if window < self.max_steps:
+            need = (window + 1) * self.robots.count * 16
+            if need > MAX_STALL_BYTES:
+                most = MAX_STALL_BYTES // (16 * self.robots.count) - 1
+                raise ValueError(
+                    f"stall.steps: {window} steps of {self.robots.count} robots' positions "
+                    f"need {need / 2**30:.3g} GiB; at most 1 GiB, so stall.steps ≤ {most} "
+                    f"(or ≥ max_steps, which needs none)")
+        shapes = 0
+        for k, ob in enumerate(self.obstacles):
+            key = f"obstacles.{k}"
+            if isinstance(ob, CircleObstacle):
+                small(f"{key}.radius", "radius", ob.radius)
+            elif isinstance(ob, BoxObstacle):
+                small(f"{key}.size", "side", min(ob.size))
+                _check_outline(f"{key}.size", box_corners(ob), smallest, rel)
+            elif isinstance(ob, PolygonObstacle):
+                _check_outline(f"{key}.points", polygon_hull(ob), smallest, rel)
+            elif isinstance(ob, WallObstacle):
+                small(f"{key}.thickness", "thickness", ob.thickness)
+                for i, (a, b) in enumerate(zip(ob.points, ob.points[1:])):
+                    length = math.hypot(b[0] - a[0], b[1] - a[1])
+                    if not length >= smallest:
+                        raise ValueError(
+                            f"{key}.points: points {i + 1} and {i + 2} are {length:.4g} m "
+                            f"apart; a wall segment must be at least {smallest:.4g} m long "
+                            f"({rel})")
+            shapes += len(ob.points) - 1 if isinstance(ob, WallObstacle) else 1
+        if shapes > MAX_OBSTACLE_SHAPES:
+            raise ValueError(f"obstacles: {shapes:,} shapes (a wall of k points is k − 1); "
+                             f"at most {MAX_OBSTACLE_SHAPES:,}")
+
+    @field_validator("behaviors", mode="after")
+    @classmethod
+    def _known_behaviors(cls, v: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+        from .behaviors import validate_behavior_params
+
+        out, problems = {}, []
+        for name, params in v.items():
+            try:
+                out[name] = validate_behavior_params(name, params)
+            except ValidationError as e:
+                for err in e.errors(include_url=False):
+                    detail = {"type": err["type"], "loc": (name, *err["loc"]),
+                              "input": err["input"]}
+                    if "ctx" in err:
+                        detail["ctx"] = err["ctx"]
+                    problems.append(detail)
+            except ValueError as e:
+                problems.append({"type": PydanticCustomError("unknown_behavior", str(e)),
+                                 "loc": (name,), "input": params})
+        if problems:
+            raise ValidationError.from_exception_data("behaviors", problems)
+        return out
+
+    # -- derived -----------------------------------------------------------
+
+    def weights(self) -> dict[str, float]:
+        """Behavior name → weight, as resolved."""
+        return {name: float(p["weight"]) for name, p in self.behaviors.items()}
+
+    def to_data(self) -> dict[str, Any]:
+        """Plain JSON-able data of the resolved scenario (defaults filled in).
+
+        Keys in :data:`NEUTRAL_DEFAULTS` are left out while at their default, so
+        a scenario that does not use a newer key has the data, and so the hash
+        and the trajectory file, it had before the key existed (``sweep
+        --resume`` compares hashes); loading the data gives the same scenario.
+        """
+        data = self.model_dump(mode="json")
+        for (section, key), default in NEUTRAL_DEFAULTS.items():
+            if data[section].get(key) == default:
+                del data[section][key]
+        return data
+
+    def digest(self) -> str:
+        """SHA-256 of the resolved scenario, independent of key order and formatting."""
+        blob = json.dumps(self.to_data(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(blob.encode()).hexdigest()
+
+    def substeps(self, speed: float | None = None) -> int:
+        """Physics substeps for a control step in which no body is faster than
+        ``speed`` m/s (default ``max_speed``, the bound for the whole run) (SPEC §1.5).
+
+        pymunk moves bodies before it detects contacts, so a contact that
+        begins in a substep stays unresolved until the next one: the overlap
+        two robots show is as large as their relative motion in one substep.
+        Two robots at speed ``v`` head-on close at ``2 v``; the bound keeps
+        that below ``physics.max_overlap`` radii per substep,
+        ``ceil(2 v dt / (max_overlap r))``, which also keeps a body from moving
+        more than half a radius (no tunnelling, SPEC §1.5) even when contacts
+        double its speed.
+        """
+        v = self.robots.max_speed if speed is None else speed
+        r = self.robots.radius
+        x = 2.0 * v * self.dt / (self.physics.max_overlap * r) - 1e-12
+        needed = math.ceil(x) if x < MAX_SUBSTEPS else MAX_SUBSTEPS  # also for inf, NaN
+        return min(max(self.physics.substeps, needed), MAX_SUBSTEPS)

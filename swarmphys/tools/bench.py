@@ -1,0 +1,443 @@
+"""Benchmarks behind ``swarmphys bench``: the five speed targets of
+``docs/notes/performance.md``, measured side by side in one process.
+
+1. overhead: a swarmphys step with the reference ``segment`` lidar against
+   the *bare engine* doing the same work in the same world: the same
+   ``space.step`` substeps plus one ``segment_query_first`` per ray with the
+   same filters (:class:`BareEngine`, a twin world fed the same commands);
+2. the ``fast`` lidar: a swarmphys step against that bare engine;
+3. scale: steps/s of 1,000 and 10,000 robots, peak memory;
+4. the paper's sweep (w1, w2 ∈ 0.1..10, 10,000 runs of square9) with two
+   processes, extrapolated from a sample of grid points;
+5. step time against robot count, and the slope on a log–log scale;
+6. the substep rule: ``closing`` against ``speed`` on crowd1000 and on
+   crowd10000 at the default overlap bound, steps/s and mean substeps.
+
+Times are CPU time of the measuring thread (``time.thread_time``), so that
+other load on the machine does not count against swarmphys; the sweep also
+reports wall time.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+import platform
+import resource
+import time
+
+import numpy as np
+import pymunk
+
+from .. import __version__
+from ..core.faults import apply_to_world
+from ..core.observers import PhaseTimer
+from ..core.simulation import Simulation
+from ..core.world import build_world, robot_filter
+from ..output import files as output
+from ..spec.loading import load_scenario
+from ..spec.scenario import Physics
+from ..spec.seeding import generator
+
+CLOCK = time.thread_time
+SWEEP_VALUES = [round(0.1 * k, 1) for k in range(1, 101)]
+"""w1 and w2 of the paper's sweep: 0.1 .. 10 in steps of 0.1 (100 × 100 runs)."""
+
+DEFAULT_OVERLAP = Physics.model_fields["max_overlap"].default
+"""physics.max_overlap of every scenario but crowd10000 (which ships with 0.2)."""
+
+TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
+           "steps_per_s_10000": 10.0, "memory_mb_10000": 1024.0, "sweep_minutes": 5.0,
+           "closing_1000": 2.0, "closing_10000": 3.0}
+
+
+def scenario(name: str, overrides: list[str] = ()):
+    return load_scenario(name, list(overrides))
+
+
+def _endless(name: str, overrides: list[str] = ()):
+    """The scenario with its end rules lifted, so a benchmark runs the steps it asks for."""
+    return scenario(name, [*overrides, "max_steps=1000000", "stall.steps=1000000"])
+
+
+class BareEngine:
+    """A twin of a simulation's world with nothing of swarmphys on top.
+
+    Built from the same scenario (same starting positions), fed the same
+    target velocities and the same removals, it stays in the same state as
+    the simulation; :meth:`work` is what the engine alone would spend on one
+    step: one ``segment_query_first`` per ray of every active robot, then the
+    physics substeps.
+    """
+
+    def __init__(self, sim: Simulation) -> None:
+        sc = sim.scenario
+        self.world = build_world(sc, generator(sc.seed, "formation"))
+        if not np.array_equal(self.world.positions(), sim.world.positions()):
+            raise RuntimeError("bare engine does not start where the simulation does")
+        self.filters = [robot_filter(i) for i in range(self.world.count)]
+        reach = sc.robots.radius + sc.robots.lidar.range
+        self.offsets = reach * sim.lidar.directions
+        self.dt = sc.dt
+
+    def prepare(self, idx: np.ndarray) -> list:
+        """Untimed: the rays of robots ``idx`` as (start, ends, filter) tuples of floats."""
+        pos = self.world.positions()
+        out = []
+        for i in idx:
+            start = (float(pos[i, 0]), float(pos[i, 1]))
+            ends = [(start[0] + float(dx), start[1] + float(dy)) for dx, dy in self.offsets]
+            out.append((start, ends, self.filters[i]))
+        return out
+
+    def work(self, rays: list, substeps: int) -> None:
+        query = self.world.space.segment_query_first
+        for start, ends, filt in rays:
+            for end in ends:
+                query(start, end, 0.0, filt)
+        step, h = self.world.space.step, self.dt / substeps
+        for _ in range(substeps):
+            step(h)
+        self.world.invalidate()
+
+    def follow(self, sim: Simulation, before: bool) -> None:
+        """Untimed: apply the faults (``before``) or crashes and arrivals of ``sim``'s last
+        step, each with its meaning in the world (:func:`swarmphys.core.faults.apply_to_world`)."""
+        w, k = self.world, sim.steps
+        if before:
+            for f in sim.faults_applied:
+                if f["step"] == k - 1:
+                    apply_to_world(f["kind"], f["robot"], w, f.get("factor", 1.0))
+            return
+        for c in sim.crashes:
+            if c["step"] == k:
+                w.stop_actuating(c["robot"])
+        for i in np.flatnonzero(sim.arrival_step == k):
+            if not sim.world.in_world[i]:
+                w.remove(int(i))
+            elif sim.world.joints[i] is None:
+                w.stop_actuating(int(i))
+
+
+def _warm_up(sc, lidar: str) -> None:
+    """Step a throwaway copy of the run, so that loading the compiled kernels (numba's
+    cache, a few ms once per process) is not timed as if it were a step."""
+    sim = Simulation(sc, lidar=lidar)
+    for _ in range(3):
+        sim.step()
+
+
+WHOLE_SWARM_STEPS = {"square9": 140}
+"""Steps before the first robot of a scenario arrives and leaves (square9: step 148):
+the side-by-side timing repeats fresh runs of that length, so that every timed step
+has the whole swarm scanning."""
+
+
+def side_by_side(name: str, steps: int, lidar: str) -> dict:
+    """Time ``steps`` swarmphys steps and the bare engine's same steps, interleaved
+    (in fresh runs of at most :data:`WHOLE_SWARM_STEPS` steps)."""
+    _warm_up(_endless(name), lidar)
+    window = WHOLE_SWARM_STEPS.get(name, steps)
+    t_sim = t_bare = wall = 0.0
+    phases: dict[str, float] = {}
+    n, in_sync = 0, True
+    while n < steps:
+        timer = PhaseTimer(CLOCK)
+        sim = Simulation(_endless(name), lidar=lidar, timer=timer)
+        bare = BareEngine(sim)
+        done = interleave(sim, bare, min(window, steps - n))
+        n += done[0]
+        t_sim += done[1]
+        t_bare += done[2]
+        in_sync &= bool(np.array_equal(bare.world.positions(), sim.world.positions(),
+                                       equal_nan=True))
+        wall += timer.wall_time
+        for k, v in timer.times.items():
+            phases[k] = phases.get(k, 0.0) + v
+        if done[0] == 0:
+            break
+    return {"scenario": name, "robots": sim.world.count, "lidar": lidar, "steps": n,
+            "ms_per_step": 1000 * t_sim / n, "bare_ms_per_step": 1000 * t_bare / n,
+            "ratio": t_sim / t_bare, "in_sync": in_sync,
+            "phase_share": {k: v / wall for k, v in phases.items()},
+            "final_positions": sim.world.positions()}
+
+
+def interleave(sim: Simulation, bare: BareEngine, steps: int) -> tuple[int, float, float]:
+    """Up to ``steps`` steps of ``sim`` and of its bare twin, alternating; (steps, CPU s
+    of the simulation, CPU s of the bare engine)."""
+    t_sim = t_bare = 0.0
+    n = 0
+    while n < steps:
+        c = CLOCK()
+        running = sim.step()
+        t_sim += CLOCK() - c
+        if sim.steps == n:
+            break
+        n += 1
+        bare.follow(sim, before=True)
+        scan = sim.last_scan
+        idx = scan.robots
+        bare.world.set_targets(idx, scan.command)
+        rays = bare.prepare(idx)
+        c = CLOCK()
+        bare.work(rays, sim.substeps)
+        t_bare += CLOCK() - c
+        bare.follow(sim, before=False)
+        if not running:
+            break
+    return n, t_sim, t_bare
+
+
+def time_steps(name: str, steps: int, lidar: str = "fast", overrides: list[str] = ()) -> dict:
+    """CPU time of ``steps`` steps (end rules lifted) and how it splits into phases."""
+    _warm_up(_endless(name, overrides), lidar)
+    timer = PhaseTimer(CLOCK)
+    sim = Simulation(_endless(name, overrides), lidar=lidar, timer=timer)
+    c = CLOCK()
+    n = substeps = 0
+    while n < steps and sim.step():
+        n += 1
+        substeps += sim.substeps
+    cpu = CLOCK() - c
+    return {"scenario": name, "robots": sim.world.count, "lidar": lidar, "steps": n,
+            "max_overlap": sim.scenario.physics.max_overlap, "mean_substeps": substeps / n,
+            "ms_per_step": 1000 * cpu / n, "steps_per_second": n / cpu,
+            "phase_share": {k: v / timer.wall_time for k, v in timer.times.items()},
+            "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def _in_fresh_process(fn, *args):
+    with mp.get_context("spawn").Pool(1) as pool:
+        return pool.apply(fn, args)
+
+
+def _warm_worker_done(_: int) -> None:
+    """A no-op task: returns once the worker's initializer has run."""
+
+
+def sweep_run(params: tuple[float, float]) -> dict:
+    """One run of the paper's sweep; module level so that a process pool can pickle it."""
+    w1, w2 = params
+    sc = scenario("square9", [f"behaviors.avoid_collision.weight={w1}",
+                              f"behaviors.move_to_goal.weight={w2}"])
+    c = CLOCK()
+    sim = Simulation(sc).run()
+    return {"w1": w1, "w2": w2, "steps": sim.steps, "end_reason": sim.end_reason,
+            "arrived": int(np.sum(sim.arrival_step >= 0)), "cpu_s": CLOCK() - c}
+
+
+def _warm_worker() -> None:
+    """Pool initializer: load the compiled kernels once per worker, untimed (a sweep pays
+    this once per process, ~0.5 s, not once per run)."""
+    Simulation(scenario("square9", ["max_steps=3"])).run()
+
+
+def sweep_sample(runs: int, jobs: int = 2, seed: int = 0) -> dict:
+    """Time ``runs`` grid points of the sweep (a random sample unless all 10,000)."""
+    grid = [(w1, w2) for w1 in SWEEP_VALUES for w2 in SWEEP_VALUES]
+    if runs < len(grid):
+        pick = np.random.default_rng(seed).choice(len(grid), size=runs, replace=False)
+        grid = [grid[i] for i in sorted(pick)]
+    t = time.perf_counter()
+    with mp.get_context("spawn").Pool(jobs, initializer=_warm_worker) as pool:
+        pool.map(_warm_worker_done, range(jobs), chunksize=1)
+        start = time.perf_counter() - t
+        t = time.perf_counter()
+        rows = pool.map(sweep_run, grid, chunksize=1)
+    wall = time.perf_counter() - t
+    total = len(SWEEP_VALUES) ** 2
+    cpu = sum(r["cpu_s"] for r in rows)
+    ends = {}
+    for r in rows:
+        ends[r["end_reason"]] = ends.get(r["end_reason"], 0) + 1
+    return {"runs": len(rows), "jobs": jobs, "extrapolated": len(rows) < total,
+            "startup_s": start, "wall_s": wall, "cpu_s": cpu,
+            "mean_steps": float(np.mean([r["steps"] for r in rows])),
+            "mean_cpu_ms_per_run": 1000 * cpu / len(rows), "end_reasons": ends,
+            "estimated_minutes_wall": (start + wall * total / len(rows)) / 60,
+            "estimated_minutes_cpu": cpu / jobs * total / len(rows) / 60}
+
+
+def scaling(counts: list[int], steps: int) -> dict:
+    """ms per step (fast lidar) of crowd10000's world with ``count`` robots and the
+    default overlap bound; log–log slope."""
+    rows = [time_steps("crowd10000", steps,
+                       overrides=[f"robots.count={n}", f"physics.max_overlap={DEFAULT_OVERLAP}"])
+            for n in counts]
+    n = np.array([r["robots"] for r in rows], float)
+    t = np.array([r["ms_per_step"] for r in rows])
+    big = n >= 100
+    slope_all = float(np.polyfit(np.log(n), np.log(t), 1)[0])
+    slope_big = float(np.polyfit(np.log(n[big]), np.log(t[big]), 1)[0]) if big.sum() >= 2 \
+        else None
+    return {"rows": [{"robots": r["robots"], "ms_per_step": r["ms_per_step"],
+                      "phase_share": r["phase_share"]} for r in rows],
+            "slope": slope_all, "slope_from_100": slope_big}
+
+
+def substep_rules(quick: bool = False) -> list[dict]:
+    """``closing`` against ``speed``: crowd1000, and crowd10000 at the default overlap
+    bound, each rule in a fresh process; rows with both timings and their ratio."""
+    rows = []
+    for name, steps in (("crowd1000", 20 if quick else 100), ("crowd10000", 10 if quick else 30)):
+        bound = [f"physics.max_overlap={DEFAULT_OVERLAP}"]
+        runs = {rule: _in_fresh_process(time_steps, name, steps, "fast",
+                                        [*bound, f"physics.substep_rule={rule}"])
+                for rule in ("speed", "closing")}
+        rows.append({"scenario": name, "robots": runs["speed"]["robots"], "steps": steps,
+                     "speed": runs["speed"], "closing": runs["closing"],
+                     "ratio": runs["closing"]["steps_per_second"]
+                     / runs["speed"]["steps_per_second"]})
+    return rows
+
+
+def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
+    steps = {"square9": 150, "crowd100": 30, "crowd1000": 5} if quick else \
+        {"square9": 1000, "crowd100": 200, "crowd1000": 30}
+    overhead, speed = [], []
+    for name, n in steps.items():
+        ref = side_by_side(name, n, "segment")
+        fast = side_by_side(name, n, "fast")
+        same = bool(np.array_equal(ref.pop("final_positions"), fast.pop("final_positions"),
+                                   equal_nan=True))
+        fast["same_trajectory_as_segment"] = same
+        overhead.append(ref)
+        speed.append(fast)
+    scale = [time_steps("crowd1000", 20 if quick else 100),
+             _in_fresh_process(time_steps, "crowd10000", 10 if quick else 30),
+             _in_fresh_process(time_steps, "crowd10000", 10 if quick else 30, "fast",
+                               [f"physics.max_overlap={DEFAULT_OVERLAP}"])]
+    sweep = sweep_sample(sweep_runs or (4 if quick else 100))
+    counts = [10, 30, 100, 300, 1000, 3000] + ([] if quick else [10000])
+    growth = scaling(counts, 5 if quick else 30)
+    return {"swarmphys": __version__, "pymunk": pymunk.version,
+            "python": platform.python_version(), "machine": platform.machine(),
+            "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
+            "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick)}
+
+
+def _mark(ok: bool) -> str:
+    return "ok" if ok else "MISSED"
+
+
+def format_table(res: dict) -> str:
+    t = res["targets"]
+    out = [f"swarmphys {res['swarmphys']}, pymunk {res['pymunk']}, Python {res['python']} "
+           f"({res['machine']}); CPU time of one thread" + (", --quick" if res["quick"] else ""),
+           "", "1. overhead: swarmphys step (segment lidar) / bare engine "
+           f"(target ≤ {t['overhead']:.2f}); last column: the same with the default fast lidar",
+           f"   {'scenario':<11}{'robots':>7}{'steps':>6}{'ms/step':>9}{'bare ms':>9}"
+           f"{'ratio':>7}  sync{'':8}{'fast':>6}"]
+    for r, f in zip(res["overhead"], res["fast"]):
+        out.append(f"   {r['scenario']:<11}{r['robots']:>7}{r['steps']:>6}{r['ms_per_step']:>9.3f}"
+                   f"{r['bare_ms_per_step']:>9.3f}{r['ratio']:>7.2f}  {r['in_sync']!s:<5} "
+                   f"{_mark(r['ratio'] <= t['overhead']):<7}{f['ratio']:>6.2f}")
+    out += ["", f"2. fast lidar: bare engine / swarmphys step (target ≥ {t['fast_speedup']:.0f} "
+            "on square9); same trajectory as the segment lidar",
+            f"   {'scenario':<11}{'robots':>7}{'ms/step':>9}{'bare ms':>9}{'speedup':>8}  same"]
+    for r in res["fast"]:
+        sp = 1 / r["ratio"]
+        mark = _mark(sp >= t["fast_speedup"]) if r["scenario"] == "square9" else ""
+        out.append(f"   {r['scenario']:<11}{r['robots']:>7}{r['ms_per_step']:>9.3f}"
+                   f"{r['bare_ms_per_step']:>9.3f}{sp:>8.2f}  {r['same_trajectory_as_segment']}"
+                   f"  {mark}")
+    out += ["", "3. scale (fast lidar, one core)"]
+    for r, key in zip(res["scale"], ("steps_per_s_1000", "steps_per_s_10000")):
+        out.append(f"   {r['scenario']:<11}{r['robots']:>7} robots {r['steps_per_second']:>8.1f} "
+                   f"steps/s (target ≥ {t[key]:.0f})  {_mark(r['steps_per_second'] >= t[key])}"
+                   f"   max_overlap {r['max_overlap']:g}, {r['mean_substeps']:.1f} substeps")
+    if len(res["scale"]) > 2:
+        r = res["scale"][2]
+        out.append(f"   {r['scenario']:<11}{r['robots']:>7} robots {r['steps_per_second']:>8.1f} "
+                   f"steps/s with the default max_overlap {r['max_overlap']:g}, "
+                   f"{r['mean_substeps']:.1f} substeps")
+    big = res["scale"][1]
+    out.append(f"   peak memory with 10,000 robots: {big['peak_rss_mb']:.0f} MB "
+               f"(target < {t['memory_mb_10000']:.0f})  "
+               f"{_mark(big['peak_rss_mb'] < t['memory_mb_10000'])}")
+    s = res["sweep"]
+    how = (f"extrapolated from {s['runs']} random grid points" if s["extrapolated"]
+           else "all 10,000 runs")
+    out += ["", f"4. paper's sweep, 10,000 runs of square9, {s['jobs']} processes ({how})",
+            f"   mean {s['mean_steps']:.0f} steps and {s['mean_cpu_ms_per_run']:.0f} ms CPU per run"
+            f" (≤ 60 needed); end reasons {s['end_reasons']}",
+            f"   estimate {s['estimated_minutes_cpu']:.1f} min from CPU time, "
+            f"{s['estimated_minutes_wall']:.1f} min from wall time "
+            f"(target ≤ {t['sweep_minutes']:.0f})  "
+            f"{_mark(s['estimated_minutes_cpu'] <= t['sweep_minutes'])}"]
+    g = res["scaling"]
+    out += ["", "5. step time against robot count (fast lidar)",
+            "   " + "  ".join(f"{r['robots']}: {r['ms_per_step']:.3g} ms" for r in g["rows"]),
+            f"   log–log slope {g['slope']:.2f} over all counts"
+            + (f", {g['slope_from_100']:.2f} from 100 robots up" if g["slope_from_100"] else ""),
+            ""]
+    out += format_rules(res.get("rules", []), t)
+    out += ["", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
+    for r in res["overhead"] + res["fast"] + res["scale"]:
+        p = r["phase_share"]
+        out.append(f"   {r['scenario']:<11}{r['lidar']:<8} {p['lidar']:>4.0%} "
+                   f"{p['controller']:>4.0%} {p['physics']:>4.0%} {p['bookkeeping']:>4.0%}")
+    return "\n".join(out)
+
+
+def format_rules(rows: list[dict], t: dict) -> list[str]:
+    """Section 6 of the table: the substep rules side by side."""
+    if not rows:
+        return []
+    out = [f"6. substep rule, closing vs speed, max_overlap {DEFAULT_OVERLAP:g} (targets: "
+           f"crowd1000 ≥ {t['closing_1000']:.0f}×, crowd10000 ≥ {t['closing_10000']:.0f}×)",
+           f"   {'scenario':<11}{'robots':>7}{'steps':>6}{'speed st/s':>11}{'substeps':>9}"
+           f"{'closing st/s':>13}{'substeps':>9}{'ratio':>7}"]
+    for r in rows:
+        goal = t["closing_1000"] if r["robots"] <= 1000 else t["closing_10000"]
+        sp, cl = r["speed"], r["closing"]
+        out.append(f"   {r['scenario']:<11}{r['robots']:>7}{r['steps']:>6}"
+                   f"{sp['steps_per_second']:>11.1f}{sp['mean_substeps']:>9.1f}"
+                   f"{cl['steps_per_second']:>13.1f}{cl['mean_substeps']:>9.1f}"
+                   f"{r['ratio']:>7.2f}  {_mark(r['ratio'] >= goal)}")
+    return out
+
+
+def plot_scaling(growth: dict, path: str, what: str | None = None) -> None:
+    """Write the log–log plot of step time against robot count (needs matplotlib)."""
+    try:
+        import matplotlib
+    except ImportError:
+        raise SystemExit("the plot needs matplotlib: pip install 'swarmphys[plot]'") from None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = np.array([r["robots"] for r in growth["rows"]], float)
+    t = np.array([r["ms_per_step"] for r in growth["rows"]])
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    ax.loglog(n, t, "o-", label="swarmphys step (fast lidar)")
+    ref = t[-1] * n / n[-1]
+    ax.loglog(n, ref, "--", color="grey", label="slope 1 (linear)")
+    ax.set_xlabel("robots")
+    ax.set_ylabel("CPU time per step (ms)")
+    ax.set_title(f"measured slope {growth['slope']:.2f}"
+                 + (f" ({growth['slope_from_100']:.2f} from 100 up)"
+                    if growth["slope_from_100"] else ""))
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    try:
+        output.write_file(path, lambda tmp: fig.savefig(tmp, dpi=120), what)
+    finally:
+        plt.close(fig)
+
+
+def json_ready(res: dict) -> dict:
+    """``res`` with numpy scalars turned into plain floats."""
+    def clean(v):
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [clean(x) for x in v]
+        if isinstance(v, (np.floating, np.integer)):
+            return v.item()
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        return v
+    return clean(res)

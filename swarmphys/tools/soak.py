@@ -1,0 +1,235 @@
+"""Soak benchmark: one very long run, memory measured at intervals, events streamed.
+
+A swarm that arrives is done, so a long run needs robots to come back:
+:class:`RespawningSimulation` puts each robot that arrived (``on_arrival:
+remove``) back at its own starting position as soon as that spot is free
+(nothing within one radius of the robot's surface), as a fresh active robot.
+A swarm can also get stuck (square9 stalls with most robots short of the
+target, SPEC §1.7): when it stalls, or nobody has arrived for ``lap_steps``
+steps, the run starts a new *lap*, every robot back at its start displaced
+by up to ``lap_jitter`` m (a seeded generator of its own), so laps differ.
+Everything else is the ordinary :class:`~swarmphys.core.simulation.Simulation`.
+
+Run: ``python -m swarmphys.tools.soak --steps 1000000 --events soak.csv --json soak.json``.
+Prints one line per interval (step, RSS, Python objects, arrivals) and a
+summary: RSS growth after warm-up is the number to watch (flat = no leak).
+The events CSV is written as the run goes (flushed every second), so it
+survives a kill.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import sys
+import time
+
+import numpy as np
+import pymunk
+
+from ..core.end_rules import EndRules, Stall, Swarm
+from ..core.events import EventStream
+from ..core.simulation import Simulation
+from ..core.status import Status
+from ..output import files as output
+from ..spec.loading import load_scenario
+from ..spec.seeding import generator
+
+DEFAULT_SCENARIO = "square9"
+"""A built-in scenario (:mod:`swarmphys.spec.catalog`)."""
+
+
+class Respawner:
+    """Observer that keeps a swarm coming back (see the module docstring); uses only
+    the simulation's and the world's public life-cycle API."""
+
+    phases = ("reset", "arrivals", "end")
+
+    def __init__(self, lap_steps: int, lap_jitter: float) -> None:
+        self.lap_steps = lap_steps
+        self.lap_jitter = lap_jitter
+
+    def on_phase(self, sim: Simulation, phase: str) -> None:
+        if phase == "reset":
+            self._start(sim)
+        elif phase == "arrivals":
+            arrived = int(np.sum(sim.arrival_step >= 0))
+            new, self._arrived = arrived - self._arrived, arrived
+            self.arrivals += new
+            if new:
+                self._last_progress = sim.steps
+            self._respawn_gone(sim)
+        elif not sim.done:
+            swarm = Swarm.of(sim.active, sim.arrival_step)
+            stalled = self.stall is not None and self.stall.reached(sim, swarm)
+            if stalled or sim.steps - self._last_progress >= self.lap_steps:
+                self._new_lap(sim)
+
+    def _start(self, sim: Simulation) -> None:
+        sc = sim.scenario
+        self.starts = sim.world.positions().copy()
+        self.respawns = self.arrivals = self.laps = 0
+        self.lap_rng = generator(sc.seed, "soak_laps")
+        self.stall = Stall(sc.stall.steps, sc.stall.distance, self.starts) \
+            if sc.stall.steps < sc.max_steps else None
+        self._arrived = 0
+        self._last_progress = 0
+
+    def _respawn_gone(self, sim: Simulation) -> None:
+        for i in np.flatnonzero((sim.status == Status.ARRIVED) & ~sim.world.in_world):
+            self._respawn(sim, int(i))
+
+    def _new_lap(self, sim: Simulation) -> None:
+        """Every robot back at its start, at rest; the stall window starts over."""
+        starts = self.starts + self.lap_rng.uniform(-self.lap_jitter, self.lap_jitter,
+                                                    self.starts.shape)
+        for i in np.flatnonzero(sim.status == Status.ACTIVE):
+            sim.world.teleport(int(i), starts[i])
+        self._respawn_gone(sim)
+        if self.stall is not None:
+            self.stall.reset(starts)
+        self._last_progress = sim.steps
+        self.laps += 1
+
+    def _respawn(self, sim: Simulation, i: int) -> None:
+        start = (float(self.starts[i, 0]), float(self.starts[i, 1]))
+        radius = sim.scenario.robots.radius
+        if sim.world.space.point_query_nearest(start, 2 * radius,
+                                               pymunk.ShapeFilter()) is not None:
+            return
+        sim.revive(i, start)
+        self._arrived -= 1
+        self.respawns += 1
+
+
+class RespawningSimulation(Simulation):
+    """A simulation whose arrived robots return to their starts: a run that never
+    runs out of robots. ``respawns`` counts the returns, ``arrivals`` every arrival,
+    ``laps`` the restarts after a stall (:class:`Respawner`)."""
+
+    def __init__(self, scenario, lap_steps: int = 1000, lap_jitter: float = 0.05,
+                 **kwargs) -> None:
+        if scenario.target.on_arrival != "remove":
+            raise ValueError("respawning needs target.on_arrival: remove")
+        super().__init__(scenario, end_rules=lambda sc, pos: EndRules.of(sc, pos, stall=False),
+                         **kwargs)
+        self.respawner = Respawner(lap_steps, lap_jitter)
+        self.attach(self.respawner)
+
+    @property
+    def starts(self) -> np.ndarray:
+        """(N, 2) where each robot comes back, m."""
+        return self.respawner.starts
+
+    @property
+    def respawns(self) -> int:
+        return self.respawner.respawns
+
+    @property
+    def arrivals(self) -> int:
+        return self.respawner.arrivals
+
+    @property
+    def laps(self) -> int:
+        return self.respawner.laps
+
+
+def rss_bytes() -> int:
+    """Resident set size of this process, bytes."""
+    try:
+        import psutil
+    except ImportError:  # Linux without psutil
+        with open("/proc/self/statm") as fh:
+            import os
+
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    return psutil.Process().memory_info().rss
+
+
+def soak(scenario, steps: int, interval: int, events: str | None,
+         lap_steps: int = 1000, log=print) -> dict:
+    """Run ``steps`` steps of a respawning swarm; sample memory every ``interval`` steps."""
+    sc = scenario.model_copy(update={"max_steps": steps})
+    stream = EventStream(events, what=f"--events {events}") if events else None
+    sim = RespawningSimulation(sc, lap_steps=lap_steps, event_sink=stream.write if stream else None,
+                               keep_events=False)
+    samples = []
+
+    def sample() -> None:
+        samples.append({"step": sim.steps, "rss_mb": rss_bytes() / 2**20,
+                        "objects": len(gc.get_objects()), "arrivals": sim.arrivals,
+                        "laps": sim.laps,
+                        "events": sum(v["events"] for v in sim.collisions.counts().values()),
+                        "wall_s": time.perf_counter() - t0})
+        s = samples[-1]
+        log(f"step {s['step']:>9}  rss {s['rss_mb']:8.2f} MB  objects {s['objects']:>8}  "
+            f"arrivals {s['arrivals']:>7}  laps {s['laps']:>5}  events {s['events']:>7}  "
+            f"{s['wall_s']:8.1f} s")
+
+    t0 = time.perf_counter()
+    try:
+        sample()
+        while sim.steps < steps and sim.step():
+            if sim.steps % interval == 0:
+                sample()
+        if samples[-1]["step"] != sim.steps:
+            sample()
+    finally:
+        if stream is not None:
+            stream.close()
+    warm = samples[min(1, len(samples) - 1)]
+    rss = [s["rss_mb"] for s in samples]
+    return {
+        "scenario": sc.name, "steps": sim.steps, "end_reason": sim.end_reason,
+        "arrivals": sim.arrivals, "respawns": sim.respawns, "laps": sim.laps,
+        "events_written": stream.rows if stream else None,
+        "rss_mb_start": rss[0], "rss_mb_after_warmup": warm["rss_mb"], "rss_mb_end": rss[-1],
+        "rss_mb_max": max(rss), "rss_growth_after_warmup_mb": rss[-1] - warm["rss_mb"],
+        "objects_after_warmup": warm["objects"], "objects_end": samples[-1]["objects"],
+        "wall_s": time.perf_counter() - t0, "samples": samples,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m swarmphys.tools.soak", description=__doc__.split(
+        "\n\n")[0])
+    p.add_argument("scenario", nargs="?", default=str(DEFAULT_SCENARIO),
+                   help="scenario file or built-in name (default: square9)")
+    p.add_argument("--steps", type=int, default=1_000_000)
+    p.add_argument("--interval", type=int, default=None,
+                   help="steps between memory samples (default: steps / 20)")
+    p.add_argument("--events", metavar="EVENTS.csv", help="stream events here")
+    p.add_argument("--lap-steps", type=int, default=1000,
+                   help="start a new lap when nobody arrived for this many steps")
+    p.add_argument("--json", metavar="OUT.json", help="write the summary and samples")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V")
+    args = p.parse_args(argv)
+    if args.steps < 1:
+        p.error("--steps must be positive")
+    interval = args.interval or max(1, args.steps // 20)
+    from ..errors import ScenarioError, UsageError
+    from ..spec.catalog import resolve
+
+    try:
+        output.check_distinct({"--events": args.events, "--json": args.json},
+                              {"SCENARIO": resolve(args.scenario)})
+        output.check(args.events, "--events")
+        output.check(args.json, "--json")
+        sc = load_scenario(args.scenario, args.overrides)
+        result = soak(sc, args.steps, interval, args.events, lap_steps=args.lap_steps)
+        if args.json:
+            output.write_text(args.json, json.dumps(result, indent=2) + "\n",
+                              f"--json {args.json}")
+    except (ScenarioError, UsageError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"{result['steps']} steps in {result['wall_s']:.1f} s, {result['arrivals']} arrivals; "
+          f"RSS {result['rss_mb_after_warmup']:.2f} MB after warm-up → "
+          f"{result['rss_mb_end']:.2f} MB at the end "
+          f"({result['rss_growth_after_warmup_mb']:+.2f} MB)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

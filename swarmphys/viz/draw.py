@@ -1,0 +1,303 @@
+"""Drawing a :class:`~swarmphys.core.snapshot.Snapshot` onto a pygame ``Surface``.
+
+Pure drawing: it reads the scenario and the snapshot and never changes
+either. The look follows the paper's Figure 4: a white arena, grey
+obstacles, the target in red, the robots as discs. The world frame has y up;
+:class:`Transform` maps metres to pixels (y down) and fits the arena into
+whatever surface size it is given, so a resized window rescales the world.
+
+pygame is imported lazily by :func:`import_pygame`, with an install hint.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.events import CATEGORIES
+from ..core.snapshot import FLASH_STEPS, Snapshot
+from ..core.status import Status
+from ..errors import MissingDependencyError
+from ..sensing.lidar import ray_angles
+from ..spec.scenario import BoxObstacle, CircleObstacle, PolygonObstacle, Scenario, WallObstacle
+
+BACKGROUND = (215, 215, 210)
+FLOOR = (255, 255, 255)
+BORDER = (0, 0, 0)
+OBSTACLE = (110, 110, 110)
+TARGET = (220, 20, 20)
+ROBOT_COLORS = {
+    Status.ACTIVE: (30, 90, 200),
+    Status.ARRIVED: (20, 150, 60),
+    Status.CRASHED: (20, 20, 20),
+    Status.FAILED: (120, 120, 120),
+}
+OUTLINE = (0, 0, 0)
+LEADER = (200, 0, 200)
+RAY_MISS = (200, 205, 220)
+RAY_HIT = (235, 95, 0)
+TRAIL = (150, 180, 235)
+FLASH = (255, 190, 0)
+BAR = (30, 32, 40)
+BAR_TEXT = (235, 235, 235)
+
+MARGIN = 10
+"""Pixels between the arena and the surface's edge."""
+FONT_SIZE = 18
+LINE_HEIGHT = 16
+SEPARATOR = "   |   "
+CATEGORY_LABELS = {"robot_robot": "robot-robot", "robot_obstacle": "robot-obstacle",
+                   "robot_wall": "robot-wall"}
+
+
+def import_pygame(extra: str = "viewer"):
+    """pygame, or a :class:`MissingDependencyError` naming the ``extra`` that installs it."""
+    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    try:
+        return importlib.import_module("pygame")
+    except ImportError:
+        raise MissingDependencyError(
+            f"drawing needs pygame: pip install 'swarmphys[{extra}]'") from None
+
+
+@dataclass(frozen=True)
+class DrawOptions:
+    rays: bool = True
+    """Lidar rays: hits to the hit point in orange, misses over the full range in pale blue."""
+    trails: bool = True
+    status_bar: bool = True
+    """The text bar at the bottom (off: only the arena, e.g. for a figure)."""
+
+
+@dataclass(frozen=True)
+class Transform:
+    """World (m, y up) → pixels (y down): ``px = x0 + s·x``, ``py = y0 − s·y``."""
+
+    scale: float
+    """Pixels per metre."""
+    x0: float
+    y0: float
+    """Pixel position of the world origin (the arena's lower-left corner)."""
+
+    @classmethod
+    def fit(cls, arena: tuple[float, float], width: int, height: int) -> Transform:
+        """The largest scale at which the arena fits ``width`` × ``height`` px with a
+        margin, centred."""
+        w, h = arena
+        s = max(min((width - 2 * MARGIN) / w, (height - 2 * MARGIN) / h), 1e-3)
+        return cls(scale=s, x0=(width - s * w) / 2, y0=(height + s * h) / 2)
+
+    def to_px(self, xy) -> np.ndarray:
+        """Integer pixel coordinates of world points ``(..., 2)``."""
+        xy = np.asarray(xy, dtype=float)
+        px = np.empty(xy.shape)
+        px[..., 0] = self.x0 + self.scale * xy[..., 0]
+        px[..., 1] = self.y0 - self.scale * xy[..., 1]
+        return np.rint(px).astype(np.int64)
+
+    def length(self, metres: float, minimum: int = 1) -> int:
+        return max(minimum, round(self.scale * metres))
+
+
+def status_lines(scenario: Scenario, snap: Snapshot) -> list[str]:
+    """The status bar's pieces of text for a snapshot: step, robots, collisions,
+    weights (:func:`draw_frame` packs them into lines that fit its width)."""
+    st = snap.status
+    return _pieces(scenario, snap.step, snap.time, len(st),
+                   *(int(np.sum(st == s)) for s in (Status.ARRIVED, Status.CRASHED,
+                                                    Status.FAILED)),
+                   snap.collision_counts)
+
+
+def _pieces(sc: Scenario, step: int, t: float, n: int, arrived: int, crashed: int,
+            failed: int, collision_counts) -> list[str]:
+    collisions = "  ".join(f"{CATEGORY_LABELS[c]} {k}"
+                           for c, k in zip(CATEGORIES, collision_counts))
+    weights = "  ".join(f"{k} {v:g}" for k, v in sorted(sc.weights().items()))
+    return [f"{sc.name}   step {step}   t {t:.1f} s",
+            f"robots {n}: {arrived} arrived, {crashed} crashed, {failed} failed",
+            f"collisions {collisions}", f"weights {weights}"]
+
+
+def widest_status_lines(sc: Scenario, n: int) -> list[str]:
+    """The status pieces with the widest numbers a run can show, so that the bar's
+    layout (and so the arena's scale) stays the same from frame to frame."""
+    return _pieces(sc, sc.max_steps, sc.max_steps * sc.dt, n, n, n, n, (88888,) * 3)
+
+
+def pack_lines(pieces: list[str], width: int, widest: list[str] | None = None) -> list[str]:
+    """Join pieces of text with wide gaps into as few lines as fit ``width`` px;
+    ``widest``: the same pieces at their widest, which decide the grouping."""
+    font = _font(FONT_SIZE)
+    groups: list[list[int]] = []
+    text = ""
+    for k, piece in enumerate(widest or pieces):
+        if groups and font.size(text + SEPARATOR + piece)[0] <= width - 16:
+            groups[-1].append(k)
+            text += SEPARATOR + piece
+        else:
+            groups.append([k])
+            text = piece
+    return [SEPARATOR.join(pieces[k] for k in g) for g in groups]
+
+
+def bar_height(lines: int) -> int:
+    return 8 + LINE_HEIGHT * lines
+
+
+@functools.lru_cache(maxsize=4)
+def _font(size: int):
+    pygame = import_pygame()
+    pygame.font.init()
+    return pygame.font.Font(None, size)
+
+
+def draw_text(surface, lines: list[str], x: int, y: int, color=BAR_TEXT) -> None:
+    font = _font(FONT_SIZE)
+    for k, line in enumerate(lines):
+        surface.blit(font.render(line, True, color), (x, y + k * LINE_HEIGHT))
+
+
+def draw_frame(surface, scenario: Scenario, snap: Snapshot, trail: np.ndarray | None = None,
+               options: DrawOptions | None = None, extra_lines: list[str] | tuple[str, ...] = ()
+               ) -> Transform:
+    """Draw the whole picture: arena, obstacles, target, trails, rays, robots, leader,
+    collision flashes, and a status bar at the bottom. Returns the transform used.
+
+    trail: (K, N, 2) past centres (:meth:`~swarmphys.core.snapshot.Trail.points`).
+    extra_lines: more status-bar text (the viewer's speed and keys), on lines of their own.
+    """
+    pygame = import_pygame()
+    options = options or DrawOptions()
+    width, height = surface.get_size()
+    lines = []
+    if options.status_bar:
+        lines = pack_lines(status_lines(scenario, snap), width,
+                           widest_status_lines(scenario, len(snap.status)))
+        lines += pack_lines(list(extra_lines), width)
+    bar = bar_height(len(lines)) if lines else 0
+    surface.fill(BACKGROUND)
+    tf = Transform.fit(scenario.arena.size, width, height - bar)
+    _draw_arena(pygame, surface, scenario, tf)
+    if options.trails and trail is not None and len(trail) > 1:
+        _draw_trails(pygame, surface, trail, tf)
+    if options.rays:
+        _draw_rays(pygame, surface, scenario, snap, tf)
+    _draw_robots(pygame, surface, scenario, snap, tf)
+    _draw_leader(pygame, surface, scenario, snap, tf)
+    _draw_flashes(pygame, surface, scenario, snap, tf)
+    if lines:
+        pygame.draw.rect(surface, BAR, (0, height - bar, width, bar))
+        draw_text(surface, lines, 8, height - bar + 5)
+    return tf
+
+
+def _draw_arena(pygame, surface, sc: Scenario, tf: Transform) -> None:
+    w, h = sc.arena.size
+    (left, top), (right, bottom) = tf.to_px([(0.0, h), (w, 0.0)])
+    surface.fill(FLOOR, (left, top, right - left, bottom - top))
+    for ob in sc.obstacles:
+        if isinstance(ob, CircleObstacle):
+            pygame.draw.circle(surface, OBSTACLE, tuple(tf.to_px(ob.center)),
+                               tf.length(ob.radius))
+        elif isinstance(ob, (BoxObstacle, PolygonObstacle)):
+            pygame.draw.polygon(surface, OBSTACLE, tf.to_px(_outline(ob)).tolist())
+        elif isinstance(ob, WallObstacle):
+            pts = tf.to_px(ob.points).tolist()
+            thick = tf.length(ob.thickness)
+            pygame.draw.lines(surface, OBSTACLE, False, pts, thick)
+            for p in pts:
+                pygame.draw.circle(surface, OBSTACLE, p, thick // 2)
+    if sc.arena.walls:
+        pygame.draw.rect(surface, BORDER, (left - 2, top - 2, right - left + 4,
+                                           bottom - top + 4), 2)
+    t = sc.target
+    pygame.draw.circle(surface, TARGET, tuple(tf.to_px(t.center)), tf.length(t.radius))
+
+
+def _outline(ob) -> list[tuple[float, float]]:
+    """Corners of a box, or the convex hull of a polygon (what pymunk collides with)."""
+    if isinstance(ob, BoxObstacle):
+        hw, hh = ob.size[0] / 2, ob.size[1] / 2
+        c, s = math.cos(ob.angle), math.sin(ob.angle)
+        return [(ob.center[0] + c * x - s * y, ob.center[1] + s * x + c * y)
+                for x, y in ((-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh))]
+    import pymunk
+
+    return [tuple(v) for v in pymunk.Poly(None, [tuple(p) for p in ob.points]).get_vertices()]
+
+
+def _draw_trails(pygame, surface, trail: np.ndarray, tf: Transform) -> None:
+    px = tf.to_px(np.nan_to_num(trail))
+    ok = np.isfinite(trail[..., 0])
+    for i in range(trail.shape[1]):
+        pts = px[ok[:, i], i]
+        if len(pts) > 1:
+            pygame.draw.lines(surface, TRAIL, False, pts.tolist(), 1)
+
+
+def _draw_rays(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
+    """Each ray from the robot's surface: to the hit point if the reading has one,
+    else over the full range."""
+    lid = sc.robots.lidar
+    r = sc.robots.radius
+    scanned = np.isfinite(snap.positions[:, 0]) & (snap.status == Status.ACTIVE)
+    if not np.any(scanned):
+        return
+    ang = ray_angles(lid.rays)
+    d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    pos = snap.positions[scanned][:, None, :]
+    reading = snap.readings[scanned].astype(float)
+    hit = np.isfinite(reading)
+    reach = r + np.where(hit, reading, lid.range)
+    start = tf.to_px(pos + r * d)
+    end = tf.to_px(pos + reach[..., None] * d)
+    for a, b, h in zip(start.reshape(-1, 2).tolist(), end.reshape(-1, 2).tolist(),
+                       hit.ravel().tolist()):
+        if h:
+            pygame.draw.line(surface, RAY_HIT, a, b, 2)
+            pygame.draw.circle(surface, RAY_HIT, b, 3)
+        else:
+            pygame.draw.line(surface, RAY_MISS, a, b, 1)
+
+
+def _draw_robots(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
+    rad = tf.length(sc.robots.radius, minimum=2)
+    px = tf.to_px(np.nan_to_num(snap.positions))
+    for i in np.flatnonzero(np.isfinite(snap.positions[:, 0])):
+        c = tuple(px[i])
+        pygame.draw.circle(surface, ROBOT_COLORS[Status(int(snap.status[i]))], c, rad)
+        if rad >= 4:
+            pygame.draw.circle(surface, OUTLINE, c, rad, 1)
+
+
+def _draw_leader(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
+    """A hollow diamond, magenta on a white rim so it shows on the red target too; it
+    leaves the robot under it visible."""
+    if not np.all(np.isfinite(snap.leader)):
+        return
+    x, y = tf.to_px(snap.leader).tolist()
+    k = tf.length(1.6 * sc.robots.radius, minimum=5)
+    corners = [(x - k, y), (x, y - k), (x + k, y), (x, y + k)]
+    pygame.draw.polygon(surface, FLOOR, corners, 5)
+    pygame.draw.polygon(surface, LEADER, corners, 3)
+
+
+def _draw_flashes(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
+    """A ring at each recent contact point, larger than a robot, shrinking as it ages."""
+    base = tf.length(sc.robots.radius, minimum=3)
+    for x, y, age in snap.flashes.tolist():
+        rad = max(3, round(base * (0.6 + 1.2 * (1.0 - age / FLASH_STEPS))))
+        pygame.draw.circle(surface, FLASH, tuple(tf.to_px((x, y))), rad, 3)
+
+
+def frame_pixels(surface) -> np.ndarray:
+    """(height, width, 3) uint8 RGB copy of a surface."""
+    pygame = import_pygame()
+    w, h = surface.get_size()
+    return np.frombuffer(pygame.image.tobytes(surface, "RGB"), np.uint8).reshape(h, w, 3).copy()
