@@ -13,8 +13,8 @@ from swarmphys.core.world import (
     _border,
     _obstacle,
     build_world,
-    robot_filter,
 )
+from swarmphys.sensing.lidar import robot_filter
 from swarmphys.spec.seeding import generator
 
 # 49 robots 1 mm apart with walls and an obstacle: contacts from the first substep

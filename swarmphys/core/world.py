@@ -20,6 +20,7 @@ import pymunk.batch as pb
 from numba import njit
 
 from ..errors import ScenarioError
+from ..sensing.lidar import robot_filter
 from ..spec.scenario import (
     COLLISION_SLOP_FRACTION,
     BoxObstacle,
@@ -315,11 +316,6 @@ def _with_velocities(state, rows, velocity):
     for k in range(rows.shape[0]):
         vel[rows[k], 0], vel[rows[k], 1] = velocity[k, 0], velocity[k, 1]
     return vel
-
-
-def robot_filter(i: int) -> pymunk.ShapeFilter:
-    """Robot ``i``'s group: its own lidar rays skip its own shape."""
-    return pymunk.ShapeFilter(group=i + 1)
 
 
 def build_world(scenario: Scenario, rng: np.random.Generator) -> World:

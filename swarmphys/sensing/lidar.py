@@ -19,12 +19,21 @@ pymunk's own arithmetic, for any number of robots.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pymunk
 
-from ..core.world import World, robot_filter
 from ..spec.scenario import Lidar as LidarSpec
 from .raycast import cast_scan, poly_normals
+
+if TYPE_CHECKING:  # the lidar reads the world it is handed; the core builds it
+    from ..core.world import World
+
+
+def robot_filter(i: int) -> pymunk.ShapeFilter:
+    """Robot ``i``'s group: its own lidar rays skip its own shape."""
+    return pymunk.ShapeFilter(group=i + 1)
 
 
 def ray_angles(rays: int) -> np.ndarray:

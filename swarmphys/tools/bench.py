@@ -33,8 +33,9 @@ from .. import __version__
 from ..core.faults import apply_to_world
 from ..core.observers import PhaseTimer
 from ..core.simulation import Simulation
-from ..core.world import build_world, robot_filter
+from ..core.world import build_world
 from ..output import files as output
+from ..sensing.lidar import robot_filter
 from ..spec.loading import load_scenario
 from ..spec.scenario import Physics
 from ..spec.seeding import generator
