@@ -8,6 +8,11 @@ An *event* is one contact begin between two shapes. An *episode* groups the
 begins of one pair of entities (robot–robot, robot–obstacle k, robot–wall k)
 that come within ``debounce_steps`` of that pair's last separation, so a
 robot rattling against a wall is one episode of many events.
+
+With the kinematic contact model (:mod:`swarmphys.contacts`) the begin
+callback also rejects the contact, so nothing pushes back; the relative
+normal speed is then that of the robots' commanded velocities in the step the
+overlap began, and the impulse is 0.
 """
 
 from __future__ import annotations
@@ -33,9 +38,10 @@ class CollisionEvent:
         "obstacle:0", "wall:arena", "wall:2").
     x, y: contact point, m.
     normal_speed: |relative velocity · contact normal| at begin, m/s.
-    impulse: |total impulse| the solver applied in the first substep of contact, N·s.
+    impulse: |total impulse| the solver applied in the first substep of contact, N·s
+        (0 with kinematic contacts: no solver acts).
     episode: id of the episode the event belongs to (0-based, run-wide).
-    crash: the contact's normal speed exceeded ``collisions.crash_speed``.
+    crash: the contact's normal speed exceeded its category's ``collisions.crash_speed``.
     """
 
     step: int
@@ -60,10 +66,14 @@ class _Pair:
 class CollisionRecorder:
     """Installs the handlers and keeps events, episodes and pending crashes."""
 
-    def __init__(self, world: World, debounce_steps: int, crash_speed: float | None) -> None:
+    def __init__(self, world: World, debounce_steps: int, crash_speed=None) -> None:
+        """crash_speed: m/s, one threshold (None: never) for every category, or a
+        mapping category → threshold (``collisions.crash_speed``, SPEC §5)."""
         self.world = world
         self.debounce = debounce_steps
-        self.crash_speed = crash_speed
+        self.crash_speed = _thresholds(crash_speed)
+        """Category → crash threshold, m/s (None: never)."""
+        self._rigid = world.rigid
         self.step = 0
         self.events: list[CollisionEvent] = []
         """Events so far; a long run may drain it (``Simulation(keep_events=False)``),
@@ -134,7 +144,11 @@ class CollisionRecorder:
         ea, eb = self._key(arb)
         category = _CATEGORY[b.collision_type]
         n = arb.normal
-        rel = b.body.velocity - a.body.velocity
+        if self._rigid:
+            rel = b.body.velocity - a.body.velocity
+        else:
+            arb.process_collision = False
+            rel = self.world.velocity_of(b) - self.world.velocity_of(a)
         speed = abs(rel.dot(n))
         pts = arb.contact_point_set.points
         x, y = (pts[0].point_a if pts else a.body.position)
@@ -146,7 +160,8 @@ class CollisionRecorder:
             self._n_episodes += 1
             self.episodes[category] += 1
         pair.touching += 1
-        crash = self.crash_speed is not None and speed > self.crash_speed
+        threshold = self.crash_speed[category]
+        crash = threshold is not None and speed > threshold
         if crash:
             for e in (ea, eb):
                 if e.kind == "robot":
@@ -156,9 +171,10 @@ class CollisionRecorder:
                             episode=pair.episode, crash=crash)
         self.events.append(ev)
         self.event_counts[category] += 1
-        self._open[(a, b)] = ev
-        if not self._post_solve_on:
-            self._watch_impulses(True)
+        if self._rigid:
+            self._open[(a, b)] = ev
+            if not self._post_solve_on:
+                self._watch_impulses(True)
 
     def _post_solve(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
         if arb.is_first_contact:
@@ -176,6 +192,14 @@ class CollisionRecorder:
             pair.touching -= 1
             if pair.touching == 0:
                 pair.last_separation = self.step
+
+
+def _thresholds(crash_speed) -> dict[str, float | None]:
+    if crash_speed is None or isinstance(crash_speed, (int, float)):
+        return dict.fromkeys(CATEGORIES, crash_speed)
+    get = crash_speed.get if isinstance(crash_speed, dict) else \
+        (lambda c: getattr(crash_speed, c))
+    return {c: get(c) for c in CATEGORIES}
 
 
 EVENT_COLUMNS = tuple(f.name for f in fields(CollisionEvent))

@@ -18,7 +18,9 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import (
     BaseModel,
     ConfigDict,
+    Discriminator,
     Field,
+    Tag,
     ValidationError,
     field_validator,
     model_validator,
@@ -57,6 +59,12 @@ class Physics(Spec):
     """pymunk linear damping: fraction of velocity kept after 1 s of free motion."""
     iterations: Annotated[int, Field(ge=1, le=1000)] = 10
     """pymunk solver iterations per substep."""
+    contacts: Literal["rigid", "kinematic"] = "rigid"
+    """``rigid``: robots are force-driven rigid bodies and contacts push back
+    (SPEC §1.4–1.5). ``kinematic``: the class of the paper's own simulator,
+    each active robot's position advances by exactly its clipped command × dt,
+    overlaps are contacts and nothing pushes back (:mod:`swarmphys.contacts`);
+    ``substeps``, ``max_overlap``, ``damping`` and ``iterations`` are then unused."""
 
 
 class Arena(Spec):
@@ -213,11 +221,39 @@ class RobotLeader(Spec):
 Leader = Annotated[Union[VirtualLeader, RobotLeader], Field(discriminator="type")]
 
 
+class CrashSpeeds(Spec):
+    """A crash threshold per collision category, m/s; null (the default): never."""
+
+    robot_robot: Pos | None = None
+    robot_obstacle: Pos | None = None
+    robot_wall: Pos | None = None
+
+
+def _crash_speed_form(value: Any) -> str:
+    return "per_category[mapping]" if isinstance(value, (dict, CrashSpeeds)) else "all[number]"
+
+
+CrashSpeed = Annotated[
+    Union[Annotated[Pos | None, Tag("all[number]")],
+          Annotated[CrashSpeeds, Tag("per_category[mapping]")]],
+    Discriminator(_crash_speed_form),
+]
+"""One threshold for every category, or a mapping; the tags (stripped from error
+messages like every union-member name) keep a mapping's errors apart from a number's."""
+
+
 class Collisions(Spec):
-    crash_speed: Pos | None = None
-    """Relative normal speed, m/s, above which a contact crashes its robot(s)."""
+    crash_speed: CrashSpeed = None
+    """Relative normal speed, m/s, above which a contact crashes its robot(s):
+    one number (or null, never) for every category, or one per category."""
     debounce_steps: Annotated[int, Field(ge=0)] = 5
     """Begins of a pair within this many steps of its last separation are one episode."""
+
+    def crash_threshold(self, category: str) -> float | None:
+        """The crash speed of ``category`` (``robot_robot``, ``robot_obstacle``,
+        ``robot_wall``), m/s; None: contacts of that category never crash."""
+        c = self.crash_speed
+        return getattr(c, category) if isinstance(c, CrashSpeeds) else c
 
 
 class Stall(Spec):
@@ -311,6 +347,10 @@ Fault = Annotated[
 ]
 
 
+NEUTRAL_DEFAULTS: dict[tuple[str, str], Any] = {("physics", "contacts"): "rigid"}
+"""(section, key) → default of keys added after scenario hashes were first written."""
+
+
 class Scenario(Spec):
     """A complete, validated scenario. Build one with :func:`swarmphys.load_scenario`."""
 
@@ -378,12 +418,23 @@ class Scenario(Spec):
         return {name: float(p["weight"]) for name, p in self.behaviors.items()}
 
     def to_data(self) -> dict[str, Any]:
-        """Plain JSON-able data of the resolved scenario (defaults filled in)."""
-        return self.model_dump(mode="json")
+        """Plain JSON-able data of the resolved scenario (defaults filled in).
+
+        Keys in :data:`NEUTRAL_DEFAULTS` are left out while at their default, so
+        a scenario that does not use a newer key has the data, and so the hash
+        and the trajectory file, it had before the key existed (``sweep
+        --resume`` compares hashes); loading the data gives the same scenario.
+        """
+        data = self.model_dump(mode="json")
+        for (section, key), default in NEUTRAL_DEFAULTS.items():
+            if data[section].get(key) == default:
+                del data[section][key]
+        return data
 
     def digest(self) -> str:
         """SHA-256 of the resolved scenario, independent of key order and formatting."""
-        blob = json.dumps(self.to_data(), sort_keys=True, separators=(",", ":"))
+        data = self.to_data()
+        blob = json.dumps(data, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(blob.encode()).hexdigest()
 
     def substeps(self, speed: float | None = None) -> int:

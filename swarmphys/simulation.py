@@ -212,7 +212,8 @@ class Simulation:
 
         self.steps += 1
         self.collisions.step = self.steps
-        self.substeps = sc.substeps(_speed_bound(vel, command))
+        self.substeps = (sc.substeps(_speed_bound(vel, command)) if world.rigid
+                         else world.detection_substeps())
         self.max_substeps = max(self.max_substeps, self.substeps)
         world.step(sc.dt / self.substeps, self.substeps)
         self.collisions.raise_pending()

@@ -63,6 +63,10 @@ class World:
     ``controls[i]`` + ``joints[i]`` (None once it no longer actuates).
     """
 
+    rigid = True
+    """Contacts push back (``physics.contacts: rigid``); :class:`swarmphys.contacts.KinematicWorld`
+    is the other model."""
+
     space: pymunk.Space
     radius: float
     bodies: list[pymunk.Body]
@@ -267,7 +271,13 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
     rb = scenario.robots
     pos = formation_positions(rb, rng)
     _check_start(space, scenario, pos)
-    bodies, controls, joints = _actuated_bodies(rb, pos)
+    kinematic = scenario.physics.contacts == "kinematic"
+    if kinematic:
+        from .contacts import KinematicWorld, free_bodies  # contacts builds on this module
+
+        bodies, controls, joints = free_bodies(rb, pos)
+    else:
+        bodies, controls, joints = _actuated_bodies(rb, pos)
     shapes = []
     for i, body in enumerate(bodies):
         shape = pymunk.Circle(body, rb.radius)
@@ -277,12 +287,19 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
         shape.filter = robot_filter(i)
         shapes.append(shape)
     for i, (body, shape, control, joint) in enumerate(zip(bodies, shapes, controls, joints)):
-        space.add(body, shape, control, joint)
+        if control is None:
+            space.add(body, shape)
+        else:
+            space.add(body, shape, control, joint)
         entity_of[shape] = Entity("robot", i)
-    return World(space=space, radius=rb.radius, bodies=bodies, shapes=shapes,
+    parts = dict(space=space, radius=rb.radius, bodies=bodies, shapes=shapes,
                  controls=controls, joints=joints, entity_of=entity_of,
                  obstacle_shapes=obstacle_shapes, wall_shapes=walls,
                  in_world=np.ones(len(bodies), dtype=bool))
+    if kinematic:
+        return KinematicWorld(**parts, dt=scenario.dt, max_speed=rb.max_speed,
+                              max_force=rb.max_force)
+    return World(**parts)
 
 
 def _actuated_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:

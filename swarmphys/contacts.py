@@ -1,0 +1,133 @@
+"""The kinematic contact model (``physics.contacts: kinematic``), the class of the
+paper's own Python/Pygame simulator.
+
+Each active robot's position advances by exactly its clipped command × dt
+(``p ← p + V·dt``, eq. 4's V); nothing pushes back. Robots, obstacles and
+walls stay pymunk shapes, so the lidar and the queries are those of the rigid
+model, and contacts are still found by pymunk: the robots are dynamic bodies
+whose velocity pymunk never sees (it stays zero), their positions are written
+before each substep, and :class:`swarmphys.events.CollisionRecorder` rejects
+every contact in its *begin* callback (``arbiter.process_collision = False``),
+so the solver never acts while begin and separate are still reported. Counting,
+episodes and the crash policy are the rigid model's.
+
+Substeps only serve detection: a robot must not pass through another robot or
+a thin wall between two samples. With no body moving more than half a radius
+per substep (SPEC §1.5's rule, ``n = ceil(2 v dt / r)`` for the fastest
+command v, so that two robots head-on close by at most one radius) every
+crossing of another robot is seen, and so is every contact whose overlap depth
+reaches 1.6 % of the radius (docs/model.md). In the paper's scenario
+(v ≤ 0.3 m/s, dt = 0.1 s, r = 0.1 m) that is one substep per step.
+
+Faults: ``motor_weak`` scales the robot's top speed by ``factor`` (a kinematic
+robot has no force limit; its top speed is the only motor property it has).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pymunk
+import pymunk.batch as pb
+
+from .controller import clip_speed
+from .scenario import MAX_SUBSTEPS, Robots
+from .world import World
+
+
+def free_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
+    """Each robot's dynamic body at its start, with no actuator (no control body, no
+    joint): the kinematic model moves it by writing its position."""
+    moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
+    bodies = []
+    for x, y in pos:
+        body = pymunk.Body(rb.mass, moment)
+        body.position = (float(x), float(y))
+        bodies.append(body)
+    return bodies, [None] * len(bodies), [None] * len(bodies)
+
+
+@dataclass
+class KinematicWorld(World):
+    """A :class:`World` whose robots move by ``p + V·dt`` and never push.
+
+    ``velocities()`` is each robot's velocity in the last step (its applied
+    command; zero once it no longer moves), not pymunk's, which stays zero.
+    """
+
+    rigid = False
+    dt: float = 0.1
+    """Control period, s: a step moves a robot by exactly velocity × dt."""
+    max_speed: float = 1.0
+    max_force: float = 10.0
+    speed_limit: np.ndarray = None
+    """(N,) each robot's top speed, m/s (``motor_weak`` lowers it)."""
+    _applied: np.ndarray = None
+    _weakened: bool = False
+    _pos_write: pb.Buffer = field(default_factory=pb.Buffer)
+
+    def __post_init__(self) -> None:
+        n = self.count
+        self.speed_limit = np.full(n, self.max_speed)
+        self._applied = np.zeros((n, 2))
+
+    def velocities(self) -> np.ndarray:
+        """(N, 2) the velocity each robot moved at in the last step, m/s; shared."""
+        return self._applied
+
+    def velocity_of(self, shape: pymunk.Shape) -> pymunk.Vec2d:
+        """Velocity of the body of ``shape`` in this step, m/s (zero but for moving robots)."""
+        e = self.entity_of[shape]
+        if e.kind != "robot":
+            return pymunk.Vec2d(0.0, 0.0)
+        v = self._applied[e.index]
+        return pymunk.Vec2d(float(v[0]), float(v[1]))
+
+    def set_targets(self, idx: np.ndarray, velocity: np.ndarray) -> None:
+        """Robots ``idx`` move at ``velocity`` (m/s, already clipped to ``max_speed``)
+        during the next step; a weakened motor clips it further to its top speed."""
+        v = np.asarray(velocity, dtype=float)
+        if self._weakened:
+            v = clip_speed(v, self.speed_limit[idx])
+        self._applied[:] = 0.0
+        self._applied[idx] = v
+
+    def set_max_force(self, i: int, force: float) -> None:
+        """``motor_weak``: the top speed scales as the force limit would."""
+        self.speed_limit[i] = self.max_speed * force / self.max_force
+        self._weakened = True
+
+    def detection_substeps(self) -> int:
+        """Substeps this step needs so that no robot moves more than half a radius
+        in one: ``max(1, ceil(2 v dt / r))``, v the fastest applied speed."""
+        a = self._applied
+        v = float(np.sqrt((a * a).sum(axis=1)).max()) if len(a) else 0.0
+        needed = math.ceil(2.0 * v * self.dt / self.radius - 1e-12)
+        return min(max(1, needed), MAX_SUBSTEPS)
+
+    def step(self, dt: float, substeps: int) -> None:
+        """Move every robot by velocity × ``self.dt`` in ``substeps`` equal parts,
+        letting pymunk detect contacts after each; the last part lands exactly on
+        ``p + V·dt``. ``dt`` (= ``self.dt / substeps``) is pymunk's substep."""
+        state = self._read()
+        in_batch = self._rows >= 0
+        rows = self._rows[in_batch]
+        start = state[:, 0:2].copy()
+        p0 = start[rows]
+        move = self._applied[in_batch] * self.dt
+        space_step = self.space.step
+        buf = self._pos_write
+        for k in range(1, substeps + 1):
+            pos = start.copy()
+            pos[rows] = p0 + move if k == substeps else p0 + move * (k / substeps)
+            buf.clear()
+            buf.set_float_buf(np.ascontiguousarray(pos))
+            pb.set_space_bodies(self.space, pb.BodyFields.POSITION, buf)
+            space_step(dt)
+        self._raw = self._pos = self._vel = None
+
+    def _forget(self, i: int, stays: bool) -> None:
+        self._applied[i] = 0.0
+        super()._forget(i, stays)
