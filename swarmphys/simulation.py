@@ -97,7 +97,8 @@ class Simulation:
                                             crash_speed=scenario.collisions.crash_speed)
         self.metrics = Metrics(scenario.robots.radius)
         self.substeps = scenario.physics.substeps
-        """Physics substeps of the last step: raised with the fastest body's speed."""
+        """Physics substeps of the last step: raised with the fastest body's speed
+        (kinematic contacts: as many as contact detection needs, :mod:`swarmphys.contacts`)."""
         self.max_substeps = 0
         n = self.world.count
         self.status = np.full(n, Status.ACTIVE, dtype=np.int8)
