@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pymunk
 import pymunk.batch as pb
+from numba import njit
 
 from .controller import clip_speed
 from .scenario import MAX_SUBSTEPS, Robots
@@ -102,9 +103,7 @@ class KinematicWorld(World):
     def detection_substeps(self) -> int:
         """Substeps this step needs so that no robot moves more than half a radius
         in one: ``max(1, ceil(2 v dt / r))``, v the fastest applied speed."""
-        a = self._applied
-        v = float(np.sqrt((a * a).sum(axis=1)).max()) if len(a) else 0.0
-        needed = math.ceil(2.0 * v * self.dt / self.radius - 1e-12)
+        needed = math.ceil(2.0 * _fastest(self._applied) * self.dt / self.radius - 1e-12)
         return min(max(1, needed), MAX_SUBSTEPS)
 
     def step(self, dt: float, substeps: int) -> None:
@@ -112,18 +111,12 @@ class KinematicWorld(World):
         letting pymunk detect contacts after each; the last part lands exactly on
         ``p + V·dt``. ``dt`` (= ``self.dt / substeps``) is pymunk's substep."""
         state = self._read()
-        in_batch = self._rows >= 0
-        rows = self._rows[in_batch]
-        start = state[:, 0:2].copy()
-        p0 = start[rows]
-        move = self._applied[in_batch] * self.dt
+        rows = self._rows
         space_step = self.space.step
         buf = self._pos_write
         for k in range(1, substeps + 1):
-            pos = start.copy()
-            pos[rows] = p0 + move if k == substeps else p0 + move * (k / substeps)
             buf.clear()
-            buf.set_float_buf(np.ascontiguousarray(pos))
+            buf.set_float_buf(_positions(state, rows, self._applied, self.dt, k, substeps))
             pb.set_space_bodies(self.space, pb.BodyFields.POSITION, buf)
             space_step(dt)
         self._raw = self._pos = self._vel = None
@@ -131,3 +124,34 @@ class KinematicWorld(World):
     def _forget(self, i: int, stays: bool) -> None:
         self._applied[i] = 0.0
         super()._forget(i, stays)
+
+
+@njit(cache=True)
+def _fastest(velocity):
+    """Largest row norm of (N, 2) ``velocity``, m/s."""
+    fastest = 0.0
+    for i in range(velocity.shape[0]):
+        fastest = max(fastest, math.hypot(velocity[i, 0], velocity[i, 1]))
+    return fastest
+
+
+@njit(cache=True)
+def _positions(state, rows, velocity, dt, k, n):
+    """Every body's position (bodies, 2) after part ``k`` of ``n`` of the step: the
+    batch ``state`` [x, y, vx, vy] with robot i's row (``rows[i]``, −1: none) moved
+    by ``velocity[i] · dt · k / n``; at ``k == n`` exactly ``p + velocity · dt``,
+    the arithmetic of numpy's ``p + v * dt``."""
+    out = np.empty((state.shape[0], 2))
+    for r in range(state.shape[0]):
+        out[r, 0], out[r, 1] = state[r, 0], state[r, 1]
+    frac = k / n
+    for i in range(rows.shape[0]):
+        r = rows[i]
+        if r < 0:
+            continue
+        mx, my = velocity[i, 0] * dt, velocity[i, 1] * dt
+        if k == n:
+            out[r, 0], out[r, 1] = state[r, 0] + mx, state[r, 1] + my
+        else:
+            out[r, 0], out[r, 1] = state[r, 0] + mx * frac, state[r, 1] + my * frac
+    return out
