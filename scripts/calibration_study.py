@@ -15,6 +15,8 @@ few seeds, serially (one core), and prints the measures of issue 13's targets:
     python scripts/calibration_study.py --scenario scenarios/paper/square9.yaml --seeds 3
 
 ``--json FILE`` appends one line per call (overrides, measures, per-cell rows).
+``--search N`` evaluates N combinations drawn (fixed generator) from
+:data:`SEARCH`, on top of the ``--set`` overrides, one line each.
 """
 
 from __future__ import annotations
@@ -34,6 +36,18 @@ sys.path.insert(0, str(ROOT))
 from swarmphys.loading import read_yaml_file  # noqa: E402
 from swarmphys.reproduce.paper import W1, W2, listed_cells, zero_cells  # noqa: E402
 from swarmphys.sweep import run_one  # noqa: E402
+
+SEARCH: dict[str, tuple] = {
+    "behaviors.avoid_collision.gain": (0.0007, 0.001, 0.0015, 0.002),
+    "obstacles.0.radius": (0.5, 0.6, 0.7),
+    "target.radius": (0.8, 1.0, 1.2, 1.5),
+    "robots.formation.spacing": (0.3, 0.4, 0.5, 0.6),
+    "robots.lidar.range": (0.35, 0.5, 0.75, 1.0),
+    "collisions.crash_speed": tuple(
+        f"{{robot_robot: {v}, robot_obstacle: 0.001, robot_wall: 0.001}}"
+        for v in (0.001, 0.05, 0.1, 0.2)),
+}
+"""Scenario values the paper leaves open, and the values ``--search`` draws from."""
 
 
 def zero_sample(n: int) -> list:
@@ -91,13 +105,24 @@ def main() -> None:
     ap.add_argument("--first-seed", type=int, default=1)
     ap.add_argument("--zeros", type=int, default=40, help="zero cells sampled")
     ap.add_argument("--json", help="append the result as one JSON line to this file")
+    ap.add_argument("--search", type=int, default=0, help="random combinations of SEARCH")
     a = ap.parse_args()
-    r = study(a.scenario, a.overrides, list(range(a.first_seed, a.first_seed + a.seeds)),
-              a.zeros)
-    print(f"{' '.join(a.overrides) or '(scenario as is)'}: mae {r['mae']:.2f} "
+    seeds = list(range(a.first_seed, a.first_seed + a.seeds))
+    if a.search:
+        rng = np.random.default_rng(1)
+        for _ in range(a.search):
+            combo = [f"{k}={v[rng.integers(len(v))]}" for k, v in SEARCH.items()]
+            report(a, study(a.scenario, [*a.overrides, *combo], seeds, a.zeros))
+    else:
+        report(a, study(a.scenario, a.overrides, seeds, a.zeros))
+
+
+def report(a, r: dict) -> None:
+    print(f"{' '.join(r['overrides']) or '(scenario as is)'}: mae {r['mae']:.2f} "
           f"(T1 {r['mae_t1']:.2f}, ours {r['ours_t1']:.2f}; T2 {r['mae_t2']:.2f}, "
           f"ours {r['ours_t2']:.2f}), zeros {r['zero_mean']:.2f}, recall {r['recall']:.2f}, "
-          f"precision {r['precision']:.2f}, steps err {r['steps_err']:.3f}, {r['wall_s']} s")
+          f"precision {r['precision']:.2f}, steps err {r['steps_err']:.3f}, {r['wall_s']} s",
+          flush=True)
     if a.json:
         with open(a.json, "a", encoding="utf-8") as fh:
             fh.write(json.dumps(r) + "\n")
