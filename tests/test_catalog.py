@@ -20,7 +20,7 @@ from swarmphys.report import TIMING_FIELDS
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE_SCENARIOS = ROOT / "swarmphys" / "scenarios"
 EXPECTED = ["corridor", "crowd100", "crowd1000", "crowd10000", "leader_failure/physical",
-            "leader_failure/virtual", "paper/square9", "square9"]
+            "leader_failure/virtual", "paper/square9", "paper/square9_kinematic", "square9"]
 
 
 def cli(capsys, *argv) -> tuple[int, str, str]:
