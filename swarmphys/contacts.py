@@ -16,7 +16,7 @@ a thin wall between two samples. With no body moving more than half a radius
 per substep (SPEC §1.5's rule, ``n = ceil(2 v dt / r)`` for the fastest
 command v, so that two robots head-on close by at most one radius) every
 crossing of another robot is seen, and so is every contact whose overlap depth
-reaches 1.6 % of the radius (docs/model.md). In the paper's scenario
+reaches 1.6 % of the radius (docs/reference/model.md). In the paper's scenario
 (v ≤ 0.3 m/s, dt = 0.1 s, r = 0.1 m) that is one substep per step.
 
 Faults: ``motor_weak`` scales the robot's top speed by ``factor`` (a kinematic

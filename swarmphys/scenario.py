@@ -27,7 +27,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-# --- bounds (docs/scenario-format.md, "Bounds") -------------------------------
+# --- bounds (docs/reference/scenario-format.md, "Bounds") -------------------------------
 # Each keeps the physics and the controller finite; none is near a real swarm.
 
 MAX_LENGTH = 1e9
@@ -58,7 +58,7 @@ MAX_ROBOTS = 100_000
 MAX_OBSTACLE_SHAPES = 10_000
 """Most obstacle shapes: a circle, box or polygon is one, a wall of k points k − 1.
 pymunk's static bounding-box tree inserts coincident or nested shapes in time
-proportional to those already there (docs/scenario-format.md)."""
+proportional to those already there (docs/reference/scenario-format.md)."""
 MAX_POLYGON_POINTS = 100
 MAX_STALL_BYTES = 2**30
 """Memory of the stall window: (stall.steps + 1) × robots × 16 bytes at most."""
@@ -100,12 +100,19 @@ class Physics(Spec):
     """pymunk linear damping: fraction of velocity kept after 1 s of free motion."""
     iterations: Annotated[int, Field(ge=1, le=1000)] = 10
     """pymunk solver iterations per substep."""
+    substep_rule: Literal["speed", "closing"] = "speed"
+    """How each step's substeps are raised above ``substeps``. ``speed``: from the
+    fastest speed of the step, as if any two robots could meet head-on.
+    ``closing``: from the fastest approach that can become a contact within the
+    step (robot pairs within reach, shapes within reach), same ``max_overlap``
+    bound; a swarm moving together pays only ``substeps`` (:mod:`swarmphys.closing`)."""
     contacts: Literal["rigid", "kinematic"] = "rigid"
     """``rigid``: robots are force-driven rigid bodies and contacts push back
     (SPEC §1.4–1.5). ``kinematic``: the class of the paper's own simulator,
     each active robot's position advances by exactly its clipped command × dt,
     overlaps are contacts and nothing pushes back (:mod:`swarmphys.contacts`);
-    ``substeps``, ``max_overlap``, ``damping`` and ``iterations`` are then unused."""
+    ``substeps``, ``max_overlap``, ``substep_rule``, ``damping`` and ``iterations``
+    are then unused."""
 
 
 ArenaSide = Annotated[float, Field(ge=ARENA_MIN, le=ARENA_MAX)]
@@ -428,12 +435,21 @@ def _check_outline(key: str, pts: list[tuple[float, float]], smallest: float, re
                          f"({rel})")
 
 
-NEUTRAL_DEFAULTS: dict[tuple[str, str], Any] = {("physics", "contacts"): "rigid"}
+NEUTRAL_DEFAULTS: dict[tuple[str, str], Any] = {("physics", "substep_rule"): "speed",
+                                                  ("physics", "contacts"): "rigid"}
 """(section, key) → default of keys added after scenario hashes were first written."""
 
 
 class Scenario(Spec):
-    """A complete, validated scenario. Build one with :func:`swarmphys.load_scenario`."""
+    """A complete, validated, immutable scenario: every key of a scenario file.
+
+    Build one with [load_scenario][swarmphys.load_scenario] (a file) or
+    [scenario_from_data][swarmphys.scenario_from_data] (a dict); every key,
+    its default and its unit are in the [scenario format](scenario-format.md).
+    A pydantic model: ``sc.robots.count``, ``sc.model_copy(update=...)`` for a
+    changed copy (not validated again), ``Scenario.model_json_schema()`` for
+    what ``swarmphys schema`` prints.
+    """
 
     name: str = "scenario"
     description: str = ""
@@ -471,7 +487,7 @@ class Scenario(Spec):
         return self
 
     def _check_bounds(self) -> None:
-        """The bounds that involve several keys (docs/scenario-format.md, "Bounds")."""
+        """The bounds that involve several keys (docs/reference/scenario-format.md, "Bounds")."""
         side = max(self.arena.size)
         smallest = RESOLUTION * side
         rel = f"{RESOLUTION:g} × the arena's larger side {side:g} m"

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import os
+import sys
 
 from ..errors import UsageError
+from ..output import check_distinct
 from .common import check_output_path
 
 FORMATS = (".png", ".svg", ".pdf")
@@ -37,14 +39,19 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     from ..plot import plot_heatmap, plot_lines, save
-    from ..results import read_results
+    from ..results import failed_count, read_results
     from .sweep import parse_param
 
     ext = os.path.splitext(args.output)[1].lower()
     if ext not in FORMATS:
         raise UsageError(f"-o {args.output}: expected a file ending in {', '.join(FORMATS)}")
+    check_distinct({"-o": args.output}, {"RESULTS.csv": args.results})
     check_output_path(args.output, "-o")
     df = read_results(args.results)
+    failed = failed_count(df)
+    if failed:
+        print(f"note: {failed} failed runs (status=error) in {args.results} are left out",
+              file=sys.stderr)
     if args.kind == "heatmap":
         if args.value is None:
             raise UsageError("--kind heatmap needs --value METRIC (the cell colour)")
@@ -58,6 +65,6 @@ def run(args) -> int:
         if args.series is not None:
             series = parse_param(args.series) if "=" in args.series else (args.series, [])
         fig = plot_lines(df, args.x, args.y, series, spread=args.spread)
-    save(fig, args.output)
+    save(fig, args.output, f"-o {args.output}")
     print(f"wrote {args.output}")
     return 0

@@ -14,7 +14,7 @@ def add_parser(sub) -> None:
         "sweep", help="run a scenario over a grid of parameter values and seeds",
         description="Run SCENARIO for every combination of the --param values and every "
                     "seed, one results row per run. SCENARIO may also be a sweep file "
-                    "(a YAML file with a 'sweep:' block; see docs/sweep.md).",
+                    "(a YAML file with a 'sweep:' block; see docs/guide/sweep.md).",
         epilog="Example: swarmphys sweep scenarios/square9.yaml "
                "--param behaviors.avoid_collision.weight=0.1:10:0.1 "
                "--param behaviors.move_to_goal.weight=0.1,0.2,0.3 --seeds 3 --out results.csv")
@@ -72,7 +72,7 @@ def resume_command(args) -> str:
 
 
 def run(args) -> int:
-    from ..sweep import SweepInterrupted, run_sweep
+    from ..sweep import SweepFailed, SweepInterrupted, run_sweep
 
     params: dict[str, list] = {}
     for text in args.params:
@@ -89,5 +89,9 @@ def run(args) -> int:
         print(f"\ninterrupted: {e.done} of {e.total} runs are in {e.out}; continue with\n"
               f"  {resume_command(args)}", file=sys.stderr)
         return 130
+    except SweepFailed as e:
+        print(f"sweep: {e}; every other run is in {e.out}. Once the cause is fixed, run the "
+              f"failed ones again with\n  {resume_command(args)}", file=sys.stderr)
+        return 1
     print(f"results: {out}")
     return 0
