@@ -30,10 +30,12 @@ import numpy as np
 import pymunk
 
 from . import __version__, output
+from .faults import apply_to_world
 from .loading import load_scenario
+from .observers import PhaseTimer
 from .scenario import Physics
 from .seeding import generator
-from .simulation import Simulation, Status
+from .simulation import Simulation
 from .world import build_world, robot_filter
 
 CLOCK = time.thread_time
@@ -98,12 +100,13 @@ class BareEngine:
         self.world.invalidate()
 
     def follow(self, sim: Simulation, before: bool) -> None:
-        """Untimed: apply the faults (``before``) or crashes and arrivals of ``sim``'s last step."""
+        """Untimed: apply the faults (``before``) or crashes and arrivals of ``sim``'s last
+        step, each with its meaning in the world (:func:`swarmphys.faults.apply_to_world`)."""
         w, k = self.world, sim.steps
         if before:
             for f in sim.faults_applied:
                 if f["step"] == k - 1:
-                    w.stop_actuating(f["robot"])
+                    apply_to_world(f["kind"], f["robot"], w, f.get("factor", 1.0))
             return
         for c in sim.crashes:
             if c["step"] == k:
@@ -113,15 +116,6 @@ class BareEngine:
                 w.remove(int(i))
             elif sim.world.joints[i] is None:
                 w.stop_actuating(int(i))
-
-
-def _lidar_rows(sim: Simulation) -> np.ndarray:
-    """Robots that scanned during the last step: still active, or left the swarm after it."""
-    k = sim.steps
-    crashed = [c["robot"] for c in sim.crashes if c["step"] == k]
-    scanned = (sim.status == Status.ACTIVE) | (sim.arrival_step == k)
-    scanned[crashed] = True
-    return np.flatnonzero(scanned)
 
 
 def _warm_up(sc, lidar: str) -> None:
@@ -147,17 +141,17 @@ def side_by_side(name: str, steps: int, lidar: str) -> dict:
     phases: dict[str, float] = {}
     n, in_sync = 0, True
     while n < steps:
-        sim = Simulation(_endless(name), lidar=lidar)
-        sim.clock = CLOCK
+        timer = PhaseTimer(CLOCK)
+        sim = Simulation(_endless(name), lidar=lidar, timer=timer)
         bare = BareEngine(sim)
-        done = _interleave(sim, bare, min(window, steps - n))
+        done = interleave(sim, bare, min(window, steps - n))
         n += done[0]
         t_sim += done[1]
         t_bare += done[2]
         in_sync &= bool(np.array_equal(bare.world.positions(), sim.world.positions(),
                                        equal_nan=True))
-        wall += sim.wall_time
-        for k, v in sim.phase_times.items():
+        wall += timer.wall_time
+        for k, v in timer.times.items():
             phases[k] = phases.get(k, 0.0) + v
         if done[0] == 0:
             break
@@ -168,7 +162,7 @@ def side_by_side(name: str, steps: int, lidar: str) -> dict:
             "final_positions": sim.world.positions()}
 
 
-def _interleave(sim: Simulation, bare: BareEngine, steps: int) -> tuple[int, float, float]:
+def interleave(sim: Simulation, bare: BareEngine, steps: int) -> tuple[int, float, float]:
     """Up to ``steps`` steps of ``sim`` and of its bare twin, alternating; (steps, CPU s
     of the simulation, CPU s of the bare engine)."""
     t_sim = t_bare = 0.0
@@ -181,8 +175,9 @@ def _interleave(sim: Simulation, bare: BareEngine, steps: int) -> tuple[int, flo
             break
         n += 1
         bare.follow(sim, before=True)
-        idx = _lidar_rows(sim)
-        bare.world.set_targets(idx, sim.command[idx])
+        scan = sim.last_scan
+        idx = scan.robots
+        bare.world.set_targets(idx, scan.command)
         rays = bare.prepare(idx)
         c = CLOCK()
         bare.work(rays, sim.substeps)
@@ -196,8 +191,8 @@ def _interleave(sim: Simulation, bare: BareEngine, steps: int) -> tuple[int, flo
 def time_steps(name: str, steps: int, lidar: str = "fast", overrides: list[str] = ()) -> dict:
     """CPU time of ``steps`` steps (end rules lifted) and how it splits into phases."""
     _warm_up(_endless(name, overrides), lidar)
-    sim = Simulation(_endless(name, overrides), lidar=lidar)
-    sim.clock = CLOCK
+    timer = PhaseTimer(CLOCK)
+    sim = Simulation(_endless(name, overrides), lidar=lidar, timer=timer)
     c = CLOCK()
     n = substeps = 0
     while n < steps and sim.step():
@@ -207,7 +202,7 @@ def time_steps(name: str, steps: int, lidar: str = "fast", overrides: list[str] 
     return {"scenario": name, "robots": sim.world.count, "lidar": lidar, "steps": n,
             "max_overlap": sim.scenario.physics.max_overlap, "mean_substeps": substeps / n,
             "ms_per_step": 1000 * cpu / n, "steps_per_second": n / cpu,
-            "phase_share": {k: v / sim.wall_time for k, v in sim.phase_times.items()},
+            "phase_share": {k: v / timer.wall_time for k, v in timer.times.items()},
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 

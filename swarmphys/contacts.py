@@ -26,7 +26,6 @@ robot has no force limit; its top speed is the only motor property it has).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 import pymunk
@@ -50,29 +49,25 @@ def free_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
     return bodies, [None] * len(bodies), [None] * len(bodies)
 
 
-@dataclass
 class KinematicWorld(World):
     """A :class:`World` whose robots move by ``p + V·dt`` and never push.
 
     ``velocities()`` is each robot's velocity in the last step (its applied
     command; zero once it no longer moves), not pymunk's, which stays zero.
+    The life-cycle methods are the rigid world's, without actuators.
     """
 
     rigid = False
-    dt: float = 0.1
-    """Control period, s: a step moves a robot by exactly velocity × dt."""
-    max_speed: float = 1.0
-    max_force: float = 10.0
-    speed_limit: np.ndarray = None
-    """(N,) each robot's top speed, m/s (``motor_weak`` lowers it)."""
-    _applied: np.ndarray = None
-    _weakened: bool = False
-    _pos_write: pb.Buffer = field(default_factory=pb.Buffer)
 
-    def __post_init__(self) -> None:
-        n = self.count
-        self.speed_limit = np.full(n, self.max_speed)
-        self._applied = np.zeros((n, 2))
+    def __init__(self, *args, dt: float, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.dt = dt
+        """Control period, s: a step moves a robot by exactly velocity × dt."""
+        self.speed_limit = np.full(self.count, self.robots.max_speed)
+        """(N,) each robot's top speed, m/s (``motor_weak`` lowers it)."""
+        self._applied = np.zeros((self.count, 2))
+        self._weakened = False
+        self._pos_write = pb.Buffer()
 
     def velocities(self) -> np.ndarray:
         """(N, 2) the velocity each robot moved at in the last step, m/s; shared."""
@@ -97,8 +92,23 @@ class KinematicWorld(World):
 
     def set_max_force(self, i: int, force: float) -> None:
         """``motor_weak``: the top speed scales as the force limit would."""
-        self.speed_limit[i] = self.max_speed * force / self.max_force
+        self.speed_limit[i] = self.robots.max_speed * force / self.robots.max_force
         self._weakened = True
+
+    def add(self, position) -> int:
+        i = super().add(position)
+        self._drop_actuator(i)
+        self.invalidate()
+        self.speed_limit = np.append(self.speed_limit, self.robots.max_speed)
+        self._applied = np.vstack([self._applied, np.zeros((1, 2))])
+        return i
+
+    def respawn(self, i: int, position) -> None:
+        super().respawn(i, position)
+        self._drop_actuator(i)
+        self.invalidate()
+        self.speed_limit[i] = self.robots.max_speed
+        self._applied[i] = 0.0
 
     def detection_substeps(self) -> int:
         """Substeps this step needs so that no robot moves more than half a radius

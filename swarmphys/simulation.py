@@ -1,61 +1,78 @@
 """One run of a scenario: the fixed sequence of phases of SPEC §1, once per step.
 
-Each step: faults due → leader (eq. 3) → lidar → behaviors and weighted sum
-(eq. 1/4) → actuation → physics substeps (collision handlers record) →
-crashes → arrivals → metrics → end check. Collision callbacks only record;
-the world changes between steps.
+Collision callbacks only record; the world changes between phases, never
+inside the physics. Everything that watches a run (recording the trajectory,
+streaming events, timing the phases) is an observer (:mod:`swarmphys.observers`).
 """
 
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
-from dataclasses import asdict
-from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from . import jit
 from .behaviors import Observations
 from .closing import ClosingRule
 from .controller import BehaviorOutputError, Controller
+from .end_rules import EndRules
 from .errors import SimulationError
-from .events import CollisionRecorder
-from .faults import LEAVES_SWARM, FaultInjector, fault_row
+from .events import CollisionRecorder, EventFeed
+from .faults import FaultInjector
 from .leader import LeaderEstimator
 from .lidar import LIDARS, add_noise
+from .loading import scenario_from_data
 from .metrics import Metrics
+from .observers import PhaseTimer, WallTimer
 from .scenario import Scenario
 from .seeding import generator
+from .status import ACTIVE, NON_FINITE, TERMINATED, TRUNCATED, Status
+from .trajectory import TrajectoryRecorder
 from .world import World, build_world
 
+__all__ = ["PHASES", "Scan", "Simulation", "Status"]
 
-class Status(IntEnum):
-    """A robot's status: one code per robot in [Simulation.status][swarmphys.Simulation].
-
-    Only ACTIVE robots sense, actuate and count for the leader (eq. 3).
-
-    | code | name | the robot |
-    |---|---|---|
-    | 0 | `ACTIVE` | is in the swarm |
-    | 1 | `ARRIVED` | reached the target and left the swarm (1) |
-    | 2 | `CRASHED` | hit something faster than `collisions.crash_speed`; now an obstacle |
-    | 3 | `FAILED` | was taken by a `fail`, `vanish` or `leader_loss` fault |
-
-    (1) With `on_arrival: remove` or `stop`. With `continue` an arrived robot
-    stays ACTIVE: its arrival is only counted (`arrival_step`).
-    """
-
-    ACTIVE = 0
-    ARRIVED = 1
-    """Reached the target and left the swarm (``on_arrival: remove`` or ``stop``)."""
-    CRASHED = 2
-    FAILED = 3
+PHASES = ("faults", "leader", "scan", "behaviors", "actuation", "physics", "events",
+          "arrivals", "metrics", "end")
+"""The phases of a step, in order (observers also hear ``"reset"`` and ``"begin"``)."""
 
 
-_ACTIVE = int(Status.ACTIVE)  # a plain int: comparing with an IntEnum member is slower
+class Scan(NamedTuple):
+    """What the robots that were active at the start of the last step sensed and were
+    told to do."""
+
+    robots: np.ndarray
+    """(M,) their indices, ascending."""
+    readings: np.ndarray
+    """(M, rays) lidar readings with noise, dropout and lidar faults, m (inf: none)."""
+    command: np.ndarray
+    """(M, 2) target velocities the controller gave them, m/s."""
+
+    def whole(self, field: str, n: int, fill: float) -> np.ndarray:
+        """``field`` for all ``n`` robots, ``fill`` in the rows of those that did not scan."""
+        part = getattr(self, field)
+        if len(self.robots) == n:
+            return part
+        out = np.full((n, part.shape[1]), fill)
+        out[self.robots] = part
+        return out
+
+
+class _Now(NamedTuple):
+    """The state a step's phases share: robots at the step's start, and the leader."""
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    robots: np.ndarray
+    everyone: bool
+    leader: np.ndarray
+    has_leader: np.ndarray
+
+    def rows(self, a: np.ndarray) -> np.ndarray:
+        """``a``'s rows of the scanning robots (``a`` itself when everyone scans)."""
+        return a if self.everyone else a[self.robots]
 
 
 @njit(cache=True)
@@ -79,8 +96,12 @@ class Simulation:
 
     The world is built, and the robots placed, when the ``Simulation`` is
     made: step 0 is the starting state, and ``steps`` counts the steps run.
+    [reset][swarmphys.Simulation.reset] goes back to step 0, with the same
+    bits as a fresh ``Simulation``.
 
-    **A step** runs these phases, in this order (SPEC §1, paper §3):
+    **A step** runs these phases, in this order (SPEC §1, paper §3), each
+    followed by the observers that asked for it (one hook,
+    [attach][swarmphys.Simulation.attach]):
 
     | phase | what happens |
     |---|---|
@@ -88,12 +109,12 @@ class Simulation:
     | leader | each active robot's leader: the mean of the robots it hears (eq. 3) |
     | scan | lidar of the active robots, with noise, dropout and lidar faults |
     | behaviors | the behaviors' velocities, weighted and summed (eq. 1/4), clipped to `max_speed` |
-    | actuation | the sums become target velocities, pursued with at most `max_force` |
+    | actuation | the sums become target velocities, pursued with at most `max_force` (3) |
     | physics | `steps` += 1; pymunk advances `dt` in substeps (2) |
     | events | robots in a contact faster than `collisions.crash_speed` crash |
     | arrivals | robots whose centre is within the target radius arrive (`on_arrival`) |
-    | metrics | minimum robot gap, mean speed; the trajectory row when recording |
-    | end | the end rules below; then the step's event rows go to `event_sink` |
+    | metrics | minimum robot gap, mean speed |
+    | end | the end rules decide; then observers record and stream the step |
 
     (1) `fail`, `vanish` and `leader_loss` make their robot FAILED. If then no
     robot is active, the run ends (`all_done`) and the step is not counted.
@@ -102,6 +123,10 @@ class Simulation:
     callbacks only record: the world changes between phases, never inside
     the physics. With a physical leader (`leader: {type: robot}`) the leader
     is that robot while it is active.
+
+    (3) With `physics.contacts: kinematic` (:mod:`swarmphys.contacts`) they are
+    the velocities the robots move at: each position advances by exactly
+    command × dt, and the substeps are only those contact detection needs.
 
     **Status codes**, one per robot in `status` ([Status][swarmphys.Status]):
 
@@ -113,9 +138,10 @@ class Simulation:
     | 3 | `FAILED` | no |
 
     **End reasons**, in `end_reason` (None while running), checked in this
-    order at the end of a step. As in Gymnasium, a run is *terminated* when
-    the swarm has nothing left to do and *truncated* when a limit stopped it
-    first:
+    order at the end of a step by the end rules (`swarmphys.end_rules`). As
+    in Gymnasium, a run is *terminated* when the swarm has nothing left to
+    do and *truncated* when a limit stopped it first (`terminated`,
+    `truncated`):
 
     | end reason | kind | when |
     |---|---|---|
@@ -140,13 +166,18 @@ class Simulation:
             `"segment"` (one pymunk segment query per ray), which give the same
             readings bit for bit.
         record_trajectory: keep every robot's position, status, leader and
-            readings at every step (`trajectory`, for `swarmphys render`); 16
-            bytes per robot per step for the positions alone.
+            readings at every step (`trajectory`, a `TrajectoryRecorder`, for
+            `swarmphys render`); 16 bytes per robot per step for the positions alone.
         event_sink: called at the end of every step with that step's new event
             rows (faults, then collisions; one dict per row, keyed by the
             columns of the events CSV).
         keep_events: keep collision events in `collisions.events`; a long run
             with a sink can drop them (the counts stay exact).
+        end_rules: a function of (scenario, starting positions) giving the end
+            rules; default `EndRules.of` (`swarmphys.end_rules`).
+        timer: the observer behind `wall_time`: a `WallTimer` by default, or a
+            `PhaseTimer` that also times each group of phases
+            (`swarmphys.observers`).
 
     Attributes:
         scenario (Scenario): the scenario being run.
@@ -156,117 +187,150 @@ class Simulation:
         end_reason (str | None): why the run ended (table above); None while running.
         positions (numpy.ndarray): (N, 2) robot centres after the last step, m; NaN once removed.
         leader_position (numpy.ndarray | None): (2,) the swarm's leader, m; None without one.
+        last_scan (Scan): the robots that scanned in the last step, their
+            readings and their commands.
         crashes (list[dict]): `{"step", "robot"}` of each crash, in order.
         faults_applied (list[dict]): each fault that fired: step, robot, kind and position.
         max_substeps (int): the most physics substeps a step has used.
-        wall_time (float): wall-clock time spent in `step`, s, less the time spent
-            compiling or loading the compiled kernels.
+        end_rules (EndRules): the rules that decide the end.
+        timer (WallTimer | PhaseTimer): the timing observer.
 
     Examples:
         ```python
         from swarmphys import Simulation, load_scenario
 
-        sim = Simulation(load_scenario("scenarios/square9.yaml"))
+        sim = Simulation(load_scenario("square9"))
         while sim.step():
             pass
         assert sim.done and sim.end_reason in ("all_done", "stall")
+        sim.reset(seed=2)   # step 0 again, as a fresh Simulation with seed 2
         ```
     """
-
-    clock = time.perf_counter
-    """Clock of ``wall_time`` and ``phase_times`` (``swarmphys bench`` uses CPU time).
-    ``wall_time`` leaves out the time spent compiling or loading kernels
-    (:mod:`swarmphys.jit`): it is the simulator's time only."""
 
     def __init__(self, scenario: Scenario, *, lidar: str = "fast",
                  record_trajectory: bool = False,
                  event_sink: Callable[[list[dict]], None] | None = None,
-                 keep_events: bool = True) -> None:
+                 keep_events: bool = True,
+                 end_rules: Callable[[Scenario, np.ndarray], EndRules] = EndRules.of,
+                 timer: WallTimer | PhaseTimer | None = None) -> None:
         self.scenario = scenario
-        seed = scenario.seed
+        self.keep_events = keep_events
+        self._lidar_name = lidar
+        self._end_rules_of = end_rules
+        self._hooks: dict[str, list] = {p: [] for p in ("reset", "begin", *PHASES)}
+        self._observers: list = []
+        self.timer = timer if timer is not None else WallTimer()
+        self.trajectory: TrajectoryRecorder | None = \
+            TrajectoryRecorder() if record_trajectory else None
+        self._phases = (("leader", self._estimate_leader), ("scan", self._scan),
+                        ("behaviors", self._behaviors), ("actuation", self._actuate),
+                        ("physics", self._physics), ("events", self._apply_crashes),
+                        ("arrivals", self._arrivals), ("metrics", self._measure),
+                        ("end", self._end))
+        self._start()
+        self.attach(self.timer)
+        if self.trajectory is not None:
+            self.attach(self.trajectory)
+        if event_sink is not None:
+            self.attach(EventFeed(event_sink))
+
+    def _start(self) -> None:
+        """Everything of a run at step 0, from the scenario and its seed."""
+        sc = self.scenario
+        seed = sc.seed
         self.sensor_rng = generator(seed, "sensors")
         self.fault_rng = generator(seed, "faults")
         self.comm_rng = generator(seed, "communication")
-        self.world: World = build_world(scenario, generator(seed, "formation"))
-        self.lidar = LIDARS[lidar](scenario.robots.lidar, scenario.robots.radius)
-        self.controller = Controller(scenario)
-        self.leader = LeaderEstimator(scenario, self.comm_rng)
+        self.world: World = build_world(sc, generator(seed, "formation"))
+        self.lidar = LIDARS[self._lidar_name](sc.robots.lidar, sc.robots.radius)
+        self.controller = Controller(sc)
+        self.leader = LeaderEstimator(sc, self.comm_rng)
         self.collisions = CollisionRecorder(world=self.world,
-                                            debounce_steps=scenario.collisions.debounce_steps,
-                                            crash_speed=scenario.collisions.crash_speed)
-        self.metrics = Metrics(scenario.robots.radius)
-        self.substeps = scenario.physics.substeps
+                                            debounce_steps=sc.collisions.debounce_steps,
+                                            crash_speed=sc.collisions.crash_speed)
+        self.metrics = Metrics(sc.robots.radius)
+        self.faults = FaultInjector(sc)
+        self.substeps = sc.physics.substeps
         """Physics substeps of the last step: raised by ``physics.substep_rule``
         (kinematic contacts: as many as contact detection needs, :mod:`swarmphys.contacts`)."""
         self.closing: ClosingRule | None = (
-            ClosingRule(scenario, self.world)
-            if scenario.physics.substep_rule == "closing" and self.world.rigid else None)
+            ClosingRule(sc, self.world)
+            if sc.physics.substep_rule == "closing" and self.world.rigid else None)
         self.max_substeps = 0
         n = self.world.count
         self.status = np.full(n, Status.ACTIVE, dtype=np.int8)
         self.arrival_step = np.full(n, -1, dtype=np.int64)
         self.steps = 0
         self.end_reason: str | None = None
-        self.wall_time = 0.0
-        self.phase_times = dict.fromkeys(("lidar", "controller", "physics", "bookkeeping"), 0.0)
-        """Wall time, s, spent in each phase so far (``swarmphys bench``)."""
         self.crashes: list[dict] = []
         self.faults_applied: list[dict] = []
-        self.faults = FaultInjector(scenario)
-        self.event_sink = event_sink
-        self.keep_events = keep_events
-        self._events_sent = 0
-        self._fault_rows: list[dict] = []
-
         pos = self.world.positions()
         leader, has, self.leader_position = self.leader.estimate_all(pos, self.active)
         self.ref_distance = np.where(has, np.hypot(*(pos - leader).T), 0.0)
         self.positions = pos
-        self._scan = (np.arange(n), np.full((n, scenario.robots.lidar.rays), np.inf),
-                      np.zeros((n, 2)))
-        self._target = np.asarray(scenario.target.center, dtype=float)
-        # positions of the last stall.steps steps; none needed when max_steps ends the
-        # run first (N × stall.steps × 16 bytes: 80 MB for 10,000 robots × 500 steps)
-        window = scenario.stall.steps
-        self._stall_ring = np.empty((window + 1, n, 2)) if window < scenario.max_steps else None
-        if self._stall_ring is not None:
-            self._stall_ring[0] = pos
-        self.trajectory: list[np.ndarray] | None = [pos.copy()] if record_trajectory else None
-        self.status_history: list[np.ndarray] | None = (
-            [self.status.copy()] if record_trajectory else None)
-        self.leader_history: list[np.ndarray] | None = (
-            [self._leader_row()] if record_trajectory else None)
-        self.readings_history: list[np.ndarray] | None = (
-            [self.readings.astype(np.float32)] if record_trajectory else None)
-        """Per step: the leader the swarm steered by (NaN: none) and the lidar
-        readings (float32, m), for drawing a recorded run (``swarmphys render``)."""
+        self.last_scan = Scan(np.arange(n), np.full((n, sc.robots.lidar.rays), np.inf),
+                              np.zeros((n, 2)))
+        self.end_rules = self._end_rules_of(sc, pos)
+        self._target = np.asarray(sc.target.center, dtype=float)
+        self._now: _Now | None = None
+        self._readings: np.ndarray | None = None
+        self._active: np.ndarray | None = None
+
+    def reset(self, seed: int | None = None) -> Simulation:
+        """Start the run again from step 0 (with ``seed`` instead of the scenario's own,
+        if given): the same bits as a fresh ``Simulation`` of that scenario and seed.
+        Observers stay attached and hear ``"reset"``. Returns self."""
+        if seed is not None and seed != self.scenario.seed:
+            self.scenario = scenario_from_data(self.scenario.to_data(), seed=seed)
+        self._start()
+        for observer in self._observers:
+            if "reset" in observer.phases:
+                observer.on_phase(self, "reset")
+        return self
+
+    def revive(self, i: int, position) -> None:
+        """Robot ``i`` back in the swarm as a fresh robot at ``position`` (x, y) m, at
+        rest (:meth:`World.respawn <swarmphys.world.World.respawn>`): ACTIVE, not
+        arrived. Its lidar faults, if any, stay."""
+        self.world.respawn(i, position)
+        self.status[i] = Status.ACTIVE
+        self.arrival_step[i] = -1
+
+    # --- the one hook -------------------------------------------------------------
+
+    def attach(self, observer) -> None:
+        """Call ``observer.on_phase(self, phase)`` after each phase in ``observer.phases``
+        (:mod:`swarmphys.observers`); it hears ``"reset"`` at once."""
+        unknown = set(observer.phases) - set(self._hooks)
+        if unknown:
+            raise ValueError(f"{type(observer).__name__} asks for unknown phases "
+                             f"{sorted(unknown)}; the phases are {', '.join(self._hooks)}")
+        self._observers.append(observer)
+        for phase in observer.phases:
+            self._hooks[phase].append(observer.on_phase)
+        if "reset" in observer.phases:
+            observer.on_phase(self, "reset")
+
+    def _notify(self, phase: str) -> None:
+        for hook in self._hooks[phase]:
+            hook(self, phase)
 
     # --- state ----------------------------------------------------------------
 
     @property
     def active(self) -> np.ndarray:
-        """(N,) bool: robots still in the swarm (status ACTIVE)."""
-        return self.status == _ACTIVE
+        """(N,) bool: robots still in the swarm."""
+        return self.status == ACTIVE
 
     @property
     def readings(self) -> np.ndarray:
         """(N, R) the last step's lidar readings, m (``inf``: none, or not scanning)."""
-        idx, readings, _ = self._scan
-        if len(idx) == len(self.status):
-            return readings
-        out = np.full((len(self.status), readings.shape[1]), np.inf)
-        out[idx] = readings
-        return out
+        return self.last_scan.whole("readings", len(self.status), np.inf)
 
     @property
     def command(self) -> np.ndarray:
         """(N, 2) the last step's target velocities, m/s (zero for robots not commanded)."""
-        idx, _, command = self._scan
-        if len(idx) == len(self.status):
-            return command
-        out = np.zeros((len(self.status), 2))
-        out[idx] = command
-        return out
+        return self.last_scan.whole("command", len(self.status), 0.0)
 
     @property
     def done(self) -> bool:
@@ -274,9 +338,25 @@ class Simulation:
         return self.end_reason is not None
 
     @property
+    def terminated(self) -> bool:
+        """The run ended because the swarm had nothing left to do."""
+        return self.end_reason in TERMINATED
+
+    @property
+    def truncated(self) -> bool:
+        """The run was cut short: ``max_steps`` or a stall."""
+        return self.end_reason in TRUNCATED
+
+    @property
     def time(self) -> float:
         """Simulated time, s."""
         return self.steps * self.scenario.dt
+
+    @property
+    def wall_time(self) -> float:
+        """Wall time spent in :meth:`step`, s (``timer``; per phase:
+        :class:`~swarmphys.observers.PhaseTimer`)."""
+        return self.timer.wall_time
 
     # --- the step ---------------------------------------------------------------
 
@@ -289,72 +369,19 @@ class Simulation:
         """
         if self.done:
             return False
-        clock = self.clock
-        t0 = clock()
-        k0 = jit.seconds()
-        self._apply_faults()
-        if self._check_end_before():
-            self._emit_events()
-            self.wall_time += clock() - t0 - (jit.seconds() - k0)
-            return False
-        sc = self.scenario
-        world = self.world
-        pos = world.positions()
-        vel = world.velocities()
-        active = self.status == _ACTIVE
-        idx = np.flatnonzero(active)
-        everyone = len(idx) == len(pos)
-        rows = (lambda a: a) if everyone else (lambda a: a[idx])
-
-        leader, has, self.leader_position = self.leader.estimate_all(pos, active)
-        self.leader.record_spread(rows(leader), rows(has), self.leader_position)
-        t1 = clock()
-        readings = self.sense(idx, rows(pos))
-        t2 = clock()
-        obs = Observations(positions=rows(pos), velocities=rows(vel), readings=readings,
-                           ray_angles=self.lidar.angles, leader=rows(leader),
-                           has_leader=rows(has), target=self._target,
-                           ref_distance=rows(self.ref_distance))
-        command = self._checked_command(obs, idx)
-        world.set_targets(idx, command)
-        self._scan = (idx, readings, command)
-        t3 = clock()
-
-        self.steps += 1
-        self.collisions.step = self.steps
-        if not world.rigid:
-            self.substeps = world.detection_substeps()
-        elif self.closing is None:
-            self.substeps = sc.substeps(_speed_bound(vel, command))
+        hooks = self._hooks
+        self._notify("begin")
+        fired = self._apply_faults()
+        self._notify("faults")
+        if not (fired and self._end(self.active, at_start=True)):
+            for phase, run in self._phases:  # leader, scan, ..., end: see PHASES
+                run()
+                for hook in hooks[phase]:
+                    hook(self, phase)
         else:
-            self.substeps = self.closing.substeps(pos, vel, idx, command)
-        self.max_substeps = max(self.max_substeps, self.substeps)
-        world.step(sc.dt / self.substeps, self.substeps)
-        self._check_finite()
-        self.collisions.raise_pending()
-        t4 = clock()
-
-        if self.collisions.crash_pending:
-            self._apply_crashes()
-        self._arrivals(world.positions())
-        pos = world.positions()
-        self.positions = pos
-        active = self.status == _ACTIVE
-        self.metrics.update(pos, world.in_world, world.velocities(), active)
-        if self.trajectory is not None:
-            self.trajectory.append(pos.copy())
-            self.status_history.append(self.status.copy())
-            self.leader_history.append(self._leader_row())
-            self.readings_history.append(self.readings.astype(np.float32))
-        self._check_end_after(pos, active)
-        self._emit_events()
-        t5 = clock()
-        pt = self.phase_times
-        pt["lidar"] += t2 - t1
-        pt["controller"] += t3 - t2
-        pt["physics"] += t4 - t3
-        pt["bookkeeping"] += (t1 - t0) + (t5 - t4)
-        self.wall_time += t5 - t0 - (jit.seconds() - k0)
+            self._notify("end")
+        if not self.keep_events:
+            self.collisions.events.clear()
         return not self.done
 
     def run(self) -> Simulation:
@@ -367,10 +394,6 @@ class Simulation:
             pass
         return self
 
-    def _leader_row(self) -> np.ndarray:
-        lp = self.leader_position
-        return np.full(2, np.nan) if lp is None else np.asarray(lp, dtype=float).copy()
-
     # --- phases -------------------------------------------------------------------
 
     def _checked_command(self, obs: Observations, idx: np.ndarray) -> np.ndarray:
@@ -380,12 +403,12 @@ class Simulation:
         try:
             command = self.controller.command(obs)
         except BehaviorOutputError as e:
-            self.end_reason = "non_finite"
+            self.end_reason = NON_FINITE
             who = "" if e.row is None else f"robot {int(idx[e.row])}: "
             raise SimulationError(f"step {step}: {who}{e}") from None
         bad = _first_non_finite(command, command, np.ones(len(command), dtype=np.bool_))
         if bad >= 0:
-            self.end_reason = "non_finite"
+            self.end_reason = NON_FINITE
             raise SimulationError(f"step {step}: robot {int(idx[bad])}: the controller "
                                   f"commanded a non-finite velocity {tuple(command[bad])}")
         return command
@@ -396,7 +419,7 @@ class Simulation:
         world = self.world
         bad = _first_non_finite(world.positions(), world.velocities(), world.in_world)
         if bad >= 0:
-            self.end_reason = "non_finite"
+            self.end_reason = NON_FINITE
             self.steps -= 1
             raise SimulationError(
                 f"step {self.steps + 1}: robot {bad}: the physics made its state non-finite "
@@ -409,38 +432,64 @@ class Simulation:
         noisy = add_noise(exact, self.scenario.robots.lidar, self.sensor_rng)
         return self.faults.degrade(idx, noisy, self.fault_rng)
 
-    def _apply_faults(self) -> None:
+    def _apply_faults(self) -> bool:
+        """Fire the faults due; True if any did (only then can the swarm be empty
+        before the physics: an empty swarm ended the step before)."""
         if not self.faults.pending:
-            return
-        due = self.faults.due(self.steps, self.active, self.fault_rng)
-        if not due:
-            return
-        pos = self.world.positions().copy()
-        for f in due:
-            robot = self.faults.target(f, pos, self.active)
-            if robot is None:
-                continue
-            rec = self.faults.apply(f, robot, self.world, self.steps, pos[robot])
-            if f.kind in LEAVES_SWARM:
-                self.status[robot] = Status.FAILED
-            self.faults_applied.append(rec)
-            if self.event_sink is not None:
-                self._fault_rows.append(fault_row(rec))
+            return False
+        fired = self.faults.fire(self.steps, self.world, self.status, self.leader,
+                                 self.fault_rng)
+        self.faults_applied += fired
+        return bool(fired)
 
-    def _emit_events(self) -> None:
-        """Hand this step's new rows to the sink; drop the events unless kept."""
-        events = self.collisions.events
-        if self.event_sink is not None:
-            rows = self._fault_rows + [asdict(e) for e in events[self._events_sent:]]
-            self._fault_rows = []
-            self.event_sink(rows)
-        if self.keep_events:
-            self._events_sent = len(events)
+    def _estimate_leader(self) -> None:
+        world = self.world
+        pos = world.positions()
+        vel = world.velocities()
+        active = self.status == ACTIVE
+        idx = np.flatnonzero(active)
+        leader, has, self.leader_position = self.leader.estimate_all(pos, active)
+        now = self._now = _Now(pos, vel, idx, len(idx) == len(pos), leader, has)
+        self.metrics.leader_spread.record(now.rows(leader), now.rows(has), self.leader_position,
+                                          exact=self.leader.everyone_hears_everyone)
+
+    def _scan(self) -> None:
+        now = self._now
+        self._readings = self.sense(now.robots, now.rows(now.positions))
+
+    def _behaviors(self) -> None:
+        now, readings = self._now, self._readings
+        obs = Observations(positions=now.rows(now.positions),
+                           velocities=now.rows(now.velocities), readings=readings,
+                           ray_angles=self.lidar.angles, leader=now.rows(now.leader),
+                           has_leader=now.rows(now.has_leader), target=self._target,
+                           ref_distance=now.rows(self.ref_distance))
+        self.last_scan = Scan(now.robots, readings, self._checked_command(obs, now.robots))
+
+    def _actuate(self) -> None:
+        scan = self.last_scan
+        self.world.set_targets(scan.robots, scan.command)
+
+    def _physics(self) -> None:
+        self.steps += 1
+        self.collisions.step = self.steps
+        now, command = self._now, self.last_scan.command
+        if not self.world.rigid:
+            self.substeps = self.world.detection_substeps()
+        elif self.closing is None:
+            self.substeps = self.scenario.substeps(_speed_bound(now.velocities, command))
         else:
-            events.clear()
+            self.substeps = self.closing.substeps(now.positions, now.velocities, now.robots,
+                                                  command)
+        self.max_substeps = max(self.max_substeps, self.substeps)
+        self.world.step(self.scenario.dt / self.substeps, self.substeps)
+        self._check_finite()
+        self.collisions.raise_pending()
 
     def _apply_crashes(self) -> None:
         pending = self.collisions.crash_pending
+        if not pending:
+            return
         for i in sorted(pending):
             if self.status[i] == Status.ACTIVE:
                 self.status[i] = Status.CRASHED
@@ -448,8 +497,9 @@ class Simulation:
                 self.crashes.append({"step": self.steps, "robot": i})
         pending.clear()
 
-    def _arrivals(self, pos: np.ndarray) -> None:
+    def _arrivals(self) -> None:
         t = self.scenario.target
+        pos = self.world.positions()
         for i in _new_arrivals(pos, self._target, t.radius, self.status, self.arrival_step):
             self.arrival_step[i] = self.steps
             if t.on_arrival == "remove":
@@ -459,28 +509,21 @@ class Simulation:
                 self.status[i] = Status.ARRIVED
                 self.world.stop_actuating(int(i))
 
-    def _check_end_before(self) -> bool:
-        if _ACTIVE not in self.status:
-            self.end_reason = "all_done"
-        return self.done
+    def _measure(self) -> None:
+        world = self.world
+        self.positions = world.positions()
+        self._active = self.status == ACTIVE
+        self.metrics.update(self.positions, world.in_world, world.velocities(), self._active)
 
-    def _check_end_after(self, pos: np.ndarray, active: np.ndarray) -> None:
-        sc = self.scenario
-        ring = self._stall_ring
-        if ring is not None:
-            window = len(ring) - 1
-            ring[self.steps % len(ring)] = pos
-        remaining = _not_arrived(active, self.arrival_step)
-        if remaining < 0:
-            self.end_reason = "all_done"
-        elif remaining == 0:
-            self.end_reason = "all_arrived"
-        elif self.steps >= sc.max_steps:
-            self.end_reason = "max_steps"
-        elif ring is not None and self.steps >= window:
-            before = ring[(self.steps - window) % len(ring)]
-            if _still(pos, before, active, sc.stall.distance):
-                self.end_reason = "stall"
+    def _end(self, active: np.ndarray | None = None, at_start: bool = False) -> bool:
+        """Let the end rules decide (``active``: after the metrics, the robots they
+        counted); True once the run has ended."""
+        if active is None:
+            active = self._active
+        reason = self.end_rules.decide(self, active, at_start=at_start)
+        if reason is not None:
+            self.end_reason = reason
+        return self.done
 
 
 @njit(cache=True)
@@ -499,29 +542,7 @@ def _new_arrivals(pos, center, radius, status, arrival_step):
     ``center`` (SPEC §1.7); removed robots (NaN) never are."""
     out = []
     for i in range(pos.shape[0]):
-        if status[i] == _ACTIVE and arrival_step[i] < 0 and \
+        if status[i] == ACTIVE and arrival_step[i] < 0 and \
                 math.hypot(pos[i, 0] - center[0], pos[i, 1] - center[1]) <= radius:
             out.append(i)
     return np.array(out, dtype=np.int64)
-
-
-@njit(cache=True)
-def _not_arrived(active, arrival_step):
-    """Active robots that have not arrived; −1 when no robot is active."""
-    count, left = 0, 0
-    for i in range(active.shape[0]):
-        if active[i]:
-            count += 1
-            if arrival_step[i] < 0:
-                left += 1
-    return left if count else -1
-
-
-@njit(cache=True)
-def _still(pos, before, active, distance):
-    """No active robot moved more than ``distance`` m between ``before`` and ``pos``."""
-    for i in range(pos.shape[0]):
-        if active[i] and not \
-                math.hypot(pos[i, 0] - before[i, 0], pos[i, 1] - before[i, 1]) <= distance:
-            return False
-    return True

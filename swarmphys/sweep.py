@@ -37,6 +37,7 @@ from . import results as _results
 from .catalog import builtin_path, resolve
 from .errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 from .loading import parse_override, read_yaml_file, scenario_from_data
+from .report import METRIC_COLUMNS
 from .results import read_results  # noqa: F401 - part of this module's API
 from .scenario import Scenario
 from .seeding import generator
@@ -252,8 +253,8 @@ class Plan:
     runs: list[Run]
     columns: list[str]
     point_texts: list[dict[str, str]] = field(default_factory=list)
-    """Each grid point's values as ``--set`` texts (YAML-dumping them once per row cost
-    the parent of a 10,000-run sweep about 8 s)."""
+    """Each grid point's values as ``--set`` texts, made once per point rather than once
+    per row (docs/notes/performance.md)."""
 
     def cells(self, run: Run, metrics: dict) -> dict[str, str]:
         """A results row as text: parameters as ``--set`` values, then seed and metrics."""
@@ -398,7 +399,7 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
         runs.extend(Run(len(runs), i, s, texts) for s in seed_values)
     return Plan(scenario=path, data=data, params=params, seeds=seed_values, points=points,
                 scenarios=scenarios, runs=runs,
-                columns=[*params, "seed", *metric_columns(base), *_results.STATUS_COLUMNS],
+                columns=[*params, "seed", *METRIC_COLUMNS, *_results.STATUS_COLUMNS],
                 point_texts=point_texts)
 
 
@@ -448,14 +449,6 @@ def _as_param_error(e: ScenarioError, point: dict) -> ScenarioError:
     where = ", ".join(f"{k}={value_text(v)}" for k, v in point.items())
     return ScenarioError(f"{e.message} (grid point {where})", file=e.file, line=e.line,
                          key=e.key)
-
-
-def metric_columns(scenario: Scenario) -> list[str]:
-    """The columns :func:`swarmphys.report.flat_metrics` gives (from a run not yet started)."""
-    from .report import build_report, flat_metrics
-    from .simulation import Simulation
-
-    return list(flat_metrics(build_report(Simulation(scenario))))
 
 
 # --- running ----------------------------------------------------------------------------

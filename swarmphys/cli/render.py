@@ -25,7 +25,7 @@ def add_parser(sub) -> None:
 def render(args) -> int:
     from ..output import check_distinct
     from ..recorder import Recorder, check_output, open_writer, parse_size, render_trajectory
-    from ..snapshot import Trajectory
+    from ..trajectory import Trajectory
 
     check_distinct({"-o": args.output}, {"TRAJ.npz": args.trajectory})
     check_output(args.output, "-o", force=args.force)

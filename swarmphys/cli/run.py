@@ -6,12 +6,13 @@ from __future__ import annotations
 import sys
 
 from ..draw import import_pygame
-from ..errors import MissingDependencyError, ScenarioError, SimulationError
+from ..errors import MissingDependencyError, SimulationError, naming_file
 from ..events import CATEGORIES, EventStream
 from ..loading import load_scenario
 from ..output import check_distinct
-from ..report import build_report, write_report, write_trajectory
+from ..report import build_report, write_report
 from ..simulation import Simulation
+from ..trajectory import write_trajectory
 from .common import (
     add_recording_options,
     add_scenario_options,
@@ -45,12 +46,8 @@ def add_parser(sub) -> None:
 def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs) -> Simulation:
     """Load a scenario and build its world; world-level errors name the file too."""
     sc = load_scenario(path, overrides, seed)
-    try:
+    with naming_file(path):
         return Simulation(sc, **kwargs)
-    except ScenarioError as e:
-        if e.file is None:
-            raise ScenarioError(e.message, file=path, key=e.key) from None
-        raise
 
 
 def run(args) -> int:
@@ -76,7 +73,7 @@ def run(args) -> int:
         size = parse_size(args.size, sim.scenario)  # a bad --size fails before any file opens
     stream = EventStream(args.events, what=f"--events {args.events}") if args.events else None
     if stream is not None:
-        sim.event_sink = stream.write
+        sim.attach(stream)
     failure = None
     try:
         sim = _run(sim, args, size)
