@@ -119,10 +119,11 @@ class Simulation:
     (1) `fail`, `vanish` and `leader_loss` make their robot FAILED. If then no
     robot is active, the run ends (`all_done`) and the step is not counted.
 
-    (2) As many substeps as the fastest robot needs (SPEC §1.5). Collision
-    callbacks only record: the world changes between phases, never inside
-    the physics. With a physical leader (`leader: {type: robot}`) the leader
-    is that robot while it is active.
+    (2) As many substeps as `physics.substep_rule` asks (SPEC §1.5): `speed`
+    from the fastest robot, `closing` from the fastest approach of robots that
+    can touch within the step. Collision callbacks only record: the world
+    changes between phases, never inside the physics. With a physical leader
+    (`leader: {type: robot}`) the leader is that robot while it is active.
 
     **Status codes**, one per robot in `status` ([Status][swarmphys.Status]):
 
@@ -150,6 +151,17 @@ class Simulation:
     A `non_finite` run is neither: `step` raises a
     [SimulationError][swarmphys.SimulationError] naming the step and the robot,
     and `steps` counts only the good steps.
+
+    **Hooks**: where a caller may change or watch a run, through public API only:
+
+    | hook | how | by default |
+    |---|---|---|
+    | observers | [attach][swarmphys.Simulation.attach] | timer; trajectory, events if asked |
+    | end rules | `end_rules=`: (scenario, start positions) → `EndRules` | the rules above |
+    | timing | `timer=`: a `WallTimer` or a `PhaseTimer` | `WallTimer` |
+    | respawn | [revive][swarmphys.Simulation.revive]: a robot back in the swarm | none |
+
+    All are optional: a plain `Simulation(scenario)` runs the scenario as SPEC §1 says.
 
     **Randomness** comes from one `SeedSequence(scenario.seed)`, with one
     child generator each for the formation, the sensors, the faults and the
@@ -271,9 +283,16 @@ class Simulation:
         self._active: np.ndarray | None = None
 
     def reset(self, seed: int | None = None) -> Simulation:
-        """Start the run again from step 0 (with ``seed`` instead of the scenario's own,
-        if given): the same bits as a fresh ``Simulation`` of that scenario and seed.
-        Observers stay attached and hear ``"reset"``. Returns self."""
+        """Start the run again from step 0: the same bits as a fresh ``Simulation``.
+
+        Observers stay attached and hear ``"reset"``.
+
+        Args:
+            seed: the seed of the new run instead of the scenario's own.
+
+        Returns:
+            This simulation, at step 0 (``scenario.seed`` is the new seed).
+        """
         if seed is not None and seed != self.scenario.seed:
             self.scenario = scenario_from_data(self.scenario.to_data(), seed=seed)
         self._start()
@@ -284,8 +303,7 @@ class Simulation:
 
     def revive(self, i: int, position) -> None:
         """Robot ``i`` back in the swarm as a fresh robot at ``position`` (x, y) m, at
-        rest (:meth:`World.respawn <swarmphys.world.World.respawn>`): ACTIVE, not
-        arrived. Its lidar faults, if any, stay."""
+        rest (``World.respawn``): ACTIVE, not arrived. Its lidar faults, if any, stay."""
         self.world.respawn(i, position)
         self.status[i] = Status.ACTIVE
         self.arrival_step[i] = -1
@@ -293,8 +311,20 @@ class Simulation:
     # --- the one hook -------------------------------------------------------------
 
     def attach(self, observer) -> None:
-        """Call ``observer.on_phase(self, phase)`` after each phase in ``observer.phases``
-        (:mod:`swarmphys.observers`); it hears ``"reset"`` at once."""
+        """Call ``observer.on_phase(self, phase)`` after each phase it names.
+
+        The phases are ``"reset"`` (step 0 is ready: now, and after each
+        [reset][swarmphys.Simulation.reset]), ``"begin"`` (a step starts) and
+        the phases of a step, in the class's table; every step reaches
+        ``"end"``. An observer reads the simulation and should not change it.
+
+        Args:
+            observer (Observer): has ``phases``, a tuple of the phase names it wants, and
+                ``on_phase(sim, phase)``.
+
+        Raises:
+            ValueError: ``observer.phases`` names a phase that does not exist.
+        """
         unknown = set(observer.phases) - set(self._hooks)
         if unknown:
             raise ValueError(f"{type(observer).__name__} asks for unknown phases "
@@ -348,8 +378,8 @@ class Simulation:
 
     @property
     def wall_time(self) -> float:
-        """Wall time spent in :meth:`step`, s (``timer``; per phase:
-        :class:`~swarmphys.observers.PhaseTimer`)."""
+        """Wall time spent in [step][swarmphys.Simulation.step], s, less the time spent
+        compiling kernels (``timer``; per group of phases with a ``PhaseTimer``)."""
         return self.timer.wall_time
 
     # --- the step ---------------------------------------------------------------
