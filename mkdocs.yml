@@ -24,6 +24,7 @@ nav:
       - Command line: reference/command-line.md
       - Report and output files: reference/report.md
       - Python API: reference/api.md
+      - Code layout: reference/layout.md
       - The model as implemented: reference/model.md
       - Tests: reference/testing.md
   - Notes:

@@ -1,0 +1,1 @@
+"""Many runs: sweeps, their results file, plots, and the paper's reproduction."""
