@@ -32,16 +32,16 @@ import numpy as np
 import pymunk
 import yaml
 
-from .. import __version__
-from ..errors import ScenarioError, SimulationError, SwarmphysError, UsageError
-from ..output import files as output
-from ..output.report import METRIC_COLUMNS
-from ..spec.catalog import builtin_path, resolve
-from ..spec.loading import parse_override, read_yaml_file, scenario_from_data
-from ..spec.scenario import Scenario
-from ..spec.seeding import generator
-from . import results as _results
-from .results import read_results  # noqa: F401 - part of this module's API
+from ... import __version__
+from ...errors import ScenarioError, SimulationError, SwarmphysError, UsageError
+from ...output import files as output
+from ...output.report import METRIC_COLUMNS
+from ...spec.catalog import builtin_path, resolve
+from ...spec.loading import parse_override, read_yaml_file, scenario_from_data
+from ...spec.scenario import Scenario
+from ...spec.seeding import generator
+from .. import results as _results
+from ..results import read_results  # noqa: F401 - part of this module's API
 
 _NUMBER = re.compile(r"[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?")
 _INTEGER = re.compile(r"[-+]?\d+")
@@ -405,7 +405,7 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
 
 
 def _apply(data: dict, text: str) -> dict:
-    from ..spec.loading import apply_override
+    from ...spec.loading import apply_override
 
     return apply_override(data, *parse_override(text))
 
@@ -416,7 +416,7 @@ def _check_starts(sc: Scenario, seeds: list[int], path: str, lines: dict,
     the run would: a formation with ``jitter`` or ``type: random`` may fit with one seed
     and not with another. Raises a :class:`ScenarioError` naming the file, the grid
     point and the seeds that fail."""
-    from ..core.world import check_start, static_space
+    from ...core.world import check_start, static_space
 
     space = static_space(sc)
     failed: list[tuple[int, ScenarioError]] = []
@@ -461,8 +461,8 @@ def run_one(run_id: int, data: dict, overrides: tuple[str, ...], seed: int
     Module level and free of state so that worker processes and Dask workers can
     call it. Returns ``(run_id, metrics)``, metrics as :func:`flat_metrics` gives.
     """
-    from ..core.simulation import Simulation
-    from ..output.report import build_report, flat_metrics
+    from ...core.simulation import Simulation
+    from ...output.report import build_report, flat_metrics
 
     sim = Simulation(scenario_from_data(data, overrides=list(overrides), seed=seed))
     sim.run()
@@ -501,7 +501,7 @@ def failure_message(e: BaseException) -> str:
 def _plugin_modules(plan: Plan) -> tuple[str, ...]:
     """Modules that registered the behaviors the sweep's scenarios use, but for swarmphys'
     own and a script's ``__main__`` (which a ``spawn`` worker runs again itself)."""
-    from ..spec.behaviors import registered_behaviors
+    from ...spec.behaviors import registered_behaviors
 
     registry = registered_behaviors()
     names = {name for sc in plan.scenarios for name in sc.behaviors}
