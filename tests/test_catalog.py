@@ -133,7 +133,8 @@ def test_a_copy_of_the_package_alone_finds_its_scenarios(tmp_path):
     work = tmp_path / "elsewhere"
     work.mkdir()
     env = {**os.environ, "PYTHONPATH": str(site), "NUMBA_DISABLE_JIT": "1"}
-    code = ("from swarmphys import bench, catalog, soak;"
+    code = ("from swarmphys.spec import catalog;"
+            "from swarmphys.tools import bench, soak;"
             "from swarmphys.spec.loading import load_scenario;"
             "from swarmphys.experiments.reproduce import pipeline;"
             f"assert catalog.folder().is_relative_to({str(site)!r});"
