@@ -15,7 +15,6 @@ from scenario_helpers import explicit, scenario, simulation
 
 from swarmphys import Simulation
 from swarmphys.core.closing import ClosingRule, substeps_for
-from swarmphys.core.simulation import _speed_bound
 from swarmphys.spec.behaviors import BehaviorParams, register_behavior, unregister_behavior
 
 R = 0.1
@@ -180,7 +179,8 @@ def test_closing_never_takes_more_substeps_than_speed(robots):
     vel = np.array([r[2:4] for r in robots])
     cmd = np.array([r[4:] for r in robots])
     n = rule.substeps(pos, vel, np.arange(len(robots)), cmd)
-    assert sc.physics.substeps <= n <= sc.substeps(_speed_bound(vel, cmd))
+    fastest = max(math.hypot(x, y) for x, y in [*vel.tolist(), *cmd.tolist()])  # the speed rule
+    assert sc.physics.substeps <= n <= sc.substeps(fastest)
 
 
 # --- impacts under the rule -----------------------------------------------------------

@@ -118,15 +118,15 @@ def test_communication_does_not_move_the_other_generators():
 
 def test_global_virtual_leader_is_numpys_mean_bit_for_bit():
     # eq. (3) is computed by a compiled loop; it must sum as numpy does
-    from swarmphys.core.leader import _active_mean
-
+    estimator = LeaderEstimator(scenario_from_data(SQUARE))
     rng = np.random.default_rng(7)
     for _ in range(300):
         n = int(rng.integers(1, 700))
         p = rng.normal(size=(n, 2)) * rng.uniform(0.1, 100.0)
         active = rng.random(n) < rng.uniform(0.05, 1.0)
-        x, y, count = _active_mean(p, active)
-        assert count == active.sum()
-        if count:
+        leader = estimator.global_leader(p, active)
+        if active.any():
             want = p[active].mean(axis=0)
-            assert (x, y) == (want[0], want[1])
+            assert (leader[0], leader[1]) == (want[0], want[1])
+        else:
+            assert leader is None

@@ -10,9 +10,8 @@ from swarmphys.core.world import (
     COLLISION_SLOP_FRACTION,
     ROBOT,
     World,
-    _border,
-    _obstacle,
     build_world,
+    static_space,
 )
 from swarmphys.sensing.lidar import robot_filter
 from swarmphys.spec.seeding import generator
@@ -29,17 +28,13 @@ CROWD = dict(
 def interleaved_world(sc) -> World:
     """The plain construction: robot after robot, body, shape, control body and joint
     created and added together."""
-    space = pymunk.Space(threaded=False)
+    space = static_space(sc)  # the border, then the obstacles, as build_world adds them
     space.gravity = (0.0, 0.0)
     space.damping = sc.physics.damping
     space.iterations = sc.physics.iterations
     space.collision_slop = COLLISION_SLOP_FRACTION * sc.robots.radius
-    _border(space, sc)
-    for ob in sc.obstacles:
-        shapes = _obstacle(space.static_body, ob)
-        for s in shapes:
-            s.friction, s.elasticity = sc.robots.friction, sc.robots.elasticity
-        space.add(*shapes)
+    for s in space.shapes:  # the border has these already; the obstacles take them here
+        s.friction, s.elasticity = sc.robots.friction, sc.robots.elasticity
     rb = sc.robots
     moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
     bodies, shapes, controls, joints = [], [], [], []

@@ -9,7 +9,7 @@ import math
 import numpy as np
 from numba import njit
 
-_PAIRWISE_MAX = 500
+PAIRWISE_MAX = 500
 """Up to this many robots, all pairs are compared; above, pairs in neighbouring grid cells."""
 
 
@@ -21,7 +21,7 @@ def min_gap(positions: np.ndarray, radius: float, present: np.ndarray | None = N
     """
     if present is None:
         present = np.ones(len(positions), dtype=bool)
-    if len(positions) <= _PAIRWISE_MAX:
+    if len(positions) <= PAIRWISE_MAX:
         d2 = _min_dist2(np.ascontiguousarray(positions, dtype=float), present)
         return math.sqrt(d2) - 2 * radius if d2 < np.inf else float("inf")
     p = np.ascontiguousarray(positions[present], dtype=float)
