@@ -1,7 +1,7 @@
 """Hypothesis profiles: ``ci`` (default, a few minutes for the property and fuzz
 suites together, the same examples every run) and ``long`` (25× the examples,
 freshly random): ``HYPOTHESIS_PROFILE=long python -m pytest tests/test_properties.py
-tests/test_fuzz_loading.py``."""
+tests/spec/test_loading.py``."""
 
 import os
 

@@ -17,7 +17,7 @@ from swarmphys.cli import main
 from swarmphys.output.report import TIMING_FIELDS
 from swarmphys.spec import catalog
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PACKAGE_SCENARIOS = ROOT / "swarmphys" / "scenarios"
 EXPECTED = ["corridor", "crowd100", "crowd1000", "crowd10000", "leader_failure/physical",
             "leader_failure/virtual", "paper/square9", "paper/square9_kinematic", "square9"]

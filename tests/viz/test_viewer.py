@@ -14,7 +14,7 @@ from swarmphys.output.report import build_report, deterministic_part  # noqa: E4
 pygame = pytest.importorskip("pygame")
 from swarmphys.viz.viewer import Viewer  # noqa: E402
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SQUARE9 = ROOT / "scenarios/square9.yaml"
 
 

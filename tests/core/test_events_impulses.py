@@ -6,7 +6,7 @@ from pathlib import Path
 from swarmphys import Simulation, load_scenario
 from swarmphys.core.events import CollisionRecorder
 
-SQUARE9 = Path(__file__).resolve().parent.parent / "scenarios" / "square9.yaml"
+SQUARE9 = Path(__file__).resolve().parents[2] / "scenarios" / "square9.yaml"
 
 
 def events():

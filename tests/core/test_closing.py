@@ -2,7 +2,7 @@
 pairs, chains, walls and far-apart robots; impacts under it (overtaking, a robot meeting
 an obstacle at an angle, a dense crowd) overlap by at most ``max_overlap`` radii; and a
 property test of the same over random impacts. The head-on tests of the overlap bound at
-every impact phase run under both rules in tests/test_world.py."""
+every impact phase run under both rules in tests/core/test_world.py."""
 
 import math
 

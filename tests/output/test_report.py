@@ -92,6 +92,6 @@ def test_metric_columns_are_the_keys_of_a_flat_row_in_order():
     from swarmphys import Simulation, load_scenario
     from swarmphys.output.report import METRIC_COLUMNS, build_report, flat_metrics
 
-    sq = Path(__file__).resolve().parent.parent / "scenarios" / "square9.yaml"
+    sq = Path(__file__).resolve().parents[2] / "scenarios" / "square9.yaml"
     row = flat_metrics(build_report(Simulation(load_scenario(sq, ["max_steps=3"])).run()))
     assert list(row) == METRIC_COLUMNS and len(set(METRIC_COLUMNS)) == len(METRIC_COLUMNS)

@@ -11,7 +11,7 @@ from swarmphys import Simulation, load_scenario
 from swarmphys.output.report import TIMING_FIELDS, build_report
 from swarmphys.sensing.lidar import CastLidar, SegmentQueryLidar
 
-SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 
 def both_readings(sim: Simulation) -> tuple[np.ndarray, np.ndarray]:

@@ -26,7 +26,7 @@ def test_the_bare_engine_applies_each_fault_with_its_meaning():
 
     from swarmphys import Simulation, load_scenario
 
-    noisy = Path(__file__).resolve().parent / "golden" / "noisy.yaml"
+    noisy = Path(__file__).resolve().parents[1] / "golden" / "noisy.yaml"
     sim = Simulation(load_scenario(noisy))
     bare = bench.BareEngine(sim)
     steps, _, _ = bench.interleave(sim, bare, 400)

@@ -11,7 +11,7 @@ from swarmphys.core.simulation import PHASES
 from swarmphys.core.status import TERMINATED, TRUNCATED
 from swarmphys.output.report import build_report, deterministic_part
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CASES = {
     "square9": (ROOT / "scenarios" / "square9.yaml", ["max_steps=400"]),
     "noisy": (ROOT / "tests" / "golden" / "noisy.yaml", []),   # faults, lossy radio, noise

@@ -10,7 +10,7 @@ from swarmphys import Simulation, load_scenario
 from swarmphys.cli import COMPILING, main
 from swarmphys.core import jit
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def fresh_kernel():

@@ -20,7 +20,7 @@ from swarmphys.errors import ScenarioError
 from swarmphys.spec.loading import OVERRIDE
 from swarmphys.spec.scenario import Scenario
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = sorted((ROOT / "scenarios").rglob("*.yaml"))
 TEXTS = [p.read_text() for p in SHIPPED]
 LIMIT_S = 10

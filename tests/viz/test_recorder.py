@@ -27,7 +27,7 @@ from swarmphys.viz.recorder import (  # noqa: E402
 )
 
 iio = pytest.importorskip("imageio.v3")
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SQUARE9 = str(ROOT / "scenarios/square9.yaml")
 # no avoidance: the swarm runs into the obstacle, so there are collisions to flash
 BUMPY = ["behaviors.avoid_collision.weight=0", "max_steps=95"]

@@ -36,7 +36,7 @@ from swarmphys.spec.scenario import (
     RESOLUTION,
 )
 
-SQUARE9 = os.path.join(os.path.dirname(__file__), "..", "scenarios", "square9.yaml")
+SQUARE9 = os.path.join(os.path.dirname(__file__), "..", "..", "scenarios", "square9.yaml")
 
 
 def cli(capsys, *argv):

@@ -16,7 +16,7 @@ from swarmphys.errors import ScenarioError
 from swarmphys.output.report import deterministic_part
 from swarmphys.spec.behaviors import unregister_behavior
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 R = 0.1
 
 

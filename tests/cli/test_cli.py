@@ -14,7 +14,7 @@ import yaml
 
 from swarmphys.cli import main
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = sorted((ROOT / "scenarios").glob("*.yaml"))
 
 SMALL = """\
@@ -250,7 +250,7 @@ def test_subprocess_bad_inputs_exit_2_without_traceback(tmp_path):
 
 
 def _bad_files():
-    from test_loading import BAD, GOOD
+    from bad_scenarios import BAD, GOOD
 
     for case, ((old, new), key, line, _) in sorted(BAD.items()):
         yield case, GOOD.replace(old, new, 1), f":{line}: {key}:"

@@ -25,7 +25,7 @@ from swarmphys.viz.draw import (  # noqa: E402
 )
 
 pygame = pytest.importorskip("pygame")
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 BARE = DrawOptions(status_bar=False)
 
 

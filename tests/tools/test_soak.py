@@ -14,7 +14,7 @@ from swarmphys import load_scenario
 from swarmphys.core.simulation import Status
 from swarmphys.tools.soak import RespawningSimulation, soak
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SQUARE9 = ROOT / "scenarios" / "square9.yaml"
 
 

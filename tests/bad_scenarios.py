@@ -1,0 +1,51 @@
+"""A good scenario file and the edits that make it bad, each with the key, line and words
+its error must give: shared by the loader's tests and the command line's."""
+
+GOOD = """\
+name: good
+arena: {size: [4.0, 2.0], walls: true}
+robots:
+  count: 2
+  formation: {type: line, start: [1.0, 1.0], end: [1.5, 1.0]}
+obstacles:
+  - {type: circle, center: [3.0, 1.0], radius: 0.2}
+behaviors:
+  avoid_collision: {weight: 1.0, gain: 0.05}
+  move_to_goal: {weight: 0.2}
+max_steps: 5
+"""
+
+
+BAD = {
+    "wrong type": (("count: 2", "count: two"), "robots.count", 4, ["integer", "'two'"]),
+    "unknown key": (("count: 2", "cuont: 2"), "robots.cuont", 4,
+                    ["unknown key", "did you mean 'count'"]),
+    "unknown top-level key": (("max_steps: 5", "max_step: 5"), "max_step", 11,
+                              ["did you mean 'max_steps'"]),
+    "negative count": (("count: 2", "count: -3"), "robots.count", 4,
+                       ["greater than or equal to 1", "-3"]),
+    "negative radius": (("radius: 0.2", "radius: -0.2"), "obstacles.0.radius", 7,
+                        ["greater than 0", "-0.2"]),
+    "unknown behavior": (("move_to_goal:", "move_to_gaol:"), "behaviors.move_to_gaol", 10,
+                         ["unknown behavior 'move_to_gaol'", "move_to_goal"]),
+    "bad behavior param": (("gain: 0.05", "gian: 0.05"), "behaviors.avoid_collision.gian",
+                           9, ["did you mean 'gain'"]),
+    "bad formation type": (("type: line", "type: hexagon"), "robots.formation", 5,
+                           ["hexagon", "grid"]),
+    "formation key of another type": (("end: [1.5, 1.0]", "spacing: 0.4"),
+                                      "robots.formation.end", 5,
+                                      ["Field required", "robots.formation.spacing: unknown key"]),
+    "not finite": (("max_steps: 5", "dt: .nan"), "dt", 11, ["finite"]),
+    "bad literal": (("behaviors:", "target: {on_arrival: vanish}\nbehaviors:"),
+                    "target.on_arrival", 8, ["'remove'", "'vanish'"]),
+    "leader id out of range": (("max_steps: 5", "leader: {type: robot, id: 2}"), "leader.id",
+                               11, ["not a robot id"]),
+    "explicit count mismatch": (
+        ("formation: {type: line, start: [1.0, 1.0], end: [1.5, 1.0]}",
+         "formation: {type: explicit, positions: [[1.0, 1.0], [1.5, 1.0], [2.0, 1.0]]}"),
+        "robots", 3, ["3 positions but count is 2"]),
+    "position with three numbers": (
+        ("formation: {type: line, start: [1.0, 1.0], end: [1.5, 1.0]}",
+         "formation: {type: explicit, positions: [[1.0, 1.0], [1.5, 1.0, 0.0]]}"),
+        "robots.formation.positions.1", 5, ["at most 2"]),
+}
