@@ -1,7 +1,11 @@
-"""Collision events, episodes, debounce and crashes (SPEC §1.6)."""
+"""Collision events, episodes, debounce and crashes (SPEC §1.6).
+
+The Python post_solve runs only while a begun contact waits for its impulse;
+events come out exactly as with post_solve on for every touching pair."""
 
 import csv
 from dataclasses import asdict
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -9,7 +13,7 @@ import pytest
 from pymunk import Vec2d
 from scenario_helpers import explicit, simulation
 
-from swarmphys import BehaviorParams, Status, register_behavior
+from swarmphys import BehaviorParams, Simulation, Status, load_scenario, register_behavior
 from swarmphys.core.events import CATEGORIES, CollisionEvent, CollisionRecorder, EventStream
 from swarmphys.spec.behaviors import unregister_behavior
 
@@ -244,3 +248,24 @@ def test_an_error_inside_a_collision_callback_stops_the_run(monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         sim.run()
     assert sim.steps == 5  # the step of the first contact (see the head-on test above)
+
+
+SQUARE9 = Path(__file__).resolve().parents[2] / "scenarios" / "square9.yaml"
+
+
+def events():
+    sc = load_scenario(SQUARE9, ["behaviors.avoid_collision.weight=6",
+                                 "behaviors.move_to_goal.weight=3", "max_steps=600"])
+    sim = Simulation(sc)
+    return [vars(e) for e in sim.run().collisions.events], sim
+
+
+def test_impulses_equal_with_post_solve_always_on(monkeypatch):
+    fast, sim = events()
+    assert not sim.collisions.watching_impulses       # switched off again once resolved
+    assert sum(e["impulse"] > 0 for e in fast) > 10
+
+    # the reference: once switched on (at the first begin), post_solve never goes off
+    monkeypatch.setattr(CollisionRecorder, "keep_watching_impulses", True)
+    slow, _ = events()
+    assert slow == fast

@@ -3,16 +3,30 @@
 Every lidar in the registry is checked, so a faster implementation must give
 the reference's numbers. Robots have radius 0.1 m, 12 rays 30° apart, range
 0.5 m from the surface (so a ray reaches 0.6 m from the centre).
-"""
+
+The fast lidar reads exactly what the reference segment-query lidar reads,
+and a run's report does not depend on which of the two is used.
+
+The fast lidar's uniform grid never loses a neighbour the reference sees.
+
+Robots are placed by hand (bodies moved, shapes reindexed) where the grid is
+most likely to go wrong: pairs exactly at, just inside and just beyond the
+cut distance (a neighbour's far side at the end of the ray), straddling cell
+boundaries, at negative coordinates and outside the arena, a swarm spread so
+wide that the cells must grow, removed and static robots, one robot, no robot.
+Every case is compared with :class:`SegmentQueryLidar` (pymunk's own query)
+and with the distance worked out by hand."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scenario_helpers import explicit, merge, scenario
 
-from swarmphys import Simulation
-from swarmphys.sensing.lidar import LIDARS, add_noise, ray_angles
+from swarmphys import Simulation, load_scenario
+from swarmphys.output.report import TIMING_FIELDS, build_report
+from swarmphys.sensing.lidar import LIDARS, CastLidar, SegmentQueryLidar, add_noise, ray_angles
 from swarmphys.spec.scenario import Lidar
 
 R = 0.1
@@ -272,3 +286,313 @@ def test_readings_match_ray_circle_geometry(lidar, circles, rays):
     want, marginal = analytic(center, circles, rays, R + 0.5)
     for j in np.flatnonzero(~marginal):
         assert got[j] == pytest.approx(want[j], abs=1e-9), (j, circles)
+
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def both_readings(sim: Simulation) -> tuple[np.ndarray, np.ndarray]:
+    spec, r = sim.scenario.robots.lidar, sim.scenario.robots.radius
+    idx = np.flatnonzero(sim.active)
+    pos = sim.world.positions()[idx]
+    return (SegmentQueryLidar(spec, r).scan(sim.world, idx, pos),
+            CastLidar(spec, r).scan(sim.world, idx, pos))
+
+
+def assert_identical(ref: np.ndarray, fast: np.ndarray) -> None:
+    assert ref.shape == fast.shape
+    same = (ref == fast) | (np.isinf(ref) & np.isinf(fast))
+    assert same.all(), f"{(~same).sum()} readings differ: {ref[~same][:3]} vs {fast[~same][:3]}"
+
+
+@pytest.mark.parametrize("name, steps, every", [
+    ("square9", 600, 50), ("corridor", 600, 50), ("crowd100", 240, 40), ("crowd1000", 20, 10)])
+def test_shipped_scenarios_read_the_same(name, steps, every):
+    sim = Simulation(load_scenario(SCENARIOS / f"{name}.yaml", [f"max_steps={steps}"]),
+                     lidar="fast")
+    checked = 0
+    while True:
+        if sim.steps % every == 0:
+            ref, fast = both_readings(sim)
+            assert_identical(ref, fast)
+            checked += np.isfinite(ref).sum()
+        if not sim.step():
+            break
+    assert checked > 0
+
+
+def test_crowd10000_reads_the_same_at_the_start():
+    sim = Simulation(load_scenario(SCENARIOS / "crowd10000.yaml"), lidar="fast")
+    sim.step()
+    ref, fast = both_readings(sim)
+    assert_identical(ref, fast)
+    assert np.isfinite(ref).sum() > 10000      # the packed grid sees its neighbours
+
+
+def random_world(seed: int, count: int) -> dict:
+    """Robots scattered on the left, heading through random circles, boxes, polygons and
+    walls of every thickness on the right."""
+    rng = np.random.default_rng(seed)
+    obstacles = []
+    for _ in range(8):
+        x, y = rng.uniform(3.8, 6.5), rng.uniform(1.0, 5.0)
+        kind = rng.integers(4)
+        if kind == 0:
+            obstacles.append({"type": "circle", "center": [x, y],
+                              "radius": float(rng.uniform(0.1, 0.6))})
+        elif kind == 1:
+            obstacles.append({"type": "box", "center": [x, y],
+                              "size": [float(rng.uniform(0.1, 1)), float(rng.uniform(0.1, 1))],
+                              "angle": float(rng.uniform(0, 3))})
+        elif kind == 2:
+            ang = np.sort(rng.uniform(0, 2 * np.pi, int(rng.integers(3, 7))))
+            rad = rng.uniform(0.2, 0.6)
+            obstacles.append({"type": "polygon", "points": [
+                [x + rad * np.cos(a), y + rad * np.sin(a)] for a in ang]})
+        else:
+            pts = [[x, y]] + [[x + float(rng.uniform(-1, 1)), y + float(rng.uniform(-1, 1))]
+                              for _ in range(int(rng.integers(1, 3)))]
+            obstacles.append({"type": "wall", "points": pts,
+                              "thickness": float(rng.choice([0.001, 0.02, 0.1]))})
+    return {"arena": {"size": [8.0, 6.0], "walls": True},
+            "robots": {"count": count,
+                       "formation": {"type": "random", "region": [[0.2, 0.2], [2.6, 5.8]],
+                                     "min_separation": 0.05},
+                       "radius": 0.1, "lidar": {"rays": int(rng.choice([4, 7, 12, 36])),
+                                                "range": float(rng.uniform(0.2, 1.5))}},
+            "obstacles": obstacles, "seed": seed, "max_steps": 60,
+            "target": {"center": [7.0, 3.0], "radius": 0.5, "on_arrival": "stop"},
+            "behaviors": {"move_to_goal": {"weight": 1.0}, "avoid_collision": {"weight": 0.5}},
+            "collisions": {"crash_speed": 0.4}}
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_worlds_read_the_same(seed):
+    count = int(np.random.default_rng(seed).integers(5, 120))
+    sim = Simulation(scenario(**random_world(seed, count)), lidar="fast")
+    while True:
+        ref, fast = both_readings(sim)
+        assert_identical(ref, fast)
+        if not sim.step():
+            break
+
+
+def test_robots_with_nothing_in_reach_cast_no_ray():
+    # one robot alone in a walled-off-free arena: no candidate at all, all readings none
+    sim = Simulation(scenario(), lidar="fast")
+    ref, fast = both_readings(sim)
+    assert np.isinf(fast).all() and np.isinf(ref).all()
+
+
+def comparable(sim: Simulation) -> dict:
+    rep = build_report(sim)
+    for k in (*TIMING_FIELDS, "lidar"):
+        rep.pop(k)
+    rep["events"] = [vars(e) for e in sim.collisions.events]
+    rep["final_positions"] = [[None if np.isnan(v) else v for v in row]
+                              for row in sim.world.positions().tolist()]
+    return rep
+
+
+@pytest.mark.parametrize("name, overrides", [
+    ("square9", ["max_steps=1200"]),
+    ("square9", ["behaviors.avoid_collision.weight=6", "behaviors.move_to_goal.weight=3",
+                 "collisions.crash_speed=0.3", "max_steps=800"]),
+    ("square9", ["target.on_arrival=stop", "behaviors.move_to_goal.weight=1",
+                 "max_steps=800"]),
+    ("corridor", ["max_steps=900"]),
+])
+def test_report_is_the_same_whichever_lidar(name, overrides):
+    sc = load_scenario(SCENARIOS / f"{name}.yaml", overrides)
+    ref = comparable(Simulation(sc, lidar="segment").run())
+    fast = comparable(Simulation(sc, lidar="fast").run())
+    assert ref == fast
+
+
+@pytest.mark.parametrize("seed", [100, 101, 102])
+def test_random_world_report_is_the_same_whichever_lidar(seed):
+    sc = scenario(**random_world(seed, 40))
+    ref = comparable(Simulation(sc, lidar="segment").run())
+    fast = comparable(Simulation(sc, lidar="fast").run())
+    assert ref["collisions_total"]["events"] > 0 or ref["robots"]["arrived"] > 0
+    assert ref == fast
+
+
+R, RANGE, RAYS = 0.1, 0.5, 8
+REACH = R + RANGE
+CUT = REACH + R   # farthest centre a ray can still meet
+U = np.stack([np.cos(2 * np.pi * np.arange(RAYS) / RAYS),
+              np.sin(2 * np.pi * np.arange(RAYS) / RAYS)], axis=1)
+
+
+def world_with(count: int, walls: bool = False):
+    """A world of ``count`` robots (8 rays, range 0.5 m), to be moved by :func:`place`."""
+    grid = [[0.5 + 0.3 * (i % 10), 0.5 + 0.3 * (i // 10)] for i in range(count)]
+    sim = Simulation(scenario(
+        arena={"size": [4.0, max(4.0, 1.0 + 0.3 * (count // 10))], "walls": walls},
+        robots={"count": count, "formation": {"type": "explicit", "positions": grid},
+                "radius": R, "lidar": {"rays": RAYS, "range": RANGE}}), lidar="fast")
+    return sim.world, sim.scenario.robots.lidar
+
+
+def place(world, positions) -> None:
+    for body, p in zip(world.bodies, np.asarray(positions, float)):
+        body.position = tuple(p)
+        world.space.reindex_shapes_for_body(body)
+    world.invalidate()
+
+
+def scan_both(world, spec, idx=None):
+    idx = np.flatnonzero(world.in_world) if idx is None else np.asarray(idx, dtype=np.intp)
+    pos = world.positions()[idx]
+    ref = SegmentQueryLidar(spec, R).scan(world, idx, pos)
+    fast = CastLidar(spec, R).scan(world, idx, pos)
+    same = (ref == fast) | (np.isinf(ref) & np.isinf(fast))
+    assert same.all(), f"{(~same).sum()} readings differ: {ref[~same][:3]} vs {fast[~same][:3]}"
+    return fast
+
+
+def pairs_at(origin, deltas, spacing=1.93):
+    """Pairs (a, b), b at CUT − δ from a along ray j, over every δ and ray; pair k sits
+    ``spacing`` m (≫ CUT, not a multiple of a cell) after pair k − 1, so the pairs fall
+    at every phase of the grid's cells."""
+    pts, cases = [], []
+    k = 0
+    for d in deltas:
+        for j in range(RAYS):
+            a = np.asarray(origin, float) + spacing * np.array([k % 8, k // 8])
+            pts += [a, a + (CUT - d) * U[j]]
+            cases.append((d, j))
+            k += 1
+    return np.array(pts), cases
+
+
+DELTAS = [1e-3, 1e-7, 1e-10, 1e-13, 0.0, -1e-13, -1e-10, -1e-7]
+
+
+@pytest.mark.parametrize("origin", [(0.31, 0.27), (-37.3, -12.9), (1e3 + 0.1, -2e3)])
+def test_pairs_around_the_cut_distance(origin):
+    pts, cases = pairs_at(origin, DELTAS)
+    world, spec = world_with(len(pts))
+    place(world, pts)
+    got = scan_both(world, spec)
+    for k, (d, j) in enumerate(cases):
+        a_row, b_row = got[2 * k], got[2 * k + 1]
+        back = (j + RAYS // 2) % RAYS
+        if d >= 1e-10:   # the neighbour's far side is inside the ray: seen at RANGE − δ
+            assert a_row[j] == pytest.approx(RANGE - d, abs=1e-9)
+            assert b_row[back] == pytest.approx(RANGE - d, abs=1e-9)
+        if d < -1e-12:   # beyond the ray's end: nothing
+            assert np.isinf(a_row).all() and np.isinf(b_row).all()
+        # no other ray reaches the neighbour this far away
+        assert np.isinf(np.delete(a_row, j)).all() and np.isinf(np.delete(b_row, back)).all()
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_neighbour_just_inside_the_cut_at_every_phase_of_a_cell(axis):
+    # pair i: a at 0.5 + i·CUT/200 along the axis (so the pairs take every position in a
+    # cell of side ≥ CUT, wherever the grid starts), b CUT − 1 µm further; pairs 1 m apart
+    # across. A grid whose cells were smaller than CUT would put some b two cells away.
+    i = np.arange(200)
+    a = np.stack([0.5 + i * CUT / 200, 1.0 * i], axis=1)
+    b = a + [CUT - 1e-6, 0.0]
+    pts = np.stack([a, b], axis=1).reshape(-1, 2)[:, ::1 if axis == 0 else -1]
+    world, spec = world_with(len(pts))
+    place(world, pts)
+    got = scan_both(world, spec)
+    ray = 0 if axis == 0 else 2
+    np.testing.assert_allclose(got[0::2, ray], RANGE - 1e-6, atol=1e-9)
+    np.testing.assert_allclose(got[1::2, ray + 4], RANGE - 1e-6, atol=1e-9)
+
+
+def test_swarm_spread_over_many_cells_far_outside_the_arena():
+    # a packed 20 × 20 block at negative coordinates, 0.27 m apart (every robot sees
+    # neighbours, in every cell phase), plus one robot 50 km away so that the cells grow
+    rng = np.random.default_rng(7)
+    g = np.stack(np.meshgrid(np.arange(20), np.arange(20)), axis=-1).reshape(-1, 2)
+    block = np.array([-8.0, -3.0]) + 0.27 * g + rng.uniform(-0.01, 0.01, g.shape)
+    world, spec = world_with(len(block) + 1)
+    place(world, np.vstack([block, [5e4, -5e4]]))
+    got = scan_both(world, spec)
+    assert np.isfinite(got[:-1]).sum() > 4 * len(block)
+    assert np.isinf(got[-1]).all()
+    # the same block without the far robot (cells of the smallest size) reads the same
+    world2, _ = world_with(len(block))
+    place(world2, block)
+    np.testing.assert_array_equal(scan_both(world2, spec), got[:-1])
+
+
+def test_removed_robots_are_never_hit_and_static_ones_are():
+    # robot 0 sees 1 along +x (0.25 m) and 2 along +y (0.15 m)
+    world, spec = world_with(3)
+    place(world, [(1.0, 1.0), (1.45, 1.0), (1.0, 1.35)])
+    before = scan_both(world, spec)
+    assert before[0, 0] == pytest.approx(0.25, abs=1e-9)
+    assert before[0, 2] == pytest.approx(0.15, abs=1e-9)
+    world.stop_actuating(1)                 # crashed: a static obstacle, still seen
+    assert scan_both(world, spec)[0, 0] == before[0, 0]
+    world.remove(2)                         # vanished: NaN position, never hit
+    assert np.isnan(world.positions()[2]).all()
+    after = scan_both(world, spec)
+    assert after.shape == (2, RAYS)
+    assert after[0, 0] == before[0, 0] and np.isinf(after[0, 2])
+    assert np.isinf(after[0, [1, 3, 4, 5, 6, 7]]).all()
+
+
+def test_robots_not_scanning_are_still_seen_and_none_sees_itself():
+    world, spec = world_with(3)
+    place(world, [(1.0, 1.0), (1.45, 1.0), (1.0, 1.35)])
+    got = scan_both(world, spec, idx=[2, 0])
+    assert got[1, 0] == pytest.approx(0.25, abs=1e-9)   # robot 0 sees robot 1
+    assert got[0, 6] == pytest.approx(0.15, abs=1e-9)   # robot 2 sees robot 0 along −y
+    # robots at the very same centre: each ray starts inside the other, reads 0
+    place(world, [(1.0, 1.0), (1.0, 1.0), (3.0, 3.0)])
+    got = scan_both(world, spec)
+    assert (got[:2] == 0.0).all() and np.isinf(got[2]).all()
+
+
+def test_a_single_robot_and_an_empty_scan():
+    world, spec = world_with(1, walls=True)
+    place(world, [(0.35, 3.9)])
+    got = scan_both(world, spec)
+    assert got.shape == (1, RAYS)
+    assert got[0, 4] == pytest.approx(0.35 - R, abs=1e-9)      # left border at x = 0
+    assert got[0, 2] == pytest.approx(4.0 - 3.9 - R, abs=1e-9)  # top border at y = 4
+    assert got[0, 3] == pytest.approx(0.1 * math.sqrt(2) - R, abs=1e-9)  # top, at 45°
+    assert np.isinf(got[0, [0, 6, 7]]).all()
+    assert scan_both(world, spec, idx=[]).shape == (0, RAYS)
+    world.remove(0)
+    assert scan_both(world, spec, idx=[]).shape == (0, RAYS)
+
+
+def test_neighbours_grazing_a_ray():
+    # a neighbour whose rim touches ray j (its centre r to the side of the ray's line,
+    # give or take an ulp): whether pymunk calls it a hit is decided by rounding, so
+    # the culling must leave it to the same arithmetic
+    rng = np.random.default_rng(3)
+    pts = []
+    for k in range(240):
+        a = np.array([-20.0, 7.0]) + 1.61 * np.array([k % 16, k // 16]) + rng.uniform(0, 0.1, 2)
+        j = k % RAYS
+        side = np.array([-U[j, 1], U[j, 0]]) * (1 if k % 2 else -1)
+        pts += [a, a + rng.uniform(0.25, 0.6) * U[j] + R * (1 + rng.uniform(-3e-16, 3e-16)) * side]
+    world, spec = world_with(len(pts))
+    place(world, pts)
+    got = scan_both(world, spec)
+    grazed = np.isfinite(got[0::2]).sum()
+    assert 0 < grazed < 240     # rounding goes both ways
+
+
+def test_rays_start_at_the_positions_given_and_skip_the_scanner_by_index():
+    # robot 0 scanning from (0.7, 1): its own circle at (1, 1) is skipped, robot 1 beyond
+    # it is seen; robot 1 scanning from there sees robot 0; from far off the grid, nothing
+    world, spec = world_with(2)
+    place(world, [(1.0, 1.0), (1.3, 1.0)])
+    starts = np.array([[0.7, 1.0], [0.7, 1.0], [-3e3, 2.0], [1e15, -1e15]])
+    idx = np.array([0, 1, 0, 1])
+    ref = SegmentQueryLidar(spec, R).scan(world, idx, starts)
+    fast = CastLidar(spec, R).scan(world, idx, starts)
+    np.testing.assert_array_equal(fast, ref)
+    assert fast[0, 0] == pytest.approx(1.3 - 0.7 - 2 * R, abs=1e-9)
+    assert fast[1, 0] == pytest.approx(1.0 - 0.7 - 2 * R, abs=1e-9)
+    assert np.isinf(np.delete(fast[:2], 0, axis=1)).all() and np.isinf(fast[2:]).all()
