@@ -1,6 +1,8 @@
 """The shape of the code: modules, the longest functions and the largest classes.
 
-``python scripts/house.py [PACKAGE_DIR]`` (default ``swarmphys``). Two lengths
+``python scripts/house.py [PACKAGE_DIR]`` (default ``swarmphys``). Modules are
+counted per layer, the first folder under the package (``top`` for the modules
+directly in it; docs/reference/layout.md). Two lengths
 each: ``span``, source lines from ``def``/``class`` to the last line of the
 body (``ast``'s ``end_lineno - lineno + 1``), docstrings and comments
 included; and ``code``, the lines of that span that hold code, without
@@ -53,6 +55,13 @@ def main(argv: list[str]) -> int:
     root = Path(argv[0] if argv else "swarmphys")
     m = measure(root)
     print(f"{len(m['modules'])} modules, {sum(n for _, n in m['modules'])} lines")
+    layers: dict[str, list[int]] = {}
+    for rel, n in m["modules"]:
+        parts = rel.split("/")
+        layers.setdefault(parts[1] if len(parts) > 2 else "top", []).append(n)
+    print("modules per layer (modules, lines):")
+    for layer, sizes in sorted(layers.items(), key=lambda kv: (-len(kv[1]), kv[0])):
+        print(f"  {layer:<12} {len(sizes):>3} {sum(sizes):>6}")
     for title, rows in (("functions", m["functions"]), ("classes", m["classes"])):
         for key, label in ((0, "span"), (1, "code")):
             print(f"longest {title} by {label} lines (span / code):")

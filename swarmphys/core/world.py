@@ -383,7 +383,7 @@ def _actuated_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
     which the solver's sweep over joints and bodies streams through
     (docs/notes/performance.md). The order they are *added* to the space, and with it
     every number the physics computes, does not depend on it
-    (``tests/test_world_build.py``)."""
+    (``tests/core/test_world.py``)."""
     moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
     bodies, controls, joints = [], [], []
     for x, y in pos:
