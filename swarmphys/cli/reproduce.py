@@ -27,6 +27,10 @@ def add_parser(sub) -> None:
     p.add_argument("--sensitivity", action="store_true",
                    help="also run the sensitivity sweeps (lidar range, top speed, crash "
                         "policy, avoidance gain) into DIR/sensitivity/")
+    p.add_argument("--model", choices=["kinematic", "rigid", "both"], default="rigid",
+                   help="contact model (physics.contacts) of every run: rigid (default), "
+                        "kinematic (the paper's own simulator's), or both: each into "
+                        "DIR/<model>/ and the tables and claims side by side in DIR")
     p.add_argument("--scenario", default=None, metavar="SCENARIO",
                    help="scenario file or built-in name (default: paper/square9)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
@@ -65,44 +69,66 @@ def run(args) -> int:
     except ImportError as e:
         raise UsageError(f"reproduce needs matplotlib: pip install "
                          f"'swarmphys[reproduce]' ({e})") from None
-    csv_path = os.path.join(args.out, "results.csv")
+    models = pipeline.MODELS if args.model == "both" else (None,)
+    folders = [os.path.join(args.out, m) if m else args.out for m in models]
     if args.check:
-        if not os.path.isfile(csv_path):
-            raise UsageError(f"--check: {csv_path} does not exist; run "
-                             f"`swarmphys reproduce --out {args.out}` first")
-        from ..results import failed_count, ok_rows, read_results
-
-        df = read_results(csv_path)
-        pipeline.check_table(df, csv_path)
-        if failed_count(df):
-            print(f"note: {failed_count(df)} failed runs (status=error) in {csv_path} are "
-                  "left out; `swarmphys reproduce --resume` runs them again", file=sys.stderr)
-        print(verdicts_text(check_claims(ok_rows(df))))
+        for model, folder in zip(models, folders):
+            if model:
+                print(f"contact model {model}:")
+            _check(pipeline, folder, f"swarmphys reproduce --out {args.out}"
+                                     + (" --model both" if model else ""))
         return 0
     if args.seeds is not None and args.seeds < 1:
         raise UsageError(f"--seeds {args.seeds}: expected at least 1")
     check_folder(args.out, "--out")
     scenario = args.scenario or pipeline.PAPER_SCENARIO
     check_distinct({f"--out {args.out}:": os.path.join(args.out, name)
-                    for name in pipeline.output_names(args.sensitivity)},
+                    for name in pipeline.output_names(args.sensitivity, args.model)},
                    {"--scenario": scenario_file(scenario)})
     from ..loading import load_scenario
 
     load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run
     from ..sweep import SweepFailed
 
+    grid = dict(quick=args.quick, w1s=args.w1, w2s=args.w2, seeds=args.seeds,
+                scenario=scenario, jobs=args.jobs, progress=not args.quiet, resume=args.resume)
     try:
-        meta = pipeline.reproduce(args.out, quick=args.quick, w1s=args.w1, w2s=args.w2,
-                                  seeds=args.seeds, scenario=scenario,
-                                  overrides=args.overrides, jobs=args.jobs,
-                                  progress=not args.quiet, resume=args.resume)
+        if args.model == "both":
+            meta = pipeline.reproduce_models(args.out, overrides=args.overrides, **grid)
+            runs = sum(m["runs"] for m in meta["per_model"].values())
+        else:
+            meta = pipeline.reproduce(args.out, overrides=pipeline.model_overrides(
+                scenario, args.overrides, args.model), **grid)
+            runs = meta["runs"]
     except SweepFailed as e:
         print(f"reproduce: {e}; no tables or figures were written. Once the cause is fixed, "
               "run the failed ones again with the same command and --resume", file=sys.stderr)
         return 1
-    print(f"{meta['runs']} runs in {meta['wall_time_s']:.0f} s; wrote {args.out}/README.md")
-    if args.sensitivity:
-        print(pipeline.sensitivity(args.out, scenario=scenario, overrides=args.overrides,
-                                   jobs=args.jobs, progress=not args.quiet, resume=args.resume))
-    print(verdicts_text(check_claims(pipeline.read_results(csv_path))))
+    print(f"{runs} runs in {meta['wall_time_s']:.0f} s; wrote {args.out}/README.md")
+    for model, folder in zip(models, folders):
+        if args.sensitivity:
+            print(pipeline.sensitivity(
+                folder, scenario=scenario,
+                overrides=pipeline.model_overrides(scenario, args.overrides,
+                                                   model or args.model),
+                jobs=args.jobs, progress=not args.quiet, resume=args.resume))
+        if model:
+            print(f"contact model {model}:")
+        print(verdicts_text(check_claims(pipeline.read_results(
+            os.path.join(folder, "results.csv")))))
     return 0
+
+
+def _check(pipeline, folder: str, command: str) -> None:
+    from ..reproduce.claims import check_claims, verdicts_text
+    from ..results import failed_count, ok_rows, read_results
+
+    csv_path = os.path.join(folder, "results.csv")
+    if not os.path.isfile(csv_path):
+        raise UsageError(f"--check: {csv_path} does not exist; run `{command}` first")
+    df = read_results(csv_path)
+    pipeline.check_table(df, csv_path)
+    if failed_count(df):
+        print(f"note: {failed_count(df)} failed runs (status=error) in {csv_path} are "
+              "left out; `swarmphys reproduce --resume` runs them again", file=sys.stderr)
+    print(verdicts_text(check_claims(ok_rows(df))))

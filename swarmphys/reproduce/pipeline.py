@@ -10,6 +10,12 @@ Output folder layout::
     run.json               grid, seeds, scenario hash, versions, wall time
     README.md              all of the above on one page
     sensitivity/           (with --sensitivity) one CSV per variant, sensitivity.md
+
+With ``model="both"`` (:func:`reproduce_models`) each contact model gets that
+layout in its own sub-folder (``kinematic/``, ``rigid/``), and the top folder
+holds the comparison: ``table1.md``, ``table2.md`` (paper, kinematic, rigid side
+by side), ``claims.md``, ``claims.json`` (verdict per model), ``run.json`` and
+``README.md``.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ from ..report import atomic_write
 from .claims import check_claims, verdict_label, verdicts_markdown
 from .figures import all_figures, save
 from .paper import W1, W2
-from .tables import paper_table, table_markdown
+from .tables import paper_table, side_by_side, side_by_side_markdown, table_markdown
 
 PAPER_SCENARIO = "paper/square9"
 """The paper's §4 set-up: a built-in scenario (:mod:`swarmphys.catalog`)."""
@@ -59,10 +65,21 @@ SENSITIVITY: dict[str, tuple[str, ...]] = {
 """Variant name → overrides of the paper scenario, each run on the sensitivity grid."""
 
 
-def output_names(sensitivity: bool = False) -> list[str]:
+MODELS = ("kinematic", "rigid")
+"""The contact models (``physics.contacts``) ``--model both`` compares, in column order."""
+BOTH_NAMES = ["table1.md", "table2.md", "claims.md", "claims.json", "run.json", "README.md"]
+"""The comparison files ``--model both`` writes into the top output folder."""
+
+
+def output_names(sensitivity: bool = False, model: str | None = None) -> list[str]:
     """The files :func:`reproduce` (and with ``sensitivity``, :func:`sensitivity`) write
-    into the output folder, relative to it."""
+    into the output folder, relative to it; with ``model="both"``, those of
+    :func:`reproduce_models`."""
     from .paper import FIGURES
+
+    if model == "both":
+        return BOTH_NAMES + [os.path.join(m, n) for m in MODELS
+                             for n in output_names(sensitivity)]
 
     names = ["results.csv", "table1.md", "table2.md", "claims.md", "claims.json", "run.json",
              "README.md", "heatmap_arrived.png", "heatmap_steps.png", "collisions.png"]
@@ -127,6 +144,16 @@ def run_grid(out_csv: str, w1s, w2s, *, seeds: int, scenario: str = PAPER_SCENAR
     return time.perf_counter() - t0
 
 
+def model_overrides(scenario: str, overrides=(), model: str | None = None) -> list[str]:
+    """``overrides`` plus ``physics.contacts=<model>`` when the scenario (with
+    ``overrides``) has another contact model; unchanged for ``model=None`` or when it
+    already has that one, so ``--model rigid`` on the rigid paper scenario is today's run."""
+    overrides = list(overrides)
+    if model is None or load_scenario(scenario, overrides).physics.contacts == model:
+        return overrides
+    return [*overrides, f"physics.contacts={model}"]
+
+
 def reproduce(out: str | os.PathLike, *, quick: bool = True, w1s=None, w2s=None,
               seeds: int | None = None, scenario: str = PAPER_SCENARIO, overrides=(),
               jobs: int | None = None, progress: bool = True,
@@ -172,6 +199,78 @@ def write_outputs(df: pd.DataFrame, out: str | os.PathLike, meta: dict[str, Any]
          for v in verdicts], indent=2, default=_json_default) + "\n")
     _write_text(out / "run.json", json.dumps(meta, indent=2) + "\n")
     _write_text(out / "README.md", summary_page(meta, tables, claims_md, list(figures)))
+
+
+def reproduce_models(out: str | os.PathLike, *, models=MODELS, scenario: str = PAPER_SCENARIO,
+                     overrides=(), progress: bool = True, **kwargs) -> dict[str, Any]:
+    """:func:`reproduce` once per contact model into ``out/<model>/`` (the same grid and
+    seeds), then the side-by-side comparison into ``out``; returns its run.json data."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    metas, dfs = {}, {}
+    for model in models:
+        if progress:
+            print(f"reproduce: contact model {model}", flush=True)
+        metas[model] = reproduce(out / model, scenario=scenario,
+                                 overrides=model_overrides(scenario, overrides, model),
+                                 progress=progress, **kwargs)
+        dfs[model] = read_results(out / model / "results.csv")
+    meta = {"models": list(models), "scenario": metas[models[0]]["scenario"],
+            "overrides": list(overrides), "wall_time_s": round(
+                sum(m["wall_time_s"] for m in metas.values()), 1), "per_model": metas}
+    write_comparison(dfs, out, meta)
+    return meta
+
+
+def write_comparison(dfs: dict[str, pd.DataFrame], out: str | os.PathLike,
+                     meta: dict[str, Any]) -> None:
+    """Tables 1 and 2 with the paper and every model side by side, and the claims'
+    verdict per model, from one results table per model."""
+    out = Path(out)
+    tables = {n: side_by_side_markdown(side_by_side(dfs, n), n, list(dfs)) for n in (1, 2)}
+    for n, text in tables.items():
+        _write_text(out / f"table{n}.md", text)
+    verdicts = {m: check_claims(df) for m, df in dfs.items()}
+    claims_md = verdicts_by_model_markdown(verdicts)
+    _write_text(out / "claims.md", claims_md)
+    _write_text(out / "claims.json", json.dumps(
+        {m: [{"number": v.number, "claim": v.claim, "verdict": v.label,
+              "seeds_holding": v.seeds_holding, "seeds": len(v.per_seed),
+              "value": v.overall.value, "detail": v.overall.detail} for v in vs]
+         for m, vs in verdicts.items()}, indent=2, default=_json_default) + "\n")
+    _write_text(out / "run.json", json.dumps(meta, indent=2) + "\n")
+    lines = ["# Reproduction of the paper's experiment: contact models side by side", "",
+             f"Scenario `{meta['scenario']}`"
+             + (f" with `{' '.join(meta['overrides'])}`" if meta["overrides"] else "")
+             + "; the same grid and seeds for each model: "
+             + "; ".join(f"[{m}]({m}/README.md) {meta['per_model'][m]['runs']} runs in "
+                         f"{meta['per_model'][m]['wall_time_s']:.0f} s" for m in dfs) + ".",
+             "", "## Claims", "", claims_md, "## Tables", "", tables[1], "", tables[2], "",
+             "## Figures", ""]
+    for m in dfs:
+        lines += [f"### {m}", ""]
+        lines += [f"![{m} {stem}]({m}/{stem}.png)" for stem in _figure_stems()]
+        lines.append("")
+    _write_text(out / "README.md", "\n".join(lines))
+
+
+def _figure_stems() -> list[str]:
+    return [os.path.splitext(n)[0] for n in output_names() if n.endswith(".png")]
+
+
+def verdicts_by_model_markdown(verdicts: dict[str, list]) -> str:
+    """One row per claim, one column per model: verdict on all seeds (seeds holding)."""
+    models = list(verdicts)
+    lines = ["| # | Claim | " + " | ".join(models) + " |", "|---|---|" + "---|" * len(models)]
+    first = verdicts[models[0]]
+    for i, v0 in enumerate(first):
+        cells = []
+        for m in models:
+            v = verdicts[m][i]
+            seeds = f" ({v.seeds_holding}/{len(v.per_seed)} seeds)" if v.per_seed else ""
+            cells.append(f"**{v.label}**{seeds}")
+        lines.append(f"| {v0.number} | {v0.claim} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def summary_page(meta: dict[str, Any], tables: dict[int, str], claims_md: str,

@@ -111,3 +111,72 @@ def table_markdown(table: pd.DataFrame, number: int) -> str:
                       f"{both['arrived_mean'].mean():.2f}; paper median steps "
                       f"{both['paper_steps'].median():.0f}, ours {_num(ours_steps)}."]
     return "\n".join(lines) + "\n"
+
+
+MODEL_COLUMNS = COLUMNS[4:]
+"""Our columns, repeated per model (prefixed ``<model>_``) by :func:`side_by_side`."""
+
+
+def side_by_side(dfs: dict[str, pd.DataFrame], number: int) -> pd.DataFrame:
+    """Table ``number`` with the paper's numbers and each model's (one results table
+    per model; columns ``<model>_arrived_mean`` …): the paper's rows and every cell in
+    the table's region where any model saw an arrival. A model's columns are NaN for a
+    cell it did not run."""
+    rows, inside, _ = TABLES[number]
+    paper = {_key(r.w1, r.w2): r for r in rows}
+    mine: dict[str, dict] = {}
+    for model, df in dfs.items():
+        ours = our_cells(df)
+        ours = ours[[inside(a, b) for a, b in zip(ours["w1"], ours["w2"])]]
+        mine[model] = {_key(a, b): rec for a, b, rec in zip(ours["w1"], ours["w2"],
+                                                            ours.to_dict("records"))}
+    keys = set(paper) | {k for cells in mine.values() for k, rec in cells.items()
+                         if rec["seeds_arrived"] > 0}
+    out = []
+    for k in sorted(keys, key=lambda k: (k[1], k[0])):
+        p = paper.get(k)
+        row = {"w1": k[0], "w2": k[1], "paper_arrived": p.arrived if p else 0,
+               "paper_steps": p.steps if p else math.nan}
+        for model, cells in mine.items():
+            m = cells.get(k, {})
+            row.update({f"{model}_{c}": m.get(c, math.nan) for c in MODEL_COLUMNS})
+        out.append(row)
+    return pd.DataFrame(out, columns=COLUMNS[:4] + [f"{m}_{c}" for m in dfs
+                                                      for c in MODEL_COLUMNS])
+
+
+def side_by_side_markdown(table: pd.DataFrame, number: int, models: list[str]) -> str:
+    """Markdown of :func:`side_by_side`'s result: per model, arrivals mean ± sd, seeds
+    with an arrival, median steps."""
+    _, _, region = TABLES[number]
+    head = "| w1 | w2 | paper: arrived | paper: steps | " + " | ".join(
+        f"{m}: arrived (mean ± sd) | {m}: seeds with arrival | {m}: steps (median)"
+        for m in models) + " |"
+    lines = [f"**Table {number}, paper and contact models side by side** ({region}; cells "
+             "where the paper or a model saw at least one arrival)", "", head,
+             "|---:|---:|---:|---:|" + "---:|---:|---:|" * len(models)]
+    for r in table.head(MAX_ROWS).to_dict("records"):
+        cells = [f"{r['w1']:g}", f"{r['w2']:g}", str(r["paper_arrived"]),
+                 _num(r["paper_steps"])]
+        for m in models:
+            if math.isnan(r[f"{m}_seeds"]):
+                cells += ["not run", "–", "–"]
+            else:
+                cells += [f"{r[f'{m}_arrived_mean']:.2f} ± {r[f'{m}_arrived_sd']:.2f}",
+                          f"{int(r[f'{m}_seeds_arrived'])}/{int(r[f'{m}_seeds'])}",
+                          _num(r[f"{m}_steps_median"])]
+        lines.append("| " + " | ".join(cells) + " |")
+    if len(table) > MAX_ROWS:
+        lines.append(f"\n({len(table) - MAX_ROWS} further rows cut; all numbers are in the "
+                     "results CSVs.)")
+    listed = table[table["paper_arrived"] > 0]
+    for m in models:
+        ran = listed.dropna(subset=[f"{m}_seeds"])
+        if len(ran):
+            lines += ["", f"{m}, on the {len(ran)} paper row(s) run: mean "
+                          f"{ran[f'{m}_arrived_mean'].mean():.2f} robots (paper "
+                          f"{ran['paper_arrived'].mean():.2f}), mean |ours − paper| "
+                          f"{(ran[f'{m}_arrived_mean'] - ran['paper_arrived']).abs().mean():.2f};"
+                          f" median steps {_num(ran[f'{m}_steps_median'].median())} (paper "
+                          f"{ran['paper_steps'].median():.0f})."]
+    return "\n".join(lines) + "\n"
