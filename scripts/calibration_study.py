@@ -1,15 +1,9 @@
 """A first calibration study: how far one scenario is from the paper's data.
 
 Runs the 39 listed cells of Tables 1 and 2 and a fixed sample of the cells the
-tables imply are zeros (:func:`swarmphys.reproduce.paper.known_cells`) with a
-few seeds, serially (one core), and prints the measures of issue 13's targets:
-
-- ``mae``: mean over the listed cells of |mean arrivals over seeds − paper|;
-- ``zero_mean``: mean arrivals over the sampled zero cells;
-- ``recall``: listed cells where we have an arrival (mean ≥ 0.5 robots) / 39;
-- ``precision``: of the evaluated cells where we have an arrival, those listed;
-- ``steps_err``: median over listed cells with an arrival of
-  |median last-arrival step − paper| / paper.
+tables imply are zeros (:func:`swarmphys.reproduce.fit.paper_fit_cells`) with a
+few seeds, serially (one core), and prints the measures of issue 13's targets
+and the loss of ``swarmphys calibrate`` (:mod:`swarmphys.reproduce.fit`).
 
     python scripts/calibration_study.py --set behaviors.avoid_collision.gain=0.002
     python scripts/calibration_study.py --scenario scenarios/paper/square9.yaml --seeds 3
@@ -23,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -34,8 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from swarmphys.loading import read_yaml_file  # noqa: E402
-from swarmphys.reproduce.paper import W1, W2, listed_cells, zero_cells  # noqa: E402
-from swarmphys.sweep import run_one  # noqa: E402
+from swarmphys.reproduce.fit import evaluate, loss, paper_fit_cells  # noqa: E402
 
 SEARCH: dict[str, tuple] = {
     "behaviors.avoid_collision.gain": (0.0007, 0.001, 0.0015, 0.002),
@@ -50,51 +42,27 @@ SEARCH: dict[str, tuple] = {
 """Scenario values the paper leaves open, and the values ``--search`` draws from."""
 
 
-def zero_sample(n: int) -> list:
-    """The unlisted Table 1 cells at w2 ≤ 0.3 (the zeros next to the listed ones),
-    then cells drawn from the other zeros with a fixed generator."""
-    zeros = zero_cells()
-    near = [c for c in zeros if c.w1 <= 1.0 and c.w2 <= 0.3 and c.w1 >= 0.3]
-    rest = [c for c in zeros if c not in near]
-    pick = np.random.default_rng(0).choice(len(rest), size=max(0, n - len(near)),
-                                           replace=False)
-    return near + [rest[i] for i in sorted(pick)]
-
-
 def study(scenario: str, overrides: list[str], seeds: list[int], zeros: int) -> dict:
     _, data, _ = read_yaml_file(scenario)
-    cells = [(c, True) for c in listed_cells()] + [(c, False) for c in zero_sample(zeros)]
-    rows, t0 = [], time.perf_counter()
-    for c, listed in cells:
-        arrived, steps = [], []
-        for s in seeds:
-            _, m = run_one(0, data, (*overrides, f"{W1}={c.w1}", f"{W2}={c.w2}"), s)
-            arrived.append(m["arrived"])
-            if m["last_arrival_step"] is not None:
-                steps.append(m["last_arrival_step"])
-        rows.append({"w1": c.w1, "w2": c.w2, "paper": c.arrived, "paper_steps": c.steps,
-                     "listed": listed, "arrived": arrived,
-                     "steps": statistics.median(steps) if steps else None})
-    wall = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    m = evaluate(data, overrides, paper_fit_cells(zeros), seeds)
+    rows = m["rows"]
     listed = [r for r in rows if r["listed"]]
-    ours = [r for r in rows if np.mean(r["arrived"]) >= 0.5]
-    errs = [abs(r["steps"] - r["paper_steps"]) / r["paper_steps"] for r in listed
-            if r["steps"] is not None]
-    return {
-        "scenario": scenario, "overrides": overrides, "seeds": seeds, "wall_s": round(wall, 1),
-        "mae": float(np.mean([abs(np.mean(r["arrived"]) - r["paper"]) for r in listed])),
-        "mae_t1": float(np.mean([abs(np.mean(r["arrived"]) - r["paper"]) for r in listed
-                                 if r["w2"] < 1])),
-        "mae_t2": float(np.mean([abs(np.mean(r["arrived"]) - r["paper"]) for r in listed
-                                 if r["w2"] >= 2])),
-        "ours_t1": float(np.mean([np.mean(r["arrived"]) for r in listed if r["w2"] < 1])),
-        "ours_t2": float(np.mean([np.mean(r["arrived"]) for r in listed if r["w2"] >= 2])),
-        "zero_mean": float(np.mean([np.mean(r["arrived"]) for r in rows if not r["listed"]])),
-        "recall": sum(1 for r in listed if r in ours) / len(listed),
-        "precision": (sum(1 for r in ours if r["listed"]) / len(ours)) if ours else float("nan"),
-        "steps_err": float(np.median(errs)) if errs else float("nan"),
-        "rows": rows,
-    }
+
+    def part(t1: bool, ours: bool) -> float:
+        """Table 1's (or 2's) listed cells: our mean arrivals, or mean |ours − paper|."""
+        sel = [r for r in listed if (r["w2"] < 1) == t1]
+        mean = [np.mean(r["arrived"]) for r in sel]
+        return float(np.mean(mean if ours else np.abs(np.subtract(mean,
+                                                                  [r["paper"] for r in sel]))))
+
+    return {"scenario": scenario, "overrides": overrides, "seeds": seeds,
+            "wall_s": round(time.perf_counter() - t0, 1),
+            **{k: m[k] for k in ("mae", "zero_mean", "recall", "precision", "steps_err")},
+            "mae_t1": part(True, False), "mae_t2": part(False, False),
+            "ours_t1": part(True, True), "ours_t2": part(False, True),
+            "loss": loss(m), "claims_holding": m["claims_holding"],
+            "claims_decided": m["claims_decided"], "rows": rows}
 
 
 def main() -> None:
@@ -121,7 +89,8 @@ def report(a, r: dict) -> None:
     print(f"{' '.join(r['overrides']) or '(scenario as is)'}: mae {r['mae']:.2f} "
           f"(T1 {r['mae_t1']:.2f}, ours {r['ours_t1']:.2f}; T2 {r['mae_t2']:.2f}, "
           f"ours {r['ours_t2']:.2f}), zeros {r['zero_mean']:.2f}, recall {r['recall']:.2f}, "
-          f"precision {r['precision']:.2f}, steps err {r['steps_err']:.3f}, {r['wall_s']} s",
+          f"precision {r['precision']:.2f}, steps err {r['steps_err']:.3f}, claims "
+          f"{r['claims_holding']}/{r['claims_decided']}, loss {r['loss']:.2f}, {r['wall_s']} s",
           flush=True)
     if a.json:
         with open(a.json, "a", encoding="utf-8") as fh:

@@ -16,7 +16,7 @@ from .. import __version__, jit
 from ..errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 
 COMMANDS = ["run", "render", "validate", "scenarios", "sweep", "summarize", "plot", "reproduce",
-            "schema", "bench"]
+            "calibrate", "schema", "bench"]
 """Subcommand modules, in the order ``--help`` lists them."""
 
 

@@ -1,0 +1,131 @@
+"""``swarmphys calibrate``: fit the values the paper leaves open to its data (Optuna)."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+
+from ..errors import UsageError
+from ..output import check_folder
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "calibrate", help="fit the scenario values the paper leaves open to its tables (Optuna)",
+        description="Fit scenario values to the paper's known cells (Tables 1-2 and the "
+                    "zeros they imply) with Optuna: loss = mae on the listed cells + mean "
+                    "arrivals on the zeros + steps error + claims missed. Resumable (the "
+                    "study is stored), several seeds per trial with pruning, fresh seeds "
+                    "for the report. Writes best_<model>.yaml, fit_report.md, trials.csv "
+                    "and history.png into --out. See docs/guide/reproduction.md.")
+    p.add_argument("--out", default="calibration", metavar="DIR",
+                   help="output folder (default: calibration)")
+    p.add_argument("--scenario", default=None, metavar="SCENARIO",
+                   help="scenario file or built-in name to start from (default: paper/square9)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
+                   help="override a scenario key for every run (repeatable)")
+    p.add_argument("--param", dest="params", action="append", default=None, metavar="NAME",
+                   help="a value to fit, e.g. gain, lidar_range, obstacle_radius, contacts "
+                        "(repeatable; default: the values that mattered most and the contact "
+                        "model; docs/guide/reproduction.md lists them all)")
+    p.add_argument("--data", default=None, metavar="CSV",
+                   help="fit these known cells (columns w1,w2,arrived,steps) instead of the "
+                        "paper's")
+    p.add_argument("--weights", type=_weights, default=None, metavar="K=W,...",
+                   help="weights of the loss's terms mae, zero_mean, steps_err, "
+                        "claims_missed (default all 1; a term left out keeps 1, 0 drops it)")
+    p.add_argument("--zeros", type=int, default=40, metavar="N",
+                   help="known-zero cells of the paper sampled beside its 39 listed ones "
+                        "(default 40)")
+    p.add_argument("--seeds", type=int, default=2, metavar="N",
+                   help="fit seeds per trial (default 2), --first-seed onwards")
+    p.add_argument("--first-seed", type=int, default=1, metavar="S",
+                   help="the first fit seed (default 1)")
+    p.add_argument("--report-seeds", type=int, default=3, metavar="N",
+                   help="fresh seeds, after the fit seeds, that the best scenarios are "
+                        "reported on (default 3)")
+    p.add_argument("--trials", type=int, default=20, metavar="N",
+                   help="finished trials (complete or pruned) the study should have in all "
+                        "(default 20); a resumed study runs only the rest")
+    p.add_argument("--timeout", type=float, default=None, metavar="S",
+                   help="stop starting trials after S seconds")
+    p.add_argument("--storage", default=None, metavar="URL|FILE",
+                   help="Optuna storage: a database URL or an sqlite file "
+                        "(default DIR/study.db)")
+    p.add_argument("--study-name", default="calibrate", metavar="NAME",
+                   help="the study in the storage (default: calibrate)")
+    p.add_argument("--sampler-seed", type=int, default=0, metavar="S",
+                   help="seed of Optuna's TPE sampler (default 0)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="worker processes for one seed's cells (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=run)
+
+
+def _weights(text: str) -> dict[str, float]:
+    import argparse
+
+    from ..reproduce.fit import WEIGHTS
+
+    out = dict(WEIGHTS)
+    for part in filter(None, (p.strip() for p in text.split(","))):
+        key, _, value = part.partition("=")
+        try:
+            w = float(value)
+        except ValueError:
+            w = -1.0
+        if key not in WEIGHTS or not w >= 0:
+            raise argparse.ArgumentTypeError(
+                f"expected TERM=WEIGHT with TERM one of {', '.join(WEIGHTS)} and a weight "
+                f"≥ 0, got {part!r}")
+        out[key] = w
+    return out
+
+
+def run(args) -> int:
+    try:
+        from ..reproduce import calibrate, fit
+        from ..reproduce.pipeline import PAPER_SCENARIO
+    except ImportError as e:
+        raise UsageError(f"calibrate needs optuna and matplotlib: pip install "
+                         f"'swarmphys[calibrate]' ({e})") from None
+    try:
+        import optuna  # noqa: F401
+    except ImportError as e:
+        raise UsageError(f"calibrate needs optuna: pip install 'swarmphys[calibrate]' ({e})"
+                         ) from None
+    for option, value, least in (("--seeds", args.seeds, 1), ("--report-seeds",
+                                 args.report_seeds, 1), ("--trials", args.trials, 1),
+                                 ("--zeros", args.zeros, 0), ("--jobs", args.jobs, 1)):
+        if value < least:
+            raise UsageError(f"{option} {value}: expected at least {least}")
+    if args.timeout is not None and not args.timeout > 0:
+        raise UsageError(f"--timeout {args.timeout:g}: expected a positive number of seconds")
+    check_folder(args.out, "--out")
+    from ..loading import load_scenario, read_yaml_file
+
+    scenario = args.scenario or PAPER_SCENARIO
+    load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run
+    _, data, _ = read_yaml_file(scenario)
+    cells = fit.read_cells(args.data) if args.data else fit.paper_fit_cells(args.zeros)
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    report_seeds = list(range(seeds[-1] + 1, seeds[-1] + 1 + args.report_seeds))
+    command = "swarmphys " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == ["calibrate"] else ""
+    try:
+        report = calibrate.calibrate(
+            args.out, data, cells, scenario=scenario,
+            params=args.params or calibrate.DEFAULT_PARAMS, overrides=args.overrides,
+            seeds=seeds, report_seeds=report_seeds, trials=args.trials,
+            timeout=args.timeout, storage=args.storage, study_name=args.study_name,
+            sampler_seed=args.sampler_seed, jobs=args.jobs, progress=not args.quiet,
+            command=command, **({"weights": args.weights} if args.weights else {}))
+    except KeyboardInterrupt:
+        print(f"interrupted: the finished trials are kept in the study; the same command "
+              f"continues it (trials so far in {args.out}/trials.csv)", file=sys.stderr)
+        return 130
+    for model, b in report["best"].items():
+        print(f"best {model}: trial {b['trial']}, loss {b['fit_loss']:.3f} on the fit seeds, "
+              f"{b['report_loss']:.3f} on fresh seeds {report['report_seeds']}; "
+              f"{args.out}/{b['file']}")
+    print(f"wrote {args.out}/fit_report.md")
+    return 0

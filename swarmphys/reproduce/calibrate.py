@@ -1,0 +1,395 @@
+"""``swarmphys calibrate``: fit the scenario values the paper leaves open to its
+data with Optuna, minimising :func:`.fit.loss` on the known cells.
+
+Each trial draws the chosen :data:`PARAMS` (Optuna's TPE sampler, seeded), runs
+every fit cell at each fit seed, and reports the loss on the seeds so far after
+each seed, so that the median pruner stops a trial that is already worse than
+the median of earlier trials at that seed. The study lives in an Optuna storage
+(sqlite by default, ``DIR/study.db``): the same command continues it after an
+interruption, up to ``trials`` finished trials in all. The best trial per
+contact model is then run again on fresh seeds the fit never saw, and written
+as a commented scenario YAML beside a fit report and its trial history plot.
+
+Output folder::
+
+    study.db                  the Optuna study (unless --storage names another)
+    trials.csv                one row per trial: number, state, loss, params, seconds
+    history.png               loss per trial and best so far, per contact model
+    best_<model>.yaml         the best scenario of each contact model, commented
+    fit_report.md             settings, loss, best values, fit and fresh-seed measures
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..errors import UsageError
+from ..report import atomic_write
+from .fit import WEIGHTS, evaluate, loss
+
+OUTPUTS = ["trials.csv", "history.png", "fit_report.md"]
+"""Files of the output folder besides ``best_<model>.yaml`` and the study."""
+MEASURES = ("mae", "zero_mean", "recall", "precision", "steps_err", "claims_holding",
+            "claims_decided")
+
+
+@dataclass(frozen=True)
+class Param:
+    """One scenario value to fit: a dotted ``key`` (integer parts index lists) and
+    a float range (``log``: sampled on a log scale) or ``choices``."""
+
+    key: str
+    low: float = 0.0
+    high: float = 0.0
+    log: bool = False
+    choices: tuple[str, ...] = ()
+    note: str = ""
+
+
+PARAMS: dict[str, Param] = {
+    "gain": Param("behaviors.avoid_collision.gain", 0.0003, 0.005, log=True,
+                  note="avoidance gain, m²/s (|V_avoid| = gain / d)"),
+    "goal_speed": Param("behaviors.move_to_goal.speed", 0.05, 0.2, note="goal speed, m/s"),
+    "dt": Param("dt", 0.05, 0.2, note="step, s"),
+    "lidar_range": Param("robots.lidar.range", 0.25, 1.0, note="lidar range, m"),
+    "obstacle_radius": Param("obstacles.0.radius", 0.3, 0.9, note="obstacle radius, m"),
+    "obstacle_x": Param("obstacles.0.center.0", 3.0, 5.0, note="obstacle centre x, m"),
+    "obstacle_y": Param("obstacles.0.center.1", 2.6, 3.4, note="obstacle centre y, m"),
+    "target_radius": Param("target.radius", 0.6, 1.5, note="target radius, m"),
+    "target_x": Param("target.center.0", 5.5, 7.5, note="target centre x, m"),
+    "spacing": Param("robots.formation.spacing", 0.3, 0.6, note="start spacing, m"),
+    "max_speed": Param("robots.max_speed", 0.15, 0.6, note="top speed, m/s"),
+    "max_force": Param("robots.max_force", 2.0, 20.0, log=True, note="top force, N (rigid)"),
+    "crash_robot_robot": Param("collisions.crash_speed.robot_robot", 0.001, 1.0, log=True,
+                               note="crash speed robot–robot, m/s (1 ≈ never: top speed "
+                                    "0.3)"),
+    "crash_robot_obstacle": Param("collisions.crash_speed.robot_obstacle", 0.001, 1.0,
+                                  log=True, note="crash speed robot–obstacle, m/s"),
+    "crash_robot_wall": Param("collisions.crash_speed.robot_wall", 0.001, 1.0, log=True,
+                              note="crash speed robot–wall, m/s"),
+    "contacts": Param("physics.contacts", choices=("kinematic", "rigid"),
+                      note="contact model"),
+}
+"""Fittable values (``--param NAME``) and their search ranges."""
+DEFAULT_PARAMS = ("gain", "lidar_range", "obstacle_radius", "target_radius", "spacing",
+                  "crash_robot_robot", "crash_robot_obstacle", "contacts")
+"""What ``calibrate`` fits without ``--param``: the values that moved the study's
+measures most (docs/guide/reproduction.md), and the contact model."""
+CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
+
+
+def base_data(data: dict, params: Sequence[str]) -> dict:
+    """``data`` ready for the params' overrides: a one-number crash policy is spelled
+    out per category when a per-category crash speed is fitted."""
+    from ..loading import apply_override, scenario_from_data
+
+    if not any(PARAMS[p].key.startswith("collisions.crash_speed.") for p in params):
+        return data
+    col = scenario_from_data(data).collisions
+    return apply_override(data, "collisions.crash_speed",
+                          {c: col.crash_threshold(c) for c in CATEGORIES})
+
+
+def overrides_for(values: dict[str, Any]) -> list[str]:
+    """``--set`` texts for fitted values (param name → value)."""
+    return [f"{PARAMS[n].key}={v!r}" if not isinstance(v, str) else f"{PARAMS[n].key}={v}"
+            for n, v in values.items()]
+
+
+def model_of(data: dict, values: dict[str, Any], overrides: Sequence[str] = ()) -> str:
+    """The contact model of a trial: its ``contacts`` value, else the scenario's."""
+    from ..loading import scenario_from_data
+
+    return values.get("contacts") or scenario_from_data(
+        data, overrides=list(overrides)).physics.contacts
+
+
+def _storage_url(storage: str | None, out: Path) -> str:
+    if storage is None:
+        return f"sqlite:///{(out / 'study.db').resolve()}"
+    return storage if "://" in storage else f"sqlite:///{Path(storage).resolve()}"
+
+
+def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
+              params: Sequence[str] = DEFAULT_PARAMS, overrides: Sequence[str] = (),
+              seeds: Sequence[int] = (1, 2), report_seeds: Sequence[int] = (3, 4, 5),
+              trials: int = 20, timeout: float | None = None, storage: str | None = None,
+              study_name: str = "calibrate", sampler_seed: int = 0, jobs: int = 1,
+              progress: bool = True, weights: dict[str, float] = WEIGHTS,
+              command: str = "") -> dict[str, Any]:
+    """Run (or continue) the study until ``trials`` trials finished (complete or
+    pruned) or ``timeout`` s passed, then write the outputs (module docstring);
+    returns the fit report's data. Ctrl-C stops it after recording the trials so far
+    (KeyboardInterrupt is raised again once trials.csv and history.png are written)."""
+    import optuna
+
+    unknown = [p for p in params if p not in PARAMS]
+    if unknown:
+        raise UsageError(f"--param {unknown[0]}: not a fittable value; expected one of "
+                         f"{', '.join(PARAMS)}")
+    if set(seeds) & set(report_seeds):
+        raise UsageError(f"report seeds {sorted(set(seeds) & set(report_seeds))} are also "
+                         "fit seeds: the report must be on seeds the fit never saw")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    data = base_data(data, params)
+    settings = {"scenario": scenario, "params": list(params), "overrides": list(overrides),
+                "seeds": list(seeds), "cells": [[c.w1, c.w2, c.arrived, c.steps]
+                                                for c in cells],
+                "weights": weights}
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(
+        study_name=study_name, storage=_storage_url(storage, out), load_if_exists=True,
+        direction="minimize", sampler=optuna.samplers.TPESampler(seed=sampler_seed),
+        pruner=optuna.pruners.MedianPruner(n_startup_trials=4, n_warmup_steps=0))
+    known = study.user_attrs.get("settings")
+    if known is None:
+        study.set_user_attr("settings", settings)
+    elif json.loads(json.dumps(known)) != json.loads(json.dumps(settings)):
+        differ = [k for k in settings if known.get(k) != json.loads(json.dumps(settings[k]))]
+        raise UsageError(f"study {study_name!r} in {_storage_url(storage, out)} was made with "
+                         f"other {', '.join(differ)}; use another --study-name or --out")
+
+    def objective(trial) -> float:
+        values = {}
+        for name in params:
+            p = PARAMS[name]
+            values[name] = (trial.suggest_categorical(name, list(p.choices)) if p.choices
+                            else trial.suggest_float(name, p.low, p.high, log=p.log))
+        t0 = time.perf_counter()
+
+        def after_seed(i: int, m: dict) -> None:
+            trial.report(loss(m, weights), i)
+            if i + 1 < len(seeds) and trial.should_prune():
+                raise optuna.TrialPruned(f"pruned after seed {seeds[i]}")
+
+        m = evaluate(data, [*overrides, *overrides_for(values)], cells, seeds, jobs=jobs,
+                     after_seed=after_seed)
+        for k in MEASURES:
+            trial.set_user_attr(k, m[k])
+        trial.set_user_attr("seconds", round(time.perf_counter() - t0, 2))
+        return loss(m, weights)
+
+    def show(study, trial) -> None:
+        if not progress:
+            return
+        done = _finished(study)
+        best = _best(study)
+        value = "–" if trial.value is None else f"{trial.value:.3f}"
+        last = trial.intermediate_values
+        if trial.state.name == "PRUNED" and last:
+            value = f"{last[max(last)]:.3f} after {max(last) + 1} seed(s)"
+        print(f"trial {trial.number} ({done}/{trials}): {trial.state.name.lower()}, loss "
+              f"{value}; best {'–' if best is None else f'{best.value:.3f}'}; "
+              + ", ".join(f"{k}={_fmt(v)}" for k, v in trial.params.items()), flush=True)
+
+    t0 = time.perf_counter()
+    interrupted = False
+    remaining = trials - _finished(study)
+    if remaining > 0:
+        if progress:
+            print(f"calibrate: {remaining} trial(s) to run ({_finished(study)} in the study), "
+                  f"{len(cells)} cells × {len(seeds)} seeds each", flush=True)
+        try:
+            study.optimize(objective, n_trials=remaining, timeout=timeout, callbacks=[show],
+                           catch=())
+        except KeyboardInterrupt:
+            interrupted = True
+    wall = time.perf_counter() - t0
+    rows = trial_rows(study)
+    _write(out / "trials.csv", _csv(rows))
+    from .figures import save
+
+    save(history_figure(rows), out / "history.png")
+    if interrupted:
+        raise KeyboardInterrupt
+    best = best_per_model(study, data, overrides)
+    if not best:
+        raise UsageError(f"study {study_name!r} has no finished trial to report")
+    results = {}
+    for model, trial in best.items():
+        values = dict(trial.params)
+        if progress:
+            print(f"calibrate: best {model} trial {trial.number} on the report seeds "
+                  f"{list(report_seeds)}", flush=True)
+        fresh = evaluate(data, [*overrides, *overrides_for(values)], cells, report_seeds,
+                         jobs=jobs)
+        results[model] = {"trial": trial.number, "values": values, "fit_loss": trial.value,
+                          "fit": {k: trial.user_attrs.get(k) for k in MEASURES},
+                          "report_loss": loss(fresh, weights),
+                          "report": {k: fresh[k] for k in MEASURES},
+                          "file": f"best_{model}.yaml"}
+        _write(out / f"best_{model}.yaml",
+               best_yaml(data, [*overrides, *overrides_for(values)], model, results[model],
+                         scenario, seeds, report_seeds, command))
+    report = {"settings": settings, "report_seeds": list(report_seeds), "trials": rows,
+              "wall_time_s": round(wall, 1), "best": results, "command": command,
+              "storage": _storage_url(storage, out), "study_name": study_name}
+    _write(out / "fit_report.md", report_markdown(report))
+    return report
+
+
+def _finished(study) -> int:
+    return sum(t.state.name in ("COMPLETE", "PRUNED") for t in study.trials)
+
+
+def _best(study):
+    done = [t for t in study.trials if t.state.name == "COMPLETE"]
+    return min(done, key=lambda t: t.value) if done else None
+
+
+def best_per_model(study, data: dict, overrides: Sequence[str] = ()) -> dict[str, Any]:
+    """Contact model → its lowest-loss complete trial (models in :data:`PARAMS` order)."""
+    best: dict[str, Any] = {}
+    for t in study.trials:
+        if t.state.name != "COMPLETE":
+            continue
+        model = model_of(data, t.params, overrides)
+        if model not in best or t.value < best[model].value:
+            best[model] = t
+    order = PARAMS["contacts"].choices
+    return {m: best[m] for m in sorted(best, key=order.index)}
+
+
+def trial_rows(study) -> list[dict[str, Any]]:
+    rows = []
+    for t in study.trials:
+        last = t.intermediate_values
+        rows.append({"number": t.number, "state": t.state.name.lower(),
+                     "loss": t.value if t.value is not None else
+                     (last[max(last)] if last else math.nan),
+                     "seeds_run": (max(last) + 1) if last else 0,
+                     "seconds": t.user_attrs.get("seconds", math.nan), **t.params})
+    return rows
+
+
+def _csv(rows: list[dict]) -> str:
+    import pandas as pd
+
+    return pd.DataFrame(rows).to_csv(index=False)
+
+
+def history_figure(rows: list[dict]):
+    """Loss of every finished trial (pruned ones hollow, at their last reported loss)
+    and the best so far, one colour per contact model."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 4.0), layout="constrained")
+    ax = fig.add_subplot()
+    models = sorted({r.get("contacts", "") for r in rows})
+    for model in models:
+        mine = [r for r in rows if r.get("contacts", "") == model
+                and r["state"] in ("complete", "pruned")]
+        done = [r for r in mine if r["state"] == "complete"]
+        label = model or "trials"
+        (pts,) = ax.plot([r["number"] for r in done], [r["loss"] for r in done], "o", ms=4,
+                         label=f"{label}: complete")
+        pruned = [r for r in mine if r["state"] == "pruned"]
+        ax.plot([r["number"] for r in pruned], [r["loss"] for r in pruned], "o", ms=4,
+                mfc="none", color=pts.get_color(), label=f"{label}: pruned")
+        best, xs, ys = math.inf, [], []
+        for r in done:
+            best = min(best, r["loss"])
+            xs.append(r["number"])
+            ys.append(best)
+        ax.step(xs, ys, where="post", color=pts.get_color(), label=f"{label}: best so far")
+    ax.set_xlabel("trial")
+    ax.set_ylabel("loss (mae + zeros + steps error + claims missed)")
+    ax.set_title("Calibration: trial history", fontsize=10)
+    ax.grid(alpha=0.3)
+    if rows:
+        ax.legend(fontsize=7)
+    return fig
+
+
+def best_yaml(data: dict, overrides: Sequence[str], model: str, result: dict, scenario: str,
+              seeds: Sequence[int], report_seeds: Sequence[int], command: str) -> str:
+    """The scenario with the fitted values applied, as YAML under a comment header
+    (what was fitted, the loss and measures on fit and fresh seeds, the command)."""
+    from ..loading import apply_override, parse_override, scenario_from_data
+
+    fitted = data
+    for text in overrides:
+        fitted = apply_override(fitted, *parse_override(text))
+    fitted = {**fitted, "name": f"{fitted.get('name', 'scenario')}-calibrated-{model}"}
+    scenario_from_data(fitted)  # a best scenario that does not load is a bug here
+    fit, rep = result["fit"], result["report"]
+    lines = ["# yaml-language-server: $schema=../../docs/scenario.schema.json",
+             f"# Calibrated by `swarmphys calibrate` from {scenario}: the best {model} trial "
+             f"(number {result['trial']}).",
+             f"# Fitted on seeds {list(seeds)}: loss {result['fit_loss']:.3f} "
+             f"({_measures_text(fit)}).",
+             f"# On fresh seeds {list(report_seeds)}: loss {result['report_loss']:.3f} "
+             f"({_measures_text(rep)}).",
+             "# Fitted values (the rest is the source scenario's):"]
+    lines += [f"#   {PARAMS[n].key} = {_fmt(v)}   # {PARAMS[n].note}"
+              for n, v in result["values"].items()]
+    if command:
+        lines.append(f"# Command: {command}")
+    body = yaml.safe_dump(fitted, sort_keys=False, allow_unicode=True, width=100)
+    return "\n".join(lines) + "\n" + body
+
+
+def _measures_text(m: dict) -> str:
+    return (f"mae {_fmt(m['mae'])}, zeros {_fmt(m['zero_mean'])}, recall "
+            f"{_fmt(m['recall'])}, precision {_fmt(m['precision'])}, steps error "
+            f"{_fmt(m['steps_err'])}, claims {m['claims_holding']}/{m['claims_decided']}")
+
+
+def report_markdown(r: dict) -> str:
+    s = r["settings"]
+    states: dict[str, int] = {}
+    for t in r["trials"]:
+        states[t["state"]] = states.get(t["state"], 0) + 1
+    lines = ["# Calibration report", "",
+             f"Scenario `{s['scenario']}`"
+             + (f" with `{' '.join(s['overrides'])}`" if s["overrides"] else "")
+             + f"; {len(s['cells'])} cells; fit seeds {s['seeds']}, report seeds "
+               f"{r['report_seeds']} (never seen by the fit); study `{r['study_name']}` in "
+               f"`{r['storage']}`; this call {r['wall_time_s']:.0f} s; trials: "
+             + ", ".join(f"{n} {k}" for k, n in sorted(states.items())) + ".", "",
+             "Loss = " + " + ".join(f"{w:g} × {k}" for k, w in s["weights"].items())
+             + " (docs/guide/reproduction.md, `swarmphys.reproduce.fit`).", ""]
+    if r["command"]:
+        lines += [f"    {r['command']}", ""]
+    lines += ["| value | range | " + " | ".join(f"best {m}" for m in r["best"]) + " |",
+              "|---|---|" + "---|" * len(r["best"])]
+    for name in s["params"]:
+        p = PARAMS[name]
+        rng = ", ".join(p.choices) if p.choices else f"{p.low:g} … {p.high:g}" + (
+            " (log)" if p.log else "")
+        lines.append(f"| `{p.key}` ({p.note}) | {rng} | " + " | ".join(
+            _fmt(b["values"].get(name)) for b in r["best"].values()) + " |")
+    lines += ["", "| model | trial | seeds | loss | mae | zeros | recall | precision | "
+              "steps error | claims holding |", "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for model, b in r["best"].items():
+        for which, m, value in (("fit", b["fit"], b["fit_loss"]),
+                                ("fresh", b["report"], b["report_loss"])):
+            lines.append(f"| {model} ({b['file']}) | {b['trial']} | {which} | {value:.3f} | "
+                         f"{_fmt(m['mae'])} | {_fmt(m['zero_mean'])} | {_fmt(m['recall'])} | "
+                         f"{_fmt(m['precision'])} | {_fmt(m['steps_err'])} | "
+                         f"{m['claims_holding']}/{m['claims_decided']} |")
+    lines += ["", "![trial history](history.png)", "",
+              "Every trial, with its loss and values: `trials.csv`."]
+    return "\n".join(lines) + "\n"
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.4g}"
+    return str(v)
+
+
+def _write(path: Path, text_or_none: str) -> None:
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text_or_none, encoding="utf-8"))
