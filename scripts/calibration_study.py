@@ -1,9 +1,9 @@
 """A first calibration study: how far one scenario is from the paper's data.
 
 Runs the 39 listed cells of Tables 1 and 2 and a fixed sample of the cells the
-tables imply are zeros (:func:`swarmphys.reproduce.fit.paper_fit_cells`) with a
+tables imply are zeros (:func:`swarmphys.experiments.reproduce.fit.paper_fit_cells`) with a
 few seeds, serially (one core), and prints the measures of issue 13's targets
-and the loss of ``swarmphys calibrate`` (:mod:`swarmphys.reproduce.fit`).
+and the loss of ``swarmphys calibrate`` (:mod:`swarmphys.experiments.reproduce.fit`).
 
     python scripts/calibration_study.py --set behaviors.avoid_collision.gain=0.002
     python scripts/calibration_study.py --scenario scenarios/paper/square9.yaml --seeds 3
@@ -26,8 +26,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from swarmphys.loading import read_yaml_file  # noqa: E402
-from swarmphys.reproduce.fit import evaluate, loss, paper_fit_cells  # noqa: E402
+from swarmphys.experiments.reproduce.fit import evaluate, loss, paper_fit_cells  # noqa: E402
+from swarmphys.spec.loading import read_yaml_file  # noqa: E402
 
 SEARCH: dict[str, tuple] = {
     "behaviors.avoid_collision.gain": (0.0007, 0.001, 0.0015, 0.002),

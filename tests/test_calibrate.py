@@ -11,9 +11,9 @@ import pytest
 pytest.importorskip("optuna")
 
 from swarmphys.cli import main  # noqa: E402
-from swarmphys.loading import read_yaml_file  # noqa: E402
-from swarmphys.reproduce import fit  # noqa: E402
-from swarmphys.reproduce.paper import KnownCell  # noqa: E402
+from swarmphys.spec.loading import read_yaml_file  # noqa: E402
+from swarmphys.experiments.reproduce import fit  # noqa: E402
+from swarmphys.experiments.reproduce.paper import KnownCell  # noqa: E402
 
 SCENARIO = "paper/square9_kinematic"
 SETS = ["max_steps=300", "obstacles=[]"]
@@ -112,7 +112,7 @@ def test_ctrl_c_keeps_the_finished_trials_and_the_study_resumes(tmp_path, data_c
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    from swarmphys.reproduce import calibrate
+    from swarmphys.experiments.reproduce import calibrate
 
     monkeypatch.setattr(calibrate, "evaluate", interrupt_third)
     assert main(_args(tmp_path, data_csv, 4)) == 130

@@ -8,8 +8,8 @@ import pandas as pd
 import pytest
 
 from swarmphys.cli import main
-from swarmphys.reproduce import pipeline
-from swarmphys.reproduce.tables import MODEL_COLUMNS, paper_table
+from swarmphys.experiments.reproduce import pipeline
+from swarmphys.experiments.reproduce.tables import MODEL_COLUMNS, paper_table
 
 GRID = ["--w1", "0.5,9.5", "--w2", "0.1,2", "--seeds", "2", "--set", "max_steps=260",
         "--jobs", "1", "--quiet"]

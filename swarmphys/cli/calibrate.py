@@ -6,7 +6,7 @@ import shlex
 import sys
 
 from ..errors import UsageError
-from ..output import check_folder
+from ..output.files import check_folder
 
 
 def add_parser(sub) -> None:
@@ -65,7 +65,7 @@ def add_parser(sub) -> None:
 def _weights(text: str) -> dict[str, float]:
     import argparse
 
-    from ..reproduce.fit import WEIGHTS
+    from ..experiments.reproduce.fit import WEIGHTS
 
     out = dict(WEIGHTS)
     for part in filter(None, (p.strip() for p in text.split(","))):
@@ -84,8 +84,8 @@ def _weights(text: str) -> dict[str, float]:
 
 def run(args) -> int:
     try:
-        from ..reproduce import calibrate, fit
-        from ..reproduce.pipeline import PAPER_SCENARIO
+        from ..experiments.reproduce import calibrate, fit
+        from ..experiments.reproduce.pipeline import PAPER_SCENARIO
     except ImportError as e:
         raise UsageError(f"calibrate needs optuna and matplotlib: pip install "
                          f"'swarmphys[calibrate]' ({e})") from None
@@ -102,7 +102,7 @@ def run(args) -> int:
     if args.timeout is not None and not args.timeout > 0:
         raise UsageError(f"--timeout {args.timeout:g}: expected a positive number of seconds")
     check_folder(args.out, "--out")
-    from ..loading import load_scenario, read_yaml_file
+    from ..spec.loading import load_scenario, read_yaml_file
 
     scenario = args.scenario or PAPER_SCENARIO
     load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run

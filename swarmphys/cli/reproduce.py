@@ -6,7 +6,7 @@ import os
 import sys
 
 from ..errors import UsageError
-from ..output import check_distinct, check_folder
+from ..output.files import check_distinct, check_folder
 from .common import scenario_file
 
 
@@ -64,8 +64,8 @@ def _values(text: str) -> list[float]:
 
 def run(args) -> int:
     try:
-        from ..reproduce import pipeline
-        from ..reproduce.claims import check_claims, verdicts_text
+        from ..experiments.reproduce import pipeline
+        from ..experiments.reproduce.claims import check_claims, verdicts_text
     except ImportError as e:
         raise UsageError(f"reproduce needs matplotlib: pip install "
                          f"'swarmphys[reproduce]' ({e})") from None
@@ -85,10 +85,10 @@ def run(args) -> int:
     check_distinct({f"--out {args.out}:": os.path.join(args.out, name)
                     for name in pipeline.output_names(args.sensitivity, args.model)},
                    {"--scenario": scenario_file(scenario)})
-    from ..loading import load_scenario
+    from ..spec.loading import load_scenario
 
     load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run
-    from ..sweep import SweepFailed
+    from ..experiments.sweep import SweepFailed
 
     grid = dict(quick=args.quick, w1s=args.w1, w2s=args.w2, seeds=args.seeds,
                 scenario=scenario, jobs=args.jobs, progress=not args.quiet, resume=args.resume)
@@ -120,8 +120,8 @@ def run(args) -> int:
 
 
 def _check(pipeline, folder: str, command: str) -> None:
-    from ..reproduce.claims import check_claims, verdicts_text
-    from ..results import failed_count, ok_rows, read_results
+    from ..experiments.reproduce.claims import check_claims, verdicts_text
+    from ..experiments.results import failed_count, ok_rows, read_results
 
     csv_path = os.path.join(folder, "results.csv")
     if not os.path.isfile(csv_path):
