@@ -11,9 +11,9 @@ import pytest
 pytest.importorskip("optuna")
 
 from swarmphys.cli import main  # noqa: E402
-from swarmphys.spec.loading import read_yaml_file  # noqa: E402
 from swarmphys.experiments.reproduce import fit  # noqa: E402
 from swarmphys.experiments.reproduce.paper import KnownCell  # noqa: E402
+from swarmphys.spec.loading import read_yaml_file  # noqa: E402
 
 SCENARIO = "paper/square9_kinematic"
 SETS = ["max_steps=300", "obstacles=[]"]
