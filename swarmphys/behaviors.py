@@ -29,10 +29,10 @@ from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
-from numba import njit
 from pydantic import BaseModel, ConfigDict, Field
 
 from .errors import SwarmphysError
+from .jit import kernel
 from .scenario import MAX_GAIN, MAX_LENGTH, MAX_WEIGHT
 
 MIN_READING = 1e-3
@@ -75,13 +75,13 @@ class Observations:
 # would (same operations, same order), so results do not depend on the form.
 
 
-@njit(cache=True)
+@kernel
 def _goal_direction(target, leader, has_leader):
     n = leader.shape[0]
     out = np.zeros((n, 2))
     for i in range(n):
         dx, dy = target[0] - leader[i, 0], target[1] - leader[i, 1]
-        norm = math.hypot(dx, dy)
+        norm = np.hypot(dx, dy)
         if has_leader[i] and norm > 0:
             out[i, 0], out[i, 1] = dx / norm, dy / norm
     return out
@@ -172,7 +172,7 @@ class AvoidCollisionParams(BehaviorParams):
     mode: Literal["perpendicular", "repulsive"] = "perpendicular"
 
 
-@njit(cache=True)
+@kernel
 def _avoid(readings, cos_ray, sin_ray, goal, gain, perpendicular):
     """Per robot: the closest ray k (lowest index on ties), |V| = gain / max(d, 1 mm),
     direction away from ray k (repulsive) or perpendicular to it (the rule of
@@ -256,13 +256,13 @@ def keep_distance(obs: Observations, p: KeepDistanceParams) -> np.ndarray:
     return _keep_distance(obs.leader, obs.positions, obs.has_leader, ref, p.gain)
 
 
-@njit(cache=True)
+@kernel
 def _keep_distance(leader, positions, has_leader, ref, gain):
     n = positions.shape[0]
     out = np.zeros((n, 2))
     for i in range(n):
         rx, ry = leader[i, 0] - positions[i, 0], leader[i, 1] - positions[i, 1]
-        dist = math.hypot(rx, ry)
+        dist = np.hypot(rx, ry)
         if has_leader[i] and dist > 0:
             f = gain * (dist - ref[i]) / dist
             out[i, 0], out[i, 1] = f * rx, f * ry

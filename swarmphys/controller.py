@@ -4,13 +4,11 @@ paper's two behaviors), clipped to ``max_speed``. The result is each robot's
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from numba import njit
 
 from .behaviors import Observations, get_behavior
 from .errors import SimulationError
+from .jit import kernel
 from .scenario import Scenario
 
 
@@ -84,19 +82,19 @@ def clip_speed(v: np.ndarray, max_speed: np.ndarray | float) -> np.ndarray:
     return _clip(np.ascontiguousarray(v, dtype=float), limit)
 
 
-@njit(cache=True)
+@kernel
 def _clip(v, limit):
     """limit: (1,) for every row, or (N,) one per row."""
     out = np.empty_like(v)
     for i in range(v.shape[0]):
         lim = limit[i] if limit.shape[0] > 1 else limit[0]
-        speed = math.hypot(v[i, 0], v[i, 1])
+        speed = np.hypot(v[i, 0], v[i, 1])
         scale = lim / speed if speed > lim else 1.0
         out[i, 0], out[i, 1] = v[i, 0] * scale, v[i, 1] * scale
     return out
 
 
-@njit(cache=True)
+@kernel
 def _add_weighted(total, weight, v):
     """``total += weight * v`` in place, as numpy evaluates it."""
     for i in range(total.shape[0]):

@@ -10,18 +10,29 @@ it from ``wall_time``: a reported speed is the simulator's, never the compiler's
 Where the cache goes is numba's choice: ``__pycache__`` beside the sources when
 that folder is writable, else a per-user folder (``~/.cache/numba`` on Linux),
 or ``NUMBA_CACHE_DIR`` when set (see docs/performance.md).
+
+Every kernel is declared with :func:`kernel`, so :func:`interpret` can run them
+all as their own Python source instead (``py_func``): the same IEEE-754 double
+arithmetic, hence the same bits (tests/test_interpreted.py), for a first run
+that would otherwise spend seconds compiling (:mod:`swarmphys.warmup`).
 """
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
 
+import numba
 from numba.core import event
 
-_state = {"depth": 0, "start": 0.0, "seconds": 0.0, "compiled": 0}
+_state = {"depth": 0, "start": 0.0, "seconds": 0.0, "compiled": 0, "interpreting": False}
 _on_compile: list[Callable[[], None]] = []
+_kernels: dict[Callable, numba.core.registry.CPUDispatcher] = {}
+"""Every kernel's Python function → its numba dispatcher."""
+_ready: list[Callable[[], bool]] = []
+"""While interpreting: the test :func:`poll` asks whether the compiled kernels are ready."""
 
 
 class _LockWatch(event.Listener):
@@ -77,3 +88,65 @@ def on_compile(hook: Callable[[], None]):
     finally:
         if hook in _on_compile:
             _on_compile.remove(hook)
+
+
+def kernel(fn: Callable) -> Callable:
+    """``numba.njit(cache=True)`` (never ``fastmath``: every operation rounds as the
+    numpy or C it mirrors), registered so that :func:`interpret` can swap it for ``fn``.
+
+    Kernels call libm through numpy's spelling where CPython has its own code:
+    ``np.hypot`` (libm's ``hypot`` compiled and interpreted) rather than
+    ``math.hypot`` (CPython rounds differently from libm in ~0.6 % of calls).
+    """
+    compiled = numba.njit(cache=True)(fn)
+    _kernels[fn] = compiled
+    return fn if _state["interpreting"] else compiled
+
+
+def kernels() -> dict[Callable, Callable]:
+    """Every kernel declared so far: its Python function → its numba dispatcher."""
+    return dict(_kernels)
+
+
+def interpreting() -> bool:
+    return _state["interpreting"]
+
+
+def interpret(on: bool, ready: Callable[[], bool] | None = None) -> None:
+    """Run every kernel as Python (on) or compiled (off) from the next call on.
+
+    Rebinds the names of the kernels in every ``swarmphys`` module (kernels call
+    each other and are called through module globals), so a run can switch
+    between steps: both forms give the same bits. ``ready``: while interpreting,
+    :func:`poll` switches back to the compiled kernels once ``ready()`` is true.
+    """
+    _ready[:] = [ready] if on and ready is not None else []
+    if on == _state["interpreting"]:
+        return
+    swap = ({id(c): f for f, c in _kernels.items()} if on
+            else {id(f): c for f, c in _kernels.items()})
+    for name, module in list(sys.modules.items()):
+        if name == "swarmphys" or name.startswith("swarmphys."):
+            names = vars(module)
+            for key, value in list(names.items()):
+                new = swap.get(id(value))
+                if new is not None:
+                    names[key] = new
+    _state["interpreting"] = on
+
+
+def poll() -> None:
+    """Between steps: leave the interpreter once the compiled kernels are ready."""
+    if _ready and _ready[0]():
+        interpret(False)
+
+
+@contextmanager
+def kept_as_is():
+    """Restore on exit whether the kernels run compiled or interpreted."""
+    was, ready = _state["interpreting"], list(_ready)
+    try:
+        yield
+    finally:
+        interpret(was)
+        _ready[:] = ready

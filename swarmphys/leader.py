@@ -19,8 +19,8 @@ computed exactly as without communication.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from .jit import kernel
 from .scenario import RobotLeader, Scenario
 
 
@@ -130,7 +130,7 @@ class LeaderEstimator:
         return np.array([x, y]) if count else None
 
 
-@njit(cache=True)
+@kernel
 def _active_mean(positions, active):
     """Mean position of the active rows and their count: eq. (3), summed row by row
     as ``positions[active].mean(axis=0)`` sums them, so the same bits."""

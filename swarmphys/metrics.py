@@ -6,7 +6,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from .jit import kernel
 
 _PAIRWISE_MAX = 500
 """Up to this many robots, all pairs are compared; above, pairs in neighbouring grid cells."""
@@ -36,7 +37,7 @@ def min_gap(positions: np.ndarray, radius: float, present: np.ndarray | None = N
     return float(dist[:, 1].min()) - 2 * radius
 
 
-@njit(cache=True)
+@kernel
 def _min_dist2(p, present):
     """Smallest squared centre distance over all pairs of present rows, m²."""
     best = np.inf
@@ -49,7 +50,7 @@ def _min_dist2(p, present):
     return best
 
 
-@njit(cache=True)
+@kernel
 def _min_dist2_near(p, cell):
     """:func:`_min_dist2` over the pairs in the same or adjacent square cells of side
     ``cell``: exact whenever the closest pair is less than ``cell`` apart. inf when
@@ -86,14 +87,14 @@ def _min_dist2_near(p, cell):
     return best
 
 
-@njit(cache=True)
+@kernel
 def _speeds(velocities, active):
     """|v| of the active robots, in robot order, m/s."""
     out = np.empty(np.count_nonzero(active))
     k = 0
     for i in range(velocities.shape[0]):
         if active[i]:
-            out[k] = math.hypot(velocities[i, 0], velocities[i, 1])
+            out[k] = np.hypot(velocities[i, 0], velocities[i, 1])
             k += 1
     return out
 

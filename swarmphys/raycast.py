@@ -31,8 +31,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from .jit import kernel
 
 POLY_PARALLEL = 10e-6
 """Munk2D skips a polygon face when |a·n − b·n| is below this (its literal ``10e-6``)."""
@@ -40,7 +41,7 @@ POLY_PARALLEL = 10e-6
 DBL_MIN = 2.2250738585072014e-308
 """C's ``DBL_MIN``, which Chipmunk adds in ``cpvnormalize``."""
 
-_jit = numba.njit(cache=True)  # never fastmath: see above
+_jit = kernel  # never fastmath: see above
 
 
 @_jit

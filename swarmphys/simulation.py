@@ -15,7 +15,6 @@ from dataclasses import asdict
 from enum import IntEnum
 
 import numpy as np
-from numba import njit
 
 from . import jit
 from .behaviors import Observations
@@ -23,6 +22,7 @@ from .controller import BehaviorOutputError, Controller
 from .errors import SimulationError
 from .events import CollisionRecorder
 from .faults import LEAVES_SWARM, FaultInjector, fault_row
+from .jit import kernel
 from .leader import LeaderEstimator
 from .lidar import LIDARS, add_noise
 from .metrics import Metrics
@@ -44,7 +44,7 @@ class Status(IntEnum):
 _ACTIVE = int(Status.ACTIVE)  # a plain int: comparing with an IntEnum member is slower
 
 
-@njit(cache=True)
+@kernel
 def _speed_bound(velocities, command):
     """Fastest speed any body has or is commanded this step, m/s.
 
@@ -53,9 +53,9 @@ def _speed_bound(velocities, command):
     """
     fastest = 0.0
     for i in range(velocities.shape[0]):
-        fastest = max(fastest, math.hypot(velocities[i, 0], velocities[i, 1]))
+        fastest = max(fastest, np.hypot(velocities[i, 0], velocities[i, 1]))
     for i in range(command.shape[0]):
-        fastest = max(fastest, math.hypot(command[i, 0], command[i, 1]))
+        fastest = max(fastest, np.hypot(command[i, 0], command[i, 1]))
     return fastest
 
 
@@ -184,6 +184,7 @@ class Simulation:
         """Advance one control step; returns False once the run has ended."""
         if self.done:
             return False
+        jit.poll()
         clock = self.clock
         t0 = clock()
         k0 = jit.seconds()
@@ -369,7 +370,7 @@ class Simulation:
                 self.end_reason = "stall"
 
 
-@njit(cache=True)
+@kernel
 def _first_non_finite(pos, vel, rows):
     """First i with ``rows[i]`` whose position or velocity is not finite, else −1."""
     for i in range(pos.shape[0]):
@@ -379,19 +380,19 @@ def _first_non_finite(pos, vel, rows):
     return -1
 
 
-@njit(cache=True)
+@kernel
 def _new_arrivals(pos, center, radius, status, arrival_step):
     """Indices of active robots not yet arrived whose centre is within ``radius`` of
     ``center`` (SPEC §1.7); removed robots (NaN) never are."""
     out = []
     for i in range(pos.shape[0]):
         if status[i] == _ACTIVE and arrival_step[i] < 0 and \
-                math.hypot(pos[i, 0] - center[0], pos[i, 1] - center[1]) <= radius:
+                np.hypot(pos[i, 0] - center[0], pos[i, 1] - center[1]) <= radius:
             out.append(i)
     return np.array(out, dtype=np.int64)
 
 
-@njit(cache=True)
+@kernel
 def _not_arrived(active, arrival_step):
     """Active robots that have not arrived; −1 when no robot is active."""
     count, left = 0, 0
@@ -403,11 +404,11 @@ def _not_arrived(active, arrival_step):
     return left if count else -1
 
 
-@njit(cache=True)
+@kernel
 def _still(pos, before, active, distance):
     """No active robot moved more than ``distance`` m between ``before`` and ``pos``."""
     for i in range(pos.shape[0]):
         if active[i] and not \
-                math.hypot(pos[i, 0] - before[i, 0], pos[i, 1] - before[i, 1]) <= distance:
+                np.hypot(pos[i, 0] - before[i, 0], pos[i, 1] - before[i, 1]) <= distance:
             return False
     return True

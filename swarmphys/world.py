@@ -17,10 +17,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pymunk
 import pymunk.batch as pb
-from numba import njit
 
 from .errors import ScenarioError
 from .formation import check_separation, formation_positions
+from .jit import kernel
 from .scenario import (
     COLLISION_SLOP_FRACTION,
     BoxObstacle,
@@ -203,7 +203,7 @@ class World:
         self._raw = None
 
 
-@njit(cache=True)
+@kernel
 def _gather(state, rows, fixed):
     """(N, 2) positions and velocities of the robots from batch rows [x, y, vx, vy];
     a robot with no row (-1) keeps its ``fixed`` position and has zero velocity."""
@@ -219,10 +219,10 @@ def _gather(state, rows, fixed):
     return pos, vel
 
 
-@njit(cache=True)
+@kernel
 def _with_velocities(state, rows, velocity):
     """Every body's velocity (bodies, 2) from the batch ``state``, rows ``rows`` replaced."""
-    vel = np.ascontiguousarray(state[:, 2:4])
+    vel = state[:, 2:4].copy()
     for k in range(rows.shape[0]):
         vel[rows[k], 0], vel[rows[k], 1] = velocity[k, 0], velocity[k, 1]
     return vel

@@ -12,3 +12,7 @@ settings.register_profile("ci", max_examples=100, deadline=None, derandomize=Tru
 settings.register_profile("long", max_examples=2500, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+# A first run with numba's cache cold steps small swarms interpreted and compiles
+# in a background process (swarmphys.warmup): never in tests unless a test asks.
+os.environ.setdefault("SWARMPHYS_FIRST_RUN", "compile")

@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        with jit.on_compile(functools.partial(_say_compiling, os.getpid())):
+        with jit.on_compile(functools.partial(_say_compiling, os.getpid())), jit.kept_as_is():
             return int(args.func(args) or 0)
     except (ScenarioError, UsageError) as e:
         print(f"error: {e}", file=sys.stderr)

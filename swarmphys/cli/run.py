@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import sys
 
+from .. import warmup
 from ..draw import import_pygame
 from ..errors import MissingDependencyError, ScenarioError, SimulationError
 from ..events import CATEGORIES, EventStream
@@ -35,9 +36,16 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
+INTERPRETED = ("first run on this machine: the kernels compile in the background for the "
+               "next runs; this one steps them in Python (same results, slower)")
+"""Said on stderr when a small swarm's first run is interpreted (:mod:`swarmphys.warmup`)."""
+
+
 def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs) -> Simulation:
     """Load a scenario and build its world; world-level errors name the file too."""
     sc = load_scenario(path, overrides, seed)
+    if warmup.first_run(sc.robots.count, sc.robots.lidar.rays):
+        print(INTERPRETED, file=sys.stderr, flush=True)
     try:
         return Simulation(sc, **kwargs)
     except ScenarioError as e:

@@ -1,0 +1,204 @@
+"""A first run without waiting for numba: small swarms step interpreted while the
+kernels compile in a detached background process.
+
+On a machine whose numba cache does not hold this version's kernels (a fresh
+install, an upgrade, a new CPU), compiling them costs ~7 s of CPU. A small
+swarm runs its whole first run in less, stepping the kernels as Python
+(:func:`swarmphys.jit.interpret`, same bits), while a background process
+(``python -m swarmphys.warmup --background``: nice 19, its own session, at most
+one at a time by a lock file) compiles them into numba's cache. The next run
+loads them compiled; a run still stepping when they are ready switches to them
+between two steps. Large swarms (more than :data:`MAX_INTERPRETED` robot × ray
+pairs) compile in the foreground as before.
+
+The cache is known warm by a marker this module writes, once every kernel is
+compiled, beside numba's files: keyed by the numba, Python and swarmphys
+versions, the kernels' source files (numba's own stamp: mtime and size) and the
+CPU, and naming the index files numba wrote, which must still exist.
+``SWARMPHYS_FIRST_RUN=compile`` turns all of this off (compile in the
+foreground, no background process). ``python -m swarmphys.warmup`` compiles
+in the foreground, or waits for a background compile to finish. See
+docs/performance.md.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from . import __version__, jit
+
+MODE_VARIABLE = "SWARMPHYS_FIRST_RUN"
+"""``auto`` (default): small first runs are interpreted; ``compile``: never."""
+
+MAX_INTERPRETED = 300
+"""Largest robots × lidar rays a first run steps interpreted (square9: 108). Python
+steps the kernels at ~15–30 µs per robot-ray, ~6 ms a step here, so the 7 s of
+compiling would pay off only after ~1,000 steps; beyond, compiling first is faster."""
+
+MARKER = "swarmphys-kernels.json"
+LOCK = "swarmphys-kernels.lock"
+LOG = "swarmphys-kernels.log"
+WARM_STEPS = 30
+"""Steps of each built-in run the background compile takes: every kernel is called
+with the argument types of a run (signatures), so the next run compiles nothing."""
+
+
+def _dispatchers():
+    from . import simulation  # noqa: F401  (declares, through its imports, every kernel)
+
+    return jit.kernels()
+
+
+def folder() -> Path:
+    """numba's cache folder of the kernels (where it chose to write, see :mod:`swarmphys.jit`)."""
+    from . import raycast
+
+    scan = raycast.cast_scan
+    return Path(_dispatchers().get(scan, scan)._cache._cache_path)
+
+
+def _key(kernels) -> str:
+    import llvmlite.binding as ll
+    import numba
+
+    files = sorted({f.__code__.co_filename for f in kernels})
+    stamps = [(f, os.stat(f).st_mtime, os.stat(f).st_size) for f in files]
+    text = json.dumps([numba.__version__, sys.version, __version__, stamps,
+                       ll.get_process_triple(), ll.get_host_cpu_name()])
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _indexes(kernels) -> list[str]:
+    paths = (c._cache._cache_file._index_path for c in kernels.values())
+    return sorted(p for p in paths if os.path.exists(p))
+
+
+def state() -> str:
+    """``warm`` (every kernel cached for this machine), ``failed`` (the last background
+    compile failed: compile in the foreground, where an error shows) or ``cold``."""
+    try:
+        kernels = _dispatchers()
+        marker = json.loads((folder() / MARKER).read_text())
+        if marker.get("key") != _key(kernels):
+            return "cold"
+        if marker.get("failed"):
+            return "failed"
+        return "warm" if all(os.path.exists(p) for p in marker["indexes"]) else "cold"
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return "cold"
+
+
+def _write_marker(failed: str | None = None) -> None:
+    kernels = _dispatchers()
+    data = {"key": _key(kernels), "indexes": _indexes(kernels), "failed": failed}
+    path = folder() / MARKER
+    tmp = path.with_name(f".{MARKER}.{os.getpid()}")
+    tmp.write_text(json.dumps(data, indent=1))
+    os.replace(tmp, path)
+
+
+def _lock(wait: bool) -> int | None:
+    """An open, locked descriptor of the lock file; None if another process holds it."""
+    path = folder()
+    path.mkdir(parents=True, exist_ok=True)
+    fd = os.open(path / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX if wait else fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        return None
+    return fd
+
+
+def first_run(robots: int, rays: int) -> bool:
+    """Whether this run steps interpreted (and then it is: :func:`swarmphys.jit.interpret`).
+
+    True when the mode is ``auto``, the swarm is small, the cache is cold and a
+    background compile is running: started here unless one already is.
+    """
+    if os.environ.get(MODE_VARIABLE, "auto") != "auto" or robots * rays > MAX_INTERPRETED:
+        return False
+    if jit.interpreting() or state() != "cold":
+        return False
+    try:
+        fd = _lock(wait=False)
+        if fd is not None:
+            try:
+                _spawn(fd)
+            finally:
+                os.close(fd)
+    except OSError:
+        return False
+    jit.interpret(True, ready=_every(50, lambda: state() == "warm"))
+    return True
+
+
+def _every(n: int, test):
+    """``test`` asked every n-th call only (a file read and a few stats)."""
+    calls = [0]
+
+    def ready() -> bool:
+        calls[0] += 1
+        return calls[0] % n == 0 and test()
+
+    return ready
+
+
+def _spawn(fd: int) -> None:
+    """Start the background compile; it inherits the locked ``fd`` and so the lock."""
+    with open(folder() / LOG, "wb") as log:
+        subprocess.Popen([sys.executable, "-m", "swarmphys.warmup", "--background", str(fd)],
+                         stdin=subprocess.DEVNULL, stdout=log, stderr=log, pass_fds=(fd,),
+                         start_new_session=True, close_fds=True)
+
+
+def compile_all() -> None:
+    """Call every kernel with a run's argument types: a few steps of built-in runs that
+    have every shape kind and behavior, and a swarm large enough for the grid-based
+    minimum gap."""
+    import numpy as np
+
+    from .catalog import builtin_path
+    from .loading import load_scenario
+    from .metrics import min_gap
+    from .simulation import Simulation
+
+    for name, overrides in (("square9", ["behaviors.keep_distance.weight=0.5"]),
+                            ("corridor", []), ("crowd100", [])):
+        sc = load_scenario(builtin_path(name), [*overrides, f"max_steps={WARM_STEPS}",
+                                                f"stall.steps={WARM_STEPS // 2}"])
+        Simulation(sc).run()
+    min_gap(np.arange(2002.0).reshape(-1, 2), 0.1)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m swarmphys.warmup``: compile the kernels now (or wait for the background
+    compile), then exit; ``--background FD`` is the detached process :func:`first_run` starts."""
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--background"]:
+        os.nice(19)
+        fd = int(argv[1])
+    else:
+        fd = _lock(wait=True)
+    try:
+        if state() == "warm":
+            return 0
+        try:
+            compile_all()
+        except Exception as e:  # said in the log; the next run compiles in the foreground
+            _write_marker(failed=f"{type(e).__name__}: {e}")
+            raise
+        _write_marker()
+        return 0
+    finally:
+        os.close(fd)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,106 @@
+"""The kernels stepped as Python (a first run, swarmphys.warmup) give the compiled bits.
+
+Each scenario runs twice in this process, compiled and with ``jit.interpret(True)``,
+and everything a run writes is compared exactly: the report (less its timings),
+every event row, every step's positions, statuses, leader and lidar readings.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from swarmphys import Simulation, jit, load_scenario
+from swarmphys.catalog import builtin_path
+from swarmphys.metrics import _speeds
+from swarmphys.report import build_report
+from swarmphys.simulation import _speed_bound
+
+
+def record(name: str, overrides: list[str], interpreted: bool) -> dict:
+    rows: list[dict] = []
+    with jit.kept_as_is():
+        jit.interpret(interpreted)
+        sim = Simulation(load_scenario(builtin_path(name), overrides), record_trajectory=True,
+                         event_sink=rows.extend)
+        sim.run()
+        assert jit.interpreting() is interpreted
+    report = build_report(sim)
+    for timing in ("wall_time_s", "steps_per_second"):
+        report.pop(timing)
+    return {"report": json.dumps(report, sort_keys=True), "events": rows,
+            "trajectory": np.array(sim.trajectory), "status": np.array(sim.status_history),
+            "leader": np.array(sim.leader_history), "readings": np.array(sim.readings_history),
+            "steps": sim.steps}
+
+
+@pytest.mark.parametrize(("name", "overrides"), [
+    ("square9", []),                                   # the README's run, to its end
+    ("corridor", ["max_steps=400"]),                   # walls: segment shapes
+    ("crowd100", ["max_steps=120"]),                   # every obstacle kind, 100 robots
+    ("paper/square9", ["max_steps=700"]),              # the paper's set-up, seeded jitter
+    ("leader_failure/physical", ["max_steps=400"]),    # a robot leader that fails
+    ("square9", ["max_steps=300", "behaviors.keep_distance.weight=0.5",
+                 "robots.lidar.noise=0.01", "robots.lidar.dropout=0.1"]),
+])
+def test_interpreted_kernels_give_the_compiled_bits(name, overrides):
+    compiled = record(name, overrides, interpreted=False)
+    python = record(name, overrides, interpreted=True)
+    assert compiled["steps"] > 100
+    assert python["report"] == compiled["report"]
+    assert python["events"] == compiled["events"]
+    for key in ("trajectory", "status", "leader", "readings"):
+        a, b = python[key], compiled[key]
+        assert a.shape == b.shape and a.dtype == b.dtype
+        assert a.tobytes() == b.tobytes(), key   # bit for bit, NaN rows included
+
+
+def test_hypot_is_libms_in_both_forms():
+    """CPython's math.hypot differs from libm's in the last bit for ~0.6 % of pairs;
+    the kernels' np.hypot is libm's compiled and interpreted."""
+    rng = np.random.default_rng(7)
+    v = np.concatenate([rng.uniform(-10, 10, (50_000, 2)),
+                        rng.lognormal(0, 30, (20_000, 2)) * rng.choice([-1, 1], (20_000, 2)),
+                        [[0.0, 0.0], [5e-324, 5e-324], [1e308, 1e308], [math.inf, math.nan],
+                         [3.0, 4.0], [-0.0, 2.0]]])
+    active = np.ones(len(v), dtype=bool)
+    compiled, python = _speeds(v, active), _speeds.py_func(v, active)
+    assert compiled.tobytes() == python.tobytes()
+    cpython = np.array([math.hypot(x, y) for x, y in v[:50_000].tolist()])
+    assert np.count_nonzero(cpython != compiled[:50_000]) > 50   # so the choice matters
+    assert _speed_bound(v, v[::-1].copy()) == _speed_bound.py_func(v, v[::-1].copy())
+
+
+def test_interpret_swaps_every_module_and_back():
+    from swarmphys import lidar, raycast
+
+    with jit.kept_as_is():
+        jit.interpret(True)
+        assert raycast.cast_scan is lidar.cast_scan is jit.kernels()[raycast.cast_scan] \
+            .py_func
+        assert not hasattr(raycast.circle_alpha, "py_func")   # cast_scan's callees too
+        jit.interpret(False)
+        assert raycast.cast_scan is lidar.cast_scan
+        assert raycast.cast_scan.py_func in jit.kernels()
+    assert hasattr(raycast.circle_alpha, "py_func") and not jit.interpreting()
+
+
+def test_a_run_leaves_the_interpreter_when_the_kernels_are_ready():
+    sc = load_scenario(builtin_path("square9"), ["max_steps=40"])
+    asked = []
+
+    def ready() -> bool:
+        asked.append(1)
+        return len(asked) == 10
+
+    with jit.kept_as_is():
+        jit.interpret(True, ready=ready)
+        sim = Simulation(sc)
+        for _ in range(9):
+            sim.step()
+        assert jit.interpreting()
+        sim.step()                      # the 10th step asks, gets yes, runs compiled
+        assert not jit.interpreting()
+        sim.run()
+    assert len(asked) == 10 and sim.steps == 40

@@ -1,0 +1,78 @@
+"""A first run on a cold cache: small swarms interpreted while a detached process
+compiles (swarmphys.warmup); the next run compiles nothing."""
+
+import fcntl
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from swarmphys import warmup
+from swarmphys.cli import COMPILING
+from swarmphys.cli.run import INTERPRETED
+
+
+def run(env: dict, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "swarmphys", *args], env=env,
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_only_small_swarms_in_auto_mode(monkeypatch):
+    monkeypatch.setenv(warmup.MODE_VARIABLE, "auto")
+    assert not warmup.first_run(100, 12)       # 1,200 robot-rays: compiled first
+    monkeypatch.setenv(warmup.MODE_VARIABLE, "compile")
+    assert not warmup.first_run(9, 12)         # turned off
+
+
+def test_cold_first_run_then_background_compile_then_a_compiled_run(tmp_path):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
+           warmup.MODE_VARIABLE: "auto"}
+    env.pop("NUMBA_DEBUG_CACHE", None)
+    folder = Path(subprocess.run(
+        [sys.executable, "-c", "from swarmphys import warmup; print(warmup.folder())"],
+        env=env, capture_output=True, text=True, check=True).stdout.strip())
+    folder.mkdir(parents=True, exist_ok=True)
+    job = ["run", "square9", "--headless", "--quiet", "--set", "max_steps=60"]
+
+    # another compile holds the lock: interpreted, and no second compile starts
+    with open(folder / warmup.LOCK, "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        first = run(env, *job, "--report", str(tmp_path / "first.json"))
+    assert first.returncode == 0, first.stderr
+    assert first.stderr.splitlines() == [INTERPRETED]
+    with open(folder / warmup.LOCK) as probe:
+        fcntl.flock(probe, fcntl.LOCK_EX | fcntl.LOCK_NB)   # free: nobody was started
+    assert not (folder / warmup.MARKER).exists()
+
+    # no compile running: this run starts the background one, which holds the lock
+    second = run(env, *job)
+    assert second.stderr.splitlines() == [INTERPRETED]
+    with open(folder / warmup.LOCK) as probe:
+        try:
+            fcntl.flock(probe, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            raise AssertionError("no background compile holds the lock")
+        except BlockingIOError:
+            pass
+    waited = subprocess.run([sys.executable, "-m", "swarmphys.warmup"], env=env,
+                            capture_output=True, text=True, timeout=900)
+    assert waited.returncode == 0, waited.stderr
+    marker = json.loads((folder / warmup.MARKER).read_text())
+    assert marker["failed"] is None and len(marker["indexes"]) >= 15
+
+    # warm: nothing is compiled or interpreted, and the results are the same bits
+    third = run(env, *job, "--report", str(tmp_path / "third.json"))
+    assert third.returncode == 0 and third.stderr == ""
+    a, b = (json.loads((tmp_path / f).read_text()) for f in ("first.json", "third.json"))
+    for timing in ("wall_time_s", "steps_per_second"):
+        a.pop(timing), b.pop(timing)
+    assert a == b
+
+    # a failed background compile: the next runs compile in the foreground, saying so
+    marker["failed"] = "MemoryError: example"
+    (folder / warmup.MARKER).write_text(json.dumps(marker))
+    speeds = next(p for p in marker["indexes"] if "_speeds" in p)
+    os.remove(speeds)
+    fourth = run(env, *job)
+    assert fourth.returncode == 0 and fourth.stderr.splitlines() == [COMPILING]
+    assert os.path.exists(speeds)
