@@ -29,6 +29,7 @@ import json
 import os
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from . import __version__, jit
@@ -135,19 +136,29 @@ def first_run(robots: int, rays: int) -> bool:
                 os.close(fd)
     except OSError:
         return False
-    jit.interpret(True, ready=_every(50, lambda: state() == "warm"))
+    jit.interpret(True, ready=_ready_test(folder() / MARKER, 50, lambda: state() == "warm"))
     return True
 
 
-def _every(n: int, test):
-    """``test`` asked every n-th call only (a file read and a few stats)."""
-    calls = [0]
+def _ready_test(marker: Path, every: int, warm: Callable[[], bool]) -> Callable[[], bool]:
+    """Every ``every``-th call: whether the marker changed and ``warm()`` (one stat)."""
+    calls, seen = [0], [_mtime(marker)]
 
     def ready() -> bool:
         calls[0] += 1
-        return calls[0] % n == 0 and test()
+        if calls[0] % every or _mtime(marker) == seen[0]:
+            return False
+        seen[0] = _mtime(marker)
+        return warm()
 
     return ready
+
+
+def _mtime(path: Path) -> int | None:
+    try:
+        return path.stat().st_mtime_ns
+    except OSError:
+        return None
 
 
 def _spawn(fd: int) -> None:
