@@ -9,7 +9,7 @@ it from ``wall_time``: a reported speed is the simulator's, never the compiler's
 
 Where the cache goes is numba's choice: ``__pycache__`` beside the sources when
 that folder is writable, else a per-user folder (``~/.cache/numba`` on Linux),
-or ``NUMBA_CACHE_DIR`` when set (see docs/performance.md).
+or ``NUMBA_CACHE_DIR`` when set (see docs/notes/performance.md).
 
 Every kernel is declared with :func:`kernel`, so :func:`interpret` can run them
 all as their own Python source instead (``py_func``): the same IEEE-754 double

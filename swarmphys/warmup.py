@@ -18,7 +18,7 @@ CPU, and naming the index files numba wrote, which must still exist.
 ``SWARMPHYS_FIRST_RUN=compile`` turns all of this off (compile in the
 foreground, no background process). ``python -m swarmphys.warmup`` compiles
 in the foreground, or waits for a background compile to finish. See
-docs/performance.md.
+docs/notes/performance.md.
 """
 
 from __future__ import annotations
