@@ -74,10 +74,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import pymunk
 
+from .jit import kernel
 from .raycast import _sort_into_cells, poly_normals
 from .scenario import MAX_SUBSTEPS
 from .world import World
@@ -89,7 +89,7 @@ grid: far above rounding, far below any distance that matters."""
 ALL_PAIRS_UP_TO = 64
 """Swarms of at most this many robots test all pairs (one compiled call, no grid)."""
 
-_jit = numba.njit(cache=True)
+_jit = kernel
 
 
 class ClosingRule:
@@ -195,10 +195,10 @@ def _envelopes(vel, idx, command, n, kept):
         i = idx[k]
         vx, vy = vel[i, 0], vel[i, 1]
         cx, cy = command[k, 0], command[k, 1]
-        v0, c = math.hypot(vx, vy), math.hypot(cx, cy)
+        v0, c = np.hypot(vx, vy), np.hypot(cx, cy)
         speed[i] = max(v0, c)
-        delta[i] = max(math.hypot(cx - vx, cy - vy),
-                       math.hypot(kept * cx - vx, kept * cy - vy), (1.0 - kept) * v0)
+        delta[i] = max(np.hypot(cx - vx, cy - vy),
+                       np.hypot(kept * cx - vx, kept * cy - vy), (1.0 - kept) * v0)
         moving[i] = True
         fastest = max(fastest, speed[i])
     return speed, delta, moving, fastest
@@ -210,7 +210,7 @@ def _fastest_reach(vel, idx, delta):
     reach = 0.0
     for k in range(idx.shape[0]):
         i = idx[k]
-        reach = max(reach, math.hypot(vel[i, 0], vel[i, 1]) + delta[i])
+        reach = max(reach, np.hypot(vel[i, 0], vel[i, 1]) + delta[i])
     return reach
 
 
@@ -266,7 +266,7 @@ def _closing_all_pairs(pos, vel, idx, command, static, r, dt, kept, max_overlap,
         for j in range(n):
             if j == i or (moving[j] and j < i) or not math.isfinite(pos[j, 0]):
                 continue
-            d = math.hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
+            d = np.hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
             if d <= cut:
                 pairs[m, 0], pairs[m, 1], dist[m] = i, j, d
                 m += 1
@@ -305,7 +305,7 @@ def _closing_grid(pos, vel, idx, command, static, r, dt, kept, max_overlap, mini
                     dx, dy = txy[k, 0] - px, txy[k, 1] - py
                     if dx * dx + dy * dy > cut2:
                         continue
-                    d = math.hypot(dx, dy)
+                    d = np.hypot(dx, dy)
                     if d > cut:
                         continue
                     if m == cap:
@@ -341,14 +341,14 @@ def _static_within(px, py, static, reach):
             continue
         kind = static[s, 0]
         if kind == 0.0:
-            gap = math.hypot(px - static[s, 5], py - static[s, 6]) - static[s, 7]
+            gap = np.hypot(px - static[s, 5], py - static[s, 6]) - static[s, 7]
         elif kind == 1.0:
             ax, ay = static[s, 5], static[s, 6]
             dx, dy = static[s, 7] - ax, static[s, 8] - ay
             den = dx * dx + dy * dy
             t = 0.0 if den == 0.0 else ((px - ax) * dx + (py - ay) * dy) / den
             t = min(max(t, 0.0), 1.0)
-            gap = math.hypot(px - (ax + t * dx), py - (ay + t * dy)) - static[s, 9]
+            gap = np.hypot(px - (ax + t * dx), py - (ay + t * dy)) - static[s, 9]
         else:
             gap = -math.inf     # the farthest face plane: at most the true distance
             for k in range(int(static[s, 5])):
@@ -379,18 +379,18 @@ def _fastest_approach(pos, vel, speed, delta, moving, r, dt, eps, pairs, dist, s
             if a == b:
                 continue
             if size[a] == 1 and size[b] == 1:
-                rel = math.hypot(vel[j, 0] - vel[i, 0], vel[j, 1] - vel[i, 1]) \
+                rel = np.hypot(vel[j, 0] - vel[i, 0], vel[j, 1] - vel[i, 1]) \
                     + delta[i] + delta[j]
             elif size[a] == 1:
-                rel = math.hypot(vel[i, 0], vel[i, 1]) + delta[i] + reach[b]
+                rel = np.hypot(vel[i, 0], vel[i, 1]) + delta[i] + reach[b]
             elif size[b] == 1:
-                rel = reach[a] + math.hypot(vel[j, 0], vel[j, 1]) + delta[j]
+                rel = reach[a] + np.hypot(vel[j, 0], vel[j, 1]) + delta[j]
             else:
                 rel = reach[a] + reach[b]
             if dist[p] - 2.0 * r > rel * dt + eps:
                 continue
-            ra = reach[a] if size[a] > 1 else math.hypot(vel[i, 0], vel[i, 1]) + delta[i]
-            rb = reach[b] if size[b] > 1 else math.hypot(vel[j, 0], vel[j, 1]) + delta[j]
+            ra = reach[a] if size[a] > 1 else np.hypot(vel[i, 0], vel[i, 1]) + delta[i]
+            rb = reach[b] if size[b] > 1 else np.hypot(vel[j, 0], vel[j, 1]) + delta[j]
             if size[a] < size[b]:
                 a, b = b, a
             parent[b] = a
@@ -412,7 +412,7 @@ def _fastest_approach(pos, vel, speed, delta, moving, r, dt, eps, pairs, dist, s
             continue
         d = dist[p]
         wx, wy = vel[j, 0] - vel[i, 0], vel[j, 1] - vel[i, 1]
-        w = math.hypot(wx, wy)
+        w = np.hypot(wx, wy)
         spread = delta[i] + delta[j]
         bound = math.inf
         if d > 0.0:

@@ -43,6 +43,8 @@ def record(name: str, overrides: list[str], interpreted: bool) -> dict:
     ("leader_failure/physical", ["max_steps=400"]),    # a robot leader that fails
     ("square9", ["max_steps=300", "behaviors.keep_distance.weight=0.5",
                  "robots.lidar.noise=0.01", "robots.lidar.dropout=0.1"]),
+    ("square9", ["max_steps=300", "physics.substep_rule=closing"]),     # all pairs
+    ("crowd100", ["max_steps=120", "physics.substep_rule=closing"]),    # its grid
 ])
 def test_interpreted_kernels_give_the_compiled_bits(name, overrides):
     compiled = record(name, overrides, interpreted=False)
