@@ -83,14 +83,27 @@ def _random(robots: Robots, f: RandomFormation, rng: np.random.Generator) -> np.
     return out
 
 
+_ALL_PAIRS_UP_TO = 300
+"""Up to this many robots, all pairs are checked with numpy first (no scipy import,
+~0.3 s of a small run's start); cKDTree decides, and names the pair, only when some
+pair is within 1e-9 of the limit or closer."""
+
+
 def check_separation(positions: np.ndarray, radius: float) -> None:
     """Refuse formations whose robots overlap (centres closer than 2 r)."""
     n = len(positions)
     if n < 2:
         return
+    limit = 2 * radius * (1 - 1e-9)
+    if n <= _ALL_PAIRS_UP_TO:
+        d = positions[:, None, :] - positions[None, :, :]
+        d2 = d[..., 0] ** 2 + d[..., 1] ** 2
+        d2[np.diag_indices(n)] = np.inf
+        if not (d2 <= limit * limit * (1 + 1e-9)).any():
+            return       # no pair near the limit: cKDTree would find none either
     from scipy.spatial import cKDTree
 
-    pairs = cKDTree(positions).query_pairs(2 * radius * (1 - 1e-9), output_type="ndarray")
+    pairs = cKDTree(positions).query_pairs(limit, output_type="ndarray")
     if len(pairs):
         i, j = sorted(pairs[0])
         gap = float(np.hypot(*(positions[i] - positions[j])))

@@ -76,3 +76,16 @@ def test_min_gap_against_brute_force(n):
     brute = d[np.triu_indices(n, 1)].min() - 0.2
     assert min_gap(p, 0.1) == pytest.approx(brute, abs=1e-12)
     assert min_gap(p[:1], 0.1) == float("inf")
+
+
+@pytest.mark.parametrize("n", [9, 301])   # numpy's all-pairs pre-check, and cKDTree alone
+def test_separation_check_at_the_touching_limit(n):
+    from swarmphys.errors import ScenarioError
+    from swarmphys.formation import check_separation
+
+    r = 0.1
+    line = np.column_stack([np.arange(n) * 2 * r, np.zeros(n)])   # touching: allowed
+    check_separation(line, r)
+    line[5, 0] -= 4e-9 * r                                       # 2e-9 r too close
+    with pytest.raises(ScenarioError, match="robots 4 and 5 overlap"):
+        check_separation(line, r)
