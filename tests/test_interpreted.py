@@ -29,9 +29,8 @@ def record(name: str, overrides: list[str], interpreted: bool) -> dict:
     report = build_report(sim)
     for timing in ("wall_time_s", "steps_per_second"):
         report.pop(timing)
-    return {"report": json.dumps(report, sort_keys=True), "events": rows,
-            "trajectory": np.array(sim.trajectory), "status": np.array(sim.status_history),
-            "leader": np.array(sim.leader_history), "readings": np.array(sim.readings_history),
+    recorded = sim.trajectory.arrays()   # positions, status, leader, readings
+    return {"report": json.dumps(report, sort_keys=True), "events": rows, **recorded,
             "steps": sim.steps}
 
 
@@ -52,7 +51,7 @@ def test_interpreted_kernels_give_the_compiled_bits(name, overrides):
     assert compiled["steps"] > 100
     assert python["report"] == compiled["report"]
     assert python["events"] == compiled["events"]
-    for key in ("trajectory", "status", "leader", "readings"):
+    for key in ("positions", "status", "leader", "readings"):
         a, b = python[key], compiled[key]
         assert a.shape == b.shape and a.dtype == b.dtype
         assert a.tobytes() == b.tobytes(), key   # bit for bit, NaN rows included

@@ -7,12 +7,13 @@ import sys
 
 from .. import warmup
 from ..draw import import_pygame
-from ..errors import MissingDependencyError, ScenarioError, SimulationError
+from ..errors import MissingDependencyError, SimulationError, naming_file
 from ..events import CATEGORIES, EventStream
 from ..loading import load_scenario
 from ..output import check_distinct
-from ..report import build_report, write_report, write_trajectory
+from ..report import build_report, write_report
 from ..simulation import Simulation
+from ..trajectory import write_trajectory
 from .common import (
     add_recording_options,
     add_scenario_options,
@@ -53,12 +54,8 @@ def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs)
     sc = load_scenario(path, overrides, seed)
     if warmup.first_run(sc.robots.count, sc.robots.lidar.rays):
         print(INTERPRETED, file=sys.stderr, flush=True)
-    try:
+    with naming_file(path):
         return Simulation(sc, **kwargs)
-    except ScenarioError as e:
-        if e.file is None:
-            raise ScenarioError(e.message, file=path, key=e.key) from None
-        raise
 
 
 def run(args) -> int:
@@ -84,7 +81,7 @@ def run(args) -> int:
         size = parse_size(args.size, sim.scenario)  # a bad --size fails before any file opens
     stream = EventStream(args.events, what=f"--events {args.events}") if args.events else None
     if stream is not None:
-        sim.event_sink = stream.write
+        sim.attach(stream)
     failure = None
     try:
         sim = _run(sim, args, size)
