@@ -29,9 +29,11 @@ def test_cold_first_run_then_background_compile_then_a_compiled_run(tmp_path):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
            warmup.MODE_VARIABLE: "auto"}
     env.pop("NUMBA_DEBUG_CACHE", None)
-    folder = Path(subprocess.run(
+    where = subprocess.run(
         [sys.executable, "-c", "from swarmphys import warmup; print(warmup.folder())"],
-        env=env, capture_output=True, text=True, check=True).stdout.strip())
+        env=env, capture_output=True, text=True)
+    assert where.returncode == 0, where.stderr
+    folder = Path(where.stdout.strip())
     folder.mkdir(parents=True, exist_ok=True)
     job = ["run", "square9", "--headless", "--quiet", "--set", "max_steps=60"]
 
