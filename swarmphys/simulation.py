@@ -110,7 +110,7 @@ class Simulation:
     | leader | each active robot's leader: the mean of the robots it hears (eq. 3) |
     | scan | lidar of the active robots, with noise, dropout and lidar faults |
     | behaviors | the behaviors' velocities, weighted and summed (eq. 1/4), clipped to `max_speed` |
-    | actuation | the sums become target velocities, pursued with at most `max_force` |
+    | actuation | the sums become target velocities, pursued with at most `max_force` (3) |
     | physics | `steps` += 1; pymunk advances `dt` in substeps (2) |
     | events | robots in a contact faster than `collisions.crash_speed` crash |
     | arrivals | robots whose centre is within the target radius arrive (`on_arrival`) |
@@ -125,6 +125,10 @@ class Simulation:
     can touch within the step. Collision callbacks only record: the world
     changes between phases, never inside the physics. With a physical leader
     (`leader: {type: robot}`) the leader is that robot while it is active.
+
+    (3) With `physics.contacts: kinematic` (:mod:`swarmphys.contacts`) they are
+    the velocities the robots move at: each position advances by exactly
+    command × dt, and the substeps are only those contact detection needs.
 
     **Status codes**, one per robot in `status` ([Status][swarmphys.Status]):
 
@@ -260,9 +264,11 @@ class Simulation:
         self.metrics = Metrics(sc.robots.radius)
         self.faults = FaultInjector(sc)
         self.substeps = sc.physics.substeps
-        """Physics substeps of the last step: raised by ``physics.substep_rule``."""
+        """Physics substeps of the last step: raised by ``physics.substep_rule``
+        (kinematic contacts: as many as contact detection needs, :mod:`swarmphys.contacts`)."""
         self.closing: ClosingRule | None = (
-            ClosingRule(sc, self.world) if sc.physics.substep_rule == "closing" else None)
+            ClosingRule(sc, self.world)
+            if sc.physics.substep_rule == "closing" and self.world.rigid else None)
         self.max_substeps = 0
         n = self.world.count
         self.status = np.full(n, Status.ACTIVE, dtype=np.int8)
@@ -500,7 +506,9 @@ class Simulation:
         self.steps += 1
         self.collisions.step = self.steps
         now, command = self._now, self.last_scan.command
-        if self.closing is None:
+        if not self.world.rigid:
+            self.substeps = self.world.detection_substeps()
+        elif self.closing is None:
             self.substeps = self.scenario.substeps(_speed_bound(now.velocities, command))
         else:
             self.substeps = self.closing.substeps(now.positions, now.velocities, now.robots,

@@ -68,6 +68,10 @@ class World:
     :meth:`invalidate`.
     """
 
+    rigid = True
+    """Contacts push back (``physics.contacts: rigid``); :class:`swarmphys.contacts.KinematicWorld`
+    is the other model."""
+
     def __init__(self, space: pymunk.Space, robots: Robots, bodies: list[pymunk.Body],
                  shapes: list[pymunk.Circle], controls: list, joints: list,
                  entity_of: dict[pymunk.Shape, Entity],
@@ -355,14 +359,26 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
     rb = scenario.robots
     pos = formation_positions(rb, rng)
     _check_start(space, scenario, pos)
-    bodies, controls, joints = _actuated_bodies(rb, pos)
+    kinematic = scenario.physics.contacts == "kinematic"
+    if kinematic:
+        from .contacts import KinematicWorld, free_bodies  # contacts builds on this module
+
+        bodies, controls, joints = free_bodies(rb, pos)
+    else:
+        bodies, controls, joints = _actuated_bodies(rb, pos)
     shapes = [_robot_shape(body, rb, i) for i, body in enumerate(bodies)]
     for i, (body, shape, control, joint) in enumerate(zip(bodies, shapes, controls, joints)):
-        space.add(body, shape, control, joint)
+        if control is None:
+            space.add(body, shape)
+        else:
+            space.add(body, shape, control, joint)
         entity_of[shape] = Entity("robot", i)
-    return World(space=space, robots=rb, bodies=bodies, shapes=shapes,
-                 controls=controls, joints=joints, entity_of=entity_of,
-                 obstacle_shapes=obstacle_shapes, wall_shapes=walls)
+    parts = dict(space=space, robots=rb, bodies=bodies, shapes=shapes, controls=controls,
+                 joints=joints, entity_of=entity_of, obstacle_shapes=obstacle_shapes,
+                 wall_shapes=walls)
+    if kinematic:
+        return KinematicWorld(**parts, dt=scenario.dt)
+    return World(**parts)
 
 
 def _actuated_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
