@@ -30,9 +30,9 @@ import math
 import numpy as np
 import pymunk
 import pymunk.batch as pb
-from numba import njit
 
 from .controller import clip_speed
+from .jit import kernel
 from .scenario import MAX_SUBSTEPS, Robots
 from .world import World
 
@@ -136,16 +136,16 @@ class KinematicWorld(World):
         super()._forget(i, stays)
 
 
-@njit(cache=True)
+@kernel
 def _fastest(velocity):
     """Largest row norm of (N, 2) ``velocity``, m/s."""
     fastest = 0.0
     for i in range(velocity.shape[0]):
-        fastest = max(fastest, math.hypot(velocity[i, 0], velocity[i, 1]))
+        fastest = max(fastest, np.hypot(velocity[i, 0], velocity[i, 1]))
     return fastest
 
 
-@njit(cache=True)
+@kernel
 def _positions(state, rows, velocity, dt, k, n):
     """Every body's position (bodies, 2) after part ``k`` of ``n`` of the step: the
     batch ``state`` [x, y, vx, vy] with robot i's row (``rows[i]``, −1: none) moved

@@ -171,8 +171,8 @@ def _spawn(fd: int) -> None:
 
 def compile_all() -> None:
     """Call every kernel with a run's argument types: a few steps of built-in runs that
-    have every shape kind, behavior and substep rule (the closing rule's all-pairs and
-    grid forms), and a swarm large enough for the grid-based minimum gap."""
+    have every shape kind, behavior, substep rule (the closing rule's all-pairs and
+    grid forms) and contact model, and a swarm large enough for the grid-based minimum gap."""
     import numpy as np
 
     from .catalog import builtin_path
@@ -182,7 +182,8 @@ def compile_all() -> None:
 
     closing = "physics.substep_rule=closing"
     for name, overrides in (("square9", ["behaviors.keep_distance.weight=0.5"]),
-                            ("corridor", [closing]), ("crowd100", [closing])):
+                            ("corridor", [closing]), ("crowd100", [closing]),
+                            ("paper/square9_kinematic", [])):
         sc = load_scenario(builtin_path(name), [*overrides, f"max_steps={WARM_STEPS}",
                                                 f"stall.steps={WARM_STEPS // 2}"])
         Simulation(sc).run()

@@ -44,6 +44,7 @@ def record(name: str, overrides: list[str], interpreted: bool) -> dict:
                  "robots.lidar.noise=0.01", "robots.lidar.dropout=0.1"]),
     ("square9", ["max_steps=300", "physics.substep_rule=closing"]),     # all pairs
     ("crowd100", ["max_steps=120", "physics.substep_rule=closing"]),    # its grid
+    ("paper/square9_kinematic", ["max_steps=400"]),    # kinematic contacts
 ])
 def test_interpreted_kernels_give_the_compiled_bits(name, overrides):
     compiled = record(name, overrides, interpreted=False)
