@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import fcntl
 import hashlib
+import importlib
 import json
 import os
 import subprocess
@@ -50,9 +51,15 @@ WARM_STEPS = 30
 with the argument types of a run (signatures), so the next run compiles nothing."""
 
 
-def _dispatchers():
-    from . import simulation  # noqa: F401  (declares, through its imports, every kernel)
+KERNEL_MODULES = ("behaviors", "closing", "contacts", "controller", "end_rules", "leader",
+                  "metrics", "raycast", "simulation", "world")
+"""Every module that declares kernels: all imported before the key is computed, so it
+covers the same files in every process (tests/test_warmup.py checks the list)."""
 
+
+def _dispatchers():
+    for name in KERNEL_MODULES:
+        importlib.import_module(f"{__package__}.{name}")
     return jit.kernels()
 
 

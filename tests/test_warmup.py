@@ -18,6 +18,20 @@ def run(env: dict, *args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=600)
 
 
+def test_the_key_covers_every_module_that_declares_kernels():
+    import importlib
+    import pkgutil
+
+    import swarmphys
+    from swarmphys import jit
+
+    for info in pkgutil.walk_packages(swarmphys.__path__, "swarmphys."):
+        if not info.name.endswith("__main__"):
+            importlib.import_module(info.name)
+    declaring = {f.__module__.removeprefix("swarmphys.") for f in jit.kernels()}
+    assert declaring == set(warmup.KERNEL_MODULES)
+
+
 def test_only_small_swarms_in_auto_mode(monkeypatch):
     monkeypatch.setenv(warmup.MODE_VARIABLE, "auto")
     assert not warmup.first_run(100, 12)       # 1,200 robot-rays: compiled first
