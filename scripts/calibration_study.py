@@ -1,7 +1,7 @@
 """A first calibration study: how far one scenario is from the paper's data.
 
 Runs the 39 listed cells of Tables 1 and 2 and a fixed sample of the cells the
-tables imply are zeros (:func:`swarmphys.reproduce.paper.known_cells`) with a
+tables imply are zeros (:func:`swarmphys.experiments.reproduce.paper.known_cells`) with a
 few seeds, serially (one core), and prints the measures of issue 13's targets:
 
 - ``mae``: mean over the listed cells of |mean arrivals over seeds − paper|;
@@ -33,9 +33,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from swarmphys.loading import read_yaml_file  # noqa: E402
-from swarmphys.reproduce.paper import W1, W2, listed_cells, zero_cells  # noqa: E402
-from swarmphys.sweep import run_one  # noqa: E402
+from swarmphys.experiments.reproduce.paper import W1, W2, listed_cells, zero_cells  # noqa: E402
+from swarmphys.experiments.sweep import run_one  # noqa: E402
+from swarmphys.spec.loading import read_yaml_file  # noqa: E402
 
 SEARCH: dict[str, tuple] = {
     "behaviors.avoid_collision.gain": (0.0007, 0.001, 0.0015, 0.002),

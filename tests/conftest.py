@@ -14,5 +14,5 @@ settings.register_profile("long", max_examples=2500, deadline=None,
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 # A first run with numba's cache cold steps small swarms interpreted and compiles
-# in a background process (swarmphys.warmup): never in tests unless a test asks.
+# in a background process (swarmphys.tools.warmup): never in tests unless a test asks.
 os.environ.setdefault("SWARMPHYS_FIRST_RUN", "compile")

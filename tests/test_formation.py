@@ -5,8 +5,8 @@ import pytest
 from scenario_helpers import scenario
 
 from swarmphys import Simulation
-from swarmphys.formation import formation_positions
-from swarmphys.metrics import min_gap
+from swarmphys.core.formation import formation_positions
+from swarmphys.core.metrics import min_gap
 
 
 def positions(formation, count, **robots):
@@ -80,8 +80,8 @@ def test_min_gap_against_brute_force(n):
 
 @pytest.mark.parametrize("n", [9, 301])   # numpy's all-pairs pre-check, and cKDTree alone
 def test_separation_check_at_the_touching_limit(n):
+    from swarmphys.core.formation import check_separation
     from swarmphys.errors import ScenarioError
-    from swarmphys.formation import check_separation
 
     r = 0.1
     line = np.column_stack([np.arange(n) * 2 * r, np.zeros(n)])   # touching: allowed

@@ -1,4 +1,4 @@
-"""The kernels stepped as Python (a first run, swarmphys.warmup) give the compiled bits.
+"""The kernels stepped as Python (a first run, swarmphys.tools.warmup) give the compiled bits.
 
 Each scenario runs twice in this process, compiled and with ``jit.interpret(True)``,
 and everything a run writes is compared exactly: the report (less its timings),
@@ -11,11 +11,12 @@ import math
 import numpy as np
 import pytest
 
-from swarmphys import Simulation, jit, load_scenario
-from swarmphys.catalog import builtin_path
-from swarmphys.metrics import _speeds
-from swarmphys.report import build_report
-from swarmphys.simulation import _speed_bound
+from swarmphys import Simulation, load_scenario
+from swarmphys.core import jit
+from swarmphys.core.metrics import _speeds
+from swarmphys.core.simulation import _speed_bound
+from swarmphys.output.report import build_report
+from swarmphys.spec.catalog import builtin_path
 
 
 def record(name: str, overrides: list[str], interpreted: bool) -> dict:
@@ -75,7 +76,7 @@ def test_hypot_is_libms_in_both_forms():
 
 
 def test_interpret_swaps_every_module_and_back():
-    from swarmphys import lidar, raycast
+    from swarmphys.sensing import lidar, raycast
 
     with jit.kept_as_is():
         jit.interpret(True)

@@ -2,7 +2,7 @@
 
 import pytest
 
-from swarmphys.reproduce.paper import (
+from swarmphys.experiments.reproduce.paper import (
     GRID,
     TABLE_1,
     TABLE_2,

@@ -1,5 +1,5 @@
 """A first run on a cold cache: small swarms interpreted while a detached process
-compiles (swarmphys.warmup); the next run compiles nothing."""
+compiles (swarmphys.tools.warmup); the next run compiles nothing."""
 
 import fcntl
 import json
@@ -8,9 +8,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from swarmphys import warmup
 from swarmphys.cli import COMPILING
 from swarmphys.cli.run import INTERPRETED
+from swarmphys.tools import warmup
 
 
 def run(env: dict, *args: str) -> subprocess.CompletedProcess:
@@ -23,7 +23,7 @@ def test_the_key_covers_every_module_that_declares_kernels():
     import pkgutil
 
     import swarmphys
-    from swarmphys import jit
+    from swarmphys.core import jit
 
     for info in pkgutil.walk_packages(swarmphys.__path__, "swarmphys."):
         if not info.name.endswith("__main__"):
@@ -70,7 +70,7 @@ def test_cold_first_run_then_background_compile_then_a_compiled_run(tmp_path):
             raise AssertionError("no background compile holds the lock")
         except BlockingIOError:
             pass
-    waited = subprocess.run([sys.executable, "-m", "swarmphys.warmup"], env=env,
+    waited = subprocess.run([sys.executable, "-m", "swarmphys.tools.warmup"], env=env,
                             capture_output=True, text=True, timeout=900)
     assert waited.returncode == 0, waited.stderr
     marker = json.loads((folder / warmup.MARKER).read_text())

@@ -1,0 +1,152 @@
+"""The compiled kernels' one-time cost, kept out of every timing.
+
+The hot loops are numba kernels compiled on first use (``cache=True``): the
+first run on a machine compiles them (seconds), later runs load them from
+numba's on-disk cache (milliseconds). Both happen under numba's global
+compiler lock, whose events this module listens to, so :func:`seconds` is the
+wall time spent acquiring kernels, and :class:`swarmphys.Simulation` subtracts
+it from ``wall_time``: a reported speed is the simulator's, never the compiler's.
+
+Where the cache goes is numba's choice: ``__pycache__`` beside the sources when
+that folder is writable, else a per-user folder (``~/.cache/numba`` on Linux),
+or ``NUMBA_CACHE_DIR`` when set (see docs/notes/performance.md).
+
+Every kernel is declared with :func:`kernel`, so :func:`interpret` can run them
+all as their own Python source instead (``py_func``): the same IEEE-754 double
+arithmetic, hence the same bits (tests/test_interpreted.py), for a first run
+that would otherwise spend seconds compiling (:mod:`swarmphys.tools.warmup`).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from contextlib import contextmanager
+
+import numba
+from numba.core import event
+
+_state = {"depth": 0, "start": 0.0, "seconds": 0.0, "compiled": 0, "interpreting": False}
+_on_compile: list[Callable[[], None]] = []
+_kernels: dict[Callable, numba.core.registry.CPUDispatcher] = {}
+"""Every kernel's Python function → its numba dispatcher."""
+_ready: list[Callable[[], bool]] = []
+"""While interpreting: the test :func:`poll` asks whether the compiled kernels are ready."""
+
+
+class _LockWatch(event.Listener):
+    """Outermost holds of the compiler lock (it is re-entrant: nested compiles nest)."""
+
+    def on_start(self, ev) -> None:
+        if _state["depth"] == 0:
+            _state["start"] = time.perf_counter()
+        _state["depth"] += 1
+
+    def on_end(self, ev) -> None:
+        _state["depth"] -= 1
+        if _state["depth"] == 0:
+            _state["seconds"] += time.perf_counter() - _state["start"]
+
+
+class _CompileWatch(event.Listener):
+    """Cache misses: numba raises ``numba:compile`` only when it really compiles."""
+
+    def on_start(self, ev) -> None:
+        _state["compiled"] += 1
+        hooks = list(_on_compile)
+        _on_compile.clear()
+        for hook in hooks:
+            hook()
+
+    def on_end(self, ev) -> None:
+        pass
+
+
+event.register("numba:compiler_lock", _LockWatch())
+event.register("numba:compile", _CompileWatch())
+
+
+def seconds() -> float:
+    """Wall time, s, this process has spent compiling or loading kernels so far
+    (``time.perf_counter`` seconds; a lock held right now counts up to now)."""
+    held = time.perf_counter() - _state["start"] if _state["depth"] else 0.0
+    return _state["seconds"] + held
+
+
+def compiled() -> int:
+    """Functions numba compiled in this process (kernels and the numpy routines they use)."""
+    return _state["compiled"]
+
+
+@contextmanager
+def on_compile(hook: Callable[[], None]):
+    """Call ``hook()`` at the first compile inside the block, if any (e.g. to say so)."""
+    _on_compile.append(hook)
+    try:
+        yield
+    finally:
+        if hook in _on_compile:
+            _on_compile.remove(hook)
+
+
+def kernel(fn: Callable) -> Callable:
+    """``numba.njit(cache=True)`` (never ``fastmath``: every operation rounds as the
+    numpy or C it mirrors), registered so that :func:`interpret` can swap it for ``fn``.
+
+    Kernels call libm through numpy's spelling where CPython has its own code:
+    ``np.hypot`` (libm's ``hypot`` compiled and interpreted) rather than
+    ``math.hypot`` (CPython rounds differently from libm in ~0.6 % of calls).
+    """
+    compiled = numba.njit(cache=True)(fn)
+    _kernels[fn] = compiled
+    return fn if _state["interpreting"] else compiled
+
+
+def kernels() -> dict[Callable, Callable]:
+    """Every kernel declared so far: its Python function → its numba dispatcher."""
+    return dict(_kernels)
+
+
+def interpreting() -> bool:
+    return _state["interpreting"]
+
+
+def interpret(on: bool, ready: Callable[[], bool] | None = None) -> None:
+    """Run every kernel as Python (on) or compiled (off) from the next call on.
+
+    Rebinds the names of the kernels in every ``swarmphys`` module (kernels call
+    each other and are called through module globals), so a run can switch
+    between steps: both forms give the same bits. ``ready``: while interpreting,
+    :func:`poll` switches back to the compiled kernels once ``ready()`` is true.
+    """
+    _ready[:] = [ready] if on and ready is not None else []
+    if on == _state["interpreting"]:
+        return
+    swap = ({id(c): f for f, c in _kernels.items()} if on
+            else {id(f): c for f, c in _kernels.items()})
+    for name, module in list(sys.modules.items()):
+        if name == "swarmphys" or name.startswith("swarmphys."):
+            names = vars(module)
+            for key, value in list(names.items()):
+                new = swap.get(id(value))
+                if new is not None:
+                    names[key] = new
+    _state["interpreting"] = on
+
+
+def poll() -> None:
+    """Between steps: leave the interpreter once the compiled kernels are ready."""
+    if _ready and _ready[0]():
+        interpret(False)
+
+
+@contextmanager
+def kept_as_is():
+    """Restore on exit whether the kernels run compiled or interpreted."""
+    was, ready = _state["interpreting"], list(_ready)
+    try:
+        yield
+    finally:
+        interpret(was)
+        _ready[:] = ready
