@@ -44,7 +44,7 @@ def test_cold_first_run_then_background_compile_then_a_compiled_run(tmp_path):
            warmup.MODE_VARIABLE: "auto"}
     env.pop("NUMBA_DEBUG_CACHE", None)
     where = subprocess.run(
-        [sys.executable, "-c", "from swarmphys import warmup; print(warmup.folder())"],
+        [sys.executable, "-c", "from swarmphys.tools import warmup; print(warmup.folder())"],
         env=env, capture_output=True, text=True)
     assert where.returncode == 0, where.stderr
     folder = Path(where.stdout.strip())
