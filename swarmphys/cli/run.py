@@ -12,6 +12,7 @@ from ..errors import MissingDependencyError, SimulationError, naming_file
 from ..output.files import check_distinct
 from ..output.report import build_report, write_report
 from ..spec.loading import load_scenario
+from ..tools import warmup
 from ..viz.draw import import_pygame
 from .common import (
     add_recording_options,
@@ -43,9 +44,16 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
+INTERPRETED = ("first run on this machine: the kernels compile in the background for the "
+               "next runs; this one steps them in Python (same results, slower)")
+"""Said on stderr when a small swarm's first run is interpreted (:mod:`swarmphys.tools.warmup`)."""
+
+
 def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs) -> Simulation:
     """Load a scenario and build its world; world-level errors name the file too."""
     sc = load_scenario(path, overrides, seed)
+    if warmup.first_run(sc.robots.count, sc.robots.lidar.rays):
+        print(INTERPRETED, file=sys.stderr, flush=True)
     with naming_file(path):
         return Simulation(sc, **kwargs)
 

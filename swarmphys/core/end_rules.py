@@ -8,12 +8,11 @@ tally counted once per decision.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from .jit import kernel
 from .status import ALL_ARRIVED, ALL_DONE, MAX_STEPS, STALL
 
 
@@ -127,7 +126,7 @@ class EndRules:
         return None
 
 
-@njit(cache=True)
+@kernel
 def _tally(active, arrival_step):
     """Active robots, and active robots that have not arrived."""
     count, left = 0, 0
@@ -139,11 +138,11 @@ def _tally(active, arrival_step):
     return count, left
 
 
-@njit(cache=True)
+@kernel
 def _still(pos, before, active, distance):
     """No active robot moved more than ``distance`` m between ``before`` and ``pos``."""
     for i in range(pos.shape[0]):
         if active[i] and not \
-                math.hypot(pos[i, 0] - before[i, 0], pos[i, 1] - before[i, 1]) <= distance:
+                np.hypot(pos[i, 0] - before[i, 0], pos[i, 1] - before[i, 1]) <= distance:
             return False
     return True

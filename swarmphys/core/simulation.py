@@ -12,7 +12,6 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from ..errors import SimulationError
 from ..sensing.lidar import LIDARS, add_noise
@@ -20,11 +19,13 @@ from ..spec.behaviors import Observations
 from ..spec.loading import scenario_from_data
 from ..spec.scenario import Scenario
 from ..spec.seeding import generator
+from . import jit
 from .closing import ClosingRule
 from .controller import BehaviorOutputError, Controller
 from .end_rules import EndRules
 from .events import CollisionRecorder, EventFeed
 from .faults import FaultInjector
+from .jit import kernel
 from .leader import LeaderEstimator
 from .metrics import Metrics
 from .observers import PhaseTimer, WallTimer
@@ -75,7 +76,7 @@ class _Now(NamedTuple):
         return a if self.everyone else a[self.robots]
 
 
-@njit(cache=True)
+@kernel
 def _speed_bound(velocities, command):
     """Fastest speed any body has or is commanded this step, m/s.
 
@@ -84,9 +85,9 @@ def _speed_bound(velocities, command):
     """
     fastest = 0.0
     for i in range(velocities.shape[0]):
-        fastest = max(fastest, math.hypot(velocities[i, 0], velocities[i, 1]))
+        fastest = max(fastest, np.hypot(velocities[i, 0], velocities[i, 1]))
     for i in range(command.shape[0]):
-        fastest = max(fastest, math.hypot(command[i, 0], command[i, 1]))
+        fastest = max(fastest, np.hypot(command[i, 0], command[i, 1]))
     return fastest
 
 
@@ -399,6 +400,7 @@ class Simulation:
         """
         if self.done:
             return False
+        jit.poll()
         hooks = self._hooks
         self._notify("begin")
         fired = self._apply_faults()
@@ -556,7 +558,7 @@ class Simulation:
         return self.done
 
 
-@njit(cache=True)
+@kernel
 def _first_non_finite(pos, vel, rows):
     """First i with ``rows[i]`` whose position or velocity is not finite, else −1."""
     for i in range(pos.shape[0]):
@@ -566,13 +568,13 @@ def _first_non_finite(pos, vel, rows):
     return -1
 
 
-@njit(cache=True)
+@kernel
 def _new_arrivals(pos, center, radius, status, arrival_step):
     """Indices of active robots not yet arrived whose centre is within ``radius`` of
     ``center`` (SPEC §1.7); removed robots (NaN) never are."""
     out = []
     for i in range(pos.shape[0]):
         if status[i] == ACTIVE and arrival_step[i] < 0 and \
-                math.hypot(pos[i, 0] - center[0], pos[i, 1] - center[1]) <= radius:
+                np.hypot(pos[i, 0] - center[0], pos[i, 1] - center[1]) <= radius:
             out.append(i)
     return np.array(out, dtype=np.int64)
