@@ -171,6 +171,10 @@ class Simulation:
             with a sink can drop them (the counts stay exact).
         end_rules: a function of (scenario, starting positions) giving the end
             rules; default `EndRules.of` (`swarmphys.end_rules`).
+        controller: a function of the scenario giving the controller, whose
+            `command(obs)` turns the behaviors' observations into (M, 2) target
+            velocities; default `Controller` (the weighted behaviors, eq. 1/4). A
+            learning environment gives one that returns its policy's actions.
         timer: the observer behind `wall_time`: a `WallTimer` by default, or a
             `PhaseTimer` that also times each group of phases
             (`swarmphys.observers`).
@@ -208,21 +212,23 @@ class Simulation:
                  event_sink: Callable[[list[dict]], None] | None = None,
                  keep_events: bool = True,
                  end_rules: Callable[[Scenario, np.ndarray], EndRules] = EndRules.of,
+                 controller: Callable[[Scenario], Controller] = Controller,
                  timer: WallTimer | PhaseTimer | None = None) -> None:
         self.scenario = scenario
         self.keep_events = keep_events
         self._lidar_name = lidar
         self._end_rules_of = end_rules
+        self._controller_of = controller
         self._hooks: dict[str, list] = {p: [] for p in ("reset", "begin", *PHASES)}
         self._observers: list = []
         self.timer = timer if timer is not None else WallTimer()
         self.trajectory: TrajectoryRecorder | None = \
             TrajectoryRecorder() if record_trajectory else None
-        self._phases = (("leader", self._estimate_leader), ("scan", self._scan),
-                        ("behaviors", self._behaviors), ("actuation", self._actuate),
-                        ("physics", self._physics), ("events", self._apply_crashes),
-                        ("arrivals", self._arrivals), ("metrics", self._measure),
-                        ("end", self._end))
+        self._sense_phases = (("leader", self._estimate_leader), ("scan", self._scan))
+        self._act_phases = (("behaviors", self._behaviors), ("actuation", self._actuate),
+                            ("physics", self._physics), ("events", self._apply_crashes),
+                            ("arrivals", self._arrivals), ("metrics", self._measure),
+                            ("end", self._end))
         self._start()
         self.attach(self.timer)
         if self.trajectory is not None:
@@ -239,7 +245,7 @@ class Simulation:
         self.comm_rng = generator(seed, "communication")
         self.world: World = build_world(sc, generator(seed, "formation"))
         self.lidar = LIDARS[self._lidar_name](sc.robots.lidar, sc.robots.radius)
-        self.controller = Controller(sc)
+        self.controller = self._controller_of(sc)
         self.leader = LeaderEstimator(sc, self.comm_rng)
         self.collisions = CollisionRecorder(world=self.world,
                                             debounce_steps=sc.collisions.debounce_steps,
@@ -267,7 +273,7 @@ class Simulation:
         self.end_rules = self._end_rules_of(sc, pos)
         self._target = np.asarray(sc.target.center, dtype=float)
         self._now: _Now | None = None
-        self._readings: np.ndarray | None = None
+        self._sensed: Observations | None = None
         self._active: np.ndarray | None = None
 
     def reset(self, seed: int | None = None) -> Simulation:
@@ -354,26 +360,58 @@ class Simulation:
 
     # --- the step ---------------------------------------------------------------
 
+    def begin_step(self) -> bool:
+        """Run the next step up to its scan (the phases faults, leader and scan), so that
+        what the robots sense ([sensed][swarmphys.Simulation.sensed]) is known before
+        their commands are decided; [step][swarmphys.Simulation.step] finishes it.
+        Calling it again before ``step`` does nothing. A learning environment observes
+        here, between the two halves; the numbers are those of an undivided step.
+
+        Returns:
+            True when the step waits for ``step``; False once the run has ended
+                (also when the faults that fired left no robot active).
+        """
+        if self.done:
+            return False
+        if self._sensed is not None:
+            return True
+        hooks = self._hooks
+        self._notify("begin")
+        fired = self._apply_faults()
+        self._notify("faults")
+        if fired and self._end(self.active, at_start=True):
+            self._notify("end")
+            if not self.keep_events:
+                self.collisions.events.clear()
+            return False
+        for phase, run in self._sense_phases:
+            run()
+            for hook in hooks[phase]:
+                hook(self, phase)
+        return True
+
+    @property
+    def sensed(self) -> Observations | None:
+        """What the behaviors see in the step begun by
+        [begin_step][swarmphys.Simulation.begin_step] (None when no step is begun)."""
+        return self._sensed
+
     def step(self) -> bool:
-        """Run one step, the phases in the class's table.
+        """Run one step, the phases in the class's table (the rest of it, after
+        [begin_step][swarmphys.Simulation.begin_step]).
 
         Returns:
             True while the run goes on, False once it has ended (and on every
                 later call, which does nothing).
         """
-        if self.done:
+        if not self.begin_step():
             return False
         hooks = self._hooks
-        self._notify("begin")
-        fired = self._apply_faults()
-        self._notify("faults")
-        if not (fired and self._end(self.active, at_start=True)):
-            for phase, run in self._phases:  # leader, scan, ..., end: see PHASES
-                run()
-                for hook in hooks[phase]:
-                    hook(self, phase)
-        else:
-            self._notify("end")
+        for phase, run in self._act_phases:  # behaviors, ..., end: see PHASES
+            run()
+            for hook in hooks[phase]:
+                hook(self, phase)
+        self._sensed = None
         if not self.keep_events:
             self.collisions.events.clear()
         return not self.done
@@ -449,16 +487,16 @@ class Simulation:
 
     def _scan(self) -> None:
         now = self._now
-        self._readings = self.sense(now.robots, now.rows(now.positions))
+        readings = self.sense(now.robots, now.rows(now.positions))
+        self._sensed = Observations(positions=now.rows(now.positions),
+                                    velocities=now.rows(now.velocities), readings=readings,
+                                    ray_angles=self.lidar.angles, leader=now.rows(now.leader),
+                                    has_leader=now.rows(now.has_leader), target=self._target,
+                                    ref_distance=now.rows(self.ref_distance))
 
     def _behaviors(self) -> None:
-        now, readings = self._now, self._readings
-        obs = Observations(positions=now.rows(now.positions),
-                           velocities=now.rows(now.velocities), readings=readings,
-                           ray_angles=self.lidar.angles, leader=now.rows(now.leader),
-                           has_leader=now.rows(now.has_leader), target=self._target,
-                           ref_distance=now.rows(self.ref_distance))
-        self.last_scan = Scan(now.robots, readings, self._checked_command(obs, now.robots))
+        obs, robots = self._sensed, self._now.robots
+        self.last_scan = Scan(robots, obs.readings, self._checked_command(obs, robots))
 
     def _actuate(self) -> None:
         scan = self.last_scan
