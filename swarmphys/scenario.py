@@ -398,6 +398,22 @@ def _check_outline(key: str, pts: list[tuple[float, float]], smallest: float, re
                          f"({rel})")
 
 
+class Learning(Spec):
+    """Settings of the learning environments (``swarmphys.envs``, docs/guide/learning.md);
+    ``swarmphys run`` ignores them. Term names are checked by the environment, whose
+    registries they name (the core does not import it)."""
+
+    observation: tuple[str, ...] = ("lidar", "target", "leader", "velocity")
+    """Observation terms, in the order they are concatenated."""
+    reward: dict[str, dict[str, Any]] = {}
+    """Reward term name → its parameters (always including ``weight``); empty: the
+    default reward."""
+    residual: bool = False
+    """Add the action to the behaviors' sum instead of replacing it."""
+    keep_finished: bool = False
+    """Finished robots stay agents with zero observations."""
+
+
 NEUTRAL_DEFAULTS: dict[tuple[str, str], Any] = {("physics", "substep_rule"): "speed"}
 """(section, key) → default of keys added after scenario hashes were first written."""
 
@@ -436,6 +452,8 @@ class Scenario(Spec):
     stall: Stall = Stall()
     communication: Communication = Communication()
     faults: list[Fault] = []
+    learning: Learning | None = None
+    """Left out of the resolved data (and the hash) when absent."""
 
     @model_validator(mode="after")
     def _cross_checks(self) -> Scenario:
@@ -540,6 +558,8 @@ class Scenario(Spec):
         for (section, key), default in NEUTRAL_DEFAULTS.items():
             if data[section].get(key) == default:
                 del data[section][key]
+        if data["learning"] is None:
+            del data["learning"]
         return data
 
     def digest(self) -> str:

@@ -1,0 +1,12 @@
+"""Learning interface (extra ``rl``): the swarm as a PettingZoo ``ParallelEnv``
+(:func:`parallel_env`), as one Gymnasium env (:class:`SwarmEnv`), and
+:func:`evaluate` for a population of controllers. docs/guide/learning.md."""
+
+from .gym import SwarmEnv
+from .observations import OBSERVATION_TERMS, ObservationLayout, register_observation
+from .parallel import SwarmParallelEnv, parallel_env
+from .rewards import REWARDS, Reward, RewardParams, StepOutcome, register_reward
+
+__all__ = ["OBSERVATION_TERMS", "REWARDS", "ObservationLayout", "Reward", "RewardParams",
+           "StepOutcome", "SwarmEnv", "SwarmParallelEnv", "parallel_env", "register_observation",
+           "register_reward"]

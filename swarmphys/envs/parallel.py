@@ -1,0 +1,200 @@
+"""The swarm as a PettingZoo ``ParallelEnv``: one agent per robot (docs/guide/learning.md)."""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from swarmphys import Status
+
+from ._core import SwarmCore
+from .render import Renderer
+
+_REASON = {Status.ARRIVED: "arrived", Status.CRASHED: "crashed", Status.FAILED: "failed"}
+
+
+class SwarmParallelEnv(ParallelEnv):
+    """A scenario's robots as agents ``robot_0 … robot_{N-1}`` acting at once.
+
+    **Observation** of each agent: ``Box(float32, (R + 6,))`` by default, the terms of
+    ``observation`` (or the scenario's ``learning.observation``) concatenated:
+    ``lidar`` (R readings / range, 1 = no hit), ``target`` (target − position, m),
+    ``leader`` (leader − position, m; 0 without a leader), ``velocity`` (m/s).
+
+    **Action**: ``Box(-1, 1, (2,))`` × ``max_speed`` is the robot's target velocity,
+    pursued by the same force-limited actuator as the behaviors (clipped to
+    ``max_speed``); with ``residual`` it is added to the behaviors' sum first.
+    Actions outside [-1, 1] are clipped; a wrong shape, NaN or an agent that is
+    not alive raise ``ValueError``.
+
+    **Episode end** for an agent: terminated when its robot arrives, crashes or
+    fails, or the run ends ``all_done``/``all_arrived``; truncated at ``max_steps``
+    or a stall. Finished agents leave ``agents`` unless ``keep_finished`` (then they
+    stay, with zero observations and rewards, until the run ends).
+
+    **Infos**: ``events`` (the robot's collision events of the step),
+    ``status`` (``active``, ``arrived``, ``crashed``, ``failed``) and on the run's last
+    step ``report`` (the run's report, as ``swarmphys run --report``).
+    """
+
+    metadata = {"name": "swarmphys_v0", "render_modes": ["rgb_array", "human"],
+                "render_fps": 10, "is_parallelizable": True}
+
+    def __init__(self, scenario, render_mode: str | None = None, max_steps: int | None = None,
+                 reward=None, *, observation=None, residual: bool | None = None,
+                 keep_finished: bool | None = None, render_size: tuple[int, int] = (640, 480)
+                 ) -> None:
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode: expected None, 'rgb_array' or 'human', found "
+                             f"{render_mode!r}")
+        self.core = SwarmCore(scenario, max_steps=max_steps, observation=observation,
+                              reward=reward, residual=residual, keep_finished=keep_finished)
+        self.render_mode = render_mode
+        self.possible_agents = [f"robot_{i}" for i in range(self.core.n)]
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        lay = self.core.layout
+        self._obs_space = spaces.Box(lay.low, lay.high, dtype=np.float32)
+        self._act_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+        n = self.core.n
+        self.state_space = spaces.Box(-np.inf, np.inf, (6 * n + 4,), dtype=np.float32)
+        self._renderer = Renderer(self.core.sim, render_mode, render_size)
+        self._zero = np.zeros(lay.width, np.float32)
+        self.agents: list[str] = []
+
+    @property
+    def scenario(self):
+        return self.core.scenario
+
+    @property
+    def sim(self):
+        """The Simulation underneath (read it; step it only through the env)."""
+        return self.core.sim
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._obs_space
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self._act_space
+
+    # --- episodes -------------------------------------------------------------------
+
+    def reset(self, seed: int | None = None, options: dict | None = None
+              ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
+        self.core.reset(seed)
+        self._renderer.reset()
+        alive = self.core.alive
+        if self.core.keep_finished:
+            self.agents = list(self.possible_agents) if len(alive) else []
+        else:
+            self.agents = [self.possible_agents[i] for i in alive]
+        obs = self._observations()
+        return obs, {a: {"status": self._status(self._index[a])} for a in self.agents}
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        core = self.core
+        names = self.possible_agents
+        out = {names[i]: row for i, row in zip(core.alive, core.obs)}
+        for a in self.agents:
+            if a not in out:
+                out[a] = self._zero.copy()
+        return out
+
+    def _status(self, i: int) -> str:
+        s = self.core.sim.status[i]
+        return "active" if s == Status.ACTIVE else _REASON[Status(s)]
+
+    def step(self, actions: dict[str, Any]):
+        core = self.core
+        sim = core.sim
+        if not self.agents:
+            raise ValueError("step: no agent is alive; call reset()")
+        index = self._index
+        live = set(self.possible_agents[i] for i in core.alive)
+        for a in actions:
+            if a not in live and not (core.keep_finished and a in self.agents):
+                what = "not an agent" if a not in index else "not alive"
+                raise ValueError(f"actions: {a!r} is {what}; the alive agents are "
+                                 f"{', '.join(sorted(live, key=index.get)) or 'none'}")
+        missing = [a for a in live if a not in actions]
+        if missing:
+            raise ValueError(f"actions: no action for alive agent(s) "
+                             f"{', '.join(sorted(missing, key=index.get))}")
+        rows = []
+        for i in core.alive:
+            a = np.asarray(actions[self.possible_agents[i]])
+            if a.shape != (2,):
+                raise ValueError(f"actions[{self.possible_agents[i]!r}]: expected shape (2,), "
+                                 f"found {a.shape}")
+            rows.append(a)
+        acting = [self.possible_agents[i] for i in core.alive]
+        _, rew, events = core.step(np.stack(rows))
+        done = sim.done
+        report = core.report(timing=False) if done else None
+        if done:
+            obs_rows = core.final_observation(np.array([index[a] for a in acting]))
+        else:
+            fresh = dict(zip(core.alive.tolist(), core.obs))
+            obs_rows = [fresh.get(index[a], self._zero) for a in acting]
+        keep = core.keep_finished
+        observations, rewards, terms, truncs, infos = {}, {}, {}, {}, {}
+        for k, a in enumerate(acting):
+            status = self._status(index[a])
+            finished = status != "active"
+            observations[a] = obs_rows[k] if not finished else self._zero.copy()
+            rewards[a] = float(rew[k])
+            if done:
+                terms[a] = finished or not sim.truncated
+            else:
+                terms[a] = finished and not keep
+            truncs[a] = done and not terms[a]
+            infos[a] = {"events": events[k], "status": status}
+        for a in self.agents:
+            if a not in rewards:  # kept after finishing (keep_finished)
+                observations[a] = self._zero.copy()
+                rewards[a] = 0.0
+                terms[a], truncs[a] = done, False
+                infos[a] = {"events": [], "status": self._status(index[a])}
+        if report is not None:
+            for info in infos.values():
+                info["report"] = report
+        self.agents = [a for a in self.agents if not (terms[a] or truncs[a])]
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terms, truncs, infos
+
+    # --- global view ----------------------------------------------------------------
+
+    def state(self) -> np.ndarray:
+        """Global state, float32 (6N + 4,): positions (N × 2, m; 0 out of the world),
+        velocities (N × 2, m/s), status codes (N), leader (2, m; 0 without one),
+        target (2, m)."""
+        return global_state(self.core)
+
+    def render(self):
+        return self._renderer.render()
+
+    def close(self) -> None:
+        self._renderer.close()
+
+
+def global_state(core: SwarmCore) -> np.ndarray:
+    sim = core.sim
+    pos = np.nan_to_num(np.asarray(sim.positions, dtype=float))
+    vel = np.nan_to_num(sim.world.velocities())
+    leader = sim.leader_position
+    lead = np.zeros(2) if leader is None else np.nan_to_num(np.asarray(leader, dtype=float))
+    return np.concatenate([pos.ravel(), vel.ravel(), sim.status.astype(float), lead,
+                           np.asarray(sim.scenario.target.center, dtype=float)]
+                          ).astype(np.float32)
+
+
+@functools.wraps(SwarmParallelEnv.__init__)
+def parallel_env(scenario, render_mode: str | None = None, max_steps: int | None = None,
+                 reward=None, **kwargs) -> SwarmParallelEnv:
+    """A :class:`SwarmParallelEnv` of ``scenario`` (a Scenario, a path or a built-in name)."""
+    return SwarmParallelEnv(scenario, render_mode=render_mode, max_steps=max_steps,
+                            reward=reward, **kwargs)
