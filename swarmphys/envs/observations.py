@@ -94,6 +94,6 @@ class ObservationLayout:
     def build(self, obs: Observations) -> np.ndarray:
         """(M, width) float32, one row per robot of ``obs``."""
         out = np.empty((len(obs.positions), self.width), np.float32)
-        for (name, sl), term in zip(self.slices.items(), self.terms):
+        for sl, term in zip(self.slices.values(), self.terms):
             out[:, sl] = term.fn(obs, self.scenario)
         return out

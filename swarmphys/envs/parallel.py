@@ -60,7 +60,7 @@ class SwarmParallelEnv(ParallelEnv):
         self._obs_space = spaces.Box(lay.low, lay.high, dtype=np.float32)
         self._act_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         n = self.core.n
-        self.state_space = spaces.Box(-np.inf, np.inf, (6 * n + 4,), dtype=np.float32)
+        self.state_space = spaces.Box(-np.inf, np.inf, (5 * n + 4,), dtype=np.float32)
         self._renderer = Renderer(self.core.sim, render_mode, render_size)
         self._zero = np.zeros(lay.width, np.float32)
         self.agents: list[str] = []
@@ -169,7 +169,7 @@ class SwarmParallelEnv(ParallelEnv):
     # --- global view ----------------------------------------------------------------
 
     def state(self) -> np.ndarray:
-        """Global state, float32 (6N + 4,): positions (N × 2, m; 0 out of the world),
+        """Global state, float32 (5N + 4,): positions (N × 2, m; 0 out of the world),
         velocities (N × 2, m/s), status codes (N), leader (2, m; 0 without one),
         target (2, m)."""
         return global_state(self.core)
