@@ -509,9 +509,9 @@ def _plugin_modules(plan: Plan) -> tuple[str, ...]:
                         and m.split(".")[0] != "swarmphys"))
 
 
-def _serial(todo: list[Run], plan: Plan):
+def _serial(todo: list[Run], plan: Plan, work=attempt):
     for run in todo:
-        yield run, *attempt(run.run_id, plan.data, run.overrides, run.seed)[1:]
+        yield run, *work(run.run_id, plan.data, run.overrides, run.seed)[1:]
 
 
 def _init_worker(parent: int) -> None:
@@ -530,7 +530,7 @@ def _init_worker(parent: int) -> None:
     threading.Thread(target=watch, name="swarmphys-parent-watch", daemon=True).start()
 
 
-def _processes(todo: list[Run], plan: Plan, jobs: int):
+def _processes(todo: list[Run], plan: Plan, jobs: int, work=attempt):
     """Worker processes started with ``spawn`` (no inherited threads or state, the same on
     every OS); see :func:`_init_worker`."""
     import multiprocessing
@@ -540,7 +540,7 @@ def _processes(todo: list[Run], plan: Plan, jobs: int):
     with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_init_worker,
                              initargs=(os.getpid(),)) as pool:
         imports = _plugin_modules(plan)
-        futures = {pool.submit(attempt, r.run_id, plan.data, r.overrides, r.seed, imports): r
+        futures = {pool.submit(work, r.run_id, plan.data, r.overrides, r.seed, imports): r
                    for r in todo}
         try:
             yield from _finished(futures, as_completed)
@@ -563,7 +563,7 @@ def _finished(futures: dict, as_completed):
                                   f"{failure_message(e)}") from None
 
 
-def _dask(todo: list[Run], plan: Plan, scheduler):
+def _dask(todo: list[Run], plan: Plan, scheduler, work=attempt):
     """Runs on a Dask distributed cluster (``scheduler``: an address or a ``Client``)."""
     try:
         from distributed import Client, as_completed
@@ -584,7 +584,7 @@ def _dask(todo: list[Run], plan: Plan, scheduler):
         data = client.scatter(plan.data, broadcast=True, hash=False)
         imports = _plugin_modules(plan)
         for r in todo:
-            futures[client.submit(attempt, r.run_id, data, r.overrides, r.seed, imports,
+            futures[client.submit(work, r.run_id, data, r.overrides, r.seed, imports,
                                   pure=False)] = r
         yield from _finished(futures, as_completed)
     finally:
@@ -649,6 +649,23 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
                          progress=progress)
 
 
+def executor(todo: list[Run], plan: Plan, *, jobs: int | None = None, scheduler=None,
+             work=attempt):
+    """``(run, metrics, error)`` of each run of ``todo`` as it finishes: in this process
+    (``jobs`` 1), in worker processes, or on a Dask cluster (``scheduler``), as a sweep
+    runs them. ``work(run_id, data, overrides, seed, imports)`` does one run, returning
+    ``(run_id, metrics, error)`` like :func:`attempt` (module level, or a picklable
+    object, for the workers); ``swarmphys.envs.evaluate`` gives one that runs a policy."""
+    jobs = default_jobs() if jobs is None else jobs
+    if jobs < 1:
+        raise UsageError(f"--jobs {jobs}: expected at least 1")
+    if scheduler is not None:
+        return _dask(todo, plan, scheduler, work)
+    if jobs == 1 or len(todo) <= 1:
+        return _serial(todo, plan, work)
+    return _processes(todo, plan, min(jobs, len(todo)), work)
+
+
 def _run_plan(plan: Plan, out: str, *, resume: bool, jobs: int | None, scheduler,
               progress: bool) -> str:
     """The rest of :func:`run_sweep`, while it holds the lock on ``out``."""
@@ -671,15 +688,7 @@ def _run_plan(plan: Plan, out: str, *, resume: bool, jobs: int | None, scheduler
         writer, done = _results.create(out, plan.columns), set()
     legacy = writer.columns != plan.columns  # a file from before the status column
     todo = [r for r in plan.runs if r.run_id not in done]
-    jobs = default_jobs() if jobs is None else jobs
-    if jobs < 1:
-        raise UsageError(f"--jobs {jobs}: expected at least 1")
-    if scheduler is not None:
-        source = _dask(todo, plan, scheduler)
-    elif jobs == 1 or len(todo) <= 1:
-        source = _serial(todo, plan)
-    else:
-        source = _processes(todo, plan, min(jobs, len(todo)))
+    source = executor(todo, plan, jobs=jobs, scheduler=scheduler)
     bar = Progress(len(plan.runs), len(done), enabled=progress, retry=len(retry))
     count = len(done)
     failed, first = 0, ""

@@ -1,0 +1,120 @@
+"""Episodes of a policy over seeds, run by the sweep's executors (in this process, in
+worker processes or on a Dask cluster), so a population is evaluated like a sweep."""
+
+from __future__ import annotations
+
+import functools
+import importlib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from swarmphys import Observations, Scenario, SimulationError
+from swarmphys.controller import Controller
+from swarmphys.report import flat_metrics
+from swarmphys.sweep import Plan, Run, executor, failure_message
+
+from ._core import SwarmCore, resolve_scenario
+
+Policy = Callable[[np.ndarray, Observations], np.ndarray]
+"""``policy(obs, sensed) -> actions``: obs (M, K) float32, the alive robots' env
+observations; sensed, what the behaviors would see (for policies built on them);
+actions (M, 2) in [-1, 1]."""
+
+
+@dataclass(frozen=True)
+class BehaviorPolicy:
+    """The behavior-based controller (eq. 1/4) with the given behaviors' parameters
+    (``{name: {weight: …, …}}``, the scenario's ``behaviors`` key), as a policy: a
+    point in a search over the paper's weights. Picklable, for worker processes."""
+
+    behaviors: Mapping[str, Mapping[str, Any]]
+    max_speed: float = 1.0
+    _controller: Any = field(default=None, compare=False, repr=False)
+
+    def __call__(self, obs: np.ndarray, sensed: Observations) -> np.ndarray:
+        ctl = self._controller
+        if ctl is None:
+            from swarmphys import scenario_from_data
+
+            sc = scenario_from_data({"behaviors": {k: dict(v) for k, v in
+                                                   self.behaviors.items()},
+                                     "robots": {"max_speed": self.max_speed}})
+            ctl = Controller(sc)
+            object.__setattr__(self, "_controller", ctl)
+        return ctl.command(sensed) / self.max_speed
+
+    def __getstate__(self):
+        return {"behaviors": {k: dict(v) for k, v in self.behaviors.items()},
+                "max_speed": self.max_speed}
+
+    def __setstate__(self, state):
+        object.__setattr__(self, "behaviors", state["behaviors"])
+        object.__setattr__(self, "max_speed", state["max_speed"])
+        object.__setattr__(self, "_controller", None)
+
+
+def episode(policy: Policy, scenario, seed: int, **env_kwargs) -> dict[str, Any]:
+    """One episode of ``policy`` from ``seed``: the report's flat metrics, ``seed``,
+    ``return`` (the rewards summed over robots and steps) and ``agent_steps``."""
+    core = SwarmCore(scenario, **env_kwargs)
+    core.reset(seed)
+    total, agent_steps = 0.0, 0
+    while len(core.alive):
+        actions = policy(core.obs, core.sim.sensed)
+        agent_steps += len(core.alive)
+        _, rewards, _ = core.step(actions)
+        total += float(rewards.sum())
+    row = {"seed": int(seed), **flat_metrics(core.report()), "return": total,
+           "agent_steps": agent_steps}
+    return row
+
+
+def _work(policy: Policy, env_kwargs: dict, run_id: int, data: dict, overrides, seed: int,
+          imports: tuple[str, ...] = ()) -> tuple[int, dict | None, str | None]:
+    """One episode as a sweep's work function (module level: picklable with partial)."""
+    try:
+        for module in imports:
+            importlib.import_module(module)
+        from swarmphys import scenario_from_data
+
+        sc = scenario_from_data(data, seed=seed)
+        return run_id, episode(policy, sc, seed, **env_kwargs), None
+    except Exception as e:  # noqa: BLE001 - the failure becomes the episode's error
+        return run_id, None, failure_message(e)
+
+
+def evaluate(policy: Policy, scenario, seeds: Sequence[int], *, jobs: int = 1,
+             scheduler=None, max_steps: int | None = None, **env_kwargs) -> pd.DataFrame:
+    """Run ``policy`` once per seed of ``scenario`` (a Scenario, path or built-in name)
+    and return one row per episode, in the order of ``seeds``: ``seed``, the report's
+    fields as a sweep's results table has them (``arrived``, ``collision_episodes``,
+    ``end_reason``, …), ``return`` and ``agent_steps``.
+
+    jobs, scheduler: as ``swarmphys sweep`` (worker processes, a Dask cluster); the
+        policy must then be picklable. env_kwargs: ``reward``, ``observation``,
+        ``residual`` as for :func:`~swarmphys.envs.parallel_env`.
+    Raises SimulationError naming the first seed whose episode failed.
+    """
+    sc: Scenario = resolve_scenario(scenario, max_steps)
+    seeds = [int(s) for s in seeds]
+    runs = [Run(run_id=k, point=0, seed=s, overrides=()) for k, s in enumerate(seeds)]
+    plan = Plan(scenario=sc.name, data=sc.to_data(), params={}, seeds=seeds, points=[{}],
+                scenarios=[sc], runs=runs, columns=[])
+    work = functools.partial(_work, policy, env_kwargs)
+    rows: dict[int, dict] = {}
+    errors = []
+    for run, metrics, error in executor(runs, plan, jobs=jobs, scheduler=scheduler,
+                                        work=work):
+        if error is None:
+            rows[run.run_id] = metrics
+        else:
+            errors.append((run.seed, error))
+    if errors:
+        seed, error = errors[0]
+        raise SimulationError(f"evaluate: {len(errors)} of {len(seeds)} episodes failed; "
+                              f"seed {seed}: {error}")
+    return pd.DataFrame([rows[k] for k in range(len(seeds))])
