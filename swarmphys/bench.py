@@ -11,7 +11,10 @@
    processes, extrapolated from a sample of grid points;
 5. step time against robot count, and the slope on a log–log scale;
 6. the substep rule: ``closing`` against ``speed`` on crowd1000 and on
-   crowd10000 at the default overlap bound, steps/s and mean substeps.
+   crowd10000 at the default overlap bound, steps/s and mean substeps;
+7. the learning environments (extra ``rl``): ``ParallelEnv.step`` on square9 and
+   ``SwarmEnv.step`` on crowd1000 against ``Simulation.step`` with the same
+   commands, and agent-steps per second.
 
 Times are CPU time of the measuring thread (``time.thread_time``), so that
 other load on the machine does not count against swarmphys; the sweep also
@@ -47,7 +50,7 @@ DEFAULT_OVERLAP = Physics.model_fields["max_overlap"].default
 
 TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "steps_per_s_10000": 10.0, "memory_mb_10000": 1024.0, "sweep_minutes": 5.0,
-           "closing_1000": 2.0, "closing_10000": 3.0}
+           "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1}
 
 
 def scenario(name: str, overrides: list[str] = ()):
@@ -291,6 +294,65 @@ def substep_rules(quick: bool = False) -> list[dict]:
     return rows
 
 
+def _env_pair(name: str, kind: str, steps: int) -> tuple[int, float, float]:
+    """(steps, CPU s of ``Simulation.step``, CPU s of the env's step) over one fresh run
+    each, the env fed the commands the built-in controller gives (computed outside
+    the timer: a policy's time is not the environment's)."""
+    from .controller import Controller
+    from .envs import SwarmEnv, parallel_env
+
+    sc = _endless(name)
+    sim = Simulation(sc)
+    c = CLOCK()
+    n = 0
+    while n < steps and sim.step():
+        n += 1
+    t_sim = CLOCK() - c
+    env = parallel_env(sc) if kind == "parallel" else SwarmEnv(sc)
+    env.reset(seed=sc.seed)
+    ctl, speed = Controller(sc), sc.robots.max_speed
+    names = [f"robot_{i}" for i in range(sc.robots.count)]
+    t_env = 0.0
+    for _ in range(n):
+        act = ctl.command(env.sim.sensed) / speed
+        alive = np.flatnonzero(env.sim.active)
+        if kind == "parallel":
+            act = {names[i]: act[k] for k, i in enumerate(alive)}
+        else:
+            full = np.zeros((len(names), 2))
+            full[alive] = act
+            act = full
+        c = CLOCK()
+        env.step(act)
+        t_env += CLOCK() - c
+    if not np.array_equal(env.sim.positions, sim.positions, equal_nan=True):
+        raise RuntimeError(f"the {kind} env did not follow the simulation on {name}")
+    return n, t_sim, t_env
+
+
+def env_overhead(quick: bool = False) -> list[dict] | None:
+    """Section 7: the environments' step against the Simulation's (None without ``rl``)."""
+    try:
+        import gymnasium  # noqa: F401
+        import pettingzoo  # noqa: F401
+    except ImportError:
+        return None
+    rows = []
+    for name, kind, steps, reps in (("square9", "parallel", WHOLE_SWARM_STEPS["square9"],
+                                     1 if quick else 7),
+                                    ("crowd1000", "gym", 5 if quick else 30, 1)):
+        _env_pair(name, kind, 3)  # warm-up: kernels loaded, caches filled
+        n = t_sim = t_env = 0.0
+        for _ in range(reps):
+            k, a, b = _env_pair(name, kind, steps)
+            n, t_sim, t_env = n + k, t_sim + a, t_env + b
+        robots = load_scenario(name).robots.count
+        rows.append({"scenario": name, "env": kind, "robots": robots, "steps": int(n),
+                     "sim_ms_per_step": 1000 * t_sim / n, "env_ms_per_step": 1000 * t_env / n,
+                     "ratio": t_env / t_sim, "agent_steps_per_second": robots * n / t_env})
+    return rows
+
+
 def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
     steps = {"square9": 150, "crowd100": 30, "crowd1000": 5} if quick else \
         {"square9": 1000, "crowd100": 200, "crowd1000": 30}
@@ -313,7 +375,8 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
     return {"swarmphys": __version__, "pymunk": pymunk.version,
             "python": platform.python_version(), "machine": platform.machine(),
             "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
-            "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick)}
+            "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick),
+            "envs": env_overhead(quick)}
 
 
 def _mark(ok: bool) -> str:
@@ -372,12 +435,30 @@ def format_table(res: dict) -> str:
             + (f", {g['slope_from_100']:.2f} from 100 robots up" if g["slope_from_100"] else ""),
             ""]
     out += format_rules(res.get("rules", []), t)
+    out += format_envs(res.get("envs"), t)
     out += ["", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
     for r in res["overhead"] + res["fast"] + res["scale"]:
         p = r["phase_share"]
         out.append(f"   {r['scenario']:<11}{r['lidar']:<8} {p['lidar']:>4.0%} "
                    f"{p['controller']:>4.0%} {p['physics']:>4.0%} {p['bookkeeping']:>4.0%}")
     return "\n".join(out)
+
+
+def format_envs(rows: list[dict] | None, t: dict) -> list[str]:
+    """Section 7 of the table: the learning environments against Simulation.step."""
+    if rows is None:
+        return ["", "7. learning environments: not measured (pip install 'swarmphys[rl]')"]
+    out = ["", f"7. learning environments: env step / Simulation.step, same commands (targets: "
+           f"ParallelEnv ≤ {t['env_parallel']:.1f}×, SwarmEnv with 1,000 robots ≤ "
+           f"{t['env_gym_1000']:.1f}×)",
+           f"   {'scenario':<11}{'env':<10}{'robots':>7}{'steps':>6}{'sim ms':>9}{'env ms':>9}"
+           f"{'ratio':>7}{'agent-steps/s':>15}"]
+    for r in rows:
+        goal = t["env_parallel"] if r["env"] == "parallel" else t["env_gym_1000"]
+        out.append(f"   {r['scenario']:<11}{r['env']:<10}{r['robots']:>7}{r['steps']:>6}"
+                   f"{r['sim_ms_per_step']:>9.3f}{r['env_ms_per_step']:>9.3f}{r['ratio']:>7.2f}"
+                   f"{r['agent_steps_per_second']:>15,.0f}  {_mark(r['ratio'] <= goal)}")
+    return out
 
 
 def format_rules(rows: list[dict], t: dict) -> list[str]:

@@ -332,3 +332,30 @@ def test_bad_actions_are_clear_value_errors():
         genv.step(np.zeros((2, 2)))
     with pytest.raises(ValueError, match="not finite"):
         genv.step(np.full((3, 2), np.nan))
+
+
+def test_compiled_observation_equals_the_term_functions():
+    from swarmphys.envs.observations import OBSERVATION_TERMS, ObservationLayout
+
+    sc = sc_small(robots={**small()["robots"], "lidar": {"noise": 0.02}})
+    env = parallel_env(sc, observation=["velocity", "lidar", "leader", "target"])
+    env.reset(seed=2)
+    for _ in range(30):
+        env.step({a: np.array([0.8, -0.3]) for a in env.agents})
+    sensed = env.sim.sensed
+    layout = ObservationLayout(["velocity", "lidar", "leader", "target"], sc)
+    assert len(layout._codes)  # the compiled path
+    by_terms = np.concatenate([OBSERVATION_TERMS[n].fn(sensed, sc).astype(np.float32)
+                               for n in layout.names], axis=1)
+    assert layout.build(sensed).tobytes() == by_terms.tobytes()
+
+
+def test_bench_section_env_overhead_runs_and_follows_the_simulation():
+    from swarmphys import bench
+
+    rows = bench.env_overhead(quick=True)
+    assert [r["env"] for r in rows] == ["parallel", "gym"]
+    for r in rows:
+        assert r["steps"] > 0 and r["ratio"] > 0 and r["agent_steps_per_second"] > 0
+    text = "\n".join(bench.format_envs(rows, bench.TARGETS))
+    assert "7. learning environments" in text and "agent-steps/s" in text

@@ -3,11 +3,13 @@ observed between the halves of each step (``Simulation.begin_step``)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import asdict
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from swarmphys import Scenario, Simulation, Status, load_scenario, scenario_from_data
 from swarmphys.controller import Controller, clip_speed
@@ -19,10 +21,17 @@ from .rewards import CATEGORIES, Reward, StepOutcome
 _CATEGORY_INDEX = {c: k for k, c in enumerate(CATEGORIES)}
 
 
+CLIP_TOLERANCE = 1e-12
+"""Relative excess over ``max_speed`` a command may keep: the controller's own clip
+leaves some speeds a rounding error above it, and clipping those again would change
+their bits, so a policy that passes the controller's commands could not reproduce a run."""
+
+
 class PolicyController:
     """The controller the environment gives the Simulation: the policy's target
-    velocities (``action``, m/s, one row per active robot), clipped to ``max_speed``;
-    with ``residual`` added to the behaviors' sum (eq. 1/4) first."""
+    velocities (``action``, m/s, one row per active robot), clipped to ``max_speed``
+    (within :data:`CLIP_TOLERANCE`); with ``residual`` added to the behaviors' sum
+    (eq. 1/4) first."""
 
     def __init__(self, scenario: Scenario, residual: bool) -> None:
         self.base = Controller(scenario) if residual else None
@@ -33,7 +42,11 @@ class PolicyController:
         v = self.action
         if self.base is not None:
             v = self.base.command(obs) + v
-        return clip_speed(v, self.max_speed)
+        speed = np.hypot(v[:, 0], v[:, 1])
+        over = speed > self.max_speed * (1.0 + CLIP_TOLERANCE)
+        if over.any():
+            v = clip_speed(v, np.where(over, self.max_speed, np.inf))
+        return v
 
 
 def resolve_scenario(scenario, max_steps: int | None) -> Scenario:
@@ -143,11 +156,11 @@ class SwarmCore:
                              f"[-1, 1] per alive robot), found an array of shape {a.shape} "
                              f"and dtype {a.dtype}")
         a = a.astype(float, copy=False)
-        bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
-        if len(bad):
-            raise ValueError(f"robot_{int(self.alive[bad[0]])}: action "
-                             f"{tuple(a[bad[0]].tolist())} is not finite")
-        return np.clip(a, -1.0, 1.0)
+        if not np.isfinite(a).all():
+            bad = np.flatnonzero(~np.isfinite(a).all(axis=1))[0]
+            raise ValueError(f"robot_{int(self.alive[bad])}: action "
+                             f"{tuple(a[bad].tolist())} is not finite")
+        return np.minimum(np.maximum(a, -1.0), 1.0)
 
     def step(self, actions: np.ndarray) -> tuple[StepOutcome, np.ndarray, list[list[dict]]]:
         """Advance one step with (M, 2) actions of ``alive`` in [-1, 1] (× ``max_speed``:
@@ -181,10 +194,10 @@ class SwarmCore:
                         per_robot[k].append(asdict(e))
         status = sim.status[robots]
         arrived = sim.arrival_step[robots] == steps
-        after = np.where(arrived | (status == Status.ARRIVED), 0.0,
+        after = np.where(arrived | (status == Status.ARRIVED), 0.0,  # removed: NaN position
                          self._edge_distance(sim.positions[robots]))
         outcome = StepOutcome(
-            robots=robots, before=before, after=np.nan_to_num(after), episodes=episodes,
+            robots=robots, before=before, after=after, episodes=episodes,
             events=events, arrived=arrived,
             crashed=status == Status.CRASHED, failed=status == Status.FAILED,
             dt=sim.scenario.dt)
@@ -195,14 +208,22 @@ class SwarmCore:
         return outcome, rewards, per_robot
 
     def _edge_distance(self, pos: np.ndarray) -> np.ndarray:
-        d = np.hypot(pos[:, 0] - self._target[0], pos[:, 1] - self._target[1])
-        return np.maximum(d - self._radius, 0.0)
+        return _edge_distance(pos, self._target[0], self._target[1], self._radius)
 
     def report(self, timing: bool = True) -> dict[str, Any]:
         """The run's report (``swarmphys run --report``); ``timing=False`` leaves out the
         wall-time fields, so that it repeats bit for bit (the infos' copy)."""
         report = build_report(self.sim)
         return report if timing else deterministic_part(report)
+
+
+@njit(cache=True)
+def _edge_distance(pos, tx, ty, radius):
+    """(M,) ``max(0, |p − c| − r)``, m: distance from each centre to the target's edge."""
+    out = np.empty(pos.shape[0])
+    for i in range(pos.shape[0]):
+        out[i] = max(math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
+    return out
 
 
 def _robot_of(other: str) -> int | None:

@@ -13,6 +13,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from swarmphys import Observations, Scenario
 
@@ -45,8 +46,9 @@ def register_observation(name: str, width: Callable[[Scenario], int], low: float
 
 @register_observation("lidar", lambda sc: sc.robots.lidar.rays, 0.0, 1.0)
 def lidar(obs: Observations, sc: Scenario) -> np.ndarray:
-    """Each ray's reading / ``lidar.range``: 0 touching, 1 nothing within range (never inf)."""
-    return np.minimum(obs.readings / sc.robots.lidar.range, 1.0).clip(0.0, 1.0)
+    """Each ray's reading / ``lidar.range``: 0 touching, 1 nothing within range (never inf;
+    readings are in [0, range] or inf, SPEC §1.2)."""
+    return np.minimum(obs.readings * (1.0 / sc.robots.lidar.range), 1.0)
 
 
 @register_observation("target", lambda sc: 2)
@@ -91,9 +93,51 @@ class ObservationLayout:
         self.high = np.concatenate([np.full(w, t.high, np.float32)
                                     for t, w in zip(self.terms, widths)])
 
+        built_in = all(OBSERVATION_TERMS[n] is _BUILT_IN_TERMS.get(n) for n in names)
+        self._codes = np.array([_BUILT_IN.index(n) for n in names] if built_in else [],
+                               dtype=np.int64)
+        self._inv_range = 1.0 / scenario.robots.lidar.range
+
     def build(self, obs: Observations) -> np.ndarray:
         """(M, width) float32, one row per robot of ``obs``."""
         out = np.empty((len(obs.positions), self.width), np.float32)
+        if len(self._codes):  # built-in terms only: one compiled pass, the same numbers
+            _build(self._codes, obs.readings, self._inv_range, obs.target, obs.positions,
+                   obs.leader, obs.has_leader, obs.velocities, out)
+            return out
         for sl, term in zip(self.slices.values(), self.terms):
             out[:, sl] = term.fn(obs, self.scenario)
         return out
+
+
+_BUILT_IN = ("lidar", "target", "leader", "velocity")
+_BUILT_IN_TERMS = {n: OBSERVATION_TERMS[n] for n in _BUILT_IN}
+
+
+@njit(cache=True)
+def _build(codes, readings, inv_range, target, pos, leader, has_leader, vel, out):
+    """The built-in terms of :data:`_BUILT_IN` in the order of ``codes``, as the term
+    functions compute them (rounded to float32 at the end, as there)."""
+    for i in range(pos.shape[0]):
+        col = 0
+        for code in codes:
+            if code == 0:
+                for r in range(readings.shape[1]):
+                    out[i, col] = min(readings[i, r] * inv_range, 1.0)
+                    col += 1
+            elif code == 1:
+                out[i, col] = target[0] - pos[i, 0]
+                out[i, col + 1] = target[1] - pos[i, 1]
+                col += 2
+            elif code == 2:
+                if has_leader[i]:
+                    out[i, col] = leader[i, 0] - pos[i, 0]
+                    out[i, col + 1] = leader[i, 1] - pos[i, 1]
+                else:
+                    out[i, col] = 0.0
+                    out[i, col + 1] = 0.0
+                col += 2
+            else:
+                out[i, col] = vel[i, 0]
+                out[i, col + 1] = vel[i, 1]
+                col += 2

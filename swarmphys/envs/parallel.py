@@ -14,7 +14,8 @@ from swarmphys import Status
 from ._core import SwarmCore
 from .render import Renderer
 
-_REASON = {Status.ARRIVED: "arrived", Status.CRASHED: "crashed", Status.FAILED: "failed"}
+STATUS_NAMES = tuple(s.name.lower() for s in sorted(Status))
+"""Status code → the ``status`` of infos: active, arrived, crashed, failed."""
 
 
 class SwarmParallelEnv(ParallelEnv):
@@ -104,8 +105,7 @@ class SwarmParallelEnv(ParallelEnv):
         return out
 
     def _status(self, i: int) -> str:
-        s = self.core.sim.status[i]
-        return "active" if s == Status.ACTIVE else _REASON[Status(s)]
+        return STATUS_NAMES[self.core.sim.status[i]]
 
     def step(self, actions: dict[str, Any]):
         core = self.core
@@ -123,15 +123,18 @@ class SwarmParallelEnv(ParallelEnv):
         if missing:
             raise ValueError(f"actions: no action for alive agent(s) "
                              f"{', '.join(sorted(missing, key=index.get))}")
-        rows = []
-        for i in core.alive:
-            a = np.asarray(actions[self.possible_agents[i]])
-            if a.shape != (2,):
-                raise ValueError(f"actions[{self.possible_agents[i]!r}]: expected shape (2,), "
-                                 f"found {a.shape}")
-            rows.append(a)
         acting = [self.possible_agents[i] for i in core.alive]
-        _, rew, events = core.step(np.stack(rows))
+        try:
+            stacked = np.array([actions[a] for a in acting], dtype=float)
+        except (TypeError, ValueError):
+            stacked = None
+        if stacked is None or stacked.shape != (len(acting), 2):
+            for a in acting:
+                shape = np.shape(actions[a])
+                if shape != (2,):
+                    raise ValueError(f"actions[{a!r}]: expected shape (2,), found {shape}")
+            raise ValueError("actions: expected real numbers, (vx, vy) in [-1, 1] per agent")
+        _, rew, events = core.step(stacked)
         done = sim.done
         report = core.report(timing=False) if done else None
         if done:
@@ -141,11 +144,13 @@ class SwarmParallelEnv(ParallelEnv):
             obs_rows = [fresh.get(index[a], self._zero) for a in acting]
         keep = core.keep_finished
         observations, rewards, terms, truncs, infos = {}, {}, {}, {}, {}
+        codes = sim.status.tolist()
+        rew = rew.tolist()
         for k, a in enumerate(acting):
-            status = self._status(index[a])
+            status = STATUS_NAMES[codes[index[a]]]
             finished = status != "active"
             observations[a] = obs_rows[k] if not finished else self._zero.copy()
-            rewards[a] = float(rew[k])
+            rewards[a] = rew[k]
             if done:
                 terms[a] = finished or not sim.truncated
             else:

@@ -92,6 +92,8 @@ def progress(o: StepOutcome, p: ProgressParams) -> np.ndarray:
 @register_reward("collisions", CollisionParams)
 def collisions(o: StepOutcome, p: CollisionParams) -> np.ndarray:
     """Minus the new collision episodes, each category with its penalty."""
+    if not o.episodes.any():
+        return np.zeros(len(o.robots))
     return -(o.episodes @ np.array([p.robot_robot, p.robot_obstacle, p.robot_wall]))
 
 
@@ -125,5 +127,5 @@ class Reward:
     def __call__(self, outcome: StepOutcome) -> np.ndarray:
         total = np.zeros(len(outcome.robots))
         for fn, params in self.terms:
-            total += params.weight * np.asarray(fn(outcome, params), dtype=float)
+            total += params.weight * fn(outcome, params)
         return total
