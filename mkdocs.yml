@@ -19,6 +19,7 @@ nav:
       - Sweeps, results, plots: guide/sweep.md
       - Reproducing the paper: guide/reproduction.md
       - Robustness: guide/robustness.md
+      - Learning controllers: guide/learning.md
   - Reference:
       - Scenario format: reference/scenario-format.md
       - Command line: reference/command-line.md
