@@ -4,9 +4,10 @@ observed between the halves of each step (``Simulation.begin_step``)."""
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Mapping
 from dataclasses import asdict
-from typing import Any
+from typing import Any, Union
 
 import numpy as np
 from numba import njit
@@ -19,6 +20,12 @@ from .observations import DEFAULT_OBSERVATION, ObservationLayout
 from .rewards import CATEGORIES, Reward, StepOutcome
 
 _CATEGORY_INDEX = {c: k for k, c in enumerate(CATEGORIES)}
+
+ScenarioLike = Union[Scenario, str, os.PathLike]
+"""A Scenario, a scenario file's path, or a built-in scenario's name."""
+RewardLike = Union[Mapping[str, Mapping[str, Any]], Callable[[StepOutcome], np.ndarray], None]
+"""``{term: params}`` of registered reward terms, a function of the StepOutcome, or
+None (the scenario's ``learning.reward``, else the default reward)."""
 
 
 CLIP_TOLERANCE = 1e-12

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from ._core import SwarmCore
+from ._core import RewardLike, ScenarioLike, SwarmCore
 from .parallel import global_state
 from .render import Renderer
 
@@ -21,12 +23,22 @@ class SwarmEnv(gymnasium.Env):
     sum of the robots' rewards. **Terminated**: the run ended ``all_done`` or
     ``all_arrived``; **truncated**: ``max_steps`` or a stall. ``info``: ``alive`` (N,)
     bool, the robots that act next; on the last step ``report``.
+
+    Args:
+        scenario: a Scenario, a path or a built-in name.
+        render_mode: None, ``"rgb_array"`` or ``"human"``.
+        max_steps: overrides the scenario's ``max_steps``.
+        reward: as for [parallel_env][swarmphys.envs.parallel_env].
+        observation: observation term names; default ``learning.observation``.
+        residual: add the action to the behaviors' sum; default ``learning.residual``.
+        render_size: (W, H) of ``render()``, px.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
 
-    def __init__(self, scenario, render_mode: str | None = None, max_steps: int | None = None,
-                 reward=None, *, observation=None, residual: bool | None = None,
+    def __init__(self, scenario: ScenarioLike, render_mode: str | None = None,
+                 max_steps: int | None = None, reward: RewardLike = None, *,
+                 observation: Sequence[str] | None = None, residual: bool | None = None,
                  render_size: tuple[int, int] = (640, 480)) -> None:
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode: expected None, 'rgb_array' or 'human', found "

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import functools
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -11,7 +11,7 @@ from pettingzoo import ParallelEnv
 
 from swarmphys import Status
 
-from ._core import SwarmCore
+from ._core import RewardLike, ScenarioLike, SwarmCore
 from .render import Renderer
 
 STATUS_NAMES = tuple(s.name.lower() for s in sorted(Status))
@@ -39,14 +39,28 @@ class SwarmParallelEnv(ParallelEnv):
 
     **Infos**: ``events`` (the robot's collision events of the step),
     ``status`` (``active``, ``arrived``, ``crashed``, ``failed``) and on the run's last
-    step ``report`` (the run's report, as ``swarmphys run --report``).
+    step ``report`` (the run's report, as ``swarmphys run --report``, without its
+    timing fields so that infos repeat bit for bit).
+
+    Args:
+        scenario: a Scenario, a path or a built-in name.
+        render_mode: None, ``"rgb_array"`` or ``"human"``.
+        max_steps: overrides the scenario's ``max_steps``.
+        reward: ``{term: params}`` or a function of the StepOutcome; default the
+            scenario's ``learning.reward``, else the default reward.
+        observation: observation term names; default ``learning.observation``.
+        residual: add the action to the behaviors' sum; default ``learning.residual``.
+        keep_finished: keep finished agents until the run ends; default
+            ``learning.keep_finished``.
+        render_size: (W, H) of ``render()``, px.
     """
 
     metadata = {"name": "swarmphys_v0", "render_modes": ["rgb_array", "human"],
                 "render_fps": 10, "is_parallelizable": True}
 
-    def __init__(self, scenario, render_mode: str | None = None, max_steps: int | None = None,
-                 reward=None, *, observation=None, residual: bool | None = None,
+    def __init__(self, scenario: ScenarioLike, render_mode: str | None = None,
+                 max_steps: int | None = None, reward: RewardLike = None, *,
+                 observation: Sequence[str] | None = None, residual: bool | None = None,
                  keep_finished: bool | None = None, render_size: tuple[int, int] = (640, 480)
                  ) -> None:
         if render_mode not in (None, *self.metadata["render_modes"]):
@@ -197,9 +211,22 @@ def global_state(core: SwarmCore) -> np.ndarray:
                           ).astype(np.float32)
 
 
-@functools.wraps(SwarmParallelEnv.__init__)
-def parallel_env(scenario, render_mode: str | None = None, max_steps: int | None = None,
-                 reward=None, **kwargs) -> SwarmParallelEnv:
-    """A :class:`SwarmParallelEnv` of ``scenario`` (a Scenario, a path or a built-in name)."""
+def parallel_env(scenario: ScenarioLike, render_mode: str | None = None,
+                 max_steps: int | None = None, reward: RewardLike = None,
+                 **kwargs: Any) -> SwarmParallelEnv:
+    """The swarm of ``scenario`` as a PettingZoo ``ParallelEnv``
+    ([SwarmParallelEnv][swarmphys.envs.SwarmParallelEnv]).
+
+    Args:
+        scenario: a Scenario, a path or a built-in name (``"square9"``).
+        render_mode: None, ``"rgb_array"`` (``render()`` gives H × W × 3 uint8) or
+            ``"human"`` (a window).
+        max_steps: overrides the scenario's ``max_steps`` (a truncation).
+        reward: ``{term: params}`` of registered reward terms, or a function of the
+            [StepOutcome][swarmphys.envs.StepOutcome] giving (M,) rewards; default the
+            scenario's ``learning.reward``, else progress − collisions + arrival.
+        **kwargs: ``observation`` (term names), ``residual``, ``keep_finished``,
+            ``render_size`` (W, H) px.
+    """
     return SwarmParallelEnv(scenario, render_mode=render_mode, max_steps=max_steps,
                             reward=reward, **kwargs)
