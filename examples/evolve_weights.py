@@ -24,7 +24,7 @@ import numpy as np
 
 from swarmphys import load_scenario
 from swarmphys.envs import BehaviorPolicy, evaluate
-from swarmphys.reproduce.paper import TABLE_1
+from swarmphys.experiments.reproduce.paper import TABLE_1
 
 SCENARIO = "paper/square9"
 LOW = np.array([0.01, 0.01, 1e-5])

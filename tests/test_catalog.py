@@ -13,14 +13,14 @@ import pandas as pd
 import pytest
 import yaml
 
-from swarmphys import catalog
 from swarmphys.cli import main
-from swarmphys.report import TIMING_FIELDS
+from swarmphys.output.report import TIMING_FIELDS
+from swarmphys.spec import catalog
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE_SCENARIOS = ROOT / "swarmphys" / "scenarios"
 EXPECTED = ["corridor", "crowd100", "crowd1000", "crowd10000", "leader_failure/physical",
-            "leader_failure/virtual", "paper/square9", "square9"]
+            "leader_failure/virtual", "paper/square9", "paper/square9_kinematic", "square9"]
 
 
 def cli(capsys, *argv) -> tuple[int, str, str]:
@@ -133,9 +133,10 @@ def test_a_copy_of_the_package_alone_finds_its_scenarios(tmp_path):
     work = tmp_path / "elsewhere"
     work.mkdir()
     env = {**os.environ, "PYTHONPATH": str(site), "NUMBA_DISABLE_JIT": "1"}
-    code = ("from swarmphys import bench, catalog, soak;"
-            "from swarmphys.loading import load_scenario;"
-            "from swarmphys.reproduce import pipeline;"
+    code = ("from swarmphys.spec import catalog;"
+            "from swarmphys.tools import bench, soak;"
+            "from swarmphys.spec.loading import load_scenario;"
+            "from swarmphys.experiments.reproduce import pipeline;"
             f"assert catalog.folder().is_relative_to({str(site)!r});"
             "print(load_scenario(pipeline.PAPER_SCENARIO).name, bench.scenario('crowd1000').name,"
             " load_scenario(soak.DEFAULT_SCENARIO).name)")

@@ -15,9 +15,9 @@ from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, ren
 from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402
 
 from swarmphys import Simulation, load_scenario, scenario_from_data  # noqa: E402
-from swarmphys.controller import Controller  # noqa: E402
+from swarmphys.core.controller import Controller  # noqa: E402
 from swarmphys.envs import SwarmEnv, parallel_env, register_reward  # noqa: E402
-from swarmphys.report import build_report, deterministic_part  # noqa: E402
+from swarmphys.output.report import build_report, deterministic_part  # noqa: E402
 
 
 def small(**over) -> dict:
@@ -351,7 +351,7 @@ def test_compiled_observation_equals_the_term_functions():
 
 
 def test_bench_section_env_overhead_runs_and_follows_the_simulation():
-    from swarmphys import bench
+    from swarmphys.tools import bench
 
     rows = bench.env_overhead(quick=True)
     assert [r["env"] for r in rows] == ["parallel", "gym"]

@@ -10,7 +10,7 @@ from test_envs import small  # noqa: E402
 
 from swarmphys import Simulation, SimulationError, scenario_from_data  # noqa: E402
 from swarmphys.envs import BehaviorPolicy, evaluate, parallel_env  # noqa: E402
-from swarmphys.report import build_report, flat_metrics  # noqa: E402
+from swarmphys.output.report import build_report, flat_metrics  # noqa: E402
 
 
 def _scenario():

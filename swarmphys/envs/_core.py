@@ -13,8 +13,8 @@ import numpy as np
 from numba import njit
 
 from swarmphys import Scenario, Simulation, Status, load_scenario, scenario_from_data
-from swarmphys.controller import Controller, clip_speed
-from swarmphys.report import build_report, deterministic_part
+from swarmphys.core.controller import Controller, clip_speed
+from swarmphys.output.report import build_report, deterministic_part
 
 from .observations import DEFAULT_OBSERVATION, ObservationLayout
 from .rewards import CATEGORIES, Reward, StepOutcome

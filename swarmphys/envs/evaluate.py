@@ -13,9 +13,10 @@ import numpy as np
 import pandas as pd
 
 from swarmphys import Observations, Scenario, SimulationError
-from swarmphys.controller import Controller
-from swarmphys.report import flat_metrics
-from swarmphys.sweep import Plan, Run, executor, failure_message
+from swarmphys.core.controller import Controller
+from swarmphys.experiments.sweep import Plan, Run, failure_message
+from swarmphys.experiments.sweep.executors import results_of
+from swarmphys.output.report import flat_metrics
 
 from ._core import SwarmCore, resolve_scenario
 
@@ -107,8 +108,10 @@ def evaluate(policy: Policy, scenario, seeds: Sequence[int], *, jobs: int = 1,
     work = functools.partial(_work, policy, env_kwargs)
     rows: dict[int, dict] = {}
     errors = []
-    for run, metrics, error in executor(runs, plan, jobs=jobs, scheduler=scheduler,
-                                        work=work):
+    if jobs < 1:
+        raise ValueError(f"jobs: expected at least 1, found {jobs}")
+    for run, metrics, error in results_of(runs, plan, jobs=jobs, scheduler=scheduler,
+                                          work=work):
         if error is None:
             rows[run.run_id] = metrics
         else:

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from swarmphys.draw import draw_frame, frame_pixels, import_pygame
-from swarmphys.snapshot import from_simulation
+from swarmphys.core.snapshot import from_simulation
+from swarmphys.viz.draw import draw_frame, frame_pixels, import_pygame
 
 
 class Renderer:

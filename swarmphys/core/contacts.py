@@ -1,0 +1,167 @@
+"""The kinematic contact model (``physics.contacts: kinematic``), the class of the
+paper's own Python/Pygame simulator.
+
+Each active robot's position advances by exactly its clipped command × dt
+(``p ← p + V·dt``, eq. 4's V); nothing pushes back. Robots, obstacles and
+walls stay pymunk shapes, so the lidar and the queries are those of the rigid
+model, and contacts are still found by pymunk: the robots are dynamic bodies
+whose velocity pymunk never sees (it stays zero), their positions are written
+before each substep, and :class:`swarmphys.core.events.CollisionRecorder` rejects
+every contact in its *begin* callback (``arbiter.process_collision = False``),
+so the solver never acts while begin and separate are still reported. Counting,
+episodes and the crash policy are the rigid model's.
+
+Substeps only serve detection: a robot must not pass through another robot or
+a thin wall between two samples. With no body moving more than half a radius
+per substep (SPEC §1.5's rule, ``n = ceil(2 v dt / r)`` for the fastest
+command v, so that two robots head-on close by at most one radius) every
+crossing of another robot is seen, and so is every contact whose overlap depth
+reaches 1.6 % of the radius (docs/reference/model.md). In the paper's scenario
+(v ≤ 0.3 m/s, dt = 0.1 s, r = 0.1 m) that is one substep per step.
+
+Faults: ``motor_weak`` scales the robot's top speed by ``factor`` (a kinematic
+robot has no force limit; its top speed is the only motor property it has).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+import pymunk.batch as pb
+from numba import njit
+
+from ..spec.scenario import MAX_SUBSTEPS, Robots
+from .controller import clip_speed
+from .world import World
+
+
+def free_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
+    """Each robot's dynamic body at its start, with no actuator (no control body, no
+    joint): the kinematic model moves it by writing its position."""
+    moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
+    bodies = []
+    for x, y in pos:
+        body = pymunk.Body(rb.mass, moment)
+        body.position = (float(x), float(y))
+        bodies.append(body)
+    return bodies, [None] * len(bodies), [None] * len(bodies)
+
+
+class KinematicWorld(World):
+    """A :class:`World` whose robots move by ``p + V·dt`` and never push.
+
+    ``velocities()`` is each robot's velocity in the last step (its applied
+    command; zero once it no longer moves), not pymunk's, which stays zero.
+    The life-cycle methods are the rigid world's, without actuators.
+    """
+
+    rigid = False
+
+    def __init__(self, *args, dt: float, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.dt = dt
+        """Control period, s: a step moves a robot by exactly velocity × dt."""
+        self.speed_limit = np.full(self.count, self.robots.max_speed)
+        """(N,) each robot's top speed, m/s (``motor_weak`` lowers it)."""
+        self._applied = np.zeros((self.count, 2))
+        self._weakened = False
+        self._pos_write = pb.Buffer()
+
+    def velocities(self) -> np.ndarray:
+        """(N, 2) the velocity each robot moved at in the last step, m/s; shared."""
+        return self._applied
+
+    def velocity_of(self, shape: pymunk.Shape) -> pymunk.Vec2d:
+        """Velocity of the body of ``shape`` in this step, m/s (zero but for moving robots)."""
+        e = self.entity_of[shape]
+        if e.kind != "robot":
+            return pymunk.Vec2d(0.0, 0.0)
+        v = self._applied[e.index]
+        return pymunk.Vec2d(float(v[0]), float(v[1]))
+
+    def set_targets(self, idx: np.ndarray, velocity: np.ndarray) -> None:
+        """Robots ``idx`` move at ``velocity`` (m/s, already clipped to ``max_speed``)
+        during the next step; a weakened motor clips it further to its top speed."""
+        v = np.asarray(velocity, dtype=float)
+        if self._weakened:
+            v = clip_speed(v, self.speed_limit[idx])
+        self._applied[:] = 0.0
+        self._applied[idx] = v
+
+    def set_max_force(self, i: int, force: float) -> None:
+        """``motor_weak``: the top speed scales as the force limit would."""
+        self.speed_limit[i] = self.robots.max_speed * force / self.robots.max_force
+        self._weakened = True
+
+    def add(self, position) -> int:
+        i = super().add(position)
+        self._drop_actuator(i)
+        self.invalidate()
+        self.speed_limit = np.append(self.speed_limit, self.robots.max_speed)
+        self._applied = np.vstack([self._applied, np.zeros((1, 2))])
+        return i
+
+    def respawn(self, i: int, position) -> None:
+        super().respawn(i, position)
+        self._drop_actuator(i)
+        self.invalidate()
+        self.speed_limit[i] = self.robots.max_speed
+        self._applied[i] = 0.0
+
+    def detection_substeps(self) -> int:
+        """Substeps this step needs so that no robot moves more than half a radius
+        in one: ``max(1, ceil(2 v dt / r))``, v the fastest applied speed."""
+        needed = math.ceil(2.0 * _fastest(self._applied) * self.dt / self.radius - 1e-12)
+        return min(max(1, needed), MAX_SUBSTEPS)
+
+    def step(self, dt: float, substeps: int) -> None:
+        """Move every robot by velocity × ``self.dt`` in ``substeps`` equal parts,
+        letting pymunk detect contacts after each; the last part lands exactly on
+        ``p + V·dt``. ``dt`` (= ``self.dt / substeps``) is pymunk's substep."""
+        state = self._read()
+        rows = self._rows
+        space_step = self.space.step
+        buf = self._pos_write
+        for k in range(1, substeps + 1):
+            buf.clear()
+            buf.set_float_buf(_positions(state, rows, self._applied, self.dt, k, substeps))
+            pb.set_space_bodies(self.space, pb.BodyFields.POSITION, buf)
+            space_step(dt)
+        self._raw = self._pos = self._vel = None
+
+    def _forget(self, i: int, stays: bool) -> None:
+        self._applied[i] = 0.0
+        super()._forget(i, stays)
+
+
+@njit(cache=True)
+def _fastest(velocity):
+    """Largest row norm of (N, 2) ``velocity``, m/s."""
+    fastest = 0.0
+    for i in range(velocity.shape[0]):
+        fastest = max(fastest, math.hypot(velocity[i, 0], velocity[i, 1]))
+    return fastest
+
+
+@njit(cache=True)
+def _positions(state, rows, velocity, dt, k, n):
+    """Every body's position (bodies, 2) after part ``k`` of ``n`` of the step: the
+    batch ``state`` [x, y, vx, vy] with robot i's row (``rows[i]``, −1: none) moved
+    by ``velocity[i] · dt · k / n``; at ``k == n`` exactly ``p + velocity · dt``,
+    the arithmetic of numpy's ``p + v * dt``."""
+    out = np.empty((state.shape[0], 2))
+    for r in range(state.shape[0]):
+        out[r, 0], out[r, 1] = state[r, 0], state[r, 1]
+    frac = k / n
+    for i in range(rows.shape[0]):
+        r = rows[i]
+        if r < 0:
+            continue
+        mx, my = velocity[i, 0] * dt, velocity[i, 1] * dt
+        if k == n:
+            out[r, 0], out[r, 1] = state[r, 0] + mx, state[r, 1] + my
+        else:
+            out[r, 0], out[r, 1] = state[r, 0] + mx * frac, state[r, 1] + my * frac
+    return out
