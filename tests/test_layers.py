@@ -19,7 +19,9 @@ LEVELS = [
     ("core",),
     ("swarmphys",),
     ("output",),
-    ("experiments", "viz", "tools"),
+    ("experiments", "viz"),
+    ("envs",),
+    ("tools",),
     ("cli",),
     ("__main__",),
 ]
@@ -129,12 +131,12 @@ def test_the_checker_sees_a_wrong_import(tmp_path, monkeypatch):
     """A core module importing viz, lazily inside a function, is caught; the same
     import under ``if TYPE_CHECKING:`` is not, and a sibling layer is refused."""
     pkg = tmp_path / "swarmphys"
-    for folder in ("core", "viz", "tools"):
+    for folder in ("core", "viz", "experiments"):
         (pkg / folder).mkdir(parents=True)
         (pkg / folder / "__init__.py").write_text("")
     (pkg / "__init__.py").write_text("")
     (pkg / "viz" / "draw.py").write_text("")
-    (pkg / "tools" / "bench.py").write_text("from ..viz import draw\n")
+    (pkg / "experiments" / "plot.py").write_text("from ..viz import draw\n")
     (pkg / "core" / "world.py").write_text(
         "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from ..viz.draw import x\n"
         "def f():\n    from ..viz import draw\n")
@@ -142,5 +144,6 @@ def test_the_checker_sees_a_wrong_import(tmp_path, monkeypatch):
     assert imported_modules(pkg / "core" / "world.py") == [(1, "typing"), (5, "swarmphys.viz.draw")]
     with pytest.raises(AssertionError, match=r"world.py:5 \(core\) imports swarmphys.viz.draw"):
         test_each_layer_imports_only_layers_below_it(pkg / "core" / "world.py")
-    with pytest.raises(AssertionError, match=r"\(tools\) imports swarmphys.viz.draw \(viz\)"):
-        test_each_layer_imports_only_layers_below_it(pkg / "tools" / "bench.py")
+    with pytest.raises(AssertionError,
+                       match=r"\(experiments\) imports swarmphys.viz.draw \(viz\)"):
+        test_each_layer_imports_only_layers_below_it(pkg / "experiments" / "plot.py")
