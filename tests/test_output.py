@@ -278,6 +278,33 @@ def test_ctrl_c_while_recording_leaves_no_file(capsys, monkeypatch, tmp_path, sm
     assert not gif.exists() and leftovers(tmp_path) == []
 
 
+def test_sigterm_while_recording_leaves_no_file(tmp_path, small):
+    """``kill`` or ``timeout`` (SIGTERM) cleans up like Ctrl-C: exit 143, no GIF and no
+    temporary file left in the output's folder."""
+    pytest.importorskip("imageio")
+    slow = tmp_path / "slow.yaml"
+    slow.write_text(SMALL.replace("max_steps: 25", "max_steps: 100000")
+                    .replace("target: {center: [2.5, 1.0], radius: 0.3}",
+                             "target: {center: [2.5, 1.0], radius: 0.3, on_arrival: continue}"))
+    gif = tmp_path / "a.gif"
+    proc = subprocess.Popen([sys.executable, "-m", "swarmphys", "run", str(slow), "--quiet",
+                             "--record", str(gif), "--size", "64", "--set", "stall.steps=100000"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not leftovers(tmp_path) and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert leftovers(tmp_path), "the recording never started"
+        proc.terminate()
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines()[-1] == "terminated", err
+    assert "Traceback" not in err
+    assert not gif.exists() and leftovers(tmp_path) == []
+
+
 def test_render_refuses_a_folder_that_holds_files_unless_forced(capsys, tmp_path, small):
     pytest.importorskip("pygame")
     traj = tmp_path / "t.npz"

@@ -10,6 +10,7 @@ import argparse
 import functools
 import importlib
 import os
+import signal
 import sys
 
 from .. import __version__, jit
@@ -47,9 +48,26 @@ def _say_compiling(pid: int) -> None:
         print(COMPILING, file=sys.stderr, flush=True)
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (``kill``, ``timeout``) raised as an interrupt, so that what a Ctrl-C
+    cleans up (an output's temporary file, a sweep's pool) is cleaned up too."""
+
+
+def _terminate(pid: int, signum: int, frame) -> None:
+    if os.getpid() != pid:  # a forked worker: die as SIGTERM would have made it
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+        return
+    raise Terminated
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    try:
+        previous = signal.signal(signal.SIGTERM, functools.partial(_terminate, os.getpid()))
+    except ValueError:  # not the main thread: signals are not ours to handle
+        previous = None
     try:
         with jit.on_compile(functools.partial(_say_compiling, os.getpid())):
             return int(args.func(args) or 0)
@@ -62,11 +80,17 @@ def main(argv: list[str] | None = None) -> int:
     except SwarmphysError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
+    except Terminated:
+        print("terminated", file=sys.stderr)
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
         return 0
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":
