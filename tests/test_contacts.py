@@ -11,10 +11,10 @@ from test_determinism import SCENARIO as DETERMINISM_SCENARIO
 from test_determinism import run as run_process
 
 from swarmphys import BehaviorParams, Simulation, Status, load_scenario, register_behavior
-from swarmphys.behaviors import unregister_behavior
-from swarmphys.contacts import KinematicWorld
+from swarmphys.core.contacts import KinematicWorld
 from swarmphys.errors import ScenarioError
-from swarmphys.report import deterministic_part
+from swarmphys.output.report import deterministic_part
+from swarmphys.spec.behaviors import unregister_behavior
 
 ROOT = Path(__file__).resolve().parents[1]
 R = 0.1
