@@ -7,6 +7,7 @@ message and exit code 2, :class:`SimulationError` into exit code 1.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from contextlib import contextmanager
 
 
@@ -58,12 +59,19 @@ class MissingDependencyError(UsageError):
 
 
 @contextmanager
-def naming_file(path: str | os.PathLike):
+def naming_file(path: str | os.PathLike, lines: Callable[[], dict] | None = None):
     """Re-raise a :class:`ScenarioError` that names no file (one from building the
-    world: a formation that does not fit) as one that names ``path``."""
+    world: a formation that does not fit) as one that names ``path``, and the line
+    of its key when ``lines()`` (key tuple → line, read only on an error) has it."""
     try:
         yield
     except ScenarioError as e:
         if e.file is not None:
             raise
-        raise ScenarioError(e.message, file=os.fspath(path), line=e.line, key=e.key) from None
+        line = e.line
+        if line is None and e.key and lines is not None:
+            try:
+                line = lines().get(tuple(e.key.split(".")))
+            except ScenarioError:
+                pass
+        raise ScenarioError(e.message, file=os.fspath(path), line=line, key=e.key) from None

@@ -132,6 +132,17 @@ def test_a_seed_whose_jitter_does_not_fit_exits_2_before_any_run(tmp_path, capsy
                  "--out", str(out), "--jobs", "1", "--no-progress"]) == 0  # seeds 3, 4 fit
 
 
+@pytest.mark.parametrize("command", [["validate"], ["run", "--headless", "--quiet"]])
+def test_run_and_validate_name_the_formations_line_as_the_sweep_does(tmp_path, capsys,
+                                                                      command):
+    path = tmp_path / "j.yaml"
+    path.write_text(JITTERY)
+    assert main([command[0], str(path), "--set", "seed=5", *command[1:]]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err
+    assert err.startswith(f"error: {path}:8: robots.formation: robots 0 and 1 overlap")
+
+
 def test_a_grid_point_that_does_not_fit_with_some_seeds_is_named(tmp_path, capsys):
     path = tmp_path / "j.yaml"
     path.write_text(JITTERY.replace("spacing: 0.21", "spacing: 0.3"))

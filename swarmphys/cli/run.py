@@ -11,7 +11,7 @@ from ..core.trajectory import write_trajectory
 from ..errors import MissingDependencyError, SimulationError, naming_file
 from ..output.files import check_distinct
 from ..output.report import build_report, write_report
-from ..spec.loading import load_scenario
+from ..spec.loading import load_scenario, read_yaml_file
 from ..viz.draw import import_pygame
 from .common import (
     add_recording_options,
@@ -46,7 +46,7 @@ def add_parser(sub) -> None:
 def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs) -> Simulation:
     """Load a scenario and build its world; world-level errors name the file too."""
     sc = load_scenario(path, overrides, seed)
-    with naming_file(path):
+    with naming_file(path, lambda: read_yaml_file(path)[2]):
         return Simulation(sc, **kwargs)
 
 

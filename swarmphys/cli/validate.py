@@ -6,7 +6,7 @@ import sys
 
 from ..core.world import build_world
 from ..errors import ScenarioError, naming_file
-from ..spec.loading import load_scenario
+from ..spec.loading import load_scenario, read_yaml_file
 from ..spec.seeding import generator
 
 
@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
 def check(path: str, overrides: list[str] = ()) -> None:
     """Load and build the world once (formations that do not fit are caught here)."""
     sc = load_scenario(path, overrides)
-    with naming_file(path):
+    with naming_file(path, lambda: read_yaml_file(path)[2]):
         build_world(sc, generator(sc.seed, "formation"))
 
 
