@@ -235,7 +235,8 @@ def read_results(path: str | os.PathLike):
     try:
         df = pd.read_csv(io.StringIO(_last_rows(text)))
     except (pd.errors.ParserError, ValueError) as e:
-        raise UsageError(f"{path}: not a readable CSV: {e}") from None
+        why = " ".join(str(e).split())  # pandas ends its parser errors with a newline
+        raise UsageError(f"{path}: not a readable CSV: {why}") from None
     if "seed" not in df.columns:
         raise UsageError(f"{path}: not a sweep results CSV: it has no 'seed' column")
     keys = param_columns(df) + ["seed"]
