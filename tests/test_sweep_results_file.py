@@ -74,7 +74,7 @@ target: {center: [3.0, 1.5], radius: 0.5}
 
 def test_a_ragged_file_is_one_line(tmp_path, capsys):
     ragged = tmp_path / "ragged.csv"
-    ragged.write_text("a,seed\n1,2\n1,2,3\n")
+    ragged.write_text("a,seed\n1,2\n3,4,5\n6,7\n")
     assert main(["summarize", str(ragged)]) == 2
     err = capsys.readouterr().err
     assert err == (f"error: {ragged}: not a readable CSV: Error tokenizing data. C error: "
