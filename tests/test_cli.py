@@ -61,7 +61,7 @@ def test_validate_good_and_bad_files(capsys, tmp_path, small):
     assert code == 2
     assert out.strip() == f"{small}: ok"
     assert f"{bad}:5: robots.count:" in err
-    assert f"{overlap}: robots.formation: robots 0 and 1 overlap" in err
+    assert f"{overlap}:6: robots.formation: robots 0 and 1 overlap" in err
     assert "nope.yaml: file not found" in err
     assert "Traceback" not in err
 
@@ -220,7 +220,7 @@ def test_bad_scenario_and_usage_exit_2(capsys, tmp_path, small):
 def test_run_world_errors_name_the_file(capsys, tmp_path, small):
     code, _, err = cli(capsys, "run", small, "--headless", "--set",
                        "robots.formation.end=[0.5, 0.7]")
-    assert code == 2 and f"{small}: robots.formation: robots 0 and 1 overlap" in err
+    assert code == 2 and f"{small}:6: robots.formation: robots 0 and 1 overlap" in err
 
 
 def test_help_for_every_command():
@@ -255,9 +255,9 @@ def _bad_files():
     for case, ((old, new), key, line, _) in sorted(BAD.items()):
         yield case, GOOD.replace(old, new, 1), f":{line}: {key}:"
     yield "outside the arena", GOOD.replace("start: [1.0, 1.0]", "start: [5.0, 1.0]"), \
-        ": robots.formation: robot 0"
+        ":5: robots.formation: robot 0"
     yield "overlapping formation", GOOD.replace("end: [1.5, 1.0]", "end: [1.1, 1.0]"), \
-        ": robots.formation: robots 0 and 1 overlap"
+        ":5: robots.formation: robots 0 and 1 overlap"
     yield "syntax", "robots: {count: 2\n", ":2: YAML error"
     yield "python tag", "seed: !!python/object/apply:os.getpid []\n", ":1: YAML error"
     yield "duplicate key", "seed: 1\nseed: 2\n", ":2: YAML error: duplicate key 'seed'"
