@@ -12,15 +12,20 @@ from .plan import Plan, Run
 from .worker import attempt, failure_message, versions
 
 
-def results_of(todo: list[Run], plan: Plan, *, jobs: int, scheduler):
+def results_of(todo: list[Run], plan: Plan, *, jobs: int, scheduler, work=attempt):
     """``(run, metrics, error)`` of each run of ``todo`` as it finishes: on the Dask
     cluster ``scheduler`` if given, else here for ``jobs`` 1 (or one run), else in
-    ``jobs`` worker processes (at most one per run)."""
+    ``jobs`` worker processes (at most one per run).
+
+    work: ``work(run_id, data, overrides, seed, imports)`` does one run and returns
+    ``(run_id, metrics, error)`` like :func:`~.worker.attempt` (module level, or a
+    picklable object, for the workers); ``swarmphys.envs.evaluate`` gives one that
+    runs a policy's episode."""
     if scheduler is not None:
-        return _dask(todo, plan, scheduler)
+        return _dask(todo, plan, scheduler, work)
     if jobs == 1 or len(todo) <= 1:
-        return _serial(todo, plan)
-    return _processes(todo, plan, min(jobs, len(todo)))
+        return _serial(todo, plan, work)
+    return _processes(todo, plan, min(jobs, len(todo)), work)
 
 
 def _plugin_modules(plan: Plan) -> tuple[str, ...]:
@@ -35,9 +40,9 @@ def _plugin_modules(plan: Plan) -> tuple[str, ...]:
                         and m.split(".")[0] != "swarmphys"))
 
 
-def _serial(todo: list[Run], plan: Plan):
+def _serial(todo: list[Run], plan: Plan, work=attempt):
     for run in todo:
-        yield run, *attempt(run.run_id, plan.data, run.overrides, run.seed)[1:]
+        yield run, *work(run.run_id, plan.data, run.overrides, run.seed)[1:]
 
 
 def _init_worker(parent: int) -> None:
@@ -56,7 +61,7 @@ def _init_worker(parent: int) -> None:
     threading.Thread(target=watch, name="swarmphys-parent-watch", daemon=True).start()
 
 
-def _processes(todo: list[Run], plan: Plan, jobs: int):
+def _processes(todo: list[Run], plan: Plan, jobs: int, work=attempt):
     """Worker processes started with ``spawn`` (no inherited threads or state, the same on
     every OS); see :func:`_init_worker`."""
     import multiprocessing
@@ -66,7 +71,7 @@ def _processes(todo: list[Run], plan: Plan, jobs: int):
     with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_init_worker,
                              initargs=(os.getpid(),)) as pool:
         imports = _plugin_modules(plan)
-        futures = {pool.submit(attempt, r.run_id, plan.data, r.overrides, r.seed, imports): r
+        futures = {pool.submit(work, r.run_id, plan.data, r.overrides, r.seed, imports): r
                    for r in todo}
         try:
             yield from _finished(futures, as_completed)
@@ -89,7 +94,7 @@ def _finished(futures: dict, as_completed):
                                   f"{failure_message(e)}") from None
 
 
-def _dask(todo: list[Run], plan: Plan, scheduler):
+def _dask(todo: list[Run], plan: Plan, scheduler, work=attempt):
     """Runs on a Dask distributed cluster (``scheduler``: an address or a ``Client``)."""
     try:
         from distributed import Client, as_completed
@@ -110,7 +115,7 @@ def _dask(todo: list[Run], plan: Plan, scheduler):
         data = client.scatter(plan.data, broadcast=True, hash=False)
         imports = _plugin_modules(plan)
         for r in todo:
-            futures[client.submit(attempt, r.run_id, data, r.overrides, r.seed, imports,
+            futures[client.submit(work, r.run_id, data, r.overrides, r.seed, imports,
                                   pure=False)] = r
         yield from _finished(futures, as_completed)
     finally:
