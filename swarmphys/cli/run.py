@@ -11,7 +11,7 @@ from ..core.trajectory import write_trajectory
 from ..errors import MissingDependencyError, SimulationError, naming_file
 from ..output.files import check_distinct
 from ..output.report import build_report, write_report
-from ..spec.loading import load_scenario
+from ..spec.loading import load_scenario, read_yaml_file
 from ..tools import warmup
 from ..viz.draw import import_pygame
 from .common import (
@@ -54,7 +54,7 @@ def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs)
     sc = load_scenario(path, overrides, seed)
     if warmup.first_run(sc.robots.count, sc.robots.lidar.rays):
         print(INTERPRETED, file=sys.stderr, flush=True)
-    with naming_file(path):
+    with naming_file(path, lambda: read_yaml_file(path)[2]):
         return Simulation(sc, **kwargs)
 
 
