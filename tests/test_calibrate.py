@@ -19,6 +19,8 @@ SCENARIO = "paper/square9_kinematic"
 SETS = ["max_steps=300", "obstacles=[]"]
 """The paper's swarm with nothing in the way: every robot arrives, in steps ∝ 1 / (w2 · speed)."""
 TRUE_SPEED = 0.1
+START_SPEED = 0.15
+"""The scenario the fit starts from (its first trial) is off by half."""
 TOLERANCE = 0.05
 """The fitted goal speed must be within 5 % of the value the data was made with."""
 CELLS = ((1.0, 2.0), (5.0, 2.5), (1.0, 3.0))
@@ -44,7 +46,7 @@ def _args(out, data_csv, trials, *extra):
     args = ["calibrate", "--out", str(out), "--scenario", SCENARIO, "--data", str(data_csv),
             "--param", "goal_speed", "--seeds", "2", "--report-seeds", "1",
             "--trials", str(trials), "--weights", "claims_missed=0", "--quiet", *extra]
-    for s in SETS:
+    for s in [*SETS, f"behaviors.move_to_goal.speed={START_SPEED}"]:
         args += ["--set", s]
     return args
 
@@ -71,6 +73,7 @@ def test_recovers_the_goal_speed_the_data_was_made_with(fitted):
     assert "On fresh seeds [3]" in text
     rows = _trials(fitted)
     assert len(rows) == 20
+    assert float(rows[0]["goal_speed"]) == START_SPEED
     best_row = min((r for r in rows if r["state"] == "complete"), key=lambda r: float(r["loss"]))
     assert float(best_row["goal_speed"]) == speed
     assert float(best_row["loss"]) < 0.05

@@ -105,6 +105,33 @@ def overrides_for(values: dict[str, Any]) -> list[str]:
             for n, v in values.items()]
 
 
+def start_values(data: dict, params: Sequence[str], overrides: Sequence[str] = ()
+                 ) -> list[dict[str, Any]]:
+    """The start scenario's own values of ``params`` (clipped into their ranges), once
+    per contact model when ``contacts`` is fitted: a new study's first trials, so that
+    the best trial is never worse than where the fit started."""
+    from ...spec.loading import apply_override, parse_override
+
+    full = data
+    for text in overrides:
+        full = apply_override(full, *parse_override(text))
+    values: dict[str, Any] = {}
+    for name in params:
+        p = PARAMS[name]
+        if p.choices:
+            continue
+        node: Any = full
+        for part in p.key.split("."):
+            node = node[int(part)] if isinstance(node, list) else node.get(part)
+            if node is None:
+                break
+        if isinstance(node, (int, float)) and not isinstance(node, bool):
+            values[name] = min(max(float(node), p.low), p.high)
+    if "contacts" in params:
+        return [{**values, "contacts": c} for c in PARAMS["contacts"].choices]
+    return [values]
+
+
 def model_of(data: dict, values: dict[str, Any], overrides: Sequence[str] = ()) -> str:
     """The contact model of a trial: its ``contacts`` value, else the scenario's."""
     from ...spec.loading import scenario_from_data
@@ -154,6 +181,8 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
     known = study.user_attrs.get("settings")
     if known is None:
         study.set_user_attr("settings", settings)
+        for values in start_values(data, params, overrides):
+            study.enqueue_trial(values)
     elif json.loads(json.dumps(known)) != json.loads(json.dumps(settings)):
         differ = [k for k in settings if known.get(k) != json.loads(json.dumps(settings[k]))]
         raise UsageError(f"study {study_name!r} in {_storage_url(storage, out)} was made with "
