@@ -57,7 +57,7 @@ class Param:
 
 PARAMS: dict[str, Param] = {
     "gain": Param("behaviors.avoid_collision.gain", 0.0003, 0.005, log=True,
-                  note="avoidance gain, m²/s (|V_avoid| = gain / d)"),
+                  note="avoidance gain, m²/s: V_avoid = gain / d"),
     "goal_speed": Param("behaviors.move_to_goal.speed", 0.05, 0.2, note="goal speed, m/s"),
     "dt": Param("dt", 0.05, 0.2, note="step, s"),
     "lidar_range": Param("robots.lidar.range", 0.25, 1.0, note="lidar range, m"),
@@ -70,8 +70,8 @@ PARAMS: dict[str, Param] = {
     "max_speed": Param("robots.max_speed", 0.15, 0.6, note="top speed, m/s"),
     "max_force": Param("robots.max_force", 2.0, 20.0, log=True, note="top force, N (rigid)"),
     "crash_robot_robot": Param("collisions.crash_speed.robot_robot", 0.001, 1.0, log=True,
-                               note="crash speed robot–robot, m/s (1 ≈ never: top speed "
-                                    "0.3)"),
+                               note="crash speed robot–robot, m/s; 1 ≈ never at top speed "
+                                    "0.3"),
     "crash_robot_obstacle": Param("collisions.crash_speed.robot_obstacle", 0.001, 1.0,
                                   log=True, note="crash speed robot–obstacle, m/s"),
     "crash_robot_wall": Param("collisions.crash_speed.robot_wall", 0.001, 1.0, log=True,
@@ -245,6 +245,7 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
     if not best:
         raise UsageError(f"study {study_name!r} has no finished trial to report")
     results = {}
+    t1 = time.perf_counter()
     for model, trial in best.items():
         values = dict(trial.params)
         if progress:
@@ -261,7 +262,8 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
                best_yaml(data, [*overrides, *overrides_for(values)], model, results[model],
                          scenario, seeds, report_seeds, command))
     report = {"settings": settings, "report_seeds": list(report_seeds), "trials": rows,
-              "wall_time_s": round(wall, 1), "best": results, "command": command,
+              "wall_time_s": round(wall, 1), "report_time_s": round(time.perf_counter() - t1, 1),
+              "best": results, "command": command,
               "storage": _storage_url(storage, out), "study_name": study_name}
     _write(out / "fit_report.md", report_markdown(report))
     return report
@@ -384,7 +386,8 @@ def report_markdown(r: dict) -> str:
              + (f" with `{' '.join(s['overrides'])}`" if s["overrides"] else "")
              + f"; {len(s['cells'])} cells; fit seeds {s['seeds']}, report seeds "
                f"{r['report_seeds']} (never seen by the fit); study `{r['study_name']}` in "
-               f"`{r['storage']}`; this call {r['wall_time_s']:.0f} s; trials: "
+               f"`{r['storage']}`; this call: trials {r['wall_time_s']:.0f} s, best "
+               f"scenarios on the report seeds {r['report_time_s']:.0f} s; trials: "
              + ", ".join(f"{n} {k}" for k, n in sorted(states.items())) + ".", "",
              "Loss = " + " + ".join(f"{w:g} × {k}" for k, w in s["weights"].items())
              + " (docs/guide/reproduction.md, `swarmphys.experiments.reproduce.fit`).", ""]
