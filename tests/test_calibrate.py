@@ -177,3 +177,11 @@ def test_loss_terms_on_hand_made_runs():
     weights = {**fit.WEIGHTS, "claims_missed": 0.0}
     assert fit.loss(m, weights) == pytest.approx(0.75 + 0.5 + 0.15)
     assert fit.loss({**m, "zero_mean": math.nan}, weights) == pytest.approx(0.75 + 0.15)
+
+
+def test_cells_in_worker_processes_give_the_same_runs():
+    _, data, _ = read_yaml_file(SCENARIO)
+    cells = [KnownCell(a, b, 0, None, "probe") for a, b in CELLS[:2]]
+    one = fit.evaluate(data, SETS, cells, [1], jobs=1)
+    two = fit.evaluate(data, SETS, cells, [1], jobs=2)
+    assert one["rows"] == two["rows"] and one["rows"][0]["steps"] is not None
