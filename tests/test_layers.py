@@ -12,7 +12,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "swarmphys"
 
 LEVELS = [
-    ("errors",),
+    ("errors", "core.jit"),   # core.jit: numba only; every layer declares kernels with it
     ("output.files",),
     ("spec",),
     ("sensing",),
