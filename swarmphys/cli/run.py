@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import sys
 
-from ..core.events import CATEGORIES, EventStream
+from ..core.events import CATEGORIES, EventStream, event_columns
 from ..core.simulation import Simulation
 from ..core.trajectory import write_trajectory
 from ..errors import MissingDependencyError, SimulationError, naming_file
@@ -52,7 +52,7 @@ INTERPRETED = ("first run on this machine: the kernels compile in the background
 def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs) -> Simulation:
     """Load a scenario and build its world; world-level errors name the file too."""
     sc = load_scenario(path, overrides, seed)
-    if warmup.first_run(sc.robots.count, sc.robots.lidar.rays):
+    if warmup.first_run(sc.robot_count, sc.max_rays):
         print(INTERPRETED, file=sys.stderr, flush=True)
     with naming_file(path, lambda: read_yaml_file(path)[2]):
         return Simulation(sc, **kwargs)
@@ -79,7 +79,8 @@ def run(args) -> int:
         from ..viz.recorder import parse_size
 
         size = parse_size(args.size, sim.scenario)  # a bad --size fails before any file opens
-    stream = EventStream(args.events, what=f"--events {args.events}") if args.events else None
+    stream = EventStream(args.events, what=f"--events {args.events}",
+                         columns=event_columns(sim.scenario)) if args.events else None
     if stream is not None:
         sim.attach(stream)
     failure = None

@@ -63,7 +63,7 @@ class KinematicWorld(World):
         super().__init__(*args, **kwargs)
         self.dt = dt
         """Control period, s: a step moves a robot by exactly velocity × dt."""
-        self.speed_limit = np.full(self.count, self.robots.max_speed)
+        self.speed_limit = self.groups.max_speed.copy()
         """(N,) each robot's top speed, m/s (``motor_weak`` lowers it)."""
         self._applied = np.zeros((self.count, 2))
         self._weakened = False
@@ -92,14 +92,14 @@ class KinematicWorld(World):
 
     def set_max_force(self, i: int, force: float) -> None:
         """``motor_weak``: the top speed scales as the force limit would."""
-        self.speed_limit[i] = self.robots.max_speed * force / self.robots.max_force
+        self.speed_limit[i] = self.groups.max_speed[i] * force / self.groups.max_force[i]
         self._weakened = True
 
     def add(self, position) -> int:
         i = super().add(position)
         self._drop_actuator(i)
         self.invalidate()
-        self.speed_limit = np.append(self.speed_limit, self.robots.max_speed)
+        self.speed_limit = np.append(self.speed_limit, self.groups.max_speed[i])
         self._applied = np.vstack([self._applied, np.zeros((1, 2))])
         return i
 
@@ -107,7 +107,7 @@ class KinematicWorld(World):
         super().respawn(i, position)
         self._drop_actuator(i)
         self.invalidate()
-        self.speed_limit[i] = self.robots.max_speed
+        self.speed_limit[i] = self.groups.max_speed[i]
         self._applied[i] = 0.0
 
     def detection_substeps(self) -> int:

@@ -20,10 +20,12 @@ from __future__ import annotations
 import csv
 from dataclasses import asdict, dataclass, fields
 
+import numpy as np
 import pymunk
 
 from ..output import files as output
 from .faults import fault_row
+from .groups import Groups
 from .world import OBSTACLE, ROBOT, WALL, Entity, World
 
 CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
@@ -72,10 +74,18 @@ class CollisionRecorder:
     """Once the post-solve handler is on, never switch it off: the plain, slower
     reference the impulses are tested against."""
 
-    def __init__(self, world: World, debounce_steps: int, crash_speed=None) -> None:
+    def __init__(self, world: World, debounce_steps: int, crash_speed=None,
+                 groups: Groups | None = None) -> None:
         """crash_speed: m/s, one threshold (None: never) for every category, or a
-        mapping category → threshold (``collisions.crash_speed``, SPEC §5)."""
+        mapping category → threshold (``collisions.crash_speed``, SPEC §5).
+        groups: count events and episodes per group too (:meth:`group_counts`)."""
         self.world = world
+        self.groups = groups
+        g = len(groups) if groups is not None else 0
+        self._group_events = np.zeros((g, len(CATEGORIES)), dtype=np.int64)
+        self._group_episodes = np.zeros((g, len(CATEGORIES)), dtype=np.int64)
+        self.between_groups = {"events": 0, "episodes": 0}
+        """Robot–robot events and episodes whose two robots are of different groups."""
         self.debounce = debounce_steps
         self.crash_speed = _thresholds(crash_speed)
         """Category → crash threshold, m/s (None: never)."""
@@ -137,6 +147,13 @@ class CollisionRecorder:
         ev = self.event_counts
         return {c: {"events": ev[c], "episodes": self.episodes[c]} for c in CATEGORIES}
 
+    def group_counts(self, k: int) -> dict[str, dict[str, int]]:
+        """:meth:`counts` of the events whose ``robot`` (the lower id of a robot–robot
+        pair) is of group ``k``: over the groups they add up to :meth:`counts`."""
+        return {c: {"events": int(self._group_events[k, j]),
+                    "episodes": int(self._group_episodes[k, j])}
+                for j, c in enumerate(CATEGORIES)}
+
     @property
     def watching_impulses(self) -> bool:
         """The post-solve handler is installed: a begun contact waits for its impulse."""
@@ -166,12 +183,15 @@ class CollisionRecorder:
         pts = arb.contact_point_set.points
         x, y = (pts[0].point_a if pts else a.body.position)
         pair = self._pairs.get((ea, eb))
-        if pair is None or (pair.touching == 0
-                            and self.step - pair.last_separation > self.debounce):
+        new_episode = pair is None or (pair.touching == 0
+                                       and self.step - pair.last_separation > self.debounce)
+        if new_episode:
             pair = _Pair(episode=self._n_episodes)
             self._pairs[(ea, eb)] = pair
             self._n_episodes += 1
             self.episodes[category] += 1
+        if self.groups is not None:
+            self._count_groups(ea, eb, category, new_episode)
         pair.touching += 1
         threshold = self.crash_speed[category]
         crash = threshold is not None and speed > threshold
@@ -188,6 +208,16 @@ class CollisionRecorder:
             self._open[(a, b)] = ev
             if not self._post_solve_on:
                 self._watch_impulses(True)
+
+    def _count_groups(self, ea: Entity, eb: Entity, category: str, new_episode: bool) -> None:
+        of = self.groups.of
+        ga = of[ea.index]
+        j = CATEGORIES.index(category)
+        self._group_events[ga, j] += 1
+        self._group_episodes[ga, j] += new_episode
+        if eb.kind == "robot" and of[eb.index] != ga:
+            self.between_groups["events"] += 1
+            self.between_groups["episodes"] += int(new_episode)
 
     def post_solve(self, arb: pymunk.Arbiter, space: pymunk.Space, data) -> None:
         """pymunk's ``post_solve`` handler: the impulse of a contact's first substep."""
@@ -219,6 +249,15 @@ def _thresholds(crash_speed) -> dict[str, float | None]:
 
 EVENT_COLUMNS = tuple(f.name for f in fields(CollisionEvent))
 """Columns of the events CSV. Fault rows (category ``fault``) use the same columns."""
+GROUP_COLUMNS = ("group", "other_group")
+"""Columns the events CSV adds when ``robots`` is a list of groups: the group of
+``robot``, and of ``other`` when it is a robot (else empty)."""
+
+
+def event_columns(scenario) -> tuple[str, ...]:
+    """The events CSV's columns for ``scenario``: :data:`EVENT_COLUMNS`, and
+    :data:`GROUP_COLUMNS` after them when its ``robots`` is a list of groups."""
+    return EVENT_COLUMNS + GROUP_COLUMNS if scenario.grouped else EVENT_COLUMNS
 
 
 class EventFeed:
@@ -249,7 +288,18 @@ class EventFeed:
         if new:
             events = sim.collisions.events
             rows += [asdict(e) for e in events[len(events) - new:]]
+        if rows and sim.scenario.grouped:
+            _name_groups(rows, sim.groups)
         self.sink(rows)
+
+
+def _name_groups(rows: list[dict], groups: Groups) -> None:
+    """Add :data:`GROUP_COLUMNS` to event rows."""
+    for row in rows:
+        row["group"] = groups.names[groups.of[row["robot"]]]
+        other = row["other"]
+        row["other_group"] = groups.names[groups.of[int(other[6:])]] \
+            if other.startswith("robot:") else ""
 
 
 class EventStream(EventFeed):
@@ -264,13 +314,15 @@ class EventStream(EventFeed):
     naming ``what`` (default: the path).
     """
 
-    def __init__(self, path: str, flush_seconds: float = 1.0, what: str | None = None) -> None:
+    def __init__(self, path: str, flush_seconds: float = 1.0, what: str | None = None,
+                 columns: tuple[str, ...] = EVENT_COLUMNS) -> None:
+        """columns: the CSV's columns (:func:`event_columns` of the scenario)."""
         import time
 
         self._clock = time.monotonic
         self.what = what or path
         self._fh = output.open_stream(path, "w", self.what)
-        self._w = csv.DictWriter(self._fh, fieldnames=EVENT_COLUMNS)
+        self._w = csv.DictWriter(self._fh, fieldnames=columns)
         try:
             self._header()
         except BaseException:

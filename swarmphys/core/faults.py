@@ -54,7 +54,9 @@ class FaultInjector:
         self._scheduled = sorted((f for f in faults if f.step is not None), key=lambda f: f.step)
         self._next = 0
         self._chance = [f for f in faults if f.probability is not None]
-        n = scenario.robots.count
+        n = scenario.robot_count
+        self._range = np.repeat([g.lidar.range for g in scenario.groups],
+                                [g.count for g in scenario.groups])
         self.lidar_off = np.zeros(n, dtype=bool)
         self.extra_noise = np.zeros(n)
         self.extra_dropout = np.zeros(n)
@@ -149,7 +151,8 @@ class FaultInjector:
         """Readings (len(idx), R) of robots ``idx`` after lidar faults.
 
         Extra noise and dropout are drawn from ``rng`` only for degraded robots,
-        and applied as ``robots.lidar``'s own (:func:`swarmphys.sensing.lidar.perturb`).
+        and applied as ``robots.lidar``'s own (:func:`swarmphys.sensing.lidar.perturb`);
+        ``idx`` are robots of one group (one lidar range).
         """
         if not self._lidar_faults:
             return readings
@@ -159,7 +162,7 @@ class FaultInjector:
         if not (off.any() or sigma.any() or drop.any()):
             return readings
         out = readings.copy()
-        reach = self.scenario.robots.lidar.range
+        reach = self._range[idx[0]] if len(idx) else 0.0
         rows = np.flatnonzero((sigma > 0) & ~off)
         if len(rows):
             out[rows] = perturb(out[rows], sigma[rows, None], 0.0, reach, rng)
@@ -180,7 +183,7 @@ def apply_to_world(kind: str, robot: int, world: World, factor: float = 1.0) -> 
     elif kind == "vanish":
         world.remove(robot)
     elif kind == "motor_weak":
-        world.set_max_force(robot, factor * world.max_force)
+        world.set_max_force(robot, factor * world.max_force_of(robot))
     elif kind not in ("lidar_off", "lidar_degrade"):  # pragma: no cover - no other kind
         raise ValueError(f"unknown fault kind {kind!r}")
 

@@ -19,17 +19,19 @@ from ..spec.scenario import (
 KEY = "robots.formation"
 
 
-def formation_positions(robots: Robots, rng: np.random.Generator) -> np.ndarray:
+def formation_positions(robots: Robots, rng: np.random.Generator,
+                        key: str = KEY) -> np.ndarray:
     """(count, 2) robot centres in m, id order. ``rng`` draws ``random`` positions and
-    ``jitter`` offsets; a formation with neither draws nothing."""
-    pos = _nominal(robots, rng)
+    ``jitter`` offsets; a formation with neither draws nothing. ``key`` names the
+    formation in errors."""
+    pos = _nominal(robots, rng, key)
     jitter = getattr(robots.formation, "jitter", 0.0)
     if jitter > 0:
         pos = pos + rng.uniform(-jitter, jitter, size=pos.shape)
     return pos
 
 
-def _nominal(robots: Robots, rng: np.random.Generator) -> np.ndarray:
+def _nominal(robots: Robots, rng: np.random.Generator, key: str) -> np.ndarray:
     f, n = robots.formation, robots.count
     if isinstance(f, GridFormation):
         cols = math.ceil(math.sqrt(n))
@@ -50,11 +52,12 @@ def _nominal(robots: Robots, rng: np.random.Generator) -> np.ndarray:
     if isinstance(f, ExplicitFormation):
         return np.asarray(f.positions, dtype=float).reshape(n, 2)
     if isinstance(f, RandomFormation):
-        return _random(robots, f, rng)
+        return _random(robots, f, rng, key)
     raise TypeError(f"unhandled formation {type(f).__name__}")
 
 
-def _random(robots: Robots, f: RandomFormation, rng: np.random.Generator) -> np.ndarray:
+def _random(robots: Robots, f: RandomFormation, rng: np.random.Generator,
+            key: str) -> np.ndarray:
     """Rejection sampling: centres at least ``2 r + min_separation`` apart."""
     (x0, y0), (x1, y1) = f.region
     need = 2 * robots.radius + f.min_separation
@@ -68,7 +71,7 @@ def _random(robots: Robots, f: RandomFormation, rng: np.random.Generator) -> np.
             raise ScenarioError(
                 f"could not place {n} robots {need:g} m apart (centre to centre) in region "
                 f"{[list(p) for p in f.region]} after {budget} tries; enlarge the region or "
-                f"lower count / min_separation", key=KEY)
+                f"lower count / min_separation", key=key)
         batch = rng.uniform((x0, y0), (x1, y1), size=(min(4 * n, 4096), 2))
         for p in batch:
             tries += 1
@@ -89,10 +92,15 @@ _ALL_PAIRS_UP_TO = 300
 pair is within 1e-9 of the limit or closer."""
 
 
-def check_separation(positions: np.ndarray, radius: float) -> None:
-    """Refuse formations whose robots overlap (centres closer than 2 r)."""
+def check_separation(positions: np.ndarray, radius: float | np.ndarray,
+                     key: str = KEY) -> None:
+    """Refuse formations whose robots overlap (centres closer than the sum of their
+    radii). radius: m, one for all robots or (N,) one each (groups)."""
     n = len(positions)
     if n < 2:
+        return
+    if not np.isscalar(radius):
+        _check_separation_radii(positions, np.asarray(radius, dtype=float), key)
         return
     limit = 2 * radius * (1 - 1e-9)
     if n <= _ALL_PAIRS_UP_TO:
@@ -110,4 +118,26 @@ def check_separation(positions: np.ndarray, radius: float) -> None:
         raise ScenarioError(
             f"robots {i} and {j} overlap at the start: centres {gap:.4g} m apart, need at "
             f"least 2 × radius = {2 * radius:g} m ({len(pairs)} overlapping pair(s)); "
-            f"increase the spacing or lower the radius", key=KEY)
+            f"increase the spacing or lower the radius", key=key)
+
+
+def _check_separation_radii(positions: np.ndarray, radii: np.ndarray, key: str) -> None:
+    """:func:`check_separation` for robots of several radii: the candidate pairs within
+    twice the largest radius, then each against the sum of its own two."""
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(positions).query_pairs(2 * float(radii.max()) * (1 - 1e-9),
+                                           output_type="ndarray")
+    if not len(pairs):
+        return
+    pairs = np.sort(pairs, axis=1)
+    d = np.hypot(*(positions[pairs[:, 0]] - positions[pairs[:, 1]]).T)
+    need = radii[pairs[:, 0]] + radii[pairs[:, 1]]
+    bad = np.flatnonzero(d < need * (1 - 1e-9))
+    if len(bad):
+        first = bad[np.lexsort((pairs[bad, 1], pairs[bad, 0]))[0]]
+        i, j = pairs[first]
+        raise ScenarioError(
+            f"robots {i} and {j} overlap at the start: centres {d[first]:.4g} m apart, need "
+            f"at least their radii's sum {need[first]:g} m ({len(bad)} overlapping pair(s)); "
+            f"move the groups' formations apart or lower a radius", key=key)

@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..spec.scenario import RobotLeader, Scenario
+from ..spec.scenario import RobotLeader, Scenario, VirtualLeader
+from .groups import Groups
 from .jit import kernel
 
 
@@ -28,12 +29,20 @@ class LeaderEstimator:
     """Per-robot leader estimates.
 
     rng: the communication generator; needed only when messages can be lost.
+    groups: the robots' groups; with ``leader: {type: virtual, scope: group}`` and
+    more than one group, each robot's leader is eq. (3) over its own group (and it
+    hears only its own group's messages).
     """
 
-    def __init__(self, scenario: Scenario, rng: np.random.Generator | None = None) -> None:
+    def __init__(self, scenario: Scenario, rng: np.random.Generator | None = None,
+                 groups: Groups | None = None) -> None:
         self.spec = scenario.leader
         self.comm = scenario.communication
         self.rng = rng
+        self.groups = groups
+        self.per_group = (groups is not None and len(groups) > 1
+                          and isinstance(self.spec, VirtualLeader) and self.spec.scope == "group")
+        """Each group has its own virtual leader."""
 
     @property
     def everyone_hears_everyone(self) -> bool:
@@ -47,10 +56,24 @@ class LeaderEstimator:
         active: (N,) bool.
         Returns ((N, 2) leader positions, (N,) bool, the global leader
         (:meth:`global_leader`) or None); rows of inactive robots are zero /
-        False when communication is restricted.
+        False when communication is restricted. With a leader per group the global
+        leader is that of the whole swarm, and each robot's is its group's.
         """
         point = self.global_leader(positions, active)
         n = len(positions)
+        if self.per_group:
+            est, has = np.zeros((n, 2)), np.zeros(n, dtype=bool)
+            for k in range(len(self.groups)):
+                ids = self.groups.ids(k)
+                sl = slice(ids.start, ids.stop)
+                if self.everyone_hears_everyone:
+                    x, y, count = _active_mean(positions[sl], active[sl])
+                    if count:
+                        est[sl] = (x, y)
+                        has[sl] = True
+                else:
+                    est[sl], has[sl] = self._heard_estimates(positions[sl], active[sl])
+            return est, has, point
         if self.everyone_hears_everyone:
             if point is None:
                 return np.zeros((n, 2)), np.zeros(n, dtype=bool), None
@@ -106,6 +129,18 @@ class LeaderEstimator:
             kept = self.rng.random(len(rx)) >= self.comm.loss
             rx, tx = rx[kept], tx[kept]
         return rx, tx
+
+    def group_truth(self, positions: np.ndarray, active: np.ndarray) -> np.ndarray:
+        """(N, 2) each robot's group leader as everyone-hears-everyone would give it
+        (eq. 3 over the group's active robots; NaN for a group with none)."""
+        out = np.full((len(positions), 2), np.nan)
+        for k in range(len(self.groups)):
+            ids = self.groups.ids(k)
+            x, y, count = _active_mean(positions[ids.start:ids.stop],
+                                       active[ids.start:ids.stop])
+            if count:
+                out[ids.start:ids.stop] = (x, y)
+        return out
 
     def global_leader(self, positions: np.ndarray, active: np.ndarray) -> np.ndarray | None:
         """The swarm's leader position (2,), or None when there is none."""

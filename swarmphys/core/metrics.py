@@ -38,6 +38,39 @@ def min_gap(positions: np.ndarray, radius: float, present: np.ndarray | None = N
     return float(dist[:, 1].min()) - 2 * radius
 
 
+def min_gap_radii(positions: np.ndarray, radii: np.ndarray, present: np.ndarray) -> float:
+    """:func:`min_gap` for robots of several radii (N,), m: min over pairs of
+    |c_i − c_j| − r_i − r_j."""
+    if len(positions) <= PAIRWISE_MAX:
+        return _min_gap_pairs(np.ascontiguousarray(positions, dtype=float), radii, present)
+    keep = np.flatnonzero(present)
+    if len(keep) < 2:
+        return float("inf")
+    p, r = positions[keep], radii[keep]
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(p)
+    nearest = float(tree.query(p, k=2)[0][:, 1].min())
+    # the closest pair by gap has centres at most nearest + 2 (r_max − r_min) apart
+    reach = nearest + 2 * float(r.max() - r.min())
+    pairs = tree.query_pairs(reach * (1 + 1e-9), output_type="ndarray")
+    d = np.hypot(*(p[pairs[:, 0]] - p[pairs[:, 1]]).T)
+    return float(np.min(d - r[pairs[:, 0]] - r[pairs[:, 1]]))
+
+
+@kernel
+def _min_gap_pairs(p, radii, present):
+    """Smallest surface gap over all pairs of present rows, m (inf: fewer than two)."""
+    best = np.inf
+    for i in range(p.shape[0]):
+        if present[i]:
+            for j in range(i + 1, p.shape[0]):
+                if present[j]:
+                    dx, dy = p[j, 0] - p[i, 0], p[j, 1] - p[i, 1]
+                    best = min(best, np.hypot(dx, dy) - radii[i] - radii[j])
+    return best
+
+
 @kernel
 def _min_dist2(p, present):
     """Smallest squared centre distance over all pairs of present rows, m²."""
@@ -103,8 +136,10 @@ def _speeds(velocities, active):
 class Metrics:
     """Accumulates the minimum robot–robot gap and the mean speed of active robots."""
 
-    def __init__(self, radius: float) -> None:
+    def __init__(self, radius: float, radii: np.ndarray | None = None) -> None:
+        """radius: m, every robot's; radii: (N,) each robot's, m, when they differ."""
         self.radius = radius
+        self.radii = radii
         self.min_separation = float("inf")
         self._speed_sum = 0.0
         self._speed_count = 0
@@ -113,8 +148,9 @@ class Metrics:
     def update(self, positions: np.ndarray, in_world: np.ndarray, velocities: np.ndarray,
                active: np.ndarray) -> None:
         """positions, velocities: (N, 2); in_world, active: (N,) bool."""
-        self.min_separation = min(self.min_separation,
-                                  min_gap(positions, self.radius, in_world))
+        gap = min_gap(positions, self.radius, in_world) if self.radii is None else \
+            min_gap_radii(positions, self.radii, in_world)
+        self.min_separation = min(self.min_separation, gap)
         speeds = _speeds(velocities, active)
         self._speed_sum += float(speeds.sum())  # numpy's pairwise sum: the report's bits
         self._speed_count += len(speeds)
@@ -143,12 +179,14 @@ class LeaderSpread:
         self._robot_steps = 0
 
     def update(self, estimates: np.ndarray, has: np.ndarray, point: np.ndarray | None) -> None:
-        """estimates: (M, 2) of the M active robots; has: (M,) bool; point: global leader."""
+        """estimates: (M, 2) of the M active robots; has: (M,) bool; point: global leader
+        (2,), or (M, 2) each robot's own (its group's, with a leader per group)."""
         self._robot_steps += len(has)
         self._without += float(np.sum(~has))
         if point is None or not np.any(has):
             return
-        d = float(np.max(np.hypot(*(estimates[has] - point).T)))
+        d = float(np.max(np.hypot(*(estimates[has] - (point[has] if point.ndim == 2
+                                                          else point)).T)))
         self.steps += 1
         self._sum += d
         self.max = max(self.max, d)

@@ -25,6 +25,7 @@ from .controller import BehaviorOutputError, Controller
 from .end_rules import EndRules
 from .events import CollisionRecorder, EventFeed
 from .faults import FaultInjector
+from .goals import Goals
 from .jit import kernel
 from .leader import LeaderEstimator
 from .metrics import Metrics
@@ -261,13 +262,25 @@ class Simulation:
         self.fault_rng = generator(seed, "faults")
         self.comm_rng = generator(seed, "communication")
         self.world: World = build_world(sc, generator(seed, "formation"))
-        self.lidar = LIDARS[self._lidar_name](sc.robots.lidar, sc.robots.radius)
-        self.controller = self._controller_of(sc)
-        self.leader = LeaderEstimator(sc, self.comm_rng)
+        self.groups = self.world.groups
+        """Each robot's group (:class:`~swarmphys.core.groups.Groups`)."""
+        views = [sc.group_view(k) for k in range(len(sc.groups))]
+        self.lidars = [LIDARS[self._lidar_name](v.robots.lidar, v.robots.radius)
+                       for v in views]
+        """Each group's lidar."""
+        self.lidar = self.lidars[0]
+        self.controllers = [self._controller_of(v) for v in views]
+        """Each group's controller (its behaviors and ``max_speed``)."""
+        self.controller = self.controllers[0]
+        self.leader = LeaderEstimator(sc, self.comm_rng, self.groups)
         self.collisions = CollisionRecorder(world=self.world,
                                             debounce_steps=sc.collisions.debounce_steps,
-                                            crash_speed=sc.collisions.crash_speed)
-        self.metrics = Metrics(sc.robots.radius)
+                                            crash_speed=sc.collisions.crash_speed,
+                                            groups=self.groups if sc.grouped else None)
+        self.metrics = Metrics(self.world.radius,
+                               None if self.groups.uniform else self.groups.radius)
+        self.goals = Goals(sc, self.groups)
+        """Each robot's current goal and waypoint (:class:`~swarmphys.core.goals.Goals`)."""
         self.faults = FaultInjector(sc)
         self.substeps = sc.physics.substeps
         """Physics substeps of the last step: raised by ``physics.substep_rule``
@@ -287,12 +300,13 @@ class Simulation:
         leader, has, self.leader_position = self.leader.estimate_all(pos, self.active)
         self.ref_distance = np.where(has, np.hypot(*(pos - leader).T), 0.0)
         self.positions = pos
-        self.last_scan = Scan(np.arange(n), np.full((n, sc.robots.lidar.rays), np.inf),
+        self.last_scan = Scan(np.arange(n), np.full((n, sc.max_rays), np.inf),
                               np.zeros((n, 2)))
         self.end_rules = self._end_rules_of(sc, pos)
         self._target = np.asarray(sc.target.center, dtype=float)
         self._now: _Now | None = None
-        self._sensed: Observations | None = None
+        self._sensed: Observations | tuple[Observations, ...] | None = None
+        self._group_rows: list[slice] = []
         self._active: np.ndarray | None = None
 
     def reset(self, seed: int | None = None) -> Simulation:
@@ -316,10 +330,12 @@ class Simulation:
 
     def revive(self, i: int, position) -> None:
         """Robot ``i`` back in the swarm as a fresh robot at ``position`` (x, y) m, at
-        rest (``World.respawn``): ACTIVE, not arrived. Its lidar faults, if any, stay."""
+        rest (``World.respawn``): ACTIVE, not arrived, at its group's first waypoint.
+        Its lidar faults, if any, stay."""
         self.world.respawn(i, position)
         self.status[i] = Status.ACTIVE
         self.arrival_step[i] = -1
+        self.goals.restart(i)
 
     # --- the one hook -------------------------------------------------------------
 
@@ -428,9 +444,10 @@ class Simulation:
         return True
 
     @property
-    def sensed(self) -> Observations | None:
+    def sensed(self) -> Observations | tuple[Observations, ...] | None:
         """What the behaviors see in the step begun by
-        [begin_step][swarmphys.Simulation.begin_step] (None when no step is begun)."""
+        [begin_step][swarmphys.Simulation.begin_step] (None when no step is begun); a
+        scenario of several groups gives one Observations per group, in group order."""
         return self._sensed
 
     def step(self) -> bool:
@@ -466,12 +483,13 @@ class Simulation:
 
     # --- phases -------------------------------------------------------------------
 
-    def _checked_command(self, obs: Observations, idx: np.ndarray) -> np.ndarray:
+    def _checked_command(self, obs: Observations, idx: np.ndarray,
+                         controller: Controller | None = None) -> np.ndarray:
         """The controller's command; a non-finite one stops the run (SimulationError)
         before it reaches the physics, naming the robot and the step."""
         step = self.steps + 1
         try:
-            command = self.controller.command(obs)
+            command = (controller or self.controller).command(obs)
         except BehaviorOutputError as e:
             self.end_reason = NON_FINITE
             who = "" if e.row is None else f"robot {int(idx[e.row])}: "
@@ -496,10 +514,12 @@ class Simulation:
                 f"(position {tuple(world.positions()[bad])}, velocity "
                 f"{tuple(world.velocities()[bad])})")
 
-    def sense(self, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
-        """Lidar readings of robots ``idx`` with the scenario's noise and dropout."""
-        exact = self.lidar.scan(self.world, idx, positions)
-        noisy = add_noise(exact, self.scenario.robots.lidar, self.sensor_rng)
+    def sense(self, idx: np.ndarray, positions: np.ndarray, group: int = 0) -> np.ndarray:
+        """Lidar readings of robots ``idx`` (all of group ``group``) with their lidar's
+        noise and dropout."""
+        lidar = self.lidars[group]
+        exact = lidar.scan(self.world, idx, positions)
+        noisy = add_noise(exact, lidar.spec, self.sensor_rng)
         return self.faults.degrade(idx, noisy, self.fault_rng)
 
     def _apply_faults(self) -> bool:
@@ -520,21 +540,48 @@ class Simulation:
         idx = np.flatnonzero(active)
         leader, has, self.leader_position = self.leader.estimate_all(pos, active)
         now = self._now = _Now(pos, vel, idx, len(idx) == len(pos), leader, has)
-        self.metrics.leader_spread.record(now.rows(leader), now.rows(has), self.leader_position,
+        truth = self.leader_position
+        if self.leader.per_group and not self.leader.everyone_hears_everyone:
+            truth = self.leader.group_truth(pos, active)[idx]
+        self.metrics.leader_spread.record(now.rows(leader), now.rows(has), truth,
                                           exact=self.leader.everyone_hears_everyone)
 
     def _scan(self) -> None:
         now = self._now
-        readings = self.sense(now.robots, now.rows(now.positions))
-        self._sensed = Observations(positions=now.rows(now.positions),
-                                    velocities=now.rows(now.velocities), readings=readings,
-                                    ray_angles=self.lidar.angles, leader=now.rows(now.leader),
-                                    has_leader=now.rows(now.has_leader), target=self._target,
-                                    ref_distance=now.rows(self.ref_distance))
+        if len(self.groups) == 1 and self.goals.waypoints[0] is None:
+            readings = self.sense(now.robots, now.rows(now.positions))
+            self._sensed = Observations(
+                positions=now.rows(now.positions), velocities=now.rows(now.velocities),
+                readings=readings, ray_angles=self.lidar.angles, leader=now.rows(now.leader),
+                has_leader=now.rows(now.has_leader), target=self._target,
+                ref_distance=now.rows(self.ref_distance))
+            return
+        sensed, self._group_rows = [], []
+        for k in range(len(self.groups)):
+            rows = self.groups.rows(k, now.robots)
+            idx = now.robots[rows]
+            sensed.append(Observations(
+                positions=now.positions[idx], velocities=now.velocities[idx],
+                readings=self.sense(idx, now.positions[idx], k),
+                ray_angles=self.lidars[k].angles, leader=now.leader[idx],
+                has_leader=now.has_leader[idx], target=self.goals.final[k],
+                ref_distance=self.ref_distance[idx],
+                goals=None if self.goals.waypoints[k] is None else self.goals.current[idx]))
+            self._group_rows.append(rows)
+        self._sensed = sensed[0] if len(sensed) == 1 else tuple(sensed)
 
     def _behaviors(self) -> None:
         obs, robots = self._sensed, self._now.robots
-        self.last_scan = Scan(robots, obs.readings, self._checked_command(obs, robots))
+        if not self._group_rows:
+            self.last_scan = Scan(robots, obs.readings, self._checked_command(obs, robots))
+            return
+        parts = (obs,) if isinstance(obs, Observations) else obs
+        readings = np.full((len(robots), self.scenario.max_rays), np.inf)
+        command = np.zeros((len(robots), 2))
+        for k, (rows, part) in enumerate(zip(self._group_rows, parts)):
+            readings[rows, :part.readings.shape[1]] = part.readings
+            command[rows] = self._checked_command(part, robots[rows], self.controllers[k])
+        self.last_scan = Scan(robots, readings, command)
 
     def _actuate(self) -> None:
         scan = self.last_scan
@@ -568,14 +615,21 @@ class Simulation:
         pending.clear()
 
     def _arrivals(self) -> None:
-        t = self.scenario.target
         pos = self.world.positions()
-        for i in _new_arrivals(pos, self._target, t.radius, self.status, self.arrival_step):
+        if len(self.groups) == 1 and self.goals.waypoints[0] is None:
+            self._arrive(_new_arrivals(pos, self._target, self.scenario.target.radius,
+                                       self.status, self.arrival_step), self.scenario.target)
+            return
+        for k, target in enumerate(self.groups.targets):
+            self._arrive(self.goals.arrivals(k, pos, self.status, self.arrival_step), target)
+
+    def _arrive(self, robots: np.ndarray, target) -> None:
+        for i in robots:
             self.arrival_step[i] = self.steps
-            if t.on_arrival == "remove":
+            if target.on_arrival == "remove":
                 self.status[i] = Status.ARRIVED
                 self.world.remove(int(i))
-            elif t.on_arrival == "stop":
+            elif target.on_arrival == "stop":
                 self.status[i] = Status.ARRIVED
                 self.world.stop_actuating(int(i))
 

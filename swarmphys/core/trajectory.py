@@ -77,7 +77,7 @@ def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> N
         with open(tmp, "wb") as fh:
             np.savez_compressed(
                 fh, positions=rec["positions"], status=rec["status"],
-                dt=sim.scenario.dt, radius=sim.scenario.robots.radius,
+                dt=sim.scenario.dt, radius=sim.world.radius,
                 scenario=json.dumps(sim.scenario.to_data(), sort_keys=True),
                 leader=rec["leader"], readings=rec["readings"],
                 collisions=collisions, end_reason=sim.end_reason or "")
@@ -109,7 +109,7 @@ class Trajectory:
         self.positions = data["positions"]
         self.status = data["status"]
         steps_1, n = _check_arrays(path, data, self.scenario)
-        rays = self.scenario.robots.lidar.rays
+        rays = self.scenario.max_rays
         self.leader = data.get("leader", np.full((steps_1, 2), np.nan))
         self.readings = data.get("readings", np.full((steps_1, n, rays), np.inf, np.float32))
         self.collisions = data.get("collisions", np.empty((0, 4)))
@@ -175,7 +175,7 @@ def _check_arrays(path: str, data: dict, scenario: Scenario) -> tuple[int, int]:
         raise UsageError(f"{path}: status: codes {unknown} are not robot states "
                          f"{sorted(codes)}")
     shapes = {"leader": ((steps_1, 2), "f"),
-              "readings": ((steps_1, n, scenario.robots.lidar.rays), "f")}
+              "readings": ((steps_1, n, scenario.max_rays), "f")}
     for name, (shape, kind) in shapes.items():
         if name in data and (data[name].shape != shape or data[name].dtype.kind != kind):
             raise bad(name, f"floats of shape {shape}")

@@ -31,6 +31,7 @@ from ..spec.scenario import (
     box_corners,
 )
 from .formation import check_separation, formation_positions
+from .groups import Groups
 from .jit import kernel
 
 ROBOT, OBSTACLE, WALL = 1, 2, 3
@@ -77,10 +78,13 @@ class World:
                  shapes: list[pymunk.Circle], controls: list, joints: list,
                  entity_of: dict[pymunk.Shape, Entity],
                  obstacle_shapes: list[list[pymunk.Shape]] = (),
-                 wall_shapes: list[pymunk.Shape] = ()) -> None:
+                 wall_shapes: list[pymunk.Shape] = (), groups: Groups | None = None) -> None:
         self.space = space
         self.robots = robots
-        """The scenario's ``robots`` block: radius, mass, force limit, surface."""
+        """The first group's ``robots`` block: radius, mass, force limit, surface."""
+        self.groups = groups if groups is not None else \
+            Groups((robots.model_copy(update={"count": len(bodies)}),))
+        """Each robot's group and its parameters (:class:`~swarmphys.core.groups.Groups`)."""
         self.bodies = bodies
         self.shapes = shapes
         self.controls: list[pymunk.Body | None] = controls
@@ -104,13 +108,17 @@ class World:
 
     @property
     def radius(self) -> float:
-        """Robot radius, m."""
-        return self.robots.radius
+        """The smallest robot radius, m (the only one without groups)."""
+        return float(self.groups.radius.min()) if self.count else self.robots.radius
 
     @property
-    def max_force(self) -> float:
-        """The actuators' force limit, N (``robots.max_force``)."""
-        return self.robots.max_force
+    def radii(self) -> np.ndarray:
+        """(N,) each robot's radius, m."""
+        return self.groups.radius
+
+    def max_force_of(self, i: int) -> float:
+        """Robot ``i``'s full actuator force limit, N (its group's ``max_force``)."""
+        return float(self.groups.max_force[i])
 
     # --- bulk state (pymunk.batch) ------------------------------------------
     # Robot state is read in one batch call per physics step and cached; the
@@ -180,12 +188,14 @@ class World:
     # --- life cycle of a robot ------------------------------------------------
 
     def add(self, position) -> int:
-        """A new active robot at ``position`` (x, y) m, at rest; returns its index.
+        """A new active robot of the last group at ``position`` (x, y) m, at rest;
+        returns its index.
 
         It is not checked for overlaps: place it where there is room.
         """
         i = self.count
-        rb = self.robots
+        self.groups.grow()
+        rb = self.groups.spec(i)
         body = pymunk.Body(rb.mass, pymunk.moment_for_circle(rb.mass, 0, rb.radius))
         body.position = (float(position[0]), float(position[1]))
         control, joint = _actuator(body, rb.max_force)
@@ -247,7 +257,7 @@ class World:
     def respawn(self, i: int, position) -> None:
         """Robot ``i`` back as a fresh active robot at ``position``, at rest, with a
         new actuator at the full force limit, whether it was removed, static or active."""
-        rb = self.robots
+        rb = self.groups.spec(i)
         body, shape = self.bodies[i], self.shapes[i]
         self._drop_actuator(i)
         if body.body_type != pymunk.Body.DYNAMIC:
@@ -334,8 +344,9 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
     space.iterations = scenario.physics.iterations
     # pymunk's default slop (0.1) is meant for pixels; in metres it would let
     # robots sink 10 cm into each other
-    space.collision_slop = COLLISION_SLOP_FRACTION * scenario.robots.radius
+    space.collision_slop = COLLISION_SLOP_FRACTION * min(g.radius for g in scenario.groups)
     entity_of: dict[pymunk.Shape, Entity] = {}
+    first = scenario.groups[0]
 
     walls = _border(space, scenario) if scenario.arena.walls else []
     for s in walls:
@@ -346,32 +357,35 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
         kind = "wall" if isinstance(ob, WallObstacle) else "obstacle"
         for s in shapes:
             s.collision_type = WALL if kind == "wall" else OBSTACLE
-            s.friction = scenario.robots.friction
-            s.elasticity = scenario.robots.elasticity
+            s.friction = first.friction
+            s.elasticity = first.elasticity
             entity_of[s] = Entity(kind, k)
         space.add(*shapes)
         obstacle_shapes.append(shapes)
 
-    rb = scenario.robots
-    pos = formation_positions(rb, rng)
+    groups = Groups.of_scenario(scenario)
+    pos = start_positions(scenario, rng)
     _check_start(space, scenario, pos)
     kinematic = scenario.physics.contacts == "kinematic"
+    bodies, controls, joints = [], [], []
     if kinematic:
         from .contacts import KinematicWorld, free_bodies  # contacts builds on this module
-
-        bodies, controls, joints = free_bodies(rb, pos)
-    else:
-        bodies, controls, joints = _actuated_bodies(rb, pos)
-    shapes = [_robot_shape(body, rb, i) for i, body in enumerate(bodies)]
+    for k, rb in enumerate(scenario.groups):
+        part = pos[groups.start[k]:groups.start[k + 1]]
+        b, c, j = free_bodies(rb, part) if kinematic else _actuated_bodies(rb, part)
+        bodies += b
+        controls += c
+        joints += j
+    shapes = [_robot_shape(body, groups.spec(i), i) for i, body in enumerate(bodies)]
     for i, (body, shape, control, joint) in enumerate(zip(bodies, shapes, controls, joints)):
         if control is None:
             space.add(body, shape)
         else:
             space.add(body, shape, control, joint)
         entity_of[shape] = Entity("robot", i)
-    parts = dict(space=space, robots=rb, bodies=bodies, shapes=shapes, controls=controls,
+    parts = dict(space=space, robots=first, bodies=bodies, shapes=shapes, controls=controls,
                  joints=joints, entity_of=entity_of, obstacle_shapes=obstacle_shapes,
-                 wall_shapes=walls)
+                 wall_shapes=walls, groups=groups)
     if kinematic:
         return KinematicWorld(**parts, dt=scenario.dt)
     return World(**parts)
@@ -424,8 +438,8 @@ def _border(space: pymunk.Space, sc: Scenario) -> list[pymunk.Shape]:
     for a, b in zip(corners, corners[1:] + corners[:1]):
         s = pymunk.Segment(space.static_body, a, b, t)
         s.collision_type = WALL
-        s.friction = sc.robots.friction
-        s.elasticity = sc.robots.elasticity
+        s.friction = sc.groups[0].friction
+        s.elasticity = sc.groups[0].elasticity
         segs.append(s)
     space.add(*segs)
     return segs
@@ -445,22 +459,40 @@ def _obstacle(body: pymunk.Body, ob) -> list[pymunk.Shape]:
 
 
 def _check_start(space: pymunk.Space, sc: Scenario, pos: np.ndarray) -> None:
-    r = sc.robots.radius
+    groups = sc.groups
+    radii = np.repeat([g.radius for g in groups], [g.count for g in groups])
+    first = np.cumsum([0] + [g.count for g in groups])
+    key = [f"{sc.group_key(k)}.formation" for k in range(len(groups))]
     w, h = sc.arena.size
+    r = radii if sc.grouped else groups[0].radius
     outside = (pos[:, 0] - r < 0) | (pos[:, 0] + r > w) | (pos[:, 1] - r < 0) | \
         (pos[:, 1] + r > h)
     if np.any(outside):
         i = int(np.flatnonzero(outside)[0])
         raise ScenarioError(
-            f"robot {i} at ({pos[i, 0]:.4g}, {pos[i, 1]:.4g}) with radius {r:g} is not inside "
-            f"the {w:g} × {h:g} m arena", key="robots.formation")
-    check_separation(pos, r)
+            f"robot {i} at ({pos[i, 0]:.4g}, {pos[i, 1]:.4g}) with radius {radii[i]:g} is not "
+            f"inside the {w:g} × {h:g} m arena",
+            key=key[int(np.searchsorted(first, i, side="right")) - 1])
+    check_separation(pos, r if not sc.grouped else radii,
+                     key=key[0] if len(groups) == 1 else "robots")
     for i, p in enumerate(pos):
-        q = space.point_query_nearest((float(p[0]), float(p[1])), r, pymunk.ShapeFilter())
-        if q is not None and q.distance < r - 1e-9:
+        ri = float(radii[i])
+        q = space.point_query_nearest((float(p[0]), float(p[1])), ri, pymunk.ShapeFilter())
+        if q is not None and q.distance < ri - 1e-9:
             raise ScenarioError(
                 f"robot {i} at ({p[0]:.4g}, {p[1]:.4g}) overlaps an obstacle or wall "
-                f"(gap {q.distance - r:.4g} m); move the formation", key="robots.formation")
+                f"(gap {q.distance - ri:.4g} m); move the formation",
+                key=key[int(np.searchsorted(first, i, side="right")) - 1])
+
+
+def start_positions(scenario: Scenario, rng: np.random.Generator) -> np.ndarray:
+    """(N, 2) every robot's start, m: each group's formation in id order, drawn from
+    ``rng`` one group after another."""
+    groups = scenario.groups
+    if len(groups) == 1:
+        return formation_positions(groups[0], rng, key=f"{scenario.group_key(0)}.formation")
+    return np.concatenate([formation_positions(g, rng, key=f"robots.{k}.formation")
+                           for k, g in enumerate(groups)])
 
 
 def static_space(scenario: Scenario) -> pymunk.Space:
@@ -481,5 +513,4 @@ def check_start(scenario: Scenario, rng: np.random.Generator,
 
     space: :func:`static_space` of ``scenario``, to share between seeds.
     """
-    _check_start(space or static_space(scenario), scenario,
-                 formation_positions(scenario.robots, rng))
+    _check_start(space or static_space(scenario), scenario, start_positions(scenario, rng))

@@ -14,6 +14,7 @@ from numba import njit
 
 from swarmphys import Scenario, Simulation, Status, load_scenario, scenario_from_data
 from swarmphys.core.controller import Controller, clip_speed
+from swarmphys.errors import ScenarioError
 from swarmphys.output.report import build_report, deterministic_part
 
 from .observations import DEFAULT_OBSERVATION, ObservationLayout
@@ -79,6 +80,13 @@ class SwarmCore:
                  observation=None, reward=None, residual: bool | None = None,
                  keep_finished: bool | None = None) -> None:
         sc = resolve_scenario(scenario, max_steps)
+        if sc.grouped:
+            raise ScenarioError("the learning environments take one group of robots (a "
+                                "mapping) without waypoints; found a list of groups",
+                                key="robots")
+        if sc.robots.waypoints is not None:
+            raise ScenarioError("the learning environments take one target; found "
+                                "waypoints", key="robots.waypoints")
         learning = sc.learning
         self.scenario = sc
         self.layout = ObservationLayout(

@@ -38,7 +38,7 @@ def build_report(sim) -> dict[str, Any]:
     arrived = arrivals[arrivals >= 0]
     counts = sim.collisions.counts()
     status = sim.status
-    return {
+    report = {
         "scenario": sc.name,
         "scenario_hash": sc.digest(),
         "seed": sc.seed,
@@ -72,6 +72,47 @@ def build_report(sim) -> dict[str, Any]:
         "wall_time_s": sim.wall_time,
         "steps_per_second": sim.steps / sim.wall_time if sim.wall_time > 0 else None,
     }
+    if sc.grouped:
+        report["groups"] = group_reports(sim)
+        report["collisions_between_groups"] = dict(sim.collisions.between_groups)
+        timing = {k: report.pop(k) for k in TIMING_FIELDS}
+        report.update(timing)
+    return report
+
+
+def group_reports(sim) -> dict[str, dict[str, Any]]:
+    """Group name → its robots' counts, arrival steps and collisions (events attributed
+    to the group of their ``robot``, the lower id of a robot–robot pair), which add
+    up over the groups to the report's totals."""
+    out = {}
+    groups = sim.groups
+    for k, name in enumerate(groups.names):
+        ids = groups.ids(k)
+        status = sim.status[ids.start:ids.stop]
+        arrivals = sim.arrival_step[ids.start:ids.stop]
+        arrived = arrivals[arrivals >= 0]
+        counts = sim.collisions.group_counts(k)
+        out[name] = {
+            "ids": [ids.start, ids.stop - 1],
+            "robots": {
+                "count": int(len(status)),
+                "arrived": int(len(arrived)),
+                "crashed": int(np.sum(status == Status.CRASHED)),
+                "failed": int(np.sum(status == Status.FAILED)),
+                "active": int(np.sum(status == Status.ACTIVE)),
+            },
+            "weights": sim.scenario.group_view(k).weights(),
+            "first_arrival_step": int(arrived.min()) if len(arrived) else None,
+            "last_arrival_step": int(arrived.max()) if len(arrived) else None,
+            "collisions": counts,
+            "collisions_total": {
+                "events": sum(counts[c]["events"] for c in CATEGORIES),
+                "episodes": sum(counts[c]["episodes"] for c in CATEGORIES),
+            },
+            "crashes": sum(1 for c in sim.crashes if ids.start <= c["robot"] < ids.stop),
+            "faults": sum(1 for f in sim.faults_applied if ids.start <= f["robot"] < ids.stop),
+        }
+    return out
 
 
 def flat_metrics(report: dict[str, Any]) -> dict[str, Any]:

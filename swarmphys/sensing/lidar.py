@@ -102,7 +102,8 @@ class CastLidar(_RayLidar):
         s = self._static
         return cast_scan(np.asarray(idx, dtype=np.intp),
                          np.ascontiguousarray(positions, dtype=np.float64),
-                         world.positions(), self._ux, self._uy, self.radius,
+                         world.positions(), np.ascontiguousarray(world.radii, dtype=np.float64),
+                         self._ux, self._uy, self.radius,
                          self.radius + self.spec.range, s.circles, s.segments,
                          s.polys, s.poly_count, s.poly_box)
 

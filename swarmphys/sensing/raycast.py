@@ -237,13 +237,14 @@ def _sort_into_cells(every, lo_x, lo_y, h, cells_x, cells_y, valid):
 
 
 @_jit
-def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
+def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments, polys,
               poly_count, poly_box):
     """(len(idx), rays) readings of robots ``idx`` at ``positions``, exactly as pymunk's
     per-ray ``segment_query_first`` reads them.
 
-    ``every`` (N, 2) is every robot's centre (NaN: not in the world), ``ux, uy`` the
-    unit ray directions, ``r`` the robots' radius, ``reach`` = r + range the ray
+    ``every`` (N, 2) is every robot's centre (NaN: not in the world), ``radii`` (N,)
+    every robot's radius, ``ux, uy`` the
+    unit ray directions, ``r`` the scanning robots' radius, ``reach`` = r + range the ray
     length from the centre, in m; the rest is :class:`swarmphys.sensing.lidar.StaticShapes`.
 
     Ray ``j`` of robot ``idx[i]`` runs from its centre p to ``p + reach·u_j``, the
@@ -259,13 +260,13 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
     drops a hit pymunk would report:
 
     * robots: a uniform grid of square cells of side ``h ≥ cut + eps`` (``cut`` =
-      reach + r + eps, beyond which a robot's centre is out of every ray's reach)
-      is built by a counting sort of the robots in the world, every call; a
+      reach + the largest robot radius + eps, beyond which a robot's centre is out
+      of every ray's reach) is built by a counting sort of the robots in the world, every call; a
       robot's candidates are the robots in the 3 × 3 cells around its own (a
       centre within ``cut`` is at most one cell away), then those within ``cut``,
       not itself. One whose circle holds the robot's centre is hit by every ray
       at ``alpha = 0``; otherwise a ray is cast at it only if its centre lies
-      within ``r + eps`` of the ray's line and not more than ``r + eps`` behind
+      within its radius + eps of the ray's line and not more than that behind
       the ray's start. Cells double in size while there would be more than
       4 N + 64 of them (a swarm spread far apart), which keeps the grid's memory
       and build time linear in N.
@@ -293,8 +294,10 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
         if math.isfinite(positions[row, 0]) and math.isfinite(positions[row, 1]):
             scale = max(scale, abs(positions[row, 0]), abs(positions[row, 1]))
     eps = MARGIN * (1.0 + scale)
-    cut = reach + r + eps
-    near = r + eps
+    r_most = r
+    for i in range(n):
+        r_most = max(r_most, radii[i])
+    cut = reach + r_most + eps
 
     h = cut + eps
     if valid == 0:
@@ -331,14 +334,16 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
                     dx, dy = cx - px, cy - py
                     if dx * dx + dy * dy > cut * cut:
                         continue
-                    if circle_inside(px, py, cx, cy, r):
+                    rk = radii[who[k]]
+                    if circle_inside(px, py, cx, cy, rk):
                         best[:] = 0.0
                         continue
+                    near = rk + eps
                     for j in range(rays):
                         side = dx * uy[j] - dy * ux[j]
                         if side > near or side < -near or dx * ux[j] + dy * uy[j] < -near:
                             continue
-                        a = circle_alpha(px, py, bx[j], by[j], cx, cy, r)
+                        a = circle_alpha(px, py, bx[j], by[j], cx, cy, rk)
                         if a < best[j]:
                             best[j] = a
 

@@ -61,6 +61,9 @@ class Observations:
         target: (2,) target centre, m.
         ref_distance: (N,) each robot's distance to its leader at step 0, m
             (``D_ref`` of eq. 2).
+        goals: (N, 2) each robot's current goal, m, when the robots' goals differ
+            (waypoints): ``move_to_goal`` then points from each robot's leader to its
+            own goal, and ``target`` is the last waypoint. None: every goal is ``target``.
     """
 
     positions: np.ndarray
@@ -71,11 +74,14 @@ class Observations:
     has_leader: np.ndarray
     target: np.ndarray
     ref_distance: np.ndarray
+    goals: np.ndarray | None = None
 
     @cached_property
     def goal_direction(self) -> np.ndarray:
-        """(N, 2) unit vectors from each robot's leader to the target (the direction of
-        ``move_to_goal``); zero rows without a leader or with the leader on the target."""
+        """(N, 2) unit vectors from each robot's leader to its goal (the direction of
+        ``move_to_goal``); zero rows without a leader or with the leader on the goal."""
+        if self.goals is not None:
+            return _goal_directions(self.goals, self.leader, self.has_leader)
         return _goal_direction(self.target, self.leader, self.has_leader)
 
 
@@ -83,6 +89,19 @@ class Observations:
 # nine robots would otherwise spend more time in numpy's per-call overhead than
 # in the physics. Each evaluates, per robot, the expressions the numpy form
 # would (same operations, same order), so results do not depend on the form.
+
+
+@kernel
+def _goal_directions(goals, leader, has_leader):
+    """:func:`_goal_direction` toward each row's own goal."""
+    n = leader.shape[0]
+    out = np.zeros((n, 2))
+    for i in range(n):
+        dx, dy = goals[i, 0] - leader[i, 0], goals[i, 1] - leader[i, 1]
+        norm = np.hypot(dx, dy)
+        if has_leader[i] and norm > 0:
+            out[i, 0], out[i, 1] = dx / norm, dy / norm
+    return out
 
 
 @kernel

@@ -15,7 +15,7 @@ from pydantic import BaseModel, ValidationError
 
 from ..errors import ScenarioError
 from .catalog import resolve
-from .scenario import MAX_OBSTACLE_SHAPES, MAX_ROBOTS, Scenario
+from .scenario import MAX_GROUPS, MAX_OBSTACLE_SHAPES, MAX_ROBOTS, Scenario
 
 OVERRIDE = "--set"
 
@@ -357,7 +357,8 @@ def _pick_model(annotation: Any, node: Any) -> Any:
         return _pick_model(args[0], node)
     candidates = [a for a in args if a is not type(None)]
     models = [_pick_model(a, node) for a in candidates]
-    models = [m for m in models if isinstance(m, type) and issubclass(m, BaseModel)]
+    models = list(dict.fromkeys(m for m in models
+                                if isinstance(m, type) and issubclass(m, BaseModel)))
     if len(models) == 1:
         return models[0]
     for field in ("type", "kind"):
@@ -415,14 +416,20 @@ def _check_lengths(data: dict, file: str | None, lines: dict, overridden: dict) 
     """Refuse over-long obstacle and position lists before validating each item (a
     4 MiB file holds 80,000 obstacles, which pydantic would validate one by one)."""
     robots = data.get("robots")
-    formation = robots.get("formation") if isinstance(robots, dict) else None
-    checks = [(("obstacles",), data.get("obstacles"), MAX_OBSTACLE_SHAPES),
-              (("robots", "formation", "positions"),
-               formation.get("positions") if isinstance(formation, dict) else None,
-               MAX_ROBOTS)]
+    checks = [(("obstacles",), data.get("obstacles"), MAX_OBSTACLE_SHAPES)]
+    groups = [((), robots)] if isinstance(robots, dict) else \
+        list(enumerate(robots)) if isinstance(robots, list) else []
+    if isinstance(robots, list):
+        checks.append((("robots",), robots, MAX_GROUPS))
+        groups = [((k,), g) for k, g in groups]
+    for at, group in groups:
+        formation = group.get("formation") if isinstance(group, dict) else None
+        checks.append((("robots", *at, "formation", "positions"),
+                       formation.get("positions") if isinstance(formation, dict) else None,
+                       MAX_ROBOTS))
     for path, value, most in checks:
         if isinstance(value, list) and len(value) > most:
-            key = ".".join(path)
+            key = ".".join(str(p) for p in path)
             over = _override_for(key, overridden)
             raise ScenarioError(f"{len(value):,} items; at most {most:,}",
                                 file=f"{OVERRIDE} {over}" if over else file,

@@ -60,6 +60,10 @@ MAX_OBSTACLE_SHAPES = 10_000
 pymunk's static bounding-box tree inserts coincident or nested shapes in time
 proportional to those already there (docs/reference/scenario-format.md)."""
 MAX_POLYGON_POINTS = 100
+MAX_GROUPS = 1000
+"""Most groups in a ``robots`` list."""
+MAX_WAYPOINTS = 10_000
+"""Most waypoints of one group."""
 MAX_STALL_BYTES = 2**30
 """Memory of the stall window: (stall.steps + 1) × robots × 16 bytes at most."""
 MAX_WEIGHT = 1e6
@@ -128,6 +132,17 @@ class Arena(Spec):
 # --- robots ------------------------------------------------------------------
 
 
+class Target(Spec):
+    """Where robots go; a robot arrives when its centre is within ``radius`` of
+    ``center`` (or of its group's last waypoint) (SPEC §1.7)."""
+
+    center: Vec2 = (6.5, 3.0)
+    radius: Pos = 0.4
+    on_arrival: Literal["remove", "stop", "continue"] = "remove"
+
+
+
+
 class _Placed(Spec):
     jitter: NonNeg = 0.0
     """Each start is displaced by a uniform offset in [−jitter, jitter]² m, drawn
@@ -192,6 +207,30 @@ class Lidar(Spec):
     """Probability that a reading is lost (reads as none)."""
 
 
+def _validated_behaviors(v: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """A ``behaviors`` block with each behavior's parameters validated, defaults filled
+    in; every problem is reported with its behavior's name in the key."""
+    from .behaviors import validate_behavior_params
+
+    out, problems = {}, []
+    for name, params in v.items():
+        try:
+            out[name] = validate_behavior_params(name, params)
+        except ValidationError as e:
+            for err in e.errors(include_url=False):
+                detail = {"type": err["type"], "loc": (name, *err["loc"]),
+                          "input": err["input"]}
+                if "ctx" in err:
+                    detail["ctx"] = err["ctx"]
+                problems.append(detail)
+        except ValueError as e:
+            problems.append({"type": PydanticCustomError("unknown_behavior", str(e)),
+                             "loc": (name,), "input": params})
+    if problems:
+        raise ValidationError.from_exception_data("behaviors", problems)
+    return out
+
+
 class Robots(Spec):
     count: Annotated[int, Field(ge=1, le=MAX_ROBOTS)] = 9
     formation: Formation = GridFormation(type="grid", center=(1.5, 3.0), spacing=0.4)
@@ -204,6 +243,24 @@ class Robots(Spec):
     friction: NonNeg = 0.5
     elasticity: Annotated[float, Field(ge=0, le=1)] = 0.2
     lidar: Lidar = Lidar()
+    name: Annotated[str, Field(min_length=1, max_length=100)] | None = None
+    """The group's name in the report and the events CSV; default ``group<k>``, k its
+    place in the ``robots`` list (0-based)."""
+    target: Target | None = None
+    """The group's own target; none: the scenario's ``target``."""
+    waypoints: Annotated[list[Vec2], Field(min_length=1, max_length=MAX_WAYPOINTS)] | None = None
+    """Points each robot of the group visits in order, m: a robot's goal is its next
+    waypoint; it moves on once its centre is within the target radius of it, and
+    arrives within the target radius of the last one (the target's centre is then
+    unused). None: the target's centre is the only goal."""
+    behaviors: dict[str, dict[str, Any]] | None = None
+    """The group's own behaviors, replacing the scenario's ``behaviors`` for its
+    robots (every behavior it uses, with its weight); none: the scenario's."""
+
+    @field_validator("behaviors", mode="after")
+    @classmethod
+    def _known_group_behaviors(cls, v):
+        return None if v is None else _validated_behaviors(v)
 
     @field_validator("mass")
     @classmethod
@@ -262,17 +319,16 @@ Obstacle = Annotated[
 # --- task --------------------------------------------------------------------
 
 
-class Target(Spec):
-    center: Vec2 = (6.5, 3.0)
-    radius: Pos = 0.4
-    on_arrival: Literal["remove", "stop", "continue"] = "remove"
-
-
 class VirtualLeader(Spec):
     type: Literal["virtual"]
+    scope: Literal["group", "swarm"] = "group"
+    """Whose mean a robot's leader is (eq. 3): the active robots of its own group
+    (``group``) or of every group (``swarm``). With one group the two are the same."""
 
 
 class RobotLeader(Spec):
+    """Robot ``id`` leads every robot, of whatever group."""
+
     type: Literal["robot"]
     id: Annotated[int, Field(ge=0)]
 
@@ -454,6 +510,22 @@ class Learning(Spec):
 NEUTRAL_DEFAULTS: dict[tuple[str, str], Any] = {("physics", "substep_rule"): "speed",
                                                   ("physics", "contacts"): "rigid"}
 """(section, key) → default of keys added after scenario hashes were first written."""
+GROUP_OPTIONAL = ("name", "target", "waypoints", "behaviors")
+"""Keys of a robot group left out of the resolved data while none (and
+``leader.scope`` while ``group``): a scenario without groups keeps its hash."""
+
+
+def _robots_form(value: Any) -> str:
+    return "groups[list]" if isinstance(value, (list, tuple)) else "group[mapping]"
+
+
+RobotsSpec = Annotated[
+    Union[Annotated[Robots, Tag("group[mapping]")],
+          Annotated[Annotated[list[Robots], Field(min_length=1, max_length=MAX_GROUPS)],
+                    Tag("groups[list]")]],
+    Discriminator(_robots_form),
+]
+"""``robots``: one mapping (one group, as before groups existed) or a list of groups."""
 
 
 class Scenario(Spec):
@@ -475,7 +547,8 @@ class Scenario(Spec):
     max_steps: Annotated[int, Field(ge=1)] = 10_000
     physics: Physics = Physics()
     arena: Arena = Arena()
-    robots: Robots = Robots()
+    robots: RobotsSpec = Robots()
+    """One group (a mapping) or a list of groups; robot ids run over the groups in order."""
     obstacles: Annotated[list[Obstacle], Field(max_length=MAX_OBSTACLE_SHAPES)] = []
     target: Target = Target()
     leader: Leader = VirtualLeader(type="virtual")
@@ -495,12 +568,24 @@ class Scenario(Spec):
 
     @model_validator(mode="after")
     def _cross_checks(self) -> Scenario:
-        n = self.robots.count
+        n = self.robot_count
+        if n > MAX_ROBOTS:
+            raise ValueError(f"robots: {n:,} robots over the groups; at most {MAX_ROBOTS:,}")
+        names: dict[str, int] = {}
+        for k, name in enumerate(self.group_names()):
+            if name in names:
+                raise ValueError(f"robots.{k}.name: {name!r} is already the name of group "
+                                 f"{names[name]}; group names must differ")
+            names[name] = k
         if isinstance(self.leader, RobotLeader) and self.leader.id >= n:
             raise ValueError(f"leader.id: {self.leader.id} is not a robot id (0..{n - 1})")
         for k, f in enumerate(self.faults):
             if getattr(f, "robot", None) is not None and f.robot >= n:
                 raise ValueError(f"faults.{k}.robot: {f.robot} is not a robot id (0..{n - 1})")
+        if self.physics.substep_rule == "closing" and len(
+                {(g.radius, g.mass) for g in self.groups}) > 1:
+            raise ValueError("physics.substep_rule: the closing rule's bound holds for robots "
+                             "of one radius and one mass; these groups differ (use 'speed')")
         self._check_bounds()
         return self
 
@@ -515,20 +600,22 @@ class Scenario(Spec):
                 raise ValueError(f"{key}: {what} {value:.4g} m is below {smallest:.4g} m "
                                  f"({rel}); doubles could not resolve it")
 
-        small("robots.radius", "radius", self.robots.radius)
-        step = self.robots.max_speed * self.dt
-        if step > STEP_REACH * side:
-            raise ValueError(
-                f"robots.max_speed: {self.robots.max_speed:g} m/s × dt {self.dt:g} s = "
-                f"{step:.4g} m per step, more than {STEP_REACH:g} × the arena's larger side "
-                f"({STEP_REACH * side:.4g} m)")
+        for k, g in enumerate(self.groups):
+            key = self.group_key(k)
+            small(f"{key}.radius", "radius", g.radius)
+            step = g.max_speed * self.dt
+            if step > STEP_REACH * side:
+                raise ValueError(
+                    f"{key}.max_speed: {g.max_speed:g} m/s × dt {self.dt:g} s = "
+                    f"{step:.4g} m per step, more than {STEP_REACH:g} × the arena's larger "
+                    f"side ({STEP_REACH * side:.4g} m)")
         window = self.stall.steps
         if window < self.max_steps:
-            need = (window + 1) * self.robots.count * 16
+            need = (window + 1) * self.robot_count * 16
             if need > MAX_STALL_BYTES:
-                most = MAX_STALL_BYTES // (16 * self.robots.count) - 1
+                most = MAX_STALL_BYTES // (16 * self.robot_count) - 1
                 raise ValueError(
-                    f"stall.steps: {window} steps of {self.robots.count} robots' positions "
+                    f"stall.steps: {window} steps of {self.robot_count} robots' positions "
                     f"need {need / 2**30:.3g} GiB; at most 1 GiB, so stall.steps ≤ {most} "
                     f"(or ≥ max_steps, which needs none)")
         shapes = 0
@@ -558,27 +645,57 @@ class Scenario(Spec):
     @field_validator("behaviors", mode="after")
     @classmethod
     def _known_behaviors(cls, v: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
-        from .behaviors import validate_behavior_params
-
-        out, problems = {}, []
-        for name, params in v.items():
-            try:
-                out[name] = validate_behavior_params(name, params)
-            except ValidationError as e:
-                for err in e.errors(include_url=False):
-                    detail = {"type": err["type"], "loc": (name, *err["loc"]),
-                              "input": err["input"]}
-                    if "ctx" in err:
-                        detail["ctx"] = err["ctx"]
-                    problems.append(detail)
-            except ValueError as e:
-                problems.append({"type": PydanticCustomError("unknown_behavior", str(e)),
-                                 "loc": (name,), "input": params})
-        if problems:
-            raise ValidationError.from_exception_data("behaviors", problems)
-        return out
+        """Names come from the behavior registry, so the check happens here."""
+        return _validated_behaviors(v)
 
     # -- derived -----------------------------------------------------------
+
+    @property
+    def groups(self) -> tuple[Robots, ...]:
+        """The robot groups in id order: the ``robots`` list, or the one mapping."""
+        r = self.robots
+        return tuple(r) if isinstance(r, list) else (r,)
+
+    @property
+    def grouped(self) -> bool:
+        """``robots`` is a list of groups (then the report and the events CSV name each
+        robot's group); a mapping is one group, as before groups existed."""
+        return isinstance(self.robots, list)
+
+    @property
+    def robot_count(self) -> int:
+        """Robots over every group."""
+        return sum(g.count for g in self.groups)
+
+    def group_key(self, k: int) -> str:
+        """Dotted key of group ``k`` (``robots`` for a mapping, ``robots.k`` in a list)."""
+        return f"robots.{k}" if self.grouped else "robots"
+
+    def group_names(self) -> list[str]:
+        """Each group's name: its ``name``, else ``group<k>``."""
+        return [g.name if g.name is not None else f"group{k}"
+                for k, g in enumerate(self.groups)]
+
+    def group_view(self, k: int) -> Scenario:
+        """Group ``k`` as a one-group scenario: its robots, its target (else the
+        scenario's) and its behaviors (else the scenario's); the rest shared. The
+        scenario itself when it is one mapping."""
+        if not self.grouped:
+            return self
+        g = self.groups[k]
+        return self.model_copy(update={
+            "robots": g, "target": g.target if g.target is not None else self.target,
+            "behaviors": g.behaviors if g.behaviors is not None else self.behaviors})
+
+    def group_target(self, k: int) -> Target:
+        """Group ``k``'s target: its own, else the scenario's."""
+        g = self.groups[k]
+        return g.target if g.target is not None else self.target
+
+    @property
+    def max_rays(self) -> int:
+        """The most lidar rays of any group (readings arrays have this many columns)."""
+        return max(g.lidar.rays for g in self.groups)
 
     def weights(self) -> dict[str, float]:
         """Behavior name → weight, as resolved."""
@@ -596,6 +713,12 @@ class Scenario(Spec):
         for (section, key), default in NEUTRAL_DEFAULTS.items():
             if data[section].get(key) == default:
                 del data[section][key]
+        for group in data["robots"] if self.grouped else [data["robots"]]:
+            for key in GROUP_OPTIONAL:
+                if group[key] is None:
+                    del group[key]
+        if data["leader"].get("scope") == "group":
+            del data["leader"]["scope"]
         if data["learning"] is None:
             del data["learning"]
         return data
@@ -608,7 +731,8 @@ class Scenario(Spec):
 
     def substeps(self, speed: float | None = None) -> int:
         """Physics substeps for a control step in which no body is faster than
-        ``speed`` m/s (default ``max_speed``, the bound for the whole run) (SPEC §1.5).
+        ``speed`` m/s (default ``max_speed``, the bound for the whole run) (SPEC §1.5);
+        with groups, the fastest group's ``max_speed`` and the smallest radius.
 
         pymunk moves bodies before it detects contacts, so a contact that
         begins in a substep stays unresolved until the next one: the overlap
@@ -619,8 +743,8 @@ class Scenario(Spec):
         more than half a radius (no tunnelling, SPEC §1.5) even when contacts
         double its speed.
         """
-        v = self.robots.max_speed if speed is None else speed
-        r = self.robots.radius
+        v = max(g.max_speed for g in self.groups) if speed is None else speed
+        r = min(g.radius for g in self.groups)
         x = 2.0 * v * self.dt / (self.physics.max_overlap * r) - 1e-12
         needed = math.ceil(x) if x < MAX_SUBSTEPS else MAX_SUBSTEPS  # also for inf, NaN
         return min(max(self.physics.substeps, needed), MAX_SUBSTEPS)

@@ -29,7 +29,7 @@ import numpy as np
 import pymunk
 
 from ..core.end_rules import EndRules, Stall, Swarm
-from ..core.events import EventStream
+from ..core.events import EventStream, event_columns
 from ..core.simulation import Simulation
 from ..core.status import Status
 from ..output import files as output
@@ -94,7 +94,7 @@ class Respawner:
 
     def _respawn(self, sim: Simulation, i: int) -> None:
         start = (float(self.starts[i, 0]), float(self.starts[i, 1]))
-        radius = sim.scenario.robots.radius
+        radius = float(sim.world.radii[i])
         if sim.world.space.point_query_nearest(start, 2 * radius,
                                                pymunk.ShapeFilter()) is not None:
             return
@@ -151,7 +151,8 @@ def soak(scenario, steps: int, interval: int, events: str | None,
          lap_steps: int = 1000, log=print) -> dict:
     """Run ``steps`` steps of a respawning swarm; sample memory every ``interval`` steps."""
     sc = scenario.model_copy(update={"max_steps": steps})
-    stream = EventStream(events, what=f"--events {events}") if events else None
+    stream = EventStream(events, what=f"--events {events}",
+                         columns=event_columns(sc)) if events else None
     sim = RespawningSimulation(sc, lap_steps=lap_steps, event_sink=stream.write if stream else None,
                                keep_events=False)
     samples = []

@@ -216,8 +216,17 @@ def _draw_arena(pygame, surface, sc: Scenario, tf: Transform) -> None:
     if sc.arena.walls:
         pygame.draw.rect(surface, BORDER, (left - 2, top - 2, right - left + 4,
                                            bottom - top + 4), 2)
-    t = sc.target
-    pygame.draw.circle(surface, TARGET, tuple(tf.to_px(t.center)), tf.length(t.radius))
+    if not sc.grouped:
+        t = sc.target
+        pygame.draw.circle(surface, TARGET, tuple(tf.to_px(t.center)), tf.length(t.radius))
+        if sc.robots.waypoints is None:
+            return
+    for k, g in enumerate(sc.groups):
+        t = sc.group_target(k)
+        goals = [t.center] if g.waypoints is None else g.waypoints
+        for p in goals[:-1]:
+            pygame.draw.circle(surface, TARGET, tuple(tf.to_px(p)), tf.length(t.radius), 2)
+        pygame.draw.circle(surface, TARGET, tuple(tf.to_px(goals[-1])), tf.length(t.radius))
 
 
 def _outline(ob) -> list[tuple[float, float]]:
@@ -244,15 +253,23 @@ def _draw_trails(pygame, surface, trail: np.ndarray, tf: Transform) -> None:
 def _draw_rays(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
     """Each ray from the robot's surface: to the hit point if the reading has one,
     else over the full range."""
-    lid = sc.robots.lidar
-    r = sc.robots.radius
-    scanned = np.isfinite(snap.positions[:, 0]) & (snap.status == Status.ACTIVE)
+    first = 0
+    for g in sc.groups:
+        _draw_group_rays(pygame, surface, g, snap, tf, slice(first, first + g.count))
+        first += g.count
+
+
+def _draw_group_rays(pygame, surface, g, snap: Snapshot, tf: Transform, ids: slice) -> None:
+    lid = g.lidar
+    r = g.radius
+    positions, status = snap.positions[ids], snap.status[ids]
+    scanned = np.isfinite(positions[:, 0]) & (status == Status.ACTIVE)
     if not np.any(scanned):
         return
     ang = ray_angles(lid.rays)
     d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-    pos = snap.positions[scanned][:, None, :]
-    reading = snap.readings[scanned].astype(float)
+    pos = positions[scanned][:, None, :]
+    reading = snap.readings[ids][scanned][:, :lid.rays].astype(float)
     hit = np.isfinite(reading)
     reach = r + np.where(hit, reading, lid.range)
     start = tf.to_px(pos + r * d)
@@ -267,10 +284,11 @@ def _draw_rays(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> 
 
 
 def _draw_robots(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
-    rad = tf.length(sc.robots.radius, minimum=2)
+    radii = [tf.length(g.radius, minimum=2) for g in sc.groups for _ in range(g.count)]
     px = tf.to_px(np.nan_to_num(snap.positions))
     for i in np.flatnonzero(np.isfinite(snap.positions[:, 0])):
         c = tuple(px[i])
+        rad = radii[i] if i < len(radii) else radii[-1]
         pygame.draw.circle(surface, ROBOT_COLORS[Status(int(snap.status[i]))], c, rad)
         if rad >= 4:
             pygame.draw.circle(surface, OUTLINE, c, rad, 1)
@@ -282,7 +300,7 @@ def _draw_leader(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -
     if not np.all(np.isfinite(snap.leader)):
         return
     x, y = tf.to_px(snap.leader).tolist()
-    k = tf.length(1.6 * sc.robots.radius, minimum=5)
+    k = tf.length(1.6 * sc.groups[0].radius, minimum=5)
     corners = [(x - k, y), (x, y - k), (x + k, y), (x, y + k)]
     pygame.draw.polygon(surface, FLOOR, corners, 5)
     pygame.draw.polygon(surface, LEADER, corners, 3)
@@ -290,7 +308,7 @@ def _draw_leader(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -
 
 def _draw_flashes(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
     """A ring at each recent contact point, larger than a robot, shrinking as it ages."""
-    base = tf.length(sc.robots.radius, minimum=3)
+    base = tf.length(sc.groups[0].radius, minimum=3)
     for x, y, age in snap.flashes.tolist():
         rad = max(3, round(base * (0.6 + 1.2 * (1.0 - age / FLASH_STEPS))))
         pygame.draw.circle(surface, FLASH, tuple(tf.to_px((x, y))), rad, 3)

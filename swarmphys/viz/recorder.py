@@ -94,7 +94,7 @@ def default_size(scenario: Scenario, width: int = RECORD_WIDTH) -> tuple[int, in
 
     w, h = scenario.arena.size
     s = (width - 2 * MARGIN) / w
-    widest = widest_status_lines(scenario, scenario.robots.count)
+    widest = widest_status_lines(scenario, scenario.robot_count)
     height = round(s * h) + 2 * MARGIN + bar_height(len(pack_lines(widest, width)))
     return width + width % 2, height + height % 2
 
