@@ -116,6 +116,11 @@ class World:
         """(N,) each robot's radius, m."""
         return self.groups.radius
 
+    @property
+    def max_force(self) -> float:
+        """The first group's actuator force limit, N (``robots.max_force``)."""
+        return self.robots.max_force
+
     def max_force_of(self, i: int) -> float:
         """Robot ``i``'s full actuator force limit, N (its group's ``max_force``)."""
         return float(self.groups.max_force[i])

@@ -359,3 +359,14 @@ def test_bench_section_env_overhead_runs_and_follows_the_simulation():
         assert r["steps"] > 0 and r["ratio"] > 0 and r["agent_steps_per_second"] > 0
     text = "\n".join(bench.format_envs(rows, bench.TARGETS))
     assert "7. learning environments" in text and "agent-steps/s" in text
+
+
+def test_the_environments_refuse_groups_and_waypoints_naming_the_key():
+    from swarmphys.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match="one group of robots") as info:
+        parallel_env("groups")
+    assert info.value.key == "robots"
+    with pytest.raises(ScenarioError, match="waypoints") as info:
+        SwarmEnv(load_scenario("square9", ["robots.waypoints=[[6.5, 3.0]]"]))
+    assert info.value.key == "robots.waypoints"

@@ -19,7 +19,7 @@ from swarmphys.spec import catalog
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE_SCENARIOS = ROOT / "swarmphys" / "scenarios"
-EXPECTED = ["corridor", "crowd100", "crowd1000", "crowd10000", "leader_failure/physical",
+EXPECTED = ["corridor", "crowd100", "crowd1000", "crowd10000", "groups", "leader_failure/physical",
             "leader_failure/virtual", "paper/square9", "paper/square9_kinematic", "square9"]
 
 

@@ -413,3 +413,72 @@ def test_near_the_bounds_a_scenario_is_refused_or_runs_finite(tmp_path_factory, 
         assert np.all(np.isfinite(sim.world.positions()[in_world]))
         assert np.all(np.isfinite(sim.world.velocities()[in_world]))
         assert np.all(np.isfinite(sim.command))
+
+
+# --- groups (issue 15 item 3) ---------------------------------------------------
+
+GROUPS_BAD = [
+    ("  - count: 4\n    formation: {type: grid, center: [1.5, 3.0], spacing: 0.4}\n"
+     "  - count: 0\n", "robots.1.count", 5, "greater than or equal to 1; found 0"),
+    ("  - {name: a, count: 2}\n  - {name: a, count: 1, formation: {type: grid, center: "
+     "[5, 3], spacing: 0.4}}\n", "robots.1.name", 4, "'a' is already the name of group 0"),
+    ("  - {count: 2, waypoints: []}\n", "robots.0.waypoints", 3, "at least 1 item"),
+    ("  - {count: 2, radius: 0.1}\n  - {count: 2, radius: 0.1}\n", "robots", 2,
+     "robots 0 and 2 overlap at the start"),
+    ("  - {count: 2, behaviors: {move_to_goal: {speeed: 1}}}\n",
+     "robots.0.behaviors.move_to_goal.speeed", 3, "unknown key"),
+]
+
+
+@pytest.mark.parametrize("groups, key, line, what", GROUPS_BAD)
+def test_bad_groups_exit_2_naming_file_line_and_key(tmp_path, capsys, groups, key, line, what):
+    path = tmp_path / "g.yaml"
+    path.write_text(f"name: g\nrobots:\n{groups}")
+    rc, err = cli(capsys, "validate", str(path))
+    assert rc == 2 and "Traceback" not in err
+    assert err.startswith(f"error: {path}:{line}: {key}: ") and what in err
+
+
+def test_an_empty_list_of_groups_names_the_robots_key(tmp_path, capsys):
+    path = tmp_path / "g.yaml"
+    path.write_text("name: g\nrobots: []\n")
+    rc, err = cli(capsys, "validate", str(path))
+    assert rc == 2 and f"{path}:2: robots: List should have at least 1 item" in err
+
+
+def test_groups_count_robot_ids_over_all_groups():
+    two = [{"count": 2}, {"count": 3, "formation": {"type": "grid", "center": [5, 3],
+                                                     "spacing": 0.4}}]
+    assert scenario_from_data({"robots": two, "leader": {"type": "robot", "id": 4}})
+    assert "leader.id: 5 is not a robot id (0..4)" in str(
+        error_of({"robots": two, "leader": {"type": "robot", "id": 5}}))
+    assert "faults.0.robot" in str(error_of({"robots": two, "faults": [
+        {"step": 1, "robot": 5, "kind": "fail"}]}))
+
+
+def test_the_closing_rule_refuses_groups_of_different_radius_or_mass():
+    two = [{"count": 2}, {"count": 1, "radius": 0.2,
+                          "formation": {"type": "grid", "center": [5, 3], "spacing": 0.4}}]
+    e = error_of({"robots": two, "physics": {"substep_rule": "closing"}})
+    assert e.key == "physics.substep_rule" and "one radius and one mass" in str(e)
+    assert scenario_from_data({"robots": two})          # the speed rule takes any groups
+
+
+def test_a_mapping_without_the_new_keys_keeps_its_data_and_hash():
+    """A scenario without groups has no group key and no leader scope in its data, so
+    its hash is the one it had before groups existed."""
+    sc = load_scenario(SQUARE9)
+    data = sc.to_data()
+    assert set(data["robots"]) == {"count", "formation", "radius", "mass", "max_speed",
+                                   "max_force", "friction", "elasticity", "lidar"}
+    assert data["leader"] == {"type": "virtual"}
+    assert scenario_from_data(data).digest() == sc.digest()
+    grouped = scenario_from_data({**data, "robots": [data["robots"]]})
+    assert grouped.digest() != sc.digest() and grouped.to_data()["robots"] == [data["robots"]]
+
+
+def test_group_keys_override_by_index(capsys):
+    rc, err = cli(capsys, "validate", "groups", "--set", "robots.1.count=0")
+    assert rc == 2 and "--set robots.1.count=0: robots.1.count:" in err
+    sc = load_scenario("groups", ["robots.0.max_speed=0.4"])
+    assert sc.groups[0].max_speed == 0.4 and sc.group_names() == ["west", "east"]

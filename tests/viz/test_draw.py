@@ -109,3 +109,27 @@ def test_drawing_does_not_change_the_simulation():
     assert drawn.steps == plain.steps == 40
     np.testing.assert_array_equal(drawn.positions, plain.positions)
     np.testing.assert_array_equal(drawn.readings, plain.readings)
+
+
+def test_groups_draw_each_robot_at_its_groups_radius_and_each_groups_target():
+    """groups.yaml: west robots have r = 0.1 m, east ones 0.15 m, so an east disc covers
+    (0.15 / 0.1)² = 2.25 × the pixels of a west one; both targets are drawn."""
+    sim = Simulation(load_scenario("groups"))
+    surf = pygame.Surface((800, 606))
+    draw_frame(surf, sim.scenario, from_simulation(sim), options=BARE)
+    px = frame_pixels(surf)
+    tf = Transform.fit((8.0, 6.0), 800, 606)
+    active = np.array(ROBOT_COLORS[Status.ACTIVE])
+
+    def disc_pixels(i):
+        x, y = tf.to_px(sim.world.positions()[i]).tolist()
+        k = tf.length(0.2)
+        return int(np.all(px[y - k:y + k + 1, x - k:x + k + 1] == active, axis=-1).sum())
+
+    west, east = disc_pixels(0), disc_pixels(6)
+    assert 2.0 < east / west < 2.5
+    for center in ((6.8, 3.0), (1.2, 3.0)):   # each target's disc, r = 0.8 m, mostly bare
+        x, y = tf.to_px(center).tolist()
+        k = tf.length(0.8)
+        red = np.all(px[y - k:y + k + 1, x - k:x + k + 1] == np.array(TARGET), axis=-1).sum()
+        assert red > 0.5 * np.pi * k * k
