@@ -39,7 +39,7 @@ def test_a_robot_visits_its_waypoints_in_order_and_arrives_at_the_last():
     log = _run_logging_waypoints(sim)
     assert [i for _, _, i in log] == [1, 2]
     path = sim.trajectory.arrays()["positions"][:, 0]
-    for (step, _, index), wp in zip(log, WAYPOINTS):
+    for (step, _, _), wp in zip(log, WAYPOINTS):
         assert np.hypot(*(path[step] - wp)) <= 0.15       # moved on once within reach
         assert np.hypot(*(path[step - 1] - wp)) > 0.15
     assert sim.status[0] == Status.ARRIVED and sim.arrival_step[0] > log[-1][0]
