@@ -58,6 +58,11 @@ class MissingDependencyError(UsageError):
     names the extra that installs it (``pip install 'swarmphys[video]'``)."""
 
 
+def key_path(key: str) -> tuple:
+    """A dotted key as the line map's path: list indices as ints (``robots.1.formation``)."""
+    return tuple(int(p) if p.isdecimal() else p for p in key.split("."))
+
+
 @contextmanager
 def naming_file(path: str | os.PathLike, lines: Callable[[], dict] | None = None):
     """Re-raise a :class:`ScenarioError` that names no file (one from building the
@@ -71,7 +76,7 @@ def naming_file(path: str | os.PathLike, lines: Callable[[], dict] | None = None
         line = e.line
         if line is None and e.key and lines is not None:
             try:
-                line = lines().get(tuple(e.key.split(".")))
+                line = lines().get(key_path(e.key))
             except ScenarioError:
                 pass
         raise ScenarioError(e.message, file=os.fspath(path), line=line, key=e.key) from None

@@ -101,7 +101,7 @@ class ClosingRule:
 
     def __init__(self, scenario, world: World) -> None:
         ph = scenario.physics
-        self.radius = scenario.robots.radius
+        self.radius = min(g.radius for g in scenario.groups)
         self.dt = scenario.dt
         self.kept = ph.damping ** scenario.dt
         self.max_overlap = ph.max_overlap

@@ -53,7 +53,7 @@ with the argument types of a run (signatures), so the next run compiles nothing.
 
 
 KERNEL_MODULES = ("core.closing", "core.contacts", "core.controller", "core.end_rules",
-                  "core.leader", "core.metrics", "core.simulation", "core.world",
+                  "core.goals", "core.leader", "core.metrics", "core.simulation", "core.world",
                   "sensing.raycast", "spec.behaviors")
 """Every module that declares kernels: all imported before the key is computed, so it
 covers the same files in every process (tests/tools/test_warmup.py checks the list)."""
@@ -181,7 +181,8 @@ def _spawn(fd: int) -> None:
 def compile_all() -> None:
     """Call every kernel with a run's argument types: a few steps of built-in runs that
     have every shape kind, behavior, substep rule (the closing rule's all-pairs and
-    grid forms) and contact model, and a swarm large enough for the grid-based minimum gap."""
+    grid forms), contact model and groups (waypoints too), and a swarm large enough for the
+    grid-based minimum gap."""
     import numpy as np
 
     from ..core.metrics import min_gap
@@ -192,7 +193,8 @@ def compile_all() -> None:
     closing = "physics.substep_rule=closing"
     for name, overrides in (("square9", ["behaviors.keep_distance.weight=0.5"]),
                             ("corridor", [closing]), ("crowd100", [closing]),
-                            ("paper/square9_kinematic", [])):
+                            ("paper/square9_kinematic", []),
+                            ("groups", ["robots.0.waypoints=[[4.0, 3.0], [6.8, 3.0]]"])):
         sc = load_scenario(builtin_path(name), [*overrides, f"max_steps={WARM_STEPS}",
                                                 f"stall.steps={WARM_STEPS // 2}"])
         Simulation(sc).run()

@@ -195,3 +195,12 @@ def test_an_arrived_robot_leaves_only_its_own_groups_count():
     r = build_report(sim)
     assert r["groups"]["east"]["robots"]["arrived"] == 1
     assert r["groups"]["west"]["robots"]["arrived"] == 0
+
+
+def test_the_closing_rule_takes_groups_of_one_radius_and_mass():
+    data = _crossing(physics={"substep_rule": "closing"})
+    data["robots"][1].update(radius=0.1, mass=1.0)
+    sim = Simulation(scenario_from_data(data))
+    for _ in range(5):
+        sim.step()
+    assert sim.closing is not None and sim.closing.radius == 0.1 and sim.steps == 5

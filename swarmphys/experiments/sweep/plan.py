@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import pymunk
 
 from ... import __version__
-from ...errors import ScenarioError, UsageError
+from ...errors import ScenarioError, UsageError, key_path
 from ...output.report import METRIC_COLUMNS
 from ...spec.loading import parse_override, read_yaml_file, scenario_from_data
 from ...spec.scenario import Scenario
@@ -237,7 +237,7 @@ def _check_starts(sc: Scenario, seeds: list[int], path: str, lines: dict,
         where.append("grid point " + ", ".join(f"{k}={value_text(v)}" for k, v in point.items()))
     key = e.key or "robots.formation"
     raise ScenarioError(f"{e.message} (with {'; '.join(where)})", file=e.file or path,
-                        line=lines.get(tuple(key.split("."))), key=key)
+                        line=lines.get(key_path(key)), key=key)
 
 
 def _as_param_error(e: ScenarioError, point: dict) -> ScenarioError:
