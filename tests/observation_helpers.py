@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from swarmphys import Observations
-from swarmphys.sensing.lidar import ray_angles
+from swarmphys.spec.scenario import Lidar
 
 RAYS = 12
 INF = np.inf
@@ -21,7 +21,7 @@ def obs(readings=None, *, positions=None, leader=(0.0, 0.0), target=(0.0, 1.0),
     positions = np.zeros((n, 2)) if positions is None else np.asarray(positions, float)
     return Observations(
         positions=positions, velocities=np.zeros((n, 2)), readings=readings,
-        ray_angles=ray_angles(readings.shape[1]),
+        ray_angles=Lidar(rays=readings.shape[1]).ray_angles(),
         leader=np.broadcast_to(np.asarray(leader, float), (n, 2)).copy(),
         has_leader=np.full(n, has_leader), target=np.asarray(target, float),
         ref_distance=np.zeros(n) if ref_distance is None else np.asarray(ref_distance, float))

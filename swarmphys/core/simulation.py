@@ -496,9 +496,20 @@ class Simulation:
                 f"(position {tuple(world.positions()[bad])}, velocity "
                 f"{tuple(world.velocities()[bad])})")
 
-    def sense(self, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
-        """Lidar readings of robots ``idx`` with the scenario's noise and dropout."""
-        exact = self.lidar.scan(self.world, idx, positions)
+    def lidar_headings(self, idx: np.ndarray) -> np.ndarray | None:
+        """(len(idx),) headings of robots ``idx``, rad, when the lidar turns with the
+        robots (``robots.lidar.frame: robot``); None for a world-frame lidar."""
+        if not self.lidar.robot_frame:
+            return None
+        return self.world.headings()[idx]
+
+    def sense(self, idx: np.ndarray, positions: np.ndarray,
+              headings: np.ndarray | None = None) -> np.ndarray:
+        """Lidar readings of robots ``idx`` with the scenario's noise and dropout;
+        ``headings`` as :meth:`lidar_headings` gives them (read here when None)."""
+        if headings is None:
+            headings = self.lidar_headings(idx)
+        exact = self.lidar.scan(self.world, idx, positions, headings)
         noisy = add_noise(exact, self.scenario.robots.lidar, self.sensor_rng)
         return self.faults.degrade(idx, noisy, self.fault_rng)
 
@@ -525,12 +536,14 @@ class Simulation:
 
     def _scan(self) -> None:
         now = self._now
-        readings = self.sense(now.robots, now.rows(now.positions))
+        headings = self.lidar_headings(now.robots)
+        readings = self.sense(now.robots, now.rows(now.positions), headings)
         self._sensed = Observations(positions=now.rows(now.positions),
                                     velocities=now.rows(now.velocities), readings=readings,
                                     ray_angles=self.lidar.angles, leader=now.rows(now.leader),
                                     has_leader=now.rows(now.has_leader), target=self._target,
-                                    ref_distance=now.rows(self.ref_distance))
+                                    ref_distance=now.rows(self.ref_distance),
+                                    headings=headings)
 
     def _behaviors(self) -> None:
         obs, robots = self._sensed, self._now.robots

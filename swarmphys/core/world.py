@@ -90,6 +90,7 @@ class World:
         self.wall_shapes = list(wall_shapes)
         self.in_world = np.ones(len(bodies), dtype=bool)
         self._read_buf, self._write_buf = pb.Buffer(), pb.Buffer()
+        self._angle_buf = pb.Buffer()
         self._rows: np.ndarray | None = None  # batch row of robot i's body (-1: none)
         self._ctl_rows: np.ndarray | None = None
         self._n_rows = 0
@@ -166,6 +167,24 @@ class World:
         if self._vel is None:
             self._refresh()
         return self._vel
+
+    def headings(self) -> np.ndarray:
+        """(N,) robot headings: each body's angle, rad counter-clockwise from +x
+        (0 at the start; a holonomic disc turns only when a contact's friction spins
+        it). A new array, read in one batch call; bodies outside the batch (static or
+        removed robots) are read one by one."""
+        self._read()  # the batch rows of the robots
+        buf = self._angle_buf
+        buf.clear()
+        pb.get_space_bodies(self.space, pb.BodyFields.ANGLE, buf)
+        every = np.frombuffer(buf.float_buf(), dtype=np.float64)
+        rows = self._rows
+        out = np.empty(len(rows))
+        inside = rows >= 0
+        out[inside] = every[rows[inside]]
+        for i in np.flatnonzero(~inside):
+            out[i] = self.bodies[i].angle
+        return out
 
     def set_targets(self, idx: np.ndarray, velocity: np.ndarray) -> None:
         """Set the control-body velocity (m/s) of robots ``idx`` in one batch write."""

@@ -144,10 +144,12 @@ class SwarmCore:
             pos = sim.world.positions()
             vel = sim.world.velocities()
             leader, has, _ = sim.leader.estimate_all(pos, active)
+            headings = sim.lidar_headings(idx)
             obs = Observations(positions=pos[idx], velocities=vel[idx],
-                               readings=sim.sense(idx, pos[idx]), ray_angles=sim.lidar.angles,
-                               leader=leader[idx], has_leader=has[idx], target=self._target,
-                               ref_distance=sim.ref_distance[idx])
+                               readings=sim.sense(idx, pos[idx], headings),
+                               ray_angles=sim.lidar.angles, leader=leader[idx],
+                               has_leader=has[idx], target=self._target,
+                               ref_distance=sim.ref_distance[idx], headings=headings)
             out[rows] = self.layout.build(obs)
         return out
 

@@ -1,7 +1,10 @@
 """Lidar: ``rays`` rays per robot, readings are distances from the robot's surface.
 
-Ray ``j`` points at angle ``2πj / rays`` in the world frame (ray 0 along +x;
-robots are holonomic circles, so no heading matters). A reading is the
+Ray ``j`` points at ``robots.lidar``'s angle ``j``
+(:meth:`swarmphys.spec.scenario.Lidar.ray_angles`: by default ``2πj / rays``,
+ray 0 along +x) in the world frame, or, with ``frame: robot``, in the robot's
+frame: the angle from its heading (the body's angle), so the rays turn with
+the robot (:func:`swarmphys.spec.behaviors.ray_directions`). A reading is the
 distance in m from the robot's surface to the first shape the ray hits within
 ``range``, or ``inf`` for none (SPEC §1.2). A shape that lies between two rays
 is missed: that is the paper's "low sensitivity of the lidar".
@@ -24,6 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pymunk
 
+from ..spec.behaviors import ray_directions
 from ..spec.scenario import Lidar as LidarSpec
 from .raycast import cast_scan, poly_normals
 
@@ -36,19 +40,27 @@ def robot_filter(i: int) -> pymunk.ShapeFilter:
     return pymunk.ShapeFilter(group=i + 1)
 
 
-def ray_angles(rays: int) -> np.ndarray:
-    """(rays,) ray directions in rad, counter-clockwise from +x."""
-    return 2 * np.pi * np.arange(rays) / rays
-
-
 class _RayLidar:
     """What every lidar shares: the ray geometry."""
 
     def __init__(self, spec: LidarSpec, radius: float) -> None:
         self.spec = spec
         self.radius = radius
-        self.angles = ray_angles(spec.rays)
+        self.angles = spec.ray_angles()
+        """(rays,) ray angles in the lidar's frame, rad."""
+        self.robot_frame = spec.frame == "robot"
+        """The rays turn with the robot: :meth:`scan` needs the robots' headings."""
         self.directions = np.stack([np.cos(self.angles), np.sin(self.angles)], axis=1)
+        """(rays, 2) unit ray directions in the lidar's frame."""
+
+    def _trig(self, headings: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """World-frame cos and sin of every ray: (1, rays) for a world-frame lidar,
+        (len(headings), rays) for a robot-frame one."""
+        if not self.robot_frame:
+            return self._ux, self._uy
+        if headings is None:
+            raise ValueError("a robot-frame lidar scans with the robots' headings")
+        return ray_directions(self.angles, headings)
 
 
 class SegmentQueryLidar(_RayLidar):
@@ -59,9 +71,12 @@ class SegmentQueryLidar(_RayLidar):
     def __init__(self, spec: LidarSpec, radius: float) -> None:
         super().__init__(spec, radius)
         self._filters: list = []
+        self._ux, self._uy = ray_directions(self.angles, None)
 
-    def scan(self, world: World, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
-        """Exact readings (no noise) for robots ``idx`` at ``positions`` (len(idx), 2).
+    def scan(self, world: World, idx: np.ndarray, positions: np.ndarray,
+             headings: np.ndarray | None = None) -> np.ndarray:
+        """Exact readings (no noise) for robots ``idx`` at ``positions`` (len(idx), 2),
+        heading ``headings`` (len(idx),) rad (read only by a robot-frame lidar).
 
         Returns (len(idx), rays) distances in m, ``inf`` where nothing is in range.
         """
@@ -71,7 +86,8 @@ class SegmentQueryLidar(_RayLidar):
             self._filters = [robot_filter(i) for i in range(world.count)]
         query = world.space.segment_query_first
         # end points converted one robot at a time (docs/notes/performance.md)
-        ends = positions[:, None, :] + reach * self.directions[None, :, :]
+        ux, uy = self._trig(headings)
+        ends = positions[:, None, :] + reach * np.stack([ux, uy], axis=2)
         for row, (start, i) in enumerate(zip(positions.tolist(), np.asarray(idx).tolist())):
             a, f = tuple(start), self._filters[i]
             for j, end in enumerate(ends[row].tolist()):
@@ -89,20 +105,21 @@ class CastLidar(_RayLidar):
 
     def __init__(self, spec: LidarSpec, radius: float) -> None:
         super().__init__(spec, radius)
-        self._ux = np.ascontiguousarray(self.directions[:, 0])
-        self._uy = np.ascontiguousarray(self.directions[:, 1])
+        self._ux, self._uy = ray_directions(self.angles, None)
         self._static: StaticShapes | None = None
         self._static_world: World | None = None
 
-    def scan(self, world: World, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    def scan(self, world: World, idx: np.ndarray, positions: np.ndarray,
+             headings: np.ndarray | None = None) -> np.ndarray:
         """Same contract as :meth:`SegmentQueryLidar.scan`."""
         if self._static_world is not world:
             self._static = StaticShapes(world)
             self._static_world = world
         s = self._static
+        ux, uy = self._trig(headings)
         return cast_scan(np.asarray(idx, dtype=np.intp),
                          np.ascontiguousarray(positions, dtype=np.float64),
-                         world.positions(), self._ux, self._uy, self.radius,
+                         world.positions(), ux, uy, self.radius,
                          self.radius + self.spec.range, s.circles, s.segments,
                          s.polys, s.poly_count, s.poly_box)
 

@@ -243,10 +243,12 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
     per-ray ``segment_query_first`` reads them.
 
     ``every`` (N, 2) is every robot's centre (NaN: not in the world), ``ux, uy`` the
-    unit ray directions, ``r`` the robots' radius, ``reach`` = r + range the ray
-    length from the centre, in m; the rest is :class:`swarmphys.sensing.lidar.StaticShapes`.
+    unit ray directions in the world frame, (1, rays) shared by every robot (a
+    world-frame lidar) or (len(idx), rays) one row per robot (robot frame), ``r`` the
+    robots' radius, ``reach`` = r + range the ray length from the centre, in m; the
+    rest is :class:`swarmphys.sensing.lidar.StaticShapes`.
 
-    Ray ``j`` of robot ``idx[i]`` runs from its centre p to ``p + reach·u_j``, the
+    Ray ``j`` of robot ``idx[i]`` runs from its centre p to ``p + reach·u_ij``, the
     very end points the reference hands pymunk, and is tested with
     the functions above against every shape that can possibly meet it: the
     robots in the world except itself (static ones included: they keep their
@@ -274,7 +276,8 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
 
     The cost is O(N + cells + candidate rays), with no Python per robot.
     """
-    m, rays, n = len(idx), len(ux), len(every)
+    m, rays, n = len(idx), ux.shape[1], len(every)
+    shared = ux.shape[0] == 1
     out = np.full((m, rays), np.inf)
     if m == 0:
         return out
@@ -312,10 +315,12 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
         if not (math.isfinite(px) and math.isfinite(py)):
             continue
         me = idx[row]
+        u = 0 if shared else row
+        dxs, dys = ux[u], uy[u]
         for j in range(rays):
             best[j] = math.inf
-            bx[j] = px + reach * ux[j]
-            by[j] = py + reach * uy[j]
+            bx[j] = px + reach * dxs[j]
+            by[j] = py + reach * dys[j]
         fx, fy = (px - lo_x) / h, (py - lo_y) / h
         x0, x1 = max(fx - 1.0, 0.0), min(fx + 1.0, cells_x - 1.0)
         y0, y1 = max(fy - 1.0, 0.0), min(fy + 1.0, cells_y - 1.0)
@@ -335,8 +340,8 @@ def cast_scan(idx, positions, every, ux, uy, r, reach, circles, segments, polys,
                         best[:] = 0.0
                         continue
                     for j in range(rays):
-                        side = dx * uy[j] - dy * ux[j]
-                        if side > near or side < -near or dx * ux[j] + dy * uy[j] < -near:
+                        side = dx * dys[j] - dy * dxs[j]
+                        if side > near or side < -near or dx * dxs[j] + dy * dys[j] < -near:
                             continue
                         a = circle_alpha(px, py, bx[j], by[j], cx, cy, r)
                         if a < best[j]:

@@ -54,13 +54,18 @@ class Observations:
         readings: (N, R) lidar readings: distance from the robot's surface to
             the first shape hit, m, with the scenario's noise and dropout;
             ``inf`` where a ray saw nothing within range.
-        ray_angles: (R,) ray directions, rad; ray 0 along +x.
+        ray_angles: (R,) ray directions in the lidar's frame, rad (``robots.lidar``'s
+            field of view; by default ray 0 along +x).
         leader: (N, 2) each robot's leader position, m (eq. 3: the mean of the
             active robots it hears); meaningless where ``has_leader`` is False.
         has_leader: (N,) bool: the robot has a leader to steer by.
         target: (2,) target centre, m.
         ref_distance: (N,) each robot's distance to its leader at step 0, m
             (``D_ref`` of eq. 2).
+        headings: (N,) each robot's heading, rad from +x, when the lidar is in the
+            robot's frame (``robots.lidar.frame: robot``): ray j of robot i then
+            points at ``headings[i] + ray_angles[j]`` in the world. None: the
+            lidar is in the world frame and ``ray_angles`` are world angles.
     """
 
     positions: np.ndarray
@@ -71,6 +76,13 @@ class Observations:
     has_leader: np.ndarray
     target: np.ndarray
     ref_distance: np.ndarray
+    headings: np.ndarray | None = None
+
+    @cached_property
+    def ray_directions(self) -> tuple[np.ndarray, np.ndarray]:
+        """World-frame cos and sin of every ray (:func:`ray_directions`): (1, R) shared
+        by every robot in the world frame, (N, R) in the robot frame."""
+        return ray_directions(self.ray_angles, self.headings)
 
     @cached_property
     def goal_direction(self) -> np.ndarray:
@@ -222,14 +234,25 @@ class AvoidCollisionParams(BehaviorParams):
     mode: Literal["perpendicular", "repulsive"] = "perpendicular"
 
 
+SIDE_EPS = 1e-9
+"""A ray whose direction's cross product with the closest ray's is within this of 0
+lies along that ray's line (the ray exactly opposite) and is on neither side. The
+smallest angle between two rays (2π / :data:`~swarmphys.spec.scenario.MAX_RAYS`, or
+a field's width over its rays) has a sine far above it, rounding (1e-16) far below."""
+
+
 @kernel
 def _avoid(readings, cos_ray, sin_ray, goal, gain, perpendicular):
     """Per robot: the closest ray k (lowest index on ties), |V| = gain / max(d, 1 mm),
     direction away from ray k (repulsive) or perpendicular to it (the rule of
-    :func:`avoid_collision`); zero when no ray hit."""
+    :func:`avoid_collision`); zero when no ray hit. ``cos_ray``, ``sin_ray``: the
+    rays' world directions, (1, R) shared or (N, R) per robot."""
     n, rays = readings.shape
+    shared = cos_ray.shape[0] == 1
     out = np.zeros((n, 2))
     for i in range(n):
+        u = 0 if shared else i
+        c, s = cos_ray[u], sin_ray[u]
         k, d = 0, readings[i, 0]
         for j in range(1, rays):
             if readings[i, j] < d:
@@ -238,17 +261,17 @@ def _avoid(readings, cos_ray, sin_ray, goal, gain, perpendicular):
             continue
         mag = gain / max(d, MIN_READING)
         if not perpendicular:
-            out[i, 0], out[i, 1] = mag * -cos_ray[k], mag * -sin_ray[k]
+            out[i, 0], out[i, 1] = mag * -c[k], mag * -s[k]
             continue
         ccw = cw = 0
         for j in range(rays):
             if math.isfinite(readings[i, j]):
-                offset = (j - k) % rays
-                if offset > 0 and 2 * offset < rays:
+                cross = c[k] * s[j] - s[k] * c[j]
+                if cross > SIDE_EPS:
                     ccw += 1
-                elif 2 * offset > rays:
+                elif cross < -SIDE_EPS:
                     cw += 1
-        px, py = -sin_ray[k], cos_ray[k]
+        px, py = -s[k], c[k]
         side = -1.0 if px * goal[i, 0] + py * goal[i, 1] < 0 else 1.0
         if ccw < cw:
             side = 1.0
@@ -266,29 +289,43 @@ def avoid_collision(obs: Observations, p: AvoidCollisionParams) -> np.ndarray:
     ``perpendicular`` (the paper): perpendicular to the closest ray k, to the
     side with fewer hit rays, so head-on deadlocks are avoided (SPEC §1.3);
     on a tie, the perpendicular closer to the goal direction; on an exact
-    tie, counter-clockwise. A ray is on the counter-clockwise side when its
-    index offset from k is in (0, R/2); the ray exactly opposite (even R) is
-    on neither side. ``repulsive``: straight away from the closest hit, for
-    comparison.
+    tie, counter-clockwise. A ray j is on the counter-clockwise side when
+    u_k × u_j > 0 (its direction is less than π counter-clockwise of k's:
+    for a full circle of R rays, an index offset in (0, R/2)), clockwise when
+    < 0; a ray along k's line (exactly opposite) is on neither side
+    (:data:`SIDE_EPS`). A partial field of view counts the rays it has: a
+    side it cannot see holds no hits (docs/reference/model.md).
+    ``repulsive``: straight away from the closest hit, for comparison.
     """
     if len(obs.readings) == 0:
         return np.zeros((0, 2))
     perpendicular = p.mode == "perpendicular"
     goal = obs.goal_direction if perpendicular else np.zeros((len(obs.readings), 2))
-    cos_ray, sin_ray = _ray_trig(obs.ray_angles)
+    cos_ray, sin_ray = obs.ray_directions
     return _avoid(obs.readings, cos_ray, sin_ray, goal, p.gain, perpendicular)
 
 
 _TRIG: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
 
 
-def _ray_trig(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """cos and sin of the ray angles, computed once per set of angles."""
-    key = angles.tobytes()
-    trig = _TRIG.get(key)
-    if trig is None:
-        trig = _TRIG[key] = (np.cos(angles), np.sin(angles))
-    return trig
+def ray_directions(angles: np.ndarray, headings: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """World-frame cos and sin of rays at ``angles`` (R,) rad.
+
+    ``headings`` None (a world-frame lidar): (1, R) each, computed once per set of
+    angles and shared (do not modify). ``headings`` (N,) rad (robot frame): (N, R),
+    ray j of robot i at ``headings[i] + angles[j]``; a heading of 0 gives the
+    world frame's values bit for bit. The lidar casts along these and
+    ``avoid_collision`` turns from them, so both use the same directions.
+    """
+    if headings is None:
+        key = angles.tobytes()
+        trig = _TRIG.get(key)
+        if trig is None:
+            trig = _TRIG[key] = (np.cos(angles)[None, :], np.sin(angles)[None, :])
+        return trig
+    a = np.asarray(headings, dtype=np.float64)[:, None] + angles[None, :]
+    return np.cos(a), np.sin(a)
 
 
 class KeepDistanceParams(BehaviorParams):

@@ -15,6 +15,7 @@ import json
 import math
 from typing import Annotated, Any, Literal, Union
 
+import numpy as np
 from pydantic import (
     BaseModel,
     ConfigDict,
@@ -22,6 +23,7 @@ from pydantic import (
     Field,
     Tag,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -181,15 +183,68 @@ Formation = Annotated[
 ]
 
 
+FULL_CIRCLE = 2 * math.pi
+FULL_CIRCLE_TOLERANCE = 1e-4
+"""A field of view within this many radians of 2π is a full circle (so that
+``angle_start: -3.1416, angle_end: 3.1416`` means all around, without a duplicate ray)."""
+MAX_RAYS = 1440
+
+
 class Lidar(Spec):
-    rays: Annotated[int, Field(ge=1, le=360)] = 12
-    """Rays evenly spaced over 360°, ray 0 along world +x."""
+    rays: Annotated[int, Field(ge=1, le=MAX_RAYS)] = 12
+    """Rays over the field of view [``angle_start``, ``angle_end``]: a full circle
+    spaces them 2π / rays apart from ``angle_start`` (ray 0 along world +x by
+    default); a partial one puts the first and last ray on its two edges (a single
+    ray: its middle)."""
     range: Pos = 0.5
     """Detection range measured from the robot's surface, m."""
     noise: NonNeg = 0.0
     """Standard deviation of additive Gaussian noise on each reading, m."""
     dropout: Prob = 0.0
     """Probability that a reading is lost (reads as none)."""
+    frame: Literal["world", "robot"] = "world"
+    """``world``: ray angles from world +x; ``robot``: from the robot's heading (its
+    body's angle), so the rays turn with the robot."""
+    angle_start: Annotated[float, Field(ge=-2 * FULL_CIRCLE, le=2 * FULL_CIRCLE)] = 0.0
+    """First edge of the field of view, rad counter-clockwise in the lidar's frame."""
+    angle_end: Annotated[float, Field(ge=-2 * FULL_CIRCLE, le=2 * FULL_CIRCLE)] = FULL_CIRCLE
+    """Second edge, rad; ``angle_end − angle_start`` is the field of view's width,
+    in (0, 2π]."""
+
+    @field_validator("angle_end")
+    @classmethod
+    def _field_of_view(cls, v: float, info: ValidationInfo) -> float:
+        start = info.data.get("angle_start")
+        if start is None:
+            return v
+        if not v > start:
+            raise ValueError(f"the field of view [angle_start, angle_end] = [{start:g}, {v:g}] "
+                             f"rad has no width; angle_end must exceed angle_start")
+        if v - start > FULL_CIRCLE + FULL_CIRCLE_TOLERANCE:
+            raise ValueError(f"the field of view angle_end − angle_start = {v - start:.6g} rad "
+                             f"is wider than a full circle (2π = {FULL_CIRCLE:.6g})")
+        return v
+
+    @property
+    def full_circle(self) -> bool:
+        """The field of view is all around (within :data:`FULL_CIRCLE_TOLERANCE`)."""
+        return self.angle_end - self.angle_start >= FULL_CIRCLE - FULL_CIRCLE_TOLERANCE
+
+    def ray_angles(self) -> np.ndarray:
+        """(rays,) ray directions in the lidar's frame, rad counter-clockwise.
+
+        Full circle: ``angle_start + 2πj / rays`` (no ray repeats at 2π); partial:
+        ``angle_start + j · width / (rays − 1)``, both edges included, like a
+        ROS ``LaserScan``'s angle_min/angle_max; one ray: the middle of the field.
+        The default (0, 2π) gives today's angles bit for bit.
+        """
+        n = self.rays
+        if self.full_circle:
+            return self.angle_start + 2 * np.pi * np.arange(n) / n
+        if n == 1:
+            return np.array([0.5 * (self.angle_start + self.angle_end)])
+        width = self.angle_end - self.angle_start
+        return self.angle_start + width * np.arange(n) / (n - 1)
 
 
 class Robots(Spec):
@@ -451,9 +506,27 @@ class Learning(Spec):
     """Finished robots stay agents with zero observations."""
 
 
-NEUTRAL_DEFAULTS: dict[tuple[str, str], Any] = {("physics", "substep_rule"): "speed",
-                                                  ("physics", "contacts"): "rigid"}
-"""(section, key) → default of keys added after scenario hashes were first written."""
+NEUTRAL_DEFAULTS: dict[tuple[str, ...], Any] = {
+    ("physics", "substep_rule"): "speed",
+    ("physics", "contacts"): "rigid",
+    ("robots", "lidar", "frame"): "world",
+    ("robots", "lidar", "angle_start"): 0.0,
+    ("robots", "lidar", "angle_end"): FULL_CIRCLE,
+}
+"""Key path → default of keys added after scenario hashes were first written."""
+
+
+def _drop_neutral(node: Any, path: tuple[str, ...], default: Any) -> None:
+    """Delete ``path`` below ``node`` where it holds ``default``; a list on the way
+    (groups of robots) is followed into each of its entries."""
+    if isinstance(node, list):
+        for item in node:
+            _drop_neutral(item, path, default)
+    elif isinstance(node, dict) and path[0] in node:
+        if len(path) > 1:
+            _drop_neutral(node[path[0]], path[1:], default)
+        elif node[path[0]] == default:
+            del node[path[0]]
 
 
 class Scenario(Spec):
@@ -593,9 +666,8 @@ class Scenario(Spec):
         --resume`` compares hashes); loading the data gives the same scenario.
         """
         data = self.model_dump(mode="json")
-        for (section, key), default in NEUTRAL_DEFAULTS.items():
-            if data[section].get(key) == default:
-                del data[section][key]
+        for path, default in NEUTRAL_DEFAULTS.items():
+            _drop_neutral(data, path, default)
         if data["learning"] is None:
             del data["learning"]
         return data

@@ -23,7 +23,6 @@ from ..core.events import CATEGORIES
 from ..core.snapshot import FLASH_STEPS, Snapshot
 from ..core.status import Status
 from ..errors import MissingDependencyError
-from ..sensing.lidar import ray_angles
 from ..spec.scenario import BoxObstacle, CircleObstacle, PolygonObstacle, Scenario, WallObstacle
 
 BACKGROUND = (215, 215, 210)
@@ -249,7 +248,7 @@ def _draw_rays(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> 
     scanned = np.isfinite(snap.positions[:, 0]) & (snap.status == Status.ACTIVE)
     if not np.any(scanned):
         return
-    ang = ray_angles(lid.rays)
+    ang = lid.ray_angles()
     d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
     pos = snap.positions[scanned][:, None, :]
     reading = snap.readings[scanned].astype(float)

@@ -44,9 +44,9 @@ def compiling_during_steps(sim: Simulation) -> None:
     """Make the run's first sensing compile a fresh kernel, as a first run on a machine does."""
     sense, kernel = sim.sense, fresh_kernel()
 
-    def sense_and_compile(idx, pos):
+    def sense_and_compile(idx, pos, *headings):
         kernel(pos)
-        return sense(idx, pos)
+        return sense(idx, pos, *headings)
 
     sim.sense = sense_and_compile
 

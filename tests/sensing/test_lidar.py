@@ -26,7 +26,7 @@ from scenario_helpers import explicit, merge, scenario
 
 from swarmphys import Simulation, load_scenario
 from swarmphys.output.report import TIMING_FIELDS, build_report
-from swarmphys.sensing.lidar import LIDARS, CastLidar, SegmentQueryLidar, add_noise, ray_angles
+from swarmphys.sensing.lidar import LIDARS, CastLidar, SegmentQueryLidar, add_noise
 from swarmphys.spec.scenario import Lidar
 
 R = 0.1
@@ -44,8 +44,11 @@ def build(lidar: str, robots: dict, obstacles=(), **extra) -> Simulation:
 
 
 def test_ray_angles_start_along_x_and_are_evenly_spaced():
-    np.testing.assert_allclose(np.degrees(ray_angles(12)), np.arange(0, 360, 30))
-    np.testing.assert_allclose(np.degrees(ray_angles(4)), [0, 90, 180, 270])
+    np.testing.assert_allclose(np.degrees(Lidar(rays=12).ray_angles()), np.arange(0, 360, 30))
+    np.testing.assert_allclose(np.degrees(Lidar(rays=4).ray_angles()), [0, 90, 180, 270])
+    for rays in (1, 7, 12, 360):  # the default field of view: the angles of 2πj / rays
+        assert Lidar(rays=rays).ray_angles().tobytes() == \
+            (2 * np.pi * np.arange(rays) / rays).tobytes()
 
 
 @lidars
