@@ -44,6 +44,16 @@ BAD = {
         ("formation: {type: line, start: [1.0, 1.0], end: [1.5, 1.0]}",
          "formation: {type: explicit, positions: [[1.0, 1.0], [1.5, 1.0], [2.0, 1.0]]}"),
         "robots", 3, ["3 positions but count is 2"]),
+    "lidar field of view of zero width": (
+        ("count: 2", "count: 2\n  lidar: {frame: robot, angle_start: 1.0, angle_end: 1.0}"),
+        "robots.lidar.angle_end", 5, ["has no width", "angle_end must exceed angle_start"]),
+    "lidar field of view wider than a circle": (
+        ("count: 2", "count: 2\n  lidar: {angle_start: -3.2, angle_end: 3.2}"),
+        "robots.lidar.angle_end", 5, ["6.4 rad", "wider than a full circle"]),
+    "lidar without rays": (("count: 2", "count: 2\n  lidar: {rays: 0}"), "robots.lidar.rays",
+                           5, ["greater than or equal to 1", "0"]),
+    "unknown lidar frame": (("count: 2", "count: 2\n  lidar: {frame: body}"),
+                            "robots.lidar.frame", 5, ["'world'", "'robot'", "'body'"]),
     "position with three numbers": (
         ("formation: {type: line, start: [1.0, 1.0], end: [1.5, 1.0]}",
          "formation: {type: explicit, positions: [[1.0, 1.0], [1.5, 1.0, 0.0]]}"),

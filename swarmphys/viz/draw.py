@@ -249,7 +249,9 @@ def _draw_rays(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> 
     if not np.any(scanned):
         return
     ang = lid.ray_angles()
-    d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    if snap.headings is not None:  # a robot-frame lidar: the rays turn with each robot
+        ang = snap.headings[scanned][:, None] + ang[None, :]
+    d = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
     pos = snap.positions[scanned][:, None, :]
     reading = snap.readings[scanned].astype(float)
     hit = np.isfinite(reading)

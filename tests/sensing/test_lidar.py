@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 from scenario_helpers import explicit, merge, scenario
 
-from swarmphys import Simulation, load_scenario
+from swarmphys import Simulation, load_scenario, scenario_from_data
 from swarmphys.output.report import TIMING_FIELDS, build_report
 from swarmphys.sensing.lidar import LIDARS, CastLidar, SegmentQueryLidar, add_noise
 from swarmphys.spec.scenario import Lidar
@@ -599,3 +599,138 @@ def test_rays_start_at_the_positions_given_and_skip_the_scanner_by_index():
     assert fast[0, 0] == pytest.approx(1.3 - 0.7 - 2 * R, abs=1e-9)
     assert fast[1, 0] == pytest.approx(1.0 - 0.7 - 2 * R, abs=1e-9)
     assert np.isinf(np.delete(fast[:2], 0, axis=1)).all() and np.isinf(fast[2:]).all()
+
+
+# --- robot frame and field of view (robots.lidar.frame, angle_start, angle_end) -------
+
+
+def turn(sim: Simulation, i: int, heading: float) -> None:
+    """Point robot ``i``'s body at ``heading`` rad (as a drive or a contact would)."""
+    body = sim.world.bodies[i]
+    body.angle = heading
+    sim.world.space.reindex_shapes_for_body(body)
+    sim.world.invalidate()
+
+
+def frame_readings(sim: Simulation) -> np.ndarray:
+    idx = np.flatnonzero(sim.active)
+    return sim.sense(idx, sim.world.positions()[idx])
+
+
+# a wall whose face is at x = 1.45 (0.35 from the surface of a robot at (1, 1)) and a
+# circle whose surface is at y = 1.3 (0.2 from it); range 0.5 reaches neither elsewhere
+WALL_AND_CIRCLE = [{"type": "wall", "points": [[1.5, 0.0], [1.5, 2.0]], "thickness": 0.1},
+                   {"type": "circle", "center": [1.0, 1.4], "radius": 0.1}]
+
+
+@lidars
+def test_robot_frame_lidar_turns_with_its_robot(lidar):
+    sim = build(lidar, explicit((1.0, 1.0), lidar={"rays": 4, "range": 0.5,
+                                                   "frame": "robot"}), WALL_AND_CIRCLE)
+    # heading 0°: rays along +x, +y, −x, −y of the world
+    np.testing.assert_allclose(frame_readings(sim)[0], [0.35, 0.2, np.inf, np.inf], atol=1e-9)
+    turn(sim, 0, math.pi / 2)
+    # heading 90°: ray 0 along +y (the circle), ray 3 (270° from the heading) along +x
+    np.testing.assert_allclose(frame_readings(sim)[0], [0.2, np.inf, np.inf, 0.35], atol=1e-9)
+    turn(sim, 0, math.pi)
+    np.testing.assert_allclose(frame_readings(sim)[0], [np.inf, np.inf, 0.35, 0.2], atol=1e-9)
+
+
+@lidars
+def test_world_frame_lidar_ignores_the_heading(lidar):
+    sim = build(lidar, explicit((1.0, 1.0), lidar={"rays": 12, "range": 0.5}), WALL_AND_CIRCLE)
+    before = frame_readings(sim)
+    turn(sim, 0, 1.234)
+    assert frame_readings(sim).tobytes() == before.tobytes()
+    assert sim.lidar_headings(np.array([0])) is None
+
+
+@lidars
+def test_robot_frame_at_heading_zero_reads_the_world_frame_bit_for_bit(lidar):
+    world = build(lidar, explicit((1.0, 1.0), (1.3, 0.8)), WALL_AND_CIRCLE)
+    robot = build(lidar, explicit((1.0, 1.0), (1.3, 0.8),
+                                  lidar={"rays": 12, "range": 0.5, "frame": "robot"}),
+                  WALL_AND_CIRCLE)
+    assert robot.lidar_headings(np.array([0, 1])).tolist() == [0.0, 0.0]
+    assert frame_readings(robot).tobytes() == frame_readings(world).tobytes()
+    assert np.isfinite(frame_readings(world)).sum() >= 4
+
+
+@lidars
+def test_front_half_lidar_does_not_see_behind(lidar):
+    # 7 rays over [−90°, 90°] from the heading, both edges included: 30° apart
+    front = {"rays": 7, "range": 0.5, "frame": "robot",
+             "angle_start": -math.pi / 2, "angle_end": math.pi / 2}
+    behind = [{"type": "circle", "center": [0.7, 1.0], "radius": 0.1}]  # surface 0.1 behind
+    sim = build(lidar, explicit((1.0, 1.0), lidar=front), behind)
+    np.testing.assert_allclose(np.degrees(sim.lidar.angles), [-90, -60, -30, 0, 30, 60, 90])
+    assert np.isinf(frame_readings(sim)).all()           # heading +x: the circle is behind
+    turn(sim, 0, math.pi)                                 # heading −x: straight ahead
+    r = frame_readings(sim)[0]
+    assert r[3] == pytest.approx(0.1, abs=1e-9)
+    assert np.isinf(np.delete(r, 3)).all()
+    turn(sim, 0, math.pi / 2)                             # heading +y: on the left edge
+    r = frame_readings(sim)[0]
+    assert r[6] == pytest.approx(0.1, abs=1e-9)          # the +90° edge ray points at −x
+    assert np.isinf(np.delete(r, 6)).all()
+    turn(sim, 0, -math.pi / 2)                            # heading −y: on the right edge
+    r = frame_readings(sim)[0]
+    assert r[0] == pytest.approx(0.1, abs=1e-9)          # the −90° edge ray points at −x
+    assert np.isinf(np.delete(r, 0)).all()
+
+
+@lidars
+@pytest.mark.parametrize("rays, start, end, expected_deg", [
+    (3, -math.pi / 4, math.pi / 4, [-45, 0, 45]),
+    (1, -math.pi / 4, math.pi / 4, [0]),                 # one ray: the middle of the field
+    (5, 0.0, 2 * math.pi, [0, 72, 144, 216, 288]),       # a full circle: no ray at 360°
+    (4, -3.1416, 3.1416, [-180, -90, 0, 90]),            # 2π within 1e-4: a full circle
+])
+def test_any_ray_count_spreads_over_the_field_of_view(lidar, rays, start, end, expected_deg):
+    spec = {"rays": rays, "range": 1.0, "frame": "robot", "angle_start": start,
+            "angle_end": end}
+    sim = build(lidar, explicit((1.0, 1.0), lidar=spec), WALL_AND_CIRCLE[:1])
+    np.testing.assert_allclose(np.degrees(sim.lidar.angles), expected_deg, atol=1e-3)
+    ang = sim.lidar.angles
+    r = frame_readings(sim)[0]
+    # the wall face 0.45 m ahead in x is met at 0.45 / cos φ from the centre, if within 1.1
+    dist = np.where(np.cos(ang) > 0, 0.45 / np.maximum(np.cos(ang), 1e-12), np.inf)
+    expected = np.where(dist <= 1.1, dist - R, np.inf)
+    assert np.array_equal(np.isinf(r), np.isinf(expected))
+    np.testing.assert_allclose(r[np.isfinite(r)], expected[np.isfinite(r)], atol=1e-9)
+
+
+def test_field_of_view_keys_stay_out_of_the_hash_at_their_default():
+    plain = scenario()
+    explicit_default = scenario(robots={"lidar": {"rays": 12, "range": 0.5, "frame": "world",
+                                                  "angle_start": 0.0,
+                                                  "angle_end": 2 * math.pi}})
+    assert explicit_default.digest() == plain.digest()
+    assert "frame" not in plain.to_data()["robots"]["lidar"]
+    turned = scenario(robots={"lidar": {"rays": 12, "range": 0.5, "frame": "robot"}})
+    assert turned.digest() != plain.digest()
+    assert turned.to_data()["robots"]["lidar"]["frame"] == "robot"
+    assert scenario_from_data(turned.to_data()) == turned
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_random_worlds_read_the_same_in_the_robot_frame(seed):
+    """Robots spun by their contacts (their bodies turn) and a random field of view:
+    the fast lidar still reads what pymunk's queries read, ray for ray."""
+    rng = np.random.default_rng(1000 + seed)
+    data = random_world(seed, int(rng.integers(5, 60)))
+    start = float(rng.uniform(-math.pi, math.pi))
+    data["robots"]["lidar"].update(frame="robot", angle_start=start,
+                                   angle_end=start + float(rng.uniform(0.5, 2 * math.pi)))
+    sim = Simulation(scenario(**data), lidar="fast")
+    turned = 0
+    while True:
+        idx = np.flatnonzero(sim.active)
+        pos, heads = sim.world.positions()[idx], sim.lidar_headings(idx)
+        spec, r = sim.scenario.robots.lidar, sim.scenario.robots.radius
+        assert_identical(SegmentQueryLidar(spec, r).scan(sim.world, idx, pos, heads),
+                         CastLidar(spec, r).scan(sim.world, idx, pos, heads))
+        turned += int(np.count_nonzero(heads))
+        if not sim.step():
+            break
+    assert turned > 0

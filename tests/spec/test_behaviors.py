@@ -12,6 +12,7 @@ from scenario_helpers import scenario
 
 from swarmphys import (
     BehaviorParams,
+    Observations,
     Simulation,
     register_behavior,
 )
@@ -236,20 +237,23 @@ from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 
-def spec_rule(readings, goal, gain):
+def spec_rule(readings, goal, gain, angles=None, heading=0.0):
     """SPEC §1.3 read literally, one robot at a time, sides by the sign of the cross
-    product of the closest ray with each other ray."""
+    product of the closest ray with each other ray; ray j at ``heading + angles[j]``
+    (by default 2πj / R)."""
     rays = len(readings)
+    if angles is None:
+        angles = [2 * math.pi * j / rays for j in range(rays)]
     hits = [j for j in range(rays) if math.isfinite(readings[j])]
     if not hits:
         return np.zeros(2)
     k = min(hits, key=lambda j: (readings[j], j))
-    th = 2 * math.pi * k / rays
+    th = heading + angles[k]
     u = np.array([math.cos(th), math.sin(th)])
     ccw_perp, cw_perp = np.array([-u[1], u[0]]), np.array([u[1], -u[0]])
     ccw = cw = 0
     for j in hits:
-        a = 2 * math.pi * j / rays
+        a = heading + angles[j]
         cross = u[0] * math.sin(a) - u[1] * math.cos(a)
         if cross > 1e-9:
             ccw += 1
@@ -274,4 +278,101 @@ def test_perpendicular_rule_matches_the_spec_text(readings, target):
     o = obs([readings], target=target)
     got = avoid(o, gain=0.05)[0]
     want = spec_rule(readings, o.goal_direction[0], 0.05)
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+
+
+# --- a robot-frame lidar and a partial field of view ---------------------------------
+
+
+def front_obs(readings, heading, target=(0.0, 1.0), rays=5):
+    """One robot with a front lidar over [−90°, 90°] of its heading (rays 45° apart for 5)."""
+    from swarmphys.spec.scenario import Lidar
+
+    angles = Lidar(rays=rays, frame="robot", angle_start=-math.pi / 2,
+                   angle_end=math.pi / 2).ray_angles()
+    o = obs([readings], target=target)
+    return Observations(**{**o.__dict__, "ray_angles": angles,
+                           "headings": np.array([heading])})
+
+
+@pytest.mark.parametrize("heading, expected", [
+    (0.0, (0.0, -0.25)),              # heading +x: obstacle ahead and to the left → right (−y)
+    (math.pi / 2, (0.25, 0.0)),       # heading +y: right of it is +x
+    (math.pi, (0.0, 0.25)),           # heading −x: right of it is +y
+])
+def test_front_lidar_turns_away_from_the_side_with_more_hits(heading, expected):
+    # closest ray straight ahead (ray 2, 0°), two more hits on its left (rays 3, 4)
+    o = front_obs([INF, INF, 0.2, 0.3, 0.4], heading)
+    np.testing.assert_allclose(avoid(o, gain=0.05)[0], expected, atol=1e-12)
+
+
+def test_front_lidar_with_the_closest_ray_on_an_edge():
+    # closest is the −90° edge (ray 0, pointing −y at heading 0); the other hits lie
+    # counter-clockwise of it, the clockwise side is out of view and holds none: turn
+    # clockwise of −y, i.e. toward −x (away from what it sees)
+    o = front_obs([0.1, 0.3, 0.3, INF, INF], 0.0)
+    np.testing.assert_allclose(avoid(o, gain=0.05)[0], (-0.5, 0.0), atol=1e-12)
+
+
+def test_edges_of_a_half_circle_are_on_neither_side():
+    # rays 0 (−90°) and 4 (+90°) lie on one line: a tie, broken by the goal direction
+    for target, expected_x in (((1.0, 0.0), 0.5), ((-1.0, 0.0), -0.5)):
+        o = front_obs([0.1, INF, INF, INF, 0.2], 0.0, target=target)
+        np.testing.assert_allclose(avoid(o, gain=0.05)[0], (expected_x, 0.0), atol=1e-12)
+
+
+def test_heading_zero_gives_the_world_frame_bit_for_bit():
+    rng = np.random.default_rng(5)
+    readings = np.where(rng.random((40, 12)) < 0.4, rng.uniform(0, 0.5, (40, 12)), INF)
+    world = obs(readings, target=(0.3, 0.8))
+    robot = Observations(**{**world.__dict__, "headings": np.zeros(40)})
+    for mode in ("perpendicular", "repulsive"):
+        assert avoid(robot, mode=mode).tobytes() == avoid(world, mode=mode).tobytes()
+
+
+def index_rule(readings, goal, gain):
+    """The full-circle rule as it was written before fields of view: a ray is
+    counter-clockwise of k when its index offset is in (0, R/2), clockwise in (R/2, R)."""
+    rays = len(readings)
+    ang = 2 * np.pi * np.arange(rays) / rays
+    cos_ray, sin_ray = np.cos(ang), np.sin(ang)
+    k = int(np.argmin(readings))
+    d = readings[k]
+    if not math.isfinite(d):
+        return np.zeros(2)
+    mag = gain / max(d, 1e-3)
+    ccw = sum(1 for j in range(rays) if math.isfinite(readings[j])
+              and 0 < (j - k) % rays and 2 * ((j - k) % rays) < rays)
+    cw = sum(1 for j in range(rays) if math.isfinite(readings[j])
+             and 2 * ((j - k) % rays) > rays)
+    px, py = -sin_ray[k], cos_ray[k]
+    side = -1.0 if px * goal[0] + py * goal[1] < 0 else 1.0
+    side = 1.0 if ccw < cw else -1.0 if cw < ccw else side
+    return np.array([mag * (side * px), mag * (side * py)])
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(st.integers(1, 60).flatmap(lambda r: st.lists(reading, min_size=r, max_size=r)),
+       goal_target)
+def test_cross_product_sides_equal_the_index_rule_for_a_full_circle(readings, target):
+    o = obs([readings], target=target)
+    got = avoid(o, gain=0.05)[0]
+    want = index_rule(np.array(readings), o.goal_direction[0], 0.05)
+    assert got.tobytes() == want.tobytes()
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(st.integers(2, 16).flatmap(lambda r: st.lists(reading, min_size=r, max_size=r)),
+       goal_target, st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi),
+       st.floats(0.3, 2 * math.pi))
+def test_perpendicular_rule_in_the_robot_frame_matches_the_spec_text(readings, target,
+                                                                     heading, start, width):
+    from swarmphys.spec.scenario import Lidar
+
+    angles = Lidar(rays=len(readings), frame="robot", angle_start=start,
+                   angle_end=start + width).ray_angles()
+    o = obs([readings], target=target)
+    o = Observations(**{**o.__dict__, "ray_angles": angles, "headings": np.array([heading])})
+    got = avoid(o, gain=0.05)[0]
+    want = spec_rule(readings, o.goal_direction[0], 0.05, list(angles), heading)
     np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)

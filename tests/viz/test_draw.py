@@ -62,11 +62,25 @@ def _one_robot(**lidar):
     return scenario_from_data(data)
 
 
-def _snap(status, readings):
+def _snap(status, readings, headings=None):
     return Snapshot(step=0, time=0.0, positions=np.array([[2.0, 1.5]]),
                     status=np.array([status], np.int8), leader=np.full(2, np.nan),
                     readings=np.array([readings], np.float32), collision_counts=(0, 0, 0),
-                    flashes=np.empty((0, 3)))
+                    flashes=np.empty((0, 3)),
+                    headings=None if headings is None else np.array(headings))
+
+
+def test_robot_frame_rays_are_drawn_from_the_heading():
+    sc = _one_robot(frame="robot")
+    surf = pygame.Surface((420, 320))
+    # heading 90°: ray 0 (the hit) points +y, up on screen; ray 3 (270°) along +x
+    tf = draw_frame(surf, sc, _snap(Status.ACTIVE, [0.2, np.inf, np.inf, np.inf],
+                                    headings=[np.pi / 2]), options=BARE)
+    px = frame_pixels(surf)
+    cx, cy = tf.to_px((2.0, 1.5)).tolist()
+    assert tuple(px[cy - 20, cx]) == RAY_HIT
+    assert tuple(px[cy, cx + 20]) == RAY_MISS
+    assert tuple(px[cy, cx + 58]) == RAY_MISS
 
 
 def test_hit_rays_differ_from_misses_and_stop_at_the_hit():

@@ -249,3 +249,33 @@ def test_render_of_arrays_that_do_not_fit_is_a_one_line_error(tmp_path, capsys):
         assert err.count("\n") == 1 and err.startswith(f"error: {bad}"), (name, err)
         assert expected in err, (name, err)
         assert not out.exists()
+
+
+def test_a_robot_frame_run_renders_as_it_was_recorded(tmp_path):
+    """The robots' headings are in the file, so the turned rays are drawn again."""
+    sc = load_scenario(SQUARE9, [*BUMPY, "max_steps=110", "robots.lidar.frame=robot",
+                                 "robots.lidar.angle_start=-1.5707963267948966",
+                                 "robots.lidar.angle_end=1.5707963267948966"])
+    live = Simulation(sc, record_trajectory=True)
+    recorded = Frames()
+    with Recorder(recorded, sc, (400, 340)) as rec:
+        record_run(live, rec, every=10)
+    write_trajectory(live, tmp_path / "t.npz")
+    traj = Trajectory(tmp_path / "t.npz")
+    assert traj.headings.shape == (111, 9)
+    assert np.count_nonzero(traj.headings[-1]), "contacts turn some robots"
+    np.testing.assert_array_equal(traj.headings[-1], live.world.headings())
+    rendered = Frames()
+    with Recorder(rendered, traj.scenario, (400, 340)) as rec:
+        render_trajectory(traj, rec, every=10)
+    assert rendered.steps == recorded.steps
+    for a, b in zip(recorded.frames, rendered.frames):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_world_frame_trajectories_hold_no_headings(tmp_path):
+    live = Simulation(load_scenario(SQUARE9, ["max_steps=3"]), record_trajectory=True).run()
+    write_trajectory(live, tmp_path / "t.npz")
+    with np.load(tmp_path / "t.npz") as z:
+        assert "headings" not in z.files
+    assert Trajectory(tmp_path / "t.npz").headings is None
