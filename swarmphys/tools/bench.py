@@ -39,6 +39,7 @@ from ..core.simulation import Simulation
 from ..core.world import build_world
 from ..output import files as output
 from ..sensing.lidar import robot_filter
+from ..spec.behaviors import ray_directions
 from ..spec.loading import load_scenario
 from ..spec.scenario import Physics
 from ..spec.seeding import generator
@@ -80,17 +81,24 @@ class BareEngine:
         if not np.array_equal(self.world.positions(), sim.world.positions()):
             raise RuntimeError("bare engine does not start where the simulation does")
         self.filters = [robot_filter(i) for i in range(self.world.count)]
-        reach = sc.robots.radius + sc.robots.lidar.range
-        self.offsets = reach * sim.lidar.directions
+        self.reach = sc.robots.radius + sc.robots.lidar.range
+        self.offsets = self.reach * sim.lidar.directions
+        self.lidar = sim.lidar
         self.dt = sc.dt
 
     def prepare(self, idx: np.ndarray) -> list:
-        """Untimed: the rays of robots ``idx`` as (start, ends, filter) tuples of floats."""
+        """Untimed: the rays of robots ``idx`` as (start, ends, filter) tuples of floats
+        (turned by each robot's heading for a robot-frame lidar)."""
         pos = self.world.positions()
+        heads = self.world.headings() if self.lidar.robot_frame else None
         out = []
         for i in idx:
             start = (float(pos[i, 0]), float(pos[i, 1]))
-            ends = [(start[0] + float(dx), start[1] + float(dy)) for dx, dy in self.offsets]
+            offsets = self.offsets
+            if heads is not None:
+                ux, uy = ray_directions(self.lidar.angles, heads[i:i + 1])
+                offsets = self.reach * np.stack([ux[0], uy[0]], axis=1)
+            ends = [(start[0] + float(dx), start[1] + float(dy)) for dx, dy in offsets]
             out.append((start, ends, self.filters[i]))
         return out
 
