@@ -514,11 +514,22 @@ class Simulation:
                 f"(position {tuple(world.positions()[bad])}, velocity "
                 f"{tuple(world.velocities()[bad])})")
 
-    def sense(self, idx: np.ndarray, positions: np.ndarray, group: int = 0) -> np.ndarray:
+    def lidar_headings(self, idx: np.ndarray, group: int = 0) -> np.ndarray | None:
+        """(len(idx),) headings of robots ``idx`` (of group ``group``), rad, when their
+        lidar turns with the robots (``lidar.frame: robot``); None for a world-frame lidar."""
+        if not self.lidars[group].robot_frame:
+            return None
+        return self.world.headings()[idx]
+
+    def sense(self, idx: np.ndarray, positions: np.ndarray,
+              headings: np.ndarray | None = None, group: int = 0) -> np.ndarray:
         """Lidar readings of robots ``idx`` (all of group ``group``) with their lidar's
-        noise and dropout."""
+        noise and dropout; ``headings`` as :meth:`lidar_headings` gives them (read here
+        when None)."""
         lidar = self.lidars[group]
-        exact = lidar.scan(self.world, idx, positions)
+        if headings is None:
+            headings = self.lidar_headings(idx, group)
+        exact = lidar.scan(self.world, idx, positions, headings)
         noisy = add_noise(exact, lidar.spec, self.sensor_rng)
         return self.faults.degrade(idx, noisy, self.fault_rng)
 
@@ -549,23 +560,25 @@ class Simulation:
     def _scan(self) -> None:
         now = self._now
         if len(self.groups) == 1 and self.goals.waypoints[0] is None:
-            readings = self.sense(now.robots, now.rows(now.positions))
+            headings = self.lidar_headings(now.robots)
+            readings = self.sense(now.robots, now.rows(now.positions), headings)
             self._sensed = Observations(
                 positions=now.rows(now.positions), velocities=now.rows(now.velocities),
                 readings=readings, ray_angles=self.lidar.angles, leader=now.rows(now.leader),
                 has_leader=now.rows(now.has_leader), target=self._target,
-                ref_distance=now.rows(self.ref_distance))
+                ref_distance=now.rows(self.ref_distance), headings=headings)
             return
         sensed, self._group_rows = [], []
         for k in range(len(self.groups)):
             rows = self.groups.rows(k, now.robots)
             idx = now.robots[rows]
+            headings = self.lidar_headings(idx, k)
             sensed.append(Observations(
                 positions=now.positions[idx], velocities=now.velocities[idx],
-                readings=self.sense(idx, now.positions[idx], k),
+                readings=self.sense(idx, now.positions[idx], headings, k),
                 ray_angles=self.lidars[k].angles, leader=now.leader[idx],
                 has_leader=now.has_leader[idx], target=self.goals.final[k],
-                ref_distance=self.ref_distance[idx],
+                ref_distance=self.ref_distance[idx], headings=headings,
                 goals=None if self.goals.waypoints[k] is None else self.goals.current[idx]))
             self._group_rows.append(rows)
         self._sensed = sensed[0] if len(sensed) == 1 else tuple(sensed)

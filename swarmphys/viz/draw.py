@@ -23,7 +23,6 @@ from ..core.events import CATEGORIES
 from ..core.snapshot import FLASH_STEPS, Snapshot
 from ..core.status import Status
 from ..errors import MissingDependencyError
-from ..sensing.lidar import ray_angles
 from ..spec.scenario import BoxObstacle, CircleObstacle, PolygonObstacle, Scenario, WallObstacle
 
 BACKGROUND = (215, 215, 210)
@@ -266,8 +265,10 @@ def _draw_group_rays(pygame, surface, g, snap: Snapshot, tf: Transform, ids: sli
     scanned = np.isfinite(positions[:, 0]) & (status == Status.ACTIVE)
     if not np.any(scanned):
         return
-    ang = ray_angles(lid.rays)
-    d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    ang = lid.ray_angles()
+    if snap.headings is not None and lid.frame == "robot":  # the rays turn with each robot
+        ang = snap.headings[ids][scanned][:, None] + ang[None, :]
+    d = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
     pos = positions[scanned][:, None, :]
     reading = snap.readings[ids][scanned][:, :lid.rays].astype(float)
     hit = np.isfinite(reading)
