@@ -204,3 +204,22 @@ def test_the_closing_rule_takes_groups_of_one_radius_and_mass():
     for _ in range(5):
         sim.step()
     assert sim.closing is not None and sim.closing.radius == 0.1 and sim.steps == 5
+
+
+def test_each_group_scans_in_its_own_lidar_frame_and_field_of_view():
+    """Robot 0 (world frame, all round) at (1, 1); robot 1 (robot frame, the 180° in front
+    of its heading 0, i.e. +x) at (2, 1): robot 0 sees robot 1 on its ray 0 at
+    2 − 1 − 0.1 − 0.1 = 0.8 m; robot 1 has robot 0 behind it and sees nothing."""
+    half = float(np.pi / 2)
+    sc = scenario_from_data(merge(BASE, {"robots": [
+        _group([(1.0, 1.0)], lidar={"rays": 12, "range": 1.0}),
+        _group([(2.0, 1.0)], lidar={"rays": 5, "range": 1.0, "frame": "robot",
+                                    "angle_start": -half, "angle_end": half})]}))
+    sim = Simulation(sc)
+    sim.begin_step()
+    world_frame, robot_frame = sim.sensed
+    assert world_frame.headings is None and robot_frame.headings.tolist() == [0.0]
+    assert world_frame.readings[0, 0] == pytest.approx(0.8, abs=1e-12)
+    assert np.isinf(np.delete(world_frame.readings[0], 0)).all()
+    assert np.isinf(robot_frame.readings).all()
+    assert robot_frame.ray_angles.tolist() == pytest.approx([-half, -half / 2, 0, half / 2, half])
