@@ -1,12 +1,17 @@
 """Results pinned bit for bit: reports, events and trajectories of the shipped scenarios
 and of a noisy, communication-limited run with faults, against the files
-``scripts/golden.py`` wrote before the code was reorganised (docs/reference/testing.md)."""
+``scripts/golden.py`` wrote before the code was reorganised (docs/reference/testing.md).
+The cases the small-swarm step takes (swarmphys.core.small) are pinned through it and
+through the general step."""
 
 import importlib.util
 import json
 from pathlib import Path
 
 import pytest
+
+from swarmphys import Simulation, load_scenario
+from swarmphys.core import small
 
 ROOT = Path(__file__).resolve().parent.parent
 _spec = importlib.util.spec_from_file_location("golden", ROOT / "scripts" / "golden.py")
@@ -18,8 +23,23 @@ def _pinned(report: dict) -> dict:
     return {k: v for k, v in report.items() if k not in golden.UNPINNED}
 
 
-@pytest.mark.parametrize("case", sorted(golden.CASES))
-def test_results_are_the_pinned_ones(case, tmp_path):
+SMALL = {"square9", "corridor", "paper_square9"}
+"""The cases the small-swarm step takes; the others have faults, noise, a robot leader
+or 100 robots."""
+
+CASES = [(c, "auto") for c in sorted(golden.CASES)] + [(c, "general") for c in sorted(SMALL)]
+
+
+def test_the_small_step_takes_the_cases_it_models():
+    took = {c for c in golden.CASES
+            if Simulation(load_scenario(ROOT / golden.CASES[c])).small is not None}
+    assert took == SMALL
+
+
+@pytest.mark.parametrize(("case", "path"), CASES)
+def test_results_are_the_pinned_ones(case, path, tmp_path, monkeypatch):
+    if path == "general":
+        monkeypatch.setattr(small, "SMALL_UP_TO", 0)
     out = golden.run_case(case, tmp_path)
     want = golden.GOLDEN / case
     got_report = json.loads(out["report"].read_text())

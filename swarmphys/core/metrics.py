@@ -113,11 +113,17 @@ class Metrics:
     def update(self, positions: np.ndarray, in_world: np.ndarray, velocities: np.ndarray,
                active: np.ndarray) -> None:
         """positions, velocities: (N, 2); in_world, active: (N,) bool."""
-        self.min_separation = min(self.min_separation,
-                                  min_gap(positions, self.radius, in_world))
         speeds = _speeds(velocities, active)
-        self._speed_sum += float(speeds.sum())  # numpy's pairwise sum: the report's bits
-        self._speed_count += len(speeds)
+        # numpy's pairwise sum: the report's bits
+        self.add_step(min_gap(positions, self.radius, in_world), float(speeds.sum()),
+                      len(speeds))
+
+    def add_step(self, gap: float, speed_sum: float, count: int) -> None:
+        """One step's minimum gap (m), and the sum of the speeds (m/s) of its ``count``
+        active robots."""
+        self.min_separation = min(self.min_separation, gap)
+        self._speed_sum += speed_sum
+        self._speed_count += count
 
     @property
     def mean_speed(self) -> float:

@@ -29,6 +29,7 @@ from .jit import kernel
 from .leader import LeaderEstimator
 from .metrics import Metrics
 from .observers import PhaseTimer, WallTimer
+from .small import SmallStep
 from .status import ACTIVE, NON_FINITE, TERMINATED, TRUNCATED, Status
 from .trajectory import TrajectoryRecorder
 from .world import World, build_world
@@ -241,11 +242,10 @@ class Simulation:
         self.timer = timer if timer is not None else WallTimer()
         self.trajectory: TrajectoryRecorder | None = \
             TrajectoryRecorder() if record_trajectory else None
-        self._sense_phases = (("leader", self._estimate_leader), ("scan", self._scan))
-        self._act_phases = (("behaviors", self._behaviors), ("actuation", self._actuate),
-                            ("physics", self._physics), ("events", self._apply_crashes),
-                            ("arrivals", self._arrivals), ("metrics", self._measure),
-                            ("end", self._end))
+        self._general = {"leader": self._estimate_leader, "scan": self._scan,
+                         "behaviors": self._behaviors, "actuation": self._actuate,
+                         "physics": self._physics, "events": self._apply_crashes,
+                         "arrivals": self._arrivals, "metrics": self._measure, "end": self._end}
         self._start()
         self.attach(self.timer)
         if self.trajectory is not None:
@@ -294,6 +294,13 @@ class Simulation:
         self._now: _Now | None = None
         self._sensed: Observations | None = None
         self._active: np.ndarray | None = None
+        self.small = SmallStep.of(self, now=_Now, scan=Scan)
+        """The small-swarm step (:mod:`swarmphys.core.small`) when this run takes it,
+        else None: the same numbers in fewer compiled calls."""
+        phases = tuple(self._general.items())
+        if self.small is not None:
+            phases = self.small.phases(self._general)
+        self._sense_phases, self._act_phases = phases[:2], phases[2:]
 
     def reset(self, seed: int | None = None) -> Simulation:
         """Start the run again from step 0: the same bits as a fresh ``Simulation``.
@@ -478,10 +485,14 @@ class Simulation:
             raise SimulationError(f"step {step}: {who}{e}") from None
         bad = _first_non_finite(command, command, np.ones(len(command), dtype=np.bool_))
         if bad >= 0:
-            self.end_reason = NON_FINITE
-            raise SimulationError(f"step {step}: robot {int(idx[bad])}: the controller "
-                                  f"commanded a non-finite velocity {tuple(command[bad])}")
+            self._refuse_command(command, bad, idx)
         return command
+
+    def _refuse_command(self, command: np.ndarray, bad: int, idx: np.ndarray) -> None:
+        """Stop the run: row ``bad`` of the command (robot ``idx[bad]``) is not finite."""
+        self.end_reason = NON_FINITE
+        raise SimulationError(f"step {self.steps + 1}: robot {int(idx[bad])}: the controller "
+                              f"commanded a non-finite velocity {tuple(command[bad])}")
 
     def _check_finite(self) -> None:
         """Stop the run when the physics made a robot's state non-finite; the step is

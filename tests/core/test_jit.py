@@ -1,6 +1,8 @@
 """Compiling the kernels is said once and never timed as simulation (swarmphys.core.jit).
 
-The kernels stepped as Python (a first run, swarmphys.tools.warmup) give the compiled bits.
+The kernels stepped as Python (a first run, swarmphys.tools.warmup) give the compiled bits,
+on the small-swarm step (swarmphys.core.small: square9, corridor, the paper's set-up) and
+on the general one.
 
 Each scenario runs twice in this process, compiled and with ``jit.interpret(True)``,
 and everything a run writes is compared exactly: the report (less its timings),
@@ -17,7 +19,7 @@ from numba import njit
 
 from swarmphys import Simulation, load_scenario
 from swarmphys.cli import COMPILING, main
-from swarmphys.core import jit
+from swarmphys.core import jit, small
 from swarmphys.core.metrics import _speeds
 from swarmphys.core.simulation import _speed_bound
 from swarmphys.output.report import build_report
@@ -88,6 +90,10 @@ def test_a_command_that_compiles_says_so_once(capsys, monkeypatch):
 
 def record(name: str, overrides: list[str], interpreted: bool) -> dict:
     rows: list[dict] = []
+    if overrides[:1] == ["general"]:   # the general step where the small-swarm one would go
+        with pytest.MonkeyPatch.context() as m:
+            m.setattr(small, "SMALL_UP_TO", 0)
+            return record(name, overrides[1:], interpreted)
     with jit.kept_as_is():
         jit.interpret(interpreted)
         sim = Simulation(load_scenario(builtin_path(name), overrides), record_trajectory=True,
@@ -104,6 +110,7 @@ def record(name: str, overrides: list[str], interpreted: bool) -> dict:
 
 @pytest.mark.parametrize(("name", "overrides"), [
     ("square9", []),                                   # the README's run, to its end
+    ("square9", ["general", "max_steps=300"]),         # ... and through the general step
     ("corridor", ["max_steps=400"]),                   # walls: segment shapes
     ("crowd100", ["max_steps=120"]),                   # every obstacle kind, 100 robots
     ("paper/square9", ["max_steps=700"]),              # the paper's set-up, seeded jitter

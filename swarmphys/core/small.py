@@ -1,0 +1,427 @@
+"""The small-swarm step: a few compiled passes where the general step makes a dozen calls.
+
+With nine robots the physics of a step costs about 30 µs, and every numpy or
+numba call the step makes costs about a microsecond whatever its size, so the
+general step (:class:`swarmphys.core.simulation.Simulation`) spent more time
+joining its phases than in the engine. For swarms of up to :data:`SMALL_UP_TO`
+robots that use only what this module models (the checks of :func:`refusal`),
+the simulation runs five of its phases in fewer calls:
+
+- leader: the batch read, then one pass for the active robots, their mean
+  (eq. 3) and every robot's estimate (everyone hears everyone);
+- scan: the lidar and the observations, without the noise and faults it refuses;
+- behaviors: one pass for the goal direction, every behavior, the weighted
+  sum (eq. 1/4), the clip to ``max_speed`` and the finite check;
+- arrivals: one test whether anyone arrives (then the general phase);
+- metrics and end: one pass for the minimum gap, the speeds and their sum,
+  the tally and the end rules in their order.
+
+The faults, actuation, physics and events phases are the general step's own.
+Each pass evaluates, robot by robot, exactly the expressions of the code it
+stands for, in the same order (``leader._active_mean``,
+``behaviors._goal_direction``, ``_avoid``, ``_keep_distance``,
+``controller._add_weighted``, ``_clip``, ``simulation._first_non_finite``,
+``metrics._min_dist2``, ``_speeds`` and numpy's pairwise ``sum``,
+``end_rules._tally``, ``_still``), so a run gives the same numbers bit for bit
+on either path (``tests/core/test_small.py``, ``tests/test_golden.py``,
+``tests/core/test_jit.py``; docs/notes/performance.md). The kernels call no
+compiled function of another file (numba's cache would not notice its
+edits), so that arithmetic is written out here again; the tests compare the
+two paths on the shipped scenarios, so an edit made to one and not the
+other fails them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..sensing.lidar import CastLidar
+from ..spec import behaviors as bh
+from ..spec import scenario as spec
+from .controller import Controller
+from .end_rules import AllArrived, EndRules, MaxSteps, NoneActive, Stall
+from .jit import kernel
+from .status import ACTIVE, ALL_ARRIVED, ALL_DONE, MAX_STEPS, STALL
+from .world import World
+
+SMALL_UP_TO = 64
+"""Swarms of at most this many robots take the small-swarm step (when :func:`refusal`
+finds nothing it does not model); larger ones the general step, whose per-call
+costs no longer matter there. At most 128: :func:`_pairwise_sum`'s limit."""
+
+_AVOID, _GOAL, _KEEP = 0, 1, 2
+_TERMS = {"avoid_collision": (_AVOID, bh.avoid_collision),
+          "move_to_goal": (_GOAL, bh.move_to_goal),
+          "keep_distance": (_KEEP, bh.keep_distance)}
+"""The behaviors modelled here: name → (code, the registered function it stands for)."""
+
+_REASONS = (None, ALL_DONE, ALL_ARRIVED, MAX_STEPS, STALL)
+"""End codes of :func:`_book` → end reasons, in the order :meth:`EndRules.of` checks them."""
+
+_KNOWN = {
+    spec.Scenario: {"name", "description", "seed", "dt", "max_steps", "physics", "arena",
+                    "robots", "obstacles", "target", "leader", "behaviors", "collisions",
+                    "stall", "communication", "faults", "learning"},
+    spec.Physics: {"substeps", "max_overlap", "damping", "iterations", "substep_rule",
+                   "contacts"},
+    spec.Arena: {"size", "walls"},
+    spec.Robots: {"count", "formation", "radius", "mass", "max_speed", "max_force",
+                  "friction", "elasticity", "lidar"},
+    spec.Lidar: {"rays", "range", "noise", "dropout"},
+    spec.CircleObstacle: {"type", "center", "radius"},
+    spec.BoxObstacle: {"type", "center", "size", "angle"},
+    spec.PolygonObstacle: {"type", "points"},
+    spec.WallObstacle: {"type", "points", "thickness"},
+    spec.Target: {"center", "radius", "on_arrival"},
+    spec.VirtualLeader: {"type"},
+    spec.Communication: {"range", "loss"},
+    spec.Stall: {"steps", "distance"},
+}
+"""Every block of a scenario this module models, with the keys it knows. A block of
+another type, or a key it does not know set away from its default (a feature added
+since), sends the run to the general step. Formations, collisions and the learning
+block are not looked into: they change the start, the events or an environment,
+never the arithmetic here."""
+
+_OPAQUE = {"formation", "collisions", "learning", "behaviors", "faults"}
+
+
+def refusal(sim) -> str | None:
+    """Why ``sim`` cannot take the small-swarm step, or None when it can."""
+    sc, world = sim.scenario, sim.world
+    if world.count > min(SMALL_UP_TO, 128):
+        return f"{world.count} robots (more than {SMALL_UP_TO})"
+    if type(world) is not World or not world.rigid:
+        return "contacts other than rigid"
+    if sc.physics.substep_rule != "speed":
+        return f"substep rule {sc.physics.substep_rule}"
+    if type(sim.lidar) is not CastLidar:
+        return f"the {sim.lidar.name} lidar"
+    if sc.robots.lidar.noise > 0 or sc.robots.lidar.dropout > 0:
+        return "lidar noise or dropout"
+    if sc.faults:
+        return "faults"
+    if sc.communication.range is not None or sc.communication.loss > 0:
+        return "restricted communication"
+    if type(sim.controller) is not Controller:
+        return f"the controller {type(sim.controller).__name__}"
+    for name, fn, _, _ in sim.controller.terms:
+        if name not in _TERMS or _TERMS[name][1] is not fn:
+            return f"the behavior {name!r}"
+    if type(sim.end_rules) is not EndRules or [type(r) for r in sim.end_rules.rules] not in (
+            [NoneActive, AllArrived, MaxSteps], [NoneActive, AllArrived, MaxSteps, Stall]):
+        return "end rules other than the scenario's"
+    return _unknown(sc, "")
+
+
+def _unknown(block, where: str) -> str | None:
+    """The first part of ``block`` that :data:`_KNOWN` does not model, or None."""
+    known = _KNOWN.get(type(block))
+    if known is None:
+        return f"{where or 'the scenario'}: a {type(block).__name__}"
+    for key, field in type(block).model_fields.items():
+        value = getattr(block, key)
+        at = f"{where}.{key}" if where else key
+        if key not in known:
+            if value != field.get_default(call_default_factory=True):
+                return f"{at} (not modelled here)"
+        elif key not in _OPAQUE:
+            for part in value if isinstance(value, list) else [value]:
+                if isinstance(part, spec.Spec):
+                    why = _unknown(part, at)
+                    if why is not None:
+                        return why
+    return None
+
+
+class SmallStep:
+    """The phases of :class:`swarmphys.core.simulation.Simulation` that the small-swarm
+    step runs its own way (module docstring), for one run."""
+
+    def __init__(self, sim, now: type, scan: type) -> None:
+        self.sim = sim
+        sc = sim.scenario
+        self.target = np.asarray(sc.target.center, dtype=float)
+        self.cos_ray, self.sin_ray = bh._ray_trig(sim.lidar.angles)
+        n = len(sim.controller.terms)
+        self.terms = np.empty(n, dtype=np.int64)
+        self.weights = np.empty(n)
+        self.avoid_gain, self.perpendicular, self.goal_speed = 0.0, True, 0.0
+        self.keep_gain, self.keep_distance = 0.0, math.nan
+        for k, (name, _, p, _) in enumerate(sim.controller.terms):
+            self.terms[k], self.weights[k] = _TERMS[name][0], p.weight
+            if name == "avoid_collision":
+                self.avoid_gain, self.perpendicular = p.gain, p.mode == "perpendicular"
+            elif name == "move_to_goal":
+                self.goal_speed = p.speed
+            else:
+                self.keep_gain = p.gain
+                self.keep_distance = math.nan if p.distance is None else p.distance
+        self.max_speed = sc.robots.max_speed
+        self.target_radius = sc.target.radius
+        stall = [r for r in sim.end_rules.rules if isinstance(r, Stall)]
+        self.stall = stall[0] if stall else None
+        self.max_steps = sc.max_steps
+        self._no_ring = np.empty((1, sim.world.count, 2))
+        self._now, self._scan = now, scan
+        self._idx: np.ndarray | None = None
+        self._reason: str | None = None
+
+    @classmethod
+    def of(cls, sim, now: type, scan: type) -> SmallStep | None:
+        """The small-swarm step of ``sim``, or None when :func:`refusal` finds a reason
+        (``now``, ``scan``: the simulation's record types of a step's state and scan)."""
+        return cls(sim, now, scan) if refusal(sim) is None else None
+
+    def phases(self, general: dict) -> tuple[tuple, ...]:
+        """The simulation's phases, (name, function) in order, with this step's in place
+        of the general ones (``general``: name → the simulation's own, in order)."""
+        mine = {"leader": self.leader, "scan": self.scan, "behaviors": self.behaviors,
+                "arrivals": self.arrivals, "metrics": self.metrics, "end": self.end}
+        self._arrivals = general["arrivals"]
+        return tuple((p, mine.get(p, run)) for p, run in general.items())
+
+    # --- the phases -------------------------------------------------------------
+
+    def leader(self) -> None:
+        sim = self.sim
+        world = sim.world
+        pos, vel = world.positions(), world.velocities()
+        point, idx, est, has = _leader_pass(pos, sim.status)
+        m = len(idx)
+        if not m:
+            point = None
+        sim.leader_position = point
+        sim.metrics.leader_spread.update_exact(m, point)
+        self._idx = idx
+        sim._now = self._now(pos, vel, idx, m == len(pos), est, has)
+
+    def scan(self) -> None:
+        sim, now = self.sim, self.sim._now
+        pos = now.rows(now.positions)
+        readings = sim.sense(now.robots, pos)
+        sim._sensed = bh.Observations(
+            positions=pos, velocities=now.rows(now.velocities), readings=readings,
+            ray_angles=sim.lidar.angles, leader=now.rows(now.leader),
+            has_leader=now.rows(now.has_leader), target=sim._target,
+            ref_distance=now.rows(sim.ref_distance))
+
+    def behaviors(self) -> None:
+        sim, obs = self.sim, self.sim._sensed
+        m = len(obs.positions)
+        lead = obs.leader[0] if m else self.target
+        has = bool(m) and bool(obs.has_leader[0])
+        command, bad = _control_pass(
+            obs.readings, self.cos_ray, self.sin_ray, obs.positions, lead[0], lead[1], has,
+            self.target, obs.ref_distance, self.terms, self.weights, self.avoid_gain,
+            self.perpendicular, self.goal_speed, self.keep_gain, self.keep_distance,
+            self.max_speed)
+        if bad >= 0:
+            sim._refuse_command(command, bad, self._idx)
+        sim.last_scan = self._scan(self._idx, obs.readings, command)
+
+    def arrivals(self) -> None:
+        sim = self.sim
+        if _arriving(sim.world.positions(), self.target, self.target_radius, sim.status,
+                     sim.arrival_step):
+            self._arrivals()
+
+    def metrics(self) -> None:
+        sim = self.sim
+        world = sim.world
+        pos = sim.positions = world.positions()
+        stall = self.stall
+        ring = stall._ring if stall is not None else self._no_ring
+        window, distance = (stall.window, stall.distance) if stall is not None else (0, 0.0)
+        gap, speed_sum, count, code = _book(
+            pos, world.velocities(), world.in_world, sim.status, sim.arrival_step,
+            world.radius, sim.steps, self.max_steps, stall is not None, ring, window,
+            distance)
+        sim.metrics.add_step(gap, speed_sum, count)
+        self._reason = _REASONS[code]
+
+    def end(self) -> None:
+        if self._reason is not None:
+            self.sim.end_reason = self._reason
+
+
+# --- the passes -------------------------------------------------------------------
+
+
+@kernel
+def _leader_pass(positions, status):
+    """The leader of every robot when everyone hears everyone (leader.py's
+    ``estimate_all``): (the mean of the active robots (2,), summed row by row as
+    ``_active_mean`` sums them; the active robots' indices; (N, 2) every robot's
+    estimate, the mean; (N,) has a leader), zero and False when none is active."""
+    n = positions.shape[0]
+    idx = np.empty(n, dtype=np.intp)
+    sx = sy = 0.0
+    count = 0
+    for i in range(n):
+        if status[i] == ACTIVE:
+            if count == 0:
+                sx, sy = positions[i, 0], positions[i, 1]
+            else:
+                sx += positions[i, 0]
+                sy += positions[i, 1]
+            idx[count] = i
+            count += 1
+    point = np.zeros(2)
+    est = np.zeros((n, 2))
+    has = np.zeros(n, dtype=np.bool_)
+    if count:
+        point[0], point[1] = sx / count, sy / count
+        for i in range(n):
+            est[i, 0], est[i, 1] = point[0], point[1]
+            has[i] = True
+    return point, idx[:count], est, has
+
+
+@kernel
+def _arriving(pos, center, radius, status, arrival_step):
+    """Some robot arrives now: simulation.py's ``_new_arrivals`` finds one."""
+    for i in range(pos.shape[0]):
+        if status[i] == ACTIVE and arrival_step[i] < 0 and \
+                np.hypot(pos[i, 0] - center[0], pos[i, 1] - center[1]) <= radius:
+            return True
+    return False
+
+
+@kernel
+def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, ref, terms,
+                  weights, avoid_gain, perpendicular, goal_speed, keep_gain, keep_distance,
+                  max_speed):
+    """The controller's command (M, 2) and the first robot whose command is not finite
+    (−1: none): for each robot, every behavior of ``terms`` (codes, in the
+    controller's order) as behaviors.py computes it, ``total += weight · v`` in that
+    order from zero (eq. 1/4), then clipped to ``max_speed`` (controller.py).
+    Every robot's leader is (lx, ly) (everyone hears everyone); ``keep_distance``
+    NaN: each robot's ``ref``."""
+    m, rays = readings.shape
+    gx = gy = 0.0
+    dx, dy = target[0] - lx, target[1] - ly
+    norm = np.hypot(dx, dy)
+    if has and norm > 0:
+        gx, gy = dx / norm, dy / norm
+    out = np.empty((m, 2))
+    bad = -1
+    for i in range(m):
+        tx = ty = 0.0
+        for t in range(terms.shape[0]):
+            vx = vy = 0.0
+            if terms[t] == 0:  # avoid_collision: behaviors._avoid
+                k, d = 0, readings[i, 0]
+                for j in range(1, rays):
+                    if readings[i, j] < d:
+                        k, d = j, readings[i, j]
+                if math.isfinite(d):
+                    mag = avoid_gain / max(d, bh.MIN_READING)
+                    if not perpendicular:
+                        vx, vy = mag * -cos_ray[k], mag * -sin_ray[k]
+                    else:
+                        ccw = cw = 0
+                        for j in range(rays):
+                            if math.isfinite(readings[i, j]):
+                                offset = (j - k) % rays
+                                if offset > 0 and 2 * offset < rays:
+                                    ccw += 1
+                                elif 2 * offset > rays:
+                                    cw += 1
+                        px, py = -sin_ray[k], cos_ray[k]
+                        side = -1.0 if px * gx + py * gy < 0 else 1.0
+                        if ccw < cw:
+                            side = 1.0
+                        elif cw < ccw:
+                            side = -1.0
+                        vx, vy = mag * (side * px), mag * (side * py)
+            elif terms[t] == 1:  # move_to_goal: speed × the goal direction
+                vx, vy = goal_speed * gx, goal_speed * gy
+            else:  # keep_distance: behaviors._keep_distance
+                rx, ry = lx - positions[i, 0], ly - positions[i, 1]
+                dist = np.hypot(rx, ry)
+                if has and dist > 0:
+                    r = ref[i] if math.isnan(keep_distance) else keep_distance
+                    f = keep_gain * (dist - r) / dist
+                    vx, vy = f * rx, f * ry
+            tx += weights[t] * vx
+            ty += weights[t] * vy
+        speed = np.hypot(tx, ty)
+        scale = max_speed / speed if speed > max_speed else 1.0
+        out[i, 0], out[i, 1] = tx * scale, ty * scale
+        if bad < 0 and not (math.isfinite(out[i, 0]) and math.isfinite(out[i, 1])):
+            bad = i
+    return out, bad
+
+
+@kernel
+def _pairwise_sum(a, n):
+    """numpy's pairwise sum of ``a[:n]`` for n ≤ 128 (``np.add.reduce`` on contiguous
+    doubles: a plain loop below 8 values, eight accumulators up to 128; it halves
+    longer arrays, which a small swarm never has), so the mean speed has the
+    general step's bits."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[i]
+        return res
+    r = a[:8].copy()
+    i = 8
+    while i < n - n % 8:
+        for j in range(8):
+            r[j] += a[i + j]
+        i += 8
+    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        res += a[i]
+        i += 1
+    return res
+
+
+@kernel
+def _book(pos, vel, in_world, status, arrival_step, radius, steps, max_steps, has_stall,
+          ring, window, distance):
+    """The metrics and the end rules of a step: (minimum gap of the robots in the world,
+    m; the active robots' speed sum, m/s, and count; end code of :data:`_REASONS`).
+
+    As metrics.py (``_min_dist2`` over all pairs, ``_speeds``, numpy's sum) and
+    end_rules.py (``_tally``; the rules in order, the stall ring written only when
+    the earlier rules did not end the run, ``_still``)."""
+    n = pos.shape[0]
+    best = np.inf
+    for i in range(n):
+        if in_world[i]:
+            for j in range(i + 1, n):
+                if in_world[j]:
+                    dx, dy = pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1]
+                    best = min(best, dx * dx + dy * dy)
+    gap = math.sqrt(best) - 2 * radius if best < np.inf else np.inf
+    speeds = np.empty(n)
+    count = left = 0
+    for i in range(n):
+        if status[i] == ACTIVE:
+            speeds[count] = np.hypot(vel[i, 0], vel[i, 1])
+            count += 1
+            if arrival_step[i] < 0:
+                left += 1
+    speed_sum = _pairwise_sum(speeds, count)
+    if count == 0:
+        return gap, speed_sum, count, 1
+    if left == 0:
+        return gap, speed_sum, count, 2
+    if steps >= max_steps:
+        return gap, speed_sum, count, 3
+    if has_stall:
+        slot = steps % ring.shape[0]
+        for i in range(n):
+            ring[slot, i, 0], ring[slot, i, 1] = pos[i, 0], pos[i, 1]
+        if steps >= window:
+            before = ring[(steps - window) % ring.shape[0]]
+            for i in range(n):
+                if status[i] == ACTIVE and not \
+                        np.hypot(pos[i, 0] - before[i, 0], pos[i, 1] - before[i, 1]) <= distance:
+                    return gap, speed_sum, count, 0
+            return gap, speed_sum, count, 4
+    return gap, speed_sum, count, 0
