@@ -14,7 +14,10 @@
    crowd10000 at the default overlap bound, steps/s and mean substeps;
 7. the learning environments (extra ``rl``): ``ParallelEnv.step`` on square9 and
    ``SwarmEnv.step`` on crowd1000 against ``Simulation.step`` with the same
-   commands, and agent-steps per second.
+   commands, and agent-steps per second;
+8. IR-SIM (extra ``compare``): the perf9 world (square9: 9 robots, 12 rays, walls,
+   one obstacle, 1 m/s) in IR-SIM and in swarmphys, timed in one process
+   (:mod:`swarmphys.tools.compare`).
 
 Times are CPU time of the measuring thread (``time.thread_time``), so that
 other load on the machine does not count against swarmphys; the sweep also
@@ -52,7 +55,8 @@ DEFAULT_OVERLAP = Physics.model_fields["max_overlap"].default
 
 TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "steps_per_s_10000": 10.0, "memory_mb_10000": 1024.0, "sweep_minutes": 5.0,
-           "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1}
+           "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1,
+           "irsim": 50.0}
 
 
 def scenario(name: str, overrides: list[str] = ()):
@@ -355,6 +359,21 @@ def env_overhead(quick: bool = False) -> list[dict] | None:
     return rows
 
 
+def irsim_comparison(quick: bool = False) -> dict | None:
+    """Section 8: IR-SIM against swarmphys on the perf9 world, under IR-SIM's default
+    collision mode and its rigid contacts (None without ``compare``)."""
+    from . import compare
+
+    version = compare.available()
+    if version is None:
+        return None
+    sc = _endless("square9")
+    _warm_up(sc, "fast")
+    steps, reps = WHOLE_SWARM_STEPS["square9"], (1 if quick else 5)
+    rows = [compare.side_by_side(sc, steps, reps, mode) for mode in ("stop", "contact")]
+    return {"irsim": version, "rows": rows}
+
+
 def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
     steps = {"square9": 150, "crowd100": 30, "crowd1000": 5} if quick else \
         {"square9": 1000, "crowd100": 200, "crowd1000": 30}
@@ -378,7 +397,7 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
             "python": platform.python_version(), "machine": platform.machine(),
             "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
             "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick),
-            "envs": env_overhead(quick)}
+            "envs": env_overhead(quick), "irsim": irsim_comparison(quick)}
 
 
 def _mark(ok: bool) -> str:
@@ -438,6 +457,7 @@ def format_table(res: dict) -> str:
             ""]
     out += format_rules(res.get("rules", []), t)
     out += format_envs(res.get("envs"), t)
+    out += format_irsim(res.get("irsim"), t)
     out += ["", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
     for r in res["overhead"] + res["fast"] + res["scale"]:
         p = r["phase_share"]
@@ -460,6 +480,21 @@ def format_envs(rows: list[dict] | None, t: dict) -> list[str]:
         out.append(f"   {r['scenario']:<11}{r['env']:<10}{r['robots']:>7}{r['steps']:>6}"
                    f"{r['sim_ms_per_step']:>9.3f}{r['env_ms_per_step']:>9.3f}{r['ratio']:>7.2f}"
                    f"{r['agent_steps_per_second']:>15,.0f}  {_mark(r['ratio'] <= goal)}")
+    return out
+
+
+def format_irsim(res: dict | None, t: dict) -> list[str]:
+    """Section 8 of the table: IR-SIM against swarmphys on the perf9 world."""
+    if res is None:
+        return ["", "8. IR-SIM: not measured (pip install 'swarmphys[compare]')"]
+    out = ["", f"8. IR-SIM {res['irsim']} / swarmphys, the perf9 world (square9), same commands, "
+           f"each in blocks of 140 steps (target ≥ {t['irsim']:.0f}×)",
+           f"   {'IR-SIM collisions':<18}{'steps':>6}{'swarmphys ms':>13}{'IR-SIM ms':>10}"
+           f"{'ratio':>8}{'end gap m':>10}"]
+    for r in res["rows"]:
+        out.append(f"   {r['collision_mode']:<18}{r['steps']:>6}{r['swarmphys_ms_per_step']:>13.3f}"
+                   f"{r['irsim_ms_per_step']:>10.3f}{r['ratio']:>8.1f}{r['largest_end_gap_m']:>10.3f}"
+                   f"  {_mark(r['ratio'] >= t['irsim'])}")
     return out
 
 

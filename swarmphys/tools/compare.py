@@ -1,0 +1,138 @@
+"""The same world in IR-SIM (extra ``compare``): section 8 of ``swarmphys bench``.
+
+IR-SIM 2.x (``pip install ir-sim``) is a Python robot simulator for navigation
+and learning. :func:`irsim_world` writes a scenario's world in its YAML: the
+arena, its border as a closed polyline, circle obstacles, and one omnidirectional
+circle robot per swarmphys robot at the same starting position, with a 2D lidar
+of the same rays (``rays`` rays 360°/``rays`` apart, reaching ``radius + range``
+from the centre, as swarmphys's reach from the surface) and the same speed
+limit. :func:`side_by_side` times both in one process: a swarmphys run of
+``steps`` steps, then IR-SIM headless (no figure, no plotting) fed the velocities
+swarmphys commanded at each step, so both move the same robots the same way.
+
+Each simulator runs its steps in one block, turn about: stepping them
+alternately, step by step, would have IR-SIM's multi-millisecond steps evict
+swarmphys's working set from the CPU caches before each of its steps
+(measured: a swarmphys step then costs 3–4× as much; docs/notes/performance.md).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import os
+import tempfile
+import time
+
+import numpy as np
+
+from ..core.simulation import Simulation
+from ..spec.scenario import CircleObstacle, Scenario
+
+CLOCK = time.thread_time
+
+
+def available() -> str | None:
+    """IR-SIM's version, or None when it is not installed."""
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            import irsim
+    except ImportError:
+        return None
+    return irsim.__version__
+
+
+def irsim_world(sc: Scenario, positions: np.ndarray, collision_mode: str = "stop") -> dict:
+    """IR-SIM's world file (as a dict) for scenario ``sc`` with robots at ``positions``
+    (N, 2) m. Only circle obstacles and the arena border have IR-SIM shapes here:
+    the perf9 world (square9) needs no more.
+
+    collision_mode: IR-SIM's ``world.collision_mode``: ``stop`` (its default: a
+    robot in collision stops) or ``contact`` (its rigid-body contacts).
+    """
+    rb = sc.robots
+    rays = rb.lidar.rays
+    lidar = {"name": "lidar2d", "range_min": 0.0, "range_max": rb.radius + rb.lidar.range,
+             "number": rays, "angle_range": 2 * math.pi * (rays - 1) / rays}
+    robots = [{"kinematics": {"name": "omni"}, "shape": {"name": "circle", "radius": rb.radius},
+               "state": [float(x), float(y), 0.0], "goal": [*map(float, sc.target.center), 0.0],
+               "vel_max": [rb.max_speed, rb.max_speed],
+               "vel_min": [-rb.max_speed, -rb.max_speed], "sensors": [dict(lidar)]}
+              for x, y in positions]
+    obstacles = []
+    for ob in sc.obstacles:
+        if not isinstance(ob, CircleObstacle):
+            raise ValueError(f"no IR-SIM shape here for a {ob.type} obstacle")
+        obstacles.append({"shape": {"name": "circle", "radius": ob.radius},
+                          "state": [*map(float, ob.center), 0.0]})
+    w, h = sc.arena.size
+    if sc.arena.walls:
+        obstacles.append({"shape": {"name": "linestring",
+                                    "vertices": [[0, 0], [w, 0], [w, h], [0, h], [0, 0]]},
+                          "state": [0.0, 0.0, 0.0]})
+    return {"world": {"width": float(w), "height": float(h), "step_time": sc.dt,
+                      "sample_time": sc.dt, "collision_mode": collision_mode},
+            "robot": robots, "obstacle": obstacles}
+
+
+def _irsim_env(world: dict):
+    import yaml
+
+    with contextlib.redirect_stdout(io.StringIO()):  # its notes on matplotlib's backends
+        import irsim
+    fd, path = tempfile.mkstemp(suffix=".yaml", prefix="perf9-")
+    try:
+        with os.fdopen(fd, "w") as f:
+            yaml.safe_dump(world, f)
+        with contextlib.redirect_stdout(io.StringIO()):
+            return irsim.make(path, headless=True, log_level="ERROR")
+    finally:
+        os.unlink(path)
+
+
+def _swarmphys_block(sc: Scenario, steps: int) -> tuple[float, list[np.ndarray], np.ndarray]:
+    """CPU s of ``steps`` steps of a fresh run, each step's (N, 2) commands, and the
+    final positions."""
+    sim = Simulation(sc)
+    n = sim.world.count
+    commands = []
+    c = CLOCK()
+    for _ in range(steps):
+        sim.step()
+        commands.append(sim.last_scan)
+    cpu = CLOCK() - c
+    return cpu, [s.whole("command", n, 0.0) for s in commands], sim.positions
+
+
+def _irsim_block(env, commands: list[np.ndarray]) -> float:
+    ids = list(range(commands[0].shape[0]))
+    actions = [[np.array([[vx], [vy]]) for vx, vy in cmd.tolist()] for cmd in commands]
+    c = CLOCK()
+    for act in actions:
+        env.step(act, action_id=ids)
+    return CLOCK() - c
+
+
+def side_by_side(sc: Scenario, steps: int, reps: int, collision_mode: str = "stop") -> dict:
+    """swarmphys and IR-SIM on the same world, ``reps`` turns of ``steps`` steps each
+    (plus one untimed turn first); CPU ms per step of each, their ratio, the least
+    distance a robot travelled in swarmphys, and how far IR-SIM's robots ended from
+    swarmphys's (m, the largest over robots)."""
+    start = Simulation(sc).world.positions()
+    world = irsim_world(sc, start, collision_mode)
+    t_sim = t_irsim = 0.0
+    for rep in range(reps + 1):
+        cpu, commands, final = _swarmphys_block(sc, steps)
+        env = _irsim_env(world)
+        t = _irsim_block(env, commands)
+        if rep:
+            t_sim, t_irsim = t_sim + cpu, t_irsim + t
+    ends = np.array([r.state[:2, 0] for r in env.robot_list])
+    n = steps * reps
+    return {"scenario": sc.name, "robots": len(start), "rays": sc.robots.lidar.rays,
+            "steps": n, "collision_mode": collision_mode,
+            "swarmphys_ms_per_step": 1000 * t_sim / n, "irsim_ms_per_step": 1000 * t_irsim / n,
+            "ratio": t_irsim / t_sim,
+            "least_travelled_m": float(np.nanmin(np.hypot(*(final - start).T))),
+            "largest_end_gap_m": float(np.nanmax(np.hypot(*(ends - final).T)))}

@@ -1,0 +1,65 @@
+"""IR-SIM's twin of the perf9 world (swarmphys.tools.compare) is the same world, and IR-SIM
+fed swarmphys's commands moves the robots the same way (no timing is asserted)."""
+
+import math
+
+import pytest
+
+from swarmphys import Simulation, load_scenario
+from swarmphys.spec.catalog import builtin_path
+from swarmphys.tools import bench, compare
+
+
+def perf9():
+    return load_scenario(builtin_path("square9"))
+
+
+def test_the_world_file_is_perf9():
+    sc = perf9()
+    start = Simulation(sc).world.positions()
+    world = compare.irsim_world(sc, start)
+    assert len(world["robot"]) == 9
+    for robot, (x, y) in zip(world["robot"], start):
+        assert robot["state"][:2] == [x, y]
+        assert robot["kinematics"] == {"name": "omni"}
+        assert robot["shape"] == {"name": "circle", "radius": 0.1}
+        assert robot["vel_max"] == [1.0, 1.0]
+        lidar, = robot["sensors"]
+        assert lidar["number"] == 12 and lidar["range_max"] == pytest.approx(0.6)
+        # 12 rays over 330° from −165° to 165°: 30° apart, as swarmphys's 12 rays
+        assert lidar["angle_range"] / 11 == pytest.approx(math.radians(30))
+    circle, border = world["obstacle"]
+    assert circle == {"shape": {"name": "circle", "radius": 0.5}, "state": [4.0, 3.0, 0.0]}
+    assert border["shape"]["vertices"] == [[0, 0], [8, 0], [8, 6], [0, 6], [0, 0]]
+    assert world["world"]["step_time"] == 0.1 and world["world"]["collision_mode"] == "stop"
+
+
+def test_only_the_shapes_it_knows():
+    sc = load_scenario(builtin_path("corridor"))
+    if all(o.type == "circle" for o in sc.obstacles):
+        pytest.skip("corridor has only circles")
+    with pytest.raises(ValueError, match="no IR-SIM shape"):
+        compare.irsim_world(sc, Simulation(sc).world.positions())
+
+
+def test_irsim_moves_the_robots_as_swarmphys_does():
+    pytest.importorskip("irsim")
+    sc = perf9()
+    env = compare._irsim_env(compare.irsim_world(sc, Simulation(sc).world.positions(),
+                                                 "contact"))
+    assert len(env.robot_list) == 9
+    lidar = env.robot_list[0].lidar
+    assert lidar.number == 12 and lidar.angle_inc == pytest.approx(2 * math.pi / 12)
+    r = compare.side_by_side(sc, 40, 1, "contact")
+    assert r["steps"] == 40 and r["robots"] == 9
+    assert r["swarmphys_ms_per_step"] > 0 and r["irsim_ms_per_step"] > 0
+    # 40 steps: every robot travels over half a metre (5 radii); IR-SIM's end within 5 cm
+    assert r["least_travelled_m"] > 0.5
+    assert r["largest_end_gap_m"] < 0.05
+
+
+def test_without_irsim_the_section_is_one_line(monkeypatch):
+    monkeypatch.setattr(compare, "available", lambda: None)
+    assert bench.irsim_comparison(quick=True) is None
+    lines = bench.format_irsim(None, bench.TARGETS)
+    assert [x for x in lines if x] == ["8. IR-SIM: not measured (pip install 'swarmphys[compare]')"]
