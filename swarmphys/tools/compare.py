@@ -114,25 +114,30 @@ def _irsim_block(env, commands: list[np.ndarray]) -> float:
     return CLOCK() - c
 
 
-def side_by_side(sc: Scenario, steps: int, reps: int, collision_mode: str = "stop") -> dict:
+def side_by_side(sc: Scenario, steps: int, reps: int,
+                 modes: tuple[str, ...] = ("contact",)) -> list[dict]:
     """swarmphys and IR-SIM on the same world, ``reps`` turns of ``steps`` steps each
-    (plus one untimed turn first); CPU ms per step of each, their ratio, the least
-    distance a robot travelled in swarmphys, and how far IR-SIM's robots ended from
-    swarmphys's (m, the largest over robots)."""
+    (plus one untimed turn first): in each turn a fresh swarmphys run, then a fresh
+    IR-SIM world per collision mode of ``modes`` fed its commands. One row per mode:
+    CPU ms per step of each, their ratio, the least distance a robot travelled in
+    swarmphys, and how far IR-SIM's robots ended from swarmphys's (m, the largest
+    over robots)."""
     start = Simulation(sc).world.positions()
-    world = irsim_world(sc, start, collision_mode)
-    t_sim = t_irsim = 0.0
+    worlds = {mode: irsim_world(sc, start, mode) for mode in modes}
+    t_sim, t_irsim, ends = 0.0, dict.fromkeys(modes, 0.0), {}
     for rep in range(reps + 1):
         cpu, commands, final = _swarmphys_block(sc, steps)
-        env = _irsim_env(world)
-        t = _irsim_block(env, commands)
-        if rep:
-            t_sim, t_irsim = t_sim + cpu, t_irsim + t
-    ends = np.array([r.state[:2, 0] for r in env.robot_list])
+        t_sim += cpu if rep else 0.0
+        for mode, world in worlds.items():
+            env = _irsim_env(world)
+            t = _irsim_block(env, commands)
+            t_irsim[mode] += t if rep else 0.0
+            ends[mode] = np.array([r.state[:2, 0] for r in env.robot_list])
     n = steps * reps
-    return {"scenario": sc.name, "robots": len(start), "rays": sc.robots.lidar.rays,
-            "steps": n, "collision_mode": collision_mode,
-            "swarmphys_ms_per_step": 1000 * t_sim / n, "irsim_ms_per_step": 1000 * t_irsim / n,
-            "ratio": t_irsim / t_sim,
-            "least_travelled_m": float(np.nanmin(np.hypot(*(final - start).T))),
-            "largest_end_gap_m": float(np.nanmax(np.hypot(*(ends - final).T)))}
+    return [{"scenario": sc.name, "robots": len(start), "rays": sc.robots.lidar.rays,
+             "steps": n, "collision_mode": mode,
+             "swarmphys_ms_per_step": 1000 * t_sim / n,
+             "irsim_ms_per_step": 1000 * t_irsim[mode] / n, "ratio": t_irsim[mode] / t_sim,
+             "least_travelled_m": float(np.nanmin(np.hypot(*(final - start).T))),
+             "largest_end_gap_m": float(np.nanmax(np.hypot(*(ends[mode] - final).T)))}
+            for mode in modes]

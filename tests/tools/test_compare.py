@@ -50,7 +50,7 @@ def test_irsim_moves_the_robots_as_swarmphys_does():
     assert len(env.robot_list) == 9
     lidar = env.robot_list[0].lidar
     assert lidar.number == 12 and lidar.angle_inc == pytest.approx(2 * math.pi / 12)
-    r = compare.side_by_side(sc, 40, 1, "contact")
+    r, = compare.side_by_side(sc, 40, 1, ("contact",))
     assert r["steps"] == 40 and r["robots"] == 9
     assert r["swarmphys_ms_per_step"] > 0 and r["irsim_ms_per_step"] > 0
     # 40 steps: every robot travels over half a metre (5 radii); IR-SIM's end within 5 cm
