@@ -17,7 +17,9 @@
    commands, and agent-steps per second;
 8. IR-SIM (extra ``compare``): the perf9 world (square9: 9 robots, 12 rays, walls,
    one obstacle, 1 m/s) in IR-SIM and in swarmphys, timed in one process
-   (:mod:`swarmphys.tools.compare`).
+   (:mod:`swarmphys.tools.compare`);
+9. the small-swarm step (:mod:`swarmphys.core.small`): square9's phases with it and
+   with the general step, fresh runs alternating in one process.
 
 Times are CPU time of the measuring thread (``time.thread_time``), so that
 other load on the machine does not count against swarmphys; the sweep also
@@ -36,6 +38,7 @@ import numpy as np
 import pymunk
 
 from .. import __version__
+from ..core import small
 from ..core.faults import apply_to_world
 from ..core.observers import PhaseTimer
 from ..core.simulation import Simulation
@@ -375,6 +378,46 @@ def irsim_comparison(quick: bool = False) -> dict | None:
             "rows": compare.side_by_side(sc, steps, reps, ("contact", "stop"))}
 
 
+def _phase_run(sc, steps: int, small_step: bool) -> dict:
+    """CPU time per step, in all and per phase group, of one fresh run of ``steps``
+    steps through the small-swarm step or the general one."""
+    limit = small.SMALL_UP_TO
+    small.SMALL_UP_TO = limit if small_step else 0
+    try:
+        timer = PhaseTimer(CLOCK)
+        sim = Simulation(sc, timer=timer)
+        if (sim.small is not None) != small_step:
+            raise RuntimeError(f"{sc.name} does not take the small-swarm step: "
+                               f"{small.refusal(sim)}")
+    finally:
+        small.SMALL_UP_TO = limit
+    c = CLOCK()
+    n = 0
+    while n < steps and sim.step():
+        n += 1
+    return {"ms_per_step": 1000 * (CLOCK() - c) / n,
+            "phases_ms": {k: 1000 * v / n for k, v in timer.times.items()}}
+
+
+def small_step(quick: bool = False, name: str = "square9") -> dict:
+    """Section 9: the medians over fresh runs of :data:`WHOLE_SWARM_STEPS` steps,
+    alternately through the small-swarm step and the general one."""
+    sc, steps = _endless(name), WHOLE_SWARM_STEPS.get(name, 140)
+    _warm_up(sc, "fast")
+    runs = {True: [], False: []}
+    for _ in range(5 if quick else 40):
+        for way in (True, False):
+            runs[way].append(_phase_run(sc, steps, way))
+    out = {"scenario": name, "steps": steps, "runs": len(runs[True])}
+    for way, key in ((True, "small"), (False, "general")):
+        rows = runs[way]
+        out[key] = {"ms_per_step": float(np.median([r["ms_per_step"] for r in rows])),
+                    "phases_ms": {k: float(np.median([r["phases_ms"][k] for r in rows]))
+                                  for k in rows[0]["phases_ms"]}}
+    out["speedup"] = out["general"]["ms_per_step"] / out["small"]["ms_per_step"]
+    return out
+
+
 def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
     steps = {"square9": 150, "crowd100": 30, "crowd1000": 5} if quick else \
         {"square9": 1000, "crowd100": 200, "crowd1000": 30}
@@ -398,7 +441,8 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
             "python": platform.python_version(), "machine": platform.machine(),
             "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
             "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick),
-            "envs": env_overhead(quick), "irsim": irsim_comparison(quick)}
+            "envs": env_overhead(quick), "irsim": irsim_comparison(quick),
+            "small": small_step(quick)}
 
 
 def _mark(ok: bool) -> str:
@@ -459,6 +503,7 @@ def format_table(res: dict) -> str:
     out += format_rules(res.get("rules", []), t)
     out += format_envs(res.get("envs"), t)
     out += format_irsim(res.get("irsim"), t)
+    out += format_small(res.get("small"))
     out += ["", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
     for r in res["overhead"] + res["fast"] + res["scale"]:
         p = r["phase_share"]
@@ -498,6 +543,23 @@ def format_irsim(res: dict | None, t: dict) -> list[str]:
                    f"{r['irsim_ms_per_step']:>10.3f}{r['ratio']:>8.1f}{r['largest_end_gap_m']:>10.3f}"
                    + (f"  {_mark(r['ratio'] >= t['irsim'])}" if r["collision_mode"] == "contact"
                       else ""))
+    return out
+
+
+def format_small(res: dict | None) -> list[str]:
+    """Section 9 of the table: a step's phases with the small-swarm step and without."""
+    if res is None:
+        return []
+    out = ["", f"9. small-swarm step: {res['scenario']}, CPU µs per step (medians of "
+           f"{res['runs']} fresh runs of {res['steps']} steps each way)",
+           f"   {'step':<9}{'lidar':>8}{'control':>8}{'physics':>8}{'books':>8}{'total':>8}"]
+    for key in ("general", "small"):
+        r = res[key]
+        p = r["phases_ms"]
+        out.append(f"   {key:<9}" + "".join(f"{1000 * p[k]:>8.1f}" for k in
+                                          ("lidar", "controller", "physics", "bookkeeping"))
+                   + f"{1000 * r['ms_per_step']:>8.1f}")
+    out.append(f"   {res['speedup']:.2f}× faster a step")
     return out
 
 

@@ -38,3 +38,21 @@ def test_the_bare_engine_applies_each_fault_with_its_meaning():
     if sim.world.joints[weak] is not None:
         assert bare.world.joints[weak].max_force == sim.world.joints[weak].max_force == \
             0.3 * sim.scenario.robots.max_force
+
+
+def test_the_small_step_section_times_both_steps():
+    r = bench.small_step(quick=True)
+    assert r["runs"] == 5 and r["steps"] == 140
+    for key in ("small", "general"):
+        total = r[key]["ms_per_step"]
+        assert total > 0 and 0 < sum(r[key]["phases_ms"].values()) <= total * 1.01
+    lines = bench.format_small(r)
+    assert lines[1].startswith("9. small-swarm step: square9")
+    assert [x.split()[0] for x in lines[3:5]] == ["general", "small"]
+
+
+def test_the_small_step_section_refuses_a_run_that_does_not_take_it():
+    import pytest
+
+    with pytest.raises(RuntimeError, match="does not take the small-swarm step"):
+        bench._phase_run(bench._endless("crowd100"), 2, True)
