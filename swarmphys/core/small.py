@@ -69,7 +69,7 @@ _KNOWN = {
     spec.Arena: {"size", "walls"},
     spec.Robots: {"count", "formation", "radius", "mass", "max_speed", "max_force",
                   "friction", "elasticity", "lidar"},
-    spec.Lidar: {"rays", "range", "noise", "dropout"},
+    spec.Lidar: {"rays", "range", "noise", "dropout"},   # a world-frame lidar all around
     spec.CircleObstacle: {"type", "center", "radius"},
     spec.BoxObstacle: {"type", "center", "size", "angle"},
     spec.PolygonObstacle: {"type", "points"},
@@ -144,22 +144,26 @@ class SmallStep:
         self.sim = sim
         sc = sim.scenario
         self.target = np.asarray(sc.target.center, dtype=float)
-        self.cos_ray, self.sin_ray = bh._ray_trig(sim.lidar.angles)
+        cos_ray, sin_ray = bh.ray_directions(sim.lidar.angles)  # (1, R): a world-frame lidar
+        self.cos_ray, self.sin_ray = cos_ray[0], sin_ray[0]
         n = len(sim.controller.terms)
         self.terms = np.empty(n, dtype=np.int64)
         self.weights = np.empty(n)
-        self.avoid_gain, self.perpendicular, self.goal_speed = 0.0, True, 0.0
-        self.keep_gain, self.keep_distance = 0.0, math.nan
+        avoid_gain, self.perpendicular, goal_speed = 0.0, True, 0.0
+        keep_gain, keep_distance = 0.0, math.nan
         for k, (name, _, p, _) in enumerate(sim.controller.terms):
             self.terms[k], self.weights[k] = _TERMS[name][0], p.weight
             if name == "avoid_collision":
-                self.avoid_gain, self.perpendicular = p.gain, p.mode == "perpendicular"
+                avoid_gain, self.perpendicular = p.gain, p.mode == "perpendicular"
             elif name == "move_to_goal":
-                self.goal_speed = p.speed
+                goal_speed = p.speed
             else:
-                self.keep_gain = p.gain
-                self.keep_distance = math.nan if p.distance is None else p.distance
-        self.max_speed = sc.robots.max_speed
+                keep_gain = p.gain
+                keep_distance = math.nan if p.distance is None else p.distance
+        self.params = np.array([avoid_gain, goal_speed, keep_gain, keep_distance,
+                                sc.robots.max_speed, bh.MIN_READING, bh.SIDE_EPS])
+        """The parameters of :func:`_control_pass`, in its order (the constants of
+        behaviors.py passed, not compiled in: a cached kernel would not see their edits)."""
         self.target_radius = sc.target.radius
         stall = [r for r in sim.end_rules.rules if isinstance(r, Stall)]
         self.stall = stall[0] if stall else None
@@ -215,9 +219,8 @@ class SmallStep:
         has = bool(m) and bool(obs.has_leader[0])
         command, bad = _control_pass(
             obs.readings, self.cos_ray, self.sin_ray, obs.positions, lead[0], lead[1], has,
-            self.target, obs.ref_distance, self.terms, self.weights, self.avoid_gain,
-            self.perpendicular, self.goal_speed, self.keep_gain, self.keep_distance,
-            self.max_speed)
+            self.target, obs.ref_distance, self.terms, self.weights, self.perpendicular,
+            self.params)
         if bad >= 0:
             sim._refuse_command(command, bad, self._idx)
         sim.last_scan = self._scan(self._idx, obs.readings, command)
@@ -292,14 +295,16 @@ def _arriving(pos, center, radius, status, arrival_step):
 
 @kernel
 def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, ref, terms,
-                  weights, avoid_gain, perpendicular, goal_speed, keep_gain, keep_distance,
-                  max_speed):
+                  weights, perpendicular, params):
     """The controller's command (M, 2) and the first robot whose command is not finite
     (−1: none): for each robot, every behavior of ``terms`` (codes, in the
     controller's order) as behaviors.py computes it, ``total += weight · v`` in that
     order from zero (eq. 1/4), then clipped to ``max_speed`` (controller.py).
-    Every robot's leader is (lx, ly) (everyone hears everyone); ``keep_distance``
-    NaN: each robot's ``ref``."""
+    Every robot's leader is (lx, ly) (everyone hears everyone). ``params``: the
+    avoidance gain, the goal speed, the keep-distance gain and distance (NaN: each
+    robot's ``ref``), ``max_speed``, ``MIN_READING``, ``SIDE_EPS``."""
+    avoid_gain, goal_speed, keep_gain, keep_distance = params[0], params[1], params[2], params[3]
+    max_speed, min_reading, side_eps = params[4], params[5], params[6]
     m, rays = readings.shape
     gx = gy = 0.0
     dx, dy = target[0] - lx, target[1] - ly
@@ -318,17 +323,17 @@ def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, re
                     if readings[i, j] < d:
                         k, d = j, readings[i, j]
                 if math.isfinite(d):
-                    mag = avoid_gain / max(d, bh.MIN_READING)
+                    mag = avoid_gain / max(d, min_reading)
                     if not perpendicular:
                         vx, vy = mag * -cos_ray[k], mag * -sin_ray[k]
                     else:
                         ccw = cw = 0
                         for j in range(rays):
                             if math.isfinite(readings[i, j]):
-                                offset = (j - k) % rays
-                                if offset > 0 and 2 * offset < rays:
+                                cross = cos_ray[k] * sin_ray[j] - sin_ray[k] * cos_ray[j]
+                                if cross > side_eps:
                                     ccw += 1
-                                elif 2 * offset > rays:
+                                elif cross < -side_eps:
                                     cw += 1
                         px, py = -sin_ray[k], cos_ray[k]
                         side = -1.0 if px * gx + py * gy < 0 else 1.0

@@ -107,6 +107,8 @@ class _MyController(Controller):
     ({}, {"lidar": "segment"}, "segment lidar"),
     ({"robots": {"lidar": {"noise": 0.01}}}, {}, "noise"),
     ({"robots": {"lidar": {"dropout": 0.1}}}, {}, "dropout"),
+    ({"robots": {"lidar": {"frame": "robot"}}}, {}, "robots.lidar.frame"),
+    ({"robots": {"lidar": {"angle_start": -1.0, "angle_end": 1.0}}}, {}, "robots.lidar.angle"),
     ({"faults": [{"kind": "fail", "robot": 0, "step": 5}]}, {}, "faults"),
     ({"communication": {"range": 1.0}}, {}, "communication"),
     ({"communication": {"loss": 0.1}}, {}, "communication"),
