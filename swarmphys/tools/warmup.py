@@ -53,8 +53,8 @@ with the argument types of a run (signatures), so the next run compiles nothing.
 
 
 KERNEL_MODULES = ("core.closing", "core.contacts", "core.controller", "core.end_rules",
-                  "core.leader", "core.metrics", "core.simulation", "core.world",
-                  "sensing.raycast", "spec.behaviors")
+                  "core.leader", "core.metrics", "core.simulation", "core.small",
+                  "core.world", "sensing.raycast", "spec.behaviors")
 """Every module that declares kernels: all imported before the key is computed, so it
 covers the same files in every process (tests/tools/test_warmup.py checks the list)."""
 

@@ -87,11 +87,11 @@ def test_cold_first_run_then_background_compile_then_a_compiled_run(tmp_path):
     # a failed background compile: the next runs compile in the foreground, saying so
     marker["failed"] = "MemoryError: example"
     (folder / warmup.MARKER).write_text(json.dumps(marker))
-    speeds = next(p for p in marker["indexes"] if "_speeds" in p)
-    os.remove(speeds)
+    book = next(p for p in marker["indexes"] if "small._book" in p)   # square9's metrics
+    os.remove(book)
     fourth = run(env, *job)
     assert fourth.returncode == 0 and fourth.stderr.splitlines() == [COMPILING]
-    assert os.path.exists(speeds)
+    assert os.path.exists(book)
 
 
 def test_a_running_first_run_asks_only_when_a_new_marker_appears(tmp_path):
