@@ -210,6 +210,9 @@ class Simulation:
         crashes (list[dict]): `{"step", "robot"}` of each crash, in order.
         faults_applied (list[dict]): each fault that fired: step, robot, kind and position.
         max_substeps (int): the most physics substeps a step has used.
+        small (SmallStep | None): the small-swarm step this run takes
+            (:mod:`swarmphys.core.small`: up to 64 robots and only what it models, the
+            same numbers in fewer compiled calls), or None: the general step.
         end_rules (EndRules): the rules that decide the end.
         timer (WallTimer | PhaseTimer): the timing observer.
 
