@@ -160,12 +160,20 @@ def summary_table(r: dict) -> str:
         ("steps", f"{r['steps']} (end: {r['end_reason']})"),
         ("robots", f"{rb['count']}: {rb['arrived']} arrived, {rb['crashed']} crashed, "
                    f"{rb['failed']} failed, {rb['active']} still active"),
-        ("last arrival", "-" if last is None else f"step {last}"),
     ]
+    for name, g in r.get("groups", {}).items():
+        gb = g["robots"]
+        rows.append((f"  group {name}", f"{gb['count']}: {gb['arrived']} arrived, "
+                     f"{gb['crashed']} crashed, {gb['failed']} failed, "
+                     f"{g['collisions_total']['events']} collision events"))
+    rows.append(("last arrival", "-" if last is None else f"step {last}"))
     for c in CATEGORIES:
         n = r["collisions"][c]
         rows.append((f"{c.replace('_', '-')} collisions",
                      f"{n['events']} events, {n['episodes']} episodes"))
+    if "collisions_between_groups" in r:
+        n = r["collisions_between_groups"]
+        rows.append(("between groups", f"{n['events']} events, {n['episodes']} episodes"))
     sep = r["min_robot_separation"]
     rows.append(("min robot gap", "-" if sep is None else f"{sep:.4f} m"))
     sps = r["steps_per_second"]

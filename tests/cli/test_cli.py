@@ -273,3 +273,16 @@ def test_every_bad_file_exits_2_naming_line_or_key(capsys, tmp_path, command, ca
     assert code == 2, case
     assert f"{p}{where}" in err, err
     assert "Traceback" not in err and out == ""
+
+
+def test_the_summary_of_a_run_of_groups_has_a_line_per_group(capsys, tmp_path):
+    report = tmp_path / "r.json"
+    rc, out, _ = cli(capsys, "run", "groups", "--headless", "--report", str(report))
+    r = json.loads(report.read_text())
+    assert rc == 0
+    for name, g in r["groups"].items():
+        b = g["robots"]
+        assert f"group {name}" in out and \
+            f"{b['count']}: {b['arrived']} arrived, {b['crashed']} crashed" in out
+    n = r["collisions_between_groups"]
+    assert f"between groups             {n['events']} events" in out
