@@ -43,16 +43,24 @@ BORDER_THICKNESS = 0.5
 _FIELDS = pb.BodyFields.BODY_ID | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
 
 
+ARENA, MAP = -1, -2
+"""Entity indices of the arena border and of the walls of ``arena.map``."""
+
+
 @dataclass(frozen=True)
 class Entity:
     """What a shape belongs to: a robot, an obstacle, or a wall (index into its list;
-    ``index == -1`` is the arena border)."""
+    :data:`ARENA` is the arena border, :data:`MAP` the map's walls)."""
 
     kind: str
     index: int
 
     def __str__(self) -> str:
-        return "wall:arena" if self.index < 0 else f"{self.kind}:{self.index}"
+        if self.index == ARENA:
+            return "wall:arena"
+        if self.index == MAP:
+            return "wall:map"
+        return f"{self.kind}:{self.index}"
 
 
 class World:
@@ -339,7 +347,11 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
 
     walls = _border(space, scenario) if scenario.arena.walls else []
     for s in walls:
-        entity_of[s] = Entity("wall", -1)
+        entity_of[s] = Entity("wall", ARENA)
+    drawn = _map_walls(space, scenario)
+    for s in drawn:
+        entity_of[s] = Entity("wall", MAP)
+    walls += drawn
     obstacle_shapes: list[list[pymunk.Shape]] = []
     for k, ob in enumerate(scenario.obstacles):
         shapes = _obstacle(space.static_body, ob)
@@ -431,6 +443,22 @@ def _border(space: pymunk.Space, sc: Scenario) -> list[pymunk.Shape]:
     return segs
 
 
+def _map_walls(space: pymunk.Space, sc: Scenario) -> list[pymunk.Shape]:
+    """One static box per rectangle of ``arena.map`` (:mod:`swarmphys.spec.maps`)."""
+    walls = sc.arena.map_walls()
+    if walls is None:
+        return []
+    boxes = []
+    for x0, y0, x1, y1 in walls.rects.tolist():
+        s = pymunk.Poly(space.static_body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+        s.collision_type = WALL
+        s.friction = sc.robots.friction
+        s.elasticity = sc.robots.elasticity
+        boxes.append(s)
+    space.add(*boxes)
+    return boxes
+
+
 def _obstacle(body: pymunk.Body, ob) -> list[pymunk.Shape]:
     if isinstance(ob, CircleObstacle):
         return [pymunk.Circle(body, ob.radius, ob.center)]
@@ -469,6 +497,7 @@ def static_space(scenario: Scenario) -> pymunk.Space:
     space = pymunk.Space(threaded=False)
     if scenario.arena.walls:
         _border(space, scenario)
+    _map_walls(space, scenario)
     for ob in scenario.obstacles:
         space.add(*_obstacle(space.static_body, ob))
     return space

@@ -370,7 +370,8 @@ def _pick_model(annotation: Any, node: Any) -> Any:
 
 
 def scenario_from_data(data: Any, *, file: str | None = None, lines: dict | None = None,
-                       overrides: list[str] = (), seed: int | None = None) -> Scenario:
+                       overrides: list[str] = (), seed: int | None = None,
+                       base: str | None = None) -> Scenario:
     """Validate plain data into a [Scenario][swarmphys.Scenario].
 
     The same checks as a file, for scenarios built in Python (a dict as the
@@ -383,6 +384,9 @@ def scenario_from_data(data: Any, *, file: str | None = None, lines: dict | None
         overrides: ``KEY=VALUE`` texts as ``--set`` takes them, applied in order;
             VALUE is YAML (``behaviors.move_to_goal.weight=0.5``).
         seed: replaces the scenario's ``seed``.
+        base: the folder relative paths in the data (``arena.map``) start from;
+            default the folder of ``file`` (a file or a built-in's name), else the
+            working folder.
 
     Returns:
         The validated, immutable scenario.
@@ -405,10 +409,21 @@ def scenario_from_data(data: Any, *, file: str | None = None, lines: dict | None
         data = apply_override(data, "seed", seed)
         overridden["seed"] = f"seed={seed}"
     _check_lengths(data, file, lines or {}, overridden)
+    if base is None and file is not None:
+        base = _folder_of(file)
     try:
-        return Scenario.model_validate(data)
+        return Scenario.model_validate(data, context={"base": base})
     except ValidationError as e:
         raise _validation_error(e, data, file, lines or {}, overridden) from None
+
+
+def _folder_of(file: str) -> str | None:
+    """The folder of a scenario file, or of the built-in scenario of that name."""
+    try:
+        path = resolve(file)
+    except ScenarioError:
+        return None
+    return os.path.dirname(os.path.abspath(path)) if os.path.isfile(path) else None
 
 
 def _check_lengths(data: dict, file: str | None, lines: dict, overridden: dict) -> None:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import (
@@ -22,6 +23,7 @@ from pydantic import (
     Field,
     Tag,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -120,9 +122,55 @@ ArenaSide = Annotated[float, Field(ge=ARENA_MIN, le=ARENA_MAX)]
 
 class Arena(Spec):
     size: tuple[ArenaSide, ArenaSide] = (8.0, 6.0)
-    """Width and height in m; the origin is the lower-left corner."""
+    """Width and height in m; the origin is the lower-left corner. With a ``map`` and
+    no ``size``, the size of the image (pixels × ``resolution``)."""
     walls: bool = True
     """Solid border walls around the arena."""
+    map: str | None = None
+    """A PNG (any image Pillow reads) whose dark pixels are static walls, its
+    lower-left corner at the origin (:mod:`swarmphys.spec.maps`). A relative path is
+    relative to the scenario file's folder; the resolved scenario holds it absolute."""
+    resolution: Annotated[float, Field(gt=0, le=MAX_LENGTH)] | None = None
+    """Side of one map pixel, m; required with ``map``."""
+
+    @field_validator("map")
+    @classmethod
+    def _absolute(cls, v: str | None, info: ValidationInfo) -> str | None:
+        if v is None or os.path.isabs(v):
+            return v
+        base = (info.context or {}).get("base") or os.getcwd()
+        return os.path.normpath(os.path.join(base, v))
+
+    @model_validator(mode="after")
+    def _read_map(self) -> Arena:
+        if self.map is None:
+            if self.resolution is not None:
+                raise ValueError("arena.resolution: a resolution needs arena.map")
+            return self
+        if self.resolution is None:
+            raise ValueError("arena.resolution: arena.map needs a resolution (m per pixel)")
+        from .maps import MapError, load_map
+
+        try:
+            walls = load_map(self.map, self.resolution)
+        except MapError as e:
+            raise ValueError(f"arena.map: {e}") from None
+        w, h = walls.extent
+        if not (ARENA_MIN <= w <= ARENA_MAX and ARENA_MIN <= h <= ARENA_MAX):
+            raise ValueError(f"arena.resolution: {walls.pixels[0]} × {walls.pixels[1]} px at "
+                             f"{self.resolution:g} m per pixel cover {w:.4g} × {h:.4g} m; each "
+                             f"side must be from {ARENA_MIN:g} to {ARENA_MAX:g} m")
+        if "size" not in self.model_fields_set:
+            return self.model_copy(update={"size": (w, h)})
+        return self
+
+    def map_walls(self):
+        """The map's :class:`~swarmphys.spec.maps.MapWalls` (None without a map)."""
+        if self.map is None:
+            return None
+        from .maps import load_map
+
+        return load_map(self.map, self.resolution)
 
 
 # --- robots ------------------------------------------------------------------
@@ -452,7 +500,9 @@ class Learning(Spec):
 
 
 NEUTRAL_DEFAULTS: dict[tuple[str, str], Any] = {("physics", "substep_rule"): "speed",
-                                                  ("physics", "contacts"): "rigid"}
+                                                  ("physics", "contacts"): "rigid",
+                                                  ("arena", "map"): None,
+                                                  ("arena", "resolution"): None}
 """(section, key) → default of keys added after scenario hashes were first written."""
 
 
@@ -601,8 +651,12 @@ class Scenario(Spec):
         return data
 
     def digest(self) -> str:
-        """SHA-256 of the resolved scenario, independent of key order and formatting."""
+        """SHA-256 of the resolved scenario, independent of key order and formatting;
+        with ``arena.map``, of the map file's bytes too (not only its path)."""
         data = self.to_data()
+        walls = self.arena.map_walls()
+        if walls is not None:  # the map's pixels, not only its path
+            data["arena"]["map_sha256"] = walls.sha256
         blob = json.dumps(data, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(blob.encode()).hexdigest()
 

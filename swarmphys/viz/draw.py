@@ -201,6 +201,11 @@ def _draw_arena(pygame, surface, sc: Scenario, tf: Transform) -> None:
     w, h = sc.arena.size
     (left, top), (right, bottom) = tf.to_px([(0.0, h), (w, 0.0)])
     surface.fill(FLOOR, (left, top, right - left, bottom - top))
+    walls = sc.arena.map_walls()
+    if walls is not None:
+        for x0, y0, x1, y1 in walls.rects.tolist():
+            pygame.draw.polygon(surface, OBSTACLE,
+                                tf.to_px([(x0, y0), (x1, y0), (x1, y1), (x0, y1)]).tolist())
     for ob in sc.obstacles:
         if isinstance(ob, CircleObstacle):
             pygame.draw.circle(surface, OBSTACLE, tuple(tf.to_px(ob.center)),

@@ -38,3 +38,13 @@ def test_the_bare_engine_applies_each_fault_with_its_meaning():
     if sim.world.joints[weak] is not None:
         assert bare.world.joints[weak].max_force == sim.world.joints[weak].max_force == \
             0.3 * sim.scenario.robots.max_force
+
+
+def test_the_map_benchmark_compares_the_same_walls():
+    """Section 8's plan: the PNG's boxes and the hand-drawn boxes are the same walls
+    (every ray of the 1,000 robots hits or misses alike, readings within rounding)."""
+    r = bench.map_walls(quick=True)
+    assert r["pixels"] == 1_000_000 and r["robots"] == 1000 and r["drawn_boxes"] == 360
+    assert 0 < r["map_boxes"] < r["drawn_boxes"]
+    assert r["same_hits"] and r["largest_difference_m"] < 1e-12
+    assert r["map_scan_ms"] > 0 and r["boxes_scan_ms"] > 0
