@@ -25,13 +25,16 @@ from ..spec.scenario import (
     BoxObstacle,
     CircleObstacle,
     PolygonObstacle,
+    RandomObstacles,
     Robots,
     Scenario,
     WallObstacle,
     box_corners,
 )
+from ..spec.seeding import generator
 from .formation import check_separation, formation_positions
 from .jit import kernel
+from .placement import has_random, place
 
 ROBOT, OBSTACLE, WALL = 1, 2, 3
 """pymunk collision types."""
@@ -54,12 +57,16 @@ class Entity:
 
     kind: str
     index: int
+    member: int = -1
+    """Which obstacle of a random obstacles entry (``obstacle:k.j``); -1: none."""
 
     def __str__(self) -> str:
         if self.index == ARENA:
             return "wall:arena"
         if self.index == MAP:
             return "wall:map"
+        if self.member >= 0:
+            return f"{self.kind}:{self.index}.{self.member}"
         return f"{self.kind}:{self.index}"
 
 
@@ -96,6 +103,9 @@ class World:
         self.entity_of = entity_of
         self.obstacle_shapes = list(obstacle_shapes)
         self.wall_shapes = list(wall_shapes)
+        self.placed: dict[int, list] = {}
+        """Obstacles entry index → the obstacles its ``random`` placement put down
+        (:mod:`swarmphys.core.placement`), in member order."""
         self.in_world = np.ones(len(bodies), dtype=bool)
         self._read_buf, self._write_buf = pb.Buffer(), pb.Buffer()
         self._rows: np.ndarray | None = None  # batch row of robot i's body (-1: none)
@@ -330,11 +340,15 @@ def _with_velocities(state, rows, velocity):
     return vel
 
 
-def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
+def build_world(scenario: Scenario, rng: np.random.Generator,
+                obstacle_rng: np.random.Generator | None = None) -> World:
     """Create the space, arena, obstacles and robots of ``scenario``.
 
+    rng: the formation generator; obstacle_rng: the one random obstacles are placed
+    from (default the scenario seed's ``obstacles`` stream).
+
     Raises :class:`ScenarioError` when robots overlap each other, an obstacle
-    or the arena border at the start.
+    or the arena border at the start, or random obstacles find no room.
     """
     space = pymunk.Space(threaded=False)
     space.gravity = (0.0, 0.0)
@@ -354,12 +368,13 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
     walls += drawn
     obstacle_shapes: list[list[pymunk.Shape]] = []
     for k, ob in enumerate(scenario.obstacles):
+        if isinstance(ob, RandomObstacles):
+            obstacle_shapes.append([])   # placed once the robots' starts are known
+            continue
         shapes = _obstacle(space.static_body, ob)
         kind = "wall" if isinstance(ob, WallObstacle) else "obstacle"
         for s in shapes:
-            s.collision_type = WALL if kind == "wall" else OBSTACLE
-            s.friction = scenario.robots.friction
-            s.elasticity = scenario.robots.elasticity
+            _surface(s, scenario, WALL if kind == "wall" else OBSTACLE)
             entity_of[s] = Entity(kind, k)
         space.add(*shapes)
         obstacle_shapes.append(shapes)
@@ -367,6 +382,12 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
     rb = scenario.robots
     pos = formation_positions(rb, rng)
     _check_start(space, scenario, pos)
+    placed = _place_random(space, scenario, pos, obstacle_rng)
+    for k, pairs in placed.items():
+        for j, (_, s) in enumerate(pairs):
+            _surface(s, scenario, OBSTACLE)
+            entity_of[s] = Entity("obstacle", k, j)
+        obstacle_shapes[k] = [s for _, s in pairs]
     kinematic = scenario.physics.contacts == "kinematic"
     if kinematic:
         from .contacts import KinematicWorld, free_bodies  # contacts builds on this module
@@ -384,9 +405,26 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
     parts = dict(space=space, robots=rb, bodies=bodies, shapes=shapes, controls=controls,
                  joints=joints, entity_of=entity_of, obstacle_shapes=obstacle_shapes,
                  wall_shapes=walls)
-    if kinematic:
-        return KinematicWorld(**parts, dt=scenario.dt)
-    return World(**parts)
+    world = KinematicWorld(**parts, dt=scenario.dt) if kinematic else World(**parts)
+    world.placed = {k: [ob for ob, _ in pairs] for k, pairs in placed.items()}
+    return world
+
+
+def _surface(s: pymunk.Shape, sc: Scenario, collision_type: int) -> None:
+    s.collision_type = collision_type
+    s.friction = sc.robots.friction
+    s.elasticity = sc.robots.elasticity
+
+
+def _place_random(space: pymunk.Space, sc: Scenario, starts: np.ndarray,
+                  rng: np.random.Generator | None) -> dict[int, list]:
+    """Entry index → (spec, shape) of each random obstacle (:mod:`.placement`)."""
+    entries = [(k, ob) for k, ob in enumerate(sc.obstacles) if isinstance(ob, RandomObstacles)]
+    if not entries:
+        return {}
+    if rng is None:
+        rng = generator(sc.seed, "obstacles")
+    return {k: place(sc, k, ob, space, starts, rng) for k, ob in entries}
 
 
 def _actuated_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
@@ -499,16 +537,33 @@ def static_space(scenario: Scenario) -> pymunk.Space:
         _border(space, scenario)
     _map_walls(space, scenario)
     for ob in scenario.obstacles:
-        space.add(*_obstacle(space.static_body, ob))
+        if not isinstance(ob, RandomObstacles):
+            space.add(*_obstacle(space.static_body, ob))
     return space
 
 
 def check_start(scenario: Scenario, rng: np.random.Generator,
-                space: pymunk.Space | None = None) -> None:
-    """Raise the :class:`ScenarioError` :func:`build_world` would raise with ``rng``, at
-    about a quarter of its cost (no robot bodies): a sweep checks every seed's start.
+                space: pymunk.Space | None = None,
+                obstacle_rng: np.random.Generator | None = None) -> None:
+    """Raise the :class:`ScenarioError` :func:`build_world` would raise with ``rng``
+    (and ``obstacle_rng``), at about a quarter of its cost (no robot bodies): a sweep
+    checks every seed's start.
 
-    space: :func:`static_space` of ``scenario``, to share between seeds.
+    space: :func:`static_space` of ``scenario``, to share between seeds (random
+    obstacles are placed in a fresh one).
     """
-    _check_start(space or static_space(scenario), scenario,
-                 formation_positions(scenario.robots, rng))
+    pos = formation_positions(scenario.robots, rng)
+    _check_start(space or static_space(scenario), scenario, pos)
+    if has_random(scenario):
+        _place_random(static_space(scenario), scenario, pos, obstacle_rng)
+
+
+def random_layout(scenario: Scenario) -> dict[int, list]:
+    """Entry index → the obstacles its ``random`` placement puts down in a world of
+    ``scenario`` (its seed), as :func:`build_world` would, without building one: what
+    the viewer draws for a recorded run."""
+    if not has_random(scenario):
+        return {}
+    pos = formation_positions(scenario.robots, generator(scenario.seed, "formation"))
+    placed = _place_random(static_space(scenario), scenario, pos, None)
+    return {k: [ob for ob, _ in pairs] for k, pairs in placed.items()}

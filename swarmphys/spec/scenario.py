@@ -301,10 +301,65 @@ class WallObstacle(Spec):
     thickness: Pos = 0.05
 
 
+class RandomPlacement(Spec):
+    """``count`` obstacles placed at random from the run's seeded ``obstacles`` generator
+    (:mod:`swarmphys.core.placement`): clear of each other, of the other obstacles and
+    walls, of every robot's start by ``keep_out`` and of the target by ``keep_out``."""
+
+    count: Annotated[int, Field(ge=1, le=MAX_OBSTACLE_SHAPES)]
+    type: Literal["circle", "box"] = "circle"
+    """``circle``, or ``box``: a square, axis-aligned."""
+    size: Pos | tuple[Pos, Pos]
+    """The circle's diameter or the box's side, m; ``[min, max]``: drawn uniformly
+    from that range for each obstacle."""
+    keep_out: NonNeg = 0.0
+    """Smallest gap between an obstacle and a robot's start, or the target's circle, m."""
+    region: tuple[Vec2, Vec2] | None = None
+    """Lower-left and upper-right corners of the box the obstacles lie in; default
+    the arena."""
+
+    @field_validator("size")
+    @classmethod
+    def _ordered_size(cls, v):
+        if isinstance(v, tuple) and v[1] < v[0]:
+            raise ValueError(f"a range [min, max] needs min ≤ max, found {list(v)}")
+        return v
+
+    @field_validator("region")
+    @classmethod
+    def _ordered(cls, v):
+        return v if v is None else RandomFormation._ordered(v)
+
+    @property
+    def size_range(self) -> tuple[float, float]:
+        """(smallest, largest) size, m."""
+        return self.size if isinstance(self.size, tuple) else (self.size, self.size)
+
+
+class RandomObstacles(Spec):
+    """An obstacles list entry ``{random: {count, type, size, keep_out, region}}``."""
+
+    random: RandomPlacement
+
+
+def _obstacle_form(value: Any) -> str | None:
+    if isinstance(value, dict):
+        return "random[placement]" if "random" in value else value.get("type")
+    if isinstance(value, RandomObstacles):
+        return "random[placement]"
+    return getattr(value, "type", None)
+
+
 Obstacle = Annotated[
-    Union[CircleObstacle, BoxObstacle, PolygonObstacle, WallObstacle],
-    Field(discriminator="type"),
+    Union[Annotated[CircleObstacle, Tag("circle")], Annotated[BoxObstacle, Tag("box")],
+          Annotated[PolygonObstacle, Tag("polygon")], Annotated[WallObstacle, Tag("wall")],
+          Annotated[RandomObstacles, Tag("random[placement]")]],
+    Discriminator(_obstacle_form, custom_error_type="obstacle_type",
+                  custom_error_message="expected an obstacle with type circle, box, polygon "
+                                       "or wall, or a {random: {...}} entry"),
 ]
+"""One entry of ``obstacles``: a shape by its ``type``, or a random placement (the tag
+``random[placement]`` is stripped from error messages like every union-member name)."""
 
 
 # --- task --------------------------------------------------------------------
@@ -600,7 +655,14 @@ class Scenario(Spec):
                             f"{key}.points: points {i + 1} and {i + 2} are {length:.4g} m "
                             f"apart; a wall segment must be at least {smallest:.4g} m long "
                             f"({rel})")
-            shapes += len(ob.points) - 1 if isinstance(ob, WallObstacle) else 1
+            elif isinstance(ob, RandomObstacles):
+                small(f"{key}.random.size", "size", ob.random.size_range[0])
+            if isinstance(ob, WallObstacle):
+                shapes += len(ob.points) - 1
+            elif isinstance(ob, RandomObstacles):
+                shapes += ob.random.count
+            else:
+                shapes += 1
         if shapes > MAX_OBSTACLE_SHAPES:
             raise ValueError(f"obstacles: {shapes:,} shapes (a wall of k points is k − 1); "
                              f"at most {MAX_OBSTACLE_SHAPES:,}")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-STREAMS = ("formation", "sensors", "faults", "communication", "soak_laps")
+STREAMS = ("formation", "sensors", "faults", "communication", "soak_laps", "obstacles")
 """Purposes, in the order of their child index."""
 
 

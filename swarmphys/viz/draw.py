@@ -22,9 +22,17 @@ import numpy as np
 from ..core.events import CATEGORIES
 from ..core.snapshot import FLASH_STEPS, Snapshot
 from ..core.status import Status
+from ..core.world import random_layout
 from ..errors import MissingDependencyError
 from ..sensing.lidar import ray_angles
-from ..spec.scenario import BoxObstacle, CircleObstacle, PolygonObstacle, Scenario, WallObstacle
+from ..spec.scenario import (
+    BoxObstacle,
+    CircleObstacle,
+    PolygonObstacle,
+    RandomObstacles,
+    Scenario,
+    WallObstacle,
+)
 
 BACKGROUND = (215, 215, 210)
 FLOOR = (255, 255, 255)
@@ -206,7 +214,7 @@ def _draw_arena(pygame, surface, sc: Scenario, tf: Transform) -> None:
         for x0, y0, x1, y1 in walls.rects.tolist():
             pygame.draw.polygon(surface, OBSTACLE,
                                 tf.to_px([(x0, y0), (x1, y0), (x1, y1), (x0, y1)]).tolist())
-    for ob in sc.obstacles:
+    for ob in _concrete_obstacles(sc):
         if isinstance(ob, CircleObstacle):
             pygame.draw.circle(surface, OBSTACLE, tuple(tf.to_px(ob.center)),
                                tf.length(ob.radius))
@@ -223,6 +231,26 @@ def _draw_arena(pygame, surface, sc: Scenario, tf: Transform) -> None:
                                            bottom - top + 4), 2)
     t = sc.target
     pygame.draw.circle(surface, TARGET, tuple(tf.to_px(t.center)), tf.length(t.radius))
+
+
+_LAYOUTS: dict[str, dict[int, list]] = {}
+
+
+def _concrete_obstacles(sc: Scenario) -> list:
+    """The scenario's obstacles, each random entry replaced by the obstacles it places
+    with the scenario's seed (worked out once per scenario)."""
+    if not any(isinstance(ob, RandomObstacles) for ob in sc.obstacles):
+        return list(sc.obstacles)
+    key = sc.digest()
+    if key not in _LAYOUTS:
+        if len(_LAYOUTS) > 8:
+            _LAYOUTS.clear()
+        _LAYOUTS[key] = random_layout(sc)
+    layout = _LAYOUTS[key]
+    out = []
+    for k, ob in enumerate(sc.obstacles):
+        out.extend(layout.get(k, []) if isinstance(ob, RandomObstacles) else [ob])
+    return out
 
 
 def _outline(ob) -> list[tuple[float, float]]:

@@ -212,16 +212,16 @@ def _apply(data: dict, text: str) -> dict:
 def _check_starts(sc: Scenario, seeds: list[int], path: str, lines: dict,
                   point: dict | None = None) -> None:
     """Check the start of the world of ``sc`` with every seed, as building the world in
-    the run would: a formation with ``jitter`` or ``type: random`` may fit with one seed
-    and not with another. Raises a :class:`ScenarioError` naming the file, the grid
-    point and the seeds that fail."""
+    the run would: a formation with ``jitter`` or ``type: random``, or random obstacles,
+    may fit with one seed and not with another. Raises a :class:`ScenarioError` naming
+    the file, the grid point and the seeds that fail."""
     from ...core.world import check_start, static_space
 
     space = static_space(sc)
     failed: list[tuple[int, ScenarioError]] = []
     for s in seeds:
         try:
-            check_start(sc, generator(s, "formation"), space)
+            check_start(sc, generator(s, "formation"), space, generator(s, "obstacles"))
         except ScenarioError as e:
             failed.append((s, e))
     if not failed:
