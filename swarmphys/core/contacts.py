@@ -74,9 +74,13 @@ class KinematicWorld(World):
         return self._applied
 
     def velocity_of(self, shape: pymunk.Shape) -> pymunk.Vec2d:
-        """Velocity of the body of ``shape`` in this step, m/s (zero but for moving robots)."""
+        """Velocity of the body of ``shape`` in this step, m/s (zero but for moving robots
+        and moving obstacles)."""
         e = self.entity_of[shape]
         if e.kind != "robot":
+            for _, m in self.movers:
+                if m.body is shape.body:
+                    return pymunk.Vec2d(*m.velocity)
             return pymunk.Vec2d(0.0, 0.0)
         v = self._applied[e.index]
         return pymunk.Vec2d(float(v[0]), float(v[1]))
@@ -113,23 +117,35 @@ class KinematicWorld(World):
     def detection_substeps(self) -> int:
         """Substeps this step needs so that no robot moves more than half a radius
         in one: ``max(1, ceil(2 v dt / r))``, v the fastest applied speed."""
-        needed = math.ceil(2.0 * _fastest(self._applied) * self.dt / self.radius - 1e-12)
+        fastest = max(_fastest(self._applied), self.obstacle_speed())
+        needed = math.ceil(2.0 * fastest * self.dt / self.radius - 1e-12)
         return min(max(1, needed), MAX_SUBSTEPS)
 
     def step(self, dt: float, substeps: int) -> None:
         """Move every robot by velocity × ``self.dt`` in ``substeps`` equal parts,
         letting pymunk detect contacts after each; the last part lands exactly on
         ``p + V·dt``. ``dt`` (= ``self.dt / substeps``) is pymunk's substep."""
+        self.begin_obstacles()
         state = self._read()
-        rows = self._rows
+        rows, velocity = self._rows, self._applied
+        if self.movers:   # moved by their written positions too, not by pymunk
+            rows = np.concatenate([rows, [self._row_of(m.body) for _, m in self.movers]])
+            velocity = np.vstack([velocity, [m.velocity for _, m in self.movers]])
+            for _, m in self.movers:
+                m.body.velocity = (0.0, 0.0)
         space_step = self.space.step
         buf = self._pos_write
         for k in range(1, substeps + 1):
             buf.clear()
-            buf.set_float_buf(_positions(state, rows, self._applied, self.dt, k, substeps))
+            buf.set_float_buf(_positions(state, rows, velocity, self.dt, k, substeps))
             pb.set_space_bodies(self.space, pb.BodyFields.POSITION, buf)
             space_step(dt)
+        self._end_obstacles()
         self._raw = self._pos = self._vel = None
+
+    def _row_of(self, body: pymunk.Body) -> int:
+        """The batch row of ``body`` (after :meth:`_read`)."""
+        return self._body_rows[body.id]
 
     def _forget(self, i: int, stays: bool) -> None:
         self._applied[i] = 0.0

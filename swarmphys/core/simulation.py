@@ -121,8 +121,9 @@ class Simulation:
     robot is active, the run ends (`all_done`) and the step is not counted.
 
     (2) As many substeps as `physics.substep_rule` asks (SPEC §1.5): `speed`
-    from the fastest robot, `closing` from the fastest approach of robots that
-    can touch within the step. Collision callbacks only record: the world
+    from the fastest robot (or moving or pushable obstacle), `closing` from the
+    fastest approach of robots that can touch within the step (with moving or
+    pushable obstacles, `closing` falls back to `speed`). Collision callbacks only record: the world
     changes between phases, never inside the physics. With a physical leader
     (`leader: {type: robot}`) the leader is that robot while it is active.
 
@@ -274,7 +275,8 @@ class Simulation:
         (kinematic contacts: as many as contact detection needs, :mod:`swarmphys.core.contacts`)."""
         self.closing: ClosingRule | None = (
             ClosingRule(sc, self.world)
-            if sc.physics.substep_rule == "closing" and self.world.rigid else None)
+            if sc.physics.substep_rule == "closing" and self.world.rigid
+            and not (self.world.movers or self.world.pushed) else None)
         self.max_substeps = 0
         n = self.world.count
         self.status = np.full(n, Status.ACTIVE, dtype=np.int8)
@@ -547,7 +549,10 @@ class Simulation:
         if not self.world.rigid:
             self.substeps = self.world.detection_substeps()
         elif self.closing is None:
-            self.substeps = self.scenario.substeps(_speed_bound(now.velocities, command))
+            fastest = _speed_bound(now.velocities, command)
+            if self.world.movers or self.world.pushed:
+                fastest = max(fastest, self.world.obstacle_speed())
+            self.substeps = self.scenario.substeps(fastest)
         else:
             self.substeps = self.closing.substeps(now.positions, now.velocities, now.robots,
                                                   command)

@@ -10,7 +10,7 @@ pixels. Nothing here imports pygame; nothing here changes the simulation.
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -36,6 +36,8 @@ class Snapshot:
         :data:`~swarmphys.core.events.CATEGORIES`.
     flashes: (K, 3) x, y (m) and age (steps, 0 = this step) of the collision
         events of the last :data:`FLASH_STEPS` steps.
+    obstacles: (M, 3) x, y (m) and angle (rad) of each moving or pushable obstacle, in
+        the order of the obstacles list (none without them).
     """
 
     step: int
@@ -46,6 +48,7 @@ class Snapshot:
     readings: np.ndarray
     collision_counts: tuple[int, ...]
     flashes: np.ndarray
+    obstacles: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
 
 def from_simulation(sim) -> Snapshot:
@@ -64,7 +67,8 @@ def from_simulation(sim) -> Snapshot:
         leader=np.full(2, np.nan) if leader is None else np.array(leader, dtype=float),
         readings=np.asarray(sim.readings, dtype=np.float32),
         collision_counts=tuple(counts[c]["events"] for c in CATEGORIES),
-        flashes=np.array(recent[::-1], dtype=float).reshape(-1, 3))
+        flashes=np.array(recent[::-1], dtype=float).reshape(-1, 3),
+        obstacles=sim.world.obstacle_poses())
 
 
 class Trail:

@@ -41,10 +41,14 @@ class TrajectoryRecorder:
         self.status: list[np.ndarray] = []
         self.leader: list[np.ndarray] = []
         self.readings: list[np.ndarray] = []
+        self.obstacles: list[np.ndarray] = []
+        """Poses of moving and pushable obstacles (:meth:`World.obstacle_poses
+        <swarmphys.core.world.World.obstacle_poses>`); empty without them."""
 
     def on_phase(self, sim, phase: str) -> None:
         if phase == "reset":
-            for rows in (self.positions, self.status, self.leader, self.readings):
+            for rows in (self.positions, self.status, self.leader, self.readings,
+                         self.obstacles):
                 rows.clear()
         elif len(self.positions) > sim.steps:
             return  # the step ended before its physics: nothing moved
@@ -54,11 +58,17 @@ class TrajectoryRecorder:
         self.leader.append(np.full(2, np.nan) if lp is None
                            else np.asarray(lp, dtype=float).copy())
         self.readings.append(sim.readings.astype(np.float32))
+        if sim.world.movers or sim.world.pushed:
+            self.obstacles.append(sim.world.obstacle_poses())
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The recorded rows stacked: positions, status, leader, readings."""
-        return {"positions": np.stack(self.positions), "status": np.stack(self.status),
-                "leader": np.stack(self.leader), "readings": np.stack(self.readings)}
+        """The recorded rows stacked: positions, status, leader, readings, and
+        obstacles when there are moving or pushable ones."""
+        out = {"positions": np.stack(self.positions), "status": np.stack(self.status),
+               "leader": np.stack(self.leader), "readings": np.stack(self.readings)}
+        if self.obstacles:
+            out["obstacles"] = np.stack(self.obstacles)
+        return out
 
 
 def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> None:
@@ -80,7 +90,8 @@ def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> N
                 dt=sim.scenario.dt, radius=sim.scenario.robots.radius,
                 scenario=json.dumps(sim.scenario.to_data(), sort_keys=True),
                 leader=rec["leader"], readings=rec["readings"],
-                collisions=collisions, end_reason=sim.end_reason or "")
+                collisions=collisions, end_reason=sim.end_reason or "",
+                **({"obstacles": rec["obstacles"]} if "obstacles" in rec else {}))
 
     write_file(path, write, what)
 
@@ -114,6 +125,7 @@ class Trajectory:
         self.readings = data.get("readings", np.full((steps_1, n, rays), np.inf, np.float32))
         self.collisions = data.get("collisions", np.empty((0, 4)))
         self.end_reason = str(data.get("end_reason", ""))
+        self.obstacles = data.get("obstacles", np.zeros((steps_1, 0, 3)))
         self._event_steps = self.collisions[:, 0]
         self._event_cats = self.collisions[:, 1].astype(int)
 
@@ -131,7 +143,8 @@ class Trajectory:
             step=k, time=k * self.scenario.dt, positions=self.positions[k],
             status=self.status[k], leader=self.leader[k], readings=self.readings[k],
             collision_counts=tuple(int(c) for c in counts),
-            flashes=np.column_stack([recent[:, 2], recent[:, 3], k - recent[:, 0]]))
+            flashes=np.column_stack([recent[:, 2], recent[:, 3], k - recent[:, 0]]),
+            obstacles=self.obstacles[k])
 
 
 def _stored_scenario(path: str, stored: np.ndarray) -> Scenario:
@@ -179,6 +192,11 @@ def _check_arrays(path: str, data: dict, scenario: Scenario) -> tuple[int, int]:
     for name, (shape, kind) in shapes.items():
         if name in data and (data[name].shape != shape or data[name].dtype.kind != kind):
             raise bad(name, f"floats of shape {shape}")
+    mobile = sum(1 for ob in scenario.obstacles if not getattr(ob, "fixed", True))
+    if "obstacles" in data and (data["obstacles"].shape != (steps_1, mobile, 3)
+                                or data["obstacles"].dtype.kind != "f"):
+        raise bad("obstacles", f"floats of shape {(steps_1, mobile, 3)}: x, y, angle of each "
+                               "moving or pushable obstacle")
     if "collisions" in data:
         c = data["collisions"]
         if c.ndim != 2 or c.shape[1] != 4 or c.dtype.kind != "f":

@@ -34,6 +34,7 @@ from ..spec.scenario import (
 from ..spec.seeding import generator
 from .formation import check_separation, formation_positions
 from .jit import kernel
+from .obstacles import Mover, Pushed
 from .placement import has_random, place
 
 ROBOT, OBSTACLE, WALL = 1, 2, 3
@@ -106,6 +107,15 @@ class World:
         self.placed: dict[int, list] = {}
         """Obstacles entry index → the obstacles its ``random`` placement put down
         (:mod:`swarmphys.core.placement`), in member order."""
+        self.movers: list = []
+        """(entry index, :class:`~swarmphys.core.obstacles.Mover`) of each moving obstacle."""
+        self.pushed: list = []
+        """(entry index, :class:`~swarmphys.core.obstacles.Pushed`) of each pushable one."""
+        self.control_dt = 0.0
+        """The control period, s: moving obstacles are on their path at every k × dt."""
+        self.clock = 0
+        """Steps the world has been stepped (moving obstacles' time is clock × dt)."""
+        self._begun = -1
         self.in_world = np.ones(len(bodies), dtype=bool)
         self._read_buf, self._write_buf = pb.Buffer(), pb.Buffer()
         self._rows: np.ndarray | None = None  # batch row of robot i's body (-1: none)
@@ -136,10 +146,54 @@ class World:
 
     def step(self, dt: float, substeps: int) -> None:
         """Advance the physics ``substeps`` × ``space.step(dt)``."""
+        self.begin_obstacles()
         step = self.space.step
         for _ in range(substeps):
             step(dt)
+        self._end_obstacles()
         self._raw = self._pos = self._vel = None
+
+    # --- moving and pushable obstacles (swarmphys.core.obstacles) -----------------
+
+    @property
+    def moving_shapes(self) -> list[pymunk.Shape]:
+        """Obstacle shapes that are not on the static body (moving or pushable)."""
+        return [s for _, o in self.movers + self.pushed for s in o.shapes]
+
+    def begin_obstacles(self) -> None:
+        """Moving obstacles on their path at this step's start, with the velocities of
+        the step (once per step; :meth:`step` calls it if nobody did)."""
+        if self._begun == self.clock or not self.movers:
+            return
+        t = self.clock * self.control_dt
+        for _, m in self.movers:
+            m.begin(t, self.control_dt)
+        self._begun = self.clock
+        self._raw = None
+
+    def _end_obstacles(self) -> None:
+        if self.movers:
+            self.begin_obstacles()   # a step of zero substeps still moves the clock
+            t = (self.clock + 1) * self.control_dt
+            for _, m in self.movers:
+                m.land(t)
+                self.space.reindex_shapes_for_body(m.body)
+        self.clock += 1
+
+    def obstacle_poses(self) -> np.ndarray:
+        """(M, 3) x, y (m) and angle (rad) of each moving or pushable obstacle's centre,
+        in the order of the obstacles list."""
+        mobile = sorted(self.movers + self.pushed, key=lambda e: e[0])
+        return np.array([(*o.body.position, o.body.angle) for _, o in mobile],
+                        dtype=float).reshape(-1, 3)
+
+    def obstacle_speed(self) -> float:
+        """Fastest speed of any point of a moving or pushable obstacle in this step, m/s
+        (0 without them): the substep rule counts it like a robot's."""
+        if not (self.movers or self.pushed):
+            return 0.0
+        self.begin_obstacles()
+        return max(o.speed for _, o in self.movers + self.pushed)
 
     def _read(self) -> np.ndarray:
         """All bodies' [x, y, vx, vy] rows, in pymunk's iteration order."""
@@ -156,6 +210,7 @@ class World:
 
     def _index(self, ids: np.ndarray) -> None:
         row_of = {int(b): r for r, b in enumerate(ids)}
+        self._body_rows = row_of
         self._n_rows = len(ids)
         self._rows = np.array([row_of.get(b.id, -1) for b in self.bodies], dtype=np.intp)
         self._ctl_rows = np.array([row_of.get(c.id, -1) if c is not None else -1
@@ -367,9 +422,18 @@ def build_world(scenario: Scenario, rng: np.random.Generator,
         entity_of[s] = Entity("wall", MAP)
     walls += drawn
     obstacle_shapes: list[list[pymunk.Shape]] = []
+    movers, pushed = [], []
     for k, ob in enumerate(scenario.obstacles):
         if isinstance(ob, RandomObstacles):
             obstacle_shapes.append([])   # placed once the robots' starts are known
+            continue
+        if not getattr(ob, "fixed", True):
+            mobile = _mobile(space, ob)
+            for s in mobile.shapes:
+                _surface(s, scenario, OBSTACLE)
+                entity_of[s] = Entity("obstacle", k)
+            (movers if ob.motion is not None else pushed).append((k, mobile))
+            obstacle_shapes.append(list(mobile.shapes))
             continue
         shapes = _obstacle(space.static_body, ob)
         kind = "wall" if isinstance(ob, WallObstacle) else "obstacle"
@@ -407,7 +471,20 @@ def build_world(scenario: Scenario, rng: np.random.Generator,
                  wall_shapes=walls)
     world = KinematicWorld(**parts, dt=scenario.dt) if kinematic else World(**parts)
     world.placed = {k: [ob for ob, _ in pairs] for k, pairs in placed.items()}
+    world.movers, world.pushed = movers, pushed
+    world.control_dt = scenario.dt
     return world
+
+
+def _mobile(space: pymunk.Space, ob):
+    """A moving or pushable obstacle's body, shapes (and friction joints), in the space."""
+    if ob.motion is not None:
+        m = Mover(ob, ob.motion)
+        space.add(m.body, *m.shapes)
+        return m
+    p = Pushed(ob, ob.pushable, space.static_body)
+    space.add(p.body, *p.shapes, p.pivot, p.gear)
+    return p
 
 
 def _surface(s: pymunk.Shape, sc: Scenario, collision_type: int) -> None:
@@ -538,7 +615,7 @@ def static_space(scenario: Scenario) -> pymunk.Space:
     _map_walls(space, scenario)
     for ob in scenario.obstacles:
         if not isinstance(ob, RandomObstacles):
-            space.add(*_obstacle(space.static_body, ob))
+            space.add(*_obstacle(space.static_body, ob))   # moving ones where they start
     return space
 
 

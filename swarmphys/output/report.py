@@ -69,9 +69,24 @@ def build_report(sim) -> dict[str, Any]:
         "mean_speed": sim.metrics.mean_speed,
         "substeps_max": sim.max_substeps,
         "lidar": sim.lidar.name,
+        **_pushed(sim.world),
         "wall_time_s": sim.wall_time,
         "steps_per_second": sim.steps / sim.wall_time if sim.wall_time > 0 else None,
     }
+
+
+def _pushed(world) -> dict[str, Any]:
+    """``pushable``: each pushable obstacle's displacement, end pose and turn (absent
+    without pushable obstacles, so older scenarios' reports keep their keys)."""
+    if not getattr(world, "pushed", None):
+        return {}
+    rows = []
+    for k, p in world.pushed:
+        x, y = p.body.position
+        rows.append({"obstacle": f"obstacle:{k}", "displacement": p.displacement,
+                     "start": list(p.center), "end": [float(x), float(y)],
+                     "rotation": float(p.body.angle)})
+    return {"pushable": rows}
 
 
 def flat_metrics(report: dict[str, Any]) -> dict[str, Any]:

@@ -100,11 +100,24 @@ class CastLidar(_RayLidar):
             self._static = StaticShapes(world)
             self._static_world = world
         s = self._static
-        return cast_scan(np.asarray(idx, dtype=np.intp),
-                         np.ascontiguousarray(positions, dtype=np.float64),
-                         world.positions(), self._ux, self._uy, self.radius,
-                         self.radius + self.spec.range, s.circles, s.segments,
-                         s.polys, s.poly_count, s.poly_box)
+        idx = np.asarray(idx, dtype=np.intp)
+        positions = np.ascontiguousarray(positions, dtype=np.float64)
+        reach = self.radius + self.spec.range
+        out = cast_scan(idx, positions, world.positions(), self._ux, self._uy, self.radius,
+                        reach, s.circles, s.segments, s.polys, s.poly_count, s.poly_box)
+        moving = world.moving_shapes if (world.movers or world.pushed) else None
+        if moving:
+            # moving and pushable obstacles, where they are now; a reading is monotone in
+            # the ray's alpha, so the smaller of the two scans is the scan of all shapes
+            m = MovingShapes(moving)
+            out = np.minimum(out, cast_scan(idx, positions, _NOBODY, self._ux, self._uy,
+                                            self.radius, reach, m.circles, m.segments,
+                                            m.polys, m.poly_count, m.poly_box))
+        return out
+
+
+_NOBODY = np.empty((0, 2))
+"""No robot centres: the second scan of :meth:`CastLidar.scan` tests obstacles only."""
 
 
 class StaticShapes:
@@ -121,7 +134,8 @@ class StaticShapes:
 
     def __init__(self, world: World) -> None:
         circles, segments, polys = [], [], []
-        shapes = list(world.wall_shapes) + [s for group in world.obstacle_shapes for s in group]
+        shapes = list(world.wall_shapes) + [s for group in world.obstacle_shapes for s in group
+                                            if s.body.body_type == pymunk.Body.STATIC]
         for s in shapes:
             if isinstance(s, pymunk.Circle):
                 circles.append((*s.offset, s.radius))
@@ -143,6 +157,44 @@ class StaticShapes:
             vx, vy = np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1])
             self.polys[p, :, :len(v)] = (vx, vy, *poly_normals(vx, vy))
             self.poly_box[p] = (*v.min(axis=0), *v.max(axis=0))
+
+
+class MovingShapes(StaticShapes):
+    """The shapes of moving and pushable obstacles in world coordinates now, in the
+    layout of :class:`StaticShapes` (read again every scan: they move)."""
+
+    def __init__(self, shapes: list[pymunk.Shape]) -> None:
+        self.circles, planes = world_geometry(shapes)
+        self.segments = np.zeros((0, 7))
+        k = max((p.shape[1] for p in planes), default=0)
+        self.polys = np.zeros((len(planes), 4, k))
+        self.poly_count = np.array([p.shape[1] for p in planes], dtype=np.intp)
+        self.poly_box = np.zeros((len(planes), 4))
+        for i, p in enumerate(planes):
+            self.polys[i, :, :p.shape[1]] = p
+            self.poly_box[i] = (p[0].min(), p[1].min(), p[0].max(), p[1].max())
+
+
+def world_geometry(shapes: list[pymunk.Shape]) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Shapes on moving bodies in world coordinates, with Chipmunk's own arithmetic
+    (``cpTransformPoint`` / ``cpTransformVect`` of the body's transform, whose centre of
+    gravity is 0): circles (C, 3) x, y, radius, and each polygon's (4, K) rows vx, vy,
+    nx, ny, the normals rotated from the local ones as Chipmunk caches them."""
+    circles, polys = [], []
+    for s in shapes:
+        b = s.body
+        rx, ry = b.rotation_vector
+        px, py = b.position
+        if isinstance(s, pymunk.Circle):
+            ox, oy = s.offset
+            circles.append((rx * ox + -ry * oy + px, ry * ox + rx * oy + py, s.radius))
+            continue
+        v = np.array([tuple(p) for p in s.get_vertices()], dtype=float)
+        lx, ly = np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1])
+        nx, ny = poly_normals(lx, ly)
+        polys.append(np.stack([rx * lx + -ry * ly + px, ry * lx + rx * ly + py,
+                               rx * nx + -ry * ny, ry * nx + rx * ny]))
+    return np.array(circles, dtype=float).reshape(-1, 3), polys
 
 
 def add_noise(readings: np.ndarray, spec: LidarSpec, rng: np.random.Generator) -> np.ndarray:

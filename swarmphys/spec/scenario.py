@@ -274,13 +274,79 @@ class Robots(Spec):
 # --- obstacles -----------------------------------------------------------------
 
 
-class CircleObstacle(Spec):
+MAX_ANGULAR_SPEED = 1e6
+"""Largest ``motion.angular_velocity`` magnitude, rad/s."""
+
+
+class Motion(Spec):
+    """A kinematic obstacle's motion (:mod:`swarmphys.core.obstacles`): along
+    ``waypoints`` at ``speed``, turning at ``angular_velocity``, or both. The path
+    starts at the obstacle's own place (a circle's or box's centre, a polygon's
+    centroid) and visits the waypoints in order; ``loop`` then comes straight back
+    to the start and goes round again, ``bounce`` retraces the path backwards."""
+
+    waypoints: Annotated[list[Vec2], Field(min_length=1, max_length=MAX_POLYGON_POINTS)] | \
+        None = None
+    """Points the obstacle's centre visits in order, m."""
+    speed: Pos | None = None
+    """Speed along the path, m/s; required with ``waypoints``."""
+    mode: Literal["loop", "bounce"] = "loop"
+    angular_velocity: Annotated[float, Field(ge=-MAX_ANGULAR_SPEED, le=MAX_ANGULAR_SPEED)] = 0.0
+    """Turning rate about the centre, rad/s counter-clockwise."""
+
+    @model_validator(mode="after")
+    def _moves(self) -> Motion:
+        if self.waypoints is None and self.angular_velocity == 0.0:
+            raise ValueError("a motion needs waypoints (with a speed) or an angular_velocity")
+        if (self.waypoints is None) != (self.speed is None):
+            raise ValueError("waypoints and speed go together: give both or neither")
+        return self
+
+
+class Pushable(Spec):
+    """A dynamic obstacle robots can shove (:mod:`swarmphys.core.obstacles`); the floor
+    holds it back with Coulomb friction."""
+
+    mass: Annotated[float, Field(gt=0)]
+    """kg."""
+    friction: NonNeg = 0.5
+    """Floor friction coefficient μ: pushing it needs more than μ·mass·g (g = 9.81 m/s²)."""
+
+    @field_validator("mass")
+    @classmethod
+    def _mass_in_range(cls, v: float) -> float:
+        if not MASS_MIN <= v <= MASS_MAX:
+            raise ValueError(f"expected a mass from {MASS_MIN:g} to {MASS_MAX:g} kg")
+        return v
+
+
+class _Solid(Spec):
+    """What a circle, box or polygon obstacle may have besides its shape."""
+
+    motion: Motion | None = None
+    """Makes the obstacle kinematic: it follows its path exactly, whatever it meets."""
+    pushable: Pushable | None = None
+    """Makes the obstacle a dynamic body robots can push."""
+
+    @model_validator(mode="after")
+    def _one_kind(self):
+        if self.motion is not None and self.pushable is not None:
+            raise ValueError("an obstacle is either moving (motion) or pushable, not both")
+        return self
+
+    @property
+    def fixed(self) -> bool:
+        """Neither moving nor pushable: on pymunk's static body."""
+        return self.motion is None and self.pushable is None
+
+
+class CircleObstacle(_Solid):
     type: Literal["circle"]
     center: Vec2
     radius: Pos
 
 
-class BoxObstacle(Spec):
+class BoxObstacle(_Solid):
     type: Literal["box"]
     center: Vec2
     size: tuple[Pos, Pos]
@@ -288,7 +354,7 @@ class BoxObstacle(Spec):
     """Rotation about the centre, radians counter-clockwise."""
 
 
-class PolygonObstacle(Spec):
+class PolygonObstacle(_Solid):
     type: Literal["polygon"]
     points: Annotated[list[Vec2], Field(min_length=3, max_length=MAX_POLYGON_POINTS)]
     """Vertices; pymunk uses their convex hull."""
@@ -524,6 +590,17 @@ def polygon_hull(ob: PolygonObstacle) -> list[tuple[float, float]]:
     return [tuple(v) for v in pymunk.Poly(None, [tuple(p) for p in ob.points]).get_vertices()]
 
 
+def obstacle_center(ob) -> tuple[float, float]:
+    """The point a moving or pushable obstacle turns about and its ``motion`` path
+    starts at: a circle's or box's centre, a polygon's (convex hull's) centroid, m."""
+    if isinstance(ob, PolygonObstacle):
+        import pymunk
+
+        c = pymunk.Poly(None, [tuple(p) for p in ob.points]).center_of_gravity
+        return (float(c[0]), float(c[1]))
+    return (float(ob.center[0]), float(ob.center[1]))
+
+
 def _check_outline(key: str, pts: list[tuple[float, float]], smallest: float, rel: str) -> None:
     """A convex outline whose every edge and whose width (2 × area / longest edge)
     are at least ``smallest``: else the lidar's and pymunk's edge normals and
@@ -657,6 +734,8 @@ class Scenario(Spec):
                             f"({rel})")
             elif isinstance(ob, RandomObstacles):
                 small(f"{key}.random.size", "size", ob.random.size_range[0])
+            if isinstance(ob, (CircleObstacle, BoxObstacle, PolygonObstacle)):
+                self._check_solid(key, ob, smallest, rel)
             if isinstance(ob, WallObstacle):
                 shapes += len(ob.points) - 1
             elif isinstance(ob, RandomObstacles):
@@ -666,6 +745,19 @@ class Scenario(Spec):
         if shapes > MAX_OBSTACLE_SHAPES:
             raise ValueError(f"obstacles: {shapes:,} shapes (a wall of k points is k − 1); "
                              f"at most {MAX_OBSTACLE_SHAPES:,}")
+
+    def _check_solid(self, key: str, ob, smallest: float, rel: str) -> None:
+        if ob.pushable is not None and self.physics.contacts == "kinematic":
+            raise ValueError(f"{key}.pushable: with physics.contacts: kinematic nothing pushes "
+                             f"back, so no robot could push it; use contacts: rigid")
+        m = ob.motion
+        if m is not None and m.waypoints is not None:
+            pts = [obstacle_center(ob), *m.waypoints]
+            length = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(pts, pts[1:]))
+            if not length >= smallest:
+                raise ValueError(f"{key}.motion.waypoints: the path from the obstacle's "
+                                 f"centre through the waypoints is {length:.4g} m long; at "
+                                 f"least {smallest:.4g} m ({rel})")
 
     @field_validator("behaviors", mode="after")
     @classmethod
@@ -703,6 +795,7 @@ class Scenario(Spec):
         a scenario that does not use a newer key has the data, and so the hash
         and the trajectory file, it had before the key existed (``sweep
         --resume`` compares hashes); loading the data gives the same scenario.
+        So are an obstacle's ``motion`` and ``pushable`` while unset.
         """
         data = self.model_dump(mode="json")
         for (section, key), default in NEUTRAL_DEFAULTS.items():
@@ -710,6 +803,10 @@ class Scenario(Spec):
                 del data[section][key]
         if data["learning"] is None:
             del data["learning"]
+        for ob in data["obstacles"]:
+            for key in ("motion", "pushable"):
+                if key in ob and ob[key] is None:
+                    del ob[key]
         return data
 
     def digest(self) -> str:

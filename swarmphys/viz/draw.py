@@ -32,6 +32,7 @@ from ..spec.scenario import (
     RandomObstacles,
     Scenario,
     WallObstacle,
+    obstacle_center,
 )
 
 BACKGROUND = (215, 215, 210)
@@ -191,7 +192,7 @@ def draw_frame(surface, scenario: Scenario, snap: Snapshot, trail: np.ndarray | 
     bar = bar_height(len(lines)) if lines else 0
     surface.fill(BACKGROUND)
     tf = Transform.fit(scenario.arena.size, width, height - bar)
-    _draw_arena(pygame, surface, scenario, tf)
+    _draw_arena(pygame, surface, scenario, tf, snap.obstacles)
     if options.trails and trail is not None and len(trail) > 1:
         _draw_trails(pygame, surface, trail, tf)
     if options.rays:
@@ -205,7 +206,8 @@ def draw_frame(surface, scenario: Scenario, snap: Snapshot, trail: np.ndarray | 
     return tf
 
 
-def _draw_arena(pygame, surface, sc: Scenario, tf: Transform) -> None:
+def _draw_arena(pygame, surface, sc: Scenario, tf: Transform,
+                poses: np.ndarray | None = None) -> None:
     w, h = sc.arena.size
     (left, top), (right, bottom) = tf.to_px([(0.0, h), (w, 0.0)])
     surface.fill(FLOOR, (left, top, right - left, bottom - top))
@@ -214,7 +216,7 @@ def _draw_arena(pygame, surface, sc: Scenario, tf: Transform) -> None:
         for x0, y0, x1, y1 in walls.rects.tolist():
             pygame.draw.polygon(surface, OBSTACLE,
                                 tf.to_px([(x0, y0), (x1, y0), (x1, y1), (x0, y1)]).tolist())
-    for ob in _concrete_obstacles(sc):
+    for ob in _posed(_concrete_obstacles(sc), poses):
         if isinstance(ob, CircleObstacle):
             pygame.draw.circle(surface, OBSTACLE, tuple(tf.to_px(ob.center)),
                                tf.length(ob.radius))
@@ -231,6 +233,30 @@ def _draw_arena(pygame, surface, sc: Scenario, tf: Transform) -> None:
                                            bottom - top + 4), 2)
     t = sc.target
     pygame.draw.circle(surface, TARGET, tuple(tf.to_px(t.center)), tf.length(t.radius))
+
+
+def _posed(obstacles: list, poses: np.ndarray | None) -> list:
+    """The obstacles with each moving or pushable one where ``poses`` (x, y, angle of its
+    centre, in list order) puts it; as they start when there are no poses."""
+    if poses is None or len(poses) == 0:
+        return obstacles
+    out, rows = [], iter(poses.tolist())
+    for ob in obstacles:
+        if getattr(ob, "fixed", True):
+            out.append(ob)
+            continue
+        x, y, a = next(rows)
+        if isinstance(ob, CircleObstacle):
+            out.append(ob.model_copy(update={"center": (x, y)}))
+        elif isinstance(ob, BoxObstacle):
+            out.append(ob.model_copy(update={"center": (x, y), "angle": ob.angle + a}))
+        else:
+            cx, cy = obstacle_center(ob)
+            c, s = math.cos(a), math.sin(a)
+            pts = [(x + c * (px - cx) - s * (py - cy), y + s * (px - cx) + c * (py - cy))
+                   for px, py in _outline(ob)]
+            out.append(ob.model_copy(update={"points": pts}))
+    return out
 
 
 _LAYOUTS: dict[str, dict[int, list]] = {}
