@@ -38,6 +38,8 @@ class Snapshot:
         events of the last :data:`FLASH_STEPS` steps.
     obstacles: (M, 3) x, y (m) and angle (rad) of each moving or pushable obstacle, in
         the order of the obstacles list (none without them).
+    headings: (N,) robot headings, rad, when the lidar turns with the robots
+        (``robots.lidar.frame: robot``, the rays are drawn from them); else None.
     """
 
     step: int
@@ -49,6 +51,7 @@ class Snapshot:
     collision_counts: tuple[int, ...]
     flashes: np.ndarray
     obstacles: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    headings: np.ndarray | None = None
 
 
 def from_simulation(sim) -> Snapshot:
@@ -68,7 +71,8 @@ def from_simulation(sim) -> Snapshot:
         readings=np.asarray(sim.readings, dtype=np.float32),
         collision_counts=tuple(counts[c]["events"] for c in CATEGORIES),
         flashes=np.array(recent[::-1], dtype=float).reshape(-1, 3),
-        obstacles=sim.world.obstacle_poses())
+        obstacles=sim.world.obstacle_poses(),
+        headings=sim.world.headings() if sim.lidar.robot_frame else None)
 
 
 class Trail:

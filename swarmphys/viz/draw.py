@@ -24,7 +24,6 @@ from ..core.snapshot import FLASH_STEPS, Snapshot
 from ..core.status import Status
 from ..core.world import random_layout
 from ..errors import MissingDependencyError
-from ..sensing.lidar import ray_angles
 from ..spec.scenario import (
     BoxObstacle,
     CircleObstacle,
@@ -308,8 +307,10 @@ def _draw_rays(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> 
     scanned = np.isfinite(snap.positions[:, 0]) & (snap.status == Status.ACTIVE)
     if not np.any(scanned):
         return
-    ang = ray_angles(lid.rays)
-    d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    ang = lid.ray_angles()
+    if snap.headings is not None:  # a robot-frame lidar: the rays turn with each robot
+        ang = snap.headings[scanned][:, None] + ang[None, :]
+    d = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
     pos = snap.positions[scanned][:, None, :]
     reading = snap.readings[scanned].astype(float)
     hit = np.isfinite(reading)
