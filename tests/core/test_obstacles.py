@@ -279,3 +279,23 @@ def test_trajectory_files_keep_the_obstacles_poses(tmp_path):
         np.testing.assert_array_equal(traj.snapshot(k).obstacles, live[k])
     np.testing.assert_allclose(traj.snapshot(10).obstacles, [[1.5, 1.0, 0.5], [2.0, 2.0, 0.0]],
                                atol=1e-12)
+
+
+@pytest.mark.parametrize("feature, words", [
+    ({"obstacles": [{"type": "circle", "center": [2.0, 1.0], "radius": 0.1,
+                     "motion": {"angular_velocity": 1.0}}]}, "motion"),
+    ({"obstacles": [{"type": "circle", "center": [2.0, 1.0], "radius": 0.1,
+                     "pushable": {"mass": 1.0}}]}, "pushable"),
+    ({"obstacles": [{"random": {"count": 2, "size": 0.2, "region": [[2, 0], [3, 2]]}}]},
+     "RandomObstacles"),
+    ("office", "arena.map"),
+])
+def test_the_small_swarm_step_refuses_the_new_obstacles_and_maps(feature, words):
+    """Issue 16's small-swarm step models none of these: such runs take the general step."""
+    from swarmphys import load_scenario
+    from swarmphys.core import small
+
+    sim = Simulation(load_scenario(feature) if isinstance(feature, str)
+                     else scenario(max_steps=3, **feature))
+    assert sim.small is None and words in small.refusal(sim)
+    assert Simulation(scenario(max_steps=3)).small is not None
