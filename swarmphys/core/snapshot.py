@@ -10,7 +10,7 @@ pixels. Nothing here imports pygame; nothing here changes the simulation.
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -36,6 +36,8 @@ class Snapshot:
         :data:`~swarmphys.core.events.CATEGORIES`.
     flashes: (K, 3) x, y (m) and age (steps, 0 = this step) of the collision
         events of the last :data:`FLASH_STEPS` steps.
+    obstacles: (M, 3) x, y (m) and angle (rad) of each moving or pushable obstacle, in
+        the order of the obstacles list (none without them).
     headings: (N,) robot headings, rad, when the lidar turns with the robots
         (``robots.lidar.frame: robot``, the rays are drawn from them); else None.
     """
@@ -48,6 +50,7 @@ class Snapshot:
     readings: np.ndarray
     collision_counts: tuple[int, ...]
     flashes: np.ndarray
+    obstacles: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     headings: np.ndarray | None = None
 
 
@@ -68,6 +71,7 @@ def from_simulation(sim) -> Snapshot:
         readings=np.asarray(sim.readings, dtype=np.float32),
         collision_counts=tuple(counts[c]["events"] for c in CATEGORIES),
         flashes=np.array(recent[::-1], dtype=float).reshape(-1, 3),
+        obstacles=sim.world.obstacle_poses(),
         headings=sim.world.headings() if any(lidar.robot_frame for lidar in sim.lidars)
         else None)
 

@@ -43,12 +43,15 @@ class TrajectoryRecorder:
         self.status: list[np.ndarray] = []
         self.leader: list[np.ndarray] = []
         self.readings: list[np.ndarray] = []
+        self.obstacles: list[np.ndarray] = []
+        """Poses of moving and pushable obstacles (:meth:`World.obstacle_poses
+        <swarmphys.core.world.World.obstacle_poses>`); empty without them."""
         self.headings: list[np.ndarray] = []
 
     def on_phase(self, sim, phase: str) -> None:
         if phase == "reset":
             for rows in (self.positions, self.status, self.leader, self.readings,
-                         self.headings):
+                         self.obstacles, self.headings):
                 rows.clear()
         elif len(self.positions) > sim.steps:
             return  # the step ended before its physics: nothing moved
@@ -58,16 +61,20 @@ class TrajectoryRecorder:
         self.leader.append(np.full(2, np.nan) if lp is None
                            else np.asarray(lp, dtype=float).copy())
         self.readings.append(sim.readings.astype(np.float32))
+        if sim.world.movers or sim.world.pushed:
+            self.obstacles.append(sim.world.obstacle_poses())
         if any(lidar.robot_frame for lidar in sim.lidars):
             self.headings.append(sim.world.headings())
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The recorded rows stacked: positions, status, leader, readings, and headings
-        when they were recorded."""
+        and obstacles when they were recorded."""
         out = {"positions": np.stack(self.positions), "status": np.stack(self.status),
                "leader": np.stack(self.leader), "readings": np.stack(self.readings)}
         if self.headings:
             out["headings"] = np.stack(self.headings)
+        if self.obstacles:
+            out["obstacles"] = np.stack(self.obstacles)
         return out
 
 
@@ -82,7 +89,7 @@ def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> N
     collisions = np.array([(e.step, cat[e.category], e.x, e.y) for e in sim.collisions.events],
                           dtype=float).reshape(-1, 4)
     rec = sim.trajectory.arrays()
-    extra = {"headings": rec["headings"]} if "headings" in rec else {}
+    extra = {k: rec[k] for k in ("headings", "obstacles") if k in rec}
 
     def write(tmp: str) -> None:
         with open(tmp, "wb") as fh:
@@ -127,6 +134,7 @@ class Trajectory:
         self.headings = data.get("headings")
         """(steps+1, N) headings, rad, or None (a world-frame lidar's run)."""
         self.end_reason = str(data.get("end_reason", ""))
+        self.obstacles = data.get("obstacles", np.zeros((steps_1, 0, 3)))
         self._event_steps = self.collisions[:, 0]
         self._event_cats = self.collisions[:, 1].astype(int)
 
@@ -145,6 +153,7 @@ class Trajectory:
             status=self.status[k], leader=self.leader[k], readings=self.readings[k],
             collision_counts=tuple(int(c) for c in counts),
             flashes=np.column_stack([recent[:, 2], recent[:, 3], k - recent[:, 0]]),
+            obstacles=self.obstacles[k],
             headings=None if self.headings is None else self.headings[k])
 
 
@@ -194,6 +203,11 @@ def _check_arrays(path: str, data: dict, scenario: Scenario) -> tuple[int, int]:
     for name, (shape, kind) in shapes.items():
         if name in data and (data[name].shape != shape or data[name].dtype.kind != kind):
             raise bad(name, f"floats of shape {shape}")
+    mobile = sum(1 for ob in scenario.obstacles if not getattr(ob, "fixed", True))
+    if "obstacles" in data and (data["obstacles"].shape != (steps_1, mobile, 3)
+                                or data["obstacles"].dtype.kind != "f"):
+        raise bad("obstacles", f"floats of shape {(steps_1, mobile, 3)}: x, y, angle of each "
+                               "moving or pushable obstacle")
     if "collisions" in data:
         c = data["collisions"]
         if c.ndim != 2 or c.shape[1] != 4 or c.dtype.kind != "f":

@@ -25,14 +25,18 @@ from ..spec.scenario import (
     BoxObstacle,
     CircleObstacle,
     PolygonObstacle,
+    RandomObstacles,
     Robots,
     Scenario,
     WallObstacle,
     box_corners,
 )
+from ..spec.seeding import generator
 from .formation import check_separation, formation_positions
 from .groups import Groups
 from .jit import kernel
+from .obstacles import Mover, Pushed
+from .placement import has_random, place
 
 ROBOT, OBSTACLE, WALL = 1, 2, 3
 """pymunk collision types."""
@@ -44,16 +48,28 @@ BORDER_THICKNESS = 0.5
 _FIELDS = pb.BodyFields.BODY_ID | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
 
 
+ARENA, MAP = -1, -2
+"""Entity indices of the arena border and of the walls of ``arena.map``."""
+
+
 @dataclass(frozen=True)
 class Entity:
     """What a shape belongs to: a robot, an obstacle, or a wall (index into its list;
-    ``index == -1`` is the arena border)."""
+    :data:`ARENA` is the arena border, :data:`MAP` the map's walls)."""
 
     kind: str
     index: int
+    member: int = -1
+    """Which obstacle of a random obstacles entry (``obstacle:k.j``); -1: none."""
 
     def __str__(self) -> str:
-        return "wall:arena" if self.index < 0 else f"{self.kind}:{self.index}"
+        if self.index == ARENA:
+            return "wall:arena"
+        if self.index == MAP:
+            return "wall:map"
+        if self.member >= 0:
+            return f"{self.kind}:{self.index}.{self.member}"
+        return f"{self.kind}:{self.index}"
 
 
 class World:
@@ -92,6 +108,18 @@ class World:
         self.entity_of = entity_of
         self.obstacle_shapes = list(obstacle_shapes)
         self.wall_shapes = list(wall_shapes)
+        self.placed: dict[int, list] = {}
+        """Obstacles entry index → the obstacles its ``random`` placement put down
+        (:mod:`swarmphys.core.placement`), in member order."""
+        self.movers: list = []
+        """(entry index, :class:`~swarmphys.core.obstacles.Mover`) of each moving obstacle."""
+        self.pushed: list = []
+        """(entry index, :class:`~swarmphys.core.obstacles.Pushed`) of each pushable one."""
+        self.control_dt = 0.0
+        """The control period, s: moving obstacles are on their path at every k × dt."""
+        self.clock = 0
+        """Steps the world has been stepped (moving obstacles' time is clock × dt)."""
+        self._begun = -1
         self.in_world = np.ones(len(bodies), dtype=bool)
         self._read_buf, self._write_buf = pb.Buffer(), pb.Buffer()
         self._angle_buf = pb.Buffer()
@@ -132,10 +160,54 @@ class World:
 
     def step(self, dt: float, substeps: int) -> None:
         """Advance the physics ``substeps`` × ``space.step(dt)``."""
+        self.begin_obstacles()
         step = self.space.step
         for _ in range(substeps):
             step(dt)
+        self._end_obstacles()
         self._raw = self._pos = self._vel = None
+
+    # --- moving and pushable obstacles (swarmphys.core.obstacles) -----------------
+
+    @property
+    def moving_shapes(self) -> list[pymunk.Shape]:
+        """Obstacle shapes that are not on the static body (moving or pushable)."""
+        return [s for _, o in self.movers + self.pushed for s in o.shapes]
+
+    def begin_obstacles(self) -> None:
+        """Moving obstacles on their path at this step's start, with the velocities of
+        the step (once per step; :meth:`step` calls it if nobody did)."""
+        if self._begun == self.clock or not self.movers:
+            return
+        t = self.clock * self.control_dt
+        for _, m in self.movers:
+            m.begin(t, self.control_dt)
+        self._begun = self.clock
+        self._raw = None
+
+    def _end_obstacles(self) -> None:
+        if self.movers:
+            self.begin_obstacles()   # a step of zero substeps still moves the clock
+            t = (self.clock + 1) * self.control_dt
+            for _, m in self.movers:
+                m.land(t)
+                self.space.reindex_shapes_for_body(m.body)
+        self.clock += 1
+
+    def obstacle_poses(self) -> np.ndarray:
+        """(M, 3) x, y (m) and angle (rad) of each moving or pushable obstacle's centre,
+        in the order of the obstacles list."""
+        mobile = sorted(self.movers + self.pushed, key=lambda e: e[0])
+        return np.array([(*o.body.position, o.body.angle) for _, o in mobile],
+                        dtype=float).reshape(-1, 3)
+
+    def obstacle_speed(self) -> float:
+        """Fastest speed of any point of a moving or pushable obstacle in this step, m/s
+        (0 without them): the substep rule counts it like a robot's."""
+        if not (self.movers or self.pushed):
+            return 0.0
+        self.begin_obstacles()
+        return max(o.speed for _, o in self.movers + self.pushed)
 
     def _read(self) -> np.ndarray:
         """All bodies' [x, y, vx, vy] rows, in pymunk's iteration order."""
@@ -152,6 +224,7 @@ class World:
 
     def _index(self, ids: np.ndarray) -> None:
         row_of = {int(b): r for r, b in enumerate(ids)}
+        self._body_rows = row_of
         self._n_rows = len(ids)
         self._rows = np.array([row_of.get(b.id, -1) for b in self.bodies], dtype=np.intp)
         self._ctl_rows = np.array([row_of.get(c.id, -1) if c is not None else -1
@@ -356,11 +429,15 @@ def _with_velocities(state, rows, velocity):
     return vel
 
 
-def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
+def build_world(scenario: Scenario, rng: np.random.Generator,
+                obstacle_rng: np.random.Generator | None = None) -> World:
     """Create the space, arena, obstacles and robots of ``scenario``.
 
+    rng: the formation generator; obstacle_rng: the one random obstacles are placed
+    from (default the scenario seed's ``obstacles`` stream).
+
     Raises :class:`ScenarioError` when robots overlap each other, an obstacle
-    or the arena border at the start.
+    or the arena border at the start, or random obstacles find no room.
     """
     space = pymunk.Space(threaded=False)
     space.gravity = (0.0, 0.0)
@@ -374,15 +451,29 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
 
     walls = _border(space, scenario) if scenario.arena.walls else []
     for s in walls:
-        entity_of[s] = Entity("wall", -1)
+        entity_of[s] = Entity("wall", ARENA)
+    drawn = _map_walls(space, scenario)
+    for s in drawn:
+        entity_of[s] = Entity("wall", MAP)
+    walls += drawn
     obstacle_shapes: list[list[pymunk.Shape]] = []
+    movers, pushed = [], []
     for k, ob in enumerate(scenario.obstacles):
+        if isinstance(ob, RandomObstacles):
+            obstacle_shapes.append([])   # placed once the robots' starts are known
+            continue
+        if not getattr(ob, "fixed", True):
+            mobile = _mobile(space, ob)
+            for s in mobile.shapes:
+                _surface(s, scenario, OBSTACLE)
+                entity_of[s] = Entity("obstacle", k)
+            (movers if ob.motion is not None else pushed).append((k, mobile))
+            obstacle_shapes.append(list(mobile.shapes))
+            continue
         shapes = _obstacle(space.static_body, ob)
         kind = "wall" if isinstance(ob, WallObstacle) else "obstacle"
         for s in shapes:
-            s.collision_type = WALL if kind == "wall" else OBSTACLE
-            s.friction = first.friction
-            s.elasticity = first.elasticity
+            _surface(s, scenario, WALL if kind == "wall" else OBSTACLE)
             entity_of[s] = Entity(kind, k)
         space.add(*shapes)
         obstacle_shapes.append(shapes)
@@ -390,6 +481,12 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
     groups = Groups.of_scenario(scenario)
     pos = start_positions(scenario, rng)
     _check_start(space, scenario, pos)
+    placed = _place_random(space, scenario, pos, obstacle_rng)
+    for k, pairs in placed.items():
+        for j, (_, s) in enumerate(pairs):
+            _surface(s, scenario, OBSTACLE)
+            entity_of[s] = Entity("obstacle", k, j)
+        obstacle_shapes[k] = [s for _, s in pairs]
     kinematic = scenario.physics.contacts == "kinematic"
     bodies, controls, joints = [], [], []
     if kinematic:
@@ -410,9 +507,39 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
     parts = dict(space=space, robots=first, bodies=bodies, shapes=shapes, controls=controls,
                  joints=joints, entity_of=entity_of, obstacle_shapes=obstacle_shapes,
                  wall_shapes=walls, groups=groups)
-    if kinematic:
-        return KinematicWorld(**parts, dt=scenario.dt)
-    return World(**parts)
+    world = KinematicWorld(**parts, dt=scenario.dt) if kinematic else World(**parts)
+    world.placed = {k: [ob for ob, _ in pairs] for k, pairs in placed.items()}
+    world.movers, world.pushed = movers, pushed
+    world.control_dt = scenario.dt
+    return world
+
+
+def _mobile(space: pymunk.Space, ob):
+    """A moving or pushable obstacle's body, shapes (and friction joints), in the space."""
+    if ob.motion is not None:
+        m = Mover(ob, ob.motion)
+        space.add(m.body, *m.shapes)
+        return m
+    p = Pushed(ob, ob.pushable, space.static_body)
+    space.add(p.body, *p.shapes, p.pivot, p.gear)
+    return p
+
+
+def _surface(s: pymunk.Shape, sc: Scenario, collision_type: int) -> None:
+    s.collision_type = collision_type
+    s.friction = sc.groups[0].friction
+    s.elasticity = sc.groups[0].elasticity
+
+
+def _place_random(space: pymunk.Space, sc: Scenario, starts: np.ndarray,
+                  rng: np.random.Generator | None) -> dict[int, list]:
+    """Entry index → (spec, shape) of each random obstacle (:mod:`.placement`)."""
+    entries = [(k, ob) for k, ob in enumerate(sc.obstacles) if isinstance(ob, RandomObstacles)]
+    if not entries:
+        return {}
+    if rng is None:
+        rng = generator(sc.seed, "obstacles")
+    return {k: place(sc, k, ob, space, starts, rng) for k, ob in entries}
 
 
 def _actuated_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
@@ -467,6 +594,22 @@ def _border(space: pymunk.Space, sc: Scenario) -> list[pymunk.Shape]:
         segs.append(s)
     space.add(*segs)
     return segs
+
+
+def _map_walls(space: pymunk.Space, sc: Scenario) -> list[pymunk.Shape]:
+    """One static box per rectangle of ``arena.map`` (:mod:`swarmphys.spec.maps`)."""
+    walls = sc.arena.map_walls()
+    if walls is None:
+        return []
+    boxes = []
+    for x0, y0, x1, y1 in walls.rects.tolist():
+        s = pymunk.Poly(space.static_body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+        s.collision_type = WALL
+        s.friction = sc.groups[0].friction
+        s.elasticity = sc.groups[0].elasticity
+        boxes.append(s)
+    space.add(*boxes)
+    return boxes
 
 
 def _obstacle(body: pymunk.Body, ob) -> list[pymunk.Shape]:
@@ -525,16 +668,35 @@ def static_space(scenario: Scenario) -> pymunk.Space:
     space = pymunk.Space(threaded=False)
     if scenario.arena.walls:
         _border(space, scenario)
+    _map_walls(space, scenario)
     for ob in scenario.obstacles:
-        space.add(*_obstacle(space.static_body, ob))
+        if not isinstance(ob, RandomObstacles):
+            space.add(*_obstacle(space.static_body, ob))   # moving ones where they start
     return space
 
 
 def check_start(scenario: Scenario, rng: np.random.Generator,
-                space: pymunk.Space | None = None) -> None:
-    """Raise the :class:`ScenarioError` :func:`build_world` would raise with ``rng``, at
-    about a quarter of its cost (no robot bodies): a sweep checks every seed's start.
+                space: pymunk.Space | None = None,
+                obstacle_rng: np.random.Generator | None = None) -> None:
+    """Raise the :class:`ScenarioError` :func:`build_world` would raise with ``rng``
+    (and ``obstacle_rng``), at about a quarter of its cost (no robot bodies): a sweep
+    checks every seed's start.
 
-    space: :func:`static_space` of ``scenario``, to share between seeds.
+    space: :func:`static_space` of ``scenario``, to share between seeds (random
+    obstacles are placed in a fresh one).
     """
-    _check_start(space or static_space(scenario), scenario, start_positions(scenario, rng))
+    pos = start_positions(scenario, rng)
+    _check_start(space or static_space(scenario), scenario, pos)
+    if has_random(scenario):
+        _place_random(static_space(scenario), scenario, pos, obstacle_rng)
+
+
+def random_layout(scenario: Scenario) -> dict[int, list]:
+    """Entry index → the obstacles its ``random`` placement puts down in a world of
+    ``scenario`` (its seed), as :func:`build_world` would, without building one: what
+    the viewer draws for a recorded run."""
+    if not has_random(scenario):
+        return {}
+    pos = start_positions(scenario, generator(scenario.seed, "formation"))
+    placed = _place_random(static_space(scenario), scenario, pos, None)
+    return {k: [ob for ob, _ in pairs] for k, pairs in placed.items()}

@@ -19,8 +19,9 @@ from swarmphys.spec import catalog
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE_SCENARIOS = ROOT / "swarmphys" / "scenarios"
-EXPECTED = ["corridor", "crowd100", "crowd1000", "crowd10000", "groups", "leader_failure/physical",
-            "leader_failure/virtual", "paper/square9", "paper/square9_kinematic", "square9"]
+EXPECTED = ["corridor", "crowd100", "crowd1000", "crowd10000", "groups",
+            "leader_failure/physical", "leader_failure/virtual", "office", "paper/square9",
+            "paper/square9_kinematic", "square9"]
 
 
 def cli(capsys, *argv) -> tuple[int, str, str]:
