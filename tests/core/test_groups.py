@@ -223,3 +223,19 @@ def test_each_group_scans_in_its_own_lidar_frame_and_field_of_view():
     assert np.isinf(np.delete(world_frame.readings[0], 0)).all()
     assert np.isinf(robot_frame.readings).all()
     assert robot_frame.ray_angles.tolist() == pytest.approx([-half, -half / 2, 0, half / 2, half])
+
+
+def test_random_obstacles_keep_clear_of_every_groups_target_and_waypoints():
+    """40 random circles of diameter 0.2 m in a 4 × 2 m arena with keep_out 0.1 m: none
+    closer than target radius + keep_out + 0.1 m to west's target, east's target or
+    east's waypoint, nor than 0.2 + 0.1 + 0.1 m (the largest robot radius) to a robot."""
+    data = _crossing(obstacles=[{"random": {"count": 40, "size": 0.2, "keep_out": 0.1}}])
+    data["robots"][1]["waypoints"] = [[2.0, 0.4], [0.5, 1.0]]
+    sim = Simulation(scenario_from_data(data))
+    centres = np.array([s.offset for s in sim.world.obstacle_shapes[0]])
+    assert len(centres) == 40
+    for point in ((3.5, 1.0), (0.5, 1.0), (2.0, 0.4)):
+        assert (np.hypot(*(centres - point).T) >= 0.3 + 0.1 + 0.1 - 1e-12).all()
+    starts = sim.world.positions()
+    d = np.hypot(*(centres[:, None, :] - starts[None, :, :]).transpose(2, 0, 1))
+    assert (d >= 0.2 + 0.1 + 0.1 - 1e-12).all()
