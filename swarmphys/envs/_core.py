@@ -20,6 +20,8 @@ from .observations import DEFAULT_OBSERVATION, ObservationLayout
 from .rewards import CATEGORIES, Reward, StepOutcome
 
 _CATEGORY_INDEX = {c: k for k, c in enumerate(CATEGORIES)}
+ACTIVE, ARRIVED, CRASHED, FAILED = (int(s) for s in (Status.ACTIVE, Status.ARRIVED,
+                                                     Status.CRASHED, Status.FAILED))
 
 ScenarioLike = Union[Scenario, str, os.PathLike]
 """A Scenario, a scenario file's path, or a built-in scenario's name."""
@@ -44,11 +46,15 @@ class PolicyController:
         self.base = Controller(scenario) if residual else None
         self.max_speed = scenario.robots.max_speed
         self.action: np.ndarray | None = None
+        self.slow = True
+        """False when no row of ``action`` is over the limit (the env checked it)."""
 
     def command(self, obs) -> np.ndarray:
         v = self.action
         if self.base is not None:
             v = self.base.command(obs) + v
+        elif not self.slow:
+            return v
         speed = np.hypot(v[:, 0], v[:, 1])
         over = speed > self.max_speed * (1.0 + CLIP_TOLERANCE)
         if over.any():
@@ -90,6 +96,8 @@ class SwarmCore:
             key = "reward" if reward is not None else "learning.reward"
             self.reward = Reward(reward if reward is not None
                                  else (learning.reward if learning else None), key)
+        self._fast_reward = self.reward if isinstance(self.reward, Reward) \
+            and self.reward.compiled else None
         self.residual = bool(residual if residual is not None
                              else (learning.residual if learning else False))
         self.keep_finished = bool(keep_finished if keep_finished is not None
@@ -98,6 +106,8 @@ class SwarmCore:
         self.max_speed = sc.robots.max_speed
         self._target = np.asarray(sc.target.center, dtype=float)
         self._radius = sc.target.radius
+        self._limit = self.max_speed * (1.0 + CLIP_TOLERANCE)
+        self._target_xyr = (float(self._target[0]), float(self._target[1]), float(self._radius))
         self.policy = PolicyController(sc, self.residual)
         self.sim = Simulation(sc, controller=lambda s: self._bind(s))
         self._seed: int | None = None
@@ -124,7 +134,7 @@ class SwarmCore:
     def _observe(self) -> None:
         sim = self.sim
         if sim.begin_step():
-            self.alive = np.flatnonzero(sim.active)
+            self.alive = _active_rows(sim.status)
             self.obs = self.layout.build(sim.sensed)
         else:
             self.alive = np.arange(0)
@@ -153,42 +163,65 @@ class SwarmCore:
 
     # --- one step -----------------------------------------------------------------
 
-    def check_actions(self, actions: np.ndarray) -> np.ndarray:
-        """(M, 2) actions of the alive robots as float64 in [-1, 1] (clipped), or a
-        ValueError naming the robot."""
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, list[list[dict]] | None]:
+        """Advance one step with (M, 2) actions of ``alive`` in [-1, 1] (× ``max_speed``:
+        target velocities; clipped). Returns the rewards (M,) and each robot's collision
+        events of the step (None when the step had none). A wrong shape or a non-finite
+        action raises ValueError naming the robot, before anything is stepped."""
+        sim = self.sim
+        robots = self.alive
+        m = len(robots)
+        if m == 0:
+            raise ValueError("step: the episode has ended; call reset()")
         a = np.asarray(actions)
-        m = len(self.alive)
         if a.dtype.kind not in "fiu" or a.shape != (m, 2):
             raise ValueError(f"actions: expected {m} × 2 real numbers (one (vx, vy) in "
                              f"[-1, 1] per alive robot), found an array of shape {a.shape} "
                              f"and dtype {a.dtype}")
-        a = a.astype(float, copy=False)
-        if not np.isfinite(a).all():
-            bad = np.flatnonzero(~np.isfinite(a).all(axis=1))[0]
-            raise ValueError(f"robot_{int(self.alive[bad])}: action "
+        if a.dtype != np.float64:
+            a = a.astype(np.float64)
+        tx, ty, radius = self._target_xyr
+        command = np.empty((m, 2))
+        before = np.empty(m)
+        bad = _take_actions(a, self.max_speed, self._limit, sim.sensed.positions, tx, ty, radius,
+                            command, before)
+        if bad >= 0:
+            raise ValueError(f"robot_{int(robots[bad])}: action "
                              f"{tuple(a[bad].tolist())} is not finite")
-        return np.minimum(np.maximum(a, -1.0), 1.0)
-
-    def step(self, actions: np.ndarray) -> tuple[StepOutcome, np.ndarray, list[list[dict]]]:
-        """Advance one step with (M, 2) actions of ``alive`` in [-1, 1] (× ``max_speed``:
-        target velocities). Returns the outcome, the rewards (M,) and each robot's
-        collision events of the step."""
-        sim = self.sim
-        if len(self.alive) == 0:
-            raise ValueError("step: the episode has ended; call reset()")
-        robots = self.alive
-        a = self.check_actions(actions)
-        before = self._edge_distance(sim.sensed.positions)
-        n_events = len(sim.collisions.events)
-        n_episodes = sum(sim.collisions.episodes.values())
-        self.policy.action = a * self.max_speed
+        collisions = sim.collisions
+        n_events = len(collisions.events)
+        n_episodes = sum(collisions.episodes.values())
+        self.policy.action = command
+        self.policy.slow = bad == -2
         sim.step()
-        steps = sim.steps
         self._observe()
-        episodes = np.zeros((len(robots), 3))
-        events = np.zeros((len(robots), 3))
-        per_robot: list[list[dict]] = [[] for _ in robots]
-        new = sim.collisions.events[n_events:]
+        after = np.empty(m)
+        arrived = np.empty(m, np.bool_)
+        _outcome(sim.positions, sim.status, sim.arrival_step, robots, sim.steps, tx, ty,
+                 radius, after, arrived)
+        new = collisions.events[n_events:]
+        rewards = None
+        if not new and self._fast_reward is not None:
+            rewards = self._fast_reward.no_collisions(before, after, arrived)
+        if rewards is None:
+            rewards = self._reward_of(self._outcome(robots, before, after, arrived, new,
+                                                    n_episodes), m)
+        per_robot = None
+        if new:
+            per_robot = [[] for _ in range(m)]
+            row = {int(r): k for k, r in enumerate(robots)}
+            for e in new:
+                for who in (e.robot, _robot_of(e.other)):
+                    k = row.get(who)
+                    if k is not None:
+                        per_robot[k].append(asdict(e))
+        return rewards, per_robot
+
+    def _outcome(self, robots, before, after, arrived, new, n_episodes) -> StepOutcome:
+        """The StepOutcome of the step just taken, for a reward that needs it."""
+        m = len(robots)
+        episodes = np.zeros((m, 3))
+        events = np.zeros((m, 3))
         if new:
             row = {int(r): k for k, r in enumerate(robots)}
             for e in new:
@@ -198,24 +231,16 @@ class SwarmCore:
                         c = _CATEGORY_INDEX[e.category]
                         events[k, c] += 1
                         episodes[k, c] += e.episode >= n_episodes
-                        per_robot[k].append(asdict(e))
-        status = sim.status[robots]
-        arrived = sim.arrival_step[robots] == steps
-        after = np.where(arrived | (status == Status.ARRIVED), 0.0,  # removed: NaN position
-                         self._edge_distance(sim.positions[robots]))
-        outcome = StepOutcome(
-            robots=robots, before=before, after=after, episodes=episodes,
-            events=events, arrived=arrived,
-            crashed=status == Status.CRASHED, failed=status == Status.FAILED,
-            dt=sim.scenario.dt)
-        rewards = np.asarray(self.reward(outcome), dtype=float)
-        if rewards.shape != (len(robots),) or not np.isfinite(rewards).all():
-            raise ValueError(f"reward: expected {len(robots)} finite numbers, found "
-                             f"{rewards!r}")
-        return outcome, rewards, per_robot
+        status = self.sim.status[robots]
+        return StepOutcome(robots=robots, before=before, after=after, episodes=episodes,
+                           events=events, arrived=arrived, crashed=status == CRASHED,
+                           failed=status == FAILED, dt=self.scenario.dt)
 
-    def _edge_distance(self, pos: np.ndarray) -> np.ndarray:
-        return _edge_distance(pos, self._target[0], self._target[1], self._radius)
+    def _reward_of(self, outcome: StepOutcome, m: int) -> np.ndarray:
+        rewards = np.asarray(self.reward(outcome), dtype=float)
+        if rewards.shape != (m,) or not np.isfinite(rewards).all():
+            raise ValueError(f"reward: expected {m} finite numbers, found {rewards!r}")
+        return rewards
 
     def report(self, timing: bool = True) -> dict[str, Any]:
         """The run's report (``swarmphys run --report``); ``timing=False`` leaves out the
@@ -225,11 +250,52 @@ class SwarmCore:
 
 
 @njit(cache=True)
-def _edge_distance(pos, tx, ty, radius):
-    """(M,) ``max(0, |p − c| − r)``, m: distance from each centre to the target's edge."""
-    out = np.empty(pos.shape[0])
-    for i in range(pos.shape[0]):
-        out[i] = max(math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
+def _take_actions(a, max_speed, limit, pos, tx, ty, radius, command, before):
+    """Into ``command``: each action clipped to [-1, 1] × ``max_speed`` (m/s); into
+    ``before``: each robot's distance to the target's edge (``max(0, |p − c| − r)``, m).
+    Returns the first row with a non-finite action (then nothing is valid); else −2 if
+    a command's speed exceeds ``limit`` (PolicyController clips it), −1 if none does.
+    ``math.hypot`` here is the C library's, as ``np.hypot``: the same decision."""
+    out = -1
+    for i in range(a.shape[0]):
+        x, y = a[i, 0], a[i, 1]
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return i
+        vx = min(max(x, -1.0), 1.0) * max_speed
+        vy = min(max(y, -1.0), 1.0) * max_speed
+        command[i, 0] = vx
+        command[i, 1] = vy
+        if math.hypot(vx, vy) > limit:
+            out = -2
+        before[i] = max(math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
+    return out
+
+
+@njit(cache=True)
+def _outcome(pos, status, arrival_step, robots, steps, tx, ty, radius, after, arrived):
+    """Into ``arrived``: the robots that arrived in step ``steps``; into ``after``: their
+    distance to the target's edge, 0 once arrived (a removed robot has no position)."""
+    for k in range(robots.shape[0]):
+        i = robots[k]
+        arrived[k] = arrival_step[i] == steps
+        if arrived[k] or status[i] == ARRIVED:
+            after[k] = 0.0
+        else:
+            after[k] = max(math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
+
+
+@njit(cache=True)
+def _active_rows(status):
+    """``np.flatnonzero(status == ACTIVE)``: the robots still in the swarm."""
+    n = 0
+    for s in status:
+        n += s == ACTIVE
+    out = np.empty(n, np.int64)
+    k = 0
+    for i in range(status.shape[0]):
+        if status[i] == ACTIVE:
+            out[k] = i
+            k += 1
     return out
 
 

@@ -51,7 +51,6 @@ class SwarmEnv(gymnasium.Env):
                                             dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (n, 2), dtype=np.float32)
         self._renderer = Renderer(self.core.sim, render_mode, render_size)
-        self._obs = np.zeros((n, lay.width), np.float32)
 
     @property
     def sim(self):
@@ -59,10 +58,12 @@ class SwarmEnv(gymnasium.Env):
         return self.core.sim
 
     def _observation(self) -> np.ndarray:
-        out = self._obs
-        out[:] = 0.0
-        out[self.core.alive] = self.core.obs
-        return out.copy()
+        core = self.core
+        if len(core.alive) == core.n:
+            return core.obs  # a fresh array each step: nothing to copy
+        out = np.zeros((core.n, core.layout.width), np.float32)
+        out[core.alive] = core.obs
+        return out
 
     def _info(self) -> dict:
         alive = np.zeros(self.core.n, bool)
@@ -80,13 +81,13 @@ class SwarmEnv(gymnasium.Env):
         if a.dtype.kind not in "fiu" or a.shape != (core.n, 2):
             raise ValueError(f"action: expected an array of shape ({core.n}, 2) of real "
                              f"numbers, found shape {a.shape} and dtype {a.dtype}")
-        _, rewards, _ = core.step(a[core.alive])
+        alive = core.alive
+        rewards, _ = core.step(a if len(alive) == core.n else a[alive])
         sim = core.sim
         info = self._info()
         if sim.done:
             info["report"] = core.report(timing=False)
-            obs = np.zeros_like(self._obs)
-            obs[:] = core.final_observation(np.arange(core.n))
+            obs = core.final_observation(np.arange(core.n))
         else:
             obs = self._observation()
         if self.render_mode == "human":

@@ -79,6 +79,8 @@ class SwarmParallelEnv(ParallelEnv):
         self._renderer = Renderer(self.core.sim, render_mode, render_size)
         self._zero = np.zeros(lay.width, np.float32)
         self.agents: list[str] = []
+        self._acting: list[str] = []
+        """The agents whose robots act in the next step (``core.alive``), in order."""
 
     @property
     def scenario(self):
@@ -102,17 +104,16 @@ class SwarmParallelEnv(ParallelEnv):
         self.core.reset(seed)
         self._renderer.reset()
         alive = self.core.alive
+        self._acting = [self.possible_agents[i] for i in alive]
         if self.core.keep_finished:
             self.agents = list(self.possible_agents) if len(alive) else []
         else:
-            self.agents = [self.possible_agents[i] for i in alive]
+            self.agents = list(self._acting)
         obs = self._observations()
         return obs, {a: {"status": self._status(self._index[a])} for a in self.agents}
 
     def _observations(self) -> dict[str, np.ndarray]:
-        core = self.core
-        names = self.possible_agents
-        out = {names[i]: row for i, row in zip(core.alive, core.obs)}
+        out = dict(zip(self._acting, self.core.obs))
         for a in self.agents:
             if a not in out:
                 out[a] = self._zero.copy()
@@ -123,23 +124,18 @@ class SwarmParallelEnv(ParallelEnv):
 
     def step(self, actions: dict[str, Any]):
         core = self.core
-        sim = core.sim
         if not self.agents:
             raise ValueError("step: no agent is alive; call reset()")
-        index = self._index
-        live = set(self.possible_agents[i] for i in core.alive)
-        for a in actions:
-            if a not in live and not (core.keep_finished and a in self.agents):
-                what = "not an agent" if a not in index else "not alive"
-                raise ValueError(f"actions: {a!r} is {what}; the alive agents are "
-                                 f"{', '.join(sorted(live, key=index.get)) or 'none'}")
-        missing = [a for a in live if a not in actions]
-        if missing:
-            raise ValueError(f"actions: no action for alive agent(s) "
-                             f"{', '.join(sorted(missing, key=index.get))}")
-        acting = [self.possible_agents[i] for i in core.alive]
+        acting = self._acting
         try:
-            stacked = np.array([actions[a] for a in acting], dtype=float)
+            rows = [actions[a] for a in acting]
+        except (KeyError, TypeError, IndexError):
+            rows = None
+        if rows is None or len(actions) != len(acting):
+            self._check_agents(actions)
+            rows = [actions[a] for a in acting]
+        try:
+            stacked = np.array(rows, dtype=float)
         except (TypeError, ValueError):
             stacked = None
         if stacked is None or stacked.shape != (len(acting), 2):
@@ -148,11 +144,47 @@ class SwarmParallelEnv(ParallelEnv):
                 if shape != (2,):
                     raise ValueError(f"actions[{a!r}]: expected shape (2,), found {shape}")
             raise ValueError("actions: expected real numbers, (vx, vy) in [-1, 1] per agent")
-        _, rew, events = core.step(stacked)
+        rew, events = core.step(stacked)
+        if len(core.alive) == len(acting) and len(self.agents) == len(acting) \
+                and not core.sim.done:
+            # Nobody finished: the agents stay, every one active (the common step).
+            if events is None:
+                infos = {a: {"events": [], "status": "active"} for a in acting}
+            else:
+                infos = {a: {"events": e, "status": "active"} for a, e in zip(acting, events)}
+            out = (dict(zip(acting, core.obs)), dict(zip(acting, rew.tolist())),
+                   dict.fromkeys(acting, False), dict.fromkeys(acting, False), infos)
+        else:
+            out = self._finish_step(acting, rew, events)
+        if self.render_mode == "human":
+            self.render()
+        return out
+
+    def _check_agents(self, actions) -> None:
+        """Raise ValueError for an action of an agent that is not alive or not an agent,
+        or a missing action of an alive agent."""
+        index = self._index
+        live = set(self._acting)
+        for a in actions:
+            if a not in live and not (self.core.keep_finished and a in self.agents):
+                what = "not an agent" if a not in index else "not alive"
+                raise ValueError(f"actions: {a!r} is {what}; the alive agents are "
+                                 f"{', '.join(sorted(live, key=index.get)) or 'none'}")
+        missing = [a for a in live if a not in actions]
+        if missing:
+            raise ValueError(f"actions: no action for alive agent(s) "
+                             f"{', '.join(sorted(missing, key=index.get))}")
+
+    def _finish_step(self, acting: list[str], rew: np.ndarray, events):
+        """The step's dicts when an agent finished, the run ended, or finished agents
+        are kept; updates ``agents``."""
+        core = self.core
+        sim = core.sim
+        index = self._index
         done = sim.done
         report = core.report(timing=False) if done else None
         if done:
-            obs_rows = core.final_observation(np.array([index[a] for a in acting]))
+            obs_rows = core.final_observation(np.array([index[a] for a in acting], np.int64))
         else:
             fresh = dict(zip(core.alive.tolist(), core.obs))
             obs_rows = [fresh.get(index[a], self._zero) for a in acting]
@@ -170,7 +202,7 @@ class SwarmParallelEnv(ParallelEnv):
             else:
                 terms[a] = finished and not keep
             truncs[a] = done and not terms[a]
-            infos[a] = {"events": events[k], "status": status}
+            infos[a] = {"events": events[k] if events is not None else [], "status": status}
         for a in self.agents:
             if a not in rewards:  # kept after finishing (keep_finished)
                 observations[a] = self._zero.copy()
@@ -181,8 +213,7 @@ class SwarmParallelEnv(ParallelEnv):
             for info in infos.values():
                 info["report"] = report
         self.agents = [a for a in self.agents if not (terms[a] or truncs[a])]
-        if self.render_mode == "human":
-            self.render()
+        self._acting = [self.possible_agents[i] for i in core.alive]
         return observations, rewards, terms, truncs, infos
 
     # --- global view ----------------------------------------------------------------

@@ -9,11 +9,13 @@ new collision episode of each category, plus 10 on arrival.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
@@ -103,6 +105,40 @@ def arrival(o: StepOutcome, p: ArrivalParams) -> np.ndarray:
     return p.bonus * o.arrived
 
 
+def _compiled_terms(terms):
+    """(codes, weights, bonus) of terms that are all built-in, else (None, None, None)."""
+    built_in = {0: progress, 1: collisions, 2: arrival}
+    codes = []
+    for fn, _ in terms:
+        code = next((c for c, f in built_in.items() if f is fn), None)
+        if code is None:
+            return None, None, None
+        codes.append(code)
+    return (np.array(codes, np.int64), np.array([p.weight for _, p in terms]),
+            np.array([getattr(p, "bonus", 0.0) for _, p in terms]))
+
+
+@njit(cache=True)
+def _sum_no_collisions(codes, weights, bonus, before, after, arrived, out):
+    """``Σ_t weight_t · f_t`` per robot as :class:`Reward` adds the arrays (from 0, term by
+    term): progress ``before − after``, collisions 0, arrival ``bonus · arrived``.
+    Returns the first robot whose sum is not finite, else −1."""
+    for i in range(out.shape[0]):
+        total = 0.0
+        for k in range(codes.shape[0]):
+            c = codes[k]
+            if c == 0:
+                total += weights[k] * (before[i] - after[i])
+            elif c == 1:
+                total += weights[k] * 0.0
+            else:
+                total += weights[k] * (bonus[k] * (1.0 if arrived[i] else 0.0))
+        out[i] = total
+        if not math.isfinite(total):
+            return i
+    return -1
+
+
 class Reward:
     """A weighted sum of reward terms, from ``{name: params}`` (empty: the default)."""
 
@@ -123,6 +159,26 @@ class Reward:
                 raise ValueError(f"{key}.{name}.{where}: {err['msg']} (found "
                                  f"{err['input']!r})") from None
             self.terms.append((entry.fn, params))
+        self._codes, self._weights, self._bonus = _compiled_terms(self.terms)
+
+    @property
+    def compiled(self) -> bool:
+        """Every term is a built-in one (progress, collisions, arrival): a step without
+        collisions is summed by :meth:`no_collisions` in one compiled pass."""
+        return self._codes is not None
+
+    def no_collisions(self, before: np.ndarray, after: np.ndarray, arrived: np.ndarray
+                      ) -> np.ndarray | None:
+        """The reward of a step in which no robot had a new collision (every
+        ``episodes`` row zero): the same numbers as ``self(outcome)``, the terms summed
+        in the same order. None if a term is not built-in or a sum is not finite."""
+        if self._codes is None:
+            return None
+        out = np.empty(len(before))
+        if _sum_no_collisions(self._codes, self._weights, self._bonus, before, after,
+                              arrived, out) >= 0:
+            return None
+        return out
 
     def __call__(self, outcome: StepOutcome) -> np.ndarray:
         total = np.zeros(len(outcome.robots))

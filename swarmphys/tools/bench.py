@@ -298,24 +298,21 @@ def substep_rules(quick: bool = False) -> list[dict]:
 
 def _env_pair(name: str, kind: str, steps: int) -> tuple[int, float, float]:
     """(steps, CPU s of ``Simulation.step``, CPU s of the env's step) over one fresh run
-    each, the env fed the commands the built-in controller gives (computed outside
-    the timer: a policy's time is not the environment's)."""
+    each, stepped in turn (which goes first alternates) so that both meet the same load
+    on a shared machine. The env is fed the commands the built-in controller gives,
+    computed outside the timer: a policy's time is not the environment's."""
     from ..core.controller import Controller
     from ..envs import SwarmEnv, parallel_env
 
     sc = _endless(name)
     sim = Simulation(sc)
-    c = CLOCK()
-    n = 0
-    while n < steps and sim.step():
-        n += 1
-    t_sim = CLOCK() - c
     env = parallel_env(sc) if kind == "parallel" else SwarmEnv(sc)
     env.reset(seed=sc.seed)
     ctl, speed = Controller(sc), sc.robots.max_speed
     names = [f"robot_{i}" for i in range(sc.robots.count)]
-    t_env = 0.0
-    for _ in range(n):
+    t_sim = t_env = 0.0
+    n = 0
+    while n < steps:
         act = ctl.command(env.sim.sensed) / speed
         alive = np.flatnonzero(env.sim.active)
         if kind == "parallel":
@@ -324,9 +321,20 @@ def _env_pair(name: str, kind: str, steps: int) -> tuple[int, float, float]:
             full = np.zeros((len(names), 2))
             full[alive] = act
             act = full
+        if n % 2:
+            c = CLOCK()
+            env.step(act)
+            t_env += CLOCK() - c
         c = CLOCK()
-        env.step(act)
-        t_env += CLOCK() - c
+        going = sim.step()
+        t_sim += CLOCK() - c
+        if not n % 2:
+            c = CLOCK()
+            env.step(act)
+            t_env += CLOCK() - c
+        n += 1
+        if not going:
+            break
     if not np.array_equal(env.sim.positions, sim.positions, equal_nan=True):
         raise RuntimeError(f"the {kind} env did not follow the simulation on {name}")
     return n, t_sim, t_env
@@ -342,7 +350,8 @@ def env_overhead(quick: bool = False) -> list[dict] | None:
     rows = []
     for name, kind, steps, reps in (("square9", "parallel", WHOLE_SWARM_STEPS["square9"],
                                      1 if quick else 7),
-                                    ("crowd1000", "gym", 5 if quick else 30, 1)):
+                                    ("crowd1000", "gym", 5 if quick else 30,
+                                     1 if quick else 3)):
         _env_pair(name, kind, 3)  # warm-up: kernels loaded, caches filled
         n = t_sim = t_env = 0.0
         for _ in range(reps):

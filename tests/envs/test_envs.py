@@ -307,6 +307,49 @@ def test_reward_selectable_in_yaml_and_pluggable():
         parallel_env(one_robot(), reward={"arrival": {"bonus": "x"}})
 
 
+
+@pytest.mark.parametrize("terms", [None, {"arrival": {"bonus": 2.9, "weight": 0.41},
+                                          "collisions": {"robot_wall": 0.3, "weight": 1.3},
+                                          "progress": {"weight": -0.37}}])
+def test_compiled_reward_equals_the_terms_summed_in_numpy(terms):
+    # The env sums built-in terms in one compiled pass when a step has no collision;
+    # a callable reward takes the general path (StepOutcome, numpy). Same bits.
+    from swarmphys.envs import Reward
+
+    general = Reward(terms)
+    fast = parallel_env(sc_small(), reward=terms)
+    slow = parallel_env(sc_small(), reward=lambda o: general(o))
+    assert fast.core._fast_reward is not None and slow.core._fast_reward is None
+    f_obs, f_rew = _rollout(fast, seed=3, steps=300)
+    s_obs, s_rew = _rollout(slow, seed=3, steps=300)
+    assert len(f_rew) == len(s_rew) > 50
+    for x, y in zip(f_obs + f_rew, s_obs + s_rew):
+        assert x.tobytes() == y.tobytes()
+    assert fast.sim.collisions.events  # the run had collisions (the general path too)
+    assert sum(len(r) for r in f_rew) > 0 and any(r.any() for r in f_rew)
+
+
+def test_actions_scale_to_max_speed_and_clip_to_it():
+    env = parallel_env(sc_small())
+    env.reset(seed=1)
+    v = env.scenario.robots.max_speed
+    env.step({"robot_0": np.array([0.5, -0.25]), "robot_1": np.array([1.0, 1.0]),
+              "robot_2": np.array([3.0, 0.0])})
+    cmd = env.sim.command
+    assert cmd[0].tolist() == [0.5 * v, -0.25 * v]  # well inside: passed unchanged
+    assert np.hypot(*cmd[1]) == pytest.approx(v, rel=1e-12)  # diagonal: clipped to v
+    np.testing.assert_allclose(cmd[1], [v / math.sqrt(2)] * 2, rtol=1e-12)
+    assert cmd[2].tolist() == [v, 0.0]  # component clipped to 1, then exactly v
+
+
+def test_swarm_env_observations_are_not_overwritten_by_later_steps():
+    env = SwarmEnv(sc_small())
+    first, _ = env.reset(seed=2)
+    kept = first.copy()
+    obs, *_ = env.step(np.full((3, 2), 0.5))
+    env.step(np.full((3, 2), 0.5))
+    assert first.tobytes() == kept.tobytes() and not np.array_equal(obs, first)
+
 # --- bad actions ----------------------------------------------------------------------------
 
 def test_bad_actions_are_clear_value_errors():
