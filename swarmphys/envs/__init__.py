@@ -2,7 +2,7 @@
 (:func:`parallel_env`), as one Gymnasium env (:class:`SwarmEnv`), and
 :func:`evaluate` for a population of controllers. docs/guide/learning.md."""
 
-from .evaluate import BehaviorPolicy, episode, evaluate
+from .evaluate import BehaviorPolicy, episode, evaluate, evaluate_population
 from .gym import SwarmEnv
 from .observations import OBSERVATION_TERMS, ObservationLayout, register_observation
 from .parallel import SwarmParallelEnv, parallel_env
@@ -10,4 +10,5 @@ from .rewards import REWARDS, Reward, RewardParams, StepOutcome, register_reward
 
 __all__ = ["OBSERVATION_TERMS", "REWARDS", "BehaviorPolicy", "ObservationLayout", "Reward",
            "RewardParams", "StepOutcome", "SwarmEnv", "SwarmParallelEnv", "episode",
-           "evaluate", "parallel_env", "register_observation", "register_reward"]
+           "evaluate", "evaluate_population", "parallel_env", "register_observation",
+           "register_reward"]

@@ -74,16 +74,18 @@ def episode(policy: Policy, scenario, seed: int, **env_kwargs) -> dict[str, Any]
     return row
 
 
-def _work(policy: Policy, env_kwargs: dict, run_id: int, data: dict, overrides, seed: int,
-          imports: tuple[str, ...] = ()) -> tuple[int, dict | None, str | None]:
-    """One episode as a sweep's work function (module level: picklable with partial)."""
+def _work(policies: tuple[Policy, ...], which: tuple[int, ...], env_kwargs: dict,
+          run_id: int, data: dict, overrides, seed: int, imports: tuple[str, ...] = ()
+          ) -> tuple[int, dict | None, str | None]:
+    """One episode (of policy ``policies[which[run_id]]``) as a sweep's work function
+    (module level: picklable with partial)."""
     try:
         for module in imports:
             importlib.import_module(module)
         from swarmphys import scenario_from_data
 
         sc = scenario_from_data(data, seed=seed)
-        return run_id, episode(policy, sc, seed, **env_kwargs), None
+        return run_id, episode(policies[which[run_id]], sc, seed, **env_kwargs), None
     except Exception as e:  # noqa: BLE001 - the failure becomes the episode's error
         return run_id, None, failure_message(e)
 
@@ -100,24 +102,39 @@ def evaluate(policy: Policy, scenario, seeds: Sequence[int], *, jobs: int = 1,
         ``residual`` as for :func:`~swarmphys.envs.parallel_env`.
     Raises SimulationError naming the first seed whose episode failed.
     """
-    sc: Scenario = resolve_scenario(scenario, max_steps)
-    seeds = [int(s) for s in seeds]
-    runs = [Run(run_id=k, point=0, seed=s, overrides=()) for k, s in enumerate(seeds)]
-    plan = Plan(scenario=sc.name, data=sc.to_data(), params={}, seeds=seeds, points=[{}],
-                scenarios=[sc], runs=runs, columns=[])
-    work = functools.partial(_work, policy, env_kwargs)
-    rows: dict[int, dict] = {}
-    errors = []
+    df = evaluate_population([policy], scenario, seeds, jobs=jobs, scheduler=scheduler,
+                             max_steps=max_steps, **env_kwargs)
+    return df.drop(columns="policy")
+
+
+def evaluate_population(policies: Sequence[Policy], scenario, seeds: Sequence[int], *,
+                        jobs: int = 1, scheduler=None, max_steps: int | None = None,
+                        **env_kwargs) -> pd.DataFrame:
+    """:func:`evaluate` for several policies at once (a generation of an evolution
+    strategy) as one sweep: the workers start once for all the episodes. One row per
+    (policy, seed), policy by policy, each in the order of ``seeds``; column ``policy``
+    is the policy's index in ``policies``."""
     if jobs < 1:
         raise ValueError(f"jobs: expected at least 1, found {jobs}")
+    sc: Scenario = resolve_scenario(scenario, max_steps)
+    seeds = [int(s) for s in seeds]
+    policies = tuple(policies)
+    which = tuple(p for p in range(len(policies)) for _ in seeds)
+    runs = [Run(run_id=k, point=which[k], seed=s, overrides=())
+            for k, s in enumerate(seeds * len(policies))]
+    plan = Plan(scenario=sc.name, data=sc.to_data(), params={}, seeds=seeds,
+                points=[{} for _ in policies], scenarios=[sc], runs=runs, columns=[])
+    work = functools.partial(_work, policies, which, env_kwargs)
+    rows: dict[int, dict] = {}
+    errors = []
     for run, metrics, error in results_of(runs, plan, jobs=jobs, scheduler=scheduler,
                                           work=work):
         if error is None:
-            rows[run.run_id] = metrics
+            rows[run.run_id] = {"policy": which[run.run_id], **metrics}
         else:
-            errors.append((run.seed, error))
+            errors.append((run.run_id, run.seed, error))
     if errors:
-        seed, error = errors[0]
-        raise SimulationError(f"evaluate: {len(errors)} of {len(seeds)} episodes failed; "
+        _, seed, error = min(errors)
+        raise SimulationError(f"evaluate: {len(errors)} of {len(runs)} episodes failed; "
                               f"seed {seed}: {error}")
-    return pd.DataFrame([rows[k] for k in range(len(seeds))])
+    return pd.DataFrame([rows[k] for k in range(len(runs))])

@@ -63,3 +63,20 @@ def test_evaluate_failure_names_the_seed():
     with pytest.raises(SimulationError, match=r"2 of 2 episodes failed; seed 4: "
                                               r"ValueError: robot_\d: action .* not finite"):
         evaluate(nan_policy, _scenario(), [4, 6])
+
+
+def test_evaluate_population_is_evaluate_per_policy_in_one_pool():
+    from swarmphys.envs import evaluate_population
+
+    sc = _scenario()
+    slow = BehaviorPolicy({"avoid_collision": {"weight": 0.5, "gain": 0.02},
+                           "move_to_goal": {"weight": 0.2}}, sc.robots.max_speed)
+    fast = BehaviorPolicy({"avoid_collision": {"weight": 0.5, "gain": 0.02},
+                           "move_to_goal": {"weight": 0.9}}, sc.robots.max_speed)
+    df = evaluate_population([slow, fast], sc, [1, 2], jobs=2)
+    assert df["policy"].tolist() == [0, 0, 1, 1] and df["seed"].tolist() == [1, 2, 1, 2]
+    cols = [c for c in df.columns if c not in ("wall_time_s", "policy")]
+    for k, p in enumerate((slow, fast)):
+        one = evaluate(p, sc, [1, 2])
+        assert df[df["policy"] == k][cols].reset_index(drop=True).equals(one[cols])
+    assert df.loc[0, "return"] != df.loc[2, "return"]  # the two policies differ
