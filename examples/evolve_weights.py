@@ -12,8 +12,9 @@ A swarm that stands still scores −9, one that crashes every robot into its nei
 about −4.5, a perfect one +9: neither standing still nor crashing early beats arriving.
 A policy's score is its mean over seeds.
 
-The protocol is hard on the example: every Table 1 cell is scored on the *test* seeds and
-the best of them is the baseline (chosen on the test seeds: an optimistic baseline);
+The protocol is hard on the example: the paper's best Table 1 cells (most arrivals; or
+every cell, ``--cells all``) are scored on the *test* seeds and the best of them is the
+baseline (chosen on the test seeds: an optimistic baseline);
 CMA-ES only sees the *training* seeds; the tuned parameters are then scored on the same
 test seeds, and the comparison is paired seed by seed.
 """
@@ -86,12 +87,15 @@ def paired(a: list[int], b: list[int]) -> dict:
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--generations", type=int, default=12, help="at most this many")
-    ap.add_argument("--popsize", type=int, default=8)
-    ap.add_argument("--train-seeds", type=int, default=6)
+    ap.add_argument("--generations", type=int, default=8, help="at most this many")
+    ap.add_argument("--popsize", type=int, default=6)
+    ap.add_argument("--train-seeds", type=int, default=4)
     ap.add_argument("--test-seeds", type=int, default=20)
     ap.add_argument("--jobs", type=int, default=2, help="worker processes (≤ 2 advised)")
-    ap.add_argument("--budget-minutes", type=float, default=25.0,
+    ap.add_argument("--cells", choices=("best", "all"), default="best",
+                    help="baseline candidates: the Table 1 cells with the most arrivals in "
+                         "the paper (7 of 9: w1 0.6 and 0.8, w2 0.1), or all 16")
+    ap.add_argument("--budget-minutes", type=float, default=20.0,
                     help="start no CMA-ES generation after this many minutes of wall time")
     ap.add_argument("--plot", default="docs/assets/evolve_weights.png")
     ap.add_argument("--json", default=None, help="write the numbers here")
@@ -105,7 +109,9 @@ def main(argv=None) -> dict:
     test = list(range(TEST_SEED0, TEST_SEED0 + args.test_seeds))
     t0 = time.perf_counter()
 
-    grid = [(row.w1, row.w2, gain0) for row in TABLE_1]
+    rows = TABLE_1 if args.cells == "all" else \
+        [r for r in TABLE_1 if r.arrived == max(t.arrived for t in TABLE_1)]
+    grid = [(row.w1, row.w2, gain0) for row in rows]
     scored = score_all(sc, grid + [(0.0, 0.0, gain0)], test, args.jobs)
     still = scored.pop()  # w1 = w2 = 0: a swarm that stands still
     cells = [{"w1": w1, "w2": w2, "gain": g, **r} for (w1, w2, g), r in zip(grid, scored)]
@@ -145,7 +151,8 @@ def main(argv=None) -> dict:
         else ("best candidate", best_seen[1])
     final = score_all(sc, [chosen], test, args.jobs)[0]
     result = {
-        "scenario": SCENARIO, "metric": "arrived - collision_episodes - left_behind",
+        "scenario": SCENARIO, "cells": args.cells,
+        "metric": "arrived - collision_episodes - left_behind",
         "train_seeds": train, "test_seeds": test, "best_table1_cell": best_cell,
         "table1": cells, "standing_still": still, "curve": curve,
         "tuned": {"w1": float(chosen[0]), "w2": float(chosen[1]), "gain": float(chosen[2]),

@@ -22,7 +22,9 @@ class SwarmEnv(gymnasium.Env):
     target velocity (clipped; ignored for robots not in the swarm). **Reward**: the
     sum of the robots' rewards. **Terminated**: the run ended ``all_done`` or
     ``all_arrived``; **truncated**: ``max_steps`` or a stall. ``info``: ``alive`` (N,)
-    bool, the robots that act next; on the last step ``report``.
+    bool, the robots that act next; ``rewards`` (N,) each robot's reward of the step (0
+    for robots that did not act), for a policy shared by the robots; on the last step
+    ``report``.
 
     Args:
         scenario: a Scenario, a path or a built-in name.
@@ -85,6 +87,9 @@ class SwarmEnv(gymnasium.Env):
         rewards, _ = core.step(a if len(alive) == core.n else a[alive])
         sim = core.sim
         info = self._info()
+        per_robot = np.zeros(core.n)
+        per_robot[alive] = rewards
+        info["rewards"] = per_robot
         if sim.done:
             info["report"] = core.report(timing=False)
             obs = core.final_observation(np.arange(core.n))

@@ -402,3 +402,22 @@ def test_bench_section_env_overhead_runs_and_follows_the_simulation():
         assert r["steps"] > 0 and r["ratio"] > 0 and r["agent_steps_per_second"] > 0
     text = "\n".join(bench.format_envs(rows, bench.TARGETS))
     assert "7. learning environments" in text and "agent-steps/s" in text
+
+
+def test_swarm_env_info_has_each_robots_reward():
+    sc = sc_small(faults=[{"step": 3, "robot": 1, "kind": "fail"}])
+    env = SwarmEnv(sc)
+    env.reset(seed=1)
+    par = parallel_env(sc)
+    par.reset(seed=1)
+    for _ in range(6):
+        acting = np.flatnonzero(env.sim.active)
+        a = np.tile([0.6, 0.2], (3, 1))
+        _, total, _, _, info = env.step(a)
+        _, rew, *_ = par.step({f"robot_{i}": a[i] for i in acting})
+        expect = np.zeros(3)
+        for name, r in rew.items():
+            expect[int(name[6:])] = r
+        assert info["rewards"].tolist() == expect.tolist()
+        assert total == pytest.approx(info["rewards"].sum(), abs=1e-12)
+    assert not info["alive"][1] and info["rewards"][1] == 0.0  # failed at step 3
