@@ -124,8 +124,12 @@ def summary(df) -> dict:
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=12.0, help="wall-time budget of training")
+    ap.add_argument("--timesteps", type=int, default=None,
+                    help="train this many agent-steps instead (a machine-independent length)")
     ap.add_argument("--max-steps", type=int, default=1000,
-                    help="truncate training and test episodes here (steps of 0.1 s)")
+                    help="truncate training episodes here (steps of 0.1 s); test episodes "
+                         "run to the scenario's own end (max_steps 8000, stall)")
+    ap.add_argument("--load", default=None, help="score this saved model (.zip), no training")
     ap.add_argument("--test-seeds", type=int, default=20)
     ap.add_argument("--threads", type=int, default=1, help="torch threads")
     ap.add_argument("--save", default=None, help="save the model here (.zip)")
@@ -149,11 +153,17 @@ def main(argv=None) -> dict:
             return time.perf_counter() < self.end
 
     env = RobotsVecEnv(SwarmEnv(SCENARIO, max_steps=args.max_steps), seed=0)
-    model = PPO("MlpPolicy", env, n_steps=256, batch_size=256, n_epochs=5, gamma=0.99,
-                learning_rate=3e-4, ent_coef=0.0, policy_kwargs={"net_arch": [64, 64]},
-                seed=0, device="cpu", verbose=0)
     t0 = time.perf_counter()
-    model.learn(total_timesteps=10**9, callback=Budget(60 * args.minutes))
+    if args.load:
+        model = PPO.load(args.load, env=env, device="cpu")
+    else:
+        model = PPO("MlpPolicy", env, n_steps=256, batch_size=256, n_epochs=5, gamma=0.99,
+                    learning_rate=3e-4, ent_coef=0.0, policy_kwargs={"net_arch": [64, 64]},
+                    seed=0, device="cpu", verbose=0)
+        if args.timesteps:
+            model.learn(total_timesteps=args.timesteps)
+        else:
+            model.learn(total_timesteps=10**9, callback=Budget(60 * args.minutes))
     train_s = time.perf_counter() - t0
     if args.save:
         model.save(args.save)
@@ -167,16 +177,18 @@ def main(argv=None) -> dict:
                 "random actions": RandomPolicy(0),
                 "standing still": BehaviorPolicy({"move_to_goal": {"weight": 0.0}},
                                                  sc.robots.max_speed)}
-    results = {"scenario": SCENARIO, "max_steps": args.max_steps, "train_seconds": train_s,
+    results = {"scenario": SCENARIO, "train_max_steps": args.max_steps,
+               "loaded": args.load, "train_seconds": train_s,
                "agent_steps": int(model.num_timesteps), "test_seeds": test, "policies": {}}
     for name, pol in policies.items():
-        df = evaluate(pol, SCENARIO, test, max_steps=args.max_steps)
+        df = evaluate(pol, SCENARIO, test)
         results["policies"][name] = summary(df)
         r = results["policies"][name]
         print(f"{name:36s} arrived {r['arrived']:.2f}  collisions {r['collision_episodes']:.2f}"
               f"  left behind {r['left_behind']:.2f}  score {r['score']:+.2f} ± "
               f"{r['score_sd']:.2f} (sd)  return {r['return']:.1f}", flush=True)
-    print(f"trained {model.num_timesteps:,} agent-steps in {train_s / 60:.1f} min")
+    if not args.load:
+        print(f"trained {model.num_timesteps:,} agent-steps in {train_s / 60:.1f} min")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(results, fh, indent=2)
