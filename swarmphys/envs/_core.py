@@ -197,8 +197,8 @@ class SwarmCore:
         self._observe()
         after = np.empty(m)
         arrived = np.empty(m, np.bool_)
-        _outcome(sim.positions, sim.status, sim.arrival_step, robots, sim.steps, tx, ty,
-                 radius, after, arrived)
+        _after_step(sim.positions, sim.status, sim.arrival_step, robots, sim.steps, tx, ty,
+                    radius, after, arrived)
         new = collisions.events[n_events:]
         rewards = None
         if not new and self._fast_reward is not None:
@@ -272,7 +272,7 @@ def _take_actions(a, max_speed, limit, pos, tx, ty, radius, command, before):
 
 
 @njit(cache=True)
-def _outcome(pos, status, arrival_step, robots, steps, tx, ty, radius, after, arrived):
+def _after_step(pos, status, arrival_step, robots, steps, tx, ty, radius, after, arrived):
     """Into ``arrived``: the robots that arrived in step ``steps``; into ``after``: their
     distance to the target's edge, 0 once arrived (a removed robot has no position)."""
     for k in range(robots.shape[0]):
