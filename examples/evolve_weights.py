@@ -1,11 +1,6 @@
-"""Tune the paper's weights and gain (w1, w2, w3, avoidance gain) with CMA-ES, through the
+"""Tune the paper's weights and gain (w1, w2, avoidance gain) with CMA-ES, through the
 learning environment, on the paper's square9, and compare with the paper's best Table 1
 cell on fresh seeds (docs/guide/learning.md).
-
-w1 and w2 weigh collision avoidance and the move to the goal (eq. 4); w3 weighs eq. (2),
-keeping each robot's distance to the leader, which the paper defines but switches off
-in its experiment (w3 = 0 there; the search starts near 0). The avoidance speed is
-w1 · gain / d, so w1 and the gain only act through their product.
 
     pip install 'swarmphys[rl,plot]'
     python examples/evolve_weights.py --jobs 2 --budget-minutes 25
@@ -39,23 +34,18 @@ from swarmphys.envs import BehaviorPolicy, evaluate_population
 from swarmphys.experiments.reproduce.paper import TABLE_1
 
 SCENARIO = "paper/square9"
-LOW = np.array([0.01, 0.01, 1e-3, 1e-5])
-"""Lower bounds of (w1, w2, w3, gain m²/s); the search runs on log10 of them."""
-HIGH = np.array([10.0, 10.0, 10.0, 0.1])
-W3_START = 0.01
-"""w3 where the search starts: nearly the paper's 0 (log10 cannot start at 0)."""
+LOW = np.array([0.01, 0.01, 1e-5])
+"""Lower bounds of (w1, w2, gain m²/s); the search runs on log10 of them."""
+HIGH = np.array([10.0, 10.0, 0.1])
 TEST_SEED0 = 1000
 """Test seeds are TEST_SEED0, TEST_SEED0 + 1, …; training seeds 0, 1, …: disjoint."""
 
 
-def policy(sc, w1: float, w2: float, w3: float, gain: float) -> BehaviorPolicy:
-    """The scenario's controller (eq. 1/4) with weights w1, w2, w3 (keep_distance, gain
-    1/s, reference distances those of step 0) and avoidance gain (m²/s)."""
+def policy(sc, w1: float, w2: float, gain: float) -> BehaviorPolicy:
+    """The scenario's controller (eq. 4) with weights w1, w2 and avoidance gain (m²/s)."""
     b = {name: dict(p) for name, p in sc.behaviors.items()}
     b["avoid_collision"].update(weight=float(w1), gain=float(gain))
     b["move_to_goal"].update(weight=float(w2))
-    if w3 > 0:
-        b["keep_distance"] = {"weight": float(w3), "gain": 1.0}
     return BehaviorPolicy(b, sc.robots.max_speed)
 
 
@@ -121,18 +111,17 @@ def main(argv=None) -> dict:
 
     rows = TABLE_1 if args.cells == "all" else \
         [r for r in TABLE_1 if r.arrived == max(t.arrived for t in TABLE_1)]
-    grid = [(row.w1, row.w2, 0.0, gain0) for row in rows]
-    scored = score_all(sc, grid + [(0.0, 0.0, 0.0, gain0)], test, args.jobs)
+    grid = [(row.w1, row.w2, gain0) for row in rows]
+    scored = score_all(sc, grid + [(0.0, 0.0, gain0)], test, args.jobs)
     still = scored.pop()  # w1 = w2 = 0: a swarm that stands still
-    cells = [{"w1": w1, "w2": w2, "w3": w3, "gain": g, **r}
-             for (w1, w2, w3, g), r in zip(grid, scored)]
+    cells = [{"w1": w1, "w2": w2, "gain": g, **r} for (w1, w2, g), r in zip(grid, scored)]
     for c in cells:
         print(f"Table 1 w1={c['w1']:g} w2={c['w2']:g}: {c['score']:+.2f} ± {c['sd']:.2f} "
               f"on the test seeds", flush=True)
     print(f"standing still: {still['score']:+.2f}", flush=True)
     best_cell = max(cells, key=lambda c: c["score"])
 
-    start = np.log10([best_cell["w1"], best_cell["w2"], W3_START, gain0])
+    start = np.log10([best_cell["w1"], best_cell["w2"], gain0])
     es = cma.CMAEvolutionStrategy(start, 0.5, {
         "popsize": args.popsize, "seed": 1, "verbose": -9,
         "bounds": [np.log10(LOW).tolist(), np.log10(HIGH).tolist()]})
@@ -151,12 +140,11 @@ def main(argv=None) -> dict:
         m = from_x(es.result.xfavorite)
         curve.append({"generation": g + 1, "best": max(fits), "mean": float(np.mean(fits)),
                       "episodes": (g + 1) * args.popsize * len(train),
-                      "w1": float(m[0]), "w2": float(m[1]), "w3": float(m[2]),
-                      "gain": float(m[3]),
+                      "w1": float(m[0]), "w2": float(m[1]), "gain": float(m[2]),
                       "minutes": (time.perf_counter() - t0) / 60})
         print(f"generation {g + 1}: best {max(fits):+.2f}, mean {np.mean(fits):+.2f} "
               f"(training seeds); distribution mean w1={m[0]:.3g} w2={m[1]:.3g} "
-              f"w3={m[2]:.3g} gain={m[3]:.3g}", flush=True)
+              f"gain={m[2]:.3g}", flush=True)
     mean_x = from_x(es.result.xfavorite)
     mean_train = score_all(sc, [mean_x], train, args.jobs)[0]["score"]
     pick, chosen = ("distribution mean", mean_x) if mean_train >= best_seen[0] \
@@ -167,8 +155,7 @@ def main(argv=None) -> dict:
         "metric": "arrived - collision_episodes - left_behind",
         "train_seeds": train, "test_seeds": test, "best_table1_cell": best_cell,
         "table1": cells, "standing_still": still, "curve": curve,
-        "tuned": {"w1": float(chosen[0]), "w2": float(chosen[1]), "w3": float(chosen[2]),
-                  "gain": float(chosen[3]),
+        "tuned": {"w1": float(chosen[0]), "w2": float(chosen[1]), "gain": float(chosen[2]),
                   "chosen_by": f"CMA-ES {pick} (training seeds: distribution mean "
                                f"{mean_train:+.2f}, best candidate {best_seen[0]:+.2f})",
                   **final},
@@ -181,8 +168,7 @@ def main(argv=None) -> dict:
     print(f"best Table 1 cell (w1={best_cell['w1']:g}, w2={best_cell['w2']:g}): "
           f"{best_cell['score']:+.2f} ± {best_cell['sd']:.2f} (sd) on {len(test)} test seeds")
     t = result["tuned"]
-    print(f"tuned (w1={t['w1']:.3g}, w2={t['w2']:.3g}, w3={t['w3']:.3g}, "
-          f"gain={t['gain']:.3g}): "
+    print(f"tuned (w1={t['w1']:.3g}, w2={t['w2']:.3g}, gain={t['gain']:.3g}): "
           f"{t['score']:+.2f} ± {t['sd']:.2f} on the same seeds; paired difference "
           f"{p['mean']:+.2f} ± {p['se']:.2f} (se), {p['wins']} wins, {p['ties']} ties, "
           f"{p['losses']} losses")
@@ -215,7 +201,7 @@ def _plot(result: dict, path: str) -> None:
                 color="tab:green", label=f"tuned, on the same {n} test seeds (± se)")
     ax.set_xlabel("CMA-ES generation")
     ax.set_ylabel("arrived − collisions − left behind")
-    ax.set_title("paper/square9: CMA-ES on (w1, w2, w3, gain)")
+    ax.set_title("paper/square9: CMA-ES on (w1, w2, gain)")
     ax.legend(fontsize=7, loc="lower right")
     ax.grid(alpha=0.3)
     fig.tight_layout()
