@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Mapping
-from dataclasses import asdict
 from typing import Any, Union
 
 import numpy as np
@@ -163,11 +162,13 @@ class SwarmCore:
 
     # --- one step -----------------------------------------------------------------
 
-    def step(self, actions: np.ndarray) -> tuple[np.ndarray, list[list[dict]] | None]:
+    def step(self, actions: np.ndarray, want_events: bool = True
+             ) -> tuple[np.ndarray, list[list[dict]] | None]:
         """Advance one step with (M, 2) actions of ``alive`` in [-1, 1] (× ``max_speed``:
         target velocities; clipped). Returns the rewards (M,) and each robot's collision
-        events of the step (None when the step had none). A wrong shape or a non-finite
-        action raises ValueError naming the robot, before anything is stepped."""
+        events of the step (None when the step had none, or not ``want_events``). A wrong
+        shape or a non-finite action raises ValueError naming the robot, before anything
+        is stepped."""
         sim = self.sim
         robots = self.alive
         m = len(robots)
@@ -200,41 +201,43 @@ class SwarmCore:
         _after_step(sim.positions, sim.status, sim.arrival_step, robots, sim.steps, tx, ty,
                     radius, after, arrived)
         new = collisions.events[n_events:]
-        rewards = None
-        if not new and self._fast_reward is not None:
-            rewards = self._fast_reward.no_collisions(before, after, arrived)
-        if rewards is None:
-            rewards = self._reward_of(self._outcome(robots, before, after, arrived, new,
-                                                    n_episodes), m)
-        per_robot = None
+        episodes = events = per_robot = None
         if new:
-            per_robot = [[] for _ in range(m)]
-            row = {int(r): k for k, r in enumerate(robots)}
-            for e in new:
-                for who in (e.robot, _robot_of(e.other)):
-                    k = row.get(who)
-                    if k is not None:
-                        per_robot[k].append(asdict(e))
+            episodes, events, per_robot = self._tally(robots, new, n_episodes, want_events)
+        fast = self._fast_reward
+        rewards = None if fast is None else fast.compiled_sum(before, after, arrived, episodes)
+        if rewards is None:
+            if episodes is None:
+                episodes, events = np.zeros((m, 3)), np.zeros((m, 3))
+            status = sim.status[robots]
+            outcome = StepOutcome(robots=robots, before=before, after=after,
+                                  episodes=episodes, events=events, arrived=arrived,
+                                  crashed=status == CRASHED, failed=status == FAILED,
+                                  dt=self.scenario.dt)
+            rewards = self._reward_of(outcome, m)
         return rewards, per_robot
 
-    def _outcome(self, robots, before, after, arrived, new, n_episodes) -> StepOutcome:
-        """The StepOutcome of the step just taken, for a reward that needs it."""
+    def _tally(self, robots, new, n_episodes, want_events):
+        """(M, 3) new collision episodes and contact begins of each robot, by category,
+        and each robot's events as rows of the events CSV (None unless ``want_events``)."""
         m = len(robots)
+        lookup = np.full(self.n, -1, np.int64)
+        lookup[robots] = np.arange(m)
+        row = lookup.tolist()
         episodes = np.zeros((m, 3))
         events = np.zeros((m, 3))
-        if new:
-            row = {int(r): k for k, r in enumerate(robots)}
-            for e in new:
-                for who in (e.robot, _robot_of(e.other)):
-                    k = row.get(who)
-                    if k is not None:
-                        c = _CATEGORY_INDEX[e.category]
-                        events[k, c] += 1
-                        episodes[k, c] += e.episode >= n_episodes
-        status = self.sim.status[robots]
-        return StepOutcome(robots=robots, before=before, after=after, episodes=episodes,
-                           events=events, arrived=arrived, crashed=status == CRASHED,
-                           failed=status == FAILED, dt=self.scenario.dt)
+        per_robot = [[] for _ in range(m)] if want_events else None
+        for e in new:
+            c = _CATEGORY_INDEX[e.category]
+            first = e.episode >= n_episodes
+            for who in (e.robot, _robot_of(e.other)):
+                k = -1 if who is None else row[who]
+                if k >= 0:
+                    events[k, c] += 1
+                    episodes[k, c] += first
+                    if per_robot is not None:
+                        per_robot[k].append(dict(e.__dict__))
+        return episodes, events, per_robot
 
     def _reward_of(self, outcome: StepOutcome, m: int) -> np.ndarray:
         rewards = np.asarray(self.reward(outcome), dtype=float)

@@ -67,7 +67,7 @@ def episode(policy: Policy, scenario, seed: int, **env_kwargs) -> dict[str, Any]
     while len(core.alive):
         actions = policy(core.obs, core.sim.sensed)
         agent_steps += len(core.alive)
-        rewards, _ = core.step(actions)
+        rewards, _ = core.step(actions, want_events=False)
         total += float(rewards.sum())
     row = {"seed": int(seed), **flat_metrics(core.report()), "return": total,
            "agent_steps": agent_steps}

@@ -84,7 +84,7 @@ class SwarmEnv(gymnasium.Env):
             raise ValueError(f"action: expected an array of shape ({core.n}, 2) of real "
                              f"numbers, found shape {a.shape} and dtype {a.dtype}")
         alive = core.alive
-        rewards, _ = core.step(a if len(alive) == core.n else a[alive])
+        rewards, _ = core.step(a if len(alive) == core.n else a[alive], want_events=False)
         sim = core.sim
         info = self._info()
         per_robot = np.zeros(core.n)

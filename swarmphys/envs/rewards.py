@@ -106,23 +106,26 @@ def arrival(o: StepOutcome, p: ArrivalParams) -> np.ndarray:
 
 
 def _compiled_terms(terms):
-    """(codes, weights, bonus) of terms that are all built-in, else (None, None, None)."""
+    """(codes, weights, bonus, penalty) of terms that are all built-in, else None."""
     built_in = {0: progress, 1: collisions, 2: arrival}
     codes = []
-    for fn, _ in terms:
+    penalty = np.zeros(3)
+    for fn, p in terms:
         code = next((c for c, f in built_in.items() if f is fn), None)
         if code is None:
-            return None, None, None
+            return None
+        if code == 1:  # as collisions() builds it
+            penalty = np.array([p.robot_robot, p.robot_obstacle, p.robot_wall])
         codes.append(code)
     return (np.array(codes, np.int64), np.array([p.weight for _, p in terms]),
-            np.array([getattr(p, "bonus", 0.0) for _, p in terms]))
+            np.array([getattr(p, "bonus", 0.0) for _, p in terms]), penalty)
 
 
 @njit(cache=True)
-def _sum_no_collisions(codes, weights, bonus, before, after, arrived, out):
-    """``Σ_t weight_t · f_t`` per robot as :class:`Reward` adds the arrays (from 0, term by
-    term): progress ``before − after``, collisions 0, arrival ``bonus · arrived``.
-    Returns the first robot whose sum is not finite, else −1."""
+def _compiled_sum(codes, weights, bonus, before, after, coll, arrived, out):
+    """``Σ_t weight_t · f_t`` per robot as :meth:`Reward.__call__` adds the arrays (from 0,
+    term by term): progress ``before − after``, collisions ``coll``, arrival
+    ``bonus · arrived``. Returns the first robot whose sum is not finite, else −1."""
     for i in range(out.shape[0]):
         total = 0.0
         for k in range(codes.shape[0]):
@@ -130,7 +133,7 @@ def _sum_no_collisions(codes, weights, bonus, before, after, arrived, out):
             if c == 0:
                 total += weights[k] * (before[i] - after[i])
             elif c == 1:
-                total += weights[k] * 0.0
+                total += weights[k] * coll[i]
             else:
                 total += weights[k] * (bonus[k] * (1.0 if arrived[i] else 0.0))
         out[i] = total
@@ -159,24 +162,31 @@ class Reward:
                 raise ValueError(f"{key}.{name}.{where}: {err['msg']} (found "
                                  f"{err['input']!r})") from None
             self.terms.append((entry.fn, params))
-        self._codes, self._weights, self._bonus = _compiled_terms(self.terms)
+        compiled = _compiled_terms(self.terms)
+        self._codes, self._weights, self._bonus, self._penalty = compiled or (None,) * 4
 
     @property
     def compiled(self) -> bool:
-        """Every term is a built-in one (progress, collisions, arrival): a step without
-        collisions is summed by :meth:`no_collisions` in one compiled pass."""
+        """Every term is a built-in one (progress, collisions, arrival): a step's reward
+        is summed by :meth:`compiled_sum` in one compiled pass."""
         return self._codes is not None
 
-    def no_collisions(self, before: np.ndarray, after: np.ndarray, arrived: np.ndarray
-                      ) -> np.ndarray | None:
-        """The reward of a step in which no robot had a new collision (every
-        ``episodes`` row zero): the same numbers as ``self(outcome)``, the terms summed
-        in the same order. None if a term is not built-in or a sum is not finite."""
+    def compiled_sum(self, before: np.ndarray, after: np.ndarray, arrived: np.ndarray,
+                     episodes: np.ndarray | None) -> np.ndarray | None:
+        """The reward ``self(outcome)`` gives, summed in one compiled pass in the same
+        order (from 0, term by term) with the collision term as numpy computes it
+        (``episodes``: None when the step had no collision). None if a term is not
+        built-in or a sum is not finite."""
         if self._codes is None:
             return None
-        out = np.empty(len(before))
-        if _sum_no_collisions(self._codes, self._weights, self._bonus, before, after,
-                              arrived, out) >= 0:
+        m = len(before)
+        if episodes is None or not episodes.any():
+            coll = np.zeros(m)
+        else:
+            coll = -(episodes @ self._penalty)
+        out = np.empty(m)
+        if _compiled_sum(self._codes, self._weights, self._bonus, before, after, coll,
+                         arrived, out) >= 0:
             return None
         return out
 
