@@ -8,8 +8,9 @@ File format (``.npz``): ``positions`` (steps+1, N, 2) m (NaN once removed),
 ``radius`` and ``scenario`` (JSON); for drawing the run again also ``leader``
 (steps+1, 2) m (NaN: no leader), ``readings`` (steps+1, N, rays) float32 m
 (inf: no hit), ``collisions`` (events, 4): step, category index into
-:data:`~swarmphys.core.events.CATEGORIES`, x, y (m) of each collision event, and
-``end_reason`` ("" while running).
+:data:`~swarmphys.core.events.CATEGORIES`, x, y (m) of each collision event,
+``end_reason`` ("" while running), and, when the lidar turns with the robots
+(``robots.lidar.frame: robot``), ``headings`` (steps+1, N) rad.
 """
 
 from __future__ import annotations
@@ -31,8 +32,9 @@ from .status import Status
 class TrajectoryRecorder:
     """Observer of a :class:`~swarmphys.core.simulation.Simulation`: keeps, at step 0 and
     after every step, each robot's position and status, the leader the swarm
-    steered by and the lidar readings (float32). Costs about (16 + 1 + 4 · rays)
-    bytes per robot per step."""
+    steered by and the lidar readings (float32), and the robots' headings when the
+    lidar is in their frame. Costs about (16 + 1 + 4 · rays) bytes per robot per
+    step (8 more for headings)."""
 
     phases = ("reset", "end")
 
@@ -41,10 +43,15 @@ class TrajectoryRecorder:
         self.status: list[np.ndarray] = []
         self.leader: list[np.ndarray] = []
         self.readings: list[np.ndarray] = []
+        self.obstacles: list[np.ndarray] = []
+        """Poses of moving and pushable obstacles (:meth:`World.obstacle_poses
+        <swarmphys.core.world.World.obstacle_poses>`); empty without them."""
+        self.headings: list[np.ndarray] = []
 
     def on_phase(self, sim, phase: str) -> None:
         if phase == "reset":
-            for rows in (self.positions, self.status, self.leader, self.readings):
+            for rows in (self.positions, self.status, self.leader, self.readings,
+                         self.obstacles, self.headings):
                 rows.clear()
         elif len(self.positions) > sim.steps:
             return  # the step ended before its physics: nothing moved
@@ -54,11 +61,21 @@ class TrajectoryRecorder:
         self.leader.append(np.full(2, np.nan) if lp is None
                            else np.asarray(lp, dtype=float).copy())
         self.readings.append(sim.readings.astype(np.float32))
+        if sim.world.movers or sim.world.pushed:
+            self.obstacles.append(sim.world.obstacle_poses())
+        if sim.lidar.robot_frame:
+            self.headings.append(sim.world.headings())
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The recorded rows stacked: positions, status, leader, readings."""
-        return {"positions": np.stack(self.positions), "status": np.stack(self.status),
-                "leader": np.stack(self.leader), "readings": np.stack(self.readings)}
+        """The recorded rows stacked: positions, status, leader, readings, and headings
+        and obstacles when they were recorded."""
+        out = {"positions": np.stack(self.positions), "status": np.stack(self.status),
+               "leader": np.stack(self.leader), "readings": np.stack(self.readings)}
+        if self.headings:
+            out["headings"] = np.stack(self.headings)
+        if self.obstacles:
+            out["obstacles"] = np.stack(self.obstacles)
+        return out
 
 
 def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> None:
@@ -72,6 +89,7 @@ def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> N
     collisions = np.array([(e.step, cat[e.category], e.x, e.y) for e in sim.collisions.events],
                           dtype=float).reshape(-1, 4)
     rec = sim.trajectory.arrays()
+    extra = {k: rec[k] for k in ("headings", "obstacles") if k in rec}
 
     def write(tmp: str) -> None:
         with open(tmp, "wb") as fh:
@@ -80,7 +98,7 @@ def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> N
                 dt=sim.scenario.dt, radius=sim.scenario.robots.radius,
                 scenario=json.dumps(sim.scenario.to_data(), sort_keys=True),
                 leader=rec["leader"], readings=rec["readings"],
-                collisions=collisions, end_reason=sim.end_reason or "")
+                collisions=collisions, end_reason=sim.end_reason or "", **extra)
 
     write_file(path, write, what)
 
@@ -113,7 +131,10 @@ class Trajectory:
         self.leader = data.get("leader", np.full((steps_1, 2), np.nan))
         self.readings = data.get("readings", np.full((steps_1, n, rays), np.inf, np.float32))
         self.collisions = data.get("collisions", np.empty((0, 4)))
+        self.headings = data.get("headings")
+        """(steps+1, N) headings, rad, or None (a world-frame lidar's run)."""
         self.end_reason = str(data.get("end_reason", ""))
+        self.obstacles = data.get("obstacles", np.zeros((steps_1, 0, 3)))
         self._event_steps = self.collisions[:, 0]
         self._event_cats = self.collisions[:, 1].astype(int)
 
@@ -131,7 +152,9 @@ class Trajectory:
             step=k, time=k * self.scenario.dt, positions=self.positions[k],
             status=self.status[k], leader=self.leader[k], readings=self.readings[k],
             collision_counts=tuple(int(c) for c in counts),
-            flashes=np.column_stack([recent[:, 2], recent[:, 3], k - recent[:, 0]]))
+            flashes=np.column_stack([recent[:, 2], recent[:, 3], k - recent[:, 0]]),
+            obstacles=self.obstacles[k],
+            headings=None if self.headings is None else self.headings[k])
 
 
 def _stored_scenario(path: str, stored: np.ndarray) -> Scenario:
@@ -175,10 +198,16 @@ def _check_arrays(path: str, data: dict, scenario: Scenario) -> tuple[int, int]:
         raise UsageError(f"{path}: status: codes {unknown} are not robot states "
                          f"{sorted(codes)}")
     shapes = {"leader": ((steps_1, 2), "f"),
-              "readings": ((steps_1, n, scenario.robots.lidar.rays), "f")}
+              "readings": ((steps_1, n, scenario.robots.lidar.rays), "f"),
+              "headings": ((steps_1, n), "f")}
     for name, (shape, kind) in shapes.items():
         if name in data and (data[name].shape != shape or data[name].dtype.kind != kind):
             raise bad(name, f"floats of shape {shape}")
+    mobile = sum(1 for ob in scenario.obstacles if not getattr(ob, "fixed", True))
+    if "obstacles" in data and (data["obstacles"].shape != (steps_1, mobile, 3)
+                                or data["obstacles"].dtype.kind != "f"):
+        raise bad("obstacles", f"floats of shape {(steps_1, mobile, 3)}: x, y, angle of each "
+                               "moving or pushable obstacle")
     if "collisions" in data:
         c = data["collisions"]
         if c.ndim != 2 or c.shape[1] != 4 or c.dtype.kind != "f":

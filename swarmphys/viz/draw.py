@@ -22,9 +22,17 @@ import numpy as np
 from ..core.events import CATEGORIES
 from ..core.snapshot import FLASH_STEPS, Snapshot
 from ..core.status import Status
+from ..core.world import random_layout
 from ..errors import MissingDependencyError
-from ..sensing.lidar import ray_angles
-from ..spec.scenario import BoxObstacle, CircleObstacle, PolygonObstacle, Scenario, WallObstacle
+from ..spec.scenario import (
+    BoxObstacle,
+    CircleObstacle,
+    PolygonObstacle,
+    RandomObstacles,
+    Scenario,
+    WallObstacle,
+    obstacle_center,
+)
 
 BACKGROUND = (215, 215, 210)
 FLOOR = (255, 255, 255)
@@ -183,7 +191,7 @@ def draw_frame(surface, scenario: Scenario, snap: Snapshot, trail: np.ndarray | 
     bar = bar_height(len(lines)) if lines else 0
     surface.fill(BACKGROUND)
     tf = Transform.fit(scenario.arena.size, width, height - bar)
-    _draw_arena(pygame, surface, scenario, tf)
+    _draw_arena(pygame, surface, scenario, tf, snap.obstacles)
     if options.trails and trail is not None and len(trail) > 1:
         _draw_trails(pygame, surface, trail, tf)
     if options.rays:
@@ -197,11 +205,17 @@ def draw_frame(surface, scenario: Scenario, snap: Snapshot, trail: np.ndarray | 
     return tf
 
 
-def _draw_arena(pygame, surface, sc: Scenario, tf: Transform) -> None:
+def _draw_arena(pygame, surface, sc: Scenario, tf: Transform,
+                poses: np.ndarray | None = None) -> None:
     w, h = sc.arena.size
     (left, top), (right, bottom) = tf.to_px([(0.0, h), (w, 0.0)])
     surface.fill(FLOOR, (left, top, right - left, bottom - top))
-    for ob in sc.obstacles:
+    walls = sc.arena.map_walls()
+    if walls is not None:
+        for x0, y0, x1, y1 in walls.rects.tolist():
+            pygame.draw.polygon(surface, OBSTACLE,
+                                tf.to_px([(x0, y0), (x1, y0), (x1, y1), (x0, y1)]).tolist())
+    for ob in _posed(_concrete_obstacles(sc), poses):
         if isinstance(ob, CircleObstacle):
             pygame.draw.circle(surface, OBSTACLE, tuple(tf.to_px(ob.center)),
                                tf.length(ob.radius))
@@ -218,6 +232,50 @@ def _draw_arena(pygame, surface, sc: Scenario, tf: Transform) -> None:
                                            bottom - top + 4), 2)
     t = sc.target
     pygame.draw.circle(surface, TARGET, tuple(tf.to_px(t.center)), tf.length(t.radius))
+
+
+def _posed(obstacles: list, poses: np.ndarray | None) -> list:
+    """The obstacles with each moving or pushable one where ``poses`` (x, y, angle of its
+    centre, in list order) puts it; as they start when there are no poses."""
+    if poses is None or len(poses) == 0:
+        return obstacles
+    out, rows = [], iter(poses.tolist())
+    for ob in obstacles:
+        if getattr(ob, "fixed", True):
+            out.append(ob)
+            continue
+        x, y, a = next(rows)
+        if isinstance(ob, CircleObstacle):
+            out.append(ob.model_copy(update={"center": (x, y)}))
+        elif isinstance(ob, BoxObstacle):
+            out.append(ob.model_copy(update={"center": (x, y), "angle": ob.angle + a}))
+        else:
+            cx, cy = obstacle_center(ob)
+            c, s = math.cos(a), math.sin(a)
+            pts = [(x + c * (px - cx) - s * (py - cy), y + s * (px - cx) + c * (py - cy))
+                   for px, py in _outline(ob)]
+            out.append(ob.model_copy(update={"points": pts}))
+    return out
+
+
+_LAYOUTS: dict[str, dict[int, list]] = {}
+
+
+def _concrete_obstacles(sc: Scenario) -> list:
+    """The scenario's obstacles, each random entry replaced by the obstacles it places
+    with the scenario's seed (worked out once per scenario)."""
+    if not any(isinstance(ob, RandomObstacles) for ob in sc.obstacles):
+        return list(sc.obstacles)
+    key = sc.digest()
+    if key not in _LAYOUTS:
+        if len(_LAYOUTS) > 8:
+            _LAYOUTS.clear()
+        _LAYOUTS[key] = random_layout(sc)
+    layout = _LAYOUTS[key]
+    out = []
+    for k, ob in enumerate(sc.obstacles):
+        out.extend(layout.get(k, []) if isinstance(ob, RandomObstacles) else [ob])
+    return out
 
 
 def _outline(ob) -> list[tuple[float, float]]:
@@ -249,8 +307,10 @@ def _draw_rays(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> 
     scanned = np.isfinite(snap.positions[:, 0]) & (snap.status == Status.ACTIVE)
     if not np.any(scanned):
         return
-    ang = ray_angles(lid.rays)
-    d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    ang = lid.ray_angles()
+    if snap.headings is not None:  # a robot-frame lidar: the rays turn with each robot
+        ang = snap.headings[scanned][:, None] + ang[None, :]
+    d = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
     pos = snap.positions[scanned][:, None, :]
     reading = snap.readings[scanned].astype(float)
     hit = np.isfinite(reading)
