@@ -151,6 +151,31 @@ def _claims(cells: Sequence[KnownCell], runs: Sequence[Sequence[dict]]) -> dict[
             "claims_missed": (1 - sum(decided) / len(decided)) if decided else 0.0}
 
 
+def results_measures(df) -> dict[str, Any]:
+    """:func:`measures` of a results table (``reproduce``'s ``results.csv``, any
+    grid): over the grid cells whose paper value is known (:func:`.paper.paper_cell`),
+    each with all its seeds' runs; cells the paper does not know are left out."""
+    from .paper import paper_cell
+
+    cells, runs = [], []
+    keep = ("arrived", "last_arrival_step", "robot_robot_episodes", "seed")
+    for (w1, w2), g in df.groupby([W1, W2], sort=True):
+        c = paper_cell(float(w1), float(w2))
+        if c is None:
+            continue
+        cells.append(c)
+        runs.append([{k: (None if k == "last_arrival_step" and _missing(v) else v)
+                      for k, v in zip(keep, row)} for row in g[list(keep)].itertuples(
+                          index=False)])
+    if not cells:
+        raise UsageError("no cell of these results is one the paper's tables know")
+    return measures(cells, runs)
+
+
+def _missing(v) -> bool:
+    return v is None or (isinstance(v, float) and math.isnan(v))
+
+
 def loss(m: dict[str, Any], weights: dict[str, float] = WEIGHTS) -> float:
     """Σ weight × measure over :data:`WEIGHTS`' measures (a NaN measure, e.g. no
     zero cells evaluated, counts 0)."""

@@ -11,8 +11,9 @@ import pytest
 pytest.importorskip("optuna")
 
 from swarmphys.cli import main  # noqa: E402
+from swarmphys.errors import UsageError  # noqa: E402
 from swarmphys.experiments.reproduce import fit  # noqa: E402
-from swarmphys.experiments.reproduce.paper import KnownCell  # noqa: E402
+from swarmphys.experiments.reproduce.paper import W1, W2, KnownCell  # noqa: E402
 from swarmphys.spec.loading import read_yaml_file  # noqa: E402
 
 SCENARIO = "paper/square9_kinematic"
@@ -185,3 +186,23 @@ def test_cells_in_worker_processes_give_the_same_runs():
     one = fit.evaluate(data, SETS, cells, [1], jobs=1)
     two = fit.evaluate(data, SETS, cells, [1], jobs=2)
     assert one["rows"] == two["rows"] and one["rows"][0]["steps"] is not None
+
+
+def test_measures_of_a_results_table_use_the_papers_known_cells():
+    """Listed (1, 0.1): paper 3 robots in 5071 steps; (9.5, 2): 2 in 222; (5, 5) a zero of
+    Table 2's region; (5, 0.5) unknown to the paper, so left out."""
+    from reproduce_helpers import results
+
+    df = results([(1.0, 0.1, 1, 3, 5071, 0, 0), (1.0, 0.1, 2, 1, 4563.9, 0, 0),
+                  (9.5, 2.0, 1, 0, None, 0, 0), (9.5, 2.0, 2, 0, None, 0, 0),
+                  (5.0, 5.0, 1, 1, 150, 0, 0), (5.0, 5.0, 2, 0, None, 0, 0),
+                  (5.0, 0.5, 1, 9, 800, 0, 0), (5.0, 0.5, 2, 9, 800, 0, 0)])
+    m = fit.results_measures(df)
+    assert [(r["w1"], r["w2"]) for r in m["rows"]] == [(1.0, 0.1), (5.0, 5.0), (9.5, 2.0)]
+    assert m["mae"] == pytest.approx((abs(2 - 3) + abs(0 - 2)) / 2)
+    assert m["zero_mean"] == pytest.approx(0.5)
+    assert m["recall"] == 0.5 and m["precision"] == pytest.approx(1 / 2)
+    # median of 5071 and 4563.9 is 4817.45: |4817.45 − 5071| / 5071 = 0.05
+    assert m["steps_err"] == pytest.approx(0.05)
+    with pytest.raises(UsageError):
+        fit.results_measures(df[(df[W1] == 5.0) & (df[W2] == 0.5)])
