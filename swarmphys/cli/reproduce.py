@@ -33,6 +33,10 @@ def add_parser(sub) -> None:
                         "DIR/<model>/ and the tables and claims side by side in DIR")
     p.add_argument("--scenario", default=None, metavar="SCENARIO",
                    help="scenario file or built-in name (default: paper/square9)")
+    p.add_argument("--calibrated", action="store_true",
+                   help="each contact model runs the scenario `swarmphys calibrate` fitted "
+                        "for it (paper/calibrated_kinematic, paper/calibrated_rigid) "
+                        "instead of --scenario")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
                    help="override a scenario key for every run (repeatable)")
     p.add_argument("--w1", type=_values, default=None, metavar="V,V,...",
@@ -81,20 +85,30 @@ def run(args) -> int:
     if args.seeds is not None and args.seeds < 1:
         raise UsageError(f"--seeds {args.seeds}: expected at least 1")
     check_folder(args.out, "--out")
-    scenario = args.scenario or pipeline.PAPER_SCENARIO
+    if args.calibrated and args.scenario:
+        raise UsageError("--calibrated and --scenario: give one (--calibrated picks each "
+                         "contact model's fitted scenario)")
+    scenarios = dict(pipeline.CALIBRATED) if args.calibrated else None
+    if scenarios and args.model != "both":
+        scenario = scenarios[args.model]
+    else:
+        scenario = args.scenario or pipeline.PAPER_SCENARIO
     check_distinct({f"--out {args.out}:": os.path.join(args.out, name)
                     for name in pipeline.output_names(args.sensitivity, args.model)},
-                   {"--scenario": scenario_file(scenario)})
+                   {f"--scenario {s}": scenario_file(s)
+                    for s in (scenarios.values() if scenarios else [scenario])})
     from ..spec.loading import load_scenario
 
-    load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run
+    for s in scenarios.values() if scenarios else [scenario]:
+        load_scenario(s, args.overrides)  # bad scenario or --set: exit 2 before any run
     from ..experiments.sweep import SweepFailed
 
     grid = dict(quick=args.quick, w1s=args.w1, w2s=args.w2, seeds=args.seeds,
                 scenario=scenario, jobs=args.jobs, progress=not args.quiet, resume=args.resume)
     try:
         if args.model == "both":
-            meta = pipeline.reproduce_models(args.out, overrides=args.overrides, **grid)
+            meta = pipeline.reproduce_models(args.out, overrides=args.overrides,
+                                             scenarios=scenarios, **grid)
             runs = sum(m["runs"] for m in meta["per_model"].values())
         else:
             meta = pipeline.reproduce(args.out, overrides=pipeline.model_overrides(
@@ -108,7 +122,7 @@ def run(args) -> int:
     for model, folder in zip(models, folders):
         if args.sensitivity:
             print(pipeline.sensitivity(
-                folder, scenario=scenario,
+                folder, scenario=scenarios[model] if scenarios and model else scenario,
                 overrides=pipeline.model_overrides(scenario, args.overrides,
                                                    model or args.model),
                 jobs=args.jobs, progress=not args.quiet, resume=args.resume))

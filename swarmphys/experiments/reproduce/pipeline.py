@@ -67,6 +67,9 @@ SENSITIVITY: dict[str, tuple[str, ...]] = {
 
 MODELS = ("kinematic", "rigid")
 """The contact models (``physics.contacts``) ``--model both`` compares, in column order."""
+CALIBRATED = {m: f"paper/calibrated_{m}" for m in MODELS}
+"""Contact model → the built-in scenario ``swarmphys calibrate`` fitted for it
+(``reproduce --calibrated``; docs/guide/reproduction.md)."""
 BOTH_NAMES = ["table1.md", "table2.md", "claims.md", "claims.json", "run.json", "README.md"]
 """The comparison files ``--model both`` writes into the top output folder."""
 
@@ -202,20 +205,25 @@ def write_outputs(df: pd.DataFrame, out: str | os.PathLike, meta: dict[str, Any]
 
 
 def reproduce_models(out: str | os.PathLike, *, models=MODELS, scenario: str = PAPER_SCENARIO,
-                     overrides=(), progress: bool = True, **kwargs) -> dict[str, Any]:
+                     overrides=(), progress: bool = True,
+                     scenarios: dict[str, str] | None = None, **kwargs) -> dict[str, Any]:
     """:func:`reproduce` once per contact model into ``out/<model>/`` (the same grid and
-    seeds), then the side-by-side comparison into ``out``; returns its run.json data."""
+    seeds), then the side-by-side comparison into ``out``; returns its run.json data.
+    ``scenarios`` (model → scenario, e.g. :data:`CALIBRATED`) gives each model its own
+    scenario instead of ``scenario`` with ``physics.contacts`` switched."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     metas, dfs = {}, {}
     for model in models:
         if progress:
             print(f"reproduce: contact model {model}", flush=True)
-        metas[model] = reproduce(out / model, scenario=scenario,
-                                 overrides=model_overrides(scenario, overrides, model),
+        mine = scenarios[model] if scenarios else scenario
+        metas[model] = reproduce(out / model, scenario=mine,
+                                 overrides=model_overrides(mine, overrides, model),
                                  progress=progress, **kwargs)
         dfs[model] = read_results(out / model / "results.csv")
-    meta = {"models": list(models), "scenario": metas[models[0]]["scenario"],
+    named = list(dict.fromkeys(metas[m]["scenario"] for m in models))
+    meta = {"models": list(models), "scenario": " and ".join(named),
             "overrides": list(overrides), "wall_time_s": round(
                 sum(m["wall_time_s"] for m in metas.values()), 1), "per_model": metas}
     write_comparison(dfs, out, meta)

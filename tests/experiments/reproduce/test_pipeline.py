@@ -207,3 +207,24 @@ def test_model_rigid_on_the_rigid_paper_adds_no_override():
     assert pipeline.model_overrides(pipeline.PAPER_SCENARIO, ["dt=0.1"], "rigid") == ["dt=0.1"]
     assert pipeline.model_overrides("paper/square9_kinematic", [], "rigid") == [
         "physics.contacts=rigid"]
+
+
+def test_calibrated_gives_each_model_its_fitted_scenario(tmp_path):
+    both, alone = tmp_path / "both", tmp_path / "alone"
+    assert main(["reproduce", "--out", str(both), "--calibrated", "--model", "both", *GRID]) == 0
+    for model in pipeline.MODELS:
+        assert main(["reproduce", "--out", str(alone / model), "--scenario",
+                     f"paper/calibrated_{model}", "--model", model, *GRID]) == 0
+        pd.testing.assert_frame_equal(_csv(both / model)[SAME], _csv(alone / model)[SAME])
+        meta = json.loads((both / model / "run.json").read_text())
+        assert meta["scenario"] == f"paper/calibrated_{model}"
+        assert meta["overrides"] == ["max_steps=260"]   # the fitted file has its own model
+    top = json.loads((both / "run.json").read_text())
+    assert top["scenario"] == "paper/calibrated_kinematic and paper/calibrated_rigid"
+
+
+def test_calibrated_and_scenario_together_exit_2(tmp_path, capsys):
+    assert main(["reproduce", "--out", str(tmp_path / "o"), "--calibrated", "--scenario",
+                 "paper/square9", *GRID]) == 2
+    assert "--calibrated and --scenario" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
