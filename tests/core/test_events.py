@@ -250,7 +250,8 @@ def test_an_error_inside_a_collision_callback_stops_the_run(monkeypatch):
     assert sim.steps == 5  # the step of the first contact (see the head-on test above)
 
 
-SQUARE9 = Path(__file__).resolve().parents[2] / "scenarios" / "square9.yaml"
+SQUARE9 = Path(__file__).resolve().parents[2] / "tests" / "data" / "square9_v1.yaml"
+"""Fast robots that push into the obstacle and each other without crashing: many impulses."""
 
 
 def events():

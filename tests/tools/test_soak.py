@@ -15,7 +15,7 @@ from swarmphys.core.simulation import Status
 from swarmphys.tools.soak import RespawningSimulation, soak
 
 ROOT = Path(__file__).resolve().parents[2]
-SQUARE9 = ROOT / "scenarios" / "square9.yaml"
+SQUARE9 = ROOT / "tests" / "data" / "square9_v1.yaml"   # quick arrivals, no crashes
 
 
 def test_respawned_robots_come_back_at_their_start_as_active_robots():

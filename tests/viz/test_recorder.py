@@ -31,6 +31,9 @@ ROOT = Path(__file__).resolve().parents[2]
 SQUARE9 = str(ROOT / "scenarios/square9.yaml")
 # no avoidance: the swarm runs into the obstacle, so there are collisions to flash
 BUMPY = ["behaviors.avoid_collision.weight=0", "max_steps=95"]
+FAST = str(ROOT / "tests" / "data" / "square9_v1.yaml")
+"""With BUMPY, a run whose robots reach the obstacle within 95 steps and bump along it
+(square9 drives at the paper's 3 cm/s and crashes at a touch)."""
 
 
 class Frames:
@@ -78,7 +81,7 @@ def test_gif_of_30_steps_every_3_has_11_frames(tmp_path):
 
 
 def test_render_of_the_trajectory_gives_the_recorded_frames():
-    sc = load_scenario(SQUARE9, BUMPY)
+    sc = load_scenario(FAST, BUMPY)
     live = Simulation(sc, record_trajectory=True)
     recorded = Frames()
     with Recorder(recorded, sc, (400, 340)) as rec:
@@ -102,7 +105,7 @@ def test_render_of_the_trajectory_gives_the_recorded_frames():
 
 def test_render_command_reproduces_the_recorded_gif(tmp_path):
     rec, traj, again = tmp_path / "rec.gif", tmp_path / "t.npz", tmp_path / "again.gif"
-    assert main(["run", SQUARE9, *sum((["--set", s] for s in BUMPY), []), "--record", str(rec),
+    assert main(["run", FAST, *sum((["--set", s] for s in BUMPY), []), "--record", str(rec),
                  "--every", "5", "--size", "400", "--trajectory", str(traj), "--quiet"]) == 0
     assert main(["render", str(traj), "-o", str(again), "--every", "5", "--size", "400",
                  "--quiet"]) == 0
@@ -135,7 +138,7 @@ def test_mp4(tmp_path):
 
 
 def test_reports_are_identical_with_and_without_recording(tmp_path):
-    args = [SQUARE9, *sum((["--set", s] for s in BUMPY), []), "--quiet", "--headless"]
+    args = [FAST, *sum((["--set", s] for s in BUMPY), []), "--quiet", "--headless"]
     assert main(["run", *args, "--report", str(tmp_path / "plain.json")]) == 0
     assert main(["run", *args, "--report", str(tmp_path / "rec.json"),
                  "--record", str(tmp_path / "f/"), "--every", "7"]) == 0
@@ -146,7 +149,7 @@ def test_reports_are_identical_with_and_without_recording(tmp_path):
 
 
 def test_recording_reads_state_only():
-    sc = load_scenario(SQUARE9, BUMPY)
+    sc = load_scenario(FAST, BUMPY)
     plain = Simulation(sc).run()
     drawn = Simulation(sc)
     with Recorder(Frames(), sc, (200, 180)) as rec:
