@@ -132,9 +132,9 @@ def _warm_up(sc, lidar: str) -> None:
 
 
 WHOLE_SWARM_STEPS = {"square9": 140}
-"""Steps before the first robot of a scenario arrives and leaves (square9: step 148):
-the side-by-side timing repeats fresh runs of that length, so that every timed step
-has the whole swarm scanning."""
+"""Steps a scenario runs with its whole swarm (square9: the first crash is at step 440,
+the first arrival at 920): the side-by-side timing repeats fresh runs of that length,
+so that every timed step has the whole swarm scanning."""
 
 
 def side_by_side(name: str, steps: int, lidar: str) -> dict:
@@ -296,6 +296,12 @@ def substep_rules(quick: bool = False) -> list[dict]:
     return rows
 
 
+EXACT_ACTIONS = {"square9": ["robots.max_speed=0.5"]}
+"""Overrides for the env section's follow check: an env action is a command / top
+speed, and × top speed gives the command back bit for bit only for a power of two
+(square9's fitted 0.445 m/s differs in the last bit, and the runs part)."""
+
+
 def _env_pair(name: str, kind: str, steps: int) -> tuple[int, float, float]:
     """(steps, CPU s of ``Simulation.step``, CPU s of the env's step) over one fresh run
     each, the env fed the commands the built-in controller gives (computed outside
@@ -303,7 +309,7 @@ def _env_pair(name: str, kind: str, steps: int) -> tuple[int, float, float]:
     from ..core.controller import Controller
     from ..envs import SwarmEnv, parallel_env
 
-    sc = _endless(name)
+    sc = _endless(name, EXACT_ACTIONS.get(name, []))
     sim = Simulation(sc)
     c = CLOCK()
     n = 0

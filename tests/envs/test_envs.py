@@ -169,7 +169,9 @@ def _builtin_actions(env, ctl, max_speed):
 
 @pytest.mark.parametrize("residual", [False, True])
 def test_builtin_commands_reproduce_the_run_report(residual):
-    sc = load_scenario("square9")
+    # actions are commands / top speed: × top speed gives them back bit for bit only for
+    # a power of two, not for square9's fitted 0.445 m/s
+    sc = load_scenario("square9", ["robots.max_speed=0.5"])
     ref = deterministic_part(build_report(Simulation(sc).run()))
     env = parallel_env(sc, residual=residual)
     ctl = Controller(sc)
