@@ -29,6 +29,7 @@ from .jit import kernel
 from .leader import LeaderEstimator
 from .metrics import Metrics
 from .observers import PhaseTimer, WallTimer
+from .small import SmallStep
 from .status import ACTIVE, NON_FINITE, TERMINATED, TRUNCATED, Status
 from .trajectory import TrajectoryRecorder
 from .world import World, build_world
@@ -121,8 +122,9 @@ class Simulation:
     robot is active, the run ends (`all_done`) and the step is not counted.
 
     (2) As many substeps as `physics.substep_rule` asks (SPEC §1.5): `speed`
-    from the fastest robot, `closing` from the fastest approach of robots that
-    can touch within the step. Collision callbacks only record: the world
+    from the fastest robot (or moving or pushable obstacle), `closing` from the
+    fastest approach of robots that can touch within the step (with moving or
+    pushable obstacles, `closing` falls back to `speed`). Collision callbacks only record: the world
     changes between phases, never inside the physics. With a physical leader
     (`leader: {type: robot}`) the leader is that robot while it is active.
 
@@ -209,6 +211,9 @@ class Simulation:
         crashes (list[dict]): `{"step", "robot"}` of each crash, in order.
         faults_applied (list[dict]): each fault that fired: step, robot, kind and position.
         max_substeps (int): the most physics substeps a step has used.
+        small (SmallStep | None): the small-swarm step this run takes
+            (:mod:`swarmphys.core.small`: up to 64 robots and only what it models, the
+            same numbers in fewer compiled calls), or None: the general step.
         end_rules (EndRules): the rules that decide the end.
         timer (WallTimer | PhaseTimer): the timing observer.
 
@@ -241,11 +246,10 @@ class Simulation:
         self.timer = timer if timer is not None else WallTimer()
         self.trajectory: TrajectoryRecorder | None = \
             TrajectoryRecorder() if record_trajectory else None
-        self._sense_phases = (("leader", self._estimate_leader), ("scan", self._scan))
-        self._act_phases = (("behaviors", self._behaviors), ("actuation", self._actuate),
-                            ("physics", self._physics), ("events", self._apply_crashes),
-                            ("arrivals", self._arrivals), ("metrics", self._measure),
-                            ("end", self._end))
+        self._general = {"leader": self._estimate_leader, "scan": self._scan,
+                         "behaviors": self._behaviors, "actuation": self._actuate,
+                         "physics": self._physics, "events": self._apply_crashes,
+                         "arrivals": self._arrivals, "metrics": self._measure, "end": self._end}
         self._start()
         self.attach(self.timer)
         if self.trajectory is not None:
@@ -274,7 +278,8 @@ class Simulation:
         (kinematic contacts: as many as contact detection needs, :mod:`swarmphys.core.contacts`)."""
         self.closing: ClosingRule | None = (
             ClosingRule(sc, self.world)
-            if sc.physics.substep_rule == "closing" and self.world.rigid else None)
+            if sc.physics.substep_rule == "closing" and self.world.rigid
+            and not (self.world.movers or self.world.pushed) else None)
         self.max_substeps = 0
         n = self.world.count
         self.status = np.full(n, Status.ACTIVE, dtype=np.int8)
@@ -294,6 +299,13 @@ class Simulation:
         self._now: _Now | None = None
         self._sensed: Observations | None = None
         self._active: np.ndarray | None = None
+        self.small = SmallStep.of(self, now=_Now, scan=Scan)
+        """The small-swarm step (:mod:`swarmphys.core.small`) when this run takes it,
+        else None: the same numbers in fewer compiled calls."""
+        phases = tuple(self._general.items())
+        if self.small is not None:
+            phases = self.small.phases(self._general)
+        self._sense_phases, self._act_phases = phases[:2], phases[2:]
 
     def reset(self, seed: int | None = None) -> Simulation:
         """Start the run again from step 0: the same bits as a fresh ``Simulation``.
@@ -478,10 +490,14 @@ class Simulation:
             raise SimulationError(f"step {step}: {who}{e}") from None
         bad = _first_non_finite(command, command, np.ones(len(command), dtype=np.bool_))
         if bad >= 0:
-            self.end_reason = NON_FINITE
-            raise SimulationError(f"step {step}: robot {int(idx[bad])}: the controller "
-                                  f"commanded a non-finite velocity {tuple(command[bad])}")
+            self._refuse_command(command, bad, idx)
         return command
+
+    def _refuse_command(self, command: np.ndarray, bad: int, idx: np.ndarray) -> None:
+        """Stop the run: row ``bad`` of the command (robot ``idx[bad]``) is not finite."""
+        self.end_reason = NON_FINITE
+        raise SimulationError(f"step {self.steps + 1}: robot {int(idx[bad])}: the controller "
+                              f"commanded a non-finite velocity {tuple(command[bad])}")
 
     def _check_finite(self) -> None:
         """Stop the run when the physics made a robot's state non-finite; the step is
@@ -496,9 +512,20 @@ class Simulation:
                 f"(position {tuple(world.positions()[bad])}, velocity "
                 f"{tuple(world.velocities()[bad])})")
 
-    def sense(self, idx: np.ndarray, positions: np.ndarray) -> np.ndarray:
-        """Lidar readings of robots ``idx`` with the scenario's noise and dropout."""
-        exact = self.lidar.scan(self.world, idx, positions)
+    def lidar_headings(self, idx: np.ndarray) -> np.ndarray | None:
+        """(len(idx),) headings of robots ``idx``, rad, when the lidar turns with the
+        robots (``robots.lidar.frame: robot``); None for a world-frame lidar."""
+        if not self.lidar.robot_frame:
+            return None
+        return self.world.headings()[idx]
+
+    def sense(self, idx: np.ndarray, positions: np.ndarray,
+              headings: np.ndarray | None = None) -> np.ndarray:
+        """Lidar readings of robots ``idx`` with the scenario's noise and dropout;
+        ``headings`` as :meth:`lidar_headings` gives them (read here when None)."""
+        if headings is None:
+            headings = self.lidar_headings(idx)
+        exact = self.lidar.scan(self.world, idx, positions, headings)
         noisy = add_noise(exact, self.scenario.robots.lidar, self.sensor_rng)
         return self.faults.degrade(idx, noisy, self.fault_rng)
 
@@ -525,12 +552,14 @@ class Simulation:
 
     def _scan(self) -> None:
         now = self._now
-        readings = self.sense(now.robots, now.rows(now.positions))
+        headings = self.lidar_headings(now.robots)
+        readings = self.sense(now.robots, now.rows(now.positions), headings)
         self._sensed = Observations(positions=now.rows(now.positions),
                                     velocities=now.rows(now.velocities), readings=readings,
                                     ray_angles=self.lidar.angles, leader=now.rows(now.leader),
                                     has_leader=now.rows(now.has_leader), target=self._target,
-                                    ref_distance=now.rows(self.ref_distance))
+                                    ref_distance=now.rows(self.ref_distance),
+                                    headings=headings)
 
     def _behaviors(self) -> None:
         obs, robots = self._sensed, self._now.robots
@@ -547,7 +576,10 @@ class Simulation:
         if not self.world.rigid:
             self.substeps = self.world.detection_substeps()
         elif self.closing is None:
-            self.substeps = self.scenario.substeps(_speed_bound(now.velocities, command))
+            fastest = _speed_bound(now.velocities, command)
+            if self.world.movers or self.world.pushed:
+                fastest = max(fastest, self.world.obstacle_speed())
+            self.substeps = self.scenario.substeps(fastest)
         else:
             self.substeps = self.closing.substeps(now.positions, now.velocities, now.robots,
                                                   command)

@@ -13,8 +13,10 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 from typing import Annotated, Any, Literal, Union
 
+import numpy as np
 from pydantic import (
     BaseModel,
     ConfigDict,
@@ -22,6 +24,7 @@ from pydantic import (
     Field,
     Tag,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -120,9 +123,55 @@ ArenaSide = Annotated[float, Field(ge=ARENA_MIN, le=ARENA_MAX)]
 
 class Arena(Spec):
     size: tuple[ArenaSide, ArenaSide] = (8.0, 6.0)
-    """Width and height in m; the origin is the lower-left corner."""
+    """Width and height in m; the origin is the lower-left corner. With a ``map`` and
+    no ``size``, the size of the image (pixels × ``resolution``)."""
     walls: bool = True
     """Solid border walls around the arena."""
+    map: str | None = None
+    """A PNG (any image Pillow reads) whose dark pixels are static walls, its
+    lower-left corner at the origin (:mod:`swarmphys.spec.maps`). A relative path is
+    relative to the scenario file's folder; the resolved scenario holds it absolute."""
+    resolution: Annotated[float, Field(gt=0, le=MAX_LENGTH)] | None = None
+    """Side of one map pixel, m; required with ``map``."""
+
+    @field_validator("map")
+    @classmethod
+    def _absolute(cls, v: str | None, info: ValidationInfo) -> str | None:
+        if v is None or os.path.isabs(v):
+            return v
+        base = (info.context or {}).get("base") or os.getcwd()
+        return os.path.normpath(os.path.join(base, v))
+
+    @model_validator(mode="after")
+    def _read_map(self) -> Arena:
+        if self.map is None:
+            if self.resolution is not None:
+                raise ValueError("arena.resolution: a resolution needs arena.map")
+            return self
+        if self.resolution is None:
+            raise ValueError("arena.resolution: arena.map needs a resolution (m per pixel)")
+        from .maps import MapError, load_map
+
+        try:
+            walls = load_map(self.map, self.resolution)
+        except MapError as e:
+            raise ValueError(f"arena.map: {e}") from None
+        w, h = walls.extent
+        if not (ARENA_MIN <= w <= ARENA_MAX and ARENA_MIN <= h <= ARENA_MAX):
+            raise ValueError(f"arena.resolution: {walls.pixels[0]} × {walls.pixels[1]} px at "
+                             f"{self.resolution:g} m per pixel cover {w:.4g} × {h:.4g} m; each "
+                             f"side must be from {ARENA_MIN:g} to {ARENA_MAX:g} m")
+        if "size" not in self.model_fields_set:
+            return self.model_copy(update={"size": (w, h)})
+        return self
+
+    def map_walls(self):
+        """The map's :class:`~swarmphys.spec.maps.MapWalls` (None without a map)."""
+        if self.map is None:
+            return None
+        from .maps import load_map
+
+        return load_map(self.map, self.resolution)
 
 
 # --- robots ------------------------------------------------------------------
@@ -181,15 +230,68 @@ Formation = Annotated[
 ]
 
 
+FULL_CIRCLE = 2 * math.pi
+FULL_CIRCLE_TOLERANCE = 1e-4
+"""A field of view within this many radians of 2π is a full circle (so that
+``angle_start: -3.1416, angle_end: 3.1416`` means all around, without a duplicate ray)."""
+MAX_RAYS = 1440
+
+
 class Lidar(Spec):
-    rays: Annotated[int, Field(ge=1, le=360)] = 12
-    """Rays evenly spaced over 360°, ray 0 along world +x."""
+    rays: Annotated[int, Field(ge=1, le=MAX_RAYS)] = 12
+    """Rays over the field of view [``angle_start``, ``angle_end``]: a full circle
+    spaces them 2π / rays apart from ``angle_start`` (ray 0 along world +x by
+    default); a partial one puts the first and last ray on its two edges (a single
+    ray: its middle)."""
     range: Pos = 0.5
     """Detection range measured from the robot's surface, m."""
     noise: NonNeg = 0.0
     """Standard deviation of additive Gaussian noise on each reading, m."""
     dropout: Prob = 0.0
     """Probability that a reading is lost (reads as none)."""
+    frame: Literal["world", "robot"] = "world"
+    """``world``: ray angles from world +x; ``robot``: from the robot's heading (its
+    body's angle), so the rays turn with the robot."""
+    angle_start: Annotated[float, Field(ge=-2 * FULL_CIRCLE, le=2 * FULL_CIRCLE)] = 0.0
+    """First edge of the field of view, rad counter-clockwise in the lidar's frame."""
+    angle_end: Annotated[float, Field(ge=-2 * FULL_CIRCLE, le=2 * FULL_CIRCLE)] = FULL_CIRCLE
+    """Second edge, rad; ``angle_end − angle_start`` is the field of view's width,
+    in (0, 2π]."""
+
+    @field_validator("angle_end")
+    @classmethod
+    def _field_of_view(cls, v: float, info: ValidationInfo) -> float:
+        start = info.data.get("angle_start")
+        if start is None:
+            return v
+        if not v > start:
+            raise ValueError(f"the field of view [angle_start, angle_end] = [{start:g}, {v:g}] "
+                             f"rad has no width; angle_end must exceed angle_start")
+        if v - start > FULL_CIRCLE + FULL_CIRCLE_TOLERANCE:
+            raise ValueError(f"the field of view angle_end − angle_start = {v - start:.6g} rad "
+                             f"is wider than a full circle (2π = {FULL_CIRCLE:.6g})")
+        return v
+
+    @property
+    def full_circle(self) -> bool:
+        """The field of view is all around (within :data:`FULL_CIRCLE_TOLERANCE`)."""
+        return self.angle_end - self.angle_start >= FULL_CIRCLE - FULL_CIRCLE_TOLERANCE
+
+    def ray_angles(self) -> np.ndarray:
+        """(rays,) ray directions in the lidar's frame, rad counter-clockwise.
+
+        Full circle: ``angle_start + 2πj / rays`` (no ray repeats at 2π); partial:
+        ``angle_start + j · width / (rays − 1)``, both edges included, like a
+        ROS ``LaserScan``'s angle_min/angle_max; one ray: the middle of the field.
+        The default (0, 2π) gives today's angles bit for bit.
+        """
+        n = self.rays
+        if self.full_circle:
+            return self.angle_start + 2 * np.pi * np.arange(n) / n
+        if n == 1:
+            return np.array([0.5 * (self.angle_start + self.angle_end)])
+        width = self.angle_end - self.angle_start
+        return self.angle_start + width * np.arange(n) / (n - 1)
 
 
 class Robots(Spec):
@@ -226,13 +328,79 @@ class Robots(Spec):
 # --- obstacles -----------------------------------------------------------------
 
 
-class CircleObstacle(Spec):
+MAX_ANGULAR_SPEED = 1e6
+"""Largest ``motion.angular_velocity`` magnitude, rad/s."""
+
+
+class Motion(Spec):
+    """A kinematic obstacle's motion (:mod:`swarmphys.core.obstacles`): along
+    ``waypoints`` at ``speed``, turning at ``angular_velocity``, or both. The path
+    starts at the obstacle's own place (a circle's or box's centre, a polygon's
+    centroid) and visits the waypoints in order; ``loop`` then comes straight back
+    to the start and goes round again, ``bounce`` retraces the path backwards."""
+
+    waypoints: Annotated[list[Vec2], Field(min_length=1, max_length=MAX_POLYGON_POINTS)] | \
+        None = None
+    """Points the obstacle's centre visits in order, m."""
+    speed: Pos | None = None
+    """Speed along the path, m/s; required with ``waypoints``."""
+    mode: Literal["loop", "bounce"] = "loop"
+    angular_velocity: Annotated[float, Field(ge=-MAX_ANGULAR_SPEED, le=MAX_ANGULAR_SPEED)] = 0.0
+    """Turning rate about the centre, rad/s counter-clockwise."""
+
+    @model_validator(mode="after")
+    def _moves(self) -> Motion:
+        if self.waypoints is None and self.angular_velocity == 0.0:
+            raise ValueError("a motion needs waypoints (with a speed) or an angular_velocity")
+        if (self.waypoints is None) != (self.speed is None):
+            raise ValueError("waypoints and speed go together: give both or neither")
+        return self
+
+
+class Pushable(Spec):
+    """A dynamic obstacle robots can shove (:mod:`swarmphys.core.obstacles`); the floor
+    holds it back with Coulomb friction."""
+
+    mass: Annotated[float, Field(gt=0)]
+    """kg."""
+    friction: NonNeg = 0.5
+    """Floor friction coefficient μ: pushing it needs more than μ·mass·g (g = 9.81 m/s²)."""
+
+    @field_validator("mass")
+    @classmethod
+    def _mass_in_range(cls, v: float) -> float:
+        if not MASS_MIN <= v <= MASS_MAX:
+            raise ValueError(f"expected a mass from {MASS_MIN:g} to {MASS_MAX:g} kg")
+        return v
+
+
+class _Solid(Spec):
+    """What a circle, box or polygon obstacle may have besides its shape."""
+
+    motion: Motion | None = None
+    """Makes the obstacle kinematic: it follows its path exactly, whatever it meets."""
+    pushable: Pushable | None = None
+    """Makes the obstacle a dynamic body robots can push."""
+
+    @model_validator(mode="after")
+    def _one_kind(self):
+        if self.motion is not None and self.pushable is not None:
+            raise ValueError("an obstacle is either moving (motion) or pushable, not both")
+        return self
+
+    @property
+    def fixed(self) -> bool:
+        """Neither moving nor pushable: on pymunk's static body."""
+        return self.motion is None and self.pushable is None
+
+
+class CircleObstacle(_Solid):
     type: Literal["circle"]
     center: Vec2
     radius: Pos
 
 
-class BoxObstacle(Spec):
+class BoxObstacle(_Solid):
     type: Literal["box"]
     center: Vec2
     size: tuple[Pos, Pos]
@@ -240,7 +408,7 @@ class BoxObstacle(Spec):
     """Rotation about the centre, radians counter-clockwise."""
 
 
-class PolygonObstacle(Spec):
+class PolygonObstacle(_Solid):
     type: Literal["polygon"]
     points: Annotated[list[Vec2], Field(min_length=3, max_length=MAX_POLYGON_POINTS)]
     """Vertices; pymunk uses their convex hull."""
@@ -253,10 +421,65 @@ class WallObstacle(Spec):
     thickness: Pos = 0.05
 
 
+class RandomPlacement(Spec):
+    """``count`` obstacles placed at random from the run's seeded ``obstacles`` generator
+    (:mod:`swarmphys.core.placement`): clear of each other, of the other obstacles and
+    walls, of every robot's start by ``keep_out`` and of the target by ``keep_out``."""
+
+    count: Annotated[int, Field(ge=1, le=MAX_OBSTACLE_SHAPES)]
+    type: Literal["circle", "box"] = "circle"
+    """``circle``, or ``box``: a square, axis-aligned."""
+    size: Pos | tuple[Pos, Pos]
+    """The circle's diameter or the box's side, m; ``[min, max]``: drawn uniformly
+    from that range for each obstacle."""
+    keep_out: NonNeg = 0.0
+    """Smallest gap between an obstacle and a robot's start, or the target's circle, m."""
+    region: tuple[Vec2, Vec2] | None = None
+    """Lower-left and upper-right corners of the box the obstacles lie in; default
+    the arena."""
+
+    @field_validator("size")
+    @classmethod
+    def _ordered_size(cls, v):
+        if isinstance(v, tuple) and v[1] < v[0]:
+            raise ValueError(f"a range [min, max] needs min ≤ max, found {list(v)}")
+        return v
+
+    @field_validator("region")
+    @classmethod
+    def _ordered(cls, v):
+        return v if v is None else RandomFormation._ordered(v)
+
+    @property
+    def size_range(self) -> tuple[float, float]:
+        """(smallest, largest) size, m."""
+        return self.size if isinstance(self.size, tuple) else (self.size, self.size)
+
+
+class RandomObstacles(Spec):
+    """An obstacles list entry ``{random: {count, type, size, keep_out, region}}``."""
+
+    random: RandomPlacement
+
+
+def _obstacle_form(value: Any) -> str | None:
+    if isinstance(value, dict):
+        return "random[placement]" if "random" in value else value.get("type")
+    if isinstance(value, RandomObstacles):
+        return "random[placement]"
+    return getattr(value, "type", None)
+
+
 Obstacle = Annotated[
-    Union[CircleObstacle, BoxObstacle, PolygonObstacle, WallObstacle],
-    Field(discriminator="type"),
+    Union[Annotated[CircleObstacle, Tag("circle")], Annotated[BoxObstacle, Tag("box")],
+          Annotated[PolygonObstacle, Tag("polygon")], Annotated[WallObstacle, Tag("wall")],
+          Annotated[RandomObstacles, Tag("random[placement]")]],
+    Discriminator(_obstacle_form, custom_error_type="obstacle_type",
+                  custom_error_message="expected an obstacle with type circle, box, polygon "
+                                       "or wall, or a {random: {...}} entry"),
 ]
+"""One entry of ``obstacles``: a shape by its ``type``, or a random placement (the tag
+``random[placement]`` is stripped from error messages like every union-member name)."""
 
 
 # --- task --------------------------------------------------------------------
@@ -421,6 +644,17 @@ def polygon_hull(ob: PolygonObstacle) -> list[tuple[float, float]]:
     return [tuple(v) for v in pymunk.Poly(None, [tuple(p) for p in ob.points]).get_vertices()]
 
 
+def obstacle_center(ob) -> tuple[float, float]:
+    """The point a moving or pushable obstacle turns about and its ``motion`` path
+    starts at: a circle's or box's centre, a polygon's (convex hull's) centroid, m."""
+    if isinstance(ob, PolygonObstacle):
+        import pymunk
+
+        c = pymunk.Poly(None, [tuple(p) for p in ob.points]).center_of_gravity
+        return (float(c[0]), float(c[1]))
+    return (float(ob.center[0]), float(ob.center[1]))
+
+
 def _check_outline(key: str, pts: list[tuple[float, float]], smallest: float, rel: str) -> None:
     """A convex outline whose every edge and whose width (2 × area / longest edge)
     are at least ``smallest``: else the lidar's and pymunk's edge normals and
@@ -451,9 +685,29 @@ class Learning(Spec):
     """Finished robots stay agents with zero observations."""
 
 
-NEUTRAL_DEFAULTS: dict[tuple[str, str], Any] = {("physics", "substep_rule"): "speed",
-                                                  ("physics", "contacts"): "rigid"}
-"""(section, key) → default of keys added after scenario hashes were first written."""
+NEUTRAL_DEFAULTS: dict[tuple[str, ...], Any] = {
+    ("physics", "substep_rule"): "speed",
+    ("physics", "contacts"): "rigid",
+    ("robots", "lidar", "frame"): "world",
+    ("robots", "lidar", "angle_start"): 0.0,
+    ("robots", "lidar", "angle_end"): FULL_CIRCLE,
+    ("arena", "map"): None,
+    ("arena", "resolution"): None,
+}
+"""Key path → default of keys added after scenario hashes were first written."""
+
+
+def _drop_neutral(node: Any, path: tuple[str, ...], default: Any) -> None:
+    """Delete ``path`` below ``node`` where it holds ``default``; a list on the way
+    (groups of robots) is followed into each of its entries."""
+    if isinstance(node, list):
+        for item in node:
+            _drop_neutral(item, path, default)
+    elif isinstance(node, dict) and path[0] in node:
+        if len(path) > 1:
+            _drop_neutral(node[path[0]], path[1:], default)
+        elif node[path[0]] == default:
+            del node[path[0]]
 
 
 class Scenario(Spec):
@@ -550,10 +804,32 @@ class Scenario(Spec):
                             f"{key}.points: points {i + 1} and {i + 2} are {length:.4g} m "
                             f"apart; a wall segment must be at least {smallest:.4g} m long "
                             f"({rel})")
-            shapes += len(ob.points) - 1 if isinstance(ob, WallObstacle) else 1
+            elif isinstance(ob, RandomObstacles):
+                small(f"{key}.random.size", "size", ob.random.size_range[0])
+            if isinstance(ob, (CircleObstacle, BoxObstacle, PolygonObstacle)):
+                self._check_solid(key, ob, smallest, rel)
+            if isinstance(ob, WallObstacle):
+                shapes += len(ob.points) - 1
+            elif isinstance(ob, RandomObstacles):
+                shapes += ob.random.count
+            else:
+                shapes += 1
         if shapes > MAX_OBSTACLE_SHAPES:
             raise ValueError(f"obstacles: {shapes:,} shapes (a wall of k points is k − 1); "
                              f"at most {MAX_OBSTACLE_SHAPES:,}")
+
+    def _check_solid(self, key: str, ob, smallest: float, rel: str) -> None:
+        if ob.pushable is not None and self.physics.contacts == "kinematic":
+            raise ValueError(f"{key}.pushable: with physics.contacts: kinematic nothing pushes "
+                             f"back, so no robot could push it; use contacts: rigid")
+        m = ob.motion
+        if m is not None and m.waypoints is not None:
+            pts = [obstacle_center(ob), *m.waypoints]
+            length = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(pts, pts[1:]))
+            if not length >= smallest:
+                raise ValueError(f"{key}.motion.waypoints: the path from the obstacle's "
+                                 f"centre through the waypoints is {length:.4g} m long; at "
+                                 f"least {smallest:.4g} m ({rel})")
 
     @field_validator("behaviors", mode="after")
     @classmethod
@@ -591,18 +867,26 @@ class Scenario(Spec):
         a scenario that does not use a newer key has the data, and so the hash
         and the trajectory file, it had before the key existed (``sweep
         --resume`` compares hashes); loading the data gives the same scenario.
+        So are an obstacle's ``motion`` and ``pushable`` while unset.
         """
         data = self.model_dump(mode="json")
-        for (section, key), default in NEUTRAL_DEFAULTS.items():
-            if data[section].get(key) == default:
-                del data[section][key]
+        for path, default in NEUTRAL_DEFAULTS.items():
+            _drop_neutral(data, path, default)
         if data["learning"] is None:
             del data["learning"]
+        for ob in data["obstacles"]:
+            for key in ("motion", "pushable"):
+                if key in ob and ob[key] is None:
+                    del ob[key]
         return data
 
     def digest(self) -> str:
-        """SHA-256 of the resolved scenario, independent of key order and formatting."""
+        """SHA-256 of the resolved scenario, independent of key order and formatting;
+        with ``arena.map``, of the map file's bytes too (not only its path)."""
         data = self.to_data()
+        walls = self.arena.map_walls()
+        if walls is not None:  # the map's pixels, not only its path
+            data["arena"]["map_sha256"] = walls.sha256
         blob = json.dumps(data, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(blob.encode()).hexdigest()
 

@@ -14,7 +14,14 @@
    crowd10000 at the default overlap bound, steps/s and mean substeps;
 7. the learning environments (extra ``rl``): ``ParallelEnv.step`` on square9 and
    ``SwarmEnv.step`` on crowd1000 against ``Simulation.step`` with the same
-   commands, and agent-steps per second.
+   commands, and agent-steps per second;
+8. IR-SIM (extra ``compare``): the perf9 world (square9: 9 robots, 12 rays, walls,
+   one obstacle, 1 m/s) in IR-SIM and in swarmphys, timed in one process
+   (:mod:`swarmphys.tools.compare`);
+9. the small-swarm step (:mod:`swarmphys.core.small`): square9's phases with it and
+   with the general step, fresh runs alternating in one process.
+10. maps: a 1000 × 1000 px ``arena.map`` loads in under a second, and the lidar on
+    it is at most 2× slower than on the same walls drawn as boxes.
 
 Times are CPU time of the measuring thread (``time.thread_time``), so that
 other load on the machine does not count against swarmphys; the sweep also
@@ -33,12 +40,14 @@ import numpy as np
 import pymunk
 
 from .. import __version__
+from ..core import small
 from ..core.faults import apply_to_world
 from ..core.observers import PhaseTimer
 from ..core.simulation import Simulation
 from ..core.world import build_world
 from ..output import files as output
 from ..sensing.lidar import robot_filter
+from ..spec.behaviors import ray_directions
 from ..spec.loading import load_scenario
 from ..spec.scenario import Physics
 from ..spec.seeding import generator
@@ -52,7 +61,8 @@ DEFAULT_OVERLAP = Physics.model_fields["max_overlap"].default
 
 TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "steps_per_s_10000": 10.0, "memory_mb_10000": 1024.0, "sweep_minutes": 5.0,
-           "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1}
+           "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1,
+           "irsim": 50.0, "map_load_s": 1.0, "map_lidar": 2.0}
 
 
 def scenario(name: str, overrides: list[str] = ()):
@@ -80,17 +90,24 @@ class BareEngine:
         if not np.array_equal(self.world.positions(), sim.world.positions()):
             raise RuntimeError("bare engine does not start where the simulation does")
         self.filters = [robot_filter(i) for i in range(self.world.count)]
-        reach = sc.robots.radius + sc.robots.lidar.range
-        self.offsets = reach * sim.lidar.directions
+        self.reach = sc.robots.radius + sc.robots.lidar.range
+        self.offsets = self.reach * sim.lidar.directions
+        self.lidar = sim.lidar
         self.dt = sc.dt
 
     def prepare(self, idx: np.ndarray) -> list:
-        """Untimed: the rays of robots ``idx`` as (start, ends, filter) tuples of floats."""
+        """Untimed: the rays of robots ``idx`` as (start, ends, filter) tuples of floats
+        (turned by each robot's heading for a robot-frame lidar)."""
         pos = self.world.positions()
+        heads = self.world.headings() if self.lidar.robot_frame else None
         out = []
         for i in idx:
             start = (float(pos[i, 0]), float(pos[i, 1]))
-            ends = [(start[0] + float(dx), start[1] + float(dy)) for dx, dy in self.offsets]
+            offsets = self.offsets
+            if heads is not None:
+                ux, uy = ray_directions(self.lidar.angles, heads[i:i + 1])
+                offsets = self.reach * np.stack([ux[0], uy[0]], axis=1)
+            ends = [(start[0] + float(dx), start[1] + float(dy)) for dx, dy in offsets]
             out.append((start, ends, self.filters[i]))
         return out
 
@@ -296,6 +313,111 @@ def substep_rules(quick: bool = False) -> list[dict]:
     return rows
 
 
+MAP_PIXELS, MAP_ROOMS, MAP_WALL_PX, MAP_DOOR_PX = 1000, 10, 4, 24
+"""The map benchmark's plan: 1000 × 1000 px at 1 cm, 10 × 10 rooms of 1 m, walls 4 px
+thick, a 24 px door in the middle of every wall between two rooms."""
+
+
+def _map_plan() -> tuple[np.ndarray, list[tuple[float, float, float, float]]]:
+    """The benchmark's floor plan as pixels (row 0 the top; 0 = wall) and as the boxes
+    a user would draw by hand, one per wall piece between doors (x0, y0, x1, y1) m."""
+    n, room, t, door = MAP_PIXELS, MAP_PIXELS // MAP_ROOMS, MAP_WALL_PX, MAP_DOOR_PX
+    img = np.full((n, n), 255, dtype=np.uint8)
+    boxes = []
+    res = 1.0 / room
+    for k in range(1, MAP_ROOMS):
+        a = k * room - t // 2
+        for j in range(MAP_ROOMS):               # pieces between doors
+            lo, hi = j * room, (j + 1) * room
+            mid = (lo + hi) // 2
+            for p0, p1 in ((lo, mid - door // 2), (mid + door // 2, hi)):
+                img[a:a + t, p0:p1] = 0           # a horizontal wall (rows a..a+t)
+                img[p0:p1, a:a + t] = 0           # a vertical wall (columns a..a+t)
+                boxes.append((p0 * res, (n - a - t) * res, p1 * res, (n - a) * res))
+                boxes.append((a * res, (n - p1) * res, (a + t) * res, (n - p0) * res))
+    return img, boxes
+
+
+def map_walls(quick: bool = False) -> dict:
+    """Section 10: a 1000 × 1000 px map loads (decode, cut into boxes, validate, build
+    the world) in under a second, and the lidar on it is at most 2× slower than on the
+    same walls drawn as box obstacles; 1,000 robots, 10 per room, fast lidar."""
+    import os
+    import tempfile
+
+    from PIL import Image
+
+    from ..spec import maps
+    from ..spec.loading import scenario_from_data
+
+    img, boxes = _map_plan()
+    room = 1.0
+    pos = [[i * room + 0.2 + 0.15 * (k % 5), j * room + 0.35 + 0.3 * (k // 5)]
+           for i in range(MAP_ROOMS) for j in range(MAP_ROOMS) for k in range(10)]
+    base = {"name": "map_bench", "max_steps": 1000000, "stall": {"steps": 1000000},
+            "robots": {"count": len(pos), "formation": {"type": "explicit", "positions": pos},
+                       "radius": 0.05, "lidar": {"rays": 12, "range": 0.5}},
+            "target": {"center": [5.5, 5.5], "radius": 0.1}}
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "plan.png")
+        Image.fromarray(img).save(path)
+        _warm_up(scenario_from_data({**base, "arena": {"size": [10.0, 10.0]},
+                                     "max_steps": 3}), "fast")
+        maps._load.cache_clear()
+        c = CLOCK()
+        sc_map = scenario_from_data({**base, "arena": {"map": path, "resolution": 0.01}})
+        t_load = CLOCK() - c
+        c = CLOCK()
+        sim_map = Simulation(sc_map)
+        t_build = CLOCK() - c
+        sc_box = scenario_from_data({**base, "arena": {"size": [10.0, 10.0]},
+                                     "obstacles": [{"type": "box",
+                                                    "center": [(a + c) / 2, (b + d) / 2],
+                                                    "size": [c - a, d - b]}
+                                                   for a, b, c, d in boxes]})
+        c = CLOCK()
+        sim_box = Simulation(sc_box)
+        t_build_boxes = CLOCK() - c
+        shapes = len(sc_map.arena.map_walls().rects)
+    scans = 3 if quick else 20
+    times = {}
+    for label, sim in (("map", sim_map), ("boxes", sim_box)):
+        idx = np.arange(sim.world.count)
+        p = sim.world.positions()
+        sim.lidar.scan(sim.world, idx, p)          # compile and cache the static shapes
+        c = CLOCK()
+        for _ in range(scans):
+            readings = sim.lidar.scan(sim.world, idx, p)
+        times[label] = (CLOCK() - c) / scans
+        times[label + "_readings"] = readings
+    a, b = times.pop("map_readings"), times.pop("boxes_readings")
+    hit = np.isfinite(a) & np.isfinite(b)
+    same = bool(np.array_equal(np.isfinite(a), np.isfinite(b)))
+    diff = float(np.max(np.abs(a[hit] - b[hit]), initial=0.0))
+    return {"pixels": MAP_PIXELS * MAP_PIXELS, "map_boxes": shapes, "drawn_boxes": len(boxes),
+            "load_s": t_load, "build_s": t_build, "build_boxes_s": t_build_boxes,
+            "robots": len(pos), "scans": scans,
+            "map_scan_ms": 1000 * times["map"], "boxes_scan_ms": 1000 * times["boxes"],
+            "ratio": times["map"] / times["boxes"], "same_hits": same,
+            "largest_difference_m": diff}
+
+
+def format_map(r: dict | None, t: dict) -> list[str]:
+    """Section 10 of the table: maps from images."""
+    if r is None:
+        return []
+    load = r["load_s"] + r["build_s"]
+    return ["", f"10. maps: a {r['pixels']:,}-pixel PNG (1000 × 1000) becomes {r['map_boxes']:,} "
+            f"boxes (the same walls by hand: {r['drawn_boxes']:,})",
+            f"   load {r['load_s']:.3f} s + world {r['build_s']:.3f} s = {load:.3f} s "
+            f"(target < {t['map_load_s']:.0f} s)  {_mark(load < t['map_load_s'])}; the world "
+            f"with the drawn boxes builds in {r['build_boxes_s']:.3f} s",
+            f"   lidar of {r['robots']:,} robots: {r['map_scan_ms']:.2f} ms on the map, "
+            f"{r['boxes_scan_ms']:.2f} ms on the drawn boxes, ratio {r['ratio']:.2f} "
+            f"(target ≤ {t['map_lidar']:.0f})  {_mark(r['ratio'] <= t['map_lidar'])}; "
+            f"same rays hit {r['same_hits']}, readings within {r['largest_difference_m']:.1e} m"]
+
+
 EXACT_ACTIONS = {"square9": ["robots.max_speed=0.5"]}
 """Overrides for the env section's follow check: an env action is a command / top
 speed, and × top speed gives the command back bit for bit only for a power of two
@@ -361,6 +483,62 @@ def env_overhead(quick: bool = False) -> list[dict] | None:
     return rows
 
 
+def irsim_comparison(quick: bool = False) -> dict | None:
+    """Section 8: IR-SIM against swarmphys on the perf9 world, with IR-SIM's rigid
+    contacts (the same motion) and its default collision mode, in which a robot stops
+    at its first contact (None without ``compare``)."""
+    from . import compare
+
+    version = compare.available()
+    if version is None:
+        return None
+    sc = _endless("square9")
+    _warm_up(sc, "fast")
+    steps, reps = WHOLE_SWARM_STEPS["square9"], (1 if quick else 10)
+    return {"irsim": version,
+            "rows": compare.side_by_side(sc, steps, reps, ("contact", "stop"))}
+
+
+def _phase_run(sc, steps: int, small_step: bool) -> dict:
+    """CPU time per step, in all and per phase group, of one fresh run of ``steps``
+    steps through the small-swarm step or the general one."""
+    limit = small.SMALL_UP_TO
+    small.SMALL_UP_TO = limit if small_step else 0
+    try:
+        timer = PhaseTimer(CLOCK)
+        sim = Simulation(sc, timer=timer)
+        if (sim.small is not None) != small_step:
+            raise RuntimeError(f"{sc.name} does not take the small-swarm step: "
+                               f"{small.refusal(sim)}")
+    finally:
+        small.SMALL_UP_TO = limit
+    c = CLOCK()
+    n = 0
+    while n < steps and sim.step():
+        n += 1
+    return {"ms_per_step": 1000 * (CLOCK() - c) / n,
+            "phases_ms": {k: 1000 * v / n for k, v in timer.times.items()}}
+
+
+def small_step(quick: bool = False, name: str = "square9") -> dict:
+    """Section 9: the medians over fresh runs of :data:`WHOLE_SWARM_STEPS` steps,
+    alternately through the small-swarm step and the general one."""
+    sc, steps = _endless(name), WHOLE_SWARM_STEPS.get(name, 140)
+    _warm_up(sc, "fast")
+    runs = {True: [], False: []}
+    for _ in range(5 if quick else 40):
+        for way in (True, False):
+            runs[way].append(_phase_run(sc, steps, way))
+    out = {"scenario": name, "steps": steps, "runs": len(runs[True])}
+    for way, key in ((True, "small"), (False, "general")):
+        rows = runs[way]
+        out[key] = {"ms_per_step": float(np.median([r["ms_per_step"] for r in rows])),
+                    "phases_ms": {k: float(np.median([r["phases_ms"][k] for r in rows]))
+                                  for k in rows[0]["phases_ms"]}}
+    out["speedup"] = out["general"]["ms_per_step"] / out["small"]["ms_per_step"]
+    return out
+
+
 def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
     steps = {"square9": 150, "crowd100": 30, "crowd1000": 5} if quick else \
         {"square9": 1000, "crowd100": 200, "crowd1000": 30}
@@ -384,7 +562,8 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
             "python": platform.python_version(), "machine": platform.machine(),
             "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
             "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick),
-            "envs": env_overhead(quick)}
+            "envs": env_overhead(quick), "irsim": irsim_comparison(quick),
+            "small": small_step(quick), "map": map_walls(quick)}
 
 
 def _mark(ok: bool) -> str:
@@ -444,6 +623,9 @@ def format_table(res: dict) -> str:
             ""]
     out += format_rules(res.get("rules", []), t)
     out += format_envs(res.get("envs"), t)
+    out += format_irsim(res.get("irsim"), t)
+    out += format_small(res.get("small"))
+    out += format_map(res.get("map"), t)
     out += ["", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
     for r in res["overhead"] + res["fast"] + res["scale"]:
         p = r["phase_share"]
@@ -466,6 +648,40 @@ def format_envs(rows: list[dict] | None, t: dict) -> list[str]:
         out.append(f"   {r['scenario']:<11}{r['env']:<10}{r['robots']:>7}{r['steps']:>6}"
                    f"{r['sim_ms_per_step']:>9.3f}{r['env_ms_per_step']:>9.3f}{r['ratio']:>7.2f}"
                    f"{r['agent_steps_per_second']:>15,.0f}  {_mark(r['ratio'] <= goal)}")
+    return out
+
+
+def format_irsim(res: dict | None, t: dict) -> list[str]:
+    """Section 8 of the table: IR-SIM against swarmphys on the perf9 world."""
+    if res is None:
+        return ["", "8. IR-SIM: not measured (pip install 'swarmphys[compare]')"]
+    out = ["", f"8. IR-SIM {res['irsim']} / swarmphys, the perf9 world (square9), same commands, "
+           f"each in blocks of 140 steps (target ≥ {t['irsim']:.0f}× with contacts; with "
+           "stop, IR-SIM's robots halt at their first contact)",
+           f"   {'IR-SIM collisions':<18}{'steps':>6}{'swarmphys ms':>13}{'IR-SIM ms':>10}"
+           f"{'ratio':>8}{'end gap m':>10}"]
+    for r in res["rows"]:
+        out.append(f"   {r['collision_mode']:<18}{r['steps']:>6}{r['swarmphys_ms_per_step']:>13.3f}"
+                   f"{r['irsim_ms_per_step']:>10.3f}{r['ratio']:>8.1f}{r['largest_end_gap_m']:>10.3f}"
+                   + (f"  {_mark(r['ratio'] >= t['irsim'])}" if r["collision_mode"] == "contact"
+                      else ""))
+    return out
+
+
+def format_small(res: dict | None) -> list[str]:
+    """Section 9 of the table: a step's phases with the small-swarm step and without."""
+    if res is None:
+        return []
+    out = ["", f"9. small-swarm step: {res['scenario']}, CPU µs per step (medians of "
+           f"{res['runs']} fresh runs of {res['steps']} steps each way)",
+           f"   {'step':<9}{'lidar':>8}{'control':>8}{'physics':>8}{'books':>8}{'total':>8}"]
+    for key in ("general", "small"):
+        r = res[key]
+        p = r["phases_ms"]
+        out.append(f"   {key:<9}" + "".join(f"{1000 * p[k]:>8.1f}" for k in
+                                          ("lidar", "controller", "physics", "bookkeeping"))
+                   + f"{1000 * r['ms_per_step']:>8.1f}")
+    out.append(f"   {res['speedup']:.2f}× faster a step")
     return out
 
 
