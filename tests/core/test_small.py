@@ -64,7 +64,7 @@ def test_the_cases_cover_every_end_and_arrival():
     cases, so that the comparison is not vacuous)."""
     ends = {}
     for name, ov in [("square9", []), ("corridor", ["max_steps=400"]),
-                     ("square9", ["target.on_arrival=continue", "target.radius=3",
+                     ("square9", ["target.on_arrival=continue", "target.radius=5",   # at 3 cm/s
                                   "max_steps=400"])]:
         sim = Simulation(load_scenario(builtin_path(name), ov))
         assert sim.small is not None
