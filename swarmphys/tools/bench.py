@@ -14,7 +14,12 @@
    crowd10000 at the default overlap bound, steps/s and mean substeps;
 7. the learning environments (extra ``rl``): ``ParallelEnv.step`` on square9 and
    ``SwarmEnv.step`` on crowd1000 against ``Simulation.step`` with the same
-   commands, and agent-steps per second.
+   commands, and agent-steps per second;
+8. IR-SIM (extra ``compare``): the perf9 world (square9: 9 robots, 12 rays, walls,
+   one obstacle, 1 m/s) in IR-SIM and in swarmphys, timed in one process
+   (:mod:`swarmphys.tools.compare`);
+9. the small-swarm step (:mod:`swarmphys.core.small`): square9's phases with it and
+   with the general step, fresh runs alternating in one process.
 
 Times are CPU time of the measuring thread (``time.thread_time``), so that
 other load on the machine does not count against swarmphys; the sweep also
@@ -33,6 +38,7 @@ import numpy as np
 import pymunk
 
 from .. import __version__
+from ..core import small
 from ..core.faults import apply_to_world
 from ..core.observers import PhaseTimer
 from ..core.simulation import Simulation
@@ -53,7 +59,8 @@ DEFAULT_OVERLAP = Physics.model_fields["max_overlap"].default
 
 TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "steps_per_s_10000": 10.0, "memory_mb_10000": 1024.0, "sweep_minutes": 5.0,
-           "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1}
+           "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1,
+           "irsim": 50.0}
 
 
 def scenario(name: str, overrides: list[str] = ()):
@@ -363,6 +370,62 @@ def env_overhead(quick: bool = False) -> list[dict] | None:
     return rows
 
 
+def irsim_comparison(quick: bool = False) -> dict | None:
+    """Section 8: IR-SIM against swarmphys on the perf9 world, with IR-SIM's rigid
+    contacts (the same motion) and its default collision mode, in which a robot stops
+    at its first contact (None without ``compare``)."""
+    from . import compare
+
+    version = compare.available()
+    if version is None:
+        return None
+    sc = _endless("square9")
+    _warm_up(sc, "fast")
+    steps, reps = WHOLE_SWARM_STEPS["square9"], (1 if quick else 10)
+    return {"irsim": version,
+            "rows": compare.side_by_side(sc, steps, reps, ("contact", "stop"))}
+
+
+def _phase_run(sc, steps: int, small_step: bool) -> dict:
+    """CPU time per step, in all and per phase group, of one fresh run of ``steps``
+    steps through the small-swarm step or the general one."""
+    limit = small.SMALL_UP_TO
+    small.SMALL_UP_TO = limit if small_step else 0
+    try:
+        timer = PhaseTimer(CLOCK)
+        sim = Simulation(sc, timer=timer)
+        if (sim.small is not None) != small_step:
+            raise RuntimeError(f"{sc.name} does not take the small-swarm step: "
+                               f"{small.refusal(sim)}")
+    finally:
+        small.SMALL_UP_TO = limit
+    c = CLOCK()
+    n = 0
+    while n < steps and sim.step():
+        n += 1
+    return {"ms_per_step": 1000 * (CLOCK() - c) / n,
+            "phases_ms": {k: 1000 * v / n for k, v in timer.times.items()}}
+
+
+def small_step(quick: bool = False, name: str = "square9") -> dict:
+    """Section 9: the medians over fresh runs of :data:`WHOLE_SWARM_STEPS` steps,
+    alternately through the small-swarm step and the general one."""
+    sc, steps = _endless(name), WHOLE_SWARM_STEPS.get(name, 140)
+    _warm_up(sc, "fast")
+    runs = {True: [], False: []}
+    for _ in range(5 if quick else 40):
+        for way in (True, False):
+            runs[way].append(_phase_run(sc, steps, way))
+    out = {"scenario": name, "steps": steps, "runs": len(runs[True])}
+    for way, key in ((True, "small"), (False, "general")):
+        rows = runs[way]
+        out[key] = {"ms_per_step": float(np.median([r["ms_per_step"] for r in rows])),
+                    "phases_ms": {k: float(np.median([r["phases_ms"][k] for r in rows]))
+                                  for k in rows[0]["phases_ms"]}}
+    out["speedup"] = out["general"]["ms_per_step"] / out["small"]["ms_per_step"]
+    return out
+
+
 def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
     steps = {"square9": 150, "crowd100": 30, "crowd1000": 5} if quick else \
         {"square9": 1000, "crowd100": 200, "crowd1000": 30}
@@ -386,7 +449,8 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
             "python": platform.python_version(), "machine": platform.machine(),
             "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
             "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick),
-            "envs": env_overhead(quick)}
+            "envs": env_overhead(quick), "irsim": irsim_comparison(quick),
+            "small": small_step(quick)}
 
 
 def _mark(ok: bool) -> str:
@@ -446,6 +510,8 @@ def format_table(res: dict) -> str:
             ""]
     out += format_rules(res.get("rules", []), t)
     out += format_envs(res.get("envs"), t)
+    out += format_irsim(res.get("irsim"), t)
+    out += format_small(res.get("small"))
     out += ["", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
     for r in res["overhead"] + res["fast"] + res["scale"]:
         p = r["phase_share"]
@@ -468,6 +534,40 @@ def format_envs(rows: list[dict] | None, t: dict) -> list[str]:
         out.append(f"   {r['scenario']:<11}{r['env']:<10}{r['robots']:>7}{r['steps']:>6}"
                    f"{r['sim_ms_per_step']:>9.3f}{r['env_ms_per_step']:>9.3f}{r['ratio']:>7.2f}"
                    f"{r['agent_steps_per_second']:>15,.0f}  {_mark(r['ratio'] <= goal)}")
+    return out
+
+
+def format_irsim(res: dict | None, t: dict) -> list[str]:
+    """Section 8 of the table: IR-SIM against swarmphys on the perf9 world."""
+    if res is None:
+        return ["", "8. IR-SIM: not measured (pip install 'swarmphys[compare]')"]
+    out = ["", f"8. IR-SIM {res['irsim']} / swarmphys, the perf9 world (square9), same commands, "
+           f"each in blocks of 140 steps (target ≥ {t['irsim']:.0f}× with contacts; with "
+           "stop, IR-SIM's robots halt at their first contact)",
+           f"   {'IR-SIM collisions':<18}{'steps':>6}{'swarmphys ms':>13}{'IR-SIM ms':>10}"
+           f"{'ratio':>8}{'end gap m':>10}"]
+    for r in res["rows"]:
+        out.append(f"   {r['collision_mode']:<18}{r['steps']:>6}{r['swarmphys_ms_per_step']:>13.3f}"
+                   f"{r['irsim_ms_per_step']:>10.3f}{r['ratio']:>8.1f}{r['largest_end_gap_m']:>10.3f}"
+                   + (f"  {_mark(r['ratio'] >= t['irsim'])}" if r["collision_mode"] == "contact"
+                      else ""))
+    return out
+
+
+def format_small(res: dict | None) -> list[str]:
+    """Section 9 of the table: a step's phases with the small-swarm step and without."""
+    if res is None:
+        return []
+    out = ["", f"9. small-swarm step: {res['scenario']}, CPU µs per step (medians of "
+           f"{res['runs']} fresh runs of {res['steps']} steps each way)",
+           f"   {'step':<9}{'lidar':>8}{'control':>8}{'physics':>8}{'books':>8}{'total':>8}"]
+    for key in ("general", "small"):
+        r = res[key]
+        p = r["phases_ms"]
+        out.append(f"   {key:<9}" + "".join(f"{1000 * p[k]:>8.1f}" for k in
+                                          ("lidar", "controller", "physics", "bookkeeping"))
+                   + f"{1000 * r['ms_per_step']:>8.1f}")
+    out.append(f"   {res['speedup']:.2f}× faster a step")
     return out
 
 
