@@ -89,7 +89,7 @@ def run_variant(name: str, scenario: Path, sets: list[str], out: Path, jobs: int
 
 def summary(out: Path, name: str) -> dict | None:
     folder = out / name
-    if not (folder / "results.csv").exists():
+    if not (folder / "claims.json").exists():  # not run, or still running
         return None
     df = pd.read_csv(folder / "results.csv")
     claims = {c["number"]: c for c in json.loads((folder / "claims.json").read_text())}
