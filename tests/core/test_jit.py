@@ -120,6 +120,8 @@ def record(name: str, overrides: list[str], interpreted: bool) -> dict:
     ("square9", ["max_steps=300", "physics.substep_rule=closing"]),     # all pairs
     ("crowd100", ["max_steps=120", "physics.substep_rule=closing"]),    # its grid
     ("paper/square9_kinematic", ["max_steps=400"]),    # kinematic contacts
+    ("crowd100", ["max_steps=120", "robots.lidar.frame=robot",   # rays turned by contacts,
+                  "robots.lidar.angle_start=-2.0", "robots.lidar.angle_end=2.0"]),  # a field
 ])
 def test_interpreted_kernels_give_the_compiled_bits(name, overrides):
     compiled = record(name, overrides, interpreted=False)
@@ -127,7 +129,9 @@ def test_interpreted_kernels_give_the_compiled_bits(name, overrides):
     assert compiled["steps"] > 100
     assert python["report"] == compiled["report"]
     assert python["events"] == compiled["events"]
-    for key in ("positions", "status", "leader", "readings"):
+    assert ("headings" in python) == ("headings" in compiled)
+    for key in ("positions", "status", "leader", "readings", "headings")[:4 + ("headings" in
+                                                                              python)]:
         a, b = python[key], compiled[key]
         assert a.shape == b.shape and a.dtype == b.dtype
         assert a.tobytes() == b.tobytes(), key   # bit for bit, NaN rows included
