@@ -2,6 +2,7 @@
 fed swarmphys's commands moves the robots the same way (no timing is asserted)."""
 
 import math
+from pathlib import Path
 
 import pytest
 
@@ -11,7 +12,8 @@ from swarmphys.tools import bench, compare
 
 
 def perf9():
-    return load_scenario(builtin_path("square9"))
+    # square9 as it was (top speed 1 m/s, walls): the world the comparison was built on
+    return load_scenario(Path(__file__).resolve().parents[2] / "tests" / "data" / "square9_v1.yaml")
 
 
 def test_the_world_file_is_perf9():

@@ -39,7 +39,7 @@ def test_transform_by_hand():
 
 
 def test_square9_start_frame_has_target_and_robots_where_expected():
-    sim = Simulation(load_scenario(ROOT / "scenarios/square9.yaml"))
+    sim = Simulation(load_scenario(ROOT / "tests/data/square9_v1.yaml"))   # no jitter
     surf = pygame.Surface((800, 646))  # two status lines: 40 px bar, 606 px for the arena
     draw_frame(surf, sim.scenario, from_simulation(sim))
     px = frame_pixels(surf)

@@ -256,7 +256,7 @@ def test_render_of_arrays_that_do_not_fit_is_a_one_line_error(tmp_path, capsys):
 
 def test_a_robot_frame_run_renders_as_it_was_recorded(tmp_path):
     """The robots' headings are in the file, so the turned rays are drawn again."""
-    sc = load_scenario(SQUARE9, [*BUMPY, "max_steps=110", "robots.lidar.frame=robot",
+    sc = load_scenario(FAST, [*BUMPY, "max_steps=110", "robots.lidar.frame=robot",
                                  "robots.lidar.angle_start=-1.5707963267948966",
                                  "robots.lidar.angle_end=1.5707963267948966"])
     live = Simulation(sc, record_trajectory=True)

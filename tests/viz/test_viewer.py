@@ -184,7 +184,7 @@ def test_restart_starts_the_events_file_again(tmp_path):
     def events_of(run_in_viewer: bool) -> str:
         path = tmp_path / f"ev-{run_in_viewer}.csv"
         stream = EventStream(str(path))
-        sim = Simulation(load_scenario(SQUARE9, ["max_steps=150"]))
+        sim = Simulation(load_scenario(ROOT / "tests/data/square9_v1.yaml", ["max_steps=150"]))
         sim.attach(stream)
         if run_in_viewer:
             v = Viewer(sim, size=(400, 340), frame_budget=None)
