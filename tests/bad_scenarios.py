@@ -48,4 +48,23 @@ BAD = {
         ("formation: {type: line, start: [1.0, 1.0], end: [1.5, 1.0]}",
          "formation: {type: explicit, positions: [[1.0, 1.0], [1.5, 1.0, 0.0]]}"),
         "robots.formation.positions.1", 5, ["at most 2"]),
+    "unknown drive": (("count: 2", "count: 2\n  drive: {type: hovercraft}"), "robots.drive",
+                      5, ["'hovercraft'", "'holonomic'", "'unicycle'", "'differential'"]),
+    "zero angular speed": (("count: 2", "count: 2\n  drive: {type: unicycle, "
+                                        "max_angular_speed: 0}"),
+                           "robots.drive.max_angular_speed", 5, ["greater than 0", "found 0"]),
+    "negative angular speed": (("count: 2", "count: 2\n  drive:\n    type: differential\n"
+                                            "    wheel_base: 0.1\n    max_angular_speed: -1"),
+                               "robots.drive.max_angular_speed", 8, ["greater than 0", "-1"]),
+    "differential without wheel base": (("count: 2", "count: 2\n  drive: {type: differential}"),
+                                        "robots.drive.wheel_base", 5, ["Field required"]),
+    "unicycle without angular speed": (("count: 2", "count: 2\n  drive: {type: unicycle}"),
+                                       "robots.drive.max_angular_speed", 5, ["Field required"]),
+    "drive key of another type": (("count: 2", "count: 2\n  drive:\n    type: unicycle\n"
+                                               "    max_angular_speed: 2\n    wheel_base: 0.1"),
+                                  "robots.drive.wheel_base", 8,
+                                  ["unknown key", "max_angular_speed", "heading_gain"]),
+    "drive key on a holonomic drive": (("count: 2", "count: 2\n  drive: {type: holonomic, "
+                                                    "heading_gain: 2}"),
+                                       "robots.drive.heading_gain", 5, ["unknown key"]),
 }

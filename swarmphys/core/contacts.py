@@ -19,6 +19,12 @@ crossing of another robot is seen, and so is every contact whose overlap depth
 reaches 1.6 % of the radius (docs/reference/model.md). In the paper's scenario
 (v ≤ 0.3 m/s, dt = 0.1 s, r = 0.1 m) that is one substep per step.
 
+Steered drives (``robots.drive``: unicycle, differential) follow the same rule
+as in the rigid model, integrated exactly as the paper's simulator would: each
+step the heading advances by ω·dt, then the position by v·dt along the new
+heading (semi-implicit Euler, as pymunk integrates the rigid model), so the
+robot never moves sideways.
+
 Faults: ``motor_weak`` scales the robot's top speed by ``factor`` (a kinematic
 robot has no force limit; its top speed is the only motor property it has).
 """
@@ -66,6 +72,8 @@ class KinematicWorld(World):
         self.speed_limit = np.full(self.count, self.robots.max_speed)
         """(N,) each robot's top speed, m/s (``motor_weak`` lowers it)."""
         self._applied = np.zeros((self.count, 2))
+        self._heading = np.zeros(self.count)
+        self._next_heading: np.ndarray | None = None
         self._weakened = False
         self._pos_write = pb.Buffer()
 
@@ -81,10 +89,23 @@ class KinematicWorld(World):
         v = self._applied[e.index]
         return pymunk.Vec2d(float(v[0]), float(v[1]))
 
+    def headings(self) -> np.ndarray:
+        """(N,) robot headings, rad; NaN for robots no longer in the world."""
+        return np.where(self.in_world, self._heading, np.nan)
+
     def set_targets(self, idx: np.ndarray, velocity: np.ndarray) -> None:
         """Robots ``idx`` move at ``velocity`` (m/s, already clipped to ``max_speed``)
-        during the next step; a weakened motor clips it further to its top speed."""
+        during the next step, steered ones at their drive's v along the heading that ω
+        turns them to; a weakened motor clips it further to its top speed."""
         v = np.asarray(velocity, dtype=float)
+        if self.steered:
+            speed, omega = self.drive.commands(idx, v, self._heading[idx])
+            turned = self._heading.copy()
+            turned[idx] += omega * self.dt
+            steered = (self.drive.kind[idx] != 0)[:, None]
+            along = speed[:, None] * np.stack([np.cos(turned[idx]), np.sin(turned[idx])], 1)
+            v = np.where(steered, along, v)
+            self._next_heading = turned
         if self._weakened:
             v = clip_speed(v, self.speed_limit[idx])
         self._applied[:] = 0.0
@@ -101,6 +122,7 @@ class KinematicWorld(World):
         self.invalidate()
         self.speed_limit = np.append(self.speed_limit, self.robots.max_speed)
         self._applied = np.vstack([self._applied, np.zeros((1, 2))])
+        self._heading = np.append(self._heading, 0.0)
         return i
 
     def respawn(self, i: int, position) -> None:
@@ -109,6 +131,7 @@ class KinematicWorld(World):
         self.invalidate()
         self.speed_limit[i] = self.robots.max_speed
         self._applied[i] = 0.0
+        self._heading[i] = 0.0
 
     def detection_substeps(self) -> int:
         """Substeps this step needs so that no robot moves more than half a radius
@@ -130,6 +153,8 @@ class KinematicWorld(World):
             pb.set_space_bodies(self.space, pb.BodyFields.POSITION, buf)
             space_step(dt)
         self._raw = self._pos = self._vel = None
+        if self._next_heading is not None:
+            self._heading, self._next_heading = self._next_heading, None
 
     def _forget(self, i: int, stays: bool) -> None:
         self._applied[i] = 0.0

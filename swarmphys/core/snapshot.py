@@ -36,6 +36,8 @@ class Snapshot:
         :data:`~swarmphys.core.events.CATEGORIES`.
     flashes: (K, 3) x, y (m) and age (steps, 0 = this step) of the collision
         events of the last :data:`FLASH_STEPS` steps.
+    headings: (N,) robot headings, rad (NaN once removed); None when no robot's
+        drive is steered (a holonomic disc's orientation changes nothing).
     """
 
     step: int
@@ -46,6 +48,7 @@ class Snapshot:
     readings: np.ndarray
     collision_counts: tuple[int, ...]
     flashes: np.ndarray
+    headings: np.ndarray | None = None
 
 
 def from_simulation(sim) -> Snapshot:
@@ -64,7 +67,8 @@ def from_simulation(sim) -> Snapshot:
         leader=np.full(2, np.nan) if leader is None else np.array(leader, dtype=float),
         readings=np.asarray(sim.readings, dtype=np.float32),
         collision_counts=tuple(counts[c]["events"] for c in CATEGORIES),
-        flashes=np.array(recent[::-1], dtype=float).reshape(-1, 3))
+        flashes=np.array(recent[::-1], dtype=float).reshape(-1, 3),
+        headings=np.array(sim.world.headings(), dtype=float) if sim.world.steered else None)
 
 
 class Trail:

@@ -9,7 +9,8 @@ File format (``.npz``): ``positions`` (steps+1, N, 2) m (NaN once removed),
 (steps+1, 2) m (NaN: no leader), ``readings`` (steps+1, N, rays) float32 m
 (inf: no hit), ``collisions`` (events, 4): step, category index into
 :data:`~swarmphys.core.events.CATEGORIES`, x, y (m) of each collision event, and
-``end_reason`` ("" while running).
+``end_reason`` ("" while running); with a steered drive (``robots.drive``
+unicycle or differential) also ``headings`` (steps+1, N) rad (NaN once removed).
 """
 
 from __future__ import annotations
@@ -31,8 +32,8 @@ from .status import Status
 class TrajectoryRecorder:
     """Observer of a :class:`~swarmphys.core.simulation.Simulation`: keeps, at step 0 and
     after every step, each robot's position and status, the leader the swarm
-    steered by and the lidar readings (float32). Costs about (16 + 1 + 4 · rays)
-    bytes per robot per step."""
+    steered by and the lidar readings (float32), and the headings of steered robots.
+    Costs about (16 + 1 + 4 · rays) bytes per robot per step (8 more with headings)."""
 
     phases = ("reset", "end")
 
@@ -41,10 +42,12 @@ class TrajectoryRecorder:
         self.status: list[np.ndarray] = []
         self.leader: list[np.ndarray] = []
         self.readings: list[np.ndarray] = []
+        self.headings: list[np.ndarray] = []
 
     def on_phase(self, sim, phase: str) -> None:
         if phase == "reset":
-            for rows in (self.positions, self.status, self.leader, self.readings):
+            for rows in (self.positions, self.status, self.leader, self.readings,
+                         self.headings):
                 rows.clear()
         elif len(self.positions) > sim.steps:
             return  # the step ended before its physics: nothing moved
@@ -54,11 +57,17 @@ class TrajectoryRecorder:
         self.leader.append(np.full(2, np.nan) if lp is None
                            else np.asarray(lp, dtype=float).copy())
         self.readings.append(sim.readings.astype(np.float32))
+        if sim.world.steered:
+            self.headings.append(np.array(sim.world.headings(), dtype=float))
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The recorded rows stacked: positions, status, leader, readings."""
-        return {"positions": np.stack(self.positions), "status": np.stack(self.status),
-                "leader": np.stack(self.leader), "readings": np.stack(self.readings)}
+        """The recorded rows stacked: positions, status, leader, readings (and headings
+        when the drive is steered)."""
+        out = {"positions": np.stack(self.positions), "status": np.stack(self.status),
+               "leader": np.stack(self.leader), "readings": np.stack(self.readings)}
+        if self.headings:
+            out["headings"] = np.stack(self.headings)
+        return out
 
 
 def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> None:
@@ -72,6 +81,7 @@ def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> N
     collisions = np.array([(e.step, cat[e.category], e.x, e.y) for e in sim.collisions.events],
                           dtype=float).reshape(-1, 4)
     rec = sim.trajectory.arrays()
+    extra = {"headings": rec["headings"]} if "headings" in rec else {}
 
     def write(tmp: str) -> None:
         with open(tmp, "wb") as fh:
@@ -80,7 +90,7 @@ def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> N
                 dt=sim.scenario.dt, radius=sim.scenario.robots.radius,
                 scenario=json.dumps(sim.scenario.to_data(), sort_keys=True),
                 leader=rec["leader"], readings=rec["readings"],
-                collisions=collisions, end_reason=sim.end_reason or "")
+                collisions=collisions, end_reason=sim.end_reason or "", **extra)
 
     write_file(path, write, what)
 
@@ -114,6 +124,7 @@ class Trajectory:
         self.readings = data.get("readings", np.full((steps_1, n, rays), np.inf, np.float32))
         self.collisions = data.get("collisions", np.empty((0, 4)))
         self.end_reason = str(data.get("end_reason", ""))
+        self.headings = data.get("headings")
         self._event_steps = self.collisions[:, 0]
         self._event_cats = self.collisions[:, 1].astype(int)
 
@@ -131,7 +142,8 @@ class Trajectory:
             step=k, time=k * self.scenario.dt, positions=self.positions[k],
             status=self.status[k], leader=self.leader[k], readings=self.readings[k],
             collision_counts=tuple(int(c) for c in counts),
-            flashes=np.column_stack([recent[:, 2], recent[:, 3], k - recent[:, 0]]))
+            flashes=np.column_stack([recent[:, 2], recent[:, 3], k - recent[:, 0]]),
+            headings=None if self.headings is None else self.headings[k])
 
 
 def _stored_scenario(path: str, stored: np.ndarray) -> Scenario:
@@ -175,7 +187,8 @@ def _check_arrays(path: str, data: dict, scenario: Scenario) -> tuple[int, int]:
         raise UsageError(f"{path}: status: codes {unknown} are not robot states "
                          f"{sorted(codes)}")
     shapes = {"leader": ((steps_1, 2), "f"),
-              "readings": ((steps_1, n, scenario.robots.lidar.rays), "f")}
+              "readings": ((steps_1, n, scenario.robots.lidar.rays), "f"),
+              "headings": ((steps_1, n), "f")}
     for name, (shape, kind) in shapes.items():
         if name in data and (data[name].shape != shape or data[name].dtype.kind != kind):
             raise bad(name, f"floats of shape {shape}")

@@ -6,6 +6,13 @@ limit (pymunk's ``examples/tank.py`` idiom): the controller sets the control
 body's velocity, the joint pulls the robot toward it with at most
 ``max_force`` newtons, and contacts push back (SPEC §1.4).
 
+A unicycle or differential-drive robot (``robots.drive``) also has a
+``GearJoint`` between the two bodies, with no positional correction and a
+torque limit (:func:`torque_limit`): the control body turns at the commanded
+rate ω and the gear turns the robot after it, so a contact can still push the
+robot sideways and turn it. Its control body's velocity is v along the robot's
+heading, re-aimed before every substep (:mod:`swarmphys.core.drive`).
+
 Collision types: robots, obstacles (circle, box, polygon) and walls (the
 arena border and ``type: wall`` polylines).
 """
@@ -30,6 +37,7 @@ from ..spec.scenario import (
     WallObstacle,
     box_corners,
 )
+from .drive import DIFFERENTIAL, DriveParams
 from .formation import check_separation, formation_positions
 from .jit import kernel
 
@@ -41,6 +49,8 @@ BORDER_THICKNESS = 0.5
 
 
 _FIELDS = pb.BodyFields.BODY_ID | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
+_SPIN = pb.BodyFields.ANGLE | pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
+_AIM = pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
 
 
 @dataclass(frozen=True)
@@ -59,7 +69,8 @@ class World:
     """The pymunk space and the handles swarmphys needs into it.
 
     Robot ``i`` is ``bodies[i]`` / ``shapes[i]``; its actuator is
-    ``controls[i]`` + ``joints[i]`` (None once it no longer actuates);
+    ``controls[i]`` + ``joints[i]`` (None once it no longer actuates), and
+    ``gears[i]`` for a steered drive (None for a holonomic one);
     ``in_world[i]`` says whether its body is in the space.
 
     Robots change only through the life-cycle methods (:meth:`add`,
@@ -77,7 +88,7 @@ class World:
                  shapes: list[pymunk.Circle], controls: list, joints: list,
                  entity_of: dict[pymunk.Shape, Entity],
                  obstacle_shapes: list[list[pymunk.Shape]] = (),
-                 wall_shapes: list[pymunk.Shape] = ()) -> None:
+                 wall_shapes: list[pymunk.Shape] = (), gears: list | None = None) -> None:
         self.space = space
         self.robots = robots
         """The scenario's ``robots`` block: radius, mass, force limit, surface."""
@@ -85,6 +96,18 @@ class World:
         self.shapes = shapes
         self.controls: list[pymunk.Body | None] = controls
         self.joints: list[pymunk.PivotJoint | None] = joints
+        self.gears: list[pymunk.GearJoint | None] = \
+            list(gears) if gears is not None else [None] * len(bodies)
+        self.drive = DriveParams.of(robots, len(bodies))
+        """Each robot's drive (:mod:`swarmphys.core.drive`)."""
+        self.steered = self.drive.steered
+        """Some robot drives along its heading: commands become (v, ω)."""
+        self._speed = np.zeros(len(bodies))  # commanded v, m/s, of steered robots
+        self._omega = np.zeros(len(bodies))  # commanded ω, rad/s
+        self._command = np.zeros((len(bodies), 2))  # target velocity of holonomic ones
+        self._spin_buf = pb.Buffer()
+        self._ang: np.ndarray | None = None  # (N,) cached headings; None once stale
+        self._fixed_angle = np.full(len(bodies), np.nan)
         self.entity_of = entity_of
         self.obstacle_shapes = list(obstacle_shapes)
         self.wall_shapes = list(wall_shapes)
@@ -117,11 +140,35 @@ class World:
     # cache is dropped by step() and kept right by the life-cycle methods.
 
     def step(self, dt: float, substeps: int) -> None:
-        """Advance the physics ``substeps`` × ``space.step(dt)``."""
+        """Advance the physics ``substeps`` × ``space.step(dt)``; steered robots' control
+        bodies are re-aimed along their headings before each (:meth:`_aim`)."""
         step = self.space.step
-        for _ in range(substeps):
-            step(dt)
-        self._raw = self._pos = self._vel = None
+        if self.steered:
+            if self._rows is None:
+                self._read()
+            for _ in range(substeps):
+                self._aim(dt)
+                step(dt)
+        else:
+            for _ in range(substeps):
+                step(dt)
+        self._raw = self._pos = self._vel = self._ang = None
+
+    def _aim(self, dt: float) -> None:
+        """Control bodies of steered robots: velocity v along the heading the robot will
+        have after the coming substep of ``dt`` s (pymunk moves bodies before it solves
+        the joints, so the solved velocity is along that heading), angular velocity ω;
+        those of holonomic robots: their target velocity."""
+        buf = self._spin_buf
+        buf.clear()
+        pb.get_space_bodies(self.space, _SPIN, buf)
+        state = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 4)
+        d = self.drive
+        out = _aimed(state, self._rows, self._ctl_rows, d.kind, self._speed, self._omega,
+                     self._command, dt)
+        self._write_buf.clear()
+        self._write_buf.set_float_buf(out)
+        pb.set_space_bodies(self.space, _AIM, self._write_buf)
 
     def _read(self) -> np.ndarray:
         """All bodies' [x, y, vx, vy] rows, in pymunk's iteration order."""
@@ -146,7 +193,7 @@ class World:
     def invalidate(self) -> None:
         """Forget every cached state: call after changing bodies outside these methods."""
         self._rows = None
-        self._raw = self._pos = self._vel = None
+        self._raw = self._pos = self._vel = self._ang = None
 
     def _refresh(self) -> None:
         self._pos, self._vel = _gather(self._read(), self._rows, self._fixed)
@@ -167,8 +214,30 @@ class World:
             self._refresh()
         return self._vel
 
+    def headings(self) -> np.ndarray:
+        """(N,) robot headings (body angles), rad counter-clockwise from world +x, not
+        wrapped; NaN for robots no longer in the world. Shared like :meth:`positions`."""
+        if self._ang is None:
+            self._read()
+            buf = self._spin_buf
+            buf.clear()
+            pb.get_space_bodies(self.space, pb.BodyFields.ANGLE, buf)
+            self._ang = _gather_angles(np.frombuffer(buf.float_buf(), dtype=np.float64),
+                                       self._rows, self._fixed_angle)
+        return self._ang
+
     def set_targets(self, idx: np.ndarray, velocity: np.ndarray) -> None:
-        """Set the control-body velocity (m/s) of robots ``idx`` in one batch write."""
+        """Robots ``idx`` pursue the target velocities ``velocity`` (M, 2) m/s: holonomic
+        ones in one batch write of their control bodies; steered ones through their
+        drive's (v, ω), aimed at every substep (:meth:`step`)."""
+        if self.steered:
+            v, w = self.drive.commands(idx, velocity, self.headings()[idx])
+            self._speed[:] = 0.0
+            self._omega[:] = 0.0
+            self._command[:] = 0.0
+            self._speed[idx], self._omega[idx] = v, w
+            self._command[idx] = velocity
+            return
         state = self._read()
         vel = _with_velocities(state, self._ctl_rows[idx], np.ascontiguousarray(velocity))
         # the batch setter does not check lengths: vel has exactly one row per body
@@ -188,16 +257,23 @@ class World:
         rb = self.robots
         body = pymunk.Body(rb.mass, pymunk.moment_for_circle(rb.mass, 0, rb.radius))
         body.position = (float(position[0]), float(position[1]))
+        self.drive.append(DriveParams.of(rb, 1))
         control, joint = _actuator(body, rb.max_force)
+        gear = _gear(control, body, rb, self.drive, i)
         shape = _robot_shape(body, rb, i)
-        self.space.add(body, shape, control, joint)
+        self.space.add(body, shape, control, joint, *([gear] if gear else []))
         self.bodies.append(body)
         self.shapes.append(shape)
         self.controls.append(control)
         self.joints.append(joint)
+        self.gears.append(gear)
         self.entity_of[shape] = Entity("robot", i)
         self.in_world = np.append(self.in_world, True)
         self._fixed = np.vstack([self._fixed, np.full((1, 2), np.nan)])
+        self._fixed_angle = np.append(self._fixed_angle, np.nan)
+        for name in ("_speed", "_omega"):
+            setattr(self, name, np.append(getattr(self, name), 0.0))
+        self._command = np.vstack([self._command, np.zeros((1, 2))])
         self.invalidate()
         return i
 
@@ -213,9 +289,12 @@ class World:
         self._forget(i, stays=True)
 
     def set_max_force(self, i: int, force: float) -> None:
-        """Robot ``i``'s actuator pulls with at most ``force`` N (nothing if it has none)."""
+        """Robot ``i``'s actuator pulls with at most ``force`` N (nothing if it has none);
+        its gear's torque limit scales with it."""
         if self.joints[i] is not None:
             self.joints[i].max_force = force
+        if self.gears[i] is not None:
+            self.gears[i].max_force = torque_limit(self.robots, self.drive, i, force)
 
     def remove(self, i: int) -> None:
         """Take robot ``i`` out of the world entirely."""
@@ -238,6 +317,7 @@ class World:
         if self.controls[i] is not None:
             self.controls[i].position = p
             self.controls[i].velocity = (0.0, 0.0)
+            self.controls[i].angular_velocity = 0.0
         if self.in_world[i]:
             self.space.reindex_shapes_for_body(body)
         if body.body_type == pymunk.Body.STATIC:
@@ -257,15 +337,20 @@ class World:
         body.position = (float(position[0]), float(position[1]))
         body.velocity = (0.0, 0.0)
         body.angular_velocity = 0.0
+        if self.drive.kind[i] != 0:
+            body.angle = 0.0
         control, joint = _actuator(body, rb.max_force)
+        gear = _gear(control, body, rb, self.drive, i)
+        extra = [gear] if gear else []
         if self.in_world[i]:
-            self.space.add(control, joint)
+            self.space.add(control, joint, *extra)
             self.space.reindex_shapes_for_body(body)
         else:
-            self.space.add(body, shape, control, joint)
-        self.controls[i], self.joints[i] = control, joint
+            self.space.add(body, shape, control, joint, *extra)
+        self.controls[i], self.joints[i], self.gears[i] = control, joint, gear
         self.in_world[i] = True
         self._fixed[i] = np.nan
+        self._fixed_angle[i] = np.nan
         self.invalidate()
 
     def reset(self, positions: np.ndarray) -> None:
@@ -280,14 +365,21 @@ class World:
             self.respawn(i, positions[i])
 
     def _drop_actuator(self, i: int) -> None:
+        if self.gears[i] is not None:
+            self.space.remove(self.gears[i])
+            self.gears[i] = None
         if self.joints[i] is not None:
             self.space.remove(self.joints[i], self.controls[i])
             self.joints[i] = self.controls[i] = None
+        self._speed[i] = self._omega[i] = 0.0
+        self._command[i] = 0.0
 
     def _forget(self, i: int, stays: bool) -> None:
         """Robot ``i`` left the batch: keep cached state of the others, fix row i."""
         if stays:
             self._fixed[i] = tuple(self.bodies[i].position)
+            self._fixed_angle[i] = self.bodies[i].angle
+        self._ang = None
         if self._pos is not None:
             self._pos = self._pos.copy()
             self._vel = self._vel.copy()
@@ -311,6 +403,38 @@ def _gather(state, rows, fixed):
         else:
             pos[i, 0], pos[i, 1] = fixed[i, 0], fixed[i, 1]
     return pos, vel
+
+
+@kernel
+def _gather_angles(angles, rows, fixed):
+    """(N,) robot angles from the batch ``angles`` (bodies,); a robot with no row (−1)
+    keeps its ``fixed`` angle (NaN once removed)."""
+    n = rows.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = angles[rows[i]] if rows[i] >= 0 else fixed[i]
+    return out
+
+
+@kernel
+def _aimed(state, rows, ctl_rows, kind, speed, omega, command, dt):
+    """Every body's [vx, vy, ω] (bodies, 3) from the batch ``state`` [angle, vx, vy, ω],
+    with the control bodies of the robots replaced: a steered robot's (``kind`` ≠ 0)
+    moves at ``speed`` along its angle after ``dt`` s of its present spin and turns at
+    ``omega``; a holonomic one's moves at ``command``."""
+    out = state[:, 1:4].copy()
+    for i in range(rows.shape[0]):
+        c = ctl_rows[i]
+        if c < 0:
+            continue
+        if kind[i] == 0:
+            out[c, 0], out[c, 1], out[c, 2] = command[i, 0], command[i, 1], 0.0
+        else:
+            r = rows[i]
+            th = state[r, 0] + state[r, 3] * dt
+            out[c, 0], out[c, 1] = speed[i] * np.cos(th), speed[i] * np.sin(th)
+            out[c, 2] = omega[i]
+    return out
 
 
 @kernel
@@ -360,40 +484,47 @@ def build_world(scenario: Scenario, rng: np.random.Generator) -> World:
         from .contacts import KinematicWorld, free_bodies  # contacts builds on this module
 
         bodies, controls, joints = free_bodies(rb, pos)
+        gears = [None] * len(bodies)
     else:
-        bodies, controls, joints = _actuated_bodies(rb, pos)
+        bodies, controls, joints, gears = _actuated_bodies(rb, pos)
     shapes = [_robot_shape(body, rb, i) for i, body in enumerate(bodies)]
-    for i, (body, shape, control, joint) in enumerate(zip(bodies, shapes, controls, joints)):
+    for i, (body, shape, control, joint, gear) in enumerate(
+            zip(bodies, shapes, controls, joints, gears)):
         if control is None:
             space.add(body, shape)
-        else:
+        elif gear is None:
             space.add(body, shape, control, joint)
+        else:
+            space.add(body, shape, control, joint, gear)
         entity_of[shape] = Entity("robot", i)
     parts = dict(space=space, robots=rb, bodies=bodies, shapes=shapes, controls=controls,
                  joints=joints, entity_of=entity_of, obstacle_shapes=obstacle_shapes,
-                 wall_shapes=walls)
+                 wall_shapes=walls, gears=gears)
     if kinematic:
         return KinematicWorld(**parts, dt=scenario.dt)
     return World(**parts)
 
 
-def _actuated_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
-    """Each robot's body, kinematic control body and ``PivotJoint``, created in that
+def _actuated_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list, list]:
+    """Each robot's body, kinematic control body, ``PivotJoint`` and, for a steered
+    drive, ``GearJoint`` (else None), created in that
     order, robot after robot, before any shape: creation order is memory order,
     which the solver's sweep over joints and bodies streams through
     (docs/notes/performance.md). The order they are *added* to the space, and with it
     every number the physics computes, does not depend on it
     (``tests/core/test_world.py``)."""
     moment = pymunk.moment_for_circle(rb.mass, 0, rb.radius)
-    bodies, controls, joints = [], [], []
-    for x, y in pos:
+    drive = DriveParams.of(rb, len(pos))
+    bodies, controls, joints, gears = [], [], [], []
+    for i, (x, y) in enumerate(pos):
         body = pymunk.Body(rb.mass, moment)
         body.position = (float(x), float(y))
         control, joint = _actuator(body, rb.max_force)
         bodies.append(body)
         controls.append(control)
         joints.append(joint)
-    return bodies, controls, joints
+        gears.append(_gear(control, body, rb, drive, i))
+    return bodies, controls, joints, gears
 
 
 def _actuator(body: pymunk.Body, max_force: float) -> tuple[pymunk.Body, pymunk.PivotJoint]:
@@ -405,6 +536,28 @@ def _actuator(body: pymunk.Body, max_force: float) -> tuple[pymunk.Body, pymunk.
     joint.max_bias = 0.0
     joint.max_force = max_force
     return control, joint
+
+
+def torque_limit(rb: Robots, drive: DriveParams, i: int, force: float | None = None) -> float:
+    """Robot ``i``'s gear torque limit, N·m: its force limit (``force``, default
+    ``max_force``) at the wheels' lever arm, b/2 for a differential drive (each wheel
+    pushes with half the force, b/2 from the centre, in opposite directions) and the
+    radius for a unicycle (a drive at the rim)."""
+    f = rb.max_force if force is None else force
+    arm = drive.half_base[i] if drive.kind[i] == DIFFERENTIAL else rb.radius
+    return f * float(arm)
+
+
+def _gear(control: pymunk.Body, body: pymunk.Body, rb: Robots, drive: DriveParams,
+          i: int) -> pymunk.GearJoint | None:
+    """The ``GearJoint`` that turns a steered robot ``i`` after its control body, with at
+    most :func:`torque_limit` (no positional correction); None for a holonomic robot."""
+    if drive.kind[i] == 0:
+        return None
+    gear = pymunk.GearJoint(control, body, 0.0, 1.0)
+    gear.max_bias = 0.0
+    gear.max_force = torque_limit(rb, drive, i)
+    return gear
 
 
 def _robot_shape(body: pymunk.Body, rb: Robots, i: int) -> pymunk.Circle:

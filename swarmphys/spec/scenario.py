@@ -192,6 +192,45 @@ class Lidar(Spec):
     """Probability that a reading is lost (reads as none)."""
 
 
+class HolonomicDrive(Spec):
+    """Today's robots: the behaviors' velocity is the target velocity itself."""
+
+    type: Literal["holonomic"]
+
+
+AngularSpeed = Annotated[float, Field(gt=0, le=MAX_GAIN)]
+
+
+class UnicycleDrive(Spec):
+    """Drives along its heading at v ∈ [0, ``max_speed``] and turns at ω
+    (docs/reference/model.md, "Drives")."""
+
+    type: Literal["unicycle"]
+    max_angular_speed: AngularSpeed
+    """Largest turning rate |ω|, rad/s."""
+    heading_gain: AngularSpeed = 4.0
+    """ω = heading_gain · Δθ before the limit, 1/s; keep it ≤ 1/dt, or the heading
+    overshoots within a step."""
+
+
+class DifferentialDrive(Spec):
+    """Two wheels ``wheel_base`` apart, each no faster than ``max_speed``: turning
+    while driving is bounded by the wheels (docs/reference/model.md, "Drives")."""
+
+    type: Literal["differential"]
+    wheel_base: Pos
+    """Distance between the wheels, m."""
+    max_angular_speed: AngularSpeed | None = None
+    """Largest turning rate |ω|, rad/s; null: the wheels' own bound,
+    2 · ``max_speed`` / ``wheel_base`` (both wheels at full speed, opposite ways)."""
+    heading_gain: AngularSpeed = 4.0
+    """ω = heading_gain · Δθ before the limits, 1/s."""
+
+
+Drive = Annotated[Union[HolonomicDrive, UnicycleDrive, DifferentialDrive],
+                  Field(discriminator="type")]
+
+
 class Robots(Spec):
     count: Annotated[int, Field(ge=1, le=MAX_ROBOTS)] = 9
     formation: Formation = GridFormation(type="grid", center=(1.5, 3.0), spacing=0.4)
@@ -204,6 +243,9 @@ class Robots(Spec):
     friction: NonNeg = 0.5
     elasticity: Annotated[float, Field(ge=0, le=1)] = 0.2
     lidar: Lidar = Lidar()
+    drive: Drive = HolonomicDrive(type="holonomic")
+    """How the behaviors' velocity moves the robot: ``holonomic`` (any direction),
+    ``unicycle`` or ``differential`` (along the heading, turning at a bounded rate)."""
 
     @field_validator("mass")
     @classmethod
@@ -452,7 +494,8 @@ class Learning(Spec):
 
 
 NEUTRAL_DEFAULTS: dict[tuple[str, str], Any] = {("physics", "substep_rule"): "speed",
-                                                  ("physics", "contacts"): "rigid"}
+                                                  ("physics", "contacts"): "rigid",
+                                                  ("robots", "drive"): {"type": "holonomic"}}
 """(section, key) → default of keys added after scenario hashes were first written."""
 
 

@@ -267,13 +267,22 @@ def _draw_rays(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> 
 
 
 def _draw_robots(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
+    """Discs in their status colour; with headings, a line from the centre to the rim
+    along each heading."""
     rad = tf.length(sc.robots.radius, minimum=2)
     px = tf.to_px(np.nan_to_num(snap.positions))
+    rim = None
+    if snap.headings is not None:
+        h = np.nan_to_num(snap.headings)
+        rim = tf.to_px(np.nan_to_num(snap.positions) + sc.robots.radius *
+                       np.stack([np.cos(h), np.sin(h)], axis=1))
     for i in np.flatnonzero(np.isfinite(snap.positions[:, 0])):
         c = tuple(px[i])
         pygame.draw.circle(surface, ROBOT_COLORS[Status(int(snap.status[i]))], c, rad)
         if rad >= 4:
             pygame.draw.circle(surface, OUTLINE, c, rad, 1)
+        if rim is not None:
+            pygame.draw.line(surface, OUTLINE, c, tuple(rim[i]), 2 if rad >= 8 else 1)
 
 
 def _draw_leader(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:

@@ -1,0 +1,105 @@
+"""Drives: how the behaviors' velocity V becomes what a robot's motors do
+(``robots.drive``, docs/reference/model.md "Drives").
+
+A holonomic robot pursues V itself. A unicycle or differential-drive robot
+can only drive along its heading θ and turn; V becomes a forward speed v and
+a turning rate ω, once per control step:
+
+    Δθ = angle(V) − θ, wrapped to (−π, π]
+    v  = clip(|V| cos Δθ, 0, max_speed)            (no reverse: behind, it turns first)
+    ω  = clip(heading_gain · Δθ, ±max_angular_speed)
+
+and V = 0 gives v = ω = 0 (the heading is held). A differential drive then
+splits (v, ω) into wheel speeds v_l,r = v ∓ ω b/2, clips each to
+[−max_speed, max_speed] and recombines them, v = (v_l + v_r)/2 and
+ω = (v_r − v_l)/b: the wheel base b bounds the turning rate while driving.
+
+Parameters are per-robot arrays, so robots of different groups can share one call.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..spec.scenario import DifferentialDrive, Robots, UnicycleDrive
+from .jit import kernel
+
+HOLONOMIC, UNICYCLE, DIFFERENTIAL = 0, 1, 2
+"""Drive codes of :attr:`DriveParams.kind`."""
+
+
+class DriveParams:
+    """Each robot's drive as arrays (N,): ``kind`` (a code above), ``max_speed`` (m/s),
+    ``gain`` (1/s), ``max_omega`` (rad/s), ``half_base`` (m, b/2; 0 without wheels)."""
+
+    def __init__(self, kind, max_speed, gain, max_omega, half_base) -> None:
+        self.kind = np.ascontiguousarray(kind, dtype=np.int64)
+        self.max_speed = np.ascontiguousarray(max_speed, dtype=float)
+        self.gain = np.ascontiguousarray(gain, dtype=float)
+        self.max_omega = np.ascontiguousarray(max_omega, dtype=float)
+        self.half_base = np.ascontiguousarray(half_base, dtype=float)
+
+    @classmethod
+    def of(cls, robots: Robots, count: int) -> DriveParams:
+        """``count`` robots of one ``robots`` block."""
+        d = robots.drive
+        kind, gain, omega, half = HOLONOMIC, 0.0, math.inf, 0.0
+        if isinstance(d, UnicycleDrive):
+            kind, gain, omega = UNICYCLE, d.heading_gain, d.max_angular_speed
+        elif isinstance(d, DifferentialDrive):
+            kind, gain, half = DIFFERENTIAL, d.heading_gain, d.wheel_base / 2
+            omega = d.max_angular_speed if d.max_angular_speed is not None \
+                else robots.max_speed / half
+        full = np.full
+        return cls(full(count, kind), full(count, robots.max_speed), full(count, gain),
+                   full(count, omega), full(count, half))
+
+    @property
+    def steered(self) -> bool:
+        """Some robot has a heading that matters (a unicycle or differential drive)."""
+        return bool(np.any(self.kind != HOLONOMIC))
+
+    def append(self, other: DriveParams) -> None:
+        """One more robot (``World.add``) with ``other``'s first row."""
+        for name in ("kind", "max_speed", "gain", "max_omega", "half_base"):
+            setattr(self, name, np.append(getattr(self, name), getattr(other, name)[:1]))
+
+    def commands(self, idx: np.ndarray, velocity: np.ndarray, heading: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """(v, ω) of robots ``idx``, (M,) each: m/s along the heading and rad/s, from
+        their target velocities ``velocity`` (M, 2) m/s and headings ``heading`` (M,) rad.
+        A holonomic robot's v is |V| and its ω 0 (it is not steered)."""
+        idx = np.ascontiguousarray(idx, dtype=np.int64)
+        return _commands(np.ascontiguousarray(velocity, dtype=float),
+                         np.ascontiguousarray(heading, dtype=float), self.kind[idx],
+                         self.max_speed[idx], self.gain[idx], self.max_omega[idx],
+                         self.half_base[idx])
+
+
+@kernel
+def _commands(velocity, heading, kind, max_speed, gain, max_omega, half_base):
+    """The rule of the module docstring, robot by robot."""
+    n = velocity.shape[0]
+    v, w = np.zeros(n), np.zeros(n)
+    for i in range(n):
+        vx, vy = velocity[i, 0], velocity[i, 1]
+        speed = math.hypot(vx, vy)
+        if kind[i] == 0:
+            v[i] = speed
+            continue
+        if speed == 0.0:
+            continue
+        d = math.atan2(vy, vx) - heading[i]
+        d = math.pi - (math.pi - d) % (2.0 * math.pi)  # (−π, π]
+        fwd = min(max(speed * math.cos(d), 0.0), max_speed[i])
+        turn = min(max(gain[i] * d, -max_omega[i]), max_omega[i])
+        if kind[i] == 2:
+            b2 = half_base[i]
+            lim = max_speed[i]
+            left = min(max(fwd - turn * b2, -lim), lim)
+            right = min(max(fwd + turn * b2, -lim), lim)
+            fwd, turn = 0.5 * (left + right), (right - left) / (2.0 * b2)
+        v[i], w[i] = fwd, turn
+    return v, w
