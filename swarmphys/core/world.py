@@ -146,29 +146,31 @@ class World:
         if self.steered:
             if self._rows is None:
                 self._read()
-            for _ in range(substeps):
-                self._aim(dt)
+            for k in range(substeps):
+                self._aim(dt, spin=k == 0)
                 step(dt)
         else:
             for _ in range(substeps):
                 step(dt)
         self._raw = self._pos = self._vel = self._ang = None
 
-    def _aim(self, dt: float) -> None:
+    def _aim(self, dt: float, spin: bool) -> None:
         """Control bodies of steered robots: velocity v along the heading the robot will
         have after the coming substep of ``dt`` s (pymunk moves bodies before it solves
-        the joints, so the solved velocity is along that heading), angular velocity ω;
-        those of holonomic robots: their target velocity."""
+        the joints, so the solved velocity is along that heading), and, when ``spin``
+        (the step's first substep: it holds for the step), angular velocity ω; those of
+        holonomic robots: their target velocity."""
         buf = self._spin_buf
         buf.clear()
         pb.get_space_bodies(self.space, _SPIN, buf)
         state = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 4)
         d = self.drive
         out = _aimed(state, self._rows, self._ctl_rows, d.kind, self._speed, self._omega,
-                     self._command, dt)
+                     self._command, dt, spin)
         self._write_buf.clear()
         self._write_buf.set_float_buf(out)
-        pb.set_space_bodies(self.space, _AIM, self._write_buf)
+        pb.set_space_bodies(self.space, _AIM if spin else pb.BodyFields.VELOCITY,
+                            self._write_buf)
 
     def _read(self) -> np.ndarray:
         """All bodies' [x, y, vx, vy] rows, in pymunk's iteration order."""
@@ -417,23 +419,31 @@ def _gather_angles(angles, rows, fixed):
 
 
 @kernel
-def _aimed(state, rows, ctl_rows, kind, speed, omega, command, dt):
-    """Every body's [vx, vy, ω] (bodies, 3) from the batch ``state`` [angle, vx, vy, ω],
-    with the control bodies of the robots replaced: a steered robot's (``kind`` ≠ 0)
-    moves at ``speed`` along its angle after ``dt`` s of its present spin and turns at
-    ``omega``; a holonomic one's moves at ``command``."""
-    out = state[:, 1:4].copy()
+def _aimed(state, rows, ctl_rows, kind, speed, omega, command, dt, spin):
+    """Every body's [vx, vy, ω] (bodies, 3), or [vx, vy] (bodies, 2) unless ``spin``,
+    from the batch ``state`` [angle, vx, vy, ω], with the control bodies of the robots
+    replaced: a steered robot's (``kind`` ≠ 0) moves at ``speed`` along its angle after
+    ``dt`` s of its present spin and turns at ``omega``; a holonomic one's moves at
+    ``command``."""
+    out = np.empty((state.shape[0], 3 if spin else 2))
+    for b in range(state.shape[0]):
+        out[b, 0], out[b, 1] = state[b, 1], state[b, 2]
+        if spin:
+            out[b, 2] = state[b, 3]
     for i in range(rows.shape[0]):
         c = ctl_rows[i]
         if c < 0:
             continue
         if kind[i] == 0:
-            out[c, 0], out[c, 1], out[c, 2] = command[i, 0], command[i, 1], 0.0
+            out[c, 0], out[c, 1] = command[i, 0], command[i, 1]
+            if spin:
+                out[c, 2] = 0.0
         else:
             r = rows[i]
             th = state[r, 0] + state[r, 3] * dt
             out[c, 0], out[c, 1] = speed[i] * np.cos(th), speed[i] * np.sin(th)
-            out[c, 2] = omega[i]
+            if spin:
+                out[c, 2] = omega[i]
     return out
 
 
