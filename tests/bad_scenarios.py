@@ -64,6 +64,11 @@ BAD = {
                                                "    max_angular_speed: 2\n    wheel_base: 0.1"),
                                   "robots.drive.wheel_base", 8,
                                   ["unknown key", "max_angular_speed", "heading_gain"]),
+    "closing rule with a steered drive": (
+        ("walls: true}\nrobots:\n  count: 2",
+         "walls: true}\nphysics: {substep_rule: closing}\nrobots:\n  count: 2\n  drive: "
+         "{type: unicycle, max_angular_speed: 1}"),
+        "physics.substep_rule", 3, ["unicycle drive turns its command", "use speed"]),
     "drive key on a holonomic drive": (("count: 2", "count: 2\n  drive: {type: holonomic, "
                                                     "heading_gain: 2}"),
                                        "robots.drive.heading_gain", 5, ["unknown key"]),

@@ -85,7 +85,7 @@ def _commands(velocity, heading, kind, max_speed, gain, max_omega, half_base):
     v, w = np.zeros(n), np.zeros(n)
     for i in range(n):
         vx, vy = velocity[i, 0], velocity[i, 1]
-        speed = math.hypot(vx, vy)
+        speed = np.hypot(vx, vy)
         if kind[i] == 0:
             v[i] = speed
             continue

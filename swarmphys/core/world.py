@@ -19,6 +19,7 @@ arena border and ``type: wall`` polylines).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -441,7 +442,7 @@ def _aimed(state, rows, ctl_rows, kind, speed, omega, command, dt, spin):
         else:
             r = rows[i]
             th = state[r, 0] + state[r, 3] * dt
-            out[c, 0], out[c, 1] = speed[i] * np.cos(th), speed[i] * np.sin(th)
+            out[c, 0], out[c, 1] = speed[i] * math.cos(th), speed[i] * math.sin(th)
             if spin:
                 out[c, 2] = omega[i]
     return out

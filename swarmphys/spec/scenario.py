@@ -544,6 +544,12 @@ class Scenario(Spec):
         for k, f in enumerate(self.faults):
             if getattr(f, "robot", None) is not None and f.robot >= n:
                 raise ValueError(f"faults.{k}.robot: {f.robot} is not a robot id (0..{n - 1})")
+        p = self.physics
+        if p.substep_rule == "closing" and p.contacts == "rigid" and \
+                self.robots.drive.type != "holonomic":
+            raise ValueError(f"physics.substep_rule: closing bounds approaches of commands held "
+                             f"in one direction for a step, and a {self.robots.drive.type} "
+                             f"drive turns its command within the step; use speed")
         self._check_bounds()
         return self
 

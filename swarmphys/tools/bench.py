@@ -14,7 +14,9 @@
    crowd10000 at the default overlap bound, steps/s and mean substeps;
 7. the learning environments (extra ``rl``): ``ParallelEnv.step`` on square9 and
    ``SwarmEnv.step`` on crowd1000 against ``Simulation.step`` with the same
-   commands, and agent-steps per second.
+   commands, and agent-steps per second;
+8. steered drives: steps/s of crowd1000_unicycle (1,000 unicycles), and of
+   crowd1000 with only its drive made a unicycle, at crowd1000's overlap bound.
 
 Times are CPU time of the measuring thread (``time.thread_time``), so that
 other load on the machine does not count against swarmphys; the sweep also
@@ -52,7 +54,11 @@ DEFAULT_OVERLAP = Physics.model_fields["max_overlap"].default
 
 TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "steps_per_s_10000": 10.0, "memory_mb_10000": 1024.0, "sweep_minutes": 5.0,
-           "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1}
+           "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1,
+           "steps_per_s_unicycle_1000": 100.0}
+
+UNICYCLE = "robots.drive={type: unicycle, max_angular_speed: 3.0, heading_gain: 4.0}"
+"""crowd1000_unicycle's drive, for crowd1000 as it ships otherwise."""
 
 
 def scenario(name: str, overrides: list[str] = ()):
@@ -209,6 +215,15 @@ def time_steps(name: str, steps: int, lidar: str = "fast", overrides: list[str] 
             "ms_per_step": 1000 * cpu / n, "steps_per_second": n / cpu,
             "phase_share": {k: v / timer.wall_time for k, v in timer.times.items()},
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def drives(quick: bool = False) -> list[dict]:
+    """Section 8: 1,000 unicycles, as shipped (crowd1000_unicycle) and at crowd1000's
+    own overlap bound (crowd1000 with the same drive)."""
+    n = 20 if quick else 100
+    rows = [time_steps("crowd1000_unicycle", n), time_steps("crowd1000", n, "fast", [UNICYCLE])]
+    rows[1]["scenario"] = "crowd1000 + unicycle"
+    return rows
 
 
 def _in_fresh_process(fn, *args):
@@ -378,7 +393,7 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
             "python": platform.python_version(), "machine": platform.machine(),
             "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
             "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick),
-            "envs": env_overhead(quick)}
+            "envs": env_overhead(quick), "drives": drives(quick)}
 
 
 def _mark(ok: bool) -> str:
@@ -438,8 +453,9 @@ def format_table(res: dict) -> str:
             ""]
     out += format_rules(res.get("rules", []), t)
     out += format_envs(res.get("envs"), t)
+    out += format_drives(res.get("drives", []), t)
     out += ["", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
-    for r in res["overhead"] + res["fast"] + res["scale"]:
+    for r in res["overhead"] + res["fast"] + res["scale"] + res.get("drives", []):
         p = r["phase_share"]
         out.append(f"   {r['scenario']:<11}{r['lidar']:<8} {p['lidar']:>4.0%} "
                    f"{p['controller']:>4.0%} {p['physics']:>4.0%} {p['bookkeeping']:>4.0%}")
@@ -460,6 +476,20 @@ def format_envs(rows: list[dict] | None, t: dict) -> list[str]:
         out.append(f"   {r['scenario']:<11}{r['env']:<10}{r['robots']:>7}{r['steps']:>6}"
                    f"{r['sim_ms_per_step']:>9.3f}{r['env_ms_per_step']:>9.3f}{r['ratio']:>7.2f}"
                    f"{r['agent_steps_per_second']:>15,.0f}  {_mark(r['ratio'] <= goal)}")
+    return out
+
+
+def format_drives(rows: list[dict], t: dict) -> list[str]:
+    """Section 8 of the table: 1,000 steered robots."""
+    if not rows:
+        return []
+    goal = t.get("steps_per_s_unicycle_1000", 100.0)
+    out = ["", f"8. steered drives, 1,000 unicycles (target ≥ {goal:.0f} steps/s as shipped)"]
+    for k, r in enumerate(rows):
+        mark = f"  {_mark(r['steps_per_second'] >= goal)}" if k == 0 else ""
+        out.append(f"   {r['scenario']:<21}{r['robots']:>6} robots {r['steps_per_second']:>8.1f} "
+                   f"steps/s   max_overlap {r['max_overlap']:g}, {r['mean_substeps']:.1f} "
+                   f"substeps{mark}")
     return out
 
 

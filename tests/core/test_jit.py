@@ -97,7 +97,7 @@ def record(name: str, overrides: list[str], interpreted: bool) -> dict:
     report = build_report(sim)
     for timing in ("wall_time_s", "steps_per_second"):
         report.pop(timing)
-    recorded = sim.trajectory.arrays()   # positions, status, leader, readings
+    recorded = sim.trajectory.arrays()   # positions, status, leader, readings (headings)
     return {"report": json.dumps(report, sort_keys=True), "events": rows, **recorded,
             "steps": sim.steps}
 
@@ -113,6 +113,8 @@ def record(name: str, overrides: list[str], interpreted: bool) -> dict:
     ("square9", ["max_steps=300", "physics.substep_rule=closing"]),     # all pairs
     ("crowd100", ["max_steps=120", "physics.substep_rule=closing"]),    # its grid
     ("paper/square9_kinematic", ["max_steps=400"]),    # kinematic contacts
+    ("paper/square9_unicycle", ["max_steps=400"]),     # a steered drive: gears, aiming
+    ("paper/square9_differential", ["max_steps=400", "physics.contacts=kinematic"]),
 ])
 def test_interpreted_kernels_give_the_compiled_bits(name, overrides):
     compiled = record(name, overrides, interpreted=False)
@@ -120,7 +122,10 @@ def test_interpreted_kernels_give_the_compiled_bits(name, overrides):
     assert compiled["steps"] > 100
     assert python["report"] == compiled["report"]
     assert python["events"] == compiled["events"]
-    for key in ("positions", "status", "leader", "readings"):
+    assert ("headings" in python) == ("headings" in compiled)
+    for key in ("positions", "status", "leader", "readings", "headings"):
+        if key not in python:
+            continue
         a, b = python[key], compiled[key]
         assert a.shape == b.shape and a.dtype == b.dtype
         assert a.tobytes() == b.tobytes(), key   # bit for bit, NaN rows included

@@ -19,8 +19,10 @@ from swarmphys.spec import catalog
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE_SCENARIOS = ROOT / "swarmphys" / "scenarios"
-EXPECTED = ["corridor", "crowd100", "crowd1000", "crowd10000", "leader_failure/physical",
-            "leader_failure/virtual", "paper/square9", "paper/square9_kinematic", "square9"]
+EXPECTED = ["corridor", "crowd100", "crowd1000", "crowd10000", "crowd1000_unicycle",
+            "leader_failure/physical", "leader_failure/virtual", "paper/square9",
+            "paper/square9_differential", "paper/square9_kinematic", "paper/square9_unicycle",
+            "square9"]
 
 
 def cli(capsys, *argv) -> tuple[int, str, str]:

@@ -14,6 +14,7 @@ from swarmphys.core.snapshot import Snapshot, from_simulation  # noqa: E402
 from swarmphys.viz.draw import (  # noqa: E402
     LEADER,
     OBSTACLE,
+    OUTLINE,
     RAY_HIT,
     RAY_MISS,
     ROBOT_COLORS,
@@ -62,11 +63,34 @@ def _one_robot(**lidar):
     return scenario_from_data(data)
 
 
-def _snap(status, readings):
+def _snap(status, readings, headings=None):
     return Snapshot(step=0, time=0.0, positions=np.array([[2.0, 1.5]]),
                     status=np.array([status], np.int8), leader=np.full(2, np.nan),
                     readings=np.array([readings], np.float32), collision_counts=(0, 0, 0),
-                    flashes=np.empty((0, 3)))
+                    flashes=np.empty((0, 3)), headings=headings)
+
+
+@pytest.mark.parametrize("heading, along, across", [
+    (0.0, (1, 0), (0, 1)),            # +x: to the right on screen
+    (np.pi / 2, (0, -1), (1, 0)),     # +y: up on screen
+])
+def test_heading_is_a_line_from_the_centre_to_the_rim(heading, along, across):
+    sc = _one_robot()
+    surf = pygame.Surface((420, 320))
+    tf = draw_frame(surf, sc, _snap(Status.ACTIVE, [np.inf] * 4, np.array([heading])),
+                    options=DrawOptions(rays=False, status_bar=False))
+    px = frame_pixels(surf)
+    cx, cy = tf.to_px((2.0, 1.5)).tolist()  # (210, 160), 10 px radius at 100 px/m
+    for k in (2, 5, 8):  # along the heading, inside the disc: the outline colour
+        assert tuple(px[cy + k * along[1], cx + k * along[0]]) == OUTLINE
+    for k in (-5, 5):  # across it and behind the centre: the disc's own colour
+        assert tuple(px[cy + k * across[1], cx + k * across[0]]) == ROBOT_COLORS[Status.ACTIVE]
+    assert tuple(px[cy - 5 * along[1], cx - 5 * along[0]]) == ROBOT_COLORS[Status.ACTIVE]
+    plain = pygame.Surface((420, 320))
+    draw_frame(plain, sc, _snap(Status.ACTIVE, [np.inf] * 4),
+               options=DrawOptions(rays=False, status_bar=False))
+    assert tuple(frame_pixels(plain)[cy + 5 * along[1], cx + 5 * along[0]]) == \
+        ROBOT_COLORS[Status.ACTIVE]
 
 
 def test_hit_rays_differ_from_misses_and_stop_at_the_hit():

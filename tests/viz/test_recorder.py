@@ -77,8 +77,10 @@ def test_gif_of_30_steps_every_3_has_11_frames(tmp_path):
     assert iio.immeta(out, index=0)["duration"] == 100  # ms, from --fps 10
 
 
-def test_render_of_the_trajectory_gives_the_recorded_frames():
-    sc = load_scenario(SQUARE9, BUMPY)
+@pytest.mark.parametrize("drive", [None, "{type: unicycle, max_angular_speed: 2.0}"])
+def test_render_of_the_trajectory_gives_the_recorded_frames(drive):
+    turned = [f"robots.drive={drive}", "target.center=[6.5, 4.5]"] if drive else []
+    sc = load_scenario(SQUARE9, BUMPY + turned)
     live = Simulation(sc, record_trajectory=True)
     recorded = Frames()
     with Recorder(recorded, sc, (400, 340)) as rec:
@@ -91,6 +93,11 @@ def test_render_of_the_trajectory_gives_the_recorded_frames():
     with tempfile.TemporaryDirectory() as d:
         write_trajectory(live, os.path.join(d, "t.npz"))
         traj = Trajectory(os.path.join(d, "t.npz"))
+    # headings are stored (and drawn) only for a steered drive
+    assert (traj.headings is not None) == (drive is not None)
+    if drive:
+        assert traj.headings.shape == (96, 9) and traj.headings[0].tolist() == [0.0] * 9
+        assert np.all(traj.headings[-1] > 0.1)  # all turned toward the raised target
     rendered = Frames()
     with Recorder(rendered, traj.scenario, (400, 340)) as rec:
         render_trajectory(traj, rec, every=4)
