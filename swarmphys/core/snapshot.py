@@ -36,8 +36,10 @@ class Snapshot:
         :data:`~swarmphys.core.events.CATEGORIES`.
     flashes: (K, 3) x, y (m) and age (steps, 0 = this step) of the collision
         events of the last :data:`FLASH_STEPS` steps.
-    headings: (N,) robot headings, rad (NaN once removed); None when no robot's
-        drive is steered (a holonomic disc's orientation changes nothing).
+    headings: (N,) robot headings, rad (NaN once removed), when they matter: a
+        steered drive (``robots.drive`` unicycle or differential, drawn as a line to
+        the rim) or a lidar that turns with the robots (``robots.lidar.frame: robot``,
+        the rays are drawn from them); else None.
     """
 
     step: int
@@ -68,7 +70,8 @@ def from_simulation(sim) -> Snapshot:
         readings=np.asarray(sim.readings, dtype=np.float32),
         collision_counts=tuple(counts[c]["events"] for c in CATEGORIES),
         flashes=np.array(recent[::-1], dtype=float).reshape(-1, 3),
-        headings=np.array(sim.world.headings(), dtype=float) if sim.world.steered else None)
+        headings=np.array(sim.world.headings(), dtype=float)
+        if sim.world.steered or sim.lidar.robot_frame else None)
 
 
 class Trail:

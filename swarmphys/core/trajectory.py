@@ -8,9 +8,10 @@ File format (``.npz``): ``positions`` (steps+1, N, 2) m (NaN once removed),
 ``radius`` and ``scenario`` (JSON); for drawing the run again also ``leader``
 (steps+1, 2) m (NaN: no leader), ``readings`` (steps+1, N, rays) float32 m
 (inf: no hit), ``collisions`` (events, 4): step, category index into
-:data:`~swarmphys.core.events.CATEGORIES`, x, y (m) of each collision event, and
-``end_reason`` ("" while running); with a steered drive (``robots.drive``
-unicycle or differential) also ``headings`` (steps+1, N) rad (NaN once removed).
+:data:`~swarmphys.core.events.CATEGORIES`, x, y (m) of each collision event,
+``end_reason`` ("" while running), and, when the headings matter (a steered
+``robots.drive``, or ``robots.lidar.frame: robot``), ``headings`` (steps+1, N)
+rad (NaN once removed).
 """
 
 from __future__ import annotations
@@ -32,8 +33,9 @@ from .status import Status
 class TrajectoryRecorder:
     """Observer of a :class:`~swarmphys.core.simulation.Simulation`: keeps, at step 0 and
     after every step, each robot's position and status, the leader the swarm
-    steered by and the lidar readings (float32), and the headings of steered robots.
-    Costs about (16 + 1 + 4 · rays) bytes per robot per step (8 more with headings)."""
+    steered by and the lidar readings (float32), and the robots' headings when they
+    matter (a steered drive, or a lidar in the robots' frame). Costs about
+    (16 + 1 + 4 · rays) bytes per robot per step (8 more for headings)."""
 
     phases = ("reset", "end")
 
@@ -57,12 +59,12 @@ class TrajectoryRecorder:
         self.leader.append(np.full(2, np.nan) if lp is None
                            else np.asarray(lp, dtype=float).copy())
         self.readings.append(sim.readings.astype(np.float32))
-        if sim.world.steered:
+        if sim.world.steered or sim.lidar.robot_frame:
             self.headings.append(np.array(sim.world.headings(), dtype=float))
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The recorded rows stacked: positions, status, leader, readings (and headings
-        when the drive is steered)."""
+        """The recorded rows stacked: positions, status, leader, readings, and headings
+        when they were recorded."""
         out = {"positions": np.stack(self.positions), "status": np.stack(self.status),
                "leader": np.stack(self.leader), "readings": np.stack(self.readings)}
         if self.headings:
@@ -123,8 +125,9 @@ class Trajectory:
         self.leader = data.get("leader", np.full((steps_1, 2), np.nan))
         self.readings = data.get("readings", np.full((steps_1, n, rays), np.inf, np.float32))
         self.collisions = data.get("collisions", np.empty((0, 4)))
-        self.end_reason = str(data.get("end_reason", ""))
         self.headings = data.get("headings")
+        """(steps+1, N) headings, rad, or None (a holonomic run with a world-frame lidar)."""
+        self.end_reason = str(data.get("end_reason", ""))
         self._event_steps = self.collisions[:, 0]
         self._event_cats = self.collisions[:, 1].astype(int)
 

@@ -114,6 +114,7 @@ class World:
         self.wall_shapes = list(wall_shapes)
         self.in_world = np.ones(len(bodies), dtype=bool)
         self._read_buf, self._write_buf = pb.Buffer(), pb.Buffer()
+        self._angle_buf = pb.Buffer()
         self._rows: np.ndarray | None = None  # batch row of robot i's body (-1: none)
         self._ctl_rows: np.ndarray | None = None
         self._n_rows = 0
@@ -218,11 +219,13 @@ class World:
         return self._vel
 
     def headings(self) -> np.ndarray:
-        """(N,) robot headings (body angles), rad counter-clockwise from world +x, not
-        wrapped; NaN for robots no longer in the world. Shared like :meth:`positions`."""
+        """(N,) robot headings: each body's angle, rad counter-clockwise from world +x,
+        not wrapped (0 at the start; a holonomic disc turns only when a contact's
+        friction spins it); NaN for robots no longer in the world. Read in one batch
+        call and shared like :meth:`positions`."""
         if self._ang is None:
-            self._read()
-            buf = self._spin_buf
+            self._read()  # the batch rows of the robots
+            buf = self._angle_buf
             buf.clear()
             pb.get_space_bodies(self.space, pb.BodyFields.ANGLE, buf)
             self._ang = _gather_angles(np.frombuffer(buf.float_buf(), dtype=np.float64),

@@ -1,6 +1,7 @@
 # yaml-language-server: $schema=../docs/scenario.schema.json
-# crowd1000 on unicycle robots: each drives along its heading and turns at
-# most 3 rad/s. The scale benchmark of steered drives in `swarmphys bench`
+# crowd1000 on unicycle robots with a lidar in their own frame: each drives
+# along its heading, turns at most 3 rad/s, and its rays turn with it. The
+# scale benchmark of steered drives in `swarmphys bench`
 # (target: at least 100 steps/s on one core). A steered robot costs a gear
 # joint and a re-aimed control body per substep (docs/notes/performance.md), so
 # this crowd accepts overlaps of a fifth of a radius, as crowd10000 does.
@@ -18,7 +19,7 @@ robots:
   max_speed: 1.0
   max_force: 10.0
   drive: {type: unicycle, max_angular_speed: 3.0, heading_gain: 4.0}   # rad/s, 1/s
-  lidar: {rays: 12, range: 0.5}
+  lidar: {rays: 12, range: 0.5, frame: robot}   # the rays turn with the robot
 obstacles:
   - {type: circle, center: [24.0, 15.0], radius: 1.5}
   - {type: circle, center: [30.0, 8.0], radius: 1.0}

@@ -15,8 +15,9 @@
 7. the learning environments (extra ``rl``): ``ParallelEnv.step`` on square9 and
    ``SwarmEnv.step`` on crowd1000 against ``Simulation.step`` with the same
    commands, and agent-steps per second;
-8. steered drives: steps/s of crowd1000_unicycle (1,000 unicycles), and of
-   crowd1000 with only its drive made a unicycle, at crowd1000's overlap bound.
+8. steered drives: steps/s of crowd1000_unicycle (1,000 unicycles with a
+   robot-frame lidar), and of crowd1000 with only its drive and lidar frame
+   changed, at crowd1000's overlap bound.
 
 Times are CPU time of the measuring thread (``time.thread_time``), so that
 other load on the machine does not count against swarmphys; the sweep also
@@ -41,6 +42,7 @@ from ..core.simulation import Simulation
 from ..core.world import build_world
 from ..output import files as output
 from ..sensing.lidar import robot_filter
+from ..spec.behaviors import ray_directions
 from ..spec.loading import load_scenario
 from ..spec.scenario import Physics
 from ..spec.seeding import generator
@@ -57,8 +59,9 @@ TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1,
            "steps_per_s_unicycle_1000": 100.0}
 
-UNICYCLE = "robots.drive={type: unicycle, max_angular_speed: 3.0, heading_gain: 4.0}"
-"""crowd1000_unicycle's drive, for crowd1000 as it ships otherwise."""
+UNICYCLE = ["robots.drive={type: unicycle, max_angular_speed: 3.0, heading_gain: 4.0}",
+            "robots.lidar.frame=robot"]
+"""crowd1000_unicycle's drive and lidar frame, for crowd1000 as it ships otherwise."""
 
 
 def scenario(name: str, overrides: list[str] = ()):
@@ -86,17 +89,24 @@ class BareEngine:
         if not np.array_equal(self.world.positions(), sim.world.positions()):
             raise RuntimeError("bare engine does not start where the simulation does")
         self.filters = [robot_filter(i) for i in range(self.world.count)]
-        reach = sc.robots.radius + sc.robots.lidar.range
-        self.offsets = reach * sim.lidar.directions
+        self.reach = sc.robots.radius + sc.robots.lidar.range
+        self.offsets = self.reach * sim.lidar.directions
+        self.lidar = sim.lidar
         self.dt = sc.dt
 
     def prepare(self, idx: np.ndarray) -> list:
-        """Untimed: the rays of robots ``idx`` as (start, ends, filter) tuples of floats."""
+        """Untimed: the rays of robots ``idx`` as (start, ends, filter) tuples of floats
+        (turned by each robot's heading for a robot-frame lidar)."""
         pos = self.world.positions()
+        heads = self.world.headings() if self.lidar.robot_frame else None
         out = []
         for i in idx:
             start = (float(pos[i, 0]), float(pos[i, 1]))
-            ends = [(start[0] + float(dx), start[1] + float(dy)) for dx, dy in self.offsets]
+            offsets = self.offsets
+            if heads is not None:
+                ux, uy = ray_directions(self.lidar.angles, heads[i:i + 1])
+                offsets = self.reach * np.stack([ux[0], uy[0]], axis=1)
+            ends = [(start[0] + float(dx), start[1] + float(dy)) for dx, dy in offsets]
             out.append((start, ends, self.filters[i]))
         return out
 
@@ -221,7 +231,7 @@ def drives(quick: bool = False) -> list[dict]:
     """Section 8: 1,000 unicycles, as shipped (crowd1000_unicycle) and at crowd1000's
     own overlap bound (crowd1000 with the same drive)."""
     n = 20 if quick else 100
-    rows = [time_steps("crowd1000_unicycle", n), time_steps("crowd1000", n, "fast", [UNICYCLE])]
+    rows = [time_steps("crowd1000_unicycle", n), time_steps("crowd1000", n, "fast", UNICYCLE)]
     rows[1]["scenario"] = "crowd1000 + unicycle"
     return rows
 

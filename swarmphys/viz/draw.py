@@ -23,7 +23,6 @@ from ..core.events import CATEGORIES
 from ..core.snapshot import FLASH_STEPS, Snapshot
 from ..core.status import Status
 from ..errors import MissingDependencyError
-from ..sensing.lidar import ray_angles
 from ..spec.scenario import BoxObstacle, CircleObstacle, PolygonObstacle, Scenario, WallObstacle
 
 BACKGROUND = (215, 215, 210)
@@ -249,8 +248,10 @@ def _draw_rays(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> 
     scanned = np.isfinite(snap.positions[:, 0]) & (snap.status == Status.ACTIVE)
     if not np.any(scanned):
         return
-    ang = ray_angles(lid.rays)
-    d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    ang = lid.ray_angles()
+    if lid.frame == "robot" and snap.headings is not None:  # the rays turn with each robot
+        ang = snap.headings[scanned][:, None] + ang[None, :]
+    d = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
     pos = snap.positions[scanned][:, None, :]
     reading = snap.readings[scanned].astype(float)
     hit = np.isfinite(reading)
