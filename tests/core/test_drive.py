@@ -174,3 +174,13 @@ def test_holonomic_default_keeps_the_data_and_hash():
     assert scenario_from_data(steered.to_data()) == steered
     world = build_world(plain, generator(0, "formation"))
     assert not world.steered and all(g is None for g in world.gears)
+
+
+def test_the_small_swarm_step_leaves_steered_robots_to_the_general_step():
+    from swarmphys import load_scenario
+    from swarmphys.core.small import refusal
+
+    assert Simulation(load_scenario("paper/square9")).small is not None
+    for name in ("paper/square9_unicycle", "paper/square9_differential"):
+        sim = Simulation(load_scenario(name))
+        assert sim.small is None and refusal(sim) == "robots.drive (not modelled here)"
