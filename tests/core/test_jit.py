@@ -122,6 +122,8 @@ def record(name: str, overrides: list[str], interpreted: bool) -> dict:
     ("paper/square9_kinematic", ["max_steps=400"]),    # kinematic contacts
     ("paper/square9_unicycle", ["max_steps=400"]),     # a steered drive: gears, aiming
     ("paper/square9_differential", ["max_steps=400", "physics.contacts=kinematic"]),
+    ("crowd100", ["max_steps=120", "robots.lidar.frame=robot",   # rays turned by contacts,
+                  "robots.lidar.angle_start=-2.0", "robots.lidar.angle_end=2.0"]),  # a field
 ])
 def test_interpreted_kernels_give_the_compiled_bits(name, overrides):
     compiled = record(name, overrides, interpreted=False)
