@@ -21,7 +21,8 @@ ROOT = Path(__file__).resolve().parents[2]
 PACKAGE_SCENARIOS = ROOT / "swarmphys" / "scenarios"
 EXPECTED = ["corridor", "crowd100", "crowd1000", "crowd10000", "crowd1000_unicycle",
             "leader_failure/physical", "leader_failure/virtual", "office", "paper/square9",
-            "paper/square9_differential", "paper/square9_kinematic", "paper/square9_unicycle",
+            "paper/square9_differential", "paper/square9_differential_front180",
+            "paper/square9_kinematic", "paper/square9_unicycle",
             "square9"]
 
 
