@@ -333,6 +333,45 @@ def _validated_behaviors(v: dict[str, dict[str, Any]]) -> dict[str, dict[str, An
     return out
 
 
+class HolonomicDrive(Spec):
+    """Today's robots: the behaviors' velocity is the target velocity itself."""
+
+    type: Literal["holonomic"]
+
+
+AngularSpeed = Annotated[float, Field(gt=0, le=MAX_GAIN)]
+
+
+class UnicycleDrive(Spec):
+    """Drives along its heading at v ∈ [0, ``max_speed``] and turns at ω
+    (docs/reference/model.md, "Drives")."""
+
+    type: Literal["unicycle"]
+    max_angular_speed: AngularSpeed
+    """Largest turning rate |ω|, rad/s."""
+    heading_gain: AngularSpeed = 4.0
+    """ω = heading_gain · Δθ before the limit, 1/s; keep it ≤ 1/dt, or the heading
+    overshoots within a step."""
+
+
+class DifferentialDrive(Spec):
+    """Two wheels ``wheel_base`` apart, each no faster than ``max_speed``: turning
+    while driving is bounded by the wheels (docs/reference/model.md, "Drives")."""
+
+    type: Literal["differential"]
+    wheel_base: Pos
+    """Distance between the wheels, m."""
+    max_angular_speed: AngularSpeed | None = None
+    """Largest turning rate |ω|, rad/s; null: the wheels' own bound,
+    2 · ``max_speed`` / ``wheel_base`` (both wheels at full speed, opposite ways)."""
+    heading_gain: AngularSpeed = 4.0
+    """ω = heading_gain · Δθ before the limits, 1/s."""
+
+
+Drive = Annotated[Union[HolonomicDrive, UnicycleDrive, DifferentialDrive],
+                  Field(discriminator="type")]
+
+
 class Robots(Spec):
     count: Annotated[int, Field(ge=1, le=MAX_ROBOTS)] = 9
     formation: Formation = GridFormation(type="grid", center=(1.5, 3.0), spacing=0.4)
@@ -345,6 +384,9 @@ class Robots(Spec):
     friction: NonNeg = 0.5
     elasticity: Annotated[float, Field(ge=0, le=1)] = 0.2
     lidar: Lidar = Lidar()
+    drive: Drive = HolonomicDrive(type="holonomic")
+    """How the behaviors' velocity moves the robot: ``holonomic`` (any direction),
+    ``unicycle`` or ``differential`` (along the heading, turning at a bounded rate)."""
     name: Annotated[str, Field(min_length=1, max_length=100)] | None = None
     """The group's name in the report and the events CSV; default ``group<k>``, k its
     place in the ``robots`` list (0-based)."""
@@ -752,6 +794,7 @@ NEUTRAL_DEFAULTS: dict[tuple[str, ...], Any] = {
     ("robots", "waypoints"): None,
     ("robots", "behaviors"): None,
     ("leader", "scope"): "group",
+    ("robots", "drive"): {"type": "holonomic"},
     ("arena", "map"): None,
     ("arena", "resolution"): None,
 }
@@ -842,6 +885,12 @@ class Scenario(Spec):
                 {(g.radius, g.mass) for g in self.groups}) > 1:
             raise ValueError("physics.substep_rule: the closing rule's bound holds for robots "
                              "of one radius and one mass; these groups differ (use 'speed')")
+        p = self.physics
+        steered = [g.drive.type for g in self.groups if g.drive.type != "holonomic"]
+        if p.substep_rule == "closing" and p.contacts == "rigid" and steered:
+            raise ValueError(f"physics.substep_rule: closing bounds approaches of commands held "
+                             f"in one direction for a step, and a {steered[0]} "
+                             f"drive turns its command within the step; use speed")
         self._check_bounds()
         return self
 

@@ -325,7 +325,7 @@ def _draw_group_rays(pygame, surface, g, snap: Snapshot, tf: Transform, ids: sli
     if not np.any(scanned):
         return
     ang = lid.ray_angles()
-    if snap.headings is not None and lid.frame == "robot":  # the rays turn with each robot
+    if lid.frame == "robot" and snap.headings is not None:  # the rays turn with each robot
         ang = snap.headings[ids][scanned][:, None] + ang[None, :]
     d = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
     pos = positions[scanned][:, None, :]
@@ -344,14 +344,26 @@ def _draw_group_rays(pygame, surface, g, snap: Snapshot, tf: Transform, ids: sli
 
 
 def _draw_robots(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
-    radii = [tf.length(g.radius, minimum=2) for g in sc.groups for _ in range(g.count)]
+    """Discs in their status colour, each at its group's radius; with headings, a line
+    from the centre to the rim along each heading."""
+    each = np.array([g.radius for g in sc.groups for _ in range(g.count)])
+    n = len(snap.positions)
+    each = np.concatenate([each, np.full(max(n - len(each), 0), each[-1])])[:n]
+    radii = [tf.length(r, minimum=2) for r in each]
     px = tf.to_px(np.nan_to_num(snap.positions))
+    rim = None
+    if snap.headings is not None:
+        h = np.nan_to_num(snap.headings)
+        rim = tf.to_px(np.nan_to_num(snap.positions) + each[:, None] *
+                       np.stack([np.cos(h), np.sin(h)], axis=1))
     for i in np.flatnonzero(np.isfinite(snap.positions[:, 0])):
         c = tuple(px[i])
-        rad = radii[i] if i < len(radii) else radii[-1]
+        rad = radii[i]
         pygame.draw.circle(surface, ROBOT_COLORS[Status(int(snap.status[i]))], c, rad)
         if rad >= 4:
             pygame.draw.circle(surface, OUTLINE, c, rad, 1)
+        if rim is not None:
+            pygame.draw.line(surface, OUTLINE, c, tuple(rim[i]), 2 if rad >= 8 else 1)
 
 
 def _draw_leader(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:

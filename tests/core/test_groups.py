@@ -239,3 +239,26 @@ def test_random_obstacles_keep_clear_of_every_groups_target_and_waypoints():
     starts = sim.world.positions()
     d = np.hypot(*(centres[:, None, :] - starts[None, :, :]).transpose(2, 0, 1))
     assert (d >= 0.2 + 0.1 + 0.1 - 1e-12).all()
+
+
+def test_each_group_drives_with_its_own_drive_and_an_added_robot_with_the_last_groups():
+    """West holonomic, east differential (b = 0.3 m, max_speed 0.4 m/s: ω ≤ 0.4/0.15
+    = 8/3 rad/s; gear torque 10 N × 0.15 m = 1.5 N·m)."""
+    data = _crossing()
+    data["robots"][1]["drive"] = {"type": "differential", "wheel_base": 0.3}
+    sim = Simulation(scenario_from_data(data))
+    w = sim.world
+    assert w.steered
+    assert w.drive.kind.tolist() == [0, 0, 0, 2, 2]
+    assert w.drive.max_omega[3:].tolist() == pytest.approx([8 / 3, 8 / 3])
+    assert [g is None for g in w.gears] == [True, True, True, False, False]
+    assert [g.max_force for g in w.gears[3:]] == pytest.approx([1.5, 1.5])
+    for _ in range(20):
+        sim.step()
+    th, vel = w.headings(), w.velocities()
+    assert np.all(th[:3] == 0.0)                 # holonomic robots do not turn
+    lateral = -np.sin(th[3:]) * vel[3:, 0] + np.cos(th[3:]) * vel[3:, 1]
+    assert np.max(np.abs(lateral)) < 1e-9       # differential ones drive along their heading
+    assert np.all(np.cos(th[3:]) < -0.9)    # turned toward their target, west
+    i = w.add((2.0, 0.3))
+    assert w.drive.kind[i] == 2 and w.gears[i] is not None and w.shapes[i].radius == 0.2

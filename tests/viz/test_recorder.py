@@ -31,6 +31,9 @@ ROOT = Path(__file__).resolve().parents[2]
 SQUARE9 = str(ROOT / "scenarios/square9.yaml")
 # no avoidance: the swarm runs into the obstacle, so there are collisions to flash
 BUMPY = ["behaviors.avoid_collision.weight=0", "max_steps=95"]
+FAST = str(ROOT / "tests" / "data" / "square9_v1.yaml")
+"""With BUMPY, a run whose robots reach the obstacle within 95 steps and bump along it
+(square9 drives at the paper's 3 cm/s and crashes at a touch)."""
 
 
 class Frames:
@@ -77,8 +80,10 @@ def test_gif_of_30_steps_every_3_has_11_frames(tmp_path):
     assert iio.immeta(out, index=0)["duration"] == 100  # ms, from --fps 10
 
 
-def test_render_of_the_trajectory_gives_the_recorded_frames():
-    sc = load_scenario(SQUARE9, BUMPY)
+@pytest.mark.parametrize("drive", [None, "{type: unicycle, max_angular_speed: 2.0}"])
+def test_render_of_the_trajectory_gives_the_recorded_frames(drive):
+    turned = [f"robots.drive={drive}", "target.center=[6.5, 4.5]"] if drive else []
+    sc = load_scenario(FAST, BUMPY + turned)
     live = Simulation(sc, record_trajectory=True)
     recorded = Frames()
     with Recorder(recorded, sc, (400, 340)) as rec:
@@ -91,6 +96,11 @@ def test_render_of_the_trajectory_gives_the_recorded_frames():
     with tempfile.TemporaryDirectory() as d:
         write_trajectory(live, os.path.join(d, "t.npz"))
         traj = Trajectory(os.path.join(d, "t.npz"))
+    # headings are stored (and drawn) only for a steered drive
+    assert (traj.headings is not None) == (drive is not None)
+    if drive:
+        assert traj.headings.shape == (96, 9) and traj.headings[0].tolist() == [0.0] * 9
+        assert np.all(traj.headings[-1] > 0.1)  # all turned toward the raised target
     rendered = Frames()
     with Recorder(rendered, traj.scenario, (400, 340)) as rec:
         render_trajectory(traj, rec, every=4)
@@ -102,7 +112,7 @@ def test_render_of_the_trajectory_gives_the_recorded_frames():
 
 def test_render_command_reproduces_the_recorded_gif(tmp_path):
     rec, traj, again = tmp_path / "rec.gif", tmp_path / "t.npz", tmp_path / "again.gif"
-    assert main(["run", SQUARE9, *sum((["--set", s] for s in BUMPY), []), "--record", str(rec),
+    assert main(["run", FAST, *sum((["--set", s] for s in BUMPY), []), "--record", str(rec),
                  "--every", "5", "--size", "400", "--trajectory", str(traj), "--quiet"]) == 0
     assert main(["render", str(traj), "-o", str(again), "--every", "5", "--size", "400",
                  "--quiet"]) == 0
@@ -135,7 +145,7 @@ def test_mp4(tmp_path):
 
 
 def test_reports_are_identical_with_and_without_recording(tmp_path):
-    args = [SQUARE9, *sum((["--set", s] for s in BUMPY), []), "--quiet", "--headless"]
+    args = [FAST, *sum((["--set", s] for s in BUMPY), []), "--quiet", "--headless"]
     assert main(["run", *args, "--report", str(tmp_path / "plain.json")]) == 0
     assert main(["run", *args, "--report", str(tmp_path / "rec.json"),
                  "--record", str(tmp_path / "f/"), "--every", "7"]) == 0
@@ -146,7 +156,7 @@ def test_reports_are_identical_with_and_without_recording(tmp_path):
 
 
 def test_recording_reads_state_only():
-    sc = load_scenario(SQUARE9, BUMPY)
+    sc = load_scenario(FAST, BUMPY)
     plain = Simulation(sc).run()
     drawn = Simulation(sc)
     with Recorder(Frames(), sc, (200, 180)) as rec:
@@ -253,7 +263,7 @@ def test_render_of_arrays_that_do_not_fit_is_a_one_line_error(tmp_path, capsys):
 
 def test_a_robot_frame_run_renders_as_it_was_recorded(tmp_path):
     """The robots' headings are in the file, so the turned rays are drawn again."""
-    sc = load_scenario(SQUARE9, [*BUMPY, "max_steps=110", "robots.lidar.frame=robot",
+    sc = load_scenario(FAST, [*BUMPY, "max_steps=110", "robots.lidar.frame=robot",
                                  "robots.lidar.angle_start=-1.5707963267948966",
                                  "robots.lidar.angle_end=1.5707963267948966"])
     live = Simulation(sc, record_trajectory=True)
