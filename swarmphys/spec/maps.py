@@ -21,6 +21,7 @@ import hashlib
 import io
 import os
 import stat
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,12 +79,18 @@ def dark_pixels(path: str) -> tuple[np.ndarray, str]:
     except OSError as e:
         raise MapError(f"cannot read the map {path}: {e.strerror}") from None
     try:
-        img = Image.open(io.BytesIO(blob))
+        with warnings.catch_warnings():  # our own limit below, far under Pillow's
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            img = Image.open(io.BytesIO(blob))
         w, h = img.size
         if w * h > MAX_MAP_PIXELS:
             raise MapError(f"the map {path} has {w} × {h} = {w * h:,} pixels; at most "
                            f"{MAX_MAP_PIXELS:,} (each pixel is one cell of the map)")
         img.load()
+    except Image.DecompressionBombError:
+        raise MapError(f"the map {path} has more than {MAX_MAP_PIXELS:,} pixels (Pillow "
+                       f"refuses its size as a decompression bomb); at most "
+                       f"{MAX_MAP_PIXELS:,}") from None
     except UnidentifiedImageError:
         raise MapError(f"the map {path} is not an image Pillow can read "
                        f"(expected a PNG)") from None

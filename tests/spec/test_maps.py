@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import math
 import os
+import struct
+import zlib
 
 import numpy as np
 import pytest
@@ -23,6 +25,15 @@ from swarmphys.spec.maps import MAX_MAP_PIXELS, load_map, rectangles
 def png(path, pixels: np.ndarray) -> str:
     Image.fromarray(pixels).save(path)
     return str(path)
+
+
+def png_header(path, width: int, height: int) -> None:
+    """A PNG with only its header chunks: Pillow reads the size without pixels."""
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + \
+            struct.pack(">I", zlib.crc32(kind + data))
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IEND", b""))
 
 
 def scenario_file(tmp_path, extra: dict | None = None, **arena) -> str:
@@ -137,7 +148,9 @@ def test_the_office_map_becomes_seven_boxes():
 
 
 @pytest.mark.parametrize("case", ["missing", "folder", "not an image", "too many pixels",
-                                  "zero resolution", "no resolution"])
+                                  "zero resolution", "no resolution",
+                                  "huge header", "bomb header"])
+@pytest.mark.filterwarnings("error")
 def test_bad_maps_exit_2_naming_the_key(tmp_path, capsys, case):
     png(tmp_path / "plan.png", np.full((30, 40), 255, dtype=np.uint8))
     arena, key, words = {}, "arena.map", []
@@ -152,6 +165,12 @@ def test_bad_maps_exit_2_naming_the_key(tmp_path, capsys, case):
     elif case == "too many pixels":
         png(tmp_path / "big.png", np.zeros((MAX_MAP_PIXELS // 1000 + 1, 1000), dtype=np.uint8))
         arena, words = {"map": "big.png"}, ["4,001,000 pixels", "at most 4,000,000"]
+    elif case in ("huge header", "bomb header"):  # a 45-byte PNG that claims the size
+        side = 100_000 if case == "huge header" else 12_000
+        png_header(tmp_path / "big.png", side, side)
+        arena = {"map": "big.png"}
+        words = ["more than 4,000,000 pixels"] if side == 100_000 else \
+            ["12000 × 12000 = 144,000,000 pixels"]
     elif case == "zero resolution":
         arena, key, words = {"resolution": 0}, "arena.resolution", ["greater than 0"]
     elif case == "no resolution":
