@@ -11,7 +11,7 @@ import typing
 from typing import Any
 
 import yaml
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel, Discriminator, Tag, ValidationError
 
 from ..errors import ScenarioError
 from .catalog import resolve
@@ -352,7 +352,8 @@ def _pick_model(annotation: Any, node: Any) -> Any:
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return annotation
     if origin is typing.Annotated:
-        return _pick_model(args[0], node)
+        arm = _tagged_arm(args[0], args[1:], node)
+        return _pick_model(args[0] if arm is None else arm, node)
     if origin is list:
         return _pick_model(args[0], node)
     candidates = [a for a in args if a is not type(None)]
@@ -366,6 +367,20 @@ def _pick_model(annotation: Any, node: Any) -> Any:
             f = m.model_fields.get(field)
             if f is not None and tag in typing.get_args(f.annotation):
                 return m
+    return None
+
+
+def _tagged_arm(union: Any, metadata: tuple, node: Any) -> Any:
+    """The arm of a union with a callable ``Discriminator`` (an obstacle or a
+    ``{random: ...}`` entry) that ``node`` is validated as, or None."""
+    disc = next((m for m in metadata if isinstance(m, Discriminator)), None)
+    if disc is None or not callable(disc.discriminator):
+        return None
+    tag = disc.discriminator(node)
+    for arm in typing.get_args(union):
+        if typing.get_origin(arm) is typing.Annotated and any(
+                isinstance(m, Tag) and m.tag == tag for m in typing.get_args(arm)[1:]):
+            return arm
     return None
 
 

@@ -166,3 +166,17 @@ def test_bad_random_entries_name_their_key(entry, key, words):
     with pytest.raises(ScenarioError) as info:
         scenario(obstacles=[{"random": entry}])
     assert info.value.key == key and words in info.value.message
+
+
+@pytest.mark.parametrize("entry, key, words", [
+    ({"random": {"count": 3, "size": 0.2, "sise": 1}}, "obstacles.0.random.sise",
+     "did you mean 'size'? expected one of: count, keep_out, region, size, type"),
+    ({"random": {"count": 3, "size": 0.2}, "type": "circle"}, "obstacles.0.type",
+     "unknown key; expected one of: random"),
+])
+def test_unknown_keys_of_a_random_entry_list_its_own_keys(entry, key, words):
+    """The hints come from the arm the entry is read as (a random placement), not from
+    the circle its ``type`` would name."""
+    with pytest.raises(ScenarioError) as info:
+        scenario(obstacles=[entry])
+    assert info.value.key == key and words in info.value.message, info.value.message
