@@ -71,7 +71,8 @@ def naming_file(path: str | os.PathLike, lines: Callable[[], dict] | None = None
         line = e.line
         if line is None and e.key and lines is not None:
             try:
-                line = lines().get(tuple(e.key.split(".")))
+                key = tuple(int(k) if k.isdigit() else k for k in e.key.split("."))
+                line = lines().get(key)
             except ScenarioError:
                 pass
         raise ScenarioError(e.message, file=os.fspath(path), line=line, key=e.key) from None

@@ -149,7 +149,8 @@ def test_refused_with_exit_2_when_they_cannot_fit(tmp_path, capsys):
     assert f"in {TRIES} random tries" in info.value.message and "of 40 box" in info.value.message
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "s.yaml:" in err and "obstacles.0.random:" in err
+    line = path.read_text().splitlines().index("- random:") + 1   # the line of its key
+    assert len(err.splitlines()) == 1 and f"s.yaml:{line}: obstacles.0.random:" in err, err
     assert main(["run", str(path), "--headless"]) == 2
 
 
