@@ -19,9 +19,12 @@
    one obstacle, 1 m/s) in IR-SIM and in swarmphys, timed in one process
    (:mod:`swarmphys.tools.compare`);
 9. the small-swarm step (:mod:`swarmphys.core.small`): square9's phases with it and
-   with the general step, fresh runs alternating in one process.
+   with the general step, fresh runs alternating in one process;
 10. maps: a 1000 × 1000 px ``arena.map`` loads in under a second, and the lidar on
-    it is at most 2× slower than on the same walls drawn as boxes.
+    it is at most 2× slower than on the same walls drawn as boxes;
+11. steered drives: steps/s of crowd1000_unicycle (1,000 unicycles with a
+    robot-frame lidar), and of crowd1000 with only its drive and lidar frame
+    changed, at crowd1000's overlap bound.
 
 Times are CPU time of the measuring thread (``time.thread_time``), so that
 other load on the machine does not count against swarmphys; the sweep also
@@ -62,7 +65,12 @@ DEFAULT_OVERLAP = Physics.model_fields["max_overlap"].default
 TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "steps_per_s_10000": 10.0, "memory_mb_10000": 1024.0, "sweep_minutes": 5.0,
            "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1,
-           "irsim": 50.0, "map_load_s": 1.0, "map_lidar": 2.0}
+           "irsim": 50.0, "map_load_s": 1.0, "map_lidar": 2.0,
+           "steps_per_s_unicycle_1000": 100.0}
+
+UNICYCLE = ["robots.drive={type: unicycle, max_angular_speed: 3.0, heading_gain: 4.0}",
+            "robots.lidar.frame=robot"]
+"""crowd1000_unicycle's drive and lidar frame, for crowd1000 as it ships otherwise."""
 
 
 def scenario(name: str, overrides: list[str] = ()):
@@ -226,6 +234,15 @@ def time_steps(name: str, steps: int, lidar: str = "fast", overrides: list[str] 
             "ms_per_step": 1000 * cpu / n, "steps_per_second": n / cpu,
             "phase_share": {k: v / timer.wall_time for k, v in timer.times.items()},
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def drives(quick: bool = False) -> list[dict]:
+    """Section 11: 1,000 unicycles, as shipped (crowd1000_unicycle) and at crowd1000's
+    own overlap bound (crowd1000 with the same drive)."""
+    n = 20 if quick else 100
+    rows = [time_steps("crowd1000_unicycle", n), time_steps("crowd1000", n, "fast", UNICYCLE)]
+    rows[1]["scenario"] = "crowd1000 + unicycle"
+    return rows
 
 
 def _in_fresh_process(fn, *args):
@@ -575,7 +592,7 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
             "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
             "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick),
             "envs": env_overhead(quick), "irsim": irsim_comparison(quick),
-            "small": small_step(quick), "map": map_walls(quick)}
+            "small": small_step(quick), "map": map_walls(quick), "drives": drives(quick)}
 
 
 def _mark(ok: bool) -> str:
@@ -638,8 +655,9 @@ def format_table(res: dict) -> str:
     out += format_irsim(res.get("irsim"), t)
     out += format_small(res.get("small"))
     out += format_map(res.get("map"), t)
+    out += format_drives(res.get("drives", []), t)
     out += ["", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
-    for r in res["overhead"] + res["fast"] + res["scale"]:
+    for r in res["overhead"] + res["fast"] + res["scale"] + res.get("drives", []):
         p = r["phase_share"]
         out.append(f"   {r['scenario']:<11}{r['lidar']:<8} {p['lidar']:>4.0%} "
                    f"{p['controller']:>4.0%} {p['physics']:>4.0%} {p['bookkeeping']:>4.0%}")
@@ -663,6 +681,20 @@ def format_envs(rows: list[dict] | None, t: dict) -> list[str]:
                    f"{r['sim_ms_per_step']:>9.3f}{r['env_ms_per_step']:>9.3f}{r['ratio']:>7.2f}"
                    f"{r['ratio_of_totals']:>8.2f}{r['agent_steps_per_second']:>15,.0f}  "
                    f"{_mark(r['ratio'] <= goal)}")
+    return out
+
+
+def format_drives(rows: list[dict], t: dict) -> list[str]:
+    """Section 11 of the table: 1,000 steered robots."""
+    if not rows:
+        return []
+    goal = t.get("steps_per_s_unicycle_1000", 100.0)
+    out = ["", f"11. steered drives, 1,000 unicycles (target ≥ {goal:.0f} steps/s as shipped)"]
+    for k, r in enumerate(rows):
+        mark = f"  {_mark(r['steps_per_second'] >= goal)}" if k == 0 else ""
+        out.append(f"   {r['scenario']:<21}{r['robots']:>6} robots {r['steps_per_second']:>8.1f} "
+                   f"steps/s   max_overlap {r['max_overlap']:g}, {r['mean_substeps']:.1f} "
+                   f"substeps{mark}")
     return out
 
 

@@ -52,8 +52,8 @@ WARM_STEPS = 30
 with the argument types of a run (signatures), so the next run compiles nothing."""
 
 
-KERNEL_MODULES = ("core.closing", "core.contacts", "core.controller", "core.end_rules",
-                  "core.leader", "core.metrics", "core.simulation", "core.small",
+KERNEL_MODULES = ("core.closing", "core.contacts", "core.controller", "core.drive",
+                  "core.end_rules", "core.leader", "core.metrics", "core.simulation", "core.small",
                   "core.world", "sensing.raycast", "spec.behaviors")
 """Every module that declares kernels: all imported before the key is computed, so it
 covers the same files in every process (tests/tools/test_warmup.py checks the list)."""
@@ -192,7 +192,7 @@ def compile_all() -> None:
     closing = "physics.substep_rule=closing"
     for name, overrides in (("square9", ["behaviors.keep_distance.weight=0.5"]),
                             ("corridor", [closing]), ("crowd100", [closing]),
-                            ("paper/square9_kinematic", [])):
+                            ("paper/square9_kinematic", []), ("paper/square9_unicycle", [])):
         sc = load_scenario(builtin_path(name), [*overrides, f"max_steps={WARM_STEPS}",
                                                 f"stall.steps={WARM_STEPS // 2}"])
         Simulation(sc).run()

@@ -308,7 +308,7 @@ def _draw_rays(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> 
     if not np.any(scanned):
         return
     ang = lid.ray_angles()
-    if snap.headings is not None:  # a robot-frame lidar: the rays turn with each robot
+    if lid.frame == "robot" and snap.headings is not None:  # the rays turn with each robot
         ang = snap.headings[scanned][:, None] + ang[None, :]
     d = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
     pos = snap.positions[scanned][:, None, :]
@@ -327,13 +327,22 @@ def _draw_rays(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> 
 
 
 def _draw_robots(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
+    """Discs in their status colour; with headings, a line from the centre to the rim
+    along each heading."""
     rad = tf.length(sc.robots.radius, minimum=2)
     px = tf.to_px(np.nan_to_num(snap.positions))
+    rim = None
+    if snap.headings is not None:
+        h = np.nan_to_num(snap.headings)
+        rim = tf.to_px(np.nan_to_num(snap.positions) + sc.robots.radius *
+                       np.stack([np.cos(h), np.sin(h)], axis=1))
     for i in np.flatnonzero(np.isfinite(snap.positions[:, 0])):
         c = tuple(px[i])
         pygame.draw.circle(surface, ROBOT_COLORS[Status(int(snap.status[i]))], c, rad)
         if rad >= 4:
             pygame.draw.circle(surface, OUTLINE, c, rad, 1)
+        if rim is not None:
+            pygame.draw.line(surface, OUTLINE, c, tuple(rim[i]), 2 if rad >= 8 else 1)
 
 
 def _draw_leader(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
