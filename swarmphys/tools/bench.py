@@ -157,9 +157,9 @@ def _warm_up(sc, lidar: str) -> None:
 
 
 WHOLE_SWARM_STEPS = {"square9": 140}
-"""Steps before the first robot of a scenario arrives and leaves (square9: step 148):
-the side-by-side timing repeats fresh runs of that length, so that every timed step
-has the whole swarm scanning."""
+"""Steps a scenario runs with its whole swarm (square9: the first crash is at step 440,
+the first arrival at 920): the side-by-side timing repeats fresh runs of that length,
+so that every timed step has the whole swarm scanning."""
 
 
 def side_by_side(name: str, steps: int, lidar: str) -> dict:
@@ -435,6 +435,12 @@ def format_map(r: dict | None, t: dict) -> list[str]:
             f"same rays hit {r['same_hits']}, readings within {r['largest_difference_m']:.1e} m"]
 
 
+EXACT_ACTIONS = {"square9": ["robots.max_speed=0.5"]}
+"""Overrides for the env section's follow check: an env action is a command / top
+speed, and × top speed gives the command back bit for bit only for a power of two
+(square9's fitted 0.445 m/s differs in the last bit, and the runs part)."""
+
+
 def _env_pair(name: str, kind: str, steps: int) -> tuple[np.ndarray, np.ndarray]:
     """CPU s of each ``Simulation.step`` and of each env step, over one fresh run each,
     stepped in turn (which goes first alternates) so that both meet the same load on a
@@ -444,7 +450,7 @@ def _env_pair(name: str, kind: str, steps: int) -> tuple[np.ndarray, np.ndarray]
     from ..core.controller import Controller
     from ..envs import SwarmEnv, parallel_env
 
-    sc = _endless(name)
+    sc = _endless(name, EXACT_ACTIONS.get(name, []))
     sim = Simulation(sc)
     env = parallel_env(sc) if kind == "parallel" else SwarmEnv(sc)
     env.reset(seed=sc.seed)
