@@ -149,7 +149,8 @@ def test_refused_with_exit_2_when_they_cannot_fit(tmp_path, capsys):
     assert f"in {TRIES} random tries" in info.value.message and "of 40 box" in info.value.message
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "s.yaml:" in err and "obstacles.0.random:" in err
+    line = path.read_text().splitlines().index("- random:") + 1   # the line of its key
+    assert len(err.splitlines()) == 1 and f"s.yaml:{line}: obstacles.0.random:" in err, err
     assert main(["run", str(path), "--headless"]) == 2
 
 
@@ -166,3 +167,17 @@ def test_bad_random_entries_name_their_key(entry, key, words):
     with pytest.raises(ScenarioError) as info:
         scenario(obstacles=[{"random": entry}])
     assert info.value.key == key and words in info.value.message
+
+
+@pytest.mark.parametrize("entry, key, words", [
+    ({"random": {"count": 3, "size": 0.2, "sise": 1}}, "obstacles.0.random.sise",
+     "did you mean 'size'? expected one of: count, keep_out, region, size, type"),
+    ({"random": {"count": 3, "size": 0.2}, "type": "circle"}, "obstacles.0.type",
+     "unknown key; expected one of: random"),
+])
+def test_unknown_keys_of_a_random_entry_list_its_own_keys(entry, key, words):
+    """The hints come from the arm the entry is read as (a random placement), not from
+    the circle its ``type`` would name."""
+    with pytest.raises(ScenarioError) as info:
+        scenario(obstacles=[entry])
+    assert info.value.key == key and words in info.value.message, info.value.message
