@@ -62,7 +62,8 @@ class Respawner:
             self._respawn_gone(sim)
         elif not sim.done:
             swarm = Swarm.of(sim.active, sim.arrival_step)
-            stalled = self.stall is not None and self.stall.reached(sim, swarm)
+            stalled = self.stall is not None and self.stall.reached(sim, swarm) \
+                and sim.steps - self._lap_step >= self.stall.window
             if stalled or sim.steps - self._last_progress >= self.lap_steps:
                 self._new_lap(sim)
 
@@ -74,7 +75,7 @@ class Respawner:
         self.stall = Stall(sc.stall.steps, sc.stall.distance, self.starts) \
             if sc.stall.steps < sc.max_steps else None
         self._arrived = 0
-        self._last_progress = 0
+        self._last_progress = self._lap_step = 0
 
     def _respawn_gone(self, sim: Simulation) -> None:
         for i in np.flatnonzero((sim.status == Status.ARRIVED) & ~sim.world.in_world):
@@ -89,7 +90,7 @@ class Respawner:
         self._respawn_gone(sim)
         if self.stall is not None:
             self.stall.reset(starts)
-        self._last_progress = sim.steps
+        self._last_progress = self._lap_step = sim.steps
         self.laps += 1
 
     def _respawn(self, sim: Simulation, i: int) -> None:

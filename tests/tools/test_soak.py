@@ -57,8 +57,8 @@ def test_soak_streams_events_and_keeps_nothing_per_step(tmp_path):
 
 def test_a_killed_soak_leaves_a_readable_events_file(tmp_path):
     out = tmp_path / "ev.csv"
-    proc = subprocess.Popen([sys.executable, "-m", "swarmphys.tools.soak", "--steps", "1000000",
-                             "--events", str(out), "--lap-steps", "300"],
+    proc = subprocess.Popen([sys.executable, "-m", "swarmphys.tools.soak", str(SQUARE9),
+                             "--steps", "1000000", "--events", str(out), "--lap-steps", "300"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path)
     try:
         deadline = time.monotonic() + 60
@@ -99,3 +99,15 @@ def test_a_reset_soak_starts_its_laps_and_counts_over():
         fresh.step()
     assert (sim.arrivals, sim.respawns, sim.laps) == (fresh.arrivals, fresh.respawns, fresh.laps)
     np.testing.assert_array_equal(sim.world.positions(), fresh.world.positions())
+
+
+def test_a_new_lap_waits_a_whole_stall_window():
+    """After a lap the robots stand still at their starts: that is not yet a stall.
+    Laps come at most every 300 steps here (square9's stall window, and lap_steps),
+    so 1,000 steps hold at most three."""
+    sc = load_scenario(ROOT / "scenarios" / "square9.yaml")
+    assert sc.stall.steps == 300
+    sim = RespawningSimulation(sc, lap_steps=300)
+    for _ in range(1000):
+        sim.step()
+    assert 1 <= sim.respawner.laps <= 3
