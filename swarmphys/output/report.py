@@ -47,13 +47,7 @@ def build_report(sim) -> dict[str, Any]:
         "weights": sc.weights(),
         "steps": sim.steps,
         "end_reason": sim.end_reason,
-        "robots": {
-            "count": int(len(status)),
-            "arrived": int(len(arrived)),
-            "crashed": int(np.sum(status == Status.CRASHED)),
-            "failed": int(np.sum(status == Status.FAILED)),
-            "active": int(np.sum(status == Status.ACTIVE)),
-        },
+        "robots": _robot_counts(status, arrived),
         "arrival_steps": [int(a) if a >= 0 else None for a in arrivals],
         "first_arrival_step": int(arrived.min()) if len(arrived) else None,
         "last_arrival_step": int(arrived.max()) if len(arrived) else None,
@@ -95,13 +89,7 @@ def group_reports(sim) -> dict[str, dict[str, Any]]:
         counts = sim.collisions.group_counts(k)
         out[name] = {
             "ids": [ids.start, ids.stop - 1],
-            "robots": {
-                "count": int(len(status)),
-                "arrived": int(len(arrived)),
-                "crashed": int(np.sum(status == Status.CRASHED)),
-                "failed": int(np.sum(status == Status.FAILED)),
-                "active": int(np.sum(status == Status.ACTIVE)),
-            },
+            "robots": _robot_counts(status, arrived),
             "weights": sim.scenario.group_view(k).weights(),
             "first_arrival_step": int(arrived.min()) if len(arrived) else None,
             "last_arrival_step": int(arrived.max()) if len(arrived) else None,
@@ -177,3 +165,14 @@ def write_report(report: dict[str, Any], path: str | os.PathLike,
             fh.write("\n")
 
     atomic_write(path, write, what)
+
+
+def _robot_counts(status: np.ndarray, arrived: np.ndarray) -> dict[str, int]:
+    """The report's ``robots`` block (SPEC §4), for the swarm or one group."""
+    return {
+        "count": int(len(status)),
+        "arrived": int(len(arrived)),
+        "crashed": int(np.sum(status == Status.CRASHED)),
+        "failed": int(np.sum(status == Status.FAILED)),
+        "active": int(np.sum(status == Status.ACTIVE)),
+    }
