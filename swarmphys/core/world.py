@@ -656,6 +656,8 @@ def _mobile(space: pymunk.Space, ob):
 
 
 def _surface(s: pymunk.Shape, sc: Scenario, collision_type: int) -> None:
+    """Walls and obstacles take the first group's friction and elasticity (pymunk
+    multiplies the two shapes' values at a contact)."""
     s.collision_type = collision_type
     s.friction = sc.groups[0].friction
     s.elasticity = sc.groups[0].elasticity
@@ -743,9 +745,7 @@ def _border(space: pymunk.Space, sc: Scenario) -> list[pymunk.Shape]:
     segs = []
     for a, b in zip(corners, corners[1:] + corners[:1]):
         s = pymunk.Segment(space.static_body, a, b, t)
-        s.collision_type = WALL
-        s.friction = sc.groups[0].friction
-        s.elasticity = sc.groups[0].elasticity
+        _surface(s, sc, WALL)
         segs.append(s)
     space.add(*segs)
     return segs
@@ -759,9 +759,7 @@ def _map_walls(space: pymunk.Space, sc: Scenario) -> list[pymunk.Shape]:
     boxes = []
     for x0, y0, x1, y1 in walls.rects.tolist():
         s = pymunk.Poly(space.static_body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
-        s.collision_type = WALL
-        s.friction = sc.groups[0].friction
-        s.elasticity = sc.groups[0].elasticity
+        _surface(s, sc, WALL)
         boxes.append(s)
     space.add(*boxes)
     return boxes
