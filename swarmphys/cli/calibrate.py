@@ -7,6 +7,7 @@ import sys
 
 from ..errors import UsageError
 from ..output.files import check_folder
+from .common import check_at_least, missing_extra
 
 
 def add_parser(sub) -> None:
@@ -87,18 +88,14 @@ def run(args) -> int:
         from ..experiments.reproduce import calibrate, fit
         from ..experiments.reproduce.pipeline import PAPER_SCENARIO
     except ImportError as e:
-        raise UsageError(f"calibrate needs optuna and matplotlib: pip install "
-                         f"'swarmphys[calibrate]' ({e})") from None
+        raise missing_extra("calibrate", "optuna and matplotlib", "calibrate", e) from None
     try:
         import optuna  # noqa: F401
     except ImportError as e:
-        raise UsageError(f"calibrate needs optuna: pip install 'swarmphys[calibrate]' ({e})"
-                         ) from None
-    for option, value, least in (("--seeds", args.seeds, 1), ("--report-seeds",
-                                 args.report_seeds, 1), ("--trials", args.trials, 1),
-                                 ("--zeros", args.zeros, 0), ("--jobs", args.jobs, 1)):
-        if value < least:
-            raise UsageError(f"{option} {value}: expected at least {least}")
+        raise missing_extra("calibrate", "optuna", "calibrate", e) from None
+    check_at_least(("--seeds", args.seeds, 1), ("--report-seeds", args.report_seeds, 1),
+                   ("--trials", args.trials, 1), ("--zeros", args.zeros, 0),
+                   ("--jobs", args.jobs, 1))
     if args.timeout is not None and not args.timeout > 0:
         raise UsageError(f"--timeout {args.timeout:g}: expected a positive number of seconds")
     check_folder(args.out, "--out")

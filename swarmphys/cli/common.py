@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import os
 
+from ..errors import MissingDependencyError, UsageError
+
 
 def add_scenario_options(p) -> None:
     p.add_argument("scenario", metavar="SCENARIO",
@@ -42,6 +44,22 @@ def _positive(kind):
 
     parse.__name__ = kind.__name__
     return parse
+
+
+def missing_extra(command: str, needs: str, extra: str, e: ImportError
+                  ) -> MissingDependencyError:
+    """The exit-2 error of a subcommand run without the extra that installs what it
+    ``needs``."""
+    return MissingDependencyError(f"{command} needs {needs}: pip install "
+                                  f"'swarmphys[{extra}]' ({e})")
+
+
+def check_at_least(*checks: tuple[str, int | None, int]) -> None:
+    """Fail before any run on the first ``(option, value, least)`` whose value is below
+    ``least`` (None: the option was not given, its default applies)."""
+    for option, value, least in checks:
+        if value is not None and value < least:
+            raise UsageError(f"{option} {value}: expected at least {least}")
 
 
 def check_output_path(path: str | None, option: str) -> None:

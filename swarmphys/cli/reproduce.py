@@ -7,7 +7,7 @@ import sys
 
 from ..errors import UsageError
 from ..output.files import check_distinct, check_folder
-from .common import scenario_file
+from .common import check_at_least, missing_extra, scenario_file
 
 
 def add_parser(sub) -> None:
@@ -71,8 +71,7 @@ def run(args) -> int:
         from ..experiments.reproduce import pipeline
         from ..experiments.reproduce.claims import check_claims, verdicts_text
     except ImportError as e:
-        raise UsageError(f"reproduce needs matplotlib: pip install "
-                         f"'swarmphys[reproduce]' ({e})") from None
+        raise missing_extra("reproduce", "matplotlib", "reproduce", e) from None
     models = pipeline.MODELS if args.model == "both" else (None,)
     folders = [os.path.join(args.out, m) if m else args.out for m in models]
     if args.check:
@@ -82,8 +81,7 @@ def run(args) -> int:
             _check(pipeline, folder, f"swarmphys reproduce --out {args.out}"
                                      + (" --model both" if model else ""))
         return 0
-    if args.seeds is not None and args.seeds < 1:
-        raise UsageError(f"--seeds {args.seeds}: expected at least 1")
+    check_at_least(("--seeds", args.seeds, 1))
     check_folder(args.out, "--out")
     if args.calibrated and args.scenario:
         raise UsageError("--calibrated and --scenario: give one (--calibrated picks each "
