@@ -249,14 +249,23 @@ def _grid(pos, vel, idx, command, r, dt, kept):
 
 
 @_jit
+def _reach(pos, vel, idx, command, r, dt, kept):
+    """What both pair searches start from: each robot's V_i, δ_i and whether it moves, the
+    fastest V, the margin eps, and the cut: the largest centre distance, m, of two robots
+    that can touch within the step (2 r + 2 R dt + eps)."""
+    speed, delta, moving, fastest = _envelopes(vel, idx, command, pos.shape[0], kept)
+    eps = _extent(pos)[5]
+    cut = 2.0 * r + 2.0 * _fastest_reach(vel, idx, delta) * dt + eps
+    return speed, delta, moving, fastest, eps, cut
+
+
+@_jit
 def _closing_all_pairs(pos, vel, idx, command, static, r, dt, kept, max_overlap, minimum):
     """(n, A, V) from all pairs (small swarms)."""
     n = pos.shape[0]
-    speed, delta, moving, fastest = _envelopes(vel, idx, command, n, kept)
+    speed, delta, moving, fastest, eps, cut = _reach(pos, vel, idx, command, r, dt, kept)
     if fastest == 0.0:
         return minimum, 0.0, 0.0
-    eps = _extent(pos)[5]
-    cut = 2.0 * r + 2.0 * _fastest_reach(vel, idx, delta) * dt + eps
     pairs = np.empty((n * n, 2), dtype=np.intp)
     dist = np.empty(n * n)
     m = 0
@@ -280,11 +289,9 @@ def _closing_grid(pos, vel, idx, command, static, r, dt, kept, max_overlap, mini
                   who, txy, lo_x, lo_y, h, cells_x, cells_y):
     """(n, A, V) from the pairs in neighbouring cells of the grid."""
     n = pos.shape[0]
-    speed, delta, moving, fastest = _envelopes(vel, idx, command, n, kept)
+    speed, delta, moving, fastest, eps, cut = _reach(pos, vel, idx, command, r, dt, kept)
     if fastest == 0.0:
         return minimum, 0.0, 0.0
-    eps = _extent(pos)[5]
-    cut = 2.0 * r + 2.0 * _fastest_reach(vel, idx, delta) * dt + eps
     cut2 = (cut * (1.0 + 1e-12)) ** 2   # a looser square: never drops a pair within cut
     cap = 8 * n + 8
     pairs = np.empty((cap, 2), dtype=np.intp)
