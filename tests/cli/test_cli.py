@@ -34,30 +34,17 @@ max_steps: 80
 """
 
 
-@pytest.fixture
-def small(tmp_path) -> Path:
-    p = tmp_path / "small.yaml"
-    p.write_text(SMALL)
-    return p
-
-
-def cli(capsys, *argv) -> tuple[int, str, str]:
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 # --- validate ------------------------------------------------------------------------
 
 
-def test_validate_good_and_bad_files(capsys, tmp_path, small):
+def test_validate_good_and_bad_files(cli, tmp_path, small):
     bad = tmp_path / "bad.yaml"
     bad.write_text(SMALL.replace("count: 3", "count: three"))
     overlap = tmp_path / "overlap.yaml"
     overlap.write_text(SMALL.replace("end: [0.5, 1.4]", "end: [0.5, 0.7]"))
-    code, out, err = cli(capsys, "validate", small)
+    code, out, err = cli("validate", small)
     assert (code, out.strip()) == (0, f"{small}: ok")
-    code, out, err = cli(capsys, "validate", small, bad, overlap, tmp_path / "nope.yaml")
+    code, out, err = cli("validate", small, bad, overlap, tmp_path / "nope.yaml")
     assert code == 2
     assert out.strip() == f"{small}: ok"
     assert f"{bad}:5: robots.count:" in err
@@ -66,14 +53,14 @@ def test_validate_good_and_bad_files(capsys, tmp_path, small):
     assert "Traceback" not in err
 
 
-def test_validate_with_overrides(capsys, small):
-    assert cli(capsys, "validate", small, "--set", "robots.count=2")[0] == 0
-    code, _, err = cli(capsys, "validate", small, "--set", "robots.count=-1")
+def test_validate_with_overrides(cli, small):
+    assert cli("validate", small, "--set", "robots.count=2")[0] == 0
+    code, _, err = cli("validate", small, "--set", "robots.count=-1")
     assert code == 2 and "--set robots.count=-1: robots.count:" in err
 
 
-def test_validate_shipped_scenarios(capsys):
-    code, out, _ = cli(capsys, "validate", *SHIPPED)
+def test_validate_shipped_scenarios(cli):
+    code, out, _ = cli("validate", *SHIPPED)
     assert code == 0 and out.count(": ok") == len(SHIPPED)
 
 
@@ -114,9 +101,9 @@ def test_schema_refuses_what_loading_refuses(schema, edit):
         jsonschema.validate(data, schema)
 
 
-def test_schema_output_file(capsys, tmp_path, schema):
+def test_schema_output_file(cli, tmp_path, schema):
     out = tmp_path / "schema.json"
-    assert cli(capsys, "schema", "-o", out)[0] == 0
+    assert cli("schema", "-o", out)[0] == 0
     assert json.loads(out.read_text()) == schema
 
 
@@ -135,9 +122,9 @@ SPEC_REPORT_FIELDS = [
     "wall_time_s", "steps_per_second"]
 
 
-def test_run_writes_report_events_and_trajectory(capsys, tmp_path, small):
+def test_run_writes_report_events_and_trajectory(cli, tmp_path, small):
     rep, ev, tr = tmp_path / "r.json", tmp_path / "e.csv", tmp_path / "t.npz"
-    code, out, err = cli(capsys, "run", small, "--headless", "--report", rep, "--events", ev,
+    code, out, err = cli("run", small, "--headless", "--report", rep, "--events", ev,
                          "--trajectory", tr, "--set", "robots.elasticity=0.5", "--seed", "7")
     assert code == 0, err
     r = json.loads(rep.read_text())
@@ -168,9 +155,9 @@ def test_run_writes_report_events_and_trajectory(capsys, tmp_path, small):
         assert words in out
 
 
-def test_summary_counts_match_the_report(capsys, tmp_path, small):
+def test_summary_counts_match_the_report(cli, tmp_path, small):
     rep = tmp_path / "r.json"
-    code, out, _ = cli(capsys, "run", small, "--headless", "--report", rep)
+    code, out, _ = cli("run", small, "--headless", "--report", rep)
     r = json.loads(rep.read_text())
     rb = r["robots"]
     assert f"{rb['count']}: {rb['arrived']} arrived, {rb['crashed']} crashed" in out
@@ -178,47 +165,47 @@ def test_summary_counts_match_the_report(capsys, tmp_path, small):
     assert ("last arrival  -" in out) if last is None else (f"step {last}" in out)
 
 
-def test_run_without_display_says_it_runs_headless(capsys, monkeypatch, small):
+def test_run_without_display_says_it_runs_headless(cli, monkeypatch, small):
     for var in ("DISPLAY", "WAYLAND_DISPLAY"):
         monkeypatch.delenv(var, raising=False)
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
-    code, out, err = cli(capsys, "run", small, "--quiet")
+    code, out, err = cli("run", small, "--quiet")
     assert code == 0
     assert len([ln for ln in err.splitlines() if "headless" in ln]) == 1
 
 
 @pytest.mark.parametrize("option", ["--report", "--events", "--trajectory"])
-def test_unwritable_output_fails_before_running(capsys, tmp_path, small, option):
+def test_unwritable_output_fails_before_running(cli, tmp_path, small, option):
     old = tmp_path / "old.json"
     old.write_text("earlier report\n")
     bad = tmp_path / "no" / "such" / "folder" / "out"
-    code, out, err = cli(capsys, "run", small, "--headless", "--report", old, option, bad)
+    code, out, err = cli("run", small, "--headless", "--report", old, option, bad)
     assert code == 2 and "does not exist" in err and "Traceback" not in err
     assert old.read_text() == "earlier report\n"                # nothing clobbered
     assert out == ""                                            # nothing ran
 
 
-def test_output_path_that_is_a_directory(capsys, tmp_path, small):
-    code, _, err = cli(capsys, "run", small, "--headless", "--events", tmp_path)
+def test_output_path_that_is_a_directory(cli, tmp_path, small):
+    code, _, err = cli("run", small, "--headless", "--events", tmp_path)
     assert code == 2 and "is a directory" in err
 
 
-def test_bad_scenario_and_usage_exit_2(capsys, tmp_path, small):
+def test_bad_scenario_and_usage_exit_2(cli, tmp_path, small):
     bad = tmp_path / "bad.yaml"
     bad.write_text(SMALL.replace("max_steps: 80", "max_steps: 80\nmax_steps: 90"))
-    code, _, err = cli(capsys, "run", bad, "--headless")
+    code, _, err = cli("run", bad, "--headless")
     assert code == 2 and f"{bad}:14:" in err and "duplicate key 'max_steps'" in err
-    code, _, err = cli(capsys, "run", small, "--headless", "--lidar", "nope")
+    code, _, err = cli("run", small, "--headless", "--lidar", "nope")
     assert code == 2 and "--lidar nope" in err
-    code, _, err = cli(capsys, "run", small, "--headless", "--set", "robots.count=x")
+    code, _, err = cli("run", small, "--headless", "--set", "robots.count=x")
     assert code == 2 and "robots.count" in err
     with pytest.raises(SystemExit) as info:
         main(["run", str(small), "--seed", "x"])
     assert info.value.code == 2
 
 
-def test_run_world_errors_name_the_file(capsys, tmp_path, small):
-    code, _, err = cli(capsys, "run", small, "--headless", "--set",
+def test_run_world_errors_name_the_file(cli, tmp_path, small):
+    code, _, err = cli("run", small, "--headless", "--set",
                        "robots.formation.end=[0.5, 0.7]")
     assert code == 2 and f"{small}:6: robots.formation: robots 0 and 1 overlap" in err
 
@@ -265,19 +252,19 @@ def _bad_files():
 
 @pytest.mark.parametrize("command", ["run", "validate"])
 @pytest.mark.parametrize("case, text, where", list(_bad_files()), ids=lambda x: str(x)[:30])
-def test_every_bad_file_exits_2_naming_line_or_key(capsys, tmp_path, command, case, text,
+def test_every_bad_file_exits_2_naming_line_or_key(cli, tmp_path, command, case, text,
                                                    where):
     p = tmp_path / "s.yaml"
     p.write_text(text)
-    code, out, err = cli(capsys, command, p, *(["--headless"] if command == "run" else []))
+    code, out, err = cli(command, p, *(["--headless"] if command == "run" else []))
     assert code == 2, case
     assert f"{p}{where}" in err, err
     assert "Traceback" not in err and out == ""
 
 
-def test_the_summary_of_a_run_of_groups_has_a_line_per_group(capsys, tmp_path):
+def test_the_summary_of_a_run_of_groups_has_a_line_per_group(cli, tmp_path):
     report = tmp_path / "r.json"
-    rc, out, _ = cli(capsys, "run", "groups", "--headless", "--report", str(report))
+    rc, out, _ = cli("run", "groups", "--headless", "--report", str(report))
     r = json.loads(report.read_text())
     assert rc == 0
     for name, g in r["groups"].items():

@@ -61,11 +61,15 @@ W2 = "behaviors.move_to_goal.weight"
 GRID = {W1: [0.5, 3.0], W2: [0.5, 1.0]}
 
 
+def scenario_file(folder, text, name="tiny.yaml") -> str:
+    path = folder / name
+    path.write_text(text)
+    return str(path)
+
+
 @pytest.fixture
 def tiny(tmp_path):
-    path = tmp_path / "tiny.yaml"
-    path.write_text(TINY)
-    return str(path)
+    return scenario_file(tmp_path, TINY)
 
 
 def deterministic(df):
@@ -147,15 +151,20 @@ def test_jobs_2_equals_jobs_1(tiny, tmp_path):
     assert deterministic(a).equals(deterministic(b))
 
 
-def test_dask_local_cluster_equals_serial(tiny, tmp_path):
-    distributed = pytest.importorskip("distributed")
+def test_dask_local_cluster_equals_serial(tiny, tmp_path, dask_scheduler):
     serial = read_results(run_sweep(tiny, GRID, jobs=1, out=tmp_path / "a.csv",
                                     progress=False))
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster:
-        path = run_sweep(tiny, GRID, out=tmp_path / "b.csv", scheduler=cluster.scheduler_address,
-                         progress=False)
+    path = run_sweep(tiny, GRID, out=tmp_path / "b.csv", scheduler=dask_scheduler,
+                     progress=False)
     assert deterministic(read_results(path)).equals(deterministic(serial))
+
+
+def wait_for_rows(out, rows, seconds=60):
+    """Until the results file ``out`` holds its header and ``rows`` rows, or ``seconds``."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline and not (out.exists()
+                                               and out.read_text().count("\n") > rows):
+        time.sleep(0.005)
 
 
 def _start_and_stop(tiny, out, sig):
@@ -163,11 +172,7 @@ def _start_and_stop(tiny, out, sig):
         [sys.executable, "-m", "swarmphys", "sweep", tiny, "--param", f"{W1}=0.5,1,3",
          "--param", f"{W2}=0.5,0.75,1", "--seeds", "6", "--jobs", "1", "--out", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        if out.exists() and out.read_text().count("\n") >= 4:  # header + 3 rows
-            break
-        time.sleep(0.005)
+    wait_for_rows(out, 3)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     return proc.returncode, err
@@ -301,9 +306,7 @@ def test_workers_exit_when_the_sweep_is_killed(tiny, tmp_path):
         [sys.executable, "-m", "swarmphys", "sweep", tiny, "--param", f"{W1}=0.5:3:0.5",
          "--param", f"{W2}=0.5:1:0.1", "--seeds", "4", "--jobs", "2", "--out", str(out),
          "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not (out.exists() and out.read_text().count("\n") > 3):
-        time.sleep(0.01)
+    wait_for_rows(out, 3)
     workers = _children(proc.pid)
     assert workers
     proc.kill()
@@ -333,25 +336,9 @@ def read_results_text(text, tmp_path):
 
 X = "behaviors.tripwire.x"
 KIND = "behaviors.tripwire.kind"
-TRIPWIRED = """\
-name: tiny
-seed: 5
-dt: 0.1
-max_steps: 40
-arena: {size: [4.0, 3.0], walls: true}
-robots:
-  count: 4
-  formation: {type: grid, center: [0.8, 1.5], spacing: 0.3, jitter: 0.05}
-  radius: 0.1
-  lidar: {rays: 12, range: 0.5}
-obstacles:
-  - {type: circle, center: [1.7, 1.5], radius: 0.2}
-target: {center: [2.7, 1.5], radius: 0.5}
-behaviors:
-  avoid_collision: {weight: 1.0, gain: 0.05}
-  move_to_goal: {weight: 1.0, speed: 1.0}
-  tripwire: {x: 10.0}
-"""
+# TINY without lidar noise, shorter, and with the behavior that fails runs
+TRIPWIRED = (TINY.replace("max_steps: 60", "max_steps: 40").replace(", noise: 0.01", "")
+             + "  tripwire: {x: 10.0}\n")
 # robots start at x ≤ 1.15 m and head for x = 2.7 m: x = 1.3 trips every run, x = 10 none
 TRIPWIRE_GRID = {X: [10.0, 1.3], KIND: ["nonfinite", "raise"]}
 ARGS = ["--param", f"{X}=10.0,1.3", "--param", f"{KIND}=nonfinite,raise", "--seeds", "2",
@@ -369,9 +356,17 @@ def tripwire():
 
 @pytest.fixture
 def tripwired(tmp_path, tripwire):
-    path = tmp_path / "tiny.yaml"
-    path.write_text(TRIPWIRED)
-    return str(path)
+    return scenario_file(tmp_path, TRIPWIRED)
+
+
+@pytest.fixture
+def dask_scheduler():
+    """The address of a local Dask cluster of one worker process (skips without
+    ``distributed``)."""
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        yield cluster.scheduler_address
 
 
 def rows_of(path):
@@ -402,10 +397,13 @@ target: {center: [2.7, 1.5], radius: 0.5}
 # with this jitter the start fits with seeds 3 and 4, and not with 5 (robots 0 and 1 overlap)
 
 
-def test_check_start_raises_exactly_when_building_the_world_does(tmp_path):
-    path = tmp_path / "j.yaml"
-    path.write_text(JITTERY)
-    sc = load_scenario(path)
+@pytest.fixture
+def jittery(tmp_path):
+    return scenario_file(tmp_path, JITTERY, "j.yaml")
+
+
+def test_check_start_raises_exactly_when_building_the_world_does(jittery):
+    sc = load_scenario(jittery)
     space = static_space(sc)
     outcomes = []
     for seed in range(30):
@@ -425,35 +423,30 @@ def test_check_start_raises_exactly_when_building_the_world_does(tmp_path):
     assert any(outcomes) and not all(outcomes)
 
 
-def test_a_seed_whose_jitter_does_not_fit_exits_2_before_any_run(tmp_path, capsys):
-    path = tmp_path / "j.yaml"
-    path.write_text(JITTERY)
+def test_a_seed_whose_jitter_does_not_fit_exits_2_before_any_run(jittery, tmp_path, capsys):
     out = tmp_path / "r.csv"
-    assert main(["sweep", str(path), "--param", f"{W1}=0.5,1", "--seeds", "3",
+    assert main(["sweep", jittery, "--param", f"{W1}=0.5,1", "--seeds", "3",
                  "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err
-    assert err.startswith(f"error: {path}:8: robots.formation: robots 0 and 1 overlap")
+    assert err.startswith(f"error: {jittery}:8: robots.formation: robots 0 and 1 overlap")
     assert "seed 5" in err and "the only one of the seeds 3..5 that fails" in err
     assert not out.exists()
-    assert main(["sweep", str(path), "--param", f"{W1}=0.5,1", "--seeds", "2",
+    assert main(["sweep", jittery, "--param", f"{W1}=0.5,1", "--seeds", "2",
                  "--out", str(out), "--jobs", "1", "--no-progress"]) == 0  # seeds 3, 4 fit
 
 
 @pytest.mark.parametrize("command", [["validate"], ["run", "--headless", "--quiet"]])
-def test_run_and_validate_name_the_formations_line_as_the_sweep_does(tmp_path, capsys,
+def test_run_and_validate_name_the_formations_line_as_the_sweep_does(jittery, capsys,
                                                                       command):
-    path = tmp_path / "j.yaml"
-    path.write_text(JITTERY)
-    assert main([command[0], str(path), "--set", "seed=5", *command[1:]]) == 2
+    assert main([command[0], jittery, "--set", "seed=5", *command[1:]]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err
-    assert err.startswith(f"error: {path}:8: robots.formation: robots 0 and 1 overlap")
+    assert err.startswith(f"error: {jittery}:8: robots.formation: robots 0 and 1 overlap")
 
 
 def test_a_grid_point_that_does_not_fit_with_some_seeds_is_named(tmp_path, capsys):
-    path = tmp_path / "j.yaml"
-    path.write_text(JITTERY.replace("spacing: 0.21", "spacing: 0.3"))
+    path = scenario_file(tmp_path, JITTERY.replace("spacing: 0.21", "spacing: 0.3"), "j.yaml")
     out = tmp_path / "r.csv"
     assert main(["sweep", str(path), "--param", "robots.formation.spacing=0.3,0.21",
                  "--seeds", "6", "--out", str(out)]) == 2
@@ -505,14 +498,11 @@ def test_worker_processes_write_error_rows_too(tripwired, tmp_path):
     check_failed_sweep(tripwired, out)
 
 
-def test_dask_workers_write_error_rows_too(tripwired, tmp_path):
-    distributed = pytest.importorskip("distributed")
+def test_dask_workers_write_error_rows_too(tripwired, tmp_path, dask_scheduler):
     out = tmp_path / "r.csv"
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster:
-        with pytest.raises(SweepFailed):
-            run_sweep(tripwired, TRIPWIRE_GRID, seeds=2, out=out,
-                      scheduler=cluster.scheduler_address, progress=False)
+    with pytest.raises(SweepFailed):
+        run_sweep(tripwired, TRIPWIRE_GRID, seeds=2, out=out, scheduler=dask_scheduler,
+                  progress=False)
     check_failed_sweep(tripwired, out)
 
 

@@ -39,19 +39,6 @@ NULL = os.makedev(1, 3)
 FULL = os.makedev(1, 7)
 
 
-@pytest.fixture
-def small(tmp_path) -> Path:
-    p = tmp_path / "small.yaml"
-    p.write_text(SMALL)
-    return p
-
-
-def cli(capsys, *argv) -> tuple[int, str, str]:
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 def one_line_error(err: str) -> bool:
     return "Traceback" not in err and len(err.strip().splitlines()) == 1
 
@@ -96,23 +83,23 @@ class Drain:
 # --- one writer at a time ----------------------------------------------------------------
 
 
-def test_report_to_a_device_node_leaves_the_node(capsys, tmp_path, small):
+def test_report_to_a_device_node_leaves_the_node(cli, tmp_path, small):
     null = tmp_path / "null"
     char_device(null)
-    code, _, err = cli(capsys, "run", small, "--headless", "--quiet", "--report", null)
+    code, _, err = cli("run", small, "--headless", "--quiet", "--report", null)
     assert code == 0, err
     st = os.lstat(null)
     assert stat.S_ISCHR(st.st_mode) and st.st_rdev == NULL
     assert leftovers(tmp_path) == []
 
 
-def test_report_through_a_symlink_updates_the_target(capsys, tmp_path, small):
+def test_report_through_a_symlink_updates_the_target(cli, tmp_path, small):
     real = tmp_path / "real"
     real.mkdir()
     (real / "r.json").write_text("old")
     link = tmp_path / "link.json"
     link.symlink_to(real / "r.json")
-    assert cli(capsys, "run", small, "--headless", "--quiet", "--report", link)[0] == 0
+    assert cli("run", small, "--headless", "--quiet", "--report", link)[0] == 0
     assert link.is_symlink() and os.readlink(link) == str(real / "r.json")
     assert json.loads((real / "r.json").read_text())["scenario"] == "small"
     assert leftovers(tmp_path) == []
@@ -129,21 +116,21 @@ def test_replacing_keeps_the_old_files_mode(tmp_path):
 
 
 @pytest.mark.parametrize("option", ["--report", "--events", "--trajectory"])
-def test_an_output_on_the_scenario_is_refused(capsys, small, option):
+def test_an_output_on_the_scenario_is_refused(cli, small, option):
     before = small.read_bytes()
-    code, out, err = cli(capsys, "run", small, "--headless", option, small)
+    code, out, err = cli("run", small, "--headless", option, small)
     assert code == 2 and "is the input SCENARIO" in err and one_line_error(err)
     assert out == "" and small.read_bytes() == before
 
 
-def test_an_output_through_a_link_to_the_scenario_is_refused(capsys, tmp_path, small):
+def test_an_output_through_a_link_to_the_scenario_is_refused(cli, tmp_path, small):
     link = tmp_path / "alias.json"
     link.symlink_to(small)
     hard = tmp_path / "hard.csv"
     os.link(small, hard)
     before = small.read_bytes()
-    assert cli(capsys, "run", small, "--headless", "--report", link)[0] == 2
-    assert cli(capsys, "run", small, "--headless", "--events", hard)[0] == 2
+    assert cli("run", small, "--headless", "--report", link)[0] == 2
+    assert cli("run", small, "--headless", "--events", hard)[0] == 2
     assert small.read_bytes() == before
 
 
@@ -151,44 +138,44 @@ def test_an_output_through_a_link_to_the_scenario_is_refused(capsys, tmp_path, s
     ("--events", "--report", "x"),
     ("--record", "--trajectory", "a.gif"),
 ])
-def test_two_outputs_on_one_path_are_refused_before_the_run(capsys, tmp_path, small,
+def test_two_outputs_on_one_path_are_refused_before_the_run(cli, tmp_path, small,
                                                             first, second, name):
     path = tmp_path / name
-    code, out, err = cli(capsys, "run", small, "--headless", first, path, second, path)
+    code, out, err = cli("run", small, "--headless", first, path, second, path)
     assert code == 2 and "is also the" in err and one_line_error(err)
     assert first in err and second in err
     assert out == "" and not path.exists()
 
 
-def test_two_outputs_may_share_a_device_node(capsys, tmp_path, small):
+def test_two_outputs_may_share_a_device_node(cli, tmp_path, small):
     null = tmp_path / "null"
     char_device(null)
-    assert cli(capsys, "run", small, "--headless", "--quiet", "--events", null,
+    assert cli("run", small, "--headless", "--quiet", "--events", null,
                "--report", null)[0] == 0
     assert stat.S_ISCHR(os.lstat(null).st_mode)
 
 
-def test_events_to_a_full_disk_is_one_line_and_exit_2(capsys, tmp_path, small):
+def test_events_to_a_full_disk_is_one_line_and_exit_2(cli, tmp_path, small):
     full = tmp_path / "full"
     char_device(full, FULL)
     report = tmp_path / "r.json"
-    code, out, err = cli(capsys, "run", small, "--headless", "--events", full,
+    code, out, err = cli("run", small, "--headless", "--events", full,
                          "--report", report)
     assert code == 2 and one_line_error(err)
     assert f"--events {full}: cannot write: No space left on device" in err
     assert stat.S_ISCHR(os.lstat(full).st_mode) and not report.exists()
 
 
-def test_report_to_a_full_disk_keeps_nothing_behind(capsys, tmp_path, small):
+def test_report_to_a_full_disk_keeps_nothing_behind(cli, tmp_path, small):
     full = tmp_path / "full"
     char_device(full, FULL)
-    code, _, err = cli(capsys, "run", small, "--headless", "--quiet", "--report", full)
+    code, _, err = cli("run", small, "--headless", "--quiet", "--report", full)
     assert code == 2 and one_line_error(err) and "No space left on device" in err
     assert stat.S_ISCHR(os.lstat(full).st_mode) and leftovers(tmp_path) == []
 
 
 @pytest.mark.parametrize("where", ["file", "device"])
-def test_an_output_under_something_that_is_not_a_folder(capsys, tmp_path, small, where):
+def test_an_output_under_something_that_is_not_a_folder(cli, tmp_path, small, where):
     """As /proc/x or /sys/x would be for a root user: the message, not a traceback."""
     parent = tmp_path / "parent"
     if where == "file":
@@ -200,33 +187,33 @@ def test_an_output_under_something_that_is_not_a_folder(capsys, tmp_path, small,
                  ["schema", "-o", parent / "s.json"],
                  ["sweep", small, "--param", "max_steps=5", "--jobs", "1", "--no-progress",
                   "--out", parent / "r.csv"]):
-        code, _, err = cli(capsys, *argv)
+        code, _, err = cli(*argv)
         assert code == 2 and f"{parent} is not a folder" in err and one_line_error(err), argv
 
 
-def test_an_unwritable_name_found_after_the_run_is_one_line(capsys, tmp_path, small):
+def test_an_unwritable_name_found_after_the_run_is_one_line(cli, tmp_path, small):
     """The name is too long for the file system: only the final rename can tell."""
     report = tmp_path / ("r" * 300 + ".json")
-    code, _, err = cli(capsys, "run", small, "--headless", "--quiet", "--report", report)
+    code, _, err = cli("run", small, "--headless", "--quiet", "--report", report)
     assert code == 2 and one_line_error(err) and "File name too long" in err
     assert leftovers(tmp_path) == []
 
 
-def test_schema_to_a_directory_is_exit_2(capsys, tmp_path):
-    code, out, err = cli(capsys, "schema", "-o", tmp_path)
+def test_schema_to_a_directory_is_exit_2(cli, tmp_path):
+    code, out, err = cli("schema", "-o", tmp_path)
     assert code == 2 and "is a directory" in err and one_line_error(err) and out == ""
 
 
-def test_bench_plot_is_checked_before_the_benchmark(capsys, monkeypatch, tmp_path):
+def test_bench_plot_is_checked_before_the_benchmark(cli, monkeypatch, tmp_path):
     import swarmphys.tools.bench
 
     def ran(**kwargs):
         raise AssertionError("the benchmark ran before --plot was checked")
 
     monkeypatch.setattr(swarmphys.tools.bench, "run_benchmarks", ran)
-    code, _, err = cli(capsys, "bench", "--quick", "--plot", tmp_path / "x.txt")
+    code, _, err = cli("bench", "--quick", "--plot", tmp_path / "x.txt")
     assert code == 2 and "expected a file ending in .png" in err and one_line_error(err)
-    code, _, err = cli(capsys, "bench", "--quick", "--plot", tmp_path / "no" / "x.png")
+    code, _, err = cli("bench", "--quick", "--plot", tmp_path / "no" / "x.png")
     assert code == 2 and "does not exist" in err
 
 
@@ -240,10 +227,10 @@ def test_huge_size_is_refused_and_leaves_no_temp_file(tmp_path, small):
     assert not gif.exists() and leftovers(tmp_path) == []
 
 
-def test_width_whose_height_passes_the_bound_is_refused(capsys, tmp_path, small):
+def test_width_whose_height_passes_the_bound_is_refused(cli, tmp_path, small):
     tall = tmp_path / "tall.yaml"
     tall.write_text(SMALL.replace("size: [3.0, 2.0]", "size: [1.0, 2.0]"))
-    code, _, err = cli(capsys, "run", tall, "--record", tmp_path / "a.gif", "--size", "8000")
+    code, _, err = cli("run", tall, "--record", tmp_path / "a.gif", "--size", "8000")
     assert code == 2 and "more than 8192 high" in err
 
 
@@ -264,7 +251,7 @@ def test_a_recorder_that_fails_to_start_removes_its_temp_file(monkeypatch, tmp_p
     assert leftovers(tmp_path) == [] and not (tmp_path / "a.gif").exists()
 
 
-def test_ctrl_c_while_recording_leaves_no_file(capsys, monkeypatch, tmp_path, small):
+def test_ctrl_c_while_recording_leaves_no_file(cli, monkeypatch, tmp_path, small):
     pytest.importorskip("imageio")
     import swarmphys.viz.recorder
 
@@ -274,7 +261,7 @@ def test_ctrl_c_while_recording_leaves_no_file(capsys, monkeypatch, tmp_path, sm
 
     monkeypatch.setattr(swarmphys.viz.recorder, "record_run", interrupted)
     gif = tmp_path / "a.gif"
-    assert cli(capsys, "run", small, "--record", gif)[0] == 130
+    assert cli("run", small, "--record", gif)[0] == 130
     assert not gif.exists() and leftovers(tmp_path) == []
 
 
@@ -305,38 +292,38 @@ def test_sigterm_while_recording_leaves_no_file(tmp_path, small):
     assert not gif.exists() and leftovers(tmp_path) == []
 
 
-def test_render_refuses_a_folder_that_holds_files_unless_forced(capsys, tmp_path, small):
+def test_render_refuses_a_folder_that_holds_files_unless_forced(cli, tmp_path, small):
     pytest.importorskip("pygame")
     traj = tmp_path / "t.npz"
     short = tmp_path / "short.yaml"
     short.write_text(SMALL.replace("max_steps: 25", "max_steps: 4"))
-    assert cli(capsys, "run", short, "--headless", "--quiet", "--trajectory", traj)[0] == 0
+    assert cli("run", short, "--headless", "--quiet", "--trajectory", traj)[0] == 0
     frames = tmp_path / "frames"
     frames.mkdir()
     (frames / "notes.txt").write_text("mine")
     stale = frames / "step_000099.png"
     stale.write_bytes(b"an earlier, longer recording")
-    code, _, err = cli(capsys, "render", traj, "-o", f"{frames}/", "--quiet")
+    code, _, err = cli("render", traj, "-o", f"{frames}/", "--quiet")
     assert code == 2 and "not empty" in err and "--force" in err and one_line_error(err)
     assert sorted(p.name for p in frames.iterdir()) == ["notes.txt", "step_000099.png"]
-    assert cli(capsys, "render", traj, "-o", f"{frames}/", "--quiet", "--force")[0] == 0
+    assert cli("render", traj, "-o", f"{frames}/", "--quiet", "--force")[0] == 0
     names = sorted(p.name for p in frames.iterdir())
     assert names == ["notes.txt"] + [f"step_{k:06d}.png" for k in range(5)]
     assert (frames / "notes.txt").read_text() == "mine"
 
 
-def test_render_onto_its_own_trajectory_is_refused(capsys, tmp_path, small):
+def test_render_onto_its_own_trajectory_is_refused(cli, tmp_path, small):
     traj = tmp_path / "t.gif"  # a trajectory named like a recording
-    assert cli(capsys, "run", small, "--headless", "--quiet", "--trajectory", traj)[0] == 0
+    assert cli("run", small, "--headless", "--quiet", "--trajectory", traj)[0] == 0
     before = traj.read_bytes()
-    code, _, err = cli(capsys, "render", traj, "-o", traj)
+    code, _, err = cli("render", traj, "-o", traj)
     assert code == 2 and "is the input TRAJ.npz" in err and traj.read_bytes() == before
 
 
 # --- sweeps: one results file, one sweep -------------------------------------------------
 
 
-def test_a_second_sweep_on_the_same_out_exits_2(capsys, tmp_path, small):
+def test_a_second_sweep_on_the_same_out_exits_2(cli, tmp_path, small):
     out = tmp_path / "results.csv"
     slow = tmp_path / "slow.yaml"
     slow.write_text(SMALL.replace("max_steps: 25", "max_steps: 400"))
@@ -349,7 +336,7 @@ def test_a_second_sweep_on_the_same_out_exits_2(capsys, tmp_path, small):
         while not (out.exists() and out.read_text().count("\n") >= 1):
             assert first.poll() is None and time.monotonic() < deadline, first.communicate()
             time.sleep(0.05)
-        code, _, err = cli(capsys, "sweep", slow, "--param", "max_steps=300,301,302,303,304,305",
+        code, _, err = cli("sweep", slow, "--param", "max_steps=300,301,302,303,304,305",
                            "--jobs", "1", "--no-progress", "--out", out, "--resume")
         assert code == 2 and f"--out {out}: another sweep is writing this file" in err
         assert one_line_error(err)
@@ -362,9 +349,9 @@ def test_a_second_sweep_on_the_same_out_exits_2(capsys, tmp_path, small):
     assert sorted(r["max_steps"] for r in rows) == [str(300 + k) for k in range(6)]
 
 
-def test_a_sweep_out_on_the_scenario_is_refused(capsys, small):
+def test_a_sweep_out_on_the_scenario_is_refused(cli, small):
     before = small.read_bytes()
-    code, _, err = cli(capsys, "sweep", small, "--param", "max_steps=5", "--out", small)
+    code, _, err = cli("sweep", small, "--param", "max_steps=5", "--out", small)
     assert code == 2 and "is the input SCENARIO" in err and small.read_bytes() == before
 
 

@@ -13,7 +13,6 @@ import pandas as pd
 import pytest
 import yaml
 
-from swarmphys.cli import main
 from swarmphys.output.report import TIMING_FIELDS
 from swarmphys.spec import catalog
 
@@ -25,12 +24,6 @@ EXPECTED = ["corridor", "crowd100", "crowd1000", "crowd10000", "crowd1000_unicyc
             "paper/square9_differential", "paper/square9_differential_front180",
             "paper/square9_kinematic", "paper/square9_unicycle",
             "square9"]
-
-
-def cli(capsys, *argv) -> tuple[int, str, str]:
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def report_without_timing(path: Path) -> dict:
@@ -57,41 +50,41 @@ def test_package_data_ships_every_builtin():
         assert any(fnmatch.fnmatch(rel, g) and rel.count("/") == g.count("/") for g in globs), rel
 
 
-def test_a_name_runs_the_builtin_from_any_folder(capsys, tmp_path, monkeypatch):
+def test_a_name_runs_the_builtin_from_any_folder(cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     by_path, by_name = tmp_path / "by_path.json", tmp_path / "by_name.json"
-    assert cli(capsys, "run", ROOT / "scenarios" / "corridor.yaml", "--headless", "--quiet",
+    assert cli("run", ROOT / "scenarios" / "corridor.yaml", "--headless", "--quiet",
                "--report", by_path)[0] == 0
-    assert cli(capsys, "run", "corridor", "--headless", "--quiet", "--report", by_name)[0] == 0
+    assert cli("run", "corridor", "--headless", "--quiet", "--report", by_name)[0] == 0
     assert report_without_timing(by_name) == report_without_timing(by_path)
     assert report_without_timing(by_name)["scenario"] == "corridor"
 
 
-def test_an_existing_path_wins_over_a_builtin_name(capsys, tmp_path, monkeypatch):
+def test_an_existing_path_wins_over_a_builtin_name(cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     mine = yaml.safe_load((PACKAGE_SCENARIOS / "corridor.yaml").read_text())
     mine["name"] = "mine"
     mine["max_steps"] = 5
     (tmp_path / "corridor").write_text(yaml.safe_dump(mine))
-    code, out, _ = cli(capsys, "run", "corridor", "--headless", "--report", "r.json")
+    code, out, _ = cli("run", "corridor", "--headless", "--report", "r.json")
     assert code == 0
     assert json.loads((tmp_path / "r.json").read_text())["scenario"] == "mine"
 
 
-def test_subfolder_names_and_the_yaml_suffix(capsys, tmp_path, monkeypatch):
+def test_subfolder_names_and_the_yaml_suffix(cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    code, out, err = cli(capsys, "validate", "paper/square9", "leader_failure/physical.yaml",
+    code, out, err = cli("validate", "paper/square9", "leader_failure/physical.yaml",
                          "square9")
     assert (code, err) == (0, "")
     assert out.splitlines() == ["paper/square9: ok", "leader_failure/physical.yaml: ok",
                                 "square9: ok"]
 
 
-def test_neither_file_nor_name_is_exit_2_listing_the_builtins(capsys, tmp_path, monkeypatch):
+def test_neither_file_nor_name_is_exit_2_listing_the_builtins(cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     for command in (["run", "sqare9", "--headless"], ["validate", "sqare9"],
                     ["sweep", "sqare9", "--param", "seed=1"]):
-        code, out, err = cli(capsys, *command)
+        code, out, err = cli(*command)
         assert code == 2, command
         line = err.strip()
         assert "\n" not in line and "Traceback" not in line
@@ -100,22 +93,22 @@ def test_neither_file_nor_name_is_exit_2_listing_the_builtins(capsys, tmp_path, 
             assert name in line
 
 
-def test_sweep_of_a_builtin_name_and_a_sweep_file_naming_one(capsys, tmp_path, monkeypatch):
+def test_sweep_of_a_builtin_name_and_a_sweep_file_naming_one(cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     small = ["--set", "max_steps=5", "--jobs", "1", "--no-progress"]
-    assert cli(capsys, "sweep", "square9", "--param", "behaviors.move_to_goal.weight=0.2,0.4",
+    assert cli("sweep", "square9", "--param", "behaviors.move_to_goal.weight=0.2,0.4",
                "--out", "a.csv", *small)[0] == 0
     (tmp_path / "grid.yaml").write_text(
         "sweep:\n  scenario: square9\n  params: {behaviors.move_to_goal.weight: [0.2, 0.4]}\n")
-    assert cli(capsys, "sweep", "grid.yaml", "--out", "b.csv", *small)[0] == 0
+    assert cli("sweep", "grid.yaml", "--out", "b.csv", *small)[0] == 0
     a, b = (pd.read_csv(tmp_path / f).drop(columns=["wall_time_s"])
             for f in ("a.csv", "b.csv"))
     assert len(a) == 2 and a["steps"].tolist() == [5, 5]
     pd.testing.assert_frame_equal(a, b)
 
 
-def test_scenarios_lists_each_builtin_with_its_description(capsys):
-    code, out, err = cli(capsys, "scenarios")
+def test_scenarios_lists_each_builtin_with_its_description(cli):
+    code, out, err = cli("scenarios")
     assert (code, err) == (0, "")
     lines = out.splitlines()
     assert len(lines) == len(EXPECTED)
@@ -123,7 +116,7 @@ def test_scenarios_lists_each_builtin_with_its_description(capsys):
         data = yaml.safe_load((PACKAGE_SCENARIOS / f"{name}.yaml").read_text())
         assert data["description"], name
         assert line.split() == [name, *data["description"].split()]
-    code, out, _ = cli(capsys, "scenarios", "--path")
+    code, out, _ = cli("scenarios", "--path")
     paths = out.splitlines()[1::2]
     assert [Path(p.strip()).resolve() for p in paths] == [
         (PACKAGE_SCENARIOS / f"{n}.yaml").resolve() for n in EXPECTED]
