@@ -49,13 +49,7 @@ def build_report(sim) -> dict[str, Any]:
         "end_reason": sim.end_reason,
         "robots": _robot_counts(status, arrived),
         "arrival_steps": [int(a) if a >= 0 else None for a in arrivals],
-        "first_arrival_step": int(arrived.min()) if len(arrived) else None,
-        "last_arrival_step": int(arrived.max()) if len(arrived) else None,
-        "collisions": counts,
-        "collisions_total": {
-            "events": sum(counts[c]["events"] for c in CATEGORIES),
-            "episodes": sum(counts[c]["episodes"] for c in CATEGORIES),
-        },
+        **_arrivals_and_collisions(arrived, counts),
         "crashes": list(sim.crashes),
         "faults": list(sim.faults_applied),
         "leader_spread": sim.metrics.leader_spread.as_dict(),
@@ -91,13 +85,7 @@ def group_reports(sim) -> dict[str, dict[str, Any]]:
             "ids": [ids.start, ids.stop - 1],
             "robots": _robot_counts(status, arrived),
             "weights": sim.scenario.group_view(k).weights(),
-            "first_arrival_step": int(arrived.min()) if len(arrived) else None,
-            "last_arrival_step": int(arrived.max()) if len(arrived) else None,
-            "collisions": counts,
-            "collisions_total": {
-                "events": sum(counts[c]["events"] for c in CATEGORIES),
-                "episodes": sum(counts[c]["episodes"] for c in CATEGORIES),
-            },
+            **_arrivals_and_collisions(arrived, counts),
             "crashes": sum(1 for c in sim.crashes if ids.start <= c["robot"] < ids.stop),
             "faults": sum(1 for f in sim.faults_applied if ids.start <= f["robot"] < ids.stop),
         }
@@ -165,6 +153,20 @@ def write_report(report: dict[str, Any], path: str | os.PathLike,
             fh.write("\n")
 
     atomic_write(path, write, what)
+
+
+def _arrivals_and_collisions(arrived: np.ndarray, counts: dict) -> dict[str, Any]:
+    """The report's first and last arrival steps, collision counts per category and their
+    totals (SPEC §4), for the swarm or one group, in the report's key order."""
+    return {
+        "first_arrival_step": int(arrived.min()) if len(arrived) else None,
+        "last_arrival_step": int(arrived.max()) if len(arrived) else None,
+        "collisions": counts,
+        "collisions_total": {
+            "events": sum(counts[c]["events"] for c in CATEGORIES),
+            "episodes": sum(counts[c]["episodes"] for c in CATEGORIES),
+        },
+    }
 
 
 def _robot_counts(status: np.ndarray, arrived: np.ndarray) -> dict[str, int]:
