@@ -53,6 +53,16 @@ class Frames:
         pass
 
 
+def assert_renders_as(recorded: Frames, traj, every: int) -> None:
+    """Rendering the trajectory file gives the recorded run's frames, step for step."""
+    rendered = Frames()
+    with Recorder(rendered, traj.scenario, (400, 340)) as rec:
+        render_trajectory(traj, rec, every=every)
+    assert rendered.steps == recorded.steps
+    for a, b in zip(recorded.frames, rendered.frames):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_frame_schedule_is_start_every_nth_and_last():
     assert frame_steps(30, 3) == list(range(0, 31, 3))  # 11 frames: 0, 3, ..., 30
     assert frame_steps(31, 3) == [*range(0, 31, 3), 31]
@@ -101,12 +111,7 @@ def test_render_of_the_trajectory_gives_the_recorded_frames(drive):
     if drive:
         assert traj.headings.shape == (96, 9) and traj.headings[0].tolist() == [0.0] * 9
         assert np.all(traj.headings[-1] > 0.1)  # all turned toward the raised target
-    rendered = Frames()
-    with Recorder(rendered, traj.scenario, (400, 340)) as rec:
-        render_trajectory(traj, rec, every=4)
-    assert rendered.steps == recorded.steps
-    for a, b in zip(recorded.frames, rendered.frames):
-        np.testing.assert_array_equal(a, b)
+    assert_renders_as(recorded, traj, every=4)
     assert not np.array_equal(recorded.frames[0], recorded.frames[-1])
 
 
@@ -275,12 +280,7 @@ def test_a_robot_frame_run_renders_as_it_was_recorded(tmp_path):
     assert traj.headings.shape == (111, 9)
     assert np.count_nonzero(traj.headings[-1]), "contacts turn some robots"
     np.testing.assert_array_equal(traj.headings[-1], live.world.headings())
-    rendered = Frames()
-    with Recorder(rendered, traj.scenario, (400, 340)) as rec:
-        render_trajectory(traj, rec, every=10)
-    assert rendered.steps == recorded.steps
-    for a, b in zip(recorded.frames, rendered.frames):
-        np.testing.assert_array_equal(a, b)
+    assert_renders_as(recorded, traj, every=10)
 
 
 def test_world_frame_trajectories_hold_no_headings(tmp_path):
