@@ -5,13 +5,13 @@ Fuzzing the scenario loader and the ``--set`` parser.
 
 The only acceptable outcomes are a valid :class:`Scenario` or a
 :class:`ScenarioError` that names its source (file or ``--set``); never another
-exception, never a hang (each case has a wall-clock limit). Example counts
+exception, never a blow-up: :func:`test_nasty_documents` counts the loader's work
+(function calls, deterministic) on the worst documents known. Example counts
 follow the hypothesis profile (``tests/conftest.py``); ``fuzz/`` holds an
 atheris harness for longer campaigns."""
 
-import signal
+import sys
 import textwrap
-from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -247,7 +247,6 @@ def test_an_empty_mapping_is_the_default_scenario(tmp_path):
 
 SHIPPED = sorted((ROOT / "scenarios").rglob("*.yaml"))
 TEXTS = [p.read_text() for p in SHIPPED]
-LIMIT_S = 10
 EXAMPLES = settings.default.max_examples
 
 NASTY = ["", "~", "null", "-1", "0", "1e400", "-.inf", ".nan", "99999999999999999999999",
@@ -258,32 +257,17 @@ NASTY = ["", "~", "null", "-1", "0", "1e400", "-.inf", ".nan", "9999999999999999
          "!!set {a, b}", "!!omap [a: 1]", "<<: {a: 1}", "&x 1", "1.5e-320", "-0.0"]
 
 
-@contextmanager
-def time_limit(seconds: int):
-    def boom(signum, frame):
-        raise TimeoutError(f"loader took more than {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, boom)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
-
-
 def outcome(path, overrides=(), seed=None):
     """Load; the result is a Scenario or a ScenarioError that says where."""
-    with time_limit(LIMIT_S):
-        try:
-            sc = load_scenario(path, list(overrides), seed)
-        except ScenarioError as e:
-            assert e.file is not None, e
-            assert e.message
-            assert str(e).startswith(e.file)
-            if e.file == str(path):
-                assert e.line is None or 1 <= e.line
-            return e
+    try:
+        sc = load_scenario(path, list(overrides), seed)
+    except ScenarioError as e:
+        assert e.file is not None, e
+        assert e.message
+        assert str(e).startswith(e.file)
+        if e.file == str(path):
+            assert e.line is None or 1 <= e.line
+        return e
     assert isinstance(sc, Scenario)
     return sc
 
@@ -372,35 +356,107 @@ def test_set_overrides_and_seeds(sets, seed):
         assert out.line is None
 
 
-def test_nasty_documents(tmp_path):
-    laughs = "a: &a [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
-        f"{chr(98 + i)}: &{chr(98 + i)} [{', '.join(['*' + chr(97 + i)] * 10)}]\n"
-        for i in range(8))
-    docs = {
-        "laughs": laughs,
-        "laughs_in_a_list": laughs.replace("h: &h", "obstacles: &h"),
-        "deep_list": "robots: " + "[" * 5000 + "]" * 5000,
-        "deep_map": "behaviors: " + "{a: " * 3000 + "1" + "}" * 3000,
-        "deep_block": "".join("  " * i + f"k{i}:\n" for i in range(600)) + "  " * 600 + "1\n",
-        "tag": "name: !!python/object/apply:os.system ['true']\n",
-        "big_int": "seed: " + "9" * 5000 + "\n",
-        "long_key": "x" * 100_000 + ": 1\n",
-        "many_errors": "obstacles: [" + ", ".join(["1"] * 20_000) + "]\n",
-        "many_positions": "robots: {count: 3, formation: {type: explicit, positions: ["
-                          + ", ".join(["[1, 1]"] * 20_000) + "]}}\n",
-        "nul": "name: a\x00b\n",
-        "bom": "\ufeffname: x\n",
-        "merge": "base: &b {radius: 0.1}\nrobots: {<<: *b, count: 2}\n",
-    }
-    for name, text in docs.items():
-        p = tmp_path / f"{name}.yaml"
-        p.write_text(text, encoding="utf-8")
-        out = outcome(p)
-        if name in ("laughs", "laughs_in_a_list", "deep_list", "deep_map", "tag", "nul"):
-            assert isinstance(out, ScenarioError), name
-    for text in ["robots.formation=" + "[" * 5000, "a" * 10_000 + "=1",
-                 "obstacles=" + "[" + ", ".join(["{}"] * 20_000) + "]"]:
-        outcome(ROOT / "scenarios" / "square9.yaml", [text])
+def work(load, *args) -> tuple[object, int]:
+    """What ``load(*args)`` returns (a Scenario or a ScenarioError) and the function calls,
+    Python and C, it made: a measure of its work that no load on the machine changes."""
+    calls = 0
+
+    def count(frame, event, arg):
+        nonlocal calls
+        if event in ("call", "c_call"):
+            calls += 1
+
+    sys.setprofile(count)
+    try:
+        out = load(*args)
+    finally:
+        sys.setprofile(None)
+    return out, calls
+
+
+def laughs(levels: int) -> str:
+    """A 'billion laughs': each level a list of ten aliases of the one before, so
+    ``levels`` lines expand to 10^(levels + 1) values."""
+    return "a: &a [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"k{i}: &k{i} [{', '.join(['*' + ('a' if i == 0 else f'k{i - 1}')] * 10)}]\n"
+        for i in range(levels))
+
+
+# name → (document of size n, n, words of the refusal): each refused at n and at 2n
+NASTY_FILES = {
+    "laughs": (laughs, 8, "expands to more than 2,000,000 values"),
+    "laughs_as_obstacles": (lambda n: laughs(n) + f"obstacles: *k{n - 1}\n", 8,
+                            "expands to more than 2,000,000 values"),
+    "deep_list": (lambda n: "robots: " + "[" * n + "]" * n + "\n", 500, "nest"),
+    "deep_map": (lambda n: "behaviors: " + "{a: " * n + "1" + "}" * n + "\n", 500,
+                 "nest"),
+    "deep_block": (lambda n: "".join("  " * i + f"k{i}:\n" for i in range(n))
+                   + "  " * n + "1\n", 300, "nested deeper than 32 levels"),
+    "big_int": (lambda n: "seed: " + "9" * n + "\n", 5000, "digits"),
+    "long_key": (lambda n: "x" * n + ": 1\n", 50_000, "YAML error"),
+    "many_errors": (lambda n: "obstacles: [" + ", ".join(["1"] * n) + "]\n", 1000,
+                    "more problems"),
+    "many_obstacles": (lambda n: "obstacles: [" + ", ".join(["1"] * n) + "]\n", 10_001,
+                       "items; at most 10,000"),
+    "many_positions": (lambda n: "robots: {count: 3, formation: {type: explicit, positions: ["
+                       + ", ".join(["[1, 1]"] * n) + "]}}\n", 1000,
+                       "positions but count is 3"),
+}
+NASTY_SETS = {
+    "set_deep": (lambda n: "robots.formation=" + "[" * n, 2500, "not valid YAML"),
+    "set_long_key": (lambda n: "a" * n + "=1", 5000, "unknown key"),
+    "set_obstacles": (lambda n: "obstacles=[" + ", ".join(["{}"] * n) + "]", 1000,
+                      "expected an obstacle"),
+}
+CALLS_PER_BYTE = 32
+"""The loader's budget: at most this many function calls per byte of the document (or
+of the ``--set``), plus :data:`CALLS_FIXED`; today's worst is ~18 (a long list of
+items, each validated)."""
+CALLS_FIXED = 30_000
+
+
+@pytest.mark.parametrize("name", [*NASTY_FILES, *NASTY_SETS])
+def test_nasty_documents(tmp_path, name):
+    """No blow-up, counted instead of timed: each document is refused, and doubling it
+    at most doubles the work (linear, not quadratic or exponential), within a fixed
+    budget per byte. The aliases, depth and lengths are refused by their limits
+    (MAX_VALUES, MAX_DEPTH, the list lengths) before anything expands."""
+    make, n, words = {**NASTY_FILES, **NASTY_SETS}[name]
+    square9 = ROOT / "scenarios" / "square9.yaml"
+    outcome(square9)                              # imports and caches: not counted
+    calls = []
+    for size in (n, 2 * n):
+        if name in NASTY_SETS:
+            text = make(size)
+            out, c = work(outcome, square9, [text])
+            length = len(text.encode())
+        else:
+            p = tmp_path / f"{name}{size}.yaml"
+            p.write_text(make(size), encoding="utf-8")
+            out, c = work(outcome, p)
+            length = p.stat().st_size
+        assert isinstance(out, ScenarioError) and words in str(out), (size, out)
+        assert c <= CALLS_FIXED + CALLS_PER_BYTE * length, (size, c, length)
+        calls.append(c)
+    assert calls[1] <= 2.1 * calls[0] + 1000, calls
+
+
+@pytest.mark.parametrize("text, words", [
+    ("name: !!python/object/apply:os.system ['true']\n", "object tags are refused"),
+    ("name: a\x00b\n", "unacceptable character"),
+    ("base: &b {radius: 0.1}\nrobots: {<<: *b, count: 2}\n", "could not determine"),
+])
+def test_tags_nul_and_merge_keys_are_refused(tmp_path, text, words):
+    p = tmp_path / "s.yaml"
+    p.write_text(text, encoding="utf-8")
+    out = outcome(p)
+    assert isinstance(out, ScenarioError) and words in out.message, out
+
+
+def test_a_byte_order_mark_is_read_past(tmp_path):
+    p = tmp_path / "s.yaml"
+    p.write_text("\ufeffname: x\n", encoding="utf-8")
+    assert outcome(p).name == "x"
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
