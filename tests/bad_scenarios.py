@@ -47,6 +47,9 @@ BAD = {
     "lidar field of view of zero width": (
         ("count: 2", "count: 2\n  lidar: {frame: robot, angle_start: 1.0, angle_end: 1.0}"),
         "robots.lidar.angle_end", 5, ["has no width", "angle_end must exceed angle_start"]),
+    "lidar field of view a few nanoradians wide": (
+        ("count: 2", "count: 2\n  lidar: {angle_start: 1.0, angle_end: 1.000000003}"),
+        "robots.lidar.angle_end", 5, ["3e-09 rad", "narrower than 0.0001 rad"]),
     "lidar field of view wider than a circle": (
         ("count: 2", "count: 2\n  lidar: {angle_start: -3.2, angle_end: 3.2}"),
         "robots.lidar.angle_end", 5, ["6.4 rad", "wider than a full circle"]),

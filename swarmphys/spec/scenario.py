@@ -249,6 +249,9 @@ FULL_CIRCLE = 2 * math.pi
 FULL_CIRCLE_TOLERANCE = 1e-4
 """A field of view within this many radians of 2π is a full circle (so that
 ``angle_start: -3.1416, angle_end: 3.1416`` means all around, without a duplicate ray)."""
+MIN_FIELD_OF_VIEW = FULL_CIRCLE_TOLERANCE
+"""Narrowest field of view, rad: 1,440 rays over it are still 7e-8 rad apart, far above
+``behaviors.SIDE_EPS`` (1e-9), so the avoid rule tells every ray's side apart."""
 MAX_RAYS = 1440
 
 
@@ -271,7 +274,7 @@ class Lidar(Spec):
     """First edge of the field of view, rad counter-clockwise in the lidar's frame."""
     angle_end: Annotated[float, Field(ge=-2 * FULL_CIRCLE, le=2 * FULL_CIRCLE)] = FULL_CIRCLE
     """Second edge, rad; ``angle_end − angle_start`` is the field of view's width,
-    in (0, 2π]."""
+    in [:data:`MIN_FIELD_OF_VIEW`, 2π]."""
 
     @field_validator("angle_end")
     @classmethod
@@ -282,6 +285,10 @@ class Lidar(Spec):
         if not v > start:
             raise ValueError(f"the field of view [angle_start, angle_end] = [{start:g}, {v:g}] "
                              f"rad has no width; angle_end must exceed angle_start")
+        if v - start < MIN_FIELD_OF_VIEW:
+            raise ValueError(f"the field of view angle_end − angle_start = {v - start:.6g} rad "
+                             f"is narrower than {MIN_FIELD_OF_VIEW:g} rad, the narrowest a "
+                             f"lidar may have")
         if v - start > FULL_CIRCLE + FULL_CIRCLE_TOLERANCE:
             raise ValueError(f"the field of view angle_end − angle_start = {v - start:.6g} rad "
                              f"is wider than a full circle (2π = {FULL_CIRCLE:.6g})")
@@ -944,6 +951,7 @@ class Scenario(Spec):
                             f"({rel})")
             elif isinstance(ob, RandomObstacles):
                 small(f"{key}.random.size", "size", ob.random.size_range[0])
+                self._check_region(f"{key}.random.region", ob.random.region)
             if isinstance(ob, (CircleObstacle, BoxObstacle, PolygonObstacle)):
                 self._check_solid(key, ob, smallest, rel)
             if isinstance(ob, WallObstacle):
@@ -955,6 +963,19 @@ class Scenario(Spec):
         if shapes > MAX_OBSTACLE_SHAPES:
             raise ValueError(f"obstacles: {shapes:,} shapes (a wall of k points is k − 1); "
                              f"at most {MAX_OBSTACLE_SHAPES:,}")
+
+    def _check_region(self, key: str, region) -> None:
+        """A random entry's region lies inside the arena: obstacles placed beyond it
+        would stand outside the border, where no robot goes (no clipping: a region
+        that leaves the arena is a mistake to say, not to guess at)."""
+        if region is None:
+            return
+        w, h = self.arena.size
+        (x0, y0), (x1, y1) = region
+        if not (0 <= x0 and 0 <= y0 and x1 <= w and y1 <= h):
+            raise ValueError(f"{key}: [[{x0:g}, {y0:g}], [{x1:g}, {y1:g}]] is not inside the "
+                             f"{w:g} × {h:g} m arena [[0, 0], [{w:g}, {h:g}]]; the obstacles "
+                             f"would lie outside it")
 
     def _check_solid(self, key: str, ob, smallest: float, rel: str) -> None:
         if ob.pushable is not None and self.physics.contacts == "kinematic":

@@ -9,7 +9,7 @@ import itertools
 import numpy as np
 import pytest
 import yaml
-from scenario_helpers import scenario
+from scenario_helpers import BASE, scenario
 
 from swarmphys import Simulation
 from swarmphys.cli import main
@@ -167,6 +167,36 @@ def test_bad_random_entries_name_their_key(entry, key, words):
     with pytest.raises(ScenarioError) as info:
         scenario(obstacles=[{"random": entry}])
     assert info.value.key == key and words in info.value.message
+
+
+@pytest.mark.parametrize("region", [
+    [[3.0, 0.5], [4.5, 1.5]],      # partly outside: past the right side (the arena is 4 × 2)
+    [[-0.5, 0.5], [1.0, 1.5]],     # partly outside: left of the origin
+    [[5.0, 3.0], [6.0, 4.0]],      # entirely outside
+])
+def test_a_region_not_inside_the_arena_is_refused(tmp_path, capsys, region):
+    """A region that leaves the arena would put obstacles outside it (beyond the border
+    walls, where no robot goes): refused, naming the key and the arena's box."""
+    entry = {"count": 2, "size": 0.2, "region": region}
+    with pytest.raises(ScenarioError) as info:
+        scenario(obstacles=[{"random": entry}])
+    assert info.value.key == "obstacles.0.random.region"
+    assert "is not inside the 4 × 2 m arena [[0, 0], [4, 2]]" in info.value.message
+    data = {**BASE, "obstacles": [{"random": entry}]}
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data, default_flow_style=False))
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    line = path.read_text().splitlines().index("    region:") + 1
+    assert len(err.splitlines()) == 1 and f"s.yaml:{line}: obstacles.0.random.region:" in err, err
+
+
+def test_a_region_as_large_as_the_arena_is_the_default():
+    """The arena's own box is inside it: the same layout as no region."""
+    entry = {"count": 3, "size": 0.2}
+    runs = [Simulation(scenario(seed=4, obstacles=[{"random": e}])).world.placed
+            for e in (entry, {**entry, "region": [[0.0, 0.0], [4.0, 2.0]]})]
+    assert runs[0] == runs[1] and len(runs[0][0]) == 3
 
 
 @pytest.mark.parametrize("entry, key, words", [
