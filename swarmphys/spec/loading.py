@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import difflib
 import os
+import re
 import typing
 from typing import Any
 
@@ -245,6 +246,9 @@ def _validation_error(err: ValidationError, data: Any, file: str | None, lines: 
             msg = f"{msg}; found {_describe(found)}"
         src, line = file, None
         over = _override_for(key, overridden)
+        if over is None and e["type"] == "value_error":
+            over = next(filter(None, (_override_for(k, overridden) for k in _keys_in(msg))),
+                        None)
         if over is not None:
             src = f"{OVERRIDE} {over}"
         else:
@@ -270,6 +274,16 @@ def _key_named_in(msg: str) -> tuple | None:
                                   for p in head.split(".")):
         return None
     return tuple(int(p) if p.isdecimal() else p for p in head.split("."))
+
+
+_DOTTED = re.compile(r"\b[a-z_]+(?:\.(?:[a-z_]+|\d+))+\b")
+
+
+def _keys_in(msg: str) -> list[str]:
+    """The dotted scenario keys a check's message names besides its own
+    (``arena.resolution: arena.map needs a resolution`` → ``arena.map``): a ``--set`` of
+    one of them is what the error is about too."""
+    return [k for k in _DOTTED.findall(msg) if k.split(".")[0] in Scenario.model_fields]
 
 
 def _override_for(key: str, overridden: dict[str, str]) -> str | None:

@@ -31,6 +31,10 @@ DARK_BELOW = 0.5
 fraction of full white, and it is not transparent (alpha below half is free space)."""
 MAX_MAP_PIXELS = 4_000_000
 """Most pixels (cells) a map may have: 2000 × 2000; checked before decoding."""
+MAX_MAP_BYTES = 64 * 2**20
+"""Largest map file, bytes, checked from its size before it is read: a 2000 × 2000 px
+image of 16-bit RGBA, uncompressed, is 32 MB; 64 MiB leaves room for any format's
+overhead and stops a huge (or sparse) file from being read into memory whole."""
 MAX_MAP_SHAPES = 10_000
 """Most rectangles a map may become (a checkerboard of 4 M px would be 2 M)."""
 
@@ -62,7 +66,7 @@ class MapWalls:
 def dark_pixels(path: str) -> tuple[np.ndarray, str]:
     """(H, W) bool wall mask of the image at ``path`` (row 0 the top) and the SHA-256
     of its bytes; :class:`MapError` for a file that is missing, not a regular file,
-    not an image, or larger than :data:`MAX_MAP_PIXELS`."""
+    not an image, larger than :data:`MAX_MAP_BYTES` or than :data:`MAX_MAP_PIXELS`."""
     from PIL import Image, UnidentifiedImageError
 
     try:
@@ -73,11 +77,15 @@ def dark_pixels(path: str) -> tuple[np.ndarray, str]:
         raise MapError(f"cannot read the map {path}: {e.strerror}") from None
     if not stat.S_ISREG(st.st_mode):
         raise MapError(f"the map {path} is not a regular file (expected a PNG image)")
+    if st.st_size > MAX_MAP_BYTES:
+        raise MapError(_too_large(path, st.st_size))
     try:
         with open(path, "rb") as fh:
-            blob = fh.read()
+            blob = fh.read(MAX_MAP_BYTES + 1)
     except OSError as e:
         raise MapError(f"cannot read the map {path}: {e.strerror}") from None
+    if len(blob) > MAX_MAP_BYTES:  # it grew since the stat
+        raise MapError(_too_large(path, len(blob)))
     try:
         with warnings.catch_warnings():  # our own limit below, far under Pillow's
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
@@ -101,6 +109,11 @@ def dark_pixels(path: str) -> tuple[np.ndarray, str]:
     if w == 0 or h == 0:
         raise MapError(f"the map {path} has no pixels")
     return _mask(img), hashlib.sha256(blob).hexdigest()
+
+
+def _too_large(path: str, size: int) -> str:
+    return (f"the map {path} is {size:,} bytes; at most {MAX_MAP_BYTES:,} "
+            f"({MAX_MAP_BYTES // 2**20} MiB, far more than a {MAX_MAP_PIXELS:,}-pixel image needs)")
 
 
 def _mask(img) -> np.ndarray:

@@ -162,7 +162,8 @@ class Arena(Spec):
             raise ValueError(f"arena.map: {e}") from None
         w, h = walls.extent
         if not (ARENA_MIN <= w <= ARENA_MAX and ARENA_MIN <= h <= ARENA_MAX):
-            raise ValueError(f"arena.resolution: {walls.pixels[0]} × {walls.pixels[1]} px at "
+            raise ValueError(f"arena.resolution: arena.map's {walls.pixels[0]} × "
+                             f"{walls.pixels[1]} px at "
                              f"{self.resolution:g} m per pixel cover {w:.4g} × {h:.4g} m; each "
                              f"side must be from {ARENA_MIN:g} to {ARENA_MAX:g} m")
         if "size" not in self.model_fields_set:

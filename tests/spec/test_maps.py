@@ -19,7 +19,8 @@ from swarmphys.cli import main
 from swarmphys.core.world import MAP, Entity
 from swarmphys.errors import ScenarioError
 from swarmphys.sensing.lidar import SegmentQueryLidar
-from swarmphys.spec.maps import MAX_MAP_PIXELS, load_map, rectangles
+from swarmphys.spec import maps
+from swarmphys.spec.maps import MAX_MAP_BYTES, MAX_MAP_PIXELS, load_map, rectangles
 
 
 def png(path, pixels: np.ndarray) -> str:
@@ -183,3 +184,52 @@ def test_bad_maps_exit_2_naming_the_key(tmp_path, capsys, case):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and f"s.yaml:{info.value.line}: {key}:" in err
     assert all(w in err for w in words), err
+
+
+def test_a_map_file_over_the_byte_cap_is_refused_before_it_is_read(tmp_path, capsys,
+                                                                   monkeypatch):
+    """A valid PNG padded (sparsely: no disk used) one byte past MAX_MAP_BYTES: Pillow
+    would read it (it stops at IEND), but the size is refused from the file's stat,
+    before a byte of it is read."""
+    plan = tmp_path / "plan.png"
+    png(plan, np.full((30, 40), 255, dtype=np.uint8))
+    path = scenario_file(tmp_path)
+    assert load_scenario(path).arena.map == str(plan)
+    with open(plan, "r+b") as f:
+        f.truncate(MAX_MAP_BYTES + 1)
+
+    def no_read(*args, **kwargs):
+        raise AssertionError("the map was opened")
+
+    monkeypatch.setattr(maps, "open", no_read, raising=False)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.key == "arena.map"
+    assert f"{MAX_MAP_BYTES + 1:,} bytes; at most {MAX_MAP_BYTES:,}" in info.value.message
+    assert main(["validate", path]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "s.yaml:" in err and "arena.map:" in err, err
+
+
+@pytest.mark.parametrize("sets, file_arena, key", [
+    (["arena.map=plan.png"], {"size": [8.0, 6.0]}, "arena.resolution"),   # no resolution
+    (["arena.map=dot.png"], {"map": "plan.png", "resolution": 0.0005}, "arena.resolution"),
+])
+def test_an_error_a_set_causes_names_the_set(tmp_path, capsys, sets, file_arena, key):
+    """``--set arena.map=X`` that leaves the map without a resolution (or too small at
+    the file's resolution): the error is the --set's, not the file's arena line."""
+    png(tmp_path / "plan.png", np.full((30, 40), 255, dtype=np.uint8))
+    png(tmp_path / "dot.png", np.full((1, 1), 255, dtype=np.uint8))
+    data = yaml.safe_load(open(scenario_file(tmp_path)))
+    data["arena"] = file_arena
+    data["robots"]["formation"]["positions"] = [[0.0002, 0.0002]]
+    data["robots"]["radius"] = 0.0001
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path, sets)
+    assert info.value.file == f"--set {sets[0]}" and info.value.line is None
+    assert info.value.key == key
+    assert main(["validate", str(path), "--set", sets[0]]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"error: --set {sets[0]}: {key}:"), err
