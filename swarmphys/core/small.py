@@ -130,9 +130,11 @@ def _unknown(block, where: str) -> str | None:
             if value != field.get_default(call_default_factory=True):
                 return f"{at} (not modelled here)"
         elif key not in _OPAQUE:
-            for part in value if isinstance(value, list) else [value]:
+            parts = ((f"{at}.{i}", p) for i, p in enumerate(value)) \
+                if isinstance(value, list) else [(at, value)]
+            for at_part, part in parts:
                 if isinstance(part, spec.Spec):
-                    why = _unknown(part, at)
+                    why = _unknown(part, at_part)
                     if why is not None:
                         return why
     return None

@@ -84,6 +84,9 @@ def test_the_pairwise_sum_is_numpys():
             assert small._pairwise_sum.py_func(a, n) == want
 
 
+FIXED = {"type": "circle", "center": [2.5, 0.4], "radius": 0.1}
+
+
 def simulation(*, lidar: str = "fast", controller=Controller, end_rules=EndRules.of,
                **sections) -> Simulation:
     return Simulation(scenario(**sections), lidar=lidar, controller=controller,
@@ -120,6 +123,13 @@ class _MyController(Controller):
     ({"robots": {"waypoints": [[3.0, 1.0]]}}, {}, "robots.waypoints"),
     ({"robots": {"name": "a"}}, {}, "robots.name"),
     ({"leader": {"type": "virtual", "scope": "swarm"}}, {}, "leader.scope"),
+    # a list's entries by index, in the dotted style of the errors
+    ({"obstacles": [FIXED, {**FIXED, "center": [3.0, 1.6], "motion": {"angular_velocity": 1.0}}]},
+     {}, "obstacles.1.motion (not modelled here)"),
+    ({"obstacles": [{**FIXED, "pushable": {"mass": 1.0}}]}, {}, "obstacles.0.pushable"),
+    ({"obstacles": [FIXED, {"random": {"count": 1, "size": 0.1, "region": [[2.0, 0.0],
+                                                                           [3.0, 0.5]]}}]},
+     {}, "obstacles.1: a RandomObstacles"),
 ])
 def test_what_it_does_not_model_goes_to_the_general_step(sections, kwargs, why):
     sim = simulation(**sections, **kwargs)
