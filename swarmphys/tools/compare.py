@@ -45,8 +45,9 @@ def available() -> str | None:
 
 def irsim_world(sc: Scenario, positions: np.ndarray, collision_mode: str = "stop") -> dict:
     """IR-SIM's world file (as a dict) for scenario ``sc`` with robots at ``positions``
-    (N, 2) m. Only circle obstacles and the arena border have IR-SIM shapes here:
-    the perf9 world (square9) needs no more.
+    (N, 2) m. Only fixed circle obstacles and the arena border have IR-SIM shapes
+    here (the perf9 world, square9, needs no more); any other obstacle or a map is a
+    ValueError, never left out.
 
     collision_mode: IR-SIM's ``world.collision_mode``: ``stop`` (its default: a
     robot in collision stops) or ``contact`` (its rigid-body contacts).
@@ -60,10 +61,12 @@ def irsim_world(sc: Scenario, positions: np.ndarray, collision_mode: str = "stop
                "vel_max": [rb.max_speed, rb.max_speed],
                "vel_min": [-rb.max_speed, -rb.max_speed], "sensors": [dict(lidar)]}
               for x, y in positions]
+    if sc.arena.map is not None:
+        raise ValueError("no IR-SIM shape here for a map (arena.map)")
     obstacles = []
     for ob in sc.obstacles:
-        if not isinstance(ob, CircleObstacle):
-            raise ValueError(f"no IR-SIM shape here for a {ob.type} obstacle")
+        if not isinstance(ob, CircleObstacle) or not ob.fixed:
+            raise ValueError(f"no IR-SIM shape here for {_kind(ob)}")
         obstacles.append({"shape": {"name": "circle", "radius": ob.radius},
                           "state": [*map(float, ob.center), 0.0]})
     w, h = sc.arena.size
@@ -74,6 +77,14 @@ def irsim_world(sc: Scenario, positions: np.ndarray, collision_mode: str = "stop
     return {"world": {"width": float(w), "height": float(h), "step_time": sc.dt,
                       "sample_time": sc.dt, "collision_mode": collision_mode},
             "robot": robots, "obstacle": obstacles}
+
+
+def _kind(ob) -> str:
+    if not hasattr(ob, "type"):
+        return "random obstacles"
+    how = "moving " if getattr(ob, "motion", None) is not None else \
+        "pushable " if getattr(ob, "pushable", None) is not None else ""
+    return f"a {how}{ob.type} obstacle"
 
 
 def _irsim_env(world: dict):

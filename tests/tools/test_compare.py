@@ -4,16 +4,20 @@ fed swarmphys's commands moves the robots the same way (no timing is asserted)."
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
+import yaml
+from PIL import Image
 
-from swarmphys import Simulation, load_scenario
-from swarmphys.spec.catalog import builtin_path
+from swarmphys import Simulation, load_scenario, scenario_from_data
 from swarmphys.tools import bench, compare
+
+SQUARE9_V1 = Path(__file__).resolve().parents[2] / "tests" / "data" / "square9_v1.yaml"
 
 
 def perf9():
     # square9 as it was (top speed 1 m/s, walls): the world the comparison was built on
-    return load_scenario(Path(__file__).resolve().parents[2] / "tests" / "data" / "square9_v1.yaml")
+    return load_scenario(SQUARE9_V1)
 
 
 def test_the_world_file_is_perf9():
@@ -36,11 +40,33 @@ def test_the_world_file_is_perf9():
     assert world["world"]["step_time"] == 0.1 and world["world"]["collision_mode"] == "stop"
 
 
-def test_only_the_shapes_it_knows():
-    sc = load_scenario(builtin_path("corridor"))
-    if all(o.type == "circle" for o in sc.obstacles):
-        pytest.skip("corridor has only circles")
-    with pytest.raises(ValueError, match="no IR-SIM shape"):
+CIRCLE = {"type": "circle", "center": [4.0, 3.0], "radius": 0.5}
+
+
+@pytest.mark.parametrize("obstacle, what", [
+    ({"type": "box", "center": [4.0, 3.0], "size": [0.5, 0.5]}, "a box obstacle"),
+    ({"type": "polygon", "points": [[4.0, 3.0], [4.5, 3.0], [4.2, 3.5]]}, "a polygon obstacle"),
+    ({"type": "wall", "points": [[4.0, 0.0], [4.0, 2.6]], "thickness": 0.1}, "a wall obstacle"),
+    ({"random": {"count": 2, "size": 0.2}}, "random obstacles"),
+    ({**CIRCLE, "motion": {"angular_velocity": 1.0}}, "a moving circle obstacle"),
+    ({**CIRCLE, "pushable": {"mass": 1.0}}, "a pushable circle obstacle"),
+])
+def test_only_the_shapes_it_knows(obstacle, what):
+    """Fixed circles and the border are the shapes it writes (the perf9 world, above);
+    any other obstacle is refused by name, never left out of IR-SIM's world."""
+    data = yaml.safe_load(SQUARE9_V1.read_text())
+    data["obstacles"] = [CIRCLE, obstacle]
+    sc = scenario_from_data(data)
+    with pytest.raises(ValueError, match=f"no IR-SIM shape here for {what}"):
+        compare.irsim_world(sc, Simulation(sc).world.positions())
+
+
+def test_a_map_is_refused_too(tmp_path):
+    Image.fromarray(np.full((60, 80), 255, dtype=np.uint8)).save(tmp_path / "plan.png")
+    data = yaml.safe_load(SQUARE9_V1.read_text())
+    data["arena"] = {"map": str(tmp_path / "plan.png"), "resolution": 0.1}
+    sc = scenario_from_data(data)
+    with pytest.raises(ValueError, match="no IR-SIM shape here for a map"):
         compare.irsim_world(sc, Simulation(sc).world.positions())
 
 
