@@ -11,7 +11,11 @@ the simulation runs five of its phases in fewer calls:
   (eq. 3) and every robot's estimate (everyone hears everyone);
 - scan: the lidar and the observations, without the noise and faults it refuses;
 - behaviors: one pass for the goal direction, every behavior, the weighted
-  sum (eq. 1/4), the clip to ``max_speed`` and the finite check;
+  sum (eq. 1/4), the clip to ``max_speed`` and the finite check, when the
+  controller is the built-in one with built-in behaviors only
+  (:func:`controller_refusal`); for any other (a learning environment's policy,
+  a behavior registered from Python) the general phase, which calls the
+  controller as the general step does, while the other phases stay this module's;
 - arrivals: one test whether anyone arrives (then the general phase);
 - metrics and end: one pass for the minimum gap, the speeds and their sum,
   the tally and the end rules in their order.
@@ -105,15 +109,22 @@ def refusal(sim) -> str | None:
         return "faults"
     if sc.communication.range is not None or sc.communication.loss > 0:
         return "restricted communication"
+    if type(sim.end_rules) is not EndRules or [type(r) for r in sim.end_rules.rules] not in (
+            [NoneActive, AllArrived, MaxSteps], [NoneActive, AllArrived, MaxSteps, Stall]):
+        return "end rules other than the scenario's"
+    return _unknown(sc, "")
+
+
+def controller_refusal(sim) -> str | None:
+    """Why the behaviors phase of ``sim``'s small-swarm step is the general one (the
+    controller's own ``command``, as the general step calls it), or None when it is
+    this module's compiled pass: the built-in controller with built-in behaviors only."""
     if type(sim.controller) is not Controller:
         return f"the controller {type(sim.controller).__name__}"
     for name, fn, _, _ in sim.controller.terms:
         if name not in _TERMS or _TERMS[name][1] is not fn:
             return f"the behavior {name!r}"
-    if type(sim.end_rules) is not EndRules or [type(r) for r in sim.end_rules.rules] not in (
-            [NoneActive, AllArrived, MaxSteps], [NoneActive, AllArrived, MaxSteps, Stall]):
-        return "end rules other than the scenario's"
-    return _unknown(sc, "")
+    return None
 
 
 def _unknown(block, where: str) -> str | None:
@@ -146,12 +157,16 @@ class SmallStep:
         self.target = np.asarray(sc.target.center, dtype=float)
         cos_ray, sin_ray = bh.ray_directions(sim.lidar.angles)  # (1, R): a world-frame lidar
         self.cos_ray, self.sin_ray = cos_ray[0], sin_ray[0]
-        n = len(sim.controller.terms)
+        self.compiled = controller_refusal(sim) is None
+        """The behaviors phase is :func:`_control_pass`; else the general one, which calls
+        the controller (a learning environment's policy, say) as the general step does."""
+        terms = sim.controller.terms if self.compiled else []
+        n = len(terms)
         self.terms = np.empty(n, dtype=np.int64)
         self.weights = np.empty(n)
         avoid_gain, self.perpendicular, goal_speed = 0.0, True, 0.0
         keep_gain, keep_distance = 0.0, math.nan
-        for k, (name, _, p, _) in enumerate(sim.controller.terms):
+        for k, (name, _, p, _) in enumerate(terms):
             self.terms[k], self.weights[k] = _TERMS[name][0], p.weight
             if name == "avoid_collision":
                 avoid_gain, self.perpendicular = p.gain, p.mode == "perpendicular"
@@ -182,8 +197,10 @@ class SmallStep:
     def phases(self, general: dict) -> tuple[tuple, ...]:
         """The simulation's phases, (name, function) in order, with this step's in place
         of the general ones (``general``: name → the simulation's own, in order)."""
-        mine = {"leader": self.leader, "scan": self.scan, "behaviors": self.behaviors,
-                "arrivals": self.arrivals, "metrics": self.metrics, "end": self.end}
+        mine = {"leader": self.leader, "scan": self.scan, "arrivals": self.arrivals,
+                "metrics": self.metrics, "end": self.end}
+        if self.compiled:
+            mine["behaviors"] = self.behaviors
         self._arrivals = general["arrivals"]
         return tuple((p, mine.get(p, run)) for p, run in general.items())
 

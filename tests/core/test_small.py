@@ -113,7 +113,6 @@ class _MyController(Controller):
     ({"communication": {"range": 1.0}}, {}, "communication"),
     ({"communication": {"loss": 0.1}}, {}, "communication"),
     ({"leader": {"type": "robot", "id": 0}}, {}, "RobotLeader"),
-    ({}, {"controller": _MyController}, "controller"),
 ])
 def test_what_it_does_not_model_goes_to_the_general_step(sections, kwargs, why):
     sim = simulation(**sections, **kwargs)
@@ -132,19 +131,73 @@ def test_the_scenarios_own_end_rules_only():
     assert sim.small is None and "end rules" in small.refusal(sim)
 
 
-def test_a_behavior_registered_from_python_goes_to_the_general_step():
+def _run(make, small_path: bool, monkeypatch, steps: int) -> dict:
+    """What a Simulation made by ``make()`` writes over ``steps`` steps, on either path."""
+    with monkeypatch.context() as m:
+        if not small_path:
+            m.setattr(small, "SMALL_UP_TO", 0)
+        sim = make()
+        assert (sim.small is not None) is small_path, small.refusal(sim)
+        for _ in range(steps):
+            sim.step()
+    report = build_report(sim)
+    for timing in ("wall_time_s", "steps_per_second"):
+        report.pop(timing)
+    return {"report": json.dumps(report, sort_keys=True), "sim": sim,
+            **{k: v.tobytes() for k, v in sim.trajectory.arrays().items()}}
+
+
+def test_another_controller_keeps_the_general_behaviors_phase(monkeypatch):
+    """A controller other than the built-in one keeps the general behaviors phase (its
+    own ``command``) inside the small step, with the general step's bits."""
+    seen = []
+
+    class Halved(_MyController):
+        def command(self, obs):
+            seen.append(len(obs.positions))
+            return 0.5 * super().command(obs)
+
+    def make():
+        return Simulation(scenario(robots={"count": 4, "formation": {
+            "type": "grid", "center": [1.0, 1.0], "spacing": 0.3}}, max_steps=60,
+            behaviors={"move_to_goal": {"weight": 1.0}, "avoid_collision": {"weight": 1.0}}),
+            controller=Halved, record_trajectory=True)
+
+    fast = _run(make, True, monkeypatch, 60)
+    assert fast["sim"].small is not None and not fast["sim"].small.compiled
+    assert "controller Halved" in small.controller_refusal(fast["sim"])
+    assert seen and set(seen) == {4}
+    general = _run(make, False, monkeypatch, 60)
+    assert {k: v for k, v in fast.items() if k != "sim"} == \
+        {k: v for k, v in general.items() if k != "sim"}
+    assert fast["sim"].steps == 60 and np.abs(fast["sim"].command).max() > 0
+
+
+def test_a_behavior_registered_from_python_keeps_the_general_behaviors_phase(monkeypatch):
     class SpinParams(BehaviorParams):
         speed: float = 0.1
 
     @register_behavior("spin_small_test", SpinParams)
     def spin(obs, p):
-        return np.zeros((len(obs.positions), 2))
+        rel = obs.positions - obs.target
+        return p.speed * np.stack([-rel[:, 1], rel[:, 0]], axis=1)
+
+    def make():
+        return Simulation(scenario(robots={"count": 3, "formation": {
+            "type": "explicit", "positions": [[1.0, 1.0], [1.4, 1.2], [0.7, 0.6]]}},
+            behaviors={"spin_small_test": {"weight": 1.0},
+                       "move_to_goal": {"weight": 0.5}}), record_trajectory=True)
 
     try:
-        sim = simulation(behaviors={"spin_small_test": {"weight": 1.0}})
-        assert sim.small is None and "spin_small_test" in small.refusal(sim)
+        fast = _run(make, True, monkeypatch, 40)
+        assert fast["sim"].small is not None and not fast["sim"].small.compiled
+        assert "spin_small_test" in small.controller_refusal(fast["sim"])
+        general = _run(make, False, monkeypatch, 40)
     finally:
         unregister_behavior("spin_small_test")
+    assert {k: v for k, v in fast.items() if k != "sim"} == \
+        {k: v for k, v in general.items() if k != "sim"}
+    assert simulation().small.compiled and small.controller_refusal(simulation()) is None
 
 
 def test_a_key_it_does_not_know_goes_to_the_general_step(monkeypatch):
@@ -159,3 +212,66 @@ def test_a_key_it_does_not_know_goes_to_the_general_step(monkeypatch):
     sim = simulation(arena={"size": [8.0, 6.0], "walls": default},
                      obstacles=[{"type": "circle", "center": [4.0, 3.0], "radius": 0.3}])
     assert sim.small is None and "CircleObstacle" in small.refusal(sim)
+
+
+# --- the learning environments: their policy controller on the small step ---------------
+
+def _env_record(kind: str, name: str, overrides: list[str], policy: str, small_path: bool,
+                monkeypatch, **env_kwargs) -> list[str]:
+    """Everything ``reset`` and ``step`` return over two episodes (seeds 5 and 6) of
+    ``name`` through the env, one JSON line each (observations as bytes): ``policy``
+    "builtin" feeds the built-in controller's commands, "random" seeded random actions."""
+    from swarmphys.envs import SwarmEnv, parallel_env
+
+    sc = load_scenario(builtin_path(name), overrides)
+    rng = np.random.default_rng(1)
+    ctl, speed = Controller(sc), sc.robots.max_speed
+    out: list[str] = []
+
+    def line(*parts):
+        out.append(json.dumps(parts, sort_keys=True, default=lambda o: (
+            o.tobytes().hex() if isinstance(o, np.ndarray) else repr(o))))
+
+    with monkeypatch.context() as m:
+        if not small_path:
+            m.setattr(small, "SMALL_UP_TO", 0)
+        env = parallel_env(sc, **env_kwargs) if kind == "parallel" else SwarmEnv(sc, **env_kwargs)
+        for seed in (5, 6):
+            line(*env.reset(seed=seed))
+            assert (env.sim.small is not None) is small_path, small.refusal(env.sim)
+            going = True
+            while going:
+                alive = np.flatnonzero(env.sim.active)
+                act = (ctl.command(env.sim.sensed) / speed if policy == "builtin"
+                       else rng.uniform(-1.2, 1.2, (len(alive), 2)))
+                if kind == "parallel":
+                    result = env.step({f"robot_{i}": act[k] for k, i in enumerate(alive)})
+                    going = bool(env.agents)
+                else:
+                    full = np.zeros((sc.robots.count, 2))
+                    full[alive] = act
+                    result = env.step(full)
+                    going = not (result[2] or result[3])
+                line(*result, env.state())
+            assert env.sim.small is None or not env.sim.small.compiled
+    return out
+
+
+@pytest.mark.parametrize(("kind", "name", "overrides", "policy", "kwargs"), [
+    ("parallel", "square9", [], "builtin", {}),                      # arrivals, stall
+    ("parallel", "paper/square9", ["max_steps=150"], "random", {}),  # collisions, crashes
+    ("parallel", "square9", ["target.on_arrival=stop", "max_steps=250"], "random",
+     {"residual": True, "keep_finished": True}),
+    ("gym", "corridor", ["max_steps=200"], "builtin", {}),           # walls, SwarmEnv
+])
+def test_the_envs_give_the_general_bits_on_the_small_step(kind, name, overrides, policy,
+                                                          kwargs, monkeypatch):
+    pytest.importorskip("pettingzoo")
+    fast = _env_record(kind, name, overrides, policy, True, monkeypatch, **kwargs)
+    general = _env_record(kind, name, overrides, policy, False, monkeypatch, **kwargs)
+    assert len(fast) > 100
+    assert fast == general
+    text = "".join(fast)
+    assert '"report"' in text or kind == "gym"
+    if name == "paper/square9":
+        assert '"category"' in text   # some step's infos carry collision events
