@@ -38,8 +38,10 @@ class Snapshot:
         events of the last :data:`FLASH_STEPS` steps.
     obstacles: (M, 3) x, y (m) and angle (rad) of each moving or pushable obstacle, in
         the order of the obstacles list (none without them).
-    headings: (N,) robot headings, rad, when the lidar turns with the robots
-        (``robots.lidar.frame: robot``, the rays are drawn from them); else None.
+    headings: (N,) robot headings, rad (NaN once removed), when they matter: a
+        steered drive (``robots.drive`` unicycle or differential, drawn as a line to
+        the rim) or a lidar that turns with the robots (``robots.lidar.frame: robot``,
+        the rays are drawn from them); else None.
     """
 
     step: int
@@ -72,7 +74,8 @@ def from_simulation(sim) -> Snapshot:
         collision_counts=tuple(counts[c]["events"] for c in CATEGORIES),
         flashes=np.array(recent[::-1], dtype=float).reshape(-1, 3),
         obstacles=sim.world.obstacle_poses(),
-        headings=sim.world.headings() if sim.lidar.robot_frame else None)
+        headings=np.array(sim.world.headings(), dtype=float)
+        if sim.world.steered or sim.lidar.robot_frame else None)
 
 
 class Trail:

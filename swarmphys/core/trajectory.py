@@ -9,8 +9,9 @@ File format (``.npz``): ``positions`` (steps+1, N, 2) m (NaN once removed),
 (steps+1, 2) m (NaN: no leader), ``readings`` (steps+1, N, rays) float32 m
 (inf: no hit), ``collisions`` (events, 4): step, category index into
 :data:`~swarmphys.core.events.CATEGORIES`, x, y (m) of each collision event,
-``end_reason`` ("" while running), and, when the lidar turns with the robots
-(``robots.lidar.frame: robot``), ``headings`` (steps+1, N) rad.
+``end_reason`` ("" while running), and, when the headings matter (a steered
+``robots.drive``, or ``robots.lidar.frame: robot``), ``headings`` (steps+1, N)
+rad (NaN once removed).
 """
 
 from __future__ import annotations
@@ -32,9 +33,9 @@ from .status import Status
 class TrajectoryRecorder:
     """Observer of a :class:`~swarmphys.core.simulation.Simulation`: keeps, at step 0 and
     after every step, each robot's position and status, the leader the swarm
-    steered by and the lidar readings (float32), and the robots' headings when the
-    lidar is in their frame. Costs about (16 + 1 + 4 · rays) bytes per robot per
-    step (8 more for headings)."""
+    steered by and the lidar readings (float32), and the robots' headings when they
+    matter (a steered drive, or a lidar in the robots' frame). Costs about
+    (16 + 1 + 4 · rays) bytes per robot per step (8 more for headings)."""
 
     phases = ("reset", "end")
 
@@ -63,8 +64,8 @@ class TrajectoryRecorder:
         self.readings.append(sim.readings.astype(np.float32))
         if sim.world.movers or sim.world.pushed:
             self.obstacles.append(sim.world.obstacle_poses())
-        if sim.lidar.robot_frame:
-            self.headings.append(sim.world.headings())
+        if sim.world.steered or sim.lidar.robot_frame:
+            self.headings.append(np.array(sim.world.headings(), dtype=float))
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The recorded rows stacked: positions, status, leader, readings, and headings
@@ -132,7 +133,7 @@ class Trajectory:
         self.readings = data.get("readings", np.full((steps_1, n, rays), np.inf, np.float32))
         self.collisions = data.get("collisions", np.empty((0, 4)))
         self.headings = data.get("headings")
-        """(steps+1, N) headings, rad, or None (a world-frame lidar's run)."""
+        """(steps+1, N) headings, rad, or None (a holonomic run with a world-frame lidar)."""
         self.end_reason = str(data.get("end_reason", ""))
         self.obstacles = data.get("obstacles", np.zeros((steps_1, 0, 3)))
         self._event_steps = self.collisions[:, 0]
