@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import sys
 
-from ..core.events import CATEGORIES, EventStream
+from ..core.events import CATEGORIES, EventStream, event_columns
 from ..core.simulation import Simulation
 from ..core.trajectory import write_trajectory
 from ..errors import MissingDependencyError, SimulationError, naming_file
@@ -52,7 +52,7 @@ INTERPRETED = ("first run on this machine: the kernels compile in the background
 def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs) -> Simulation:
     """Load a scenario and build its world; world-level errors name the file too."""
     sc = load_scenario(path, overrides, seed)
-    if warmup.first_run(sc.robots.count, sc.robots.lidar.rays):
+    if warmup.first_run(sc.robot_count, sc.max_rays):
         print(INTERPRETED, file=sys.stderr, flush=True)
     with naming_file(path, lambda: read_yaml_file(path)[2]):
         return Simulation(sc, **kwargs)
@@ -79,7 +79,8 @@ def run(args) -> int:
         from ..viz.recorder import parse_size
 
         size = parse_size(args.size, sim.scenario)  # a bad --size fails before any file opens
-    stream = EventStream(args.events, what=f"--events {args.events}") if args.events else None
+    stream = EventStream(args.events, what=f"--events {args.events}",
+                         columns=event_columns(sim.scenario)) if args.events else None
     if stream is not None:
         sim.attach(stream)
     failure = None
@@ -159,12 +160,20 @@ def summary_table(r: dict) -> str:
         ("steps", f"{r['steps']} (end: {r['end_reason']})"),
         ("robots", f"{rb['count']}: {rb['arrived']} arrived, {rb['crashed']} crashed, "
                    f"{rb['failed']} failed, {rb['active']} still active"),
-        ("last arrival", "-" if last is None else f"step {last}"),
     ]
+    for name, g in r.get("groups", {}).items():
+        gb = g["robots"]
+        rows.append((f"  group {name}", f"{gb['count']}: {gb['arrived']} arrived, "
+                     f"{gb['crashed']} crashed, {gb['failed']} failed, "
+                     f"{g['collisions_total']['events']} collision events"))
+    rows.append(("last arrival", "-" if last is None else f"step {last}"))
     for c in CATEGORIES:
         n = r["collisions"][c]
         rows.append((f"{c.replace('_', '-')} collisions",
                      f"{n['events']} events, {n['episodes']} episodes"))
+    if "collisions_between_groups" in r:
+        n = r["collisions_between_groups"]
+        rows.append(("between groups", f"{n['events']} events, {n['episodes']} episodes"))
     sep = r["min_robot_separation"]
     rows.append(("min robot gap", "-" if sep is None else f"{sep:.4f} m"))
     sps = r["steps_per_second"]

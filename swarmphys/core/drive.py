@@ -56,6 +56,14 @@ class DriveParams:
         return cls(full(count, kind), full(count, robots.max_speed), full(count, gain),
                    full(count, omega), full(count, half))
 
+    @classmethod
+    def of_groups(cls, specs, counts) -> DriveParams:
+        """Each group's ``count`` robots with its own ``robots`` block's drive, in
+        group order (the robots' ids)."""
+        parts = [cls.of(rb, int(n)) for rb, n in zip(specs, counts)]
+        names = ("kind", "max_speed", "gain", "max_omega", "half_base")
+        return cls(*(np.concatenate([getattr(p, n) for p in parts]) for n in names))
+
     @property
     def steered(self) -> bool:
         """Some robot has a heading that matters (a unicycle or differential drive)."""

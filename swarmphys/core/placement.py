@@ -47,10 +47,9 @@ def place(scenario: Scenario, k: int, entry: RandomObstacles, space: pymunk.Spac
     spec = entry.random
     lo, hi = spec.size_range
     (x0, y0), (x1, y1) = spec.region or ((0.0, 0.0), scenario.arena.size)
-    r_robot = scenario.robots.radius
-    target = np.asarray(scenario.target.center, dtype=float)
+    r_robot = max(g.radius for g in scenario.groups)
     clear_robot = r_robot + spec.keep_out
-    clear_target = scenario.target.radius + spec.keep_out
+    goals = _goals(scenario, spec.keep_out)
     placed: list[tuple[CircleObstacle | BoxObstacle, pymunk.Shape]] = []
     for j in range(spec.count):
         for _ in range(TRIES):
@@ -62,7 +61,8 @@ def place(scenario: Scenario, k: int, entry: RandomObstacles, space: pymunk.Spac
                  float(rng.uniform(y0 + half, y1 - half)))
             if not _clear_of_points(spec.type, c, half, starts, clear_robot):
                 continue
-            if not _clear_of_points(spec.type, c, half, target[None, :], clear_target):
+            if not all(_clear_of_points(spec.type, c, half, point, clear)
+                       for point, clear in goals):
                 continue
             ob = _obstacle(spec.type, c, size)
             shape = _shape(space.static_body, ob)
@@ -109,3 +109,17 @@ def _shape(body: pymunk.Body, ob) -> pymunk.Shape:
     if isinstance(ob, CircleObstacle):
         return pymunk.Circle(body, ob.radius, ob.center)
     return pymunk.Poly(body, box_corners(ob))
+
+
+def _goals(scenario, keep_out: float) -> list[tuple[np.ndarray, float]]:
+    """(1, 2) point and clearance, m, of every place robots go: each group's target
+    centre or waypoints, each kept ``keep_out`` beyond its target radius."""
+    out = []
+    for k, g in enumerate(scenario.groups):
+        t = scenario.group_target(k)
+        points = [t.center] if g.waypoints is None else g.waypoints
+        for p in points:
+            item = (np.asarray(p, dtype=float)[None, :], t.radius + keep_out)
+            if not any(np.array_equal(item[0], q) and item[1] == c for q, c in out):
+                out.append(item)
+    return out

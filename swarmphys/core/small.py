@@ -95,6 +95,8 @@ _OPAQUE = {"formation", "collisions", "learning", "behaviors", "faults"}
 def refusal(sim) -> str | None:
     """Why ``sim`` cannot take the small-swarm step, or None when it can."""
     sc, world = sim.scenario, sim.world
+    if sc.grouped:
+        return "robots as a list of groups"
     if world.count > min(SMALL_UP_TO, 128):
         return f"{world.count} robots (more than {SMALL_UP_TO})"
     if type(world) is not World or not world.rigid:

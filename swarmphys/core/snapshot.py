@@ -75,7 +75,7 @@ def from_simulation(sim) -> Snapshot:
         flashes=np.array(recent[::-1], dtype=float).reshape(-1, 3),
         obstacles=sim.world.obstacle_poses(),
         headings=np.array(sim.world.headings(), dtype=float)
-        if sim.world.steered or sim.lidar.robot_frame else None)
+        if sim.world.steered or any(lidar.robot_frame for lidar in sim.lidars) else None)
 
 
 class Trail:

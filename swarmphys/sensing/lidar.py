@@ -120,14 +120,15 @@ class CastLidar(_RayLidar):
         idx = np.asarray(idx, dtype=np.intp)
         positions = np.ascontiguousarray(positions, dtype=np.float64)
         reach = self.radius + self.spec.range
-        out = cast_scan(idx, positions, world.positions(), ux, uy, self.radius,
+        radii = np.ascontiguousarray(world.radii, dtype=np.float64)
+        out = cast_scan(idx, positions, world.positions(), radii, ux, uy, self.radius,
                         reach, s.circles, s.segments, s.polys, s.poly_count, s.poly_box)
         moving = world.moving_shapes if (world.movers or world.pushed) else None
         if moving:
             # moving and pushable obstacles, where they are now; a reading is monotone in
             # the ray's alpha, so the smaller of the two scans is the scan of all shapes
             m = MovingShapes(moving)
-            out = np.minimum(out, cast_scan(idx, positions, _NOBODY, ux, uy,
+            out = np.minimum(out, cast_scan(idx, positions, _NOBODY, _NO_RADII, ux, uy,
                                             self.radius, reach, m.circles, m.segments,
                                             m.polys, m.poly_count, m.poly_box))
         return out
@@ -135,6 +136,7 @@ class CastLidar(_RayLidar):
 
 _NOBODY = np.empty((0, 2))
 """No robot centres: the second scan of :meth:`CastLidar.scan` tests obstacles only."""
+_NO_RADII = np.empty(0)
 
 
 class StaticShapes:

@@ -29,7 +29,7 @@ import numpy as np
 import pymunk
 
 from ..core.end_rules import EndRules, Stall, Swarm
-from ..core.events import EventStream
+from ..core.events import EventStream, event_columns
 from ..core.simulation import Simulation
 from ..core.status import Status
 from ..output import files as output
@@ -62,7 +62,8 @@ class Respawner:
             self._respawn_gone(sim)
         elif not sim.done:
             swarm = Swarm.of(sim.active, sim.arrival_step)
-            stalled = self.stall is not None and self.stall.reached(sim, swarm)
+            stalled = self.stall is not None and self.stall.reached(sim, swarm) \
+                and sim.steps - self._lap_step >= self.stall.window
             if stalled or sim.steps - self._last_progress >= self.lap_steps:
                 self._new_lap(sim)
 
@@ -74,7 +75,7 @@ class Respawner:
         self.stall = Stall(sc.stall.steps, sc.stall.distance, self.starts) \
             if sc.stall.steps < sc.max_steps else None
         self._arrived = 0
-        self._last_progress = 0
+        self._last_progress = self._lap_step = 0
 
     def _respawn_gone(self, sim: Simulation) -> None:
         for i in np.flatnonzero((sim.status == Status.ARRIVED) & ~sim.world.in_world):
@@ -89,12 +90,12 @@ class Respawner:
         self._respawn_gone(sim)
         if self.stall is not None:
             self.stall.reset(starts)
-        self._last_progress = sim.steps
+        self._last_progress = self._lap_step = sim.steps
         self.laps += 1
 
     def _respawn(self, sim: Simulation, i: int) -> None:
         start = (float(self.starts[i, 0]), float(self.starts[i, 1]))
-        radius = sim.scenario.robots.radius
+        radius = float(sim.world.radii[i])
         if sim.world.space.point_query_nearest(start, 2 * radius,
                                                pymunk.ShapeFilter()) is not None:
             return
@@ -151,7 +152,8 @@ def soak(scenario, steps: int, interval: int, events: str | None,
          lap_steps: int = 1000, log=print) -> dict:
     """Run ``steps`` steps of a respawning swarm; sample memory every ``interval`` steps."""
     sc = scenario.model_copy(update={"max_steps": steps})
-    stream = EventStream(events, what=f"--events {events}") if events else None
+    stream = EventStream(events, what=f"--events {events}",
+                         columns=event_columns(sc)) if events else None
     sim = RespawningSimulation(sc, lap_steps=lap_steps, event_sink=stream.write if stream else None,
                                keep_events=False)
     samples = []

@@ -230,8 +230,17 @@ def _draw_arena(pygame, surface, sc: Scenario, tf: Transform,
     if sc.arena.walls:
         pygame.draw.rect(surface, BORDER, (left - 2, top - 2, right - left + 4,
                                            bottom - top + 4), 2)
-    t = sc.target
-    pygame.draw.circle(surface, TARGET, tuple(tf.to_px(t.center)), tf.length(t.radius))
+    if not sc.grouped:
+        t = sc.target
+        pygame.draw.circle(surface, TARGET, tuple(tf.to_px(t.center)), tf.length(t.radius))
+        if sc.robots.waypoints is None:
+            return
+    for k, g in enumerate(sc.groups):
+        t = sc.group_target(k)
+        goals = [t.center] if g.waypoints is None else g.waypoints
+        for p in goals[:-1]:
+            pygame.draw.circle(surface, TARGET, tuple(tf.to_px(p)), tf.length(t.radius), 2)
+        pygame.draw.circle(surface, TARGET, tuple(tf.to_px(goals[-1])), tf.length(t.radius))
 
 
 def _posed(obstacles: list, poses: np.ndarray | None) -> list:
@@ -302,17 +311,25 @@ def _draw_trails(pygame, surface, trail: np.ndarray, tf: Transform) -> None:
 def _draw_rays(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
     """Each ray from the robot's surface: to the hit point if the reading has one,
     else over the full range."""
-    lid = sc.robots.lidar
-    r = sc.robots.radius
-    scanned = np.isfinite(snap.positions[:, 0]) & (snap.status == Status.ACTIVE)
+    first = 0
+    for g in sc.groups:
+        _draw_group_rays(pygame, surface, g, snap, tf, slice(first, first + g.count))
+        first += g.count
+
+
+def _draw_group_rays(pygame, surface, g, snap: Snapshot, tf: Transform, ids: slice) -> None:
+    lid = g.lidar
+    r = g.radius
+    positions, status = snap.positions[ids], snap.status[ids]
+    scanned = np.isfinite(positions[:, 0]) & (status == Status.ACTIVE)
     if not np.any(scanned):
         return
     ang = lid.ray_angles()
     if lid.frame == "robot" and snap.headings is not None:  # the rays turn with each robot
-        ang = snap.headings[scanned][:, None] + ang[None, :]
+        ang = snap.headings[ids][scanned][:, None] + ang[None, :]
     d = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
-    pos = snap.positions[scanned][:, None, :]
-    reading = snap.readings[scanned].astype(float)
+    pos = positions[scanned][:, None, :]
+    reading = snap.readings[ids][scanned][:, :lid.rays].astype(float)
     hit = np.isfinite(reading)
     reach = r + np.where(hit, reading, lid.range)
     start = tf.to_px(pos + r * d)
@@ -327,17 +344,21 @@ def _draw_rays(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> 
 
 
 def _draw_robots(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
-    """Discs in their status colour; with headings, a line from the centre to the rim
-    along each heading."""
-    rad = tf.length(sc.robots.radius, minimum=2)
+    """Discs in their status colour, each at its group's radius; with headings, a line
+    from the centre to the rim along each heading."""
+    each = np.array([g.radius for g in sc.groups for _ in range(g.count)])
+    n = len(snap.positions)
+    each = np.concatenate([each, np.full(max(n - len(each), 0), each[-1])])[:n]
+    radii = [tf.length(r, minimum=2) for r in each]
     px = tf.to_px(np.nan_to_num(snap.positions))
     rim = None
     if snap.headings is not None:
         h = np.nan_to_num(snap.headings)
-        rim = tf.to_px(np.nan_to_num(snap.positions) + sc.robots.radius *
+        rim = tf.to_px(np.nan_to_num(snap.positions) + each[:, None] *
                        np.stack([np.cos(h), np.sin(h)], axis=1))
     for i in np.flatnonzero(np.isfinite(snap.positions[:, 0])):
         c = tuple(px[i])
+        rad = radii[i]
         pygame.draw.circle(surface, ROBOT_COLORS[Status(int(snap.status[i]))], c, rad)
         if rad >= 4:
             pygame.draw.circle(surface, OUTLINE, c, rad, 1)
@@ -351,7 +372,7 @@ def _draw_leader(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -
     if not np.all(np.isfinite(snap.leader)):
         return
     x, y = tf.to_px(snap.leader).tolist()
-    k = tf.length(1.6 * sc.robots.radius, minimum=5)
+    k = tf.length(1.6 * sc.groups[0].radius, minimum=5)
     corners = [(x - k, y), (x, y - k), (x + k, y), (x, y + k)]
     pygame.draw.polygon(surface, FLOOR, corners, 5)
     pygame.draw.polygon(surface, LEADER, corners, 3)
@@ -359,7 +380,7 @@ def _draw_leader(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -
 
 def _draw_flashes(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
     """A ring at each recent contact point, larger than a robot, shrinking as it ages."""
-    base = tf.length(sc.robots.radius, minimum=3)
+    base = tf.length(sc.groups[0].radius, minimum=3)
     for x, y, age in snap.flashes.tolist():
         rad = max(3, round(base * (0.6 + 1.2 * (1.0 - age / FLASH_STEPS))))
         pygame.draw.circle(surface, FLASH, tuple(tf.to_px((x, y))), rad, 3)

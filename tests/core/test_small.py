@@ -113,6 +113,12 @@ class _MyController(Controller):
     ({"communication": {"range": 1.0}}, {}, "communication"),
     ({"communication": {"loss": 0.1}}, {}, "communication"),
     ({"leader": {"type": "robot", "id": 0}}, {}, "RobotLeader"),
+    ({"robots": [{"count": 1, "formation": {"type": "explicit", "positions": [[1.0, 1.0]]}},
+                 {"count": 1, "formation": {"type": "explicit", "positions": [[2.0, 1.0]]}}]},
+     {}, "groups"),
+    ({"robots": {"waypoints": [[3.0, 1.0]]}}, {}, "robots.waypoints"),
+    ({"robots": {"name": "a"}}, {}, "robots.name"),
+    ({"leader": {"type": "virtual", "scope": "swarm"}}, {}, "leader.scope"),
 ])
 def test_what_it_does_not_model_goes_to_the_general_step(sections, kwargs, why):
     sim = simulation(**sections, **kwargs)

@@ -423,3 +423,14 @@ def test_swarm_env_info_has_each_robots_reward():
         assert info["rewards"].tolist() == expect.tolist()
         assert total == pytest.approx(info["rewards"].sum(), abs=1e-12)
     assert not info["alive"][1] and info["rewards"][1] == 0.0  # failed at step 3
+
+
+def test_the_environments_refuse_groups_and_waypoints_naming_the_key():
+    from swarmphys.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match="one group of robots") as info:
+        parallel_env("groups")
+    assert info.value.key == "robots"
+    with pytest.raises(ScenarioError, match="waypoints") as info:
+        SwarmEnv(load_scenario("square9", ["robots.waypoints=[[6.5, 3.0]]"]))
+    assert info.value.key == "robots.waypoints"
