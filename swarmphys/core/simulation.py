@@ -462,6 +462,13 @@ class Simulation:
         scenario of several groups gives one Observations per group, in group order."""
         return self._sensed
 
+    @property
+    def sensed_robots(self) -> np.ndarray | None:
+        """(M,) ascending indices of the robots the step begun by
+        [begin_step][swarmphys.Simulation.begin_step] senses and commands (the robots
+        active at its start; of all groups); None when no step is begun."""
+        return None if self._sensed is None else self._now.robots
+
     def step(self) -> bool:
         """Run one step, the phases in the class's table (the rest of it, after
         [begin_step][swarmphys.Simulation.begin_step]).

@@ -3,25 +3,23 @@ observed between the halves of each step (``Simulation.begin_step``)."""
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Callable, Mapping
 from typing import Any, Union
 
 import numpy as np
-from numba import njit
 
 from swarmphys import Scenario, Simulation, Status, load_scenario, scenario_from_data
 from swarmphys.core.controller import Controller, clip_speed
 from swarmphys.errors import ScenarioError
 from swarmphys.output.report import build_report, deterministic_part
 
+from ._kernels import after_step, settle, take_actions
 from .observations import DEFAULT_OBSERVATION, ObservationLayout
 from .rewards import CATEGORIES, Reward, StepOutcome
 
 _CATEGORY_INDEX = {c: k for k, c in enumerate(CATEGORIES)}
-ACTIVE, ARRIVED, CRASHED, FAILED = (int(s) for s in (Status.ACTIVE, Status.ARRIVED,
-                                                     Status.CRASHED, Status.FAILED))
+CRASHED, FAILED = int(Status.CRASHED), int(Status.FAILED)
 
 ScenarioLike = Union[Scenario, str, os.PathLike]
 """A Scenario, a scenario file's path, or a built-in scenario's name."""
@@ -115,6 +113,7 @@ class SwarmCore:
         self._radius = sc.target.radius
         self._limit = self.max_speed * (1.0 + CLIP_TOLERANCE)
         self._target_xyr = (float(self._target[0]), float(self._target[1]), float(self._radius))
+        self._xyr = np.array(self._target_xyr)
         self.policy = PolicyController(sc, self.residual)
         self.sim = Simulation(sc, controller=lambda s: self._bind(s))
         self._seed: int | None = None
@@ -136,12 +135,16 @@ class SwarmCore:
             raise ValueError(f"seed: expected a whole number ≥ 0, found {seed!r}")
         self._seed = int(seed)
         self.sim.reset(seed=self._seed)
-        self._observe()
+        self._episodes = sum(self.sim.collisions.episodes.values())
+        """Collision episodes so far: only a step's contacts open one, and only through
+        :meth:`step`, which counts them again after a step with contact begins."""
+        self._observe(self.sim.begin_step())
 
-    def _observe(self) -> None:
+    def _observe(self, began: bool) -> None:
+        """``alive`` and ``obs`` of the step begun (``began``: ``begin_step``'s answer)."""
         sim = self.sim
-        if sim.begin_step():
-            self.alive = _active_rows(sim.status)
+        if began:
+            self.alive = sim.sensed_robots
             self.obs = self.layout.build(sim.sensed)
         else:
             self.alive = np.arange(0)
@@ -172,48 +175,55 @@ class SwarmCore:
 
     # --- one step -----------------------------------------------------------------
 
-    def step(self, actions: np.ndarray, want_events: bool = True
+    def step(self, actions: np.ndarray, want_events: bool = True, checked: bool = False
              ) -> tuple[np.ndarray, list[list[dict]] | None]:
         """Advance one step with (M, 2) actions of ``alive`` in [-1, 1] (× ``max_speed``:
         target velocities; clipped). Returns the rewards (M,) and each robot's collision
         events of the step (None when the step had none, or not ``want_events``). A wrong
         shape or a non-finite action raises ValueError naming the robot, before anything
-        is stepped."""
+        is stepped. ``checked``: ``actions`` is known to be a float64 array of that shape
+        (the ParallelEnv built it)."""
         sim = self.sim
         robots = self.alive
         m = len(robots)
         if m == 0:
             raise ValueError("step: the episode has ended; call reset()")
-        a = np.asarray(actions)
-        if a.dtype.kind not in "fiu" or a.shape != (m, 2):
-            raise ValueError(f"actions: expected {m} × 2 real numbers (one (vx, vy) in "
-                             f"[-1, 1] per alive robot), found an array of shape {a.shape} "
-                             f"and dtype {a.dtype}")
-        if a.dtype != np.float64:
-            a = a.astype(np.float64)
+        a = actions
+        if not checked:
+            a = np.asarray(actions)
+            if a.dtype.kind not in "fiu" or a.shape != (m, 2):
+                raise ValueError(f"actions: expected {m} × 2 real numbers (one (vx, vy) in "
+                                 f"[-1, 1] per alive robot), found an array of shape "
+                                 f"{a.shape} and dtype {a.dtype}")
+            if a.dtype != np.float64:
+                a = a.astype(np.float64)
         tx, ty, radius = self._target_xyr
         command = np.empty((m, 2))
-        before = np.empty(m)
-        bad = _take_actions(a, self.max_speed, self._limit, sim.sensed.positions, tx, ty, radius,
-                            command, before)
+        work = np.zeros((3, m))  # before the step, the collision term, the rewards
+        before = work[0]
+        bad = take_actions(a, self.max_speed, self._limit, sim.sensed.positions, tx, ty,
+                           radius, command, before)
         if bad >= 0:
             raise ValueError(f"robot_{int(robots[bad])}: action "
                              f"{tuple(a[bad].tolist())} is not finite")
         collisions = sim.collisions
         n_events = len(collisions.events)
-        n_episodes = sum(collisions.episodes.values())
         self.policy.action = command
         self.policy.slow = bad == -2
         sim.step()
-        self._observe()
+        began = sim.begin_step()
+        episodes = events = per_robot = None
+        if len(collisions.events) > n_events:
+            episodes, events, per_robot = self._tally(robots, collisions.events[n_events:],
+                                                      self._episodes, want_events)
+            self._episodes = sum(collisions.episodes.values())
+        if began and self._settle(robots, work, episodes):
+            return work[2], per_robot
+        self._observe(began)
         after = np.empty(m)
         arrived = np.empty(m, np.bool_)
-        _after_step(sim.positions, sim.status, sim.arrival_step, robots, sim.steps, tx, ty,
-                    radius, after, arrived)
-        new = collisions.events[n_events:]
-        episodes = events = per_robot = None
-        if new:
-            episodes, events, per_robot = self._tally(robots, new, n_episodes, want_events)
+        after_step(sim.positions, sim.status, sim.arrival_step, robots, sim.steps, tx, ty,
+                   radius, after, arrived)
         fast = self._fast_reward
         rewards = None if fast is None else fast.compiled_sum(before, after, arrived, episodes)
         if rewards is None:
@@ -226,6 +236,28 @@ class SwarmCore:
                                   dt=self.scenario.dt)
             rewards = self._reward_of(outcome, m)
         return rewards, per_robot
+
+    def _settle(self, robots: np.ndarray, work: np.ndarray, episodes: np.ndarray | None
+                ) -> bool:
+        """The rewards of the step just made into ``work[2]``, and ``alive`` and ``obs`` of
+        the one begun, in one compiled call (:func:`~swarmphys.envs._kernels.settle`):
+        True when the reward and the observation are built-in terms only and every
+        reward is finite; else False, and nothing is set."""
+        fast, layout = self._fast_reward, self.layout
+        if fast is None or not layout.compiled:
+            return False
+        sim = self.sim
+        obs = sim.sensed
+        alive = sim.sensed_robots
+        if episodes is not None and episodes.any():
+            work[1] = fast.collision_term(episodes, len(robots))
+        out = np.empty((len(alive), layout.width), np.float32)
+        if settle(sim.positions, sim.status, sim.arrival_step, robots, sim.steps, self._xyr,
+                  work, fast.table, layout.codes, obs.readings, layout.inv_range,
+                  obs.positions, obs.leader, obs.has_leader, obs.velocities, out) >= 0:
+            return False
+        self.alive, self.obs = alive, out
+        return True
 
     def _tally(self, robots, new, n_episodes, want_events):
         """(M, 3) new collision episodes and contact begins of each robot, by category,
@@ -260,56 +292,6 @@ class SwarmCore:
         wall-time fields, so that it repeats bit for bit (the infos' copy)."""
         report = build_report(self.sim)
         return report if timing else deterministic_part(report)
-
-
-@njit(cache=True)
-def _take_actions(a, max_speed, limit, pos, tx, ty, radius, command, before):
-    """Into ``command``: each action clipped to [-1, 1] × ``max_speed`` (m/s); into
-    ``before``: each robot's distance to the target's edge (``max(0, |p − c| − r)``, m).
-    Returns the first row with a non-finite action (then nothing is valid); else −2 if
-    a command's speed exceeds ``limit`` (PolicyController clips it), −1 if none does.
-    ``math.hypot`` here is the C library's, as ``np.hypot``: the same decision."""
-    out = -1
-    for i in range(a.shape[0]):
-        x, y = a[i, 0], a[i, 1]
-        if not (math.isfinite(x) and math.isfinite(y)):
-            return i
-        vx = min(max(x, -1.0), 1.0) * max_speed
-        vy = min(max(y, -1.0), 1.0) * max_speed
-        command[i, 0] = vx
-        command[i, 1] = vy
-        if math.hypot(vx, vy) > limit:
-            out = -2
-        before[i] = max(math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
-    return out
-
-
-@njit(cache=True)
-def _after_step(pos, status, arrival_step, robots, steps, tx, ty, radius, after, arrived):
-    """Into ``arrived``: the robots that arrived in step ``steps``; into ``after``: their
-    distance to the target's edge, 0 once arrived (a removed robot has no position)."""
-    for k in range(robots.shape[0]):
-        i = robots[k]
-        arrived[k] = arrival_step[i] == steps
-        if arrived[k] or status[i] == ARRIVED:
-            after[k] = 0.0
-        else:
-            after[k] = max(math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
-
-
-@njit(cache=True)
-def _active_rows(status):
-    """``np.flatnonzero(status == ACTIVE)``: the robots still in the swarm."""
-    n = 0
-    for s in status:
-        n += s == ACTIVE
-    out = np.empty(n, np.int64)
-    k = 0
-    for i in range(status.shape[0]):
-        if status[i] == ACTIVE:
-            out[k] = i
-            k += 1
-    return out
 
 
 def _robot_of(other: str) -> int | None:

@@ -13,9 +13,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from swarmphys import Observations, Scenario
+
+from ._kernels import observe
 
 DEFAULT_OBSERVATION = ("lidar", "target", "leader", "velocity")
 
@@ -94,16 +95,23 @@ class ObservationLayout:
                                     for t, w in zip(self.terms, widths)])
 
         built_in = all(OBSERVATION_TERMS[n] is _BUILT_IN_TERMS.get(n) for n in names)
-        self._codes = np.array([_BUILT_IN.index(n) for n in names] if built_in else [],
-                               dtype=np.int64)
-        self._inv_range = 1.0 / scenario.robots.lidar.range
+        self.codes = np.array([_BUILT_IN.index(n) for n in names] if built_in else [],
+                              dtype=np.int64)
+        """The terms' codes for :func:`~swarmphys.envs._kernels.observe` (empty unless
+        every term is built-in)."""
+        self.inv_range = 1.0 / scenario.robots.lidar.range
+
+    @property
+    def compiled(self) -> bool:
+        """Every term is a built-in one: :meth:`build` is one compiled pass."""
+        return len(self.codes) > 0
 
     def build(self, obs: Observations) -> np.ndarray:
         """(M, width) float32, one row per robot of ``obs``."""
         out = np.empty((len(obs.positions), self.width), np.float32)
-        if len(self._codes):  # built-in terms only: one compiled pass, the same numbers
-            _build(self._codes, obs.readings, self._inv_range, obs.target, obs.positions,
-                   obs.leader, obs.has_leader, obs.velocities, out)
+        if len(self.codes):  # built-in terms only: one compiled pass, the same numbers
+            observe(self.codes, obs.readings, self.inv_range, obs.target, obs.positions,
+                    obs.leader, obs.has_leader, obs.velocities, out)
             return out
         for sl, term in zip(self.slices.values(), self.terms):
             out[:, sl] = term.fn(obs, self.scenario)
@@ -112,32 +120,3 @@ class ObservationLayout:
 
 _BUILT_IN = ("lidar", "target", "leader", "velocity")
 _BUILT_IN_TERMS = {n: OBSERVATION_TERMS[n] for n in _BUILT_IN}
-
-
-@njit(cache=True)
-def _build(codes, readings, inv_range, target, pos, leader, has_leader, vel, out):
-    """The built-in terms of :data:`_BUILT_IN` in the order of ``codes``, as the term
-    functions compute them (rounded to float32 at the end, as there)."""
-    for i in range(pos.shape[0]):
-        col = 0
-        for code in codes:
-            if code == 0:
-                for r in range(readings.shape[1]):
-                    out[i, col] = min(readings[i, r] * inv_range, 1.0)
-                    col += 1
-            elif code == 1:
-                out[i, col] = target[0] - pos[i, 0]
-                out[i, col + 1] = target[1] - pos[i, 1]
-                col += 2
-            elif code == 2:
-                if has_leader[i]:
-                    out[i, col] = leader[i, 0] - pos[i, 0]
-                    out[i, col + 1] = leader[i, 1] - pos[i, 1]
-                else:
-                    out[i, col] = 0.0
-                    out[i, col + 1] = 0.0
-                col += 2
-            else:
-                out[i, col] = vel[i, 0]
-                out[i, col + 1] = vel[i, 1]
-                col += 2

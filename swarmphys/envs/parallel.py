@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -79,8 +80,7 @@ class SwarmParallelEnv(ParallelEnv):
         self._renderer = Renderer(self.core.sim, render_mode, render_size)
         self._zero = np.zeros(lay.width, np.float32)
         self.agents: list[str] = []
-        self._acting: list[str] = []
-        """The agents whose robots act in the next step (``core.alive``), in order."""
+        self._act_as([])
 
     @property
     def scenario(self):
@@ -104,13 +104,23 @@ class SwarmParallelEnv(ParallelEnv):
         self.core.reset(seed)
         self._renderer.reset()
         alive = self.core.alive
-        self._acting = [self.possible_agents[i] for i in alive]
+        self._act_as([self.possible_agents[i] for i in alive])
         if self.core.keep_finished:
             self.agents = list(self.possible_agents) if len(alive) else []
         else:
             self.agents = list(self._acting)
         obs = self._observations()
         return obs, {a: {"status": self._status(self._index[a])} for a in self.agents}
+
+    def _act_as(self, acting: list[str]) -> None:
+        """Set the agents whose robots act in the next step (``core.alive``, in order),
+        with what the common step reuses: a getter of their actions (a tuple, whose
+        ``np.array`` is quicker than a list's) and an all-False dict of them, which
+        ``dict.copy`` clones faster than ``dict.fromkeys`` builds it."""
+        self._acting = acting
+        self._actions_of = itemgetter(*acting) if len(acting) > 1 else \
+            (lambda actions: tuple(actions[a] for a in acting))
+        self._all_false = dict.fromkeys(acting, False)
 
     def _observations(self) -> dict[str, np.ndarray]:
         out = dict(zip(self._acting, self.core.obs))
@@ -128,7 +138,7 @@ class SwarmParallelEnv(ParallelEnv):
             raise ValueError("step: no agent is alive; call reset()")
         acting = self._acting
         try:
-            rows = [actions[a] for a in acting]
+            rows = self._actions_of(actions)
         except (KeyError, TypeError, IndexError):
             rows = None
         if rows is None or len(actions) != len(acting):
@@ -144,7 +154,7 @@ class SwarmParallelEnv(ParallelEnv):
                 if shape != (2,):
                     raise ValueError(f"actions[{a!r}]: expected shape (2,), found {shape}")
             raise ValueError("actions: expected real numbers, (vx, vy) in [-1, 1] per agent")
-        rew, events = core.step(stacked)
+        rew, events = core.step(stacked, checked=True)
         if len(core.alive) == len(acting) and len(self.agents) == len(acting) \
                 and not core.sim.done:
             # Nobody finished: the agents stay, every one active (the common step).
@@ -153,7 +163,7 @@ class SwarmParallelEnv(ParallelEnv):
             else:
                 infos = {a: {"events": e, "status": "active"} for a, e in zip(acting, events)}
             out = (dict(zip(acting, core.obs)), dict(zip(acting, rew.tolist())),
-                   dict.fromkeys(acting, False), dict.fromkeys(acting, False), infos)
+                   self._all_false.copy(), self._all_false.copy(), infos)
         else:
             out = self._finish_step(acting, rew, events)
         if self.render_mode == "human":
@@ -213,7 +223,7 @@ class SwarmParallelEnv(ParallelEnv):
             for info in infos.values():
                 info["report"] = report
         self.agents = [a for a in self.agents if not (terms[a] or truncs[a])]
-        self._acting = [self.possible_agents[i] for i in core.alive]
+        self._act_as([self.possible_agents[i] for i in core.alive])
         return observations, rewards, terms, truncs, infos
 
     # --- global view ----------------------------------------------------------------

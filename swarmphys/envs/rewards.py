@@ -9,14 +9,14 @@ new collision episode of each category, plus 10 on arrival.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from ._kernels import reward_sum
 
 CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
 
@@ -121,27 +121,6 @@ def _compiled_terms(terms):
             np.array([getattr(p, "bonus", 0.0) for _, p in terms]), penalty)
 
 
-@njit(cache=True)
-def _compiled_sum(codes, weights, bonus, before, after, coll, arrived, out):
-    """``Σ_t weight_t · f_t`` per robot as :meth:`Reward.__call__` adds the arrays (from 0,
-    term by term): progress ``before − after``, collisions ``coll``, arrival
-    ``bonus · arrived``. Returns the first robot whose sum is not finite, else −1."""
-    for i in range(out.shape[0]):
-        total = 0.0
-        for k in range(codes.shape[0]):
-            c = codes[k]
-            if c == 0:
-                total += weights[k] * (before[i] - after[i])
-            elif c == 1:
-                total += weights[k] * coll[i]
-            else:
-                total += weights[k] * (bonus[k] * (1.0 if arrived[i] else 0.0))
-        out[i] = total
-        if not math.isfinite(total):
-            return i
-    return -1
-
-
 class Reward:
     """A weighted sum of reward terms, from ``{name: params}`` (empty: the default)."""
 
@@ -164,6 +143,10 @@ class Reward:
             self.terms.append((entry.fn, params))
         compiled = _compiled_terms(self.terms)
         self._codes, self._weights, self._bonus, self._penalty = compiled or (None,) * 4
+        self.table = None if compiled is None else \
+            np.stack([self._codes.astype(float), self._weights, self._bonus])
+        """(3, terms): the codes, weights and bonuses of a compiled reward as rows, for
+        :func:`~swarmphys.envs._kernels.settle`; None unless :attr:`compiled`."""
 
     @property
     def compiled(self) -> bool:
@@ -179,16 +162,18 @@ class Reward:
         built-in or a sum is not finite."""
         if self._codes is None:
             return None
-        m = len(before)
-        if episodes is None or not episodes.any():
-            coll = np.zeros(m)
-        else:
-            coll = -(episodes @ self._penalty)
-        out = np.empty(m)
-        if _compiled_sum(self._codes, self._weights, self._bonus, before, after, coll,
-                         arrived, out) >= 0:
+        out = np.empty(len(before))
+        if reward_sum(self._codes, self._weights, self._bonus, before, after,
+                      self.collision_term(episodes, len(before)), arrived, out) >= 0:
             return None
         return out
+
+    def collision_term(self, episodes: np.ndarray | None, m: int) -> np.ndarray:
+        """(m,) the collisions term before its weight, as :func:`collisions` computes it
+        (``episodes``: None when the step had no collision)."""
+        if episodes is None or not episodes.any():
+            return np.zeros(m)
+        return -(episodes @ self._penalty)
 
     def __call__(self, outcome: StepOutcome) -> np.ndarray:
         total = np.zeros(len(outcome.robots))

@@ -389,10 +389,11 @@ def test_compiled_observation_equals_the_term_functions():
         env.step({a: np.array([0.8, -0.3]) for a in env.agents})
     sensed = env.sim.sensed
     layout = ObservationLayout(["velocity", "lidar", "leader", "target"], sc)
-    assert len(layout._codes)  # the compiled path
+    assert layout.compiled
     by_terms = np.concatenate([OBSERVATION_TERMS[n].fn(sensed, sc).astype(np.float32)
                                for n in layout.names], axis=1)
     assert layout.build(sensed).tobytes() == by_terms.tobytes()
+    assert env.core.obs.tobytes() == by_terms.tobytes()  # the step's own (kernels.settle)
 
 
 def test_bench_section_env_overhead_runs_and_follows_the_simulation():

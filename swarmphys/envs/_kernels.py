@@ -1,0 +1,125 @@
+"""The environments' compiled passes, in one module so that numba's cache, which is
+kept per source file, never runs :func:`settle` with a stale copy of a pass it calls.
+
+Each pass computes what the numpy or Python it replaces computes, operation for
+operation (never ``fastmath``), so the environments' numbers keep their bits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from swarmphys import Status
+
+ARRIVED = int(Status.ARRIVED)
+
+
+@njit(cache=True)
+def take_actions(a, max_speed, limit, pos, tx, ty, radius, command, before):
+    """Into ``command``: each action clipped to [-1, 1] × ``max_speed`` (m/s); into
+    ``before`` (row 0 of a step's work array): each robot's distance to the target's
+    edge (``max(0, |p − c| − r)``, m). Returns the first row with a non-finite action
+    (then nothing is valid); else −2 if a command's speed exceeds ``limit``
+    (PolicyController clips it), −1 if none does. ``math.hypot`` here is the C
+    library's, as ``np.hypot``: the same decision."""
+    out = -1
+    for i in range(a.shape[0]):
+        x, y = a[i, 0], a[i, 1]
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return i
+        vx = min(max(x, -1.0), 1.0) * max_speed
+        vy = min(max(y, -1.0), 1.0) * max_speed
+        command[i, 0] = vx
+        command[i, 1] = vy
+        if math.hypot(vx, vy) > limit:
+            out = -2
+        before[i] = max(math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
+    return out
+
+
+@njit(cache=True)
+def after_step(pos, status, arrival_step, robots, steps, tx, ty, radius, after, arrived):
+    """Into ``arrived``: the robots that arrived in step ``steps``; into ``after``: their
+    distance to the target's edge, 0 once arrived (a removed robot has no position)."""
+    for k in range(robots.shape[0]):
+        i = robots[k]
+        arrived[k] = arrival_step[i] == steps
+        if arrived[k] or status[i] == ARRIVED:
+            after[k] = 0.0
+        else:
+            after[k] = max(math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
+
+
+@njit(cache=True)
+def reward_sum(codes, weights, bonus, before, after, coll, arrived, out):
+    """``Σ_t weight_t · f_t`` per robot as :meth:`Reward.__call__` adds the arrays (from 0,
+    term by term): progress ``before − after``, collisions ``coll``, arrival
+    ``bonus · arrived``. Returns the first robot whose sum is not finite, else −1."""
+    for i in range(out.shape[0]):
+        total = 0.0
+        for k in range(codes.shape[0]):
+            c = codes[k]
+            if c == 0:
+                total += weights[k] * (before[i] - after[i])
+            elif c == 1:
+                total += weights[k] * coll[i]
+            else:
+                total += weights[k] * (bonus[k] * (1.0 if arrived[i] else 0.0))
+        out[i] = total
+        if not math.isfinite(total):
+            return i
+    return -1
+
+
+@njit(cache=True)
+def observe(codes, readings, inv_range, target, pos, leader, has_leader, vel, out):
+    """The built-in observation terms (lidar 0, target 1, leader 2, velocity 3) in the
+    order of ``codes``, as the term functions compute them (rounded to float32 at the
+    end, as there)."""
+    for i in range(pos.shape[0]):
+        col = 0
+        for code in codes:
+            if code == 0:
+                for r in range(readings.shape[1]):
+                    out[i, col] = min(readings[i, r] * inv_range, 1.0)
+                    col += 1
+            elif code == 1:
+                out[i, col] = target[0] - pos[i, 0]
+                out[i, col + 1] = target[1] - pos[i, 1]
+                col += 2
+            elif code == 2:
+                if has_leader[i]:
+                    out[i, col] = leader[i, 0] - pos[i, 0]
+                    out[i, col + 1] = leader[i, 1] - pos[i, 1]
+                else:
+                    out[i, col] = 0.0
+                    out[i, col + 1] = 0.0
+                col += 2
+            else:
+                out[i, col] = vel[i, 0]
+                out[i, col + 1] = vel[i, 1]
+                col += 2
+
+
+@njit(cache=True)
+def settle(pos, status, arrival_step, robots, steps, xyr, work, terms, codes, readings,
+           inv_range, opos, leader, has_leader, vel, obs):
+    """The end of an environment's step in one call (a numba call costs about as much
+    per array argument as these passes on nine robots): :func:`after_step` (``xyr``:
+    the target's centre and radius), :func:`reward_sum` (``work``: (3, M) the distances
+    before the step, the collision term and, written here, the rewards; ``terms``: the
+    reward's codes, weights and bonuses as rows) and :func:`observe` of the next step
+    into ``obs`` (the target is the scenario's, ``xyr[:2]``). Returns what
+    :func:`reward_sum` returns."""
+    m = robots.shape[0]
+    after = np.empty(m)
+    arrived = np.empty(m, np.bool_)
+    after_step(pos, status, arrival_step, robots, steps, xyr[0], xyr[1], xyr[2], after,
+               arrived)
+    bad = reward_sum(terms[0].astype(np.int64), terms[1], terms[2], work[0], after, work[1],
+                     arrived, work[2])
+    observe(codes, readings, inv_range, xyr, opos, leader, has_leader, vel, obs)
+    return bad
