@@ -14,7 +14,7 @@ from swarmphys.core.controller import Controller, clip_speed
 from swarmphys.errors import ScenarioError
 from swarmphys.output.report import build_report, deterministic_part
 
-from ._kernels import after_step, settle, take_actions
+from ._kernels import after_step, settle, settle_constants, take_actions
 from .observations import DEFAULT_OBSERVATION, ObservationLayout
 from .rewards import CATEGORIES, Reward, StepOutcome
 
@@ -113,7 +113,13 @@ class SwarmCore:
         self._radius = sc.target.radius
         self._limit = self.max_speed * (1.0 + CLIP_TOLERANCE)
         self._target_xyr = (float(self._target[0]), float(self._target[1]), float(self._radius))
-        self._xyr = np.array(self._target_xyr)
+        fast = self._fast_reward
+        self._settle_consts = settle_constants(
+            self._target_xyr, self.layout.inv_range, fast.table, self.layout.codes
+        ) if fast is not None and self.layout.compiled else None
+        """:func:`~swarmphys.envs._kernels.settle`'s constants; None when the reward or
+        the observation has a term that is not built-in (then the step takes the passes
+        one by one, and the reward function its StepOutcome)."""
         self.policy = PolicyController(sc, self.residual)
         self.sim = Simulation(sc, controller=lambda s: self._bind(s))
         self._seed: int | None = None
@@ -200,9 +206,8 @@ class SwarmCore:
         tx, ty, radius = self._target_xyr
         command = np.empty((m, 2))
         work = np.zeros((3, m))  # before the step, the collision term, the rewards
-        before = work[0]
         bad = take_actions(a, self.max_speed, self._limit, sim.sensed.positions, tx, ty,
-                           radius, command, before)
+                           radius, command, work)
         if bad >= 0:
             raise ValueError(f"robot_{int(robots[bad])}: action "
                              f"{tuple(a[bad].tolist())} is not finite")
@@ -220,6 +225,7 @@ class SwarmCore:
         if began and self._settle(robots, work, episodes):
             return work[2], per_robot
         self._observe(began)
+        before = work[0]
         after = np.empty(m)
         arrived = np.empty(m, np.bool_)
         after_step(sim.positions, sim.status, sim.arrival_step, robots, sim.steps, tx, ty,
@@ -243,18 +249,18 @@ class SwarmCore:
         the one begun, in one compiled call (:func:`~swarmphys.envs._kernels.settle`):
         True when the reward and the observation are built-in terms only and every
         reward is finite; else False, and nothing is set."""
-        fast, layout = self._fast_reward, self.layout
-        if fast is None or not layout.compiled:
+        consts = self._settle_consts
+        if consts is None:
             return False
         sim = self.sim
         obs = sim.sensed
         alive = sim.sensed_robots
         if episodes is not None and episodes.any():
-            work[1] = fast.collision_term(episodes, len(robots))
-        out = np.empty((len(alive), layout.width), np.float32)
-        if settle(sim.positions, sim.status, sim.arrival_step, robots, sim.steps, self._xyr,
-                  work, fast.table, layout.codes, obs.readings, layout.inv_range,
-                  obs.positions, obs.leader, obs.has_leader, obs.velocities, out) >= 0:
+            work[1] = self._fast_reward.collision_term(episodes, len(robots))
+        out = np.empty((len(alive), self.layout.width), np.float32)
+        if settle(sim.positions, sim.status, sim.arrival_step, robots, sim.steps, consts,
+                  work, obs.readings, obs.positions, obs.leader, obs.has_leader,
+                  obs.velocities, out) >= 0:
             return False
         self.alive, self.obs = alive, out
         return True

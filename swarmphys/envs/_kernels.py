@@ -18,13 +18,13 @@ ARRIVED = int(Status.ARRIVED)
 
 
 @njit(cache=True)
-def take_actions(a, max_speed, limit, pos, tx, ty, radius, command, before):
+def take_actions(a, max_speed, limit, pos, tx, ty, radius, command, work):
     """Into ``command``: each action clipped to [-1, 1] × ``max_speed`` (m/s); into
-    ``before`` (row 0 of a step's work array): each robot's distance to the target's
-    edge (``max(0, |p − c| − r)``, m). Returns the first row with a non-finite action
-    (then nothing is valid); else −2 if a command's speed exceeds ``limit``
-    (PolicyController clips it), −1 if none does. ``math.hypot`` here is the C
-    library's, as ``np.hypot``: the same decision."""
+    ``work[0]`` (see :func:`settle`): each robot's distance to the target's edge
+    (``max(0, |p − c| − r)``, m). Returns the first row with a non-finite action (then
+    nothing is valid); else −2 if a command's speed exceeds ``limit`` (PolicyController
+    clips it), −1 if none does. ``math.hypot`` here is the C library's, as
+    ``np.hypot``: the same decision."""
     out = -1
     for i in range(a.shape[0]):
         x, y = a[i, 0], a[i, 1]
@@ -36,7 +36,7 @@ def take_actions(a, max_speed, limit, pos, tx, ty, radius, command, before):
         command[i, 1] = vy
         if math.hypot(vx, vy) > limit:
             out = -2
-        before[i] = max(math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
+        work[0, i] = max(math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
     return out
 
 
@@ -104,22 +104,33 @@ def observe(codes, readings, inv_range, target, pos, leader, has_leader, vel, ou
                 col += 2
 
 
+def settle_constants(xyr, inv_range: float, terms, codes) -> np.ndarray:
+    """The constants of :func:`settle` as one array (a numba call costs per array
+    argument): the target's centre and radius ``xyr``, ``1 / lidar.range``, the number
+    of reward terms, their codes, weights and bonuses (``terms``, (3, k)), then the
+    observation's term codes."""
+    return np.concatenate([xyr, [inv_range, terms.shape[1]], terms.ravel(),
+                           np.asarray(codes, float)])
+
+
 @njit(cache=True)
-def settle(pos, status, arrival_step, robots, steps, xyr, work, terms, codes, readings,
-           inv_range, opos, leader, has_leader, vel, obs):
+def settle(pos, status, arrival_step, robots, steps, consts, work, readings, opos, leader,
+           has_leader, vel, obs):
     """The end of an environment's step in one call (a numba call costs about as much
-    per array argument as these passes on nine robots): :func:`after_step` (``xyr``:
-    the target's centre and radius), :func:`reward_sum` (``work``: (3, M) the distances
-    before the step, the collision term and, written here, the rewards; ``terms``: the
-    reward's codes, weights and bonuses as rows) and :func:`observe` of the next step
-    into ``obs`` (the target is the scenario's, ``xyr[:2]``). Returns what
-    :func:`reward_sum` returns."""
+    per array argument as these passes on nine robots): :func:`after_step`,
+    :func:`reward_sum` (``work``: (3, M) the distances before the step, the collision
+    term and, written here, the rewards) and :func:`observe` of the next step into
+    ``obs`` (the target is the scenario's); ``consts`` as :func:`settle_constants`
+    packs them. Returns what :func:`reward_sum` returns."""
     m = robots.shape[0]
+    k = int(consts[4])
+    terms = consts[5:5 + 3 * k].reshape(3, k)
+    codes = consts[5 + 3 * k:].astype(np.int64)
     after = np.empty(m)
     arrived = np.empty(m, np.bool_)
-    after_step(pos, status, arrival_step, robots, steps, xyr[0], xyr[1], xyr[2], after,
-               arrived)
+    after_step(pos, status, arrival_step, robots, steps, consts[0], consts[1], consts[2],
+               after, arrived)
     bad = reward_sum(terms[0].astype(np.int64), terms[1], terms[2], work[0], after, work[1],
                      arrived, work[2])
-    observe(codes, readings, inv_range, xyr, opos, leader, has_leader, vel, obs)
+    observe(codes, readings, consts[3], consts[:2], opos, leader, has_leader, vel, obs)
     return bad

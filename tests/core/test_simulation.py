@@ -338,3 +338,21 @@ def test_a_swarm_the_faults_empty_ends_before_its_physics():
     assert [p for _, p in log.heard[-3:]] == ["begin", "faults", "end"]
     assert len(sim.trajectory.positions) == 4
     assert np.isnan(sim.world.positions()).all()
+
+
+@pytest.mark.parametrize("lidar", ["fast", "segment"])  # the small-swarm step, the general
+def test_sensed_robots_are_the_rows_of_sensed_the_active_robots_at_the_steps_start(lidar):
+    from scenario_helpers import scenario
+
+    sc = scenario(robots=explicit((1.0, 1.0), (3.0, 1.0), (1.0, 1.5)), behaviors={},
+                  target={"center": [3.0, 1.0], "radius": 0.2, "on_arrival": "remove"})
+    sim = Simulation(sc, lidar=lidar)
+    assert (sim.small is not None) == (lidar == "fast")
+    assert sim.sensed_robots is None                   # no step begun
+    sim.begin_step()
+    assert sim.sensed_robots.tolist() == [0, 1, 2]
+    sim.step()                                         # robot 1 starts inside: it arrives
+    assert sim.sensed_robots is None and sim.status[1] == Status.ARRIVED
+    sim.begin_step()
+    assert sim.sensed_robots.tolist() == [0, 2]
+    assert sim.sensed.positions.tolist() == [[1.0, 1.0], [1.0, 1.5]]
