@@ -81,7 +81,7 @@ def run(args) -> int:
             _check(pipeline, folder, f"swarmphys reproduce --out {args.out}"
                                      + (" --model both" if model else ""))
         return 0
-    check_at_least(("--seeds", args.seeds, 1))
+    check_at_least(("--seeds", args.seeds, 1), ("--jobs", args.jobs, 1))
     check_folder(args.out, "--out")
     if args.calibrated and args.scenario:
         raise UsageError("--calibrated and --scenario: give one (--calibrated picks each "

@@ -7,6 +7,7 @@ import shlex
 import sys
 
 from ..errors import UsageError
+from .common import check_at_least
 
 
 def add_parser(sub) -> None:
@@ -75,6 +76,7 @@ def resume_command(args) -> str:
 def run(args) -> int:
     from ..experiments.sweep import SweepFailed, SweepInterrupted, run_sweep
 
+    check_at_least(("--seeds", args.seeds, 1), ("--jobs", args.jobs, 1))
     params: dict[str, list] = {}
     for text in args.params:
         key, values = parse_param(text)

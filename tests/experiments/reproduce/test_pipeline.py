@@ -228,3 +228,17 @@ def test_calibrated_and_scenario_together_exit_2(tmp_path, capsys):
                  "paper/square9", *GRID]) == 2
     assert "--calibrated and --scenario" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("command, option", [
+    (["reproduce", "--w1", "0.5", "--w2", "0.3", "--quiet"], "--jobs"),
+    (["reproduce", "--w1", "0.5", "--w2", "0.3", "--quiet"], "--seeds"),
+    (["sweep", "square9", "--param", "behaviors.move_to_goal.weight=0.1,0.2"], "--jobs"),
+    (["sweep", "square9", "--param", "behaviors.move_to_goal.weight=0.1,0.2"], "--seeds"),
+])
+def test_zero_jobs_or_seeds_are_refused_before_anything_is_written(tmp_path, cli, command,
+                                                                   option):
+    out = tmp_path / ("results.csv" if command[0] == "sweep" else "repro")
+    code, _, err = cli(*command, option, "0", "--out", out)
+    assert code == 2 and f"{option} 0: expected at least 1" in err
+    assert err.count("\n") == 1 and not out.exists()
