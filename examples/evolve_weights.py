@@ -1,9 +1,20 @@
-"""Tune the paper's weights and gain (w1, w2, avoidance gain) with CMA-ES, through the
-learning environment, on the paper's square9, and compare with the paper's best Table 1
-cell on fresh seeds (docs/guide/learning.md).
+"""Evolve a controller for the paper's square9 with CMA-ES, through the learning
+environment, and compare it with the paper's best Table 1 cell on fresh seeds
+(docs/guide/learning.md).
 
     pip install 'swarmphys[rl,plot]'
-    python examples/evolve_weights.py --jobs 2 --budget-minutes 25
+    python examples/evolve_weights.py --jobs 2 --budget-minutes 22
+
+Two families of controllers (``--family``):
+
+- ``linear`` (the default): the best Table 1 cell's controller (eq. 4) plus a learned
+  residual, ``action = clip(builtin / max_speed + tanh(W·φ + b))`` with φ the robot's
+  observation (lidar proximities 1 − reading / range, target − position and
+  leader − position in m, velocity in m/s): 2 × 18 + 2 = 38 numbers, from 0 (the
+  cell itself).
+- ``weights``: the paper's controller with every knob the scenario's behaviors have:
+  w1 and the avoidance gain, w2 and the goal speed, the keep-distance weight w3 and
+  its gain (eq. 2; the paper switches it off), and a top speed of the command.
 
 The score of an episode is ``arrived − collision_episodes − left_behind``: +1 for each
 robot that reached the target, −1 for each collision episode (every category), −1 for
@@ -15,8 +26,8 @@ A policy's score is its mean over seeds.
 The protocol is hard on the example: the paper's best Table 1 cells (most arrivals; or
 every cell, ``--cells all``) are scored on the *test* seeds and the best of them is the
 baseline (chosen on the test seeds: an optimistic baseline);
-CMA-ES only sees the *training* seeds; the tuned parameters are then scored on the same
-test seeds, and the comparison is paired seed by seed.
+CMA-ES only sees the *training* seeds; the evolved controller is then scored on the
+same test seeds, and the comparison is paired seed by seed.
 """
 
 from __future__ import annotations
@@ -25,28 +36,142 @@ import argparse
 import json
 import math
 import time
+from dataclasses import dataclass, field
+from typing import Any
 
 import cma
 import numpy as np
 
-from swarmphys import load_scenario
-from swarmphys.envs import BehaviorPolicy, evaluate_population
+from swarmphys import load_scenario, scenario_from_data
+from swarmphys.core.controller import Controller
+from swarmphys.envs import evaluate_population
 from swarmphys.experiments.reproduce.paper import TABLE_1
 
 SCENARIO = "paper/square9"
-LOW = np.array([0.01, 0.01, 1e-5])
-"""Lower bounds of (w1, w2, gain m²/s); the search runs on log10 of them."""
-HIGH = np.array([10.0, 10.0, 0.1])
 TEST_SEED0 = 1000
 """Test seeds are TEST_SEED0, TEST_SEED0 + 1, …; training seeds 0, 1, …: disjoint."""
 
+KNOBS = [  # (name, lower bound, upper bound); the weights family searches log10 of them
+    ("w1", 0.01, 10.0),                 # avoid_collision.weight
+    ("gain", 1e-5, 0.1),                # avoid_collision.gain, m²/s: |V| = gain / d
+    ("w2", 0.01, 10.0),                 # move_to_goal.weight
+    ("speed", 0.01, 1.0),               # move_to_goal.speed, m/s
+    ("w3", 1e-3, 10.0),                 # keep_distance.weight (eq. 2)
+    ("keep_gain", 0.01, 10.0),          # keep_distance.gain, 1/s
+    ("top_speed", 0.01, 0.3),           # the command's top speed, m/s (≤ robots.max_speed)
+]
+LINEAR_BOUND = 5.0
+"""|W|, |b| ≤ this in the linear family (tanh saturates well before)."""
 
-def policy(sc, w1: float, w2: float, gain: float) -> BehaviorPolicy:
-    """The scenario's controller (eq. 4) with weights w1, w2 and avoidance gain (m²/s)."""
+
+@dataclass
+class Policy:
+    """The behavior-based controller (eq. 1/4) with ``behaviors`` and a top speed, plus
+    an optional linear residual ``tanh(W·φ + b)``, as an env policy (actions in units
+    of the scenario's ``max_speed``). Picklable, for worker processes."""
+
+    behaviors: dict[str, dict[str, Any]]
+    max_speed: float
+    top_speed: float
+    W: np.ndarray | None = None
+    b: np.ndarray | None = None
+    _controller: Any = field(default=None, repr=False)
+
+    def __call__(self, obs: np.ndarray, sensed) -> np.ndarray:
+        if self._controller is None:
+            self._controller = Controller(scenario_from_data(
+                {"behaviors": self.behaviors, "robots": {"max_speed": self.top_speed}}))
+        a = self._controller.command(sensed) / self.max_speed
+        if self.W is not None:
+            a = a + np.tanh(features(obs) @ self.W.T + self.b)
+            limit = self.top_speed / self.max_speed
+            norm = np.hypot(a[:, 0], a[:, 1])[:, None]
+            a = np.where(norm > limit, a * (limit / np.maximum(norm, 1e-300)), a)
+        return a
+
+    def __getstate__(self):
+        return {**self.__dict__, "_controller": None}
+
+
+def features(obs: np.ndarray) -> np.ndarray:
+    """φ of the env's default observation (lidar R, target 2, leader 2, velocity 2): the
+    lidar as proximities, 1 − reading / range (0 = nothing in range, so a ray that sees
+    nothing adds nothing), the rest as the env gives it (m, m/s)."""
+    phi = np.asarray(obs, dtype=np.float64).copy()
+    rays = phi.shape[1] - 6
+    phi[:, :rays] = 1.0 - phi[:, :rays]
+    return phi
+
+
+def cell_behaviors(sc, w1: float, w2: float) -> dict[str, dict[str, Any]]:
+    """The scenario's behaviors with Table 1's w1 and w2 (the scenario's gain, speed)."""
     b = {name: dict(p) for name, p in sc.behaviors.items()}
-    b["avoid_collision"].update(weight=float(w1), gain=float(gain))
-    b["move_to_goal"].update(weight=float(w2))
-    return BehaviorPolicy(b, sc.robots.max_speed)
+    b["avoid_collision"]["weight"] = float(w1)
+    b["move_to_goal"]["weight"] = float(w2)
+    return b
+
+
+class Weights:
+    """Family ``weights``: x = log10 of the :data:`KNOBS`."""
+
+    name = "weights"
+
+    def __init__(self, sc, cell: dict) -> None:
+        self.sc = sc
+        self.low = np.log10([k[1] for k in KNOBS])
+        self.high = np.log10([k[2] for k in KNOBS])
+        b = sc.behaviors
+        self.start = np.log10([cell["w1"], b["avoid_collision"]["gain"], cell["w2"],
+                               b["move_to_goal"]["speed"], 1e-3, 1.0,
+                               sc.robots.max_speed])
+        self.sigma = 0.5
+
+    def params(self, x) -> dict[str, float]:
+        v = 10.0 ** np.clip(np.asarray(x, float), self.low, self.high)
+        return {k[0]: float(p) for k, p in zip(KNOBS, v)}
+
+    def policy(self, x) -> Policy:
+        p = self.params(x)
+        b = {name: dict(q) for name, q in self.sc.behaviors.items()}
+        b["avoid_collision"].update(weight=p["w1"], gain=p["gain"])
+        b["move_to_goal"].update(weight=p["w2"], speed=p["speed"])
+        b["keep_distance"] = {"weight": p["w3"], "gain": p["keep_gain"]}
+        return Policy(b, self.sc.robots.max_speed, p["top_speed"])
+
+    def describe(self, x) -> str:
+        return " ".join(f"{k}={v:.3g}" for k, v in self.params(x).items())
+
+
+class Linear:
+    """Family ``linear``: x = (W row by row, b), 2 × (K + 1) numbers; 0 is the cell."""
+
+    name = "linear"
+
+    def __init__(self, sc, cell: dict) -> None:
+        self.sc, self.cell = sc, cell
+        self.k = sc.robots.lidar.rays + 6
+        n = 2 * (self.k + 1)
+        self.low, self.high = np.full(n, -LINEAR_BOUND), np.full(n, LINEAR_BOUND)
+        self.start = np.zeros(n)
+        self.sigma = 0.5
+
+    def params(self, x) -> dict[str, list]:
+        x = np.clip(np.asarray(x, float), self.low, self.high)
+        w = x[:2 * self.k].reshape(2, self.k)
+        return {"W": w.tolist(), "b": x[2 * self.k:].tolist()}
+
+    def policy(self, x) -> Policy:
+        p = self.params(x)
+        ms = self.sc.robots.max_speed
+        return Policy(cell_behaviors(self.sc, self.cell["w1"], self.cell["w2"]), ms, ms,
+                      np.array(p["W"]), np.array(p["b"]))
+
+    def describe(self, x) -> str:
+        x = np.asarray(x, float)
+        return f"|W|={np.abs(x[:2 * self.k]).max():.2f} max, b=({x[-2]:+.2f}, {x[-1]:+.2f})"
+
+
+FAMILIES = {"linear": Linear, "weights": Weights}
 
 
 def episode_scores(df):
@@ -54,12 +179,13 @@ def episode_scores(df):
     return df["arrived"] - df["collision_episodes"] - df["active"]
 
 
-def score_all(sc, params: list, seeds: list[int], jobs: int) -> list[dict]:
-    """Each parameter triple's mean score over ``seeds`` and its details, in one sweep."""
-    df = evaluate_population([policy(sc, *p) for p in params], sc, seeds, jobs=jobs)
+def score_all(sc, policies: list, seeds: list[int], jobs: int,
+              max_steps: int | None = None) -> list[dict]:
+    """Each policy's mean score over ``seeds`` and its details, in one sweep."""
+    df = evaluate_population(policies, sc, seeds, jobs=jobs, max_steps=max_steps)
     df = df.assign(score=episode_scores(df))
     out = []
-    for k in range(len(params)):
+    for k in range(len(policies)):
         d = df[df["policy"] == k]
         out.append({"score": float(d["score"].mean()),
                     "sd": float(d["score"].std(ddof=1)) if len(d) > 1 else 0.0,
@@ -73,10 +199,6 @@ def score_all(sc, params: list, seeds: list[int], jobs: int) -> list[dict]:
     return out
 
 
-def from_x(x) -> np.ndarray:
-    return np.clip(10.0 ** np.asarray(x), LOW, HIGH)
-
-
 def paired(a: list[int], b: list[int]) -> dict:
     """Mean and standard error of the per-seed differences a − b, and wins/ties/losses."""
     d = np.asarray(a, float) - np.asarray(b, float)
@@ -87,75 +209,102 @@ def paired(a: list[int], b: list[int]) -> dict:
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--generations", type=int, default=8, help="at most this many")
-    ap.add_argument("--popsize", type=int, default=6)
+    ap.add_argument("--family", choices=sorted(FAMILIES), default="linear",
+                    help="what CMA-ES tunes (see the module's docstring)")
+    ap.add_argument("--generations", type=int, default=100, help="at most this many")
+    ap.add_argument("--popsize", type=int, default=0,
+                    help="candidates per generation (0: CMA-ES's default, 4 + 3 ln n)")
     ap.add_argument("--train-seeds", type=int, default=4)
-    ap.add_argument("--test-seeds", type=int, default=20)
+    ap.add_argument("--train-max-steps", type=int, default=0,
+                    help="cut training episodes at this many steps (0: the scenario's "
+                         "8000; the linear family's default is 2000)")
+    ap.add_argument("--test-seeds", type=int, default=40)
     ap.add_argument("--jobs", type=int, default=2, help="worker processes (≤ 2 advised)")
     ap.add_argument("--cells", choices=("best", "all"), default="best",
                     help="baseline candidates: the Table 1 cells with the most arrivals in "
                          "the paper (7 of 9: w1 0.6 and 0.8, w2 0.1), or all 16")
-    ap.add_argument("--budget-minutes", type=float, default=20.0,
+    ap.add_argument("--budget-minutes", type=float, default=22.0,
                     help="start no CMA-ES generation after this many minutes of wall time")
+    ap.add_argument("--max-steps", type=int, default=0,
+                    help="cut every episode at this many steps (0: the scenario's 8000; "
+                         "for a quick try only, the documented run keeps the scenario's)")
     ap.add_argument("--plot", default="docs/assets/evolve_weights.png")
     ap.add_argument("--json", default=None, help="write the numbers here")
     args = ap.parse_args(argv)
-    for name in ("generations", "popsize", "train_seeds", "test_seeds", "jobs"):
-        if getattr(args, name) < (2 if name in ("popsize", "test_seeds") else 1):
+    for name in ("generations", "train_seeds", "test_seeds", "jobs"):
+        if getattr(args, name) < (2 if name == "test_seeds" else 1):
             ap.error(f"--{name.replace('_', '-')} is too small: {getattr(args, name)}")
+    if args.popsize == 1 or args.popsize < 0:
+        ap.error(f"--popsize is too small: {args.popsize}")
+    for name in ("train_max_steps", "max_steps"):
+        if getattr(args, name) < 0:
+            ap.error(f"--{name.replace('_', '-')} is negative: {getattr(args, name)}")
     sc = load_scenario(SCENARIO)
-    gain0 = sc.behaviors["avoid_collision"]["gain"]
+    if args.max_steps:
+        sc = scenario_from_data(sc.to_data(), seed=sc.seed,
+                                overrides=[f"max_steps={args.max_steps}"])
+    train_cap = args.train_max_steps or (2000 if args.family == "linear" else None)
+    if train_cap is not None:
+        train_cap = min(train_cap, sc.max_steps)
+    ms = sc.robots.max_speed
     train = list(range(args.train_seeds))
     test = list(range(TEST_SEED0, TEST_SEED0 + args.test_seeds))
     t0 = time.perf_counter()
 
     rows = TABLE_1 if args.cells == "all" else \
         [r for r in TABLE_1 if r.arrived == max(t.arrived for t in TABLE_1)]
-    grid = [(row.w1, row.w2, gain0) for row in rows]
-    scored = score_all(sc, grid + [(0.0, 0.0, gain0)], test, args.jobs)
+    grid = [Policy(cell_behaviors(sc, r.w1, r.w2), ms, ms) for r in rows]
+    scored = score_all(sc, grid + [Policy(cell_behaviors(sc, 0.0, 0.0), ms, ms)], test,
+                       args.jobs)
     still = scored.pop()  # w1 = w2 = 0: a swarm that stands still
-    cells = [{"w1": w1, "w2": w2, "gain": g, **r} for (w1, w2, g), r in zip(grid, scored)]
+    gain0 = sc.behaviors["avoid_collision"]["gain"]
+    cells = [{"w1": r.w1, "w2": r.w2, "gain": gain0, **s} for r, s in zip(rows, scored)]
     for c in cells:
         print(f"Table 1 w1={c['w1']:g} w2={c['w2']:g}: {c['score']:+.2f} ± {c['sd']:.2f} "
               f"on the test seeds", flush=True)
     print(f"standing still: {still['score']:+.2f}", flush=True)
     best_cell = max(cells, key=lambda c: c["score"])
 
-    start = np.log10([best_cell["w1"], best_cell["w2"], gain0])
-    es = cma.CMAEvolutionStrategy(start, 0.5, {
-        "popsize": args.popsize, "seed": 1, "verbose": -9,
-        "bounds": [np.log10(LOW).tolist(), np.log10(HIGH).tolist()]})
+    fam = FAMILIES[args.family](sc, best_cell)
+    opts = {"seed": 1, "verbose": -9, "bounds": [fam.low.tolist(), fam.high.tolist()]}
+    if args.popsize:
+        opts["popsize"] = args.popsize
+    es = cma.CMAEvolutionStrategy(fam.start, fam.sigma, opts)
     curve = []
     best_seen = (-math.inf, None)
+    episodes = 0
     for g in range(args.generations):
         if time.perf_counter() - t0 > 60 * args.budget_minutes:
             print(f"budget of {args.budget_minutes:g} min reached after {g} generations")
             break
         xs = es.ask()
-        fits = [r["score"] for r in score_all(sc, [from_x(x) for x in xs], train, args.jobs)]
+        fits = [r["score"] for r in score_all(sc, [fam.policy(x) for x in xs], train,
+                                              args.jobs, train_cap)]
+        episodes += len(xs) * len(train)
         es.tell(xs, [-f for f in fits])
         k = int(np.argmax(fits))
         if fits[k] > best_seen[0]:
-            best_seen = (fits[k], from_x(xs[k]))
-        m = from_x(es.result.xfavorite)
+            best_seen = (fits[k], np.array(xs[k]))
         curve.append({"generation": g + 1, "best": max(fits), "mean": float(np.mean(fits)),
-                      "episodes": (g + 1) * args.popsize * len(train),
-                      "w1": float(m[0]), "w2": float(m[1]), "gain": float(m[2]),
-                      "minutes": (time.perf_counter() - t0) / 60})
+                      "episodes": episodes, "minutes": (time.perf_counter() - t0) / 60,
+                      "distribution_mean": fam.params(es.result.xfavorite)})
         print(f"generation {g + 1}: best {max(fits):+.2f}, mean {np.mean(fits):+.2f} "
-              f"(training seeds); distribution mean w1={m[0]:.3g} w2={m[1]:.3g} "
-              f"gain={m[2]:.3g}", flush=True)
-    mean_x = from_x(es.result.xfavorite)
-    mean_train = score_all(sc, [mean_x], train, args.jobs)[0]["score"]
+              f"(training seeds, {episodes} episodes, "
+              f"{curve[-1]['minutes']:.1f} min); distribution mean "
+              f"{fam.describe(es.result.xfavorite)}", flush=True)
+    mean_x = np.array(es.result.xfavorite)
+    mean_train = score_all(sc, [fam.policy(mean_x)], train, args.jobs, train_cap)[0]["score"]
     pick, chosen = ("distribution mean", mean_x) if mean_train >= best_seen[0] \
         else ("best candidate", best_seen[1])
-    final = score_all(sc, [chosen], test, args.jobs)[0]
+    final = score_all(sc, [fam.policy(chosen)], test, args.jobs)[0]
     result = {
-        "scenario": SCENARIO, "cells": args.cells,
+        "scenario": SCENARIO, "family": fam.name, "cells": args.cells,
         "metric": "arrived - collision_episodes - left_behind",
-        "train_seeds": train, "test_seeds": test, "best_table1_cell": best_cell,
+        "train_seeds": train, "train_max_steps": train_cap, "test_seeds": test,
+        "popsize": es.popsize, "best_table1_cell": best_cell,
         "table1": cells, "standing_still": still, "curve": curve,
-        "tuned": {"w1": float(chosen[0]), "w2": float(chosen[1]), "gain": float(chosen[2]),
+        "generations": len(curve), "training_episodes": episodes,
+        "tuned": {**fam.params(chosen),
                   "chosen_by": f"CMA-ES {pick} (training seeds: distribution mean "
                                f"{mean_train:+.2f}, best candidate {best_seen[0]:+.2f})",
                   **final},
@@ -167,11 +316,11 @@ def main(argv=None) -> dict:
     result["beats_by_two_se"] = p["mean"] > 2 * p["se"]
     print(f"best Table 1 cell (w1={best_cell['w1']:g}, w2={best_cell['w2']:g}): "
           f"{best_cell['score']:+.2f} ± {best_cell['sd']:.2f} (sd) on {len(test)} test seeds")
-    t = result["tuned"]
-    print(f"tuned (w1={t['w1']:.3g}, w2={t['w2']:.3g}, gain={t['gain']:.3g}): "
-          f"{t['score']:+.2f} ± {t['sd']:.2f} on the same seeds; paired difference "
-          f"{p['mean']:+.2f} ± {p['se']:.2f} (se), {p['wins']} wins, {p['ties']} ties, "
-          f"{p['losses']} losses")
+    print(f"evolved ({fam.name}: {fam.describe(chosen)}; {pick}): {final['score']:+.2f} ± "
+          f"{final['sd']:.2f} on the same seeds; paired difference {p['mean']:+.2f} ± "
+          f"{p['se']:.2f} (se), {p['wins']} wins, {p['ties']} ties, {p['losses']} losses; "
+          f"{len(curve)} generations, {episodes} training episodes, "
+          f"{result['wall_time_s'] / 60:.1f} min")
     if args.plot:
         _plot(result, args.plot)
     if args.json:
@@ -188,8 +337,9 @@ def _plot(result: dict, path: str) -> None:
     fig = Figure(figsize=(6.4, 3.8), dpi=120)
     ax = fig.add_subplot()
     gens = [c["generation"] for c in curve]
-    ax.plot(gens, [c["best"] for c in curve], "o-", label="best of generation (training seeds)")
-    ax.plot(gens, [c["mean"] for c in curve], "s--",
+    ax.plot(gens, [c["best"] for c in curve], "o-", ms=3,
+            label="best of generation (training seeds)")
+    ax.plot(gens, [c["mean"] for c in curve], "s--", ms=3,
             label="mean of generation (training seeds)")
     se = cell["sd"] / math.sqrt(n)
     ax.axhline(cell["score"], color="tab:red",
@@ -198,10 +348,11 @@ def _plot(result: dict, path: str) -> None:
     ax.axhspan(cell["score"] - se, cell["score"] + se, color="tab:red", alpha=0.15)
     x = (gens[-1] if gens else 0) + 0.5
     ax.errorbar([x], [tuned["score"]], yerr=[tuned["sd"] / math.sqrt(n)], fmt="*", ms=14,
-                color="tab:green", label=f"tuned, on the same {n} test seeds (± se)")
+                color="tab:green", label=f"evolved, on the same {n} test seeds (± se)")
     ax.set_xlabel("CMA-ES generation")
     ax.set_ylabel("arrived − collisions − left behind")
-    ax.set_title("paper/square9: CMA-ES on (w1, w2, gain)")
+    ax.set_ylim(-9.5, 9.5)
+    ax.set_title(f"paper/square9: CMA-ES, family {result['family']}")
     ax.legend(fontsize=7, loc="lower right")
     ax.grid(alpha=0.3)
     fig.tight_layout()
