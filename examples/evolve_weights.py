@@ -3,18 +3,23 @@ environment, and compare it with the paper's best Table 1 cell on fresh seeds
 (docs/guide/learning.md).
 
     pip install 'swarmphys[rl,plot]'
-    python examples/evolve_weights.py --jobs 2 --budget-minutes 22
+    python examples/evolve_weights.py --jobs 2 --budget-minutes 20
+    python examples/evolve_weights.py --family linear --jobs 2 --budget-minutes 22
 
 Two families of controllers (``--family``):
 
-- ``linear`` (the default): the best Table 1 cell's controller (eq. 4) plus a learned
-  residual, ``action = clip(builtin / max_speed + tanh(W·φ + b))`` with φ the robot's
+- ``weights`` (the default): the paper's controller (eq. 4) with every knob the
+  scenario's behaviors have: w1 and the avoidance gain, w2 and the goal speed, the
+  keep-distance weight w3 and its gain (eq. 2; the paper switches it off), and a top
+  speed of the command; CMA-ES searches their log10, from the best Table 1 cell.
+- ``linear``: the best Table 1 cell's controller plus a learned residual,
+  ``action = clip(builtin / max_speed + tanh(W·φ + b))`` with φ the robot's
   observation (lidar proximities 1 − reading / range, target − position and
   leader − position in m, velocity in m/s): 2 × 18 + 2 = 38 numbers, from 0 (the
   cell itself).
-- ``weights``: the paper's controller with every knob the scenario's behaviors have:
-  w1 and the avoidance gain, w2 and the goal speed, the keep-distance weight w3 and
-  its gain (eq. 2; the paper switches it off), and a top speed of the command.
+
+Both beat the best cell on 40 test seeds, the residual by more (the guide has the
+numbers).
 
 The score of an episode is ``arrived − collision_episodes − left_behind``: +1 for each
 robot that reached the target, −1 for each collision episode (every category), −1 for
@@ -171,7 +176,7 @@ class Linear:
         return f"|W|={np.abs(x[:2 * self.k]).max():.2f} max, b=({x[-2]:+.2f}, {x[-1]:+.2f})"
 
 
-FAMILIES = {"linear": Linear, "weights": Weights}
+FAMILIES = {"weights": Weights, "linear": Linear}
 
 
 def episode_scores(df):
@@ -209,7 +214,7 @@ def paired(a: list[int], b: list[int]) -> dict:
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--family", choices=sorted(FAMILIES), default="linear",
+    ap.add_argument("--family", choices=sorted(FAMILIES), default="weights",
                     help="what CMA-ES tunes (see the module's docstring)")
     ap.add_argument("--generations", type=int, default=100, help="at most this many")
     ap.add_argument("--popsize", type=int, default=0,
@@ -223,7 +228,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--cells", choices=("best", "all"), default="best",
                     help="baseline candidates: the Table 1 cells with the most arrivals in "
                          "the paper (7 of 9: w1 0.6 and 0.8, w2 0.1), or all 16")
-    ap.add_argument("--budget-minutes", type=float, default=22.0,
+    ap.add_argument("--budget-minutes", type=float, default=20.0,
                     help="start no CMA-ES generation after this many minutes of wall time")
     ap.add_argument("--max-steps", type=int, default=0,
                     help="cut every episode at this many steps (0: the scenario's 8000; "
