@@ -40,6 +40,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -177,6 +178,9 @@ class Linear:
 
 
 FAMILIES = {"weights": Weights, "linear": Linear}
+PLOT = {"weights": "docs/assets/evolve_weights.png",
+        "linear": "docs/assets/evolve_weights_linear.png"}
+"""Each family's default ``--plot``, the figure docs/guide/learning.md shows."""
 
 
 def episode_scores(df):
@@ -233,7 +237,10 @@ def main(argv=None) -> dict:
     ap.add_argument("--max-steps", type=int, default=0,
                     help="cut every episode at this many steps (0: the scenario's 8000; "
                          "for a quick try only, the documented run keeps the scenario's)")
-    ap.add_argument("--plot", default="docs/assets/evolve_weights.png")
+    ap.add_argument("--plot", default=None,
+                    help="the learning curve's figure ('' for none; default "
+                         "docs/assets/evolve_weights.png, evolve_weights_linear.png for "
+                         "--family linear)")
     ap.add_argument("--json", default=None, help="write the numbers here")
     args = ap.parse_args(argv)
     for name in ("generations", "train_seeds", "test_seeds", "jobs"):
@@ -244,6 +251,15 @@ def main(argv=None) -> dict:
     for name in ("train_max_steps", "max_steps"):
         if getattr(args, name) < 0:
             ap.error(f"--{name.replace('_', '-')} is negative: {getattr(args, name)}")
+    if not args.budget_minutes >= 0:
+        ap.error(f"--budget-minutes: expected a number of minutes ≥ 0, found "
+                 f"{args.budget_minutes:g}")
+    if args.plot is None:
+        args.plot = PLOT[args.family]
+    for option, path in (("--plot", args.plot), ("--json", args.json)):
+        folder = os.path.dirname(path or "") or "."
+        if path and not os.path.isdir(folder):
+            ap.error(f"{option} {path}: the folder {folder} does not exist")
     sc = load_scenario(SCENARIO)
     if args.max_steps:
         sc = scenario_from_data(sc.to_data(), seed=sc.seed,
@@ -326,11 +342,11 @@ def main(argv=None) -> dict:
           f"{p['se']:.2f} (se), {p['wins']} wins, {p['ties']} ties, {p['losses']} losses; "
           f"{len(curve)} generations, {episodes} training episodes, "
           f"{result['wall_time_s'] / 60:.1f} min")
-    if args.plot:
-        _plot(result, args.plot)
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(result, fh, indent=2)
+    if args.plot:
+        _plot(result, args.plot)
     return result
 
 

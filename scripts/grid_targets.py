@@ -40,10 +40,15 @@ from swarmphys.experiments.reproduce.paper import W1, W2, paper_cell  # noqa: E4
 
 
 def seeds_arg(text: str) -> list[int]:
+    """``4-6`` or ``1,3-4``: seeds ≥ 1 (ValueError, which argparse reports, on a range
+    that runs down or a seed below 1)."""
     out: list[int] = []
     for part in text.split(","):
         a, _, b = part.partition("-")
-        out.extend(range(int(a), int(b or a) + 1))
+        lo, hi = int(a), int(b or a)
+        if lo < 1 or hi < lo:
+            raise ValueError(part)
+        out.extend(range(lo, hi + 1))
     return out
 
 
@@ -86,8 +91,14 @@ def main(argv=None) -> dict:
     ap.add_argument("--seeds", type=seeds_arg, required=True)
     ap.add_argument("--ceiling", type=seeds_arg, default=None)
     args = ap.parse_args(argv)
+    if args.ceiling is not None and len(set(args.ceiling)) < 2:
+        ap.error("--ceiling: expected at least 2 seeds (one plays the paper, the others "
+                 "the model)")
     df = pd.read_csv(args.results)
     df = df[df["status"] == "ok"]
+    absent = sorted((set(args.seeds) | set(args.ceiling or ())) - set(df["seed"]))
+    if absent:
+        ap.error(f"{args.results}: no run of seed(s) {', '.join(map(str, absent))}")
     out = {"targets": targets(df, args.seeds)}
     if args.ceiling:
         out["ceiling"] = ceiling(df, args.ceiling)

@@ -108,11 +108,48 @@ def test_tiny_run_end_to_end(ex, family, tmp_path):
     assert saved["family"] == family and saved["generations"] == 2 == len(saved["curve"])
     assert saved["training_episodes"] == 4 and saved["test_seeds"] == [1000, 1001]
     assert png.stat().st_size > 0
-    # 40 steps are too few to arrive: every robot is left behind or collided
+    # 40 steps (1.2 m at 0.3 m/s) are too few to arrive: every robot is left behind or
+    # collided
     for row in saved["table1"] + [saved["tuned"]]:
+        assert row["arrived"] == 0
         assert row["score"] == pytest.approx(row["arrived"] - row["collision_episodes"]
                                              - row["left_behind"])
         assert len(row["per_seed"]) == 2
     p = ex.paired(r["tuned"]["per_seed"], r["best_table1_cell"]["per_seed"])
     assert saved["paired_vs_best_cell"] == pytest.approx(p, nan_ok=True)
     assert saved["best_table1_cell"]["score"] == max(c["score"] for c in saved["table1"])
+
+
+@pytest.mark.parametrize("option, value, says", [
+    ("--plot", "{tmp}/missing/curve.png", "--plot {tmp}/missing/curve.png: the folder "
+                                          "{tmp}/missing does not exist"),
+    ("--json", "{tmp}/missing/run.json", "--json {tmp}/missing/run.json: the folder "
+                                         "{tmp}/missing does not exist"),
+    ("--budget-minutes", "-1", "--budget-minutes: expected a number of minutes ≥ 0, "
+                               "found -1"),
+    ("--budget-minutes", "nan", "--budget-minutes: expected a number of minutes ≥ 0, "
+                                "found nan"),
+])
+def test_bad_options_are_refused_before_any_episode(ex, tmp_path, capsys, monkeypatch,
+                                                    option, value, says):
+    """A folder that is not there would fail only after the whole run (its results
+    lost): refused first, as a bad budget is."""
+    monkeypatch.setattr(ex, "load_scenario", lambda *a: pytest.fail("the run started"))
+    with pytest.raises(SystemExit) as e:
+        ex.main([option, value.format(tmp=tmp_path)])
+    assert e.value.code == 2
+    assert says.format(tmp=tmp_path) in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("family, figure", [("weights", "evolve_weights.png"),
+                                            ("linear", "evolve_weights_linear.png")])
+def test_each_family_plots_to_its_own_figure_by_default(ex, tmp_path, capsys, monkeypatch,
+                                                        family, figure):
+    """--family linear must not overwrite the weights family's figure (the guide shows
+    both); from a folder without docs/assets the default is refused before the run."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(ex, "load_scenario", lambda *a: pytest.fail("the run started"))
+    with pytest.raises(SystemExit):
+        ex.main(["--family", family])
+    assert f"--plot docs/assets/{figure}: the folder docs/assets does not exist" \
+        in capsys.readouterr().err

@@ -43,3 +43,27 @@ def test_ceiling_by_hand(grid_targets):
 def test_seed_ranges(grid_targets):
     assert grid_targets.seeds_arg("4-6") == [4, 5, 6]
     assert grid_targets.seeds_arg("1,3-4") == [1, 3, 4]
+
+
+@pytest.mark.parametrize("text", ["6-4", "0", "0-2", "1,x"])
+def test_seed_ranges_that_run_down_or_below_1_are_refused(grid_targets, text):
+    with pytest.raises(ValueError):
+        grid_targets.seeds_arg(text)
+
+
+@pytest.mark.parametrize("extra, says", [
+    (["--ceiling", "2"], "--ceiling: expected at least 2 seeds"),
+    (["--ceiling", "2,2"], "--ceiling: expected at least 2 seeds"),
+    (["--ceiling", "1-4"], "no run of seed(s) 4"),
+    (["--seeds", "3-5"], "no run of seed(s) 4, 5"),
+])
+def test_a_ceiling_of_one_seed_or_an_absent_seed_is_refused(grid_targets, tmp_path, capsys,
+                                                             extra, says):
+    """One seed has no others to play the model (its recall came out 0, its precision
+    NaN); a seed the results do not have was a KeyError."""
+    path = tmp_path / "results.csv"
+    _df({(0.5, 0.1): [2, 1, 3]}).assign(status="ok").to_csv(path, index=False)
+    args = [str(path), "--seeds", "1-3", *extra]
+    with pytest.raises(SystemExit) as e:
+        grid_targets.main(args)
+    assert e.value.code == 2 and says in capsys.readouterr().err
