@@ -194,7 +194,9 @@ class Simulation:
         controller: a function of the scenario giving the controller, whose
             `command(obs)` turns the behaviors' observations into (M, 2) target
             velocities; default `Controller` (the weighted behaviors, eq. 1/4). A
-            learning environment gives one that returns its policy's actions.
+            learning environment gives one that returns its policy's actions; its
+            attribute `checked` is the array of them it already checked finite,
+            which the step then does not check again (every other command is).
         timer: the observer behind `wall_time`: a `WallTimer` by default, or a
             `PhaseTimer` that also times each group of phases
             (`swarmphys.core.observers`).
@@ -505,15 +507,20 @@ class Simulation:
     def _checked_command(self, obs: Observations, idx: np.ndarray,
                          controller: Controller | None = None) -> np.ndarray:
         """The controller's command; a non-finite one stops the run (SimulationError)
-        before it reaches the physics, naming the robot and the step."""
-        step = self.steps + 1
+        before it reaches the physics, naming the robot and the step. Not checked
+        again when it is the very array the controller holds as ``checked``: its
+        caller already checked it (a learning environment's policy, whose actions
+        were checked, clipped and scaled before the step)."""
+        controller = controller or self.controller
         try:
-            command = (controller or self.controller).command(obs)
+            command = controller.command(obs)
         except BehaviorOutputError as e:
             self.end_reason = NON_FINITE
             who = "" if e.row is None else f"robot {int(idx[e.row])}: "
-            raise SimulationError(f"step {step}: {who}{e}") from None
-        bad = _first_non_finite(command, command, np.ones(len(command), dtype=np.bool_))
+            raise SimulationError(f"step {self.steps + 1}: {who}{e}") from None
+        if command is getattr(controller, "checked", None):
+            return command
+        bad = _first_non_finite_row(command)
         if bad >= 0:
             self._refuse_command(command, bad, idx)
         return command
@@ -695,6 +702,15 @@ def _first_non_finite(pos, vel, rows):
     for i in range(pos.shape[0]):
         if rows[i] and not (math.isfinite(pos[i, 0]) and math.isfinite(pos[i, 1])
                             and math.isfinite(vel[i, 0]) and math.isfinite(vel[i, 1])):
+            return i
+    return -1
+
+
+@kernel
+def _first_non_finite_row(v):
+    """First row of the (M, 2) ``v`` that is not finite, else −1."""
+    for i in range(v.shape[0]):
+        if not (math.isfinite(v[i, 0]) and math.isfinite(v[i, 1])):
             return i
     return -1
 

@@ -46,6 +46,16 @@ class PolicyController:
         self.action: np.ndarray | None = None
         self.slow = True
         """False when no row of ``action`` is over the limit (the env checked it)."""
+        self.checked: np.ndarray | None = None
+        """``action`` when :meth:`command` returns it as it is (the env checked it finite,
+        clipped and scaled it; no residual, no row over the limit): the Simulation does
+        not check it again (``Simulation._checked_command``)."""
+
+    def act(self, action: np.ndarray, slow: bool) -> None:
+        """The next step's ``action``, already checked finite by the env; ``slow``: some
+        row may be over the limit."""
+        self.action, self.slow = action, slow
+        self.checked = action if self.base is None and not slow else None
 
     def command(self, obs) -> np.ndarray:
         v = self.action
@@ -213,8 +223,7 @@ class SwarmCore:
                              f"{tuple(a[bad].tolist())} is not finite")
         collisions = sim.collisions
         n_events = len(collisions.events)
-        self.policy.action = command
-        self.policy.slow = bad == -2
+        self.policy.act(command, bad == -2)
         sim.step()
         began = sim.begin_step()
         episodes = events = per_robot = None

@@ -356,3 +356,54 @@ def test_sensed_robots_are_the_rows_of_sensed_the_active_robots_at_the_steps_sta
     sim.begin_step()
     assert sim.sensed_robots.tolist() == [0, 2]
     assert sim.sensed.positions.tolist() == [[1.0, 1.0], [1.0, 1.5]]
+
+
+# --- a controller's command is checked unless its caller already did ---------------
+
+
+class _Fixed:
+    """A controller that commands ``value`` to every robot, holding ``checked``."""
+
+    def __init__(self, value, share: bool | None) -> None:
+        self.value, self.share, self.checked = value, share, None
+
+    def command(self, obs) -> np.ndarray:
+        out = np.full((len(obs.positions), 2), self.value)
+        if self.share is not None:
+            self.checked = out if self.share else out.copy()
+        return out
+
+
+@pytest.mark.parametrize("share", [None, False])
+def test_a_non_finite_command_stops_the_run_unless_checked_is_that_very_array(share):
+    from swarmphys.errors import SimulationError
+
+    sc = load_scenario(Path(__file__).parents[2] / "scenarios" / "square9.yaml")
+    for small_step in (True, False):
+        with pytest.MonkeyPatch.context() as m:
+            if not small_step:
+                m.setattr("swarmphys.core.small.SMALL_UP_TO", 0)
+            sim = Simulation(sc, controller=lambda s: _Fixed(np.nan, share))
+        assert (sim.small is not None) is small_step
+        with pytest.raises(SimulationError, match=r"step 1: robot 0: the controller "
+                                                  r"commanded a non-finite velocity"):
+            sim.step()
+        assert sim.end_reason == "non_finite" and sim.steps == 0
+
+
+def test_a_command_held_as_checked_goes_to_the_physics_unchecked():
+    """The skip is real (only the physics' own check then stops a NaN), and a finite
+    checked command gives the bits of the same command checked."""
+    from swarmphys.errors import SimulationError
+
+    sc = load_scenario(Path(__file__).parents[2] / "scenarios" / "square9.yaml")
+    sim = Simulation(sc, controller=lambda s: _Fixed(np.nan, True))
+    with pytest.raises(SimulationError, match=r"step 1: robot 0: the physics made its "
+                                              r"state non-finite"):
+        sim.step()
+    runs = [Simulation(sc, controller=lambda s, k=k: _Fixed(0.2, k)) for k in (None, True)]
+    for sim in runs:
+        for _ in range(30):
+            sim.step()
+    assert runs[0].positions.tobytes() == runs[1].positions.tobytes()
+    assert runs[1].controller.checked is runs[1].last_scan.command

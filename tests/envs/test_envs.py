@@ -344,6 +344,22 @@ def test_actions_scale_to_max_speed_and_clip_to_it():
     assert cmd[2].tolist() == [v, 0.0]  # component clipped to 1, then exactly v
 
 
+@pytest.mark.parametrize("residual", [False, True])
+def test_the_simulation_skips_its_check_only_for_the_envs_own_checked_actions(residual):
+    """The env checked, clipped and scaled the actions: the Simulation takes that very
+    array unchecked; a clipped or residual command is a new array, and checked."""
+    env = parallel_env(sc_small(), residual=residual)
+    env.reset(seed=1)
+    policy = env.core.policy
+    env.step({a: np.array([0.5, -0.25]) for a in env.agents})   # inside the limit
+    if residual:
+        assert policy.checked is None and env.sim.last_scan.command is not policy.action
+    else:
+        assert policy.checked is policy.action is env.sim.last_scan.command
+    env.step({a: np.array([1.0, 1.0]) for a in env.agents})     # over it: clipped
+    assert policy.checked is None and env.sim.last_scan.command is not policy.action
+
+
 def test_swarm_env_observations_are_not_overwritten_by_later_steps():
     env = SwarmEnv(sc_small())
     first, _ = env.reset(seed=2)
