@@ -2,7 +2,10 @@
 kept per source file, never runs :func:`settle` with a stale copy of a pass it calls.
 
 Each pass computes what the numpy or Python it replaces computes, operation for
-operation (never ``fastmath``), so the environments' numbers keep their bits.
+operation (never ``fastmath``), so the environments' numbers keep their bits. They are
+the project's kernels (:func:`swarmphys.core.jit.kernel`): compiled by the warm-up
+(:mod:`swarmphys.tools.warmup`), and stepped as Python with the same bits when the
+kernels are interpreted (tests/core/test_jit.py).
 """
 
 from __future__ import annotations
@@ -10,21 +13,21 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from swarmphys import Status
+from swarmphys.core.jit import kernel
 
 ARRIVED = int(Status.ARRIVED)
 
 
-@njit(cache=True)
+@kernel
 def take_actions(a, max_speed, limit, pos, tx, ty, radius, command, work):
     """Into ``command``: each action clipped to [-1, 1] × ``max_speed`` (m/s); into
     ``work[0]`` (see :func:`settle`): each robot's distance to the target's edge
     (``max(0, |p − c| − r)``, m). Returns the first row with a non-finite action (then
     nothing is valid); else −2 if a command's speed exceeds ``limit`` (PolicyController
-    clips it), −1 if none does. ``math.hypot`` here is the C library's, as
-    ``np.hypot``: the same decision."""
+    clips it), −1 if none does. ``np.hypot``, as the controller's check: the C
+    library's ``hypot`` compiled and interpreted (CPython's ``math.hypot`` is not)."""
     out = -1
     for i in range(a.shape[0]):
         x, y = a[i, 0], a[i, 1]
@@ -34,13 +37,13 @@ def take_actions(a, max_speed, limit, pos, tx, ty, radius, command, work):
         vy = min(max(y, -1.0), 1.0) * max_speed
         command[i, 0] = vx
         command[i, 1] = vy
-        if math.hypot(vx, vy) > limit:
+        if np.hypot(vx, vy) > limit:
             out = -2
-        work[0, i] = max(math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
+        work[0, i] = max(np.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
     return out
 
 
-@njit(cache=True)
+@kernel
 def after_step(pos, status, arrival_step, robots, steps, tx, ty, radius, after, arrived):
     """Into ``arrived``: the robots that arrived in step ``steps``; into ``after``: their
     distance to the target's edge, 0 once arrived (a removed robot has no position)."""
@@ -50,10 +53,10 @@ def after_step(pos, status, arrival_step, robots, steps, tx, ty, radius, after, 
         if arrived[k] or status[i] == ARRIVED:
             after[k] = 0.0
         else:
-            after[k] = max(math.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
+            after[k] = max(np.hypot(pos[i, 0] - tx, pos[i, 1] - ty) - radius, 0.0)
 
 
-@njit(cache=True)
+@kernel
 def reward_sum(codes, weights, bonus, before, after, coll, arrived, out):
     """``Σ_t weight_t · f_t`` per robot as :meth:`Reward.__call__` adds the arrays (from 0,
     term by term): progress ``before − after``, collisions ``coll``, arrival
@@ -74,7 +77,7 @@ def reward_sum(codes, weights, bonus, before, after, coll, arrived, out):
     return -1
 
 
-@njit(cache=True)
+@kernel
 def observe(codes, readings, inv_range, target, pos, leader, has_leader, vel, out):
     """The built-in observation terms (lidar 0, target 1, leader 2, velocity 3) in the
     order of ``codes``, as the term functions compute them (rounded to float32 at the
@@ -113,7 +116,7 @@ def settle_constants(xyr, inv_range: float, terms, codes) -> np.ndarray:
                            np.asarray(codes, float)])
 
 
-@njit(cache=True)
+@kernel
 def settle(pos, status, arrival_step, robots, steps, consts, work, readings, opos, leader,
            has_leader, vel, obs):
     """The end of an environment's step in one call (a numba call costs about as much

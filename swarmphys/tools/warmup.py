@@ -26,6 +26,7 @@ from __future__ import annotations
 import fcntl
 import hashlib
 import importlib
+import importlib.util
 import json
 import os
 import subprocess
@@ -54,15 +55,24 @@ with the argument types of a run (signatures), so the next run compiles nothing.
 
 KERNEL_MODULES = ("core.closing", "core.contacts", "core.controller", "core.drive",
                   "core.end_rules", "core.goals", "core.leader", "core.metrics",
-                  "core.simulation", "core.small", "core.world", "sensing.raycast",
-                  "spec.behaviors")
+                  "core.simulation", "core.small", "core.world", "envs._kernels",
+                  "sensing.raycast", "spec.behaviors")
 """Every module that declares kernels: all imported before the key is computed, so it
 covers the same files in every process (tests/tools/test_warmup.py checks the list)."""
+
+OPTIONAL = {"envs._kernels": ("gymnasium", "pettingzoo")}
+"""Modules of :data:`KERNEL_MODULES` in an extra (``rl``), with the packages it needs:
+left out, in every process alike, where they are not installed."""
+
+
+def _installed(name: str) -> bool:
+    return all(importlib.util.find_spec(p) is not None for p in OPTIONAL.get(name, ()))
 
 
 def _dispatchers():
     for name in KERNEL_MODULES:
-        importlib.import_module(f"swarmphys.{name}")
+        if _installed(name):
+            importlib.import_module(f"swarmphys.{name}")
     return jit.kernels()
 
 
@@ -200,6 +210,30 @@ def compile_all() -> None:
                                                 f"stall.steps={WARM_STEPS // 2}"])
         Simulation(sc).run()
     min_gap(np.arange(2002.0).reshape(-1, 2), 0.1)
+    if _installed("envs._kernels"):
+        _env_episodes()
+
+
+def _env_episodes() -> None:
+    """The environments' kernels: an episode of each env to its end (the last step
+    takes the passes one by one), on the small-swarm step and the general one, the
+    ParallelEnv's actions over ``max_speed`` (the policy's clip)."""
+    import numpy as np
+
+    from ..envs import SwarmEnv, parallel_env
+    from ..spec.catalog import builtin_path
+    from ..spec.loading import load_scenario
+
+    for name in ("square9", "crowd100"):
+        sc = load_scenario(builtin_path(name), [f"max_steps={WARM_STEPS // 3}"])
+        env = parallel_env(sc)
+        env.reset()
+        while env.agents:
+            env.step({a: np.array([1.0, 1.0]) for a in env.agents})
+        gym = SwarmEnv(sc)
+        gym.reset()
+        while not any(gym.step(np.full((sc.robots.count, 2), 0.5))[2:4]):
+            pass
 
 
 def main(argv: list[str] | None = None) -> int:

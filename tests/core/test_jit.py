@@ -188,3 +188,42 @@ def test_a_run_leaves_the_interpreter_when_the_kernels_are_ready():
         assert not jit.interpreting()
         sim.run()
     assert len(asked) == 10 and sim.steps == 40
+
+
+def env_episode(interpreted: bool, residual: bool) -> tuple[list, int]:
+    """Everything a ParallelEnv's episode on square9 returns, with random actions half
+    outside [-1, 1] (clipped) and run to its end (the last step's passes one by one)."""
+    from swarmphys.envs import parallel_env
+
+    out = []
+    with jit.kept_as_is():
+        jit.interpret(interpreted)
+        env = parallel_env("square9", max_steps=120, residual=residual)
+        rng = np.random.default_rng(5)
+        obs, _ = env.reset(seed=4)
+        out.append([o.tobytes() for o in obs.values()])
+        while env.agents:
+            obs, rew, term, trunc, info = env.step(
+                {a: rng.uniform(-2.0, 2.0, 2) for a in env.agents})
+            out.append(([o.tobytes() for o in obs.values()], rew, term, trunc,
+                        json.dumps(info, sort_keys=True, default=repr)))
+        assert jit.interpreting() is interpreted
+    return out, sum(env.sim.collisions.event_counts.values())
+
+
+@pytest.mark.parametrize("residual", [False, True])
+def test_the_environments_kernels_interpreted_give_the_compiled_bits(residual):
+    pytest.importorskip("pettingzoo")
+    from swarmphys.envs import _core, _kernels
+
+    declared = jit.kernels()
+    for name in ("take_actions", "after_step", "reward_sum", "observe", "settle"):
+        assert getattr(_kernels, name) is declared[getattr(_kernels, name).py_func]
+    with jit.kept_as_is():
+        jit.interpret(True)
+        assert _core.take_actions is _kernels.take_actions   # rebound in every module
+        assert not hasattr(_kernels.take_actions, "py_func")
+    compiled, collided = env_episode(False, residual)
+    python, _ = env_episode(True, residual)
+    assert len(compiled) == 121 and collided > 0
+    assert python == compiled

@@ -2,6 +2,7 @@
 compiles (swarmphys.tools.warmup); the next run compiles nothing."""
 
 import fcntl
+import importlib.util
 import json
 import os
 import subprocess
@@ -83,6 +84,21 @@ def test_cold_first_run_then_background_compile_then_a_compiled_run(tmp_path):
     for timing in ("wall_time_s", "steps_per_second"):
         a.pop(timing), b.pop(timing)
     assert a == b
+
+    # the environments too: an episode with clipped actions, to its end, compiles nothing
+    episode = ("import numpy as np\nfrom swarmphys.core import jit\n"
+               "from swarmphys.envs import SwarmEnv, parallel_env\n"
+               "env = parallel_env('corridor', max_steps=20)\nenv.reset(seed=1)\n"
+               "while env.agents:\n"
+               "    env.step({a: np.array([1.0, -0.9]) for a in env.agents})\n"
+               "gym = SwarmEnv('square9', max_steps=20, residual=True)\ngym.reset()\n"
+               "while not any(gym.step(np.full((9, 2), 0.9))[2:4]):\n    pass\n"
+               "print(jit.compiled())\n")
+    if importlib.util.find_spec("pettingzoo") is not None:
+        envs = subprocess.run([sys.executable, "-c", episode], env=env, capture_output=True,
+                              text=True, timeout=600)
+        assert envs.returncode == 0, envs.stderr
+        assert envs.stdout.strip() == "0"
 
     # a failed background compile: the next runs compile in the foreground, saying so
     marker["failed"] = "MemoryError: example"
