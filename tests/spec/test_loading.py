@@ -10,6 +10,7 @@ exception, never a blow-up: :func:`test_nasty_documents` counts the loader's wor
 follow the hypothesis profile (``tests/conftest.py``); ``fuzz/`` holds an
 atheris harness for longer campaigns."""
 
+import gc
 import sys
 import textwrap
 from pathlib import Path
@@ -358,7 +359,9 @@ def test_set_overrides_and_seeds(sets, seed):
 
 def work(load, *args) -> tuple[object, int]:
     """What ``load(*args)`` returns (a Scenario or a ScenarioError) and the function calls,
-    Python and C, it made: a measure of its work that no load on the machine changes."""
+    Python and C, it made: a measure of its work that no load on the machine changes.
+    The garbage collector is off meanwhile: a collection would run the finalizers of
+    earlier tests' objects (simulations, spaces) inside the count."""
     calls = 0
 
     def count(frame, event, arg):
@@ -366,11 +369,16 @@ def work(load, *args) -> tuple[object, int]:
         if event in ("call", "c_call"):
             calls += 1
 
+    was = gc.isenabled()
+    gc.collect()
+    gc.disable()
     sys.setprofile(count)
     try:
         out = load(*args)
     finally:
         sys.setprofile(None)
+        if was:
+            gc.enable()
     return out, calls
 
 
