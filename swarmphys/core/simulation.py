@@ -195,7 +195,8 @@ class Simulation:
             `command(obs)` turns the behaviors' observations into (M, 2) target
             velocities; default `Controller` (the weighted behaviors, eq. 1/4). A
             learning environment gives one that returns its policy's actions; its
-            attribute `checked` is the array of them it already checked finite,
+            attribute `_finite_command` is the array of them it already checked finite
+            (a private name, so no other controller sets it by chance),
             which the step then does not check again (every other command is).
         timer: the observer behind `wall_time`: a `WallTimer` by default, or a
             `PhaseTimer` that also times each group of phases
@@ -508,7 +509,7 @@ class Simulation:
                          controller: Controller | None = None) -> np.ndarray:
         """The controller's command; a non-finite one stops the run (SimulationError)
         before it reaches the physics, naming the robot and the step. Not checked
-        again when it is the very array the controller holds as ``checked``: its
+        again when it is the very array the controller holds as ``_finite_command``: its
         caller already checked it (a learning environment's policy, whose actions
         were checked, clipped and scaled before the step)."""
         controller = controller or self.controller
@@ -518,7 +519,7 @@ class Simulation:
             self.end_reason = NON_FINITE
             who = "" if e.row is None else f"robot {int(idx[e.row])}: "
             raise SimulationError(f"step {self.steps + 1}: {who}{e}") from None
-        if command is getattr(controller, "checked", None):
+        if command is getattr(controller, "_finite_command", None):
             return command
         bad = _first_non_finite_row(command)
         if bad >= 0:

@@ -46,7 +46,7 @@ class PolicyController:
         self.action: np.ndarray | None = None
         self.slow = True
         """False when no row of ``action`` is over the limit (the env checked it)."""
-        self.checked: np.ndarray | None = None
+        self._finite_command: np.ndarray | None = None
         """``action`` when :meth:`command` returns it as it is (the env checked it finite,
         clipped and scaled it; no residual, no row over the limit): the Simulation does
         not check it again (``Simulation._checked_command``)."""
@@ -55,7 +55,7 @@ class PolicyController:
         """The next step's ``action``, already checked finite by the env; ``slow``: some
         row may be over the limit."""
         self.action, self.slow = action, slow
-        self.checked = action if self.base is None and not slow else None
+        self._finite_command = action if self.base is None and not slow else None
 
     def command(self, obs) -> np.ndarray:
         v = self.action

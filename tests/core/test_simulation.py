@@ -362,15 +362,15 @@ def test_sensed_robots_are_the_rows_of_sensed_the_active_robots_at_the_steps_sta
 
 
 class _Fixed:
-    """A controller that commands ``value`` to every robot, holding ``checked``."""
+    """A controller that commands ``value`` to every robot, holding ``_finite_command``."""
 
     def __init__(self, value, share: bool | None) -> None:
-        self.value, self.share, self.checked = value, share, None
+        self.value, self.share, self._finite_command = value, share, None
 
     def command(self, obs) -> np.ndarray:
         out = np.full((len(obs.positions), 2), self.value)
         if self.share is not None:
-            self.checked = out if self.share else out.copy()
+            self._finite_command = out if self.share else out.copy()
         return out
 
 
@@ -406,4 +406,4 @@ def test_a_command_held_as_checked_goes_to_the_physics_unchecked():
         for _ in range(30):
             sim.step()
     assert runs[0].positions.tobytes() == runs[1].positions.tobytes()
-    assert runs[1].controller.checked is runs[1].last_scan.command
+    assert runs[1].controller._finite_command is runs[1].last_scan.command
