@@ -10,12 +10,16 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_the_license_is_an_spdx_expression_with_its_file(monkeypatch):
-    pyprojecttoml = pytest.importorskip("setuptools.config.pyprojecttoml")
+    # the build's own setuptools (pyproject.toml's build-system) is >= 77, the first that
+    # reads an SPDX `license`; the `test` extra asks for the same in the test environment
+    pytest.importorskip("setuptools", minversion="77")
+    from setuptools.config import pyprojecttoml
     from setuptools.dist import Distribution
+    from setuptools.warnings import SetuptoolsDeprecationWarning
 
     monkeypatch.chdir(ROOT)                      # license-files are relative to the project
     with warnings.catch_warnings():
-        warnings.simplefilter("error")           # setuptools' deprecations fail the test
+        warnings.simplefilter("error", SetuptoolsDeprecationWarning)
         dist = pyprojecttoml.apply_configuration(Distribution(), "pyproject.toml")
     assert dist.metadata.license_expression == "MIT"
     assert dist.metadata.license_files == ["LICENSE"]
