@@ -34,6 +34,8 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from swarmphys.errors import UsageError  # noqa: E402
+from swarmphys.experiments.reproduce import read_results  # noqa: E402
 from swarmphys.experiments.reproduce.claims import check_claims  # noqa: E402
 from swarmphys.experiments.reproduce.fit import ARRIVED, results_measures  # noqa: E402
 from swarmphys.experiments.reproduce.paper import W1, W2, paper_cell  # noqa: E402
@@ -68,11 +70,9 @@ def targets(df: pd.DataFrame, seeds: list[int]) -> dict:
 def ceiling(df: pd.DataFrame, seeds: list[int]) -> dict:
     """Recall and precision of the mean of the other seeds against each seed's single run,
     over the cells the paper knows."""
-    known = {k for k in df.groupby([W1, W2]).groups if paper_cell(*map(float, k)) is not None}
-    d = df[df["seed"].isin(seeds)].set_index([W1, W2])
-    d = d[d.index.isin(list(known))]
-    arrived = d.pivot_table(index=[W1, W2], columns="seed", values="arrived")
-    arrived = arrived.dropna()
+    d = df[df["seed"].isin(seeds)]
+    arrived = d.pivot_table(index=[W1, W2], columns="seed", values="arrived").dropna()
+    arrived = arrived[[paper_cell(float(w1), float(w2)) is not None for w1, w2 in arrived.index]]
     recall, precision, listed = [], [], []
     for s in seeds:
         truth = arrived[s] >= 1
@@ -94,8 +94,10 @@ def main(argv=None) -> dict:
     if args.ceiling is not None and len(set(args.ceiling)) < 2:
         ap.error("--ceiling: expected at least 2 seeds (one plays the paper, the others "
                  "the model)")
-    df = pd.read_csv(args.results)
-    df = df[df["status"] == "ok"]
+    try:
+        df = read_results(args.results)
+    except UsageError as e:
+        ap.error(str(e))
     absent = sorted((set(args.seeds) | set(args.ceiling or ())) - set(df["seed"]))
     if absent:
         ap.error(f"{args.results}: no run of seed(s) {', '.join(map(str, absent))}")

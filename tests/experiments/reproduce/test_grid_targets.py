@@ -62,8 +62,18 @@ def test_a_ceiling_of_one_seed_or_an_absent_seed_is_refused(grid_targets, tmp_pa
     """One seed has no others to play the model (its recall came out 0, its precision
     NaN); a seed the results do not have was a KeyError."""
     path = tmp_path / "results.csv"
-    _df({(0.5, 0.1): [2, 1, 3]}).assign(status="ok").to_csv(path, index=False)
+    _df({(0.5, 0.1): [2, 1, 3]}).assign(  # the columns every `reproduce` results file has
+        status="ok", last_arrival_step=4000, robot_robot_episodes=0).to_csv(path, index=False)
     args = [str(path), "--seeds", "1-3", *extra]
     with pytest.raises(SystemExit) as e:
         grid_targets.main(args)
     assert e.value.code == 2 and says in capsys.readouterr().err
+
+
+def test_a_file_that_is_not_reproduce_results_is_one_line_exit_2(grid_targets, tmp_path, capsys):
+    path = tmp_path / "other.csv"
+    _df({(0.5, 0.1): [2, 1, 3]}).assign(status="ok").to_csv(path, index=False)
+    with pytest.raises(SystemExit) as e:
+        grid_targets.main([str(path), "--seeds", "1-3"])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and "lacks the metric columns last_arrival_step" in err
