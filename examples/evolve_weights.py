@@ -49,7 +49,7 @@ import cma
 import numpy as np
 
 from swarmphys import load_scenario, scenario_from_data
-from swarmphys.core.controller import Controller
+from swarmphys.core.controller import Controller, clip_speed
 from swarmphys.envs import evaluate_population
 from swarmphys.experiments.reproduce.paper import TABLE_1
 
@@ -89,10 +89,8 @@ class Policy:
                 {"behaviors": self.behaviors, "robots": {"max_speed": self.top_speed}}))
         a = self._controller.command(sensed) / self.max_speed
         if self.W is not None:
-            a = a + np.tanh(features(obs) @ self.W.T + self.b)
-            limit = self.top_speed / self.max_speed
-            norm = np.hypot(a[:, 0], a[:, 1])[:, None]
-            a = np.where(norm > limit, a * (limit / np.maximum(norm, 1e-300)), a)
+            a = clip_speed(a + np.tanh(features(obs) @ self.W.T + self.b),
+                           self.top_speed / self.max_speed)
         return a
 
     def __getstate__(self):
