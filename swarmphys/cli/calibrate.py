@@ -6,8 +6,8 @@ import shlex
 import sys
 
 from ..errors import UsageError
-from ..output.files import check_folder
-from .common import check_at_least, missing_extra
+from ..output.files import check_distinct, check_folder
+from .common import check_at_least, missing_extra, scenario_file
 
 
 def add_parser(sub) -> None:
@@ -98,10 +98,16 @@ def run(args) -> int:
                    ("--jobs", args.jobs, 1))
     if args.timeout is not None and not args.timeout > 0:
         raise UsageError(f"--timeout {args.timeout:g}: expected a positive number of seconds")
+    low, high = calibrate.SEED_RANGE
+    if not low <= args.sampler_seed <= high:
+        raise UsageError(f"--sampler-seed {args.sampler_seed}: expected an integer from "
+                         f"{low} to {high}")
     check_folder(args.out, "--out")
     from ..spec.loading import load_scenario, read_yaml_file
 
     scenario = args.scenario or PAPER_SCENARIO
+    check_distinct(calibrate.output_paths(args.out, args.storage),
+                   [("--scenario", scenario_file(scenario)), ("--data", args.data)])
     load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run
     _, data, _ = read_yaml_file(scenario)
     cells = fit.read_cells(args.data) if args.data else fit.paper_fit_cells(args.zeros)

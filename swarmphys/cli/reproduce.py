@@ -6,7 +6,7 @@ import os
 import sys
 
 from ..errors import UsageError
-from ..output.files import check_distinct, check_folder
+from ..output.files import check_distinct, check_folder, in_folder
 from .common import check_at_least, missing_extra, scenario_file
 
 
@@ -91,10 +91,10 @@ def run(args) -> int:
         scenario = scenarios[args.model]
     else:
         scenario = args.scenario or pipeline.PAPER_SCENARIO
-    check_distinct({f"--out {args.out}:": os.path.join(args.out, name)
-                    for name in pipeline.output_names(args.sensitivity, args.model)},
-                   {f"--scenario {s}": scenario_file(s)
-                    for s in (scenarios.values() if scenarios else [scenario])})
+    check_distinct(in_folder("--out", args.out,
+                             pipeline.output_names(args.sensitivity, args.model)),
+                   [("--scenario", scenario_file(s))
+                    for s in (scenarios.values() if scenarios else [scenario])])
     from ..spec.loading import load_scenario
 
     for s in scenarios.values() if scenarios else [scenario]:

@@ -23,7 +23,7 @@ import os
 import shutil
 import stat
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from typing import IO
 
@@ -152,15 +152,33 @@ def _replaced(path: str) -> bool:
         return True
 
 
-def check_distinct(outputs: dict[str, str | os.PathLike | None],
-                   inputs: dict[str, str | os.PathLike | None] | None = None) -> None:
+Paths = Mapping[str, "str | os.PathLike | None"] | Iterable[
+    "tuple[str, str | os.PathLike | None]"]
+"""Named paths: a mapping, or ``(name, path)`` pairs when several share a name."""
+
+
+def _named(paths: Paths | None) -> list[tuple[str, str]]:
+    items = paths.items() if isinstance(paths, Mapping) else (paths or ())
+    return [(name, os.fspath(path)) for name, path in items if path is not None]
+
+
+def in_folder(option: str, folder: str | os.PathLike, names: Iterable[str]
+              ) -> list[tuple[str, str]]:
+    """The files ``names`` a command writes into its output ``folder``, as the pairs
+    :func:`check_distinct` takes: one entry per file, all named by ``option``."""
+    return [(option, os.path.join(os.fspath(folder), n)) for n in names]
+
+
+def check_distinct(outputs: Paths, inputs: Paths | None = None) -> None:
     """Refuse an output on an input's path, or two outputs on one path (exit 2).
 
-    Keys are how the command line names each path (``"--report"``, ``"SCENARIO"``).
+    Every command checks all its outputs against all its inputs here, before any
+    work. Names are how the command line names each path (``"--report"``,
+    ``"SCENARIO"``); pass ``(name, path)`` pairs (:func:`in_folder`) when several
+    paths share a name, since a mapping keeps only one path per name.
     Device nodes and FIFOs may be shared: nothing is replaced there.
     """
-    outs = [(k, os.fspath(v)) for k, v in outputs.items() if v is not None]
-    ins = [(k, os.fspath(v)) for k, v in (inputs or {}).items() if v is not None]
+    outs, ins = _named(outputs), _named(inputs)
     for i, (name, path) in enumerate(outs):
         if not _replaced(path):
             continue
@@ -170,8 +188,8 @@ def check_distinct(outputs: dict[str, str | os.PathLike | None],
                                   "writing it would overwrite the input")
         for other, second in outs[:i]:
             if _same(path, second):
-                raise OutputError(f"{name} {path}: is also the {other} output; give each "
-                                  "output its own path")
+                raise OutputError(f"{name} {path}: is also the {other} output {second}; "
+                                  "give each output its own path")
 
 
 class Replacement:

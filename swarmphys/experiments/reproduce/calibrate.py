@@ -32,9 +32,10 @@ from typing import Any
 
 import yaml
 
-from ...errors import UsageError
+from ...errors import ScenarioError, UsageError
 from ...output.report import atomic_write
 from .fit import WEIGHTS, evaluate, loss
+from .storage import check_storage, label, storage_file, storage_url
 
 OUTPUTS = ["trials.csv", "history.png", "fit_report.md"]
 """Files of the output folder besides ``best_<model>.yaml`` and the study."""
@@ -85,6 +86,50 @@ DEFAULT_PARAMS = ("gain", "lidar_range", "obstacle_radius", "target_radius", "sp
 """What ``calibrate`` fits without ``--param``: the values that moved the study's
 measures most (docs/guide/reproduction.md), and the contact model."""
 CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
+SEED_RANGE = (0, 2**32 - 1)
+"""The seeds TPE's sampler takes (numpy's RandomState)."""
+
+
+def output_paths(out: str | os.PathLike, storage: str | None = None
+                 ) -> list[tuple[str, str]]:
+    """Every file :func:`calibrate` may write, as (option, path) pairs for
+    :func:`swarmphys.output.files.check_distinct`: the study's file too, which it
+    updates in place."""
+    from ...output.files import in_folder
+
+    names = [*OUTPUTS, *(f"best_{m}.yaml" for m in PARAMS["contacts"].choices)]
+    study = storage_file(storage, out)
+    return [*in_folder("--out", out, names), *([(label(storage), study)] if study else [])]
+
+
+def missing_param(data: dict, params: Sequence[str], overrides: Sequence[str] = ()
+                  ) -> str | None:
+    """Why a fitted value has no place in the scenario (a list index past the end, a
+    part under a plain value), or None: a missing mapping key is fine (the override
+    adds it)."""
+    from ...spec.loading import apply_override, parse_override
+
+    full = data
+    for text in overrides:
+        full = apply_override(full, *parse_override(text))
+    for name in params:
+        node: Any = full
+        parts = PARAMS[name].key.split(".")
+        for i, part in enumerate(parts):
+            where = ".".join(parts[:i]) or "the scenario"
+            if isinstance(node, list):
+                if not part.isdigit() or int(part) >= len(node):
+                    return (f"--param {name}: sets {PARAMS[name].key}, but {where} has "
+                            f"{len(node)} entr{'y' if len(node) == 1 else 'ies'}")
+                node = node[int(part)]
+            elif isinstance(node, dict):
+                if part not in node:
+                    break
+                node = node[part]
+            else:
+                return (f"--param {name}: sets {PARAMS[name].key}, but {where} is "
+                        f"{node!r}, not a mapping or list")
+    return None
 
 
 def base_data(data: dict, params: Sequence[str]) -> dict:
@@ -141,9 +186,7 @@ def model_of(data: dict, values: dict[str, Any], overrides: Sequence[str] = ()) 
 
 
 def _storage_url(storage: str | None, out: Path) -> str:
-    if storage is None:
-        return f"sqlite:///{(out / 'study.db').resolve()}"
-    return storage if "://" in storage else f"sqlite:///{Path(storage).resolve()}"
+    return storage_url(storage, out)
 
 
 def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
@@ -163,9 +206,16 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
     if unknown:
         raise UsageError(f"--param {unknown[0]}: not a fittable value; expected one of "
                          f"{', '.join(PARAMS)}")
+    if not SEED_RANGE[0] <= sampler_seed <= SEED_RANGE[1]:
+        raise UsageError(f"--sampler-seed {sampler_seed}: expected an integer from "
+                         f"{SEED_RANGE[0]} to {SEED_RANGE[1]}")
     if set(seeds) & set(report_seeds):
         raise UsageError(f"report seeds {sorted(set(seeds) & set(report_seeds))} are also "
                          "fit seeds: the report must be on seeds the fit never saw")
+    missing = missing_param(data, params, overrides)
+    if missing:
+        raise UsageError(missing)
+    check_storage(storage, out)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     data = base_data(data, params)
@@ -173,11 +223,10 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
                 "seeds": list(seeds), "cells": [[c.w1, c.w2, c.arrived, c.steps]
                                                 for c in cells],
                 "weights": weights}
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.create_study(
-        study_name=study_name, storage=_storage_url(storage, out), load_if_exists=True,
-        direction="minimize", sampler=optuna.samplers.TPESampler(seed=sampler_seed),
-        pruner=optuna.pruners.MedianPruner(n_startup_trials=4, n_warmup_steps=0))
+    # ERROR: Optuna logs a failed or interrupted trial with its traceback at WARNING;
+    # show() below says what became of every trial in one line.
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    study = _open_study(optuna, study_name, storage_url(storage, out), sampler_seed)
     known = study.user_attrs.get("settings")
     if known is None:
         study.set_user_attr("settings", settings)
@@ -201,8 +250,12 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
             if i + 1 < len(seeds) and trial.should_prune():
                 raise optuna.TrialPruned(f"pruned after seed {seeds[i]}")
 
-        m = evaluate(data, [*overrides, *overrides_for(values)], cells, seeds, jobs=jobs,
-                     after_seed=after_seed)
+        try:
+            m = evaluate(data, [*overrides, *overrides_for(values)], cells, seeds, jobs=jobs,
+                         after_seed=after_seed)
+        except ScenarioError as e:  # these values make no valid scenario: a failed trial
+            trial.set_user_attr("error", str(e))
+            raise
         for k in MEASURES:
             trial.set_user_attr(k, m[k])
         trial.set_user_attr("seconds", round(time.perf_counter() - t0, 2))
@@ -217,6 +270,8 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
         last = trial.intermediate_values
         if trial.state.name == "PRUNED" and last:
             value = f"{last[max(last)]:.3f} after {max(last) + 1} seed(s)"
+        if "error" in trial.user_attrs:
+            value = f"– ({trial.user_attrs['error']})"
         print(f"trial {trial.number} ({done}/{trials}): {trial.state.name.lower()}, loss "
               f"{value}; best {'–' if best is None else f'{best.value:.3f}'}; "
               + ", ".join(f"{k}={_fmt(v)}" for k, v in trial.params.items()), flush=True)
@@ -230,7 +285,7 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
                   f"{len(cells)} cells × {len(seeds)} seeds each", flush=True)
         try:
             study.optimize(objective, n_trials=remaining, timeout=timeout, callbacks=[show],
-                           catch=())
+                           catch=(ScenarioError,))
         except KeyboardInterrupt:
             interrupted = True
     wall = time.perf_counter() - t0
@@ -269,6 +324,20 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
     return report
 
 
+def _open_study(optuna, study_name: str, url: str, sampler_seed: int):
+    """The study (created when new); a storage Optuna cannot use is one UsageError line."""
+    import sqlalchemy.exc
+
+    try:
+        return optuna.create_study(
+            study_name=study_name, storage=url, load_if_exists=True, direction="minimize",
+            sampler=optuna.samplers.TPESampler(seed=sampler_seed),
+            pruner=optuna.pruners.MedianPruner(n_startup_trials=4, n_warmup_steps=0))
+    except (sqlalchemy.exc.SQLAlchemyError, RuntimeError, ValueError, OSError) as e:
+        why = " ".join(str(e).split("\n", 1)[0].split())
+        raise UsageError(f"--storage {url}: Optuna cannot open the study: {why}") from None
+
+
 def _finished(study) -> int:
     return sum(t.state.name in ("COMPLETE", "PRUNED") for t in study.trials)
 
@@ -299,7 +368,8 @@ def trial_rows(study) -> list[dict[str, Any]]:
                      "loss": t.value if t.value is not None else
                      (last[max(last)] if last else math.nan),
                      "seeds_run": (max(last) + 1) if last else 0,
-                     "seconds": t.user_attrs.get("seconds", math.nan), **t.params})
+                     "seconds": t.user_attrs.get("seconds", math.nan), **t.params,
+                     **({"error": t.user_attrs["error"]} if "error" in t.user_attrs else {})})
     return rows
 
 
