@@ -19,6 +19,13 @@ class UsageError(SwarmphysError):
     """A command was called wrongly (bad option value, missing file argument)."""
 
 
+class ArgumentError(UsageError, ValueError):
+    """A Python call got a value it cannot take: a robot index out of range, a force
+    that is not a finite number ≥ 0, a position of the wrong shape. Raised before the
+    value reaches pymunk, whose C library would abort the process on some of them;
+    also a ``ValueError``, as numpy's and Python's own are."""
+
+
 class ScenarioError(SwarmphysError):
     """A scenario is invalid; ``str(e)`` is one line ``file:line: key: message``.
 

@@ -117,6 +117,7 @@ class KinematicWorld(World):
 
     def set_max_force(self, i: int, force: float) -> None:
         """``motor_weak``: the top speed scales as the force limit would."""
+        i, force = self._robot(i), self._force(force)
         self.speed_limit[i] = self.groups.max_speed[i] * force / self.groups.max_force[i]
         self._weakened = True
 

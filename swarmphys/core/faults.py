@@ -181,7 +181,7 @@ def apply_to_world(kind: str, robot: int, world: World, factor: float = 1.0) -> 
     if kind in ("fail", "leader_loss"):
         world.stop_actuating(robot)
     elif kind == "vanish":
-        world.remove(robot)
+        world._take_out(robot)   # World.remove refuses a Simulation's world
     elif kind == "motor_weak":
         world.set_max_force(robot, factor * world.max_force_of(robot))
     elif kind not in ("lidar_off", "lidar_degrade"):  # pragma: no cover - no other kind

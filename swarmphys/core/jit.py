@@ -15,6 +15,8 @@ Every kernel is declared with :func:`kernel`, so :func:`interpret` can run them
 all as their own Python source instead (``py_func``): the same IEEE-754 double
 arithmetic, hence the same bits (tests/core/test_jit.py), for a first run
 that would otherwise spend seconds compiling (:mod:`swarmphys.tools.warmup`).
+With numba's ``NUMBA_DISABLE_JIT=1`` every kernel is its Python function from
+the start (:func:`disabled`), and there is nothing to compile or cache.
 """
 
 from __future__ import annotations
@@ -98,9 +100,15 @@ def kernel(fn: Callable) -> Callable:
     ``np.hypot`` (libm's ``hypot`` compiled and interpreted) rather than
     ``math.hypot`` (CPython rounds differently from libm in ~0.6 % of calls).
     """
-    compiled = numba.njit(cache=True)(fn)
+    compiled = fn if disabled() else numba.njit(cache=True)(fn)
     _kernels[fn] = compiled
     return fn if _state["interpreting"] else compiled
+
+
+def disabled() -> bool:
+    """numba's own switch ``NUMBA_DISABLE_JIT=1`` is on: every kernel is its Python
+    function (a user debugging a kernel), with no dispatcher, cache or compile."""
+    return bool(numba.config.DISABLE_JIT)
 
 
 def kernels() -> dict[Callable, Callable]:

@@ -269,6 +269,7 @@ class Simulation:
         self.fault_rng = generator(seed, "faults")
         self.comm_rng = generator(seed, "communication")
         self.world: World = build_world(sc, generator(seed, "formation"))
+        self.world.owned_by("Simulation")   # World.add and World.remove are refused
         self.groups = self.world.groups
         """Each robot's group (:class:`~swarmphys.core.groups.Groups`)."""
         views = [sc.group_view(k) for k in range(len(sc.groups))]
@@ -675,7 +676,7 @@ class Simulation:
             self.arrival_step[i] = self.steps
             if target.on_arrival == "remove":
                 self.status[i] = Status.ARRIVED
-                self.world.remove(int(i))
+                self.world._take_out(int(i))
             elif target.on_arrival == "stop":
                 self.status[i] = Status.ARRIVED
                 self.world.stop_actuating(int(i))

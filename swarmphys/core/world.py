@@ -26,10 +26,11 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from ..errors import ScenarioError
+from ..errors import ArgumentError, ScenarioError, UsageError
 from ..sensing.lidar import robot_filter
 from ..spec.scenario import (
     COLLISION_SLOP_FRACTION,
+    MAX_LENGTH,
     BoxObstacle,
     CircleObstacle,
     PolygonObstacle,
@@ -155,6 +156,9 @@ class World:
         self._pos: np.ndarray | None = None  # (N, 2) cached positions; None once stale
         self._vel: np.ndarray | None = None
         self._fixed = np.full((len(bodies), 2), np.nan)  # positions of static robots
+        self._owner: str | None = None
+        self.arena: tuple[float, float] | None = None
+        """(w, h) m of the walled arena robots must be placed in; None: anywhere finite."""
 
     @property
     def count(self) -> int:
@@ -345,8 +349,13 @@ class World:
         """A new active robot of the last group at ``position`` (x, y) m, at rest;
         returns its index.
 
-        It is not checked for overlaps: place it where there is room.
+        It is not checked for overlaps: place it where there is room. Refused on a world
+        a :class:`~swarmphys.core.simulation.Simulation` runs (:meth:`owned_by`): its
+        arrays (status, leader, end rules, metrics, compiled passes) have one entry per
+        robot it started with.
         """
+        self._refuse_if_owned("add")
+        position = self._point(position)
         i = self.count
         self.groups.grow()
         rb = self.groups.spec(i)
@@ -375,6 +384,7 @@ class World:
 
     def stop_actuating(self, i: int) -> None:
         """Robot ``i`` becomes a static obstacle: it no longer moves or actuates."""
+        i = self._robot(i)
         self._drop_actuator(i)
         body = self.bodies[i]
         if body.body_type != pymunk.Body.STATIC:
@@ -386,14 +396,22 @@ class World:
 
     def set_max_force(self, i: int, force: float) -> None:
         """Robot ``i``'s actuator pulls with at most ``force`` N (nothing if it has none);
-        its gear's torque limit scales with it."""
+        its gear's torque limit scales with it. ``force``: a finite number ≥ 0."""
+        i, force = self._robot(i), self._force(force)
         if self.joints[i] is not None:
             self.joints[i].max_force = force
         if self.gears[i] is not None:
             self.gears[i].max_force = torque_limit(self.groups.spec(i), self.drive, i, force)
 
     def remove(self, i: int) -> None:
-        """Take robot ``i`` out of the world entirely."""
+        """Take robot ``i`` out of the world entirely. Refused, like :meth:`add`, on a
+        world a ``Simulation`` runs: the simulation takes its robots out itself
+        (``on_arrival: remove``, ``vanish`` faults), with their status."""
+        self._refuse_if_owned("remove")
+        self._take_out(self._robot(i))
+
+    def _take_out(self, i: int) -> None:
+        """:meth:`remove` for the simulation that owns this world (and its faults)."""
         if not self.in_world[i]:
             return
         self._drop_actuator(i)
@@ -404,7 +422,7 @@ class World:
     def teleport(self, i: int, position) -> None:
         """Put robot ``i`` at ``position`` (x, y) m, at rest; it keeps its actuator
         (and a static robot stays static)."""
-        p = (float(position[0]), float(position[1]))
+        i, p = self._robot(i), self._point(position)
         body = self.bodies[i]
         body.position = p
         if body.body_type != pymunk.Body.STATIC:
@@ -423,6 +441,7 @@ class World:
     def respawn(self, i: int, position) -> None:
         """Robot ``i`` back as a fresh active robot at ``position``, at rest, with a
         new actuator at the full force limit, whether it was removed, static or active."""
+        i, position = self._robot(i), self._point(position)
         rb = self.groups.spec(i)
         body, shape = self.bodies[i], self.shapes[i]
         self._drop_actuator(i)
@@ -457,8 +476,78 @@ class World:
         bit for bit those of a fresh world: :meth:`Simulation.reset
         <swarmphys.core.simulation.Simulation.reset>` builds a new one.
         """
+        positions = self._points(positions, (self.count, 2), "positions")
         for i in range(self.count):
             self.respawn(i, positions[i])
+
+    # --- what the life cycle accepts (before anything reaches pymunk) -----------
+    # Chipmunk aborts the process on some values (a negative or NaN force limit), so
+    # every argument is checked here and refused with an ArgumentError.
+
+    def owned_by(self, owner: str | None) -> None:
+        """Mark this world as run by ``owner`` (a ``Simulation`` says so when it builds
+        it): :meth:`add` and :meth:`remove` are refused from then on."""
+        self._owner = owner
+
+    def _refuse_if_owned(self, method: str) -> None:
+        if self._owner is not None:
+            raise UsageError(
+                f"World.{method}: this world is run by a {self._owner}, whose arrays are "
+                f"sized for its {self.count} robots; build a World of your own with "
+                f"build_world, or use Simulation.revive to bring a robot back")
+
+    def _robot(self, i) -> int:
+        """``i`` as a robot index: an integer 0 ≤ i < count. A negative index is
+        refused rather than counted from the end (``remove(-1)`` is not the last robot)."""
+        if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)):
+            raise ArgumentError(f"robot index {i!r}: expected an integer, "
+                                f"not {type(i).__name__}")
+        if not 0 <= i < self.count:
+            have = f"robots 0 to {self.count - 1}" if self.count else "no robots"
+            raise ArgumentError(f"robot index {i}: the world has {have}")
+        return int(i)
+
+    def _point(self, position) -> tuple[float, float]:
+        """``position`` as a finite (x, y) in m, inside the arena when it has walls."""
+        p = self._points(position, (2,), "position")
+        return float(p[0]), float(p[1])
+
+    def _points(self, value, shape: tuple, what: str) -> np.ndarray:
+        """``value`` as a float array of ``shape`` of finite points (x, y) m, each
+        inside the walled arena (:attr:`arena`)."""
+        try:
+            a = np.asarray(value)
+        except (TypeError, ValueError):
+            a = np.asarray(None)
+        if a.dtype.kind not in "iuf" or a.shape != shape:
+            got = f"shape {a.shape}" if a.dtype.kind in "iuf" else repr(value)[:60]
+            raise ArgumentError(f"{what}: expected {'(x, y)' if shape == (2,) else 'an array'}"
+                                f" of shape {shape} of numbers in m, got {got}")
+        a = a.astype(float)
+        bad = ~(np.abs(a) <= MAX_LENGTH)   # NaN and inf too
+        if self.arena is not None:
+            w, h = self.arena
+            x, y = a.reshape(-1, 2).T
+            bad |= ((x < 0) | (x > w) | (y < 0) | (y > h)).repeat(2).reshape(a.shape)
+        if bad.any():
+            row = np.argwhere(bad.reshape(-1, 2).any(axis=1))[0, 0]
+            p = a.reshape(-1, 2)[row]
+            where = f" row {row}" if a.ndim == 2 else ""
+            arena = "" if self.arena is None else \
+                f" inside the {self.arena[0]:g} × {self.arena[1]:g} m arena"
+            raise ArgumentError(f"{what}{where} ({p[0]:g}, {p[1]:g}): expected a finite "
+                                f"point{arena or f' within ±{MAX_LENGTH:g} m'}")
+        return a
+
+    @staticmethod
+    def _force(force) -> float:
+        """``force`` as a finite number of newtons ≥ 0 (Chipmunk aborts on a negative
+        or NaN limit)."""
+        f = np.asarray(force) if isinstance(force, (int, float, np.number)) \
+            and not isinstance(force, bool) else None
+        if f is None or f.dtype.kind not in "iuf" or not np.isfinite(f) or f < 0:
+            raise ArgumentError(f"force {force!r}: expected a finite number of newtons ≥ 0")
+        return float(f)
 
     def _drop_actuator(self, i: int) -> None:
         if self.gears[i] is not None:
@@ -641,6 +730,8 @@ def build_world(scenario: Scenario, rng: np.random.Generator,
     world.placed = {k: [ob for ob, _ in pairs] for k, pairs in placed.items()}
     world.movers, world.pushed = movers, pushed
     world.control_dt = scenario.dt
+    if scenario.arena.walls:
+        world.arena = tuple(float(v) for v in scenario.arena.size)
     return world
 
 

@@ -15,10 +15,10 @@ The cache is known warm by a marker this module writes, once every kernel is
 compiled, beside numba's files: keyed by the numba, Python and swarmphys
 versions, the kernels' source files (numba's own stamp: mtime and size) and the
 CPU, and naming the index files numba wrote, which must still exist.
-``SWARMPHYS_FIRST_RUN=compile`` turns all of this off (compile in the
-foreground, no background process). ``python -m swarmphys.tools.warmup`` compiles
-in the foreground, or waits for a background compile to finish. See
-docs/notes/performance.md.
+``SWARMPHYS_FIRST_RUN=compile`` turns all of this off (compile in the foreground,
+no background process), and so does numba's ``NUMBA_DISABLE_JIT=1`` (nothing to compile).
+``python -m swarmphys.tools.warmup`` compiles in the foreground, or waits for a
+background compile to finish. See docs/notes/performance.md.
 """
 
 from __future__ import annotations
@@ -145,6 +145,8 @@ def first_run(robots: int, rays: int) -> bool:
     """
     if os.environ.get(MODE_VARIABLE, "auto") != "auto" or robots * rays > MAX_INTERPRETED:
         return False
+    if jit.disabled():   # NUMBA_DISABLE_JIT=1: the kernels are Python already
+        return False
     if jit.interpreting() or state() != "cold":
         return False
     try:
@@ -240,6 +242,10 @@ def main(argv: list[str] | None = None) -> int:
     """``python -m swarmphys.tools.warmup``: compile the kernels now (or wait for the background
     compile), then exit; ``--background FD`` is the detached process :func:`first_run` starts."""
     argv = sys.argv[1:] if argv is None else argv
+    if jit.disabled():
+        print("NUMBA_DISABLE_JIT is set: the kernels run as Python, nothing to compile",
+              file=sys.stderr)
+        return 0
     if argv[:1] == ["--background"]:
         os.nice(19)
         fd = int(argv[1])

@@ -12,8 +12,10 @@ from swarmphys import Simulation, load_scenario, scenario_from_data
 from swarmphys.cli import main
 from swarmphys.core.groups import Groups
 from swarmphys.core.status import Status
+from swarmphys.core.world import build_world
 from swarmphys.output.report import build_report, deterministic_part
 from swarmphys.sensing.lidar import CastLidar, SegmentQueryLidar
+from swarmphys.spec.seeding import generator
 
 SQUARE9_STARTS = [[1.1, 3.4], [1.5, 3.4], [1.9, 3.4], [1.1, 3.0], [1.5, 3.0], [1.9, 3.0],
                   [1.1, 2.6], [1.5, 2.6], [1.9, 2.6]]
@@ -260,5 +262,6 @@ def test_each_group_drives_with_its_own_drive_and_an_added_robot_with_the_last_g
     lateral = -np.sin(th[3:]) * vel[3:, 0] + np.cos(th[3:]) * vel[3:, 1]
     assert np.max(np.abs(lateral)) < 1e-9       # differential ones drive along their heading
     assert np.all(np.cos(th[3:]) < -0.9)    # turned toward their target, west
-    i = w.add((2.0, 0.3))
+    w = build_world(sim.scenario, generator(sim.scenario.seed, "formation"))
+    i = w.add((2.0, 0.3))      # a world of one's own: a Simulation's refuses add
     assert w.drive.kind[i] == 2 and w.gears[i] is not None and w.shapes[i].radius == 0.2

@@ -227,3 +227,30 @@ def test_the_environments_kernels_interpreted_give_the_compiled_bits(residual):
     python, _ = env_episode(True, residual)
     assert len(compiled) == 121 and collided > 0
     assert python == compiled
+
+
+def test_numba_disable_jit_runs_as_python_and_gives_the_compiled_bits(tmp_path):
+    """``NUMBA_DISABLE_JIT=1`` (a user debugging a kernel) failed every run in
+    tools/warmup.py (``'function' object has no attribute '_cache'``)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "SWARMPHYS_FIRST_RUN": "auto",
+           "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    args = ["run", "square9", "--headless", "--quiet", "--set", "max_steps=60"]
+    done = subprocess.run([sys.executable, "-m", "swarmphys", *args, "--report",
+                           str(tmp_path / "python.json")], env=env, capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == ""
+    warm = subprocess.run([sys.executable, "-m", "swarmphys.tools.warmup"], env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert warm.returncode == 0 and "nothing to compile" in warm.stderr
+    assert main([*args, "--report", str(tmp_path / "compiled.json")]) == 0
+    python, compiled = (json.loads((tmp_path / f"{n}.json").read_text())
+                        for n in ("python", "compiled"))
+    for report in (python, compiled):
+        for timing in ("wall_time_s", "steps_per_second"):
+            report.pop(timing)
+    assert python == compiled and python["steps"] == 60

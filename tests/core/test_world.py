@@ -379,3 +379,140 @@ def test_stall_history_is_kept_only_when_a_stall_can_end_the_run():
     long = simulation(max_steps=40, stall={"steps": 10, "distance": 0.01})
     long.run()
     assert long.end_reason == "stall" and long.steps == 10    # a lone robot that never moves
+
+
+# --- the life cycle refuses values before they reach pymunk (issue 23) ------------
+# Chipmunk aborts the process on a negative or NaN force limit ("maxForce must be
+# positive", exit 134), and a Simulation's arrays have one entry per starting robot.
+
+def _walled():
+    """square9 inside solid walls (8 × 6 m): a position outside is refused too."""
+    from swarmphys import Simulation, load_scenario
+
+    return Simulation(load_scenario("square9", ["arena.walls=true", "max_steps=30"]))
+
+
+BAD_INDEX = [9, 99, -1, -9, 1.5, True, "0", None, np.array([0, 1])]
+BAD_POINT = [(np.nan, 1.0), (1.0, np.inf), (-np.inf, 1.0), (-0.5, 1.0), (1.0, -2.0),
+             (9.0, 1.0), (1.0,), (1.0, 2.0, 3.0), [[1.0, 2.0]], "ab", None, (1 + 2j, 1.0),
+             (True, False)]
+BAD_FORCE = [np.nan, np.inf, -np.inf, -1.0, -1e-300, [1.0, 2.0], np.array([3.0]), "5",
+             None, True, 1 + 0j]
+LIFE_CYCLE = {
+    "stop_actuating": lambda sim, i: sim.world.stop_actuating(i),
+    "set_max_force": lambda sim, i: sim.world.set_max_force(i, 5.0),
+    "teleport": lambda sim, i: sim.world.teleport(i, (1.0, 1.0)),
+    "respawn": lambda sim, i: sim.world.respawn(i, (1.0, 1.0)),
+    "revive": lambda sim, i: sim.revive(i, (1.0, 1.0)),
+}
+
+
+def _unchanged(sim, before) -> None:
+    """Nothing moved, and the run still steps to the same end as an untouched one."""
+    assert sim.world.positions().tobytes() == before
+    assert sim.world.count == 9 and sim.world.in_world.all()
+    sim.run()
+    assert sim.steps == 30 and sim.end_reason == "max_steps"
+
+
+@pytest.mark.parametrize("method", sorted(LIFE_CYCLE))
+@pytest.mark.parametrize("i", BAD_INDEX, ids=repr)
+def test_a_wrong_robot_index_is_refused(method, i):
+    from swarmphys.errors import ArgumentError
+
+    sim = _walled()
+    before = sim.world.positions().tobytes()
+    with pytest.raises(ArgumentError, match="robot index"):
+        LIFE_CYCLE[method](sim, i)
+    _unchanged(sim, before)
+
+
+@pytest.mark.parametrize("method", ["teleport", "respawn", "revive"])
+@pytest.mark.parametrize("p", BAD_POINT, ids=repr)
+def test_a_position_that_is_not_a_finite_point_in_the_arena_is_refused(method, p):
+    from swarmphys.errors import ArgumentError
+
+    sim = _walled()
+    before = sim.world.positions().tobytes()
+    call = {"teleport": sim.world.teleport, "respawn": sim.world.respawn,
+            "revive": sim.revive}[method]
+    with pytest.raises(ArgumentError, match="position"):
+        call(0, p)
+    _unchanged(sim, before)
+
+
+@pytest.mark.parametrize("force", BAD_FORCE, ids=repr)
+@pytest.mark.parametrize("contacts", ["rigid", "kinematic"])
+def test_a_force_limit_that_is_not_finite_and_non_negative_is_refused(force, contacts):
+    from swarmphys import Simulation, load_scenario
+    from swarmphys.errors import ArgumentError
+
+    sim = Simulation(load_scenario("square9", [f"physics.contacts={contacts}",
+                                               "max_steps=30"]))
+    before = sim.world.positions().tobytes()
+    with pytest.raises(ArgumentError, match="force"):
+        sim.world.set_max_force(3, force)
+    if contacts == "rigid":
+        assert sim.world.joints[3].max_force == sim.scenario.robots.max_force
+    _unchanged(sim, before)
+
+
+def test_a_zero_or_finite_force_limit_and_numpy_numbers_are_taken():
+    sim = _walled()
+    sim.world.set_max_force(np.int64(2), np.float32(0.0))
+    sim.world.set_max_force(4, 3)
+    assert sim.world.joints[2].max_force == 0.0 and sim.world.joints[4].max_force == 3.0
+    sim.world.teleport(np.int32(1), np.array([4.0, 3.0]))
+    assert sim.world.positions()[1].tolist() == [4.0, 3.0]
+
+
+@pytest.mark.parametrize("positions", [np.zeros((3, 2)), np.zeros((9, 3)), np.zeros(18),
+                                       np.full((9, 2), np.nan), [[1, 1]] * 8 + [[1, -1]],
+                                       "positions", None], ids=repr)
+def test_world_reset_refuses_a_wrong_shape_or_bad_rows(positions):
+    from swarmphys.errors import ArgumentError
+
+    sim = _walled()
+    before = sim.world.positions().tobytes()
+    with pytest.raises(ArgumentError, match="positions"):
+        sim.world.reset(positions)
+    _unchanged(sim, before)
+
+
+def test_a_simulations_world_refuses_add_and_remove():
+    """``World.add`` on a running Simulation wrote past its 9-entry arrays (a heap
+    corruption, SIGABRT); ``remove`` would leave an ACTIVE robot out of the world."""
+    from swarmphys.errors import UsageError
+
+    sim = _walled()
+    sim.step()
+    before = sim.world.positions().tobytes()
+    with pytest.raises(UsageError, match=r"World\.add: .*Simulation.*9 robots"):
+        sim.world.add((1.0, 1.0))
+    for i in (0, 8, -1, 99):
+        with pytest.raises(UsageError, match=r"World\.remove"):
+            sim.world.remove(i)
+    assert sim.world.positions().tobytes() == before
+    sim.run()
+    assert sim.steps == 30
+    sim.reset()                        # a new world: still the Simulation's
+    with pytest.raises(UsageError):
+        sim.world.add((1.0, 1.0))
+
+
+def test_a_world_of_ones_own_refuses_wrong_indices_and_negative_ones_in_remove():
+    """``remove(-1)`` took out robot 8 (Python's negative indexing); ``remove(99)`` was a
+    bare IndexError."""
+    from swarmphys.errors import ArgumentError
+
+    w = build_world(scenario(robots=explicit((1, 1), (2, 1), (3, 1), radius=R)),
+                    generator(1, "formation"))
+    for i in (-1, 3, 99):
+        with pytest.raises(ArgumentError, match=f"robot index {i}: the world has robots 0 to 2"):
+            w.remove(i)
+    assert w.in_world.all()
+    with pytest.raises(ArgumentError, match="position"):
+        w.add((np.nan, 0.0))
+    assert w.count == 3
+    w.remove(2)
+    assert w.in_world.tolist() == [True, True, False]

@@ -25,9 +25,11 @@ import pytest
 from scenario_helpers import explicit, merge, scenario
 
 from swarmphys import Simulation, load_scenario, scenario_from_data
+from swarmphys.core.world import build_world
 from swarmphys.output.report import TIMING_FIELDS, build_report
 from swarmphys.sensing.lidar import LIDARS, CastLidar, SegmentQueryLidar, add_noise
 from swarmphys.spec.scenario import Lidar
+from swarmphys.spec.seeding import generator
 
 R = 0.1
 lidars = pytest.mark.parametrize("lidar", sorted(LIDARS))
@@ -431,11 +433,12 @@ U = np.stack([np.cos(2 * np.pi * np.arange(RAYS) / RAYS),
 def world_with(count: int, walls: bool = False):
     """A world of ``count`` robots (8 rays, range 0.5 m), to be moved by :func:`place`."""
     grid = [[0.5 + 0.3 * (i % 10), 0.5 + 0.3 * (i // 10)] for i in range(count)]
-    sim = Simulation(scenario(
+    sc = scenario(
         arena={"size": [4.0, max(4.0, 1.0 + 0.3 * (count // 10))], "walls": walls},
         robots={"count": count, "formation": {"type": "explicit", "positions": grid},
-                "radius": R, "lidar": {"rays": RAYS, "range": RANGE}}), lidar="fast")
-    return sim.world, sim.scenario.robots.lidar
+                "radius": R, "lidar": {"rays": RAYS, "range": RANGE}})
+    # a world of its own (a Simulation's refuses World.remove)
+    return build_world(sc, generator(sc.seed, "formation")), sc.robots.lidar
 
 
 def place(world, positions) -> None:
