@@ -58,11 +58,27 @@ def _nominal(robots: Robots, rng: np.random.Generator, key: str) -> np.ndarray:
 
 def _random(robots: Robots, f: RandomFormation, rng: np.random.Generator,
             key: str) -> np.ndarray:
-    """Rejection sampling: centres at least ``2 r + min_separation`` apart."""
+    """Rejection sampling: centres at least ``2 r + min_separation`` apart, drawn in
+    batches, each draw kept unless it lies closer than that to one kept before it.
+
+    The test against the robots of earlier batches is a lookup in a
+    :class:`_CellGrid` (a spatial hash), and the test within a batch runs over the
+    close pairs only, so a draw is kept or dropped exactly as by the all-pairs test
+    (same arithmetic, same order): same draws, same positions. A count that no
+    arrangement can fit is refused before any draw (:func:`max_fit`)."""
     (x0, y0), (x1, y1) = f.region
     need = 2 * robots.radius + f.min_separation
     n = robots.count
+    most = max_fit(x1 - x0, y1 - y0, need)
+    if n > most:
+        raise ScenarioError(
+            f"{n} robots cannot be placed {need:g} m apart (centre to centre) in region "
+            f"{[list(p) for p in f.region]}: at most {most} fit in any arrangement "
+            f"(Oler's packing bound); enlarge the region or lower count / min_separation",
+            key=key)
     out = np.empty((n, 2))
+    grid = _CellGrid((x0, y0), (x1, y1), need)
+    need2 = need * need
     placed = 0
     tries = 0
     budget = 2000 * n
@@ -73,17 +89,118 @@ def _random(robots: Robots, f: RandomFormation, rng: np.random.Generator,
                 f"{[list(p) for p in f.region]} after {budget} tries; enlarge the region or "
                 f"lower count / min_separation", key=key)
         batch = rng.uniform((x0, y0), (x1, y1), size=(min(4 * n, 4096), 2))
-        for p in batch:
-            tries += 1
-            if placed:
-                d = out[:placed] - p
-                if np.min(d[:, 0] ** 2 + d[:, 1] ** 2) < need * need:
-                    continue
-            out[placed] = p
-            placed += 1
-            if placed == n:
-                break
+        keep = ~grid.any_closer(batch, out[:placed], need2)
+        keep[keep] = _first_come(batch[keep], need, need2)
+        kept = np.flatnonzero(keep)
+        if placed + len(kept) >= n:
+            kept = kept[:n - placed]
+            tries += int(kept[-1]) + 1
+        else:
+            tries += len(batch)
+        out[placed:placed + len(kept)] = batch[kept]
+        grid.add(batch[kept], placed)
+        placed += len(kept)
     return out
+
+
+PACKING_SLACK = 1e-6
+""":func:`max_fit` measures with a distance this much (relative) shorter than the
+one asked, so that rounding in the sampler's distance test can never let it place
+more robots than the bound allows."""
+
+
+def max_fit(width: float, height: float, d: float) -> int:
+    """Most points a ``width`` × ``height`` m rectangle can hold at least ``d`` m apart,
+    by Oler's inequality (1961) for a convex region of area A and perimeter P:
+    n ≤ (2/√3) A/d² + P/(2d) + 1. It is a theorem about every arrangement, so it
+    never refuses a count the sampler could place; the hexagonal packing comes
+    within the perimeter term of it."""
+    d = d * (1 - PACKING_SLACK)
+    bound = 2 / math.sqrt(3) * width * height / (d * d) + (width + height) / d + 1
+    return int(min(bound, 2.0 ** 62))
+
+
+def _first_come(p: np.ndarray, need: float, need2: float) -> np.ndarray:
+    """Which of the draws ``p`` (in order) survive the test against the survivors
+    before them: a draw is dropped if one kept earlier is closer than ``need``.
+    Only the pairs a k-d tree finds within a slightly longer distance are tested,
+    with the sampler's own arithmetic (d² = dx² + dy² < need²)."""
+    keep = np.ones(len(p), dtype=bool)
+    if len(p) < 2:
+        return keep
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(p).query_pairs(need * (1 + _CellGrid.MARGIN), output_type="ndarray")
+    if not len(pairs):
+        return keep
+    pairs = np.sort(pairs, axis=1)
+    d = p[pairs[:, 0]] - p[pairs[:, 1]]
+    pairs = pairs[d[:, 0] ** 2 + d[:, 1] ** 2 < need2]
+    # In order of the later draw: when (i, j) is reached, i's fate is final (i < j).
+    for i, j in pairs[np.argsort(pairs[:, 1], kind="stable")].tolist():
+        if keep[i]:
+            keep[j] = False
+    return keep
+
+
+_REACH = np.mgrid[-2:3, -2:3].reshape(2, 1, 25)
+"""Offsets of the 5 × 5 cells around a point's own that can hold a centre closer
+than ``need`` (two cells of side just over ``need / 2``)."""
+
+
+class _CellGrid:
+    """The kept centres, hashed into square cells of side just over ``need / 2``: a
+    cell's diagonal is shorter than ``need``, so it holds at most one centre, and a
+    centre closer than ``need`` to a point lies within two cells of the point's cell.
+    Regions too large for a dense grid of cells fall back to a k-d tree."""
+
+    MARGIN = 1e-6
+    """Relative margin on the cell side (and the k-d tree radius), far above the
+    rounding of the cell index, so no close pair is ever missed."""
+    MAX_CELLS = 1 << 22
+    """Largest dense grid (16 MB); a region with more cells holds the robots sparsely."""
+
+    def __init__(self, lo: tuple[float, float], hi: tuple[float, float],
+                 need: float) -> None:
+        self.lo = np.asarray(lo, dtype=float)
+        self.side = need / 2 * (1 + self.MARGIN)
+        shape = np.floor((np.asarray(hi, dtype=float) - self.lo) / self.side) + 1
+        self.dense = bool(shape[0] * shape[1] <= self.MAX_CELLS)
+        self.need = need
+        if self.dense:
+            # two cells of padding on each side: neighbour lookups never wrap or fall off
+            self.cells = np.full((int(shape[0]) + 4, int(shape[1]) + 4), -1, dtype=np.int32)
+
+    def _index(self, p: np.ndarray) -> np.ndarray:
+        return np.floor((p - self.lo) / self.side).astype(np.int64) + 2
+
+    def add(self, p: np.ndarray, first: int) -> None:
+        """Record centres ``p``, numbered from ``first`` in the caller's array."""
+        if self.dense and len(p):
+            ij = self._index(p)
+            self.cells[ij[:, 0], ij[:, 1]] = first + np.arange(len(p))
+
+    def any_closer(self, p: np.ndarray, kept: np.ndarray, need2: float) -> np.ndarray:
+        """For each draw of ``p``: is some centre of ``kept`` closer than ``need``
+        (d² = dx² + dy² < need², the sampler's arithmetic)?"""
+        hit = np.zeros(len(p), dtype=bool)
+        if not len(kept):
+            return hit
+        if not self.dense:
+            from scipy.spatial import cKDTree
+
+            near = cKDTree(kept).query_ball_point(p, self.need * (1 + self.MARGIN))
+            for a, js in enumerate(near):
+                if js:
+                    d = kept[js] - p[a]
+                    hit[a] = bool((d[:, 0] ** 2 + d[:, 1] ** 2 < need2).any())
+            return hit
+        ij = self._index(p)
+        k = self.cells[ij[:, :1] + _REACH[0], ij[:, 1:] + _REACH[1]]      # (len(p), 25)
+        a, b = np.nonzero(k >= 0)
+        d = kept[k[a, b]] - p[a]
+        hit[a[d[:, 0] ** 2 + d[:, 1] ** 2 < need2]] = True
+        return hit
 
 
 _ALL_PAIRS_UP_TO = 300

@@ -89,3 +89,96 @@ def test_separation_check_at_the_touching_limit(n):
     line[5, 0] -= 4e-9 * r                                       # 2e-9 r too close
     with pytest.raises(ScenarioError, match="robots 4 and 5 overlap"):
         check_separation(line, r)
+
+
+# Positions of the random formation, pinned (sha256 of the (count, 2) float64 array,
+# then the generator's next draw) from the all-pairs sampler of before the spatial
+# hash: the hash must keep every draw and every position, bit for bit. The dense
+# cases (100 in 2.35 × 2.35 m) reject most draws.
+RANDOM_PINS = [
+    (0, 1, 0.1, [[0, 0], [1, 1]], 0.0,
+     "1ac5475d8a5e1a447bc7d0705d81919c9e5365966b0f8dacb1ed9b622dfe1afe", 0.5436249914654229),
+    (1, 50, 0.1, [[0, 0], [3, 2]], 0.05,
+     "5f85843c408898df47df3bfe6cb5e66f73f5ca67ac5a633eedbc77bc11935207", 0.9471557892442384),
+    (2, 200, 0.05, [[1, 1], [4, 3]], 0.0,
+     "ef964f9d933761c59779f8b944bfb057a8632a8f1d950cb20781d90c3aa9ebc3", 0.6637879483867798),
+    (3, 400, 0.1, [[0, 0], [6, 6]], 0.02,
+     "96f9affd5ed2b68e9227c26615894eea70c1213f34647a96873f42a0e7092ee1", 0.08367478338025469),
+    (7, 100, 0.1, [[0, 0], [2.6, 2.6]], 0.0,
+     "5a1727a231c40e4443b605afd48c104411d43c30d3b1b5f806743b37e85b94cc", 0.7607214832047999),
+    (11, 2000, 0.05, [[0, 0], [9, 9]], 0.01,
+     "f87dd1c7d9eb9d0ea6e023632e6de4b70b883f378ac7e98bba445dd4abfad6ae", 0.06718098665436234),
+    (5, 1500, 0.1, [[-3, -3], [12, 9]], 0.0,
+     "fb9d37a281aefa955e1ef0d7c2ba0d8b6ad3c7e3cd9a3dd6c90d65f023f3a807", 0.4261436702913317),
+    (8, 100, 0.1, [[0, 0], [2.4, 2.4]], 0.0,
+     "15f1f58de6b1f464c37e0f95cd04a8adb83cd65225894fa338601628bc09fb3d", 0.06701586366712031),
+    (9, 100, 0.1, [[0, 0], [2.35, 2.35]], 0.0,
+     "ca1d7eb21faa0f7e5e8af779621cde374c3d53beeda0ed9ecb7beba773bee84d", 0.18433411574596303),
+    (10, 60, 0.1, [[0, 0], [1.9, 1.9]], 0.0,
+     "8fada0f9370a6b7f1a2148263fa2ecfa504cdec794b0c004c7318ca1f1fe9965", 0.7247417688867278),
+    (12, 2500, 0.04, [[0, 0], [5.3, 5.3]], 0.0,
+     "9eca0e9e0954b46cfda60cdecacbb180f5358cf7f1d5a5e01db3b7074100f799", 0.5386178847667593),
+    (0, 20000, 0.1, [[0, 0], [60, 60]], 0.0,     # 10.5 s with the all-pairs sampler
+     "974f3d8cfe1c7e1fc56730aa45052eee037bb76701cec5112ae130166d542263", 0.8286902158458685),
+]
+
+
+def random_robots(count, radius, region, min_separation=0.0):
+    return scenario(robots={"count": count, "radius": radius,
+                            "formation": {"type": "random", "region": region,
+                                          "min_separation": min_separation}},
+                    arena={"size": [70.0, 70.0], "walls": False}).robots
+
+
+@pytest.mark.parametrize("seed, n, r, region, sep, digest, next_draw", RANDOM_PINS)
+def test_random_positions_and_draws_are_as_pinned(seed, n, r, region, sep, digest,
+                                                  next_draw):
+    import hashlib
+
+    rng = np.random.default_rng(seed)
+    p = formation_positions(random_robots(n, r, region, sep), rng)
+    assert hashlib.sha256(p.tobytes()).hexdigest() == digest
+    assert rng.uniform() == next_draw
+
+
+def test_a_count_beyond_the_packing_bound_is_refused_before_any_draw():
+    from swarmphys.errors import ScenarioError
+
+    class NoDraws:
+        def uniform(self, *a, **k):
+            raise AssertionError("drew a position")
+
+    # Oler: 2/√3 · 100 / 0.4² + 20 / 0.4 + 1 = 772.8 robots 0.4 m apart in 10 × 10 m
+    with pytest.raises(ScenarioError, match="at most 772 fit"):
+        formation_positions(random_robots(773, 0.2, [[0, 0], [10, 10]]), NoDraws())
+    with pytest.raises(ScenarioError, match="at most 72669 fit"):
+        formation_positions(random_robots(100_000, 0.1, [[0, 0], [50, 50]]), NoDraws())
+
+
+def test_a_count_under_the_bound_that_random_draws_cannot_reach_spends_its_budget():
+    from swarmphys.errors import ScenarioError
+
+    # 300 robots 0.2 m apart in 4 × 4 m: 503 would fit hexagonally, random sequential
+    # placement jams near 0.55 of the plane (≈ 230 here)
+    with pytest.raises(ScenarioError, match="after 600000 tries"):
+        formation_positions(random_robots(300, 0.1, [[0, 0], [4, 4]]),
+                            np.random.default_rng(4))
+
+
+def hexagonal_count(w, h, d):
+    """Points of a hexagonal lattice of spacing d in a w × h box, rows along x."""
+    rows = int(np.floor(h / (d * np.sqrt(3) / 2) + 1e-12)) + 1
+    full = int(np.floor(w / d + 1e-12)) + 1
+    shifted = int(np.floor((w - d / 2) / d + 1e-12)) + 1 if w >= d / 2 else 0
+    return sum(full if k % 2 == 0 else shifted for k in range(rows))
+
+
+@pytest.mark.parametrize("w, h, d", [(1, 1, 0.2), (10, 10, 0.4), (4, 0.1, 0.2), (2.35, 2.35, 0.2),
+                                     (0.1, 0.1, 1.0), (98, 98, 0.2), (3, 7, 0.35)])
+def test_the_bound_holds_every_hexagonal_packing_and_is_tight_for_large_regions(w, h, d):
+    from swarmphys.core.formation import max_fit
+
+    hexa = max(hexagonal_count(w, h, d), hexagonal_count(h, w, d))
+    assert max_fit(w, h, d) >= hexa
+    if w * h / d**2 > 1e4:
+        assert max_fit(w, h, d) <= 1.02 * hexa
