@@ -7,7 +7,7 @@ import sys
 
 from ..core.events import CATEGORIES, EventStream, event_columns
 from ..core.simulation import Simulation
-from ..core.trajectory import write_trajectory
+from ..core.trajectory import MAX_IN_MEMORY, estimate_bytes, write_trajectory
 from ..errors import MissingDependencyError, SimulationError, naming_file
 from ..output.files import check_distinct
 from ..output.report import build_report, write_report
@@ -74,6 +74,8 @@ def run(args) -> int:
         check_output(args.record, "--record", force=args.force)
     sim = make_simulation(args.scenario, args.overrides, args.seed, lidar=args.lidar,
                           record_trajectory=args.trajectory is not None)
+    if args.trajectory:
+        bound_trajectory(sim, args.trajectory)
     size = None
     if args.record:
         from ..viz.recorder import parse_size
@@ -96,12 +98,37 @@ def run(args) -> int:
         write_report(report, args.report, f"--report {args.report}")
     if args.trajectory:
         write_trajectory(sim, args.trajectory, f"--trajectory {args.trajectory}")
+        sim.trajectory.close()
     if not args.quiet:
         print(summary_table(report))
     if failure is not None:
         raise SimulationError(f"{failure}; the outputs hold the state after step "
                               f"{sim.steps}") from None
     return 0
+
+
+def bound_trajectory(sim: Simulation, path: str) -> None:
+    """Keep the ``--trajectory`` rows of a run too long for memory on disk, beside
+    ``path``, as they come (:data:`~swarmphys.core.trajectory.MAX_IN_MEMORY`); refuse,
+    before the run, one whose rows the disk there cannot hold (the estimate is for
+    ``max_steps``)."""
+    import os
+    import shutil
+
+    from ..errors import UsageError
+
+    need = estimate_bytes(sim.scenario)
+    if need <= MAX_IN_MEMORY:
+        return
+    folder = os.path.dirname(os.path.abspath(path))
+    free = shutil.disk_usage(folder).free
+    if need > free:
+        raise UsageError(
+            f"--trajectory {path}: {sim.scenario.max_steps} steps of "
+            f"{sim.scenario.robot_count} robots with {sim.scenario.max_rays} rays need up "
+            f"to {need / 2**30:.3g} GiB, {free / 2**30:.3g} GiB free in {folder}; lower "
+            f"max_steps, the robots or the rays, or write it elsewhere")
+    sim.trajectory.spill(folder)
 
 
 def _run(sim: Simulation, args, size: tuple[int, int] | None) -> Simulation:

@@ -29,13 +29,32 @@ from .events import CATEGORIES
 from .snapshot import FLASH_STEPS, Snapshot
 from .status import Status
 
+MAX_IN_MEMORY = 2**29
+"""Largest trajectory (bytes, by :func:`estimate_bytes`) kept in memory; a larger one
+is written to disk step by step (:meth:`TrajectoryRecorder.spill`), so that a run's
+memory does not grow with its steps. 512 MiB: stacking the rows to write them
+doubles it."""
+
+COLUMNS = ("positions", "status", "leader", "readings", "obstacles", "headings")
+
+
+def estimate_bytes(scenario: Scenario) -> int:
+    """Bytes a trajectory of ``scenario`` takes at most (a run of ``max_steps``):
+    per snapshot, each robot's position (16), status (1), readings (4 a ray) and
+    heading (8, counted whether or not it is kept), the leader (16) and 24 per
+    moving or pushable obstacle."""
+    robot = 16 + 1 + 4 * scenario.max_rays + 8
+    mobile = sum(1 for ob in scenario.obstacles if not getattr(ob, "fixed", True))
+    return (scenario.max_steps + 1) * (scenario.robot_count * robot + 16 + 24 * mobile)
+
 
 class TrajectoryRecorder:
     """Observer of a :class:`~swarmphys.core.simulation.Simulation`: keeps, at step 0 and
     after every step, each robot's position and status, the leader the swarm
     steered by and the lidar readings (float32), and the robots' headings when they
     matter (a steered drive, or a lidar in the robots' frame). Costs about
-    (16 + 1 + 4 · rays) bytes per robot per step (8 more for headings)."""
+    (16 + 1 + 4 · rays) bytes per robot per step (8 more for headings), in memory,
+    or on disk after :meth:`spill`."""
 
     phases = ("reset", "end")
 
@@ -48,13 +67,35 @@ class TrajectoryRecorder:
         """Poses of moving and pushable obstacles (:meth:`World.obstacle_poses
         <swarmphys.core.world.World.obstacle_poses>`); empty without them."""
         self.headings: list[np.ndarray] = []
+        self._spill: _Spill | None = None
+        self.error: str | None = None
+        """Why the spilled recording stopped (a write to its files failed), or None."""
+
+    def spill(self, directory: str | os.PathLike) -> None:
+        """From now on keep the rows in files in ``directory`` (the rows recorded so
+        far move there): memory stays flat whatever the steps. :meth:`close` frees
+        the files."""
+        if self._spill is None:
+            self._spill = _Spill(directory)
+            self._spill.extend(self)
+
+    @property
+    def spilled(self) -> bool:
+        return self._spill is not None
+
+    def close(self) -> None:
+        """Free the files of :meth:`spill` (the recording is gone)."""
+        if self._spill is not None:
+            self._spill.close()
 
     def on_phase(self, sim, phase: str) -> None:
         if phase == "reset":
             for rows in (self.positions, self.status, self.leader, self.readings,
                          self.obstacles, self.headings):
                 rows.clear()
-        elif len(self.positions) > sim.steps:
+            if self._spill is not None:
+                self._spill.clear()
+        elif self.error is not None or self.rows > sim.steps:
             return  # the step ended before its physics: nothing moved
         self.positions.append(sim.positions.copy())
         self.status.append(sim.status.copy())
@@ -66,10 +107,26 @@ class TrajectoryRecorder:
             self.obstacles.append(sim.world.obstacle_poses())
         if sim.world.steered or any(lidar.robot_frame for lidar in sim.lidars):
             self.headings.append(np.array(sim.world.headings(), dtype=float))
+        if self._spill is not None:
+            try:
+                self._spill.extend(self)
+            except OSError as e:     # the run goes on; write_trajectory says why not
+                self.error = f"writing its rows at step {sim.steps} failed: {e.strerror or e}"
+                self.close()
+                for name in COLUMNS:
+                    getattr(self, name).clear()
+
+    @property
+    def rows(self) -> int:
+        """Snapshots recorded (step 0 and one per step since)."""
+        return len(self.positions) + (self._spill.rows if self._spill is not None else 0)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The recorded rows stacked: positions, status, leader, readings, and headings
-        and obstacles when they were recorded."""
+        and obstacles when they were recorded (read-only maps of the files after
+        :meth:`spill`)."""
+        if self._spill is not None:
+            return self._spill.arrays()
         out = {"positions": np.stack(self.positions), "status": np.stack(self.status),
                "leader": np.stack(self.leader), "readings": np.stack(self.readings)}
         if self.headings:
@@ -79,29 +136,113 @@ class TrajectoryRecorder:
         return out
 
 
+class _Spill:
+    """The rows of a :class:`TrajectoryRecorder` in one raw file per column (C order,
+    a row after the other, as the ``.npy`` data of the stacked array). The files are
+    anonymous (:func:`tempfile.TemporaryFile`): nothing is left behind, even when
+    the process is killed."""
+
+    def __init__(self, directory: str | os.PathLike) -> None:
+        self.directory = os.fspath(directory)
+        self.rows = 0
+        self.row: dict[str, tuple[tuple[int, ...], np.dtype]] = {}
+        self.files: dict[str, object] = {}
+
+    def extend(self, rec: TrajectoryRecorder) -> None:
+        """Move the rows ``rec`` holds in memory to the files."""
+        import tempfile
+
+        for name in COLUMNS:
+            rows = getattr(rec, name)
+            if not rows:
+                continue
+            if name not in self.files:
+                self.files[name] = tempfile.TemporaryFile(  # noqa: SIM115 - closed in close()
+                    prefix=".swarmphys-trajectory-", dir=self.directory)
+                self.row[name] = (rows[0].shape, rows[0].dtype)
+            fh = self.files[name]
+            for r in rows:
+                fh.write(np.ascontiguousarray(r).tobytes())
+        self.rows += len(rec.positions)
+        for name in COLUMNS:
+            getattr(rec, name).clear()
+
+    def clear(self) -> None:
+        self.close()
+        self.files, self.row, self.rows = {}, {}, 0
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        out = {}
+        for name, fh in self.files.items():
+            fh.flush()
+            shape, dtype = self.row[name]
+            n = self.rows    # every column gets a row at every snapshot
+            out[name] = np.memmap(fh, dtype=dtype, mode="r", shape=(n, *shape)) \
+                if n and np.prod(shape) else np.empty((n, *shape), dtype)
+        return out
+
+    def close(self) -> None:
+        for fh in self.files.values():
+            fh.close()
+
+
 def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> None:
     """Write the trajectory ``sim`` recorded (``record_trajectory=True``) to ``path``
-    (by the rules of :mod:`swarmphys.output.files`; ``what`` names it in errors)."""
-    from ..output.files import write_file
+    (by the rules of :mod:`swarmphys.output.files`; ``what`` names it in errors). A
+    spilled recording is copied into the file a chunk at a time: the same arrays as
+    :func:`numpy.savez_compressed` of the stacked rows writes."""
+    from ..output.files import OutputError, write_file
 
     if sim.trajectory is None:
         raise ValueError("the simulation was not recording its trajectory")
+    if sim.trajectory.error is not None:
+        raise OutputError(f"{what or os.fspath(path)}: not written: {sim.trajectory.error}")
     cat = {c: k for k, c in enumerate(CATEGORIES)}
     collisions = np.array([(e.step, cat[e.category], e.x, e.y) for e in sim.collisions.events],
                           dtype=float).reshape(-1, 4)
     rec = sim.trajectory.arrays()
     extra = {k: rec[k] for k in ("headings", "obstacles") if k in rec}
+    members = dict(
+        positions=rec["positions"], status=rec["status"],
+        dt=sim.scenario.dt, radius=sim.world.radius,
+        scenario=json.dumps(sim.scenario.to_data(), sort_keys=True),
+        leader=rec["leader"], readings=rec["readings"],
+        collisions=collisions, end_reason=sim.end_reason or "", **extra)
 
     def write(tmp: str) -> None:
         with open(tmp, "wb") as fh:
-            np.savez_compressed(
-                fh, positions=rec["positions"], status=rec["status"],
-                dt=sim.scenario.dt, radius=sim.world.radius,
-                scenario=json.dumps(sim.scenario.to_data(), sort_keys=True),
-                leader=rec["leader"], readings=rec["readings"],
-                collisions=collisions, end_reason=sim.end_reason or "", **extra)
+            if sim.trajectory.spilled:
+                _savez_streamed(fh, members)
+            else:
+                np.savez_compressed(fh, **members)
 
     write_file(path, write, what)
+
+
+CHUNK_BYTES = 16 * 2**20
+
+
+def _savez_streamed(fh, members: dict) -> None:
+    """:func:`numpy.savez_compressed`'s layout (one deflated ``NAME.npy`` per array,
+    zip64), each array's data copied ``CHUNK_BYTES`` at a time, so that a memory map
+    of a file is never read into memory whole."""
+    from numpy.lib import format as npy
+
+    with zipfile.ZipFile(fh, mode="w", compression=zipfile.ZIP_DEFLATED,
+                         allowZip64=True) as z:
+        for name, value in members.items():
+            a = np.asanyarray(value)
+            with z.open(name + ".npy", "w", force_zip64=True) as out:
+                # write_array's header: version 1.0 unless the header is too long for it
+                head = npy.header_data_from_array_1_0(a)
+                try:
+                    npy.write_array_header_1_0(out, head)
+                except ValueError:
+                    npy.write_array_header_2_0(out, head)
+                flat = a.reshape(-1) if a.ndim else a.reshape(1)
+                step = max(CHUNK_BYTES // max(a.itemsize, 1), 1)
+                for k in range(0, len(flat), step):
+                    out.write(np.ascontiguousarray(flat[k:k + step]).tobytes())
 
 
 class Trajectory:
