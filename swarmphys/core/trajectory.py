@@ -17,6 +17,7 @@ rad (NaN once removed).
 from __future__ import annotations
 
 import json
+import math
 import os
 import zipfile
 
@@ -255,6 +256,7 @@ class Trajectory:
     def __init__(self, path: str | os.PathLike) -> None:
         path = os.fspath(path)
         try:
+            _check_sizes(path)
             with np.load(path, allow_pickle=False) as z:
                 data = {k: z[k] for k in z.files}
         except FileNotFoundError:
@@ -297,6 +299,52 @@ class Trajectory:
             flashes=np.column_stack([recent[:, 2], recent[:, 3], k - recent[:, 0]]),
             obstacles=self.obstacles[k],
             headings=None if self.headings is None else self.headings[k])
+
+
+DEFLATE_MOST = 1032
+"""Deflate expands at most about 1032 : 1 (zlib's technical notes), so a member whose
+stated size is more than this times its compressed size is not what it says."""
+
+
+def _check_sizes(path: str) -> None:
+    """Refuse, before anything is allocated, an ``.npz`` whose arrays claim more data
+    than the file holds: each member's ``.npy`` header (read alone) must state exactly
+    the bytes its zip entry holds, and those must fit in the compressed bytes on disk
+    (1 : 1 stored, at most :data:`DEFLATE_MOST` : 1 deflated). Loading it then
+    allocates at most what the file can hold."""
+    from numpy.lib import format as npy
+
+    with zipfile.ZipFile(path) as z:
+        infos = z.infolist()
+        if sum(i.compress_size for i in infos) > os.path.getsize(path):
+            raise UsageError(f"{path}: not a swarmphys trajectory: its zip entries state "
+                             "more bytes than the file holds")
+        for info in infos:
+            name = info.filename.removesuffix(".npy")
+            most = info.compress_size * (DEFLATE_MOST if info.compress_type else 1) + 64
+            if info.file_size > most:
+                raise UsageError(f"{path}: {name}: states {info.file_size} bytes "
+                                 f"uncompressed from {info.compress_size} on disk: more "
+                                 "than compression can give; the file is damaged")
+            with z.open(info) as fh:
+                version = npy.read_magic(fh)
+                shape, _, dtype = (npy.read_array_header_1_0(fh) if version == (1, 0)
+                                   else npy.read_array_header_2_0(fh))
+                header = fh.tell()
+            claims = math.prod(shape) * dtype.itemsize
+            if claims != info.file_size - header:
+                raise UsageError(
+                    f"{path}: {name}: its header claims an array of shape {shape} of "
+                    f"{dtype} ({_bytes(claims)}), but the file holds "
+                    f"{_bytes(info.file_size - header)} of it; the file is damaged or "
+                    "not a swarmphys trajectory")
+
+
+def _bytes(n: int) -> str:
+    for unit, size in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n} bytes"
 
 
 def _stored_scenario(path: str, stored: np.ndarray) -> Scenario:

@@ -289,3 +289,59 @@ def test_world_frame_trajectories_hold_no_headings(tmp_path):
     with np.load(tmp_path / "t.npz") as z:
         assert "headings" not in z.files
     assert Trajectory(tmp_path / "t.npz").headings is None
+
+
+def _forged(path, good, shape, stated=None):
+    """``good``'s members, but positions.npy's header claims ``shape`` (its data left
+    as it was); ``stated``: the zip entry's uncompressed size forged too."""
+    import zipfile
+
+    from numpy.lib import format as npy
+
+    arrays = dict(np.load(good))
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, a in arrays.items():
+            with z.open(name + ".npy", "w", force_zip64=True) as fh:
+                head = npy.header_data_from_array_1_0(a)
+                if name == "positions":
+                    head["shape"] = shape
+                npy.write_array_header_1_0(fh, head)
+                fh.write(a.tobytes())
+    if stated is not None:   # the uncompressed size of the central directory's entry
+        raw = bytearray(path.read_bytes())
+        entry = raw.index(b"PK\x01\x02")
+        while raw[entry + 46:entry + 46 + 13] != b"positions.npy":
+            entry = raw.index(b"PK\x01\x02", entry + 4)
+        raw[entry + 24:entry + 28] = stated.to_bytes(4, "little")
+        path.write_bytes(bytes(raw))
+        with zipfile.ZipFile(path) as z:
+            assert z.getinfo("positions.npy").file_size == stated
+
+
+@pytest.mark.parametrize("forge, expected", [
+    ({"shape": (30_000_000, 9, 2)},
+     "positions: its header claims an array of shape (30000000, 9, 2) of float64 (4.02 GiB), "
+     "but the file holds 1008 bytes of it"),  # 7 snapshots × 9 robots × 2 × 8
+    ({"shape": (20_000_000, 9, 2), "stated": 20_000_000 * 9 * 2 * 8 + 128},
+     "positions: states 2880000128 bytes uncompressed from"),
+])
+def test_render_checks_the_array_sizes_against_the_file_before_allocating(
+        tmp_path, capsys, forge, expected):
+    import tracemalloc
+
+    sim = Simulation(load_scenario(SQUARE9, ["max_steps=6"]), record_trajectory=True).run()
+    good = tmp_path / "good.npz"
+    write_trajectory(sim, good)
+    bad = tmp_path / "bad.npz"
+    _forged(bad, good, **forge)
+    tracemalloc.start()
+    try:
+        code = main(["render", str(bad), "-o", str(tmp_path / "x.gif")])
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith(f"error: {bad}: "), err
+    assert expected in err
+    assert peak < 50 * 2**20
+    assert not (tmp_path / "x.gif").exists()
