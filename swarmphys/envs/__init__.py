@@ -2,6 +2,7 @@
 (:func:`parallel_env`), as one Gymnasium env (:class:`SwarmEnv`), and
 :func:`evaluate` for a population of controllers. docs/guide/learning.md."""
 
+from ._core import UnusedOptionsWarning
 from .evaluate import BehaviorPolicy, episode, evaluate, evaluate_population
 from .gym import SwarmEnv
 from .observations import OBSERVATION_TERMS, ObservationLayout, register_observation
@@ -9,6 +10,6 @@ from .parallel import SwarmParallelEnv, parallel_env
 from .rewards import REWARDS, Reward, RewardParams, StepOutcome, register_reward
 
 __all__ = ["OBSERVATION_TERMS", "REWARDS", "BehaviorPolicy", "ObservationLayout", "Reward",
-           "RewardParams", "StepOutcome", "SwarmEnv", "SwarmParallelEnv", "episode",
-           "evaluate", "evaluate_population", "parallel_env", "register_observation",
+           "RewardParams", "StepOutcome", "SwarmEnv", "SwarmParallelEnv", "UnusedOptionsWarning",
+           "episode", "evaluate", "evaluate_population", "parallel_env", "register_observation",
            "register_reward"]

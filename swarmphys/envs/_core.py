@@ -4,10 +4,12 @@ observed between the halves of each step (``Simulation.begin_step``)."""
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Callable, Mapping
 from typing import Any, Union
 
 import numpy as np
+from gymnasium.utils import seeding
 
 from swarmphys import Scenario, Simulation, Status, load_scenario, scenario_from_data
 from swarmphys.core.controller import Controller, clip_speed
@@ -68,6 +70,67 @@ class PolicyController:
         if over.any():
             v = clip_speed(v, np.where(over, self.max_speed, np.inf))
         return v
+
+
+REAL_KINDS = "fiu"
+"""NumPy dtype kinds an action may have: floats and integers (not bool, complex, text
+or objects, which ``float()`` would silently turn into numbers or drop a part of)."""
+
+
+def real_actions(action, shape: tuple[int, ...], what: str) -> np.ndarray:
+    """``action`` as a float64 array of ``shape``, or ValueError naming ``what``: the one
+    check of an action's type and shape, for every environment (a ParallelEnv agent's
+    (2,), a SwarmEnv's (N, 2), a vector env's (B, N, 2))."""
+    try:
+        a = np.asarray(action)
+    except (ValueError, TypeError):  # ragged nested lists
+        raise ValueError(f"{what}: expected an array of shape {shape} of real numbers "
+                         f"(floats or integers), found ragged nested lists") from None
+    if a.dtype.kind not in REAL_KINDS or a.shape != shape:
+        kind = {"b": "bool", "c": "complex", "U": "text", "S": "bytes", "O": "objects"
+                }.get(a.dtype.kind, str(a.dtype))
+        raise ValueError(f"{what}: expected an array of shape {shape} of real numbers "
+                         f"(floats or integers), found "
+                         + (f"shape {a.shape}" if a.shape != shape else f"{kind} values"))
+    return a if a.dtype == np.float64 else a.astype(np.float64)
+
+
+def episode_seed(seed, rng: np.random.Generator | None, scenario: Scenario
+                 ) -> tuple[int, np.random.Generator]:
+    """The seed of the episode a ``reset(seed)`` starts, and the environment's
+    ``np_random`` after it (Gymnasium's convention): a given seed seeds both; without
+    one the episode's seed is drawn from ``rng``, the stream continuing, and the very
+    first unseeded reset takes the scenario's own ``seed`` (so ``reset()`` of a fresh
+    environment is the scenario's run)."""
+    if seed is None:
+        if rng is not None:
+            return int(rng.integers(0, 2**31 - 1)), rng
+        seed = scenario.seed
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed: expected a whole number ≥ 0, found {seed!r}")
+    return int(seed), seeding.np_random(int(seed))[0]
+
+
+class UnusedOptionsWarning(UserWarning):
+    """``reset(options=...)`` was given options, and the environments take none."""
+
+
+def refuse_options(options, scenario: Scenario) -> None:
+    """``reset(options=...)``: the environments take no options (a run's settings are
+    the scenario's), so non-empty ``options`` are refused loudly, never dropped
+    silently: an :class:`UnusedOptionsWarning` names them (not an error, because
+    PettingZoo's own ``parallel_api_test`` passes a dummy ``{"options": 1}``, and
+    wrappers forward theirs), and anything that is not a mapping is a ValueError."""
+    if options is None:
+        return
+    if not isinstance(options, Mapping):
+        raise ValueError(f"{scenario.name}: reset: options: expected None or a dict, found "
+                         f"{type(options).__name__} {options!r}")
+    if options:
+        warnings.warn(f"{scenario.name}: reset: options {dict(options)!r} are not used: the "
+                      "environment takes no options (set the run through the scenario, "
+                      "e.g. load_scenario(name, overrides))", UnusedOptionsWarning,
+                      stacklevel=3)
 
 
 def resolve_scenario(scenario, max_steps: int | None) -> Scenario:
@@ -132,7 +195,12 @@ class SwarmCore:
         one by one, and the reward function its StepOutcome)."""
         self.policy = PolicyController(sc, self.residual)
         self.sim = Simulation(sc, controller=lambda s: self._bind(s))
+        self._init = {"observation": self.layout.names, "reward": reward,
+                      "residual": self.residual, "keep_finished": self.keep_finished}
+        """What a copy is rebuilt from (:meth:`__getstate__`), with ``scenario``."""
         self._seed: int | None = None
+        self._history: list[np.ndarray] = []
+        """The episode's actions so far (checked, float64): a copy replays them."""
         self.alive = np.arange(0)
         self.obs = np.zeros((0, self.layout.width), np.float32)
 
@@ -142,19 +210,35 @@ class SwarmCore:
 
     # --- episodes -----------------------------------------------------------------
 
-    def reset(self, seed: int | None = None) -> None:
-        """Step 0 of an episode. ``seed``: that seed's streams; None: the scenario's own
-        seed the first time, then the last seed + 1 (a new episode each reset)."""
-        if seed is None:
-            seed = self.scenario.seed if self._seed is None else self._seed + 1
+    def reset(self, seed: int) -> None:
+        """Step 0 of an episode from ``seed`` (the environments choose it:
+        :func:`episode_seed`)."""
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ValueError(f"seed: expected a whole number ≥ 0, found {seed!r}")
         self._seed = int(seed)
+        self._history = []
         self.sim.reset(seed=self._seed)
         self._episodes = sum(self.sim.collisions.episodes.values())
         """Collision episodes so far: only a step's contacts open one, and only through
         :meth:`step`, which counts them again after a step with contact begins."""
         self._observe(self.sim.begin_step())
+
+    def __getstate__(self) -> dict[str, Any]:
+        """A copy (``copy.deepcopy``, ``pickle``) is rebuilt, not copied: pymunk's space,
+        its batch buffers and the compiled kernels cannot be copied. It is the same
+        environment made again from the scenario and the same arguments, reset to the
+        episode's seed, with the episode's actions so far replayed: the same state,
+        bit for bit (same scenario + seed + actions = same numbers). A ``reward``
+        function must be picklable (a lambda is not) for ``pickle``."""
+        return {"scenario": self.scenario, "init": self._init, "seed": self._seed,
+                "history": list(self._history)}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(state["scenario"], **state["init"])
+        if state["seed"] is not None:
+            self.reset(state["seed"])
+            for a in state["history"]:
+                self.step(a, want_events=False, checked=True)
 
     def _observe(self, began: bool) -> None:
         """``alive`` and ``obs`` of the step begun (``began``: ``begin_step``'s answer)."""
@@ -203,16 +287,11 @@ class SwarmCore:
         robots = self.alive
         m = len(robots)
         if m == 0:
-            raise ValueError("step: the episode has ended; call reset()")
-        a = actions
-        if not checked:
-            a = np.asarray(actions)
-            if a.dtype.kind not in "fiu" or a.shape != (m, 2):
-                raise ValueError(f"actions: expected {m} × 2 real numbers (one (vx, vy) in "
-                                 f"[-1, 1] per alive robot), found an array of shape "
-                                 f"{a.shape} and dtype {a.dtype}")
-            if a.dtype != np.float64:
-                a = a.astype(np.float64)
+            raise ValueError(f"{self.scenario.name}: step: the episode has ended; call "
+                             "reset()" if self._seed is not None else
+                             f"{self.scenario.name}: step: no episode has begun; call "
+                             "reset() first")
+        a = actions if checked else real_actions(actions, (m, 2), "actions")
         tx, ty, radius = self._target_xyr
         command = np.empty((m, 2))
         work = np.zeros((3, m))  # before the step, the collision term, the rewards
@@ -221,6 +300,7 @@ class SwarmCore:
         if bad >= 0:
             raise ValueError(f"robot_{int(robots[bad])}: action "
                              f"{tuple(a[bad].tolist())} is not finite")
+        self._history.append(a.copy())
         collisions = sim.collisions
         n_events = len(collisions.events)
         self.policy.act(command, bad == -2)

@@ -90,6 +90,23 @@ def _work(policies: tuple[Policy, ...], which: tuple[int, ...], env_kwargs: dict
         return run_id, None, failure_message(e)
 
 
+def check_seeds(seeds) -> list[int]:
+    """``seeds`` as a list of ints, or ValueError: a non-empty sequence of whole numbers
+    ≥ 0 (``range(10)``, a list, an integer array); a string is not one (``"12"`` would
+    be the seeds 1 and 2), nor is a bare number (``range(n)`` gives n seeds)."""
+    if isinstance(seeds, (str, bytes)) or not isinstance(seeds, (Sequence, np.ndarray)):
+        raise ValueError(f"seeds: expected a list of whole numbers ≥ 0 (e.g. range(10)), "
+                         f"found {type(seeds).__name__} {seeds!r}")
+    out = []
+    for s in seeds:
+        if isinstance(s, (bool, np.bool_)) or not isinstance(s, (int, np.integer)) or s < 0:
+            raise ValueError(f"seeds: expected whole numbers ≥ 0, found {s!r}")
+        out.append(int(s))
+    if not out:
+        raise ValueError("seeds: expected at least one seed, found none")
+    return out
+
+
 def evaluate(policy: Policy, scenario, seeds: Sequence[int], *, jobs: int = 1,
              scheduler=None, max_steps: int | None = None, **env_kwargs) -> pd.DataFrame:
     """Run ``policy`` once per seed of ``scenario`` (a Scenario, path or built-in name)
@@ -114,11 +131,13 @@ def evaluate_population(policies: Sequence[Policy], scenario, seeds: Sequence[in
     strategy) as one sweep: the workers start once for all the episodes. One row per
     (policy, seed), policy by policy, each in the order of ``seeds``; column ``policy``
     is the policy's index in ``policies``."""
-    if jobs < 1:
-        raise ValueError(f"jobs: expected at least 1, found {jobs}")
+    if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or jobs < 1:
+        raise ValueError(f"jobs: expected a whole number ≥ 1, found {jobs!r}")
     sc: Scenario = resolve_scenario(scenario, max_steps)
-    seeds = [int(s) for s in seeds]
+    seeds = check_seeds(seeds)
     policies = tuple(policies)
+    if not policies:
+        raise ValueError("policies: expected at least one policy, found none")
     which = tuple(p for p in range(len(policies)) for _ in seeds)
     runs = [Run(run_id=k, point=which[k], seed=s, overrides=())
             for k, s in enumerate(seeds * len(policies))]

@@ -8,7 +8,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from ._core import RewardLike, ScenarioLike, SwarmCore
+from ._core import RewardLike, ScenarioLike, SwarmCore, episode_seed, real_actions, refuse_options
 from .parallel import global_state
 from .render import Renderer
 
@@ -73,18 +73,25 @@ class SwarmEnv(gymnasium.Env):
         return {"alive": alive}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        self.core.reset(seed)
+        """Step 0 of an episode: from ``seed`` (which also seeds ``np_random``), else
+        from a seed drawn from ``np_random`` (the first unseeded reset: the
+        scenario's own seed). ``options`` must be None or empty (ValueError)."""
+        core = self.core
+        refuse_options(options, core.scenario)
+        episode, self._np_random = episode_seed(seed, self._np_random, core.scenario)
+        self._np_random_seed = episode if seed is not None or self._np_random_seed is None \
+            else self._np_random_seed
+        core.reset(episode)
         return self._observation(), self._info()
 
     def step(self, action):
         core = self.core
-        a = np.asarray(action)
-        if a.dtype.kind not in "fiu" or a.shape != (core.n, 2):
-            raise ValueError(f"action: expected an array of shape ({core.n}, 2) of real "
-                             f"numbers, found shape {a.shape} and dtype {a.dtype}")
+        a = real_actions(action, (core.n, 2), f"{core.scenario.name}: action")
         alive = core.alive
-        rewards, _ = core.step(a if len(alive) == core.n else a[alive], want_events=False)
+        if not len(alive):
+            core.step(a)  # raises: before reset, or after the episode's end
+        rewards, _ = core.step(a if len(alive) == core.n else a[alive], want_events=False,
+                               checked=True)
         sim = core.sim
         info = self._info()
         per_robot = np.zeros(core.n)
@@ -101,6 +108,15 @@ class SwarmEnv(gymnasium.Env):
 
     def state(self) -> np.ndarray:
         return global_state(self.core)
+
+    def __getstate__(self) -> dict:
+        """Copies rebuild the Simulation (``SwarmCore.__getstate__``); a window or
+        surface is not copied (the copy opens its own when it renders)."""
+        return {**self.__dict__, "_renderer": self._renderer.size}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._renderer = Renderer(self.core.sim, self.render_mode, state["_renderer"])
 
     def render(self):
         return self._renderer.render()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from operator import itemgetter
 from typing import Any
 
@@ -12,7 +12,15 @@ from pettingzoo import ParallelEnv
 
 from swarmphys import Status
 
-from ._core import RewardLike, ScenarioLike, SwarmCore
+from ._core import (
+    REAL_KINDS,
+    RewardLike,
+    ScenarioLike,
+    SwarmCore,
+    episode_seed,
+    real_actions,
+    refuse_options,
+)
 from .render import Renderer
 
 STATUS_NAMES = tuple(s.name.lower() for s in sorted(Status))
@@ -80,6 +88,9 @@ class SwarmParallelEnv(ParallelEnv):
         self._renderer = Renderer(self.core.sim, render_mode, render_size)
         self._zero = np.zeros(lay.width, np.float32)
         self.agents: list[str] = []
+        self.np_random: np.random.Generator | None = None
+        """The stream unseeded resets draw their episodes' seeds from (Gymnasium's
+        convention); seeded by ``reset(seed)``."""
         self._act_as([])
 
     @property
@@ -101,7 +112,12 @@ class SwarmParallelEnv(ParallelEnv):
 
     def reset(self, seed: int | None = None, options: dict | None = None
               ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
-        self.core.reset(seed)
+        """Step 0 of an episode: from ``seed`` (which also seeds ``np_random``), else
+        from a seed drawn from ``np_random`` (the first unseeded reset: the
+        scenario's own seed). ``options`` must be None or empty (ValueError)."""
+        refuse_options(options, self.core.scenario)
+        episode, self.np_random = episode_seed(seed, self.np_random, self.core.scenario)
+        self.core.reset(episode)
         self._renderer.reset()
         alive = self.core.alive
         self._act_as([self.possible_agents[i] for i in alive])
@@ -134,8 +150,13 @@ class SwarmParallelEnv(ParallelEnv):
 
     def step(self, actions: dict[str, Any]):
         core = self.core
+        if not isinstance(actions, Mapping):
+            raise TypeError(f"{core.scenario.name}: actions: expected a dict of agent name "
+                            f"→ action (vx, vy), found {type(actions).__name__}")
         if not self.agents:
-            raise ValueError("step: no agent is alive; call reset()")
+            raise ValueError(f"{core.scenario.name}: step: no agent is alive; call reset()"
+                             if core._seed is not None else f"{core.scenario.name}: step: "
+                             "no episode has begun; call reset() first")
         acting = self._acting
         try:
             rows = self._actions_of(actions)
@@ -144,16 +165,11 @@ class SwarmParallelEnv(ParallelEnv):
         if rows is None or len(actions) != len(acting):
             self._check_agents(actions)
             rows = [actions[a] for a in acting]
-        try:
-            stacked = np.array(rows, dtype=float)
-        except (TypeError, ValueError):
-            stacked = None
-        if stacked is None or stacked.shape != (len(acting), 2):
-            for a in acting:
-                shape = np.shape(actions[a])
-                if shape != (2,):
-                    raise ValueError(f"actions[{a!r}]: expected shape (2,), found {shape}")
-            raise ValueError("actions: expected real numbers, (vx, vy) in [-1, 1] per agent")
+        if not all(type(r) is np.ndarray and r.dtype.kind in REAL_KINDS and r.shape == (2,)
+                   for r in rows):  # the common case is checked in one pass; else each
+            rows = [real_actions(r, (2,), f"{core.scenario.name}: actions[{a!r}]")
+                    for a, r in zip(acting, rows)]
+        stacked = np.array(rows, dtype=np.float64).reshape(len(acting), 2)
         rew, events = core.step(stacked, checked=True)
         if len(core.alive) == len(acting) and len(self.agents) == len(acting) \
                 and not core.sim.done:
@@ -239,6 +255,19 @@ class SwarmParallelEnv(ParallelEnv):
 
     def close(self) -> None:
         self._renderer.close()
+
+    def __getstate__(self) -> dict:
+        """Copies rebuild the Simulation (``SwarmCore.__getstate__``); a window or
+        surface is not copied (the copy opens its own when it renders)."""
+        state = {**self.__dict__, "_renderer": self._renderer.size}
+        for k in ("_actions_of", "_all_false"):
+            del state[k]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._renderer = Renderer(self.core.sim, self.render_mode, state["_renderer"])
+        self._act_as(self._acting)
 
 
 def global_state(core: SwarmCore) -> np.ndarray:

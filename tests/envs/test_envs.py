@@ -16,7 +16,7 @@ from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402
 
 from swarmphys import Simulation, load_scenario, scenario_from_data  # noqa: E402
 from swarmphys.core.controller import Controller  # noqa: E402
-from swarmphys.envs import SwarmEnv, parallel_env, register_reward  # noqa: E402
+from swarmphys.envs import SwarmEnv, UnusedOptionsWarning, parallel_env, register_reward  # noqa: E402
 from swarmphys.output.report import build_report, deterministic_part  # noqa: E402
 
 
@@ -47,12 +47,21 @@ def one_robot(x=1.0, y=1.0, **over):
 
 # --- the libraries' own checks ------------------------------------------------------------
 
+def _options_probe():
+    """PettingZoo's parallel_api_test resets with a dummy ``options={"options": 1}`` to
+    check the signature; the env says it does not use it (UnusedOptionsWarning), which
+    is the one warning expected here."""
+    return pytest.warns(UnusedOptionsWarning, match=r"\{'options': 1\} are not used")
+
+
 def test_parallel_api_test():
-    parallel_api_test(parallel_env(sc_small()), num_cycles=1000)
+    with _options_probe():
+        parallel_api_test(parallel_env(sc_small()), num_cycles=1000)
 
 
 def test_parallel_api_test_keep_finished():
-    parallel_api_test(parallel_env(sc_small(), keep_finished=True), num_cycles=1000)
+    with _options_probe():
+        parallel_api_test(parallel_env(sc_small(), keep_finished=True), num_cycles=1000)
 
 
 def test_parallel_seed_test():
@@ -374,7 +383,8 @@ def test_bad_actions_are_clear_value_errors():
     env = parallel_env(sc_small(faults=[{"step": 1, "robot": 2, "kind": "fail"}]))
     env.reset()
     good = {a: np.zeros(2) for a in env.agents}
-    with pytest.raises(ValueError, match=r"robot_0.*expected shape \(2,\), found \(3,\)"):
+    with pytest.raises(ValueError, match=r"robot_0.*expected an array of shape \(2,\)"
+                                         r".*found shape \(3,\)"):
         env.step({**good, "robot_0": np.zeros(3)})
     with pytest.raises(ValueError, match="robot_1: action .*nan.* is not finite"):
         env.step({**good, "robot_1": np.array([math.nan, 0.0])})
