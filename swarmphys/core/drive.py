@@ -104,10 +104,34 @@ def _commands(velocity, heading, kind, max_speed, gain, max_omega, half_base):
         fwd = min(max(speed * math.cos(d), 0.0), max_speed[i])
         turn = min(max(gain[i] * d, -max_omega[i]), max_omega[i])
         if kind[i] == 2:
-            b2 = half_base[i]
-            lim = max_speed[i]
-            left = min(max(fwd - turn * b2, -lim), lim)
-            right = min(max(fwd + turn * b2, -lim), lim)
-            fwd, turn = 0.5 * (left + right), (right - left) / (2.0 * b2)
+            fwd, turn = wheels(fwd, turn, half_base[i], max_speed[i])
         v[i], w[i] = fwd, turn
     return v, w
+
+
+@kernel
+def wheels(fwd, turn, half_base, lim):
+    """A differential drive's (v, ω) through its wheels: v_l,r = v ∓ ω b/2 each
+    clipped to [−lim, lim], recombined (the module docstring's rule)."""
+    left = min(max(fwd - turn * half_base, -lim), lim)
+    right = min(max(fwd + turn * half_base, -lim), lim)
+    return 0.5 * (left + right), (right - left) / (2.0 * half_base)
+
+
+@kernel
+def direct_commands(v, w, kind, max_speed, max_omega, half_base):
+    """(v, ω) commanded directly (a learning environment's ``action="drive"``), as the
+    drive can follow them: v clipped to [−max_speed, max_speed] (a direct command may
+    reverse), ω to ±max_omega, then a differential drive's wheels (:func:`wheels`).
+    Holonomic robots (``kind`` 0) are left as given."""
+    n = v.shape[0]
+    out_v, out_w = v.copy(), w.copy()
+    for i in range(n):
+        if kind[i] == 0:
+            continue
+        fwd = min(max(v[i], -max_speed[i]), max_speed[i])
+        turn = min(max(w[i], -max_omega[i]), max_omega[i])
+        if kind[i] == 2:
+            fwd, turn = wheels(fwd, turn, half_base[i], max_speed[i])
+        out_v[i], out_w[i] = fwd, turn
+    return out_v, out_w

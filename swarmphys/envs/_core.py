@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import warnings
 from collections.abc import Callable, Mapping
+from dataclasses import replace
 from typing import Any, Union
 
 import numpy as np
@@ -13,7 +14,7 @@ from gymnasium.utils import seeding
 
 from swarmphys import Scenario, Simulation, Status, load_scenario, scenario_from_data
 from swarmphys.core.controller import Controller, clip_speed
-from swarmphys.errors import ScenarioError
+from swarmphys.core.drive import DriveParams, direct_commands
 from swarmphys.output.report import build_report, deterministic_part
 
 from ._kernels import after_step, settle, settle_constants, take_actions
@@ -21,7 +22,7 @@ from .observations import DEFAULT_OBSERVATION, ObservationLayout
 from .rewards import CATEGORIES, Reward, StepOutcome
 
 _CATEGORY_INDEX = {c: k for k, c in enumerate(CATEGORIES)}
-CRASHED, FAILED = int(Status.CRASHED), int(Status.FAILED)
+CRASHED, FAILED, ARRIVED = int(Status.CRASHED), int(Status.FAILED), int(Status.ARRIVED)
 
 ScenarioLike = Union[Scenario, str, os.PathLike]
 """A Scenario, a scenario file's path, or a built-in scenario's name."""
@@ -37,10 +38,10 @@ their bits, so a policy that passes the controller's commands could not reproduc
 
 
 class PolicyController:
-    """The controller the environment gives the Simulation: the policy's target
-    velocities (``action``, m/s, one row per active robot), clipped to ``max_speed``
-    (within :data:`CLIP_TOLERANCE`); with ``residual`` added to the behaviors' sum
-    (eq. 1/4) first."""
+    """The controller the environment gives the Simulation for one group: the policy's
+    target velocities (``action``, m/s, one row per active robot of the group), clipped
+    to ``max_speed`` (within :data:`CLIP_TOLERANCE`); with ``residual`` added to the
+    behaviors' sum (eq. 1/4) first."""
 
     def __init__(self, scenario: Scenario, residual: bool) -> None:
         self.base = Controller(scenario) if residual else None
@@ -70,6 +71,30 @@ class PolicyController:
         if over.any():
             v = clip_speed(v, np.where(over, self.max_speed, np.inf))
         return v
+
+
+class DirectDrive:
+    """The world's drive (:class:`~swarmphys.core.drive.DriveParams`) for an env whose
+    steered robots take (v, ω) actions (``action="drive"``): their (v, ω) are the
+    policy's, as the drive can follow them (``drive.direct_commands``); holonomic robots
+    keep the drive's rule. Everything else is the drive's own."""
+
+    def __init__(self, base) -> None:
+        self.base = base
+        n = len(base.kind)
+        self.v, self.w = np.zeros(n), np.zeros(n)
+        """(N,) each robot's commanded forward speed (m/s) and turning rate (rad/s)."""
+
+    def __getattr__(self, name: str):
+        return getattr(self.base, name)
+
+    def commands(self, idx, velocity, heading):
+        v, w = self.base.commands(idx, velocity, heading)
+        b = self.base
+        dv, dw = direct_commands(self.v[idx], self.w[idx], b.kind[idx], b.max_speed[idx],
+                                 b.max_omega[idx], b.half_base[idx])
+        steered = b.kind[idx] != 0
+        return np.where(steered, dv, v), np.where(steered, dw, w)
 
 
 REAL_KINDS = "fiu"
@@ -154,15 +179,8 @@ class SwarmCore:
 
     def __init__(self, scenario, *, max_steps: int | None = None,
                  observation=None, reward=None, residual: bool | None = None,
-                 keep_finished: bool | None = None) -> None:
+                 keep_finished: bool | None = None, action: str = "velocity") -> None:
         sc = resolve_scenario(scenario, max_steps)
-        if sc.grouped:
-            raise ScenarioError("the learning environments take one group of robots (a "
-                                "mapping) without waypoints; found a list of groups",
-                                key="robots")
-        if sc.robots.waypoints is not None:
-            raise ScenarioError("the learning environments take one target; found "
-                                "waypoints", key="robots.waypoints")
         learning = sc.learning
         self.scenario = sc
         self.layout = ObservationLayout(
@@ -180,23 +198,63 @@ class SwarmCore:
                              else (learning.residual if learning else False))
         self.keep_finished = bool(keep_finished if keep_finished is not None
                                   else (learning.keep_finished if learning else False))
-        self.n = sc.robots.count
-        self.max_speed = sc.robots.max_speed
+        groups = sc.groups
+        counts = [g.count for g in groups]
+        self.n = sc.robot_count
+        self.start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        """(G + 1,) first robot id of each group, then N (ids run over the groups)."""
+        self.names = ([f"robot_{i}" for i in range(self.n)] if not sc.grouped else
+                      [f"{name}_{j}" for name, c in zip(sc.group_names(), counts)
+                       for j in range(c)])
+        """Each robot's agent name: ``robot_<id>``, or ``<group>_<j>`` (j-th of its group)."""
+        drive = DriveParams.of_groups(groups, counts)
+        self.action_mode = action
+        if action not in ("velocity", "drive"):
+            raise ValueError(f"{sc.name}: action: expected 'velocity' or 'drive', found "
+                             f"{action!r}")
+        if action == "drive" and not drive.steered:
+            raise ValueError(f"{sc.name}: action='drive' takes (v, ω) for unicycle or "
+                             "differential robots, and every robot here is holonomic "
+                             "(robots.drive); use action='velocity'")
+        self.steered = drive.kind != 0
+        """(N,) the robot's action is (v, ω) (``action="drive"`` and a steered drive)."""
+        if action != "drive":
+            self.steered = np.zeros(self.n, bool)
+        self._max_omega = drive.max_omega
+        self._max_speed = drive.max_speed
+        self._limit_of = self._max_speed * (1.0 + CLIP_TOLERANCE)
+        self.simple = not sc.grouped and sc.robots.waypoints is None
+        """One group and one target: the step's passes are the compiled ones."""
+        self.max_speed = groups[0].max_speed
         self._target = np.asarray(sc.target.center, dtype=float)
         self._radius = sc.target.radius
         self._limit = self.max_speed * (1.0 + CLIP_TOLERANCE)
         self._target_xyr = (float(self._target[0]), float(self._target[1]), float(self._radius))
+        self._radius_of = np.repeat([sc.group_target(k).radius for k in range(len(groups))],
+                                    counts)
+        self._group_of = np.repeat(np.arange(len(groups)), counts)
+        legs = max(len(g.waypoints or ()) for g in groups) or 1
+        self._remaining = np.zeros((len(groups), legs))
+        """[k, j]: the route's length from group k's waypoint j on to its last, m."""
+        for k, g in enumerate(groups):
+            if g.waypoints is not None:
+                w = np.asarray(g.waypoints, dtype=float)
+                leg = np.hypot(*np.diff(w, axis=0).T)
+                self._remaining[k, :len(w)] = np.concatenate([np.cumsum(leg[::-1])[::-1], [0]])
         fast = self._fast_reward
         self._settle_consts = settle_constants(
             self._target_xyr, self.layout.inv_range, fast.table, self.layout.codes
-        ) if fast is not None and self.layout.compiled else None
+        ) if fast is not None and self.layout.compiled and self.simple else None
         """:func:`~swarmphys.envs._kernels.settle`'s constants; None when the reward or
-        the observation has a term that is not built-in (then the step takes the passes
-        one by one, and the reward function its StepOutcome)."""
-        self.policy = PolicyController(sc, self.residual)
-        self.sim = Simulation(sc, controller=lambda s: self._bind(s))
+        the observation has a term that is not built-in, or there are groups or
+        waypoints (then the step takes the passes one by one, and the reward function
+        its StepOutcome)."""
+        self.policies: list[PolicyController] = []
+        self.sim = Simulation(sc, controller=self._bind)
+        self._install_drive()
         self._init = {"observation": self.layout.names, "reward": reward,
-                      "residual": self.residual, "keep_finished": self.keep_finished}
+                      "residual": self.residual, "keep_finished": self.keep_finished,
+                      "action": action}
         """What a copy is rebuilt from (:meth:`__getstate__`), with ``scenario``."""
         self._seed: int | None = None
         self._history: list[np.ndarray] = []
@@ -204,9 +262,25 @@ class SwarmCore:
         self.alive = np.arange(0)
         self.obs = np.zeros((0, self.layout.width), np.float32)
 
-    def _bind(self, scenario: Scenario) -> PolicyController:
-        self.policy = PolicyController(scenario, self.residual)
-        return self.policy
+    def _bind(self, view: Scenario) -> PolicyController:
+        """The controller of the next group (the Simulation asks for one per group, in
+        group order, whenever it starts a run)."""
+        if len(self.policies) == len(self.start) - 1:
+            self.policies = []
+        self.policies.append(PolicyController(view, self.residual))
+        return self.policies[-1]
+
+    @property
+    def policy(self) -> PolicyController:
+        """The first group's controller (the only one without groups)."""
+        return self.policies[0]
+
+    def _install_drive(self) -> None:
+        """``action="drive"``: the new world's drive takes the policy's (v, ω)."""
+        self._direct = None
+        if self.steered.any():
+            world = self.sim.world
+            self._direct = world.drive = DirectDrive(world.drive)
 
     # --- episodes -----------------------------------------------------------------
 
@@ -218,6 +292,7 @@ class SwarmCore:
         self._seed = int(seed)
         self._history = []
         self.sim.reset(seed=self._seed)
+        self._install_drive()
         self._episodes = sum(self.sim.collisions.episodes.values())
         """Collision episodes so far: only a step's contacts open one, and only through
         :meth:`step`, which counts them again after a step with contact begins."""
@@ -245,32 +320,55 @@ class SwarmCore:
         sim = self.sim
         if began:
             self.alive = sim.sensed_robots
-            self.obs = self.layout.build(sim.sensed)
+            self.obs = self.layout.build(self._with_headings(sim.sensed, self.alive))
         else:
             self.alive = np.arange(0)
             self.obs = np.zeros((0, self.layout.width), np.float32)
 
+    def _with_headings(self, sensed, robots: np.ndarray):
+        """``sensed`` with each robot's heading filled in when a term reads it and the
+        behaviors' observations leave it out (a world-frame lidar)."""
+        if not self.layout.wants_heading:
+            return sensed
+        parts = sensed if isinstance(sensed, tuple) else (sensed,)
+        headings = self.sim.world.headings()
+        out, lo = [], 0
+        for part in parts:
+            m = len(part.positions)
+            if part.headings is None:
+                part = replace(part, headings=headings[robots[lo:lo + m]])
+            out.append(part)
+            lo += m
+        return tuple(out) if isinstance(sensed, tuple) else out[0]
+
     def final_observation(self, robots: np.ndarray) -> np.ndarray:
         """Observations of ``robots`` in the final state of an ended run (sensed once more:
         the run's streams are no longer used), zeros for robots out of the swarm."""
+        from swarmphys import Observations
+
         sim = self.sim
         out = np.zeros((len(robots), self.layout.width), np.float32)
         active = sim.active
-        rows = np.flatnonzero(active[robots])
-        if len(rows):
-            from swarmphys import Observations
-
+        pos = sim.world.positions()
+        vel = sim.world.velocities()
+        leader, has, _ = sim.leader.estimate_all(pos, active)
+        goals = sim.goals
+        for k in range(len(self.start) - 1):
+            rows = np.flatnonzero(active[robots] & (self._group_of[robots] == k))
+            if not len(rows):
+                continue
             idx = robots[rows]
-            pos = sim.world.positions()
-            vel = sim.world.velocities()
-            leader, has, _ = sim.leader.estimate_all(pos, active)
-            headings = sim.lidar_headings(idx)
+            headings = sim.lidar_headings(idx, k)
+            wanted = headings if headings is not None or not self.layout.wants_heading \
+                else sim.world.headings()[idx]
             obs = Observations(positions=pos[idx], velocities=vel[idx],
-                               readings=sim.sense(idx, pos[idx], headings),
-                               ray_angles=sim.lidar.angles, leader=leader[idx],
-                               has_leader=has[idx], target=self._target,
-                               ref_distance=sim.ref_distance[idx], headings=headings)
-            out[rows] = self.layout.build(obs)
+                               readings=sim.sense(idx, pos[idx], headings, k),
+                               ray_angles=sim.lidars[k].angles, leader=leader[idx],
+                               has_leader=has[idx], target=goals.final[k],
+                               ref_distance=sim.ref_distance[idx], headings=wanted,
+                               goals=None if goals.waypoints[k] is None
+                               else goals.current[idx])
+            out[rows] = self.layout.build_group(obs, k)
         return out
 
     # --- one step -----------------------------------------------------------------
@@ -278,11 +376,12 @@ class SwarmCore:
     def step(self, actions: np.ndarray, want_events: bool = True, checked: bool = False
              ) -> tuple[np.ndarray, list[list[dict]] | None]:
         """Advance one step with (M, 2) actions of ``alive`` in [-1, 1] (× ``max_speed``:
-        target velocities; clipped). Returns the rewards (M,) and each robot's collision
-        events of the step (None when the step had none, or not ``want_events``). A wrong
-        shape or a non-finite action raises ValueError naming the robot, before anything
-        is stepped. ``checked``: ``actions`` is known to be a float64 array of that shape
-        (the ParallelEnv built it)."""
+        target velocities; with ``action="drive"``, a steered robot's (v / max_speed,
+        ω / max_angular_speed)), clipped. Returns the rewards (M,) and each robot's
+        collision events of the step (None when the step had none, or not
+        ``want_events``). A wrong shape or a non-finite action raises ValueError naming
+        the robot, before anything is stepped. ``checked``: ``actions`` is known to be
+        a float64 array of that shape (the ParallelEnv built it)."""
         sim = self.sim
         robots = self.alive
         m = len(robots)
@@ -292,18 +391,26 @@ class SwarmCore:
                              f"{self.scenario.name}: step: no episode has begun; call "
                              "reset() first")
         a = actions if checked else real_actions(actions, (m, 2), "actions")
-        tx, ty, radius = self._target_xyr
         command = np.empty((m, 2))
         work = np.zeros((3, m))  # before the step, the collision term, the rewards
-        bad = take_actions(a, self.max_speed, self._limit, sim.sensed.positions, tx, ty,
-                           radius, command, work)
+        if self.simple and self._direct is None:
+            tx, ty, radius = self._target_xyr
+            bad = take_actions(a, self.max_speed, self._limit, sim.sensed.positions, tx, ty,
+                               radius, command, work)
+        else:
+            bad = self._commands(a, robots, command, work)
         if bad >= 0:
-            raise ValueError(f"robot_{int(robots[bad])}: action "
+            raise ValueError(f"{self.names[int(robots[bad])]}: action "
                              f"{tuple(a[bad].tolist())} is not finite")
         self._history.append(a.copy())
         collisions = sim.collisions
         n_events = len(collisions.events)
-        self.policy.act(command, bad == -2)
+        if len(self.policies) == 1:
+            self.policy.act(command, bad == -2)
+        else:
+            cut = np.searchsorted(robots, self.start)
+            for k, policy in enumerate(self.policies):
+                policy.act(command[cut[k]:cut[k + 1]], bad == -2)
         sim.step()
         began = sim.begin_step()
         episodes = events = per_robot = None
@@ -317,8 +424,16 @@ class SwarmCore:
         before = work[0]
         after = np.empty(m)
         arrived = np.empty(m, np.bool_)
-        after_step(sim.positions, sim.status, sim.arrival_step, robots, sim.steps, tx, ty,
-                   radius, after, arrived)
+        if self.simple:
+            tx, ty, radius = self._target_xyr
+            after_step(sim.positions, sim.status, sim.arrival_step, robots, sim.steps, tx,
+                       ty, radius, after, arrived)
+        else:
+            arrived[:] = sim.arrival_step[robots] == sim.steps
+            after[:] = self._route(robots, sim.positions[robots])
+            after[arrived | (sim.status[robots] == ARRIVED)] = 0.0
+            gone = np.isnan(after)  # out of the world (removed): no progress counted
+            after[gone] = before[gone]
         fast = self._fast_reward
         rewards = None if fast is None else fast.compiled_sum(before, after, arrived, episodes)
         if rewards is None:
@@ -331,6 +446,40 @@ class SwarmCore:
                                   dt=self.scenario.dt)
             rewards = self._reward_of(outcome, m)
         return rewards, per_robot
+
+    def _commands(self, a: np.ndarray, robots: np.ndarray, command: np.ndarray,
+                  work: np.ndarray) -> int:
+        """:func:`~swarmphys.envs._kernels.take_actions` for groups, waypoints and (v, ω)
+        actions, in numpy: each robot's own ``max_speed``, its route's length to go into
+        ``work[0]``, and the (v, ω) of steered robots into the world's drive (their
+        command: v along the heading, for the Simulation's substeps). Returns what
+        ``take_actions`` returns."""
+        finite = np.isfinite(a).all(axis=1)
+        if not finite.all():
+            return int(np.flatnonzero(~finite)[0])
+        c = np.clip(a, -1.0, 1.0)
+        command[:] = c * self._max_speed[robots, None]
+        steered = self.steered[robots]
+        if steered.any():
+            ids = robots[steered]
+            v = command[steered, 0]
+            self._direct.v[ids] = v
+            self._direct.w[ids] = c[steered, 1] * self._max_omega[ids]
+            th = self.sim.world.headings()[ids]
+            command[steered] = v[:, None] * np.stack([np.cos(th), np.sin(th)], axis=1)
+        work[0] = self._route(robots, self.sim.positions[robots])
+        over = np.hypot(command[:, 0], command[:, 1]) > self._limit_of[robots]
+        return -2 if over.any() else -1
+
+    def _route(self, robots: np.ndarray, pos: np.ndarray) -> np.ndarray:
+        """(M,) each robot's distance to go, m: to its goal's edge (``max(0, |p − c| −
+        r)``, as :func:`~swarmphys.envs._kernels.take_actions`), with waypoints the
+        distance to the current one plus the route's length from it to the last."""
+        goals = self.sim.goals
+        cur = goals.current[robots]
+        rest = self._remaining[self._group_of[robots], goals.index[robots]]
+        d = np.hypot(pos[:, 0] - cur[:, 0], pos[:, 1] - cur[:, 1]) + rest
+        return np.maximum(d - self._radius_of[robots], 0.0)
 
     def _settle(self, robots: np.ndarray, work: np.ndarray, episodes: np.ndarray | None
                 ) -> bool:

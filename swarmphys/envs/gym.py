@@ -33,6 +33,9 @@ class SwarmEnv(gymnasium.Env):
         reward: as for [parallel_env][swarmphys.envs.parallel_env].
         observation: observation term names; default ``learning.observation``.
         residual: add the action to the behaviors' sum; default ``learning.residual``.
+        action: ``"velocity"`` (default): (vx, vy) / ``max_speed``; ``"drive"``: a
+            unicycle or differential robot's (v / ``max_speed``, ω /
+            ``max_angular_speed``), v < 0 reversing (holonomic robots keep (vx, vy)).
         render_size: (W, H) of ``render()``, px.
     """
 
@@ -41,12 +44,13 @@ class SwarmEnv(gymnasium.Env):
     def __init__(self, scenario: ScenarioLike, render_mode: str | None = None,
                  max_steps: int | None = None, reward: RewardLike = None, *,
                  observation: Sequence[str] | None = None, residual: bool | None = None,
+                 action: str = "velocity",
                  render_size: tuple[int, int] = (640, 480)) -> None:
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode: expected None, 'rgb_array' or 'human', found "
                              f"{render_mode!r}")
         self.core = SwarmCore(scenario, max_steps=max_steps, observation=observation,
-                              reward=reward, residual=residual)
+                              reward=reward, residual=residual, action=action)
         n, lay = self.core.n, self.core.layout
         self.render_mode = render_mode
         self.observation_space = spaces.Box(np.tile(lay.low, (n, 1)), np.tile(lay.high, (n, 1)),

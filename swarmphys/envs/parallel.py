@@ -28,7 +28,9 @@ STATUS_NAMES = tuple(s.name.lower() for s in sorted(Status))
 
 
 class SwarmParallelEnv(ParallelEnv):
-    """A scenario's robots as agents ``robot_0 … robot_{N-1}`` acting at once.
+    """A scenario's robots as agents ``robot_0 … robot_{N-1}`` acting at once; with
+    groups (``robots`` a list), ``<group>_0 … <group>_{n-1}`` for each group's n robots,
+    in id order.
 
     **Observation** of each agent: ``Box(float32, (R + 6,))`` by default, the terms of
     ``observation`` (or the scenario's ``learning.observation``) concatenated:
@@ -59,6 +61,9 @@ class SwarmParallelEnv(ParallelEnv):
             scenario's ``learning.reward``, else the default reward.
         observation: observation term names; default ``learning.observation``.
         residual: add the action to the behaviors' sum; default ``learning.residual``.
+        action: ``"velocity"`` (default): (vx, vy) / ``max_speed``; ``"drive"``: a
+            unicycle or differential robot's (v / ``max_speed``, ω /
+            ``max_angular_speed``), v < 0 reversing (holonomic robots keep (vx, vy)).
         keep_finished: keep finished agents until the run ends; default
             ``learning.keep_finished``.
         render_size: (W, H) of ``render()``, px.
@@ -70,15 +75,17 @@ class SwarmParallelEnv(ParallelEnv):
     def __init__(self, scenario: ScenarioLike, render_mode: str | None = None,
                  max_steps: int | None = None, reward: RewardLike = None, *,
                  observation: Sequence[str] | None = None, residual: bool | None = None,
+                 action: str = "velocity",
                  keep_finished: bool | None = None, render_size: tuple[int, int] = (640, 480)
                  ) -> None:
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode: expected None, 'rgb_array' or 'human', found "
                              f"{render_mode!r}")
         self.core = SwarmCore(scenario, max_steps=max_steps, observation=observation,
-                              reward=reward, residual=residual, keep_finished=keep_finished)
+                              reward=reward, residual=residual, action=action,
+                              keep_finished=keep_finished)
         self.render_mode = render_mode
-        self.possible_agents = [f"robot_{i}" for i in range(self.core.n)]
+        self.possible_agents = list(self.core.names)
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         lay = self.core.layout
         self._obs_space = spaces.Box(lay.low, lay.high, dtype=np.float32)

@@ -5,6 +5,7 @@ never changes it; pygame is imported only when a picture is asked for."""
 from __future__ import annotations
 
 import numpy as np
+from gymnasium import logger
 
 from swarmphys.core.snapshot import from_simulation
 from swarmphys.viz.draw import draw_frame, frame_pixels, import_pygame
@@ -23,8 +24,12 @@ class Renderer:
 
     def render(self) -> np.ndarray | None:
         """rgb_array: (H, W, 3) uint8; human: draws the window and returns None;
-        no render mode: None (as Gymnasium and PettingZoo do, with no warning)."""
+        no render mode: None with a warning, as Gymnasium's own environments do."""
         if self.mode is None:
+            logger.warn("You are calling render method without specifying any render mode. "
+                        "You can specify the render_mode at initialization, e.g. "
+                        f'parallel_env("{self.sim.scenario.name}", render_mode="rgb_array")'
+                        " or gym.make(..., render_mode=\"rgb_array\")")
             return None
         surface = self._target()
         draw_frame(surface, self.sim.scenario, from_simulation(self.sim))

@@ -4,13 +4,11 @@ observations, rewards, terminations and truncations mean (docs/guide/learning.md
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 import pytest
 
 pytest.importorskip("pettingzoo")
-from gymnasium.utils.env_checker import check_env  # noqa: E402
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, render_test  # noqa: E402
 from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402
 
@@ -78,10 +76,15 @@ def test_render_test(monkeypatch):
         parallel_env(sc_small(max_steps=20), render_mode=render_mode)))
 
 
-def test_check_env_swarm_env():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # unbounded metre and m/s terms: a warning only
-        check_env(SwarmEnv(sc_small(max_steps=60)), skip_render_check=True)
+def test_check_env_swarm_env(strict_check_env):
+    # warnings are errors, but for the infinite velocity bound of rigid robots, named and
+    # justified in conftest.INFINITE_BOUND (test_gym_ids checks every render mode)
+    env = SwarmEnv(sc_small(max_steps=60))
+    assert np.isinf(env.observation_space.high[:, -2:]).all()  # velocity: rigid
+    assert np.isfinite(env.observation_space.high[:, :-2]).all()  # the rest: bounded
+    assert strict_check_env(env, skip_render_check=True)
+    kinematic = SwarmEnv(sc_small(max_steps=60, physics={"contacts": "kinematic"}))
+    assert not strict_check_env(kinematic, skip_render_check=True)  # no exemption
 
 
 def test_render_rgb_array():
@@ -90,7 +93,10 @@ def test_render_rgb_array():
     frame = env.render()
     assert frame.shape == (200, 320, 3) and frame.dtype == np.uint8
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 3  # arena, target, robots drawn
-    assert parallel_env(sc_small()).render() is None
+    for env in (parallel_env(sc_small()), SwarmEnv(sc_small())):
+        with pytest.warns(UserWarning, match="render method without specifying any render "
+                                             "mode"):  # as Gymnasium's own envs warn
+            assert env.render() is None
 
 
 # --- spaces, observations, state ----------------------------------------------------------
@@ -450,14 +456,3 @@ def test_swarm_env_info_has_each_robots_reward():
         assert info["rewards"].tolist() == expect.tolist()
         assert total == pytest.approx(info["rewards"].sum(), abs=1e-12)
     assert not info["alive"][1] and info["rewards"][1] == 0.0  # failed at step 3
-
-
-def test_the_environments_refuse_groups_and_waypoints_naming_the_key():
-    from swarmphys.errors import ScenarioError
-
-    with pytest.raises(ScenarioError, match="one group of robots") as info:
-        parallel_env("groups")
-    assert info.value.key == "robots"
-    with pytest.raises(ScenarioError, match="waypoints") as info:
-        SwarmEnv(load_scenario("square9", ["robots.waypoints=[[6.5, 3.0]]"]))
-    assert info.value.key == "robots.waypoints"
