@@ -10,10 +10,12 @@ from .observations import OBSERVATION_TERMS, ObservationLayout, register_observa
 from .parallel import SwarmParallelEnv, parallel_env
 from .registration import env_id, register_builtins
 from .rewards import REWARDS, Reward, RewardParams, StepOutcome, register_reward
+from .vector import SwarmVectorEnv
 
 register_builtins()
 
 __all__ = ["OBSERVATION_TERMS", "REWARDS", "BehaviorPolicy", "ObservationLayout", "Reward",
-           "RewardParams", "StepOutcome", "SwarmEnv", "SwarmParallelEnv", "UnusedOptionsWarning",
+           "RewardParams", "StepOutcome", "SwarmEnv", "SwarmParallelEnv", "SwarmVectorEnv",
+           "UnusedOptionsWarning",
            "env_id", "episode", "evaluate", "evaluate_population", "parallel_env",
            "register_builtins", "register_observation", "register_reward"]

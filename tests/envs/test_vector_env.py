@@ -1,0 +1,135 @@
+"""SwarmVectorEnv: a gymnasium.vector.VectorEnv of B worlds, equal to B SwarmEnvs stepped
+in turn with Gymnasium's autoreset (docs/guide/learning.md, "Vector environments")."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium")
+from gymnasium.vector import AutoresetMode, VectorEnv  # noqa: E402
+from gymnasium.vector.utils import batch_space  # noqa: E402
+
+from swarmphys import scenario_from_data  # noqa: E402
+from swarmphys.envs import SwarmEnv, SwarmVectorEnv  # noqa: E402
+
+
+def sc_small(**over):
+    data = {"name": "small", "seed": 3, "max_steps": 12, "arena": {"size": [3.0, 2.0]},
+            "robots": {"count": 3, "formation": {"type": "random", "region": [
+                [0.3, 0.3], [1.2, 1.7]], "min_separation": 0.3}},
+            "target": {"center": [2.5, 1.0], "radius": 0.3},
+            "stall": {"steps": 8, "distance": 0.01}}
+    data.update(over)
+    return scenario_from_data(data)
+
+
+def test_spaces_metadata_and_make_vec():
+    sc = sc_small()
+    venv = SwarmVectorEnv(sc, num_envs=4)
+    assert isinstance(venv, VectorEnv) and venv.num_envs == 4
+    single = SwarmEnv(sc)
+    assert venv.single_observation_space == single.observation_space
+    assert venv.single_action_space == single.action_space
+    assert venv.observation_space == batch_space(single.observation_space, 4)
+    assert venv.action_space.shape == (4, 3, 2)
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    assert "autoreset_mode" not in SwarmEnv.metadata  # the class's own is left alone
+    made = gym.make_vec("swarmphys/square9-v0", num_envs=2,
+                        vectorization_mode="vector_entry_point")
+    assert isinstance(made, SwarmVectorEnv) and made.observation_space.shape[:2] == (2, 9)
+
+
+def _by_hand(sc, seeds, actions):
+    """B SwarmEnvs stepped in turn, with next-step autoreset written out as Gymnasium's
+    docs define it: the step after an episode's end resets that world (no seed), its
+    action ignored, reward 0, not terminated nor truncated."""
+    envs = [SwarmEnv(sc) for _ in seeds]
+    obs = [e.reset(seed=s)[0] for e, s in zip(envs, seeds)]
+    ended = [False] * len(envs)
+    out = [np.stack(obs)]
+    for a in actions:
+        rows, rew, term, trunc = [], [], [], []
+        for i, e in enumerate(envs):
+            if ended[i]:
+                o, _ = e.reset()
+                r, t, u = 0.0, False, False
+            else:
+                o, r, t, u, _ = e.step(a[i])
+            rows.append(o)
+            rew.append(r)
+            term.append(t)
+            trunc.append(u)
+            ended[i] = t or u
+        out.append((np.stack(rows), np.array(rew), np.array(term), np.array(trunc)))
+    return out
+
+
+def test_equals_b_single_envs_stepped_in_turn_with_next_step_autoreset():
+    sc = sc_small()
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1.2, 1.2, (40, 3, 3, 2))
+    ref = _by_hand(sc, [7, 8, 9], actions)
+    venv = SwarmVectorEnv(sc, num_envs=3)
+    obs, info = venv.reset(seed=7)
+    assert obs.tobytes() == ref[0].tobytes() and info["alive"].shape == (3, 3)
+    resets = 0
+    for a, (o, r, t, u) in zip(actions, ref[1:]):
+        obs, rew, term, trunc, info = venv.step(a)
+        assert obs in venv.observation_space
+        assert obs.tobytes() == o.tobytes()
+        assert rew.dtype == np.float64 and rew.tolist() == r.tolist()
+        assert term.tolist() == t.tolist() and trunc.tolist() == u.tolist()
+        resets += int((t | u).sum())
+    assert resets >= 6  # every world ended more than once: autoresets were compared
+
+
+def test_same_step_autoreset_gives_the_final_observation_in_info():
+    sc = sc_small()
+    venv = SwarmVectorEnv(sc, num_envs=2, autoreset_mode="SameStep")
+    single = SwarmEnv(sc)
+    venv.reset(seed=[4, 5])
+    last, _ = single.reset(seed=4)
+    for _ in range(12):
+        obs, rew, term, trunc, info = venv.step(np.zeros((2, 3, 2)))
+        last, r, t, u, _ = single.step(np.zeros((3, 2)))
+        if t or u:
+            break
+    assert term[0] or trunc[0]
+    assert info["_final_obs"][0] and info["final_obs"][0].tobytes() == last.tobytes()
+    again, _ = single.reset()  # the stream goes on: the next episode is the same world's
+    assert obs[0].tobytes() == again.tobytes()
+
+
+def test_disabled_autoreset_takes_a_reset_mask():
+    sc = sc_small(max_steps=3)
+    venv = SwarmVectorEnv(sc, num_envs=2, autoreset_mode="Disabled")
+    venv.reset(seed=1)
+    for _ in range(3):
+        last, _, term, trunc, _ = venv.step(np.zeros((2, 3, 2)))
+    assert (term | trunc).all()
+    obs, _ = venv.reset(options={"reset_mask": np.array([True, False])})
+    single = SwarmEnv(sc)
+    single.reset(seed=1)
+    assert obs[0].tobytes() == single.reset()[0].tobytes()  # world 0: its stream's next
+    assert obs[1].tobytes() == last[1].tobytes()  # world 1: left as it was
+
+
+def test_first_unseeded_reset_uses_the_scenario_seed_per_world():
+    sc = sc_small()
+    obs, _ = SwarmVectorEnv(sc, num_envs=3).reset()
+    for i in range(3):
+        assert obs[i].tobytes() == SwarmEnv(sc).reset(seed=sc.seed + i)[0].tobytes()
+    assert obs[0].tobytes() != obs[1].tobytes()  # distinct worlds
+
+
+def test_the_one_action_check_covers_the_batch():
+    venv = SwarmVectorEnv(sc_small(), num_envs=2)
+    venv.reset(seed=0)
+    with pytest.raises(ValueError, match=r"small: actions: expected an array of shape "
+                                         r"\(2, 3, 2\) .*found shape \(3, 2\)"):
+        venv.step(np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="complex values"):
+        venv.step(np.zeros((2, 3, 2), complex))
+    with pytest.raises(ValueError, match="num_envs: expected a whole number"):
+        SwarmVectorEnv(sc_small(), num_envs=0)
