@@ -18,6 +18,8 @@ command v, so that two robots head-on close by at most one radius) every
 crossing of another robot is seen, and so is every contact whose overlap depth
 reaches 1.6 % of the radius (docs/reference/model.md). In the paper's scenario
 (v ≤ 0.3 m/s, dt = 0.1 s, r = 0.1 m) that is one substep per step.
+``physics.detection: step`` (a reading of the paper) takes one substep whatever the
+speeds, as a Pygame loop that moves every robot and then tests overlaps.
 
 Steered drives (``robots.drive``: unicycle, differential) follow the same rule
 as in the rigid model, integrated exactly as the paper's simulator would: each
@@ -65,10 +67,12 @@ class KinematicWorld(World):
 
     rigid = False
 
-    def __init__(self, *args, dt: float, **kwargs) -> None:
+    def __init__(self, *args, dt: float, once: bool = False, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         self.dt = dt
         """Control period, s: a step moves a robot by exactly velocity × dt."""
+        self.once = once
+        """Contacts are looked for once per step, at its end (``physics.detection: step``)."""
         self.speed_limit = self.groups.max_speed.copy()
         """(N,) each robot's top speed, m/s (``motor_weak`` lowers it)."""
         self._applied = np.zeros((self.count, 2))
@@ -139,7 +143,10 @@ class KinematicWorld(World):
 
     def detection_substeps(self) -> int:
         """Substeps this step needs so that no robot moves more than half a radius
-        in one: ``max(1, ceil(2 v dt / r))``, v the fastest applied speed."""
+        in one: ``max(1, ceil(2 v dt / r))``, v the fastest applied speed; 1 with
+        ``physics.detection: step`` (the Pygame loop: move, then test overlaps)."""
+        if self.once:
+            return 1
         fastest = max(_fastest(self._applied), self.obstacle_speed())
         needed = math.ceil(2.0 * fastest * self.dt / self.radius - 1e-12)
         return min(max(1, needed), MAX_SUBSTEPS)

@@ -1,6 +1,10 @@
 """The behavior-based controller: ``V = Σ_b w_b · V_b`` (eq. 1; eq. 4 with the
 paper's two behaviors), clipped to ``max_speed``. The result is each robot's
-*target* velocity, which the actuator pursues with bounded force."""
+*target* velocity, which the actuator pursues with bounded force.
+
+``robots.clip`` is a reading of the paper: ``sum`` clips the sum (SPEC §1.4), a
+behavior's name clips only that weighted term (:func:`clipped_term`) and adds the
+others unclipped (docs/reference/model.md, "Readings of the paper")."""
 
 from __future__ import annotations
 
@@ -28,13 +32,21 @@ class Controller:
             if params.weight != 0.0:
                 self.terms.append((name, entry.fn, params, entry.trusted))
         self.max_speed = scenario.robots.max_speed
+        clip = scenario.robots.clip
+        self.clip = None if clip == "sum" else clip
+        """The behavior whose weighted term alone ``max_speed`` clips; None: the sum."""
 
     def command(self, obs: Observations) -> np.ndarray:
-        """(N, 2) target velocities, m/s: the weighted sum, each clipped to ``max_speed``."""
+        """(N, 2) target velocities, m/s: the weighted sum, each clipped to ``max_speed``
+        (or with only the ``robots.clip`` term clipped)."""
         total = np.zeros((len(obs.positions), 2))
         for name, fn, params, trusted in self.terms:
             v = fn(obs, params)
-            if trusted:
+            if name == self.clip:
+                if not trusted:
+                    v = _checked(name, v, total.shape)
+                total += clipped_term(params.weight, v, self.max_speed)
+            elif trusted:
                 _add_weighted(total, params.weight, v)
             else:
                 with np.errstate(over="ignore", invalid="ignore"):  # checked just below
@@ -44,7 +56,17 @@ class Controller:
                     raise BehaviorOutputError(
                         f"behavior {name!r} × weight {params.weight:g} overflows: the "
                         f"velocity sum is not finite", row=int(bad[0]))
+        if self.clip is not None:
+            return total
         return clip_speed(total, self.max_speed)
+
+
+def clipped_term(weight: float, v: np.ndarray, max_speed: float) -> np.ndarray:
+    """``weight · v`` with each row clipped to ``max_speed`` (``robots.clip`` naming
+    this behavior): the term the top speed bounds when it bounds one term only."""
+    term = np.zeros(v.shape)
+    _add_weighted(term, weight, np.ascontiguousarray(v, dtype=float))
+    return clip_speed(term, max_speed)
 
 
 class BehaviorOutputError(SimulationError):

@@ -14,15 +14,25 @@ hears: the mean of its own position and the positions it received. With a
 physical leader K, robot i has a leader only when it is K or hears K.
 ``range: null, loss: 0`` is everyone hears everyone: the global leader,
 computed exactly as without communication.
+
+``leader.over`` (a reading of the paper; virtual leader, everyone hears everyone)
+says which robots eq. (3) averages: the active ones, all but the arrived ones, or
+all (:func:`leader_members`; docs/reference/model.md, "Readings of the paper").
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from ..spec.scenario import RobotLeader, Scenario, VirtualLeader
 from .groups import Groups
 from .jit import kernel
+from .status import ACTIVE
+
+OVER = {"active": 0, "unarrived": 1, "all": 2}
+"""``leader.over`` → the code :func:`leader_members` takes."""
 
 
 class LeaderEstimator:
@@ -43,6 +53,29 @@ class LeaderEstimator:
         self.per_group = (groups is not None and len(groups) > 1
                           and isinstance(self.spec, VirtualLeader) and self.spec.scope == "group")
         """Each group has its own virtual leader."""
+        self.over = getattr(self.spec, "over", "active")
+        """Which robots eq. (3) averages (``leader.over``)."""
+        self.arrived_at: dict[int, tuple[float, float]] = {}
+        """Robot → where it arrived, for robots an arrival removed from the world
+        (``leader.over: all`` counts them there)."""
+
+    def arrived(self, i: int, position) -> None:
+        """Robot ``i`` arrived at ``position`` (before an arrival removes it)."""
+        if self.over == "all":
+            self.arrived_at[int(i)] = (float(position[0]), float(position[1]))
+
+    def members(self, positions: np.ndarray, status: np.ndarray, arrival_step: np.ndarray,
+                in_world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The positions and the mask that eq. (3) averages under ``leader.over``, for
+        :meth:`estimate_all` (``active``: ``positions`` and the active robots)."""
+        code = OVER[self.over]
+        if code == 0:
+            return positions, status == ACTIVE
+        removed = np.full((len(positions), 2), np.nan)
+        for i, p in self.arrived_at.items():
+            if i < len(removed) and not in_world[i] and arrival_step[i] >= 0:
+                removed[i] = p
+        return leader_members(positions, status, arrival_step, in_world, removed, code)
 
     @property
     def everyone_hears_everyone(self) -> bool:
@@ -149,6 +182,28 @@ class LeaderEstimator:
             return positions[k].copy() if active[k] else None
         x, y, count = _active_mean(positions, active)
         return np.array([x, y]) if count else None
+
+
+@kernel
+def leader_members(positions, status, arrival_step, in_world, removed, over):
+    """(positions, mask) of the robots eq. (3) averages: ``over`` 0 the active robots;
+    1 the robots in the world that have not arrived (active, crashed, failed); 2 every
+    robot in the world and every arrival removed from it, at its arrival position
+    (``removed``: (N, 2), NaN but for those). A robot that vanished counts in none."""
+    n = positions.shape[0]
+    pos = positions.copy()
+    mask = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        if over == 0:
+            mask[i] = status[i] == ACTIVE
+        elif over == 1:
+            mask[i] = in_world[i] and arrival_step[i] < 0
+        elif in_world[i]:
+            mask[i] = True
+        elif math.isfinite(removed[i, 0]):
+            pos[i, 0], pos[i, 1] = removed[i, 0], removed[i, 1]
+            mask[i] = True
+    return pos, mask
 
 
 @kernel

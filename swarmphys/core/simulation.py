@@ -114,7 +114,7 @@ class Simulation:
     | behaviors | the behaviors' velocities, weighted and summed (eq. 1/4), clipped to `max_speed` |
     | actuation | the sums become target velocities, pursued with at most `max_force` (3) |
     | physics | `steps` += 1; pymunk advances `dt` in substeps (2) |
-    | events | robots in a contact faster than `collisions.crash_speed` crash |
+    | events | robots in a contact faster than `collisions.crash_speed` crash (`on_crash`) |
     | arrivals | robots whose centre is within the target radius arrive (`on_arrival`) |
     | metrics | minimum robot gap, mean speed |
     | end | the end rules decide; then observers record and stream the step |
@@ -580,7 +580,11 @@ class Simulation:
         vel = world.velocities()
         active = self.status == ACTIVE
         idx = np.flatnonzero(active)
-        leader, has, self.leader_position = self.leader.estimate_all(pos, active)
+        if self.leader.over == "active":
+            leader, has, self.leader_position = self.leader.estimate_all(pos, active)
+        else:  # leader.over: the mean is over other robots than the active ones
+            leader, has, self.leader_position = self.leader.estimate_all(
+                *self.leader.members(pos, self.status, self.arrival_step, world.in_world))
         now = self._now = _Now(pos, vel, idx, len(idx) == len(pos), leader, has)
         truth = self.leader_position
         if self.leader.per_group and not self.leader.everyone_hears_everyone:
@@ -597,7 +601,8 @@ class Simulation:
                 positions=now.rows(now.positions), velocities=now.rows(now.velocities),
                 readings=readings, ray_angles=self.lidar.angles, leader=now.rows(now.leader),
                 has_leader=now.rows(now.has_leader), target=self._target,
-                ref_distance=now.rows(self.ref_distance), headings=headings)
+                ref_distance=now.rows(self.ref_distance), headings=headings,
+                lidar_range=self.lidar.spec.range)
             return
         sensed, self._group_rows = [], []
         for k in range(len(self.groups)):
@@ -610,6 +615,7 @@ class Simulation:
                 ray_angles=self.lidars[k].angles, leader=now.leader[idx],
                 has_leader=now.has_leader[idx], target=self.goals.final[k],
                 ref_distance=self.ref_distance[idx], headings=headings,
+                lidar_range=self.lidars[k].spec.range,
                 goals=None if self.goals.waypoints[k] is None else self.goals.current[idx]))
             self._group_rows.append(rows)
         self._sensed = sensed[0] if len(sensed) == 1 else tuple(sensed)
@@ -654,10 +660,12 @@ class Simulation:
         pending = self.collisions.crash_pending
         if not pending:
             return
+        stops = self.scenario.collisions.on_crash == "stop"
         for i in sorted(pending):
             if self.status[i] == Status.ACTIVE:
-                self.status[i] = Status.CRASHED
-                self.world.stop_actuating(i)
+                if stops:  # collisions.on_crash: continue only counts the crash
+                    self.status[i] = Status.CRASHED
+                    self.world.stop_actuating(i)
                 self.crashes.append({"step": self.steps, "robot": i})
         pending.clear()
 
@@ -673,6 +681,8 @@ class Simulation:
     def _arrive(self, robots: np.ndarray, target) -> None:
         for i in robots:
             self.arrival_step[i] = self.steps
+            if self.leader.over == "all":
+                self.leader.arrived(i, self.world.positions()[i])
             if target.on_arrival == "remove":
                 self.status[i] = Status.ARRIVED
                 self.world.remove(int(i))

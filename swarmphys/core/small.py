@@ -123,10 +123,21 @@ def controller_refusal(sim) -> str | None:
     this module's compiled pass: the built-in controller with built-in behaviors only."""
     if type(sim.controller) is not Controller:
         return f"the controller {type(sim.controller).__name__}"
-    for name, fn, _, _ in sim.controller.terms:
+    for name, fn, p, _ in sim.controller.terms:
         if name not in _TERMS or _TERMS[name][1] is not fn:
             return f"the behavior {name!r}"
+        if name == "avoid_collision":
+            reading = [f"{k} {getattr(p, k)}" for k, default in _AVOID_DEFAULTS.items()
+                       if getattr(p, k) != default]
+            if reading:
+                return (f"avoid_collision with {', '.join(reading)} (a reading of the paper "
+                        f"the compiled pass does not model)")
     return None
+
+
+_AVOID_DEFAULTS = {"falloff": "inverse", "rays": "closest", "side": "rays"}
+"""The avoidance readings :func:`_control_pass` models (SPEC §1.3's rule); another
+sends the behaviors phase to the general one."""
 
 
 def _unknown(block, where: str) -> str | None:
@@ -231,7 +242,7 @@ class SmallStep:
             positions=pos, velocities=now.rows(now.velocities), readings=readings,
             ray_angles=sim.lidar.angles, leader=now.rows(now.leader),
             has_leader=now.rows(now.has_leader), target=sim._target,
-            ref_distance=now.rows(sim.ref_distance))
+            ref_distance=now.rows(sim.ref_distance), lidar_range=sim.lidar.spec.range)
 
     def behaviors(self) -> None:
         sim, obs = self.sim, self.sim._sensed

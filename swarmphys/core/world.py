@@ -637,7 +637,8 @@ def build_world(scenario: Scenario, rng: np.random.Generator,
     parts = dict(space=space, robots=first, bodies=bodies, shapes=shapes, controls=controls,
                  joints=joints, entity_of=entity_of, obstacle_shapes=obstacle_shapes,
                  wall_shapes=walls, groups=groups, gears=gears)
-    world = KinematicWorld(**parts, dt=scenario.dt) if kinematic else World(**parts)
+    world = KinematicWorld(**parts, dt=scenario.dt, once=scenario.physics.detection == "step") \
+        if kinematic else World(**parts)
     world.placed = {k: [ob for ob, _ in pairs] for k, pairs in placed.items()}
     world.movers, world.pushed = movers, pushed
     world.control_dt = scenario.dt

@@ -69,6 +69,9 @@ class Observations:
             robot's frame (``robots.lidar.frame: robot``): ray j of robot i then
             points at ``headings[i] + ray_angles[j]`` in the world. None: the
             lidar is in the world frame and ``ray_angles`` are world angles.
+        lidar_range: the lidar's range from the robot's surface, m (every reading is
+            below it); ``inf`` when not known (``avoid_collision``'s ``falloff:
+            linear`` needs it).
     """
 
     positions: np.ndarray
@@ -81,6 +84,7 @@ class Observations:
     ref_distance: np.ndarray
     goals: np.ndarray | None = None
     headings: np.ndarray | None = None
+    lidar_range: float = math.inf
 
     @cached_property
     def ray_directions(self) -> tuple[np.ndarray, np.ndarray]:
@@ -249,9 +253,27 @@ def move_to_goal(obs: Observations, p: MoveToGoalParams) -> np.ndarray:
 class AvoidCollisionParams(BehaviorParams):
     weight: float = Field(1.0, ge=0, le=MAX_WEIGHT)
     gain: float = Field(0.05, ge=0, le=MAX_GAIN)
-    """|V| = gain / d with d the closest reading in m, so gain is in m²/s."""
+    """|V| = gain / d with d the closest reading in m, so gain is in m²/s
+    (``falloff`` changes the law and so the unit)."""
     mode: Literal["perpendicular", "repulsive"] = "perpendicular"
+    falloff: Literal["inverse", "inverse_square", "linear"] = "inverse"
+    """|V| as a function of a reading d: ``inverse`` gain / d (the paper's "inversely
+    proportional"), ``inverse_square`` gain / d² (gain in m³/s), ``linear``
+    4 · gain · (R − d) / R² with R the lidar's range (gain in m²/s: the tangent of
+    gain / d at d = R / 2, zero at the range) (docs/reference/model.md, "Readings of
+    the paper")."""
+    rays: Literal["closest", "sum"] = "closest"
+    """``closest``: the closest ray's vector only (the paper). ``sum``: the sum of
+    every hit ray's vector, each with the falloff of its own reading (perpendicular
+    rays all turned to the side the closest ray's rule picks)."""
+    side: Literal["rays", "obstacles"] = "rays"
+    """The side rule of ``perpendicular``: count the hit rays on each side of the
+    closest ray (``rays``), or the obstacles, runs of neighbouring hit rays
+    (``obstacles``)."""
 
+
+FALLOFFS = {"inverse": 0, "inverse_square": 1, "linear": 2}
+"""``falloff`` → the code :func:`avoid_magnitude` takes."""
 
 SIDE_EPS = 1e-9
 """A ray whose direction's cross product with the closest ray's is within this of 0
@@ -260,43 +282,119 @@ smallest angle between two rays (2π / :data:`~swarmphys.spec.scenario.MAX_RAYS`
 a field's width over its rays) has a sine far above it, rounding (1e-16) far below."""
 
 
+# --- the arithmetic of the avoidance and of its readings ----------------------
+# Each reading of the paper is one small kernel (a compiled path ports these):
+# avoid_magnitude (falloff), side_of (which side a ray is on), avoid_side (the
+# side rule, by rays or by obstacles), and _avoid (closest ray or the sum).
+
+
 @kernel
-def _avoid(readings, cos_ray, sin_ray, goal, gain, perpendicular):
-    """Per robot: the closest ray k (lowest index on ties), |V| = gain / max(d, 1 mm),
-    direction away from ray k (repulsive) or perpendicular to it (the rule of
-    :func:`avoid_collision`); zero when no ray hit. ``cos_ray``, ``sin_ray``: the
-    rays' world directions, (1, R) shared or (N, R) per robot."""
+def avoid_magnitude(d, gain, falloff, lidar_range):
+    """|V_avoid| for a reading ``d``, m, floored at :data:`MIN_READING`: ``falloff`` 0
+    gain / d, 1 gain / d², 2 4 · gain · (R − d) / R² (R = ``lidar_range``; 0 at or
+    beyond it)."""
+    d = max(d, MIN_READING)
+    if falloff == 0:
+        return gain / d
+    if falloff == 1:
+        return gain / (d * d)
+    return 4.0 * gain * max(lidar_range - d, 0.0) / (lidar_range * lidar_range)
+
+
+@kernel
+def side_of(ck, sk, cj, sj):
+    """+1 when ray j (direction (cj, sj)) is counter-clockwise of ray k's line
+    (u_k × u_j > :data:`SIDE_EPS`), −1 when clockwise, 0 along it."""
+    cross = ck * sj - sk * cj
+    if cross > SIDE_EPS:
+        return 1
+    if cross < -SIDE_EPS:
+        return -1
+    return 0
+
+
+@kernel
+def avoid_side(r, c, s, k, gx, gy, by_obstacles, wrap):
+    """The side rule of ``perpendicular`` for one robot: +1.0 (turn counter-clockwise
+    of ray k) or −1.0. ``r``: its readings (R,); ``c``, ``s``: the rays' world
+    directions; (gx, gy): its goal direction. The side with fewer hits wins: hit
+    rays (``by_obstacles`` False) or obstacles, runs of hit rays neighbouring in ray
+    order on one side (a run is counted at its first ray; ray R − 1 and ray 0 are
+    neighbours when ``wrap``). On a tie, the perpendicular with a non-negative dot
+    product with the goal direction (counter-clockwise when it is zero)."""
+    rays = r.shape[0]
+    ccw = cw = 0
+    for j in range(rays):
+        if not math.isfinite(r[j]):
+            continue
+        sd = side_of(c[k], s[k], c[j], s[j])
+        if sd == 0:
+            continue
+        if by_obstacles:
+            p = j - 1
+            if p < 0:
+                p = rays - 1 if wrap else -1
+            if p >= 0 and p != j and math.isfinite(r[p]) and \
+                    side_of(c[k], s[k], c[p], s[p]) == sd:
+                continue  # the same obstacle as ray p
+        if sd > 0:
+            ccw += 1
+        else:
+            cw += 1
+    px, py = -s[k], c[k]
+    side = -1.0 if px * gx + py * gy < 0 else 1.0
+    if ccw < cw:
+        side = 1.0
+    elif cw < ccw:
+        side = -1.0
+    return side
+
+
+@kernel
+def _avoid(readings, cos_ray, sin_ray, goal, gain, perpendicular, falloff, sum_rays,
+           by_obstacles, lidar_range, wrap):
+    """Per robot: the closest ray k (lowest index on ties); zero when no ray hit.
+    ``closest`` (``sum_rays`` False): |V| = :func:`avoid_magnitude` of k's reading,
+    away from ray k (repulsive) or perpendicular to it on the side of
+    :func:`avoid_side`. ``sum``: Σ over the hit rays j, in ray order, of the same
+    vector for ray j with j's reading (perpendicular: every ray turned to k's side).
+    ``cos_ray``, ``sin_ray``: the rays' world directions, (1, R) shared or (N, R)
+    per robot. The defaults (falloff 0, closest, by rays) are SPEC §1.3's rule."""
     n, rays = readings.shape
     shared = cos_ray.shape[0] == 1
     out = np.zeros((n, 2))
     for i in range(n):
         u = 0 if shared else i
         c, s = cos_ray[u], sin_ray[u]
-        k, d = 0, readings[i, 0]
+        r = readings[i]
+        k, d = 0, r[0]
         for j in range(1, rays):
-            if readings[i, j] < d:
-                k, d = j, readings[i, j]
+            if r[j] < d:
+                k, d = j, r[j]
         if not math.isfinite(d):
             continue
-        mag = gain / max(d, MIN_READING)
-        if not perpendicular:
-            out[i, 0], out[i, 1] = mag * -c[k], mag * -s[k]
+        side = 1.0
+        if perpendicular:
+            side = avoid_side(r, c, s, k, goal[i, 0], goal[i, 1], by_obstacles, wrap)
+        if not sum_rays:
+            mag = avoid_magnitude(d, gain, falloff, lidar_range)
+            if perpendicular:
+                out[i, 0], out[i, 1] = mag * (side * -s[k]), mag * (side * c[k])
+            else:
+                out[i, 0], out[i, 1] = mag * -c[k], mag * -s[k]
             continue
-        ccw = cw = 0
+        vx = vy = 0.0
         for j in range(rays):
-            if math.isfinite(readings[i, j]):
-                cross = c[k] * s[j] - s[k] * c[j]
-                if cross > SIDE_EPS:
-                    ccw += 1
-                elif cross < -SIDE_EPS:
-                    cw += 1
-        px, py = -s[k], c[k]
-        side = -1.0 if px * goal[i, 0] + py * goal[i, 1] < 0 else 1.0
-        if ccw < cw:
-            side = 1.0
-        elif cw < ccw:
-            side = -1.0
-        out[i, 0], out[i, 1] = mag * (side * px), mag * (side * py)
+            if not math.isfinite(r[j]):
+                continue
+            mag = avoid_magnitude(r[j], gain, falloff, lidar_range)
+            if perpendicular:
+                vx += mag * (side * -s[j])
+                vy += mag * (side * c[j])
+            else:
+                vx += mag * -c[j]
+                vy += mag * -s[j]
+        out[i, 0], out[i, 1] = vx, vy
     return out
 
 
@@ -315,13 +413,33 @@ def avoid_collision(obs: Observations, p: AvoidCollisionParams) -> np.ndarray:
     (:data:`SIDE_EPS`). A partial field of view counts the rays it has: a
     side it cannot see holds no hits (docs/reference/model.md).
     ``repulsive``: straight away from the closest hit, for comparison.
+    ``falloff``, ``rays`` and ``side`` are the other readings of the paper
+    (:class:`AvoidCollisionParams`; docs/reference/model.md, "Readings of the paper").
     """
     if len(obs.readings) == 0:
         return np.zeros((0, 2))
     perpendicular = p.mode == "perpendicular"
+    falloff = FALLOFFS[p.falloff]
+    if falloff == FALLOFFS["linear"] and not math.isfinite(obs.lidar_range):
+        raise SwarmphysError("avoid_collision: falloff linear needs the lidar's range "
+                             "(Observations.lidar_range)")
     goal = obs.goal_direction if perpendicular else np.zeros((len(obs.readings), 2))
     cos_ray, sin_ray = obs.ray_directions
-    return _avoid(obs.readings, cos_ray, sin_ray, goal, p.gain, perpendicular)
+    by_obstacles = p.side == "obstacles"
+    return _avoid(obs.readings, cos_ray, sin_ray, goal, float(p.gain), perpendicular,
+                  falloff, p.rays == "sum", by_obstacles,
+                  float(obs.lidar_range), by_obstacles and rays_wrap(obs.ray_angles))
+
+
+def rays_wrap(angles: np.ndarray) -> bool:
+    """Ray R − 1 and ray 0 are neighbours: the gap between them (through 2π) is the
+    rays' own spacing (a full circle, or a field of view one spacing short of it)."""
+    n = len(angles)
+    if n < 3:
+        return False
+    step = float(angles[1] - angles[0])
+    gap = float(angles[0]) + 2 * math.pi - float(angles[-1])
+    return abs(gap - step) <= 1e-9 * max(1.0, abs(step))
 
 
 _TRIG: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}

@@ -120,6 +120,19 @@ class Physics(Spec):
     overlaps are contacts and nothing pushes back (:mod:`swarmphys.core.contacts`);
     ``substeps``, ``max_overlap``, ``substep_rule``, ``damping`` and ``iterations``
     are then unused."""
+    detection: Literal["substeps", "step"] = "substeps"
+    """Kinematic contacts only. ``substeps``: contacts are looked for as often as
+    no robot moves more than half a radius in between (one substep below 0.5 m/s in
+    the paper's scenario). ``step``: once per control step, at the step's end
+    positions, whatever the speeds: the Pygame loop that moves every robot, then
+    tests overlaps (docs/reference/model.md, "Readings of the paper")."""
+
+    @model_validator(mode="after")
+    def _detection_needs_kinematic(self) -> Physics:
+        if self.detection != "substeps" and self.contacts != "kinematic":
+            raise ValueError(f"physics.detection: {self.detection} needs physics.contacts: "
+                             f"kinematic (rigid bodies need their substeps to push back)")
+        return self
 
 
 ArenaSide = Annotated[float, Field(ge=ARENA_MIN, le=ARENA_MAX)]
@@ -392,6 +405,10 @@ class Robots(Spec):
     friction: NonNeg = 0.5
     elasticity: Annotated[float, Field(ge=0, le=1)] = 0.2
     lidar: Lidar = Lidar()
+    clip: Literal["sum", "avoid_collision", "move_to_goal"] = "sum"
+    """What ``max_speed`` clips: the weighted sum of the behaviors (``sum``, SPEC
+    §1.4), or only the one weighted term named, the others added unclipped (then the
+    command may exceed ``max_speed``) (docs/reference/model.md, "Readings of the paper")."""
     drive: Drive = HolonomicDrive(type="holonomic")
     """How the behaviors' velocity moves the robot: ``holonomic`` (any direction),
     ``unicycle`` or ``differential`` (along the heading, turning at a bounded rate)."""
@@ -597,6 +614,12 @@ class VirtualLeader(Spec):
     scope: Literal["group", "swarm"] = "group"
     """Whose mean a robot's leader is (eq. 3): the active robots of its own group
     (``group``) or of every group (``swarm``). With one group the two are the same."""
+    over: Literal["active", "unarrived", "all"] = "active"
+    """Which robots the mean of eq. (3) is over: the active ones (``active``), all but
+    the arrived ones (``unarrived``: crashed and failed robots count where they
+    stand), or every robot (``all``: an arrival removed from the world counts at its
+    arrival position). A robot that vanished (fault) never counts
+    (docs/reference/model.md, "Readings of the paper")."""
 
 
 class RobotLeader(Spec):
@@ -636,6 +659,10 @@ class Collisions(Spec):
     one number (or null, never) for every category, or one per category."""
     debounce_steps: Annotated[int, Field(ge=0)] = 5
     """Begins of a pair within this many steps of its last separation are one episode."""
+    on_crash: Literal["stop", "continue"] = "stop"
+    """What a crash does to its robot: ``stop`` (it stops actuating, stays as an
+    obstacle and leaves the swarm, SPEC §1.6) or ``continue`` (the crash is counted
+    in the report's ``crashes`` and the robot goes on)."""
 
     def crash_threshold(self, category: str) -> float | None:
         """The crash speed of ``category`` (``robot_robot``, ``robot_obstacle``,
@@ -805,6 +832,17 @@ NEUTRAL_DEFAULTS: dict[tuple[str, ...], Any] = {
     ("robots", "drive"): {"type": "holonomic"},
     ("arena", "map"): None,
     ("arena", "resolution"): None,
+    # the readings of the paper (docs/reference/model.md, "Readings of the paper")
+    ("physics", "detection"): "substeps",
+    ("robots", "clip"): "sum",
+    ("leader", "over"): "active",
+    ("collisions", "on_crash"): "stop",
+    ("behaviors", "avoid_collision", "falloff"): "inverse",
+    ("behaviors", "avoid_collision", "rays"): "closest",
+    ("behaviors", "avoid_collision", "side"): "rays",
+    ("robots", "behaviors", "avoid_collision", "falloff"): "inverse",
+    ("robots", "behaviors", "avoid_collision", "rays"): "closest",
+    ("robots", "behaviors", "avoid_collision", "side"): "rays",
 }
 """Key path → default of keys added after scenario hashes were first written."""
 
@@ -884,6 +922,11 @@ class Scenario(Spec):
                 raise ValueError(f"robots.{k}.name: {name!r} is already the name of group "
                                  f"{names[name]}; group names must differ")
             names[name] = k
+        over = getattr(self.leader, "over", "active")
+        if over != "active" and (self.communication.range is not None
+                                 or self.communication.loss > 0):
+            raise ValueError(f"leader.over: {over} is a mean every robot knows; it needs "
+                             f"communication: {{range: null, loss: 0}} (everyone hears everyone)")
         if isinstance(self.leader, RobotLeader) and self.leader.id >= n:
             raise ValueError(f"leader.id: {self.leader.id} is not a robot id (0..{n - 1})")
         for k, f in enumerate(self.faults):
