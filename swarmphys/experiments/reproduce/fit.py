@@ -89,9 +89,12 @@ def run_cells(data: dict, overrides: Sequence[str], cells: Sequence[KnownCell], 
             for i, c in enumerate(cells)]
     if jobs <= 1:
         return [run_one(*a)[1] for a in args]
+    import os
     from concurrent.futures import ProcessPoolExecutor
 
-    with ProcessPoolExecutor(jobs) as pool:
+    from ..sweep.executors import _init_worker  # Ctrl-C is the parent's: no worker tracebacks
+
+    with ProcessPoolExecutor(jobs, initializer=_init_worker, initargs=(os.getpid(),)) as pool:
         return [m for _, m in pool.map(run_one, *zip(*args))]
 
 

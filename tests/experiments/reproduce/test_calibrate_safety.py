@@ -165,26 +165,28 @@ def test_a_trial_with_an_invalid_scenario_fails_and_the_study_goes_on(cli, tmp_p
     assert (out / "best_kinematic.yaml").exists()
 
 
-def test_ctrl_c_is_one_clean_line(tmp_path, cells):
-    """SIGINT to a real ``swarmphys calibrate`` process mid-study: exit 130, one line on
-    stderr, no traceback, and the finished trials written."""
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_ctrl_c_is_one_clean_line(tmp_path, cells, jobs):
+    """Ctrl-C as a terminal sends it (SIGINT to the whole process group: the command and
+    its worker processes) while a trial runs: exit 130, one line on stderr, no
+    traceback from the command, Optuna or a worker, and the finished trials written."""
     out = tmp_path / "out"
     env = {**os.environ, "SWARMPHYS_FIRST_RUN": "compile"}
     proc = subprocess.Popen(
         [sys.executable, "-m", "swarmphys", "calibrate", "--out", str(out), "--data",
-         str(cells), "--scenario", SCENARIO, "--param", "goal_speed", "--seeds", "2",
-         "--report-seeds", "1", "--trials", "500", "--set", "max_steps=300"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+         str(cells), "--scenario", SCENARIO, "--param", "goal_speed", "--seeds", "3",
+         "--report-seeds", "1", "--trials", "500", "--set", "max_steps=1000", "--jobs", jobs],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+        start_new_session=True)
     seen = []
     deadline = time.monotonic() + 240
-    while time.monotonic() < deadline:  # wait for two finished trials
+    while time.monotonic() < deadline:  # two trials finished: the third is running
         line = proc.stdout.readline()
         seen.append(line)
-        if line.startswith("trial 1 "):
+        if line.startswith("trial 1 ") or not line:
             break
-        if not line and proc.poll() is not None:
-            break
-    proc.send_signal(signal.SIGINT)
+    time.sleep(0.3)
+    os.killpg(proc.pid, signal.SIGINT)
     stdout, err = proc.communicate(timeout=120)
     lines = [ln for ln in err.splitlines() if not ln.startswith("compiling ")]
     assert proc.returncode == 130, (seen, err)
