@@ -246,6 +246,8 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
         t0 = time.perf_counter()
 
         def after_seed(i: int, m: dict) -> None:
+            if ctrl_c:
+                raise KeyboardInterrupt
             trial.report(loss(m, weights), i)
             if i + 1 < len(seeds) and trial.should_prune():
                 raise optuna.TrialPruned(f"pruned after seed {seeds[i]}")
@@ -262,6 +264,8 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
         return loss(m, weights)
 
     def show(study, trial) -> None:
+        if ctrl_c:  # a Ctrl-C that a finalizer swallowed still stops the study
+            raise KeyboardInterrupt
         if not progress:
             return
         done = _finished(study)
@@ -276,6 +280,9 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
               f"{value}; best {'–' if best is None else f'{best.value:.3f}'}; "
               + ", ".join(f"{k}={_fmt(v)}" for k, v in trial.params.items()), flush=True)
 
+    from ..sweep.run import _ctrl_c_noted
+
+    ctrl_c: list[int] = []
     t0 = time.perf_counter()
     interrupted = False
     remaining = trials - _finished(study)
@@ -283,11 +290,13 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
         if progress:
             print(f"calibrate: {remaining} trial(s) to run ({_finished(study)} in the study), "
                   f"{len(cells)} cells × {len(seeds)} seeds each", flush=True)
-        try:
-            study.optimize(objective, n_trials=remaining, timeout=timeout, callbacks=[show],
-                           catch=(ScenarioError,))
-        except KeyboardInterrupt:
-            interrupted = True
+        with _ctrl_c_noted() as ctrl_c:
+            try:
+                study.optimize(objective, n_trials=remaining, timeout=timeout,
+                               callbacks=[show], catch=(ScenarioError,))
+            except KeyboardInterrupt:
+                interrupted = True
+            interrupted = interrupted or bool(ctrl_c)
     wall = time.perf_counter() - t0
     rows = trial_rows(study)
     _write(out / "trials.csv", _csv(rows))

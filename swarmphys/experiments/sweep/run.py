@@ -133,8 +133,11 @@ def _run_plan(plan: Plan, out: str, *, resume: bool, jobs: int | None, scheduler
 def _ctrl_c_noted():
     """Note each Ctrl-C as well as raising it, so that the sweep stops after the
     current row even when the KeyboardInterrupt is swallowed: Python drops an
-    exception raised inside a cffi finalizer, such as pymunk freeing a space."""
+    exception raised inside a cffi finalizer, such as pymunk freeing a space (and prints
+    it as "Exception ignored in ...", with a traceback, which the hook here keeps quiet:
+    the interrupt is noted, and acted on)."""
     import signal
+    import sys
 
     noted: list[int] = []
 
@@ -142,15 +145,21 @@ def _ctrl_c_noted():
         noted.append(signum)
         raise KeyboardInterrupt
 
+    def unraisable(info) -> None:
+        if not isinstance(info.exc_value, KeyboardInterrupt):
+            hook(info)
+
     try:
         previous = signal.signal(signal.SIGINT, handler)
     except ValueError:  # not the main thread: signals are not ours to handle
         yield noted
         return
+    hook, sys.unraisablehook = sys.unraisablehook, unraisable
     try:
         yield noted
     finally:
         signal.signal(signal.SIGINT, previous)
+        sys.unraisablehook = hook
 
 
 def _check_out(out: str) -> None:
