@@ -136,11 +136,38 @@ def _check(pipeline, folder: str, command: str) -> None:
     from ..experiments.results import failed_count, ok_rows, read_results
 
     csv_path = os.path.join(folder, "results.csv")
-    if not os.path.isfile(csv_path):
-        raise UsageError(f"--check: {csv_path} does not exist; run `{command}` first")
+    what = _not_a_file(csv_path)
+    if what:
+        raise UsageError(f"--check: {csv_path} {what}; run `{command}` first")
     df = read_results(csv_path)
+    if df.empty:
+        raise UsageError(f"--check: {csv_path} has a header but no rows: no run of the "
+                         f"experiment finished; run `{command}` (with --resume) first")
     pipeline.check_table(df, csv_path)
     if failed_count(df):
         print(f"note: {failed_count(df)} failed runs (status=error) in {csv_path} are "
               "left out; `swarmphys reproduce --resume` runs them again", file=sys.stderr)
     print(verdicts_text(check_claims(ok_rows(df))))
+
+
+def _not_a_file(path: str) -> str | None:
+    """What ``path`` is when it is not a regular file to read (through links), in words."""
+    import errno
+    import stat
+
+    try:
+        st = os.stat(path)
+    except OSError as e:
+        if e.errno == errno.ELOOP:
+            return "is a symbolic link loop, not a file"
+        if os.path.islink(path):
+            return f"is a symbolic link to {os.readlink(path)}, which does not exist"
+        if e.errno == errno.ENOENT:
+            return "does not exist"
+        return f"cannot be read: {e.strerror}"
+    for test, kind in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+                       (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device")):
+        if test(st.st_mode):
+            return f"is {kind}, expected the results CSV file"
+    return None

@@ -33,6 +33,94 @@ STATUS_COLUMNS = ("status", "error")
 Files written before them are read as all ``ok``."""
 
 
+_COUNTS = ("steps", "count", "arrived", "crashed", "failed", "active",
+           *(f"{c}_{k}" for c in ("robot_robot", "robot_obstacle", "robot_wall")
+             for k in ("events", "episodes")),
+           "collision_events", "collision_episodes", "crash_count", "fault_count")
+METRIC_RANGES: dict[str, tuple[str, bool]] = {
+    **{c: ("count", False) for c in _COUNTS},
+    "first_arrival_step": ("count", True), "last_arrival_step": ("count", True),
+    "leader_spread_mean": ("positive", True), "leader_spread_max": ("positive", True),
+    "mean_speed": ("positive", True), "wall_time_s": ("positive", True),
+    "min_robot_separation": ("real", True),
+}
+"""Metric column → (kind, may be empty) for the rows of finished runs: ``count`` a whole
+number ≥ 0, ``positive`` a finite number ≥ 0, ``real`` a finite number; empty means
+"none" (no arrival, no leader). Robot counts are at most ``count``, and ``count`` at
+most the scenario limit. :func:`check_row` refuses anything else."""
+_ROBOTS = ("arrived", "crashed", "failed", "active")
+_EXPECTED = {"count": "a whole number ≥ 0", "positive": "a finite number ≥ 0",
+             "real": "a finite number"}
+
+
+def check_row(row: dict[str, str], where: str) -> None:
+    """Refuse (:class:`UsageError` naming ``where``, the file and line) a finished run's
+    row whose metrics no run can have (:data:`METRIC_RANGES`): text, NaN, a negative
+    count, more robots arrived than the swarm has. Rows of failed runs are not checked."""
+    if row.get("status", OK) != OK:
+        return
+    values: dict[str, float] = {}
+    for column, text in row.items():
+        rule = METRIC_RANGES.get(column)
+        if rule is None:
+            continue
+        kind, optional = rule
+        text = (text or "").strip()
+        if not text:
+            if optional:
+                continue
+            raise UsageError(f"{where}: {column} is empty, expected {_EXPECTED[kind]} "
+                             "(the run finished)")
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        if not (math.isfinite(v) and (kind == "real" or v >= 0)
+                and (kind != "count" or v == int(v))):
+            raise UsageError(f"{where}: {column} is {text!r}, expected {_EXPECTED[kind]}")
+        values[column] = v
+    from ..spec.scenario import MAX_ROBOTS
+
+    count = values.get("count")
+    if count is not None and count > MAX_ROBOTS:
+        raise UsageError(f"{where}: count is {row['count']!r}, more robots than a scenario "
+                         f"can have ({MAX_ROBOTS:,})")
+    for column in _ROBOTS:
+        if count is not None and values.get(column, 0) > count:
+            raise UsageError(f"{where}: {column} is {row[column]!r}, more than the count of "
+                             f"robots ({row['count']})")
+    first, last = values.get("first_arrival_step"), values.get("last_arrival_step")
+    steps = values.get("steps")
+    for column, v in (("first_arrival_step", first), ("last_arrival_step", last)):
+        if v is not None and steps is not None and v > steps:
+            raise UsageError(f"{where}: {column} is {row[column]!r}, after the run's last "
+                             f"step ({row['steps']})")
+    if first is not None and last is not None and first > last:
+        raise UsageError(f"{where}: first_arrival_step {row['first_arrival_step']!r} is "
+                         f"after last_arrival_step {row['last_arrival_step']!r}")
+
+
+def _records(text: str) -> tuple[list[str], list[tuple[int, list[str]]]]:
+    """The header and (file line, fields) of each non-blank record of CSV ``text``."""
+    reader = csv.reader(io.StringIO(text))
+    header = next(reader, [])
+    records, line = [], reader.line_num + 1
+    for fields in reader:
+        if fields:
+            records.append((line, fields))
+        line = reader.line_num + 1
+    return header, records
+
+
+def check_rows(text: str, path: str) -> None:
+    """:func:`check_row` on every record of a results file's complete ``text``."""
+    header, records = _records(text)
+    if not any(c in METRIC_RANGES for c in header):
+        return
+    for line, fields in records:
+        check_row(dict(zip(header, fields)), f"{path}, line {line}")
+
+
 def cell(value: Any) -> str:
     """A metric as CSV text: ``None`` → empty, floats in their shortest exact form."""
     if value is None:
@@ -148,14 +236,16 @@ def open_for_resume(path: str, columns: list[str]) -> tuple[ResultsWriter, list[
     elif header != list(columns):
         raise UsageError(f"--resume {path}: {column_difference(header, list(columns))}. "
                          "Use another --out, or rerun the original command.")
-    if os.path.getsize(path) != end:
-        _truncate(path, end)
     rows = []
     for lineno, fields in enumerate(reader, start=2):
         if len(fields) != len(header):
             raise UsageError(f"--resume {path}: line {lineno} has {len(fields)} fields, "
                              f"expected {len(header)}: the file is not a sweep journal")
-        rows.append(dict(zip(header, fields)))
+        row = dict(zip(header, fields))
+        check_row(row, f"--resume {path}, line {lineno}")  # refused: the file as it was
+        rows.append(row)
+    if os.path.getsize(path) != end:
+        _truncate(path, end)
     return ResultsWriter(path, columns), rows
 
 
@@ -232,6 +322,7 @@ def read_results(path: str | os.PathLike):
         raise UsageError(f"{path}: " + ("a line of text with no end (no newline), expected "
                                         "a sweep results CSV" if blob.strip() else
                                         "empty file, expected a sweep results CSV"))
+    check_rows(text, path)
     try:
         df = pd.read_csv(io.StringIO(_last_rows(text)))
     except (pd.errors.ParserError, ValueError) as e:
