@@ -40,7 +40,7 @@ import pymunk.batch as pb
 from ..spec.scenario import MAX_SUBSTEPS, Robots
 from .controller import clip_speed
 from .jit import kernel
-from .world import World
+from .world import World, batch_buffer
 
 
 def free_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
@@ -75,7 +75,7 @@ class KinematicWorld(World):
         self._heading = np.zeros(self.count)
         self._next_heading: np.ndarray | None = None
         self._weakened = False
-        self._pos_write = pb.Buffer()
+        self._pos_write = batch_buffer(write=True)
 
     def velocities(self) -> np.ndarray:
         """(N, 2) the velocity each robot moved at in the last step, m/s; shared."""

@@ -60,6 +60,29 @@ _SPIN = pb.BodyFields.ANGLE | pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VEL
 _AIM = pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
 
 
+def batch_buffer(write: bool = False) -> pb.Buffer:
+    """A ``pymunk.batch.Buffer`` whose native arrays are freed with it.
+
+    pymunk 7 allocates a Buffer's two arrays in C and never frees them: every World
+    leaked its buffers (~2 KB each reset on square9, issue 23). A buffer that
+    ``pymunk.batch`` reads into (``write`` False) frees its arrays when it is collected;
+    one only ever handed numpy data (``set_float_buf``, ``write`` True) gets arrays
+    that Python owns, since pymunk points them at the numpy memory, which must not
+    be freed from C.
+    """
+    from pymunk._chipmunk import ffi, lib
+
+    buf = pb.Buffer.__new__(pb.Buffer)
+    buf._float_buf = buf._int_buf = None
+    if write:
+        buf._float_arr = ffi.new("pmFloatArray *")
+        buf._int_arr = ffi.new("pmIntArray *")
+    else:
+        buf._float_arr = ffi.gc(lib.pmFloatArrayNew(0), lib.pmFloatArrayFree)
+        buf._int_arr = ffi.gc(lib.pmIntArrayNew(0), lib.pmIntArrayFree)
+    return buf
+
+
 ARENA, MAP = -1, -2
 """Entity indices of the arena border and of the walls of ``arena.map``."""
 
@@ -128,7 +151,7 @@ class World:
         self._speed = np.zeros(len(bodies))  # commanded v, m/s, of steered robots
         self._omega = np.zeros(len(bodies))  # commanded ω, rad/s
         self._command = np.zeros((len(bodies), 2))  # target velocity of holonomic ones
-        self._spin_buf = pb.Buffer()
+        self._spin_buf = batch_buffer()
         self._ang: np.ndarray | None = None  # (N,) cached headings; None once stale
         self._fixed_angle = np.full(len(bodies), np.nan)
         self.entity_of = entity_of
@@ -147,8 +170,8 @@ class World:
         """Steps the world has been stepped (moving obstacles' time is clock × dt)."""
         self._begun = -1
         self.in_world = np.ones(len(bodies), dtype=bool)
-        self._read_buf, self._write_buf = pb.Buffer(), pb.Buffer()
-        self._angle_buf = pb.Buffer()
+        self._read_buf, self._write_buf = batch_buffer(), batch_buffer(write=True)
+        self._angle_buf = batch_buffer()
         self._rows: np.ndarray | None = None  # batch row of robot i's body (-1: none)
         self._ctl_rows: np.ndarray | None = None
         self._n_rows = 0

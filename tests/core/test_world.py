@@ -516,3 +516,44 @@ def test_a_world_of_ones_own_refuses_wrong_indices_and_negative_ones_in_remove()
     assert w.count == 3
     w.remove(2)
     assert w.in_world.tolist() == [True, True, False]
+
+
+def _heap_in_use() -> int | None:
+    """Bytes glibc's malloc has handed out and not had back (``mallinfo2``), after a
+    collection: native allocations that RSS shows only blurred by fragmentation."""
+    import ctypes
+    import gc
+
+    class MallInfo2(ctypes.Structure):
+        _fields_ = [(n, ctypes.c_size_t) for n in (
+            "arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks", "fsmblks",
+            "uordblks", "fordblks", "keepcost")]
+
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+        libc.mallinfo2.restype = MallInfo2
+    except (OSError, AttributeError):
+        return None
+    gc.collect()
+    info = libc.mallinfo2()
+    return info.uordblks + info.hblkhd
+
+
+@pytest.mark.parametrize("name", ["square9", "paper/square9_kinematic"])
+def test_a_reset_frees_the_worlds_native_memory(name):
+    """pymunk.batch.Buffer never frees its C arrays: each reset leaked ~1.8 KB (1.4 KB
+    kinematic), 24.6 MiB of RSS over 3,000 resets of square9. Through batch_buffer the
+    heap in use stays within 300 B a reset (what is left is Python's own noise)."""
+    from swarmphys import Simulation, load_scenario
+
+    if _heap_in_use() is None:
+        pytest.skip("needs glibc's mallinfo2")
+    sim = Simulation(load_scenario(name))
+    for _ in range(50):
+        sim.reset()
+        sim.step()
+    before = _heap_in_use()
+    for _ in range(500):
+        sim.reset()
+        sim.step()
+    assert (_heap_in_use() - before) / 500 < 300
