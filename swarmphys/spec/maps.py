@@ -108,7 +108,7 @@ def dark_pixels(path: str) -> tuple[np.ndarray, str]:
         raise MapError(f"the map {path} is a damaged image ({e})") from None
     if w == 0 or h == 0:
         raise MapError(f"the map {path} has no pixels")
-    return _mask(img), hashlib.sha256(blob).hexdigest()
+    return _mask(img, path), hashlib.sha256(blob).hexdigest()
 
 
 def _too_large(path: str, size: int) -> str:
@@ -116,18 +116,45 @@ def _too_large(path: str, size: int) -> str:
             f"({MAX_MAP_BYTES // 2**20} MiB, far more than a {MAX_MAP_PIXELS:,}-pixel image needs)")
 
 
-def _mask(img) -> np.ndarray:
-    """Dark, opaque pixels of a Pillow image (any mode) as an (H, W) bool array."""
-    if img.mode in ("I", "I;16", "I;16B", "I;16L", "F"):
+INTEGER_MODES = ("I", "I;16", "I;16B", "I;16L")
+"""Greyscale of more than 8 bits: full white is 65535 for 16-bit modes, and for ``I``
+when some value is above 255 (a 16-bit PNG), else 255."""
+MODES = ("1", "L", "LA", "La", "P", "PA", "RGB", "RGBA", "RGBa", "F", *INTEGER_MODES)
+"""The Pillow image modes a map may have; others (CMYK, YCbCr, LAB, HSV, ...) are
+refused, naming the mode, rather than guessed at."""
+
+
+def _mask(img, path: str) -> np.ndarray:
+    """Dark, opaque pixels of a Pillow image as an (H, W) bool array. Transparency in
+    every form Pillow reports (``Image.has_transparency_data``) is free space: an
+    alpha channel (LA, La, PA, RGBA, RGBa) below half, a palette's transparent
+    entries (a ``transparency`` index or bytes, or an RGBA palette) and a colour key
+    (PNG ``tRNS`` of a 1, L, I or RGB image: the pixels of exactly that value).
+    A float image (``F``) holds luminance in [0, 1], 1 white."""
+    mode = img.mode
+    if mode not in MODES:
+        raise MapError(f"the map {path} is an image of mode {mode}, which is not read as "
+                       f"walls; save it as greyscale, RGB, RGBA or palette (modes "
+                       f"{', '.join(MODES)})")
+    key = img.info.get("transparency")
+    if mode in INTEGER_MODES:
         a = np.asarray(img, dtype=np.float64)
-        full = 65535.0 if img.mode.startswith("I;16") or a.max(initial=0) > 255 else 255.0
-        return a < DARK_BELOW * full
-    has_alpha = img.mode in ("RGBA", "LA", "PA", "La", "RGBa") or \
-        (img.mode == "P" and "transparency" in img.info)
-    if has_alpha:
-        la = np.asarray(img.convert("LA"))
-        return (la[..., 0] < DARK_BELOW * 255) & (la[..., 1] >= 128)
-    return np.asarray(img.convert("L")) < DARK_BELOW * 255
+        full = 65535.0 if mode.startswith("I;16") or a.max(initial=0) > 255 else 255.0
+        dark = a < DARK_BELOW * full
+        return dark & (a != key) if isinstance(key, int) else dark
+    if mode == "F":
+        a = np.asarray(img, dtype=np.float64)
+        if a.size and not (np.isfinite(a).all() and a.min() >= 0 and a.max() <= 1):
+            found = "non-finite values" if not np.isfinite(a).all() else \
+                f"values in [{a.min():.6g}, {a.max():.6g}]"
+            raise MapError(f"the map {path} is a float image (mode F), read as luminance in "
+                           f"[0, 1] (1 white); it holds {found}")
+        return a < DARK_BELOW
+    if not img.has_transparency_data:
+        return np.asarray(img.convert("L")) < DARK_BELOW * 255
+    # Pillow turns a colour key into alpha only on the way to RGBA from RGB
+    la = np.asarray((img.convert("RGBA") if mode == "RGB" else img).convert("LA"))
+    return (la[..., 0] < DARK_BELOW * 255) & (la[..., 1] >= 128)
 
 
 def rectangles(mask: np.ndarray) -> np.ndarray:

@@ -233,3 +233,67 @@ def test_an_error_a_set_causes_names_the_set(tmp_path, capsys, sets, file_arena,
     assert main(["validate", str(path), "--set", sets[0]]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"error: --set {sets[0]}: {key}:"), err
+
+
+# --- transparency in every form Pillow reports, float images, unread modes ------------
+
+def _walls(path) -> list:
+    return maps.dark_pixels(str(path))[0].astype(int).tolist()
+
+
+def test_a_colour_key_is_free_space_in_rgb_grey_bilevel_and_16_bit_pngs(tmp_path):
+    rgb = np.array([[(0, 0, 0), (10, 10, 10), (255, 255, 255), (0, 0, 1)]], dtype=np.uint8)
+    Image.fromarray(rgb).save(tmp_path / "rgb.png", transparency=(0, 0, 0))
+    assert Image.open(tmp_path / "rgb.png").info["transparency"] == (0, 0, 0)
+    assert _walls(tmp_path / "rgb.png") == [[0, 1, 0, 1]]     # the key is exactly (0, 0, 0)
+    grey = np.array([[0, 10, 255, 11]], dtype=np.uint8)
+    Image.fromarray(grey).save(tmp_path / "l.png", transparency=10)
+    assert _walls(tmp_path / "l.png") == [[1, 0, 0, 1]]
+    bits = Image.fromarray(np.array([[0, 255, 0]], dtype=np.uint8)).convert("1")
+    bits.save(tmp_path / "1.png", transparency=0)
+    assert Image.open(tmp_path / "1.png").mode == "1"
+    assert _walls(tmp_path / "1.png") == [[0, 0, 0]]
+    g16 = Image.fromarray(np.array([[0, 500, 40000, 501]], dtype=np.uint16))
+    g16.save(tmp_path / "g16.png", transparency=500)
+    assert Image.open(tmp_path / "g16.png").mode.startswith("I")
+    assert _walls(tmp_path / "g16.png") == [[1, 0, 0, 1]]
+
+
+def test_palette_transparency_as_index_bytes_or_rgba_palette_is_free_space(tmp_path):
+    def palette_image():
+        im = Image.new("P", (4, 1))
+        im.putpalette([0, 0, 0, 255, 255, 255, 20, 20, 20, 0, 0, 0])
+        im.putdata([0, 1, 2, 3])
+        return im
+
+    palette_image().save(tmp_path / "index.png", transparency=2)
+    assert _walls(tmp_path / "index.png") == [[1, 0, 0, 1]]
+    palette_image().save(tmp_path / "bytes.png", transparency=bytes([255, 255, 255, 0]))
+    assert _walls(tmp_path / "bytes.png") == [[1, 0, 1, 0]]
+    im = Image.new("P", (3, 1))
+    im.putpalette([0, 0, 0, 255, 0, 0, 0, 0, 255, 255, 255, 255], "RGBA")
+    im.putdata([0, 1, 2])
+    assert im.has_transparency_data and "transparency" not in im.info
+    # no file format keeps an RGBA palette as it is (PNG writes it as tRNS bytes)
+    assert maps._mask(im, "m.png").astype(int).tolist() == [[1, 0, 0]]
+    im.save(tmp_path / "rgba.png")
+    assert _walls(tmp_path / "rgba.png") == [[1, 0, 0]]
+
+
+def test_a_float_tiff_is_luminance_in_zero_to_one(tmp_path):
+    f = np.array([[0.0, 0.49, 0.5, 1.0]], dtype=np.float32)
+    Image.fromarray(f, mode="F").save(tmp_path / "f.tif")
+    assert Image.open(tmp_path / "f.tif").mode == "F"
+    assert _walls(tmp_path / "f.tif") == [[1, 1, 0, 0]]      # not all walls
+    Image.fromarray(f * 255, mode="F").save(tmp_path / "f255.tif")
+    with pytest.raises(maps.MapError, match=r"mode F.*\[0, 1\].*values in \[0, 255\]"):
+        maps.dark_pixels(str(tmp_path / "f255.tif"))
+
+
+def test_a_mode_that_is_not_read_is_refused_naming_it(tmp_path, capsys):
+    Image.new("CMYK", (40, 30), (0, 0, 0, 0)).save(tmp_path / "plan.tif")
+    path = scenario_file(tmp_path, map="plan.tif")
+    assert main(["validate", path]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "arena.map:" in err
+    assert "is an image of mode CMYK, which is not read as walls" in err
