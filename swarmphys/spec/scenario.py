@@ -889,8 +889,8 @@ class Scenario(Spec):
         for k, f in enumerate(self.faults):
             if getattr(f, "robot", None) is not None and f.robot >= n:
                 raise ValueError(f"faults.{k}.robot: {f.robot} is not a robot id (0..{n - 1})")
-        if self.physics.substep_rule == "closing" and len(
-                {(g.radius, g.mass) for g in self.groups}) > 1:
+        if self.physics.substep_rule == "closing" and self.physics.contacts == "rigid" and \
+                len({(g.radius, g.mass) for g in self.groups}) > 1:   # kinematic: unused
             raise ValueError("physics.substep_rule: the closing rule's bound holds for robots "
                              "of one radius and one mass; these groups differ (use 'speed')")
         p = self.physics

@@ -280,3 +280,32 @@ def test_the_default_rule_leaves_the_scenario_data_and_hash_as_before():
     assert closing.digest() != sc.digest()
     for s in (sc, closing):
         assert scenario_from_data(s.to_data()) == s
+
+
+def _two_radii(contacts: str, rule: str):
+    west = {"count": 2, "name": "west", "radius": 0.1, "max_speed": 0.6,
+            "formation": {"type": "explicit", "positions": [[0.5, 1.0], [0.5, 1.4]]},
+            "target": {"center": [3.5, 1.0], "radius": 0.3}}
+    east = {"count": 2, "name": "east", "radius": 0.2, "mass": 3.0, "max_speed": 0.4,
+            "formation": {"type": "explicit", "positions": [[3.5, 1.0], [3.5, 1.5]]},
+            "target": {"center": [0.5, 1.0], "radius": 0.3}}
+    return scenario(robots=[west, east], max_steps=120,
+                    physics={"contacts": contacts, "substep_rule": rule},
+                    behaviors={"avoid_collision": {"weight": 1.0, "gain": 0.002},
+                               "move_to_goal": {"weight": 1.0, "speed": 0.5}})
+
+
+def test_kinematic_contacts_ignore_the_closing_rule_for_groups_of_two_radii():
+    from swarmphys.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match="one radius and one mass"):
+        _two_radii("rigid", "closing")              # the rigid bound needs one radius
+    runs = [Simulation(_two_radii("kinematic", rule), record_trajectory=True)
+            for rule in ("closing", "speed")]
+    for sim in runs:
+        sim.run()
+    a, b = (sim.trajectory.arrays() for sim in runs)
+    assert runs[0].steps == runs[1].steps and runs[0].collisions.events
+    assert all(a[k].tobytes() == b[k].tobytes() for k in b)
+    assert [e.step for e in runs[0].collisions.events] == \
+        [e.step for e in runs[1].collisions.events]
