@@ -24,7 +24,10 @@
     it is at most 2× slower than on the same walls drawn as boxes;
 11. steered drives: steps/s of crowd1000_unicycle (1,000 unicycles with a
     robot-frame lidar), and of crowd1000 with only its drive and lidar frame
-    changed, at crowd1000's overlap bound.
+    changed, at crowd1000's overlap bound;
+12. vector environments (extra ``rl``): ``SwarmVectorEnv.step`` agent-steps per second
+    (robots × B × steps, zero actions, no policy time) at B = 1, 16, 256 worlds of
+    ``paper/square9_kinematic`` and of ``paper/square9`` (rigid).
 
 Times are CPU time of the measuring thread (``time.thread_time``), so that
 other load on the machine does not count against swarmphys; the sweep also
@@ -66,7 +69,7 @@ TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "steps_per_s_10000": 10.0, "memory_mb_10000": 1024.0, "sweep_minutes": 5.0,
            "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1,
            "irsim": 50.0, "map_load_s": 1.0, "map_lidar": 2.0,
-           "steps_per_s_unicycle_1000": 100.0}
+           "steps_per_s_unicycle_1000": 100.0, "vector_agent_steps_256": 1_000_000.0}
 
 UNICYCLE = ["robots.drive={type: unicycle, max_angular_speed: 3.0, heading_gain: 4.0}",
             "robots.lidar.frame=robot"]
@@ -574,6 +577,60 @@ def small_step(quick: bool = False, name: str = "square9") -> dict:
     return out
 
 
+VECTOR_SCENARIOS = ("paper/square9_kinematic", "paper/square9")
+VECTOR_SIZES = (1, 16, 256)
+
+
+def vector_envs(quick: bool = False) -> list[dict] | None:
+    """Section 12: agent-steps per second of ``SwarmVectorEnv.step`` (None without
+    ``rl``): robots × B × steps over CPU time, zero actions (no policy time), at
+    B = 1, 16, 256. Episodes never end in the window (``max_steps`` and
+    ``stall.steps`` lifted, so no autoreset is timed), and the worlds are stepped a
+    few times first (kernels loaded)."""
+    try:
+        from ..envs import SwarmVectorEnv
+    except ImportError:
+        return None
+    rows = []
+    budget = 2_000 if quick else 20_000  # world-steps per measurement
+    for name in VECTOR_SCENARIOS:
+        sc = load_scenario(name, ["max_steps=1000000", "stall.steps=1000000"])
+        for b in VECTOR_SIZES:
+            venv = SwarmVectorEnv(sc, num_envs=b)
+            venv.reset(seed=sc.seed)
+            zero = np.zeros(venv.action_space.shape)
+            for _ in range(2):
+                venv.step(zero)
+            steps = max(3, budget // b)
+            c = CLOCK()
+            for _ in range(steps):
+                venv.step(zero)
+            cpu = CLOCK() - c
+            venv.close()
+            rows.append({"scenario": name, "contacts": sc.physics.contacts, "num_envs": b,
+                         "robots": sc.robot_count, "steps": steps, "cpu_s": cpu,
+                         "agent_steps_per_second": sc.robot_count * b * steps / cpu,
+                         "path": "in turn, in process"})
+    return rows
+
+
+def format_vector(rows: list[dict] | None, t: dict) -> list[str]:
+    """Section 12 of the table: the vector environment's agent-steps per second."""
+    if rows is None:
+        return ["", "12. vector environments: not measured (pip install 'swarmphys[rl]')"]
+    goal = t.get("vector_agent_steps_256", 1_000_000.0)
+    out = ["", f"12. vector environments: SwarmVectorEnv agent-steps/s, zero actions (target ≥ "
+           f"{goal:,.0f} for the kinematic square9 at B = 256); worlds stepped in turn",
+           f"   {'scenario':<26}{'contacts':<11}{'B':>5}{'steps':>7}{'agent-steps/s':>15}"]
+    for r in rows:
+        mark = ""
+        if r["contacts"] == "kinematic" and r["num_envs"] == 256:
+            mark = f"  {_mark(r['agent_steps_per_second'] >= goal)}"
+        out.append(f"   {r['scenario']:<26}{r['contacts']:<11}{r['num_envs']:>5}{r['steps']:>7}"
+                   f"{r['agent_steps_per_second']:>15,.0f}{mark}")
+    return out
+
+
 def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
     steps = {"square9": 150, "crowd100": 30, "crowd1000": 5} if quick else \
         {"square9": 1000, "crowd100": 200, "crowd1000": 30}
@@ -598,7 +655,8 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
             "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
             "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick),
             "envs": env_overhead(quick), "irsim": irsim_comparison(quick),
-            "small": small_step(quick), "map": map_walls(quick), "drives": drives(quick)}
+            "small": small_step(quick), "map": map_walls(quick), "drives": drives(quick),
+            "vector": vector_envs(quick)}
 
 
 def _mark(ok: bool) -> str:
@@ -662,6 +720,7 @@ def format_table(res: dict) -> str:
     out += format_small(res.get("small"))
     out += format_map(res.get("map"), t)
     out += format_drives(res.get("drives", []), t)
+    out += format_vector(res.get("vector"), t)
     out += ["", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
     for r in res["overhead"] + res["fast"] + res["scale"] + res.get("drives", []):
         p = r["phase_share"]

@@ -133,3 +133,16 @@ def test_the_one_action_check_covers_the_batch():
         venv.step(np.zeros((2, 3, 2), complex))
     with pytest.raises(ValueError, match="num_envs: expected a whole number"):
         SwarmVectorEnv(sc_small(), num_envs=0)
+
+
+def test_bench_section_vector_envs_counts_agent_steps():
+    from swarmphys.tools import bench
+
+    rows = bench.vector_envs(quick=True)
+    assert [(r["contacts"], r["num_envs"]) for r in rows] == [
+        (c, b) for c in ("kinematic", "rigid") for b in (1, 16, 256)]
+    for r in rows:
+        assert r["agent_steps_per_second"] == pytest.approx(
+            9 * r["num_envs"] * r["steps"] / r["cpu_s"])
+    text = "\n".join(bench.format_vector(rows, bench.TARGETS))
+    assert "12. vector environments" in text and text.count("\n") == 8
