@@ -164,7 +164,8 @@ def resolve_scenario(scenario, max_steps: int | None) -> Scenario:
     if max_steps is not None:
         if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) \
                 or max_steps < 1:
-            raise ValueError(f"max_steps: expected a whole number ≥ 1, found {max_steps!r}")
+            raise ValueError(f"{sc.name}: max_steps: expected a whole number ≥ 1, found "
+                             f"{max_steps!r}")
         sc = scenario_from_data(sc.to_data(), seed=sc.seed,
                                 overrides=[f"max_steps={int(max_steps)}"])
     return sc
@@ -183,15 +184,18 @@ class SwarmCore:
         sc = resolve_scenario(scenario, max_steps)
         learning = sc.learning
         self.scenario = sc
-        self.layout = ObservationLayout(
-            observation if observation is not None
-            else (learning.observation if learning else DEFAULT_OBSERVATION), sc)
-        if callable(reward) and not isinstance(reward, Mapping):
-            self.reward: Callable[[StepOutcome], np.ndarray] = reward
-        else:
-            key = "reward" if reward is not None else "learning.reward"
-            self.reward = Reward(reward if reward is not None
-                                 else (learning.reward if learning else None), key)
+        try:
+            self.layout = ObservationLayout(
+                observation if observation is not None
+                else (learning.observation if learning else DEFAULT_OBSERVATION), sc)
+            if callable(reward) and not isinstance(reward, Mapping):
+                self.reward: Callable[[StepOutcome], np.ndarray] = reward
+            else:
+                key = "reward" if reward is not None else "learning.reward"
+                self.reward = Reward(reward if reward is not None
+                                     else (learning.reward if learning else None), key)
+        except ValueError as e:  # name the scenario, as every env error does
+            raise ValueError(f"{sc.name}: {e}") from None
         self._fast_reward = self.reward if isinstance(self.reward, Reward) \
             and self.reward.compiled else None
         self.residual = bool(residual if residual is not None

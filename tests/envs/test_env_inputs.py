@@ -213,3 +213,15 @@ def test_a_lambda_reward_cannot_be_pickled_and_says_so():
     assert copy.deepcopy(env).sim.steps == 0  # deepcopy keeps the function itself
     with pytest.raises((pickle.PicklingError, AttributeError), match="lambda"):
         pickle.dumps(env)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"observation": ["nope"]}, r"small: observation terms \['nope'\]"),
+    ({"reward": {"nope": {}}}, r"small: reward\.nope: unknown reward term"),
+    ({"max_steps": 0}, r"small: max_steps: expected a whole number"),
+    ({"action": "wheels"}, r"small: action: expected 'velocity' or 'drive'"),
+])
+def test_environment_errors_name_the_scenario(kwargs, match):
+    for make in (SwarmEnv, parallel_env):
+        with pytest.raises(ValueError, match=match):
+            make(sc_small(), **kwargs)
