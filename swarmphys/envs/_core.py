@@ -385,7 +385,8 @@ class SwarmCore:
         collision events of the step (None when the step had none, or not
         ``want_events``). A wrong shape or a non-finite action raises ValueError naming
         the robot, before anything is stepped. ``checked``: ``actions`` is known to be
-        a float64 array of that shape (the ParallelEnv built it)."""
+        a float64 array of that shape that the caller will not change (the ParallelEnv
+        built it; it is kept for copies, :meth:`__getstate__`)."""
         sim = self.sim
         robots = self.alive
         m = len(robots)
@@ -406,7 +407,7 @@ class SwarmCore:
         if bad >= 0:
             raise ValueError(f"{self.names[int(robots[bad])]}: action "
                              f"{tuple(a[bad].tolist())} is not finite")
-        self._history.append(a.copy())
+        self._history.append(a if checked else a.copy())
         collisions = sim.collisions
         n_events = len(collisions.events)
         if len(self.policies) == 1:

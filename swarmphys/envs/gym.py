@@ -94,8 +94,8 @@ class SwarmEnv(gymnasium.Env):
         alive = core.alive
         if not len(alive):
             core.step(a)  # raises: before reset, or after the episode's end
-        rewards, _ = core.step(a if len(alive) == core.n else a[alive], want_events=False,
-                               checked=True)
+        own = (a.copy() if a is action else a) if len(alive) == core.n else a[alive]
+        rewards, _ = core.step(own, want_events=False, checked=True)
         sim = core.sim
         info = self._info()
         per_robot = np.zeros(core.n)

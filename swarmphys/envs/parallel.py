@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from operator import itemgetter
+from operator import attrgetter, itemgetter
 from typing import Any
 
 import numpy as np
@@ -13,7 +13,6 @@ from pettingzoo import ParallelEnv
 from swarmphys import Status
 
 from ._core import (
-    REAL_KINDS,
     RewardLike,
     ScenarioLike,
     SwarmCore,
@@ -22,6 +21,13 @@ from ._core import (
     refuse_options,
 )
 from .render import Renderer
+
+_dtype = attrgetter("dtype")
+REAL_DTYPES = frozenset(np.dtype(t) for t in (np.float64, np.float32, np.float16, np.int64,
+                                               np.int32, np.int16, np.int8, np.uint64,
+                                               np.uint32, np.uint16, np.uint8))
+"""Native dtypes of :data:`~swarmphys.envs._core.REAL_KINDS`: rows of these take the
+one-pass check (any other goes through ``real_actions``, which says what is wrong)."""
 
 STATUS_NAMES = tuple(s.name.lower() for s in sorted(Status))
 """Status code → the ``status`` of infos: active, arrived, crashed, failed."""
@@ -157,7 +163,7 @@ class SwarmParallelEnv(ParallelEnv):
 
     def step(self, actions: dict[str, Any]):
         core = self.core
-        if not isinstance(actions, Mapping):
+        if type(actions) is not dict and not isinstance(actions, Mapping):
             raise TypeError(f"{core.scenario.name}: actions: expected a dict of agent name "
                             f"→ action (vx, vy), found {type(actions).__name__}")
         if not self.agents:
@@ -172,11 +178,15 @@ class SwarmParallelEnv(ParallelEnv):
         if rows is None or len(actions) != len(acting):
             self._check_agents(actions)
             rows = [actions[a] for a in acting]
-        if not all(type(r) is np.ndarray and r.dtype.kind in REAL_KINDS and r.shape == (2,)
-                   for r in rows):  # the common case is checked in one pass; else each
-            rows = [real_actions(r, (2,), f"{core.scenario.name}: actions[{a!r}]")
-                    for a, r in zip(acting, rows)]
-        stacked = np.array(rows, dtype=np.float64).reshape(len(acting), 2)
+        stacked = None
+        try:  # the common case, arrays of real numbers, checked in one pass
+            if set(map(_dtype, rows)) <= REAL_DTYPES:
+                stacked = np.array(rows, dtype=np.float64)
+        except (AttributeError, ValueError):  # not arrays, or ragged: each checked below
+            pass
+        if stacked is None or stacked.shape != (len(acting), 2):
+            stacked = np.array([real_actions(r, (2,), f"{core.scenario.name}: actions[{a!r}]")
+                                for a, r in zip(acting, rows)], dtype=np.float64)
         rew, events = core.step(stacked, checked=True)
         if len(core.alive) == len(acting) and len(self.agents) == len(acting) \
                 and not core.sim.done:
