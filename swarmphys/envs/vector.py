@@ -1,18 +1,23 @@
 """B worlds of one scenario as a Gymnasium vector environment (docs/guide/learning.md,
 "Vector environments").
 
-This first version steps the B :class:`~swarmphys.envs.SwarmEnv` worlds in turn, in
+By default the B :class:`~swarmphys.envs.SwarmEnv` worlds are stepped in turn, in
 this process, for kinematic and rigid contacts alike: it is Gymnasium's own
 ``SyncVectorEnv`` (so autoreset, infos and seeding are exactly Gymnasium's), with the
-environments' one action check on the whole batch. A compiled step of B kinematic
-worlds (issue 22's kernel) is not on main yet; when it lands, kinematic worlds can
-step through it here, with the same numbers.
+environments' one action check on the whole batch. With ``workers=k`` the worlds are
+split into k contiguous chunks, each stepped in turn by a worker process (spawned,
+as the sweep's are) with the same per-world autoreset rule, and the results are
+batched here in world order: the same numbers and infos as in-process. A compiled
+step of B kinematic worlds (issue 22's kernel) is not on main yet; when it lands,
+kinematic worlds can step through it here, with the same numbers.
 """
 
 from __future__ import annotations
 
 import functools
+import multiprocessing as mp
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
@@ -49,16 +54,28 @@ class SwarmVectorEnv(SyncVectorEnv):
             for :class:`~swarmphys.envs.SwarmEnv` (``render()`` gives one frame per
             world).
         autoreset_mode: an ``AutoresetMode`` or its value (``"NextStep"``, …).
+        workers: None or 1: the worlds are stepped in this process; k ≥ 2: in k worker
+            processes (spawned: a script that makes one needs an
+            ``if __name__ == "__main__":`` guard), each with a contiguous chunk of the
+            worlds. No ``render_mode`` then (the frames stay in the workers).
     """
 
     def __init__(self, scenario: ScenarioLike, num_envs: int, render_mode: str | None = None,
                  max_steps: int | None = None, reward: RewardLike = None, *,
                  observation: Sequence[str] | None = None, residual: bool | None = None,
                  action: str = "velocity", render_size: tuple[int, int] = (640, 480),
-                 autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP) -> None:
+                 autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+                 workers: int | None = None) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
                 or num_envs < 1:
             raise ValueError(f"num_envs: expected a whole number ≥ 1, found {num_envs!r}")
+        if workers is not None and (isinstance(workers, bool) or not isinstance(
+                workers, (int, np.integer)) or not 1 <= workers <= num_envs):
+            raise ValueError(f"workers: expected None or a whole number from 1 to num_envs "
+                             f"({num_envs}), found {workers!r}")
+        if workers is not None and workers > 1 and render_mode is not None:
+            raise ValueError("workers: the worlds' frames stay in the worker processes; "
+                             "render with workers=None")
         sc = resolve_scenario(scenario, max_steps)
         make = functools.partial(SwarmEnv, sc, render_mode, None, reward,
                                  observation=observation, residual=residual, action=action,
@@ -69,6 +86,12 @@ class SwarmVectorEnv(SyncVectorEnv):
         n = sc.robot_count
         self._action_shape = (self.num_envs, n, 2)
         self._seeded = False
+        self._pool: _Pool | None = None
+        if workers is not None and workers > 1:
+            for env in self.envs:  # the worlds live in the workers
+                env.close()
+            self.envs = []
+            self._pool = _Pool(make, int(num_envs), int(workers), self.autoreset_mode)
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
         if seed is None and not self._seeded:
@@ -82,8 +105,153 @@ class SwarmVectorEnv(SyncVectorEnv):
         if isinstance(seed, tuple):
             seed = list(seed)
         self._seeded = True
-        return super().reset(seed=seed, options=options)
+        if self._pool is None:
+            return super().reset(seed=seed, options=options)
+        return self._pool_reset(seed, options)
 
     def step(self, actions):
         a = real_actions(actions, self._action_shape, f"{self.scenario.name}: actions")
-        return super().step(a)
+        if self._pool is None:
+            return super().step(a)
+        infos: dict[str, Any] = {}
+        results = self._pool.call("step", [a[lo:hi] for lo, hi in self._pool.chunks])
+        for i, (obs, reward, term, trunc, info, final) in enumerate(
+                r for chunk in results for r in chunk):
+            self._env_obs[i] = obs
+            self._rewards[i], self._terminations[i], self._truncations[i] = reward, term, trunc
+            if final is not None:
+                infos = self._add_info(infos, final, i)
+            infos = self._add_info(infos, info, i)
+        self._observations = np.stack(self._env_obs)
+        return (self._observations.copy(), self._rewards.copy(), self._terminations.copy(),
+                self._truncations.copy(), infos)
+
+    def _pool_reset(self, seed, options):
+        """:meth:`reset` through the workers, as ``SyncVectorEnv.reset`` does in process."""
+        seeds = [None] * self.num_envs if seed is None else \
+            [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"seed: a list of {self.num_envs} seeds, found {len(seeds)}")
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        if mask is not None and not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_
+                                     and mask.shape == (self.num_envs,) and mask.any()):
+            raise ValueError(f"options['reset_mask']: expected a bool array of shape "
+                             f"({self.num_envs},) with a True, found {mask!r}")
+        if mask is None:
+            mask = np.ones(self.num_envs, bool)
+        self._terminations[mask] = False
+        self._truncations[mask] = False
+        work = [(seeds[lo:hi], options, mask[lo:hi]) for lo, hi in self._pool.chunks]
+        infos: dict[str, Any] = {}
+        results = self._pool.call("reset", work)
+        for i, got in enumerate(r for chunk in results for r in chunk):
+            if got is not None:
+                self._env_obs[i], info = got
+                infos = self._add_info(infos, info, i)
+        self._observations = np.stack(self._env_obs)
+        return self._observations.copy(), infos
+
+    def close_extras(self, **kwargs) -> None:
+        if self._pool is not None:
+            self._pool.close()
+        super().close_extras(**kwargs)
+
+
+class _Pool:
+    """Worker processes, each stepping a contiguous chunk of the worlds in turn."""
+
+    def __init__(self, make, num_envs: int, workers: int, mode: AutoresetMode) -> None:
+        edges = np.linspace(0, num_envs, workers + 1).round().astype(int)
+        self.chunks = [(int(lo), int(hi)) for lo, hi in zip(edges[:-1], edges[1:])]
+        ctx = mp.get_context("spawn")
+        self.pipes, self.procs = [], []
+        for lo, hi in self.chunks:
+            parent, child = ctx.Pipe()
+            proc = ctx.Process(target=_worker, args=(child, make, hi - lo, mode.value),
+                               daemon=True)
+            proc.start()
+            child.close()
+            self.pipes.append(parent)
+            self.procs.append(proc)
+        self.call("ping", [None] * workers)  # every world built (or its error raised)
+
+    def call(self, what: str, args: list) -> list:
+        for pipe, arg in zip(self.pipes, args):
+            pipe.send((what, arg))
+        out, error = [], None
+        for pipe in self.pipes:
+            ok, value = pipe.recv()
+            if not ok and error is None:
+                error = value
+            out.append(value)
+        if error is not None:
+            raise error
+        return out
+
+    def close(self) -> None:
+        for pipe in self.pipes:
+            try:
+                pipe.send(("close", None))
+                pipe.close()
+            except OSError:
+                pass
+        for proc in self.procs:
+            proc.join(timeout=5)
+            if proc.is_alive():
+                proc.terminate()
+        self.pipes, self.procs = [], []
+
+
+def _worker(pipe, make, n: int, mode: str) -> None:
+    """A chunk of n worlds, stepped in turn with ``SyncVectorEnv.step``'s per-world rule
+    of autoreset mode ``mode``; each world's result goes back as it is, for the parent
+    to batch in world order."""
+    envs, ended = [], np.zeros(n, bool)
+    try:
+        envs = [make() for _ in range(n)]
+        error = None
+    except Exception as e:  # noqa: BLE001 - sent to the parent, raised there
+        error = e
+    mode = AutoresetMode(mode)
+    while True:
+        what, arg = pipe.recv()
+        if what == "close":
+            break
+        try:
+            if error is not None:
+                raise error
+            if what == "ping":
+                out = None
+            elif what == "reset":
+                seeds, options, mask = arg
+                out = []
+                for k, env in enumerate(envs):
+                    if mask[k]:
+                        out.append(env.reset(seed=seeds[k], options=options))
+                        ended[k] = False
+                    else:
+                        out.append(None)
+            else:
+                out = []
+                for k, env in enumerate(envs):
+                    final = None
+                    if mode == AutoresetMode.NEXT_STEP and ended[k]:
+                        obs, info = env.reset()
+                        reward, term, trunc = 0.0, False, False
+                    else:
+                        if mode == AutoresetMode.DISABLED and ended[k]:
+                            raise ValueError("step: a world's episode has ended and autoreset "
+                                             "is disabled; reset it with options={"
+                                             "'reset_mask': ...}")
+                        obs, reward, term, trunc, info = env.step(arg[k])
+                        if mode == AutoresetMode.SAME_STEP and (term or trunc):
+                            final = {"final_obs": obs, "final_info": info}
+                            obs, info = env.reset()
+                    ended[k] = term or trunc
+                    out.append((obs, reward, term, trunc, info, final))
+            pipe.send((True, out))
+        except Exception as e:  # noqa: BLE001 - sent to the parent, raised there
+            pipe.send((False, e))
+    for env in envs:
+        env.close()

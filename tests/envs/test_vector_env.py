@@ -139,10 +139,53 @@ def test_bench_section_vector_envs_counts_agent_steps():
     from swarmphys.tools import bench
 
     rows = bench.vector_envs(quick=True)
-    assert [(r["contacts"], r["num_envs"]) for r in rows] == [
-        (c, b) for c in ("kinematic", "rigid") for b in (1, 16, 256)]
+    assert [(r["contacts"], r["num_envs"], r["workers"]) for r in rows] == [
+        (c, b, 1) for c in ("kinematic", "rigid") for b in (1, 16, 256)] + [
+        ("rigid", 16, 2), ("rigid", 256, 2)]
     for r in rows:
+        took = r["cpu_s"] if r["workers"] == 1 else r["wall_s"]
         assert r["agent_steps_per_second"] == pytest.approx(
-            9 * r["num_envs"] * r["steps"] / r["cpu_s"])
+            9 * r["num_envs"] * r["steps"] / took)
     text = "\n".join(bench.format_vector(rows, bench.TARGETS))
-    assert "12. vector environments" in text and text.count("\n") == 8
+    assert "12. vector environments" in text and text.count("\n") == 10
+
+
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
+def test_worker_processes_give_the_in_process_numbers_and_infos(mode):
+    from gymnasium.utils.env_checker import data_equivalence
+
+    sc = sc_small()
+    rng = np.random.default_rng(3)
+    actions = rng.uniform(-1.2, 1.2, (30, 5, 3, 2))
+    here = SwarmVectorEnv(sc, num_envs=5, autoreset_mode=mode)
+    pool = SwarmVectorEnv(sc, num_envs=5, autoreset_mode=mode, workers=2)
+    try:
+        assert pool._pool.chunks == [(0, 2), (2, 5)]
+        procs = list(pool._pool.procs)
+        assert len(procs) == 2 and all(p.is_alive() for p in procs)
+        a, b = here.reset(seed=11), pool.reset(seed=11)
+        assert data_equivalence(a, b, exact=True)
+        ends = 0
+        for act in actions:
+            x, y = here.step(act), pool.step(act)
+            assert data_equivalence(x, y, exact=True)  # obs, rewards, flags and infos
+            ends += int((x[2] | x[3]).sum())
+        assert ends >= 5
+        mask = np.array([False, True, False, False, True])
+        a = here.reset(options={"reset_mask": mask.copy()})
+        b = pool.reset(options={"reset_mask": mask.copy()})
+        assert data_equivalence(a, b, exact=True)
+        bad = np.zeros((5, 3, 2))
+        bad[3, 1, 0] = np.nan
+        with pytest.raises(ValueError, match="robot_1: action .* is not finite"):
+            pool.step(bad)  # raised in a worker, re-raised here
+    finally:
+        pool.close()
+    assert not any(p.is_alive() for p in procs)
+
+
+def test_workers_are_checked():
+    with pytest.raises(ValueError, match="workers: expected None or a whole number from 1"):
+        SwarmVectorEnv(sc_small(), num_envs=2, workers=3)
+    with pytest.raises(ValueError, match="workers: the worlds' frames stay"):
+        SwarmVectorEnv(sc_small(), num_envs=2, workers=2, render_mode="rgb_array")
