@@ -135,19 +135,21 @@ def test_the_one_action_check_covers_the_batch():
         SwarmVectorEnv(sc_small(), num_envs=0)
 
 
-def test_bench_section_vector_envs_counts_agent_steps():
+@pytest.mark.slow  # about a minute on the shared machine (a worker pool starts)
+def test_bench_section_vector_envs_counts_agent_steps(monkeypatch):
     from swarmphys.tools import bench
 
+    monkeypatch.setattr(bench, "VECTOR_SIZES", (1, 4))  # the bench's own are 1, 16, 256
     rows = bench.vector_envs(quick=True)
     assert [(r["contacts"], r["num_envs"], r["workers"]) for r in rows] == [
-        (c, b, 1) for c in ("kinematic", "rigid") for b in (1, 16, 256)] + [
-        ("rigid", 16, 2), ("rigid", 256, 2)]
+        (c, b, 1) for c in ("kinematic", "rigid") for b in (1, 4)] + [("rigid", 4, 2)]
     for r in rows:
         took = r["cpu_s"] if r["workers"] == 1 else r["wall_s"]
         assert r["agent_steps_per_second"] == pytest.approx(
             9 * r["num_envs"] * r["steps"] / took)
+        assert r["steps"] == max(3, 2_000 // r["num_envs"])
     text = "\n".join(bench.format_vector(rows, bench.TARGETS))
-    assert "12. vector environments" in text and text.count("\n") == 10
+    assert "12. vector environments" in text and text.count("\n") == 2 + len(rows)
 
 
 @pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
