@@ -164,7 +164,8 @@ def resolve_scenario(scenario, max_steps: int | None) -> Scenario:
     if max_steps is not None:
         if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) \
                 or max_steps < 1:
-            raise ValueError(f"max_steps: expected a whole number ≥ 1, found {max_steps!r}")
+            raise ValueError(f"{sc.name}: max_steps: expected a whole number ≥ 1, found "
+                             f"{max_steps!r}")
         sc = scenario_from_data(sc.to_data(), seed=sc.seed,
                                 overrides=[f"max_steps={int(max_steps)}"])
     return sc
@@ -183,15 +184,18 @@ class SwarmCore:
         sc = resolve_scenario(scenario, max_steps)
         learning = sc.learning
         self.scenario = sc
-        self.layout = ObservationLayout(
-            observation if observation is not None
-            else (learning.observation if learning else DEFAULT_OBSERVATION), sc)
-        if callable(reward) and not isinstance(reward, Mapping):
-            self.reward: Callable[[StepOutcome], np.ndarray] = reward
-        else:
-            key = "reward" if reward is not None else "learning.reward"
-            self.reward = Reward(reward if reward is not None
-                                 else (learning.reward if learning else None), key)
+        try:
+            self.layout = ObservationLayout(
+                observation if observation is not None
+                else (learning.observation if learning else DEFAULT_OBSERVATION), sc)
+            if callable(reward) and not isinstance(reward, Mapping):
+                self.reward: Callable[[StepOutcome], np.ndarray] = reward
+            else:
+                key = "reward" if reward is not None else "learning.reward"
+                self.reward = Reward(reward if reward is not None
+                                     else (learning.reward if learning else None), key)
+        except ValueError as e:  # name the scenario, as every env error does
+            raise ValueError(f"{sc.name}: {e}") from None
         self._fast_reward = self.reward if isinstance(self.reward, Reward) \
             and self.reward.compiled else None
         self.residual = bool(residual if residual is not None
@@ -381,7 +385,8 @@ class SwarmCore:
         collision events of the step (None when the step had none, or not
         ``want_events``). A wrong shape or a non-finite action raises ValueError naming
         the robot, before anything is stepped. ``checked``: ``actions`` is known to be
-        a float64 array of that shape (the ParallelEnv built it)."""
+        a float64 array of that shape that the caller will not change (the ParallelEnv
+        built it; it is kept for copies, :meth:`__getstate__`)."""
         sim = self.sim
         robots = self.alive
         m = len(robots)
@@ -402,7 +407,7 @@ class SwarmCore:
         if bad >= 0:
             raise ValueError(f"{self.names[int(robots[bad])]}: action "
                              f"{tuple(a[bad].tolist())} is not finite")
-        self._history.append(a.copy())
+        self._history.append(a if checked else a.copy())
         collisions = sim.collisions
         n_events = len(collisions.events)
         if len(self.policies) == 1:
