@@ -86,10 +86,13 @@ def _reproduce_names():
     return pipeline.output_names(False, None)
 
 
-def _calibrate_names():
-    from swarmphys.experiments.reproduce import calibrate
+CALIBRATE_FILES = ["trials.csv", "history.png", "fit_report.md", "best_kinematic.yaml",
+                   "best_rigid.yaml", "study.db"]
+"""What calibrate writes into --out (docs/guide/reproduction.md), the study by default."""
 
-    return [os.path.basename(p) for _, p in calibrate.output_paths("D")]
+
+def _calibrate_names():
+    return CALIBRATE_FILES
 
 
 SCENARIO = ("SCENARIO", "small.yaml", _scenario)
@@ -148,6 +151,12 @@ def test_the_table_holds_every_command_that_writes():
     sub = next(a for a in build_parser()._actions if getattr(a, "choices", None))
     assert set(sub.choices) - READ_ONLY == set(WRITERS) - {"soak"}
     assert all(WRITERS[c].inputs for c in WRITERS if c not in ("schema", "bench"))
+
+
+def test_calibrate_checks_the_files_it_writes():
+    from swarmphys.experiments.reproduce import calibrate
+
+    assert [os.path.basename(p) for _, p in calibrate.output_paths("D")] == CALIBRATE_FILES
 
 
 def _invoke(w: Writer, argv: list[str], capsys) -> tuple[int, str]:
