@@ -49,6 +49,9 @@ number ≥ 0, ``positive`` a finite number ≥ 0, ``real`` a finite number; empt
 "none" (no arrival, no leader). Robot counts are at most ``count``, and ``count`` at
 most the scenario limit. :func:`check_row` refuses anything else."""
 _ROBOTS = ("arrived", "crashed", "failed", "active")
+_NONE = frozenset({"", "nan", "NaN", "-nan", "-NaN", "NA", "N/A", "n/a", "NULL", "null",
+                   "None", "<NA>", "#N/A", "#NA", "1.#IND", "-1.#IND", "1.#QNAN", "-1.#QNAN"})
+"""Texts pandas reads as a missing value: "none" where a metric may be empty."""
 _EXPECTED = {"count": "a whole number ≥ 0", "positive": "a finite number ≥ 0",
              "real": "a finite number"}
 
@@ -66,11 +69,11 @@ def check_row(row: dict[str, str], where: str) -> None:
             continue
         kind, optional = rule
         text = (text or "").strip()
-        if not text:
+        if text in _NONE:
             if optional:
                 continue
-            raise UsageError(f"{where}: {column} is empty, expected {_EXPECTED[kind]} "
-                             "(the run finished)")
+            raise UsageError(f"{where}: {column} is {repr(text) if text else 'empty'}, "
+                             f"expected {_EXPECTED[kind]} (the run finished)")
         try:
             v = float(text)
         except ValueError:
@@ -98,6 +101,47 @@ def check_row(row: dict[str, str], where: str) -> None:
     if first is not None and last is not None and first > last:
         raise UsageError(f"{where}: first_arrival_step {row['first_arrival_step']!r} is "
                          f"after last_arrival_step {row['last_arrival_step']!r}")
+
+
+def _maybe_impossible(df) -> bool:
+    """Whether a results table as pandas read it may break :func:`check_row` (never a
+    false "no"): a quick array-at-a-time look, so that only a suspect file pays for the
+    row-by-row check that finds and names the line."""
+    import numpy as np
+    import pandas as pd
+
+    from ..spec.scenario import MAX_ROBOTS
+
+    ok = df if "status" not in df.columns else df[df["status"].astype(str) == OK]
+    cols = {}
+    for column, (kind, optional) in METRIC_RANGES.items():
+        if column not in ok.columns:
+            continue
+        series = ok[column]
+        if not pd.api.types.is_numeric_dtype(series) or pd.api.types.is_bool_dtype(series):
+            return True
+        v = series.to_numpy(dtype=float)
+        given = ~np.isnan(v)
+        if not optional and not given.all():
+            return True
+        w = v[given]
+        if not np.isfinite(w).all() or (kind != "real" and (w < 0).any()) or (
+                kind == "count" and (w != np.floor(w)).any()):
+            return True
+        cols[column] = v
+    count = cols.get("count")
+    if count is not None and (count > MAX_ROBOTS).any():
+        return True
+    with np.errstate(invalid="ignore"):
+        for column in _ROBOTS:
+            if count is not None and column in cols and (cols[column] > count).any():
+                return True
+        steps = cols.get("steps")
+        first, last = cols.get("first_arrival_step"), cols.get("last_arrival_step")
+        for v in (first, last):
+            if v is not None and steps is not None and (v > steps).any():
+                return True
+        return bool(first is not None and last is not None and (first > last).any())
 
 
 def _records(text: str) -> tuple[list[str], list[tuple[int, list[str]]]]:
@@ -322,12 +366,13 @@ def read_results(path: str | os.PathLike):
         raise UsageError(f"{path}: " + ("a line of text with no end (no newline), expected "
                                         "a sweep results CSV" if blob.strip() else
                                         "empty file, expected a sweep results CSV"))
-    check_rows(text, path)
     try:
         df = pd.read_csv(io.StringIO(_last_rows(text)))
     except (pd.errors.ParserError, ValueError) as e:
         why = " ".join(str(e).split())  # pandas ends its parser errors with a newline
         raise UsageError(f"{path}: not a readable CSV: {why}") from None
+    if _maybe_impossible(df):
+        check_rows(text, path)
     if "seed" not in df.columns:
         raise UsageError(f"{path}: not a sweep results CSV: it has no 'seed' column")
     keys = param_columns(df) + ["seed"]

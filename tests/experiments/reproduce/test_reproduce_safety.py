@@ -70,7 +70,7 @@ def _tampered(text: str, column: str, value: str, line: int = 3) -> str:
     return buf.getvalue()
 
 
-BAD = [("arrived", "nan", "expected a whole number ≥ 0"),
+BAD = [("arrived", "nan", "arrived is 'nan', expected a whole number ≥ 0"),
        ("arrived", "-5", "expected a whole number ≥ 0"),
        ("arrived", "1e308", "more than the count of robots (9)"),
        ("arrived", "2.5", "expected a whole number ≥ 0"),
@@ -133,10 +133,14 @@ def test_a_failed_runs_empty_metrics_are_not_refused(cli, tmp_path, results_text
     assert "1 failed runs" in err and "claim 1:" in stdout
 
 
-def test_the_untouched_file_passes(cli, tmp_path, results_text):
+@pytest.mark.parametrize("column, value", [(None, None), ("first_arrival_step", "nan"),
+                                           ("leader_spread_max", "")])
+def test_the_untouched_file_passes(cli, tmp_path, results_text, column, value):
+    """As written, or with an optional metric empty ("nan" reads as empty, as in pandas)."""
     out = tmp_path / "rp"
     out.mkdir()
-    (out / "results.csv").write_text(results_text, encoding="utf-8")
+    text = _tampered(results_text, column, value) if column else results_text
+    (out / "results.csv").write_text(text, encoding="utf-8")
     code, stdout, err = cli("reproduce", "--out", out, "--check")
     assert code == 0 and "claim 7:" in stdout, err
 
