@@ -7,7 +7,7 @@ message and exit code 2, :class:`SimulationError` into exit code 1.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from contextlib import contextmanager
 
 
@@ -63,16 +63,31 @@ def key_path(key: str) -> tuple:
     return tuple(int(p) if p.isdecimal() else p for p in key.split("."))
 
 
+def override_of(key: str, overrides: Iterable[str]) -> str | None:
+    """The ``--set K=V`` text (of ``overrides``) that set ``key``, a key inside it or a
+    section holding it, if any: an error about ``key`` is that ``--set``'s."""
+    for text in overrides:
+        okey = text.partition("=")[0].strip()
+        if key == okey or key.startswith(okey + ".") or okey.startswith(key + "."):
+            return text
+    return None
+
+
 @contextmanager
-def naming_file(path: str | os.PathLike, lines: Callable[[], dict] | None = None):
+def naming_file(path: str | os.PathLike, lines: Callable[[], dict] | None = None,
+                overrides: Iterable[str] = ()):
     """Re-raise a :class:`ScenarioError` that names no file (one from building the
-    world: a formation that does not fit) as one that names ``path``, and the line
+    world: a formation that does not fit) as one that names the ``--set`` of
+    ``overrides`` that set its key (:func:`override_of`), else ``path`` and the line
     of its key when ``lines()`` (key tuple → line, read only on an error) has it."""
     try:
         yield
     except ScenarioError as e:
         if e.file is not None:
             raise
+        over = override_of(e.key, overrides) if e.key else None
+        if over is not None:
+            raise ScenarioError(e.message, file=f"--set {over}", key=e.key) from None
         line = e.line
         if line is None and e.key and lines is not None:
             try:

@@ -54,7 +54,7 @@ def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs)
     sc = load_scenario(path, overrides, seed)
     if warmup.first_run(sc.robot_count, sc.max_rays):
         print(INTERPRETED, file=sys.stderr, flush=True)
-    with naming_file(path, lambda: read_yaml_file(path)[2]):
+    with naming_file(path, lambda: read_yaml_file(path)[2], overrides):
         return Simulation(sc, **kwargs)
 
 

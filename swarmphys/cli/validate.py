@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
 def check(path: str, overrides: list[str] = ()) -> None:
     """Load and build the world once (formations that do not fit are caught here)."""
     sc = load_scenario(path, overrides)
-    with naming_file(path, lambda: read_yaml_file(path)[2]):
+    with naming_file(path, lambda: read_yaml_file(path)[2], overrides):
         build_world(sc, generator(sc.seed, "formation"))
 
 

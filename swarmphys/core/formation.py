@@ -72,7 +72,7 @@ def _random(robots: Robots, f: RandomFormation, rng: np.random.Generator,
     most = max_fit(x1 - x0, y1 - y0, need)
     if n > most:
         raise ScenarioError(
-            f"{n} robots cannot be placed {need:g} m apart (centre to centre) in region "
+            f"could not place {n} robots {need:g} m apart (centre to centre) in region "
             f"{[list(p) for p in f.region]}: at most {most} fit in any arrangement "
             f"(Oler's packing bound); enlarge the region or lower count / min_separation",
             key=key)

@@ -33,7 +33,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..core.jit import kernel
 from ..errors import SwarmphysError
-from .scenario import MAX_GAIN, MAX_LENGTH, MAX_WEIGHT
+from .scenario import MAX_GAIN, MAX_LENGTH, MAX_WEIGHT, Float
 
 MIN_READING = 1e-3
 """Readings are floored at 1 mm before ``gain / d`` (SPEC §1.3)."""
@@ -140,7 +140,7 @@ class BehaviorParams(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False,
                               use_attribute_docstrings=True)
-    weight: float = Field(1.0, ge=0, le=MAX_WEIGHT)
+    weight: Float = Field(1.0, ge=0, le=MAX_WEIGHT)
     """w_b of eq. (1)."""
 
 
@@ -235,8 +235,8 @@ def validate_behavior_params(name: str, params: Any) -> dict[str, Any]:
 
 
 class MoveToGoalParams(BehaviorParams):
-    weight: float = Field(0.2, ge=0, le=MAX_WEIGHT)
-    speed: float = Field(1.0, ge=0, le=MAX_GAIN)
+    weight: Float = Field(0.2, ge=0, le=MAX_WEIGHT)
+    speed: Float = Field(1.0, ge=0, le=MAX_GAIN)
     """|V_move_to_goal|, m/s."""
 
 
@@ -247,8 +247,8 @@ def move_to_goal(obs: Observations, p: MoveToGoalParams) -> np.ndarray:
 
 
 class AvoidCollisionParams(BehaviorParams):
-    weight: float = Field(1.0, ge=0, le=MAX_WEIGHT)
-    gain: float = Field(0.05, ge=0, le=MAX_GAIN)
+    weight: Float = Field(1.0, ge=0, le=MAX_WEIGHT)
+    gain: Float = Field(0.05, ge=0, le=MAX_GAIN)
     """|V| = gain / d with d the closest reading in m, so gain is in m²/s."""
     mode: Literal["perpendicular", "repulsive"] = "perpendicular"
 
@@ -348,10 +348,10 @@ def ray_directions(angles: np.ndarray, headings: np.ndarray | None = None
 
 
 class KeepDistanceParams(BehaviorParams):
-    weight: float = Field(0.0, ge=0, le=MAX_WEIGHT)
-    gain: float = Field(1.0, ge=0, le=MAX_GAIN)
+    weight: Float = Field(0.0, ge=0, le=MAX_WEIGHT)
+    gain: Float = Field(1.0, ge=0, le=MAX_GAIN)
     """1/s: speed per metre of distance error."""
-    distance: float | None = Field(None, gt=0, le=MAX_LENGTH)
+    distance: Float | None = Field(None, gt=0, le=MAX_LENGTH)
     """D_ref, m; none = each robot's distance to the leader at step 0."""
 
 

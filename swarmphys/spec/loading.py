@@ -14,7 +14,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, Discriminator, Tag, ValidationError
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, override_of
 from .catalog import resolve
 from .scenario import MAX_GROUPS, MAX_OBSTACLE_SHAPES, MAX_ROBOTS, Scenario
 
@@ -106,23 +106,50 @@ _SafeLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 """libyaml's parser when PyYAML has it (about ten times faster), else PyYAML's own."""
 
 
+MERGE = "tag:yaml.org,2002:merge"
+
+
+def key_kind(key: Any) -> str:
+    """How a key that is not a string reads: ``null (~)``, ``the integer 1``, ..."""
+    if key is None:
+        return "null (~)"
+    names = {bool: "the boolean", int: "the integer", float: "the number"}
+    return f"{names.get(type(key), 'the ' + type(key).__name__)} {key!r}"
+
+
 class _UniqueKeyLoader(_SafeLoader):
-    """SafeLoader that refuses duplicate keys instead of silently keeping the last."""
+    """SafeLoader that refuses duplicate keys instead of silently keeping the last, and
+    keys that are not strings (the scenario's keys are names; JSON, which the scenario
+    hash uses, has only string keys). YAML merge keys (``<<: *defaults``) are merged
+    as YAML says: an explicit key wins over a merged one, and of several merged
+    mappings the first wins (PyYAML's ``flatten_mapping``)."""
 
     def construct_mapping(self, node, deep=False):
         seen = set()
         for k, _ in node.value:
+            if k.tag == MERGE:
+                continue
             key = self.construct_object(k, deep=True)
-            try:
-                dup = key in seen
-            except TypeError:
+            if not isinstance(key, str):
                 raise yaml.constructor.ConstructorError(
-                    None, None, f"unhashable key {k.value!r}", k.start_mark) from None
-            if dup:
+                    None, None, f"a key must be a string (a name), found {key_kind(key)}; "
+                    "quote it if it is meant as a name", k.start_mark)
+            if key in seen:
                 raise yaml.constructor.ConstructorError(
                     None, None, f"duplicate key {key!r}", k.start_mark)
             seen.add(key)
+        if isinstance(node, yaml.MappingNode):
+            self.flatten_mapping(node)
         return super().construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
+"""Numbers with an exponent are floats, as in YAML 1.2 and JSON: YAML 1.1 (PyYAML)
+reads ``1e6`` and ``1.0e6`` as strings, which the scenario's strict number types
+refuse (a quoted ``"1e6"`` stays a string, and is refused)."""
 
 
 def _load_checked(text: str, file: str) -> tuple[Any, yaml.Node | None]:
@@ -242,6 +269,9 @@ def _validation_error(err: ValidationError, data: Any, file: str | None, lines: 
                 msg = f"{msg}; found {_describe(found)}"
         elif e["type"] == "extra_forbidden":
             msg = "unknown key" + _did_you_mean(path, data)
+        elif e["type"] == "invalid_key":   # the loc ends with the key itself
+            path, key = path[:-1], ".".join(str(p) for p in path[:-1])
+            msg = f"a key must be a string (a name), found {key_kind(found)}"
         elif e["type"] != "missing":
             msg = f"{msg}; found {_describe(found)}"
         src, line = file, None
@@ -287,10 +317,9 @@ def _keys_in(msg: str) -> list[str]:
 
 
 def _override_for(key: str, overridden: dict[str, str]) -> str | None:
-    for okey, text in overridden.items():
-        if key == okey or key.startswith(okey + ".") or okey.startswith(key + ".") or not key:
-            return text
-    return None
+    if not key:
+        return next(iter(overridden.values()), None)
+    return override_of(key, overridden.values())
 
 
 def _strip_tags(path: tuple, data: Any) -> tuple[tuple, str]:

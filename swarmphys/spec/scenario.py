@@ -22,6 +22,7 @@ from pydantic import (
     ConfigDict,
     Discriminator,
     Field,
+    Strict,
     Tag,
     ValidationError,
     ValidationInfo,
@@ -75,13 +76,22 @@ most 1e18 m/s before the clip to ``max_speed``, so the sum stays finite."""
 MAX_GAIN = 1e9
 """Largest behavior speed (m/s) or gain (m²/s, 1/s)."""
 
-Vec2 = tuple[Annotated[float, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)],
-             Annotated[float, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)]]
-Pos = Annotated[float, Field(gt=0, le=MAX_LENGTH)]
-NonNeg = Annotated[float, Field(ge=0, le=MAX_LENGTH)]
-Prob = Annotated[float, Field(ge=0, le=1)]
-Weight = Annotated[float, Field(ge=0, le=MAX_WEIGHT)]
-Gain = Annotated[float, Field(ge=0, le=MAX_GAIN)]
+Float = Annotated[float, Strict()]
+"""A number where a float is expected: an int or a float (``dt: 1``), never a bool
+(``crash_speed: true`` is not 1 m/s) nor a string (``dt: "0.1"``): pydantic's strict
+float."""
+Int = Annotated[int, Strict()]
+"""A whole number: an int (or a numpy integer, from Python: :class:`Spec` turns it
+into one), never a bool (``robots.count: true`` is not one robot), a string or a
+float: pydantic's strict int."""
+
+Vec2 = tuple[Annotated[Float, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)],
+             Annotated[Float, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)]]
+Pos = Annotated[Float, Field(gt=0, le=MAX_LENGTH)]
+NonNeg = Annotated[Float, Field(ge=0, le=MAX_LENGTH)]
+Prob = Annotated[Float, Field(ge=0, le=1)]
+Weight = Annotated[Float, Field(ge=0, le=MAX_WEIGHT)]
+Gain = Annotated[Float, Field(ge=0, le=MAX_GAIN)]
 
 class Spec(BaseModel):
     """Base of every scenario section: frozen, no unknown keys, finite floats."""
@@ -89,23 +99,32 @@ class Spec(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False,
                               use_attribute_docstrings=True)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _numpy_integers(cls, data: Any) -> Any:
+        """numpy integers (a Python caller's ``np.int64`` count) as ints, which the
+        strict :data:`Int` takes; numpy floats are floats already."""
+        if isinstance(data, dict) and any(isinstance(v, np.integer) for v in data.values()):
+            return {k: int(v) if isinstance(v, np.integer) else v for k, v in data.items()}
+        return data
+
 
 # --- physics and arena -----------------------------------------------------
 
 
 class Physics(Spec):
-    substeps: Annotated[int, Field(ge=1, le=1000)] = 4
+    substeps: Annotated[Int, Field(ge=1, le=1000)] = 4
     """Minimum physics substeps per control step; raised automatically so two
     robots at the step's top speed close by at most ``max_overlap`` radii per substep."""
-    max_overlap: Annotated[float, Field(ge=COLLISION_SLOP_FRACTION, le=1)] = 0.1
+    max_overlap: Annotated[Float, Field(ge=COLLISION_SLOP_FRACTION, le=1)] = 0.1
     """Largest overlap two robots driven head-on may reach, as a fraction of the
     radius: the substeps are raised to ceil(2 v dt / (max_overlap r)). 1.0 is
     SPEC §1.5's own bound (no body moves more than half a radius per substep);
     the default 0.1 keeps contacts within a tenth of a radius. Physics time is
     proportional to the substeps, so 0.2 halves it for a fast crowd."""
-    damping: Annotated[float, Field(gt=0, le=1)] = 0.9
+    damping: Annotated[Float, Field(gt=0, le=1)] = 0.9
     """pymunk linear damping: fraction of velocity kept after 1 s of free motion."""
-    iterations: Annotated[int, Field(ge=1, le=1000)] = 10
+    iterations: Annotated[Int, Field(ge=1, le=1000)] = 10
     """pymunk solver iterations per substep."""
     substep_rule: Literal["speed", "closing"] = "speed"
     """How each step's substeps are raised above ``substeps``. ``speed``: from the
@@ -122,7 +141,7 @@ class Physics(Spec):
     are then unused."""
 
 
-ArenaSide = Annotated[float, Field(ge=ARENA_MIN, le=ARENA_MAX)]
+ArenaSide = Annotated[Float, Field(ge=ARENA_MIN, le=ARENA_MAX)]
 
 
 class Arena(Spec):
@@ -135,7 +154,7 @@ class Arena(Spec):
     """A PNG (any image Pillow reads) whose dark pixels are static walls, its
     lower-left corner at the origin (:mod:`swarmphys.spec.maps`). A relative path is
     relative to the scenario file's folder; the resolved scenario holds it absolute."""
-    resolution: Annotated[float, Field(gt=0, le=MAX_LENGTH)] | None = None
+    resolution: Annotated[Float, Field(gt=0, le=MAX_LENGTH)] | None = None
     """Side of one map pixel, m; required with ``map``."""
 
     @field_validator("map")
@@ -257,7 +276,7 @@ MAX_RAYS = 1440
 
 
 class Lidar(Spec):
-    rays: Annotated[int, Field(ge=1, le=MAX_RAYS)] = 12
+    rays: Annotated[Int, Field(ge=1, le=MAX_RAYS)] = 12
     """Rays over the field of view [``angle_start``, ``angle_end``]: a full circle
     spaces them 2π / rays apart from ``angle_start`` (ray 0 along world +x by
     default); a partial one puts the first and last ray on its two edges (a single
@@ -271,9 +290,9 @@ class Lidar(Spec):
     frame: Literal["world", "robot"] = "world"
     """``world``: ray angles from world +x; ``robot``: from the robot's heading (its
     body's angle), so the rays turn with the robot."""
-    angle_start: Annotated[float, Field(ge=-2 * FULL_CIRCLE, le=2 * FULL_CIRCLE)] = 0.0
+    angle_start: Annotated[Float, Field(ge=-2 * FULL_CIRCLE, le=2 * FULL_CIRCLE)] = 0.0
     """First edge of the field of view, rad counter-clockwise in the lidar's frame."""
-    angle_end: Annotated[float, Field(ge=-2 * FULL_CIRCLE, le=2 * FULL_CIRCLE)] = FULL_CIRCLE
+    angle_end: Annotated[Float, Field(ge=-2 * FULL_CIRCLE, le=2 * FULL_CIRCLE)] = FULL_CIRCLE
     """Second edge, rad; ``angle_end − angle_start`` is the field of view's width,
     in [:data:`MIN_FIELD_OF_VIEW`, 2π]."""
 
@@ -347,7 +366,7 @@ class HolonomicDrive(Spec):
     type: Literal["holonomic"]
 
 
-AngularSpeed = Annotated[float, Field(gt=0, le=MAX_GAIN)]
+AngularSpeed = Annotated[Float, Field(gt=0, le=MAX_GAIN)]
 
 
 class UnicycleDrive(Spec):
@@ -381,16 +400,16 @@ Drive = Annotated[Union[HolonomicDrive, UnicycleDrive, DifferentialDrive],
 
 
 class Robots(Spec):
-    count: Annotated[int, Field(ge=1, le=MAX_ROBOTS)] = 9
+    count: Annotated[Int, Field(ge=1, le=MAX_ROBOTS)] = 9
     formation: Formation = GridFormation(type="grid", center=(1.5, 3.0), spacing=0.4)
     radius: Pos = 0.1
-    mass: Annotated[float, Field(gt=0)] = 1.0
+    mass: Annotated[Float, Field(gt=0)] = 1.0
     max_speed: Pos = 1.0
     """Upper bound of the commanded speed, m/s."""
     max_force: Pos = 10.0
     """Actuator force limit, N."""
     friction: NonNeg = 0.5
-    elasticity: Annotated[float, Field(ge=0, le=1)] = 0.2
+    elasticity: Annotated[Float, Field(ge=0, le=1)] = 0.2
     lidar: Lidar = Lidar()
     drive: Drive = HolonomicDrive(type="holonomic")
     """How the behaviors' velocity moves the robot: ``holonomic`` (any direction),
@@ -452,7 +471,7 @@ class Motion(Spec):
     speed: Pos | None = None
     """Speed along the path, m/s; required with ``waypoints``."""
     mode: Literal["loop", "bounce"] = "loop"
-    angular_velocity: Annotated[float, Field(ge=-MAX_ANGULAR_SPEED, le=MAX_ANGULAR_SPEED)] = 0.0
+    angular_velocity: Annotated[Float, Field(ge=-MAX_ANGULAR_SPEED, le=MAX_ANGULAR_SPEED)] = 0.0
     """Turning rate about the centre, rad/s counter-clockwise."""
 
     @model_validator(mode="after")
@@ -468,7 +487,7 @@ class Pushable(Spec):
     """A dynamic obstacle robots can shove (:mod:`swarmphys.core.obstacles`); the floor
     holds it back with Coulomb friction."""
 
-    mass: Annotated[float, Field(gt=0)]
+    mass: Annotated[Float, Field(gt=0)]
     """kg."""
     friction: NonNeg = 0.5
     """Floor friction coefficient μ: pushing it needs more than μ·mass·g (g = 9.81 m/s²)."""
@@ -511,7 +530,7 @@ class BoxObstacle(_Solid):
     type: Literal["box"]
     center: Vec2
     size: tuple[Pos, Pos]
-    angle: float = 0.0
+    angle: Float = 0.0
     """Rotation about the centre, radians counter-clockwise."""
 
 
@@ -533,7 +552,7 @@ class RandomPlacement(Spec):
     (:mod:`swarmphys.core.placement`): clear of each other, of the other obstacles and
     walls, of every robot's start by ``keep_out`` and of the target by ``keep_out``."""
 
-    count: Annotated[int, Field(ge=1, le=MAX_OBSTACLE_SHAPES)]
+    count: Annotated[Int, Field(ge=1, le=MAX_OBSTACLE_SHAPES)]
     type: Literal["circle", "box"] = "circle"
     """``circle``, or ``box``: a square, axis-aligned."""
     size: Pos | tuple[Pos, Pos]
@@ -603,7 +622,7 @@ class RobotLeader(Spec):
     """Robot ``id`` leads every robot, of whatever group."""
 
     type: Literal["robot"]
-    id: Annotated[int, Field(ge=0)]
+    id: Annotated[Int, Field(ge=0)]
 
 
 Leader = Annotated[Union[VirtualLeader, RobotLeader], Field(discriminator="type")]
@@ -634,7 +653,7 @@ class Collisions(Spec):
     crash_speed: CrashSpeed = None
     """Relative normal speed, m/s, above which a contact crashes its robot(s):
     one number (or null, never) for every category, or one per category."""
-    debounce_steps: Annotated[int, Field(ge=0)] = 5
+    debounce_steps: Annotated[Int, Field(ge=0)] = 5
     """Begins of a pair within this many steps of its last separation are one episode."""
 
     def crash_threshold(self, category: str) -> float | None:
@@ -645,7 +664,7 @@ class Collisions(Spec):
 
 
 class Stall(Spec):
-    steps: Annotated[int, Field(ge=1, le=2**62)] = 500
+    steps: Annotated[Int, Field(ge=1, le=2**62)] = 500
     distance: NonNeg = 0.01
     """The run stalls when no active robot's net displacement over the last
     ``steps`` steps exceeds this, m."""
@@ -668,7 +687,7 @@ class _FaultBase(Spec):
     A fault whose robot is no longer active when it comes due never fires.
     """
 
-    step: Annotated[int, Field(ge=0)] | None = None
+    step: Annotated[Int, Field(ge=0)] | None = None
     probability: Prob | None = None
 
     @model_validator(mode="after")
@@ -679,7 +698,7 @@ class _FaultBase(Spec):
 
 
 class _RobotFault(_FaultBase):
-    robot: Annotated[int, Field(ge=0)]
+    robot: Annotated[Int, Field(ge=0)]
     """Id of the robot the fault hits."""
 
 
@@ -716,7 +735,7 @@ class MotorWeakFault(_RobotFault):
     """The robot's actuator force limit becomes ``factor × robots.max_force``."""
 
     kind: Literal["motor_weak"]
-    factor: Annotated[float, Field(gt=0, le=1)] = 0.5
+    factor: Annotated[Float, Field(gt=0, le=1)] = 0.5
 
 
 class LeaderLossFault(_FaultBase):
@@ -848,10 +867,10 @@ class Scenario(Spec):
 
     name: str = "scenario"
     description: str = ""
-    seed: Annotated[int, Field(ge=0)] = 0
-    dt: Annotated[float, Field(ge=DT_MIN, le=10)] = 0.1
+    seed: Annotated[Int, Field(ge=0)] = 0
+    dt: Annotated[Float, Field(ge=DT_MIN, le=10)] = 0.1
     """Control period, s (the paper's "step")."""
-    max_steps: Annotated[int, Field(ge=1)] = 10_000
+    max_steps: Annotated[Int, Field(ge=1)] = 10_000
     physics: Physics = Physics()
     arena: Arena = Arena()
     robots: RobotsSpec = Robots()

@@ -16,6 +16,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+import yaml
 from bad_scenarios import BAD, GOOD
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -452,9 +453,8 @@ def test_nasty_documents(tmp_path, name):
 @pytest.mark.parametrize("text, words", [
     ("name: !!python/object/apply:os.system ['true']\n", "object tags are refused"),
     ("name: a\x00b\n", "unacceptable character"),
-    ("base: &b {radius: 0.1}\nrobots: {<<: *b, count: 2}\n", "could not determine"),
 ])
-def test_tags_nul_and_merge_keys_are_refused(tmp_path, text, words):
+def test_tags_and_nul_are_refused(tmp_path, text, words):
     p = tmp_path / "s.yaml"
     p.write_text(text, encoding="utf-8")
     out = outcome(p)
@@ -470,3 +470,99 @@ def test_a_byte_order_mark_is_read_past(tmp_path):
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
 def test_every_shipped_scenario_loads(path):
     assert isinstance(outcome(path), Scenario)
+
+
+# --- merge keys, non-string keys, errors a --set causes -------------------------------
+
+MERGED = """\
+name: merged
+arena: {size: [8.0, 6.0], walls: false}
+robots: {count: 2, formation: {type: line, start: [1.0, 1.0], end: [1.0, 2.0]}}
+target: {center: [7.0, 3.0], radius: 0.3}
+obstacles:
+  - &wall {type: box, center: [4.0, 1.0], size: [0.2, 1.0]}
+  - <<: *wall
+    center: [4.0, 4.0]
+  - <<: [*wall, {size: [0.5, 0.5], angle: 0.3}]
+    center: [5.0, 3.0]
+"""
+
+
+def test_merge_keys_merge_as_yaml_says(tmp_path):
+    """An explicit key wins over a merged one; of merged mappings, the first wins."""
+    sc = outcome(write(tmp_path, MERGED))
+    assert isinstance(sc, Scenario), sc
+    assert [(o.center, o.size, o.angle) for o in sc.obstacles] == [
+        ((4.0, 1.0), (0.2, 1.0), 0.0), ((4.0, 4.0), (0.2, 1.0), 0.0),
+        ((5.0, 3.0), (0.2, 1.0), 0.3)]
+    assert yaml.safe_load(MERGED)["obstacles"][2] == {
+        "type": "box", "center": [5.0, 3.0], "size": [0.2, 1.0], "angle": 0.3}
+    spelled = MERGED.replace("  - <<: *wall\n    center: [4.0, 4.0]",
+                             "  - {type: box, center: [4.0, 4.0], size: [0.2, 1.0]}")
+    spelled = spelled.replace("  - <<: [*wall, {size: [0.5, 0.5], angle: 0.3}]\n    "
+                              "center: [5.0, 3.0]",
+                              "  - {type: box, center: [5.0, 3.0], size: [0.2, 1.0], "
+                              "angle: 0.3}")
+    assert "<<" not in spelled
+    assert load_scenario(write(tmp_path, spelled)).digest() == sc.digest()
+
+
+def test_a_key_given_twice_beside_a_merge_is_still_a_duplicate(tmp_path):
+    text = MERGED.replace("    center: [4.0, 4.0]",
+                          "    center: [4.0, 4.0]\n    center: [3.0, 4.0]")
+    out = outcome(write(tmp_path, text))
+    assert isinstance(out, ScenarioError) and out.line == 9, out
+    assert "duplicate key 'center'" in out.message
+
+
+def test_a_bad_merged_value_is_blamed_on_its_line(tmp_path):
+    out = outcome(write(tmp_path, MERGED.replace("size: [0.2, 1.0]", "size: [0.2, -1.0]")))
+    assert isinstance(out, ScenarioError) and out.key == "obstacles.0.size.1", out
+    assert out.line == 6
+
+
+@pytest.mark.parametrize("key, kind", [("~", "null (~)"), ("1", "the integer 1"),
+                                       ("1.5", "the number 1.5"), ("yes", "the boolean True")])
+def test_a_key_that_is_not_a_string_names_its_line(tmp_path, key, kind):
+    out = outcome(write(tmp_path, f"name: t\nrobots:\n  count: 2\n  {key}: 2\n"))
+    assert isinstance(out, ScenarioError) and out.line == 4, out
+    assert f"a key must be a string (a name), found {kind}" in out.message
+    assert str(out).startswith(f"{tmp_path / 's.yaml'}:4: ")
+
+
+def test_a_non_string_key_from_python_names_its_section():
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_data({"name": "t", "robots": {None: 2}})
+    assert str(info.value) == "<scenario>: robots: a key must be a string (a name), found null (~)"
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_data({"name": "t", 1: 2})
+    assert str(info.value) == "<scenario>: a key must be a string (a name), found the integer 1"
+
+
+SPACING = "robots.formation.spacing=0.01"
+
+
+def test_a_world_error_a_set_causes_names_the_set(cli, tmp_path):
+    for argv in (["validate", "square9"], ["run", "square9", "--headless", "--quiet"]):
+        code, _, err = cli(*argv, "--set", SPACING)
+        assert code == 2 and "Traceback" not in err
+        assert err.startswith(f"error: --set {SPACING}: robots.formation: robots 0 and 1 "
+                              "overlap"), err
+    code, _, err = cli("validate", "square9", "--set", "robots.formation.spacing=0.4")
+    assert code == 0, err
+
+
+def test_a_world_error_a_set_or_param_causes_names_it_in_sweep(cli, tmp_path):
+    code, _, err = cli("sweep", "square9", "--set", SPACING, "--param",
+                       "behaviors.move_to_goal.weight=0.1,0.2", "--out", tmp_path / "a")
+    assert code == 2 and err.startswith(f"error: --set {SPACING}: robots.formation: "), err
+    code, _, err = cli("sweep", "square9", "--param", "robots.formation.spacing=0.01,0.5",
+                       "--out", tmp_path / "b")
+    assert code == 2, err
+    assert err.startswith("error: --param robots.formation.spacing (value 0.01): "
+                          "robots.formation: "), err
+    path = tmp_path / "s.yaml"
+    path.write_text(GOOD.replace("end: [1.5, 1.0]", "end: [1.1, 1.0]"))
+    code, _, err = cli("sweep", path, "--param", "behaviors.move_to_goal.weight=0.1,0.2",
+                       "--out", tmp_path / "c")
+    assert code == 2 and err.startswith(f"error: {path}:"), err   # the file's own fault

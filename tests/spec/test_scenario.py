@@ -482,3 +482,46 @@ def test_group_keys_override_by_index(capsys):
     assert rc == 2 and "--set robots.1.count=0: robots.1.count:" in err
     sc = load_scenario("groups", ["robots.0.max_speed=0.4"])
     assert sc.groups[0].max_speed == 0.4 and sc.group_names() == ["west", "east"]
+
+
+# --- strict number types -------------------------------------------------------------
+
+
+@pytest.mark.parametrize("key, value, kind", [
+    ("collisions.crash_speed", True, "number"),            # was read as 1 m/s
+    ("collisions.crash_speed.robot_wall", True, "number"),
+    ("robots.count", True, "integer"),                      # was read as 1 robot
+    ("robots.count", False, "integer"),
+    ("dt", "0.1", "number"),                                # was read as 0.1 s
+    ("dt", True, "number"),
+    ("max_steps", "50", "integer"),
+    ("robots.radius", "1e-1", "number"),
+    ("behaviors.move_to_goal.weight", True, "number"),
+    ("obstacles", [{"type": "circle", "center": ["1", 1.0], "radius": 0.2}], "number"),
+    ("robots.count", 2.0, "integer"),
+])
+def test_bools_strings_and_floats_are_not_numbers_of_another_kind(key, value, kind):
+    data = merge(BASE, {})
+    node = data
+    *parents, last = key.split(".")
+    for p in parents:
+        node = node.setdefault(p, {})
+    node[last] = value
+    with pytest.raises(ScenarioError, match=f"Input should be a valid {kind}"):
+        scenario_from_data(data)
+
+
+def test_ints_are_numbers_and_exponents_are_floats_in_files(tmp_path):
+    sc = scenario_from_data(merge(BASE, {"dt": 1, "robots": {"max_force": 3}}))
+    assert sc.dt == 1.0 and isinstance(sc.dt, float) and sc.robots.max_force == 3.0
+    assert scenario_from_data(merge(BASE, {"seed": np.int64(4)})).seed == 4
+    text = yaml.safe_dump(merge(BASE, {})) + "physics: {substeps: 4}\n"
+    text = text.replace("max_steps: 50", "max_steps: 50\ncommunication: {range: 1e3}")
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    assert yaml.safe_load(text)["communication"]["range"] == "1e3"   # YAML 1.1: a string
+    assert load_scenario(path).communication.range == 1000.0
+    path.write_text(text.replace("range: 1e3", "range: '1e3'"))
+    with pytest.raises(ScenarioError, match="communication.range: Input should be a valid "
+                                            "number; found '1e3'"):
+        load_scenario(path)

@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 import pymunk
 
 from ... import __version__
-from ...errors import ScenarioError, UsageError, key_path
+from ...errors import ScenarioError, UsageError, key_path, override_of
 from ...output.report import METRIC_COLUMNS
-from ...spec.loading import parse_override, read_yaml_file, scenario_from_data
+from ...spec.loading import OVERRIDE, parse_override, read_yaml_file, scenario_from_data
 from ...spec.scenario import Scenario
 from ...spec.seeding import generator
 from .. import results as _results
@@ -158,7 +158,8 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
     base = scenario_from_data(data, file=path, lines=lines, overrides=overrides, seed=seed)
     seed_values = seed_list(base.seed, seeds)
     world = any(k.split(".")[0] in WORLD_SECTIONS for k in params)
-    _check_starts(base, [base.seed] if world else seed_values, path, lines)
+    _check_starts(base, [base.seed] if world else seed_values, path, lines,
+                  overrides=overrides)
     set_keys = {parse_override(t)[0] for t in overrides}
     for key, values in params.items():
         parse_override(f"{key}=0")  # a well-formed dotted key
@@ -190,7 +191,7 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
         if world:
             start = sc.model_dump_json(include={"arena", "obstacles", "robots"})
             if start not in starts_checked:
-                _check_starts(sc, seed_values, path, lines, point)
+                _check_starts(sc, seed_values, path, lines, point, overrides)
                 starts_checked.add(start)
         scenarios.append(sc)
     runs = []
@@ -210,11 +211,12 @@ def _apply(data: dict, text: str) -> dict:
 
 
 def _check_starts(sc: Scenario, seeds: list[int], path: str, lines: dict,
-                  point: dict | None = None) -> None:
+                  point: dict | None = None, overrides: list[str] = ()) -> None:
     """Check the start of the world of ``sc`` with every seed, as building the world in
     the run would: a formation with ``jitter`` or ``type: random``, or random obstacles,
     may fit with one seed and not with another. Raises a :class:`ScenarioError` naming
-    the file, the grid point and the seeds that fail."""
+    the seeds that fail, the grid point, and the ``--param`` or ``--set`` that set the
+    failing key (:func:`~swarmphys.errors.override_of`), else the file and line."""
     from ...core.world import check_start, static_space
 
     space = static_space(sc)
@@ -236,8 +238,16 @@ def _check_starts(sc: Scenario, seeds: list[int], path: str, lines: dict,
     if point is not None:
         where.append("grid point " + ", ".join(f"{k}={value_text(v)}" for k, v in point.items()))
     key = e.key or "robots.formation"
-    raise ScenarioError(f"{e.message} (with {'; '.join(where)})", file=e.file or path,
-                        line=lines.get(key_path(key)), key=key)
+    message = f"{e.message} (with {'; '.join(where)})"
+    params = [f"{k}={value_text(v)}" for k, v in (point or {}).items()]
+    param = override_of(key, params)
+    if param is not None:
+        k, _, v = param.partition("=")
+        raise ScenarioError(message, file=f"--param {k} (value {v})", key=key)
+    over = override_of(key, overrides)
+    if over is not None:
+        raise ScenarioError(message, file=f"{OVERRIDE} {over}", key=key)
+    raise ScenarioError(message, file=e.file or path, line=lines.get(key_path(key)), key=key)
 
 
 def _as_param_error(e: ScenarioError, point: dict) -> ScenarioError:
