@@ -16,6 +16,7 @@ rad (NaN once removed).
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -201,7 +202,8 @@ def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> N
     cat = {c: k for k, c in enumerate(CATEGORIES)}
     collisions = np.array([(e.step, cat[e.category], e.x, e.y) for e in sim.collisions.events],
                           dtype=float).reshape(-1, 4)
-    rec = sim.trajectory.arrays()
+    spill = sim.trajectory._spill
+    rec = sim.trajectory.arrays() if spill is None else spill.files  # the files stream
     extra = {k: rec[k] for k in ("headings", "obstacles") if k in rec}
     members = dict(
         positions=rec["positions"], status=rec["status"],
@@ -212,8 +214,8 @@ def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> N
 
     def write(tmp: str) -> None:
         with open(tmp, "wb") as fh:
-            if sim.trajectory.spilled:
-                _savez_streamed(fh, members)
+            if spill is not None:
+                _savez_streamed(fh, members, spill)
             else:
                 np.savez_compressed(fh, **members)
 
@@ -223,27 +225,35 @@ def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> N
 CHUNK_BYTES = 16 * 2**20
 
 
-def _savez_streamed(fh, members: dict) -> None:
+def _savez_streamed(fh, members: dict, spill: _Spill) -> None:
     """:func:`numpy.savez_compressed`'s layout (one deflated ``NAME.npy`` per array,
-    zip64), each array's data copied ``CHUNK_BYTES`` at a time, so that a memory map
-    of a file is never read into memory whole."""
+    zip64, the header ``write_array`` writes), the spilled columns copied from their
+    files ``CHUNK_BYTES`` at a time: memory stays flat while the file is written."""
     from numpy.lib import format as npy
 
     with zipfile.ZipFile(fh, mode="w", compression=zipfile.ZIP_DEFLATED,
                          allowZip64=True) as z:
         for name, value in members.items():
-            a = np.asanyarray(value)
-            with z.open(name + ".npy", "w", force_zip64=True) as out:
-                # write_array's header: version 1.0 unless the header is too long for it
+            if name in spill.files:
+                shape, dtype = spill.row[name]
+                head = {"descr": npy.dtype_to_descr(dtype), "fortran_order": False,
+                        "shape": (spill.rows, *shape)}
+                src = spill.files[name]
+                src.flush()
+                src.seek(0)
+                chunks = iter(functools.partial(src.read, CHUNK_BYTES), b"")
+            else:
+                a = np.asanyarray(value)
                 head = npy.header_data_from_array_1_0(a)
+                chunks = iter([a.tobytes()])
+            with z.open(name + ".npy", "w", force_zip64=True) as out:
+                # version 1.0 unless the header is too long for it, as write_array does
                 try:
                     npy.write_array_header_1_0(out, head)
                 except ValueError:
                     npy.write_array_header_2_0(out, head)
-                flat = a.reshape(-1) if a.ndim else a.reshape(1)
-                step = max(CHUNK_BYTES // max(a.itemsize, 1), 1)
-                for k in range(0, len(flat), step):
-                    out.write(np.ascontiguousarray(flat[k:k + step]).tobytes())
+                for chunk in chunks:
+                    out.write(chunk)
 
 
 class Trajectory:
