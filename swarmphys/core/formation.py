@@ -100,6 +100,8 @@ def _random(robots: Robots, f: RandomFormation, rng: np.random.Generator,
         out[placed:placed + len(kept)] = batch[kept]
         grid.add(batch[kept], placed)
         placed += len(kept)
+        if len(kept) * 10 < len(batch):   # crowded: most draws now fall in dead space
+            grid.cover(out[:placed])
     return out
 
 
@@ -148,6 +150,11 @@ _REACH = np.mgrid[-2:3, -2:3].reshape(2, 1, 25)
 than ``need`` (two cells of side just over ``need / 2``)."""
 
 
+_FINE_REACH = np.mgrid[-9:10, -9:10].reshape(2, -1).T
+"""Offsets of the fine cells (side ``need / 8``) that can lie wholly within ``need``
+of a centre in the middle one."""
+
+
 class _CellGrid:
     """The kept centres, hashed into square cells of side just over ``need / 2``: a
     cell's diagonal is shorter than ``need``, so it holds at most one centre, and a
@@ -163,6 +170,7 @@ class _CellGrid:
     def __init__(self, lo: tuple[float, float], hi: tuple[float, float],
                  need: float) -> None:
         self.lo = np.asarray(lo, dtype=float)
+        self.hi = np.asarray(hi, dtype=float)
         self.side = need / 2 * (1 + self.MARGIN)
         shape = np.floor((np.asarray(hi, dtype=float) - self.lo) / self.side) + 1
         self.dense = bool(shape[0] * shape[1] <= self.MAX_CELLS)
@@ -179,6 +187,48 @@ class _CellGrid:
         if self.dense and len(p):
             ij = self._index(p)
             self.cells[ij[:, 0], ij[:, 1]] = first + np.arange(len(p))
+        if self.dead is not None:
+            self._mark(p)
+
+    dead: np.ndarray | None = None
+    """Fine cells (side ``need / 8``) wholly within ``need`` of one kept centre, once
+    :meth:`cover` made them: a draw there is dropped without a distance test, which
+    would drop it too. Speed only: the same draws are dropped either way."""
+    FINE = 8            # _FINE_REACH reaches FINE + 1 cells
+    MAX_FINE_CELLS = 1 << 24
+    COVER_MARGIN = 1e-9
+    """A fine cell is dead when its farthest corner is within need · (1 − this) of a
+    centre: far above the rounding of dx² + dy² (coordinates at most
+    :data:`COVER_SCALE` · need from 0), so the exact test drops every draw in it."""
+    COVER_SCALE = 1e6
+
+    def cover(self, kept: np.ndarray) -> None:
+        """Start keeping :attr:`dead` (from the centres ``kept`` so far); nothing when
+        the fine grid would be too large or the coordinates too far from 0."""
+        if self.dead is not None or not self.dense:
+            return
+        self.fine = self.need / self.FINE
+        shape = np.floor((self.hi - self.lo) / self.fine) + 1
+        far = float(np.abs(np.concatenate([self.lo, self.hi])).max())
+        if shape[0] * shape[1] > self.MAX_FINE_CELLS or far > self.COVER_SCALE * self.need:
+            return
+        self.dead = np.zeros((int(shape[0]), int(shape[1])), dtype=bool)
+        self._mark(kept)
+
+    def _mark(self, q: np.ndarray) -> None:
+        if not len(q):
+            return
+        off = _FINE_REACH
+        lim = (self.need * (1 - self.COVER_MARGIN)) ** 2
+        top = np.asarray(self.dead.shape) - 1
+        for start in range(0, len(q), 2048):
+            c = q[start:start + 2048]
+            cell = np.floor((c - self.lo) / self.fine).astype(np.int64)[:, None, :] + off
+            inside = ((cell >= 0) & (cell <= top)).all(axis=2)
+            x0 = self.lo + cell * self.fine                     # each cell's lower corner
+            d = np.maximum(np.abs(x0 - c[:, None, :]), np.abs(x0 + self.fine - c[:, None, :]))
+            ok = inside & (d[..., 0] ** 2 + d[..., 1] ** 2 < lim)
+            self.dead[cell[ok][:, 0], cell[ok][:, 1]] = True
 
     def any_closer(self, p: np.ndarray, kept: np.ndarray, need2: float) -> np.ndarray:
         """For each draw of ``p``: is some centre of ``kept`` closer than ``need``
@@ -195,11 +245,17 @@ class _CellGrid:
                     d = kept[js] - p[a]
                     hit[a] = bool((d[:, 0] ** 2 + d[:, 1] ** 2 < need2).any())
             return hit
-        ij = self._index(p)
-        k = self.cells[ij[:, :1] + _REACH[0], ij[:, 1:] + _REACH[1]]      # (len(p), 25)
+        test = np.arange(len(p))
+        if self.dead is not None:
+            f = np.floor((p - self.lo) / self.fine).astype(np.int64)
+            dead = self.dead[f[:, 0], f[:, 1]]
+            hit[dead] = True
+            test = test[~dead]
+        ij = self._index(p[test])
+        k = self.cells[ij[:, :1] + _REACH[0], ij[:, 1:] + _REACH[1]]      # (len(test), 25)
         a, b = np.nonzero(k >= 0)
-        d = kept[k[a, b]] - p[a]
-        hit[a[d[:, 0] ** 2 + d[:, 1] ** 2 < need2]] = True
+        d = kept[k[a, b]] - p[test[a]]
+        hit[test[a[d[:, 0] ** 2 + d[:, 1] ** 2 < need2]]] = True
         return hit
 
 

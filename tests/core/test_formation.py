@@ -182,3 +182,30 @@ def test_the_bound_holds_every_hexagonal_packing_and_is_tight_for_large_regions(
     assert max_fit(w, h, d) >= hexa
     if w * h / d**2 > 1e4:
         assert max_fit(w, h, d) <= 1.02 * hexa
+
+
+def test_the_dense_pins_drop_draws_in_dead_cells_and_the_dead_cells_are_dead(monkeypatch):
+    """The crowded end of the sampler drops draws that fall in fine cells wholly within
+    reach of one kept centre without testing them; every point of such a cell is
+    closer than the distance to that centre (checked at the cells' corners and
+    centres, by brute force against every kept centre)."""
+    from swarmphys.core import formation
+
+    grids = []
+    real = formation._CellGrid.cover
+
+    def cover(self, kept):
+        real(self, kept)
+        grids.append((self, kept))
+
+    monkeypatch.setattr(formation._CellGrid, "cover", cover)
+    seed, n, r, region, sep, digest, _ = RANDOM_PINS[8]         # 100 in 2.35 × 2.35 m
+    p = formation_positions(random_robots(n, r, region, sep), np.random.default_rng(seed))
+    grid = grids[-1][0]
+    assert grid.dead is not None and grid.dead.mean() > 0.5
+    cells = np.argwhere(grid.dead)
+    need = 2 * r + sep
+    for corner in ((0, 0), (0, 1), (1, 0), (1, 1), (0.5, 0.5)):
+        pts = grid.lo + (cells + corner) * grid.fine
+        d = np.hypot(*(pts[:, None, :] - p[None, :, :]).transpose(2, 0, 1))
+        assert (d.min(axis=1) < need).all()
