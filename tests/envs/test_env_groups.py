@@ -150,3 +150,17 @@ def test_swarm_env_takes_groups_with_one_row_per_robot(strict_check_env):
     env = SwarmEnv(load_scenario("groups", ["max_steps=40"]))
     assert env.observation_space.shape == (10, 22) and env.action_space.shape == (10, 2)
     assert strict_check_env(env, skip_render_check=True)  # rigid: velocity unbounded
+
+
+def test_drive_actions_pass_the_libraries_checks(strict_check_env):
+    from pettingzoo.test import parallel_seed_test
+
+    sc = load_scenario("paper/square9_differential", ["max_steps=40"])
+    env = SwarmEnv(sc, action="drive", observation=["lidar", "target", "heading"])
+    assert strict_check_env(env, skip_render_check=True)  # rigid, open floor: unbounded
+    kin = load_scenario("paper/square9_kinematic", [
+        "max_steps=40", "robots.drive={type: unicycle, max_angular_speed: 2.0}"])
+    assert not strict_check_env(SwarmEnv(kin, action="drive",
+                                         observation=["lidar", "target", "heading"]),
+                                skip_render_check=True)  # kinematic: every bound finite
+    parallel_seed_test(lambda: parallel_env(load_scenario("groups", ["max_steps=60"])))
