@@ -132,7 +132,7 @@ def episode_seed(seed, rng: np.random.Generator | None, scenario: Scenario
             return int(rng.integers(0, 2**31 - 1)), rng
         seed = scenario.seed
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: expected a whole number ≥ 0, found {seed!r}")
+        raise ValueError(f"{scenario.name}: seed: expected a whole number ≥ 0, found {seed!r}")
     return int(seed), seeding.np_random(int(seed))[0]
 
 

@@ -225,3 +225,10 @@ def test_environment_errors_name_the_scenario(kwargs, match):
     for make in (SwarmEnv, parallel_env):
         with pytest.raises(ValueError, match=match):
             make(sc_small(), **kwargs)
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, "3", True])
+def test_a_bad_reset_seed_names_the_scenario(seed):
+    for make in (SwarmEnv, parallel_env):
+        with pytest.raises(ValueError, match=r"small: seed: expected a whole number ≥ 0"):
+            make(sc_small()).reset(seed=seed)
