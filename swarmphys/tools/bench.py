@@ -25,7 +25,7 @@
 11. steered drives: steps/s of crowd1000_unicycle (1,000 unicycles with a
     robot-frame lidar), and of crowd1000 with only its drive and lidar frame
     changed, at crowd1000's overlap bound;
-12. vector environments (extra ``rl``): ``SwarmVectorEnv.step`` agent-steps per second
+13. vector environments (extra ``rl``): ``SwarmVectorEnv.step`` agent-steps per second
     (robots × B × steps, zero actions, no policy time) at B = 1, 16, 256 worlds of
     ``paper/square9_kinematic`` and of ``paper/square9`` (rigid), in this process, and
     for rigid worlds in 2 worker processes too.
@@ -583,7 +583,7 @@ VECTOR_SIZES = (1, 16, 256)
 
 
 def vector_envs(quick: bool = False) -> list[dict] | None:
-    """Section 12: agent-steps per second of ``SwarmVectorEnv.step`` (None without
+    """Section 13: agent-steps per second of ``SwarmVectorEnv.step`` (None without
     ``rl``): robots × B × steps, zero actions (no policy time), at B = 1, 16, 256,
     the worlds stepped in turn in this process (over CPU time), and for rigid worlds
     also in 2 worker processes (over wall time: the workers' CPU is not this
@@ -625,11 +625,11 @@ def vector_envs(quick: bool = False) -> list[dict] | None:
 
 
 def format_vector(rows: list[dict] | None, t: dict) -> list[str]:
-    """Section 12 of the table: the vector environment's agent-steps per second."""
+    """Section 13 of the table: the vector environment's agent-steps per second."""
     if rows is None:
-        return ["", "12. vector environments: not measured (pip install 'swarmphys[rl]')"]
+        return ["", "13. vector environments: not measured (pip install 'swarmphys[rl]')"]
     goal = t.get("vector_agent_steps_256", 1_000_000.0)
-    out = ["", f"12. vector environments: SwarmVectorEnv agent-steps/s, zero actions (target ≥ "
+    out = ["", f"13. vector environments: SwarmVectorEnv agent-steps/s, zero actions (target ≥ "
            f"{goal:,.0f} for the kinematic square9 at B = 256); worlds stepped in turn, in "
            "this process (CPU time) or in 2 worker processes (wall time); last column: "
            "all over wall time, which other load on the machine slows",

@@ -149,7 +149,7 @@ def test_bench_section_vector_envs_counts_agent_steps(monkeypatch):
             9 * r["num_envs"] * r["steps"] / took)
         assert r["steps"] == max(3, 2_000 // r["num_envs"])
     text = "\n".join(bench.format_vector(rows, bench.TARGETS))
-    assert "12. vector environments" in text and text.count("\n") == 2 + len(rows)
+    assert "13. vector environments" in text and text.count("\n") == 2 + len(rows)
 
 
 @pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
