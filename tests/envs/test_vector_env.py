@@ -191,3 +191,37 @@ def test_workers_are_checked():
         SwarmVectorEnv(sc_small(), num_envs=2, workers=3)
     with pytest.raises(ValueError, match="workers: the worlds' frames stay"):
         SwarmVectorEnv(sc_small(), num_envs=2, workers=2, render_mode="rgb_array")
+
+
+@pytest.mark.slow  # about 45 s each: four spawned processes import swarmphys
+@pytest.mark.parametrize("workers", [None, 2])
+def test_equals_gymnasiums_own_async_vector_env(workers):
+    """As Gymnasium's own test_vector_env_equal compares its Async and Sync vector envs:
+    the same spaces, and the same observations, rewards, flags and infos step by step
+    under sampled actions, here against AsyncVectorEnv over SwarmEnvs (one process per
+    world, Gymnasium's own autoreset)."""
+    import functools
+
+    from gymnasium.utils.env_checker import data_equivalence
+    from gymnasium.vector import AsyncVectorEnv
+
+    sc = sc_small()
+    ref = AsyncVectorEnv([functools.partial(SwarmEnv, sc)] * 3, context="spawn")
+    ours = SwarmVectorEnv(sc, num_envs=3, workers=workers)
+    try:
+        assert ours.observation_space == ref.observation_space
+        assert ours.single_observation_space == ref.single_observation_space
+        assert ours.action_space == ref.action_space
+        assert ours.single_action_space == ref.single_action_space
+        assert data_equivalence(ours.reset(seed=0), ref.reset(seed=0), exact=True)
+        ref.action_space.seed(0)
+        ends = 0
+        for _ in range(30):
+            a = ref.action_space.sample()
+            x, y = ours.step(a), ref.step(a)
+            assert data_equivalence(x, y, exact=True)
+            ends += int((x[2] | x[3]).sum())
+        assert ends >= 3
+    finally:
+        ref.close()
+        ours.close()
