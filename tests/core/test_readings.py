@@ -14,7 +14,7 @@ from scenario_helpers import BASE, explicit, merge, scenario
 from swarmphys import Simulation, Status, load_scenario, scenario_from_data
 from swarmphys.core import small
 from swarmphys.core.controller import Controller
-from swarmphys.errors import ScenarioError
+from swarmphys.errors import ScenarioError, SwarmphysError
 from swarmphys.output.report import build_report
 from swarmphys.spec.behaviors import AvoidCollisionParams, avoid_collision, rays_wrap
 from swarmphys.spec.catalog import builtin_path
@@ -61,7 +61,7 @@ def test_linear_is_the_tangent_of_gain_over_d_at_mid_range_and_zero_at_the_range
 
 
 def test_linear_needs_the_lidar_range():
-    with pytest.raises(Exception, match="lidar's range"):
+    with pytest.raises(SwarmphysError, match="lidar's range"):
         avoid(obs(THREE), falloff="linear")
 
 

@@ -15,6 +15,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pydantic
 import pytest
 import yaml
 from bad_scenarios import BAD, GOOD
@@ -216,7 +217,7 @@ def test_scenario_is_frozen_and_hash_ignores_key_order():
     b = scenario_from_data({"name": "x", "seed": 1})
     assert a.digest() == b.digest()
     assert a.digest() != scenario_from_data({"name": "x", "seed": 2}).digest()
-    with pytest.raises(Exception):  # noqa: B017 - pydantic's frozen-instance error
+    with pytest.raises(pydantic.ValidationError, match="frozen_instance|frozen"):
         a.seed = 3
 
 

@@ -8,8 +8,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from swarmphys.experiments.reproduce import claims
-from swarmphys.experiments.reproduce.paper import W1, W2
+pytest.importorskip("matplotlib")  # experiments.reproduce draws figures: the reproduce extra
+
+
+from swarmphys.experiments.reproduce import claims  # noqa: E402
+from swarmphys.experiments.reproduce.paper import W1, W2  # noqa: E402
 
 W1S = (0.1, 0.2, 0.3, 0.6, 1.0, 2.0, 4.0, 6.0, 8.0, 10.0)
 W2S = (0.1, 0.2, 0.3, 1.0, 1.5, 2.0, 2.5, 3.0)

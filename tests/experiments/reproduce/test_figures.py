@@ -6,11 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from matplotlib.collections import QuadMesh
-from reproduce_helpers import results
 
-from swarmphys.experiments.reproduce import figures
-from swarmphys.experiments.reproduce.paper import FIGURES, W1
+pytest.importorskip("matplotlib")  # experiments.reproduce draws figures: the reproduce extra
+
+from matplotlib.collections import QuadMesh  # noqa: E402
+from reproduce_helpers import results  # noqa: E402
+
+from swarmphys.experiments.reproduce import figures  # noqa: E402
+from swarmphys.experiments.reproduce.paper import FIGURES, W1  # noqa: E402
 
 
 def grid_results() -> pd.DataFrame:

@@ -9,7 +9,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from swarmphys.experiments.reproduce.paper import W1, W2
+pytest.importorskip("matplotlib")  # experiments.reproduce draws figures: the reproduce extra
+
+from swarmphys.experiments.reproduce.paper import W1, W2  # noqa: E402
 
 SCRIPT = Path(__file__).resolve().parents[3] / "scripts" / "grid_targets.py"
 

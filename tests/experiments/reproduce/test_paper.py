@@ -2,7 +2,9 @@
 
 import pytest
 
-from swarmphys.experiments.reproduce.paper import (
+pytest.importorskip("matplotlib")  # experiments.reproduce draws figures: the reproduce extra
+
+from swarmphys.experiments.reproduce.paper import (  # noqa: E402
     GRID,
     TABLE_1,
     TABLE_2,

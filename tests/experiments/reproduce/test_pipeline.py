@@ -9,10 +9,13 @@ import json
 import pandas as pd
 import pytest
 
-from swarmphys.cli import main
-from swarmphys.experiments.reproduce import PAPER_SCENARIO, pipeline
-from swarmphys.experiments.reproduce.paper import W1, W2
-from swarmphys.experiments.reproduce.tables import MODEL_COLUMNS, paper_table
+pytest.importorskip("matplotlib")  # experiments.reproduce draws figures: the reproduce extra
+
+
+from swarmphys.cli import main  # noqa: E402
+from swarmphys.experiments.reproduce import PAPER_SCENARIO, pipeline  # noqa: E402
+from swarmphys.experiments.reproduce.paper import W1, W2  # noqa: E402
+from swarmphys.experiments.reproduce.tables import MODEL_COLUMNS, paper_table  # noqa: E402
 
 TINY = ["--w1", "0.5,4", "--w2", "0.3,2", "--seeds", "2", "--set", "max_steps=120",
         "--jobs", "1", "--quiet"]

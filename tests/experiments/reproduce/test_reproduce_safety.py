@@ -9,7 +9,10 @@ import os
 
 import pytest
 
-from swarmphys.experiments.reproduce import pipeline
+pytest.importorskip("matplotlib")  # experiments.reproduce draws figures: the reproduce extra
+
+
+from swarmphys.experiments.reproduce import pipeline  # noqa: E402
 
 TINY = ["--w1", "1", "--w2", "0.3", "--seeds", "2", "--set", "max_steps=40", "--jobs", "1",
         "--quiet"]

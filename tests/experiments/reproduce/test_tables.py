@@ -6,10 +6,13 @@ from __future__ import annotations
 import math
 
 import pytest
-from reproduce_helpers import results
 
-from swarmphys.experiments.reproduce import tables
-from swarmphys.experiments.reproduce.paper import TABLE_1, TABLE_2
+pytest.importorskip("matplotlib")  # experiments.reproduce draws figures: the reproduce extra
+
+from reproduce_helpers import results  # noqa: E402
+
+from swarmphys.experiments.reproduce import tables  # noqa: E402
+from swarmphys.experiments.reproduce.paper import TABLE_1, TABLE_2  # noqa: E402
 
 SMALL = results([
     (0.3, 0.1, 1, 4, 7000, 0, 1), (0.3, 0.1, 2, 2, 7100, 0, 3),   # a paper row
