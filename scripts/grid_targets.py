@@ -35,7 +35,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from swarmphys.errors import UsageError  # noqa: E402
-from swarmphys.experiments.reproduce import read_results  # noqa: E402
+from swarmphys.experiments.reproduce import read_reproduction  # noqa: E402
 from swarmphys.experiments.reproduce.claims import check_claims  # noqa: E402
 from swarmphys.experiments.reproduce.fit import ARRIVED, results_measures  # noqa: E402
 from swarmphys.experiments.reproduce.paper import W1, W2, paper_cell  # noqa: E402
@@ -95,7 +95,7 @@ def main(argv=None) -> dict:
         ap.error("--ceiling: expected at least 2 seeds (one plays the paper, the others "
                  "the model)")
     try:
-        df = read_results(args.results)
+        df = read_reproduction(args.results)
     except UsageError as e:
         ap.error(str(e))
     absent = sorted((set(args.seeds) | set(args.ceiling or ())) - set(df["seed"]))

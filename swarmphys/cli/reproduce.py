@@ -126,7 +126,7 @@ def run(args) -> int:
                 jobs=args.jobs, progress=not args.quiet, resume=args.resume))
         if model:
             print(f"contact model {model}:")
-        print(verdicts_text(check_claims(pipeline.read_results(
+        print(verdicts_text(check_claims(pipeline.read_reproduction(
             os.path.join(folder, "results.csv")))))
     return 0
 

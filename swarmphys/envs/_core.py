@@ -15,11 +15,12 @@ from gymnasium.utils import seeding
 from swarmphys import Scenario, Simulation, Status, load_scenario, scenario_from_data
 from swarmphys.core.controller import Controller, clip_speed
 from swarmphys.core.drive import DriveParams, direct_commands
+from swarmphys.core.events import CATEGORIES
 from swarmphys.output.report import build_report, deterministic_part
 
 from ._kernels import after_step, settle, settle_constants, take_actions
 from .observations import DEFAULT_OBSERVATION, ObservationLayout
-from .rewards import CATEGORIES, Reward, StepOutcome
+from .rewards import Reward, StepOutcome
 
 _CATEGORY_INDEX = {c: k for k, c in enumerate(CATEGORIES)}
 CRASHED, FAILED, ARRIVED = int(Status.CRASHED), int(Status.FAILED), int(Status.ARRIVED)

@@ -18,8 +18,6 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ._kernels import reward_sum
 
-CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
-
 
 @dataclass(frozen=True)
 class StepOutcome:
@@ -28,7 +26,8 @@ class StepOutcome:
     before, after: (M,) distance from the robot's centre to the target's edge,
         ``max(0, |p − c| − r)`` m, at the start and the end of the step (0 once arrived).
     episodes, events: (M, 3) new collision episodes and contact begins of the step, by
-        category in the order of ``CATEGORIES`` (a robot–robot contact counts for both).
+        category in the order of :data:`~swarmphys.core.events.CATEGORIES` (a robot–robot
+        contact counts for both).
     arrived, crashed, failed: (M,) bool, happened in this step.
     dt: the control period, s.
     """

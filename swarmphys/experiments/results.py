@@ -24,6 +24,7 @@ import stat
 import time
 from typing import Any
 
+from ..core.events import CATEGORIES
 from ..errors import UsageError
 from ..output import files as output
 
@@ -34,7 +35,7 @@ Files written before them are read as all ``ok``."""
 
 
 _COUNTS = ("steps", "count", "arrived", "crashed", "failed", "active",
-           *(f"{c}_{k}" for c in ("robot_robot", "robot_obstacle", "robot_wall")
+           *(f"{c}_{k}" for c in CATEGORIES
              for k in ("events", "episodes")),
            "collision_events", "collision_episodes", "crash_count", "fault_count")
 METRIC_RANGES: dict[str, tuple[str, bool]] = {

@@ -32,6 +32,7 @@ from typing import Any
 
 import yaml
 
+from ...core.events import CATEGORIES
 from ...errors import ScenarioError, UsageError
 from ...output.report import atomic_write
 from .fit import WEIGHTS, evaluate, loss
@@ -85,7 +86,6 @@ DEFAULT_PARAMS = ("gain", "lidar_range", "obstacle_radius", "target_radius", "sp
                   "crash_robot_robot", "crash_robot_obstacle", "contacts")
 """What ``calibrate`` fits without ``--param``: the values that moved the study's
 measures most (docs/guide/reproduction.md), and the contact model."""
-CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
 SEED_RANGE = (0, 2**32 - 1)
 """The seeds TPE's sampler takes (numpy's RandomState)."""
 

@@ -97,9 +97,12 @@ CLAIM_METRICS = ("arrived", "last_arrival_step", "robot_robot_episodes")
 """The metric columns the claims are checked on."""
 
 
-def read_results(path: str | os.PathLike) -> pd.DataFrame:
+def read_reproduction(path: str | os.PathLike) -> pd.DataFrame:
     """The finished runs of a results CSV of this experiment, as a DataFrame
-    (:func:`swarmphys.experiments.results.read_results`, then :func:`check_table`)."""
+    (:func:`swarmphys.experiments.results.read_results`, then :func:`check_table`, then
+    :func:`~swarmphys.experiments.results.ok_rows`): unlike that general reader, it
+    refuses another sweep's file and leaves out the failed runs. Named apart from it so
+    the two contracts are not confused (issue 25)."""
     from ..results import ok_rows
     from ..results import read_results as read
 
@@ -172,7 +175,7 @@ def reproduce(out: str | os.PathLike, *, quick: bool = True, w1s=None, w2s=None,
     csv_path = str(out / "results.csv")
     wall = run_grid(csv_path, w1s, w2s, seeds=seeds, scenario=scenario, overrides=overrides,
                     jobs=jobs, progress=progress, resume=resume)
-    df = read_results(csv_path)
+    df = read_reproduction(csv_path)
     meta = {"scenario": os.path.relpath(scenario) if os.path.isabs(scenario) else scenario,
             "overrides": list(overrides), "w1": [float(v) for v in w1s],
             "w2": [float(v) for v in w2s], "seeds": sorted(int(s) for s in df["seed"].unique()),
@@ -221,7 +224,7 @@ def reproduce_models(out: str | os.PathLike, *, models=MODELS, scenario: str = P
         metas[model] = reproduce(out / model, scenario=mine,
                                  overrides=model_overrides(mine, overrides, model),
                                  progress=progress, **kwargs)
-        dfs[model] = read_results(out / model / "results.csv")
+        dfs[model] = read_reproduction(out / model / "results.csv")
     named = list(dict.fromkeys(metas[m]["scenario"] for m in models))
     meta = {"models": list(models), "scenario": " and ".join(named),
             "overrides": list(overrides), "wall_time_s": round(
@@ -340,7 +343,7 @@ def sensitivity(out: str | os.PathLike, *, variants: dict[str, tuple[str, ...]] 
         walls[name] = run_grid(csv_path, w1s, w2s, seeds=seeds, scenario=scenario,
                                overrides=tuple(overrides) + tuple(sets), jobs=jobs,
                                progress=progress, resume=resume)
-        df = read_results(csv_path)
+        df = read_reproduction(csv_path)
         cols[name] = check_claims(df)
         arrived[name] = float(df["arrived"].mean())
     names = list(variants)

@@ -11,8 +11,10 @@ import pytest
 
 pytest.importorskip("matplotlib")  # experiments.reproduce draws figures: the reproduce extra
 
-
 from swarmphys.cli import main  # noqa: E402
+from swarmphys.errors import UsageError  # noqa: E402
+from swarmphys.experiments import reproduce as reproduce_package  # noqa: E402
+from swarmphys.experiments import results  # noqa: E402
 from swarmphys.experiments.reproduce import PAPER_SCENARIO, pipeline  # noqa: E402
 from swarmphys.experiments.reproduce.paper import W1, W2  # noqa: E402
 from swarmphys.experiments.reproduce.tables import MODEL_COLUMNS, paper_table  # noqa: E402
@@ -64,6 +66,22 @@ def test_check_prints_the_seven_verdicts(tiny, capsys):
     claims = json.loads((tiny / "claims.json").read_text())
     assert [c["number"] for c in claims] == list(range(1, 8))
     assert all(c["verdict"] in ("holds", "does not hold", "not testable") for c in claims)
+
+
+def test_read_reproduction_keeps_the_experiments_finished_runs_unlike_the_general_reader(
+        tmp_path):
+    head = "seed,arrived,last_arrival_step,robot_robot_episodes,status,error"
+    mine = tmp_path / "mine.csv"
+    mine.write_text(f"{W1},{W2},{head}\n0.5,0.3,0,9,40,2,ok,\n0.5,0.3,1,,,,error,boom\n")
+    assert len(results.read_results(mine)) == 2                   # every run, failed too
+    df = pipeline.read_reproduction(mine)
+    assert list(df["seed"]) == [0] and list(df["arrived"]) == [9]  # the finished one only
+    other = tmp_path / "other.csv"
+    other.write_text(f"robots.count,{head}\n4,0,3,40,0,ok,\n")
+    assert len(results.read_results(other)) == 1
+    with pytest.raises(UsageError, match="not the results of `swarmphys reproduce`"):
+        pipeline.read_reproduction(other)
+    assert reproduce_package.read_results is pipeline.read_reproduction   # the former name
 
 
 def test_check_without_results_is_a_usage_error(tmp_path, capsys):
@@ -165,13 +183,14 @@ def test_each_model_runs_into_its_folder_with_the_per_model_numbers(runs):
 
 @pytest.mark.parametrize("number", [1, 2])
 def test_side_by_side_table_has_paper_and_each_model_and_their_numbers(runs, number):
-    dfs = {m: pipeline.read_results(runs / "both" / m / "results.csv") for m in pipeline.MODELS}
+    dfs = {m: pipeline.read_reproduction(runs / "both" / m / "results.csv")
+           for m in pipeline.MODELS}
     table = pipeline.side_by_side(dfs, number)
     assert list(table.columns) == ["w1", "w2", "paper_arrived", "paper_steps"] + [
         f"{m}_{c}" for m in ("kinematic", "rigid") for c in MODEL_COLUMNS]
     alone = {"kinematic": runs / "kinematic", "rigid": runs / "default"}
     for model, folder in alone.items():
-        mine = paper_table(pipeline.read_results(folder / "results.csv"), number)
+        mine = paper_table(pipeline.read_reproduction(folder / "results.csv"), number)
         ran = mine.dropna(subset=["seeds"])
         assert len(ran)
         joined = table.merge(ran, on=["w1", "w2"])
