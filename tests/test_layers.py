@@ -147,3 +147,119 @@ def test_the_checker_sees_a_wrong_import(tmp_path, monkeypatch):
     with pytest.raises(AssertionError,
                        match=r"\(experiments\) imports swarmphys.viz.draw \(viz\)"):
         test_each_layer_imports_only_layers_below_it(pkg / "experiments" / "plot.py")
+
+
+# --- lazy import cycles ---------------------------------------------------------------------
+
+KNOWN_CYCLES = {
+    # scenario.py validates a `behaviors` section against the registry (a lazy import),
+    # and the registry's parameter models use the scenario's limits
+    frozenset({"swarmphys.spec.behaviors", "swarmphys.spec.scenario"}),
+    # build_world (world.py, lazily) makes the kinematic world that contacts.py subclasses
+    frozenset({"swarmphys.core.contacts", "swarmphys.core.world"}),
+}
+"""The import cycles allowed today, each through an import inside a function: issue 25
+item 3 removes them by cutting ``spec/scenario.py`` and ``core/world.py`` along their
+jobs. Fixing one means removing it here (the test below fails on a stale entry)."""
+
+
+def import_graph(package: Path) -> dict[str, set[str]]:
+    """Module → the swarmphys modules it imports at run time, lazily or not."""
+    sources = sorted(package.rglob("*.py"))
+    names = {module_name(p) for p in sources}
+    return {module_name(p): {m for _, m in imported_modules(p)
+                             if m in names and m != module_name(p)} for p in sources}
+
+
+def cycles(graph: dict[str, set[str]]) -> set[frozenset[str]]:
+    """The modules that import each other, directly or through others: the strongly
+    connected components of more than one module (Tarjan's algorithm, iteratively)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: set[frozenset[str]] = set()
+    for root in graph:
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            v, children = work[-1]
+            w = next(children, None)
+            if w is not None:
+                if w not in index:
+                    index[w] = low[w] = len(index)
+                    stack.append(w)
+                    on_stack.add(w)
+                    work.append((w, iter(sorted(graph[w]))))
+                elif w in on_stack:
+                    low[v] = min(low[v], index[w])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[v])
+            if low[v] == index[v]:
+                component = set()
+                while True:
+                    w = stack.pop()
+                    on_stack.discard(w)
+                    component.add(w)
+                    if w == v:
+                        break
+                if len(component) > 1:
+                    found.add(frozenset(component))
+    return found
+
+
+def test_no_import_cycles_but_the_known_ones():
+    found = cycles(import_graph(PACKAGE))
+    new = [sorted(c) for c in found - KNOWN_CYCLES]
+    gone = [sorted(c) for c in KNOWN_CYCLES - found]
+    assert not new, f"import cycles (lazy imports inside functions included): {new}"
+    assert not gone, f"no longer cycles, remove them from KNOWN_CYCLES: {gone}"
+
+
+def test_the_cycle_finder_sees_a_lazy_cycle_and_a_long_one(tmp_path, monkeypatch):
+    pkg = tmp_path / "swarmphys"
+    (pkg / "core").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "core" / "__init__.py").write_text("")
+    (pkg / "core" / "a.py").write_text("from . import b\n")
+    (pkg / "core" / "b.py").write_text("def f():\n    from .a import x\n")    # a ↔ b, lazily
+    (pkg / "core" / "c.py").write_text("from .d import y\n")
+    (pkg / "core" / "d.py").write_text("from typing import TYPE_CHECKING\n"
+                                       "if TYPE_CHECKING:\n    from .c import z\n"
+                                       "from .e import w\n")
+    (pkg / "core" / "e.py").write_text("def g():\n    from swarmphys.core import c\n")
+    (pkg / "core" / "f.py").write_text("from . import a\n")                  # not in a cycle
+    monkeypatch.setattr(sys.modules[__name__], "PACKAGE", pkg)
+    assert cycles(import_graph(pkg)) == {
+        frozenset({"swarmphys.core.a", "swarmphys.core.b"}),
+        frozenset({"swarmphys.core.c", "swarmphys.core.d", "swarmphys.core.e"})}
+    (pkg / "core" / "e.py").write_text("")
+    assert cycles(import_graph(pkg)) == {frozenset({"swarmphys.core.a", "swarmphys.core.b"})}
+
+
+# --- docs/reference/layout.md lists every module --------------------------------------------
+
+LAYOUT = PACKAGE.parent / "docs" / "reference" / "layout.md"
+
+
+def listed_modules(text: str) -> set[str]:
+    """The module paths (``core/world.py``) that open a row of layout.md's "Every module"
+    table."""
+    import re
+
+    section = text.split("## Every module", 1)[1].split("\n## ", 1)[0]
+    return set(re.findall(r"^\| `([\w/]+\.py)` \|", section, flags=re.M))
+
+
+def test_layout_lists_every_module():
+    actual = {p.relative_to(PACKAGE).as_posix() for p in SOURCES}
+    listed = listed_modules(LAYOUT.read_text(encoding="utf-8"))
+    assert not actual - listed, f"modules missing from {LAYOUT.name}: {sorted(actual - listed)}"
+    assert not listed - actual, f"{LAYOUT.name} lists modules that do not exist: " \
+                                f"{sorted(listed - actual)}"

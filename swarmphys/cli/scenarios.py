@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..spec.catalog import describe
+from pathlib import Path
 
 
 def add_parser(sub) -> None:
@@ -23,3 +23,18 @@ def run(args) -> int:
         if args.path:
             print(f"{'':<{width}}  {path}")
     return 0
+
+
+def describe() -> list[tuple[str, str, Path]]:
+    """(name, description, file) of every built-in; the description is the scenario's
+    own ``description`` key. Here, not in ``spec/catalog.py``: the catalog is what
+    ``spec/loading.py`` resolves names with, so loading from it would be an import
+    cycle (issue 25)."""
+    from ..spec.catalog import SUFFIX, folder, names
+    from ..spec.loading import load_scenario
+
+    rows = []
+    for name in names():
+        path = folder() / f"{name}{SUFFIX}"
+        rows.append((name, load_scenario(path).description, path))
+    return rows

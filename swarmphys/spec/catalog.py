@@ -51,15 +51,3 @@ def resolve(spec: str | os.PathLike) -> str:
     raise ScenarioError(f"file not found, and not a built-in scenario name (built-ins: "
                         f"{', '.join(names())}; `swarmphys scenarios` describes them)",
                         file=text)
-
-
-def describe() -> list[tuple[str, str, Path]]:
-    """(name, description, file) of every built-in; the description is the scenario's
-    own ``description`` key."""
-    from .loading import load_scenario
-
-    rows = []
-    for name in names():
-        path = folder() / f"{name}{SUFFIX}"
-        rows.append((name, load_scenario(path).description, path))
-    return rows
