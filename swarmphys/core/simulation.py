@@ -277,9 +277,11 @@ class Simulation:
                        for v in views]
         """Each group's lidar."""
         self.lidar = self.lidars[0]
+        """A first-group alias: group 0's lidar, ``lidars[0]``."""
         self.controllers = [self._controller_of(v) for v in views]
         """Each group's controller (its behaviors and ``max_speed``)."""
         self.controller = self.controllers[0]
+        """A first-group alias: group 0's controller, ``controllers[0]``."""
         self.leader = LeaderEstimator(sc, self.comm_rng, self.groups)
         self.collisions = CollisionRecorder(world=self.world,
                                             debounce_steps=sc.collisions.debounce_steps,

@@ -134,7 +134,8 @@ class World:
                  gears: list | None = None) -> None:
         self.space = space
         self.robots = robots
-        """The first group's ``robots`` block: radius, mass, force limit, surface."""
+        """A first-group alias: group 0's ``robots`` block (radius, mass, force limit,
+        surface), whatever the other groups say; per-robot values are in :attr:`groups`."""
         self.groups = groups if groups is not None else \
             Groups((robots.model_copy(update={"count": len(bodies)}),))
         """Each robot's group and its parameters (:class:`~swarmphys.core.groups.Groups`)."""
@@ -199,7 +200,8 @@ class World:
 
     @property
     def max_force(self) -> float:
-        """The first group's actuator force limit, N (``robots.max_force``)."""
+        """A first-group alias: group 0's actuator force limit, N (``robots.max_force``);
+        robot ``i``'s own is :meth:`max_force_of`."""
         return self.robots.max_force
 
     def max_force_of(self, i: int) -> float:
