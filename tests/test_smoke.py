@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -34,6 +36,7 @@ def test_square9_is_the_calibrated_rigid_paper_at_its_table_1_cell():
     """square9 = paper/calibrated_rigid at (w1, w2) = (1, 0.3) (its comments say so),
     where the paper's Table 1 has 4 robots arriving; keep_distance at weight 0 adds
     nothing."""
+    pytest.importorskip("matplotlib")   # experiments.reproduce draws figures: the reproduce extra
     from swarmphys import Simulation, load_scenario
     from swarmphys.experiments.reproduce.paper import paper_cell
     from swarmphys.output.report import build_report

@@ -218,6 +218,7 @@ def test_bench_plot_is_checked_before_the_benchmark(cli, monkeypatch, tmp_path):
 
 
 def test_huge_size_is_refused_and_leaves_no_temp_file(tmp_path, small):
+    pytest.importorskip("imageio")   # without it, --record is refused for that first
     gif = tmp_path / "a.gif"
     proc = subprocess.run([sys.executable, "-m", "swarmphys", "run", str(small), "--record",
                            str(gif), "--size", "30000x30000"], capture_output=True, text=True,
@@ -228,6 +229,7 @@ def test_huge_size_is_refused_and_leaves_no_temp_file(tmp_path, small):
 
 
 def test_width_whose_height_passes_the_bound_is_refused(cli, tmp_path, small):
+    pytest.importorskip("imageio")   # without it, --record is refused for that first
     tall = tmp_path / "tall.yaml"
     tall.write_text(SMALL.replace("size: [3.0, 2.0]", "size: [1.0, 2.0]"))
     code, _, err = cli("run", tall, "--record", tmp_path / "a.gif", "--size", "8000")

@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from swarmphys.cli import COMPILING
 from swarmphys.cli.run import INTERPRETED
 from swarmphys.tools import warmup
@@ -20,6 +22,8 @@ def run(env: dict, *args: str) -> subprocess.CompletedProcess:
 
 
 def test_the_key_covers_every_module_that_declares_kernels():
+    for extra in ("gymnasium", "pettingzoo", "matplotlib"):   # envs/ and reproduce/ need them
+        pytest.importorskip(extra)
     import importlib
     import pkgutil
 
