@@ -62,6 +62,7 @@ def runs(tmp_path_factory):
     return run(tmp, "a", "1"), run(tmp, "b", "2"), run(tmp, "c", "1", "--seed", "12")
 
 
+@pytest.mark.slow
 def test_report_identical_except_timing(runs):
     a, b, _ = runs
     assert set(TIMING_FIELDS) <= set(a["report"])
@@ -73,6 +74,7 @@ def test_report_identical_except_timing(runs):
     assert [(f["step"], f["robot"], f["kind"]) for f in r["faults"]] == [(5, 5, "fail")]
 
 
+@pytest.mark.slow
 def test_events_csv_identical_bytes(runs):
     a, b, _ = runs
     assert a["events"] == b["events"]
@@ -81,6 +83,7 @@ def test_events_csv_identical_bytes(runs):
     assert len(collisions) == a["report"]["collisions_total"]["events"]
 
 
+@pytest.mark.slow
 def test_trajectory_identical_bit_for_bit(runs):
     a, b, _ = runs
     ta, tb = a["trajectory"], b["trajectory"]
@@ -92,6 +95,7 @@ def test_trajectory_identical_bit_for_bit(runs):
     assert ta["positions"].shape == (a["report"]["steps"] + 1, 6, 2)
 
 
+@pytest.mark.slow
 def test_another_seed_gives_another_run(runs):
     a, _, c = runs
     assert c["report"]["seed"] == 12

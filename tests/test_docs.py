@@ -91,6 +91,7 @@ def test_every_page_is_in_the_nav():
     assert not nav - pages, f"nav entries without a page: {sorted(nav - pages)}"
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(importlib.util.find_spec("mkdocs") is None
                     or importlib.util.find_spec("mkdocstrings_handlers") is None,
                     reason="mkdocs and mkdocstrings not installed (pip install -e '.[docs]')")

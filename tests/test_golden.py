@@ -27,7 +27,11 @@ SMALL = {"square9", "corridor", "paper_square9"}
 """The cases the small-swarm step takes; the others have faults, noise, a robot leader
 or 100 robots."""
 
-CASES = [(c, "auto") for c in sorted(golden.CASES)] + [(c, "general") for c in sorted(SMALL)]
+SLOW = {"crowd100"}
+"""Cases run only in the full suite: 100 robots take ~15× the time of the others."""
+
+CASES = [pytest.param(c, p, marks=pytest.mark.slow) if c in SLOW else (c, p) for c, p in
+         [(c, "auto") for c in sorted(golden.CASES)] + [(c, "general") for c in sorted(SMALL)]]
 
 
 def test_the_small_step_takes_the_cases_it_models():

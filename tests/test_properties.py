@@ -10,6 +10,7 @@ profile (``tests/conftest.py``).
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -155,6 +156,7 @@ def check_run(data):
     return sc, report
 
 
+@pytest.mark.slow
 @settings(max_examples=EXAMPLES)
 @given(scenarios())
 def test_random_scenarios_keep_the_physics_sound(data):
@@ -166,6 +168,7 @@ def test_random_scenarios_keep_the_physics_sound(data):
     assert deterministic_part(again) == deterministic_part(report)
 
 
+@pytest.mark.slow
 @settings(max_examples=max(5, EXAMPLES // 2))
 @given(scenarios(dense=True))
 def test_dense_crowds_pushed_into_a_corner_stay_out_of_the_walls(data):

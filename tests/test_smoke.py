@@ -24,6 +24,7 @@ def test_run_square9_headless(tmp_path):
     assert report["end_reason"] in {"all_done", "all_arrived", "max_steps", "stall"}
 
 
+@pytest.mark.slow
 def test_validate_shipped_scenarios():
     files = sorted(str(p) for p in (ROOT / "scenarios").rglob("*.yaml"))
     proc = subprocess.run([sys.executable, "-m", "swarmphys", "validate", *files],
@@ -32,6 +33,7 @@ def test_validate_shipped_scenarios():
     assert proc.stdout.count(": ok") == len(files)
 
 
+@pytest.mark.slow
 def test_square9_is_the_calibrated_rigid_paper_at_its_table_1_cell():
     """square9 = paper/calibrated_rigid at (w1, w2) = (1, 0.3) (its comments say so),
     where the paper's Table 1 has 4 robots arriving; keep_distance at weight 0 adds

@@ -143,6 +143,7 @@ def test_sweep_rows_equal_single_runs(tiny, tmp_path):
     assert df["arrived"].nunique() > 1  # the grid really changes the runs
 
 
+@pytest.mark.slow
 def test_jobs_2_equals_jobs_1(tiny, tmp_path):
     serial = run_sweep(tiny, GRID, seeds=2, jobs=1, out=tmp_path / "a.csv", progress=False)
     parallel = run_sweep(tiny, GRID, seeds=2, jobs=2, out=tmp_path / "b.csv", progress=False)
@@ -151,6 +152,7 @@ def test_jobs_2_equals_jobs_1(tiny, tmp_path):
     assert deterministic(a).equals(deterministic(b))
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_equals_serial(tiny, tmp_path, dask_scheduler):
     serial = read_results(run_sweep(tiny, GRID, jobs=1, out=tmp_path / "a.csv",
                                     progress=False))
@@ -182,6 +184,7 @@ RESUME_ARGS = ["--param", f"{W1}=0.5,1,3", "--param", f"{W2}=0.5,0.75,1", "--see
                "--jobs", "1", "--no-progress"]
 
 
+@pytest.mark.slow
 def test_kill_9_then_resume_gives_every_run_once(tiny, tmp_path):
     out = tmp_path / "r.csv"
     code, _ = _start_and_stop(tiny, out, signal.SIGKILL)
@@ -200,6 +203,7 @@ def test_kill_9_then_resume_gives_every_run_once(tiny, tmp_path):
     assert out.read_text().count("max_ste\n") == 0
 
 
+@pytest.mark.slow
 def test_ctrl_c_keeps_rows_and_prints_resume_command(tiny, tmp_path):
     out = tmp_path / "r.csv"
     code, err = _start_and_stop(tiny, out, signal.SIGINT)
@@ -265,6 +269,7 @@ sweep:
     assert main(["sweep", str(bad), "--out", str(tmp_path / "x.csv")]) == 2
 
 
+@pytest.mark.slow
 def test_plain_progress_lines_when_not_a_terminal(tiny, tmp_path):
     proc = cli("sweep", tiny, "--param", f"{W1}=0.5,3", "--jobs", "1", "--out",
                str(tmp_path / "r.csv"))
@@ -299,6 +304,7 @@ def _children(pid):
     return kids
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /proc")
 def test_workers_exit_when_the_sweep_is_killed(tiny, tmp_path):
     out = tmp_path / "r.csv"
@@ -490,6 +496,7 @@ def test_a_failing_run_is_an_error_row_and_the_sweep_goes_on(tripwired, tmp_path
     check_failed_sweep(tripwired, out)
 
 
+@pytest.mark.slow
 def test_worker_processes_write_error_rows_too(tripwired, tmp_path):
     out = tmp_path / "r.csv"
     with pytest.raises(SweepFailed) as e:
@@ -498,6 +505,7 @@ def test_worker_processes_write_error_rows_too(tripwired, tmp_path):
     check_failed_sweep(tripwired, out)
 
 
+@pytest.mark.slow
 def test_dask_workers_write_error_rows_too(tripwired, tmp_path, dask_scheduler):
     out = tmp_path / "r.csv"
     with pytest.raises(SweepFailed):
@@ -506,6 +514,7 @@ def test_dask_workers_write_error_rows_too(tripwired, tmp_path, dask_scheduler):
     check_failed_sweep(tripwired, out)
 
 
+@pytest.mark.slow
 def test_resume_runs_the_failed_ones_again_and_their_last_row_wins(tripwired, tmp_path,
                                                                   monkeypatch, capsys):
     out = tmp_path / "r.csv"
@@ -589,6 +598,7 @@ def test_resume_says_which_columns_differ(tripwired, tmp_path, capsys):
     assert f"the file sweeps {X}, this sweep sweeps {W1}" in err
 
 
+@pytest.mark.slow
 def test_sweep_file_scenario_with_a_plugin_behavior(tripwired, tmp_path):
     """The tripwire module reaches spawn workers by name, also through a sweep file."""
     spec = tmp_path / "exp.yaml"

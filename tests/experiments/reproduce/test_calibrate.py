@@ -64,6 +64,7 @@ def _trials(out):
         return list(csv.DictReader(fh))
 
 
+@pytest.mark.slow
 def test_recovers_the_goal_speed_the_data_was_made_with(fitted):
     text = (fitted / "best_kinematic.yaml").read_text(encoding="utf-8")
     _, best, _ = read_yaml_file(fitted / "best_kinematic.yaml")
@@ -82,6 +83,7 @@ def test_recovers_the_goal_speed_the_data_was_made_with(fitted):
     assert far and min(far) > 5 * float(best_row["loss"])
 
 
+@pytest.mark.slow
 def test_seeds_are_reported_and_bad_trials_pruned(fitted):
     import optuna
 
@@ -96,6 +98,7 @@ def test_seeds_are_reported_and_bad_trials_pruned(fitted):
     assert (fitted / "history.png").stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_the_same_command_continues_the_study(tmp_path, data_csv):
     assert main(_args(tmp_path, data_csv, 3)) == 0
     first = _trials(tmp_path)
@@ -105,6 +108,7 @@ def test_the_same_command_continues_the_study(tmp_path, data_csv):
     assert again[:3] == first[:3]
 
 
+@pytest.mark.slow
 def test_ctrl_c_keeps_the_finished_trials_and_the_study_resumes(tmp_path, data_csv,
                                                                  monkeypatch, capsys):
     calls = {"n": 0}
@@ -130,6 +134,7 @@ def test_ctrl_c_keeps_the_finished_trials_and_the_study_resumes(tmp_path, data_c
     assert states.count("fail") == 1 and len(states) - 1 == 4
 
 
+@pytest.mark.slow
 def test_a_study_made_with_other_settings_is_refused(tmp_path, data_csv, capsys):
     assert main(_args(tmp_path, data_csv, 1)) == 0
     args = _args(tmp_path, data_csv, 2)

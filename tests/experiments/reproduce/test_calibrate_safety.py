@@ -111,6 +111,7 @@ def test_a_storage_that_is_not_an_optuna_study_is_left_untouched(cli, tmp_path, 
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_an_optuna_study_in_storage_is_accepted(cli, tmp_path, cells):
     """The check refuses foreign files only: an existing study (another study name in it)
     and an empty file are storages Optuna can use."""
@@ -142,6 +143,7 @@ def test_impossible_settings_are_one_line_before_any_trial(cli, tmp_path, cells,
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_a_trial_with_an_invalid_scenario_fails_and_the_study_goes_on(cli, tmp_path, cells):
     """Robots of radius 0.2 need a spacing of 0.4 m: the start trial (the scenario's own
     spacing, 0.3) overlaps, so it fails with the reason, and the study runs its other
@@ -165,6 +167,7 @@ def test_a_trial_with_an_invalid_scenario_fails_and_the_study_goes_on(cli, tmp_p
     assert (out / "best_kinematic.yaml").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("jobs", ["1", "2"])
 def test_ctrl_c_is_one_clean_line(tmp_path, cells, jobs):
     """Ctrl-C as a terminal sends it (SIGINT to the whole process group: the command and

@@ -165,6 +165,7 @@ def _csv(folder):
         [pipeline.W1, pipeline.W2, "seed"]).reset_index(drop=True)
 
 
+@pytest.mark.slow
 def test_each_model_runs_into_its_folder_with_the_per_model_numbers(runs):
     both = runs / "both"
     for name in pipeline.BOTH_NAMES:
@@ -181,6 +182,7 @@ def test_each_model_runs_into_its_folder_with_the_per_model_numbers(runs):
     assert not _csv(both / "kinematic")[SAME].equals(_csv(both / "rigid")[SAME])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("number", [1, 2])
 def test_side_by_side_table_has_paper_and_each_model_and_their_numbers(runs, number):
     dfs = {m: pipeline.read_reproduction(runs / "both" / m / "results.csv")
@@ -209,6 +211,7 @@ def test_side_by_side_table_has_paper_and_each_model_and_their_numbers(runs, num
     assert len(rows) == len(table)
 
 
+@pytest.mark.slow
 def test_claims_have_a_verdict_per_model(runs):
     claims = json.loads((runs / "both" / "claims.json").read_text())
     assert list(claims) == ["kinematic", "rigid"]
@@ -219,6 +222,7 @@ def test_claims_have_a_verdict_per_model(runs):
     assert len(rows) == 7 and all(r.count("**") == 4 for r in rows)
 
 
+@pytest.mark.slow
 def test_check_both_prints_each_models_verdicts(runs, capsys):
     assert main(["reproduce", "--check", "--model", "both", "--out", str(runs / "both")]) == 0
     out = capsys.readouterr().out
@@ -231,6 +235,7 @@ def test_model_rigid_on_the_rigid_paper_adds_no_override():
         "physics.contacts=rigid"]
 
 
+@pytest.mark.slow
 def test_calibrated_gives_each_model_its_fitted_scenario(tmp_path):
     both, alone = tmp_path / "both", tmp_path / "alone"
     assert main(["reproduce", "--out", str(both), "--calibrated", "--model", "both", *GRID]) == 0
