@@ -59,6 +59,7 @@ def test_validate_with_overrides(cli, small):
     assert code == 2 and "--set robots.count=-1: robots.count:" in err
 
 
+@pytest.mark.slow
 def test_validate_shipped_scenarios(cli):
     code, out, _ = cli("validate", *SHIPPED)
     assert code == 0 and out.count(": ok") == len(SHIPPED)
@@ -219,6 +220,7 @@ def test_help_for_every_command():
         assert info.value.code == 0
 
 
+@pytest.mark.slow
 def test_subprocess_bad_inputs_exit_2_without_traceback(tmp_path):
     cases = {
         "python tag": "name: !!python/object/apply:os.system ['true']\n",

@@ -217,6 +217,7 @@ def test_bench_plot_is_checked_before_the_benchmark(cli, monkeypatch, tmp_path):
     assert code == 2 and "does not exist" in err
 
 
+@pytest.mark.slow
 def test_huge_size_is_refused_and_leaves_no_temp_file(tmp_path, small):
     pytest.importorskip("imageio")   # without it, --record is refused for that first
     gif = tmp_path / "a.gif"
@@ -267,6 +268,7 @@ def test_ctrl_c_while_recording_leaves_no_file(cli, monkeypatch, tmp_path, small
     assert not gif.exists() and leftovers(tmp_path) == []
 
 
+@pytest.mark.slow
 def test_sigterm_while_recording_leaves_no_file(tmp_path, small):
     """``kill`` or ``timeout`` (SIGTERM) cleans up like Ctrl-C: exit 143, no GIF and no
     temporary file left in the output's folder."""
@@ -325,6 +327,7 @@ def test_render_onto_its_own_trajectory_is_refused(cli, tmp_path, small):
 # --- sweeps: one results file, one sweep -------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_second_sweep_on_the_same_out_exits_2(cli, tmp_path, small):
     out = tmp_path / "results.csv"
     slow = tmp_path / "slow.yaml"
@@ -510,6 +513,7 @@ def test_every_writer_leaves_nodes_and_links_as_they_were(name, kind, inputs, tm
     assert leftovers(tmp_path) == []
 
 
+@pytest.mark.slow
 def test_reproduce_leaves_nodes_and_links_as_they_were(inputs, tmp_path, capsys):
     """One run for the three kinds (it draws ten figures): a device node as claims.json,
     a FIFO as README.md and a symlink as table1.md."""

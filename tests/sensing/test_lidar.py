@@ -326,6 +326,7 @@ def test_shipped_scenarios_read_the_same(name, steps, every):
     assert checked > 0
 
 
+@pytest.mark.slow
 def test_crowd10000_reads_the_same_at_the_start():
     sim = Simulation(load_scenario(SCENARIOS / "crowd10000.yaml"), lidar="fast")
     sim.step()

@@ -37,6 +37,7 @@ def avoid(o, gain=0.05, mode="perpendicular"):
 # --- avoid_collision, perpendicular (the paper) -------------------------------------
 
 
+@pytest.mark.slow
 def test_side_with_fewer_hits_wins_over_goal_direction():
     # closest ray 0 (+x) at 0.2; two more hits on its counter-clockwise side (rays 1, 2)
     # and none clockwise: turn clockwise, i.e. along −y, although the goal is +y
@@ -271,6 +272,7 @@ goal_target = st.one_of(st.sampled_from([(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0
                         st.tuples(st.floats(-1, 1), st.floats(-1, 1)))
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None, derandomize=True)
 @given(st.integers(3, 16).flatmap(lambda r: st.lists(reading, min_size=r, max_size=r)),
        goal_target)
@@ -351,6 +353,7 @@ def index_rule(readings, goal, gain):
     return np.array([mag * (side * px), mag * (side * py)])
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None, derandomize=True)
 @given(st.integers(1, 60).flatmap(lambda r: st.lists(reading, min_size=r, max_size=r)),
        goal_target)
@@ -361,6 +364,7 @@ def test_cross_product_sides_equal_the_index_rule_for_a_full_circle(readings, ta
     assert got.tobytes() == want.tobytes()
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None, derandomize=True)
 @given(st.integers(2, 16).flatmap(lambda r: st.lists(reading, min_size=r, max_size=r)),
        goal_target, st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi),

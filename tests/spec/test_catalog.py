@@ -122,6 +122,7 @@ def test_scenarios_lists_each_builtin_with_its_description(cli):
         (PACKAGE_SCENARIOS / f"{n}.yaml").resolve() for n in EXPECTED]
 
 
+@pytest.mark.slow
 def test_a_copy_of_the_package_alone_finds_its_scenarios(tmp_path):
     """What a wheel installs: the package folder, without the checkout around it."""
     site = tmp_path / "site"

@@ -281,12 +281,14 @@ def write_bytes(tmp_path_factory, data: bytes) -> Path:
     return p
 
 
+@pytest.mark.slow
 @settings(max_examples=3 * EXAMPLES)
 @given(st.binary(max_size=2000))
 def test_arbitrary_bytes(tmp_path_factory, data):
     outcome(write_bytes(tmp_path_factory, data))
 
 
+@pytest.mark.slow
 @settings(max_examples=3 * EXAMPLES)
 @given(st.text(max_size=2000))
 def test_arbitrary_text(tmp_path_factory, text):
@@ -326,6 +328,7 @@ def mutated(draw):
     return "".join(lines)
 
 
+@pytest.mark.slow
 @settings(max_examples=10 * EXAMPLES)
 @given(mutated())
 def test_mutated_shipped_scenarios(tmp_path_factory, text):
@@ -350,6 +353,7 @@ def overrides(draw):
     return f"{key}={value}"
 
 
+@pytest.mark.slow
 @settings(max_examples=5 * EXAMPLES)
 @given(st.lists(overrides(), min_size=1, max_size=3),
        st.none() | st.integers(-5, 2**70))

@@ -395,6 +395,7 @@ def near_bounds(draw):
     }
 
 
+@pytest.mark.slow
 @given(near_bounds())
 @settings(max_examples=max(20, settings.default.max_examples // 2))
 def test_near_the_bounds_a_scenario_is_refused_or_runs_finite(tmp_path_factory, data):

@@ -1,9 +1,12 @@
 """The benchmark's bare engine does the same work as the simulation it is compared with
 (no timing is asserted: speed targets are measured by ``swarmphys bench``)."""
 
+import pytest
+
 from swarmphys.tools import bench
 
 
+@pytest.mark.slow
 def test_bare_engine_stays_in_step_with_the_simulation():
     for lidar in ("segment", "fast"):
         r = bench.side_by_side("corridor", 60, lidar)
@@ -17,6 +20,7 @@ def test_sweep_grid_is_the_papers():
     assert bench.SWEEP_VALUES[24] == 2.5
 
 
+@pytest.mark.slow
 def test_the_bare_engine_applies_each_fault_with_its_meaning():
     """vanish removes the robot, motor_weak lowers its force limit, fail and leader_loss
     make a static obstacle, crashes and arrivals follow: the twin stays in sync."""
@@ -58,6 +62,7 @@ def test_the_small_step_section_refuses_a_run_that_does_not_take_it():
         bench._phase_run(bench._endless("crowd100"), 2, True)
 
 
+@pytest.mark.slow
 def test_the_map_benchmark_compares_the_same_walls():
     """Section 10's plan: the PNG's boxes and the hand-drawn boxes are the same walls
     (every ray of the 1,000 robots hits or misses alike, readings within rounding)."""

@@ -70,6 +70,7 @@ def test_a_map_is_refused_too(tmp_path):
         compare.irsim_world(sc, Simulation(sc).world.positions())
 
 
+@pytest.mark.slow
 def test_irsim_moves_the_robots_as_swarmphys_does():
     pytest.importorskip("irsim")
     sc = perf9()

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from swarmphys import load_scenario
 from swarmphys.core.simulation import Status
@@ -18,6 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SQUARE9 = ROOT / "tests" / "data" / "square9_v1.yaml"   # quick arrivals, no crashes
 
 
+@pytest.mark.slow
 def test_respawned_robots_come_back_at_their_start_as_active_robots():
     sim = RespawningSimulation(load_scenario(SQUARE9, ["target.radius=1.2"]), lap_steps=400)
     starts = sim.starts.copy()
@@ -44,6 +46,7 @@ def test_a_new_lap_starts_when_nobody_arrives_for_lap_steps():
     assert np.all(moved <= 0.05 * np.sqrt(2) + 1e-12)  # back at the start, jittered
 
 
+@pytest.mark.slow
 def test_soak_streams_events_and_keeps_nothing_per_step(tmp_path):
     out = tmp_path / "ev.csv"
     result = soak(load_scenario(SQUARE9, ["target.radius=1.2"]), steps=3000, interval=1000,
@@ -55,6 +58,7 @@ def test_soak_streams_events_and_keeps_nothing_per_step(tmp_path):
     assert [s["step"] for s in result["samples"]] == [0, 1000, 2000, 3000]
 
 
+@pytest.mark.slow
 def test_a_killed_soak_leaves_a_readable_events_file(tmp_path):
     out = tmp_path / "ev.csv"
     proc = subprocess.Popen([sys.executable, "-m", "swarmphys.tools.soak", str(SQUARE9),
@@ -76,6 +80,7 @@ def test_a_killed_soak_leaves_a_readable_events_file(tmp_path):
     assert all(int(r["step"]) >= 1 for r in rows)
 
 
+@pytest.mark.slow
 def test_dropped_events_are_still_counted_without_a_sink():
     sim = RespawningSimulation(load_scenario(SQUARE9), keep_events=False)
     for _ in range(2000):

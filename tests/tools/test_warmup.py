@@ -21,6 +21,7 @@ def run(env: dict, *args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_the_key_covers_every_module_that_declares_kernels():
     for extra in ("gymnasium", "pettingzoo", "matplotlib"):   # envs/ and reproduce/ need them
         pytest.importorskip(extra)
@@ -44,6 +45,7 @@ def test_only_small_swarms_in_auto_mode(monkeypatch):
     assert not warmup.first_run(9, 12)         # turned off
 
 
+@pytest.mark.slow
 def test_cold_first_run_then_background_compile_then_a_compiled_run(tmp_path):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
            warmup.MODE_VARIABLE: "auto"}

@@ -115,6 +115,7 @@ def test_render_of_the_trajectory_gives_the_recorded_frames(drive):
     assert not np.array_equal(recorded.frames[0], recorded.frames[-1])
 
 
+@pytest.mark.slow
 def test_render_command_reproduces_the_recorded_gif(tmp_path):
     rec, traj, again = tmp_path / "rec.gif", tmp_path / "t.npz", tmp_path / "again.gif"
     assert main(["run", FAST, *sum((["--set", s] for s in BUMPY), []), "--record", str(rec),
