@@ -32,8 +32,19 @@ class Controller:
     def command(self, obs: Observations) -> np.ndarray:
         """(N, 2) target velocities, m/s: the weighted sum, each clipped to ``max_speed``."""
         total = np.zeros((len(obs.positions), 2))
+        frozen = None   # what a behavior from Python sees: obs.read_only()
         for name, fn, params, trusted in self.terms:
-            v = fn(obs, params)
+            if not trusted and frozen is None:
+                frozen = obs.read_only()
+            try:
+                v = fn(obs if trusted else frozen, params)
+            except ValueError as e:
+                if "read-only" not in str(e):
+                    raise
+                raise SimulationError(
+                    f"behavior {name!r} wrote into its observations ({e}): they are the "
+                    f"run's own state, handed read-only; copy what you change "
+                    f"(np.array(obs.target))") from None
             if trusted:
                 _add_weighted(total, params.weight, v)
             else:

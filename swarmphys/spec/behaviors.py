@@ -46,7 +46,8 @@ class Observations:
     Row ``i`` of every per-robot array is the same robot; N is the number of
     active robots this step (robots that arrived, crashed or failed are left
     out), R the number of lidar rays. World frame: x right, y up, angles
-    counter-clockwise in radians.
+    counter-clockwise in radians. A behavior registered from Python gets them
+    read-only (:meth:`read_only`): writing into an array raises.
 
     Attributes:
         positions: (N, 2) robot centres, m.
@@ -88,6 +89,15 @@ class Observations:
         by every robot in the world frame, (N, R) in the robot frame."""
         return ray_directions(self.ray_angles, self.headings)
 
+    def read_only(self) -> Observations:
+        """These observations with every array a read-only view (no data copied), as a
+        behavior registered from Python receives them: the arrays are the run's own
+        state (the target, the lidar's angles, the world's velocities, the cached ray
+        directions shared by every run in the process), which a behavior writing in
+        place would change for the rest of the run, and later runs
+        (docs/reference/api.md). Writing into one raises numpy's ``ValueError``."""
+        return _ReadOnly(**{f: getattr(self, f) for f in _ARRAY_FIELDS})
+
     @cached_property
     def goal_direction(self) -> np.ndarray:
         """(N, 2) unit vectors from each robot's leader to its goal (the direction of
@@ -95,6 +105,44 @@ class Observations:
         if self.goals is not None:
             return _goal_directions(self.goals, self.leader, self.has_leader)
         return _goal_direction(self.target, self.leader, self.has_leader)
+
+
+_ARRAY_FIELDS = ("positions", "velocities", "readings", "ray_angles", "leader", "has_leader",
+                 "target", "ref_distance", "goals", "headings")
+"""Every field of :class:`Observations` (all arrays, or None)."""
+
+
+@dataclass(frozen=True)
+class _ReadOnly(Observations):
+    """:meth:`Observations.read_only`: read-only views, derived arrays read-only too.
+
+    Built-in behaviors and the compiled passes get the plain form: numba dispatches
+    a read-only array about twice as slowly, and they write nothing."""
+
+    def __post_init__(self) -> None:
+        for name in _ARRAY_FIELDS:
+            a = getattr(self, name)
+            if a is not None:
+                object.__setattr__(self, name, read_only(a))
+
+    @cached_property
+    def ray_directions(self) -> tuple[np.ndarray, np.ndarray]:
+        cos, sin = ray_directions(self.ray_angles, self.headings)
+        return read_only(cos), read_only(sin)
+
+    @cached_property
+    def goal_direction(self) -> np.ndarray:
+        return read_only(Observations.goal_direction.func(self))
+
+    def read_only(self) -> Observations:
+        return self
+
+
+def read_only(a) -> np.ndarray:
+    """A read-only view of ``a`` (the data is not copied; ``a`` itself stays writable)."""
+    v = np.asarray(a).view()
+    v.flags.writeable = False
+    return v
 
 
 # The kernels below are the behaviors' arithmetic compiled (numba): a swarm of
@@ -332,7 +380,8 @@ def ray_directions(angles: np.ndarray, headings: np.ndarray | None = None
     """World-frame cos and sin of rays at ``angles`` (R,) rad.
 
     ``headings`` None (a world-frame lidar): (1, R) each, computed once per set of
-    angles and shared (do not modify). ``headings`` (N,) rad (robot frame): (N, R),
+    angles and shared by every run in the process (do not modify: behaviors get
+    read-only views, :meth:`Observations.read_only`). ``headings`` (N,) rad (robot frame): (N, R),
     ray j of robot i at ``headings[i] + angles[j]``; a heading of 0 gives the
     world frame's values bit for bit. The lidar casts along these and
     ``avoid_collision`` turns from them, so both use the same directions.

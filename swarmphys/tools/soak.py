@@ -14,7 +14,12 @@ Run: ``python -m swarmphys.tools.soak --steps 1000000 --events soak.csv --json s
 Prints one line per interval (step, RSS, Python objects, arrivals) and a
 summary: RSS growth after warm-up is the number to watch (flat = no leak).
 The events CSV is written as the run goes (flushed every second), so it
-survives a kill.
+survives a kill. ``--event-heavy`` makes the robots keep colliding
+(:data:`EVENT_HEAVY`): the event stream's memory is soaked too.
+
+``--resets N`` soaks the other way a long session uses memory: N × (reset, one
+step) of a Simulation (``--env``: a ``SwarmEnv``), RSS sampled as above; each
+reset builds a new world, so whatever one leaves behind adds up.
 """
 
 from __future__ import annotations
@@ -38,6 +43,12 @@ from ..spec.seeding import generator
 
 DEFAULT_SCENARIO = "square9"
 """A built-in scenario (:mod:`swarmphys.spec.catalog`)."""
+
+EVENT_HEAVY = ["behaviors.keep_distance.weight=1", "behaviors.keep_distance.distance=0.05",
+               "collisions.crash_speed=null"]
+"""``--event-heavy``: the robots pulled together (``keep_distance`` toward a 5 cm
+distance from their leader) and never crashing, so they keep bumping: square9 makes
+~450 collision events per 1,000 steps this way (~10 without)."""
 
 
 class Respawner:
@@ -180,17 +191,65 @@ def soak(scenario, steps: int, interval: int, events: str | None,
     finally:
         if stream is not None:
             stream.close()
-    warm = samples[min(1, len(samples) - 1)]
-    rss = [s["rss_mb"] for s in samples]
-    return {
+    return _summary(samples, {
         "scenario": sc.name, "steps": sim.steps, "end_reason": sim.end_reason,
         "arrivals": sim.arrivals, "respawns": sim.respawns, "laps": sim.laps,
         "events_written": stream.rows if stream else None,
-        "rss_mb_start": rss[0], "rss_mb_after_warmup": warm["rss_mb"], "rss_mb_end": rss[-1],
-        "rss_mb_max": max(rss), "rss_growth_after_warmup_mb": rss[-1] - warm["rss_mb"],
-        "objects_after_warmup": warm["objects"], "objects_end": samples[-1]["objects"],
-        "wall_s": time.perf_counter() - t0, "samples": samples,
-    }
+        "events": samples[-1]["events"], "wall_s": time.perf_counter() - t0})
+
+
+def soak_resets(scenario, resets: int, interval: int, env: bool = False, log=print) -> dict:
+    """``resets`` × (reset, one step) of one :class:`Simulation` (or, ``env``, of a
+    ``SwarmEnv``: its reset and one zero action); memory sampled every ``interval``.
+
+    Each reset builds a new world (the same bits as a fresh run), so anything a world
+    leaves behind adds up here (issue 23: 24.6 MiB over 3,000 resets before the
+    batch buffers freed their C arrays).
+    """
+    if env:
+        from ..envs import SwarmEnv
+
+        gym = SwarmEnv(scenario)
+        gym.reset(seed=scenario.seed)
+        action = np.zeros(gym.action_space.shape)
+
+        def once() -> None:
+            gym.reset()
+            gym.step(action)
+    else:
+        sim = Simulation(scenario)
+
+        def once() -> None:
+            sim.reset()
+            sim.step()
+    samples: list[dict] = []
+    t0 = time.perf_counter()
+
+    def sample(k: int) -> None:
+        samples.append({"resets": k, "rss_mb": rss_bytes() / 2**20,
+                        "objects": len(gc.get_objects()), "wall_s": time.perf_counter() - t0})
+        s = samples[-1]
+        log(f"reset {k:>7}  rss {s['rss_mb']:8.2f} MB  objects {s['objects']:>8}  "
+            f"{s['wall_s']:8.1f} s")
+
+    sample(0)
+    for k in range(1, resets + 1):
+        once()
+        if k % interval == 0 or k == resets:
+            sample(k)
+    return _summary(samples, {"scenario": scenario.name, "mode": "env" if env else "simulation",
+                              "resets": resets, "wall_s": time.perf_counter() - t0})
+
+
+def _summary(samples: list[dict], head: dict) -> dict:
+    """``head`` and RSS at the start, after warm-up (the first interval), at the end."""
+    warm = samples[min(1, len(samples) - 1)]
+    rss = [s["rss_mb"] for s in samples]
+    return {**head, "rss_mb_start": rss[0], "rss_mb_after_warmup": warm["rss_mb"],
+            "rss_mb_end": rss[-1], "rss_mb_max": max(rss),
+            "rss_growth_after_warmup_mb": rss[-1] - warm["rss_mb"],
+            "objects_after_warmup": warm["objects"], "objects_end": samples[-1]["objects"],
+            "samples": samples}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -199,6 +258,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("scenario", nargs="?", default=str(DEFAULT_SCENARIO),
                    help="scenario file or built-in name (default: square9)")
     p.add_argument("--steps", type=int, default=1_000_000)
+    p.add_argument("--resets", type=int, default=None, metavar="N",
+                   help="instead of one long run: N × (reset, one step), memory sampled "
+                        "(a reset builds a new world; what one leaves behind adds up)")
+    p.add_argument("--env", action="store_true",
+                   help="with --resets: reset a SwarmEnv instead of a Simulation "
+                        "(needs the rl extra)")
+    p.add_argument("--event-heavy", action="store_true",
+                   help="robots pulled together and never crashing, so they keep "
+                        "colliding: " + " ".join(f"--set {o}" for o in EVENT_HEAVY))
     p.add_argument("--interval", type=int, default=None,
                    help="steps between memory samples (default: steps / 20)")
     p.add_argument("--events", metavar="EVENTS.csv", help="stream events here")
@@ -207,9 +275,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", metavar="OUT.json", help="write the summary and samples")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V")
     args = p.parse_args(argv)
-    if args.steps < 1:
-        p.error("--steps must be positive")
-    interval = args.interval or max(1, args.steps // 20)
+    if args.steps < 1 or (args.resets is not None and args.resets < 1):
+        p.error("--steps and --resets must be positive")
+    if args.interval is not None and args.interval < 1:
+        p.error("--interval must be positive")
+    if args.env and args.resets is None:
+        p.error("--env needs --resets")
+    if args.resets is not None and args.events:
+        p.error("--events is for the long run; --resets writes none")
+    interval = args.interval or max(1, (args.resets or args.steps) // 20)
+    overrides = [*(EVENT_HEAVY if args.event_heavy else []), *args.overrides]
     from ..errors import ScenarioError, UsageError
     from ..spec.catalog import resolve
 
@@ -218,15 +293,20 @@ def main(argv: list[str] | None = None) -> int:
                               {"SCENARIO": resolve(args.scenario)})
         output.check(args.events, "--events")
         output.check(args.json, "--json")
-        sc = load_scenario(args.scenario, args.overrides)
-        result = soak(sc, args.steps, interval, args.events, lap_steps=args.lap_steps)
+        sc = load_scenario(args.scenario, overrides)
+        if args.resets is not None:
+            result = soak_resets(sc, args.resets, interval, env=args.env)
+        else:
+            result = soak(sc, args.steps, interval, args.events, lap_steps=args.lap_steps)
         if args.json:
             output.write_text(args.json, json.dumps(result, indent=2) + "\n",
                               f"--json {args.json}")
     except (ScenarioError, UsageError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    print(f"{result['steps']} steps in {result['wall_s']:.1f} s, {result['arrivals']} arrivals; "
+    done = f"{result['resets']} resets" if args.resets is not None else \
+        f"{result['steps']} steps, {result['events']} events"
+    print(f"{done} in {result['wall_s']:.1f} s; "
           f"RSS {result['rss_mb_after_warmup']:.2f} MB after warm-up → "
           f"{result['rss_mb_end']:.2f} MB at the end "
           f"({result['rss_growth_after_warmup_mb']:+.2f} MB)")

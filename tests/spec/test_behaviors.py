@@ -376,3 +376,65 @@ def test_perpendicular_rule_in_the_robot_frame_matches_the_spec_text(readings, t
     got = avoid(o, gain=0.05)[0]
     want = spec_rule(readings, o.goal_direction[0], 0.05, list(angles), heading)
     np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+
+
+# --- behaviors from Python get read-only observations (issue 23) -------------------
+# Writing in place into obs.target moved crowd100's target; into obs.ray_angles it
+# rotated the lidar; into obs.ray_directions (a cache shared by the process) it changed
+# the next clean square9 run from 1,284 steps to 971.
+
+FIELDS = ["positions", "velocities", "readings", "ray_angles", "leader", "has_leader",
+          "target", "ref_distance", "ray_directions", "goal_direction", "goals"]
+
+
+def _clean_square9() -> tuple:
+    from swarmphys import Simulation
+
+    sim = Simulation(load_scenario("square9")).run()
+    return sim.steps, sim.positions.tobytes(), sim.end_reason
+
+
+@pytest.mark.parametrize("field", FIELDS)
+def test_a_behavior_that_writes_into_its_observations_is_stopped_and_changes_nothing(field):
+    from swarmphys import Simulation, SimulationError
+
+    clean = _clean_square9()
+    name = f"writes_{field}"
+
+    @register_behavior(name, BehaviorParams)
+    def writes(o, p):
+        a = getattr(o, field)
+        for part in a if isinstance(a, tuple) else (a,):
+            part[...] = 0.123
+        return np.zeros((len(o.positions), 2))
+
+    overrides = [f"behaviors.{name}.weight=1"]
+    if field == "goals":   # only set with waypoints: groups.yaml's first group has them
+        overrides = [f"behaviors.{name}.weight=1", "robots.0.waypoints=[[4.0, 3.0]]"]
+    try:
+        sim = Simulation(load_scenario("groups" if field == "goals" else "square9",
+                                       overrides))
+        target, angles = sim._target.copy(), sim.lidar.angles.copy()
+        with pytest.raises(SimulationError, match=rf"behavior '{name}' wrote into its "
+                                                  r"observations \(.*read-only"):
+            sim.run()
+        assert sim.steps == 0
+        assert sim._target.tobytes() == target.tobytes()
+        assert sim.lidar.angles.tobytes() == angles.tobytes()
+    finally:
+        unregister_behavior(name)
+    assert _clean_square9() == clean     # nothing shared was changed
+
+
+def test_read_only_observations_are_views_and_the_built_ins_see_the_same_numbers():
+    o = obs(ring(r0=0.2, r3=0.4), target=(1.0, 0.0))
+    frozen = o.read_only()
+    assert frozen.read_only() is frozen
+    for f in ("positions", "readings", "target", "ray_angles"):
+        a, b = getattr(o, f), getattr(frozen, f)
+        assert not b.flags.writeable and np.shares_memory(a, b)
+        assert a.flags.writeable            # the run's own array stays its own
+    assert not frozen.ray_directions[0].flags.writeable
+    assert frozen.goal_direction.tobytes() == o.goal_direction.tobytes()
+    p = AvoidCollisionParams()
+    assert avoid_collision(frozen, p).tobytes() == avoid_collision(o, p).tobytes()
