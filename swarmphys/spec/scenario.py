@@ -18,6 +18,7 @@ from typing import Annotated, Any, Literal, Union
 
 import numpy as np
 from pydantic import (
+    AfterValidator,
     BaseModel,
     ConfigDict,
     Discriminator,
@@ -82,6 +83,25 @@ NonNeg = Annotated[float, Field(ge=0, le=MAX_LENGTH)]
 Prob = Annotated[float, Field(ge=0, le=1)]
 Weight = Annotated[float, Field(ge=0, le=MAX_WEIGHT)]
 Gain = Annotated[float, Field(ge=0, le=MAX_GAIN)]
+
+
+def _printable(name: str) -> str:
+    """Refuse control characters (NUL, newline, tab, DEL, …: Unicode category Cc) in a
+    name: names become window titles, drawn labels and file names (the viewer's
+    screenshots, through :func:`swarmphys.output.names.file_stem`)."""
+    import unicodedata
+
+    for k, c in enumerate(name):
+        if unicodedata.category(c) == "Cc":
+            raise PydanticCustomError(
+                "control_character", "{found} at position {k} is a control character; a "
+                "name is shown and becomes part of file names: use printable characters",
+                {"found": f"U+{ord(c):04X}", "k": k})
+    return name
+
+
+Name = Annotated[str, AfterValidator(_printable)]
+"""A name a user sees and files are named after: any text but control characters."""
 
 class Spec(BaseModel):
     """Base of every scenario section: frozen, no unknown keys, finite floats."""
@@ -395,7 +415,7 @@ class Robots(Spec):
     drive: Drive = HolonomicDrive(type="holonomic")
     """How the behaviors' velocity moves the robot: ``holonomic`` (any direction),
     ``unicycle`` or ``differential`` (along the heading, turning at a bounded rate)."""
-    name: Annotated[str, Field(min_length=1, max_length=100)] | None = None
+    name: Annotated[Name, Field(min_length=1, max_length=100)] | None = None
     """The group's name in the report and the events CSV; default ``group<k>``, k its
     place in the ``robots`` list (0-based)."""
     target: Target | None = None
@@ -846,7 +866,7 @@ class Scenario(Spec):
     what ``swarmphys schema`` prints.
     """
 
-    name: str = "scenario"
+    name: Name = "scenario"   # no control characters; file names: output.names.file_stem
     description: str = ""
     seed: Annotated[int, Field(ge=0)] = 0
     dt: Annotated[float, Field(ge=DT_MIN, le=10)] = 0.1

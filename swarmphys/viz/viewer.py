@@ -34,6 +34,7 @@ from ..core.snapshot import Trail, from_simulation
 from ..core.status import Status
 from ..errors import SwarmphysError
 from ..output import files as output
+from ..output.names import file_stem
 from .draw import (
     BAR,
     BAR_TEXT,
@@ -196,8 +197,8 @@ class Viewer:
     def screenshot(self) -> str | None:
         """Save the window's picture (without the help overlay) as a PNG; returns its path
         (None, with a line on stderr, when it cannot be written)."""
-        path = os.path.join(self.screenshot_dir,
-                            f"{self.sim.scenario.name}-step{self.sim.steps:06d}.png")
+        path = os.path.join(self.screenshot_dir,   # the name sanitised: no "../", no NUL
+                            f"{file_stem(self.sim.scenario.name)}-step{self.sim.steps:06d}.png")
         help_shown, self.show_help = self.show_help, False
         self.draw()
         self.show_help = help_shown
