@@ -444,6 +444,10 @@ class Simulation:
             return False
         if self._sensed is not None:
             return True
+        if self.world.count != len(self.status):   # the kernels' arrays are sized by it
+            raise SimulationError(f"the world has {self.world.count} robots, the simulation "
+                                  f"{len(self.status)}: robots are added only to worlds of "
+                                  f"one's own")
         hooks = self._hooks
         self._notify("begin")
         fired = self._apply_faults()

@@ -279,6 +279,11 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
     """
     m, rays, n = len(idx), ux.shape[1], len(every)
     shared = ux.shape[0] == 1
+    if positions.shape[0] != m or radii.shape[0] < n or not (shared or ux.shape[0] == m) \
+            or uy.shape[0] != ux.shape[0] or uy.shape[1] != rays:
+        # the bounds, checked where the arrays enter (the loops below trust them)
+        raise IndexError("cast_scan: positions, radii or ray directions do not match "
+                         "idx and every")
     out = np.full((m, rays), np.inf)
     if m == 0:
         return out

@@ -205,7 +205,8 @@ def compile_all() -> None:
 
     closing = "physics.substep_rule=closing"
     for name, overrides in (("square9", ["behaviors.keep_distance.weight=0.5"]),
-                            ("corridor", [closing]), ("crowd100", [closing]),
+                            ("corridor", [closing]),
+                            ("crowd100", [closing, "behaviors.keep_distance.weight=0.5"]),
                             ("paper/square9_kinematic", []), ("paper/square9_unicycle", []),
                             ("groups", ["robots.0.waypoints=[[4.0, 3.0], [6.8, 3.0]]"])):
         sc = load_scenario(builtin_path(name), [*overrides, f"max_steps={WARM_STEPS}",

@@ -254,3 +254,72 @@ def test_numba_disable_jit_runs_as_python_and_gives_the_compiled_bits(tmp_path):
         for timing in ("wall_time_s", "steps_per_second"):
             report.pop(timing)
     assert python == compiled and python["steps"] == 60
+
+
+BOUNDSCHECKED = """
+import numpy as np
+from swarmphys.core.world import _gather
+from swarmphys.sensing import raycast
+from swarmphys.tools import warmup
+
+warmup.compile_all()     # every kernel, with a run's argument types
+# the shape tests only the tests call (cast_scan has the same arithmetic inline)
+raycast.circle_shape_alpha(0.0, 0.0, 1.0, 0.0, 0.5, 0.0, 0.1)
+raycast.segment_shape_alpha(0.0, 0.0, 1.0, 0.0, 0.5, -1.0, 0.5, 1.0, -1.0, 0.0, 0.05)
+vx, vy = np.array([0.4, 0.6, 0.6, 0.4]), np.array([-0.1, -0.1, 0.1, 0.1])
+nx, ny = raycast.poly_normals(vx, vy)
+raycast.poly_shape_alpha(0.0, 0.0, 1.0, 0.0, vx, vy, nx, ny)
+never = sorted(f.__qualname__ for f, d in warmup._dispatchers().items() if not d.signatures)
+print("never called:", never)
+try:    # with the checks on, a row past the end is an IndexError, not a read past it
+    _gather(np.zeros((3, 4)), np.array([0, 1, 3]), np.zeros((3, 2)))
+    print("unchecked")
+except IndexError:
+    print("checked")
+"""
+
+
+@pytest.mark.slow
+def test_every_kernel_runs_with_numbas_bounds_checks(tmp_path):
+    """Every kernel, compiled afresh with ``NUMBA_BOUNDSCHECK=1``, through the runs that
+    warm the cache (every shape kind, behavior, substep rule, contact model, drive and
+    groups, the environments): none indexes past its arrays (issue 23: ``World.add``
+    on a running Simulation made the compiled kernels write past its arrays)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_BOUNDSCHECK": "1", "SWARMPHYS_FIRST_RUN": "compile",
+           "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    done = subprocess.run([sys.executable, "-c", BOUNDSCHECKED], env=env, cwd=tmp_path,
+                          capture_output=True, text=True, timeout=1800)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.splitlines()[-2:] == ["never called: []", "checked"]
+
+
+def test_the_fast_lidar_checks_its_arrays_where_they_enter():
+    from swarmphys.sensing.raycast import cast_scan
+
+    ux, uy = np.array([[1.0, 0.0, -1.0, 0.0]]), np.array([[0.0, 1.0, 0.0, -1.0]])
+    # no obstacles: circles (0, 3), segments (0, 7), polys (0, 4, K), counts, boxes
+    empty = (np.zeros((0, 3)), np.zeros((0, 7)), np.zeros((0, 4, 1)), np.zeros(0, np.intp),
+             np.zeros((0, 4)))
+    every, radii = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5]]), np.full(3, 0.1)
+    idx = np.array([0, 1], dtype=np.intp)
+    ok = cast_scan(idx, every[:2], every, radii, ux, uy, 0.1, 1.0, *empty)
+    assert ok.shape == (2, 4) and ok[0, 0] == pytest.approx(0.3)   # robot 1, 0.5 m along +x
+    for pos, rad, u in [(every, radii, ux),                # 3 rows of positions for 2 robots
+                        (every[:2], radii[:2], ux),        # 2 radii for 3 robots
+                        (every[:2], radii, np.ones((3, 4)))]:   # 3 rows of rays for 2
+        with pytest.raises(IndexError, match="cast_scan"):
+            cast_scan(idx, pos, every, rad, u, np.ones(u.shape), 0.1, 1.0, *empty)
+
+
+def test_a_world_that_grew_behind_the_simulations_back_stops_the_step():
+    from swarmphys import SimulationError
+
+    sim = Simulation(load_scenario(builtin_path("square9"), ["max_steps=5"]))
+    sim.world._owner = None           # what no public call does
+    sim.world.add((1.0, 1.0))
+    with pytest.raises(SimulationError, match="the world has 10 robots, the simulation 9"):
+        sim.step()
