@@ -101,7 +101,7 @@ class KinematicWorld(World):
         """Robots ``idx`` move at ``velocity`` (m/s, already clipped to ``max_speed``)
         during the next step, steered ones at their drive's v along the heading that ω
         turns them to; a weakened motor clips it further to its top speed."""
-        v = np.asarray(velocity, dtype=float)
+        idx, v = self._targets(idx, velocity)
         if self.steered:
             speed, omega = self.drive.commands(idx, v, self._heading[idx])
             turned = self._heading.copy()

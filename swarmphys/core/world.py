@@ -213,6 +213,12 @@ class World:
     def step(self, dt: float, substeps: int) -> None:
         """Advance the physics ``substeps`` × ``space.step(dt)``; steered robots' control
         bodies are re-aimed along their headings before each (:meth:`_aim`)."""
+        if not (isinstance(substeps, (int, np.integer)) and substeps >= 0
+                and isinstance(dt, (int, float, np.integer, np.floating))
+                and not isinstance(dt, bool) and not isinstance(substeps, bool)
+                and 0.0 <= dt < math.inf):
+            raise ArgumentError(f"step({dt!r}, {substeps!r}): expected a finite substep "
+                                f"dt ≥ 0 s and a whole number of substeps ≥ 0")
         self.begin_obstacles()
         step = self.space.step
         if self.steered:
@@ -350,6 +356,7 @@ class World:
         """Robots ``idx`` pursue the target velocities ``velocity`` (M, 2) m/s: holonomic
         ones in one batch write of their control bodies; steered ones through their
         drive's (v, ω), aimed at every substep (:meth:`step`)."""
+        idx, velocity = self._targets(idx, velocity)
         if self.steered:
             v, w = self.drive.commands(idx, velocity, self.headings()[idx])
             self._speed[:] = 0.0
@@ -562,6 +569,21 @@ class World:
                                 f"point{arena or f' within ±{MAX_LENGTH:g} m'}")
         return a
 
+    def _targets(self, idx, velocity) -> tuple[np.ndarray, np.ndarray]:
+        """``idx`` (M,) robot indices in range and ``velocity`` (M, 2) (non-finite
+        values are the simulation's to refuse, naming the step)."""
+        idx, velocity = np.asarray(idx), np.asarray(velocity)
+        if idx.ndim != 1 or (idx.dtype.kind not in "iu" and len(idx)) \
+                or velocity.shape != (len(idx), 2) or velocity.dtype.kind not in "iuf":
+            raise ArgumentError(f"set_targets: expected (M,) robot indices and (M, 2) "
+                                f"velocities in m/s, got shapes {idx.shape} and "
+                                f"{velocity.shape}")
+        idx = idx.astype(np.intp, copy=False)
+        bad = _first_outside(idx, self.count)
+        if bad >= 0:
+            self._robot(int(idx[bad]))   # raises, naming it
+        return idx, velocity.astype(float, copy=False)
+
     @staticmethod
     def _force(force) -> float:
         """``force`` as a finite number of newtons ≥ 0 (Chipmunk aborts on a negative
@@ -595,6 +617,15 @@ class World:
             self._vel[i] = 0.0
         self._rows = None
         self._raw = None
+
+
+@kernel
+def _first_outside(idx, n):
+    """First k with ``idx[k]`` outside 0 … n − 1, else −1."""
+    for k in range(idx.shape[0]):
+        if idx[k] < 0 or idx[k] >= n:
+            return k
+    return -1
 
 
 @kernel
