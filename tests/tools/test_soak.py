@@ -111,3 +111,30 @@ def test_a_new_lap_waits_a_whole_stall_window():
     for _ in range(1000):
         sim.step()
     assert 1 <= sim.respawner.laps <= 3
+
+
+def test_the_reset_soak_samples_memory_over_resets(tmp_path):
+    """``--resets N``: N × (reset, one step), RSS sampled; the summary's numbers are
+    those of its samples."""
+    import json
+
+    from swarmphys.tools.soak import main
+
+    out = tmp_path / "resets.json"
+    assert main(["square9", "--resets", "60", "--interval", "20", "--json", str(out)]) == 0
+    r = json.loads(out.read_text())
+    assert r["mode"] == "simulation" and r["resets"] == 60
+    assert [s["resets"] for s in r["samples"]] == [0, 20, 40, 60]
+    assert r["rss_mb_after_warmup"] == r["samples"][1]["rss_mb"]
+    assert r["rss_growth_after_warmup_mb"] == r["rss_mb_end"] - r["rss_mb_after_warmup"]
+
+
+def test_the_event_heavy_soak_keeps_the_robots_colliding():
+    """``--event-heavy``: many times the events of plain square9 (30 in its first 1,000
+    steps, ~10 per 1,000 later)."""
+    from swarmphys.tools.soak import EVENT_HEAVY
+
+    plain = soak(load_scenario("square9"), steps=1000, interval=1000, events=None, log=lambda s: 0)
+    heavy = soak(load_scenario("square9", EVENT_HEAVY), steps=1000, interval=1000, events=None,
+                 log=lambda s: 0)
+    assert heavy["steps"] == 1000 and heavy["events"] >= max(100, 4 * plain["events"])
