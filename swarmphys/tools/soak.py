@@ -204,7 +204,10 @@ def soak_resets(scenario, resets: int, interval: int, env: bool = False, log=pri
 
     Each reset builds a new world (the same bits as a fresh run), so anything a world
     leaves behind adds up here (issue 23: 24.6 MiB over 3,000 resets before the
-    batch buffers freed their C arrays).
+    batch buffers freed their C arrays). Warm-up is the first tenth: pymunk's shapes,
+    joints and handlers hold themselves in reference cycles, so an old world is freed
+    by CPython's full collections only, which come every few hundred resets; until
+    the first ones RSS climbs to that high-water mark (~35 MB on square9), then stays.
     """
     if env:
         from ..envs import SwarmEnv
@@ -237,13 +240,15 @@ def soak_resets(scenario, resets: int, interval: int, env: bool = False, log=pri
         once()
         if k % interval == 0 or k == resets:
             sample(k)
+    warm = next((k for k, s in enumerate(samples) if s["resets"] >= resets // 10), 1)
     return _summary(samples, {"scenario": scenario.name, "mode": "env" if env else "simulation",
-                              "resets": resets, "wall_s": time.perf_counter() - t0})
+                              "resets": resets, "wall_s": time.perf_counter() - t0}, warm)
 
 
-def _summary(samples: list[dict], head: dict) -> dict:
-    """``head`` and RSS at the start, after warm-up (the first interval), at the end."""
-    warm = samples[min(1, len(samples) - 1)]
+def _summary(samples: list[dict], head: dict, warm: int = 1) -> dict:
+    """``head`` and RSS at the start, after warm-up (sample ``warm``: the first interval
+    of a long run; the first tenth of a reset soak, see :func:`soak_resets`), at the end."""
+    warm = samples[min(warm, len(samples) - 1)]
     rss = [s["rss_mb"] for s in samples]
     return {**head, "rss_mb_start": rss[0], "rss_mb_after_warmup": warm["rss_mb"],
             "rss_mb_end": rss[-1], "rss_mb_max": max(rss),

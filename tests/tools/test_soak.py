@@ -125,7 +125,7 @@ def test_the_reset_soak_samples_memory_over_resets(tmp_path):
     r = json.loads(out.read_text())
     assert r["mode"] == "simulation" and r["resets"] == 60
     assert [s["resets"] for s in r["samples"]] == [0, 20, 40, 60]
-    assert r["rss_mb_after_warmup"] == r["samples"][1]["rss_mb"]
+    assert r["rss_mb_after_warmup"] == r["samples"][1]["rss_mb"]   # the first tenth: 6
     assert r["rss_growth_after_warmup_mb"] == r["rss_mb_end"] - r["rss_mb_after_warmup"]
 
 
