@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from ..spec.scenario import Float
 from ._kernels import reward_sum
 
 CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
@@ -46,7 +47,7 @@ class StepOutcome:
 
 class RewardParams(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-    weight: float = Field(1.0, ge=-1e6, le=1e6)
+    weight: Float = Field(1.0, ge=-1e6, le=1e6)
 
 
 class ProgressParams(RewardParams):
@@ -56,13 +57,13 @@ class ProgressParams(RewardParams):
 class CollisionParams(RewardParams):
     """Penalty per new collision episode, by category."""
 
-    robot_robot: float = Field(1.0, ge=0, le=1e6)
-    robot_obstacle: float = Field(1.0, ge=0, le=1e6)
-    robot_wall: float = Field(1.0, ge=0, le=1e6)
+    robot_robot: Float = Field(1.0, ge=0, le=1e6)
+    robot_obstacle: Float = Field(1.0, ge=0, le=1e6)
+    robot_wall: Float = Field(1.0, ge=0, le=1e6)
 
 
 class ArrivalParams(RewardParams):
-    bonus: float = Field(10.0, ge=0, le=1e6)
+    bonus: Float = Field(10.0, ge=0, le=1e6)
 
 
 @dataclass(frozen=True)

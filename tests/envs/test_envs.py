@@ -456,3 +456,12 @@ def test_swarm_env_info_has_each_robots_reward():
         assert info["rewards"].tolist() == expect.tolist()
         assert total == pytest.approx(info["rewards"].sum(), abs=1e-12)
     assert not info["alive"][1] and info["rewards"][1] == 0.0  # failed at step 3
+
+
+@pytest.mark.parametrize("value", [True, "1"])
+def test_reward_numbers_are_strict(value):
+    from swarmphys.envs.rewards import Reward
+
+    with pytest.raises(ValueError, match="reward.progress.weight: Input should be a valid number"):
+        Reward({"progress": {"weight": value}})
+    assert Reward({"progress": {"weight": 2}}) is not None     # an int is a number
