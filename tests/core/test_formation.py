@@ -94,7 +94,7 @@ def test_separation_check_at_the_touching_limit(n):
 # Positions of the random formation, pinned (sha256 of the (count, 2) float64 array,
 # then the generator's next draw) from the all-pairs sampler of before the spatial
 # hash: the hash must keep every draw and every position, bit for bit. The dense
-# cases (100 in 2.35 × 2.35 m) reject most draws.
+# cases (100 in 2.35 × 2.35 m, 10,000 in 25 × 25 m) reject most draws.
 RANDOM_PINS = [
     (0, 1, 0.1, [[0, 0], [1, 1]], 0.0,
      "1ac5475d8a5e1a447bc7d0705d81919c9e5365966b0f8dacb1ed9b622dfe1afe", 0.5436249914654229),
