@@ -200,7 +200,7 @@ class _CellGrid:
     """A fine cell is dead when its farthest corner is within need · (1 − this) of a
     centre: far above the rounding of dx² + dy² (coordinates at most
     :data:`COVER_SCALE` · need from 0), so the exact test drops every draw in it."""
-    COVER_SCALE = 1e6
+    COVER_SCALE = 1e5
 
     def cover(self, kept: np.ndarray) -> None:
         """Start keeping :attr:`dead` (from the centres ``kept`` so far); nothing when
