@@ -525,3 +525,36 @@ def test_ints_are_numbers_and_exponents_are_floats_in_files(tmp_path):
     with pytest.raises(ScenarioError, match="communication.range: Input should be a valid "
                                             "number; found '1e3'"):
         load_scenario(path)
+
+
+def _number_schemas(schema, path=(), out=None):
+    """(path, type, strict) of every float and int schema inside a pydantic core schema."""
+    out = [] if out is None else out
+    if isinstance(schema, dict):
+        if schema.get("type") in ("float", "int"):
+            out.append((path, schema["type"], schema.get("strict", False)))
+        for k, v in schema.items():
+            _number_schemas(v, (*path, k), out)
+    elif isinstance(schema, list):
+        for i, v in enumerate(schema):
+            _number_schemas(v, (*path, i), out)
+    return out
+
+
+def test_every_number_of_the_scenario_and_its_built_in_parameters_is_strict():
+    """A key added later with a bare ``float`` or ``int`` would take ``true`` and "0.1"
+    again: every number schema of the scenario, of the built-in behaviors' and of the
+    built-in reward terms' parameters is strict (spec.scenario.Float / Int)."""
+    from swarmphys.envs.rewards import REWARDS
+    from swarmphys.spec.behaviors import registered_behaviors
+    from swarmphys.spec.scenario import Scenario
+
+    builtin = [e for e in registered_behaviors().values()
+               if e.fn.__module__ == "swarmphys.spec.behaviors"]
+    assert len(builtin) >= 3
+    models = [Scenario, *(e.params for e in builtin),
+              *(e.params for e in REWARDS.values() if e.fn.__module__ == "swarmphys.envs.rewards")]
+    for model in models:
+        found = _number_schemas(model.__pydantic_core_schema__)
+        assert found, model
+        assert [f for f in found if not f[2]] == [], model.__name__
