@@ -12,7 +12,14 @@ from typing import Any, Union
 import numpy as np
 from gymnasium.utils import seeding
 
-from swarmphys import Scenario, Simulation, Status, load_scenario, scenario_from_data
+from swarmphys import (
+    Scenario,
+    Simulation,
+    SimulationError,
+    Status,
+    load_scenario,
+    scenario_from_data,
+)
 from swarmphys.core.controller import Controller, clip_speed
 from swarmphys.core.drive import DriveParams, direct_commands
 from swarmphys.output.report import build_report, deterministic_part
@@ -416,8 +423,11 @@ class SwarmCore:
             cut = np.searchsorted(robots, self.start)
             for k, policy in enumerate(self.policies):
                 policy.act(command[cut[k]:cut[k + 1]], bad == -2)
-        sim.step()
-        began = sim.begin_step()
+        try:
+            sim.step()
+            began = sim.begin_step()
+        except SimulationError as e:  # a behavior's bad output, non-finite state: say where
+            raise SimulationError(f"{self.scenario.name}: {e}") from None
         episodes = events = per_robot = None
         if len(collisions.events) > n_events:
             episodes, events, per_robot = self._tally(robots, collisions.events[n_events:],

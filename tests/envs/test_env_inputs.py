@@ -232,3 +232,15 @@ def test_a_bad_reset_seed_names_the_scenario(seed):
     for make in (SwarmEnv, parallel_env):
         with pytest.raises(ValueError, match=r"small: seed: expected a whole number ≥ 0"):
             make(sc_small()).reset(seed=seed)
+
+
+def test_a_failing_step_names_the_scenario():
+    from swarmphys import SimulationError
+
+    env = parallel_env(sc_small(), residual=True)
+    env.reset(seed=1)
+    # the behaviors' sum (residual mode) turns non-finite: the Simulation stops the run
+    env.core.policy.base.command = lambda obs: np.full((len(obs.positions), 2), np.nan)
+    with pytest.raises(SimulationError, match=r"^small: step 1: robot 0: the controller "
+                                              r"commanded a non-finite velocity"):
+        env.step({a: np.zeros(2) for a in env.agents})
