@@ -3,9 +3,9 @@
 ``SwarmEnv("square9")`` with a spec (so ``check_env`` can remake it in every render
 mode); a ``/`` in a built-in's name becomes ``-`` (``swarmphys/paper-square9_kinematic-v0``,
 Gymnasium ids allow no ``/`` in a name). Keyword arguments of ``gym.make`` go to
-:class:`~swarmphys.envs.SwarmEnv`; ``gym.make_vec(id, num_envs=B,
+`SwarmEnv`; ``gym.make_vec(id, num_envs=B,
 vectorization_mode="vector_entry_point")`` gives a
-:class:`~swarmphys.envs.SwarmVectorEnv`."""
+`SwarmVectorEnv`."""
 
 from __future__ import annotations
 

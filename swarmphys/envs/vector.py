@@ -1,7 +1,7 @@
 """B worlds of one scenario as a Gymnasium vector environment (docs/guide/learning.md,
 "Vector environments").
 
-By default the B :class:`~swarmphys.envs.SwarmEnv` worlds are stepped in turn, in
+By default the B `SwarmEnv` worlds are stepped in turn, in
 this process, for kinematic and rigid contacts alike: it is Gymnasium's own
 ``SyncVectorEnv`` (so autoreset, infos and seeding are exactly Gymnasium's), with the
 environments' one action check on the whole batch. With ``workers=k`` the worlds are
@@ -50,9 +50,14 @@ class SwarmVectorEnv(SyncVectorEnv):
     Args:
         scenario: a Scenario, a path or a built-in name.
         num_envs: B, the number of worlds (≥ 1).
-        render_mode, max_steps, reward, observation, residual, action, render_size: as
-            for :class:`~swarmphys.envs.SwarmEnv` (``render()`` gives one frame per
-            world).
+        render_mode: as for [SwarmEnv][swarmphys.envs.SwarmEnv]; ``render()`` gives
+            one frame per world.
+        max_steps: overrides the scenario's ``max_steps``.
+        reward: as for [parallel_env][swarmphys.envs.parallel_env].
+        observation: observation term names; default ``learning.observation``.
+        residual: add the action to the behaviors' sum; default ``learning.residual``.
+        action: ``"velocity"`` or ``"drive"``, as for SwarmEnv.
+        render_size: (W, H) of ``render()``, px.
         autoreset_mode: an ``AutoresetMode`` or its value (``"NextStep"``, …).
         workers: None or 1: the worlds are stepped in this process; k ≥ 2: in k worker
             processes (spawned: a script that makes one needs an
@@ -127,7 +132,7 @@ class SwarmVectorEnv(SyncVectorEnv):
                 self._truncations.copy(), infos)
 
     def _pool_reset(self, seed, options):
-        """:meth:`reset` through the workers, as ``SyncVectorEnv.reset`` does in process."""
+        """``reset`` through the workers, as ``SyncVectorEnv.reset`` does in process."""
         seeds = [None] * self.num_envs if seed is None else \
             [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
         if len(seeds) != self.num_envs:
