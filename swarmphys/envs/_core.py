@@ -44,6 +44,12 @@ leaves some speeds a rounding error above it, and clipping those again would cha
 their bits, so a policy that passes the controller's commands could not reproduce a run."""
 
 
+HISTORY_LIMIT = 64 * 2**20
+"""Bytes of an episode's actions an environment keeps for copies (16 B per robot and
+step: 466,000 steps of square9's nine robots, 419 of 10,000 robots); beyond, the
+episode can no longer be copied (a clear TypeError), and memory stays bounded."""
+
+
 class PolicyController:
     """The controller the environment gives the Simulation for one group: the policy's
     target velocities (``action``, m/s, one row per active robot of the group), clipped
@@ -268,8 +274,12 @@ class SwarmCore:
                       "action": action}
         """What a copy is rebuilt from (:meth:`__getstate__`), with ``scenario``."""
         self._seed: int | None = None
-        self._history: list[np.ndarray] = []
-        """The episode's actions so far (checked, float64): a copy replays them."""
+        self._history: list[np.ndarray] | None = []
+        """The episode's actions so far (checked, float64): a copy replays them. None
+        once they outgrew :data:`HISTORY_LIMIT` (then the episode cannot be copied)."""
+        self._history_bytes = 0
+        self.record = True
+        """Keep the episode's actions for copies (a vector env's worlds do not)."""
         self.alive = np.arange(0)
         self.obs = np.zeros((0, self.layout.width), np.float32)
 
@@ -301,7 +311,7 @@ class SwarmCore:
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ValueError(f"seed: expected a whole number ≥ 0, found {seed!r}")
         self._seed = int(seed)
-        self._history = []
+        self._history, self._history_bytes = ([] if self.record else None), 0
         self.sim.reset(seed=self._seed)
         self._install_drive()
         self._episodes = sum(self.sim.collisions.episodes.values())
@@ -316,6 +326,14 @@ class SwarmCore:
         episode's seed, with the episode's actions so far replayed: the same state,
         bit for bit (same scenario + seed + actions = same numbers). A ``reward``
         function must be picklable (a lambda is not) for ``pickle``."""
+        if self._history is None:
+            if not self.record:
+                raise TypeError(f"{self.scenario.name}: a world of a SwarmVectorEnv keeps "
+                                "no record of its actions, so it cannot be copied")
+            raise TypeError(f"{self.scenario.name}: this episode cannot be copied: its "
+                            f"actions so far outgrew the {HISTORY_LIMIT // 2**20} MiB kept "
+                            "to replay them; copy the environment earlier in the episode "
+                            "or after reset()")
         return {"scenario": self.scenario, "init": self._init, "seed": self._seed,
                 "history": list(self._history)}
 
@@ -414,7 +432,11 @@ class SwarmCore:
         if bad >= 0:
             raise ValueError(f"{self.names[int(robots[bad])]}: action "
                              f"{tuple(a[bad].tolist())} is not finite")
-        self._history.append(a if checked else a.copy())
+        if self._history is not None:
+            self._history.append(a if checked else a.copy())
+            self._history_bytes += a.nbytes
+            if self._history_bytes > HISTORY_LIMIT:
+                self._history = None
         collisions = sim.collisions
         n_events = len(collisions.events)
         if len(self.policies) == 1:

@@ -85,7 +85,7 @@ class SwarmVectorEnv(SyncVectorEnv):
         make = functools.partial(SwarmEnv, sc, render_mode, None, reward,
                                  observation=observation, residual=residual, action=action,
                                  render_size=render_size)
-        super().__init__([make] * int(num_envs), autoreset_mode=autoreset_mode)
+        super().__init__([_unrecorded(make)] * int(num_envs), autoreset_mode=autoreset_mode)
         self.scenario = sc
         self.render_mode = render_mode
         n = sc.robot_count
@@ -96,7 +96,8 @@ class SwarmVectorEnv(SyncVectorEnv):
             for env in self.envs:  # the worlds live in the workers
                 env.close()
             self.envs = []
-            self._pool = _Pool(make, int(num_envs), int(workers), self.autoreset_mode)
+            self._pool = _Pool(_unrecorded(make), int(num_envs), int(workers),
+                               self.autoreset_mode)
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
         if seed is None and not self._seeded:
@@ -161,6 +162,18 @@ class SwarmVectorEnv(SyncVectorEnv):
         if self._pool is not None:
             self._pool.close()
         super().close_extras(**kwargs)
+
+
+def _unrecorded(make):
+    """``make`` of a world that keeps no record of its actions for copies (a vector
+    env's B worlds would keep B records; nothing copies them)."""
+    return functools.partial(_make_unrecorded, make)
+
+
+def _make_unrecorded(make):
+    env = make()
+    env.core.record = False
+    return env
 
 
 class _Pool:

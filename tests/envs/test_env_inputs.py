@@ -244,3 +244,21 @@ def test_a_failing_step_names_the_scenario():
     with pytest.raises(SimulationError, match=r"^small: step 1: robot 0: the controller "
                                               r"commanded a non-finite velocity"):
         env.step({a: np.zeros(2) for a in env.agents})
+
+
+def test_the_actions_kept_for_copies_are_bounded(monkeypatch):
+    import swarmphys.envs._core as core
+
+    monkeypatch.setattr(core, "HISTORY_LIMIT", 3 * 3 * 2 * 8)  # three steps of 3 robots
+    env = SwarmEnv(sc_small(max_steps=60))
+    env.reset(seed=1)
+    for _ in range(3):
+        env.step(np.zeros((3, 2)))
+    assert copy.deepcopy(env).sim.steps == 3  # within the bound: copied
+    env.step(np.zeros((3, 2)))
+    assert env.core._history is None  # the fourth step's actions went past it
+    with pytest.raises(TypeError, match=r"small: this episode cannot be copied: its actions "
+                                        r"so far outgrew"):
+        copy.deepcopy(env)
+    env.reset(seed=1)  # a new episode records again
+    assert copy.deepcopy(env).sim.steps == 0

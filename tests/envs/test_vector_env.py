@@ -225,3 +225,14 @@ def test_equals_gymnasiums_own_async_vector_env(workers):
     finally:
         ref.close()
         ours.close()
+
+
+def test_the_worlds_keep_no_record_for_copies():
+    import copy
+
+    venv = SwarmVectorEnv(sc_small(), num_envs=2)
+    venv.reset(seed=0)
+    venv.step(np.zeros((2, 3, 2)))
+    assert all(env.core._history is None for env in venv.envs)
+    with pytest.raises(TypeError, match="small: a world of a SwarmVectorEnv keeps no record"):
+        copy.deepcopy(venv.envs[0])
