@@ -27,10 +27,12 @@ def add_parser(sub) -> None:
     p.add_argument("--sensitivity", action="store_true",
                    help="also run the sensitivity sweeps (lidar range, top speed, crash "
                         "policy, avoidance gain) into DIR/sensitivity/")
-    p.add_argument("--model", choices=["kinematic", "rigid", "both"], default="rigid",
-                   help="contact model (physics.contacts) of every run: rigid (default), "
-                        "kinematic (the paper's own simulator's), or both: each into "
-                        "DIR/<model>/ and the tables and claims side by side in DIR")
+    p.add_argument("--model", choices=["kinematic", "rigid", "both"], default=None,
+                   help="contact model (physics.contacts) of every run: kinematic (the "
+                        "paper's own simulator's), rigid, or both: each into DIR/<model>/ "
+                        "and the tables and claims side by side in DIR (default: the "
+                        "scenario's own model; with --calibrated, both). An override this "
+                        "adds is printed and written in run.json")
     p.add_argument("--scenario", default=None, metavar="SCENARIO",
                    help="scenario file or built-in name (default: paper/square9)")
     p.add_argument("--calibrated", action="store_true",
@@ -43,8 +45,9 @@ def add_parser(sub) -> None:
                    help="w1 values instead of the grid's (e.g. for a small test)")
     p.add_argument("--w2", type=_values, default=None, metavar="V,V,...",
                    help="w2 values instead of the grid's")
-    p.add_argument("--seeds", type=int, default=None, metavar="N",
-                   help="seeds per grid point (default 3)")
+    p.add_argument("--seeds", default=None, metavar="N|A-B",
+                   help="seeds per grid point: a count N from the scenario's seed on "
+                        "(default 3), or a range A-B (e.g. 4-8: fresh seeds)")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="worker processes (default: all cores)")
     p.add_argument("--resume", action="store_true",
@@ -72,7 +75,8 @@ def run(args) -> int:
         from ..experiments.reproduce.claims import check_claims, verdicts_text
     except ImportError as e:
         raise missing_extra("reproduce", "matplotlib", "reproduce", e) from None
-    models = pipeline.MODELS if args.model == "both" else (None,)
+    model = args.model or ("both" if args.calibrated else None)
+    models = pipeline.MODELS if model == "both" else (None,)
     folders = [os.path.join(args.out, m) if m else args.out for m in models]
     if args.check:
         for model, folder in zip(models, folders):
@@ -81,18 +85,19 @@ def run(args) -> int:
             _check(pipeline, folder, f"swarmphys reproduce --out {args.out}"
                                      + (" --model both" if model else ""))
         return 0
-    check_at_least(("--seeds", args.seeds, 1), ("--jobs", args.jobs, 1))
+    first_seed, seeds = pipeline.parse_seeds(args.seeds)
+    check_at_least(("--jobs", args.jobs, 1))
     check_folder(args.out, "--out")
     if args.calibrated and args.scenario:
         raise UsageError("--calibrated and --scenario: give one (--calibrated picks each "
                          "contact model's fitted scenario)")
     scenarios = dict(pipeline.CALIBRATED) if args.calibrated else None
-    if scenarios and args.model != "both":
-        scenario = scenarios[args.model]
+    if scenarios and model != "both":
+        scenario = scenarios[model]
     else:
         scenario = args.scenario or pipeline.PAPER_SCENARIO
     check_distinct({f"--out {args.out}:": os.path.join(args.out, name)
-                    for name in pipeline.output_names(args.sensitivity, args.model)},
+                    for name in pipeline.output_names(args.sensitivity, model)},
                    {f"--scenario {s}": scenario_file(s)
                     for s in (scenarios.values() if scenarios else [scenario])})
     from ..spec.loading import load_scenario
@@ -101,16 +106,24 @@ def run(args) -> int:
         load_scenario(s, args.overrides)  # bad scenario or --set: exit 2 before any run
     from ..experiments.sweep import SweepFailed
 
-    grid = dict(quick=args.quick, w1s=args.w1, w2s=args.w2, seeds=args.seeds,
-                scenario=scenario, jobs=args.jobs, progress=not args.quiet, resume=args.resume)
+    for m in pipeline.MODELS if model == "both" else [model]:
+        mine = scenarios[m] if scenarios and m else scenario
+        added = pipeline.added_overrides(mine, args.overrides, m)
+        if added:
+            print(f"reproduce: --model {m} adds {' '.join(added)} to {mine} (its own model "
+                  f"is another; written in run.json as added_overrides)")
+    grid = dict(quick=args.quick, w1s=args.w1, w2s=args.w2, seeds=seeds,
+                first_seed=first_seed, scenario=scenario, jobs=args.jobs,
+                progress=not args.quiet, resume=args.resume)
     try:
-        if args.model == "both":
+        if model == "both":
             meta = pipeline.reproduce_models(args.out, overrides=args.overrides,
                                              scenarios=scenarios, **grid)
             runs = sum(m["runs"] for m in meta["per_model"].values())
         else:
-            meta = pipeline.reproduce(args.out, overrides=pipeline.model_overrides(
-                scenario, args.overrides, args.model), **grid)
+            meta = pipeline.reproduce(
+                args.out, overrides=pipeline.model_overrides(scenario, args.overrides, model),
+                added=pipeline.added_overrides(scenario, args.overrides, model), **grid)
             runs = meta["runs"]
     except SweepFailed as e:
         print(f"reproduce: {e}; no tables or figures were written. Once the cause is fixed, "
@@ -121,8 +134,9 @@ def run(args) -> int:
         if args.sensitivity:
             print(pipeline.sensitivity(
                 folder, scenario=scenarios[model] if scenarios and model else scenario,
-                overrides=pipeline.model_overrides(scenario, args.overrides,
-                                                   model or args.model),
+                overrides=pipeline.model_overrides(
+                    scenarios[model] if scenarios and model else scenario, args.overrides,
+                    model),
                 jobs=args.jobs, progress=not args.quiet, resume=args.resume))
         if model:
             print(f"contact model {model}:")

@@ -136,15 +136,46 @@ def full_grid() -> tuple[list[float], list[float]]:
 
 def run_grid(out_csv: str, w1s, w2s, *, seeds: int, scenario: str = PAPER_SCENARIO,
              overrides=(), jobs: int | None = None, progress: bool = True,
-             resume: bool = False) -> float:
+             resume: bool = False, first_seed: int | None = None) -> float:
     """Run the (w1, w2) grid into ``out_csv`` with :func:`swarmphys.experiments.sweep.run_sweep`
-    (``resume``: run only what the file lacks); returns the wall time, s."""
+    (``resume``: run only what the file lacks; ``first_seed``: default the scenario's
+    seed); returns the wall time, s."""
     from ..sweep import run_sweep
 
     t0 = time.perf_counter()
     run_sweep(scenario, {W1: list(w1s), W2: list(w2s)}, seeds=seeds, overrides=list(overrides),
-              jobs=jobs, out=out_csv, progress=progress, resume=resume)
+              jobs=jobs, out=out_csv, progress=progress, resume=resume, seed=first_seed)
     return time.perf_counter() - t0
+
+
+def parse_seeds(text: str | int | None) -> tuple[int | None, int | None]:
+    """``reproduce --seeds``: a count ``N`` (N seeds from the scenario's seed on) or an
+    inclusive range ``A-B`` (seeds A … B, SPEC §5) → (first seed or None, count); None
+    gives (None, None), the default. Anything else is a one-line :class:`UsageError`."""
+    if text is None:
+        return None, None
+    text = str(text).strip()
+    first, dash, last = text.partition("-")
+    try:
+        if not dash:
+            count = int(first)
+            if count < 1:
+                raise UsageError(f"--seeds {text}: expected at least 1")
+            return None, count
+        lo, hi = int(first), int(last)
+    except ValueError:
+        raise UsageError(f"--seeds {text}: expected a count N (e.g. 3) or a range of seeds "
+                         "A-B (e.g. 4-8)") from None
+    if lo > hi:
+        raise UsageError(f"--seeds {text}: the range runs down; expected A-B with A ≤ B "
+                         f"(e.g. {hi}-{lo})")
+    return lo, hi - lo + 1
+
+
+def added_overrides(scenario: str, overrides=(), model: str | None = None) -> list[str]:
+    """The overrides :func:`model_overrides` adds to the user's (printed by ``reproduce``
+    and written in run.json as ``added_overrides``)."""
+    return model_overrides(scenario, overrides, model)[len(list(overrides)):]
 
 
 def model_overrides(scenario: str, overrides=(), model: str | None = None) -> list[str]:
@@ -159,10 +190,12 @@ def model_overrides(scenario: str, overrides=(), model: str | None = None) -> li
 
 def reproduce(out: str | os.PathLike, *, quick: bool = True, w1s=None, w2s=None,
               seeds: int | None = None, scenario: str = PAPER_SCENARIO, overrides=(),
-              jobs: int | None = None, progress: bool = True,
-              resume: bool = False) -> dict[str, Any]:
+              jobs: int | None = None, progress: bool = True, resume: bool = False,
+              first_seed: int | None = None, added: list[str] | tuple = ()) -> dict[str, Any]:
     """Run the experiment and write every output into ``out``; returns run.json's data.
-    ``resume``: continue an interrupted ``out/results.csv`` instead of refusing it."""
+    ``resume``: continue an interrupted ``out/results.csv`` instead of refusing it.
+    ``first_seed``: the first seed (default the scenario's); ``added``: the overrides of
+    ``overrides`` that ``reproduce`` itself added (run.json's ``added_overrides``)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if w1s is None or w2s is None:
@@ -171,10 +204,11 @@ def reproduce(out: str | os.PathLike, *, quick: bool = True, w1s=None, w2s=None,
     seeds = seeds or (QUICK_SEEDS if quick else FULL_SEEDS)
     csv_path = str(out / "results.csv")
     wall = run_grid(csv_path, w1s, w2s, seeds=seeds, scenario=scenario, overrides=overrides,
-                    jobs=jobs, progress=progress, resume=resume)
+                    jobs=jobs, progress=progress, resume=resume, first_seed=first_seed)
     df = read_results(csv_path)
     meta = {"scenario": os.path.relpath(scenario) if os.path.isabs(scenario) else scenario,
-            "overrides": list(overrides), "w1": [float(v) for v in w1s],
+            "overrides": list(overrides), "added_overrides": list(added),
+            "w1": [float(v) for v in w1s],
             "w2": [float(v) for v in w2s], "seeds": sorted(int(s) for s in df["seed"].unique()),
             "runs": int(len(df)), "jobs": jobs or os.cpu_count(), "wall_time_s": round(wall, 1),
             "cpu_time_s": round(float(df["wall_time_s"].sum()), 1),
@@ -220,6 +254,7 @@ def reproduce_models(out: str | os.PathLike, *, models=MODELS, scenario: str = P
         mine = scenarios[model] if scenarios else scenario
         metas[model] = reproduce(out / model, scenario=mine,
                                  overrides=model_overrides(mine, overrides, model),
+                                 added=added_overrides(mine, overrides, model),
                                  progress=progress, **kwargs)
         dfs[model] = read_results(out / model / "results.csv")
     named = list(dict.fromkeys(metas[m]["scenario"] for m in models))

@@ -210,8 +210,9 @@ def test_model_rigid_on_the_rigid_paper_adds_no_override():
 
 
 def test_calibrated_gives_each_model_its_fitted_scenario(tmp_path):
+    """``--calibrated`` without ``--model`` runs both models, each its own fitted file."""
     both, alone = tmp_path / "both", tmp_path / "alone"
-    assert main(["reproduce", "--out", str(both), "--calibrated", "--model", "both", *GRID]) == 0
+    assert main(["reproduce", "--out", str(both), "--calibrated", *GRID]) == 0
     for model in pipeline.MODELS:
         assert main(["reproduce", "--out", str(alone / model), "--scenario",
                      f"paper/calibrated_{model}", "--model", model, *GRID]) == 0
@@ -219,6 +220,7 @@ def test_calibrated_gives_each_model_its_fitted_scenario(tmp_path):
         meta = json.loads((both / model / "run.json").read_text())
         assert meta["scenario"] == f"paper/calibrated_{model}"
         assert meta["overrides"] == ["max_steps=260"]   # the fitted file has its own model
+        assert meta["added_overrides"] == []
     top = json.loads((both / "run.json").read_text())
     assert top["scenario"] == "paper/calibrated_kinematic and paper/calibrated_rigid"
 
@@ -241,4 +243,51 @@ def test_zero_jobs_or_seeds_are_refused_before_anything_is_written(tmp_path, cli
     out = tmp_path / ("results.csv" if command[0] == "sweep" else "repro")
     code, _, err = cli(*command, option, "0", "--out", out)
     assert code == 2 and f"{option} 0: expected at least 1" in err
+    assert err.count("\n") == 1 and not out.exists()
+
+
+def test_a_named_scenario_without_model_runs_its_own_contact_model(tmp_path, capsys):
+    """``--scenario paper/calibrated_kinematic`` with no ``--model`` runs kinematic
+    contacts: no override is added, and the runs are those of ``--model kinematic``."""
+    from swarmphys import load_scenario
+
+    own, kin, rigid = tmp_path / "own", tmp_path / "kin", tmp_path / "rigid"
+    scenario = "paper/calibrated_kinematic"
+    assert load_scenario(scenario).physics.contacts == "kinematic"
+    assert main(["reproduce", "--out", str(own), "--scenario", scenario, *GRID]) == 0
+    assert "adds" not in capsys.readouterr().out
+    meta = json.loads((own / "run.json").read_text())
+    assert meta["overrides"] == ["max_steps=260"] and meta["added_overrides"] == []
+    assert meta["scenario_hash"] == load_scenario(scenario, ["max_steps=260"]).digest()
+    assert main(["reproduce", "--out", str(kin), "--scenario", scenario, "--model",
+                 "kinematic", *GRID]) == 0
+    pd.testing.assert_frame_equal(_csv(own)[SAME], _csv(kin)[SAME])
+    # an override reproduce adds is printed and written in run.json
+    assert main(["reproduce", "--out", str(rigid), "--scenario", scenario, "--model", "rigid",
+                 *GRID]) == 0
+    out = capsys.readouterr().out
+    assert f"--model rigid adds physics.contacts=rigid to {scenario}" in out
+    meta = json.loads((rigid / "run.json").read_text())
+    assert meta["added_overrides"] == ["physics.contacts=rigid"]
+    assert meta["overrides"] == ["max_steps=260", "physics.contacts=rigid"]
+    assert not _csv(own)[SAME].equals(_csv(rigid)[SAME])
+
+
+def test_seeds_takes_a_range(tmp_path):
+    out = tmp_path / "fresh"
+    assert main(["reproduce", "--out", str(out), "--w1", "9.5", "--w2", "2", "--seeds", "4-6",
+                 "--set", "max_steps=60", "--jobs", "1", "--quiet"]) == 0
+    assert sorted(pd.read_csv(out / "results.csv")["seed"]) == [4, 5, 6]
+    assert json.loads((out / "run.json").read_text())["seeds"] == [4, 5, 6]
+
+
+@pytest.mark.parametrize("text, says", [
+    ("6-4", "the range runs down"), ("0", "expected at least 1"),
+    ("x", "expected a count N"), ("4-", "expected a count N"), ("4-5-6", "expected a count N"),
+    ("1.5", "expected a count N")])
+def test_bad_seeds_are_one_line_exit_2(tmp_path, cli, text, says):
+    out = tmp_path / "repro"
+    code, _, err = cli("reproduce", "--w1", "0.5", "--w2", "0.3", "--quiet", "--seeds", text,
+                       "--out", out)
+    assert code == 2 and f"--seeds {text}: " in err and says in err
     assert err.count("\n") == 1 and not out.exists()
