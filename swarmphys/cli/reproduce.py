@@ -23,7 +23,8 @@ def add_parser(sub) -> None:
     p.add_argument("--out", default="reproduction", metavar="DIR",
                    help="output folder (default: reproduction)")
     p.add_argument("--check", action="store_true",
-                   help="only check the claims on DIR/results.csv (no runs) and print them")
+                   help="only check the claims and the scoring rule on DIR/results.csv (no "
+                        "runs) and print them; with --seeds, on those seeds only")
     p.add_argument("--sensitivity", action="store_true",
                    help="also run the sensitivity sweeps (lidar range, top speed, crash "
                         "policy, avoidance gain) into DIR/sensitivity/")
@@ -83,7 +84,7 @@ def run(args) -> int:
             if model:
                 print(f"contact model {model}:")
             _check(pipeline, folder, f"swarmphys reproduce --out {args.out}"
-                                     + (" --model both" if model else ""))
+                                     + (" --model both" if model else ""), args.seeds)
         return 0
     first_seed, seeds = pipeline.parse_seeds(args.seeds)
     check_at_least(("--jobs", args.jobs, 1))
@@ -140,12 +141,13 @@ def run(args) -> int:
                 jobs=args.jobs, progress=not args.quiet, resume=args.resume))
         if model:
             print(f"contact model {model}:")
-        print(verdicts_text(check_claims(pipeline.read_results(
-            os.path.join(folder, "results.csv")))))
+        df = pipeline.read_results(os.path.join(folder, "results.csv"))
+        print(verdicts_text(check_claims(df)))
+        print(pipeline.score_text(df))
     return 0
 
 
-def _check(pipeline, folder: str, command: str) -> None:
+def _check(pipeline, folder: str, command: str, seeds: str | None = None) -> None:
     from ..experiments.reproduce.claims import check_claims, verdicts_text
     from ..experiments.results import failed_count, ok_rows, read_results
 
@@ -157,4 +159,6 @@ def _check(pipeline, folder: str, command: str) -> None:
     if failed_count(df):
         print(f"note: {failed_count(df)} failed runs (status=error) in {csv_path} are "
               "left out; `swarmphys reproduce --resume` runs them again", file=sys.stderr)
-    print(verdicts_text(check_claims(ok_rows(df))))
+    df = pipeline.select_seeds(ok_rows(df), seeds, csv_path)
+    print(verdicts_text(check_claims(df)))
+    print(pipeline.score_text(df))

@@ -85,7 +85,8 @@ def output_names(sensitivity: bool = False, model: str | None = None) -> list[st
                              for n in output_names(sensitivity)]
 
     names = ["results.csv", "table1.md", "table2.md", "claims.md", "claims.json", "run.json",
-             "README.md", "heatmap_arrived.png", "heatmap_steps.png", "collisions.png"]
+             "score.json", "README.md", "heatmap_arrived.png", "heatmap_steps.png",
+             "collisions.png"]
     names += [f"figure{spec.number}.png" for spec in FIGURES]
     if sensitivity:
         names.append(os.path.join("sensitivity", "sensitivity.md"))
@@ -235,7 +236,58 @@ def write_outputs(df: pd.DataFrame, out: str | os.PathLike, meta: dict[str, Any]
         [{**asdict(v), "verdict": v.label, "seeds_holding": v.seeds_holding}
          for v in verdicts], indent=2, default=_json_default) + "\n")
     _write_text(out / "run.json", json.dumps(meta, indent=2) + "\n")
+    scored = score_of(df)
+    _write_text(out / "score.json", json.dumps(_plain(scored), indent=2) + "\n")
     _write_text(out / "README.md", summary_page(meta, tables, claims_md, list(figures)))
+
+
+def score_of(df: pd.DataFrame) -> dict[str, Any] | None:
+    """:func:`.scoring.score` of the runs, or None when none is at a cell the paper knows."""
+    from .scoring import known_runs, score
+
+    try:
+        known_runs(df)
+    except UsageError:
+        return None
+    return score(df)
+
+
+def score_text(df: pd.DataFrame) -> str:
+    """The scoring rule's block for the terminal (``reproduce``, ``--check``)."""
+    from .scoring import score_text as text
+
+    scored = score_of(df)
+    return text(scored) if scored else "score: no run is at a cell the paper's tables know"
+
+
+def select_seeds(df: pd.DataFrame, text: str | None, path: str) -> pd.DataFrame:
+    """``--check --seeds``: a range A-B keeps those seeds (each must be in the file), a
+    count N the file's first N seeds; None keeps all."""
+    from .scoring import select_seeds as select
+
+    first, count = parse_seeds(text)
+    if count is None:
+        return df
+    have = sorted(int(s) for s in df["seed"].unique())
+    if first is None:
+        if count > len(have):
+            raise UsageError(f"--seeds {text}: {path} has {len(have)} seed(s), "
+                             f"{', '.join(map(str, have))}")
+        return df[df["seed"].isin(have[:count])]
+    return select(df, list(range(first, first + count)), path)
+
+
+def _plain(x):
+    """JSON-able data: NaN → None, numpy scalars → Python, tuples → lists."""
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if hasattr(x, "item"):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
 
 
 def reproduce_models(out: str | os.PathLike, *, models=MODELS, scenario: str = PAPER_SCENARIO,

@@ -291,3 +291,18 @@ def test_bad_seeds_are_one_line_exit_2(tmp_path, cli, text, says):
                        "--out", out)
     assert code == 2 and f"--seeds {text}: " in err and says in err
     assert err.count("\n") == 1 and not out.exists()
+
+
+def test_runs_and_check_print_the_score_and_write_it(tiny, cli):
+    """The scoring rule is printed for any results file (``--check`` included) and
+    written into score.json; ``--check --seeds`` scores those seeds only."""
+    scored = json.loads((tiny / "score.json").read_text())
+    # (0.5, 0.3), (0.5, 2) and (4, 2) are cells the paper knows (zeros); (4, 0.3) is not
+    assert scored["cells"] == 3 and scored["listed"] == 0 and scored["seeds"] == [1, 2]
+    code, out, _ = cli("reproduce", "--check", "--out", tiny)
+    assert code == 0 and "score over 3 known cells (0 listed), seeds 1,2, 6 runs" in out
+    assert f"log-likelihood of the paper's table: {scored['ll']:.1f}" in out
+    code, out, _ = cli("reproduce", "--check", "--out", tiny, "--seeds", "2-2")
+    assert code == 0 and "seeds 2, 3 runs" in out
+    code, _, err = cli("reproduce", "--check", "--out", tiny, "--seeds", "2-4")
+    assert code == 2 and "no run of seed(s) 3, 4" in err and err.count("\n") == 1
