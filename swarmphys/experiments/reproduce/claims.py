@@ -5,7 +5,9 @@ of :mod:`.paper`, ``seed`` and the :func:`swarmphys.output.report.flat_metrics`
 columns) and returns a :class:`Outcome`: whether the claim holds, the number
 that decides it, and a sentence saying so. :func:`check_claims` runs every
 check on all runs together and on each seed alone, so a verdict comes with its
-spread over seeds.
+spread over seeds: per-seed verdicts come first (the paper's tables are one
+run per cell, so a claim is a statement about one draw), the pooled verdict beside
+them. Each check quotes the paper's sentence it tests (:data:`PAPER`).
 
 The thresholds that turn the paper's words into tests ("strongly", "about
 2.5 ×", "weakly") are constants here, documented in ``docs/guide/reproduction.md``.
@@ -31,13 +33,20 @@ W2_CUTOFF = 2.7
 W2_CUTOFF_TOLERANCE = 0.1
 """Claim 2: "none arrive above w2 ≈ 2.7" is tested on runs with w2 > 2.7 + 0.1."""
 RATIO = 2.5
-RATIO_TOLERANCE = 0.2
-"""Claim 3: "about 2.5 ×" accepts w1 ≥ (1 − 0.2) · 2.5 · w2 = 2 · w2."""
-RATIO_VIOLATIONS = 0.05
-"""Claim 3: at most this fraction of the runs with an arrival may lie below the ratio."""
+RATIO_MARGIN = 0.1
+"""Claim 3: no arrival in any run with w1 < 2.5 · w2 − 0.1 (one grid step of w1 below
+the line; the paper's own smallest ratio with an arrival is 2.67), with no share of
+exceptions."""
 PLATEAU = 0.75
-"""Claim 4: a curve "stays" at its maximum when its value at the largest w1 is
-at least this fraction of the maximum."""
+"""Claim 4: a smoothed curve "keeps" its maximum when its value at the largest w1 is
+at least this fraction of the smoothed maximum."""
+SMOOTH = 0.5
+"""Claim 4: the curves are smoothed by a running mean over w1 ± this (a window of 11
+cells on the paper's 0.1 grid), so that one noisy cell mean neither makes nor breaks
+the maximum."""
+SMALL_W2_CURVE = 0.2
+"""Claim 4: "especially with a small target speed weight": one of the curves that
+keep their maximum must have w2 ≤ this."""
 W1_MIN = 0.3
 """Claim 5: no arrival for w1 below this."""
 WEAK_CV = 0.25
@@ -47,8 +56,16 @@ SMALL_W2 = 0.3
 LARGE_W2 = 1.0
 """Claim 6: "small" w2 is ≤ 0.3; the "weak" dependence is tested at w2 ≥ 1."""
 GROW_RHO = 0.2
-"""Claim 7: robot–robot collision episodes grow with a weight when their
-Spearman ρ with it is at least this."""
+"""Claim 7: contacts between moving robots grow "as both weights increase" when the
+median over the lines of constant w1/w2 of their Spearman ρ with the weights' scale is
+at least this."""
+MOVING = "robot_robot_moving_episodes"
+"""Claim 7's column: robot–robot episodes whose two robots were both moving (neither
+had crashed before it). The results of ``reproduce`` today hold only
+``robot_robot_episodes``, moving and wrecks together; without this column claim 7 is
+not testable (docs/guide/reproduction.md, "The claims, as the paper words them")."""
+LINE_CELLS = 3
+"""Claim 7: a line of constant w1/w2 counts when it has this many cells."""
 FIGURE_8_W2 = (0.1, 0.2, 1.0, 1.5)
 
 CLAIMS = {
@@ -61,6 +78,34 @@ CLAIMS = {
     7: "Collisions between robots grow as both weights grow.",
 }
 """The claims of the paper's §5–6, in its order."""
+
+PAPER = {
+    1: "The number of steps of reaching a goal depends very strongly on the weight of the "
+       "speed of reaching the goal. By increasing the value of this weight the robots reach "
+       "the goal faster.",
+    2: "For a value w2 > 2.7 the robots do not reach the target at all. / The number of "
+       "robots reaching the goal decreases as the weight of the speed of reaching the goal "
+       "increases.",
+    3: "For at least one robot to reach the goal, the collision avoidance speed weight must "
+       "be at least two and a half times the goal achievement speed weight.",
+    4: "As the collision avoidance speed weight increases, the number of robots reaching "
+       "the target increases to a maximum and in many cases (especially with a small target "
+       "speed weight) keeps this position (Figure 8)",
+    5: "for a value less than 0.3 the robots do not reach the target at all.",
+    6: "The number of steps to reach the goal does not depend as much on the collision "
+       "avoidance speed weight, only in some cases (especially when the goal speed weight "
+       "is small) the robots can go around the obstacle for a long time (Figure 9).",
+    7: "But as both weights increase, the robots start colliding with each other due to "
+       "the low sensitivity of the lidar.",
+}
+"""The paper's own sentence behind each claim (§5 and the conclusion, quoted)."""
+
+BY_CONSTRUCTION = {
+    1: "true by construction: the goal term's speed is w2 × the goal speed, so the trip's "
+       "steps fall as 1/w2 until the top speed clips it; the check can fail only through "
+       "a clip or crashes",
+}
+"""Claims the model makes true whatever its values: said beside the verdict."""
 
 
 @dataclass(frozen=True)
@@ -98,6 +143,16 @@ class Verdict:
     @property
     def label(self) -> str:
         return verdict_label(self.overall.holds)
+
+    @property
+    def note(self) -> str:
+        """Why a claim cannot fail (:data:`BY_CONSTRUCTION`), or empty."""
+        return BY_CONSTRUCTION.get(self.number, "")
+
+    @property
+    def seeds_label(self) -> str:
+        """``3/5 seeds`` (per-seed verdicts), or ``1 seed`` when only one ran."""
+        return f"{self.seeds_holding}/{len(self.per_seed)} seeds" if self.per_seed else "1 seed"
 
 
 def verdict_label(holds: bool | None) -> str:
@@ -163,38 +218,52 @@ def claim_2(df: pd.DataFrame) -> Outcome:
 
 
 def claim_3(df: pd.DataFrame) -> Outcome:
-    """Fraction of the runs with an arrival that have w1 < 0.8 · 2.5 · w2."""
+    """PAPER[3]: no run with an arrival below the line w1 = 2.5 · w2 − 0.1, no
+    exceptions. The number: the runs with an arrival below it."""
     arrived = df[df["arrived"] > 0]
     if arrived.empty:
         return Outcome(None, math.nan, "no run had an arrival")
+    below = arrived[arrived[W1] < RATIO * arrived[W2] - RATIO_MARGIN - 1e-9]
     ratio = arrived[W1] / arrived[W2]
-    limit = (1 - RATIO_TOLERANCE) * RATIO
-    bad = float(np.mean(ratio < limit))
-    return Outcome(bad <= RATIO_VIOLATIONS, bad,
-                   f"{bad:.0%} of {len(arrived)} runs with an arrival have w1/w2 < {limit:g} "
-                   f"(allowed ≤ {RATIO_VIOLATIONS:.0%}); smallest w1/w2 with an arrival: "
-                   f"{ratio.min():.2g}")
+    low = below[W1] / below[W2]
+    return Outcome(below.empty, float(len(below)),
+                   f"{len(below)} of {len(arrived)} runs with an arrival have w1 < "
+                   f"{RATIO:g} · w2 − {RATIO_MARGIN:g} (none allowed)"
+                   + (f", in {below.groupby([W1, W2]).ngroups} cells, lowest w1/w2 "
+                      f"{low.min():.2g}" if len(below) else "")
+                   + f"; smallest w1/w2 with an arrival: {ratio.min():.2g} (paper 2.67)")
+
+
+def smoothed(w1: np.ndarray, y: np.ndarray, half_width: float = SMOOTH) -> np.ndarray:
+    """Running mean of ``y`` over the points with |w1 − w1_i| ≤ ``half_width``."""
+    w1, y = np.asarray(w1, float), np.asarray(y, float)
+    near = np.abs(w1[:, None] - w1[None, :]) <= half_width + 1e-9
+    return (near * y[None, :]).sum(axis=1) / near.sum(axis=1)
 
 
 def claim_4(df: pd.DataFrame) -> Outcome:
-    """For each Figure 8 series (w2 = 0.1, 0.2, 1, 1.5 where present): mean
-    arrivals vs w1 rise above their value at the smallest w1 and end at
-    ≥ PLATEAU × their maximum. The number is the fraction of series that do."""
+    """PAPER[4], on the Figure 8 curves (w2 = 0.1, 0.2, 1, 1.5 where present), each the
+    cell means over w1 smoothed by :func:`smoothed`: a curve rises above its start and
+    ends at ≥ PLATEAU × its smoothed maximum. Holds when at least half of the curves
+    do, one of them at w2 ≤ SMALL_W2_CURVE. The number: the fraction that do."""
     cells = _cells(df, "arrived")
-    results = []
+    results: dict[float, bool] = {}
     for w2 in FIGURE_8_W2:
-        s = cells[np.isclose(cells[W2], w2)].sort_values(W1)["arrived"].to_numpy()
-        if len(s) < 3:
+        c = cells[np.isclose(cells[W2], w2)].sort_values(W1)
+        if len(c) < 3:
             continue
+        s = smoothed(c[W1].to_numpy(), c["arrived"].to_numpy())
         peak = s.max()
-        results.append(bool(peak > s[0] and peak > 0 and s[-1] >= PLATEAU * peak))
+        results[w2] = bool(peak > s[0] and peak > 0 and s[-1] >= PLATEAU * peak)
     if not results:
         return Outcome(None, math.nan, "no Figure 8 series with 3 or more w1 values")
-    frac = float(np.mean(results))
-    return Outcome(frac > 0.5, frac,
-                   f"{sum(results)} of {len(results)} curves (w2 = "
-                   f"{', '.join(f'{w:g}' for w in FIGURE_8_W2)}) rise to a maximum and end at "
-                   f"≥ {PLATEAU:.0%} of it")
+    frac = float(np.mean(list(results.values())))
+    small = any(ok for w2, ok in results.items() if w2 <= SMALL_W2_CURVE + 1e-9)
+    keep = [f"{w:g}" for w, ok in results.items() if ok]
+    return Outcome(frac >= 0.5 and small, frac,
+                   f"{len(keep)} of {len(results)} curves (smoothed over w1 ± {SMOOTH:g}) rise "
+                   f"to a maximum and end at ≥ {PLATEAU:.0%} of it: w2 = "
+                   f"{', '.join(keep) or 'none'} (needs half, one at w2 ≤ {SMALL_W2_CURVE:g})")
 
 
 def claim_5(df: pd.DataFrame) -> Outcome:
@@ -231,16 +300,71 @@ def claim_6(df: pd.DataFrame) -> Outcome:
 
 
 def claim_7(df: pd.DataFrame) -> Outcome:
-    """Spearman ρ of robot–robot collision episodes with w1 and with w2 (per run);
-    the number is the smaller of the two."""
-    rr = df["robot_robot_episodes"]
-    r1, r2 = _rho(df[W1], rr), _rho(df[W2], rr)
-    if math.isnan(r1) or math.isnan(r2):
-        return Outcome(None, math.nan, "robot–robot collisions do not vary, or too few runs")
-    lo = min(r1, r2)
-    return Outcome(lo >= GROW_RHO, lo,
-                   f"Spearman ρ(w1, robot–robot episodes) = {r1:.2f}, ρ(w2, …) = {r2:.2f} "
-                   f"(both must be ≥ {GROW_RHO}); mean {rr.mean():.2f} episodes per run")
+    """PAPER[7], along the lines of constant w1/w2 ("as both weights increase"): per
+    line with LINE_CELLS or more cells, Spearman ρ between w2 (the weights' scale on
+    the line) and the episodes between two *moving* robots (:data:`MOVING`); holds when
+    the median ρ over lines is ≥ GROW_RHO. Episodes with a wreck (the rest of
+    ``robot_robot_episodes``) are counted beside. The number: the median ρ (moving)."""
+    if MOVING not in df.columns:
+        all_rho = _line_rho(df, df["robot_robot_episodes"])
+        return Outcome(None, math.nan,
+                       f"not testable: the results lack {MOVING} (robot–robot episodes "
+                       "between moving robots; today's results count wrecks with them); "
+                       f"on all robot–robot episodes the median ρ along w1/w2 lines is "
+                       f"{_num(all_rho[0])} over {all_rho[1]} lines")
+    moving = pd.to_numeric(df[MOVING], errors="coerce")
+    wrecks = pd.to_numeric(df["robot_robot_episodes"], errors="coerce") - moving
+    rho, lines = _line_rho(df, moving)
+    wreck_rho, _ = _line_rho(df, wrecks)
+    if math.isnan(rho):
+        return Outcome(None, math.nan, f"no line of constant w1/w2 with {LINE_CELLS}+ cells "
+                                       "on which moving-robot contacts vary")
+    return Outcome(rho >= GROW_RHO, rho,
+                   f"median over {lines} lines of constant w1/w2 of ρ(w2, moving–moving "
+                   f"episodes) = {rho:.2f} (threshold ≥ {GROW_RHO}); with a wreck: "
+                   f"{_num(wreck_rho)}; mean per run {moving.mean():.2f} moving, "
+                   f"{wrecks.mean():.2f} with a wreck")
+
+
+def moving_episodes(events: pd.DataFrame) -> dict[str, int]:
+    """Robot–robot episodes of one run's events table (``run --events``: ``step``,
+    ``category``, ``robot``, ``other``, ``episode``, ``crash``) split into those between
+    two moving robots and those with a wreck: a robot is a wreck from the step after its
+    first crash event on (a contact that crashes both is still between moving robots).
+    What :data:`MOVING` would hold; the sweep's results rows do not keep events."""
+    crashed: dict[int, int] = {}
+    for e in events[events["crash"].astype(bool)].itertuples(index=False):
+        for r in _robots(e):
+            crashed[r] = min(crashed.get(r, e.step), e.step)
+    rr = events[events["category"] == "robot_robot"].sort_values("step")
+    first = rr.drop_duplicates("episode")
+    moving = sum(all(crashed.get(r, math.inf) >= e.step for r in _robots(e))
+                 for e in first.itertuples(index=False))
+    return {"moving": int(moving), "with_wreck": int(len(first) - moving)}
+
+
+def _robots(e) -> list[int]:
+    other = str(e.other)
+    return [int(e.robot)] + ([int(other.split(":")[1])] if other.startswith("robot:") else [])
+
+
+def _line_rho(df: pd.DataFrame, y: pd.Series) -> tuple[float, int]:
+    """Median over lines of constant w1/w2 (LINE_CELLS+ cells) of ρ(w2, y), and the
+    lines that gave a ρ."""
+    key = (df[W1] / df[W2]).round(6)
+    rhos = []
+    for _, idx in df.groupby(key).groups.items():
+        line = df.loc[idx]
+        if line.groupby([W1, W2]).ngroups < LINE_CELLS:
+            continue
+        r = _rho(line[W2], y.loc[idx])
+        if not math.isnan(r):
+            rhos.append(r)
+    return (float(np.median(rhos)) if rhos else math.nan), len(rhos)
+
+
+def _num(x: float) -> str:
+    return "n/a" if math.isnan(x) else f"{x:.2f}"
 
 
 CHECKS: dict[int, Callable[[pd.DataFrame], Outcome]] = {
@@ -262,9 +386,10 @@ def check_claims(df: pd.DataFrame) -> list[Verdict]:
 
 
 def verdicts_markdown(verdicts: list[Verdict]) -> str:
-    """A Markdown table: claim, verdict on all runs, seeds on which it holds, evidence."""
-    lines = ["| # | Claim | Verdict (all seeds) | Holds on seeds | Deciding number: mean ± sd "
-             "over seeds | Evidence (all seeds) |", "|---|---|---|---|---|---|"]
+    """A Markdown table: claim (and the paper's sentence), seeds on which it holds
+    (per-seed verdicts first), the pooled verdict, the spread, the evidence."""
+    lines = ["| # | Claim | Holds on seeds | Verdict (pooled) | Deciding number: mean ± sd "
+             "over seeds | Evidence (pooled) |", "|---|---|---|---|---|---|"]
     for v in verdicts:
         if v.per_seed:
             m, s = v.spread
@@ -272,16 +397,18 @@ def verdicts_markdown(verdicts: list[Verdict]) -> str:
             spread = "n/a" if math.isnan(m) else f"{m:.3g} ± {s:.2g}"
         else:
             seeds, spread = "-", "-"
-        lines.append(f"| {v.number} | {v.claim} | **{v.label}** | {seeds} | {spread} | "
-                     f"{v.overall.detail} |")
+        note = f" ({v.note})" if v.note else ""
+        lines.append(f"| {v.number} | {v.claim} <br>*\"{PAPER[v.number]}\"* | {seeds} | "
+                     f"**{v.label}**{note} | {spread} | {v.overall.detail} |")
     return "\n".join(lines) + "\n"
 
 
 def verdicts_text(verdicts: list[Verdict]) -> str:
-    """Plain text for the terminal: one block per claim."""
+    """Plain text for the terminal: one block per claim, per-seed verdicts first."""
     out = []
     for v in verdicts:
-        seeds = (f" (holds on {v.seeds_holding}/{len(v.per_seed)} seeds)" if v.per_seed else "")
-        out.append(f"claim {v.number}: {v.label.upper()}{seeds}\n  {v.claim}\n  "
-                   f"{v.overall.detail}")
+        seeds = f"holds on {v.seeds_label}; pooled: " if v.per_seed else ""
+        note = f"\n  ({v.note})" if v.note else ""
+        out.append(f"claim {v.number}: {seeds}{v.label.upper()}\n  {v.claim}\n  "
+                   f"paper: \"{PAPER[v.number]}\"\n  {v.overall.detail}{note}")
     return "\n".join(out)

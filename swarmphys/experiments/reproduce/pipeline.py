@@ -354,7 +354,8 @@ def _figure_stems() -> list[str]:
 
 
 def verdicts_by_model_markdown(verdicts: dict[str, list]) -> str:
-    """One row per claim, one column per model: verdict on all seeds (seeds holding)."""
+    """One row per claim, one column per model: the seeds on which it holds, then the
+    verdict on all seeds pooled."""
     models = list(verdicts)
     lines = ["| # | Claim | " + " | ".join(models) + " |", "|---|---|" + "---|" * len(models)]
     first = verdicts[models[0]]
@@ -362,8 +363,8 @@ def verdicts_by_model_markdown(verdicts: dict[str, list]) -> str:
         cells = []
         for m in models:
             v = verdicts[m][i]
-            seeds = f" ({v.seeds_holding}/{len(v.per_seed)} seeds)" if v.per_seed else ""
-            cells.append(f"**{v.label}**{seeds}")
+            seeds = f"holds on {v.seeds_holding}/{len(v.per_seed)} seeds; " if v.per_seed else ""
+            cells.append(f"{seeds}pooled **{v.label}**")
         lines.append(f"| {v0.number} | {v0.claim} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
