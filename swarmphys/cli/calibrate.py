@@ -32,12 +32,29 @@ def add_parser(sub) -> None:
     p.add_argument("--data", default=None, metavar="CSV",
                    help="fit these known cells (columns w1,w2,arrived,steps) instead of the "
                         "paper's")
+    p.add_argument("--loss", choices=["score", "counts"], default="score",
+                   help="score (default): the scoring rule's nll per cell + steps error + "
+                        "ρ(w2, steps) above the paper's + per-seed claims missed; counts: "
+                        "the first fits' mae + zeros + steps error + claims missed")
     p.add_argument("--weights", type=_weights, default=None, metavar="K=W,...",
-                   help="weights of the loss's terms mae, zero_mean, steps_err, "
-                        "claims_missed (default all 1; a term left out keeps 1, 0 drops it)")
+                   help="weights of the loss's terms (nll, steps_err, rho_term, "
+                        "claims_missed_seeds for --loss score; mae, zero_mean, steps_err, "
+                        "claims_missed for counts; default all 1; 0 drops a term)")
+    p.add_argument("--cells", choices=["sample", "known", "zeros"], default="sample",
+                   help="the paper's cells to fit: sample (default) a stratified "
+                        "--sample-size cells with --band-cells in the band w1 >= 6, "
+                        "w2 = 2-3.5; known: all 8 290; zeros: the 39 listed and --zeros")
+    p.add_argument("--sample-size", type=int, default=1000, metavar="N",
+                   help="cells of --cells sample (default 1000)")
+    p.add_argument("--band-cells", type=int, default=300, metavar="N",
+                   help="band zeros of --cells sample (default 300)")
+    p.add_argument("--hold-out", dest="hold_out", action="append", default=[],
+                   metavar="W1LO:W1HI,W2LO:W2HI",
+                   help="a block of cells kept out of the fit and reported on the report "
+                        "seeds beside it (repeatable), e.g. 9:10,2:2.6")
     p.add_argument("--zeros", type=int, default=40, metavar="N",
                    help="known-zero cells of the paper sampled beside its 39 listed ones "
-                        "(default 40)")
+                        "with --cells zeros (default 40)")
     p.add_argument("--seeds", type=int, default=2, metavar="N",
                    help="fit seeds per trial (default 2), --first-seed onwards")
     p.add_argument("--first-seed", type=int, default=1, metavar="S",
@@ -58,7 +75,9 @@ def add_parser(sub) -> None:
     p.add_argument("--sampler-seed", type=int, default=0, metavar="S",
                    help="seed of Optuna's TPE sampler (default 0)")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
-                   help="worker processes for one seed's cells (default 1)")
+                   help="processes running trials at once on the one storage (default 1; "
+                        "each runs its cells in one process); with 1, the report phase's "
+                        "cells also run in one process")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=run)
 
@@ -66,18 +85,18 @@ def add_parser(sub) -> None:
 def _weights(text: str) -> dict[str, float]:
     import argparse
 
-    from ..experiments.reproduce.fit import WEIGHTS
+    from ..experiments.reproduce.fit import TERMS
 
-    out = dict(WEIGHTS)
+    out = {}
     for part in filter(None, (p.strip() for p in text.split(","))):
         key, _, value = part.partition("=")
         try:
             w = float(value)
         except ValueError:
             w = -1.0
-        if key not in WEIGHTS or not w >= 0:
+        if key not in TERMS or not w >= 0:
             raise argparse.ArgumentTypeError(
-                f"expected TERM=WEIGHT with TERM one of {', '.join(WEIGHTS)} and a weight "
+                f"expected TERM=WEIGHT with TERM one of {', '.join(TERMS)} and a weight "
                 f"≥ 0, got {part!r}")
         out[key] = w
     return out
@@ -95,6 +114,7 @@ def run(args) -> int:
         raise missing_extra("calibrate", "optuna", "calibrate", e) from None
     check_at_least(("--seeds", args.seeds, 1), ("--report-seeds", args.report_seeds, 1),
                    ("--trials", args.trials, 1), ("--zeros", args.zeros, 0),
+                   ("--sample-size", args.sample_size, 1), ("--band-cells", args.band_cells, 0),
                    ("--jobs", args.jobs, 1))
     if args.timeout is not None and not args.timeout > 0:
         raise UsageError(f"--timeout {args.timeout:g}: expected a positive number of seconds")
@@ -104,7 +124,20 @@ def run(args) -> int:
     scenario = args.scenario or PAPER_SCENARIO
     load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run
     _, data, _ = read_yaml_file(scenario)
-    cells = fit.read_cells(args.data) if args.data else fit.paper_fit_cells(args.zeros)
+    if args.data:
+        cells = fit.read_cells(args.data)
+    elif args.cells == "sample":
+        cells = fit.band_sample(args.sample_size, args.band_cells)
+    elif args.cells == "known":
+        from ..experiments.reproduce.paper import known_cells
+
+        cells = list(known_cells().values())
+    else:
+        cells = fit.paper_fit_cells(args.zeros)
+    cells, held_out = fit.hold_out(cells, [fit.parse_block(b) for b in args.hold_out])
+    if not cells:
+        raise UsageError("--hold-out: every cell is held out; nothing is left to fit")
+    weights = {**fit.LOSSES[args.loss], **(args.weights or {})}
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     report_seeds = list(range(seeds[-1] + 1, seeds[-1] + 1 + args.report_seeds))
     command = "swarmphys " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == ["calibrate"] else ""
@@ -115,14 +148,15 @@ def run(args) -> int:
             seeds=seeds, report_seeds=report_seeds, trials=args.trials,
             timeout=args.timeout, storage=args.storage, study_name=args.study_name,
             sampler_seed=args.sampler_seed, jobs=args.jobs, progress=not args.quiet,
-            command=command, **({"weights": args.weights} if args.weights else {}))
+            command=command, weights=weights, held_out=held_out)
     except KeyboardInterrupt:
         print(f"interrupted: the finished trials are kept in the study; the same command "
               f"continues it (trials so far in {args.out}/trials.csv)", file=sys.stderr)
         return 130
     for model, b in report["best"].items():
         print(f"best {model}: trial {b['trial']}, loss {b['fit_loss']:.3f} on the fit seeds, "
-              f"{b['report_loss']:.3f} on fresh seeds {report['report_seeds']}; "
-              f"{args.out}/{b['file']}")
+              f"{b['report_loss']:.3f} on fresh seeds {report['report_seeds']}"
+              + (f", {b['held_out_loss']:.3f} on the held-out cells" if "held_out" in b
+                 else "") + f"; {args.out}/{b['file']}")
     print(f"wrote {args.out}/fit_report.md")
     return 0

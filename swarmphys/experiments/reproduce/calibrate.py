@@ -39,7 +39,7 @@ from .fit import WEIGHTS, evaluate, loss
 OUTPUTS = ["trials.csv", "history.png", "fit_report.md"]
 """Files of the output folder besides ``best_<model>.yaml`` and the study."""
 MEASURES = ("mae", "zero_mean", "recall", "precision", "steps_err", "claims_holding",
-            "claims_decided")
+            "claims_decided", "nll", "rho", "claims_missed_seeds")
 
 
 @dataclass(frozen=True)
@@ -143,6 +143,8 @@ def model_of(data: dict, values: dict[str, Any], overrides: Sequence[str] = ()) 
 def _storage_url(storage: str | None, out: Path) -> str:
     if storage is None:
         return f"sqlite:///{(out / 'study.db').resolve()}"
+    if storage.startswith("journal:"):
+        return f"journal:{Path(storage[len('journal:'):]).resolve()}"
     return storage if "://" in storage else f"sqlite:///{Path(storage).resolve()}"
 
 
@@ -152,11 +154,14 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
               trials: int = 20, timeout: float | None = None, storage: str | None = None,
               study_name: str = "calibrate", sampler_seed: int = 0, jobs: int = 1,
               progress: bool = True, weights: dict[str, float] = WEIGHTS,
-              command: str = "") -> dict[str, Any]:
+              command: str = "", held_out: Sequence = ()) -> dict[str, Any]:
     """Run (or continue) the study until ``trials`` trials finished (complete or
     pruned) or ``timeout`` s passed, then write the outputs (module docstring);
     returns the fit report's data. Ctrl-C stops it after recording the trials so far
-    (KeyboardInterrupt is raised again once trials.csv and history.png are written)."""
+    (KeyboardInterrupt is raised again once trials.csv and history.png are written).
+    ``jobs`` > 1: that many processes run trials at once on the one storage
+    (:func:`optimize_parallel`), each running its cells in one process.
+    ``held_out``: cells kept out of the fit, reported on the report seeds beside it."""
     import optuna
 
     unknown = [p for p in params if p not in PARAMS]
@@ -173,11 +178,14 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
                 "seeds": list(seeds), "cells": [[c.w1, c.w2, c.arrived, c.steps]
                                                 for c in cells],
                 "weights": weights}
+    if held_out:
+        settings["held_out"] = [[c.w1, c.w2, c.arrived, c.steps] for c in held_out]
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    url = _storage_url(storage, out)
     study = optuna.create_study(
-        study_name=study_name, storage=_storage_url(storage, out), load_if_exists=True,
+        study_name=study_name, storage=storage_of(url), load_if_exists=True,
         direction="minimize", sampler=optuna.samplers.TPESampler(seed=sampler_seed),
-        pruner=optuna.pruners.MedianPruner(n_startup_trials=4, n_warmup_steps=0))
+        pruner=pruner())
     known = study.user_attrs.get("settings")
     if known is None:
         study.set_user_attr("settings", settings)
@@ -188,38 +196,10 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
         raise UsageError(f"study {study_name!r} in {_storage_url(storage, out)} was made with "
                          f"other {', '.join(differ)}; use another --study-name or --out")
 
-    def objective(trial) -> float:
-        values = {}
-        for name in params:
-            p = PARAMS[name]
-            values[name] = (trial.suggest_categorical(name, list(p.choices)) if p.choices
-                            else trial.suggest_float(name, p.low, p.high, log=p.log))
-        t0 = time.perf_counter()
+    objective = Objective(data, tuple(params), tuple(overrides), tuple(cells), tuple(seeds),
+                          dict(weights))
 
-        def after_seed(i: int, m: dict) -> None:
-            trial.report(loss(m, weights), i)
-            if i + 1 < len(seeds) and trial.should_prune():
-                raise optuna.TrialPruned(f"pruned after seed {seeds[i]}")
-
-        m = evaluate(data, [*overrides, *overrides_for(values)], cells, seeds, jobs=jobs,
-                     after_seed=after_seed)
-        for k in MEASURES:
-            trial.set_user_attr(k, m[k])
-        trial.set_user_attr("seconds", round(time.perf_counter() - t0, 2))
-        return loss(m, weights)
-
-    def show(study, trial) -> None:
-        if not progress:
-            return
-        done = _finished(study)
-        best = _best(study)
-        value = "–" if trial.value is None else f"{trial.value:.3f}"
-        last = trial.intermediate_values
-        if trial.state.name == "PRUNED" and last:
-            value = f"{last[max(last)]:.3f} after {max(last) + 1} seed(s)"
-        print(f"trial {trial.number} ({done}/{trials}): {trial.state.name.lower()}, loss "
-              f"{value}; best {'–' if best is None else f'{best.value:.3f}'}; "
-              + ", ".join(f"{k}={_fmt(v)}" for k, v in trial.params.items()), flush=True)
+    show = Show(trials, progress)
 
     t0 = time.perf_counter()
     interrupted = False
@@ -229,8 +209,12 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
             print(f"calibrate: {remaining} trial(s) to run ({_finished(study)} in the study), "
                   f"{len(cells)} cells × {len(seeds)} seeds each", flush=True)
         try:
-            study.optimize(objective, n_trials=remaining, timeout=timeout, callbacks=[show],
-                           catch=())
+            if jobs > 1:
+                optimize_parallel(url, study_name, objective, trials, jobs=jobs,
+                                  sampler_seed=sampler_seed, timeout=timeout, show=show)
+            else:
+                study.optimize(objective, n_trials=remaining, timeout=timeout,
+                               callbacks=[show], catch=())
         except KeyboardInterrupt:
             interrupted = True
     wall = time.perf_counter() - t0
@@ -258,15 +242,178 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
                           "report_loss": loss(fresh, weights),
                           "report": {k: fresh[k] for k in MEASURES},
                           "file": f"best_{model}.yaml"}
+        if held_out:
+            held = evaluate(data, [*overrides, *overrides_for(values)], held_out,
+                            report_seeds, jobs=jobs)
+            results[model]["held_out"] = {k: held[k] for k in MEASURES}
+            results[model]["held_out_loss"] = loss(held, weights)
         _write(out / f"best_{model}.yaml",
                best_yaml(data, [*overrides, *overrides_for(values)], model, results[model],
                          scenario, seeds, report_seeds, command))
     report = {"settings": settings, "report_seeds": list(report_seeds), "trials": rows,
+              "uncertainty": best_ranges(rows, params, delta_for(len(cells))),
               "wall_time_s": round(wall, 1), "report_time_s": round(time.perf_counter() - t1, 1),
               "best": results, "command": command,
               "storage": _storage_url(storage, out), "study_name": study_name}
     _write(out / "fit_report.md", report_markdown(report))
     return report
+
+
+def pruner():
+    """The median pruner every process of a study uses: a trial worse than the median
+    of earlier trials after a seed stops there (from the 5th trial on)."""
+    import optuna
+
+    return optuna.pruners.MedianPruner(n_startup_trials=4, n_warmup_steps=0)
+
+
+def storage_of(url: str):
+    """An Optuna storage for ``url``: a database URL as it is, or ``journal:PATH``, a
+    :class:`optuna.storages.JournalStorage` on a file (many processes, no database)."""
+    if url.startswith("journal:"):
+        import optuna
+        from optuna.storages.journal import JournalFileBackend
+
+        return optuna.storages.JournalStorage(JournalFileBackend(url[len("journal:"):]))
+    return url
+
+
+@dataclass(frozen=True)
+class Objective:
+    """One trial: draw the params, run every cell at each seed, report the loss after
+    each seed (so the pruner can stop it), keep the measures. A picklable object, so
+    that worker processes of :func:`optimize_parallel` run the same trial."""
+
+    data: dict
+    params: tuple[str, ...]
+    overrides: tuple[str, ...]
+    cells: tuple
+    seeds: tuple[int, ...]
+    weights: dict
+
+    def __call__(self, trial) -> float:
+        import optuna
+
+        values = {}
+        for name in self.params:
+            p = PARAMS[name]
+            values[name] = (trial.suggest_categorical(name, list(p.choices)) if p.choices
+                            else trial.suggest_float(name, p.low, p.high, log=p.log))
+        t0 = time.perf_counter()
+        seeds = self.seeds
+
+        def after_seed(i: int, m: dict) -> None:
+            trial.report(loss(m, self.weights), i)
+            if i + 1 < len(seeds) and trial.should_prune():
+                raise optuna.TrialPruned(f"pruned after seed {seeds[i]}")
+
+        m = evaluate(self.data, [*self.overrides, *overrides_for(values)], self.cells, seeds,
+                     after_seed=after_seed)
+        for k in MEASURES:
+            trial.set_user_attr(k, m[k])
+        trial.set_user_attr("seconds", round(time.perf_counter() - t0, 2))
+        trial.set_user_attr("pid", os.getpid())
+        return loss(m, self.weights)
+
+
+@dataclass(frozen=True)
+class Show:
+    """The progress line after each trial (a picklable callback)."""
+
+    trials: int
+    progress: bool = True
+
+    def __call__(self, study, trial) -> None:
+        if not self.progress:
+            return
+        best = _best(study)
+        value = "–" if trial.value is None else f"{trial.value:.3f}"
+        last = trial.intermediate_values
+        if trial.state.name == "PRUNED" and last:
+            value = f"{last[max(last)]:.3f} after {max(last) + 1} seed(s)"
+        print(f"trial {trial.number} ({_finished(study)}/{self.trials}): "
+              f"{trial.state.name.lower()}, loss {value}; best "
+              f"{'–' if best is None else f'{best.value:.3f}'}; "
+              + ", ".join(f"{k}={_fmt(v)}" for k, v in trial.params.items()), flush=True)
+
+
+def optimize_parallel(url: str, study_name: str, objective: Objective, trials: int, *,
+                      jobs: int, sampler_seed: int = 0, timeout: float | None = None,
+                      show: Show | None = None) -> None:
+    """``jobs`` processes, each loading the study from the one storage ``url`` and
+    running trials until the study has ``trials`` finished ones (complete or pruned;
+    trials already running then finish, so up to ``jobs − 1`` more may end up in it).
+    Process k samples with TPE seeded ``sampler_seed + k``: parallel trials are not
+    reproducible in order, only each trial's own runs are."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(jobs) as pool:
+        futures = [pool.submit(_optimize_worker, url, study_name, objective, trials,
+                               sampler_seed + k, timeout, show) for k in range(jobs)]
+        for f in futures:
+            f.result()
+
+
+def _optimize_worker(url: str, study_name: str, objective: Objective, trials: int,
+                     sampler_seed: int, timeout: float | None, show: Show | None) -> None:
+    import optuna
+    from optuna.study import MaxTrialsCallback
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.load_study(study_name=study_name, storage=storage_of(url),
+                              sampler=optuna.samplers.TPESampler(seed=sampler_seed),
+                              pruner=pruner())
+    if _finished(study) >= trials:
+        return
+    stop = MaxTrialsCallback(trials, states=(TrialState.COMPLETE, TrialState.PRUNED))
+    study.optimize(objective, timeout=timeout, catch=(),
+                   callbacks=[stop] + ([show] if show else []))
+
+
+def delta_for(cells: int) -> float:
+    """The loss slack of :func:`best_ranges`: 1.92 / cells, the 95 % likelihood-ratio
+    threshold (χ²₁ / 2) on the summed log-likelihood, as a change of the per-cell nll."""
+    return 1.92 / max(cells, 1)
+
+
+def best_ranges(rows: list[dict], params: Sequence[str], delta: float) -> dict[str, Any]:
+    """Parameter uncertainty from the study's trials: for each fitted value, the range
+    it spans over the complete trials whose loss is within ``delta`` of the best (the
+    trials' profile of the loss, cut at ``delta``), and how many trials that is. With
+    few trials the range is a lower bound on the uncertainty: values nobody tried are
+    not in it."""
+    done = [r for r in rows if r["state"] == "complete" and math.isfinite(r["loss"])]
+    if not done:
+        return {"delta": delta, "trials": 0, "ranges": {}}
+    best = min(r["loss"] for r in done)
+    near = [r for r in done if r["loss"] <= best + delta]
+    ranges = {}
+    for name in params:
+        vals = [r[name] for r in near if name in r and not isinstance(r[name], str)]
+        if vals:
+            ranges[name] = (float(min(vals)), float(max(vals)))
+    return {"delta": delta, "best": best, "trials": len(near), "ranges": ranges}
+
+
+def loss_profile(rows: list[dict], param: str, bins: int = 8) -> list[dict[str, float]]:
+    """The profile of the loss in one fitted value: its range cut into ``bins`` equal
+    bins, and in each the lowest loss of the complete trials there (NaN: no trial)."""
+    done = [r for r in rows if r["state"] == "complete" and param in r
+            and math.isfinite(r["loss"])]
+    if not done:
+        return []
+    vals = [float(r[param]) for r in done]
+    lo, hi = min(vals), max(vals)
+    width = (hi - lo) / bins or 1.0
+    out = []
+    for k in range(bins):
+        a, b = lo + k * width, lo + (k + 1) * width
+        inside = [r["loss"] for r, v in zip(done, vals)
+                  if a <= v < b or (k == bins - 1 and v == b)]
+        out.append({"low": a, "high": b, "trials": len(inside),
+                    "loss": min(inside) if inside else math.nan})
+    return out
 
 
 def _finished(study) -> int:
@@ -401,15 +548,27 @@ def report_markdown(r: dict) -> str:
             " (log)" if p.log else "")
         lines.append(f"| `{p.key}` ({p.note}) | {rng} | " + " | ".join(
             _fmt(b["values"].get(name)) for b in r["best"].values()) + " |")
-    lines += ["", "| model | trial | seeds | loss | mae | zeros | recall | precision | "
-              "steps error | claims holding |", "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
+    lines += ["", "| model | trial | seeds | loss | nll a cell | mae | zeros | recall | "
+              "precision | steps error | claims holding |",
+              "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for model, b in r["best"].items():
-        for which, m, value in (("fit", b["fit"], b["fit_loss"]),
-                                ("fresh", b["report"], b["report_loss"])):
+        rows = [("fit", b["fit"], b["fit_loss"]), ("fresh", b["report"], b["report_loss"])]
+        if "held_out" in b:
+            rows.append(("held-out cells, fresh seeds", b["held_out"], b["held_out_loss"]))
+        for which, m, value in rows:
             lines.append(f"| {model} ({b['file']}) | {b['trial']} | {which} | {value:.3f} | "
-                         f"{_fmt(m['mae'])} | {_fmt(m['zero_mean'])} | {_fmt(m['recall'])} | "
+                         f"{_fmt(m.get('nll'))} | {_fmt(m['mae'])} | {_fmt(m['zero_mean'])} | "
+                         f"{_fmt(m['recall'])} | "
                          f"{_fmt(m['precision'])} | {_fmt(m['steps_err'])} | "
                          f"{m['claims_holding']}/{m['claims_decided']} |")
+    u = r.get("uncertainty") or {}
+    if u.get("ranges"):
+        lines += ["", f"Uncertainty: each value's range over the {u['trials']} complete "
+                      f"trial(s) within {u['delta']:.4g} of the best loss {u['best']:.4g} "
+                      "(`calibrate.best_ranges`; a lower bound with few trials):", "",
+                  "| value | range |", "|---|---|"]
+        lines += [f"| `{PARAMS[n].key}` | {_fmt(a)} … {_fmt(b)} |"
+                  for n, (a, b) in u["ranges"].items()]
     lines += ["", "![trial history](history.png)", "",
               "Every trial, with its loss and values: `trials.csv`."]
     return "\n".join(lines) + "\n"

@@ -34,7 +34,17 @@ from ...errors import UsageError
 from .paper import W1, W2, KnownCell, listed_cells, zero_cells
 
 WEIGHTS = {"mae": 1.0, "zero_mean": 1.0, "steps_err": 1.0, "claims_missed": 1.0}
-"""Weight of each measure in :func:`loss`."""
+"""Weight of each measure in :func:`loss` (``calibrate --loss counts``, the first fits)."""
+SCORE_WEIGHTS = {"nll": 1.0, "steps_err": 1.0, "rho_term": 1.0, "claims_missed_seeds": 1.0}
+"""``calibrate --loss score`` (the default): the scoring rule's negative log-likelihood
+per cell (:mod:`.scoring`, add-α), the steps' relative error, how far ρ(w2, steps) on
+Table 2 is above the paper's −0.97, and the share of per-seed claim verdicts missed."""
+LOSSES = {"score": SCORE_WEIGHTS, "counts": WEIGHTS}
+"""``calibrate --loss NAME`` → the weights of :func:`loss`."""
+TERMS = tuple(dict.fromkeys([*WEIGHTS, *SCORE_WEIGHTS]))
+"""Every measure a loss may weigh (``calibrate --weights TERM=W``)."""
+BAND = (6.0, 10.0, 2.0, 3.5)
+"""w1 ≥ 6, w2 = 2 … 3.5: where the twins' arrivals fill a band the paper keeps sparse."""
 ARRIVED = 0.5
 """A cell "has an arrival" when its mean over seeds reaches this many robots."""
 
@@ -49,6 +59,63 @@ def zero_sample(n: int) -> list[KnownCell]:
     pick = np.random.default_rng(0).choice(len(rest), size=max(0, n - len(near)),
                                            replace=False)
     return near + [rest[i] for i in sorted(pick)]
+
+
+def in_block(c, block: tuple[float, float, float, float]) -> bool:
+    """The cell lies in ``(w1_lo, w1_hi, w2_lo, w2_hi)``, ends included."""
+    a, b, lo, hi = block
+    return a - 1e-9 <= c.w1 <= b + 1e-9 and lo - 1e-9 <= c.w2 <= hi + 1e-9
+
+
+def band_sample(n: int = 1000, band: int = 300, seed: int = 0) -> list[KnownCell]:
+    """A stratified sample of ``n`` known cells: the 39 listed, ``band`` zeros of the
+    band :data:`BAND`, the 8 zeros next to Table 1, and the rest drawn from the other
+    zeros in proportion to the two tables' regions (a fixed generator)."""
+    zeros = zero_cells()
+    near = [c for c in zeros if c.w1 <= 1.0 and c.w2 <= 0.3 and c.w1 >= 0.3]
+    in_band = [c for c in zeros if in_block(c, BAND)]
+    if not 0 <= band <= len(in_band):
+        raise UsageError(f"band sample: {band} band cells asked, the band has {len(in_band)} "
+                         "known zeros")
+    fixed = len(listed_cells()) + len(near) + band
+    if n < fixed:
+        raise UsageError(f"band sample: {n} cells cannot hold the 39 listed, the 8 next to "
+                         f"Table 1 and {band} band cells")
+    rng = np.random.default_rng(seed)
+    pick_band = [in_band[i] for i in sorted(rng.choice(len(in_band), band, replace=False))]
+    taken = set(near) | set(in_band)
+    rest = [c for c in zeros if c not in taken]
+    strata = [[c for c in rest if c.source.endswith("table 1 region")],
+              [c for c in rest if c.source.endswith("table 2 region")]]
+    left = n - fixed
+    sizes = [round(left * len(s) / len(rest)) for s in strata]
+    sizes[1] = left - sizes[0]
+    out = listed_cells() + near + pick_band
+    for stratum, k in zip(strata, sizes):
+        out += [stratum[i] for i in sorted(rng.choice(len(stratum), k, replace=False))]
+    return out
+
+
+def parse_block(text: str) -> tuple[float, float, float, float]:
+    """``calibrate --hold-out W1LO:W1HI,W2LO:W2HI`` (e.g. ``9:10,2:2.6``)."""
+    try:
+        w1, w2 = text.split(",")
+        a, b = (float(v) for v in w1.split(":"))
+        lo, hi = (float(v) for v in w2.split(":"))
+    except ValueError:
+        raise UsageError(f"--hold-out {text}: expected W1LO:W1HI,W2LO:W2HI, e.g. "
+                         "9:10,2:2.6") from None
+    if a > b or lo > hi:
+        raise UsageError(f"--hold-out {text}: a range runs down; expected LO ≤ HI")
+    return a, b, lo, hi
+
+
+def hold_out(cells: Sequence[KnownCell], blocks: Sequence[tuple[float, float, float, float]]
+             ) -> tuple[list[KnownCell], list[KnownCell]]:
+    """(cells to fit, cells held out): a cell in any of ``blocks`` is held out of the fit
+    and reported on beside it (on the report seeds)."""
+    held = [c for c in cells if any(in_block(c, b) for b in blocks)]
+    return [c for c in cells if c not in held], held
 
 
 def paper_fit_cells(zeros: int = 40) -> list[KnownCell]:
@@ -131,7 +198,9 @@ def measures(cells: Sequence[KnownCell], runs: Sequence[Sequence[dict]]) -> dict
         "precision": (sum(1 for r in ours if r["listed"]) / len(ours)) if ours else math.nan,
         "steps_err": float(np.median(errs)) if errs else (1.0 if listed else math.nan),
         "seeds": len(runs[0]) if runs else 0,
+        "nll": _nll(rows),
     }
+    out.update(_rho_term(rows))
     out.update(_claims(cells, runs))
     out["rows"] = rows
     return out
@@ -146,9 +215,45 @@ def _claims(cells: Sequence[KnownCell], runs: Sequence[Sequence[dict]]) -> dict[
                         "last_arrival_step": m["last_arrival_step"],
                         "robot_robot_episodes": m["robot_robot_episodes"]}
                        for c, rs in zip(cells, runs) for m in rs])
-    decided = [v.overall.holds for v in check_claims(df) if v.overall.holds is not None]
+    verdicts = check_claims(df)
+    decided = [v.overall.holds for v in verdicts if v.overall.holds is not None]
+    per_seed = [o.holds for v in verdicts for o in (v.per_seed or [v.overall])
+                if o.holds is not None]
     return {"claims_decided": len(decided), "claims_holding": sum(decided),
-            "claims_missed": (1 - sum(decided) / len(decided)) if decided else 0.0}
+            "claims_missed": (1 - sum(decided) / len(decided)) if decided else 0.0,
+            "claims_missed_seeds": (1 - sum(per_seed) / len(per_seed)) if per_seed else 0.0}
+
+
+def _nll(rows: list[dict]) -> float:
+    """Mean over the cells of −log p_c(paper_c), p_c the add-α distribution of the
+    cell's arrivals over its seeds (:func:`.scoring.log_likelihood`; a fractional data
+    value is rounded to a count)."""
+    from .scoring import ALPHA, COUNTS
+
+    if not rows:
+        return math.nan
+    ll = [math.log((sum(a == round(r["paper"]) for a in r["arrived"]) + ALPHA)
+                   / (len(r["arrived"]) + COUNTS * ALPHA)) for r in rows]
+    return -float(np.mean(ll))
+
+
+def _rho_term(rows: list[dict]) -> dict[str, float]:
+    """ρ(w2, median steps) over the Table 2 rows among the cells, and its loss term
+    max(0, ρ − ρ_paper) / 2 (0 at the paper's −0.97 or below, ≈ 1 at ρ = 1): NaN when
+    fewer than 18 of Table 2's cells are evaluated (the term then counts 0), 1 when
+    they are but fewer than 18 arrive (ρ is not reported)."""
+    from .paper import TABLE_2
+    from .scoring import PAPER_RHO, RHO_MIN_CELLS, _rho
+
+    t2 = {(r.w1, r.w2) for r in TABLE_2}
+    mine = [r for r in rows if (r["w1"], r["w2"]) in t2 and r["listed"]]
+    if len(mine) < RHO_MIN_CELLS:
+        return {"rho": math.nan, "rho_term": math.nan}
+    arrived = [r for r in mine if r["steps"] is not None]
+    if len(arrived) < RHO_MIN_CELLS:
+        return {"rho": math.nan, "rho_term": 1.0}
+    rho = _rho([r["w2"] for r in arrived], [r["steps"] for r in arrived])
+    return {"rho": rho, "rho_term": 1.0 if math.isnan(rho) else max(0.0, rho - PAPER_RHO) / 2}
 
 
 def results_measures(df) -> dict[str, Any]:

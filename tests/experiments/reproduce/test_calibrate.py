@@ -24,7 +24,9 @@ START_SPEED = 0.15
 """The scenario the fit starts from (its first trial) is off by half."""
 TOLERANCE = 0.05
 """The fitted goal speed must be within 5 % of the value the data was made with."""
-CELLS = ((1.0, 2.0), (5.0, 2.5), (1.0, 3.0))
+CELLS = ((1.0, 2.0), (5.0, 2.5), (1.0, 3.0), (5.0, 3.0))
+HOLD_OUT = "4:6,2.8:3.2"
+"""The block of cells the synthetic fit keeps out: (5, 3), reported on beside the fit."""
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +48,7 @@ def data_csv(tmp_path_factory):
 def _args(out, data_csv, trials, *extra):
     args = ["calibrate", "--out", str(out), "--scenario", SCENARIO, "--data", str(data_csv),
             "--param", "goal_speed", "--seeds", "2", "--report-seeds", "1",
-            "--trials", str(trials), "--weights", "claims_missed=0", "--quiet", *extra]
+            "--trials", str(trials), "--weights", "claims_missed_seeds=0", "--quiet", *extra]
     for s in [*SETS, f"behaviors.move_to_goal.speed={START_SPEED}"]:
         args += ["--set", s]
     return args
@@ -55,8 +57,23 @@ def _args(out, data_csv, trials, *extra):
 @pytest.fixture(scope="module")
 def fitted(tmp_path_factory, data_csv):
     out = tmp_path_factory.mktemp("cal")
-    assert main(_args(out, data_csv, 20)) == 0
+    assert main(_args(out, data_csv, 20, "--hold-out", HOLD_OUT)) == 0
     return out
+
+
+def test_the_held_out_block_is_kept_out_of_the_fit_and_reported(fitted):
+    import optuna
+
+    study = optuna.load_study(study_name="calibrate",
+                              storage=f"sqlite:///{fitted / 'study.db'}")
+    settings = study.user_attrs["settings"]
+    assert [c[:2] for c in settings["cells"]] == [list(c) for c in CELLS[:3]]
+    assert [c[:2] for c in settings["held_out"]] == [[5.0, 3.0]]
+    report = (fitted / "fit_report.md").read_text(encoding="utf-8")
+    row = next(line for line in report.splitlines() if "held-out cells, fresh seeds" in line)
+    # the held-out cell at the recovered speed: every robot arrives, as in the data
+    assert row.split("|")[6].strip() == "0"   # mae of the held-out block
+    assert "Uncertainty:" in report
 
 
 def _trials(out):
@@ -77,9 +94,14 @@ def test_recovers_the_goal_speed_the_data_was_made_with(fitted):
     assert float(rows[0]["goal_speed"]) == START_SPEED
     best_row = min((r for r in rows if r["state"] == "complete"), key=lambda r: float(r["loss"]))
     assert float(best_row["goal_speed"]) == speed
-    assert float(best_row["loss"]) < 0.05
-    far = [float(r["loss"]) for r in rows if abs(float(r["goal_speed"]) - TRUE_SPEED) > 0.03]
-    assert far and min(far) > 5 * float(best_row["loss"])
+    # the loss's floor: the data is each cell's mean over 2 seeds, so a perfect model's
+    # count matches it in 2 of 2 seeds, p = (2 + 0.1) / (2 + 1) (add-α, α = 0.1)
+    floor = -math.log(2.1 / 3)
+    excess = float(best_row["loss"]) - floor
+    assert -1e-9 <= excess < 0.05
+    far = [float(r["loss"]) - floor for r in rows
+           if abs(float(r["goal_speed"]) - TRUE_SPEED) > 0.03]
+    assert far and min(far) > 5 * max(excess, 0.01)
 
 
 def test_seeds_are_reported_and_bad_trials_pruned(fitted):
@@ -206,3 +228,105 @@ def test_measures_of_a_results_table_use_the_papers_known_cells():
     assert m["steps_err"] == pytest.approx(0.05)
     with pytest.raises(UsageError):
         fit.results_measures(df[(df[W1] == 5.0) & (df[W2] == 0.5)])
+
+
+def test_score_loss_terms_on_hand_made_runs():
+    """The same runs as above: every cell's count of the paper's value is 1 of 2 seeds,
+    so p = (1 + 0.1) / (2 + 1) in each and the nll per cell is −log(1.1 / 3); fewer than
+    18 of Table 2's cells are evaluated, so ρ's term is NaN (counts 0)."""
+    cells = [KnownCell(1.0, 0.1, 4, 1000, "table 1"), KnownCell(9.0, 2.0, 1, 200, "table 2"),
+             KnownCell(5.0, 5.0, 0, None, "zero")]
+
+    def run(arrived, step, seed):
+        return {"arrived": arrived, "last_arrival_step": step, "seed": seed,
+                "robot_robot_episodes": 0}
+
+    runs = [[run(2, 900, 1), run(4, 1100, 2)], [run(1, 260, 1), run(0, None, 2)],
+            [run(1, 300, 1), run(0, None, 2)]]
+    m = fit.measures(cells, runs)
+    assert m["nll"] == pytest.approx(-math.log(1.1 / 3))
+    assert math.isnan(m["rho_term"])
+    weights = {**fit.SCORE_WEIGHTS, "claims_missed_seeds": 0.0}
+    assert fit.loss(m, weights) == pytest.approx(-math.log(1.1 / 3) + 0.15)
+
+
+def test_rho_term_on_table_2():
+    from swarmphys.experiments.reproduce.paper import TABLE_2
+
+    cells = [KnownCell(r.w1, r.w2, r.arrived, r.steps, "table 2") for r in TABLE_2]
+
+    def runs(steps_of):
+        return [[{"arrived": 1, "last_arrival_step": steps_of(r), "seed": 1,
+                  "robot_robot_episodes": 0}] for r in TABLE_2]
+
+    paper = fit.measures(cells, runs(lambda r: r.steps))
+    assert paper["rho"] == pytest.approx(-0.9719, abs=1e-4) and paper["rho_term"] == 0.0
+    flat = fit.measures(cells, runs(lambda r: 180 + r.w2))  # steps grow with w2: ρ = 1
+    assert flat["rho"] == pytest.approx(1.0)
+    assert flat["rho_term"] == pytest.approx((1 - (-0.97)) / 2)   # scoring.PAPER_RHO
+    none = fit.measures(cells, [[{"arrived": 0, "last_arrival_step": None, "seed": 1,
+                                  "robot_robot_episodes": 0}] for _ in TABLE_2])
+    assert none["rho_term"] == 1.0
+
+
+def test_band_sample_is_stratified_and_fixed():
+    from swarmphys.experiments.reproduce.paper import listed_cells
+
+    cells = fit.band_sample(1000, 300)
+    assert len(cells) == len(set(cells)) == 1000
+    assert set(listed_cells()) <= set(cells)
+    band = [c for c in cells if fit.in_block(c, fit.BAND)]
+    assert sum(c.steps is None for c in band) == 300 and len(band) == 300 + 23
+    assert fit.band_sample(1000, 300) == cells
+    with pytest.raises(UsageError, match="the band has 633 known zeros"):
+        fit.band_sample(2000, 700)
+    with pytest.raises(UsageError, match="cannot hold"):
+        fit.band_sample(100, 300)
+
+
+def test_hold_out_blocks():
+    cells = [KnownCell(9.5, 2.0, 2, 222, "table 2"), KnownCell(5.0, 2.5, 0, None, "z"),
+             KnownCell(10.0, 2.6, 1, 174, "table 2")]
+    fit_cells, held = fit.hold_out(cells, [fit.parse_block("9:10,2:2.6")])
+    assert fit_cells == [cells[1]] and held == [cells[0], cells[2]]
+    for bad in ("9:10", "10:9,2:3", "a:b,1:2"):
+        with pytest.raises(UsageError, match=f"--hold-out {bad}: "):
+            fit.parse_block(bad)
+
+
+def test_parameter_uncertainty_from_the_trials():
+    from swarmphys.experiments.reproduce import calibrate
+
+    rows = [{"state": "complete", "loss": 1.00, "gain": 0.001},
+            {"state": "complete", "loss": 1.05, "gain": 0.002},
+            {"state": "complete", "loss": 1.30, "gain": 0.004},
+            {"state": "pruned", "loss": 0.50, "gain": 0.009}]
+    u = calibrate.best_ranges(rows, ["gain"], delta=0.1)
+    assert u["trials"] == 2 and u["ranges"]["gain"] == (0.001, 0.002) and u["best"] == 1.0
+    # bins of 0.001 over the complete trials' 0.001 … 0.004 (the pruned one is left out)
+    prof = calibrate.loss_profile(rows, "gain", bins=3)
+    assert [p["trials"] for p in prof] == [1, 1, 1]
+    assert [p["loss"] for p in prof] == [1.0, 1.05, 1.3]
+    prof = calibrate.loss_profile(rows + [{"state": "complete", "loss": 0.9, "gain": 0.0012}],
+                                  "gain", bins=3)
+    assert [p["trials"] for p in prof] == [2, 1, 1] and prof[0]["loss"] == 0.9
+    assert calibrate.delta_for(1000) == pytest.approx(0.00192)
+
+
+def test_jobs_run_trials_in_processes_sharing_one_journal_storage(tmp_path, data_csv):
+    """``--jobs 2``: two processes run the study's trials on one journal file; the study
+    ends with the trials asked (up to one more, still running when the count was met)."""
+    import optuna
+
+    journal = tmp_path / "study.log"
+    assert main(_args(tmp_path / "o", data_csv, 6, "--jobs", "2", "--storage",
+                      f"journal:{journal}")) == 0
+    from swarmphys.experiments.reproduce.calibrate import storage_of
+
+    study = optuna.load_study(study_name="calibrate",
+                              storage=storage_of(f"journal:{journal}"))
+    finished = [t for t in study.trials if t.state.name in ("COMPLETE", "PRUNED")]
+    assert 6 <= len(finished) <= 7
+    pids = {t.user_attrs.get("pid") for t in finished} - {None}
+    assert len(pids) == 2
+    assert len(_trials(tmp_path / "o")) == len(study.trials)
