@@ -287,5 +287,10 @@ def ceiling_recall_precision(df: pd.DataFrame, arrived_at: float = 0.5) -> dict[
         recall.append(float((truth & ours).sum() / truth.sum()) if truth.any() else math.nan)
         precision.append(float((truth & ours).sum() / ours.sum()) if ours.any() else math.nan)
     return {"seeds": seeds, "cells": int(full.sum()), "listed_per_draw": listed,
-            "recall": float(np.nanmean(recall)), "precision": float(np.nanmean(precision)),
+            "recall": _nanmean(recall), "precision": _nanmean(precision),
             "recall_each": recall, "precision_each": precision}
+
+
+def _nanmean(v: list[float]) -> float:
+    finite = [x for x in v if math.isfinite(x)]
+    return float(np.mean(finite)) if finite else math.nan
