@@ -48,6 +48,8 @@ would put half the mass of a 3-seed cell on counts never seen and make every zer
 cell cost −0.83, so that the 8 251 zeros swamp the 39 rows."""
 BOOTSTRAP = 2000
 """Bootstrap resamples of the seeds for the score's interval."""
+CHUNK = 200
+"""Resamples scored at once (memory: cells × CHUNK floats a temporary)."""
 LEVEL = 0.95
 """The interval's coverage (percentile bootstrap)."""
 RHO_MIN_CELLS = 18
@@ -111,7 +113,8 @@ def bootstrap(x: np.ndarray, y: np.ndarray, n: int = BOOTSTRAP, level: float = L
     draws = rng.integers(0, k, size=(n, k))
     weights = np.zeros((n, k))
     np.add.at(weights, (np.arange(n)[:, None], draws), 1.0)
-    ll = log_likelihood(x, y, weights, alpha)
+    ll = np.concatenate([log_likelihood(x, y, weights[i:i + CHUNK], alpha)
+                         for i in range(0, n, CHUNK)])
     lo, hi = np.quantile(ll, [(1 - level) / 2, (1 + level) / 2])
     return float(lo), float(hi)
 
