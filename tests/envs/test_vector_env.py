@@ -133,3 +133,95 @@ def test_the_one_action_check_covers_the_batch():
         venv.step(np.zeros((2, 3, 2), complex))
     with pytest.raises(ValueError, match="num_envs: expected a whole number"):
         SwarmVectorEnv(sc_small(), num_envs=0)
+
+
+@pytest.mark.slow  # about a minute on the shared machine (a worker pool starts)
+def test_bench_section_vector_envs_counts_agent_steps(monkeypatch):
+    from swarmphys.tools import bench
+
+    monkeypatch.setattr(bench, "VECTOR_SIZES", (1, 4))  # the bench's own are 1, 16, 256
+    rows = bench.vector_envs(quick=True)
+    assert [(r["contacts"], r["num_envs"], r["workers"]) for r in rows] == [
+        (c, b, 1) for c in ("kinematic", "rigid") for b in (1, 4)] + [("rigid", 4, 2)]
+    for r in rows:
+        took = r["cpu_s"] if r["workers"] == 1 else r["wall_s"]
+        assert r["agent_steps_per_second"] == pytest.approx(
+            9 * r["num_envs"] * r["steps"] / took)
+        assert r["steps"] == max(3, 2_000 // r["num_envs"])
+    text = "\n".join(bench.format_vector(rows, bench.TARGETS))
+    assert "13. vector environments" in text and text.count("\n") == 2 + len(rows)
+
+
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
+def test_worker_processes_give_the_in_process_numbers_and_infos(mode):
+    from gymnasium.utils.env_checker import data_equivalence
+
+    sc = sc_small()
+    rng = np.random.default_rng(3)
+    actions = rng.uniform(-1.2, 1.2, (30, 5, 3, 2))
+    here = SwarmVectorEnv(sc, num_envs=5, autoreset_mode=mode)
+    pool = SwarmVectorEnv(sc, num_envs=5, autoreset_mode=mode, workers=2)
+    try:
+        assert pool._pool.chunks == [(0, 2), (2, 5)]
+        procs = list(pool._pool.procs)
+        assert len(procs) == 2 and all(p.is_alive() for p in procs)
+        a, b = here.reset(seed=11), pool.reset(seed=11)
+        assert data_equivalence(a, b, exact=True)
+        ends = 0
+        for act in actions:
+            x, y = here.step(act), pool.step(act)
+            assert data_equivalence(x, y, exact=True)  # obs, rewards, flags and infos
+            ends += int((x[2] | x[3]).sum())
+        assert ends >= 5
+        mask = np.array([False, True, False, False, True])
+        a = here.reset(options={"reset_mask": mask.copy()})
+        b = pool.reset(options={"reset_mask": mask.copy()})
+        assert data_equivalence(a, b, exact=True)
+        bad = np.zeros((5, 3, 2))
+        bad[3, 1, 0] = np.nan
+        with pytest.raises(ValueError, match="robot_1: action .* is not finite"):
+            pool.step(bad)  # raised in a worker, re-raised here
+    finally:
+        pool.close()
+    assert not any(p.is_alive() for p in procs)
+
+
+def test_workers_are_checked():
+    with pytest.raises(ValueError, match="workers: expected None or a whole number from 1"):
+        SwarmVectorEnv(sc_small(), num_envs=2, workers=3)
+    with pytest.raises(ValueError, match="workers: the worlds' frames stay"):
+        SwarmVectorEnv(sc_small(), num_envs=2, workers=2, render_mode="rgb_array")
+
+
+@pytest.mark.slow  # about 45 s each: four spawned processes import swarmphys
+@pytest.mark.parametrize("workers", [None, 2])
+def test_equals_gymnasiums_own_async_vector_env(workers):
+    """As Gymnasium's own test_vector_env_equal compares its Async and Sync vector envs:
+    the same spaces, and the same observations, rewards, flags and infos step by step
+    under sampled actions, here against AsyncVectorEnv over SwarmEnvs (one process per
+    world, Gymnasium's own autoreset)."""
+    import functools
+
+    from gymnasium.utils.env_checker import data_equivalence
+    from gymnasium.vector import AsyncVectorEnv
+
+    sc = sc_small()
+    ref = AsyncVectorEnv([functools.partial(SwarmEnv, sc)] * 3, context="spawn")
+    ours = SwarmVectorEnv(sc, num_envs=3, workers=workers)
+    try:
+        assert ours.observation_space == ref.observation_space
+        assert ours.single_observation_space == ref.single_observation_space
+        assert ours.action_space == ref.action_space
+        assert ours.single_action_space == ref.single_action_space
+        assert data_equivalence(ours.reset(seed=0), ref.reset(seed=0), exact=True)
+        ref.action_space.seed(0)
+        ends = 0
+        for _ in range(30):
+            a = ref.action_space.sample()
+            x, y = ours.step(a), ref.step(a)
+            assert data_equivalence(x, y, exact=True)
+            ends += int((x[2] | x[3]).sum())
+        assert ends >= 3
+    finally:
+        ref.close()
+        ours.close()

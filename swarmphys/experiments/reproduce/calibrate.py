@@ -26,7 +26,7 @@ import math
 import os
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -245,10 +245,7 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
         raise UsageError(f"study {study_name!r} in {_storage_url(storage, out)} was made with "
                          f"other {', '.join(differ)}; use another --study-name or --out")
 
-    objective = Objective(data, tuple(params), tuple(overrides), tuple(cells), tuple(seeds),
-                          dict(weights))
-
-    show = Show(trials, progress)
+    from ..sweep.run import _ctrl_c_noted
 
     t0 = time.perf_counter()
     interrupted = False
@@ -257,15 +254,20 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
         if progress:
             print(f"calibrate: {remaining} trial(s) to run ({_finished(study)} in the study), "
                   f"{len(cells)} cells × {len(seeds)} seeds each", flush=True)
-        try:
-            if jobs > 1:
-                optimize_parallel(url, study_name, objective, trials, jobs=jobs,
-                                  sampler_seed=sampler_seed, timeout=timeout, show=show)
-            else:
-                study.optimize(objective, n_trials=remaining, timeout=timeout,
-                               callbacks=[show], catch=(ScenarioError,))
-        except KeyboardInterrupt:
-            interrupted = True
+        with _ctrl_c_noted() as ctrl_c:
+            objective = Objective(data, tuple(params), tuple(overrides), tuple(cells),
+                                  tuple(seeds), dict(weights), ctrl_c)
+            show = Show(trials, progress, ctrl_c)
+            try:
+                if jobs > 1:
+                    optimize_parallel(url, study_name, objective, trials, jobs=jobs,
+                                      sampler_seed=sampler_seed, timeout=timeout, show=show)
+                else:
+                    study.optimize(objective, n_trials=remaining, timeout=timeout,
+                                   callbacks=[show], catch=(ScenarioError,))
+            except KeyboardInterrupt:
+                interrupted = True
+            interrupted = interrupted or bool(ctrl_c)
     wall = time.perf_counter() - t0
     rows = trial_rows(study)
     _write(out / "trials.csv", _csv(rows))
@@ -339,6 +341,8 @@ class Objective:
     cells: tuple
     seeds: tuple[int, ...]
     weights: dict
+    ctrl_c: list = field(default_factory=list)
+    """Ctrl-C noted (a finalizer may swallow its KeyboardInterrupt): stop at the next seed."""
 
     def __call__(self, trial) -> float:
         import optuna
@@ -352,6 +356,8 @@ class Objective:
         seeds = self.seeds
 
         def after_seed(i: int, m: dict) -> None:
+            if self.ctrl_c:
+                raise KeyboardInterrupt
             trial.report(loss(m, self.weights), i)
             if i + 1 < len(seeds) and trial.should_prune():
                 raise optuna.TrialPruned(f"pruned after seed {seeds[i]}")
@@ -375,8 +381,11 @@ class Show:
 
     trials: int
     progress: bool = True
+    ctrl_c: list = field(default_factory=list)
 
     def __call__(self, study, trial) -> None:
+        if self.ctrl_c:  # a Ctrl-C that a finalizer swallowed still stops the study
+            raise KeyboardInterrupt
         if not self.progress:
             return
         best = _best(study)
@@ -400,13 +409,36 @@ def optimize_parallel(url: str, study_name: str, objective: Objective, trials: i
     trials already running then finish, so up to ``jobs − 1`` more may end up in it).
     Process k samples with TPE seeded ``sampler_seed + k``: parallel trials are not
     reproducible in order, only each trial's own runs are."""
+    import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    with ProcessPoolExecutor(jobs) as pool:
+    from ..sweep.executors import _init_worker  # Ctrl-C is the parent's: no worker tracebacks
+
+    pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_init_worker, initargs=(os.getpid(),))
+    try:
         futures = [pool.submit(_optimize_worker, url, study_name, objective, trials,
                                sampler_seed + k, timeout, show) for k in range(jobs)]
         for f in futures:
             f.result()
+    except BaseException:  # Ctrl-C (or a worker's error): stop every worker now
+        for proc in list((pool._processes or {}).values()):
+            proc.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+        _fail_running(url, study_name)
+        raise
+    pool.shutdown()
+
+
+def _fail_running(url: str, study_name: str) -> None:
+    """Mark the trials a stopped worker left running as failed (not counted), as a
+    Ctrl-C does to the trial of a single process."""
+    import optuna
+    from optuna.trial import TrialState
+
+    study = optuna.load_study(study_name=study_name, storage=storage_of(url))
+    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
 
 
 def _optimize_worker(url: str, study_name: str, objective: Objective, trials: int,
