@@ -31,6 +31,31 @@ CASES = {
 }
 """Case name → scenario file, relative to the repository root."""
 
+KINEMATIC = "physics.contacts=kinematic"
+KINEMATIC_CASES = {
+    **{f"kinematic_{name}": (path, [KINEMATIC]) for name, path in CASES.items()},
+    "calibrated_kinematic_t1_0.6_0.1": ("scenarios/paper/calibrated_kinematic.yaml",
+                                        ["behaviors.avoid_collision.weight=0.6",
+                                         "behaviors.move_to_goal.weight=0.1"]),
+    "calibrated_kinematic_t1_1.0_0.3": ("scenarios/paper/calibrated_kinematic.yaml",
+                                        ["behaviors.avoid_collision.weight=1.0",
+                                         "behaviors.move_to_goal.weight=0.3"]),
+    "calibrated_kinematic_t2_9.5_2.0": ("scenarios/paper/calibrated_kinematic.yaml",
+                                        ["behaviors.avoid_collision.weight=9.5",
+                                         "behaviors.move_to_goal.weight=2.0"]),
+    "calibrated_kinematic_t2_8.6_2.5": ("scenarios/paper/calibrated_kinematic.yaml",
+                                        ["behaviors.avoid_collision.weight=8.6",
+                                         "behaviors.move_to_goal.weight=2.5"]),
+}
+"""Kinematic case name → (scenario file, ``--set`` overrides): every case of :data:`CASES`
+with ``physics.contacts=kinematic``, and ``paper/calibrated_kinematic`` at two cells of
+the paper's Table 1 and two of Table 2 (recorded from the kinematic path before the
+compiled run existed, issue 22; the calibrated ones may be regenerated when the fit
+changes that scenario)."""
+
+ALL_CASES = {**{k: (v, []) for k, v in CASES.items()}, **KINEMATIC_CASES}
+"""Every pinned case: name → (scenario file, overrides)."""
+
 UNPINNED = ("wall_time_s", "steps_per_second", "scenario_hash", "swarmphys_version",
             "pymunk_version")
 """Report fields not compared: timing, and what other keys or versions change without
@@ -53,13 +78,16 @@ def array_digests(npz: Path) -> dict[str, str]:
     return out
 
 
-def run_case(name: str, folder: Path) -> dict[str, Path]:
-    """Run case ``name`` into ``folder``; returns its report, events and trajectory digests."""
+def run_case(name: str, folder: Path, extra: list[str] = ()) -> dict[str, Path]:
+    """Run case ``name`` into ``folder``; returns its report, events and trajectory digests
+    (``extra``: more arguments of ``swarmphys run``, e.g. ``--step general``)."""
     from swarmphys.cli import main
 
     folder.mkdir(parents=True, exist_ok=True)
     report, events, traj = folder / "report.json", folder / "events.csv", folder / "t.npz"
-    code = main(["run", "--headless", "--quiet", str(ROOT / CASES[name]), "--report",
+    path, overrides = ALL_CASES[name]
+    sets = [a for o in overrides for a in ("--set", o)]
+    code = main(["run", "--headless", "--quiet", str(ROOT / path), *sets, *extra, "--report",
                  str(report), "--events", str(events), "--trajectory", str(traj)])
     if code != 0:
         raise RuntimeError(f"{name}: swarmphys run exited {code}")
@@ -70,7 +98,7 @@ def run_case(name: str, folder: Path) -> dict[str, Path]:
 
 
 def main(names: list[str]) -> int:
-    for name in names or CASES:
+    for name in names or ALL_CASES:
         run_case(name, GOLDEN / name)
         print(f"{name}: written to {GOLDEN / name}")
     return 0

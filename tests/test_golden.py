@@ -53,6 +53,38 @@ def test_results_are_the_pinned_ones(case, path, tmp_path, monkeypatch):
     assert got == pinned
 
 
+def _same_as_pinned(case: str, out: dict) -> None:
+    want = golden.GOLDEN / case
+    got_report = json.loads(out["report"].read_text())
+    want_report = json.loads((want / "report.json").read_text())
+    assert _pinned(got_report) == _pinned(want_report)
+    assert out["events"].read_bytes() == (want / "events.csv").read_bytes()
+    got, pinned = (json.loads(f.read_text()) for f in (out["trajectory"],
+                                                       want / "trajectory.json"))
+    for k in golden.UNPINNED_ARRAYS:
+        got.pop(k), pinned.pop(k)
+    assert got == pinned
+
+
+@pytest.mark.parametrize("case", sorted(golden.KINEMATIC_CASES))
+def test_kinematic_results_are_the_pinned_ones(case, tmp_path):
+    """The kinematic contact model, pinned from the general kinematic path before the
+    compiled run existed (issue 22): every case with ``physics.contacts=kinematic``, and
+    ``paper/calibrated_kinematic`` at two cells of Table 1 and two of Table 2."""
+    _same_as_pinned(case, golden.run_case(case, tmp_path))
+
+
+def test_the_kinematic_pinned_runs_are_not_trivial():
+    """They arrive, crash and collide, in every category the paper grid has."""
+    reports = {c: json.loads((golden.GOLDEN / c / "report.json").read_text())
+               for c in golden.KINEMATIC_CASES}
+    assert all(r["steps"] > 100 for r in reports.values())
+    calibrated = [r for c, r in reports.items() if c.startswith("calibrated")]
+    assert all(r["robots"]["arrived"] >= 1 and r["crashes"] for r in calibrated)
+    assert reports["kinematic_crowd100"]["collisions_total"]["events"] > 100
+    assert reports["kinematic_noisy"]["faults"]
+
+
 def test_the_pinned_runs_are_not_trivial():
     """Each case ran, and together they exercise arrivals, faults, crashes, collisions."""
     reports = {c: json.loads((golden.GOLDEN / c / "report.json").read_text())
