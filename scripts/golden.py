@@ -57,7 +57,7 @@ ALL_CASES = {**{k: (v, []) for k, v in CASES.items()}, **KINEMATIC_CASES}
 """Every pinned case: name → (scenario file, overrides)."""
 
 UNPINNED = ("wall_time_s", "steps_per_second", "scenario_hash", "swarmphys_version",
-            "pymunk_version")
+            "pymunk_version", "step_path")
 """Report fields not compared: timing, and what other keys or versions change without
 changing a result (docs/reference/testing.md)."""
 

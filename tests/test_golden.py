@@ -11,7 +11,6 @@ from pathlib import Path
 import pytest
 
 from swarmphys import Simulation, load_scenario
-from swarmphys.core import small
 
 ROOT = Path(__file__).resolve().parent.parent
 _spec = importlib.util.spec_from_file_location("golden", ROOT / "scripts" / "golden.py")
@@ -38,9 +37,7 @@ def test_the_small_step_takes_the_cases_it_models():
 
 @pytest.mark.parametrize(("case", "path"), CASES)
 def test_results_are_the_pinned_ones(case, path, tmp_path, monkeypatch):
-    if path == "general":
-        monkeypatch.setattr(small, "SMALL_UP_TO", 0)
-    out = golden.run_case(case, tmp_path)
+    out = golden.run_case(case, tmp_path, ["--step", path])
     want = golden.GOLDEN / case
     got_report = json.loads(out["report"].read_text())
     want_report = json.loads((want / "report.json").read_text())
@@ -66,12 +63,33 @@ def _same_as_pinned(case: str, out: dict) -> None:
     assert got == pinned
 
 
-@pytest.mark.parametrize("case", sorted(golden.KINEMATIC_CASES))
-def test_kinematic_results_are_the_pinned_ones(case, tmp_path):
+COMPILED = {"kinematic_square9", "kinematic_corridor", "kinematic_paper_square9",
+            *(c for c in golden.KINEMATIC_CASES if c.startswith("calibrated"))}
+"""The kinematic cases the compiled run models (swarmphys.core.whole_run); the others
+have faults, noise, a robot leader or 100 robots."""
+
+
+@pytest.mark.parametrize(("case", "path"), [(c, "auto") for c in sorted(golden.KINEMATIC_CASES)]
+                         + [(c, "general") for c in sorted(COMPILED)])
+def test_kinematic_results_are_the_pinned_ones(case, path, tmp_path):
     """The kinematic contact model, pinned from the general kinematic path before the
     compiled run existed (issue 22): every case with ``physics.contacts=kinematic``, and
-    ``paper/calibrated_kinematic`` at two cells of Table 1 and two of Table 2."""
-    _same_as_pinned(case, golden.run_case(case, tmp_path))
+    ``paper/calibrated_kinematic`` at two cells of Table 1 and two of Table 2; ``auto``
+    takes the compiled run where it models the case, ``general`` the general step."""
+    out = golden.run_case(case, tmp_path, ["--step", path])
+    _same_as_pinned(case, out)
+    assert (json.loads(out["report"].read_text())["step_path"] == "compiled") == \
+        (case in COMPILED and path == "auto")
+
+
+def test_the_compiled_run_takes_the_cases_it_models():
+    from swarmphys.core import whole_run
+
+    took = set()
+    for c, (path, sets) in golden.KINEMATIC_CASES.items():
+        if whole_run.refusal(Simulation(load_scenario(ROOT / path, sets))) is None:
+            took.add(c)
+    assert took == COMPILED
 
 
 def test_the_kinematic_pinned_runs_are_not_trivial():

@@ -6,7 +6,7 @@ from __future__ import annotations
 import sys
 
 from ..core.events import CATEGORIES, EventStream, event_columns
-from ..core.simulation import Simulation
+from ..core.simulation import STEP_PATHS, Simulation
 from ..core.trajectory import write_trajectory
 from ..errors import MissingDependencyError, SimulationError, naming_file
 from ..output.files import check_distinct
@@ -37,6 +37,11 @@ def add_parser(sub) -> None:
     p.add_argument("--lidar", default="fast",
                    help="lidar implementation: fast (default) or segment, the per-ray pymunk "
                         "query it is proven equal to")
+    p.add_argument("--step", default="auto", choices=STEP_PATHS,
+                   help="the step's path: auto (default: the fastest that models the "
+                        "scenario), general, small (the small-swarm step) or compiled (a "
+                        "whole kinematic run in one compiled call, headless only); the "
+                        "numbers are the same on every path")
     add_recording_options(p)
     p.add_argument("--record", metavar="OUT", help="record the run without a window: OUT.gif, "
                    "OUT.mp4, or a folder FRAMES/ of PNGs (needs the 'video' extra for GIF/MP4)")
@@ -72,8 +77,11 @@ def run(args) -> int:
         from ..viz.recorder import check_output
 
         check_output(args.record, "--record", force=args.force)
+    if args.step == "compiled" and (args.record or not args.headless and has_display()):
+        raise UsageError("--step compiled runs whole runs headless: add --headless "
+                         "(no window, no --record)")
     sim = make_simulation(args.scenario, args.overrides, args.seed, lidar=args.lidar,
-                          record_trajectory=args.trajectory is not None)
+                          record_trajectory=args.trajectory is not None, step=args.step)
     size = None
     if args.record:
         from ..viz.recorder import parse_size

@@ -11,6 +11,16 @@ Where the cache goes is numba's choice: ``__pycache__`` beside the sources when
 that folder is writable, else a per-user folder (``~/.cache/numba`` on Linux),
 or ``NUMBA_CACHE_DIR`` when set (see docs/notes/performance.md).
 
+**Stale caches.** numba checks a cached kernel against its own file only, so a
+kernel that calls a kernel of another file would load its old machine code after
+that file changed (numba's docs, "Caching Limitations"). Every kernel declared
+here is therefore cached under a key that also holds :func:`kernel_digest`, the
+SHA-256 of the text of every file of :data:`KERNEL_MODULES`: an edit to any of
+them recompiles every kernel on its next use, whoever calls whom
+(tests/core/test_jit.py edits a callee in a copy of the package and sees its caller
+recompile). So the compiled arithmetic is written once, and callers in any kernel
+file call it (:mod:`swarmphys.core.whole_run`).
+
 Every kernel is declared with :func:`kernel`, so :func:`interpret` can run them
 all as their own Python source instead (``py_func``): the same IEEE-754 double
 arithmetic, hence the same bits (tests/core/test_jit.py), for a first run
@@ -19,6 +29,7 @@ that would otherwise spend seconds compiling (:mod:`swarmphys.tools.warmup`).
 
 from __future__ import annotations
 
+import hashlib
 import sys
 import time
 from collections.abc import Callable
@@ -26,6 +37,39 @@ from contextlib import contextmanager
 
 import numba
 from numba.core import event
+from numba.core.caching import FunctionCache
+
+KERNEL_MODULES = ("core.closing", "core.contacts", "core.controller", "core.drive",
+                  "core.end_rules", "core.goals", "core.leader", "core.metrics",
+                  "core.simulation", "core.small", "core.whole_run", "core.world",
+                  "envs._kernels", "sensing.raycast", "spec.behaviors")
+"""Every module (under ``swarmphys.``) that declares kernels: the files of
+:func:`kernel_digest` (tests/tools/test_warmup.py checks the list)."""
+
+_digest: list[str] = []
+
+
+def kernel_digest() -> str:
+    """SHA-256 of the text of every file of :data:`KERNEL_MODULES` (computed once per
+    process): part of every kernel's cache key."""
+    if not _digest:
+        from pathlib import Path
+
+        root = Path(__file__).resolve().parent.parent
+        h = hashlib.sha256()
+        for name in KERNEL_MODULES:
+            path = root.joinpath(*name.split(".")).with_suffix(".py")
+            h.update(name.encode())
+            h.update(path.read_bytes() if path.exists() else b"")
+        _digest.append(h.hexdigest())
+    return _digest[0]
+
+
+class _KernelCache(FunctionCache):
+    """numba's cache of one kernel, keyed also on :func:`kernel_digest`."""
+
+    def _index_key(self, sig, codegen):
+        return (*super()._index_key(sig, codegen), kernel_digest())
 
 _state = {"depth": 0, "start": 0.0, "seconds": 0.0, "compiled": 0, "interpreting": False}
 _on_compile: list[Callable[[], None]] = []
@@ -99,6 +143,7 @@ def kernel(fn: Callable) -> Callable:
     ``math.hypot`` (CPython rounds differently from libm in ~0.6 % of calls).
     """
     compiled = numba.njit(cache=True)(fn)
+    compiled._cache = _KernelCache(fn)   # the package-wide key of the module docstring
     _kernels[fn] = compiled
     return fn if _state["interpreting"] else compiled
 

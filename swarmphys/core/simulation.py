@@ -13,13 +13,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..errors import SimulationError
+from ..errors import SimulationError, UsageError
 from ..sensing.lidar import LIDARS, add_noise
 from ..spec.behaviors import Observations
 from ..spec.loading import scenario_from_data
 from ..spec.scenario import Scenario
 from ..spec.seeding import generator
-from . import jit
+from . import jit, whole_run
+from . import small as small_step
 from .closing import ClosingRule
 from .controller import BehaviorOutputError, Controller
 from .end_rules import EndRules
@@ -35,7 +36,14 @@ from .status import ACTIVE, NON_FINITE, TERMINATED, TRUNCATED, Status
 from .trajectory import TrajectoryRecorder
 from .world import World, build_world
 
-__all__ = ["PHASES", "Scan", "Simulation", "Status"]
+__all__ = ["PHASES", "STEP_PATHS", "Scan", "Simulation", "Status"]
+
+STEP_PATHS = ("auto", "general", "small", "compiled")
+"""The step's paths (``Simulation(step=...)``, ``swarmphys run --step``): ``general``
+the phases one by one; ``small`` the small-swarm step (:mod:`swarmphys.core.small`);
+``compiled`` the whole kinematic run in one compiled call
+(:mod:`swarmphys.core.whole_run`); ``auto`` the fastest that models the scenario.
+Every path gives the same numbers."""
 
 PHASES = ("faults", "leader", "scan", "behaviors", "actuation", "physics", "events",
           "arrivals", "metrics", "end")
@@ -201,6 +209,16 @@ class Simulation:
         timer: the observer behind `wall_time`: a `WallTimer` by default, or a
             `PhaseTimer` that also times each group of phases
             (`swarmphys.core.observers`).
+        step: the step's path (`STEP_PATHS`): `"auto"` (default) takes the fastest
+            one that models the scenario: [run][swarmphys.Simulation.run] makes a
+            kinematic run inside `swarmphys.core.whole_run.refusal`'s model in one
+            compiled call when nothing but the timer, the trajectory and event feeds
+            watches its steps, and otherwise steps the small-swarm step where
+            `swarmphys.core.small.refusal` allows it, else the general one.
+            `"general"`, `"small"` and `"compiled"` force a path; a scenario outside
+            its model raises a `UsageError` naming the reason, and `"compiled"`
+            runs whole runs only (`run()`; `step()` raises). The numbers are the
+            same on every path; `step_path` says which one ran.
 
     Attributes:
         scenario (Scenario): the scenario being run.
@@ -219,6 +237,8 @@ class Simulation:
             (:mod:`swarmphys.core.small`: up to 64 robots and only what it models, the
             same numbers in fewer compiled calls), or None: the general step.
         end_rules (EndRules): the rules that decide the end.
+        step_path (str): the path that ran (or will run) the steps: `"general"`,
+            `"small"` or `"compiled"` (the report's `step_path`).
         timer (WallTimer | PhaseTimer): the timing observer.
 
     Examples:
@@ -239,7 +259,10 @@ class Simulation:
                  keep_events: bool = True,
                  end_rules: Callable[[Scenario, np.ndarray], EndRules] = EndRules.of,
                  controller: Callable[[Scenario], Controller] = Controller,
-                 timer: WallTimer | PhaseTimer | None = None) -> None:
+                 timer: WallTimer | PhaseTimer | None = None, step: str = "auto") -> None:
+        if step not in STEP_PATHS:
+            raise UsageError(f"step {step!r}: expected one of {', '.join(STEP_PATHS)}")
+        self._step_choice = step
         self.scenario = scenario
         self.keep_events = keep_events
         self._lidar_name = lidar
@@ -316,13 +339,52 @@ class Simulation:
         self._sensed: Observations | tuple[Observations, ...] | None = None
         self._group_rows: list[slice] = []
         self._active: np.ndarray | None = None
-        self.small = SmallStep.of(self, now=_Now, scan=Scan)
+        self.small = self._choose_path()
         """The small-swarm step (:mod:`swarmphys.core.small`) when this run takes it,
         else None: the same numbers in fewer compiled calls."""
         phases = tuple(self._general.items())
         if self.small is not None:
             phases = self.small.phases(self._general)
         self._sense_phases, self._act_phases = phases[:2], phases[2:]
+
+    def _choose_path(self) -> SmallStep | None:
+        """The small-swarm step when the stepwise path is it; sets ``step_path``, and
+        refuses a forced path whose model the scenario is outside of (UsageError)."""
+        choice = self._step_choice
+        self._fell_back = False
+        self._whole_refusal = whole_run.refusal(self)
+        if choice == "compiled":
+            if self._whole_refusal is not None:
+                raise UsageError(f"step 'compiled' does not model this run: "
+                                 f"{self._whole_refusal}")
+            self.step_path = "compiled"
+            return None
+        if choice == "general":
+            self.step_path = "general"
+            return None
+        why = small_step.refusal(self)
+        if choice == "small" and why is not None:
+            raise UsageError(f"step 'small' does not model this run: {why}")
+        step = SmallStep(self, now=_Now, scan=Scan) if why is None else None
+        self.step_path = "general" if step is None else "small"
+        return step
+
+    def _whole_run(self) -> bool:
+        """Run to the end in one compiled call when this run takes the compiled path
+        (``step``); True when it did."""
+        if self._step_choice not in ("auto", "compiled") or self._whole_refusal is not None \
+                or self.steps or self.done or self._sensed is not None:
+            return False
+        if whole_run.watched(self):
+            if self._step_choice == "compiled":
+                raise UsageError("step 'compiled' runs whole runs: an observer watches "
+                                 "the steps")
+            return False
+        if whole_run.run(self):
+            return True
+        self._fell_back = True   # the general step raises what the kernel stopped at
+        self.step_path = "general"
+        return False
 
     def reset(self, seed: int | None = None) -> Simulation:
         """Start the run again from step 0: the same bits as a fresh ``Simulation``.
@@ -443,6 +505,9 @@ class Simulation:
             return False
         if self._sensed is not None:
             return True
+        if self._step_choice == "compiled" and not self._fell_back:
+            raise UsageError("step 'compiled' runs whole runs (run()); step by step, "
+                             "use step='auto'")
         hooks = self._hooks
         self._notify("begin")
         fired = self._apply_faults()
@@ -499,6 +564,8 @@ class Simulation:
         Returns:
             This simulation, ended: ``Simulation(sc).run().end_reason``.
         """
+        if self._whole_run():
+            return self
         while self.step():
             pass
         return self

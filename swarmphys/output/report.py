@@ -57,6 +57,7 @@ def build_report(sim) -> dict[str, Any]:
         "mean_speed": sim.metrics.mean_speed,
         "substeps_max": sim.max_substeps,
         "lidar": sim.lidar.name,
+        "step_path": sim.step_path,
         **_pushed(sim.world),
         "wall_time_s": sim.wall_time,
         "steps_per_second": sim.steps / sim.wall_time if sim.wall_time > 0 else None,

@@ -53,10 +53,7 @@ WARM_STEPS = 30
 with the argument types of a run (signatures), so the next run compiles nothing."""
 
 
-KERNEL_MODULES = ("core.closing", "core.contacts", "core.controller", "core.drive",
-                  "core.end_rules", "core.goals", "core.leader", "core.metrics",
-                  "core.simulation", "core.small", "core.world", "envs._kernels",
-                  "sensing.raycast", "spec.behaviors")
+KERNEL_MODULES = jit.KERNEL_MODULES
 """Every module that declares kernels: all imported before the key is computed, so it
 covers the same files in every process (tests/tools/test_warmup.py checks the list)."""
 

@@ -1,0 +1,762 @@
+"""The compiled path: a whole kinematic run in one compiled call (issue 22).
+
+For a scenario inside its model (:func:`refusal`: ``physics.contacts: kinematic``,
+up to :data:`UP_TO` robots of one group, the built-in behaviors and controller, a
+virtual leader everyone hears, a noiseless world-frame lidar, circle obstacles,
+walls and the arena border, no faults), :func:`_run` steps the whole run in one
+numba call: the leader, the scan, the behaviors, the kinematic move in
+substeps, the contacts with their events, episodes and crashes, the arrivals,
+the metrics and the end rules, in the order and with the arithmetic of the
+general step, calling the very kernels that step calls (``small._leader_pass``,
+``raycast.cast_scan``, ``small._control_pass``, ``small._book``). So the report,
+the events and the trajectory are those of the general kinematic path, bit for
+bit (tests/core/test_whole_run.py, tests/test_golden.py).
+
+**Contacts** are pymunk's, reproduced: per substep, a robot that moves and a
+shape it could touch (another robot in the world that does not move as well,
+an obstacle circle, a wall segment) touch when their bounding boxes intersect
+(``cpBBIntersects``) and Munk2D's narrow phase finds a contact:
+
+- circle–circle (``CircleToCircle``): ``|c₂ − c₁|² < (r₁ + r₂)²``, normal
+  ``n = (c₂ − c₁) · (1/|c₂ − c₁|)`` (``(1, 0)`` at distance 0), point ``c₁ + n·r₁``;
+- circle–segment (``CircleToSegment``): the closest point ``q = a + (b − a)·t``,
+  ``t = clamp₀₁(((b − a)·(c − a)) / |b − a|²)``, then ``|q − c|² < (r + r_s)²``,
+  ``n = (q − c) · (1/|q − c|)``, point ``c + n·r``;
+
+and the event's point is pymunk's ``point_a``, ``p + ((c + n·r) − p)`` for the
+robot's body position p. A begin comes where a pair starts touching and a
+separate where it stops, in the same substep as pymunk's (all the substep's
+begins before its separates, as ``cpSpaceStep`` calls them).
+
+Two things of an event are pymunk's broad phase's own choice: which of two
+robots is the arbiter's first shape (its ``point_a`` is on that robot), and the
+order of the begins that one substep reports. A run with a robot–robot event,
+or with two begins in one substep, therefore has its events up to the last such
+step taken from pymunk itself: the recorded commands are replayed through the
+world's own space with the run's :class:`~swarmphys.core.events.CollisionRecorder`
+(only the detection: a few µs a step), checked against the kernel's events, and
+the later episodes numbered on. Box and polygon obstacles (pymunk's GJK) are
+outside the model and take the general path.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+
+from ..sensing.lidar import CastLidar, StaticShapes
+from ..sensing.raycast import cast_scan
+from ..spec import scenario as spec
+from . import small
+from .end_rules import EndRules, Stall
+from .events import CATEGORIES, CollisionEvent, _Pair
+from .jit import kernel
+from .status import ACTIVE, Status
+from .world import WALL
+
+ARRIVED, CRASHED = int(Status.ARRIVED), int(Status.CRASHED)
+
+UP_TO = 64
+"""The compiled run models swarms of at most this many robots."""
+
+_ON_ARRIVAL = {"remove": 0, "stop": 1, "continue": 2}
+_KNOWN_PARAMS = {"avoid_collision": {"weight", "gain", "mode"},
+                 "move_to_goal": {"weight", "speed"},
+                 "keep_distance": {"weight", "gain", "distance"}}
+_KNOWN_COLLISIONS = {"crash_speed", "debounce_steps"}
+
+fallbacks = [0]
+"""Runs the compiled path handed back to the general step (a non-finite command, or
+events that pymunk's replay did not confirm); the tests check it stays 0."""
+
+
+def refusal(sim) -> str | None:
+    """Why ``sim``'s run is outside the compiled run's model, or None when it is inside.
+    The reasons are public: ``swarmphys run --step compiled`` prints them."""
+    from .contacts import KinematicWorld
+
+    sc, world = sim.scenario, sim.world
+    if type(world) is not KinematicWorld:
+        return "contacts other than kinematic" if world.rigid else \
+            f"the world {type(world).__name__}"
+    if sc.grouped:
+        return "robots as a list of groups"
+    if world.count > UP_TO:
+        return f"{world.count} robots (more than {UP_TO})"
+    if world.steered:
+        return "a steered drive"
+    if type(sim.lidar) is not CastLidar:
+        return f"the {sim.lidar.name} lidar"
+    if sc.robots.lidar.noise > 0 or sc.robots.lidar.dropout > 0:
+        return "lidar noise or dropout"
+    if sc.faults:
+        return "faults"
+    if sc.communication.range is not None or sc.communication.loss > 0:
+        return "restricted communication"
+    if type(sim.end_rules) is not EndRules or [type(r) for r in sim.end_rules.rules][3:] \
+            not in ([], [Stall]) or len(sim.end_rules.rules) < 3:
+        return "end rules other than the scenario's"
+    why = small.controller_refusal(sim)
+    if why is not None:
+        return why
+    for ob in sc.obstacles:
+        if not isinstance(ob, (spec.CircleObstacle, spec.WallObstacle)):
+            return f"{ob.type} obstacles (their contacts are pymunk's GJK)"
+    for name, _, p, _ in sim.controller.terms:
+        why = _non_default(p, _KNOWN_PARAMS[name], f"behaviors.{name}")
+        if why is not None:
+            return why
+    why = _non_default(sc.collisions, _KNOWN_COLLISIONS, "collisions")
+    if why is not None:
+        return why
+    for s in world.wall_shapes + [s for g in world.obstacle_shapes for s in g]:
+        if not isinstance(s, (pymunk.Circle, pymunk.Segment)):
+            return f"a {type(s).__name__} shape"
+    return small._unknown(sc, "")
+
+
+def _non_default(block, known: set[str], where: str) -> str | None:
+    for key, field in type(block).model_fields.items():
+        if key not in known and getattr(block, key) != field.get_default(
+                call_default_factory=True):
+            return f"{where}.{key} (not modelled by the compiled run yet)"
+    return None
+
+
+class Inputs:
+    """Everything :func:`_run` reads, as arrays, from a simulation at step 0."""
+
+    def __init__(self, sim) -> None:
+        sc, world = sim.scenario, sim.world
+        self.pos = np.array(world.positions(), dtype=float)
+        self.radius = float(world.radius)
+        self.radii = np.ascontiguousarray(world.radii, dtype=np.float64)
+        self.target = np.asarray(sc.target.center, dtype=float)
+        lidar = sim.lidar
+        self.ux, self.uy = lidar._ux, lidar._uy
+        self.reach = lidar.radius + lidar.spec.range
+        self.lidar_radius = float(lidar.radius)
+        st = StaticShapes(world)
+        self.circles, self.segments = st.circles, st.segments
+        self.polys, self.poly_count, self.poly_box = st.polys, st.poly_count, st.poly_box
+        step = small.SmallStep(sim, None, None)
+        self.cos_ray, self.sin_ray = step.cos_ray, step.sin_ray
+        self.terms, self.weights, self.params = step.terms, step.weights, step.params
+        self.perpendicular = step.perpendicular
+        self.ref = np.ascontiguousarray(sim.ref_distance, dtype=float)
+        # the shapes contacts are tested against, each with its entity
+        self.entities: list = []
+        codes: dict = {}
+        circles, segments = [], []
+        for s in world.wall_shapes + [s for g in world.obstacle_shapes for s in g]:
+            e = world.entity_of[s]
+            code = codes.setdefault(e, len(codes))
+            if code == len(self.entities):
+                self.entities.append(e)
+            cat = 2 if s.collision_type == WALL else 1
+            if isinstance(s, pymunk.Circle):
+                circles.append((*s.offset, s.radius, code, cat))
+            else:
+                segments.append((*s.a, *s.b, *s.normal, s.radius, code, cat))
+        self.contact_circles = np.array(circles, dtype=float).reshape(-1, 5)
+        self.contact_segments = np.array(segments, dtype=float).reshape(-1, 9)
+        thr = sim.collisions.crash_speed
+        self.crash = np.array([math.nan if thr[c] is None else thr[c] for c in CATEGORIES])
+        self.debounce = sc.collisions.debounce_steps
+        stall = [r for r in sim.end_rules.rules if isinstance(r, Stall)]
+        self.has_stall = bool(stall)
+        self.window = stall[0].window if stall else 0
+        self.stall_distance = stall[0].distance if stall else 0.0
+        self.on_arrival = _ON_ARRIVAL[sc.target.on_arrival]
+        self.args = (self.pos, self.radius, self.radii, sc.dt, sc.max_steps, self.target,
+                     sc.target.radius, self.on_arrival, self.ux, self.uy, self.reach,
+                     self.lidar_radius, self.circles, self.segments, self.polys,
+                     self.poly_count, self.poly_box, self.cos_ray, self.sin_ray, self.terms,
+                     self.weights, self.perpendicular, self.params, self.ref,
+                     self.contact_circles, self.contact_segments, self.crash, self.debounce,
+                     self.has_stall, self.window, self.stall_distance, spec.MAX_SUBSTEPS)
+
+
+def watched(sim) -> bool:
+    """Something watches ``sim``'s steps that the compiled run cannot stand in for: an
+    observer other than the timer, the trajectory recorder and event feeds."""
+    from .events import EventFeed
+    from .observers import WallTimer
+    from .trajectory import TrajectoryRecorder
+
+    for ob in sim._observers:
+        if type(ob) is WallTimer or type(ob) is TrajectoryRecorder or isinstance(ob, EventFeed):
+            continue
+        return True
+    return False
+
+
+def run(sim) -> bool:
+    """Run ``sim`` (at step 0, inside the model) to its end in one compiled call and
+    leave it as the stepwise run would: True; False (nothing changed) when the run
+    must take the general step after all (:data:`fallbacks`)."""
+    from . import jit
+
+    timer = sim.timer
+    start, compiling = timer.clock(), jit.seconds()
+    inputs = Inputs(sim)
+    record = sim.trajectory is not None
+    out = _run(*inputs.args, record)
+    if out[0] < 0:   # a non-finite command: the general step raises its error
+        fallbacks[0] += 1
+        return False
+    result = _Result(out, inputs)
+    if result.flagged_last > 0 and not _replay(sim, inputs, result):
+        fallbacks[0] += 1
+        sim._start()
+        return False
+    _fill(sim, inputs, result)
+    timer.wall_time += timer.clock() - start - (jit.seconds() - compiling)
+    sim.step_path = "compiled"
+    for ob in sim._observers:
+        if "end" in ob.phases and ob is not timer and ob is not sim.trajectory:
+            ob.on_phase(sim, "end")
+    return True
+
+
+class _Result:
+    """:func:`_run`'s outputs by name."""
+
+    def __init__(self, out, inputs: Inputs) -> None:
+        (self.steps, self.code, self.status, self.arrival_step, self.pos, self.crash_steps,
+         self.crash_robots, self.ev_int, self.ev_float, self.n_events, self.min_sep,
+         self.speed_sum, self.speed_count, self.spread_steps, self.robot_steps,
+         self.max_substeps, self.substeps, self.leader, self.has_leader, self.idx,
+         self.readings, self.command, self.applied, self.traj_pos, self.traj_status,
+         self.traj_leader, self.traj_readings, self.flagged_last) = out
+        self.n_crashes = len(self.crash_steps)
+
+
+def _other(inputs: Inputs, code: int, n: int):
+    from .world import Entity
+
+    return Entity("robot", code) if code < n else inputs.entities[code - n]
+
+
+def _events(inputs: Inputs, res: _Result, n: int, after: int) -> list[tuple]:
+    """The kernel's events of steps > ``after``: (event, pair key, new episode)."""
+    from .world import Entity
+
+    rows = []
+    for k in range(res.n_events):
+        step, cat, robot, other, _, new, crash = (int(v) for v in res.ev_int[k])
+        if step <= after:
+            continue
+        x, y, speed = res.ev_float[k]
+        eb = _other(inputs, other, n)
+        ev = CollisionEvent(step=step, category=CATEGORIES[cat], robot=robot, other=str(eb),
+                            x=float(x), y=float(y), normal_speed=float(speed), impulse=0.0,
+                            episode=int(res.ev_int[k, 4]), crash=bool(crash))
+        rows.append((ev, (Entity("robot", robot), eb), bool(new)))
+    return rows
+
+
+def _replay(sim, inputs: Inputs, res: _Result) -> bool:
+    """Steps 1 … ``res.flagged_last`` again through the world's pymunk space and the
+    run's collision recorder, with the commands the kernel gave: pymunk's own events
+    of those steps (their order and robot–robot points). False when they differ from
+    the kernel's in anything but the order and the points."""
+    world, rec = sim.world, sim.collisions
+    n = world.count
+    every = np.arange(n)
+    dt = sim.scenario.dt
+    crashes: dict[int, list[int]] = {}
+    for s, i in zip(res.crash_steps.tolist(), res.crash_robots.tolist()):
+        crashes.setdefault(s, []).append(i)
+    arrivals: dict[int, list[int]] = {}
+    for i, s in enumerate(res.arrival_step.tolist()):
+        if s >= 0:
+            arrivals.setdefault(s, []).append(i)
+    on_arrival = sim.scenario.target.on_arrival
+    last = int(res.flagged_last)
+    for t in range(1, last + 1):
+        rec.step = t
+        world.set_targets(every, res.applied[t - 1])
+        ns = world.detection_substeps()
+        if ns != res.substeps[t - 1]:
+            return False
+        world.step(dt / ns, ns)
+        rec.raise_pending()
+        rec.crash_pending.clear()
+        for i in crashes.get(t, ()):
+            world.stop_actuating(i)
+        for i in arrivals.get(t, ()):
+            if on_arrival == "remove":
+                world.remove(i)
+            elif on_arrival == "stop":
+                world.stop_actuating(i)
+    mine = sorted(_signature(ev) for ev, _, _ in _events(inputs, res, n, 0)
+                  if ev.step <= last)
+    theirs = sorted(_signature(ev) for ev in rec.events)
+    return mine == theirs
+
+
+def _signature(ev: CollisionEvent) -> tuple:
+    return (ev.step, ev.category, ev.robot, ev.other, ev.normal_speed, ev.crash)
+
+
+def _fill(sim, inputs: Inputs, res: _Result) -> None:
+    """Leave ``sim`` in the state of the ended stepwise run."""
+    from .simulation import Scan
+
+    n = sim.world.count
+    rec = sim.collisions
+    after = int(res.flagged_last) if res.flagged_last > 0 else 0
+    pairs = {}
+    if after:
+        pairs = {k: p.episode for k, p in rec._pairs.items()}
+        counter = rec._n_episodes
+    else:
+        counter = 0
+    for ev, key, new in _events(inputs, res, n, after):
+        if after:
+            if new:
+                pairs[key] = ev.episode = counter
+                counter += 1
+            else:
+                ev.episode = pairs[key]
+        else:
+            counter = max(counter, ev.episode + 1)
+        rec.events.append(ev)
+        rec.event_counts[ev.category] += 1
+        rec.episodes[ev.category] += new
+        rec._pairs[key] = _Pair(ev.episode)
+    rec._n_episodes = counter
+    rec.crash_pending.clear()
+    rec.step = int(res.steps)
+    sim.steps = int(res.steps)
+    sim.status[:] = res.status
+    sim.arrival_step[:] = res.arrival_step
+    sim.end_reason = small._REASONS[int(res.code)]
+    sim.crashes = [{"step": int(s), "robot": int(i)}
+                   for s, i in zip(res.crash_steps, res.crash_robots)]
+    sim.max_substeps = int(res.max_substeps)
+    if res.steps:
+        sim.substeps = int(res.substeps[res.steps - 1])
+    m = sim.metrics
+    m.min_separation = float(res.min_sep)
+    m._speed_sum, m._speed_count = float(res.speed_sum), int(res.speed_count)
+    ls = m.leader_spread
+    ls.steps, ls._robot_steps = int(res.spread_steps), int(res.robot_steps)
+    sim.leader_position = res.leader.copy() if res.has_leader else None
+    idx = res.idx.astype(np.int64)
+    sim.last_scan = Scan(idx, res.readings, res.command)
+    _sync_world(sim, res)
+    sim.positions = sim.world.positions()
+    if sim.trajectory is not None:
+        tr = sim.trajectory
+        steps = int(res.steps)
+        tr.positions[:] = list(res.traj_pos[:steps + 1])
+        tr.status[:] = list(res.traj_status[:steps + 1])
+        tr.leader[:] = list(res.traj_leader[:steps + 1])
+        tr.readings[:] = list(res.traj_readings[:steps + 1])
+
+
+def _sync_world(sim, res: _Result) -> None:
+    """The world's bodies where the run left them: removed, parked or at their ends."""
+    world = sim.world
+    for i in range(world.count):
+        s = int(res.status[i])
+        if not math.isfinite(res.pos[i, 0]):
+            world.remove(i)
+            continue
+        if world.bodies[i].body_type == pymunk.Body.STATIC:
+            continue
+        world.bodies[i].position = (float(res.pos[i, 0]), float(res.pos[i, 1]))
+        if s == CRASHED or (s == ARRIVED and sim.scenario.target.on_arrival == "stop"):
+            world.stop_actuating(i)
+    world.invalidate()
+    world._applied[:] = 0.0
+    if len(res.idx) and res.steps:
+        last = res.applied[res.steps - 1]
+        active = res.status == ACTIVE
+        world._applied[active] = last[active]
+
+
+# --- the compiled run -------------------------------------------------------------
+
+
+@kernel
+def _circle_contact(px, py, r, cx, cy, cr):
+    """Munk2D's ``CircleToCircle`` of the robot (p, r) and the circle (c, cr), with the
+    ``cpBBIntersects`` of their boxes first: (touching, n x, n y) with n from p to c."""
+    if not (px - r <= cx + cr and cx - cr <= px + r and py - r <= cy + cr
+            and cy - cr <= py + r):
+        return False, 0.0, 0.0
+    mindist = r + cr
+    dx, dy = cx - px, cy - py
+    distsq = dx * dx + dy * dy
+    if distsq < mindist * mindist:
+        dist = math.sqrt(distsq)
+        if dist != 0.0:
+            inv = 1.0 / dist
+            return True, dx * inv, dy * inv
+        return True, 1.0, 0.0
+    return False, 0.0, 0.0
+
+
+@kernel
+def _segment_contact(px, py, r, ax, ay, bx, by, tnx, tny, sr):
+    """Munk2D's ``CircleToSegment`` of the robot (p, r) and the segment (a, b) of radius
+    ``sr`` (no tangents), after the boxes' ``cpBBIntersects``: (touching, n x, n y)."""
+    lo_x, hi_x = (ax, bx) if ax < bx else (bx, ax)
+    lo_y, hi_y = (ay, by) if ay < by else (by, ay)
+    if not (px - r <= hi_x + sr and lo_x - sr <= px + r and py - r <= hi_y + sr
+            and lo_y - sr <= py + r):
+        return False, 0.0, 0.0
+    sdx, sdy = bx - ax, by - ay
+    f = (sdx * (px - ax) + sdy * (py - ay)) / (sdx * sdx + sdy * sdy)
+    f = f if f < 1.0 else 1.0
+    t = 0.0 if 0.0 > f else f
+    qx, qy = ax + sdx * t, ay + sdy * t
+    mindist = r + sr
+    dx, dy = qx - px, qy - py
+    distsq = dx * dx + dy * dy
+    if distsq < mindist * mindist:
+        dist = math.sqrt(distsq)
+        if dist != 0.0:
+            inv = 1.0 / dist
+            return True, dx * inv, dy * inv
+        return True, tnx, tny
+    return False, 0.0, 0.0
+
+
+@kernel
+def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, uy, reach,
+         lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray, sin_ray,
+         terms, weights, perpendicular, params, ref, ccircles, csegments, crash_speed,
+         debounce, has_stall, window, stall_distance, max_substeps_cap, record):
+    """The whole run (module docstring); returns the tuple :class:`_Result` names."""
+    n = pos0.shape[0]
+    rays = ux.shape[1]
+    nc, ns_ = ccircles.shape[0], csegments.shape[0]
+    n_ent = 0
+    for s in range(nc):
+        n_ent = max(n_ent, int(ccircles[s, 3]) + 1)
+    for s in range(ns_):
+        n_ent = max(n_ent, int(csegments[s, 7]) + 1)
+    pos = pos0.copy()
+    status = np.zeros(n, dtype=np.int8)
+    in_world = np.ones(n, dtype=np.bool_)
+    moving = np.ones(n, dtype=np.bool_)       # a dynamic body (not parked, not removed)
+    arrival_step = np.full(n, -1, dtype=np.int64)
+    applied = np.zeros((n, 2))
+    cap = max_steps + 1 if record else 1
+    traj_pos = np.empty((cap, n, 2))
+    traj_status = np.empty((cap, n), dtype=np.int8)
+    traj_leader = np.empty((cap, 2))
+    traj_readings = np.empty((cap, n, rays), dtype=np.float32)
+    applied_log = np.zeros((max_steps, n, 2))
+    substep_log = np.zeros(max_steps, dtype=np.int64)
+    ring = np.empty((window + 1 if has_stall else 1, n, 2))
+    for k in range(ring.shape[0]):
+        ring[k] = pos0
+    # contact state: robot i against robot j (j > i) or static shape s
+    touch_rr = np.zeros((n, n), dtype=np.bool_)
+    touch_c = np.zeros((n, max(nc, 1)), dtype=np.bool_)
+    touch_s = np.zeros((n, max(ns_, 1)), dtype=np.bool_)
+    n_pairs = n * n + n * max(n_ent, 1)
+    pair_episode = np.full(n_pairs, -1, dtype=np.int64)
+    pair_touching = np.zeros(n_pairs, dtype=np.int64)
+    pair_last_sep = np.zeros(n_pairs, dtype=np.int64)
+    n_episodes = 0
+    ev_cap = 64
+    ev_int = np.zeros((ev_cap, 7), dtype=np.int64)
+    ev_float = np.zeros((ev_cap, 3))
+    n_ev = 0
+    crash_steps = np.zeros(n, dtype=np.int64)
+    crash_robots = np.zeros(n, dtype=np.int64)
+    n_crash = 0
+    pending = np.zeros(n, dtype=np.bool_)
+    flagged_last = 0
+    min_sep = np.inf
+    speed_sum = 0.0
+    speed_count = 0
+    spread_steps = 0
+    robot_steps = 0
+    max_sub = 0
+    steps = 0
+    code = 0
+    point, idx, est, has = small._leader_pass(pos, status)
+    readings = np.full((n, rays), np.inf)
+    command = np.zeros((n, 2))
+    if record:
+        traj_pos[0] = pos
+        traj_status[0] = status
+        if len(idx):
+            traj_leader[0] = point
+        else:
+            traj_leader[0, 0] = traj_leader[0, 1] = np.nan
+        traj_readings[0] = np.inf
+    has_leader = len(idx) > 0
+    while True:
+        # leader (everyone hears everyone): small._leader_pass, as the small step
+        point, idx, est, has = small._leader_pass(pos, status)
+        m = len(idx)
+        has_leader = m > 0
+        robot_steps += m
+        if m:
+            spread_steps += 1
+        # scan
+        mine = np.empty((m, 2))
+        ref_m = np.empty(m)
+        for k in range(m):
+            mine[k, 0], mine[k, 1] = pos[idx[k], 0], pos[idx[k], 1]
+            ref_m[k] = ref[idx[k]]
+        readings = cast_scan(idx, mine, pos, radii, ux, uy, lidar_radius, reach, circles,
+                             segments, polys, poly_count, poly_box)
+        # behaviors
+        lx, ly = (est[idx[0], 0], est[idx[0], 1]) if m else (target[0], target[1])
+        lhas = m > 0 and has[idx[0]]
+        command, bad = small._control_pass(readings, cos_ray, sin_ray, mine, lx, ly, lhas,
+                                           target, ref_m, terms, weights, perpendicular,
+                                           params)
+        if bad >= 0:
+            return _aborted(n, rays)
+        # actuation
+        applied[:] = 0.0
+        for k in range(m):
+            applied[idx[k], 0], applied[idx[k], 1] = command[k, 0], command[k, 1]
+        # physics: contact_substeps as KinematicWorld.detection_substeps
+        steps += 1
+        fastest = 0.0
+        for i in range(n):
+            fastest = max(fastest, np.hypot(applied[i, 0], applied[i, 1]))
+        fastest = max(fastest, 0.0)
+        needed = math.ceil(2.0 * fastest * dt / r - 1e-12)
+        nsub = min(max(1, needed), max_substeps_cap)
+        max_sub = max(max_sub, nsub)
+        applied_log[steps - 1] = applied
+        substep_log[steps - 1] = nsub
+        start = pos.copy()
+        frac_n = nsub
+        for k in range(1, nsub + 1):
+            frac = k / frac_n
+            for i in range(n):
+                if moving[i]:
+                    mx, my = applied[i, 0] * dt, applied[i, 1] * dt
+                    if k == nsub:
+                        pos[i, 0], pos[i, 1] = start[i, 0] + mx, start[i, 1] + my
+                    else:
+                        pos[i, 0], pos[i, 1] = start[i, 0] + mx * frac, start[i, 1] + my * frac
+            begins = 0
+            # begins (all of them), then separates, as cpSpaceStep
+            for pass_ in range(2):
+                for i in range(n):
+                    if not in_world[i]:
+                        continue
+                    px, py = pos[i, 0], pos[i, 1]
+                    for j in range(i + 1, n):
+                        if not in_world[j]:
+                            continue
+                        now = False
+                        nx = ny = 0.0
+                        if moving[i] or moving[j]:
+                            now, nx, ny = _circle_contact(px, py, r, pos[j, 0], pos[j, 1], r)
+                        was = touch_rr[i, j]
+                        if pass_ == 0 and now and not was:
+                            rvx = applied[j, 0] - applied[i, 0]
+                            rvy = applied[j, 1] - applied[i, 1]
+                            speed = abs(rvx * nx + rvy * ny)
+                            x = px + ((px + nx * r) - px)
+                            y = py + ((py + ny * r) - py)
+                            if n_ev == ev_cap:
+                                ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
+                            n_episodes, crash_hit = _begin(
+                                ev_int, ev_float, n_ev, steps, 0, i, j, i * n + j, x, y,
+                                speed, crash_speed[0], debounce, pair_episode, pair_touching,
+                                pair_last_sep, n_episodes)
+                            if crash_hit:
+                                pending[i] = True
+                                pending[j] = True
+                            n_ev += 1
+                            begins += 1
+                            flagged_last = steps
+                            touch_rr[i, j] = True
+                        elif pass_ == 1 and was and not now:
+                            _separate(i * n + j, steps, pair_touching, pair_last_sep)
+                            touch_rr[i, j] = False
+                    # a parked robot and a static shape: pymunk no longer tests the pair
+                    # (static against static) and separates it in the next substep
+                    for s in range(nc):
+                        now, nx, ny = False, 0.0, 0.0
+                        if moving[i]:
+                            now, nx, ny = _circle_contact(px, py, r, ccircles[s, 0],
+                                                          ccircles[s, 1], ccircles[s, 2])
+                        was = touch_c[i, s]
+                        e, cat = int(ccircles[s, 3]), int(ccircles[s, 4])
+                        if pass_ == 0 and now and not was:
+                            if n_ev == ev_cap:
+                                ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
+                            speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
+                            x = px + ((px + nx * r) - px)
+                            y = py + ((py + ny * r) - py)
+                            n_episodes, crash_hit = _begin(
+                                ev_int, ev_float, n_ev, steps, cat, i, n + e,
+                                n * n + i * max(n_ent, 1) + e, x, y, speed, crash_speed[cat],
+                                debounce, pair_episode, pair_touching, pair_last_sep,
+                                n_episodes)
+                            if crash_hit:
+                                pending[i] = True
+                            n_ev += 1
+                            begins += 1
+                            touch_c[i, s] = True
+                        elif pass_ == 1 and was and not now:
+                            _separate(n * n + i * max(n_ent, 1) + e, steps, pair_touching,
+                                      pair_last_sep)
+                            touch_c[i, s] = False
+                    for s in range(ns_):
+                        now, nx, ny = False, 0.0, 0.0
+                        if moving[i]:
+                            now, nx, ny = _segment_contact(
+                                px, py, r, csegments[s, 0], csegments[s, 1], csegments[s, 2],
+                                csegments[s, 3], csegments[s, 4], csegments[s, 5],
+                                csegments[s, 6])
+                        was = touch_s[i, s]
+                        e, cat = int(csegments[s, 7]), int(csegments[s, 8])
+                        if pass_ == 0 and now and not was:
+                            if n_ev == ev_cap:
+                                ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
+                            speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
+                            x = px + ((px + nx * r) - px)
+                            y = py + ((py + ny * r) - py)
+                            n_episodes, crash_hit = _begin(
+                                ev_int, ev_float, n_ev, steps, cat, i, n + e,
+                                n * n + i * max(n_ent, 1) + e, x, y, speed, crash_speed[cat],
+                                debounce, pair_episode, pair_touching, pair_last_sep,
+                                n_episodes)
+                            if crash_hit:
+                                pending[i] = True
+                            n_ev += 1
+                            begins += 1
+                            touch_s[i, s] = True
+                        elif pass_ == 1 and was and not now:
+                            _separate(n * n + i * max(n_ent, 1) + e, steps, pair_touching,
+                                      pair_last_sep)
+                            touch_s[i, s] = False
+            if begins > 1:
+                flagged_last = steps
+        # crashes (simulation._apply_crashes)
+        for i in range(n):
+            if pending[i]:
+                pending[i] = False
+                if status[i] == ACTIVE:
+                    status[i] = CRASHED
+                    moving[i] = False
+                    applied[i, 0] = applied[i, 1] = 0.0
+                    crash_steps[n_crash], crash_robots[n_crash] = steps, i
+                    n_crash += 1
+        # arrivals (simulation._arrivals / _arrive)
+        for i in range(n):
+            if status[i] == ACTIVE and arrival_step[i] < 0 and np.hypot(
+                    pos[i, 0] - target[0], pos[i, 1] - target[1]) <= target_radius:
+                arrival_step[i] = steps
+                if on_arrival == 0:
+                    status[i] = ARRIVED
+                    in_world[i] = False
+                    moving[i] = False
+                    applied[i, 0] = applied[i, 1] = 0.0
+                    pos[i, 0] = pos[i, 1] = np.nan
+                    for j in range(n):   # pymunk separates its contacts on removal
+                        a, b = min(i, j), max(i, j)
+                        if touch_rr[a, b]:
+                            _separate(a * n + b, steps, pair_touching, pair_last_sep)
+                            touch_rr[a, b] = False
+                    for s in range(nc):
+                        if touch_c[i, s]:
+                            _separate(n * n + i * max(n_ent, 1) + int(ccircles[s, 3]), steps,
+                                      pair_touching, pair_last_sep)
+                            touch_c[i, s] = False
+                    for s in range(ns_):
+                        if touch_s[i, s]:
+                            _separate(n * n + i * max(n_ent, 1) + int(csegments[s, 7]), steps,
+                                      pair_touching, pair_last_sep)
+                            touch_s[i, s] = False
+                elif on_arrival == 1:
+                    status[i] = ARRIVED
+                    moving[i] = False
+                    applied[i, 0] = applied[i, 1] = 0.0
+        # metrics and end rules: small._book, as the small step
+        gap, ssum, count, code = small._book(pos, applied, in_world, status, arrival_step, r,
+                                             steps, max_steps, has_stall, ring, window,
+                                             stall_distance)
+        if gap < min_sep:
+            min_sep = gap
+        speed_sum += ssum
+        speed_count += count
+        if record:
+            traj_pos[steps] = pos
+            traj_status[steps] = status
+            if m:
+                traj_leader[steps] = point
+            else:
+                traj_leader[steps, 0] = traj_leader[steps, 1] = np.nan
+            traj_readings[steps] = np.inf
+            for k in range(m):
+                for j in range(rays):
+                    traj_readings[steps, idx[k], j] = readings[k, j]
+        if code != 0:
+            break
+    return (steps, code, status, arrival_step, pos, crash_steps[:n_crash],
+            crash_robots[:n_crash], ev_int[:n_ev], ev_float[:n_ev], n_ev, min_sep, speed_sum,
+            speed_count, spread_steps, robot_steps, max_sub, substep_log[:steps], point,
+            has_leader, idx, readings, command, applied_log[:steps], traj_pos, traj_status,
+            traj_leader, traj_readings, flagged_last)
+
+
+@kernel
+def _aborted(n, rays):
+    """:func:`_run`'s outputs of a run handed back (steps −1)."""
+    e = np.zeros(0, dtype=np.int64)
+    return (-1, 0, np.zeros(n, dtype=np.int8), np.zeros(n, dtype=np.int64), np.zeros((n, 2)),
+            e, e, np.zeros((0, 7), dtype=np.int64), np.zeros((0, 3)), 0, 0.0, 0.0, 0, 0, 0,
+            0, e, np.zeros(2), False, np.zeros(0, dtype=np.intp), np.zeros((0, rays)),
+            np.zeros((0, 2)), np.zeros((0, n, 2)), np.zeros((1, n, 2)),
+            np.zeros((1, n), dtype=np.int8), np.zeros((1, 2)),
+            np.zeros((1, n, rays), dtype=np.float32), 0)
+
+
+@kernel
+def _grow(ev_int, ev_float, cap):
+    """The event arrays with twice the room."""
+    new_int = np.zeros((2 * cap, ev_int.shape[1]), dtype=np.int64)
+    new_float = np.zeros((2 * cap, ev_float.shape[1]))
+    new_int[:cap] = ev_int
+    new_float[:cap] = ev_float
+    return new_int, new_float, 2 * cap
+
+
+@kernel
+def _begin(ev_int, ev_float, k, step, cat, robot, other, pair, x, y, speed, threshold,
+           debounce, pair_episode, pair_touching, pair_last_sep, n_episodes):
+    """``CollisionRecorder.begin``: event ``k`` (step, category, robot, other code,
+    episode, new episode, crash; x, y, normal speed) and the pair's episode; returns
+    (episodes so far, the contact crashes)."""
+    new = pair_episode[pair] < 0 or (pair_touching[pair] == 0
+                                     and step - pair_last_sep[pair] > debounce)
+    if new:
+        pair_episode[pair] = n_episodes
+        n_episodes += 1
+    pair_touching[pair] += 1
+    crash = not math.isnan(threshold) and speed > threshold
+    ev_int[k, 0], ev_int[k, 1], ev_int[k, 2], ev_int[k, 3] = step, cat, robot, other
+    ev_int[k, 4], ev_int[k, 5], ev_int[k, 6] = pair_episode[pair], new, crash
+    ev_float[k, 0], ev_float[k, 1], ev_float[k, 2] = x, y, speed
+    return n_episodes, crash
+
+
+@kernel
+def _separate(pair, step, pair_touching, pair_last_sep):
+    """``CollisionRecorder.separate``."""
+    if pair_touching[pair] > 0:
+        pair_touching[pair] -= 1
+        if pair_touching[pair] == 0:
+            pair_last_sep[pair] = step
+
