@@ -45,6 +45,7 @@ import math
 
 import numpy as np
 import pymunk
+import pymunk.batch as pb
 
 from ..sensing.lidar import CastLidar, StaticShapes
 from ..sensing.raycast import cast_scan
@@ -229,7 +230,8 @@ class _Result:
          self.crash_robots, self.ev_int, self.ev_float, self.n_events, self.min_sep,
          self.speed_sum, self.speed_count, self.spread_steps, self.robot_steps,
          self.max_substeps, self.substeps, self.leader, self.has_leader, self.idx,
-         self.readings, self.command, self.applied, self.traj_pos, self.traj_status,
+         self.readings, self.command, self.applied, self.start_log, self.traj_pos,
+         self.traj_status,
          self.traj_leader, self.traj_readings, self.flagged_last) = out
         self.n_crashes = len(self.crash_steps)
 
@@ -260,42 +262,131 @@ def _events(inputs: Inputs, res: _Result, n: int, after: int) -> list[tuple]:
 
 def _replay(sim, inputs: Inputs, res: _Result) -> bool:
     """Steps 1 … ``res.flagged_last`` again through the world's pymunk space and the
-    run's collision recorder, with the commands the kernel gave: pymunk's own events
-    of those steps (their order and robot–robot points). False when they differ from
-    the kernel's in anything but the order and the points."""
+    run's collision recorder, with the positions the kernel moved the robots to: pymunk's
+    own events of those steps (their order and robot–robot points). Only the detection
+    runs: each substep writes the positions (:func:`_substep_positions`, the arithmetic
+    of ``contacts._positions``) and steps the space, as ``KinematicWorld.step`` does.
+    False when pymunk's events differ from the kernel's in anything but their order
+    within a step and their points."""
     world, rec = sim.world, sim.collisions
-    n = world.count
-    every = np.arange(n)
+    space = world.space
     dt = sim.scenario.dt
-    crashes: dict[int, list[int]] = {}
+    changes: dict[int, list[tuple[int, str]]] = {}
     for s, i in zip(res.crash_steps.tolist(), res.crash_robots.tolist()):
-        crashes.setdefault(s, []).append(i)
-    arrivals: dict[int, list[int]] = {}
-    for i, s in enumerate(res.arrival_step.tolist()):
-        if s >= 0:
-            arrivals.setdefault(s, []).append(i)
+        changes.setdefault(s, []).append((i, "stop"))
     on_arrival = sim.scenario.target.on_arrival
+    if on_arrival != "continue":
+        for i, s in enumerate(res.arrival_step.tolist()):
+            if s >= 0:
+                changes.setdefault(s, []).append((i, on_arrival))
     last = int(res.flagged_last)
-    for t in range(1, last + 1):
-        rec.step = t
-        world.set_targets(every, res.applied[t - 1])
-        ns = world.detection_substeps()
-        if ns != res.substeps[t - 1]:
-            return False
-        world.step(dt / ns, ns)
-        rec.raise_pending()
-        rec.crash_pending.clear()
-        for i in crashes.get(t, ()):
-            world.stop_actuating(i)
-        for i in arrivals.get(t, ()):
-            if on_arrival == "remove":
-                world.remove(i)
-            elif on_arrival == "stop":
-                world.stop_actuating(i)
+    write = _BatchWriter(space)
+    positions, step = write.positions, write.step
+    applied, substeps = res.applied, res.substeps.tolist()
+    kept = world._applied
+    t = 1
+    while t <= last:
+        world.invalidate()
+        world._read()
+        rows, n_rows = world._rows.copy(), world._n_rows
+        end = min(min((c for c in changes if c >= t), default=last), last)
+        parts = _substep_positions(res.start_log, res.applied, res.substeps, rows, n_rows, dt,
+                                   t, end)
+        write.use(parts)
+        k = 0
+        for u in range(t, end + 1):
+            rec.step = u
+            world._applied = applied[u - 1]   # what velocity_of reads in the begins
+            ns = substeps[u - 1]
+            sub = dt / ns
+            for _ in range(ns):
+                positions(k)
+                step(sub)
+                k += 1
+            if rec._error is not None:
+                rec.raise_pending()
+            rec.crash_pending.clear()
+        world._applied = kept
+        kept[:] = applied[end - 1]
+        for i, how in changes.get(end, ()):
+            world.remove(i) if how == "remove" else world.stop_actuating(i)
+        kept = world._applied
+        t = end + 1
+    world._applied = kept
+    world.invalidate()
+    n = world.count
     mine = sorted(_signature(ev) for ev, _, _ in _events(inputs, res, n, 0)
                   if ev.step <= last)
     theirs = sorted(_signature(ev) for ev in rec.events)
     return mine == theirs
+
+
+@kernel
+def _substep_positions(start, velocity, substeps, rows, n_rows, dt, t0, t1):
+    """(substeps of steps t0 … t1, bodies · 2): every batch row's x, y after each part
+    of each step, robot i (row ``rows[i]``, −1: not a moving body) moved from its
+    start ``start[t − 1, i]`` by ``velocity[t − 1, i] · dt`` as ``contacts._positions``
+    moves it."""
+    total = 0
+    for t in range(t0, t1 + 1):
+        total += substeps[t - 1]
+    out = np.zeros((total, 2 * n_rows))
+    row = 0
+    for t in range(t0, t1 + 1):
+        n = substeps[t - 1]
+        for k in range(1, n + 1):
+            frac = k / n
+            for i in range(rows.shape[0]):
+                r = rows[i]
+                if r < 0:
+                    continue
+                mx, my = velocity[t - 1, i, 0] * dt, velocity[t - 1, i, 1] * dt
+                sx, sy = start[t - 1, i, 0], start[t - 1, i, 1]
+                if k == n:
+                    out[row, 2 * r], out[row, 2 * r + 1] = sx + mx, sy + my
+                else:
+                    out[row, 2 * r], out[row, 2 * r + 1] = sx + mx * frac, sy + my * frac
+            row += 1
+    return out
+
+
+class _BatchWriter:
+    """``pymunk.batch.set_space_bodies(space, POSITION, ...)`` and ``space.step``, the
+    same C calls (``cpSpaceEachBody`` with pymunk's batch setter, ``cpSpaceStep``) with
+    the Python set-up made once: the replay's substeps cost the engine's own time."""
+
+    def __init__(self, space: pymunk.Space) -> None:
+        from pymunk._chipmunk_cffi import ffi, lib
+
+        self.ffi, self.lib, self.space = ffi, lib, space
+        self._floats = ffi.new("pmFloatArray *")
+        self._ints = ffi.new("pmIntArray *")
+        self._data = ffi.new("pmBatchedData *")
+        self._data.fields = pb.BodyFields.POSITION.value
+        self._data.floatArray = self._floats
+        self._data.intArray = self._ints
+        self._setter = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
+
+    def use(self, parts: np.ndarray) -> None:
+        """Positions to write: (substeps, bodies · 2)."""
+        self._parts = parts
+        self._base = self.ffi.from_buffer("cpFloat[]", parts)
+        self._width = parts.shape[1]
+        self._floats.max = self._width
+
+    def positions(self, k: int) -> None:
+        """Write row ``k`` of the positions into the space's bodies."""
+        self._floats.arr = self._base + k * self._width
+        self._floats.num = 0
+        self.lib.cpSpaceEachBody(self.space._space, self._setter, self._data)
+
+    def step(self, dt: float) -> None:
+        space = self.space
+        space._locked = True
+        try:
+            self.lib.cpSpaceStep(space._space, dt)
+        finally:
+            space._locked = False
 
 
 def _signature(ev: CollisionEvent) -> tuple:
@@ -454,6 +545,7 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     traj_leader = np.empty((cap, 2))
     traj_readings = np.empty((cap, n, rays), dtype=np.float32)
     applied_log = np.zeros((max_steps, n, 2))
+    start_log = np.zeros((max_steps, n, 2))
     substep_log = np.zeros(max_steps, dtype=np.int64)
     ring = np.empty((window + 1 if has_stall else 1, n, 2))
     for k in range(ring.shape[0]):
@@ -534,6 +626,7 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
         nsub = min(max(1, needed), max_substeps_cap)
         max_sub = max(max_sub, nsub)
         applied_log[steps - 1] = applied
+        start_log[steps - 1] = pos
         substep_log[steps - 1] = nsub
         start = pos.copy()
         frac_n = nsub
@@ -707,8 +800,8 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     return (steps, code, status, arrival_step, pos, crash_steps[:n_crash],
             crash_robots[:n_crash], ev_int[:n_ev], ev_float[:n_ev], n_ev, min_sep, speed_sum,
             speed_count, spread_steps, robot_steps, max_sub, substep_log[:steps], point,
-            has_leader, idx, readings, command, applied_log[:steps], traj_pos, traj_status,
-            traj_leader, traj_readings, flagged_last)
+            has_leader, idx, readings, command, applied_log[:steps], start_log[:steps],
+            traj_pos, traj_status, traj_leader, traj_readings, flagged_last)
 
 
 @kernel
@@ -718,7 +811,7 @@ def _aborted(n, rays):
     return (-1, 0, np.zeros(n, dtype=np.int8), np.zeros(n, dtype=np.int64), np.zeros((n, 2)),
             e, e, np.zeros((0, 7), dtype=np.int64), np.zeros((0, 3)), 0, 0.0, 0.0, 0, 0, 0,
             0, e, np.zeros(2), False, np.zeros(0, dtype=np.intp), np.zeros((0, rays)),
-            np.zeros((0, 2)), np.zeros((0, n, 2)), np.zeros((1, n, 2)),
+            np.zeros((0, 2)), np.zeros((0, n, 2)), np.zeros((0, n, 2)), np.zeros((1, n, 2)),
             np.zeros((1, n), dtype=np.int8), np.zeros((1, 2)),
             np.zeros((1, n, rays), dtype=np.float32), 0)
 

@@ -1,0 +1,249 @@
+"""The compiled path (swarmphys.core.whole_run) gives the general kinematic step's numbers
+bit for bit: the report (less its timings and ``step_path``), every event row, and every
+step's positions, statuses, leader and readings. Scenarios outside its model take the
+general step; forcing the compiled path on them is refused with the reason."""
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import strategies as st
+
+from swarmphys import Simulation, load_scenario
+from swarmphys.cli import main
+from swarmphys.core import whole_run
+from swarmphys.errors import ScenarioError, UsageError
+from swarmphys.output.report import build_report
+from swarmphys.spec.loading import scenario_from_data
+
+UNPINNED = ("wall_time_s", "steps_per_second", "step_path")
+
+
+def record(sc, step: str) -> dict:
+    rows: list[dict] = []
+    sim = Simulation(sc, record_trajectory=True, event_sink=rows.extend, step=step)
+    sim.run()
+    report = build_report(sim)
+    assert report["step_path"] == ("compiled" if step == "auto" else step)
+    for k in UNPINNED:
+        report.pop(k)
+    return {"report": json.dumps(report, sort_keys=True), "events": rows,
+            **sim.trajectory.arrays(), "steps": sim.steps}
+
+
+def same(sc) -> dict:
+    """Run ``sc`` on both paths; assert every output equal; return the compiled one."""
+    before = whole_run.fallbacks[0]
+    fast, general = record(sc, "auto"), record(sc, "general")
+    assert whole_run.fallbacks[0] == before, "the compiled run handed the run back"
+    assert fast["report"] == general["report"]
+    assert fast["events"] == general["events"]
+    for key in ("positions", "status", "leader", "readings"):
+        a, b = fast[key], general[key]
+        assert a.shape == b.shape and a.dtype == b.dtype
+        assert a.tobytes() == b.tobytes(), key   # NaN rows of removed robots included
+    return fast
+
+
+CELLS = [(0.6, 0.1), (1.0, 0.2), (9.1, 2.1), (8.6, 2.5), (4.0, 6.0)]
+"""Cells of the paper grid: three of its tables' rows, one of Table 2's zeros and one
+where the paper says nothing."""
+
+
+@pytest.mark.parametrize("name", ["paper/calibrated_kinematic", "paper/square9_kinematic"])
+@pytest.mark.parametrize(("w1", "w2"), CELLS)
+def test_paper_grid_cells_at_three_seeds(name, w1, w2):
+    for seed in (1, 2, 3):
+        sc = load_scenario(name, [f"behaviors.avoid_collision.weight={w1}",
+                                  f"behaviors.move_to_goal.weight={w2}", "max_steps=1500"],
+                           seed=seed)
+        same(sc)
+
+
+def test_the_cells_make_contacts_of_every_kind_the_grid_has():
+    """Robot–robot and robot–obstacle events, crashes and arrivals: what the test above
+    compares is not empty."""
+    sc = load_scenario("paper/square9_kinematic", ["behaviors.avoid_collision.weight=1.0",
+                                                   "behaviors.move_to_goal.weight=0.2"])
+    report = json.loads(same(sc)["report"])
+    assert report["collisions"]["robot_robot"]["events"] > 0
+    assert report["collisions"]["robot_obstacle"]["events"] > 0
+    assert report["crashes"] and report["robots"]["arrived"] > 0
+
+
+@pytest.mark.parametrize("overrides", [
+    ["robots.count=64", "max_steps=1500"],
+    ["robots.count=64", "max_steps=1500", "target.on_arrival=stop",
+     "collisions.crash_speed=0.3", "behaviors.avoid_collision.weight=0.3"],
+])
+def test_a_crowd_with_many_contacts_in_one_substep(overrides):
+    """64 robots (the model's most) across crowd100's circles and wall: many robot–robot
+    events, begins that share a substep (pymunk's order, through the replay), parked
+    robots and walls."""
+    data = load_scenario("crowd100", ["physics.contacts=kinematic", *overrides]).to_data()
+    data["obstacles"] = [o for o in data["obstacles"] if o["type"] in ("circle", "wall")]
+    sc = scenario_from_data(data)
+    report = json.loads(same(sc)["report"])
+    assert report["collisions"]["robot_robot"]["events"] > 20
+    assert report["collisions_total"]["events"] > 50
+
+
+def base(**extra) -> dict:
+    data = {
+        "name": "random", "seed": 1, "dt": 0.1, "max_steps": 250,
+        "physics": {"contacts": "kinematic"},
+        "arena": {"size": [4.0, 3.0], "walls": True},
+        "robots": {"count": 4, "formation": {"type": "explicit",
+                                             "positions": [[0.5, 0.5], [1.0, 0.5],
+                                                           [1.5, 0.5], [2.0, 0.5]]},
+                   "radius": 0.1, "max_speed": 0.5, "lidar": {"rays": 12, "range": 0.5}},
+        "obstacles": [],
+        "target": {"center": [3.5, 1.5], "radius": 0.3, "on_arrival": "remove"},
+        "behaviors": {"avoid_collision": {"weight": 1.0, "gain": 0.01},
+                      "move_to_goal": {"weight": 0.3, "speed": 1.0}},
+        "collisions": {"crash_speed": None, "debounce_steps": 5},
+        "stall": {"steps": 100, "distance": 0.01},
+    }
+    data.update(extra)
+    return data
+
+
+coord = st.floats(0.15, 1.85, allow_nan=False)
+row = st.floats(0.15, 1.35, allow_nan=False)
+
+
+@st.composite
+def scenarios(draw):
+    """Random in-model scenarios: robots started anywhere (some nearly touching), circle
+    obstacles, walls with corners, the arena border, every crash policy and arrival."""
+    n = draw(st.integers(2, 12))
+    gap = draw(st.sampled_from([1e-9, 0.005, 0.02, 0.1]))   # robots all but touching, or not
+    cells = draw(st.permutations([(c, r) for c in range(6) for r in range(4)]))[:n]
+    pos = [[0.2 + (0.2 + gap) * c + draw(st.floats(0, gap / 4)),
+            0.2 + (0.2 + gap) * r + draw(st.floats(0, gap / 4))] for c, r in cells]
+    obstacles = []
+    for _ in range(draw(st.integers(0, 4))):
+        obstacles.append({"type": "circle", "center": [draw(coord), draw(row)],
+                          "radius": draw(st.floats(0.05, 0.3))})
+    if draw(st.booleans()):   # a wall with a corner: corner contacts
+        x, y = draw(st.floats(0.5, 1.5)), draw(st.floats(0.6, 1.2))
+        obstacles.append({"type": "wall", "points": [[x, y - 0.5], [x, y], [x + 0.4, y]],
+                          "thickness": draw(st.floats(0.02, 0.2))})
+    if draw(st.booleans()) and pos:   # grazing: a robot heading past an obstacle's rim
+        cx, cy = pos[0][0] + 0.6, pos[0][1]
+        r = draw(st.floats(0.05, 0.3))
+        pos[0][1] = cy + draw(st.sampled_from([r + 0.1, r + 0.1 + 1e-9, r + 0.1 - 1e-9]))
+        obstacles.append({"type": "circle", "center": [cx, cy], "radius": r})
+    crash = draw(st.sampled_from([None, 0.05, 0.3, {"robot_robot": 0.1, "robot_obstacle": None,
+                                                     "robot_wall": 0.2}]))
+    data = base(
+        seed=draw(st.integers(1, 1000)),
+        max_steps=draw(st.integers(60, 250)),
+        arena={"size": [2.0, 1.5], "walls": draw(st.booleans())},
+        obstacles=obstacles,
+        target={"center": [draw(coord), draw(row)],
+                "radius": draw(st.floats(0.05, 0.4)),
+                "on_arrival": draw(st.sampled_from(["remove", "stop", "stop", "continue"]))},
+        behaviors={"avoid_collision": {"weight": draw(st.sampled_from([0.0, 0.1])
+                                                      | st.floats(0.0, 1.0)),
+                                       "gain": draw(st.floats(0.0005, 0.05)),
+                                       "mode": draw(st.sampled_from(["perpendicular",
+                                                                     "repulsive"]))},
+                   "move_to_goal": {"weight": draw(st.floats(0.05, 3.0)),
+                                    "speed": draw(st.floats(0.05, 1.0))},
+                   "keep_distance": {"weight": draw(st.sampled_from([0.0, 0.2])),
+                                     "gain": 1.0}},
+        collisions={"crash_speed": crash, "debounce_steps": draw(st.integers(0, 8))},
+        stall={"steps": draw(st.integers(20, 80)), "distance": 0.01},
+    )
+    data["robots"]["count"] = n
+    data["robots"]["formation"] = {"type": "explicit", "positions": pos}
+    data["robots"]["max_speed"] = draw(st.floats(0.1, 1.5))
+    return data
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=list(HealthCheck))
+@given(scenarios())
+def test_random_in_model_scenarios(data):
+    try:
+        sc = scenario_from_data(data)
+        assume(whole_run.refusal(Simulation(sc)) is None)
+    except ScenarioError:   # robots overlapping at the start
+        assume(False)
+    report = json.loads(same(sc)["report"])
+    for category, n in report["collisions"].items():
+        event(f"{category} events: {'some' if n['events'] else 'none'}")
+    event(f"crashes: {'some' if report['crashes'] else 'none'}")
+
+
+def test_outside_the_model_takes_the_general_step_and_forcing_it_is_refused():
+    for name, overrides, reason in (
+            ("square9", [], "contacts other than kinematic"),
+            ("square9", ["physics.contacts=kinematic", "robots.lidar.noise=0.01"], "noise"),
+            ("crowd100", ["physics.contacts=kinematic"], "more than 64"),
+    ):
+        sc = load_scenario(name, [*overrides, "max_steps=20"])
+        sim = Simulation(sc)
+        assert reason in whole_run.refusal(sim)
+        sim.run()
+        assert sim.step_path in ("small", "general")
+        with pytest.raises(UsageError, match=reason):
+            Simulation(sc, step="compiled")
+
+
+def test_box_obstacles_are_outside_the_model():
+    data = base(obstacles=[{"type": "box", "center": [2.0, 1.5], "size": [0.4, 0.4]}])
+    sim = Simulation(scenario_from_data(data))
+    assert "box obstacles" in whole_run.refusal(sim)
+
+
+def test_a_watched_run_steps_and_compiled_runs_whole_runs_only():
+    sc = load_scenario("paper/square9_kinematic", ["max_steps=50"])
+
+    class Watch:
+        phases = ("end",)
+        seen = 0
+
+        def on_phase(self, sim, phase):
+            Watch.seen += 1
+
+    sim = Simulation(sc)
+    sim.attach(Watch())
+    sim.run()
+    assert sim.step_path == "general" and Watch.seen == 50
+    with pytest.raises(UsageError, match="whole runs"):
+        Simulation(sc, step="compiled").step()
+    sim = Simulation(sc, step="compiled")
+    sim.attach(Watch())
+    with pytest.raises(UsageError, match="observer"):
+        sim.run()
+    whole = Simulation(sc, step="compiled").run()
+    assert whole.step_path == "compiled" and whole.steps == 50
+    with pytest.raises(UsageError, match="expected one of"):
+        Simulation(sc, step="fast")
+
+
+def test_the_world_is_left_where_the_run_ended():
+    sc = load_scenario("paper/square9_kinematic")
+    fast, general = Simulation(sc).run(), Simulation(sc, step="general").run()
+    assert fast.step_path == "compiled"
+    assert np.array_equal(fast.world.positions(), general.world.positions(), equal_nan=True)
+    assert np.array_equal(fast.world.in_world, general.world.in_world)
+    assert np.array_equal(fast.readings, general.readings)
+    assert np.array_equal(fast.command, general.command)
+
+
+def test_cli_step_compiled_on_a_rigid_scenario_exits_2(tmp_path, capsys):
+    code = main(["run", "square9", "--headless", "--quiet", "--step", "compiled"])
+    assert code == 2
+    assert "contacts other than kinematic" in capsys.readouterr().err
+    out = tmp_path / "r.json"
+    assert main(["run", "paper/square9_kinematic", "--headless", "--quiet", "--set",
+                 "max_steps=30", "--report", str(out)]) == 0
+    assert json.loads(out.read_text())["step_path"] == "compiled"
+    assert main(["run", "paper/square9_kinematic", "--headless", "--quiet", "--set",
+                 "max_steps=30", "--step", "general", "--report", str(out)]) == 0
+    assert json.loads(out.read_text())["step_path"] == "general"
+    assert main(["run", "paper/square9_kinematic", "--headless", "--quiet",
+                 "--step", "small"]) == 2
