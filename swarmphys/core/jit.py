@@ -148,6 +148,19 @@ def kernel(fn: Callable) -> Callable:
     return fn if _state["interpreting"] else compiled
 
 
+def parallel_kernel(fn: Callable) -> Callable:
+    """:func:`kernel` with ``parallel=True``: its ``prange`` loops spread over numba's
+    threads (``NUMBA_NUM_THREADS``); interpreted, ``prange`` is ``range``."""
+    compiled = numba.njit(cache=True, parallel=True)(fn)
+    compiled._cache = _KernelCache(fn)
+    _kernels[fn] = compiled
+    return fn if _state["interpreting"] else compiled
+
+
+prange = numba.prange
+"""``numba.prange``, for the loops of :func:`parallel_kernel`."""
+
+
 def kernels() -> dict[Callable, Callable]:
     """Every kernel declared so far: its Python function → its numba dispatcher."""
     return dict(_kernels)

@@ -53,7 +53,7 @@ from ..spec import scenario as spec
 from . import small
 from .end_rules import EndRules, Stall
 from .events import CATEGORIES, CollisionEvent, _Pair
-from .jit import kernel
+from .jit import kernel, parallel_kernel, prange
 from .status import ACTIVE, Status
 from .world import WALL
 
@@ -853,3 +853,157 @@ def _separate(pair, step, pair_touching, pair_last_sep):
         if pair_touching[pair] == 0:
             pair_last_sep[pair] = step
 
+
+
+# --- batches of runs ----------------------------------------------------------------
+
+
+def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list[dict]:
+    """The reports of many runs (``build_report``'s dicts), in order, each equal but for
+    its timing fields to ``build_report(Simulation(sc).run())`` of the same run.
+
+    Args:
+        scenarios: one scenario (a ``Scenario``, a file or a built-in name) or a list
+            of them.
+        overrides: with one scenario, a list of ``--set`` lists (``[["w=1"], ["w=2"]]``),
+            one run set each; default one set, none.
+        seeds: each run set at each of these seeds; default the scenario's own.
+        chunk: the runs inside the compiled run's model go ``chunk`` at a time into one
+            compiled call that spreads them over numba's threads (``numba.prange``;
+            ``NUMBA_NUM_THREADS`` or ``numba.set_num_threads``); the others run one by
+            one as ``Simulation.run()`` runs them. Neither the chunking nor the threads
+            change a number.
+
+    Returns:
+        One report per run, ordered by scenario (or override set), then seed. A run's
+        ``wall_time_s`` is its share of its chunk's time.
+    """
+    from ..output.report import build_report
+    from ..spec.loading import load_scenario, scenario_from_data
+    from ..spec.scenario import Scenario
+    from .simulation import Simulation
+
+    many = isinstance(scenarios, (list, tuple))
+    if many and overrides is not None:
+        raise ValueError("run_batch: overrides go with one scenario, not a list of them")
+    runs = []
+    for sc in (scenarios if many else [scenarios]):
+        for ov in (overrides if overrides is not None else [[]]):
+            for seed in (seeds if seeds is not None else [None]):
+                if isinstance(sc, Scenario):
+                    runs.append(scenario_from_data(sc.to_data(), overrides=list(ov), seed=seed)
+                                if ov or seed is not None else sc)
+                else:
+                    runs.append(load_scenario(sc, list(ov), seed))
+    reports: list[dict | None] = [None] * len(runs)
+    groups: dict[tuple, list[tuple[int, Simulation, Inputs]]] = {}
+    for k, sc in enumerate(runs):
+        sim = Simulation(sc)
+        if sim._whole_refusal is not None:
+            reports[k] = build_report(sim.run())
+            continue
+        inputs = Inputs(sim)
+        groups.setdefault(_signature_of(inputs), []).append((k, sim, inputs))
+    for members in groups.values():
+        for start in range(0, len(members), max(1, chunk)):
+            part = members[start:start + max(1, chunk)]
+            _run_chunk(part, reports, build_report)
+    return reports
+
+
+def _signature_of(inputs: Inputs) -> tuple:
+    """Runs whose arrays have the same shapes go into one compiled call together."""
+    return tuple((a.shape, a.dtype.str) if isinstance(a, np.ndarray) else type(a).__name__
+                 for a in inputs.args)
+
+
+def _run_chunk(part, reports, build_report) -> None:
+    from . import jit
+
+    clock = part[0][1].timer.clock
+    t0, c0 = clock(), jit.seconds()
+    args = [np.stack([np.asarray(inputs.args[a]) for _, _, inputs in part])
+            for a in range(len(part[0][2].args))]   # every argument, one row per run
+    out = _run_many(*args)
+    share = (clock() - t0 - (jit.seconds() - c0)) / len(part)
+    (steps, code, status, arrival, crash_steps, crash_robots, n_crash, counts, episodes,
+     min_sep, speed_sum, speed_count, spread_steps, robot_steps, max_sub, leader,
+     has_leader) = out
+    for b, (k, sim, _) in enumerate(part):
+        if steps[b] < 0:   # a non-finite command: the general step raises its error
+            reports[k] = build_report(sim.run())
+            continue
+        rec = sim.collisions
+        for j, c in enumerate(CATEGORIES):
+            rec.event_counts[c] = int(counts[b, j])
+            rec.episodes[c] = int(episodes[b, j])
+        sim.steps = int(steps[b])
+        sim.status[:] = status[b]
+        sim.arrival_step[:] = arrival[b]
+        sim.end_reason = small._REASONS[int(code[b])]
+        sim.crashes = [{"step": int(crash_steps[b, i]), "robot": int(crash_robots[b, i])}
+                       for i in range(int(n_crash[b]))]
+        sim.max_substeps = int(max_sub[b])
+        m = sim.metrics
+        m.min_separation = float(min_sep[b])
+        m._speed_sum, m._speed_count = float(speed_sum[b]), int(speed_count[b])
+        ls = m.leader_spread
+        ls.steps, ls._robot_steps = int(spread_steps[b]), int(robot_steps[b])
+        sim.leader_position = leader[b].copy() if has_leader[b] else None
+        sim.timer.wall_time = share
+        sim.step_path = "compiled"
+        reports[k] = build_report(sim)
+
+
+@parallel_kernel
+def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, uy,
+              reach, lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray,
+              sin_ray, terms, weights, perpendicular, params, ref, ccircles, csegments,
+              crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap):
+    """:func:`_run` of B runs (every argument stacked, one row per run), spread over
+    numba's threads: what their reports need, one row per run."""
+    b_count, n = pos0.shape[0], pos0.shape[1]
+    steps = np.zeros(b_count, dtype=np.int64)
+    code = np.zeros(b_count, dtype=np.int64)
+    status = np.zeros((b_count, n), dtype=np.int8)
+    arrival = np.zeros((b_count, n), dtype=np.int64)
+    crash_steps = np.zeros((b_count, n), dtype=np.int64)
+    crash_robots = np.zeros((b_count, n), dtype=np.int64)
+    n_crash = np.zeros(b_count, dtype=np.int64)
+    counts = np.zeros((b_count, 3), dtype=np.int64)
+    episodes = np.zeros((b_count, 3), dtype=np.int64)
+    min_sep = np.zeros(b_count)
+    speed_sum = np.zeros(b_count)
+    speed_count = np.zeros(b_count, dtype=np.int64)
+    spread_steps = np.zeros(b_count, dtype=np.int64)
+    robot_steps = np.zeros(b_count, dtype=np.int64)
+    max_sub = np.zeros(b_count, dtype=np.int64)
+    leader = np.zeros((b_count, 2))
+    has_leader = np.zeros(b_count, dtype=np.bool_)
+    for b in prange(b_count):
+        out = _run(pos0[b], r[b], radii[b], dt[b], max_steps[b], target[b], target_radius[b],
+                   on_arrival[b], ux[b], uy[b], reach[b], lidar_radius[b], circles[b],
+                   segments[b], polys[b], poly_count[b], poly_box[b], cos_ray[b], sin_ray[b],
+                   terms[b], weights[b], perpendicular[b], params[b], ref[b], ccircles[b],
+                   csegments[b], crash_speed[b], debounce[b], has_stall[b], window[b],
+                   stall_distance[b], max_substeps_cap[b], False)
+        steps[b], code[b] = out[0], out[1]
+        if out[0] < 0:
+            continue
+        status[b] = out[2]
+        arrival[b] = out[3]
+        k = len(out[5])
+        n_crash[b] = k
+        crash_steps[b, :k] = out[5]
+        crash_robots[b, :k] = out[6]
+        ev = out[7]
+        for e in range(ev.shape[0]):
+            counts[b, ev[e, 1]] += 1
+            episodes[b, ev[e, 1]] += ev[e, 5]
+        min_sep[b], speed_sum[b], speed_count[b] = out[10], out[11], out[12]
+        spread_steps[b], robot_steps[b], max_sub[b] = out[13], out[14], out[15]
+        leader[b] = out[17]
+        has_leader[b] = out[18]
+    return (steps, code, status, arrival, crash_steps, crash_robots, n_crash, counts,
+            episodes, min_sep, speed_sum, speed_count, spread_steps, robot_steps, max_sub,
+            leader, has_leader)

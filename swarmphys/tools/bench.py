@@ -24,7 +24,12 @@
     it is at most 2× slower than on the same walls drawn as boxes;
 11. steered drives: steps/s of crowd1000_unicycle (1,000 unicycles with a
     robot-frame lidar), and of crowd1000 with only its drive and lidar frame
-    changed, at crowd1000's overlap bound.
+    changed, at crowd1000's overlap bound;
+12. the compiled path (:mod:`swarmphys.core.whole_run`): ``paper/square9_kinematic``
+    run whole in one compiled call against the general kinematic step, fresh runs
+    alternating in one process, with the compiled run's time split into its kernel
+    and its pymunk replay; and a seed of the calibrated kinematic paper grid
+    (10,000 runs) estimated from a sample of cells through ``run_batch``.
 
 Times are CPU time of the measuring thread (``time.thread_time``), so that
 other load on the machine does not count against swarmphys; the sweep also
@@ -43,7 +48,6 @@ import numpy as np
 import pymunk
 
 from .. import __version__
-from ..core import small
 from ..core.faults import apply_to_world
 from ..core.observers import PhaseTimer
 from ..core.simulation import Simulation
@@ -66,7 +70,8 @@ TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "steps_per_s_10000": 10.0, "memory_mb_10000": 1024.0, "sweep_minutes": 5.0,
            "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1,
            "irsim": 50.0, "map_load_s": 1.0, "map_lidar": 2.0,
-           "steps_per_s_unicycle_1000": 100.0}
+           "steps_per_s_unicycle_1000": 100.0, "compiled_speedup": 20.0,
+           "grid_seed_seconds": 60.0}
 
 UNICYCLE = ["robots.drive={type: unicycle, max_angular_speed: 3.0, heading_gain: 4.0}",
             "robots.lidar.frame=robot"]
@@ -537,16 +542,8 @@ def irsim_comparison(quick: bool = False) -> dict | None:
 def _phase_run(sc, steps: int, small_step: bool) -> dict:
     """CPU time per step, in all and per phase group, of one fresh run of ``steps``
     steps through the small-swarm step or the general one."""
-    limit = small.SMALL_UP_TO
-    small.SMALL_UP_TO = limit if small_step else 0
-    try:
-        timer = PhaseTimer(CLOCK)
-        sim = Simulation(sc, timer=timer)
-        if (sim.small is not None) != small_step:
-            raise RuntimeError(f"{sc.name} does not take the small-swarm step: "
-                               f"{small.refusal(sim)}")
-    finally:
-        small.SMALL_UP_TO = limit
+    timer = PhaseTimer(CLOCK)
+    sim = Simulation(sc, timer=timer, step="small" if small_step else "general")
     c = CLOCK()
     n = 0
     while n < steps and sim.step():
@@ -574,6 +571,88 @@ def small_step(quick: bool = False, name: str = "square9") -> dict:
     return out
 
 
+def compiled_run(quick: bool = False, name: str = "paper/square9_kinematic",
+                 sample: int | None = None) -> dict:
+    """Section 12: CPU µs per step of whole runs of ``name``, compiled (``step="auto"``)
+    and general (``step="general"``) alternately, medians; and a calibrated kinematic
+    grid seed estimated from ``sample`` random cells run by ``run_batch``."""
+    from ..core import whole_run
+
+    sc = load_scenario(name)
+    Simulation(sc).run()
+    Simulation(sc, step="general").run()
+    runs: dict[str, list[float]] = {"compiled": [], "general": [], "kernel": [], "replay": []}
+    steps = 0
+    for _ in range(3 if quick else 15):
+        for way in ("compiled", "general"):
+            sim = Simulation(sc, step="auto" if way == "compiled" else way)
+            c = CLOCK()
+            sim.run()
+            runs[way].append((CLOCK() - c) / sim.steps * 1e6)
+            steps = sim.steps
+        sim = Simulation(sc)
+        inputs = whole_run.Inputs(sim)
+        c = CLOCK()
+        res = whole_run._Result(whole_run._run(*inputs.args, False), inputs)
+        runs["kernel"].append((CLOCK() - c) / res.steps * 1e6)
+        c = CLOCK()
+        whole_run._replay(sim, inputs, res)
+        runs["replay"].append((CLOCK() - c) / max(1, res.flagged_last) * 1e6)
+        replayed = int(res.flagged_last)
+    out = {"scenario": name, "steps": steps, "replayed_steps": replayed,
+           **{f"{k}_us_per_step": float(np.median(v)) for k, v in runs.items()}}
+    out["speedup"] = out["general_us_per_step"] / out["compiled_us_per_step"]
+    out["grid"] = grid_seed(sample or (40 if quick else 400))
+    return out
+
+
+def grid_seed(sample: int, seed: int = 0) -> dict:
+    """A seed of the calibrated kinematic paper grid (``paper/calibrated_kinematic``
+    over w1, w2 ∈ 0.1..10): ``sample`` random cells at seed 1 through ``run_batch``
+    (chunks of 64 over numba's threads), CPU and wall time per run, × 10,000."""
+    import numba
+
+    from ..core.whole_run import run_batch
+
+    rng = np.random.default_rng(seed)
+    cells = rng.choice(len(SWEEP_VALUES) ** 2, size=sample, replace=False)
+    overrides = [[f"behaviors.avoid_collision.weight={SWEEP_VALUES[k // 100]}",
+                  f"behaviors.move_to_goal.weight={SWEEP_VALUES[k % 100]}"] for k in cells]
+    run_batch("paper/calibrated_kinematic", overrides[:2])   # compiled and warm
+    cpu, wall = time.process_time(), time.perf_counter()
+    reports = run_batch("paper/calibrated_kinematic", overrides)
+    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    n = len(SWEEP_VALUES) ** 2
+    return {"sample": sample, "threads": numba.get_num_threads(),
+            "mean_steps": float(np.mean([r["steps"] for r in reports])),
+            "compiled": sum(r["step_path"] == "compiled" for r in reports),
+            "cpu_ms_per_run": 1000 * cpu / sample, "wall_ms_per_run": 1000 * wall / sample,
+            "estimated_seconds_cpu": cpu / sample * n,
+            "estimated_seconds_wall": wall / sample * n}
+
+
+def format_compiled(res: dict | None, t: dict) -> list[str]:
+    """Section 12 of the table: the compiled path."""
+    if res is None:
+        return []
+    g = res["grid"]
+    return ["", f"12. compiled path: {res['scenario']} ({res['steps']} steps), CPU µs per step, "
+            "medians of fresh whole runs alternating",
+            f"   general {res['general_us_per_step']:.1f}   compiled "
+            f"{res['compiled_us_per_step']:.1f} (kernel {res['kernel_us_per_step']:.1f} a step, "
+            f"pymunk replay {res['replay_us_per_step']:.1f} a step over "
+            f"{res['replayed_steps']} steps)",
+            f"   {res['speedup']:.1f}× faster (target ≥ {t['compiled_speedup']:.0f}×)  "
+            f"{_mark(res['speedup'] >= t['compiled_speedup'])}",
+            f"   calibrated kinematic grid seed, {g['sample']} cells through run_batch on "
+            f"{g['threads']} threads ({g['compiled']} compiled, {g['mean_steps']:.0f} steps "
+            f"a run): {g['cpu_ms_per_run']:.2f} ms CPU, {g['wall_ms_per_run']:.2f} ms wall a run",
+            f"   estimate {g['estimated_seconds_wall']:.0f} s wall, "
+            f"{g['estimated_seconds_cpu']:.0f} s CPU for 10,000 runs "
+            f"(target ≤ {t['grid_seed_seconds']:.0f} s wall)  "
+            f"{_mark(g['estimated_seconds_wall'] <= t['grid_seed_seconds'])}"]
+
+
 def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
     steps = {"square9": 150, "crowd100": 30, "crowd1000": 5} if quick else \
         {"square9": 1000, "crowd100": 200, "crowd1000": 30}
@@ -598,7 +677,8 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
             "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
             "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick),
             "envs": env_overhead(quick), "irsim": irsim_comparison(quick),
-            "small": small_step(quick), "map": map_walls(quick), "drives": drives(quick)}
+            "small": small_step(quick), "map": map_walls(quick), "drives": drives(quick),
+            "compiled": compiled_run(quick)}
 
 
 def _mark(ok: bool) -> str:
@@ -662,6 +742,7 @@ def format_table(res: dict) -> str:
     out += format_small(res.get("small"))
     out += format_map(res.get("map"), t)
     out += format_drives(res.get("drives", []), t)
+    out += format_compiled(res.get("compiled"), t)
     out += ["", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
     for r in res["overhead"] + res["fast"] + res["scale"] + res.get("drives", []):
         p = r["phase_share"]

@@ -10,6 +10,7 @@ every event row, every step's positions, statuses, leader and lidar readings."""
 
 import json
 import math
+import os
 import time
 from pathlib import Path
 
@@ -19,7 +20,7 @@ from numba import njit
 
 from swarmphys import Simulation, load_scenario
 from swarmphys.cli import COMPILING, main
-from swarmphys.core import jit, small
+from swarmphys.core import jit
 from swarmphys.core.metrics import _speeds
 from swarmphys.core.simulation import _speed_bound
 from swarmphys.output.report import build_report
@@ -90,14 +91,13 @@ def test_a_command_that_compiles_says_so_once(capsys, monkeypatch):
 
 def record(name: str, overrides: list[str], interpreted: bool) -> dict:
     rows: list[dict] = []
+    step = "auto"
     if overrides[:1] == ["general"]:   # the general step where the small-swarm one would go
-        with pytest.MonkeyPatch.context() as m:
-            m.setattr(small, "SMALL_UP_TO", 0)
-            return record(name, overrides[1:], interpreted)
+        step, overrides = "general", overrides[1:]
     with jit.kept_as_is():
         jit.interpret(interpreted)
         sim = Simulation(load_scenario(builtin_path(name), overrides), record_trajectory=True,
-                         event_sink=rows.extend)
+                         event_sink=rows.extend, step=step)
         sim.run()
         assert jit.interpreting() is interpreted
     report = build_report(sim)
@@ -227,3 +227,57 @@ def test_the_environments_kernels_interpreted_give_the_compiled_bits(residual):
     python, _ = env_episode(True, residual)
     assert len(compiled) == 121 and collided > 0
     assert python == compiled
+
+
+CALLER = '''
+import numba
+from .jit import kernel
+from .end_rules import _cache_test_callee
+
+
+@kernel
+def cache_test_caller(x):
+    return _cache_test_callee(x)
+
+
+@numba.njit(cache=True)
+def plain_caller(x):
+    return _cache_test_callee(x)
+'''
+
+
+def test_a_caller_in_another_file_recompiles_when_its_callee_changes(tmp_path):
+    """The stale-cache design of swarmphys.core.jit: every kernel's cache key holds a
+    digest of all kernel files. In a copy of the package, a kernel of ``_caller.py``
+    calls a kernel of ``end_rules.py``; after the callee is edited, a new process gets
+    the new result from the caller (it recompiled), while a plain ``numba.njit(cache=True)``
+    caller beside it still returns the old one from numba's cache: the hazard is real."""
+    import shutil
+    import subprocess
+    import sys
+
+    import swarmphys
+
+    src = Path(swarmphys.__file__).parent
+    pkg = tmp_path / "pkg" / "swarmphys"
+    shutil.copytree(src, pkg, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    rules = pkg / "core" / "end_rules.py"
+    rules.write_text(rules.read_text() + "\n\n@kernel\ndef _cache_test_callee(x):\n"
+                     "    return x + 1.0\n")
+    (pkg / "core" / "_caller.py").write_text(CALLER)
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "pkg"),
+           "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "NUMBA_DISABLE_JIT": "0"}
+    probe = ("from swarmphys.core import _caller, jit;"
+             "print(_caller.cache_test_caller(1.0), _caller.plain_caller(1.0), jit.compiled())")
+
+    def run():
+        out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True,
+                             text=True, check=True, cwd=tmp_path).stdout.split()
+        return float(out[0]), float(out[1]), int(out[2])
+
+    assert run()[:2] == (2.0, 2.0)
+    assert run() == (2.0, 2.0, 0)                     # both loaded from the cache
+    rules.write_text(rules.read_text().replace("return x + 1.0", "return x + 2.0"))
+    caller, plain, compiled = run()
+    assert caller == 3.0 and compiled > 0             # the kernel caller recompiled
+    assert plain == 2.0                               # numba alone: the stale machine code

@@ -380,10 +380,8 @@ def test_a_non_finite_command_stops_the_run_unless_checked_is_that_very_array(sh
 
     sc = load_scenario(Path(__file__).parents[2] / "scenarios" / "square9.yaml")
     for small_step in (True, False):
-        with pytest.MonkeyPatch.context() as m:
-            if not small_step:
-                m.setattr("swarmphys.core.small.SMALL_UP_TO", 0)
-            sim = Simulation(sc, controller=lambda s: _Fixed(np.nan, share))
+        sim = Simulation(sc, controller=lambda s: _Fixed(np.nan, share),
+                         step="small" if small_step else "general")
         assert (sim.small is not None) is small_step
         with pytest.raises(SimulationError, match=r"step 1: robot 0: the controller "
                                                   r"commanded a non-finite velocity"):

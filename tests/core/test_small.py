@@ -1,10 +1,11 @@
 """The small-swarm step (swarmphys.core.small) gives the general step's numbers bit for bit.
 
 Each run goes twice, through the small-swarm step and with it switched off
-(``SMALL_UP_TO = 0``), and everything a run writes is compared exactly: the report
+(``Simulation(step="general")``), and everything a run writes is compared exactly: the report
 (less its timings), every event row, every step's positions, statuses, leader and
 readings. Scenarios the module does not model go to the general step."""
 
+import functools
 import json
 
 import numpy as np
@@ -22,16 +23,13 @@ from swarmphys.spec.catalog import builtin_path
 
 
 def record(name: str, overrides: list[str], small_path: bool, monkeypatch) -> dict:
-    with monkeypatch.context() as m:
-        if not small_path:
-            m.setattr(small, "SMALL_UP_TO", 0)
-        rows: list[dict] = []
-        sim = Simulation(load_scenario(builtin_path(name), overrides), record_trajectory=True,
-                         event_sink=rows.extend)
-        assert (sim.small is not None) is small_path, small.refusal(sim)
-        sim.run()
+    rows: list[dict] = []
+    sim = Simulation(load_scenario(builtin_path(name), overrides), record_trajectory=True,
+                     event_sink=rows.extend, step="small" if small_path else "general")
+    assert (sim.small is not None) is small_path, small.refusal(sim)
+    sim.run()
     report = build_report(sim)
-    for timing in ("wall_time_s", "steps_per_second"):
+    for timing in ("wall_time_s", "steps_per_second", "step_path"):
         report.pop(timing)
     return {"report": json.dumps(report, sort_keys=True), "events": rows,
             **sim.trajectory.arrays(), "steps": sim.steps, "end": sim.end_reason}
@@ -148,16 +146,13 @@ def test_the_scenarios_own_end_rules_only():
 
 
 def _run(make, small_path: bool, monkeypatch, steps: int) -> dict:
-    """What a Simulation made by ``make()`` writes over ``steps`` steps, on either path."""
-    with monkeypatch.context() as m:
-        if not small_path:
-            m.setattr(small, "SMALL_UP_TO", 0)
-        sim = make()
-        assert (sim.small is not None) is small_path, small.refusal(sim)
-        for _ in range(steps):
-            sim.step()
+    """What a Simulation made by ``make(step)`` writes over ``steps`` steps, on either path."""
+    sim = make("small" if small_path else "general")
+    assert (sim.small is not None) is small_path, small.refusal(sim)
+    for _ in range(steps):
+        sim.step()
     report = build_report(sim)
-    for timing in ("wall_time_s", "steps_per_second"):
+    for timing in ("wall_time_s", "steps_per_second", "step_path"):
         report.pop(timing)
     return {"report": json.dumps(report, sort_keys=True), "sim": sim,
             **{k: v.tobytes() for k, v in sim.trajectory.arrays().items()}}
@@ -173,11 +168,11 @@ def test_another_controller_keeps_the_general_behaviors_phase(monkeypatch):
             seen.append(len(obs.positions))
             return 0.5 * super().command(obs)
 
-    def make():
+    def make(step):
         return Simulation(scenario(robots={"count": 4, "formation": {
             "type": "grid", "center": [1.0, 1.0], "spacing": 0.3}}, max_steps=60,
             behaviors={"move_to_goal": {"weight": 1.0}, "avoid_collision": {"weight": 1.0}}),
-            controller=Halved, record_trajectory=True)
+            controller=Halved, record_trajectory=True, step=step)
 
     fast = _run(make, True, monkeypatch, 60)
     assert fast["sim"].small is not None and not fast["sim"].small.compiled
@@ -198,11 +193,11 @@ def test_a_behavior_registered_from_python_keeps_the_general_behaviors_phase(mon
         rel = obs.positions - obs.target
         return p.speed * np.stack([-rel[:, 1], rel[:, 0]], axis=1)
 
-    def make():
+    def make(step):
         return Simulation(scenario(robots={"count": 3, "formation": {
             "type": "explicit", "positions": [[1.0, 1.0], [1.4, 1.2], [0.7, 0.6]]}},
             behaviors={"spin_small_test": {"weight": 1.0},
-                       "move_to_goal": {"weight": 0.5}}), record_trajectory=True)
+                       "move_to_goal": {"weight": 0.5}}), record_trajectory=True, step=step)
 
     try:
         fast = _run(make, True, monkeypatch, 40)
@@ -245,12 +240,16 @@ def _env_record(kind: str, name: str, overrides: list[str], policy: str, small_p
     out: list[str] = []
 
     def line(*parts):
-        out.append(json.dumps(parts, sort_keys=True, default=lambda o: (
-            o.tobytes().hex() if isinstance(o, np.ndarray) else repr(o))))
+        text = json.dumps(parts, sort_keys=True, default=lambda o: (
+            o.tobytes().hex() if isinstance(o, np.ndarray) else repr(o)))
+        for path in ("small", "general"):   # a final report's step_path names the path
+            text = text.replace(f'"step_path": "{path}"', '"step_path": "-"')
+        out.append(text)
 
     with monkeypatch.context() as m:
-        if not small_path:
-            m.setattr(small, "SMALL_UP_TO", 0)
+        if not small_path:   # the environment's own Simulation, on the general path
+            m.setattr("swarmphys.envs._core.Simulation",
+                      functools.partial(Simulation, step="general"))
         env = parallel_env(sc, **env_kwargs) if kind == "parallel" else SwarmEnv(sc, **env_kwargs)
         for seed in (5, 6):
             line(*env.reset(seed=seed))

@@ -1,0 +1,48 @@
+"""``swarmphys.run_batch`` gives the reports of the same runs one by one, in their order,
+for any chunking and any number of numba threads."""
+
+import numba
+import pytest
+
+from swarmphys import Simulation, load_scenario, run_batch
+from swarmphys.output.report import TIMING_FIELDS, build_report
+
+OVERRIDES = [[f"behaviors.avoid_collision.weight={w1}", f"behaviors.move_to_goal.weight={w2}",
+              "max_steps=900"] for w1, w2 in ((0.6, 0.1), (1.0, 0.3), (9.5, 2.0), (4.0, 6.0))]
+SEEDS = [1, 2, 3]
+
+
+def pinned(report: dict) -> dict:
+    return {k: v for k, v in report.items() if k not in TIMING_FIELDS}
+
+
+@pytest.fixture(scope="module")
+def one_by_one():
+    return [pinned(build_report(Simulation(load_scenario("paper/calibrated_kinematic", ov,
+                                                         seed)).run()))
+            for ov in OVERRIDES for seed in SEEDS]
+
+
+@pytest.mark.parametrize(("chunk", "threads"), [(64, 2), (5, 1), (1, 2), (7, 2)])
+def test_any_chunking_and_threads_give_the_runs_one_by_one(one_by_one, chunk, threads):
+    was = numba.get_num_threads()
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    try:
+        got = run_batch("paper/calibrated_kinematic", OVERRIDES, SEEDS, chunk=chunk)
+    finally:
+        numba.set_num_threads(was)
+    assert [pinned(r) for r in got] == one_by_one
+    assert {r["step_path"] for r in got} == {"compiled"}
+    assert sum(r["collisions_total"]["events"] for r in got) > 10
+
+
+def test_runs_outside_the_model_run_one_by_one_in_their_place():
+    scenarios = [load_scenario("square9", ["max_steps=120"]),
+                 load_scenario("paper/square9_kinematic", ["max_steps=300"]),
+                 load_scenario("square9", ["max_steps=120", "physics.contacts=kinematic"])]
+    got = run_batch(scenarios)
+    want = [build_report(Simulation(sc).run()) for sc in scenarios]
+    assert [pinned(r) for r in got] == [pinned(r) for r in want]
+    assert [r["step_path"] for r in got] == ["small", "compiled", "compiled"]
+    with pytest.raises(ValueError, match="one scenario"):
+        run_batch(scenarios, overrides=[[]])
