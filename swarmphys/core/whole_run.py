@@ -544,9 +544,9 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     traj_status = np.empty((cap, n), dtype=np.int8)
     traj_leader = np.empty((cap, 2))
     traj_readings = np.empty((cap, n, rays), dtype=np.float32)
-    applied_log = np.zeros((max_steps, n, 2))
-    start_log = np.zeros((max_steps, n, 2))
-    substep_log = np.zeros(max_steps, dtype=np.int64)
+    applied_log = np.empty((max_steps, n, 2))   # rows 0 … steps − 1 written, never more
+    start_log = np.empty((max_steps, n, 2))
+    substep_log = np.empty(max_steps, dtype=np.int64)
     ring = np.empty((window + 1 if has_stall else 1, n, 2))
     for k in range(ring.shape[0]):
         ring[k] = pos0
@@ -879,7 +879,7 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
         ``wall_time_s`` is its share of its chunk's time.
     """
     from ..output.report import build_report
-    from ..spec.loading import load_scenario, scenario_from_data
+    from ..spec.loading import _folder_of, read_yaml_file, scenario_from_data
     from ..spec.scenario import Scenario
     from .simulation import Simulation
 
@@ -888,13 +888,18 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
         raise ValueError("run_batch: overrides go with one scenario, not a list of them")
     runs = []
     for sc in (scenarios if many else [scenarios]):
+        if isinstance(sc, Scenario):
+            data, where = sc.to_data(), {}
+        else:   # read once, validated with each run's overrides as load_scenario does
+            _, data, lines = read_yaml_file(sc)
+            where = {"file": str(sc), "lines": lines, "base": _folder_of(str(sc))}
         for ov in (overrides if overrides is not None else [[]]):
             for seed in (seeds if seeds is not None else [None]):
-                if isinstance(sc, Scenario):
-                    runs.append(scenario_from_data(sc.to_data(), overrides=list(ov), seed=seed)
-                                if ov or seed is not None else sc)
+                if isinstance(sc, Scenario) and not ov and seed is None:
+                    runs.append(sc)
                 else:
-                    runs.append(load_scenario(sc, list(ov), seed))
+                    runs.append(scenario_from_data(data, overrides=list(ov), seed=seed,
+                                                   **where))
     reports: list[dict | None] = [None] * len(runs)
     groups: dict[tuple, list[tuple[int, Simulation, Inputs]]] = {}
     for k, sc in enumerate(runs):
