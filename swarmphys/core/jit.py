@@ -25,6 +25,8 @@ Every kernel is declared with :func:`kernel`, so :func:`interpret` can run them
 all as their own Python source instead (``py_func``): the same IEEE-754 double
 arithmetic, hence the same bits (tests/core/test_jit.py), for a first run
 that would otherwise spend seconds compiling (:mod:`swarmphys.tools.warmup`).
+With numba's ``NUMBA_DISABLE_JIT=1`` every kernel is its Python function from
+the start (:func:`disabled`), and there is nothing to compile or cache.
 """
 
 from __future__ import annotations
@@ -142,8 +144,9 @@ def kernel(fn: Callable) -> Callable:
     ``np.hypot`` (libm's ``hypot`` compiled and interpreted) rather than
     ``math.hypot`` (CPython rounds differently from libm in ~0.6 % of calls).
     """
-    compiled = numba.njit(cache=True)(fn)
-    compiled._cache = _KernelCache(fn)   # the package-wide key of the module docstring
+    compiled = fn if disabled() else numba.njit(cache=True)(fn)
+    if not disabled():
+        compiled._cache = _KernelCache(fn)   # the package-wide key of the module docstring
     _kernels[fn] = compiled
     return fn if _state["interpreting"] else compiled
 
@@ -151,14 +154,21 @@ def kernel(fn: Callable) -> Callable:
 def parallel_kernel(fn: Callable) -> Callable:
     """:func:`kernel` with ``parallel=True``: its ``prange`` loops spread over numba's
     threads (``NUMBA_NUM_THREADS``); interpreted, ``prange`` is ``range``."""
-    compiled = numba.njit(cache=True, parallel=True)(fn)
-    compiled._cache = _KernelCache(fn)
+    compiled = fn if disabled() else numba.njit(cache=True, parallel=True)(fn)
+    if not disabled():
+        compiled._cache = _KernelCache(fn)
     _kernels[fn] = compiled
     return fn if _state["interpreting"] else compiled
 
 
 prange = numba.prange
 """``numba.prange``, for the loops of :func:`parallel_kernel`."""
+
+
+def disabled() -> bool:
+    """numba's own switch ``NUMBA_DISABLE_JIT=1`` is on: every kernel is its Python
+    function (a user debugging a kernel), with no dispatcher, cache or compile."""
+    return bool(numba.config.DISABLE_JIT)
 
 
 def kernels() -> dict[Callable, Callable]:

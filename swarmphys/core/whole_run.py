@@ -309,7 +309,10 @@ def _replay(sim, inputs: Inputs, res: _Result) -> bool:
         world._applied = kept
         kept[:] = applied[end - 1]
         for i, how in changes.get(end, ()):
-            world.remove(i) if how == "remove" else world.stop_actuating(i)
+            if how == "remove":
+                world._take_out(i)   # World.remove refuses a Simulation's world
+            else:
+                world.stop_actuating(i)
         kept = world._applied
         t = end + 1
     world._applied = kept
@@ -456,7 +459,7 @@ def _sync_world(sim, res: _Result) -> None:
     for i in range(world.count):
         s = int(res.status[i])
         if not math.isfinite(res.pos[i, 0]):
-            world.remove(i)
+            world._take_out(i)
             continue
         if world.bodies[i].body_type == pymunk.Body.STATIC:
             continue
