@@ -290,3 +290,21 @@ def test_the_envs_give_the_general_bits_on_the_small_step(kind, name, overrides,
     assert '"report"' in text or kind == "gym"
     if name == "paper/square9":
         assert '"category"' in text   # some step's infos carry collision events
+
+
+@pytest.mark.parametrize("reading", [
+    ["behaviors.avoid_collision.falloff=inverse_square", "behaviors.avoid_collision.rays=sum"],
+    ["behaviors.avoid_collision.falloff=linear", "behaviors.avoid_collision.side=obstacles"],
+    ["robots.clip=avoid_collision"],
+    ["robots.clip=move_to_goal", "behaviors.avoid_collision.mode=repulsive",
+     "behaviors.avoid_collision.rays=sum"],
+])
+def test_the_readings_of_the_paper_on_the_small_step(reading, monkeypatch):
+    """The avoidance readings and ``robots.clip`` go through behaviors.py's own kernels in
+    the small step's pass too: the general step's bits."""
+    overrides = [*reading, "max_steps=700"]
+    fast = record("paper/square9", overrides, True, monkeypatch)
+    general = record("paper/square9", overrides, False, monkeypatch)
+    assert fast["report"] == general["report"] and fast["events"] == general["events"]
+    for key in ("positions", "status", "leader", "readings"):
+        assert fast[key].tobytes() == general[key].tobytes(), key

@@ -247,3 +247,31 @@ def test_cli_step_compiled_on_a_rigid_scenario_exits_2(tmp_path, capsys):
     assert json.loads(out.read_text())["step_path"] == "general"
     assert main(["run", "paper/square9_kinematic", "--headless", "--quiet",
                  "--step", "small"]) == 2
+
+
+READINGS = [
+    ["behaviors.avoid_collision.falloff=inverse_square"],
+    ["behaviors.avoid_collision.falloff=linear", "behaviors.avoid_collision.rays=sum"],
+    ["behaviors.avoid_collision.side=obstacles"],
+    ["behaviors.avoid_collision.rays=sum", "behaviors.avoid_collision.mode=repulsive"],
+    ["robots.clip=avoid_collision"],
+    ["robots.clip=move_to_goal", "behaviors.avoid_collision.side=obstacles"],
+    ["collisions.on_crash=continue"],
+    ["physics.detection=step", "collisions.on_crash=continue"],
+]
+"""The paper's readings (the science issue's keys) the compiled run carries."""
+
+
+@pytest.mark.parametrize("reading", READINGS)
+def test_the_readings_of_the_paper_on_the_compiled_path(reading):
+    for w1, w2 in ((1.0, 0.2), (9.5, 2.0)):
+        sc = load_scenario("paper/calibrated_kinematic",
+                           [*reading, f"behaviors.avoid_collision.weight={w1}",
+                            f"behaviors.move_to_goal.weight={w2}", "max_steps=1200"])
+        assert whole_run.refusal(Simulation(sc)) is None
+        same(sc)
+
+
+def test_leader_over_is_outside_the_model():
+    sc = load_scenario("paper/calibrated_kinematic", ["leader.over=all", "max_steps=20"])
+    assert "leader.over" in whole_run.refusal(Simulation(sc))
