@@ -6,8 +6,8 @@ from __future__ import annotations
 import sys
 
 from ..core.events import CATEGORIES, EventStream, event_columns
-from ..core.simulation import Simulation
-from ..core.trajectory import write_trajectory
+from ..core.simulation import STEP_PATHS, Simulation
+from ..core.trajectory import MAX_IN_MEMORY, estimate_bytes, write_trajectory
 from ..errors import MissingDependencyError, SimulationError, naming_file
 from ..output.files import check_distinct
 from ..output.report import build_report, write_report
@@ -37,6 +37,11 @@ def add_parser(sub) -> None:
     p.add_argument("--lidar", default="fast",
                    help="lidar implementation: fast (default) or segment, the per-ray pymunk "
                         "query it is proven equal to")
+    p.add_argument("--step", default="auto", choices=STEP_PATHS,
+                   help="the step's path: auto (default: the fastest that models the "
+                        "scenario), general, small (the small-swarm step) or compiled (a "
+                        "whole kinematic run in one compiled call, headless only); the "
+                        "numbers are the same on every path")
     add_recording_options(p)
     p.add_argument("--record", metavar="OUT", help="record the run without a window: OUT.gif, "
                    "OUT.mp4, or a folder FRAMES/ of PNGs (needs the 'video' extra for GIF/MP4)")
@@ -54,7 +59,7 @@ def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs)
     sc = load_scenario(path, overrides, seed)
     if warmup.first_run(sc.robot_count, sc.max_rays):
         print(INTERPRETED, file=sys.stderr, flush=True)
-    with naming_file(path, lambda: read_yaml_file(path)[2]):
+    with naming_file(path, lambda: read_yaml_file(path)[2], overrides):
         return Simulation(sc, **kwargs)
 
 
@@ -72,8 +77,13 @@ def run(args) -> int:
         from ..viz.recorder import check_output
 
         check_output(args.record, "--record", force=args.force)
+    if args.step == "compiled" and (args.record or not args.headless and has_display()):
+        raise UsageError("--step compiled runs whole runs headless: add --headless "
+                         "(no window, no --record)")
     sim = make_simulation(args.scenario, args.overrides, args.seed, lidar=args.lidar,
-                          record_trajectory=args.trajectory is not None)
+                          record_trajectory=args.trajectory is not None, step=args.step)
+    if args.trajectory:
+        bound_trajectory(sim, args.trajectory)
     size = None
     if args.record:
         from ..viz.recorder import parse_size
@@ -96,12 +106,37 @@ def run(args) -> int:
         write_report(report, args.report, f"--report {args.report}")
     if args.trajectory:
         write_trajectory(sim, args.trajectory, f"--trajectory {args.trajectory}")
+        sim.trajectory.close()
     if not args.quiet:
         print(summary_table(report))
     if failure is not None:
         raise SimulationError(f"{failure}; the outputs hold the state after step "
                               f"{sim.steps}") from None
     return 0
+
+
+def bound_trajectory(sim: Simulation, path: str) -> None:
+    """Keep the ``--trajectory`` rows of a run too long for memory on disk, beside
+    ``path``, as they come (:data:`~swarmphys.core.trajectory.MAX_IN_MEMORY`); refuse,
+    before the run, one whose rows the disk there cannot hold (the estimate is for
+    ``max_steps``)."""
+    import os
+    import shutil
+
+    from ..errors import UsageError
+
+    need = estimate_bytes(sim.scenario)
+    if need <= MAX_IN_MEMORY:
+        return
+    folder = os.path.dirname(os.path.abspath(path))
+    free = shutil.disk_usage(folder).free
+    if need > free:
+        raise UsageError(
+            f"--trajectory {path}: {sim.scenario.max_steps} steps of "
+            f"{sim.scenario.robot_count} robots with {sim.scenario.max_rays} rays need up "
+            f"to {need / 2**30:.3g} GiB, {free / 2**30:.3g} GiB free in {folder}; lower "
+            f"max_steps, the robots or the rays, or write it elsewhere")
+    sim.trajectory.spill(folder)
 
 
 def _run(sim: Simulation, args, size: tuple[int, int] | None) -> Simulation:

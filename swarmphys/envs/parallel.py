@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from operator import itemgetter
+from collections.abc import Mapping, Sequence
+from operator import attrgetter, itemgetter
 from typing import Any
 
 import numpy as np
@@ -12,15 +12,31 @@ from pettingzoo import ParallelEnv
 
 from swarmphys import Status
 
-from ._core import RewardLike, ScenarioLike, SwarmCore
+from ._core import (
+    RewardLike,
+    ScenarioLike,
+    SwarmCore,
+    episode_seed,
+    real_actions,
+    refuse_options,
+)
 from .render import Renderer
+
+_dtype = attrgetter("dtype")
+REAL_DTYPES = frozenset(np.dtype(t) for t in (np.float64, np.float32, np.float16, np.int64,
+                                               np.int32, np.int16, np.int8, np.uint64,
+                                               np.uint32, np.uint16, np.uint8))
+"""Native dtypes of :data:`~swarmphys.envs._core.REAL_KINDS`: rows of these take the
+one-pass check (any other goes through ``real_actions``, which says what is wrong)."""
 
 STATUS_NAMES = tuple(s.name.lower() for s in sorted(Status))
 """Status code → the ``status`` of infos: active, arrived, crashed, failed."""
 
 
 class SwarmParallelEnv(ParallelEnv):
-    """A scenario's robots as agents ``robot_0 … robot_{N-1}`` acting at once.
+    """A scenario's robots as agents ``robot_0 … robot_{N-1}`` acting at once; with
+    groups (``robots`` a list), ``<group>_0 … <group>_{n-1}`` for each group's n robots,
+    in id order.
 
     **Observation** of each agent: ``Box(float32, (R + 6,))`` by default, the terms of
     ``observation`` (or the scenario's ``learning.observation``) concatenated:
@@ -51,6 +67,9 @@ class SwarmParallelEnv(ParallelEnv):
             scenario's ``learning.reward``, else the default reward.
         observation: observation term names; default ``learning.observation``.
         residual: add the action to the behaviors' sum; default ``learning.residual``.
+        action: ``"velocity"`` (default): (vx, vy) / ``max_speed``; ``"drive"``: a
+            unicycle or differential robot's (v / ``max_speed``, ω /
+            ``max_angular_speed``), v < 0 reversing (holonomic robots keep (vx, vy)).
         keep_finished: keep finished agents until the run ends; default
             ``learning.keep_finished``.
         render_size: (W, H) of ``render()``, px.
@@ -62,15 +81,17 @@ class SwarmParallelEnv(ParallelEnv):
     def __init__(self, scenario: ScenarioLike, render_mode: str | None = None,
                  max_steps: int | None = None, reward: RewardLike = None, *,
                  observation: Sequence[str] | None = None, residual: bool | None = None,
+                 action: str = "velocity",
                  keep_finished: bool | None = None, render_size: tuple[int, int] = (640, 480)
                  ) -> None:
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode: expected None, 'rgb_array' or 'human', found "
                              f"{render_mode!r}")
         self.core = SwarmCore(scenario, max_steps=max_steps, observation=observation,
-                              reward=reward, residual=residual, keep_finished=keep_finished)
+                              reward=reward, residual=residual, action=action,
+                              keep_finished=keep_finished)
         self.render_mode = render_mode
-        self.possible_agents = [f"robot_{i}" for i in range(self.core.n)]
+        self.possible_agents = list(self.core.names)
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         lay = self.core.layout
         self._obs_space = spaces.Box(lay.low, lay.high, dtype=np.float32)
@@ -80,6 +101,9 @@ class SwarmParallelEnv(ParallelEnv):
         self._renderer = Renderer(self.core.sim, render_mode, render_size)
         self._zero = np.zeros(lay.width, np.float32)
         self.agents: list[str] = []
+        self.np_random: np.random.Generator | None = None
+        """The stream unseeded resets draw their episodes' seeds from (Gymnasium's
+        convention); seeded by ``reset(seed)``."""
         self._act_as([])
 
     @property
@@ -101,7 +125,12 @@ class SwarmParallelEnv(ParallelEnv):
 
     def reset(self, seed: int | None = None, options: dict | None = None
               ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
-        self.core.reset(seed)
+        """Step 0 of an episode: from ``seed`` (which also seeds ``np_random``), else
+        from a seed drawn from ``np_random`` (the first unseeded reset: the
+        scenario's own seed). ``options`` must be None or empty (ValueError)."""
+        refuse_options(options, self.core.scenario)
+        episode, self.np_random = episode_seed(seed, self.np_random, self.core.scenario)
+        self.core.reset(episode)
         self._renderer.reset()
         alive = self.core.alive
         self._act_as([self.possible_agents[i] for i in alive])
@@ -134,8 +163,13 @@ class SwarmParallelEnv(ParallelEnv):
 
     def step(self, actions: dict[str, Any]):
         core = self.core
+        if type(actions) is not dict and not isinstance(actions, Mapping):
+            raise TypeError(f"{core.scenario.name}: actions: expected a dict of agent name "
+                            f"→ action (vx, vy), found {type(actions).__name__}")
         if not self.agents:
-            raise ValueError("step: no agent is alive; call reset()")
+            raise ValueError(f"{core.scenario.name}: step: no agent is alive; call reset()"
+                             if core._seed is not None else f"{core.scenario.name}: step: "
+                             "no episode has begun; call reset() first")
         acting = self._acting
         try:
             rows = self._actions_of(actions)
@@ -144,16 +178,15 @@ class SwarmParallelEnv(ParallelEnv):
         if rows is None or len(actions) != len(acting):
             self._check_agents(actions)
             rows = [actions[a] for a in acting]
-        try:
-            stacked = np.array(rows, dtype=float)
-        except (TypeError, ValueError):
-            stacked = None
+        stacked = None
+        try:  # the common case, arrays of real numbers, checked in one pass
+            if set(map(_dtype, rows)) <= REAL_DTYPES:
+                stacked = np.array(rows, dtype=np.float64)
+        except (AttributeError, ValueError):  # not arrays, or ragged: each checked below
+            pass
         if stacked is None or stacked.shape != (len(acting), 2):
-            for a in acting:
-                shape = np.shape(actions[a])
-                if shape != (2,):
-                    raise ValueError(f"actions[{a!r}]: expected shape (2,), found {shape}")
-            raise ValueError("actions: expected real numbers, (vx, vy) in [-1, 1] per agent")
+            stacked = np.array([real_actions(r, (2,), f"{core.scenario.name}: actions[{a!r}]")
+                                for a, r in zip(acting, rows)], dtype=np.float64)
         rew, events = core.step(stacked, checked=True)
         if len(core.alive) == len(acting) and len(self.agents) == len(acting) \
                 and not core.sim.done:
@@ -239,6 +272,19 @@ class SwarmParallelEnv(ParallelEnv):
 
     def close(self) -> None:
         self._renderer.close()
+
+    def __getstate__(self) -> dict:
+        """Copies rebuild the Simulation (``SwarmCore.__getstate__``); a window or
+        surface is not copied (the copy opens its own when it renders)."""
+        state = {**self.__dict__, "_renderer": self._renderer.size}
+        for k in ("_actions_of", "_all_false"):
+            del state[k]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._renderer = Renderer(self.core.sim, self.render_mode, state["_renderer"])
+        self._act_as(self._acting)
 
 
 def global_state(core: SwarmCore) -> np.ndarray:
