@@ -28,11 +28,13 @@ stands for, in the same order (``leader._active_mean``,
 ``metrics._min_dist2``, ``_speeds`` and numpy's pairwise ``sum``,
 ``end_rules._tally``, ``_still``), so a run gives the same numbers bit for bit
 on either path (``tests/core/test_small.py``, ``tests/test_golden.py``,
-``tests/core/test_jit.py``; docs/notes/performance.md). The kernels call no
-compiled function of another file (numba's cache would not notice its
-edits), so that arithmetic is written out here again; the tests compare the
-two paths on the shipped scenarios, so an edit made to one and not the
-other fails them.
+``tests/core/test_jit.py``; docs/notes/performance.md). The avoidance and its
+readings (``falloff``, ``rays``, ``side``) are behaviors.py's own kernels
+(``avoid_side``, ``avoid_magnitude``), called from the pass: every kernel's cache
+key holds a digest of all kernel files (:mod:`swarmphys.core.jit`), so a caller in
+another file recompiles when they change. These kernels are also the compiled
+path's (:mod:`swarmphys.core.whole_run`), which calls :func:`_leader_pass`,
+:func:`_control_pass` and :func:`_book`.
 """
 
 from __future__ import annotations
@@ -72,7 +74,7 @@ _KNOWN = {
                    "contacts"},
     spec.Arena: {"size", "walls"},
     spec.Robots: {"count", "formation", "radius", "mass", "max_speed", "max_force",
-                  "friction", "elasticity", "lidar"},
+                  "friction", "elasticity", "lidar", "clip"},
     spec.Lidar: {"rays", "range", "noise", "dropout"},   # a world-frame lidar all around
     spec.CircleObstacle: {"type", "center", "radius"},
     spec.BoxObstacle: {"type", "center", "size", "angle"},
@@ -123,26 +125,18 @@ def controller_refusal(sim) -> str | None:
     this module's compiled pass: the built-in controller with built-in behaviors only."""
     if type(sim.controller) is not Controller:
         return f"the controller {type(sim.controller).__name__}"
-    for name, fn, p, _ in sim.controller.terms:
+    for name, fn, _, _ in sim.controller.terms:
         if name not in _TERMS or _TERMS[name][1] is not fn:
             return f"the behavior {name!r}"
-        if name == "avoid_collision":
-            reading = [f"{k} {getattr(p, k)}" for k, default in _AVOID_DEFAULTS.items()
-                       if getattr(p, k) != default]
-            if reading:
-                return (f"avoid_collision with {', '.join(reading)} (a reading of the paper "
-                        f"the compiled pass does not model)")
     return None
 
 
-_AVOID_DEFAULTS = {"falloff": "inverse", "rays": "closest", "side": "rays"}
-"""The avoidance readings :func:`_control_pass` models (SPEC §1.3's rule); another
-sends the behaviors phase to the general one."""
-
-
-def _unknown(block, where: str) -> str | None:
-    """The first part of ``block`` that :data:`_KNOWN` does not model, or None."""
+def _unknown(block, where: str, extra: dict | None = None) -> str | None:
+    """The first part of ``block`` that :data:`_KNOWN` (and ``extra``, more keys per
+    block type, for a path that models more) does not model, or None."""
     known = _KNOWN.get(type(block))
+    if known is not None and extra:
+        known = known | extra.get(type(block), set())
     if known is None:
         return f"{where or 'the scenario'}: a {type(block).__name__}"
     for key, field in type(block).model_fields.items():
@@ -156,7 +150,7 @@ def _unknown(block, where: str) -> str | None:
                 if isinstance(value, list) else [(at, value)]
             for at_part, part in parts:
                 if isinstance(part, spec.Spec):
-                    why = _unknown(part, at_part)
+                    why = _unknown(part, at_part, extra)
                     if why is not None:
                         return why
     return None
@@ -181,19 +175,28 @@ class SmallStep:
         self.weights = np.empty(n)
         avoid_gain, self.perpendicular, goal_speed = 0.0, True, 0.0
         keep_gain, keep_distance = 0.0, math.nan
+        falloff, sum_rays, by_obstacles = 0, False, False
+        clip = sim.controller.clip if self.compiled else None
+        clip_code = -1 if clip is None else -2
         for k, (name, _, p, _) in enumerate(terms):
             self.terms[k], self.weights[k] = _TERMS[name][0], p.weight
+            if name == clip:
+                clip_code = k
             if name == "avoid_collision":
                 avoid_gain, self.perpendicular = p.gain, p.mode == "perpendicular"
+                falloff, sum_rays = bh.FALLOFFS[p.falloff], p.rays == "sum"
+                by_obstacles = p.side == "obstacles"
             elif name == "move_to_goal":
                 goal_speed = p.speed
             else:
                 keep_gain = p.gain
                 keep_distance = math.nan if p.distance is None else p.distance
+        wrap = by_obstacles and bh.rays_wrap(sim.lidar.angles)
         self.params = np.array([avoid_gain, goal_speed, keep_gain, keep_distance,
-                                sc.robots.max_speed, bh.MIN_READING, bh.SIDE_EPS])
-        """The parameters of :func:`_control_pass`, in its order (the constants of
-        behaviors.py passed, not compiled in: a cached kernel would not see their edits)."""
+                                sc.robots.max_speed, bh.MIN_READING, bh.SIDE_EPS, falloff,
+                                sum_rays, by_obstacles, sim.lidar.spec.range, wrap,
+                                clip_code], dtype=float)
+        """The parameters of :func:`_control_pass`, in its order."""
         self.target_radius = sc.target.radius
         stall = [r for r in sim.end_rules.rules if isinstance(r, Stall)]
         self.stall = stall[0] if stall else None
@@ -332,11 +335,17 @@ def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, re
     (−1: none): for each robot, every behavior of ``terms`` (codes, in the
     controller's order) as behaviors.py computes it, ``total += weight · v`` in that
     order from zero (eq. 1/4), then clipped to ``max_speed`` (controller.py).
-    Every robot's leader is (lx, ly) (everyone hears everyone). ``params``: the
-    avoidance gain, the goal speed, the keep-distance gain and distance (NaN: each
-    robot's ``ref``), ``max_speed``, ``MIN_READING``, ``SIDE_EPS``."""
+    Every robot's leader is (lx, ly) (everyone hears everyone). The avoidance is
+    behaviors.py's own rule (``avoid_side``, ``avoid_magnitude``), with its readings.
+    ``params``: the avoidance gain, the goal speed, the keep-distance gain and
+    distance (NaN: each robot's ``ref``), ``max_speed``, ``MIN_READING``, ``SIDE_EPS``
+    (kept in their slots, read by behaviors.py's kernels themselves), the falloff code,
+    ``rays: sum``, ``side: obstacles``, the lidar range, whether the rays wrap, and
+    ``robots.clip`` (−1 the sum, −2 nothing, k ≥ 0 the term of ``terms[k]``)."""
     avoid_gain, goal_speed, keep_gain, keep_distance = params[0], params[1], params[2], params[3]
-    max_speed, min_reading, side_eps = params[4], params[5], params[6]
+    max_speed = params[4]
+    falloff, sum_rays, by_obstacles = int(params[7]), params[8] != 0.0, params[9] != 0.0
+    lidar_range, wrap, clip = params[10], params[11] != 0.0, int(params[12])
     m, rays = readings.shape
     gx = gy = 0.0
     dx, dy = target[0] - lx, target[1] - ly
@@ -349,31 +358,34 @@ def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, re
         tx = ty = 0.0
         for t in range(terms.shape[0]):
             vx = vy = 0.0
-            if terms[t] == 0:  # avoid_collision: behaviors._avoid
-                k, d = 0, readings[i, 0]
+            if terms[t] == 0:  # avoid_collision: behaviors._avoid, its readings included
+                r = readings[i]
+                k, d = 0, r[0]
                 for j in range(1, rays):
-                    if readings[i, j] < d:
-                        k, d = j, readings[i, j]
+                    if r[j] < d:
+                        k, d = j, r[j]
                 if math.isfinite(d):
-                    mag = avoid_gain / max(d, min_reading)
-                    if not perpendicular:
-                        vx, vy = mag * -cos_ray[k], mag * -sin_ray[k]
+                    side = 1.0
+                    if perpendicular:
+                        side = bh.avoid_side(r, cos_ray, sin_ray, k, gx, gy, by_obstacles,
+                                             wrap)
+                    if not sum_rays:
+                        mag = bh.avoid_magnitude(d, avoid_gain, falloff, lidar_range)
+                        if perpendicular:
+                            vx, vy = mag * (side * -sin_ray[k]), mag * (side * cos_ray[k])
+                        else:
+                            vx, vy = mag * -cos_ray[k], mag * -sin_ray[k]
                     else:
-                        ccw = cw = 0
                         for j in range(rays):
-                            if math.isfinite(readings[i, j]):
-                                cross = cos_ray[k] * sin_ray[j] - sin_ray[k] * cos_ray[j]
-                                if cross > side_eps:
-                                    ccw += 1
-                                elif cross < -side_eps:
-                                    cw += 1
-                        px, py = -sin_ray[k], cos_ray[k]
-                        side = -1.0 if px * gx + py * gy < 0 else 1.0
-                        if ccw < cw:
-                            side = 1.0
-                        elif cw < ccw:
-                            side = -1.0
-                        vx, vy = mag * (side * px), mag * (side * py)
+                            if not math.isfinite(r[j]):
+                                continue
+                            mag = bh.avoid_magnitude(r[j], avoid_gain, falloff, lidar_range)
+                            if perpendicular:
+                                vx += mag * (side * -sin_ray[j])
+                                vy += mag * (side * cos_ray[j])
+                            else:
+                                vx += mag * -cos_ray[j]
+                                vy += mag * -sin_ray[j]
             elif terms[t] == 1:  # move_to_goal: speed × the goal direction
                 vx, vy = goal_speed * gx, goal_speed * gy
             else:  # keep_distance: behaviors._keep_distance
@@ -383,11 +395,21 @@ def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, re
                     r = ref[i] if math.isnan(keep_distance) else keep_distance
                     f = keep_gain * (dist - r) / dist
                     vx, vy = f * rx, f * ry
-            tx += weights[t] * vx
-            ty += weights[t] * vy
-        speed = np.hypot(tx, ty)
-        scale = max_speed / speed if speed > max_speed else 1.0
-        out[i, 0], out[i, 1] = tx * scale, ty * scale
+            if t == clip:   # robots.clip: this weighted term alone is clipped
+                cx, cy = 0.0 + weights[t] * vx, 0.0 + weights[t] * vy
+                speed = np.hypot(cx, cy)
+                scale = max_speed / speed if speed > max_speed else 1.0
+                tx += cx * scale
+                ty += cy * scale
+            else:
+                tx += weights[t] * vx
+                ty += weights[t] * vy
+        if clip == -1:   # robots.clip: sum
+            speed = np.hypot(tx, ty)
+            scale = max_speed / speed if speed > max_speed else 1.0
+            out[i, 0], out[i, 1] = tx * scale, ty * scale
+        else:
+            out[i, 0], out[i, 1] = tx, ty
         if bad < 0 and not (math.isfinite(out[i, 0]) and math.isfinite(out[i, 1])):
             bad = i
     return out, bad

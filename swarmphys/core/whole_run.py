@@ -63,10 +63,10 @@ UP_TO = 64
 """The compiled run models swarms of at most this many robots."""
 
 _ON_ARRIVAL = {"remove": 0, "stop": 1, "continue": 2}
-_KNOWN_PARAMS = {"avoid_collision": {"weight", "gain", "mode"},
+_KNOWN_PARAMS = {"avoid_collision": {"weight", "gain", "mode", "falloff", "rays", "side"},
                  "move_to_goal": {"weight", "speed"},
                  "keep_distance": {"weight", "gain", "distance"}}
-_KNOWN_COLLISIONS = {"crash_speed", "debounce_steps"}
+_KNOWN_COLLISIONS = {"crash_speed", "debounce_steps", "on_crash"}
 
 fallbacks = [0]
 """Runs the compiled path handed back to the general step (a non-finite command, or
@@ -115,7 +115,11 @@ def refusal(sim) -> str | None:
     for s in world.wall_shapes + [s for g in world.obstacle_shapes for s in g]:
         if not isinstance(s, (pymunk.Circle, pymunk.Segment)):
             return f"a {type(s).__name__} shape"
-    return small._unknown(sc, "")
+    return small._unknown(sc, "", extra=_EXTRA_KNOWN)
+
+
+_EXTRA_KNOWN = {spec.Physics: {"detection"}}
+"""Keys the compiled run models beyond the small step's (:data:`small._KNOWN`)."""
 
 
 def _non_default(block, known: set[str], where: str) -> str | None:
@@ -177,7 +181,8 @@ class Inputs:
                      self.poly_count, self.poly_box, self.cos_ray, self.sin_ray, self.terms,
                      self.weights, self.perpendicular, self.params, self.ref,
                      self.contact_circles, self.contact_segments, self.crash, self.debounce,
-                     self.has_stall, self.window, self.stall_distance, spec.MAX_SUBSTEPS)
+                     self.has_stall, self.window, self.stall_distance, spec.MAX_SUBSTEPS,
+                     sc.collisions.on_crash == "stop", sc.physics.detection == "step")
 
 
 def watched(sim) -> bool:
@@ -272,8 +277,9 @@ def _replay(sim, inputs: Inputs, res: _Result) -> bool:
     space = world.space
     dt = sim.scenario.dt
     changes: dict[int, list[tuple[int, str]]] = {}
-    for s, i in zip(res.crash_steps.tolist(), res.crash_robots.tolist()):
-        changes.setdefault(s, []).append((i, "stop"))
+    if sim.scenario.collisions.on_crash == "stop":
+        for s, i in zip(res.crash_steps.tolist(), res.crash_robots.tolist()):
+            changes.setdefault(s, []).append((i, "stop"))
     on_arrival = sim.scenario.target.on_arrival
     if on_arrival != "continue":
         for i, s in enumerate(res.arrival_step.tolist()):
@@ -526,8 +532,9 @@ def _segment_contact(px, py, r, ax, ay, bx, by, tnx, tny, sr):
 def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, uy, reach,
          lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray, sin_ray,
          terms, weights, perpendicular, params, ref, ccircles, csegments, crash_speed,
-         debounce, has_stall, window, stall_distance, max_substeps_cap, record):
-    """The whole run (module docstring); returns the tuple :class:`_Result` names."""
+         debounce, has_stall, window, stall_distance, max_substeps_cap, stops, once, record):
+    """The whole run (module docstring); returns the tuple :class:`_Result` names.
+    ``stops``: ``collisions.on_crash: stop``; ``once``: ``physics.detection: step``."""
     n = pos0.shape[0]
     rays = ux.shape[1]
     nc, ns_ = ccircles.shape[0], csegments.shape[0]
@@ -566,8 +573,8 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     ev_int = np.zeros((ev_cap, 7), dtype=np.int64)
     ev_float = np.zeros((ev_cap, 3))
     n_ev = 0
-    crash_steps = np.zeros(n, dtype=np.int64)
-    crash_robots = np.zeros(n, dtype=np.int64)
+    crash_steps = np.zeros(max(n, 8), dtype=np.int64)
+    crash_robots = np.zeros(max(n, 8), dtype=np.int64)
     n_crash = 0
     pending = np.zeros(n, dtype=np.bool_)
     flagged_last = 0
@@ -626,7 +633,7 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
             fastest = max(fastest, np.hypot(applied[i, 0], applied[i, 1]))
         fastest = max(fastest, 0.0)
         needed = math.ceil(2.0 * fastest * dt / r - 1e-12)
-        nsub = min(max(1, needed), max_substeps_cap)
+        nsub = 1 if once else min(max(1, needed), max_substeps_cap)
         max_sub = max(max_sub, nsub)
         applied_log[steps - 1] = applied
         start_log[steps - 1] = pos
@@ -744,9 +751,14 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
             if pending[i]:
                 pending[i] = False
                 if status[i] == ACTIVE:
-                    status[i] = CRASHED
-                    moving[i] = False
-                    applied[i, 0] = applied[i, 1] = 0.0
+                    if stops:   # collisions.on_crash: continue only counts the crash
+                        status[i] = CRASHED
+                        moving[i] = False
+                        applied[i, 0] = applied[i, 1] = 0.0
+                    if n_crash == crash_steps.shape[0]:
+                        crash_steps = np.concatenate((crash_steps, np.zeros_like(crash_steps)))
+                        crash_robots = np.concatenate((crash_robots,
+                                                       np.zeros_like(crash_robots)))
                     crash_steps[n_crash], crash_robots[n_crash] = steps, i
                     n_crash += 1
         # arrivals (simulation._arrivals / _arrive)
@@ -938,8 +950,8 @@ def _run_chunk(part, reports, build_report) -> None:
      min_sep, speed_sum, speed_count, spread_steps, robot_steps, max_sub, leader,
      has_leader) = out
     for b, (k, sim, _) in enumerate(part):
-        if steps[b] < 0:   # a non-finite command: the general step raises its error
-            reports[k] = build_report(sim.run())
+        if steps[b] < 0:   # a non-finite command (the general step raises its error), or
+            reports[k] = build_report(sim.run())   # more crashes than a row holds
             continue
         rec = sim.collisions
         for j, c in enumerate(CATEGORIES):
@@ -967,7 +979,8 @@ def _run_chunk(part, reports, build_report) -> None:
 def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, uy,
               reach, lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray,
               sin_ray, terms, weights, perpendicular, params, ref, ccircles, csegments,
-              crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap):
+              crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap,
+              stops, once):
     """:func:`_run` of B runs (every argument stacked, one row per run), spread over
     numba's threads: what their reports need, one row per run."""
     b_count, n = pos0.shape[0], pos0.shape[1]
@@ -994,9 +1007,12 @@ def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, 
                    segments[b], polys[b], poly_count[b], poly_box[b], cos_ray[b], sin_ray[b],
                    terms[b], weights[b], perpendicular[b], params[b], ref[b], ccircles[b],
                    csegments[b], crash_speed[b], debounce[b], has_stall[b], window[b],
-                   stall_distance[b], max_substeps_cap[b], False)
+                   stall_distance[b], max_substeps_cap[b], stops[b], once[b], False)
         steps[b], code[b] = out[0], out[1]
         if out[0] < 0:
+            continue
+        if len(out[5]) > n:   # more crashes than robots (on_crash: continue): run it alone
+            steps[b] = -1
             continue
         status[b] = out[2]
         arrival[b] = out[3]
