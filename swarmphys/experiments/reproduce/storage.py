@@ -26,6 +26,24 @@ OPTUNA_TABLES = frozenset({"studies", "trials", "version_info"})
 """Tables every Optuna RDB storage has (optuna.storages._rdb.models)."""
 
 
+JOURNAL = "journal:"
+"""``--storage journal:FILE``: Optuna's JournalStorage on a file (``calibrate --jobs``)."""
+
+
+def _check_journal(path: str) -> None:
+    """A journal file is new (its folder must take files) or a regular file."""
+    try:
+        st = os.stat(os.path.realpath(path))
+    except FileNotFoundError:
+        output.check(path, "--storage")
+        return
+    except OSError as e:
+        raise UsageError(f"--storage {path}: {e.strerror}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise UsageError(f"--storage {path}: is {_kind(st)}, expected an Optuna journal file "
+                         "or a new file; it is left untouched")
+
+
 def storage_url(storage: str | None, out: str | os.PathLike) -> str:
     """The storage as Optuna's URL: ``storage`` when it is one, else an sqlite file."""
     if storage is None:
@@ -37,6 +55,8 @@ def storage_file(storage: str | None, out: str | os.PathLike) -> str | None:
     """The file an sqlite storage lives in (None for other databases and ``:memory:``)."""
     if storage is None:
         return os.path.join(os.fspath(out), DEFAULT_FILE)
+    if storage.startswith(JOURNAL):
+        return storage[len(JOURNAL):]
     if "://" not in storage:
         return storage
     if not storage.startswith("sqlite:///"):
@@ -64,6 +84,9 @@ def check_storage(storage: str | None, out: str | os.PathLike) -> None:
     """Refuse (one line, nothing touched) a storage file that is not an Optuna study."""
     path = storage_file(storage, out)
     if path is None:
+        return
+    if storage is not None and storage.startswith(JOURNAL):
+        _check_journal(path)
         return
     what = f"{label(storage)} {path}"
     expected = "expected an Optuna study (an SQLite file) or a new file; it is left untouched"
