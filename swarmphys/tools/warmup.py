@@ -53,10 +53,7 @@ WARM_STEPS = 30
 with the argument types of a run (signatures), so the next run compiles nothing."""
 
 
-KERNEL_MODULES = ("core.closing", "core.contacts", "core.controller", "core.drive",
-                  "core.end_rules", "core.goals", "core.leader", "core.metrics",
-                  "core.simulation", "core.small", "core.world", "envs._kernels",
-                  "sensing.raycast", "spec.behaviors")
+KERNEL_MODULES = jit.KERNEL_MODULES
 """Every module that declares kernels: all imported before the key is computed, so it
 covers the same files in every process (tests/tools/test_warmup.py checks the list)."""
 
@@ -205,7 +202,8 @@ def compile_all() -> None:
 
     closing = "physics.substep_rule=closing"
     for name, overrides in (("square9", ["behaviors.keep_distance.weight=0.5"]),
-                            ("corridor", [closing]), ("crowd100", [closing]),
+                            ("corridor", [closing]),
+                            ("crowd100", [closing, "behaviors.keep_distance.weight=0.5"]),
                             ("paper/square9_kinematic", []), ("paper/square9_unicycle", []),
                             ("groups", ["robots.0.waypoints=[[4.0, 3.0], [6.8, 3.0]]"])):
         sc = load_scenario(builtin_path(name), [*overrides, f"max_steps={WARM_STEPS}",

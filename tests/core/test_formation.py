@@ -94,7 +94,7 @@ def test_separation_check_at_the_touching_limit(n):
 # Positions of the random formation, pinned (sha256 of the (count, 2) float64 array,
 # then the generator's next draw) from the all-pairs sampler of before the spatial
 # hash: the hash must keep every draw and every position, bit for bit. The dense
-# cases (100 in 2.35 × 2.35 m) reject most draws.
+# cases (100 in 2.35 × 2.35 m, 10,000 in 25 × 25 m) reject most draws.
 RANDOM_PINS = [
     (0, 1, 0.1, [[0, 0], [1, 1]], 0.0,
      "1ac5475d8a5e1a447bc7d0705d81919c9e5365966b0f8dacb1ed9b622dfe1afe", 0.5436249914654229),
@@ -118,6 +118,8 @@ RANDOM_PINS = [
      "8fada0f9370a6b7f1a2148263fa2ecfa504cdec794b0c004c7318ca1f1fe9965", 0.7247417688867278),
     (12, 2500, 0.04, [[0, 0], [5.3, 5.3]], 0.0,
      "9eca0e9e0954b46cfda60cdecacbb180f5358cf7f1d5a5e01db3b7074100f799", 0.5386178847667593),
+    (0, 10000, 0.1, [[0, 0], [25, 25]], 0.0,     # crowded: 326 s with the all-pairs sampler
+     "ab20629fbe2744c1a59448748f89931d8122b5a63600e6485cf9cc07a4b0ffac", 0.09533353956146184),
     (0, 20000, 0.1, [[0, 0], [60, 60]], 0.0,     # 10.5 s with the all-pairs sampler
      "974f3d8cfe1c7e1fc56730aa45052eee037bb76701cec5112ae130166d542263", 0.8286902158458685),
 ]
