@@ -157,9 +157,16 @@ KNOWN_CYCLES = {
     frozenset({"swarmphys.spec.behaviors", "swarmphys.spec.scenario"}),
     # build_world (world.py, lazily) makes the kinematic world that contacts.py subclasses
     frozenset({"swarmphys.core.contacts", "swarmphys.core.world"}),
+    # new with the compiled path (issue 22): whole_run falls back to Simulation and
+    # builds its report (a core module importing output's report, lazily)
+    frozenset({"swarmphys", "swarmphys.core.simulation", "swarmphys.core.whole_run",
+               "swarmphys.output.report"}),
+    # new with the scoring rule (issue 21): fit and scoring call each other, lazily
+    frozenset({"swarmphys.experiments.reproduce.fit", "swarmphys.experiments.reproduce.scoring"}),
 }
 """The import cycles allowed today, each through an import inside a function: issue 25
-item 3 removes them by cutting ``spec/scenario.py`` and ``core/world.py`` along their
+item 3 removes them by cutting ``spec/scenario.py``, ``core/world.py`` and the new ones along
+their
 jobs. Fixing one means removing it here (the test below fails on a stale entry)."""
 
 
