@@ -166,8 +166,7 @@ KNOWN_CYCLES = {
 }
 """The import cycles allowed today, each through an import inside a function: issue 25
 item 3 removes them by cutting ``spec/scenario.py``, ``core/world.py`` and the new ones along
-their
-jobs. Fixing one means removing it here (the test below fails on a stale entry)."""
+their jobs. Fixing one means removing it here (the test below fails on a stale entry)."""
 
 
 def import_graph(package: Path) -> dict[str, set[str]]:
