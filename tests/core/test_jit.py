@@ -246,6 +246,7 @@ def plain_caller(x):
 '''
 
 
+@pytest.mark.slow
 def test_a_caller_in_another_file_recompiles_when_its_callee_changes(tmp_path):
     """The stale-cache design of swarmphys.core.jit: every kernel's cache key holds a
     digest of all kernel files. In a copy of the package, a kernel of ``_caller.py``
@@ -283,6 +284,7 @@ def test_a_caller_in_another_file_recompiles_when_its_callee_changes(tmp_path):
     assert plain == 2.0                               # numba alone: the stale machine code
 
 
+@pytest.mark.slow
 def test_numba_disable_jit_runs_as_python_and_gives_the_compiled_bits(tmp_path):
     """``NUMBA_DISABLE_JIT=1`` (a user debugging a kernel) failed every run in
     tools/warmup.py (``'function' object has no attribute '_cache'``)."""

@@ -45,6 +45,7 @@ def test_evaluate_rows_are_the_runs_reports_and_returns():
         df.loc[0, "steps"] != df.loc[1, "steps"]  # two seeds, two formations
 
 
+@pytest.mark.slow
 def test_evaluate_in_worker_processes_matches_serial():
     sc = _scenario()
     policy = BehaviorPolicy({"avoid_collision": {"weight": 0.5, "gain": 0.02},
@@ -65,6 +66,7 @@ def test_evaluate_failure_names_the_seed():
         evaluate(nan_policy, _scenario(), [4, 6])
 
 
+@pytest.mark.slow
 def test_evaluate_population_is_evaluate_per_policy_in_one_pool():
     from swarmphys.envs import evaluate_population
 
