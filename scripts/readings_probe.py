@@ -87,15 +87,27 @@ def summarise(path: Path) -> dict:
         row["table2_block_arrival_cells_per_seed"] = _arrival_cells(b, seeds)
         row["table2_block_mean_arrivals_listed"] = round(mean(
             int(r["arrived"]) for c in t2 for r in b[c]), 2)
-        w2s, steps, errors = [], [], []
+        w2s, steps, errors, firsts = [], [], [], []
         for c, k in sorted(t2.items()):
             got = [int(r["last_arrival_step"]) for r in b[c] if int(r["arrived"]) > 0]
             if got:
                 w2s.append(c[1])
                 steps.append(median(got))
                 errors.append(abs(median(got) - k.steps) / k.steps)
+                firsts.append(median(int(r["first_arrival_step"]) for r in b[c]
+                                     if int(r["arrived"]) > 0))
         row["table2_listed_cells_with_arrivals"] = f"{len(steps)}/{len(t2)}"
+        for col, key in (("last_arrival_step", "block_median_steps_by_w2"),
+                         ("first_arrival_step", "block_median_first_arrival_by_w2")):
+            by_w2: dict[float, list[int]] = {}
+            for c, rs in b.items():
+                for r in rs:
+                    if int(r["arrived"]) > 0:
+                        by_w2.setdefault(c[1], []).append(int(r[col]))
+            row[key] = " ".join(f"{w:g}:{median(v):g}" for w, v in sorted(by_w2.items()))
         row["rho_w2_steps"] = round(float(spearmanr(w2s, steps)[0]), 2) \
+            if len(steps) >= MIN_RHO_CELLS else None
+        row["rho_w2_first_arrival"] = round(float(spearmanr(w2s, firsts)[0]), 2) \
             if len(steps) >= MIN_RHO_CELLS else None
         row["median_steps_error"] = round(median(errors), 3) if errors else None
         row["median_steps_table2"] = median(steps) if steps else None
@@ -156,6 +168,13 @@ def main(folder: str = "docs/assets/reproduction/readings") -> None:
               f"{_fmt(r.get('table2_block_mean_arrivals_listed'))} | "
               f"{_fmt(r.get('median_steps_table2'))} | {_fmt(r.get('rho_w2_steps'))} | "
               f"{_fmt(r.get('median_steps_error'))} |")
+    print("\n| reading | last arrival, median by w2 | first arrival, median by w2 | "
+          "ρ(w2, first arrival), listed cells |")
+    print("|---|---|---|---|")
+    for r in out:
+        print(f"| {r['reading']} | {_fmt(r.get('block_median_steps_by_w2'))} | "
+              f"{_fmt(r.get('block_median_first_arrival_by_w2'))} | "
+              f"{_fmt(r.get('rho_w2_first_arrival'))} |")
 
 
 if __name__ == "__main__":
