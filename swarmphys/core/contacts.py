@@ -42,7 +42,7 @@ import pymunk.batch as pb
 from ..spec.scenario import MAX_SUBSTEPS, Robots
 from .controller import clip_speed
 from .jit import kernel
-from .world import World
+from .world import World, batch_buffer
 
 
 def free_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:
@@ -79,7 +79,7 @@ class KinematicWorld(World):
         self._heading = np.zeros(self.count)
         self._next_heading: np.ndarray | None = None
         self._weakened = False
-        self._pos_write = pb.Buffer()
+        self._pos_write = batch_buffer(write=True)
 
     def velocities(self) -> np.ndarray:
         """(N, 2) the velocity each robot moved at in the last step, m/s; shared."""
@@ -105,7 +105,7 @@ class KinematicWorld(World):
         """Robots ``idx`` move at ``velocity`` (m/s, already clipped to ``max_speed``)
         during the next step, steered ones at their drive's v along the heading that ω
         turns them to; a weakened motor clips it further to its top speed."""
-        v = np.asarray(velocity, dtype=float)
+        idx, v = self._targets(idx, velocity)
         if self.steered:
             speed, omega = self.drive.commands(idx, v, self._heading[idx])
             turned = self._heading.copy()
@@ -121,6 +121,7 @@ class KinematicWorld(World):
 
     def set_max_force(self, i: int, force: float) -> None:
         """``motor_weak``: the top speed scales as the force limit would."""
+        i, force = self._robot(i), self._force(force)
         self.speed_limit[i] = self.groups.max_speed[i] * force / self.groups.max_force[i]
         self._weakened = True
 

@@ -10,6 +10,7 @@ every event row, every step's positions, statuses, leader and lidar readings."""
 
 import json
 import math
+import os
 import time
 from pathlib import Path
 
@@ -19,7 +20,7 @@ from numba import njit
 
 from swarmphys import Simulation, load_scenario
 from swarmphys.cli import COMPILING, main
-from swarmphys.core import jit, small
+from swarmphys.core import jit
 from swarmphys.core.metrics import _speeds
 from swarmphys.core.simulation import _speed_bound
 from swarmphys.output.report import build_report
@@ -90,14 +91,13 @@ def test_a_command_that_compiles_says_so_once(capsys, monkeypatch):
 
 def record(name: str, overrides: list[str], interpreted: bool) -> dict:
     rows: list[dict] = []
+    step = "auto"
     if overrides[:1] == ["general"]:   # the general step where the small-swarm one would go
-        with pytest.MonkeyPatch.context() as m:
-            m.setattr(small, "SMALL_UP_TO", 0)
-            return record(name, overrides[1:], interpreted)
+        step, overrides = "general", overrides[1:]
     with jit.kept_as_is():
         jit.interpret(interpreted)
         sim = Simulation(load_scenario(builtin_path(name), overrides), record_trajectory=True,
-                         event_sink=rows.extend)
+                         event_sink=rows.extend, step=step)
         sim.run()
         assert jit.interpreting() is interpreted
     report = build_report(sim)
@@ -227,3 +227,153 @@ def test_the_environments_kernels_interpreted_give_the_compiled_bits(residual):
     python, _ = env_episode(True, residual)
     assert len(compiled) == 121 and collided > 0
     assert python == compiled
+
+
+CALLER = '''
+import numba
+from .jit import kernel
+from .end_rules import _cache_test_callee
+
+
+@kernel
+def cache_test_caller(x):
+    return _cache_test_callee(x)
+
+
+@numba.njit(cache=True)
+def plain_caller(x):
+    return _cache_test_callee(x)
+'''
+
+
+def test_a_caller_in_another_file_recompiles_when_its_callee_changes(tmp_path):
+    """The stale-cache design of swarmphys.core.jit: every kernel's cache key holds a
+    digest of all kernel files. In a copy of the package, a kernel of ``_caller.py``
+    calls a kernel of ``end_rules.py``; after the callee is edited, a new process gets
+    the new result from the caller (it recompiled), while a plain ``numba.njit(cache=True)``
+    caller beside it still returns the old one from numba's cache: the hazard is real."""
+    import shutil
+    import subprocess
+    import sys
+
+    import swarmphys
+
+    src = Path(swarmphys.__file__).parent
+    pkg = tmp_path / "pkg" / "swarmphys"
+    shutil.copytree(src, pkg, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    rules = pkg / "core" / "end_rules.py"
+    rules.write_text(rules.read_text() + "\n\n@kernel\ndef _cache_test_callee(x):\n"
+                     "    return x + 1.0\n")
+    (pkg / "core" / "_caller.py").write_text(CALLER)
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "pkg"),
+           "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "NUMBA_DISABLE_JIT": "0"}
+    probe = ("from swarmphys.core import _caller, jit;"
+             "print(_caller.cache_test_caller(1.0), _caller.plain_caller(1.0), jit.compiled())")
+
+    def run():
+        out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True,
+                             text=True, check=True, cwd=tmp_path).stdout.split()
+        return float(out[0]), float(out[1]), int(out[2])
+
+    assert run()[:2] == (2.0, 2.0)
+    assert run() == (2.0, 2.0, 0)                     # both loaded from the cache
+    rules.write_text(rules.read_text().replace("return x + 1.0", "return x + 2.0"))
+    caller, plain, compiled = run()
+    assert caller == 3.0 and compiled > 0             # the kernel caller recompiled
+    assert plain == 2.0                               # numba alone: the stale machine code
+
+
+def test_numba_disable_jit_runs_as_python_and_gives_the_compiled_bits(tmp_path):
+    """``NUMBA_DISABLE_JIT=1`` (a user debugging a kernel) failed every run in
+    tools/warmup.py (``'function' object has no attribute '_cache'``)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "SWARMPHYS_FIRST_RUN": "auto",
+           "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    args = ["run", "square9", "--headless", "--quiet", "--set", "max_steps=60"]
+    done = subprocess.run([sys.executable, "-m", "swarmphys", *args, "--report",
+                           str(tmp_path / "python.json")], env=env, capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == ""
+    warm = subprocess.run([sys.executable, "-m", "swarmphys.tools.warmup"], env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert warm.returncode == 0 and "nothing to compile" in warm.stderr
+    assert main([*args, "--report", str(tmp_path / "compiled.json")]) == 0
+    python, compiled = (json.loads((tmp_path / f"{n}.json").read_text())
+                        for n in ("python", "compiled"))
+    for report in (python, compiled):
+        for timing in ("wall_time_s", "steps_per_second"):
+            report.pop(timing)
+    assert python == compiled and python["steps"] == 60
+
+
+BOUNDSCHECKED = """
+import numpy as np
+from swarmphys.core.world import _gather
+from swarmphys.sensing import raycast
+from swarmphys.tools import warmup
+
+warmup.compile_all()     # every kernel, with a run's argument types
+# the shape tests only the tests call (cast_scan has the same arithmetic inline)
+raycast.circle_shape_alpha(0.0, 0.0, 1.0, 0.0, 0.5, 0.0, 0.1)
+raycast.segment_shape_alpha(0.0, 0.0, 1.0, 0.0, 0.5, -1.0, 0.5, 1.0, -1.0, 0.0, 0.05)
+vx, vy = np.array([0.4, 0.6, 0.6, 0.4]), np.array([-0.1, -0.1, 0.1, 0.1])
+nx, ny = raycast.poly_normals(vx, vy)
+raycast.poly_shape_alpha(0.0, 0.0, 1.0, 0.0, vx, vy, nx, ny)
+never = sorted(f.__qualname__ for f, d in warmup._dispatchers().items() if not d.signatures)
+print("never called:", never)
+try:    # with the checks on, a row past the end is an IndexError, not a read past it
+    _gather(np.zeros((3, 4)), np.array([0, 1, 3]), np.zeros((3, 2)))
+    print("unchecked")
+except IndexError:
+    print("checked")
+"""
+
+
+@pytest.mark.slow
+def test_every_kernel_runs_with_numbas_bounds_checks(tmp_path):
+    """Every kernel, compiled afresh with ``NUMBA_BOUNDSCHECK=1``, through the runs that
+    warm the cache (every shape kind, behavior, substep rule, contact model, drive and
+    groups, the environments): none indexes past its arrays (issue 23: ``World.add``
+    on a running Simulation made the compiled kernels write past its arrays)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_BOUNDSCHECK": "1", "SWARMPHYS_FIRST_RUN": "compile",
+           "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    done = subprocess.run([sys.executable, "-c", BOUNDSCHECKED], env=env, cwd=tmp_path,
+                          capture_output=True, text=True, timeout=1800)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.splitlines()[-2:] == ["never called: []", "checked"]
+
+
+def test_the_fast_lidar_checks_its_arrays_where_they_enter():
+    from swarmphys.sensing.raycast import cast_scan
+
+    ux, uy = np.array([[1.0, 0.0, -1.0, 0.0]]), np.array([[0.0, 1.0, 0.0, -1.0]])
+    # no obstacles: circles (0, 3), segments (0, 7), polys (0, 4, K), counts, boxes
+    empty = (np.zeros((0, 3)), np.zeros((0, 7)), np.zeros((0, 4, 1)), np.zeros(0, np.intp),
+             np.zeros((0, 4)))
+    every, radii = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5]]), np.full(3, 0.1)
+    idx = np.array([0, 1], dtype=np.intp)
+    ok = cast_scan(idx, every[:2], every, radii, ux, uy, 0.1, 1.0, *empty)
+    assert ok.shape == (2, 4) and ok[0, 0] == pytest.approx(0.3)   # robot 1, 0.5 m along +x
+    for pos, rad, u in [(every, radii, ux),                # 3 rows of positions for 2 robots
+                        (every[:2], radii[:2], ux),        # 2 radii for 3 robots
+                        (every[:2], radii, np.ones((3, 4)))]:   # 3 rows of rays for 2
+        with pytest.raises(IndexError, match="cast_scan"):
+            cast_scan(idx, pos, every, rad, u, np.ones(u.shape), 0.1, 1.0, *empty)
+
+
+def test_a_world_that_grew_behind_the_simulations_back_stops_the_step():
+    from swarmphys import SimulationError
+
+    sim = Simulation(load_scenario(builtin_path("square9"), ["max_steps=5"]))
+    sim.world._owner = None           # what no public call does
+    sim.world.add((1.0, 1.0))
+    with pytest.raises(SimulationError, match="the world has 10 robots, the simulation 9"):
+        sim.step()
