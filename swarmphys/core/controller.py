@@ -40,8 +40,19 @@ class Controller:
         """(N, 2) target velocities, m/s: the weighted sum, each clipped to ``max_speed``
         (or with only the ``robots.clip`` term clipped)."""
         total = np.zeros((len(obs.positions), 2))
+        frozen = None   # what a behavior from Python sees: obs.read_only()
         for name, fn, params, trusted in self.terms:
-            v = fn(obs, params)
+            if not trusted and frozen is None:
+                frozen = obs.read_only()
+            try:
+                v = fn(obs if trusted else frozen, params)
+            except ValueError as e:
+                if "read-only" not in str(e):
+                    raise
+                raise SimulationError(
+                    f"behavior {name!r} wrote into its observations ({e}): they are the "
+                    f"run's own state, handed read-only; copy what you change "
+                    f"(np.array(obs.target))") from None
             if name == self.clip:
                 if not trusted:
                     v = _checked(name, v, total.shape)
