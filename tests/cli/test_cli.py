@@ -204,10 +204,15 @@ def test_bad_scenario_and_usage_exit_2(cli, tmp_path, small):
     assert info.value.code == 2
 
 
-def test_run_world_errors_name_the_file(cli, tmp_path, small):
+def test_run_world_errors_name_the_file_or_the_set(cli, tmp_path, small):
+    overlap = tmp_path / "overlap.yaml"
+    overlap.write_text(SMALL.replace("end: [0.5, 1.4]", "end: [0.5, 0.7]"))
+    code, _, err = cli("run", overlap, "--headless")
+    assert code == 2 and f"{overlap}:6: robots.formation: robots 0 and 1 overlap" in err
     code, _, err = cli("run", small, "--headless", "--set",
                        "robots.formation.end=[0.5, 0.7]")
-    assert code == 2 and f"{small}:6: robots.formation: robots 0 and 1 overlap" in err
+    assert code == 2 and err.startswith("error: --set robots.formation.end=[0.5, 0.7]: "
+                                        "robots.formation: robots 0 and 1 overlap"), err
 
 
 def test_help_for_every_command():
