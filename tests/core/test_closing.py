@@ -86,6 +86,7 @@ def test_substeps_for_is_the_documented_formula():
     assert substeps_for(1e9, 1.0, 0.1, 0.1, 0.1, 4) == 1000    # MAX_SUBSTEPS
 
 
+@pytest.mark.slow
 def test_a_row_moving_together_pays_only_the_minimum():
     # the example: nine robots side by side crossing at 1 m/s; nothing within reach
     rows = [(1.0, 0.4 + 0.4 * k) for k in range(9)]

@@ -234,6 +234,7 @@ def test_paper_kinematic_twin_differs_only_in_the_contact_model():
     assert a == b
 
 
+@pytest.mark.slow
 def test_paper_kinematic_twin_runs():
     sc = load_scenario(ROOT / "scenarios/paper/square9_kinematic.yaml",
                        ["behaviors.move_to_goal.weight=2.0", "behaviors.avoid_collision.weight=8"])
@@ -245,6 +246,7 @@ def test_paper_kinematic_twin_runs():
     assert sim.collisions.counts()["robot_obstacle"]["events"] >= 1
 
 
+@pytest.mark.slow
 def test_kinematic_runs_are_identical_across_processes(tmp_path):
     (tmp_path / "s.yaml").write_text(DETERMINISM_SCENARIO)
     k = ("--set", "physics.contacts=kinematic")

@@ -108,6 +108,7 @@ def record(name: str, overrides: list[str], interpreted: bool) -> dict:
             "steps": sim.steps}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "overrides"), [
     ("square9", []),                                   # the README's run, to its end
     ("square9", ["general", "max_steps=300"]),         # ... and through the general step

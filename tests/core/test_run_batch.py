@@ -23,6 +23,7 @@ def one_by_one():
             for ov in OVERRIDES for seed in SEEDS]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("chunk", "threads"), [(64, 2), (5, 1), (1, 2), (7, 2)])
 def test_any_chunking_and_threads_give_the_runs_one_by_one(one_by_one, chunk, threads):
     was = numba.get_num_threads()

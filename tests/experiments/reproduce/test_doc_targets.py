@@ -26,6 +26,7 @@ def data():
     return fresh, summaries
 
 
+@pytest.mark.slow
 def test_the_fresh_seed_targets_table_is_the_assets(data):
     table = targets.targets_markdown(*data)
     text = GUIDE.read_text(encoding="utf-8")
