@@ -243,8 +243,8 @@ def test_on_crash_continue_counts_the_crash_and_the_robot_goes_on():
 
 def _report(sim) -> str:
     r = build_report(sim)
-    for k in ("wall_time_s", "steps_per_second"):
-        r.pop(k)
+    for k in ("wall_time_s", "steps_per_second", "step_path"):   # the path is not a number
+        r.pop(k, None)
     return json.dumps(r, sort_keys=True)
 
 
@@ -344,24 +344,10 @@ def test_a_group_behaviors_default_reading_is_left_out_too():
     assert "falloff" not in json.dumps(data)
 
 
-@pytest.mark.parametrize(("sections", "why"), [
-    ({"behaviors": {"avoid_collision": {"falloff": "linear"}}}, "falloff linear"),
-    ({"behaviors": {"avoid_collision": {"rays": "sum"}}}, "rays sum"),
-    ({"behaviors": {"avoid_collision": {"side": "obstacles"}}}, "side obstacles"),
-])
-def test_the_small_step_sends_avoidance_readings_to_the_general_behaviors(sections, why):
-    sim = Simulation(scenario(**sections))
-    assert sim.small is not None and not sim.small.compiled
-    assert why in small.controller_refusal(sim)
-
-
-@pytest.mark.parametrize(("sections", "why"), [
-    ({"robots": {"clip": "move_to_goal"}}, "robots.clip"),
-    ({"leader": {"type": "virtual", "over": "unarrived"}}, "leader.over"),
-])
-def test_the_small_step_refuses_the_clip_and_leader_readings(sections, why):
-    sim = Simulation(scenario(**sections))
-    assert sim.small is None and why in small.refusal(sim)
+def test_the_small_step_refuses_the_leader_reading():
+    # the avoidance readings and robots.clip it models (tests/core/test_small.py)
+    sim = Simulation(scenario(leader={"type": "virtual", "over": "unarrived"}))
+    assert sim.small is None and "leader.over" in small.refusal(sim)
 
 
 @pytest.mark.parametrize("override", [
@@ -369,7 +355,8 @@ def test_the_small_step_refuses_the_clip_and_leader_readings(sections, why):
     "behaviors.avoid_collision.side=obstacles", "robots.clip=avoid_collision",
     "leader.over=unarrived"])
 def test_a_reading_on_the_general_path_matches_the_small_steps_refusal(override, monkeypatch):
-    """The readings the small step refuses run the same numbers whichever step refuses."""
+    """A reading gives the same numbers on the small step (which models it or refuses
+    it) and on the general one."""
     runs = []
     for small_path in (True, False):
         with monkeypatch.context() as m:
