@@ -317,6 +317,24 @@ from swarmphys.sensing import raycast
 from swarmphys.tools import warmup
 
 warmup.compile_all()     # every kernel, with a run's argument types
+# and the paths the warm-up leaves to their first run: the kinematic world stepped by
+# the general step, the compiled whole run and run_batch, leader.over, (v, w) actions
+from swarmphys import Simulation, load_scenario, run_batch
+from swarmphys.envs import SwarmEnv
+
+kin = load_scenario("paper/square9_kinematic", ["max_steps=20"])
+Simulation(kin, step="general").run()
+Simulation(load_scenario("paper/square9_kinematic", [  # contacts: the compiled replay
+    "max_steps=300", "behaviors.keep_distance.weight=1",
+    "behaviors.keep_distance.distance=0.05", "collisions.crash_speed=null"]),
+    step="compiled").run()
+run_batch("paper/square9_kinematic", [["max_steps=20"]], seeds=[1, 2])
+Simulation(load_scenario("square9", ["max_steps=20", "leader.over=all"]),
+           step="general").run()
+env = SwarmEnv(load_scenario("paper/square9_unicycle", ["max_steps=10"]), action="drive")
+env.reset(seed=1)
+for _ in range(5):
+    env.step(np.full(env.action_space.shape, 0.5))
 # the shape tests only the tests call (cast_scan has the same arithmetic inline)
 raycast.circle_shape_alpha(0.0, 0.0, 1.0, 0.0, 0.5, 0.0, 0.1)
 raycast.segment_shape_alpha(0.0, 0.0, 1.0, 0.0, 0.5, -1.0, 0.5, 1.0, -1.0, 0.0, 0.05)
