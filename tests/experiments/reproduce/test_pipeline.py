@@ -9,10 +9,15 @@ import json
 import pandas as pd
 import pytest
 
-from swarmphys.cli import main
-from swarmphys.experiments.reproduce import PAPER_SCENARIO, pipeline
-from swarmphys.experiments.reproduce.paper import W1, W2
-from swarmphys.experiments.reproduce.tables import MODEL_COLUMNS, paper_table
+pytest.importorskip("matplotlib")  # experiments.reproduce draws figures: the reproduce extra
+
+from swarmphys.cli import main  # noqa: E402
+from swarmphys.errors import UsageError  # noqa: E402
+from swarmphys.experiments import reproduce as reproduce_package  # noqa: E402
+from swarmphys.experiments import results  # noqa: E402
+from swarmphys.experiments.reproduce import PAPER_SCENARIO, pipeline  # noqa: E402
+from swarmphys.experiments.reproduce.paper import W1, W2  # noqa: E402
+from swarmphys.experiments.reproduce.tables import MODEL_COLUMNS, paper_table  # noqa: E402
 
 TINY = ["--w1", "0.5,4", "--w2", "0.3,2", "--seeds", "2", "--set", "max_steps=120",
         "--jobs", "1", "--quiet"]
@@ -61,6 +66,22 @@ def test_check_prints_the_seven_verdicts(tiny, capsys):
     claims = json.loads((tiny / "claims.json").read_text())
     assert [c["number"] for c in claims] == list(range(1, 8))
     assert all(c["verdict"] in ("holds", "does not hold", "not testable") for c in claims)
+
+
+def test_read_reproduction_keeps_the_experiments_finished_runs_unlike_the_general_reader(
+        tmp_path):
+    head = "seed,arrived,last_arrival_step,robot_robot_episodes,status,error"
+    mine = tmp_path / "mine.csv"
+    mine.write_text(f"{W1},{W2},{head}\n0.5,0.3,0,9,40,2,ok,\n0.5,0.3,1,,,,error,boom\n")
+    assert len(results.read_results(mine)) == 2                   # every run, failed too
+    df = pipeline.read_reproduction(mine)
+    assert list(df["seed"]) == [0] and list(df["arrived"]) == [9]  # the finished one only
+    other = tmp_path / "other.csv"
+    other.write_text(f"robots.count,{head}\n4,0,3,40,0,ok,\n")
+    assert len(results.read_results(other)) == 1
+    with pytest.raises(UsageError, match="not the results of `swarmphys reproduce`"):
+        pipeline.read_reproduction(other)
+    assert reproduce_package.read_results is pipeline.read_reproduction   # the former name
 
 
 def test_check_without_results_is_a_usage_error(tmp_path, capsys):
@@ -144,6 +165,7 @@ def _csv(folder):
         [pipeline.W1, pipeline.W2, "seed"]).reset_index(drop=True)
 
 
+@pytest.mark.slow
 def test_each_model_runs_into_its_folder_with_the_per_model_numbers(runs):
     both = runs / "both"
     for name in pipeline.BOTH_NAMES:
@@ -160,15 +182,17 @@ def test_each_model_runs_into_its_folder_with_the_per_model_numbers(runs):
     assert not _csv(both / "kinematic")[SAME].equals(_csv(both / "rigid")[SAME])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("number", [1, 2])
 def test_side_by_side_table_has_paper_and_each_model_and_their_numbers(runs, number):
-    dfs = {m: pipeline.read_results(runs / "both" / m / "results.csv") for m in pipeline.MODELS}
+    dfs = {m: pipeline.read_reproduction(runs / "both" / m / "results.csv")
+           for m in pipeline.MODELS}
     table = pipeline.side_by_side(dfs, number)
     assert list(table.columns) == ["w1", "w2", "paper_arrived", "paper_steps"] + [
         f"{m}_{c}" for m in ("kinematic", "rigid") for c in MODEL_COLUMNS]
     alone = {"kinematic": runs / "kinematic", "rigid": runs / "default"}
     for model, folder in alone.items():
-        mine = paper_table(pipeline.read_results(folder / "results.csv"), number)
+        mine = paper_table(pipeline.read_reproduction(folder / "results.csv"), number)
         ran = mine.dropna(subset=["seeds"])
         assert len(ran)
         joined = table.merge(ran, on=["w1", "w2"])
@@ -187,6 +211,7 @@ def test_side_by_side_table_has_paper_and_each_model_and_their_numbers(runs, num
     assert len(rows) == len(table)
 
 
+@pytest.mark.slow
 def test_claims_have_a_verdict_per_model(runs):
     claims = json.loads((runs / "both" / "claims.json").read_text())
     assert list(claims) == ["kinematic", "rigid"]
@@ -197,6 +222,7 @@ def test_claims_have_a_verdict_per_model(runs):
     assert len(rows) == 7 and all(r.count("**") == 4 for r in rows)
 
 
+@pytest.mark.slow
 def test_check_both_prints_each_models_verdicts(runs, capsys):
     assert main(["reproduce", "--check", "--model", "both", "--out", str(runs / "both")]) == 0
     out = capsys.readouterr().out
@@ -209,6 +235,7 @@ def test_model_rigid_on_the_rigid_paper_adds_no_override():
         "physics.contacts=rigid"]
 
 
+@pytest.mark.slow
 def test_calibrated_gives_each_model_its_fitted_scenario(tmp_path):
     """``--calibrated`` without ``--model`` runs both models, each its own fitted file."""
     both, alone = tmp_path / "both", tmp_path / "alone"
