@@ -9,7 +9,7 @@ from ..core.events import CATEGORIES, EventStream, event_columns
 from ..core.simulation import Simulation
 from ..core.trajectory import write_trajectory
 from ..errors import MissingDependencyError, SimulationError, naming_file
-from ..output.files import check_distinct
+from ..output.files import check_distinct, check_stdout
 from ..output.report import build_report, write_report
 from ..spec.loading import load_scenario, read_yaml_file
 from ..tools import warmup
@@ -29,9 +29,11 @@ def add_parser(sub) -> None:
                                    "(unless --headless); headless prints a summary table.")
     add_scenario_options(p)
     p.add_argument("--headless", action="store_true", help="no window, print a summary")
-    p.add_argument("--report", metavar="OUT.json", help="write the run report (JSON)")
+    p.add_argument("--report", metavar="OUT.json",
+                   help="write the run report (JSON); - for standard output")
     p.add_argument("--events", metavar="EVENTS.csv",
-                   help="stream one row per collision event and fired fault, as they happen")
+                   help="stream one row per collision event and fired fault, as they happen; "
+                        "- for standard output")
     p.add_argument("--trajectory", metavar="TRAJ.npz",
                    help="write every robot's position at every step")
     p.add_argument("--lidar", default="fast",
@@ -66,6 +68,7 @@ def run(args) -> int:
         raise UsageError(f"--lidar {args.lidar}: expected one of {', '.join(sorted(LIDARS))}")
     outputs = {f"--{o}": getattr(args, o) for o in ("report", "events", "trajectory", "record")}
     check_distinct(outputs, {"SCENARIO": scenario_file(args.scenario)})
+    table_to = sys.stderr if check_stdout(outputs) else sys.stdout
     for option in ("report", "events", "trajectory"):
         check_output_path(getattr(args, option), f"--{option}")
     if args.record:
@@ -97,7 +100,7 @@ def run(args) -> int:
     if args.trajectory:
         write_trajectory(sim, args.trajectory, f"--trajectory {args.trajectory}")
     if not args.quiet:
-        print(summary_table(report))
+        print(summary_table(report), file=table_to)
     if failure is not None:
         raise SimulationError(f"{failure}; the outputs hold the state after step "
                               f"{sim.steps}") from None

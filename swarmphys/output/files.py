@@ -10,7 +10,12 @@ Every file swarmphys writes goes through this module:
 - anything else that exists (a device node such as ``/dev/null``, a FIFO) is
   written through in place, never replaced;
 - a symlink is followed: its target is written by the rules above and the
-  link stays a link.
+  link stays a link;
+- ``-`` and ``/dev/stdout`` (also ``/dev/fd/1``, ``/proc/self/fd/1``) mean this
+  process's standard output, whatever it is (a terminal, a pipe, a redirected
+  file): the bytes are written through file descriptor 1, never by path
+  (:func:`is_stdout`). Whole files are written there once complete, journals
+  as they go.
 
 Journals that must survive ``kill -9`` (the events CSV, a sweep's results)
 are written in place as they go (:func:`open_stream`). An output that cannot
@@ -36,15 +41,41 @@ class OutputError(UsageError):
     """An output file cannot be written (permissions, full disk, not a folder, …)."""
 
 
+STDOUT_NAMES = ("-", "/dev/stdout", "/dev/fd/1", "/proc/self/fd/1")
+"""Output paths that mean standard output. ``/dev/stdout`` resolves to
+``/proc/<pid>/fd/pipe:[…]`` when stdout is a pipe, a path nothing can be created
+in: it is recognised by name instead."""
+
+
+def is_stdout(path: str | os.PathLike | None) -> bool:
+    """Whether an output path means this process's standard output."""
+    return path is not None and os.fspath(path) in STDOUT_NAMES
+
+
+def check_stdout(outputs: dict[str, str | os.PathLike | None]) -> bool:
+    """Refuse two outputs on standard output (their bytes would interleave) and say
+    whether one output goes there: the caller then prints its messages to stderr."""
+    names = [k for k, v in outputs.items() if is_stdout(v)]
+    if len(names) > 1:
+        raise OutputError(f"{' and '.join(names)}: only one output can go to standard "
+                          "output; give the others a file path")
+    return bool(names)
+
+
 def _label(path: str, what: str | None) -> str:
     return what or path
 
 
 @contextmanager
 def converted(what: str) -> Iterator[None]:
-    """Turn an ``OSError`` of writing ``what`` into a one-line :class:`OutputError`."""
+    """Turn an ``OSError`` of writing ``what`` into a one-line :class:`OutputError`.
+
+    A broken pipe passes unchanged: the reader stopped reading (``| head``), the usual
+    way a pipeline ends early, which the command line ends quietly."""
     try:
         yield
+    except BrokenPipeError:
+        raise
     except OSError as e:
         raise OutputError(f"{what}: cannot write: {e.strerror or e}") from None
 
@@ -72,7 +103,7 @@ def _new_mode(st: os.stat_result | None) -> int:
 
 def check(path: str | os.PathLike | None, option: str) -> None:
     """Fail before any work when ``path`` could not be written (exit 2)."""
-    if path is None:
+    if path is None or is_stdout(path):
         return
     path = os.fspath(path)
     what = f"{option} {path}"
@@ -157,9 +188,11 @@ def check_distinct(outputs: dict[str, str | os.PathLike | None],
     """Refuse an output on an input's path, or two outputs on one path (exit 2).
 
     Keys are how the command line names each path (``"--report"``, ``"SCENARIO"``).
-    Device nodes and FIFOs may be shared: nothing is replaced there.
+    Device nodes and FIFOs may be shared: nothing is replaced there. Standard output
+    is :func:`check_stdout`'s.
     """
-    outs = [(k, os.fspath(v)) for k, v in outputs.items() if v is not None]
+    outs = [(k, os.fspath(v)) for k, v in outputs.items()
+            if v is not None and not is_stdout(v)]
     ins = [(k, os.fspath(v)) for k, v in (inputs or {}).items() if v is not None]
     for i, (name, path) in enumerate(outs):
         if not _replaced(path):
@@ -179,19 +212,21 @@ class Replacement:
     :meth:`discard` (or any exception in a ``with`` block) removes it instead.
 
     :attr:`tmp` has ``path``'s suffix (matplotlib, imageio and pygame choose the
-    format by it). For a device node or FIFO it lives in the system's temporary
-    folder, and commit copies its bytes through ``path``.
+    format by it). For a device node, a FIFO or standard output it lives in the
+    system's temporary folder, and commit copies its bytes through ``path`` (file
+    descriptor 1 for standard output).
     """
 
     def __init__(self, path: str | os.PathLike, what: str | None = None) -> None:
         path = os.fspath(path)
         self.what = _label(path, what)
-        self.target = os.path.realpath(path)
-        suffix = os.path.splitext(path)[1]
+        self._stdout = is_stdout(path)
+        self.target = path if self._stdout else os.path.realpath(path)
+        suffix = "" if self._stdout else os.path.splitext(path)[1]
         self._folder = None
         with converted(self.what):
-            self._st = _stat(self.target)
-            if _in_place(self._st):
+            self._st = None if self._stdout else _stat(self.target)
+            if self._stdout or _in_place(self._st):
                 self._folder = tempfile.mkdtemp(prefix="swarmphys-")
                 self.tmp = os.path.join(self._folder, "output" + suffix)
             else:
@@ -202,7 +237,10 @@ class Replacement:
     def commit(self) -> None:
         try:
             with converted(self.what):
-                if self._folder is not None:
+                if self._stdout:
+                    with open(self.tmp, "rb") as src:
+                        _copy_to_stdout(src)
+                elif self._folder is not None:
                     with open(self.tmp, "rb") as src, open(self.target, "wb") as dst:
                         shutil.copyfileobj(src, dst)
                 else:
@@ -227,6 +265,16 @@ class Replacement:
         self.discard()
         if issubclass(exc_type, OSError):
             raise OutputError(f"{self.what}: cannot write: {exc.strerror or exc}") from None
+
+
+def _copy_to_stdout(src: IO[bytes]) -> None:
+    """Copy ``src`` to standard output after what Python already buffered there."""
+    import sys
+
+    sys.stdout.flush()
+    out = sys.stdout.buffer
+    shutil.copyfileobj(src, out)
+    out.flush()
 
 
 def replacing(path: str | os.PathLike, what: str | None = None) -> Replacement:
@@ -256,6 +304,11 @@ def open_stream(path: str | os.PathLike, mode: str = "w", what: str | None = Non
     regular file, so open it only once every check has passed; a symlink is followed."""
     path = os.fspath(path)
     with converted(_label(path, what)):
+        if is_stdout(path):  # fd 1 shared, not closed with the journal
+            import sys
+
+            sys.stdout.flush()
+            return open(1, mode, encoding="utf-8", newline="", closefd=False)  # noqa: SIM115
         return open(path, mode, encoding="utf-8", newline="")  # noqa: SIM115 - the caller closes
 
 
