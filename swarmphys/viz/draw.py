@@ -45,6 +45,10 @@ ROBOT_COLORS = {
     Status.CRASHED: (20, 20, 20),
     Status.FAILED: (120, 120, 120),
 }
+GROUP_COLORS = ((30, 90, 200), (140, 60, 200), (0, 150, 160), (160, 100, 40),
+                (210, 60, 140), (90, 110, 20))
+"""Each group's colour, cycled (a list of ``robots``): its active robots, its target and
+waypoints and its leader. The first is the one-group look's active blue."""
 OUTLINE = (0, 0, 0)
 LEADER = (200, 0, 200)
 RAY_MISS = (200, 205, 220)
@@ -112,30 +116,54 @@ class Transform:
         return max(minimum, round(self.scale * metres))
 
 
+def group_color(k: int) -> tuple[int, int, int]:
+    return GROUP_COLORS[k % len(GROUP_COLORS)]
+
+
+def _group_slices(sc: Scenario, n: int) -> list[slice]:
+    """Each group's robot ids (robot ids run over the groups in order)."""
+    out, first = [], 0
+    for g in sc.groups:
+        out.append(slice(first, min(first + g.count, n)))
+        first += g.count
+    return out
+
+
+def _counts(status: np.ndarray) -> tuple[int, int, int, int]:
+    return (len(status), *(int(np.sum(status == s)) for s in (Status.ARRIVED,
+                                                               Status.CRASHED,
+                                                               Status.FAILED)))
+
+
 def status_lines(scenario: Scenario, snap: Snapshot) -> list[str]:
-    """The status bar's pieces of text for a snapshot: step, robots, collisions,
-    weights (:func:`draw_frame` packs them into lines that fit its width)."""
+    """The status bar's pieces of text for a snapshot: step, robots (and each group's,
+    for a list of groups), collisions, weights (:func:`draw_frame` packs them into lines
+    that fit its width)."""
     st = snap.status
-    return _pieces(scenario, snap.step, snap.time, len(st),
-                   *(int(np.sum(st == s)) for s in (Status.ARRIVED, Status.CRASHED,
-                                                    Status.FAILED)),
+    groups = [_counts(st[ids]) for ids in _group_slices(scenario, len(st))] \
+        if scenario.grouped else []
+    return _pieces(scenario, snap.step, snap.time, _counts(st), groups,
                    snap.collision_counts)
 
 
-def _pieces(sc: Scenario, step: int, t: float, n: int, arrived: int, crashed: int,
-            failed: int, collision_counts) -> list[str]:
+def _pieces(sc: Scenario, step: int, t: float, counts: tuple[int, int, int, int],
+            groups: list[tuple[int, int, int, int]], collision_counts) -> list[str]:
     collisions = "  ".join(f"{CATEGORY_LABELS[c]} {k}"
                            for c, k in zip(CATEGORIES, collision_counts))
     weights = "  ".join(f"{k} {v:g}" for k, v in sorted(sc.weights().items()))
+    n, arrived, crashed, failed = counts
+    per_group = [f"{name} {n}: {a} arrived, {c} crashed, {f} failed"
+                 for name, (n, a, c, f) in zip(sc.group_names(), groups)]
     return [f"{sc.name}   step {step}   t {t:.1f} s",
             f"robots {n}: {arrived} arrived, {crashed} crashed, {failed} failed",
-            f"collisions {collisions}", f"weights {weights}"]
+            *per_group, f"collisions {collisions}", f"weights {weights}"]
 
 
 def widest_status_lines(sc: Scenario, n: int) -> list[str]:
     """The status pieces with the widest numbers a run can show, so that the bar's
     layout (and so the arena's scale) stays the same from frame to frame."""
-    return _pieces(sc, sc.max_steps, sc.max_steps * sc.dt, n, n, n, n, (88888,) * 3)
+    groups = [(g.count,) * 4 for g in sc.groups] if sc.grouped else []
+    return _pieces(sc, sc.max_steps, sc.max_steps * sc.dt, (n,) * 4, groups, (88888,) * 3)
 
 
 def pack_lines(pieces: list[str], width: int, widest: list[str] | None = None) -> list[str]:
@@ -238,9 +266,19 @@ def _draw_arena(pygame, surface, sc: Scenario, tf: Transform,
     for k, g in enumerate(sc.groups):
         t = sc.group_target(k)
         goals = [t.center] if g.waypoints is None else g.waypoints
+        ring = group_color(k) if sc.grouped else TARGET
+        fill = _tint(ring) if sc.grouped else TARGET
+        radius = tf.length(t.radius)
         for p in goals[:-1]:
-            pygame.draw.circle(surface, TARGET, tuple(tf.to_px(p)), tf.length(t.radius), 2)
-        pygame.draw.circle(surface, TARGET, tuple(tf.to_px(goals[-1])), tf.length(t.radius))
+            pygame.draw.circle(surface, ring, tuple(tf.to_px(p)), radius, 2)
+        pygame.draw.circle(surface, fill, tuple(tf.to_px(goals[-1])), radius)
+        if sc.grouped:
+            pygame.draw.circle(surface, ring, tuple(tf.to_px(goals[-1])), radius, 2)
+
+
+def _tint(color: tuple[int, int, int]) -> tuple[int, int, int]:
+    """A group's target fill: its colour halfway to white, so its robots show on it."""
+    return tuple((c + 255) // 2 for c in color)
 
 
 def _posed(obstacles: list, poses: np.ndarray | None) -> list:
@@ -356,26 +394,63 @@ def _draw_robots(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -
         h = np.nan_to_num(snap.headings)
         rim = tf.to_px(np.nan_to_num(snap.positions) + each[:, None] *
                        np.stack([np.cos(h), np.sin(h)], axis=1))
+    active = [ROBOT_COLORS[Status.ACTIVE]] * n
+    if sc.grouped:
+        for k, ids in enumerate(_group_slices(sc, n)):
+            active[ids] = [group_color(k)] * (ids.stop - ids.start)
     for i in np.flatnonzero(np.isfinite(snap.positions[:, 0])):
         c = tuple(px[i])
         rad = radii[i]
-        pygame.draw.circle(surface, ROBOT_COLORS[Status(int(snap.status[i]))], c, rad)
+        status = Status(int(snap.status[i]))
+        pygame.draw.circle(surface, active[i] if status == Status.ACTIVE
+                           else ROBOT_COLORS[status], c, rad)
         if rad >= 4:
             pygame.draw.circle(surface, OUTLINE, c, rad, 1)
         if rim is not None:
             pygame.draw.line(surface, OUTLINE, c, tuple(rim[i]), 2 if rad >= 8 else 1)
 
 
+def leader_per_group(sc: Scenario) -> bool:
+    """Whether each group steers by a leader of its own (``leader: {type: virtual,
+    scope: group}`` and more than one group), as
+    :class:`~swarmphys.core.leader.LeaderEstimator` decides it."""
+    return (len(sc.groups) > 1 and sc.leader is not None
+            and getattr(sc.leader, "type", None) == "virtual"
+            and getattr(sc.leader, "scope", None) == "group")
+
+
+def group_leaders(sc: Scenario, snap: Snapshot) -> np.ndarray:
+    """(G, 2) each group's leader at the snapshot: eq. (3), the mean of the group's
+    active robots at the drawn positions (NaN for a group with none active). Read from
+    the snapshot alone, so that a recording and ``render`` of its trajectory agree."""
+    ok = np.isfinite(snap.positions[:, 0]) & (snap.status == Status.ACTIVE)
+    out = np.full((len(sc.groups), 2), np.nan)
+    for k, ids in enumerate(_group_slices(sc, len(snap.positions))):
+        if ok[ids].any():
+            out[k] = snap.positions[ids][ok[ids]].mean(axis=0)
+    return out
+
+
 def _draw_leader(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
-    """A hollow diamond, magenta on a white rim so it shows on the red target too; it
-    leaves the robot under it visible."""
-    if not np.all(np.isfinite(snap.leader)):
+    """A hollow diamond on a white rim, so it shows on a target too, that leaves the
+    robot under it visible: the swarm's leader in magenta or, with a leader per group,
+    each group's leader in the group's colour (never the swarm's mean, which no robot
+    steers by then)."""
+    if leader_per_group(sc):
+        for k, point in enumerate(group_leaders(sc, snap)):
+            if np.all(np.isfinite(point)):
+                _diamond(pygame, surface, tf, point, sc.groups[k].radius, group_color(k))
         return
-    x, y = tf.to_px(snap.leader).tolist()
-    k = tf.length(1.6 * sc.groups[0].radius, minimum=5)
+    if np.all(np.isfinite(snap.leader)):
+        _diamond(pygame, surface, tf, snap.leader, sc.groups[0].radius, LEADER)
+
+
+def _diamond(pygame, surface, tf: Transform, point, radius: float, color) -> None:
+    x, y = tf.to_px(point).tolist()
+    k = tf.length(1.6 * radius, minimum=5)
     corners = [(x - k, y), (x, y - k), (x + k, y), (x, y + k)]
     pygame.draw.polygon(surface, FLOOR, corners, 5)
-    pygame.draw.polygon(surface, LEADER, corners, 3)
+    pygame.draw.polygon(surface, color, corners, 3)
 
 
 def _draw_flashes(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:

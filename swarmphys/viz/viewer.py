@@ -45,6 +45,7 @@ from .draw import (
     DrawOptions,
     draw_frame,
     draw_text,
+    group_color,
     import_pygame,
 )
 
@@ -232,8 +233,12 @@ class Viewer:
     def _draw_help(self) -> None:
         pg = self.pygame
         lines = [k for k, _ in HELP]
-        legend = [("target", TARGET), ("active", ROBOT_COLORS[Status.ACTIVE]),
-                  ("arrived", ROBOT_COLORS[Status.ARRIVED]),
+        sc = self.sim.scenario
+        legend = [("target", TARGET), ("active", ROBOT_COLORS[Status.ACTIVE])]
+        if sc.grouped:  # each group's active robots, target and leader in its colour
+            legend = [(f"group {name}", group_color(k))
+                      for k, name in enumerate(sc.group_names())]
+        legend += [("arrived", ROBOT_COLORS[Status.ARRIVED]),
                   ("crashed", ROBOT_COLORS[Status.CRASHED]),
                   ("failed", ROBOT_COLORS[Status.FAILED]), ("leader", LEADER),
                   ("lidar hit", RAY_HIT)]

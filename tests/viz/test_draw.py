@@ -12,6 +12,7 @@ import pytest  # noqa: E402
 from swarmphys import Simulation, Status, load_scenario, scenario_from_data  # noqa: E402
 from swarmphys.core.snapshot import Snapshot, from_simulation  # noqa: E402
 from swarmphys.viz.draw import (  # noqa: E402
+    GROUP_COLORS,
     LEADER,
     OBSTACLE,
     OUTLINE,
@@ -23,6 +24,7 @@ from swarmphys.viz.draw import (  # noqa: E402
     Transform,
     draw_frame,
     frame_pixels,
+    status_lines,
 )
 
 pygame = pytest.importorskip("pygame")
@@ -157,17 +159,66 @@ def test_groups_draw_each_robot_at_its_groups_radius_and_each_groups_target():
     draw_frame(surf, sim.scenario, from_simulation(sim), options=BARE)
     px = frame_pixels(surf)
     tf = Transform.fit((8.0, 6.0), 800, 606)
-    active = np.array(ROBOT_COLORS[Status.ACTIVE])
 
-    def disc_pixels(i):
+    def disc_pixels(i, color):
         x, y = tf.to_px(sim.world.positions()[i]).tolist()
         k = tf.length(0.2)
-        return int(np.all(px[y - k:y + k + 1, x - k:x + k + 1] == active, axis=-1).sum())
+        return int(np.all(px[y - k:y + k + 1, x - k:x + k + 1] == np.array(color),
+                          axis=-1).sum())
 
-    west, east = disc_pixels(0), disc_pixels(6)
+    west, east = disc_pixels(0, GROUP_COLORS[0]), disc_pixels(6, GROUP_COLORS[1])
     assert 2.0 < east / west < 2.5
-    for center in ((6.8, 3.0), (1.2, 3.0)):   # each target's disc, r = 0.8 m, mostly bare
+    # each target's disc, r = 0.8 m, mostly bare: its group's colour halfway to white
+    for center, color in (((6.8, 3.0), (142, 172, 227)), ((1.2, 3.0), (197, 157, 227))):
         x, y = tf.to_px(center).tolist()
         k = tf.length(0.8)
-        red = np.all(px[y - k:y + k + 1, x - k:x + k + 1] == np.array(TARGET), axis=-1).sum()
-        assert red > 0.5 * np.pi * k * k
+        fill = np.all(px[y - k:y + k + 1, x - k:x + k + 1] == np.array(color), axis=-1).sum()
+        assert fill > 0.5 * np.pi * k * k
+
+
+def test_groups_draw_each_groups_leader_in_its_colour_not_the_swarms_mean():
+    """groups.yaml, leader.scope group: west's leader is its grid centre (1.2, 3.0), east's
+    (6.8, 3.0); the swarm's mean (3.44, 3.0), which no robot steers by, has no diamond.
+    800 × 606 px: 97.5 px/m, origin (10, 595.5) (test_transform_by_hand)."""
+    sim = Simulation(load_scenario("groups"))
+    surf = pygame.Surface((800, 606))
+    draw_frame(surf, sim.scenario, from_simulation(sim), options=BARE)
+    px = frame_pixels(surf)
+    # west (127, 303), diamond half-width 1.6 · 0.1 m · 97.5 = 16 px;
+    # east (673, 303), 1.6 · 0.15 m · 97.5 = 23 px: the diamond's left corner
+    assert tuple(px[303, 127 - 16]) == GROUP_COLORS[0]
+    assert tuple(px[303, 673 - 23]) == GROUP_COLORS[1]
+    # the swarm's mean: x 10 + 3.44 · 97.5 = 345; floor there, no magenta anywhere
+    assert tuple(px[303, 345 - 20]) == (255, 255, 255)
+    assert not np.all(px == np.array(LEADER), axis=-1).any()
+
+
+def test_groups_leader_follows_the_groups_active_robots():
+    """West's robots 0, 1, 2 (y 3.175) crash: west's leader is the mean of 3, 4, 5, at
+    (1.2, 2.825) → pixel (127, 320); east keeps its own."""
+    sc = load_scenario("groups")
+    snap = from_simulation(Simulation(sc))
+    status = snap.status.copy()
+    status[:3] = Status.CRASHED
+    moved = Snapshot(**{**snap.__dict__, "status": status})
+    from swarmphys.viz.draw import group_leaders
+
+    np.testing.assert_allclose(group_leaders(sc, moved), [[1.2, 2.825], [6.8, 3.0]])
+    surf = pygame.Surface((800, 606))
+    draw_frame(surf, sc, moved, options=BARE)
+    assert tuple(frame_pixels(surf)[320, 127 - 16]) == GROUP_COLORS[0]
+
+
+def test_status_bar_counts_each_group():
+    sc = load_scenario("groups")
+    snap = from_simulation(Simulation(sc))
+    status = snap.status.copy()
+    status[[0, 1]] = Status.ARRIVED
+    status[7] = Status.CRASHED
+    lines = status_lines(sc, Snapshot(**{**snap.__dict__, "status": status}))
+    assert "robots 10: 2 arrived, 1 crashed, 0 failed" in lines
+    assert "west 6: 2 arrived, 0 crashed, 0 failed" in lines
+    assert "east 4: 0 arrived, 1 crashed, 0 failed" in lines
+    one = load_scenario(ROOT / "tests/data/square9_v1.yaml")
+    assert not any(line.startswith("group") for line in
+                   status_lines(one, from_simulation(Simulation(one))))
