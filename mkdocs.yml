@@ -53,6 +53,7 @@ plugins:
         python:
           paths: [.]
           options:
+            extensions: [scripts/griffe_roles.py:SphinxRoles]
             docstring_style: google
             docstring_section_style: table
             merge_init_into_class: true

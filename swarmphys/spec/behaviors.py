@@ -160,8 +160,8 @@ class BehaviorEntry:
 _REGISTRY: dict[str, BehaviorEntry] = {}
 
 
-def register_behavior(name: str, params: type[BehaviorParams] = BehaviorParams, *,
-                      _trusted: bool = False) -> Callable[[BehaviorFn], BehaviorFn]:
+def register_behavior(name: str, params: type[BehaviorParams] = BehaviorParams
+                      ) -> Callable[[BehaviorFn], BehaviorFn]:
     """Register a behavior under the name scenarios give it (a decorator).
 
     A behavior is a function ``fn(obs, params)`` of the step's
@@ -196,11 +196,18 @@ def register_behavior(name: str, params: type[BehaviorParams] = BehaviorParams, 
 
         and then ``behaviors: {swirl: {weight: 0.5, speed: 0.2}}`` in a scenario.
     """
+    return _registrar(name, params, trusted=False)
+
+
+def _registrar(name: str, params: type[BehaviorParams], trusted: bool
+               ) -> Callable[[BehaviorFn], BehaviorFn]:
+    """register_behavior's decorator; ``trusted`` only for the built-ins (see
+    :attr:`BehaviorEntry.trusted`), never for a user's behavior."""
 
     def deco(fn: BehaviorFn) -> BehaviorFn:
         if name in _REGISTRY:
             raise SwarmphysError(f"behavior {name!r} is already registered")
-        _REGISTRY[name] = BehaviorEntry(name, fn, params, trusted=_trusted)
+        _REGISTRY[name] = BehaviorEntry(name, fn, params, trusted=trusted)
         return fn
 
     return deco
@@ -240,7 +247,7 @@ class MoveToGoalParams(BehaviorParams):
     """|V_move_to_goal|, m/s."""
 
 
-@register_behavior("move_to_goal", MoveToGoalParams, _trusted=True)
+@_registrar("move_to_goal", MoveToGoalParams, trusted=True)
 def move_to_goal(obs: Observations, p: MoveToGoalParams) -> np.ndarray:
     """``speed`` × unit vector leader → target, the same for every robot (§3)."""
     return p.speed * obs.goal_direction
@@ -300,7 +307,7 @@ def _avoid(readings, cos_ray, sin_ray, goal, gain, perpendicular):
     return out
 
 
-@register_behavior("avoid_collision", AvoidCollisionParams, _trusted=True)
+@_registrar("avoid_collision", AvoidCollisionParams, trusted=True)
 def avoid_collision(obs: Observations, p: AvoidCollisionParams) -> np.ndarray:
     """Magnitude ``gain / d`` for the closest reading d, floored at
     :data:`MIN_READING` (§3).
@@ -355,7 +362,7 @@ class KeepDistanceParams(BehaviorParams):
     """D_ref, m; none = each robot's distance to the leader at step 0."""
 
 
-@register_behavior("keep_distance", KeepDistanceParams, _trusted=True)
+@_registrar("keep_distance", KeepDistanceParams, trusted=True)
 def keep_distance(obs: Observations, p: KeepDistanceParams) -> np.ndarray:
     """``gain × (D − D_ref)`` toward the leader, D of eq. (2)."""
     ref = obs.ref_distance if p.distance is None else np.full(len(obs.positions), p.distance)

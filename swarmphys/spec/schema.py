@@ -6,12 +6,40 @@ registered from Python before calling :func:`scenario_json_schema` appears too.
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 from .behaviors import registered_behaviors
 from .scenario import Scenario
 
 SCHEMA_ID = "https://swarmphys.invalid/scenario.schema.json"
+
+_ROLE = re.compile(r":(?:py:)?(?:mod|data|func|class|meth|attr|exc|obj|const):`(~?)([^`<]*?)"
+                   r"(?:\s*<([^`>]*)>)?`")
+
+
+def plain_markdown(text: str) -> str:
+    """Docstring text with Sphinx roles (``:mod:`a.b```, ``:class:`~a.B```) as Markdown
+    code spans, the way Sphinx shows them (``~``: the last name only). The docstrings
+    keep the roles a reader of the source knows; the schema's tooltips and the API
+    pages (through ``scripts/griffe_roles.py``) show this."""
+
+    def span(m: re.Match) -> str:
+        tilde, name, target = m.groups()
+        if target is not None:  # :role:`title <target>`
+            return f"`{name.strip()}`"
+        return f"`{name.rsplit('.', 1)[-1] if tilde else name}`"
+
+    return _ROLE.sub(span, text)
+
+
+def _plain_descriptions(node: Any) -> Any:
+    if isinstance(node, dict):
+        return {k: plain_markdown(v) if k == "description" and isinstance(v, str)
+                else _plain_descriptions(v) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_plain_descriptions(v) for v in node]
+    return node
 
 
 def scenario_json_schema() -> dict[str, Any]:
@@ -36,4 +64,4 @@ def scenario_json_schema() -> dict[str, Any]:
     # for an editor's hover, not the class's API docstring (pydantic's default)
     schema["description"] = ("A swarmphys scenario: every key, its default and its unit are in "
                              "docs/reference/scenario-format.md.")
-    return schema
+    return _plain_descriptions(schema)
