@@ -19,7 +19,8 @@ def add_parser(sub) -> None:
                     "verdicts into --out. See docs/guide/reproduction.md.")
     p.add_argument("--quick", action="store_true",
                    help="coarse grid (9 × 8 weights, 3 seeds; minutes) instead of the "
-                        "paper's full grid 0.1..10 step 0.1 (hours)")
+                        "paper's full grid 0.1..10 step 0.1 (hours); without --scenario it "
+                        "runs the calibrated scenario (as --calibrated)")
     p.add_argument("--out", default="reproduction", metavar="DIR",
                    help="output folder (default: reproduction)")
     p.add_argument("--check", action="store_true",
@@ -86,7 +87,8 @@ def run(args) -> int:
     if args.calibrated and args.scenario:
         raise UsageError("--calibrated and --scenario: give one (--calibrated picks each "
                          "contact model's fitted scenario)")
-    scenarios = dict(pipeline.CALIBRATED) if args.calibrated else None
+    calibrated = args.calibrated or (args.quick and args.scenario is None)
+    scenarios = dict(pipeline.CALIBRATED) if calibrated else None
     if scenarios and args.model != "both":
         scenario = scenarios[args.model]
     else:
@@ -101,6 +103,11 @@ def run(args) -> int:
         load_scenario(s, args.overrides)  # bad scenario or --set: exit 2 before any run
     from ..experiments.sweep import SweepFailed
 
+    if calibrated and not args.calibrated and not args.quiet:
+        used = sorted(scenarios.values()) if args.model == "both" else [scenario]
+        print(f"--quick runs the calibrated model ({', '.join(used)}); "
+              f"--scenario {pipeline.PAPER_SCENARIO} runs the uncalibrated one",
+              file=sys.stderr)
     grid = dict(quick=args.quick, w1s=args.w1, w2s=args.w2, seeds=args.seeds,
                 scenario=scenario, jobs=args.jobs, progress=not args.quiet, resume=args.resume)
     try:

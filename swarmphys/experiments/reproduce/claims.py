@@ -281,7 +281,9 @@ def verdicts_text(verdicts: list[Verdict]) -> str:
     """Plain text for the terminal: one block per claim."""
     out = []
     for v in verdicts:
-        seeds = (f" (holds on {v.seeds_holding}/{len(v.per_seed)} seeds)" if v.per_seed else "")
-        out.append(f"claim {v.number}: {v.label.upper()}{seeds}\n  {v.claim}\n  "
+        n = len(v.per_seed)
+        pooled = f" over the {n} seeds together" if n > 1 else ""
+        seeds = (f"; seed by seed it holds on {v.seeds_holding} of {n}" if n > 1 else "")
+        out.append(f"claim {v.number}: {v.label.upper()}{pooled}{seeds}\n  {v.claim}\n  "
                    f"{v.overall.detail}")
     return "\n".join(out)

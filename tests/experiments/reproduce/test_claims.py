@@ -118,4 +118,5 @@ def test_spread_over_seeds_counts_each_seed():
     assert sd == pytest.approx(np.std(per_seed_means, ddof=1))
     md = claims.verdicts_markdown(claims.check_claims(df))
     assert "| 5 | No robot arrives for w1 < 0.3. | **does not hold** | 1/2 |" in md
-    assert "claim 5: DOES NOT HOLD (holds on 1/2 seeds)" in claims.verdicts_text([v])
+    assert ("claim 5: DOES NOT HOLD over the 2 seeds together; seed by seed it holds on 1 of 2"
+            in claims.verdicts_text([v]))
