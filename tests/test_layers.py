@@ -90,6 +90,24 @@ def imported_modules(path: Path) -> list[tuple[int, str]]:
 
 SOURCES = sorted(PACKAGE.rglob("*.py"))
 
+LAZY_UPWARD = {
+    ("swarmphys.core.simulation", "swarmphys.output.report"):
+        "Simulation.report(): the dict --report writes, built by output's one report code",
+    ("swarmphys.core.simulation", "swarmphys.viz.render"):
+        "Simulation.render(mode): the viewer's drawing, pygame loaded on the first call",
+}
+"""The only imports of a higher layer, each inside a method (never at module level),
+so that the core's import picture stays as the table says: ``import swarmphys`` loads
+neither (tests/test_layers.py checks that in a fresh interpreter)."""
+
+
+def lazy_lines(path: Path) -> set[int]:
+    """Lines of the imports inside a function or method of ``path``."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    return {node.lineno for fn in ast.walk(tree)
+            if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef))
+            for node in ast.walk(fn) if isinstance(node, (ast.Import, ast.ImportFrom))}
+
 
 def test_every_module_has_a_layer():
     for path in SOURCES:
@@ -101,8 +119,11 @@ def test_every_module_has_a_layer():
 def test_each_layer_imports_only_layers_below_it(path):
     me = unit_of(module_name(path))
     wrong = []
+    lazy = lazy_lines(path)
     for line, module in imported_modules(path):
         if module != "swarmphys" and not module.startswith("swarmphys."):
+            continue
+        if (module_name(path), module) in LAZY_UPWARD and line in lazy:
             continue
         them = unit_of(module)
         if them != me and LEVEL[them] >= LEVEL[me]:
@@ -147,3 +168,42 @@ def test_the_checker_sees_a_wrong_import(tmp_path, monkeypatch):
     with pytest.raises(AssertionError,
                        match=r"\(experiments\) imports swarmphys.viz.draw \(viz\)"):
         test_each_layer_imports_only_layers_below_it(pkg / "experiments" / "plot.py")
+
+
+def test_the_lazy_upward_imports_are_lazy_and_listed(tmp_path, monkeypatch):
+    """A listed upward import at module level is still refused."""
+    pkg = tmp_path / "swarmphys"
+    for folder in ("core", "output"):
+        (pkg / folder).mkdir(parents=True)
+        (pkg / folder / "__init__.py").write_text("")
+    (pkg / "__init__.py").write_text("")
+    (pkg / "output" / "report.py").write_text("")
+    (pkg / "core" / "simulation.py").write_text(
+        "from ..output.report import build_report\n"
+        "def report():\n    from ..output.report import build_report\n")
+    monkeypatch.setattr(sys.modules[__name__], "PACKAGE", pkg)
+    with pytest.raises(AssertionError, match=r"simulation.py:1 \(core\) imports") as e:
+        test_each_layer_imports_only_layers_below_it(pkg / "core" / "simulation.py")
+    assert "simulation.py:3" not in str(e.value)
+
+
+def test_importing_the_package_loads_neither_viz_nor_the_report_nor_pygame():
+    """Stepping a Simulation needs neither; report() and render() load them."""
+    import subprocess
+
+    code = (
+        "import sys, os\n"
+        "os.environ['SDL_VIDEODRIVER'] = 'dummy'\n"
+        "import swarmphys\n"
+        "sim = swarmphys.Simulation(swarmphys.load_scenario('square9', ['max_steps=3']))\n"
+        "sim.run()\n"
+        "bad = [m for m in ('swarmphys.viz', 'swarmphys.output.report', 'pygame')"
+        " if m in sys.modules]\n"
+        "assert not bad, bad\n"
+        "sim.report()\n"
+        "assert 'swarmphys.output.report' in sys.modules\n"
+        "assert 'pygame' not in sys.modules\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]

@@ -10,7 +10,7 @@ from ..core.simulation import Simulation
 from ..core.trajectory import write_trajectory
 from ..errors import MissingDependencyError, SimulationError, naming_file
 from ..output.files import check_distinct, check_stdout
-from ..output.report import build_report, write_report
+from ..output.report import write_report
 from ..spec.loading import load_scenario, read_yaml_file
 from ..tools import warmup
 from ..viz.draw import import_pygame
@@ -94,7 +94,7 @@ def run(args) -> int:
     finally:
         if stream is not None:
             stream.close()
-    report = build_report(sim)
+    report = sim.report()
     if args.report:
         write_report(report, args.report, f"--report {args.report}")
     if args.trajectory:

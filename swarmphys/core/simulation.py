@@ -247,6 +247,7 @@ class Simulation:
         self._controller_of = controller
         self._hooks: dict[str, list] = {p: [] for p in ("reset", "begin", *PHASES)}
         self._observers: list = []
+        self._renderer = None  # render()'s, made on its first call
         self.timer = timer if timer is not None else WallTimer()
         self.trajectory: TrajectoryRecorder | None = \
             TrajectoryRecorder() if record_trajectory else None
@@ -502,6 +503,39 @@ class Simulation:
         while self.step():
             pass
         return self
+
+    # --- the run seen from outside (imported on first use: the core needs neither) --
+
+    def report(self) -> dict:
+        """The run report (SPEC §4) as of now: the dict ``swarmphys run --report`` writes,
+        built by the same code (``swarmphys.output.report``)."""
+        from ..output.report import build_report  # upward on purpose: docs/reference/layout.md
+
+        return build_report(self)
+
+    def render(self, mode: str = "rgb_array", size: tuple[int, int] | None = None):
+        """A picture of the current step, drawn as the viewer draws it.
+
+        Args:
+            mode: ``"rgb_array"``: returns an (H, W, 3) ``uint8`` array;
+                ``"human"``: draws into a window (opened on the first call, closed
+                by [close][swarmphys.Simulation.close]) and returns None.
+            size: (W, H) pixels of the first call's picture (default 800 wide, the
+                height from the arena).
+
+        Rendering reads the simulation and never changes it. pygame (the viewer
+        extra) is imported here, on the first call.
+        """
+        if self._renderer is None:
+            from ..viz.render import SimRenderer  # upward on purpose: layout.md
+
+            self._renderer = SimRenderer(self, size)
+        return self._renderer.render(mode)
+
+    def close(self) -> None:
+        """Close [render][swarmphys.Simulation.render]'s window, if one is open."""
+        if self._renderer is not None:
+            self._renderer.close()
 
     # --- phases -------------------------------------------------------------------
 
