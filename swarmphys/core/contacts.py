@@ -72,7 +72,7 @@ class KinematicWorld(World):
         self.speed_limit = self.groups.max_speed.copy()
         """(N,) each robot's top speed, m/s (``motor_weak`` lowers it)."""
         self._applied = np.zeros((self.count, 2))
-        self._heading = np.zeros(self.count)
+        self._heading = np.array([b.angle for b in self.bodies], dtype=float)  # formation.heading
         self._next_heading: np.ndarray | None = None
         self._weakened = False
         self._pos_write = pb.Buffer()
@@ -135,7 +135,7 @@ class KinematicWorld(World):
         self.invalidate()
         self.speed_limit[i] = self.groups.max_speed[i]
         self._applied[i] = 0.0
-        self._heading[i] = 0.0
+        self._heading[i] = self.groups.spec(i).formation.heading
 
     def detection_substeps(self) -> int:
         """Substeps this step needs so that no robot moves more than half a radius

@@ -434,7 +434,7 @@ class World:
         body.velocity = (0.0, 0.0)
         body.angular_velocity = 0.0
         if self.drive.kind[i] != 0:
-            body.angle = 0.0
+            body.angle = rb.formation.heading
         control, joint = _actuator(body, rb.max_force)
         gear = _gear(control, body, rb, self.drive, i)
         extra = [gear] if gear else []
@@ -620,6 +620,9 @@ def build_world(scenario: Scenario, rng: np.random.Generator,
             g = [None] * len(b)
         else:
             b, c, j, g = _actuated_bodies(rb, part)
+        if rb.formation.heading != 0.0:  # 0: pymunk's own start, the same bits as before
+            for body in b:
+                body.angle = rb.formation.heading
         bodies += b
         controls += c
         joints += j

@@ -193,7 +193,13 @@ class Target(Spec):
 
 
 
-class _Placed(Spec):
+class _Headed(Spec):
+    heading: Annotated[float, Field(ge=-4 * math.pi, le=4 * math.pi)] = 0.0
+    """Every robot's start heading, rad counter-clockwise from world +x (its body's
+    angle): where a steered drive first points, and a robot-frame lidar's ray 0."""
+
+
+class _Placed(_Headed):
     jitter: NonNeg = 0.0
     """Each start is displaced by a uniform offset in [−jitter, jitter]² m, drawn
     from the run's seeded formation generator, so seeds give distinct starts."""
@@ -219,7 +225,7 @@ class CircleFormation(_Placed):
     radius: Pos
 
 
-class RandomFormation(Spec):
+class RandomFormation(_Headed):
     type: Literal["random"]
     region: tuple[Vec2, Vec2]
     """Lower-left and upper-right corners of the box the centres are drawn in."""
@@ -803,6 +809,7 @@ NEUTRAL_DEFAULTS: dict[tuple[str, ...], Any] = {
     ("robots", "behaviors"): None,
     ("leader", "scope"): "group",
     ("robots", "drive"): {"type": "holonomic"},
+    ("robots", "formation", "heading"): 0.0,
     ("arena", "map"): None,
     ("arena", "resolution"): None,
 }
