@@ -29,11 +29,23 @@ def render(args) -> int:
 
     check_distinct({"-o": args.output}, {"TRAJ.npz": args.trajectory})
     check_output(args.output, "-o", force=args.force)
+    from ..core.snapshot import frame_steps
+    from .progress import step_bar, warn_big_gif
+
     traj = Trajectory(args.trajectory)
     size = parse_size(args.size, traj.scenario)
-    writer = open_writer(args.output, args.fps, f"-o {args.output}", force=args.force)
+    what = f"-o {args.output}"
+    warn_big_gif(args.output, len(frame_steps(traj.steps, args.every)), args.every, what,
+                 upper=False)
+    writer = open_writer(args.output, args.fps, what, force=args.force)
+    bar = step_bar(traj.steps + 1, "rendering", quiet=args.quiet)
     with Recorder(writer, traj.scenario, size) as rec:
-        render_trajectory(traj, rec, every=args.every)
+        if bar is None:
+            render_trajectory(traj, rec, every=args.every)
+        else:
+            with bar:
+                render_trajectory(traj, rec, every=args.every,
+                                  on_step=lambda k: bar.update(k + 1 - bar.n))
     if not args.quiet:
         print(f"rendered {rec.frames} frames of {traj.steps} steps to {args.output}",
               file=sys.stderr)

@@ -21,6 +21,7 @@ from .common import (
     has_display,
     scenario_file,
 )
+from .progress import run_with_bar, step_bar, warn_big_gif
 
 
 def add_parser(sub) -> None:
@@ -113,7 +114,8 @@ def _run(sim: Simulation, args, size: tuple[int, int] | None) -> Simulation:
     if args.record:
         record(sim, args, size)
     elif args.headless or not window_possible():
-        sim.run()
+        run_with_bar(sim, step_bar(sim.scenario.max_steps, sim.scenario.name,
+                                   quiet=args.quiet))
     else:
         from ..viz.viewer import WindowError, view
 
@@ -144,11 +146,21 @@ def window_possible() -> bool:
 
 def record(sim, args, size: tuple[int, int]) -> None:
     """Run to the end while drawing ``size`` frames into ``--record`` (no window)."""
+    from ..core.snapshot import frame_steps
     from ..viz.recorder import Recorder, open_writer, record_run
 
-    writer = open_writer(args.record, args.fps, f"--record {args.record}", force=args.force)
+    what = f"--record {args.record}"
+    warn_big_gif(args.record, len(frame_steps(sim.scenario.max_steps, args.every)),
+                 args.every, what, upper=True)
+    writer = open_writer(args.record, args.fps, what, force=args.force)
+    bar = step_bar(sim.scenario.max_steps, "recording", quiet=args.quiet)
     with Recorder(writer, sim.scenario, size) as rec:
-        record_run(sim, rec, every=args.every)
+        if bar is None:
+            record_run(sim, rec, every=args.every)
+        else:
+            with bar:
+                record_run(sim, rec, every=args.every,
+                           on_step=lambda n: bar.update(n - bar.n))
     if not args.quiet:
         print(f"recorded {rec.frames} frames to {args.record}", file=sys.stderr)
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import importlib
 import os
 import re
+from collections.abc import Callable
 
 import numpy as np
 
@@ -244,11 +245,12 @@ class Recorder:
             self.writer.abort()
 
 
-def record_run(sim: Simulation, recorder: Recorder, every: int = 1) -> None:
+def record_run(sim: Simulation, recorder: Recorder, every: int = 1,
+               on_step: Callable[[int], None] | None = None) -> None:
     """Run ``sim`` to its end, drawing step 0, every ``every``-th step and the last.
 
     The simulation runs exactly the steps it runs without recording: drawing
-    only reads its state.
+    only reads its state. ``on_step(steps)`` is called after each step (a progress bar).
     """
     recorder.push(sim.positions)
     recorder.write(from_simulation(sim))
@@ -256,6 +258,8 @@ def record_run(sim: Simulation, recorder: Recorder, every: int = 1) -> None:
     while not sim.done:
         before = sim.steps
         sim.step()
+        if on_step is not None:
+            on_step(sim.steps)
         if sim.steps == before:
             continue
         recorder.push(sim.positions)
@@ -266,10 +270,14 @@ def record_run(sim: Simulation, recorder: Recorder, every: int = 1) -> None:
         recorder.write(from_simulation(sim))
 
 
-def render_trajectory(traj: Trajectory, recorder: Recorder, every: int = 1) -> None:
-    """Draw a saved run: the same frames :func:`record_run` draws for the live run."""
+def render_trajectory(traj: Trajectory, recorder: Recorder, every: int = 1,
+                      on_step: Callable[[int], None] | None = None) -> None:
+    """Draw a saved run: the same frames :func:`record_run` draws for the live run.
+    ``on_step(k)`` is called at each step ``k`` (a progress bar)."""
     due = set(frame_steps(traj.steps, every))
     for k in range(traj.steps + 1):
+        if on_step is not None:
+            on_step(k)
         recorder.push(traj.positions[k])
         if k in due:
             recorder.write(traj.snapshot(k))
