@@ -1,14 +1,32 @@
-"""swarmphys: a physics-based 2D simulator of behavior-based robot swarms on pymunk."""
+"""swarmphys: a physics-based 2D simulator of behavior-based robot swarms on pymunk.
+
+The top-level names are imported on first use (PEP 562), so that ``import swarmphys``
+and the command line's ``--help`` load neither numba nor pydantic's models until a
+name that needs them is asked for; ``from swarmphys import Simulation`` works as ever.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
 
 __version__ = "0.1.0"
 
-from .core.simulation import Simulation  # noqa: E402
-from .core.status import Status  # noqa: E402
-from .core.world import World  # noqa: E402
-from .errors import ScenarioError, SimulationError, SwarmphysError  # noqa: E402
-from .spec.behaviors import BehaviorParams, Observations, register_behavior  # noqa: E402
-from .spec.loading import load_scenario, scenario_from_data  # noqa: E402
-from .spec.scenario import Scenario  # noqa: E402
+_HOMES = {
+    "Simulation": "core.simulation",
+    "Status": "core.status",
+    "World": "core.world",
+    "ScenarioError": "errors",
+    "SimulationError": "errors",
+    "SwarmphysError": "errors",
+    "BehaviorParams": "spec.behaviors",
+    "Observations": "spec.behaviors",
+    "register_behavior": "spec.behaviors",
+    "load_scenario": "spec.loading",
+    "scenario_from_data": "spec.loading",
+    "Scenario": "spec.scenario",
+}
+"""Each top-level name → the module (below ``swarmphys``) that defines it."""
 
 __all__ = [
     "BehaviorParams",
@@ -25,3 +43,26 @@ __all__ = [
     "register_behavior",
     "scenario_from_data",
 ]
+
+
+def __getattr__(name: str):
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module 'swarmphys' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{home}"), name)
+    globals()[name] = value  # once: later lookups do not come here
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_HOMES})
+
+
+if TYPE_CHECKING:
+    from .core.simulation import Simulation
+    from .core.status import Status
+    from .core.world import World
+    from .errors import ScenarioError, SimulationError, SwarmphysError
+    from .spec.behaviors import BehaviorParams, Observations, register_behavior
+    from .spec.loading import load_scenario, scenario_from_data
+    from .spec.scenario import Scenario

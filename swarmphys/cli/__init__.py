@@ -7,6 +7,7 @@ Exit codes: 0 success, 2 bad input or usage, 1 failure inside the simulation.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import importlib
 import os
@@ -14,7 +15,6 @@ import signal
 import sys
 
 from .. import __version__
-from ..core import jit
 from ..errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 
 COMMANDS = ["run", "render", "validate", "scenarios", "sweep", "summarize", "plot", "reproduce",
@@ -62,6 +62,23 @@ def _terminate(pid: int, signum: int, frame) -> None:
     raise Terminated
 
 
+WITHOUT_KERNELS = ("scenarios",)
+"""Commands that run no kernel: they start without importing numba (instant)."""
+
+
+def _compile_notes(command: str):
+    """The compile-time note and the kernels' mode for a command that may compile
+    (:mod:`swarmphys.core.jit`); nothing (and no numba import) for one that cannot."""
+    if command in WITHOUT_KERNELS:
+        return contextlib.nullcontext()
+    from ..core import jit
+
+    stack = contextlib.ExitStack()
+    stack.enter_context(jit.on_compile(functools.partial(_say_compiling, os.getpid())))
+    stack.enter_context(jit.kept_as_is())
+    return stack
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -70,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError:  # not the main thread: signals are not ours to handle
         previous = None
     try:
-        with jit.on_compile(functools.partial(_say_compiling, os.getpid())), jit.kept_as_is():
+        with _compile_notes(args.command):
             return int(args.func(args) or 0)
     except (ScenarioError, UsageError) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -4,16 +4,8 @@ headless otherwise, with a summary table and the files asked for."""
 from __future__ import annotations
 
 import sys
+from typing import TYPE_CHECKING
 
-from ..core.events import CATEGORIES, EventStream, event_columns
-from ..core.simulation import Simulation
-from ..core.trajectory import write_trajectory
-from ..errors import MissingDependencyError, SimulationError, naming_file
-from ..output.files import check_distinct, check_stdout
-from ..output.report import write_report
-from ..spec.loading import load_scenario, read_yaml_file
-from ..tools import warmup
-from ..viz.draw import import_pygame
 from .common import (
     add_recording_options,
     add_scenario_options,
@@ -22,6 +14,9 @@ from .common import (
     scenario_file,
 )
 from .progress import run_with_bar, step_bar, warn_big_gif
+
+if TYPE_CHECKING:
+    from ..core.simulation import Simulation
 
 
 def add_parser(sub) -> None:
@@ -54,6 +49,11 @@ INTERPRETED = ("first run on this machine: the kernels compile in the background
 
 def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs) -> Simulation:
     """Load a scenario and build its world; world-level errors name the file too."""
+    from ..core.simulation import Simulation
+    from ..errors import naming_file
+    from ..spec.loading import load_scenario, read_yaml_file
+    from ..tools import warmup
+
     sc = load_scenario(path, overrides, seed)
     if warmup.first_run(sc.robot_count, sc.max_rays):
         print(INTERPRETED, file=sys.stderr, flush=True)
@@ -62,7 +62,11 @@ def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs)
 
 
 def run(args) -> int:
-    from ..errors import UsageError
+    from ..core.events import EventStream, event_columns
+    from ..core.trajectory import write_trajectory
+    from ..errors import SimulationError, UsageError
+    from ..output.files import check_distinct, check_stdout
+    from ..output.report import write_report
     from ..sensing.lidar import LIDARS
 
     if args.lidar not in LIDARS:
@@ -133,6 +137,9 @@ def _run(sim: Simulation, args, size: tuple[int, int] | None) -> Simulation:
 
 def window_possible() -> bool:
     """Whether the viewer can open; says in one line why not."""
+    from ..errors import MissingDependencyError
+    from ..viz.draw import import_pygame
+
     if not has_display():
         print("no display found: running headless", file=sys.stderr)
         return False
@@ -167,6 +174,8 @@ def record(sim, args, size: tuple[int, int]) -> None:
 
 def summary_table(r: dict) -> str:
     """A short human-readable table of a report."""
+    from ..core.events import CATEGORIES
+
     rb = r["robots"]
     last = r["last_arrival_step"]
     rows = [

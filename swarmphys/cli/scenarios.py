@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from ..spec.catalog import describe
-
 
 def add_parser(sub) -> None:
     p = sub.add_parser("scenarios", help="list the built-in scenarios",
@@ -16,6 +14,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
+    from ..spec.catalog import describe
+
     rows = describe()
     width = max(len(name) for name, _, _ in rows)
     for name, text, path in rows:

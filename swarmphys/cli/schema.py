@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import json
 
-from ..output.files import check, write_text
-from ..spec.schema import scenario_json_schema
-
 
 def add_parser(sub) -> None:
     p = sub.add_parser("schema", help="print the JSON Schema of the scenario format",
@@ -18,6 +15,9 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
+    from ..output.files import check, write_text
+    from ..spec.schema import scenario_json_schema
+
     text = json.dumps(scenario_json_schema(), indent=2)
     if args.output:
         check(args.output, "-o")

@@ -4,11 +4,6 @@ from __future__ import annotations
 
 import sys
 
-from ..core.world import build_world
-from ..errors import ScenarioError, naming_file
-from ..spec.loading import load_scenario, read_yaml_file
-from ..spec.seeding import generator
-
 
 def add_parser(sub) -> None:
     p = sub.add_parser("validate", help="check scenario files without running them",
@@ -22,12 +17,19 @@ def add_parser(sub) -> None:
 
 def check(path: str, overrides: list[str] = ()) -> None:
     """Load and build the world once (formations that do not fit are caught here)."""
+    from ..core.world import build_world
+    from ..errors import naming_file
+    from ..spec.loading import load_scenario, read_yaml_file
+    from ..spec.seeding import generator
+
     sc = load_scenario(path, overrides)
     with naming_file(path, lambda: read_yaml_file(path)[2]):
         build_world(sc, generator(sc.seed, "formation"))
 
 
 def run(args) -> int:
+    from ..errors import ScenarioError
+
     bad = 0
     for path in args.scenarios:
         try:

@@ -55,11 +55,14 @@ def resolve(spec: str | os.PathLike) -> str:
 
 def describe() -> list[tuple[str, str, Path]]:
     """(name, description, file) of every built-in; the description is the scenario's
-    own ``description`` key."""
-    from .loading import load_scenario
+    own ``description`` key, read from the YAML alone (validating every built-in would
+    take seconds; each is validated by the tests and wherever it is run)."""
+    import yaml
 
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
     rows = []
     for name in names():
         path = folder() / f"{name}{SUFFIX}"
-        rows.append((name, load_scenario(path).description, path))
+        data = yaml.load(path.read_text(encoding="utf-8"), Loader=loader)  # noqa: S506
+        rows.append((name, str(data.get("description", "")), path))
     return rows

@@ -24,7 +24,9 @@
     it is at most 2× slower than on the same walls drawn as boxes;
 11. steered drives: steps/s of crowd1000_unicycle (1,000 unicycles with a
     robot-frame lidar), and of crowd1000 with only its drive and lidar frame
-    changed, at crowd1000's overlap bound.
+    changed, at crowd1000's overlap bound;
+12. start-up: ``swarmphys --help`` and ``swarmphys scenarios`` in fresh processes
+    against a bare interpreter (:mod:`swarmphys.tools.startup`).
 
 Times are CPU time of the measuring thread (``time.thread_time``), so that
 other load on the machine does not count against swarmphys; the sweep also
@@ -54,6 +56,7 @@ from ..spec.behaviors import ray_directions
 from ..spec.loading import load_scenario
 from ..spec.scenario import Physics
 from ..spec.seeding import generator
+from .startup import format_startup, startup
 
 CLOCK = time.thread_time
 SWEEP_VALUES = [round(0.1 * k, 1) for k in range(1, 101)]
@@ -598,7 +601,8 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
             "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
             "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick),
             "envs": env_overhead(quick), "irsim": irsim_comparison(quick),
-            "small": small_step(quick), "map": map_walls(quick), "drives": drives(quick)}
+            "small": small_step(quick), "map": map_walls(quick), "drives": drives(quick),
+            "startup": startup(quick)}
 
 
 def _mark(ok: bool) -> str:
@@ -662,6 +666,7 @@ def format_table(res: dict) -> str:
     out += format_small(res.get("small"))
     out += format_map(res.get("map"), t)
     out += format_drives(res.get("drives", []), t)
+    out += format_startup(res.get("startup"))
     out += ["", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
     for r in res["overhead"] + res["fast"] + res["scale"] + res.get("drives", []):
         p = r["phase_share"]

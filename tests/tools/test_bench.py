@@ -66,3 +66,28 @@ def test_the_map_benchmark_compares_the_same_walls():
     assert 0 < r["map_boxes"] < r["drawn_boxes"]
     assert r["same_hits"] and r["largest_difference_m"] < 1e-12
     assert r["map_scan_ms"] > 0 and r["boxes_scan_ms"] > 0
+
+
+
+def test_the_startup_section_times_help_against_a_bare_interpreter(monkeypatch):
+    """Section 12 with fake children: the cost is the median above ``python -c pass``,
+    the untimed first run of each command left out."""
+    from swarmphys.tools import startup
+
+    times = {"pass": [9.0, 0.05, 0.06, 0.04], "--help": [9.0, 0.10, 0.30, 0.09],
+             "scenarios": [9.0, 0.20, 0.12, 0.13]}
+
+    def child(argv):
+        return (t := times[argv[-1]].pop(0)), 2 * t
+
+    monkeypatch.setattr(startup, "_child", child)
+    monkeypatch.setattr(startup, "loaded_by_cli", lambda: [])
+    monkeypatch.setattr(startup, "COMMANDS", {"python": ["-c", "pass"],
+                                              "--help": ["--help"], "scenarios": ["scenarios"]})
+    res = startup.startup(runs=3)
+    m = res["median"]
+    assert m["python"]["cpu_s"] == 0.05 and m["--help"]["wall_s"] == 0.20
+    assert abs(m["--help"]["cpu_above_python_s"] - 0.05) < 1e-12
+    assert abs(m["scenarios"]["cpu_above_python_s"] - 0.08) < 1e-12
+    text = "\n".join(startup.format_startup(res))
+    assert "+0.050  ok" in text and "loads none of numba" in text
