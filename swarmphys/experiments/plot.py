@@ -105,18 +105,13 @@ def plot_lines(df, x: str, y: str, series: tuple[str, list] | None = None, ax=No
     return fig
 
 
-def _edges(values: np.ndarray) -> np.ndarray:
-    """Cell edges halfway between sorted centres (a single centre gets a unit cell)."""
-    if len(values) == 1:
-        return np.array([values[0] - 0.5, values[0] + 0.5])
-    mid = (values[1:] + values[:-1]) / 2
-    return np.concatenate([[2 * values[0] - mid[0]], mid, [2 * values[-1] - mid[-1]]])
-
-
 def plot_heatmap(df, x: str, y: str, value: str, ax=None):
     """The mean over seeds of ``value`` per (``x``, ``y``) cell, as a ``QuadMesh`` of shape
-    (number of y values, number of x values); empty cells are blank. Failed runs are
-    left out. Returns the Figure."""
+    (number of y values, number of x values). Each axis has one evenly drawn cell per
+    value it takes, labelled with the value (as ``reproduce``'s heatmaps: a grid such as
+    0.1, 0.2, 0.3, 1, 2 is not squeezed into its first cells). Cells with no value (no
+    run, or the metric missing in each run: no arrival) are hatched grey, with a key.
+    Failed runs are left out. Returns the Figure."""
     x, y, value = (resolve_column(df, c) for c in (x, y, value))
     _distinct(x=x, y=y, value=value)
     _metric(df, "value", value)
@@ -124,18 +119,43 @@ def plot_heatmap(df, x: str, y: str, value: str, ax=None):
         _numeric_column(df, c)
     df = ok_rows(df)
     table = df.pivot_table(index=y, columns=x, values=value, aggfunc="mean", dropna=False)
-    table = table.sort_index().sort_index(axis=1)
+    xs = sorted(df[x].dropna().unique())
+    ys = sorted(df[y].dropna().unique())
+    table = table.reindex(index=ys, columns=xs)
     fig, ax = _axes(ax)
-    xs = table.columns.to_numpy(dtype=float)
-    ys = table.index.to_numpy(dtype=float)
-    mesh = ax.pcolormesh(_edges(xs), _edges(ys), np.ma.masked_invalid(table.to_numpy(float)),
+    cells = np.ma.masked_invalid(table.to_numpy(float))
+    mesh = ax.pcolormesh(np.arange(len(xs) + 1), np.arange(len(ys) + 1), cells,
                          shading="flat", cmap="viridis")
     runs = int(df.groupby([x, y]).size().max())
     fig.colorbar(mesh, ax=ax, label=f"{label(value)} (mean over {runs} runs)" if runs > 1
                  else f"{label(value)} (one run per cell)")
+    _value_ticks(ax.xaxis, xs)
+    _value_ticks(ax.yaxis, ys)
+    if np.ma.count_masked(cells):
+        from matplotlib.patches import Patch
+
+        ax.set_facecolor(EMPTY_CELL)
+        ax.patch.set_hatch("//")
+        ax.patch.set_edgecolor("white")
+        ax.legend(handles=[Patch(facecolor=EMPTY_CELL, edgecolor="white", hatch="//",
+                                 label="no value: no run, or no run with a value")],
+                  loc="upper left", bbox_to_anchor=(0.0, -0.12), fontsize=8, frameon=False)
     ax.set_xlabel(label(x))
     ax.set_ylabel(label(y))
     return fig
+
+
+EMPTY_CELL = "#d0d0d0"
+"""The grey under a heatmap's cells without a value."""
+
+
+def _value_ticks(axis, values, most: int = 20) -> None:
+    """A tick at the centre of each value's cell, labelled with the value; at most
+    ``most`` of them (every k-th for a long axis)."""
+    every = max(1, int(np.ceil(len(values) / most)))
+    idx = np.arange(0, len(values), every)
+    axis.set_ticks(idx + 0.5)
+    axis.set_ticklabels([f"{values[i]:g}" for i in idx], fontsize=8)
 
 
 def save(fig, path: str, what: str | None = None) -> None:

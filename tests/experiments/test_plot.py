@@ -98,3 +98,30 @@ def test_one_column_in_two_roles_is_a_one_line_error(table, tmp_path, capsys):
         assert err == f"error: {expected}: they must be different columns" or \
             err == f"error: {expected}", err
     assert not (tmp_path / "f.png").exists()
+
+
+def test_heatmap_has_one_even_cell_per_value_labelled_with_it():
+    """An uneven grid (0.1, 0.2, 1, 5) gets four equal cells, ticks at their centres
+    labelled 0.1 … 5, as reproduce's heatmaps draw it."""
+    rows = [{W1: w1, W2: w2, "seed": 1, "arrived": w1 * w2}
+            for w1 in (0.1, 0.2, 1.0, 5.0) for w2 in (0.5, 2.0)]
+    fig = plot_heatmap(pd.DataFrame(rows), x="w1", y="w2", value="arrived")
+    ax = fig.axes[0]
+    np.testing.assert_allclose(ax.get_xticks(), [0.5, 1.5, 2.5, 3.5])
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["0.1", "0.2", "1", "5"]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["0.5", "2"]
+    mesh = next(c for c in ax.collections if isinstance(c, QuadMesh))
+    np.testing.assert_allclose(mesh.get_coordinates()[0, :, 0], [0, 1, 2, 3, 4])
+    assert ax.get_legend() is None  # every cell has a value: no key
+
+
+def test_heatmap_keys_its_empty_cells(table):
+    """Drop the (w1 8, w2 0.2) runs: that cell is masked and the key says what blank is."""
+    gap = table[~((table[W1] == 8.0) & (table[W2] == 0.2))]
+    fig = plot_heatmap(gap, x="w1", y="w2", value="arrived")
+    ax = fig.axes[0]
+    mesh = next(c for c in ax.collections if isinstance(c, QuadMesh))
+    cells = np.ma.asarray(mesh.get_array()).reshape(3, 4)
+    assert np.ma.getmaskarray(cells).sum() == 1 and np.ma.getmaskarray(cells)[1, 2]
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert texts == ["no value: no run, or no run with a value"]
