@@ -34,8 +34,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"swarmphys {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
+    from .common import add_logging_options
+
     for name in COMMANDS:
         importlib.import_module(f"{__name__}.{name}").add_parser(sub)
+        add_logging_options(sub.choices[name])
     return parser
 
 
@@ -46,7 +49,9 @@ COMPILING = ("compiling the simulator's kernels for this machine: once, numba ca
 
 def _say_compiling(pid: int) -> None:
     if os.getpid() == pid:  # not in a sweep's worker processes
-        print(COMPILING, file=sys.stderr, flush=True)
+        from .common import LOG, NOTICE
+
+        LOG.log(NOTICE, COMPILING)
 
 
 class Terminated(KeyboardInterrupt):
@@ -80,8 +85,11 @@ def _compile_notes(command: str):
 
 
 def main(argv: list[str] | None = None) -> int:
+    from .common import configure_logging
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    configure_logging(args.verbose, args.quiet)
     try:
         previous = signal.signal(signal.SIGTERM, functools.partial(_terminate, os.getpid()))
     except ValueError:  # not the main thread: signals are not ours to handle

@@ -19,7 +19,7 @@ def add_parser(sub) -> None:
                     "study is stored), several seeds per trial with pruning, fresh seeds "
                     "for the report. Writes best_<model>.yaml, fit_report.md, trials.csv "
                     "and history.png into --out. See docs/guide/reproduction.md.")
-    p.add_argument("--out", default="calibration", metavar="DIR",
+    p.add_argument("-o", "--out", "--output", dest="out", default="calibration", metavar="DIR",
                    help="output folder (default: calibration)")
     p.add_argument("--scenario", default=None, metavar="SCENARIO",
                    help="scenario file or built-in name to start from (default: paper/square9)")
@@ -59,7 +59,6 @@ def add_parser(sub) -> None:
                    help="seed of Optuna's TPE sampler (default 0)")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="worker processes for one seed's cells (default 1)")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=run)
 
 

@@ -1,8 +1,18 @@
-"""Options and checks several subcommands share."""
+"""Options and checks several subcommands share.
+
+The command line's grammar (docs/reference/command-line.md, "One grammar"): a
+command's main output is ``-o``/``--out`` (``--output`` kept as an alias); the files
+a run writes beside it are named by what they hold (``--report``, ``--events``,
+``--trajectory``, ``--record``, ``--plot``); ``-`` names standard output;
+``-q``/``--quiet`` and ``-v``/``--verbose`` on every command.
+"""
 
 from __future__ import annotations
 
+import argparse
+import logging
 import os
+import sys
 
 from ..errors import MissingDependencyError, UsageError
 
@@ -14,6 +24,84 @@ def add_scenario_options(p) -> None:
                    help="override a scenario key by dotted path, e.g. "
                         "behaviors.move_to_goal.weight=0.5 (repeatable)")
     p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    add_max_steps(p)
+
+
+def add_max_steps(p) -> None:
+    """``--max-steps N``: the same as ``--set max_steps=N``, in command-line order with
+    the ``--set``s (the last one wins)."""
+    p.add_argument("--max-steps", type=_positive(int), action=_SetKey, dest="overrides",
+                   key="max_steps", metavar="N",
+                   help="end each run after at most N steps (the same as --set max_steps=N)")
+
+
+class _SetKey(argparse.Action):
+    """Appends ``KEY=value`` to the ``--set`` overrides."""
+
+    def __init__(self, option_strings, dest, key: str, **kwargs) -> None:
+        self.key = key
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, value, option_string=None) -> None:
+        items = list(getattr(namespace, self.dest, None) or [])
+        setattr(namespace, self.dest, [*items, f"{self.key}={value}"])
+
+
+def add_output_option(p, dest: str, *, help: str, metavar: str = "OUT", **kwargs) -> None:
+    """The command's main output: ``-o``/``--out``, ``--output`` an alias."""
+    p.add_argument("-o", "--out", "--output", dest=dest, metavar=metavar, help=help, **kwargs)
+
+
+def add_logging_options(p) -> None:
+    """``-q``/``--quiet`` and ``-v``/``--verbose``, on every command."""
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="only errors, warnings and the outputs asked for: no summary, "
+                        "progress bar or notes on stderr")
+    p.add_argument("-v", "--verbose", action="count", default=0,
+                   help="more detail on stderr: what is loaded and written (-vv: debug)")
+
+
+LOG = logging.getLogger("swarmphys")
+"""The command line's notes (info), warnings and details (debug), on stderr."""
+
+NOTICE = 25
+"""Between info and warning: why a run is slow (its kernels compile, or run
+interpreted on a first run). Shown also with ``--quiet``: a silent minute of
+compiling would look like a hang."""
+logging.addLevelName(NOTICE, "NOTICE")
+
+
+class _Stderr(logging.StreamHandler):
+    """A handler that writes to whatever ``sys.stderr`` is when it writes (a test's
+    capture, a redirected stream)."""
+
+    def __init__(self) -> None:
+        super().__init__(sys.stderr)
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value) -> None:
+        pass
+
+
+class _Format(logging.Formatter):
+    def format(self, record: logging.LogRecord) -> str:
+        text = record.getMessage()
+        return f"warning: {text}" if record.levelno == logging.WARNING else text
+
+
+def configure_logging(verbose: int = 0, quiet: bool = False) -> None:
+    """Notes at the default level, only warnings and errors with ``quiet``, details
+    with ``verbose``."""
+    LOG.handlers[:] = [h for h in LOG.handlers if not isinstance(h, _Stderr)]
+    handler = _Stderr()
+    handler.setFormatter(_Format())
+    LOG.addHandler(handler)
+    LOG.propagate = False
+    LOG.setLevel(NOTICE if quiet else logging.DEBUG if verbose else logging.INFO)
 
 
 def add_recording_options(p) -> None:

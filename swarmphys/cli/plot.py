@@ -7,7 +7,7 @@ import sys
 
 from ..errors import UsageError
 from ..output.files import check_distinct
-from .common import check_output_path
+from .common import add_output_option, check_output_path
 
 FORMATS = (".png", ".svg", ".pdf")
 
@@ -22,8 +22,11 @@ def add_parser(sub) -> None:
                     "(move_to_goal.weight) or the paper's w1/w2/w3.",
         epilog="Example: swarmphys plot results.csv --x behaviors.move_to_goal.weight --y "
                "arrived --series behaviors.avoid_collision.weight=4,6,8,10 -o fig.png")
-    p.add_argument("results", metavar="RESULTS.csv")
-    p.add_argument("--kind", choices=("line", "heatmap"), default="line")
+    p.add_argument("results", metavar="RESULTS.csv",
+                   help="a sweep's results CSV (swarmphys sweep --out)")
+    p.add_argument("--kind", choices=("line", "heatmap"), default="line",
+                   help="line (default): --y against --x, one line per --series value; "
+                        "heatmap: --value over --x and --y, one cell per value pair")
     p.add_argument("--x", required=True, help="parameter on the x axis")
     p.add_argument("--y", required=True,
                    help="lines: the metric; heatmap: the parameter on the y axis")
@@ -33,7 +36,8 @@ def add_parser(sub) -> None:
                    help="heatmap: the metric shown in each cell")
     p.add_argument("--spread", choices=("std", "minmax", "none"), default="std",
                    help="lines: band over seeds (default std)")
-    p.add_argument("-o", "--output", required=True, metavar="FIG.png|FIG.svg|FIG.pdf")
+    add_output_option(p, "output", required=True, metavar="FIG.png|FIG.svg|FIG.pdf",
+                      help="the figure; its format follows the extension")
     p.set_defaults(func=run)
 
 

@@ -3,9 +3,7 @@ re-simulating, into a GIF, an MP4 or a folder of PNG frames."""
 
 from __future__ import annotations
 
-import sys
-
-from .common import add_recording_options
+from .common import LOG, add_output_option, add_recording_options
 
 
 def add_parser(sub) -> None:
@@ -15,10 +13,9 @@ def add_parser(sub) -> None:
                                    "same --fps/--every/--size it gives the frames `run "
                                    "--record` gives.")
     p.add_argument("trajectory", metavar="TRAJ.npz", help="trajectory file of `run --trajectory`")
-    p.add_argument("-o", "--output", required=True, metavar="OUT",
-                   help="OUT.gif, OUT.mp4 or FRAMES/ (GIF and MP4 need the 'video' extra)")
+    add_output_option(p, "output", required=True,
+                      help="OUT.gif, OUT.mp4 or FRAMES/ (GIF and MP4 need the 'video' extra)")
     add_recording_options(p)
-    p.add_argument("--quiet", action="store_true", help="no summary line")
     p.set_defaults(func=render)
 
 
@@ -46,7 +43,5 @@ def render(args) -> int:
             with bar:
                 render_trajectory(traj, rec, every=args.every,
                                   on_step=lambda k: bar.update(k + 1 - bar.n))
-    if not args.quiet:
-        print(f"rendered {rec.frames} frames of {traj.steps} steps to {args.output}",
-              file=sys.stderr)
+    LOG.info(f"rendered {rec.frames} frames of {traj.steps} steps to {args.output}")
     return 0

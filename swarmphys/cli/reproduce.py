@@ -21,7 +21,7 @@ def add_parser(sub) -> None:
                    help="coarse grid (9 × 8 weights, 3 seeds; minutes) instead of the "
                         "paper's full grid 0.1..10 step 0.1 (hours); without --scenario it "
                         "runs the calibrated scenario (as --calibrated)")
-    p.add_argument("--out", default="reproduction", metavar="DIR",
+    p.add_argument("-o", "--out", "--output", dest="out", default="reproduction", metavar="DIR",
                    help="output folder (default: reproduction)")
     p.add_argument("--check", action="store_true",
                    help="only check the claims on DIR/results.csv (no runs) and print them")
@@ -50,7 +50,6 @@ def add_parser(sub) -> None:
                    help="worker processes (default: all cores)")
     p.add_argument("--resume", action="store_true",
                    help="continue the results files already in DIR (an interrupted run)")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=run)
 
 

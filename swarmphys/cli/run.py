@@ -7,6 +7,8 @@ import sys
 from typing import TYPE_CHECKING
 
 from .common import (
+    LOG,
+    NOTICE,
     add_recording_options,
     add_scenario_options,
     check_output_path,
@@ -38,7 +40,6 @@ def add_parser(sub) -> None:
     add_recording_options(p)
     p.add_argument("--record", metavar="OUT", help="record the run without a window: OUT.gif, "
                    "OUT.mp4, or a folder FRAMES/ of PNGs (needs the 'video' extra for GIF/MP4)")
-    p.add_argument("--quiet", action="store_true", help="no summary table")
     p.set_defaults(func=run)
 
 
@@ -56,7 +57,9 @@ def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs)
 
     sc = load_scenario(path, overrides, seed)
     if warmup.first_run(sc.robot_count, sc.max_rays):
-        print(INTERPRETED, file=sys.stderr, flush=True)
+        LOG.log(NOTICE, INTERPRETED)
+    LOG.debug(f"scenario {sc.name} from {path}: {sc.robot_count} robots, seed {sc.seed}, "
+              f"max_steps {sc.max_steps}, hash {sc.digest()[:12]}")
     with naming_file(path, lambda: read_yaml_file(path)[2]):
         return Simulation(sc, **kwargs)
 
@@ -102,8 +105,10 @@ def run(args) -> int:
     report = sim.report()
     if args.report:
         write_report(report, args.report, f"--report {args.report}")
+        LOG.debug(f"wrote the report to {args.report}")
     if args.trajectory:
         write_trajectory(sim, args.trajectory, f"--trajectory {args.trajectory}")
+        LOG.debug(f"wrote the trajectory to {args.trajectory}")
     if not args.quiet:
         print(summary_table(report), file=table_to)
     if failure is not None:
@@ -126,11 +131,11 @@ def _run(sim: Simulation, args, size: tuple[int, int] | None) -> Simulation:
         try:
             sim = view(sim, args)
         except WindowError as e:
-            print(f"{e}: running headless", file=sys.stderr)
+            LOG.warning(f"{e}: running headless")
         else:
             if not sim.done:
-                print(f"window closed at step {sim.steps}: finishing the run headless "
-                      "(Ctrl-C stops)", file=sys.stderr)
+                LOG.warning(f"window closed at step {sim.steps}: finishing the run headless "
+                         "(Ctrl-C stops)")
         sim.run()
     return sim
 
@@ -141,12 +146,12 @@ def window_possible() -> bool:
     from ..viz.draw import import_pygame
 
     if not has_display():
-        print("no display found: running headless", file=sys.stderr)
+        LOG.warning("no display found: running headless")
         return False
     try:
         import_pygame()
     except MissingDependencyError as e:
-        print(f"no window: {e}; running headless", file=sys.stderr)
+        LOG.warning(f"no window: {e}; running headless")
         return False
     return True
 
@@ -168,8 +173,7 @@ def record(sim, args, size: tuple[int, int]) -> None:
             with bar:
                 record_run(sim, rec, every=args.every,
                            on_step=lambda n: bar.update(n - bar.n))
-    if not args.quiet:
-        print(f"recorded {rec.frames} frames to {args.record}", file=sys.stderr)
+    LOG.info(f"recorded {rec.frames} frames to {args.record}")
 
 
 def summary_table(r: dict) -> str:

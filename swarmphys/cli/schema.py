@@ -10,7 +10,8 @@ def add_parser(sub) -> None:
                        description="Print the JSON Schema of scenario files. Point a YAML "
                                    "language server at it, e.g. with a first line "
                                    "'# yaml-language-server: $schema=scenario.schema.json'.")
-    p.add_argument("-o", "--output", default=None, help="write to this file instead of stdout")
+    p.add_argument("-o", "--out", "--output", dest="output", default=None, metavar="FILE",
+                   help="write to this file instead of stdout")
     p.set_defaults(func=run)
 
 

@@ -10,7 +10,8 @@ def add_parser(sub) -> None:
                        description="Print, per parameter combination, the number of runs and "
                                    "the mean and standard deviation over seeds of the main "
                                    "metrics of a sweep results file.")
-    p.add_argument("results", metavar="RESULTS.csv")
+    p.add_argument("results", metavar="RESULTS.csv",
+                   help="a sweep's results CSV (swarmphys sweep --out)")
     p.add_argument("--metrics", default=None, metavar="M1,M2,...",
                    help="metrics to summarize (default: arrived, last_arrival_step, "
                         "collision_events, collision_episodes, crashed, steps)")

@@ -7,7 +7,7 @@ import shlex
 import sys
 
 from ..errors import UsageError
-from .common import check_at_least
+from .common import add_max_steps, check_at_least
 
 
 def add_parser(sub) -> None:
@@ -33,7 +33,9 @@ def add_parser(sub) -> None:
     p.add_argument("--seeds", type=int, default=None, help="seeds per combination (default 1)")
     p.add_argument("--jobs", type=int, default=None,
                    help="worker processes (default: the cores); 1 runs in this process")
-    p.add_argument("--out", default="results.csv", help="results CSV (default results.csv)")
+    p.add_argument("-o", "--out", "--output", dest="out", default="results.csv",
+                   metavar="RESULTS.csv", help="results CSV (default results.csv)")
+    add_max_steps(p)
     p.add_argument("--resume", action="store_true",
                    help="continue --out: run only the (parameters, seed) it lacks")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,

@@ -11,7 +11,8 @@ def add_parser(sub) -> None:
                                    "that the starting formation fits). Exit 2 if any is bad.")
     p.add_argument("scenarios", nargs="+", metavar="SCENARIO",
                    help="scenario YAML file, or a built-in name (swarmphys scenarios)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
+                   help="override a scenario key by dotted path in every file (repeatable)")
     p.set_defaults(func=run)
 
 
