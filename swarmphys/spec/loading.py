@@ -15,6 +15,7 @@ import yaml
 from pydantic import BaseModel, Discriminator, Tag, ValidationError
 
 from ..errors import ScenarioError
+from . import messages
 from .catalog import resolve
 from .scenario import MAX_GROUPS, MAX_OBSTACLE_SHAPES, MAX_ROBOTS, Scenario
 
@@ -230,6 +231,7 @@ def _validation_error(err: ValidationError, data: Any, file: str | None, lines: 
         path, key = _strip_tags(_loc_path(tuple(e["loc"])), data)
         found = e.get("input", None)
         msg = e["msg"]
+        voiced = messages.plain(e)
         if e["type"] == "value_error":
             # our own checks: the message says what is wrong, and checks across
             # sections name the key they mean at its start ("leader.id: 20 ...")
@@ -238,12 +240,15 @@ def _validation_error(err: ValidationError, data: Any, file: str | None, lines: 
             if named is not None and len(named) > len(path):
                 path, key = named, ".".join(str(p) for p in named)
                 msg = msg.split(": ", 1)[1]
+            msg = messages.behavior_hint(msg)
             if not isinstance(found, (dict, list)):
                 msg = f"{msg}; found {_describe(found)}"
         elif e["type"] == "extra_forbidden":
-            msg = "unknown key" + _did_you_mean(path, data)
-        elif e["type"] != "missing":
-            msg = f"{msg}; found {_describe(found)}"
+            msg = messages.unknown_key(path, data) or "unknown key" + _did_you_mean(path, data)
+        elif e["type"] in messages.NO_FOUND:
+            msg = voiced or msg  # it names what was found
+        else:
+            msg = f"{voiced or msg}; found {_describe(found)}"
         src, line = file, None
         over = _override_for(key, overridden)
         if over is None and e["type"] == "value_error":

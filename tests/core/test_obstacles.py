@@ -248,7 +248,8 @@ def test_walls_cannot_move():
     with pytest.raises(ScenarioError) as info:
         scenario(obstacles=[{"type": "wall", "points": [[2, 0], [2, 1]],
                              "motion": {"angular_velocity": 1.0}}])
-    assert info.value.key == "obstacles.0.motion" and "unknown key" in info.value.message
+    assert info.value.key == "obstacles.0.motion"
+    assert info.value.message.startswith("walls cannot move: a wall is static")
 
 
 def test_trajectory_files_keep_the_obstacles_poses(tmp_path):

@@ -155,7 +155,7 @@ def test_refused_with_exit_2_when_they_cannot_fit(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("entry, key, words", [
-    ({"count": 3}, "obstacles.0.random.size", "Field required"),
+    ({"count": 3}, "obstacles.0.random.size", "key missing"),
     ({"count": 3, "size": [0.4, 0.2]}, "obstacles.0.random.size", "min ≤ max"),
     ({"count": 0, "size": 0.2}, "obstacles.0.random.count", "greater than or equal to 1"),
     ({"count": 3, "size": 0.2, "type": "wall"}, "obstacles.0.random.type", "'circle' or 'box'"),

@@ -443,7 +443,7 @@ def test_an_empty_list_of_groups_names_the_robots_key(tmp_path, capsys):
     path = tmp_path / "g.yaml"
     path.write_text("name: g\nrobots: []\n")
     rc, err = cli(capsys, "validate", str(path))
-    assert rc == 2 and f"{path}:2: robots: List should have at least 1 item" in err
+    assert rc == 2 and f"{path}:2: robots: expected at least 1 item, found 0" in err
 
 
 def test_groups_count_robot_ids_over_all_groups():
