@@ -60,7 +60,7 @@ def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs)
         LOG.log(NOTICE, INTERPRETED)
     LOG.debug(f"scenario {sc.name} from {path}: {sc.robot_count} robots, seed {sc.seed}, "
               f"max_steps {sc.max_steps}, hash {sc.digest()[:12]}")
-    with naming_file(path, lambda: read_yaml_file(path)[2]):
+    with naming_file(path, lambda: read_yaml_file(path)[2], overrides):
         return Simulation(sc, **kwargs)
 
 
@@ -85,6 +85,8 @@ def run(args) -> int:
         check_output(args.record, "--record", force=args.force)
     sim = make_simulation(args.scenario, args.overrides, args.seed, lidar=args.lidar,
                           record_trajectory=args.trajectory is not None)
+    if args.trajectory:
+        bound_trajectory(sim, args.trajectory)
     size = None
     if args.record:
         from ..viz.recorder import parse_size
@@ -108,6 +110,7 @@ def run(args) -> int:
         LOG.debug(f"wrote the report to {args.report}")
     if args.trajectory:
         write_trajectory(sim, args.trajectory, f"--trajectory {args.trajectory}")
+        sim.trajectory.close()
         LOG.debug(f"wrote the trajectory to {args.trajectory}")
     if not args.quiet:
         print(summary_table(report), file=table_to)
@@ -115,6 +118,31 @@ def run(args) -> int:
         raise SimulationError(f"{failure}; the outputs hold the state after step "
                               f"{sim.steps}") from None
     return 0
+
+
+def bound_trajectory(sim: Simulation, path: str) -> None:
+    """Keep the ``--trajectory`` rows of a run too long for memory on disk, beside
+    ``path``, as they come (:data:`~swarmphys.core.trajectory.MAX_IN_MEMORY`); refuse,
+    before the run, one whose rows the disk there cannot hold (the estimate is for
+    ``max_steps``)."""
+    import os
+    import shutil
+
+    from ..core.trajectory import MAX_IN_MEMORY, estimate_bytes
+    from ..errors import UsageError
+
+    need = estimate_bytes(sim.scenario)
+    if need <= MAX_IN_MEMORY:
+        return
+    folder = os.path.dirname(os.path.abspath(path))
+    free = shutil.disk_usage(folder).free
+    if need > free:
+        raise UsageError(
+            f"--trajectory {path}: {sim.scenario.max_steps} steps of "
+            f"{sim.scenario.robot_count} robots with {sim.scenario.max_rays} rays need up "
+            f"to {need / 2**30:.3g} GiB, {free / 2**30:.3g} GiB free in {folder}; lower "
+            f"max_steps, the robots or the rays, or write it elsewhere")
+    sim.trajectory.spill(folder)
 
 
 def _run(sim: Simulation, args, size: tuple[int, int] | None) -> Simulation:

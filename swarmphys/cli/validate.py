@@ -24,7 +24,7 @@ def check(path: str, overrides: list[str] = ()) -> None:
     from ..spec.seeding import generator
 
     sc = load_scenario(path, overrides)
-    with naming_file(path, lambda: read_yaml_file(path)[2]):
+    with naming_file(path, lambda: read_yaml_file(path)[2], overrides):
         build_world(sc, generator(sc.seed, "formation"))
 
 

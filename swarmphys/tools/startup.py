@@ -1,4 +1,4 @@
-"""Section 12 of ``swarmphys bench``: how long the command line takes to start.
+"""Section 14 of ``swarmphys bench``: how long the command line takes to start.
 
 ``swarmphys --help`` and ``swarmphys scenarios`` should feel instant: importing
 ``swarmphys.cli`` loads neither numba nor pandas nor pydantic's models (the
@@ -68,7 +68,7 @@ def format_startup(res: dict | None) -> list[str]:
     if not res:
         return []
     m = res["median"]
-    out = ["", f"12. start-up: median of {res['runs']} fresh processes, CPU (wall) seconds; "
+    out = ["", f"14. start-up: median of {res['runs']} fresh processes, CPU (wall) seconds; "
                f"cost above `python -c pass` (target ≤ {res['target_s']:.1f} s)"]
     out.append(f"   python -c pass      {m['python']['cpu_s']:.3f} ({m['python']['wall_s']:.3f})")
     for k in ("--help", "scenarios"):

@@ -31,7 +31,7 @@ def message(*overrides: str) -> str:
     ("robots.formation={type: gird}", "unknown type 'gird'; did you mean 'grid'?"),
     ("robots.formation={spacing: 1}", "robots.formation: needs a 'type' key"),
     ("robots.count=abc", "robots.count: expected an integer; found 'abc'"),
-    ("max_steps=1.5", "max_steps: expected an integer (no fractional part); found 1.5"),
+    ("max_steps=1.5", "max_steps: expected an integer; found 1.5"),
     ("robots.count=-1", "robots.count: expected a number greater than or equal to 1; found -1"),
     ("target.on_arrival=remve", "target.on_arrival: found 'remve'; did you mean 'remove'? "
      "expected 'remove', 'stop' or 'continue'"),
