@@ -88,7 +88,7 @@ def run(args) -> int:
     try:
         out = run_sweep(args.scenario, params, seeds=args.seeds, overrides=args.overrides,
                         jobs=args.jobs, out=args.out, resume=args.resume,
-                        scheduler=args.scheduler, progress=not args.no_progress,
+                        scheduler=args.scheduler, progress=not (args.no_progress or args.quiet),
                         seed=args.seed)
     except SweepInterrupted as e:
         print(f"\ninterrupted: {e.done} of {e.total} runs are in {e.out}; continue with\n"
