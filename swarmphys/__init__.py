@@ -25,6 +25,7 @@ _HOMES = {
     "load_scenario": "spec.loading",
     "scenario_from_data": "spec.loading",
     "Scenario": "spec.scenario",
+    "run_batch": "core.whole_run",
 }
 """Each top-level name → the module (below ``swarmphys``) that defines it."""
 
@@ -41,6 +42,7 @@ __all__ = [
     "__version__",
     "load_scenario",
     "register_behavior",
+    "run_batch",
     "scenario_from_data",
 ]
 
@@ -61,6 +63,7 @@ def __dir__() -> list[str]:
 if TYPE_CHECKING:
     from .core.simulation import Simulation
     from .core.status import Status
+    from .core.whole_run import run_batch
     from .core.world import World
     from .errors import ScenarioError, SimulationError, SwarmphysError
     from .spec.behaviors import BehaviorParams, Observations, register_behavior

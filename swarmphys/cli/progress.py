@@ -35,8 +35,11 @@ def step_bar(total: int, desc: str, *, quiet: bool = False):
 
 
 def run_with_bar(sim, bar) -> None:
-    """Step ``sim`` to its end, advancing ``bar``; without one, ``sim.run()``."""
-    if bar is None:
+    """Step ``sim`` to its end, advancing ``bar``; without one, or on the compiled path
+    (the whole run in one call, which a per-step loop would bypass), ``sim.run()``."""
+    if bar is None or getattr(sim, "step_path", None) == "compiled":
+        if bar is not None:
+            bar.close()
         sim.run()
         return
     with bar:

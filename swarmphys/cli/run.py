@@ -20,6 +20,10 @@ from .progress import run_with_bar, step_bar, warn_big_gif
 if TYPE_CHECKING:
     from ..core.simulation import Simulation
 
+STEP_PATHS = ("auto", "general", "small", "compiled")
+"""``core.simulation.STEP_PATHS``, named here so that ``--help`` needs no core import
+(tests/cli/test_fast_start.py checks the two are equal)."""
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("run", help="run one scenario",
@@ -37,6 +41,11 @@ def add_parser(sub) -> None:
     p.add_argument("--lidar", default="fast",
                    help="lidar implementation: fast (default) or segment, the per-ray pymunk "
                         "query it is proven equal to")
+    p.add_argument("--step", default="auto", choices=STEP_PATHS,
+                   help="the step's path: auto (default: the fastest that models the "
+                        "scenario), general, small (the small-swarm step) or compiled (a "
+                        "whole kinematic run in one compiled call, headless only); the "
+                        "numbers are the same on every path")
     add_recording_options(p)
     p.add_argument("--record", metavar="OUT", help="record the run without a window: OUT.gif, "
                    "OUT.mp4, or a folder FRAMES/ of PNGs (needs the 'video' extra for GIF/MP4)")
@@ -83,8 +92,11 @@ def run(args) -> int:
         from ..viz.recorder import check_output
 
         check_output(args.record, "--record", force=args.force)
+    if args.step == "compiled" and (args.record or not args.headless and has_display()):
+        raise UsageError("--step compiled runs whole runs headless: add --headless "
+                         "(no window, no --record)")
     sim = make_simulation(args.scenario, args.overrides, args.seed, lidar=args.lidar,
-                          record_trajectory=args.trajectory is not None)
+                          record_trajectory=args.trajectory is not None, step=args.step)
     if args.trajectory:
         bound_trajectory(sim, args.trajectory)
     size = None

@@ -1,7 +1,7 @@
 """B worlds of one scenario as a Gymnasium vector environment (docs/guide/learning.md,
 "Vector environments").
 
-By default the B :class:`~swarmphys.envs.SwarmEnv` worlds are stepped in turn, in
+By default the B `SwarmEnv` worlds are stepped in turn, in
 this process, for kinematic and rigid contacts alike: it is Gymnasium's own
 ``SyncVectorEnv`` (so autoreset, infos and seeding are exactly Gymnasium's), with the
 environments' one action check on the whole batch. With ``workers=k`` the worlds are
@@ -47,13 +47,17 @@ class SwarmVectorEnv(SyncVectorEnv):
     World i is, bit for bit, a ``SwarmEnv(scenario, ...)`` reset with world i's seed
     and stepped with row i of the actions.
 
-    ``render_mode``, ``max_steps``, ``reward``, ``observation``, ``residual``,
-    ``action`` and ``render_size`` are as for :class:`~swarmphys.envs.SwarmEnv`
-    (``render()`` gives one frame per world).
-
     Args:
         scenario: a Scenario, a path or a built-in name.
         num_envs: B, the number of worlds (≥ 1).
+        render_mode: as for [SwarmEnv][swarmphys.envs.SwarmEnv]; ``render()`` gives
+            one frame per world.
+        max_steps: overrides the scenario's ``max_steps``.
+        reward: as for [parallel_env][swarmphys.envs.parallel_env].
+        observation: observation term names; default ``learning.observation``.
+        residual: add the action to the behaviors' sum; default ``learning.residual``.
+        action: ``"velocity"`` or ``"drive"``, as for SwarmEnv.
+        render_size: (W, H) of ``render()``, px.
         autoreset_mode: an ``AutoresetMode`` or its value (``"NextStep"``, …).
         workers: None or 1: the worlds are stepped in this process; k ≥ 2: in k worker
             processes (spawned: a script that makes one needs an
@@ -81,7 +85,7 @@ class SwarmVectorEnv(SyncVectorEnv):
         make = functools.partial(SwarmEnv, sc, render_mode, None, reward,
                                  observation=observation, residual=residual, action=action,
                                  render_size=render_size)
-        super().__init__([make] * int(num_envs), autoreset_mode=autoreset_mode)
+        super().__init__([_unrecorded(make)] * int(num_envs), autoreset_mode=autoreset_mode)
         self.scenario = sc
         self.render_mode = render_mode
         n = sc.robot_count
@@ -92,7 +96,8 @@ class SwarmVectorEnv(SyncVectorEnv):
             for env in self.envs:  # the worlds live in the workers
                 env.close()
             self.envs = []
-            self._pool = _Pool(make, int(num_envs), int(workers), self.autoreset_mode)
+            self._pool = _Pool(_unrecorded(make), int(num_envs), int(workers),
+                               self.autoreset_mode)
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
         if seed is None and not self._seeded:
@@ -128,7 +133,7 @@ class SwarmVectorEnv(SyncVectorEnv):
                 self._truncations.copy(), infos)
 
     def _pool_reset(self, seed, options):
-        """:meth:`reset` through the workers, as ``SyncVectorEnv.reset`` does in process."""
+        """``reset`` through the workers, as ``SyncVectorEnv.reset`` does in process."""
         seeds = [None] * self.num_envs if seed is None else \
             [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
         if len(seeds) != self.num_envs:
@@ -157,6 +162,18 @@ class SwarmVectorEnv(SyncVectorEnv):
         if self._pool is not None:
             self._pool.close()
         super().close_extras(**kwargs)
+
+
+def _unrecorded(make):
+    """``make`` of a world that keeps no record of its actions for copies (a vector
+    env's B worlds would keep B records; nothing copies them)."""
+    return functools.partial(_make_unrecorded, make)
+
+
+def _make_unrecorded(make):
+    env = make()
+    env.core.record = False
+    return env
 
 
 class _Pool:

@@ -57,3 +57,10 @@ def test_scenarios_lists_each_builtins_own_description(cli):
         assert text == load_scenario(name).description, name
     code, out, _ = cli("scenarios")
     assert code == 0 and out.splitlines()[0].split()[0] == names()[0]
+
+
+def test_the_step_paths_named_for_help_are_the_cores():
+    from swarmphys.cli.run import STEP_PATHS
+    from swarmphys.core.simulation import STEP_PATHS as CORE
+
+    assert STEP_PATHS == CORE

@@ -85,7 +85,8 @@ def output_names(sensitivity: bool = False, model: str | None = None) -> list[st
                              for n in output_names(sensitivity)]
 
     names = ["results.csv", "table1.md", "table2.md", "claims.md", "claims.json", "run.json",
-             "README.md", "heatmap_arrived.png", "heatmap_steps.png", "collisions.png"]
+             "score.json", "README.md", "heatmap_arrived.png", "heatmap_steps.png",
+             "collisions.png"]
     names += [f"figure{spec.number}.png" for spec in FIGURES]
     if sensitivity:
         names.append(os.path.join("sensitivity", "sensitivity.md"))
@@ -136,15 +137,46 @@ def full_grid() -> tuple[list[float], list[float]]:
 
 def run_grid(out_csv: str, w1s, w2s, *, seeds: int, scenario: str = PAPER_SCENARIO,
              overrides=(), jobs: int | None = None, progress: bool = True,
-             resume: bool = False) -> float:
+             resume: bool = False, first_seed: int | None = None) -> float:
     """Run the (w1, w2) grid into ``out_csv`` with :func:`swarmphys.experiments.sweep.run_sweep`
-    (``resume``: run only what the file lacks); returns the wall time, s."""
+    (``resume``: run only what the file lacks; ``first_seed``: default the scenario's
+    seed); returns the wall time, s."""
     from ..sweep import run_sweep
 
     t0 = time.perf_counter()
     run_sweep(scenario, {W1: list(w1s), W2: list(w2s)}, seeds=seeds, overrides=list(overrides),
-              jobs=jobs, out=out_csv, progress=progress, resume=resume)
+              jobs=jobs, out=out_csv, progress=progress, resume=resume, seed=first_seed)
     return time.perf_counter() - t0
+
+
+def parse_seeds(text: str | int | None) -> tuple[int | None, int | None]:
+    """``reproduce --seeds``: a count ``N`` (N seeds from the scenario's seed on) or an
+    inclusive range ``A-B`` (seeds A … B, SPEC §5) → (first seed or None, count); None
+    gives (None, None), the default. Anything else is a one-line :class:`UsageError`."""
+    if text is None:
+        return None, None
+    text = str(text).strip()
+    first, dash, last = text.partition("-")
+    try:
+        if not dash:
+            count = int(first)
+            if count < 1:
+                raise UsageError(f"--seeds {text}: expected at least 1")
+            return None, count
+        lo, hi = int(first), int(last)
+    except ValueError:
+        raise UsageError(f"--seeds {text}: expected a count N (e.g. 3) or a range of seeds "
+                         "A-B (e.g. 4-8)") from None
+    if lo > hi:
+        raise UsageError(f"--seeds {text}: the range runs down; expected A-B with A ≤ B "
+                         f"(e.g. {hi}-{lo})")
+    return lo, hi - lo + 1
+
+
+def added_overrides(scenario: str, overrides=(), model: str | None = None) -> list[str]:
+    """The overrides :func:`model_overrides` adds to the user's (printed by ``reproduce``
+    and written in run.json as ``added_overrides``)."""
+    return model_overrides(scenario, overrides, model)[len(list(overrides)):]
 
 
 def model_overrides(scenario: str, overrides=(), model: str | None = None) -> list[str]:
@@ -159,10 +191,12 @@ def model_overrides(scenario: str, overrides=(), model: str | None = None) -> li
 
 def reproduce(out: str | os.PathLike, *, quick: bool = True, w1s=None, w2s=None,
               seeds: int | None = None, scenario: str = PAPER_SCENARIO, overrides=(),
-              jobs: int | None = None, progress: bool = True,
-              resume: bool = False) -> dict[str, Any]:
+              jobs: int | None = None, progress: bool = True, resume: bool = False,
+              first_seed: int | None = None, added: list[str] | tuple = ()) -> dict[str, Any]:
     """Run the experiment and write every output into ``out``; returns run.json's data.
-    ``resume``: continue an interrupted ``out/results.csv`` instead of refusing it."""
+    ``resume``: continue an interrupted ``out/results.csv`` instead of refusing it.
+    ``first_seed``: the first seed (default the scenario's); ``added``: the overrides of
+    ``overrides`` that ``reproduce`` itself added (run.json's ``added_overrides``)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if w1s is None or w2s is None:
@@ -171,10 +205,11 @@ def reproduce(out: str | os.PathLike, *, quick: bool = True, w1s=None, w2s=None,
     seeds = seeds or (QUICK_SEEDS if quick else FULL_SEEDS)
     csv_path = str(out / "results.csv")
     wall = run_grid(csv_path, w1s, w2s, seeds=seeds, scenario=scenario, overrides=overrides,
-                    jobs=jobs, progress=progress, resume=resume)
+                    jobs=jobs, progress=progress, resume=resume, first_seed=first_seed)
     df = read_results(csv_path)
     meta = {"scenario": os.path.relpath(scenario) if os.path.isabs(scenario) else scenario,
-            "overrides": list(overrides), "w1": [float(v) for v in w1s],
+            "overrides": list(overrides), "added_overrides": list(added),
+            "w1": [float(v) for v in w1s],
             "w2": [float(v) for v in w2s], "seeds": sorted(int(s) for s in df["seed"].unique()),
             "runs": int(len(df)), "jobs": jobs or os.cpu_count(), "wall_time_s": round(wall, 1),
             "cpu_time_s": round(float(df["wall_time_s"].sum()), 1),
@@ -201,7 +236,58 @@ def write_outputs(df: pd.DataFrame, out: str | os.PathLike, meta: dict[str, Any]
         [{**asdict(v), "verdict": v.label, "seeds_holding": v.seeds_holding}
          for v in verdicts], indent=2, default=_json_default) + "\n")
     _write_text(out / "run.json", json.dumps(meta, indent=2) + "\n")
+    scored = score_of(df)
+    _write_text(out / "score.json", json.dumps(_plain(scored), indent=2) + "\n")
     _write_text(out / "README.md", summary_page(meta, tables, claims_md, list(figures)))
+
+
+def score_of(df: pd.DataFrame) -> dict[str, Any] | None:
+    """:func:`.scoring.score` of the runs, or None when none is at a cell the paper knows."""
+    from .scoring import known_runs, score
+
+    try:
+        known_runs(df)
+    except UsageError:
+        return None
+    return score(df)
+
+
+def score_text(df: pd.DataFrame) -> str:
+    """The scoring rule's block for the terminal (``reproduce``, ``--check``)."""
+    from .scoring import score_text as text
+
+    scored = score_of(df)
+    return text(scored) if scored else "score: no run is at a cell the paper's tables know"
+
+
+def select_seeds(df: pd.DataFrame, text: str | None, path: str) -> pd.DataFrame:
+    """``--check --seeds``: a range A-B keeps those seeds (each must be in the file), a
+    count N the file's first N seeds; None keeps all."""
+    from .scoring import select_seeds as select
+
+    first, count = parse_seeds(text)
+    if count is None:
+        return df
+    have = sorted(int(s) for s in df["seed"].unique())
+    if first is None:
+        if count > len(have):
+            raise UsageError(f"--seeds {text}: {path} has {len(have)} seed(s), "
+                             f"{', '.join(map(str, have))}")
+        return df[df["seed"].isin(have[:count])]
+    return select(df, list(range(first, first + count)), path)
+
+
+def _plain(x):
+    """JSON-able data: NaN → None, numpy scalars → Python, tuples → lists."""
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if hasattr(x, "item"):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
 
 
 def reproduce_models(out: str | os.PathLike, *, models=MODELS, scenario: str = PAPER_SCENARIO,
@@ -220,6 +306,7 @@ def reproduce_models(out: str | os.PathLike, *, models=MODELS, scenario: str = P
         mine = scenarios[model] if scenarios else scenario
         metas[model] = reproduce(out / model, scenario=mine,
                                  overrides=model_overrides(mine, overrides, model),
+                                 added=added_overrides(mine, overrides, model),
                                  progress=progress, **kwargs)
         dfs[model] = read_results(out / model / "results.csv")
     named = list(dict.fromkeys(metas[m]["scenario"] for m in models))
@@ -267,7 +354,8 @@ def _figure_stems() -> list[str]:
 
 
 def verdicts_by_model_markdown(verdicts: dict[str, list]) -> str:
-    """One row per claim, one column per model: verdict on all seeds (seeds holding)."""
+    """One row per claim, one column per model: the seeds on which it holds, then the
+    verdict on all seeds pooled."""
     models = list(verdicts)
     lines = ["| # | Claim | " + " | ".join(models) + " |", "|---|---|" + "---|" * len(models)]
     first = verdicts[models[0]]
@@ -275,8 +363,8 @@ def verdicts_by_model_markdown(verdicts: dict[str, list]) -> str:
         cells = []
         for m in models:
             v = verdicts[m][i]
-            seeds = f" ({v.seeds_holding}/{len(v.per_seed)} seeds)" if v.per_seed else ""
-            cells.append(f"**{v.label}**{seeds}")
+            seeds = f"holds on {v.seeds_holding}/{len(v.per_seed)} seeds; " if v.per_seed else ""
+            cells.append(f"{seeds}pooled **{v.label}**")
         lines.append(f"| {v0.number} | {v0.claim} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
