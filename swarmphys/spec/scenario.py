@@ -246,7 +246,7 @@ class Target(Spec):
 
 
 class _Headed(Spec):
-    heading: Annotated[float, Field(ge=-4 * math.pi, le=4 * math.pi)] = 0.0
+    heading: Annotated[Float, Field(ge=-4 * math.pi, le=4 * math.pi)] = 0.0
     """Every robot's start heading, rad counter-clockwise from world +x (its body's
     angle): where a steered drive first points, and a robot-frame lidar's ray 0."""
 
