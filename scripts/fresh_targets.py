@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 import pandas as pd  # noqa: E402
 
 from swarmphys.experiments.reproduce import targets  # noqa: E402
-from swarmphys.experiments.reproduce.pipeline import read_results  # noqa: E402
+from swarmphys.experiments.reproduce.pipeline import read_reproduction  # noqa: E402
 
 MODELS = ("kinematic", "rigid")
 ASSETS = ROOT / "docs" / "assets" / "reproduction"
@@ -52,7 +52,7 @@ def main(argv=None) -> None:
     out.mkdir(exist_ok=True)
     fresh = {}
     for m in MODELS:
-        df = pd.concat([read_results(Path(f) / m / "results.csv") for f in args.folders])
+        df = pd.concat([read_reproduction(Path(f) / m / "results.csv") for f in args.folders])
         targets.slim(df).to_csv(out / f"runs_{m}.csv.gz", index=False,
                                 compression={"method": "gzip", "mtime": 0})
         fresh[m] = pd.read_csv(out / f"runs_{m}.csv.gz")

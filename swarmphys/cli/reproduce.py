@@ -148,7 +148,7 @@ def run(args) -> int:
                 jobs=args.jobs, progress=not args.quiet, resume=args.resume))
         if model:
             print(f"contact model {model}:")
-        df = pipeline.read_results(os.path.join(folder, "results.csv"))
+        df = pipeline.read_reproduction(os.path.join(folder, "results.csv"))
         print(verdicts_text(check_claims(df)))
         print(pipeline.score_text(df))
     return 0

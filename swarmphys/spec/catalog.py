@@ -51,18 +51,3 @@ def resolve(spec: str | os.PathLike) -> str:
     raise ScenarioError(f"file not found, and not a built-in scenario name (built-ins: "
                         f"{', '.join(names())}; `swarmphys scenarios` describes them)",
                         file=text)
-
-
-def describe() -> list[tuple[str, str, Path]]:
-    """(name, description, file) of every built-in; the description is the scenario's
-    own ``description`` key, read from the YAML alone (validating every built-in would
-    take seconds; each is validated by the tests and wherever it is run)."""
-    import yaml
-
-    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-    rows = []
-    for name in names():
-        path = folder() / f"{name}{SUFFIX}"
-        data = yaml.load(path.read_text(encoding="utf-8"), Loader=loader)  # noqa: S506
-        rows.append((name, str(data.get("description", "")), path))
-    return rows

@@ -186,6 +186,16 @@ def bar_height(lines: int) -> int:
     return 8 + LINE_HEIGHT * lines
 
 
+def fitted_size(scenario: Scenario, width: int = 800) -> tuple[int, int]:
+    """``width`` and the height that fits the arena and the status bar at that width
+    (even numbers, as video encoders want): a recording's and ``render()``'s default."""
+    w, h = scenario.arena.size
+    s = (width - 2 * MARGIN) / w
+    widest = widest_status_lines(scenario, scenario.robot_count)
+    height = round(s * h) + 2 * MARGIN + bar_height(len(pack_lines(widest, width)))
+    return width + width % 2, height + height % 2
+
+
 @functools.lru_cache(maxsize=4)
 def _font(size: int):
     pygame = import_pygame()

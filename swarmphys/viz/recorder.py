@@ -25,7 +25,7 @@ from ..core.trajectory import Trajectory
 from ..errors import MissingDependencyError, UsageError
 from ..output import files as output
 from ..spec.scenario import Scenario
-from .draw import DrawOptions, bar_height, draw_frame, frame_pixels, import_pygame
+from .draw import DrawOptions, draw_frame, fitted_size, frame_pixels, import_pygame
 
 VIDEO_SUFFIXES = (".mp4", ".mov", ".mkv", ".avi", ".webm")
 RECORD_WIDTH = 800
@@ -90,14 +90,8 @@ def _require(module: str, what: str):
 
 def default_size(scenario: Scenario, width: int = RECORD_WIDTH) -> tuple[int, int]:
     """``width`` and the height that fits the arena and the status bar at that width
-    (even numbers, as video encoders want)."""
-    from .draw import MARGIN, pack_lines, widest_status_lines
-
-    w, h = scenario.arena.size
-    s = (width - 2 * MARGIN) / w
-    widest = widest_status_lines(scenario, scenario.robot_count)
-    height = round(s * h) + 2 * MARGIN + bar_height(len(pack_lines(widest, width)))
-    return width + width % 2, height + height % 2
+    (even numbers, as video encoders want): :func:`~swarmphys.viz.draw.fitted_size`."""
+    return fitted_size(scenario, width)
 
 
 def parse_size(text: str | None, scenario: Scenario) -> tuple[int, int]:

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..core.snapshot import Trail, from_simulation
 from ..errors import UsageError
-from .draw import draw_frame, frame_pixels, import_pygame
+from .draw import draw_frame, fitted_size, frame_pixels, import_pygame
 
 MODES = ("rgb_array", "human")
 
@@ -26,11 +26,9 @@ class SimRenderer:
     """
 
     def __init__(self, sim, size: tuple[int, int] | None = None) -> None:
-        from .recorder import default_size
-
         self.sim = sim
         self.size = tuple(int(v) for v in size) if size is not None \
-            else default_size(sim.scenario)
+            else fitted_size(sim.scenario)
         self.mode: str | None = None
         self._surface = None
         self._pygame = None

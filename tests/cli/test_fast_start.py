@@ -49,7 +49,8 @@ def test_import_swarmphys_is_light_and_its_names_still_work():
 
 def test_scenarios_lists_each_builtins_own_description(cli):
     from swarmphys import load_scenario
-    from swarmphys.spec.catalog import describe, names
+    from swarmphys.cli.scenarios import describe
+    from swarmphys.spec.catalog import names
 
     rows = describe()
     assert [n for n, _, _ in rows] == names()
