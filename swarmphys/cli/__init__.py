@@ -7,6 +7,7 @@ Exit codes: 0 success, 2 bad input or usage, 1 failure inside the simulation.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import importlib
 import os
@@ -14,7 +15,6 @@ import signal
 import sys
 
 from .. import __version__
-from ..core import jit
 from ..errors import ScenarioError, SimulationError, SwarmphysError, UsageError
 
 COMMANDS = ["run", "render", "validate", "scenarios", "sweep", "summarize", "plot", "reproduce",
@@ -34,8 +34,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"swarmphys {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
+    from .common import add_logging_options
+
     for name in COMMANDS:
         importlib.import_module(f"{__name__}.{name}").add_parser(sub)
+        add_logging_options(sub.choices[name])
     return parser
 
 
@@ -46,7 +49,9 @@ COMPILING = ("compiling the simulator's kernels for this machine: once, numba ca
 
 def _say_compiling(pid: int) -> None:
     if os.getpid() == pid:  # not in a sweep's worker processes
-        print(COMPILING, file=sys.stderr, flush=True)
+        from .common import LOG, NOTICE
+
+        LOG.log(NOTICE, COMPILING)
 
 
 class Terminated(KeyboardInterrupt):
@@ -62,15 +67,35 @@ def _terminate(pid: int, signum: int, frame) -> None:
     raise Terminated
 
 
+WITHOUT_KERNELS = ("scenarios",)
+"""Commands that run no kernel: they start without importing numba (instant)."""
+
+
+def _compile_notes(command: str):
+    """The compile-time note and the kernels' mode for a command that may compile
+    (:mod:`swarmphys.core.jit`); nothing (and no numba import) for one that cannot."""
+    if command in WITHOUT_KERNELS:
+        return contextlib.nullcontext()
+    from ..core import jit
+
+    stack = contextlib.ExitStack()
+    stack.enter_context(jit.on_compile(functools.partial(_say_compiling, os.getpid())))
+    stack.enter_context(jit.kept_as_is())
+    return stack
+
+
 def main(argv: list[str] | None = None) -> int:
+    from .common import configure_logging
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    configure_logging(args.verbose, args.quiet)
     try:
         previous = signal.signal(signal.SIGTERM, functools.partial(_terminate, os.getpid()))
     except ValueError:  # not the main thread: signals are not ours to handle
         previous = None
     try:
-        with jit.on_compile(functools.partial(_say_compiling, os.getpid())), jit.kept_as_is():
+        with _compile_notes(args.command):
             return int(args.func(args) or 0)
     except (ScenarioError, UsageError) as e:
         print(f"error: {e}", file=sys.stderr)

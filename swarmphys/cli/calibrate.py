@@ -19,7 +19,7 @@ def add_parser(sub) -> None:
                     "study is stored), several seeds per trial with pruning, fresh seeds "
                     "for the report. Writes best_<model>.yaml, fit_report.md, trials.csv "
                     "and history.png into --out. See docs/guide/reproduction.md.")
-    p.add_argument("--out", default="calibration", metavar="DIR",
+    p.add_argument("-o", "--out", "--output", dest="out", default="calibration", metavar="DIR",
                    help="output folder (default: calibration)")
     p.add_argument("--scenario", default=None, metavar="SCENARIO",
                    help="scenario file or built-in name to start from (default: paper/square9)")
@@ -78,7 +78,6 @@ def add_parser(sub) -> None:
                    help="processes running trials at once on the one storage (default 1; "
                         "each runs its cells in one process); with 1, the report phase's "
                         "cells also run in one process")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=run)
 
 

@@ -3,9 +3,7 @@ re-simulating, into a GIF, an MP4 or a folder of PNG frames."""
 
 from __future__ import annotations
 
-import sys
-
-from .common import add_recording_options
+from .common import LOG, add_output_option, add_recording_options
 
 
 def add_parser(sub) -> None:
@@ -15,10 +13,9 @@ def add_parser(sub) -> None:
                                    "same --fps/--every/--size it gives the frames `run "
                                    "--record` gives.")
     p.add_argument("trajectory", metavar="TRAJ.npz", help="trajectory file of `run --trajectory`")
-    p.add_argument("-o", "--output", required=True, metavar="OUT",
-                   help="OUT.gif, OUT.mp4 or FRAMES/ (GIF and MP4 need the 'video' extra)")
+    add_output_option(p, "output", required=True,
+                      help="OUT.gif, OUT.mp4 or FRAMES/ (GIF and MP4 need the 'video' extra)")
     add_recording_options(p)
-    p.add_argument("--quiet", action="store_true", help="no summary line")
     p.set_defaults(func=render)
 
 
@@ -29,12 +26,22 @@ def render(args) -> int:
 
     check_distinct({"-o": args.output}, {"TRAJ.npz": args.trajectory})
     check_output(args.output, "-o", force=args.force)
+    from ..core.snapshot import frame_steps
+    from .progress import step_bar, warn_big_gif
+
     traj = Trajectory(args.trajectory)
     size = parse_size(args.size, traj.scenario)
-    writer = open_writer(args.output, args.fps, f"-o {args.output}", force=args.force)
+    what = f"-o {args.output}"
+    warn_big_gif(args.output, len(frame_steps(traj.steps, args.every)), args.every, what,
+                 upper=False)
+    writer = open_writer(args.output, args.fps, what, force=args.force)
+    bar = step_bar(traj.steps + 1, "rendering", quiet=args.quiet)
     with Recorder(writer, traj.scenario, size) as rec:
-        render_trajectory(traj, rec, every=args.every)
-    if not args.quiet:
-        print(f"rendered {rec.frames} frames of {traj.steps} steps to {args.output}",
-              file=sys.stderr)
+        if bar is None:
+            render_trajectory(traj, rec, every=args.every)
+        else:
+            with bar:
+                render_trajectory(traj, rec, every=args.every,
+                                  on_step=lambda k: bar.update(k + 1 - bar.n))
+    LOG.info(f"rendered {rec.frames} frames of {traj.steps} steps to {args.output}")
     return 0

@@ -19,8 +19,9 @@ def add_parser(sub) -> None:
                     "verdicts into --out. See docs/guide/reproduction.md.")
     p.add_argument("--quick", action="store_true",
                    help="coarse grid (9 × 8 weights, 3 seeds; minutes) instead of the "
-                        "paper's full grid 0.1..10 step 0.1 (hours)")
-    p.add_argument("--out", default="reproduction", metavar="DIR",
+                        "paper's full grid 0.1..10 step 0.1 (hours); without --scenario it "
+                        "runs the calibrated scenario (as --calibrated)")
+    p.add_argument("-o", "--out", "--output", dest="out", default="reproduction", metavar="DIR",
                    help="output folder (default: reproduction)")
     p.add_argument("--check", action="store_true",
                    help="only check the claims and the scoring rule on DIR/results.csv (no "
@@ -53,7 +54,6 @@ def add_parser(sub) -> None:
                    help="worker processes (default: all cores)")
     p.add_argument("--resume", action="store_true",
                    help="continue the results files already in DIR (an interrupted run)")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=run)
 
 
@@ -76,7 +76,9 @@ def run(args) -> int:
         from ..experiments.reproduce.claims import check_claims, verdicts_text
     except ImportError as e:
         raise missing_extra("reproduce", "matplotlib", "reproduce", e) from None
-    model = args.model or ("both" if args.calibrated else None)
+    # --quick without a scenario runs the calibrated model, as --calibrated does
+    calibrated = args.calibrated or (args.quick and args.scenario is None and not args.check)
+    model = args.model or ("both" if calibrated else None)
     models = pipeline.MODELS if model == "both" else (None,)
     folders = [os.path.join(args.out, m) if m else args.out for m in models]
     if args.check:
@@ -92,7 +94,7 @@ def run(args) -> int:
     if args.calibrated and args.scenario:
         raise UsageError("--calibrated and --scenario: give one (--calibrated picks each "
                          "contact model's fitted scenario)")
-    scenarios = dict(pipeline.CALIBRATED) if args.calibrated else None
+    scenarios = dict(pipeline.CALIBRATED) if calibrated else None
     if scenarios and model != "both":
         scenario = scenarios[model]
     else:
@@ -116,6 +118,11 @@ def run(args) -> int:
     grid = dict(quick=args.quick, w1s=args.w1, w2s=args.w2, seeds=seeds,
                 first_seed=first_seed, scenario=scenario, jobs=args.jobs,
                 progress=not args.quiet, resume=args.resume)
+    if calibrated and not args.calibrated and not args.quiet:
+        used = sorted(scenarios.values()) if model == "both" else [scenario]
+        print(f"--quick runs the calibrated model ({', '.join(used)}); "
+              f"--scenario {pipeline.PAPER_SCENARIO} runs the uncalibrated one",
+              file=sys.stderr)
     try:
         if model == "both":
             meta = pipeline.reproduce_models(args.out, overrides=args.overrides,

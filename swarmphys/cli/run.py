@@ -4,23 +4,25 @@ headless otherwise, with a summary table and the files asked for."""
 from __future__ import annotations
 
 import sys
+from typing import TYPE_CHECKING
 
-from ..core.events import CATEGORIES, EventStream, event_columns
-from ..core.simulation import STEP_PATHS, Simulation
-from ..core.trajectory import MAX_IN_MEMORY, estimate_bytes, write_trajectory
-from ..errors import MissingDependencyError, SimulationError, naming_file
-from ..output.files import check_distinct
-from ..output.report import build_report, write_report
-from ..spec.loading import load_scenario, read_yaml_file
-from ..tools import warmup
-from ..viz.draw import import_pygame
 from .common import (
+    LOG,
+    NOTICE,
     add_recording_options,
     add_scenario_options,
     check_output_path,
     has_display,
     scenario_file,
 )
+from .progress import run_with_bar, step_bar, warn_big_gif
+
+if TYPE_CHECKING:
+    from ..core.simulation import Simulation
+
+STEP_PATHS = ("auto", "general", "small", "compiled")
+"""``core.simulation.STEP_PATHS``, named here so that ``--help`` needs no core import
+(tests/cli/test_fast_start.py checks the two are equal)."""
 
 
 def add_parser(sub) -> None:
@@ -29,9 +31,11 @@ def add_parser(sub) -> None:
                                    "(unless --headless); headless prints a summary table.")
     add_scenario_options(p)
     p.add_argument("--headless", action="store_true", help="no window, print a summary")
-    p.add_argument("--report", metavar="OUT.json", help="write the run report (JSON)")
+    p.add_argument("--report", metavar="OUT.json",
+                   help="write the run report (JSON); - for standard output")
     p.add_argument("--events", metavar="EVENTS.csv",
-                   help="stream one row per collision event and fired fault, as they happen")
+                   help="stream one row per collision event and fired fault, as they happen; "
+                        "- for standard output")
     p.add_argument("--trajectory", metavar="TRAJ.npz",
                    help="write every robot's position at every step")
     p.add_argument("--lidar", default="fast",
@@ -45,7 +49,6 @@ def add_parser(sub) -> None:
     add_recording_options(p)
     p.add_argument("--record", metavar="OUT", help="record the run without a window: OUT.gif, "
                    "OUT.mp4, or a folder FRAMES/ of PNGs (needs the 'video' extra for GIF/MP4)")
-    p.add_argument("--quiet", action="store_true", help="no summary table")
     p.set_defaults(func=run)
 
 
@@ -56,21 +59,33 @@ INTERPRETED = ("first run on this machine: the kernels compile in the background
 
 def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs) -> Simulation:
     """Load a scenario and build its world; world-level errors name the file too."""
+    from ..core.simulation import Simulation
+    from ..errors import naming_file
+    from ..spec.loading import load_scenario, read_yaml_file
+    from ..tools import warmup
+
     sc = load_scenario(path, overrides, seed)
     if warmup.first_run(sc.robot_count, sc.max_rays):
-        print(INTERPRETED, file=sys.stderr, flush=True)
+        LOG.log(NOTICE, INTERPRETED)
+    LOG.debug(f"scenario {sc.name} from {path}: {sc.robot_count} robots, seed {sc.seed}, "
+              f"max_steps {sc.max_steps}, hash {sc.digest()[:12]}")
     with naming_file(path, lambda: read_yaml_file(path)[2], overrides):
         return Simulation(sc, **kwargs)
 
 
 def run(args) -> int:
-    from ..errors import UsageError
+    from ..core.events import EventStream, event_columns
+    from ..core.trajectory import write_trajectory
+    from ..errors import SimulationError, UsageError
+    from ..output.files import check_distinct, check_stdout
+    from ..output.report import write_report
     from ..sensing.lidar import LIDARS
 
     if args.lidar not in LIDARS:
         raise UsageError(f"--lidar {args.lidar}: expected one of {', '.join(sorted(LIDARS))}")
     outputs = {f"--{o}": getattr(args, o) for o in ("report", "events", "trajectory", "record")}
     check_distinct(outputs, {"SCENARIO": scenario_file(args.scenario)})
+    table_to = sys.stderr if check_stdout(outputs) else sys.stdout
     for option in ("report", "events", "trajectory"):
         check_output_path(getattr(args, option), f"--{option}")
     if args.record:
@@ -101,14 +116,16 @@ def run(args) -> int:
     finally:
         if stream is not None:
             stream.close()
-    report = build_report(sim)
+    report = sim.report()
     if args.report:
         write_report(report, args.report, f"--report {args.report}")
+        LOG.debug(f"wrote the report to {args.report}")
     if args.trajectory:
         write_trajectory(sim, args.trajectory, f"--trajectory {args.trajectory}")
         sim.trajectory.close()
+        LOG.debug(f"wrote the trajectory to {args.trajectory}")
     if not args.quiet:
-        print(summary_table(report))
+        print(summary_table(report), file=table_to)
     if failure is not None:
         raise SimulationError(f"{failure}; the outputs hold the state after step "
                               f"{sim.steps}") from None
@@ -123,6 +140,7 @@ def bound_trajectory(sim: Simulation, path: str) -> None:
     import os
     import shutil
 
+    from ..core.trajectory import MAX_IN_MEMORY, estimate_bytes
     from ..errors import UsageError
 
     need = estimate_bytes(sim.scenario)
@@ -145,48 +163,63 @@ def _run(sim: Simulation, args, size: tuple[int, int] | None) -> Simulation:
     if args.record:
         record(sim, args, size)
     elif args.headless or not window_possible():
-        sim.run()
+        run_with_bar(sim, step_bar(sim.scenario.max_steps, sim.scenario.name,
+                                   quiet=args.quiet))
     else:
         from ..viz.viewer import WindowError, view
 
         try:
             sim = view(sim, args)
         except WindowError as e:
-            print(f"{e}: running headless", file=sys.stderr)
+            LOG.warning(f"{e}: running headless")
         else:
             if not sim.done:
-                print(f"window closed at step {sim.steps}: finishing the run headless "
-                      "(Ctrl-C stops)", file=sys.stderr)
+                LOG.warning(f"window closed at step {sim.steps}: finishing the run headless "
+                         "(Ctrl-C stops)")
         sim.run()
     return sim
 
 
 def window_possible() -> bool:
     """Whether the viewer can open; says in one line why not."""
+    from ..errors import MissingDependencyError
+    from ..viz.draw import import_pygame
+
     if not has_display():
-        print("no display found: running headless", file=sys.stderr)
+        LOG.warning("no display found: running headless")
         return False
     try:
         import_pygame()
     except MissingDependencyError as e:
-        print(f"no window: {e}; running headless", file=sys.stderr)
+        LOG.warning(f"no window: {e}; running headless")
         return False
     return True
 
 
 def record(sim, args, size: tuple[int, int]) -> None:
     """Run to the end while drawing ``size`` frames into ``--record`` (no window)."""
+    from ..core.snapshot import frame_steps
     from ..viz.recorder import Recorder, open_writer, record_run
 
-    writer = open_writer(args.record, args.fps, f"--record {args.record}", force=args.force)
+    what = f"--record {args.record}"
+    warn_big_gif(args.record, len(frame_steps(sim.scenario.max_steps, args.every)),
+                 args.every, what, upper=True)
+    writer = open_writer(args.record, args.fps, what, force=args.force)
+    bar = step_bar(sim.scenario.max_steps, "recording", quiet=args.quiet)
     with Recorder(writer, sim.scenario, size) as rec:
-        record_run(sim, rec, every=args.every)
-    if not args.quiet:
-        print(f"recorded {rec.frames} frames to {args.record}", file=sys.stderr)
+        if bar is None:
+            record_run(sim, rec, every=args.every)
+        else:
+            with bar:
+                record_run(sim, rec, every=args.every,
+                           on_step=lambda n: bar.update(n - bar.n))
+    LOG.info(f"recorded {rec.frames} frames to {args.record}")
 
 
 def summary_table(r: dict) -> str:
     """A short human-readable table of a report."""
+    from ..core.events import CATEGORIES
+
     rb = r["robots"]
     last = r["last_arrival_step"]
     rows = [

@@ -27,14 +27,18 @@ def run(args) -> int:
 
 def describe() -> list[tuple[str, str, Path]]:
     """(name, description, file) of every built-in; the description is the scenario's
-    own ``description`` key. Here, not in ``spec/catalog.py``: the catalog is what
-    ``spec/loading.py`` resolves names with, so loading from it would be an import
-    cycle (issue 25)."""
-    from ..spec.catalog import SUFFIX, folder, names
-    from ..spec.loading import load_scenario
+    own ``description`` key, read from the YAML alone: validating every built-in would
+    take seconds and load numba and pydantic's models (each is validated by the tests
+    and wherever it is run). Here, not in ``spec/catalog.py``, which ``spec/loading.py``
+    resolves names with (issue 25)."""
+    import yaml
 
+    from ..spec.catalog import SUFFIX, folder, names
+
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
     rows = []
     for name in names():
         path = folder() / f"{name}{SUFFIX}"
-        rows.append((name, load_scenario(path).description, path))
+        data = yaml.load(path.read_text(encoding="utf-8"), Loader=loader)  # noqa: S506
+        rows.append((name, str(data.get("description", "")), path))
     return rows

@@ -33,7 +33,9 @@
 13. vector environments (extra ``rl``): ``SwarmVectorEnv.step`` agent-steps per second
     (robots × B × steps, zero actions, no policy time) at B = 1, 16, 256 worlds of
     ``paper/square9_kinematic`` and of ``paper/square9`` (rigid), in this process, and
-    for rigid worlds in 2 worker processes too.
+    for rigid worlds in 2 worker processes too;
+14. start-up: ``swarmphys --help`` and ``swarmphys scenarios`` in fresh processes
+    against a bare interpreter (:mod:`swarmphys.tools.startup`).
 
 Times are CPU time of the measuring thread (``time.thread_time``), so that
 other load on the machine does not count against swarmphys; the sweep also
@@ -62,6 +64,7 @@ from ..spec.behaviors import ray_directions
 from ..spec.loading import load_scenario
 from ..spec.scenario import Physics
 from ..spec.seeding import generator
+from .startup import format_startup, startup
 
 CLOCK = time.thread_time
 SWEEP_VALUES = [round(0.1 * k, 1) for k in range(1, 101)]
@@ -751,7 +754,8 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
             "envs": env_overhead(quick), "irsim": irsim_comparison(quick),
             "small": small_step(quick), "map": map_walls(quick), "drives": drives(quick),
             "compiled": compiled_run(quick),
-            "vector": vector_envs(quick)}
+            "vector": vector_envs(quick),
+            "startup": startup(quick)}
 
 
 def _mark(ok: bool) -> str:
@@ -817,6 +821,7 @@ def format_table(res: dict) -> str:
     out += format_drives(res.get("drives", []), t)
     out += format_compiled(res.get("compiled"), t)
     out += format_vector(res.get("vector"), t)
+    out += format_startup(res.get("startup"))
     out += ["", "phase shares of a step (lidar / controller / physics / bookkeeping)"]
     for r in res["overhead"] + res["fast"] + res["scale"] + res.get("drives", []):
         p = r["phase_share"]

@@ -15,6 +15,7 @@ from __future__ import annotations
 import importlib
 import os
 import re
+from collections.abc import Callable
 
 import numpy as np
 
@@ -24,7 +25,7 @@ from ..core.trajectory import Trajectory
 from ..errors import MissingDependencyError, UsageError
 from ..output import files as output
 from ..spec.scenario import Scenario
-from .draw import DrawOptions, bar_height, draw_frame, frame_pixels, import_pygame
+from .draw import DrawOptions, draw_frame, fitted_size, frame_pixels, import_pygame
 
 VIDEO_SUFFIXES = (".mp4", ".mov", ".mkv", ".avi", ".webm")
 RECORD_WIDTH = 800
@@ -89,14 +90,8 @@ def _require(module: str, what: str):
 
 def default_size(scenario: Scenario, width: int = RECORD_WIDTH) -> tuple[int, int]:
     """``width`` and the height that fits the arena and the status bar at that width
-    (even numbers, as video encoders want)."""
-    from .draw import MARGIN, pack_lines, widest_status_lines
-
-    w, h = scenario.arena.size
-    s = (width - 2 * MARGIN) / w
-    widest = widest_status_lines(scenario, scenario.robot_count)
-    height = round(s * h) + 2 * MARGIN + bar_height(len(pack_lines(widest, width)))
-    return width + width % 2, height + height % 2
+    (even numbers, as video encoders want): :func:`~swarmphys.viz.draw.fitted_size`."""
+    return fitted_size(scenario, width)
 
 
 def parse_size(text: str | None, scenario: Scenario) -> tuple[int, int]:
@@ -244,11 +239,12 @@ class Recorder:
             self.writer.abort()
 
 
-def record_run(sim: Simulation, recorder: Recorder, every: int = 1) -> None:
+def record_run(sim: Simulation, recorder: Recorder, every: int = 1,
+               on_step: Callable[[int], None] | None = None) -> None:
     """Run ``sim`` to its end, drawing step 0, every ``every``-th step and the last.
 
     The simulation runs exactly the steps it runs without recording: drawing
-    only reads its state.
+    only reads its state. ``on_step(steps)`` is called after each step (a progress bar).
     """
     recorder.push(sim.positions)
     recorder.write(from_simulation(sim))
@@ -256,6 +252,8 @@ def record_run(sim: Simulation, recorder: Recorder, every: int = 1) -> None:
     while not sim.done:
         before = sim.steps
         sim.step()
+        if on_step is not None:
+            on_step(sim.steps)
         if sim.steps == before:
             continue
         recorder.push(sim.positions)
@@ -266,10 +264,14 @@ def record_run(sim: Simulation, recorder: Recorder, every: int = 1) -> None:
         recorder.write(from_simulation(sim))
 
 
-def render_trajectory(traj: Trajectory, recorder: Recorder, every: int = 1) -> None:
-    """Draw a saved run: the same frames :func:`record_run` draws for the live run."""
+def render_trajectory(traj: Trajectory, recorder: Recorder, every: int = 1,
+                      on_step: Callable[[int], None] | None = None) -> None:
+    """Draw a saved run: the same frames :func:`record_run` draws for the live run.
+    ``on_step(k)`` is called at each step ``k`` (a progress bar)."""
     due = set(frame_steps(traj.steps, every))
     for k in range(traj.steps + 1):
+        if on_step is not None:
+            on_step(k)
         recorder.push(traj.positions[k])
         if k in due:
             recorder.write(traj.snapshot(k))

@@ -444,7 +444,7 @@ def test_an_empty_list_of_groups_names_the_robots_key(tmp_path, capsys):
     path = tmp_path / "g.yaml"
     path.write_text("name: g\nrobots: []\n")
     rc, err = cli(capsys, "validate", str(path))
-    assert rc == 2 and f"{path}:2: robots: List should have at least 1 item" in err
+    assert rc == 2 and f"{path}:2: robots: expected at least 1 item, found 0" in err
 
 
 def test_groups_count_robot_ids_over_all_groups():
@@ -508,7 +508,7 @@ def test_bools_strings_and_floats_are_not_numbers_of_another_kind(key, value, ki
     for p in parents:
         node = node.setdefault(p, {})
     node[last] = value
-    with pytest.raises(ScenarioError, match=f"Input should be a valid {kind}"):
+    with pytest.raises(ScenarioError, match=f"expected an? {kind}; found "):
         scenario_from_data(data)
 
 
@@ -523,8 +523,8 @@ def test_ints_are_numbers_and_exponents_are_floats_in_files(tmp_path):
     assert yaml.safe_load(text)["communication"]["range"] == "1e3"   # YAML 1.1: a string
     assert load_scenario(path).communication.range == 1000.0
     path.write_text(text.replace("range: 1e3", "range: '1e3'"))
-    with pytest.raises(ScenarioError, match="communication.range: Input should be a valid "
-                                            "number; found '1e3'"):
+    with pytest.raises(ScenarioError, match="communication.range: expected a number; "
+                                            "found '1e3'"):
         load_scenario(path)
 
 
