@@ -148,8 +148,9 @@ def test_a_fault_that_never_comes_due_changes_nothing():
     late = deterministic_part(build_report(
         run(scenario([{"kind": "fail", "robot": 1, "step": 10**6},
                       {"kind": "fail", "robot": 2, "probability": 0.0}]))[0]))
-    clean.pop("scenario_hash")
-    late.pop("scenario_hash")
+    for rep in (clean, late):   # the hash names the faults; the path: faults take the general step
+        rep.pop("scenario_hash")
+        rep.pop("step_path")
     assert clean == late
 
 

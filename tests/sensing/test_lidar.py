@@ -392,7 +392,7 @@ def test_robots_with_nothing_in_reach_cast_no_ray():
 
 def comparable(sim: Simulation) -> dict:
     rep = build_report(sim)
-    for k in (*TIMING_FIELDS, "lidar"):
+    for k in (*TIMING_FIELDS, "lidar", "step_path"):   # how it ran, not what happened
         rep.pop(k)
     rep["events"] = [vars(e) for e in sim.collisions.events]
     rep["final_positions"] = [[None if np.isnan(v) else v for v in row]

@@ -56,9 +56,9 @@ def test_the_small_step_section_times_both_steps():
 
 
 def test_the_small_step_section_refuses_a_run_that_does_not_take_it():
-    import pytest
+    from swarmphys.errors import UsageError
 
-    with pytest.raises(RuntimeError, match="does not take the small-swarm step"):
+    with pytest.raises(UsageError, match=r"step 'small' does not model this run: 100 robots"):
         bench._phase_run(bench._endless("crowd100"), 2, True)
 
 
