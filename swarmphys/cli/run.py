@@ -97,6 +97,9 @@ def run(args) -> int:
                          "(no window, no --record)")
     sim = make_simulation(args.scenario, args.overrides, args.seed, lidar=args.lidar,
                           record_trajectory=args.trajectory is not None, step=args.step)
+    if sim.scenario.arena.map is not None:   # an input known once the scenario is read
+        check_distinct(outputs, {"SCENARIO": scenario_file(args.scenario),
+                                 "arena.map": sim.scenario.arena.map})
     if args.trajectory:
         bound_trajectory(sim, args.trajectory)
     size = None

@@ -280,3 +280,23 @@ def test_the_summary_of_a_run_of_groups_has_a_line_per_group(cli, tmp_path):
             f"{b['count']}: {b['arrived']} arrived, {b['crashed']} crashed" in out
     n = r["collisions_between_groups"]
     assert f"between groups             {n['events']} events" in out
+
+
+def test_run_refuses_an_output_on_the_scenarios_map(cli, tmp_path):
+    """The map image a scenario names is an input too: ``--report`` on it is refused
+    (exit 2, one line naming arena.map) and the image keeps its bytes."""
+    import shutil
+
+    from swarmphys.spec.catalog import builtin_path
+
+    src = builtin_path("office")
+    shutil.copy(src, tmp_path / "office.yaml")
+    (tmp_path / "maps").mkdir()
+    image = tmp_path / "maps" / "office.png"
+    shutil.copy(src.parent / "maps" / "office.png", image)
+    before = image.read_bytes()
+    code, _, err = cli("run", tmp_path / "office.yaml", "--headless", "--set", "max_steps=1",
+                       "--report", image)
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1 and "is the input arena.map" in err
+    assert image.read_bytes() == before
