@@ -62,13 +62,12 @@ def test_a_spilled_recording_keeps_no_rows_in_memory_and_writes_the_same_file(
 
 
 def test_run_spills_a_trajectory_over_the_memory_bound(cli, tmp_path, monkeypatch):
-    from swarmphys.cli import run
 
     args = ["run", "square9", "--headless", "--quiet", "--set", "max_steps=30"]
     assert cli(*args, "--trajectory", tmp_path / "a.npz")[0] == 0
     spills = []
     real = trajectory.TrajectoryRecorder.spill
-    monkeypatch.setattr(run, "MAX_IN_MEMORY", 0)
+    monkeypatch.setattr(trajectory, "MAX_IN_MEMORY", 0)
     monkeypatch.setattr(trajectory.TrajectoryRecorder, "spill",
                         lambda self, d: (spills.append(d), real(self, d)))
     assert cli(*args, "--trajectory", tmp_path / "b.npz")[0] == 0
@@ -81,9 +80,7 @@ def test_run_refuses_a_trajectory_the_disk_cannot_hold_before_running(cli, tmp_p
     import shutil
     from collections import namedtuple
 
-    from swarmphys.cli import run
-
-    monkeypatch.setattr(run, "MAX_IN_MEMORY", 0)
+    monkeypatch.setattr(trajectory, "MAX_IN_MEMORY", 0)
     usage = namedtuple("usage", "total used free")
     monkeypatch.setattr(shutil, "disk_usage", lambda p: usage(10**6, 10**6 - 1000, 1000))
     code, _, err = cli("run", "square9", "--headless", "--set", "max_steps=100",
@@ -97,9 +94,7 @@ def test_run_refuses_a_trajectory_the_disk_cannot_hold_before_running(cli, tmp_p
 def test_a_failed_spill_still_writes_the_report(cli, tmp_path, monkeypatch):
     import errno
 
-    from swarmphys.cli import run
-
-    monkeypatch.setattr(run, "MAX_IN_MEMORY", 0)
+    monkeypatch.setattr(trajectory, "MAX_IN_MEMORY", 0)
     real = trajectory._Spill.extend
 
     def extend(self, rec):
