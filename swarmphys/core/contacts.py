@@ -156,6 +156,7 @@ class KinematicWorld(World):
         """Move every robot by velocity × ``self.dt`` in ``substeps`` equal parts,
         letting pymunk detect contacts after each; the last part lands exactly on
         ``p + V·dt``. ``dt`` (= ``self.dt / substeps``) is pymunk's substep."""
+        self._check_step(dt, substeps)
         self.begin_obstacles()
         state = self._read()
         rows, velocity = self._rows, self._applied

@@ -212,15 +212,20 @@ class World:
     # Robot state is read in one batch call per physics step and cached; the
     # cache is dropped by step() and kept right by the life-cycle methods.
 
-    def step(self, dt: float, substeps: int) -> None:
-        """Advance the physics ``substeps`` × ``space.step(dt)``; steered robots' control
-        bodies are re-aimed along their headings before each (:meth:`_aim`)."""
+    @staticmethod
+    def _check_step(dt, substeps) -> None:
+        """:meth:`step`'s arguments, checked before pymunk sees them (every world kind)."""
         if not (isinstance(substeps, (int, np.integer)) and substeps >= 0
                 and isinstance(dt, (int, float, np.integer, np.floating))
                 and not isinstance(dt, bool) and not isinstance(substeps, bool)
                 and 0.0 <= dt < math.inf):
             raise ArgumentError(f"step({dt!r}, {substeps!r}): expected a finite substep "
                                 f"dt ≥ 0 s and a whole number of substeps ≥ 0")
+
+    def step(self, dt: float, substeps: int) -> None:
+        """Advance the physics ``substeps`` × ``space.step(dt)``; steered robots' control
+        bodies are re-aimed along their headings before each (:meth:`_aim`)."""
+        self._check_step(dt, substeps)
         self.begin_obstacles()
         step = self.space.step
         if self.steered:

@@ -119,3 +119,12 @@ def test_the_calls_that_aborted_or_misbehaved_are_swarmphys_errors(call):
     with pytest.raises(SwarmphysError):
         apply(sim, own, call)
     assert own.in_world.all() and own.count == 9
+
+
+def test_a_kinematic_world_checks_its_step_arguments_too():
+    """Found by the property test: ``KinematicWorld.step(None, 0.0)`` was a TypeError."""
+    from swarmphys.errors import ArgumentError
+
+    sim = Simulation(load_scenario("paper/square9_kinematic"))
+    with pytest.raises(ArgumentError, match="expected a finite substep"):
+        sim.world.step(None, 0.0)
