@@ -139,7 +139,7 @@ def test_the_one_action_check_covers_the_batch():
 def test_bench_section_vector_envs_counts_agent_steps(monkeypatch):
     from swarmphys.tools import bench
 
-    monkeypatch.setattr(bench, "VECTOR_SIZES", (1, 4))  # the bench's own are 1, 16, 256
+    monkeypatch.setattr(bench.vector, "VECTOR_SIZES", (1, 4))  # the bench's own are 1, 16, 256
     rows = bench.vector_envs(quick=True)
     assert [(r["contacts"], r["num_envs"], r["workers"]) for r in rows] == [
         (c, b, 1) for c in ("kinematic", "rigid") for b in (1, 4)] + [("rigid", 4, 2)]

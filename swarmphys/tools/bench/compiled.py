@@ -1,0 +1,95 @@
+"""Section 12 of ``swarmphys bench``: the compiled path (:mod:`swarmphys.core.whole_run`)
+against the general kinematic step, and a seed of the calibrated kinematic grid through
+``run_batch``."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ...core.simulation import Simulation
+from ...spec.loading import load_scenario
+from .common import CLOCK, SWEEP_VALUES, _mark
+
+
+def compiled_run(quick: bool = False, name: str = "paper/square9_kinematic",
+                 sample: int | None = None) -> dict:
+    """Section 12: CPU µs per step of whole runs of ``name``, compiled (``step="auto"``)
+    and general (``step="general"``) alternately, medians; and a calibrated kinematic
+    grid seed estimated from ``sample`` random cells run by ``run_batch``."""
+    from ...core import whole_run
+
+    sc = load_scenario(name)
+    Simulation(sc).run()
+    Simulation(sc, step="general").run()
+    runs: dict[str, list[float]] = {"compiled": [], "general": [], "kernel": [], "replay": []}
+    steps = 0
+    for _ in range(3 if quick else 15):
+        for way in ("compiled", "general"):
+            sim = Simulation(sc, step="auto" if way == "compiled" else way)
+            c = CLOCK()
+            sim.run()
+            runs[way].append((CLOCK() - c) / sim.steps * 1e6)
+            steps = sim.steps
+        sim = Simulation(sc)
+        inputs = whole_run.Inputs(sim)
+        c = CLOCK()
+        res = whole_run._Result(whole_run._run(*inputs.args, False), inputs)
+        runs["kernel"].append((CLOCK() - c) / res.steps * 1e6)
+        c = CLOCK()
+        whole_run._replay(sim, inputs, res)
+        runs["replay"].append((CLOCK() - c) / max(1, res.flagged_last) * 1e6)
+        replayed = int(res.flagged_last)
+    out = {"scenario": name, "steps": steps, "replayed_steps": replayed,
+           **{f"{k}_us_per_step": float(np.median(v)) for k, v in runs.items()}}
+    out["speedup"] = out["general_us_per_step"] / out["compiled_us_per_step"]
+    out["grid"] = grid_seed(sample or (40 if quick else 400))
+    return out
+
+
+def grid_seed(sample: int, seed: int = 0) -> dict:
+    """A seed of the calibrated kinematic paper grid (``paper/calibrated_kinematic``
+    over w1, w2 ∈ 0.1..10): ``sample`` random cells at seed 1 through ``run_batch``
+    (chunks of 64 over numba's threads), CPU and wall time per run, × 10,000."""
+    import numba
+
+    from ...core.whole_run import run_batch
+
+    rng = np.random.default_rng(seed)
+    cells = rng.choice(len(SWEEP_VALUES) ** 2, size=sample, replace=False)
+    overrides = [[f"behaviors.avoid_collision.weight={SWEEP_VALUES[k // 100]}",
+                  f"behaviors.move_to_goal.weight={SWEEP_VALUES[k % 100]}"] for k in cells]
+    run_batch("paper/calibrated_kinematic", overrides[:2])   # compiled and warm
+    cpu, wall = time.process_time(), time.perf_counter()
+    reports = run_batch("paper/calibrated_kinematic", overrides)
+    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    n = len(SWEEP_VALUES) ** 2
+    return {"sample": sample, "threads": numba.get_num_threads(),
+            "mean_steps": float(np.mean([r["steps"] for r in reports])),
+            "compiled": sum(r["step_path"] == "compiled" for r in reports),
+            "cpu_ms_per_run": 1000 * cpu / sample, "wall_ms_per_run": 1000 * wall / sample,
+            "estimated_seconds_cpu": cpu / sample * n,
+            "estimated_seconds_wall": wall / sample * n}
+
+
+def format_compiled(res: dict | None, t: dict) -> list[str]:
+    """Section 12 of the table: the compiled path."""
+    if res is None:
+        return []
+    g = res["grid"]
+    return ["", f"12. compiled path: {res['scenario']} ({res['steps']} steps), CPU µs per step, "
+            "medians of fresh whole runs alternating",
+            f"   general {res['general_us_per_step']:.1f}   compiled "
+            f"{res['compiled_us_per_step']:.1f} (kernel {res['kernel_us_per_step']:.1f} a step, "
+            f"pymunk replay {res['replay_us_per_step']:.1f} a step over "
+            f"{res['replayed_steps']} steps)",
+            f"   {res['speedup']:.1f}× faster (target ≥ {t['compiled_speedup']:.0f}×)  "
+            f"{_mark(res['speedup'] >= t['compiled_speedup'])}",
+            f"   calibrated kinematic grid seed, {g['sample']} cells through run_batch on "
+            f"{g['threads']} threads ({g['compiled']} compiled, {g['mean_steps']:.0f} steps "
+            f"a run): {g['cpu_ms_per_run']:.2f} ms CPU, {g['wall_ms_per_run']:.2f} ms wall a run",
+            f"   estimate {g['estimated_seconds_wall']:.0f} s wall, "
+            f"{g['estimated_seconds_cpu']:.0f} s CPU for 10,000 runs "
+            f"(target ≤ {t['grid_seed_seconds']:.0f} s wall)  "
+            f"{_mark(g['estimated_seconds_wall'] <= t['grid_seed_seconds'])}"]
