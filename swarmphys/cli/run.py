@@ -74,9 +74,10 @@ def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs)
 
 
 def run(args) -> int:
-    from ..core.events import EventStream, event_columns
+    from ..core.events import event_columns
     from ..core.trajectory import write_trajectory
     from ..errors import SimulationError, UsageError
+    from ..output.events import EventStream
     from ..output.files import check_distinct, check_stdout
     from ..output.report import write_report
     from ..sensing.lidar import LIDARS

@@ -34,10 +34,11 @@ import numpy as np
 import pymunk
 
 from ..core.end_rules import EndRules, Stall, Swarm
-from ..core.events import EventStream, event_columns
+from ..core.events import event_columns
 from ..core.simulation import Simulation
 from ..core.status import Status
 from ..output import files as output
+from ..output.events import EventStream
 from ..spec.loading import load_scenario
 from ..spec.seeding import generator
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from swarmphys import Simulation, Status, scenario_from_data
-from swarmphys.core.events import EventStream
+from swarmphys.output.events import EventStream
 from swarmphys.output.report import build_report, deterministic_part
 
 BASE = {

@@ -179,7 +179,7 @@ def test_no_display_falls_back_to_headless(monkeypatch, capsys):
 
 
 def test_restart_starts_the_events_file_again(tmp_path):
-    from swarmphys.core.events import EventStream
+    from swarmphys.output.events import EventStream
 
     def events_of(run_in_viewer: bool) -> str:
         path = tmp_path / f"ev-{run_in_viewer}.csv"
