@@ -13,7 +13,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "swarmphys"
 
 LEVELS = [
     ("errors", "core.jit"),   # core.jit: numba only; every layer declares kernels with it
-    ("output.files",),
+    ("output.files", "core.substeps"),  # core.substeps: arithmetic the scenario uses too
     ("spec",),
     ("sensing",),
     ("core",),

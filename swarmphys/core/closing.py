@@ -8,6 +8,7 @@ that can become a contact within this step, and takes the substeps
 
     n = max(physics.substeps, ceil(A dt / (max_overlap r)), ceil(2 V dt / r))
 
+(:func:`swarmphys.core.substeps.closing_rule`, beside the other substep rules)
 with A the fastest such approach, m/s, and V the fastest speed any robot has
 or is commanded (the last term is SPEC §1.5's half a radius of motion per
 substep, below ``physics.substeps`` at the shipped speeds). A robot–robot
@@ -16,7 +17,7 @@ a robot's impact on a static shape by at most ``max_overlap`` r too (under
 ``speed`` by half of it, a side effect of the head-on factor 2).
 
 Why A bounds every approach of the step (the argument of
-:func:`swarmphys.core.simulation._speed_bound`, applied cluster by cluster):
+:func:`swarmphys.core.substeps.speed_bound`, applied cluster by cluster):
 
 1. A robot on its own only follows its actuator: the pivot joint moves its
    velocity v straight toward the command c, damping shrinks it by at most
@@ -65,9 +66,10 @@ uniform grid of the robots built by the lidar's own counting sort
 (:func:`swarmphys.sensing.raycast._sort_into_cells`), with cells wide enough that
 any such pair is in neighbouring cells; in smaller swarms from all pairs, in
 one compiled call. Static shapes are checked by distance (polygons by their
-faces' planes, a lower bound of the distance). Kernels: compiled for speed,
-``cache=True``; they call no compiled function of another file (numba's
-cache would not notice its edits), so the grid is sorted between two calls.
+faces' planes, a lower bound of the distance). Kernels: compiled for speed
+(:func:`swarmphys.core.jit.kernel`: their cache key covers every kernel file, so
+the substep formula they call in :mod:`swarmphys.core.substeps` recompiles them
+when it changes); the grid is sorted between two calls.
 """
 
 from __future__ import annotations
@@ -78,8 +80,8 @@ import numpy as np
 import pymunk
 
 from ..sensing.raycast import _sort_into_cells, poly_normals
-from ..spec.scenario import MAX_SUBSTEPS
 from .jit import kernel
+from .substeps import _closing_rule
 from .world import World
 
 MARGIN = 1e-9
@@ -166,21 +168,6 @@ def static_shapes(world: World) -> np.ndarray:
     for k, r in enumerate(rows):
         out[k, :len(r)] = r
     return out
-
-
-def substeps_for(approach: float, speed: float, dt: float, radius: float,
-                 max_overlap: float, minimum: int) -> int:
-    """n = max(minimum, ceil(approach dt / (max_overlap r)), ceil(2 speed dt / r)), at most
-    :data:`~swarmphys.spec.scenario.MAX_SUBSTEPS`: an impact at ``approach`` m/s overlaps by at
-    most ``max_overlap`` r, and no body at ``speed`` moves more than r / 2 per substep."""
-    return _substeps_for(approach, speed, dt, radius, max_overlap, minimum)
-
-
-@_jit
-def _substeps_for(approach, speed, dt, radius, max_overlap, minimum):
-    needed = max(math.ceil(approach * dt / (max_overlap * radius) - 1e-12),
-                 math.ceil(2.0 * speed * dt / radius - 1e-12))
-    return min(max(minimum, needed), MAX_SUBSTEPS)
 
 
 @_jit
@@ -281,7 +268,7 @@ def _closing_all_pairs(pos, vel, idx, command, static, r, dt, kept, max_overlap,
                 m += 1
     a = _fastest_approach(pos, vel, speed, delta, moving, r, dt, eps, pairs[:m], dist[:m],
                           static)
-    return _substeps_for(a, fastest, dt, r, max_overlap, minimum), a, fastest
+    return _closing_rule(a, fastest, dt, r, max_overlap, minimum), a, fastest
 
 
 @_jit
@@ -327,7 +314,7 @@ def _closing_grid(pos, vel, idx, command, static, r, dt, kept, max_overlap, mini
                     m += 1
     a = _fastest_approach(pos, vel, speed, delta, moving, r, dt, eps, pairs[:m], dist[:m],
                           static)
-    return _substeps_for(a, fastest, dt, r, max_overlap, minimum), a, fastest
+    return _closing_rule(a, fastest, dt, r, max_overlap, minimum), a, fastest
 
 
 @_jit

@@ -33,15 +33,14 @@ robot has no force limit; its top speed is the only motor property it has).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from ..spec.scenario import MAX_SUBSTEPS, Robots
+from ..spec.scenario import Robots
 from .controller import clip_speed
 from .jit import kernel
+from .substeps import detection_rule
 from .world import World, batch_buffer
 
 
@@ -145,12 +144,10 @@ class KinematicWorld(World):
     def detection_substeps(self) -> int:
         """Substeps this step needs so that no robot moves more than half a radius
         in one: ``max(1, ceil(2 v dt / r))``, v the fastest applied speed; 1 with
-        ``physics.detection: step`` (the Pygame loop: move, then test overlaps)."""
-        if self.once:
-            return 1
-        fastest = max(_fastest(self._applied), self.obstacle_speed())
-        needed = math.ceil(2.0 * fastest * self.dt / self.radius - 1e-12)
-        return min(max(1, needed), MAX_SUBSTEPS)
+        ``physics.detection: step`` (the Pygame loop: move, then test overlaps);
+        :func:`swarmphys.core.substeps.detection_rule`."""
+        fastest = 0.0 if self.once else max(_fastest(self._applied), self.obstacle_speed())
+        return detection_rule(fastest, self.dt, self.radius, self.once)
 
     def step(self, dt: float, substeps: int) -> None:
         """Move every robot by velocity × ``self.dt`` in ``substeps`` equal parts,

@@ -33,6 +33,7 @@ from .metrics import Metrics
 from .observers import PhaseTimer, WallTimer
 from .small import SmallStep
 from .status import ACTIVE, NON_FINITE, TERMINATED, TRUNCATED, Status
+from .substeps import speed_bound, speed_rule
 from .trajectory import TrajectoryRecorder
 from .world import World, build_world
 
@@ -84,21 +85,6 @@ class _Now(NamedTuple):
     def rows(self, a: np.ndarray) -> np.ndarray:
         """``a``'s rows of the scanning robots (``a`` itself when everyone scans)."""
         return a if self.everyone else a[self.robots]
-
-
-@kernel
-def _speed_bound(velocities, command):
-    """Fastest speed any body has or is commanded this step, m/s.
-
-    The actuator only brings a robot toward its command, so within the step
-    no robot outruns the larger of the two, and contacts only exchange it.
-    """
-    fastest = 0.0
-    for i in range(velocities.shape[0]):
-        fastest = max(fastest, np.hypot(velocities[i, 0], velocities[i, 1]))
-    for i in range(command.shape[0]):
-        fastest = max(fastest, np.hypot(command[i, 0], command[i, 1]))
-    return fastest
 
 
 class Simulation:
@@ -752,10 +738,10 @@ class Simulation:
         if not self.world.rigid:
             self.substeps = self.world.detection_substeps()
         elif self.closing is None:
-            fastest = _speed_bound(now.velocities, command)
+            fastest = speed_bound(now.velocities, command)
             if self.world.movers or self.world.pushed:
                 fastest = max(fastest, self.world.obstacle_speed())
-            self.substeps = self.scenario.substeps(fastest)
+            self.substeps = speed_rule(self.scenario, fastest)
         else:
             self.substeps = self.closing.substeps(now.positions, now.velocities, now.robots,
                                                   command)

@@ -32,6 +32,8 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from ..core.substeps import MAX_SUBSTEPS, speed_rule
+
 # --- bounds (docs/reference/scenario-format.md, "Bounds") -------------------------------
 # Each keeps the physics and the controller finite; none is near a real swarm.
 
@@ -53,8 +55,6 @@ DT_MIN = 1e-6
 """Shortest control period, s: pymunk divides overlaps by the substep (≥ dt / 1000)."""
 STEP_REACH = 1e3
 """A robot at ``max_speed`` moves at most this many arena sides in one step."""
-MAX_SUBSTEPS = 1000
-"""Upper limit of substeps per step, whatever the speeds."""
 COLLISION_SLOP_FRACTION = 0.01
 """Allowed contact penetration, as a fraction of the robot radius (pymunk's slop);
 ``physics.max_overlap`` below it would ask for more than the solver resolves."""
@@ -133,7 +133,7 @@ class Spec(BaseModel):
 
 
 class Physics(Spec):
-    substeps: Annotated[Int, Field(ge=1, le=1000)] = 4
+    substeps: Annotated[Int, Field(ge=1, le=MAX_SUBSTEPS)] = 4
     """Minimum physics substeps per control step; raised automatically so two
     robots at the step's top speed close by at most ``max_overlap`` radii per substep."""
     max_overlap: Annotated[Float, Field(ge=COLLISION_SLOP_FRACTION, le=1)] = 0.1
@@ -1181,10 +1181,7 @@ class Scenario(Spec):
         that below ``physics.max_overlap`` radii per substep,
         ``ceil(2 v dt / (max_overlap r))``, which also keeps a body from moving
         more than half a radius (no tunnelling, SPEC §1.5) even when contacts
-        double its speed.
+        double its speed (:func:`swarmphys.core.substeps.speed_rule`, with every
+        other substep rule).
         """
-        v = max(g.max_speed for g in self.groups) if speed is None else speed
-        r = min(g.radius for g in self.groups)
-        x = 2.0 * v * self.dt / (self.physics.max_overlap * r) - 1e-12
-        needed = math.ceil(x) if x < MAX_SUBSTEPS else MAX_SUBSTEPS  # also for inf, NaN
-        return min(max(self.physics.substeps, needed), MAX_SUBSTEPS)
+        return speed_rule(self, speed)

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from scenario_helpers import explicit, scenario, simulation
 
 from swarmphys import Simulation
-from swarmphys.core.closing import ClosingRule, substeps_for
+from swarmphys.core.closing import ClosingRule
 from swarmphys.spec.behaviors import BehaviorParams, register_behavior, unregister_behavior
 
 R = 0.1
@@ -74,16 +74,6 @@ def bound_of(sim, positions, velocities, command):
 
 
 # --- the bound by hand --------------------------------------------------------------
-
-
-def test_substeps_for_is_the_documented_formula():
-    # ceil(A dt / (max_overlap r)), at least the minimum and SPEC §1.5's 2 V dt / r
-    assert substeps_for(2.0, 1.0, 0.1, 0.1, 0.1, 4) == 20      # the speed rule's head-on
-    assert substeps_for(0.7, 1.0, 0.1, 0.1, 0.1, 4) == 7
-    assert substeps_for(0.0, 1.0, 0.1, 0.1, 0.1, 1) == 2       # r/2 per substep at 1 m/s
-    assert substeps_for(0.0, 20.0, 0.1, 0.1, 0.1, 4) == 40
-    assert substeps_for(0.0, 0.0, 0.1, 0.1, 0.1, 4) == 4
-    assert substeps_for(1e9, 1.0, 0.1, 0.1, 0.1, 4) == 1000    # MAX_SUBSTEPS
 
 
 @pytest.mark.slow

@@ -22,7 +22,7 @@ from swarmphys import Simulation, load_scenario
 from swarmphys.cli import COMPILING, main
 from swarmphys.core import jit
 from swarmphys.core.metrics import _speeds
-from swarmphys.core.simulation import _speed_bound
+from swarmphys.core.substeps import speed_bound
 from swarmphys.output.report import build_report
 from swarmphys.spec.catalog import builtin_path
 
@@ -154,7 +154,7 @@ def test_hypot_is_libms_in_both_forms():
     assert compiled.tobytes() == python.tobytes()
     cpython = np.array([math.hypot(x, y) for x, y in v[:50_000].tolist()])
     assert np.count_nonzero(cpython != compiled[:50_000]) > 50   # so the choice matters
-    assert _speed_bound(v, v[::-1].copy()) == _speed_bound.py_func(v, v[::-1].copy())
+    assert speed_bound(v, v[::-1].copy()) == speed_bound.py_func(v, v[::-1].copy())
 
 
 def test_interpret_swaps_every_module_and_back():
