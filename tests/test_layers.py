@@ -217,8 +217,6 @@ KNOWN_CYCLES = {
     # scenario.py validates a `behaviors` section against the registry (a lazy import),
     # and the registry's parameter models use the scenario's limits
     frozenset({"swarmphys.spec.behaviors", "swarmphys.spec.scenario"}),
-    # build_world (world.py, lazily) makes the kinematic world that contacts.py subclasses
-    frozenset({"swarmphys.core.contacts", "swarmphys.core.world"}),
     # new with the compiled path (issue 22): whole_run falls back to Simulation (lazily);
     # since the top-level names are imported on first use (issue 24), the package and
     # output's report are no longer part of it
@@ -227,8 +225,8 @@ KNOWN_CYCLES = {
     frozenset({"swarmphys.experiments.reproduce.fit", "swarmphys.experiments.reproduce.scoring"}),
 }
 """The import cycles allowed today, each through an import inside a function: issue 25
-item 3 removes them by cutting ``spec/scenario.py``, ``core/world.py`` and the new ones along
-their jobs. Fixing one means removing it here (the test below fails on a stale entry)."""
+item 3 removes them by cutting ``spec/scenario.py`` and the new ones along their jobs
+(``core/world.py`` ↔ ``core/contacts.py`` went when the World class moved to ``core/bodies.py``). Fixing one means removing it here (the test below fails on a stale entry)."""
 
 
 def import_graph(package: Path) -> dict[str, set[str]]:

@@ -80,9 +80,9 @@ import numpy as np
 import pymunk
 
 from ..sensing.raycast import _sort_into_cells, poly_normals
+from .bodies import World
 from .jit import kernel
 from .substeps import _closing_rule
-from .world import World
 
 MARGIN = 1e-9
 """Relative margin of the reach tests (× (1 + largest |coordinate|), m), as the lidar's

@@ -38,10 +38,10 @@ import pymunk
 import pymunk.batch as pb
 
 from ..spec.scenario import Robots
+from .bodies import World, batch_buffer
 from .controller import clip_speed
 from .jit import kernel
 from .substeps import detection_rule
-from .world import World, batch_buffer
 
 
 def free_bodies(rb: Robots, pos: np.ndarray) -> tuple[list, list, list]:

@@ -25,9 +25,9 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 import pymunk
 
+from .bodies import OBSTACLE, ROBOT, WALL, Entity, World
 from .faults import fault_row
 from .groups import Groups
-from .world import OBSTACLE, ROBOT, WALL, Entity, World
 
 CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
 _CATEGORY = {ROBOT: "robot_robot", OBSTACLE: "robot_obstacle", WALL: "robot_wall"}

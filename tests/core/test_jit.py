@@ -315,7 +315,7 @@ def test_numba_disable_jit_runs_as_python_and_gives_the_compiled_bits(tmp_path):
 
 BOUNDSCHECKED = """
 import numpy as np
-from swarmphys.core.world import _gather
+from swarmphys.core.bodies import _gather
 from swarmphys.sensing import raycast
 from swarmphys.tools import warmup
 
