@@ -273,9 +273,9 @@ CROWD = dict(
 )
 
 
-def interleaved_world(sc) -> World:
+def interleaved_world(sc, **extra) -> World:
     """The plain construction: robot after robot, body, shape, control body and joint
-    created and added together."""
+    created and added together (``extra``: more arguments of the constructor)."""
     space = static_space(sc)  # the border, then the obstacles, as build_world adds them
     space.gravity = (0.0, 0.0)
     space.damping = sc.physics.damping
@@ -304,7 +304,7 @@ def interleaved_world(sc) -> World:
         controls.append(control)
         joints.append(joint)
     return World(space=space, robots=rb, bodies=bodies, shapes=shapes,
-                 controls=controls, joints=joints, entity_of={})
+                 controls=controls, joints=joints, entity_of={}, **extra)
 
 
 def touching(world) -> set:
@@ -335,6 +335,25 @@ def test_world_steps_bit_for_bit_like_the_interleaved_construction():
         np.testing.assert_array_equal(fast.positions(), plain.positions())
         np.testing.assert_array_equal(fast.velocities(), plain.velocities())
     assert contacts > 49   # the crowd was packed: the solver order mattered
+
+
+def test_a_world_is_whole_when_constructed():
+    """What build_world gives a world (its arena, control period, obstacles) goes through
+    the constructor: a world made by hand with an arena refuses a point outside it, one
+    made without takes any finite point."""
+    from swarmphys.errors import ArgumentError
+
+    sc = scenario(**CROWD)
+    w = build_world(sc, generator(sc.seed, "formation"))
+    assert (w.arena, w.control_dt, w.placed, w.movers, w.pushed) == \
+        (tuple(sc.arena.size), sc.dt, {}, [], [])
+    bare = interleaved_world(sc)
+    assert (bare.arena, bare.control_dt) == (None, 0.0)
+    bare.teleport(0, (50.0, 50.0))
+    walled = interleaved_world(sc, arena=(3.0, 3.0), control_dt=0.1, placed={2: []})
+    assert (walled.control_dt, walled.placed) == (0.1, {2: []})
+    with pytest.raises(ArgumentError, match=r"\(50, 50\): .* inside the 3 × 3 m arena"):
+        walled.teleport(0, (50.0, 50.0))
 
 
 def test_robots_join_the_space_in_id_order():
