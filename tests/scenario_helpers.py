@@ -51,3 +51,22 @@ def explicit(*positions: tuple[float, float], **robots: Any) -> dict:
     return {"count": len(positions),
             "formation": {"type": "explicit", "positions": [list(p) for p in positions]},
             **robots}
+
+
+def small_yaml(max_steps: int, obstacle: float | None = None,
+               weights: tuple[float, float] | None = (1.0, 0.5)) -> str:
+    """The command-line tests' small scenario, as the YAML text a user writes: 3 robots in
+    a line in a walled 3 × 2 m arena, seed 3, the target at (2.5, 1.0); with ``obstacle``
+    a circle of that radius, m, at (1.5, 1.0); ``weights`` (avoid_collision,
+    move_to_goal), None for the defaults. Text, not data: tests edit it
+    (``.replace("max_steps: 25", ...)``) and name its lines (``small.yaml:14:``)."""
+    lines = ["name: small", "seed: 3", "arena: {size: [3.0, 2.0], walls: true}", "robots:",
+             "  count: 3", "  formation: {type: line, start: [0.5, 0.6], end: [0.5, 1.4]}"]
+    if obstacle is not None:
+        lines += ["obstacles:", f"  - {{type: circle, center: [1.5, 1.0], radius: {obstacle}}}"]
+    lines.append("target: {center: [2.5, 1.0], radius: 0.3}")
+    if weights is not None:
+        lines += ["behaviors:", f"  avoid_collision: {{weight: {weights[0]}, gain: 0.05}}",
+                  f"  move_to_goal: {{weight: {weights[1]}}}"]
+    lines.append(f"max_steps: {max_steps}")
+    return "\n".join(lines) + "\n"

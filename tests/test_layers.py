@@ -226,7 +226,9 @@ KNOWN_CYCLES = {
 }
 """The import cycles allowed today, each through an import inside a function: issue 25
 item 3 removes them by cutting ``spec/scenario.py`` and the new ones along their jobs
-(``core/world.py`` ↔ ``core/contacts.py`` went when the World class moved to ``core/bodies.py``). Fixing one means removing it here (the test below fails on a stale entry)."""
+(``core/world.py`` ↔ ``core/contacts.py`` went when the World class moved to
+``core/bodies.py``). Fixing one means removing it here (the test below fails on a stale
+entry)."""
 
 
 def import_graph(package: Path) -> dict[str, set[str]]:

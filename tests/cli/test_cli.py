@@ -11,27 +11,14 @@ import jsonschema
 import numpy as np
 import pytest
 import yaml
+from scenario_helpers import small_yaml
 
 from swarmphys.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = sorted((ROOT / "scenarios").glob("*.yaml"))
 
-SMALL = """\
-name: small
-seed: 3
-arena: {size: [3.0, 2.0], walls: true}
-robots:
-  count: 3
-  formation: {type: line, start: [0.5, 0.6], end: [0.5, 1.4]}
-obstacles:
-  - {type: circle, center: [1.5, 1.0], radius: 0.2}
-target: {center: [2.5, 1.0], radius: 0.3}
-behaviors:
-  avoid_collision: {weight: 1.0, gain: 0.05}
-  move_to_goal: {weight: 0.5}
-max_steps: 80
-"""
+SMALL = small_yaml(80, obstacle=0.2)
 
 
 # --- validate ------------------------------------------------------------------------

@@ -5,22 +5,11 @@ for every option."""
 import json
 
 import pytest
+from scenario_helpers import small_yaml
 
 from swarmphys.cli import COMMANDS, build_parser
 
-SMALL = """\
-name: small
-seed: 3
-arena: {size: [3.0, 2.0], walls: true}
-robots:
-  count: 3
-  formation: {type: line, start: [0.5, 0.6], end: [0.5, 1.4]}
-target: {center: [2.5, 1.0], radius: 0.3}
-behaviors:
-  avoid_collision: {weight: 1.0, gain: 0.05}
-  move_to_goal: {weight: 0.5}
-max_steps: 400
-"""
+SMALL = small_yaml(400)
 
 
 def _subparsers():

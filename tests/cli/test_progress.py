@@ -10,22 +10,11 @@ import sys
 import termios
 
 import pytest
+from scenario_helpers import small_yaml
 
 from swarmphys.cli import progress
 
-SMALL = """\
-name: small
-seed: 3
-arena: {size: [3.0, 2.0], walls: true}
-robots:
-  count: 3
-  formation: {type: line, start: [0.5, 0.6], end: [0.5, 1.4]}
-target: {center: [2.5, 1.0], radius: 0.3}
-behaviors:
-  avoid_collision: {weight: 1.0, gain: 0.05}
-  move_to_goal: {weight: 0.5}
-max_steps: 60
-"""
+SMALL = small_yaml(60)
 
 NO_DELAY = ("import sys, swarmphys.cli.progress as p; p.DELAY = 0; "
             "from swarmphys.cli import main; sys.exit(main(sys.argv[1:]))")

@@ -20,18 +20,11 @@ import pytest
 pytest.importorskip("optuna")
 pytest.importorskip("matplotlib")
 
+from scenario_helpers import small_yaml
+
 from swarmphys.cli import build_parser  # noqa: E402
 
-SMALL = """\
-name: small
-seed: 3
-arena: {size: [3.0, 2.0], walls: true}
-robots:
-  count: 3
-  formation: {type: line, start: [0.5, 0.6], end: [0.5, 1.4]}
-target: {center: [2.5, 1.0], radius: 0.3}
-max_steps: 5
-"""
+SMALL = small_yaml(5, weights=None)
 
 
 def _scenario(path: Path) -> None:

@@ -17,24 +17,11 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from scenario_helpers import small_yaml
 
 from swarmphys.cli import main  # noqa: E402
 
-SMALL = """\
-name: small
-seed: 3
-arena: {size: [3.0, 2.0], walls: true}
-robots:
-  count: 3
-  formation: {type: line, start: [0.5, 0.6], end: [0.5, 1.4]}
-obstacles:
-  - {type: circle, center: [1.5, 1.0], radius: 0.2}
-target: {center: [2.5, 1.0], radius: 0.3}
-behaviors:
-  avoid_collision: {weight: 0.0, gain: 0.05}
-  move_to_goal: {weight: 1.0}
-max_steps: 25
-"""
+SMALL = small_yaml(25, obstacle=0.2, weights=(0.0, 1.0))
 NULL = os.makedev(1, 3)
 FULL = os.makedev(1, 7)
 
