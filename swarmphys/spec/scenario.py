@@ -1171,17 +1171,9 @@ class Scenario(Spec):
 
     def substeps(self, speed: float | None = None) -> int:
         """Physics substeps for a control step in which no body is faster than
-        ``speed`` m/s (default ``max_speed``, the bound for the whole run) (SPEC §1.5);
-        with groups, the fastest group's ``max_speed`` and the smallest radius.
-
-        pymunk moves bodies before it detects contacts, so a contact that
-        begins in a substep stays unresolved until the next one: the overlap
-        two robots show is as large as their relative motion in one substep.
-        Two robots at speed ``v`` head-on close at ``2 v``; the bound keeps
-        that below ``physics.max_overlap`` radii per substep,
-        ``ceil(2 v dt / (max_overlap r))``, which also keeps a body from moving
-        more than half a radius (no tunnelling, SPEC §1.5) even when contacts
-        double its speed (:func:`swarmphys.core.substeps.speed_rule`, with every
-        other substep rule).
+        ``speed`` m/s (default ``max_speed``, the bound for the whole run) (SPEC §1.5):
+        the ``speed`` rule, ``ceil(2 v dt / (max_overlap r))`` at least
+        ``physics.substeps`` (:func:`swarmphys.core.substeps.speed_rule`, where every
+        substep rule is, says why).
         """
         return speed_rule(self, speed)
