@@ -108,7 +108,7 @@ def dark_pixels(path: str) -> tuple[np.ndarray, str]:
         raise MapError(f"the map {path} is a damaged image ({e})") from None
     if w == 0 or h == 0:
         raise MapError(f"the map {path} has no pixels")
-    return _mask(img, path), hashlib.sha256(blob).hexdigest()
+    return wall_mask(img, path), hashlib.sha256(blob).hexdigest()
 
 
 def _too_large(path: str, size: int) -> str:
@@ -124,7 +124,7 @@ MODES = ("1", "L", "LA", "La", "P", "PA", "RGB", "RGBA", "RGBa", "F", *INTEGER_M
 refused, naming the mode, rather than guessed at."""
 
 
-def _mask(img, path: str) -> np.ndarray:
+def wall_mask(img, path: str) -> np.ndarray:
     """Dark, opaque pixels of a Pillow image as an (H, W) bool array. Transparency in
     every form Pillow reports (``Image.has_transparency_data``) is free space: an
     alpha channel (LA, La, PA, RGBA, RGBa) below half, a palette's transparent

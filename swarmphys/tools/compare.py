@@ -87,7 +87,7 @@ def _kind(ob) -> str:
     return f"a {how}{ob.type} obstacle"
 
 
-def _irsim_env(world: dict):
+def irsim_env(world: dict):
     import yaml
 
     with contextlib.redirect_stdout(io.StringIO()):  # its notes on matplotlib's backends
@@ -140,7 +140,7 @@ def side_by_side(sc: Scenario, steps: int, reps: int,
         cpu, commands, final = _swarmphys_block(sc, steps)
         t_sim += cpu if rep else 0.0
         for mode, world in worlds.items():
-            env = _irsim_env(world)
+            env = irsim_env(world)
             t = _irsim_block(env, commands)
             t_irsim[mode] += t if rep else 0.0
             ends[mode] = np.array([r.state[:2, 0] for r in env.robot_list])

@@ -66,7 +66,7 @@ def _installed(name: str) -> bool:
     return all(importlib.util.find_spec(p) is not None for p in OPTIONAL.get(name, ()))
 
 
-def _dispatchers():
+def dispatchers():
     for name in KERNEL_MODULES:
         if _installed(name):
             importlib.import_module(f"swarmphys.{name}")
@@ -78,7 +78,7 @@ def folder() -> Path:
     from ..sensing import raycast
 
     scan = raycast.cast_scan
-    return Path(_dispatchers().get(scan, scan)._cache._cache_path)
+    return Path(dispatchers().get(scan, scan)._cache._cache_path)
 
 
 def _key(kernels) -> str:
@@ -101,7 +101,7 @@ def state() -> str:
     """``warm`` (every kernel cached for this machine), ``failed`` (the last background
     compile failed: compile in the foreground, where an error shows) or ``cold``."""
     try:
-        kernels = _dispatchers()
+        kernels = dispatchers()
         marker = json.loads((folder() / MARKER).read_text())
         if marker.get("key") != _key(kernels):
             return "cold"
@@ -113,7 +113,7 @@ def state() -> str:
 
 
 def _write_marker(failed: str | None = None) -> None:
-    kernels = _dispatchers()
+    kernels = dispatchers()
     data = {"key": _key(kernels), "indexes": _indexes(kernels), "failed": failed}
     path = folder() / MARKER
     tmp = path.with_name(f".{MARKER}.{os.getpid()}")
@@ -155,11 +155,11 @@ def first_run(robots: int, rays: int) -> bool:
                 os.close(fd)
     except OSError:
         return False
-    jit.interpret(True, ready=_ready_test(folder() / MARKER, 50, lambda: state() == "warm"))
+    jit.interpret(True, ready=ready_test(folder() / MARKER, 50, lambda: state() == "warm"))
     return True
 
 
-def _ready_test(marker: Path, every: int, warm: Callable[[], bool]) -> Callable[[], bool]:
+def ready_test(marker: Path, every: int, warm: Callable[[], bool]) -> Callable[[], bool]:
     """Every ``every``-th call: whether the marker changed and ``warm()`` (one stat)."""
     calls, seen = [0], [_mtime(marker)]
 

@@ -344,7 +344,7 @@ raycast.segment_shape_alpha(0.0, 0.0, 1.0, 0.0, 0.5, -1.0, 0.5, 1.0, -1.0, 0.0, 
 vx, vy = np.array([0.4, 0.6, 0.6, 0.4]), np.array([-0.1, -0.1, 0.1, 0.1])
 nx, ny = raycast.poly_normals(vx, vy)
 raycast.poly_shape_alpha(0.0, 0.0, 1.0, 0.0, vx, vy, nx, ny)
-never = sorted(f.__qualname__ for f, d in warmup._dispatchers().items() if not d.signatures)
+never = sorted(f.__qualname__ for f, d in warmup.dispatchers().items() if not d.signatures)
 print("never called:", never)
 try:    # with the checks on, a row past the end is an IndexError, not a read past it
     _gather(np.zeros((3, 4)), np.array([0, 1, 3]), np.zeros((3, 2)))
@@ -394,7 +394,7 @@ def test_a_world_that_grew_behind_the_simulations_back_stops_the_step():
     from swarmphys import SimulationError
 
     sim = Simulation(load_scenario(builtin_path("square9"), ["max_steps=5"]))
-    sim.world._owner = None           # what no public call does
+    sim.world.owned_by(None)          # no longer run by the simulation
     sim.world.add((1.0, 1.0))
     with pytest.raises(SimulationError, match="the world has 10 robots, the simulation 9"):
         sim.step()

@@ -398,6 +398,11 @@ def _clean_square9() -> tuple:
     return sim.steps, sim.positions.tobytes(), sim.end_reason
 
 
+def _groups(sensed) -> tuple:
+    """``Simulation.sensed`` as a tuple of Observations, one a group."""
+    return sensed if isinstance(sensed, tuple) else (sensed,)
+
+
 @pytest.mark.parametrize("field", FIELDS)
 def test_a_behavior_that_writes_into_its_observations_is_stopped_and_changes_nothing(field):
     from swarmphys import Simulation, SimulationError
@@ -418,12 +423,15 @@ def test_a_behavior_that_writes_into_its_observations_is_stopped_and_changes_not
     try:
         sim = Simulation(load_scenario("groups" if field == "goals" else "square9",
                                        overrides))
-        target, angles = sim._target.copy(), sim.lidar.angles.copy()
+        fresh = Simulation(sim.scenario)
+        fresh.begin_step()          # the sensing of step 1, before any behavior ran
+        angles = sim.lidar.angles.copy()
         with pytest.raises(SimulationError, match=rf"behavior '{name}' wrote into its "
                                                   r"observations \(.*read-only"):
             sim.run()
         assert sim.steps == 0
-        assert sim._target.tobytes() == target.tobytes()
+        assert [o.target.tobytes() for o in _groups(sim.sensed)] == \
+            [o.target.tobytes() for o in _groups(fresh.sensed)]
         assert sim.lidar.angles.tobytes() == angles.tobytes()
     finally:
         unregister_behavior(name)

@@ -275,7 +275,7 @@ def test_palette_transparency_as_index_bytes_or_rgba_palette_is_free_space(tmp_p
     im.putdata([0, 1, 2])
     assert im.has_transparency_data and "transparency" not in im.info
     # no file format keeps an RGBA palette as it is (PNG writes it as tRNS bytes)
-    assert maps._mask(im, "m.png").astype(int).tolist() == [[1, 0, 0]]
+    assert maps.wall_mask(im, "m.png").astype(int).tolist() == [[1, 0, 0]]
     im.save(tmp_path / "rgba.png")
     assert _walls(tmp_path / "rgba.png") == [[1, 0, 0]]
 

@@ -74,7 +74,7 @@ def test_a_map_is_refused_too(tmp_path):
 def test_irsim_moves_the_robots_as_swarmphys_does():
     pytest.importorskip("irsim")
     sc = perf9()
-    env = compare._irsim_env(compare.irsim_world(sc, Simulation(sc).world.positions(),
+    env = compare.irsim_env(compare.irsim_world(sc, Simulation(sc).world.positions(),
                                                  "contact"))
     assert len(env.robot_list) == 9
     lidar = env.robot_list[0].lidar

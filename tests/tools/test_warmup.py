@@ -120,7 +120,7 @@ def test_a_running_first_run_asks_only_when_a_new_marker_appears(tmp_path):
     marker, asked = tmp_path / warmup.MARKER, []
     marker.write_text("old")
     os.utime(marker, ns=(1, 1))
-    ready = warmup._ready_test(marker, 5, lambda: asked.append(1) or len(asked) == 2)
+    ready = warmup.ready_test(marker, 5, lambda: asked.append(1) or len(asked) == 2)
     assert [ready() for _ in range(20)] == [False] * 20 and asked == []
     marker.write_text("new")
     assert [ready() for _ in range(5)] == [False] * 5 and asked == [1]    # asked: not yet
