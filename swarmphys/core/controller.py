@@ -4,9 +4,26 @@ paper's two behaviors), clipped to ``max_speed``. The result is each robot's
 
 ``robots.clip`` is a reading of the paper: ``sum`` clips the sum (SPEC §1.4), a
 behavior's name clips only that weighted term (:func:`clipped_term`) and adds the
-others unclipped (docs/reference/model.md, "Readings of the paper")."""
+others unclipped (docs/reference/model.md, "Readings of the paper").
+
+**The controller protocol.** A ``Simulation(controller=...)`` factory gives, per group,
+an object with
+
+- ``command(obs) -> (M, 2)``: target velocities, m/s, one row per robot of ``obs``
+  (a :class:`~swarmphys.spec.behaviors.Observations`). The step checks it finite; a
+  non-finite row stops the run (``SimulationError`` naming the step and the robot);
+- optionally ``finite_command``: the very array ``command`` returns when its maker has
+  already checked it finite (a learning environment's policy, whose actions were
+  checked, clipped and scaled before the step), which the step then does not check
+  again; None (the class default here) otherwise. Any other array is checked.
+
+The name was ``_finite_command`` before; a controller that still sets it is read the
+same way.
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -23,6 +40,10 @@ class Controller:
     (:func:`swarmphys.spec.behaviors.validate_behavior_params`); here they only
     become the behavior's parameter objects.
     """
+
+    finite_command: np.ndarray | None = None
+    """The protocol's hook (module docstring): the built-in controller's commands are
+    always checked."""
 
     def __init__(self, scenario: Scenario) -> None:
         self.terms = []
@@ -78,6 +99,35 @@ def clipped_term(weight: float, v: np.ndarray, max_speed: float) -> np.ndarray:
     term = np.zeros(v.shape)
     _add_weighted(term, weight, np.ascontiguousarray(v, dtype=float))
     return clip_speed(term, max_speed)
+
+
+def checked_command(controller, obs: Observations) -> np.ndarray:
+    """``controller.command(obs)``, checked finite unless it is the array the controller
+    holds as ``finite_command`` (the protocol, module docstring); a
+    :class:`BehaviorOutputError` names the first row that is not."""
+    command = controller.command(obs)
+    finite = getattr(controller, "finite_command", None)
+    if finite is None:
+        finite = getattr(controller, "_finite_command", None)   # the hook's old name
+    if command is finite:
+        return command
+    bad = _first_non_finite_row(command)
+    if bad >= 0:
+        raise non_finite(command, bad)
+    return command
+
+
+def non_finite(command: np.ndarray, row: int) -> BehaviorOutputError:
+    """The failure of a command whose row ``row`` is not finite."""
+    return BehaviorOutputError(f"the controller commanded a non-finite velocity "
+                               f"{tuple(command[row])}", row=row)
+
+
+def run_stopped(step: int, robots: np.ndarray, e: BehaviorOutputError) -> SimulationError:
+    """The error that stops a run at ``step`` for ``e``, a failure of the command of
+    ``robots`` (``e.row`` is a row of them)."""
+    who = "" if e.row is None else f"robot {int(robots[e.row])}: "
+    return SimulationError(f"step {step}: {who}{e}")
 
 
 class BehaviorOutputError(SimulationError):
@@ -138,3 +188,12 @@ def _add_weighted(total, weight, v):
     for i in range(total.shape[0]):
         total[i, 0] += weight * v[i, 0]
         total[i, 1] += weight * v[i, 1]
+
+
+@kernel
+def _first_non_finite_row(v):
+    """First row of the (M, 2) ``v`` that is not finite, else −1."""
+    for i in range(v.shape[0]):
+        if not (math.isfinite(v[i, 0]) and math.isfinite(v[i, 1])):
+            return i
+    return -1

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import NamedTuple
 
 import numpy as np
 
@@ -20,9 +19,8 @@ from ..spec.loading import scenario_from_data
 from ..spec.scenario import Scenario
 from ..spec.seeding import generator
 from . import jit, whole_run
-from . import small as small_step
 from .closing import ClosingRule
-from .controller import BehaviorOutputError, Controller
+from .controller import BehaviorOutputError, Controller, checked_command, run_stopped
 from .end_rules import EndRules
 from .events import CollisionRecorder, EventFeed
 from .faults import FaultInjector
@@ -33,10 +31,12 @@ from .metrics import Metrics
 from .observers import PhaseTimer, WallTimer
 from .small import SmallStep
 from .status import ACTIVE, NON_FINITE, TERMINATED, TRUNCATED, Status
+from .step_paths import PHASES, Scan, StepState
 from .trajectory import TrajectoryRecorder
 from .world import World, build_world
 
-__all__ = ["PHASES", "STEP_PATHS", "Scan", "Simulation", "Status"]
+__all__ = ["PHASES", "STEP_PATHS", "CompiledRun", "GeneralStep", "Scan", "Simulation",
+           "Status", "StepState"]
 
 STEP_PATHS = ("auto", "general", "small", "compiled")
 """The step's paths (``Simulation(step=...)``, ``swarmphys run --step``): ``general``
@@ -45,45 +45,61 @@ the phases one by one; ``small`` the small-swarm step (:mod:`swarmphys.core.smal
 (:mod:`swarmphys.core.whole_run`); ``auto`` the fastest that models the scenario.
 Every path gives the same numbers."""
 
-PHASES = ("faults", "leader", "scan", "behaviors", "actuation", "physics", "events",
-          "arrivals", "metrics", "end")
-"""The phases of a step, in order (observers also hear ``"reset"`` and ``"begin"``)."""
+class GeneralStep:
+    """The general path (:class:`~swarmphys.core.step_paths.StepPath`): the phases one
+    by one, the Simulation's own (its class's table). It models every scenario."""
+
+    name = "general"
+    """Its ``step_path``."""
+
+    @classmethod
+    def refusal(cls, sim) -> str | None:
+        """None: every run is inside its model."""
+        return None
+
+    def __init__(self, sim) -> None:
+        pass
+
+    def phases(self, general: dict) -> tuple[tuple, ...]:
+        """The general phases themselves, in order."""
+        return tuple(general.items())
 
 
-class Scan(NamedTuple):
-    """What the robots that were active at the start of the last step sensed and were
-    told to do."""
+class CompiledRun:
+    """The compiled path: a whole kinematic run in one compiled call
+    (:mod:`swarmphys.core.whole_run`), for [run][swarmphys.Simulation.run] when
+    nothing watches the steps but the timer, the trajectory and event feeds. It steps
+    nothing: a run it hands back (``whole_run.fallbacks``) takes the general step."""
 
-    robots: np.ndarray
-    """(M,) their indices, ascending."""
-    readings: np.ndarray
-    """(M, rays) lidar readings with noise, dropout and lidar faults, m (inf: none)."""
-    command: np.ndarray
-    """(M, 2) target velocities the controller gave them, m/s."""
+    name = "compiled"
+    """Its ``step_path``."""
 
-    def whole(self, field: str, n: int, fill: float) -> np.ndarray:
-        """``field`` for all ``n`` robots, ``fill`` in the rows of those that did not scan."""
-        part = getattr(self, field)
-        if len(self.robots) == n:
-            return part
-        out = np.full((n, part.shape[1]), fill)
-        out[self.robots] = part
-        return out
+    @staticmethod
+    def refusal(sim) -> str | None:
+        """Why ``sim``'s run is outside its model (public: ``--step compiled`` prints
+        it), or None (``whole_run.refusal``)."""
+        return whole_run.refusal(sim)
+
+    @staticmethod
+    def watched(sim) -> bool:
+        """Something watches ``sim``'s steps that the whole run cannot stand in for."""
+        return whole_run.watched(sim)
+
+    @staticmethod
+    def run(sim) -> bool:
+        """Run ``sim``, at step 0, to its end; False when it must take the general step."""
+        return whole_run.run(sim)
 
 
-class _Now(NamedTuple):
-    """The state a step's phases share: robots at the step's start, and the leader."""
+STEPWISE = {"auto": (SmallStep, GeneralStep), "general": (GeneralStep,),
+            "small": (SmallStep,), "compiled": (GeneralStep,)}
+"""For each ``step`` choice, the stepwise paths in order of preference: the first whose
+``refusal`` is None steps the run. A forced choice has one, and a run outside its model
+is a UsageError. ``compiled``'s is the step a whole run hands back to (a compiled
+stepwise path goes first in ``auto``'s and in place of it)."""
 
-    positions: np.ndarray
-    velocities: np.ndarray
-    robots: np.ndarray
-    everyone: bool
-    leader: np.ndarray
-    has_leader: np.ndarray
-
-    def rows(self, a: np.ndarray) -> np.ndarray:
-        """``a``'s rows of the scanning robots (``a`` itself when everyone scans)."""
-        return a if self.everyone else a[self.robots]
+PATHS = {"general": GeneralStep, "small": SmallStep, "compiled": CompiledRun}
+"""Every path by its ``step_path`` (:meth:`Simulation.refusal`)."""
 
 
 @kernel
@@ -201,11 +217,11 @@ class Simulation:
             rules; default `EndRules.of` (`swarmphys.core.end_rules`).
         controller: a function of the scenario giving the controller, whose
             `command(obs)` turns the behaviors' observations into (M, 2) target
-            velocities; default `Controller` (the weighted behaviors, eq. 1/4). A
-            learning environment gives one that returns its policy's actions; its
-            attribute `_finite_command` is the array of them it already checked finite
-            (a private name, so no other controller sets it by chance),
-            which the step then does not check again (every other command is).
+            velocities; default `Controller` (the weighted behaviors, eq. 1/4). The
+            protocol (`swarmphys.core.controller`): a controller may hold, as
+            `finite_command`, the very array it returns when its maker already checked
+            it finite (a learning environment's policy), which the step then does not
+            check again; every other command is.
         timer: the observer behind `wall_time`: a `WallTimer` by default, or a
             `PhaseTimer` that also times each group of phases
             (`swarmphys.core.observers`).
@@ -216,9 +232,12 @@ class Simulation:
             watches its steps, and otherwise steps the small-swarm step where
             `swarmphys.core.small.refusal` allows it, else the general one.
             `"general"`, `"small"` and `"compiled"` force a path; a scenario outside
-            its model raises a `UsageError` naming the reason, and `"compiled"`
-            runs whole runs only (`run()`; `step()` raises). The numbers are the
-            same on every path; `step_path` says which one ran.
+            its model raises a `UsageError` naming the reason
+            ([refusal][swarmphys.Simulation.refusal] gives it without raising), and
+            `"compiled"` runs whole runs only (`run()`; `step()` raises). The numbers
+            are the same on every path; `step_path` says which one ran. Each path is a
+            strategy object (`swarmphys.core.step_paths`: `GeneralStep`, `SmallStep`,
+            `CompiledRun`) that declares the model it covers.
 
     Attributes:
         scenario (Scenario): the scenario being run.
@@ -233,6 +252,10 @@ class Simulation:
         crashes (list[dict]): `{"step", "robot"}` of each crash, in order.
         faults_applied (list[dict]): each fault that fired: step, robot, kind and position.
         max_substeps (int): the most physics substeps a step has used.
+        state (StepState): what the phases of the current step hand each other
+            (`swarmphys.core.step_paths`): the robots at its start, their leader,
+            what they sensed.
+        path (GeneralStep | SmallStep): the strategy that steps the run.
         small (SmallStep | None): the small-swarm step this run takes
             (:mod:`swarmphys.core.small`: up to 64 robots and only what it models, the
             same numbers in fewer compiled calls), or None: the general step.
@@ -339,52 +362,56 @@ class Simulation:
                               np.zeros((n, 2)))
         self.end_rules = self._end_rules_of(sc, pos)
         self._target = np.asarray(sc.target.center, dtype=float)
-        self._now: _Now | None = None
-        self._sensed: Observations | tuple[Observations, ...] | None = None
-        self._group_rows: list[slice] = []
-        self._active: np.ndarray | None = None
-        self.small = self._choose_path()
+        self.state = StepState()
+        """What the phases of the current step hand each other
+        (:class:`~swarmphys.core.step_paths.StepState`)."""
+        self.path = self._choose_path()
+        """The stepwise path's strategy (:data:`STEPWISE`): a ``GeneralStep`` or a
+        ``SmallStep`` (:mod:`swarmphys.core.step_paths`)."""
+        self.small = self.path if isinstance(self.path, SmallStep) else None
         """The small-swarm step (:mod:`swarmphys.core.small`) when this run takes it,
         else None: the same numbers in fewer compiled calls."""
-        phases = tuple(self._general.items())
-        if self.small is not None:
-            phases = self.small.phases(self._general)
+        phases = self.path.phases(self._general)
         self._sense_phases, self._act_phases = phases[:2], phases[2:]
 
-    def _choose_path(self) -> SmallStep | None:
-        """The small-swarm step when the stepwise path is it; sets ``step_path``, and
-        refuses a forced path whose model the scenario is outside of (UsageError)."""
+    def _choose_path(self):
+        """The stepwise path's strategy; sets ``step_path``, and refuses a forced path
+        whose model the scenario is outside of (UsageError)."""
         choice = self._step_choice
         self._fell_back = False
-        self._whole_refusal = whole_run.refusal(self)
-        if choice == "compiled":
-            if self._whole_refusal is not None:
-                raise UsageError(f"step 'compiled' does not model this run: "
-                                 f"{self._whole_refusal}")
-            self.step_path = "compiled"
-            return None
-        if choice == "general":
-            self.step_path = "general"
-            return None
-        why = small_step.refusal(self)
-        if choice == "small" and why is not None:
-            raise UsageError(f"step 'small' does not model this run: {why}")
-        step = SmallStep(self, now=_Now, scan=Scan) if why is None else None
-        self.step_path = "general" if step is None else "small"
-        return step
+        self._whole_refusal = CompiledRun.refusal(self)
+        if choice == "compiled" and self._whole_refusal is not None:
+            raise UsageError(f"step 'compiled' does not model this run: "
+                             f"{self._whole_refusal}")
+        for path in STEPWISE[choice]:
+            why = path.refusal(self)
+            if why is None:
+                self.step_path = "compiled" if choice == "compiled" else path.name
+                return path(self)
+        raise UsageError(f"step {choice!r} does not model this run: {why}")
+
+    def refusal(self, path: str) -> str | None:
+        """Why the path ``path`` (``"general"``, ``"small"`` or ``"compiled"``) does not
+        model this run, or None when it does: the reason a run takes another path.
+        ``Simulation(step=path)`` raises a UsageError with it."""
+        if path not in PATHS:
+            raise UsageError(f"path {path!r}: expected one of {', '.join(PATHS)}")
+        if path == "compiled":
+            return self._whole_refusal
+        return PATHS[path].refusal(self)
 
     def _whole_run(self) -> bool:
         """Run to the end in one compiled call when this run takes the compiled path
         (``step``); True when it did."""
         if self._step_choice not in ("auto", "compiled") or self._whole_refusal is not None \
-                or self.steps or self.done or self._sensed is not None:
+                or self.steps or self.done or self.state.sensed is not None:
             return False
-        if whole_run.watched(self):
+        if CompiledRun.watched(self):
             if self._step_choice == "compiled":
                 raise UsageError("step 'compiled' runs whole runs: an observer watches "
                                  "the steps")
             return False
-        if whole_run.run(self):
+        if CompiledRun.run(self):
             return True
         self._fell_back = True   # the general step raises what the kernel stopped at
         self.step_path = "general"
@@ -507,7 +534,7 @@ class Simulation:
         """
         if self.done:
             return False
-        if self._sensed is not None:
+        if self.state.sensed is not None:
             return True
         if self.world.count != len(self.status):   # the kernels' arrays are sized by it
             raise SimulationError(f"the world has {self.world.count} robots, the simulation "
@@ -536,14 +563,15 @@ class Simulation:
         """What the behaviors see in the step begun by
         [begin_step][swarmphys.Simulation.begin_step] (None when no step is begun); a
         scenario of several groups gives one Observations per group, in group order."""
-        return self._sensed
+        return self.state.sensed
 
     @property
     def sensed_robots(self) -> np.ndarray | None:
         """(M,) ascending indices of the robots the step begun by
         [begin_step][swarmphys.Simulation.begin_step] senses and commands (the robots
         active at its start; of all groups); None when no step is begun."""
-        return None if self._sensed is None else self._now.robots
+        state = self.state
+        return None if state.sensed is None else state.robots
 
     def step(self) -> bool:
         """Run one step, the phases in the class's table (the rest of it, after
@@ -561,7 +589,7 @@ class Simulation:
             run()
             for hook in hooks[phase]:
                 hook(self, phase)
-        self._sensed = None
+        self.state.sensed = None
         if not self.keep_events:
             self.collisions.events.clear()
         return not self.done
@@ -615,30 +643,15 @@ class Simulation:
 
     def _checked_command(self, obs: Observations, idx: np.ndarray,
                          controller: Controller | None = None) -> np.ndarray:
-        """The controller's command; a non-finite one stops the run (SimulationError)
-        before it reaches the physics, naming the robot and the step. Not checked
-        again when it is the very array the controller holds as ``_finite_command``: its
-        caller already checked it (a learning environment's policy, whose actions
-        were checked, clipped and scaled before the step)."""
-        controller = controller or self.controller
+        """The controller's command (``controller.checked_command``: checked finite
+        unless it is the controller's ``finite_command``); a command that is not
+        stops the run (SimulationError) before it reaches the physics, naming the robot
+        and the step."""
         try:
-            command = controller.command(obs)
+            return checked_command(controller or self.controller, obs)
         except BehaviorOutputError as e:
             self.end_reason = NON_FINITE
-            who = "" if e.row is None else f"robot {int(idx[e.row])}: "
-            raise SimulationError(f"step {self.steps + 1}: {who}{e}") from None
-        if command is getattr(controller, "_finite_command", None):
-            return command
-        bad = _first_non_finite_row(command)
-        if bad >= 0:
-            self._refuse_command(command, bad, idx)
-        return command
-
-    def _refuse_command(self, command: np.ndarray, bad: int, idx: np.ndarray) -> None:
-        """Stop the run: row ``bad`` of the command (robot ``idx[bad]``) is not finite."""
-        self.end_reason = NON_FINITE
-        raise SimulationError(f"step {self.steps + 1}: robot {int(idx[bad])}: the controller "
-                              f"commanded a non-finite velocity {tuple(command[bad])}")
+            raise run_stopped(self.steps + 1, idx, e) from None
 
     def _check_finite(self) -> None:
         """Stop the run when the physics made a robot's state non-finite; the step is
@@ -693,7 +706,8 @@ class Simulation:
         else:  # leader.over: the mean is over other robots than the active ones
             leader, has, self.leader_position = self.leader.estimate_all(
                 *self.leader.members(pos, self.status, self.arrival_step, world.in_world))
-        now = self._now = _Now(pos, vel, idx, len(idx) == len(pos), leader, has)
+        now = self.state
+        now.begin(pos, vel, idx, leader, has)
         truth = self.leader_position
         if self.leader.per_group and not self.leader.everyone_hears_everyone:
             truth = self.leader.group_truth(pos, active)[idx]
@@ -701,18 +715,18 @@ class Simulation:
                                           exact=self.leader.everyone_hears_everyone)
 
     def _scan(self) -> None:
-        now = self._now
+        now = self.state
         if len(self.groups) == 1 and self.goals.waypoints[0] is None:
             headings = self.lidar_headings(now.robots)
             readings = self.sense(now.robots, now.rows(now.positions), headings)
-            self._sensed = Observations(
+            now.sensed = Observations(
                 positions=now.rows(now.positions), velocities=now.rows(now.velocities),
                 readings=readings, ray_angles=self.lidar.angles, leader=now.rows(now.leader),
                 has_leader=now.rows(now.has_leader), target=self._target,
                 ref_distance=now.rows(self.ref_distance), headings=headings,
                 lidar_range=self.lidar.spec.range)
             return
-        sensed, self._group_rows = [], []
+        sensed, now.group_rows = [], []
         for k in range(len(self.groups)):
             rows = self.groups.rows(k, now.robots)
             idx = now.robots[rows]
@@ -725,18 +739,19 @@ class Simulation:
                 ref_distance=self.ref_distance[idx], headings=headings,
                 lidar_range=self.lidars[k].spec.range,
                 goals=None if self.goals.waypoints[k] is None else self.goals.current[idx]))
-            self._group_rows.append(rows)
-        self._sensed = sensed[0] if len(sensed) == 1 else tuple(sensed)
+            now.group_rows.append(rows)
+        now.sensed = sensed[0] if len(sensed) == 1 else tuple(sensed)
 
     def _behaviors(self) -> None:
-        obs, robots = self._sensed, self._now.robots
-        if not self._group_rows:
+        state = self.state
+        obs, robots = state.sensed, state.robots
+        if not state.group_rows:
             self.last_scan = Scan(robots, obs.readings, self._checked_command(obs, robots))
             return
         parts = (obs,) if isinstance(obs, Observations) else obs
         readings = np.full((len(robots), self.scenario.max_rays), np.inf)
         command = np.zeros((len(robots), 2))
-        for k, (rows, part) in enumerate(zip(self._group_rows, parts)):
+        for k, (rows, part) in enumerate(zip(state.group_rows, parts)):
             readings[rows, :part.readings.shape[1]] = part.readings
             command[rows] = self._checked_command(part, robots[rows], self.controllers[k])
         self.last_scan = Scan(robots, readings, command)
@@ -748,7 +763,7 @@ class Simulation:
     def _physics(self) -> None:
         self.steps += 1
         self.collisions.step = self.steps
-        now, command = self._now, self.last_scan.command
+        now, command = self.state, self.last_scan.command
         if not self.world.rigid:
             self.substeps = self.world.detection_substeps()
         elif self.closing is None:
@@ -801,14 +816,14 @@ class Simulation:
     def _measure(self) -> None:
         world = self.world
         self.positions = world.positions()
-        self._active = self.status == ACTIVE
-        self.metrics.update(self.positions, world.in_world, world.velocities(), self._active)
+        active = self.state.active = self.status == ACTIVE
+        self.metrics.update(self.positions, world.in_world, world.velocities(), active)
 
     def _end(self, active: np.ndarray | None = None, at_start: bool = False) -> bool:
         """Let the end rules decide (``active``: after the metrics, the robots they
         counted); True once the run has ended."""
         if active is None:
-            active = self._active
+            active = self.state.active
         reason = self.end_rules.decide(self, active, at_start=at_start)
         if reason is not None:
             self.end_reason = reason
@@ -821,15 +836,6 @@ def _first_non_finite(pos, vel, rows):
     for i in range(pos.shape[0]):
         if rows[i] and not (math.isfinite(pos[i, 0]) and math.isfinite(pos[i, 1])
                             and math.isfinite(vel[i, 0]) and math.isfinite(vel[i, 1])):
-            return i
-    return -1
-
-
-@kernel
-def _first_non_finite_row(v):
-    """First row of the (M, 2) ``v`` that is not finite, else −1."""
-    for i in range(v.shape[0]):
-        if not (math.isfinite(v[i, 0]) and math.isfinite(v[i, 1])):
             return i
     return -1
 

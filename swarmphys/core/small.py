@@ -46,10 +46,11 @@ import numpy as np
 from ..sensing.lidar import CastLidar
 from ..spec import behaviors as bh
 from ..spec import scenario as spec
-from .controller import Controller
+from .controller import Controller, non_finite, run_stopped
 from .end_rules import AllArrived, EndRules, MaxSteps, NoneActive, Stall
 from .jit import kernel
-from .status import ACTIVE, ALL_ARRIVED, ALL_DONE, MAX_STEPS, STALL
+from .status import ACTIVE, ALL_ARRIVED, ALL_DONE, MAX_STEPS, NON_FINITE, STALL
+from .step_paths import Model, Scan
 from .world import World
 
 SMALL_UP_TO = 64
@@ -66,7 +67,7 @@ _TERMS = {"avoid_collision": (_AVOID, bh.avoid_collision),
 _REASONS = (None, ALL_DONE, ALL_ARRIVED, MAX_STEPS, STALL)
 """End codes of :func:`_book` → end reasons, in the order :meth:`EndRules.of` checks them."""
 
-_KNOWN = {
+MODEL = Model({
     spec.Scenario: {"name", "description", "seed", "dt", "max_steps", "physics", "arena",
                     "robots", "obstacles", "target", "leader", "behaviors", "collisions",
                     "stall", "communication", "faults", "learning"},
@@ -84,18 +85,16 @@ _KNOWN = {
     spec.VirtualLeader: {"type"},
     spec.Communication: {"range", "loss"},
     spec.Stall: {"steps", "distance"},
-}
-"""Every block of a scenario this module models, with the keys it knows. A block of
-another type, or a key it does not know set away from its default (a feature added
-since), sends the run to the general step. Formations, collisions and the learning
-block are not looked into: they change the start, the events or an environment,
-never the arithmetic here."""
-
-_OPAQUE = {"formation", "collisions", "learning", "behaviors", "faults"}
+}, opaque={"formation", "collisions", "learning", "behaviors", "faults"})
+"""The scenario the small-swarm step models (:class:`~swarmphys.core.step_paths.Model`):
+every block with the keys it knows. Formations, collisions and the learning block are
+not looked into: they change the start, the events or an environment, never the
+arithmetic here; the behaviors, faults and the rest are checked by :func:`refusal`."""
 
 
-def refusal(sim) -> str | None:
-    """Why ``sim`` cannot take the small-swarm step, or None when it can."""
+def refusal(sim, model: Model = MODEL) -> str | None:
+    """Why ``sim`` cannot take the small-swarm step, or None when it can (``model``: the
+    scenario blocks and keys it models)."""
     sc, world = sim.scenario, sim.world
     if sc.grouped:
         return "robots as a list of groups"
@@ -116,7 +115,7 @@ def refusal(sim) -> str | None:
     if type(sim.end_rules) is not EndRules or [type(r) for r in sim.end_rules.rules] not in (
             [NoneActive, AllArrived, MaxSteps], [NoneActive, AllArrived, MaxSteps, Stall]):
         return "end rules other than the scenario's"
-    return _unknown(sc, "")
+    return model.outside(sc)
 
 
 def controller_refusal(sim) -> str | None:
@@ -131,36 +130,22 @@ def controller_refusal(sim) -> str | None:
     return None
 
 
-def _unknown(block, where: str, extra: dict | None = None) -> str | None:
-    """The first part of ``block`` that :data:`_KNOWN` (and ``extra``, more keys per
-    block type, for a path that models more) does not model, or None."""
-    known = _KNOWN.get(type(block))
-    if known is not None and extra:
-        known = known | extra.get(type(block), set())
-    if known is None:
-        return f"{where or 'the scenario'}: a {type(block).__name__}"
-    for key, field in type(block).model_fields.items():
-        value = getattr(block, key)
-        at = f"{where}.{key}" if where else key
-        if key not in known:
-            if value != field.get_default(call_default_factory=True):
-                return f"{at} (not modelled here)"
-        elif key not in _OPAQUE:
-            parts = ((f"{at}.{i}", p) for i, p in enumerate(value)) \
-                if isinstance(value, list) else [(at, value)]
-            for at_part, part in parts:
-                if isinstance(part, spec.Spec):
-                    why = _unknown(part, at_part, extra)
-                    if why is not None:
-                        return why
-    return None
-
-
 class SmallStep:
-    """The phases of :class:`swarmphys.core.simulation.Simulation` that the small-swarm
-    step runs its own way (module docstring), for one run."""
+    """The small path (:class:`~swarmphys.core.step_paths.StepPath`): the phases of
+    :class:`swarmphys.core.simulation.Simulation` that the small-swarm step runs its
+    own way (module docstring), for one run."""
 
-    def __init__(self, sim, now: type, scan: type) -> None:
+    name = "small"
+    """Its ``step_path``."""
+    model = MODEL
+    """The scenario blocks and keys it models (:func:`refusal` checks the rest)."""
+
+    @classmethod
+    def refusal(cls, sim) -> str | None:
+        """Why ``sim``'s run is outside this path's model (:func:`refusal`), or None."""
+        return refusal(sim, cls.model)
+
+    def __init__(self, sim) -> None:
         self.sim = sim
         sc = sim.scenario
         self.target = np.asarray(sc.target.center, dtype=float)
@@ -202,15 +187,7 @@ class SmallStep:
         self.stall = stall[0] if stall else None
         self.max_steps = sc.max_steps
         self._no_ring = np.empty((1, sim.world.count, 2))
-        self._now, self._scan = now, scan
-        self._idx: np.ndarray | None = None
         self._reason: str | None = None
-
-    @classmethod
-    def of(cls, sim, now: type, scan: type) -> SmallStep | None:
-        """The small-swarm step of ``sim``, or None when :func:`refusal` finds a reason
-        (``now``, ``scan``: the simulation's record types of a step's state and scan)."""
-        return cls(sim, now, scan) if refusal(sim) is None else None
 
     def phases(self, general: dict) -> tuple[tuple, ...]:
         """The simulation's phases, (name, function) in order, with this step's in place
@@ -234,21 +211,22 @@ class SmallStep:
             point = None
         sim.leader_position = point
         sim.metrics.leader_spread.update_exact(m, point)
-        self._idx = idx
-        sim._now = self._now(pos, vel, idx, m == len(pos), est, has)
+        sim.state.begin(pos, vel, idx, est, has)
 
     def scan(self) -> None:
-        sim, now = self.sim, self.sim._now
+        sim = self.sim
+        now = sim.state
         pos = now.rows(now.positions)
         readings = sim.sense(now.robots, pos)
-        sim._sensed = bh.Observations(
+        now.sensed = bh.Observations(
             positions=pos, velocities=now.rows(now.velocities), readings=readings,
             ray_angles=sim.lidar.angles, leader=now.rows(now.leader),
-            has_leader=now.rows(now.has_leader), target=sim._target,
+            has_leader=now.rows(now.has_leader), target=self.target,
             ref_distance=now.rows(sim.ref_distance), lidar_range=sim.lidar.spec.range)
 
     def behaviors(self) -> None:
-        sim, obs = self.sim, self.sim._sensed
+        sim = self.sim
+        obs, idx = sim.state.sensed, sim.state.robots
         m = len(obs.positions)
         lead = obs.leader[0] if m else self.target
         has = bool(m) and bool(obs.has_leader[0])
@@ -257,8 +235,9 @@ class SmallStep:
             self.target, obs.ref_distance, self.terms, self.weights, self.perpendicular,
             self.params)
         if bad >= 0:
-            sim._refuse_command(command, bad, self._idx)
-        sim.last_scan = self._scan(self._idx, obs.readings, command)
+            sim.end_reason = NON_FINITE
+            raise run_stopped(sim.steps + 1, idx, non_finite(command, bad)) from None
+        sim.last_scan = Scan(idx, obs.readings, command)
 
     def arrivals(self) -> None:
         sim = self.sim

@@ -115,11 +115,12 @@ def refusal(sim) -> str | None:
     for s in world.wall_shapes + [s for g in world.obstacle_shapes for s in g]:
         if not isinstance(s, (pymunk.Circle, pymunk.Segment)):
             return f"a {type(s).__name__} shape"
-    return small._unknown(sc, "", extra=_EXTRA_KNOWN)
+    return MODEL.outside(sc)
 
 
-_EXTRA_KNOWN = {spec.Physics: {"detection"}}
-"""Keys the compiled run models beyond the small step's (:data:`small._KNOWN`)."""
+MODEL = small.MODEL.extended({spec.Physics: {"detection"}})
+"""The scenario blocks and keys the compiled run models: the small step's
+(:data:`small.MODEL`) and ``physics.detection``."""
 
 
 def _non_default(block, known: set[str], where: str) -> str | None:
@@ -146,7 +147,7 @@ class Inputs:
         st = StaticShapes(world)
         self.circles, self.segments = st.circles, st.segments
         self.polys, self.poly_count, self.poly_box = st.polys, st.poly_count, st.poly_box
-        step = small.SmallStep(sim, None, None)
+        step = small.SmallStep(sim)
         self.cos_ray, self.sin_ray = step.cos_ray, step.sin_ray
         self.terms, self.weights, self.params = step.terms, step.weights, step.params
         self.perpendicular = step.perpendicular

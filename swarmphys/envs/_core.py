@@ -63,16 +63,16 @@ class PolicyController:
         self.action: np.ndarray | None = None
         self.slow = True
         """False when no row of ``action`` is over the limit (the env checked it)."""
-        self._finite_command: np.ndarray | None = None
+        self.finite_command: np.ndarray | None = None
         """``action`` when :meth:`command` returns it as it is (the env checked it finite,
         clipped and scaled it; no residual, no row over the limit): the Simulation does
-        not check it again (``Simulation._checked_command``)."""
+        not check it again (the controller protocol, :mod:`swarmphys.core.controller`)."""
 
     def act(self, action: np.ndarray, slow: bool) -> None:
         """The next step's ``action``, already checked finite by the env; ``slow``: some
         row may be over the limit."""
         self.action, self.slow = action, slow
-        self._finite_command = action if self.base is None and not slow else None
+        self.finite_command = action if self.base is None and not slow else None
 
     def command(self, obs) -> np.ndarray:
         v = self.action

@@ -108,7 +108,7 @@ def test_fast_lidar_is_the_segment_lidar_on_moving_and_pushed_obstacles(contacts
     ref = SegmentQueryLidar(sc.robots.lidar, sc.robots.radius)
     hits = 0
     while sim.begin_step():
-        now = sim._now
+        now = sim.state
         exact = ref.scan(sim.world, now.robots, now.rows(now.positions))
         np.testing.assert_array_equal(exact, sim.sensed.readings)
         hits += int(np.isfinite(exact).sum())

@@ -248,17 +248,14 @@ def _report(sim) -> str:
     return json.dumps(r, sort_keys=True)
 
 
-def test_on_crash_continue_on_the_small_step_is_the_general_steps(monkeypatch):
+def test_on_crash_continue_on_the_small_step_is_the_general_steps():
     over = ["max_steps=300", "collisions.on_crash=continue", "behaviors.move_to_goal.weight=1"]
     runs = []
     for small_path in (True, False):
-        with monkeypatch.context() as m:
-            if not small_path:
-                m.setattr(small, "SMALL_UP_TO", 0)
-            sim = Simulation(load_scenario(builtin_path("paper/square9"), over),
-                             record_trajectory=True)
-            assert (sim.small is not None) is small_path
-            sim.run()
+        sim = Simulation(load_scenario(builtin_path("paper/square9"), over),
+                         record_trajectory=True, step="auto" if small_path else "general")
+        assert (sim.small is not None) is small_path
+        sim.run()
         runs.append((_report(sim), sim.trajectory.arrays()["positions"].tobytes(),
                      len(sim.crashes)))
     assert runs[0] == runs[1] and runs[0][2] > 0
@@ -354,15 +351,12 @@ def test_the_small_step_refuses_the_leader_reading():
     "behaviors.avoid_collision.falloff=linear", "behaviors.avoid_collision.rays=sum",
     "behaviors.avoid_collision.side=obstacles", "robots.clip=avoid_collision",
     "leader.over=unarrived"])
-def test_a_reading_on_the_general_path_matches_the_small_steps_refusal(override, monkeypatch):
+def test_a_reading_on_the_general_path_matches_the_small_steps_refusal(override):
     """A reading gives the same numbers on the small step (which models it or refuses
     it) and on the general one."""
     runs = []
-    for small_path in (True, False):
-        with monkeypatch.context() as m:
-            if not small_path:
-                m.setattr(small, "SMALL_UP_TO", 0)
-            sim = Simulation(load_scenario("square9", [override, "max_steps=150"]),
-                             record_trajectory=True).run()
+    for path in ("auto", "general"):
+        sim = Simulation(load_scenario("square9", [override, "max_steps=150"]),
+                         record_trajectory=True, step=path).run()
         runs.append((_report(sim), sim.trajectory.arrays()["positions"].tobytes()))
     assert runs[0] == runs[1]

@@ -362,16 +362,26 @@ def test_sensed_robots_are_the_rows_of_sensed_the_active_robots_at_the_steps_sta
 
 
 class _Fixed:
-    """A controller that commands ``value`` to every robot, holding ``_finite_command``."""
+    """A controller that commands ``value`` to every robot, holding ``finite_command``
+    (the controller protocol's hook, swarmphys.core.controller)."""
+
+    hook = "finite_command"
 
     def __init__(self, value, share: bool | None) -> None:
-        self.value, self.share, self._finite_command = value, share, None
+        self.value, self.share = value, share
+        setattr(self, self.hook, None)
 
     def command(self, obs) -> np.ndarray:
         out = np.full((len(obs.positions), 2), self.value)
         if self.share is not None:
-            self._finite_command = out if self.share else out.copy()
+            setattr(self, self.hook, out if self.share else out.copy())
         return out
+
+
+class _OldFixed(_Fixed):
+    """The same, holding the hook under its old name, which is still read."""
+
+    hook = "_finite_command"
 
 
 @pytest.mark.parametrize("share", [None, False])
@@ -389,19 +399,21 @@ def test_a_non_finite_command_stops_the_run_unless_checked_is_that_very_array(sh
         assert sim.end_reason == "non_finite" and sim.steps == 0
 
 
-def test_a_command_held_as_checked_goes_to_the_physics_unchecked():
+@pytest.mark.parametrize("fixed", [_Fixed, _OldFixed])
+def test_a_command_held_as_checked_goes_to_the_physics_unchecked(fixed):
     """The skip is real (only the physics' own check then stops a NaN), and a finite
-    checked command gives the bits of the same command checked."""
+    checked command gives the bits of the same command checked; under the hook's old
+    name too."""
     from swarmphys.errors import SimulationError
 
     sc = load_scenario(Path(__file__).parents[2] / "scenarios" / "square9.yaml")
-    sim = Simulation(sc, controller=lambda s: _Fixed(np.nan, True))
+    sim = Simulation(sc, controller=lambda s: fixed(np.nan, True))
     with pytest.raises(SimulationError, match=r"step 1: robot 0: the physics made its "
                                               r"state non-finite"):
         sim.step()
-    runs = [Simulation(sc, controller=lambda s, k=k: _Fixed(0.2, k)) for k in (None, True)]
+    runs = [Simulation(sc, controller=lambda s, k=k: fixed(0.2, k)) for k in (None, True)]
     for sim in runs:
         for _ in range(30):
             sim.step()
     assert runs[0].positions.tobytes() == runs[1].positions.tobytes()
-    assert runs[1].controller._finite_command is runs[1].last_scan.command
+    assert getattr(runs[1].controller, fixed.hook) is runs[1].last_scan.command

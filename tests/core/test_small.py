@@ -86,9 +86,9 @@ FIXED = {"type": "circle", "center": [2.5, 0.4], "radius": 0.1}
 
 
 def simulation(*, lidar: str = "fast", controller=Controller, end_rules=EndRules.of,
-               **sections) -> Simulation:
+               step: str = "auto", **sections) -> Simulation:
     return Simulation(scenario(**sections), lidar=lidar, controller=controller,
-                      end_rules=end_rules)
+                      end_rules=end_rules, step=step)
 
 
 def _custom_rules(sc, pos):
@@ -211,18 +211,43 @@ def test_a_behavior_registered_from_python_keeps_the_general_behaviors_phase(mon
     assert simulation().small.compiled and small.controller_refusal(simulation()) is None
 
 
-def test_a_key_it_does_not_know_goes_to_the_general_step(monkeypatch):
-    """A feature added to the format later (here: pretend ``arena.walls`` is one) sends
-    runs that use it to the general step, and leaves the others on the small one."""
-    monkeypatch.setitem(small._KNOWN, spec.Arena, {"size"})
+def test_a_key_it_does_not_know_goes_to_the_general_step():
+    """A feature added to the format later (here: pretend ``arena.walls`` is one, a path
+    whose model lacks it) is refused where it is set away from its default, and the
+    other runs stay on the path; a block type the model lacks is refused by name."""
+
+    class Narrow(small.SmallStep):
+        model = small.MODEL.narrowed({spec.Arena: {"walls"}, spec.CircleObstacle: None})
+
     default = spec.Arena.model_fields["walls"].default
-    assert simulation(arena={"size": [8.0, 6.0], "walls": default}).small is not None
-    sim = simulation(arena={"size": [8.0, 6.0], "walls": not default})
-    assert sim.small is None and "arena.walls" in small.refusal(sim)
-    monkeypatch.delitem(small._KNOWN, spec.CircleObstacle)
-    sim = simulation(arena={"size": [8.0, 6.0], "walls": default},
-                     obstacles=[{"type": "circle", "center": [4.0, 3.0], "radius": 0.3}])
-    assert sim.small is None and "CircleObstacle" in small.refusal(sim)
+    plain = simulation(arena={"size": [8.0, 6.0], "walls": default})
+    assert Narrow.refusal(plain) is None and plain.small is not None
+    walled = simulation(arena={"size": [8.0, 6.0], "walls": not default})
+    assert small.SmallStep.refusal(walled) is None and walled.small is not None
+    assert Narrow.refusal(walled) == "arena.walls (not modelled here)"
+    circle = simulation(arena={"size": [8.0, 6.0], "walls": default},
+                        obstacles=[{"type": "circle", "center": [4.0, 3.0], "radius": 0.3}])
+    assert circle.small is not None
+    assert Narrow.refusal(circle) == "obstacles.0: a CircleObstacle"
+
+
+def test_each_path_declares_its_model_and_says_why_not():
+    """The paths' public answers: the general one models everything, the small and the
+    compiled ones name the first thing outside their models; a forced path outside
+    its model is a UsageError with that reason."""
+    from swarmphys.errors import UsageError
+
+    rigid = simulation()
+    assert rigid.refusal("general") is None and rigid.refusal("small") is None
+    assert rigid.refusal("compiled") == "contacts other than kinematic"
+    assert rigid.step_path == "small" and isinstance(rigid.path, small.SmallStep)
+    noisy = simulation(robots={"lidar": {"noise": 0.01}})
+    assert noisy.refusal("small") == "lidar noise or dropout"
+    assert noisy.step_path == "general" and noisy.small is None
+    with pytest.raises(UsageError, match="step 'small' does not model this run: lidar noise"):
+        simulation(robots={"lidar": {"noise": 0.01}}, step="small")
+    with pytest.raises(UsageError, match="path 'auto'"):
+        rigid.refusal("auto")
 
 
 # --- the learning environments: their policy controller on the small step ---------------

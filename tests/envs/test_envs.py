@@ -368,11 +368,11 @@ def test_the_simulation_skips_its_check_only_for_the_envs_own_checked_actions(re
     policy = env.core.policy
     env.step({a: np.array([0.5, -0.25]) for a in env.agents})   # inside the limit
     if residual:
-        assert policy._finite_command is None and env.sim.last_scan.command is not policy.action
+        assert policy.finite_command is None and env.sim.last_scan.command is not policy.action
     else:
-        assert policy._finite_command is policy.action is env.sim.last_scan.command
+        assert policy.finite_command is policy.action is env.sim.last_scan.command
     env.step({a: np.array([1.0, 1.0]) for a in env.agents})     # over it: clipped
-    assert policy._finite_command is None and env.sim.last_scan.command is not policy.action
+    assert policy.finite_command is None and env.sim.last_scan.command is not policy.action
 
 
 def test_swarm_env_observations_are_not_overwritten_by_later_steps():
