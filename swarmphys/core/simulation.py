@@ -404,7 +404,7 @@ class Simulation:
         """Run to the end in one compiled call when this run takes the compiled path
         (``step``); True when it did."""
         if self._step_choice not in ("auto", "compiled") or self._whole_refusal is not None \
-                or self.steps or self.done or self.state.sensed is not None:
+                or self.steps or self.done or self.state.begun:
             return False
         if CompiledRun.watched(self):
             if self._step_choice == "compiled":
@@ -534,7 +534,7 @@ class Simulation:
         """
         if self.done:
             return False
-        if self.state.sensed is not None:
+        if self.state.begun:
             return True
         if self.world.count != len(self.status):   # the kernels' arrays are sized by it
             raise SimulationError(f"the world has {self.world.count} robots, the simulation "
@@ -571,7 +571,7 @@ class Simulation:
         [begin_step][swarmphys.Simulation.begin_step] senses and commands (the robots
         active at its start; of all groups); None when no step is begun."""
         state = self.state
-        return None if state.sensed is None else state.robots
+        return state.robots if state.begun else None
 
     def step(self) -> bool:
         """Run one step, the phases in the class's table (the rest of it, after

@@ -188,6 +188,10 @@ class SmallStep:
         self.max_steps = sc.max_steps
         self._no_ring = np.empty((1, sim.world.count, 2))
         self._reason: str | None = None
+        self.world, self.lidar = sim.world, sim.lidar
+        self.radius = sim.world.radius   # robots of one group: one radius for the run
+        self._lead = self.target
+        self._pos = self._readings = None
 
     def phases(self, general: dict) -> tuple[tuple, ...]:
         """The simulation's phases, (name, function) in order, with this step's in place
@@ -207,6 +211,7 @@ class SmallStep:
         pos, vel = world.positions(), world.velocities()
         point, idx, est, has = _leader_pass(pos, sim.status)
         m = len(idx)
+        self._lead = point if m else self.target   # every robot's leader (or none)
         if not m:
             point = None
         sim.leader_position = point
@@ -214,30 +219,36 @@ class SmallStep:
         sim.state.begin(pos, vel, idx, est, has)
 
     def scan(self) -> None:
+        """The lidar alone: :func:`refusal` leaves no noise, dropout or lidar fault, and a
+        world-frame lidar (what ``Simulation.sense`` would add is nothing). The
+        Observations are made only when someone reads ``sim.sensed``: the compiled
+        behaviors pass reads the arrays."""
         sim = self.sim
         now = sim.state
-        pos = now.rows(now.positions)
-        readings = sim.sense(now.robots, pos)
-        now.sensed = bh.Observations(
-            positions=pos, velocities=now.rows(now.velocities), readings=readings,
+        self._pos = pos = now.rows(now.positions)
+        self._readings = self.lidar.scan(self.world, now.robots, pos)
+        now.sense_later(self._observations)
+
+    def _observations(self) -> bh.Observations:
+        now, sim = self.sim.state, self.sim
+        return bh.Observations(
+            positions=self._pos, velocities=now.rows(now.velocities), readings=self._readings,
             ray_angles=sim.lidar.angles, leader=now.rows(now.leader),
             has_leader=now.rows(now.has_leader), target=self.target,
             ref_distance=now.rows(sim.ref_distance), lidar_range=sim.lidar.spec.range)
 
     def behaviors(self) -> None:
         sim = self.sim
-        obs, idx = sim.state.sensed, sim.state.robots
-        m = len(obs.positions)
-        lead = obs.leader[0] if m else self.target
-        has = bool(m) and bool(obs.has_leader[0])
+        now = sim.state
+        idx, pos, readings, lead = now.robots, self._pos, self._readings, self._lead
         command, bad = _control_pass(
-            obs.readings, self.cos_ray, self.sin_ray, obs.positions, lead[0], lead[1], has,
-            self.target, obs.ref_distance, self.terms, self.weights, self.perpendicular,
-            self.params)
+            readings, self.cos_ray, self.sin_ray, pos, lead[0], lead[1], len(idx) > 0,
+            self.target, now.rows(sim.ref_distance), self.terms, self.weights,
+            self.perpendicular, self.params)
         if bad >= 0:
             sim.end_reason = NON_FINITE
             raise run_stopped(sim.steps + 1, idx, non_finite(command, bad)) from None
-        sim.last_scan = Scan(idx, obs.readings, command)
+        sim.last_scan = Scan(idx, readings, command)
 
     def arrivals(self) -> None:
         sim = self.sim
@@ -254,7 +265,7 @@ class SmallStep:
         window, distance = (stall.window, stall.distance) if stall is not None else (0, 0.0)
         gap, speed_sum, count, code = _book(
             pos, world.velocities(), world.in_world, sim.status, sim.arrival_step,
-            world.radius, sim.steps, self.max_steps, stall is not None, ring, window,
+            self.radius, sim.steps, self.max_steps, stall is not None, ring, window,
             distance)
         sim.metrics.add_step(gap, speed_sum, count)
         self._reason = _REASONS[code]

@@ -68,7 +68,7 @@ class StepState:
     """
 
     __slots__ = ("positions", "velocities", "robots", "everyone", "leader", "has_leader",
-                 "sensed", "group_rows", "active")
+                 "_sensed", "_sense", "group_rows", "active")
 
     def __init__(self) -> None:
         self.positions: np.ndarray | None = None
@@ -84,9 +84,8 @@ class StepState:
         """(N, 2) the leader each robot estimates (eq. 3), m."""
         self.has_leader: np.ndarray | None = None
         """(N,) bool: the robot has a leader to steer by."""
-        self.sensed: Observations | tuple[Observations, ...] | None = None
-        """What the behaviors see (one Observations per group when grouped); None
-        outside a begun step."""
+        self._sensed: Observations | tuple[Observations, ...] | None = None
+        self._sense = None   # makes _sensed on first read (a path that needs no object)
         self.group_rows: list = []
         """Per group, its rows of :attr:`robots` (empty: one group, nothing to split)."""
         self.active: np.ndarray | None = None
@@ -99,6 +98,28 @@ class StepState:
         self.positions, self.velocities, self.robots = positions, velocities, robots
         self.everyone = len(robots) == len(positions)
         self.leader, self.has_leader = leader, has_leader
+
+    @property
+    def sensed(self) -> Observations | tuple[Observations, ...] | None:
+        """What the behaviors see (one Observations per group when grouped); None
+        outside a begun step. A path whose behaviors read the arrays themselves hands
+        over a function that makes it (:meth:`sense_later`), called on the first read."""
+        if self._sense is not None:
+            self._sensed, self._sense = self._sense(), None
+        return self._sensed
+
+    @sensed.setter
+    def sensed(self, obs: Observations | tuple[Observations, ...] | None) -> None:
+        self._sensed, self._sense = obs, None
+
+    def sense_later(self, make) -> None:
+        """The step is begun; :attr:`sensed` is ``make()``, made when first read."""
+        self._sensed, self._sense = None, make
+
+    @property
+    def begun(self) -> bool:
+        """A step is begun (sensed) and waits for its commands."""
+        return self._sensed is not None or self._sense is not None
 
     def rows(self, a: np.ndarray) -> np.ndarray:
         """``a``'s rows of the scanning robots (``a`` itself when everyone scans)."""
