@@ -22,6 +22,9 @@ _HOMES = {
     "BehaviorParams": "spec.behaviors",
     "Observations": "spec.behaviors",
     "register_behavior": "spec.behaviors",
+    "SensorParams": "spec.sensors",
+    "register_sensor": "spec.sensors",
+    "Sensor": "sensing.protocol",
     "load_scenario": "spec.loading",
     "scenario_from_data": "spec.loading",
     "Scenario": "spec.scenario",
@@ -34,6 +37,8 @@ __all__ = [
     "Observations",
     "Scenario",
     "ScenarioError",
+    "Sensor",
+    "SensorParams",
     "Simulation",
     "SimulationError",
     "Status",
@@ -42,6 +47,7 @@ __all__ = [
     "__version__",
     "load_scenario",
     "register_behavior",
+    "register_sensor",
     "run_batch",
     "scenario_from_data",
 ]
@@ -66,6 +72,8 @@ if TYPE_CHECKING:
     from .core.whole_run import run_batch
     from .core.world import World
     from .errors import ScenarioError, SimulationError, SwarmphysError
+    from .sensing.protocol import Sensor
     from .spec.behaviors import BehaviorParams, Observations, register_behavior
     from .spec.loading import load_scenario, scenario_from_data
     from .spec.scenario import Scenario
+    from .spec.sensors import SensorParams, register_sensor

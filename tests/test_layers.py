@@ -331,3 +331,16 @@ def test_layout_lists_every_module():
     assert not actual - listed, f"modules missing from {LAYOUT.name}: {sorted(actual - listed)}"
     assert not listed - actual, f"{LAYOUT.name} lists modules that do not exist: " \
                                 f"{sorted(listed - actual)}"
+
+
+def test_the_built_in_sensors_are_sensing_modules():
+    """The sensor registry (spec) finds the built-in sensors by module name, as plugins
+    (docs/reference/layout.md): each is a module of the sensing layer, which imports the
+    registry, never the other way."""
+    from swarmphys.spec.sensors import BUILTIN_SENSORS, registered_sensors
+
+    assert BUILTIN_SENSORS
+    for module in BUILTIN_SENSORS:
+        assert unit_of(module) == "sensing", module
+    homes = {entry.cls.__module__ for entry in registered_sensors().values()}
+    assert set(BUILTIN_SENSORS) <= homes

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import SimulationError, UsageError
 from ..sensing.lidar import LIDARS, add_noise
+from ..sensing.observe import build_sensors, observe
 from ..spec.behaviors import Observations
 from ..spec.loading import scenario_from_data
 from ..spec.scenario import Scenario
@@ -302,6 +303,8 @@ class Simulation:
         """Each group's lidar."""
         self.lidar = self.lidars[0]
         """A first-group alias: group 0's lidar, ``lidars[0]``."""
+        self.sensors = build_sensors(sc)
+        """Each group's registered sensors (:mod:`swarmphys.sensing.protocol`)."""
         self.controllers = [self._controller_of(v) for v in views]
         """Each group's controller (its behaviors and ``max_speed``)."""
         self.controller = self.controllers[0]
@@ -702,29 +705,22 @@ class Simulation:
 
     def _scan(self) -> None:
         now = self._now
+        swarm = (now.positions, now.robots)
         if len(self.groups) == 1 and self.goals.waypoints[0] is None:
-            headings = self.lidar_headings(now.robots)
-            readings = self.sense(now.robots, now.rows(now.positions), headings)
-            self._sensed = Observations(
-                positions=now.rows(now.positions), velocities=now.rows(now.velocities),
-                readings=readings, ray_angles=self.lidar.angles, leader=now.rows(now.leader),
-                has_leader=now.rows(now.has_leader), target=self._target,
-                ref_distance=now.rows(self.ref_distance), headings=headings,
-                lidar_range=self.lidar.spec.range)
+            self._sensed = observe(
+                self, now.robots, 0, now.rows(now.positions), now.rows(now.velocities),
+                now.rows(now.leader), now.rows(now.has_leader), now.rows(self.ref_distance),
+                self._target, swarm=swarm)
             return
         sensed, self._group_rows = [], []
         for k in range(len(self.groups)):
             rows = self.groups.rows(k, now.robots)
             idx = now.robots[rows]
-            headings = self.lidar_headings(idx, k)
-            sensed.append(Observations(
-                positions=now.positions[idx], velocities=now.velocities[idx],
-                readings=self.sense(idx, now.positions[idx], headings, k),
-                ray_angles=self.lidars[k].angles, leader=now.leader[idx],
-                has_leader=now.has_leader[idx], target=self.goals.final[k],
-                ref_distance=self.ref_distance[idx], headings=headings,
-                lidar_range=self.lidars[k].spec.range,
-                goals=None if self.goals.waypoints[k] is None else self.goals.current[idx]))
+            sensed.append(observe(
+                self, idx, k, now.positions[idx], now.velocities[idx], now.leader[idx],
+                now.has_leader[idx], self.ref_distance[idx], self.goals.final[k],
+                goals=None if self.goals.waypoints[k] is None else self.goals.current[idx],
+                swarm=swarm))
             self._group_rows.append(rows)
         self._sensed = sensed[0] if len(sensed) == 1 else tuple(sensed)
 

@@ -44,6 +44,7 @@ import math
 import numpy as np
 
 from ..sensing.lidar import CastLidar
+from ..sensing.observe import observe
 from ..spec import behaviors as bh
 from ..spec import scenario as spec
 from .controller import Controller
@@ -239,13 +240,10 @@ class SmallStep:
 
     def scan(self) -> None:
         sim, now = self.sim, self.sim._now
-        pos = now.rows(now.positions)
-        readings = sim.sense(now.robots, pos)
-        sim._sensed = bh.Observations(
-            positions=pos, velocities=now.rows(now.velocities), readings=readings,
-            ray_angles=sim.lidar.angles, leader=now.rows(now.leader),
-            has_leader=now.rows(now.has_leader), target=sim._target,
-            ref_distance=now.rows(sim.ref_distance), lidar_range=sim.lidar.spec.range)
+        sim._sensed = observe(
+            sim, now.robots, 0, now.rows(now.positions), now.rows(now.velocities),
+            now.rows(now.leader), now.rows(now.has_leader), now.rows(sim.ref_distance),
+            sim._target, swarm=(now.positions, now.robots))
 
     def behaviors(self) -> None:
         sim, obs = self.sim, self.sim._sensed

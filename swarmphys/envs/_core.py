@@ -374,7 +374,7 @@ class SwarmCore:
     def final_observation(self, robots: np.ndarray) -> np.ndarray:
         """Observations of ``robots`` in the final state of an ended run (sensed once more:
         the run's streams are no longer used), zeros for robots out of the swarm."""
-        from swarmphys import Observations
+        from swarmphys.sensing.observe import observe
 
         sim = self.sim
         out = np.zeros((len(robots), self.layout.width), np.float32)
@@ -388,16 +388,11 @@ class SwarmCore:
             if not len(rows):
                 continue
             idx = robots[rows]
-            headings = sim.lidar_headings(idx, k)
-            wanted = headings if headings is not None or not self.layout.wants_heading \
-                else sim.world.headings()[idx]
-            obs = Observations(positions=pos[idx], velocities=vel[idx],
-                               readings=sim.sense(idx, pos[idx], headings, k),
-                               ray_angles=sim.lidars[k].angles, leader=leader[idx],
-                               has_leader=has[idx], target=goals.final[k],
-                               ref_distance=sim.ref_distance[idx], headings=wanted,
-                               goals=None if goals.waypoints[k] is None
-                               else goals.current[idx])
+            obs = observe(sim, idx, k, pos[idx], vel[idx], leader[idx], has[idx],
+                          sim.ref_distance[idx], goals.final[k],
+                          goals=None if goals.waypoints[k] is None else goals.current[idx],
+                          headings=sim.world.headings()[idx] if self.layout.wants_heading
+                          else None, swarm=(pos, np.flatnonzero(active)))
             out[rows] = self.layout.build_group(obs, k)
         return out
 

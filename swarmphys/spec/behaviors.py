@@ -73,6 +73,9 @@ class Observations:
         lidar_range: the lidar's range from the robot's surface, m (every reading is
             below it); ``inf`` when not known (``avoid_collision``'s ``falloff:
             linear`` needs it).
+        extra: the fields of the group's registered sensors
+            (:mod:`swarmphys.sensing.protocol`), field name → array with one row per
+            robot, also read as attributes (``obs.neighbour_range``); None: none.
     """
 
     positions: np.ndarray
@@ -86,6 +89,15 @@ class Observations:
     goals: np.ndarray | None = None
     headings: np.ndarray | None = None
     lidar_range: float = math.inf
+    extra: dict[str, np.ndarray] | None = None
+
+    def __getattr__(self, name: str):
+        """A registered sensor's field (:attr:`extra`), as ``obs.<field>``."""
+        extra = self.__dict__.get("extra") if not name.startswith("__") else None
+        if extra and name in extra:
+            return extra[name]
+        raise AttributeError(f"{type(self).__name__!s} has no field {name!r}"
+                             + ("" if not extra else f"; sensor fields: {sorted(extra)}"))
 
     @cached_property
     def ray_directions(self) -> tuple[np.ndarray, np.ndarray]:
@@ -100,7 +112,8 @@ class Observations:
         directions shared by every run in the process), which a behavior writing in
         place would change for the rest of the run, and later runs
         (docs/reference/api.md). Writing into one raises numpy's ``ValueError``."""
-        return _ReadOnly(**{f: getattr(self, f) for f in _ARRAY_FIELDS})
+        return _ReadOnly(**{f: getattr(self, f) for f in _ARRAY_FIELDS},
+                         lidar_range=self.lidar_range, extra=self.extra)
 
     @cached_property
     def goal_direction(self) -> np.ndarray:
@@ -128,6 +141,8 @@ class _ReadOnly(Observations):
             a = getattr(self, name)
             if a is not None:
                 object.__setattr__(self, name, read_only(a))
+        if self.extra:
+            object.__setattr__(self, "extra", {k: read_only(a) for k, a in self.extra.items()})
 
     @cached_property
     def ray_directions(self) -> tuple[np.ndarray, np.ndarray]:

@@ -17,7 +17,7 @@ from pydantic import BaseModel, Discriminator, Tag, ValidationError
 from ..errors import ScenarioError, override_of
 from . import messages
 from .catalog import resolve
-from .scenario import MAX_GROUPS, MAX_OBSTACLE_SHAPES, MAX_ROBOTS, Scenario
+from .scenario import MAX_GROUPS, MAX_OBSTACLE_SHAPES, MAX_ROBOTS, Robots, Scenario
 
 OVERRIDE = "--set"
 
@@ -381,6 +381,12 @@ def _fields_at(model: type, path: tuple, data: Any) -> list[str]:
         if not (isinstance(current, type) and issubclass(current, BaseModel)):
             return []
         field = current.model_fields.get(part)
+        if field is None and current is Robots:   # a registered sensor's section
+            from .sensors import registered_sensors
+
+            entry = registered_sensors().get(part)
+            current = entry.params if entry else None
+            continue
         if field is None:
             return []
         current = _pick_model(field.annotation, node)
@@ -389,6 +395,10 @@ def _fields_at(model: type, path: tuple, data: Any) -> list[str]:
     if current == "behaviors":
         return sorted(registered_behaviors())
     if isinstance(current, type) and issubclass(current, BaseModel):
+        if current is Robots:   # and the sections of the registered sensors
+            from .sensors import registered_sensors
+
+            return [*current.model_fields, *registered_sensors()]
         return list(current.model_fields)
     return []
 

@@ -32,6 +32,8 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from .sensors import reserve, validate_sections
+
 # --- bounds (docs/reference/scenario-format.md, "Bounds") -------------------------------
 # Each keeps the physics and the controller finite; none is near a real swarm.
 
@@ -439,6 +441,11 @@ Drive = Annotated[Union[HolonomicDrive, UnicycleDrive, DifferentialDrive],
 
 
 class Robots(Spec):
+    """One group of robots. Keys beyond these fields are the sections of registered
+    sensors (:mod:`swarmphys.spec.sensors`), each validated by its own model; any other
+    key is an unknown key."""
+
+    model_config = ConfigDict(extra="allow")
     count: Annotated[Int, Field(ge=1, le=MAX_ROBOTS)] = 9
     formation: Formation = GridFormation(type="grid", center=(1.5, 3.0), spacing=0.4)
     radius: Pos = 0.1
@@ -485,6 +492,19 @@ class Robots(Spec):
         return v
 
     @model_validator(mode="after")
+    def _sensor_sections(self) -> Robots:
+        problems = validate_sections(self.__pydantic_extra__ or {})
+        if problems:
+            raise ValidationError.from_exception_data("robots", problems)
+        return self
+
+    @property
+    def sensors(self) -> dict[str, Any]:
+        """Section name → validated parameters of each registered sensor this group has
+        (the lidar, a field, apart), in the order the scenario gives them."""
+        return dict(self.__pydantic_extra__ or {})
+
+    @model_validator(mode="after")
     def _explicit_count(self) -> Robots:
         f = self.formation
         if isinstance(f, ExplicitFormation) and len(f.positions) != self.count:
@@ -492,6 +512,9 @@ class Robots(Spec):
                 f"formation has {len(f.positions)} positions but count is {self.count}"
             )
         return self
+
+
+reserve(Robots)   # a sensor's section name cannot be one of its keys
 
 
 # --- obstacles -----------------------------------------------------------------

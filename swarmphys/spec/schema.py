@@ -1,16 +1,19 @@
 """JSON Schema of the scenario format, for editors with a YAML language server.
 
-The ``behaviors`` section is built from the behavior registry, so a behavior
+The ``behaviors`` section is built from the behavior registry, and each group's sensor
+sections (``robots.<name>``) from the sensor registry, so a behavior or sensor
 registered from Python before calling :func:`scenario_json_schema` appears too.
 """
 
 from __future__ import annotations
 
+import inspect
 import re
 from typing import Any
 
 from .behaviors import registered_behaviors
 from .scenario import Scenario
+from .sensors import registered_sensors
 
 SCHEMA_ID = "https://swarmphys.invalid/scenario.schema.json"
 
@@ -58,6 +61,16 @@ def scenario_json_schema() -> dict[str, Any]:
         "properties": props,
         "additionalProperties": False,
     }
+    robots = defs["Robots"]
+    for name, entry in sorted(registered_sensors().items()):
+        sub = entry.params.model_json_schema()
+        for k, v in sub.pop("$defs", {}).items():
+            defs[k] = v
+        sub["additionalProperties"] = False
+        sub["description"] = plain_markdown(
+            (inspect.getdoc(entry.cls) or "").split("\n\n")[0]) or f"The {name} sensor."
+        robots["properties"][name] = sub
+    robots["additionalProperties"] = False   # keys beyond the fields: registered sensors only
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["$id"] = SCHEMA_ID
     schema["title"] = "swarmphys scenario"

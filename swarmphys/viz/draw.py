@@ -24,6 +24,8 @@ from ..core.snapshot import FLASH_STEPS, Snapshot
 from ..core.status import Status
 from ..core.world import random_layout
 from ..errors import MissingDependencyError
+from ..sensing.observe import build_sensors
+from ..sensing.protocol import Swarm
 from ..spec.scenario import (
     BoxObstacle,
     CircleObstacle,
@@ -234,6 +236,7 @@ def draw_frame(surface, scenario: Scenario, snap: Snapshot, trail: np.ndarray | 
         _draw_trails(pygame, surface, trail, tf)
     if options.rays:
         _draw_rays(pygame, surface, scenario, snap, tf)
+        _draw_sensors(SurfaceCanvas(pygame, surface, tf), scenario, snap)
     _draw_robots(pygame, surface, scenario, snap, tf)
     _draw_leader(pygame, surface, scenario, snap, tf)
     _draw_flashes(pygame, surface, scenario, snap, tf)
@@ -389,6 +392,42 @@ def _draw_group_rays(pygame, surface, g, snap: Snapshot, tf: Transform, ids: sli
             pygame.draw.circle(surface, RAY_HIT, b, 3)
         else:
             pygame.draw.line(surface, RAY_MISS, a, b, 1)
+
+
+class SurfaceCanvas:
+    """The :class:`~swarmphys.sensing.protocol.Canvas` a sensor draws on: world
+    coordinates in metres onto the pygame surface, through the frame's transform."""
+
+    def __init__(self, pygame, surface, tf: Transform) -> None:
+        self._pygame, self._surface, self._tf = pygame, surface, tf
+
+    def lines(self, starts, ends, color, width: int = 1) -> None:
+        draw = self._pygame.draw.line
+        for a, b in zip(self._tf.to_px(starts).tolist(), self._tf.to_px(ends).tolist()):
+            draw(self._surface, color, a, b, width)
+
+    def circles(self, centers, radius: float, color, width: int = 1) -> None:
+        r = self._tf.length(radius)
+        for c in self._tf.to_px(centers).tolist():
+            self._pygame.draw.circle(self._surface, color, c, r, width)
+
+
+def _draw_sensors(canvas: SurfaceCanvas, sc: Scenario, snap: Snapshot) -> None:
+    """Each group's registered sensors draw what its active robots sense (their
+    :meth:`~swarmphys.sensing.protocol.Sensor.draw`), from the snapshot's state."""
+    sensors = build_sensors(sc)
+    if not any(sensors):
+        return
+    active = np.isfinite(snap.positions[:, 0]) & (snap.status == Status.ACTIVE)
+    swarm = Swarm(positions=snap.positions, members=np.flatnonzero(active),
+                  headings=snap.headings)
+    first = 0
+    for g, group in zip(sc.groups, sensors):
+        idx = first + np.flatnonzero(active[first:first + g.count])
+        first += g.count
+        for sensor in group:
+            if len(idx):
+                sensor.draw(canvas, swarm, idx)
 
 
 def _draw_robots(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -> None:
