@@ -20,6 +20,7 @@ nav:
       - Reproducing the paper: guide/reproduction.md
       - Robustness: guide/robustness.md
       - Learning controllers: guide/learning.md
+      - "Extending: sensors and drives": guide/extending.md
   - Reference:
       - Scenario format: reference/scenario-format.md
       - Command line: reference/command-line.md

@@ -25,6 +25,9 @@ _HOMES = {
     "SensorParams": "spec.sensors",
     "register_sensor": "spec.sensors",
     "Sensor": "sensing.protocol",
+    "DriveSpec": "spec.drives",
+    "register_drive": "spec.drives",
+    "SteeredDrive": "core.drive",
     "load_scenario": "spec.loading",
     "scenario_from_data": "spec.loading",
     "Scenario": "spec.scenario",
@@ -34,6 +37,7 @@ _HOMES = {
 
 __all__ = [
     "BehaviorParams",
+    "DriveSpec",
     "Observations",
     "Scenario",
     "ScenarioError",
@@ -42,11 +46,13 @@ __all__ = [
     "Simulation",
     "SimulationError",
     "Status",
+    "SteeredDrive",
     "SwarmphysError",
     "World",
     "__version__",
     "load_scenario",
     "register_behavior",
+    "register_drive",
     "register_sensor",
     "run_batch",
     "scenario_from_data",
@@ -67,6 +73,7 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:
+    from .core.drive import SteeredDrive
     from .core.simulation import Simulation
     from .core.status import Status
     from .core.whole_run import run_batch
@@ -74,6 +81,7 @@ if TYPE_CHECKING:
     from .errors import ScenarioError, SimulationError, SwarmphysError
     from .sensing.protocol import Sensor
     from .spec.behaviors import BehaviorParams, Observations, register_behavior
+    from .spec.drives import DriveSpec, register_drive
     from .spec.loading import load_scenario, scenario_from_data
     from .spec.scenario import Scenario
     from .spec.sensors import SensorParams, register_sensor

@@ -15,6 +15,8 @@ splits (v, ω) into wheel speeds v_l,r = v ∓ ω b/2, clips each to
 ω = (v_r − v_l)/b: the wheel base b bounds the turning rate while driving.
 
 Parameters are per-robot arrays, so robots of different groups can share one call.
+A registered drive (:func:`swarmphys.register_drive`, a :class:`SteeredDrive`) gives
+its own (v, ω) for its robots' rows; the world follows them as a unicycle's.
 """
 
 from __future__ import annotations
@@ -23,18 +25,53 @@ import math
 
 import numpy as np
 
+from ..spec.drives import BUILTIN_TYPES, registered_drives
 from ..spec.scenario import DifferentialDrive, Robots, UnicycleDrive
 from .jit import kernel
 
 HOLONOMIC, UNICYCLE, DIFFERENTIAL = 0, 1, 2
 """Drive codes of :attr:`DriveParams.kind`."""
+REGISTERED = 3
+"""The code of the first registered drive of a world (:attr:`DriveParams.models`);
+``REGISTERED + k`` is its ``k``-th."""
+
+
+class SteeredDrive:
+    """Base of a registered drive (:func:`swarmphys.register_drive`): one instance per
+    group, built with its validated ``robots.drive`` mapping and its ``robots`` block.
+
+    The world moves the robot as it moves a unicycle's: forward at v along the heading,
+    turning at ω, both aimed at every substep. :meth:`commands` is the drive's whole
+    model; the environments' ``action="drive"`` clips a direct (v, ω) to
+    ``robots.max_speed`` and :attr:`max_angular_speed`."""
+
+    name = ""
+    """The ``type`` it is registered under (set by ``register_drive``)."""
+
+    def __init__(self, params, robots: Robots) -> None:
+        self.params = params
+        self.robots = robots
+
+    @property
+    def max_angular_speed(self) -> float:
+        """Largest |ω|, rad/s: the parameters' ``max_angular_speed`` when they have one."""
+        return float(getattr(self.params, "max_angular_speed", math.inf))
+
+    def commands(self, velocity: np.ndarray, heading: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """(v, ω), (M,) each, m/s and rad/s, of M robots with target velocities
+        ``velocity`` (M, 2) m/s and headings ``heading`` (M,) rad."""
+        raise NotImplementedError
 
 
 class DriveParams:
     """Each robot's drive as arrays (N,): ``kind`` (a code above), ``max_speed`` (m/s),
     ``gain`` (1/s), ``max_omega`` (rad/s), ``half_base`` (m, b/2; 0 without wheels)."""
 
-    def __init__(self, kind, max_speed, gain, max_omega, half_base) -> None:
+    def __init__(self, kind, max_speed, gain, max_omega, half_base, models=()) -> None:
+        self.models = list(models)
+        """The registered drives (:class:`SteeredDrive`): ``kind`` ``REGISTERED + k`` is
+        ``models[k]``."""
         self.kind = np.ascontiguousarray(kind, dtype=np.int64)
         self.max_speed = np.ascontiguousarray(max_speed, dtype=float)
         self.gain = np.ascontiguousarray(gain, dtype=float)
@@ -45,8 +82,11 @@ class DriveParams:
     def of(cls, robots: Robots, count: int) -> DriveParams:
         """``count`` robots of one ``robots`` block."""
         d = robots.drive
-        kind, gain, omega, half = HOLONOMIC, 0.0, math.inf, 0.0
-        if isinstance(d, UnicycleDrive):
+        kind, gain, omega, half, models = HOLONOMIC, 0.0, math.inf, 0.0, ()
+        if d.type not in BUILTIN_TYPES:
+            model = registered_drives()[d.type].cls(d, robots)
+            kind, omega, models = REGISTERED, model.max_angular_speed, (model,)
+        elif isinstance(d, UnicycleDrive):
             kind, gain, omega = UNICYCLE, d.heading_gain, d.max_angular_speed
         elif isinstance(d, DifferentialDrive):
             kind, gain, half = DIFFERENTIAL, d.heading_gain, d.wheel_base / 2
@@ -54,15 +94,19 @@ class DriveParams:
                 else robots.max_speed / half
         full = np.full
         return cls(full(count, kind), full(count, robots.max_speed), full(count, gain),
-                   full(count, omega), full(count, half))
+                   full(count, omega), full(count, half), models)
 
     @classmethod
     def of_groups(cls, specs, counts) -> DriveParams:
         """Each group's ``count`` robots with its own ``robots`` block's drive, in
         group order (the robots' ids)."""
         parts = [cls.of(rb, int(n)) for rb, n in zip(specs, counts)]
+        models = []
+        for p in parts:
+            p.kind[p.kind >= REGISTERED] += len(models)
+            models += p.models
         names = ("kind", "max_speed", "gain", "max_omega", "half_base")
-        return cls(*(np.concatenate([getattr(p, n) for p in parts]) for n in names))
+        return cls(*(np.concatenate([getattr(p, n) for p in parts]) for n in names), models)
 
     @property
     def steered(self) -> bool:
@@ -71,6 +115,9 @@ class DriveParams:
 
     def append(self, other: DriveParams) -> None:
         """One more robot (``World.add``) with ``other``'s first row."""
+        if other.kind[0] >= REGISTERED:
+            other.kind[:1] = REGISTERED + len(self.models)
+            self.models.append(other.models[0])
         for name in ("kind", "max_speed", "gain", "max_omega", "half_base"):
             setattr(self, name, np.append(getattr(self, name), getattr(other, name)[:1]))
 
@@ -80,10 +127,16 @@ class DriveParams:
         their target velocities ``velocity`` (M, 2) m/s and headings ``heading`` (M,) rad.
         A holonomic robot's v is |V| and its ω 0 (it is not steered)."""
         idx = np.ascontiguousarray(idx, dtype=np.int64)
-        return _commands(np.ascontiguousarray(velocity, dtype=float),
-                         np.ascontiguousarray(heading, dtype=float), self.kind[idx],
-                         self.max_speed[idx], self.gain[idx], self.max_omega[idx],
-                         self.half_base[idx])
+        velocity = np.ascontiguousarray(velocity, dtype=float)
+        heading = np.ascontiguousarray(heading, dtype=float)
+        kind = self.kind[idx]
+        v, w = _commands(velocity, heading, kind, self.max_speed[idx], self.gain[idx],
+                         self.max_omega[idx], self.half_base[idx])
+        for k, model in enumerate(self.models):   # registered drives, each its own rule
+            rows = np.flatnonzero(kind == REGISTERED + k)
+            if len(rows):
+                v[rows], w[rows] = model.commands(velocity[rows], heading[rows])
+        return v, w
 
 
 @kernel

@@ -75,7 +75,7 @@ class Observations:
             linear`` needs it).
         extra: the fields of the group's registered sensors
             (:mod:`swarmphys.sensing.protocol`), field name → array with one row per
-            robot, also read as attributes (``obs.neighbour_range``); None: none.
+            robot, also read as attributes (``obs.<field>``); None: none.
     """
 
     positions: np.ndarray

@@ -390,6 +390,12 @@ def _fields_at(model: type, path: tuple, data: Any) -> list[str]:
         if field is None:
             return []
         current = _pick_model(field.annotation, node)
+        if current is None and field is Robots.model_fields["drive"] and \
+                isinstance(node, dict):   # a registered drive's mapping
+            from .drives import registered_drives
+
+            entry = registered_drives().get(node.get("type"))
+            current = entry.params if entry else None
         if typing.get_origin(field.annotation) is list and isinstance(node, list):
             item_annotation = typing.get_args(field.annotation)[0]
     if current == "behaviors":

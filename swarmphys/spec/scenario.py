@@ -23,6 +23,7 @@ from pydantic import (
     ConfigDict,
     Discriminator,
     Field,
+    SerializeAsAny,
     Strict,
     Tag,
     ValidationError,
@@ -32,6 +33,8 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from .drives import BUILTIN_TYPES, registered_drives
+from .registry import prefixed_errors
 from .sensors import reserve, validate_sections
 
 # --- bounds (docs/reference/scenario-format.md, "Bounds") -------------------------------
@@ -387,12 +390,7 @@ def _validated_behaviors(v: dict[str, dict[str, Any]]) -> dict[str, dict[str, An
         try:
             out[name] = validate_behavior_params(name, params)
         except ValidationError as e:
-            for err in e.errors(include_url=False):
-                detail = {"type": err["type"], "loc": (name, *err["loc"]),
-                          "input": err["input"]}
-                if "ctx" in err:
-                    detail["ctx"] = err["ctx"]
-                problems.append(detail)
+            problems += prefixed_errors(e, name)
         except ValueError as e:
             problems.append({"type": PydanticCustomError("unknown_behavior", str(e)),
                              "loc": (name,), "input": params})
@@ -461,9 +459,10 @@ class Robots(Spec):
     """What ``max_speed`` clips: the weighted sum of the behaviors (``sum``, SPEC
     §1.4), or only the one weighted term named, the others added unclipped (then the
     command may exceed ``max_speed``) (docs/reference/model.md, "Readings of the paper")."""
-    drive: Drive = HolonomicDrive(type="holonomic")
+    drive: SerializeAsAny[Drive] = HolonomicDrive(type="holonomic")
     """How the behaviors' velocity moves the robot: ``holonomic`` (any direction),
-    ``unicycle`` or ``differential`` (along the heading, turning at a bounded rate)."""
+    ``unicycle`` or ``differential`` (along the heading, turning at a bounded rate), or
+    a registered drive's ``type`` (:mod:`swarmphys.spec.drives`)."""
     name: Annotated[Name, Field(min_length=1, max_length=100)] | None = None
     """The group's name in the report and the events CSV; default ``group<k>``, k its
     place in the ``robots`` list (0-based)."""
@@ -490,6 +489,22 @@ class Robots(Spec):
             raise ValueError(f"expected a mass from {MASS_MIN:g} to {MASS_MAX:g} kg: outside "
                              f"it the actuator's joint cannot invert 1/mass²")
         return v
+
+    @field_validator("drive", mode="wrap")
+    @classmethod
+    def _registered_drive(cls, v: Any, handler):
+        """A registered drive's ``type`` is validated by its own model; an unknown
+        ``type`` lists the registered ones with the built-ins."""
+        kind = v.get("type") if isinstance(v, dict) else None
+        if not isinstance(kind, str) or kind in BUILTIN_TYPES:
+            return handler(v)
+        entry = registered_drives().get(kind)
+        if entry is not None:
+            return entry.params.model_validate(v)
+        tags = ", ".join(repr(t) for t in (*BUILTIN_TYPES, *registered_drives()))
+        raise PydanticCustomError("union_tag_invalid", "unknown type {tag!r}",
+                                  {"discriminator": "'type'", "tag": kind,
+                                   "expected_tags": tags})
 
     @model_validator(mode="after")
     def _sensor_sections(self) -> Robots:

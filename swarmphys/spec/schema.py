@@ -1,8 +1,9 @@
 """JSON Schema of the scenario format, for editors with a YAML language server.
 
-The ``behaviors`` section is built from the behavior registry, and each group's sensor
-sections (``robots.<name>``) from the sensor registry, so a behavior or sensor
-registered from Python before calling :func:`scenario_json_schema` appears too.
+The ``behaviors`` section is built from the behavior registry, each group's sensor
+sections (``robots.<name>``) from the sensor registry and ``robots.drive`` from the
+drive registry, so a behavior, sensor or drive registered from Python before calling
+:func:`scenario_json_schema` appears too.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import re
 from typing import Any
 
 from .behaviors import registered_behaviors
+from .drives import registered_drives
 from .scenario import Scenario
 from .sensors import registered_sensors
 
@@ -71,6 +73,15 @@ def scenario_json_schema() -> dict[str, Any]:
             (inspect.getdoc(entry.cls) or "").split("\n\n")[0]) or f"The {name} sensor."
         robots["properties"][name] = sub
     robots["additionalProperties"] = False   # keys beyond the fields: registered sensors only
+    drive = robots["properties"]["drive"]
+    for name, entry in sorted(registered_drives().items()):
+        sub = entry.params.model_json_schema()
+        for k, v in sub.pop("$defs", {}).items():
+            defs[k] = v
+        sub["properties"]["type"] = {"const": name, "type": "string", "title": "Type"}
+        defs[entry.params.__name__] = sub
+        drive["oneOf"].append({"$ref": f"#/$defs/{entry.params.__name__}"})
+        drive["discriminator"]["mapping"][name] = f"#/$defs/{entry.params.__name__}"
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["$id"] = SCHEMA_ID
     schema["title"] = "swarmphys scenario"

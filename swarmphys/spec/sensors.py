@@ -16,14 +16,13 @@ registry (``tests/test_layers.py`` checks each one is a ``sensing`` module).
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict
 
 from ..errors import SwarmphysError
+from .registry import Entry, Registry, prefixed_errors
 
 BUILTIN_SENSORS = ("swarmphys.sensing.range_bearing",)
 """The built-in sensors' modules; each registers itself when imported (its
@@ -49,16 +48,9 @@ class SensorParams(BaseModel):
                               use_attribute_docstrings=True)
 
 
-@dataclass(frozen=True)
-class SensorEntry:
-    name: str
-    cls: type
-    """The sensor's class (:class:`~swarmphys.sensing.protocol.Sensor`)."""
-    params: type[SensorParams]
-
-
-_REGISTRY: dict[str, SensorEntry] = {}
-_loaded = False
+SENSORS = Registry("sensor", SensorParams, BUILTIN_SENSORS)
+"""Every registered sensor (:class:`~swarmphys.spec.registry.Entry`: its class is a
+:class:`~swarmphys.sensing.protocol.Sensor`)."""
 
 
 def register_sensor(name: str, params: type[SensorParams] = SensorParams
@@ -96,41 +88,20 @@ def register_sensor(name: str, params: type[SensorParams] = SensorParams
 
         and then ``robots: {bumper: {reach: 0.01}}`` in a scenario.
     """
-    def deco(cls: type) -> type:
-        _load_builtins()
-        if not name.isidentifier():
-            raise SwarmphysError(f"sensor name {name!r} must be an identifier (a YAML key "
-                                 f"and an attribute name)")
-        if name in _REGISTRY:
-            raise SwarmphysError(f"sensor {name!r} is already registered")
-        if name in RESERVED:
-            raise SwarmphysError(f"sensor name {name!r} is already a key of robots")
-        if not (isinstance(params, type) and issubclass(params, SensorParams)):
-            raise SwarmphysError(f"sensor {name!r}: params must be a SensorParams subclass")
-        cls.name = name
-        _REGISTRY[name] = SensorEntry(name, cls, params)
-        return cls
-
-    return deco
-
-
-def _load_builtins() -> None:
-    global _loaded
-    if not _loaded:
-        _loaded = True
-        for module in BUILTIN_SENSORS:
-            importlib.import_module(module)
+    if not name.isidentifier():
+        raise SwarmphysError(f"sensor name {name!r} must be an identifier (a YAML key "
+                             f"and an attribute name)")
+    return SENSORS.decorator(name, params, RESERVED.__contains__)
 
 
 def unregister_sensor(name: str) -> None:
     """Remove a registered sensor (for tests and interactive sessions)."""
-    _REGISTRY.pop(name, None)
+    SENSORS.remove(name)
 
 
-def registered_sensors() -> dict[str, SensorEntry]:
+def registered_sensors() -> dict[str, Entry]:
     """Name → entry of every registered sensor, the built-ins included."""
-    _load_builtins()
-    return dict(_REGISTRY)
+    return SENSORS.entries()
 
 
 def validate_sections(extra: dict[str, Any]) -> list[dict[str, Any]]:
@@ -153,10 +124,5 @@ def validate_sections(extra: dict[str, Any]) -> list[dict[str, Any]]:
         try:
             extra[key] = entry.params.model_validate({} if value is None else value)
         except ValidationError as e:
-            for err in e.errors(include_url=False):
-                detail = {"type": err["type"], "loc": (key, *err["loc"]),
-                          "input": err["input"]}
-                if "ctx" in err:
-                    detail["ctx"] = err["ctx"]
-                problems.append(detail)
+            problems += prefixed_errors(e, key)
     return problems
