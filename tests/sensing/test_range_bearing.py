@@ -194,3 +194,19 @@ def test_it_is_drawn():
     linked = (frames[0] == np.array(LINK)).all(axis=2).sum()
     assert linked > 20     # two links, 0.3 and 0.4 m long, at 100+ px per metre
     assert (frames[1] == np.array(LINK)).all(axis=2).sum() == 0
+
+
+def test_an_environment_policy_reads_it():
+    """A learning policy gets the step's Observations beside its env observation
+    (``envs.evaluate``'s ``policy(obs, sensed)``): the sensor's fields are in them."""
+    pytest.importorskip("gymnasium")
+    from swarmphys.envs.evaluate import episode
+
+    counts = []
+
+    def policy(obs, sensed):
+        counts.append(sensed.neighbour_count.tolist())
+        return np.zeros((len(obs), 2))
+
+    episode(policy, _scenario({"range": 0.45}, max_steps=2), seed=0)
+    assert counts[0] == [2, 1, 1]
