@@ -44,6 +44,7 @@ import math
 import numpy as np
 
 from ..sensing.lidar import CastLidar
+from ..sensing.observe import observe
 from ..spec import behaviors as bh
 from ..spec import scenario as spec
 from .controller import Controller, non_finite, run_stopped
@@ -227,15 +228,17 @@ class SmallStep:
         now = sim.state
         self._pos = pos = now.rows(now.positions)
         self._readings = self.lidar.scan(self.world, now.robots, pos)
+        self._swarm = (now.positions, now.robots)
         now.sense_later(self._observations)
 
     def _observations(self) -> bh.Observations:
+        """The step's Observations, through :func:`~swarmphys.sensing.observe.observe`
+        with the readings the scan took."""
         now, sim = self.sim.state, self.sim
-        return bh.Observations(
-            positions=self._pos, velocities=now.rows(now.velocities), readings=self._readings,
-            ray_angles=sim.lidar.angles, leader=now.rows(now.leader),
-            has_leader=now.rows(now.has_leader), target=self.target,
-            ref_distance=now.rows(sim.ref_distance), lidar_range=sim.lidar.spec.range)
+        return observe(sim, now.robots, 0, self._pos, now.rows(now.velocities),
+                       now.rows(now.leader), now.rows(now.has_leader),
+                       now.rows(sim.ref_distance), self.target, readings=self._readings,
+                       swarm=self._swarm)
 
     def behaviors(self) -> None:
         sim = self.sim

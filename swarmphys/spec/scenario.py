@@ -23,6 +23,7 @@ from pydantic import (
     ConfigDict,
     Discriminator,
     Field,
+    SerializeAsAny,
     Strict,
     Tag,
     ValidationError,
@@ -33,6 +34,9 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from ..core.substeps import MAX_SUBSTEPS, speed_rule
+from .drives import BUILTIN_TYPES, registered_drives
+from .registry import prefixed_errors
+from .sensors import reserve, validate_sections
 
 # --- bounds (docs/reference/scenario-format.md, "Bounds") -------------------------------
 # Each keeps the physics and the controller finite; none is near a real swarm.
@@ -385,12 +389,7 @@ def _validated_behaviors(v: dict[str, dict[str, Any]]) -> dict[str, dict[str, An
         try:
             out[name] = validate_behavior_params(name, params)
         except ValidationError as e:
-            for err in e.errors(include_url=False):
-                detail = {"type": err["type"], "loc": (name, *err["loc"]),
-                          "input": err["input"]}
-                if "ctx" in err:
-                    detail["ctx"] = err["ctx"]
-                problems.append(detail)
+            problems += prefixed_errors(e, name)
         except ValueError as e:
             problems.append({"type": PydanticCustomError("unknown_behavior", str(e)),
                              "loc": (name,), "input": params})
@@ -439,6 +438,11 @@ Drive = Annotated[Union[HolonomicDrive, UnicycleDrive, DifferentialDrive],
 
 
 class Robots(Spec):
+    """One group of robots. Keys beyond these fields are the sections of registered
+    sensors (:mod:`swarmphys.spec.sensors`), each validated by its own model; any other
+    key is an unknown key."""
+
+    model_config = ConfigDict(extra="allow")
     count: Annotated[Int, Field(ge=1, le=MAX_ROBOTS)] = 9
     formation: Formation = GridFormation(type="grid", center=(1.5, 3.0), spacing=0.4)
     radius: Pos = 0.1
@@ -454,9 +458,10 @@ class Robots(Spec):
     """What ``max_speed`` clips: the weighted sum of the behaviors (``sum``, SPEC
     §1.4), or only the one weighted term named, the others added unclipped (then the
     command may exceed ``max_speed``) (docs/reference/model.md, "Readings of the paper")."""
-    drive: Drive = HolonomicDrive(type="holonomic")
+    drive: SerializeAsAny[Drive] = HolonomicDrive(type="holonomic")
     """How the behaviors' velocity moves the robot: ``holonomic`` (any direction),
-    ``unicycle`` or ``differential`` (along the heading, turning at a bounded rate)."""
+    ``unicycle`` or ``differential`` (along the heading, turning at a bounded rate), or
+    a registered drive's ``type`` (:mod:`swarmphys.spec.drives`)."""
     name: Annotated[Name, Field(min_length=1, max_length=100)] | None = None
     """The group's name in the report and the events CSV; default ``group<k>``, k its
     place in the ``robots`` list (0-based)."""
@@ -484,6 +489,35 @@ class Robots(Spec):
                              f"it the actuator's joint cannot invert 1/mass²")
         return v
 
+    @field_validator("drive", mode="wrap")
+    @classmethod
+    def _registered_drive(cls, v: Any, handler):
+        """A registered drive's ``type`` is validated by its own model; an unknown
+        ``type`` lists the registered ones with the built-ins."""
+        kind = v.get("type") if isinstance(v, dict) else None
+        if not isinstance(kind, str) or kind in BUILTIN_TYPES:
+            return handler(v)
+        entry = registered_drives().get(kind)
+        if entry is not None:
+            return entry.params.model_validate(v)
+        tags = ", ".join(repr(t) for t in (*BUILTIN_TYPES, *registered_drives()))
+        raise PydanticCustomError("union_tag_invalid", "unknown type {tag!r}",
+                                  {"discriminator": "'type'", "tag": kind,
+                                   "expected_tags": tags})
+
+    @model_validator(mode="after")
+    def _sensor_sections(self) -> Robots:
+        problems = validate_sections(self.__pydantic_extra__ or {})
+        if problems:
+            raise ValidationError.from_exception_data("robots", problems)
+        return self
+
+    @property
+    def sensors(self) -> dict[str, Any]:
+        """Section name → validated parameters of each registered sensor this group has
+        (the lidar, a field, apart), in the order the scenario gives them."""
+        return dict(self.__pydantic_extra__ or {})
+
     @model_validator(mode="after")
     def _explicit_count(self) -> Robots:
         f = self.formation
@@ -492,6 +526,9 @@ class Robots(Spec):
                 f"formation has {len(f.positions)} positions but count is {self.count}"
             )
         return self
+
+
+reserve(Robots)   # a sensor's section name cannot be one of its keys
 
 
 # --- obstacles -----------------------------------------------------------------
