@@ -43,7 +43,8 @@ import math
 
 import numpy as np
 
-from ..sensing.lidar import CastLidar
+from ..sensing.lidar import CastLidar, StaticShapes
+from ..sensing.raycast import cast_scan
 from ..spec import behaviors as bh
 from ..spec import scenario as spec
 from .controller import Controller, non_finite, run_stopped
@@ -151,6 +152,11 @@ class SmallStep:
         self.target = np.asarray(sc.target.center, dtype=float)
         cos_ray, sin_ray = bh.ray_directions(sim.lidar.angles)  # (1, R): a world-frame lidar
         self.cos_ray, self.sin_ray = cos_ray[0], sin_ray[0]
+        lidar = sim.lidar
+        self._cast = (cos_ray, sin_ray, lidar.radius, lidar.radius + lidar.spec.range,
+                      StaticShapes(sim.world))
+        """What ``CastLidar.scan`` hands :func:`cast_scan` besides the robots: the rays, the
+        lidar's radius and reach, the static shapes (the model has no others)."""
         self.compiled = controller_refusal(sim) is None
         """The behaviors phase is :func:`_control_pass`; else the general one, which calls
         the controller (a learning environment's policy, say) as the general step does."""
@@ -188,8 +194,9 @@ class SmallStep:
         self.max_steps = sc.max_steps
         self._no_ring = np.empty((1, sim.world.count, 2))
         self._reason: str | None = None
-        self.world, self.lidar = sim.world, sim.lidar
+        self.world = sim.world
         self.radius = sim.world.radius   # robots of one group: one radius for the run
+        self.radii = np.ascontiguousarray(sim.world.radii, dtype=np.float64)
         self._lead = self.target
         self._pos = self._readings = None
 
@@ -219,14 +226,17 @@ class SmallStep:
         sim.state.begin(pos, vel, idx, est, has)
 
     def scan(self) -> None:
-        """The lidar alone: :func:`refusal` leaves no noise, dropout or lidar fault, and a
-        world-frame lidar (what ``Simulation.sense`` would add is nothing). The
-        Observations are made only when someone reads ``sim.sensed``: the compiled
-        behaviors pass reads the arrays."""
-        sim = self.sim
-        now = sim.state
+        """The fast lidar's cast alone (``CastLidar.scan`` for static shapes):
+        :func:`refusal` leaves no noise, dropout or lidar fault, no moving or pushable
+        obstacle, and a world-frame lidar (what ``Simulation.sense`` would add is
+        nothing). The Observations are made only when someone reads ``sim.sensed``: the
+        compiled behaviors pass reads the arrays."""
+        now = self.sim.state
         self._pos = pos = now.rows(now.positions)
-        self._readings = self.lidar.scan(self.world, now.robots, pos)
+        ux, uy, radius, reach, s = self._cast
+        self._readings = cast_scan(now.robots, pos, now.positions, self.radii, ux, uy, radius,
+                                   reach, s.circles, s.segments, s.polys, s.poly_count,
+                                   s.poly_box)
         now.sense_later(self._observations)
 
     def _observations(self) -> bh.Observations:

@@ -19,7 +19,10 @@
    one obstacle, 1 m/s) in IR-SIM and in swarmphys, timed in one process
    (:mod:`swarmphys.tools.compare`);
 9. the small-swarm step (:mod:`swarmphys.core.small`): square9's phases with it and
-   with the general step, fresh runs alternating in one process;
+   with the general step, fresh runs alternating in one process; and the rigid paper
+   runs (``paper/calibrated_rigid``, ``paper/square9``) on it against the bare engine's
+   ``space.step`` with the same substeps (issue 22 item 4), the bare engine's batch
+   write and read of the robots timed beside it;
 10. maps: a 1000 × 1000 px ``arena.map`` loads in under a second, and the lidar on
     it is at most 2× slower than on the same walls drawn as boxes;
 11. steered drives: steps/s of crowd1000_unicycle (1,000 unicycles with a
@@ -79,7 +82,7 @@ TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "irsim": 50.0, "map_load_s": 1.0, "map_lidar": 2.0,
            "steps_per_s_unicycle_1000": 100.0, "compiled_speedup": 20.0,
            "grid_seed_seconds": 60.0,
-           "vector_agent_steps_256": 1_000_000.0}
+           "vector_agent_steps_256": 1_000_000.0, "small_floor": 1.3}
 
 UNICYCLE = ["robots.drive={type: unicycle, max_angular_speed: 3.0, heading_gain: 4.0}",
             "robots.lidar.frame=robot"]
@@ -547,7 +550,7 @@ def irsim_comparison(quick: bool = False) -> dict | None:
             "rows": compare.side_by_side(sc, steps, reps, ("contact", "stop"))}
 
 
-def _phase_run(sc, steps: int, small_step: bool) -> dict:
+def phase_run(sc, steps: int, small_step: bool) -> dict:
     """CPU time per step, in all and per phase group, of one fresh run of ``steps``
     steps through the small-swarm step or the general one."""
     timer = PhaseTimer(CLOCK)
@@ -568,7 +571,7 @@ def small_step(quick: bool = False, name: str = "square9") -> dict:
     runs = {True: [], False: []}
     for _ in range(5 if quick else 40):
         for way in (True, False):
-            runs[way].append(_phase_run(sc, steps, way))
+            runs[way].append(phase_run(sc, steps, way))
     out = {"scenario": name, "steps": steps, "runs": len(runs[True])}
     for way, key in ((True, "small"), (False, "general")):
         rows = runs[way]
@@ -576,6 +579,92 @@ def small_step(quick: bool = False, name: str = "square9") -> dict:
                     "phases_ms": {k: float(np.median([r["phases_ms"][k] for r in rows]))
                                   for k in rows[0]["phases_ms"]}}
     out["speedup"] = out["general"]["ms_per_step"] / out["small"]["ms_per_step"]
+    return out
+
+
+FLOOR_SCENARIOS = ("paper/calibrated_rigid", "paper/square9")
+"""The rigid paper runs whose small step section 9 sets against the bare engine."""
+
+
+def _clock_cost(samples: int = 20000) -> float:
+    """CPU s one :data:`CLOCK` reading adds to a timed interval (subtracted from the
+    short intervals of :func:`small_floor`, a few µs each)."""
+    c0 = CLOCK()
+    for _ in range(samples):
+        CLOCK()
+    return (CLOCK() - c0) / samples
+
+
+def _against_bare(sc, cost: float) -> dict:
+    """One whole run of ``sc`` on the small step, each step followed by its bare twin's
+    (:class:`BareEngine`'s world, fed the same commands): CPU s of the steps, of the
+    twin's ``space.step`` substeps (the floor), of its batch write of the commands
+    (``World.set_targets``) and of its batch read of the state after (``positions``)."""
+    sim = Simulation(sc, step="small")
+    bare = BareEngine(sim)
+    w = bare.world
+    t = dict.fromkeys(("step", "bare", "write", "read"), 0.0)
+    n = substeps = 0
+    while True:
+        c = CLOCK()
+        running = sim.step()
+        t["step"] += CLOCK() - c - cost
+        if sim.steps == n:
+            break
+        n += 1
+        substeps += sim.substeps
+        bare.follow(sim, before=True)
+        scan = sim.last_scan
+        c = CLOCK()
+        w.set_targets(scan.robots, scan.command)
+        t["write"] += CLOCK() - c - cost
+        step, h = w.space.step, bare.dt / sim.substeps
+        c = CLOCK()
+        for _ in range(sim.substeps):
+            step(h)
+        t["bare"] += CLOCK() - c - cost
+        w.step(h, 0)   # no substep: drops the cached state, as a step does
+        c = CLOCK()
+        w.positions()
+        t["read"] += CLOCK() - c - cost
+        bare.follow(sim, before=False)
+        if not running:
+            break
+    same = bool(np.array_equal(w.positions(), sim.world.positions(), equal_nan=True))
+    return {"steps": n, "substeps": substeps, "times": t, "in_sync": same}
+
+
+def small_floor(quick: bool = False, names: tuple[str, ...] = FLOOR_SCENARIOS) -> list[dict]:
+    """Section 9, the rigid paper runs (issue 22 item 4): CPU µs a step of the small step
+    against the bare engine with the same substeps, in whole runs alternating with
+    ``PhaseTimer`` runs that split the step into its groups of phases."""
+    cost = _clock_cost()
+    out = []
+    for name in names:
+        sc = scenario(name)
+        _warm_up(sc, "fast")
+        total = dict.fromkeys(("step", "bare", "write", "read"), 0.0)
+        phases = dict.fromkeys(("lidar", "controller", "physics", "bookkeeping"), 0.0)
+        n = substeps = timed = 0
+        in_sync = True
+        for _ in range(1 if quick else 4):
+            r = _against_bare(sc, cost)
+            n += r["steps"]
+            substeps += r["substeps"]
+            in_sync &= r["in_sync"]
+            for k, v in r["times"].items():
+                total[k] += v
+            timer = PhaseTimer(CLOCK)
+            sim = Simulation(sc, step="small", timer=timer).run()
+            timed += sim.steps
+            for k, v in timer.times.items():
+                phases[k] += v
+        us = {k: 1e6 * v / n for k, v in total.items()}
+        out.append({"scenario": name, "steps": n, "mean_substeps": substeps / n,
+                    "us_per_step": us, "ratio": us["step"] / us["bare"],
+                    "ratio_with_io": us["step"] / (us["bare"] + us["write"] + us["read"]),
+                    "in_sync": in_sync,
+                    "phases_us": {k: 1e6 * v / timed for k, v in phases.items()}})
     return out
 
 
@@ -752,7 +841,8 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
             "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
             "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick),
             "envs": env_overhead(quick), "irsim": irsim_comparison(quick),
-            "small": small_step(quick), "map": map_walls(quick), "drives": drives(quick),
+            "small": small_step(quick), "small_floor": small_floor(quick),
+            "map": map_walls(quick), "drives": drives(quick),
             "compiled": compiled_run(quick),
             "vector": vector_envs(quick),
             "startup": startup(quick)}
@@ -817,6 +907,7 @@ def format_table(res: dict) -> str:
     out += format_envs(res.get("envs"), t)
     out += format_irsim(res.get("irsim"), t)
     out += format_small(res.get("small"))
+    out += format_floor(res.get("small_floor"), t)
     out += format_map(res.get("map"), t)
     out += format_drives(res.get("drives", []), t)
     out += format_compiled(res.get("compiled"), t)
@@ -895,6 +986,26 @@ def format_small(res: dict | None) -> list[str]:
                                           ("lidar", "controller", "physics", "bookkeeping"))
                    + f"{1000 * r['ms_per_step']:>8.1f}")
     out.append(f"   {res['speedup']:.2f}× faster a step")
+    return out
+
+
+def format_floor(rows: list[dict] | None, t: dict) -> list[str]:
+    """Section 9, the rigid paper runs: the small step against the bare engine."""
+    if not rows:
+        return []
+    out = [f"   rigid paper runs, small step vs bare pymunk with the same substeps (CPU µs "
+           f"a step, whole runs; target ≤ {t['small_floor']:g}×):",
+           f"   {'scenario':<24}{'steps':>7}{'subst':>6}{'step':>7}{'bare':>7}{'ratio':>7}"
+           f"{'write':>7}{'read':>7}{'w/ io':>7}  sync"]
+    for r in rows:
+        u = r["us_per_step"]
+        out.append(f"   {r['scenario']:<24}{r['steps']:>7}{r['mean_substeps']:>6.2f}"
+                   f"{u['step']:>7.1f}{u['bare']:>7.1f}{r['ratio']:>6.2f}×{u['write']:>7.1f}"
+                   f"{u['read']:>7.1f}{r['ratio_with_io']:>6.2f}×  {r['in_sync']}  "
+                   f"{_mark(r['ratio'] <= t['small_floor'])}")
+        p = r["phases_us"]
+        out.append("      phases (PhaseTimer): " + ", ".join(
+            f"{k} {p[k]:.1f}" for k in ("lidar", "controller", "physics", "bookkeeping")))
     return out
 
 

@@ -59,7 +59,22 @@ def test_the_small_step_section_refuses_a_run_that_does_not_take_it():
     from swarmphys.errors import UsageError
 
     with pytest.raises(UsageError, match=r"step 'small' does not model this run: 100 robots"):
-        bench._phase_run(bench._endless("crowd100"), 2, True)
+        bench.phase_run(bench._endless("crowd100"), 2, True)
+
+
+@pytest.mark.slow
+def test_the_rigid_floor_twin_follows_the_small_step_to_the_end():
+    """Section 9's rigid paper run: its bare twin ends where the small step's whole run
+    ends (the same commands, substeps, crashes and arrivals), with every part timed."""
+    from swarmphys import Simulation, load_scenario
+
+    (r,) = bench.small_floor(quick=True, names=("paper/square9",))
+    whole = Simulation(load_scenario("paper/square9")).run()
+    assert r["in_sync"] and r["steps"] == whole.steps > 100
+    assert r["mean_substeps"] >= whole.scenario.physics.substeps
+    assert all(v > 0 for v in r["us_per_step"].values()) and r["ratio"] > r["ratio_with_io"]
+    lines = bench.format_floor([r], bench.TARGETS)
+    assert lines[2].split()[0] == "paper/square9" and "phases" in lines[3]
 
 
 @pytest.mark.slow
