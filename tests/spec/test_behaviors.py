@@ -418,12 +418,15 @@ def test_a_behavior_that_writes_into_its_observations_is_stopped_and_changes_not
     try:
         sim = Simulation(load_scenario("groups" if field == "goals" else "square9",
                                        overrides))
-        target, angles = sim._target.copy(), sim.lidar.angles.copy()
+        assert sim.begin_step()   # sensed: the very arrays the behaviors get views of
+        parts = sim.sensed if isinstance(sim.sensed, tuple) else (sim.sensed,)
+        targets = [np.array(part.target) for part in parts]
+        angles = sim.lidar.angles.copy()
         with pytest.raises(SimulationError, match=rf"behavior '{name}' wrote into its "
                                                   r"observations \(.*read-only"):
             sim.run()
         assert sim.steps == 0
-        assert sim._target.tobytes() == target.tobytes()
+        assert [part.target.tobytes() for part in parts] == [t.tobytes() for t in targets]
         assert sim.lidar.angles.tobytes() == angles.tobytes()
     finally:
         unregister_behavior(name)
