@@ -95,8 +95,10 @@ STEPWISE = {"auto": (SmallStep, GeneralStep), "general": (GeneralStep,),
             "small": (SmallStep,), "compiled": (GeneralStep,)}
 """For each ``step`` choice, the stepwise paths in order of preference: the first whose
 ``refusal`` is None steps the run. A forced choice has one, and a run outside its model
-is a UsageError. ``compiled``'s is the step a whole run hands back to (a compiled
-stepwise path goes first in ``auto``'s and in place of it)."""
+is a UsageError. ``compiled``'s is the step a whole run hands back to
+(``whole_run.fallbacks``); while it is not itself a compiled path (``name ==
+"compiled"``), ``step="compiled"`` runs whole runs only. A compiled stepwise path goes
+in its place and first in ``auto``'s."""
 
 PATHS = {"general": GeneralStep, "small": SmallStep, "compiled": CompiledRun}
 """Every path by its ``step_path`` (:meth:`Simulation.refusal`)."""
@@ -378,7 +380,6 @@ class Simulation:
         """The stepwise path's strategy; sets ``step_path``, and refuses a forced path
         whose model the scenario is outside of (UsageError)."""
         choice = self._step_choice
-        self._fell_back = False
         self._whole_refusal = CompiledRun.refusal(self)
         if choice == "compiled" and self._whole_refusal is not None:
             raise UsageError(f"step 'compiled' does not model this run: "
@@ -413,8 +414,7 @@ class Simulation:
             return False
         if CompiledRun.run(self):
             return True
-        self._fell_back = True   # the general step raises what the kernel stopped at
-        self.step_path = "general"
+        self.step_path = self.path.name   # the general step raises what the kernel stopped at
         return False
 
     def reset(self, seed: int | None = None) -> Simulation:
@@ -540,7 +540,7 @@ class Simulation:
             raise SimulationError(f"the world has {self.world.count} robots, the simulation "
                                   f"{len(self.status)}: robots are added only to worlds of "
                                   f"one's own")
-        if self._step_choice == "compiled" and not self._fell_back:
+        if self.step_path == "compiled" and self.path.name != "compiled":  # whole runs only
             raise UsageError("step 'compiled' runs whole runs (run()); step by step, "
                              "use step='auto'")
         hooks = self._hooks
