@@ -4,12 +4,15 @@ With nine robots the physics of a step costs about 30 µs, and every numpy or
 numba call the step makes costs about a microsecond whatever its size, so the
 general step (:class:`swarmphys.core.simulation.Simulation`) spent more time
 joining its phases than in the engine. For swarms of up to :data:`SMALL_UP_TO`
-robots that use only what this module models (the checks of :func:`refusal`),
-the simulation runs five of its phases in fewer calls:
+robots that use only what this module models (the checks of :func:`refusal` and
+the scenario model :data:`MODEL`), the simulation steps with :class:`SmallStep`, the
+``small`` path's strategy (:mod:`swarmphys.core.step_paths`), which runs five of its
+phases in fewer calls:
 
 - leader: the batch read, then one pass for the active robots, their mean
   (eq. 3) and every robot's estimate (everyone hears everyone);
-- scan: the lidar and the observations, without the noise and faults it refuses;
+- scan: the fast lidar's cast alone (the model has no noise, fault, robot frame or
+  moving shape); the observations are made only when ``sim.sensed`` is read;
 - behaviors: one pass for the goal direction, every behavior, the weighted
   sum (eq. 1/4), the clip to ``max_speed`` and the finite check, when the
   controller is the built-in one with built-in behaviors only
@@ -24,7 +27,7 @@ The faults, actuation, physics and events phases are the general step's own.
 Each pass evaluates, robot by robot, exactly the expressions of the code it
 stands for, in the same order (``leader._active_mean``,
 ``behaviors._goal_direction``, ``_avoid``, ``_keep_distance``,
-``controller._add_weighted``, ``_clip``, ``simulation._first_non_finite``,
+``controller._add_weighted``, ``_clip``, ``_first_non_finite_row``,
 ``metrics._min_dist2``, ``_speeds`` and numpy's pairwise ``sum``,
 ``end_rules._tally``, ``_still``), so a run gives the same numbers bit for bit
 on either path (``tests/core/test_small.py``, ``tests/test_golden.py``,
