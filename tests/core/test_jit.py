@@ -43,15 +43,22 @@ def fresh_kernel():
     return kernel
 
 
+class _Compiles:
+    """An observer whose first scan compiles a fresh kernel, inside the step, as a first
+    run on a machine does (on every path: the hook is the public one)."""
+
+    phases = ("scan",)
+
+    def __init__(self) -> None:
+        self.kernel = fresh_kernel()
+
+    def on_phase(self, sim, phase: str) -> None:
+        self.kernel(sim.world.positions())
+
+
 def compiling_during_steps(sim: Simulation) -> None:
-    """Make the run's first sensing compile a fresh kernel, as a first run on a machine does."""
-    sense, kernel = sim.sense, fresh_kernel()
-
-    def sense_and_compile(idx, pos, *headings):
-        kernel(pos)
-        return sense(idx, pos, *headings)
-
-    sim.sense = sense_and_compile
+    """Make the run's first scan compile a fresh kernel, as a first run on a machine does."""
+    sim.attach(_Compiles())
 
 
 def test_wall_time_leaves_out_compiling():
