@@ -4,12 +4,15 @@ With nine robots the physics of a step costs about 30 µs, and every numpy or
 numba call the step makes costs about a microsecond whatever its size, so the
 general step (:class:`swarmphys.core.simulation.Simulation`) spent more time
 joining its phases than in the engine. For swarms of up to :data:`SMALL_UP_TO`
-robots that use only what this module models (the checks of :func:`refusal`),
-the simulation runs five of its phases in fewer calls:
+robots that use only what this module models (the checks of :func:`refusal` and
+the scenario model :data:`MODEL`), the simulation steps with :class:`SmallStep`, the
+``small`` path's strategy (:mod:`swarmphys.core.step_paths`), which runs five of its
+phases in fewer calls:
 
 - leader: the batch read, then one pass for the active robots, their mean
   (eq. 3) and every robot's estimate (everyone hears everyone);
-- scan: the lidar and the observations, without the noise and faults it refuses;
+- scan: the fast lidar's cast alone (the model has no noise, fault, robot frame or
+  moving shape); the observations are made only when ``sim.sensed`` is read;
 - behaviors: one pass for the goal direction, every behavior, the weighted
   sum (eq. 1/4), the clip to ``max_speed`` and the finite check, when the
   controller is the built-in one with built-in behaviors only
@@ -24,7 +27,7 @@ The faults, actuation, physics and events phases are the general step's own.
 Each pass evaluates, robot by robot, exactly the expressions of the code it
 stands for, in the same order (``leader._active_mean``,
 ``behaviors._goal_direction``, ``_avoid``, ``_keep_distance``,
-``controller._add_weighted``, ``_clip``, ``simulation._first_non_finite``,
+``controller._add_weighted``, ``_clip``, ``_first_non_finite_row``,
 ``metrics._min_dist2``, ``_speeds`` and numpy's pairwise ``sum``,
 ``end_rules._tally``, ``_still``), so a run gives the same numbers bit for bit
 on either path (``tests/core/test_small.py``, ``tests/test_golden.py``,
@@ -43,8 +46,9 @@ import math
 
 import numpy as np
 
-from ..sensing.lidar import CastLidar
+from ..sensing.lidar import CastLidar, StaticShapes
 from ..sensing.observe import observe
+from ..sensing.raycast import cast_scan
 from ..spec import behaviors as bh
 from ..spec import scenario as spec
 from .controller import Controller, non_finite, run_stopped
@@ -152,6 +156,11 @@ class SmallStep:
         self.target = np.asarray(sc.target.center, dtype=float)
         cos_ray, sin_ray = bh.ray_directions(sim.lidar.angles)  # (1, R): a world-frame lidar
         self.cos_ray, self.sin_ray = cos_ray[0], sin_ray[0]
+        lidar = sim.lidar
+        self._cast = (cos_ray, sin_ray, lidar.radius, lidar.radius + lidar.spec.range,
+                      StaticShapes(sim.world))
+        """What ``CastLidar.scan`` hands :func:`cast_scan` besides the robots: the rays, the
+        lidar's radius and reach, the static shapes (the model has no others)."""
         self.compiled = controller_refusal(sim) is None
         """The behaviors phase is :func:`_control_pass`; else the general one, which calls
         the controller (a learning environment's policy, say) as the general step does."""
@@ -189,8 +198,9 @@ class SmallStep:
         self.max_steps = sc.max_steps
         self._no_ring = np.empty((1, sim.world.count, 2))
         self._reason: str | None = None
-        self.world, self.lidar = sim.world, sim.lidar
+        self.world = sim.world
         self.radius = sim.world.radius   # robots of one group: one radius for the run
+        self.radii = np.ascontiguousarray(sim.world.radii, dtype=np.float64)
         self._lead = self.target
         self._pos = self._readings = None
 
@@ -220,14 +230,17 @@ class SmallStep:
         sim.state.begin(pos, vel, idx, est, has)
 
     def scan(self) -> None:
-        """The lidar alone: :func:`refusal` leaves no noise, dropout or lidar fault, and a
-        world-frame lidar (what ``Simulation.sense`` would add is nothing). The
-        Observations are made only when someone reads ``sim.sensed``: the compiled
-        behaviors pass reads the arrays."""
-        sim = self.sim
-        now = sim.state
+        """The fast lidar's cast alone (``CastLidar.scan`` for static shapes):
+        :func:`refusal` leaves no noise, dropout or lidar fault, no moving or pushable
+        obstacle, and a world-frame lidar (what ``Simulation.sense`` would add is
+        nothing). The Observations are made only when someone reads ``sim.sensed``: the
+        compiled behaviors pass reads the arrays."""
+        now = self.sim.state
         self._pos = pos = now.rows(now.positions)
-        self._readings = self.lidar.scan(self.world, now.robots, pos)
+        ux, uy, radius, reach, s = self._cast
+        self._readings = cast_scan(now.robots, pos, now.positions, self.radii, ux, uy, radius,
+                                   reach, s.circles, s.segments, s.polys, s.poly_count,
+                                   s.poly_box)
         self._swarm = (now.positions, now.robots)
         now.sense_later(self._observations)
 

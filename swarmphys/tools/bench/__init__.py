@@ -19,7 +19,10 @@
    one obstacle, 1 m/s) in IR-SIM and in swarmphys, timed in one process
    (:mod:`swarmphys.tools.compare`);
 9. the small-swarm step (:mod:`swarmphys.core.small`): square9's phases with it and
-   with the general step, fresh runs alternating in one process;
+   with the general step, fresh runs alternating in one process; and the rigid paper
+   runs (``paper/calibrated_rigid``, ``paper/square9``) on it against the bare engine's
+   ``space.step`` with the same substeps (issue 22 item 4), the bare engine's batch
+   write and read of the robots timed beside it;
 10. maps: a 1000 × 1000 px ``arena.map`` loads in under a second, and the lidar on
     it is at most 2× slower than on the same walls drawn as boxes;
 11. steered drives: steps/s of crowd1000_unicycle (1,000 unicycles with a
@@ -66,7 +69,14 @@ from .envs import EXACT_ACTIONS, _env_pair, env_overhead, format_envs
 from .irsim import format_irsim, irsim_comparison
 from .maps import MAP_DOOR_PX, MAP_PIXELS, MAP_ROOMS, MAP_WALL_PX, _map_plan, format_map, map_walls
 from .scale import scaling, time_steps
-from .small_swarm import _phase_run, format_small, small_step
+from .small_swarm import (
+    FLOOR_SCENARIOS,
+    format_floor,
+    format_small,
+    phase_run,
+    small_floor,
+    small_step,
+)
 from .steered import drives, format_drives
 from .substeps import format_rules, substep_rules
 from .suite import run_benchmarks
@@ -79,7 +89,8 @@ __all__ = [
     "_warm_up", "WHOLE_SWARM_STEPS", "_in_fresh_process", "_mark", "BareEngine", "side_by_side",
     "interleave", "time_steps", "scaling", "_warm_worker_done", "sweep_run", "_warm_worker",
     "sweep_sample", "substep_rules", "format_rules", "EXACT_ACTIONS", "_env_pair", "env_overhead",
-    "format_envs", "irsim_comparison", "format_irsim", "_phase_run", "small_step", "format_small",
+    "format_envs", "irsim_comparison", "format_irsim", "phase_run",
+    "small_floor", "format_floor", "FLOOR_SCENARIOS", "small_step", "format_small",
     "MAP_PIXELS", "MAP_ROOMS", "MAP_WALL_PX", "MAP_DOOR_PX", "_map_plan", "map_walls",
     "format_map", "drives", "format_drives", "compiled_run", "grid_seed", "format_compiled",
     "VECTOR_SCENARIOS", "VECTOR_SIZES", "vector_envs", "format_vector", "run_benchmarks",

@@ -16,7 +16,7 @@ from .envs import env_overhead
 from .irsim import irsim_comparison
 from .maps import map_walls
 from .scale import scaling, time_steps
-from .small_swarm import small_step
+from .small_swarm import small_floor, small_step
 from .steered import drives
 from .substeps import substep_rules
 from .sweep import sweep_sample
@@ -47,7 +47,8 @@ def run_benchmarks(quick: bool = False, sweep_runs: int | None = None) -> dict:
             "quick": quick, "targets": TARGETS, "overhead": overhead, "fast": speed,
             "scale": scale, "sweep": sweep, "scaling": growth, "rules": substep_rules(quick),
             "envs": env_overhead(quick), "irsim": irsim_comparison(quick),
-            "small": small_step(quick), "map": map_walls(quick), "drives": drives(quick),
+            "small": small_step(quick), "small_floor": small_floor(quick),
+            "map": map_walls(quick), "drives": drives(quick),
             "compiled": compiled_run(quick),
             "vector": vector_envs(quick),
             "startup": startup(quick)}

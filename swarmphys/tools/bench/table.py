@@ -14,7 +14,7 @@ from .compiled import format_compiled
 from .envs import format_envs
 from .irsim import format_irsim
 from .maps import format_map
-from .small_swarm import format_small
+from .small_swarm import format_floor, format_small
 from .steered import format_drives
 from .substeps import format_rules
 from .vector import format_vector
@@ -75,6 +75,7 @@ def format_table(res: dict) -> str:
     out += format_envs(res.get("envs"), t)
     out += format_irsim(res.get("irsim"), t)
     out += format_small(res.get("small"))
+    out += format_floor(res.get("small_floor"), t)
     out += format_map(res.get("map"), t)
     out += format_drives(res.get("drives", []), t)
     out += format_compiled(res.get("compiled"), t)
