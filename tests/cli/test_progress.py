@@ -82,15 +82,17 @@ def test_gif_warning_names_the_frames_and_a_cure(capsys):
 def test_record_and_render_warn_before_a_big_gif(cli, small, tmp_path, monkeypatch):
     pytest.importorskip("imageio")
     monkeypatch.setattr(progress, "GIF_FRAMES_WARNING", 20)
+    tiny = ("--size", "96x64")   # what is checked is the warning, not the frames
     code, _, err = cli("run", small, "--record", tmp_path / "a.gif", "--every", "2",
-                       "--trajectory", tmp_path / "t.npz")
+                       "--trajectory", tmp_path / "t.npz", *tiny)
     assert code == 0, err
     assert "warning: --record " in err and "up to 31 GIF frames at --every 2" in err
     steps = __import__("numpy").load(tmp_path / "t.npz")["positions"].shape[0] - 1
-    code, _, err = cli("render", tmp_path / "t.npz", "-o", tmp_path / "b.gif")
+    code, _, err = cli("render", tmp_path / "t.npz", "-o", tmp_path / "b.gif", *tiny)
     assert code == 0, err
     assert f": {steps + 1:,} GIF frames at --every 1" in err
-    code, _, err = cli("render", tmp_path / "t.npz", "-o", tmp_path / "c.gif", "--every", "5")
+    code, _, err = cli("render", tmp_path / "t.npz", "-o", tmp_path / "c.gif", "--every", "5",
+                       *tiny)
     assert "warning" not in err
 
 

@@ -27,27 +27,26 @@ def _untimed(report: dict) -> dict:
 
 
 @pytest.mark.parametrize("name", ["-", "/dev/stdout"])
-def test_report_to_stdout_through_a_pipe(tmp_path, small, name):
+def test_report_to_stdout_through_a_pipe(tmp_path, small, name, cli):
     """The pipe gets the JSON alone (the summary table goes to stderr), the same report
-    as a file gets, and no file named ``-`` appears."""
+    as a file gets (written in this process: the pipe is the subprocess's), and no file
+    named ``-`` appears."""
     proc = swarmphys("run", small, "--headless", "--report", name, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     piped = json.loads(proc.stdout)
     assert "min robot gap" in proc.stderr and "min robot gap" not in proc.stdout
     assert not (tmp_path / "-").exists()
-    assert swarmphys("run", small, "--headless", "--quiet", "--report", tmp_path / "r.json",
-                     cwd=tmp_path).returncode == 0
+    assert cli("run", small, "--headless", "--quiet", "--report", tmp_path / "r.json")[0] == 0
     on_disk = json.loads((tmp_path / "r.json").read_text())
     assert _untimed(piped) == _untimed(on_disk)
     assert piped["steps"] > 0
 
 
 @pytest.mark.parametrize("name", ["-", "/dev/stdout"])
-def test_events_to_stdout_through_a_pipe(tmp_path, small, name):
+def test_events_to_stdout_through_a_pipe(tmp_path, small, name, cli):
     proc = swarmphys("run", small, "--headless", "--events", name, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert swarmphys("run", small, "--headless", "--quiet", "--events", tmp_path / "e.csv",
-                     cwd=tmp_path).returncode == 0
+    assert cli("run", small, "--headless", "--quiet", "--events", tmp_path / "e.csv")[0] == 0
     on_disk = (tmp_path / "e.csv").read_text()
     assert proc.stdout == on_disk
     rows = list(csv.DictReader(io.StringIO(proc.stdout)))
