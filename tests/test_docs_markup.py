@@ -82,6 +82,7 @@ def test_no_raw_role_in_the_json_schema():
     assert "swarmphys.core.contacts" in text
 
 
+@pytest.mark.slow  # the mkdocs build, as the tier's rule says (12 s at load 7)
 @pytest.mark.skipif(importlib.util.find_spec("mkdocs") is None
                     or importlib.util.find_spec("mkdocstrings_handlers") is None,
                     reason="mkdocs and mkdocstrings not installed (pip install -e '.[docs]')")

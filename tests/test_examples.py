@@ -71,6 +71,7 @@ def test_every_python_block_runs_as_a_script(tmp_path, rel, i, code):
     assert "BrokenProcessPool" not in done.stderr
 
 
+@pytest.mark.slow  # spawned worker processes fail as a user's would (13 s at load 7)
 def test_a_worker_example_without_the_guard_fails(tmp_path):
     """The check above can fail: the same evaluate example without its
     ``if __name__ == "__main__":`` guard dies in its workers."""

@@ -152,6 +152,7 @@ def test_bench_section_vector_envs_counts_agent_steps(monkeypatch):
     assert "13. vector environments" in text and text.count("\n") == 2 + len(rows)
 
 
+@pytest.mark.slow  # a pool of worker processes starts for each mode (17 s each at load 7)
 @pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
 def test_worker_processes_give_the_in_process_numbers_and_infos(mode):
     from gymnasium.utils.env_checker import data_equivalence

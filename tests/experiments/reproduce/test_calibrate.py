@@ -61,6 +61,7 @@ def fitted(tmp_path_factory, data_csv):
     return out
 
 
+@pytest.mark.slow  # its fixture runs a 20-trial calibrate study (24 s at load 7), as its siblings'
 def test_the_held_out_block_is_kept_out_of_the_fit_and_reported(fitted):
     import optuna
 
@@ -318,6 +319,7 @@ def test_parameter_uncertainty_from_the_trials():
     assert calibrate.delta_for(1000) == pytest.approx(0.00192)
 
 
+@pytest.mark.slow  # two worker processes run a study (28 s at load 7)
 def test_jobs_run_trials_in_processes_sharing_one_journal_storage(tmp_path, data_csv):
     """``--jobs 2``: two processes run the study's trials on one journal file; the study
     ends with the trials asked (up to one more, still running when the count was met)."""

@@ -273,6 +273,7 @@ def test_zero_jobs_or_seeds_are_refused_before_anything_is_written(tmp_path, cli
     assert err.count("\n") == 1 and not out.exists()
 
 
+@pytest.mark.slow  # two reproduce runs of the grid (22 s at load 7)
 def test_a_named_scenario_without_model_runs_its_own_contact_model(tmp_path, capsys):
     """``--scenario paper/calibrated_kinematic`` with no ``--model`` runs kinematic
     contacts: no override is added, and the runs are those of ``--model kinematic``."""
