@@ -96,7 +96,7 @@ LAZY_UPWARD = {
     ("swarmphys.core.simulation", "swarmphys.viz.render"):
         "Simulation.render(mode): the viewer's drawing, pygame loaded on the first call",
     ("swarmphys.core.whole_run", "swarmphys.output.report"):
-        "run_batch(): each run's report, built by the same report code",
+        "run_batch() and reports_of(): each run's report, built by the same report code",
 }
 """The only imports of a higher layer, each inside a method (never at module level),
 so that the core's import picture stays as the table says: ``import swarmphys`` loads

@@ -893,7 +893,6 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
         One report per run, ordered by scenario (or override set), then seed. A run's
         ``wall_time_s`` is its share of its chunk's time.
     """
-    from ..output.report import build_report
     from ..spec.loading import _folder_of, read_yaml_file, scenario_from_data
     from ..spec.scenario import Scenario
     from .simulation import Simulation
@@ -915,12 +914,25 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
                 else:
                     runs.append(scenario_from_data(data, overrides=list(ov), seed=seed,
                                                    **where))
-    reports: list[dict | None] = [None] * len(runs)
-    groups: dict[tuple, list[tuple[int, Simulation, Inputs]]] = {}
-    for k, sc in enumerate(runs):
-        sim = Simulation(sc)
+    return reports_of([Simulation(sc) for sc in runs], chunk=chunk)
+
+
+def reports_of(sims, *, chunk: int = 64, catch: bool = False) -> list:
+    """The report of each of ``sims`` (Simulations at step 0, as built), in order: those
+    inside the compiled run's model ``chunk`` at a time in one compiled call, the others
+    one by one by ``Simulation.run()``, as :func:`run_batch` describes.
+
+    catch: a run that raises gives its exception in its place rather than raising it
+        (a sweep's failed row); otherwise the first run's exception, in order, is raised
+        after every run ran.
+    """
+    from ..output.report import build_report
+
+    reports: list = [None] * len(sims)
+    groups: dict[tuple, list[tuple[int, object, Inputs]]] = {}
+    for k, sim in enumerate(sims):
         if sim._whole_refusal is not None:
-            reports[k] = build_report(sim.run())
+            reports[k] = _caught(lambda sim=sim: build_report(sim.run()))
             continue
         inputs = Inputs(sim)
         groups.setdefault(_signature_of(inputs), []).append((k, sim, inputs))
@@ -928,7 +940,18 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
         for start in range(0, len(members), max(1, chunk)):
             part = members[start:start + max(1, chunk)]
             _run_chunk(part, reports, build_report)
+    if not catch:
+        for r in reports:
+            if isinstance(r, Exception):
+                raise r
     return reports
+
+
+def _caught(fn):
+    try:
+        return fn()
+    except Exception as e:  # noqa: BLE001 - the caller decides (reports_of's catch)
+        return e
 
 
 def _signature_of(inputs: Inputs) -> tuple:
@@ -950,8 +973,9 @@ def _run_chunk(part, reports, build_report) -> None:
      min_sep, speed_sum, speed_count, spread_steps, robot_steps, max_sub, leader,
      has_leader) = out
     for b, (k, sim, _) in enumerate(part):
-        if steps[b] < 0:   # a non-finite command (the general step raises its error), or
-            reports[k] = build_report(sim.run())   # more crashes than a row holds
+        if steps[b] < 0:   # a non-finite command (the general step raises its error),
+            # or more crashes than a row holds
+            reports[k] = _caught(lambda sim=sim: build_report(sim.run()))
             continue
         rec = sim.collisions
         for j, c in enumerate(CATEGORIES):

@@ -365,16 +365,6 @@ def tripwired(tmp_path, tripwire):
     return scenario_file(tmp_path, TRIPWIRED)
 
 
-@pytest.fixture
-def dask_scheduler():
-    """The address of a local Dask cluster of one worker process (skips without
-    ``distributed``)."""
-    distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster:
-        yield cluster.scheduler_address
-
-
 def rows_of(path):
     with open(path, newline="") as fh:
         return list(csv.DictReader(fh))

@@ -412,10 +412,12 @@ def optimize_parallel(url: str, study_name: str, objective: Objective, trials: i
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    from ..sweep.executors import _init_worker  # Ctrl-C is the parent's: no worker tracebacks
+    # Ctrl-C is the parent's (no worker tracebacks); the cores left are numba's threads
+    from ..sweep.executors import _init_worker, threads_for
 
     pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_worker, initargs=(os.getpid(),))
+                               initializer=_init_worker,
+                               initargs=(os.getpid(), threads_for(jobs)))
     try:
         futures = [pool.submit(_optimize_worker, url, study_name, objective, trials,
                                sampler_seed + k, timeout, show) for k in range(jobs)]

@@ -149,20 +149,24 @@ def read_cells(path: str) -> list[KnownCell]:
 def run_cells(data: dict, overrides: Sequence[str], cells: Sequence[KnownCell], seed: int,
               jobs: int = 1) -> list[dict[str, Any]]:
     """One run per cell at ``seed``: the metrics of :func:`swarmphys.sweep.run_one`
-    for ``data`` with ``overrides`` and the cell's weights."""
-    from ..sweep import run_one
+    for ``data`` with ``overrides`` and the cell's weights, in the cells' order. The runs
+    inside the compiled run's model go many to a compiled call
+    (:func:`~swarmphys.experiments.sweep.worker.run_chunk`): the same numbers. ``jobs``
+    > 1: that many worker processes, each with the cores left as numba threads
+    (:func:`~swarmphys.experiments.sweep.executors.threads_for`). The first cell whose
+    run fails raises its error."""
+    from ..sweep.worker import run_chunk
 
-    args = [(i, data, (*overrides, f"{W1}={c.w1}", f"{W2}={c.w2}"), seed)
-            for i, c in enumerate(cells)]
-    if jobs <= 1:
-        return [run_one(*a)[1] for a in args]
-    import os
-    from concurrent.futures import ProcessPoolExecutor
+    args = tuple((i, (*overrides, f"{W1}={c.w1}", f"{W2}={c.w2}"), seed)
+                 for i, c in enumerate(cells))
+    if jobs <= 1 or len(args) <= 1:
+        return run_chunk(args, data)
+    from ..sweep.executors import worker_pool
 
-    from ..sweep.executors import _init_worker  # Ctrl-C is the parent's: no worker tracebacks
-
-    with ProcessPoolExecutor(jobs, initializer=_init_worker, initargs=(os.getpid(),)) as pool:
-        return [m for _, m in pool.map(run_one, *zip(*args))]
+    size = -(-len(args) // (4 * jobs))
+    chunks = [args[k:k + size] for k in range(0, len(args), size)]
+    with worker_pool(min(jobs, len(chunks))) as pool:
+        return [m for part in pool.map(run_chunk, chunks, [data] * len(chunks)) for m in part]
 
 
 def evaluate(data: dict, overrides: Sequence[str], cells: Sequence[KnownCell],

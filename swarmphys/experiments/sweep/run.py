@@ -41,7 +41,8 @@ class SweepInterrupted(KeyboardInterrupt):
 def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None = None, *,
               seeds: int | None = None, overrides: list[str] = (), jobs: int | None = None,
               out: str | os.PathLike = "results.csv", resume: bool = False, scheduler=None,
-              progress: bool = True, seed: int | None = None) -> str:
+              progress: bool = True, seed: int | None = None, chunk: int | None = None
+              ) -> str:
     """Run every (grid point, seed) and append each finished run to ``out``; return ``out``.
 
     scenario_path: a scenario file, or a sweep file (``sweep:`` block, see
@@ -53,6 +54,9 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
         scenario, grid or version is refused (:class:`UsageError`).
     scheduler: a Dask scheduler address (``tcp://host:8786``) or a
         ``distributed.Client``; overrides ``jobs``.
+    chunk: runs per task (:func:`~.executors.results_of`); default: chunks of runs
+        inside the compiled run's model, in compiled calls of many runs at once, and
+        one run a task otherwise. The same rows, in the same order, either way.
     A run that raises is a row with ``status=error`` and the message, and the sweep
     goes on; after the last run, :class:`SweepFailed` (a :class:`SimulationError`)
     says how many failed. ``resume`` runs them again: the last row of a run wins.
@@ -69,11 +73,11 @@ def run_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None =
                                            "sweep.scenario": resolve(plan.scenario)})
     with output.locked(out, f"--out {out}"):
         return _run_plan(plan, out, resume=resume, jobs=jobs, scheduler=scheduler,
-                         progress=progress)
+                         progress=progress, chunk=chunk)
 
 
 def _run_plan(plan: Plan, out: str, *, resume: bool, jobs: int | None, scheduler,
-              progress: bool) -> str:
+              progress: bool, chunk: int | None = None) -> str:
     """The rest of :func:`run_sweep`, while it holds the lock on ``out``."""
     exists = os.path.exists(out) and os.path.getsize(out) > 0
     if exists and not resume and _results.header_only(out, plan.columns):
@@ -97,7 +101,7 @@ def _run_plan(plan: Plan, out: str, *, resume: bool, jobs: int | None, scheduler
     jobs = default_jobs() if jobs is None else jobs
     if jobs < 1:
         raise UsageError(f"--jobs {jobs}: expected at least 1")
-    source = results_of(todo, plan, jobs=jobs, scheduler=scheduler)
+    source = results_of(todo, plan, jobs=jobs, scheduler=scheduler, chunk=chunk)
     bar = Progress(len(plan.runs), len(done), enabled=progress, retry=len(retry))
     count = len(done)
     failed, first = 0, ""

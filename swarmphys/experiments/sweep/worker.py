@@ -1,5 +1,6 @@
-"""What a worker runs: one sweep run from plain data, ``--set`` texts and a seed, so
-that it gives the same numbers in this process, a worker process or a Dask worker."""
+"""What a worker runs: one sweep run (or a chunk of them) from plain data, ``--set``
+texts and a seed, so that it gives the same numbers in this process, a worker process
+or a Dask worker."""
 
 from __future__ import annotations
 
@@ -45,6 +46,61 @@ def attempt(run_id: int, data: dict, overrides: tuple[str, ...], seed: int,
         return (*run_one(run_id, data, overrides, seed), None)
     except Exception as e:  # noqa: BLE001 - any failure of one run becomes its row
         return run_id, None, failure_message(e)
+
+
+BATCH = 64
+"""Runs built and run together in one compiled call (their Simulations alive at once)."""
+
+
+def attempt_chunk(runs: tuple[tuple[int, tuple[str, ...], int], ...], data: dict,
+                  imports: tuple[str, ...] = ()) -> list[tuple[int, dict | None, str | None]]:
+    """:func:`attempt` of each ``(run_id, overrides, seed)`` of ``runs``, in their order:
+    the same rows, with the runs inside the compiled run's model run :data:`BATCH` at a
+    time in one compiled call (:func:`swarmphys.core.whole_run.reports_of`,
+    ``numba.prange`` over this process's numba threads), the others one by one."""
+    try:
+        for module in imports:
+            importlib.import_module(module)
+    except Exception as e:  # noqa: BLE001 - every run of the chunk fails as attempt's would
+        return [(run_id, None, failure_message(e)) for run_id, _, _ in runs]
+    return [(run_id, None, failure_message(m)) if isinstance(m, Exception) else
+            (run_id, m, None) for (run_id, _, _), m in zip(runs, _chunk_metrics(runs, data))]
+
+
+def run_chunk(runs: tuple[tuple[int, tuple[str, ...], int], ...], data: dict) -> list[dict]:
+    """:func:`run_one`'s metrics of each run of ``runs``, in order, run as
+    :func:`attempt_chunk` runs them; the first failing run's exception is raised."""
+    metrics = _chunk_metrics(runs, data)
+    for m in metrics:
+        if isinstance(m, Exception):
+            raise m
+    return metrics
+
+
+def _chunk_metrics(runs, data: dict) -> list:
+    """Each run's metrics (:func:`flat_metrics`), or the exception it raised."""
+    from ...core.simulation import Simulation
+    from ...core.whole_run import reports_of
+    from ...output.report import flat_metrics
+
+    out: list = []
+    for start in range(0, len(runs), BATCH):
+        part: list = []
+        for _, overrides, seed in runs[start:start + BATCH]:
+            try:
+                part.append(Simulation(scenario_from_data(data, overrides=list(overrides),
+                                                          seed=seed)))
+            except Exception as e:  # noqa: BLE001 - any failure of one run becomes its row
+                part.append(e)
+        sims = [s for s in part if not isinstance(s, Exception)]
+        reports = iter(reports_of(sims, chunk=BATCH, catch=True))
+        out.extend(s if isinstance(s, Exception) else _metrics(next(reports), flat_metrics)
+                   for s in part)
+    return out
+
+
+def _metrics(report, flat_metrics):
+    return report if isinstance(report, Exception) else flat_metrics(report)
 
 
 def failure_message(e: BaseException) -> str:
