@@ -7,7 +7,7 @@ import sys
 
 from ..errors import UsageError
 from ..output.files import check_distinct, check_folder
-from .common import check_at_least, missing_extra, scenario_file
+from .common import add_max_steps, check_at_least, missing_extra, scenario_file
 
 
 def add_parser(sub) -> None:
@@ -25,6 +25,7 @@ def add_parser(sub) -> None:
                    help="scenario file or built-in name to start from (default: paper/square9)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
                    help="override a scenario key for every run (repeatable)")
+    add_max_steps(p)
     p.add_argument("--param", dest="params", action="append", default=None, metavar="NAME",
                    help="a value to fit, e.g. gain, lidar_range, obstacle_radius, contacts "
                         "(repeatable; default: the values that mattered most and the contact "

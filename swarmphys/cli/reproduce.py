@@ -7,7 +7,7 @@ import sys
 
 from ..errors import UsageError
 from ..output.files import check_distinct, check_folder, in_folder
-from .common import check_at_least, missing_extra, scenario_file
+from .common import add_max_steps, check_at_least, missing_extra, scenario_file
 
 
 def add_parser(sub) -> None:
@@ -43,6 +43,7 @@ def add_parser(sub) -> None:
                         "instead of --scenario")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="K=V",
                    help="override a scenario key for every run (repeatable)")
+    add_max_steps(p)
     p.add_argument("--w1", type=_values, default=None, metavar="V,V,...",
                    help="w1 values instead of the grid's (e.g. for a small test)")
     p.add_argument("--w2", type=_values, default=None, metavar="V,V,...",

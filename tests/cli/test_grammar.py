@@ -2,6 +2,7 @@
 output is -o/--out (old spellings kept), -q/-v on every command, --max-steps, and help
 for every option."""
 
+import csv
 import json
 
 import pytest
@@ -97,3 +98,30 @@ def test_notes_go_through_the_swarmphys_logger(cli, small, capsys, tmp_path):
     code, out, err = cli("run", small, "--record", tmp_path / "g/", "--every", "100")
     assert code == 0 and "recorded 5 frames" in err
     configure_logging()
+
+
+@pytest.mark.parametrize("command", ["reproduce", "calibrate"])
+def test_reproduce_and_calibrate_take_max_steps_as_run_and_sweep_do(command):
+    parse = build_parser().parse_args
+    args = parse([command, "--set", "max_steps=20", "--max-steps", "30", "--set", "dt=0.05"])
+    assert args.overrides == ["max_steps=20", "max_steps=30", "dt=0.05"]
+    helps = {name: next(a.help for a in p._actions if "--max-steps" in a.option_strings)
+             for name, p in _subparsers().items() if name in ("run", "sweep", command)}
+    assert len(set(helps.values())) == 1 and len(helps) == 3
+    with pytest.raises(SystemExit) as e:
+        parse([command, "--max-steps", "0"])
+    assert e.value.code == 2
+
+
+@pytest.mark.slow
+def test_reproduce_writes_max_steps_in_run_json(cli, tmp_path):
+    out = tmp_path / "r"
+    code, _, err = cli("reproduce", "--scenario", "paper/square9_kinematic", "--w1", "1",
+                       "--w2", "0.5,1", "--seeds", "1", "--jobs", "1", "--max-steps", "40",
+                       "-q", "-o", out)
+    assert code == 0, err
+    meta = json.loads((out / "run.json").read_text())
+    assert "max_steps=40" in meta["overrides"]
+    with open(out / "results.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert {r["steps"] for r in rows} == {"40"}   # no run of these cells ends sooner

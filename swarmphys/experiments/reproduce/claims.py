@@ -352,12 +352,13 @@ def _line_rho(df: pd.DataFrame, y: pd.Series) -> tuple[float, int]:
     """Median over lines of constant w1/w2 (LINE_CELLS+ cells) of ρ(w2, y), and the
     lines that gave a ρ."""
     key = (df[W1] / df[W2]).round(6)
+    cells = df[[W1, W2]].assign(line=key).drop_duplicates().groupby("line").size()
+    w2, ys = df[W2].to_numpy(), y.to_numpy()
     rhos = []
-    for _, idx in df.groupby(key).groups.items():
-        line = df.loc[idx]
-        if line.groupby([W1, W2]).ngroups < LINE_CELLS:
+    for line, rows in df.groupby(key).indices.items():   # one pass: a 10,000-cell grid
+        if cells[line] < LINE_CELLS:                      # has thousands of lines
             continue
-        r = _rho(line[W2], y.loc[idx])
+        r = _rho(w2[rows], ys[rows])
         if not math.isnan(r):
             rhos.append(r)
     return (float(np.median(rhos)) if rhos else math.nan), len(rhos)

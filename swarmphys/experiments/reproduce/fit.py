@@ -271,14 +271,16 @@ def results_measures(df) -> dict[str, Any]:
 
     cells, runs = [], []
     keep = ("arrived", "last_arrival_step", "robot_robot_episodes", "seed")
-    for (w1, w2), g in df.groupby([W1, W2], sort=True):
+    by_cell: dict[tuple, list] = {}   # groupby's groups, in one pass over the rows
+    for row in df[[W1, W2, *keep]].itertuples(index=False):
+        by_cell.setdefault((row[0], row[1]), []).append(row[2:])
+    for w1, w2 in sorted(by_cell):
         c = paper_cell(float(w1), float(w2))
         if c is None:
             continue
         cells.append(c)
         runs.append([{k: (None if k == "last_arrival_step" and _missing(v) else v)
-                      for k, v in zip(keep, row)} for row in g[list(keep)].itertuples(
-                          index=False)])
+                      for k, v in zip(keep, row)} for row in by_cell[w1, w2]])
     if not cells:
         raise UsageError("no cell of these results is one the paper's tables know")
     return measures(cells, runs)
