@@ -105,6 +105,20 @@ def refusal(sim) -> str | None:
         return "contacts other than rigid"
     if sc.physics.substep_rule != "speed":
         return f"substep rule {sc.physics.substep_rule}"
+    why = sensing_refusal(sim)
+    if why is not None:
+        return why
+    if type(sim.end_rules) is not EndRules or [type(r) for r in sim.end_rules.rules] not in (
+            [NoneActive, AllArrived, MaxSteps], [NoneActive, AllArrived, MaxSteps, Stall]):
+        return "end rules other than the scenario's"
+    return _unknown(sc, "")
+
+
+def sensing_refusal(sim) -> str | None:
+    """What both compiled paths (this step and the whole run) refuse of what a robot
+    senses and hears: a lidar other than the cast one, noise or dropout, faults, and
+    restricted communication; None when there is none of these."""
+    sc = sim.scenario
     if type(sim.lidar) is not CastLidar:
         return f"the {sim.lidar.name} lidar"
     if sc.robots.lidar.noise > 0 or sc.robots.lidar.dropout > 0:
@@ -113,10 +127,7 @@ def refusal(sim) -> str | None:
         return "faults"
     if sc.communication.range is not None or sc.communication.loss > 0:
         return "restricted communication"
-    if type(sim.end_rules) is not EndRules or [type(r) for r in sim.end_rules.rules] not in (
-            [NoneActive, AllArrived, MaxSteps], [NoneActive, AllArrived, MaxSteps, Stall]):
-        return "end rules other than the scenario's"
-    return _unknown(sc, "")
+    return None
 
 
 def controller_refusal(sim) -> str | None:

@@ -47,7 +47,7 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from ..sensing.lidar import CastLidar, StaticShapes
+from ..sensing.lidar import StaticShapes
 from ..sensing.raycast import cast_scan
 from ..spec import scenario as spec
 from . import small
@@ -61,6 +61,9 @@ ARRIVED, CRASHED = int(Status.ARRIVED), int(Status.CRASHED)
 
 UP_TO = 64
 """The compiled run models swarms of at most this many robots."""
+
+_CIRCLE, _SEGMENT = 0, 1
+"""Kinds of :attr:`Inputs.contact_static`'s rows."""
 
 _ON_ARRIVAL = {"remove": 0, "stop": 1, "continue": 2}
 _KNOWN_PARAMS = {"avoid_collision": {"weight", "gain", "mode", "falloff", "rays", "side"},
@@ -88,14 +91,9 @@ def refusal(sim) -> str | None:
         return f"{world.count} robots (more than {UP_TO})"
     if world.steered:
         return "a steered drive"
-    if type(sim.lidar) is not CastLidar:
-        return f"the {sim.lidar.name} lidar"
-    if sc.robots.lidar.noise > 0 or sc.robots.lidar.dropout > 0:
-        return "lidar noise or dropout"
-    if sc.faults:
-        return "faults"
-    if sc.communication.range is not None or sc.communication.loss > 0:
-        return "restricted communication"
+    why = small.sensing_refusal(sim)
+    if why is not None:
+        return why
     if type(sim.end_rules) is not EndRules or [type(r) for r in sim.end_rules.rules][3:] \
             not in ([], [Stall]) or len(sim.end_rules.rules) < 3:
         return "end rules other than the scenario's"
@@ -162,11 +160,13 @@ class Inputs:
                 self.entities.append(e)
             cat = 2 if s.collision_type == WALL else 1
             if isinstance(s, pymunk.Circle):
-                circles.append((*s.offset, s.radius, code, cat))
+                circles.append((_CIRCLE, *s.offset, s.radius, 0, 0, 0, 0, code, cat))
             else:
-                segments.append((*s.a, *s.b, *s.normal, s.radius, code, cat))
-        self.contact_circles = np.array(circles, dtype=float).reshape(-1, 5)
-        self.contact_segments = np.array(segments, dtype=float).reshape(-1, 9)
+                segments.append((_SEGMENT, *s.a, *s.b, *s.normal, s.radius, code, cat))
+        self.contact_static = np.array(circles + segments, dtype=float).reshape(-1, 10)
+        """The static shapes a robot's contacts are tested against, circles first (the
+        order pymunk reports their begins in): kind, 7 numbers of its shape, entity code,
+        category (:func:`_static_contact`)."""
         thr = sim.collisions.crash_speed
         self.crash = np.array([math.nan if thr[c] is None else thr[c] for c in CATEGORIES])
         self.debounce = sc.collisions.debounce_steps
@@ -180,7 +180,7 @@ class Inputs:
                      self.lidar_radius, self.circles, self.segments, self.polys,
                      self.poly_count, self.poly_box, self.cos_ray, self.sin_ray, self.terms,
                      self.weights, self.perpendicular, self.params, self.ref,
-                     self.contact_circles, self.contact_segments, self.crash, self.debounce,
+                     self.contact_static, self.crash, self.debounce,
                      self.has_stall, self.window, self.stall_distance, spec.MAX_SUBSTEPS,
                      sc.collisions.on_crash == "stop", sc.physics.detection == "step")
 
@@ -490,16 +490,7 @@ def _circle_contact(px, py, r, cx, cy, cr):
     if not (px - r <= cx + cr and cx - cr <= px + r and py - r <= cy + cr
             and cy - cr <= py + r):
         return False, 0.0, 0.0
-    mindist = r + cr
-    dx, dy = cx - px, cy - py
-    distsq = dx * dx + dy * dy
-    if distsq < mindist * mindist:
-        dist = math.sqrt(distsq)
-        if dist != 0.0:
-            inv = 1.0 / dist
-            return True, dx * inv, dy * inv
-        return True, 1.0, 0.0
-    return False, 0.0, 0.0
+    return _touch(px, py, cx, cy, r + cr, 1.0, 0.0)
 
 
 @kernel
@@ -516,7 +507,14 @@ def _segment_contact(px, py, r, ax, ay, bx, by, tnx, tny, sr):
     f = f if f < 1.0 else 1.0
     t = 0.0 if 0.0 > f else f
     qx, qy = ax + sdx * t, ay + sdy * t
-    mindist = r + sr
+    return _touch(px, py, qx, qy, r + sr, tnx, tny)
+
+
+@kernel
+def _touch(px, py, qx, qy, mindist, zx, zy):
+    """The narrow phase's end that both of Munk2D's circle tests share: the robot's
+    centre p and the closest point q touch when ``|q − p|² < mindist²``, normal
+    ``(q − p) · (1/|q − p|)``, or (zx, zy) when q = p: (touching, n x, n y)."""
     dx, dy = qx - px, qy - py
     distsq = dx * dx + dy * dy
     if distsq < mindist * mindist:
@@ -524,25 +522,33 @@ def _segment_contact(px, py, r, ax, ay, bx, by, tnx, tny, sr):
         if dist != 0.0:
             inv = 1.0 / dist
             return True, dx * inv, dy * inv
-        return True, tnx, tny
+        return True, zx, zy
     return False, 0.0, 0.0
+
+
+@kernel
+def _static_contact(px, py, r, shape):
+    """The contact of the robot (p, r) with one row of :attr:`Inputs.contact_static`:
+    :func:`_circle_contact` or :func:`_segment_contact` by its kind."""
+    if shape[0] == _CIRCLE:
+        return _circle_contact(px, py, r, shape[1], shape[2], shape[3])
+    return _segment_contact(px, py, r, shape[1], shape[2], shape[3], shape[4], shape[5],
+                            shape[6], shape[7])
 
 
 @kernel
 def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, uy, reach,
          lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray, sin_ray,
-         terms, weights, perpendicular, params, ref, ccircles, csegments, crash_speed,
+         terms, weights, perpendicular, params, ref, cstatic, crash_speed,
          debounce, has_stall, window, stall_distance, max_substeps_cap, stops, once, record):
     """The whole run (module docstring); returns the tuple :class:`_Result` names.
     ``stops``: ``collisions.on_crash: stop``; ``once``: ``physics.detection: step``."""
     n = pos0.shape[0]
     rays = ux.shape[1]
-    nc, ns_ = ccircles.shape[0], csegments.shape[0]
+    nc = cstatic.shape[0]
     n_ent = 0
     for s in range(nc):
-        n_ent = max(n_ent, int(ccircles[s, 3]) + 1)
-    for s in range(ns_):
-        n_ent = max(n_ent, int(csegments[s, 7]) + 1)
+        n_ent = max(n_ent, int(cstatic[s, 8]) + 1)
     pos = pos0.copy()
     status = np.zeros(n, dtype=np.int8)
     in_world = np.ones(n, dtype=np.bool_)
@@ -563,7 +569,6 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     # contact state: robot i against robot j (j > i) or static shape s
     touch_rr = np.zeros((n, n), dtype=np.bool_)
     touch_c = np.zeros((n, max(nc, 1)), dtype=np.bool_)
-    touch_s = np.zeros((n, max(ns_, 1)), dtype=np.bool_)
     n_pairs = n * n + n * max(n_ent, 1)
     pair_episode = np.full(n_pairs, -1, dtype=np.int64)
     pair_touching = np.zeros(n_pairs, dtype=np.int64)
@@ -691,10 +696,9 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
                     for s in range(nc):
                         now, nx, ny = False, 0.0, 0.0
                         if moving[i]:
-                            now, nx, ny = _circle_contact(px, py, r, ccircles[s, 0],
-                                                          ccircles[s, 1], ccircles[s, 2])
+                            now, nx, ny = _static_contact(px, py, r, cstatic[s])
                         was = touch_c[i, s]
-                        e, cat = int(ccircles[s, 3]), int(ccircles[s, 4])
+                        e, cat = int(cstatic[s, 8]), int(cstatic[s, 9])
                         if pass_ == 0 and now and not was:
                             if n_ev == ev_cap:
                                 ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
@@ -715,35 +719,6 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
                             _separate(n * n + i * max(n_ent, 1) + e, steps, pair_touching,
                                       pair_last_sep)
                             touch_c[i, s] = False
-                    for s in range(ns_):
-                        now, nx, ny = False, 0.0, 0.0
-                        if moving[i]:
-                            now, nx, ny = _segment_contact(
-                                px, py, r, csegments[s, 0], csegments[s, 1], csegments[s, 2],
-                                csegments[s, 3], csegments[s, 4], csegments[s, 5],
-                                csegments[s, 6])
-                        was = touch_s[i, s]
-                        e, cat = int(csegments[s, 7]), int(csegments[s, 8])
-                        if pass_ == 0 and now and not was:
-                            if n_ev == ev_cap:
-                                ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
-                            speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
-                            x = px + ((px + nx * r) - px)
-                            y = py + ((py + ny * r) - py)
-                            n_episodes, crash_hit = _begin(
-                                ev_int, ev_float, n_ev, steps, cat, i, n + e,
-                                n * n + i * max(n_ent, 1) + e, x, y, speed, crash_speed[cat],
-                                debounce, pair_episode, pair_touching, pair_last_sep,
-                                n_episodes)
-                            if crash_hit:
-                                pending[i] = True
-                            n_ev += 1
-                            begins += 1
-                            touch_s[i, s] = True
-                        elif pass_ == 1 and was and not now:
-                            _separate(n * n + i * max(n_ent, 1) + e, steps, pair_touching,
-                                      pair_last_sep)
-                            touch_s[i, s] = False
             if begins > 1:
                 flagged_last = steps
         # crashes (simulation._apply_crashes)
@@ -779,14 +754,9 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
                             touch_rr[a, b] = False
                     for s in range(nc):
                         if touch_c[i, s]:
-                            _separate(n * n + i * max(n_ent, 1) + int(ccircles[s, 3]), steps,
+                            _separate(n * n + i * max(n_ent, 1) + int(cstatic[s, 8]), steps,
                                       pair_touching, pair_last_sep)
                             touch_c[i, s] = False
-                    for s in range(ns_):
-                        if touch_s[i, s]:
-                            _separate(n * n + i * max(n_ent, 1) + int(csegments[s, 7]), steps,
-                                      pair_touching, pair_last_sep)
-                            touch_s[i, s] = False
                 elif on_arrival == 1:
                     status[i] = ARRIVED
                     moving[i] = False
@@ -1002,9 +972,8 @@ def _run_chunk(part, reports, build_report) -> None:
 @parallel_kernel
 def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, uy,
               reach, lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray,
-              sin_ray, terms, weights, perpendicular, params, ref, ccircles, csegments,
-              crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap,
-              stops, once):
+              sin_ray, terms, weights, perpendicular, params, ref, cstatic, crash_speed,
+              debounce, has_stall, window, stall_distance, max_substeps_cap, stops, once):
     """:func:`_run` of B runs (every argument stacked, one row per run), spread over
     numba's threads: what their reports need, one row per run."""
     b_count, n = pos0.shape[0], pos0.shape[1]
@@ -1029,9 +998,9 @@ def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, 
         out = _run(pos0[b], r[b], radii[b], dt[b], max_steps[b], target[b], target_radius[b],
                    on_arrival[b], ux[b], uy[b], reach[b], lidar_radius[b], circles[b],
                    segments[b], polys[b], poly_count[b], poly_box[b], cos_ray[b], sin_ray[b],
-                   terms[b], weights[b], perpendicular[b], params[b], ref[b], ccircles[b],
-                   csegments[b], crash_speed[b], debounce[b], has_stall[b], window[b],
-                   stall_distance[b], max_substeps_cap[b], stops[b], once[b], False)
+                   terms[b], weights[b], perpendicular[b], params[b], ref[b], cstatic[b],
+                   crash_speed[b], debounce[b], has_stall[b], window[b], stall_distance[b],
+                   max_substeps_cap[b], stops[b], once[b], False)
         steps[b], code[b] = out[0], out[1]
         if out[0] < 0:
             continue

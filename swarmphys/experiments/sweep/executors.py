@@ -48,10 +48,10 @@ def results_of(todo: list[Run], plan: Plan, *, jobs: int, scheduler, work=attemp
     if chunk > 1:
         chunks = [todo[k:k + chunk] for k in range(0, len(todo), chunk)]
         if scheduler is not None:
-            return _dask_chunks(chunks, plan, scheduler)
+            return _dask(todo, plan, scheduler, chunks=chunks)
         if jobs == 1 or len(chunks) == 1:
             return _serial_chunks(chunks, plan)
-        return _process_chunks(chunks, plan, min(jobs, len(chunks)))
+        return _processes(todo, plan, min(jobs, len(chunks)), chunks=chunks)
     if scheduler is not None:
         return _dask(todo, plan, scheduler, work)
     if jobs == 1 or len(todo) <= 1:
@@ -155,33 +155,30 @@ def worker_pool(jobs: int):
                                initargs=(os.getpid(), threads_for(jobs)))
 
 
-def _processes(todo: list[Run], plan: Plan, jobs: int, work=attempt):
-    """One run a task in :func:`worker_pool`, rows as the runs finish."""
+def _processes(todo: list[Run], plan: Plan, jobs: int, work=attempt, chunks=None):
+    """:func:`_tasks` in :func:`worker_pool`."""
     from concurrent.futures import as_completed
 
     with worker_pool(jobs) as pool:
-        imports = _plugin_modules(plan)
-        futures = {pool.submit(work, r.run_id, plan.data, r.overrides, r.seed, imports): r
-                   for r in todo}
+        futures, rows = _tasks(pool.submit, todo, chunks, plan.data, _plugin_modules(plan),
+                               work, as_completed)
         try:
-            yield from _finished(futures, as_completed)
+            yield from rows
         finally:
             for future in futures:
                 future.cancel()
 
 
-def _process_chunks(chunks: list[list[Run]], plan: Plan, jobs: int):
-    """One chunk a task in :func:`worker_pool`, the rows in the order of the chunks (a
-    chunk that finished early waits for those before it)."""
-    with worker_pool(jobs) as pool:
-        imports = _plugin_modules(plan)
-        futures = {pool.submit(attempt_chunk, _plain(part), plan.data, imports): part
-                   for part in chunks}
-        try:
-            yield from _chunks_in_order(futures)
-        finally:
-            for future in futures:
-                future.cancel()
+def _tasks(submit, todo: list[Run], chunks: list[list[Run]] | None, data, imports, work,
+           as_completed):
+    """Submit one run a task (rows as the runs finish), or with ``chunks`` one chunk a
+    task (:func:`~.worker.attempt_chunk`; the rows in the order of the chunks: a chunk
+    that finished early waits for those before it): (futures, the rows)."""
+    if chunks is None:
+        futures = {submit(work, r.run_id, data, r.overrides, r.seed, imports): r for r in todo}
+        return futures, _finished(futures, as_completed)
+    futures = {submit(attempt_chunk, _plain(part), data, imports): part for part in chunks}
+    return futures, _chunks_in_order(futures)
 
 
 def _chunks_in_order(futures: dict):
@@ -214,20 +211,19 @@ def _finished(futures: dict, as_completed):
                                   f"{failure_message(e)}") from None
 
 
-def _dask(todo: list[Run], plan: Plan, scheduler, work=attempt):
-    """Runs on a Dask distributed cluster (``scheduler``: an address or a ``Client``)."""
+def _dask(todo: list[Run], plan: Plan, scheduler, work=attempt, chunks=None):
+    """:func:`_tasks` on a Dask distributed cluster (``scheduler``: an address or a
+    ``Client``); a chunk's numba threads are its worker's own."""
     with _dask_client(scheduler) as client:
         from distributed import as_completed
 
-        futures = {}
+        futures: dict = {}
         try:
             _check_worker_versions(client)
             data = client.scatter(plan.data, broadcast=True, hash=False)
-            imports = _plugin_modules(plan)
-            for r in todo:
-                futures[client.submit(work, r.run_id, data, r.overrides, r.seed, imports,
-                                      pure=False)] = r
-            yield from _finished(futures, as_completed)
+            futures, rows = _tasks(lambda fn, *a: client.submit(fn, *a, pure=False), todo,
+                                   chunks, data, _plugin_modules(plan), work, as_completed)
+            yield from rows
         finally:
             client.cancel(list(futures))
 
@@ -252,23 +248,6 @@ def _dask_client(scheduler):
         yield client
     finally:
         client.close()
-
-
-def _dask_chunks(chunks: list[list[Run]], plan: Plan, scheduler):
-    """Chunks on a Dask cluster (one task a chunk, its numba threads the worker's own),
-    their rows in the order of the chunks."""
-    with _dask_client(scheduler) as client:
-        futures = {}
-        try:
-            _check_worker_versions(client)
-            data = client.scatter(plan.data, broadcast=True, hash=False)
-            imports = _plugin_modules(plan)
-            for part in chunks:
-                futures[client.submit(attempt_chunk, _plain(part), data, imports,
-                                      pure=False)] = part
-            yield from _chunks_in_order(futures)
-        finally:
-            client.cancel(list(futures))
 
 
 def _check_worker_versions(client) -> None:
