@@ -78,7 +78,7 @@ TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1,
            "irsim": 50.0, "map_load_s": 1.0, "map_lidar": 2.0,
            "steps_per_s_unicycle_1000": 100.0, "compiled_speedup": 20.0,
-           "grid_seed_seconds": 60.0,
+           "grid_seed_seconds": 60.0, "trial_seconds": 10.0, "irsim_compiled": 1000.0,
            "vector_agent_steps_256": 1_000_000.0}
 
 UNICYCLE = ["robots.drive={type: unicycle, max_angular_speed: 3.0, heading_gain: 4.0}",
@@ -543,8 +543,12 @@ def irsim_comparison(quick: bool = False) -> dict | None:
     sc = _endless("square9")
     _warm_up(sc, "fast")
     steps, reps = WHOLE_SWARM_STEPS["square9"], (1 if quick else 10)
+    kinematic = scenario("square9", ["physics.contacts=kinematic"])
+    Simulation(kinematic).run()   # the compiled run's kernels compiled and warm
     return {"irsim": version,
-            "rows": compare.side_by_side(sc, steps, reps, ("contact", "stop"))}
+            "rows": compare.side_by_side(sc, steps, reps, ("contact", "stop")),
+            "compiled": compare.compiled_side_by_side(kinematic, steps, reps,
+                                                      ("contact", "stop"))}
 
 
 def _phase_run(sc, steps: int, small_step: bool) -> dict:
@@ -611,6 +615,7 @@ def compiled_run(quick: bool = False, name: str = "paper/square9_kinematic",
            **{f"{k}_us_per_step": float(np.median(v)) for k, v in runs.items()}}
     out["speedup"] = out["general_us_per_step"] / out["compiled_us_per_step"]
     out["grid"] = grid_seed(sample or (40 if quick else 400))
+    out["trial"] = calibration_trial(100 if quick else 1000)
     return out
 
 
@@ -636,7 +641,57 @@ def grid_seed(sample: int, seed: int = 0) -> dict:
             "compiled": sum(r["step_path"] == "compiled" for r in reports),
             "cpu_ms_per_run": 1000 * cpu / sample, "wall_ms_per_run": 1000 * wall / sample,
             "estimated_seconds_cpu": cpu / sample * n,
-            "estimated_seconds_wall": wall / sample * n}
+            "estimated_seconds_wall": wall / sample * n,
+            "parts_ms_per_run": _run_parts(overrides)}
+
+
+def _run_parts(overrides: list[list[str]]) -> dict[str, float]:
+    """Where a batched run's CPU goes, one run after another on one thread: the
+    scenario (validation with the run's ``--set``s), the Simulation (the pymunk world,
+    lidar, controller, recorder), the kernel's inputs, the kernel, and the report."""
+    from ..core import whole_run
+    from ..output.report import build_report, flat_metrics
+    from ..spec.catalog import resolve
+    from ..spec.loading import read_yaml_file, scenario_from_data
+
+    _, data, _ = read_yaml_file(resolve("paper/calibrated_kinematic"))
+    parts = dict.fromkeys(("scenario", "simulation", "inputs", "kernel", "report"), 0.0)
+    for ov in overrides:
+        marks = [time.process_time()]
+        sc = scenario_from_data(data, overrides=ov, seed=1)
+        marks.append(time.process_time())
+        sim = Simulation(sc)
+        marks.append(time.process_time())
+        inputs = whole_run.Inputs(sim)
+        marks.append(time.process_time())
+        whole_run._run(*inputs.args, False)
+        marks.append(time.process_time())
+        flat_metrics(build_report(sim))
+        marks.append(time.process_time())
+        for key, a, b in zip(parts, marks, marks[1:]):
+            parts[key] += b - a
+    return {k: 1000 * v / len(overrides) for k, v in parts.items()}
+
+
+def calibration_trial(cells: int = 1000, seeds: tuple[int, ...] = (1, 2, 3)) -> dict:
+    """One ``calibrate`` trial's runs as the objective makes them
+    (:func:`~swarmphys.experiments.reproduce.fit.evaluate`: ``cells`` cells of the band
+    sample, ``--cells sample``, × ``seeds``) on ``paper/calibrated_kinematic``, in this
+    process on numba's threads: wall and CPU s."""
+    import numba
+
+    from ..experiments.reproduce import fit
+    from ..spec.catalog import resolve
+    from ..spec.loading import read_yaml_file
+
+    _, data, _ = read_yaml_file(resolve("paper/calibrated_kinematic"))
+    sample = fit.band_sample(cells, min(300, cells // 3))
+    fit.evaluate(data, [], sample[:2], seeds[:1])   # compiled and warm
+    cpu, wall = time.process_time(), time.perf_counter()
+    m = fit.evaluate(data, [], sample, seeds)
+    return {"cells": len(sample), "seeds": len(seeds), "threads": numba.get_num_threads(),
+            "seconds_wall": time.perf_counter() - wall, "seconds_cpu": time.process_time() - cpu,
+            "mae": float(m["mae"])}
 
 
 def format_compiled(res: dict | None, t: dict) -> list[str]:
@@ -658,7 +713,19 @@ def format_compiled(res: dict | None, t: dict) -> list[str]:
             f"   estimate {g['estimated_seconds_wall']:.0f} s wall, "
             f"{g['estimated_seconds_cpu']:.0f} s CPU for 10,000 runs "
             f"(target ≤ {t['grid_seed_seconds']:.0f} s wall)  "
-            f"{_mark(g['estimated_seconds_wall'] <= t['grid_seed_seconds'])}"]
+            f"{_mark(g['estimated_seconds_wall'] <= t['grid_seed_seconds'])}",
+            "   a run's CPU, ms: " + ", ".join(f"{k} {v:.2f}"
+                                              for k, v in g["parts_ms_per_run"].items()),
+            *_format_trial(res.get("trial"), t)]
+
+
+def _format_trial(tr: dict | None, t: dict) -> list[str]:
+    if tr is None:
+        return []
+    return [f"   a calibration trial, {tr['cells']} cells × {tr['seeds']} seeds on "
+            f"{tr['threads']} threads: {tr['seconds_wall']:.1f} s wall, "
+            f"{tr['seconds_cpu']:.1f} s CPU (target ≤ {t['trial_seconds']:.0f} s wall)  "
+            f"{_mark(tr['seconds_wall'] <= t['trial_seconds'])}"]
 
 
 VECTOR_SCENARIOS = ("paper/square9_kinematic", "paper/square9")
@@ -878,6 +945,15 @@ def format_irsim(res: dict | None, t: dict) -> list[str]:
                    f"{r['irsim_ms_per_step']:>10.3f}{r['ratio']:>8.1f}{r['largest_end_gap_m']:>10.3f}"
                    + (f"  {_mark(r['ratio'] >= t['irsim'])}" if r["collision_mode"] == "contact"
                       else ""))
+    if res.get("compiled"):
+        out.append("   perf9 with physics.contacts=kinematic, a whole "
+                   f"{WHOLE_SWARM_STEPS['square9']}"
+                   f"-step run through the compiled path (target ≥ {t['irsim_compiled']:.0f}×)")
+        for r in res["compiled"]:
+            out.append(f"   {r['collision_mode']:<18}{r['steps']:>6}"
+                       f"{r['swarmphys_ms_per_step']:>13.4f}{r['irsim_ms_per_step']:>10.3f}"
+                       f"{r['ratio']:>8.0f}{r['largest_end_gap_m']:>10.3f}  "
+                       f"{_mark(r['ratio'] >= t['irsim_compiled'])}")
     return out
 
 
