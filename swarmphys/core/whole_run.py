@@ -2,8 +2,9 @@
 
 For a scenario inside its model (:func:`refusal`: ``physics.contacts: kinematic``,
 up to :data:`UP_TO` robots of one group, the built-in behaviors and controller, a
-virtual leader everyone hears, a noiseless world-frame lidar, circle obstacles,
-walls and the arena border, no faults), :func:`_run` steps the whole run in one
+virtual leader everyone hears, over any ``leader.over`` reading, a noiseless
+world-frame lidar, circle obstacles, walls and the arena border, no faults),
+:func:`_run` steps the whole run in one
 numba call: the leader, the scan, the behaviors, the kinematic move in
 substeps, the contacts with their events, episodes and crashes, the arrivals,
 the metrics and the end rules, in the order and with the arithmetic of the
@@ -54,6 +55,7 @@ from . import small
 from .end_rules import EndRules, Stall
 from .events import CATEGORIES, CollisionEvent, _Pair
 from .jit import kernel, parallel_kernel, prange
+from .leader import OVER, _active_mean, leader_members
 from .status import ACTIVE, Status
 from .world import WALL
 
@@ -116,7 +118,7 @@ def refusal(sim) -> str | None:
     return small._unknown(sc, "", extra=_EXTRA_KNOWN)
 
 
-_EXTRA_KNOWN = {spec.Physics: {"detection"}}
+_EXTRA_KNOWN = {spec.Physics: {"detection"}, spec.VirtualLeader: {"over"}}
 """Keys the compiled run models beyond the small step's (:data:`small._KNOWN`)."""
 
 
@@ -182,7 +184,8 @@ class Inputs:
                      self.weights, self.perpendicular, self.params, self.ref,
                      self.contact_static, self.crash, self.debounce,
                      self.has_stall, self.window, self.stall_distance, spec.MAX_SUBSTEPS,
-                     sc.collisions.on_crash == "stop", sc.physics.detection == "step")
+                     sc.collisions.on_crash == "stop", sc.physics.detection == "step",
+                     OVER[getattr(sc.leader, "over", "active")])
 
 
 def watched(sim) -> bool:
@@ -237,7 +240,7 @@ class _Result:
          self.max_substeps, self.substeps, self.leader, self.has_leader, self.idx,
          self.readings, self.command, self.applied, self.start_log, self.traj_pos,
          self.traj_status,
-         self.traj_leader, self.traj_readings, self.flagged_last) = out
+         self.traj_leader, self.traj_readings, self.flagged_last, self.without) = out
         self.n_crashes = len(self.crash_steps)
 
 
@@ -445,6 +448,7 @@ def _fill(sim, inputs: Inputs, res: _Result) -> None:
     m._speed_sum, m._speed_count = float(res.speed_sum), int(res.speed_count)
     ls = m.leader_spread
     ls.steps, ls._robot_steps = int(res.spread_steps), int(res.robot_steps)
+    ls._without = float(res.without)
     sim.leader_position = res.leader.copy() if res.has_leader else None
     idx = res.idx.astype(np.int64)
     sim.last_scan = Scan(idx, res.readings, res.command)
@@ -527,6 +531,36 @@ def _touch(px, py, qx, qy, mindist, zx, zy):
 
 
 @kernel
+def _leader_over(pos, status, arrival_step, in_world, removed, over):
+    """The leader pass under ``leader.over`` (``over`` 0: :func:`small._leader_pass`
+    itself): (the mean, eq. 3, of :func:`~swarmphys.core.leader.leader_members`, summed
+    by :func:`~swarmphys.core.leader._active_mean` as ``LeaderEstimator.global_leader``
+    sums it; the active robots' indices; every robot's estimate, the mean; has a
+    leader; the members counted)."""
+    if over == 0:
+        point, idx, est, has = small._leader_pass(pos, status)
+        return point, idx, est, has, len(idx)
+    n = pos.shape[0]
+    mpos, mask = leader_members(pos, status, arrival_step, in_world, removed, over)
+    x, y, count = _active_mean(mpos, mask)
+    idx = np.empty(n, dtype=np.intp)
+    m = 0
+    for i in range(n):
+        if status[i] == ACTIVE:
+            idx[m] = i
+            m += 1
+    point = np.zeros(2)
+    est = np.zeros((n, 2))
+    has = np.zeros(n, dtype=np.bool_)
+    if count:
+        point[0], point[1] = x, y
+        for i in range(n):
+            est[i, 0], est[i, 1] = x, y
+            has[i] = True
+    return point, idx[:m], est, has, count
+
+
+@kernel
 def _static_contact(px, py, r, shape):
     """The contact of the robot (p, r) with one row of :attr:`Inputs.contact_static`:
     :func:`_circle_contact` or :func:`_segment_contact` by its kind."""
@@ -540,9 +574,11 @@ def _static_contact(px, py, r, shape):
 def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, uy, reach,
          lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray, sin_ray,
          terms, weights, perpendicular, params, ref, cstatic, crash_speed,
-         debounce, has_stall, window, stall_distance, max_substeps_cap, stops, once, record):
+         debounce, has_stall, window, stall_distance, max_substeps_cap, stops, once, over,
+         record):
     """The whole run (module docstring); returns the tuple :class:`_Result` names.
-    ``stops``: ``collisions.on_crash: stop``; ``once``: ``physics.detection: step``."""
+    ``stops``: ``collisions.on_crash: stop``; ``once``: ``physics.detection: step``;
+    ``over``: ``leader.over`` as :data:`~swarmphys.core.leader.OVER` codes it."""
     n = pos0.shape[0]
     rays = ux.shape[1]
     nc = cstatic.shape[0]
@@ -588,6 +624,8 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     speed_count = 0
     spread_steps = 0
     robot_steps = 0
+    without = 0
+    removed = np.full((n, 2), np.nan)
     max_sub = 0
     steps = 0
     code = 0
@@ -604,12 +642,16 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
         traj_readings[0] = np.inf
     has_leader = len(idx) > 0
     while True:
-        # leader (everyone hears everyone): small._leader_pass, as the small step
-        point, idx, est, has = small._leader_pass(pos, status)
+        # leader (everyone hears everyone): small._leader_pass, as the small step, or
+        # eq. (3) over leader.over's members (leader.leader_members)
+        point, idx, est, has, members = _leader_over(pos, status, arrival_step, in_world,
+                                                     removed, over)
         m = len(idx)
-        has_leader = m > 0
+        has_leader = members > 0
         robot_steps += m
-        if m:
+        if not has_leader:   # LeaderSpread.update_exact: no leader for these robot-steps
+            without += m
+        elif m:
             spread_steps += 1
         # scan
         mine = np.empty((m, 2))
@@ -746,6 +788,8 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
                     in_world[i] = False
                     moving[i] = False
                     applied[i, 0] = applied[i, 1] = 0.0
+                    if over == 2:   # LeaderEstimator.arrived: it counts where it arrived
+                        removed[i, 0], removed[i, 1] = pos[i, 0], pos[i, 1]
                     pos[i, 0] = pos[i, 1] = np.nan
                     for j in range(n):   # pymunk separates its contacts on removal
                         a, b = min(i, j), max(i, j)
@@ -772,7 +816,7 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
         if record:
             traj_pos[steps] = pos
             traj_status[steps] = status
-            if m:
+            if has_leader:
                 traj_leader[steps] = point
             else:
                 traj_leader[steps, 0] = traj_leader[steps, 1] = np.nan
@@ -786,7 +830,7 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
             crash_robots[:n_crash], ev_int[:n_ev], ev_float[:n_ev], n_ev, min_sep, speed_sum,
             speed_count, spread_steps, robot_steps, max_sub, substep_log[:steps], point,
             has_leader, idx, readings, command, applied_log[:steps], start_log[:steps],
-            traj_pos, traj_status, traj_leader, traj_readings, flagged_last)
+            traj_pos, traj_status, traj_leader, traj_readings, flagged_last, without)
 
 
 @kernel
@@ -798,7 +842,7 @@ def _aborted(n, rays):
             0, e, np.zeros(2), False, np.zeros(0, dtype=np.intp), np.zeros((0, rays)),
             np.zeros((0, 2)), np.zeros((0, n, 2)), np.zeros((0, n, 2)), np.zeros((1, n, 2)),
             np.zeros((1, n), dtype=np.int8), np.zeros((1, 2)),
-            np.zeros((1, n, rays), dtype=np.float32), 0)
+            np.zeros((1, n, rays), dtype=np.float32), 0, 0)
 
 
 @kernel
@@ -941,7 +985,7 @@ def _run_chunk(part, reports, build_report) -> None:
     share = (clock() - t0 - (jit.seconds() - c0)) / len(part)
     (steps, code, status, arrival, crash_steps, crash_robots, n_crash, counts, episodes,
      min_sep, speed_sum, speed_count, spread_steps, robot_steps, max_sub, leader,
-     has_leader) = out
+     has_leader, without) = out
     for b, (k, sim, _) in enumerate(part):
         if steps[b] < 0:   # a non-finite command (the general step raises its error),
             # or more crashes than a row holds
@@ -963,6 +1007,7 @@ def _run_chunk(part, reports, build_report) -> None:
         m._speed_sum, m._speed_count = float(speed_sum[b]), int(speed_count[b])
         ls = m.leader_spread
         ls.steps, ls._robot_steps = int(spread_steps[b]), int(robot_steps[b])
+        ls._without = float(without[b])
         sim.leader_position = leader[b].copy() if has_leader[b] else None
         sim.timer.wall_time = share
         sim.step_path = "compiled"
@@ -973,7 +1018,8 @@ def _run_chunk(part, reports, build_report) -> None:
 def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, uy,
               reach, lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray,
               sin_ray, terms, weights, perpendicular, params, ref, cstatic, crash_speed,
-              debounce, has_stall, window, stall_distance, max_substeps_cap, stops, once):
+              debounce, has_stall, window, stall_distance, max_substeps_cap, stops, once,
+              over):
     """:func:`_run` of B runs (every argument stacked, one row per run), spread over
     numba's threads: what their reports need, one row per run."""
     b_count, n = pos0.shape[0], pos0.shape[1]
@@ -994,13 +1040,14 @@ def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, 
     max_sub = np.zeros(b_count, dtype=np.int64)
     leader = np.zeros((b_count, 2))
     has_leader = np.zeros(b_count, dtype=np.bool_)
+    without = np.zeros(b_count, dtype=np.int64)
     for b in prange(b_count):
         out = _run(pos0[b], r[b], radii[b], dt[b], max_steps[b], target[b], target_radius[b],
                    on_arrival[b], ux[b], uy[b], reach[b], lidar_radius[b], circles[b],
                    segments[b], polys[b], poly_count[b], poly_box[b], cos_ray[b], sin_ray[b],
                    terms[b], weights[b], perpendicular[b], params[b], ref[b], cstatic[b],
                    crash_speed[b], debounce[b], has_stall[b], window[b], stall_distance[b],
-                   max_substeps_cap[b], stops[b], once[b], False)
+                   max_substeps_cap[b], stops[b], once[b], over[b], False)
         steps[b], code[b] = out[0], out[1]
         if out[0] < 0:
             continue
@@ -1021,6 +1068,7 @@ def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, 
         spread_steps[b], robot_steps[b], max_sub[b] = out[13], out[14], out[15]
         leader[b] = out[17]
         has_leader[b] = out[18]
+        without[b] = out[29]
     return (steps, code, status, arrival, crash_steps, crash_robots, n_crash, counts,
             episodes, min_sep, speed_sum, speed_count, spread_steps, robot_steps, max_sub,
-            leader, has_leader)
+            leader, has_leader, without)

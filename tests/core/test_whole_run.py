@@ -156,6 +156,8 @@ def scenarios(draw):
                                      "gain": 1.0}},
         collisions={"crash_speed": crash, "debounce_steps": draw(st.integers(0, 8))},
         stall={"steps": draw(st.integers(20, 80)), "distance": 0.01},
+        leader={"type": "virtual",
+                "over": draw(st.sampled_from(["active", "unarrived", "all"]))},
     )
     data["robots"]["count"] = n
     data["robots"]["formation"] = {"type": "explicit", "positions": pos}
@@ -272,6 +274,22 @@ def test_the_readings_of_the_paper_on_the_compiled_path(reading):
         same(sc)
 
 
-def test_leader_over_is_outside_the_model():
-    sc = load_scenario("paper/calibrated_kinematic", ["leader.over=all", "max_steps=20"])
-    assert "leader.over" in whole_run.refusal(Simulation(sc))
+@pytest.mark.parametrize("on_arrival", ["remove", "stop", "continue"])
+@pytest.mark.parametrize("on_crash", ["stop", "continue"])
+def test_leader_over_on_the_compiled_path(on_arrival, on_crash):
+    """Every ``leader.over`` reading, with arrivals that remove, park or keep the robots
+    and crashes that park them or not: the leader each reading gives differs, and the
+    compiled run gives it bit for bit."""
+    leaders = {}
+    for over in ("active", "unarrived", "all"):
+        sc = load_scenario("paper/calibrated_kinematic", [
+            f"leader.over={over}", f"target.on_arrival={on_arrival}",
+            f"collisions.on_crash={on_crash}", "behaviors.avoid_collision.weight=9.5",
+            "behaviors.move_to_goal.weight=2.0", "max_steps=900"])
+        assert whole_run.refusal(Simulation(sc)) is None
+        out = same(sc)
+        report = json.loads(out["report"])
+        assert report["robots"]["arrived"] > 0 and report["crashes"]
+        leaders[over] = out["leader"]
+    if on_arrival != "continue" or on_crash == "stop":
+        assert len({v.tobytes() for v in leaders.values()}) > 1

@@ -186,3 +186,23 @@ def test_failed_runs_in_a_chunk_are_the_per_run_error_rows(tripwired, tmp_path):
     assert files[0] == files[1]
     error = files[0][0].index("error")
     assert sum(1 for r in files[0][1:] if r[error].startswith("RuntimeError: tripwire")) == 2
+
+
+def test_calibrates_cells_go_in_compiled_batches_with_the_per_run_numbers(kinematic, counted):
+    from swarmphys.experiments.reproduce import fit
+    from swarmphys.experiments.reproduce.paper import KnownCell
+    from swarmphys.experiments.sweep import run_one
+    from swarmphys.spec.loading import read_yaml_file
+
+    _, data, _ = read_yaml_file(kinematic)
+    cells = [KnownCell(w1, w2, 0, None, "test") for w1 in GRID[W1] for w2 in GRID[W2]]
+    got = fit.run_cells(data, ["max_steps=120"], cells, seed=6)
+    want = [run_one(0, data, ("max_steps=120", f"{W1}={c.w1}", f"{W2}={c.w2}"), 6)[1]
+            for c in cells]
+
+    def pinned(rows):
+        return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+
+    assert pinned(got) == pinned(want)
+    assert counted["runs"] == len(cells)
+    assert len({r["arrived"] for r in got}) > 1
