@@ -537,27 +537,19 @@ def _leader_over(pos, status, arrival_step, in_world, removed, over):
     by :func:`~swarmphys.core.leader._active_mean` as ``LeaderEstimator.global_leader``
     sums it; the active robots' indices; every robot's estimate, the mean; has a
     leader; the members counted)."""
+    point, idx, est, has = small._leader_pass(pos, status)
     if over == 0:
-        point, idx, est, has = small._leader_pass(pos, status)
         return point, idx, est, has, len(idx)
-    n = pos.shape[0]
     mpos, mask = leader_members(pos, status, arrival_step, in_world, removed, over)
     x, y, count = _active_mean(mpos, mask)
-    idx = np.empty(n, dtype=np.intp)
-    m = 0
-    for i in range(n):
-        if status[i] == ACTIVE:
-            idx[m] = i
-            m += 1
-    point = np.zeros(2)
-    est = np.zeros((n, 2))
-    has = np.zeros(n, dtype=np.bool_)
+    point[:] = 0.0
+    est[:] = 0.0
+    has[:] = False
     if count:
         point[0], point[1] = x, y
-        for i in range(n):
-            est[i, 0], est[i, 1] = x, y
-            has[i] = True
-    return point, idx[:m], est, has, count
+        est[:, 0], est[:, 1] = x, y
+        has[:] = True
+    return point, idx, est, has, count
 
 
 @kernel

@@ -547,8 +547,8 @@ def irsim_comparison(quick: bool = False) -> dict | None:
     Simulation(kinematic).run()   # the compiled run's kernels compiled and warm
     return {"irsim": version,
             "rows": compare.side_by_side(sc, steps, reps, ("contact", "stop")),
-            "compiled": compare.compiled_side_by_side(kinematic, steps, reps,
-                                                      ("contact", "stop"))}
+            "compiled": compare.side_by_side(kinematic, steps, reps, ("contact", "stop"),
+                                             whole=True)}
 
 
 def _phase_run(sc, steps: int, small_step: bool) -> dict:

@@ -125,19 +125,36 @@ def _irsim_block(env, commands: list[np.ndarray]) -> float:
     return CLOCK() - c
 
 
-def side_by_side(sc: Scenario, steps: int, reps: int,
-                 modes: tuple[str, ...] = ("contact",)) -> list[dict]:
+def side_by_side(sc: Scenario, steps: int, reps: int, modes: tuple[str, ...] = ("contact",),
+                 *, whole: bool = False) -> list[dict]:
     """swarmphys and IR-SIM on the same world, ``reps`` turns of ``steps`` steps each
     (plus one untimed turn first): in each turn a fresh swarmphys run, then a fresh
     IR-SIM world per collision mode of ``modes`` fed its commands. One row per mode:
     CPU ms per step of each, their ratio, the least distance a robot travelled in
     swarmphys, and how far IR-SIM's robots ended from swarmphys's (m, the largest
-    over robots)."""
+    over robots).
+
+    whole: time ``Simulation(sc).run()`` of a ``steps``-step run (``max_steps`` set to
+    ``steps``; the compiled whole run for a kinematic scenario inside its model; the
+    Simulation built untimed, as IR-SIM's world is), IR-SIM fed the commands of the same
+    run stepped once beforehand (the same numbers, checked)."""
+    if whole:
+        sc = sc.model_copy(update={"max_steps": steps})
+        _, commands, final = _swarmphys_block(sc, steps)
     start = Simulation(sc).world.positions()
     worlds = {mode: irsim_world(sc, start, mode) for mode in modes}
-    t_sim, t_irsim, ends = 0.0, dict.fromkeys(modes, 0.0), {}
+    t_sim, t_irsim, ends, paths = 0.0, dict.fromkeys(modes, 0.0), {}, set()
     for rep in range(reps + 1):
-        cpu, commands, final = _swarmphys_block(sc, steps)
+        if whole:
+            sim = Simulation(sc)
+            c = CLOCK()
+            sim.run()
+            cpu = CLOCK() - c
+            paths.add(sim.step_path)
+            if not np.array_equal(sim.positions, final, equal_nan=True):
+                raise RuntimeError("the whole run and the stepwise run differ")
+        else:
+            cpu, commands, final = _swarmphys_block(sc, steps)
         t_sim += cpu if rep else 0.0
         for mode, world in worlds.items():
             env = _irsim_env(world)
@@ -147,40 +164,7 @@ def side_by_side(sc: Scenario, steps: int, reps: int,
     n = steps * reps
     return [{"scenario": sc.name, "robots": len(start), "rays": sc.robots.lidar.rays,
              "steps": n, "collision_mode": mode,
-             "swarmphys_ms_per_step": 1000 * t_sim / n,
-             "irsim_ms_per_step": 1000 * t_irsim[mode] / n, "ratio": t_irsim[mode] / t_sim,
-             "least_travelled_m": float(np.nanmin(np.hypot(*(final - start).T))),
-             "largest_end_gap_m": float(np.nanmax(np.hypot(*(ends[mode] - final).T)))}
-            for mode in modes]
-
-
-def compiled_side_by_side(sc: Scenario, steps: int, reps: int,
-                          modes: tuple[str, ...] = ("contact",)) -> list[dict]:
-    """:func:`side_by_side` for a kinematic scenario through its compiled whole run:
-    swarmphys times ``Simulation(sc).run()`` of a ``steps``-step run (``max_steps``
-    set to ``steps``; the Simulation built untimed, as IR-SIM's world is), IR-SIM is
-    fed the commands of the same run (the stepwise run's, the same numbers)."""
-    sc = sc.model_copy(update={"max_steps": steps})
-    start = Simulation(sc).world.positions()
-    _, commands, final = _swarmphys_block(sc, steps)
-    worlds = {mode: irsim_world(sc, start, mode) for mode in modes}
-    t_sim, t_irsim, ends, paths = 0.0, dict.fromkeys(modes, 0.0), {}, set()
-    for rep in range(reps + 1):
-        sim = Simulation(sc)
-        c = CLOCK()
-        sim.run()
-        t_sim += CLOCK() - c if rep else 0.0
-        paths.add(sim.step_path)
-        if not np.array_equal(sim.positions, final, equal_nan=True):
-            raise RuntimeError("the compiled run and the stepwise run differ")
-        for mode, world in worlds.items():
-            env = _irsim_env(world)
-            t = _irsim_block(env, commands)
-            t_irsim[mode] += t if rep else 0.0
-            ends[mode] = np.array([r.state[:2, 0] for r in env.robot_list])
-    n = steps * reps
-    return [{"scenario": sc.name, "robots": len(start), "rays": sc.robots.lidar.rays,
-             "steps": n, "collision_mode": mode, "step_path": "/".join(sorted(paths)),
+             **({"step_path": "/".join(sorted(paths))} if whole else {}),
              "swarmphys_ms_per_step": 1000 * t_sim / n,
              "irsim_ms_per_step": 1000 * t_irsim[mode] / n, "ratio": t_irsim[mode] / t_sim,
              "least_travelled_m": float(np.nanmin(np.hypot(*(final - start).T))),

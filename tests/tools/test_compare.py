@@ -92,3 +92,14 @@ def test_without_irsim_the_section_is_one_line(monkeypatch):
     assert bench.irsim_comparison(quick=True) is None
     lines = bench.format_irsim(None, bench.TARGETS)
     assert [x for x in lines if x] == ["8. IR-SIM: not measured (pip install 'swarmphys[compare]')"]
+
+
+@pytest.mark.slow
+def test_a_whole_kinematic_run_against_irsim_goes_through_the_compiled_path():
+    pytest.importorskip("irsim")
+    sc = perf9().model_copy(update={"physics": perf9().physics.model_copy(
+        update={"contacts": "kinematic"})})
+    r, = compare.side_by_side(sc, 40, 1, ("contact",), whole=True)
+    assert r["step_path"] == "compiled" and r["steps"] == 40
+    assert r["least_travelled_m"] > 0.5 and r["largest_end_gap_m"] < 0.05
+    assert r["ratio"] > 1
