@@ -889,7 +889,8 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
         overrides: with one scenario, a list of ``--set`` lists (``[["w=1"], ["w=2"]]``),
             one run set each; default one set, none.
         seeds: each run set at each of these seeds; default the scenario's own.
-        chunk: the runs inside the compiled run's model go ``chunk`` at a time into one
+        chunk: runs are built ``chunk`` at a time (their Simulations and pymunk worlds
+            alive together), and those inside the compiled run's model go into one
             compiled call that spreads them over numba's threads (``numba.prange``;
             ``NUMBA_NUM_THREADS`` or ``numba.set_num_threads``); the others run one by
             one as ``Simulation.run()`` runs them. Neither the chunking nor the threads
@@ -920,7 +921,12 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
                 else:
                     runs.append(scenario_from_data(data, overrides=list(ov), seed=seed,
                                                    **where))
-    return reports_of([Simulation(sc) for sc in runs], chunk=chunk)
+    reports: list = []
+    step = max(1, chunk)
+    for start in range(0, len(runs), step):   # at most a chunk's Simulations alive at once
+        reports.extend(reports_of([Simulation(sc) for sc in runs[start:start + step]],
+                                  chunk=chunk))
+    return reports
 
 
 def reports_of(sims, *, chunk: int = 64, catch: bool = False) -> list:
