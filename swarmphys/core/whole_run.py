@@ -2,8 +2,9 @@
 
 For a scenario inside its model (:func:`refusal`: ``physics.contacts: kinematic``,
 up to :data:`UP_TO` robots of one group, the built-in behaviors and controller, a
-virtual leader everyone hears, a noiseless world-frame lidar, circle obstacles,
-walls and the arena border, no faults), :func:`_run` steps the whole run in one
+virtual leader everyone hears, over any ``leader.over`` reading, a noiseless
+world-frame lidar, circle obstacles, walls and the arena border, no faults),
+:func:`_run` steps the whole run in one
 numba call: the leader, the scan, the behaviors, the kinematic move in
 substeps, the contacts with their events, episodes and crashes, the arrivals,
 the metrics and the end rules, in the order and with the arithmetic of the
@@ -47,13 +48,14 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from ..sensing.lidar import CastLidar, StaticShapes
+from ..sensing.lidar import StaticShapes
 from ..sensing.raycast import cast_scan
 from ..spec import scenario as spec
 from . import small
 from .end_rules import EndRules, Stall
 from .events import CATEGORIES, CollisionEvent, _Pair
 from .jit import kernel, parallel_kernel, prange
+from .leader import OVER, _active_mean, leader_members
 from .status import ACTIVE, Status
 from .world import WALL
 
@@ -61,6 +63,9 @@ ARRIVED, CRASHED = int(Status.ARRIVED), int(Status.CRASHED)
 
 UP_TO = 64
 """The compiled run models swarms of at most this many robots."""
+
+_CIRCLE, _SEGMENT = 0, 1
+"""Kinds of :attr:`Inputs.contact_static`'s rows."""
 
 _ON_ARRIVAL = {"remove": 0, "stop": 1, "continue": 2}
 _KNOWN_PARAMS = {"avoid_collision": {"weight", "gain", "mode", "falloff", "rays", "side"},
@@ -88,14 +93,9 @@ def refusal(sim) -> str | None:
         return f"{world.count} robots (more than {UP_TO})"
     if world.steered:
         return "a steered drive"
-    if type(sim.lidar) is not CastLidar:
-        return f"the {sim.lidar.name} lidar"
-    if sc.robots.lidar.noise > 0 or sc.robots.lidar.dropout > 0:
-        return "lidar noise or dropout"
-    if sc.faults:
-        return "faults"
-    if sc.communication.range is not None or sc.communication.loss > 0:
-        return "restricted communication"
+    why = small.sensing_refusal(sim)
+    if why is not None:
+        return why
     if type(sim.end_rules) is not EndRules or [type(r) for r in sim.end_rules.rules][3:] \
             not in ([], [Stall]) or len(sim.end_rules.rules) < 3:
         return "end rules other than the scenario's"
@@ -118,9 +118,9 @@ def refusal(sim) -> str | None:
     return MODEL.outside(sc)
 
 
-MODEL = small.MODEL.extended({spec.Physics: {"detection"}})
+MODEL = small.MODEL.extended({spec.Physics: {"detection"}, spec.VirtualLeader: {"over"}})
 """The scenario blocks and keys the compiled run models: the small step's
-(:data:`small.MODEL`) and ``physics.detection``."""
+(:data:`small.MODEL`), ``physics.detection`` and ``leader.over``."""
 
 
 def _non_default(block, known: set[str], where: str) -> str | None:
@@ -163,11 +163,13 @@ class Inputs:
                 self.entities.append(e)
             cat = 2 if s.collision_type == WALL else 1
             if isinstance(s, pymunk.Circle):
-                circles.append((*s.offset, s.radius, code, cat))
+                circles.append((_CIRCLE, *s.offset, s.radius, 0, 0, 0, 0, code, cat))
             else:
-                segments.append((*s.a, *s.b, *s.normal, s.radius, code, cat))
-        self.contact_circles = np.array(circles, dtype=float).reshape(-1, 5)
-        self.contact_segments = np.array(segments, dtype=float).reshape(-1, 9)
+                segments.append((_SEGMENT, *s.a, *s.b, *s.normal, s.radius, code, cat))
+        self.contact_static = np.array(circles + segments, dtype=float).reshape(-1, 10)
+        """The static shapes a robot's contacts are tested against, circles first (the
+        order pymunk reports their begins in): kind, 7 numbers of its shape, entity code,
+        category (:func:`_static_contact`)."""
         thr = sim.collisions.crash_speed
         self.crash = np.array([math.nan if thr[c] is None else thr[c] for c in CATEGORIES])
         self.debounce = sc.collisions.debounce_steps
@@ -181,9 +183,10 @@ class Inputs:
                      self.lidar_radius, self.circles, self.segments, self.polys,
                      self.poly_count, self.poly_box, self.cos_ray, self.sin_ray, self.terms,
                      self.weights, self.perpendicular, self.params, self.ref,
-                     self.contact_circles, self.contact_segments, self.crash, self.debounce,
+                     self.contact_static, self.crash, self.debounce,
                      self.has_stall, self.window, self.stall_distance, spec.MAX_SUBSTEPS,
-                     sc.collisions.on_crash == "stop", sc.physics.detection == "step")
+                     sc.collisions.on_crash == "stop", sc.physics.detection == "step",
+                     OVER[getattr(sc.leader, "over", "active")])
 
 
 def watched(sim) -> bool:
@@ -238,7 +241,7 @@ class _Result:
          self.max_substeps, self.substeps, self.leader, self.has_leader, self.idx,
          self.readings, self.command, self.applied, self.start_log, self.traj_pos,
          self.traj_status,
-         self.traj_leader, self.traj_readings, self.flagged_last) = out
+         self.traj_leader, self.traj_readings, self.flagged_last, self.without) = out
         self.n_crashes = len(self.crash_steps)
 
 
@@ -446,6 +449,7 @@ def _fill(sim, inputs: Inputs, res: _Result) -> None:
     m._speed_sum, m._speed_count = float(res.speed_sum), int(res.speed_count)
     ls = m.leader_spread
     ls.steps, ls._robot_steps = int(res.spread_steps), int(res.robot_steps)
+    ls._without = float(res.without)
     sim.leader_position = res.leader.copy() if res.has_leader else None
     idx = res.idx.astype(np.int64)
     sim.last_scan = Scan(idx, res.readings, res.command)
@@ -491,16 +495,7 @@ def _circle_contact(px, py, r, cx, cy, cr):
     if not (px - r <= cx + cr and cx - cr <= px + r and py - r <= cy + cr
             and cy - cr <= py + r):
         return False, 0.0, 0.0
-    mindist = r + cr
-    dx, dy = cx - px, cy - py
-    distsq = dx * dx + dy * dy
-    if distsq < mindist * mindist:
-        dist = math.sqrt(distsq)
-        if dist != 0.0:
-            inv = 1.0 / dist
-            return True, dx * inv, dy * inv
-        return True, 1.0, 0.0
-    return False, 0.0, 0.0
+    return _touch(px, py, cx, cy, r + cr, 1.0, 0.0)
 
 
 @kernel
@@ -517,7 +512,14 @@ def _segment_contact(px, py, r, ax, ay, bx, by, tnx, tny, sr):
     f = f if f < 1.0 else 1.0
     t = 0.0 if 0.0 > f else f
     qx, qy = ax + sdx * t, ay + sdy * t
-    mindist = r + sr
+    return _touch(px, py, qx, qy, r + sr, tnx, tny)
+
+
+@kernel
+def _touch(px, py, qx, qy, mindist, zx, zy):
+    """The narrow phase's end that both of Munk2D's circle tests share: the robot's
+    centre p and the closest point q touch when ``|q − p|² < mindist²``, normal
+    ``(q − p) · (1/|q − p|)``, or (zx, zy) when q = p: (touching, n x, n y)."""
     dx, dy = qx - px, qy - py
     distsq = dx * dx + dy * dy
     if distsq < mindist * mindist:
@@ -525,25 +527,57 @@ def _segment_contact(px, py, r, ax, ay, bx, by, tnx, tny, sr):
         if dist != 0.0:
             inv = 1.0 / dist
             return True, dx * inv, dy * inv
-        return True, tnx, tny
+        return True, zx, zy
     return False, 0.0, 0.0
+
+
+@kernel
+def _leader_over(pos, status, arrival_step, in_world, removed, over):
+    """The leader pass under ``leader.over`` (``over`` 0: :func:`small._leader_pass`
+    itself): (the mean, eq. 3, of :func:`~swarmphys.core.leader.leader_members`, summed
+    by :func:`~swarmphys.core.leader._active_mean` as ``LeaderEstimator.global_leader``
+    sums it; the active robots' indices; every robot's estimate, the mean; has a
+    leader; the members counted)."""
+    point, idx, est, has = small._leader_pass(pos, status)
+    if over == 0:
+        return point, idx, est, has, len(idx)
+    mpos, mask = leader_members(pos, status, arrival_step, in_world, removed, over)
+    x, y, count = _active_mean(mpos, mask)
+    point[:] = 0.0
+    est[:] = 0.0
+    has[:] = False
+    if count:
+        point[0], point[1] = x, y
+        est[:, 0], est[:, 1] = x, y
+        has[:] = True
+    return point, idx, est, has, count
+
+
+@kernel
+def _static_contact(px, py, r, shape):
+    """The contact of the robot (p, r) with one row of :attr:`Inputs.contact_static`:
+    :func:`_circle_contact` or :func:`_segment_contact` by its kind."""
+    if shape[0] == _CIRCLE:
+        return _circle_contact(px, py, r, shape[1], shape[2], shape[3])
+    return _segment_contact(px, py, r, shape[1], shape[2], shape[3], shape[4], shape[5],
+                            shape[6], shape[7])
 
 
 @kernel
 def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, uy, reach,
          lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray, sin_ray,
-         terms, weights, perpendicular, params, ref, ccircles, csegments, crash_speed,
-         debounce, has_stall, window, stall_distance, max_substeps_cap, stops, once, record):
+         terms, weights, perpendicular, params, ref, cstatic, crash_speed,
+         debounce, has_stall, window, stall_distance, max_substeps_cap, stops, once, over,
+         record):
     """The whole run (module docstring); returns the tuple :class:`_Result` names.
-    ``stops``: ``collisions.on_crash: stop``; ``once``: ``physics.detection: step``."""
+    ``stops``: ``collisions.on_crash: stop``; ``once``: ``physics.detection: step``;
+    ``over``: ``leader.over`` as :data:`~swarmphys.core.leader.OVER` codes it."""
     n = pos0.shape[0]
     rays = ux.shape[1]
-    nc, ns_ = ccircles.shape[0], csegments.shape[0]
+    nc = cstatic.shape[0]
     n_ent = 0
     for s in range(nc):
-        n_ent = max(n_ent, int(ccircles[s, 3]) + 1)
-    for s in range(ns_):
-        n_ent = max(n_ent, int(csegments[s, 7]) + 1)
+        n_ent = max(n_ent, int(cstatic[s, 8]) + 1)
     pos = pos0.copy()
     status = np.zeros(n, dtype=np.int8)
     in_world = np.ones(n, dtype=np.bool_)
@@ -564,7 +598,6 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     # contact state: robot i against robot j (j > i) or static shape s
     touch_rr = np.zeros((n, n), dtype=np.bool_)
     touch_c = np.zeros((n, max(nc, 1)), dtype=np.bool_)
-    touch_s = np.zeros((n, max(ns_, 1)), dtype=np.bool_)
     n_pairs = n * n + n * max(n_ent, 1)
     pair_episode = np.full(n_pairs, -1, dtype=np.int64)
     pair_touching = np.zeros(n_pairs, dtype=np.int64)
@@ -584,6 +617,8 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     speed_count = 0
     spread_steps = 0
     robot_steps = 0
+    without = 0
+    removed = np.full((n, 2), np.nan)
     max_sub = 0
     steps = 0
     code = 0
@@ -600,12 +635,16 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
         traj_readings[0] = np.inf
     has_leader = len(idx) > 0
     while True:
-        # leader (everyone hears everyone): small._leader_pass, as the small step
-        point, idx, est, has = small._leader_pass(pos, status)
+        # leader (everyone hears everyone): small._leader_pass, as the small step, or
+        # eq. (3) over leader.over's members (leader.leader_members)
+        point, idx, est, has, members = _leader_over(pos, status, arrival_step, in_world,
+                                                     removed, over)
         m = len(idx)
-        has_leader = m > 0
+        has_leader = members > 0
         robot_steps += m
-        if m:
+        if not has_leader:   # LeaderSpread.update_exact: no leader for these robot-steps
+            without += m
+        elif m:
             spread_steps += 1
         # scan
         mine = np.empty((m, 2))
@@ -692,10 +731,9 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
                     for s in range(nc):
                         now, nx, ny = False, 0.0, 0.0
                         if moving[i]:
-                            now, nx, ny = _circle_contact(px, py, r, ccircles[s, 0],
-                                                          ccircles[s, 1], ccircles[s, 2])
+                            now, nx, ny = _static_contact(px, py, r, cstatic[s])
                         was = touch_c[i, s]
-                        e, cat = int(ccircles[s, 3]), int(ccircles[s, 4])
+                        e, cat = int(cstatic[s, 8]), int(cstatic[s, 9])
                         if pass_ == 0 and now and not was:
                             if n_ev == ev_cap:
                                 ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
@@ -716,35 +754,6 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
                             _separate(n * n + i * max(n_ent, 1) + e, steps, pair_touching,
                                       pair_last_sep)
                             touch_c[i, s] = False
-                    for s in range(ns_):
-                        now, nx, ny = False, 0.0, 0.0
-                        if moving[i]:
-                            now, nx, ny = _segment_contact(
-                                px, py, r, csegments[s, 0], csegments[s, 1], csegments[s, 2],
-                                csegments[s, 3], csegments[s, 4], csegments[s, 5],
-                                csegments[s, 6])
-                        was = touch_s[i, s]
-                        e, cat = int(csegments[s, 7]), int(csegments[s, 8])
-                        if pass_ == 0 and now and not was:
-                            if n_ev == ev_cap:
-                                ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
-                            speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
-                            x = px + ((px + nx * r) - px)
-                            y = py + ((py + ny * r) - py)
-                            n_episodes, crash_hit = _begin(
-                                ev_int, ev_float, n_ev, steps, cat, i, n + e,
-                                n * n + i * max(n_ent, 1) + e, x, y, speed, crash_speed[cat],
-                                debounce, pair_episode, pair_touching, pair_last_sep,
-                                n_episodes)
-                            if crash_hit:
-                                pending[i] = True
-                            n_ev += 1
-                            begins += 1
-                            touch_s[i, s] = True
-                        elif pass_ == 1 and was and not now:
-                            _separate(n * n + i * max(n_ent, 1) + e, steps, pair_touching,
-                                      pair_last_sep)
-                            touch_s[i, s] = False
             if begins > 1:
                 flagged_last = steps
         # crashes (simulation._apply_crashes)
@@ -772,6 +781,8 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
                     in_world[i] = False
                     moving[i] = False
                     applied[i, 0] = applied[i, 1] = 0.0
+                    if over == 2:   # LeaderEstimator.arrived: it counts where it arrived
+                        removed[i, 0], removed[i, 1] = pos[i, 0], pos[i, 1]
                     pos[i, 0] = pos[i, 1] = np.nan
                     for j in range(n):   # pymunk separates its contacts on removal
                         a, b = min(i, j), max(i, j)
@@ -780,14 +791,9 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
                             touch_rr[a, b] = False
                     for s in range(nc):
                         if touch_c[i, s]:
-                            _separate(n * n + i * max(n_ent, 1) + int(ccircles[s, 3]), steps,
+                            _separate(n * n + i * max(n_ent, 1) + int(cstatic[s, 8]), steps,
                                       pair_touching, pair_last_sep)
                             touch_c[i, s] = False
-                    for s in range(ns_):
-                        if touch_s[i, s]:
-                            _separate(n * n + i * max(n_ent, 1) + int(csegments[s, 7]), steps,
-                                      pair_touching, pair_last_sep)
-                            touch_s[i, s] = False
                 elif on_arrival == 1:
                     status[i] = ARRIVED
                     moving[i] = False
@@ -803,7 +809,7 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
         if record:
             traj_pos[steps] = pos
             traj_status[steps] = status
-            if m:
+            if has_leader:
                 traj_leader[steps] = point
             else:
                 traj_leader[steps, 0] = traj_leader[steps, 1] = np.nan
@@ -817,7 +823,7 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
             crash_robots[:n_crash], ev_int[:n_ev], ev_float[:n_ev], n_ev, min_sep, speed_sum,
             speed_count, spread_steps, robot_steps, max_sub, substep_log[:steps], point,
             has_leader, idx, readings, command, applied_log[:steps], start_log[:steps],
-            traj_pos, traj_status, traj_leader, traj_readings, flagged_last)
+            traj_pos, traj_status, traj_leader, traj_readings, flagged_last, without)
 
 
 @kernel
@@ -829,7 +835,7 @@ def _aborted(n, rays):
             0, e, np.zeros(2), False, np.zeros(0, dtype=np.intp), np.zeros((0, rays)),
             np.zeros((0, 2)), np.zeros((0, n, 2)), np.zeros((0, n, 2)), np.zeros((1, n, 2)),
             np.zeros((1, n), dtype=np.int8), np.zeros((1, 2)),
-            np.zeros((1, n, rays), dtype=np.float32), 0)
+            np.zeros((1, n, rays), dtype=np.float32), 0, 0)
 
 
 @kernel
@@ -884,7 +890,8 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
         overrides: with one scenario, a list of ``--set`` lists (``[["w=1"], ["w=2"]]``),
             one run set each; default one set, none.
         seeds: each run set at each of these seeds; default the scenario's own.
-        chunk: the runs inside the compiled run's model go ``chunk`` at a time into one
+        chunk: runs are built ``chunk`` at a time (their Simulations and pymunk worlds
+            alive together), and those inside the compiled run's model go into one
             compiled call that spreads them over numba's threads (``numba.prange``;
             ``NUMBA_NUM_THREADS`` or ``numba.set_num_threads``); the others run one by
             one as ``Simulation.run()`` runs them. Neither the chunking nor the threads
@@ -894,7 +901,6 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
         One report per run, ordered by scenario (or override set), then seed. A run's
         ``wall_time_s`` is its share of its chunk's time.
     """
-    from ..output.report import build_report
     from ..spec.loading import _folder_of, read_yaml_file, scenario_from_data
     from ..spec.scenario import Scenario
     from .simulation import Simulation
@@ -916,12 +922,30 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
                 else:
                     runs.append(scenario_from_data(data, overrides=list(ov), seed=seed,
                                                    **where))
-    reports: list[dict | None] = [None] * len(runs)
-    groups: dict[tuple, list[tuple[int, Simulation, Inputs]]] = {}
-    for k, sc in enumerate(runs):
-        sim = Simulation(sc)
+    reports: list = []
+    step = max(1, chunk)
+    for start in range(0, len(runs), step):   # at most a chunk's Simulations alive at once
+        reports.extend(reports_of([Simulation(sc) for sc in runs[start:start + step]],
+                                  chunk=chunk))
+    return reports
+
+
+def reports_of(sims, *, chunk: int = 64, catch: bool = False) -> list:
+    """The report of each of ``sims`` (Simulations at step 0, as built), in order: those
+    inside the compiled run's model ``chunk`` at a time in one compiled call, the others
+    one by one by ``Simulation.run()``, as :func:`run_batch` describes.
+
+    catch: a run that raises gives its exception in its place rather than raising it
+        (a sweep's failed row); otherwise the first run's exception, in order, is raised
+        after every run ran.
+    """
+    from ..output.report import build_report
+
+    reports: list = [None] * len(sims)
+    groups: dict[tuple, list[tuple[int, object, Inputs]]] = {}
+    for k, sim in enumerate(sims):
         if sim._whole_refusal is not None:
-            reports[k] = build_report(sim.run())
+            reports[k] = _caught(lambda sim=sim: build_report(sim.run()))
             continue
         inputs = Inputs(sim)
         groups.setdefault(_signature_of(inputs), []).append((k, sim, inputs))
@@ -929,7 +953,18 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
         for start in range(0, len(members), max(1, chunk)):
             part = members[start:start + max(1, chunk)]
             _run_chunk(part, reports, build_report)
+    if not catch:
+        for r in reports:
+            if isinstance(r, Exception):
+                raise r
     return reports
+
+
+def _caught(fn):
+    try:
+        return fn()
+    except Exception as e:  # noqa: BLE001 - the caller decides (reports_of's catch)
+        return e
 
 
 def _signature_of(inputs: Inputs) -> tuple:
@@ -949,10 +984,11 @@ def _run_chunk(part, reports, build_report) -> None:
     share = (clock() - t0 - (jit.seconds() - c0)) / len(part)
     (steps, code, status, arrival, crash_steps, crash_robots, n_crash, counts, episodes,
      min_sep, speed_sum, speed_count, spread_steps, robot_steps, max_sub, leader,
-     has_leader) = out
+     has_leader, without) = out
     for b, (k, sim, _) in enumerate(part):
-        if steps[b] < 0:   # a non-finite command (the general step raises its error), or
-            reports[k] = build_report(sim.run())   # more crashes than a row holds
+        if steps[b] < 0:   # a non-finite command (the general step raises its error),
+            # or more crashes than a row holds
+            reports[k] = _caught(lambda sim=sim: build_report(sim.run()))
             continue
         rec = sim.collisions
         for j, c in enumerate(CATEGORIES):
@@ -970,6 +1006,7 @@ def _run_chunk(part, reports, build_report) -> None:
         m._speed_sum, m._speed_count = float(speed_sum[b]), int(speed_count[b])
         ls = m.leader_spread
         ls.steps, ls._robot_steps = int(spread_steps[b]), int(robot_steps[b])
+        ls._without = float(without[b])
         sim.leader_position = leader[b].copy() if has_leader[b] else None
         sim.timer.wall_time = share
         sim.step_path = "compiled"
@@ -979,9 +1016,9 @@ def _run_chunk(part, reports, build_report) -> None:
 @parallel_kernel
 def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, uy,
               reach, lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray,
-              sin_ray, terms, weights, perpendicular, params, ref, ccircles, csegments,
-              crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap,
-              stops, once):
+              sin_ray, terms, weights, perpendicular, params, ref, cstatic, crash_speed,
+              debounce, has_stall, window, stall_distance, max_substeps_cap, stops, once,
+              over):
     """:func:`_run` of B runs (every argument stacked, one row per run), spread over
     numba's threads: what their reports need, one row per run."""
     b_count, n = pos0.shape[0], pos0.shape[1]
@@ -1002,13 +1039,14 @@ def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, 
     max_sub = np.zeros(b_count, dtype=np.int64)
     leader = np.zeros((b_count, 2))
     has_leader = np.zeros(b_count, dtype=np.bool_)
+    without = np.zeros(b_count, dtype=np.int64)
     for b in prange(b_count):
         out = _run(pos0[b], r[b], radii[b], dt[b], max_steps[b], target[b], target_radius[b],
                    on_arrival[b], ux[b], uy[b], reach[b], lidar_radius[b], circles[b],
                    segments[b], polys[b], poly_count[b], poly_box[b], cos_ray[b], sin_ray[b],
-                   terms[b], weights[b], perpendicular[b], params[b], ref[b], ccircles[b],
-                   csegments[b], crash_speed[b], debounce[b], has_stall[b], window[b],
-                   stall_distance[b], max_substeps_cap[b], stops[b], once[b], False)
+                   terms[b], weights[b], perpendicular[b], params[b], ref[b], cstatic[b],
+                   crash_speed[b], debounce[b], has_stall[b], window[b], stall_distance[b],
+                   max_substeps_cap[b], stops[b], once[b], over[b], False)
         steps[b], code[b] = out[0], out[1]
         if out[0] < 0:
             continue
@@ -1029,6 +1067,7 @@ def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, 
         spread_steps[b], robot_steps[b], max_sub[b] = out[13], out[14], out[15]
         leader[b] = out[17]
         has_leader[b] = out[18]
+        without[b] = out[29]
     return (steps, code, status, arrival, crash_steps, crash_robots, n_crash, counts,
             episodes, min_sep, speed_sum, speed_count, spread_steps, robot_steps, max_sub,
-            leader, has_leader)
+            leader, has_leader, without)

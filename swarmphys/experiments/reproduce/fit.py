@@ -149,20 +149,24 @@ def read_cells(path: str) -> list[KnownCell]:
 def run_cells(data: dict, overrides: Sequence[str], cells: Sequence[KnownCell], seed: int,
               jobs: int = 1) -> list[dict[str, Any]]:
     """One run per cell at ``seed``: the metrics of :func:`swarmphys.sweep.run_one`
-    for ``data`` with ``overrides`` and the cell's weights."""
-    from ..sweep import run_one
+    for ``data`` with ``overrides`` and the cell's weights, in the cells' order. The runs
+    inside the compiled run's model go many to a compiled call
+    (:func:`~swarmphys.experiments.sweep.worker.run_chunk`): the same numbers. ``jobs``
+    > 1: that many worker processes, each with the cores left as numba threads
+    (:func:`~swarmphys.experiments.sweep.executors.threads_for`). The first cell whose
+    run fails raises its error."""
+    from ..sweep.worker import run_chunk
 
-    args = [(i, data, (*overrides, f"{W1}={c.w1}", f"{W2}={c.w2}"), seed)
-            for i, c in enumerate(cells)]
-    if jobs <= 1:
-        return [run_one(*a)[1] for a in args]
-    import os
-    from concurrent.futures import ProcessPoolExecutor
+    args = tuple((i, (*overrides, f"{W1}={c.w1}", f"{W2}={c.w2}"), seed)
+                 for i, c in enumerate(cells))
+    if jobs <= 1 or len(args) <= 1:
+        return run_chunk(args, data)
+    from ..sweep.executors import worker_pool
 
-    from ..sweep.executors import _init_worker  # Ctrl-C is the parent's: no worker tracebacks
-
-    with ProcessPoolExecutor(jobs, initializer=_init_worker, initargs=(os.getpid(),)) as pool:
-        return [m for _, m in pool.map(run_one, *zip(*args))]
+    size = -(-len(args) // (4 * jobs))
+    chunks = [args[k:k + size] for k in range(0, len(args), size)]
+    with worker_pool(min(jobs, len(chunks))) as pool:
+        return [m for part in pool.map(run_chunk, chunks, [data] * len(chunks)) for m in part]
 
 
 def evaluate(data: dict, overrides: Sequence[str], cells: Sequence[KnownCell],
@@ -267,14 +271,16 @@ def results_measures(df) -> dict[str, Any]:
 
     cells, runs = [], []
     keep = ("arrived", "last_arrival_step", "robot_robot_episodes", "seed")
-    for (w1, w2), g in df.groupby([W1, W2], sort=True):
+    by_cell: dict[tuple, list] = {}   # groupby's groups, in one pass over the rows
+    for row in df[[W1, W2, *keep]].itertuples(index=False):
+        by_cell.setdefault((row[0], row[1]), []).append(row[2:])
+    for w1, w2 in sorted(by_cell):
         c = paper_cell(float(w1), float(w2))
         if c is None:
             continue
         cells.append(c)
         runs.append([{k: (None if k == "last_arrival_step" and _missing(v) else v)
-                      for k, v in zip(keep, row)} for row in g[list(keep)].itertuples(
-                          index=False)])
+                      for k, v in zip(keep, row)} for row in by_cell[w1, w2]])
     if not cells:
         raise UsageError("no cell of these results is one the paper's tables know")
     return measures(cells, runs)

@@ -63,7 +63,7 @@ from .common import (
     _warm_up,
     scenario,
 )
-from .compiled import compiled_run, format_compiled, grid_seed
+from .compiled import calibration_trial, compiled_run, format_compiled, grid_seed
 from .engine import BareEngine, interleave, side_by_side
 from .envs import EXACT_ACTIONS, _env_pair, env_overhead, format_envs
 from .irsim import format_irsim, irsim_comparison
@@ -92,7 +92,8 @@ __all__ = [
     "format_envs", "irsim_comparison", "format_irsim", "phase_run",
     "small_floor", "format_floor", "FLOOR_SCENARIOS", "small_step", "format_small",
     "MAP_PIXELS", "MAP_ROOMS", "MAP_WALL_PX", "MAP_DOOR_PX", "_map_plan", "map_walls",
-    "format_map", "drives", "format_drives", "compiled_run", "grid_seed", "format_compiled",
+    "format_map", "drives", "format_drives", "compiled_run", "grid_seed",
+    "calibration_trial", "format_compiled",
     "VECTOR_SCENARIOS", "VECTOR_SIZES", "vector_envs", "format_vector", "run_benchmarks",
     "format_table", "plot_scaling", "json_ready",
 ]

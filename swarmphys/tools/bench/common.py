@@ -22,7 +22,7 @@ TARGETS = {"overhead": 1.10, "fast_speedup": 3.0, "steps_per_s_1000": 100.0,
            "closing_1000": 2.0, "closing_10000": 3.0, "env_parallel": 1.3, "env_gym_1000": 1.1,
            "irsim": 50.0, "map_load_s": 1.0, "map_lidar": 2.0,
            "steps_per_s_unicycle_1000": 100.0, "compiled_speedup": 20.0,
-           "grid_seed_seconds": 60.0,
+           "grid_seed_seconds": 60.0, "trial_seconds": 10.0, "irsim_compiled": 1000.0,
            "vector_agent_steps_256": 1_000_000.0, "small_floor": 1.3}
 
 UNICYCLE = ["robots.drive={type: unicycle, max_angular_speed: 3.0, heading_gain: 4.0}",

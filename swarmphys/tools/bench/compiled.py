@@ -45,6 +45,7 @@ def compiled_run(quick: bool = False, name: str = "paper/square9_kinematic",
            **{f"{k}_us_per_step": float(np.median(v)) for k, v in runs.items()}}
     out["speedup"] = out["general_us_per_step"] / out["compiled_us_per_step"]
     out["grid"] = grid_seed(sample or (40 if quick else 400))
+    out["trial"] = calibration_trial(100 if quick else 1000)
     return out
 
 
@@ -70,7 +71,57 @@ def grid_seed(sample: int, seed: int = 0) -> dict:
             "compiled": sum(r["step_path"] == "compiled" for r in reports),
             "cpu_ms_per_run": 1000 * cpu / sample, "wall_ms_per_run": 1000 * wall / sample,
             "estimated_seconds_cpu": cpu / sample * n,
-            "estimated_seconds_wall": wall / sample * n}
+            "estimated_seconds_wall": wall / sample * n,
+            "parts_ms_per_run": _run_parts(overrides)}
+
+
+def _run_parts(overrides: list[list[str]]) -> dict[str, float]:
+    """Where a batched run's CPU goes, one run after another on one thread: the
+    scenario (validation with the run's ``--set``s), the Simulation (the pymunk world,
+    lidar, controller, recorder), the kernel's inputs, the kernel, and the report."""
+    from ...core import whole_run
+    from ...output.report import build_report, flat_metrics
+    from ...spec.catalog import resolve
+    from ...spec.loading import read_yaml_file, scenario_from_data
+
+    _, data, _ = read_yaml_file(resolve("paper/calibrated_kinematic"))
+    parts = dict.fromkeys(("scenario", "simulation", "inputs", "kernel", "report"), 0.0)
+    for ov in overrides:
+        marks = [time.process_time()]
+        sc = scenario_from_data(data, overrides=ov, seed=1)
+        marks.append(time.process_time())
+        sim = Simulation(sc)
+        marks.append(time.process_time())
+        inputs = whole_run.Inputs(sim)
+        marks.append(time.process_time())
+        whole_run._run(*inputs.args, False)
+        marks.append(time.process_time())
+        flat_metrics(build_report(sim))
+        marks.append(time.process_time())
+        for key, a, b in zip(parts, marks, marks[1:]):
+            parts[key] += b - a
+    return {k: 1000 * v / len(overrides) for k, v in parts.items()}
+
+
+def calibration_trial(cells: int = 1000, seeds: tuple[int, ...] = (1, 2, 3)) -> dict:
+    """One ``calibrate`` trial's runs as the objective makes them
+    (:func:`~swarmphys.experiments.reproduce.fit.evaluate`: ``cells`` cells of the band
+    sample, ``--cells sample``, × ``seeds``) on ``paper/calibrated_kinematic``, in this
+    process on numba's threads: wall and CPU s."""
+    import numba
+
+    from ...experiments.reproduce import fit
+    from ...spec.catalog import resolve
+    from ...spec.loading import read_yaml_file
+
+    _, data, _ = read_yaml_file(resolve("paper/calibrated_kinematic"))
+    sample = fit.band_sample(cells, min(300, cells // 3))
+    fit.evaluate(data, [], sample[:2], seeds[:1])   # compiled and warm
+    cpu, wall = time.process_time(), time.perf_counter()
+    m = fit.evaluate(data, [], sample, seeds)
+    return {"cells": len(sample), "seeds": len(seeds), "threads": numba.get_num_threads(),
+            "seconds_wall": time.perf_counter() - wall, "seconds_cpu": time.process_time() - cpu,
+            "mae": float(m["mae"])}
 
 
 def format_compiled(res: dict | None, t: dict) -> list[str]:
@@ -92,4 +143,16 @@ def format_compiled(res: dict | None, t: dict) -> list[str]:
             f"   estimate {g['estimated_seconds_wall']:.0f} s wall, "
             f"{g['estimated_seconds_cpu']:.0f} s CPU for 10,000 runs "
             f"(target ≤ {t['grid_seed_seconds']:.0f} s wall)  "
-            f"{_mark(g['estimated_seconds_wall'] <= t['grid_seed_seconds'])}"]
+            f"{_mark(g['estimated_seconds_wall'] <= t['grid_seed_seconds'])}",
+            "   a run's CPU, ms: " + ", ".join(f"{k} {v:.2f}"
+                                              for k, v in g["parts_ms_per_run"].items()),
+            *_format_trial(res.get("trial"), t)]
+
+
+def _format_trial(tr: dict | None, t: dict) -> list[str]:
+    if tr is None:
+        return []
+    return [f"   a calibration trial, {tr['cells']} cells × {tr['seeds']} seeds on "
+            f"{tr['threads']} threads: {tr['seconds_wall']:.1f} s wall, "
+            f"{tr['seconds_cpu']:.1f} s CPU (target ≤ {t['trial_seconds']:.0f} s wall)  "
+            f"{_mark(tr['seconds_wall'] <= t['trial_seconds'])}"]

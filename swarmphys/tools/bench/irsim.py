@@ -3,7 +3,8 @@ in swarmphys, timed in one process (:mod:`swarmphys.tools.compare`)."""
 
 from __future__ import annotations
 
-from .common import WHOLE_SWARM_STEPS, _endless, _mark, _warm_up
+from ...core.simulation import Simulation
+from .common import WHOLE_SWARM_STEPS, _endless, _mark, _warm_up, scenario
 
 
 def irsim_comparison(quick: bool = False) -> dict | None:
@@ -18,8 +19,12 @@ def irsim_comparison(quick: bool = False) -> dict | None:
     sc = _endless("square9")
     _warm_up(sc, "fast")
     steps, reps = WHOLE_SWARM_STEPS["square9"], (1 if quick else 10)
+    kinematic = scenario("square9", ["physics.contacts=kinematic"])
+    Simulation(kinematic).run()   # the compiled run's kernels compiled and warm
     return {"irsim": version,
-            "rows": compare.side_by_side(sc, steps, reps, ("contact", "stop"))}
+            "rows": compare.side_by_side(sc, steps, reps, ("contact", "stop")),
+            "compiled": compare.side_by_side(kinematic, steps, reps, ("contact", "stop"),
+                                             whole=True)}
 
 
 def format_irsim(res: dict | None, t: dict) -> list[str]:
@@ -36,4 +41,13 @@ def format_irsim(res: dict | None, t: dict) -> list[str]:
                    f"{r['irsim_ms_per_step']:>10.3f}{r['ratio']:>8.1f}{r['largest_end_gap_m']:>10.3f}"
                    + (f"  {_mark(r['ratio'] >= t['irsim'])}" if r["collision_mode"] == "contact"
                       else ""))
+    if res.get("compiled"):
+        out.append("   perf9 with physics.contacts=kinematic, a whole "
+                   f"{WHOLE_SWARM_STEPS['square9']}"
+                   f"-step run through the compiled path (target ≥ {t['irsim_compiled']:.0f}×)")
+        for r in res["compiled"]:
+            out.append(f"   {r['collision_mode']:<18}{r['steps']:>6}"
+                       f"{r['swarmphys_ms_per_step']:>13.4f}{r['irsim_ms_per_step']:>10.3f}"
+                       f"{r['ratio']:>8.0f}{r['largest_end_gap_m']:>10.3f}  "
+                       f"{_mark(r['ratio'] >= t['irsim_compiled'])}")
     return out
