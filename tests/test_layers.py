@@ -214,9 +214,6 @@ def test_importing_the_package_loads_neither_viz_nor_the_report_nor_pygame():
 # --- lazy import cycles ---------------------------------------------------------------------
 
 KNOWN_CYCLES = {
-    # scenario.py validates a `behaviors` section against the registry (a lazy import),
-    # and the registry's parameter models use the scenario's limits
-    frozenset({"swarmphys.spec.behaviors", "swarmphys.spec.scenario"}),
     # new with the compiled path (issue 22): whole_run falls back to Simulation (lazily);
     # since the top-level names are imported on first use (issue 24), the package and
     # output's report are no longer part of it
@@ -225,9 +222,10 @@ KNOWN_CYCLES = {
     frozenset({"swarmphys.experiments.reproduce.fit", "swarmphys.experiments.reproduce.scoring"}),
 }
 """The import cycles allowed today, each through an import inside a function: issue 25
-item 3 removes them by cutting ``spec/scenario.py`` and the new ones along their jobs
-(``core/world.py`` ↔ ``core/contacts.py`` went when the World class moved to
-``core/bodies.py``). Fixing one means removing it here (the test below fails on a stale
+item 3 removes them by cutting the files along their jobs (``core/world.py`` ↔
+``core/contacts.py`` went when the World class moved to ``core/bodies.py``;
+``spec/scenario.py`` ↔ ``spec/behaviors.py`` when the limits moved to
+``spec/limits.py``). Fixing one means removing it here (the test below fails on a stale
 entry)."""
 
 

@@ -9,7 +9,7 @@ moves it along the chord during the substeps; after them it is put exactly on
 p(t_k + dt), so positions are exact at every step boundary (a corner inside a step
 is cut by the chord, by at most speed · dt).
 
-The path p(t): the obstacle's centre c (:func:`~swarmphys.spec.scenario.obstacle_center`)
+The path p(t): the obstacle's centre c (:func:`~swarmphys.spec.geometry.obstacle_center`)
 then the waypoints w1..wn, at ``speed`` along the polyline. ``loop``: c → w1 → … → wn
 → c, again and again; ``bounce``: c → … → wn → … → c, again and again.
 

@@ -1,7 +1,7 @@
 """Lidar: ``rays`` rays per robot, readings are distances from the robot's surface.
 
 Ray ``j`` points at ``robots.lidar``'s angle ``j``
-(:meth:`swarmphys.spec.scenario.Lidar.ray_angles`: by default ``2πj / rays``,
+(:meth:`swarmphys.spec.robots.Lidar.ray_angles`: by default ``2πj / rays``,
 ray 0 along +x) in the world frame, or, with ``frame: robot``, in the robot's
 frame: the angle from its heading (the body's angle), so the rays turn with
 the robot (:func:`swarmphys.spec.behaviors.ray_directions`). A reading is the

@@ -33,10 +33,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..core.jit import kernel
 from ..errors import SwarmphysError
-from .scenario import MAX_GAIN, MAX_LENGTH, MAX_WEIGHT, Float
-
-MIN_READING = 1e-3
-"""Readings are floored at 1 mm before ``gain / d`` (SPEC §1.3)."""
+from .fields import Float
+from .limits import MAX_GAIN, MAX_LENGTH, MAX_WEIGHT, MIN_READING
 
 
 @dataclass(frozen=True)
@@ -348,7 +346,7 @@ FALLOFFS = {"inverse": 0, "inverse_square": 1, "linear": 2}
 SIDE_EPS = 1e-9
 """A ray whose direction's cross product with the closest ray's is within this of 0
 lies along that ray's line (the ray exactly opposite) and is on neither side. The
-smallest angle between two rays (2π / :data:`~swarmphys.spec.scenario.MAX_RAYS`, or
+smallest angle between two rays (2π / :data:`~swarmphys.spec.limits.MAX_RAYS`, or
 a field's width over its rays) has a sine far above it, rounding (1e-16) far below."""
 
 

@@ -6,7 +6,7 @@ A drive is one module (docs/guide/extending.md): its ``robots.drive`` model, a
 :class:`~swarmphys.core.drive.SteeredDrive` that turns the behaviors' velocity into a
 forward speed and a turning rate, registered together with :func:`register_drive`.
 The scenario validates ``robots.drive`` against this registry
-(:meth:`swarmphys.spec.scenario.Robots._registered_drive`), ``swarmphys schema``
+(:meth:`swarmphys.spec.robots.Robots._registered_drive`), ``swarmphys schema``
 lists the drives, and the hash covers them (they are part of the resolved data).
 """
 
@@ -19,7 +19,7 @@ from pydantic import BaseModel, ConfigDict
 from .registry import Entry, Registry
 
 BUILTIN_TYPES = ("holonomic", "unicycle", "differential")
-"""The drives of ``spec/scenario.py``'s ``Drive`` union, stepped by compiled code."""
+"""The drives of ``spec/robots.py``'s ``Drive`` union, stepped by compiled code."""
 
 BUILTIN_DRIVES: tuple[str, ...] = ()
 """Modules of registered drives shipped with swarmphys, imported on the first look into

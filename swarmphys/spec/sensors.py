@@ -4,7 +4,7 @@ A sensor is one module (docs/guide/extending.md): its section's pydantic model, 
 :class:`SensorParams` subclass, and its class, a
 :class:`~swarmphys.sensing.protocol.Sensor`, registered together with
 :func:`register_sensor`. The scenario validates each group's sections against this
-registry (:meth:`swarmphys.spec.scenario.Robots._sensor_sections`), ``swarmphys
+registry (:meth:`swarmphys.spec.robots.Robots._sensor_sections`), ``swarmphys
 schema`` lists them, the hash covers them (they are part of the resolved data), and
 a mistyped name gets a "did you mean".
 
