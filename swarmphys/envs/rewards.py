@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from ..spec.scenario import Float
+from ..spec.fields import Float
 from ._kernels import reward_sum
 
 

@@ -83,7 +83,7 @@ def check_row(row: dict[str, str], where: str) -> None:
                 and (kind != "count" or v == int(v))):
             raise UsageError(f"{where}: {column} is {text!r}, expected {_EXPECTED[kind]}")
         values[column] = v
-    from ..spec.scenario import MAX_ROBOTS
+    from ..spec.limits import MAX_ROBOTS
 
     count = values.get("count")
     if count is not None and count > MAX_ROBOTS:
@@ -111,7 +111,7 @@ def _maybe_impossible(df) -> bool:
     import numpy as np
     import pandas as pd
 
-    from ..spec.scenario import MAX_ROBOTS
+    from ..spec.limits import MAX_ROBOTS
 
     ok = df if "status" not in df.columns else df[df["status"].astype(str) == OK]
     cols = {}

@@ -28,7 +28,8 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 
-from ..spec.scenario import MAX_LENGTH, MAX_ROBOTS, Float, Int
+from ..spec.fields import Float, Int
+from ..spec.limits import MAX_LENGTH, MAX_ROBOTS
 from ..spec.sensors import SensorParams, register_sensor
 from .protocol import Canvas, Sensor, Swarm
 
