@@ -36,9 +36,9 @@ def blocks(fresh: dict, summaries: dict) -> dict[str, str]:
             "table2": targets.paper_rows_markdown(fresh, 2)}
 
 
-def replace_blocks(text: str, new: dict[str, str]) -> str:
+def replace_blocks(text: str, new: dict[str, str], prefix: str = "fresh") -> str:
     for name, body in new.items():
-        start, end = f"<!-- fresh:{name} -->\n", f"<!-- /fresh:{name} -->"
+        start, end = f"<!-- {prefix}:{name} -->\n", f"<!-- /{prefix}:{name} -->"
         a = text.index(start) + len(start)
         text = text[:a] + "\n" + body + "\n" + text[text.index(end, a):]
     return text

@@ -1,0 +1,249 @@
+"""Issue 21's band-aware fits of the kinematic twin, one per reading of the paper, and
+their headline on fresh seeds over the whole known region: the settings both
+``scripts/band_fit.py`` (which runs them) and the guide's tables (which a test
+regenerates from ``docs/assets/reproduction/band_fit/``) share.
+
+A fit sees :func:`fit_cells` (the stratified band sample less :data:`HOLD_OUT`) at
+:data:`FIT_SEEDS`; its best complete trial is then run on every known cell at
+:data:`EVAL_SEEDS`, seeds no fit saw, and the held-out blocks are scored from those
+runs.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from . import calibrate as cal
+from . import fit
+from .paper import TABLE_1, TABLE_2, W1, W2, paper_cell
+from .scoring import ALPHA, COUNTS, PAPER_ARRIVAL_CELLS, PAPER_RHO
+
+SCENARIO = "paper/calibrated_kinematic"
+"""The start of every fit: the kinematic twin of the first fits (seeds 1–3)."""
+READINGS: dict[str, tuple[str, ...]] = {
+    "default": (),
+    "clip_avoid_collision": ("robots.clip=avoid_collision",),
+    "rays_sum": ("behaviors.avoid_collision.rays=sum",),
+    "side_obstacles": ("behaviors.avoid_collision.side=obstacles",),
+    "falloff_linear": ("behaviors.avoid_collision.falloff=linear",),
+}
+"""Readings of the paper a fit can take (``--set`` texts on :data:`SCENARIO`; the
+keys' equations are in docs/reference/model.md, "Readings of the paper")."""
+PARAMS = ("gain", "lidar_range", "obstacle_radius", "target_radius", "spacing", "max_speed",
+          "crash_robot_robot", "crash_robot_obstacle")
+"""The values fitted (:data:`.calibrate.PARAMS`' ranges): those of the first fit."""
+FIT_SEEDS = (101, 102, 103)
+EVAL_SEEDS = (201, 202, 203, 204, 205)
+HOLD_OUT = ("7.5:8.9,2:2.6", "0.1:1,0.3:0.3")
+"""Kept out of every fit: a Table 2 block (w1 7.5–8.9 × w2 2.0–2.6, 3 of Table 2's 23
+rows, so 20 stay and ρ is still fitted) and Table 1's w2 = 0.3 row (3 of its 16)."""
+STARTUP = 24
+"""Random draws (independent starts) after the start trial, before TPE models."""
+SAMPLE, BAND_CELLS = 1000, 300
+
+
+def fit_cells() -> tuple[list, list]:
+    """(cells fitted, cells of the sample held out)."""
+    return fit.hold_out(fit.band_sample(SAMPLE, BAND_CELLS),
+                        [fit.parse_block(b) for b in HOLD_OUT])
+
+
+def block_measures(df: pd.DataFrame, block: tuple[float, float, float, float]
+                   ) -> dict[str, Any]:
+    """A block of known cells on per-seed runs: its cells and listed rows, mae over the
+    listed, mean arrivals on the zeros, arrival cells per seed (paper: its listed rows)
+    and the log-likelihood per cell (add-α, :data:`.scoring.ALPHA`)."""
+    a, b, lo, hi = block
+    d = df[df[W1].between(a - 1e-9, b + 1e-9) & df[W2].between(lo - 1e-9, hi + 1e-9)]
+    d = d.rename(columns={W1: "w1", W2: "w2"})
+    rows = []
+    for (w1, w2), g in d.groupby(["w1", "w2"]):
+        c = paper_cell(float(w1), float(w2))
+        if c is None:
+            continue
+        a = g["arrived"].to_numpy()
+        rows.append({"listed": c.steps is not None, "paper": c.arrived, "mean": a.mean(),
+                     "ll": math.log(((a == c.arrived).sum() + ALPHA) / (len(a) + COUNTS * ALPHA))})
+    r = pd.DataFrame(rows)
+    per_seed = d[d["arrived"] > 0].groupby("seed").size().reindex(
+        sorted(d["seed"].unique()), fill_value=0)
+    listed, zeros = r[r["listed"]], r[~r["listed"]]
+    return {"cells": len(r), "listed": int(len(listed)),
+            "mae": float((listed["mean"] - listed["paper"]).abs().mean()) if len(listed)
+            else math.nan,
+            "zero_mean": float(zeros["mean"].mean()) if len(zeros) else math.nan,
+            "arrival_cells": float(per_seed.mean()), "ll_per_cell": float(r["ll"].mean())}
+
+
+def fresh_fit_loss(df: pd.DataFrame, seeds: tuple[int, ...] = EVAL_SEEDS[:3]) -> dict[str, Any]:
+    """The fit's own loss on the fit cells, recomputed on fresh seeds (as many as the fit
+    had, :data:`FIT_SEEDS`' 3, so the nll's smoothing is the same): what the fit's loss
+    is worth out of sample."""
+    cells, _ = fit_cells()
+    d = df[df["seed"].isin(seeds)]
+    by = {k: g for k, g in d.groupby([W1, W2])}
+    runs = [[{"arrived": int(r.arrived), "seed": int(r.seed),
+              "robot_robot_episodes": r.robot_robot_episodes,
+              "last_arrival_step": None if pd.isna(r.last_arrival_step)
+              else float(r.last_arrival_step)}
+             for r in by[(c.w1, c.w2)].itertuples(index=False)] for c in cells]
+    m = fit.measures(cells, runs)
+    return {"loss": fit.loss(m, fit.SCORE_WEIGHTS), "seeds": list(seeds),
+            **{k: m[k] for k in ("nll", "rho", "steps_err", "claims_missed_seeds")}}
+
+
+def trials_summary(trials: pd.DataFrame, top: int = 10) -> dict[str, Any]:
+    """A study's trials: how many, their CPU time, the best complete one, the
+    likelihood-ratio ranges (:func:`.calibrate.best_ranges`, δ = 1.92 / fit cells) and
+    the spread (min … max) of each value over the ``top`` best complete trials."""
+    done = trials[trials["state"] == "COMPLETE"].sort_values("loss")
+    rows = [{**r, "state": "complete"} for r in done.to_dict("records")]
+    cells = len(fit_cells()[0])
+    best = done.iloc[0].to_dict()
+    head = done.head(top)
+    return {"trials": int(len(trials)), "complete": int(len(done)),
+            "pruned": int((trials["state"] == "PRUNED").sum()),
+            "cpu_s": float(trials["cpu_s"].sum()), "best": best, "fit_cells": cells,
+            "ranges": cal.best_ranges(rows, PARAMS, cal.delta_for(cells)),
+            "top": {p: (float(head[p].min()), float(head[p].max())) for p in PARAMS},
+            "top_loss": (float(head["loss"].min()), float(head["loss"].max())),
+            "best_number_by": _convergence(trials)}
+
+
+def _convergence(trials: pd.DataFrame) -> list[tuple[int, float]]:
+    """The best complete loss after 25, 50, 100, 150, 200 … finished trials."""
+    t = trials.sort_values("number")
+    out = []
+    for n in (25, 50, 100, 150, 200, 250):
+        part = t.head(n)
+        ok = part[part["state"] == "COMPLETE"]
+        if len(t) >= n and len(ok):
+            out.append((n, float(ok["loss"].min())))
+    return out
+
+
+def load(assets: Path, reading: str) -> dict[str, Any] | None:
+    """A reading's assets: its trials and its fresh runs (best trial), or None."""
+    folder = assets / reading
+    if not (folder / "trials.csv").is_file() or not (folder / "fresh_best.csv.gz").is_file():
+        return None
+    out = {"trials": pd.read_csv(folder / "trials.csv"),
+           "fresh": pd.read_csv(folder / "fresh_best.csv.gz")}
+    if (folder / "fresh_start.csv.gz").is_file():
+        out["start"] = pd.read_csv(folder / "fresh_start.csv.gz")
+    return out
+
+
+def _n(x, fmt="{:.2f}") -> str:
+    return "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) \
+        else fmt.format(x)
+
+
+def headline_markdown(runs: dict[str, pd.DataFrame]) -> str:
+    """The targets per fitted reading on fresh seeds over the whole known region (the
+    columns of ``runs``: label → per-seed runs)."""
+    from .targets import fresh_measures
+
+    f = {k: fresh_measures(df) for k, df in runs.items()}
+    cols = list(runs)
+    lines = ["| measure (paper; target) | " + " | ".join(cols) + " |",
+             "|---|" + "---:|" * len(cols)]
+
+    def row(label, cell):
+        lines.append(f"| {label} | " + " | ".join(cell(f[c]) for c in cols) + " |")
+
+    row("log-likelihood of the paper's table (95 % bootstrap over seeds)",
+        lambda m: f"{m['ll']:.1f} ({m['ll_interval'][0]:.1f} … {m['ll_interval'][1]:.1f})")
+    row("ceiling: a held-out seed of the model / the paper",
+        lambda m: f"{m['ceiling']['own_mean']:.1f} / {m['ceiling']['paper_mean']:.1f}")
+    row(f"arrival cells in one draw, mean / max (paper {PAPER_ARRIVAL_CELLS}; ≤ 78)",
+        lambda m: f"{m['arrival_cells']['mean']:.1f} / {m['arrival_cells']['max']}")
+    row("mae, 39 listed cells (≤ 1.2)", lambda m: f"{m['mae']:.2f}")
+    row("Table 1 mean arrivals (4.62; within 1.0)", lambda m: f"{m['table_1_mean']:.2f}")
+    row(f"ρ(w2, steps), Table 2's 23 cells ({PAPER_RHO}; ≤ −0.8)",
+        lambda m: _n(m["rho"]) if math.isfinite(m["rho"])
+        else f"n/a ({m['rho_cells']} of 23 arrive)")
+    row("median \\|steps − paper\\| / paper, listed (≤ 10 %)",
+        lambda m: _n(m["steps_err"], "{:.1%}"))
+    row("runs with an arrival at w1 < 0.3 (0)",
+        lambda m: f"{m['claim_5']['with_arrival']} of {m['claim_5']['runs']}")
+    for n in range(1, 8):
+        def claim(m, n=n):
+            held, of, decided = m["claims"][n]
+            return f"{held}/{of}" if decided else "not testable"
+        row(f"claim {n}: seeds holding (≥ 4 of 5)", claim)
+    return "\n".join(lines) + "\n"
+
+
+def table_2_means(df: pd.DataFrame) -> tuple[float, float]:
+    """Mean arrivals over Table 2's 23 listed cells (paper 1.30) and over Table 1's 16."""
+    m = df.groupby([W1, W2])["arrived"].mean()
+    return (float(np.mean([m[(r.w1, r.w2)] for r in TABLE_2])),
+            float(np.mean([m[(r.w1, r.w2)] for r in TABLE_1])))
+
+
+LABELS = {"start": "first fit (`paper/calibrated_kinematic`)", "default": "default, refit",
+          "clip_avoid_collision": "`clip: avoid_collision`, refit",
+          "rays_sum": "`rays: sum`, refit", "side_obstacles": "`side: obstacles`, refit",
+          "falloff_linear": "`falloff: linear`, refit"}
+
+
+def fits_markdown(assets: Path, readings) -> str:
+    """Per reading: the study (trials, CPU, convergence), its best trial's loss on the
+    fit seeds and on fresh seeds, and each fitted value with its uncertainty."""
+    lines = ["| reading | trials (complete / pruned) | CPU | best loss after 25 / 50 / 100 "
+             "/ 150 / 200 trials | best: loss on fit seeds 101–103 | the same cells, "
+             "fresh seeds 201–203 | ρ fit / fresh |", "|---|---|---:|---|---:|---:|---:|"]
+    values = ["| value | range | " + " | ".join(
+        f"{LABELS[r]}: best (top 10 trials; within δ)" for r in readings) + " |",
+        "|---|---|" + "---|" * len(readings)]
+    sums = {}
+    for r in readings:
+        a = load(assets, r)
+        s = sums[r] = trials_summary(a["trials"])
+        fresh = fresh_fit_loss(a["fresh"])
+        conv = " / ".join(f"{v:.3f}" for _, v in s["best_number_by"])
+        lines.append(f"| {LABELS[r]} | {s['trials']} ({s['complete']} / {s['pruned']}) | "
+                     f"{s['cpu_s'] / 60:.0f} min | {conv} | {s['best']['loss']:.3f} | "
+                     f"{fresh['loss']:.3f} | {_n(s['best'].get('rho'))} / "
+                     f"{_n(fresh['rho'])} |")
+    for p in PARAMS:
+        spec = cal.PARAMS[p]
+        cells = []
+        for r in readings:
+            s = sums[r]
+            lo, hi = s["top"][p]
+            near = s["ranges"]["ranges"].get(p, (math.nan, math.nan))
+            cells.append(f"{_g(s['best'][p])} ({_g(lo)} … {_g(hi)}; {_g(near[0])} … "
+                         f"{_g(near[1])})")
+        values.append(f"| `{p}` ({spec.key}) | {_g(spec.low)} … {_g(spec.high)} | "
+                      + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n\n" + "\n".join(values) + "\n"
+
+
+def _g(x: float) -> str:
+    return "n/a" if not math.isfinite(x) else f"{x:.3g}"
+
+
+def held_out_markdown(runs: dict[str, pd.DataFrame]) -> str:
+    """Each held-out block (and the fit's own sample, for comparison) on fresh seeds."""
+    lines = ["| cells (fresh seeds 201–205) | " + " | ".join(
+        LABELS[k] for k in runs) + " |", "|---|" + "---|" * len(runs)]
+    for text in HOLD_OUT:
+        block = fit.parse_block(text)
+        m = {k: block_measures(df, block) for k, df in runs.items()}
+        first = next(iter(m.values()))
+        paper = sum(1 for r in (*TABLE_1, *TABLE_2) if fit.in_block(r, block))
+        lines.append(
+            f"| held out: w1 {block[0]:g}–{block[1]:g} × w2 {block[2]:g}–{block[3]:g} "
+            f"({first['cells']} known cells, {first['listed']} listed; paper: {paper} "
+            "arrival cells) | " + " | ".join(
+                f"mae {v['mae']:.2f}, zeros {v['zero_mean']:.2f}, arrival cells "
+                f"{v['arrival_cells']:.1f}, LL/cell {v['ll_per_cell']:.3f}"
+                for v in m.values()) + " |")
+    return "\n".join(lines) + "\n"

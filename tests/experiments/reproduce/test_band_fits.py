@@ -1,0 +1,93 @@
+"""Issue 21's band-aware fits: the settings that keep the headline out of sample (fit
+seeds apart from evaluation seeds, held-out blocks out of the fit), the block measures
+by hand, and the guide's tables regenerated from ``docs/assets/reproduction/band_fit/``."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from swarmphys.experiments.reproduce import band_fits as bf
+from swarmphys.experiments.reproduce import fit
+from swarmphys.experiments.reproduce.paper import TABLE_2, W1, W2, known_cells
+
+ROOT = Path(__file__).resolve().parents[3]
+ASSETS = ROOT / "docs" / "assets" / "reproduction" / "band_fit"
+GUIDE = ROOT / "docs" / "guide" / "reproduction.md"
+FITTED = [r for r in bf.READINGS if (ASSETS / r / "fresh_best.csv.gz").is_file()]
+
+
+def test_fit_seeds_and_evaluation_seeds_are_apart():
+    assert not set(bf.FIT_SEEDS) & set(bf.EVAL_SEEDS)
+    assert not set(bf.EVAL_SEEDS) & set(range(1, 9))   # the first fit's and its fresh seeds
+
+
+def test_the_fit_cells_see_the_band_and_leave_the_blocks_out():
+    cells, held = bf.fit_cells()
+    blocks = [fit.parse_block(b) for b in bf.HOLD_OUT]
+    assert not [c for c in cells if any(fit.in_block(c, b) for b in blocks)]
+    assert held and all(any(fit.in_block(c, b) for b in blocks) for c in held)
+    assert len(cells) + len(held) == 1000
+    band = [c for c in cells if fit.in_block(c, fit.BAND) and c.steps is None]
+    assert len(band) >= 250          # of the sample's 300 band zeros, some are held out
+    t2 = {(r.w1, r.w2) for r in TABLE_2}
+    assert sum((c.w1, c.w2) in t2 for c in cells) == 20   # ρ needs 18 of them
+
+
+def test_block_measures_by_hand():
+    """Two known cells in a block, 2 seeds: (9.5, 2.0), listed with 2 robots, and the
+    zero (9.7, 2.0); arrivals (2, 0) and (1, 1)."""
+    df = pd.DataFrame({W1: [9.5, 9.5, 9.7, 9.7, 1.0], W2: [2.0, 2.0, 2.0, 2.0, 0.1],
+                       "seed": [1, 2, 1, 2, 1], "arrived": [2, 0, 1, 1, 3]})
+    m = bf.block_measures(df, (9.0, 10.0, 2.0, 2.0))
+    assert (m["cells"], m["listed"]) == (2, 1)
+    assert m["mae"] == pytest.approx(abs(1.0 - 2))
+    assert m["zero_mean"] == pytest.approx(1.0)
+    assert m["arrival_cells"] == pytest.approx((2 + 1) / 2)   # seed 1: both cells, seed 2: one
+    ll = (math.log((1 + 0.1) / (2 + 1.0)) + math.log((0 + 0.1) / (2 + 1.0))) / 2
+    assert m["ll_per_cell"] == pytest.approx(ll)
+
+
+def test_trials_summary_spread_and_ranges_by_hand():
+    trials = pd.DataFrame({"number": range(5), "state": ["COMPLETE"] * 4 + ["PRUNED"],
+                           "loss": [1.0, 1.001, 2.0, 3.0, 5.0], "cpu_s": [10.0] * 5,
+                           **{p: [1.0, 2.0, 3.0, 4.0, 5.0] for p in bf.PARAMS}})
+    s = bf.trials_summary(trials, top=2)
+    assert (s["trials"], s["complete"], s["pruned"], s["cpu_s"]) == (5, 4, 1, 50.0)
+    assert s["best"]["number"] == 0
+    assert s["top"]["gain"] == (1.0, 2.0)
+    assert s["top_loss"] == (1.0, 1.001)
+    # δ = 1.92 / fit cells ≈ 0.002: the first two trials are within it
+    assert s["ranges"]["ranges"]["gain"] == (1.0, 2.0)
+
+
+@pytest.mark.parametrize("reading", FITTED)
+def test_the_assets_are_the_fit_and_fresh_seeds(reading):
+    folder = ASSETS / reading
+    trials = pd.read_csv(folder / "trials.csv")
+    meta = json.loads((folder / "fresh_best.json").read_text())
+    done = trials[trials["state"] == "COMPLETE"]
+    best = done.loc[done["loss"].idxmin()]
+    assert meta["values"] == {p: float(best[p]) for p in bf.PARAMS}
+    assert meta["overrides"] == list(bf.READINGS[reading])
+    assert meta["general_runs"] == 0 and (trials["general_runs"] == 0).all()
+    runs = pd.read_csv(folder / "fresh_best.csv.gz")
+    assert sorted(runs["seed"].unique()) == list(bf.EVAL_SEEDS)
+    assert runs.groupby([W1, W2]).ngroups == len(known_cells()) == meta["cells"]
+    assert len(runs) == len(known_cells()) * len(bf.EVAL_SEEDS)
+
+
+@pytest.mark.slow
+def test_the_guides_band_fit_tables_are_the_assets():
+    import sys
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from band_fit import doc_blocks
+
+    text = GUIDE.read_text(encoding="utf-8")
+    for name, body in doc_blocks().items():
+        assert f"<!-- band:{name} -->\n\n{body}\n<!-- /band:{name} -->" in text
