@@ -208,6 +208,42 @@ def do_evaluate(reading: str, start: bool = False) -> None:
           "path")
 
 
+def do_lines(reading: str, start: bool = False) -> None:
+    """Claim 7's runs: the cells of :data:`.band_fits.LINES` (lines of constant w1/w2)
+    at the fresh seeds, each run's robot–robot episodes split into those between two
+    moving robots and those with a wreck (:func:`.claims.moving_episodes` on its
+    events); ``lines_<best|start>.csv`` in the asset folder."""
+    from dataclasses import asdict
+
+    from swarmphys.core.simulation import Simulation
+    from swarmphys.experiments.reproduce.claims import MOVING, moving_episodes
+    from swarmphys.spec.loading import load_scenario
+
+    values = start_values() if start else {n: float(best_trial(reading)[n]) for n in PARAMS}
+    ov = [*READINGS[reading], *cal.overrides_for(values)]
+    rows = []
+    t0 = time.process_time()
+    for w1, w2 in bf.line_cells():
+        for seed in EVAL_SEEDS:
+            sim = Simulation(load_scenario(SCENARIO, [*ov, f"{W1}={w1}", f"{W2}={w2}"],
+                                           seed=seed))
+            sim.run()
+            ev = pd.DataFrame([asdict(e) for e in sim.collisions.events],
+                              columns=["step", "category", "robot", "other", "episode",
+                                       "crash"])
+            split = moving_episodes(ev)
+            rep = sim.report()
+            rows.append({W1: w1, W2: w2, "seed": seed, "arrived": rep["robots"]["arrived"],
+                         "last_arrival_step": rep["last_arrival_step"],
+                         "robot_robot_episodes": rep["collisions"]["robot_robot"]["episodes"],
+                         MOVING: split["moving"], "with_wreck": split["with_wreck"],
+                         "status": "ok"})
+    name = "start" if start else "best"
+    pd.DataFrame(rows).to_csv(ASSETS / reading / f"lines_{name}.csv", index=False)
+    print(f"{reading} {name}: {len(rows)} runs on lines, "
+          f"{time.process_time() - t0:.0f} s CPU")
+
+
 def doc_blocks() -> dict[str, str]:
     """The guide's generated blocks from the assets (``<!-- band:NAME -->``)."""
     readings = [r for r in READINGS if bf.load(ASSETS, r) is not None]
@@ -235,10 +271,15 @@ def main(argv=None) -> None:
     e.add_argument("reading", choices=list(READINGS))
     e.add_argument("--start", action="store_true",
                    help="the start scenario's values instead of the best trial's")
+    li = sub.add_parser("lines")
+    li.add_argument("reading", choices=list(READINGS))
+    li.add_argument("--start", action="store_true")
     sub.add_parser("doc")
     args = ap.parse_args(argv)
     if args.cmd == "doc":
         do_doc()
+    elif args.cmd == "lines":
+        do_lines(args.reading, args.start)
     elif args.cmd == "fit":
         do_fit(args.reading, args.trials)
     else:

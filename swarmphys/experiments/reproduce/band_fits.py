@@ -42,6 +42,10 @@ EVAL_SEEDS = (201, 202, 203, 204, 205)
 HOLD_OUT = ("7.5:8.9,2:2.6", "0.1:1,0.3:0.3")
 """Kept out of every fit: a Table 2 block (w1 7.5–8.9 × w2 2.0–2.6, 3 of Table 2's 23
 rows, so 20 stay and ρ is still fitted) and Table 1's w2 = 0.3 row (3 of its 16)."""
+LINES = (1.0, 2.0, 3.0, 5.0)
+"""Claim 7's lines of constant w1/w2 ("as both weights increase"), each at
+:data:`LINE_W2`, w1 = ratio × w2 up to 10."""
+LINE_W2 = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 STARTUP = 24
 """Random draws (independent starts) after the start trial, before TPE models."""
 SAMPLE, BAND_CELLS = 1000, 300
@@ -51,6 +55,11 @@ def fit_cells() -> tuple[list, list]:
     """(cells fitted, cells of the sample held out)."""
     return fit.hold_out(fit.band_sample(SAMPLE, BAND_CELLS),
                         [fit.parse_block(b) for b in HOLD_OUT])
+
+
+def line_cells() -> list[tuple[float, float]]:
+    """(w1, w2) of claim 7's lines, rounded to the paper's 0.1 grid."""
+    return [(round(r * w2, 1), w2) for r in LINES for w2 in LINE_W2 if r * w2 <= 10 + 1e-9]
 
 
 def block_measures(df: pd.DataFrame, block: tuple[float, float, float, float]
