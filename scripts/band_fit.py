@@ -249,7 +249,11 @@ def doc_blocks() -> dict[str, str]:
     readings = [r for r in READINGS if bf.load(ASSETS, r) is not None]
     runs = {"start": pd.read_csv(ASSETS / "default" / "fresh_start.csv.gz"),
             **{r: bf.load(ASSETS, r)["fresh"] for r in readings}}
+    lines = {bf.LABELS[k]: pd.read_csv(f) for k, f in
+             [("start", ASSETS / "default" / "lines_start.csv"),
+              *((r, ASSETS / r / "lines_best.csv") for r in readings)] if f.is_file()}
     return {"fits": bf.fits_markdown(ASSETS, readings),
+            "claim7": bf.claim_7_markdown(lines),
             "headline": bf.headline_markdown({bf.LABELS[k]: v for k, v in runs.items()}),
             "held": bf.held_out_markdown(runs)}
 

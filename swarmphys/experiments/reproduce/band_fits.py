@@ -256,3 +256,23 @@ def held_out_markdown(runs: dict[str, pd.DataFrame]) -> str:
                 f"{v['arrival_cells']:.1f}, LL/cell {v['ll_per_cell']:.3f}"
                 for v in m.values()) + " |")
     return "\n".join(lines) + "\n"
+
+
+def claim_7_markdown(lines: dict[str, pd.DataFrame]) -> str:
+    """Claim 7 on the runs along :data:`LINES` (label → runs with the moving-robot
+    column): per-seed verdicts, and the pooled evidence (:func:`.claims.claim_7`)."""
+    from .claims import MOVING, claim_7
+
+    out = ["| scenario (lines w1/w2 = " + ", ".join(f"{r:g}" for r in LINES)
+           + "; fresh seeds 201–205) | seeds holding | robot–robot episodes per run: "
+           "moving / with a wreck | pooled evidence |", "|---|---:|---:|---|"]
+    for label, df in lines.items():
+        per = [claim_7(df[df["seed"] == s]) for s in sorted(df["seed"].unique())]
+        pooled = claim_7(df)
+        held = sum(o.holds is True for o in per)
+        decided = sum(o.holds is not None for o in per)
+        out.append(f"| {label} | {held}/{len(per)}" + ("" if decided == len(per) else
+                                                         f" ({len(per) - decided} undecided)")
+                   + f" | {df[MOVING].mean():.2f} / {df['with_wreck'].mean():.2f} | "
+                   f"{pooled.detail} |")
+    return "\n".join(out) + "\n"

@@ -79,6 +79,20 @@ def test_the_assets_are_the_fit_and_fresh_seeds(reading):
     assert sorted(runs["seed"].unique()) == list(bf.EVAL_SEEDS)
     assert runs.groupby([W1, W2]).ngroups == len(known_cells()) == meta["cells"]
     assert len(runs) == len(known_cells()) * len(bf.EVAL_SEEDS)
+    lines = pd.read_csv(folder / "lines_best.csv")
+    assert sorted(zip(lines[W1], lines[W2], lines["seed"])) == sorted(
+        (w1, w2, s) for w1, w2 in bf.line_cells() for s in bf.EVAL_SEEDS)
+    # the split of the episodes adds up to the report's robot–robot episodes
+    assert (lines["robot_robot_moving_episodes"] + lines["with_wreck"]
+            == lines["robot_robot_episodes"]).all()
+
+
+def test_claim_7_lines_by_hand():
+    """Lines w1/w2 = 1, 2, 3, 5 at w2 = 0.5 … 3 on the 0.1 grid, w1 ≤ 10."""
+    cells = bf.line_cells()
+    assert (3.0, 3.0) in cells and (9.0, 3.0) in cells and (10.0, 2.0) in cells
+    assert (15.0, 3.0) not in cells and (12.5, 2.5) not in cells
+    assert len(cells) == 6 + 6 + 6 + 4
 
 
 @pytest.mark.slow
