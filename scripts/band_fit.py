@@ -1,7 +1,8 @@
 """Issue 21's band-aware fits of the kinematic twin, one study per reading of the paper,
-on the compiled whole run (``swarmphys.run_batch``, ≈ 5 ms of CPU a run against ≈ 67 ms
-through ``calibrate``'s one-run-at-a-time workers today), and their headline on fresh
-seeds over the whole known region (docs/guide/reproduction.md, "Band-aware fits").
+on the compiled whole run (``swarmphys.run_batch``: 4.0–4.3 ms of CPU a run, against
+5.1–5.3 ms run by run as ``calibrate``'s workers do, kernels loaded), and their headline
+on fresh seeds over the whole known region (docs/guide/reproduction.md, "Band-aware
+fits").
 
     python scripts/band_fit.py fit clip_avoid_collision --trials 200   # one study, one core
     python scripts/band_fit.py evaluate clip_avoid_collision           # best trial, fresh seeds
