@@ -41,8 +41,8 @@ import numba
 from numba.core import event
 from numba.core.caching import FunctionCache
 
-KERNEL_MODULES = ("core.closing", "core.contacts", "core.controller", "core.drive",
-                  "core.end_rules", "core.goals", "core.leader", "core.metrics",
+KERNEL_MODULES = ("core.closing", "core.compiled_step", "core.contacts", "core.controller",
+                  "core.drive", "core.end_rules", "core.goals", "core.leader", "core.metrics",
                   "core.simulation", "core.small", "core.whole_run", "core.world",
                   "envs._kernels", "sensing.raycast", "spec.behaviors")
 """Every module (under ``swarmphys.``) that declares kernels: the files of

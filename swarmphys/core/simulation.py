@@ -19,7 +19,7 @@ from ..spec.behaviors import Observations
 from ..spec.loading import scenario_from_data
 from ..spec.scenario import Scenario
 from ..spec.seeding import generator
-from . import jit, whole_run
+from . import compiled_step, jit, whole_run
 from . import small as small_step
 from .closing import ClosingRule
 from .controller import BehaviorOutputError, Controller
@@ -213,12 +213,14 @@ class Simulation:
             one that models the scenario: [run][swarmphys.Simulation.run] makes a
             kinematic run inside `swarmphys.core.whole_run.refusal`'s model in one
             compiled call when nothing but the timer, the trajectory and event feeds
-            watches its steps, and otherwise steps the small-swarm step where
-            `swarmphys.core.small.refusal` allows it, else the general one.
-            `"general"`, `"small"` and `"compiled"` force a path; a scenario outside
-            its model raises a `UsageError` naming the reason, and `"compiled"`
-            runs whole runs only (`run()`; `step()` raises). The numbers are the
-            same on every path; `step_path` says which one ran.
+            watches its steps, and steps it with the compiled step
+            (`swarmphys.core.compiled_step`) when something does (unless an observer
+            watches a phase inside the step: then the general step); outside that
+            model it steps the small-swarm step where `swarmphys.core.small.refusal`
+            allows it, else the general one. `"general"`, `"small"` and `"compiled"`
+            force a path; a scenario outside its model raises a `UsageError` naming
+            the reason. The numbers are the same on every path; `step_path` says
+            which one ran.
 
     Attributes:
         scenario (Scenario): the scenario being run.
@@ -343,6 +345,7 @@ class Simulation:
         self._sensed: Observations | tuple[Observations, ...] | None = None
         self._group_rows: list[slice] = []
         self._active: np.ndarray | None = None
+        self._stepper: compiled_step.CompiledStep | None = None
         self.small = self._choose_path()
         """The small-swarm step (:mod:`swarmphys.core.small`) when this run takes it,
         else None: the same numbers in fewer compiled calls."""
@@ -371,7 +374,35 @@ class Simulation:
             raise UsageError(f"step 'small' does not model this run: {why}")
         step = SmallStep(self, now=_Now, scan=Scan) if why is None else None
         self.step_path = "general" if step is None else "small"
+        if step is None and choice == "auto" and self._whole_refusal is None:
+            self.step_path = "compiled"   # the whole-run call, or the compiled step
         return step
+
+    def _take_compiled_step(self) -> None:
+        """At the first step of a run on the compiled path that is stepped (something
+        watches its steps): the compiled step (:mod:`swarmphys.core.compiled_step`),
+        unless an observer watches a phase inside it (then the general step; forced,
+        a UsageError)."""
+        inside = {"behaviors", "actuation", "physics", "events", "arrivals", "metrics"}
+        for ob in self._observers:
+            watched = inside.intersection(ob.phases)
+            if watched:
+                if self._step_choice == "compiled":
+                    raise UsageError(f"step 'compiled' steps its phases as one: the observer "
+                                     f"{type(ob).__name__} watches {', '.join(sorted(watched))}")
+                self._leave_compiled_step()
+                return
+        self._stepper = compiled_step.CompiledStep(self, now=_Now, scan=Scan)
+        phases = self._stepper.phases(self._general)
+        self._sense_phases, self._act_phases = phases[:2], phases[2:]
+
+    def _leave_compiled_step(self) -> None:
+        """The general step from here on (the world is as the compiled step left it)."""
+        self._stepper = None
+        self._fell_back = True
+        self.step_path = "general"
+        phases = tuple(self._general.items())
+        self._sense_phases, self._act_phases = phases[:2], phases[2:]
 
     def _whole_run(self) -> bool:
         """Run to the end in one compiled call when this run takes the compiled path
@@ -380,10 +411,7 @@ class Simulation:
                 or self.steps or self.done or self._sensed is not None:
             return False
         if whole_run.watched(self):
-            if self._step_choice == "compiled":
-                raise UsageError("step 'compiled' runs whole runs: an observer watches "
-                                 "the steps")
-            return False
+            return False   # the compiled step takes it (begin_step)
         if whole_run.run(self):
             return True
         self._fell_back = True   # the general step raises what the kernel stopped at
@@ -513,9 +541,8 @@ class Simulation:
             raise SimulationError(f"the world has {self.world.count} robots, the simulation "
                                   f"{len(self.status)}: robots are added only to worlds of "
                                   f"one's own")
-        if self._step_choice == "compiled" and not self._fell_back:
-            raise UsageError("step 'compiled' runs whole runs (run()); step by step, "
-                             "use step='auto'")
+        if self.step_path == "compiled" and self._stepper is None and not self.steps:
+            self._take_compiled_step()
         hooks = self._hooks
         self._notify("begin")
         fired = self._apply_faults()

@@ -62,6 +62,16 @@ ARRIVED, CRASHED = int(Status.ARRIVED), int(Status.CRASHED)
 UP_TO = 64
 """The compiled run models swarms of at most this many robots."""
 
+(STEPS, EPISODES, N_EV, N_CRASH, FLAGGED, SPEED_COUNT, SPREAD_STEPS, ROBOT_STEPS, MAX_SUB,
+ NSUB, CODE) = range(11)
+N_INTS = 11
+"""The slots of a world's counters (``ints``, int64) that :func:`_act` reads and writes:
+steps run, episodes opened, events and crashes written, the last step with a
+robot–robot begin or two begins in one substep, the speed count, the leader-spread steps
+and robot-steps, the most substeps, the last step's substeps and its end code."""
+MIN_SEP, SPEED_SUM = 0, 1
+"""The slots of a world's float counters (``floats``): the minimum gap, the speed sum."""
+
 _ON_ARRIVAL = {"remove": 0, "stop": 1, "continue": 2}
 _KNOWN_PARAMS = {"avoid_collision": {"weight", "gain", "mode", "falloff", "rays", "side"},
                  "move_to_goal": {"weight", "speed"},
@@ -537,18 +547,8 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     ``stops``: ``collisions.on_crash: stop``; ``once``: ``physics.detection: step``."""
     n = pos0.shape[0]
     rays = ux.shape[1]
-    nc, ns_ = ccircles.shape[0], csegments.shape[0]
-    n_ent = 0
-    for s in range(nc):
-        n_ent = max(n_ent, int(ccircles[s, 3]) + 1)
-    for s in range(ns_):
-        n_ent = max(n_ent, int(csegments[s, 7]) + 1)
-    pos = pos0.copy()
-    status = np.zeros(n, dtype=np.int8)
-    in_world = np.ones(n, dtype=np.bool_)
-    moving = np.ones(n, dtype=np.bool_)       # a dynamic body (not parked, not removed)
-    arrival_step = np.full(n, -1, dtype=np.int64)
-    applied = np.zeros((n, 2))
+    (pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c, touch_s,
+     pairs, pending, ints, floats) = _fresh(pos0, ccircles, csegments, has_stall, window)
     cap = max_steps + 1 if record else 1
     traj_pos = np.empty((cap, n, 2))
     traj_status = np.empty((cap, n), dtype=np.int8)
@@ -557,33 +557,13 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     applied_log = np.empty((max_steps, n, 2))   # rows 0 … steps − 1 written, never more
     start_log = np.empty((max_steps, n, 2))
     substep_log = np.empty(max_steps, dtype=np.int64)
-    ring = np.empty((window + 1 if has_stall else 1, n, 2))
-    for k in range(ring.shape[0]):
-        ring[k] = pos0
-    # contact state: robot i against robot j (j > i) or static shape s
-    touch_rr = np.zeros((n, n), dtype=np.bool_)
-    touch_c = np.zeros((n, max(nc, 1)), dtype=np.bool_)
-    touch_s = np.zeros((n, max(ns_, 1)), dtype=np.bool_)
-    n_pairs = n * n + n * max(n_ent, 1)
-    pair_episode = np.full(n_pairs, -1, dtype=np.int64)
-    pair_touching = np.zeros(n_pairs, dtype=np.int64)
-    pair_last_sep = np.zeros(n_pairs, dtype=np.int64)
-    n_episodes = 0
     ev_cap = 64
     ev_int = np.zeros((ev_cap, 7), dtype=np.int64)
     ev_float = np.zeros((ev_cap, 3))
-    n_ev = 0
     crash_steps = np.zeros(max(n, 8), dtype=np.int64)
     crash_robots = np.zeros(max(n, 8), dtype=np.int64)
-    n_crash = 0
-    pending = np.zeros(n, dtype=np.bool_)
-    flagged_last = 0
-    min_sep = np.inf
-    speed_sum = 0.0
-    speed_count = 0
-    spread_steps = 0
-    robot_steps = 0
-    max_sub = 0
+    tally = np.zeros((n, 3))
+    counts = np.zeros((2, 3), dtype=np.int64)
     steps = 0
     code = 0
     point, idx, est, has = small._leader_pass(pos, status)
@@ -599,206 +579,32 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
         traj_readings[0] = np.inf
     has_leader = len(idx) > 0
     while True:
-        # leader (everyone hears everyone): small._leader_pass, as the small step
-        point, idx, est, has = small._leader_pass(pos, status)
+        point, idx, est, has, mine, readings = _sense(pos, status, radii, ux, uy, lidar_radius,
+                                                      reach, circles, segments, polys,
+                                                      poly_count, poly_box)
         m = len(idx)
         has_leader = m > 0
-        robot_steps += m
+        ints[ROBOT_STEPS] += m
         if m:
-            spread_steps += 1
-        # scan
-        mine = np.empty((m, 2))
-        ref_m = np.empty(m)
-        for k in range(m):
-            mine[k, 0], mine[k, 1] = pos[idx[k], 0], pos[idx[k], 1]
-            ref_m[k] = ref[idx[k]]
-        readings = cast_scan(idx, mine, pos, radii, ux, uy, lidar_radius, reach, circles,
-                             segments, polys, poly_count, poly_box)
-        # behaviors
-        lx, ly = (est[idx[0], 0], est[idx[0], 1]) if m else (target[0], target[1])
-        lhas = m > 0 and has[idx[0]]
-        command, bad = small._control_pass(readings, cos_ray, sin_ray, mine, lx, ly, lhas,
-                                           target, ref_m, terms, weights, perpendicular,
-                                           params)
+            ints[SPREAD_STEPS] += 1
+        command, bad = _command(readings, mine, idx, est, has, ref, target, cos_ray, sin_ray,
+                                terms, weights, perpendicular, params)
         if bad >= 0:
             return _aborted(n, rays)
         # actuation
         applied[:] = 0.0
         for k in range(m):
             applied[idx[k], 0], applied[idx[k], 1] = command[k, 0], command[k, 1]
-        # physics: contact_substeps as KinematicWorld.detection_substeps
-        steps += 1
-        fastest = 0.0
-        for i in range(n):
-            fastest = max(fastest, np.hypot(applied[i, 0], applied[i, 1]))
-        fastest = max(fastest, 0.0)
-        needed = math.ceil(2.0 * fastest * dt / r - 1e-12)
-        nsub = 1 if once else min(max(1, needed), max_substeps_cap)
-        max_sub = max(max_sub, nsub)
-        applied_log[steps - 1] = applied
-        start_log[steps - 1] = pos
-        substep_log[steps - 1] = nsub
-        start = pos.copy()
-        frac_n = nsub
-        for k in range(1, nsub + 1):
-            frac = k / frac_n
-            for i in range(n):
-                if moving[i]:
-                    mx, my = applied[i, 0] * dt, applied[i, 1] * dt
-                    if k == nsub:
-                        pos[i, 0], pos[i, 1] = start[i, 0] + mx, start[i, 1] + my
-                    else:
-                        pos[i, 0], pos[i, 1] = start[i, 0] + mx * frac, start[i, 1] + my * frac
-            begins = 0
-            # begins (all of them), then separates, as cpSpaceStep
-            for pass_ in range(2):
-                for i in range(n):
-                    if not in_world[i]:
-                        continue
-                    px, py = pos[i, 0], pos[i, 1]
-                    for j in range(i + 1, n):
-                        if not in_world[j]:
-                            continue
-                        now = False
-                        nx = ny = 0.0
-                        if moving[i] or moving[j]:
-                            now, nx, ny = _circle_contact(px, py, r, pos[j, 0], pos[j, 1], r)
-                        was = touch_rr[i, j]
-                        if pass_ == 0 and now and not was:
-                            rvx = applied[j, 0] - applied[i, 0]
-                            rvy = applied[j, 1] - applied[i, 1]
-                            speed = abs(rvx * nx + rvy * ny)
-                            x = px + ((px + nx * r) - px)
-                            y = py + ((py + ny * r) - py)
-                            if n_ev == ev_cap:
-                                ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
-                            n_episodes, crash_hit = _begin(
-                                ev_int, ev_float, n_ev, steps, 0, i, j, i * n + j, x, y,
-                                speed, crash_speed[0], debounce, pair_episode, pair_touching,
-                                pair_last_sep, n_episodes)
-                            if crash_hit:
-                                pending[i] = True
-                                pending[j] = True
-                            n_ev += 1
-                            begins += 1
-                            flagged_last = steps
-                            touch_rr[i, j] = True
-                        elif pass_ == 1 and was and not now:
-                            _separate(i * n + j, steps, pair_touching, pair_last_sep)
-                            touch_rr[i, j] = False
-                    # a parked robot and a static shape: pymunk no longer tests the pair
-                    # (static against static) and separates it in the next substep
-                    for s in range(nc):
-                        now, nx, ny = False, 0.0, 0.0
-                        if moving[i]:
-                            now, nx, ny = _circle_contact(px, py, r, ccircles[s, 0],
-                                                          ccircles[s, 1], ccircles[s, 2])
-                        was = touch_c[i, s]
-                        e, cat = int(ccircles[s, 3]), int(ccircles[s, 4])
-                        if pass_ == 0 and now and not was:
-                            if n_ev == ev_cap:
-                                ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
-                            speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
-                            x = px + ((px + nx * r) - px)
-                            y = py + ((py + ny * r) - py)
-                            n_episodes, crash_hit = _begin(
-                                ev_int, ev_float, n_ev, steps, cat, i, n + e,
-                                n * n + i * max(n_ent, 1) + e, x, y, speed, crash_speed[cat],
-                                debounce, pair_episode, pair_touching, pair_last_sep,
-                                n_episodes)
-                            if crash_hit:
-                                pending[i] = True
-                            n_ev += 1
-                            begins += 1
-                            touch_c[i, s] = True
-                        elif pass_ == 1 and was and not now:
-                            _separate(n * n + i * max(n_ent, 1) + e, steps, pair_touching,
-                                      pair_last_sep)
-                            touch_c[i, s] = False
-                    for s in range(ns_):
-                        now, nx, ny = False, 0.0, 0.0
-                        if moving[i]:
-                            now, nx, ny = _segment_contact(
-                                px, py, r, csegments[s, 0], csegments[s, 1], csegments[s, 2],
-                                csegments[s, 3], csegments[s, 4], csegments[s, 5],
-                                csegments[s, 6])
-                        was = touch_s[i, s]
-                        e, cat = int(csegments[s, 7]), int(csegments[s, 8])
-                        if pass_ == 0 and now and not was:
-                            if n_ev == ev_cap:
-                                ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
-                            speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
-                            x = px + ((px + nx * r) - px)
-                            y = py + ((py + ny * r) - py)
-                            n_episodes, crash_hit = _begin(
-                                ev_int, ev_float, n_ev, steps, cat, i, n + e,
-                                n * n + i * max(n_ent, 1) + e, x, y, speed, crash_speed[cat],
-                                debounce, pair_episode, pair_touching, pair_last_sep,
-                                n_episodes)
-                            if crash_hit:
-                                pending[i] = True
-                            n_ev += 1
-                            begins += 1
-                            touch_s[i, s] = True
-                        elif pass_ == 1 and was and not now:
-                            _separate(n * n + i * max(n_ent, 1) + e, steps, pair_touching,
-                                      pair_last_sep)
-                            touch_s[i, s] = False
-            if begins > 1:
-                flagged_last = steps
-        # crashes (simulation._apply_crashes)
-        for i in range(n):
-            if pending[i]:
-                pending[i] = False
-                if status[i] == ACTIVE:
-                    if stops:   # collisions.on_crash: continue only counts the crash
-                        status[i] = CRASHED
-                        moving[i] = False
-                        applied[i, 0] = applied[i, 1] = 0.0
-                    if n_crash == crash_steps.shape[0]:
-                        crash_steps = np.concatenate((crash_steps, np.zeros_like(crash_steps)))
-                        crash_robots = np.concatenate((crash_robots,
-                                                       np.zeros_like(crash_robots)))
-                    crash_steps[n_crash], crash_robots[n_crash] = steps, i
-                    n_crash += 1
-        # arrivals (simulation._arrivals / _arrive)
-        for i in range(n):
-            if status[i] == ACTIVE and arrival_step[i] < 0 and np.hypot(
-                    pos[i, 0] - target[0], pos[i, 1] - target[1]) <= target_radius:
-                arrival_step[i] = steps
-                if on_arrival == 0:
-                    status[i] = ARRIVED
-                    in_world[i] = False
-                    moving[i] = False
-                    applied[i, 0] = applied[i, 1] = 0.0
-                    pos[i, 0] = pos[i, 1] = np.nan
-                    for j in range(n):   # pymunk separates its contacts on removal
-                        a, b = min(i, j), max(i, j)
-                        if touch_rr[a, b]:
-                            _separate(a * n + b, steps, pair_touching, pair_last_sep)
-                            touch_rr[a, b] = False
-                    for s in range(nc):
-                        if touch_c[i, s]:
-                            _separate(n * n + i * max(n_ent, 1) + int(ccircles[s, 3]), steps,
-                                      pair_touching, pair_last_sep)
-                            touch_c[i, s] = False
-                    for s in range(ns_):
-                        if touch_s[i, s]:
-                            _separate(n * n + i * max(n_ent, 1) + int(csegments[s, 7]), steps,
-                                      pair_touching, pair_last_sep)
-                            touch_s[i, s] = False
-                elif on_arrival == 1:
-                    status[i] = ARRIVED
-                    moving[i] = False
-                    applied[i, 0] = applied[i, 1] = 0.0
-        # metrics and end rules: small._book, as the small step
-        gap, ssum, count, code = small._book(pos, applied, in_world, status, arrival_step, r,
-                                             steps, max_steps, has_stall, ring, window,
-                                             stall_distance)
-        if gap < min_sep:
-            min_sep = gap
-        speed_sum += ssum
-        speed_count += count
+        applied_log[ints[STEPS]] = applied
+        start_log[ints[STEPS]] = pos
+        ev_int, ev_float, crash_steps, crash_robots = _act(
+            pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c,
+            touch_s, pairs, pending, ev_int, ev_float, crash_steps, crash_robots, tally, counts,
+            ints, floats, r, dt, max_steps, target, target_radius, on_arrival, ccircles, csegments,
+            crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap, stops,
+            once, True)
+        steps, code = ints[STEPS], ints[CODE]
+        substep_log[steps - 1] = ints[NSUB]
         if record:
             traj_pos[steps] = pos
             traj_status[steps] = status
@@ -812,11 +618,291 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
                     traj_readings[steps, idx[k], j] = readings[k, j]
         if code != 0:
             break
+    n_crash, n_ev = ints[N_CRASH], ints[N_EV]
     return (steps, code, status, arrival_step, pos, crash_steps[:n_crash],
-            crash_robots[:n_crash], ev_int[:n_ev], ev_float[:n_ev], n_ev, min_sep, speed_sum,
-            speed_count, spread_steps, robot_steps, max_sub, substep_log[:steps], point,
-            has_leader, idx, readings, command, applied_log[:steps], start_log[:steps],
-            traj_pos, traj_status, traj_leader, traj_readings, flagged_last)
+            crash_robots[:n_crash], ev_int[:n_ev], ev_float[:n_ev], n_ev, floats[MIN_SEP],
+            floats[SPEED_SUM], ints[SPEED_COUNT], ints[SPREAD_STEPS], ints[ROBOT_STEPS],
+            ints[MAX_SUB], substep_log[:steps], point, has_leader, idx, readings, command,
+            applied_log[:steps], start_log[:steps], traj_pos, traj_status, traj_leader,
+            traj_readings, ints[FLAGGED])
+
+@kernel
+def _fresh(pos0, ccircles, csegments, has_stall, window):
+    """A world's state at step 0, the arrays :func:`_act` changes: (positions, status,
+    in the world, moving (a dynamic body: not parked, not removed), arrival steps,
+    applied velocities, the stall ring, contacts robot i against robot j > i and
+    against each static circle and segment, the pairs' (3, pairs) episode, touching
+    count and last separation, pending crashes, the counters ``ints`` and ``floats``)."""
+    n = pos0.shape[0]
+    nc, ns_ = ccircles.shape[0], csegments.shape[0]
+    n_ent = 0
+    for s in range(nc):
+        n_ent = max(n_ent, int(ccircles[s, 3]) + 1)
+    for s in range(ns_):
+        n_ent = max(n_ent, int(csegments[s, 7]) + 1)
+    ring = np.empty((window + 1 if has_stall else 1, n, 2))
+    for k in range(ring.shape[0]):
+        ring[k] = pos0
+    n_pairs = n * n + n * max(n_ent, 1)
+    pairs = np.zeros((3, n_pairs), dtype=np.int64)
+    pairs[0] = -1
+    return (pos0.copy(), np.zeros(n, dtype=np.int8), np.ones(n, dtype=np.bool_),
+            np.ones(n, dtype=np.bool_), np.full(n, -1, dtype=np.int64), np.zeros((n, 2)), ring,
+            np.zeros((n, n), dtype=np.bool_), np.zeros((n, max(nc, 1)), dtype=np.bool_),
+            np.zeros((n, max(ns_, 1)), dtype=np.bool_), pairs, np.zeros(n, dtype=np.bool_),
+            np.zeros(N_INTS, dtype=np.int64), np.array([np.inf, 0.0]))
+
+
+@kernel
+def _sense(pos, status, radii, ux, uy, lidar_radius, reach, circles, segments, polys,
+           poly_count, poly_box):
+    """The leader and scan phases of a step (everyone hears everyone:
+    ``small._leader_pass``, as the small step; the lidar ``cast_scan``): (the leader,
+    the active robots' indices, every robot's estimate and has-leader, the active
+    robots' positions (M, 2), their readings (M, rays))."""
+    point, idx, est, has = small._leader_pass(pos, status)
+    m = len(idx)
+    mine = np.empty((m, 2))
+    for k in range(m):
+        mine[k, 0], mine[k, 1] = pos[idx[k], 0], pos[idx[k], 1]
+    readings = cast_scan(idx, mine, pos, radii, ux, uy, lidar_radius, reach, circles,
+                         segments, polys, poly_count, poly_box)
+    return point, idx, est, has, mine, readings
+
+
+@kernel
+def _command(readings, mine, idx, est, has, ref, target, cos_ray, sin_ray, terms, weights,
+             perpendicular, params):
+    """The behaviors phase: ``small._control_pass`` of the robots :func:`_sense` found,
+    with the leader the first of them hears: ((M, 2) command, first non-finite row or −1)."""
+    m = len(idx)
+    ref_m = np.empty(m)
+    for k in range(m):
+        ref_m[k] = ref[idx[k]]
+    lx, ly = (est[idx[0], 0], est[idx[0], 1]) if m else (target[0], target[1])
+    lhas = m > 0 and has[idx[0]]
+    return small._control_pass(readings, cos_ray, sin_ray, mine, lx, ly, lhas, target, ref_m,
+                               terms, weights, perpendicular, params)
+
+
+@kernel
+def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c,
+         touch_s, pairs, pending, ev_int, ev_float, crash_steps, crash_robots, tally, counts,
+         ints, floats, r, dt, max_steps, target, target_radius, on_arrival, ccircles, csegments,
+         crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap, stops,
+         once, grow):
+    """A step after its actuation (``applied``: the robots' velocities, m/s): the
+    kinematic move in substeps with the contacts, their events and episodes, the
+    crashes, the arrivals, the metrics and the end rules, on one world's state (the
+    arrays are changed in place; ``ints`` and ``floats`` hold the counters of
+    :data:`N_INTS`' slots). Events are written from row ``ints[N_EV]`` on, growing the
+    arrays when ``grow`` (else rows past the end are counted, not written); ``tally``
+    (N, 3) counts each robot's new episodes by category, ``counts`` (2, 3) the events and
+    the new episodes by category. Returns the event and crash
+    arrays (new ones when they grew)."""
+    n = pos.shape[0]
+    nc, ns_ = ccircles.shape[0], csegments.shape[0]
+    n_ent = 0
+    for s in range(nc):
+        n_ent = max(n_ent, int(ccircles[s, 3]) + 1)
+    for s in range(ns_):
+        n_ent = max(n_ent, int(csegments[s, 7]) + 1)
+    pair_episode, pair_touching, pair_last_sep = pairs[0], pairs[1], pairs[2]
+    steps, n_episodes, n_ev, n_crash = ints[STEPS], ints[EPISODES], ints[N_EV], ints[N_CRASH]
+    flagged_last, speed_count, max_sub = ints[FLAGGED], ints[SPEED_COUNT], ints[MAX_SUB]
+    min_sep, speed_sum = floats[MIN_SEP], floats[SPEED_SUM]
+    ev_cap = ev_int.shape[0]
+    # physics: contact_substeps as KinematicWorld.detection_substeps
+    steps += 1
+    fastest = 0.0
+    for i in range(n):
+        fastest = max(fastest, np.hypot(applied[i, 0], applied[i, 1]))
+    fastest = max(fastest, 0.0)
+    needed = math.ceil(2.0 * fastest * dt / r - 1e-12)
+    nsub = 1 if once else min(max(1, needed), max_substeps_cap)
+    max_sub = max(max_sub, nsub)
+    start = pos.copy()
+    frac_n = nsub
+    for k in range(1, nsub + 1):
+        frac = k / frac_n
+        for i in range(n):
+            if moving[i]:
+                mx, my = applied[i, 0] * dt, applied[i, 1] * dt
+                if k == nsub:
+                    pos[i, 0], pos[i, 1] = start[i, 0] + mx, start[i, 1] + my
+                else:
+                    pos[i, 0], pos[i, 1] = start[i, 0] + mx * frac, start[i, 1] + my * frac
+        begins = 0
+        # begins (all of them), then separates, as cpSpaceStep
+        for pass_ in range(2):
+            for i in range(n):
+                if not in_world[i]:
+                    continue
+                px, py = pos[i, 0], pos[i, 1]
+                for j in range(i + 1, n):
+                    if not in_world[j]:
+                        continue
+                    now = False
+                    nx = ny = 0.0
+                    if moving[i] or moving[j]:
+                        now, nx, ny = _circle_contact(px, py, r, pos[j, 0], pos[j, 1], r)
+                    was = touch_rr[i, j]
+                    if pass_ == 0 and now and not was:
+                        rvx = applied[j, 0] - applied[i, 0]
+                        rvy = applied[j, 1] - applied[i, 1]
+                        speed = abs(rvx * nx + rvy * ny)
+                        x = px + ((px + nx * r) - px)
+                        y = py + ((py + ny * r) - py)
+                        if grow and n_ev == ev_cap:
+                            ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
+                        opened = n_episodes
+                        n_episodes, crash_hit = _begin(
+                            ev_int, ev_float, n_ev, steps, 0, i, j, i * n + j, x, y,
+                            speed, crash_speed[0], debounce, pair_episode, pair_touching,
+                            pair_last_sep, n_episodes)
+                        counts[0, 0] += 1
+                        if n_episodes > opened:
+                            counts[1, 0] += 1
+                            tally[i, 0] += 1.0
+                            tally[j, 0] += 1.0
+                        if crash_hit:
+                            pending[i] = True
+                            pending[j] = True
+                        n_ev += 1
+                        begins += 1
+                        flagged_last = steps
+                        touch_rr[i, j] = True
+                    elif pass_ == 1 and was and not now:
+                        _separate(i * n + j, steps, pair_touching, pair_last_sep)
+                        touch_rr[i, j] = False
+                # a parked robot and a static shape: pymunk no longer tests the pair
+                # (static against static) and separates it in the next substep
+                for s in range(nc):
+                    now, nx, ny = False, 0.0, 0.0
+                    if moving[i]:
+                        now, nx, ny = _circle_contact(px, py, r, ccircles[s, 0],
+                                                      ccircles[s, 1], ccircles[s, 2])
+                    was = touch_c[i, s]
+                    e, cat = int(ccircles[s, 3]), int(ccircles[s, 4])
+                    if pass_ == 0 and now and not was:
+                        if grow and n_ev == ev_cap:
+                            ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
+                        speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
+                        x = px + ((px + nx * r) - px)
+                        y = py + ((py + ny * r) - py)
+                        opened = n_episodes
+                        n_episodes, crash_hit = _begin(
+                            ev_int, ev_float, n_ev, steps, cat, i, n + e,
+                            n * n + i * max(n_ent, 1) + e, x, y, speed, crash_speed[cat],
+                            debounce, pair_episode, pair_touching, pair_last_sep,
+                            n_episodes)
+                        counts[0, cat] += 1
+                        if n_episodes > opened:
+                            counts[1, cat] += 1
+                            tally[i, cat] += 1.0
+                        if crash_hit:
+                            pending[i] = True
+                        n_ev += 1
+                        begins += 1
+                        touch_c[i, s] = True
+                    elif pass_ == 1 and was and not now:
+                        _separate(n * n + i * max(n_ent, 1) + e, steps, pair_touching,
+                                  pair_last_sep)
+                        touch_c[i, s] = False
+                for s in range(ns_):
+                    now, nx, ny = False, 0.0, 0.0
+                    if moving[i]:
+                        now, nx, ny = _segment_contact(
+                            px, py, r, csegments[s, 0], csegments[s, 1], csegments[s, 2],
+                            csegments[s, 3], csegments[s, 4], csegments[s, 5],
+                            csegments[s, 6])
+                    was = touch_s[i, s]
+                    e, cat = int(csegments[s, 7]), int(csegments[s, 8])
+                    if pass_ == 0 and now and not was:
+                        if grow and n_ev == ev_cap:
+                            ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
+                        speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
+                        x = px + ((px + nx * r) - px)
+                        y = py + ((py + ny * r) - py)
+                        opened = n_episodes
+                        n_episodes, crash_hit = _begin(
+                            ev_int, ev_float, n_ev, steps, cat, i, n + e,
+                            n * n + i * max(n_ent, 1) + e, x, y, speed, crash_speed[cat],
+                            debounce, pair_episode, pair_touching, pair_last_sep,
+                            n_episodes)
+                        counts[0, cat] += 1
+                        if n_episodes > opened:
+                            counts[1, cat] += 1
+                            tally[i, cat] += 1.0
+                        if crash_hit:
+                            pending[i] = True
+                        n_ev += 1
+                        begins += 1
+                        touch_s[i, s] = True
+                    elif pass_ == 1 and was and not now:
+                        _separate(n * n + i * max(n_ent, 1) + e, steps, pair_touching,
+                                  pair_last_sep)
+                        touch_s[i, s] = False
+        if begins > 1:
+            flagged_last = steps
+    # crashes (simulation._apply_crashes)
+    for i in range(n):
+        if pending[i]:
+            pending[i] = False
+            if status[i] == ACTIVE:
+                if stops:   # collisions.on_crash: continue only counts the crash
+                    status[i] = CRASHED
+                    moving[i] = False
+                    applied[i, 0] = applied[i, 1] = 0.0
+                if n_crash == crash_steps.shape[0]:
+                    crash_steps = np.concatenate((crash_steps, np.zeros_like(crash_steps)))
+                    crash_robots = np.concatenate((crash_robots,
+                                                   np.zeros_like(crash_robots)))
+                crash_steps[n_crash], crash_robots[n_crash] = steps, i
+                n_crash += 1
+    # arrivals (simulation._arrivals / _arrive)
+    for i in range(n):
+        if status[i] == ACTIVE and arrival_step[i] < 0 and np.hypot(
+                pos[i, 0] - target[0], pos[i, 1] - target[1]) <= target_radius:
+            arrival_step[i] = steps
+            if on_arrival == 0:
+                status[i] = ARRIVED
+                in_world[i] = False
+                moving[i] = False
+                applied[i, 0] = applied[i, 1] = 0.0
+                pos[i, 0] = pos[i, 1] = np.nan
+                for j in range(n):   # pymunk separates its contacts on removal
+                    a, b = min(i, j), max(i, j)
+                    if touch_rr[a, b]:
+                        _separate(a * n + b, steps, pair_touching, pair_last_sep)
+                        touch_rr[a, b] = False
+                for s in range(nc):
+                    if touch_c[i, s]:
+                        _separate(n * n + i * max(n_ent, 1) + int(ccircles[s, 3]), steps,
+                                  pair_touching, pair_last_sep)
+                        touch_c[i, s] = False
+                for s in range(ns_):
+                    if touch_s[i, s]:
+                        _separate(n * n + i * max(n_ent, 1) + int(csegments[s, 7]), steps,
+                                  pair_touching, pair_last_sep)
+                        touch_s[i, s] = False
+            elif on_arrival == 1:
+                status[i] = ARRIVED
+                moving[i] = False
+                applied[i, 0] = applied[i, 1] = 0.0
+    # metrics and end rules: small._book, as the small step
+    gap, ssum, count, code = small._book(pos, applied, in_world, status, arrival_step, r,
+                                         steps, max_steps, has_stall, ring, window,
+                                         stall_distance)
+    if gap < min_sep:
+        min_sep = gap
+    speed_sum += ssum
+    speed_count += count
+    ints[STEPS], ints[EPISODES], ints[N_EV], ints[N_CRASH] = steps, n_episodes, n_ev, n_crash
+    ints[FLAGGED], ints[SPEED_COUNT], ints[MAX_SUB] = flagged_last, speed_count, max_sub
+    ints[NSUB], ints[CODE] = nsub, code
+    floats[MIN_SEP], floats[SPEED_SUM] = min_sep, speed_sum
+    return ev_int, ev_float, crash_steps, crash_robots
 
 
 @kernel
@@ -854,9 +940,10 @@ def _begin(ev_int, ev_float, k, step, cat, robot, other, pair, x, y, speed, thre
         n_episodes += 1
     pair_touching[pair] += 1
     crash = not math.isnan(threshold) and speed > threshold
-    ev_int[k, 0], ev_int[k, 1], ev_int[k, 2], ev_int[k, 3] = step, cat, robot, other
-    ev_int[k, 4], ev_int[k, 5], ev_int[k, 6] = pair_episode[pair], new, crash
-    ev_float[k, 0], ev_float[k, 1], ev_float[k, 2] = x, y, speed
+    if k < ev_int.shape[0]:   # else counted only (a step's buffer that is full)
+        ev_int[k, 0], ev_int[k, 1], ev_int[k, 2], ev_int[k, 3] = step, cat, robot, other
+        ev_int[k, 4], ev_int[k, 5], ev_int[k, 6] = pair_episode[pair], new, crash
+        ev_float[k, 0], ev_float[k, 1], ev_float[k, 2] = x, y, speed
     return n_episodes, crash
 
 
@@ -953,26 +1040,38 @@ def _run_chunk(part, reports, build_report) -> None:
         if steps[b] < 0:   # a non-finite command (the general step raises its error), or
             reports[k] = build_report(sim.run())   # more crashes than a row holds
             continue
-        rec = sim.collisions
-        for j, c in enumerate(CATEGORIES):
-            rec.event_counts[c] = int(counts[b, j])
-            rec.episodes[c] = int(episodes[b, j])
-        sim.steps = int(steps[b])
-        sim.status[:] = status[b]
-        sim.arrival_step[:] = arrival[b]
-        sim.end_reason = small._REASONS[int(code[b])]
-        sim.crashes = [{"step": int(crash_steps[b, i]), "robot": int(crash_robots[b, i])}
-                       for i in range(int(n_crash[b]))]
-        sim.max_substeps = int(max_sub[b])
-        m = sim.metrics
-        m.min_separation = float(min_sep[b])
-        m._speed_sum, m._speed_count = float(speed_sum[b]), int(speed_count[b])
-        ls = m.leader_spread
-        ls.steps, ls._robot_steps = int(spread_steps[b]), int(robot_steps[b])
-        sim.leader_position = leader[b].copy() if has_leader[b] else None
+        outcome(sim, steps[b], code[b], status[b], arrival[b],
+                zip(crash_steps[b, :n_crash[b]].tolist(), crash_robots[b, :n_crash[b]].tolist()),
+                counts[b], episodes[b], min_sep[b], speed_sum[b], speed_count[b],
+                spread_steps[b], robot_steps[b], max_sub[b],
+                leader[b] if has_leader[b] else None)
         sim.timer.wall_time = share
         sim.step_path = "compiled"
         reports[k] = build_report(sim)
+
+
+def outcome(sim, steps, code, status, arrival, crashes, counts, episodes, min_sep,
+            speed_sum, speed_count, spread_steps, robot_steps, max_sub, leader) -> None:
+    """Leave ``sim`` with a compiled run's outcome, what its report reads: ``crashes``
+    (step, robot) pairs, ``counts`` and ``episodes`` by category, ``leader`` None when
+    no robot was active; ``step_path`` "compiled"."""
+    rec = sim.collisions
+    for j, c in enumerate(CATEGORIES):
+        rec.event_counts[c] = int(counts[j])
+        rec.episodes[c] = int(episodes[j])
+    sim.steps = int(steps)
+    sim.status[:] = status
+    sim.arrival_step[:] = arrival
+    sim.end_reason = small._REASONS[int(code)]
+    sim.crashes = [{"step": int(s), "robot": int(i)} for s, i in crashes]
+    sim.max_substeps = int(max_sub)
+    m = sim.metrics
+    m.min_separation = float(min_sep)
+    m._speed_sum, m._speed_count = float(speed_sum), int(speed_count)
+    ls = m.leader_spread
+    ls.steps, ls._robot_steps = int(spread_steps), int(robot_steps)
+    sim.leader_position = None if leader is None else np.array(leader, dtype=float)
+    sim.step_path = "compiled"
 
 
 @parallel_kernel

@@ -15,7 +15,9 @@ import math
 import numpy as np
 
 from swarmphys import Status
+from swarmphys.core.controller import _clip
 from swarmphys.core.jit import kernel
+from swarmphys.core.small import _pairwise_sum
 
 ARRIVED = int(Status.ARRIVED)
 
@@ -137,3 +139,82 @@ def settle(pos, status, arrival_step, robots, steps, consts, work, readings, opo
                      arrived, work[2])
     observe(codes, readings, consts[3], consts[:2], opos, leader, has_leader, vel, obs)
     return bad
+
+
+# --- B worlds at once (SwarmVectorEnv on the compiled step) ---------------------------
+
+
+@kernel
+def vector_actions(actions, stepping, idx, m_of, mine, max_speed, limit, tx, ty, radius,
+                   commands, before):
+    """:func:`take_actions` of every stepping world's sensed robots (world b's rows
+    ``idx[b, :m_of[b]]`` of ``actions``) into ``commands`` (B, N, 2, by robot) and
+    ``before`` (B, N, by row), with ``PolicyController.command``'s clip of a world whose
+    commands exceed ``limit`` (``controller._clip`` to ``max_speed``). Returns (world,
+    row) of the first non-finite action, else (−1, −1); then nothing is valid."""
+    for b in range(stepping.shape[0]):
+        if not stepping[b]:
+            continue
+        m = m_of[b]
+        a = np.empty((m, 2))
+        for k in range(m):
+            a[k, 0], a[k, 1] = actions[b, idx[b, k], 0], actions[b, idx[b, k], 1]
+        command = np.empty((m, 2))
+        work = np.zeros((1, m))
+        out = take_actions(a, max_speed, limit, mine[b, :m], tx, ty, radius, command, work)
+        if out >= 0:
+            return b, out
+        if out == -2:
+            lim = np.empty(m)
+            for k in range(m):
+                lim[k] = max_speed if np.hypot(command[k, 0], command[k, 1]) > limit else np.inf
+            command = _clip(command, lim)
+        for k in range(m):
+            i = idx[b, k]
+            commands[b, i, 0], commands[b, i, 1] = command[k, 0], command[k, 1]
+            before[b, k] = work[0, k]
+    return -1, -1
+
+
+@kernel
+def vector_settle(stepped, robots, m_before, pos, status, arrival_step, steps, consts,
+                  before, coll, idx, m_of, readings, mine, est, has, vel, rewards, totals, obs):
+    """:func:`settle` of every world that ``stepped`` (its rewards into ``rewards`` (B, N)
+    by robot and their sum, numpy's, into ``totals``) and :func:`observe` of every world's
+    sensed robots into ``obs`` (B, N, K; zero rows for the others). ``robots``,
+    ``m_before``: each world's robots of the step; ``before``, ``coll`` (B, N) by row.
+    Returns (world, row) of the first non-finite reward, else (−1, −1)."""
+    k = int(consts[4])
+    codes = consts[5 + 3 * k:].astype(np.int64)
+    for b in range(stepped.shape[0]):
+        m = m_of[b]
+        lead = np.empty((m, 2))
+        heard = np.empty(m, np.bool_)
+        v = np.empty((m, 2))
+        for j in range(m):
+            i = idx[b, j]
+            lead[j, 0], lead[j, 1] = est[b, i, 0], est[b, i, 1]
+            heard[j] = has[b, i]
+            v[j, 0], v[j, 1] = vel[b, i, 0], vel[b, i, 1]
+        out = np.empty((m, obs.shape[2]), np.float32)
+        obs[b] = 0.0
+        rewards[b] = 0.0
+        if stepped[b]:
+            mb = m_before[b]
+            work = np.empty((3, mb))
+            for j in range(mb):
+                work[0, j], work[1, j] = before[b, j], coll[b, j]
+            bad = settle(pos[b], status[b], arrival_step[b], robots[b, :mb], steps[b], consts,
+                         work, readings[b, :m], mine[b, :m], lead, heard, v, out)
+            if bad >= 0:
+                return b, bad
+            for j in range(mb):
+                rewards[b, robots[b, j]] = work[2, j]
+            totals[b] = _pairwise_sum(work[2], mb)
+        else:
+            observe(codes, readings[b, :m], consts[3], consts[:2], mine[b, :m], lead, heard,
+                    v, out)
+            totals[b] = 0.0
+        for j in range(m):
+            obs[b, idx[b, j]] = out[j]
+    return -1, -1

@@ -7,9 +7,16 @@ this process, for kinematic and rigid contacts alike: it is Gymnasium's own
 environments' one action check on the whole batch. With ``workers=k`` the worlds are
 split into k contiguous chunks, each stepped in turn by a worker process (spawned,
 as the sweep's are) with the same per-world autoreset rule, and the results are
-batched here in world order: the same numbers and infos as in-process. A compiled
-step of B kinematic worlds (issue 22's kernel) is not on main yet; when it lands,
-kinematic worlds can step through it here, with the same numbers.
+batched here in world order: the same numbers and infos as in-process.
+
+Kinematic worlds inside the compiled run's model (:func:`swarmphys.core.whole_run.refusal`)
+with built-in observation and reward terms, ``action="velocity"``, no residual, no
+``render_mode``, in process and with next-step autoreset, step through the compiled step
+of B worlds instead (:class:`_Compiled`, :mod:`swarmphys.core.compiled_step`): one call
+steps every world, one more builds every observation and reward with the environments'
+own kernels (``envs._kernels.settle``), and only a world whose episode ends goes
+through Python (its report). The numbers are those of the B SwarmEnvs; the report's
+``step_path`` says ``compiled``.
 """
 
 from __future__ import annotations
@@ -22,7 +29,15 @@ from typing import Any
 import numpy as np
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
-from ._core import RewardLike, ScenarioLike, real_actions, resolve_scenario
+from ._core import (
+    RewardLike,
+    ScenarioLike,
+    episode_seed,
+    real_actions,
+    refuse_options,
+    resolve_scenario,
+)
+from ._kernels import vector_actions, vector_settle
 from .gym import SwarmEnv
 
 
@@ -92,6 +107,9 @@ class SwarmVectorEnv(SyncVectorEnv):
         self._action_shape = (self.num_envs, n, 2)
         self._seeded = False
         self._pool: _Pool | None = None
+        self._compiled = _Compiled.of(self, residual) \
+            if (workers is None or workers == 1) and render_mode is None and \
+            self.autoreset_mode == AutoresetMode.NEXT_STEP else None
         if workers is not None and workers > 1:
             for env in self.envs:  # the worlds live in the workers
                 env.close()
@@ -111,12 +129,16 @@ class SwarmVectorEnv(SyncVectorEnv):
         if isinstance(seed, tuple):
             seed = list(seed)
         self._seeded = True
+        if self._compiled is not None:
+            return self._compiled.reset(seed, options)
         if self._pool is None:
             return super().reset(seed=seed, options=options)
         return self._pool_reset(seed, options)
 
     def step(self, actions):
         a = real_actions(actions, self._action_shape, f"{self.scenario.name}: actions")
+        if self._compiled is not None:
+            return self._compiled.step(a)
         if self._pool is None:
             return super().step(a)
         infos: dict[str, Any] = {}
@@ -162,6 +184,161 @@ class SwarmVectorEnv(SyncVectorEnv):
         if self._pool is not None:
             self._pool.close()
         super().close_extras(**kwargs)
+
+
+class _Compiled:
+    """The B worlds of a :class:`SwarmVectorEnv` on the compiled step (module docstring).
+    World b's episode seed and ``np_random`` are those of ``venv.envs[b]`` (its
+    SwarmEnv, whose Simulation is filled from the world's state only to build its
+    report when an episode ends)."""
+
+    @classmethod
+    def of(cls, venv: SwarmVectorEnv, residual) -> _Compiled | None:
+        from swarmphys import Simulation
+        from swarmphys.core import whole_run
+
+        core = venv.envs[0].core
+        if core._settle_consts is None or core.residual or core._direct is not None \
+                or core.layout.wants_heading:
+            return None
+        if whole_run.refusal(Simulation(venv.scenario)) is not None:
+            return None
+        return cls(venv)
+
+    def __init__(self, venv: SwarmVectorEnv) -> None:
+        from swarmphys.core import compiled_step, whole_run
+        from swarmphys.core.world import static_space
+
+        self.venv = venv
+        self.sc = venv.scenario
+        sim = venv.envs[0].core.sim
+        self.worlds = compiled_step.Worlds(whole_run.Inputs(sim), venv.num_envs)
+        b, n = venv.num_envs, self.sc.robot_count
+        core = venv.envs[0].core
+        self.core = core
+        self.consts = core._settle_consts
+        self.reward = core._fast_reward
+        self.space = static_space(self.sc)
+        self.commands = np.zeros((b, n, 2))
+        self.before = np.zeros((b, n))
+        self.coll = np.zeros((b, n))
+        self.rewards = np.zeros((b, n))
+        self.totals = np.zeros(b)
+        self.ended = np.zeros(b, bool)
+        self.seeds = [0] * b
+        self.crashes: list[list] = [[] for _ in range(b)]
+        self.width = core.layout.width
+
+    def _restart(self, b: int, seed) -> None:
+        """World b at step 0 of a new episode, as ``SwarmEnv.reset(seed=seed)`` starts it."""
+        from swarmphys.core.world import check_start, start_positions
+        from swarmphys.spec.seeding import generator
+
+        env = self.venv.envs[b]
+        episode, env._np_random = episode_seed(seed, env._np_random, self.sc)
+        env._np_random_seed = episode if seed is not None or env._np_random_seed is None \
+            else env._np_random_seed
+        check_start(self.sc, generator(episode, "formation"), self.space)
+        pos = start_positions(self.sc, generator(episode, "formation"))
+        leader, has, _ = env.core.sim.leader.estimate_all(pos, np.ones(len(pos), bool))
+        self.worlds.restart(b, pos, np.where(has, np.hypot(*(pos - leader).T), 0.0))
+        self.seeds[b] = episode
+        self.crashes[b] = []
+
+    def reset(self, seed, options):
+        venv = self.venv
+        seeds = [None] * venv.num_envs if seed is None else \
+            [seed + i for i in range(venv.num_envs)] if isinstance(seed, int) else list(seed)
+        if len(seeds) != venv.num_envs:
+            raise ValueError(f"seed: a list of {venv.num_envs} seeds, found {len(seeds)}")
+        refuse_options(options, self.sc)
+        for b, s in enumerate(seeds):
+            self._restart(b, s)
+        self.ended[:] = False
+        self.worlds.step()
+        obs, infos = self._settle(np.zeros(venv.num_envs, bool))
+        return obs, infos
+
+    def step(self, a: np.ndarray):
+        from swarmphys.core import compiled_step, whole_run
+
+        w, core = self.worlds, self.core
+        resetting = self.ended.copy()
+        stepping = ~resetting
+        robots, m_before = w.idx.copy(), w.m.copy()
+        point, alive_before = w.point.copy(), w.m > 0
+        tx, ty, radius = core._target_xyr
+        bad_b, bad_k = vector_actions(a, stepping, w.idx, w.m, w.mine, core.max_speed,
+                                      core._limit, tx, ty, radius, self.commands, self.before)
+        if bad_b >= 0:
+            i = int(w.idx[bad_b, bad_k])
+            raise ValueError(f"{core.names[i]}: action {tuple(a[bad_b, i].tolist())} is not "
+                             "finite")
+        for b in np.flatnonzero(resetting).tolist():
+            self._restart(b, None)
+        w.mode[:] = np.where(stepping, compiled_step.STEP, compiled_step.SENSE)
+        w.step(self.commands)
+        if w.tally.any():   # the collision term, as Reward.collision_term computes it
+            self.coll[:] = 0.0
+            for b in np.flatnonzero(stepping & w.tally.any(axis=(1, 2))).tolist():
+                mb = int(m_before[b])
+                self.coll[b, :mb] = self.reward.collision_term(w.tally[b][robots[b, :mb]], mb)
+        else:
+            self.coll[:] = 0.0
+        for b in np.flatnonzero(w.ints[:, whole_run.N_CRASH] > 0).tolist():
+            steps = int(w.ints[b, whole_run.STEPS])
+            self.crashes[b] += [(steps, int(i)) for i in
+                                w.crash_robots[b, :w.ints[b, whole_run.N_CRASH]].tolist()]
+        obs, infos = self._settle(stepping, robots, m_before)
+        code = np.where(stepping, w.ints[:, whole_run.CODE], 0)
+        term = (code == 1) | (code == 2)
+        trunc = (code == 3) | (code == 4)
+        done = term | trunc
+        self.ended[:] = done
+        infos["alive"][done] = False
+        infos["rewards"], infos["_rewards"] = self.rewards.copy(), stepping.copy()
+        if not stepping.any():
+            del infos["rewards"], infos["_rewards"]
+        for b in np.flatnonzero(done).tolist():
+            infos = self.venv._add_info(infos, {"report": self._report(
+                b, point[b] if alive_before[b] else None)}, b)
+        return obs, self.totals.copy(), term, trunc, infos
+
+    def _settle(self, stepped, robots=None, m_before=None):
+        """Observations of every world and rewards of the stepped ones, with the
+        ``alive`` info."""
+        w = self.worlds
+        if robots is None:
+            robots, m_before = w.idx, np.zeros(len(stepped), np.int64)
+        obs = np.empty((len(stepped), w.n, self.width), np.float32)
+        bad_b, bad_k = vector_settle(stepped, robots, m_before, w.pos, w.status,
+                                     w.arrival_step, w.ints[:, 0].copy(), self.consts,
+                                     self.before, self.coll, w.idx, w.m, w.readings, w.mine,
+                                     w.est, w.has, w.applied, self.rewards, self.totals, obs)
+        if bad_b >= 0:
+            mb = int(m_before[bad_b])
+            raise ValueError(f"reward: expected {mb} finite numbers, found "
+                             f"{self.rewards[bad_b, robots[bad_b, :mb]]!r}")
+        sensed = np.arange(w.n)[None, :] < w.m[:, None]
+        rows = np.zeros_like(sensed)
+        rows[np.nonzero(sensed)[0], w.idx[sensed]] = True
+        return obs, {"alive": rows, "_alive": np.ones(len(stepped), bool)}
+
+    def _report(self, b: int, leader) -> dict:
+        """World b's report, as its SwarmEnv gives it in the info of its episode's end."""
+        from swarmphys.core import whole_run
+        from swarmphys.output.report import build_report, deterministic_part
+
+        w = self.worlds
+        sim = self.venv.envs[b].core.sim
+        sim.scenario = self.sc.model_copy(update={"seed": self.seeds[b]})
+        ints = w.ints[b]
+        whole_run.outcome(sim, ints[whole_run.STEPS], ints[whole_run.CODE], w.status[b],
+                          w.arrival_step[b], self.crashes[b], w.counts[b, 0], w.counts[b, 1],
+                          w.floats[b, whole_run.MIN_SEP], w.floats[b, whole_run.SPEED_SUM],
+                          ints[whole_run.SPEED_COUNT], ints[whole_run.SPREAD_STEPS],
+                          ints[whole_run.ROBOT_STEPS], ints[whole_run.MAX_SUB], leader)
+        return deterministic_part(build_report(sim))
 
 
 def _unrecorded(make):
