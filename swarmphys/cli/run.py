@@ -92,9 +92,6 @@ def run(args) -> int:
         from ..viz.recorder import check_output
 
         check_output(args.record, "--record", force=args.force)
-    if args.step == "compiled" and (args.record or not args.headless and has_display()):
-        raise UsageError("--step compiled runs whole runs headless: add --headless "
-                         "(no window, no --record)")
     sim = make_simulation(args.scenario, args.overrides, args.seed, lidar=args.lidar,
                           record_trajectory=args.trajectory is not None, step=args.step)
     if sim.scenario.arena.map is not None:   # an input known once the scenario is read

@@ -29,6 +29,7 @@ Two callers:
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from ..errors import SimulationError
@@ -49,15 +50,19 @@ class Worlds:
     readings, every robot's leader estimate), and the last step's commands and events
     (``events``: rows kept per world and step; more are counted, not kept)."""
 
-    def __init__(self, inputs: whole_run.Inputs, count: int, events: int = 1) -> None:
+    def __init__(self, inputs: whole_run.Inputs, count: int, events: int = 1,
+                 threads: int = 1) -> None:
         self.inputs = inputs
+        self.threads = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
+        """numba threads :meth:`step` spreads the worlds over (1 by default: on a shared
+        machine a parallel launch waits for every thread's core, docs/notes/performance.md)."""
         a = inputs.args
         self.statics = a[1:23] + a[24:]
         """:func:`step_many`'s arguments from ``r`` on: the scenario's, shared."""
         n, rays = inputs.pos.shape[0], inputs.ux.shape[1]
         self.count, self.n = count, n
         fresh = whole_run._fresh(inputs.pos, inputs.contact_circles, inputs.contact_segments,
-                                 inputs.has_stall, inputs.window)
+                                 inputs.has_stall, inputs.window, inputs.max_steps)
         (self.pos, self.status, self.in_world, self.moving, self.arrival_step, self.applied,
          self.ring, self.touch_rr, self.touch_c, self.touch_s, self.pairs, self.pending,
          self.ints, self.floats) = (np.repeat(x[None], count, axis=0) for x in fresh)
@@ -85,7 +90,7 @@ class Worlds:
         ``ref`` (sensed at the next :meth:`step`, mode :data:`SENSE`)."""
         i = self.inputs
         fresh = whole_run._fresh(pos0, i.contact_circles, i.contact_segments, i.has_stall,
-                                 i.window)
+                                 i.window, i.max_steps)
         for name, value in zip(("pos", "status", "in_world", "moving", "arrival_step",
                                 "applied", "ring", "touch_rr", "touch_c", "touch_s", "pairs",
                                 "pending", "ints", "floats"), fresh):
@@ -100,7 +105,15 @@ class Worlds:
         rows are used; None: the controller's own), and every world not in mode
         :data:`SKIP` is sensed for its next step."""
         given = commands is not None
-        step_many(self.mode, commands if given else self.command, given, self.pos,
+        threads = numba.get_num_threads()
+        numba.set_num_threads(self.threads)
+        try:
+            self._step(commands if given else self.command, given)
+        finally:
+            numba.set_num_threads(threads)
+
+    def _step(self, commands: np.ndarray, given: bool) -> None:
+        step_many(self.mode, commands, given, self.pos,
                   self.status, self.in_world, self.moving, self.arrival_step, self.applied,
                   self.ring, self.touch_rr, self.touch_c, self.touch_s, self.pairs,
                   self.pending, self.ev_int, self.ev_float, self.crash_steps,
@@ -204,6 +217,13 @@ class CompiledStep:
         idx = w.idx[0, :m].astype(np.int64)
         world = sim.world
         pos, vel = world.positions(), world.velocities()
+        if not (np.array_equal(pos, w.pos[0], equal_nan=True)
+                and np.array_equal(sim.status, w.status[0])
+                and np.array_equal(sim.arrival_step, w.arrival_step[0])):
+            self.hand_over()   # changed from outside (World.teleport, revive, ...)
+            sim._estimate_leader()
+            sim._scan()
+            return
         sim.leader_position = w.point[0].copy() if m else None
         sim.metrics.leader_spread.update_exact(m, sim.leader_position)
         est, has = w.est[0].copy(), w.has[0].copy()
@@ -222,7 +242,7 @@ class CompiledStep:
         w.mode[0] = 1
         w.step()
         if w.bad[0] >= 0:   # the general step raises what the controller's command is
-            sim._leave_compiled_step()
+            self.hand_over()
             sim._behaviors()
             return
         command = w.command[0, :m].copy()
@@ -263,6 +283,17 @@ class CompiledStep:
         reason = small._REASONS[int(ints[whole_run.CODE])]
         if reason is not None:
             sim.end_reason = reason
+
+    def hand_over(self) -> None:
+        """The general step from here on, from the state this step left: the world, the
+        recorder and the metrics are already the simulation's; the stall window is
+        the kernel's."""
+        from .end_rules import Stall
+
+        for rule in self.sim.end_rules.rules:
+            if isinstance(rule, Stall):
+                rule._ring[:] = self.worlds.ring[0]
+        self.sim._leave_compiled_step()
 
     def _detect(self, start: np.ndarray, applied: np.ndarray, nsub: int) -> None:
         """The step's substeps through the world's pymunk space and the run's collision

@@ -183,6 +183,7 @@ class Inputs:
         stall = [r for r in sim.end_rules.rules if isinstance(r, Stall)]
         self.has_stall = bool(stall)
         self.window = stall[0].window if stall else 0
+        self.max_steps = sc.max_steps
         self.stall_distance = stall[0].distance if stall else 0.0
         self.on_arrival = _ON_ARRIVAL[sc.target.on_arrival]
         self.args = (self.pos, self.radius, self.radii, sc.dt, sc.max_steps, self.target,
@@ -548,7 +549,8 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     n = pos0.shape[0]
     rays = ux.shape[1]
     (pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c, touch_s,
-     pairs, pending, ints, floats) = _fresh(pos0, ccircles, csegments, has_stall, window)
+     pairs, pending, ints, floats) = _fresh(pos0, ccircles, csegments, has_stall, window,
+                                            max_steps)
     cap = max_steps + 1 if record else 1
     traj_pos = np.empty((cap, n, 2))
     traj_status = np.empty((cap, n), dtype=np.int8)
@@ -627,12 +629,14 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
             traj_readings, ints[FLAGGED])
 
 @kernel
-def _fresh(pos0, ccircles, csegments, has_stall, window):
+def _fresh(pos0, ccircles, csegments, has_stall, window, max_steps):
     """A world's state at step 0, the arrays :func:`_act` changes: (positions, status,
     in the world, moving (a dynamic body: not parked, not removed), arrival steps,
     applied velocities, the stall ring, contacts robot i against robot j > i and
     against each static circle and segment, the pairs' (3, pairs) episode, touching
-    count and last separation, pending crashes, the counters ``ints`` and ``floats``)."""
+    count and last separation, pending crashes, the counters ``ints`` and ``floats``).
+    The stall ring holds ``min(window, max_steps) + 1`` rows: a window longer than the
+    run is never read."""
     n = pos0.shape[0]
     nc, ns_ = ccircles.shape[0], csegments.shape[0]
     n_ent = 0
@@ -640,7 +644,7 @@ def _fresh(pos0, ccircles, csegments, has_stall, window):
         n_ent = max(n_ent, int(ccircles[s, 3]) + 1)
     for s in range(ns_):
         n_ent = max(n_ent, int(csegments[s, 7]) + 1)
-    ring = np.empty((window + 1 if has_stall else 1, n, 2))
+    ring = np.empty((min(window, max_steps) + 1 if has_stall else 1, n, 2))
     for k in range(ring.shape[0]):
         ring[k] = pos0
     n_pairs = n * n + n * max(n_ent, 1)

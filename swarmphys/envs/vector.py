@@ -78,6 +78,10 @@ class SwarmVectorEnv(SyncVectorEnv):
             processes (spawned: a script that makes one needs an
             ``if __name__ == "__main__":`` guard), each with a contiguous chunk of the
             worlds. No ``render_mode`` then (the frames stay in the workers).
+        threads: numba threads the compiled step spreads the worlds over (kinematic
+            worlds on the compiled step only; at most ``NUMBA_NUM_THREADS``). 1 by
+            default: a parallel step waits for every thread, which on a busy machine
+            costs more than the second core gives (docs/notes/performance.md).
     """
 
     def __init__(self, scenario: ScenarioLike, num_envs: int, render_mode: str | None = None,
@@ -85,7 +89,7 @@ class SwarmVectorEnv(SyncVectorEnv):
                  observation: Sequence[str] | None = None, residual: bool | None = None,
                  action: str = "velocity", render_size: tuple[int, int] = (640, 480),
                  autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-                 workers: int | None = None) -> None:
+                 workers: int | None = None, threads: int = 1) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
                 or num_envs < 1:
             raise ValueError(f"num_envs: expected a whole number ≥ 1, found {num_envs!r}")
@@ -107,7 +111,10 @@ class SwarmVectorEnv(SyncVectorEnv):
         self._action_shape = (self.num_envs, n, 2)
         self._seeded = False
         self._pool: _Pool | None = None
-        self._compiled = _Compiled.of(self, residual) \
+        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) \
+                or threads < 1:
+            raise ValueError(f"threads: expected a whole number ≥ 1, found {threads!r}")
+        self._compiled = _Compiled.of(self, int(threads)) \
             if (workers is None or workers == 1) and render_mode is None and \
             self.autoreset_mode == AutoresetMode.NEXT_STEP else None
         if workers is not None and workers > 1:
@@ -193,7 +200,7 @@ class _Compiled:
     report when an episode ends)."""
 
     @classmethod
-    def of(cls, venv: SwarmVectorEnv, residual) -> _Compiled | None:
+    def of(cls, venv: SwarmVectorEnv, threads: int) -> _Compiled | None:
         from swarmphys import Simulation
         from swarmphys.core import whole_run
 
@@ -203,16 +210,17 @@ class _Compiled:
             return None
         if whole_run.refusal(Simulation(venv.scenario)) is not None:
             return None
-        return cls(venv)
+        return cls(venv, threads)
 
-    def __init__(self, venv: SwarmVectorEnv) -> None:
+    def __init__(self, venv: SwarmVectorEnv, threads: int) -> None:
         from swarmphys.core import compiled_step, whole_run
         from swarmphys.core.world import static_space
 
         self.venv = venv
         self.sc = venv.scenario
         sim = venv.envs[0].core.sim
-        self.worlds = compiled_step.Worlds(whole_run.Inputs(sim), venv.num_envs)
+        self.worlds = compiled_step.Worlds(whole_run.Inputs(sim), venv.num_envs,
+                                           threads=threads)
         b, n = venv.num_envs, self.sc.robot_count
         core = venv.envs[0].core
         self.core = core

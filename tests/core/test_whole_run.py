@@ -198,7 +198,9 @@ def test_box_obstacles_are_outside_the_model():
     assert "box obstacles" in whole_run.refusal(sim)
 
 
-def test_a_watched_run_steps_and_compiled_runs_whole_runs_only():
+def test_a_watched_run_takes_the_compiled_step():
+    """Something watches the steps: the whole-run call cannot stand in, and the compiled
+    step (swarmphys.core.compiled_step, tests/core/test_compiled_step.py) takes them."""
     sc = load_scenario("paper/square9_kinematic", ["max_steps=50"])
 
     class Watch:
@@ -211,15 +213,14 @@ def test_a_watched_run_steps_and_compiled_runs_whole_runs_only():
     sim = Simulation(sc)
     sim.attach(Watch())
     sim.run()
-    assert sim.step_path == "general" and Watch.seen == 50
-    with pytest.raises(UsageError, match="whole runs"):
-        Simulation(sc, step="compiled").step()
+    assert sim.step_path == "compiled" and Watch.seen == 50 and sim._stepper is not None
+    stepped = Simulation(sc, step="compiled")
+    assert stepped.step() and stepped.steps == 1 and stepped.step_path == "compiled"
     sim = Simulation(sc, step="compiled")
     sim.attach(Watch())
-    with pytest.raises(UsageError, match="observer"):
-        sim.run()
+    assert sim.run().steps == 50 and sim.step_path == "compiled"
     whole = Simulation(sc, step="compiled").run()
-    assert whole.step_path == "compiled" and whole.steps == 50
+    assert whole.step_path == "compiled" and whole.steps == 50 and whole._stepper is None
     with pytest.raises(UsageError, match="expected one of"):
         Simulation(sc, step="fast")
 

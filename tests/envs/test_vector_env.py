@@ -10,7 +10,7 @@ gym = pytest.importorskip("gymnasium")
 from gymnasium.vector import AutoresetMode, VectorEnv  # noqa: E402
 from gymnasium.vector.utils import batch_space  # noqa: E402
 
-from swarmphys import scenario_from_data  # noqa: E402
+from swarmphys import load_scenario, scenario_from_data  # noqa: E402
 from swarmphys.envs import SwarmEnv, SwarmVectorEnv  # noqa: E402
 
 
@@ -141,8 +141,11 @@ def test_bench_section_vector_envs_counts_agent_steps(monkeypatch):
 
     monkeypatch.setattr(bench, "VECTOR_SIZES", (1, 4))  # the bench's own are 1, 16, 256
     rows = bench.vector_envs(quick=True)
-    assert [(r["contacts"], r["num_envs"], r["workers"]) for r in rows] == [
-        (c, b, 1) for c in ("kinematic", "rigid") for b in (1, 4)] + [("rigid", 4, 2)]
+    assert [(r["contacts"], r["num_envs"], r["workers"], r["threads"], r["path"])
+            for r in rows] == [
+        ("kinematic", 1, 1, 1, "compiled"), ("kinematic", 4, 1, 1, "compiled"),
+        ("kinematic", 4, 1, 2, "compiled"), ("rigid", 1, 1, 1, "in turn"),
+        ("rigid", 4, 1, 1, "in turn"), ("rigid", 4, 2, 1, "workers")]
     for r in rows:
         took = r["cpu_s"] if r["workers"] == 1 else r["wall_s"]
         assert r["agent_steps_per_second"] == pytest.approx(
@@ -236,3 +239,58 @@ def test_the_worlds_keep_no_record_for_copies():
     assert all(env.core._history is None for env in venv.envs)
     with pytest.raises(TypeError, match="small: a world of a SwarmVectorEnv keeps no record"):
         copy.deepcopy(venv.envs[0])
+
+
+def _without_step_path(infos: dict) -> dict:
+    """``infos`` without the reports' ``step_path``: how a world was stepped (the compiled
+    step, or the general one in a SwarmEnv), not what happened."""
+    out = dict(infos)
+    if "report" in out:
+        out["report"] = {k: v for k, v in out["report"].items()
+                         if k not in ("step_path", "_step_path")}
+    return out
+
+
+@pytest.mark.parametrize("sc", [
+    sc_small(physics={"contacts": "kinematic"}, collisions={"crash_speed": 0.2}),
+    load_scenario("paper/square9_kinematic", ["max_steps=60", "stall.steps=25"]),
+], ids=["small", "square9"])
+def test_kinematic_worlds_take_the_compiled_step_with_the_single_envs_numbers(sc):
+    """Observations, rewards, flags and infos (reports, collisions and crashes included)
+    equal Gymnasium's own SyncVectorEnv over B SwarmEnvs, step by step and through
+    autoresets."""
+    import functools
+
+    from gymnasium.utils.env_checker import data_equivalence
+    from gymnasium.vector import SyncVectorEnv
+
+    b, n = 3, sc.robot_count
+    ours = SwarmVectorEnv(sc, num_envs=b)
+    assert ours._compiled is not None
+    ref = SyncVectorEnv([functools.partial(SwarmEnv, sc)] * b)
+    x, y = ours.reset(seed=5), ref.reset(seed=5)
+    assert data_equivalence(x, y, exact=True)
+    rng = np.random.default_rng(2)
+    ends = events = 0
+    for t in range(90):
+        a = rng.uniform(-1.2, 1.2, (b, n, 2)) if t % 3 else np.zeros((b, n, 2))
+        x, y = ours.step(a), ref.step(a)
+        assert data_equivalence(x[:4], y[:4], exact=True)
+        assert data_equivalence(_without_step_path(x[4]), _without_step_path(y[4]),
+                                exact=True)
+        ends += int((x[2] | x[3]).sum())
+        if "report" in x[4]:
+            events += int(sum(x[4]["report"]["collisions_total"]["events"]))
+            assert set(x[4]["report"]["step_path"][x[4]["_report"]]) == {"compiled"}
+    assert ends >= 3 and events > 0
+
+
+def test_a_non_finite_action_of_the_compiled_step_names_the_robot():
+    venv = SwarmVectorEnv(sc_small(physics={"contacts": "kinematic"}), num_envs=2)
+    venv.reset(seed=0)
+    bad = np.zeros((2, 3, 2))
+    bad[1, 2, 1] = np.inf
+    with pytest.raises(ValueError, match=r"robot_2: action \(0.0, inf\) is not finite"):
+        venv.step(bad)
+    with pytest.raises(ValueError, match="threads: expected a whole number"):
+        SwarmVectorEnv(sc_small(), num_envs=2, threads=0)
