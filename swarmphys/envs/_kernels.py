@@ -178,10 +178,12 @@ def vector_actions(actions, stepping, idx, m_of, mine, max_speed, limit, tx, ty,
 
 @kernel
 def vector_settle(stepped, robots, m_before, pos, status, arrival_step, steps, consts,
-                  before, coll, idx, m_of, readings, mine, est, has, vel, rewards, totals, obs):
+                  before, coll, idx, m_of, readings, mine, est, has, vel, rewards, totals, obs,
+                  alive):
     """:func:`settle` of every world that ``stepped`` (its rewards into ``rewards`` (B, N)
     by robot and their sum, numpy's, into ``totals``) and :func:`observe` of every world's
-    sensed robots into ``obs`` (B, N, K; zero rows for the others). ``robots``,
+    sensed robots into ``obs`` (B, N, K; zero rows for the others), and which robots
+    they are into ``alive`` (B, N). ``robots``,
     ``m_before``: each world's robots of the step; ``before``, ``coll`` (B, N) by row.
     Returns (world, row) of the first non-finite reward, else (−1, −1)."""
     k = int(consts[4])
@@ -215,6 +217,8 @@ def vector_settle(stepped, robots, m_before, pos, status, arrival_step, steps, c
             observe(codes, readings[b, :m], consts[3], consts[:2], mine[b, :m], lead, heard,
                     v, out)
             totals[b] = 0.0
+        alive[b] = False
         for j in range(m):
             obs[b, idx[b, j]] = out[j]
+            alive[b, idx[b, j]] = True
     return -1, -1

@@ -282,8 +282,9 @@ class _Compiled:
             i = int(w.idx[bad_b, bad_k])
             raise ValueError(f"{core.names[i]}: action {tuple(a[bad_b, i].tolist())} is not "
                              "finite")
-        for b in np.flatnonzero(resetting).tolist():
-            self._restart(b, None)
+        if resetting.any():
+            for b in np.flatnonzero(resetting).tolist():
+                self._restart(b, None)
         w.mode[:] = np.where(stepping, compiled_step.STEP, compiled_step.SENSE)
         w.step(self.commands)
         if w.tally.any():   # the collision term, as Reward.collision_term computes it
@@ -293,7 +294,8 @@ class _Compiled:
                 self.coll[b, :mb] = self.reward.collision_term(w.tally[b][robots[b, :mb]], mb)
         else:
             self.coll[:] = 0.0
-        for b in np.flatnonzero(w.ints[:, whole_run.N_CRASH] > 0).tolist():
+        crashed = w.ints[:, whole_run.N_CRASH] > 0
+        for b in np.flatnonzero(crashed).tolist() if crashed.any() else ():
             steps = int(w.ints[b, whole_run.STEPS])
             self.crashes[b] += [(steps, int(i)) for i in
                                 w.crash_robots[b, :w.ints[b, whole_run.N_CRASH]].tolist()]
@@ -307,7 +309,7 @@ class _Compiled:
         infos["rewards"], infos["_rewards"] = self.rewards.copy(), stepping.copy()
         if not stepping.any():
             del infos["rewards"], infos["_rewards"]
-        for b in np.flatnonzero(done).tolist():
+        for b in np.flatnonzero(done).tolist() if done.any() else ():
             infos = self.venv._add_info(infos, {"report": self._report(
                 b, point[b] if alive_before[b] else None)}, b)
         return obs, self.totals.copy(), term, trunc, infos
@@ -319,17 +321,16 @@ class _Compiled:
         if robots is None:
             robots, m_before = w.idx, np.zeros(len(stepped), np.int64)
         obs = np.empty((len(stepped), w.n, self.width), np.float32)
+        rows = np.empty((len(stepped), w.n), bool)
         bad_b, bad_k = vector_settle(stepped, robots, m_before, w.pos, w.status,
                                      w.arrival_step, w.ints[:, 0].copy(), self.consts,
                                      self.before, self.coll, w.idx, w.m, w.readings, w.mine,
-                                     w.est, w.has, w.applied, self.rewards, self.totals, obs)
+                                     w.est, w.has, w.applied, self.rewards, self.totals, obs,
+                                     rows)
         if bad_b >= 0:
             mb = int(m_before[bad_b])
             raise ValueError(f"reward: expected {mb} finite numbers, found "
                              f"{self.rewards[bad_b, robots[bad_b, :mb]]!r}")
-        sensed = np.arange(w.n)[None, :] < w.m[:, None]
-        rows = np.zeros_like(sensed)
-        rows[np.nonzero(sensed)[0], w.idx[sensed]] = True
         return obs, {"alive": rows, "_alive": np.ones(len(stepped), bool)}
 
     def _report(self, b: int, leader) -> dict:
