@@ -217,9 +217,8 @@ class CompiledStep:
         idx = w.idx[0, :m].astype(np.int64)
         world = sim.world
         pos, vel = world.positions(), world.velocities()
-        if not (np.array_equal(pos, w.pos[0], equal_nan=True)
-                and np.array_equal(sim.status, w.status[0])
-                and np.array_equal(sim.arrival_step, w.arrival_step[0])):
+        if pos.tobytes() != w.pos[0].tobytes() or sim.status.tobytes() != \
+                w.status[0].tobytes() or sim.arrival_step.tobytes() != w.arrival_step[0].tobytes():
             self.hand_over()   # changed from outside (World.teleport, revive, ...)
             sim._estimate_leader()
             sim._scan()
@@ -271,7 +270,7 @@ class CompiledStep:
             elif how == "stop":
                 world.stop_actuating(i)
         world._applied[:] = w.applied[0]
-        world.invalidate()
+        world._raw = world._pos = world._vel = None   # moved, as KinematicWorld.step leaves it
         sim.status[:] = w.status[0]
         sim.arrival_step[:] = w.arrival_step[0]
         sim.positions = world.positions()
@@ -300,8 +299,7 @@ class CompiledStep:
         recorder (``whole_run._replay``'s arithmetic for one step)."""
         sim = self.sim
         world, rec = sim.world, sim.collisions
-        world.invalidate()
-        world._read()
+        world._read()   # the batch rows of the bodies
         parts = whole_run._substep_positions(start[None], applied[None], self._one * nsub,
                                              world._rows.copy(), world._n_rows,
                                              sim.scenario.dt, 1, 1)

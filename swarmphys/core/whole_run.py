@@ -759,16 +759,10 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                         y = py + ((py + ny * r) - py)
                         if grow and n_ev == ev_cap:
                             ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
-                        opened = n_episodes
                         n_episodes, crash_hit = _begin(
                             ev_int, ev_float, n_ev, steps, 0, i, j, i * n + j, x, y,
                             speed, crash_speed[0], debounce, pair_episode, pair_touching,
-                            pair_last_sep, n_episodes)
-                        counts[0, 0] += 1
-                        if n_episodes > opened:
-                            counts[1, 0] += 1
-                            tally[i, 0] += 1.0
-                            tally[j, 0] += 1.0
+                            pair_last_sep, n_episodes, counts, tally)
                         if crash_hit:
                             pending[i] = True
                             pending[j] = True
@@ -794,16 +788,11 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                         speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
                         x = px + ((px + nx * r) - px)
                         y = py + ((py + ny * r) - py)
-                        opened = n_episodes
                         n_episodes, crash_hit = _begin(
                             ev_int, ev_float, n_ev, steps, cat, i, n + e,
                             n * n + i * max(n_ent, 1) + e, x, y, speed, crash_speed[cat],
                             debounce, pair_episode, pair_touching, pair_last_sep,
-                            n_episodes)
-                        counts[0, cat] += 1
-                        if n_episodes > opened:
-                            counts[1, cat] += 1
-                            tally[i, cat] += 1.0
+                            n_episodes, counts, tally)
                         if crash_hit:
                             pending[i] = True
                         n_ev += 1
@@ -828,16 +817,11 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                         speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
                         x = px + ((px + nx * r) - px)
                         y = py + ((py + ny * r) - py)
-                        opened = n_episodes
                         n_episodes, crash_hit = _begin(
                             ev_int, ev_float, n_ev, steps, cat, i, n + e,
                             n * n + i * max(n_ent, 1) + e, x, y, speed, crash_speed[cat],
                             debounce, pair_episode, pair_touching, pair_last_sep,
-                            n_episodes)
-                        counts[0, cat] += 1
-                        if n_episodes > opened:
-                            counts[1, cat] += 1
-                            tally[i, cat] += 1.0
+                            n_episodes, counts, tally)
                         if crash_hit:
                             pending[i] = True
                         n_ev += 1
@@ -933,15 +917,21 @@ def _grow(ev_int, ev_float, cap):
 
 @kernel
 def _begin(ev_int, ev_float, k, step, cat, robot, other, pair, x, y, speed, threshold,
-           debounce, pair_episode, pair_touching, pair_last_sep, n_episodes):
+           debounce, pair_episode, pair_touching, pair_last_sep, n_episodes, counts, tally):
     """``CollisionRecorder.begin``: event ``k`` (step, category, robot, other code,
-    episode, new episode, crash; x, y, normal speed) and the pair's episode; returns
-    (episodes so far, the contact crashes)."""
+    episode, new episode, crash; x, y, normal speed) and the pair's episode, counted in
+    ``counts`` (2, 3: events, new episodes by category) and a new episode in ``tally``
+    (N, 3) for each robot of the pair; returns (episodes so far, the contact crashes)."""
     new = pair_episode[pair] < 0 or (pair_touching[pair] == 0
                                      and step - pair_last_sep[pair] > debounce)
+    counts[0, cat] += 1
     if new:
         pair_episode[pair] = n_episodes
         n_episodes += 1
+        counts[1, cat] += 1
+        tally[robot, cat] += 1.0
+        if other < tally.shape[0]:
+            tally[other, cat] += 1.0
     pair_touching[pair] += 1
     crash = not math.isnan(threshold) and speed > threshold
     if k < ev_int.shape[0]:   # else counted only (a step's buffer that is full)

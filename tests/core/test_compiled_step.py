@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, given, settings
 
 from swarmphys import Simulation, load_scenario
 from swarmphys.core import whole_run
-from swarmphys.errors import ScenarioError, UsageError
+from swarmphys.errors import UsageError
 from swarmphys.output.report import build_report
 from swarmphys.spec.loading import scenario_from_data
 
@@ -108,12 +108,7 @@ def test_robot_robot_events_and_crashes_come_out_in_pymunks_order():
 @settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck))
 @given(random_runs.scenarios())
 def test_random_in_model_scenarios_stepped(data):
-    try:
-        sc = scenario_from_data(data)
-        assume(whole_run.refusal(Simulation(sc)) is None)
-    except ScenarioError:   # robots overlapping at the start
-        assume(False)
-    same(sc)
+    same(random_runs.in_model(data))
 
 
 def test_step_compiled_steps_and_an_observer_inside_the_step_takes_the_general_one():

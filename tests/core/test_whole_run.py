@@ -163,14 +163,21 @@ def scenarios(draw):
     return data
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=list(HealthCheck))
-@given(scenarios())
-def test_random_in_model_scenarios(data):
+def in_model(data: dict):
+    """The scenario of ``data`` when it is inside the compiled run's model (hypothesis
+    drops the example otherwise)."""
     try:
         sc = scenario_from_data(data)
         assume(whole_run.refusal(Simulation(sc)) is None)
     except ScenarioError:   # robots overlapping at the start
         assume(False)
+    return sc
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=list(HealthCheck))
+@given(scenarios())
+def test_random_in_model_scenarios(data):
+    sc = in_model(data)
     report = json.loads(same(sc)["report"])
     for category, n in report["collisions"].items():
         event(f"{category} events: {'some' if n['events'] else 'none'}")
