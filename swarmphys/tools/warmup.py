@@ -209,6 +209,10 @@ def compile_all() -> None:
         sc = load_scenario(builtin_path(name), [*overrides, f"max_steps={WARM_STEPS}",
                                                 f"stall.steps={WARM_STEPS // 2}"])
         Simulation(sc).run()
+    stepped = Simulation(load_scenario(builtin_path("paper/square9_kinematic"),
+                                       [f"max_steps={WARM_STEPS}"]))
+    while stepped.step():   # step by step: the compiled step (core/compiled_step.py)
+        pass
     min_gap(np.arange(2002.0).reshape(-1, 2), 0.1)
     if _installed("envs._kernels"):
         _env_episodes()
@@ -220,7 +224,7 @@ def _env_episodes() -> None:
     ParallelEnv's actions over ``max_speed`` (the policy's clip)."""
     import numpy as np
 
-    from ..envs import SwarmEnv, parallel_env
+    from ..envs import SwarmEnv, SwarmVectorEnv, parallel_env
     from ..spec.catalog import builtin_path
     from ..spec.loading import load_scenario
 
@@ -234,6 +238,12 @@ def _env_episodes() -> None:
         gym.reset()
         while not any(gym.step(np.full((sc.robots.count, 2), 0.5))[2:4]):
             pass
+    sc = load_scenario(builtin_path("paper/square9_kinematic"),
+                       [f"max_steps={WARM_STEPS // 3}"])
+    venv = SwarmVectorEnv(sc, num_envs=2)   # kinematic worlds: the compiled step of B worlds
+    venv.reset(seed=1)
+    for _ in range(WARM_STEPS // 3 + 2):
+        venv.step(np.full(venv.action_space.shape, 1.0))
 
 
 def main(argv: list[str] | None = None) -> int:
