@@ -20,12 +20,12 @@ from swarmphys import (
     load_scenario,
     scenario_from_data,
 )
-from swarmphys.core.controller import Controller, clip_speed
+from swarmphys.core.controller import Controller
 from swarmphys.core.drive import DriveParams, direct_commands
 from swarmphys.core.events import CATEGORIES
 from swarmphys.output.report import build_report, deterministic_part
 
-from ._kernels import after_step, settle, settle_constants, take_actions
+from ._kernels import after_step, clip_over, settle, settle_constants, take_actions
 from .observations import DEFAULT_OBSERVATION, ObservationLayout
 from .rewards import Reward, StepOutcome
 
@@ -80,11 +80,8 @@ class PolicyController:
             v = self.base.command(obs) + v
         elif not self.slow:
             return v
-        speed = np.hypot(v[:, 0], v[:, 1])
-        over = speed > self.max_speed * (1.0 + CLIP_TOLERANCE)
-        if over.any():
-            v = clip_speed(v, np.where(over, self.max_speed, np.inf))
-        return v
+        return clip_over(np.ascontiguousarray(v, dtype=float), self.max_speed,
+                         self.max_speed * (1.0 + CLIP_TOLERANCE))
 
 
 class DirectDrive:

@@ -141,6 +141,16 @@ def settle(pos, status, arrival_step, robots, steps, consts, work, readings, opo
     return bad
 
 
+@kernel
+def clip_over(v, max_speed, limit):
+    """``PolicyController``'s clip: the rows of ``v`` whose speed exceeds ``limit``
+    scaled onto ``max_speed`` (``controller._clip``, m/s), the others as they are."""
+    lim = np.empty(v.shape[0])
+    for k in range(v.shape[0]):
+        lim[k] = max_speed if np.hypot(v[k, 0], v[k, 1]) > limit else np.inf
+    return _clip(v, lim)
+
+
 # --- B worlds at once (SwarmVectorEnv on the compiled step) ---------------------------
 
 
@@ -149,8 +159,8 @@ def vector_actions(actions, stepping, idx, m_of, mine, max_speed, limit, tx, ty,
                    commands, before):
     """:func:`take_actions` of every stepping world's sensed robots (world b's rows
     ``idx[b, :m_of[b]]`` of ``actions``) into ``commands`` (B, N, 2, by robot) and
-    ``before`` (B, N, by row), with ``PolicyController.command``'s clip of a world whose
-    commands exceed ``limit`` (``controller._clip`` to ``max_speed``). Returns (world,
+    ``before`` (B, N, by row), with ``PolicyController.command``'s clip (:func:`clip_over`)
+    of a world whose commands exceed ``limit``. Returns (world,
     row) of the first non-finite action, else (−1, −1); then nothing is valid."""
     for b in range(stepping.shape[0]):
         if not stepping[b]:
@@ -165,10 +175,7 @@ def vector_actions(actions, stepping, idx, m_of, mine, max_speed, limit, tx, ty,
         if out >= 0:
             return b, out
         if out == -2:
-            lim = np.empty(m)
-            for k in range(m):
-                lim[k] = max_speed if np.hypot(command[k, 0], command[k, 1]) > limit else np.inf
-            command = _clip(command, lim)
+            command = clip_over(command, max_speed, limit)
         for k in range(m):
             i = idx[b, k]
             commands[b, i, 0], commands[b, i, 1] = command[k, 0], command[k, 1]
