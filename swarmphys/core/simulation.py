@@ -19,7 +19,7 @@ from ..spec.behaviors import Observations
 from ..spec.loading import scenario_from_data
 from ..spec.scenario import Scenario
 from ..spec.seeding import generator
-from . import jit, whole_run
+from . import compiled_step, jit, whole_run
 from .closing import ClosingRule
 from .controller import BehaviorOutputError, Controller, checked_command, run_stopped
 from .end_rules import EndRules
@@ -218,15 +218,16 @@ class Simulation:
             one that models the scenario: [run][swarmphys.Simulation.run] makes a
             kinematic run inside `swarmphys.core.whole_run.refusal`'s model in one
             compiled call when nothing but the timer, the trajectory and event feeds
-            watches its steps, and otherwise steps the small-swarm step where
-            `swarmphys.core.small.refusal` allows it, else the general one.
-            `"general"`, `"small"` and `"compiled"` force a path; a scenario outside
-            its model raises a `UsageError` naming the reason
-            ([refusal][swarmphys.Simulation.refusal] gives it without raising), and
-            `"compiled"` runs whole runs only (`run()`; `step()` raises). The numbers
-            are the same on every path; `step_path` says which one ran. Each path is a
-            strategy object (`swarmphys.core.step_paths`: `GeneralStep`, `SmallStep`,
-            `CompiledRun`) that declares the model it covers.
+            watches its steps, and steps it with the compiled step
+            (`swarmphys.core.compiled_step`) when something does (unless an observer
+            watches a phase inside the step: then the general step); outside that
+            model it steps the small-swarm step where `swarmphys.core.small.refusal`
+            allows it, else the general one. `"general"`, `"small"` and `"compiled"`
+            force a path; a scenario outside its model raises a `UsageError` naming
+            the reason ([refusal][swarmphys.Simulation.refusal] gives it without
+            raising). The numbers are the same on every path; `step_path` says which
+            one ran. Each path is a strategy object (`swarmphys.core.step_paths`:
+            `GeneralStep`, `SmallStep`, `CompiledRun`) that declares the model it covers.
 
     Attributes:
         scenario (Scenario): the scenario being run.
@@ -359,6 +360,7 @@ class Simulation:
         self.path = self._choose_path()
         """The stepwise path's strategy (:data:`STEPWISE`): a ``GeneralStep`` or a
         ``SmallStep`` (:mod:`swarmphys.core.step_paths`)."""
+        self._stepper: compiled_step.CompiledStep | None = None
         self.small = self.path if isinstance(self.path, SmallStep) else None
         """The small-swarm step (:mod:`swarmphys.core.small`) when this run takes it,
         else None: the same numbers in fewer compiled calls."""
@@ -377,6 +379,8 @@ class Simulation:
             why = path.refusal(self)
             if why is None:
                 self.step_path = "compiled" if choice == "compiled" else path.name
+                if choice == "auto" and path is GeneralStep and self._whole_refusal is None:
+                    self.step_path = "compiled"   # the whole-run call, or the compiled step
                 return path(self)
         raise UsageError(f"step {choice!r} does not model this run: {why}")
 
@@ -390,6 +394,31 @@ class Simulation:
             return self._whole_refusal
         return PATHS[path].refusal(self)
 
+    def _take_compiled_step(self) -> None:
+        """At the first step of a run on the compiled path that is stepped (something
+        watches its steps): the compiled step (:mod:`swarmphys.core.compiled_step`),
+        unless an observer watches a phase inside it (then the general step; forced,
+        a UsageError)."""
+        inside = {"behaviors", "actuation", "physics", "events", "arrivals", "metrics"}
+        for ob in self._observers:
+            watched = inside.intersection(ob.phases)
+            if watched:
+                if self._step_choice == "compiled":
+                    raise UsageError(f"step 'compiled' steps its phases as one: the observer "
+                                     f"{type(ob).__name__} watches {', '.join(sorted(watched))}")
+                self._leave_compiled_step()
+                return
+        self._stepper = compiled_step.CompiledStep(self)
+        phases = self._stepper.phases(self._general)
+        self._sense_phases, self._act_phases = phases[:2], phases[2:]
+
+    def _leave_compiled_step(self) -> None:
+        """The general step from here on (the world is as the compiled step left it)."""
+        self._stepper = None
+        self.step_path = "general"
+        phases = tuple(self._general.items())
+        self._sense_phases, self._act_phases = phases[:2], phases[2:]
+
     def _whole_run(self) -> bool:
         """Run to the end in one compiled call when this run takes the compiled path
         (``step``); True when it did."""
@@ -397,10 +426,7 @@ class Simulation:
                 or self.steps or self.done or self.state.begun:
             return False
         if CompiledRun.watched(self):
-            if self._step_choice == "compiled":
-                raise UsageError("step 'compiled' runs whole runs: an observer watches "
-                                 "the steps")
-            return False
+            return False   # the compiled step takes it (begin_step)
         if CompiledRun.run(self):
             return True
         self.step_path = self.path.name   # the general step raises what the kernel stopped at
@@ -529,9 +555,8 @@ class Simulation:
             raise SimulationError(f"the world has {self.world.count} robots, the simulation "
                                   f"{len(self.status)}: robots are added only to worlds of "
                                   f"one's own")
-        if self.step_path == "compiled" and self.path.name != "compiled":  # whole runs only
-            raise UsageError("step 'compiled' runs whole runs (run()); step by step, "
-                             "use step='auto'")
+        if self.step_path == "compiled" and self._stepper is None and not self.steps:
+            self._take_compiled_step()
         hooks = self._hooks
         self._notify("begin")
         fired = self._apply_faults()
