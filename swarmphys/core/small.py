@@ -12,7 +12,8 @@ phases in fewer calls:
 - leader: the batch read, then one pass for the active robots, their mean
   (eq. 3) and every robot's estimate (everyone hears everyone);
 - scan: the fast lidar's cast alone (the model has no noise, fault, robot frame or
-  moving shape); the observations are made only when ``sim.sensed`` is read;
+  moving shape); the observations are made only when ``sim.sensed`` is read (at once
+  when the group has registered sensors, which scan every step);
 - behaviors: one pass for the goal direction, every behavior, the weighted
   sum (eq. 1/4), the clip to ``max_speed`` and the finite check, when the
   controller is the built-in one with built-in behaviors only
@@ -244,8 +245,9 @@ class SmallStep:
         """The fast lidar's cast alone (``CastLidar.scan`` for static shapes):
         :func:`refusal` leaves no noise, dropout or lidar fault, no moving or pushable
         obstacle, and a world-frame lidar (what ``Simulation.sense`` would add is
-        nothing). The Observations are made only when someone reads ``sim.sensed``: the
-        compiled behaviors pass reads the arrays."""
+        nothing). The Observations are made only when someone reads ``sim.sensed`` (the
+        compiled behaviors pass reads the arrays), unless the group has registered
+        sensors: those scan every step, here as in the general step."""
         now = self.sim.state
         self._pos = pos = now.rows(now.positions)
         ux, uy, radius, reach, s = self._cast
@@ -253,7 +255,10 @@ class SmallStep:
                                    reach, s.circles, s.segments, s.polys, s.poly_count,
                                    s.poly_box)
         self._swarm = (now.positions, now.robots)
-        now.sense_later(self._observations)
+        if self.sim.sensors[0]:   # a registered sensor scans every step, as in the general step
+            now.sensed = self._observations()
+        else:
+            now.sense_later(self._observations)
 
     def _observations(self) -> bh.Observations:
         """The step's Observations, through :func:`~swarmphys.sensing.observe.observe`

@@ -180,6 +180,38 @@ def test_a_sensor_registered_from_python():
         scenario_from_data(sc.to_data())
 
 
+def test_a_sensor_scans_every_step_on_the_small_step_too():
+    """The small step makes its observations lazily, but a registered sensor scans every
+    step there as in the general step (its scan may keep state), even when nothing reads
+    ``sim.sensed`` and the built-in behaviors never look at its fields."""
+
+    @register_sensor("tally")
+    class Tally(Sensor):
+        fields = ("tally",)
+
+        def __init__(self, params, robots, scenario) -> None:
+            super().__init__(params, robots, scenario)
+            self.calls = 0
+
+        def scan(self, swarm, idx):
+            self.calls += 1
+            return {"tally": np.full(len(idx), self.calls)}
+
+    try:
+        sc = _scenario(None, count=2, max_steps=5)
+        sc = scenario_from_data(merge(sc.to_data(), {"robots": {"tally": {}}}))
+        calls = {}
+        for step in ("general", "small"):
+            sim = Simulation(sc, step=step)
+            sim.run()
+            assert sim.step_path == step and sim.steps == 5
+            (tally,) = [s for s in sim.sensors[0] if isinstance(s, Tally)]
+            calls[step] = tally.calls
+        assert calls == {"general": 5, "small": 5}
+    finally:
+        unregister_sensor("tally")
+
+
 def test_it_is_drawn():
     pytest.importorskip("pygame")
     import os
