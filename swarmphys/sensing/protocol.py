@@ -84,7 +84,8 @@ class Sensor:
     def scan(self, swarm: Swarm, idx: np.ndarray) -> dict[str, np.ndarray]:
         """The fields of robots ``idx`` (M,) (active robots of this group, ascending):
         field name → an array with M rows. Called once per step, after the leader
-        estimate and the lidar, before the behaviors."""
+        estimate and the lidar, before the behaviors (on the general and the small-swarm
+        step; the compiled whole run calls no sensor)."""
         raise NotImplementedError
 
     def draw(self, canvas: Canvas, swarm: Swarm, idx: np.ndarray) -> None:

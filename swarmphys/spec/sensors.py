@@ -59,9 +59,10 @@ def register_sensor(name: str, params: type[SensorParams] = SensorParams
 
     The decorated class implements :class:`~swarmphys.sensing.protocol.Sensor`: it is
     built once per group whose ``robots`` mapping has a ``name:`` section, with that
-    section validated into ``params``, and scans every step. A group without the
-    section has no such sensor (and its scenario's hash is as before the sensor
-    existed).
+    section validated into ``params``, and scans every step of the general and the
+    small-swarm step (the compiled whole run, whose built-in behaviors read no sensor,
+    scans none: docs/guide/extending.md). A group without the section has no such
+    sensor (and its scenario's hash is as before the sensor existed).
 
     Args:
         name: the key under ``robots`` (each group's own) in a scenario file.
