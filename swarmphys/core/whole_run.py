@@ -101,6 +101,8 @@ def refusal(sim) -> str | None:
     why = small.sensing_refusal(sim)
     if why is not None:
         return why
+    if any(sim.sensors):
+        return "registered sensors (the compiled run scans none)"
     if type(sim.end_rules) is not EndRules or [type(r) for r in sim.end_rules.rules][3:] \
             not in ([], [Stall]) or len(sim.end_rules.rules) < 3:
         return "end rules other than the scenario's"

@@ -208,6 +208,13 @@ def test_a_sensor_scans_every_step_on_the_small_step_too():
             (tally,) = [s for s in sim.sensors[0] if isinstance(s, Tally)]
             calls[step] = tally.calls
         assert calls == {"general": 5, "small": 5}
+        kinematic = scenario_from_data(merge(sc.to_data(), {"physics": {"contacts": "kinematic"}}))
+        sim = Simulation(kinematic)
+        assert sim.refusal("compiled") == "registered sensors (the compiled run scans none)"
+        sim.run()
+        assert sim.step_path == "general"
+        (tally,) = [s for s in sim.sensors[0] if isinstance(s, Tally)]
+        assert tally.calls == 5
     finally:
         unregister_sensor("tally")
 
