@@ -3,8 +3,9 @@ with each world's commands given from outside or the controller's own (issue 22)
 
 The worlds are those of the compiled run's model (:func:`whole_run.refusal`). A step
 is the compiled run's loop body, the same kernels in the same order
-(:func:`whole_run._command`, ``_act`` and ``_sense``, which call ``small._leader_pass``,
-``_control_pass``, ``_book`` and ``raycast.cast_scan``), so a world stepped here goes
+(:func:`whole_run._command`, ``_act`` and ``_sense``, which call ``small._leader_pass``
+(with ``leader.over``'s members, ``whole_run._leader_over``), ``_control_pass``,
+``_book`` and ``raycast.cast_scan``), so a world stepped here goes
 through the numbers of the general kinematic step bit for bit. :class:`Worlds` holds
 the B worlds' state as stacked arrays; :func:`step_many` steps them, spread over
 numba's threads (``numba.prange``: the worlds are independent).
@@ -48,8 +49,9 @@ class Worlds:
     """B worlds of one scenario (``inputs``: its :class:`whole_run.Inputs`) as stacked
     arrays, row b world b: the state :func:`whole_run._act` changes, the sense of the
     step each world begins (its active robots ``idx[b, :m[b]]``, their positions and
-    readings, every robot's leader estimate), and the last step's commands and events
-    (``events``: rows kept per world and step; more are counted, not kept)."""
+    readings, every robot's leader estimate, ``led[b]``: it has a leader), and the last
+    step's commands and events (``events``: rows kept per world and step; more are
+    counted, not kept)."""
 
     def __init__(self, inputs: whole_run.Inputs, count: int, events: int = 1,
                  threads: int = 1) -> None:
@@ -66,7 +68,7 @@ class Worlds:
                                  inputs.has_stall, inputs.window, inputs.max_steps)
         (self.pos, self.status, self.in_world, self.moving, self.arrival_step, self.applied,
          self.ring, self.touch_rr, self.touch_c, self.touch_s, self.pairs, self.pending,
-         self.ints, self.floats) = (np.repeat(x[None], count, axis=0) for x in fresh)
+         self.removed, self.ints, self.floats) = (np.repeat(x[None], count, axis=0) for x in fresh)
         self.ev_int = np.zeros((count, events, 7), dtype=np.int64)
         self.ev_float = np.zeros((count, events, 3))
         self.crash_steps = np.zeros((count, n), dtype=np.int64)
@@ -79,6 +81,7 @@ class Worlds:
         self.est = np.zeros((count, n, 2))
         self.has = np.zeros((count, n), dtype=np.bool_)
         self.point = np.zeros((count, 2))
+        self.led = np.zeros(count, dtype=np.bool_)
         self.mine = np.zeros((count, n, 2))
         self.readings = np.full((count, n, rays), np.inf)
         self.command = np.zeros((count, n, 2))
@@ -94,7 +97,7 @@ class Worlds:
                                  i.window, i.max_steps)
         for name, value in zip(("pos", "status", "in_world", "moving", "arrival_step",
                                 "applied", "ring", "touch_rr", "touch_c", "touch_s", "pairs",
-                                "pending", "ints", "floats"), fresh):
+                                "pending", "removed", "ints", "floats"), fresh):
             getattr(self, name)[b] = value
         self.counts[b] = 0
         self.ref[b] = ref
@@ -117,21 +120,22 @@ class Worlds:
         step_many(self.mode, commands, given, self.pos,
                   self.status, self.in_world, self.moving, self.arrival_step, self.applied,
                   self.ring, self.touch_rr, self.touch_c, self.touch_s, self.pairs,
-                  self.pending, self.ev_int, self.ev_float, self.crash_steps,
+                  self.pending, self.removed, self.ev_int, self.ev_float, self.crash_steps,
                   self.crash_robots, self.tally, self.counts, self.ints, self.floats, self.idx,
-                  self.m, self.est, self.has, self.point, self.mine, self.readings, self.command,
+                  self.m, self.est, self.has, self.point, self.led, self.mine, self.readings,
+                  self.command,
                   self.bad, self.ref, *self.statics)
 
 
 @parallel_kernel
-def step_many(mode, commands, given, pos, status, in_world, moving, arrival_step, applied,
-              ring, touch_rr, touch_c, touch_s, pairs, pending, ev_int, ev_float, crash_steps,
-              crash_robots, tally, counts, ints, floats, idx, m_of, est, has, point, mine, readings,
-              command, bad, ref, r, radii, dt, max_steps, target, target_radius, on_arrival,
-              ux, uy, reach, lidar_radius, circles, segments, polys, poly_count, poly_box,
-              cos_ray, sin_ray, terms, weights, perpendicular, params, ccircles, csegments,
-              crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap,
-              stops, once):
+def step_many(mode, commands, given, pos, status, in_world, moving, arrival_step, applied, ring,
+              touch_rr, touch_c, touch_s, pairs, pending, removed, ev_int, ev_float, crash_steps,
+              crash_robots, tally, counts, ints, floats, idx, m_of, est, has, point, led, mine,
+              readings, command, bad, ref, r, radii, dt, max_steps, target, target_radius,
+              on_arrival, ux, uy, reach, lidar_radius, circles, segments, polys, poly_count,
+              poly_box, cos_ray, sin_ray, terms, weights, perpendicular, params, ccircles,
+              csegments, crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap,
+              stops, once, over):
     """Every world b (row b of each state array, :class:`Worlds`) by its ``mode[b]``: a
     step (:data:`STEP`: the behaviors phase, ``whole_run._command``, or with ``given``
     the rows of ``commands`` of the robots it senses; the actuation; ``whole_run._act``)
@@ -165,26 +169,25 @@ def step_many(mode, commands, given, pos, status, in_world, moving, arrival_step
             tally[b] = 0.0
             whole_run._act(pos[b], status[b], in_world[b], moving[b], arrival_step[b],
                            applied[b], ring[b], touch_rr[b], touch_c[b], touch_s[b], pairs[b],
-                           pending[b], ev_int[b], ev_float[b], crash_steps[b], crash_robots[b],
-                           tally[b], counts[b], ints[b], floats[b], r, dt, max_steps, target,
-                           target_radius, on_arrival, ccircles, csegments, crash_speed,
-                           debounce, has_stall, window, stall_distance, max_substeps_cap,
-                           stops, once, False)
-        p, ix, e, h, mn, rd = whole_run._sense(pos[b], status[b], radii, ux, uy, lidar_radius,
-                                               reach, circles, segments, polys, poly_count,
-                                               poly_box)
+                           pending[b], removed[b], ev_int[b], ev_float[b], crash_steps[b],
+                           crash_robots[b], tally[b], counts[b], ints[b], floats[b], r, dt,
+                           max_steps, target, target_radius, on_arrival, ccircles, csegments,
+                           crash_speed, debounce, has_stall, window, stall_distance,
+                           max_substeps_cap, stops, once, over, False)
+        p, ix, e, h, mn, rd, members = whole_run._sense(
+            pos[b], status[b], arrival_step[b], in_world[b], removed[b], over, radii, ux, uy,
+            lidar_radius, reach, circles, segments, polys, poly_count, poly_box)
         m = len(ix)
         m_of[b] = m
         point[b] = p
+        led[b] = members > 0
         idx[b, :m] = ix
         est[b] = e
         has[b] = h
         mine[b, :m] = mn
         readings[b, :m] = rd
         if ints[b, whole_run.CODE] == 0:   # the next step begins: its leader is counted
-            ints[b, whole_run.ROBOT_STEPS] += m
-            if m:
-                ints[b, whole_run.SPREAD_STEPS] += 1
+            whole_run._count_leader(ints[b], m, led[b])
 
 
 class CompiledStep:
@@ -223,7 +226,7 @@ class CompiledStep:
             sim._estimate_leader()
             sim._scan()
             return
-        sim.leader_position = w.point[0].copy() if m else None
+        sim.leader_position = w.point[0].copy() if w.led[0] else None
         sim.metrics.leader_spread.update_exact(m, sim.leader_position)
         est, has = w.est[0].copy(), w.has[0].copy()
         sim.state.begin(pos, vel, idx, est, has)
@@ -263,6 +266,8 @@ class CompiledStep:
             sim.crashes.append({"step": steps, "robot": i})
         how = sim.scenario.target.on_arrival
         for i in np.flatnonzero(w.arrival_step[0] == steps).tolist():
+            if sim.leader.over == "all":   # where it arrived, should the general step take over
+                sim.leader.arrived(i, w.removed[0, i])
             if how == "remove":
                 world._take_out(i)   # World.remove refuses a Simulation's world
             elif how == "stop":

@@ -2,15 +2,16 @@
 
 For a scenario inside its model (:func:`refusal`: ``physics.contacts: kinematic``,
 up to :data:`UP_TO` robots of one group, the built-in behaviors and controller, a
-virtual leader everyone hears, a noiseless world-frame lidar, circle obstacles,
-walls and the arena border, no faults), :func:`_run` steps the whole run in one
-numba call: the leader, the scan, the behaviors, the kinematic move in
-substeps, the contacts with their events, episodes and crashes, the arrivals,
-the metrics and the end rules, in the order and with the arithmetic of the
-general step, calling the very kernels that step calls (``small._leader_pass``,
-``raycast.cast_scan``, ``small._control_pass``, ``small._book``). So the report,
-the events and the trajectory are those of the general kinematic path, bit for
-bit (tests/core/test_whole_run.py, tests/test_golden.py).
+virtual leader everyone hears, over any ``leader.over`` reading, a noiseless
+world-frame lidar, circle obstacles, walls and the arena border, no faults),
+:func:`_run` steps the whole run in one numba call: the leader, the scan, the
+behaviors, the kinematic move in substeps, the contacts with their events, episodes
+and crashes, the arrivals, the metrics and the end rules, in the order and with the
+arithmetic of the general step, calling the very kernels that step calls
+(``small._leader_pass``, ``raycast.cast_scan``, ``small._control_pass``,
+``small._book``). So the report, the events and the trajectory are those of the
+general kinematic path, bit for bit (tests/core/test_whole_run.py,
+tests/test_golden.py).
 
 **Contacts** are pymunk's, reproduced: per substep, a robot that moves and a
 shape it could touch (another robot in the world that does not move as well,
@@ -54,6 +55,7 @@ from . import small
 from .end_rules import EndRules, Stall
 from .events import CATEGORIES, CollisionEvent, _Pair
 from .jit import kernel, parallel_kernel, prange
+from .leader import OVER, _active_mean, leader_members
 from .status import ACTIVE, Status
 from .world import WALL
 
@@ -63,12 +65,13 @@ UP_TO = 64
 """The compiled run models swarms of at most this many robots."""
 
 (STEPS, EPISODES, N_EV, N_CRASH, FLAGGED, SPEED_COUNT, SPREAD_STEPS, ROBOT_STEPS, MAX_SUB,
- NSUB, CODE) = range(11)
-N_INTS = 11
+ NSUB, CODE, WITHOUT) = range(12)
+N_INTS = 12
 """The slots of a world's counters (``ints``, int64) that :func:`_act` reads and writes:
 steps run, episodes opened, events and crashes written, the last step with a
 robot–robot begin or two begins in one substep, the speed count, the leader-spread steps
-and robot-steps, the most substeps, the last step's substeps and its end code."""
+and robot-steps, the most substeps, the last step's substeps, its end code and the
+robot-steps without a leader (``leader.over`` with no member left)."""
 MIN_SEP, SPEED_SUM = 0, 1
 """The slots of a world's float counters (``floats``): the minimum gap, the speed sum."""
 
@@ -123,9 +126,9 @@ def refusal(sim) -> str | None:
     return MODEL.outside(sc)
 
 
-MODEL = small.MODEL.extended({spec.Physics: {"detection"}})
+MODEL = small.MODEL.extended({spec.Physics: {"detection"}, spec.VirtualLeader: {"over"}})
 """The scenario blocks and keys the compiled run models: the small step's
-(:data:`small.MODEL`) and ``physics.detection``."""
+(:data:`small.MODEL`), ``physics.detection`` and ``leader.over``."""
 
 
 def _non_default(block, known: set[str], where: str) -> str | None:
@@ -189,7 +192,8 @@ class Inputs:
                      self.weights, self.perpendicular, self.params, self.ref,
                      self.contact_circles, self.contact_segments, self.crash, self.debounce,
                      self.has_stall, self.window, self.stall_distance, spec.MAX_SUBSTEPS,
-                     sc.collisions.on_crash == "stop", sc.physics.detection == "step")
+                     sc.collisions.on_crash == "stop", sc.physics.detection == "step",
+                     OVER[getattr(sc.leader, "over", "active")])
 
 
 def watched(sim) -> bool:
@@ -244,7 +248,7 @@ class _Result:
          self.max_substeps, self.substeps, self.leader, self.has_leader, self.idx,
          self.readings, self.command, self.applied, self.start_log, self.traj_pos,
          self.traj_status,
-         self.traj_leader, self.traj_readings, self.flagged_last) = out
+         self.traj_leader, self.traj_readings, self.flagged_last, self.without) = out
         self.n_crashes = len(self.crash_steps)
 
 
@@ -452,6 +456,7 @@ def _fill(sim, inputs: Inputs, res: _Result) -> None:
     m._speed_sum, m._speed_count = float(res.speed_sum), int(res.speed_count)
     ls = m.leader_spread
     ls.steps, ls._robot_steps = int(res.spread_steps), int(res.robot_steps)
+    ls._without = float(res.without)
     sim.leader_position = res.leader.copy() if res.has_leader else None
     idx = res.idx.astype(np.int64)
     sim.last_scan = Scan(idx, res.readings, res.command)
@@ -539,14 +544,16 @@ def _segment_contact(px, py, r, ax, ay, bx, by, tnx, tny, sr):
 def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, uy, reach,
          lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray, sin_ray,
          terms, weights, perpendicular, params, ref, ccircles, csegments, crash_speed,
-         debounce, has_stall, window, stall_distance, max_substeps_cap, stops, once, record):
+         debounce, has_stall, window, stall_distance, max_substeps_cap, stops, once, over,
+         record):
     """The whole run (module docstring); returns the tuple :class:`_Result` names.
-    ``stops``: ``collisions.on_crash: stop``; ``once``: ``physics.detection: step``."""
+    ``stops``: ``collisions.on_crash: stop``; ``once``: ``physics.detection: step``;
+    ``over``: ``leader.over`` as :data:`~swarmphys.core.leader.OVER` codes it."""
     n = pos0.shape[0]
     rays = ux.shape[1]
     (pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c, touch_s,
-     pairs, pending, ints, floats) = _fresh(pos0, ccircles, csegments, has_stall, window,
-                                            max_steps)
+     pairs, pending, removed, ints, floats) = _fresh(pos0, ccircles, csegments, has_stall,
+                                                     window, max_steps)
     cap = max_steps + 1 if record else 1
     traj_pos = np.empty((cap, n, 2))
     traj_status = np.empty((cap, n), dtype=np.int8)
@@ -577,14 +584,12 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
         traj_readings[0] = np.inf
     has_leader = len(idx) > 0
     while True:
-        point, idx, est, has, mine, readings = _sense(pos, status, radii, ux, uy, lidar_radius,
-                                                      reach, circles, segments, polys,
-                                                      poly_count, poly_box)
+        point, idx, est, has, mine, readings, members = _sense(
+            pos, status, arrival_step, in_world, removed, over, radii, ux, uy, lidar_radius,
+            reach, circles, segments, polys, poly_count, poly_box)
         m = len(idx)
-        has_leader = m > 0
-        ints[ROBOT_STEPS] += m
-        if m:
-            ints[SPREAD_STEPS] += 1
+        has_leader = members > 0
+        _count_leader(ints, m, has_leader)
         command, bad = _command(readings, mine, idx, est, has, ref, target, cos_ray, sin_ray,
                                 terms, weights, perpendicular, params)
         if bad >= 0:
@@ -597,16 +602,16 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
         start_log[ints[STEPS]] = pos
         ev_int, ev_float, crash_steps, crash_robots = _act(
             pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c,
-            touch_s, pairs, pending, ev_int, ev_float, crash_steps, crash_robots, tally, counts,
-            ints, floats, r, dt, max_steps, target, target_radius, on_arrival, ccircles, csegments,
-            crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap, stops,
-            once, True)
+            touch_s, pairs, pending, removed, ev_int, ev_float, crash_steps, crash_robots, tally,
+            counts, ints, floats, r, dt, max_steps, target, target_radius, on_arrival, ccircles,
+            csegments, crash_speed, debounce, has_stall, window, stall_distance,
+            max_substeps_cap, stops, once, over, True)
         steps, code = ints[STEPS], ints[CODE]
         substep_log[steps - 1] = ints[NSUB]
         if record:
             traj_pos[steps] = pos
             traj_status[steps] = status
-            if m:
+            if has_leader:
                 traj_leader[steps] = point
             else:
                 traj_leader[steps, 0] = traj_leader[steps, 1] = np.nan
@@ -622,7 +627,7 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
             floats[SPEED_SUM], ints[SPEED_COUNT], ints[SPREAD_STEPS], ints[ROBOT_STEPS],
             ints[MAX_SUB], substep_log[:steps], point, has_leader, idx, readings, command,
             applied_log[:steps], start_log[:steps], traj_pos, traj_status, traj_leader,
-            traj_readings, ints[FLAGGED])
+            traj_readings, ints[FLAGGED], ints[WITHOUT])
 
 @kernel
 def _fresh(pos0, ccircles, csegments, has_stall, window, max_steps):
@@ -630,7 +635,8 @@ def _fresh(pos0, ccircles, csegments, has_stall, window, max_steps):
     in the world, moving (a dynamic body: not parked, not removed), arrival steps,
     applied velocities, the stall ring, contacts robot i against robot j > i and
     against each static circle and segment, the pairs' (3, pairs) episode, touching
-    count and last separation, pending crashes, the counters ``ints`` and ``floats``).
+    count and last separation, pending crashes, where each robot arrived (NaN until it
+    does; written under ``leader.over: all``), the counters ``ints`` and ``floats``).
     The stall ring holds ``min(window, max_steps) + 1`` rows: a window longer than the
     run is never read."""
     n = pos0.shape[0]
@@ -650,24 +656,58 @@ def _fresh(pos0, ccircles, csegments, has_stall, window, max_steps):
             np.ones(n, dtype=np.bool_), np.full(n, -1, dtype=np.int64), np.zeros((n, 2)), ring,
             np.zeros((n, n), dtype=np.bool_), np.zeros((n, max(nc, 1)), dtype=np.bool_),
             np.zeros((n, max(ns_, 1)), dtype=np.bool_), pairs, np.zeros(n, dtype=np.bool_),
-            np.zeros(N_INTS, dtype=np.int64), np.array([np.inf, 0.0]))
+            np.full((n, 2), np.nan), np.zeros(N_INTS, dtype=np.int64), np.array([np.inf, 0.0]))
 
 
 @kernel
-def _sense(pos, status, radii, ux, uy, lidar_radius, reach, circles, segments, polys,
-           poly_count, poly_box):
-    """The leader and scan phases of a step (everyone hears everyone:
-    ``small._leader_pass``, as the small step; the lidar ``cast_scan``): (the leader,
-    the active robots' indices, every robot's estimate and has-leader, the active
-    robots' positions (M, 2), their readings (M, rays))."""
+def _leader_over(pos, status, arrival_step, in_world, removed, over):
+    """The leader pass under ``leader.over`` (``over`` 0: :func:`small._leader_pass`
+    itself): (the mean, eq. 3, of :func:`~swarmphys.core.leader.leader_members`, summed
+    by :func:`~swarmphys.core.leader._active_mean` as ``LeaderEstimator.global_leader``
+    sums it; the active robots' indices; every robot's estimate, the mean; has a
+    leader; the members counted)."""
     point, idx, est, has = small._leader_pass(pos, status)
+    if over == 0:
+        return point, idx, est, has, len(idx)
+    mpos, mask = leader_members(pos, status, arrival_step, in_world, removed, over)
+    x, y, count = _active_mean(mpos, mask)
+    point[:] = 0.0
+    est[:] = 0.0
+    has[:] = False
+    if count:
+        point[0], point[1] = x, y
+        est[:, 0], est[:, 1] = x, y
+        has[:] = True
+    return point, idx, est, has, count
+
+
+@kernel
+def _count_leader(ints, m, has_leader):
+    """``LeaderSpread.update_exact`` of a step's ``m`` active robots in ``ints``."""
+    ints[ROBOT_STEPS] += m
+    if not has_leader:
+        ints[WITHOUT] += m
+    elif m:
+        ints[SPREAD_STEPS] += 1
+
+
+@kernel
+def _sense(pos, status, arrival_step, in_world, removed, over, radii, ux, uy, lidar_radius,
+           reach, circles, segments, polys, poly_count, poly_box):
+    """The leader and scan phases of a step (everyone hears everyone:
+    :func:`_leader_over`, as the small step under ``leader.over: active``; the lidar
+    ``cast_scan``): (the leader, the active robots' indices, every robot's estimate and
+    has-leader, the active robots' positions (M, 2), their readings (M, rays), the
+    leader's members counted)."""
+    point, idx, est, has, members = _leader_over(pos, status, arrival_step, in_world,
+                                                 removed, over)
     m = len(idx)
     mine = np.empty((m, 2))
     for k in range(m):
         mine[k, 0], mine[k, 1] = pos[idx[k], 0], pos[idx[k], 1]
     readings = cast_scan(idx, mine, pos, radii, ux, uy, lidar_radius, reach, circles,
                          segments, polys, poly_count, poly_box)
-    return point, idx, est, has, mine, readings
+    return point, idx, est, has, mine, readings, members
 
 
 @kernel
@@ -687,10 +727,10 @@ def _command(readings, mine, idx, est, has, ref, target, cos_ray, sin_ray, terms
 
 @kernel
 def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c,
-         touch_s, pairs, pending, ev_int, ev_float, crash_steps, crash_robots, tally, counts,
-         ints, floats, r, dt, max_steps, target, target_radius, on_arrival, ccircles, csegments,
-         crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap, stops,
-         once, grow):
+         touch_s, pairs, pending, removed, ev_int, ev_float, crash_steps, crash_robots, tally,
+         counts, ints, floats, r, dt, max_steps, target, target_radius, on_arrival, ccircles,
+         csegments, crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap,
+         stops, once, over, grow):
     """A step after its actuation (``applied``: the robots' velocities, m/s): the
     kinematic move in substeps with the contacts, their events and episodes, the
     crashes, the arrivals, the metrics and the end rules, on one world's state (the
@@ -849,6 +889,8 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
         if status[i] == ACTIVE and arrival_step[i] < 0 and np.hypot(
                 pos[i, 0] - target[0], pos[i, 1] - target[1]) <= target_radius:
             arrival_step[i] = steps
+            if over == 2:   # LeaderEstimator.arrived: it counts where it arrived
+                removed[i, 0], removed[i, 1] = pos[i, 0], pos[i, 1]
             if on_arrival == 0:
                 status[i] = ARRIVED
                 in_world[i] = False
@@ -898,7 +940,7 @@ def _aborted(n, rays):
             0, e, np.zeros(2), False, np.zeros(0, dtype=np.intp), np.zeros((0, rays)),
             np.zeros((0, 2)), np.zeros((0, n, 2)), np.zeros((0, n, 2)), np.zeros((1, n, 2)),
             np.zeros((1, n), dtype=np.int8), np.zeros((1, 2)),
-            np.zeros((1, n, rays), dtype=np.float32), 0)
+            np.zeros((1, n, rays), dtype=np.float32), 0, 0)
 
 
 @kernel
@@ -1054,7 +1096,7 @@ def _run_chunk(part, reports, build_report) -> None:
     share = (clock() - t0 - (jit.seconds() - c0)) / len(part)
     (steps, code, status, arrival, crash_steps, crash_robots, n_crash, counts, episodes,
      min_sep, speed_sum, speed_count, spread_steps, robot_steps, max_sub, leader,
-     has_leader) = out
+     has_leader, without) = out
     for b, (k, sim, _) in enumerate(part):
         if steps[b] < 0:   # a non-finite command (the general step raises its error),
             # or more crashes than a row holds
@@ -1063,7 +1105,7 @@ def _run_chunk(part, reports, build_report) -> None:
         outcome(sim, steps[b], code[b], status[b], arrival[b],
                 zip(crash_steps[b, :n_crash[b]].tolist(), crash_robots[b, :n_crash[b]].tolist()),
                 counts[b], episodes[b], min_sep[b], speed_sum[b], speed_count[b],
-                spread_steps[b], robot_steps[b], max_sub[b],
+                spread_steps[b], robot_steps[b], without[b], max_sub[b],
                 leader[b] if has_leader[b] else None)
         sim.timer.wall_time = share
         sim.step_path = "compiled"
@@ -1071,10 +1113,12 @@ def _run_chunk(part, reports, build_report) -> None:
 
 
 def outcome(sim, steps, code, status, arrival, crashes, counts, episodes, min_sep,
-            speed_sum, speed_count, spread_steps, robot_steps, max_sub, leader) -> None:
+            speed_sum, speed_count, spread_steps, robot_steps, without, max_sub,
+            leader) -> None:
     """Leave ``sim`` with a compiled run's outcome, what its report reads: ``crashes``
-    (step, robot) pairs, ``counts`` and ``episodes`` by category, ``leader`` None when
-    no robot was active; ``step_path`` "compiled"."""
+    (step, robot) pairs, ``counts`` and ``episodes`` by category, ``without`` the
+    robot-steps without a leader, ``leader`` None when the last step had none;
+    ``step_path`` "compiled"."""
     rec = sim.collisions
     for j, c in enumerate(CATEGORIES):
         rec.event_counts[c] = int(counts[j])
@@ -1090,6 +1134,7 @@ def outcome(sim, steps, code, status, arrival, crashes, counts, episodes, min_se
     m._speed_sum, m._speed_count = float(speed_sum), int(speed_count)
     ls = m.leader_spread
     ls.steps, ls._robot_steps = int(spread_steps), int(robot_steps)
+    ls._without = float(without)
     sim.leader_position = None if leader is None else np.array(leader, dtype=float)
     sim.step_path = "compiled"
 
@@ -1099,7 +1144,7 @@ def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, 
               reach, lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray,
               sin_ray, terms, weights, perpendicular, params, ref, ccircles, csegments,
               crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap,
-              stops, once):
+              stops, once, over):
     """:func:`_run` of B runs (every argument stacked, one row per run), spread over
     numba's threads: what their reports need, one row per run."""
     b_count, n = pos0.shape[0], pos0.shape[1]
@@ -1120,13 +1165,14 @@ def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, 
     max_sub = np.zeros(b_count, dtype=np.int64)
     leader = np.zeros((b_count, 2))
     has_leader = np.zeros(b_count, dtype=np.bool_)
+    without = np.zeros(b_count, dtype=np.int64)
     for b in prange(b_count):
         out = _run(pos0[b], r[b], radii[b], dt[b], max_steps[b], target[b], target_radius[b],
                    on_arrival[b], ux[b], uy[b], reach[b], lidar_radius[b], circles[b],
                    segments[b], polys[b], poly_count[b], poly_box[b], cos_ray[b], sin_ray[b],
                    terms[b], weights[b], perpendicular[b], params[b], ref[b], ccircles[b],
                    csegments[b], crash_speed[b], debounce[b], has_stall[b], window[b],
-                   stall_distance[b], max_substeps_cap[b], stops[b], once[b], False)
+                   stall_distance[b], max_substeps_cap[b], stops[b], once[b], over[b], False)
         steps[b], code[b] = out[0], out[1]
         if out[0] < 0:
             continue
@@ -1147,6 +1193,7 @@ def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, 
         spread_steps[b], robot_steps[b], max_sub[b] = out[13], out[14], out[15]
         leader[b] = out[17]
         has_leader[b] = out[18]
+        without[b] = out[29]
     return (steps, code, status, arrival, crash_steps, crash_robots, n_crash, counts,
             episodes, min_sep, speed_sum, speed_count, spread_steps, robot_steps, max_sub,
-            leader, has_leader)
+            leader, has_leader, without)

@@ -378,7 +378,8 @@ class SwarmCore:
         active = sim.active
         pos = sim.world.positions()
         vel = sim.world.velocities()
-        leader, has, _ = sim.leader.estimate_all(pos, active)
+        leader, has, _ = sim.leader.estimate_all(   # eq. (3) over leader.over's members
+            *sim.leader.members(pos, sim.status, sim.arrival_step, sim.world.in_world))
         goals = sim.goals
         for k in range(len(self.start) - 1):
             rows = np.flatnonzero(active[robots] & (self._group_of[robots] == k))

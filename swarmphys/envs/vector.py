@@ -274,7 +274,7 @@ class _Compiled:
         resetting = self.ended.copy()
         stepping = ~resetting
         robots, m_before = w.idx.copy(), w.m.copy()
-        point, alive_before = w.point.copy(), w.m > 0
+        point, led_before = w.point.copy(), w.led.copy()
         tx, ty, radius = core._target_xyr
         bad_b, bad_k = vector_actions(a, stepping, w.idx, w.m, w.mine, core.max_speed,
                                       core._limit, tx, ty, radius, self.commands, self.before)
@@ -311,7 +311,7 @@ class _Compiled:
             del infos["rewards"], infos["_rewards"]
         for b in np.flatnonzero(done).tolist() if done.any() else ():
             infos = self.venv._add_info(infos, {"report": self._report(
-                b, point[b] if alive_before[b] else None)}, b)
+                b, point[b] if led_before[b] else None)}, b)
         return obs, self.totals.copy(), term, trunc, infos
 
     def _settle(self, stepped, robots=None, m_before=None):
@@ -346,7 +346,8 @@ class _Compiled:
                           w.arrival_step[b], self.crashes[b], w.counts[b, 0], w.counts[b, 1],
                           w.floats[b, whole_run.MIN_SEP], w.floats[b, whole_run.SPEED_SUM],
                           ints[whole_run.SPEED_COUNT], ints[whole_run.SPREAD_STEPS],
-                          ints[whole_run.ROBOT_STEPS], ints[whole_run.MAX_SUB], leader)
+                          ints[whole_run.ROBOT_STEPS], ints[whole_run.WITHOUT],
+                          ints[whole_run.MAX_SUB], leader)
         return deterministic_part(build_report(sim))
 
 

@@ -104,6 +104,27 @@ def test_robot_robot_events_and_crashes_come_out_in_pymunks_order():
     assert report["crashes"]
 
 
+@pytest.mark.parametrize("on_crash", ["stop", "continue"])
+def test_leader_over_stepped(on_crash):
+    """``leader.over: unarrived`` and ``all`` with arrivals that remove the robots and
+    crashes: the compiled step gives the general step's leader, bit for bit. The three
+    readings' leaders differ; with crashes that do not park the robots, ``unarrived``
+    is ``active``."""
+    leaders = {}
+    for over in ("active", "unarrived", "all"):
+        sc = load_scenario("paper/calibrated_kinematic", [
+            f"leader.over={over}", "target.on_arrival=remove", f"collisions.on_crash={on_crash}",
+            "behaviors.avoid_collision.weight=9.5", "behaviors.move_to_goal.weight=2.0",
+            "max_steps=900"])
+        out = same(sc)
+        report = json.loads(out["report"])
+        assert report["robots"]["arrived"] > 0 and report["crashes"]
+        leaders[over] = out["leader"]
+    assert (leaders["active"].tobytes() == leaders["unarrived"].tobytes()) == \
+        (on_crash == "continue")
+    assert leaders["unarrived"].tobytes() != leaders["all"].tobytes()
+
+
 @pytest.mark.slow  # about a minute: each example is stepped on both paths
 @settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck))
 @given(random_runs.scenarios())
@@ -169,3 +190,32 @@ def test_a_world_changed_from_outside_hands_the_run_to_the_general_step():
         for k in ("wall_time_s", "steps_per_second", "step_path"):
             r.pop(k)
     assert a == b and a["steps"] > 20
+
+
+def test_a_hand_over_after_arrivals_keeps_where_they_arrived():
+    """``leader.over: all`` with arrivals that remove the robots: after a hand-over the
+    general step's leader still counts the removed robots where they arrived."""
+    sc = load_scenario("paper/calibrated_kinematic", [
+        "leader.over=all", "target.on_arrival=remove", "behaviors.avoid_collision.weight=9.5",
+        "behaviors.move_to_goal.weight=2.0", "max_steps=900"])
+    fast, general = Simulation(sc, record_trajectory=True), \
+        Simulation(sc, step="general", record_trajectory=True)
+    fast.attach(Watch())
+    while not (fast.arrival_step >= 0).any():
+        assert fast.step()
+    for _ in range(fast.steps):
+        general.step()
+    assert fast.step_path == "compiled" and not fast.world.in_world.all()
+    i = int(np.flatnonzero(fast.status == 0)[0])
+    for sim in (fast, general):
+        sim.world.teleport(i, sim.world.positions()[i] + (0.001, 0.0))
+    fast.run()
+    general.run()
+    assert fast.step_path == "general"
+    a, b = build_report(fast), build_report(general)
+    for r in (a, b):
+        for k in ("wall_time_s", "steps_per_second", "step_path"):
+            r.pop(k)
+    assert a == b and a["robots"]["arrived"] > 1
+    assert fast.trajectory.arrays()["leader"].tobytes() == \
+        general.trajectory.arrays()["leader"].tobytes()

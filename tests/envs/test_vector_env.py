@@ -255,7 +255,9 @@ def _without_step_path(infos: dict) -> dict:
 @pytest.mark.parametrize("sc", [
     sc_small(physics={"contacts": "kinematic"}, collisions={"crash_speed": 0.2}),
     load_scenario("paper/square9_kinematic", ["max_steps=60", "stall.steps=25"]),
-], ids=["small", "square9"])
+    sc_small(physics={"contacts": "kinematic"}, collisions={"crash_speed": 0.2},
+             leader={"type": "virtual", "over": "unarrived"}),
+], ids=["small", "square9", "over_unarrived"])
 def test_kinematic_worlds_take_the_compiled_step_with_the_single_envs_numbers(sc):
     """Observations, rewards, flags and infos (reports, collisions and crashes included)
     equal Gymnasium's own SyncVectorEnv over B SwarmEnvs, step by step and through
