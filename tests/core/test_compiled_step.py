@@ -171,6 +171,19 @@ def test_begin_step_senses_what_the_general_step_senses():
     assert fast.step_path == "compiled"
 
 
+def handed_over(fast, general) -> tuple[dict, dict]:
+    """Run both to the end; ``fast`` must have left the compiled step: both reports
+    without their timing and path."""
+    fast.run()
+    general.run()
+    assert fast.step_path == "general"
+    a, b = build_report(fast), build_report(general)
+    for r in (a, b):
+        for k in ("wall_time_s", "steps_per_second", "step_path"):
+            r.pop(k)
+    return a, b
+
+
 def test_a_world_changed_from_outside_hands_the_run_to_the_general_step():
     """A robot teleported between steps: the compiled state no longer is the world's,
     so the general step takes over from there, with the general path's numbers."""
@@ -182,13 +195,7 @@ def test_a_world_changed_from_outside_hands_the_run_to_the_general_step():
             sim.step()
         sim.world.teleport(4, (2.4, 3.1))
     assert fast.step_path == "compiled"
-    fast.run()
-    general.run()
-    assert fast.step_path == "general"
-    a, b = build_report(fast), build_report(general)
-    for r in (a, b):
-        for k in ("wall_time_s", "steps_per_second", "step_path"):
-            r.pop(k)
+    a, b = handed_over(fast, general)
     assert a == b and a["steps"] > 20
 
 
@@ -209,13 +216,7 @@ def test_a_hand_over_after_arrivals_keeps_where_they_arrived():
     i = int(np.flatnonzero(fast.status == 0)[0])
     for sim in (fast, general):
         sim.world.teleport(i, sim.world.positions()[i] + (0.001, 0.0))
-    fast.run()
-    general.run()
-    assert fast.step_path == "general"
-    a, b = build_report(fast), build_report(general)
-    for r in (a, b):
-        for k in ("wall_time_s", "steps_per_second", "step_path"):
-            r.pop(k)
+    a, b = handed_over(fast, general)
     assert a == b and a["robots"]["arrived"] > 1
     assert fast.trajectory.arrays()["leader"].tobytes() == \
         general.trajectory.arrays()["leader"].tobytes()
