@@ -47,3 +47,20 @@ def test_runs_outside_the_model_run_one_by_one_in_their_place():
     assert [r["step_path"] for r in got] == ["small", "compiled", "compiled"]
     with pytest.raises(ValueError, match="one scenario"):
         run_batch(scenarios, overrides=[[]])
+
+
+def test_leader_over_in_a_batch_gives_the_general_steps_reports():
+    """Every ``leader.over`` reading, with arrivals that remove the robots and crashes
+    that park them, and ``unarrived`` with arrivals that keep the robots active, in one
+    compiled batch: the general step's reports; the three readings' differ."""
+    sets = ["behaviors.avoid_collision.weight=9.5", "behaviors.move_to_goal.weight=2.0",
+            "max_steps=900"]
+    overrides = [[f"leader.over={over}", "target.on_arrival=remove", *sets]
+                 for over in ("active", "unarrived", "all")]
+    overrides.append(["leader.over=unarrived", "target.on_arrival=continue", *sets])
+    got = run_batch("paper/calibrated_kinematic", overrides)
+    want = [build_report(Simulation(load_scenario("paper/calibrated_kinematic", ov),
+                                    step="general").run()) for ov in overrides]
+    assert [r["step_path"] for r in got] == ["compiled"] * 4
+    assert [pinned(r) for r in got] == [{**pinned(r), "step_path": "compiled"} for r in want]
+    assert len({str(pinned(r)) for r in got[:3]}) == 3
