@@ -1050,8 +1050,9 @@ def reports_of(sims, *, chunk: int = 64, catch: bool = False) -> list:
     one by one by ``Simulation.run()``, as :func:`run_batch` describes.
 
     catch: a run that raises gives its exception in its place rather than raising it
-        (a sweep's failed row); otherwise the first run's exception, in order, is raised
-        after every run ran.
+        (a sweep's failed row), and so does each run of a chunk whose compiled call
+        itself raised; otherwise the first run's exception, in order, is raised after
+        every run ran.
     """
     from ..output.report import build_report
 
@@ -1061,12 +1062,19 @@ def reports_of(sims, *, chunk: int = 64, catch: bool = False) -> list:
         if sim._whole_refusal is not None:
             reports[k] = _caught(lambda sim=sim: build_report(sim.run()))
             continue
-        inputs = Inputs(sim)
+        inputs = _caught(lambda sim=sim: Inputs(sim))
+        if isinstance(inputs, Exception):
+            reports[k] = inputs
+            continue
         groups.setdefault(_signature_of(inputs), []).append((k, sim, inputs))
     for members in groups.values():
         for start in range(0, len(members), max(1, chunk)):
             part = members[start:start + max(1, chunk)]
-            _run_chunk(part, reports, build_report)
+            failed = _caught(lambda part=part: _run_chunk(part, reports, build_report))
+            if isinstance(failed, Exception):   # the chunk's call itself: each run's row
+                for k, _, _ in part:
+                    if reports[k] is None:
+                        reports[k] = failed
     if not catch:
         for r in reports:
             if isinstance(r, Exception):

@@ -61,8 +61,9 @@ def register_sensor(name: str, params: type[SensorParams] = SensorParams
     built once per group whose ``robots`` mapping has a ``name:`` section, with that
     section validated into ``params``, and scans every step of the general and the
     small-swarm step (the compiled paths scan none, so a run with a sensor is outside
-    their model and takes the general step: docs/guide/extending.md). A group without the section has no such
-    sensor (and its scenario's hash is as before the sensor existed).
+    their model and takes the general step: docs/guide/extending.md). A group without
+    the section has no such sensor (and its scenario's hash is as before the sensor
+    existed).
 
     Args:
         name: the key under ``robots`` (each group's own) in a scenario file.

@@ -206,3 +206,49 @@ def test_calibrates_cells_go_in_compiled_batches_with_the_per_run_numbers(kinema
     assert pinned(got) == pinned(want)
     assert counted["runs"] == len(cells)
     assert len({r["arrived"] for r in got}) > 1
+
+
+def test_a_chunk_whose_compiled_call_fails_gives_each_of_its_runs_the_error(
+        kinematic, tmp_path, monkeypatch):
+    """A failure of the chunk's call itself (not of one run) becomes every one of its
+    runs' error row, the other chunks' rows are as usual, and the sweep says how many
+    failed: it is not a failure of the pool."""
+    from swarmphys.core.simulation import Simulation
+    from swarmphys.spec.loading import load_scenario
+
+    def broken(*args):
+        raise MemoryError("the chunk's arrays")
+
+    sims = [Simulation(load_scenario(kinematic, [f"{W1}={w}"])) for w in (0.1, 1.0, 4.0)]
+    monkeypatch.setattr(whole_run, "_run_many", broken)
+    reports = whole_run.reports_of(sims, chunk=2, catch=True)
+    assert [type(r) for r in reports] == [MemoryError] * 3
+    with pytest.raises(MemoryError, match="the chunk's arrays"):
+        whole_run.reports_of([Simulation(load_scenario(kinematic))], catch=False)
+    with pytest.raises(SweepFailed) as e:
+        run_sweep(kinematic, {W1: [0.1, 1.0]}, seeds=2, jobs=1, out=tmp_path / "b.csv",
+                  progress=False, chunk=2)
+    assert (e.value.failed, e.value.total) == (4, 4)
+    rows = without_wall_time(tmp_path / "b.csv")
+    error = rows[0].index("error")
+    assert all(r[error].startswith("MemoryError: the chunk's arrays") for r in rows[1:])
+
+
+@pytest.mark.slow
+def test_calibrates_spawn_workers_import_the_scenarios_plugin_behaviors(tripwired):
+    """``fit.run_cells`` with jobs > 1 starts ``spawn`` workers, which know only what
+    they import: the module that registered the scenario's behavior goes with the
+    chunks, so the runs equal the in-process ones (the tripwire never trips here)."""
+    from swarmphys.experiments.reproduce import fit
+    from swarmphys.experiments.reproduce.paper import KnownCell
+    from swarmphys.spec.loading import read_yaml_file
+
+    _, data, _ = read_yaml_file(tripwired)
+    cells = [KnownCell(w1, 1.0, 0, None, "test") for w1 in GRID[W1]]
+    here = fit.run_cells(data, ["max_steps=60"], cells, seed=3)
+    there = fit.run_cells(data, ["max_steps=60"], cells, seed=3, jobs=2)
+
+    def pinned(rows):
+        return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+
+    assert pinned(there) == pinned(here)

@@ -153,20 +153,33 @@ def run_cells(data: dict, overrides: Sequence[str], cells: Sequence[KnownCell], 
     inside the compiled run's model go many to a compiled call
     (:func:`~swarmphys.experiments.sweep.worker.run_chunk`): the same numbers. ``jobs``
     > 1: that many worker processes, each with the cores left as numba threads
-    (:func:`~swarmphys.experiments.sweep.executors.threads_for`). The first cell whose
-    run fails raises its error."""
+    (:func:`~swarmphys.experiments.sweep.executors.threads_for`), which import the
+    modules that registered the scenario's behaviors first, as a sweep's workers do. The
+    first cell whose run fails raises its error."""
     from ..sweep.worker import run_chunk
 
     args = tuple((i, (*overrides, f"{W1}={c.w1}", f"{W2}={c.w2}"), seed)
                  for i, c in enumerate(cells))
     if jobs <= 1 or len(args) <= 1:
         return run_chunk(args, data)
-    from ..sweep.executors import worker_pool
+    from ..sweep.executors import plugin_modules, worker_pool
 
     size = -(-len(args) // (4 * jobs))
     chunks = [args[k:k + size] for k in range(0, len(args), size)]
+    imports = plugin_modules(_behavior_names(data))
     with worker_pool(min(jobs, len(chunks))) as pool:
-        return [m for part in pool.map(run_chunk, chunks, [data] * len(chunks)) for m in part]
+        return [m for part in pool.map(run_chunk, chunks, [data] * len(chunks),
+                                       [imports] * len(chunks)) for m in part]
+
+
+def _behavior_names(data: dict) -> set[str]:
+    """The behaviors a scenario's data names, its groups' included."""
+    names = set(data.get("behaviors") or {})
+    robots = data.get("robots")
+    for group in robots if isinstance(robots, list) else ():
+        if isinstance(group, dict):
+            names.update(group.get("behaviors") or {})
+    return names
 
 
 def evaluate(data: dict, overrides: Sequence[str], cells: Sequence[KnownCell],

@@ -92,12 +92,18 @@ def threads_for(jobs: int) -> int:
 
 
 def _plugin_modules(plan: Plan) -> tuple[str, ...]:
-    """Modules that registered the behaviors the sweep's scenarios use, but for swarmphys'
-    own and a script's ``__main__`` (which a ``spawn`` worker runs again itself)."""
+    """Modules that registered the behaviors the sweep's scenarios use (see
+    :func:`plugin_modules`)."""
+    return plugin_modules({name for sc in plan.scenarios for name in sc.behaviors})
+
+
+def plugin_modules(names) -> tuple[str, ...]:
+    """Modules that registered the behaviors ``names``, but for swarmphys' own and a
+    script's ``__main__`` (which a ``spawn`` worker runs again itself): what a worker
+    imports before it builds a run."""
     from ...spec.behaviors import registered_behaviors
 
     registry = registered_behaviors()
-    names = {name for sc in plan.scenarios for name in sc.behaviors}
     modules = {registry[n].fn.__module__ for n in names if n in registry}
     return tuple(sorted(m for m in modules if m != "__main__"
                         and m.split(".")[0] != "swarmphys"))

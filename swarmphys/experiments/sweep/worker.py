@@ -67,9 +67,14 @@ def attempt_chunk(runs: tuple[tuple[int, tuple[str, ...], int], ...], data: dict
             (run_id, m, None) for (run_id, _, _), m in zip(runs, _chunk_metrics(runs, data))]
 
 
-def run_chunk(runs: tuple[tuple[int, tuple[str, ...], int], ...], data: dict) -> list[dict]:
+def run_chunk(runs: tuple[tuple[int, tuple[str, ...], int], ...], data: dict,
+              imports: tuple[str, ...] = ()) -> list[dict]:
     """:func:`run_one`'s metrics of each run of ``runs``, in order, run as
-    :func:`attempt_chunk` runs them; the first failing run's exception is raised."""
+    :func:`attempt_chunk` runs them (``imports`` first: the modules that register the
+    scenario's behaviors, for a ``spawn`` worker); the first failing run's exception is
+    raised."""
+    for module in imports:
+        importlib.import_module(module)
     metrics = _chunk_metrics(runs, data)
     for m in metrics:
         if isinstance(m, Exception):

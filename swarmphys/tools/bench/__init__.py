@@ -47,7 +47,8 @@ reports wall time.
 One module per section (``engine`` for 1–2, ``scale`` for 3 and 5, ``sweep``, ``substeps``,
 ``envs``, ``irsim``, ``small_swarm``, ``maps``, ``steered``, ``compiled``, ``vector``; 14 is
 :mod:`swarmphys.tools.startup`), ``common`` for what they share, ``suite`` to run them all and
-``table`` for the formatting. Every name of the former ``tools/bench.py`` is here.
+``table`` for the formatting. Every name of the former ``tools/bench.py`` is here
+(``_phase_run`` as the public ``phase_run``).
 """
 
 from .common import (
