@@ -60,6 +60,7 @@ def _script(tmp_path: Path, rel: str, i: int, code: str) -> Path:
     return path
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("rel", "i", "code"), blocks())
 def test_every_python_block_runs_as_a_script(tmp_path, rel, i, code):
     if "swarmphys.envs" in code:

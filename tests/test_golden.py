@@ -73,8 +73,9 @@ COMPILED = {"kinematic_square9", "kinematic_corridor", "kinematic_paper_square9"
 have faults, noise, a robot leader or 100 robots."""
 
 
-@pytest.mark.parametrize(("case", "path"), [(c, "auto") for c in sorted(golden.KINEMATIC_CASES)]
-                         + [(c, "general") for c in sorted(COMPILED)])
+@pytest.mark.parametrize(("case", "path"), [
+    pytest.param(c, "auto", marks=pytest.mark.slow) if "crowd100" in c else (c, "auto")
+    for c in sorted(golden.KINEMATIC_CASES)] + [(c, "general") for c in sorted(COMPILED)])
 def test_kinematic_results_are_the_pinned_ones(case, path, tmp_path):
     """The kinematic contact model, pinned from the general kinematic path before the
     compiled run existed (issue 22): every case with ``physics.contacts=kinematic``, and

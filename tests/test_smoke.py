@@ -10,6 +10,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 
+@pytest.mark.slow
 def test_run_square9_headless(tmp_path):
     out = tmp_path / "report.json"
     proc = subprocess.run(

@@ -65,11 +65,13 @@ def schema():
     return s
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
 def test_shipped_scenarios_match_the_schema(schema, path):
     jsonschema.validate(yaml.safe_load(path.read_text()), schema)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("edit", [
     lambda d: d["robots"].update(cuont=3),
     lambda d: d.update(extra=1),
@@ -89,6 +91,7 @@ def test_schema_refuses_what_loading_refuses(schema, edit):
         jsonschema.validate(data, schema)
 
 
+@pytest.mark.slow
 def test_schema_output_file(cli, tmp_path, schema):
     out = tmp_path / "schema.json"
     assert cli("schema", "-o", out)[0] == 0
@@ -110,6 +113,7 @@ SPEC_REPORT_FIELDS = [
     "wall_time_s", "steps_per_second"]
 
 
+@pytest.mark.slow
 def test_run_writes_report_events_and_trajectory(cli, tmp_path, small):
     rep, ev, tr = tmp_path / "r.json", tmp_path / "e.csv", tmp_path / "t.npz"
     code, out, err = cli("run", small, "--headless", "--report", rep, "--events", ev,
@@ -143,6 +147,7 @@ def test_run_writes_report_events_and_trajectory(cli, tmp_path, small):
         assert words in out
 
 
+@pytest.mark.slow
 def test_summary_counts_match_the_report(cli, tmp_path, small):
     rep = tmp_path / "r.json"
     code, out, _ = cli("run", small, "--headless", "--report", rep)
@@ -256,6 +261,7 @@ def test_every_bad_file_exits_2_naming_line_or_key(cli, tmp_path, command, case,
     assert "Traceback" not in err and out == ""
 
 
+@pytest.mark.slow
 def test_the_summary_of_a_run_of_groups_has_a_line_per_group(cli, tmp_path):
     report = tmp_path / "r.json"
     rc, out, _ = cli("run", "groups", "--headless", "--report", str(report))

@@ -35,6 +35,7 @@ def test_help_and_scenarios_load_nothing_heavy(argv):
     assert _loaded_after(code) == []
 
 
+@pytest.mark.slow
 def test_import_swarmphys_is_light_and_its_names_still_work():
     assert _loaded_after("import swarmphys") == []
     assert "numba" in _loaded_after("from swarmphys import Simulation")

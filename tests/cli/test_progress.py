@@ -40,18 +40,21 @@ def _on_a_pty(argv, cwd) -> tuple[int, str]:
     return proc.wait(timeout=300), b"".join(chunks).decode(errors="replace")
 
 
+@pytest.mark.slow
 def test_headless_run_shows_a_step_bar_on_a_terminal(tmp_path, small):
     code, err = _on_a_pty(["run", small, "--headless"], tmp_path)
     assert code == 0, err
     assert "small:" in err and "/60" in err and "step/s" in err
 
 
+@pytest.mark.slow
 def test_quiet_run_shows_no_bar_on_a_terminal(tmp_path, small):
     code, err = _on_a_pty(["run", small, "--headless", "--quiet"], tmp_path)
     assert code == 0, err
     assert "step/s" not in err
 
 
+@pytest.mark.slow
 def test_piped_run_shows_no_bar(tmp_path, small):
     done = subprocess.run([sys.executable, "-c", NO_DELAY, "run", str(small), "--headless"],
                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
@@ -59,6 +62,7 @@ def test_piped_run_shows_no_bar(tmp_path, small):
     assert "step/s" not in done.stderr and "\r" not in done.stderr
 
 
+@pytest.mark.slow
 def test_render_shows_a_bar_on_a_terminal(tmp_path, small):
     traj = tmp_path / "t.npz"
     assert subprocess.run([sys.executable, "-m", "swarmphys", "run", str(small), "--headless",
@@ -96,6 +100,7 @@ def test_record_and_render_warn_before_a_big_gif(cli, small, tmp_path, monkeypat
     assert "warning" not in err
 
 
+@pytest.mark.slow
 def test_record_shows_a_bar_on_a_terminal(tmp_path, small):
     code, err = _on_a_pty(["run", small, "--record", tmp_path / "frames/", "--every", "20"],
                           tmp_path)

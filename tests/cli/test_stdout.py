@@ -26,6 +26,7 @@ def _untimed(report: dict) -> dict:
     return {k: v for k, v in report.items() if k not in TIMING}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["-", "/dev/stdout"])
 def test_report_to_stdout_through_a_pipe(tmp_path, small, name, cli):
     """The pipe gets the JSON alone (the summary table goes to stderr), the same report
@@ -42,6 +43,7 @@ def test_report_to_stdout_through_a_pipe(tmp_path, small, name, cli):
     assert piped["steps"] > 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["-", "/dev/stdout"])
 def test_events_to_stdout_through_a_pipe(tmp_path, small, name, cli):
     proc = swarmphys("run", small, "--headless", "--events", name, cwd=tmp_path)
@@ -55,6 +57,7 @@ def test_events_to_stdout_through_a_pipe(tmp_path, small, name, cli):
     assert not (tmp_path / "-").exists()
 
 
+@pytest.mark.slow
 def test_report_and_events_both_on_stdout_are_refused(tmp_path, small):
     proc = swarmphys("run", small, "--headless", "--report", "-", "--events", "/dev/stdout",
                      cwd=tmp_path)
@@ -66,6 +69,7 @@ def test_report_and_events_both_on_stdout_are_refused(tmp_path, small):
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_a_reader_that_stops_early_ends_the_run_quietly(tmp_path, small):
     """``… --events - | head -1``: the broken pipe is the reader's choice, not an error."""
     cmd = [sys.executable, "-m", "swarmphys", "run", str(small), "--headless", "--quiet",

@@ -96,6 +96,7 @@ def test_a_row_moving_together_pays_only_the_minimum():
     assert np.allclose(closing.world.positions(), speed.world.positions(), atol=1e-6)
 
 
+@pytest.mark.slow
 def test_overtaking_pair_is_bounded_by_its_closing_speed():
     sim = driven([(1.0, 1.0), (1.25, 1.0)], [(1.0, 0.0), (0.3, 0.0)])
     # both at their commanded speed: each velocity stays within (1 − kept)|v| of v0
@@ -108,6 +109,7 @@ def test_overtaking_pair_is_bounded_by_its_closing_speed():
     assert n == math.ceil(expected * 0.1 / (0.1 * R)) == 8      # the speed rule: 20
 
 
+@pytest.mark.slow
 def test_side_by_side_at_the_same_velocity_do_not_approach():
     sim = driven([(1.0, 1.0), (1.0, 1.21)], [(1.0, 0.0), (1.0, 0.0)])
     same = [(1.0, 0.0), (1.0, 0.0)]
@@ -158,6 +160,7 @@ def test_static_robots_count_as_static_shapes():
     assert (n, a) == (10, 1.0)
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.tuples(st.floats(0.2, 1.8), st.floats(0.2, 1.8), st.floats(-2, 2),
                           st.floats(-2, 2), st.floats(-2, 2), st.floats(-2, 2)),
@@ -286,6 +289,7 @@ def _two_radii(contacts: str, rule: str):
                                "move_to_goal": {"weight": 1.0, "speed": 0.5}})
 
 
+@pytest.mark.slow
 def test_kinematic_contacts_ignore_the_closing_rule_for_groups_of_two_radii():
     from swarmphys.errors import ScenarioError
 

@@ -104,6 +104,7 @@ def test_robot_robot_events_and_crashes_come_out_in_pymunks_order():
     assert report["crashes"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("on_crash", ["stop", "continue"])
 def test_leader_over_stepped(on_crash):
     """``leader.over: unarrived`` and ``all`` with arrivals that remove the robots and

@@ -20,6 +20,7 @@ def _params(drive: dict, max_speed: float = 1.0) -> DriveParams:
     return DriveParams.of(sc.robots, 1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("velocity, heading, v, w", [
     ((0.5, 0.0), 0.0, 0.5, 0.0),                       # straight ahead
     ((0.0, 0.5), 0.0, 0.0, 1.0),                       # Δθ = π/2: cos 0, ω = 2·π/2 → limit 1
@@ -90,6 +91,7 @@ def _follow(sc):
     return sim, np.array(th), np.array(vel), np.array(pos)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("contacts", ["rigid", "kinematic"])
 @pytest.mark.parametrize("drive", [UNICYCLE, DIFFERENTIAL])
 def test_turning_robot_never_moves_sideways_nor_turns_too_fast(contacts, drive):
@@ -112,6 +114,7 @@ def test_turning_robot_never_moves_sideways_nor_turns_too_fast(contacts, drive):
     assert off.max() > 0.05
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("contacts", ["rigid", "kinematic"])
 def test_differential_with_equal_wheels_goes_straight(contacts):
     sim, th, vel, pos = _follow(_lone(DIFFERENTIAL, (6.0, 3.0), contacts))

@@ -1,6 +1,7 @@
 """Each robot's own goal and waypoints, with arrival per robot (issue 15 item 3)."""
 
 import numpy as np
+import pytest
 from scenario_helpers import BASE, merge
 
 from swarmphys import Simulation, scenario_from_data
@@ -31,6 +32,7 @@ def _run_logging_waypoints(sim):
     return log
 
 
+@pytest.mark.slow
 def test_a_robot_visits_its_waypoints_in_order_and_arrives_at_the_last():
     """The robot starts within the target radius of its last waypoint, (1, 1) → (1, 3)
     is not it; it must first reach (3, 1) and (3, 3)."""

@@ -102,6 +102,7 @@ def test_two_groups_give_per_group_counts_that_add_up_to_the_totals(tmp_path):
     assert all(row["other_group"] == "" for row in rows if row["category"] != "robot_robot")
 
 
+@pytest.mark.slow
 def test_a_list_of_one_group_runs_as_the_mapping_does():
     data = load_scenario("square9").to_data()
     one = scenario_from_data({**data, "robots": [data["robots"]]})
@@ -113,6 +114,7 @@ def test_a_list_of_one_group_runs_as_the_mapping_does():
         assert ra[key] == rb[key], key
 
 
+@pytest.mark.slow
 def test_square9_split_into_two_groups_of_the_same_robots_with_a_shared_leader_is_square9():
     """Groups of identical robots steered by one swarm leader are the same swarm: the
     per-group scan, controller and arrivals give square9's numbers bit for bit."""

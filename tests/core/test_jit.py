@@ -61,6 +61,7 @@ def compiling_during_steps(sim: Simulation) -> None:
     sim.attach(_Compiles())
 
 
+@pytest.mark.slow
 def test_wall_time_leaves_out_compiling():
     sc = load_scenario(ROOT / "scenarios" / "square9.yaml", ["max_steps=20"])
     Simulation(sc).run()  # the shipped kernels: loaded or compiled outside the timing
@@ -75,6 +76,7 @@ def test_wall_time_leaves_out_compiling():
     assert sim.wall_time > 0
 
 
+@pytest.mark.slow
 def test_a_command_that_compiles_says_so_once(capsys, monkeypatch):
     made = []
     original = Simulation.__init__
@@ -148,6 +150,7 @@ def test_interpreted_kernels_give_the_compiled_bits(name, overrides):
         assert a.tobytes() == b.tobytes(), key   # bit for bit, NaN rows included
 
 
+@pytest.mark.slow
 def test_hypot_is_libms_in_both_forms():
     """CPython's math.hypot differs from libm's in the last bit for ~0.6 % of pairs;
     the kernels' np.hypot is libm's compiled and interpreted."""
@@ -219,6 +222,7 @@ def env_episode(interpreted: bool, residual: bool) -> tuple[list, int]:
     return out, sum(env.sim.collisions.event_counts.values())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("residual", [False, True])
 def test_the_environments_kernels_interpreted_give_the_compiled_bits(residual):
     pytest.importorskip("pettingzoo")

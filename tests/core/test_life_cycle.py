@@ -82,6 +82,7 @@ def apply(sim: Simulation, own, call) -> None:
         getattr(sim, name)()
 
 
+@pytest.mark.slow
 @settings(max_examples=60)
 @given(which=st.sampled_from(sorted(SCENARIOS)), sequence=st.lists(calls, max_size=14))
 def test_random_api_calls_never_abort_and_raise_only_swarmphys_errors(which, sequence):

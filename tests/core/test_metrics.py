@@ -14,6 +14,7 @@ def brute(p: np.ndarray, radius: float) -> float:
     return float(np.sqrt(d2.min())) - 2 * radius
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n", [2, 9, PAIRWISE_MAX, PAIRWISE_MAX + 1, 2000])
 @pytest.mark.parametrize("spread", [0.25, 1.0, 30.0])   # crowded, grid-like, sparse
 def test_min_gap_equals_brute_force(n, spread):
@@ -22,6 +23,7 @@ def test_min_gap_equals_brute_force(n, spread):
     assert min_gap(p, 0.1) == brute(p, 0.1)
 
 
+@pytest.mark.slow
 def test_closest_pair_across_a_cell_corner_and_far_from_the_rest():
     # cells are 4 r = 0.4 m from the lowest robot; the closest pair straddles a corner
     rng = np.random.default_rng(1)

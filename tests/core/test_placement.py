@@ -136,6 +136,7 @@ def test_the_world_and_the_viewer_agree_and_events_name_the_member():
     assert hits == {"obstacle:0.0"}
 
 
+@pytest.mark.slow
 def test_refused_with_exit_2_when_they_cannot_fit(tmp_path, capsys):
     data = {"arena": {"size": [3.0, 3.0]}, "robots": {"count": 1, "formation": {
         "type": "explicit", "positions": [[1.5, 1.5]]}},

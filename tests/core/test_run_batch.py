@@ -37,6 +37,7 @@ def test_any_chunking_and_threads_give_the_runs_one_by_one(one_by_one, chunk, th
     assert sum(r["collisions_total"]["events"] for r in got) > 10
 
 
+@pytest.mark.slow
 def test_runs_outside_the_model_run_one_by_one_in_their_place():
     scenarios = [load_scenario("square9", ["max_steps=120"]),
                  load_scenario("paper/square9_kinematic", ["max_steps=300"]),
@@ -49,6 +50,7 @@ def test_runs_outside_the_model_run_one_by_one_in_their_place():
         run_batch(scenarios, overrides=[[]])
 
 
+@pytest.mark.slow
 def test_leader_over_in_a_batch_gives_the_general_steps_reports():
     """Every ``leader.over`` reading, with arrivals that remove the robots and crashes
     that park them, and ``unarrived`` with arrivals that keep the robots active, in one

@@ -279,6 +279,7 @@ def test_reset_after_a_partial_run_repeats_a_fresh_run(case):
     assert outcome(sim.run(), events) == fresh(case)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["noisy", "physical"])
 def test_reset_with_a_new_seed_is_a_fresh_run_with_that_seed(case):
     path, overrides = CASES[case]

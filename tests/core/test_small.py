@@ -297,6 +297,7 @@ def _env_record(kind: str, name: str, overrides: list[str], policy: str, small_p
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("kind", "name", "overrides", "policy", "kwargs"), [
     ("parallel", "square9", [], "builtin", {}),                      # arrivals, stall
     ("parallel", "paper/square9", ["max_steps=150"], "random", {}),  # collisions, crashes

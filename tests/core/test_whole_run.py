@@ -51,6 +51,7 @@ CELLS = [(0.6, 0.1), (1.0, 0.2), (9.1, 2.1), (8.6, 2.5), (4.0, 6.0)]
 where the paper says nothing."""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper/calibrated_kinematic", "paper/square9_kinematic"])
 @pytest.mark.parametrize(("w1", "w2"), CELLS)
 def test_paper_grid_cells_at_three_seeds(name, w1, w2):
@@ -61,6 +62,7 @@ def test_paper_grid_cells_at_three_seeds(name, w1, w2):
         same(sc)
 
 
+@pytest.mark.slow
 def test_the_cells_make_contacts_of_every_kind_the_grid_has():
     """Robot–robot and robot–obstacle events, crashes and arrivals: what the test above
     compares is not empty."""
@@ -72,6 +74,7 @@ def test_the_cells_make_contacts_of_every_kind_the_grid_has():
     assert report["crashes"] and report["robots"]["arrived"] > 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("overrides", [
     ["robots.count=64", "max_steps=1500"],
     ["robots.count=64", "max_steps=1500", "target.on_arrival=stop",
@@ -176,6 +179,7 @@ def in_model(data: dict):
     return sc
 
 
+@pytest.mark.slow
 @settings(max_examples=120, deadline=None, suppress_health_check=list(HealthCheck))
 @given(scenarios())
 def test_random_in_model_scenarios(data):
@@ -234,6 +238,7 @@ def test_a_watched_run_takes_the_compiled_step():
         Simulation(sc, step="fast")
 
 
+@pytest.mark.slow
 def test_the_world_is_left_where_the_run_ended():
     sc = load_scenario("paper/square9_kinematic")
     fast, general = Simulation(sc).run(), Simulation(sc, step="general").run()
@@ -272,6 +277,7 @@ READINGS = [
 """The paper's readings (the science issue's keys) the compiled run carries."""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("reading", READINGS)
 def test_the_readings_of_the_paper_on_the_compiled_path(reading):
     for w1, w2 in ((1.0, 0.2), (9.5, 2.0)):
@@ -282,6 +288,7 @@ def test_the_readings_of_the_paper_on_the_compiled_path(reading):
         same(sc)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("on_arrival", ["remove", "stop", "continue"])
 @pytest.mark.parametrize("on_crash", ["stop", "continue"])
 def test_leader_over_on_the_compiled_path(on_arrival, on_crash):

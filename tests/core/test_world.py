@@ -558,6 +558,7 @@ def _heap_in_use() -> int | None:
     return info.uordblks + info.hblkhd
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["square9", "paper/square9_kinematic"])
 def test_a_reset_frees_the_worlds_native_memory(name):
     """pymunk.batch.Buffer never frees its C arrays: each reset leaked ~1.8 KB (1.4 KB

@@ -36,6 +36,7 @@ def test_agents_are_named_by_group_and_lidars_padded():
     np.testing.assert_allclose(east[16:18], np.array([1.2, 3.0]) - pos[6], rtol=1e-6)
 
 
+@pytest.mark.slow
 def test_parallel_api_test_on_groups():
     with pytest.warns(UnusedOptionsWarning):  # PettingZoo's dummy options probe
         parallel_api_test(parallel_env(load_scenario("groups", ["max_steps=150"])),
@@ -104,6 +105,7 @@ def _steered(drive, **over):
 UNICYCLE = {"type": "unicycle", "max_angular_speed": 2.0, "heading_gain": 4.0}
 
 
+@pytest.mark.slow
 def test_drive_actions_are_forward_speed_and_turning_rate():
     env = parallel_env(_steered(UNICYCLE), action="drive",
                        observation=["target", "heading"])
@@ -121,6 +123,7 @@ def test_drive_actions_are_forward_speed_and_turning_rate():
                                                       2.0 - 0.015 * math.sin(th)], atol=1e-12)
 
 
+@pytest.mark.slow
 def test_differential_drive_actions_go_through_the_wheels():
     # b = 0.15 m: ω_max = 0.3 / 0.075 = 4 rad/s. Action (1, 1): v 0.3, ω 4 → wheels
     # 0.3 ∓ 0.3 = 0 and 0.6, clipped to 0.3 → v = 0.15 m/s, ω = 0.3 / 0.15 = 2 rad/s

@@ -428,6 +428,7 @@ def test_compiled_observation_equals_the_term_functions():
     assert env.core.obs.tobytes() == by_terms.tobytes()  # the step's own (kernels.settle)
 
 
+@pytest.mark.slow
 def test_bench_section_env_overhead_runs_and_follows_the_simulation():
     from swarmphys.tools import bench
 

@@ -97,6 +97,7 @@ def test_paired_by_hand(ex):
     assert p["se"] == pytest.approx(sd / 2)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("family", ["linear", "weights"])
 def test_tiny_run_end_to_end(ex, family, tmp_path):
     out = tmp_path / "run.json"

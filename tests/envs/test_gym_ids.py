@@ -23,6 +23,7 @@ def _ids():
         yield pytest.param(name, marks=marks, id=name)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(_ids()))
 def test_every_registered_id_passes_check_env_with_warnings_as_errors(name, monkeypatch,
                                                                       strict_check_env):

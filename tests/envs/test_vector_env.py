@@ -252,6 +252,7 @@ def _without_step_path(infos: dict) -> dict:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sc", [
     sc_small(physics={"contacts": "kinematic"}, collisions={"crash_speed": 0.2}),
     load_scenario("paper/square9_kinematic", ["max_steps=60", "stall.steps=25"]),

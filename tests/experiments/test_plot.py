@@ -58,6 +58,7 @@ def test_labels():
     assert label("collision_events") == "collision events"
 
 
+@pytest.mark.slow
 def test_plot_and_summarize_commands(table, tmp_path, capsys):
     csv = tmp_path / "r.csv"
     table.to_csv(csv, index=False)

@@ -118,6 +118,7 @@ def test_value_text_reads_back_exactly(value):
 
 # --- results ------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_sweep_rows_equal_single_runs(tiny, tmp_path):
     out = tmp_path / "r.csv"
     assert main(["sweep", tiny, "--param", f"{W1}=0.5,3", "--param", f"{W2}=0.5:1:0.5",

@@ -44,6 +44,7 @@ def test_a_name_with_a_control_character_is_refused(bad, where):
         scenario_from_data(data)
 
 
+@pytest.mark.slow
 def test_validate_refuses_a_nul_in_a_name_in_one_line(tmp_path):
     path = tmp_path / "nul.yaml"
     path.write_text('name: "square\\0nine"\n')

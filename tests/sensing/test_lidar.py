@@ -310,6 +310,7 @@ def assert_identical(ref: np.ndarray, fast: np.ndarray) -> None:
     assert same.all(), f"{(~same).sum()} readings differ: {ref[~same][:3]} vs {fast[~same][:3]}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, steps, every", [
     ("square9", 600, 50), ("corridor", 600, 50), ("crowd100", 240, 40), ("crowd1000", 20, 10)])
 def test_shipped_scenarios_read_the_same(name, steps, every):
@@ -372,6 +373,7 @@ def random_world(seed: int, count: int) -> dict:
             "collisions": {"crash_speed": 0.4}}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(12))
 def test_random_worlds_read_the_same(seed):
     count = int(np.random.default_rng(seed).integers(5, 120))
@@ -400,6 +402,7 @@ def comparable(sim: Simulation) -> dict:
     return rep
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, overrides", [
     ("square9", ["max_steps=1200"]),
     ("square9", ["behaviors.avoid_collision.weight=6", "behaviors.move_to_goal.weight=3",
@@ -512,6 +515,7 @@ def test_neighbour_just_inside_the_cut_at_every_phase_of_a_cell(axis):
     np.testing.assert_allclose(got[1::2, ray + 4], RANGE - 1e-6, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_swarm_spread_over_many_cells_far_outside_the_arena():
     # a packed 20 × 20 block at negative coordinates, 0.27 m apart (every robot sees
     # neighbours, in every cell phase), plus one robot 50 km away so that the cells grow

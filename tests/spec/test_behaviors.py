@@ -398,6 +398,7 @@ def _clean_square9() -> tuple:
     return sim.steps, sim.positions.tobytes(), sim.end_reason
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("field", FIELDS)
 def test_a_behavior_that_writes_into_its_observations_is_stopped_and_changes_nothing(field):
     from swarmphys import Simulation, SimulationError
@@ -433,6 +434,7 @@ def test_a_behavior_that_writes_into_its_observations_is_stopped_and_changes_not
     assert _clean_square9() == clean     # nothing shared was changed
 
 
+@pytest.mark.slow
 def test_read_only_observations_are_views_and_the_built_ins_see_the_same_numbers():
     o = obs(ring(r0=0.2, r3=0.4), target=(1.0, 0.0))
     frozen = o.read_only()

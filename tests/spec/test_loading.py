@@ -52,6 +52,7 @@ def test_good_file_loads_with_defaults(tmp_path):
     assert sc.robots.lidar.rays == 12                       # default filled in
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", sorted((ROOT / "scenarios").glob("*.yaml")), ids=str)
 def test_shipped_scenarios_load_and_build(path):
     Simulation(load_scenario(path))
@@ -429,6 +430,7 @@ items, each validated)."""
 CALLS_FIXED = 30_000
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", [*NASTY_FILES, *NASTY_SETS])
 def test_nasty_documents(tmp_path, name):
     """No blow-up, counted instead of timed: each document is refused, and doubling it

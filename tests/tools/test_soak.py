@@ -134,6 +134,7 @@ def test_the_reset_soak_samples_memory_over_resets(tmp_path):
     assert r["rss_growth_after_warmup_mb"] == r["rss_mb_end"] - r["rss_mb_after_warmup"]
 
 
+@pytest.mark.slow
 def test_the_event_heavy_soak_keeps_the_robots_colliding():
     """``--event-heavy``: many times the events of plain square9 (30 in its first 1,000
     steps, ~10 per 1,000 later)."""

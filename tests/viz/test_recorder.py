@@ -80,6 +80,7 @@ def test_output_kinds(tmp_path):
         check_output(str(tmp_path / "no" / "a.gif"), "--record")
 
 
+@pytest.mark.slow
 def test_gif_of_30_steps_every_3_has_11_frames(tmp_path):
     out = tmp_path / "run.gif"
     rc = main(["run", SQUARE9, "--set", "max_steps=30", "--record", str(out), "--every", "3",
@@ -150,6 +151,7 @@ def test_mp4(tmp_path):
         assert r.get_data(0).shape == (646, 800, 3)
 
 
+@pytest.mark.slow
 def test_reports_are_identical_with_and_without_recording(tmp_path):
     args = [FAST, *sum((["--set", s] for s in BUMPY), []), "--quiet", "--headless"]
     assert main(["run", *args, "--report", str(tmp_path / "plain.json")]) == 0

@@ -208,6 +208,7 @@ def test_loss_terms_on_hand_made_runs():
     assert fit.loss({**m, "zero_mean": math.nan}, weights) == pytest.approx(0.75 + 0.15)
 
 
+@pytest.mark.slow
 def test_cells_in_worker_processes_give_the_same_runs():
     _, data, _ = read_yaml_file(SCENARIO)
     cells = [KnownCell(a, b, 0, None, "probe") for a, b in CELLS[:2]]

@@ -40,6 +40,7 @@ def _optuna_db(path):
     study.optimize(lambda t: t.suggest_float("x", 0, 1), n_trials=1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["data", "scenario", "storage"])
 def test_no_output_overwrites_an_input(cli, tmp_path, cells, which):
     """--data c1/trials.csv --out c1, --scenario it/best_rigid.yaml --out it (refining the
@@ -99,6 +100,7 @@ def _snapshot(folder):
             for p in sorted(folder.rglob("*"))}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["sqlite", "random", "truncated", "folder", "fifo"])
 def test_a_storage_that_is_not_an_optuna_study_is_left_untouched(cli, tmp_path, cells,
                                                                  kind):

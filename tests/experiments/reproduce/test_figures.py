@@ -52,6 +52,7 @@ def test_paper_figures_draw_one_mean_line_per_series():
     assert np.isnan(y[0]) and np.allclose(y[1:], [154, 156, 158, 160])
 
 
+@pytest.mark.slow
 def test_paper_figures_overlay_the_papers_own_points():
     df = grid_results()                              # w1 from 0.1 to 10, w2 from 0.1 to 2
     fig8 = figures.paper_figure(df, FIGURES[2]).axes[0]   # arrived against w1, w2 = 0.1 first
@@ -100,6 +101,7 @@ def test_heatmaps_have_one_cell_per_grid_point():
     assert rr[4, 4] == int(10.0 * 2.0)                # w2 = 2, w1 = 10
 
 
+@pytest.mark.slow
 def test_all_figures_are_saved(tmp_path):
     figs = figures.all_figures(grid_results())
     assert sorted(figs) == sorted(["figure6", "figure7", "figure8", "figure9",

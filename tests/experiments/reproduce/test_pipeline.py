@@ -30,6 +30,7 @@ def tiny(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_writes_every_output(tiny):
     names = {p.name for p in tiny.iterdir()}
     assert {"results.csv", "table1.md", "table2.md", "claims.md", "claims.json", "run.json",
@@ -37,6 +38,7 @@ def test_writes_every_output(tiny):
             "heatmap_arrived.png", "heatmap_steps.png", "collisions.png"} <= names
 
 
+@pytest.mark.slow
 def test_results_have_one_row_per_run_and_seed(tiny):
     df = pd.read_csv(tiny / "results.csv")
     assert len(df) == 2 * 2 * 2
@@ -51,6 +53,7 @@ def test_results_have_one_row_per_run_and_seed(tiny):
     assert meta["scenario_hash"] == load_scenario(PAPER_SCENARIO, ["max_steps=120"]).digest()
 
 
+@pytest.mark.slow  # the module's tiny reproduce run
 def test_seeds_jitter_the_start(tiny):
     """Different seeds start from different (jittered) positions, so runs differ."""
     df = pd.read_csv(tiny / "results.csv")
@@ -58,6 +61,7 @@ def test_seeds_jitter_the_start(tiny):
     assert one["mean_speed"].nunique() == 2
 
 
+@pytest.mark.slow  # the module's tiny reproduce run
 def test_check_prints_the_seven_verdicts(tiny, capsys):
     assert main(["reproduce", "--check", "--out", str(tiny)]) == 0
     out = capsys.readouterr().out
@@ -68,6 +72,7 @@ def test_check_prints_the_seven_verdicts(tiny, capsys):
     assert all(c["verdict"] in ("holds", "does not hold", "not testable") for c in claims)
 
 
+@pytest.mark.slow  # the module's tiny reproduce run
 def test_read_reproduction_keeps_the_experiments_finished_runs_unlike_the_general_reader(
         tmp_path):
     head = "seed,arrived,last_arrival_step,robot_robot_episodes,status,error"
@@ -89,6 +94,7 @@ def test_check_without_results_is_a_usage_error(tmp_path, capsys):
     assert "results.csv does not exist" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # the module's tiny reproduce run
 def test_check_on_another_sweeps_results_is_a_one_line_error(tiny, tmp_path, capsys):
     other = tmp_path / "other"
     other.mkdir()
@@ -301,6 +307,7 @@ def test_a_named_scenario_without_model_runs_its_own_contact_model(tmp_path, cap
     assert not _csv(own)[SAME].equals(_csv(rigid)[SAME])
 
 
+@pytest.mark.slow
 def test_seeds_takes_a_range(tmp_path):
     out = tmp_path / "fresh"
     assert main(["reproduce", "--out", str(out), "--w1", "9.5", "--w2", "2", "--seeds", "4-6",
@@ -321,6 +328,7 @@ def test_bad_seeds_are_one_line_exit_2(tmp_path, cli, text, says):
     assert err.count("\n") == 1 and not out.exists()
 
 
+@pytest.mark.slow
 def test_runs_and_check_print_the_score_and_write_it(tiny, cli):
     """The scoring rule is printed for any results file (``--check`` included) and
     written into score.json; ``--check --seeds`` scores those seeds only."""

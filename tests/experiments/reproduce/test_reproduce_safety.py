@@ -85,6 +85,7 @@ BAD = [("arrived", "nan", "arrived is 'nan', expected a whole number ≥ 0"),
        ("steps", "1e400", "expected a whole number ≥ 0")]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("column, value, message", BAD)
 def test_check_refuses_an_impossible_metric_naming_its_line(cli, tmp_path, results_text,
                                                             column, value, message):
@@ -102,6 +103,7 @@ def test_check_refuses_an_impossible_metric_naming_its_line(cli, tmp_path, resul
     assert not (tmp_path / "f.png").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("column, value, message", BAD[:3])
 def test_resume_refuses_an_impossible_metric_and_keeps_the_file(cli, tmp_path, results_text,
                                                                 column, value, message):
@@ -117,6 +119,7 @@ def test_resume_refuses_an_impossible_metric_and_keeps_the_file(cli, tmp_path, r
     assert sorted(p.name for p in out.iterdir()) == ["results.csv"]
 
 
+@pytest.mark.slow  # the module's reproduce run (results_text)
 def test_a_failed_runs_empty_metrics_are_not_refused(cli, tmp_path, results_text):
     """An error row (empty metrics) stays readable: --check leaves it out with a note."""
     rows = list(csv.reader(io.StringIO(results_text)))
@@ -136,6 +139,7 @@ def test_a_failed_runs_empty_metrics_are_not_refused(cli, tmp_path, results_text
     assert "1 failed runs" in err and "claim 1:" in stdout
 
 
+@pytest.mark.slow  # the module's reproduce run (results_text)
 @pytest.mark.parametrize("column, value", [(None, None), ("first_arrival_step", "nan"),
                                            ("leader_spread_max", "")])
 def test_the_untouched_file_passes(cli, tmp_path, results_text, column, value):
