@@ -818,28 +818,13 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                     if moving[i]:
                         now, nx, ny = _circle_contact(px, py, r, ccircles[s, 0],
                                                       ccircles[s, 1], ccircles[s, 2])
-                    was = touch_c[i, s]
-                    e, cat = int(ccircles[s, 3]), int(ccircles[s, 4])
-                    if pass_ == 0 and now and not was:
-                        if grow and n_ev == ev_cap:
-                            ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
-                        speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
-                        x = px + ((px + nx * r) - px)
-                        y = py + ((py + ny * r) - py)
-                        n_episodes, crash_hit = _begin(
-                            ev_int, ev_float, n_ev, steps, cat, i, n + e,
-                            n * n + i * max(n_ent, 1) + e, x, y, speed, crash_speed[cat],
-                            debounce, pair_episode, pair_touching, pair_last_sep,
-                            n_episodes, counts, tally)
-                        if crash_hit:
-                            pending[i] = True
-                        n_ev += 1
-                        begins += 1
-                        touch_c[i, s] = True
-                    elif pass_ == 1 and was and not now:
-                        _separate(n * n + i * max(n_ent, 1) + e, steps, pair_touching,
-                                  pair_last_sep)
-                        touch_c[i, s] = False
+                    touch_c[i, s], ev_int, ev_float, ev_cap, n_ev, n_episodes, begins = \
+                        _static_touch(pass_, now, nx, ny, touch_c[i, s], i,
+                                      int(ccircles[s, 3]), int(ccircles[s, 4]), px, py, r,
+                                      n, n_ent, steps, applied, crash_speed, debounce,
+                                      grow, ev_int, ev_float, ev_cap, n_ev, n_episodes,
+                                      begins, pair_episode, pair_touching, pair_last_sep,
+                                      pending, counts, tally)
                 for s in range(ns_):
                     now, nx, ny = False, 0.0, 0.0
                     if moving[i]:
@@ -847,28 +832,13 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                             px, py, r, csegments[s, 0], csegments[s, 1], csegments[s, 2],
                             csegments[s, 3], csegments[s, 4], csegments[s, 5],
                             csegments[s, 6])
-                    was = touch_s[i, s]
-                    e, cat = int(csegments[s, 7]), int(csegments[s, 8])
-                    if pass_ == 0 and now and not was:
-                        if grow and n_ev == ev_cap:
-                            ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
-                        speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
-                        x = px + ((px + nx * r) - px)
-                        y = py + ((py + ny * r) - py)
-                        n_episodes, crash_hit = _begin(
-                            ev_int, ev_float, n_ev, steps, cat, i, n + e,
-                            n * n + i * max(n_ent, 1) + e, x, y, speed, crash_speed[cat],
-                            debounce, pair_episode, pair_touching, pair_last_sep,
-                            n_episodes, counts, tally)
-                        if crash_hit:
-                            pending[i] = True
-                        n_ev += 1
-                        begins += 1
-                        touch_s[i, s] = True
-                    elif pass_ == 1 and was and not now:
-                        _separate(n * n + i * max(n_ent, 1) + e, steps, pair_touching,
-                                  pair_last_sep)
-                        touch_s[i, s] = False
+                    touch_s[i, s], ev_int, ev_float, ev_cap, n_ev, n_episodes, begins = \
+                        _static_touch(pass_, now, nx, ny, touch_s[i, s], i,
+                                      int(csegments[s, 7]), int(csegments[s, 8]), px, py, r,
+                                      n, n_ent, steps, applied, crash_speed, debounce,
+                                      grow, ev_int, ev_float, ev_cap, n_ev, n_episodes,
+                                      begins, pair_episode, pair_touching, pair_last_sep,
+                                      pending, counts, tally)
         if begins > 1:
             flagged_last = steps
     # crashes (simulation._apply_crashes)
@@ -979,6 +949,34 @@ def _begin(ev_int, ev_float, k, step, cat, robot, other, pair, x, y, speed, thre
         ev_int[k, 4], ev_int[k, 5], ev_int[k, 6] = pair_episode[pair], new, crash
         ev_float[k, 0], ev_float[k, 1], ev_float[k, 2] = x, y, speed
     return n_episodes, crash
+
+
+@kernel
+def _static_touch(pass_, now, nx, ny, was, i, e, cat, px, py, r, n, n_ent, steps, applied,
+                  crash_speed, debounce, grow, ev_int, ev_float, ev_cap, n_ev, n_episodes,
+                  begins, pair_episode, pair_touching, pair_last_sep, pending, counts, tally):
+    """Robot ``i`` against one static shape of entity ``e`` (category ``cat``) in pass
+    ``pass_`` of a substep (0: begins, 1: separates, as ``cpSpaceStep``), ``now`` its
+    narrow phase's answer with normal (nx, ny): the begin's event, episode and crash,
+    or the separate. Returns the pair's new touching flag and the event books."""
+    pair = n * n + i * max(n_ent, 1) + e
+    if pass_ == 0 and now and not was:
+        if grow and n_ev == ev_cap:
+            ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
+        speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
+        x = px + ((px + nx * r) - px)
+        y = py + ((py + ny * r) - py)
+        n_episodes, crash_hit = _begin(
+            ev_int, ev_float, n_ev, steps, cat, i, n + e, pair, x, y, speed,
+            crash_speed[cat], debounce, pair_episode, pair_touching, pair_last_sep,
+            n_episodes, counts, tally)
+        if crash_hit:
+            pending[i] = True
+        return True, ev_int, ev_float, ev_cap, n_ev + 1, n_episodes, begins + 1
+    if pass_ == 1 and was and not now:
+        _separate(pair, steps, pair_touching, pair_last_sep)
+        return False, ev_int, ev_float, ev_cap, n_ev, n_episodes, begins
+    return was, ev_int, ev_float, ev_cap, n_ev, n_episodes, begins
 
 
 @kernel
