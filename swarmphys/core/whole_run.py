@@ -643,11 +643,7 @@ def _fresh(pos0, ccircles, csegments, has_stall, window, max_steps):
     run is never read."""
     n = pos0.shape[0]
     nc, ns_ = ccircles.shape[0], csegments.shape[0]
-    n_ent = 0
-    for s in range(nc):
-        n_ent = max(n_ent, int(ccircles[s, 3]) + 1)
-    for s in range(ns_):
-        n_ent = max(n_ent, int(csegments[s, 7]) + 1)
+    n_ent = _entity_count(ccircles, csegments)
     ring = np.empty((min(window, max_steps) + 1 if has_stall else 1, n, 2))
     for k in range(ring.shape[0]):
         ring[k] = pos0
@@ -744,11 +740,7 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
     arrays (new ones when they grew)."""
     n = pos.shape[0]
     nc, ns_ = ccircles.shape[0], csegments.shape[0]
-    n_ent = 0
-    for s in range(nc):
-        n_ent = max(n_ent, int(ccircles[s, 3]) + 1)
-    for s in range(ns_):
-        n_ent = max(n_ent, int(csegments[s, 7]) + 1)
+    n_ent = _entity_count(ccircles, csegments)
     pair_episode, pair_touching, pair_last_sep = pairs[0], pairs[1], pairs[2]
     steps, n_episodes, n_ev, n_crash = ints[STEPS], ints[EPISODES], ints[N_EV], ints[N_CRASH]
     flagged_last, speed_count, max_sub = ints[FLAGGED], ints[SPEED_COUNT], ints[MAX_SUB]
@@ -949,6 +941,18 @@ def _begin(ev_int, ev_float, k, step, cat, robot, other, pair, x, y, speed, thre
         ev_int[k, 4], ev_int[k, 5], ev_int[k, 6] = pair_episode[pair], new, crash
         ev_float[k, 0], ev_float[k, 1], ev_float[k, 2] = x, y, speed
     return n_episodes, crash
+
+
+@kernel
+def _entity_count(ccircles, csegments):
+    """How many static entities the contact rows name (their largest entity code + 1):
+    the width of the robot–entity block of the pairs' books."""
+    n_ent = 0
+    for s in range(ccircles.shape[0]):
+        n_ent = max(n_ent, int(ccircles[s, 3]) + 1)
+    for s in range(csegments.shape[0]):
+        n_ent = max(n_ent, int(csegments[s, 7]) + 1)
+    return n_ent
 
 
 @kernel
