@@ -78,7 +78,13 @@ def add_parser(sub) -> None:
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="processes running trials at once on the one storage (default 1; "
                         "each runs its cells in one process); with 1, the report phase's "
-                        "cells also run in one process")
+                        "cells also run in one process); with --scheduler, trial loops "
+                        "run as tasks on the cluster")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run the --jobs trial loops on a Dask distributed scheduler, e.g. "
+                        "tcp://host:8786, as sweeps do; --storage must be one every worker "
+                        "reaches (a database URL, or a journal: or sqlite file on a shared "
+                        "file system). Needs pip install 'swarmphys[cluster]'")
     p.set_defaults(func=run)
 
 
@@ -154,7 +160,8 @@ def run(args) -> int:
             seeds=seeds, report_seeds=report_seeds, trials=args.trials,
             timeout=args.timeout, storage=args.storage, study_name=args.study_name,
             sampler_seed=args.sampler_seed, jobs=args.jobs, progress=not args.quiet,
-            command=command, weights=weights, held_out=held_out)
+            command=command, weights=weights, held_out=held_out,
+            scheduler=args.scheduler)
     except KeyboardInterrupt:
         print(f"interrupted: the finished trials are kept in the study; the same command "
               f"continues it (trials so far in {args.out}/trials.csv)", file=sys.stderr)

@@ -197,13 +197,15 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
               trials: int = 20, timeout: float | None = None, storage: str | None = None,
               study_name: str = "calibrate", sampler_seed: int = 0, jobs: int = 1,
               progress: bool = True, weights: dict[str, float] = WEIGHTS,
-              command: str = "", held_out: Sequence = ()) -> dict[str, Any]:
+              command: str = "", held_out: Sequence = (), scheduler=None) -> dict[str, Any]:
     """Run (or continue) the study until ``trials`` trials finished (complete or
     pruned) or ``timeout`` s passed, then write the outputs (module docstring);
     returns the fit report's data. Ctrl-C stops it after recording the trials so far
     (KeyboardInterrupt is raised again once trials.csv and history.png are written).
     ``jobs`` > 1: that many processes run trials at once on the one storage
     (:func:`optimize_parallel`), each running its cells in one process.
+    ``scheduler``: a Dask scheduler address (or ``Client``): the ``jobs`` trial loops
+    run as tasks on its workers (:func:`optimize_dask`), on a storage they all reach.
     ``held_out``: cells kept out of the fit, reported on the report seeds beside it."""
     import optuna
 
@@ -259,7 +261,10 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
                                   tuple(seeds), dict(weights), ctrl_c)
             show = Show(trials, progress, ctrl_c)
             try:
-                if jobs > 1:
+                if scheduler is not None:
+                    optimize_dask(scheduler, url, study_name, objective, trials, jobs=jobs,
+                                  sampler_seed=sampler_seed, timeout=timeout, show=show)
+                elif jobs > 1:
                     optimize_parallel(url, study_name, objective, trials, jobs=jobs,
                                       sampler_seed=sampler_seed, timeout=timeout, show=show)
                 else:
@@ -281,6 +286,10 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
         raise UsageError(f"study {study_name!r} has no finished trial to report")
     results = {}
     t1 = time.perf_counter()
+    if scheduler is not None:   # the report runs here: no more processes than cores
+        from ..sweep.executors import default_jobs
+
+        jobs = min(jobs, default_jobs())
     for model, trial in best.items():
         values = dict(trial.params)
         if progress:
@@ -432,6 +441,63 @@ def optimize_parallel(url: str, study_name: str, objective: Objective, trials: i
     pool.shutdown()
 
 
+def optimize_dask(scheduler, url: str, study_name: str, objective: Objective, trials: int,
+                  *, jobs: int, sampler_seed: int = 0, timeout: float | None = None,
+                  show: Show | None = None) -> None:
+    """:func:`optimize_parallel` on a Dask cluster: ``jobs`` tasks, each one trial loop
+    (:func:`_dask_worker`, TPE seeded ``sampler_seed + k``) on the one storage ``url``,
+    which every worker must reach (a database server, or a journal or SQLite file on a
+    file system they share). A task uses its worker's share of that machine's cores as
+    numba threads. Ctrl-C sets a cluster-wide event: each loop stops after the trial it
+    is running, and that trial is kept."""
+    from ..sweep.executors import _check_worker_versions, _dask_client
+
+    with _dask_client(scheduler) as client:
+        from distributed import Event
+
+        _check_worker_versions(client)
+        stop = f"swarmphys-calibrate-{os.getpid()}-{time.time_ns()}"
+        futures = [client.submit(_dask_worker, url, study_name, objective, trials,
+                                 sampler_seed + k, timeout, show, stop, pure=False)
+                   for k in range(jobs)]
+        try:
+            client.gather(futures)
+        except BaseException:
+            Event(stop, client=client).set()
+            client.cancel(futures)
+            raise
+
+
+@dataclass(frozen=True)
+class _StopOnEvent:
+    """Stops a study once the Dask event ``name`` is set (the parent's Ctrl-C)."""
+
+    name: str
+
+    def __call__(self, study, trial) -> None:
+        from distributed import Event
+
+        if Event(self.name).is_set():
+            study.stop()
+
+
+def _dask_worker(url: str, study_name: str, objective: Objective, trials: int,
+                 sampler_seed: int, timeout: float | None, show: Show | None,
+                 stop: str) -> None:
+    """One trial loop on a Dask worker, with numba threads = the machine's cores over
+    the worker's task slots (so tasks × threads stay within the worker's machine)."""
+    import numba
+    from distributed import get_worker
+
+    from ..sweep.executors import default_jobs
+
+    slots = max(1, get_worker().state.nthreads)
+    numba.set_num_threads(max(1, min(numba.config.NUMBA_NUM_THREADS,
+                                     default_jobs() // slots)))
+    _optimize_worker(url, study_name, objective, trials, sampler_seed, timeout, show,
+                     extra=(_StopOnEvent(stop),))
+
+
 def _fail_running(url: str, study_name: str) -> None:
     """Mark the trials a stopped worker left running as failed (not counted), as a
     Ctrl-C does to the trial of a single process."""
@@ -444,7 +510,8 @@ def _fail_running(url: str, study_name: str) -> None:
 
 
 def _optimize_worker(url: str, study_name: str, objective: Objective, trials: int,
-                     sampler_seed: int, timeout: float | None, show: Show | None) -> None:
+                     sampler_seed: int, timeout: float | None, show: Show | None,
+                     extra: tuple = ()) -> None:
     import optuna
     from optuna.study import MaxTrialsCallback
     from optuna.trial import TrialState
@@ -457,7 +524,7 @@ def _optimize_worker(url: str, study_name: str, objective: Objective, trials: in
         return
     stop = MaxTrialsCallback(trials, states=(TrialState.COMPLETE, TrialState.PRUNED))
     study.optimize(objective, timeout=timeout, catch=(ScenarioError,),
-                   callbacks=[stop] + ([show] if show else []))
+                   callbacks=[stop, *extra] + ([show] if show else []))
 
 
 def delta_for(cells: int) -> float:

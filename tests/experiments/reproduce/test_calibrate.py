@@ -338,3 +338,31 @@ def test_jobs_run_trials_in_processes_sharing_one_journal_storage(tmp_path, data
     pids = {t.user_attrs.get("pid") for t in finished} - {None}
     assert len(pids) == 2
     assert len(_trials(tmp_path / "o")) == len(study.trials)
+
+
+@pytest.mark.slow  # a Dask worker process starts and runs a study (≈ 20 s)
+def test_a_dask_cluster_runs_the_trial_loops_on_one_journal_storage(tmp_path, data_csv,
+                                                                     dask_scheduler):
+    """``--scheduler``: the ``--jobs 2`` trial loops run as tasks on the cluster's worker
+    process (not here), on one journal file, and the study ends with the trials asked
+    (up to one more); the report phase then runs here."""
+    import os
+
+    import optuna
+    from distributed import Client
+
+    from swarmphys.experiments.reproduce.calibrate import storage_of
+
+    journal = tmp_path / "study.log"
+    assert main(_args(tmp_path / "o", data_csv, 6, "--jobs", "2", "--storage",
+                      f"journal:{journal}", "--scheduler", dask_scheduler)) == 0
+    with Client(dask_scheduler) as client:
+        workers = set(client.run(os.getpid).values())
+    study = optuna.load_study(study_name="calibrate",
+                              storage=storage_of(f"journal:{journal}"))
+    finished = [t for t in study.trials if t.state.name in ("COMPLETE", "PRUNED")]
+    assert 6 <= len(finished) <= 7
+    pids = {t.user_attrs.get("pid") for t in finished} - {None}
+    assert pids == workers and os.getpid() not in pids
+    assert len(_trials(tmp_path / "o")) == len(study.trials)
+    assert (tmp_path / "o" / "fit_report.md").is_file()

@@ -1,0 +1,171 @@
+"""Issue 21's readings table (docs/guide/reproduction.md, "Readings tried"): each reading
+of the paper, and the pairs of the best, on the kinematic twin, uncalibrated and after a
+short calibration, on the band-aware grid of
+:func:`swarmphys.experiments.reproduce.readings_table.grid` at fresh seeds 201–205, on
+the compiled whole run (``swarmphys.run_batch``).
+
+    python scripts/readings.py run [NAME ...]     # uncalibrated: start.csv.gz
+    python scripts/readings.py fit [NAME ...]     # short fit, then its best: fit.csv.gz
+    python scripts/readings.py doc                # the guide's table
+
+Assets: ``docs/assets/reproduction/readings/grid/<name>/`` (runs, ``trials.csv``,
+``study.journal``, ``meta.json``: values, seeds, CPU seconds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import pandas as pd  # noqa: E402
+
+from swarmphys.experiments.reproduce import calibrate as cal  # noqa: E402
+from swarmphys.experiments.reproduce import fit  # noqa: E402
+from swarmphys.experiments.reproduce import readings_table as rt  # noqa: E402
+from swarmphys.experiments.reproduce.band_fits import PARAMS  # noqa: E402
+from swarmphys.experiments.reproduce.paper import W1, W2  # noqa: E402
+
+ASSETS = ROOT / "docs" / "assets" / "reproduction" / "readings" / "grid"
+GUIDE = ROOT / "docs" / "guide" / "reproduction.md"
+COLUMNS = ("arrived", "last_arrival_step", "robot_robot_episodes")
+
+
+def runs(overrides, cells, seeds) -> tuple[pd.DataFrame, int]:
+    """Every cell at every seed through ``run_batch``: one row a run, and how many runs
+    left the compiled path (0 expected)."""
+    import swarmphys
+    from swarmphys.output.report import flat_metrics
+
+    reps = swarmphys.run_batch(rt.SCENARIO, seeds=list(seeds), overrides=[
+        [*overrides, f"{W1}={a}", f"{W2}={b}"] for a, b in cells])
+    rows, general = [], 0
+    for i, r in enumerate(reps):
+        (a, b), seed = cells[i // len(seeds)], seeds[i % len(seeds)]
+        m = flat_metrics(r)
+        general += r.get("step_path") != "compiled"
+        rows.append({W1: a, W2: b, "seed": seed, **{k: m.get(k) for k in COLUMNS},
+                     "status": "ok"})
+    return pd.DataFrame(rows), general
+
+
+def start_values() -> dict:
+    from swarmphys.cli.common import scenario_file
+    from swarmphys.spec.loading import read_yaml_file
+
+    _, data, _ = read_yaml_file(scenario_file(rt.SCENARIO))
+    return cal.start_values(data, PARAMS)[0]
+
+
+def save(name: str, kind: str, df: pd.DataFrame, meta: dict) -> None:
+    out = ASSETS / name
+    out.mkdir(parents=True, exist_ok=True)
+    df.sort_values([W1, W2, "seed"]).to_csv(out / f"{kind}.csv.gz", index=False,
+                                            compression={"method": "gzip", "mtime": 0})
+    (out / f"{kind}.json").write_text(json.dumps(meta, indent=1) + "\n", encoding="utf-8")
+
+
+def do_run(name: str) -> None:
+    overrides = list(rt.readings()[name])
+    t0 = time.process_time()
+    df, general = runs(overrides, rt.grid(), rt.EVAL_SEEDS)
+    cpu = time.process_time() - t0
+    save(name, "start", df, {"reading": name, "overrides": overrides, "values": None,
+                             "seeds": list(rt.EVAL_SEEDS), "cells": len(rt.grid()),
+                             "cpu_s": round(cpu, 1), "general_runs": general})
+    print(f"{name} start: {len(df)} runs, {cpu:.0f} s CPU", flush=True)
+
+
+def do_fit(name: str, trials: int) -> None:
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    overrides = list(rt.readings()[name])
+    out = ASSETS / name
+    out.mkdir(parents=True, exist_ok=True)
+    cells = rt.known_grid()
+    where = [(c.w1, c.w2) for c in cells]
+    storage = JournalStorage(JournalFileBackend(str(out / "study.journal")))
+    study = optuna.create_study(
+        study_name=name, storage=storage, load_if_exists=True, direction="minimize",
+        sampler=optuna.samplers.TPESampler(seed=list(rt.readings()).index(name),
+                                           n_startup_trials=rt.STARTUP))
+    if not study.trials:
+        study.enqueue_trial(start_values())
+    t_all = time.process_time()
+
+    def objective(trial) -> float:
+        values = {n: trial.suggest_float(n, cal.PARAMS[n].low, cal.PARAMS[n].high,
+                                         log=cal.PARAMS[n].log) for n in PARAMS}
+        t0 = time.process_time()
+        df, general = runs([*overrides, *cal.overrides_for(values)], where, rt.FIT_SEEDS)
+        by = {k: g for k, g in df.groupby([W1, W2], sort=False)}
+        per = [[{"arrived": int(r.arrived), "seed": int(r.seed),
+                 "robot_robot_episodes": r.robot_robot_episodes,
+                 "last_arrival_step": None if pd.isna(r.last_arrival_step)
+                 else float(r.last_arrival_step)}
+                for r in by[k].itertuples(index=False)] for k in where]
+        m = fit.measures(cells, per)
+        value = fit.loss(m, fit.SCORE_WEIGHTS)
+        trial.set_user_attr("cpu_s", time.process_time() - t0)
+        trial.set_user_attr("general_runs", general)
+        for k in ("nll", "rho", "steps_err", "claims_missed_seeds", "mae"):
+            v = m.get(k)
+            trial.set_user_attr(k, None if v is None or v != v else float(v))
+        return value
+
+    left = trials - sum(t.state.is_finished() for t in study.trials)
+    if left > 0:
+        study.optimize(objective, n_trials=left)
+    rows = [{"number": t.number, "loss": t.value, **t.params, **t.user_attrs}
+            for t in study.trials if t.state.name == "COMPLETE"]
+    pd.DataFrame(rows).to_csv(out / "trials.csv", index=False)
+    best = min(rows, key=lambda r: r["loss"])
+    values = {n: float(best[n]) for n in PARAMS}
+    fit_cpu = time.process_time() - t_all
+    t0 = time.process_time()
+    df, general = runs([*overrides, *cal.overrides_for(values)], rt.grid(), rt.EVAL_SEEDS)
+    save(name, "fit", df, {"reading": name, "overrides": overrides, "values": values,
+                           "best_trial": best["number"], "seeds": list(rt.EVAL_SEEDS),
+                           "fit_seeds": list(rt.FIT_SEEDS), "cells": len(rt.grid()),
+                           "fit_cells": len(cells), "fit_cpu_s": round(fit_cpu, 1),
+                           "cpu_s": round(time.process_time() - t0, 1),
+                           "general_runs": general})
+    print(f"{name} fit: {len(rows)} trials, best {best['loss']:.3f} (start "
+          f"{rows[0]['loss']:.3f}), {fit_cpu:.0f} s CPU", flush=True)
+
+
+def do_doc() -> None:
+    from fresh_targets import replace_blocks
+
+    text = replace_blocks(GUIDE.read_text(encoding="utf-8"),
+                          {"table": rt.table_markdown(ASSETS)}, "readings")
+    GUIDE.write_text(text, encoding="utf-8")
+
+
+def main(argv=None) -> None:
+    import numba
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("cmd", choices=("run", "fit", "doc"))
+    ap.add_argument("names", nargs="*", help="readings (default: all)")
+    ap.add_argument("--trials", type=int, default=rt.TRIALS)
+    args = ap.parse_args(argv)
+    if args.cmd == "doc":
+        return do_doc()
+    numba.set_num_threads(1)
+    for name in args.names or list(rt.readings()):
+        if name not in rt.readings():
+            sys.exit(f"unknown reading {name!r}; known: {', '.join(rt.readings())}")
+        do_run(name) if args.cmd == "run" else do_fit(name, args.trials)
+
+
+if __name__ == "__main__":
+    main()

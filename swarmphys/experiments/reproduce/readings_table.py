@@ -1,0 +1,142 @@
+"""Issue 21's readings table: each reading of the paper alone, then the pairs of the
+best, on the kinematic twin, uncalibrated and after a short calibration, on one
+band-aware grid at fresh seeds. ``scripts/readings.py`` runs them; the guide's table
+("Readings tried") is :func:`table_markdown` of ``docs/assets/reproduction/readings/grid/``,
+which a test regenerates and compares.
+
+A short calibration is ``calibrate``'s score loss (:data:`.fit.SCORE_WEIGHTS`) on the
+grid's known cells at :data:`FIT_SEEDS`, over :data:`.band_fits.PARAMS`, for
+:data:`TRIALS` trials (the start scenario's values first, so the fit never ends worse
+than it began on its own seeds); its best trial is then run at :data:`EVAL_SEEDS`.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from .paper import TABLE_1, TABLE_2, paper_cell
+
+SINGLES: dict[str, tuple[str, ...]] = {
+    "default": (),
+    "falloff_inverse_square": ("behaviors.avoid_collision.falloff=inverse_square",),
+    "falloff_linear": ("behaviors.avoid_collision.falloff=linear",),
+    "rays_sum": ("behaviors.avoid_collision.rays=sum",),
+    "side_obstacles": ("behaviors.avoid_collision.side=obstacles",),
+    "clip_avoid_collision": ("robots.clip=avoid_collision",),
+    "clip_move_to_goal": ("robots.clip=move_to_goal",),
+    "over_unarrived": ("leader.over=unarrived",),
+    "over_all": ("leader.over=all",),
+    "on_crash_continue": ("collisions.on_crash=continue",),
+    "on_arrival_stop": ("target.on_arrival=stop",),
+    "detection_step": ("physics.detection=step",),
+}
+"""Each reading alone (``--set`` texts on ``paper/calibrated_kinematic``; the keys'
+equations are in docs/reference/model.md, "Readings of the paper")."""
+PAIRS: tuple[tuple[str, str], ...] = (
+    ("clip_avoid_collision", "rays_sum"),
+    ("clip_avoid_collision", "side_obstacles"),
+    ("rays_sum", "side_obstacles"),
+    ("clip_avoid_collision", "falloff_inverse_square"),
+)
+"""The pairs of the best singles (chosen on the uncalibrated singles' log-likelihood and
+ρ; the guide says why)."""
+SCENARIO = "paper/calibrated_kinematic"
+EVAL_SEEDS = (201, 202, 203, 204, 205)
+FIT_SEEDS = (101, 102, 103)
+TRIALS = 25
+"""Trials of a short calibration: the start values, then random draws and TPE."""
+STARTUP = 10
+
+GRID_W1 = (0.1, 0.3, 0.6, 0.8, 1.0, 2.5, 6.0, 7.8, 9.5, 10.0)
+GRID_W2 = (0.1, 0.2, 0.3, 0.6, 1.0, 1.5, 2.0, 2.2, 2.6, 3.2)
+BLOCK_W1 = (7.8, 8.6, 8.8, 9.0, 9.1, 9.2, 9.3, 9.4, 9.5, 9.6, 9.8, 9.9, 10.0)
+BLOCK_W2 = (2.0, 2.1, 2.2, 2.3, 2.4, 2.5, 2.6)
+
+
+def readings() -> dict[str, tuple[str, ...]]:
+    """Every row of the table: the singles, then each pair as ``a+b``."""
+    return {**SINGLES, **{f"{a}+{b}": (*SINGLES[a], *SINGLES[b]) for a, b in PAIRS}}
+
+
+def grid() -> list[tuple[float, float]]:
+    """The grid: 10 × 10 cells spanning both tables and the band (w1 ≥ 6, w2 = 2–3.5),
+    Table 2's block (its 13 w1 × w2 2.0–2.6, all 23 listed cells, so ρ is defined) and
+    Table 1's 16 listed cells; sorted, each once."""
+    cells = {(a, b) for a in GRID_W1 for b in GRID_W2}
+    cells |= {(a, b) for a in BLOCK_W1 for b in BLOCK_W2}
+    cells |= {(r.w1, r.w2) for r in TABLE_1}
+    return sorted(cells)
+
+
+def known_grid():
+    """The grid's cells the paper knows (:class:`.paper.KnownCell`): what a fit sees."""
+    return [c for c in (paper_cell(a, b) for a, b in grid()) if c is not None]
+
+
+def load(assets: Path, name: str, kind: str) -> pd.DataFrame | None:
+    """A reading's runs, ``kind`` "start" (uncalibrated) or "fit" (its best trial)."""
+    f = assets / name / f"{kind}.csv.gz"
+    return pd.read_csv(f) if f.is_file() else None
+
+
+def measures(df: pd.DataFrame) -> dict[str, Any]:
+    """The table's measures of one reading's runs (:func:`.targets.fresh_measures`)."""
+    from .targets import fresh_measures
+
+    return fresh_measures(df)
+
+
+def _claims(m: dict) -> str:
+    out = []
+    for n in range(1, 8):
+        held, of, decided = m["claims"][n]
+        out.append(str(held) if decided else "–")
+    return " · ".join(out)
+
+
+def _row(name: str, kind: str, m: dict, trials: pd.DataFrame | None) -> str:
+    ll = f"{m['ll']:.0f} ({m['ll_interval'][0]:.0f} … {m['ll_interval'][1]:.0f})"
+    rho = (f"{m['rho']:.2f}" if math.isfinite(m["rho"]) else f"n/a ({m['rho_cells']}/23)")
+    fit = "–" if trials is None else f"{len(trials)} trials, loss " \
+        f"{trials.loc[0, 'loss']:.3f} → {trials['loss'].min():.3f}"
+    label = f"`{name.replace('+', '` + `')}`"
+    return (f"| {label} | {'short fit' if kind == 'fit' else 'as fitted to default'} | "
+            f"{fit} | {ll} | {m['arrival_cells']['mean']:.1f} / {m['arrival_cells']['max']} | "
+            f"{m['mae']:.2f} | {m['table_1_mean']:.2f} | {rho} | "
+            f"{m['steps_err']:.1%} | {m['claim_5']['with_arrival']}/{m['claim_5']['runs']} | "
+            f"{_claims(m)} |")
+
+
+def paper_row() -> str:
+    return ("| paper | – | – | – | 39 | 0 | 4.62 | −0.97 | – | 0 | "
+            "holds (7 of 7) |")
+
+
+def table_markdown(assets: Path) -> str:
+    """The guide's readings table from the assets: per reading, uncalibrated and after
+    its short fit (where run)."""
+    lines = ["| reading | values | short calibration (trials; loss start → best, fit "
+             "seeds) | log-likelihood (95 % bootstrap) | arrival cells per draw, mean / "
+             "max | mae, 39 listed | Table 1 mean | ρ(w2, steps) | steps error | runs "
+             "arriving at w1 < 0.3 | claims 1 · 2 · … · 7: seeds holding of 5 |",
+             "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|", paper_row()]
+    for name in readings():
+        for kind in ("start", "fit"):
+            df = load(assets, name, kind)
+            if df is None:
+                continue
+            trials = None
+            if kind == "fit":
+                trials = pd.read_csv(assets / name / "trials.csv")
+            lines.append(_row(name, kind, measures(df), trials))
+    return "\n".join(lines) + "\n"
+
+
+def table_2_cells() -> int:
+    """How many of Table 2's listed cells the grid holds (all 23)."""
+    g = set(grid())
+    return sum((r.w1, r.w2) in g for r in TABLE_2)
