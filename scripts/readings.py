@@ -6,6 +6,7 @@ the compiled whole run (``swarmphys.run_batch``).
 
     python scripts/readings.py run [NAME ...]     # uncalibrated: start.csv.gz
     python scripts/readings.py fit [NAME ...]     # short fit, then its best: fit.csv.gz
+                                                  # (default: readings_table.FITTED)
     python scripts/readings.py doc                # the guide's table
 
 Assets: ``docs/assets/reproduction/readings/grid/<name>/`` (runs, ``trials.csv``,
@@ -33,25 +34,10 @@ from swarmphys.experiments.reproduce.paper import W1, W2  # noqa: E402
 
 ASSETS = ROOT / "docs" / "assets" / "reproduction" / "readings" / "grid"
 GUIDE = ROOT / "docs" / "guide" / "reproduction.md"
-COLUMNS = ("arrived", "last_arrival_step", "robot_robot_episodes")
 
 
 def runs(overrides, cells, seeds) -> tuple[pd.DataFrame, int]:
-    """Every cell at every seed through ``run_batch``: one row a run, and how many runs
-    left the compiled path (0 expected)."""
-    import swarmphys
-    from swarmphys.output.report import flat_metrics
-
-    reps = swarmphys.run_batch(rt.SCENARIO, seeds=list(seeds), overrides=[
-        [*overrides, f"{W1}={a}", f"{W2}={b}"] for a, b in cells])
-    rows, general = [], 0
-    for i, r in enumerate(reps):
-        (a, b), seed = cells[i // len(seeds)], seeds[i % len(seeds)]
-        m = flat_metrics(r)
-        general += r.get("step_path") != "compiled"
-        rows.append({W1: a, W2: b, "seed": seed, **{k: m.get(k) for k in COLUMNS},
-                     "status": "ok"})
-    return pd.DataFrame(rows), general
+    return rt.run_grid(rt.SCENARIO, overrides, cells, seeds)
 
 
 def start_values() -> dict:
@@ -161,7 +147,7 @@ def main(argv=None) -> None:
     if args.cmd == "doc":
         return do_doc()
     numba.set_num_threads(1)
-    for name in args.names or list(rt.readings()):
+    for name in args.names or list(rt.readings() if args.cmd == "run" else rt.FITTED):
         if name not in rt.readings():
             sys.exit(f"unknown reading {name!r}; known: {', '.join(rt.readings())}")
         do_run(name) if args.cmd == "run" else do_fit(name, args.trials)

@@ -37,19 +37,32 @@ SINGLES: dict[str, tuple[str, ...]] = {
 """Each reading alone (``--set`` texts on ``paper/calibrated_kinematic``; the keys'
 equations are in docs/reference/model.md, "Readings of the paper")."""
 PAIRS: tuple[tuple[str, str], ...] = (
+    ("falloff_linear", "rays_sum"),
+    ("falloff_linear", "side_obstacles"),
+    ("rays_sum", "side_obstacles"),
+    ("clip_avoid_collision", "falloff_linear"),
     ("clip_avoid_collision", "rays_sum"),
     ("clip_avoid_collision", "side_obstacles"),
-    ("rays_sum", "side_obstacles"),
-    ("clip_avoid_collision", "falloff_inverse_square"),
 )
-"""The pairs of the best singles (chosen on the uncalibrated singles' log-likelihood and
-ρ; the guide says why)."""
+"""The pairs of the best singles, uncalibrated: the three with the highest
+log-likelihood (``falloff: linear``, ``rays: sum``, ``side: obstacles``) with each
+other, and each with ``clip: avoid_collision``, the one single near the paper's
+ρ(w2, steps) (the guide's table)."""
+FITTED: tuple[str, ...] = (
+    "default", "clip_avoid_collision", "rays_sum", "clip_avoid_collision+rays_sum",
+    "clip_avoid_collision+side_obstacles", "side_obstacles", "falloff_linear")
+"""The rows that get a short calibration, in the order they were run (as far as the
+shared machine's CPU allowed; the guide says which ran): the default, the singles
+nearest the paper's steps (``clip: avoid_collision``) and Table 2's count
+(``rays: sum``), their pairs, then the other best singles. ``on_crash_continue`` and
+``falloff: inverse_square`` are ruled out uncalibrated (claim 5: 50 and 24 of 50 runs at
+w1 < 0.3 arrive); ``detection: step`` is the default bit for bit."""
 SCENARIO = "paper/calibrated_kinematic"
 EVAL_SEEDS = (201, 202, 203, 204, 205)
-FIT_SEEDS = (101, 102, 103)
-TRIALS = 25
+FIT_SEEDS = (101, 102)
+TRIALS = 20
 """Trials of a short calibration: the start values, then random draws and TPE."""
-STARTUP = 10
+STARTUP = 8
 
 GRID_W1 = (0.1, 0.3, 0.6, 0.8, 1.0, 2.5, 6.0, 7.8, 9.5, 10.0)
 GRID_W2 = (0.1, 0.2, 0.3, 0.6, 1.0, 1.5, 2.0, 2.2, 2.6, 3.2)
@@ -75,6 +88,31 @@ def grid() -> list[tuple[float, float]]:
 def known_grid():
     """The grid's cells the paper knows (:class:`.paper.KnownCell`): what a fit sees."""
     return [c for c in (paper_cell(a, b) for a, b in grid()) if c is not None]
+
+
+COLUMNS = ("arrived", "last_arrival_step", "robot_robot_episodes")
+
+
+def run_grid(scenario: str, overrides, cells, seeds) -> tuple[pd.DataFrame, int]:
+    """Every cell (w1, w2) at every seed through ``swarmphys.run_batch``: one row a run
+    (the weights, seed, :data:`COLUMNS`, status), and how many runs left the compiled
+    path (0 expected for the kinematic twin)."""
+    import swarmphys
+    from swarmphys.output.report import flat_metrics
+
+    from .paper import W1, W2
+
+    seeds = list(seeds)
+    reps = swarmphys.run_batch(scenario, seeds=seeds, overrides=[
+        [*overrides, f"{W1}={a}", f"{W2}={b}"] for a, b in cells])
+    rows, general = [], 0
+    for i, r in enumerate(reps):
+        (a, b), seed = cells[i // len(seeds)], seeds[i % len(seeds)]
+        m = flat_metrics(r)
+        general += r.get("step_path") != "compiled"
+        rows.append({W1: a, W2: b, "seed": seed, **{k: m.get(k) for k in COLUMNS},
+                     "status": "ok"})
+    return pd.DataFrame(rows), general
 
 
 def load(assets: Path, name: str, kind: str) -> pd.DataFrame | None:

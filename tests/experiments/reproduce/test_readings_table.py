@@ -1,0 +1,86 @@
+"""Issue 21's readings table: the grid sees both tables and the band, fits and
+evaluations use apart seeds, the assets are what the settings say, and the guide's
+table is regenerated from ``docs/assets/reproduction/readings/grid/``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from swarmphys.experiments.reproduce import readings_table as rt
+from swarmphys.experiments.reproduce.band_fits import PARAMS
+from swarmphys.experiments.reproduce.paper import TABLE_1, TABLE_2, W1, W2
+
+ROOT = Path(__file__).resolve().parents[3]
+ASSETS = ROOT / "docs" / "assets" / "reproduction" / "readings" / "grid"
+GUIDE = ROOT / "docs" / "guide" / "reproduction.md"
+RUN = [n for n in rt.readings() if (ASSETS / n / "start.csv.gz").is_file()]
+FIT = [n for n in rt.readings() if (ASSETS / n / "fit.csv.gz").is_file()]
+
+
+def _start() -> dict:
+    from swarmphys.cli.common import scenario_file
+    from swarmphys.experiments.reproduce.calibrate import start_values
+    from swarmphys.spec.loading import read_yaml_file
+
+    return start_values(read_yaml_file(scenario_file(rt.SCENARIO))[1], PARAMS)[0]
+
+
+START = _start()
+"""Every short fit's first trial: the start scenario's own values."""
+
+
+def test_the_grid_spans_both_tables_and_the_band():
+    g = set(rt.grid())
+    assert len(rt.GRID_W1) >= 10 and len(rt.GRID_W2) >= 10
+    assert {(r.w1, r.w2) for r in (*TABLE_1, *TABLE_2)} <= g and rt.table_2_cells() == 23
+    band = [c for c in g if c[0] >= 6 and 2 <= c[1] <= 3.5]
+    assert len({c[0] for c in band}) >= 4 and len({c[1] for c in band}) >= 8
+    assert min(c[0] for c in g) < 0.3   # claim 5's cells
+
+
+def test_fit_and_evaluation_seeds_are_apart_and_fresh():
+    assert not set(rt.FIT_SEEDS) & set(rt.EVAL_SEEDS)
+    assert not set(rt.EVAL_SEEDS) & set(range(1, 9))   # the first fit's and its fresh seeds
+    assert set(rt.FITTED) <= set(rt.readings())
+
+
+def test_every_single_reading_and_pair_was_run():
+    assert RUN == list(rt.readings())
+
+
+@pytest.mark.parametrize("name", RUN)
+def test_the_uncalibrated_assets_are_the_grid_at_the_fresh_seeds(name):
+    df = rt.load(ASSETS, name, "start")
+    meta = json.loads((ASSETS / name / "start.json").read_text())
+    assert meta["overrides"] == list(rt.readings()[name]) and meta["general_runs"] == 0
+    assert sorted(df["seed"].unique()) == list(rt.EVAL_SEEDS)
+    cells = set(zip(df[W1].round(3), df[W2].round(3)))
+    assert cells == set(rt.grid()) and len(df) == len(rt.grid()) * len(rt.EVAL_SEEDS)
+
+
+@pytest.mark.parametrize("name", FIT)
+def test_a_short_fit_starts_at_the_scenario_and_reports_its_best_trial(name):
+    trials = pd.read_csv(ASSETS / name / "trials.csv")
+    meta = json.loads((ASSETS / name / "fit.json").read_text())
+    assert len(trials) == rt.TRIALS and (trials["general_runs"] == 0).all()
+    best = trials.loc[trials["loss"].idxmin()]
+    assert meta["values"] == {p: float(best[p]) for p in PARAMS}
+    assert meta["fit_seeds"] == list(rt.FIT_SEEDS) and meta["general_runs"] == 0
+    first = trials.loc[trials["number"].idxmin()]
+    assert first["number"] == 0
+    assert {p: first[p] for p in PARAMS} == pytest.approx(START)
+
+
+def test_the_pygame_loop_is_the_default_under_the_clip():
+    """``physics.detection: step`` changes nothing below 0.5 m/s (the 0.196 m/s clip)."""
+    a, b = rt.load(ASSETS, "default", "start"), rt.load(ASSETS, "detection_step", "start")
+    pd.testing.assert_frame_equal(a, b)
+
+
+@pytest.mark.slow  # a bootstrap per row (≈ 3 s)
+def test_the_guide_table_is_the_assets():
+    assert rt.table_markdown(ASSETS) in GUIDE.read_text(encoding="utf-8")
