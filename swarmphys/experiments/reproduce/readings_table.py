@@ -150,8 +150,7 @@ def _row(name: str, kind: str, m: dict, trials: pd.DataFrame | None) -> str:
 
 
 def paper_row() -> str:
-    return ("| paper | – | – | – | 39 | 0 | 4.62 | −0.97 | – | 0 | "
-            "holds (7 of 7) |")
+    return "| paper | – | – | – | 39 | 0 | 4.62 | −0.97 | – | 0 | – |"
 
 
 def table_markdown(assets: Path) -> str:
