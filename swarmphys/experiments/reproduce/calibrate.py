@@ -447,18 +447,21 @@ def optimize_dask(scheduler, url: str, study_name: str, objective: Objective, tr
     """:func:`optimize_parallel` on a Dask cluster: ``jobs`` tasks, each one trial loop
     (:func:`_dask_worker`, TPE seeded ``sampler_seed + k``) on the one storage ``url``,
     which every worker must reach (a database server, or a journal or SQLite file on a
-    file system they share). A task uses its worker's share of that machine's cores as
-    numba threads. Ctrl-C sets a cluster-wide event: each loop stops after the trial it
-    is running, and that trial is kept."""
+    file system they share). A task uses its share of its machine's cores as numba
+    threads (:func:`_dask_worker`). Ctrl-C sets a cluster-wide event: each loop stops
+    after the trial it is running, and that trial is kept."""
     from ..sweep.executors import _check_worker_versions, _dask_client
 
     with _dask_client(scheduler) as client:
         from distributed import Event
 
         _check_worker_versions(client)
+        slots: dict[str, int] = {}   # task slots of all the workers on each machine
+        for w in client.scheduler_info()["workers"].values():
+            slots[w["host"]] = slots.get(w["host"], 0) + int(w["nthreads"])
         stop = f"swarmphys-calibrate-{os.getpid()}-{time.time_ns()}"
         futures = [client.submit(_dask_worker, url, study_name, objective, trials,
-                                 sampler_seed + k, timeout, show, stop, pure=False)
+                                 sampler_seed + k, timeout, show, stop, slots, pure=False)
                    for k in range(jobs)]
         try:
             client.gather(futures)
@@ -483,15 +486,18 @@ class _StopOnEvent:
 
 def _dask_worker(url: str, study_name: str, objective: Objective, trials: int,
                  sampler_seed: int, timeout: float | None, show: Show | None,
-                 stop: str) -> None:
-    """One trial loop on a Dask worker, with numba threads = the machine's cores over
-    the worker's task slots (so tasks × threads stay within the worker's machine)."""
+                 stop: str, slots: dict[str, int]) -> None:
+    """One trial loop on a Dask worker, with numba threads = its machine's cores over
+    the task slots of every worker on that machine (``slots``: host → slots), so that
+    tasks × threads stay within each machine."""
     import numba
     from distributed import get_worker
+    from distributed.comm import get_address_host
 
     from ..sweep.executors import default_jobs
 
-    slots = max(1, get_worker().state.nthreads)
+    worker = get_worker()
+    slots = max(1, slots.get(get_address_host(worker.address), worker.state.nthreads))
     numba.set_num_threads(max(1, min(numba.config.NUMBA_NUM_THREADS,
                                      default_jobs() // slots)))
     _optimize_worker(url, study_name, objective, trials, sampler_seed, timeout, show,
