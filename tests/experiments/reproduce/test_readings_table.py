@@ -81,6 +81,6 @@ def test_the_pygame_loop_is_the_default_under_the_clip():
     pd.testing.assert_frame_equal(a, b)
 
 
-@pytest.mark.slow  # a bootstrap per row (≈ 3 s)
+@pytest.mark.slow  # a bootstrap and the claims per row: 2 min at load 9
 def test_the_guide_table_is_the_assets():
     assert rt.table_markdown(ASSETS) in GUIDE.read_text(encoding="utf-8")
