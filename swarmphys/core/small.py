@@ -147,6 +147,44 @@ def controller_refusal(sim) -> str | None:
     return None
 
 
+def control_inputs(sc, lidar, controller) -> tuple:
+    """What :func:`_control_pass` reads of a run besides its robots, from the scenario,
+    its (world-frame) lidar and its built-in controller (None: no compiled pass, no
+    terms): ((1, R) ray cosines and sines, the terms' codes and weights, perpendicular
+    avoidance, the parameters in the pass's order). The small step, the whole run and
+    its inputs built from a scenario alone (:mod:`swarmphys.core.run_inputs`) all read
+    them here."""
+    cos_ray, sin_ray = bh.ray_directions(lidar.angles)  # (1, R): a world-frame lidar
+    terms_of = controller.terms if controller is not None else []
+    n = len(terms_of)
+    terms = np.empty(n, dtype=np.int64)
+    weights = np.empty(n)
+    avoid_gain, perpendicular, goal_speed = 0.0, True, 0.0
+    keep_gain, keep_distance = 0.0, math.nan
+    falloff, sum_rays, by_obstacles = 0, False, False
+    clip = controller.clip if controller is not None else None
+    clip_code = -1 if clip is None else -2
+    for k, (name, _, p, _) in enumerate(terms_of):
+        terms[k], weights[k] = _TERMS[name][0], p.weight
+        if name == clip:
+            clip_code = k
+        if name == "avoid_collision":
+            avoid_gain, perpendicular = p.gain, p.mode == "perpendicular"
+            falloff, sum_rays = bh.FALLOFFS[p.falloff], p.rays == "sum"
+            by_obstacles = p.side == "obstacles"
+        elif name == "move_to_goal":
+            goal_speed = p.speed
+        else:
+            keep_gain = p.gain
+            keep_distance = math.nan if p.distance is None else p.distance
+    wrap = by_obstacles and bh.rays_wrap(lidar.angles)
+    params = np.array([avoid_gain, goal_speed, keep_gain, keep_distance,
+                       sc.robots.max_speed, bh.MIN_READING, bh.SIDE_EPS, falloff,
+                       sum_rays, by_obstacles, lidar.spec.range, wrap,
+                       clip_code], dtype=float)
+    return cos_ray, sin_ray, terms, weights, perpendicular, params
+
+
 class SmallStep:
     """The small path (:class:`~swarmphys.core.step_paths.StepPath`): the phases of
     :class:`swarmphys.core.simulation.Simulation` that the small-swarm step runs its
@@ -166,44 +204,19 @@ class SmallStep:
         self.sim = sim
         sc = sim.scenario
         self.target = np.asarray(sc.target.center, dtype=float)
-        cos_ray, sin_ray = bh.ray_directions(sim.lidar.angles)  # (1, R): a world-frame lidar
-        self.cos_ray, self.sin_ray = cos_ray[0], sin_ray[0]
         lidar = sim.lidar
+        self.compiled = controller_refusal(sim) is None
+        """The behaviors phase is :func:`_control_pass`; else the general one, which calls
+        the controller (a learning environment's policy, say) as the general step does."""
+        (cos_ray, sin_ray, self.terms, self.weights, self.perpendicular, self.params) = \
+            control_inputs(sc, lidar, sim.controller if self.compiled else None)
+        self.cos_ray, self.sin_ray = cos_ray[0], sin_ray[0]
+        """The rays' world-frame directions; :attr:`params`: those of :func:`_control_pass`,
+        in its order."""
         self._cast = (cos_ray, sin_ray, lidar.radius, lidar.radius + lidar.spec.range,
                       StaticShapes(sim.world))
         """What ``CastLidar.scan`` hands :func:`cast_scan` besides the robots: the rays, the
         lidar's radius and reach, the static shapes (the model has no others)."""
-        self.compiled = controller_refusal(sim) is None
-        """The behaviors phase is :func:`_control_pass`; else the general one, which calls
-        the controller (a learning environment's policy, say) as the general step does."""
-        terms = sim.controller.terms if self.compiled else []
-        n = len(terms)
-        self.terms = np.empty(n, dtype=np.int64)
-        self.weights = np.empty(n)
-        avoid_gain, self.perpendicular, goal_speed = 0.0, True, 0.0
-        keep_gain, keep_distance = 0.0, math.nan
-        falloff, sum_rays, by_obstacles = 0, False, False
-        clip = sim.controller.clip if self.compiled else None
-        clip_code = -1 if clip is None else -2
-        for k, (name, _, p, _) in enumerate(terms):
-            self.terms[k], self.weights[k] = _TERMS[name][0], p.weight
-            if name == clip:
-                clip_code = k
-            if name == "avoid_collision":
-                avoid_gain, self.perpendicular = p.gain, p.mode == "perpendicular"
-                falloff, sum_rays = bh.FALLOFFS[p.falloff], p.rays == "sum"
-                by_obstacles = p.side == "obstacles"
-            elif name == "move_to_goal":
-                goal_speed = p.speed
-            else:
-                keep_gain = p.gain
-                keep_distance = math.nan if p.distance is None else p.distance
-        wrap = by_obstacles and bh.rays_wrap(sim.lidar.angles)
-        self.params = np.array([avoid_gain, goal_speed, keep_gain, keep_distance,
-                                sc.robots.max_speed, bh.MIN_READING, bh.SIDE_EPS, falloff,
-                                sum_rays, by_obstacles, sim.lidar.spec.range, wrap,
-                                clip_code], dtype=float)
-        """The parameters of :func:`_control_pass`, in its order."""
         self.target_radius = sc.target.radius
         stall = [r for r in sim.end_rules.rules if isinstance(r, Stall)]
         self.stall = stall[0] if stall else None

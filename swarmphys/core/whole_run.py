@@ -50,6 +50,7 @@ import pymunk.batch as pb
 
 from ..sensing.lidar import StaticShapes
 from ..sensing.raycast import cast_scan
+from ..spec import behaviors as bh
 from ..spec import scenario as spec
 from . import small
 from .end_rules import EndRules, Stall
@@ -76,10 +77,6 @@ MIN_SEP, SPEED_SUM = 0, 1
 """The slots of a world's float counters (``floats``): the minimum gap, the speed sum."""
 
 _ON_ARRIVAL = {"remove": 0, "stop": 1, "continue": 2}
-_KNOWN_PARAMS = {"avoid_collision": {"weight", "gain", "mode", "falloff", "rays", "side"},
-                 "move_to_goal": {"weight", "speed"},
-                 "keep_distance": {"weight", "gain", "distance"}}
-_KNOWN_COLLISIONS = {"crash_speed", "debounce_steps", "on_crash"}
 
 fallbacks = [0]
 """Runs the compiled path handed back to the general step (a non-finite command, or
@@ -90,9 +87,10 @@ def refusal(sim) -> str | None:
     """Why ``sim``'s run is outside the compiled run's model, or None when it is inside.
     The reasons are public: ``swarmphys run --step compiled`` prints them."""
     from .contacts import KinematicWorld
+    from .run_inputs import WorldFacts
 
     sc, world = sim.scenario, sim.world
-    if type(world) is not KinematicWorld:
+    if type(world) is not KinematicWorld and type(world) is not WorldFacts:
         return "contacts other than kinematic" if world.rigid else \
             f"the world {type(world).__name__}"
     if sc.grouped:
@@ -116,10 +114,10 @@ def refusal(sim) -> str | None:
         if not isinstance(ob, (spec.CircleObstacle, spec.WallObstacle)):
             return f"{ob.type} obstacles (their contacts are pymunk's GJK)"
     for name, _, p, _ in sim.controller.terms:
-        why = _non_default(p, _KNOWN_PARAMS[name], f"behaviors.{name}")
+        why = MODEL.outside(p, f"behaviors.{name}")
         if why is not None:
             return why
-    why = _non_default(sc.collisions, _KNOWN_COLLISIONS, "collisions")
+    why = MODEL.outside(sc.collisions, "collisions")
     if why is not None:
         return why
     for s in world.wall_shapes + [s for g in world.obstacle_shapes for s in g]:
@@ -128,40 +126,36 @@ def refusal(sim) -> str | None:
     return MODEL.outside(sc)
 
 
-MODEL = small.MODEL.extended({spec.Physics: {"detection"}, spec.VirtualLeader: {"over"}})
+MODEL = small.MODEL.extended({
+    spec.Physics: {"detection"}, spec.VirtualLeader: {"over"},
+    bh.AvoidCollisionParams: {"weight", "gain", "mode", "falloff", "rays", "side"},
+    bh.MoveToGoalParams: {"weight", "speed"},
+    bh.KeepDistanceParams: {"weight", "gain", "distance"},
+    spec.Collisions: {"crash_speed", "debounce_steps", "on_crash"},
+    spec.CrashSpeeds: {"robot_robot", "robot_obstacle", "robot_wall"}})
 """The scenario blocks and keys the compiled run models: the small step's
-(:data:`small.MODEL`), ``physics.detection`` and ``leader.over``."""
-
-
-def _non_default(block, known: set[str], where: str) -> str | None:
-    for key, field in type(block).model_fields.items():
-        if key not in known and getattr(block, key) != field.get_default(
-                call_default_factory=True):
-            return f"{where}.{key} (not modelled by the compiled run yet)"
-    return None
+(:data:`small.MODEL`), ``physics.detection``, ``leader.over``, and the keys of the
+built-in behaviors' parameters and of ``collisions`` (which the scenario's own check
+leaves opaque: :func:`refusal` asks about each behavior's block and ``collisions``
+itself). The one list of what the compiled paths know."""
 
 
 class Inputs:
-    """Everything :func:`_run` reads, as arrays, from a simulation at step 0."""
+    """Everything :func:`_run` reads, as arrays: of a simulation at step 0
+    (``Inputs(sim)``), or of a scenario alone, with no Simulation and no pymunk world
+    (:func:`inputs_of`, which fills an ``Inputs()``): the same bits
+    (tests/core/test_run_inputs.py)."""
 
-    def __init__(self, sim) -> None:
+    def __init__(self, sim=None) -> None:
+        if sim is None:
+            return
         sc, world = sim.scenario, sim.world
         self.pos = np.array(world.positions(), dtype=float)
         self.radius = float(world.radius)
         self.radii = np.ascontiguousarray(world.radii, dtype=np.float64)
-        self.target = np.asarray(sc.target.center, dtype=float)
-        lidar = sim.lidar
-        self.ux, self.uy = lidar._ux, lidar._uy
-        self.reach = lidar.radius + lidar.spec.range
-        self.lidar_radius = float(lidar.radius)
         st = StaticShapes(world)
         self.circles, self.segments = st.circles, st.segments
         self.polys, self.poly_count, self.poly_box = st.polys, st.poly_count, st.poly_box
-        step = small.SmallStep(sim)
-        self.cos_ray, self.sin_ray = step.cos_ray, step.sin_ray
-        self.terms, self.weights, self.params = step.terms, step.weights, step.params
-        self.perpendicular = step.perpendicular
-        self.ref = np.ascontiguousarray(sim.ref_distance, dtype=float)
         # the shapes contacts are tested against, each with its entity
         self.entities: list = []
         codes: dict = {}
@@ -178,10 +172,26 @@ class Inputs:
                 segments.append((*s.a, *s.b, *s.normal, s.radius, code, cat))
         self.contact_circles = np.array(circles, dtype=float).reshape(-1, 5)
         self.contact_segments = np.array(segments, dtype=float).reshape(-1, 9)
-        thr = sim.collisions.crash_speed
+        self.finish(sc, sim.lidar, sim.controller, sim.collisions.crash_speed,
+                    sim.end_rules, sim.ref_distance)
+
+    def finish(self, sc, lidar, controller, crash_speed: dict, end_rules: EndRules,
+               ref: np.ndarray) -> None:
+        """The inputs the world does not hold, from the run's lidar, controller, crash
+        thresholds (category → m/s or None), end rules and reference distances (m),
+        then :attr:`args`."""
+        self.target = np.asarray(sc.target.center, dtype=float)
+        self.ux, self.uy = lidar._ux, lidar._uy
+        self.reach = lidar.radius + lidar.spec.range
+        self.lidar_radius = float(lidar.radius)
+        cos_ray, sin_ray, self.terms, self.weights, self.perpendicular, self.params = \
+            small.control_inputs(sc, lidar, controller)
+        self.cos_ray, self.sin_ray = cos_ray[0], sin_ray[0]
+        self.ref = np.ascontiguousarray(ref, dtype=float)
+        thr = crash_speed
         self.crash = np.array([math.nan if thr[c] is None else thr[c] for c in CATEGORIES])
         self.debounce = sc.collisions.debounce_steps
-        stall = [r for r in sim.end_rules.rules if isinstance(r, Stall)]
+        stall = [r for r in end_rules.rules if isinstance(r, Stall)]
         self.has_stall = bool(stall)
         self.window = stall[0].window if stall else 0
         self.max_steps = sc.max_steps
@@ -196,6 +206,22 @@ class Inputs:
                      self.has_stall, self.window, self.stall_distance, spec.MAX_SUBSTEPS,
                      sc.collisions.on_crash == "stop", sc.physics.detection == "step",
                      OVER[getattr(sc.leader, "over", "active")])
+
+
+def inputs_of(sc) -> Inputs | None:
+    """``Inputs(Simulation(sc))``, bit for bit, built without the Simulation and its
+    pymunk world (:class:`~swarmphys.core.run_inputs.Start`); None when the run is
+    outside the model or only its Simulation can tell: then build the Simulation.
+    Raises the ScenarioError ``Simulation(sc)`` raises for a start outside the arena or
+    robots that overlap."""
+    from .run_inputs import Start
+
+    start = Start.of(sc)
+    if start is None or refusal(start) is not None:
+        return None
+    inputs = Inputs()
+    start.fill(inputs)
+    return inputs
 
 
 def watched(sim) -> bool:
@@ -1006,11 +1032,12 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
         overrides: with one scenario, a list of ``--set`` lists (``[["w=1"], ["w=2"]]``),
             one run set each; default one set, none.
         seeds: each run set at each of these seeds; default the scenario's own.
-        chunk: runs are built ``chunk`` at a time (their Simulations and pymunk worlds
-            alive together), and those inside the compiled run's model go into one
-            compiled call that spreads them over numba's threads (``numba.prange``;
-            ``NUMBA_NUM_THREADS`` or ``numba.set_num_threads``); the others run one by
-            one as ``Simulation.run()`` runs them. Neither the chunking nor the threads
+        chunk: runs are prepared ``chunk`` at a time, and those inside the compiled run's
+            model go into one compiled call that spreads them over numba's threads
+            (``numba.prange``; ``NUMBA_NUM_THREADS`` or ``numba.set_num_threads``),
+            their inputs built from the scenarios alone, with no Simulation and no
+            pymunk world (:mod:`swarmphys.core.run_inputs`); the others run one by one
+            as ``Simulation(sc).run()`` runs them. Neither the chunking nor the threads
             change a number.
 
     Returns:
@@ -1019,7 +1046,6 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
     """
     from ..spec.loading import _folder_of, read_yaml_file, scenario_from_data
     from ..spec.scenario import Scenario
-    from .simulation import Simulation
 
     many = isinstance(scenarios, (list, tuple))
     if many and overrides is not None:
@@ -1040,16 +1066,18 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
                                                    **where))
     reports: list = []
     step = max(1, chunk)
-    for start in range(0, len(runs), step):   # at most a chunk's Simulations alive at once
-        reports.extend(reports_of([Simulation(sc) for sc in runs[start:start + step]],
-                                  chunk=chunk))
+    for start in range(0, len(runs), step):   # at most a chunk's runs prepared at once
+        reports.extend(reports_of(runs[start:start + step], chunk=chunk))
     return reports
 
 
-def reports_of(sims, *, chunk: int = 64, catch: bool = False) -> list:
-    """The report of each of ``sims`` (Simulations at step 0, as built), in order: those
-    inside the compiled run's model ``chunk`` at a time in one compiled call, the others
-    one by one by ``Simulation.run()``, as :func:`run_batch` describes.
+def reports_of(runs, *, chunk: int = 64, catch: bool = False) -> list:
+    """The report of each of ``runs`` (scenarios, or Simulations at step 0 as built), in
+    order: those inside the compiled run's model ``chunk`` at a time in one compiled
+    call, the others one by one by ``Simulation.run()``, as :func:`run_batch` describes.
+    A scenario's Simulation is built only when its run needs one
+    (:mod:`swarmphys.core.run_inputs`): outside the model, a start only pymunk can
+    judge, or a run the kernel hands back.
 
     catch: a run that raises gives its exception in its place rather than raising it
         (a sweep's failed row), and so does each run of a chunk whose compiled call
@@ -1057,10 +1085,26 @@ def reports_of(sims, *, chunk: int = 64, catch: bool = False) -> list:
         every run ran.
     """
     from ..output.report import build_report
+    from ..spec.scenario import Scenario
+    from .run_inputs import Ended
+    from .simulation import Simulation
 
-    reports: list = [None] * len(sims)
+    reports: list = [None] * len(runs)
     groups: dict[tuple, list[tuple[int, object, Inputs]]] = {}
-    for k, sim in enumerate(sims):
+    for k, sim in enumerate(runs):
+        if isinstance(sim, Scenario):
+            inputs = _caught(lambda sc=sim: inputs_of(sc))
+            if isinstance(inputs, Exception):
+                reports[k] = inputs
+                continue
+            if inputs is not None:
+                groups.setdefault(_signature_of(inputs), []).append(
+                    (k, Ended(sim, inputs), inputs))
+                continue
+            sim = _caught(lambda sc=sim: Simulation(sc))
+            if isinstance(sim, Exception):
+                reports[k] = sim
+                continue
         if sim._whole_refusal is not None:
             reports[k] = _caught(lambda sim=sim: build_report(sim.run()))
             continue
@@ -1111,8 +1155,8 @@ def _run_chunk(part, reports, build_report) -> None:
      has_leader, without) = out
     for b, (k, sim, _) in enumerate(part):
         if steps[b] < 0:   # a non-finite command (the general step raises its error),
-            # or more crashes than a row holds
-            reports[k] = _caught(lambda sim=sim: build_report(sim.run()))
+            # or more crashes than a row holds: the run alone, with its Simulation
+            reports[k] = _caught(lambda sim=sim: build_report(_simulation(sim).run()))
             continue
         outcome(sim, steps[b], code[b], status[b], arrival[b],
                 zip(crash_steps[b, :n_crash[b]].tolist(), crash_robots[b, :n_crash[b]].tolist()),
@@ -1122,6 +1166,15 @@ def _run_chunk(part, reports, build_report) -> None:
         sim.timer.wall_time = share
         sim.step_path = "compiled"
         reports[k] = build_report(sim)
+
+
+def _simulation(run):
+    """``run``'s Simulation at step 0: itself, or built for a scenario's
+    :class:`~swarmphys.core.run_inputs.Ended`."""
+    from .run_inputs import Ended
+    from .simulation import Simulation
+
+    return Simulation(run.scenario) if isinstance(run, Ended) else run
 
 
 def outcome(sim, steps, code, status, arrival, crashes, counts, episodes, min_sep,

@@ -246,7 +246,10 @@ def _obstacle(body: pymunk.Body, ob) -> list[pymunk.Shape]:
     raise TypeError(f"unhandled obstacle {type(ob).__name__}")
 
 
-def _check_start(space: pymunk.Space, sc: Scenario, pos: np.ndarray) -> None:
+def check_start_apart(sc: Scenario, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, list]:
+    """The start's checks that need no world: every robot inside the arena and none
+    overlapping another (ScenarioError). Returns (each robot's radius, each group's first
+    id, each group's formation key) for the check against the world's shapes."""
     groups = sc.groups
     radii = np.repeat([g.radius for g in groups], [g.count for g in groups])
     first = np.cumsum([0] + [g.count for g in groups])
@@ -263,6 +266,11 @@ def _check_start(space: pymunk.Space, sc: Scenario, pos: np.ndarray) -> None:
             key=key[int(np.searchsorted(first, i, side="right")) - 1])
     check_separation(pos, r if not sc.grouped else radii,
                      key=key[0] if len(groups) == 1 else "robots")
+    return radii, first, key
+
+
+def _check_start(space: pymunk.Space, sc: Scenario, pos: np.ndarray) -> None:
+    radii, first, key = check_start_apart(sc, pos)
     for i, p in enumerate(pos):
         ri = float(radii[i])
         q = space.point_query_nearest((float(p[0]), float(p[1])), ri, pymunk.ShapeFilter())

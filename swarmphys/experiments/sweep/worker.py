@@ -49,7 +49,7 @@ def attempt(run_id: int, data: dict, overrides: tuple[str, ...], seed: int,
 
 
 BATCH = 64
-"""Runs built and run together in one compiled call (their Simulations alive at once)."""
+"""Runs prepared and run together in one compiled call."""
 
 
 def attempt_chunk(runs: tuple[tuple[int, tuple[str, ...], int], ...], data: dict,
@@ -84,7 +84,6 @@ def run_chunk(runs: tuple[tuple[int, tuple[str, ...], int], ...], data: dict,
 
 def _chunk_metrics(runs, data: dict) -> list:
     """Each run's metrics (:func:`flat_metrics`), or the exception it raised."""
-    from ...core.simulation import Simulation
     from ...core.whole_run import reports_of
     from ...output.report import flat_metrics
 
@@ -93,12 +92,11 @@ def _chunk_metrics(runs, data: dict) -> list:
         part: list = []
         for _, overrides, seed in runs[start:start + BATCH]:
             try:
-                part.append(Simulation(scenario_from_data(data, overrides=list(overrides),
-                                                          seed=seed)))
+                part.append(scenario_from_data(data, overrides=list(overrides), seed=seed))
             except Exception as e:  # noqa: BLE001 - any failure of one run becomes its row
                 part.append(e)
-        sims = [s for s in part if not isinstance(s, Exception)]
-        reports = iter(reports_of(sims, chunk=BATCH, catch=True))
+        scenarios = [s for s in part if not isinstance(s, Exception)]
+        reports = iter(reports_of(scenarios, chunk=BATCH, catch=True))
         out.extend(s if isinstance(s, Exception) else _metrics(next(reports), flat_metrics)
                    for s in part)
     return out

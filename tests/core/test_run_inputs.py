@@ -1,0 +1,126 @@
+"""The compiled run's inputs built from a scenario alone (swarmphys.core.run_inputs,
+``whole_run.inputs_of``) are ``whole_run.Inputs(Simulation(sc))``, argument by argument
+and bit for bit, and a batch builds no Simulation for its runs inside the model."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, event, given, settings
+from test_whole_run import CELLS, base, scenarios
+
+from swarmphys import Simulation, load_scenario, run_batch
+from swarmphys.core import simulation, whole_run
+from swarmphys.errors import ScenarioError
+from swarmphys.output.report import TIMING_FIELDS, build_report
+from swarmphys.spec.loading import scenario_from_data
+
+ROOT = Path(__file__).resolve().parents[2]
+_spec = importlib.util.spec_from_file_location("golden", ROOT / "scripts" / "golden.py")
+golden = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(golden)
+
+
+def same_bits(a, b) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
+    return type(a) is type(b) and (a == b or (a != a and b != b))
+
+
+def assert_same_inputs(sc) -> bool:
+    """inputs_of(sc) is the Simulation's Inputs, or None; True when it was built."""
+    try:
+        sim = Simulation(sc)
+    except ScenarioError as e:
+        with pytest.raises(ScenarioError) as got:
+            if whole_run.inputs_of(sc) is None:
+                raise e   # left to the Simulation, which raises it
+        assert str(got.value) == str(e)
+        return False
+    mine = whole_run.inputs_of(sc)
+    if sim._whole_refusal is not None:
+        assert mine is None
+        return False
+    if mine is None:
+        return False
+    theirs = whole_run.Inputs(sim)
+    assert len(mine.args) == len(theirs.args)
+    for k, (a, b) in enumerate(zip(mine.args, theirs.args)):
+        assert same_bits(a, b), f"argument {k}: {a!r} != {b!r}"
+    assert [str(e) for e in mine.entities] == [str(e) for e in theirs.entities]
+    return True
+
+
+COMPILED = sorted(c for c, (path, sets) in golden.KINEMATIC_CASES.items()
+                  if Simulation(load_scenario(ROOT / path, sets))._whole_refusal is None)
+
+
+@pytest.mark.parametrize("case", sorted(golden.KINEMATIC_CASES))
+def test_the_kinematic_goldens(case):
+    path, sets = golden.KINEMATIC_CASES[case]
+    built = assert_same_inputs(load_scenario(ROOT / path, sets))
+    assert built == (case in COMPILED)   # every in-model golden takes the scenario's way
+
+
+@pytest.mark.parametrize("name", ["paper/calibrated_kinematic", "paper/square9_kinematic"])
+@pytest.mark.parametrize(("w1", "w2"), CELLS)
+def test_the_paper_cells(name, w1, w2):
+    for seed in (1, 2, 3):
+        sc = load_scenario(name, [f"behaviors.avoid_collision.weight={w1}",
+                                  f"behaviors.move_to_goal.weight={w2}"], seed=seed)
+        assert assert_same_inputs(sc)
+
+
+@pytest.mark.slow
+@settings(max_examples=150, deadline=None, suppress_health_check=list(HealthCheck))
+@given(scenarios())
+def test_random_scenarios(data):
+    """Inside the model or not, started nearly touching, grazing, at corners: the same
+    inputs, the same refusal and the same start errors."""
+    sc = scenario_from_data(data)
+    event("built from the scenario" if assert_same_inputs(sc) else "left to the Simulation")
+
+
+def test_a_start_only_pymunk_can_judge_is_left_to_the_simulation():
+    """A robot 1e-8 m clear of an obstacle passes the world's check (1e-9), one 1e-8 m
+    into it does not: both within CLEARANCE, so the Simulation decides."""
+    clear = scenario_from_data(base(obstacles=[
+        {"type": "circle", "center": [0.5, 1.0], "radius": 0.4 - 1e-8}]))
+    assert whole_run.inputs_of(clear) is None
+    assert Simulation(clear)._whole_refusal is None
+    into = scenario_from_data(base(obstacles=[
+        {"type": "circle", "center": [0.5, 1.0], "radius": 0.4 + 1e-8}]))
+    assert whole_run.inputs_of(into) is None
+    with pytest.raises(ScenarioError, match="overlaps an obstacle"):
+        Simulation(into)
+    with pytest.raises(ScenarioError, match="overlaps an obstacle"):
+        run_batch([clear, into])
+
+
+def test_overlapping_robots_are_the_simulations_error():
+    data = base()
+    data["robots"]["formation"]["positions"][1] = [0.6, 0.5]
+    sc = scenario_from_data(data)
+    with pytest.raises(ScenarioError) as theirs:
+        Simulation(sc)
+    with pytest.raises(ScenarioError) as mine:
+        whole_run.inputs_of(sc)
+    assert str(mine.value) == str(theirs.value)
+
+
+def test_a_batch_builds_no_simulation_for_its_runs_in_the_model(monkeypatch):
+    runs = [load_scenario("paper/calibrated_kinematic",
+                          ["behaviors.avoid_collision.weight=1.0", "max_steps=200"], seed=s)
+            for s in (1, 2)] + [load_scenario("square9", ["max_steps=20"])]
+    want = [build_report(Simulation(sc).run()) for sc in runs]
+    built = []
+    start = simulation.Simulation._start
+    monkeypatch.setattr(simulation.Simulation, "_start",
+                        lambda self: (built.append(self.scenario.name), start(self))[1])
+    got = run_batch(runs)
+    assert built == ["square9"]   # the rigid run outside the model, alone
+    assert [{k: v for k, v in r.items() if k not in TIMING_FIELDS} for r in got] == \
+        [{k: v for k, v in r.items() if k not in TIMING_FIELDS} for r in want]
+    assert [r["step_path"] for r in got] == ["compiled", "compiled", "small"]
