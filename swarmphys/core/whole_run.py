@@ -172,14 +172,16 @@ class Inputs:
                 segments.append((*s.a, *s.b, *s.normal, s.radius, code, cat))
         self.contact_circles = np.array(circles, dtype=float).reshape(-1, 5)
         self.contact_segments = np.array(segments, dtype=float).reshape(-1, 9)
-        self.finish(sc, sim.lidar, sim.controller, sim.collisions.crash_speed,
-                    sim.end_rules, sim.ref_distance)
+        controller = sim.controller if small.controller_refusal(sim) is None else None
+        self.finish(sc, sim.lidar, controller, sim.collisions.crash_speed, sim.end_rules,
+                    sim.ref_distance)
 
     def finish(self, sc, lidar, controller, crash_speed: dict, end_rules: EndRules,
                ref: np.ndarray) -> None:
-        """The inputs the world does not hold, from the run's lidar, controller, crash
-        thresholds (category → m/s or None), end rules and reference distances (m),
-        then :attr:`args`."""
+        """The inputs the world does not hold, from the run's lidar, built-in controller
+        (None: commands from outside, a learning environment's), crash thresholds
+        (category → m/s or None), end rules and reference distances (m), then
+        :attr:`args`."""
         self.target = np.asarray(sc.target.center, dtype=float)
         self.ux, self.uy = lidar._ux, lidar._uy
         self.reach = lidar.radius + lidar.spec.range

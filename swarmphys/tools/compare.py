@@ -125,6 +125,16 @@ def _irsim_block(env, commands: list[np.ndarray]) -> float:
     return CLOCK() - c
 
 
+def _kernel_block(sc: Scenario) -> float:
+    """CPU s of the compiled run's kernel alone on ``sc``'s run (inputs built untimed)."""
+    from ..core import whole_run
+
+    args = whole_run.Inputs(Simulation(sc)).args
+    c = CLOCK()
+    whole_run._run(*args, False)
+    return CLOCK() - c
+
+
 def side_by_side(sc: Scenario, steps: int, reps: int, modes: tuple[str, ...] = ("contact",),
                  *, whole: bool = False) -> list[dict]:
     """swarmphys and IR-SIM on the same world, ``reps`` turns of ``steps`` steps each
@@ -137,13 +147,18 @@ def side_by_side(sc: Scenario, steps: int, reps: int, modes: tuple[str, ...] = (
     whole: time ``Simulation(sc).run()`` of a ``steps``-step run (``max_steps`` set to
     ``steps``; the compiled whole run for a kinematic scenario inside its model; the
     Simulation built untimed, as IR-SIM's world is), IR-SIM fed the commands of the same
-    run stepped once beforehand (the same numbers, checked)."""
+    run stepped once beforehand (the same numbers, checked). With more than one mode,
+    each turn also times the kernel alone on the same run (``whole_run._run`` of its
+    inputs, built untimed) after the first mode's IR-SIM block, so each of the two
+    swarmphys timings follows an IR-SIM block: ``kernel_ms_per_step`` and
+    ``kernel_ratio``, what is left of a run without its Python set-up and filling."""
     if whole:
         sc = sc.model_copy(update={"max_steps": steps})
         _, commands, final = _swarmphys_block(sc, steps)
     start = Simulation(sc).world.positions()
     worlds = {mode: irsim_world(sc, start, mode) for mode in modes}
     t_sim, t_irsim, ends, paths = 0.0, dict.fromkeys(modes, 0.0), {}, set()
+    t_kernel = 0.0
     for rep in range(reps + 1):
         if whole:
             sim = Simulation(sc)
@@ -156,17 +171,21 @@ def side_by_side(sc: Scenario, steps: int, reps: int, modes: tuple[str, ...] = (
         else:
             cpu, commands, final = _swarmphys_block(sc, steps)
         t_sim += cpu if rep else 0.0
-        for mode, world in worlds.items():
+        for k, (mode, world) in enumerate(worlds.items()):
             env = irsim_env(world)
             t = _irsim_block(env, commands)
             t_irsim[mode] += t if rep else 0.0
             ends[mode] = np.array([r.state[:2, 0] for r in env.robot_list])
+            if whole and k == 0 and len(modes) > 1 and "compiled" in paths:
+                t_kernel += _kernel_block(sc) if rep else 0.0
     n = steps * reps
+    kernel = {"kernel_ms_per_step": 1000 * t_kernel / n} if t_kernel else {}
     return [{"scenario": sc.name, "robots": len(start), "rays": sc.robots.lidar.rays,
              "steps": n, "collision_mode": mode,
              **({"step_path": "/".join(sorted(paths))} if whole else {}),
              "swarmphys_ms_per_step": 1000 * t_sim / n,
              "irsim_ms_per_step": 1000 * t_irsim[mode] / n, "ratio": t_irsim[mode] / t_sim,
+             **({**kernel, "kernel_ratio": t_irsim[mode] / t_kernel} if kernel else {}),
              "least_travelled_m": float(np.nanmin(np.hypot(*(final - start).T))),
              "largest_end_gap_m": float(np.nanmax(np.hypot(*(ends[mode] - final).T)))}
             for mode in modes]

@@ -102,4 +102,8 @@ def test_a_whole_kinematic_run_against_irsim_goes_through_the_compiled_path():
     r, = compare.side_by_side(sc, 40, 1, ("contact",), whole=True)
     assert r["step_path"] == "compiled" and r["steps"] == 40
     assert r["least_travelled_m"] > 0.5 and r["largest_end_gap_m"] < 0.05
-    assert r["ratio"] > 1
+    assert r["ratio"] > 1 and "kernel_ratio" not in r   # one mode: no kernel-alone turn
+    rows = compare.side_by_side(sc, 40, 1, ("contact", "stop"), whole=True)
+    for r in rows:   # the kernel alone, timed after the first mode's IR-SIM block
+        assert r["kernel_ms_per_step"] > 0
+        assert r["kernel_ratio"] == pytest.approx(r["irsim_ms_per_step"] / r["kernel_ms_per_step"])

@@ -76,30 +76,37 @@ def grid_seed(sample: int, seed: int = 0) -> dict:
 
 
 def _run_parts(overrides: list[list[str]]) -> dict[str, float]:
-    """Where a batched run's CPU goes, one run after another on one thread: the
-    scenario (validation with the run's ``--set``s), the Simulation (the pymunk world,
-    lidar, controller, recorder), the kernel's inputs, the kernel, and the report."""
+    """Where a batched run's CPU goes, one run after another on one thread, as
+    ``run_batch`` makes it: the scenario (validation with the run's ``--set``s), the
+    kernel's inputs from the scenario alone (``whole_run.inputs_of``: no Simulation, no
+    pymunk world), the kernel, and the report of its outcome; and, for comparison, the
+    Simulation (its pymunk world, lidar, controller, recorders and refusal checks) that
+    ``Inputs(sim)`` would read them from."""
     from ...core import whole_run
+    from ...core.run_inputs import Ended
     from ...output.report import build_report, flat_metrics
     from ...spec.catalog import resolve
     from ...spec.loading import read_yaml_file, scenario_from_data
 
     _, data, _ = read_yaml_file(resolve("paper/calibrated_kinematic"))
-    parts = dict.fromkeys(("scenario", "simulation", "inputs", "kernel", "report"), 0.0)
+    parts = dict.fromkeys(("scenario", "inputs", "kernel", "report", "simulation"), 0.0)
     for ov in overrides:
         marks = [time.process_time()]
         sc = scenario_from_data(data, overrides=ov, seed=1)
         marks.append(time.process_time())
-        sim = Simulation(sc)
+        inputs = whole_run.inputs_of(sc)
         marks.append(time.process_time())
-        inputs = whole_run.Inputs(sim)
+        whole_run._run_many(*[np.stack([np.asarray(a)]) for a in inputs.args])
         marks.append(time.process_time())
-        whole_run._run(*inputs.args, False)
+        reports = [None]   # the same call again, then the outcome and the report
+        whole_run._run_chunk([(0, Ended(sc, inputs), inputs)], reports, build_report)
+        flat_metrics(reports[0])
         marks.append(time.process_time())
-        flat_metrics(build_report(sim))
+        Simulation(sc)
         marks.append(time.process_time())
         for key, a, b in zip(parts, marks, marks[1:]):
             parts[key] += b - a
+        parts["report"] -= marks[3] - marks[2]
     return {k: 1000 * v / len(overrides) for k, v in parts.items()}
 
 

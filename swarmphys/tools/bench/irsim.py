@@ -50,4 +50,10 @@ def format_irsim(res: dict | None, t: dict) -> list[str]:
                        f"{r['swarmphys_ms_per_step']:>13.4f}{r['irsim_ms_per_step']:>10.3f}"
                        f"{r['ratio']:>8.0f}{r['largest_end_gap_m']:>10.3f}  "
                        f"{_mark(r['ratio'] >= t['irsim_compiled'])}")
+        for r in res["compiled"]:
+            if "kernel_ratio" in r:
+                out.append(f"   {'  kernel alone':<18}{r['steps']:>6}"
+                           f"{r['kernel_ms_per_step']:>13.4f}{r['irsim_ms_per_step']:>10.3f}"
+                           f"{r['kernel_ratio']:>8.0f}  ({r['collision_mode']}: the run "
+                           "without its Python set-up and filling)")
     return out
