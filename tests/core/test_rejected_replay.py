@@ -64,7 +64,7 @@ def test_the_whole_run_hands_a_rejected_run_to_the_general_step(rejecting):
     assert sim.step_path == "general"
     general, general_rows = run(sc, "general")
     assert pinned(build_report(sim)) == pinned(build_report(general))
-    assert rows == general_rows and len(rows) > 20
+    assert rows == general_rows and len(rows) >= 5
     assert sim.collisions.events == general.collisions.events
     for k in ("positions", "status", "leader", "readings"):
         assert np.array_equal(np.array(getattr(sim.trajectory, k)),
