@@ -180,13 +180,13 @@ class Model:
         known = self.known.get(type(block))
         if known is None:
             return f"{where or 'the scenario'}: a {type(block).__name__}"
-        for key, field in type(block).model_fields.items():
+        for key, default in _defaults(type(block)).items():
             value = getattr(block, key)
-            at = f"{where}.{key}" if where else key
             if key not in known:
-                if value != field.get_default(call_default_factory=True):
-                    return f"{at} (not modelled here)"
-            elif key not in self.opaque:
+                if value != default:
+                    return f"{f'{where}.{key}' if where else key} (not modelled here)"
+            elif key not in self.opaque and isinstance(value, (list, spec.Spec)):
+                at = f"{where}.{key}" if where else key
                 parts = ((f"{at}.{i}", p) for i, p in enumerate(value)) \
                     if isinstance(value, list) else [(at, value)]
                 for at_part, part in parts:
@@ -195,3 +195,17 @@ class Model:
                         if why is not None:
                             return why
         return None
+
+
+_DEFAULTS: dict[type, dict] = {}
+
+
+def _defaults(block_type: type) -> dict:
+    """Each key of a scenario block type → its default (made once per type: pydantic's
+    ``get_default`` is most of :meth:`Model.outside`'s time, which every run asks)."""
+    out = _DEFAULTS.get(block_type)
+    if out is None:
+        out = _DEFAULTS[block_type] = {
+            key: field.get_default(call_default_factory=True)
+            for key, field in block_type.model_fields.items()}
+    return out
