@@ -82,32 +82,49 @@ def _run_parts(overrides: list[list[str]]) -> dict[str, float]:
     pymunk world), the kernel, and the report of its outcome; and, for comparison, the
     Simulation (its pymunk world, lidar, controller, recorders and refusal checks) that
     ``Inputs(sim)`` would read them from."""
-    from ...core import whole_run
-    from ...core.run_inputs import Ended
-    from ...output.report import build_report, flat_metrics
+    import numba
+
     from ...spec.catalog import resolve
-    from ...spec.loading import read_yaml_file, scenario_from_data
+    from ...spec.loading import read_yaml_file
 
     _, data, _ = read_yaml_file(resolve("paper/calibrated_kinematic"))
     parts = dict.fromkeys(("scenario", "inputs", "kernel", "report", "simulation"), 0.0)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)   # a batch of one: no thread waits for a core
+    try:
+        _parts_of(overrides, data, parts)
+    finally:
+        numba.set_num_threads(threads)
+    return {k: 1000 * v / len(overrides) for k, v in parts.items()}
+
+
+def _parts_of(overrides: list[list[str]], data: dict, parts: dict[str, float]) -> None:
+    from ...core import whole_run
+    from ...core.run_inputs import Ended
+    from ...output.report import build_report, flat_metrics
+    from ...spec.loading import scenario_from_data
+
     for ov in overrides:
         marks = [time.process_time()]
         sc = scenario_from_data(data, overrides=ov, seed=1)
         marks.append(time.process_time())
         inputs = whole_run.inputs_of(sc)
         marks.append(time.process_time())
-        whole_run._run_many(*[np.stack([np.asarray(a)]) for a in inputs.args])
+        whole_run._run(*inputs.args, False)
         marks.append(time.process_time())
-        reports = [None]   # the same call again, then the outcome and the report
+        c = time.process_time()   # the batch's call of one run, untimed: its own cost
+        whole_run._run_many(*[np.stack([np.asarray(a)]) for a in inputs.args])
+        many = time.process_time() - c
+        reports = [None]   # that call again, then the outcome and the report
+        c = time.process_time()
         whole_run._run_chunk([(0, Ended(sc, inputs), inputs)], reports, build_report)
         flat_metrics(reports[0])
-        marks.append(time.process_time())
+        marks.append(marks[-1] + time.process_time() - c - many)
+        c = time.process_time()
         Simulation(sc)
-        marks.append(time.process_time())
+        marks.append(marks[-1] + time.process_time() - c)
         for key, a, b in zip(parts, marks, marks[1:]):
             parts[key] += b - a
-        parts["report"] -= marks[3] - marks[2]
-    return {k: 1000 * v / len(overrides) for k, v in parts.items()}
 
 
 def calibration_trial(cells: int = 1000, seeds: tuple[int, ...] = (1, 2, 3)) -> dict:
