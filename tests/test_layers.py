@@ -216,10 +216,11 @@ def test_importing_the_package_loads_neither_viz_nor_the_report_nor_pygame():
 KNOWN_CYCLES = {
     # new with the compiled path (issue 22): whole_run falls back to Simulation (lazily);
     # since the top-level names are imported on first use (issue 24), the package and
-    # output's report are no longer part of it; the compiled step (compiled_step.py) calls
-    # whole_run's kernels and Simulation steps through it, so it is part of it too
+    # output's report are no longer part of it; the compiled step's classes
+    # (stepped_worlds.py) call its kernel (compiled_step.py), which calls whole_run's
+    # kernels, and Simulation steps through the classes, so both are part of it too
     frozenset({"swarmphys.core.compiled_step", "swarmphys.core.simulation",
-               "swarmphys.core.whole_run"}),
+               "swarmphys.core.stepped_worlds", "swarmphys.core.whole_run"}),
     # new with the scoring rule (issue 21): fit and scoring call each other, lazily
     frozenset({"swarmphys.experiments.reproduce.fit", "swarmphys.experiments.reproduce.scoring"}),
 }

@@ -19,7 +19,7 @@ from ..spec.behaviors import Observations
 from ..spec.loading import scenario_from_data
 from ..spec.scenario import Scenario
 from ..spec.seeding import generator
-from . import compiled_step, jit, whole_run
+from . import jit, stepped_worlds, whole_run
 from .closing import ClosingRule
 from .controller import BehaviorOutputError, Controller, checked_command, run_stopped
 from .end_rules import EndRules
@@ -219,7 +219,7 @@ class Simulation:
             kinematic run inside `swarmphys.core.whole_run.refusal`'s model in one
             compiled call when nothing but the timer, the trajectory and event feeds
             watches its steps, and steps it with the compiled step
-            (`swarmphys.core.compiled_step`) when something does (unless an observer
+            (`swarmphys.core.stepped_worlds`) when something does (unless an observer
             watches a phase inside the step: then the general step); outside that
             model it steps the small-swarm step where `swarmphys.core.small.refusal`
             allows it, else the general one. `"general"`, `"small"` and `"compiled"`
@@ -360,7 +360,7 @@ class Simulation:
         self.path = self._choose_path()
         """The stepwise path's strategy (:data:`STEPWISE`): a ``GeneralStep`` or a
         ``SmallStep`` (:mod:`swarmphys.core.step_paths`)."""
-        self._stepper: compiled_step.CompiledStep | None = None
+        self._stepper: stepped_worlds.CompiledStep | None = None
         self.small = self.path if isinstance(self.path, SmallStep) else None
         """The small-swarm step (:mod:`swarmphys.core.small`) when this run takes it,
         else None: the same numbers in fewer compiled calls."""
@@ -396,7 +396,7 @@ class Simulation:
 
     def _take_compiled_step(self) -> None:
         """At the first step of a run on the compiled path that is stepped (something
-        watches its steps): the compiled step (:mod:`swarmphys.core.compiled_step`),
+        watches its steps): the compiled step (:mod:`swarmphys.core.stepped_worlds`),
         unless an observer watches a phase inside it (then the general step; forced,
         a UsageError)."""
         inside = {"behaviors", "actuation", "physics", "events", "arrivals", "metrics"}
@@ -408,7 +408,7 @@ class Simulation:
                                      f"{type(ob).__name__} watches {', '.join(sorted(watched))}")
                 self._leave_compiled_step()
                 return
-        self._stepper = compiled_step.CompiledStep(self)
+        self._stepper = stepped_worlds.CompiledStep(self)
         phases = self._stepper.phases(self._general)
         self._sense_phases, self._act_phases = phases[:2], phases[2:]
 

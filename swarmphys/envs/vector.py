@@ -213,14 +213,14 @@ class _Compiled:
         return cls(venv, threads)
 
     def __init__(self, venv: SwarmVectorEnv, threads: int) -> None:
-        from swarmphys.core import compiled_step, whole_run
+        from swarmphys.core import stepped_worlds, whole_run
         from swarmphys.core.world import static_space
 
         self.venv = venv
         self.sc = venv.scenario
         sim = venv.envs[0].core.sim
-        self.worlds = compiled_step.Worlds(whole_run.Inputs(sim), venv.num_envs,
-                                           threads=threads)
+        self.worlds = stepped_worlds.Worlds(whole_run.Inputs(sim), venv.num_envs,
+                                            threads=threads)
         b, n = venv.num_envs, self.sc.robot_count
         core = venv.envs[0].core
         self.core = core

@@ -211,7 +211,7 @@ def compile_all() -> None:
         Simulation(sc).run()
     stepped = Simulation(load_scenario(builtin_path("paper/square9_kinematic"),
                                        [f"max_steps={WARM_STEPS}"]))
-    while stepped.step():   # step by step: the compiled step (core/compiled_step.py)
+    while stepped.step():   # step by step: the compiled step (core/stepped_worlds.py)
         pass
     min_gap(np.arange(2002.0).reshape(-1, 2), 0.1)
     if _installed("envs._kernels"):
