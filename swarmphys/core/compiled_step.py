@@ -44,13 +44,13 @@ step; only sensed (a world at step 0)."""
 
 @parallel_kernel
 def step_many(mode, commands, given, pos, status, in_world, moving, arrival_step, applied, ring,
-              touch_rr, touch_c, touch_s, pairs, pending, removed, ev_int, ev_float, crash_steps,
-              crash_robots, tally, counts, ints, floats, idx, m_of, est, has, point, led, mine,
-              readings, command, bad, ref, r, radii, dt, max_steps, target, target_radius,
-              on_arrival, ux, uy, reach, lidar_radius, circles, segments, polys, poly_count,
-              poly_box, cos_ray, sin_ray, terms, weights, perpendicular, params, ccircles,
-              csegments, crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap,
-              stops, once, over):
+              touch_rr, touch_c, touch_s, touch_p, gjk, fat, pairs, pending, removed, ev_int,
+              ev_float, crash_steps, crash_robots, tally, counts, ints, floats, idx, m_of, est, has,
+              point, led, mine, readings, command, bad, ref, r, radii, dt, max_steps, target,
+              target_radius, on_arrival, ux, uy, reach, lidar_radius, circles, segments, polys,
+              poly_count, poly_box, cos_ray, sin_ray, terms, weights, perpendicular, params,
+              ccircles, csegments, cpolys, crash_speed, debounce, has_stall, window, stall_distance,
+              max_substeps_cap, stops, once, over):
     """Every world b (row b of each state array,
     :class:`~swarmphys.core.stepped_worlds.Worlds`) by its ``mode[b]``: a step
     (:data:`STEP`: the behaviors phase, ``whole_run._command``, or with ``given``
@@ -84,10 +84,11 @@ def step_many(mode, commands, given, pos, status, in_world, moving, arrival_step
             ints[b, whole_run.N_CRASH] = 0
             tally[b] = 0.0
             whole_run._act(pos[b], status[b], in_world[b], moving[b], arrival_step[b],
-                           applied[b], ring[b], touch_rr[b], touch_c[b], touch_s[b], pairs[b],
-                           pending[b], removed[b], ev_int[b], ev_float[b], crash_steps[b],
-                           crash_robots[b], tally[b], counts[b], ints[b], floats[b], r, dt,
-                           max_steps, target, target_radius, on_arrival, ccircles, csegments,
+                           applied[b], ring[b], touch_rr[b], touch_c[b], touch_s[b],
+                           touch_p[b], gjk[b], fat[b], pairs[b], pending[b], removed[b],
+                           ev_int[b], ev_float[b], crash_steps[b], crash_robots[b], tally[b],
+                           counts[b], ints[b], floats[b], r, dt, max_steps, target,
+                           target_radius, on_arrival, ccircles, csegments, cpolys,
                            crash_speed, debounce, has_stall, window, stall_distance,
                            max_substeps_cap, stops, once, over, False)
         p, ix, e, h, mn, rd, members = whole_run._sense(

@@ -43,8 +43,8 @@ from numba.core.caching import FunctionCache
 
 KERNEL_MODULES = ("core.bodies", "core.closing", "core.compiled_step", "core.contacts",
                   "core.controller", "core.drive", "core.end_rules", "core.goals", "core.leader",
-                  "core.metrics", "core.simulation", "core.small", "core.substeps",
-                  "core.whole_run",
+                  "core.metrics", "core.poly_contact", "core.simulation", "core.small",
+                  "core.substeps", "core.whole_run",
                   "envs._kernels", "sensing.raycast", "spec.behaviors")
 """Every module (under ``swarmphys.``) that declares kernels: the files of
 :func:`kernel_digest` (tests/tools/test_warmup.py checks the list)."""

@@ -39,11 +39,13 @@ class Worlds:
         """:func:`step_many`'s arguments from ``r`` on: the scenario's, shared."""
         n, rays = inputs.pos.shape[0], inputs.ux.shape[1]
         self.count, self.n = count, n
-        fresh = whole_run._fresh(inputs.pos, inputs.contact_circles, inputs.contact_segments,
+        fresh = whole_run._fresh(inputs.pos, inputs.radius, inputs.contact_circles,
+                                 inputs.contact_segments, inputs.contact_polys,
                                  inputs.has_stall, inputs.window, inputs.max_steps)
         (self.pos, self.status, self.in_world, self.moving, self.arrival_step, self.applied,
-         self.ring, self.touch_rr, self.touch_c, self.touch_s, self.pairs, self.pending,
-         self.removed, self.ints, self.floats) = (np.repeat(x[None], count, axis=0) for x in fresh)
+         self.ring, self.touch_rr, self.touch_c, self.touch_s, self.touch_p, self.gjk, self.fat,
+         self.pairs, self.pending, self.removed, self.ints, self.floats) = (
+            np.repeat(x[None], count, axis=0) for x in fresh)
         self.ev_int = np.zeros((count, events, 7), dtype=np.int64)
         self.ev_float = np.zeros((count, events, 3))
         self.crash_steps = np.zeros((count, n), dtype=np.int64)
@@ -68,11 +70,12 @@ class Worlds:
         """World b at step 0 from the robots' starts ``pos0`` and reference distances
         ``ref`` (sensed at the next :meth:`step`, mode :data:`SENSE`)."""
         i = self.inputs
-        fresh = whole_run._fresh(pos0, i.contact_circles, i.contact_segments, i.has_stall,
-                                 i.window, i.max_steps)
+        fresh = whole_run._fresh(pos0, i.radius, i.contact_circles, i.contact_segments,
+                                 i.contact_polys, i.has_stall, i.window, i.max_steps)
         for name, value in zip(("pos", "status", "in_world", "moving", "arrival_step",
-                                "applied", "ring", "touch_rr", "touch_c", "touch_s", "pairs",
-                                "pending", "removed", "ints", "floats"), fresh):
+                                "applied", "ring", "touch_rr", "touch_c", "touch_s", "touch_p",
+                                "gjk", "fat", "pairs", "pending", "removed", "ints", "floats"),
+                               fresh):
             getattr(self, name)[b] = value
         self.counts[b] = 0
         self.ref[b] = ref
@@ -94,7 +97,8 @@ class Worlds:
     def _step(self, commands: np.ndarray, given: bool) -> None:
         step_many(self.mode, commands, given, self.pos,
                   self.status, self.in_world, self.moving, self.arrival_step, self.applied,
-                  self.ring, self.touch_rr, self.touch_c, self.touch_s, self.pairs,
+                  self.ring, self.touch_rr, self.touch_c, self.touch_s, self.touch_p,
+                  self.gjk, self.fat, self.pairs,
                   self.pending, self.removed, self.ev_int, self.ev_float, self.crash_steps,
                   self.crash_robots, self.tally, self.counts, self.ints, self.floats, self.idx,
                   self.m, self.est, self.has, self.point, self.led, self.mine, self.readings,

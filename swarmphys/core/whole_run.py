@@ -56,6 +56,7 @@ from .end_rules import EndRules, Stall
 from .events import CATEGORIES, CollisionEvent, _Pair
 from .jit import kernel, parallel_kernel, prange
 from .leader import OVER, _active_mean, leader_members
+from .poly_contact import circle_to_poly, fattened
 from .status import ACTIVE, Status
 from .world import WALL
 
@@ -113,8 +114,9 @@ def refusal(sim) -> str | None:
     if why is not None:
         return why
     for ob in sc.obstacles:
-        if not isinstance(ob, (spec.CircleObstacle, spec.WallObstacle)):
-            return f"{ob.type} obstacles (their contacts are pymunk's GJK)"
+        if not isinstance(ob, (spec.CircleObstacle, spec.BoxObstacle, spec.PolygonObstacle,
+                               spec.WallObstacle)):
+            return f"{getattr(ob, 'type', 'random')} obstacles"
     for name, _, p, _ in sim.controller.terms:
         why = _non_default(p, _KNOWN_PARAMS[name], f"behaviors.{name}")
         if why is not None:
@@ -123,7 +125,7 @@ def refusal(sim) -> str | None:
     if why is not None:
         return why
     for s in world.wall_shapes + [s for g in world.obstacle_shapes for s in g]:
-        if not isinstance(s, (pymunk.Circle, pymunk.Segment)):
+        if not isinstance(s, (pymunk.Circle, pymunk.Segment, pymunk.Poly)):
             return f"a {type(s).__name__} shape"
     return MODEL.outside(sc)
 
@@ -165,7 +167,7 @@ class Inputs:
         # the shapes contacts are tested against, each with its entity
         self.entities: list = []
         codes: dict = {}
-        circles, segments = [], []
+        circles, segments, polys = [], [], []
         for s in world.wall_shapes + [s for g in world.obstacle_shapes for s in g]:
             e = world.entity_of[s]
             code = codes.setdefault(e, len(codes))
@@ -174,10 +176,14 @@ class Inputs:
             cat = 2 if s.collision_type == WALL else 1
             if isinstance(s, pymunk.Circle):
                 circles.append((*s.offset, s.radius, code, cat))
+            elif isinstance(s, pymunk.Poly):
+                polys.append((np.array([tuple(v) for v in s.get_vertices()]), s.radius, code,
+                              cat))
             else:
                 segments.append((*s.a, *s.b, *s.normal, s.radius, code, cat))
         self.contact_circles = np.array(circles, dtype=float).reshape(-1, 5)
         self.contact_segments = np.array(segments, dtype=float).reshape(-1, 9)
+        self.contact_polys = _poly_rows(polys)
         thr = sim.collisions.crash_speed
         self.crash = np.array([math.nan if thr[c] is None else thr[c] for c in CATEGORIES])
         self.debounce = sc.collisions.debounce_steps
@@ -192,10 +198,32 @@ class Inputs:
                      self.lidar_radius, self.circles, self.segments, self.polys,
                      self.poly_count, self.poly_box, self.cos_ray, self.sin_ray, self.terms,
                      self.weights, self.perpendicular, self.params, self.ref,
-                     self.contact_circles, self.contact_segments, self.crash, self.debounce,
+                     self.contact_circles, self.contact_segments, self.contact_polys,
+                     self.crash, self.debounce,
                      self.has_stall, self.window, self.stall_distance, spec.MAX_SUBSTEPS,
                      sc.collisions.on_crash == "stop", sc.physics.detection == "step",
                      OVER[getattr(sc.leader, "over", "active")])
+
+
+POLY_HEAD = 8
+"""The columns of a contact polygon's row before its vertices (:func:`_poly_rows`)."""
+
+
+def _poly_rows(polys: list) -> np.ndarray:
+    """(P, 8 + 2K) one row per polygon (vertices (k, 2) in pymunk's order, rounding radius,
+    entity code, category): k, code, category, radius, its box (``cpPolyShapeCacheData``:
+    l, b, r, t, the radius added), then the K x and the K y of its vertices (K the most
+    any has; the first k used). Its shapes sit on the static body, whose transform is the
+    identity, so these are pymunk's world-frame vertices."""
+    k = max((len(v) for v, _, _, _ in polys), default=0)
+    rows = np.zeros((len(polys), POLY_HEAD + 2 * k))
+    for p, (v, radius, code, cat) in enumerate(polys):
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        rows[p, :POLY_HEAD] = (len(v), code, cat, radius, lo[0] - radius, lo[1] - radius,
+                               hi[0] + radius, hi[1] + radius)
+        rows[p, POLY_HEAD:POLY_HEAD + len(v)] = v[:, 0]
+        rows[p, POLY_HEAD + k:POLY_HEAD + k + len(v)] = v[:, 1]
+    return rows
 
 
 def watched(sim) -> bool:
@@ -543,9 +571,31 @@ def _segment_contact(px, py, r, ax, ay, bx, by, tnx, tny, sr):
 
 
 @kernel
+def _poly_contact(px, py, r, cpolys, box, ids, now, geo):
+    """The robot at (px, py) against every contact polygon (:func:`_poly_rows`) in one
+    substep, as ``cpSpaceStep``'s broad phase then ``CircleToPoly`` test them
+    (:mod:`~swarmphys.core.poly_contact`): its leaf kept or re-inserted (``box``, its
+    fattened box), each pair's GJK from its cached id (``ids``, kept unless the leaf was
+    re-inserted); ``now`` each pair's touching and ``geo`` its normal and robot-side
+    point (n x, n y, q x, q y)."""
+    kept = fattened(px, py, r, box)
+    k = (cpolys.shape[1] - POLY_HEAD) // 2
+    for s in range(cpolys.shape[0]):
+        touching, nx, ny, qx, qy, new = circle_to_poly(
+            px, py, r, cpolys[s, POLY_HEAD:POLY_HEAD + k], cpolys[s, POLY_HEAD + k:],
+            int(cpolys[s, 0]), cpolys[s, 3], cpolys[s, 4:8], ids[s] if kept else 0)
+        if not kept:
+            ids[s] = 0   # MarkLeafQuery's test of a re-inserted leaf keeps no id
+        elif new >= 0:
+            ids[s] = new
+        now[s] = touching
+        geo[s, 0], geo[s, 1], geo[s, 2], geo[s, 3] = nx, ny, qx, qy
+
+
+@kernel
 def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, uy, reach,
          lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray, sin_ray,
-         terms, weights, perpendicular, params, ref, ccircles, csegments, crash_speed,
+         terms, weights, perpendicular, params, ref, ccircles, csegments, cpolys, crash_speed,
          debounce, has_stall, window, stall_distance, max_substeps_cap, stops, once, over,
          record):
     """The whole run (module docstring); returns the tuple :class:`_Result` names.
@@ -554,8 +604,8 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     n = pos0.shape[0]
     rays = ux.shape[1]
     (pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c, touch_s,
-     pairs, pending, removed, ints, floats) = _fresh(pos0, ccircles, csegments, has_stall,
-                                                     window, max_steps)
+     touch_p, gjk, fat, pairs, pending, removed, ints, floats) = _fresh(
+        pos0, r, ccircles, csegments, cpolys, has_stall, window, max_steps)
     cap = max_steps + 1 if record else 1
     traj_pos = np.empty((cap, n, 2))
     traj_status = np.empty((cap, n), dtype=np.int8)
@@ -604,10 +654,10 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
         start_log[ints[STEPS]] = pos
         ev_int, ev_float, crash_steps, crash_robots = _act(
             pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c,
-            touch_s, pairs, pending, removed, ev_int, ev_float, crash_steps, crash_robots, tally,
-            counts, ints, floats, r, dt, max_steps, target, target_radius, on_arrival, ccircles,
-            csegments, crash_speed, debounce, has_stall, window, stall_distance,
-            max_substeps_cap, stops, once, over, True)
+            touch_s, touch_p, gjk, fat, pairs, pending, removed, ev_int, ev_float, crash_steps,
+            crash_robots, tally, counts, ints, floats, r, dt, max_steps, target, target_radius,
+            on_arrival, ccircles, csegments, cpolys, crash_speed, debounce, has_stall, window,
+            stall_distance, max_substeps_cap, stops, once, over, True)
         steps, code = ints[STEPS], ints[CODE]
         substep_log[steps - 1] = ints[NSUB]
         if record:
@@ -632,18 +682,23 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
             traj_readings, ints[FLAGGED], ints[WITHOUT])
 
 @kernel
-def _fresh(pos0, ccircles, csegments, has_stall, window, max_steps):
+def _fresh(pos0, r, ccircles, csegments, cpolys, has_stall, window, max_steps):
     """A world's state at step 0, the arrays :func:`_act` changes: (positions, status,
     in the world, moving (a dynamic body: not parked, not removed), arrival steps,
     applied velocities, the stall ring, contacts robot i against robot j > i and
-    against each static circle and segment, the pairs' (3, pairs) episode, touching
+    against each static circle, segment and polygon, each robot–polygon pair's cached
+    GJK id and each robot's fattened leaf box (:mod:`~swarmphys.core.poly_contact`; the
+    box the robot was inserted with at its start), the pairs' (3, pairs) episode, touching
     count and last separation, pending crashes, where each robot arrived (NaN until it
     does; written under ``leader.over: all``), the counters ``ints`` and ``floats``).
     The stall ring holds ``min(window, max_steps) + 1`` rows: a window longer than the
     run is never read."""
     n = pos0.shape[0]
-    nc, ns_ = ccircles.shape[0], csegments.shape[0]
-    n_ent = _entity_count(ccircles, csegments)
+    nc, ns_, np_ = ccircles.shape[0], csegments.shape[0], cpolys.shape[0]
+    n_ent = _entity_count(ccircles, csegments, cpolys)
+    fat = np.full((n, 4), np.nan)
+    for i in range(n):
+        fattened(pos0[i, 0], pos0[i, 1], r, fat[i])
     ring = np.empty((min(window, max_steps) + 1 if has_stall else 1, n, 2))
     for k in range(ring.shape[0]):
         ring[k] = pos0
@@ -653,7 +708,8 @@ def _fresh(pos0, ccircles, csegments, has_stall, window, max_steps):
     return (pos0.copy(), np.zeros(n, dtype=np.int8), np.ones(n, dtype=np.bool_),
             np.ones(n, dtype=np.bool_), np.full(n, -1, dtype=np.int64), np.zeros((n, 2)), ring,
             np.zeros((n, n), dtype=np.bool_), np.zeros((n, max(nc, 1)), dtype=np.bool_),
-            np.zeros((n, max(ns_, 1)), dtype=np.bool_), pairs, np.zeros(n, dtype=np.bool_),
+            np.zeros((n, max(ns_, 1)), dtype=np.bool_), np.zeros((n, max(np_, 1)), dtype=np.bool_),
+            np.zeros((n, max(np_, 1)), dtype=np.int64), fat, pairs, np.zeros(n, dtype=np.bool_),
             np.full((n, 2), np.nan), np.zeros(N_INTS, dtype=np.int64), np.array([np.inf, 0.0]))
 
 
@@ -725,10 +781,10 @@ def _command(readings, mine, idx, est, has, ref, target, cos_ray, sin_ray, terms
 
 @kernel
 def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c,
-         touch_s, pairs, pending, removed, ev_int, ev_float, crash_steps, crash_robots, tally,
-         counts, ints, floats, r, dt, max_steps, target, target_radius, on_arrival, ccircles,
-         csegments, crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap,
-         stops, once, over, grow):
+         touch_s, touch_p, gjk, fat, pairs, pending, removed, ev_int, ev_float, crash_steps,
+         crash_robots, tally, counts, ints, floats, r, dt, max_steps, target, target_radius,
+         on_arrival, ccircles, csegments, cpolys, crash_speed, debounce, has_stall, window,
+         stall_distance, max_substeps_cap, stops, once, over, grow):
     """A step after its actuation (``applied``: the robots' velocities, m/s): the
     kinematic move in substeps with the contacts, their events and episodes, the
     crashes, the arrivals, the metrics and the end rules, on one world's state (the
@@ -739,8 +795,10 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
     the new episodes by category. Returns the event and crash
     arrays (new ones when they grew)."""
     n = pos.shape[0]
-    nc, ns_ = ccircles.shape[0], csegments.shape[0]
-    n_ent = _entity_count(ccircles, csegments)
+    nc, ns_, np_ = ccircles.shape[0], csegments.shape[0], cpolys.shape[0]
+    n_ent = _entity_count(ccircles, csegments, cpolys)
+    poly_now = np.zeros((n, max(np_, 1)), dtype=np.bool_)
+    poly_geo = np.zeros((n, max(np_, 1), 4))
     pair_episode, pair_touching, pair_last_sep = pairs[0], pairs[1], pairs[2]
     steps, n_episodes, n_ev, n_crash = ints[STEPS], ints[EPISODES], ints[N_EV], ints[N_CRASH]
     flagged_last, speed_count, max_sub = ints[FLAGGED], ints[SPEED_COUNT], ints[MAX_SUB]
@@ -766,6 +824,11 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                     pos[i, 0], pos[i, 1] = start[i, 0] + mx, start[i, 1] + my
                 else:
                     pos[i, 0], pos[i, 1] = start[i, 0] + mx * frac, start[i, 1] + my * frac
+        if np_:   # the broad phase's leaves and the polygons' GJK, once a substep
+            for i in range(n):
+                if moving[i]:
+                    _poly_contact(pos[i, 0], pos[i, 1], r, cpolys, fat[i], gjk[i], poly_now[i],
+                                  poly_geo[i])
         begins = 0
         # begins (all of them), then separates, as cpSpaceStep
         for pass_ in range(2):
@@ -811,7 +874,8 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                         now, nx, ny = _circle_contact(px, py, r, ccircles[s, 0],
                                                       ccircles[s, 1], ccircles[s, 2])
                     touch_c[i, s], ev_int, ev_float, ev_cap, n_ev, n_episodes, begins = \
-                        _static_touch(pass_, now, nx, ny, touch_c[i, s], i,
+                        _static_touch(pass_, now, nx, ny, px + nx * r, py + ny * r,
+                                      touch_c[i, s], i,
                                       int(ccircles[s, 3]), int(ccircles[s, 4]), px, py, r,
                                       n, n_ent, steps, applied, crash_speed, debounce,
                                       grow, ev_int, ev_float, ev_cap, n_ev, n_episodes,
@@ -825,12 +889,22 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                             csegments[s, 3], csegments[s, 4], csegments[s, 5],
                             csegments[s, 6])
                     touch_s[i, s], ev_int, ev_float, ev_cap, n_ev, n_episodes, begins = \
-                        _static_touch(pass_, now, nx, ny, touch_s[i, s], i,
+                        _static_touch(pass_, now, nx, ny, px + nx * r, py + ny * r,
+                                      touch_s[i, s], i,
                                       int(csegments[s, 7]), int(csegments[s, 8]), px, py, r,
                                       n, n_ent, steps, applied, crash_speed, debounce,
                                       grow, ev_int, ev_float, ev_cap, n_ev, n_episodes,
                                       begins, pair_episode, pair_touching, pair_last_sep,
                                       pending, counts, tally)
+                for s in range(np_):
+                    g = poly_geo[i, s]
+                    touch_p[i, s], ev_int, ev_float, ev_cap, n_ev, n_episodes, begins = \
+                        _static_touch(pass_, poly_now[i, s], g[0], g[1], g[2], g[3],
+                                      touch_p[i, s], i, int(cpolys[s, 1]), int(cpolys[s, 2]),
+                                      px, py, r, n, n_ent, steps, applied, crash_speed,
+                                      debounce, grow, ev_int, ev_float, ev_cap, n_ev,
+                                      n_episodes, begins, pair_episode, pair_touching,
+                                      pair_last_sep, pending, counts, tally)
         if begins > 1:
             flagged_last = steps
     # crashes (simulation._apply_crashes)
@@ -876,6 +950,11 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                         _separate(n * n + i * max(n_ent, 1) + int(csegments[s, 7]), steps,
                                   pair_touching, pair_last_sep)
                         touch_s[i, s] = False
+                for s in range(np_):
+                    if touch_p[i, s]:
+                        _separate(n * n + i * max(n_ent, 1) + int(cpolys[s, 1]), steps,
+                                  pair_touching, pair_last_sep)
+                        touch_p[i, s] = False
             elif on_arrival == 1:
                 status[i] = ARRIVED
                 moving[i] = False
@@ -944,7 +1023,7 @@ def _begin(ev_int, ev_float, k, step, cat, robot, other, pair, x, y, speed, thre
 
 
 @kernel
-def _entity_count(ccircles, csegments):
+def _entity_count(ccircles, csegments, cpolys):
     """How many static entities the contact rows name (their largest entity code + 1):
     the width of the robot–entity block of the pairs' books."""
     n_ent = 0
@@ -952,24 +1031,29 @@ def _entity_count(ccircles, csegments):
         n_ent = max(n_ent, int(ccircles[s, 3]) + 1)
     for s in range(csegments.shape[0]):
         n_ent = max(n_ent, int(csegments[s, 7]) + 1)
+    for s in range(cpolys.shape[0]):
+        n_ent = max(n_ent, int(cpolys[s, 1]) + 1)
     return n_ent
 
 
 @kernel
-def _static_touch(pass_, now, nx, ny, was, i, e, cat, px, py, r, n, n_ent, steps, applied,
-                  crash_speed, debounce, grow, ev_int, ev_float, ev_cap, n_ev, n_episodes,
-                  begins, pair_episode, pair_touching, pair_last_sep, pending, counts, tally):
+def _static_touch(pass_, now, nx, ny, qx, qy, was, i, e, cat, px, py, r, n, n_ent, steps,
+                  applied, crash_speed, debounce, grow, ev_int, ev_float, ev_cap, n_ev,
+                  n_episodes, begins, pair_episode, pair_touching, pair_last_sep, pending,
+                  counts, tally):
     """Robot ``i`` against one static shape of entity ``e`` (category ``cat``) in pass
     ``pass_`` of a substep (0: begins, 1: separates, as ``cpSpaceStep``), ``now`` its
-    narrow phase's answer with normal (nx, ny): the begin's event, episode and crash,
-    or the separate. Returns the pair's new touching flag and the event books."""
+    narrow phase's answer with normal (nx, ny) and robot-side contact point (qx, qy)
+    (``cpCollisionInfoPushContact``'s first point): the begin's event (its point
+    pymunk's ``point_a``, p + (q − p)), episode and crash, or the separate. Returns the
+    pair's new touching flag and the event books."""
     pair = n * n + i * max(n_ent, 1) + e
     if pass_ == 0 and now and not was:
         if grow and n_ev == ev_cap:
             ev_int, ev_float, ev_cap = _grow(ev_int, ev_float, ev_cap)
         speed = abs((0.0 - applied[i, 0]) * nx + (0.0 - applied[i, 1]) * ny)
-        x = px + ((px + nx * r) - px)
-        y = py + ((py + ny * r) - py)
+        x = px + (qx - px)
+        y = py + (qy - py)
         n_episodes, crash_hit = _begin(
             ev_int, ev_float, n_ev, steps, cat, i, n + e, pair, x, y, speed,
             crash_speed[cat], debounce, pair_episode, pair_touching, pair_last_sep,
@@ -1154,7 +1238,7 @@ def outcome(sim, steps, code, status, arrival, crashes, counts, episodes, min_se
 @parallel_kernel
 def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, uy,
               reach, lidar_radius, circles, segments, polys, poly_count, poly_box, cos_ray,
-              sin_ray, terms, weights, perpendicular, params, ref, ccircles, csegments,
+              sin_ray, terms, weights, perpendicular, params, ref, ccircles, csegments, cpolys,
               crash_speed, debounce, has_stall, window, stall_distance, max_substeps_cap,
               stops, once, over):
     """:func:`_run` of B runs (every argument stacked, one row per run), spread over
@@ -1183,8 +1267,9 @@ def _run_many(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, 
                    on_arrival[b], ux[b], uy[b], reach[b], lidar_radius[b], circles[b],
                    segments[b], polys[b], poly_count[b], poly_box[b], cos_ray[b], sin_ray[b],
                    terms[b], weights[b], perpendicular[b], params[b], ref[b], ccircles[b],
-                   csegments[b], crash_speed[b], debounce[b], has_stall[b], window[b],
-                   stall_distance[b], max_substeps_cap[b], stops[b], once[b], over[b], False)
+                   csegments[b], cpolys[b], crash_speed[b], debounce[b], has_stall[b],
+                   window[b], stall_distance[b], max_substeps_cap[b], stops[b], once[b],
+                   over[b], False)
         steps[b], code[b] = out[0], out[1]
         if out[0] < 0:
             continue

@@ -118,8 +118,9 @@ row = st.floats(0.15, 1.35, allow_nan=False)
 
 @st.composite
 def scenarios(draw):
-    """Random in-model scenarios: robots started anywhere (some nearly touching), circle
-    obstacles, walls with corners, the arena border, every crash policy and arrival."""
+    """Random in-model scenarios: robots started anywhere (some nearly touching), circle,
+    box (axis-aligned and rotated) and polygon obstacles, walls with corners, the arena
+    border, every crash policy and arrival."""
     n = draw(st.integers(2, 12))
     gap = draw(st.sampled_from([1e-9, 0.005, 0.02, 0.1]))   # robots all but touching, or not
     cells = draw(st.permutations([(c, r) for c in range(6) for r in range(4)]))[:n]
@@ -129,6 +130,21 @@ def scenarios(draw):
     for _ in range(draw(st.integers(0, 4))):
         obstacles.append({"type": "circle", "center": [draw(coord), draw(row)],
                           "radius": draw(st.floats(0.05, 0.3))})
+    for _ in range(draw(st.integers(0, 2))):
+        w, h = draw(st.floats(0.05, 0.5)), draw(st.floats(0.05, 0.5))
+        obstacles.append({"type": "box", "center": [draw(coord), draw(row)], "size": [w, h],
+                          "angle": draw(st.sampled_from([0.0, 0.0, np.pi / 4])
+                                        | st.floats(-np.pi, np.pi))})
+    if draw(st.booleans()):   # a convex polygon (pymunk takes the hull of the points)
+        x, y = draw(coord), draw(row)
+        obstacles.append({"type": "polygon", "points": [
+            [x + draw(st.floats(-0.3, 0.3)), y + draw(st.floats(-0.3, 0.3))]
+            for _ in range(draw(st.integers(3, 6)))]})
+    if draw(st.booleans()) and pos:   # grazing a box's face, or along its edge's line
+        x0, y0 = pos[-1]
+        h = draw(st.floats(0.1, 0.4))
+        edge = y0 - draw(st.sampled_from([0.0, 0.1, 0.1 + 1e-9, 0.1 - 1e-9, 0.05]))
+        obstacles.append({"type": "box", "center": [x0 + 0.6, edge - h / 2], "size": [0.4, h]})
     if draw(st.booleans()):   # a wall with a corner: corner contacts
         x, y = draw(st.floats(0.5, 1.5)), draw(st.floats(0.6, 1.2))
         obstacles.append({"type": "wall", "points": [[x, y - 0.5], [x, y], [x + 0.4, y]],
@@ -205,10 +221,70 @@ def test_outside_the_model_takes_the_general_step_and_forcing_it_is_refused():
             Simulation(sc, step="compiled")
 
 
-def test_box_obstacles_are_outside_the_model():
-    data = base(obstacles=[{"type": "box", "center": [2.0, 1.5], "size": [0.4, 0.4]}])
-    sim = Simulation(scenario_from_data(data))
-    assert "box obstacles" in whole_run.refusal(sim)
+R = 0.1
+"""The robots' radius in :func:`box_world`."""
+
+BOX_WORLDS = {
+    "face": {"type": "box", "center": [2.0, 1.5], "size": [0.4, 0.6]},
+    "graze_missing": {"type": "box", "center": [2.0, 1.5 - R - 0.3 - 1e-9], "size": [0.4, 0.6]},
+    "graze_at_r": {"type": "box", "center": [2.0, 1.5 - R - 0.3], "size": [0.4, 0.6]},
+    "graze_inside": {"type": "box", "center": [2.0, 1.5 - R - 0.3 + 1e-9], "size": [0.4, 0.6]},
+    "edge_line": {"type": "box", "center": [2.0, 1.5 - 0.3], "size": [0.4, 0.6]},
+    "corner": {"type": "box", "center": [2.0, 1.5 - 0.05 - 0.3], "size": [0.4, 0.6]},
+    "rotated": {"type": "box", "center": [2.0, 1.45], "size": [0.5, 0.3], "angle": 0.3},
+    "diamond": {"type": "box", "center": [2.0, 1.5], "size": [0.4, 0.4], "angle": np.pi / 4},
+    "polygon": {"type": "polygon",
+                "points": [[1.8, 1.3], [2.2, 1.25], [2.35, 1.6], [2.0, 1.85], [1.75, 1.6]]},
+}
+"""One robot at (0.4, 1.5) driven along y = 1.5 at a target beyond an obstacle: into a
+box's face, grazing its top face (its gap ``r`` + 1e-9, ``r``, ``r`` − 1e-9), with its
+centre on the line of the top face (the edge's line past the corner, where GJK's start
+decides the normal), at a corner, into a rotated box, a box corner first and a polygon."""
+
+
+def box_world(obstacle: dict, speed: float = 0.5, crash=None, on_crash: str = "stop") -> dict:
+    """:data:`BOX_WORLDS`' run: the robot drives straight (no avoidance) through the
+    obstacle (kinematic contacts never push) or crashes into it (``crash``, m/s)."""
+    data = base(max_steps=120, obstacles=[obstacle],
+                target={"center": [3.6, 1.5], "radius": 0.2, "on_arrival": "stop"},
+                behaviors={"avoid_collision": {"weight": 0.0, "gain": 0.01},
+                           "move_to_goal": {"weight": 1.0, "speed": speed}},
+                collisions={"crash_speed": crash, "debounce_steps": 2, "on_crash": on_crash})
+    data["robots"].update(count=1, radius=R, max_speed=speed,
+                          formation={"type": "explicit", "positions": [[0.4, 1.5]]})
+    return data
+
+
+def obstacle_events(out: dict) -> list[dict]:
+    return [e for e in out["events"] if e["category"] == "robot_obstacle"]
+
+
+@pytest.mark.parametrize("case", list(BOX_WORLDS))
+def test_a_robot_driven_into_boxes_and_polygons(case):
+    """The general path's report, events (with pymunk's point) and trajectory, at one
+    substep a step and at three (1.5 m/s), with crashes that stop the robot and not."""
+    seen = []
+    for speed, crash in ((0.5, None), (1.5, None), (1.5, 0.2)):
+        sc = scenario_from_data(box_world(BOX_WORLDS[case], speed, crash))
+        assert whole_run.refusal(Simulation(sc)) is None
+        out = same(sc)
+        seen.append(obstacle_events(out))
+        if crash is not None and case in ("face", "corner", "rotated", "diamond", "polygon"):
+            assert json.loads(out["report"])["crashes"]   # head-on: the normal speed is v
+    if case == "graze_missing":
+        assert not any(seen)
+    elif case != "graze_at_r":   # at r to the last bit, either answer is pymunk's
+        assert all(seen)
+
+
+def test_boxes_and_polygons_are_in_the_model_and_moving_ones_are_not():
+    for obstacle in BOX_WORLDS.values():
+        assert whole_run.refusal(Simulation(scenario_from_data(box_world(obstacle)))) is None
+    moving = {**BOX_WORLDS["face"], "motion": {"angular_velocity": 0.5}}
+    sim = Simulation(scenario_from_data(box_world(moving)))
+    assert "motion" in whole_run.refusal(sim)
+    sim.run()
+    assert sim.step_path == "general"
 
 
 def test_a_watched_run_takes_the_compiled_step():
