@@ -3,7 +3,8 @@
 For a scenario inside its model (:func:`refusal`: ``physics.contacts: kinematic``,
 up to :data:`UP_TO` robots of one group, the built-in behaviors and controller, a
 virtual leader everyone hears, over any ``leader.over`` reading, a noiseless
-world-frame lidar, circle obstacles, walls and the arena border, no faults),
+world-frame lidar, circle, box and polygon obstacles, walls and the arena border, no
+faults),
 :func:`_run` steps the whole run in one numba call: the leader, the scan, the
 behaviors, the kinematic move in substeps, the contacts with their events, episodes
 and crashes, the arrivals, the metrics and the end rules, in the order and with the
@@ -15,7 +16,7 @@ tests/test_golden.py).
 
 **Contacts** are pymunk's, reproduced: per substep, a robot that moves and a
 shape it could touch (another robot in the world that does not move as well,
-an obstacle circle, a wall segment) touch when their bounding boxes intersect
+an obstacle circle, box or polygon, a wall segment) touch when their bounding boxes intersect
 (``cpBBIntersects``) and Munk2D's narrow phase finds a contact:
 
 - circle–circle (``CircleToCircle``): ``|c₂ − c₁|² < (r₁ + r₂)²``, normal
@@ -23,9 +24,15 @@ an obstacle circle, a wall segment) touch when their bounding boxes intersect
 - circle–segment (``CircleToSegment``): the closest point ``q = a + (b − a)·t``,
   ``t = clamp₀₁(((b − a)·(c − a)) / |b − a|²)``, then ``|q − c|² < (r + r_s)²``,
   ``n = (q − c) · (1/|q − c|)``, point ``c + n·r``;
+- circle–polygon (``CircleToPoly``; boxes and polygons): GJK (``GJKRecurse``, EPA,
+  ``ClosestPointsNew``) on the polygon's vertices minus c, from the collision id the
+  broad phase cached for the pair, touching when the distance ``d ≤ r + ρ``, normal
+  the edge's ``rperp(δ)·(1/(|δ| + DBL_MIN))`` or, at a vertex, ``p·(1/(|p| + DBL_MIN))``,
+  point ``LerpT(c, c, t) + n·r`` (:mod:`~swarmphys.core.poly_contact`, which also keeps
+  the cached id and the robot's fattened leaf box as pymunk's tree does);
 
-and the event's point is pymunk's ``point_a``, ``p + ((c + n·r) − p)`` for the
-robot's body position p. A begin comes where a pair starts touching and a
+and the event's point is pymunk's ``point_a``, ``p + (q − p)`` for the robot's body
+position p and the contact point q. A begin comes where a pair starts touching and a
 separate where it stops, in the same substep as pymunk's (all the substep's
 begins before its separates, as ``cpSpaceStep`` calls them).
 
@@ -36,8 +43,7 @@ or with two begins in one substep, therefore has its events up to the last such
 step taken from pymunk itself: the recorded commands are replayed through the
 world's own space with the run's :class:`~swarmphys.core.events.CollisionRecorder`
 (only the detection: a few µs a step), checked against the kernel's events, and
-the later episodes numbered on. Box and polygon obstacles (pymunk's GJK) are
-outside the model and take the general path.
+the later episodes numbered on.
 """
 
 from __future__ import annotations
@@ -113,10 +119,6 @@ def refusal(sim) -> str | None:
     why = small.controller_refusal(sim)
     if why is not None:
         return why
-    for ob in sc.obstacles:
-        if not isinstance(ob, (spec.CircleObstacle, spec.BoxObstacle, spec.PolygonObstacle,
-                               spec.WallObstacle)):
-            return f"{getattr(ob, 'type', 'random')} obstacles"
     for name, _, p, _ in sim.controller.terms:
         why = _non_default(p, _KNOWN_PARAMS[name], f"behaviors.{name}")
         if why is not None:

@@ -221,3 +221,13 @@ def test_a_hand_over_after_arrivals_keeps_where_they_arrived():
     assert a == b and a["robots"]["arrived"] > 1
     assert fast.trajectory.arrays()["leader"].tobytes() == \
         general.trajectory.arrays()["leader"].tobytes()
+
+
+@pytest.mark.parametrize("case", ["face", "edge_line", "diamond", "polygon"])
+def test_boxes_and_polygons_stepped(case):
+    """A robot driven into a box's face, along its edge's line, into a box corner first
+    and into a polygon, at three substeps a step, crashing: stepped on the compiled step,
+    the general step's numbers and pymunk's events."""
+    data = random_runs.box_world(random_runs.BOX_WORLDS[case], 1.5, 0.2, "continue")
+    out = same(scenario_from_data(data))
+    assert random_runs.obstacle_events(out)

@@ -66,3 +66,30 @@ def test_leader_over_in_a_batch_gives_the_general_steps_reports():
     assert [r["step_path"] for r in got] == ["compiled"] * 4
     assert [pinned(r) for r in got] == [{**pinned(r), "step_path": "compiled"} for r in want]
     assert len({str(pinned(r)) for r in got[:3]}) == 3
+
+
+@pytest.mark.slow
+def test_box_and_polygon_worlds_in_a_batch_give_the_general_steps_reports():
+    """Robots driven into boxes and polygons (test_whole_run's box worlds), with crashes
+    that stop them and not, in compiled batches of any chunking: the general step's
+    reports."""
+    import importlib.util
+    from pathlib import Path
+
+    from swarmphys.spec.loading import scenario_from_data
+
+    spec = importlib.util.spec_from_file_location(
+        "whole_run_tests", Path(__file__).with_name("test_whole_run.py"))
+    runs = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(runs)
+    BOX_WORLDS, box_world = runs.BOX_WORLDS, runs.box_world
+    scenarios = [scenario_from_data(box_world(ob, speed, crash, on_crash))
+                 for ob in BOX_WORLDS.values() for speed, crash, on_crash in
+                 ((0.5, None, "stop"), (1.5, 0.2, "stop"), (1.5, 0.2, "continue"))]
+    want = [pinned(build_report(Simulation(sc, step="general").run())) for sc in scenarios]
+    for chunk in (64, 5):
+        got = run_batch(scenarios, chunk=chunk)
+        assert [r["step_path"] for r in got] == ["compiled"] * len(scenarios)
+        assert [pinned(r) for r in got] == [{**r, "step_path": "compiled"} for r in want]
+    assert sum(r["collisions"]["robot_obstacle"]["events"] for r in want) > 20
+    assert sum(len(r["crashes"]) for r in want) > 5

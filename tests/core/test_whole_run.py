@@ -140,11 +140,21 @@ def scenarios(draw):
         obstacles.append({"type": "polygon", "points": [
             [x + draw(st.floats(-0.3, 0.3)), y + draw(st.floats(-0.3, 0.3))]
             for _ in range(draw(st.integers(3, 6)))]})
-    if draw(st.booleans()) and pos:   # grazing a box's face, or along its edge's line
-        x0, y0 = pos[-1]
+    tx, ty = draw(coord), draw(row)
+    mx, my = np.mean(pos, axis=0)
+    way = float(np.hypot(tx - mx, ty - my))
+    if draw(st.booleans()) and way > 0.3:
+        # a box on a robot's way (the swarm heads along target − mean): into its end face,
+        # along its edge's line, grazing it (r = 0.1, r ± 1e-9) or at its corner
+        ux, uy = (tx - mx) / way, (ty - my) / way
         h = draw(st.floats(0.1, 0.4))
-        edge = y0 - draw(st.sampled_from([0.0, 0.1, 0.1 + 1e-9, 0.1 - 1e-9, 0.05]))
-        obstacles.append({"type": "box", "center": [x0 + 0.6, edge - h / 2], "size": [0.4, h]})
+        side = h / 2 + draw(st.sampled_from([-h / 2, 0.0, 0.1, 0.1 + 1e-9, 0.1 - 1e-9, 0.05]))
+        ahead = draw(st.floats(0.3, 0.7)) * way
+        x0, y0 = pos[-1]
+        obstacles.append({"type": "box", "size": [draw(st.floats(0.1, 0.5)), h],
+                          "center": [x0 + ux * ahead - uy * side, y0 + uy * ahead + ux * side],
+                          "angle": float(np.arctan2(uy, ux))
+                          + draw(st.sampled_from([0.0, 0.0, np.pi / 4]))})
     if draw(st.booleans()):   # a wall with a corner: corner contacts
         x, y = draw(st.floats(0.5, 1.5)), draw(st.floats(0.6, 1.2))
         obstacles.append({"type": "wall", "points": [[x, y - 0.5], [x, y], [x + 0.4, y]],
@@ -161,7 +171,7 @@ def scenarios(draw):
         max_steps=draw(st.integers(60, 250)),
         arena={"size": [2.0, 1.5], "walls": draw(st.booleans())},
         obstacles=obstacles,
-        target={"center": [draw(coord), draw(row)],
+        target={"center": [tx, ty],
                 "radius": draw(st.floats(0.05, 0.4)),
                 "on_arrival": draw(st.sampled_from(["remove", "stop", "stop", "continue"]))},
         behaviors={"avoid_collision": {"weight": draw(st.sampled_from([0.0, 0.1])
@@ -200,10 +210,15 @@ def in_model(data: dict):
 @given(scenarios())
 def test_random_in_model_scenarios(data):
     sc = in_model(data)
-    report = json.loads(same(sc)["report"])
+    out = same(sc)
+    report = json.loads(out["report"])
     for category, n in report["collisions"].items():
         event(f"{category} events: {'some' if n['events'] else 'none'}")
     event(f"crashes: {'some' if report['crashes'] else 'none'}")
+    hit = {data["obstacles"][int(e["other"].split(":")[1])]["type"] for e in out["events"]
+           if e["other"].startswith("obstacle:")}
+    for kind in ("box", "polygon"):
+        event(f"{kind} events: {'some' if kind in hit else 'none'}")
 
 
 def test_outside_the_model_takes_the_general_step_and_forcing_it_is_refused():
@@ -275,6 +290,44 @@ def test_a_robot_driven_into_boxes_and_polygons(case):
         assert not any(seen)
     elif case != "graze_at_r":   # at r to the last bit, either answer is pymunk's
         assert all(seen)
+
+
+@st.composite
+def box_runs(draw):
+    """:func:`box_world` at random: a box (any size and angle) or a convex polygon on the
+    robot's way, from head-on to just missing it (its edge's line, r ± 1e-9 beside it,
+    a corner), at any speed, with any crash policy."""
+    speed = draw(st.floats(0.1, 1.5))
+    if draw(st.booleans()):
+        w, h = draw(st.floats(0.1, 0.6)), draw(st.floats(0.1, 0.6))
+        angle = draw(st.sampled_from([0.0, np.pi / 2, np.pi / 4]) | st.floats(-np.pi, np.pi))
+        reach = abs(h / 2 * np.cos(angle)) + abs(w / 2 * np.sin(angle))   # its half height
+        side = draw(st.sampled_from([0.0, reach, reach + R, reach + R + 1e-9, reach + R - 1e-9])
+                    | st.floats(-reach - R, reach + R))
+        obstacle = {"type": "box", "center": [2.0, 1.5 - side], "size": [w, h], "angle": angle}
+    else:
+        k = draw(st.integers(3, 7))
+        angles = sorted(draw(st.lists(st.floats(0, 2 * np.pi), min_size=k, max_size=k,
+                                      unique=True)))
+        radii = draw(st.lists(st.floats(0.15, 0.5), min_size=k, max_size=k))
+        dy = draw(st.floats(-0.6, 0.6))
+        obstacle = {"type": "polygon", "points": [
+            [2.0 + a * np.cos(t), 1.5 + dy + a * np.sin(t)] for a, t in zip(radii, angles)]}
+    crash = draw(st.sampled_from([None, 0.05, 0.3]))
+    data = box_world(obstacle, speed, crash, draw(st.sampled_from(["stop", "continue"])))
+    data["collisions"]["debounce_steps"] = draw(st.integers(0, 5))
+    data["target"]["center"] = [3.6, 1.5 + draw(st.sampled_from([0.0]) | st.floats(-1.0, 1.0))]
+    return data
+
+
+@pytest.mark.slow
+@settings(max_examples=80, deadline=None, suppress_health_check=list(HealthCheck))
+@given(box_runs())
+def test_random_box_and_polygon_runs(data):
+    out = same(in_model(data))
+    event(f"{data['obstacles'][0]['type']} events: "
+          f"{'some' if obstacle_events(out) else 'none'}")
+    event(f"crashes: {'some' if json.loads(out['report'])['crashes'] else 'none'}")
 
 
 def test_boxes_and_polygons_are_in_the_model_and_moving_ones_are_not():
