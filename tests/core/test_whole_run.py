@@ -81,12 +81,11 @@ def test_the_cells_make_contacts_of_every_kind_the_grid_has():
      "collisions.crash_speed=0.3", "behaviors.avoid_collision.weight=0.3"],
 ])
 def test_a_crowd_with_many_contacts_in_one_substep(overrides):
-    """64 robots (the model's most) across crowd100's circles and wall: many robot–robot
-    events, begins that share a substep (pymunk's order, through the replay), parked
-    robots and walls."""
-    data = load_scenario("crowd100", ["physics.contacts=kinematic", *overrides]).to_data()
-    data["obstacles"] = [o for o in data["obstacles"] if o["type"] in ("circle", "wall")]
-    sc = scenario_from_data(data)
+    """64 robots (the model's most) across crowd100's circles, rotated box, polygon and
+    wall: many robot–robot events, begins that share a substep (pymunk's order, through
+    the replay), parked robots and walls."""
+    sc = load_scenario("crowd100", ["physics.contacts=kinematic", *overrides])
+    assert {o.type for o in sc.obstacles} == {"circle", "box", "polygon", "wall"}
     report = json.loads(same(sc)["report"])
     assert report["collisions"]["robot_robot"]["events"] > 20
     assert report["collisions_total"]["events"] > 50
