@@ -343,6 +343,15 @@ Simulation(load_scenario("paper/square9_kinematic", [  # contacts: the compiled 
     "behaviors.keep_distance.distance=0.05", "collisions.crash_speed=null"]),
     step="compiled").run()
 run_batch("paper/square9_kinematic", [["max_steps=20"]], seeds=[1, 2])
+# the compiled run's GJK: two robots driven through a rotated box and a polygon
+from swarmphys.spec.loading import scenario_from_data
+d = load_scenario("paper/square9_kinematic", ["max_steps=150"]).to_data()
+d["robots"].update(count=2, max_speed=1.5,
+                   formation={"type": "explicit", "positions": [[1.0, 3.0], [1.0, 4.3]]})
+d["behaviors"] = {"move_to_goal": {"weight": 1.0, "speed": 1.5}}
+d["obstacles"] = [{"type": "box", "center": [3.0, 3.0], "size": [0.4, 0.6], "angle": 0.4},
+                  {"type": "polygon", "points": [[3.0, 4.0], [3.6, 4.2], [3.2, 4.7]]}]
+Simulation(scenario_from_data(d), step="compiled").run()
 Simulation(load_scenario("square9", ["max_steps=20", "leader.over=all"]),
            step="general").run()
 env = SwarmEnv(load_scenario("paper/square9_unicycle", ["max_steps=10"]), action="drive")
