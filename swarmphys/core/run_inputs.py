@@ -37,12 +37,30 @@ from .events import CATEGORIES, _thresholds
 from .leader import LeaderEstimator
 from .metrics import Metrics
 from .observers import WallTimer
+from .poly_contact import POLY_HEAD
 from .status import ACTIVE
 from .world import ARENA, BORDER_THICKNESS, Entity, check_start_apart, start_positions
 
 CLEARANCE = 1e-6
 """m: a start this close to touching an obstacle or a wall (beyond the world's own
 1e-9) is left to the pymunk world to judge (:meth:`Start.of` gives None)."""
+
+
+def poly_rows(polys: list) -> np.ndarray:
+    """(P, 8 + 2K) one row per polygon (vertices (k, 2) in pymunk's order, rounding radius,
+    entity code, category): k, code, category, radius, its box (``cpPolyShapeCacheData``:
+    l, b, r, t, the radius added), then the K x and the K y of its vertices (K the most
+    any has; the first k used). Its shapes sit on the static body, whose transform is the
+    identity, so these are pymunk's world-frame vertices."""
+    k = max((len(v) for v, _, _, _ in polys), default=0)
+    rows = np.zeros((len(polys), POLY_HEAD + 2 * k))
+    for p, (v, radius, code, cat) in enumerate(polys):
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        rows[p, :POLY_HEAD] = (len(v), code, cat, radius, lo[0] - radius, lo[1] - radius,
+                               hi[0] + radius, hi[1] + radius)
+        rows[p, POLY_HEAD:POLY_HEAD + len(v)] = v[:, 0]
+        rows[p, POLY_HEAD + k:POLY_HEAD + k + len(v)] = v[:, 1]
+    return rows
 
 
 class WorldFacts:
@@ -178,6 +196,7 @@ class Start:
         inputs.entities = entities
         inputs.contact_circles = np.array(circles, dtype=float).reshape(-1, 5)
         inputs.contact_segments = np.array(segments, dtype=float).reshape(-1, 9)
+        inputs.contact_polys = poly_rows([])   # :func:`_plain`: no polygon
         leader, has, _ = LeaderEstimator(sc).estimate_all(pos, np.ones(n, dtype=bool))
         ref = np.where(has, np.hypot(*(pos - leader).T), 0.0)
         inputs.finish(sc, self.lidar, self.controller, _thresholds(sc.collisions.crash_speed),

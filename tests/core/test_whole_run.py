@@ -81,12 +81,11 @@ def test_the_cells_make_contacts_of_every_kind_the_grid_has():
      "collisions.crash_speed=0.3", "behaviors.avoid_collision.weight=0.3"],
 ])
 def test_a_crowd_with_many_contacts_in_one_substep(overrides):
-    """64 robots (the model's most) across crowd100's circles and wall: many robot–robot
-    events, begins that share a substep (pymunk's order, through the replay), parked
-    robots and walls."""
-    data = load_scenario("crowd100", ["physics.contacts=kinematic", *overrides]).to_data()
-    data["obstacles"] = [o for o in data["obstacles"] if o["type"] in ("circle", "wall")]
-    sc = scenario_from_data(data)
+    """64 robots (the model's most) across crowd100's circles, rotated box, polygon and
+    wall: many robot–robot events, begins that share a substep (pymunk's order, through
+    the replay), parked robots and walls."""
+    sc = load_scenario("crowd100", ["physics.contacts=kinematic", *overrides])
+    assert {o.type for o in sc.obstacles} == {"circle", "box", "polygon", "wall"}
     report = json.loads(same(sc)["report"])
     assert report["collisions"]["robot_robot"]["events"] > 20
     assert report["collisions_total"]["events"] > 50
@@ -118,8 +117,9 @@ row = st.floats(0.15, 1.35, allow_nan=False)
 
 @st.composite
 def scenarios(draw):
-    """Random in-model scenarios: robots started anywhere (some nearly touching), circle
-    obstacles, walls with corners, the arena border, every crash policy and arrival."""
+    """Random in-model scenarios: robots started anywhere (some nearly touching), circle,
+    box (axis-aligned and rotated) and polygon obstacles, walls with corners, the arena
+    border, every crash policy and arrival."""
     n = draw(st.integers(2, 12))
     gap = draw(st.sampled_from([1e-9, 0.005, 0.02, 0.1]))   # robots all but touching, or not
     cells = draw(st.permutations([(c, r) for c in range(6) for r in range(4)]))[:n]
@@ -129,6 +129,31 @@ def scenarios(draw):
     for _ in range(draw(st.integers(0, 4))):
         obstacles.append({"type": "circle", "center": [draw(coord), draw(row)],
                           "radius": draw(st.floats(0.05, 0.3))})
+    for _ in range(draw(st.integers(0, 2))):
+        w, h = draw(st.floats(0.05, 0.5)), draw(st.floats(0.05, 0.5))
+        obstacles.append({"type": "box", "center": [draw(coord), draw(row)], "size": [w, h],
+                          "angle": draw(st.sampled_from([0.0, 0.0, np.pi / 4])
+                                        | st.floats(-np.pi, np.pi))})
+    if draw(st.booleans()):   # a convex polygon (pymunk takes the hull of the points)
+        x, y = draw(coord), draw(row)
+        obstacles.append({"type": "polygon", "points": [
+            [x + draw(st.floats(-0.3, 0.3)), y + draw(st.floats(-0.3, 0.3))]
+            for _ in range(draw(st.integers(3, 6)))]})
+    tx, ty = draw(coord), draw(row)
+    mx, my = np.mean(pos, axis=0)
+    way = float(np.hypot(tx - mx, ty - my))
+    if draw(st.booleans()) and way > 0.3:
+        # a box on a robot's way (the swarm heads along target − mean): into its end face,
+        # along its edge's line, grazing it (r = 0.1, r ± 1e-9) or at its corner
+        ux, uy = (tx - mx) / way, (ty - my) / way
+        h = draw(st.floats(0.1, 0.4))
+        side = h / 2 + draw(st.sampled_from([-h / 2, 0.0, 0.1, 0.1 + 1e-9, 0.1 - 1e-9, 0.05]))
+        ahead = draw(st.floats(0.3, 0.7)) * way
+        x0, y0 = pos[-1]
+        obstacles.append({"type": "box", "size": [draw(st.floats(0.1, 0.5)), h],
+                          "center": [x0 + ux * ahead - uy * side, y0 + uy * ahead + ux * side],
+                          "angle": float(np.arctan2(uy, ux))
+                          + draw(st.sampled_from([0.0, 0.0, np.pi / 4]))})
     if draw(st.booleans()):   # a wall with a corner: corner contacts
         x, y = draw(st.floats(0.5, 1.5)), draw(st.floats(0.6, 1.2))
         obstacles.append({"type": "wall", "points": [[x, y - 0.5], [x, y], [x + 0.4, y]],
@@ -145,7 +170,7 @@ def scenarios(draw):
         max_steps=draw(st.integers(60, 250)),
         arena={"size": [2.0, 1.5], "walls": draw(st.booleans())},
         obstacles=obstacles,
-        target={"center": [draw(coord), draw(row)],
+        target={"center": [tx, ty],
                 "radius": draw(st.floats(0.05, 0.4)),
                 "on_arrival": draw(st.sampled_from(["remove", "stop", "stop", "continue"]))},
         behaviors={"avoid_collision": {"weight": draw(st.sampled_from([0.0, 0.1])
@@ -184,10 +209,15 @@ def in_model(data: dict):
 @given(scenarios())
 def test_random_in_model_scenarios(data):
     sc = in_model(data)
-    report = json.loads(same(sc)["report"])
+    out = same(sc)
+    report = json.loads(out["report"])
     for category, n in report["collisions"].items():
         event(f"{category} events: {'some' if n['events'] else 'none'}")
     event(f"crashes: {'some' if report['crashes'] else 'none'}")
+    hit = {data["obstacles"][int(e["other"].split(":")[1])]["type"] for e in out["events"]
+           if e["other"].startswith("obstacle:")}
+    for kind in ("box", "polygon"):
+        event(f"{kind} events: {'some' if kind in hit else 'none'}")
 
 
 def test_outside_the_model_takes_the_general_step_and_forcing_it_is_refused():
@@ -205,10 +235,108 @@ def test_outside_the_model_takes_the_general_step_and_forcing_it_is_refused():
             Simulation(sc, step="compiled")
 
 
-def test_box_obstacles_are_outside_the_model():
-    data = base(obstacles=[{"type": "box", "center": [2.0, 1.5], "size": [0.4, 0.4]}])
-    sim = Simulation(scenario_from_data(data))
-    assert "box obstacles" in whole_run.refusal(sim)
+R = 0.1
+"""The robots' radius in :func:`box_world`."""
+
+BOX_WORLDS = {
+    "face": {"type": "box", "center": [2.0, 1.5], "size": [0.4, 0.6]},
+    "graze_missing": {"type": "box", "center": [2.0, 1.5 - R - 0.3 - 1e-9], "size": [0.4, 0.6]},
+    "graze_at_r": {"type": "box", "center": [2.0, 1.5 - R - 0.3], "size": [0.4, 0.6]},
+    "graze_inside": {"type": "box", "center": [2.0, 1.5 - R - 0.3 + 1e-9], "size": [0.4, 0.6]},
+    "edge_line": {"type": "box", "center": [2.0, 1.5 - 0.3], "size": [0.4, 0.6]},
+    "corner": {"type": "box", "center": [2.0, 1.5 - 0.05 - 0.3], "size": [0.4, 0.6]},
+    "rotated": {"type": "box", "center": [2.0, 1.45], "size": [0.5, 0.3], "angle": 0.3},
+    "diamond": {"type": "box", "center": [2.0, 1.5], "size": [0.4, 0.4], "angle": np.pi / 4},
+    "polygon": {"type": "polygon",
+                "points": [[1.8, 1.3], [2.2, 1.25], [2.35, 1.6], [2.0, 1.85], [1.75, 1.6]]},
+}
+"""One robot at (0.4, 1.5) driven along y = 1.5 at a target beyond an obstacle: into a
+box's face, grazing its top face (its gap ``r`` + 1e-9, ``r``, ``r`` − 1e-9), with its
+centre on the line of the top face (the edge's line past the corner, where GJK's start
+decides the normal), at a corner, into a rotated box, a box corner first and a polygon."""
+
+
+def box_world(obstacle: dict, speed: float = 0.5, crash=None, on_crash: str = "stop") -> dict:
+    """:data:`BOX_WORLDS`' run: the robot drives straight (no avoidance) through the
+    obstacle (kinematic contacts never push) or crashes into it (``crash``, m/s)."""
+    data = base(max_steps=120, obstacles=[obstacle],
+                target={"center": [3.6, 1.5], "radius": 0.2, "on_arrival": "stop"},
+                behaviors={"avoid_collision": {"weight": 0.0, "gain": 0.01},
+                           "move_to_goal": {"weight": 1.0, "speed": speed}},
+                collisions={"crash_speed": crash, "debounce_steps": 2, "on_crash": on_crash})
+    data["robots"].update(count=1, radius=R, max_speed=speed,
+                          formation={"type": "explicit", "positions": [[0.4, 1.5]]})
+    return data
+
+
+def obstacle_events(out: dict) -> list[dict]:
+    return [e for e in out["events"] if e["category"] == "robot_obstacle"]
+
+
+@pytest.mark.parametrize("case", list(BOX_WORLDS))
+def test_a_robot_driven_into_boxes_and_polygons(case):
+    """The general path's report, events (with pymunk's point) and trajectory, at one
+    substep a step and at three (1.5 m/s), with crashes that stop the robot and not."""
+    seen = []
+    for speed, crash in ((0.5, None), (1.5, None), (1.5, 0.2)):
+        sc = scenario_from_data(box_world(BOX_WORLDS[case], speed, crash))
+        assert whole_run.refusal(Simulation(sc)) is None
+        out = same(sc)
+        seen.append(obstacle_events(out))
+        if crash is not None and case in ("face", "corner", "rotated", "diamond", "polygon"):
+            assert json.loads(out["report"])["crashes"]   # head-on: the normal speed is v
+    if case == "graze_missing":
+        assert not any(seen)
+    elif case != "graze_at_r":   # at r to the last bit, either answer is pymunk's
+        assert all(seen)
+
+
+@st.composite
+def box_runs(draw):
+    """:func:`box_world` at random: a box (any size and angle) or a convex polygon on the
+    robot's way, from head-on to just missing it (its edge's line, r ± 1e-9 beside it,
+    a corner), at any speed, with any crash policy."""
+    speed = draw(st.floats(0.1, 1.5))
+    if draw(st.booleans()):
+        w, h = draw(st.floats(0.1, 0.6)), draw(st.floats(0.1, 0.6))
+        angle = draw(st.sampled_from([0.0, np.pi / 2, np.pi / 4]) | st.floats(-np.pi, np.pi))
+        reach = abs(h / 2 * np.cos(angle)) + abs(w / 2 * np.sin(angle))   # its half height
+        side = draw(st.sampled_from([0.0, reach, reach + R, reach + R + 1e-9, reach + R - 1e-9])
+                    | st.floats(-reach - R, reach + R))
+        obstacle = {"type": "box", "center": [2.0, 1.5 - side], "size": [w, h], "angle": angle}
+    else:
+        k = draw(st.integers(3, 7))
+        angles = sorted(draw(st.lists(st.floats(0, 2 * np.pi), min_size=k, max_size=k,
+                                      unique=True)))
+        radii = draw(st.lists(st.floats(0.15, 0.5), min_size=k, max_size=k))
+        dy = draw(st.floats(-0.6, 0.6))
+        obstacle = {"type": "polygon", "points": [
+            [2.0 + a * np.cos(t), 1.5 + dy + a * np.sin(t)] for a, t in zip(radii, angles)]}
+    crash = draw(st.sampled_from([None, 0.05, 0.3]))
+    data = box_world(obstacle, speed, crash, draw(st.sampled_from(["stop", "continue"])))
+    data["collisions"]["debounce_steps"] = draw(st.integers(0, 5))
+    data["target"]["center"] = [3.6, 1.5 + draw(st.sampled_from([0.0]) | st.floats(-1.0, 1.0))]
+    return data
+
+
+@pytest.mark.slow
+@settings(max_examples=80, deadline=None, suppress_health_check=list(HealthCheck))
+@given(box_runs())
+def test_random_box_and_polygon_runs(data):
+    out = same(in_model(data))
+    event(f"{data['obstacles'][0]['type']} events: "
+          f"{'some' if obstacle_events(out) else 'none'}")
+    event(f"crashes: {'some' if json.loads(out['report'])['crashes'] else 'none'}")
+
+
+def test_boxes_and_polygons_are_in_the_model_and_moving_ones_are_not():
+    for obstacle in BOX_WORLDS.values():
+        assert whole_run.refusal(Simulation(scenario_from_data(box_world(obstacle)))) is None
+    moving = {**BOX_WORLDS["face"], "motion": {"angular_velocity": 0.5}}
+    sim = Simulation(scenario_from_data(box_world(moving)))
+    assert "motion" in whole_run.refusal(sim)
+    sim.run()
+    assert sim.step_path == "general"
 
 
 def test_a_watched_run_takes_the_compiled_step():
