@@ -90,28 +90,81 @@ def start_values() -> dict:
 
 def summary(m: dict) -> dict:
     return {k: m.get(k) for k in ("mae", "zero_mean", "nll", "rho", "rho_term", "steps_err",
-                                  "claims_missed_seeds", "recall", "precision")}
+                                  "claims_missed_seeds", "recall", "precision", "nll_sum",
+                                  "steps_nll", "rho_nll", "claims_nll", "rho_cells")}
 
 
-def do_fit(reading: str, trials: int) -> None:
-    import numba
+def study_dir(reading: str, loss: str) -> Path:
+    """A study's asset folder: ``<reading>/`` for the per-cell score loss of the first
+    band fits, ``summed/<reading>/`` for :data:`.fit.SUMMED_WEIGHTS`."""
+    return ASSETS / reading if loss == "score" else ASSETS / loss / reading
+
+
+def open_study(reading: str, loss: str, worker: int = 0):
     import optuna
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
 
-    numba.set_num_threads(1)
-    optuna.logging.set_verbosity(optuna.logging.ERROR)
-    out = ASSETS / reading
+    out = study_dir(reading, loss)
     out.mkdir(parents=True, exist_ok=True)
-    cells, _ = fit_cells()
     storage = JournalStorage(JournalFileBackend(str(out / "study.journal")))
-    study = optuna.create_study(
+    # each worker its own sampler seed: the same seed would draw the same random starts
+    seed = list(READINGS).index(reading) + 100 * worker
+    return optuna.create_study(
         study_name=reading, storage=storage, load_if_exists=True, direction="minimize",
-        sampler=optuna.samplers.TPESampler(seed=list(READINGS).index(reading),
-                                           n_startup_trials=STARTUP),
+        sampler=optuna.samplers.TPESampler(seed=seed, n_startup_trials=STARTUP),
         pruner=optuna.pruners.PercentilePruner(KEEP_BEST, n_startup_trials=8))
+
+
+def do_fit(reading: str, trials: int, loss: str = "summed", jobs: int = 1) -> None:
+    """``jobs`` worker processes on the study's one journal until ``trials`` trials have
+    finished in all; then the trial table and ``fit.json`` (wall time, the workers' CPU
+    time from the kernel's child accounting, trials)."""
+    import resource
+    import subprocess
+
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    study = open_study(reading, loss)
     if not study.trials:
         study.enqueue_trial(start_values())
+    out = study_dir(reading, loss)
+    wall0 = time.time()
+    procs = [subprocess.Popen([sys.executable, __file__, "worker", reading, "--loss", loss,
+                               "--trials", str(trials), "--worker", str(k)])
+             for k in range(jobs)]
+    codes = [p.wait() for p in procs]
+    wall = time.time() - wall0
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    write_trials(study, out)
+    log = out / "fit.json"
+    runs = json.loads(log.read_text(encoding="utf-8"))["sessions"] if log.is_file() else []
+    runs.append({"jobs": jobs, "trials_after": sum(t.state.is_finished() for t in study.trials),
+                 "wall_s": round(wall, 1), "cpu_s": round(ru.ru_utime + ru.ru_stime, 1),
+                 "exit_codes": codes, "started_utc": time.strftime(
+                     "%Y-%m-%d %H:%M:%S", time.gmtime(wall0))})
+    log.write_text(json.dumps({"reading": reading, "loss": loss, "sessions": runs}, indent=1)
+                   + "\n", encoding="utf-8")
+    if any(codes):
+        raise SystemExit(f"a worker failed: exit codes {codes}")
+
+
+def do_worker(reading: str, trials: int, loss: str, worker: int) -> None:
+    """One trial process: trials of the study until ``trials`` have finished in all (the
+    other workers' included)."""
+    import numba
+    import optuna
+    from optuna.study import MaxTrialsCallback
+    from optuna.trial import TrialState
+
+    numba.set_num_threads(1)
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    study = open_study(reading, loss, worker)
+    out = study_dir(reading, loss)
+    cells, _ = fit_cells()
+    weights = fit.LOSSES[loss]
+    cell_weights = fit.region_weights(cells, [fit.parse_block(b) for b in bf.HOLD_OUT])
 
     def objective(trial) -> float:
         values = {n: trial.suggest_float(n, cal.PARAMS[n].low, cal.PARAMS[n].high,
@@ -126,10 +179,11 @@ def do_fit(reading: str, trials: int) -> None:
                 r.extend(x)
             if 0 < i < len(FIT_SEEDS) - 1:   # pruned after the first seed only
                 continue
-            m = fit.measures(cells, runs)
-            value = fit.loss(m, fit.SCORE_WEIGHTS)
+            m = fit.measures(cells, runs, cell_weights)
+            value = fit.loss(m, weights)
             trial.set_user_attr("cpu_s", time.process_time() - t0)
             trial.set_user_attr("general_runs", general)
+            trial.set_user_attr("worker", worker)
             for k, v in summary(m).items():
                 trial.set_user_attr(k, None if v is None or not math.isfinite(v) else v)
             trial.report(value, i)
@@ -137,20 +191,20 @@ def do_fit(reading: str, trials: int) -> None:
                 raise optuna.TrialPruned()
         return value
 
-    left = trials - sum(t.state.is_finished() for t in study.trials)
     t0 = time.process_time()
 
     def progress(study, t) -> None:
-        print(f"{reading} trial {t.number} {t.state.name} loss "
-              f"{t.value if t.value is not None else t.user_attrs.get('nll')} "
+        print(f"{reading} w{worker} trial {t.number} {t.state.name} loss "
+              f"{t.value if t.value is not None else t.user_attrs.get('nll_sum')} "
               f"cpu {t.user_attrs.get('cpu_s', 0):.1f} s rho {t.user_attrs.get('rho')} "
               f"total {time.process_time() - t0:.0f} s", flush=True)
-        if t.number % 10 == 0:
+        if worker == 0 and t.number % 10 == 0:
             write_trials(study, out)
 
-    if left > 0:
-        study.optimize(objective, n_trials=left, callbacks=[progress])
-    write_trials(study, out)
+    done = sum(t.state.is_finished() for t in study.trials)
+    if done < trials:
+        study.optimize(objective, callbacks=[progress, MaxTrialsCallback(
+            trials, states=(TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL))])
 
 
 def trial_rows(study) -> list[dict]:
@@ -272,6 +326,13 @@ def main(argv=None) -> None:
     f = sub.add_parser("fit")
     f.add_argument("reading", choices=list(READINGS))
     f.add_argument("--trials", type=int, default=200)
+    f.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
+    f.add_argument("--jobs", type=int, default=1, help="trial processes on the one journal")
+    w = sub.add_parser("worker")
+    w.add_argument("reading", choices=list(READINGS))
+    w.add_argument("--trials", type=int, default=200)
+    w.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
+    w.add_argument("--worker", type=int, default=0)
     e = sub.add_parser("evaluate")
     e.add_argument("reading", choices=list(READINGS))
     e.add_argument("--start", action="store_true",
@@ -286,7 +347,9 @@ def main(argv=None) -> None:
     elif args.cmd == "lines":
         do_lines(args.reading, args.start)
     elif args.cmd == "fit":
-        do_fit(args.reading, args.trials)
+        do_fit(args.reading, args.trials, args.loss, args.jobs)
+    elif args.cmd == "worker":
+        do_worker(args.reading, args.trials, args.loss, args.worker)
     else:
         do_evaluate(args.reading, args.start)
 

@@ -17,7 +17,9 @@ Measures (issue 13's targets), over the evaluated cells and seeds:
 :func:`loss` = ``mae + zero_mean + steps_err + claims_missed``: robots of error
 on the listed cells, robots wrongly arriving on the zeros, the steps' relative
 error, and the share of decidable claims missed, each weighted 1 (weights are
-an argument). ``steps_err`` is 1 when no listed cell has an arrival.
+an argument). ``steps_err`` is 1 when no listed cell has an arrival. The other losses
+(:data:`LOSSES`) weigh the scoring rule's terms: :data:`SCORE_WEIGHTS` per cell,
+:data:`SUMMED_WEIGHTS` summed, in nats.
 """
 
 from __future__ import annotations
@@ -39,14 +41,30 @@ SCORE_WEIGHTS = {"nll": 1.0, "steps_err": 1.0, "rho_term": 1.0, "claims_missed_s
 """``calibrate --loss score`` (the default): the scoring rule's negative log-likelihood
 per cell (:mod:`.scoring`, add-α), the steps' relative error, how far ρ(w2, steps) on
 Table 2 is above the paper's −0.97, and the share of per-seed claim verdicts missed."""
-LOSSES = {"score": SCORE_WEIGHTS, "counts": WEIGHTS}
+SUMMED_WEIGHTS = {"nll_sum": 1.0, "steps_nll": 1.0, "rho_nll": 1.0, "claims_nll": 1.0}
+"""``calibrate --loss summed`` (issue 21's band-aware fits): every term in nats, so none is
+cheap against another. The scoring rule's log-likelihood *summed* over the cells, each
+cell standing for its stratum's share of the known region (``weights`` of
+:func:`measures`, :func:`region_weights`); the per-cell steps as a log-normal likelihood
+with :data:`STEPS_SIGMA`; ρ(w2, steps) on Table 2 as the likelihood of the paper's ρ under
+Fisher's z (:func:`rho_nll`); each per-seed claim verdict missed at the cost of a listed
+cell the model never matches (:func:`claim_cost`)."""
+LOSSES = {"score": SCORE_WEIGHTS, "counts": WEIGHTS, "summed": SUMMED_WEIGHTS}
 """``calibrate --loss NAME`` → the weights of :func:`loss`."""
-TERMS = tuple(dict.fromkeys([*WEIGHTS, *SCORE_WEIGHTS]))
+TERMS = tuple(dict.fromkeys([*WEIGHTS, *SCORE_WEIGHTS, *SUMMED_WEIGHTS]))
 """Every measure a loss may weigh (``calibrate --weights TERM=W``)."""
 BAND = (6.0, 10.0, 2.0, 3.5)
 """w1 ≥ 6, w2 = 2 … 3.5: where the twins' arrivals fill a band the paper keeps sparse."""
 ARRIVED = 0.5
 """A cell "has an arrival" when its mean over seeds reaches this many robots."""
+STEPS_SIGMA = 0.10
+"""The relative scatter of a cell's steps the ``steps_nll`` term allows: the paper's steps
+are one draw, the model's a median over seeds, and 10 % is the issue's target for the
+median steps error. Cost (log ratio)² / 2σ²: a cell 10 % long costs 0.45 nats (10 %
+short 0.56), 30 % long 3.4, 50 % long 8.2."""
+SPEARMAN_VAR = 1.06
+"""Var(atanh ρ_s) ≈ 1.06 / (n − 3) for Spearman's ρ over n pairs (Fieller, Hartley and
+Pearson 1957)."""
 
 
 def zero_sample(n: int) -> list[KnownCell]:
@@ -198,8 +216,11 @@ def evaluate(data: dict, overrides: Sequence[str], cells: Sequence[KnownCell],
     return measures(cells, runs)
 
 
-def measures(cells: Sequence[KnownCell], runs: Sequence[Sequence[dict]]) -> dict[str, Any]:
-    """The measures of the module docstring from each cell's runs (metrics dicts)."""
+def measures(cells: Sequence[KnownCell], runs: Sequence[Sequence[dict]],
+             weights: Sequence[float] | None = None) -> dict[str, Any]:
+    """The measures of the module docstring from each cell's runs (metrics dicts), and
+    the terms of :data:`SUMMED_WEIGHTS`: ``nll_sum`` weighs cell i's nll by ``weights[i]``
+    (the known cells it stands for, :func:`region_weights`; default 1 each)."""
     rows = []
     for c, rs in zip(cells, runs):
         steps = [m["last_arrival_step"] for m in rs if m["last_arrival_step"] is not None]
@@ -219,11 +240,77 @@ def measures(cells: Sequence[KnownCell], runs: Sequence[Sequence[dict]]) -> dict
         "steps_err": float(np.median(errs)) if errs else (1.0 if listed else math.nan),
         "seeds": len(runs[0]) if runs else 0,
         "nll": _nll(rows),
+        "nll_sum": float(np.dot(_cell_nll(rows), np.ones(len(rows)) if weights is None
+                                else np.asarray(weights, float))) if rows else math.nan,
+        "steps_nll": float(sum(math.log(r["steps"] / r["paper_steps"]) ** 2 for r in listed
+                               if r["steps"] is not None) / (2 * STEPS_SIGMA ** 2)),
     }
     out.update(_rho_term(rows))
+    out["rho_nll"] = rho_nll(out["rho"], out["rho_cells"], out["rho_term"])
     out.update(_claims(cells, runs))
+    out["claims_nll"] = out["claims_missed_count"] * claim_cost(out["seeds"])
     out["rows"] = rows
     return out
+
+
+def claim_cost(seeds: int) -> float:
+    """Nats a missed per-seed claim verdict costs: a listed cell whose count the model
+    never gives in ``seeds`` seeds, −log(α / (S + 10 α)) (3.69 at S = 3): a claim is a
+    sentence of the paper's as sure as one of its table's rows."""
+    from .scoring import ALPHA, COUNTS
+
+    return -math.log(ALPHA / (seeds + COUNTS * ALPHA)) if seeds else 0.0
+
+
+def rho_nll(rho: float, n: int, term: float = 0.0) -> float:
+    """−log-likelihood (up to a constant) of the paper's ρ(w2, steps) = −0.97 on Table 2
+    when the model's is ``rho`` over ``n`` cells: Fisher's z, atanh ρ normal with variance
+    :data:`SPEARMAN_VAR` / (n − 3). ρ = −0.8 over 20 cells costs 7.9 nats, ρ = 0 costs
+    35.1, ρ = −0.99 2.5. When Table 2 was evaluated but fewer than 18 of its cells arrive
+    (``term`` 1, no ρ) the cost is that of ρ = 0 over 18 cells: no trend seen; when Table 2 was not
+    evaluated (``term`` NaN) it is 0."""
+    from .scoring import PAPER_RHO, RHO_MIN_CELLS
+
+    if math.isnan(rho):
+        if math.isnan(term):
+            return 0.0
+        rho, n = 0.0, RHO_MIN_CELLS
+    z = math.atanh(max(-0.999, min(0.999, rho))) - math.atanh(PAPER_RHO)
+    return z * z * (n - 3) / (2 * SPEARMAN_VAR)
+
+
+STRATA = ("listed", "near table 1", "band", "table 1 region", "table 2 region")
+"""The strata of :func:`band_sample`, in its order."""
+
+
+def stratum(c: KnownCell) -> str:
+    """The stratum of :func:`band_sample` a known cell belongs to."""
+    if c.steps is not None:
+        return "listed"
+    if 0.3 <= c.w1 <= 1.0 and c.w2 <= 0.3:
+        return "near table 1"
+    if in_block(c, BAND):
+        return "band"
+    return "table 1 region" if c.source.endswith("table 1 region") else "table 2 region"
+
+
+def region_weights(cells: Sequence[KnownCell],
+                   blocks: Sequence[tuple[float, float, float, float]] = ()) -> list[float]:
+    """Per cell of a sample of known cells, the known cells (less those in ``blocks``) of
+    its stratum over the sample's cells of that stratum: a stratum's cells then weigh its
+    true share of the region, and Σ weight × nll estimates the summed nll over the whole
+    known region (less the blocks). The listed cells weigh 1; in the band fits each band
+    zero of the sample stands for 2.1 of the band's zeros, each other Table 2 zero for 11.7."""
+    from .paper import known_cells
+
+    total: dict[str, int] = {}
+    for c in known_cells().values():
+        if not any(in_block(c, b) for b in blocks):
+            total[stratum(c)] = total.get(stratum(c), 0) + 1
+    taken: dict[str, int] = {}
+    for c in cells:
+        taken[stratum(c)] = taken.get(stratum(c), 0) + 1
+    return [total.get(stratum(c), 0) / taken[stratum(c)] for c in cells]
 
 
 def _claims(cells: Sequence[KnownCell], runs: Sequence[Sequence[dict]]) -> dict[str, Any]:
@@ -240,21 +327,24 @@ def _claims(cells: Sequence[KnownCell], runs: Sequence[Sequence[dict]]) -> dict[
     per_seed = [o.holds for v in verdicts for o in (v.per_seed or [v.overall])
                 if o.holds is not None]
     return {"claims_decided": len(decided), "claims_holding": sum(decided),
+            "claims_missed_count": len(per_seed) - sum(per_seed),
             "claims_missed": (1 - sum(decided) / len(decided)) if decided else 0.0,
             "claims_missed_seeds": (1 - sum(per_seed) / len(per_seed)) if per_seed else 0.0}
 
 
-def _nll(rows: list[dict]) -> float:
-    """Mean over the cells of −log p_c(paper_c), p_c the add-α distribution of the
-    cell's arrivals over its seeds (:func:`.scoring.log_likelihood`; a fractional data
-    value is rounded to a count)."""
+def _cell_nll(rows: list[dict]) -> np.ndarray:
+    """Per cell −log p_c(paper_c), p_c the add-α distribution of the cell's arrivals over
+    its seeds (:func:`.scoring.log_likelihood`; a fractional data value is rounded to a
+    count)."""
     from .scoring import ALPHA, COUNTS
 
-    if not rows:
-        return math.nan
-    ll = [math.log((sum(a == round(r["paper"]) for a in r["arrived"]) + ALPHA)
-                   / (len(r["arrived"]) + COUNTS * ALPHA)) for r in rows]
-    return -float(np.mean(ll))
+    return -np.log([(sum(a == round(r["paper"]) for a in r["arrived"]) + ALPHA)
+                    / (len(r["arrived"]) + COUNTS * ALPHA) for r in rows])
+
+
+def _nll(rows: list[dict]) -> float:
+    """Mean over the cells of :func:`_cell_nll`."""
+    return float(np.mean(_cell_nll(rows))) if rows else math.nan
 
 
 def _rho_term(rows: list[dict]) -> dict[str, float]:
@@ -267,13 +357,14 @@ def _rho_term(rows: list[dict]) -> dict[str, float]:
 
     t2 = {(r.w1, r.w2) for r in TABLE_2}
     mine = [r for r in rows if (r["w1"], r["w2"]) in t2 and r["listed"]]
-    if len(mine) < RHO_MIN_CELLS:
-        return {"rho": math.nan, "rho_term": math.nan}
     arrived = [r for r in mine if r["steps"] is not None]
+    if len(mine) < RHO_MIN_CELLS:
+        return {"rho": math.nan, "rho_term": math.nan, "rho_cells": len(arrived)}
     if len(arrived) < RHO_MIN_CELLS:
-        return {"rho": math.nan, "rho_term": 1.0}
+        return {"rho": math.nan, "rho_term": 1.0, "rho_cells": len(arrived)}
     rho = _rho([r["w2"] for r in arrived], [r["steps"] for r in arrived])
-    return {"rho": rho, "rho_term": 1.0 if math.isnan(rho) else max(0.0, rho - PAPER_RHO) / 2}
+    return {"rho": rho, "rho_term": 1.0 if math.isnan(rho) else max(0.0, rho - PAPER_RHO) / 2,
+            "rho_cells": len(arrived)}
 
 
 def results_measures(df) -> dict[str, Any]:

@@ -338,3 +338,62 @@ def test_jobs_run_trials_in_processes_sharing_one_journal_storage(tmp_path, data
     pids = {t.user_attrs.get("pid") for t in finished} - {None}
     assert len(pids) == 2
     assert len(_trials(tmp_path / "o")) == len(study.trials)
+
+
+def test_summed_loss_terms_on_hand_made_runs():
+    """The same 3 cells and 2 seeds: each cell's nll is −log(1.1 / 3) = 1.00330, so with
+    weights (1, 1, 5) the summed nll is 7 × 1.00330; the steps' term is (ln 1)² + (ln 1.3)²
+    over 2 σ² = 0.02, i.e. 0.0688350 / 0.02 = 3.441750; Table 2 is not evaluated, so ρ's
+    term is 0; a missed per-seed verdict costs −log(0.1 / (2 + 1)) = log 30."""
+    cells = [KnownCell(1.0, 0.1, 4, 1000, "table 1"), KnownCell(9.0, 2.0, 1, 200, "table 2"),
+             KnownCell(5.0, 5.0, 0, None, "zero")]
+
+    def run(arrived, step, seed):
+        return {"arrived": arrived, "last_arrival_step": step, "seed": seed,
+                "robot_robot_episodes": 0}
+
+    runs = [[run(2, 900, 1), run(4, 1100, 2)], [run(1, 260, 1), run(0, None, 2)],
+            [run(1, 300, 1), run(0, None, 2)]]
+    m = fit.measures(cells, runs, weights=[1.0, 1.0, 5.0])
+    assert m["nll_sum"] == pytest.approx(7 * 1.0033021088637848)
+    assert fit.measures(cells, runs)["nll_sum"] == pytest.approx(3 * 1.0033021088637848)
+    assert m["steps_nll"] == pytest.approx(3.441750, rel=1e-6)
+    assert m["rho_nll"] == 0.0
+    assert m["claims_nll"] == pytest.approx(m["claims_missed_count"] * math.log(30))
+    weights = {**fit.SUMMED_WEIGHTS, "claims_nll": 0.0}
+    assert fit.loss(m, weights) == pytest.approx(7 * 1.0033021088637848 + 3.441750)
+    assert fit.LOSSES["summed"] is fit.SUMMED_WEIGHTS and fit.LOSSES["score"] == {
+        "nll": 1.0, "steps_err": 1.0, "rho_term": 1.0, "claims_missed_seeds": 1.0}
+
+
+def test_rho_nll_is_fishers_z_by_hand():
+    """atanh(−0.8) = −1.098612, atanh(−0.97) = −2.092296: (0.993684)² × 17 / 2.12 = 7.9179
+    over 20 cells; no ρ with Table 2 evaluated counts as ρ = 0 over 18 cells,
+    2.092296² × 15 / 2.12 = 30.974; Table 2 not evaluated counts 0."""
+    assert fit.rho_nll(-0.8, 20) == pytest.approx(7.9179, abs=1e-4)
+    assert fit.rho_nll(math.nan, 5, 1.0) == pytest.approx(30.974, abs=1e-3)
+    assert fit.rho_nll(math.nan, 0, math.nan) == 0.0
+    assert fit.rho_nll(-0.97, 20) == pytest.approx(0.0)
+    assert fit.claim_cost(3) == pytest.approx(math.log(4 / 0.1))
+
+
+def test_region_weights_give_each_stratum_its_share():
+    """The band sample of 1,000: the 39 listed cells weigh 1; the band's zeros are its
+    41 × 16 = 656 cells less the Table 2 rows inside it, spread over the 300 drawn; the
+    weights add up to the 8,290 known cells (less a held-out block's)."""
+    from swarmphys.experiments.reproduce.paper import TABLE_2, known_cells
+
+    cells = fit.band_sample(1000, 300)
+    w = fit.region_weights(cells)
+    listed_in_band = sum(1 for r in TABLE_2 if r.w1 >= 6 and r.w2 <= 3.5)
+    for c, x in zip(cells, w):
+        if c.steps is not None:
+            assert x == 1.0
+        elif fit.stratum(c) == "band":
+            assert x == pytest.approx((656 - listed_in_band) / 300)
+    assert sum(w) == pytest.approx(len(known_cells()) == 8290 and 8290)
+    block = fit.parse_block("7.5:8.9,2:2.6")
+    fitted, _ = fit.hold_out(cells, [block])
+    inside = sum(1 for c in known_cells().values() if fit.in_block(c, block))
+    assert inside == 15 * 7
+    assert sum(fit.region_weights(fitted, [block])) == pytest.approx(8290 - inside)
