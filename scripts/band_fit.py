@@ -207,6 +207,85 @@ def do_worker(reading: str, trials: int, loss: str, worker: int) -> None:
             trials, states=(TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL))])
 
 
+PROFILE_STEPS = (-0.2, -0.1, -0.05, 0.05, 0.1, 0.2)
+"""The profile's offsets from the best value, as a share of the value's range (of its
+logarithm for a log-scaled value)."""
+
+
+def fit_loss(values: dict, reading: str, loss: str) -> dict:
+    """The fit's loss and its terms for ``values``: every fit cell at every fit seed."""
+    cells, _ = fit_cells()
+    runs, general = run_cells(values, reading, cells, FIT_SEEDS)
+    m = fit.measures(cells, runs, fit.region_weights(
+        cells, [fit.parse_block(b) for b in bf.HOLD_OUT]))
+    return {"loss": fit.loss(m, fit.LOSSES[loss]), "general_runs": general, **summary(m)}
+
+
+def do_profile(reading: str, loss: str, params: list[str]) -> None:
+    """The loss along each fitted value around the best trial, the others held at their
+    best (a slice through the optimum, not a re-optimised profile): ``profile.csv``."""
+    import numba
+
+    numba.set_num_threads(1)
+    out = study_dir(reading, loss)
+    best = best_trial(reading, loss)
+    values = {n: float(best[n]) for n in PARAMS}
+    path = out / "profile.csv"
+    done = pd.read_csv(path) if path.is_file() else pd.DataFrame()
+    rows = done.to_dict("records")
+    for p in params:
+        spec = cal.PARAMS[p]
+        f, g = (math.log, math.exp) if spec.log else (float, float)
+        for u in PROFILE_STEPS:
+            if rows and any(r["param"] == p and r["offset"] == u for r in rows):
+                continue
+            x = g(f(values[p]) + u * (f(spec.high) - f(spec.low)))
+            if not spec.low <= x <= spec.high:
+                continue
+            t0 = time.process_time()
+            r = fit_loss({**values, p: x}, reading, loss)
+            rows.append({"param": p, "offset": u, "value": x, "best_value": values[p],
+                         "best_loss": float(best["loss"]), **r,
+                         "cpu_s": round(time.process_time() - t0, 1)})
+            print(f"{reading} profile {p} {u:+.2f} {x:.4g}: loss {r['loss']:.1f} "
+                  f"(best {best['loss']:.1f})", flush=True)
+            pd.DataFrame(rows).to_csv(path, index=False)
+
+
+def convergence(trials: pd.DataFrame) -> pd.DataFrame:
+    """Per finished trial, in trial-number order: its loss (a pruned trial's after its
+    first seed) and the best complete loss so far."""
+    t = trials.sort_values("number")[["number", "state", "loss", "cpu_s"]].copy()
+    t["best_so_far"] = t["loss"].where(t["state"] == "COMPLETE").cummin().ffill()
+    t["cpu_s_so_far"] = t["cpu_s"].cumsum()
+    return t
+
+
+def do_curve(loss: str, readings: list[str]) -> None:
+    """``convergence.csv`` per study and ``<loss>/convergence.png``: best loss against
+    trials, a line per reading."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 4.0), layout="constrained")
+    ax = fig.add_subplot()
+    for r in readings:
+        if not (study_dir(r, loss) / "study.journal").is_file():
+            continue
+        write_trials(open_study(r, loss), study_dir(r, loss))
+        c = convergence(pd.read_csv(study_dir(r, loss) / "trials.csv"))
+        c.to_csv(study_dir(r, loss) / "convergence.csv", index=False)
+        ax.step(c["number"], c["best_so_far"], where="post", label=bf.LABELS[r])
+        done = c[c["state"] == "COMPLETE"]
+        ax.plot(done["number"], done["loss"], ".", ms=3, alpha=0.4,
+                color=ax.lines[-1].get_color())
+    ax.set_yscale("log")
+    ax.set_xlabel("trial")
+    ax.set_ylabel(f"loss ({loss}; nats)" if loss == "summed" else f"loss ({loss})")
+    ax.set_title("best complete loss so far (line) and each complete trial (dots)")
+    ax.legend()
+    fig.savefig(ASSETS / loss / "convergence.png", dpi=110, metadata={"Software": None})
+
+
 def trial_rows(study) -> list[dict]:
     rows = []
     for t in study.trials:
@@ -231,19 +310,20 @@ def write_trials(study, out: Path) -> None:
         w.writerows(rows)
 
 
-def best_trial(reading: str) -> dict:
-    rows = pd.read_csv(ASSETS / reading / "trials.csv")
+def best_trial(reading: str, loss: str = "score") -> dict:
+    rows = pd.read_csv(study_dir(reading, loss) / "trials.csv")
     done = rows[rows["state"] == "COMPLETE"]
     return done.loc[done["loss"].idxmin()].to_dict()
 
 
-def do_evaluate(reading: str, start: bool = False) -> None:
+def do_evaluate(reading: str, start: bool = False, loss: str = "score") -> None:
     """The best complete trial (or, with ``start``, the start scenario itself) on all
     known cells at the fresh seeds; ``runs.csv.gz`` in the asset folder."""
     import numba
 
     numba.set_num_threads(1)
-    values = start_values() if start else {n: float(best_trial(reading)[n]) for n in PARAMS}
+    values = (start_values() if start else
+              {n: float(best_trial(reading, loss)[n]) for n in PARAMS})
     cells = list(known_cells().values())
     t0 = time.process_time()
     runs, general = run_cells(values, reading, cells, EVAL_SEEDS)
@@ -251,7 +331,7 @@ def do_evaluate(reading: str, start: bool = False) -> None:
     rows = [{W1: c.w1, W2: c.w2, **r} for c, rs in zip(cells, runs) for r in rs]
     df = pd.DataFrame(rows)[[W1, W2, "seed", *KEEP, "status"]].sort_values([W1, W2, "seed"])
     name = "start" if start else "best"
-    out = ASSETS / reading
+    out = study_dir(reading, loss)
     out.mkdir(parents=True, exist_ok=True)
     df.to_csv(out / f"fresh_{name}.csv.gz", index=False,
               compression={"method": "gzip", "mtime": 0})
@@ -263,7 +343,7 @@ def do_evaluate(reading: str, start: bool = False) -> None:
           "path")
 
 
-def do_lines(reading: str, start: bool = False) -> None:
+def do_lines(reading: str, start: bool = False, loss: str = "score") -> None:
     """Claim 7's runs: the cells of :data:`.band_fits.LINES` (lines of constant w1/w2)
     at the fresh seeds, each run's robot–robot episodes split into those between two
     moving robots and those with a wreck (:func:`.claims.moving_episodes` on its
@@ -274,7 +354,8 @@ def do_lines(reading: str, start: bool = False) -> None:
     from swarmphys.experiments.reproduce.claims import MOVING, moving_episodes
     from swarmphys.spec.loading import load_scenario
 
-    values = start_values() if start else {n: float(best_trial(reading)[n]) for n in PARAMS}
+    values = (start_values() if start else
+              {n: float(best_trial(reading, loss)[n]) for n in PARAMS})
     ov = [*READINGS[reading], *cal.overrides_for(values)]
     rows = []
     t0 = time.process_time()
@@ -294,7 +375,7 @@ def do_lines(reading: str, start: bool = False) -> None:
                          MOVING: split["moving"], "with_wreck": split["with_wreck"],
                          "status": "ok"})
     name = "start" if start else "best"
-    pd.DataFrame(rows).to_csv(ASSETS / reading / f"lines_{name}.csv", index=False)
+    pd.DataFrame(rows).to_csv(study_dir(reading, loss) / f"lines_{name}.csv", index=False)
     print(f"{reading} {name}: {len(rows)} runs on lines, "
           f"{time.process_time() - t0:.0f} s CPU")
 
@@ -307,10 +388,46 @@ def doc_blocks() -> dict[str, str]:
     lines = {bf.LABELS[k]: pd.read_csv(f) for k, f in
              [("start", ASSETS / "default" / "lines_start.csv"),
               *((r, ASSETS / r / "lines_best.csv") for r in readings)] if f.is_file()}
-    return {"fits": bf.fits_markdown(ASSETS, readings),
-            "claim7": bf.claim_7_markdown(lines),
-            "headline": bf.headline_markdown({bf.LABELS[k]: v for k, v in runs.items()}),
-            "held": bf.held_out_markdown(runs)}
+    out = {"fits": bf.fits_markdown(ASSETS, readings),
+           "claim7": bf.claim_7_markdown(lines),
+           "headline": bf.headline_markdown({bf.LABELS[k]: v for k, v in runs.items()}),
+           "held": bf.held_out_markdown({bf.LABELS[k]: v for k, v in runs.items()})}
+    summed = {r: a for r in READINGS if (a := bf.load(ASSETS, r, "summed")) is not None}
+    if summed:
+        out["sfits"] = bf.fits_markdown(ASSETS, list(summed), "summed")
+        out["sessions"] = sessions_markdown(summed)
+        from swarmphys.experiments.reproduce.targets import fresh_measures
+
+        fresh = {bf.LABELS["start"]: runs["start"],
+                 **{bf.label(r, "summed"): a["fresh"] for r, a in summed.items()}}
+        f = {k: fresh_measures(df) for k, df in fresh.items()}
+        out["targets"] = bf.targets_markdown(fresh, f)
+        out["verdict"] = bf.verdict_markdown(f)
+        profiles = {bf.label(r, "summed"): a["profile"] for r, a in summed.items()
+                    if "profile" in a}
+        if profiles:
+            out["profile"] = bf.profile_markdown(profiles)
+    return out
+
+
+def sessions_markdown(studies: dict[str, dict]) -> str:
+    """Each fit's sessions (``fit.json``): processes, trials after, wall and CPU time."""
+    rows = ["| fit | processes on one journal | trials (complete / pruned) | wall | CPU "
+            "(workers, kernel's count) | CPU a trial | started (UTC) |",
+            "|---|---:|---|---:|---:|---:|---|"]
+    for r, a in studies.items():
+        t = a["trials"]
+        before = 0
+        for s in a.get("sessions", []):
+            mine = t[(t["number"] >= before) & (t["number"] < s["trials_after"])]
+            rows.append(f"| {bf.label(r, 'summed')} | {s['jobs']} | {before}–"
+                        f"{s['trials_after'] - 1} ({(mine['state'] == 'COMPLETE').sum()} / "
+                        f"{(mine['state'] == 'PRUNED').sum()}) | {s['wall_s'] / 60:.1f} min | "
+                        f"{s['cpu_s'] / 60:.1f} min | "
+                        f"{s['cpu_s'] / max(s['trials_after'] - before, 1):.1f} s | "
+                        f"{s['started_utc']} |")
+            before = s["trials_after"]
+    return "\n".join(rows) + "\n"
 
 
 def do_doc() -> None:
@@ -335,23 +452,36 @@ def main(argv=None) -> None:
     w.add_argument("--worker", type=int, default=0)
     e = sub.add_parser("evaluate")
     e.add_argument("reading", choices=list(READINGS))
+    e.add_argument("--loss", choices=list(fit.LOSSES), default="score",
+                   help="the study's loss (its asset folder)")
     e.add_argument("--start", action="store_true",
                    help="the start scenario's values instead of the best trial's")
     li = sub.add_parser("lines")
     li.add_argument("reading", choices=list(READINGS))
     li.add_argument("--start", action="store_true")
+    li.add_argument("--loss", choices=list(fit.LOSSES), default="score")
+    pr = sub.add_parser("profile")
+    pr.add_argument("reading", choices=list(READINGS))
+    pr.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
+    pr.add_argument("--param", action="append", choices=list(PARAMS))
+    cu = sub.add_parser("curve")
+    cu.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
     sub.add_parser("doc")
     args = ap.parse_args(argv)
     if args.cmd == "doc":
         do_doc()
+    elif args.cmd == "curve":
+        do_curve(args.loss, list(READINGS))
     elif args.cmd == "lines":
-        do_lines(args.reading, args.start)
+        do_lines(args.reading, args.start, args.loss)
+    elif args.cmd == "profile":
+        do_profile(args.reading, args.loss, args.param or list(PARAMS))
     elif args.cmd == "fit":
         do_fit(args.reading, args.trials, args.loss, args.jobs)
     elif args.cmd == "worker":
         do_worker(args.reading, args.trials, args.loss, args.worker)
     else:
-        do_evaluate(args.reading, args.start)
+        do_evaluate(args.reading, args.start, args.loss)
 
 
 if __name__ == "__main__":

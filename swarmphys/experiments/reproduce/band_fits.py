@@ -51,6 +51,18 @@ STARTUP = 24
 SAMPLE, BAND_CELLS = 1000, 300
 
 
+def folder(assets: Path, reading: str, loss: str = "score") -> Path:
+    """A study's assets: ``<reading>/`` for the per-cell score loss of the first band
+    fits, ``<loss>/<reading>/`` for another loss (``summed``)."""
+    return assets / reading if loss == "score" else assets / loss / reading
+
+
+def cell_weights(cells) -> list[float]:
+    """The fit cells' weights in ``nll_sum`` (:func:`.fit.region_weights`, the held-out
+    blocks left out of the region)."""
+    return fit.region_weights(cells, [fit.parse_block(b) for b in HOLD_OUT])
+
+
 def fit_cells() -> tuple[list, list]:
     """(cells fitted, cells of the sample held out)."""
     return fit.hold_out(fit.band_sample(SAMPLE, BAND_CELLS),
@@ -76,8 +88,12 @@ def block_measures(df: pd.DataFrame, block: tuple[float, float, float, float]
         if c is None:
             continue
         a = g["arrived"].to_numpy()
+        steps = pd.to_numeric(g["last_arrival_step"], errors="coerce").dropna() \
+            if "last_arrival_step" in g else pd.Series(dtype=float)
         rows.append({"listed": c.steps is not None, "paper": c.arrived, "mean": a.mean(),
-                     "ll": math.log(((a == c.arrived).sum() + ALPHA) / (len(a) + COUNTS * ALPHA))})
+                     "ll": math.log(((a == c.arrived).sum() + ALPHA) / (len(a) + COUNTS * ALPHA)),
+                     "steps_err": abs(steps.median() - c.steps) / c.steps
+                     if c.steps is not None and len(steps) else math.nan})
     r = pd.DataFrame(rows)
     per_seed = d[d["arrived"] > 0].groupby("seed").size().reindex(
         sorted(d["seed"].unique()), fill_value=0)
@@ -86,10 +102,18 @@ def block_measures(df: pd.DataFrame, block: tuple[float, float, float, float]
             "mae": float((listed["mean"] - listed["paper"]).abs().mean()) if len(listed)
             else math.nan,
             "zero_mean": float(zeros["mean"].mean()) if len(zeros) else math.nan,
-            "arrival_cells": float(per_seed.mean()), "ll_per_cell": float(r["ll"].mean())}
+            "arrival_cells": float(per_seed.mean()), "ll_per_cell": float(r["ll"].mean()),
+            "ll": float(r["ll"].sum()),
+            "listed_mean": float(listed["mean"].mean()) if len(listed) else math.nan,
+            "paper_listed_mean": float(listed["paper"].mean()) if len(listed) else math.nan,
+            "steps_err": float(listed["steps_err"].median()) if listed["steps_err"].notna().any()
+            else math.nan,
+            "low_w1_runs": int((d["w1"] < 0.3 - 1e-9).sum()),
+            "low_w1_arrivals": int(((d["w1"] < 0.3 - 1e-9) & (d["arrived"] > 0)).sum())}
 
 
-def fresh_fit_loss(df: pd.DataFrame, seeds: tuple[int, ...] = EVAL_SEEDS[:3]) -> dict[str, Any]:
+def fresh_fit_loss(df: pd.DataFrame, seeds: tuple[int, ...] = EVAL_SEEDS[:3],
+                   loss: str = "score") -> dict[str, Any]:
     """The fit's own loss on the fit cells, recomputed on fresh seeds (as many as the fit
     had, :data:`FIT_SEEDS`' 3, so the nll's smoothing is the same): what the fit's loss
     is worth out of sample."""
@@ -101,15 +125,16 @@ def fresh_fit_loss(df: pd.DataFrame, seeds: tuple[int, ...] = EVAL_SEEDS[:3]) ->
               "last_arrival_step": None if pd.isna(r.last_arrival_step)
               else float(r.last_arrival_step)}
              for r in by[(c.w1, c.w2)].itertuples(index=False)] for c in cells]
-    m = fit.measures(cells, runs)
-    return {"loss": fit.loss(m, fit.SCORE_WEIGHTS), "seeds": list(seeds),
+    m = fit.measures(cells, runs, cell_weights(cells))
+    return {"loss": fit.loss(m, fit.LOSSES[loss]), "seeds": list(seeds),
             **{k: m[k] for k in ("nll", "rho", "steps_err", "claims_missed_seeds")}}
 
 
-def trials_summary(trials: pd.DataFrame, top: int = 10) -> dict[str, Any]:
+def trials_summary(trials: pd.DataFrame, top: int = 10, loss: str = "score") -> dict[str, Any]:
     """A study's trials: how many, their CPU time, the best complete one, the
-    likelihood-ratio ranges (:func:`.calibrate.best_ranges`, δ = 1.92 / fit cells) and
-    the spread (min … max) of each value over the ``top`` best complete trials."""
+    likelihood-ratio ranges (:func:`.calibrate.best_ranges`, δ = 1.92 / fit cells on the
+    per-cell score loss, 1.92 nats on the summed one) and the spread (min … max) of each
+    value over the ``top`` best complete trials."""
     done = trials[trials["state"] == "COMPLETE"].sort_values("loss")
     rows = [{**r, "state": "complete"} for r in done.to_dict("records")]
     cells = len(fit_cells()[0])
@@ -118,7 +143,8 @@ def trials_summary(trials: pd.DataFrame, top: int = 10) -> dict[str, Any]:
     return {"trials": int(len(trials)), "complete": int(len(done)),
             "pruned": int((trials["state"] == "PRUNED").sum()),
             "cpu_s": float(trials["cpu_s"].sum()), "best": best, "fit_cells": cells,
-            "ranges": cal.best_ranges(rows, PARAMS, cal.delta_for(cells)),
+            "ranges": cal.best_ranges(rows, PARAMS, cal.delta_for(cells) if loss == "score"
+                                      else 1.92),
             "top": {p: (float(head[p].min()), float(head[p].max())) for p in PARAMS},
             "top_loss": (float(head["loss"].min()), float(head["loss"].max())),
             "best_number_by": _convergence(trials)}
@@ -136,15 +162,21 @@ def _convergence(trials: pd.DataFrame) -> list[tuple[int, float]]:
     return out
 
 
-def load(assets: Path, reading: str) -> dict[str, Any] | None:
+def load(assets: Path, reading: str, loss: str = "score") -> dict[str, Any] | None:
     """A reading's assets: its trials and its fresh runs (best trial), or None."""
-    folder = assets / reading
-    if not (folder / "trials.csv").is_file() or not (folder / "fresh_best.csv.gz").is_file():
+    d = folder(assets, reading, loss)
+    if not (d / "trials.csv").is_file() or not (d / "fresh_best.csv.gz").is_file():
         return None
-    out = {"trials": pd.read_csv(folder / "trials.csv"),
-           "fresh": pd.read_csv(folder / "fresh_best.csv.gz")}
-    if (folder / "fresh_start.csv.gz").is_file():
-        out["start"] = pd.read_csv(folder / "fresh_start.csv.gz")
+    out = {"trials": pd.read_csv(d / "trials.csv"),
+           "fresh": pd.read_csv(d / "fresh_best.csv.gz")}
+    if (d / "fresh_start.csv.gz").is_file():
+        out["start"] = pd.read_csv(d / "fresh_start.csv.gz")
+    if (d / "profile.csv").is_file():
+        out["profile"] = pd.read_csv(d / "profile.csv")
+    if (d / "fit.json").is_file():
+        import json
+
+        out["sessions"] = json.loads((d / "fit.json").read_text(encoding="utf-8"))["sessions"]
     return out
 
 
@@ -202,24 +234,29 @@ LABELS = {"start": "first fit (`paper/calibrated_kinematic`)", "default": "defau
           "falloff_linear": "`falloff: linear`, refit"}
 
 
-def fits_markdown(assets: Path, readings) -> str:
+def label(reading: str, loss: str = "score") -> str:
+    return LABELS[reading] if loss == "score" else f"{LABELS[reading]} ({loss} loss)"
+
+
+def fits_markdown(assets: Path, readings, loss: str = "score") -> str:
     """Per reading: the study (trials, CPU, convergence), its best trial's loss on the
     fit seeds and on fresh seeds, and each fitted value with its uncertainty."""
     lines = ["| reading | trials (complete / pruned) | CPU | best loss after 25 / 50 / 100 "
              "/ 150 / 200 trials | best: loss on fit seeds 101–103 | the same cells, "
              "fresh seeds 201–203 | ρ fit / fresh |", "|---|---|---:|---|---:|---:|---:|"]
     values = ["| value | range | " + " | ".join(
-        f"{LABELS[r]}: best (top 10 trials; within δ)" for r in readings) + " |",
+        f"{label(r, loss)}: best (top 10 trials; within δ)" for r in readings) + " |",
         "|---|---|" + "---|" * len(readings)]
     sums = {}
+    fmt = "{:.3f}" if loss == "score" else "{:.1f}"
     for r in readings:
-        a = load(assets, r)
-        s = sums[r] = trials_summary(a["trials"])
-        fresh = fresh_fit_loss(a["fresh"])
-        conv = " / ".join(f"{v:.3f}" for _, v in s["best_number_by"])
-        lines.append(f"| {LABELS[r]} | {s['trials']} ({s['complete']} / {s['pruned']}) | "
-                     f"{s['cpu_s'] / 60:.0f} min | {conv} | {s['best']['loss']:.3f} | "
-                     f"{fresh['loss']:.3f} | {_n(s['best'].get('rho'))} / "
+        a = load(assets, r, loss)
+        s = sums[r] = trials_summary(a["trials"], loss=loss)
+        fresh = fresh_fit_loss(a["fresh"], loss=loss)
+        conv = " / ".join(fmt.format(v) for _, v in s["best_number_by"])
+        lines.append(f"| {label(r, loss)} | {s['trials']} ({s['complete']} / {s['pruned']}) | "
+                     f"{s['cpu_s'] / 60:.0f} min | {conv} | {fmt.format(s['best']['loss'])} | "
+                     f"{fmt.format(fresh['loss'])} | {_n(s['best'].get('rho'))} / "
                      f"{_n(fresh['rho'])} |")
     for p in PARAMS:
         spec = cal.PARAMS[p]
@@ -240,9 +277,9 @@ def _g(x: float) -> str:
 
 
 def held_out_markdown(runs: dict[str, pd.DataFrame]) -> str:
-    """Each held-out block (and the fit's own sample, for comparison) on fresh seeds."""
-    lines = ["| cells (fresh seeds 201–205) | " + " | ".join(
-        LABELS[k] for k in runs) + " |", "|---|" + "---|" * len(runs)]
+    """Each held-out block on fresh seeds (``runs``: label → per-seed runs)."""
+    lines = ["| cells (fresh seeds 201–205) | " + " | ".join(runs) + " |",
+             "|---|" + "---|" * len(runs)]
     for text in HOLD_OUT:
         block = fit.parse_block(text)
         m = {k: block_measures(df, block) for k, df in runs.items()}
@@ -275,4 +312,125 @@ def claim_7_markdown(lines: dict[str, pd.DataFrame]) -> str:
                                                          f" ({len(per) - decided} undecided)")
                    + f" | {df[MOVING].mean():.2f} / {df['with_wreck'].mean():.2f} | "
                    f"{pooled.detail} |")
+    return "\n".join(out) + "\n"
+
+
+def _mark(ok: bool) -> str:
+    return "✓" if ok else "✗"
+
+
+def targets_markdown(runs: dict[str, pd.DataFrame], f: dict[str, dict] | None = None) -> str:
+    """Issue 21's targets table (kinematic column) for each fit (label → its best trial's
+    per-seed runs on every known cell at fresh seeds): the whole known region, and the
+    two blocks of :data:`HOLD_OUT` beside it, scored from the same runs. ``f``: the runs'
+    :func:`.targets.fresh_measures`, when already computed."""
+    from .targets import fresh_measures
+
+    blocks = [fit.parse_block(b) for b in HOLD_OUT]
+    head = ["measure (paper)", "target"]
+    for k in runs:
+        head += [f"{k}: fresh seeds 201–205, all 8 290 known cells",
+                 f"{k}: held out — Table 2 block / Table 1's w2 = 0.3 row"]
+    lines = ["| " + " | ".join(head) + " |", "|---|---|" + "---:|---|" * len(runs)]
+    f = f or {k: fresh_measures(df) for k, df in runs.items()}
+    b = {k: [block_measures(df, bl) for bl in blocks] for k, df in runs.items()}
+
+    def row(name, target, whole, held):
+        cells = [name, target]
+        for k in runs:
+            cells += [whole(f[k]), held(b[k])]
+        lines.append("| " + " | ".join(cells) + " |")
+
+    row(f"arrival cells in one draw, mean / max ({PAPER_ARRIVAL_CELLS}; blocks 3 / 3)", "≤ 78",
+        lambda m: f"{m['arrival_cells']['mean']:.1f} / {m['arrival_cells']['max']} "
+        + _mark(m["arrival_cells"]["max"] <= 78),
+        lambda h: f"{h[0]['arrival_cells']:.1f} / {h[1]['arrival_cells']:.1f}")
+    row("mean \\|arrivals − paper\\|, the 39 listed cells (blocks: their 3 + 3)", "≤ 1.2",
+        lambda m: f"{m['mae']:.2f} " + _mark(m["mae"] <= 1.2),
+        lambda h: f"{h[0]['mae']:.2f} / {h[1]['mae']:.2f}")
+    row("Table 1 mean arrivals (4.62; the held-out row's 3 cells: 3.00)", "4.62 ± 1.0",
+        lambda m: f"{m['table_1_mean']:.2f} " + _mark(abs(m["table_1_mean"] - 4.62) <= 1.0),
+        lambda h: f"– / {h[1]['listed_mean']:.2f}")
+    row(f"ρ(w2, steps), Table 2's 23 cells ({PAPER_RHO}); needs ≥ 18 arriving", "≤ −0.8",
+        lambda m: (f"{m['rho']:.2f} " + _mark(m["rho"] <= -0.8)) if math.isfinite(m["rho"])
+        else f"n/a ({m['rho_cells']} of 23 arrive) ✗",
+        lambda h: "– (3 cells) / –")
+    row("median \\|steps − paper\\| / paper, listed cells", "≤ 10 %",
+        lambda m: _n(m["steps_err"], "{:.1%}") + " " + _mark(m["steps_err"] <= 0.10),
+        lambda h: f"{_n(h[0]['steps_err'], '{:.1%}')} / {_n(h[1]['steps_err'], '{:.1%}')}")
+    row("runs with an arrival at w1 < 0.3 (0)", "0",
+        lambda m: f"{m['claim_5']['with_arrival']} of {m['claim_5']['runs']} "
+        + _mark(m["claim_5"]["with_arrival"] == 0),
+        lambda h: f"– / {h[1]['low_w1_arrivals']} of {h[1]['low_w1_runs']}")
+    for n in range(1, 8):
+        def claim(m, n=n):
+            held, of, decided = m["claims"][n]
+            return f"{held}/{of} " + _mark(held >= 4) if decided else "not testable"
+        row(f"claim {n}: seeds holding", "≥ 4 of 5", claim, lambda h: "–")
+    row("log-likelihood of the paper's table (95 % bootstrap); blocks: summed", "–",
+        lambda m: f"{m['ll']:.1f} ({m['ll_interval'][0]:.1f} … {m['ll_interval'][1]:.1f})",
+        lambda h: f"{h[0]['ll']:.1f} / {h[1]['ll']:.1f}")
+    return "\n".join(lines) + "\n"
+
+
+PROFILE_CUT = 1.92
+"""Nats above the best on the summed loss: the 95 % likelihood-ratio cut (χ²₁ / 2)."""
+
+
+def profile_markdown(profiles: dict[str, pd.DataFrame]) -> str:
+    """Per fit (label → ``profile.csv``) and fitted value: the best value, the loss's rise
+    (nats) at each offset tried, and the values inside :data:`PROFILE_CUT` among the
+    points tried (a slice: the others held at their best)."""
+    offsets = sorted({float(u) for p in profiles.values() for u in p["offset"]})
+    lines = ["| fit | value | best | " + " | ".join(f"{u:+.0%} of range" for u in offsets)
+             + f" | within {PROFILE_CUT} nats (points tried) |",
+             "|---|---|---:|" + "---:|" * len(offsets) + "---|"]
+    for k, prof in profiles.items():
+        for p in PARAMS:
+            d = prof[prof["param"] == p]
+            if d.empty:
+                continue
+            best, best_loss = float(d["best_value"].iloc[0]), float(d["best_loss"].iloc[0])
+            rise = {float(r.offset): r.loss - best_loss for r in d.itertuples(index=False)}
+            inside = [best] + [float(r.value) for r in d.itertuples(index=False)
+                               if r.loss - best_loss <= PROFILE_CUT]
+            lines.append(f"| {k} | `{p}` | {_g(best)} | " + " | ".join(
+                _n(rise.get(u), "{:+.1f}") for u in offsets)
+                + f" | {_g(min(inside))} … {_g(max(inside))} |")
+    return "\n".join(lines) + "\n"
+
+
+def verdict_markdown(f: dict[str, dict]) -> str:
+    """Per fit (label → :func:`.targets.fresh_measures` on fresh seeds), the targets met
+    and, for each missed, by how much."""
+    out = []
+    for k, m in f.items():
+        met, missed = [], []
+        ac = m["arrival_cells"]
+        (met if ac["max"] <= 78 else missed).append(
+            f"arrival cells per draw max {ac['max']} (mean {ac['mean']:.1f}) against ≤ 78, "
+            f"{ac['max'] / PAPER_ARRIVAL_CELLS:.1f} × the paper's {PAPER_ARRIVAL_CELLS}")
+        (met if m["mae"] <= 1.2 else missed).append(
+            f"mae {m['mae']:.2f} against ≤ 1.2 ({m['mae'] - 1.2:+.2f})")
+        gap = m["table_1_mean"] - 4.62
+        (met if abs(gap) <= 1.0 else missed).append(
+            f"Table 1 mean {m['table_1_mean']:.2f} against 4.62 ± 1 ({gap:+.2f})")
+        if math.isfinite(m["rho"]):
+            (met if m["rho"] <= -0.8 else missed).append(
+                f"ρ {m['rho']:.2f} against ≤ −0.8")
+        else:
+            missed.append(f"ρ not reported ({m['rho_cells']} of 23 Table 2 cells arrive, "
+                          "18 needed)")
+        (met if m["steps_err"] <= 0.10 else missed).append(
+            f"steps error {m['steps_err']:.1%} against ≤ 10 %")
+        c5 = m["claim_5"]
+        (met if c5["with_arrival"] == 0 else missed).append(
+            f"{c5['with_arrival']} of {c5['runs']} runs arriving at w1 < 0.3 against 0")
+        bad = [str(n) for n, (held, _, decided) in m["claims"].items()
+               if decided and held < 4]
+        if bad:
+            missed.append("claim" + ("s " if len(bad) > 1 else " ") + ", ".join(bad)
+                          + " on fewer than 4 of 5 seeds")
+        out.append(f"- **{k}**: met — " + ("; ".join(met) or "none") + ". Missed — "
+                   + ("; ".join(missed) or "none") + ".")
     return "\n".join(out) + "\n"

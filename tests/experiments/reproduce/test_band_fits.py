@@ -19,6 +19,7 @@ ROOT = Path(__file__).resolve().parents[3]
 ASSETS = ROOT / "docs" / "assets" / "reproduction" / "band_fit"
 GUIDE = ROOT / "docs" / "guide" / "reproduction.md"
 FITTED = [r for r in bf.READINGS if (ASSETS / r / "fresh_best.csv.gz").is_file()]
+SUMMED = [r for r in bf.READINGS if (ASSETS / "summed" / r / "fresh_best.csv.gz").is_file()]
 
 
 def test_fit_seeds_and_evaluation_seeds_are_apart():
@@ -42,14 +43,44 @@ def test_block_measures_by_hand():
     """Two known cells in a block, 2 seeds: (9.5, 2.0), listed with 2 robots, and the
     zero (9.7, 2.0); arrivals (2, 0) and (1, 1)."""
     df = pd.DataFrame({W1: [9.5, 9.5, 9.7, 9.7, 1.0], W2: [2.0, 2.0, 2.0, 2.0, 0.1],
-                       "seed": [1, 2, 1, 2, 1], "arrived": [2, 0, 1, 1, 3]})
+                       "seed": [1, 2, 1, 2, 1], "arrived": [2, 0, 1, 1, 3],
+                       "last_arrival_step": [244.2, None, 300, 310, 5000]})
     m = bf.block_measures(df, (9.0, 10.0, 2.0, 2.0))
+    # (9.5, 2.0): paper 222 steps, ours 244.2: 10 %; no run at w1 < 0.3
+    assert m["steps_err"] == pytest.approx(0.1)
+    assert m["listed_mean"] == pytest.approx(1.0) and m["paper_listed_mean"] == 2
+    assert (m["low_w1_runs"], m["low_w1_arrivals"]) == (0, 0)
     assert (m["cells"], m["listed"]) == (2, 1)
     assert m["mae"] == pytest.approx(abs(1.0 - 2))
     assert m["zero_mean"] == pytest.approx(1.0)
     assert m["arrival_cells"] == pytest.approx((2 + 1) / 2)   # seed 1: both cells, seed 2: one
     ll = (math.log((1 + 0.1) / (2 + 1.0)) + math.log((0 + 0.1) / (2 + 1.0))) / 2
     assert m["ll_per_cell"] == pytest.approx(ll)
+    assert m["ll"] == pytest.approx(2 * ll)
+    low = pd.DataFrame({W1: [0.1, 0.1, 0.2], W2: [0.3, 0.3, 0.3], "seed": [1, 2, 1],
+                        "arrived": [0, 2, 0], "last_arrival_step": [None, 900, None]})
+    m = bf.block_measures(low, (0.1, 1.0, 0.3, 0.3))
+    assert (m["low_w1_runs"], m["low_w1_arrivals"]) == (3, 1)
+
+
+def test_convergence_and_profile_tables_by_hand():
+    import sys
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from band_fit import convergence
+
+    trials = pd.DataFrame({"number": [2, 0, 1, 3], "loss": [5.0, 9.0, 20.0, 7.0],
+                           "state": ["COMPLETE", "COMPLETE", "PRUNED", "COMPLETE"],
+                           "cpu_s": [1.0, 2.0, 3.0, 4.0]})
+    c = convergence(trials)
+    assert list(c["number"]) == [0, 1, 2, 3]
+    assert list(c["best_so_far"]) == [9.0, 9.0, 5.0, 5.0]   # a pruned trial never counts
+    assert list(c["cpu_s_so_far"]) == [2.0, 5.0, 6.0, 10.0]
+    prof = pd.DataFrame({"param": ["gain"] * 2, "offset": [-0.1, 0.1],
+                         "value": [0.001, 0.002], "best_value": [0.0015] * 2,
+                         "best_loss": [100.0] * 2, "loss": [101.0, 104.0]})
+    md = bf.profile_markdown({"fit A": prof})
+    assert "| fit A | `gain` | 0.0015 | +1.0 | +4.0 | 0.001 … 0.0015 |" in md
 
 
 def test_trials_summary_spread_and_ranges_by_hand():
@@ -105,3 +136,28 @@ def test_the_guides_band_fit_tables_are_the_assets():
     text = GUIDE.read_text(encoding="utf-8")
     for name, body in doc_blocks().items():
         assert f"<!-- band:{name} -->\n\n{body}\n<!-- /band:{name} -->" in text
+
+
+@pytest.mark.parametrize("reading", SUMMED)
+def test_the_summed_fits_assets_are_the_fit_and_fresh_seeds(reading):
+    """The summed-loss study's best complete trial is what was run on the fresh seeds,
+    over every known cell, on the compiled path; its sessions ran 2 processes."""
+    folder = ASSETS / "summed" / reading
+    trials = pd.read_csv(folder / "trials.csv")
+    meta = json.loads((folder / "fresh_best.json").read_text())
+    done = trials[trials["state"] == "COMPLETE"]
+    best = done.loc[done["loss"].idxmin()]
+    assert meta["values"] == {p: float(best[p]) for p in bf.PARAMS}
+    assert meta["overrides"] == list(bf.READINGS[reading])
+    assert meta["general_runs"] == 0 and (trials["general_runs"] == 0).all()
+    runs = pd.read_csv(folder / "fresh_best.csv.gz")
+    assert sorted(runs["seed"].unique()) == list(bf.EVAL_SEEDS)
+    assert len(runs) == len(known_cells()) * len(bf.EVAL_SEEDS)
+    sessions = json.loads((folder / "fit.json").read_text())["sessions"]
+    assert sessions[0]["jobs"] == 2 and set(trials["worker"].dropna()) == {0, 1}
+    assert len(trials) >= 200
+    if (folder / "profile.csv").is_file():
+        prof = pd.read_csv(folder / "profile.csv")
+        assert set(prof["param"]) <= set(bf.PARAMS)
+        assert (prof["best_loss"] == best["loss"]).all()
+        assert (prof["general_runs"] == 0).all()
