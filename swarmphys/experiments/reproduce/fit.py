@@ -62,6 +62,12 @@ STEPS_SIGMA = 0.10
 are one draw, the model's a median over seeds, and 10 % is the issue's target for the
 median steps error. Cost (log ratio)² / 2σ²: a cell 10 % long costs 0.45 nats (10 %
 short 0.56), 30 % long 3.4, 50 % long 8.2."""
+STEPS_CAP = math.log(1.5) ** 2 / (2 * STEPS_SIGMA ** 2)
+"""The most one listed cell's steps can cost, 8.22 nats (a cell 50 % long), and what a
+listed cell where the model never arrives costs: the paper saw a step count there, and no
+arrival is no nearer to it than a count 50 % off. Without it a model that arrives nowhere
+would pay nothing in steps (a first fit on the summed loss found that model: every zero
+right, every listed cell missed, and a lower loss than the start scenario's)."""
 SPEARMAN_VAR = 1.06
 """Var(atanh ρ_s) ≈ 1.06 / (n − 3) for Spearman's ρ over n pairs (Fieller, Hartley and
 Pearson 1957)."""
@@ -242,8 +248,9 @@ def measures(cells: Sequence[KnownCell], runs: Sequence[Sequence[dict]],
         "nll": _nll(rows),
         "nll_sum": float(np.dot(_cell_nll(rows), np.ones(len(rows)) if weights is None
                                 else np.asarray(weights, float))) if rows else math.nan,
-        "steps_nll": float(sum(math.log(r["steps"] / r["paper_steps"]) ** 2 for r in listed
-                               if r["steps"] is not None) / (2 * STEPS_SIGMA ** 2)),
+        "steps_nll": float(sum(STEPS_CAP if r["steps"] is None else min(
+            STEPS_CAP, math.log(r["steps"] / r["paper_steps"]) ** 2 / (2 * STEPS_SIGMA ** 2))
+            for r in listed)),
     }
     out.update(_rho_term(rows))
     out["rho_nll"] = rho_nll(out["rho"], out["rho_cells"], out["rho_term"])

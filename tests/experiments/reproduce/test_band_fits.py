@@ -161,3 +161,16 @@ def test_the_summed_fits_assets_are_the_fit_and_fresh_seeds(reading):
         assert set(prof["param"]) <= set(bf.PARAMS)
         assert (prof["best_loss"] == best["loss"]).all()
         assert (prof["general_runs"] == 0).all()
+
+
+def test_verdict_says_what_is_missed_and_by_how_much():
+    m = {"arrival_cells": {"mean": 100.0, "max": 156}, "mae": 1.5, "table_1_mean": 4.0,
+         "rho": math.nan, "rho_cells": 12, "steps_err": 0.08,
+         "claim_5": {"with_arrival": 0, "runs": 1000},
+         "claims": {1: (5, 5, True), 2: (3, 5, True), 7: (0, 1, False)}}
+    text = bf.verdict_markdown({"fit A": m})
+    assert "max 156 (mean 100.0) against ≤ 78, 4.0 × the paper's 39" in text.split("Missed")[1]
+    assert "mae 1.50 against ≤ 1.2 (+0.30)" in text.split("Missed")[1]
+    assert "Table 1 mean 4.00 against 4.62 ± 1 (-0.62)" in text.split("Missed")[0]
+    assert "ρ not reported (12 of 23" in text and "steps error 8.0% against" in text
+    assert "claim 2 on fewer than 4 of 5 seeds" in text and "claim 7" not in text

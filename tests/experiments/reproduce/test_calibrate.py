@@ -397,3 +397,14 @@ def test_region_weights_give_each_stratum_its_share():
     inside = sum(1 for c in known_cells().values() if fit.in_block(c, block))
     assert inside == 15 * 7
     assert sum(fit.region_weights(fitted, [block])) == pytest.approx(8290 - inside)
+
+
+def test_steps_nll_caps_a_cell_and_charges_a_listed_cell_never_reached():
+    """Two listed cells: one 2 × the paper's steps ((ln 2)² / 0.02 = 24.0 > the cap), one
+    where nobody arrives; each costs the cap (ln 1.5)² / 0.02 = 8.2201."""
+    cells = [KnownCell(1.0, 0.1, 4, 1000, "table 1"), KnownCell(9.0, 2.0, 1, 200, "table 2")]
+    runs = [[{"arrived": 2, "last_arrival_step": 2000, "seed": 1, "robot_robot_episodes": 0}],
+            [{"arrived": 0, "last_arrival_step": None, "seed": 1, "robot_robot_episodes": 0}]]
+    m = fit.measures(cells, runs)
+    assert fit.STEPS_CAP == pytest.approx(8.2201, abs=1e-4)
+    assert m["steps_nll"] == pytest.approx(2 * 8.2201, abs=1e-3)
