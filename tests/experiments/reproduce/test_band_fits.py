@@ -174,3 +174,20 @@ def test_verdict_says_what_is_missed_and_by_how_much():
     assert "Table 1 mean 4.00 against 4.62 ± 1 (-0.62)" in text.split("Missed")[0]
     assert "ρ not reported (12 of 23" in text and "steps error 8.0% against" in text
     assert "claim 2 on fewer than 4 of 5 seeds" in text and "claim 7" not in text
+
+
+def test_the_uncapped_runs_numbers_in_the_guide_are_its_trials():
+    """The guide's account of the summed loss without the steps cap: 81 trials, the best
+    one arriving nowhere (mae 2.79, recall 0) with a lower summed nll than the start's."""
+    t = pd.read_csv(ASSETS / "summed" / "uncapped_default_trials.csv")
+    done = t[t["state"] == "COMPLETE"]
+    best, start = done.loc[done["loss"].idxmin()], t[t["number"] == 0].iloc[0]
+    assert (best["recall"], best["zero_mean"]) == (0.0, 0.0)
+    numbers = (len(t), f"{best['mae']:.2f}", f"{best['nll_sum']:,.0f}".replace(",", " "),
+               f"{start['nll_sum']:,.0f}".replace(",", " "))
+    assert numbers == (81, "2.79", "2 197", "2 240")
+    text = GUIDE.read_text(encoding="utf-8")
+    assert ("81 trials of the default\n  reading, stopped) found the model that arrives "
+            "nowhere") in text
+    assert ("(mae 2.79, recall 0), and a summed nll of 2 197\n  "
+            "against the start scenario's 2 240") in text
