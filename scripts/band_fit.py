@@ -207,7 +207,7 @@ def do_worker(reading: str, trials: int, loss: str, worker: int) -> None:
             trials, states=(TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL))])
 
 
-PROFILE_STEPS = (-0.2, -0.1, -0.05, 0.05, 0.1, 0.2)
+PROFILE_STEPS = (-0.15, -0.05, 0.05, 0.15)
 """The profile's offsets from the best value, as a share of the value's range (of its
 logarithm for a log-scaled value)."""
 
@@ -284,6 +284,40 @@ def do_curve(loss: str, readings: list[str]) -> None:
     ax.set_title("best complete loss so far (line) and each complete trial (dots)")
     ax.legend()
     fig.savefig(ASSETS / loss / "convergence.png", dpi=110, metadata={"Software": None})
+
+
+RIGID = "paper/calibrated_rigid"
+RIGID_SAMPLE = 60
+
+
+def do_rigid_cost() -> None:
+    """What a rigid trial costs: :data:`RIGID_SAMPLE` fit cells (a fixed draw) of
+    ``paper/calibrated_rigid`` at the first fit seed through ``run_batch`` (rigid runs
+    take the general step), CPU time per run after 3 runs that load the kernels;
+    ``rigid_cost.json``."""
+    import numpy as np
+
+    import swarmphys
+
+    cells, _ = fit_cells()
+    pick = sorted(np.random.default_rng(0).choice(len(cells), RIGID_SAMPLE, replace=False))
+    sub = [cells[i] for i in pick]
+    swarmphys.run_batch(RIGID, seeds=[FIT_SEEDS[1]],   # kernels loaded (or compiled) first
+                        overrides=[[f"{W1}={c.w1}", f"{W2}={c.w2}"] for c in sub[:3]])
+    t0, w0 = time.process_time(), time.time()
+    reps = swarmphys.run_batch(RIGID, seeds=[FIT_SEEDS[0]],
+                               overrides=[[f"{W1}={c.w1}", f"{W2}={c.w2}"] for c in sub])
+    cpu, wall = time.process_time() - t0, time.time() - w0
+    paths = [r.get("step_path") for r in reps]
+    per = cpu / len(reps)
+    out = {"scenario": RIGID, "runs": len(reps), "seed": FIT_SEEDS[0], "cpu_s": round(cpu, 2),
+           "wall_s": round(wall, 2), "cpu_per_run_s": round(per, 4),
+           "paths": {p: paths.count(p) for p in sorted(set(map(str, paths)))},
+           "fit_cells": len(cells), "fit_seeds": len(FIT_SEEDS),
+           "complete_trial_cpu_s": round(per * len(cells) * len(FIT_SEEDS)),
+           "pruned_trial_cpu_s": round(per * len(cells))}
+    (ASSETS / "rigid_cost.json").write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
+    print(json.dumps(out))
 
 
 def trial_rows(study) -> list[dict]:
@@ -464,12 +498,15 @@ def main(argv=None) -> None:
     pr.add_argument("reading", choices=list(READINGS))
     pr.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
     pr.add_argument("--param", action="append", choices=list(PARAMS))
+    sub.add_parser("rigid-cost")
     cu = sub.add_parser("curve")
     cu.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
     sub.add_parser("doc")
     args = ap.parse_args(argv)
     if args.cmd == "doc":
         do_doc()
+    elif args.cmd == "rigid-cost":
+        do_rigid_cost()
     elif args.cmd == "curve":
         do_curve(args.loss, list(READINGS))
     elif args.cmd == "lines":
