@@ -4,21 +4,27 @@ on the compiled whole run (``swarmphys.run_batch``: 4.0–4.3 ms of CPU a run, a
 on fresh seeds over the whole known region (docs/guide/reproduction.md, "Band-aware
 fits").
 
-    python scripts/band_fit.py fit clip_avoid_collision --trials 200   # one study, one core
-    python scripts/band_fit.py evaluate clip_avoid_collision           # best trial, fresh seeds
-    python scripts/band_fit.py doc                                     # the guide's tables
+    python scripts/band_fit.py fit default --jobs 2 --trials 200   # 2 processes, one journal
+    python scripts/band_fit.py curve                               # convergence.csv / .png
+    python scripts/band_fit.py evaluate default --loss summed      # best trial, fresh seeds
+    python scripts/band_fit.py profile default                     # the loss along each value
+    python scripts/band_fit.py rigid-cost                          # what a rigid trial costs
+    python scripts/band_fit.py doc                                 # the guide's tables
 
-The study is ``calibrate``'s: the score loss (:data:`.fit.SCORE_WEIGHTS`: nll per cell
-+ steps error + ρ term + per-seed claims missed) on the stratified band sample
-(:func:`.fit.band_sample`: 1 000 known cells, 300 of them band zeros) less the held-out
-blocks :data:`HOLD_OUT`, at the fit seeds :data:`FIT_SEEDS`; the ranges of
-:data:`.calibrate.PARAMS`; TPE seeded by the reading's index, its first trial the start
-scenario's own values, then :data:`STARTUP` random draws (the several starts), pruned after
-the first seed unless in the best :data:`KEEP_BEST` %. The study is an Optuna journal
-``docs/assets/reproduction/band_fit/<reading>/study.journal``; ``trials.csv`` beside it.
+A study minimises ``fit.loss`` with :data:`.fit.LOSSES` ``[--loss]`` (``summed``, the
+default: the scoring rule's nll summed over the cells, each weighted by its stratum's
+share of the known region, + the steps, ρ and claims in nats; ``score``: the first band
+fits' per-cell loss) on the stratified band sample (:func:`.fit.band_sample`: 1 000
+known cells, 300 of them band zeros) less the held-out blocks :data:`HOLD_OUT`, at the
+fit seeds :data:`FIT_SEEDS`; the ranges of :data:`.calibrate.PARAMS`; TPE, its first
+trial the start scenario's own values, then :data:`STARTUP` random draws per worker
+process (the several starts; each worker its own sampler seed), pruned after the first
+seed unless in the best :data:`KEEP_BEST` %. The study is an Optuna journal
+``docs/assets/reproduction/band_fit/[summed/]<reading>/study.journal`` shared by the
+``--jobs`` worker processes; ``trials.csv`` and ``fit.json`` (wall and CPU time) beside it.
 
 ``evaluate`` runs the best complete trial on every one of the paper's 8 290 known cells
-at :data:`EVAL_SEEDS`, seeds no fit saw, and keeps the runs (``runs.csv.gz``).
+at :data:`EVAL_SEEDS`, seeds no fit saw, and keeps the runs (``fresh_best.csv.gz``).
 """
 
 from __future__ import annotations
@@ -437,11 +443,33 @@ def doc_blocks() -> dict[str, str]:
         f = {k: fresh_measures(df) for k, df in fresh.items()}
         out["targets"] = bf.targets_markdown(fresh, f)
         out["verdict"] = bf.verdict_markdown(f)
+        out["rigid"] = rigid_markdown(json.loads((ASSETS / "rigid_cost.json").read_text()),
+                                      summed)
         profiles = {bf.label(r, "summed"): a["profile"] for r, a in summed.items()
                     if "profile" in a}
         if profiles:
             out["profile"] = bf.profile_markdown(profiles)
     return out
+
+
+def rigid_markdown(cost: dict, studies: dict[str, dict]) -> str:
+    """What a rigid fit would cost, from ``rigid_cost.json`` and the kinematic studies'
+    own share of pruned trials and CPU a trial."""
+    t = pd.concat([a["trials"] for a in studies.values()])
+    pruned = float((t["state"] == "PRUNED").mean())
+    kin = float(t["cpu_s"].mean())
+    mean = (1 - pruned) * cost["complete_trial_cpu_s"] + pruned * cost["pruned_trial_cpu_s"]
+    return (f"- a rigid run of `{cost['scenario']}`: **{cost['cpu_per_run_s'] * 1000:.0f} ms "
+            f"of CPU** ({cost['runs']} fit cells at seed {cost['seed']}, "
+            f"{cost['cpu_s']:.2f} s, kernels loaded first; step path "
+            + ", ".join(f"`{k}` × {v}" for k, v in cost["paths"].items()) + ");\n"
+            f"- a trial ({cost['fit_cells']} cells × {cost['fit_seeds']} seeds): "
+            f"{cost['complete_trial_cpu_s']} s complete, {cost['pruned_trial_cpu_s']} s pruned "
+            f"after its first seed; at the kinematic studies' share of pruned trials "
+            f"({pruned:.0%}), {mean:.0f} s a trial on average, against {kin:.1f} s for the "
+            f"kinematic twin ({mean / kin:.1f} ×);\n"
+            f"- so 200 rigid trials are ≈ {200 * mean / 3600:.1f} CPU-hours, and the issue's "
+            f"8 CPU-hours buy ≈ {8 * 3600 / mean:.0f} trials.\n")
 
 
 def sessions_markdown(studies: dict[str, dict]) -> str:

@@ -33,10 +33,12 @@ def add_parser(sub) -> None:
     p.add_argument("--data", default=None, metavar="CSV",
                    help="fit these known cells (columns w1,w2,arrived,steps) instead of the "
                         "paper's")
-    p.add_argument("--loss", choices=["score", "counts"], default="score",
+    p.add_argument("--loss", choices=["score", "counts", "summed"], default="score",
                    help="score (default): the scoring rule's nll per cell + steps error + "
                         "ρ(w2, steps) above the paper's + per-seed claims missed; counts: "
-                        "the first fits' mae + zeros + steps error + claims missed")
+                        "the first fits' mae + zeros + steps error + claims missed; summed: "
+                        "the nll summed over the cells, each its stratum's share of the "
+                        "known region, + steps, ρ and claims in nats")
     p.add_argument("--weights", type=_weights, default=None, metavar="K=W,...",
                    help="weights of the loss's terms (nll, steps_err, rho_term, "
                         "claims_missed_seeds for --loss score; mae, zero_mean, steps_err, "

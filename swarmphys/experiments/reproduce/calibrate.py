@@ -21,6 +21,7 @@ Output folder::
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -364,7 +365,8 @@ class Objective:
 
         try:
             m = evaluate(self.data, [*self.overrides, *overrides_for(values)], self.cells,
-                         seeds, after_seed=after_seed)
+                         seeds, after_seed=after_seed,
+                         weights=_cell_weights(self.cells, tuple(self.weights.items())))
         except ScenarioError as e:  # these values make no valid scenario: a failed trial
             trial.set_user_attr("error", str(e))
             raise
@@ -373,6 +375,14 @@ class Objective:
         trial.set_user_attr("seconds", round(time.perf_counter() - t0, 2))
         trial.set_user_attr("pid", os.getpid())
         return loss(m, self.weights)
+
+
+@functools.lru_cache(maxsize=4)
+def _cell_weights(cells: tuple, weights: tuple) -> list[float] | None:
+    """:func:`.fit.loss_cell_weights`, once per study's cells."""
+    from .fit import loss_cell_weights
+
+    return loss_cell_weights(cells, dict(weights))
 
 
 @dataclass(frozen=True)

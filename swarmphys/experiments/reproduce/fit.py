@@ -208,18 +208,19 @@ def _behavior_names(data: dict) -> set[str]:
 
 def evaluate(data: dict, overrides: Sequence[str], cells: Sequence[KnownCell],
              seeds: Iterable[int], *, jobs: int = 1,
-             after_seed: Callable[[int, dict], None] | None = None) -> dict[str, Any]:
-    """Run every cell at every seed and return :func:`measures` (with ``rows``).
-    ``after_seed(i, measures)`` is called after each seed with the measures so far
-    (pruning, progress); it may raise to stop."""
+             after_seed: Callable[[int, dict], None] | None = None,
+             weights: Sequence[float] | None = None) -> dict[str, Any]:
+    """Run every cell at every seed and return :func:`measures` (with ``rows``; ``weights``
+    the cells' weights in ``nll_sum``). ``after_seed(i, measures)`` is called after each
+    seed with the measures so far (pruning, progress); it may raise to stop."""
     runs: list[list[dict]] = [[] for _ in cells]
     seeds = list(seeds)
     for i, seed in enumerate(seeds):
         for cell_runs, m in zip(runs, run_cells(data, overrides, cells, seed, jobs)):
             cell_runs.append({**m, "seed": seed})
         if after_seed is not None:
-            after_seed(i, measures(cells, runs))
-    return measures(cells, runs)
+            after_seed(i, measures(cells, runs, weights))
+    return measures(cells, runs, weights)
 
 
 def measures(cells: Sequence[KnownCell], runs: Sequence[Sequence[dict]],
@@ -299,6 +300,21 @@ def stratum(c: KnownCell) -> str:
     if in_block(c, BAND):
         return "band"
     return "table 1 region" if c.source.endswith("table 1 region") else "table 2 region"
+
+
+def loss_cell_weights(cells: Sequence[KnownCell], weights: dict[str, float]
+                      ) -> list[float] | None:
+    """The cells' weights in ``nll_sum`` for a loss that weighs it: :func:`region_weights`
+    when every cell is one of the paper's known cells (each stratum its share of the
+    region), else None (1 each: cells of ``--data``, whose region is not known)."""
+    from .paper import known_cells
+
+    if not weights.get("nll_sum"):
+        return None
+    known = known_cells()
+    if not all(known.get((c.w1, c.w2)) == c for c in cells):
+        return None
+    return region_weights(cells)
 
 
 def region_weights(cells: Sequence[KnownCell],

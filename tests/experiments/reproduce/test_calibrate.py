@@ -408,3 +408,11 @@ def test_steps_nll_caps_a_cell_and_charges_a_listed_cell_never_reached():
     m = fit.measures(cells, runs)
     assert fit.STEPS_CAP == pytest.approx(8.2201, abs=1e-4)
     assert m["steps_nll"] == pytest.approx(2 * 8.2201, abs=1e-3)
+
+
+def test_calibrate_weighs_the_summed_nll_only_on_the_papers_cells():
+    cells = fit.band_sample(1000, 300)
+    assert fit.loss_cell_weights(cells, fit.SUMMED_WEIGHTS) == fit.region_weights(cells)
+    assert fit.loss_cell_weights(cells, fit.SCORE_WEIGHTS) is None
+    data = [KnownCell(1.0, 0.1, 2, 900, "data"), *cells[1:]]   # not the paper's (1, 0.1)
+    assert fit.loss_cell_weights(data, fit.SUMMED_WEIGHTS) is None
