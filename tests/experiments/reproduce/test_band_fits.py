@@ -96,9 +96,9 @@ def test_trials_summary_spread_and_ranges_by_hand():
     assert s["ranges"]["ranges"]["gain"] == (1.0, 2.0)
 
 
-@pytest.mark.parametrize("reading", FITTED)
-def test_the_assets_are_the_fit_and_fresh_seeds(reading):
-    folder = ASSETS / reading
+def _check_fit_assets(folder: Path, reading: str) -> tuple[pd.DataFrame, pd.Series]:
+    """The study's best complete trial is what was run on every known cell at the fresh
+    seeds, on the compiled path: (trials, best trial)."""
     trials = pd.read_csv(folder / "trials.csv")
     meta = json.loads((folder / "fresh_best.json").read_text())
     done = trials[trials["state"] == "COMPLETE"]
@@ -110,6 +110,13 @@ def test_the_assets_are_the_fit_and_fresh_seeds(reading):
     assert sorted(runs["seed"].unique()) == list(bf.EVAL_SEEDS)
     assert runs.groupby([W1, W2]).ngroups == len(known_cells()) == meta["cells"]
     assert len(runs) == len(known_cells()) * len(bf.EVAL_SEEDS)
+    return trials, best
+
+
+@pytest.mark.parametrize("reading", FITTED)
+def test_the_assets_are_the_fit_and_fresh_seeds(reading):
+    folder = ASSETS / reading
+    _check_fit_assets(folder, reading)
     lines = pd.read_csv(folder / "lines_best.csv")
     assert sorted(zip(lines[W1], lines[W2], lines["seed"])) == sorted(
         (w1, w2, s) for w1, w2 in bf.line_cells() for s in bf.EVAL_SEEDS)
@@ -143,16 +150,7 @@ def test_the_summed_fits_assets_are_the_fit_and_fresh_seeds(reading):
     """The summed-loss study's best complete trial is what was run on the fresh seeds,
     over every known cell, on the compiled path; its sessions ran 2 processes."""
     folder = ASSETS / "summed" / reading
-    trials = pd.read_csv(folder / "trials.csv")
-    meta = json.loads((folder / "fresh_best.json").read_text())
-    done = trials[trials["state"] == "COMPLETE"]
-    best = done.loc[done["loss"].idxmin()]
-    assert meta["values"] == {p: float(best[p]) for p in bf.PARAMS}
-    assert meta["overrides"] == list(bf.READINGS[reading])
-    assert meta["general_runs"] == 0 and (trials["general_runs"] == 0).all()
-    runs = pd.read_csv(folder / "fresh_best.csv.gz")
-    assert sorted(runs["seed"].unique()) == list(bf.EVAL_SEEDS)
-    assert len(runs) == len(known_cells()) * len(bf.EVAL_SEEDS)
+    trials, best = _check_fit_assets(folder, reading)
     sessions = json.loads((folder / "fit.json").read_text())["sessions"]
     assert sessions[0]["jobs"] == 2 and set(trials["worker"].dropna()) == {0, 1}
     assert len(trials) >= 200

@@ -237,10 +237,8 @@ def test_measures_of_a_results_table_use_the_papers_known_cells():
         fit.results_measures(df[(df[W1] == 5.0) & (df[W2] == 0.5)])
 
 
-def test_score_loss_terms_on_hand_made_runs():
-    """The same runs as above: every cell's count of the paper's value is 1 of 2 seeds,
-    so p = (1 + 0.1) / (2 + 1) in each and the nll per cell is −log(1.1 / 3); fewer than
-    18 of Table 2's cells are evaluated, so ρ's term is NaN (counts 0)."""
+def _three_cells():
+    """Two listed cells and one zero, two seeds (the runs of the hand-made example)."""
     cells = [KnownCell(1.0, 0.1, 4, 1000, "table 1"), KnownCell(9.0, 2.0, 1, 200, "table 2"),
              KnownCell(5.0, 5.0, 0, None, "zero")]
 
@@ -248,8 +246,15 @@ def test_score_loss_terms_on_hand_made_runs():
         return {"arrived": arrived, "last_arrival_step": step, "seed": seed,
                 "robot_robot_episodes": 0}
 
-    runs = [[run(2, 900, 1), run(4, 1100, 2)], [run(1, 260, 1), run(0, None, 2)],
-            [run(1, 300, 1), run(0, None, 2)]]
+    return cells, [[run(2, 900, 1), run(4, 1100, 2)], [run(1, 260, 1), run(0, None, 2)],
+                   [run(1, 300, 1), run(0, None, 2)]]
+
+
+def test_score_loss_terms_on_hand_made_runs():
+    """The same runs as above: every cell's count of the paper's value is 1 of 2 seeds,
+    so p = (1 + 0.1) / (2 + 1) in each and the nll per cell is −log(1.1 / 3); fewer than
+    18 of Table 2's cells are evaluated, so ρ's term is NaN (counts 0)."""
+    cells, runs = _three_cells()
     m = fit.measures(cells, runs)
     assert m["nll"] == pytest.approx(-math.log(1.1 / 3))
     assert math.isnan(m["rho_term"])
@@ -345,15 +350,7 @@ def test_summed_loss_terms_on_hand_made_runs():
     weights (1, 1, 5) the summed nll is 7 × 1.00330; the steps' term is (ln 1)² + (ln 1.3)²
     over 2 σ² = 0.02, i.e. 0.0688350 / 0.02 = 3.441750; Table 2 is not evaluated, so ρ's
     term is 0; a missed per-seed verdict costs −log(0.1 / (2 + 1)) = log 30."""
-    cells = [KnownCell(1.0, 0.1, 4, 1000, "table 1"), KnownCell(9.0, 2.0, 1, 200, "table 2"),
-             KnownCell(5.0, 5.0, 0, None, "zero")]
-
-    def run(arrived, step, seed):
-        return {"arrived": arrived, "last_arrival_step": step, "seed": seed,
-                "robot_robot_episodes": 0}
-
-    runs = [[run(2, 900, 1), run(4, 1100, 2)], [run(1, 260, 1), run(0, None, 2)],
-            [run(1, 300, 1), run(0, None, 2)]]
+    cells, runs = _three_cells()
     m = fit.measures(cells, runs, weights=[1.0, 1.0, 5.0])
     assert m["nll_sum"] == pytest.approx(7 * 1.0033021088637848)
     assert fit.measures(cells, runs)["nll_sum"] == pytest.approx(3 * 1.0033021088637848)
