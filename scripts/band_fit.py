@@ -227,7 +227,8 @@ def fit_loss(values: dict, reading: str, loss: str) -> dict:
     return {"loss": fit.loss(m, fit.LOSSES[loss]), "general_runs": general, **summary(m)}
 
 
-def do_profile(reading: str, loss: str, params: list[str]) -> None:
+def do_profile(reading: str, loss: str, params: list[str],
+               offsets: tuple[float, ...] = PROFILE_STEPS) -> None:
     """The loss along each fitted value around the best trial, the others held at their
     best (a slice through the optimum, not a re-optimised profile): ``profile.csv``."""
     import numba
@@ -242,7 +243,7 @@ def do_profile(reading: str, loss: str, params: list[str]) -> None:
     for p in params:
         spec = cal.PARAMS[p]
         f, g = (math.log, math.exp) if spec.log else (float, float)
-        for u in PROFILE_STEPS:
+        for u in offsets:
             if rows and any(r["param"] == p and r["offset"] == u for r in rows):
                 continue
             x = g(f(values[p]) + u * (f(spec.high) - f(spec.low)))
@@ -280,14 +281,19 @@ def do_curve(loss: str, readings: list[str]) -> None:
         write_trials(open_study(r, loss), study_dir(r, loss))
         c = convergence(pd.read_csv(study_dir(r, loss) / "trials.csv"))
         c.to_csv(study_dir(r, loss) / "convergence.csv", index=False)
-        ax.step(c["number"], c["best_so_far"], where="post", label=bf.LABELS[r])
+        ax.step(c["number"], c["best_so_far"], where="post",
+                label=bf.label(r, loss).replace("`", ""))
         done = c[c["state"] == "COMPLETE"]
         ax.plot(done["number"], done["loss"], ".", ms=3, alpha=0.4,
                 color=ax.lines[-1].get_color())
-    ax.set_yscale("log")
+    # the start trial's loss and below: the random starts far above it are off the plot
+    lo = min(line.get_ydata().min() for line in ax.lines[::2])
+    hi = max(line.get_ydata()[0] for line in ax.lines[::2])
+    ax.set_ylim(lo - 0.15 * (hi - lo), hi + 0.6 * (hi - lo))
     ax.set_xlabel("trial")
     ax.set_ylabel(f"loss ({loss}; nats)" if loss == "summed" else f"loss ({loss})")
-    ax.set_title("best complete loss so far (line) and each complete trial (dots)")
+    ax.set_title("best complete loss so far (line) and each complete trial (dots)",
+                 fontsize=10)
     ax.legend()
     fig.savefig(ASSETS / loss / "convergence.png", dpi=110, metadata={"Software": None})
 
@@ -428,6 +434,8 @@ def doc_blocks() -> dict[str, str]:
     lines = {bf.LABELS[k]: pd.read_csv(f) for k, f in
              [("start", ASSETS / "default" / "lines_start.csv"),
               *((r, ASSETS / r / "lines_best.csv") for r in readings)] if f.is_file()}
+    lines.update({bf.label(r, "summed"): pd.read_csv(f) for r in READINGS
+                  if (f := ASSETS / "summed" / r / "lines_best.csv").is_file()})
     out = {"fits": bf.fits_markdown(ASSETS, readings),
            "claim7": bf.claim_7_markdown(lines),
            "headline": bf.headline_markdown({bf.LABELS[k]: v for k, v in runs.items()}),
@@ -436,6 +444,14 @@ def doc_blocks() -> dict[str, str]:
     if summed:
         out["sfits"] = bf.fits_markdown(ASSETS, list(summed), "summed")
         out["sessions"] = sessions_markdown(summed)
+        if "default" in summed:
+            t = summed["default"]["trials"]
+            fresh = bf.fresh_fit_loss(runs["start"], loss="summed")
+            out["start"] = ("| the start, `paper/calibrated_kinematic` (trial 0 of the default "
+                            "study) | loss on fit seeds 101–103 | the same cells, fresh seeds "
+                            "201–203 |\n|---|---:|---:|\n| summed loss | "
+                            f"{float(t.loc[t['number'] == 0, 'loss'].iloc[0]):.1f} | "
+                            f"{fresh['loss']:.1f} |\n")
         from swarmphys.experiments.reproduce.targets import fresh_measures
 
         fresh = {bf.LABELS["start"]: runs["start"],
@@ -526,6 +542,8 @@ def main(argv=None) -> None:
     pr.add_argument("reading", choices=list(READINGS))
     pr.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
     pr.add_argument("--param", action="append", choices=list(PARAMS))
+    pr.add_argument("--offsets", type=lambda t: tuple(float(x) for x in t.split(",")),
+                    default=PROFILE_STEPS, help="shares of each value's range, e.g. -0.05,0.05")
     sub.add_parser("rigid-cost")
     cu = sub.add_parser("curve")
     cu.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
@@ -540,7 +558,7 @@ def main(argv=None) -> None:
     elif args.cmd == "lines":
         do_lines(args.reading, args.start, args.loss)
     elif args.cmd == "profile":
-        do_profile(args.reading, args.loss, args.param or list(PARAMS))
+        do_profile(args.reading, args.loss, args.param or list(PARAMS), args.offsets)
     elif args.cmd == "fit":
         do_fit(args.reading, args.trials, args.loss, args.jobs)
     elif args.cmd == "worker":
