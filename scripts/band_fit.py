@@ -65,19 +65,20 @@ PART = 1000
 KEEP = ("arrived", "last_arrival_step", "robot_robot_episodes")
 
 
-def run_cells(values: dict, reading: str, cells, seeds) -> tuple[list[list[dict]], int]:
+def run_cells(values: dict, reading: str, cells, seeds, scenario: str = SCENARIO
+              ) -> tuple[list[list[dict]], int]:
     """Every cell at every seed through ``run_batch``: per cell its runs' metrics, and
-    how many runs left the compiled path (0 expected)."""
+    how many runs left the compiled path (0 expected on the kinematic twin)."""
     import swarmphys
     from swarmphys.output.report import flat_metrics
 
-    ov = [*READINGS[reading], *cal.overrides_for(values)]
+    ov = [*bf.overrides_of(reading), *cal.overrides_for(values)]
     runs: list[list[dict]] = [[] for _ in cells]
     general = 0
     for seed in seeds:
         reps = []
         for a in range(0, len(cells), PART):   # a Simulation a run is built first: bound them
-            reps += swarmphys.run_batch(SCENARIO, seeds=[seed], overrides=[
+            reps += swarmphys.run_batch(scenario, seeds=[seed], overrides=[
                 [*ov, f"{W1}={c.w1}", f"{W2}={c.w2}"] for c in cells[a:a + PART]])
         for cell_runs, r in zip(runs, reps):
             general += r.get("step_path") != "compiled"
@@ -86,11 +87,11 @@ def run_cells(values: dict, reading: str, cells, seeds) -> tuple[list[list[dict]
     return runs, general
 
 
-def start_values() -> dict:
+def start_values(reading: str = "default") -> dict:
     from swarmphys.cli.common import scenario_file
     from swarmphys.spec.loading import read_yaml_file
 
-    _, data, _ = read_yaml_file(scenario_file(SCENARIO))
+    _, data, _ = read_yaml_file(scenario_file(bf.scenario_of(reading)))
     return cal.start_values(data, PARAMS)[0]
 
 
@@ -115,7 +116,7 @@ def open_study(reading: str, loss: str, worker: int = 0):
     out.mkdir(parents=True, exist_ok=True)
     storage = JournalStorage(JournalFileBackend(str(out / "study.journal")))
     # each worker its own sampler seed: the same seed would draw the same random starts
-    seed = list(READINGS).index(reading) + 100 * worker
+    seed = [*READINGS, *bf.RIGID_FITS].index(reading) + 100 * worker
     return optuna.create_study(
         study_name=reading, storage=storage, load_if_exists=True, direction="minimize",
         sampler=optuna.samplers.TPESampler(seed=seed, n_startup_trials=STARTUP),
@@ -134,7 +135,7 @@ def do_fit(reading: str, trials: int, loss: str = "summed", jobs: int = 1) -> No
     optuna.logging.set_verbosity(optuna.logging.ERROR)
     study = open_study(reading, loss)
     if not study.trials:
-        study.enqueue_trial(start_values())
+        study.enqueue_trial(start_values(reading))
     out = study_dir(reading, loss)
     wall0 = time.time()
     procs = [subprocess.Popen([sys.executable, __file__, "worker", reading, "--loss", loss,
@@ -179,7 +180,7 @@ def do_worker(reading: str, trials: int, loss: str, worker: int) -> None:
         runs: list[list[dict]] = [[] for _ in cells]
         general = 0
         for i, seed in enumerate(FIT_SEEDS):
-            more, g = run_cells(values, reading, cells, [seed])
+            more, g = run_cells(values, reading, cells, [seed], bf.scenario_of(reading))
             general += g
             for r, x in zip(runs, more):
                 r.extend(x)
@@ -307,10 +308,12 @@ def do_rigid_cost() -> None:
     ``paper/calibrated_rigid`` at the first fit seed through ``run_batch`` (rigid runs
     take the general step), CPU time per run after 3 runs that load the kernels;
     ``rigid_cost.json``."""
+    import numba
     import numpy as np
 
     import swarmphys
 
+    numba.set_num_threads(1)   # as the fits' workers: spinning threads inflate CPU time
     cells, _ = fit_cells()
     pick = sorted(np.random.default_rng(0).choice(len(cells), RIGID_SAMPLE, replace=False))
     sub = [cells[i] for i in pick]
@@ -329,6 +332,26 @@ def do_rigid_cost() -> None:
            "complete_trial_cpu_s": round(per * len(cells) * len(FIT_SEEDS)),
            "pruned_trial_cpu_s": round(per * len(cells))}
     (ASSETS / "rigid_cost.json").write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
+    print(json.dumps(out))
+
+
+def do_rigid_trial() -> None:
+    """One complete trial of ``paper/calibrated_rigid`` as it is (its own values, no
+    override) on the summed loss: every fit cell at every fit seed, its CPU time and
+    loss terms; ``rigid_trial.json``."""
+    import numba
+
+    numba.set_num_threads(1)
+    cells, _ = fit_cells()
+    t0, w0 = time.process_time(), time.time()
+    runs, general = run_cells({}, "default", cells, FIT_SEEDS, scenario=RIGID)
+    cpu, wall = time.process_time() - t0, time.time() - w0
+    m = fit.measures(cells, runs, bf.cell_weights(cells))
+    out = {"scenario": RIGID, "runs": len(cells) * len(FIT_SEEDS), "cpu_s": round(cpu, 1),
+           "wall_s": round(wall, 1), "loss": fit.loss(m, fit.SUMMED_WEIGHTS),
+           "general_runs": general, **summary(m)}
+    (ASSETS / "rigid_trial.json").write_text(json.dumps(out, indent=1) + "\n",
+                                            encoding="utf-8")
     print(json.dumps(out))
 
 
@@ -459,8 +482,10 @@ def doc_blocks() -> dict[str, str]:
         f = {k: fresh_measures(df) for k, df in fresh.items()}
         out["targets"] = bf.targets_markdown(fresh, f)
         out["verdict"] = bf.verdict_markdown(f)
+        trial = ASSETS / "rigid_trial.json"
         out["rigid"] = rigid_markdown(json.loads((ASSETS / "rigid_cost.json").read_text()),
-                                      summed)
+                                      summed, json.loads(trial.read_text())
+                                      if trial.is_file() else None)
         profiles = {bf.label(r, "summed"): a["profile"] for r, a in summed.items()
                     if "profile" in a}
         if profiles:
@@ -468,24 +493,63 @@ def doc_blocks() -> dict[str, str]:
     return out
 
 
-def rigid_markdown(cost: dict, studies: dict[str, dict]) -> str:
-    """What a rigid fit would cost, from ``rigid_cost.json`` and the kinematic studies'
-    own share of pruned trials and CPU a trial."""
+def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = None) -> str:
+    """What a rigid fit would cost: the one complete rigid trial run (``rigid_trial.json``)
+    when there is one, else the sample of ``rigid_cost.json``, at the kinematic studies'
+    own share of pruned trials (a pruned trial runs 1 of the fit seeds), beside their CPU
+    a trial."""
     t = pd.concat([a["trials"] for a in studies.values()])
     pruned = float((t["state"] == "PRUNED").mean())
     kin = float(t["cpu_s"].mean())
-    mean = (1 - pruned) * cost["complete_trial_cpu_s"] + pruned * cost["pruned_trial_cpu_s"]
-    return (f"- a rigid run of `{cost['scenario']}`: **{cost['cpu_per_run_s'] * 1000:.0f} ms "
-            f"of CPU** ({cost['runs']} fit cells at seed {cost['seed']}, "
-            f"{cost['cpu_s']:.2f} s, kernels loaded first; step path "
-            + ", ".join(f"`{k}` × {v}" for k, v in cost["paths"].items()) + ");\n"
-            f"- a trial ({cost['fit_cells']} cells × {cost['fit_seeds']} seeds): "
-            f"{cost['complete_trial_cpu_s']} s complete, {cost['pruned_trial_cpu_s']} s pruned "
-            f"after its first seed; at the kinematic studies' share of pruned trials "
-            f"({pruned:.0%}), {mean:.0f} s a trial on average, against {kin:.1f} s for the "
-            f"kinematic twin ({mean / kin:.1f} ×);\n"
-            f"- so 200 rigid trials are ≈ {200 * mean / 3600:.1f} CPU-hours, and the issue's "
-            f"8 CPU-hours buy ≈ {8 * 3600 / mean:.0f} trials.\n")
+    complete = trial["cpu_s"] if trial else cost["complete_trial_cpu_s"]
+    mean = (1 - pruned) * complete + pruned * complete / cost["fit_seeds"]
+    lines = [f"- a sample: {cost['runs']} fit cells of `{cost['scenario']}` at seed "
+             f"{cost['seed']}, one numba thread, kernels loaded first: "
+             f"{cost['cpu_s']:.2f} s of CPU, {cost['cpu_per_run_s'] * 1000:.0f} ms a run "
+             "(step path " + ", ".join(f"`{k}` × {v}" for k, v in cost["paths"].items())
+             + "; a run's length goes from ≈ 170 steps to thousands with the cell, so a "
+             "sample of 60 is a rough guide only);"]
+    if trial:
+        lines.append(
+            f"- one complete trial, measured: `{trial['scenario']}` as it is on the fit "
+            f"cells and seeds ({trial['runs']} runs, none on the compiled path) took "
+            f"**{trial['cpu_s']:.0f} s of CPU** ({trial['wall_s']:.0f} s wall), "
+            f"{trial['cpu_s'] / trial['runs'] * 1000:.0f} ms a run; its summed loss is "
+            f"{trial['loss']:.1f} (mae {trial['mae']:.2f}, ρ {_rho_text(trial)}), against "
+            f"{_start_loss(studies):.1f} for the kinematic start, trial 0 of the default "
+            "study;")
+    rigid = ASSETS / "summed" / "rigid" / "trials.csv"
+    if rigid.is_file():
+        r = pd.read_csv(rigid)
+        done = r[r["state"] == "COMPLETE"]
+        fit_json = json.loads((rigid.parent / "fit.json").read_text(encoding="utf-8"))
+        last = fit_json["sessions"][-1]
+        lines.append(
+            f"- the rigid study (`band_fit.py fit rigid --jobs 2`, the same eight values from "
+            f"`paper/calibrated_rigid`'s, the top force held): **{len(r)} trials** "
+            f"({len(done)} complete, {(r['state'] == 'PRUNED').sum()} pruned) in "
+            f"{last['wall_s'] / 60:.1f} min of wall and {last['cpu_s'] / 60:.1f} CPU-min; best "
+            f"loss {done['loss'].min():.1f} (trial {int(done.loc[done['loss'].idxmin(), 'number'])}"
+            f"), the start {float(r.loc[r['number'] == 0, 'loss'].iloc[0]):.1f}; on the "
+            "convergence figure. Too few trials to be a fit, and its best trial was not run "
+            "on fresh seeds (≈ 41 450 runs × 18 ms ≈ 12 CPU-min);")
+    lines.append(
+        f"- at the kinematic studies' share of pruned trials ({pruned:.0%}), a rigid trial "
+        f"is ≈ {mean:.0f} s of CPU on average, against {kin:.1f} s for the kinematic twin "
+        f"({mean / kin:.1f} ×): 200 rigid trials are ≈ {200 * mean / 3600:.1f} CPU-hours, "
+        f"and the issue's 8 CPU-hours buy ≈ {8 * 3600 / mean:.0f} trials.")
+    return "\n".join(lines) + "\n"
+
+
+def _rho_text(t: dict) -> str:
+    rho = t.get("rho")
+    return (f"n/a, {t['rho_cells']} of Table 2's fit cells arrive" if rho is None
+            or not math.isfinite(rho) else f"{rho:.2f}")
+
+
+def _start_loss(studies: dict[str, dict]) -> float:
+    t = studies["default"]["trials"]
+    return float(t.loc[t["number"] == 0, "loss"].iloc[0])
 
 
 def sessions_markdown(studies: dict[str, dict]) -> str:
@@ -519,12 +583,12 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     f = sub.add_parser("fit")
-    f.add_argument("reading", choices=list(READINGS))
+    f.add_argument("reading", choices=[*READINGS, *bf.RIGID_FITS])
     f.add_argument("--trials", type=int, default=200)
     f.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
     f.add_argument("--jobs", type=int, default=1, help="trial processes on the one journal")
     w = sub.add_parser("worker")
-    w.add_argument("reading", choices=list(READINGS))
+    w.add_argument("reading", choices=[*READINGS, *bf.RIGID_FITS])
     w.add_argument("--trials", type=int, default=200)
     w.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
     w.add_argument("--worker", type=int, default=0)
@@ -545,6 +609,7 @@ def main(argv=None) -> None:
     pr.add_argument("--offsets", type=lambda t: tuple(float(x) for x in t.split(",")),
                     default=PROFILE_STEPS, help="shares of each value's range, e.g. -0.05,0.05")
     sub.add_parser("rigid-cost")
+    sub.add_parser("rigid-trial")
     cu = sub.add_parser("curve")
     cu.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
     sub.add_parser("doc")
@@ -553,8 +618,10 @@ def main(argv=None) -> None:
         do_doc()
     elif args.cmd == "rigid-cost":
         do_rigid_cost()
+    elif args.cmd == "rigid-trial":
+        do_rigid_trial()
     elif args.cmd == "curve":
-        do_curve(args.loss, list(READINGS))
+        do_curve(args.loss, [*READINGS, *bf.RIGID_FITS])
     elif args.cmd == "lines":
         do_lines(args.reading, args.start, args.loss)
     elif args.cmd == "profile":

@@ -34,6 +34,17 @@ READINGS: dict[str, tuple[str, ...]] = {
 }
 """Readings of the paper a fit can take (``--set`` texts on :data:`SCENARIO`; the
 keys' equations are in docs/reference/model.md, "Readings of the paper")."""
+RIGID_FITS = {"rigid": ("paper/calibrated_rigid", ())}
+"""Studies on rigid bodies: name → (start scenario, ``--set`` texts). The same eight
+values are fitted; the top force stays at the rigid twin's 3.6 N."""
+
+
+def scenario_of(reading: str) -> str:
+    return RIGID_FITS[reading][0] if reading in RIGID_FITS else SCENARIO
+
+
+def overrides_of(reading: str) -> tuple[str, ...]:
+    return RIGID_FITS[reading][1] if reading in RIGID_FITS else READINGS[reading]
 PARAMS = ("gain", "lidar_range", "obstacle_radius", "target_radius", "spacing", "max_speed",
           "crash_robot_robot", "crash_robot_obstacle")
 """The values fitted (:data:`.calibrate.PARAMS`' ranges): those of the first fit."""
@@ -231,7 +242,7 @@ def table_2_means(df: pd.DataFrame) -> tuple[float, float]:
 LABELS = {"start": "first fit (`paper/calibrated_kinematic`)", "default": "default, refit",
           "clip_avoid_collision": "`clip: avoid_collision`, refit",
           "rays_sum": "`rays: sum`, refit", "side_obstacles": "`side: obstacles`, refit",
-          "falloff_linear": "`falloff: linear`, refit"}
+          "falloff_linear": "`falloff: linear`, refit", "rigid": "rigid bodies, refit"}
 
 
 def label(reading: str, loss: str = "score") -> str:
