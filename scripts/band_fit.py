@@ -528,11 +528,21 @@ def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = No
             f"- the rigid study (`band_fit.py fit rigid --jobs 2`, the same eight values from "
             f"`paper/calibrated_rigid`'s, the top force held): **{len(r)} trials** "
             f"({len(done)} complete, {(r['state'] == 'PRUNED').sum()} pruned) in "
-            f"{last['wall_s'] / 60:.1f} min of wall and {last['cpu_s'] / 60:.1f} CPU-min; best "
+            f"{last['wall_s'] / 60:.1f} min of wall and {last['cpu_s'] / 60:.1f} CPU-min"
+            + (" (stopped by hand, the trials then running lost)" if any(last["exit_codes"])
+               else "") + "; best "
             f"loss {done['loss'].min():.1f} (trial {int(done.loc[done['loss'].idxmin(), 'number'])}"
             f"), the start {float(r.loc[r['number'] == 0, 'loss'].iloc[0]):.1f}; on the "
             "convergence figure. Too few trials to be a fit, and its best trial was not run "
             "on fresh seeds (≈ 41 450 runs × 18 ms ≈ 12 CPU-min);")
+        mean = last["cpu_s"] / len(r)
+        lines.append(
+            f"- in that study a trial cost {mean:.0f} s of CPU (its CPU over its finished "
+            "trials: random starts run long, and the lost trials' CPU is counted): "
+            f"against {kin:.1f} s for the kinematic twin ({mean / kin:.1f} ×), 200 rigid "
+            f"trials are ≈ {200 * mean / 3600:.1f} CPU-hours, and the issue's 8 CPU-hours "
+            f"buy ≈ {8 * 3600 / mean:.0f} trials.")
+        return "\n".join(lines) + "\n"
     lines.append(
         f"- at the kinematic studies' share of pruned trials ({pruned:.0%}), a rigid trial "
         f"is ≈ {mean:.0f} s of CPU on average, against {kin:.1f} s for the kinematic twin "
