@@ -4,21 +4,27 @@ on the compiled whole run (``swarmphys.run_batch``: 4.0–4.3 ms of CPU a run, a
 on fresh seeds over the whole known region (docs/guide/reproduction.md, "Band-aware
 fits").
 
-    python scripts/band_fit.py fit clip_avoid_collision --trials 200   # one study, one core
-    python scripts/band_fit.py evaluate clip_avoid_collision           # best trial, fresh seeds
-    python scripts/band_fit.py doc                                     # the guide's tables
+    python scripts/band_fit.py fit default --jobs 2 --trials 200   # 2 processes, one journal
+    python scripts/band_fit.py curve                               # convergence.csv / .png
+    python scripts/band_fit.py evaluate default --loss summed      # best trial, fresh seeds
+    python scripts/band_fit.py profile default                     # the loss along each value
+    python scripts/band_fit.py rigid-cost                          # what a rigid trial costs
+    python scripts/band_fit.py doc                                 # the guide's tables
 
-The study is ``calibrate``'s: the score loss (:data:`.fit.SCORE_WEIGHTS`: nll per cell
-+ steps error + ρ term + per-seed claims missed) on the stratified band sample
-(:func:`.fit.band_sample`: 1 000 known cells, 300 of them band zeros) less the held-out
-blocks :data:`HOLD_OUT`, at the fit seeds :data:`FIT_SEEDS`; the ranges of
-:data:`.calibrate.PARAMS`; TPE seeded by the reading's index, its first trial the start
-scenario's own values, then :data:`STARTUP` random draws (the several starts), pruned after
-the first seed unless in the best :data:`KEEP_BEST` %. The study is an Optuna journal
-``docs/assets/reproduction/band_fit/<reading>/study.journal``; ``trials.csv`` beside it.
+A study minimises ``fit.loss`` with :data:`.fit.LOSSES` ``[--loss]`` (``summed``, the
+default: the scoring rule's nll summed over the cells, each weighted by its stratum's
+share of the known region, + the steps, ρ and claims in nats; ``score``: the first band
+fits' per-cell loss) on the stratified band sample (:func:`.fit.band_sample`: 1 000
+known cells, 300 of them band zeros) less the held-out blocks :data:`HOLD_OUT`, at the
+fit seeds :data:`FIT_SEEDS`; the ranges of :data:`.calibrate.PARAMS`; TPE, its first
+trial the start scenario's own values, then :data:`STARTUP` random draws per worker
+process (the several starts; each worker its own sampler seed), pruned after the first
+seed unless in the best :data:`KEEP_BEST` %. The study is an Optuna journal
+``docs/assets/reproduction/band_fit/[summed/]<reading>/study.journal`` shared by the
+``--jobs`` worker processes; ``trials.csv`` and ``fit.json`` (wall and CPU time) beside it.
 
 ``evaluate`` runs the best complete trial on every one of the paper's 8 290 known cells
-at :data:`EVAL_SEEDS`, seeds no fit saw, and keeps the runs (``runs.csv.gz``).
+at :data:`EVAL_SEEDS`, seeds no fit saw, and keeps the runs (``fresh_best.csv.gz``).
 """
 
 from __future__ import annotations
@@ -59,19 +65,20 @@ PART = 1000
 KEEP = ("arrived", "last_arrival_step", "robot_robot_episodes")
 
 
-def run_cells(values: dict, reading: str, cells, seeds) -> tuple[list[list[dict]], int]:
+def run_cells(values: dict, reading: str, cells, seeds, scenario: str = SCENARIO
+              ) -> tuple[list[list[dict]], int]:
     """Every cell at every seed through ``run_batch``: per cell its runs' metrics, and
-    how many runs left the compiled path (0 expected)."""
+    how many runs left the compiled path (0 expected on the kinematic twin)."""
     import swarmphys
     from swarmphys.output.report import flat_metrics
 
-    ov = [*READINGS[reading], *cal.overrides_for(values)]
+    ov = [*bf.overrides_of(reading), *cal.overrides_for(values)]
     runs: list[list[dict]] = [[] for _ in cells]
     general = 0
     for seed in seeds:
         reps = []
         for a in range(0, len(cells), PART):   # a Simulation a run is built first: bound them
-            reps += swarmphys.run_batch(SCENARIO, seeds=[seed], overrides=[
+            reps += swarmphys.run_batch(scenario, seeds=[seed], overrides=[
                 [*ov, f"{W1}={c.w1}", f"{W2}={c.w2}"] for c in cells[a:a + PART]])
         for cell_runs, r in zip(runs, reps):
             general += r.get("step_path") != "compiled"
@@ -80,38 +87,91 @@ def run_cells(values: dict, reading: str, cells, seeds) -> tuple[list[list[dict]
     return runs, general
 
 
-def start_values() -> dict:
+def start_values(reading: str = "default") -> dict:
     from swarmphys.cli.common import scenario_file
     from swarmphys.spec.loading import read_yaml_file
 
-    _, data, _ = read_yaml_file(scenario_file(SCENARIO))
+    _, data, _ = read_yaml_file(scenario_file(bf.scenario_of(reading)))
     return cal.start_values(data, PARAMS)[0]
 
 
 def summary(m: dict) -> dict:
     return {k: m.get(k) for k in ("mae", "zero_mean", "nll", "rho", "rho_term", "steps_err",
-                                  "claims_missed_seeds", "recall", "precision")}
+                                  "claims_missed_seeds", "recall", "precision", "nll_sum",
+                                  "steps_nll", "rho_nll", "claims_nll", "rho_cells")}
 
 
-def do_fit(reading: str, trials: int) -> None:
-    import numba
+def study_dir(reading: str, loss: str) -> Path:
+    """A study's asset folder: ``<reading>/`` for the per-cell score loss of the first
+    band fits, ``summed/<reading>/`` for :data:`.fit.SUMMED_WEIGHTS`."""
+    return ASSETS / reading if loss == "score" else ASSETS / loss / reading
+
+
+def open_study(reading: str, loss: str, worker: int = 0):
     import optuna
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
 
+    out = study_dir(reading, loss)
+    out.mkdir(parents=True, exist_ok=True)
+    storage = JournalStorage(JournalFileBackend(str(out / "study.journal")))
+    # each worker its own sampler seed: the same seed would draw the same random starts
+    seed = [*READINGS, *bf.RIGID_FITS].index(reading) + 100 * worker
+    return optuna.create_study(
+        study_name=reading, storage=storage, load_if_exists=True, direction="minimize",
+        sampler=optuna.samplers.TPESampler(seed=seed, n_startup_trials=STARTUP),
+        pruner=optuna.pruners.PercentilePruner(KEEP_BEST, n_startup_trials=8))
+
+
+def do_fit(reading: str, trials: int, loss: str = "summed", jobs: int = 1) -> None:
+    """``jobs`` worker processes on the study's one journal until ``trials`` trials have
+    finished in all; then the trial table and ``fit.json`` (wall time, the workers' CPU
+    time from the kernel's child accounting, trials)."""
+    import resource
+    import subprocess
+
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    study = open_study(reading, loss)
+    if not study.trials:
+        study.enqueue_trial(start_values(reading))
+    out = study_dir(reading, loss)
+    wall0 = time.time()
+    procs = [subprocess.Popen([sys.executable, __file__, "worker", reading, "--loss", loss,
+                               "--trials", str(trials), "--worker", str(k)])
+             for k in range(jobs)]
+    codes = [p.wait() for p in procs]
+    wall = time.time() - wall0
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    write_trials(study, out)
+    log = out / "fit.json"
+    runs = json.loads(log.read_text(encoding="utf-8"))["sessions"] if log.is_file() else []
+    runs.append({"jobs": jobs, "trials_after": sum(t.state.is_finished() for t in study.trials),
+                 "wall_s": round(wall, 1), "cpu_s": round(ru.ru_utime + ru.ru_stime, 1),
+                 "exit_codes": codes, "started_utc": time.strftime(
+                     "%Y-%m-%d %H:%M:%S", time.gmtime(wall0))})
+    log.write_text(json.dumps({"reading": reading, "loss": loss, "sessions": runs}, indent=1)
+                   + "\n", encoding="utf-8")
+    if any(codes):
+        raise SystemExit(f"a worker failed: exit codes {codes}")
+
+
+def do_worker(reading: str, trials: int, loss: str, worker: int) -> None:
+    """One trial process: trials of the study until ``trials`` have finished in all (the
+    other workers' included)."""
+    import numba
+    import optuna
+    from optuna.study import MaxTrialsCallback
+    from optuna.trial import TrialState
+
     numba.set_num_threads(1)
     optuna.logging.set_verbosity(optuna.logging.ERROR)
-    out = ASSETS / reading
-    out.mkdir(parents=True, exist_ok=True)
+    study = open_study(reading, loss, worker)
+    out = study_dir(reading, loss)
     cells, _ = fit_cells()
-    storage = JournalStorage(JournalFileBackend(str(out / "study.journal")))
-    study = optuna.create_study(
-        study_name=reading, storage=storage, load_if_exists=True, direction="minimize",
-        sampler=optuna.samplers.TPESampler(seed=list(READINGS).index(reading),
-                                           n_startup_trials=STARTUP),
-        pruner=optuna.pruners.PercentilePruner(KEEP_BEST, n_startup_trials=8))
-    if not study.trials:
-        study.enqueue_trial(start_values())
+    weights = fit.LOSSES[loss]
+    cell_weights = fit.region_weights(cells, [fit.parse_block(b) for b in bf.HOLD_OUT])
 
     def objective(trial) -> float:
         values = {n: trial.suggest_float(n, cal.PARAMS[n].low, cal.PARAMS[n].high,
@@ -120,16 +180,17 @@ def do_fit(reading: str, trials: int) -> None:
         runs: list[list[dict]] = [[] for _ in cells]
         general = 0
         for i, seed in enumerate(FIT_SEEDS):
-            more, g = run_cells(values, reading, cells, [seed])
+            more, g = run_cells(values, reading, cells, [seed], bf.scenario_of(reading))
             general += g
             for r, x in zip(runs, more):
                 r.extend(x)
             if 0 < i < len(FIT_SEEDS) - 1:   # pruned after the first seed only
                 continue
-            m = fit.measures(cells, runs)
-            value = fit.loss(m, fit.SCORE_WEIGHTS)
+            m = fit.measures(cells, runs, cell_weights)
+            value = fit.loss(m, weights)
             trial.set_user_attr("cpu_s", time.process_time() - t0)
             trial.set_user_attr("general_runs", general)
+            trial.set_user_attr("worker", worker)
             for k, v in summary(m).items():
                 trial.set_user_attr(k, None if v is None or not math.isfinite(v) else v)
             trial.report(value, i)
@@ -137,20 +198,161 @@ def do_fit(reading: str, trials: int) -> None:
                 raise optuna.TrialPruned()
         return value
 
-    left = trials - sum(t.state.is_finished() for t in study.trials)
     t0 = time.process_time()
 
     def progress(study, t) -> None:
-        print(f"{reading} trial {t.number} {t.state.name} loss "
-              f"{t.value if t.value is not None else t.user_attrs.get('nll')} "
+        print(f"{reading} w{worker} trial {t.number} {t.state.name} loss "
+              f"{t.value if t.value is not None else t.user_attrs.get('nll_sum')} "
               f"cpu {t.user_attrs.get('cpu_s', 0):.1f} s rho {t.user_attrs.get('rho')} "
               f"total {time.process_time() - t0:.0f} s", flush=True)
-        if t.number % 10 == 0:
+        if worker == 0 and t.number % 10 == 0:
             write_trials(study, out)
 
-    if left > 0:
-        study.optimize(objective, n_trials=left, callbacks=[progress])
-    write_trials(study, out)
+    done = sum(t.state.is_finished() for t in study.trials)
+    if done < trials:
+        study.optimize(objective, callbacks=[progress, MaxTrialsCallback(
+            trials, states=(TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL))])
+
+
+PROFILE_STEPS = (-0.15, -0.05, 0.05, 0.15)
+"""The profile's offsets from the best value, as a share of the value's range (of its
+logarithm for a log-scaled value)."""
+
+
+def fit_loss(values: dict, reading: str, loss: str) -> dict:
+    """The fit's loss and its terms for ``values``: every fit cell at every fit seed."""
+    cells, _ = fit_cells()
+    runs, general = run_cells(values, reading, cells, FIT_SEEDS)
+    m = fit.measures(cells, runs, fit.region_weights(
+        cells, [fit.parse_block(b) for b in bf.HOLD_OUT]))
+    return {"loss": fit.loss(m, fit.LOSSES[loss]), "general_runs": general, **summary(m)}
+
+
+def do_profile(reading: str, loss: str, params: list[str],
+               offsets: tuple[float, ...] = PROFILE_STEPS) -> None:
+    """The loss along each fitted value around the best trial, the others held at their
+    best (a slice through the optimum, not a re-optimised profile): ``profile.csv``."""
+    import numba
+
+    numba.set_num_threads(1)
+    out = study_dir(reading, loss)
+    best = best_trial(reading, loss)
+    values = {n: float(best[n]) for n in PARAMS}
+    path = out / "profile.csv"
+    done = pd.read_csv(path) if path.is_file() else pd.DataFrame()
+    rows = done.to_dict("records")
+    for p in params:
+        spec = cal.PARAMS[p]
+        f, g = (math.log, math.exp) if spec.log else (float, float)
+        for u in offsets:
+            if rows and any(r["param"] == p and r["offset"] == u for r in rows):
+                continue
+            x = g(f(values[p]) + u * (f(spec.high) - f(spec.low)))
+            if not spec.low <= x <= spec.high:
+                continue
+            t0 = time.process_time()
+            r = fit_loss({**values, p: x}, reading, loss)
+            rows.append({"param": p, "offset": u, "value": x, "best_value": values[p],
+                         "best_loss": float(best["loss"]), **r,
+                         "cpu_s": round(time.process_time() - t0, 1)})
+            print(f"{reading} profile {p} {u:+.2f} {x:.4g}: loss {r['loss']:.1f} "
+                  f"(best {best['loss']:.1f})", flush=True)
+            pd.DataFrame(rows).to_csv(path, index=False)
+
+
+def convergence(trials: pd.DataFrame) -> pd.DataFrame:
+    """Per finished trial, in trial-number order: its loss (a pruned trial's after its
+    first seed) and the best complete loss so far."""
+    t = trials.sort_values("number")[["number", "state", "loss", "cpu_s"]].copy()
+    t["best_so_far"] = t["loss"].where(t["state"] == "COMPLETE").cummin().ffill()
+    t["cpu_s_so_far"] = t["cpu_s"].cumsum()
+    return t
+
+
+def do_curve(loss: str, readings: list[str]) -> None:
+    """``convergence.csv`` per study and ``<loss>/convergence.png``: best loss against
+    trials, a line per reading."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 4.0), layout="constrained")
+    ax = fig.add_subplot()
+    for r in readings:
+        if not (study_dir(r, loss) / "study.journal").is_file():
+            continue
+        write_trials(open_study(r, loss), study_dir(r, loss))
+        c = convergence(pd.read_csv(study_dir(r, loss) / "trials.csv"))
+        c.to_csv(study_dir(r, loss) / "convergence.csv", index=False)
+        ax.step(c["number"], c["best_so_far"], where="post",
+                label=bf.label(r, loss).replace("`", ""))
+        done = c[c["state"] == "COMPLETE"]
+        ax.plot(done["number"], done["loss"], ".", ms=3, alpha=0.4,
+                color=ax.lines[-1].get_color())
+    # the start trial's loss and below: the random starts far above it are off the plot
+    lo = min(line.get_ydata().min() for line in ax.lines[::2])
+    hi = max(line.get_ydata()[0] for line in ax.lines[::2])
+    ax.set_ylim(lo - 0.15 * (hi - lo), hi + 0.6 * (hi - lo))
+    ax.set_xlabel("trial")
+    ax.set_ylabel(f"loss ({loss}; nats)" if loss == "summed" else f"loss ({loss})")
+    ax.set_title("best complete loss so far (line) and each complete trial (dots)",
+                 fontsize=10)
+    ax.legend()
+    fig.savefig(ASSETS / loss / "convergence.png", dpi=110, metadata={"Software": None})
+
+
+RIGID = "paper/calibrated_rigid"
+RIGID_SAMPLE = 60
+
+
+def do_rigid_cost() -> None:
+    """What a rigid trial costs: :data:`RIGID_SAMPLE` fit cells (a fixed draw) of
+    ``paper/calibrated_rigid`` at the first fit seed through ``run_batch`` (rigid runs
+    take the general step), CPU time per run after 3 runs that load the kernels;
+    ``rigid_cost.json``."""
+    import numba
+    import numpy as np
+
+    import swarmphys
+
+    numba.set_num_threads(1)   # as the fits' workers: spinning threads inflate CPU time
+    cells, _ = fit_cells()
+    pick = sorted(np.random.default_rng(0).choice(len(cells), RIGID_SAMPLE, replace=False))
+    sub = [cells[i] for i in pick]
+    swarmphys.run_batch(RIGID, seeds=[FIT_SEEDS[1]],   # kernels loaded (or compiled) first
+                        overrides=[[f"{W1}={c.w1}", f"{W2}={c.w2}"] for c in sub[:3]])
+    t0, w0 = time.process_time(), time.time()
+    reps = swarmphys.run_batch(RIGID, seeds=[FIT_SEEDS[0]],
+                               overrides=[[f"{W1}={c.w1}", f"{W2}={c.w2}"] for c in sub])
+    cpu, wall = time.process_time() - t0, time.time() - w0
+    paths = [r.get("step_path") for r in reps]
+    per = cpu / len(reps)
+    out = {"scenario": RIGID, "runs": len(reps), "seed": FIT_SEEDS[0], "cpu_s": round(cpu, 2),
+           "wall_s": round(wall, 2), "cpu_per_run_s": round(per, 4),
+           "paths": {p: paths.count(p) for p in sorted(set(map(str, paths)))},
+           "fit_cells": len(cells), "fit_seeds": len(FIT_SEEDS),
+           "complete_trial_cpu_s": round(per * len(cells) * len(FIT_SEEDS)),
+           "pruned_trial_cpu_s": round(per * len(cells))}
+    (ASSETS / "rigid_cost.json").write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
+    print(json.dumps(out))
+
+
+def do_rigid_trial() -> None:
+    """One complete trial of ``paper/calibrated_rigid`` as it is (its own values, no
+    override) on the summed loss: every fit cell at every fit seed, its CPU time and
+    loss terms; ``rigid_trial.json``."""
+    import numba
+
+    numba.set_num_threads(1)
+    cells, _ = fit_cells()
+    t0, w0 = time.process_time(), time.time()
+    runs, general = run_cells({}, "default", cells, FIT_SEEDS, scenario=RIGID)
+    cpu, wall = time.process_time() - t0, time.time() - w0
+    m = fit.measures(cells, runs, bf.cell_weights(cells))
+    out = {"scenario": RIGID, "runs": len(cells) * len(FIT_SEEDS), "cpu_s": round(cpu, 1),
+           "wall_s": round(wall, 1), "loss": fit.loss(m, fit.SUMMED_WEIGHTS),
+           "general_runs": general, **summary(m)}
+    (ASSETS / "rigid_trial.json").write_text(json.dumps(out, indent=1) + "\n",
+                                            encoding="utf-8")
+    print(json.dumps(out))
 
 
 def trial_rows(study) -> list[dict]:
@@ -177,19 +379,20 @@ def write_trials(study, out: Path) -> None:
         w.writerows(rows)
 
 
-def best_trial(reading: str) -> dict:
-    rows = pd.read_csv(ASSETS / reading / "trials.csv")
+def best_trial(reading: str, loss: str = "score") -> dict:
+    rows = pd.read_csv(study_dir(reading, loss) / "trials.csv")
     done = rows[rows["state"] == "COMPLETE"]
     return done.loc[done["loss"].idxmin()].to_dict()
 
 
-def do_evaluate(reading: str, start: bool = False) -> None:
+def do_evaluate(reading: str, start: bool = False, loss: str = "score") -> None:
     """The best complete trial (or, with ``start``, the start scenario itself) on all
     known cells at the fresh seeds; ``runs.csv.gz`` in the asset folder."""
     import numba
 
     numba.set_num_threads(1)
-    values = start_values() if start else {n: float(best_trial(reading)[n]) for n in PARAMS}
+    values = (start_values() if start else
+              {n: float(best_trial(reading, loss)[n]) for n in PARAMS})
     cells = list(known_cells().values())
     t0 = time.process_time()
     runs, general = run_cells(values, reading, cells, EVAL_SEEDS)
@@ -197,7 +400,7 @@ def do_evaluate(reading: str, start: bool = False) -> None:
     rows = [{W1: c.w1, W2: c.w2, **r} for c, rs in zip(cells, runs) for r in rs]
     df = pd.DataFrame(rows)[[W1, W2, "seed", *KEEP, "status"]].sort_values([W1, W2, "seed"])
     name = "start" if start else "best"
-    out = ASSETS / reading
+    out = study_dir(reading, loss)
     out.mkdir(parents=True, exist_ok=True)
     df.to_csv(out / f"fresh_{name}.csv.gz", index=False,
               compression={"method": "gzip", "mtime": 0})
@@ -209,7 +412,7 @@ def do_evaluate(reading: str, start: bool = False) -> None:
           "path")
 
 
-def do_lines(reading: str, start: bool = False) -> None:
+def do_lines(reading: str, start: bool = False, loss: str = "score") -> None:
     """Claim 7's runs: the cells of :data:`.band_fits.LINES` (lines of constant w1/w2)
     at the fresh seeds, each run's robot–robot episodes split into those between two
     moving robots and those with a wreck (:func:`.claims.moving_episodes` on its
@@ -220,7 +423,8 @@ def do_lines(reading: str, start: bool = False) -> None:
     from swarmphys.experiments.reproduce.claims import MOVING, moving_episodes
     from swarmphys.spec.loading import load_scenario
 
-    values = start_values() if start else {n: float(best_trial(reading)[n]) for n in PARAMS}
+    values = (start_values() if start else
+              {n: float(best_trial(reading, loss)[n]) for n in PARAMS})
     ov = [*READINGS[reading], *cal.overrides_for(values)]
     rows = []
     t0 = time.process_time()
@@ -240,7 +444,7 @@ def do_lines(reading: str, start: bool = False) -> None:
                          MOVING: split["moving"], "with_wreck": split["with_wreck"],
                          "status": "ok"})
     name = "start" if start else "best"
-    pd.DataFrame(rows).to_csv(ASSETS / reading / f"lines_{name}.csv", index=False)
+    pd.DataFrame(rows).to_csv(study_dir(reading, loss) / f"lines_{name}.csv", index=False)
     print(f"{reading} {name}: {len(rows)} runs on lines, "
           f"{time.process_time() - t0:.0f} s CPU")
 
@@ -253,10 +457,129 @@ def doc_blocks() -> dict[str, str]:
     lines = {bf.LABELS[k]: pd.read_csv(f) for k, f in
              [("start", ASSETS / "default" / "lines_start.csv"),
               *((r, ASSETS / r / "lines_best.csv") for r in readings)] if f.is_file()}
-    return {"fits": bf.fits_markdown(ASSETS, readings),
-            "claim7": bf.claim_7_markdown(lines),
-            "headline": bf.headline_markdown({bf.LABELS[k]: v for k, v in runs.items()}),
-            "held": bf.held_out_markdown(runs)}
+    lines.update({bf.label(r, "summed"): pd.read_csv(f) for r in READINGS
+                  if (f := ASSETS / "summed" / r / "lines_best.csv").is_file()})
+    out = {"fits": bf.fits_markdown(ASSETS, readings),
+           "claim7": bf.claim_7_markdown(lines),
+           "headline": bf.headline_markdown({bf.LABELS[k]: v for k, v in runs.items()}),
+           "held": bf.held_out_markdown({bf.LABELS[k]: v for k, v in runs.items()})}
+    summed = {r: a for r in READINGS if (a := bf.load(ASSETS, r, "summed")) is not None}
+    if summed:
+        out["sfits"] = bf.fits_markdown(ASSETS, list(summed), "summed")
+        out["sessions"] = sessions_markdown(summed)
+        if "default" in summed:
+            t = summed["default"]["trials"]
+            fresh = bf.fresh_fit_loss(runs["start"], loss="summed")
+            out["start"] = ("| the start, `paper/calibrated_kinematic` (trial 0 of the default "
+                            "study) | loss on fit seeds 101–103 | the same cells, fresh seeds "
+                            "201–203 |\n|---|---:|---:|\n| summed loss | "
+                            f"{float(t.loc[t['number'] == 0, 'loss'].iloc[0]):.1f} | "
+                            f"{fresh['loss']:.1f} |\n")
+        from swarmphys.experiments.reproduce.targets import fresh_measures
+
+        fresh = {bf.LABELS["start"]: runs["start"],
+                 **{bf.label(r, "summed"): a["fresh"] for r, a in summed.items()}}
+        f = {k: fresh_measures(df) for k, df in fresh.items()}
+        out["targets"] = bf.targets_markdown(fresh, f)
+        out["verdict"] = bf.verdict_markdown(f)
+        trial = ASSETS / "rigid_trial.json"
+        out["rigid"] = rigid_markdown(json.loads((ASSETS / "rigid_cost.json").read_text()),
+                                      summed, json.loads(trial.read_text())
+                                      if trial.is_file() else None)
+        profiles = {bf.label(r, "summed"): a["profile"] for r, a in summed.items()
+                    if "profile" in a}
+        if profiles:
+            out["profile"] = bf.profile_markdown(profiles)
+    return out
+
+
+def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = None) -> str:
+    """What a rigid fit would cost: the one complete rigid trial run (``rigid_trial.json``)
+    when there is one, else the sample of ``rigid_cost.json``, at the kinematic studies'
+    own share of pruned trials (a pruned trial runs 1 of the fit seeds), beside their CPU
+    a trial."""
+    t = pd.concat([a["trials"] for a in studies.values()])
+    pruned = float((t["state"] == "PRUNED").mean())
+    kin = float(t["cpu_s"].mean())
+    complete = trial["cpu_s"] if trial else cost["complete_trial_cpu_s"]
+    mean = (1 - pruned) * complete + pruned * complete / cost["fit_seeds"]
+    lines = [f"- a sample: {cost['runs']} fit cells of `{cost['scenario']}` at seed "
+             f"{cost['seed']}, one numba thread, kernels loaded first: "
+             f"{cost['cpu_s']:.2f} s of CPU, {cost['cpu_per_run_s'] * 1000:.0f} ms a run "
+             "(step path " + ", ".join(f"`{k}` × {v}" for k, v in cost["paths"].items())
+             + "; a run's length goes from ≈ 170 steps to thousands with the cell, so a "
+             "sample of 60 is a rough guide only);"]
+    if trial:
+        lines.append(
+            f"- one complete trial, measured: `{trial['scenario']}` as it is on the fit "
+            f"cells and seeds ({trial['runs']} runs, none on the compiled path) took "
+            f"**{trial['cpu_s']:.0f} s of CPU** ({trial['wall_s']:.0f} s wall), "
+            f"{trial['cpu_s'] / trial['runs'] * 1000:.0f} ms a run; its summed loss is "
+            f"{trial['loss']:.1f} (mae {trial['mae']:.2f}, ρ {_rho_text(trial)}), against "
+            f"{_start_loss(studies):.1f} for the kinematic start, trial 0 of the default "
+            "study;")
+    rigid = ASSETS / "summed" / "rigid" / "trials.csv"
+    if rigid.is_file():
+        r = pd.read_csv(rigid)
+        done = r[r["state"] == "COMPLETE"]
+        fit_json = json.loads((rigid.parent / "fit.json").read_text(encoding="utf-8"))
+        last = fit_json["sessions"][-1]
+        lines.append(
+            f"- the rigid study (`band_fit.py fit rigid --jobs 2`, the same eight values from "
+            f"`paper/calibrated_rigid`'s, the top force held): **{len(r)} trials** "
+            f"({len(done)} complete, {(r['state'] == 'PRUNED').sum()} pruned) in "
+            f"{last['wall_s'] / 60:.1f} min of wall and {last['cpu_s'] / 60:.1f} CPU-min"
+            + (" (stopped by hand, the trials then running lost)" if any(last["exit_codes"])
+               else "") + "; best "
+            f"loss {done['loss'].min():.1f} (trial {int(done.loc[done['loss'].idxmin(), 'number'])}"
+            f"), the start {float(r.loc[r['number'] == 0, 'loss'].iloc[0]):.1f}; on the "
+            "convergence figure. Too few trials to be a fit, and its best trial was not run "
+            "on fresh seeds (≈ 41 450 runs × 18 ms ≈ 12 CPU-min);")
+        mean = last["cpu_s"] / len(r)
+        lines.append(
+            f"- in that study a trial cost {mean:.0f} s of CPU (its CPU over its finished "
+            "trials: random starts run long, and the lost trials' CPU is counted): "
+            f"against {kin:.1f} s for the kinematic twin ({mean / kin:.1f} ×), 200 rigid "
+            f"trials are ≈ {200 * mean / 3600:.1f} CPU-hours, and the issue's 8 CPU-hours "
+            f"buy ≈ {8 * 3600 / mean:.0f} trials.")
+        return "\n".join(lines) + "\n"
+    lines.append(
+        f"- at the kinematic studies' share of pruned trials ({pruned:.0%}), a rigid trial "
+        f"is ≈ {mean:.0f} s of CPU on average, against {kin:.1f} s for the kinematic twin "
+        f"({mean / kin:.1f} ×): 200 rigid trials are ≈ {200 * mean / 3600:.1f} CPU-hours, "
+        f"and the issue's 8 CPU-hours buy ≈ {8 * 3600 / mean:.0f} trials.")
+    return "\n".join(lines) + "\n"
+
+
+def _rho_text(t: dict) -> str:
+    rho = t.get("rho")
+    return (f"n/a, {t['rho_cells']} of Table 2's fit cells arrive" if rho is None
+            or not math.isfinite(rho) else f"{rho:.2f}")
+
+
+def _start_loss(studies: dict[str, dict]) -> float:
+    t = studies["default"]["trials"]
+    return float(t.loc[t["number"] == 0, "loss"].iloc[0])
+
+
+def sessions_markdown(studies: dict[str, dict]) -> str:
+    """Each fit's sessions (``fit.json``): processes, trials after, wall and CPU time."""
+    rows = ["| fit | processes on one journal | trials (complete / pruned) | wall | CPU "
+            "(workers, kernel's count) | CPU a trial | started (UTC) |",
+            "|---|---:|---|---:|---:|---:|---|"]
+    for r, a in studies.items():
+        t = a["trials"]
+        before = 0
+        for s in a.get("sessions", []):
+            mine = t[(t["number"] >= before) & (t["number"] < s["trials_after"])]
+            rows.append(f"| {bf.label(r, 'summed')} | {s['jobs']} | {before}–"
+                        f"{s['trials_after'] - 1} ({(mine['state'] == 'COMPLETE').sum()} / "
+                        f"{(mine['state'] == 'PRUNED').sum()}) | {s['wall_s'] / 60:.1f} min | "
+                        f"{s['cpu_s'] / 60:.1f} min | "
+                        f"{s['cpu_s'] / max(s['trials_after'] - before, 1):.1f} s | "
+                        f"{s['started_utc']} |")
+            before = s["trials_after"]
+    return "\n".join(rows) + "\n"
 
 
 def do_doc() -> None:
@@ -270,25 +593,55 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     f = sub.add_parser("fit")
-    f.add_argument("reading", choices=list(READINGS))
+    f.add_argument("reading", choices=[*READINGS, *bf.RIGID_FITS])
     f.add_argument("--trials", type=int, default=200)
+    f.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
+    f.add_argument("--jobs", type=int, default=1, help="trial processes on the one journal")
+    w = sub.add_parser("worker")
+    w.add_argument("reading", choices=[*READINGS, *bf.RIGID_FITS])
+    w.add_argument("--trials", type=int, default=200)
+    w.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
+    w.add_argument("--worker", type=int, default=0)
     e = sub.add_parser("evaluate")
     e.add_argument("reading", choices=list(READINGS))
+    e.add_argument("--loss", choices=list(fit.LOSSES), default="score",
+                   help="the study's loss (its asset folder)")
     e.add_argument("--start", action="store_true",
                    help="the start scenario's values instead of the best trial's")
     li = sub.add_parser("lines")
     li.add_argument("reading", choices=list(READINGS))
     li.add_argument("--start", action="store_true")
+    li.add_argument("--loss", choices=list(fit.LOSSES), default="score")
+    pr = sub.add_parser("profile")
+    pr.add_argument("reading", choices=list(READINGS))
+    pr.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
+    pr.add_argument("--param", action="append", choices=list(PARAMS))
+    pr.add_argument("--offsets", type=lambda t: tuple(float(x) for x in t.split(",")),
+                    default=PROFILE_STEPS, help="shares of each value's range, e.g. -0.05,0.05")
+    sub.add_parser("rigid-cost")
+    sub.add_parser("rigid-trial")
+    cu = sub.add_parser("curve")
+    cu.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
     sub.add_parser("doc")
     args = ap.parse_args(argv)
     if args.cmd == "doc":
         do_doc()
+    elif args.cmd == "rigid-cost":
+        do_rigid_cost()
+    elif args.cmd == "rigid-trial":
+        do_rigid_trial()
+    elif args.cmd == "curve":
+        do_curve(args.loss, [*READINGS, *bf.RIGID_FITS])
     elif args.cmd == "lines":
-        do_lines(args.reading, args.start)
+        do_lines(args.reading, args.start, args.loss)
+    elif args.cmd == "profile":
+        do_profile(args.reading, args.loss, args.param or list(PARAMS), args.offsets)
     elif args.cmd == "fit":
-        do_fit(args.reading, args.trials)
+        do_fit(args.reading, args.trials, args.loss, args.jobs)
+    elif args.cmd == "worker":
+        do_worker(args.reading, args.trials, args.loss, args.worker)
     else:
-        do_evaluate(args.reading, args.start)
+        do_evaluate(args.reading, args.start, args.loss)
 
 
 if __name__ == "__main__":

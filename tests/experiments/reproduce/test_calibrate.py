@@ -237,10 +237,8 @@ def test_measures_of_a_results_table_use_the_papers_known_cells():
         fit.results_measures(df[(df[W1] == 5.0) & (df[W2] == 0.5)])
 
 
-def test_score_loss_terms_on_hand_made_runs():
-    """The same runs as above: every cell's count of the paper's value is 1 of 2 seeds,
-    so p = (1 + 0.1) / (2 + 1) in each and the nll per cell is −log(1.1 / 3); fewer than
-    18 of Table 2's cells are evaluated, so ρ's term is NaN (counts 0)."""
+def _three_cells():
+    """Two listed cells and one zero, two seeds (the runs of the hand-made example)."""
     cells = [KnownCell(1.0, 0.1, 4, 1000, "table 1"), KnownCell(9.0, 2.0, 1, 200, "table 2"),
              KnownCell(5.0, 5.0, 0, None, "zero")]
 
@@ -248,8 +246,15 @@ def test_score_loss_terms_on_hand_made_runs():
         return {"arrived": arrived, "last_arrival_step": step, "seed": seed,
                 "robot_robot_episodes": 0}
 
-    runs = [[run(2, 900, 1), run(4, 1100, 2)], [run(1, 260, 1), run(0, None, 2)],
-            [run(1, 300, 1), run(0, None, 2)]]
+    return cells, [[run(2, 900, 1), run(4, 1100, 2)], [run(1, 260, 1), run(0, None, 2)],
+                   [run(1, 300, 1), run(0, None, 2)]]
+
+
+def test_score_loss_terms_on_hand_made_runs():
+    """The same runs as above: every cell's count of the paper's value is 1 of 2 seeds,
+    so p = (1 + 0.1) / (2 + 1) in each and the nll per cell is −log(1.1 / 3); fewer than
+    18 of Table 2's cells are evaluated, so ρ's term is NaN (counts 0)."""
+    cells, runs = _three_cells()
     m = fit.measures(cells, runs)
     assert m["nll"] == pytest.approx(-math.log(1.1 / 3))
     assert math.isnan(m["rho_term"])
@@ -366,3 +371,73 @@ def test_a_dask_cluster_runs_the_trial_loops_on_one_journal_storage(tmp_path, da
     assert pids == workers and os.getpid() not in pids
     assert len(_trials(tmp_path / "o")) == len(study.trials)
     assert (tmp_path / "o" / "fit_report.md").is_file()
+
+
+def test_summed_loss_terms_on_hand_made_runs():
+    """The same 3 cells and 2 seeds: each cell's nll is −log(1.1 / 3) = 1.00330, so with
+    weights (1, 1, 5) the summed nll is 7 × 1.00330; the steps' term is (ln 1)² + (ln 1.3)²
+    over 2 σ² = 0.02, i.e. 0.0688350 / 0.02 = 3.441750; Table 2 is not evaluated, so ρ's
+    term is 0; a missed per-seed verdict costs −log(0.1 / (2 + 1)) = log 30."""
+    cells, runs = _three_cells()
+    m = fit.measures(cells, runs, weights=[1.0, 1.0, 5.0])
+    assert m["nll_sum"] == pytest.approx(7 * 1.0033021088637848)
+    assert fit.measures(cells, runs)["nll_sum"] == pytest.approx(3 * 1.0033021088637848)
+    assert m["steps_nll"] == pytest.approx(3.441750, rel=1e-6)
+    assert m["rho_nll"] == 0.0
+    assert m["claims_nll"] == pytest.approx(m["claims_missed_count"] * math.log(30))
+    weights = {**fit.SUMMED_WEIGHTS, "claims_nll": 0.0}
+    assert fit.loss(m, weights) == pytest.approx(7 * 1.0033021088637848 + 3.441750)
+    assert fit.LOSSES["summed"] is fit.SUMMED_WEIGHTS and fit.LOSSES["score"] == {
+        "nll": 1.0, "steps_err": 1.0, "rho_term": 1.0, "claims_missed_seeds": 1.0}
+
+
+def test_rho_nll_is_fishers_z_by_hand():
+    """atanh(−0.8) = −1.098612, atanh(−0.97) = −2.092296: (0.993684)² × 17 / 2.12 = 7.9179
+    over 20 cells; no ρ with Table 2 evaluated counts as ρ = 0 over 18 cells,
+    2.092296² × 15 / 2.12 = 30.974; Table 2 not evaluated counts 0."""
+    assert fit.rho_nll(-0.8, 20) == pytest.approx(7.9179, abs=1e-4)
+    assert fit.rho_nll(math.nan, 5, 1.0) == pytest.approx(30.974, abs=1e-3)
+    assert fit.rho_nll(math.nan, 0, math.nan) == 0.0
+    assert fit.rho_nll(-0.97, 20) == pytest.approx(0.0)
+    assert fit.claim_cost(3) == pytest.approx(math.log(4 / 0.1))
+
+
+def test_region_weights_give_each_stratum_its_share():
+    """The band sample of 1,000: the 39 listed cells weigh 1; the band's zeros are its
+    41 × 16 = 656 cells less the Table 2 rows inside it, spread over the 300 drawn; the
+    weights add up to the 8,290 known cells (less a held-out block's)."""
+    from swarmphys.experiments.reproduce.paper import TABLE_2, known_cells
+
+    cells = fit.band_sample(1000, 300)
+    w = fit.region_weights(cells)
+    listed_in_band = sum(1 for r in TABLE_2 if r.w1 >= 6 and r.w2 <= 3.5)
+    for c, x in zip(cells, w):
+        if c.steps is not None:
+            assert x == 1.0
+        elif fit.stratum(c) == "band":
+            assert x == pytest.approx((656 - listed_in_band) / 300)
+    assert sum(w) == pytest.approx(len(known_cells()) == 8290 and 8290)
+    block = fit.parse_block("7.5:8.9,2:2.6")
+    fitted, _ = fit.hold_out(cells, [block])
+    inside = sum(1 for c in known_cells().values() if fit.in_block(c, block))
+    assert inside == 15 * 7
+    assert sum(fit.region_weights(fitted, [block])) == pytest.approx(8290 - inside)
+
+
+def test_steps_nll_caps_a_cell_and_charges_a_listed_cell_never_reached():
+    """Two listed cells: one 2 × the paper's steps ((ln 2)² / 0.02 = 24.0 > the cap), one
+    where nobody arrives; each costs the cap (ln 1.5)² / 0.02 = 8.2201."""
+    cells = [KnownCell(1.0, 0.1, 4, 1000, "table 1"), KnownCell(9.0, 2.0, 1, 200, "table 2")]
+    runs = [[{"arrived": 2, "last_arrival_step": 2000, "seed": 1, "robot_robot_episodes": 0}],
+            [{"arrived": 0, "last_arrival_step": None, "seed": 1, "robot_robot_episodes": 0}]]
+    m = fit.measures(cells, runs)
+    assert fit.STEPS_CAP == pytest.approx(8.2201, abs=1e-4)
+    assert m["steps_nll"] == pytest.approx(2 * 8.2201, abs=1e-3)
+
+
+def test_calibrate_weighs_the_summed_nll_only_on_the_papers_cells():
+    cells = fit.band_sample(1000, 300)
+    assert fit.loss_cell_weights(cells, fit.SUMMED_WEIGHTS) == fit.region_weights(cells)
+    assert fit.loss_cell_weights(cells, fit.SCORE_WEIGHTS) is None
+    data = [KnownCell(1.0, 0.1, 2, 900, "data"), *cells[1:]]   # not the paper's (1, 0.1)
+    assert fit.loss_cell_weights(data, fit.SUMMED_WEIGHTS) is None
