@@ -83,6 +83,14 @@ class Stall:
         self._ring = np.empty((steps + 1, *positions.shape))
         self.reset(positions)
 
+    @property
+    def ring(self) -> np.ndarray:
+        """The window's positions, (``steps`` + 1, N, 2), m: step k's in row
+        k mod (``steps`` + 1). A path that books the steps in its own compiled pass
+        (the small step, the compiled step) fills this array in place, so the rule
+        reads the same window whichever path took the steps."""
+        return self._ring
+
     def reset(self, positions: np.ndarray) -> None:
         """Start the window over from ``positions`` (N, 2), m."""
         self._ring[:] = positions

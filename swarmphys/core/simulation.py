@@ -384,6 +384,13 @@ class Simulation:
                 return path(self)
         raise UsageError(f"step {choice!r} does not model this run: {why}")
 
+    @property
+    def stepper(self) -> compiled_step.CompiledStep | None:
+        """The compiled step when this run on the compiled path is stepped one step at a
+        time (something watches its steps), else None (the whole run in one call, or
+        another path)."""
+        return self._stepper
+
     def refusal(self, path: str) -> str | None:
         """Why the path ``path`` (``"general"``, ``"small"`` or ``"compiled"``) does not
         model this run, or None when it does: the reason a run takes another path.

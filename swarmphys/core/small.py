@@ -62,7 +62,7 @@ from .world import World
 SMALL_UP_TO = 64
 """Swarms of at most this many robots take the small-swarm step (when :func:`refusal`
 finds nothing it does not model); larger ones the general step, whose per-call
-costs no longer matter there. At most 128: :func:`_pairwise_sum`'s limit."""
+costs no longer matter there. At most 128: :func:`pairwise_sum`'s limit."""
 
 _AVOID, _GOAL, _KEEP = 0, 1, 2
 _TERMS = {"avoid_collision": (_AVOID, bh.avoid_collision),
@@ -293,7 +293,7 @@ class SmallStep:
         world = sim.world
         pos = sim.positions = world.positions()
         stall = self.stall
-        ring = stall._ring if stall is not None else self._no_ring
+        ring = stall.ring if stall is not None else self._no_ring
         window, distance = (stall.window, stall.distance) if stall is not None else (0, 0.0)
         gap, speed_sum, count, code = _book(
             pos, world.velocities(), world.in_world, sim.status, sim.arrival_step,
@@ -438,7 +438,7 @@ def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, re
 
 
 @kernel
-def _pairwise_sum(a, n):
+def pairwise_sum(a, n):
     """numpy's pairwise sum of ``a[:n]`` for n ≤ 128 (``np.add.reduce`` on contiguous
     doubles: a plain loop below 8 values, eight accumulators up to 128; it halves
     longer arrays, which a small swarm never has), so the mean speed has the
@@ -487,7 +487,7 @@ def _book(pos, vel, in_world, status, arrival_step, radius, steps, max_steps, ha
             count += 1
             if arrival_step[i] < 0:
                 left += 1
-    speed_sum = _pairwise_sum(speeds, count)
+    speed_sum = pairwise_sum(speeds, count)
     if count == 0:
         return gap, speed_sum, count, 1
     if left == 0:

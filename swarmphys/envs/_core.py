@@ -207,8 +207,10 @@ class SwarmCore:
                                      else (learning.reward if learning else None), key)
         except ValueError as e:  # name the scenario, as every env error does
             raise ValueError(f"{sc.name}: {e}") from None
-        self._fast_reward = self.reward if isinstance(self.reward, Reward) \
+        self.fast_reward: Reward | None = self.reward if isinstance(self.reward, Reward) \
             and self.reward.compiled else None
+        """The reward when its terms are all built-in (summed in one compiled pass on a
+        step without collisions), else None (a callable reward gets its StepOutcome)."""
         self.residual = bool(residual if residual is not None
                              else (learning.residual if learning else False))
         self.keep_finished = bool(keep_finished if keep_finished is not None
@@ -256,7 +258,7 @@ class SwarmCore:
                 w = np.asarray(g.waypoints, dtype=float)
                 leg = np.hypot(*np.diff(w, axis=0).T)
                 self._remaining[k, :len(w)] = np.concatenate([np.cumsum(leg[::-1])[::-1], [0]])
-        fast = self._fast_reward
+        fast = self.fast_reward
         self._settle_consts = settle_constants(
             self._target_xyr, self.layout.inv_range, fast.table, self.layout.codes
         ) if fast is not None and self.layout.compiled and self.simple else None
@@ -288,6 +290,12 @@ class SwarmCore:
             self.policies = []
         self.policies.append(PolicyController(view, self.residual))
         return self.policies[-1]
+
+    @property
+    def copyable(self) -> bool:
+        """A copy of this episode can be made: its actions so far are kept (not once they
+        outgrew :data:`HISTORY_LIMIT`, nor in a vector env's worlds)."""
+        return self._history is not None
 
     @property
     def policy(self) -> PolicyController:
@@ -465,7 +473,7 @@ class SwarmCore:
             after[arrived | (sim.status[robots] == ARRIVED)] = 0.0
             gone = np.isnan(after)  # out of the world (removed): no progress counted
             after[gone] = before[gone]
-        fast = self._fast_reward
+        fast = self.fast_reward
         rewards = None if fast is None else fast.compiled_sum(before, after, arrived, episodes)
         if rewards is None:
             if episodes is None:
@@ -525,7 +533,7 @@ class SwarmCore:
         obs = sim.sensed
         alive = sim.sensed_robots
         if episodes is not None and episodes.any():
-            work[1] = self._fast_reward.collision_term(episodes, len(robots))
+            work[1] = self.fast_reward.collision_term(episodes, len(robots))
         out = np.empty((len(alive), self.layout.width), np.float32)
         if settle(sim.positions, sim.status, sim.arrival_step, robots, sim.steps, consts,
                   work, obs.readings, obs.positions, obs.leader, obs.has_leader,

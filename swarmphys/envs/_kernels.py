@@ -17,7 +17,7 @@ import numpy as np
 from swarmphys import Status
 from swarmphys.core.controller import _clip
 from swarmphys.core.jit import kernel
-from swarmphys.core.small import _pairwise_sum
+from swarmphys.core.small import pairwise_sum
 
 ARRIVED = int(Status.ARRIVED)
 
@@ -219,7 +219,7 @@ def vector_settle(stepped, robots, m_before, pos, status, arrival_step, steps, c
                 return b, bad
             for j in range(mb):
                 rewards[b, robots[b, j]] = work[2, j]
-            totals[b] = _pairwise_sum(work[2], mb)
+            totals[b] = pairwise_sum(work[2], mb)
         else:
             observe(codes, readings[b, :m], consts[3], consts[:2], mine[b, :m], lead, heard,
                     v, out)

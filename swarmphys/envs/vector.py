@@ -124,6 +124,27 @@ class SwarmVectorEnv(SyncVectorEnv):
             self._pool = _Pool(_unrecorded(make), int(num_envs), int(workers),
                                self.autoreset_mode)
 
+    @property
+    def step_path(self) -> str:
+        """How the worlds are stepped: ``"compiled"`` (the compiled step, all B in one
+        call), ``"workers"`` (in worker processes) or ``"in-process"`` (one SwarmEnv
+        after another, as Gymnasium's SyncVectorEnv)."""
+        if self._compiled is not None:
+            return "compiled"
+        return "workers" if self._pool is not None else "in-process"
+
+    @property
+    def worker_chunks(self) -> list[tuple[int, int]]:
+        """The worlds each worker process steps, as ``(first, end)`` ranges; empty
+        without workers."""
+        return list(self._pool.chunks) if self._pool is not None else []
+
+    @property
+    def worker_processes(self) -> list:
+        """The worker processes (``multiprocessing`` processes), one per chunk; empty
+        without workers."""
+        return list(self._pool.procs) if self._pool is not None else []
+
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
         if seed is None and not self._seeded:
             seed = self.scenario.seed
@@ -225,7 +246,7 @@ class _Compiled:
         core = venv.envs[0].core
         self.core = core
         self.consts = core._settle_consts
-        self.reward = core._fast_reward
+        self.reward = core.fast_reward
         self.space = static_space(self.sc)
         self.commands = np.zeros((b, n, 2))
         self.before = np.zeros((b, n))

@@ -72,14 +72,38 @@ def test_the_cases_cover_every_end_and_arrival():
     assert (ends["stall"].arrival_step >= 0).sum() > 0
 
 
+def test_the_small_step_fills_the_stall_rules_window():
+    """The small step books each step's positions into ``Stall.ring`` in its own compiled
+    pass: after k steps the window is the general step's, row k mod (window + 1) is the
+    last step's positions, and the rows before the run are the start."""
+    from swarmphys.core.end_rules import Stall
+
+    def after(step: str, k: int):
+        sim = Simulation(load_scenario(builtin_path("square9"), ["stall.steps=5"]), step=step)
+        start = sim.world.positions().copy()
+        for _ in range(k):
+            sim.step()
+        stall = next(r for r in sim.end_rules.rules if isinstance(r, Stall))
+        return sim, stall.ring.copy(), start
+
+    fast, ring, start = after("small", 3)
+    general, want, _ = after("general", 3)
+    assert fast.small is not None and general.small is None
+    assert ring.shape == (6, 9, 2) and ring.tobytes() == want.tobytes()
+    assert ring[3].tobytes() == fast.positions.tobytes()
+    assert (ring[4:] == start).all() and not (ring[3] == start).all()
+    fast, ring, _ = after("small", 8)                 # the window wrapped round
+    assert ring[8 % 6].tobytes() == fast.positions.tobytes()
+
+
 def test_the_pairwise_sum_is_numpys():
     rng = np.random.default_rng(3)
     for n in range(129):
         for _ in range(5):
             a = rng.lognormal(0, 4, n)
             want = float(a.sum())
-            assert small._pairwise_sum(a, n) == want
-            assert small._pairwise_sum.py_func(a, n) == want
+            assert small.pairwise_sum(a, n) == want
+            assert small.pairwise_sum.py_func(a, n) == want
 
 
 FIXED = {"type": "circle", "center": [2.5, 0.4], "radius": 0.1}

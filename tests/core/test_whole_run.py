@@ -226,14 +226,14 @@ def test_a_watched_run_takes_the_compiled_step():
     sim = Simulation(sc)
     sim.attach(Watch())
     sim.run()
-    assert sim.step_path == "compiled" and Watch.seen == 50 and sim._stepper is not None
+    assert sim.step_path == "compiled" and Watch.seen == 50 and sim.stepper is not None
     stepped = Simulation(sc, step="compiled")
     assert stepped.step() and stepped.steps == 1 and stepped.step_path == "compiled"
     sim = Simulation(sc, step="compiled")
     sim.attach(Watch())
     assert sim.run().steps == 50 and sim.step_path == "compiled"
     whole = Simulation(sc, step="compiled").run()
-    assert whole.step_path == "compiled" and whole.steps == 50 and whole._stepper is None
+    assert whole.step_path == "compiled" and whole.steps == 50 and whole.stepper is None
     with pytest.raises(UsageError, match="expected one of"):
         Simulation(sc, step="fast")
 

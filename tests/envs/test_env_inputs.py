@@ -256,7 +256,7 @@ def test_the_actions_kept_for_copies_are_bounded(monkeypatch):
         env.step(np.zeros((3, 2)))
     assert copy.deepcopy(env).sim.steps == 3  # within the bound: copied
     env.step(np.zeros((3, 2)))
-    assert env.core._history is None  # the fourth step's actions went past it
+    assert not env.core.copyable  # the fourth step's actions went past it
     with pytest.raises(TypeError, match=r"small: this episode cannot be copied: its actions "
                                         r"so far outgrew"):
         copy.deepcopy(env)

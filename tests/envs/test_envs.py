@@ -336,7 +336,7 @@ def test_compiled_reward_equals_the_terms_summed_in_numpy(terms):
     general = Reward(terms)
     fast = parallel_env(sc_small(), reward=terms)
     slow = parallel_env(sc_small(), reward=lambda o: general(o))
-    assert fast.core._fast_reward is not None and slow.core._fast_reward is None
+    assert fast.core.fast_reward is not None and slow.core.fast_reward is None
     f_obs, f_rew = _rollout(fast, seed=3, steps=300)
     s_obs, s_rew = _rollout(slow, seed=3, steps=300)
     assert len(f_rew) == len(s_rew) > 50

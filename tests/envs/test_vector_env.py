@@ -166,8 +166,9 @@ def test_worker_processes_give_the_in_process_numbers_and_infos(mode):
     here = SwarmVectorEnv(sc, num_envs=5, autoreset_mode=mode)
     pool = SwarmVectorEnv(sc, num_envs=5, autoreset_mode=mode, workers=2)
     try:
-        assert pool._pool.chunks == [(0, 2), (2, 5)]
-        procs = list(pool._pool.procs)
+        assert here.step_path == "in-process" and pool.step_path == "workers"
+        assert pool.worker_chunks == [(0, 2), (2, 5)] and here.worker_chunks == []
+        procs = pool.worker_processes
         assert len(procs) == 2 and all(p.is_alive() for p in procs)
         a, b = here.reset(seed=11), pool.reset(seed=11)
         assert data_equivalence(a, b, exact=True)
@@ -237,7 +238,7 @@ def test_the_worlds_keep_no_record_for_copies():
     venv = SwarmVectorEnv(sc_small(), num_envs=2)
     venv.reset(seed=0)
     venv.step(np.zeros((2, 3, 2)))
-    assert all(env.core._history is None for env in venv.envs)
+    assert not any(env.core.copyable for env in venv.envs)
     with pytest.raises(TypeError, match="small: a world of a SwarmVectorEnv keeps no record"):
         copy.deepcopy(venv.envs[0])
 
@@ -270,7 +271,7 @@ def test_kinematic_worlds_take_the_compiled_step_with_the_single_envs_numbers(sc
 
     b, n = 3, sc.robot_count
     ours = SwarmVectorEnv(sc, num_envs=b)
-    assert ours._compiled is not None
+    assert ours.step_path == "compiled"
     ref = SyncVectorEnv([functools.partial(SwarmEnv, sc)] * b)
     x, y = ours.reset(seed=5), ref.reset(seed=5)
     assert data_equivalence(x, y, exact=True)

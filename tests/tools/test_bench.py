@@ -59,7 +59,7 @@ def test_the_small_step_section_refuses_a_run_that_does_not_take_it():
     from swarmphys.errors import UsageError
 
     with pytest.raises(UsageError, match=r"step 'small' does not model this run: 100 robots"):
-        bench.phase_run(bench._endless("crowd100"), 2, True)
+        bench.phase_run(bench.scenario("crowd100"), 2, True)
 
 
 @pytest.mark.slow

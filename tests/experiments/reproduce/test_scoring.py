@@ -111,8 +111,10 @@ def test_rho_over_table_2_needs_18_cells_with_arrivals():
     s = scoring.steps_statistics(_table_2(18))
     first = TABLE_2[:18]
     # steps × 1.1 keeps the ranks: ρ is the paper's own over those 18 cells
-    assert s["rho"] == pytest.approx(scoring._rho([r.w2 for r in first],
-                                                  [r.steps for r in first]))
+    from scipy.stats import spearmanr
+
+    assert s["rho"] == pytest.approx(spearmanr([r.w2 for r in first],
+                                               [r.steps for r in first]).statistic)
     assert s["rho_cells"] == 18 and s["rho_ran"] == 23
     assert s["steps_err"] == pytest.approx(0.1) and s["steps_err_table2"] == pytest.approx(0.1)
     few = scoring.steps_statistics(_table_2(17))
