@@ -210,7 +210,7 @@ class CompiledStep:
 
         for rule in self.sim.end_rules.rules:
             if isinstance(rule, Stall):
-                rule._ring[:] = self.worlds.ring[0]
+                rule.ring[:] = self.worlds.ring[0]
         self.sim._leave_compiled_step()
 
     def _detect(self, start: np.ndarray, applied: np.ndarray, nsub: int) -> None:
