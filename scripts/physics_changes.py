@@ -25,8 +25,8 @@ from swarmphys.experiments.reproduce.pipeline import CALIBRATED, MODELS  # noqa:
 
 
 def run_cell(scenario: str, w1: float, w2: float, seed: int, path: Path):
+    from swarmphys.core.records.trajectory import Trajectory, write_trajectory
     from swarmphys.core.simulation import Simulation
-    from swarmphys.core.trajectory import Trajectory, write_trajectory
     from swarmphys.spec.loading import load_scenario
 
     sim = Simulation(load_scenario(scenario, [f"{W1}={w1}", f"{W2}={w2}", f"seed={seed}"]),

@@ -14,24 +14,24 @@ __version__ = "0.1.0"
 
 _HOMES = {
     "Simulation": "core.simulation",
-    "Status": "core.status",
-    "World": "core.world",
+    "Status": "core.swarm.status",
+    "World": "core.physics.world",
     "ScenarioError": "errors",
     "SimulationError": "errors",
     "SwarmphysError": "errors",
     "BehaviorParams": "spec.behaviors",
-    "Observations": "spec.behaviors",
+    "Observations": "sensing.observations",
     "register_behavior": "spec.behaviors",
     "SensorParams": "spec.sensors",
     "register_sensor": "spec.sensors",
     "Sensor": "sensing.protocol",
     "DriveSpec": "spec.drives",
     "register_drive": "spec.drives",
-    "SteeredDrive": "core.drive",
+    "SteeredDrive": "core.physics.drive",
     "load_scenario": "spec.loading",
     "scenario_from_data": "spec.loading",
     "Scenario": "spec.scenario",
-    "run_batch": "core.whole_run",
+    "run_batch": "core.paths.whole_run",
 }
 """Each top-level name → the module (below ``swarmphys``) that defines it."""
 
@@ -73,14 +73,15 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:
-    from .core.drive import SteeredDrive
+    from .core.paths.whole_run import run_batch
+    from .core.physics.drive import SteeredDrive
+    from .core.physics.world import World
     from .core.simulation import Simulation
-    from .core.status import Status
-    from .core.whole_run import run_batch
-    from .core.world import World
+    from .core.swarm.status import Status
     from .errors import ScenarioError, SimulationError, SwarmphysError
+    from .sensing.observations import Observations
     from .sensing.protocol import Sensor
-    from .spec.behaviors import BehaviorParams, Observations, register_behavior
+    from .spec.behaviors import BehaviorParams, register_behavior
     from .spec.drives import DriveSpec, register_drive
     from .spec.loading import load_scenario, scenario_from_data
     from .spec.scenario import Scenario

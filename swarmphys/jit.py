@@ -19,7 +19,7 @@ SHA-256 of the text of every file of :data:`KERNEL_MODULES`: an edit to any of
 them recompiles every kernel on its next use, whoever calls whom
 (tests/core/test_jit.py edits a callee in a copy of the package and sees its caller
 recompile). So the compiled arithmetic is written once, and callers in any kernel
-file call it (:mod:`swarmphys.core.whole_run`).
+file call it (:mod:`swarmphys.core.paths.whole_run`).
 
 Every kernel is declared with :func:`kernel`, so :func:`interpret` can run them
 all as their own Python source instead (``py_func``): the same IEEE-754 double
@@ -41,11 +41,13 @@ import numba
 from numba.core import event
 from numba.core.caching import FunctionCache
 
-KERNEL_MODULES = ("core.bodies", "core.closing", "core.compiled_step", "core.contacts",
-                  "core.controller", "core.drive", "core.end_rules", "core.goals", "core.leader",
-                  "core.metrics", "core.poly_contact", "core.simulation", "core.small",
-                  "core.substeps", "core.whole_run",
-                  "envs._kernels", "sensing.raycast", "spec.behaviors")
+KERNEL_MODULES = ("behaviors.builtin", "core.paths.compiled_step",
+                  "core.paths.poly_contact", "core.paths.small", "core.paths.whole_run",
+                  "core.physics.bodies", "core.physics.closing", "core.physics.contacts",
+                  "core.physics.drive", "core.physics.substeps", "core.records.metrics",
+                  "core.simulation", "core.swarm.controller", "core.swarm.end_rules",
+                  "core.swarm.goals", "core.swarm.leader", "envs._kernels",
+                  "sensing.observations", "sensing.raycast")
 """Every module (under ``swarmphys.``) that declares kernels: the files of
 :func:`kernel_digest` (tests/tools/test_warmup.py checks the list)."""
 
@@ -58,7 +60,7 @@ def kernel_digest() -> str:
     if not _digest:
         from pathlib import Path
 
-        root = Path(__file__).resolve().parent.parent
+        root = Path(__file__).resolve().parent
         h = hashlib.sha256()
         for name in KERNEL_MODULES:
             path = root.joinpath(*name.split(".")).with_suffix(".py")

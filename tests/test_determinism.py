@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarmphys.core.events import CATEGORIES
+from swarmphys.core.records.events import CATEGORIES
 from swarmphys.output.report import TIMING_FIELDS, deterministic_part
 
 # random starts, lidar noise and dropout, an obstacle, walls, crashes and arrivals:

@@ -68,9 +68,9 @@ def test_tables_are_found_at_all():
 
 
 def test_roles_become_code_spans():
-    assert plain_markdown("see :mod:`swarmphys.core.contacts`; :class:`~swarmphys.envs.A`, "
+    assert plain_markdown("see :mod:`swarmphys.core.physics.contacts`; :class:`~swarmphys.envs.A`, "
                           ":meth:`step`, :func:`the fit <a.fit>`") == \
-        "see `swarmphys.core.contacts`; `A`, `step`, `the fit`"
+        "see `swarmphys.core.physics.contacts`; `A`, `step`, `the fit`"
 
 
 def test_no_raw_role_in_the_json_schema():
@@ -79,7 +79,7 @@ def test_no_raw_role_in_the_json_schema():
     shipped = json.loads((ROOT / "docs/scenario.schema.json").read_text(encoding="utf-8"))
     assert not ROLE.search(json.dumps(shipped))
     # the descriptions are there, only their markup changed
-    assert "swarmphys.core.contacts" in text
+    assert "swarmphys.core.physics.contacts" in text
 
 
 @pytest.mark.slow  # the mkdocs build, as the tier's rule says (12 s at load 7)
@@ -98,4 +98,4 @@ def test_no_raw_role_or_private_parameter_in_the_built_pages(tmp_path):
     assert not raw, raw
     api = (site / "reference" / "api" / "index.html").read_text(encoding="utf-8")
     assert "register_behavior" in api and "_trusted" not in api
-    assert "swarmphys.core.contacts" in api  # the role's text is kept
+    assert "swarmphys.core.physics.contacts" in api  # the role's text is kept

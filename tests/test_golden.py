@@ -1,7 +1,7 @@
 """Results pinned bit for bit: reports, events and trajectories of the shipped scenarios
 and of a noisy, communication-limited run with faults, against the files
 ``scripts/golden.py`` wrote before the code was reorganised (docs/reference/testing.md).
-The cases the small-swarm step takes (swarmphys.core.small) are pinned through it and
+The cases the small-swarm step takes (swarmphys.core.paths.small) are pinned through it and
 through the general step."""
 
 import importlib.util
@@ -69,7 +69,7 @@ def _same_as_pinned(case: str, out: dict) -> None:
 
 COMPILED = {"kinematic_square9", "kinematic_corridor", "kinematic_paper_square9",
             *(c for c in golden.KINEMATIC_CASES if c.startswith("calibrated"))}
-"""The kinematic cases the compiled run models (swarmphys.core.whole_run); the others
+"""The kinematic cases the compiled run models (swarmphys.core.paths.whole_run); the others
 have faults, noise, a robot leader or 100 robots."""
 
 
@@ -88,7 +88,7 @@ def test_kinematic_results_are_the_pinned_ones(case, path, tmp_path):
 
 
 def test_the_compiled_run_takes_the_cases_it_models():
-    from swarmphys.core import whole_run
+    from swarmphys.core.paths import whole_run
 
     took = set()
     for c, (path, sets) in golden.KINEMATIC_CASES.items():

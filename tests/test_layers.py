@@ -12,10 +12,15 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "swarmphys"
 
 LEVELS = [
-    ("errors", "core.jit"),   # core.jit: numba only; every layer declares kernels with it
-    ("output.files", "core.substeps"),  # core.substeps: arithmetic the scenario uses too
+    ("errors", "jit"),   # jit: numba only; every layer declares kernels with it
+    ("output.files", "core.physics.substeps"),  # the substep rules: the scenario's too
     ("spec",),
     ("sensing",),
+    ("behaviors",),
+    ("core.swarm",),
+    ("core.physics",),
+    ("core.records",),
+    ("core.paths",),
     ("core",),
     ("swarmphys",),
     ("output",),
@@ -95,8 +100,10 @@ LAZY_UPWARD = {
         "Simulation.report(): the dict --report writes, built by output's one report code",
     ("swarmphys.core.simulation", "swarmphys.viz.render"):
         "Simulation.render(mode): the viewer's drawing, pygame loaded on the first call",
-    ("swarmphys.core.whole_run", "swarmphys.output.report"):
+    ("swarmphys.core.paths.whole_run", "swarmphys.output.report"):
         "run_batch() and reports_of(): each run's report, built by the same report code",
+    ("swarmphys.core.paths.whole_run", "swarmphys.core.simulation"):
+        "run_batch(): a run the compiled path does not model goes to Simulation",
 }
 """The only imports of a higher layer, each inside a method (never at module level),
 so that the core's import picture stays as the table says: ``import swarmphys`` loads
@@ -216,17 +223,16 @@ def test_importing_the_package_loads_neither_viz_nor_the_report_nor_pygame():
 KNOWN_CYCLES = {
     # new with the compiled path (issue 22): whole_run falls back to Simulation (lazily);
     # since the top-level names are imported on first use (issue 24), the package and
-    # output's report are no longer part of it; the compiled step's classes
-    # (stepped_worlds.py) call its kernel (compiled_step.py), which calls whole_run's
-    # kernels, and Simulation steps through the classes, so both are part of it too
-    frozenset({"swarmphys.core.compiled_step", "swarmphys.core.simulation",
-               "swarmphys.core.stepped_worlds", "swarmphys.core.whole_run"}),
+    # output's report are no longer part of it; the compiled step (compiled_step.py) calls
+    # whole_run's kernels and Simulation steps through it, so it is part of it too
+    frozenset({"swarmphys.core.paths.compiled_step", "swarmphys.core.simulation",
+               "swarmphys.core.paths.whole_run"}),
     # new with the scoring rule (issue 21): fit and scoring call each other, lazily
     frozenset({"swarmphys.experiments.reproduce.fit", "swarmphys.experiments.reproduce.scoring"}),
 }
 """The import cycles allowed today, each through an import inside a function: issue 25
-item 3 removes them by cutting the files along their jobs (``core/world.py`` ↔
-``core/contacts.py`` went when the World class moved to ``core/bodies.py``;
+item 3 removes them by cutting the files along their jobs (``core/physics/world.py`` ↔
+``core/physics/contacts.py`` went when the World class moved to ``core/physics/bodies.py``;
 ``spec/scenario.py`` ↔ ``spec/behaviors.py`` when the limits moved to
 ``spec/limits.py``). Fixing one means removing it here (the test below fails on a stale
 entry)."""
@@ -318,7 +324,7 @@ LAYOUT = PACKAGE.parent / "docs" / "reference" / "layout.md"
 
 
 def listed_modules(text: str) -> set[str]:
-    """The module paths (``core/world.py``) that open a row of layout.md's "Every module"
+    """The module paths (``core/physics/world.py``) that open a row of layout.md's "Every module"
     table."""
     import re
 
@@ -334,6 +340,29 @@ def test_layout_lists_every_module():
                                 f"{sorted(listed - actual)}"
 
 
+def test_the_built_in_behaviors_are_behaviors_modules():
+    """The behavior registry (spec) finds the built-in behaviors by module name, as it
+    finds the sensors: each is a module of the behaviors layer, and every built-in
+    behavior is defined in one."""
+    from swarmphys.spec.behaviors import BUILTIN_BEHAVIORS, registered_behaviors
+
+    assert BUILTIN_BEHAVIORS
+    for module in BUILTIN_BEHAVIORS:
+        assert unit_of(module) == "behaviors", module
+    trusted = {e.fn.__module__ for e in registered_behaviors().values() if e.trusted}
+    assert trusted == set(BUILTIN_BEHAVIORS)
+
+
+def test_the_kept_controller_name_is_the_controller_module():
+    """``swarmphys.core.controller`` (the examples' import) is the module itself."""
+    import importlib
+
+    kept = importlib.import_module("swarmphys.core.controller")
+    from swarmphys.core.swarm import controller
+
+    assert kept is controller and kept.Controller is controller.Controller
+
+
 def test_the_built_in_sensors_are_sensing_modules():
     """The sensor registry (spec) finds the built-in sensors by module name, as plugins
     (docs/reference/layout.md): each is a module of the sensing layer, which imports the
@@ -345,3 +374,21 @@ def test_the_built_in_sensors_are_sensing_modules():
         assert unit_of(module) == "sensing", module
     homes = {entry.cls.__module__ for entry in registered_sensors().values()}
     assert set(BUILTIN_SENSORS) <= homes
+
+
+def test_the_kernel_digest_reads_every_kernel_file():
+    """Every kernel's cache key holds a digest of the kernel files (``jit.kernel_digest``);
+    a file it could not find would count as empty, and its edits would leave stale
+    machine code in the cache. The digest is the SHA-256 of every name of
+    ``jit.KERNEL_MODULES`` and its file's text, each file found in the package."""
+    import hashlib
+
+    from swarmphys import jit
+
+    h = hashlib.sha256()
+    for name in jit.KERNEL_MODULES:
+        path = PACKAGE.joinpath(*name.split(".")).with_suffix(".py")
+        assert path.is_file(), name
+        h.update(name.encode())
+        h.update(path.read_bytes())
+    assert jit.kernel_digest() == h.hexdigest()

@@ -44,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 COMPILING = ("compiling the simulator's kernels for this machine: once, numba caches them "
              "(not counted in the speed)")
-"""Said on stderr when a command has to compile (a first run; :mod:`swarmphys.core.jit`)."""
+"""Said on stderr when a command has to compile (a first run; :mod:`swarmphys.jit`)."""
 
 
 def _say_compiling(pid: int) -> None:
@@ -73,10 +73,10 @@ WITHOUT_KERNELS = ("scenarios",)
 
 def _compile_notes(command: str):
     """The compile-time note and the kernels' mode for a command that may compile
-    (:mod:`swarmphys.core.jit`); nothing (and no numba import) for one that cannot."""
+    (:mod:`swarmphys.jit`); nothing (and no numba import) for one that cannot."""
     if command in WITHOUT_KERNELS:
         return contextlib.nullcontext()
-    from ..core import jit
+    from .. import jit
 
     stack = contextlib.ExitStack()
     stack.enter_context(jit.on_compile(functools.partial(_say_compiling, os.getpid())))

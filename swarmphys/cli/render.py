@@ -20,13 +20,13 @@ def add_parser(sub) -> None:
 
 
 def render(args) -> int:
-    from ..core.trajectory import Trajectory
+    from ..core.records.trajectory import Trajectory
     from ..output.files import check_distinct
     from ..viz.recorder import Recorder, check_output, open_writer, parse_size, render_trajectory
 
     check_distinct({"-o": args.output}, {"TRAJ.npz": args.trajectory})
     check_output(args.output, "-o", force=args.force)
-    from ..core.snapshot import frame_steps
+    from ..core.records.snapshot import frame_steps
     from .progress import step_bar, warn_big_gif
 
     traj = Trajectory(args.trajectory)

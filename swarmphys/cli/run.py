@@ -74,8 +74,8 @@ def make_simulation(path: str, overrides: list[str], seed: int | None, **kwargs)
 
 
 def run(args) -> int:
-    from ..core.events import event_columns
-    from ..core.trajectory import write_trajectory
+    from ..core.records.events import event_columns
+    from ..core.records.trajectory import write_trajectory
     from ..errors import SimulationError, UsageError
     from ..output.events import EventStream
     from ..output.files import check_distinct, check_stdout
@@ -135,13 +135,13 @@ def run(args) -> int:
 
 def bound_trajectory(sim: Simulation, path: str) -> None:
     """Keep the ``--trajectory`` rows of a run too long for memory on disk, beside
-    ``path``, as they come (:data:`~swarmphys.core.trajectory.MAX_IN_MEMORY`); refuse,
+    ``path``, as they come (:data:`~swarmphys.core.records.trajectory.MAX_IN_MEMORY`); refuse,
     before the run, one whose rows the disk there cannot hold (the estimate is for
     ``max_steps``)."""
     import os
     import shutil
 
-    from ..core.trajectory import MAX_IN_MEMORY, estimate_bytes
+    from ..core.records.trajectory import MAX_IN_MEMORY, estimate_bytes
     from ..errors import UsageError
 
     need = estimate_bytes(sim.scenario)
@@ -199,7 +199,7 @@ def window_possible() -> bool:
 
 def record(sim, args, size: tuple[int, int]) -> None:
     """Run to the end while drawing ``size`` frames into ``--record`` (no window)."""
-    from ..core.snapshot import frame_steps
+    from ..core.records.snapshot import frame_steps
     from ..viz.recorder import Recorder, open_writer, record_run
 
     what = f"--record {args.record}"
@@ -219,7 +219,7 @@ def record(sim, args, size: tuple[int, int]) -> None:
 
 def summary_table(r: dict) -> str:
     """A short human-readable table of a report."""
-    from ..core.events import CATEGORIES
+    from ..core.records.events import CATEGORIES
 
     rb = r["robots"]
     last = r["last_arrival_step"]

@@ -18,7 +18,7 @@ def add_parser(sub) -> None:
 
 def check(path: str, overrides: list[str] = ()) -> None:
     """Load and build the world once (formations that do not fit are caught here)."""
-    from ..core.world import build_world
+    from ..core.physics.world import build_world
     from ..errors import naming_file
     from ..spec.loading import load_scenario, read_yaml_file
     from ..spec.seeding import generator

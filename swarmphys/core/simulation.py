@@ -2,7 +2,7 @@
 
 Collision callbacks only record; the world changes between phases, never
 inside the physics. Everything that watches a run (recording the trajectory,
-streaming events, timing the phases) is an observer (:mod:`swarmphys.core.observers`).
+streaming events, timing the phases) is an observer (:mod:`swarmphys.core.records.observers`).
 """
 
 from __future__ import annotations
@@ -12,43 +12,44 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .. import jit
 from ..errors import SimulationError, UsageError
+from ..jit import kernel
 from ..sensing.lidar import LIDARS, add_noise
+from ..sensing.observations import Observations
 from ..sensing.observe import build_sensors, observe
-from ..spec.behaviors import Observations
 from ..spec.loading import scenario_from_data
 from ..spec.scenario import Scenario
 from ..spec.seeding import generator
-from . import jit, stepped_worlds, whole_run
-from .closing import ClosingRule
-from .controller import BehaviorOutputError, Controller, checked_command, run_stopped
-from .end_rules import EndRules
-from .events import CollisionRecorder, EventFeed
-from .faults import FaultInjector
-from .goals import Goals
-from .jit import kernel
-from .leader import LeaderEstimator
-from .metrics import Metrics
-from .observers import PhaseTimer, WallTimer
-from .small import SmallStep
-from .status import ACTIVE, NON_FINITE, TERMINATED, TRUNCATED, Status
-from .step_paths import PHASES, Scan, StepState
-from .substeps import speed_bound, speed_rule
-from .trajectory import TrajectoryRecorder
-from .world import World, build_world
+from .paths import stepped_worlds, whole_run
+from .paths.small import SmallStep
+from .paths.step_paths import PHASES, Scan, StepState
+from .physics.closing import ClosingRule
+from .physics.substeps import speed_bound, speed_rule
+from .physics.world import World, build_world
+from .records.events import CollisionRecorder, EventFeed
+from .records.metrics import Metrics
+from .records.observers import PhaseTimer, WallTimer
+from .records.trajectory import TrajectoryRecorder
+from .swarm.controller import BehaviorOutputError, Controller, checked_command, run_stopped
+from .swarm.end_rules import EndRules
+from .swarm.faults import FaultInjector
+from .swarm.goals import Goals
+from .swarm.leader import LeaderEstimator
+from .swarm.status import ACTIVE, NON_FINITE, TERMINATED, TRUNCATED, Status
 
 __all__ = ["PHASES", "STEP_PATHS", "CompiledRun", "GeneralStep", "Scan", "Simulation",
            "Status", "StepState"]
 
 STEP_PATHS = ("auto", "general", "small", "compiled")
 """The step's paths (``Simulation(step=...)``, ``swarmphys run --step``): ``general``
-the phases one by one; ``small`` the small-swarm step (:mod:`swarmphys.core.small`);
+the phases one by one; ``small`` the small-swarm step (:mod:`swarmphys.core.paths.small`);
 ``compiled`` the whole kinematic run in one compiled call
-(:mod:`swarmphys.core.whole_run`); ``auto`` the fastest that models the scenario.
+(:mod:`swarmphys.core.paths.whole_run`); ``auto`` the fastest that models the scenario.
 Every path gives the same numbers."""
 
 class GeneralStep:
-    """The general path (:class:`~swarmphys.core.step_paths.StepPath`): the phases one
+    """The general path (:class:`~swarmphys.core.paths.step_paths.StepPath`): the phases one
     by one, the Simulation's own (its class's table). It models every scenario."""
 
     name = "general"
@@ -69,7 +70,7 @@ class GeneralStep:
 
 class CompiledRun:
     """The compiled path: a whole kinematic run in one compiled call
-    (:mod:`swarmphys.core.whole_run`), for [run][swarmphys.Simulation.run] when
+    (:mod:`swarmphys.core.paths.whole_run`), for [run][swarmphys.Simulation.run] when
     nothing watches the steps but the timer, the trajectory and event feeds. It steps
     nothing: a run it hands back (``whole_run.fallbacks``) takes the general step."""
 
@@ -142,7 +143,7 @@ class Simulation:
     changes between phases, never inside the physics. With a physical leader
     (`leader: {type: robot}`) the leader is that robot while it is active.
 
-    (3) With `physics.contacts: kinematic` (:mod:`swarmphys.core.contacts`) they are
+    (3) With `physics.contacts: kinematic` (:mod:`swarmphys.core.physics.contacts`) they are
     the velocities the robots move at: each position advances by exactly
     command × dt, and the substeps are only those contact detection needs.
 
@@ -156,7 +157,7 @@ class Simulation:
     | 3 | `FAILED` | no |
 
     **End reasons**, in `end_reason` (None while running), checked in this
-    order at the end of a step by the end rules (`swarmphys.core.end_rules`). As
+    order at the end of a step by the end rules (`swarmphys.core.swarm.end_rules`). As
     in Gymnasium, a run is *terminated* when the swarm has nothing left to
     do and *truncated* when a limit stopped it first (`terminated`,
     `truncated`):
@@ -203,30 +204,30 @@ class Simulation:
         keep_events: keep collision events in `collisions.events`; a long run
             with a sink can drop them (the counts stay exact).
         end_rules: a function of (scenario, starting positions) giving the end
-            rules; default `EndRules.of` (`swarmphys.core.end_rules`).
+            rules; default `EndRules.of` (`swarmphys.core.swarm.end_rules`).
         controller: a function of the scenario giving the controller, whose
             `command(obs)` turns the behaviors' observations into (M, 2) target
             velocities; default `Controller` (the weighted behaviors, eq. 1/4). The
-            protocol (`swarmphys.core.controller`): a controller may hold, as
+            protocol (`swarmphys.core.swarm.controller`): a controller may hold, as
             `finite_command`, the very array it returns when its maker already checked
             it finite (a learning environment's policy), which the step then does not
             check again; every other command is.
         timer: the observer behind `wall_time`: a `WallTimer` by default, or a
             `PhaseTimer` that also times each group of phases
-            (`swarmphys.core.observers`).
+            (`swarmphys.core.records.observers`).
         step: the step's path (`STEP_PATHS`): `"auto"` (default) takes the fastest
             one that models the scenario: [run][swarmphys.Simulation.run] makes a
-            kinematic run inside `swarmphys.core.whole_run.refusal`'s model in one
+            kinematic run inside `swarmphys.core.paths.whole_run.refusal`'s model in one
             compiled call when nothing but the timer, the trajectory and event feeds
             watches its steps, and steps it with the compiled step
-            (`swarmphys.core.stepped_worlds`) when something does (unless an observer
+            (`swarmphys.core.paths.stepped_worlds`) when something does (unless an observer
             watches a phase inside the step: then the general step); outside that
-            model it steps the small-swarm step where `swarmphys.core.small.refusal`
+            model it steps the small-swarm step where `swarmphys.core.paths.small.refusal`
             allows it, else the general one. `"general"`, `"small"` and `"compiled"`
             force a path; a scenario outside its model raises a `UsageError` naming
             the reason ([refusal][swarmphys.Simulation.refusal] gives it without
             raising). The numbers are the same on every path; `step_path` says which
-            one ran. Each path is a strategy object (`swarmphys.core.step_paths`:
+            one ran. Each path is a strategy object (`swarmphys.core.paths.step_paths`:
             `GeneralStep`, `SmallStep`, `CompiledRun`) that declares the model it covers.
 
     Attributes:
@@ -243,11 +244,11 @@ class Simulation:
         faults_applied (list[dict]): each fault that fired: step, robot, kind and position.
         max_substeps (int): the most physics substeps a step has used.
         state (StepState): what the phases of the current step hand each other
-            (`swarmphys.core.step_paths`): the robots at its start, their leader,
+            (`swarmphys.core.paths.step_paths`): the robots at its start, their leader,
             what they sensed.
         path (GeneralStep | SmallStep): the strategy that steps the run.
         small (SmallStep | None): the small-swarm step this run takes
-            (:mod:`swarmphys.core.small`: up to 64 robots and only what it models, the
+            (:mod:`swarmphys.core.paths.small`: up to 64 robots and only what it models, the
             same numbers in fewer compiled calls), or None: the general step.
         end_rules (EndRules): the rules that decide the end.
         step_path (str): the path that ran (or will run) the steps: `"general"`,
@@ -308,7 +309,7 @@ class Simulation:
         self.world: World = build_world(sc, generator(seed, "formation"))
         self.world.owned_by("Simulation")   # World.add and World.remove are refused
         self.groups = self.world.groups
-        """Each robot's group (:class:`~swarmphys.core.groups.Groups`)."""
+        """Each robot's group (:class:`~swarmphys.core.swarm.groups.Groups`)."""
         views = [sc.group_view(k) for k in range(len(sc.groups))]
         self.lidars = [LIDARS[self._lidar_name](v.robots.lidar, v.robots.radius)
                        for v in views]
@@ -329,11 +330,12 @@ class Simulation:
         self.metrics = Metrics(self.world.radius,
                                None if self.groups.uniform else self.groups.radius)
         self.goals = Goals(sc, self.groups)
-        """Each robot's current goal and waypoint (:class:`~swarmphys.core.goals.Goals`)."""
+        """Each robot's current goal and waypoint (:class:`~swarmphys.core.swarm.goals.Goals`)."""
         self.faults = FaultInjector(sc)
         self.substeps = sc.physics.substeps
         """Physics substeps of the last step: raised by ``physics.substep_rule``
-        (kinematic contacts: as many as contact detection needs, :mod:`swarmphys.core.contacts`)."""
+        (kinematic contacts: as many as contact detection needs,
+        :mod:`swarmphys.core.physics.contacts`)."""
         self.closing: ClosingRule | None = (
             ClosingRule(sc, self.world)
             if sc.physics.substep_rule == "closing" and self.world.rigid
@@ -356,13 +358,13 @@ class Simulation:
         self._target = np.asarray(sc.target.center, dtype=float)
         self.state = StepState()
         """What the phases of the current step hand each other
-        (:class:`~swarmphys.core.step_paths.StepState`)."""
+        (:class:`~swarmphys.core.paths.step_paths.StepState`)."""
         self.path = self._choose_path()
         """The stepwise path's strategy (:data:`STEPWISE`): a ``GeneralStep`` or a
-        ``SmallStep`` (:mod:`swarmphys.core.step_paths`)."""
+        ``SmallStep`` (:mod:`swarmphys.core.paths.step_paths`)."""
         self._stepper: stepped_worlds.CompiledStep | None = None
         self.small = self.path if isinstance(self.path, SmallStep) else None
-        """The small-swarm step (:mod:`swarmphys.core.small`) when this run takes it,
+        """The small-swarm step (:mod:`swarmphys.core.paths.small`) when this run takes it,
         else None: the same numbers in fewer compiled calls."""
         phases = self.path.phases(self._general)
         self._sense_phases, self._act_phases = phases[:2], phases[2:]
@@ -403,7 +405,7 @@ class Simulation:
 
     def _take_compiled_step(self) -> None:
         """At the first step of a run on the compiled path that is stepped (something
-        watches its steps): the compiled step (:mod:`swarmphys.core.stepped_worlds`),
+        watches its steps): the compiled step (:mod:`swarmphys.core.paths.stepped_worlds`),
         unless an observer watches a phase inside it (then the general step; forced,
         a UsageError)."""
         inside = {"behaviors", "actuation", "physics", "events", "arrivals", "metrics"}

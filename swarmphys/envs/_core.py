@@ -20,9 +20,9 @@ from swarmphys import (
     load_scenario,
     scenario_from_data,
 )
-from swarmphys.core.controller import Controller
-from swarmphys.core.drive import DriveParams, direct_commands
-from swarmphys.core.events import CATEGORIES
+from swarmphys.core.physics.drive import DriveParams, direct_commands
+from swarmphys.core.records.events import CATEGORIES
+from swarmphys.core.swarm.controller import Controller
 from swarmphys.output.report import build_report, deterministic_part
 
 from ._kernels import after_step, clip_over, settle, settle_constants, take_actions
@@ -66,7 +66,7 @@ class PolicyController:
         self.finite_command: np.ndarray | None = None
         """``action`` when :meth:`command` returns it as it is (the env checked it finite,
         clipped and scaled it; no residual, no row over the limit): the Simulation does
-        not check it again (the controller protocol, :mod:`swarmphys.core.controller`)."""
+        not check it again (the controller protocol, :mod:`swarmphys.core.swarm.controller`)."""
 
     def act(self, action: np.ndarray, slow: bool) -> None:
         """The next step's ``action``, already checked finite by the env; ``slow``: some
@@ -85,7 +85,7 @@ class PolicyController:
 
 
 class DirectDrive:
-    """The world's drive (:class:`~swarmphys.core.drive.DriveParams`) for an env whose
+    """The world's drive (:class:`~swarmphys.core.physics.drive.DriveParams`) for an env whose
     steered robots take (v, ω) actions (``action="drive"``): their (v, ω) are the
     policy's, as the drive can follow them (``drive.direct_commands``); holonomic robots
     keep the drive's rule. Everything else is the drive's own."""

@@ -3,7 +3,7 @@ kept per source file, never runs :func:`settle` with a stale copy of a pass it c
 
 Each pass computes what the numpy or Python it replaces computes, operation for
 operation (never ``fastmath``), so the environments' numbers keep their bits. They are
-the project's kernels (:func:`swarmphys.core.jit.kernel`): compiled by the warm-up
+the project's kernels (:func:`swarmphys.jit.kernel`): compiled by the warm-up
 (:mod:`swarmphys.tools.warmup`), and stepped as Python with the same bits when the
 kernels are interpreted (tests/core/test_jit.py).
 """
@@ -15,9 +15,9 @@ import math
 import numpy as np
 
 from swarmphys import Status
-from swarmphys.core.controller import _clip
-from swarmphys.core.jit import kernel
-from swarmphys.core.small import pairwise_sum
+from swarmphys.core.paths.small import pairwise_sum
+from swarmphys.core.swarm.controller import _clip
+from swarmphys.jit import kernel
 
 ARRIVED = int(Status.ARRIVED)
 

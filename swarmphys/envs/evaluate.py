@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from swarmphys import Observations, Scenario, SimulationError
-from swarmphys.core.controller import Controller
+from swarmphys.core.swarm.controller import Controller
 from swarmphys.experiments.sweep import Plan, Run, failure_message
 from swarmphys.experiments.sweep.executors import results_of
 from swarmphys.output.report import flat_metrics

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import logger
 
-from swarmphys.core.snapshot import from_simulation
+from swarmphys.core.records.snapshot import from_simulation
 from swarmphys.viz.draw import draw_frame, frame_pixels, import_pygame
 
 

@@ -27,7 +27,7 @@ class StepOutcome:
     before, after: (M,) distance from the robot's centre to the target's edge,
         ``max(0, |p − c| − r)`` m, at the start and the end of the step (0 once arrived).
     episodes, events: (M, 3) new collision episodes and contact begins of the step, by
-        category in the order of :data:`~swarmphys.core.events.CATEGORIES` (a robot–robot
+        category in the order of :data:`~swarmphys.core.records.events.CATEGORIES` (a robot–robot
         contact counts for both).
     arrived, crashed, failed: (M,) bool, happened in this step.
     dt: the control period, s.

@@ -9,10 +9,10 @@ split into k contiguous chunks, each stepped in turn by a worker process (spawne
 as the sweep's are) with the same per-world autoreset rule, and the results are
 batched here in world order: the same numbers and infos as in-process.
 
-Kinematic worlds inside the compiled run's model (:func:`swarmphys.core.whole_run.refusal`)
+Kinematic worlds inside the compiled run's model (:func:`swarmphys.core.paths.whole_run.refusal`)
 with built-in observation and reward terms, ``action="velocity"``, no residual, no
 ``render_mode``, in process and with next-step autoreset, step through the compiled step
-of B worlds instead (:class:`_Compiled`, :mod:`swarmphys.core.compiled_step`): one call
+of B worlds instead (:class:`_Compiled`, :mod:`swarmphys.core.paths.compiled_step`): one call
 steps every world, one more builds every observation and reward with the environments'
 own kernels (``envs._kernels.settle``), and only a world whose episode ends goes
 through Python (its report). The numbers are those of the B SwarmEnvs; the report's
@@ -223,7 +223,7 @@ class _Compiled:
     @classmethod
     def of(cls, venv: SwarmVectorEnv, threads: int) -> _Compiled | None:
         from swarmphys import Simulation
-        from swarmphys.core import whole_run
+        from swarmphys.core.paths import whole_run
 
         core = venv.envs[0].core
         if core._settle_consts is None or core.residual or core._direct is not None \
@@ -234,8 +234,8 @@ class _Compiled:
         return cls(venv, threads)
 
     def __init__(self, venv: SwarmVectorEnv, threads: int) -> None:
-        from swarmphys.core import stepped_worlds, whole_run
-        from swarmphys.core.world import static_space
+        from swarmphys.core.paths import stepped_worlds, whole_run
+        from swarmphys.core.physics.world import static_space
 
         self.venv = venv
         self.sc = venv.scenario
@@ -260,7 +260,7 @@ class _Compiled:
 
     def _restart(self, b: int, seed) -> None:
         """World b at step 0 of a new episode, as ``SwarmEnv.reset(seed=seed)`` starts it."""
-        from swarmphys.core.world import check_start, start_positions
+        from swarmphys.core.physics.world import check_start, start_positions
         from swarmphys.spec.seeding import generator
 
         env = self.venv.envs[b]
@@ -289,7 +289,7 @@ class _Compiled:
         return obs, infos
 
     def step(self, a: np.ndarray):
-        from swarmphys.core import compiled_step, whole_run
+        from swarmphys.core.paths import compiled_step, whole_run
 
         w, core = self.worlds, self.core
         resetting = self.ended.copy()
@@ -356,7 +356,7 @@ class _Compiled:
 
     def _report(self, b: int, leader) -> dict:
         """World b's report, as its SwarmEnv gives it in the info of its episode's end."""
-        from swarmphys.core import whole_run
+        from swarmphys.core.paths import whole_run
         from swarmphys.output.report import build_report, deterministic_part
 
         w = self.worlds

@@ -24,7 +24,7 @@ import stat
 import time
 from typing import Any
 
-from ..core.events import CATEGORIES
+from ..core.records.events import CATEGORIES
 from ..errors import UsageError
 from ..output import files as output
 

@@ -1,7 +1,7 @@
 """The events CSV of a run (``swarmphys run --events``), written as the run goes.
 
-The rows come from the core's :class:`~swarmphys.core.events.EventFeed` (fault rows
-and collision events, keyed by :data:`~swarmphys.core.events.EVENT_COLUMNS`); this
+The rows come from the core's :class:`~swarmphys.core.records.events.EventFeed` (fault rows
+and collision events, keyed by :data:`~swarmphys.core.records.events.EVENT_COLUMNS`); this
 module only writes them, through the safe writers of :mod:`swarmphys.output.files`.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import csv
 
-from ..core.events import EVENT_COLUMNS, EventFeed
+from ..core.records.events import EVENT_COLUMNS, EventFeed
 from . import files as output
 
 

@@ -15,8 +15,8 @@ import numpy as np
 import pymunk
 
 from .. import __version__
-from ..core.events import CATEGORIES
-from ..core.status import Status
+from ..core.records.events import CATEGORIES
+from ..core.swarm.status import Status
 from . import files as output
 
 TIMING_FIELDS = ("wall_time_s", "steps_per_second")

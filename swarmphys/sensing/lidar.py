@@ -4,7 +4,7 @@ Ray ``j`` points at ``robots.lidar``'s angle ``j``
 (:meth:`swarmphys.spec.robots.Lidar.ray_angles`: by default ``2πj / rays``,
 ray 0 along +x) in the world frame, or, with ``frame: robot``, in the robot's
 frame: the angle from its heading (the body's angle), so the rays turn with
-the robot (:func:`swarmphys.spec.behaviors.ray_directions`). A reading is the
+the robot (:func:`swarmphys.sensing.observations.ray_directions`). A reading is the
 distance in m from the robot's surface to the first shape the ray hits within
 ``range``, or ``inf`` for none (SPEC §1.2). A shape that lies between two rays
 is missed: that is the paper's "low sensitivity of the lidar".
@@ -27,12 +27,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pymunk
 
-from ..spec.behaviors import ray_directions
 from ..spec.scenario import Lidar as LidarSpec
+from .observations import ray_directions
 from .raycast import cast_scan, poly_normals
 
 if TYPE_CHECKING:  # the lidar reads the world it is handed; the core builds it
-    from ..core.world import World
+    from ..core.physics.world import World
 
 
 def robot_filter(i: int) -> pymunk.ShapeFilter:

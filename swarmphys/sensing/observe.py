@@ -1,7 +1,7 @@
 """The step's observations, built in one place: :func:`observe`.
 
 The general step, the small-swarm step and the learning environments all build a
-group's :class:`~swarmphys.spec.behaviors.Observations` here: the lidar's readings
+group's :class:`~swarmphys.sensing.observations.Observations` here: the lidar's readings
 (with the scenario's noise, dropout and faults, through the simulation's ``sense``),
 its angles, frame and range, the leader and goal fields the caller has estimated, and
 the fields of every registered sensor the group has (:mod:`swarmphys.sensing.protocol`).
@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import SimulationError, SwarmphysError
-from ..spec.behaviors import Observations
 from ..spec.sensors import registered_sensors
+from .observations import Observations
 from .protocol import Sensor, Swarm
 
 if TYPE_CHECKING:

@@ -8,7 +8,7 @@ A sensor is one module with four parts (docs/guide/extending.md):
    from the :class:`Swarm` (numpy, or pymunk queries on ``swarm.world``);
 3. its observation fields, :attr:`Sensor.fields`: the arrays its scan returns, which
    :func:`swarmphys.sensing.observe.observe` puts into the step's
-   :class:`~swarmphys.spec.behaviors.Observations` (``obs.<field>``);
+   :class:`~swarmphys.sensing.observations.Observations` (``obs.<field>``);
 4. its drawing, :meth:`Sensor.draw`, which the viewer calls with a :class:`Canvas` in
    world coordinates (the core never imports pygame: the viewer hands the canvas in).
 
@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 import numpy as np
 
 if TYPE_CHECKING:  # a sensor reads the world it is handed; the core builds it
-    from ..core.world import World
+    from ..core.physics.world import World
     from ..spec.scenario import Robots, Scenario
 
 Color = tuple[int, int, int]

@@ -120,5 +120,5 @@ def neighbours(positions: np.ndarray, members: np.ndarray, idx: np.ndarray, reac
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
-    """Angles into (−π, π] (as :mod:`swarmphys.core.drive` wraps a heading error)."""
+    """Angles into (−π, π] (as :mod:`swarmphys.core.physics.drive` wraps a heading error)."""
     return math.pi - (math.pi - a) % (2.0 * math.pi)

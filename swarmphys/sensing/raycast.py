@@ -33,7 +33,7 @@ import math
 
 import numpy as np
 
-from ..core.jit import kernel
+from ..jit import kernel
 
 POLY_PARALLEL = 10e-6
 """Munk2D skips a polygon face when |a·n − b·n| is below this (its literal ``10e-6``)."""

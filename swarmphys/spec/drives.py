@@ -3,7 +3,7 @@ the built-in ``holonomic``, ``unicycle`` and ``differential``.
 
 A drive is one module (docs/guide/extending.md): its ``robots.drive`` model, a
 :class:`DriveSpec` subclass, and its class, a
-:class:`~swarmphys.core.drive.SteeredDrive` that turns the behaviors' velocity into a
+:class:`~swarmphys.core.physics.drive.SteeredDrive` that turns the behaviors' velocity into a
 forward speed and a turning rate, registered together with :func:`register_drive`.
 The scenario validates ``robots.drive`` against this registry
 (:meth:`swarmphys.spec.robots.Robots._registered_drive`), ``swarmphys schema``
@@ -37,14 +37,14 @@ class DriveSpec(BaseModel):
 
 DRIVES = Registry("drive", DriveSpec, BUILTIN_DRIVES)
 """Every registered drive (:class:`~swarmphys.spec.registry.Entry`: its class is a
-:class:`~swarmphys.core.drive.SteeredDrive`)."""
+:class:`~swarmphys.core.physics.drive.SteeredDrive`)."""
 
 
 def register_drive(name: str, params: type[DriveSpec] = DriveSpec
                    ) -> Callable[[type], type]:
     """Register a drive under the ``robots.drive.type`` scenarios give it (a decorator).
 
-    The decorated class implements :class:`~swarmphys.core.drive.SteeredDrive`: built
+    The decorated class implements :class:`~swarmphys.core.physics.drive.SteeredDrive`: built
     once per group whose ``robots.drive.type`` is ``name``, with the validated mapping,
     it turns each step's target velocities into (v, ω) for the world to follow along
     the robots' headings, as a unicycle's are.

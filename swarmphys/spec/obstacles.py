@@ -13,7 +13,7 @@ from .robots import RandomFormation
 
 
 class Motion(Spec):
-    """A kinematic obstacle's motion (:mod:`swarmphys.core.obstacles`): along
+    """A kinematic obstacle's motion (:mod:`swarmphys.core.physics.obstacles`): along
     ``waypoints`` at ``speed``, turning at ``angular_velocity``, or both. The path
     starts at the obstacle's own place (a circle's or box's centre, a polygon's
     centroid) and visits the waypoints in order; ``loop`` then comes straight back
@@ -38,7 +38,7 @@ class Motion(Spec):
 
 
 class Pushable(Spec):
-    """A dynamic obstacle robots can shove (:mod:`swarmphys.core.obstacles`); the floor
+    """A dynamic obstacle robots can shove (:mod:`swarmphys.core.physics.obstacles`); the floor
     holds it back with Coulomb friction."""
 
     mass: Annotated[Float, Field(gt=0)]
@@ -103,7 +103,7 @@ class WallObstacle(Spec):
 
 class RandomPlacement(Spec):
     """``count`` obstacles placed at random from the run's seeded ``obstacles`` generator
-    (:mod:`swarmphys.core.placement`): clear of each other, of the other obstacles and
+    (:mod:`swarmphys.core.physics.placement`): clear of each other, of the other obstacles and
     walls, of every robot's start by ``keep_out`` and of the target by ``keep_out``."""
 
     count: Annotated[Int, Field(ge=1, le=MAX_OBSTACLE_SHAPES)]

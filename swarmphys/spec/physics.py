@@ -6,7 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from ..core.substeps import MAX_SUBSTEPS
+from ..core.physics.substeps import MAX_SUBSTEPS
 from .fields import Float, Int, Spec
 from .limits import COLLISION_SLOP_FRACTION
 
@@ -30,12 +30,13 @@ class Physics(Spec):
     fastest speed of the step, as if any two robots could meet head-on.
     ``closing``: from the fastest approach that can become a contact within the
     step (robot pairs within reach, shapes within reach), same ``max_overlap``
-    bound; a swarm moving together pays only ``substeps`` (:mod:`swarmphys.core.closing`)."""
+    bound; a swarm moving together pays only ``substeps``
+    (:mod:`swarmphys.core.physics.closing`)."""
     contacts: Literal["rigid", "kinematic"] = "rigid"
     """``rigid``: robots are force-driven rigid bodies and contacts push back
     (SPEC §1.4–1.5). ``kinematic``: the class of the paper's own simulator,
     each active robot's position advances by exactly its clipped command × dt,
-    overlaps are contacts and nothing pushes back (:mod:`swarmphys.core.contacts`);
+    overlaps are contacts and nothing pushes back (:mod:`swarmphys.core.physics.contacts`);
     ``substeps``, ``max_overlap``, ``substep_rule``, ``damping`` and ``iterations``
     are then unused."""
     detection: Literal["substeps", "step"] = "substeps"

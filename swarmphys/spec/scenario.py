@@ -20,7 +20,7 @@ from typing import Annotated, Any, Union
 
 from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
-from ..core.substeps import MAX_SUBSTEPS, speed_rule
+from ..core.physics.substeps import MAX_SUBSTEPS, speed_rule
 from .arena import Arena, ArenaSide
 from .faults import (
     FailFault,
@@ -453,7 +453,7 @@ class Scenario(Spec):
         """Physics substeps for a control step in which no body is faster than
         ``speed`` m/s (default ``max_speed``, the bound for the whole run) (SPEC §1.5):
         the ``speed`` rule, ``ceil(2 v dt / (max_overlap r))`` at least
-        ``physics.substeps`` (:func:`swarmphys.core.substeps.speed_rule`, where every
+        ``physics.substeps`` (:func:`swarmphys.core.physics.substeps.speed_rule`, where every
         substep rule is, says why).
         """
         return speed_rule(self, speed)

@@ -127,7 +127,7 @@ def _irsim_block(env, commands: list[np.ndarray]) -> float:
 
 def _kernel_block(sc: Scenario) -> float:
     """CPU s of the compiled run's kernel alone on ``sc``'s run (inputs built untimed)."""
-    from ..core import whole_run
+    from ..core.paths import whole_run
 
     args = whole_run.Inputs(Simulation(sc)).args
     c = CLOCK()

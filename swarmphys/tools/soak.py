@@ -33,10 +33,10 @@ import time
 import numpy as np
 import pymunk
 
-from ..core.end_rules import EndRules, Stall, Swarm
-from ..core.events import event_columns
+from ..core.records.events import event_columns
 from ..core.simulation import Simulation
-from ..core.status import Status
+from ..core.swarm.end_rules import EndRules, Stall, Swarm
+from ..core.swarm.status import Status
 from ..output import files as output
 from ..output.events import EventStream
 from ..spec.loading import load_scenario

@@ -34,8 +34,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from .. import __version__
-from ..core import jit
+from .. import __version__, jit
 
 MODE_VARIABLE = "SWARMPHYS_FIRST_RUN"
 """``auto`` (default): small first runs are interpreted; ``compile``: never."""
@@ -195,7 +194,7 @@ def compile_all() -> None:
     grid-based minimum gap."""
     import numpy as np
 
-    from ..core.metrics import min_gap
+    from ..core.records.metrics import min_gap
     from ..core.simulation import Simulation
     from ..spec.catalog import builtin_path
     from ..spec.loading import load_scenario
@@ -211,7 +210,7 @@ def compile_all() -> None:
         Simulation(sc).run()
     stepped = Simulation(load_scenario(builtin_path("paper/square9_kinematic"),
                                        [f"max_steps={WARM_STEPS}"]))
-    while stepped.step():   # step by step: the compiled step (core/stepped_worlds.py)
+    while stepped.step():   # step by step: the compiled step (core/paths/stepped_worlds.py)
         pass
     min_gap(np.arange(2002.0).reshape(-1, 2), 0.1)
     if _installed("envs._kernels"):

@@ -1,4 +1,4 @@
-"""Drawing a :class:`~swarmphys.core.snapshot.Snapshot` onto a pygame ``Surface``.
+"""Drawing a :class:`~swarmphys.core.records.snapshot.Snapshot` onto a pygame ``Surface``.
 
 Pure drawing: it reads the scenario and the snapshot and never changes
 either. The look follows the paper's Figure 4: a white arena, grey
@@ -19,10 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.events import CATEGORIES
-from ..core.snapshot import FLASH_STEPS, Snapshot
-from ..core.status import Status
-from ..core.world import random_layout
+from ..core.physics.world import random_layout
+from ..core.records.events import CATEGORIES
+from ..core.records.snapshot import FLASH_STEPS, Snapshot
+from ..core.swarm.status import Status
 from ..errors import MissingDependencyError
 from ..sensing.observe import build_sensors
 from ..sensing.protocol import Swarm
@@ -217,7 +217,7 @@ def draw_frame(surface, scenario: Scenario, snap: Snapshot, trail: np.ndarray | 
     """Draw the whole picture: arena, obstacles, target, trails, rays, robots, leader,
     collision flashes, and a status bar at the bottom. Returns the transform used.
 
-    trail: (K, N, 2) past centres (:meth:`~swarmphys.core.snapshot.Trail.points`).
+    trail: (K, N, 2) past centres (:meth:`~swarmphys.core.records.snapshot.Trail.points`).
     extra_lines: more status-bar text (the viewer's speed and keys), on lines of their own.
     """
     pygame = import_pygame()
@@ -462,7 +462,7 @@ def _draw_robots(pygame, surface, sc: Scenario, snap: Snapshot, tf: Transform) -
 def leader_per_group(sc: Scenario) -> bool:
     """Whether each group steers by a leader of its own (``leader: {type: virtual,
     scope: group}`` and more than one group), as
-    :class:`~swarmphys.core.leader.LeaderEstimator` decides it."""
+    :class:`~swarmphys.core.swarm.leader.LeaderEstimator` decides it."""
     return (len(sc.groups) > 1 and sc.leader is not None
             and getattr(sc.leader, "type", None) == "virtual"
             and getattr(sc.leader, "scope", None) == "group")

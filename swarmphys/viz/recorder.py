@@ -2,7 +2,7 @@
 
 Frames are drawn off-screen on a plain pygame ``Surface`` (no window, no
 display needed) by :func:`swarmphys.viz.draw.draw_frame`, at step 0, every
-``every``-th step and the last step (:func:`swarmphys.core.snapshot.frame_steps`),
+``every``-th step and the last step (:func:`swarmphys.core.records.snapshot.frame_steps`),
 and encoded by imageio (GIF through Pillow, MP4 through imageio-ffmpeg's
 bundled ffmpeg). A PNG folder needs only pygame.
 
@@ -19,9 +19,9 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..core.records.snapshot import Trail, frame_steps, from_simulation
+from ..core.records.trajectory import Trajectory
 from ..core.simulation import Simulation
-from ..core.snapshot import Trail, frame_steps, from_simulation
-from ..core.trajectory import Trajectory
 from ..errors import MissingDependencyError, UsageError
 from ..output import files as output
 from ..spec.scenario import Scenario

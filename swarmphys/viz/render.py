@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.snapshot import Trail, from_simulation
+from ..core.records.snapshot import Trail, from_simulation
 from ..errors import UsageError
 from .draw import draw_frame, fitted_size, frame_pixels, import_pygame
 

@@ -29,9 +29,9 @@ import time
 from collections import deque
 from dataclasses import replace
 
+from ..core.records.snapshot import Trail, from_simulation
 from ..core.simulation import Simulation
-from ..core.snapshot import Trail, from_simulation
-from ..core.status import Status
+from ..core.swarm.status import Status
 from ..errors import SwarmphysError
 from ..output import files as output
 from ..output.names import file_stem

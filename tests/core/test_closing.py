@@ -1,4 +1,5 @@
-"""The ``closing`` substep rule (swarmphys/core/closing.py): its bound worked out by hand for
+"""The ``closing`` substep rule (swarmphys/core/physics/closing.py): its bound worked out by hand
+for
 pairs, chains, walls and far-apart robots; impacts under it (overtaking, a robot meeting
 an obstacle at an angle, a dense crowd) overlap by at most ``max_overlap`` radii; and a
 property test of the same over random impacts. The head-on tests of the overlap bound at
@@ -14,7 +15,7 @@ from hypothesis import strategies as st
 from scenario_helpers import explicit, scenario, simulation
 
 from swarmphys import Simulation
-from swarmphys.core.closing import ClosingRule
+from swarmphys.core.physics.closing import ClosingRule
 from swarmphys.spec.behaviors import BehaviorParams, register_behavior, unregister_behavior
 
 R = 0.1

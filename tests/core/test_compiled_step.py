@@ -1,4 +1,4 @@
-"""The compiled step (swarmphys.core.compiled_step): ``Simulation.step()`` of a run inside
+"""The compiled step (swarmphys.core.paths.compiled_step): ``Simulation.step()`` of a run inside
 the compiled run's model that something watches step by step gives the report, the
 events and the trajectory of the general kinematic step, bit for bit."""
 
@@ -13,7 +13,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from swarmphys import Simulation, load_scenario
-from swarmphys.core import whole_run
+from swarmphys.core.paths import whole_run
 from swarmphys.errors import UsageError
 from swarmphys.output.report import build_report
 from swarmphys.spec.loading import scenario_from_data

@@ -11,7 +11,7 @@ from test_determinism import SCENARIO as DETERMINISM_SCENARIO
 from test_determinism import run as run_process
 
 from swarmphys import BehaviorParams, Simulation, Status, load_scenario, register_behavior
-from swarmphys.core.contacts import KinematicWorld
+from swarmphys.core.physics.contacts import KinematicWorld
 from swarmphys.errors import ScenarioError
 from swarmphys.output.report import deterministic_part
 from swarmphys.spec.behaviors import unregister_behavior

@@ -10,7 +10,7 @@ from observation_helpers import obs, ring
 from scenario_helpers import BASE, merge
 
 from swarmphys import Simulation, register_behavior, scenario_from_data
-from swarmphys.core.controller import Controller, clip_speed
+from swarmphys.core.swarm.controller import Controller, clip_speed
 from swarmphys.spec.behaviors import unregister_behavior
 
 

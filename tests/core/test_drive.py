@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from swarmphys import Simulation, scenario_from_data
-from swarmphys.core.drive import DriveParams
-from swarmphys.core.world import build_world, torque_limit
+from swarmphys.core.physics.drive import DriveParams
+from swarmphys.core.physics.world import build_world, torque_limit
 from swarmphys.spec.seeding import generator
 
 UNICYCLE = {"type": "unicycle", "max_angular_speed": 1.0, "heading_gain": 2.0}
@@ -181,7 +181,7 @@ def test_holonomic_default_keeps_the_data_and_hash():
 
 def test_the_small_swarm_step_leaves_steered_robots_to_the_general_step():
     from swarmphys import load_scenario
-    from swarmphys.core.small import refusal
+    from swarmphys.core.paths.small import refusal
 
     assert Simulation(load_scenario("paper/square9")).small is not None
     for name in ("paper/square9_unicycle", "paper/square9_differential"):

@@ -14,7 +14,7 @@ from pymunk import Vec2d
 from scenario_helpers import explicit, simulation
 
 from swarmphys import BehaviorParams, Simulation, Status, load_scenario, register_behavior
-from swarmphys.core.events import CATEGORIES, CollisionEvent, CollisionRecorder
+from swarmphys.core.records.events import CATEGORIES, CollisionEvent, CollisionRecorder
 from swarmphys.output.events import EventStream
 from swarmphys.spec.behaviors import unregister_behavior
 

@@ -5,8 +5,8 @@ import pytest
 from scenario_helpers import scenario
 
 from swarmphys import Simulation
-from swarmphys.core.formation import formation_positions
-from swarmphys.core.metrics import min_gap
+from swarmphys.core.records.metrics import min_gap
+from swarmphys.core.swarm.formation import formation_positions
 
 
 def positions(formation, count, **robots):
@@ -80,7 +80,7 @@ def test_min_gap_against_brute_force(n):
 
 @pytest.mark.parametrize("n", [9, 301])   # numpy's all-pairs pre-check, and cKDTree alone
 def test_separation_check_at_the_touching_limit(n):
-    from swarmphys.core.formation import check_separation
+    from swarmphys.core.swarm.formation import check_separation
     from swarmphys.errors import ScenarioError
 
     r = 0.1
@@ -178,7 +178,7 @@ def hexagonal_count(w, h, d):
 @pytest.mark.parametrize("w, h, d", [(1, 1, 0.2), (10, 10, 0.4), (4, 0.1, 0.2), (2.35, 2.35, 0.2),
                                      (0.1, 0.1, 1.0), (98, 98, 0.2), (3, 7, 0.35)])
 def test_the_bound_holds_every_hexagonal_packing_and_is_tight_for_large_regions(w, h, d):
-    from swarmphys.core.formation import max_fit
+    from swarmphys.core.swarm.formation import max_fit
 
     hexa = max(hexagonal_count(w, h, d), hexagonal_count(h, w, d))
     assert max_fit(w, h, d) >= hexa
@@ -191,7 +191,7 @@ def test_the_dense_pins_drop_draws_in_dead_cells_and_the_dead_cells_are_dead(mon
     reach of one kept centre without testing them; every point of such a cell is
     closer than the distance to that centre (checked at the cells' corners and
     centres, by brute force against every kept centre)."""
-    from swarmphys.core import formation
+    from swarmphys.core.swarm import formation
 
     grids = []
     real = formation._CellGrid.cover

@@ -5,7 +5,7 @@ import pytest
 from scenario_helpers import BASE, merge
 
 from swarmphys import Simulation, scenario_from_data
-from swarmphys.core.status import Status
+from swarmphys.core.swarm.status import Status
 
 WAYPOINTS = [[3.0, 1.0], [3.0, 3.0], [1.0, 3.0]]
 

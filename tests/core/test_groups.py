@@ -10,9 +10,9 @@ from scenario_helpers import BASE, merge
 
 from swarmphys import Simulation, load_scenario, scenario_from_data
 from swarmphys.cli import main
-from swarmphys.core.groups import Groups
-from swarmphys.core.status import Status
-from swarmphys.core.world import build_world
+from swarmphys.core.physics.world import build_world
+from swarmphys.core.swarm.groups import Groups
+from swarmphys.core.swarm.status import Status
 from swarmphys.output.report import build_report, deterministic_part
 from swarmphys.sensing.lidar import CastLidar, SegmentQueryLidar
 from swarmphys.spec.seeding import generator

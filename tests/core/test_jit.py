@@ -1,7 +1,7 @@
-"""Compiling the kernels is said once and never timed as simulation (swarmphys.core.jit).
+"""Compiling the kernels is said once and never timed as simulation (swarmphys.jit).
 
 The kernels stepped as Python (a first run, swarmphys.tools.warmup) give the compiled bits,
-on the small-swarm step (swarmphys.core.small: square9, corridor, the paper's set-up) and
+on the small-swarm step (swarmphys.core.paths.small: square9, corridor, the paper's set-up) and
 on the general one.
 
 Each scenario runs twice in this process, compiled and with ``jit.interpret(True)``,
@@ -18,11 +18,10 @@ import numpy as np
 import pytest
 from numba import njit
 
-from swarmphys import Simulation, load_scenario
+from swarmphys import Simulation, jit, load_scenario
 from swarmphys.cli import COMPILING, main
-from swarmphys.core import jit
-from swarmphys.core.metrics import _speeds
-from swarmphys.core.substeps import speed_bound
+from swarmphys.core.physics.substeps import speed_bound
+from swarmphys.core.records.metrics import _speeds
 from swarmphys.output.report import build_report
 from swarmphys.spec.catalog import builtin_path
 
@@ -243,7 +242,7 @@ def test_the_environments_kernels_interpreted_give_the_compiled_bits(residual):
 
 CALLER = '''
 import numba
-from .jit import kernel
+from ...jit import kernel
 from .end_rules import _cache_test_callee
 
 
@@ -260,7 +259,7 @@ def plain_caller(x):
 
 @pytest.mark.slow
 def test_a_caller_in_another_file_recompiles_when_its_callee_changes(tmp_path):
-    """The stale-cache design of swarmphys.core.jit: every kernel's cache key holds a
+    """The stale-cache design of swarmphys.jit: every kernel's cache key holds a
     digest of all kernel files. In a copy of the package, a kernel of ``_caller.py``
     calls a kernel of ``end_rules.py``; after the callee is edited, a new process gets
     the new result from the caller (it recompiled), while a plain ``numba.njit(cache=True)``
@@ -274,13 +273,13 @@ def test_a_caller_in_another_file_recompiles_when_its_callee_changes(tmp_path):
     src = Path(swarmphys.__file__).parent
     pkg = tmp_path / "pkg" / "swarmphys"
     shutil.copytree(src, pkg, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
-    rules = pkg / "core" / "end_rules.py"
+    rules = pkg / "core" / "swarm" / "end_rules.py"
     rules.write_text(rules.read_text() + "\n\n@kernel\ndef _cache_test_callee(x):\n"
                      "    return x + 1.0\n")
-    (pkg / "core" / "_caller.py").write_text(CALLER)
+    (pkg / "core" / "swarm" / "_caller.py").write_text(CALLER)
     env = {**os.environ, "PYTHONPATH": str(tmp_path / "pkg"),
            "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "NUMBA_DISABLE_JIT": "0"}
-    probe = ("from swarmphys.core import _caller, jit;"
+    probe = ("from swarmphys import jit; from swarmphys.core.swarm import _caller;"
              "print(_caller.cache_test_caller(1.0), _caller.plain_caller(1.0), jit.compiled())")
 
     def run():
@@ -326,7 +325,7 @@ def test_numba_disable_jit_runs_as_python_and_gives_the_compiled_bits(tmp_path):
 
 BOUNDSCHECKED = """
 import numpy as np
-from swarmphys.core.bodies import _gather
+from swarmphys.core.physics.bodies import _gather
 from swarmphys.sensing import raycast
 from swarmphys.tools import warmup
 

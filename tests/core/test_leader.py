@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from swarmphys import Simulation, scenario_from_data
-from swarmphys.core.leader import LeaderEstimator
+from swarmphys.core.swarm.leader import LeaderEstimator
 from swarmphys.output.report import build_report, deterministic_part
 
 

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmphys import Simulation, load_scenario
-from swarmphys.core.world import build_world
+from swarmphys.core.physics.world import build_world
 from swarmphys.errors import SwarmphysError
 from swarmphys.spec.seeding import generator
 

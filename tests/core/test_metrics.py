@@ -4,7 +4,7 @@ brute-force minimum over all pairs, bit for bit."""
 import numpy as np
 import pytest
 
-from swarmphys.core.metrics import PAIRWISE_MAX, Metrics, min_gap
+from swarmphys.core.records.metrics import PAIRWISE_MAX, Metrics, min_gap
 
 
 def brute(p: np.ndarray, radius: float) -> float:

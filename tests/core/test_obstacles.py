@@ -255,8 +255,8 @@ def test_walls_cannot_move():
 def test_trajectory_files_keep_the_obstacles_poses(tmp_path):
     """Each frame holds the moving and pushable obstacles' poses, in list order; the file
     gives back the snapshots of the run."""
-    from swarmphys.core.snapshot import from_simulation
-    from swarmphys.core.trajectory import Trajectory, write_trajectory
+    from swarmphys.core.records.snapshot import from_simulation
+    from swarmphys.core.records.trajectory import Trajectory, write_trajectory
 
     sc = scenario(arena={"size": [4.0, 3.0], "walls": False}, robots=FAR, behaviors=STILL,
                   max_steps=12, stall={"steps": 1000},
@@ -294,7 +294,7 @@ def test_trajectory_files_keep_the_obstacles_poses(tmp_path):
 def test_the_small_swarm_step_refuses_the_new_obstacles_and_maps(feature, words):
     """Issue 16's small-swarm step models none of these: such runs take the general step."""
     from swarmphys import load_scenario
-    from swarmphys.core import small
+    from swarmphys.core.paths import small
 
     sim = Simulation(load_scenario(feature) if isinstance(feature, str)
                      else scenario(max_steps=3, **feature))

@@ -13,8 +13,8 @@ from scenario_helpers import BASE, scenario
 
 from swarmphys import Simulation
 from swarmphys.cli import main
-from swarmphys.core.placement import TRIES
-from swarmphys.core.world import build_world, random_layout
+from swarmphys.core.physics.placement import TRIES
+from swarmphys.core.physics.world import build_world, random_layout
 from swarmphys.errors import ScenarioError
 from swarmphys.spec.scenario import BoxObstacle, CircleObstacle
 from swarmphys.spec.seeding import generator

@@ -1,4 +1,4 @@
-"""Munk2D's circle–polygon narrow phase as swarmphys.core.poly_contact reproduces it, against
+"""Munk2D's circle–polygon narrow phase as swarmphys.core.paths.poly_contact reproduces it, against
 pymunk itself: a circle body moved along a path by writing its position and stepping the
 space (the kinematic model's detection), a begin and separate callback recording pymunk's
 contacts, and the kernel fed the same positions with its cached GJK id and fattened leaf
@@ -13,7 +13,7 @@ import numpy as np
 import pymunk
 import pytest
 
-from swarmphys.core import poly_contact
+from swarmphys.core.paths import poly_contact
 
 
 def pymunk_contacts(verts, r: float, path: np.ndarray) -> list[tuple]:

@@ -12,11 +12,12 @@ from observation_helpers import obs, ring
 from scenario_helpers import BASE, explicit, merge, scenario
 
 from swarmphys import Simulation, Status, load_scenario, scenario_from_data
-from swarmphys.core import small
-from swarmphys.core.controller import Controller
+from swarmphys.behaviors.builtin import AvoidCollisionParams, avoid_collision
+from swarmphys.core.paths import small
+from swarmphys.core.swarm.controller import Controller
 from swarmphys.errors import ScenarioError, SwarmphysError
 from swarmphys.output.report import build_report
-from swarmphys.spec.behaviors import AvoidCollisionParams, avoid_collision, rays_wrap
+from swarmphys.sensing.observations import rays_wrap
 from swarmphys.spec.catalog import builtin_path
 from swarmphys.spec.scenario import Lidar
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from swarmphys import Simulation, load_scenario, run_batch
-from swarmphys.core import whole_run
+from swarmphys.core.paths import whole_run
 from swarmphys.errors import SimulationError
 from swarmphys.output.report import TIMING_FIELDS, build_report
 

@@ -1,4 +1,4 @@
-"""The compiled run's inputs built from a scenario alone (swarmphys.core.run_inputs,
+"""The compiled run's inputs built from a scenario alone (swarmphys.core.paths.run_inputs,
 ``whole_run.inputs_of``) are ``whole_run.Inputs(Simulation(sc))``, argument by argument
 and bit for bit, and a batch builds no Simulation for its runs inside the model."""
 
@@ -11,7 +11,8 @@ from hypothesis import HealthCheck, event, given, settings
 from test_whole_run import CELLS, base, scenarios
 
 from swarmphys import Simulation, load_scenario, run_batch
-from swarmphys.core import simulation, whole_run
+from swarmphys.core import simulation
+from swarmphys.core.paths import whole_run
 from swarmphys.errors import ScenarioError
 from swarmphys.output.report import TIMING_FIELDS, build_report
 from swarmphys.spec.loading import scenario_from_data

@@ -10,9 +10,9 @@ import pytest
 from scenario_helpers import explicit, simulation
 
 from swarmphys import Simulation, Status, load_scenario
-from swarmphys.core.leader import LeaderEstimator
 from swarmphys.core.simulation import PHASES
-from swarmphys.core.status import TERMINATED, TRUNCATED
+from swarmphys.core.swarm.leader import LeaderEstimator
+from swarmphys.core.swarm.status import TERMINATED, TRUNCATED
 from swarmphys.output.report import build_report, deterministic_part
 from swarmphys.spec.scenario import Scenario
 
@@ -364,7 +364,7 @@ def test_sensed_robots_are_the_rows_of_sensed_the_active_robots_at_the_steps_sta
 
 class _Fixed:
     """A controller that commands ``value`` to every robot, holding ``finite_command``
-    (the controller protocol's hook, swarmphys.core.controller)."""
+    (the controller protocol's hook, swarmphys.core.swarm.controller)."""
 
     hook = "finite_command"
 

@@ -1,4 +1,4 @@
-"""The small-swarm step (swarmphys.core.small) gives the general step's numbers bit for bit.
+"""The small-swarm step (swarmphys.core.paths.small) gives the general step's numbers bit for bit.
 
 Each run goes twice, through the small-swarm step and with it switched off
 (``Simulation(step="general")``), and everything a run writes is compared exactly: the report
@@ -13,9 +13,9 @@ import pytest
 from scenario_helpers import scenario
 
 from swarmphys import Simulation, load_scenario
-from swarmphys.core import small
-from swarmphys.core.controller import Controller
-from swarmphys.core.end_rules import EndRules
+from swarmphys.core.paths import small
+from swarmphys.core.swarm.controller import Controller
+from swarmphys.core.swarm.end_rules import EndRules
 from swarmphys.output.report import build_report
 from swarmphys.spec import scenario as spec
 from swarmphys.spec.behaviors import BehaviorParams, register_behavior, unregister_behavior
@@ -76,7 +76,7 @@ def test_the_small_step_fills_the_stall_rules_window():
     """The small step books each step's positions into ``Stall.ring`` in its own compiled
     pass: after k steps the window is the general step's, row k mod (window + 1) is the
     last step's positions, and the rows before the run are the start."""
-    from swarmphys.core.end_rules import Stall
+    from swarmphys.core.swarm.end_rules import Stall
 
     def after(step: str, k: int):
         sim = Simulation(load_scenario(builtin_path("square9"), ["stall.steps=5"]), step=step)
@@ -350,7 +350,7 @@ def test_the_envs_give_the_general_bits_on_the_small_step(kind, name, overrides,
      "behaviors.avoid_collision.rays=sum"],
 ])
 def test_the_readings_of_the_paper_on_the_small_step(reading, monkeypatch):
-    """The avoidance readings and ``robots.clip`` go through behaviors.py's own kernels in
+    """The avoidance readings and ``robots.clip`` go through behaviors/builtin.py's own kernels in
     the small step's pass too: the general step's bits."""
     overrides = [*reading, "max_steps=700"]
     fast = record("paper/square9", overrides, True, monkeypatch)

@@ -1,10 +1,10 @@
-"""The substep rules (swarmphys/core/substeps.py), each against numbers worked out by
+"""The substep rules (swarmphys/core/physics/substeps.py), each against numbers worked out by
 hand: the ``speed`` rule, the fastest speed it is fed, the ``closing`` rule's formula
 and the kinematic contacts' detection rule."""
 
 import numpy as np
 
-from swarmphys.core.substeps import (
+from swarmphys.core.physics.substeps import (
     MAX_SUBSTEPS,
     closing_rule,
     detection_rule,

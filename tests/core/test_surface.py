@@ -47,7 +47,7 @@ pygame = pytest.importorskip("pygame")
 
 
 def test_render_rgb_array_in_a_step_loop_is_the_drawing_and_changes_nothing():
-    from swarmphys.core.snapshot import Trail, from_simulation
+    from swarmphys.core.records.snapshot import Trail, from_simulation
     from swarmphys.viz.draw import draw_frame, frame_pixels
 
     sc = load_scenario("square9", ["max_steps=30"])

@@ -9,8 +9,8 @@ import pytest
 from scenario_helpers import explicit, scenario
 
 from swarmphys import Simulation, load_scenario
-from swarmphys.core import trajectory
-from swarmphys.core.trajectory import Trajectory, estimate_bytes, write_trajectory
+from swarmphys.core.records import trajectory
+from swarmphys.core.records.trajectory import Trajectory, estimate_bytes, write_trajectory
 
 MOVING = dict(
     robots=explicit((0.5, 0.5), (0.5, 1.5), (1.0, 1.0),

@@ -1,4 +1,4 @@
-"""The compiled path (swarmphys.core.whole_run) gives the general kinematic step's numbers
+"""The compiled path (swarmphys.core.paths.whole_run) gives the general kinematic step's numbers
 bit for bit: the report (less its timings and ``step_path``), every event row, and every
 step's positions, statuses, leader and readings. Scenarios outside its model take the
 general step; forcing the compiled path on them is refused with the reason."""
@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from swarmphys import Simulation, load_scenario
 from swarmphys.cli import main
-from swarmphys.core import whole_run
+from swarmphys.core.paths import whole_run
 from swarmphys.errors import ScenarioError, UsageError
 from swarmphys.output.report import build_report
 from swarmphys.spec.loading import scenario_from_data
@@ -341,7 +341,7 @@ def test_boxes_and_polygons_are_in_the_model_and_moving_ones_are_not():
 
 def test_a_watched_run_takes_the_compiled_step():
     """Something watches the steps: the whole-run call cannot stand in, and the compiled
-    step (swarmphys.core.compiled_step, tests/core/test_compiled_step.py) takes them."""
+    step (swarmphys.core.paths.compiled_step, tests/core/test_compiled_step.py) takes them."""
     sc = load_scenario("paper/square9_kinematic", ["max_steps=50"])
 
     class Watch:

@@ -14,15 +14,15 @@ import pytest
 from scenario_helpers import explicit, scenario, simulation
 
 from swarmphys import Status
-from swarmphys.core.end_rules import Stall
-from swarmphys.core.formation import formation_positions
-from swarmphys.core.world import (
+from swarmphys.core.physics.world import (
     COLLISION_SLOP_FRACTION,
     ROBOT,
     World,
     build_world,
     static_space,
 )
+from swarmphys.core.swarm.end_rules import Stall
+from swarmphys.core.swarm.formation import formation_positions
 from swarmphys.errors import ScenarioError
 from swarmphys.sensing.lidar import robot_filter
 from swarmphys.spec.seeding import generator
@@ -206,7 +206,7 @@ def test_commands_reach_the_right_robots_after_others_stop_or_leave():
 def _lifecycle_world():
     from scenario_helpers import scenario
 
-    from swarmphys.core.world import build_world
+    from swarmphys.core.physics.world import build_world
     from swarmphys.spec.seeding import generator
 
     sc = scenario(robots=explicit((1.0, 1.0), (2.0, 1.0), (3.0, 1.0)))
@@ -252,7 +252,7 @@ def test_add_gives_a_new_actuated_robot_and_reset_puts_everyone_back():
     w = _lifecycle_world()
     i = w.add((1.0, 1.6))
     assert i == 3 and w.count == 4 and w.positions()[3].tolist() == [1.0, 1.6]
-    from swarmphys.core.world import Entity
+    from swarmphys.core.physics.world import Entity
 
     assert w.entity_of[w.shapes[3]] == Entity("robot", 3)
     _drive(w)

@@ -13,7 +13,7 @@ pytest.importorskip("pettingzoo")
 from pettingzoo.test import parallel_api_test  # noqa: E402
 
 from swarmphys import Simulation, load_scenario, scenario_from_data  # noqa: E402
-from swarmphys.core.controller import Controller  # noqa: E402
+from swarmphys.core.swarm.controller import Controller  # noqa: E402
 from swarmphys.envs import SwarmEnv, UnusedOptionsWarning, parallel_env  # noqa: E402
 from swarmphys.output.report import build_report, deterministic_part  # noqa: E402
 

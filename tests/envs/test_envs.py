@@ -13,7 +13,7 @@ from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, ren
 from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402
 
 from swarmphys import Simulation, load_scenario, scenario_from_data  # noqa: E402
-from swarmphys.core.controller import Controller  # noqa: E402
+from swarmphys.core.swarm.controller import Controller  # noqa: E402
 from swarmphys.envs import SwarmEnv, UnusedOptionsWarning, parallel_env, register_reward  # noqa: E402
 from swarmphys.output.report import build_report, deterministic_part  # noqa: E402
 

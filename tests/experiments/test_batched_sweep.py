@@ -9,7 +9,7 @@ import importlib
 import numba
 import pytest
 
-from swarmphys.core import whole_run
+from swarmphys.core.paths import whole_run
 from swarmphys.experiments.sweep import SweepFailed, executors, plan_sweep, run_sweep
 
 KINEMATIC = """\

@@ -22,8 +22,8 @@ import pytest
 import yaml
 
 from swarmphys.cli import main
+from swarmphys.core.physics.world import build_world, check_start, static_space
 from swarmphys.core.simulation import Simulation
-from swarmphys.core.world import build_world, check_start, static_space
 from swarmphys.errors import ScenarioError, UsageError
 from swarmphys.experiments.results import read_results
 from swarmphys.experiments.sweep import (

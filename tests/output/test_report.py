@@ -5,7 +5,7 @@ import json
 import pytest
 from scenario_helpers import explicit, simulation
 
-from swarmphys.core.events import CATEGORIES
+from swarmphys.core.records.events import CATEGORIES
 from swarmphys.output.report import (
     TIMING_FIELDS,
     atomic_write,

@@ -25,7 +25,7 @@ import pytest
 from scenario_helpers import explicit, merge, scenario
 
 from swarmphys import Simulation, load_scenario, scenario_from_data
-from swarmphys.core.world import build_world
+from swarmphys.core.physics.world import build_world
 from swarmphys.output.report import TIMING_FIELDS, build_report
 from swarmphys.sensing.lidar import LIDARS, CastLidar, SegmentQueryLidar, add_noise
 from swarmphys.spec.scenario import Lidar

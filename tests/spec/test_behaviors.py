@@ -16,14 +16,16 @@ from swarmphys import (
     Simulation,
     register_behavior,
 )
-from swarmphys.errors import ScenarioError, SwarmphysError
-from swarmphys.spec.behaviors import (
+from swarmphys.behaviors.builtin import (
     AvoidCollisionParams,
     KeepDistanceParams,
     MoveToGoalParams,
     avoid_collision,
     keep_distance,
     move_to_goal,
+)
+from swarmphys.errors import ScenarioError, SwarmphysError
+from swarmphys.spec.behaviors import (
     registered_behaviors,
     unregister_behavior,
 )

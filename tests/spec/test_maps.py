@@ -16,7 +16,7 @@ from PIL import Image
 
 from swarmphys import Simulation, load_scenario
 from swarmphys.cli import main
-from swarmphys.core.world import MAP, Entity
+from swarmphys.core.physics.world import MAP, Entity
 from swarmphys.errors import ScenarioError
 from swarmphys.sensing.lidar import SegmentQueryLidar
 from swarmphys.spec import maps

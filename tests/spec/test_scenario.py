@@ -20,8 +20,8 @@ from hypothesis import strategies as st
 from scenario_helpers import BASE, merge
 
 from swarmphys.cli import main
+from swarmphys.core.physics.world import OBSTACLE
 from swarmphys.core.simulation import Simulation
-from swarmphys.core.world import OBSTACLE
 from swarmphys.errors import ScenarioError, SimulationError
 from swarmphys.sensing.lidar import CastLidar, SegmentQueryLidar
 from swarmphys.sensing.raycast import circle_alpha, closest_distance, segment_shape_alpha
@@ -551,7 +551,7 @@ def test_every_number_of_the_scenario_and_its_built_in_parameters_is_strict():
     from swarmphys.spec.scenario import Scenario
 
     builtin = [e for e in registered_behaviors().values()
-               if e.fn.__module__ == "swarmphys.spec.behaviors"]
+               if e.fn.__module__ == "swarmphys.behaviors.builtin"]
     assert len(builtin) >= 3
     models = [Scenario, *(e.params for e in builtin),
               *(e.params for e in REWARDS.values() if e.fn.__module__ == "swarmphys.envs.rewards")]

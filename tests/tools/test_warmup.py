@@ -29,7 +29,7 @@ def test_the_key_covers_every_module_that_declares_kernels():
     import pkgutil
 
     import swarmphys
-    from swarmphys.core import jit
+    from swarmphys import jit
 
     for info in pkgutil.walk_packages(swarmphys.__path__, "swarmphys."):
         if not info.name.endswith("__main__"):
@@ -92,7 +92,7 @@ def test_cold_first_run_then_background_compile_then_a_compiled_run(tmp_path):
     assert a == b
 
     # the environments too: an episode with clipped actions, to its end, compiles nothing
-    episode = ("import numpy as np\nfrom swarmphys.core import jit\n"
+    episode = ("import numpy as np\nfrom swarmphys import jit\n"
                "from swarmphys.envs import SwarmEnv, parallel_env\n"
                "env = parallel_env('corridor', max_steps=20)\nenv.reset(seed=1)\n"
                "while env.agents:\n"

@@ -10,7 +10,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from swarmphys import Simulation, Status, load_scenario, scenario_from_data  # noqa: E402
-from swarmphys.core.snapshot import Snapshot, from_simulation  # noqa: E402
+from swarmphys.core.records.snapshot import Snapshot, from_simulation  # noqa: E402
 from swarmphys.viz.draw import (  # noqa: E402
     GROUP_COLORS,
     LEADER,

@@ -13,8 +13,8 @@ import pytest  # noqa: E402
 
 from swarmphys import Simulation, load_scenario  # noqa: E402
 from swarmphys.cli import main  # noqa: E402
-from swarmphys.core.snapshot import frame_steps  # noqa: E402
-from swarmphys.core.trajectory import Trajectory, write_trajectory  # noqa: E402
+from swarmphys.core.records.snapshot import frame_steps  # noqa: E402
+from swarmphys.core.records.trajectory import Trajectory, write_trajectory  # noqa: E402
 from swarmphys.errors import MissingDependencyError, UsageError  # noqa: E402
 from swarmphys.output.report import build_report, deterministic_part  # noqa: E402
 from swarmphys.viz.recorder import (  # noqa: E402

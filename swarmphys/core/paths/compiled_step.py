@@ -7,15 +7,15 @@ is the compiled run's loop body, the same kernels in the same order
 (with ``leader.over``'s members, ``whole_run._leader_over``), ``_control_pass``,
 ``_book`` and ``raycast.cast_scan``), so a world stepped here goes through the
 numbers of the general kinematic step bit for bit.
-:class:`~swarmphys.core.stepped_worlds.Worlds` holds the B worlds' state as stacked
+:class:`~swarmphys.core.paths.stepped_worlds.Worlds` holds the B worlds' state as stacked
 arrays; :func:`step_many` steps them, spread over numba's threads (``numba.prange``:
 the worlds are independent). This file holds only kernels: an edit to any kernel file
-recompiles every kernel (:mod:`~swarmphys.core.jit`), so the Python classes live in
-:mod:`swarmphys.core.stepped_worlds`, which is not one.
+recompiles every kernel (:mod:`~swarmphys.jit`), so the Python classes live in
+:mod:`swarmphys.core.paths.stepped_worlds`, which is not one.
 
 Two callers:
 
-- :class:`~swarmphys.core.stepped_worlds.CompiledStep`, ``Simulation.step()`` on the
+- :class:`~swarmphys.core.paths.stepped_worlds.CompiledStep`, ``Simulation.step()`` on the
   compiled path (B = 1): for runs that something watches step by step (a viewer, a
   recorder, observers, a step loop), where the whole-run call cannot stand in. The
   world's pymunk space is stepped too, every substep, with the positions the kernel
@@ -23,7 +23,7 @@ Two callers:
   broad phase decides which robot of a pair comes first in an event and the order of
   one substep's begins, and that choice depends on the space's whole history, so the
   space must see every substep of every step. The events of the run are then
-  pymunk's own, through the run's :class:`~swarmphys.core.events.CollisionRecorder`,
+  pymunk's own, through the run's :class:`~swarmphys.core.records.events.CollisionRecorder`,
   as on the general path; each step checks them against the kernel's (the same steps,
   pairs, speeds and crashes).
 - the vector environment (:class:`swarmphys.envs.SwarmVectorEnv`), B worlds with the
@@ -34,8 +34,8 @@ Two callers:
 
 from __future__ import annotations
 
+from ...jit import parallel_kernel, prange
 from . import whole_run
-from .jit import parallel_kernel, prange
 
 SKIP, STEP, SENSE = 0, 1, 2
 """A world's mode in :func:`step_many`: left alone; stepped, then sensed for the next
@@ -52,7 +52,7 @@ def step_many(mode, commands, given, pos, status, in_world, moving, arrival_step
               ccircles, csegments, cpolys, crash_speed, debounce, has_stall, window, stall_distance,
               max_substeps_cap, stops, once, over):
     """Every world b (row b of each state array,
-    :class:`~swarmphys.core.stepped_worlds.Worlds`) by its ``mode[b]``: a step
+    :class:`~swarmphys.core.paths.stepped_worlds.Worlds`) by its ``mode[b]``: a step
     (:data:`STEP`: the behaviors phase, ``whole_run._command``, or with ``given``
     the rows of ``commands`` of the robots it senses; the actuation; ``whole_run._act``)
     and then the sense of the next step (``whole_run._sense``; after the last step, the

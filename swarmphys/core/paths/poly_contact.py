@@ -44,7 +44,7 @@ import math
 
 import numpy as np
 
-from .jit import kernel
+from ...jit import kernel
 
 POLY_HEAD = 8
 """The columns of a contact polygon's row before its vertices (``run_inputs.poly_rows``):

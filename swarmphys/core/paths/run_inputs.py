@@ -26,20 +26,20 @@ from functools import lru_cache
 import numpy as np
 import pymunk
 
-from ..sensing.lidar import CastLidar
-from ..sensing.observe import build_sensors
-from ..spec.scenario import CircleObstacle, Scenario, WallObstacle
-from ..spec.seeding import generator
-from .controller import Controller
-from .drive import DriveParams
-from .end_rules import EndRules
-from .events import CATEGORIES, _thresholds
-from .leader import LeaderEstimator
-from .metrics import Metrics
-from .observers import WallTimer
+from ...sensing.lidar import CastLidar
+from ...sensing.observe import build_sensors
+from ...spec.scenario import CircleObstacle, Scenario, WallObstacle
+from ...spec.seeding import generator
+from ..physics.drive import DriveParams
+from ..physics.world import ARENA, BORDER_THICKNESS, Entity, check_start_apart, start_positions
+from ..records.events import CATEGORIES, _thresholds
+from ..records.metrics import Metrics
+from ..records.observers import WallTimer
+from ..swarm.controller import Controller
+from ..swarm.end_rules import EndRules
+from ..swarm.leader import LeaderEstimator
+from ..swarm.status import ACTIVE
 from .poly_contact import POLY_HEAD
-from .status import ACTIVE
-from .world import ARENA, BORDER_THICKNESS, Entity, check_start_apart, start_positions
 
 CLEARANCE = 1e-6
 """m: a start this close to touching an obstacle or a wall (beyond the world's own

@@ -6,7 +6,7 @@ general step (:class:`swarmphys.core.simulation.Simulation`) spent more time
 joining its phases than in the engine. For swarms of up to :data:`SMALL_UP_TO`
 robots that use only what this module models (the checks of :func:`refusal` and
 the scenario model :data:`MODEL`), the simulation steps with :class:`SmallStep`, the
-``small`` path's strategy (:mod:`swarmphys.core.step_paths`), which runs five of its
+``small`` path's strategy (:mod:`swarmphys.core.paths.step_paths`), which runs five of its
 phases in fewer calls:
 
 - leader: the batch read, then one pass for the active robots, their mean
@@ -33,11 +33,11 @@ stands for, in the same order (``leader._active_mean``,
 ``end_rules._tally``, ``_still``), so a run gives the same numbers bit for bit
 on either path (``tests/core/test_small.py``, ``tests/test_golden.py``,
 ``tests/core/test_jit.py``; docs/notes/performance.md). The avoidance and its
-readings (``falloff``, ``rays``, ``side``) are behaviors.py's own kernels
+readings (``falloff``, ``rays``, ``side``) are behaviors/builtin.py's own kernels
 (``avoid_side``, ``avoid_magnitude``), called from the pass: every kernel's cache
-key holds a digest of all kernel files (:mod:`swarmphys.core.jit`), so a caller in
+key holds a digest of all kernel files (:mod:`swarmphys.jit`), so a caller in
 another file recompiles when they change. These kernels are also the compiled
-path's (:mod:`swarmphys.core.whole_run`), which calls :func:`_leader_pass`,
+path's (:mod:`swarmphys.core.paths.whole_run`), which calls :func:`_leader_pass`,
 :func:`_control_pass` and :func:`_book`.
 """
 
@@ -47,17 +47,18 @@ import math
 
 import numpy as np
 
-from ..sensing.lidar import CastLidar, StaticShapes
-from ..sensing.observe import observe
-from ..sensing.raycast import cast_scan
-from ..spec import behaviors as bh
-from ..spec import scenario as spec
-from .controller import Controller, non_finite, run_stopped
-from .end_rules import AllArrived, EndRules, MaxSteps, NoneActive, Stall
-from .jit import kernel
-from .status import ACTIVE, ALL_ARRIVED, ALL_DONE, MAX_STEPS, NON_FINITE, STALL
+from ...behaviors import builtin as bh
+from ...jit import kernel
+from ...sensing import observations as seen
+from ...sensing.lidar import CastLidar, StaticShapes
+from ...sensing.observe import observe
+from ...sensing.raycast import cast_scan
+from ...spec import scenario as spec
+from ..physics.world import World
+from ..swarm.controller import Controller, non_finite, run_stopped
+from ..swarm.end_rules import AllArrived, EndRules, MaxSteps, NoneActive, Stall
+from ..swarm.status import ACTIVE, ALL_ARRIVED, ALL_DONE, MAX_STEPS, NON_FINITE, STALL
 from .step_paths import Model, Scan
-from .world import World
 
 SMALL_UP_TO = 64
 """Swarms of at most this many robots take the small-swarm step (when :func:`refusal`
@@ -92,7 +93,7 @@ MODEL = Model({
     spec.Communication: {"range", "loss"},
     spec.Stall: {"steps", "distance"},
 }, opaque={"formation", "collisions", "learning", "behaviors", "faults"})
-"""The scenario the small-swarm step models (:class:`~swarmphys.core.step_paths.Model`):
+"""The scenario the small-swarm step models (:class:`~swarmphys.core.paths.step_paths.Model`):
 every block with the keys it knows. Formations, collisions and the learning block are
 not looked into: they change the start, the events or an environment, never the
 arithmetic here; the behaviors, faults and the rest are checked by :func:`refusal`."""
@@ -152,9 +153,9 @@ def control_inputs(sc, lidar, controller) -> tuple:
     its (world-frame) lidar and its built-in controller (None: no compiled pass, no
     terms): ((1, R) ray cosines and sines, the terms' codes and weights, perpendicular
     avoidance, the parameters in the pass's order). The small step, the whole run and
-    its inputs built from a scenario alone (:mod:`swarmphys.core.run_inputs`) all read
+    its inputs built from a scenario alone (:mod:`swarmphys.core.paths.run_inputs`) all read
     them here."""
-    cos_ray, sin_ray = bh.ray_directions(lidar.angles)  # (1, R): a world-frame lidar
+    cos_ray, sin_ray = seen.ray_directions(lidar.angles)  # (1, R): a world-frame lidar
     terms_of = controller.terms if controller is not None else []
     n = len(terms_of)
     terms = np.empty(n, dtype=np.int64)
@@ -177,7 +178,7 @@ def control_inputs(sc, lidar, controller) -> tuple:
         else:
             keep_gain = p.gain
             keep_distance = math.nan if p.distance is None else p.distance
-    wrap = by_obstacles and bh.rays_wrap(lidar.angles)
+    wrap = by_obstacles and seen.rays_wrap(lidar.angles)
     params = np.array([avoid_gain, goal_speed, keep_gain, keep_distance,
                        sc.robots.max_speed, bh.MIN_READING, bh.SIDE_EPS, falloff,
                        sum_rays, by_obstacles, lidar.spec.range, wrap,
@@ -186,7 +187,7 @@ def control_inputs(sc, lidar, controller) -> tuple:
 
 
 class SmallStep:
-    """The small path (:class:`~swarmphys.core.step_paths.StepPath`): the phases of
+    """The small path (:class:`~swarmphys.core.paths.step_paths.StepPath`): the phases of
     :class:`swarmphys.core.simulation.Simulation` that the small-swarm step runs its
     own way (module docstring), for one run."""
 
@@ -273,7 +274,7 @@ class SmallStep:
         else:
             now.sense_later(self._observations)
 
-    def _observations(self) -> bh.Observations:
+    def _observations(self) -> seen.Observations:
         """The step's Observations, through :func:`~swarmphys.sensing.observe.observe`
         with the readings the scan took."""
         now, sim = self.sim.state, self.sim
@@ -368,13 +369,13 @@ def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, re
                   weights, perpendicular, params):
     """The controller's command (M, 2) and the first robot whose command is not finite
     (−1: none): for each robot, every behavior of ``terms`` (codes, in the
-    controller's order) as behaviors.py computes it, ``total += weight · v`` in that
+    controller's order) as behaviors/builtin.py computes it, ``total += weight · v`` in that
     order from zero (eq. 1/4), then clipped to ``max_speed`` (controller.py).
     Every robot's leader is (lx, ly) (everyone hears everyone). The avoidance is
-    behaviors.py's own rule (``avoid_side``, ``avoid_magnitude``), with its readings.
+    behaviors/builtin.py's own rule (``avoid_side``, ``avoid_magnitude``), with its readings.
     ``params``: the avoidance gain, the goal speed, the keep-distance gain and
     distance (NaN: each robot's ``ref``), ``max_speed``, ``MIN_READING``, ``SIDE_EPS``
-    (kept in their slots, read by behaviors.py's kernels themselves), the falloff code,
+    (kept in their slots, read by behaviors/builtin.py's kernels themselves), the falloff code,
     ``rays: sum``, ``side: obstacles``, the lidar range, whether the rays wrap, and
     ``robots.clip`` (−1 the sum, −2 nothing, k ≥ 0 the term of ``terms[k]``)."""
     avoid_gain, goal_speed, keep_gain, keep_distance = params[0], params[1], params[2], params[3]

@@ -5,10 +5,10 @@ A :class:`~swarmphys.core.simulation.Simulation` steps its run on one *path*
 (``Simulation(step=...)``, the report's ``step_path``), an explicit strategy object:
 
 - ``general``, :class:`~swarmphys.core.simulation.GeneralStep`: every scenario;
-- ``small``, :class:`~swarmphys.core.small.SmallStep`: rigid swarms of up to 64 robots
-  inside :data:`swarmphys.core.small.MODEL`;
+- ``small``, :class:`~swarmphys.core.paths.small.SmallStep`: rigid swarms of up to 64 robots
+  inside :data:`swarmphys.core.paths.small.MODEL`;
 - ``compiled``, :class:`~swarmphys.core.simulation.CompiledRun`: whole kinematic runs
-  inside :func:`swarmphys.core.whole_run.refusal`.
+  inside :func:`swarmphys.core.paths.whole_run.refusal`.
 
 Each strategy answers ``refusal(sim)``: None when it models ``sim``'s run, else why
 not, in words a user reads (``swarmphys run --step small`` prints it, exit 2;
@@ -27,8 +27,8 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from ..spec import scenario as spec
-from ..spec.behaviors import Observations
+from ...sensing.observations import Observations
+from ...spec import scenario as spec
 
 PHASES = ("faults", "leader", "scan", "behaviors", "actuation", "physics", "events",
           "arrivals", "metrics", "end")

@@ -1,8 +1,8 @@
 """The compiled step's Python side (issue 22): :class:`Worlds`, B kinematic worlds of one
 scenario as stacked arrays, and :class:`CompiledStep`, ``Simulation.step()`` on them.
 
-The kernel they call, :func:`~swarmphys.core.compiled_step.step_many`, lives in
-:mod:`swarmphys.core.compiled_step` with nothing but kernels, so an edit to these
+The kernel they call, :func:`~swarmphys.core.paths.compiled_step.step_many`, lives in
+:mod:`swarmphys.core.paths.compiled_step` with nothing but kernels, so an edit to these
 classes recompiles no kernel (this file is not one of ``jit.KERNEL_MODULES``); the
 module docstring there says what a step is and who calls it.
 """
@@ -12,11 +12,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..errors import SimulationError
-from ..sensing.observe import observe
+from ...errors import SimulationError
+from ...sensing.observe import observe
+from ..swarm.status import ACTIVE
 from . import small, whole_run
 from .compiled_step import SENSE, step_many
-from .status import ACTIVE
 from .step_paths import Scan
 
 
@@ -206,7 +206,7 @@ class CompiledStep:
         """The general step from here on, from the state this step left: the world, the
         recorder and the metrics are already the simulation's; the stall window is
         the kernel's."""
-        from .end_rules import Stall
+        from ..swarm.end_rules import Stall
 
         for rule in self.sim.end_rules.rules:
             if isinstance(rule, Stall):

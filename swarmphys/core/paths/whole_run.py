@@ -28,7 +28,7 @@ an obstacle circle, box or polygon, a wall segment) touch when their bounding bo
   ``ClosestPointsNew``) on the polygon's vertices minus c, from the collision id the
   broad phase cached for the pair, touching when the distance ``d ≤ r + ρ``, normal
   the edge's ``rperp(δ)·(1/(|δ| + DBL_MIN))`` or, at a vertex, ``p·(1/(|p| + DBL_MIN))``,
-  point ``LerpT(c, c, t) + n·r`` (:mod:`~swarmphys.core.poly_contact`, which also keeps
+  point ``LerpT(c, c, t) + n·r`` (:mod:`~swarmphys.core.paths.poly_contact`, which also keeps
   the cached id and the robot's fattened leaf box as pymunk's tree does);
 
 and the event's point is pymunk's ``point_a``, ``p + (q − p)`` for the robot's body
@@ -41,7 +41,7 @@ robots is the arbiter's first shape (its ``point_a`` is on that robot), and the
 order of the begins that one substep reports. A run with a robot–robot event,
 or with two begins in one substep, therefore has its events up to the last such
 step taken from pymunk itself: the recorded commands are replayed through the
-world's own space with the run's :class:`~swarmphys.core.events.CollisionRecorder`
+world's own space with the run's :class:`~swarmphys.core.records.events.CollisionRecorder`
 (only the detection: a few µs a step), checked against the kernel's events, and
 the later episodes numbered on.
 """
@@ -54,19 +54,19 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from ..sensing.lidar import StaticShapes
-from ..sensing.raycast import cast_scan
-from ..spec import behaviors as bh
-from ..spec import scenario as spec
+from ...jit import kernel, parallel_kernel, prange
+from ...sensing.lidar import StaticShapes
+from ...sensing.raycast import cast_scan
+from ...spec import behaviors as bh
+from ...spec import scenario as spec
+from ..physics.world import WALL
+from ..records.events import CATEGORIES, CollisionEvent, _Pair
+from ..swarm.end_rules import EndRules, Stall
+from ..swarm.leader import OVER, _active_mean, leader_members
+from ..swarm.status import ACTIVE, Status
 from . import small
-from .end_rules import EndRules, Stall
-from .events import CATEGORIES, CollisionEvent, _Pair
-from .jit import kernel, parallel_kernel, prange
-from .leader import OVER, _active_mean, leader_members
 from .poly_contact import POLY_HEAD, circle_to_poly, fattened
 from .run_inputs import poly_rows
-from .status import ACTIVE, Status
-from .world import WALL
 
 ARRIVED, CRASHED = int(Status.ARRIVED), int(Status.CRASHED)
 
@@ -94,7 +94,7 @@ events that pymunk's replay did not confirm); the tests check it stays 0."""
 def refusal(sim) -> str | None:
     """Why ``sim``'s run is outside the compiled run's model, or None when it is inside.
     The reasons are public: ``swarmphys run --step compiled`` prints them."""
-    from .contacts import KinematicWorld
+    from ..physics.contacts import KinematicWorld
     from .run_inputs import WorldFacts
 
     sc, world = sim.scenario, sim.world
@@ -222,7 +222,7 @@ class Inputs:
 
 def inputs_of(sc) -> Inputs | None:
     """``Inputs(Simulation(sc))``, bit for bit, built without the Simulation and its
-    pymunk world (:class:`~swarmphys.core.run_inputs.Start`); None when the run is
+    pymunk world (:class:`~swarmphys.core.paths.run_inputs.Start`); None when the run is
     outside the model or only its Simulation can tell: then build the Simulation.
     Raises the ScenarioError ``Simulation(sc)`` raises for a start outside the arena or
     robots that overlap."""
@@ -239,9 +239,9 @@ def inputs_of(sc) -> Inputs | None:
 def watched(sim) -> bool:
     """Something watches ``sim``'s steps that the compiled run cannot stand in for: an
     observer other than the timer, the trajectory recorder and event feeds."""
-    from .events import EventFeed
-    from .observers import WallTimer
-    from .trajectory import TrajectoryRecorder
+    from ..records.events import EventFeed
+    from ..records.observers import WallTimer
+    from ..records.trajectory import TrajectoryRecorder
 
     for ob in sim._observers:
         if type(ob) is WallTimer or type(ob) is TrajectoryRecorder or isinstance(ob, EventFeed):
@@ -254,7 +254,7 @@ def run(sim) -> bool:
     """Run ``sim`` (at step 0, inside the model) to its end in one compiled call and
     leave it as the stepwise run would: True; False (nothing changed) when the run
     must take the general step after all (:data:`fallbacks`)."""
-    from . import jit
+    from ... import jit
 
     timer = sim.timer
     start, compiling = timer.clock(), jit.seconds()
@@ -293,14 +293,14 @@ class _Result:
 
 
 def _other(inputs: Inputs, code: int, n: int):
-    from .world import Entity
+    from ..physics.world import Entity
 
     return Entity("robot", code) if code < n else inputs.entities[code - n]
 
 
 def _events(inputs: Inputs, res: _Result, n: int, after: int) -> list[tuple]:
     """The kernel's events of steps > ``after``: (event, pair key, new episode)."""
-    from .world import Entity
+    from ..physics.world import Entity
 
     rows = []
     for k in range(res.n_events):
@@ -455,7 +455,7 @@ def _signature(ev: CollisionEvent) -> tuple:
 
 def _fill(sim, inputs: Inputs, res: _Result) -> None:
     """Leave ``sim`` in the state of the ended stepwise run."""
-    from .simulation import Scan
+    from .step_paths import Scan
 
     n = sim.world.count
     rec = sim.collisions
@@ -584,7 +584,7 @@ def _segment_contact(px, py, r, ax, ay, bx, by, tnx, tny, sr):
 def _poly_contact(px, py, r, cpolys, box, ids, now, geo):
     """The robot at (px, py) against every contact polygon (``run_inputs.poly_rows``) in one
     substep, as ``cpSpaceStep``'s broad phase then ``CircleToPoly`` test them
-    (:mod:`~swarmphys.core.poly_contact`): its leaf kept or re-inserted (``box``, its
+    (:mod:`~swarmphys.core.paths.poly_contact`): its leaf kept or re-inserted (``box``, its
     fattened box), each pair's GJK from its cached id (``ids``, kept unless the leaf was
     re-inserted); ``now`` each pair's touching and ``geo`` its normal and robot-side
     point (n x, n y, q x, q y)."""
@@ -610,7 +610,7 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
          record):
     """The whole run (module docstring); returns the tuple :class:`_Result` names.
     ``stops``: ``collisions.on_crash: stop``; ``once``: ``physics.detection: step``;
-    ``over``: ``leader.over`` as :data:`~swarmphys.core.leader.OVER` codes it."""
+    ``over``: ``leader.over`` as :data:`~swarmphys.core.swarm.leader.OVER` codes it."""
     n = pos0.shape[0]
     rays = ux.shape[1]
     (pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c, touch_s,
@@ -697,7 +697,7 @@ def _fresh(pos0, r, ccircles, csegments, cpolys, has_stall, window, max_steps):
     in the world, moving (a dynamic body: not parked, not removed), arrival steps,
     applied velocities, the stall ring, contacts robot i against robot j > i and
     against each static circle, segment and polygon, each robot–polygon pair's cached
-    GJK id and each robot's fattened leaf box (:mod:`~swarmphys.core.poly_contact`; the
+    GJK id and each robot's fattened leaf box (:mod:`~swarmphys.core.paths.poly_contact`; the
     box the robot was inserted with at its start), the pairs' (3, pairs) episode, touching
     count and last separation, pending crashes, where each robot arrived (NaN until it
     does; written under ``leader.over: all``), the counters ``ints`` and ``floats``).
@@ -726,8 +726,8 @@ def _fresh(pos0, r, ccircles, csegments, cpolys, has_stall, window, max_steps):
 @kernel
 def _leader_over(pos, status, arrival_step, in_world, removed, over):
     """The leader pass under ``leader.over`` (``over`` 0: :func:`small._leader_pass`
-    itself): (the mean, eq. 3, of :func:`~swarmphys.core.leader.leader_members`, summed
-    by :func:`~swarmphys.core.leader._active_mean` as ``LeaderEstimator.global_leader``
+    itself): (the mean, eq. 3, of :func:`~swarmphys.core.swarm.leader.leader_members`, summed
+    by :func:`~swarmphys.core.swarm.leader._active_mean` as ``LeaderEstimator.global_leader``
     sums it; the active robots' indices; every robot's estimate, the mean; has a
     leader; the members counted)."""
     point, idx, est, has = small._leader_pass(pos, status)
@@ -1104,7 +1104,7 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
             model go into one compiled call that spreads them over numba's threads
             (``numba.prange``; ``NUMBA_NUM_THREADS`` or ``numba.set_num_threads``),
             their inputs built from the scenarios alone, with no Simulation and no
-            pymunk world (:mod:`swarmphys.core.run_inputs`); the others run one by one
+            pymunk world (:mod:`swarmphys.core.paths.run_inputs`); the others run one by one
             as ``Simulation(sc).run()`` runs them. Neither the chunking nor the threads
             change a number.
 
@@ -1112,8 +1112,8 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
         One report per run, ordered by scenario (or override set), then seed. A run's
         ``wall_time_s`` is its share of its chunk's time.
     """
-    from ..spec.loading import _folder_of, read_yaml_file, scenario_from_data
-    from ..spec.scenario import Scenario
+    from ...spec.loading import _folder_of, read_yaml_file, scenario_from_data
+    from ...spec.scenario import Scenario
 
     many = isinstance(scenarios, (list, tuple))
     if many and overrides is not None:
@@ -1144,7 +1144,7 @@ def reports_of(runs, *, chunk: int = 64, catch: bool = False) -> list:
     order: those inside the compiled run's model ``chunk`` at a time in one compiled
     call, the others one by one by ``Simulation.run()``, as :func:`run_batch` describes.
     A scenario's Simulation is built only when its run needs one
-    (:mod:`swarmphys.core.run_inputs`): outside the model, a start only pymunk can
+    (:mod:`swarmphys.core.paths.run_inputs`): outside the model, a start only pymunk can
     judge, or a run the kernel hands back.
 
     catch: a run that raises gives its exception in its place rather than raising it
@@ -1152,10 +1152,10 @@ def reports_of(runs, *, chunk: int = 64, catch: bool = False) -> list:
         itself raised; otherwise the first run's exception, in order, is raised after
         every run ran.
     """
-    from ..output.report import build_report
-    from ..spec.scenario import Scenario
+    from ...output.report import build_report
+    from ...spec.scenario import Scenario
+    from ..simulation import Simulation
     from .run_inputs import Ended
-    from .simulation import Simulation
 
     reports: list = [None] * len(runs)
     groups: dict[tuple, list[tuple[int, object, Inputs]]] = {}
@@ -1210,7 +1210,7 @@ def _signature_of(inputs: Inputs) -> tuple:
 
 
 def _run_chunk(part, reports, build_report) -> None:
-    from . import jit
+    from ... import jit
 
     clock = part[0][1].timer.clock
     t0, c0 = clock(), jit.seconds()
@@ -1238,9 +1238,9 @@ def _run_chunk(part, reports, build_report) -> None:
 
 def _simulation(run):
     """``run``'s Simulation at step 0: itself, or built for a scenario's
-    :class:`~swarmphys.core.run_inputs.Ended`."""
+    :class:`~swarmphys.core.paths.run_inputs.Ended`."""
+    from ..simulation import Simulation
     from .run_inputs import Ended
-    from .simulation import Simulation
 
     return Simulation(run.scenario) if isinstance(run, Ended) else run
 

@@ -12,11 +12,11 @@ A unicycle or differential-drive robot (``robots.drive``) also has a
 torque limit (:func:`torque_limit`): the control body turns at the commanded
 rate ω and the gear turns the robot after it, so a contact can still push the
 robot sideways and turn it. Its control body's velocity is v along the robot's
-heading, re-aimed before every substep (:mod:`swarmphys.core.drive`).
+heading, re-aimed before every substep (:mod:`swarmphys.core.physics.drive`).
 
 Collision types: robots, obstacles (circle, box, polygon) and walls (the
 arena border and ``type: wall`` polylines). A world is built from a scenario by
-:func:`swarmphys.core.world.build_world`.
+:func:`swarmphys.core.physics.world.build_world`.
 """
 
 from __future__ import annotations
@@ -28,12 +28,12 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from ..errors import ArgumentError, UsageError
-from ..sensing.lidar import robot_filter
-from ..spec.scenario import MAX_LENGTH, Robots
+from ...errors import ArgumentError, UsageError
+from ...jit import kernel
+from ...sensing.lidar import robot_filter
+from ...spec.scenario import MAX_LENGTH, Robots
+from ..swarm.groups import Groups
 from .drive import DIFFERENTIAL, DriveParams
-from .groups import Groups
-from .jit import kernel
 
 ROBOT, OBSTACLE, WALL = 1, 2, 3
 """pymunk collision types."""
@@ -108,7 +108,7 @@ class World:
 
     rigid = True
     """Contacts push back (``physics.contacts: rigid``);
-    :class:`swarmphys.core.contacts.KinematicWorld` is the other model."""
+    :class:`swarmphys.core.physics.contacts.KinematicWorld` is the other model."""
 
     def __init__(self, space: pymunk.Space, robots: Robots, bodies: list[pymunk.Body],
                  shapes: list[pymunk.Circle], controls: list, joints: list,
@@ -118,7 +118,7 @@ class World:
                  gears: list | None = None, placed: dict[int, list] | None = None,
                  movers: list = (), pushed: list = (), control_dt: float = 0.0,
                  arena: tuple[float, float] | None = None) -> None:
-        """A world as :func:`~swarmphys.core.world.build_world` makes it, every attribute
+        """A world as :func:`~swarmphys.core.physics.world.build_world` makes it, every attribute
         set here: the space and the robots' handles into it, and what the scenario put
         around them (``placed``, ``movers``, ``pushed``, ``control_dt``, ``arena``; their
         defaults: no random, moving or pushable obstacles, no walled arena)."""
@@ -128,7 +128,7 @@ class World:
         surface), whatever the other groups say; per-robot values are in :attr:`groups`."""
         self.groups = groups if groups is not None else \
             Groups((robots.model_copy(update={"count": len(bodies)}),))
-        """Each robot's group and its parameters (:class:`~swarmphys.core.groups.Groups`)."""
+        """Each robot's group and its parameters (:class:`~swarmphys.core.swarm.groups.Groups`)."""
         self.bodies = bodies
         self.shapes = shapes
         self.controls: list[pymunk.Body | None] = controls
@@ -136,7 +136,7 @@ class World:
         self.gears: list[pymunk.GearJoint | None] = \
             list(gears) if gears is not None else [None] * len(bodies)
         self.drive = DriveParams.of_groups(self.groups.specs, np.diff(self.groups.start))
-        """Each robot's drive, its group's (:mod:`swarmphys.core.drive`)."""
+        """Each robot's drive, its group's (:mod:`swarmphys.core.physics.drive`)."""
         self.steered = self.drive.steered
         """Some robot drives along its heading: commands become (v, ω)."""
         self._speed = np.zeros(len(bodies))  # commanded v, m/s, of steered robots
@@ -150,11 +150,12 @@ class World:
         self.wall_shapes = list(wall_shapes)
         self.placed: dict[int, list] = dict(placed) if placed is not None else {}
         """Obstacles entry index → the obstacles its ``random`` placement put down
-        (:mod:`swarmphys.core.placement`), in member order."""
+        (:mod:`swarmphys.core.physics.placement`), in member order."""
         self.movers: list = list(movers)
-        """(entry index, :class:`~swarmphys.core.obstacles.Mover`) of each moving obstacle."""
+        """(entry index, :class:`~swarmphys.core.physics.obstacles.Mover`) of each moving
+        obstacle."""
         self.pushed: list = list(pushed)
-        """(entry index, :class:`~swarmphys.core.obstacles.Pushed`) of each pushable one."""
+        """(entry index, :class:`~swarmphys.core.physics.obstacles.Pushed`) of each pushable one."""
         self.control_dt = control_dt
         """The control period, s: moving obstacles are on their path at every k × dt."""
         self.clock = 0
@@ -248,7 +249,7 @@ class World:
         pb.set_space_bodies(self.space, _AIM if spin else pb.BodyFields.VELOCITY,
                             self._write_buf)
 
-    # --- moving and pushable obstacles (swarmphys.core.obstacles) -----------------
+    # --- moving and pushable obstacles (swarmphys.core.physics.obstacles) -----------------
 
     @property
     def moving_shapes(self) -> list[pymunk.Shape]:

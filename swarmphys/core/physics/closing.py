@@ -8,7 +8,7 @@ that can become a contact within this step, and takes the substeps
 
     n = max(physics.substeps, ceil(A dt / (max_overlap r)), ceil(2 V dt / r))
 
-(:func:`swarmphys.core.substeps.closing_rule`, beside the other substep rules)
+(:func:`swarmphys.core.physics.substeps.closing_rule`, beside the other substep rules)
 with A the fastest such approach, m/s, and V the fastest speed any robot has
 or is commanded (the last term is SPEC §1.5's half a radius of motion per
 substep, below ``physics.substeps`` at the shipped speeds). A robot–robot
@@ -17,7 +17,7 @@ a robot's impact on a static shape by at most ``max_overlap`` r too (under
 ``speed`` by half of it, a side effect of the head-on factor 2).
 
 Why A bounds every approach of the step (the argument of
-:func:`swarmphys.core.substeps.speed_bound`, applied cluster by cluster):
+:func:`swarmphys.core.physics.substeps.speed_bound`, applied cluster by cluster):
 
 1. A robot on its own only follows its actuator: the pivot joint moves its
    velocity v straight toward the command c, damping shrinks it by at most
@@ -67,8 +67,8 @@ uniform grid of the robots built by the lidar's own counting sort
 any such pair is in neighbouring cells; in smaller swarms from all pairs, in
 one compiled call. Static shapes are checked by distance (polygons by their
 faces' planes, a lower bound of the distance). Kernels: compiled for speed
-(:func:`swarmphys.core.jit.kernel`: their cache key covers every kernel file, so
-the substep formula they call in :mod:`swarmphys.core.substeps` recompiles them
+(:func:`swarmphys.jit.kernel`: their cache key covers every kernel file, so
+the substep formula they call in :mod:`swarmphys.core.physics.substeps` recompiles them
 when it changes); the grid is sorted between two calls.
 """
 
@@ -79,9 +79,9 @@ import math
 import numpy as np
 import pymunk
 
-from ..sensing.raycast import _sort_into_cells, poly_normals
+from ...jit import kernel
+from ...sensing.raycast import _sort_into_cells, poly_normals
 from .bodies import World
-from .jit import kernel
 from .substeps import _closing_rule
 
 MARGIN = 1e-9

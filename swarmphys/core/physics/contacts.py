@@ -6,7 +6,7 @@ Each active robot's position advances by exactly its clipped command × dt
 walls stay pymunk shapes, so the lidar and the queries are those of the rigid
 model, and contacts are still found by pymunk: the robots are dynamic bodies
 whose velocity pymunk never sees (it stays zero), their positions are written
-before each substep, and :class:`swarmphys.core.events.CollisionRecorder` rejects
+before each substep, and :class:`swarmphys.core.records.events.CollisionRecorder` rejects
 every contact in its *begin* callback (``arbiter.process_collision = False``),
 so the solver never acts while begin and separate are still reported. Counting,
 episodes and the crash policy are the rigid model's.
@@ -37,10 +37,10 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from ..spec.scenario import Robots
+from ...jit import kernel
+from ...spec.scenario import Robots
+from ..swarm.controller import clip_speed
 from .bodies import World, batch_buffer
-from .controller import clip_speed
-from .jit import kernel
 from .substeps import detection_rule
 
 
@@ -145,7 +145,7 @@ class KinematicWorld(World):
         """Substeps this step needs so that no robot moves more than half a radius
         in one: ``max(1, ceil(2 v dt / r))``, v the fastest applied speed; 1 with
         ``physics.detection: step`` (the Pygame loop: move, then test overlaps);
-        :func:`swarmphys.core.substeps.detection_rule`."""
+        :func:`swarmphys.core.physics.substeps.detection_rule`."""
         fastest = 0.0 if self.once else max(_fastest(self._applied), self.obstacle_speed())
         return detection_rule(fastest, self.dt, self.radius, self.once)
 

@@ -25,9 +25,9 @@ import math
 
 import numpy as np
 
-from ..spec.drives import BUILTIN_TYPES, registered_drives
-from ..spec.scenario import DifferentialDrive, Robots, UnicycleDrive
-from .jit import kernel
+from ...jit import kernel
+from ...spec.drives import BUILTIN_TYPES, registered_drives
+from ...spec.scenario import DifferentialDrive, Robots, UnicycleDrive
 
 HOLONOMIC, UNICYCLE, DIFFERENTIAL = 0, 1, 2
 """Drive codes of :attr:`DriveParams.kind`."""

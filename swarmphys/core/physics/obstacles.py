@@ -29,7 +29,7 @@ import math
 
 import pymunk
 
-from ..spec.scenario import Motion, Pushable, obstacle_center
+from ...spec.scenario import Motion, Pushable, obstacle_center
 
 GRAVITY = 9.81
 """m/s², for the floor's friction μ m g."""
@@ -70,7 +70,7 @@ class Path:
 
 def local_shapes(body: pymunk.Body, ob, center) -> list[pymunk.Shape]:
     """The obstacle's shapes on ``body`` in body coordinates (its centre at 0)."""
-    from ..spec.scenario import BoxObstacle, CircleObstacle, box_corners
+    from ...spec.scenario import BoxObstacle, CircleObstacle, box_corners
 
     if isinstance(ob, CircleObstacle):
         return [pymunk.Circle(body, ob.radius)]

@@ -23,8 +23,8 @@ from __future__ import annotations
 import numpy as np
 import pymunk
 
-from ..errors import ScenarioError
-from ..spec.scenario import BoxObstacle, CircleObstacle, RandomObstacles, Scenario, box_corners
+from ...errors import ScenarioError
+from ...spec.scenario import BoxObstacle, CircleObstacle, RandomObstacles, Scenario, box_corners
 
 TRIES = 1000
 """Candidates drawn for one obstacle before the scenario is refused."""
@@ -105,7 +105,7 @@ def _obstacle(kind: str, c, size: float) -> CircleObstacle | BoxObstacle:
 
 
 def _shape(body: pymunk.Body, ob) -> pymunk.Shape:
-    """The shape :mod:`swarmphys.core.world` gives a fixed obstacle of the same spec."""
+    """The shape :mod:`swarmphys.core.physics.world` gives a fixed obstacle of the same spec."""
     if isinstance(ob, CircleObstacle):
         return pymunk.Circle(body, ob.radius, ob.center)
     return pymunk.Poly(body, box_corners(ob))

@@ -9,7 +9,7 @@ approach speed × h. Each rule bounds that approach, for its contact model:
   ``n = max(physics.substeps, ceil(2 V dt / (max_overlap r)))`` (:func:`speed_rule`);
 - ``closing`` (``physics.substep_rule: closing``): only approaches that can become a
   contact within the step count; A, the fastest of them, comes from
-  :class:`swarmphys.core.closing.ClosingRule`, and
+  :class:`swarmphys.core.physics.closing.ClosingRule`, and
   ``n = max(physics.substeps, ceil(A dt / (max_overlap r)), ceil(2 V dt / r))``
   (:func:`closing_rule`);
 - kinematic contacts (``physics.contacts: kinematic``): substeps only serve detection,
@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from .jit import kernel
+from ...jit import kernel
 
 MAX_SUBSTEPS = 1000
 """Upper limit of substeps per step, whatever the speeds."""

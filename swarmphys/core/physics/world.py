@@ -2,10 +2,10 @@
 obstacles, robots), and the start checks a sweep makes without building one
 (:func:`check_start`, :func:`static_space`, :func:`random_layout`).
 
-The world it builds is a :class:`~swarmphys.core.bodies.World` (rigid contacts) or a
-:class:`~swarmphys.core.contacts.KinematicWorld`, complete when it is constructed.
+The world it builds is a :class:`~swarmphys.core.physics.bodies.World` (rigid contacts) or a
+:class:`~swarmphys.core.physics.contacts.KinematicWorld`, complete when it is constructed.
 The world's own names (``World``, ``Entity``, the collision types, ``batch_buffer``,
-``torque_limit``) live in :mod:`swarmphys.core.bodies` and are importable from here
+``torque_limit``) live in :mod:`swarmphys.core.physics.bodies` and are importable from here
 too, the path the docs give.
 """
 
@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 import pymunk
 
-from ..errors import ScenarioError
-from ..spec.scenario import (
+from ...errors import ScenarioError
+from ...spec.scenario import (
     COLLISION_SLOP_FRACTION,
     BoxObstacle,
     CircleObstacle,
@@ -26,7 +26,9 @@ from ..spec.scenario import (
     WallObstacle,
     box_corners,
 )
-from ..spec.seeding import generator
+from ...spec.seeding import generator
+from ..swarm.formation import check_separation, formation_positions
+from ..swarm.groups import Groups
 from .bodies import (
     ARENA,
     MAP,
@@ -43,8 +45,6 @@ from .bodies import (
 )
 from .contacts import KinematicWorld, free_bodies
 from .drive import DriveParams
-from .formation import check_separation, formation_positions
-from .groups import Groups
 from .obstacles import Mover, Pushed
 from .placement import has_random, place
 

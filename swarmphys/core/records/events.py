@@ -9,7 +9,7 @@ begins of one pair of entities (robot–robot, robot–obstacle k, robot–wall 
 that come within ``debounce_steps`` of that pair's last separation, so a
 robot rattling against a wall is one episode of many events.
 
-With the kinematic contact model (:mod:`swarmphys.core.contacts`) the begin
+With the kinematic contact model (:mod:`swarmphys.core.physics.contacts`) the begin
 callback also rejects the contact, so nothing pushes back; the relative
 normal speed is then that of the robots' commanded velocities in the step the
 overlap began, and the impulse is 0.
@@ -25,9 +25,9 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 import pymunk
 
-from .bodies import OBSTACLE, ROBOT, WALL, Entity, World
-from .faults import fault_row
-from .groups import Groups
+from ..physics.bodies import OBSTACLE, ROBOT, WALL, Entity, World
+from ..swarm.faults import fault_row
+from ..swarm.groups import Groups
 
 CATEGORIES = ("robot_robot", "robot_obstacle", "robot_wall")
 _CATEGORY = {ROBOT: "robot_robot", OBSTACLE: "robot_obstacle", WALL: "robot_wall"}

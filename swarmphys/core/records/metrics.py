@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from .jit import kernel
+from ...jit import kernel
 
 PAIRWISE_MAX = 500
 """Up to this many robots, all pairs are compared; above, pairs in neighbouring grid cells."""

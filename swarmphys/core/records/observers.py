@@ -7,8 +7,8 @@ state at step 0 is ready, after construction or :meth:`Simulation.reset
 <swarmphys.core.simulation.Simulation.reset>`; ``"begin"``: a step starts; then
 the step's phases, ending with ``"end"``, which every step reaches). It reads
 the simulation; the ones here never change it. The others in swarmphys are
-:class:`~swarmphys.core.trajectory.TrajectoryRecorder` and
-:class:`~swarmphys.core.events.EventFeed`.
+:class:`~swarmphys.core.records.trajectory.TrajectoryRecorder` and
+:class:`~swarmphys.core.records.events.EventFeed`.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 from typing import Protocol
 
-from . import jit
+from ... import jit
 
 
 class Observer(Protocol):
@@ -27,7 +27,7 @@ class Observer(Protocol):
 
 class WallTimer:
     """Wall time spent in steps, s: what the report's ``wall_time_s`` is. Leaves out
-    the time spent compiling or loading kernels (:mod:`swarmphys.core.jit`): it is the
+    the time spent compiling or loading kernels (:mod:`swarmphys.jit`): it is the
     simulator's time only.
 
     clock: a function returning seconds, ``time.perf_counter`` by default

@@ -1,6 +1,6 @@
 """What a picture of the swarm shows at one step, read from a running
 :class:`~swarmphys.core.simulation.Simulation` or from a saved trajectory file
-(:meth:`swarmphys.core.trajectory.Trajectory.snapshot`).
+(:meth:`swarmphys.core.records.trajectory.Trajectory.snapshot`).
 
 Both sources give equal :class:`Snapshot` values for the same step, so a
 recording of a run and ``swarmphys render`` of its trajectory draw the same
@@ -28,12 +28,12 @@ class Snapshot:
     """The drawable state after ``step`` control steps (step 0: the start).
 
     positions: (N, 2) robot centres, m; NaN for robots no longer in the world.
-    status: (N,) :class:`~swarmphys.core.status.Status` codes.
+    status: (N,) :class:`~swarmphys.core.swarm.status.Status` codes.
     leader: (2,) the leader the swarm steered by in this step, m; NaN when none.
     readings: (N, rays) float32 lidar readings of this step, m from the robot's
         surface; inf for no hit (and for robots that did not scan).
     collision_counts: collision events so far, per category of
-        :data:`~swarmphys.core.events.CATEGORIES`.
+        :data:`~swarmphys.core.records.events.CATEGORIES`.
     flashes: (K, 3) x, y (m) and age (steps, 0 = this step) of the collision
         events of the last :data:`FLASH_STEPS` steps.
     obstacles: (M, 3) x, y (m) and angle (rad) of each moving or pushable obstacle, in

@@ -4,11 +4,11 @@
 ``swarmphys render``).
 
 File format (``.npz``): ``positions`` (steps+1, N, 2) m (NaN once removed),
-``status`` (steps+1, N) :class:`~swarmphys.core.status.Status` codes, ``dt``,
+``status`` (steps+1, N) :class:`~swarmphys.core.swarm.status.Status` codes, ``dt``,
 ``radius`` and ``scenario`` (JSON); for drawing the run again also ``leader``
 (steps+1, 2) m (NaN: no leader), ``readings`` (steps+1, N, rays) float32 m
 (inf: no hit), ``collisions`` (events, 4): step, category index into
-:data:`~swarmphys.core.events.CATEGORIES`, x, y (m) of each collision event,
+:data:`~swarmphys.core.records.events.CATEGORIES`, x, y (m) of each collision event,
 ``end_reason`` ("" while running), and, when the headings matter (a steered
 ``robots.drive``, or ``robots.lidar.frame: robot``), ``headings`` (steps+1, N)
 rad (NaN once removed).
@@ -24,12 +24,12 @@ import zipfile
 
 import numpy as np
 
-from ..errors import ScenarioError, UsageError
-from ..spec.loading import scenario_from_data
-from ..spec.scenario import Scenario
+from ...errors import ScenarioError, UsageError
+from ...spec.loading import scenario_from_data
+from ...spec.scenario import Scenario
+from ..swarm.status import Status
 from .events import CATEGORIES
 from .snapshot import FLASH_STEPS, Snapshot
-from .status import Status
 
 MAX_IN_MEMORY = 2**29
 """Largest trajectory (bytes, by :func:`estimate_bytes`) kept in memory; a larger one
@@ -67,7 +67,7 @@ class TrajectoryRecorder:
         self.readings: list[np.ndarray] = []
         self.obstacles: list[np.ndarray] = []
         """Poses of moving and pushable obstacles (:meth:`World.obstacle_poses
-        <swarmphys.core.world.World.obstacle_poses>`); empty without them."""
+        <swarmphys.core.physics.world.World.obstacle_poses>`); empty without them."""
         self.headings: list[np.ndarray] = []
         self._spill: _Spill | None = None
         self.error: str | None = None
@@ -193,7 +193,7 @@ def write_trajectory(sim, path: str | os.PathLike, what: str | None = None) -> N
     (by the rules of :mod:`swarmphys.output.files`; ``what`` names it in errors). A
     spilled recording is copied into the file a chunk at a time: the same arrays as
     :func:`numpy.savez_compressed` of the stacked rows writes."""
-    from ..output.files import OutputError, write_file
+    from ...output.files import OutputError, write_file
 
     if sim.trajectory is None:
         raise ValueError("the simulation was not recording its trajectory")

@@ -10,7 +10,7 @@ others unclipped (docs/reference/model.md, "Readings of the paper").
 an object with
 
 - ``command(obs) -> (M, 2)``: target velocities, m/s, one row per robot of ``obs``
-  (a :class:`~swarmphys.spec.behaviors.Observations`). The step checks it finite; a
+  (a :class:`~swarmphys.sensing.observations.Observations`). The step checks it finite; a
   non-finite row stops the run (``SimulationError`` naming the step and the robot);
 - optionally ``finite_command``: the very array ``command`` returns when its maker has
   already checked it finite (a learning environment's policy, whose actions were
@@ -27,10 +27,11 @@ import math
 
 import numpy as np
 
-from ..errors import SimulationError
-from ..spec.behaviors import Observations, get_behavior
-from ..spec.scenario import Scenario
-from .jit import kernel
+from ...errors import SimulationError
+from ...jit import kernel
+from ...sensing.observations import Observations
+from ...spec.behaviors import get_behavior
+from ...spec.scenario import Scenario
 
 
 class Controller:

@@ -1,5 +1,5 @@
 """When a run ends (SPEC §1.8): one small object per rule, checked in a fixed order
-by :class:`EndRules`, the one place that decides. See :mod:`swarmphys.core.status`
+by :class:`EndRules`, the one place that decides. See :mod:`swarmphys.core.swarm.status`
 for the reasons and which of them *terminate* and which *truncate* a run.
 
 A rule's ``reached(sim, swarm)`` sees the simulation and a :class:`Swarm`
@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .jit import kernel
+from ...jit import kernel
 from .status import ALL_ARRIVED, ALL_DONE, MAX_STEPS, STALL
 
 

@@ -24,15 +24,17 @@ side and the status change; the simulation keeps the records.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..sensing.lidar import perturb
-from ..spec.scenario import LeaderLossFault, RobotLeader, Scenario
+from ...sensing.lidar import perturb
+from ...spec.scenario import LeaderLossFault, RobotLeader, Scenario
 from .leader import LeaderEstimator
 from .status import ACTIVE, Status
-from .world import World
+
+if TYPE_CHECKING:
+    from ..physics.bodies import World
 
 LEAVES_SWARM = frozenset({"fail", "vanish", "leader_loss"})
 """Fault kinds after which the robot no longer belongs to the swarm (FAILED)."""

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from ..errors import ScenarioError
-from ..spec.scenario import (
+from ...errors import ScenarioError
+from ...spec.scenario import (
     CircleFormation,
     ExplicitFormation,
     GridFormation,

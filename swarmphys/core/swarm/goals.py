@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..spec.scenario import Scenario
+from ...jit import kernel
+from ...spec.scenario import Scenario
 from .groups import Groups
-from .jit import kernel
 from .status import ACTIVE
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..spec.scenario import Robots, Scenario, Target
+from ...spec.scenario import Robots, Scenario, Target
 
 
 class Groups:

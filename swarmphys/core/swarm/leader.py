@@ -26,9 +26,9 @@ import math
 
 import numpy as np
 
-from ..spec.scenario import RobotLeader, Scenario, VirtualLeader
+from ...jit import kernel
+from ...spec.scenario import RobotLeader, Scenario, VirtualLeader
 from .groups import Groups
-from .jit import kernel
 from .status import ACTIVE
 
 OVER = {"active": 0, "unarrived": 1, "all": 2}

@@ -33,7 +33,7 @@ from typing import Any
 
 import yaml
 
-from ...core.events import CATEGORIES
+from ...core.records.events import CATEGORIES
 from ...errors import ScenarioError, UsageError
 from ...output.report import atomic_write
 from .fit import WEIGHTS, evaluate, loss

@@ -162,14 +162,14 @@ def save(fig: Figure, path: str | os.PathLike) -> None:
 
 
 def paths_figure(runs: dict[str, object], title: str = "") -> Figure:
-    """Side by side, one panel per run (label → a :class:`~swarmphys.core.trajectory.
+    """Side by side, one panel per run (label → a :class:`~swarmphys.core.records.trajectory.
     Trajectory`): each robot's path, where it ended (green dot: reached the target,
     red cross: crashed, grey square: still driving or stalled), the collision events
     (orange dots), the circle obstacles and the target. Shows *how* two contact
     models' runs of one cell differ, which the counts alone do not."""
     from matplotlib.patches import Circle
 
-    from ...core.status import Status
+    from ...core.swarm.status import Status
 
     fig = Figure(figsize=(5.2 * len(runs), 4.2), layout="constrained")
     axes = fig.subplots(1, len(runs), squeeze=False)[0]

@@ -2,7 +2,7 @@
 a Dask cluster. Each gives ``(run, metrics, error)`` as runs finish; a run's own
 failure is its ``error``, anything else stops the sweep.
 
-Runs inside the compiled run's model (:mod:`swarmphys.core.whole_run`) go in chunks:
+Runs inside the compiled run's model (:mod:`swarmphys.core.paths.whole_run`) go in chunks:
 one task is a chunk of runs, which the worker runs in compiled calls of many runs at
 once (:func:`~.worker.attempt_chunk`), and the rows come back in the order of the runs,
 whatever the chunking, the processes or the threads. ``jobs`` counts processes; the
@@ -71,8 +71,8 @@ def chunk_size(todo: list[Run], plan: Plan, jobs: int) -> int:
 def _compiled(plan: Plan) -> bool:
     """The first grid point's run is inside the compiled run's model. A run of a chunk
     that is not (a parameter changed its model) still runs, one by one, in its chunk."""
+    from ...core.paths.whole_run import UP_TO
     from ...core.simulation import Simulation
-    from ...core.whole_run import UP_TO
 
     sc = plan.scenarios[0]
     if sc.physics.contacts != "kinematic" or sc.grouped or sc.robots.count > UP_TO:

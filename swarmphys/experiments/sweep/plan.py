@@ -217,7 +217,7 @@ def _check_starts(sc: Scenario, seeds: list[int], path: str, lines: dict,
     may fit with one seed and not with another. Raises a :class:`ScenarioError` naming
     the seeds that fail, the grid point, and the ``--param`` or ``--set`` that set the
     failing key (:func:`~swarmphys.errors.override_of`), else the file and line."""
-    from ...core.world import check_start, static_space
+    from ...core.physics.world import check_start, static_space
 
     space = static_space(sc)
     failed: list[tuple[int, ScenarioError]] = []

@@ -56,7 +56,7 @@ def attempt_chunk(runs: tuple[tuple[int, tuple[str, ...], int], ...], data: dict
                   imports: tuple[str, ...] = ()) -> list[tuple[int, dict | None, str | None]]:
     """:func:`attempt` of each ``(run_id, overrides, seed)`` of ``runs``, in their order:
     the same rows, with the runs inside the compiled run's model run :data:`BATCH` at a
-    time in one compiled call (:func:`swarmphys.core.whole_run.reports_of`,
+    time in one compiled call (:func:`swarmphys.core.paths.whole_run.reports_of`,
     ``numba.prange`` over this process's numba threads), the others one by one."""
     try:
         for module in imports:
@@ -84,7 +84,7 @@ def run_chunk(runs: tuple[tuple[int, tuple[str, ...], int], ...], data: dict,
 
 def _chunk_metrics(runs, data: dict) -> list:
     """Each run's metrics (:func:`flat_metrics`), or the exception it raised."""
-    from ...core.whole_run import reports_of
+    from ...core.paths.whole_run import reports_of
     from ...output.report import flat_metrics
 
     out: list = []

@@ -18,7 +18,7 @@
 8. IR-SIM (extra ``compare``): the perf9 world (square9: 9 robots, 12 rays, walls,
    one obstacle, 1 m/s) in IR-SIM and in swarmphys, timed in one process
    (:mod:`swarmphys.tools.compare`);
-9. the small-swarm step (:mod:`swarmphys.core.small`): square9's phases with it and
+9. the small-swarm step (:mod:`swarmphys.core.paths.small`): square9's phases with it and
    with the general step, fresh runs alternating in one process; and the rigid paper
    runs (``paper/calibrated_rigid``, ``paper/square9``) on it against the bare engine's
    ``space.step`` with the same substeps (issue 22 item 4), the bare engine's batch
@@ -28,7 +28,7 @@
 11. steered drives: steps/s of crowd1000_unicycle (1,000 unicycles with a
     robot-frame lidar), and of crowd1000 with only its drive and lidar frame
     changed, at crowd1000's overlap bound;
-12. the compiled path (:mod:`swarmphys.core.whole_run`): ``paper/square9_kinematic``
+12. the compiled path (:mod:`swarmphys.core.paths.whole_run`): ``paper/square9_kinematic``
     run whole in one compiled call against the general kinematic step, fresh runs
     alternating in one process, with the compiled run's time split into its kernel
     and its pymunk replay; and a seed of the calibrated kinematic paper grid

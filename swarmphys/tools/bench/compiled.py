@@ -1,4 +1,4 @@
-"""Section 12 of ``swarmphys bench``: the compiled path (:mod:`swarmphys.core.whole_run`)
+"""Section 12 of ``swarmphys bench``: the compiled path (:mod:`swarmphys.core.paths.whole_run`)
 against the general kinematic step, and a seed of the calibrated kinematic grid through
 ``run_batch``."""
 
@@ -18,7 +18,7 @@ def compiled_run(quick: bool = False, name: str = "paper/square9_kinematic",
     """Section 12: CPU µs per step of whole runs of ``name``, compiled (``step="auto"``)
     and general (``step="general"``) alternately, medians; and a calibrated kinematic
     grid seed estimated from ``sample`` random cells run by ``run_batch``."""
-    from ...core import whole_run
+    from ...core.paths import whole_run
 
     sc = load_scenario(name)
     Simulation(sc).run()
@@ -55,7 +55,7 @@ def grid_seed(sample: int, seed: int = 0) -> dict:
     (chunks of 64 over numba's threads), CPU and wall time per run, × 10,000."""
     import numba
 
-    from ...core.whole_run import run_batch
+    from ...core.paths.whole_run import run_batch
 
     rng = np.random.default_rng(seed)
     cells = rng.choice(len(SWEEP_VALUES) ** 2, size=sample, replace=False)
@@ -99,8 +99,8 @@ def _run_parts(overrides: list[list[str]]) -> dict[str, float]:
 
 
 def _parts_of(overrides: list[list[str]], data: dict, parts: dict[str, float]) -> None:
-    from ...core import whole_run
-    from ...core.run_inputs import Ended
+    from ...core.paths import whole_run
+    from ...core.paths.run_inputs import Ended
     from ...output.report import build_report, flat_metrics
     from ...spec.loading import scenario_from_data
 

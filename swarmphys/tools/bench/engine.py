@@ -6,12 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...core.faults import apply_to_world
-from ...core.observers import PhaseTimer
+from ...core.physics.world import build_world
+from ...core.records.observers import PhaseTimer
 from ...core.simulation import Simulation
-from ...core.world import build_world
+from ...core.swarm.faults import apply_to_world
 from ...sensing.lidar import robot_filter
-from ...spec.behaviors import ray_directions
+from ...sensing.observations import ray_directions
 from ...spec.seeding import generator
 from .common import CLOCK, WHOLE_SWARM_STEPS, _endless, _warm_up
 
@@ -65,7 +65,8 @@ class BareEngine:
 
     def follow(self, sim: Simulation, before: bool) -> None:
         """Untimed: apply the faults (``before``) or crashes and arrivals of ``sim``'s last
-        step, each with its meaning in the world (:func:`swarmphys.core.faults.apply_to_world`)."""
+        step, each with its meaning in the world
+        (:func:`swarmphys.core.swarm.faults.apply_to_world`)."""
         w, k = self.world, sim.steps
         if before:
             for f in sim.faults_applied:

@@ -21,7 +21,7 @@ def _env_pair(name: str, kind: str, steps: int) -> tuple[np.ndarray, np.ndarray]
     shared machine: entry k of both is the same step of the same state. The env is fed
     the commands the built-in controller gives, computed outside the timer: a policy's
     time is not the environment's."""
-    from ...core.controller import Controller
+    from ...core.swarm.controller import Controller
     from ...envs import SwarmEnv, parallel_env
 
     sc = _endless(name, EXACT_ACTIONS.get(name, []))

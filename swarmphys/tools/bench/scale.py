@@ -7,7 +7,7 @@ import resource
 
 import numpy as np
 
-from ...core.observers import PhaseTimer
+from ...core.records.observers import PhaseTimer
 from ...core.simulation import Simulation
 from .common import CLOCK, DEFAULT_OVERLAP, _endless, _warm_up
 

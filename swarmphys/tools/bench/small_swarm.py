@@ -1,12 +1,12 @@
 """Section 9 of ``swarmphys bench``: square9's phases through the small-swarm step
-(:mod:`swarmphys.core.small`) and through the general step, fresh runs alternating;
+(:mod:`swarmphys.core.paths.small`) and through the general step, fresh runs alternating;
 and the rigid paper runs on it against the bare engine with the same substeps."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ...core.observers import PhaseTimer
+from ...core.records.observers import PhaseTimer
 from ...core.simulation import Simulation
 from .common import CLOCK, WHOLE_SWARM_STEPS, _endless, _mark, _warm_up, scenario
 from .engine import BareEngine

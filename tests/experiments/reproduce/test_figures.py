@@ -111,9 +111,9 @@ def test_all_figures_are_saved(tmp_path):
 
 
 def test_paths_figure_marks_how_each_robot_ended(tmp_path):
+    from swarmphys.core.records.trajectory import Trajectory, write_trajectory
     from swarmphys.core.simulation import Simulation
-    from swarmphys.core.status import Status
-    from swarmphys.core.trajectory import Trajectory, write_trajectory
+    from swarmphys.core.swarm.status import Status
     from swarmphys.spec.loading import load_scenario
 
     runs = {}

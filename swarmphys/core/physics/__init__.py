@@ -1,0 +1,3 @@
+"""The physical world: the pymunk space and the robots' bodies (``bodies``),
+built from a scenario (``world``), their drives, the obstacles, the
+kinematic contact model and the substep rules."""

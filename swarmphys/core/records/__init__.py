@@ -1,0 +1,2 @@
+"""What a run records: collision events, metrics, observers, the
+trajectory and its snapshots."""
