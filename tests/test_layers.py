@@ -224,9 +224,10 @@ KNOWN_CYCLES = {
     # new with the compiled path (issue 22): whole_run falls back to Simulation (lazily);
     # since the top-level names are imported on first use (issue 24), the package and
     # output's report are no longer part of it; the compiled step (compiled_step.py) calls
-    # whole_run's kernels and Simulation steps through it, so it is part of it too
+    # whole_run's kernels and Simulation steps through it, so it is part of it too, and
+    # so is stepped_worlds, the compiled step's Python side
     frozenset({"swarmphys.core.paths.compiled_step", "swarmphys.core.simulation",
-               "swarmphys.core.paths.whole_run"}),
+               "swarmphys.core.paths.stepped_worlds", "swarmphys.core.paths.whole_run"}),
     # new with the scoring rule (issue 21): fit and scoring call each other, lazily
     frozenset({"swarmphys.experiments.reproduce.fit", "swarmphys.experiments.reproduce.scoring"}),
 }

@@ -387,7 +387,7 @@ class Simulation:
         raise UsageError(f"step {choice!r} does not model this run: {why}")
 
     @property
-    def stepper(self) -> compiled_step.CompiledStep | None:
+    def stepper(self) -> stepped_worlds.CompiledStep | None:
         """The compiled step when this run on the compiled path is stepped one step at a
         time (something watches its steps), else None (the whole run in one call, or
         another path)."""

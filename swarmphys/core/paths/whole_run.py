@@ -54,10 +54,10 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
+from ...behaviors import builtin as bh
 from ...jit import kernel, parallel_kernel, prange
 from ...sensing.lidar import StaticShapes
 from ...sensing.raycast import cast_scan
-from ...spec import behaviors as bh
 from ...spec import scenario as spec
 from ..physics.world import WALL
 from ..records.events import CATEGORIES, CollisionEvent, _Pair
