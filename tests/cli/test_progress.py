@@ -83,6 +83,7 @@ def test_gif_warning_names_the_frames_and_a_cure(capsys):
     assert capsys.readouterr().err == ""
 
 
+@pytest.mark.slow  # 0.4 s warm (testing.md's 0.4 s rule)
 def test_record_and_render_warn_before_a_big_gif(cli, small, tmp_path, monkeypatch):
     pytest.importorskip("imageio")
     monkeypatch.setattr(progress, "GIF_FRAMES_WARNING", 20)

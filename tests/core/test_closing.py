@@ -251,6 +251,7 @@ def impacts(draw):
     return pos, vel, obstacle, overlap
 
 
+@pytest.mark.slow  # 0.6 s warm (testing.md's 0.4 s rule)
 @settings(max_examples=40, deadline=None,
           suppress_health_check=[HealthCheck.large_base_example, HealthCheck.too_slow])
 @given(impacts())
