@@ -297,7 +297,8 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
             print(f"calibrate: best {model} trial {trial.number} on the report seeds "
                   f"{list(report_seeds)}", flush=True)
         fresh = evaluate(data, [*overrides, *overrides_for(values)], cells, report_seeds,
-                         jobs=jobs)
+                         jobs=jobs, weights=_cell_weights(tuple(cells),
+                                                          tuple(weights.items())))
         results[model] = {"trial": trial.number, "values": values, "fit_loss": trial.value,
                           "fit": {k: trial.user_attrs.get(k) for k in MEASURES},
                           "report_loss": loss(fresh, weights),

@@ -441,3 +441,29 @@ def test_calibrate_weighs_the_summed_nll_only_on_the_papers_cells():
     assert fit.loss_cell_weights(cells, fit.SCORE_WEIGHTS) is None
     data = [KnownCell(1.0, 0.1, 2, 900, "data"), *cells[1:]]   # not the paper's (1, 0.1)
     assert fit.loss_cell_weights(data, fit.SUMMED_WEIGHTS) is None
+
+
+def test_the_report_weighs_the_summed_nll_as_the_trials_do(tmp_path, monkeypatch):
+    """``--loss summed`` on the paper's cells: the fresh seeds' loss weighs ``nll_sum`` by
+    :func:`.fit.region_weights` as the trials' loss does, so on the same runs the two are
+    equal (unweighted, the fresh loss would be the plain sum, far below)."""
+    from swarmphys.experiments.reproduce import calibrate as cal
+
+    def fake_evaluate(data, overrides, cells, seeds, *, jobs=1, after_seed=None,
+                      weights=None):
+        runs = [[{"arrived": 0, "last_arrival_step": None, "seed": s,
+                  "robot_robot_episodes": 0} for s in seeds] for _ in cells]
+        return fit.measures(cells, runs, weights)
+
+    monkeypatch.setattr(cal, "evaluate", fake_evaluate)
+    got = {}
+    real_write = cal.best_yaml
+    monkeypatch.setattr(cal, "best_yaml",
+                        lambda *a: (got.update(a[3]), real_write(*a))[1])
+    assert main(["calibrate", "--out", str(tmp_path), "--loss", "summed", "--cells", "zeros",
+                 "--zeros", "12", "--param", "gain", "--seeds", "1", "--report-seeds", "1",
+                 "--trials", "1", "--quiet"]) == 0
+    assert got["report_loss"] == pytest.approx(got["fit_loss"])
+    cells = fit.paper_fit_cells(12)
+    unweighted = fit.loss(fake_evaluate({}, [], cells, [9]), fit.SUMMED_WEIGHTS)
+    assert got["report_loss"] > unweighted + 100
