@@ -14,8 +14,9 @@ def add_parser(sub) -> None:
     p = sub.add_parser(
         "calibrate", help="fit the scenario values the paper leaves open to its tables (Optuna)",
         description="Fit scenario values to the paper's known cells (Tables 1-2 and the "
-                    "zeros they imply) with Optuna: loss = mae on the listed cells + mean "
-                    "arrivals on the zeros + steps error + claims missed. Resumable (the "
+                    "zeros they imply) with Optuna, on the loss --loss names (default: the "
+                    "scoring rule's nll per cell + steps error + ρ above the paper's + "
+                    "per-seed claims missed). Resumable (the "
                     "study is stored), several seeds per trial with pruning, fresh seeds "
                     "for the report. Writes best_<model>.yaml, fit_report.md, trials.csv "
                     "and history.png into --out. See docs/guide/reproduction.md.")
@@ -42,7 +43,8 @@ def add_parser(sub) -> None:
     p.add_argument("--weights", type=_weights, default=None, metavar="K=W,...",
                    help="weights of the loss's terms (nll, steps_err, rho_term, "
                         "claims_missed_seeds for --loss score; mae, zero_mean, steps_err, "
-                        "claims_missed for counts; default all 1; 0 drops a term)")
+                        "claims_missed for counts; nll_sum, steps_nll, rho_nll, claims_nll for "
+                        "summed; default all 1; 0 drops a term)")
     p.add_argument("--cells", choices=["sample", "known", "zeros"], default="sample",
                    help="the paper's cells to fit: sample (default) a stratified "
                         "--sample-size cells with --band-cells in the band w1 >= 6, "
