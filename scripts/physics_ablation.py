@@ -52,6 +52,10 @@ def main(argv=None) -> None:
     ap.add_argument("names", nargs="*")
     ap.add_argument("--doc", action="store_true")
     args = ap.parse_args(argv)
+    unknown = sorted(set(args.names) - {a.name for a in ab.ABLATIONS})
+    if unknown:
+        ap.error(f"unknown ablation {unknown[0]!r}; known: "
+                 f"{', '.join(a.name for a in ab.ABLATIONS)}")
     if args.doc:
         from fresh_targets import replace_blocks
 

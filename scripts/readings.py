@@ -146,10 +146,11 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     if args.cmd == "doc":
         return do_doc()
+    unknown = [n for n in args.names if n not in rt.readings()]
+    if unknown:   # before any run, so a typo at the end does not cost the runs before it
+        ap.error(f"unknown reading {unknown[0]!r}; known: {', '.join(rt.readings())}")
     numba.set_num_threads(1)
     for name in args.names or list(rt.readings() if args.cmd == "run" else rt.FITTED):
-        if name not in rt.readings():
-            sys.exit(f"unknown reading {name!r}; known: {', '.join(rt.readings())}")
         do_run(name) if args.cmd == "run" else do_fit(name, args.trials)
 
 
