@@ -287,10 +287,6 @@ def rho_nll(rho: float, n: int, term: float = 0.0) -> float:
     return z * z * (n - 3) / (2 * SPEARMAN_VAR)
 
 
-STRATA = ("listed", "near table 1", "band", "table 1 region", "table 2 region")
-"""The strata of :func:`band_sample`, in its order."""
-
-
 def stratum(c: KnownCell) -> str:
     """The stratum of :func:`band_sample` a known cell belongs to."""
     if c.steps is not None:
