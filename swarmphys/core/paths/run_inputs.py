@@ -32,7 +32,7 @@ from ...spec.scenario import CircleObstacle, Scenario, WallObstacle
 from ...spec.seeding import generator
 from ..physics.drive import DriveParams
 from ..physics.world import ARENA, BORDER_THICKNESS, Entity, check_start_apart, start_positions
-from ..records.events import CATEGORIES, _thresholds
+from ..records.events import CATEGORIES, crash_thresholds
 from ..records.metrics import Metrics
 from ..records.observers import WallTimer
 from ..swarm.controller import Controller
@@ -199,7 +199,7 @@ class Start:
         inputs.contact_polys = poly_rows([])   # :func:`_plain`: no polygon
         leader, has, _ = LeaderEstimator(sc).estimate_all(pos, np.ones(n, dtype=bool))
         ref = np.where(has, np.hypot(*(pos - leader).T), 0.0)
-        inputs.finish(sc, self.lidar, self.controller, _thresholds(sc.collisions.crash_speed),
+        inputs.finish(sc, self.lidar, self.controller, crash_thresholds(sc.collisions.crash_speed),
                       self.end_rules, ref)
         inputs.start = self
 

@@ -88,7 +88,7 @@ class CollisionRecorder:
         self.between_groups = {"events": 0, "episodes": 0}
         """Robot–robot events and episodes whose two robots are of different groups."""
         self.debounce = debounce_steps
-        self.crash_speed = _thresholds(crash_speed)
+        self.crash_speed = crash_thresholds(crash_speed)
         """Category → crash threshold, m/s (None: never)."""
         self._rigid = world.rigid
         self.step = 0
@@ -240,7 +240,9 @@ class CollisionRecorder:
                 pair.last_separation = self.step
 
 
-def _thresholds(crash_speed) -> dict[str, float | None]:
+def crash_thresholds(crash_speed) -> dict[str, float | None]:
+    """``collisions.crash_speed`` (one speed, None, or one per category) as category →
+    threshold, m/s (None: that category never crashes)."""
     if crash_speed is None or isinstance(crash_speed, (int, float)):
         return dict.fromkeys(CATEGORIES, crash_speed)
     get = crash_speed.get if isinstance(crash_speed, dict) else \

@@ -461,12 +461,12 @@ def optimize_dask(scheduler, url: str, study_name: str, objective: Objective, tr
     file system they share). A task uses its share of its machine's cores as numba
     threads (:func:`_dask_worker`). Ctrl-C sets a cluster-wide event: each loop stops
     after the trial it is running, and that trial is kept."""
-    from ..sweep.executors import _check_worker_versions, _dask_client
+    from ..sweep.executors import check_worker_versions, dask_client
 
-    with _dask_client(scheduler) as client:
+    with dask_client(scheduler) as client:
         from distributed import Event
 
-        _check_worker_versions(client)
+        check_worker_versions(client)
         slots: dict[str, int] = {}   # task slots of all the workers on each machine
         for w in client.scheduler_info()["workers"].values():
             slots[w["host"]] = slots.get(w["host"], 0) + int(w["nthreads"])

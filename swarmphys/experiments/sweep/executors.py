@@ -220,12 +220,12 @@ def _finished(futures: dict, as_completed):
 def _dask(todo: list[Run], plan: Plan, scheduler, work=attempt, chunks=None):
     """:func:`_tasks` on a Dask distributed cluster (``scheduler``: an address or a
     ``Client``); a chunk's numba threads are its worker's own."""
-    with _dask_client(scheduler) as client:
+    with dask_client(scheduler) as client:
         from distributed import as_completed
 
         futures: dict = {}
         try:
-            _check_worker_versions(client)
+            check_worker_versions(client)
             data = client.scatter(plan.data, broadcast=True, hash=False)
             futures, rows = _tasks(lambda fn, *a: client.submit(fn, *a, pure=False), todo,
                                    chunks, data, _plugin_modules(plan), work, as_completed)
@@ -235,7 +235,7 @@ def _dask(todo: list[Run], plan: Plan, scheduler, work=attempt, chunks=None):
 
 
 @contextmanager
-def _dask_client(scheduler):
+def dask_client(scheduler):
     """The ``distributed.Client`` of ``scheduler`` (an address: connected here and
     closed after; a ``Client``: used as it is)."""
     try:
@@ -256,7 +256,8 @@ def _dask_client(scheduler):
         client.close()
 
 
-def _check_worker_versions(client) -> None:
+def check_worker_versions(client) -> None:
+    """A usage error when a worker runs other versions of the packages than here."""
     here = versions()
     for worker, theirs in client.run(versions).items():
         if tuple(theirs) != here:
