@@ -220,13 +220,13 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
     if set(seeds) & set(report_seeds):
         raise UsageError(f"report seeds {sorted(set(seeds) & set(report_seeds))} are also "
                          "fit seeds: the report must be on seeds the fit never saw")
+    data = base_data(data, params)   # before the check: a one-number crash speed is spelled out
     missing = missing_param(data, params, overrides)
     if missing:
         raise UsageError(missing)
     check_storage(storage, out)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    data = base_data(data, params)
     settings = {"scenario": scenario, "params": list(params), "overrides": list(overrides),
                 "seeds": list(seeds), "cells": [[c.w1, c.w2, c.arrived, c.steps]
                                                 for c in cells],

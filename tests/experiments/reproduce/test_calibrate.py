@@ -443,19 +443,34 @@ def test_calibrate_weighs_the_summed_nll_only_on_the_papers_cells():
     assert fit.loss_cell_weights(data, fit.SUMMED_WEIGHTS) is None
 
 
+def _fake_evaluate(data, overrides, cells, seeds, *, jobs=1, after_seed=None, weights=None):
+    """fit.evaluate's measures for runs where no robot arrives (no simulation)."""
+    runs = [[{"arrived": 0, "last_arrival_step": None, "seed": s, "robot_robot_episodes": 0}
+             for s in seeds] for _ in cells]
+    return fit.measures(cells, runs, weights)
+
+
+def test_the_default_params_fit_the_default_scenario(tmp_path, monkeypatch):
+    """``swarmphys calibrate`` as the guide's first command: paper/square9 has one crash
+    speed for every category, and the default params fit two of them apart."""
+    from swarmphys.experiments.reproduce import calibrate as cal
+
+    monkeypatch.setattr(cal, "evaluate", _fake_evaluate)
+    assert main(["calibrate", "--out", str(tmp_path), "--cells", "zeros", "--zeros", "8",
+                 "--seeds", "1", "--report-seeds", "1", "--trials", "1", "--quiet"]) == 0
+    best = read_yaml_file(str(tmp_path / "best_kinematic.yaml"))[1]
+    assert best["collisions"]["crash_speed"] == {"robot_robot": 0.001,
+                                                 "robot_obstacle": 0.001,
+                                                 "robot_wall": 0.001}
+
+
 def test_the_report_weighs_the_summed_nll_as_the_trials_do(tmp_path, monkeypatch):
     """``--loss summed`` on the paper's cells: the fresh seeds' loss weighs ``nll_sum`` by
     :func:`.fit.region_weights` as the trials' loss does, so on the same runs the two are
     equal (unweighted, the fresh loss would be the plain sum, far below)."""
     from swarmphys.experiments.reproduce import calibrate as cal
 
-    def fake_evaluate(data, overrides, cells, seeds, *, jobs=1, after_seed=None,
-                      weights=None):
-        runs = [[{"arrived": 0, "last_arrival_step": None, "seed": s,
-                  "robot_robot_episodes": 0} for s in seeds] for _ in cells]
-        return fit.measures(cells, runs, weights)
-
-    monkeypatch.setattr(cal, "evaluate", fake_evaluate)
+    monkeypatch.setattr(cal, "evaluate", _fake_evaluate)
     got = {}
     real_write = cal.best_yaml
     monkeypatch.setattr(cal, "best_yaml",
@@ -465,5 +480,5 @@ def test_the_report_weighs_the_summed_nll_as_the_trials_do(tmp_path, monkeypatch
                  "--trials", "1", "--quiet"]) == 0
     assert got["report_loss"] == pytest.approx(got["fit_loss"])
     cells = fit.paper_fit_cells(12)
-    unweighted = fit.loss(fake_evaluate({}, [], cells, [9]), fit.SUMMED_WEIGHTS)
+    unweighted = fit.loss(_fake_evaluate({}, [], cells, [9]), fit.SUMMED_WEIGHTS)
     assert got["report_loss"] > unweighted + 100
