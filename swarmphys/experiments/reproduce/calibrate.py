@@ -220,13 +220,13 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
     if set(seeds) & set(report_seeds):
         raise UsageError(f"report seeds {sorted(set(seeds) & set(report_seeds))} are also "
                          "fit seeds: the report must be on seeds the fit never saw")
+    data = base_data(data, params)   # before the check: a one-number crash speed is spelled out
     missing = missing_param(data, params, overrides)
     if missing:
         raise UsageError(missing)
     check_storage(storage, out)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    data = base_data(data, params)
     settings = {"scenario": scenario, "params": list(params), "overrides": list(overrides),
                 "seeds": list(seeds), "cells": [[c.w1, c.w2, c.arrived, c.steps]
                                                 for c in cells],
@@ -297,7 +297,8 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
             print(f"calibrate: best {model} trial {trial.number} on the report seeds "
                   f"{list(report_seeds)}", flush=True)
         fresh = evaluate(data, [*overrides, *overrides_for(values)], cells, report_seeds,
-                         jobs=jobs)
+                         jobs=jobs, weights=_cell_weights(tuple(cells),
+                                                          tuple(weights.items())))
         results[model] = {"trial": trial.number, "values": values, "fit_loss": trial.value,
                           "fit": {k: trial.user_attrs.get(k) for k in MEASURES},
                           "report_loss": loss(fresh, weights),
@@ -460,12 +461,12 @@ def optimize_dask(scheduler, url: str, study_name: str, objective: Objective, tr
     file system they share). A task uses its share of its machine's cores as numba
     threads (:func:`_dask_worker`). Ctrl-C sets a cluster-wide event: each loop stops
     after the trial it is running, and that trial is kept."""
-    from ..sweep.executors import _check_worker_versions, _dask_client
+    from ..sweep.executors import check_worker_versions, dask_client
 
-    with _dask_client(scheduler) as client:
+    with dask_client(scheduler) as client:
         from distributed import Event
 
-        _check_worker_versions(client)
+        check_worker_versions(client)
         slots: dict[str, int] = {}   # task slots of all the workers on each machine
         for w in client.scheduler_info()["workers"].values():
             slots[w["host"]] = slots.get(w["host"], 0) + int(w["nthreads"])
