@@ -134,11 +134,12 @@ def scenarios(draw):
         obstacles.append({"type": "box", "center": [draw(coord), draw(row)], "size": [w, h],
                           "angle": draw(st.sampled_from([0.0, 0.0, np.pi / 4])
                                         | st.floats(-np.pi, np.pi))})
-    if draw(st.booleans()):   # a convex polygon (pymunk takes the hull of the points)
-        x, y = draw(coord), draw(row)
+    if draw(st.booleans()):   # a convex polygon: m points around (x, y), never degenerate
+        x, y, m = draw(coord), draw(row), draw(st.integers(3, 6))
+        turns = [(k + draw(st.floats(-0.3, 0.3))) * 2 * np.pi / m for k in range(m)]
+        radii = [draw(st.floats(0.05, 0.3)) for _ in range(m)]
         obstacles.append({"type": "polygon", "points": [
-            [x + draw(st.floats(-0.3, 0.3)), y + draw(st.floats(-0.3, 0.3))]
-            for _ in range(draw(st.integers(3, 6)))]})
+            [x + q * float(np.cos(a)), y + q * float(np.sin(a))] for a, q in zip(turns, radii)]})
     tx, ty = draw(coord), draw(row)
     mx, my = np.mean(pos, axis=0)
     way = float(np.hypot(tx - mx, ty - my))

@@ -883,6 +883,8 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                     if moving[i]:
                         now, nx, ny = _circle_contact(px, py, r, ccircles[s, 0],
                                                       ccircles[s, 1], ccircles[s, 2])
+                    if now == touch_c[i, s]:
+                        continue   # _static_touch would change nothing (no begin, no separate)
                     touch_c[i, s], ev_int, ev_float, ev_cap, n_ev, n_episodes, begins = \
                         _static_touch(pass_, now, nx, ny, px + nx * r, py + ny * r,
                                       touch_c[i, s], i,
@@ -898,6 +900,8 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                             px, py, r, csegments[s, 0], csegments[s, 1], csegments[s, 2],
                             csegments[s, 3], csegments[s, 4], csegments[s, 5],
                             csegments[s, 6])
+                    if now == touch_s[i, s]:
+                        continue
                     touch_s[i, s], ev_int, ev_float, ev_cap, n_ev, n_episodes, begins = \
                         _static_touch(pass_, now, nx, ny, px + nx * r, py + ny * r,
                                       touch_s[i, s], i,
@@ -907,6 +911,8 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                                       begins, pair_episode, pair_touching, pair_last_sep,
                                       pending, counts, tally)
                 for s in range(np_):
+                    if poly_now[i, s] == touch_p[i, s]:
+                        continue
                     g = poly_geo[i, s]
                     touch_p[i, s], ev_int, ev_float, ev_cap, n_ev, n_episodes, begins = \
                         _static_touch(pass_, poly_now[i, s], g[0], g[1], g[2], g[3],
