@@ -70,6 +70,7 @@ def test_quiet_and_verbose(cli, small):
     assert "scenario small from" not in err
 
 
+@pytest.mark.slow  # 0.3 s or more in a warm quick run (testing.md)
 def test_notes_go_through_the_swarmphys_logger(cli, small, capsys, tmp_path):
     import os
 

@@ -57,6 +57,7 @@ def test_the_small_step_gives_the_general_bits(name, overrides, monkeypatch):
         assert a.tobytes() == b.tobytes(), key   # NaN rows of removed robots included
 
 
+@pytest.mark.slow  # 0.3 s or more in a warm quick run (testing.md)
 def test_the_cases_cover_every_end_and_arrival():
     """The runs above end for every reason the small step decides (a check of the
     cases, so that the comparison is not vacuous)."""

@@ -182,6 +182,7 @@ def _builtin_actions(env, ctl, max_speed):
     return {f"robot_{i}": c[k] for k, i in enumerate(np.flatnonzero(env.sim.active))}
 
 
+@pytest.mark.slow  # 0.3 s or more in a warm quick run (testing.md)
 @pytest.mark.parametrize("residual", [False, True])
 def test_builtin_commands_reproduce_the_run_report(residual):
     # actions are commands / top speed: × top speed gives them back bit for bit only for

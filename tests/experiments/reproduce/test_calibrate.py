@@ -450,6 +450,7 @@ def _fake_evaluate(data, overrides, cells, seeds, *, jobs=1, after_seed=None, we
     return fit.measures(cells, runs, weights)
 
 
+@pytest.mark.slow  # 0.3 s or more in a warm quick run (testing.md)
 def test_the_default_params_fit_the_default_scenario(tmp_path, monkeypatch):
     """``swarmphys calibrate`` as the guide's first command: paper/square9 has one crash
     speed for every category, and the default params fit two of them apart."""
@@ -464,6 +465,7 @@ def test_the_default_params_fit_the_default_scenario(tmp_path, monkeypatch):
                                                  "robot_wall": 0.001}
 
 
+@pytest.mark.slow  # 0.3 s or more in a warm quick run (testing.md)
 def test_the_report_weighs_the_summed_nll_as_the_trials_do(tmp_path, monkeypatch):
     """``--loss summed`` on the paper's cells: the fresh seeds' loss weighs ``nll_sum`` by
     :func:`.fit.region_weights` as the trials' loss does, so on the same runs the two are

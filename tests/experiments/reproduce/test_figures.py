@@ -32,6 +32,7 @@ def ours(ax):
     return [ln for ln in ax.lines if not ln.get_label().startswith("paper")]
 
 
+@pytest.mark.slow  # 0.3 s or more in a warm quick run (testing.md)
 def test_paper_figures_draw_one_mean_line_per_series():
     df = grid_results()
     for spec in FIGURES:
