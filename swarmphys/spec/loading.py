@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import functools
 import os
 import re
 import typing
@@ -185,6 +186,15 @@ def _parse_yaml(text: str, file: str) -> tuple[Any, dict]:
 
 def parse_override(text: str) -> tuple[str, Any]:
     """``"a.b.c=value"`` → ``("a.b.c", value)``, the value read as a YAML scalar/flow."""
+    key, value = _parsed_override(text)
+    return key, copy.deepcopy(value) if isinstance(value, dict | list) else value
+
+
+@functools.lru_cache(maxsize=4096)
+def _parsed_override(text: str) -> tuple[str, Any]:
+    """:func:`parse_override`, read once per text: a sweep's workers validate every run's
+    ``--set`` texts, most of them the same few (a YAML parse is about 50 µs). A failure is
+    not kept: it is raised again, the same, at each call."""
     key, sep, raw = text.partition("=")
     key = key.strip()
     if not sep or not key or any(not part for part in key.split(".")):
@@ -204,12 +214,16 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 
 def apply_override(data: dict, key: str, value: Any) -> dict:
-    """Return a copy of ``data`` with the dotted ``key`` set to ``value``.
+    """Return a copy of ``data`` with the dotted ``key`` set to ``value``; ``data`` is
+    left as it was.
 
     Integer parts index lists (``obstacles.0.radius``); missing mappings are
-    created so that validation, not this function, reports unknown keys.
+    created so that validation, not this function, reports unknown keys. Only the
+    mappings and lists on the key's path are new; the rest is shared with ``data``
+    (a deep copy of the whole document for each ``--set`` was most of a sweep's
+    validation, docs/notes/performance.md), so neither is to be changed in place.
     """
-    out = copy.deepcopy(data)
+    out = _fresh(data)
     node: Any = out
     parts = key.split(".")
     for depth, part in enumerate(parts):
@@ -225,18 +239,28 @@ def apply_override(data: dict, key: str, value: Any) -> dict:
             if last:
                 node[idx] = value
             else:
-                node = node[idx]
+                child = _fresh(node[idx])
+                node[idx] = child
+                node = child
         elif isinstance(node, dict):
             if last:
                 node[part] = value
             else:
-                if node.get(part) is None:
-                    node[part] = {}
-                node = node[part]
+                child = node.get(part)
+                child = {} if child is None else _fresh(child)
+                node[part] = child
+                node = child
         else:
             raise ScenarioError(f"cannot set a key inside a {type(node).__name__}",
                                 file=OVERRIDE, key=".".join(parts[:depth]))
     return out
+
+
+def _fresh(node: Any) -> Any:
+    """A new mapping or list holding ``node``'s items (anything else as it is)."""
+    if isinstance(node, dict):
+        return dict(node)
+    return list(node) if isinstance(node, list) else node
 
 
 def _loc_path(loc: tuple) -> tuple:
@@ -490,14 +514,14 @@ def scenario_from_data(data: Any, *, file: str | None = None, lines: dict | None
         overridden["seed"] = f"seed={seed}"
     _check_lengths(data, file, lines or {}, overridden)
     if base is None and file is not None:
-        base = _folder_of(file)
+        base = folder_of(file)
     try:
         return Scenario.model_validate(data, context={"base": base})
     except ValidationError as e:
         raise _validation_error(e, data, file, lines or {}, overridden) from None
 
 
-def _folder_of(file: str) -> str | None:
+def folder_of(file: str) -> str | None:
     """The folder of a scenario file, or of the built-in scenario of that name."""
     try:
         path = resolve(file)

@@ -252,3 +252,23 @@ def test_calibrates_spawn_workers_import_the_scenarios_plugin_behaviors(tripwire
         return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
 
     assert pinned(there) == pinned(here)
+
+
+@pytest.mark.slow   # 1.5-6 s: the first compiled call of the process loads the kernels
+def test_grid_cells_give_the_rows_they_gave_before_the_planning_was_sped_up(tmp_path):
+    """Twelve cells of the calibrated kinematic grid at seed 1, swept now, against the rows
+    the same cells had in a whole grid seed run before validation stopped deep-copying
+    the data and finding the built-in's folder per cell (tests/data/grid_seed1_cells.csv,
+    from ``reproduce --calibrated --model kinematic --seeds 1`` at 929bd41): the same
+    rows, in the same order, bit for bit but for the wall time."""
+    from pathlib import Path
+
+    expected = Path(__file__).parents[1] / "data" / "grid_seed1_cells.csv"
+    out = tmp_path / "cells.csv"
+    run_sweep("paper/calibrated_kinematic", {W1: [0.1, 3.7, 10.0], W2: [0.1, 0.5, 2.0, 9.9]},
+              seeds=1, jobs=1, out=out, progress=False)
+    with open(out, newline="") as fh:
+        got = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in csv.DictReader(fh)]
+    with open(expected, newline="") as fh:
+        want = list(csv.DictReader(fh))
+    assert got == want

@@ -202,6 +202,35 @@ def test_override_value_is_parsed_as_yaml():
     assert data == {"a": {"b": 1}, "l": [{"x": 1}]}             # the input is not changed
 
 
+def test_override_copies_only_its_path_and_changes_nothing_it_was_given():
+    inner = {"x": 1, "y": [1, 2]}
+    data = {"a": {"b": {"c": 1}, "keep": {"k": [3]}}, "l": [inner, {"z": 0}]}
+    out = apply_override(data, "l.0.y", [9])
+    out = apply_override(out, "a.b.c", 2)
+    assert out == {"a": {"b": {"c": 2}, "keep": {"k": [3]}},
+                   "l": [{"x": 1, "y": [9]}, {"z": 0}]}
+    assert data == {"a": {"b": {"c": 1}, "keep": {"k": [3]}}, "l": [inner, {"z": 0}]}
+    assert inner == {"x": 1, "y": [1, 2]} and data["l"][0] is inner
+    assert out["l"] is not data["l"] and out["l"][0] is not inner   # the path is new
+    assert out["a"]["keep"] is data["a"]["keep"]                     # the rest is shared
+    with pytest.raises(ScenarioError, match="cannot set a key inside a int"):
+        apply_override(data, "a.b.c.d", 1)
+    assert data["a"]["b"] == {"c": 1}
+
+
+def test_override_read_once_gives_a_fresh_value_and_the_same_error_each_time():
+    key, first = parse_override("behaviors.x.list=[1, {a: 2}]")
+    first[1]["a"] = 99
+    first.append(3)
+    assert parse_override("behaviors.x.list=[1, {a: 2}]") == ("behaviors.x.list", [1, {"a": 2}])
+    messages = []
+    for _ in range(2):
+        with pytest.raises(ScenarioError) as info:
+            parse_override("name=[1,")
+        messages.append((str(info.value), info.value.key))
+    assert messages[0] == messages[1] and messages[0][1] == "name"
+
+
 # --- data built in Python -----------------------------------------------------------------
 
 

@@ -1118,7 +1118,7 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
         One report per run, ordered by scenario (or override set), then seed. A run's
         ``wall_time_s`` is its share of its chunk's time.
     """
-    from ...spec.loading import _folder_of, read_yaml_file, scenario_from_data
+    from ...spec.loading import folder_of, read_yaml_file, scenario_from_data
     from ...spec.scenario import Scenario
 
     many = isinstance(scenarios, (list, tuple))
@@ -1130,7 +1130,7 @@ def run_batch(scenarios, overrides=None, seeds=None, *, chunk: int = 64) -> list
             data, where = sc.to_data(), {}
         else:   # read once, validated with each run's overrides as load_scenario does
             _, data, lines = read_yaml_file(sc)
-            where = {"file": str(sc), "lines": lines, "base": _folder_of(str(sc))}
+            where = {"file": str(sc), "lines": lines, "base": folder_of(str(sc))}
         for ov in (overrides if overrides is not None else [[]]):
             for seed in (seeds if seeds is not None else [None]):
                 if isinstance(sc, Scenario) and not ov and seed is None:

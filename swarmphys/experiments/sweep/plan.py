@@ -13,7 +13,7 @@ import pymunk
 from ... import __version__
 from ...errors import ScenarioError, UsageError, key_path, override_of
 from ...output.report import METRIC_COLUMNS
-from ...spec.loading import OVERRIDE, parse_override, read_yaml_file, scenario_from_data
+from ...spec.loading import OVERRIDE, folder_of, parse_override, read_yaml_file, scenario_from_data
 from ...spec.scenario import Scenario
 from ...spec.seeding import generator
 from .. import results as _results
@@ -155,7 +155,9 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
         raise UsageError(f"--seeds {seeds}: expected a positive number of seeds")
     if not params:
         raise UsageError("nothing to sweep: give at least one --param KEY=VALUES")
-    base = scenario_from_data(data, file=path, lines=lines, overrides=overrides, seed=seed)
+    folder = folder_of(path)   # once: finding a built-in's file takes 0.5 ms
+    base = scenario_from_data(data, file=path, lines=lines, overrides=overrides, seed=seed,
+                              base=folder)
     seed_values = seed_list(base.seed, seeds)
     world = any(k.split(".")[0] in WORLD_SECTIONS for k in params)
     _check_starts(base, [base.seed] if world else seed_values, path, lines,
@@ -185,7 +187,8 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
     for point, cells in zip(points, point_texts):
         texts = [f"{k}={t}" for k, t in cells.items()]
         try:
-            sc = scenario_from_data(pre, file=path, lines=lines, overrides=texts, seed=base.seed)
+            sc = scenario_from_data(pre, file=path, lines=lines, overrides=texts, seed=base.seed,
+                                    base=folder)
         except ScenarioError as e:
             raise _as_param_error(e, point) from None
         if world:
