@@ -100,6 +100,27 @@ def test_a_start_only_pymunk_can_judge_is_left_to_the_simulation():
         run_batch([clear, into])
 
 
+def test_a_wall_at_minus_zero_gets_pymunks_own_normal_after_one_at_zero():
+    """The segment normals are made once per segment; 0.0 and -0.0 are one key of a
+    float tuple, but pymunk gives the wall (0, 0) → (0, 1) the normal (1, -0) and the
+    wall (0, 0) → (-0, 1) the normal (1, 0): the second, built after the first, must not
+    get the first's."""
+    import pymunk
+
+    def wall(x: float):
+        return scenario_from_data(base(arena={"size": [4.0, 3.0], "walls": False}, obstacles=[
+            {"type": "wall", "points": [[0.0, 0.0], [x, 1.0]], "thickness": 0.02}]))
+
+    ends = [tuple(pymunk.Segment(None, (0.0, 0.0), (x, 1.0), 0.01).normal) for x in (0.0, -0.0)]
+    assert [bool(np.signbit(n[1])) for n in ends] == [True, False]
+    for x, end in zip((0.0, -0.0), ends):   # a dict would make them one key, too
+        sc = wall(x)
+        assert np.signbit(sc.obstacles[0].points[1][0]) == np.signbit(x)
+        assert assert_same_inputs(sc)
+        normal = whole_run.inputs_of(sc).contact_segments[0, 4:6]
+        assert same_bits(normal, np.array(end))
+
+
 def test_overlapping_robots_are_the_simulations_error():
     data = base()
     data["robots"]["formation"]["positions"][1] = [0.6, 0.5]

@@ -21,6 +21,7 @@ tests/core/test_run_inputs.py checks every argument against ``Inputs(Simulation(
 
 from __future__ import annotations
 
+import struct
 from functools import lru_cache
 
 import numpy as np
@@ -91,10 +92,17 @@ def _plain(sc: Scenario) -> bool:
     return True
 
 
-@lru_cache(maxsize=1024)
 def _normal(a: tuple[float, float], b: tuple[float, float], r: float) -> tuple[float, float]:
-    """Chipmunk's normal of the segment a → b (``cpSegmentShape``'s ``n``)."""
-    return tuple(pymunk.Segment(None, a, b, r).normal)
+    """Chipmunk's normal of the segment a → b (``cpSegmentShape``'s ``n``), made once
+    per segment: the cache is keyed on the floats' bytes, since 0.0 and -0.0 are equal
+    keys of a tuple but can give normals of other signs ((1, -0) against (1, 0))."""
+    return _normal_of(struct.pack("<5d", *a, *b, r))
+
+
+@lru_cache(maxsize=1024)
+def _normal_of(key: bytes) -> tuple[float, float]:
+    ax, ay, bx, by, r = struct.unpack("<5d", key)
+    return tuple(pymunk.Segment(None, (ax, ay), (bx, by), r).normal)
 
 
 def _shapes(sc: Scenario) -> tuple[list, list, list]:
