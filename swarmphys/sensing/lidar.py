@@ -168,14 +168,22 @@ class StaticShapes:
                 raise TypeError(f"unhandled shape {type(s).__name__}")
         self.circles = np.array(circles, dtype=float).reshape(-1, 3)
         self.segments = np.array(segments, dtype=float).reshape(-1, 7)
-        k = max((len(v) for v in polys), default=0)
-        self.polys = np.zeros((len(polys), 4, k))
-        self.poly_count = np.array([len(v) for v in polys], dtype=np.intp)
-        self.poly_box = np.zeros((len(polys), 4))
-        for p, v in enumerate(polys):
-            vx, vy = np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1])
-            self.polys[p, :, :len(v)] = (vx, vy, *poly_normals(vx, vy))
-            self.poly_box[p] = (*v.min(axis=0), *v.max(axis=0))
+        self.polys, self.poly_count, self.poly_box = cast_polys(polys)
+
+
+def cast_polys(polys: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Static polygons (each (k, 2) vertices in pymunk's order) in :class:`StaticShapes`'
+    layout: (P, 4, K) rows vx, vy, nx, ny, each one's vertex count, and its box (P, 4).
+    ``run_inputs`` builds a world's without the world, from the same function."""
+    k = max((len(v) for v in polys), default=0)
+    rows = np.zeros((len(polys), 4, k))
+    count = np.array([len(v) for v in polys], dtype=np.intp)
+    box = np.zeros((len(polys), 4))
+    for p, v in enumerate(polys):
+        vx, vy = np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1])
+        rows[p, :, :len(v)] = (vx, vy, *poly_normals(vx, vy))
+        box[p] = (*v.min(axis=0), *v.max(axis=0))
+    return rows, count, box
 
 
 class MovingShapes(StaticShapes):

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, event, given, settings
-from test_whole_run import CELLS, base, scenarios
+from test_whole_run import BOX_WORLDS, CELLS, R, base, box_world, scenarios
 
 from swarmphys import Simulation, load_scenario, run_batch
 from swarmphys.core import simulation
@@ -98,6 +98,50 @@ def test_a_start_only_pymunk_can_judge_is_left_to_the_simulation():
         Simulation(into)
     with pytest.raises(ScenarioError, match="overlaps an obstacle"):
         run_batch([clear, into])
+
+
+@pytest.mark.parametrize("case", sorted(BOX_WORLDS))
+def test_box_and_polygon_worlds(case):
+    """A box (faces, grazes, corners, rotated) or a polygon: the polygon rows of the
+    contacts and of the lidar made without a world, as the world's pymunk shapes give
+    them; with the robots spread so that several see and touch it."""
+    data = box_world(BOX_WORLDS[case])
+    assert assert_same_inputs(scenario_from_data(data))
+    crowd = base(obstacles=[BOX_WORLDS[case], {"type": "circle", "center": [3.0, 0.6],
+                                               "radius": 0.2}])
+    assert assert_same_inputs(scenario_from_data(crowd))
+
+
+def test_a_start_touching_or_inside_a_box_is_left_to_the_simulation():
+    """Within CLEARANCE of a box's face, or a centre inside a polygon: the Simulation
+    decides (and its world refuses the overlap); clear of it, the scenario's way."""
+    def at(y: float, obstacle: dict):
+        data = box_world(obstacle)
+        data["robots"]["formation"]["positions"] = [[2.0, y]]
+        return scenario_from_data(data)
+
+    box = {"type": "box", "center": [2.0, 1.0], "size": [0.4, 0.6]}   # top face at y = 1.3
+    assert whole_run.inputs_of(at(1.3 + R + 1e-8, box)) is None
+    assert Simulation(at(1.3 + R + 1e-8, box))._whole_refusal is None
+    assert assert_same_inputs(at(1.3 + R + 1e-3, box))
+    inside = at(1.6, BOX_WORLDS["polygon"])
+    assert whole_run.inputs_of(inside) is None
+    with pytest.raises(ScenarioError, match="overlaps an obstacle"):
+        Simulation(inside)
+
+
+def test_a_batch_builds_no_simulation_for_a_box_world(monkeypatch):
+    runs = [scenario_from_data(box_world(BOX_WORLDS[c])) for c in ("rotated", "polygon")]
+    want = [build_report(Simulation(sc).run()) for sc in runs]
+    built = []
+    start = simulation.Simulation._start
+    monkeypatch.setattr(simulation.Simulation, "_start",
+                        lambda self: (built.append(self.scenario.name), start(self))[1])
+    got = run_batch(runs)
+    assert built == []
+    assert [{k: v for k, v in r.items() if k not in TIMING_FIELDS} for r in got] == \
+        [{k: v for k, v in r.items() if k not in TIMING_FIELDS} for r in want]
+    assert [r["step_path"] for r in got] == ["compiled", "compiled"]
 
 
 def test_a_wall_at_minus_zero_gets_pymunks_own_normal_after_one_at_zero():

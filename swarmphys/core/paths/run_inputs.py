@@ -14,8 +14,10 @@ one the kernel hands back (a non-finite command), and a start only pymunk can ju
 
 Bit for bit the same inputs: the arrays are made by the code the world's builder and
 ``Inputs(sim)`` run (``world.start_positions``, ``world.check_start_apart``,
-``small.control_inputs``, the leader estimate, the end rules), and a segment's normal
-is pymunk's own (a ``pymunk.Segment`` without a space, made once per segment).
+``small.control_inputs``, the leader estimate, the end rules, the lidar's polygon rows),
+a segment's normal is pymunk's own (a ``pymunk.Segment`` without a space, made once per
+segment), and a fixed box's or polygon's vertices are pymunk's hull (a ``pymunk.Poly``
+without a body or a space).
 tests/core/test_run_inputs.py checks every argument against ``Inputs(Simulation(sc))``.
 """
 
@@ -27,9 +29,10 @@ from functools import lru_cache
 import numpy as np
 import pymunk
 
-from ...sensing.lidar import CastLidar
+from ...sensing.lidar import CastLidar, cast_polys
 from ...sensing.observe import build_sensors
-from ...spec.scenario import CircleObstacle, Scenario, WallObstacle
+from ...spec.geometry import box_corners
+from ...spec.scenario import BoxObstacle, CircleObstacle, PolygonObstacle, Scenario, WallObstacle
 from ...spec.seeding import generator
 from ..physics.drive import DriveParams
 from ..physics.world import ARENA, BORDER_THICKNESS, Entity, check_start_apart, start_positions
@@ -79,12 +82,12 @@ class WorldFacts:
 
 
 def _plain(sc: Scenario) -> bool:
-    """The scenario's world would be a kinematic one of circles and segments only, of
-    one group of holonomic robots: what :class:`WorldFacts` stands for."""
+    """The scenario's world would be a kinematic one of fixed circles, boxes, polygons and
+    segments only, of one group of holonomic robots: what :class:`WorldFacts` stands for."""
     if sc.physics.contacts != "kinematic" or sc.grouped or sc.arena.map is not None:
         return False
     for ob in sc.obstacles:
-        if isinstance(ob, CircleObstacle):
+        if isinstance(ob, CircleObstacle | BoxObstacle | PolygonObstacle):
             if not ob.fixed:
                 return False
         elif not isinstance(ob, WallObstacle):
@@ -105,11 +108,19 @@ def _normal_of(key: bytes) -> tuple[float, float]:
     return tuple(pymunk.Segment(None, (ax, ay), (bx, by), r).normal)
 
 
-def _shapes(sc: Scenario) -> tuple[list, list, list]:
+def _vertices(points: list) -> np.ndarray:
+    """The vertices of the static ``pymunk.Poly`` of ``points``, (k, 2), in pymunk's order:
+    its convex hull (``cpConvexHull``), from a ``pymunk.Poly`` made without a body or a
+    space (the static body's transform is the identity)."""
+    return np.array([tuple(v) for v in pymunk.Poly(None, points).get_vertices()], dtype=float)
+
+
+def _shapes(sc: Scenario) -> tuple[list, list, list, list]:
     """The static shapes in the world's order (the border, then each obstacle's):
     circles (x, y, r, entity code, category), segments (ax, ay, bx, by, nx, ny, r,
-    code, category) and each code's entity, as ``Inputs(sim)`` reads them."""
-    circles, segments, entities = [], [], []
+    code, category), polygons (vertices (k, 2), rounding radius, code, category; a box
+    is one) and each code's entity, as ``Inputs(sim)`` reads them."""
+    circles, segments, polys, entities = [], [], [], []
     if sc.arena.walls:
         w, h = sc.arena.size
         t = BORDER_THICKNESS / 2
@@ -125,29 +136,45 @@ def _shapes(sc: Scenario) -> tuple[list, list, list]:
             cx, cy = ob.center
             circles.append((float(cx), float(cy), float(ob.radius), code, 1))
             continue
+        if isinstance(ob, BoxObstacle | PolygonObstacle):
+            entities.append(Entity("obstacle", k))
+            points = box_corners(ob) if isinstance(ob, BoxObstacle) else \
+                [tuple(p) for p in ob.points]
+            polys.append((_vertices(points), 0.0, code, 1))
+            continue
         r = ob.thickness / 2
         for a, b in zip(ob.points, ob.points[1:]):
             a, b = (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))
             segments.append((*a, *b, *_normal(a, b, r), r, code, 2))
         if len(ob.points) > 1:   # an entity gets its code at its first shape
             entities.append(Entity("wall", k))
-    return circles, segments, entities
+    return circles, segments, polys, entities
 
 
-def _clear(pos: np.ndarray, radius: float, circles: list, segments: list) -> bool:
+def _clear(pos: np.ndarray, radius: float, circles: list, segments: list,
+           polys: list = ()) -> bool:
     """Every robot starts more than :data:`CLEARANCE` beyond the world check's limit
-    from every static shape: the world's ``point_query_nearest`` check would pass."""
+    from every static shape: the world's ``point_query_nearest`` check would pass. A
+    polygon counts as its edges (each a segment of radius 0), and a centre inside it
+    as touching."""
     x, y = pos[:, 0:1], pos[:, 1:2]
     limit = radius + CLEARANCE
     if circles:
         c = np.array(circles)
         if (np.hypot(x - c[:, 0], y - c[:, 1]) - c[:, 2] < limit).any():
             return False
-    if segments:
-        s = np.array(segments)
+    edges = [s[:4] + (s[6],) for s in segments]
+    for v, r, _, _ in polys:
+        w = np.roll(v, -1, axis=0)
+        if (((w[:, 0] - v[:, 0]) * (y - v[:, 1]) - (w[:, 1] - v[:, 1]) * (x - v[:, 0]))
+                >= 0).all(axis=1).any():   # a centre inside (counter-clockwise hull)
+            return False
+        edges += [(*a, *b, r) for a, b in zip(v.tolist(), w.tolist())]
+    if edges:
+        s = np.array(edges)
         ax, ay, dx, dy = s[:, 0], s[:, 1], s[:, 2] - s[:, 0], s[:, 3] - s[:, 1]
         t = np.clip(((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy), 0.0, 1.0)
-        if (np.hypot(x - (ax + t * dx), y - (ay + t * dy)) - s[:, 6] < limit).any():
+        if (np.hypot(x - (ax + t * dx), y - (ay + t * dy)) - s[:, 4] < limit).any():
             return False
     return True
 
@@ -160,7 +187,7 @@ class Start:
     :meth:`fill` writes the kernel's inputs."""
 
     def __init__(self, sc: Scenario, pos: np.ndarray, circles: list, segments: list,
-                 entities: list) -> None:
+                 polys: list, entities: list) -> None:
         view = sc.group_view(0)
         n = len(pos)
         self.scenario = sc
@@ -170,7 +197,7 @@ class Start:
         self.controller = Controller(view)
         self.end_rules = EndRules.of(sc, pos)
         self.pos = pos
-        self._shapes = circles, segments, entities
+        self._shapes = circles, segments, polys, entities
 
     @classmethod
     def of(cls, sc: Scenario) -> Start | None:
@@ -182,16 +209,16 @@ class Start:
             return None
         pos = start_positions(sc, generator(sc.seed, "formation"))
         check_start_apart(sc, pos)
-        circles, segments, entities = _shapes(sc)
-        if not _clear(pos, float(sc.robots.radius), circles, segments):
+        circles, segments, polys, entities = _shapes(sc)
+        if not _clear(pos, float(sc.robots.radius), circles, segments, polys):
             return None
-        return cls(sc, pos, circles, segments, entities)
+        return cls(sc, pos, circles, segments, polys, entities)
 
     def fill(self, inputs) -> None:
         """Write ``Inputs(Simulation(sc))``'s arrays into ``inputs`` (an empty
         ``whole_run.Inputs``), bit for bit."""
         sc, pos = self.scenario, self.pos
-        circles, segments, entities = self._shapes
+        circles, segments, polys, entities = self._shapes
         n = len(pos)
         radius = float(sc.robots.radius)
         inputs.pos = np.array(pos, dtype=float)
@@ -199,12 +226,11 @@ class Start:
         inputs.radii = np.full(n, radius)
         inputs.circles = np.array([c[:3] for c in circles], dtype=float).reshape(-1, 3)
         inputs.segments = np.array([s[:7] for s in segments], dtype=float).reshape(-1, 7)
-        inputs.polys, inputs.poly_count = np.zeros((0, 4, 0)), np.zeros(0, dtype=np.intp)
-        inputs.poly_box = np.zeros((0, 4))
+        inputs.polys, inputs.poly_count, inputs.poly_box = cast_polys([v for v, *_ in polys])
         inputs.entities = entities
         inputs.contact_circles = np.array(circles, dtype=float).reshape(-1, 5)
         inputs.contact_segments = np.array(segments, dtype=float).reshape(-1, 9)
-        inputs.contact_polys = poly_rows([])   # :func:`_plain`: no polygon
+        inputs.contact_polys = poly_rows(polys)
         leader, has, _ = LeaderEstimator(sc).estimate_all(pos, np.ones(n, dtype=bool))
         ref = np.where(has, np.hypot(*(pos - leader).T), 0.0)
         inputs.finish(sc, self.lidar, self.controller, crash_thresholds(sc.collisions.crash_speed),
