@@ -130,20 +130,6 @@ def test_a_start_touching_or_inside_a_box_is_left_to_the_simulation():
         Simulation(inside)
 
 
-def test_a_batch_builds_no_simulation_for_a_box_world(monkeypatch):
-    runs = [scenario_from_data(box_world(BOX_WORLDS[c])) for c in ("rotated", "polygon")]
-    want = [build_report(Simulation(sc).run()) for sc in runs]
-    built = []
-    start = simulation.Simulation._start
-    monkeypatch.setattr(simulation.Simulation, "_start",
-                        lambda self: (built.append(self.scenario.name), start(self))[1])
-    got = run_batch(runs)
-    assert built == []
-    assert [{k: v for k, v in r.items() if k not in TIMING_FIELDS} for r in got] == \
-        [{k: v for k, v in r.items() if k not in TIMING_FIELDS} for r in want]
-    assert [r["step_path"] for r in got] == ["compiled", "compiled"]
-
-
 def test_a_wall_at_minus_zero_gets_pymunks_own_normal_after_one_at_zero():
     """The segment normals are made once per segment; 0.0 and -0.0 are one key of a
     float tuple, but pymunk gives the wall (0, 0) → (0, 1) the normal (1, -0) and the
@@ -176,17 +162,27 @@ def test_overlapping_robots_are_the_simulations_error():
     assert str(mine.value) == str(theirs.value)
 
 
-def test_a_batch_builds_no_simulation_for_its_runs_in_the_model(monkeypatch):
-    runs = [load_scenario("paper/calibrated_kinematic",
-                          ["behaviors.avoid_collision.weight=1.0", "max_steps=200"], seed=s)
-            for s in (1, 2)] + [load_scenario("square9", ["max_steps=20"])]
+def batches():
+    paper = [load_scenario("paper/calibrated_kinematic",
+                           ["behaviors.avoid_collision.weight=1.0", "max_steps=200"], seed=s)
+             for s in (1, 2)] + [load_scenario("square9", ["max_steps=20"])]
+    boxes = [scenario_from_data(box_world(BOX_WORLDS[c])) for c in ("rotated", "polygon")]
+    return {"paper": (paper, ["square9"], ["compiled", "compiled", "small"]),
+            "boxes": (boxes, [], ["compiled", "compiled"])}
+
+
+@pytest.mark.parametrize("batch", ["paper", "boxes"])
+def test_a_batch_builds_no_simulation_for_its_runs_in_the_model(monkeypatch, batch):
+    """Only the rigid run outside the model builds its Simulation; a box world too
+    goes the scenario's way."""
+    runs, simulated, paths = batches()[batch]
     want = [build_report(Simulation(sc).run()) for sc in runs]
     built = []
     start = simulation.Simulation._start
     monkeypatch.setattr(simulation.Simulation, "_start",
                         lambda self: (built.append(self.scenario.name), start(self))[1])
     got = run_batch(runs)
-    assert built == ["square9"]   # the rigid run outside the model, alone
+    assert built == simulated
     assert [{k: v for k, v in r.items() if k not in TIMING_FIELDS} for r in got] == \
         [{k: v for k, v in r.items() if k not in TIMING_FIELDS} for r in want]
-    assert [r["step_path"] for r in got] == ["compiled", "compiled", "small"]
+    assert [r["step_path"] for r in got] == paths
