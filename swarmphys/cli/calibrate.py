@@ -150,7 +150,8 @@ def run(args) -> int:
         cells = list(known_cells().values())
     else:
         cells = fit.paper_fit_cells(args.zeros)
-    cells, held_out = fit.hold_out(cells, [fit.parse_block(b) for b in args.hold_out])
+    blocks = [fit.parse_block(b) for b in args.hold_out]
+    cells, held_out = fit.hold_out(cells, blocks)
     if not cells:
         raise UsageError("--hold-out: every cell is held out; nothing is left to fit")
     weights = {**fit.LOSSES[args.loss], **(args.weights or {})}
@@ -165,7 +166,7 @@ def run(args) -> int:
             timeout=args.timeout, storage=args.storage, study_name=args.study_name,
             sampler_seed=args.sampler_seed, jobs=args.jobs, progress=not args.quiet,
             command=command, weights=weights, held_out=held_out,
-            scheduler=args.scheduler)
+            scheduler=args.scheduler, blocks=blocks)
     except KeyboardInterrupt:
         print(f"interrupted: the finished trials are kept in the study; the same command "
               f"continues it (trials so far in {args.out}/trials.csv)", file=sys.stderr)

@@ -69,9 +69,10 @@ def folder(assets: Path, reading: str, loss: str = "score") -> Path:
 
 
 def cell_weights(cells) -> list[float]:
-    """The fit cells' weights in ``nll_sum`` (:func:`.fit.region_weights`, the held-out
-    blocks left out of the region)."""
-    return fit.region_weights(cells, [fit.parse_block(b) for b in HOLD_OUT])
+    """The fit cells' weights in ``nll_sum`` (:func:`.fit.loss_cell_weights`, as
+    ``calibrate --hold-out`` weighs them: the held-out blocks left out of the region)."""
+    return fit.loss_cell_weights(cells, fit.SUMMED_WEIGHTS,
+                                 [fit.parse_block(b) for b in HOLD_OUT])
 
 
 def fit_cells() -> tuple[list, list]:

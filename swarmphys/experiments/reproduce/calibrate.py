@@ -198,7 +198,8 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
               trials: int = 20, timeout: float | None = None, storage: str | None = None,
               study_name: str = "calibrate", sampler_seed: int = 0, jobs: int = 1,
               progress: bool = True, weights: dict[str, float] = WEIGHTS,
-              command: str = "", held_out: Sequence = (), scheduler=None) -> dict[str, Any]:
+              command: str = "", held_out: Sequence = (), scheduler=None,
+              blocks: Sequence[tuple[float, float, float, float]] = ()) -> dict[str, Any]:
     """Run (or continue) the study until ``trials`` trials finished (complete or
     pruned) or ``timeout`` s passed, then write the outputs (module docstring);
     returns the fit report's data. Ctrl-C stops it after recording the trials so far
@@ -207,7 +208,9 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
     (:func:`optimize_parallel`), each running its cells in one process.
     ``scheduler``: a Dask scheduler address (or ``Client``): the ``jobs`` trial loops
     run as tasks on its workers (:func:`optimize_dask`), on a storage they all reach.
-    ``held_out``: cells kept out of the fit, reported on the report seeds beside it."""
+    ``held_out``: cells kept out of the fit, reported on the report seeds beside it;
+    ``blocks``: the ``--hold-out`` blocks they came from, taken off the region whose
+    strata weigh ``nll_sum`` (:func:`.fit.loss_cell_weights`, as the band fits do)."""
     import optuna
 
     unknown = [p for p in params if p not in PARAMS]
@@ -233,6 +236,8 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
                 "weights": weights}
     if held_out:
         settings["held_out"] = [[c.w1, c.w2, c.arrived, c.steps] for c in held_out]
+    if blocks:
+        settings["hold_out_blocks"] = [list(b) for b in blocks]
     # ERROR: Optuna logs a failed or interrupted trial with its traceback at WARNING;
     # show() below says what became of every trial in one line.
     optuna.logging.set_verbosity(optuna.logging.ERROR)
@@ -259,7 +264,8 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
                   f"{len(cells)} cells × {len(seeds)} seeds each", flush=True)
         with _ctrl_c_noted() as ctrl_c:
             objective = Objective(data, tuple(params), tuple(overrides), tuple(cells),
-                                  tuple(seeds), dict(weights), ctrl_c)
+                                  tuple(seeds), dict(weights), ctrl_c,
+                                  tuple(tuple(b) for b in blocks))
             show = Show(trials, progress, ctrl_c)
             try:
                 if scheduler is not None:
@@ -297,8 +303,8 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
             print(f"calibrate: best {model} trial {trial.number} on the report seeds "
                   f"{list(report_seeds)}", flush=True)
         fresh = evaluate(data, [*overrides, *overrides_for(values)], cells, report_seeds,
-                         jobs=jobs, weights=_cell_weights(tuple(cells),
-                                                          tuple(weights.items())))
+                         jobs=jobs, weights=_cell_weights(tuple(cells), tuple(weights.items()),
+                                                          tuple(tuple(b) for b in blocks)))
         results[model] = {"trial": trial.number, "values": values, "fit_loss": trial.value,
                           "fit": {k: trial.user_attrs.get(k) for k in MEASURES},
                           "report_loss": loss(fresh, weights),
@@ -354,6 +360,8 @@ class Objective:
     weights: dict
     ctrl_c: list = field(default_factory=list)
     """Ctrl-C noted (a finalizer may swallow its KeyboardInterrupt): stop at the next seed."""
+    blocks: tuple = ()
+    """The ``--hold-out`` blocks, off the region that weighs ``nll_sum``."""
 
     def __call__(self, trial) -> float:
         import optuna
@@ -376,7 +384,8 @@ class Objective:
         try:
             m = evaluate(self.data, [*self.overrides, *overrides_for(values)], self.cells,
                          seeds, after_seed=after_seed,
-                         weights=_cell_weights(self.cells, tuple(self.weights.items())))
+                         weights=_cell_weights(self.cells, tuple(self.weights.items()),
+                                               self.blocks))
         except ScenarioError as e:  # these values make no valid scenario: a failed trial
             trial.set_user_attr("error", str(e))
             raise
@@ -388,11 +397,11 @@ class Objective:
 
 
 @functools.lru_cache(maxsize=4)
-def _cell_weights(cells: tuple, weights: tuple) -> list[float] | None:
+def _cell_weights(cells: tuple, weights: tuple, blocks: tuple = ()) -> list[float] | None:
     """:func:`.fit.loss_cell_weights`, once per study's cells."""
     from .fit import loss_cell_weights
 
-    return loss_cell_weights(cells, dict(weights))
+    return loss_cell_weights(cells, dict(weights), blocks)
 
 
 @dataclass(frozen=True)

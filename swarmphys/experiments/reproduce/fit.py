@@ -298,11 +298,14 @@ def stratum(c: KnownCell) -> str:
     return "table 1 region" if c.source.endswith("table 1 region") else "table 2 region"
 
 
-def loss_cell_weights(cells: Sequence[KnownCell], weights: dict[str, float]
+def loss_cell_weights(cells: Sequence[KnownCell], weights: dict[str, float],
+                      blocks: Sequence[tuple[float, float, float, float]] = ()
                       ) -> list[float] | None:
     """The cells' weights in ``nll_sum`` for a loss that weighs it: :func:`region_weights`
     when every cell is one of the paper's known cells (each stratum its share of the
-    region), else None (1 each: cells of ``--data``, whose region is not known)."""
+    region less the held-out ``blocks``), else None (1 each: cells of ``--data``, whose
+    region is not known). ``calibrate --hold-out`` and ``scripts/band_fit.py`` both weigh
+    their cells here, so a fit's loss is the same whichever ran it."""
     from .paper import known_cells
 
     if not weights.get("nll_sum"):
@@ -310,7 +313,7 @@ def loss_cell_weights(cells: Sequence[KnownCell], weights: dict[str, float]
     known = known_cells()
     if not all(known.get((c.w1, c.w2)) == c for c in cells):
         return None
-    return region_weights(cells)
+    return region_weights(cells, blocks)
 
 
 def region_weights(cells: Sequence[KnownCell],

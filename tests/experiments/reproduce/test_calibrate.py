@@ -484,3 +484,54 @@ def test_the_report_weighs_the_summed_nll_as_the_trials_do(tmp_path, monkeypatch
     cells = fit.paper_fit_cells(12)
     unweighted = fit.loss(_fake_evaluate({}, [], cells, [9]), fit.SUMMED_WEIGHTS)
     assert got["report_loss"] > unweighted + 100
+
+
+def test_a_hold_out_is_taken_off_the_strata_totals_by_hand():
+    """The band w1 6–10 × w2 2–3.5 has 41 × 16 = 656 known cells, 23 of them Table 2's
+    listed rows, so 633 zeros; the block w1 7.5–8.9 × w2 2–2.6 holds 15 × 7 = 105 cells,
+    3 listed, so 102 band zeros. Held out, each band zero of the sample left stands for
+    (633 − 102) / (those left) cells, and the weights add up to 8 290 − 105."""
+    from swarmphys.experiments.reproduce.paper import TABLE_2
+
+    assert sum(1 for r in TABLE_2 if r.w1 >= 6 and r.w2 <= 3.5) == 23
+    block = fit.parse_block("7.5:8.9,2:2.6")
+    cells, held = fit.hold_out(fit.band_sample(1000, 300), [block])
+    band = [c for c in cells if c.steps is None and c.w1 >= 6 - 1e-9 and 2 - 1e-9 <= c.w2
+            <= 3.5 + 1e-9]
+    assert len(band) == 300 - sum(1 for c in held if c.steps is None) == 253
+    w = fit.loss_cell_weights(cells, fit.SUMMED_WEIGHTS, [block])
+    by = dict(zip(((c.w1, c.w2) for c in cells), w))
+    assert [by[(c.w1, c.w2)] for c in band] == pytest.approx([531 / 253] * 253)
+    assert all(x == 1.0 for c, x in zip(cells, w) if c.steps is not None)
+    assert sum(w) == pytest.approx(8290 - 105)
+    # no hold-out: the weights are what they were (633 / 300 for a band zero)
+    w0 = fit.loss_cell_weights(fit.band_sample(1000, 300), fit.SUMMED_WEIGHTS)
+    assert w0 == fit.region_weights(fit.band_sample(1000, 300))
+    assert any(x == pytest.approx(633 / 300) for x in w0)
+
+
+@pytest.mark.slow  # a fake trial and report on 942 cells
+def test_calibrate_hold_out_weighs_the_cells_as_the_band_fits_do(tmp_path, monkeypatch):
+    """``calibrate --loss summed --hold-out`` with the band fits' two blocks on the same
+    band sample: the trial's and the report's cell weights are ``band_fits``' own."""
+    from swarmphys.experiments.reproduce import band_fits as bf
+    from swarmphys.experiments.reproduce import calibrate as cal
+
+    seen = []
+
+    def fake(data, overrides, cells, seeds, *, jobs=1, after_seed=None, weights=None):
+        seen.append((len(cells), weights))
+        return _fake_evaluate(data, overrides, cells, seeds, jobs=jobs, weights=weights)
+
+    monkeypatch.setattr(cal, "evaluate", fake)
+    args = ["calibrate", "--out", str(tmp_path), "--loss", "summed", "--cells", "sample",
+            "--param", "gain", "--seeds", "1", "--report-seeds", "1", "--trials", "1",
+            "--quiet"]
+    for b in bf.HOLD_OUT:
+        args += ["--hold-out", b]
+    assert main(args) == 0
+    cells = bf.fit_cells()[0]
+    want = bf.cell_weights(cells)
+    fitted = [w for n, w in seen if n == len(cells)]
+    assert len(fitted) == 2 and all(w == want for w in fitted)   # the trial, the report
+    assert want != fit.region_weights(cells)   # without the blocks off: other weights
