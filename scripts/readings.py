@@ -1,16 +1,19 @@
 """Issue 21's readings table (docs/guide/reproduction.md, "Readings tried"): each reading
-of the paper, and the pairs of the best, on the kinematic twin, uncalibrated and after a
+of the paper, and the pairs of the best, in one contact model (``--model``: the kinematic
+twin, on the compiled whole run, or the rigid twin, run by run), uncalibrated and after a
 short calibration, on the band-aware grid of
-:func:`swarmphys.experiments.reproduce.readings_table.grid` at fresh seeds 201–205, on
-the compiled whole run (``swarmphys.run_batch``).
+:func:`swarmphys.experiments.reproduce.readings_table.grid` at fresh seeds 201–205,
+through ``swarmphys.run_batch``.
 
     python scripts/readings.py run [NAME ...]     # uncalibrated: start.csv.gz
     python scripts/readings.py fit [NAME ...]     # short fit, then its best: fit.csv.gz
                                                   # (default: readings_table.FITTED)
-    python scripts/readings.py doc                # the guide's table
+    python scripts/readings.py --model rigid run  # the same on rigid bodies
+    python scripts/readings.py doc                # the guide's tables, both models
 
-Assets: ``docs/assets/reproduction/readings/grid/<name>/`` (runs, ``trials.csv``,
-``study.journal``, ``meta.json``: values, seeds, CPU seconds).
+Assets: ``docs/assets/reproduction/readings/grid/<name>/`` (kinematic) and
+``grid_rigid/<name>/`` (rigid): runs, ``trials.csv``, ``study.journal``, ``meta.json``
+(values, seeds, CPU seconds).
 """
 
 from __future__ import annotations
@@ -32,66 +35,70 @@ from swarmphys.experiments.reproduce import readings_table as rt  # noqa: E402
 from swarmphys.experiments.reproduce.band_fits import PARAMS  # noqa: E402
 from swarmphys.experiments.reproduce.paper import W1, W2  # noqa: E402
 
-ASSETS = ROOT / "docs" / "assets" / "reproduction" / "readings" / "grid"
+READINGS = ROOT / "docs" / "assets" / "reproduction" / "readings"
+ASSETS = READINGS / rt.FOLDERS["kinematic"]
 GUIDE = ROOT / "docs" / "guide" / "reproduction.md"
 
 
-def runs(overrides, cells, seeds) -> tuple[pd.DataFrame, int]:
-    return rt.run_grid(rt.SCENARIO, overrides, cells, seeds)
+def runs(model: str, overrides, cells, seeds) -> tuple[pd.DataFrame, int]:
+    return rt.run_grid(rt.SCENARIOS[model], overrides, cells, seeds)
 
 
-def start_values() -> dict:
+def start_values(model: str) -> dict:
     from swarmphys.cli.common import scenario_file
     from swarmphys.spec.loading import read_yaml_file
 
-    _, data, _ = read_yaml_file(scenario_file(rt.SCENARIO))
+    _, data, _ = read_yaml_file(scenario_file(rt.SCENARIOS[model]))
     return cal.start_values(data, PARAMS)[0]
 
 
-def save(name: str, kind: str, df: pd.DataFrame, meta: dict) -> None:
-    out = ASSETS / name
+def save(model: str, name: str, kind: str, df: pd.DataFrame, meta: dict) -> None:
+    out = READINGS / rt.FOLDERS[model] / name
     out.mkdir(parents=True, exist_ok=True)
     df.sort_values([W1, W2, "seed"]).to_csv(out / f"{kind}.csv.gz", index=False,
                                             compression={"method": "gzip", "mtime": 0})
     (out / f"{kind}.json").write_text(json.dumps(meta, indent=1) + "\n", encoding="utf-8")
 
 
-def do_run(name: str) -> None:
-    overrides = list(rt.readings()[name])
+def do_run(model: str, name: str) -> None:
+    overrides = list(rt.readings(model)[name])
     t0 = time.process_time()
-    df, general = runs(overrides, rt.grid(), rt.EVAL_SEEDS)
+    df, general = runs(model, overrides, rt.grid(), rt.EVAL_SEEDS)
     cpu = time.process_time() - t0
-    save(name, "start", df, {"reading": name, "overrides": overrides, "values": None,
-                             "seeds": list(rt.EVAL_SEEDS), "cells": len(rt.grid()),
-                             "cpu_s": round(cpu, 1), "general_runs": general})
-    print(f"{name} start: {len(df)} runs, {cpu:.0f} s CPU", flush=True)
+    meta = {"reading": name, "overrides": overrides, "values": None,
+            "seeds": list(rt.EVAL_SEEDS), "cells": len(rt.grid()), "cpu_s": round(cpu, 1),
+            "general_runs": general}
+    save(model, name, "start", df, meta if model == "kinematic" else
+         {"model": model, "scenario": rt.SCENARIOS[model], **meta})
+    print(f"{model} {name} start: {len(df)} runs, {cpu:.0f} s CPU", flush=True)
 
 
-def do_fit(name: str, trials: int) -> None:
+def do_fit(model: str, name: str, trials: int) -> None:
     import optuna
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
 
     optuna.logging.set_verbosity(optuna.logging.ERROR)
-    overrides = list(rt.readings()[name])
-    out = ASSETS / name
+    overrides = list(rt.readings(model)[name])
+    out = READINGS / rt.FOLDERS[model] / name
     out.mkdir(parents=True, exist_ok=True)
     cells = rt.known_grid()
     where = [(c.w1, c.w2) for c in cells]
     storage = JournalStorage(JournalFileBackend(str(out / "study.journal")))
     study = optuna.create_study(
         study_name=name, storage=storage, load_if_exists=True, direction="minimize",
-        sampler=optuna.samplers.TPESampler(seed=list(rt.readings()).index(name),
+        sampler=optuna.samplers.TPESampler(seed=list(rt.readings(model)).index(name),
                                            n_startup_trials=rt.STARTUP))
     if not study.trials:
-        study.enqueue_trial(start_values())
+        study.enqueue_trial(start_values(model))
     t_all = time.process_time()
 
     def objective(trial) -> float:
         values = {n: trial.suggest_float(n, cal.PARAMS[n].low, cal.PARAMS[n].high,
                                          log=cal.PARAMS[n].log) for n in PARAMS}
         t0 = time.process_time()
-        df, general = runs([*overrides, *cal.overrides_for(values)], where, rt.FIT_SEEDS)
+        df, general = runs(model, [*overrides, *cal.overrides_for(values)], where,
+                           rt.FIT_SEEDS)
         by = {k: g for k, g in df.groupby([W1, W2], sort=False)}
         per = [[{"arrived": int(r.arrived), "seed": int(r.seed),
                  "robot_robot_episodes": r.robot_robot_episodes,
@@ -117,22 +124,25 @@ def do_fit(name: str, trials: int) -> None:
     values = {n: float(best[n]) for n in PARAMS}
     fit_cpu = time.process_time() - t_all
     t0 = time.process_time()
-    df, general = runs([*overrides, *cal.overrides_for(values)], rt.grid(), rt.EVAL_SEEDS)
-    save(name, "fit", df, {"reading": name, "overrides": overrides, "values": values,
+    df, general = runs(model, [*overrides, *cal.overrides_for(values)], rt.grid(),
+                       rt.EVAL_SEEDS)
+    save(model, name, "fit", df, {"reading": name, "overrides": overrides, "values": values,
                            "best_trial": best["number"], "seeds": list(rt.EVAL_SEEDS),
                            "fit_seeds": list(rt.FIT_SEEDS), "cells": len(rt.grid()),
                            "fit_cells": len(cells), "fit_cpu_s": round(fit_cpu, 1),
                            "cpu_s": round(time.process_time() - t0, 1),
                            "general_runs": general})
-    print(f"{name} fit: {len(rows)} trials, best {best['loss']:.3f} (start "
+    print(f"{model} {name} fit: {len(rows)} trials, best {best['loss']:.3f} (start "
           f"{rows[0]['loss']:.3f}), {fit_cpu:.0f} s CPU", flush=True)
 
 
 def do_doc() -> None:
     from fresh_targets import replace_blocks
 
-    text = replace_blocks(GUIDE.read_text(encoding="utf-8"),
-                          {"table": rt.table_markdown(ASSETS)}, "readings")
+    text = replace_blocks(GUIDE.read_text(encoding="utf-8"), {
+        "table": rt.table_markdown(ASSETS),
+        "rigid_table": rt.table_markdown(READINGS / rt.FOLDERS["rigid"], "rigid")},
+        "readings")
     GUIDE.write_text(text, encoding="utf-8")
 
 
@@ -143,15 +153,20 @@ def main(argv=None) -> None:
     ap.add_argument("cmd", choices=("run", "fit", "doc"))
     ap.add_argument("names", nargs="*", help="readings (default: all)")
     ap.add_argument("--trials", type=int, default=rt.TRIALS)
+    ap.add_argument("--model", choices=tuple(rt.SCENARIOS), default="kinematic")
     args = ap.parse_args(argv)
     if args.cmd == "doc":
         return do_doc()
-    unknown = [n for n in args.names if n not in rt.readings()]
+    known = rt.readings(args.model)
+    unknown = [n for n in args.names if n not in known]
     if unknown:   # before any run, so a typo at the end does not cost the runs before it
-        ap.error(f"unknown reading {unknown[0]!r}; known: {', '.join(rt.readings())}")
+        why = rt.NOT_RIGID.get(unknown[0]) if args.model == "rigid" else None
+        ap.error(f"reading {unknown[0]!r} has no {args.model} row: {why}" if why else
+                 f"unknown reading {unknown[0]!r}; known: {', '.join(known)}")
     numba.set_num_threads(1)
-    for name in args.names or list(rt.readings() if args.cmd == "run" else rt.FITTED):
-        do_run(name) if args.cmd == "run" else do_fit(name, args.trials)
+    for name in args.names or list(known if args.cmd == "run" else rt.FITTED):
+        do_run(args.model, name) if args.cmd == "run" else do_fit(args.model, name,
+                                                                   args.trials)
 
 
 if __name__ == "__main__":

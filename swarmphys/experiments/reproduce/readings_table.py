@@ -1,8 +1,9 @@
 """Issue 21's readings table: each reading of the paper alone, then the pairs of the
-best, on the kinematic twin, uncalibrated and after a short calibration, on one
-band-aware grid at fresh seeds. ``scripts/readings.py`` runs them; the guide's table
-("Readings tried") is :func:`table_markdown` of ``docs/assets/reproduction/readings/grid/``,
-which a test regenerates and compares.
+best, in both contact models (the kinematic twin and the rigid one), uncalibrated and
+after a short calibration, on one band-aware grid at fresh seeds. ``scripts/readings.py``
+runs them; the guide's tables ("Readings tried") are :func:`table_markdown` of
+``docs/assets/reproduction/readings/grid/`` (kinematic) and ``grid_rigid/`` (rigid), which
+a test regenerates and compares.
 
 A short calibration is ``calibrate``'s score loss (:data:`.fit.SCORE_WEIGHTS`) on the
 grid's known cells at :data:`FIT_SEEDS`, over :data:`.band_fits.PARAMS`, for
@@ -57,7 +58,17 @@ nearest the paper's steps (``clip: avoid_collision``) and Table 2's count
 (``rays: sum``), their pairs, then the other best singles. ``on_crash_continue`` and
 ``falloff: inverse_square`` are ruled out uncalibrated (claim 5: 50 and 24 of 50 runs at
 w1 < 0.3 arrive); ``detection: step`` is the default bit for bit."""
-SCENARIO = "paper/calibrated_kinematic"
+SCENARIOS = {"kinematic": "paper/calibrated_kinematic", "rigid": "paper/calibrated_rigid"}
+"""Each model's base: its calibrated twin, every reading switched on from it with its
+fitted values kept (fitted under the default reading)."""
+SCENARIO = SCENARIOS["kinematic"]
+FOLDERS = {"kinematic": "grid", "rigid": "grid_rigid"}
+"""Each model's assets under ``docs/assets/reproduction/readings/``."""
+NOT_RIGID = {"detection_step": "`physics.detection: step` is a key of kinematic contacts "
+             "only: rigid bodies need their substeps, since pymunk's solver pushes "
+             "overlapping bodies apart within them, and validation refuses the key "
+             "with `physics.contacts: rigid`"}
+"""Readings with no rigid row, and why (the guide says it beside the rigid table)."""
 EVAL_SEEDS = (201, 202, 203, 204, 205)
 FIT_SEEDS = (101, 102)
 TRIALS = 20
@@ -70,9 +81,13 @@ BLOCK_W1 = (7.8, 8.6, 8.8, 9.0, 9.1, 9.2, 9.3, 9.4, 9.5, 9.6, 9.8, 9.9, 10.0)
 BLOCK_W2 = (2.0, 2.1, 2.2, 2.3, 2.4, 2.5, 2.6)
 
 
-def readings() -> dict[str, tuple[str, ...]]:
-    """Every row of the table: the singles, then each pair as ``a+b``."""
-    return {**SINGLES, **{f"{a}+{b}": (*SINGLES[a], *SINGLES[b]) for a, b in PAIRS}}
+def readings(model: str = "kinematic") -> dict[str, tuple[str, ...]]:
+    """Every row of ``model``'s table: the singles, then each pair as ``a+b``; on rigid
+    bodies without those of :data:`NOT_RIGID`."""
+    rows = {**SINGLES, **{f"{a}+{b}": (*SINGLES[a], *SINGLES[b]) for a, b in PAIRS}}
+    if model == "rigid":
+        rows = {k: v for k, v in rows.items() if not set(k.split("+")) & set(NOT_RIGID)}
+    return rows
 
 
 def grid() -> list[tuple[float, float]]:
@@ -96,7 +111,8 @@ COLUMNS = ("arrived", "last_arrival_step", "robot_robot_episodes")
 def run_grid(scenario: str, overrides, cells, seeds) -> tuple[pd.DataFrame, int]:
     """Every cell (w1, w2) at every seed through ``swarmphys.run_batch``: one row a run
     (the weights, seed, :data:`COLUMNS`, status), and how many runs left the compiled
-    path (0 expected for the kinematic twin)."""
+    path (0 expected for the kinematic twin; all of them on rigid bodies, which
+    ``run_batch`` runs one by one as ``Simulation.run()``)."""
     import swarmphys
     from swarmphys.output.report import flat_metrics
 
@@ -153,15 +169,15 @@ def paper_row() -> str:
     return "| paper | – | – | – | 39 | 0 | 4.62 | −0.97 | – | 0 | – |"
 
 
-def table_markdown(assets: Path) -> str:
-    """The guide's readings table from the assets: per reading, uncalibrated and after
-    its short fit (where run)."""
+def table_markdown(assets: Path, model: str = "kinematic") -> str:
+    """The guide's readings table of ``model`` from its assets: per reading,
+    uncalibrated and after its short fit (where run)."""
     lines = ["| reading | values | short calibration (trials; loss start → best, fit "
              "seeds) | log-likelihood (95 % bootstrap) | arrival cells per draw, mean / "
              "max | mae, 39 listed | Table 1 mean | ρ(w2, steps) | steps error | runs "
              "arriving at w1 < 0.3 | claims 1 · 2 · … · 7: seeds holding of 5 |",
              "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|", paper_row()]
-    for name in readings():
+    for name in readings(model):
         for kind in ("start", "fit"):
             df = load(assets, name, kind)
             if df is None:

@@ -19,18 +19,22 @@ ASSETS = ROOT / "docs" / "assets" / "reproduction" / "readings" / "grid"
 GUIDE = ROOT / "docs" / "guide" / "reproduction.md"
 RUN = [n for n in rt.readings() if (ASSETS / n / "start.csv.gz").is_file()]
 FIT = [n for n in rt.readings() if (ASSETS / n / "fit.csv.gz").is_file()]
+RIGID = ASSETS.parent / rt.FOLDERS["rigid"]
+RIGID_RUN = [n for n in rt.readings("rigid") if (RIGID / n / "start.csv.gz").is_file()]
+RIGID_FIT = [n for n in rt.readings("rigid") if (RIGID / n / "fit.csv.gz").is_file()]
 
 
-def _start() -> dict:
+def _start(scenario: str = rt.SCENARIO) -> dict:
     from swarmphys.cli.common import scenario_file
     from swarmphys.experiments.reproduce.calibrate import start_values
     from swarmphys.spec.loading import read_yaml_file
 
-    return start_values(read_yaml_file(scenario_file(rt.SCENARIO))[1], PARAMS)[0]
+    return start_values(read_yaml_file(scenario_file(scenario))[1], PARAMS)[0]
 
 
 START = _start()
 """Every short fit's first trial: the start scenario's own values."""
+RIGID_START = _start(rt.SCENARIOS["rigid"])
 
 
 def test_the_grid_spans_both_tables_and_the_band():
@@ -62,17 +66,46 @@ def test_the_uncalibrated_assets_are_the_grid_at_the_fresh_seeds(name):
     assert cells == set(rt.grid()) and len(df) == len(rt.grid()) * len(rt.EVAL_SEEDS)
 
 
-@pytest.mark.parametrize("name", FIT)
-def test_a_short_fit_starts_at_the_scenario_and_reports_its_best_trial(name):
-    trials = pd.read_csv(ASSETS / name / "trials.csv")
-    meta = json.loads((ASSETS / name / "fit.json").read_text())
-    assert len(trials) == rt.TRIALS and (trials["general_runs"] == 0).all()
+@pytest.mark.parametrize("name", RIGID_RUN)
+def test_the_rigid_assets_are_the_same_grid_and_seeds_on_rigid_bodies(name):
+    df = rt.load(RIGID, name, "start")
+    meta = json.loads((RIGID / name / "start.json").read_text())
+    assert meta["overrides"] == list(rt.readings("rigid")[name])
+    assert meta["model"] == "rigid" and meta["scenario"] == rt.SCENARIOS["rigid"]
+    assert meta["general_runs"] == len(df)   # rigid runs are never the compiled run's
+    assert sorted(df["seed"].unique()) == list(rt.EVAL_SEEDS)
+    cells = set(zip(df[W1].round(3), df[W2].round(3)))
+    assert cells == set(rt.grid()) and len(df) == len(rt.grid()) * len(rt.EVAL_SEEDS)
+
+
+def test_the_rigid_table_leaves_out_only_the_kinematic_keys_and_says_why():
+    from swarmphys.errors import ScenarioError
+    from swarmphys.spec.loading import load_scenario
+
+    rigid = rt.readings("rigid")
+    assert set(rt.readings()) - set(rigid) == set(rt.NOT_RIGID) == {"detection_step"}
+    assert all(rigid[k] == v for k, v in rt.readings().items() if k in rigid)
+    with pytest.raises(ScenarioError, match="kinematic"):
+        load_scenario(rt.SCENARIOS["rigid"], list(rt.SINGLES["detection_step"]))
+    load_scenario(rt.SCENARIOS["rigid"], [])   # the rigid base itself loads
+    assert "physics.detection: step" in rt.NOT_RIGID["detection_step"]
+
+
+@pytest.mark.parametrize("folder,name", [(ASSETS, n) for n in FIT]
+                         + [(RIGID, n) for n in RIGID_FIT])
+def test_a_short_fit_starts_at_the_scenario_and_reports_its_best_trial(folder, name):
+    trials = pd.read_csv(folder / name / "trials.csv")
+    meta = json.loads((folder / name / "fit.json").read_text())
+    rigid = folder == RIGID
+    assert len(trials) == (meta.get("trials", rt.TRIALS) if rigid else rt.TRIALS)
+    if not rigid:
+        assert (trials["general_runs"] == 0).all() and meta["general_runs"] == 0
     best = trials.loc[trials["loss"].idxmin()]
     assert meta["values"] == {p: float(best[p]) for p in PARAMS}
-    assert meta["fit_seeds"] == list(rt.FIT_SEEDS) and meta["general_runs"] == 0
+    assert meta["fit_seeds"] == list(rt.FIT_SEEDS)
     first = trials.loc[trials["number"].idxmin()]
     assert first["number"] == 0
-    assert {p: first[p] for p in PARAMS} == pytest.approx(START)
+    assert {p: first[p] for p in PARAMS} == pytest.approx(RIGID_START if rigid else START)
 
 
 def test_the_pygame_loop_is_the_default_under_the_clip():
@@ -83,4 +116,8 @@ def test_the_pygame_loop_is_the_default_under_the_clip():
 
 @pytest.mark.slow  # a bootstrap and the claims per row: 2 min at load 9
 def test_the_guide_table_is_the_assets():
-    assert rt.table_markdown(ASSETS) in GUIDE.read_text(encoding="utf-8")
+    text = GUIDE.read_text(encoding="utf-8")
+    assert f"<!-- readings:table -->\n\n{rt.table_markdown(ASSETS)}\n" in text
+    assert RIGID_RUN   # the rigid table is built from rows that were run
+    assert (f"<!-- readings:rigid_table -->\n\n{rt.table_markdown(RIGID, 'rigid')}\n"
+            f"<!-- /readings:rigid_table -->") in text
