@@ -8,6 +8,7 @@ fits").
     python scripts/band_fit.py curve                               # convergence.csv / .png
     python scripts/band_fit.py evaluate default --loss summed      # best trial, fresh seeds
     python scripts/band_fit.py profile default                     # the loss along each value
+    python scripts/band_fit.py bootstrap                           # the best values, bootstrapped
     python scripts/band_fit.py rigid-cost                          # what a rigid trial costs
     python scripts/band_fit.py doc                                 # the guide's tables
 
@@ -171,7 +172,7 @@ def do_worker(reading: str, trials: int, loss: str, worker: int) -> None:
     out = study_dir(reading, loss)
     cells, _ = fit_cells()
     weights = fit.LOSSES[loss]
-    cell_weights = fit.region_weights(cells, [fit.parse_block(b) for b in bf.HOLD_OUT])
+    cell_weights = bf.cell_weights(cells)
 
     def objective(trial) -> float:
         values = {n: trial.suggest_float(n, cal.PARAMS[n].low, cal.PARAMS[n].high,
@@ -223,8 +224,7 @@ def fit_loss(values: dict, reading: str, loss: str) -> dict:
     """The fit's loss and its terms for ``values``: every fit cell at every fit seed."""
     cells, _ = fit_cells()
     runs, general = run_cells(values, reading, cells, FIT_SEEDS)
-    m = fit.measures(cells, runs, fit.region_weights(
-        cells, [fit.parse_block(b) for b in bf.HOLD_OUT]))
+    m = fit.measures(cells, runs, bf.cell_weights(cells))
     return {"loss": fit.loss(m, fit.LOSSES[loss]), "general_runs": general, **summary(m)}
 
 
@@ -258,6 +258,47 @@ def do_profile(reading: str, loss: str, params: list[str],
             print(f"{reading} profile {p} {u:+.2f} {x:.4g}: loss {r['loss']:.1f} "
                   f"(best {best['loss']:.1f})", flush=True)
             pd.DataFrame(rows).to_csv(path, index=False)
+
+
+def do_bootstrap(readings: list[str], loss: str = "summed") -> None:
+    """The loss table of :mod:`.best_bootstrap`: each study's :data:`~.best_bootstrap.TOP`
+    best complete trials on the fit cells at each of its :data:`~.best_bootstrap.SEEDS`,
+    one seed's runs at a time, seed by seed across the studies (so a stopped run still
+    leaves every study the same complete seeds); ``bootstrap.csv`` in each study's
+    folder, kept after every (trial, seed) and resumed from it."""
+    import numba
+
+    from swarmphys.experiments.reproduce import best_bootstrap as bb
+
+    numba.set_num_threads(1)
+    cells, _ = fit_cells()
+    weights = bf.cell_weights(cells)
+    plan = {}
+    for r in readings:
+        t = pd.read_csv(study_dir(r, loss) / "trials.csv")
+        top = t[t["state"] == "COMPLETE"].sort_values("loss").head(bb.TOP)
+        path = study_dir(r, loss) / bb.FILE
+        done = pd.read_csv(path).to_dict("records") if path.is_file() else []
+        plan[r] = (top, path, done)
+    for seed in bb.SEEDS:
+        for r, (top, path, done) in plan.items():
+            for rank, trial in enumerate(top.to_dict("records"), 1):
+                if any(d["number"] == trial["number"] and d["seed"] == seed for d in done):
+                    continue
+                t0 = time.process_time()
+                runs, general = run_cells({n: float(trial[n]) for n in PARAMS}, r, cells,
+                                          [seed])
+                m = fit.measures(cells, runs, weights)
+                done.append({"rank": rank, "number": int(trial["number"]), "seed": seed,
+                             "loss": fit.loss(m, fit.LOSSES[loss]),
+                             "fit_loss": float(trial["loss"]),
+                             **{k: m[k] for k in ("nll_sum", "steps_nll", "rho_nll",
+                                                  "claims_nll", "mae", "rho")},
+                             "general_runs": general,
+                             "cpu_s": round(time.process_time() - t0, 2)})
+                pd.DataFrame(done).to_csv(path, index=False)
+                print(f"{r} trial {trial['number']} (rank {rank}) seed {seed}: loss "
+                      f"{done[-1]['loss']:.1f} ({done[-1]['cpu_s']:.1f} s CPU)", flush=True)
 
 
 def convergence(trials: pd.DataFrame) -> pd.DataFrame:
@@ -490,6 +531,11 @@ def doc_blocks() -> dict[str, str]:
                     if "profile" in a}
         if profiles:
             out["profile"] = bf.profile_markdown(profiles)
+        from swarmphys.experiments.reproduce.best_bootstrap import assets_markdown
+
+        boot = assets_markdown(ASSETS)
+        if boot:
+            out["bootstrap"] = boot
     return out
 
 
@@ -589,6 +635,13 @@ def do_doc() -> None:
     GUIDE.write_text(text, encoding="utf-8")
 
 
+def _reading(text: str) -> str:
+    """A study's reading (``choices`` would refuse ``nargs="*"``'s empty list)."""
+    if text not in READINGS:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected one of {', '.join(READINGS)}")
+    return text
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -618,6 +671,9 @@ def main(argv=None) -> None:
     pr.add_argument("--param", action="append", choices=list(PARAMS))
     pr.add_argument("--offsets", type=lambda t: tuple(float(x) for x in t.split(",")),
                     default=PROFILE_STEPS, help="shares of each value's range, e.g. -0.05,0.05")
+    bo = sub.add_parser("bootstrap")
+    bo.add_argument("readings", nargs="*", type=_reading,
+                    help="studies (default: the two summed-loss fits)")
     sub.add_parser("rigid-cost")
     sub.add_parser("rigid-trial")
     cu = sub.add_parser("curve")
@@ -634,6 +690,8 @@ def main(argv=None) -> None:
         do_curve(args.loss, [*READINGS, *bf.RIGID_FITS])
     elif args.cmd == "lines":
         do_lines(args.reading, args.start, args.loss)
+    elif args.cmd == "bootstrap":
+        do_bootstrap(args.readings or ["default", "clip_avoid_collision"])
     elif args.cmd == "profile":
         do_profile(args.reading, args.loss, args.param or list(PARAMS), args.offsets)
     elif args.cmd == "fit":
