@@ -54,12 +54,13 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
+from ... import jit
 from ...behaviors import builtin as bh
 from ...jit import kernel, parallel_kernel, prange
 from ...sensing.lidar import StaticShapes
 from ...sensing.raycast import cast_scan
 from ...spec import scenario as spec
-from ..physics.world import WALL
+from ..physics.world import WALL, Entity
 from ..records.events import CATEGORIES, CollisionEvent, _Pair
 from ..swarm.end_rules import EndRules, Stall
 from ..swarm.leader import OVER, _active_mean, leader_members
@@ -67,6 +68,7 @@ from ..swarm.status import ACTIVE, Status
 from . import small
 from .poly_contact import POLY_HEAD, circle_to_poly, fattened
 from .run_inputs import poly_rows
+from .step_paths import Scan
 
 ARRIVED, CRASHED = int(Status.ARRIVED), int(Status.CRASHED)
 
@@ -151,7 +153,8 @@ class Inputs:
     (:func:`inputs_of`, which fills an ``Inputs()``): the same bits
     (tests/core/test_run_inputs.py)."""
 
-    def __init__(self, sim=None) -> None:
+    def __init__(self, sim=None, *, inside: bool = False) -> None:
+        """``inside``: ``refusal(sim)`` is None (so the controller is the built-in one)."""
         if sim is None:
             return
         sc, world = sim.scenario, sim.world
@@ -181,7 +184,8 @@ class Inputs:
         self.contact_circles = np.array(circles, dtype=float).reshape(-1, 5)
         self.contact_segments = np.array(segments, dtype=float).reshape(-1, 9)
         self.contact_polys = poly_rows(polys)
-        controller = sim.controller if small.controller_refusal(sim) is None else None
+        controller = sim.controller if inside or small.controller_refusal(sim) is None \
+            else None
         self.finish(sc, sim.lidar, controller, sim.collisions.crash_speed, sim.end_rules,
                     sim.ref_distance)
 
@@ -239,26 +243,32 @@ def inputs_of(sc) -> Inputs | None:
 def watched(sim) -> bool:
     """Something watches ``sim``'s steps that the compiled run cannot stand in for: an
     observer other than the timer, the trajectory recorder and event feeds."""
-    from ..records.events import EventFeed
-    from ..records.observers import WallTimer
-    from ..records.trajectory import TrajectoryRecorder
+    if not _UNWATCHING:
+        from ..records.events import EventFeed
+        from ..records.observers import WallTimer
+        from ..records.trajectory import TrajectoryRecorder
 
+        _UNWATCHING.extend(((WallTimer, TrajectoryRecorder), EventFeed))
+    exact, feed = _UNWATCHING
     for ob in sim._observers:
-        if type(ob) is WallTimer or type(ob) is TrajectoryRecorder or isinstance(ob, EventFeed):
+        if type(ob) in exact or isinstance(ob, feed):
             continue
         return True
     return False
+
+
+_UNWATCHING: list = []
+"""The observer types a whole run stands in for (:func:`watched`), imported on its
+first call: the timer and trajectory recorder exactly, and event feeds."""
 
 
 def run(sim) -> bool:
     """Run ``sim`` (at step 0, inside the model) to its end in one compiled call and
     leave it as the stepwise run would: True; False (nothing changed) when the run
     must take the general step after all (:data:`fallbacks`)."""
-    from ... import jit
-
     timer = sim.timer
     start, compiling = timer.clock(), jit.seconds()
-    inputs = Inputs(sim)
+    inputs = Inputs(sim, inside=True)
     record = sim.trajectory is not None
     out = _run(*inputs.args, record)
     if out[0] < 0:   # a non-finite command: the general step raises its error
@@ -293,15 +303,11 @@ class _Result:
 
 
 def _other(inputs: Inputs, code: int, n: int):
-    from ..physics.world import Entity
-
     return Entity("robot", code) if code < n else inputs.entities[code - n]
 
 
 def _events(inputs: Inputs, res: _Result, n: int, after: int) -> list[tuple]:
     """The kernel's events of steps > ``after``: (event, pair key, new episode)."""
-    from ..physics.world import Entity
-
     rows = []
     for k in range(res.n_events):
         step, cat, robot, other, _, new, crash = (int(v) for v in res.ev_int[k])
@@ -455,8 +461,6 @@ def _signature(ev: CollisionEvent) -> tuple:
 
 def _fill(sim, inputs: Inputs, res: _Result) -> None:
     """Leave ``sim`` in the state of the ended stepwise run."""
-    from .step_paths import Scan
-
     n = sim.world.count
     rec = sim.collisions
     after = int(res.flagged_last) if res.flagged_last > 0 else 0
@@ -500,8 +504,8 @@ def _fill(sim, inputs: Inputs, res: _Result) -> None:
     sim.leader_position = res.leader.copy() if res.has_leader else None
     idx = res.idx.astype(np.int64)
     sim.last_scan = Scan(idx, res.readings, res.command)
-    _sync_world(sim, res)
-    sim.positions = sim.world.positions()
+    _sync_world(sim, res, after > 0)
+    sim.positions = res.pos   # what sim.world.positions() reads back now, bit for bit
     if sim.trajectory is not None:
         tr = sim.trajectory
         steps = int(res.steps)
@@ -511,18 +515,22 @@ def _fill(sim, inputs: Inputs, res: _Result) -> None:
         tr.readings[:] = list(res.traj_readings[:steps + 1])
 
 
-def _sync_world(sim, res: _Result) -> None:
-    """The world's bodies where the run left them: removed, parked or at their ends."""
+def _sync_world(sim, res: _Result, replayed: bool) -> None:
+    """The world's bodies where the run left them: removed, parked or at their ends.
+    ``replayed``: pymunk's replay stepped the world, and may have parked or removed
+    robots already; else every robot is still a dynamic body, as at step 0."""
     world = sim.world
-    for i in range(world.count):
-        s = int(res.status[i])
-        if not math.isfinite(res.pos[i, 0]):
+    parks = sim.scenario.target.on_arrival == "stop"
+    bodies, static = world.bodies, pymunk.Body.STATIC
+    for i, (x, y) in enumerate(res.pos.tolist()):
+        if not math.isfinite(x):
             world._take_out(i)
             continue
-        if world.bodies[i].body_type == pymunk.Body.STATIC:
+        if replayed and bodies[i].body_type == static:
             continue
-        world.bodies[i].position = (float(res.pos[i, 0]), float(res.pos[i, 1]))
-        if s == CRASHED or (s == ARRIVED and sim.scenario.target.on_arrival == "stop"):
+        bodies[i].position = (x, y)
+        s = res.status[i]
+        if s == CRASHED or (parks and s == ARRIVED):
             world.stop_actuating(i)
     world.invalidate()
     world._applied[:] = 0.0
@@ -806,6 +814,7 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
     arrays (new ones when they grew)."""
     n = pos.shape[0]
     nc, ns_, np_ = ccircles.shape[0], csegments.shape[0], cpolys.shape[0]
+    n_static = nc + ns_ + np_
     n_ent = _entity_count(ccircles, csegments, cpolys)
     poly_now = np.zeros((n, max(np_, 1)), dtype=np.bool_)
     poly_geo = np.zeros((n, max(np_, 1), 4))
@@ -849,11 +858,13 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                 for j in range(i + 1, n):
                     if not in_world[j]:
                         continue
+                    was = touch_rr[i, j]
+                    if pass_ == 1 and not was:
+                        continue   # no separate: the narrow phase would change nothing
                     now = False
                     nx = ny = 0.0
                     if moving[i] or moving[j]:
                         now, nx, ny = _circle_contact(px, py, r, pos[j, 0], pos[j, 1], r)
-                    was = touch_rr[i, j]
                     if pass_ == 0 and now and not was:
                         rvx = applied[j, 0] - applied[i, 0]
                         rvy = applied[j, 1] - applied[i, 1]
@@ -873,54 +884,56 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                         begins += 1
                         flagged_last = steps
                         touch_rr[i, j] = True
-                    elif pass_ == 1 and was and not now:
+                    elif pass_ == 1 and not now:
                         _separate(i * n + j, steps, pair_touching, pair_last_sep)
                         touch_rr[i, j] = False
-                # a parked robot and a static shape: pymunk no longer tests the pair
-                # (static against static) and separates it in the next substep
-                for s in range(nc):
+                # the static shapes, circles then segments then polygons, in one loop (a
+                # parked robot and a static shape: pymunk no longer tests the pair, static
+                # against static, and separates it in the next substep)
+                for s in range(n_static):
+                    if s < nc:
+                        was = touch_c[i, s]
+                    elif s < nc + ns_:
+                        was = touch_s[i, s - nc]
+                    else:
+                        was = touch_p[i, s - nc - ns_]
+                    if pass_ == 1 and not was:
+                        continue   # no separate, and no begin in this pass
                     now, nx, ny = False, 0.0, 0.0
-                    if moving[i]:
-                        now, nx, ny = _circle_contact(px, py, r, ccircles[s, 0],
-                                                      ccircles[s, 1], ccircles[s, 2])
-                    if now == touch_c[i, s]:
+                    if s < nc:
+                        if moving[i]:
+                            now, nx, ny = _circle_contact(px, py, r, ccircles[s, 0],
+                                                          ccircles[s, 1], ccircles[s, 2])
+                        qx, qy = px + nx * r, py + ny * r
+                        e, cat = int(ccircles[s, 3]), int(ccircles[s, 4])
+                    elif s < nc + ns_:
+                        t = s - nc
+                        if moving[i]:
+                            now, nx, ny = _segment_contact(
+                                px, py, r, csegments[t, 0], csegments[t, 1], csegments[t, 2],
+                                csegments[t, 3], csegments[t, 4], csegments[t, 5],
+                                csegments[t, 6])
+                        qx, qy = px + nx * r, py + ny * r
+                        e, cat = int(csegments[t, 7]), int(csegments[t, 8])
+                    else:
+                        t = s - nc - ns_
+                        now = poly_now[i, t]
+                        nx, ny = poly_geo[i, t, 0], poly_geo[i, t, 1]
+                        qx, qy = poly_geo[i, t, 2], poly_geo[i, t, 3]
+                        e, cat = int(cpolys[t, 1]), int(cpolys[t, 2])
+                    if now == was:
                         continue   # _static_touch would change nothing (no begin, no separate)
-                    touch_c[i, s], ev_int, ev_float, ev_cap, n_ev, n_episodes, begins = \
-                        _static_touch(pass_, now, nx, ny, px + nx * r, py + ny * r,
-                                      touch_c[i, s], i,
-                                      int(ccircles[s, 3]), int(ccircles[s, 4]), px, py, r,
-                                      n, n_ent, steps, applied, crash_speed, debounce,
-                                      grow, ev_int, ev_float, ev_cap, n_ev, n_episodes,
-                                      begins, pair_episode, pair_touching, pair_last_sep,
-                                      pending, counts, tally)
-                for s in range(ns_):
-                    now, nx, ny = False, 0.0, 0.0
-                    if moving[i]:
-                        now, nx, ny = _segment_contact(
-                            px, py, r, csegments[s, 0], csegments[s, 1], csegments[s, 2],
-                            csegments[s, 3], csegments[s, 4], csegments[s, 5],
-                            csegments[s, 6])
-                    if now == touch_s[i, s]:
-                        continue
-                    touch_s[i, s], ev_int, ev_float, ev_cap, n_ev, n_episodes, begins = \
-                        _static_touch(pass_, now, nx, ny, px + nx * r, py + ny * r,
-                                      touch_s[i, s], i,
-                                      int(csegments[s, 7]), int(csegments[s, 8]), px, py, r,
-                                      n, n_ent, steps, applied, crash_speed, debounce,
-                                      grow, ev_int, ev_float, ev_cap, n_ev, n_episodes,
-                                      begins, pair_episode, pair_touching, pair_last_sep,
-                                      pending, counts, tally)
-                for s in range(np_):
-                    if poly_now[i, s] == touch_p[i, s]:
-                        continue
-                    g = poly_geo[i, s]
-                    touch_p[i, s], ev_int, ev_float, ev_cap, n_ev, n_episodes, begins = \
-                        _static_touch(pass_, poly_now[i, s], g[0], g[1], g[2], g[3],
-                                      touch_p[i, s], i, int(cpolys[s, 1]), int(cpolys[s, 2]),
-                                      px, py, r, n, n_ent, steps, applied, crash_speed,
-                                      debounce, grow, ev_int, ev_float, ev_cap, n_ev,
-                                      n_episodes, begins, pair_episode, pair_touching,
-                                      pair_last_sep, pending, counts, tally)
+                    flag, ev_int, ev_float, ev_cap, n_ev, n_episodes, begins = _static_touch(
+                        pass_, now, nx, ny, qx, qy, was, i, e, cat, px, py, r, n, n_ent,
+                        steps, applied, crash_speed, debounce, grow, ev_int, ev_float, ev_cap,
+                        n_ev, n_episodes, begins, pair_episode, pair_touching, pair_last_sep,
+                        pending, counts, tally)
+                    if s < nc:
+                        touch_c[i, s] = flag
+                    elif s < nc + ns_:
+                        touch_s[i, s - nc] = flag
+                    else:
+                        touch_p[i, s - nc - ns_] = flag
         if begins > 1:
             flagged_last = steps
     # crashes (simulation._apply_crashes)
