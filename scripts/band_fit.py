@@ -123,10 +123,19 @@ def open_study(reading: str, loss: str, worker: int = 0):
         pruner=optuna.pruners.PercentilePruner(KEEP_BEST, n_startup_trials=8))
 
 
-def do_fit(reading: str, trials: int, loss: str = "summed", jobs: int = 1) -> None:
+STOP = "STOP"
+"""A file of this name in the study's folder stops its workers, each after its current
+trial (the trial finishes and is written whole; a killed worker would leave its trial
+RUNNING in the journal for ever, its CPU spent for nothing)."""
+
+
+def do_fit(reading: str, trials: int, loss: str = "summed", jobs: int = 1,
+           first_worker: int = 0) -> None:
     """``jobs`` worker processes on the study's one journal until ``trials`` trials have
-    finished in all; then the trial table and ``fit.json`` (wall time, the workers' CPU
-    time from the kernel's child accounting, trials)."""
+    finished in all, or until :data:`STOP` appears; then the trial table and ``fit.json``
+    (wall time, the workers' CPU time from the kernel's child accounting, trials).
+    Workers are numbered from ``first_worker``: a resumed study's new workers take new
+    numbers, so their sampler seeds differ from the earlier sessions'."""
     import resource
     import subprocess
 
@@ -137,17 +146,21 @@ def do_fit(reading: str, trials: int, loss: str = "summed", jobs: int = 1) -> No
     if not study.trials:
         study.enqueue_trial(start_values(reading))
     out = study_dir(reading, loss)
+    (out / STOP).unlink(missing_ok=True)
     wall0 = time.time()
     procs = [subprocess.Popen([sys.executable, __file__, "worker", reading, "--loss", loss,
-                               "--trials", str(trials), "--worker", str(k)])
-             for k in range(jobs)]
+                               "--trials", str(trials), "--worker", str(k),
+                               "--writer", str(first_worker)])
+             for k in range(first_worker, first_worker + jobs)]
     codes = [p.wait() for p in procs]
     wall = time.time() - wall0
     ru = resource.getrusage(resource.RUSAGE_CHILDREN)
     write_trials(study, out)
     log = out / "fit.json"
     runs = json.loads(log.read_text(encoding="utf-8"))["sessions"] if log.is_file() else []
-    runs.append({"jobs": jobs, "trials_after": sum(t.state.is_finished() for t in study.trials),
+    (out / STOP).unlink(missing_ok=True)
+    runs.append({"jobs": jobs, "first_worker": first_worker,
+                 "trials_after": sum(t.state.is_finished() for t in study.trials),
                  "wall_s": round(wall, 1), "cpu_s": round(ru.ru_utime + ru.ru_stime, 1),
                  "exit_codes": codes, "started_utc": time.strftime(
                      "%Y-%m-%d %H:%M:%S", time.gmtime(wall0))})
@@ -157,9 +170,10 @@ def do_fit(reading: str, trials: int, loss: str = "summed", jobs: int = 1) -> No
         raise SystemExit(f"a worker failed: exit codes {codes}")
 
 
-def do_worker(reading: str, trials: int, loss: str, worker: int) -> None:
+def do_worker(reading: str, trials: int, loss: str, worker: int, writer: int = 0) -> None:
     """One trial process: trials of the study until ``trials`` have finished in all (the
-    other workers' included)."""
+    other workers' included) or :data:`STOP` appears; worker ``writer`` rewrites the trial
+    table every 10 trials."""
     import numba
     import optuna
     from optuna.study import MaxTrialsCallback
@@ -205,8 +219,10 @@ def do_worker(reading: str, trials: int, loss: str, worker: int) -> None:
               f"{t.value if t.value is not None else t.user_attrs.get('nll_sum')} "
               f"cpu {t.user_attrs.get('cpu_s', 0):.1f} s rho {t.user_attrs.get('rho')} "
               f"total {time.process_time() - t0:.0f} s", flush=True)
-        if worker == 0 and t.number % 10 == 0:
+        if worker == writer and t.number % 10 == 0:
             write_trials(study, out)
+        if (out / STOP).is_file():
+            study.stop()
 
     done = sum(t.state.is_finished() for t in study.trials)
     if done < trials:
@@ -597,11 +613,14 @@ def main(argv=None) -> None:
     f.add_argument("--trials", type=int, default=200)
     f.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
     f.add_argument("--jobs", type=int, default=1, help="trial processes on the one journal")
+    f.add_argument("--first-worker", type=int, default=0,
+                   help="the first worker's number (its sampler seed's offset, 100 a worker)")
     w = sub.add_parser("worker")
     w.add_argument("reading", choices=[*READINGS, *bf.RIGID_FITS])
     w.add_argument("--trials", type=int, default=200)
     w.add_argument("--loss", choices=list(fit.LOSSES), default="summed")
     w.add_argument("--worker", type=int, default=0)
+    w.add_argument("--writer", type=int, default=0, help="the worker that writes trials.csv")
     e = sub.add_parser("evaluate")
     e.add_argument("reading", choices=list(READINGS))
     e.add_argument("--loss", choices=list(fit.LOSSES), default="score",
@@ -637,9 +656,9 @@ def main(argv=None) -> None:
     elif args.cmd == "profile":
         do_profile(args.reading, args.loss, args.param or list(PARAMS), args.offsets)
     elif args.cmd == "fit":
-        do_fit(args.reading, args.trials, args.loss, args.jobs)
+        do_fit(args.reading, args.trials, args.loss, args.jobs, args.first_worker)
     elif args.cmd == "worker":
-        do_worker(args.reading, args.trials, args.loss, args.worker)
+        do_worker(args.reading, args.trials, args.loss, args.worker, args.writer)
     else:
         do_evaluate(args.reading, args.start, args.loss)
 
