@@ -161,6 +161,7 @@ def do_fit(reading: str, trials: int, loss: str = "summed", jobs: int = 1,
     (out / STOP).unlink(missing_ok=True)
     runs.append({"jobs": jobs, "first_worker": first_worker,
                  "trials_after": sum(t.state.is_finished() for t in study.trials),
+                 "trials_total": len(study.trials),
                  "wall_s": round(wall, 1), "cpu_s": round(ru.ru_utime + ru.ru_stime, 1),
                  "exit_codes": codes, "started_utc": time.strftime(
                      "%Y-%m-%d %H:%M:%S", time.gmtime(wall0))})
@@ -168,6 +169,15 @@ def do_fit(reading: str, trials: int, loss: str = "summed", jobs: int = 1,
                    + "\n", encoding="utf-8")
     if any(codes):
         raise SystemExit(f"a worker failed: exit codes {codes}")
+
+
+def stop_on_file(out: Path):
+    """An Optuna callback: after each trial, stop the worker's loop when :data:`STOP` is
+    in ``out`` (``study.stop``: the trial just finished is written whole first)."""
+    def callback(study, trial) -> None:
+        if (out / STOP).is_file():
+            study.stop()
+    return callback
 
 
 def do_worker(reading: str, trials: int, loss: str, worker: int, writer: int = 0) -> None:
@@ -221,12 +231,10 @@ def do_worker(reading: str, trials: int, loss: str, worker: int, writer: int = 0
               f"total {time.process_time() - t0:.0f} s", flush=True)
         if worker == writer and t.number % 10 == 0:
             write_trials(study, out)
-        if (out / STOP).is_file():
-            study.stop()
 
     done = sum(t.state.is_finished() for t in study.trials)
     if done < trials:
-        study.optimize(objective, callbacks=[progress, MaxTrialsCallback(
+        study.optimize(objective, callbacks=[progress, stop_on_file(out), MaxTrialsCallback(
             trials, states=(TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL))])
 
 
@@ -402,17 +410,18 @@ def best_trial(reading: str, loss: str = "score") -> dict:
 
 
 def do_evaluate(reading: str, start: bool = False, loss: str = "score") -> None:
-    """The best complete trial (or, with ``start``, the start scenario itself) on all
-    known cells at the fresh seeds; ``runs.csv.gz`` in the asset folder."""
+    """The best complete trial (or, with ``start``, the start scenario itself: trial 0's
+    values) on all known cells at the fresh seeds; ``fresh_<best|start>.csv.gz`` and
+    ``.json`` in the study's folder."""
     import numba
 
     numba.set_num_threads(1)
-    values = (start_values() if start else
+    values = (start_values(reading) if start else
               {n: float(best_trial(reading, loss)[n]) for n in PARAMS})
     cells = list(known_cells().values())
-    t0 = time.process_time()
-    runs, general = run_cells(values, reading, cells, EVAL_SEEDS)
-    cpu = time.process_time() - t0
+    t0, w0 = time.process_time(), time.time()
+    runs, general = run_cells(values, reading, cells, EVAL_SEEDS, bf.scenario_of(reading))
+    cpu, wall = time.process_time() - t0, time.time() - w0
     rows = [{W1: c.w1, W2: c.w2, **r} for c, rs in zip(cells, runs) for r in rs]
     df = pd.DataFrame(rows)[[W1, W2, "seed", *KEEP, "status"]].sort_values([W1, W2, "seed"])
     name = "start" if start else "best"
@@ -421,9 +430,10 @@ def do_evaluate(reading: str, start: bool = False, loss: str = "score") -> None:
     df.to_csv(out / f"fresh_{name}.csv.gz", index=False,
               compression={"method": "gzip", "mtime": 0})
     (out / f"fresh_{name}.json").write_text(json.dumps(
-        {"reading": reading, "overrides": READINGS[reading], "values": values,
+        {"reading": reading, "overrides": list(bf.overrides_of(reading)), "values": values,
          "seeds": list(EVAL_SEEDS), "cells": len(cells), "cpu_s": round(cpu, 1),
-         "general_runs": general}, indent=1) + "\n", encoding="utf-8")
+         "general_runs": general, "scenario": bf.scenario_of(reading),
+         "wall_s": round(wall, 1)}, indent=1) + "\n", encoding="utf-8")
     print(f"{reading} {name}: {len(df)} runs, {cpu:.0f} s CPU, {general} off the compiled "
           "path")
 
@@ -439,14 +449,15 @@ def do_lines(reading: str, start: bool = False, loss: str = "score") -> None:
     from swarmphys.experiments.reproduce.claims import MOVING, moving_episodes
     from swarmphys.spec.loading import load_scenario
 
-    values = (start_values() if start else
+    values = (start_values(reading) if start else
               {n: float(best_trial(reading, loss)[n]) for n in PARAMS})
-    ov = [*READINGS[reading], *cal.overrides_for(values)]
+    ov = [*bf.overrides_of(reading), *cal.overrides_for(values)]
     rows = []
     t0 = time.process_time()
     for w1, w2 in bf.line_cells():
         for seed in EVAL_SEEDS:
-            sim = Simulation(load_scenario(SCENARIO, [*ov, f"{W1}={w1}", f"{W2}={w2}"],
+            sim = Simulation(load_scenario(bf.scenario_of(reading),
+                                           [*ov, f"{W1}={w1}", f"{W2}={w2}"],
                                            seed=seed))
             sim.run()
             ev = pd.DataFrame([asdict(e) for e in sim.collisions.events],
@@ -467,6 +478,8 @@ def do_lines(reading: str, start: bool = False, loss: str = "score") -> None:
 
 def doc_blocks() -> dict[str, str]:
     """The guide's generated blocks from the assets (``<!-- band:NAME -->``)."""
+    from swarmphys.experiments.reproduce.targets import fresh_measures
+
     readings = [r for r in READINGS if bf.load(ASSETS, r) is not None]
     runs = {"start": pd.read_csv(ASSETS / "default" / "fresh_start.csv.gz"),
             **{r: bf.load(ASSETS, r)["fresh"] for r in readings}}
@@ -475,24 +488,30 @@ def doc_blocks() -> dict[str, str]:
               *((r, ASSETS / r / "lines_best.csv") for r in readings)] if f.is_file()}
     lines.update({bf.label(r, "summed"): pd.read_csv(f) for r in READINGS
                   if (f := ASSETS / "summed" / r / "lines_best.csv").is_file()})
+    for r in bf.RIGID_FITS:
+        for name, lab in (("start", bf.LABELS[f"{r}_start"]), ("best", bf.label(r, "summed"))):
+            if (f := ASSETS / "summed" / r / f"lines_{name}.csv").is_file():
+                lines[lab] = pd.read_csv(f)
     out = {"fits": bf.fits_markdown(ASSETS, readings),
            "claim7": bf.claim_7_markdown(lines),
            "headline": bf.headline_markdown({bf.LABELS[k]: v for k, v in runs.items()}),
            "held": bf.held_out_markdown({bf.LABELS[k]: v for k, v in runs.items()})}
     summed = {r: a for r in READINGS if (a := bf.load(ASSETS, r, "summed")) is not None}
+    rigid = {r: a for r in bf.RIGID_FITS if (a := bf.load(ASSETS, r, "summed")) is not None
+             and "start" in a}
     if summed:
-        out["sfits"] = bf.fits_markdown(ASSETS, list(summed), "summed")
-        out["sessions"] = sessions_markdown(summed)
+        out["sfits"] = bf.fits_markdown(ASSETS, [*summed, *rigid], "summed")
+        out["sessions"] = sessions_markdown({**summed, **rigid})
         if "default" in summed:
-            t = summed["default"]["trials"]
-            fresh = bf.fresh_fit_loss(runs["start"], loss="summed")
-            out["start"] = ("| the start, `paper/calibrated_kinematic` (trial 0 of the default "
-                            "study) | loss on fit seeds 101–103 | the same cells, fresh seeds "
-                            "201–203 |\n|---|---:|---:|\n| summed loss | "
-                            f"{float(t.loc[t['number'] == 0, 'loss'].iloc[0]):.1f} | "
-                            f"{fresh['loss']:.1f} |\n")
-        from swarmphys.experiments.reproduce.targets import fresh_measures
-
+            starts = [("`paper/calibrated_kinematic` (trial 0 of the default study)",
+                       summed["default"]["trials"], runs["start"])]
+            starts += [(f"`{bf.scenario_of(r)}` (trial 0 of the {r} study)", a["trials"],
+                        a["start"]) for r, a in rigid.items()]
+            out["start"] = ("| the start (summed loss) | loss on fit seeds 101–103 | the "
+                            "same cells, fresh seeds 201–203 |\n|---|---:|---:|\n" + "".join(
+                                f"| {name} | {float(t.loc[t['number'] == 0, 'loss'].iloc[0]):.1f}"
+                                f" | {bf.fresh_fit_loss(df, loss='summed')['loss']:.1f} |\n"
+                                for name, t, df in starts))
         fresh = {bf.LABELS["start"]: runs["start"],
                  **{bf.label(r, "summed"): a["fresh"] for r, a in summed.items()}}
         f = {k: fresh_measures(df) for k, df in fresh.items()}
@@ -501,7 +520,13 @@ def doc_blocks() -> dict[str, str]:
         trial = ASSETS / "rigid_trial.json"
         out["rigid"] = rigid_markdown(json.loads((ASSETS / "rigid_cost.json").read_text()),
                                       summed, json.loads(trial.read_text())
-                                      if trial.is_file() else None)
+                                      if trial.is_file() else None, rigid)
+        for r, a in rigid.items():
+            fresh = {bf.LABELS[f"{r}_start"]: a["start"], bf.label(r, "summed"): a["fresh"]}
+            f = {k: fresh_measures(df) for k, df in fresh.items()}
+            out[f"{r}_targets"] = bf.targets_markdown(fresh, f, bf.model_of(r))
+            out[f"{r}_verdict"] = bf.verdict_markdown(f, bf.model_of(r))
+            out[f"{r}_change"] = rigid_change_markdown(r, a, f)
         profiles = {bf.label(r, "summed"): a["profile"] for r, a in summed.items()
                     if "profile" in a}
         if profiles:
@@ -509,11 +534,12 @@ def doc_blocks() -> dict[str, str]:
     return out
 
 
-def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = None) -> str:
-    """What a rigid fit would cost: the one complete rigid trial run (``rigid_trial.json``)
-    when there is one, else the sample of ``rigid_cost.json``, at the kinematic studies'
-    own share of pruned trials (a pruned trial runs 1 of the fit seeds), beside their CPU
-    a trial."""
+def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = None,
+                   rigid: dict[str, dict] | None = None) -> str:
+    """What a rigid fit costs: the one complete rigid trial run (``rigid_trial.json``)
+    when there is one, else the sample of ``rigid_cost.json``; then the rigid study, its
+    sessions summed (``rigid``: its assets, fresh runs included), against the kinematic
+    studies' CPU a trial and the issue's 8 CPU-hours."""
     t = pd.concat([a["trials"] for a in studies.values()])
     pruned = float((t["state"] == "PRUNED").mean())
     kin = float(t["cpu_s"].mean())
@@ -534,36 +560,69 @@ def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = No
             f"{trial['loss']:.1f} (mae {trial['mae']:.2f}, ρ {_rho_text(trial)}), against "
             f"{_start_loss(studies):.1f} for the kinematic start, trial 0 of the default "
             "study;")
-    rigid = ASSETS / "summed" / "rigid" / "trials.csv"
-    if rigid.is_file():
-        r = pd.read_csv(rigid)
-        done = r[r["state"] == "COMPLETE"]
-        fit_json = json.loads((rigid.parent / "fit.json").read_text(encoding="utf-8"))
-        last = fit_json["sessions"][-1]
+    for r, a in (rigid or {}).items():
+        tr, sessions = a["trials"], a["sessions"]
+        done = tr[tr["state"] == "COMPLETE"]
+        finished = int(tr["state"].isin(["COMPLETE", "PRUNED"]).sum())
+        cpu = sum(s["cpu_s"] for s in sessions)
+        wall = sum(s["wall_s"] for s in sessions)
+        best = done.loc[done["loss"].idxmin()]
+        start = float(tr.loc[tr["number"] == 0, "loss"].iloc[0])
+        fresh = json.loads((bf.folder(ASSETS, r, "summed") / "fresh_best.json").read_text())
         lines.append(
-            f"- the rigid study (`band_fit.py fit rigid --jobs 2`, the same eight values from "
-            f"`paper/calibrated_rigid`'s, the top force held): **{len(r)} trials** "
-            f"({len(done)} complete, {(r['state'] == 'PRUNED').sum()} pruned) in "
-            f"{last['wall_s'] / 60:.1f} min of wall and {last['cpu_s'] / 60:.1f} CPU-min"
-            + (" (stopped by hand, the trials then running lost)" if any(last["exit_codes"])
-               else "") + "; best "
-            f"loss {done['loss'].min():.1f} (trial {int(done.loc[done['loss'].idxmin(), 'number'])}"
-            f"), the start {float(r.loc[r['number'] == 0, 'loss'].iloc[0]):.1f}; on the "
-            "convergence figure. Too few trials to be a fit, and its best trial was not run "
-            "on fresh seeds (≈ 41 450 runs × 18 ms ≈ 12 CPU-min);")
-        mean = last["cpu_s"] / len(r)
+            f"- the rigid study (`band_fit.py fit {r} --jobs 2`, the same eight values from "
+            f"`{bf.scenario_of(r)}`'s, the top force held): **{len(tr)} trials** "
+            f"({len(done)} complete, {(tr['state'] == 'PRUNED').sum()} pruned, "
+            f"{(tr['state'] == 'FAIL').sum()} lost to a killed worker) in {len(sessions)} "
+            f"session{'s' if len(sessions) > 1 else ''} of 2 processes, **{wall / 60:.1f} "
+            f"min of wall and {cpu / 3600:.2f} "
+            f"CPU-hours** (the sessions table); best loss {best['loss']:.1f} (trial "
+            f"{int(best['number'])}), the start {start:.1f}"
+            f"; on the convergence figure. Its best trial on every known cell at fresh seeds "
+            f"{fresh['seeds'][0]}–{fresh['seeds'][-1]}: {fresh['cells'] * len(fresh['seeds'])} "
+            f"runs, {fresh['cpu_s'] / 60:.1f} CPU-min ({fresh['general_runs']} on the general "
+            "step: rigid contacts have no compiled path);")
+        per = cpu / max(finished, 1)
         lines.append(
-            f"- in that study a trial cost {mean:.0f} s of CPU (its CPU over its finished "
-            "trials: random starts run long, and the lost trials' CPU is counted): "
-            f"against {kin:.1f} s for the kinematic twin ({mean / kin:.1f} ×), 200 rigid "
-            f"trials are ≈ {200 * mean / 3600:.1f} CPU-hours, and the issue's 8 CPU-hours "
-            f"buy ≈ {8 * 3600 / mean:.0f} trials.")
-        return "\n".join(lines) + "\n"
-    lines.append(
-        f"- at the kinematic studies' share of pruned trials ({pruned:.0%}), a rigid trial "
-        f"is ≈ {mean:.0f} s of CPU on average, against {kin:.1f} s for the kinematic twin "
-        f"({mean / kin:.1f} ×): 200 rigid trials are ≈ {200 * mean / 3600:.1f} CPU-hours, "
-        f"and the issue's 8 CPU-hours buy ≈ {8 * 3600 / mean:.0f} trials.")
+            f"- a finished trial cost {per:.0f} s of CPU on average (the sessions' CPU over "
+            "their complete and pruned trials, the lost trials' CPU counted): against "
+            f"{kin:.1f} s for the kinematic twin ({per / kin:.1f} ×). The issue's 8 CPU-hours "
+            f"buy ≈ {8 * 3600 / per:.0f} trials; this study has had {cpu / 3600:.2f} of "
+            f"them ({cpu / (8 * 3600):.0%}).")
+    if not rigid:
+        lines.append(
+            f"- at the kinematic studies' share of pruned trials ({pruned:.0%}), a rigid "
+            f"trial is ≈ {mean:.0f} s of CPU on average, against {kin:.1f} s for the "
+            f"kinematic twin ({mean / kin:.1f} ×): 200 rigid trials are ≈ "
+            f"{200 * mean / 3600:.1f} CPU-hours, and the issue's 8 CPU-hours buy ≈ "
+            f"{8 * 3600 / mean:.0f} trials.")
+    return "\n".join(lines) + "\n"
+
+
+def rigid_change_markdown(reading: str, assets: dict, f: dict[str, dict]) -> str:
+    """What the rigid refit changes: each fitted value at the start (trial 0, the
+    scenario's own) and at the best trial, and the issue's targets each meets on fresh
+    seeds (``f``: label → :func:`.targets.fresh_measures`, the start first)."""
+    t = assets["trials"]
+    start = t[t["number"] == 0].iloc[0]
+    done = t[t["state"] == "COMPLETE"]
+    best = done.loc[done["loss"].idxmin()]
+    lines = [f"| value | range | start: `{bf.scenario_of(reading)}` (trial 0) | refit: best "
+             f"(trial {int(best['number'])}) | change, share of the range |",
+             "|---|---|---:|---:|---:|"]
+    for p in PARAMS:
+        spec = cal.PARAMS[p]
+        g = math.log if spec.log else float
+        share = (g(best[p]) - g(start[p])) / (g(spec.high) - g(spec.low))
+        lines.append(f"| `{p}` ({spec.key}) | {spec.low:.3g} … {spec.high:.3g} | "
+                     f"{start[p]:.3g} | {best[p]:.3g} | {share:+.0%}"
+                     + (" (of its log)" if spec.log else "") + " |")
+    met = {k: [name for name, ok, _ in bf.target_checks(m, bf.model_of(reading)) if ok]
+           for k, m in f.items()}
+    lines += ["", "Targets met on fresh seeds 201–205, all known cells (of 6 measures and "
+              "the claims a seed decides): " + "; ".join(
+                  f"{k} **{len(v)}** ({', '.join(v) or 'none'})" for k, v in met.items())
+              + "."]
     return "\n".join(lines) + "\n"
 
 
@@ -579,22 +638,36 @@ def _start_loss(studies: dict[str, dict]) -> float:
 
 
 def sessions_markdown(studies: dict[str, dict]) -> str:
-    """Each fit's sessions (``fit.json``): processes, trials after, wall and CPU time."""
+    """Each fit's sessions (``fit.json``): processes, the trials it ran (numbers up to
+    its ``trials_total``, else ``trials_after``: a trial its killed worker left RUNNING,
+    later marked FAIL, is lost, its CPU counted), wall and CPU time; with more than one
+    session, their sum."""
     rows = ["| fit | processes on one journal | trials (complete / pruned) | wall | CPU "
-            "(workers, kernel's count) | CPU a trial | started (UTC) |",
+            "(workers, kernel's count) | CPU a finished trial | started (UTC) |",
             "|---|---:|---|---:|---:|---:|---|"]
+
+    def row(name, jobs, t, lo, hi, wall, cpu, started):
+        mine = t[(t["number"] >= lo) & (t["number"] < hi)]
+        done = mine["state"].isin(["COMPLETE", "PRUNED"]).sum()
+        lost = (mine["state"] == "FAIL").sum()
+        rows.append(f"| {name} | {jobs} | {lo}–{hi - 1} ({(mine['state'] == 'COMPLETE').sum()}"
+                    f" / {(mine['state'] == 'PRUNED').sum()}" + (f", {lost} lost" if lost
+                                                                 else "")
+                    + f") | {wall / 60:.1f} min | {cpu / 60:.1f} min | "
+                    f"{cpu / max(done, 1):.1f} s | {started} |")
+
     for r, a in studies.items():
-        t = a["trials"]
+        t, sessions = a["trials"], a.get("sessions", [])
         before = 0
-        for s in a.get("sessions", []):
-            mine = t[(t["number"] >= before) & (t["number"] < s["trials_after"])]
-            rows.append(f"| {bf.label(r, 'summed')} | {s['jobs']} | {before}–"
-                        f"{s['trials_after'] - 1} ({(mine['state'] == 'COMPLETE').sum()} / "
-                        f"{(mine['state'] == 'PRUNED').sum()}) | {s['wall_s'] / 60:.1f} min | "
-                        f"{s['cpu_s'] / 60:.1f} min | "
-                        f"{s['cpu_s'] / max(s['trials_after'] - before, 1):.1f} s | "
-                        f"{s['started_utc']} |")
-            before = s["trials_after"]
+        for s in sessions:
+            end = s.get("trials_total", s["trials_after"])
+            row(bf.label(r, "summed"), s["jobs"], t, before, end, s["wall_s"], s["cpu_s"],
+                s["started_utc"])
+            before = end
+        if len(sessions) > 1:
+            row(f"{bf.label(r, 'summed')}, all {len(sessions)} sessions",
+                "/".join(str(s["jobs"]) for s in sessions), t, 0, before,
+                sum(s["wall_s"] for s in sessions), sum(s["cpu_s"] for s in sessions), "–")
     return "\n".join(rows) + "\n"
 
 
@@ -622,13 +695,13 @@ def main(argv=None) -> None:
     w.add_argument("--worker", type=int, default=0)
     w.add_argument("--writer", type=int, default=0, help="the worker that writes trials.csv")
     e = sub.add_parser("evaluate")
-    e.add_argument("reading", choices=list(READINGS))
+    e.add_argument("reading", choices=[*READINGS, *bf.RIGID_FITS])
     e.add_argument("--loss", choices=list(fit.LOSSES), default="score",
                    help="the study's loss (its asset folder)")
     e.add_argument("--start", action="store_true",
                    help="the start scenario's values instead of the best trial's")
     li = sub.add_parser("lines")
-    li.add_argument("reading", choices=list(READINGS))
+    li.add_argument("reading", choices=[*READINGS, *bf.RIGID_FITS])
     li.add_argument("--start", action="store_true")
     li.add_argument("--loss", choices=list(fit.LOSSES), default="score")
     pr = sub.add_parser("profile")

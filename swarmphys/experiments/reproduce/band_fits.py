@@ -39,12 +39,25 @@ RIGID_FITS = {"rigid": ("paper/calibrated_rigid", ())}
 values are fitted; the top force stays at the rigid twin's 3.6 N."""
 
 
+TARGETS = {"kinematic": {"mae": 1.2, "steps_err": 0.10},
+           "rigid": {"mae": 1.0, "steps_err": 0.15}}
+"""Issue 21's targets that differ between the contact models (mae over the 39 listed
+cells, median steps error); the others are the same for both."""
+
+
 def scenario_of(reading: str) -> str:
     return RIGID_FITS[reading][0] if reading in RIGID_FITS else SCENARIO
 
 
 def overrides_of(reading: str) -> tuple[str, ...]:
     return RIGID_FITS[reading][1] if reading in RIGID_FITS else READINGS[reading]
+
+
+def model_of(reading: str) -> str:
+    """The contact model of a study's runs: the key of :data:`TARGETS`."""
+    return "rigid" if reading in RIGID_FITS else "kinematic"
+
+
 PARAMS = ("gain", "lidar_range", "obstacle_radius", "target_radius", "spacing", "max_speed",
           "crash_robot_robot", "crash_robot_obstacle")
 """The values fitted (:data:`.calibrate.PARAMS`' ranges): those of the first fit."""
@@ -242,7 +255,8 @@ def table_2_means(df: pd.DataFrame) -> tuple[float, float]:
 LABELS = {"start": "first fit (`paper/calibrated_kinematic`)", "default": "default, refit",
           "clip_avoid_collision": "`clip: avoid_collision`, refit",
           "rays_sum": "`rays: sum`, refit", "side_obstacles": "`side: obstacles`, refit",
-          "falloff_linear": "`falloff: linear`, refit", "rigid": "rigid bodies, refit"}
+          "falloff_linear": "`falloff: linear`, refit", "rigid": "rigid bodies, refit",
+          "rigid_start": "first rigid twin (`paper/calibrated_rigid`)"}
 
 
 def label(reading: str, loss: str = "score") -> str:
@@ -330,13 +344,15 @@ def _mark(ok: bool) -> str:
     return "✓" if ok else "✗"
 
 
-def targets_markdown(runs: dict[str, pd.DataFrame], f: dict[str, dict] | None = None) -> str:
-    """Issue 21's targets table (kinematic column) for each fit (label → its best trial's
-    per-seed runs on every known cell at fresh seeds): the whole known region, and the
-    two blocks of :data:`HOLD_OUT` beside it, scored from the same runs. ``f``: the runs'
-    :func:`.targets.fresh_measures`, when already computed."""
+def targets_markdown(runs: dict[str, pd.DataFrame], f: dict[str, dict] | None = None,
+                     model: str = "kinematic") -> str:
+    """Issue 21's targets table (its ``model`` column, :data:`TARGETS`) for each fit
+    (label → its best trial's per-seed runs on every known cell at fresh seeds): the
+    whole known region, and the two blocks of :data:`HOLD_OUT` beside it, scored from the
+    same runs. ``f``: the runs' :func:`.targets.fresh_measures`, when already computed."""
     from .targets import fresh_measures
 
+    t = TARGETS[model]
     blocks = [fit.parse_block(b) for b in HOLD_OUT]
     head = ["measure (paper)", "target"]
     for k in runs:
@@ -356,8 +372,8 @@ def targets_markdown(runs: dict[str, pd.DataFrame], f: dict[str, dict] | None = 
         lambda m: f"{m['arrival_cells']['mean']:.1f} / {m['arrival_cells']['max']} "
         + _mark(m["arrival_cells"]["max"] <= 78),
         lambda h: f"{h[0]['arrival_cells']:.1f} / {h[1]['arrival_cells']:.1f}")
-    row("mean \\|arrivals − paper\\|, the 39 listed cells (blocks: their 3 + 3)", "≤ 1.2",
-        lambda m: f"{m['mae']:.2f} " + _mark(m["mae"] <= 1.2),
+    row("mean \\|arrivals − paper\\|, the 39 listed cells (blocks: their 3 + 3)",
+        f"≤ {t['mae']:.1f}", lambda m: f"{m['mae']:.2f} " + _mark(m["mae"] <= t["mae"]),
         lambda h: f"{h[0]['mae']:.2f} / {h[1]['mae']:.2f}")
     row("Table 1 mean arrivals (4.62; the held-out row's 3 cells: 3.00)", "4.62 ± 1.0",
         lambda m: f"{m['table_1_mean']:.2f} " + _mark(abs(m["table_1_mean"] - 4.62) <= 1.0),
@@ -366,8 +382,8 @@ def targets_markdown(runs: dict[str, pd.DataFrame], f: dict[str, dict] | None = 
         lambda m: (f"{m['rho']:.2f} " + _mark(m["rho"] <= -0.8)) if math.isfinite(m["rho"])
         else f"n/a ({m['rho_cells']} of 23 arrive) ✗",
         lambda h: "– (3 cells) / –")
-    row("median \\|steps − paper\\| / paper, listed cells", "≤ 10 %",
-        lambda m: _n(m["steps_err"], "{:.1%}") + " " + _mark(m["steps_err"] <= 0.10),
+    row("median \\|steps − paper\\| / paper, listed cells", f"≤ {t['steps_err'] * 100:.0f} %",
+        lambda m: _n(m["steps_err"], "{:.1%}") + " " + _mark(m["steps_err"] <= t["steps_err"]),
         lambda h: f"{_n(h[0]['steps_err'], '{:.1%}')} / {_n(h[1]['steps_err'], '{:.1%}')}")
     row("runs with an arrival at w1 < 0.3 (0)", "0",
         lambda m: f"{m['claim_5']['with_arrival']} of {m['claim_5']['runs']} "
@@ -411,34 +427,49 @@ def profile_markdown(profiles: dict[str, pd.DataFrame]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def verdict_markdown(f: dict[str, dict]) -> str:
+def target_checks(m: dict, model: str = "kinematic") -> list[tuple[str, bool, str]]:
+    """Issue 21's targets (``model``'s, :data:`TARGETS`) on one fit's fresh-seed measures
+    (:func:`.targets.fresh_measures`): per target its name, whether it is met, and the
+    value against it, with by how much. Each claim a seed decides is a target (held on
+    ≥ 4 of 5 seeds); one no seed decides is none."""
+    t = TARGETS[model]
+    out = []
+    ac = m["arrival_cells"]
+    out.append(("arrival cells", ac["max"] <= 78,
+                f"arrival cells per draw max {ac['max']} (mean {ac['mean']:.1f}) against "
+                f"≤ 78, {ac['max'] / PAPER_ARRIVAL_CELLS:.1f} × the paper's "
+                f"{PAPER_ARRIVAL_CELLS}"))
+    out.append(("mae", m["mae"] <= t["mae"],
+                f"mae {m['mae']:.2f} against ≤ {t['mae']:.1f} ({m['mae'] - t['mae']:+.2f})"))
+    gap = m["table_1_mean"] - 4.62
+    out.append(("Table 1", abs(gap) <= 1.0,
+                f"Table 1 mean {m['table_1_mean']:.2f} against 4.62 ± 1 ({gap:+.2f})"))
+    if math.isfinite(m["rho"]):
+        out.append(("ρ", m["rho"] <= -0.8, f"ρ {m['rho']:.2f} against ≤ −0.8"))
+    else:
+        out.append(("ρ", False, f"ρ not reported ({m['rho_cells']} of 23 Table 2 cells "
+                                "arrive, 18 needed)"))
+    out.append(("steps error", m["steps_err"] <= t["steps_err"],
+                f"steps error {m['steps_err']:.1%} against ≤ {t['steps_err'] * 100:.0f} %"))
+    c5 = m["claim_5"]
+    out.append(("w1 < 0.3", c5["with_arrival"] == 0,
+                f"{c5['with_arrival']} of {c5['runs']} runs arriving at w1 < 0.3 against 0"))
+    out += [(f"claim {n}", held >= 4, f"claim {n} on {held} of {of} seeds")
+            for n, (held, of, decided) in m["claims"].items() if decided]
+    return out
+
+
+def verdict_markdown(f: dict[str, dict], model: str = "kinematic") -> str:
     """Per fit (label → :func:`.targets.fresh_measures` on fresh seeds), the targets met
-    and, for each missed, by how much."""
+    (:func:`target_checks`; the claims held not named) and, for each missed, by how
+    much."""
     out = []
     for k, m in f.items():
-        met, missed = [], []
-        ac = m["arrival_cells"]
-        (met if ac["max"] <= 78 else missed).append(
-            f"arrival cells per draw max {ac['max']} (mean {ac['mean']:.1f}) against ≤ 78, "
-            f"{ac['max'] / PAPER_ARRIVAL_CELLS:.1f} × the paper's {PAPER_ARRIVAL_CELLS}")
-        (met if m["mae"] <= 1.2 else missed).append(
-            f"mae {m['mae']:.2f} against ≤ 1.2 ({m['mae'] - 1.2:+.2f})")
-        gap = m["table_1_mean"] - 4.62
-        (met if abs(gap) <= 1.0 else missed).append(
-            f"Table 1 mean {m['table_1_mean']:.2f} against 4.62 ± 1 ({gap:+.2f})")
-        if math.isfinite(m["rho"]):
-            (met if m["rho"] <= -0.8 else missed).append(
-                f"ρ {m['rho']:.2f} against ≤ −0.8")
-        else:
-            missed.append(f"ρ not reported ({m['rho_cells']} of 23 Table 2 cells arrive, "
-                          "18 needed)")
-        (met if m["steps_err"] <= 0.10 else missed).append(
-            f"steps error {m['steps_err']:.1%} against ≤ 10 %")
-        c5 = m["claim_5"]
-        (met if c5["with_arrival"] == 0 else missed).append(
-            f"{c5['with_arrival']} of {c5['runs']} runs arriving at w1 < 0.3 against 0")
-        bad = [str(n) for n, (held, _, decided) in m["claims"].items()
-               if decided and held < 4]
+        checks = target_checks(m, model)
+        claims = [c for c in checks if c[0].startswith("claim ")]
+        met = [text for name, ok, text in checks if ok and (name, ok, text) not in claims]
+        missed = [text for name, ok, text in checks if not ok and (name, ok, text) not in claims]
+        bad = [name.split()[1] for name, ok, _ in claims if not ok]
         if bad:
             missed.append("claim" + ("s " if len(bad) > 1 else " ") + ", ".join(bad)
                           + " on fewer than 4 of 5 seeds")

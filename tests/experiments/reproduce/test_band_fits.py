@@ -189,3 +189,43 @@ def test_the_uncapped_runs_numbers_in_the_guide_are_its_trials():
             "nowhere") in text
     assert ("(mae 2.79, recall 0), and a summed nll of 2 197\n  "
             "against the start scenario's 2 240") in text
+
+
+def test_target_checks_use_each_models_targets():
+    """mae 1.1 meets the kinematic ≤ 1.2, not rigid's ≤ 1.0; a 12 % steps error meets
+    rigid's ≤ 15 %, not the kinematic ≤ 10 %; an undecided claim is no target."""
+    m = {"arrival_cells": {"mean": 50.0, "max": 70}, "mae": 1.1, "table_1_mean": 4.0,
+         "rho": -0.9, "rho_cells": 20, "steps_err": 0.12,
+         "claim_5": {"with_arrival": 0, "runs": 1000},
+         "claims": {1: (4, 5, True), 2: (3, 5, True), 7: (0, 1, False)}}
+    kin = {name: ok for name, ok, _ in bf.target_checks(m, "kinematic")}
+    rigid = {name: ok for name, ok, _ in bf.target_checks(m, "rigid")}
+    assert (kin["mae"], kin["steps error"]) == (True, False)
+    assert (rigid["mae"], rigid["steps error"]) == (False, True)
+    assert sum(kin.values()) == sum(rigid.values()) == 6    # 6 measures − 1, + claim 1
+    assert "claim 7" not in kin and kin["claim 2"] is False
+    text = bf.verdict_markdown({"fit R": m}, "rigid")
+    assert "mae 1.10 against ≤ 1.0 (+0.10)" in text.split("Missed")[1]
+    assert "steps error 12.0% against ≤ 15 %" in text.split("Missed")[0]
+
+
+def test_a_stop_file_ends_the_worker_after_its_trial(tmp_path):
+    """The worker's callback: the trial that sees ``STOP`` appear finishes and is
+    recorded COMPLETE, and no further trial starts."""
+    import sys
+
+    import optuna
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from band_fit import STOP, stop_on_file
+
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    study = optuna.create_study()
+
+    def objective(trial):
+        if trial.number == 2:
+            (tmp_path / STOP).write_text("")
+        return trial.suggest_float("x", 0, 1)
+
+    study.optimize(objective, n_trials=10, callbacks=[stop_on_file(tmp_path)])
+    assert [t.state.name for t in study.trials] == ["COMPLETE"] * 3
