@@ -518,9 +518,12 @@ def doc_blocks() -> dict[str, str]:
         out["targets"] = bf.targets_markdown(fresh, f)
         out["verdict"] = bf.verdict_markdown(f)
         trial = ASSETS / "rigid_trial.json"
+        studies = {r: {"trials": pd.read_csv(d / "trials.csv"), "sessions": json.loads(
+            (d / "fit.json").read_text(encoding="utf-8"))["sessions"]} for r in bf.RIGID_FITS
+            if ((d := bf.folder(ASSETS, r, "summed")) / "fit.json").is_file()}
         out["rigid"] = rigid_markdown(json.loads((ASSETS / "rigid_cost.json").read_text()),
                                       summed, json.loads(trial.read_text())
-                                      if trial.is_file() else None, rigid)
+                                      if trial.is_file() else None, studies)
         for r, a in rigid.items():
             fresh = {bf.LABELS[f"{r}_start"]: a["start"], bf.label(r, "summed"): a["fresh"]}
             f = {k: fresh_measures(df) for k, df in fresh.items()}
@@ -538,8 +541,9 @@ def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = No
                    rigid: dict[str, dict] | None = None) -> str:
     """What a rigid fit costs: the one complete rigid trial run (``rigid_trial.json``)
     when there is one, else the sample of ``rigid_cost.json``; then the rigid study, its
-    sessions summed (``rigid``: its assets, fresh runs included), against the kinematic
-    studies' CPU a trial and the issue's 8 CPU-hours."""
+    sessions summed (``rigid``: name → its trials and sessions) and its best trial's fresh
+    runs when they exist, against the kinematic studies' CPU a trial and the issue's 8
+    CPU-hours."""
     t = pd.concat([a["trials"] for a in studies.values()])
     pruned = float((t["state"] == "PRUNED").mean())
     kin = float(t["cpu_s"].mean())
@@ -568,7 +572,8 @@ def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = No
         wall = sum(s["wall_s"] for s in sessions)
         best = done.loc[done["loss"].idxmin()]
         start = float(tr.loc[tr["number"] == 0, "loss"].iloc[0])
-        fresh = json.loads((bf.folder(ASSETS, r, "summed") / "fresh_best.json").read_text())
+        meta = bf.folder(ASSETS, r, "summed") / "fresh_best.json"
+        fresh = json.loads(meta.read_text()) if meta.is_file() else None
         lines.append(
             f"- the rigid study (`band_fit.py fit {r} --jobs 2`, the same eight values from "
             f"`{bf.scenario_of(r)}`'s, the top force held): **{len(tr)} trials** "
@@ -578,10 +583,12 @@ def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = No
             f"min of wall and {cpu / 3600:.2f} "
             f"CPU-hours** (the sessions table); best loss {best['loss']:.1f} (trial "
             f"{int(best['number'])}), the start {start:.1f}"
-            f"; on the convergence figure. Its best trial on every known cell at fresh seeds "
-            f"{fresh['seeds'][0]}–{fresh['seeds'][-1]}: {fresh['cells'] * len(fresh['seeds'])} "
-            f"runs, {fresh['cpu_s'] / 60:.1f} CPU-min ({fresh['general_runs']} on the general "
-            "step: rigid contacts have no compiled path);")
+            "; on the convergence figure. " + (
+                f"Its best trial on every known cell at fresh seeds {fresh['seeds'][0]}–"
+                f"{fresh['seeds'][-1]}: {fresh['cells'] * len(fresh['seeds'])} runs, "
+                f"{fresh['cpu_s'] / 60:.1f} CPU-min ({fresh['general_runs']} on the general "
+                "step: rigid contacts have no compiled path);" if fresh else
+                "Its best trial was not run on fresh seeds;"))
         per = cpu / max(finished, 1)
         lines.append(
             f"- a finished trial cost {per:.0f} s of CPU on average (the sessions' CPU over "
