@@ -295,11 +295,12 @@ def convergence(trials: pd.DataFrame) -> pd.DataFrame:
 
 def do_curve(loss: str, readings: list[str]) -> None:
     """``convergence.csv`` per study and ``<loss>/convergence.png``: best loss against
-    trials, a line per reading."""
+    trials (left) and against the trials' CPU time (right: what a CPU budget such as
+    the rigid study's 8 CPU-hours buys), a line per reading."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(6.4, 4.0), layout="constrained")
-    ax = fig.add_subplot()
+    fig = Figure(figsize=(10.0, 4.0), layout="constrained")
+    ax, cpu = fig.subplots(1, 2, sharey=True)
     for r in readings:
         if not (study_dir(r, loss) / "study.journal").is_file():
             continue
@@ -308,9 +309,10 @@ def do_curve(loss: str, readings: list[str]) -> None:
         c.to_csv(study_dir(r, loss) / "convergence.csv", index=False)
         ax.step(c["number"], c["best_so_far"], where="post",
                 label=bf.label(r, loss).replace("`", ""))
+        colour = ax.lines[-1].get_color()
         done = c[c["state"] == "COMPLETE"]
-        ax.plot(done["number"], done["loss"], ".", ms=3, alpha=0.4,
-                color=ax.lines[-1].get_color())
+        ax.plot(done["number"], done["loss"], ".", ms=3, alpha=0.4, color=colour)
+        cpu.step(c["cpu_s_so_far"] / 3600, c["best_so_far"], where="post", color=colour)
     # the start trial's loss and below: the random starts far above it are off the plot
     lo = min(line.get_ydata().min() for line in ax.lines[::2])
     hi = max(line.get_ydata()[0] for line in ax.lines[::2])
@@ -320,6 +322,8 @@ def do_curve(loss: str, readings: list[str]) -> None:
     ax.set_title("best complete loss so far (line) and each complete trial (dots)",
                  fontsize=10)
     ax.legend()
+    cpu.set_xlabel("CPU-hours of the trials so far (each trial's own CPU time)")
+    cpu.set_title("best complete loss so far against CPU", fontsize=10)
     fig.savefig(ASSETS / loss / "convergence.png", dpi=110, metadata={"Software": None})
 
 
