@@ -312,7 +312,8 @@ def do_curve(loss: str, readings: list[str]) -> None:
         colour = ax.lines[-1].get_color()
         done = c[c["state"] == "COMPLETE"]
         ax.plot(done["number"], done["loss"], ".", ms=3, alpha=0.4, color=colour)
-        cpu.step(c["cpu_s_so_far"] / 3600, c["best_so_far"], where="post", color=colour)
+        k = c.dropna(subset=["cpu_s_so_far"])   # a lost trial has no CPU time of its own
+        cpu.step(k["cpu_s_so_far"] / 3600, k["best_so_far"], where="post", color=colour)
     # the start trial's loss and below: the random starts far above it are off the plot
     lo = min(line.get_ydata().min() for line in ax.lines[::2])
     hi = max(line.get_ydata()[0] for line in ax.lines[::2])
