@@ -191,6 +191,64 @@ def test_the_uncapped_runs_numbers_in_the_guide_are_its_trials():
             "against the start scenario's 2 240") in text
 
 
+RIGID = ASSETS / "summed" / "rigid"
+FIRST_RIGID_TRIALS = {0: 2552.37, 1: 5903.33, 2: 2510.37, 3: 30258.21, 4: 3828.05,
+                      5: 5972.37, 6: 2404.83, 7: 30236.46}
+"""The rigid study's complete trials of its first session (stop 28's 14 finished trials:
+these 8 complete, 8–13 pruned), as its assets had them before it was resumed."""
+
+
+def test_the_resumed_rigid_study_keeps_its_first_trials():
+    """Resumed on the same journal: the first session's trials are still its members
+    with their losses; the two its killed workers left RUNNING are FAIL, not lost from
+    the count; every session ran 2 processes, the second with new worker numbers (new
+    sampler seeds); the convergence table is the trials'."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from band_fit import convergence
+
+    trials = pd.read_csv(RIGID / "trials.csv")
+    first = trials[trials["number"] < 14]
+    assert list(first["state"]) == ["COMPLETE"] * 8 + ["PRUNED"] * 6
+    done = first[first["state"] == "COMPLETE"]
+    assert dict(zip(done["number"], done["loss"].round(2))) == FIRST_RIGID_TRIALS
+    assert set(trials.loc[trials["number"].isin([14, 15]), "state"]) == {"FAIL"}
+    sessions = json.loads((RIGID / "fit.json").read_text())["sessions"]
+    assert len(sessions) >= 2 and all(s["jobs"] == 2 for s in sessions)
+    assert sessions[-1]["trials_total"] == len(trials) == trials["number"].max() + 1
+    assert set(trials["worker"].dropna()) == {0, 1, 2, 3}
+    assert sessions[1]["first_worker"] == 2
+    assert len(trials) > 16 + 20          # the second session ran trials of its own
+    c = pd.read_csv(RIGID / "convergence.csv")
+    assert c["best_so_far"].tolist() == convergence(trials)["best_so_far"].tolist()
+    assert c["best_so_far"].iloc[-1] == trials.loc[trials["state"] == "COMPLETE",
+                                                   "loss"].min()
+
+
+def test_the_rigid_best_and_start_ran_on_fresh_seeds():
+    """``fresh_best`` is the rigid study's best complete trial and ``fresh_start`` its
+    trial 0 (``paper/calibrated_rigid``'s own values), each on every known cell at the
+    evaluation seeds, on rigid bodies; claim 7's lines at the same seeds."""
+    trials = pd.read_csv(RIGID / "trials.csv")
+    done = trials[trials["state"] == "COMPLETE"]
+    for name, trial in (("best", done.loc[done["loss"].idxmin()]),
+                        ("start", trials[trials["number"] == 0].iloc[0])):
+        meta = json.loads((RIGID / f"fresh_{name}.json").read_text())
+        assert meta["values"] == {p: float(trial[p]) for p in bf.PARAMS}
+        assert (meta["scenario"], meta["overrides"]) == ("paper/calibrated_rigid", [])
+        assert meta["seeds"] == list(bf.EVAL_SEEDS) and meta["cells"] == len(known_cells())
+        runs = pd.read_csv(RIGID / f"fresh_{name}.csv.gz")
+        assert len(runs) == len(known_cells()) * len(bf.EVAL_SEEDS)
+        assert runs.groupby([W1, W2]).ngroups == len(known_cells())
+        assert sorted(runs["seed"].unique()) == list(bf.EVAL_SEEDS)
+        lines = pd.read_csv(RIGID / f"lines_{name}.csv")
+        assert sorted(zip(lines[W1], lines[W2], lines["seed"])) == sorted(
+            (w1, w2, s) for w1, w2 in bf.line_cells() for s in bf.EVAL_SEEDS)
+        assert (lines["robot_robot_moving_episodes"] + lines["with_wreck"]
+                == lines["robot_robot_episodes"]).all()
+
+
 def test_target_checks_use_each_models_targets():
     """mae 1.1 meets the kinematic ≤ 1.2, not rigid's ≤ 1.0; a 12 % steps error meets
     rigid's ≤ 15 %, not the kinematic ≤ 10 %; an undecided claim is no target."""
