@@ -34,6 +34,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -142,11 +143,19 @@ def do_fit(reading: str, trials: int, loss: str = "summed", jobs: int = 1,
 
     import optuna
 
+    out = study_dir(reading, loss)
+    if first_worker < 0 or jobs < 1:
+        refuse(f"band_fit.py fit: --first-worker {first_worker}, --jobs {jobs}: expected "
+               "a worker number ≥ 0 and at least one job")
+    again = sorted(used_workers(out) & set(range(first_worker, first_worker + jobs)))
+    if again:
+        refuse(f"band_fit.py fit: {out / 'fit.json'}: worker(s) {again} already ran on this "
+               f"study (their sampler seeds would repeat); expected --first-worker "
+               f"{max(used_workers(out)) + 1} or higher")
     optuna.logging.set_verbosity(optuna.logging.ERROR)
     study = open_study(reading, loss)
     if not study.trials:
         study.enqueue_trial(start_values(reading))
-    out = study_dir(reading, loss)
     (out / STOP).unlink(missing_ok=True)
     wall0 = time.time()
     procs = [subprocess.Popen([sys.executable, __file__, "worker", reading, "--loss", loss,
@@ -252,6 +261,39 @@ def fit_loss(values: dict, reading: str, loss: str) -> dict:
     return {"loss": fit.loss(m, fit.LOSSES[loss]), "general_runs": general, **summary(m)}
 
 
+def refuse(message: str) -> None:
+    """Bad input: the message on stderr and exit 2, before anything is run or written."""
+    print(message, file=sys.stderr)
+    raise SystemExit(2)
+
+
+def used_workers(out: Path) -> set[int]:
+    """The worker numbers the study's earlier sessions ran (``fit.json``): a new session
+    that reused one would draw that worker's random starts again."""
+    log = out / "fit.json"
+    if not log.is_file():
+        return set()
+    return {k for run in json.loads(log.read_text(encoding="utf-8"))["sessions"]
+            for k in range(run.get("first_worker", 0),
+                           run.get("first_worker", 0) + run.get("jobs", 1))}
+
+
+def write_table(rows: list[dict], path: Path) -> None:
+    """A resumable table written whole or not at all (a temporary file, then
+    ``os.replace``): a run killed mid-write leaves the last complete table, never a
+    truncated line that would read back as a finished row."""
+    tmp = path.with_name(path.name + ".tmp")
+    pd.DataFrame(rows).to_csv(tmp, index=False)
+    os.replace(tmp, path)
+
+
+def finished_rows(path: Path) -> list[dict]:
+    """The rows of a resumable table, without any whose loss did not survive (NaN)."""
+    if not path.is_file():
+        return []
+    return [r for r in pd.read_csv(path).to_dict("records") if r.get("loss") == r.get("loss")]
+
+
 def do_profile(reading: str, loss: str, params: list[str],
                offsets: tuple[float, ...] = PROFILE_STEPS) -> None:
     """The loss along each fitted value around the best trial, the others held at their
@@ -263,8 +305,7 @@ def do_profile(reading: str, loss: str, params: list[str],
     best = best_trial(reading, loss)
     values = {n: float(best[n]) for n in PARAMS}
     path = out / "profile.csv"
-    done = pd.read_csv(path) if path.is_file() else pd.DataFrame()
-    rows = done.to_dict("records")
+    rows = finished_rows(path)
     for p in params:
         spec = cal.PARAMS[p]
         f, g = (math.log, math.exp) if spec.log else (float, float)
@@ -281,7 +322,7 @@ def do_profile(reading: str, loss: str, params: list[str],
                          "cpu_s": round(time.process_time() - t0, 1)})
             print(f"{reading} profile {p} {u:+.2f} {x:.4g}: loss {r['loss']:.1f} "
                   f"(best {best['loss']:.1f})", flush=True)
-            pd.DataFrame(rows).to_csv(path, index=False)
+            write_table(rows, path)
 
 
 def do_bootstrap(readings: list[str], loss: str = "summed") -> None:
@@ -299,10 +340,14 @@ def do_bootstrap(readings: list[str], loss: str = "summed") -> None:
     weights = bf.cell_weights(cells)
     plan = {}
     for r in readings:
-        t = pd.read_csv(study_dir(r, loss) / "trials.csv")
+        table = study_dir(r, loss) / "trials.csv"
+        if not table.is_file():
+            refuse(f"band_fit.py bootstrap: {table}: no trial table; run "
+                   f"'band_fit.py fit {r}' first")
+        t = pd.read_csv(table)
         top = t[t["state"] == "COMPLETE"].sort_values("loss").head(bb.TOP)
         path = study_dir(r, loss) / bb.FILE
-        done = pd.read_csv(path).to_dict("records") if path.is_file() else []
+        done = finished_rows(path)
         plan[r] = (top, path, done)
     for seed in bb.SEEDS:
         for r, (top, path, done) in plan.items():
@@ -320,7 +365,7 @@ def do_bootstrap(readings: list[str], loss: str = "summed") -> None:
                                                   "claims_nll", "mae", "rho")},
                              "general_runs": general,
                              "cpu_s": round(time.process_time() - t0, 2)})
-                pd.DataFrame(done).to_csv(path, index=False)
+                write_table(done, path)
                 print(f"{r} trial {trial['number']} (rank {rank}) seed {seed}: loss "
                       f"{done[-1]['loss']:.1f} ({done[-1]['cpu_s']:.1f} s CPU)", flush=True)
 

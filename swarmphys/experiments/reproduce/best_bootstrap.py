@@ -111,7 +111,7 @@ def table_markdown(studies: dict[str, dict], params, ranges: dict) -> str:
         f"{s['stays_best']:.0%} of {s['resamples']} resamples (trial {s['trials'][0]})"
         for s in studies.values()) + " |")
     lines.append("| trials ever best (share of resamples) | – | " + " | ".join(
-        ", ".join(f"{t}: {x:.0%}" for t, x in sorted(zip(s["trials"], s["share"]),
+        ", ".join(f"{t}: {x:.1%}" for t, x in sorted(zip(s["trials"], s["share"]),
                                                     key=lambda tx: -tx[1]) if x > 0)
         for s in studies.values()) + " |")
     lines.append(f"| best on all {len(next(iter(studies.values()))['seeds'])} seeds "

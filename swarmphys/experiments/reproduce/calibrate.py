@@ -250,8 +250,11 @@ def calibrate(out: str | os.PathLike, data: dict, cells, *, scenario: str,
             study.enqueue_trial(values)
     elif json.loads(json.dumps(known)) != json.loads(json.dumps(settings)):
         differ = [k for k in settings if known.get(k) != json.loads(json.dumps(settings[k]))]
+        why = (" (it was made before --hold-out took the held-out blocks off the region "
+               "weights, so its loss is another)" if "hold_out_blocks" in settings
+               and "hold_out_blocks" not in known else "")
         raise UsageError(f"study {study_name!r} in {_storage_url(storage, out)} was made with "
-                         f"other {', '.join(differ)}; use another --study-name or --out")
+                         f"other {', '.join(differ)}{why}; use another --study-name or --out")
 
     from ..sweep.run import _ctrl_c_noted
 

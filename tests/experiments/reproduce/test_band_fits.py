@@ -287,3 +287,44 @@ def test_a_stop_file_ends_the_worker_after_its_trial(tmp_path):
 
     study.optimize(objective, n_trials=10, callbacks=[stop_on_file(tmp_path)])
     assert [t.state.name for t in study.trials] == ["COMPLETE"] * 3
+
+
+def test_a_resumable_table_is_written_whole_and_read_back_without_lost_rows(tmp_path):
+    """``write_table`` replaces the file in one step (no ``.tmp`` is left), and
+    ``finished_rows`` drops a row whose loss is NaN, as a cut-off last line would read."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from band_fit import finished_rows, write_table
+
+    path = tmp_path / "bootstrap.csv"
+    write_table([{"number": 1, "seed": 301, "loss": 10.5}], path)
+    assert [p.name for p in tmp_path.iterdir()] == ["bootstrap.csv"]
+    path.write_text(path.read_text() + "2,302,\n")
+    assert finished_rows(path) == [{"number": 1, "seed": 301, "loss": 10.5}]
+    assert finished_rows(tmp_path / "missing.csv") == []
+
+
+def test_fit_refuses_a_worker_number_an_earlier_session_ran(tmp_path, monkeypatch, capsys):
+    """A resumed study's workers need new numbers (their sampler seeds): the rigid study's
+    sessions ran workers 0-3, so ``--first-worker 3`` and ``-1`` exit 2 before any worker
+    starts, and the message names the first free number."""
+    import json
+    import sys
+
+    import pytest
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import band_fit
+
+    (tmp_path / "fit.json").write_text(json.dumps({"sessions": [
+        {"jobs": 2}, {"jobs": 2, "first_worker": 2}]}))
+    monkeypatch.setattr(band_fit, "study_dir", lambda reading, loss: tmp_path)
+    assert band_fit.used_workers(tmp_path) == {0, 1, 2, 3}
+    for first in (3, -1):
+        with pytest.raises(SystemExit) as stop:
+            band_fit.do_fit("rigid", 10, "summed", 2, first)
+        assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert "worker(s) [3] already ran" in err and "--first-worker 4 or higher" in err
+    assert "expected a worker number ≥ 0" in err
