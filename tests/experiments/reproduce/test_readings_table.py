@@ -121,3 +121,28 @@ def test_the_guide_table_is_the_assets():
     assert RIGID_RUN   # the rigid table is built from rows that were run
     assert (f"<!-- readings:rigid_table -->\n\n{rt.table_markdown(RIGID, 'rigid')}\n"
             f"<!-- /readings:rigid_table -->") in text
+
+
+@pytest.mark.slow
+def test_the_guides_words_on_the_rigid_rows_are_the_assets():
+    """The sentences under "What the rigid rows show", rebuilt from the rigid rows: every
+    row fails claims 3 and 5 on every seed, with at least 16 of 50 low-w1 runs arriving;
+    9 of the 17 rows have Table 1 within 1.0 of 4.62; no row reaches ρ ≤ −0.8 and
+    ``clip_move_to_goal`` comes nearest; ``clip_avoid_collision`` has the highest log-likelihood."""
+    assert RIGID_RUN == list(rt.readings("rigid"))
+    m = {n: rt.measures(rt.load(RIGID, n, "start")) for n in RIGID_RUN}
+    assert all(v["claims"][c][0] == 0 for v in m.values() for c in (3, 5))
+    assert min(v["claim_5"]["with_arrival"] for v in m.values()) == 16
+    assert {v["claim_5"]["runs"] for v in m.values()} == {50}
+    assert sum(abs(v["table_1_mean"] - 4.62) <= 1.0 for v in m.values()) == 9
+    rho = {n: v["rho"] for n, v in m.items() if v["rho"] == v["rho"]}
+    assert min(rho, key=rho.get) == "clip_move_to_goal"
+    assert f"{rho['clip_move_to_goal']:.3f}" == "-0.798"
+    assert min(rho.values()) > -0.8
+    assert max(m, key=lambda n: m[n]["ll"]) == "clip_avoid_collision"
+    text = " ".join(GUIDE.read_text(encoding="utf-8").split())
+    for words in ("at least 16 of the 50 runs at w1 < 0.3 arrive in every row",
+                  "9 of the 17 rows are within 1.0 of 4.62",
+                  "No row reaches ρ ≤ −0.8: `clip: move_to_goal` comes nearest (−0.798)",
+                  "`clip: avoid_collision` has the highest log-likelihood (−169)"):
+        assert words in text
