@@ -30,6 +30,7 @@ from swarmphys.experiments.sweep import (
     SweepFailed,
     expand_grid,
     parse_values,
+    plan_sweep,
     run_sweep,
     value_text,
 )
@@ -597,3 +598,20 @@ def test_sweep_file_scenario_with_a_plugin_behavior(tripwired, tmp_path):
                                               "seeds": 2}}))
     df = read_results(run_sweep(str(spec), jobs=2, out=tmp_path / "r.csv", progress=False))
     assert len(df) == 2 and (df["status"] == "ok").all()
+
+
+def test_a_sweep_of_a_map_scenario_runs_from_any_folder(tmp_path, monkeypatch):
+    """``office.yaml`` names its map relative to its own folder. The parent validates it
+    against that folder; the workers, which have no file, once resolved it against the
+    working folder, so every run of a sweep started elsewhere failed with "map file not
+    found". Both runs now succeed, with the scenario hash the parent's own."""
+    office = Path(__file__).resolve().parents[2] / "scenarios" / "office.yaml"
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "r.csv"
+    assert main(["sweep", str(office), "--param", "behaviors.avoid_collision.weight=1,2",
+                 "--max-steps", "3", "--jobs", "1", "-o", str(out), "-q"]) == 0
+    rows = read_results(out)
+    plan = plan_sweep(office, {"behaviors.avoid_collision.weight": [1, 2]},
+                      overrides=["max_steps=3"])
+    assert list(rows["status"]) == ["ok", "ok"]
+    assert list(rows["scenario_hash"]) == [s.digest() for s in plan.scenarios]

@@ -201,10 +201,24 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
     for i, cells in enumerate(point_texts):
         texts = tuple(overrides) + tuple(f"{k}={t}" for k, t in cells.items())
         runs.extend(Run(len(runs), i, s, texts) for s in seed_values)
-    return Plan(scenario=path, data=data, params=params, seeds=seed_values, points=points,
+    return Plan(scenario=path, data=_map_absolute(data, base), params=params,
+                seeds=seed_values, points=points,
                 scenarios=scenarios, runs=runs,
                 columns=[*params, "seed", *METRIC_COLUMNS, *_results.STATUS_COLUMNS],
                 point_texts=point_texts)
+
+
+def _map_absolute(data: dict, base) -> dict:
+    """The data the workers validate, with a relative ``arena.map`` made the absolute path
+    the parent resolved against the scenario file's folder: a worker has no file, so it
+    would resolve the path against the working folder and miss the map of a sweep run
+    from anywhere else. The resolved scenario holds the map absolute either way, so every
+    run's scenario and hash are the same."""
+    arena = data.get("arena") if isinstance(data, dict) else None
+    if not (isinstance(arena, dict) and isinstance(arena.get("map"), str)
+            and base.arena.map and arena["map"] != base.arena.map):
+        return data
+    return {**data, "arena": {**arena, "map": base.arena.map}}
 
 
 def _apply(data: dict, text: str) -> dict:
