@@ -144,14 +144,6 @@ def do_fit(reading: str, trials: int, loss: str = "summed", jobs: int = 1,
     import optuna
 
     out = study_dir(reading, loss)
-    if first_worker < 0 or jobs < 1:
-        refuse(f"band_fit.py fit: --first-worker {first_worker}, --jobs {jobs}: expected "
-               "a worker number ≥ 0 and at least one job")
-    again = sorted(used_workers(out) & set(range(first_worker, first_worker + jobs)))
-    if again:
-        refuse(f"band_fit.py fit: {out / 'fit.json'}: worker(s) {again} already ran on this "
-               f"study (their sampler seeds would repeat); expected --first-worker "
-               f"{max(used_workers(out)) + 1} or higher")
     optuna.logging.set_verbosity(optuna.logging.ERROR)
     study = open_study(reading, loss)
     if not study.trials:
@@ -261,10 +253,29 @@ def fit_loss(values: dict, reading: str, loss: str) -> dict:
     return {"loss": fit.loss(m, fit.LOSSES[loss]), "general_runs": general, **summary(m)}
 
 
-def refuse(message: str) -> None:
-    """Bad input: the message on stderr and exit 2, before anything is run or written."""
-    print(message, file=sys.stderr)
-    raise SystemExit(2)
+def fit_refusal(reading: str, loss: str, jobs: int, first_worker: int) -> str | None:
+    """Why ``fit`` must not start these workers (for ``ap.error``: exit 2 before anything
+    runs), or None."""
+    if first_worker < 0 or jobs < 1:
+        return (f"--first-worker {first_worker}, --jobs {jobs}: expected a worker number "
+                "≥ 0 and at least one job")
+    out = study_dir(reading, loss)
+    used = used_workers(out)
+    again = sorted(used & set(range(first_worker, first_worker + jobs)))
+    if again:
+        return (f"{out / 'fit.json'}: worker(s) {again} already ran on this study (their "
+                f"sampler seeds would repeat); expected --first-worker {max(used) + 1} "
+                "or higher")
+    return None
+
+
+def bootstrap_refusal(readings: list[str], loss: str = "summed") -> str | None:
+    """The first study without a trial table to bootstrap, as ``ap.error``'s message."""
+    for r in readings:
+        table = study_dir(r, loss) / "trials.csv"
+        if not table.is_file():
+            return f"{table}: no trial table; run 'band_fit.py fit {r}' first"
+    return None
 
 
 def used_workers(out: Path) -> set[int]:
@@ -340,11 +351,7 @@ def do_bootstrap(readings: list[str], loss: str = "summed") -> None:
     weights = bf.cell_weights(cells)
     plan = {}
     for r in readings:
-        table = study_dir(r, loss) / "trials.csv"
-        if not table.is_file():
-            refuse(f"band_fit.py bootstrap: {table}: no trial table; run "
-                   f"'band_fit.py fit {r}' first")
-        t = pd.read_csv(table)
+        t = pd.read_csv(study_dir(r, loss) / "trials.csv")
         top = t[t["state"] == "COMPLETE"].sort_values("loss").head(bb.TOP)
         path = study_dir(r, loss) / bb.FILE
         done = finished_rows(path)
@@ -840,10 +847,15 @@ def main(argv=None) -> None:
     elif args.cmd == "lines":
         do_lines(args.reading, args.start, args.loss)
     elif args.cmd == "bootstrap":
-        do_bootstrap(args.readings or ["default", "clip_avoid_collision"])
+        readings = args.readings or ["default", "clip_avoid_collision"]
+        if why := bootstrap_refusal(readings):
+            ap.error(why)
+        do_bootstrap(readings)
     elif args.cmd == "profile":
         do_profile(args.reading, args.loss, args.param or list(PARAMS), args.offsets)
     elif args.cmd == "fit":
+        if why := fit_refusal(args.reading, args.loss, args.jobs, args.first_worker):
+            ap.error(why)
         do_fit(args.reading, args.trials, args.loss, args.jobs, args.first_worker)
     elif args.cmd == "worker":
         do_worker(args.reading, args.trials, args.loss, args.worker, args.writer)

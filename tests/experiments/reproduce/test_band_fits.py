@@ -320,11 +320,29 @@ def test_fit_refuses_a_worker_number_an_earlier_session_ran(tmp_path, monkeypatc
     (tmp_path / "fit.json").write_text(json.dumps({"sessions": [
         {"jobs": 2}, {"jobs": 2, "first_worker": 2}]}))
     monkeypatch.setattr(band_fit, "study_dir", lambda reading, loss: tmp_path)
+    monkeypatch.setattr(band_fit, "do_fit", lambda *a: pytest.fail("a worker started"))
     assert band_fit.used_workers(tmp_path) == {0, 1, 2, 3}
-    for first in (3, -1):
+    for first in ("3", "-1"):
         with pytest.raises(SystemExit) as stop:
-            band_fit.do_fit("rigid", 10, "summed", 2, first)
+            band_fit.main(["fit", "rigid", "--jobs", "2", f"--first-worker={first}"])
         assert stop.value.code == 2
     err = capsys.readouterr().err
     assert "worker(s) [3] already ran" in err and "--first-worker 4 or higher" in err
     assert "expected a worker number ≥ 0" in err
+    assert band_fit.fit_refusal("rigid", "summed", 2, 4) is None
+
+
+def test_bootstrap_without_a_trial_table_exits_2(tmp_path, monkeypatch, capsys):
+    import sys
+
+    import pytest
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import band_fit
+
+    monkeypatch.setattr(band_fit, "study_dir", lambda reading, loss: tmp_path)
+    monkeypatch.setattr(band_fit, "do_bootstrap", lambda *a: pytest.fail("it ran"))
+    with pytest.raises(SystemExit) as stop:
+        band_fit.main(["bootstrap"])
+    assert stop.value.code == 2
+    assert f"{tmp_path / 'trials.csv'}: no trial table" in capsys.readouterr().err
