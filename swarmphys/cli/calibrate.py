@@ -133,13 +133,14 @@ def run(args) -> int:
         raise UsageError(f"--sampler-seed {args.sampler_seed}: expected an integer from "
                          f"{low} to {high}")
     check_folder(args.out, "--out")
-    from ..spec.loading import load_scenario, read_yaml_file
+    from ..spec.loading import folder_of, load_scenario, portable, read_yaml_file
 
     scenario = args.scenario or PAPER_SCENARIO
     check_distinct(calibrate.output_paths(args.out, args.storage),
                    [("--scenario", scenario_file(scenario)), ("--data", args.data)])
     load_scenario(scenario, args.overrides)  # bad scenario or --set: exit 2 before any run
     _, data, _ = read_yaml_file(scenario)
+    data, overrides = portable(data, args.overrides, folder_of(scenario))
     if args.data:
         cells = fit.read_cells(args.data)
     elif args.cells == "sample":
@@ -161,7 +162,7 @@ def run(args) -> int:
     try:
         report = calibrate.calibrate(
             args.out, data, cells, scenario=scenario,
-            params=args.params or calibrate.DEFAULT_PARAMS, overrides=args.overrides,
+            params=args.params or calibrate.DEFAULT_PARAMS, overrides=overrides,
             seeds=seeds, report_seeds=report_seeds, trials=args.trials,
             timeout=args.timeout, storage=args.storage, study_name=args.study_name,
             sampler_seed=args.sampler_seed, jobs=args.jobs, progress=not args.quiet,

@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import difflib
 import functools
+import json
 import os
 import re
 import typing
@@ -528,6 +529,50 @@ def folder_of(file: str) -> str | None:
     except ScenarioError:
         return None
     return os.path.dirname(os.path.abspath(path)) if os.path.isfile(path) else None
+
+
+def portable(data: Any, overrides: typing.Sequence[str], folder: str | None
+             ) -> tuple[Any, tuple[str, ...]]:
+    """``data`` and its ``--set`` texts with each relative ``arena.map`` made absolute
+    against ``folder``, as validating them with ``base=folder`` resolves it.
+
+    A worker process (a sweep's, a calibration's, a Dask worker) validates the data and
+    texts with no file, so it would resolve a relative map against its working folder
+    and miss the map of a run started anywhere but the scenario's folder. The resolved
+    scenario holds the map absolute either way, so every scenario and its hash are the
+    same. ``folder`` None (data that came from no file): both unchanged."""
+    if folder is None:
+        return data, tuple(overrides)
+    arena = data.get("arena") if isinstance(data, dict) else None
+    if isinstance(arena, dict) and _relative(arena.get("map")):
+        data = {**data, "arena": {**arena, "map": _absolute(arena["map"], folder)}}
+    return data, tuple(_portable_text(t, folder) for t in overrides)
+
+
+def _relative(path: Any) -> bool:
+    return isinstance(path, str) and not os.path.isabs(path)
+
+
+def _absolute(path: str, folder: str) -> str:
+    """The path :class:`~swarmphys.spec.arena.Arena` resolves ``path`` to from ``folder``."""
+    return os.path.normpath(os.path.join(folder, path))
+
+
+def _portable_text(text: str, folder: str) -> str:
+    """A ``--set arena.map=PATH`` or ``--set arena={map: PATH, ...}`` with a relative
+    PATH, spelled with the absolute one (JSON, which YAML reads back exactly); any other
+    text as it is (a malformed one too: its own validation reports it)."""
+    try:
+        key, value = parse_override(text)
+    except ScenarioError:
+        return text
+    if key == "arena.map" and _relative(value):
+        value = _absolute(value, folder)
+    elif key == "arena" and isinstance(value, dict) and _relative(value.get("map")):
+        value = {**value, "map": _absolute(value["map"], folder)}
+    else:
+        return text
+    return f"{key}={json.dumps(value)}"
 
 
 def _check_lengths(data: dict, file: str | None, lines: dict, overridden: dict) -> None:

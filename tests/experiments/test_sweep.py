@@ -615,3 +615,27 @@ def test_a_sweep_of_a_map_scenario_runs_from_any_folder(tmp_path, monkeypatch):
                       overrides=["max_steps=3"])
     assert list(rows["status"]) == ["ok", "ok"]
     assert list(rows["scenario_hash"]) == [s.digest() for s in plan.scenarios]
+
+
+def test_a_relative_map_given_on_the_command_line_runs_from_any_folder(tmp_path, monkeypatch):
+    """A ``--param arena.map=...`` or ``--set arena.map=...`` path is relative to the
+    scenario's folder, as the parent resolves it; the workers validate the texts with no
+    file, and once resolved them against the working folder. Two spellings of the same
+    map give the same scenario, and every run succeeds with the parent's hash."""
+    office = Path(__file__).resolve().parents[2] / "scenarios" / "office.yaml"
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "p.csv"
+    assert main(["sweep", str(office), "--param", "arena.map=maps/office.png,./maps/office.png",
+                 "--max-steps", "3", "--jobs", "2", "-o", str(out), "-q"]) == 0
+    rows = read_results(out)
+    assert list(rows["status"]) == ["ok", "ok"]
+    assert rows["scenario_hash"].nunique() == 1
+    out = tmp_path / "s.csv"
+    assert main(["sweep", str(office), "--set", "arena={map: maps/office.png, resolution: 0.05}",
+                 "--param", "behaviors.avoid_collision.weight=1,2", "--max-steps", "3",
+                 "--jobs", "1", "-o", str(out), "-q"]) == 0
+    plan = plan_sweep(office, {"behaviors.avoid_collision.weight": [1, 2]},
+                      overrides=["max_steps=3"])
+    rows = read_results(out)
+    assert list(rows["status"]) == ["ok", "ok"]
+    assert list(rows["scenario_hash"]) == [s.digest() for s in plan.scenarios]

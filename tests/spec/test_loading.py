@@ -602,3 +602,22 @@ def test_a_world_error_a_set_or_param_causes_names_it_in_sweep(cli, tmp_path):
     code, _, err = cli("sweep", path, "--param", "behaviors.move_to_goal.weight=0.1,0.2",
                        "--out", tmp_path / "c")
     assert code == 2 and err.startswith(f"error: {path}:"), err   # the file's own fault
+
+
+def test_portable_makes_each_relative_map_absolute_against_the_folder(tmp_path):
+    """What a worker with no file needs: the data's and the ``--set`` texts' relative
+    ``arena.map`` joined to the scenario's folder as validation with ``base`` joins it;
+    absolute maps, other keys, malformed texts and data from no file unchanged."""
+    from swarmphys.spec.loading import parse_override, portable
+
+    folder = str(tmp_path / "scen")
+    data = {"arena": {"map": "maps/a.png", "resolution": 0.05}, "seed": 1}
+    texts = ["arena.map=../b.png", "arena={map: c.png, resolution: 0.1}",
+             "arena.map=/abs/d.png", "seed=3", "not an override"]
+    got, out = portable(data, texts, folder)
+    assert got == {"arena": {"map": f"{folder}/maps/a.png", "resolution": 0.05}, "seed": 1}
+    assert data["arena"]["map"] == "maps/a.png"   # the caller's data is not changed
+    assert parse_override(out[0]) == ("arena.map", str(tmp_path / "b.png"))
+    assert parse_override(out[1]) == ("arena", {"map": f"{folder}/c.png", "resolution": 0.1})
+    assert out[2:] == tuple(texts[2:])
+    assert portable(data, texts, None) == (data, tuple(texts))

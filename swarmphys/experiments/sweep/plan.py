@@ -13,7 +13,14 @@ import pymunk
 from ... import __version__
 from ...errors import ScenarioError, UsageError, key_path, override_of
 from ...output.report import METRIC_COLUMNS
-from ...spec.loading import OVERRIDE, folder_of, parse_override, read_yaml_file, scenario_from_data
+from ...spec.loading import (
+    OVERRIDE,
+    folder_of,
+    parse_override,
+    portable,
+    read_yaml_file,
+    scenario_from_data,
+)
 from ...spec.scenario import Scenario
 from ...spec.seeding import generator
 from .. import results as _results
@@ -198,27 +205,16 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
                 starts_checked.add(start)
         scenarios.append(sc)
     runs = []
+    worker_data, _ = portable(data, (), folder)
     for i, cells in enumerate(point_texts):
-        texts = tuple(overrides) + tuple(f"{k}={t}" for k, t in cells.items())
+        _, texts = portable(None, [*overrides, *(f"{k}={t}" for k, t in cells.items())],
+                            folder)
         runs.extend(Run(len(runs), i, s, texts) for s in seed_values)
-    return Plan(scenario=path, data=_map_absolute(data, base), params=params,
+    return Plan(scenario=path, data=worker_data, params=params,
                 seeds=seed_values, points=points,
                 scenarios=scenarios, runs=runs,
                 columns=[*params, "seed", *METRIC_COLUMNS, *_results.STATUS_COLUMNS],
                 point_texts=point_texts)
-
-
-def _map_absolute(data: dict, base) -> dict:
-    """The data the workers validate, with a relative ``arena.map`` made the absolute path
-    the parent resolved against the scenario file's folder: a worker has no file, so it
-    would resolve the path against the working folder and miss the map of a sweep run
-    from anywhere else. The resolved scenario holds the map absolute either way, so every
-    run's scenario and hash are the same."""
-    arena = data.get("arena") if isinstance(data, dict) else None
-    if not (isinstance(arena, dict) and isinstance(arena.get("map"), str)
-            and base.arena.map and arena["map"] != base.arena.map):
-        return data
-    return {**data, "arena": {**arena, "map": base.arena.map}}
 
 
 def _apply(data: dict, text: str) -> dict:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import math
+from pathlib import Path
 
 import pytest
 
@@ -535,3 +536,21 @@ def test_calibrate_hold_out_weighs_the_cells_as_the_band_fits_do(tmp_path, monke
     fitted = [w for n, w in seen if n == len(cells)]
     assert len(fitted) == 2 and all(w == want for w in fitted)   # the trial, the report
     assert want != fit.region_weights(cells)   # without the blocks off: other weights
+
+
+@pytest.mark.slow  # a few runs of a map scenario
+def test_a_calibration_of_a_map_scenario_runs_from_any_folder(tmp_path, monkeypatch):
+    """``office.yaml`` names its map relative to its own folder. ``calibrate`` validated
+    it against that folder, then ran the trials' runs from the plain data, which resolved
+    the map against the working folder: from anywhere else every trial failed with "map
+    file not found". The data and the ``--set`` texts now carry the map absolute."""
+    office = Path(__file__).resolve().parents[3] / "scenarios" / "office.yaml"
+    cells = tmp_path / "cells.csv"
+    cells.write_text("w1,w2,arrived,steps\n1.0,0.4,0,\n")
+    monkeypatch.chdir(tmp_path)
+    assert main(["calibrate", "--scenario", str(office), "--data", str(cells),
+                 "--set", "arena.map=maps/office.png", "--param", "gain", "--max-steps", "3",
+                 "--seeds", "1", "--report-seeds", "1", "--trials", "1", "--quiet",
+                 "--out", str(tmp_path / "out")]) == 0
+    best = read_yaml_file(str(tmp_path / "out" / "best_rigid.yaml"))[1]
+    assert best["arena"]["map"] == str(office.parent / "maps" / "office.png")
