@@ -20,7 +20,7 @@ import pandas as pd
 
 from . import calibrate as cal
 from . import fit
-from .paper import TABLE_1, TABLE_2, W1, W2, paper_cell
+from .paper import TABLE_1, TABLE_1_MEAN, TABLE_2, W1, W2, paper_cell
 from .scoring import ALPHA, COUNTS, PAPER_ARRIVAL_CELLS, PAPER_RHO
 
 SCENARIO = "paper/calibrated_kinematic"
@@ -377,7 +377,7 @@ def targets_markdown(runs: dict[str, pd.DataFrame], f: dict[str, dict] | None = 
         f"≤ {t['mae']:.1f}", lambda m: f"{m['mae']:.2f} " + _mark(m["mae"] <= t["mae"]),
         lambda h: f"{h[0]['mae']:.2f} / {h[1]['mae']:.2f}")
     row("Table 1 mean arrivals (4.62; the held-out row's 3 cells: 3.00)", "4.62 ± 1.0",
-        lambda m: f"{m['table_1_mean']:.2f} " + _mark(abs(m["table_1_mean"] - 4.62) <= 1.0),
+        lambda m: f"{m['table_1_mean']:.2f} " + _mark(abs(m["table_1_mean"] - TABLE_1_MEAN) <= 1.0),
         lambda h: f"– / {h[1]['listed_mean']:.2f}")
     row(f"ρ(w2, steps), Table 2's 23 cells ({PAPER_RHO}); needs ≥ 18 arriving", "≤ −0.8",
         lambda m: (f"{m['rho']:.2f} " + _mark(m["rho"] <= -0.8)) if math.isfinite(m["rho"])
@@ -442,7 +442,7 @@ def target_checks(m: dict, model: str = "kinematic") -> list[tuple[str, bool, st
                 f"{PAPER_ARRIVAL_CELLS}"))
     out.append(("mae", m["mae"] <= t["mae"],
                 f"mae {m['mae']:.2f} against ≤ {t['mae']:.1f} ({m['mae'] - t['mae']:+.2f})"))
-    gap = m["table_1_mean"] - 4.62
+    gap = m["table_1_mean"] - TABLE_1_MEAN
     out.append(("Table 1", abs(gap) <= 1.0,
                 f"Table 1 mean {m['table_1_mean']:.2f} against 4.62 ± 1 ({gap:+.2f})"))
     if math.isfinite(m["rho"]):

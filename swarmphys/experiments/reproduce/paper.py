@@ -37,6 +37,10 @@ TABLE_1: tuple[PaperRow, ...] = tuple(PaperRow(*r) for r in (
 ))
 """Table 1: the runs with w1 ≤ 1 in which at least one robot reached the target."""
 
+TABLE_1_MEAN: float = sum(r.arrived for r in TABLE_1) / len(TABLE_1)
+"""Table 1's mean arrivals, 74 / 16 = 4.625 robots (printed 4.62): the targets' "within
+1.0" is measured from this one value."""
+
 TABLE_2: tuple[PaperRow, ...] = tuple(PaperRow(*r) for r in (
     (7.8, 2.0, 1, 225), (9.1, 2.0, 1, 220), (9.2, 2.0, 1, 221), (9.5, 2.0, 2, 222),
     (9.8, 2.0, 1, 220), (9.9, 2.0, 2, 216), (10.0, 2.0, 1, 217),

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from .claims import check_claims
-from .paper import TABLE_1, TABLE_2, W1, W2, paper_cell
+from .paper import TABLE_1, TABLE_1_MEAN, TABLE_2, W1, W2, paper_cell
 from .scoring import PAPER_ARRIVAL_CELLS, RHO_MIN_CELLS, _rho, score
 
 ASSET_COLUMNS = [W1, W2, "seed", "arrived", "last_arrival_step", "robot_robot_episodes",
@@ -108,7 +108,7 @@ def targets_markdown(fresh: dict[str, pd.DataFrame],
         lambda m: f"{s[m]['mae']:.2f}")
     row("Table 1 mean arrivals (paper 4.62)", "within 1.0",
         lambda m: f"{f[m]['table_1_mean']:.2f}"
-                  f"{_met(abs(f[m]['table_1_mean'] - 4.625) <= 1.0)}",
+                  f"{_met(abs(f[m]['table_1_mean'] - TABLE_1_MEAN) <= 1.0)}",
         lambda m: f"{s[m]['table_1_mean']:.2f}")
     row("ρ(w2, steps), Table 2's 23 cells (paper −0.97)", "≤ −0.8",
         lambda m: (f"{f[m]['rho']:.2f}{_met(f[m]['rho'] <= -0.8)}"

@@ -12,7 +12,7 @@ import pytest
 
 from swarmphys.experiments.reproduce import readings_table as rt
 from swarmphys.experiments.reproduce.band_fits import PARAMS
-from swarmphys.experiments.reproduce.paper import TABLE_1, TABLE_2, W1, W2
+from swarmphys.experiments.reproduce.paper import TABLE_1, TABLE_1_MEAN, TABLE_2, W1, W2
 
 ROOT = Path(__file__).resolve().parents[3]
 ASSETS = ROOT / "docs" / "assets" / "reproduction" / "readings" / "grid"
@@ -134,7 +134,7 @@ def test_the_guides_words_on_the_rigid_rows_are_the_assets():
     assert all(v["claims"][c][0] == 0 for v in m.values() for c in (3, 5))
     assert min(v["claim_5"]["with_arrival"] for v in m.values()) == 16
     assert {v["claim_5"]["runs"] for v in m.values()} == {50}
-    assert sum(abs(v["table_1_mean"] - 4.62) <= 1.0 for v in m.values()) == 9
+    assert sum(abs(v["table_1_mean"] - TABLE_1_MEAN) <= 1.0 for v in m.values()) == 9
     rho = {n: v["rho"] for n, v in m.items() if v["rho"] == v["rho"]}
     assert min(rho, key=rho.get) == "clip_move_to_goal"
     assert f"{rho['clip_move_to_goal']:.3f}" == "-0.798"
