@@ -109,14 +109,27 @@ def study_dir(reading: str, loss: str) -> Path:
     return ASSETS / reading if loss == "score" else ASSETS / loss / reading
 
 
-def open_study(reading: str, loss: str, worker: int = 0):
-    import optuna
+def journal(reading: str, loss: str):
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
 
     out = study_dir(reading, loss)
     out.mkdir(parents=True, exist_ok=True)
-    storage = JournalStorage(JournalFileBackend(str(out / "study.journal")))
+    return JournalStorage(JournalFileBackend(str(out / "study.journal")))
+
+
+def read_study(reading: str, loss: str):
+    """The study, only read: ``create_study(load_if_exists=True)`` appends a "create
+    study" entry to the journal at each call before it finds the study there."""
+    import optuna
+
+    return optuna.load_study(study_name=reading, storage=journal(reading, loss))
+
+
+def open_study(reading: str, loss: str, worker: int = 0):
+    import optuna
+
+    storage = journal(reading, loss)
     # each worker its own sampler seed: the same seed would draw the same random starts
     seed = [*READINGS, *bf.RIGID_FITS].index(reading) + 100 * worker
     return optuna.create_study(
@@ -397,7 +410,7 @@ def do_curve(loss: str, readings: list[str]) -> None:
     for r in readings:
         if not (study_dir(r, loss) / "study.journal").is_file():
             continue
-        write_trials(open_study(r, loss), study_dir(r, loss))
+        write_trials(read_study(r, loss), study_dir(r, loss))
         c = convergence(pd.read_csv(study_dir(r, loss) / "trials.csv"))
         c.to_csv(study_dir(r, loss) / "convergence.csv", index=False)
         ax.step(c["number"], c["best_so_far"], where="post",

@@ -346,3 +346,30 @@ def test_bootstrap_without_a_trial_table_exits_2(tmp_path, monkeypatch, capsys):
         band_fit.main(["bootstrap"])
     assert stop.value.code == 2
     assert f"{tmp_path / 'trials.csv'}: no trial table" in capsys.readouterr().err
+
+
+def test_reading_a_study_leaves_its_journal_as_it_was(tmp_path, monkeypatch):
+    """``curve`` (and any reader) opens the study with ``read_study``: optuna's
+    ``create_study(load_if_exists=True)``, which the workers use, appends a "create study"
+    entry to the journal each time before it finds the study, so reading a finished study
+    rewrote its asset. A journal with two trials: read twice, the same bytes."""
+    import sys
+
+    import optuna
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import band_fit
+
+    monkeypatch.setattr(band_fit, "study_dir", lambda reading, loss: tmp_path)
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    study = band_fit.open_study("rigid", "summed")
+    for x in (1.0, 2.0):
+        study.add_trial(optuna.trial.create_trial(
+            params={"x": x}, distributions={"x": optuna.distributions.FloatDistribution(0, 3)},
+            value=x))
+    before = (tmp_path / "study.journal").read_bytes()
+    for _ in range(2):
+        assert [t.value for t in band_fit.read_study("rigid", "summed").trials] == [1.0, 2.0]
+    assert (tmp_path / "study.journal").read_bytes() == before
+    band_fit.open_study("rigid", "summed")
+    assert (tmp_path / "study.journal").read_bytes() != before   # what reading once did
