@@ -346,58 +346,83 @@ def _mark(ok: bool) -> str:
 
 
 def targets_markdown(runs: dict[str, pd.DataFrame], f: dict[str, dict] | None = None,
-                     model: str = "kinematic") -> str:
-    """Issue 21's targets table (its ``model`` column, :data:`TARGETS`) for each fit
-    (label → its best trial's per-seed runs on every known cell at fresh seeds): the
-    whole known region, and the two blocks of :data:`HOLD_OUT` beside it, scored from the
-    same runs. ``f``: the runs' :func:`.targets.fresh_measures`, when already computed."""
+                     model: str | dict[str, str] = "kinematic", held: bool = True) -> str:
+    """Issue 21's targets table for each fit (label → its best trial's per-seed runs on
+    every known cell at fresh seeds), each column judged by its ``model``'s targets
+    (:data:`TARGETS`; one model for all, or label → model) through :func:`target_checks`.
+    ``held``: the two blocks of :data:`HOLD_OUT` beside each column, scored from the same
+    runs; without them (the guide's answer, both models in one table) a last row counts
+    the targets each column meets. ``f``: the runs' :func:`.targets.fresh_measures`, when
+    already computed."""
     from .targets import fresh_measures
 
-    t = TARGETS[model]
-    blocks = [fit.parse_block(b) for b in HOLD_OUT]
+    models = {k: model if isinstance(model, str) else model[k] for k in runs}
+    f = f or {k: fresh_measures(df) for k, df in runs.items()}
+    ok = {k: {name: met for name, met, _ in target_checks(f[k], models[k])} for k in runs}
+    b = {k: [block_measures(df, fit.parse_block(bl)) for bl in HOLD_OUT]
+         for k, df in runs.items()} if held else {}
     head = ["measure (paper)", "target"]
     for k in runs:
-        head += [f"{k}: fresh seeds 201–205, all 8 290 known cells",
-                 f"{k}: held out — Table 2 block / Table 1's w2 = 0.3 row"]
-    lines = ["| " + " | ".join(head) + " |", "|---|---|" + "---:|---|" * len(runs)]
-    f = f or {k: fresh_measures(df) for k, df in runs.items()}
-    b = {k: [block_measures(df, bl) for bl in blocks] for k, df in runs.items()}
+        head += ([f"{k}: fresh seeds 201–205, all 8 290 known cells",
+                  f"{k}: held out — Table 2 block / Table 1's w2 = 0.3 row"] if held
+                 else [k if isinstance(model, str) else f"{models[k]}: {k}"])
+    lines = ["| " + " | ".join(head) + " |",
+             "|---|---|" + ("---:|---|" if held else "---:|") * len(runs)]
 
-    def row(name, target, whole, held):
-        cells = [name, target]
+    def target(key, text):
+        """The target's text, one per model in the columns' order when they differ."""
+        shown = dict.fromkeys(models.values())
+        if len(shown) == 1:
+            return text(TARGETS[next(iter(shown))][key])
+        return " / ".join(f"{text(TARGETS[m][key])} {m}" for m in shown)
+
+    def row(name, goal, check, whole, block=None):
+        """``check``: the name of :func:`target_checks`' verdict that marks the cell."""
+        cells = [name, goal]
         for k in runs:
-            cells += [whole(f[k]), held(b[k])]
+            mark = " " + _mark(ok[k][check]) if check in ok[k] else ""
+            cells.append(whole(f[k]) + mark)
+            if held:
+                cells.append(block(b[k]) if block else "–")
         lines.append("| " + " | ".join(cells) + " |")
 
-    row(f"arrival cells in one draw, mean / max ({PAPER_ARRIVAL_CELLS}; blocks 3 / 3)", "≤ 78",
-        lambda m: f"{m['arrival_cells']['mean']:.1f} / {m['arrival_cells']['max']} "
-        + _mark(m["arrival_cells"]["max"] <= 78),
+    def blocks(text):
+        return text if held else ""
+
+    row(f"arrival cells in one draw, mean / max ({PAPER_ARRIVAL_CELLS}"
+        + blocks("; blocks 3 / 3") + ")", "≤ 78",
+        "arrival cells",
+        lambda m: f"{m['arrival_cells']['mean']:.1f} / {m['arrival_cells']['max']}",
         lambda h: f"{h[0]['arrival_cells']:.1f} / {h[1]['arrival_cells']:.1f}")
-    row("mean \\|arrivals − paper\\|, the 39 listed cells (blocks: their 3 + 3)",
-        f"≤ {t['mae']:.1f}", lambda m: f"{m['mae']:.2f} " + _mark(m["mae"] <= t["mae"]),
+    row("mean \\|arrivals − paper\\|, the 39 listed cells" + blocks(" (blocks: their 3 + 3)"),
+        target("mae", lambda x: f"≤ {x:.1f}"), "mae", lambda m: f"{m['mae']:.2f}",
         lambda h: f"{h[0]['mae']:.2f} / {h[1]['mae']:.2f}")
-    row("Table 1 mean arrivals (4.62; the held-out row's 3 cells: 3.00)", "4.62 ± 1.0",
-        lambda m: f"{m['table_1_mean']:.2f} " + _mark(abs(m["table_1_mean"] - TABLE_1_MEAN) <= 1.0),
+    row("Table 1 mean arrivals (4.62" + blocks("; the held-out row's 3 cells: 3.00") + ")",
+        "4.62 ± 1.0",
+        "Table 1", lambda m: f"{m['table_1_mean']:.2f}",
         lambda h: f"– / {h[1]['listed_mean']:.2f}")
     row(f"ρ(w2, steps), Table 2's 23 cells ({PAPER_RHO}); needs ≥ 18 arriving", "≤ −0.8",
-        lambda m: (f"{m['rho']:.2f} " + _mark(m["rho"] <= -0.8)) if math.isfinite(m["rho"])
-        else f"n/a ({m['rho_cells']} of 23 arrive) ✗",
-        lambda h: "– (3 cells) / –")
-    row("median \\|steps − paper\\| / paper, listed cells", f"≤ {t['steps_err'] * 100:.0f} %",
-        lambda m: _n(m["steps_err"], "{:.1%}") + " " + _mark(m["steps_err"] <= t["steps_err"]),
+        "ρ", lambda m: f"{m['rho']:.2f}" if math.isfinite(m["rho"])
+        else f"n/a ({m['rho_cells']} of 23 arrive)", lambda h: "– (3 cells) / –")
+    row("median \\|steps − paper\\| / paper, listed cells",
+        target("steps_err", lambda x: f"≤ {x * 100:.0f} %"), "steps error",
+        lambda m: _n(m["steps_err"], "{:.1%}"),
         lambda h: f"{_n(h[0]['steps_err'], '{:.1%}')} / {_n(h[1]['steps_err'], '{:.1%}')}")
-    row("runs with an arrival at w1 < 0.3 (0)", "0",
-        lambda m: f"{m['claim_5']['with_arrival']} of {m['claim_5']['runs']} "
-        + _mark(m["claim_5"]["with_arrival"] == 0),
+    row("runs with an arrival at w1 < 0.3 (0)", "0", "w1 < 0.3",
+        lambda m: f"{m['claim_5']['with_arrival']} of {m['claim_5']['runs']}",
         lambda h: f"– / {h[1]['low_w1_arrivals']} of {h[1]['low_w1_runs']}")
     for n in range(1, 8):
         def claim(m, n=n):
-            held, of, decided = m["claims"][n]
-            return f"{held}/{of} " + _mark(held >= 4) if decided else "not testable"
-        row(f"claim {n}: seeds holding", "≥ 4 of 5", claim, lambda h: "–")
-    row("log-likelihood of the paper's table (95 % bootstrap); blocks: summed", "–",
+            held_, of, decided = m["claims"][n]
+            return f"{held_}/{of}" if decided else "not testable"
+        row(f"claim {n}: seeds holding", "≥ 4 of 5", f"claim {n}", claim)
+    row("log-likelihood of the paper's table (95 % bootstrap)" + blocks("; blocks: summed"),
+        "–", None,
         lambda m: f"{m['ll']:.1f} ({m['ll_interval'][0]:.1f} … {m['ll_interval'][1]:.1f})",
         lambda h: f"{h[0]['ll']:.1f} / {h[1]['ll']:.1f}")
+    if not held:
+        lines.append("| targets met (the 6 measures and each claim a seed decides) | all | "
+                     + " | ".join(f"{sum(v.values())} of {len(v)}" for v in ok.values()) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -267,6 +267,35 @@ def test_target_checks_use_each_models_targets():
     assert "steps error 12.0% against ≤ 15 %" in text.split("Missed")[0]
 
 
+def test_the_answer_table_judges_each_column_by_its_own_models_targets():
+    """Both models in one table, without the held-out blocks: the same measures (mae 1.1,
+    steps error 12 %) meet the kinematic mae and the rigid steps target only; the target
+    column names both models' thresholds; the last row counts each column's targets met
+    (8 here: 6 measures and the 2 claims a seed decides)."""
+    m = {"arrival_cells": {"mean": 50.0, "max": 70}, "mae": 1.1, "table_1_mean": 4.0,
+         "rho": -0.9, "rho_cells": 20, "steps_err": 0.12,
+         "claim_5": {"with_arrival": 0, "runs": 1000}, "ll": -10.0, "ll_interval": (-12.0, -9.0),
+         "claims": {1: (4, 5, True), 2: (3, 5, True), **{n: (0, 1, False) for n in range(3, 8)}}}
+    md = bf.targets_markdown({"fit K": None, "fit R": None}, {"fit K": m, "fit R": m},
+                             {"fit K": "kinematic", "fit R": "rigid"}, held=False)
+    lines = md.splitlines()
+    assert lines[0] == "| measure (paper) | target | kinematic: fit K | rigid: fit R |"
+    rows = {c[0]: c[1:] for c in (line.strip("| ").split(" | ") for line in lines[2:])}
+    assert all(len(c) == 3 for c in rows.values())
+    assert rows["mean \\|arrivals − paper\\|, the 39 listed cells"] == [
+        "≤ 1.2 kinematic / ≤ 1.0 rigid", "1.10 ✓", "1.10 ✗"]
+    assert rows["median \\|steps − paper\\| / paper, listed cells"] == [
+        "≤ 10 % kinematic / ≤ 15 % rigid", "12.0% ✗", "12.0% ✓"]
+    assert rows["claim 2: seeds holding"][1:] == ["3/5 ✗", "3/5 ✗"]
+    assert rows["claim 7: seeds holding"][1:] == ["not testable"] * 2
+    assert rows["log-likelihood of the paper's table (95 % bootstrap)"][1] == \
+        "-10.0 (-12.0 … -9.0)"
+    assert rows["targets met (the 6 measures and each claim a seed decides)"][1:] == [
+        "6 of 8", "6 of 8"]
+    one = bf.targets_markdown({"fit R": None}, {"fit R": m}, "rigid", held=False)
+    assert "| ≤ 1.0 | 1.10 ✗ |" in one and "| measure (paper) | target | fit R |" in one
+
+
 def test_a_stop_file_ends_the_worker_after_its_trial(tmp_path):
     """The worker's callback: the trial that sees ``STOP`` appear finishes and is
     recorded COMPLETE, and no further trial starts."""
