@@ -628,6 +628,7 @@ def doc_blocks() -> dict[str, str]:
         f = {k: fresh_measures(df) for k, df in fresh.items()}
         out["targets"] = bf.targets_markdown(fresh, f)
         out["verdict"] = bf.verdict_markdown(f)
+        answer = [dict(fresh), dict(f), dict.fromkeys(fresh, "kinematic")]
         trial = ASSETS / "rigid_trial.json"
         studies = {r: {"trials": pd.read_csv(d / "trials.csv"), "sessions": json.loads(
             (d / "fit.json").read_text(encoding="utf-8"))["sessions"]} for r in bf.RIGID_FITS
@@ -641,6 +642,9 @@ def doc_blocks() -> dict[str, str]:
             out[f"{r}_targets"] = bf.targets_markdown(fresh, f, bf.model_of(r))
             out[f"{r}_verdict"] = bf.verdict_markdown(f, bf.model_of(r))
             out[f"{r}_change"] = rigid_change_markdown(r, a, f)
+            for whole, part in zip(answer, (fresh, f, dict.fromkeys(fresh, bf.model_of(r)))):
+                whole.update(part)
+        out["answer"] = bf.targets_markdown(*answer, held=False)    # the guide's answer
         profiles = {bf.label(r, "summed"): a["profile"] for r, a in summed.items()
                     if "profile" in a}
         if profiles:

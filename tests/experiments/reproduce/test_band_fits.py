@@ -13,7 +13,7 @@ import pytest
 
 from swarmphys.experiments.reproduce import band_fits as bf
 from swarmphys.experiments.reproduce import fit
-from swarmphys.experiments.reproduce.paper import TABLE_2, W1, W2, known_cells
+from swarmphys.experiments.reproduce.paper import TABLE_1_MEAN, TABLE_2, W1, W2, known_cells
 
 ROOT = Path(__file__).resolve().parents[3]
 ASSETS = ROOT / "docs" / "assets" / "reproduction" / "band_fit"
@@ -141,8 +141,15 @@ def test_the_guides_band_fit_tables_are_the_assets():
     from band_fit import doc_blocks
 
     text = GUIDE.read_text(encoding="utf-8")
-    for name, body in doc_blocks().items():
+    blocks = doc_blocks()
+    for name, body in blocks.items():
         assert f"<!-- band:{name} -->\n\n{body}\n<!-- /band:{name} -->" in text
+    # the referee's answer: both models' five candidates in one table, at the guide's top
+    answer = text.index("<!-- band:answer -->")
+    assert text.index("## The answer, on seeds no fit saw") < answer < text.index(
+        "## Contact models") < text.index("<!-- band:targets -->")
+    assert blocks["answer"].splitlines()[0].count("kinematic: ") == 3
+    assert blocks["answer"].splitlines()[0].count("rigid: ") == 2
 
 
 @pytest.mark.parametrize("reading", SUMMED)
@@ -402,3 +409,215 @@ def test_reading_a_study_leaves_its_journal_as_it_was(tmp_path, monkeypatch):
     assert (tmp_path / "study.journal").read_bytes() == before
     band_fit.open_study("rigid", "summed")
     assert (tmp_path / "study.journal").read_bytes() != before   # what reading once did
+
+
+ANSWER = {"start": ("kinematic", ASSETS / "default" / "fresh_start.csv.gz",
+                    ASSETS / "default" / "lines_start.csv"),
+          "default": ("kinematic", ASSETS / "summed" / "default" / "fresh_best.csv.gz",
+                      ASSETS / "summed" / "default" / "lines_best.csv"),
+          "clip": ("kinematic", ASSETS / "summed" / "clip_avoid_collision" / "fresh_best.csv.gz",
+                   ASSETS / "summed" / "clip_avoid_collision" / "lines_best.csv"),
+          "rigid_start": ("rigid", RIGID / "fresh_start.csv.gz", RIGID / "lines_start.csv"),
+          "rigid": ("rigid", RIGID / "fresh_best.csv.gz", RIGID / "lines_best.csv")}
+"""The guide's answer's five candidates: model, fresh-seed runs on every known cell,
+claim 7's line runs."""
+
+
+@pytest.fixture(scope="module")
+def answer():
+    """Per candidate: its model, fresh-seed measures and :func:`.band_fits.target_checks`
+    (name → (met, text))."""
+    from swarmphys.experiments.reproduce.targets import fresh_measures
+
+    out = {}
+    for k, (model, runs, _) in ANSWER.items():
+        m = fresh_measures(pd.read_csv(runs))
+        out[k] = (model, m, {n: (ok, t) for n, ok, t in bf.target_checks(m, model)})
+    return out
+
+
+def _minus(x: float) -> str:
+    return f"{x:.2f}".replace("-", "−")
+
+
+def _pct(x: float) -> str:
+    return f"{x * 100:.1f} %"
+
+
+def _answer_text() -> str:
+    text = GUIDE.read_text(encoding="utf-8")
+    a = text.index("## The answer, on seeds no fit saw")
+    return " ".join(text[a:text.index("## Contact models", a)].split())
+
+
+@pytest.mark.slow
+def test_the_answers_targets_sentences_are_the_assets(answer):
+    """The list under the answer's table, bullets 1–4: the targets each candidate meets,
+    those none meets, and by how much the nearest candidate misses each, rebuilt from
+    the fresh-seed runs through ``target_checks`` (the table's own verdicts)."""
+    m = {k: v[1] for k, v in answer.items()}
+    ok = {k: {n: c[0] for n, c in v[2].items()} for k, v in answer.items()}
+    say = {k: {n: c[1] for n, c in v[2].items()} for k, v in answer.items()}
+    kin = [k for k, v in answer.items() if v[0] == "kinematic"]
+    rig = [k for k, v in answer.items() if v[0] == "rigid"]
+    met = {k: sum(v.values()) for k, v in ok.items()}
+    assert {len(v) for v in ok.values()} == {12} and max(met.values()) == 6
+    never = [n for n in ok["start"] if not any(v[n] for v in ok.values())]
+    assert never == ["arrival cells", "claim 3"]
+    fewest = min(m, key=lambda k: m[k]["arrival_cells"]["max"])
+    claim_3 = {k: m[k]["claims"][3][0] for k in m}
+    assert fewest == "rigid_start" and max(claim_3[k] for k in rig) == 0
+    # the kinematic twin: the steps targets met by both refits, Table 1 by none
+    assert all(ok[k][n] for k in ("default", "clip") for n in ("ρ", "steps error"))
+    assert [k for k in kin if ok[k]["mae"]] == ["clip"]
+    assert not any(ok[k]["Table 1"] for k in kin)
+    nearest = min(kin, key=lambda k: abs(m[k]["table_1_mean"] - TABLE_1_MEAN))
+    assert nearest == "clip" and all(m[k]["claims"][2][0] == 0 for k in kin)
+    # rigid bodies: the first twin meets mae, Table 1 and steps; both miss claims 3 and 5
+    assert [n for n in ("mae", "Table 1", "steps error") if ok["rigid_start"][n]] == [
+        "mae", "Table 1", "steps error"]
+    assert all(m[k]["claims"][c][0] == 0 for k in rig for c in (3, 5))
+    assert not math.isfinite(m["rigid_start"]["rho"]) and not ok["rigid"]["ρ"]
+    r, s = m["rigid_start"], m["rigid"]
+    words = [
+        f"the best meet {max(met.values())} of 12",
+        f"the first kinematic twin {met['start']}, the default refit {met['default']}, the "
+        f"`clip: avoid_collision` refit {met['clip']}, the first rigid twin "
+        f"{met['rigid_start']}, the rigid refit {met['rigid']}",
+        f"The fewest are the first rigid twin's: {say[fewest]['arrival cells']}",
+        f"holds on at most {max(claim_3[k] for k in kin)} of 5 seeds in the kinematic twin "
+        "and on none in rigid bodies",
+        f"meet ρ ({_minus(m['default']['rho'])}, {_minus(m['clip']['rho'])}) and the steps "
+        f"error ({_pct(m['default']['steps_err'])}, {_pct(m['clip']['steps_err'])}), the "
+        f"clip refit also the mae ({m['clip']['mae']:.2f})",
+        f"The nearest to Table 1 is the clip refit: {say[nearest]['Table 1']}.",
+        f"meets the mae ({r['mae']:.2f}), Table 1 ({r['table_1_mean']:.2f}) and the steps "
+        f"error ({_pct(r['steps_err'])}), but {r['claim_5']['with_arrival']} of "
+        f"{r['claim_5']['runs']} runs arrive at w1 < 0.3 (the refit: "
+        f"{s['claim_5']['with_arrival']})",
+        f"ρ is not reported ({r['rho_cells']} of 23 Table 2 cells arrive) or is "
+        f"{_minus(s['rho'])} (the refit)",
+    ]
+    text = _answer_text()
+    for w in words:
+        assert w in text, w
+
+
+@pytest.mark.slow
+def test_the_answers_words_on_what_was_tried_are_the_assets(answer):
+    """Bullets 5–8: the readings and fits tried (their assets' rows, trials and CPU), the
+    reading that mattered most, claims 4 and 7 as far as the runs go, and the mechanism
+    the sections show, with the guide's own sentences quoted."""
+    from swarmphys.experiments.reproduce import ablations as ab
+    from swarmphys.experiments.reproduce import readings_table as rt
+    from swarmphys.experiments.reproduce.claims import MOVING, claim_3, claim_4, claim_5, claim_7
+    from swarmphys.experiments.reproduce.scoring import score, steps_statistics
+
+    grid = ROOT / "docs" / "assets" / "reproduction" / "readings"
+    kin_grid, rigid_grid = grid / rt.FOLDERS["kinematic"], grid / rt.FOLDERS["rigid"]
+    rows = {"kinematic": {n: rt.load(kin_grid, n, "start") for n in rt.readings()},
+            "rigid": {n: rt.load(rigid_grid, n, "start") for n in rt.readings("rigid")}}
+    assert all(df is not None for r in rows.values() for df in r.values())
+    fits = {n: df for n in rt.readings() if (df := rt.load(kin_grid, n, "fit")) is not None}
+    fit_trials = {len(pd.read_csv(kin_grid / n / "trials.csv")) for n in fits}
+    assert len(fit_trials) == 1
+    pairs = [n for n in rt.readings() if "+" in n]
+    assert [n for n in rt.readings("rigid") if "+" in n] == pairs
+    # the fits: trials and CPU from their own tables
+    summed = {r: pd.read_csv(ASSETS / "summed" / r / "trials.csv")
+              for r in ("default", "clip_avoid_collision")}
+    cpu = {r: sum(x["cpu_s"] for x in json.loads(
+        (ASSETS / "summed" / r / "fit.json").read_text())["sessions"]) for r in summed}
+    assert len(summed["default"]) == len(summed["clip_avoid_collision"])
+    per_cell = [len(pd.read_csv(ASSETS / r / "trials.csv"))
+                for r in ("default", "clip_avoid_collision")]
+    trials = pd.read_csv(RIGID / "trials.csv")
+    states = trials["state"].value_counts()
+    rigid_cpu = sum(x["cpu_s"] for x in json.loads((RIGID / "fit.json").read_text())["sessions"])
+    curve = pd.read_csv(RIGID / "convergence.csv")
+    last_hour = curve[curve["cpu_s_so_far"] <= curve["cpu_s_so_far"].iloc[-1] - 3600]
+    assert curve["best_so_far"].iloc[-1] < last_hour["best_so_far"].iloc[-1]   # not converged
+    assert round(rigid_cpu / (8 * 3600) * 4) == 1                                # a quarter
+    # the reading that mattered most: the one single reading with ρ ≤ −0.8, uncalibrated
+    singles = {n: steps_statistics(df)["rho"] for n, df in rows["kinematic"].items()
+               if "+" not in n}
+    assert [n for n, rho in singles.items() if rho <= -0.8] == ["clip_avoid_collision"]
+    kin = {k: v[1] for k, v in answer.items() if v[0] == "kinematic"}
+    ok = {k: {n: c[0] for n, c in v[2].items()} for k, v in answer.items()}
+    assert all(ok[k]["ρ"] and ok[k]["steps error"] for k in ("default", "clip"))
+    assert min(kin, key=lambda k: kin[k]["mae"]) == "clip"
+    rigid = {n: score(df, n_boot=1) for n, df in rows["rigid"].items()}
+    rigid_clip_ll = rigid["clip_avoid_collision"]["ll"]
+    assert max(rigid, key=lambda n: rigid[n]["ll"]) == "clip_avoid_collision"
+    assert rigid["clip_avoid_collision"]["claim_5"]["with_arrival"] > 0
+    assert not ok["clip"]["Table 1"]
+
+    # no candidate and no readings row has Table 1 within 1.0 with claims 3 and 5 held
+    def seeds_holding(df, claim):
+        return sum(claim(df[df["seed"] == s]).holds is True for s in sorted(df["seed"].unique()))
+
+    every = [*rows["kinematic"].values(), *fits.values(), *rows["rigid"].values()]
+    assert not [df for df in every
+                if abs(score(df, n_boot=1)["table_1_mean"] - TABLE_1_MEAN) <= 1.0
+                and seeds_holding(df, claim_3) >= 4 and seeds_holding(df, claim_5) >= 4]
+    assert not [k for k in answer if ok[k]["Table 1"] and ok[k]["claim 3"] and ok[k]["claim 5"]]
+
+    # claim 4 on the readings' grid, whose Figure 8 curves reach w1 = 10
+    assert rows["kinematic"]["default"][W1].max() == 10
+    kin_rows = [*rows["kinematic"].values(), *fits.values()]
+    held_4 = {"kinematic": sum(seeds_holding(df, claim_4) >= 4 for df in kin_rows),
+              "rigid": sum(seeds_holding(df, claim_4) >= 4 for df in rows["rigid"].values())}
+    assert all(answer[k][1]["claims"][4][0] >= 4 for k in answer)
+    # claim 7 on its line runs
+    lines = {k: pd.read_csv(v[2]) for k, v in ANSWER.items()}
+    seven = {k: [claim_7(df[df["seed"] == s]).holds for s in bf.EVAL_SEEDS]
+             for k, df in lines.items()}
+    assert all(v is None for v in seven["default"])
+    moving = [df[MOVING].mean() for df in lines.values()]
+    wreck = [df["with_wreck"].mean() for df in lines.values()]
+    # what would get there: the ablations of "What physics changes"
+    abl = {a.name: ab.load(ROOT / "docs" / "assets" / "reproduction", a) for a in ab.ABLATIONS}
+    slide_on, slide_off = (ab.stats(ab.cells_of(x, ab.ZERO_CELLS)) for x in abl["rigid_touch"])
+    _, through_t1 = (ab.stats(ab.cells_of(x, ab.TABLE_1_CELLS)) for x in abl["kinematic_touch"])
+    _, through_zeros = (ab.stats(ab.cells_of(x, ab.ZERO_CELLS)) for x in abl["kinematic_touch"])
+    assert slide_off["with_arrival"] == 0
+    words = [
+        f"Uncalibrated, on a {len(rt.grid())}-cell grid × {len(rt.EVAL_SEEDS)} fresh seeds: "
+        f"each reading of the issue's item 3 alone, then {len(pairs)} pairs, "
+        f"{len(rows['kinematic'])} rows on the kinematic twin and {len(rows['rigid'])} on "
+        f"rigid bodies; {len(fits)} short fits of {fit_trials.pop()} trials on the kinematic "
+        "twin",
+        f"2 kinematic readings × {len(summed['default'])} trials "
+        f"({cpu['default'] / 60:.1f} and {cpu['clip_avoid_collision'] / 60:.1f} CPU-minutes), "
+        f"after {per_cell[0]} and {per_cell[1]} trials",
+        f"on rigid bodies {len(trials)} trials ({states['COMPLETE']} complete, "
+        f"{states['PRUNED']} pruned, {states['FAIL']} lost) in {rigid_cpu / 3600:.2f} "
+        "CPU-hours, a quarter of the issue's 8, not converged",
+        f"(ρ {_minus(singles['clip_avoid_collision'])} on the kinematic twin); refit, it has "
+        f"the lowest kinematic mae ({kin['clip']['mae']:.2f}) and the nearest Table 1 "
+        f"({kin['clip']['table_1_mean']:.2f}); on rigid bodies it has the highest "
+        f"log-likelihood of the {len(rows['rigid'])} rows ({rigid_clip_ll:.0f})".replace(
+            "(-", "(−"),
+        f"it holds on at least 4 of 5 seeds in {held_4['kinematic']} of the {len(kin_rows)} "
+        f"kinematic rows and in {'none' if held_4['rigid'] == 0 else held_4['rigid']} of the "
+        f"{len(rows['rigid'])} rigid ones",
+        f"it holds on at most {max(sum(v is True for v in s) for s in seven.values())} of 5 "
+        f"seeds in any candidate (in the default refit no seed decides it), with "
+        f"{min(moving):.2f}–{max(moving):.2f} contacts between two moving robots a run against "
+        f"{min(wreck):.2f}–{max(wreck):.2f} with a wreck",
+        f"({slide_on['mean']:.2f} robots a cell below the ratio rule; none once touches crash)",
+        f"Table 1 rises to {through_t1['mean']:.2f} robots, but {through_zeros['mean']:.2f} "
+        "arrive below the ratio rule",
+        f"refits that keep the steps have {kin['default']['arrival_cells']['mean']:.1f} and "
+        f"{kin['clip']['arrival_cells']['mean']:.1f} arrival cells a draw (paper 39)",
+    ]
+    text = _answer_text()
+    for w in words:
+        assert w in text, w
+    # the quotes are the guide's own sentences, elsewhere on the page
+    page = " ".join(GUIDE.read_text(encoding="utf-8").split()).lower()
+    for quote in ("the same slide is what breaks claims 3 and 5",
+                  "a survived touch lets the robot drive *through* the obstacle",
+                  "breaks the paper's steps ∝ 1/w2", "the paper counts collisions as failure",
+                  "they do not follow from eq. (4) with crash-on-touch"):
+        assert page.count(quote) >= (2 if quote in text.lower() else 1), quote
