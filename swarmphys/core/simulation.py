@@ -93,6 +93,12 @@ class CompiledRun:
         """Run ``sim``, at step 0, to its end; False when it must take the general step."""
         return whole_run.run(sim)
 
+    @staticmethod
+    def prepare(sim) -> None:
+        """What the compiled run reads of ``sim``'s static world, built once with the
+        world (``whole_run.StaticRows``), so each run (and the compiled step) reuses it."""
+        whole_run.StaticRows.of(sim.world)
+
 
 STEPWISE = {"auto": (SmallStep, GeneralStep), "general": (GeneralStep,),
             "small": (SmallStep,), "compiled": (GeneralStep,)}
@@ -362,6 +368,8 @@ class Simulation:
         self.path = self._choose_path()
         """The stepwise path's strategy (:data:`STEPWISE`): a ``GeneralStep`` or a
         ``SmallStep`` (:mod:`swarmphys.core.paths.step_paths`)."""
+        if self._whole_refusal is None:
+            CompiledRun.prepare(self)
         self._stepper: stepped_worlds.CompiledStep | None = None
         self.small = self.path if isinstance(self.path, SmallStep) else None
         """The small-swarm step (:mod:`swarmphys.core.paths.small`) when this run takes it,

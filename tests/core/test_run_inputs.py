@@ -186,3 +186,25 @@ def test_a_batch_builds_no_simulation_for_its_runs_in_the_model(monkeypatch, bat
     assert [{k: v for k, v in r.items() if k not in TIMING_FIELDS} for r in got] == \
         [{k: v for k, v in r.items() if k not in TIMING_FIELDS} for r in want]
     assert [r["step_path"] for r in got] == paths
+
+
+def test_the_static_rows_are_built_once_per_world_and_again_when_its_shapes_change():
+    """``StaticRows.of`` keeps a world's rows (the Simulation builds them with the world),
+    and builds them again when a shape is taken from or added to the world's lists."""
+    sim = Simulation(load_scenario("paper/square9_kinematic", ["max_steps=20"]))
+    world = sim.world
+    rows = whole_run.StaticRows.of(world)
+    assert whole_run.StaticRows.of(world) is rows
+    assert whole_run.Inputs(sim).contact_circles is rows.contact_circles
+    (circle,) = [s for g in world.obstacle_shapes for s in g]
+    assert rows.contact_circles.tolist() == [[*circle.offset, circle.radius, 0.0, 1.0]]
+    assert rows.circles.tolist() == [[*circle.offset, circle.radius]]
+    group = world.obstacle_shapes[0]
+    world.obstacle_shapes[0] = []   # the obstacle gone: no circle to touch or to see
+    bare = whole_run.Inputs(sim)
+    assert bare.contact_circles.shape == (0, 5) and bare.circles.shape == (0, 3)
+    assert bare.entities == []
+    world.obstacle_shapes[0] = group   # back: the rows of the world as built
+    again = whole_run.Inputs(sim)
+    assert again.contact_circles.tolist() == rows.contact_circles.tolist()
+    assert [str(e) for e in again.entities] == [str(e) for e in rows.entities]

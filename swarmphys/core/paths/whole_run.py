@@ -49,10 +49,12 @@ the later episodes numbered on.
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 import pymunk
 import pymunk.batch as pb
+from pymunk._chipmunk_cffi import lib as _chipmunk
 
 from ... import jit
 from ...behaviors import builtin as bh
@@ -161,29 +163,12 @@ class Inputs:
         self.pos = np.array(world.positions(), dtype=float)
         self.radius = float(world.radius)
         self.radii = np.ascontiguousarray(world.radii, dtype=np.float64)
-        st = StaticShapes(world)
+        st = StaticRows.of(world)
         self.circles, self.segments = st.circles, st.segments
         self.polys, self.poly_count, self.poly_box = st.polys, st.poly_count, st.poly_box
-        # the shapes contacts are tested against, each with its entity
-        self.entities: list = []
-        codes: dict = {}
-        circles, segments, polys = [], [], []
-        for s in world.wall_shapes + [s for g in world.obstacle_shapes for s in g]:
-            e = world.entity_of[s]
-            code = codes.setdefault(e, len(codes))
-            if code == len(self.entities):
-                self.entities.append(e)
-            cat = 2 if s.collision_type == WALL else 1
-            if isinstance(s, pymunk.Circle):
-                circles.append((*s.offset, s.radius, code, cat))
-            elif isinstance(s, pymunk.Poly):
-                polys.append((np.array([tuple(v) for v in s.get_vertices()]), s.radius, code,
-                              cat))
-            else:
-                segments.append((*s.a, *s.b, *s.normal, s.radius, code, cat))
-        self.contact_circles = np.array(circles, dtype=float).reshape(-1, 5)
-        self.contact_segments = np.array(segments, dtype=float).reshape(-1, 9)
-        self.contact_polys = poly_rows(polys)
+        self.entities = st.entities
+        self.contact_circles, self.contact_segments = st.contact_circles, st.contact_segments
+        self.contact_polys = st.contact_polys
         controller = sim.controller if inside or small.controller_refusal(sim) is None \
             else None
         self.finish(sc, sim.lidar, controller, sim.collisions.crash_speed, sim.end_rules,
@@ -222,6 +207,62 @@ class Inputs:
                      self.has_stall, self.window, self.stall_distance, spec.MAX_SUBSTEPS,
                      sc.collisions.on_crash == "stop", sc.physics.detection == "step",
                      OVER[getattr(sc.leader, "over", "active")])
+
+
+class StaticRows:
+    """A world's static shapes as :class:`Inputs` holds them: the lidar's rows
+    (:class:`~swarmphys.sensing.lidar.StaticShapes`: ``circles``, ``segments``,
+    ``polys``, ``poly_count``, ``poly_box``) and the contact rows (``contact_circles``,
+    ``contact_segments``, ``contact_polys``, each shape's entity code and category,
+    ``entities`` each code's entity).
+
+    They do not change while the shapes do not, so :meth:`of` builds them once per
+    world and shape list: ``Simulation`` asks for them when it is built, for a run on
+    the compiled path, and ``Inputs(sim)`` reuses them (docs/notes/performance.md,
+    "perf9's whole run"). The cache is keyed on the shapes themselves (the world's
+    ``wall_shapes`` and ``obstacle_shapes`` lists, compared shape by shape): a shape
+    added to or taken from those lists is seen. A shape's geometry cannot change
+    through pymunk's API but its ``unsafe_set_*`` methods, which the cache, like the
+    lidar's own, does not see."""
+
+    def __init__(self, world, key: tuple) -> None:
+        self.key = key
+        st = StaticShapes(world)
+        self.circles, self.segments = st.circles, st.segments
+        self.polys, self.poly_count, self.poly_box = st.polys, st.poly_count, st.poly_box
+        self.entities: list = []
+        codes: dict = {}
+        circles, segments, polys = [], [], []
+        for s in key:
+            e = world.entity_of[s]
+            code = codes.setdefault(e, len(codes))
+            if code == len(self.entities):
+                self.entities.append(e)
+            cat = 2 if s.collision_type == WALL else 1
+            if isinstance(s, pymunk.Circle):
+                circles.append((*s.offset, s.radius, code, cat))
+            elif isinstance(s, pymunk.Poly):
+                polys.append((np.array([tuple(v) for v in s.get_vertices()]), s.radius, code,
+                              cat))
+            else:
+                segments.append((*s.a, *s.b, *s.normal, s.radius, code, cat))
+        self.contact_circles = np.array(circles, dtype=float).reshape(-1, 5)
+        self.contact_segments = np.array(segments, dtype=float).reshape(-1, 9)
+        self.contact_polys = poly_rows(polys)
+
+    @staticmethod
+    def of(world) -> StaticRows:
+        """``world``'s rows, built on the first call and again whenever its shapes differ
+        from those they were built from. The arrays are shared: read them only."""
+        key = (*world.wall_shapes, *[s for g in world.obstacle_shapes for s in g])
+        rows = _STATIC_ROWS.get(world)
+        if rows is None or rows.key != key:
+            rows = _STATIC_ROWS[world] = StaticRows(world, key)
+        return rows
+
+
+_STATIC_ROWS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Each live world's :class:`StaticRows` (:meth:`StaticRows.of`)."""
 
 
 def inputs_of(sc) -> Inputs | None:
@@ -518,26 +559,40 @@ def _fill(sim, inputs: Inputs, res: _Result) -> None:
 def _sync_world(sim, res: _Result, replayed: bool) -> None:
     """The world's bodies where the run left them: removed, parked or at their ends.
     ``replayed``: pymunk's replay stepped the world, and may have parked or removed
-    robots already; else every robot is still a dynamic body, as at step 0."""
+    robots already; else every robot is still a dynamic body, as at step 0. A position
+    is set by ``cpBodySetPosition``, the C call of pymunk's ``Body.position`` setter,
+    without the setter's Python around it."""
     world = sim.world
     parks = sim.scenario.target.on_arrival == "stop"
     bodies, static = world.bodies, pymunk.Body.STATIC
+    status = res.status.tolist()
     for i, (x, y) in enumerate(res.pos.tolist()):
         if not math.isfinite(x):
             world._take_out(i)
             continue
-        if replayed and bodies[i].body_type == static:
+        body = bodies[i]
+        if replayed and body.body_type == static:
             continue
-        bodies[i].position = (x, y)
-        s = res.status[i]
+        _set_position(body._body, (x, y))
+        s = status[i]
         if s == CRASHED or (parks and s == ARRIVED):
             world.stop_actuating(i)
     world.invalidate()
-    world._applied[:] = 0.0
+    applied = world._applied
     if len(res.idx) and res.steps:
         last = res.applied[res.steps - 1]
-        active = res.status == ACTIVE
-        world._applied[active] = last[active]
+        if min(status) == max(status) == ACTIVE:
+            applied[:] = last
+        else:
+            applied[:] = 0.0
+            active = res.status == ACTIVE
+            applied[active] = last[active]
+    else:
+        applied[:] = 0.0
+
+
+_set_position = _chipmunk.cpBodySetPosition
+"""``cpBodySetPosition`` (what ``Body.position = p`` calls)."""
 
 
 # --- the compiled run -------------------------------------------------------------
