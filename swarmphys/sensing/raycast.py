@@ -205,6 +205,15 @@ double-precision error (~1e-16 relative), far below any distance that matters.""
 
 
 @_jit
+def _clear_of(d2, r):
+    """A point at squared distance ``d2`` from a circle's centre is surely outside the
+    circle of radius ``r`` (``circle_inside`` is False, so its ``sqrt`` is not needed):
+    ``d2 > r²`` by far more than their rounding (a relative 1e-12), for an ``r`` in
+    [1e-140, 1e140] (neither square underflows nor overflows there). NaN is not."""
+    return 1e-140 <= r <= 1e140 and d2 > r * r * (1.0 + 1e-12)
+
+
+@_jit
 def _cell(x, y, lo_x, lo_y, h, cells_y):
     """Grid cell of the point (x, y) ≥ (lo_x, lo_y): column-major, side h."""
     return int((x - lo_x) / h) * cells_y + int((y - lo_y) / h)
@@ -273,7 +282,11 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
       4 N + 64 of them (a swarm spread far apart), which keeps the grid's memory
       and build time linear in N.
     * obstacles and walls: a shape is tested when its bounding box comes within
-      ``reach + eps`` of the robot's centre in x and in y.
+      ``reach + eps`` of the robot's centre in x and in y; a circle's rays are culled
+      as a robot's are, with a margin that also grows with the circle's coordinates
+      and radius.
+    * a robot's ``circle_inside`` test (its ``sqrt``) is skipped when the squared
+      distance is surely above the radius squared (:func:`_clear_of`).
 
     The cost is O(N + cells + candidate rays), with no Python per robot.
     """
@@ -323,12 +336,11 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
         if not (math.isfinite(px) and math.isfinite(py)):
             continue
         me = idx[row]
-        u = 0 if shared else row
-        dxs, dys = ux[u], uy[u]
+        u = 0 if shared else row   # ux[u, j], not a row view: no reference count a robot
         for j in range(rays):
             best[j] = math.inf
-            bx[j] = px + reach * dxs[j]
-            by[j] = py + reach * dys[j]
+            bx[j] = px + reach * ux[u, j]
+            by[j] = py + reach * uy[u, j]
         fx, fy = (px - lo_x) / h, (py - lo_y) / h
         x0, x1 = max(fx - 1.0, 0.0), min(fx + 1.0, cells_x - 1.0)
         y0, y1 = max(fy - 1.0, 0.0), min(fy + 1.0, cells_y - 1.0)
@@ -342,16 +354,17 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
                         continue
                     cx, cy = txy[k, 0], txy[k, 1]
                     dx, dy = cx - px, cy - py
-                    if dx * dx + dy * dy > cut * cut:
+                    d2 = dx * dx + dy * dy
+                    if d2 > cut * cut:
                         continue
                     rk = radii[who[k]]
-                    if circle_inside(px, py, cx, cy, rk):
+                    if not _clear_of(d2, rk) and circle_inside(px, py, cx, cy, rk):
                         best[:] = 0.0
                         continue
                     near = rk + eps
                     for j in range(rays):
-                        side = dx * dys[j] - dy * dxs[j]
-                        if side > near or side < -near or dx * dxs[j] + dy * dys[j] < -near:
+                        side = dx * uy[u, j] - dy * ux[u, j]
+                        if side > near or side < -near or dx * ux[u, j] + dy * uy[u, j] < -near:
                             continue
                         a = circle_alpha(px, py, bx[j], by[j], cx, cy, rk)
                         if a < best[j]:
@@ -366,7 +379,13 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
             if circle_inside(px, py, cx, cy, cr):
                 best[:] = 0.0
                 continue
+            # the robots' culling of the rays, with a margin of this circle's own size too
+            dx, dy = cx - px, cy - py
+            near = cr + MARGIN * (1.0 + scale + abs(cx) + abs(cy) + cr)
             for j in range(rays):
+                side = dx * uy[u, j] - dy * ux[u, j]
+                if side > near or side < -near or dx * ux[u, j] + dy * uy[u, j] < -near:
+                    continue
                 a = circle_alpha(px, py, bx[j], by[j], cx, cy, cr)
                 if a < best[j]:
                     best[j] = a

@@ -359,3 +359,41 @@ def test_the_readings_of_the_paper_on_the_small_step(reading, monkeypatch):
     assert fast["report"] == general["report"] and fast["events"] == general["events"]
     for key in ("positions", "status", "leader", "readings"):
         assert fast[key].tobytes() == general[key].tobytes(), key
+
+
+def test_within_is_hypot_at_the_edge_and_beyond_the_margin():
+    """``small.within`` is ``np.hypot(dx, dy) <= radius`` on points a few ulps either side
+    of the circle, on tiny, huge, zero, infinite and NaN radii, and on NaN and inf."""
+    rng = np.random.default_rng(8)
+    radii = (0.0, 1e-300, 1e-141, 1e-140, 0.3, 1.0, 1e140, 1e141, 1e300, np.inf, np.nan)
+    edge = 0
+    for radius in radii:
+        for k in range(400):
+            ang = rng.uniform(0, 2 * np.pi)
+            d = radius * (1 + rng.integers(-6, 7) * 2.0 ** -52) if k % 4 else \
+                rng.choice([0.0, 1e-320, 0.5, 2.0, 1e200, np.inf, np.nan])
+            dx, dy = d * np.cos(ang), d * np.sin(ang)
+            want = bool(np.hypot(dx, dy) <= radius)
+            assert small.within(dx, dy, radius) == want, (dx, dy, radius)
+            edge += want and radius == 1.0
+    assert 0 < edge < 300   # at radius 1 the edge goes both ways
+
+
+def test_the_fastest_row_is_the_largest_hypot():
+    from swarmphys.core.paths import whole_run
+
+    rng = np.random.default_rng(9)
+    for k in range(500):
+        v = rng.normal(size=(rng.integers(1, 12), 2)) * 10.0 ** rng.integers(-200, 200)
+        if k % 3 == 0:   # near ties: the same speed in other directions, an ulp apart
+            s, ang = np.hypot(*v[0]), rng.uniform(0, 2 * np.pi, len(v))
+            v = np.stack([np.cos(ang), np.sin(ang)], axis=1) * s * \
+                (1 + rng.integers(-3, 4, len(v)) * 2.0 ** -52)[:, None]
+        if k % 17 == 0:   # an infinite row: every row's hypot, as before the shortcut
+            v[0] = (np.inf, 0.0)
+        want = 0.0
+        for x, y in v:
+            want = max(want, np.hypot(x, y))
+        got = whole_run._fastest(np.ascontiguousarray(v))
+        assert got == want, (v, got, want)
+    assert whole_run._fastest(np.zeros((0, 2))) == 0.0

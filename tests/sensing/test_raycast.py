@@ -140,3 +140,52 @@ def test_poly_normals_are_pymunks():
         n = np.array([nx[k], ny[k]])
         info = shape.segment_query(tuple(m + 0.3 * n), tuple(m - 0.3 * n), 0.0)
         assert (info.normal.x, info.normal.y) == (nx[k], ny[k])
+
+
+def one_circle_scan(p, circle, r=0.1, reach=1.1, rays=12):
+    """cast_scan of one robot at ``p`` against one obstacle circle (x, y, radius), and the
+    same readings ray by ray from ``circle_shape_alpha`` (pymunk's alpha, above)."""
+    ang = 2 * np.pi * np.arange(rays) / rays
+    ux, uy = np.cos(ang)[None], np.sin(ang)[None]
+    got = raycast.cast_scan(np.array([0]), p[None], p[None], np.array([r]), ux, uy, r, reach,
+                            np.array([circle], dtype=float), np.zeros((0, 7)),
+                            np.zeros((0, 4, 0)), np.zeros(0, dtype=np.intp), np.zeros((0, 4)))
+    want = np.full(rays, np.inf)
+    for j in range(rays):
+        a = raycast.circle_shape_alpha(p[0], p[1], p[0] + reach * ux[0, j],
+                                       p[1] + reach * uy[0, j], *circle)
+        if a < 1.0:
+            want[j] = max(a * reach - r, 0.0)
+    return got[0], want
+
+
+def test_the_scan_culls_no_ray_that_grazes_an_obstacle_circle():
+    # an obstacle's rim on ray j's line, give or take an ulp (whether it is a hit is
+    # decided by rounding), small and huge circles: the rays the scan culls are misses
+    rng = np.random.default_rng(5)
+    rays, grazed = 12, 0
+    for k in range(480):
+        p = rng.uniform(-5.0, 5.0, 2)
+        j = k % rays
+        u = np.array([math.cos(2 * math.pi * j / rays), math.sin(2 * math.pi * j / rays)])
+        side = np.array([-u[1], u[0]]) * (1 if k % 2 else -1)
+        cr = (0.05, 0.3, 2.0, 1e6)[k % 4]
+        c = p + rng.uniform(0.3, 0.9) * u + cr * (1 + rng.uniform(-3e-16, 3e-16)) * side
+        got, want = one_circle_scan(p, (c[0], c[1], cr))
+        np.testing.assert_array_equal(got, want)
+        grazed += bool(np.isfinite(want[j]))
+    assert 0 < grazed < 480   # rounding goes both ways
+
+
+def test_the_inside_test_is_skipped_only_where_it_would_say_outside():
+    rng = np.random.default_rng(6)
+    for r in (0.0, 1e-200, 1e-141, 1e-140, 0.1, 1.0, 1e140, 1e141, math.inf, math.nan):
+        for _ in range(300):
+            ang = rng.uniform(0, 2 * math.pi)
+            d = r * (1 + rng.integers(-4, 5) * 2.0 ** -52) if math.isfinite(r) and r else \
+                rng.choice([0.0, 1e-300, 1.0, math.inf, math.nan])
+            dx, dy = d * math.cos(ang), d * math.sin(ang)
+            if raycast._clear_of(dx * dx + dy * dy, r):
+                assert not raycast.circle_inside(0.0, 0.0, dx, dy, r)
+    assert raycast._clear_of(4.0, 1.0) and not raycast._clear_of(1.0, 1.0)
+    assert not raycast._clear_of(math.nan, 1.0) and not raycast._clear_of(4.0, math.inf)

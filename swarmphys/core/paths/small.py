@@ -359,9 +359,31 @@ def _arriving(pos, center, radius, status, arrival_step):
     """Some robot arrives now: simulation.py's ``_new_arrivals`` finds one."""
     for i in range(pos.shape[0]):
         if status[i] == ACTIVE and arrival_step[i] < 0 and \
-                np.hypot(pos[i, 0] - center[0], pos[i, 1] - center[1]) <= radius:
+                within(pos[i, 0] - center[0], pos[i, 1] - center[1], radius):
             return True
     return False
+
+
+WITHIN_MARGIN = 1e-12
+"""Relative margin of :func:`within`'s test on the squares, far above their rounding
+(a few 1e-16) and far below any distance that matters."""
+
+
+@kernel
+def within(dx, dy, radius):
+    """``np.hypot(dx, dy) <= radius``, the same answer, with libm's ``hypot`` called only
+    when ``dx² + dy²`` lies within :data:`WITHIN_MARGIN` of ``radius²`` (a robot's
+    arrival or stall test is far from its edge in almost every step). The squares'
+    rounding (≤ 2⁻⁵² relative) and ``hypot``'s (< 1 ulp) cannot cross the margin; the
+    shortcut is taken only for a radius in [1e-140, 1e140], where neither square
+    underflows nor overflows near the edge, and NaN takes ``hypot``."""
+    if 1e-140 <= radius <= 1e140:
+        d2, r2 = dx * dx + dy * dy, radius * radius
+        if d2 <= r2 * (1.0 - WITHIN_MARGIN):
+            return True
+        if d2 >= r2 * (1.0 + WITHIN_MARGIN):
+            return False
+    return np.hypot(dx, dy) <= radius
 
 
 @kernel
@@ -462,13 +484,13 @@ def pairwise_sum(a, n):
         for i in range(n):
             res += a[i]
         return res
-    r = a[:8].copy()
+    r0, r1, r2, r3, r4, r5, r6, r7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
     i = 8
-    while i < n - n % 8:
-        for j in range(8):
-            r[j] += a[i + j]
+    while i < n - n % 8:   # the eight accumulators as scalars: no array a call
+        r0, r1, r2, r3 = r0 + a[i], r1 + a[i + 1], r2 + a[i + 2], r3 + a[i + 3]
+        r4, r5, r6, r7 = r4 + a[i + 4], r5 + a[i + 5], r6 + a[i + 6], r7 + a[i + 7]
         i += 8
-    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
     while i < n:
         res += a[i]
         i += 1
@@ -516,7 +538,7 @@ def _book(pos, vel, in_world, status, arrival_step, radius, steps, max_steps, ha
             before = ring[(steps - window) % ring.shape[0]]
             for i in range(n):
                 if status[i] == ACTIVE and not \
-                        np.hypot(pos[i, 0] - before[i, 0], pos[i, 1] - before[i, 1]) <= distance:
+                        within(pos[i, 0] - before[i, 0], pos[i, 1] - before[i, 1], distance):
                     return gap, speed_sum, count, 0
             return gap, speed_sum, count, 4
     return gap, speed_sum, count, 0

@@ -880,10 +880,7 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
     ev_cap = ev_int.shape[0]
     # physics: contact_substeps as KinematicWorld.detection_substeps
     steps += 1
-    fastest = 0.0
-    for i in range(n):
-        fastest = max(fastest, np.hypot(applied[i, 0], applied[i, 1]))
-    fastest = max(fastest, 0.0)
+    fastest = max(_fastest(applied), 0.0)
     needed = math.ceil(2.0 * fastest * dt / r - 1e-12)
     nsub = 1 if once else min(max(1, needed), max_substeps_cap)
     max_sub = max(max_sub, nsub)
@@ -991,7 +988,15 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                         touch_p[i, s - nc - ns_] = flag
         if begins > 1:
             flagged_last = steps
-    # crashes (simulation._apply_crashes)
+    # crashes (simulation._apply_crashes); the rows grown before the loop, which then
+    # reassigns no array (a loop that may costs numba a reference count a robot)
+    new_crashes = 0
+    for i in range(n):
+        if pending[i] and status[i] == ACTIVE:
+            new_crashes += 1
+    while n_crash + new_crashes > crash_steps.shape[0]:
+        crash_steps = np.concatenate((crash_steps, np.zeros_like(crash_steps)))
+        crash_robots = np.concatenate((crash_robots, np.zeros_like(crash_robots)))
     for i in range(n):
         if pending[i]:
             pending[i] = False
@@ -1000,16 +1005,12 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                     status[i] = CRASHED
                     moving[i] = False
                     applied[i, 0] = applied[i, 1] = 0.0
-                if n_crash == crash_steps.shape[0]:
-                    crash_steps = np.concatenate((crash_steps, np.zeros_like(crash_steps)))
-                    crash_robots = np.concatenate((crash_robots,
-                                                   np.zeros_like(crash_robots)))
                 crash_steps[n_crash], crash_robots[n_crash] = steps, i
                 n_crash += 1
     # arrivals (simulation._arrivals / _arrive)
     for i in range(n):
-        if status[i] == ACTIVE and arrival_step[i] < 0 and np.hypot(
-                pos[i, 0] - target[0], pos[i, 1] - target[1]) <= target_radius:
+        if status[i] == ACTIVE and arrival_step[i] < 0 and small.within(
+                pos[i, 0] - target[0], pos[i, 1] - target[1], target_radius):
             arrival_step[i] = steps
             if over == 2:   # LeaderEstimator.arrived: it counts where it arrived
                 removed[i, 0], removed[i, 1] = pos[i, 0], pos[i, 1]
@@ -1056,6 +1057,29 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
     ints[NSUB], ints[CODE] = nsub, code
     floats[MIN_SEP], floats[SPEED_SUM] = min_sep, speed_sum
     return ev_int, ev_float, crash_steps, crash_robots
+
+
+@kernel
+def _fastest(applied):
+    """The largest ``np.hypot`` of the rows of ``applied`` (N, 2) (0 for none), from
+    ``hypot`` of only the rows whose ``vx² + vy²`` lies within ``small.WITHIN_MARGIN``
+    of the largest: any other row's ``hypot`` is smaller (the rounding of the squares
+    and of ``hypot`` cannot cross the margin), so the maximum is the same double. With
+    a non-finite row, or the largest square outside [1e-280, 1e280] (where it could
+    underflow or overflow), every row's ``hypot``."""
+    top, plain = 0.0, True
+    for i in range(applied.shape[0]):
+        s = applied[i, 0] * applied[i, 0] + applied[i, 1] * applied[i, 1]
+        plain = plain and math.isfinite(s)
+        top = max(top, s)
+    plain = plain and 1e-280 <= top <= 1e280
+    fastest = 0.0
+    for i in range(applied.shape[0]):
+        if plain and applied[i, 0] * applied[i, 0] + applied[i, 1] * applied[i, 1] < \
+                top * (1.0 - small.WITHIN_MARGIN):
+            continue
+        fastest = max(fastest, np.hypot(applied[i, 0], applied[i, 1]))
+    return fastest
 
 
 @kernel
