@@ -139,15 +139,22 @@ def on_compile(hook: Callable[[], None]):
             _on_compile.remove(hook)
 
 
-def kernel(fn: Callable) -> Callable:
+def kernel(fn: Callable | None = None, *, inline: str = "never") -> Callable:
     """``numba.njit(cache=True)`` (never ``fastmath``: every operation rounds as the
     numpy or C it mirrors), registered so that :func:`interpret` can swap it for ``fn``.
+    ``@kernel(inline="always")``: numba compiles its IR into each compiled caller (it
+    is still written once). The compiled run's per-step kernels are inlined so, since
+    numba counts a reference of every array argument at each call's start and end
+    (two atomic operations an array); Python callers still get the compiled function
+    (docs/notes/performance.md, "perf9's whole run, the second cut").
 
     Kernels call libm through numpy's spelling where CPython has its own code:
     ``np.hypot`` (libm's ``hypot`` compiled and interpreted) rather than
     ``math.hypot`` (CPython rounds differently from libm in ~0.6 % of calls).
     """
-    compiled = fn if disabled() else numba.njit(cache=True)(fn)
+    if fn is None:
+        return lambda f: kernel(f, inline=inline)
+    compiled = fn if disabled() else numba.njit(cache=True, inline=inline)(fn)
     if not disabled():
         compiled._cache = _KernelCache(fn)   # the package-wide key of the module docstring
     _kernels[fn] = compiled

@@ -96,7 +96,7 @@ def side_of(ck, sk, cj, sj):
     return 0
 
 
-@kernel
+@kernel(inline="always")
 def avoid_side(r, c, s, k, gx, gy, by_obstacles, wrap):
     """The side rule of ``perpendicular`` for one robot: +1.0 (turn counter-clockwise
     of ray k) or −1.0. ``r``: its readings (R,); ``c``, ``s``: the rays' world

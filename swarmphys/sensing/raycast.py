@@ -219,7 +219,7 @@ def _cell(x, y, lo_x, lo_y, h, cells_y):
     return int((x - lo_x) / h) * cells_y + int((y - lo_y) / h)
 
 
-@_jit
+@_jit(inline="always")
 def _sort_into_cells(every, lo_x, lo_y, h, cells_x, cells_y, valid):
     """Counting sort of the ``valid`` robots with a finite centre into grid cells.
 
@@ -245,7 +245,7 @@ def _sort_into_cells(every, lo_x, lo_y, h, cells_x, cells_y, valid):
     return first, who, txy
 
 
-@_jit
+@_jit(inline="always")
 def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments, polys,
               poly_count, poly_box):
     """(len(idx), rays) readings of robots ``idx`` at ``positions``, exactly as pymunk's

@@ -324,7 +324,7 @@ class SmallStep:
 # --- the passes -------------------------------------------------------------------
 
 
-@kernel
+@kernel(inline="always")
 def _leader_pass(positions, status):
     """The leader of every robot when everyone hears everyone (leader.py's
     ``estimate_all``): (the mean of the active robots (2,), summed row by row as
@@ -386,7 +386,7 @@ def within(dx, dy, radius):
     return np.hypot(dx, dy) <= radius
 
 
-@kernel
+@kernel(inline="always")
 def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, ref, terms,
                   weights, perpendicular, params):
     """The controller's command (M, 2) and the first robot whose command is not finite
@@ -473,7 +473,7 @@ def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, re
     return out, bad
 
 
-@kernel
+@kernel(inline="always")
 def pairwise_sum(a, n):
     """numpy's pairwise sum of ``a[:n]`` for n ≤ 128 (``np.add.reduce`` on contiguous
     doubles: a plain loop below 8 values, eight accumulators up to 128; it halves
@@ -497,7 +497,7 @@ def pairwise_sum(a, n):
     return res
 
 
-@kernel
+@kernel(inline="always")
 def _book(pos, vel, in_world, status, arrival_step, radius, steps, max_steps, has_stall,
           ring, window, distance):
     """The metrics and the end rules of a step: (minimum gap of the robots in the world,

@@ -786,7 +786,7 @@ def _fresh(pos0, r, ccircles, csegments, cpolys, has_stall, window, max_steps):
             np.full((n, 2), np.nan), np.zeros(N_INTS, dtype=np.int64), np.array([np.inf, 0.0]))
 
 
-@kernel
+@kernel(inline="always")
 def _leader_over(pos, status, arrival_step, in_world, removed, over):
     """The leader pass under ``leader.over`` (``over`` 0: :func:`small._leader_pass`
     itself): (the mean, eq. 3, of :func:`~swarmphys.core.swarm.leader.leader_members`, summed
@@ -808,7 +808,7 @@ def _leader_over(pos, status, arrival_step, in_world, removed, over):
     return point, idx, est, has, count
 
 
-@kernel
+@kernel(inline="always")
 def _count_leader(ints, m, has_leader):
     """``LeaderSpread.update_exact`` of a step's ``m`` active robots in ``ints``."""
     ints[ROBOT_STEPS] += m
@@ -818,7 +818,7 @@ def _count_leader(ints, m, has_leader):
         ints[SPREAD_STEPS] += 1
 
 
-@kernel
+@kernel(inline="always")
 def _sense(pos, status, arrival_step, in_world, removed, over, radii, ux, uy, lidar_radius,
            reach, circles, segments, polys, poly_count, poly_box):
     """The leader and scan phases of a step (everyone hears everyone:
@@ -837,7 +837,7 @@ def _sense(pos, status, arrival_step, in_world, removed, over, radii, ux, uy, li
     return point, idx, est, has, mine, readings, members
 
 
-@kernel
+@kernel(inline="always")
 def _command(readings, mine, idx, est, has, ref, target, cos_ray, sin_ray, terms, weights,
              perpendicular, params):
     """The behaviors phase: ``small._control_pass`` of the robots :func:`_sense` found,
@@ -1059,7 +1059,7 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
     return ev_int, ev_float, crash_steps, crash_robots
 
 
-@kernel
+@kernel(inline="always")
 def _fastest(applied):
     """The largest ``np.hypot`` of the rows of ``applied`` (N, 2) (0 for none), from
     ``hypot`` of only the rows whose ``vx² + vy²`` lies within ``small.WITHIN_MARGIN``
@@ -1130,7 +1130,7 @@ def _begin(ev_int, ev_float, k, step, cat, robot, other, pair, x, y, speed, thre
     return n_episodes, crash
 
 
-@kernel
+@kernel(inline="always")
 def _entity_count(ccircles, csegments, cpolys):
     """How many static entities the contact rows name (their largest entity code + 1):
     the width of the robot–entity block of the pairs' books."""
