@@ -226,30 +226,53 @@ def _sort_into_cells(every, lo_x, lo_y, h, cells_x, cells_y, valid):
     Returns ``first`` (cells + 1,), ``who`` (valid,) and their centres ``txy``
     (valid, 2): cell c holds robots ``who[first[c]:first[c + 1]]``, by index.
     """
+    first = np.empty(cells_x * cells_y + 1, dtype=np.intp)
+    who = np.empty(valid, dtype=np.intp)
+    txy = np.empty((valid, 2))
+    _cells_into(first, who, txy, every, lo_x, lo_y, h, cells_x, cells_y, valid)
+    return first, who, txy
+
+
+@_jit(inline="always")
+def _cells_into(first, who, txy, every, lo_x, lo_y, h, cells_x, cells_y, valid):
+    """:func:`_sort_into_cells` written into ``first`` (at least cells + 1 long), ``who``
+    and ``txy`` (at least ``valid`` rows)."""
     cells = cells_x * cells_y
-    first = np.zeros(cells + 1, dtype=np.intp)
+    first[:cells + 1] = 0
     for i in range(len(every)):
         if math.isfinite(every[i, 0]) and math.isfinite(every[i, 1]):
             first[_cell(every[i, 0], every[i, 1], lo_x, lo_y, h, cells_y)] += 1
     for c in range(1, cells):
         first[c] += first[c - 1]          # now the end of each cell
     first[cells] = valid
-    who = np.empty(valid, dtype=np.intp)
-    txy = np.empty((valid, 2))
     for i in range(len(every) - 1, -1, -1):
         if math.isfinite(every[i, 0]) and math.isfinite(every[i, 1]):
             c = _cell(every[i, 0], every[i, 1], lo_x, lo_y, h, cells_y)
             first[c] -= 1
             k = first[c]
             who[k], txy[k, 0], txy[k, 1] = i, every[i, 0], every[i, 1]
-    return first, who, txy
 
 
 @_jit(inline="always")
 def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments, polys,
               poly_count, poly_box):
-    """(len(idx), rays) readings of robots ``idx`` at ``positions``, exactly as pymunk's
-    per-ray ``segment_query_first`` reads them.
+    """:func:`cast_scan_into` of new arrays: the (len(idx), rays) readings."""
+    n, rays = len(every), ux.shape[1]
+    out = np.empty((len(idx), rays))
+    cast_scan_into(out, np.empty(4 * n + 66, dtype=np.intp), np.empty(n, dtype=np.intp),
+                   np.empty((n, 2)), np.empty((3, rays)), idx, positions, every, radii, ux, uy,
+                   r, reach, circles, segments, polys, poly_count, poly_box)
+    return out
+
+
+@_jit(inline="always")
+def cast_scan_into(out, first, who, txy, scratch, idx, positions, every, radii, ux, uy, r,
+                   reach, circles, segments, polys, poly_count, poly_box):
+    """The (len(idx), rays) readings of robots ``idx`` at ``positions``, exactly as
+    pymunk's per-ray ``segment_query_first`` reads them, written into ``out[:len(idx)]``;
+    the grid and the rays' scratch in ``first`` (room for the starts of 4 N + 65 cells:
+    the grid makes at most 4 N + 64), ``who``, ``txy`` (N rows) and ``scratch``
+    (3, rays), arrays the compiled run makes once a run.
 
     ``every`` (N, 2) is every robot's centre (NaN: not in the world), ``radii`` (N,)
     every robot's radius, ``ux, uy`` the unit ray directions in the world frame,
@@ -297,9 +320,9 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
         # the bounds, checked where the arrays enter (the loops below trust them)
         raise IndexError("cast_scan: positions, radii or ray directions do not match "
                          "idx and every")
-    out = np.full((m, rays), np.inf)
+    out[:m] = np.inf
     if m == 0:
-        return out
+        return
     lo_x, lo_y, hi_x, hi_y = math.inf, math.inf, -math.inf, -math.inf
     scale, valid = 0.0, 0
     for i in range(n):
@@ -327,9 +350,9 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
         h *= 2.0
     cells_x = int((hi_x - lo_x) / h) + 1
     cells_y = int((hi_y - lo_y) / h) + 1
-    first, who, txy = _sort_into_cells(every, lo_x, lo_y, h, cells_x, cells_y, valid)
-
-    scratch = np.empty((3, rays))
+    if cells_x * cells_y + 1 > len(first):   # never (above): a grid of its own
+        first = np.empty(cells_x * cells_y + 1, dtype=np.intp)
+    _cells_into(first, who, txy, every, lo_x, lo_y, h, cells_x, cells_y, valid)
     best, bx, by = scratch[0], scratch[1], scratch[2]
     for row in range(m):
         px, py = positions[row, 0], positions[row, 1]
@@ -419,4 +442,3 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
         for j in range(rays):
             if best[j] < 1.0:
                 out[row, j] = max(best[j] * reach - r, 0.0)
-    return out

@@ -61,6 +61,8 @@ def step_many(mode, commands, given, pos, status, in_world, moving, arrival_step
     for b in prange(mode.shape[0]):
         if mode[b] == 0:
             continue
+        (s_point, s_idx, s_est, s_has, s_mine, s_out, s_first, s_who, s_txy, s_scratch, s_ref,
+         s_command) = whole_run._scratch(pos.shape[1], ux.shape[1])
         bad[b] = -1
         if mode[b] == 1:
             m = m_of[b]
@@ -71,7 +73,7 @@ def step_many(mode, commands, given, pos, status, in_world, moving, arrival_step
             else:
                 c, wrong = whole_run._command(readings[b, :m], mine[b, :m], idx[b, :m], est[b],
                                               has[b], ref[b], target, cos_ray, sin_ray, terms,
-                                              weights, perpendicular, params)
+                                              weights, perpendicular, params, s_ref, s_command)
                 command[b, :m] = c
                 if wrong >= 0:
                     bad[b] = wrong
@@ -93,7 +95,8 @@ def step_many(mode, commands, given, pos, status, in_world, moving, arrival_step
                            max_substeps_cap, stops, once, over, False)
         p, ix, e, h, mn, rd, members = whole_run._sense(
             pos[b], status[b], arrival_step[b], in_world[b], removed[b], over, radii, ux, uy,
-            lidar_radius, reach, circles, segments, polys, poly_count, poly_box)
+            lidar_radius, reach, circles, segments, polys, poly_count, poly_box, s_point, s_idx,
+            s_est, s_has, s_mine, s_out, s_first, s_who, s_txy, s_scratch)
         m = len(ix)
         m_of[b] = m
         point[b] = p

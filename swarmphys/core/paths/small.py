@@ -331,7 +331,17 @@ def _leader_pass(positions, status):
     ``_active_mean`` sums them; the active robots' indices; (N, 2) every robot's
     estimate, the mean; (N,) has a leader), zero and False when none is active."""
     n = positions.shape[0]
-    idx = np.empty(n, dtype=np.intp)
+    point, idx = np.zeros(2), np.empty(n, dtype=np.intp)
+    est, has = np.zeros((n, 2)), np.zeros(n, dtype=np.bool_)
+    return point, idx[:_leader_into(positions, status, point, idx, est, has)], est, has
+
+
+@kernel(inline="always")
+def _leader_into(positions, status, point, idx, est, has):
+    """:func:`_leader_pass` written into ``point`` (2,), ``idx`` (N,), ``est`` (N, 2) and
+    ``has`` (N,), every entry (arrays the compiled run makes once a run): returns how
+    many robots are active, the first entries of ``idx``."""
+    n = positions.shape[0]
     sx = sy = 0.0
     count = 0
     for i in range(n):
@@ -343,15 +353,13 @@ def _leader_pass(positions, status):
                 sy += positions[i, 1]
             idx[count] = i
             count += 1
-    point = np.zeros(2)
-    est = np.zeros((n, 2))
-    has = np.zeros(n, dtype=np.bool_)
+    point[0] = point[1] = 0.0
     if count:
         point[0], point[1] = sx / count, sy / count
-        for i in range(n):
-            est[i, 0], est[i, 1] = point[0], point[1]
-            has[i] = True
-    return point, idx[:count], est, has
+    for i in range(n):
+        est[i, 0], est[i, 1] = point[0], point[1]
+        has[i] = count > 0
+    return count
 
 
 @kernel
@@ -390,7 +398,17 @@ def within(dx, dy, radius):
 def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, ref, terms,
                   weights, perpendicular, params):
     """The controller's command (M, 2) and the first robot whose command is not finite
-    (−1: none): for each robot, every behavior of ``terms`` (codes, in the
+    (−1: none): :func:`_control_into` of a new array."""
+    out = np.empty((readings.shape[0], 2))
+    return out, _control_into(out, readings, cos_ray, sin_ray, positions, lx, ly, has, target,
+                              ref, terms, weights, perpendicular, params)
+
+
+@kernel(inline="always")
+def _control_into(out, readings, cos_ray, sin_ray, positions, lx, ly, has, target, ref, terms,
+                  weights, perpendicular, params):
+    """The controller's command written into ``out[:M]``; returns the first robot whose
+    command is not finite (−1: none). For each robot, every behavior of ``terms`` (codes, in the
     controller's order) as behaviors/builtin.py computes it, ``total += weight · v`` in that
     order from zero (eq. 1/4), then clipped to ``max_speed`` (controller.py).
     Every robot's leader is (lx, ly) (everyone hears everyone). The avoidance is
@@ -410,7 +428,6 @@ def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, re
     norm = np.hypot(dx, dy)
     if has and norm > 0:
         gx, gy = dx / norm, dy / norm
-    out = np.empty((m, 2))
     bad = -1
     for i in range(m):
         tx = ty = 0.0
@@ -470,7 +487,7 @@ def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, re
             out[i, 0], out[i, 1] = tx, ty
         if bad < 0 and not (math.isfinite(out[i, 0]) and math.isfinite(out[i, 1])):
             bad = i
-    return out, bad
+    return bad
 
 
 @kernel(inline="always")

@@ -60,7 +60,7 @@ from ... import jit
 from ...behaviors import builtin as bh
 from ...jit import kernel, parallel_kernel, prange
 from ...sensing.lidar import StaticShapes
-from ...sensing.raycast import cast_scan
+from ...sensing.raycast import cast_scan_into
 from ...spec import scenario as spec
 from ..physics.world import WALL, Entity
 from ..records.events import CATEGORIES, CollisionEvent, _Pair
@@ -697,8 +697,10 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     steps = 0
     code = 0
     point, idx, est, has = small._leader_pass(pos, status)
-    readings = np.full((n, rays), np.inf)
-    command = np.zeros((n, 2))
+    (s_point, s_idx, s_est, s_has, s_mine, s_out, s_first, s_who, s_txy, s_scratch, s_ref,
+     s_command) = _scratch(n, rays)
+    readings = s_out[:0]
+    command = s_command[:0]
     if record:
         traj_pos[0] = pos
         traj_status[0] = status
@@ -711,12 +713,13 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     while True:
         point, idx, est, has, mine, readings, members = _sense(
             pos, status, arrival_step, in_world, removed, over, radii, ux, uy, lidar_radius,
-            reach, circles, segments, polys, poly_count, poly_box)
+            reach, circles, segments, polys, poly_count, poly_box, s_point, s_idx, s_est, s_has,
+            s_mine, s_out, s_first, s_who, s_txy, s_scratch)
         m = len(idx)
         has_leader = members > 0
         _count_leader(ints, m, has_leader)
         command, bad = _command(readings, mine, idx, est, has, ref, target, cos_ray, sin_ray,
-                                terms, weights, perpendicular, params)
+                                terms, weights, perpendicular, params, s_ref, s_command)
         if bad >= 0:
             return _aborted(n, rays)
         # actuation
@@ -787,13 +790,28 @@ def _fresh(pos0, r, ccircles, csegments, cpolys, has_stall, window, max_steps):
 
 
 @kernel(inline="always")
-def _leader_over(pos, status, arrival_step, in_world, removed, over):
+def _scratch(n, rays):
+    """The arrays a step's leader, scan and behaviors phases write into, made once a run
+    (allocating them every step cost more than their arithmetic): the leader's point,
+    the active robots' indices, every robot's estimate and has-leader, the active
+    robots' positions and readings, the scan's grid (cell starts, robots, centres) and
+    ray scratch (:func:`~swarmphys.sensing.raycast.cast_scan_into`), their reference
+    distances and commands."""
+    return (np.zeros(2), np.empty(n, dtype=np.intp), np.zeros((n, 2)), np.zeros(n, dtype=np.bool_),
+            np.empty((n, 2)), np.full((n, rays), np.inf), np.empty(4 * n + 66, dtype=np.intp),
+            np.empty(n, dtype=np.intp), np.empty((n, 2)), np.empty((3, rays)), np.empty(n),
+            np.empty((n, 2)))
+
+
+@kernel(inline="always")
+def _leader_over(pos, status, arrival_step, in_world, removed, over, point, idx, est, has):
     """The leader pass under ``leader.over`` (``over`` 0: :func:`small._leader_pass`
     itself): (the mean, eq. 3, of :func:`~swarmphys.core.swarm.leader.leader_members`, summed
     by :func:`~swarmphys.core.swarm.leader._active_mean` as ``LeaderEstimator.global_leader``
     sums it; the active robots' indices; every robot's estimate, the mean; has a
-    leader; the members counted)."""
-    point, idx, est, has = small._leader_pass(pos, status)
+    leader; the members counted), written into ``point``, ``idx`` (room for N), ``est``
+    and ``has``."""
+    idx = idx[:small._leader_into(pos, status, point, idx, est, has)]
     if over == 0:
         return point, idx, est, has, len(idx)
     mpos, mask = leader_members(pos, status, arrival_step, in_world, removed, over)
@@ -820,36 +838,39 @@ def _count_leader(ints, m, has_leader):
 
 @kernel(inline="always")
 def _sense(pos, status, arrival_step, in_world, removed, over, radii, ux, uy, lidar_radius,
-           reach, circles, segments, polys, poly_count, poly_box):
+           reach, circles, segments, polys, poly_count, poly_box, point, idx, est, has, mine,
+           out, first, who, txy, scratch):
     """The leader and scan phases of a step (everyone hears everyone:
     :func:`_leader_over`, as the small step under ``leader.over: active``; the lidar
     ``cast_scan``): (the leader, the active robots' indices, every robot's estimate and
     has-leader, the active robots' positions (M, 2), their readings (M, rays), the
-    leader's members counted)."""
+    leader's members counted), in the arrays given (:func:`_scratch`)."""
     point, idx, est, has, members = _leader_over(pos, status, arrival_step, in_world,
-                                                 removed, over)
+                                                 removed, over, point, idx, est, has)
     m = len(idx)
-    mine = np.empty((m, 2))
+    mine = mine[:m]
     for k in range(m):
         mine[k, 0], mine[k, 1] = pos[idx[k], 0], pos[idx[k], 1]
-    readings = cast_scan(idx, mine, pos, radii, ux, uy, lidar_radius, reach, circles,
-                         segments, polys, poly_count, poly_box)
-    return point, idx, est, has, mine, readings, members
+    cast_scan_into(out, first, who, txy, scratch, idx, mine, pos, radii, ux, uy, lidar_radius,
+                   reach, circles, segments, polys, poly_count, poly_box)
+    return point, idx, est, has, mine, out[:m], members
 
 
 @kernel(inline="always")
 def _command(readings, mine, idx, est, has, ref, target, cos_ray, sin_ray, terms, weights,
-             perpendicular, params):
-    """The behaviors phase: ``small._control_pass`` of the robots :func:`_sense` found,
-    with the leader the first of them hears: ((M, 2) command, first non-finite row or −1)."""
+             perpendicular, params, ref_m, command):
+    """The behaviors phase: ``small._control_into`` of the robots :func:`_sense` found,
+    with the leader the first of them hears: ((M, 2) command, ``command[:M]``, first
+    non-finite row or −1); ``ref_m`` (N,): room for their reference distances."""
     m = len(idx)
-    ref_m = np.empty(m)
+    ref_m = ref_m[:m]
     for k in range(m):
         ref_m[k] = ref[idx[k]]
     lx, ly = (est[idx[0], 0], est[idx[0], 1]) if m else (target[0], target[1])
     lhas = m > 0 and has[idx[0]]
-    return small._control_pass(readings, cos_ray, sin_ray, mine, lx, ly, lhas, target, ref_m,
-                               terms, weights, perpendicular, params)
+    command = command[:m]
+    return command, small._control_into(command, readings, cos_ray, sin_ray, mine, lx, ly, lhas,
+                                        target, ref_m, terms, weights, perpendicular, params)
 
 
 @kernel
