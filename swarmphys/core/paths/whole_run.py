@@ -9,10 +9,11 @@ faults),
 behaviors, the kinematic move in substeps, the contacts with their events, episodes
 and crashes, the arrivals, the metrics and the end rules, in the order and with the
 arithmetic of the general step, calling the very kernels that step calls
-(``small._leader_pass``, ``raycast.cast_scan``, ``small._control_pass``,
-``small._book``). So the report, the events and the trajectory are those of the
-general kinematic path, bit for bit (tests/core/test_whole_run.py,
-tests/test_golden.py).
+(``small._leader_pass``, ``raycast.cast_scan``, ``small._control_pass`` in the forms
+that write into arrays made once a run, ``_leader_into``, ``cast_scan_into`` and
+``_control_into``, which those call too; ``small._book``), inlined into it. So the
+report, the events and the trajectory are those of the general kinematic path, bit
+for bit (tests/core/test_whole_run.py, tests/test_golden.py).
 
 **Contacts** are pymunk's, reproduced: per substep, a robot that moves and a
 shape it could touch (another robot in the world that does not move as well,
