@@ -205,42 +205,74 @@ double-precision error (~1e-16 relative), far below any distance that matters.""
 
 
 @_jit
+def _clear_of(d2, r):
+    """A point at squared distance ``d2`` from a circle's centre is surely outside the
+    circle of radius ``r`` (``circle_inside`` is False, so its ``sqrt`` is not needed):
+    ``d2 > r²`` by far more than their rounding (a relative 1e-12), for an ``r`` in
+    [1e-140, 1e140] (neither square underflows nor overflows there). NaN is not."""
+    return 1e-140 <= r <= 1e140 and d2 > r * r * (1.0 + 1e-12)
+
+
+@_jit
 def _cell(x, y, lo_x, lo_y, h, cells_y):
     """Grid cell of the point (x, y) ≥ (lo_x, lo_y): column-major, side h."""
     return int((x - lo_x) / h) * cells_y + int((y - lo_y) / h)
 
 
-@_jit
+@_jit(inline="always")
 def _sort_into_cells(every, lo_x, lo_y, h, cells_x, cells_y, valid):
     """Counting sort of the ``valid`` robots with a finite centre into grid cells.
 
     Returns ``first`` (cells + 1,), ``who`` (valid,) and their centres ``txy``
     (valid, 2): cell c holds robots ``who[first[c]:first[c + 1]]``, by index.
     """
+    first = np.empty(cells_x * cells_y + 1, dtype=np.intp)
+    who = np.empty(valid, dtype=np.intp)
+    txy = np.empty((valid, 2))
+    _cells_into(first, who, txy, every, lo_x, lo_y, h, cells_x, cells_y, valid)
+    return first, who, txy
+
+
+@_jit(inline="always")
+def _cells_into(first, who, txy, every, lo_x, lo_y, h, cells_x, cells_y, valid):
+    """:func:`_sort_into_cells` written into ``first`` (at least cells + 1 long), ``who``
+    and ``txy`` (at least ``valid`` rows)."""
     cells = cells_x * cells_y
-    first = np.zeros(cells + 1, dtype=np.intp)
+    first[:cells + 1] = 0
     for i in range(len(every)):
         if math.isfinite(every[i, 0]) and math.isfinite(every[i, 1]):
             first[_cell(every[i, 0], every[i, 1], lo_x, lo_y, h, cells_y)] += 1
     for c in range(1, cells):
         first[c] += first[c - 1]          # now the end of each cell
     first[cells] = valid
-    who = np.empty(valid, dtype=np.intp)
-    txy = np.empty((valid, 2))
     for i in range(len(every) - 1, -1, -1):
         if math.isfinite(every[i, 0]) and math.isfinite(every[i, 1]):
             c = _cell(every[i, 0], every[i, 1], lo_x, lo_y, h, cells_y)
             first[c] -= 1
             k = first[c]
             who[k], txy[k, 0], txy[k, 1] = i, every[i, 0], every[i, 1]
-    return first, who, txy
 
 
-@_jit
+@_jit(inline="always")
 def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments, polys,
               poly_count, poly_box):
-    """(len(idx), rays) readings of robots ``idx`` at ``positions``, exactly as pymunk's
-    per-ray ``segment_query_first`` reads them.
+    """:func:`cast_scan_into` of new arrays: the (len(idx), rays) readings."""
+    n, rays = len(every), ux.shape[1]
+    out = np.empty((len(idx), rays))
+    cast_scan_into(out, np.empty(4 * n + 66, dtype=np.intp), np.empty(n, dtype=np.intp),
+                   np.empty((n, 2)), np.empty((3, rays)), idx, positions, every, radii, ux, uy,
+                   r, reach, circles, segments, polys, poly_count, poly_box)
+    return out
+
+
+@_jit(inline="always")
+def cast_scan_into(out, first, who, txy, scratch, idx, positions, every, radii, ux, uy, r,
+                   reach, circles, segments, polys, poly_count, poly_box):
+    """The (len(idx), rays) readings of robots ``idx`` at ``positions``, exactly as
+    pymunk's per-ray ``segment_query_first`` reads them, written into ``out[:len(idx)]``;
+    the grid and the rays' scratch in ``first`` (room for the starts of 4 N + 65 cells:
+    the grid makes at most 4 N + 64), ``who``, ``txy`` (N rows) and ``scratch``
+    (3, rays), arrays the compiled run makes once a run.
 
     ``every`` (N, 2) is every robot's centre (NaN: not in the world), ``radii`` (N,)
     every robot's radius, ``ux, uy`` the unit ray directions in the world frame,
@@ -273,7 +305,11 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
       4 N + 64 of them (a swarm spread far apart), which keeps the grid's memory
       and build time linear in N.
     * obstacles and walls: a shape is tested when its bounding box comes within
-      ``reach + eps`` of the robot's centre in x and in y.
+      ``reach + eps`` of the robot's centre in x and in y; a circle's rays are culled
+      as a robot's are, with a margin that also grows with the circle's coordinates
+      and radius.
+    * a robot's ``circle_inside`` test (its ``sqrt``) is skipped when the squared
+      distance is surely above the radius squared (:func:`_clear_of`).
 
     The cost is O(N + cells + candidate rays), with no Python per robot.
     """
@@ -284,9 +320,9 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
         # the bounds, checked where the arrays enter (the loops below trust them)
         raise IndexError("cast_scan: positions, radii or ray directions do not match "
                          "idx and every")
-    out = np.full((m, rays), np.inf)
+    out[:m] = np.inf
     if m == 0:
-        return out
+        return
     lo_x, lo_y, hi_x, hi_y = math.inf, math.inf, -math.inf, -math.inf
     scale, valid = 0.0, 0
     for i in range(n):
@@ -314,21 +350,20 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
         h *= 2.0
     cells_x = int((hi_x - lo_x) / h) + 1
     cells_y = int((hi_y - lo_y) / h) + 1
-    first, who, txy = _sort_into_cells(every, lo_x, lo_y, h, cells_x, cells_y, valid)
-
-    scratch = np.empty((3, rays))
+    if cells_x * cells_y + 1 > len(first):   # never (above): a grid of its own
+        first = np.empty(cells_x * cells_y + 1, dtype=np.intp)
+    _cells_into(first, who, txy, every, lo_x, lo_y, h, cells_x, cells_y, valid)
     best, bx, by = scratch[0], scratch[1], scratch[2]
     for row in range(m):
         px, py = positions[row, 0], positions[row, 1]
         if not (math.isfinite(px) and math.isfinite(py)):
             continue
         me = idx[row]
-        u = 0 if shared else row
-        dxs, dys = ux[u], uy[u]
+        u = 0 if shared else row   # ux[u, j], not a row view: no reference count a robot
         for j in range(rays):
             best[j] = math.inf
-            bx[j] = px + reach * dxs[j]
-            by[j] = py + reach * dys[j]
+            bx[j] = px + reach * ux[u, j]
+            by[j] = py + reach * uy[u, j]
         fx, fy = (px - lo_x) / h, (py - lo_y) / h
         x0, x1 = max(fx - 1.0, 0.0), min(fx + 1.0, cells_x - 1.0)
         y0, y1 = max(fy - 1.0, 0.0), min(fy + 1.0, cells_y - 1.0)
@@ -342,16 +377,17 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
                         continue
                     cx, cy = txy[k, 0], txy[k, 1]
                     dx, dy = cx - px, cy - py
-                    if dx * dx + dy * dy > cut * cut:
+                    d2 = dx * dx + dy * dy
+                    if d2 > cut * cut:
                         continue
                     rk = radii[who[k]]
-                    if circle_inside(px, py, cx, cy, rk):
+                    if not _clear_of(d2, rk) and circle_inside(px, py, cx, cy, rk):
                         best[:] = 0.0
                         continue
                     near = rk + eps
                     for j in range(rays):
-                        side = dx * dys[j] - dy * dxs[j]
-                        if side > near or side < -near or dx * dxs[j] + dy * dys[j] < -near:
+                        side = dx * uy[u, j] - dy * ux[u, j]
+                        if side > near or side < -near or dx * ux[u, j] + dy * uy[u, j] < -near:
                             continue
                         a = circle_alpha(px, py, bx[j], by[j], cx, cy, rk)
                         if a < best[j]:
@@ -366,7 +402,13 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
             if circle_inside(px, py, cx, cy, cr):
                 best[:] = 0.0
                 continue
+            # the robots' culling of the rays, with a margin of this circle's own size too
+            dx, dy = cx - px, cy - py
+            near = cr + MARGIN * (1.0 + scale + abs(cx) + abs(cy) + cr)
             for j in range(rays):
+                side = dx * uy[u, j] - dy * ux[u, j]
+                if side > near or side < -near or dx * ux[u, j] + dy * uy[u, j] < -near:
+                    continue
                 a = circle_alpha(px, py, bx[j], by[j], cx, cy, cr)
                 if a < best[j]:
                     best[j] = a
@@ -400,4 +442,3 @@ def cast_scan(idx, positions, every, radii, ux, uy, r, reach, circles, segments,
         for j in range(rays):
             if best[j] < 1.0:
                 out[row, j] = max(best[j] * reach - r, 0.0)
-    return out

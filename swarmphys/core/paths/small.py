@@ -324,14 +324,24 @@ class SmallStep:
 # --- the passes -------------------------------------------------------------------
 
 
-@kernel
+@kernel(inline="always")
 def _leader_pass(positions, status):
     """The leader of every robot when everyone hears everyone (leader.py's
     ``estimate_all``): (the mean of the active robots (2,), summed row by row as
     ``_active_mean`` sums them; the active robots' indices; (N, 2) every robot's
     estimate, the mean; (N,) has a leader), zero and False when none is active."""
     n = positions.shape[0]
-    idx = np.empty(n, dtype=np.intp)
+    point, idx = np.zeros(2), np.empty(n, dtype=np.intp)
+    est, has = np.zeros((n, 2)), np.zeros(n, dtype=np.bool_)
+    return point, idx[:_leader_into(positions, status, point, idx, est, has)], est, has
+
+
+@kernel(inline="always")
+def _leader_into(positions, status, point, idx, est, has):
+    """:func:`_leader_pass` written into ``point`` (2,), ``idx`` (N,), ``est`` (N, 2) and
+    ``has`` (N,), every entry (arrays the compiled run makes once a run): returns how
+    many robots are active, the first entries of ``idx``."""
+    n = positions.shape[0]
     sx = sy = 0.0
     count = 0
     for i in range(n):
@@ -343,15 +353,13 @@ def _leader_pass(positions, status):
                 sy += positions[i, 1]
             idx[count] = i
             count += 1
-    point = np.zeros(2)
-    est = np.zeros((n, 2))
-    has = np.zeros(n, dtype=np.bool_)
+    point[0] = point[1] = 0.0
     if count:
         point[0], point[1] = sx / count, sy / count
-        for i in range(n):
-            est[i, 0], est[i, 1] = point[0], point[1]
-            has[i] = True
-    return point, idx[:count], est, has
+    for i in range(n):
+        est[i, 0], est[i, 1] = point[0], point[1]
+        has[i] = count > 0
+    return count
 
 
 @kernel
@@ -359,16 +367,48 @@ def _arriving(pos, center, radius, status, arrival_step):
     """Some robot arrives now: simulation.py's ``_new_arrivals`` finds one."""
     for i in range(pos.shape[0]):
         if status[i] == ACTIVE and arrival_step[i] < 0 and \
-                np.hypot(pos[i, 0] - center[0], pos[i, 1] - center[1]) <= radius:
+                within(pos[i, 0] - center[0], pos[i, 1] - center[1], radius):
             return True
     return False
 
 
+WITHIN_MARGIN = 1e-12
+"""Relative margin of :func:`within`'s test on the squares, far above their rounding
+(a few 1e-16) and far below any distance that matters."""
+
+
 @kernel
+def within(dx, dy, radius):
+    """``np.hypot(dx, dy) <= radius``, the same answer, with libm's ``hypot`` called only
+    when ``dx² + dy²`` lies within :data:`WITHIN_MARGIN` of ``radius²`` (a robot's
+    arrival or stall test is far from its edge in almost every step). The squares'
+    rounding (≤ 2⁻⁵² relative) and ``hypot``'s (< 1 ulp) cannot cross the margin; the
+    shortcut is taken only for a radius in [1e-140, 1e140], where neither square
+    underflows nor overflows near the edge, and NaN takes ``hypot``."""
+    if 1e-140 <= radius <= 1e140:
+        d2, r2 = dx * dx + dy * dy, radius * radius
+        if d2 <= r2 * (1.0 - WITHIN_MARGIN):
+            return True
+        if d2 >= r2 * (1.0 + WITHIN_MARGIN):
+            return False
+    return np.hypot(dx, dy) <= radius
+
+
+@kernel(inline="always")
 def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, ref, terms,
                   weights, perpendicular, params):
     """The controller's command (M, 2) and the first robot whose command is not finite
-    (−1: none): for each robot, every behavior of ``terms`` (codes, in the
+    (−1: none): :func:`_control_into` of a new array."""
+    out = np.empty((readings.shape[0], 2))
+    return out, _control_into(out, readings, cos_ray, sin_ray, positions, lx, ly, has, target,
+                              ref, terms, weights, perpendicular, params)
+
+
+@kernel(inline="always")
+def _control_into(out, readings, cos_ray, sin_ray, positions, lx, ly, has, target, ref, terms,
+                  weights, perpendicular, params):
+    """The controller's command written into ``out[:M]``; returns the first robot whose
+    command is not finite (−1: none). For each robot, every behavior of ``terms`` (codes, in the
     controller's order) as behaviors/builtin.py computes it, ``total += weight · v`` in that
     order from zero (eq. 1/4), then clipped to ``max_speed`` (controller.py).
     Every robot's leader is (lx, ly) (everyone hears everyone). The avoidance is
@@ -388,7 +428,6 @@ def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, re
     norm = np.hypot(dx, dy)
     if has and norm > 0:
         gx, gy = dx / norm, dy / norm
-    out = np.empty((m, 2))
     bad = -1
     for i in range(m):
         tx = ty = 0.0
@@ -448,10 +487,10 @@ def _control_pass(readings, cos_ray, sin_ray, positions, lx, ly, has, target, re
             out[i, 0], out[i, 1] = tx, ty
         if bad < 0 and not (math.isfinite(out[i, 0]) and math.isfinite(out[i, 1])):
             bad = i
-    return out, bad
+    return bad
 
 
-@kernel
+@kernel(inline="always")
 def pairwise_sum(a, n):
     """numpy's pairwise sum of ``a[:n]`` for n ≤ 128 (``np.add.reduce`` on contiguous
     doubles: a plain loop below 8 values, eight accumulators up to 128; it halves
@@ -462,20 +501,20 @@ def pairwise_sum(a, n):
         for i in range(n):
             res += a[i]
         return res
-    r = a[:8].copy()
+    r0, r1, r2, r3, r4, r5, r6, r7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
     i = 8
-    while i < n - n % 8:
-        for j in range(8):
-            r[j] += a[i + j]
+    while i < n - n % 8:   # the eight accumulators as scalars: no array a call
+        r0, r1, r2, r3 = r0 + a[i], r1 + a[i + 1], r2 + a[i + 2], r3 + a[i + 3]
+        r4, r5, r6, r7 = r4 + a[i + 4], r5 + a[i + 5], r6 + a[i + 6], r7 + a[i + 7]
         i += 8
-    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
     while i < n:
         res += a[i]
         i += 1
     return res
 
 
-@kernel
+@kernel(inline="always")
 def _book(pos, vel, in_world, status, arrival_step, radius, steps, max_steps, has_stall,
           ring, window, distance):
     """The metrics and the end rules of a step: (minimum gap of the robots in the world,
@@ -516,7 +555,7 @@ def _book(pos, vel, in_world, status, arrival_step, radius, steps, max_steps, ha
             before = ring[(steps - window) % ring.shape[0]]
             for i in range(n):
                 if status[i] == ACTIVE and not \
-                        np.hypot(pos[i, 0] - before[i, 0], pos[i, 1] - before[i, 1]) <= distance:
+                        within(pos[i, 0] - before[i, 0], pos[i, 1] - before[i, 1], distance):
                     return gap, speed_sum, count, 0
             return gap, speed_sum, count, 4
     return gap, speed_sum, count, 0

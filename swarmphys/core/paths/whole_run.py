@@ -9,10 +9,11 @@ faults),
 behaviors, the kinematic move in substeps, the contacts with their events, episodes
 and crashes, the arrivals, the metrics and the end rules, in the order and with the
 arithmetic of the general step, calling the very kernels that step calls
-(``small._leader_pass``, ``raycast.cast_scan``, ``small._control_pass``,
-``small._book``). So the report, the events and the trajectory are those of the
-general kinematic path, bit for bit (tests/core/test_whole_run.py,
-tests/test_golden.py).
+(``small._leader_pass``, ``raycast.cast_scan``, ``small._control_pass`` in the forms
+that write into arrays made once a run, ``_leader_into``, ``cast_scan_into`` and
+``_control_into``, which those call too; ``small._book``), inlined into it. So the
+report, the events and the trajectory are those of the general kinematic path, bit
+for bit (tests/core/test_whole_run.py, tests/test_golden.py).
 
 **Contacts** are pymunk's, reproduced: per substep, a robot that moves and a
 shape it could touch (another robot in the world that does not move as well,
@@ -49,16 +50,18 @@ the later episodes numbered on.
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 import pymunk
 import pymunk.batch as pb
+from pymunk._chipmunk_cffi import lib as _chipmunk
 
 from ... import jit
 from ...behaviors import builtin as bh
 from ...jit import kernel, parallel_kernel, prange
 from ...sensing.lidar import StaticShapes
-from ...sensing.raycast import cast_scan
+from ...sensing.raycast import cast_scan_into
 from ...spec import scenario as spec
 from ..physics.world import WALL, Entity
 from ..records.events import CATEGORIES, CollisionEvent, _Pair
@@ -161,29 +164,12 @@ class Inputs:
         self.pos = np.array(world.positions(), dtype=float)
         self.radius = float(world.radius)
         self.radii = np.ascontiguousarray(world.radii, dtype=np.float64)
-        st = StaticShapes(world)
+        st = StaticRows.of(world)
         self.circles, self.segments = st.circles, st.segments
         self.polys, self.poly_count, self.poly_box = st.polys, st.poly_count, st.poly_box
-        # the shapes contacts are tested against, each with its entity
-        self.entities: list = []
-        codes: dict = {}
-        circles, segments, polys = [], [], []
-        for s in world.wall_shapes + [s for g in world.obstacle_shapes for s in g]:
-            e = world.entity_of[s]
-            code = codes.setdefault(e, len(codes))
-            if code == len(self.entities):
-                self.entities.append(e)
-            cat = 2 if s.collision_type == WALL else 1
-            if isinstance(s, pymunk.Circle):
-                circles.append((*s.offset, s.radius, code, cat))
-            elif isinstance(s, pymunk.Poly):
-                polys.append((np.array([tuple(v) for v in s.get_vertices()]), s.radius, code,
-                              cat))
-            else:
-                segments.append((*s.a, *s.b, *s.normal, s.radius, code, cat))
-        self.contact_circles = np.array(circles, dtype=float).reshape(-1, 5)
-        self.contact_segments = np.array(segments, dtype=float).reshape(-1, 9)
-        self.contact_polys = poly_rows(polys)
+        self.entities = st.entities
+        self.contact_circles, self.contact_segments = st.contact_circles, st.contact_segments
+        self.contact_polys = st.contact_polys
         controller = sim.controller if inside or small.controller_refusal(sim) is None \
             else None
         self.finish(sc, sim.lidar, controller, sim.collisions.crash_speed, sim.end_rules,
@@ -222,6 +208,62 @@ class Inputs:
                      self.has_stall, self.window, self.stall_distance, spec.MAX_SUBSTEPS,
                      sc.collisions.on_crash == "stop", sc.physics.detection == "step",
                      OVER[getattr(sc.leader, "over", "active")])
+
+
+class StaticRows:
+    """A world's static shapes as :class:`Inputs` holds them: the lidar's rows
+    (:class:`~swarmphys.sensing.lidar.StaticShapes`: ``circles``, ``segments``,
+    ``polys``, ``poly_count``, ``poly_box``) and the contact rows (``contact_circles``,
+    ``contact_segments``, ``contact_polys``, each shape's entity code and category,
+    ``entities`` each code's entity).
+
+    They do not change while the shapes do not, so :meth:`of` builds them once per
+    world and shape list: ``Simulation`` asks for them when it is built, for a run on
+    the compiled path, and ``Inputs(sim)`` reuses them (docs/notes/performance.md,
+    "perf9's whole run"). The cache is keyed on the shapes themselves (the world's
+    ``wall_shapes`` and ``obstacle_shapes`` lists, compared shape by shape): a shape
+    added to or taken from those lists is seen. A shape's geometry cannot change
+    through pymunk's API but its ``unsafe_set_*`` methods, which the cache, like the
+    lidar's own, does not see."""
+
+    def __init__(self, world, key: tuple) -> None:
+        self.key = key
+        st = StaticShapes(world)
+        self.circles, self.segments = st.circles, st.segments
+        self.polys, self.poly_count, self.poly_box = st.polys, st.poly_count, st.poly_box
+        self.entities: list = []
+        codes: dict = {}
+        circles, segments, polys = [], [], []
+        for s in key:
+            e = world.entity_of[s]
+            code = codes.setdefault(e, len(codes))
+            if code == len(self.entities):
+                self.entities.append(e)
+            cat = 2 if s.collision_type == WALL else 1
+            if isinstance(s, pymunk.Circle):
+                circles.append((*s.offset, s.radius, code, cat))
+            elif isinstance(s, pymunk.Poly):
+                polys.append((np.array([tuple(v) for v in s.get_vertices()]), s.radius, code,
+                              cat))
+            else:
+                segments.append((*s.a, *s.b, *s.normal, s.radius, code, cat))
+        self.contact_circles = np.array(circles, dtype=float).reshape(-1, 5)
+        self.contact_segments = np.array(segments, dtype=float).reshape(-1, 9)
+        self.contact_polys = poly_rows(polys)
+
+    @staticmethod
+    def of(world) -> StaticRows:
+        """``world``'s rows, built on the first call and again whenever its shapes differ
+        from those they were built from. The arrays are shared: read them only."""
+        key = (*world.wall_shapes, *[s for g in world.obstacle_shapes for s in g])
+        rows = _STATIC_ROWS.get(world)
+        if rows is None or rows.key != key:
+            rows = _STATIC_ROWS[world] = StaticRows(world, key)
+        return rows
+
+
+_STATIC_ROWS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Each live world's :class:`StaticRows` (:meth:`StaticRows.of`)."""
 
 
 def inputs_of(sc) -> Inputs | None:
@@ -518,26 +560,40 @@ def _fill(sim, inputs: Inputs, res: _Result) -> None:
 def _sync_world(sim, res: _Result, replayed: bool) -> None:
     """The world's bodies where the run left them: removed, parked or at their ends.
     ``replayed``: pymunk's replay stepped the world, and may have parked or removed
-    robots already; else every robot is still a dynamic body, as at step 0."""
+    robots already; else every robot is still a dynamic body, as at step 0. A position
+    is set by ``cpBodySetPosition``, the C call of pymunk's ``Body.position`` setter,
+    without the setter's Python around it."""
     world = sim.world
     parks = sim.scenario.target.on_arrival == "stop"
     bodies, static = world.bodies, pymunk.Body.STATIC
+    status = res.status.tolist()
     for i, (x, y) in enumerate(res.pos.tolist()):
         if not math.isfinite(x):
             world._take_out(i)
             continue
-        if replayed and bodies[i].body_type == static:
+        body = bodies[i]
+        if replayed and body.body_type == static:
             continue
-        bodies[i].position = (x, y)
-        s = res.status[i]
+        _set_position(body._body, (x, y))
+        s = status[i]
         if s == CRASHED or (parks and s == ARRIVED):
             world.stop_actuating(i)
     world.invalidate()
-    world._applied[:] = 0.0
+    applied = world._applied
     if len(res.idx) and res.steps:
         last = res.applied[res.steps - 1]
-        active = res.status == ACTIVE
-        world._applied[active] = last[active]
+        if min(status) == max(status) == ACTIVE:
+            applied[:] = last
+        else:
+            applied[:] = 0.0
+            active = res.status == ACTIVE
+            applied[active] = last[active]
+    else:
+        applied[:] = 0.0
+
+
+_set_position = _chipmunk.cpBodySetPosition
+"""``cpBodySetPosition`` (what ``Body.position = p`` calls)."""
 
 
 # --- the compiled run -------------------------------------------------------------
@@ -642,8 +698,10 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     steps = 0
     code = 0
     point, idx, est, has = small._leader_pass(pos, status)
-    readings = np.full((n, rays), np.inf)
-    command = np.zeros((n, 2))
+    (s_point, s_idx, s_est, s_has, s_mine, s_out, s_first, s_who, s_txy, s_scratch, s_ref,
+     s_command) = _scratch(n, rays)
+    readings = s_out[:0]
+    command = s_command[:0]
     if record:
         traj_pos[0] = pos
         traj_status[0] = status
@@ -656,12 +714,13 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
     while True:
         point, idx, est, has, mine, readings, members = _sense(
             pos, status, arrival_step, in_world, removed, over, radii, ux, uy, lidar_radius,
-            reach, circles, segments, polys, poly_count, poly_box)
+            reach, circles, segments, polys, poly_count, poly_box, s_point, s_idx, s_est, s_has,
+            s_mine, s_out, s_first, s_who, s_txy, s_scratch)
         m = len(idx)
         has_leader = members > 0
         _count_leader(ints, m, has_leader)
         command, bad = _command(readings, mine, idx, est, has, ref, target, cos_ray, sin_ray,
-                                terms, weights, perpendicular, params)
+                                terms, weights, perpendicular, params, s_ref, s_command)
         if bad >= 0:
             return _aborted(n, rays)
         # actuation
@@ -731,14 +790,29 @@ def _fresh(pos0, r, ccircles, csegments, cpolys, has_stall, window, max_steps):
             np.full((n, 2), np.nan), np.zeros(N_INTS, dtype=np.int64), np.array([np.inf, 0.0]))
 
 
-@kernel
-def _leader_over(pos, status, arrival_step, in_world, removed, over):
+@kernel(inline="always")
+def _scratch(n, rays):
+    """The arrays a step's leader, scan and behaviors phases write into, made once a run
+    (allocating them every step cost more than their arithmetic): the leader's point,
+    the active robots' indices, every robot's estimate and has-leader, the active
+    robots' positions and readings, the scan's grid (cell starts, robots, centres) and
+    ray scratch (:func:`~swarmphys.sensing.raycast.cast_scan_into`), their reference
+    distances and commands."""
+    return (np.zeros(2), np.empty(n, dtype=np.intp), np.zeros((n, 2)), np.zeros(n, dtype=np.bool_),
+            np.empty((n, 2)), np.full((n, rays), np.inf), np.empty(4 * n + 66, dtype=np.intp),
+            np.empty(n, dtype=np.intp), np.empty((n, 2)), np.empty((3, rays)), np.empty(n),
+            np.empty((n, 2)))
+
+
+@kernel(inline="always")
+def _leader_over(pos, status, arrival_step, in_world, removed, over, point, idx, est, has):
     """The leader pass under ``leader.over`` (``over`` 0: :func:`small._leader_pass`
     itself): (the mean, eq. 3, of :func:`~swarmphys.core.swarm.leader.leader_members`, summed
     by :func:`~swarmphys.core.swarm.leader._active_mean` as ``LeaderEstimator.global_leader``
     sums it; the active robots' indices; every robot's estimate, the mean; has a
-    leader; the members counted)."""
-    point, idx, est, has = small._leader_pass(pos, status)
+    leader; the members counted), written into ``point``, ``idx`` (room for N), ``est``
+    and ``has``."""
+    idx = idx[:small._leader_into(pos, status, point, idx, est, has)]
     if over == 0:
         return point, idx, est, has, len(idx)
     mpos, mask = leader_members(pos, status, arrival_step, in_world, removed, over)
@@ -753,7 +827,7 @@ def _leader_over(pos, status, arrival_step, in_world, removed, over):
     return point, idx, est, has, count
 
 
-@kernel
+@kernel(inline="always")
 def _count_leader(ints, m, has_leader):
     """``LeaderSpread.update_exact`` of a step's ``m`` active robots in ``ints``."""
     ints[ROBOT_STEPS] += m
@@ -763,38 +837,41 @@ def _count_leader(ints, m, has_leader):
         ints[SPREAD_STEPS] += 1
 
 
-@kernel
+@kernel(inline="always")
 def _sense(pos, status, arrival_step, in_world, removed, over, radii, ux, uy, lidar_radius,
-           reach, circles, segments, polys, poly_count, poly_box):
+           reach, circles, segments, polys, poly_count, poly_box, point, idx, est, has, mine,
+           out, first, who, txy, scratch):
     """The leader and scan phases of a step (everyone hears everyone:
     :func:`_leader_over`, as the small step under ``leader.over: active``; the lidar
     ``cast_scan``): (the leader, the active robots' indices, every robot's estimate and
     has-leader, the active robots' positions (M, 2), their readings (M, rays), the
-    leader's members counted)."""
+    leader's members counted), in the arrays given (:func:`_scratch`)."""
     point, idx, est, has, members = _leader_over(pos, status, arrival_step, in_world,
-                                                 removed, over)
+                                                 removed, over, point, idx, est, has)
     m = len(idx)
-    mine = np.empty((m, 2))
+    mine = mine[:m]
     for k in range(m):
         mine[k, 0], mine[k, 1] = pos[idx[k], 0], pos[idx[k], 1]
-    readings = cast_scan(idx, mine, pos, radii, ux, uy, lidar_radius, reach, circles,
-                         segments, polys, poly_count, poly_box)
-    return point, idx, est, has, mine, readings, members
+    cast_scan_into(out, first, who, txy, scratch, idx, mine, pos, radii, ux, uy, lidar_radius,
+                   reach, circles, segments, polys, poly_count, poly_box)
+    return point, idx, est, has, mine, out[:m], members
 
 
-@kernel
+@kernel(inline="always")
 def _command(readings, mine, idx, est, has, ref, target, cos_ray, sin_ray, terms, weights,
-             perpendicular, params):
-    """The behaviors phase: ``small._control_pass`` of the robots :func:`_sense` found,
-    with the leader the first of them hears: ((M, 2) command, first non-finite row or −1)."""
+             perpendicular, params, ref_m, command):
+    """The behaviors phase: ``small._control_into`` of the robots :func:`_sense` found,
+    with the leader the first of them hears: ((M, 2) command, ``command[:M]``, first
+    non-finite row or −1); ``ref_m`` (N,): room for their reference distances."""
     m = len(idx)
-    ref_m = np.empty(m)
+    ref_m = ref_m[:m]
     for k in range(m):
         ref_m[k] = ref[idx[k]]
     lx, ly = (est[idx[0], 0], est[idx[0], 1]) if m else (target[0], target[1])
     lhas = m > 0 and has[idx[0]]
-    return small._control_pass(readings, cos_ray, sin_ray, mine, lx, ly, lhas, target, ref_m,
-                               terms, weights, perpendicular, params)
+    command = command[:m]
+    return command, small._control_into(command, readings, cos_ray, sin_ray, mine, lx, ly, lhas,
+                                        target, ref_m, terms, weights, perpendicular, params)
 
 
 @kernel
@@ -825,10 +902,7 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
     ev_cap = ev_int.shape[0]
     # physics: contact_substeps as KinematicWorld.detection_substeps
     steps += 1
-    fastest = 0.0
-    for i in range(n):
-        fastest = max(fastest, np.hypot(applied[i, 0], applied[i, 1]))
-    fastest = max(fastest, 0.0)
+    fastest = max(_fastest(applied), 0.0)
     needed = math.ceil(2.0 * fastest * dt / r - 1e-12)
     nsub = 1 if once else min(max(1, needed), max_substeps_cap)
     max_sub = max(max_sub, nsub)
@@ -936,7 +1010,15 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                         touch_p[i, s - nc - ns_] = flag
         if begins > 1:
             flagged_last = steps
-    # crashes (simulation._apply_crashes)
+    # crashes (simulation._apply_crashes); the rows grown before the loop, which then
+    # reassigns no array (a loop that may costs numba a reference count a robot)
+    new_crashes = 0
+    for i in range(n):
+        if pending[i] and status[i] == ACTIVE:
+            new_crashes += 1
+    while n_crash + new_crashes > crash_steps.shape[0]:
+        crash_steps = np.concatenate((crash_steps, np.zeros_like(crash_steps)))
+        crash_robots = np.concatenate((crash_robots, np.zeros_like(crash_robots)))
     for i in range(n):
         if pending[i]:
             pending[i] = False
@@ -945,16 +1027,12 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
                     status[i] = CRASHED
                     moving[i] = False
                     applied[i, 0] = applied[i, 1] = 0.0
-                if n_crash == crash_steps.shape[0]:
-                    crash_steps = np.concatenate((crash_steps, np.zeros_like(crash_steps)))
-                    crash_robots = np.concatenate((crash_robots,
-                                                   np.zeros_like(crash_robots)))
                 crash_steps[n_crash], crash_robots[n_crash] = steps, i
                 n_crash += 1
     # arrivals (simulation._arrivals / _arrive)
     for i in range(n):
-        if status[i] == ACTIVE and arrival_step[i] < 0 and np.hypot(
-                pos[i, 0] - target[0], pos[i, 1] - target[1]) <= target_radius:
+        if status[i] == ACTIVE and arrival_step[i] < 0 and small.within(
+                pos[i, 0] - target[0], pos[i, 1] - target[1], target_radius):
             arrival_step[i] = steps
             if over == 2:   # LeaderEstimator.arrived: it counts where it arrived
                 removed[i, 0], removed[i, 1] = pos[i, 0], pos[i, 1]
@@ -1001,6 +1079,29 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
     ints[NSUB], ints[CODE] = nsub, code
     floats[MIN_SEP], floats[SPEED_SUM] = min_sep, speed_sum
     return ev_int, ev_float, crash_steps, crash_robots
+
+
+@kernel(inline="always")
+def _fastest(applied):
+    """The largest ``np.hypot`` of the rows of ``applied`` (N, 2) (0 for none), from
+    ``hypot`` of only the rows whose ``vx² + vy²`` lies within ``small.WITHIN_MARGIN``
+    of the largest: any other row's ``hypot`` is smaller (the rounding of the squares
+    and of ``hypot`` cannot cross the margin), so the maximum is the same double. With
+    a non-finite row, or the largest square outside [1e-280, 1e280] (where it could
+    underflow or overflow), every row's ``hypot``."""
+    top, plain = 0.0, True
+    for i in range(applied.shape[0]):
+        s = applied[i, 0] * applied[i, 0] + applied[i, 1] * applied[i, 1]
+        plain = plain and math.isfinite(s)
+        top = max(top, s)
+    plain = plain and 1e-280 <= top <= 1e280
+    fastest = 0.0
+    for i in range(applied.shape[0]):
+        if plain and applied[i, 0] * applied[i, 0] + applied[i, 1] * applied[i, 1] < \
+                top * (1.0 - small.WITHIN_MARGIN):
+            continue
+        fastest = max(fastest, np.hypot(applied[i, 0], applied[i, 1]))
+    return fastest
 
 
 @kernel
@@ -1051,7 +1152,7 @@ def _begin(ev_int, ev_float, k, step, cat, robot, other, pair, x, y, speed, thre
     return n_episodes, crash
 
 
-@kernel
+@kernel(inline="always")
 def _entity_count(ccircles, csegments, cpolys):
     """How many static entities the contact rows name (their largest entity code + 1):
     the width of the robot–entity block of the pairs' books."""
