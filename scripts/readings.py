@@ -73,24 +73,49 @@ def do_run(model: str, name: str) -> None:
     print(f"{model} {name} start: {len(df)} runs, {cpu:.0f} s CPU", flush=True)
 
 
-def do_fit(model: str, name: str, trials: int) -> None:
+def sampler_seed(name: str) -> int:
+    """A row's TPE seed: its place among the kinematic rows, so a reading's rigid fit
+    draws as its kinematic fit did (the rigid rows leave out ``detection_step``, which
+    would shift every pair after it by one)."""
+    return list(rt.readings("kinematic")).index(name)
+
+
+def complete(study) -> int:
+    return sum(t.state.name == "COMPLETE" for t in study.trials)
+
+
+def open_study(journal: Path, name: str, start: dict):
+    """A row's study in its journal, new or resumed after a kill.
+
+    Resumed: the trial the killed process left RUNNING is marked FAIL (one process a
+    row, so none is still alive) and not counted; the start values are enqueued only
+    while no trial has completed and none waits, so they run once, first; the sampler's
+    seed moves on by the trials already drawn, so the resumed random draws do not
+    repeat the first session's (a new study keeps :func:`sampler_seed`)."""
     import optuna
-    from optuna.storages import JournalStorage
-    from optuna.storages.journal import JournalFileBackend
 
     optuna.logging.set_verbosity(optuna.logging.ERROR)
+    url = f"journal:{journal}"
+    study = optuna.create_study(study_name=name, storage=cal.storage_of(url),
+                                load_if_exists=True, direction="minimize")
+    cal.fail_running(url, name)
+    drawn = len(study.trials)
+    study = optuna.load_study(study_name=name, storage=cal.storage_of(url),
+                              sampler=optuna.samplers.TPESampler(
+                                  seed=sampler_seed(name) + 1000 * drawn,
+                                  n_startup_trials=rt.STARTUP))
+    if not complete(study) and not any(t.state.name == "WAITING" for t in study.trials):
+        study.enqueue_trial(start)
+    return study
+
+
+def do_fit(model: str, name: str, trials: int) -> None:
     overrides = list(rt.readings(model)[name])
     out = READINGS / rt.FOLDERS[model] / name
     out.mkdir(parents=True, exist_ok=True)
     cells = rt.known_grid()
     where = [(c.w1, c.w2) for c in cells]
-    storage = JournalStorage(JournalFileBackend(str(out / "study.journal")))
-    study = optuna.create_study(
-        study_name=name, storage=storage, load_if_exists=True, direction="minimize",
-        sampler=optuna.samplers.TPESampler(seed=list(rt.readings(model)).index(name),
-                                           n_startup_trials=rt.STARTUP))
-    if not study.trials:
-        study.enqueue_trial(start_values(model))
+    study = open_study(out / "study.journal", name, start_values(model))
     t_all = time.process_time()
 
     def objective(trial) -> float:
@@ -114,7 +139,7 @@ def do_fit(model: str, name: str, trials: int) -> None:
             trial.set_user_attr(k, None if v is None or v != v else float(v))
         return value
 
-    left = trials - sum(t.state.is_finished() for t in study.trials)
+    left = trials - complete(study)
     if left > 0:
         study.optimize(objective, n_trials=left)
     rows = [{"number": t.number, "loss": t.value, **t.params, **t.user_attrs}
@@ -126,12 +151,15 @@ def do_fit(model: str, name: str, trials: int) -> None:
     t0 = time.process_time()
     df, general = runs(model, [*overrides, *cal.overrides_for(values)], rt.grid(),
                        rt.EVAL_SEEDS)
-    save(model, name, "fit", df, {"reading": name, "overrides": overrides, "values": values,
-                           "best_trial": best["number"], "seeds": list(rt.EVAL_SEEDS),
-                           "fit_seeds": list(rt.FIT_SEEDS), "cells": len(rt.grid()),
-                           "fit_cells": len(cells), "fit_cpu_s": round(fit_cpu, 1),
-                           "cpu_s": round(time.process_time() - t0, 1),
-                           "general_runs": general})
+    meta = {"reading": name, "overrides": overrides, "values": values,
+            "best_trial": best["number"], "seeds": list(rt.EVAL_SEEDS),
+            "fit_seeds": list(rt.FIT_SEEDS), "cells": len(rt.grid()),
+            "fit_cells": len(cells), "fit_cpu_s": round(fit_cpu, 1),
+            "cpu_s": round(time.process_time() - t0, 1), "general_runs": general}
+    save(model, name, "fit", df, meta if model == "kinematic" else
+         {"model": model, "scenario": rt.SCENARIOS[model], **meta, "trials": len(rows),
+          "trials_cpu_s": round(sum(r["cpu_s"] for r in rows), 1),
+          "sampler_seed": sampler_seed(name)})
     print(f"{model} {name} fit: {len(rows)} trials, best {best['loss']:.3f} (start "
           f"{rows[0]['loss']:.3f}), {fit_cpu:.0f} s CPU", flush=True)
 

@@ -459,7 +459,7 @@ def optimize_parallel(url: str, study_name: str, objective: Objective, trials: i
         for proc in list((pool._processes or {}).values()):
             proc.terminate()
         pool.shutdown(wait=True, cancel_futures=True)
-        _fail_running(url, study_name)
+        fail_running(url, study_name)
         raise
     pool.shutdown()
 
@@ -527,7 +527,7 @@ def _dask_worker(url: str, study_name: str, objective: Objective, trials: int,
                      extra=(_StopOnEvent(stop),))
 
 
-def _fail_running(url: str, study_name: str) -> None:
+def fail_running(url: str, study_name: str) -> None:
     """Mark the trials a stopped worker left running as failed (not counted), as a
     Ctrl-C does to the trial of a single process."""
     import optuna

@@ -146,3 +146,42 @@ def test_the_guides_words_on_the_rigid_rows_are_the_assets():
                   "No row reaches ρ ≤ −0.8: `clip: move_to_goal` comes nearest (−0.798)",
                   "`clip: avoid_collision` has the highest log-likelihood (−169)"):
         assert words in text
+
+
+def _script():
+    import sys
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import readings
+
+    return readings
+
+
+def test_a_rigid_fit_draws_with_its_kinematic_rows_sampler_seed():
+    """The rigid rows leave out ``detection_step``; the pairs after it keep their seeds."""
+    s = _script()
+    assert [s.sampler_seed(n) for n in rt.FITTED] == [0, 5, 3, 16, 17, 4, 2]
+    assert all(s.sampler_seed(n) == list(rt.readings()).index(n) for n in rt.FITTED)
+
+
+def test_a_killed_fit_resumes_with_the_start_run_once_and_fresh_draws(tmp_path):
+    from optuna.distributions import FloatDistribution
+
+    s = _script()
+    journal, start = tmp_path / "study.journal", {"x": 0.5}
+    dist = {"x": FloatDistribution(0.0, 1.0)}
+    study = s.open_study(journal, "default", start)
+    assert [t.state.name for t in study.trials] == ["WAITING"]
+    study.ask(dist)   # the start trial runs, and the process is killed in it
+    study = s.open_study(journal, "default", start)
+    assert [t.state.name for t in study.trials] == ["FAIL", "WAITING"]
+    assert study.trials[1].system_attrs["fixed_params"] == start
+    t = study.ask(dist)
+    assert t.params == start
+    study.tell(t, 1.0)
+    first = study.ask(dist).params   # the first drawn trial, killed in its turn
+    study = s.open_study(journal, "default", start)
+    states = [t.state.name for t in study.trials]
+    assert states == ["FAIL", "COMPLETE", "FAIL"] and s.complete(study) == 1
+    again = study.ask(dist).params   # no second start; not the killed trial's draw
+    assert again != start and again != first
