@@ -9,6 +9,7 @@ through ``swarmphys.run_batch``.
     python scripts/readings.py fit [NAME ...]     # short fit, then its best: fit.csv.gz
                                                   # (default: readings_table.FITTED)
     python scripts/readings.py --model rigid run  # the same on rigid bodies
+    python scripts/readings.py --model rigid fit  # the rigid short fits
     python scripts/readings.py doc                # the guide's tables, both models
 
 Assets: ``docs/assets/reproduction/readings/grid/<name>/`` (kinematic) and
@@ -169,7 +170,9 @@ def do_doc() -> None:
 
     text = replace_blocks(GUIDE.read_text(encoding="utf-8"), {
         "table": rt.table_markdown(ASSETS),
-        "rigid_table": rt.table_markdown(READINGS / rt.FOLDERS["rigid"], "rigid")},
+        "rigid_table": rt.table_markdown(READINGS / rt.FOLDERS["rigid"], "rigid"),
+        "rigid_fits": rt.fits_markdown(READINGS / rt.FOLDERS["rigid"], "rigid",
+                                       start_values("rigid"))},
         "readings")
     GUIDE.write_text(text, encoding="utf-8")
 

@@ -13,6 +13,7 @@ than it began on its own seeds); its best trial is then run at :data:`EVAL_SEEDS
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 from typing import Any
@@ -144,6 +145,14 @@ def measures(df: pd.DataFrame) -> dict[str, Any]:
     return fresh_measures(df)
 
 
+@functools.cache
+def row_measures(assets: Path, name: str, kind: str) -> dict[str, Any] | None:
+    """:func:`measures` of a row's saved runs, once a process (the guide's blocks read
+    each row more than once; a bootstrap each time)."""
+    df = load(assets, name, kind)
+    return None if df is None else measures(df)
+
+
 def _claims(m: dict) -> str:
     out = []
     for n in range(1, 8):
@@ -179,13 +188,13 @@ def table_markdown(assets: Path, model: str = "kinematic") -> str:
              "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|", paper_row()]
     for name in readings(model):
         for kind in ("start", "fit"):
-            df = load(assets, name, kind)
-            if df is None:
+            m = row_measures(assets, name, kind)
+            if m is None:
                 continue
             trials = None
             if kind == "fit":
                 trials = pd.read_csv(assets / name / "trials.csv")
-            lines.append(_row(name, kind, measures(df), trials))
+            lines.append(_row(name, kind, m, trials))
     return "\n".join(lines) + "\n"
 
 
@@ -193,3 +202,97 @@ def table_2_cells() -> int:
     """How many of Table 2's listed cells the grid holds (all 23)."""
     g = set(grid())
     return sum((r.w1, r.w2) in g for r in TABLE_2)
+
+
+VALUE_COLUMNS = (("gain", "gain, m²/s", 1, "{:.2e}"),
+                 ("lidar_range", "lidar, m", 1, "{:.2f}"),
+                 ("obstacle_radius", "obstacle r, m", 1, "{:.2f}"),
+                 ("target_radius", "target r, m", 1, "{:.2f}"),
+                 ("spacing", "spacing, m", 1, "{:.2f}"),
+                 ("max_speed", "top speed, m/s", 1, "{:.3f}"),
+                 ("crash_robot_robot", "crash r–r, mm/s", 1e3, "{:.1f}"),
+                 ("crash_robot_obstacle", "crash r–o, mm/s", 1e3, "{:.1f}"))
+"""The fitted values as the short-fit tables show them: name, header, scale, format."""
+
+
+def _values(v: dict) -> str:
+    return " | ".join(f.format(v[k] * s) for k, _, s, f in VALUE_COLUMNS)
+
+
+def fit_meta(assets: Path, name: str) -> dict | None:
+    """A row's ``fit.json`` (its short fit's best values, trials and CPU), or None."""
+    import json
+
+    f = assets / name / "fit.json"
+    return json.loads(f.read_text(encoding="utf-8")) if f.is_file() else None
+
+
+def targets_met(m: dict, model: str) -> tuple[int, int]:
+    """Issue 21's targets met on fresh seeds, of those that apply
+    (:func:`.band_fits.target_checks`)."""
+    from .band_fits import target_checks
+
+    checks = target_checks(m, model)
+    return sum(ok for _, ok, _ in checks), len(checks)
+
+
+def _short_claims(m: dict) -> str:
+    return "·".join(str(h) if d else "–" for h, _, d in (m["claims"][n] for n in range(1, 8)))
+
+
+def _rho(m: dict) -> str:
+    return f"{m['rho']:.2f}" if math.isfinite(m["rho"]) else f"n/a ({m['rho_cells']}/23)"
+
+
+def fit_ranking(assets: Path, model: str) -> list[tuple[str, int, float]]:
+    """The fitted rows, best fresh-seed result first: most of issue 21's targets met
+    by the short fit's best trial at :data:`EVAL_SEEDS`, then the highest
+    log-likelihood (name, targets met, log-likelihood)."""
+    out = []
+    for name in FITTED:
+        m = row_measures(assets, name, "fit")
+        if m is not None:
+            out.append((name, targets_met(m, model)[0], m["ll"]))
+    return sorted(out, key=lambda r: (-r[1], -r[2]))
+
+
+def fits_markdown(assets: Path, model: str, start: dict) -> str:
+    """The guide's account of ``model``'s short fits, from the assets: the values each
+    chose beside ``start`` (its twin's), then per row of :data:`FITTED` the trials, the
+    CPU, and start → fit on the fresh seeds (or that it was not fitted), and the two
+    rows with the best fresh-seed result (:func:`fit_ranking`)."""
+    head = " | ".join(h for _, h, _, _ in VALUE_COLUMNS)
+    lines = [f"| row | trials | loss start → best (trial) | {head} |",
+             "|---|---:|---|" + "---:|" * len(VALUE_COLUMNS),
+             f"| start (`{SCENARIOS[model]}`) | – | – | {_values(start)} |"]
+    words = []
+    for name in FITTED:
+        meta, label = fit_meta(assets, name), f"`{name.replace('+', '` + `')}`"
+        if meta is None:
+            words.append(f"- {label}: not fitted (no CPU left for it this session).")
+            continue
+        trials = pd.read_csv(assets / name / "trials.csv")
+        lines.append(f"| {label} | {len(trials)} | {trials.loc[0, 'loss']:.3f} → "
+                     f"{trials['loss'].min():.3f} ({meta['best_trial']}) | "
+                     f"{_values(meta['values'])} |")
+        a, b = (row_measures(assets, name, k) for k in ("start", "fit"))
+        (ta, n), (tb, _) = targets_met(a, model), targets_met(b, model)
+        cpu = meta.get("trials_cpu_s", meta["fit_cpu_s"])
+        words.append(
+            f"- {label}: {len(trials)} trials, {cpu:,.0f} s of CPU, then {meta['cpu_s']:,.0f} s "
+            f"for its best trial's fresh runs. Start → fit on seeds 201–205: "
+            f"log-likelihood {a['ll']:.0f} → {b['ll']:.0f}, arrival cells a draw "
+            f"{a['arrival_cells']['mean']:.1f} → {b['arrival_cells']['mean']:.1f} (max "
+            f"{a['arrival_cells']['max']} → {b['arrival_cells']['max']}), mae {a['mae']:.2f} → "
+            f"{b['mae']:.2f}, Table 1 {a['table_1_mean']:.2f} → {b['table_1_mean']:.2f}, "
+            f"ρ {_rho(a)} → {_rho(b)}, runs arriving at w1 < 0.3 "
+            f"{a['claim_5']['with_arrival']} → {b['claim_5']['with_arrival']} of "
+            f"{b['claim_5']['runs']}, claims 1–7 held on {_short_claims(a)} → "
+            f"{_short_claims(b)} seeds; targets met {ta} → {tb} of {n}.")
+    best = fit_ranking(assets, model)[:2]
+    if best:
+        words.append("- **Best on fresh seeds** (most targets met, then log-likelihood): "
+                     + " and ".join(f"`{n.replace('+', '` + `')}` ({t} targets, "
+                                    f"log-likelihood {ll:.0f})" for n, t, ll in best)
+                     + ": the candidates for a full calibration (none started).")
+    return "\n".join(lines) + "\n\n" + "\n".join(words) + "\n"

@@ -100,6 +100,16 @@ def test_a_short_fit_starts_at_the_scenario_and_reports_its_best_trial(folder, n
     assert len(trials) == (meta.get("trials", rt.TRIALS) if rigid else rt.TRIALS)
     if not rigid:
         assert (trials["general_runs"] == 0).all() and meta["general_runs"] == 0
+    else:   # every run on the general step; the kinematic row's TPE seed
+        assert (trials["general_runs"] == len(rt.known_grid()) * len(rt.FIT_SEEDS)).all()
+        assert meta["general_runs"] == len(rt.grid()) * len(rt.EVAL_SEEDS)
+        assert meta["model"] == "rigid" and meta["scenario"] == rt.SCENARIOS["rigid"]
+        assert meta["sampler_seed"] == list(rt.readings()).index(name)
+        assert meta["trials_cpu_s"] == pytest.approx(trials["cpu_s"].sum(), abs=0.1)
+        assert meta["overrides"] == list(rt.readings("rigid")[name])
+        df = rt.load(folder, name, "fit")
+        assert sorted(df["seed"].unique()) == list(rt.EVAL_SEEDS) and len(df) == \
+            len(rt.grid()) * len(rt.EVAL_SEEDS)
     best = trials.loc[trials["loss"].idxmin()]
     assert meta["values"] == {p: float(best[p]) for p in PARAMS}
     assert meta["fit_seeds"] == list(rt.FIT_SEEDS)
@@ -121,6 +131,9 @@ def test_the_guide_table_is_the_assets():
     assert RIGID_RUN   # the rigid table is built from rows that were run
     assert (f"<!-- readings:rigid_table -->\n\n{rt.table_markdown(RIGID, 'rigid')}\n"
             f"<!-- /readings:rigid_table -->") in text
+    fits = rt.fits_markdown(RIGID, "rigid", RIGID_START)
+    assert f"<!-- readings:rigid_fits -->\n\n{fits}\n<!-- /readings:rigid_fits -->" in text
+    assert fits.count("not fitted") == len(rt.FITTED) - len(RIGID_FIT)
 
 
 @pytest.mark.slow
@@ -185,3 +198,11 @@ def test_a_killed_fit_resumes_with_the_start_run_once_and_fresh_draws(tmp_path):
     assert states == ["FAIL", "COMPLETE", "FAIL"] and s.complete(study) == 1
     again = study.ask(dist).params   # no second start; not the killed trial's draw
     assert again != start and again != first
+
+
+def test_the_short_fits_block_says_which_rows_were_not_fitted(tmp_path):
+    text = rt.fits_markdown(tmp_path, "rigid", RIGID_START)
+    assert text.count("not fitted") == len(rt.FITTED) and "Best on fresh seeds" not in text
+    start = text.splitlines()[2]
+    assert start.startswith("| start (`paper/calibrated_rigid`) | – | – | 1.13e-03 | 0.72 |")
+    assert "| 62.2 |" in start   # the robot–obstacle crash speed, mm/s
