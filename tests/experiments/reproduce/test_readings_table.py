@@ -206,3 +206,65 @@ def test_the_short_fits_block_says_which_rows_were_not_fitted(tmp_path):
     start = text.splitlines()[2]
     assert start.startswith("| start (`paper/calibrated_rigid`) | – | – | 1.13e-03 | 0.72 |")
     assert "| 62.2 |" in start   # the robot–obstacle crash speed, mm/s
+
+
+def _span(xs, fmt="{:.1f}") -> str:
+    lo, hi = fmt.format(min(xs)), fmt.format(max(xs))
+    return lo if lo == hi else f"{lo}–{hi}"
+
+
+@pytest.mark.slow  # each fitted row's measures, twice
+def test_the_guides_words_on_the_rigid_short_fits_are_the_assets():
+    """The sentences under "What the rigid short fits show", rebuilt from the fitted rows:
+    which crash speed each fit lowers, the runs at w1 < 0.3 and Table 1 falling in every
+    row, the refits that reach ρ ≤ −0.8, the two rows with most targets met, the CPU."""
+    from swarmphys.experiments.reproduce.band_fits import target_checks
+
+    fitted = [n for n in rt.FITTED if n in RIGID_FIT]
+    assert fitted == list(rt.FITTED[:len(fitted)])   # run in FITTED's order
+    a = {n: rt.row_measures(RIGID, n, "start") for n in fitted}
+    b = {n: rt.row_measures(RIGID, n, "fit") for n in fitted}
+    values = {n: {k: v * 1e3 for k, v in json.loads((RIGID / n / "fit.json").read_text())
+                  ["values"].items()} for n in fitted}
+    ro, rr = RIGID_START["crash_robot_obstacle"] * 1e3, RIGID_START["crash_robot_robot"] * 1e3
+    lowered = [n for n in fitted if values[n]["crash_robot_obstacle"] < ro / 10]
+    others = [n for n in fitted if n not in lowered]
+    assert all(values[n]["crash_robot_robot"] < rr / 2 for n in others)
+    low = ([a[n]["claim_5"]["with_arrival"] for n in fitted],
+           [b[n]["claim_5"]["with_arrival"] for n in fitted])
+    assert all(x > y for x, y in zip(*low))
+    t1 = ([a[n]["table_1_mean"] for n in fitted], [b[n]["table_1_mean"] for n in fitted])
+    assert all(x > y for x, y in zip(*t1))
+    assert all(b[n]["mae"] > a[n]["mae"] for n in fitted)   # "the mae rises"
+    assert [n for n in fitted if b[n]["claims"][5][0] < 4] == ["rays_sum"]
+    assert len(fitted) < len(rt.FITTED) or "were not fitted" not in GUIDE.read_text()
+    assert not [n for n in rt.readings("rigid")
+                if rt.row_measures(RIGID, n, "start")["rho"] <= -0.8]
+    reach = [n for n in fitted if b[n]["rho"] <= -0.8]
+    assert reach and all("clip_avoid_collision" in n for n in reach)
+    met = {n: sum(ok for _, ok, _ in target_checks(b[n], "rigid")) for n in fitted}
+    best = sorted(fitted, key=lambda n: (-met[n], -b[n]["ll"]))[:2]
+    text = " ".join(GUIDE.read_text(encoding="utf-8").split())
+    words = [
+        f"{len(lowered)} of the {len(fitted)} refits lower the robot–obstacle crash "
+        f"speed, from the twin's {ro:.1f} mm/s to "
+        f"{_span([values[n]['crash_robot_obstacle'] for n in lowered])} mm/s",
+        *(f"`{n.replace('+', '` + `')}` raises it to {values[n]['crash_robot_obstacle']:.1f} "
+          f"mm/s and lowers the robot–robot one instead, to "
+          f"{values[n]['crash_robot_robot']:.1f} mm/s (from {rr:.1f})" for n in others),
+        f"the runs arriving at w1 < 0.3 fall from {_span(low[0], '{}')} of 50 to "
+        f"{_span(low[1], '{}')}",
+        f"Table 1 falls in every row, to {_span(t1[1], '{:.2f}')} robots (from "
+        f"{_span(t1[0], '{:.2f}')})",
+        f"ρ ≤ −0.8, which no uncalibrated rigid row reaches, is reached by {len(reach)} "
+        "refits, each with `clip: avoid_collision`: " + ", ".join(
+            f"`{n.replace('+', '` + `')}` ({b[n]['rho']:.2f})" for n in reach)
+        .replace("(-", "(−"),
+        "The two rows with the best fresh-seed result are "
+        + " and ".join(f"`{n.replace('+', '` + `')}` ({met[n]} of "
+                       f"{len(target_checks(b[n], 'rigid'))} targets)" for n in best)]
+    cpu = sum(m["trials_cpu_s"] + m["cpu_s"] for m in
+              (json.loads((RIGID / n / "fit.json").read_text()) for n in fitted))
+    words.append(f"{cpu / 60:.0f} CPU-minutes for the {len(fitted)} rows")
+    for w in words:
+        assert w in text, w
