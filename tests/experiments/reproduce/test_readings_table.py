@@ -216,16 +216,20 @@ def _span(xs, fmt="{:.1f}") -> str:
 @pytest.mark.slow  # each fitted row's measures, twice
 def test_the_guides_words_on_the_rigid_short_fits_are_the_assets():
     """The sentences under "What the rigid short fits show", rebuilt from the fitted rows:
-    which crash speed each fit lowers, the runs at w1 < 0.3 and Table 1 falling in every
-    row, the refits that reach ρ ≤ −0.8, the two rows with most targets met, the CPU."""
+    the rows whose fit kept the start; which crash speed each other fit lowers, the runs
+    at w1 < 0.3 and Table 1 falling in every such row, the refits that reach ρ ≤ −0.8,
+    the two rows with most targets met, the CPU."""
     from swarmphys.experiments.reproduce.band_fits import target_checks
 
     fitted = [n for n in rt.FITTED if n in RIGID_FIT]
     assert fitted == list(rt.FITTED[:len(fitted)])   # run in FITTED's order
+    meta = {n: json.loads((RIGID / n / "fit.json").read_text()) for n in fitted}
+    stayed = [n for n in fitted if meta[n]["best_trial"] == 0]   # no trial beat the start
     a = {n: rt.row_measures(RIGID, n, "start") for n in fitted}
     b = {n: rt.row_measures(RIGID, n, "fit") for n in fitted}
-    values = {n: {k: v * 1e3 for k, v in json.loads((RIGID / n / "fit.json").read_text())
-                  ["values"].items()} for n in fitted}
+    assert all(b[n] == a[n] for n in stayed)
+    fitted, everything = [n for n in fitted if n not in stayed], fitted
+    values = {n: {k: v * 1e3 for k, v in meta[n]["values"].items()} for n in fitted}
     ro, rr = RIGID_START["crash_robot_obstacle"] * 1e3, RIGID_START["crash_robot_robot"] * 1e3
     lowered = [n for n in fitted if values[n]["crash_robot_obstacle"] < ro / 10]
     others = [n for n in fitted if n not in lowered]
@@ -237,16 +241,19 @@ def test_the_guides_words_on_the_rigid_short_fits_are_the_assets():
     assert all(x > y for x, y in zip(*t1))
     assert all(b[n]["mae"] > a[n]["mae"] for n in fitted)   # "the mae rises"
     assert [n for n in fitted if b[n]["claims"][5][0] < 4] == ["rays_sum"]
-    assert len(fitted) < len(rt.FITTED) or "were not fitted" not in GUIDE.read_text()
+    assert len(everything) < len(rt.FITTED) or "were not fitted" not in GUIDE.read_text()
     assert not [n for n in rt.readings("rigid")
                 if rt.row_measures(RIGID, n, "start")["rho"] <= -0.8]
     reach = [n for n in fitted if b[n]["rho"] <= -0.8]
     assert reach and all("clip_avoid_collision" in n for n in reach)
-    met = {n: sum(ok for _, ok, _ in target_checks(b[n], "rigid")) for n in fitted}
-    best = sorted(fitted, key=lambda n: (-met[n], -b[n]["ll"]))[:2]
+    met = {n: sum(ok for _, ok, _ in target_checks(b[n], "rigid")) for n in everything}
+    best = sorted(everything, key=lambda n: (-met[n], -b[n]["ll"]))[:2]
     text = " ".join(GUIDE.read_text(encoding="utf-8").split())
     words = [
-        f"{len(lowered)} of the {len(fitted)} refits lower the robot–obstacle crash "
+        *(f"`{n.replace('+', '` + `')}`: no trial beat the start on its fit seeds (loss "
+          f"{pd.read_csv(RIGID / n / 'trials.csv')['loss'].min():.3f}), so its refit is its "
+          "uncalibrated row" for n in stayed),
+        f"{len(lowered)} of the {len(fitted)} refits that moved lower the robot–obstacle crash "
         f"speed, from the twin's {ro:.1f} mm/s to "
         f"{_span([values[n]['crash_robot_obstacle'] for n in lowered])} mm/s",
         *(f"`{n.replace('+', '` + `')}` raises it to {values[n]['crash_robot_obstacle']:.1f} "
@@ -263,8 +270,7 @@ def test_the_guides_words_on_the_rigid_short_fits_are_the_assets():
         "The two rows with the best fresh-seed result are "
         + " and ".join(f"`{n.replace('+', '` + `')}` ({met[n]} of "
                        f"{len(target_checks(b[n], 'rigid'))} targets)" for n in best)]
-    cpu = sum(m["trials_cpu_s"] + m["cpu_s"] for m in
-              (json.loads((RIGID / n / "fit.json").read_text()) for n in fitted))
-    words.append(f"{cpu / 60:.0f} CPU-minutes for the {len(fitted)} rows")
+    cpu = sum(meta[n]["trials_cpu_s"] + meta[n]["cpu_s"] for n in everything)
+    words.append(f"{cpu / 60:.0f} CPU-minutes for the {len(everything)} rows")
     for w in words:
         assert w in text, w
