@@ -67,6 +67,43 @@ def test_circle_matches_pymunk(radius):
     assert_same(shape, a, b, ours)
 
 
+@pytest.mark.parametrize("radius", [1e-7, 1e-6])
+def test_the_scan_sees_a_small_obstacle_circle_as_pymunk_does(radius):
+    """``cast_scan`` against one small obstacle circle far along long rays (reach 30 m,
+    a circle of 0.1-1 µm, allowed in a 40 m arena: sizes ≥ 1e-9 of its side) gives
+    pymunk's readings ray by ray. The rays pass the rim by 1 nm to 1 µm: there
+    ``CircleSegmentQuery``'s discriminant is mostly rounding (its error grows as
+    distance² / radius), so pymunk counts some misses as hits, and a cull of the rays
+    by their distance from the centre must leave those to the exact test."""
+    rng = np.random.default_rng(RNG_SEED)
+    rays, reach, r = 12, 30.0, 0.1
+    ang = 2 * np.pi * np.arange(rays) / rays
+    ux, uy = np.cos(ang)[None], np.sin(ang)[None]
+    hits = 0
+    for k in range(240):
+        p = rng.uniform(1.0, 9.0, 2)
+        j = k % rays
+        normal = np.array([-uy[0, j], ux[0, j]]) * (1 if k % 2 else -1)
+        c = p + rng.uniform(10.0, 25.0) * np.array([ux[0, j], uy[0, j]]) + \
+            (radius + 10.0 ** rng.uniform(-9, -6)) * normal
+        space = pymunk.Space()
+        shape = pymunk.Circle(space.static_body, radius, tuple(c))
+        space.add(shape)
+        ends = p + reach * np.stack([ux[0], uy[0]], axis=1)
+        want = np.full(rays, np.inf)
+        for i, end in enumerate(ends.tolist()):
+            alpha = pymunk_alpha(shape, p, end)
+            if alpha < 1.0:
+                want[i] = max(alpha * reach - r, 0.0)
+        got = raycast.cast_scan(np.array([0]), p[None], p[None], np.array([r]), ux, uy, r,
+                                reach, np.array([[c[0], c[1], radius]]), np.zeros((0, 7)),
+                                np.zeros((0, 4, 0)), np.zeros(0, dtype=np.intp),
+                                np.zeros((0, 4)))[0]
+        np.testing.assert_array_equal(got, want, err_msg=f"p={p.tolist()}, c={c.tolist()}")
+        hits += bool(np.isfinite(want[j]))
+    assert 0 < hits < 240   # pymunk's rounding counts some passing rays as hits
+
+
 @pytest.mark.parametrize("thickness", [0.0, 0.05, 0.5])
 def test_segment_matches_pymunk(thickness):
     rng = np.random.default_rng(RNG_SEED + 1)
