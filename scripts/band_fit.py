@@ -642,6 +642,9 @@ def doc_blocks() -> dict[str, str]:
             out[f"{r}_targets"] = bf.targets_markdown(fresh, f, bf.model_of(r))
             out[f"{r}_verdict"] = bf.verdict_markdown(f, bf.model_of(r))
             out[f"{r}_change"] = rigid_change_markdown(r, a, f)
+            if set(fresh) & set(answer[0]):
+                raise ValueError(f"the answer's columns {sorted(set(fresh) & set(answer[0]))} "
+                                 "are named twice")
             for whole, part in zip(answer, (fresh, f, dict.fromkeys(fresh, bf.model_of(r)))):
                 whole.update(part)
         out["answer"] = bf.targets_markdown(*answer, held=False)    # the guide's answer

@@ -97,8 +97,11 @@ def open_study(journal: Path, name: str, start: dict):
 
     optuna.logging.set_verbosity(optuna.logging.ERROR)
     url = f"journal:{journal}"
-    study = optuna.create_study(study_name=name, storage=cal.storage_of(url),
-                                load_if_exists=True, direction="minimize")
+    try:   # create_study(load_if_exists=True) appends a "create study" entry every call
+        study = optuna.load_study(study_name=name, storage=cal.storage_of(url))
+    except KeyError:
+        study = optuna.create_study(study_name=name, storage=cal.storage_of(url),
+                                    direction="minimize")
     cal.fail_running(url, name)
     drawn = len(study.trials)
     study = optuna.load_study(study_name=name, storage=cal.storage_of(url),

@@ -385,9 +385,11 @@ def cast_scan_into(out, first, who, txy, scratch, idx, positions, every, radii, 
                         best[:] = 0.0
                         continue
                     near = rk + eps
+                    far = rk * rk + 1e-12 * (d2 + rk * rk)
                     for j in range(rays):
                         side = dx * uy[u, j] - dy * ux[u, j]
-                        if side > near or side < -near or dx * ux[u, j] + dy * uy[u, j] < -near:
+                        if (side > near or side < -near) and side * side > far or \
+                                dx * ux[u, j] + dy * uy[u, j] < -near:
                             continue
                         a = circle_alpha(px, py, bx[j], by[j], cx, cy, rk)
                         if a < best[j]:
@@ -405,9 +407,11 @@ def cast_scan_into(out, first, who, txy, scratch, idx, positions, every, radii, 
             # the robots' culling of the rays, with a margin of this circle's own size too
             dx, dy = cx - px, cy - py
             near = cr + MARGIN * (1.0 + scale + abs(cx) + abs(cy) + cr)
+            far = cr * cr + 1e-12 * (dx * dx + dy * dy + cr * cr)
             for j in range(rays):
                 side = dx * uy[u, j] - dy * ux[u, j]
-                if side > near or side < -near or dx * ux[u, j] + dy * uy[u, j] < -near:
+                if (side > near or side < -near) and side * side > far or \
+                        dx * ux[u, j] + dy * uy[u, j] < -near:
                     continue
                 a = circle_alpha(px, py, bx[j], by[j], cx, cy, cr)
                 if a < best[j]:

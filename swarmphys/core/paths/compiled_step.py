@@ -34,7 +34,7 @@ Two callers:
 
 from __future__ import annotations
 
-from ...jit import parallel_kernel, prange
+from ...jit import kernel, parallel_kernel, prange
 from . import whole_run
 
 SKIP, STEP, SENSE = 0, 1, 2
@@ -59,52 +59,76 @@ def step_many(mode, commands, given, pos, status, in_world, moving, arrival_step
     final state's, not counted in the leader spread). A world whose controller gives
     a non-finite command is left as it was, ``bad[b]`` the row (else −1)."""
     for b in prange(mode.shape[0]):
-        if mode[b] == 0:
-            continue
-        (s_point, s_idx, s_est, s_has, s_mine, s_out, s_first, s_who, s_txy, s_scratch, s_ref,
-         s_command) = whole_run._scratch(pos.shape[1], ux.shape[1])
-        bad[b] = -1
-        if mode[b] == 1:
-            m = m_of[b]
-            if given:
-                for k in range(m):
-                    i = idx[b, k]
-                    command[b, k, 0], command[b, k, 1] = commands[b, i, 0], commands[b, i, 1]
-            else:
-                c, wrong = whole_run._command(readings[b, :m], mine[b, :m], idx[b, :m], est[b],
-                                              has[b], ref[b], target, cos_ray, sin_ray, terms,
-                                              weights, perpendicular, params, s_ref, s_command)
-                command[b, :m] = c
-                if wrong >= 0:
-                    bad[b] = wrong
-                    continue
-            applied[b] = 0.0
+        _step_world(b, mode, commands, given, pos, status, in_world, moving, arrival_step,
+                    applied, ring, touch_rr, touch_c, touch_s, touch_p, gjk, fat, pairs,
+                    pending, removed, ev_int, ev_float, crash_steps, crash_robots, tally,
+                    counts, ints, floats, idx, m_of, est, has, point, led, mine, readings,
+                    command, bad, ref, r, radii, dt, max_steps, target, target_radius,
+                    on_arrival, ux, uy, reach, lidar_radius, circles, segments, polys,
+                    poly_count, poly_box, cos_ray, sin_ray, terms, weights, perpendicular,
+                    params, ccircles, csegments, cpolys, crash_speed, debounce, has_stall,
+                    window, stall_distance, max_substeps_cap, stops, once, over)
+
+
+@kernel
+def _step_world(b, mode, commands, given, pos, status, in_world, moving, arrival_step,
+                applied, ring, touch_rr, touch_c, touch_s, touch_p, gjk, fat, pairs,
+                pending, removed, ev_int, ev_float, crash_steps, crash_robots, tally,
+                counts, ints, floats, idx, m_of, est, has, point, led, mine, readings,
+                command, bad, ref, r, radii, dt, max_steps, target, target_radius,
+                on_arrival, ux, uy, reach, lidar_radius, circles, segments, polys,
+                poly_count, poly_box, cos_ray, sin_ray, terms, weights, perpendicular,
+                params, ccircles, csegments, cpolys, crash_speed, debounce, has_stall,
+                window, stall_distance, max_substeps_cap, stops, once, over):
+    """World b of :func:`step_many`, its loop body in one call that numba keeps out of
+    line: with the inlined kernels in the loop itself, their early returns gave the
+    ``prange`` loop more than one exit, and numba ran it serially."""
+    if mode[b] == 0:
+        return
+    (s_point, s_idx, s_est, s_has, s_mine, s_out, s_first, s_who, s_txy, s_scratch, s_ref,
+     s_command) = whole_run._scratch(pos.shape[1], ux.shape[1])
+    bad[b] = -1
+    if mode[b] == 1:
+        m = m_of[b]
+        if given:
             for k in range(m):
                 i = idx[b, k]
-                applied[b, i, 0], applied[b, i, 1] = command[b, k, 0], command[b, k, 1]
-            ints[b, whole_run.N_EV] = 0
-            ints[b, whole_run.N_CRASH] = 0
-            tally[b] = 0.0
-            whole_run._act(pos[b], status[b], in_world[b], moving[b], arrival_step[b],
-                           applied[b], ring[b], touch_rr[b], touch_c[b], touch_s[b],
-                           touch_p[b], gjk[b], fat[b], pairs[b], pending[b], removed[b],
-                           ev_int[b], ev_float[b], crash_steps[b], crash_robots[b], tally[b],
-                           counts[b], ints[b], floats[b], r, dt, max_steps, target,
-                           target_radius, on_arrival, ccircles, csegments, cpolys,
-                           crash_speed, debounce, has_stall, window, stall_distance,
-                           max_substeps_cap, stops, once, over, False)
-        p, ix, e, h, mn, rd, members = whole_run._sense(
-            pos[b], status[b], arrival_step[b], in_world[b], removed[b], over, radii, ux, uy,
-            lidar_radius, reach, circles, segments, polys, poly_count, poly_box, s_point, s_idx,
-            s_est, s_has, s_mine, s_out, s_first, s_who, s_txy, s_scratch)
-        m = len(ix)
-        m_of[b] = m
-        point[b] = p
-        led[b] = members > 0
-        idx[b, :m] = ix
-        est[b] = e
-        has[b] = h
-        mine[b, :m] = mn
-        readings[b, :m] = rd
-        if ints[b, whole_run.CODE] == 0:   # the next step begins: its leader is counted
-            whole_run._count_leader(ints[b], m, led[b])
+                command[b, k, 0], command[b, k, 1] = commands[b, i, 0], commands[b, i, 1]
+        else:
+            c, wrong = whole_run._command(readings[b, :m], mine[b, :m], idx[b, :m], est[b],
+                                          has[b], ref[b], target, cos_ray, sin_ray, terms,
+                                          weights, perpendicular, params, s_ref, s_command)
+            command[b, :m] = c
+            if wrong >= 0:
+                bad[b] = wrong
+                return
+        applied[b] = 0.0
+        for k in range(m):
+            i = idx[b, k]
+            applied[b, i, 0], applied[b, i, 1] = command[b, k, 0], command[b, k, 1]
+        ints[b, whole_run.N_EV] = 0
+        ints[b, whole_run.N_CRASH] = 0
+        tally[b] = 0.0
+        whole_run._act(pos[b], status[b], in_world[b], moving[b], arrival_step[b],
+                       applied[b], ring[b], touch_rr[b], touch_c[b], touch_s[b],
+                       touch_p[b], gjk[b], fat[b], pairs[b], pending[b], removed[b],
+                       ev_int[b], ev_float[b], crash_steps[b], crash_robots[b], tally[b],
+                       counts[b], ints[b], floats[b], r, dt, max_steps, target,
+                       target_radius, on_arrival, ccircles, csegments, cpolys,
+                       crash_speed, debounce, has_stall, window, stall_distance,
+                       max_substeps_cap, stops, once, over, False)
+    p, ix, e, h, mn, rd, members = whole_run._sense(
+        pos[b], status[b], arrival_step[b], in_world[b], removed[b], over, radii, ux, uy,
+        lidar_radius, reach, circles, segments, polys, poly_count, poly_box, s_point, s_idx,
+        s_est, s_has, s_mine, s_out, s_first, s_who, s_txy, s_scratch)
+    m = len(ix)
+    m_of[b] = m
+    point[b] = p
+    led[b] = members > 0
+    idx[b, :m] = ix
+    est[b] = e
+    has[b] = h
+    mine[b, :m] = mn
+    readings[b, :m] = rd
+    if ints[b, whole_run.CODE] == 0:   # the next step begins: its leader is counted
+        whole_run._count_leader(ints[b], m, led[b])

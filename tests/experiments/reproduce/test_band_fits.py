@@ -224,8 +224,9 @@ def test_the_resumed_rigid_study_keeps_its_first_trials():
     sessions = json.loads((RIGID / "fit.json").read_text())["sessions"]
     assert len(sessions) >= 2 and all(s["jobs"] == 2 for s in sessions)
     assert sessions[-1]["trials_total"] == len(trials) == trials["number"].max() + 1
-    assert set(trials["worker"].dropna()) == {0, 1, 2, 3}
-    assert sessions[1]["first_worker"] == 2
+    # each session its own worker numbers (so its own sampler seeds): 0-1, 2-3, 4-5, ...
+    assert set(trials["worker"].dropna()) == set(range(2 * len(sessions)))
+    assert [s.get("first_worker", 0) for s in sessions] == list(range(0, 2 * len(sessions), 2))
     assert len(trials) > 16 + 20          # the second session ran trials of its own
     c = pd.read_csv(RIGID / "convergence.csv")
     assert c["best_so_far"].tolist() == convergence(trials)["best_so_far"].tolist()
@@ -477,7 +478,7 @@ def test_the_answers_targets_sentences_are_the_assets(answer):
     assert [n for n in ("mae", "Table 1", "steps error") if ok["rigid_start"][n]] == [
         "mae", "Table 1", "steps error"]
     assert all(m[k]["claims"][c][0] == 0 for k in rig for c in (3, 5))
-    assert not math.isfinite(m["rigid_start"]["rho"]) and not ok["rigid"]["ρ"]
+    assert not math.isfinite(m["rigid_start"]["rho"]) and ok["rigid"]["ρ"]
     r, s = m["rigid_start"], m["rigid"]
     words = [
         f"the best meet {max(met.values())} of 12",
@@ -495,8 +496,9 @@ def test_the_answers_targets_sentences_are_the_assets(answer):
         f"error ({_pct(r['steps_err'])}), but {r['claim_5']['with_arrival']} of "
         f"{r['claim_5']['runs']} runs arrive at w1 < 0.3 (the refit: "
         f"{s['claim_5']['with_arrival']})",
-        f"ρ is not reported ({r['rho_cells']} of 23 Table 2 cells arrive) or is "
-        f"{_minus(s['rho'])} (the refit)",
+        f"its ρ is not reported ({r['rho_cells']} of 23 Table 2 cells arrive); the refit "
+        f"meets ρ ({_minus(s['rho'])}) and the steps error ({_pct(s['steps_err'])}) and "
+        f"loses Table 1 ({s['table_1_mean']:.2f})",
     ]
     text = _answer_text()
     for w in words:
@@ -504,6 +506,12 @@ def test_the_answers_targets_sentences_are_the_assets(answer):
 
 
 @pytest.mark.slow
+def _share(x: float) -> str:
+    """A share in words, as the guide writes the rigid study's CPU against its budget."""
+    return min(((abs(x - v), w) for v, w in ((0.25, "a quarter"), (1 / 3, "a third"),
+                                             (0.5, "half"), (1.0, "all"))))[1]
+
+
 def test_the_answers_words_on_what_was_tried_are_the_assets(answer):
     """Bullets 5–8: the readings and fits tried (their assets' rows, trials and CPU), the
     reading that mattered most, claims 4 and 7 as far as the runs go, and the mechanism
@@ -592,7 +600,7 @@ def test_the_answers_words_on_what_was_tried_are_the_assets(answer):
         f"after {per_cell[0]} and {per_cell[1]} trials",
         f"on rigid bodies {len(trials)} trials ({states['COMPLETE']} complete, "
         f"{states['PRUNED']} pruned, {states['FAIL']} lost) in {rigid_cpu / 3600:.2f} "
-        "CPU-hours, a quarter of the issue's 8, not converged",
+        f"CPU-hours, {_share(rigid_cpu / 3600 / 8)} of the issue's 8, not converged",
         f"(ρ {_minus(singles['clip_avoid_collision'])} on the kinematic twin); refit, it has "
         f"the lowest kinematic mae ({kin['clip']['mae']:.2f}) and the nearest Table 1 "
         f"({kin['clip']['table_1_mean']:.2f}); on rigid bodies it has the highest "

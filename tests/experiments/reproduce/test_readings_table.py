@@ -198,6 +198,14 @@ def test_a_killed_fit_resumes_with_the_start_run_once_and_fresh_draws(tmp_path):
     assert states == ["FAIL", "COMPLETE", "FAIL"] and s.complete(study) == 1
     again = study.ask(dist).params   # no second start; not the killed trial's draw
     assert again != start and again != first
+    before = journal.read_bytes()   # reopening writes nothing but the fail marks it needs
+    s.open_study(journal, "default", start)
+    s.open_study(journal, "default", start)
+    assert [t.state.name for t in s.open_study(journal, "default", start).trials] == \
+        ["FAIL", "COMPLETE", "FAIL", "FAIL"]
+    grown = journal.read_bytes()
+    s.open_study(journal, "default", start)
+    assert journal.read_bytes() == grown and grown.startswith(before)
 
 
 def test_the_short_fits_block_says_which_rows_were_not_fitted(tmp_path):
