@@ -600,21 +600,33 @@ def test_sweep_file_scenario_with_a_plugin_behavior(tripwired, tmp_path):
     assert len(df) == 2 and (df["status"] == "ok").all()
 
 
+OFFICE = Path(__file__).resolve().parents[2] / "scenarios" / "office.yaml"
+"""A scenario that names its map relative to its own folder."""
+
+
+def _office_sweep(out: Path, *args: str):
+    """``swarmphys sweep office.yaml ARGS`` of 3 steps a run: its rows."""
+    assert main(["sweep", str(OFFICE), *args, "--max-steps", "3", "-o", str(out), "-q"]) == 0
+    return read_results(out)
+
+
+def _weights_hashes() -> list[str]:
+    """The parent's own scenario hashes of the sweep of ``avoid_collision.weight`` 1, 2."""
+    plan = plan_sweep(OFFICE, {"behaviors.avoid_collision.weight": [1, 2]},
+                      overrides=["max_steps=3"])
+    return [s.digest() for s in plan.scenarios]
+
+
 def test_a_sweep_of_a_map_scenario_runs_from_any_folder(tmp_path, monkeypatch):
     """``office.yaml`` names its map relative to its own folder. The parent validates it
     against that folder; the workers, which have no file, once resolved it against the
     working folder, so every run of a sweep started elsewhere failed with "map file not
     found". Both runs now succeed, with the scenario hash the parent's own."""
-    office = Path(__file__).resolve().parents[2] / "scenarios" / "office.yaml"
     monkeypatch.chdir(tmp_path)
-    out = tmp_path / "r.csv"
-    assert main(["sweep", str(office), "--param", "behaviors.avoid_collision.weight=1,2",
-                 "--max-steps", "3", "--jobs", "1", "-o", str(out), "-q"]) == 0
-    rows = read_results(out)
-    plan = plan_sweep(office, {"behaviors.avoid_collision.weight": [1, 2]},
-                      overrides=["max_steps=3"])
+    rows = _office_sweep(tmp_path / "r.csv", "--param", "behaviors.avoid_collision.weight=1,2",
+                         "--jobs", "1")
     assert list(rows["status"]) == ["ok", "ok"]
-    assert list(rows["scenario_hash"]) == [s.digest() for s in plan.scenarios]
+    assert list(rows["scenario_hash"]) == _weights_hashes()
 
 
 def test_a_relative_map_given_on_the_command_line_runs_from_any_folder(tmp_path, monkeypatch):
@@ -622,20 +634,13 @@ def test_a_relative_map_given_on_the_command_line_runs_from_any_folder(tmp_path,
     scenario's folder, as the parent resolves it; the workers validate the texts with no
     file, and once resolved them against the working folder. Two spellings of the same
     map give the same scenario, and every run succeeds with the parent's hash."""
-    office = Path(__file__).resolve().parents[2] / "scenarios" / "office.yaml"
     monkeypatch.chdir(tmp_path)
-    out = tmp_path / "p.csv"
-    assert main(["sweep", str(office), "--param", "arena.map=maps/office.png,./maps/office.png",
-                 "--max-steps", "3", "--jobs", "2", "-o", str(out), "-q"]) == 0
-    rows = read_results(out)
+    rows = _office_sweep(tmp_path / "p.csv", "--param",
+                         "arena.map=maps/office.png,./maps/office.png", "--jobs", "2")
     assert list(rows["status"]) == ["ok", "ok"]
     assert rows["scenario_hash"].nunique() == 1
-    out = tmp_path / "s.csv"
-    assert main(["sweep", str(office), "--set", "arena={map: maps/office.png, resolution: 0.05}",
-                 "--param", "behaviors.avoid_collision.weight=1,2", "--max-steps", "3",
-                 "--jobs", "1", "-o", str(out), "-q"]) == 0
-    plan = plan_sweep(office, {"behaviors.avoid_collision.weight": [1, 2]},
-                      overrides=["max_steps=3"])
-    rows = read_results(out)
+    rows = _office_sweep(tmp_path / "s.csv", "--set",
+                         "arena={map: maps/office.png, resolution: 0.05}",
+                         "--param", "behaviors.avoid_collision.weight=1,2", "--jobs", "1")
     assert list(rows["status"]) == ["ok", "ok"]
-    assert list(rows["scenario_hash"]) == [s.digest() for s in plan.scenarios]
+    assert list(rows["scenario_hash"]) == _weights_hashes()
