@@ -363,7 +363,10 @@ raycast.segment_shape_alpha(0.0, 0.0, 1.0, 0.0, 0.5, -1.0, 0.5, 1.0, -1.0, 0.0, 
 vx, vy = np.array([0.4, 0.6, 0.6, 0.4]), np.array([-0.1, -0.1, 0.1, 0.1])
 nx, ny = raycast.poly_normals(vx, vy)
 raycast.poly_shape_alpha(0.0, 0.0, 1.0, 0.0, vx, vy, nx, ny)
-never = sorted(f.__qualname__ for f, d in warmup.dispatchers().items() if not d.signatures)
+# an inlined kernel (``kernel(inline="always")``) runs inside its callers' compiled code,
+# checked with them, so its own dispatcher is never called
+never = sorted(f.__qualname__ for f, d in warmup.dispatchers().items() if not d.signatures
+               and d.targetoptions.get("inline") != "always")
 print("never called:", never)
 try:    # with the checks on, a row past the end is an IndexError, not a read past it
     _gather(np.zeros((3, 4)), np.array([0, 1, 3]), np.zeros((3, 2)))
