@@ -205,11 +205,10 @@ def plan_sweep(scenario_path: str | os.PathLike, params: dict[str, list] | None 
                 starts_checked.add(start)
         scenarios.append(sc)
     runs = []
-    worker_data, _ = portable(data, (), folder)
+    worker_data, worker_sets = portable(data, overrides, folder)   # once, not per point
     for i, cells in enumerate(point_texts):
-        _, texts = portable(None, [*overrides, *(f"{k}={t}" for k, t in cells.items())],
-                            folder)
-        runs.extend(Run(len(runs), i, s, texts) for s in seed_values)
+        _, texts = portable(None, [f"{k}={t}" for k, t in cells.items()], folder)
+        runs.extend(Run(len(runs), i, s, worker_sets + texts) for s in seed_values)
     return Plan(scenario=path, data=worker_data, params=params,
                 seeds=seed_values, points=points,
                 scenarios=scenarios, runs=runs,
