@@ -175,6 +175,28 @@ prange = numba.prange
 """``numba.prange``, for the loops of :func:`parallel_kernel`."""
 
 
+def call(fn: Callable, *args):
+    """``fn(*args)`` for a long compiled call, with a Ctrl-C raised as itself.
+
+    A :func:`parallel_kernel`'s machine code calls back into Python while it runs
+    (``numba.core.serialize._numba_unpickle``, for its constants). A SIGINT handled in
+    one of those calls leaves its KeyboardInterrupt set while the native code goes on,
+    and CPython then raises ``SystemError("... returned a result with an exception
+    set")``, caused, through one SystemError a callback, by the KeyboardInterrupt
+    (measured: 26 of 60 Ctrl-Cs during ``run_batch``). That one is raised again, so
+    Ctrl-C and SIGTERM (:class:`swarmphys.cli.Terminated`) stop cleanly; the result
+    of the interrupted call is dropped."""
+    try:
+        return fn(*args)
+    except SystemError as e:
+        cause: BaseException | None = e
+        while isinstance(cause, SystemError):
+            cause = cause.__cause__
+        if isinstance(cause, KeyboardInterrupt):
+            raise cause from None
+        raise
+
+
 def disabled() -> bool:
     """numba's own switch ``NUMBA_DISABLE_JIT=1`` is on: every kernel is its Python
     function (a user debugging a kernel), with no dispatcher, cache or compile."""

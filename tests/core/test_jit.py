@@ -420,3 +420,71 @@ def test_a_world_that_grew_behind_the_simulations_back_stops_the_step():
     sim.world.add((1.0, 1.0))
     with pytest.raises(SimulationError, match="the world has 10 robots, the simulation 9"):
         sim.step()
+
+
+def _chained(root: BaseException, depth: int):
+    """A call that fails as numba's interrupted parallel kernels do: SystemErrors, each
+    caused by the one before, down to ``root``."""
+    err = root
+    for _ in range(depth):
+        outer = SystemError("<function _numba_unpickle> returned a result with an exception set")
+        outer.__cause__ = err
+        err = outer
+
+    def fn():
+        raise err
+    return fn
+
+
+def test_a_ctrl_c_inside_a_compiled_call_is_raised_as_itself():
+    from swarmphys.cli import Terminated
+
+    for root in (KeyboardInterrupt(), Terminated()):
+        with pytest.raises(KeyboardInterrupt) as got:
+            jit.call(_chained(root, 5))
+        assert got.value is root
+    with pytest.raises(SystemError):   # a SystemError of another cause stays one
+        jit.call(_chained(ValueError("x"), 2))
+    assert jit.call(lambda a, b: a + b, 2, 3) == 5
+
+
+CTRL_C_DURING_BATCHES = """
+import collections, os, random, signal, threading, time
+import swarmphys
+sc = "paper/calibrated_kinematic"
+ov = [[f"behaviors.avoid_collision.weight={w1}", "behaviors.move_to_goal.weight=0.5"]
+      for w1 in (1, 2, 3, 4, 5, 6, 7, 8)]
+swarmphys.run_batch(sc, overrides=ov, seeds=[1])
+t0 = time.perf_counter(); swarmphys.run_batch(sc, overrides=ov, seeds=[1])
+span = time.perf_counter() - t0
+random.seed(1)
+seen = collections.Counter()
+for _ in range(30):
+    timer = threading.Timer(random.uniform(0, span),
+                            lambda: os.kill(os.getpid(), signal.SIGINT))
+    try:
+        timer.start()
+        swarmphys.run_batch(sc, overrides=ov, seeds=[1])
+        time.sleep(2 * span)
+        seen["none"] += 1
+    except KeyboardInterrupt:
+        seen["KeyboardInterrupt"] += 1
+    except SystemError:
+        seen["SystemError"] += 1
+    finally:
+        timer.join()
+print(dict(seen))
+"""
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_compiled_batches_is_always_a_keyboard_interrupt():
+    """30 SIGINTs at random moments of a ``run_batch`` (its parallel kernel): each one is
+    a KeyboardInterrupt. Without :func:`jit.call`, 24 of these 30 were a SystemError."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", CTRL_C_DURING_BATCHES], capture_output=True,
+                         text=True, timeout=300, check=True).stdout
+    seen = eval(out.strip().splitlines()[-1])
+    assert seen == {"KeyboardInterrupt": 30}, seen

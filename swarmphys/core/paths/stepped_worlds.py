@@ -12,6 +12,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ... import jit
 from ...errors import SimulationError
 from ...sensing.observe import observe
 from ..swarm.status import ACTIVE
@@ -90,7 +91,7 @@ class Worlds:
         threads = numba.get_num_threads()
         numba.set_num_threads(self.threads)
         try:
-            self._step(commands if given else self.command, given)
+            jit.call(self._step, commands if given else self.command, given)
         finally:
             numba.set_num_threads(threads)
 

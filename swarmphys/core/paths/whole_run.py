@@ -1336,7 +1336,7 @@ def _run_chunk(part, reports, build_report) -> None:
     t0, c0 = clock(), jit.seconds()
     args = [np.stack([np.asarray(inputs.args[a]) for _, _, inputs in part])
             for a in range(len(part[0][2].args))]   # every argument, one row per run
-    out = _run_many(*args)
+    out = jit.call(_run_many, *args)
     share = (clock() - t0 - (jit.seconds() - c0)) / len(part)
     (steps, code, status, arrival, crash_steps, crash_robots, n_crash, counts, episodes,
      min_sep, speed_sum, speed_count, spread_steps, robot_steps, max_sub, leader,
