@@ -12,7 +12,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "swarmphys"
 
 LEVELS = [
-    ("errors", "jit"),   # jit: numba only; every layer declares kernels with it
+    ("errors", "jit", "interrupts"),   # jit: numba only; every layer declares kernels with it
     ("output.files", "core.physics.substeps"),  # the substep rules: the scenario's too
     ("spec",),
     ("sensing",),

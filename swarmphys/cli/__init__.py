@@ -16,6 +16,7 @@ import sys
 
 from .. import __version__
 from ..errors import ScenarioError, SimulationError, SwarmphysError, UsageError
+from ..interrupts import deferring
 
 COMMANDS = ["run", "render", "validate", "scenarios", "sweep", "summarize", "plot", "reproduce",
             "calibrate", "schema", "bench"]
@@ -91,7 +92,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     configure_logging(args.verbose, args.quiet)
     try:
-        previous = signal.signal(signal.SIGTERM, functools.partial(_terminate, os.getpid()))
+        previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, deferring(
+                        functools.partial(_terminate, os.getpid()))),
+                    signal.SIGINT: signal.signal(signal.SIGINT,
+                                                 deferring(signal.default_int_handler))}
     except ValueError:  # not the main thread: signals are not ours to handle
         previous = None
     try:
@@ -115,8 +119,8 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:
         return 0
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for signum, handler in (previous or {}).items():
+            signal.signal(signum, handler)
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ import os
 from contextlib import closing, contextmanager
 
 from ...errors import SimulationError, UsageError
+from ...interrupts import deferring
 from ...output import files as output
 from ...spec.catalog import resolve
 from .. import results as _results
@@ -154,7 +155,7 @@ def _ctrl_c_noted():
             hook(info)
 
     try:
-        previous = signal.signal(signal.SIGINT, handler)
+        previous = signal.signal(signal.SIGINT, deferring(handler))
     except ValueError:  # not the main thread: signals are not ours to handle
         yield noted
         return

@@ -1,0 +1,115 @@
+"""Signals raised only outside native callbacks (swarmphys.interrupts): a Ctrl-C that
+lands in pymunk's collision callbacks or cffi finalizers, or in numba's calls back into
+Python, waits until Python code can take it."""
+
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from swarmphys.interrupts import deferring, in_callback
+
+
+def _frame_in(module: str):
+    """A frame of a function defined in the module named ``module``."""
+    space = {"__name__": module, "sys": sys}
+    exec("def here():\n    return sys._getframe()\n", space)
+    return space["here"]()
+
+
+def test_a_frame_called_back_from_native_code_is_recognised():
+    assert in_callback(_frame_in("pymunk._callbacks"))
+    assert in_callback(_frame_in("pymunk"))
+    assert in_callback(_frame_in("numba.core.serialize"))
+    assert not in_callback(_frame_in("pymunkish"))
+    assert not in_callback(_frame_in("numba.core.dispatcher"))
+    assert not in_callback(sys._getframe())
+    space = {"__name__": "pymunk.space", "sys": sys}   # our code, called from pymunk's
+    exec("def outer(f):\n    return f()\n", space)
+    assert in_callback(space["outer"](sys._getframe))
+
+
+def test_a_deferred_signal_runs_its_handler_at_the_next_chance_outside():
+    ran = []
+    handler = deferring(lambda signum, frame: ran.append(signum))
+    previous = signal.signal(signal.SIGUSR1, handler)
+    try:
+        handler(signal.SIGUSR1, _frame_in("pymunk._callbacks"))
+        assert ran == []                 # not inside the callback
+        deadline = time.monotonic() + 5
+        while not ran and time.monotonic() < deadline:
+            time.sleep(0.001)            # sent again; its handler runs here, outside
+        assert ran == [signal.SIGUSR1]
+        handler(signal.SIGUSR1, sys._getframe())
+        assert ran == [signal.SIGUSR1] * 2   # outside a callback: at once
+    finally:
+        signal.signal(signal.SIGUSR1, previous)
+
+
+def test_the_command_line_defers_ctrl_c_and_sigterm(monkeypatch):
+    from swarmphys import cli
+
+    seen = {}
+
+    def command(args):
+        seen.update({s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)})
+
+    monkeypatch.setattr(cli, "_compile_notes", lambda name: __import__("contextlib").nullcontext())
+    parser = cli.build_parser()
+    args = parser.parse_args(["scenarios"])
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    monkeypatch.setattr(args, "func", command, raising=False)
+    monkeypatch.setattr(parser, "parse_args", lambda argv=None: args)
+    before = signal.getsignal(signal.SIGINT)
+    assert cli.main([]) == 0
+    assert seen[signal.SIGINT].handler is signal.default_int_handler
+    assert seen[signal.SIGTERM].handler.func is cli._terminate
+    assert signal.getsignal(signal.SIGINT) is before   # given back
+
+
+CTRL_C_WHILE_BUILDING_AND_RUNNING = """
+import collections, os, random, signal, sys, threading, time
+from swarmphys import Simulation, load_scenario
+from swarmphys.interrupts import deferring
+signal.signal(signal.SIGINT, deferring(signal.default_int_handler))
+sc = load_scenario(sys.argv[1], sys.argv[2:])
+Simulation(sc).run()
+t0 = time.perf_counter(); Simulation(sc).run(); span = time.perf_counter() - t0
+random.seed(2)
+seen = collections.Counter()
+for _ in range(40):
+    timer = threading.Timer(random.uniform(0, span),
+                            lambda: os.kill(os.getpid(), signal.SIGINT))
+    try:
+        timer.start()
+        Simulation(sc).run()
+        time.sleep(2 * span)
+        seen["none"] += 1
+    except KeyboardInterrupt:
+        seen["KeyboardInterrupt"] += 1
+    finally:
+        timer.join()
+print(dict(seen))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", [
+    ("square9",),
+    ("paper/calibrated_kinematic", "behaviors.avoid_collision.weight=1",
+     "behaviors.move_to_goal.weight=0.3")])
+def test_ctrl_c_while_simulations_are_built_and_run_is_never_lost_or_a_crash(scenario):
+    """40 SIGINTs at random moments of building and running Simulations (rigid bodies
+    on the small step; the kinematic twin's compiled run, whose Simulations still build
+    pymunk spaces): every one is a KeyboardInterrupt, none is swallowed by a pymunk
+    callback ("Exception ignored"), and the process does not crash. With Python's own
+    handler, 60 such Ctrl-Cs lost one on square9 and crashed the kinematic loop
+    (``Segmentation fault`` in pymunk's body finalizer) in 2 of 2 tries."""
+    proc = subprocess.run([sys.executable, "-X", "faulthandler", "-c",
+                           CTRL_C_WHILE_BUILDING_AND_RUNNING, *scenario],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "Exception ignored" not in proc.stderr, proc.stderr[-2000:]
+    assert eval(proc.stdout.strip().splitlines()[-1]) == {"KeyboardInterrupt": 40}
