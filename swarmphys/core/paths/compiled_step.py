@@ -113,10 +113,11 @@ def _step_world(b, mode, commands, given, pos, status, in_world, moving, arrival
                        applied[b], ring[b], touch_rr[b], touch_c[b], touch_s[b],
                        touch_p[b], gjk[b], fat[b], pairs[b], pending[b], removed[b],
                        ev_int[b], ev_float[b], crash_steps[b], crash_robots[b], tally[b],
-                       counts[b], ints[b], floats[b], r, dt, max_steps, target,
-                       target_radius, on_arrival, ccircles, csegments, cpolys,
-                       crash_speed, debounce, has_stall, window, stall_distance,
-                       max_substeps_cap, stops, once, over, False)
+                       counts[b], ints[b], floats[b], target, ccircles, csegments, cpolys,
+                       crash_speed, whole_run._rules(
+                           r, dt, max_steps, target_radius, on_arrival, debounce, has_stall,
+                           window, stall_distance, max_substeps_cap, stops, once, over,
+                           False))
     p, ix, e, h, mn, rd, members = whole_run._sense(
         pos[b], status[b], arrival_step[b], in_world[b], removed[b], over, radii, ux, uy,
         lidar_radius, reach, circles, segments, polys, poly_count, poly_box, s_point, s_idx,

@@ -711,6 +711,8 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
             traj_leader[0, 0] = traj_leader[0, 1] = np.nan
         traj_readings[0] = np.inf
     has_leader = len(idx) > 0
+    rules = _rules(r, dt, max_steps, target_radius, on_arrival, debounce, has_stall, window,
+                   stall_distance, max_substeps_cap, stops, once, over, True)
     while True:
         point, idx, est, has, mine, readings, members = _sense(
             pos, status, arrival_step, in_world, removed, over, radii, ux, uy, lidar_radius,
@@ -732,9 +734,8 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
         ev_int, ev_float, crash_steps, crash_robots = _act(
             pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c,
             touch_s, touch_p, gjk, fat, pairs, pending, removed, ev_int, ev_float, crash_steps,
-            crash_robots, tally, counts, ints, floats, r, dt, max_steps, target, target_radius,
-            on_arrival, ccircles, csegments, cpolys, crash_speed, debounce, has_stall, window,
-            stall_distance, max_substeps_cap, stops, once, over, True)
+            crash_robots, tally, counts, ints, floats, target, ccircles, csegments, cpolys,
+            crash_speed, rules)
         steps, code = ints[STEPS], ints[CODE]
         substep_log[steps - 1] = ints[NSUB]
         if record:
@@ -874,12 +875,11 @@ def _command(readings, mine, idx, est, has, ref, target, cos_ray, sin_ray, terms
                                         target, ref_m, terms, weights, perpendicular, params)
 
 
-@kernel
+@kernel(inline="always")
 def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c,
          touch_s, touch_p, gjk, fat, pairs, pending, removed, ev_int, ev_float, crash_steps,
-         crash_robots, tally, counts, ints, floats, r, dt, max_steps, target, target_radius,
-         on_arrival, ccircles, csegments, cpolys, crash_speed, debounce, has_stall, window,
-         stall_distance, max_substeps_cap, stops, once, over, grow):
+         crash_robots, tally, counts, ints, floats, target, ccircles, csegments, cpolys,
+         crash_speed, rules):
     """A step after its actuation (``applied``: the robots' velocities, m/s): the
     kinematic move in substeps with the contacts, their events and episodes, the
     crashes, the arrivals, the metrics and the end rules, on one world's state (the
@@ -887,8 +887,10 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
     :data:`N_INTS`' slots). Events are written from row ``ints[N_EV]`` on, growing the
     arrays when ``grow`` (else rows past the end are counted, not written); ``tally``
     (N, 3) counts each robot's new episodes by category, ``counts`` (2, 3) the events and
-    the new episodes by category. Returns the event and crash
-    arrays (new ones when they grew)."""
+    the new episodes by category; ``rules`` the run's scalars (:func:`_rules`). Returns
+    the event and crash arrays (new ones when they grew)."""
+    (r, dt, max_steps, target_radius, on_arrival, debounce, has_stall, window, stall_distance,
+     max_substeps_cap, stops, once, over, grow) = rules
     n = pos.shape[0]
     nc, ns_, np_ = ccircles.shape[0], csegments.shape[0], cpolys.shape[0]
     n_static = nc + ns_ + np_
@@ -1079,6 +1081,18 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
     ints[NSUB], ints[CODE] = nsub, code
     floats[MIN_SEP], floats[SPEED_SUM] = min_sep, speed_sum
     return ev_int, ev_float, crash_steps, crash_robots
+
+
+@kernel(inline="always")
+def _rules(r, dt, max_steps, target_radius, on_arrival, debounce, has_stall, window,
+           stall_distance, max_substeps_cap, stops, once, over, grow):
+    """:func:`_act`'s scalars in one tuple, so that its call takes 30 arguments and numba
+    can inline it (CPython compiles a call of more as ``f(*args)``, which numba's
+    inliner refuses); a tuple of scalars costs no reference count. ``grow``: the event
+    arrays grow when full (the whole run) or count the rows past their end (the
+    compiled step)."""
+    return (r, dt, max_steps, target_radius, on_arrival, debounce, has_stall, window,
+            stall_distance, max_substeps_cap, stops, once, over, grow)
 
 
 @kernel(inline="always")
