@@ -95,9 +95,10 @@ class CompiledRun:
 
     @staticmethod
     def prepare(sim) -> None:
-        """What the compiled run reads of ``sim``'s static world, built once with the
-        world (``whole_run.StaticRows``), so each run (and the compiled step) reuses it."""
-        whole_run.StaticRows.of(sim.world)
+        """What the compiled run reads of ``sim`` but its positions, built once with the
+        world (``whole_run.StaticRows``, ``whole_run.Inputs.keep``), so each run (and the
+        compiled step) reuses it."""
+        whole_run.Inputs.keep(sim)
 
 
 STEPWISE = {"auto": (SmallStep, GeneralStep), "general": (GeneralStep,),

@@ -43,31 +43,18 @@ step; only sensed (a world at step 0)."""
 
 
 @parallel_kernel
-def step_many(mode, commands, given, pos, status, in_world, moving, arrival_step, applied, ring,
-              touch_rr, touch_c, touch_s, touch_p, gjk, fat, pairs, pending, removed, ev_int,
-              ev_float, crash_steps, crash_robots, tally, counts, ints, floats, idx, m_of, est, has,
-              point, led, mine, readings, command, bad, ref, r, radii, dt, max_steps, target,
-              target_radius, on_arrival, ux, uy, reach, lidar_radius, circles, segments, polys,
-              poly_count, poly_box, cos_ray, sin_ray, terms, weights, perpendicular, params,
-              ccircles, csegments, cpolys, crash_speed, debounce, has_stall, window, stall_distance,
-              max_substeps_cap, stops, once, over):
+def step_many(mode, *world):
     """Every world b (row b of each state array,
     :class:`~swarmphys.core.paths.stepped_worlds.Worlds`) by its ``mode[b]``: a step
     (:data:`STEP`: the behaviors phase, ``whole_run._command``, or with ``given``
     the rows of ``commands`` of the robots it senses; the actuation; ``whole_run._act``)
     and then the sense of the next step (``whole_run._sense``; after the last step, the
     final state's, not counted in the leader spread). A world whose controller gives
-    a non-finite command is left as it was, ``bad[b]`` the row (else −1)."""
+    a non-finite command is left as it was, ``bad[b]`` the row (else −1). ``world``:
+    :func:`_step_world`'s arguments after ``mode``, handed on as they came (numba
+    spreads the tuple into the call, so nothing is packed)."""
     for b in prange(mode.shape[0]):
-        _step_world(b, mode, commands, given, pos, status, in_world, moving, arrival_step,
-                    applied, ring, touch_rr, touch_c, touch_s, touch_p, gjk, fat, pairs,
-                    pending, removed, ev_int, ev_float, crash_steps, crash_robots, tally,
-                    counts, ints, floats, idx, m_of, est, has, point, led, mine, readings,
-                    command, bad, ref, r, radii, dt, max_steps, target, target_radius,
-                    on_arrival, ux, uy, reach, lidar_radius, circles, segments, polys,
-                    poly_count, poly_box, cos_ray, sin_ray, terms, weights, perpendicular,
-                    params, ccircles, csegments, cpolys, crash_speed, debounce, has_stall,
-                    window, stall_distance, max_substeps_cap, stops, once, over)
+        _step_world(b, mode, *world)
 
 
 @kernel

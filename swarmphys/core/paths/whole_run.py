@@ -175,6 +175,32 @@ class Inputs:
         self.finish(sc, sim.lidar, controller, sim.collisions.crash_speed, sim.end_rules,
                     sim.ref_distance)
 
+    @staticmethod
+    def keep(sim) -> Inputs:
+        """``Inputs(sim, inside=True)``, built with the Simulation (at its start or reset)
+        and kept for its ``run()`` (:meth:`at_start`)."""
+        inputs = Inputs(sim, inside=True)
+        inputs._sources, inputs._key = _sources(sim)
+        _KEPT[sim] = inputs
+        return inputs
+
+    @staticmethod
+    def at_start(sim) -> Inputs:
+        """``Inputs(sim, inside=True)`` for ``sim``'s run, the same bits: the inputs
+        :meth:`keep` made with the Simulation, with the robots' positions read again,
+        while what the rest was read from is the same (the scenario, the world and its
+        :class:`StaticRows`, the lidar, the controller, the end rules and their rules,
+        the reference distances: the same objects, which a reset or a part replaced
+        changes; and the same crash thresholds), else built again. An array or rule
+        changed in place is not seen (docs/notes/performance.md, "perf9's whole run, the
+        third cut")."""
+        kept = _KEPT.get(sim)
+        if kept is None or kept._key != _sources(sim)[1]:
+            return Inputs.keep(sim)
+        kept.pos = np.array(sim.world.positions(), dtype=float)
+        kept.args = (kept.pos, *kept.args[1:])
+        return kept
+
     def finish(self, sc, lidar, controller, crash_speed: dict, end_rules: EndRules,
                ref: np.ndarray) -> None:
         """The inputs the world does not hold, from the run's lidar, built-in controller
@@ -265,6 +291,19 @@ class StaticRows:
 _STATIC_ROWS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 """Each live world's :class:`StaticRows` (:meth:`StaticRows.of`)."""
 
+_KEPT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Each live Simulation's :class:`Inputs`, made with it (:meth:`Inputs.keep`)."""
+
+
+def _sources(sim) -> tuple[tuple, tuple]:
+    """What :class:`Inputs` reads of ``sim`` besides the robots' positions: (the objects,
+    a key of their ids and the crash thresholds). The kept inputs hold the objects, so
+    their ids name no other object while they live."""
+    rules = sim.end_rules
+    objects = (sim.scenario, sim.world, StaticRows.of(sim.world), sim.lidar, sim.controller,
+               rules, *rules.rules, sim.ref_distance)
+    return objects, (*map(id, objects), *sim.collisions.crash_speed.items())
+
 
 def inputs_of(sc) -> Inputs | None:
     """``Inputs(Simulation(sc))``, bit for bit, built without the Simulation and its
@@ -310,7 +349,7 @@ def run(sim) -> bool:
     must take the general step after all (:data:`fallbacks`)."""
     timer = sim.timer
     start, compiling = timer.clock(), jit.seconds()
-    inputs = Inputs(sim, inside=True)
+    inputs = Inputs.at_start(sim)
     record = sim.trajectory is not None
     out = _run(*inputs.args, record)
     if out[0] < 0:   # a non-finite command: the general step raises its error
