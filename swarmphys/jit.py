@@ -139,7 +139,7 @@ def on_compile(hook: Callable[[], None]):
             _on_compile.remove(hook)
 
 
-def kernel(fn: Callable | None = None, *, inline: str = "never") -> Callable:
+def kernel(fn: Callable | None = None, *, inline: str | Callable = "never") -> Callable:
     """``numba.njit(cache=True)`` (never ``fastmath``: every operation rounds as the
     numpy or C it mirrors), registered so that :func:`interpret` can swap it for ``fn``.
     ``@kernel(inline="always")``: numba compiles its IR into each compiled caller (it
@@ -147,6 +147,9 @@ def kernel(fn: Callable | None = None, *, inline: str = "never") -> Callable:
     numba counts a reference of every array argument at each call's start and end
     (two atomic operations an array); Python callers still get the compiled function
     (docs/notes/performance.md, "perf9's whole run, the second cut").
+
+    ``@kernel(inline=into("f"))``: inlined into the compiled caller ``f`` only, called
+    out of line by the others (each inlining compiles the kernel again, :func:`into`).
 
     Kernels call libm through numpy's spelling where CPython has its own code:
     ``np.hypot`` (libm's ``hypot`` compiled and interpreted) rather than
@@ -159,6 +162,17 @@ def kernel(fn: Callable | None = None, *, inline: str = "never") -> Callable:
         compiled._cache = _KernelCache(fn)   # the package-wide key of the module docstring
     _kernels[fn] = compiled
     return fn if _state["interpreting"] else compiled
+
+
+def into(*callers: str) -> Callable:
+    """An ``inline`` choice for :func:`kernel`: numba inlines the kernel into the
+    compiled callers whose ``__qualname__`` is one of ``callers`` and calls it out of
+    line from the others (numba's inline cost model, asked at each call it compiles).
+    Inlining saves a call's reference counts but compiles the kernel again into each
+    caller; this keeps a large kernel out of callers that are not hot."""
+    def model(expr, caller, callee) -> bool:
+        return caller.func_id.func_qualname in callers
+    return model
 
 
 def parallel_kernel(fn: Callable) -> Callable:

@@ -914,7 +914,7 @@ def _command(readings, mine, idx, est, has, ref, target, cos_ray, sin_ray, terms
                                         target, ref_m, terms, weights, perpendicular, params)
 
 
-@kernel(inline="always")
+@kernel(inline=jit.into("_run"))
 def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c,
          touch_s, touch_p, gjk, fat, pairs, pending, removed, ev_int, ev_float, crash_steps,
          crash_robots, tally, counts, ints, floats, target, ccircles, csegments, cpolys,
