@@ -208,3 +208,33 @@ def test_the_static_rows_are_built_once_per_world_and_again_when_its_shapes_chan
     again = whole_run.Inputs(sim)
     assert again.contact_circles.tolist() == rows.contact_circles.tolist()
     assert [str(e) for e in again.entities] == [str(e) for e in rows.entities]
+
+
+def test_the_inputs_kept_with_the_simulation_are_its_inputs_until_a_source_changes():
+    """``Inputs.at_start`` (what ``run()`` reads) gives ``Inputs(sim, inside=True)``'s
+    arguments bit for bit from the inputs made with the Simulation, and builds them again
+    when a source is replaced or a crash threshold changes."""
+    sim = Simulation(load_scenario("paper/square9_kinematic", ["max_steps=20"]))
+    kept = whole_run.Inputs.at_start(sim)
+    assert whole_run.Inputs.at_start(sim) is kept   # made by the constructor, reused
+
+    def same_as_built(inputs):
+        built = whole_run.Inputs(sim, inside=True).args
+        return len(inputs.args) == len(built) and all(
+            same_bits(a, b) for a, b in zip(inputs.args, built))
+
+    assert same_as_built(kept)
+    sim.collisions.crash_speed["robot_obstacle"] = 0.125
+    harder = whole_run.Inputs.at_start(sim)
+    assert harder is not kept and harder.crash[1] == 0.125 and same_as_built(harder)
+    assert whole_run.Inputs.at_start(sim) is harder
+    sim.ref_distance = sim.ref_distance * 2.0   # a part replaced: read again
+    farther = whole_run.Inputs.at_start(sim)
+    assert farther is not harder and same_as_built(farther)
+    assert farther.ref.tolist() == sim.ref_distance.tolist()
+    sim.reset(seed=7)   # a new world, and the kept inputs made with it
+    assert same_as_built(whole_run.Inputs.at_start(sim))
+    got, want = build_report(sim.run()), build_report(Simulation(sim.scenario).run())
+    assert got["step_path"] == "compiled"
+    assert {k: v for k, v in got.items() if k not in TIMING_FIELDS} == \
+        {k: v for k, v in want.items() if k not in TIMING_FIELDS}
