@@ -175,6 +175,32 @@ class Inputs:
         self.finish(sc, sim.lidar, controller, sim.collisions.crash_speed, sim.end_rules,
                     sim.ref_distance)
 
+    @staticmethod
+    def keep(sim) -> Inputs:
+        """``Inputs(sim, inside=True)``, built with the Simulation (at its start or reset)
+        and kept for its ``run()`` (:meth:`at_start`)."""
+        inputs = Inputs(sim, inside=True)
+        inputs._sources, inputs._key = _sources(sim)
+        _KEPT[sim] = inputs
+        return inputs
+
+    @staticmethod
+    def at_start(sim) -> Inputs:
+        """``Inputs(sim, inside=True)`` for ``sim``'s run, the same bits: the inputs
+        :meth:`keep` made with the Simulation, with the robots' positions read again,
+        while what the rest was read from is the same (the scenario, the world and its
+        :class:`StaticRows`, the lidar, the controller, the end rules and their rules,
+        the reference distances: the same objects, which a reset or a part replaced
+        changes; and the same crash thresholds), else built again. An array or rule
+        changed in place is not seen (docs/notes/performance.md, "perf9's whole run, the
+        third cut")."""
+        kept = _KEPT.get(sim)
+        if kept is None or kept._key != _sources(sim)[1]:
+            return Inputs.keep(sim)
+        kept.pos = np.array(sim.world.positions(), dtype=float)
+        kept.args = (kept.pos, *kept.args[1:])
+        return kept
+
     def finish(self, sc, lidar, controller, crash_speed: dict, end_rules: EndRules,
                ref: np.ndarray) -> None:
         """The inputs the world does not hold, from the run's lidar, built-in controller
@@ -265,6 +291,19 @@ class StaticRows:
 _STATIC_ROWS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 """Each live world's :class:`StaticRows` (:meth:`StaticRows.of`)."""
 
+_KEPT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Each live Simulation's :class:`Inputs`, made with it (:meth:`Inputs.keep`)."""
+
+
+def _sources(sim) -> tuple[tuple, tuple]:
+    """What :class:`Inputs` reads of ``sim`` besides the robots' positions: (the objects,
+    a key of their ids and the crash thresholds). The kept inputs hold the objects, so
+    their ids name no other object while they live."""
+    rules = sim.end_rules
+    objects = (sim.scenario, sim.world, StaticRows.of(sim.world), sim.lidar, sim.controller,
+               rules, *rules.rules, sim.ref_distance)
+    return objects, (*map(id, objects), *sim.collisions.crash_speed.items())
+
 
 def inputs_of(sc) -> Inputs | None:
     """``Inputs(Simulation(sc))``, bit for bit, built without the Simulation and its
@@ -310,7 +349,7 @@ def run(sim) -> bool:
     must take the general step after all (:data:`fallbacks`)."""
     timer = sim.timer
     start, compiling = timer.clock(), jit.seconds()
-    inputs = Inputs(sim, inside=True)
+    inputs = Inputs.at_start(sim)
     record = sim.trajectory is not None
     out = _run(*inputs.args, record)
     if out[0] < 0:   # a non-finite command: the general step raises its error
@@ -711,6 +750,8 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
             traj_leader[0, 0] = traj_leader[0, 1] = np.nan
         traj_readings[0] = np.inf
     has_leader = len(idx) > 0
+    rules = _rules(r, dt, max_steps, target_radius, on_arrival, debounce, has_stall, window,
+                   stall_distance, max_substeps_cap, stops, once, over, True)
     while True:
         point, idx, est, has, mine, readings, members = _sense(
             pos, status, arrival_step, in_world, removed, over, radii, ux, uy, lidar_radius,
@@ -732,9 +773,8 @@ def _run(pos0, r, radii, dt, max_steps, target, target_radius, on_arrival, ux, u
         ev_int, ev_float, crash_steps, crash_robots = _act(
             pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c,
             touch_s, touch_p, gjk, fat, pairs, pending, removed, ev_int, ev_float, crash_steps,
-            crash_robots, tally, counts, ints, floats, r, dt, max_steps, target, target_radius,
-            on_arrival, ccircles, csegments, cpolys, crash_speed, debounce, has_stall, window,
-            stall_distance, max_substeps_cap, stops, once, over, True)
+            crash_robots, tally, counts, ints, floats, target, ccircles, csegments, cpolys,
+            crash_speed, rules)
         steps, code = ints[STEPS], ints[CODE]
         substep_log[steps - 1] = ints[NSUB]
         if record:
@@ -874,12 +914,11 @@ def _command(readings, mine, idx, est, has, ref, target, cos_ray, sin_ray, terms
                                         target, ref_m, terms, weights, perpendicular, params)
 
 
-@kernel
+@kernel(inline=jit.into("_run"))
 def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, touch_c,
          touch_s, touch_p, gjk, fat, pairs, pending, removed, ev_int, ev_float, crash_steps,
-         crash_robots, tally, counts, ints, floats, r, dt, max_steps, target, target_radius,
-         on_arrival, ccircles, csegments, cpolys, crash_speed, debounce, has_stall, window,
-         stall_distance, max_substeps_cap, stops, once, over, grow):
+         crash_robots, tally, counts, ints, floats, target, ccircles, csegments, cpolys,
+         crash_speed, rules):
     """A step after its actuation (``applied``: the robots' velocities, m/s): the
     kinematic move in substeps with the contacts, their events and episodes, the
     crashes, the arrivals, the metrics and the end rules, on one world's state (the
@@ -887,8 +926,10 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
     :data:`N_INTS`' slots). Events are written from row ``ints[N_EV]`` on, growing the
     arrays when ``grow`` (else rows past the end are counted, not written); ``tally``
     (N, 3) counts each robot's new episodes by category, ``counts`` (2, 3) the events and
-    the new episodes by category. Returns the event and crash
-    arrays (new ones when they grew)."""
+    the new episodes by category; ``rules`` the run's scalars (:func:`_rules`). Returns
+    the event and crash arrays (new ones when they grew)."""
+    (r, dt, max_steps, target_radius, on_arrival, debounce, has_stall, window, stall_distance,
+     max_substeps_cap, stops, once, over, grow) = rules
     n = pos.shape[0]
     nc, ns_, np_ = ccircles.shape[0], csegments.shape[0], cpolys.shape[0]
     n_static = nc + ns_ + np_
@@ -1079,6 +1120,18 @@ def _act(pos, status, in_world, moving, arrival_step, applied, ring, touch_rr, t
     ints[NSUB], ints[CODE] = nsub, code
     floats[MIN_SEP], floats[SPEED_SUM] = min_sep, speed_sum
     return ev_int, ev_float, crash_steps, crash_robots
+
+
+@kernel(inline="always")
+def _rules(r, dt, max_steps, target_radius, on_arrival, debounce, has_stall, window,
+           stall_distance, max_substeps_cap, stops, once, over, grow):
+    """:func:`_act`'s scalars in one tuple, so that its call takes 30 arguments and numba
+    can inline it (CPython compiles a call of more as ``f(*args)``, which numba's
+    inliner refuses); a tuple of scalars costs no reference count. ``grow``: the event
+    arrays grow when full (the whole run) or count the rows past their end (the
+    compiled step)."""
+    return (r, dt, max_steps, target_radius, on_arrival, debounce, has_stall, window,
+            stall_distance, max_substeps_cap, stops, once, over, grow)
 
 
 @kernel(inline="always")
