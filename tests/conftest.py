@@ -40,3 +40,35 @@ def small(request, tmp_path) -> Path:
     path = tmp_path / "small.yaml"
     path.write_text(request.module.SMALL)
     return path
+
+
+PRIVATE_COLD_COMPILES = (
+    "tests/core/test_jit.py::test_every_kernel_runs_with_numbas_bounds_checks",
+    "tests/tools/test_warmup.py::test_cold_first_run_then_background_compile_then_a_compiled_run",
+)
+"""The tests that compile every kernel cold into a cache of their own (a subprocess with
+its own ``NUMBA_CACHE_DIR``): a third of the suite's CPU. They run first, one after the
+other on one worker, while the other worker compiles the checkout's cache (which they
+never use) and runs the rest (docs/reference/testing.md)."""
+
+
+def pytest_collection_modifyitems(items):
+    first = [item for item in items if item.nodeid in PRIVATE_COLD_COMPILES]
+    items[:] = first + [item for item in items if item.nodeid not in PRIVATE_COLD_COMPILES]
+
+
+@pytest.hookimpl(tryfirst=True, optionalhook=True)
+def pytest_xdist_make_scheduler(config, log):
+    """``-n N`` (pytest-xdist): whole test files to the workers, in collection order (a
+    module's fixtures made once, on one worker), and the private cold compiles as one unit
+    handed out first. Another ``--dist`` is left to xdist."""
+    if config.getvalue("dist") != "load":
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    class ByFile(LoadScopeScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            return "cold compiles" if nodeid in PRIVATE_COLD_COMPILES else nodeid.split("::")[0]
+
+    config.option.loadscopereorder = False
+    return ByFile(config, log)

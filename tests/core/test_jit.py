@@ -324,6 +324,17 @@ def test_numba_disable_jit_runs_as_python_and_gives_the_compiled_bits(tmp_path):
 
 
 BOUNDSCHECKED = """
+import numba
+
+_njit = numba.njit
+
+
+def _out_of_line(*args, **kwargs):   # every kernel compiled once, as its own function
+    return _njit(*args, **{**kwargs, "inline": "never"})
+
+
+numba.njit = _out_of_line   # before swarmphys declares its kernels
+
 import numpy as np
 from swarmphys.core.physics.bodies import _gather
 from swarmphys.sensing import raycast
@@ -363,10 +374,8 @@ raycast.segment_shape_alpha(0.0, 0.0, 1.0, 0.0, 0.5, -1.0, 0.5, 1.0, -1.0, 0.0, 
 vx, vy = np.array([0.4, 0.6, 0.6, 0.4]), np.array([-0.1, -0.1, 0.1, 0.1])
 nx, ny = raycast.poly_normals(vx, vy)
 raycast.poly_shape_alpha(0.0, 0.0, 1.0, 0.0, vx, vy, nx, ny)
-# an inlined kernel (``kernel(inline="always")``) runs inside its callers' compiled code,
-# checked with them, so its own dispatcher is never called
-never = sorted(f.__qualname__ for f, d in warmup.dispatchers().items() if not d.signatures
-               and d.targetoptions.get("inline") != "always")
+assert not any(d.targetoptions.get("inline") == "always" for d in warmup.dispatchers().values())
+never = sorted(f.__qualname__ for f, d in warmup.dispatchers().items() if not d.signatures)
 print("never called:", never)
 try:    # with the checks on, a row past the end is an IndexError, not a read past it
     _gather(np.zeros((3, 4)), np.array([0, 1, 3]), np.zeros((3, 2)))
@@ -381,13 +390,21 @@ def test_every_kernel_runs_with_numbas_bounds_checks(tmp_path):
     """Every kernel, compiled afresh with ``NUMBA_BOUNDSCHECK=1``, through the runs that
     warm the cache (every shape kind, behavior, substep rule, contact model, drive and
     groups, the environments): none indexes past its arrays (issue 23: ``World.add``
-    on a running Simulation made the compiled kernels write past its arrays)."""
+    on a running Simulation made the compiled kernels write past its arrays), and every
+    kernel's own dispatcher ran.
+
+    The checks are numba's, put into each array access as it lowers a kernel, before LLVM
+    optimises: which index a kernel computes does not depend on where its code is
+    compiled nor how well. So each kernel is compiled here once, out of line (the per-step
+    kernels are otherwise inlined into every caller, ``kernel(inline="always")``), and
+    unoptimised (``NUMBA_OPT=0``): 107 s of CPU instead of 247 s (2026-12-24), the same
+    accesses checked."""
     import os
     import subprocess
     import sys
 
-    env = {**os.environ, "NUMBA_BOUNDSCHECK": "1", "SWARMPHYS_FIRST_RUN": "compile",
-           "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    env = {**os.environ, "NUMBA_BOUNDSCHECK": "1", "NUMBA_OPT": "0",
+           "SWARMPHYS_FIRST_RUN": "compile", "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
     done = subprocess.run([sys.executable, "-c", BOUNDSCHECKED], env=env, cwd=tmp_path,
                           capture_output=True, text=True, timeout=1800)
     assert done.returncode == 0, done.stderr[-3000:]
