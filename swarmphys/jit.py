@@ -31,7 +31,9 @@ the start (:func:`disabled`), and there is nothing to compile or cache.
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -75,6 +77,31 @@ class _KernelCache(FunctionCache):
 
     def _index_key(self, sig, codegen):
         return (*super()._index_key(sig, codegen), kernel_digest())
+
+    def save_overload(self, sig, data):
+        """numba's save under an exclusive lock of the folder's :data:`SAVE_LOCK`.
+
+        numba writes each cache file whole (a temporary file, then ``os.replace``), but it
+        reads a kernel's index, adds the new signature and writes the index back without a
+        lock: two processes saving two signatures of one kernel at the same moment (test
+        workers, sweep workers, the background warm-up beside a run) could both give theirs
+        data file 1, and the index would then name the other one's machine code. The lock
+        is POSIX's (``lockf``): a process forked during a save does not inherit it."""
+        try:
+            self._impl.locator.ensure_cache_path()
+            fd = os.open(os.path.join(self._cache_path, SAVE_LOCK), os.O_RDWR | os.O_CREAT,
+                         0o644)
+        except OSError:   # numba's own save says why it cannot write there, as before
+            return super().save_overload(sig, data)
+        try:
+            fcntl.lockf(fd, fcntl.LOCK_EX)
+            return super().save_overload(sig, data)
+        finally:
+            os.close(fd)
+
+
+SAVE_LOCK = "swarmphys-save.lock"
+"""The lock file, in each folder of numba's cache, that saves of a kernel hold."""
 
 _state = {"depth": 0, "start": 0.0, "seconds": 0.0, "compiled": 0, "interpreting": False}
 _on_compile: list[Callable[[], None]] = []

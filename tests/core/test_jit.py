@@ -437,3 +437,31 @@ def test_a_world_that_grew_behind_the_simulations_back_stops_the_step():
     sim.world.add((1.0, 1.0))
     with pytest.raises(SimulationError, match="the world has 10 robots, the simulation 9"):
         sim.step()
+
+
+def test_a_kernels_cache_is_saved_holding_the_folders_lock(monkeypatch):
+    """numba's read-modify-write of a kernel's index runs under an exclusive lock, so two
+    processes saving into one cache folder at once never both take one data file."""
+    import subprocess
+    import sys
+
+    from numba.core.caching import FunctionCache
+
+    from swarmphys.sensing import raycast
+
+    cache = jit.kernels()[raycast.cast_scan.py_func]._cache
+    lock = os.path.join(cache._cache_path, jit.SAVE_LOCK)
+    probe = ("import fcntl, os, sys\nfd = os.open(sys.argv[1], os.O_RDWR)\n"
+             "try:\n    fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)\n    print('free')\n"
+             "except OSError:\n    print('held')\n")
+
+    def another_process() -> str:
+        return subprocess.run([sys.executable, "-c", probe, lock], capture_output=True,
+                              text=True, check=True).stdout.strip()
+
+    seen = []
+    monkeypatch.setattr(FunctionCache, "save_overload",
+                        lambda self, sig, data: seen.append(another_process()))
+    cache.save_overload(None, None)
+    assert seen == ["held"]
+    assert another_process() == "free"   # released after the save
