@@ -42,6 +42,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from swarmphys.experiments.reproduce import band_fits as bf  # noqa: E402
@@ -160,7 +161,8 @@ def do_fit(reading: str, trials: int, loss: str = "summed", jobs: int = 1,
     optuna.logging.set_verbosity(optuna.logging.ERROR)
     study = open_study(reading, loss)
     if not study.trials:
-        study.enqueue_trial(start_values(reading))
+        for values in first_trials(reading, loss):
+            study.enqueue_trial(values)
     (out / STOP).unlink(missing_ok=True)
     wall0 = time.time()
     procs = [subprocess.Popen([sys.executable, __file__, "worker", reading, "--loss", loss,
@@ -184,6 +186,31 @@ def do_fit(reading: str, trials: int, loss: str = "summed", jobs: int = 1,
                    + "\n", encoding="utf-8")
     if any(codes):
         raise SystemExit(f"a worker failed: exit codes {codes}")
+
+
+def first_trials(reading: str, loss: str) -> list[dict]:
+    """A new study's enqueued trials: the start scenario's values, then the best complete
+    trial of each study of :data:`.band_fits.MORE_STARTS` (it must have a trial table)."""
+    return [start_values(reading), *({n: float(best_trial(r, loss)[n]) for n in PARAMS}
+                                     for r in bf.MORE_STARTS.get(reading, ()))]
+
+
+def more_starts(reading: str, trials: pd.DataFrame, loss: str = "summed"
+                ) -> list[tuple[str, int]]:
+    """Which trial of which study each enqueued start after trial 0 was (trial k of
+    ``trials`` for the k-th study of :data:`.band_fits.MORE_STARTS`): the study's trial
+    with the same eight values, found in its trial table (a resumed study's best may have
+    moved since)."""
+    out = []
+    for k, other in enumerate(bf.MORE_STARTS.get(reading, ()), 1):
+        mine = trials[trials["number"] == k]
+        theirs = pd.read_csv(study_dir(other, loss) / "trials.csv")
+        same = np.isclose(theirs[list(PARAMS)].to_numpy(), mine[list(PARAMS)].to_numpy(),
+                          rtol=1e-12, atol=0).all(axis=1)   # csv text, parsed twice
+        if mine.empty or not same.any():
+            raise ValueError(f"{reading}: trial {k} is no trial of the {other} study")
+        out.append((other, int(theirs.loc[same, "number"].iloc[0])))
+    return out
 
 
 def stop_on_file(out: Path):
@@ -444,7 +471,6 @@ def do_rigid_cost() -> None:
     take the general step), CPU time per run after 3 runs that load the kernels;
     ``rigid_cost.json``."""
     import numba
-    import numpy as np
 
     import swarmphys
 
@@ -630,8 +656,9 @@ def doc_blocks() -> dict[str, str]:
         out["verdict"] = bf.verdict_markdown(f)
         answer = [dict(fresh), dict(f), dict.fromkeys(fresh, "kinematic")]
         trial = ASSETS / "rigid_trial.json"
-        studies = {r: {"trials": pd.read_csv(d / "trials.csv"), "sessions": json.loads(
-            (d / "fit.json").read_text(encoding="utf-8"))["sessions"]} for r in bf.RIGID_FITS
+        studies = {r: {"trials": (t := pd.read_csv(d / "trials.csv")), "sessions": json.loads(
+            (d / "fit.json").read_text(encoding="utf-8"))["sessions"],
+            "more_starts": more_starts(r, t)} for r in bf.RIGID_FITS
             if ((d := bf.folder(ASSETS, r, "summed")) / "fit.json").is_file()}
         out["rigid"] = rigid_markdown(json.loads((ASSETS / "rigid_cost.json").read_text()),
                                       summed, json.loads(trial.read_text())
@@ -642,10 +669,14 @@ def doc_blocks() -> dict[str, str]:
             out[f"{r}_targets"] = bf.targets_markdown(fresh, f, bf.model_of(r))
             out[f"{r}_verdict"] = bf.verdict_markdown(f, bf.model_of(r))
             out[f"{r}_change"] = rigid_change_markdown(r, a, f)
-            if set(fresh) & set(answer[0]):
-                raise ValueError(f"the answer's columns {sorted(set(fresh) & set(answer[0]))} "
+            # a reading's start is a readings-table row, not a candidate: its refit only
+            cols = {k: fresh[k] for k in fresh
+                    if not bf.overrides_of(r) or k == bf.label(r, "summed")}
+            if set(cols) & set(answer[0]):
+                raise ValueError(f"the answer's columns {sorted(set(cols) & set(answer[0]))} "
                                  "are named twice")
-            for whole, part in zip(answer, (fresh, f, dict.fromkeys(fresh, bf.model_of(r)))):
+            for whole, part in zip(answer, (cols, {k: f[k] for k in cols},
+                                            dict.fromkeys(cols, bf.model_of(r)))):
                 whole.update(part)
         out["answer"] = bf.targets_markdown(*answer, held=False)    # the guide's answer
         profiles = {bf.label(r, "summed"): a["profile"] for r, a in summed.items()
@@ -663,10 +694,10 @@ def doc_blocks() -> dict[str, str]:
 def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = None,
                    rigid: dict[str, dict] | None = None) -> str:
     """What a rigid fit costs: the one complete rigid trial run (``rigid_trial.json``)
-    when there is one, else the sample of ``rigid_cost.json``; then the rigid study, its
-    sessions summed (``rigid``: name → its trials and sessions) and its best trial's fresh
-    runs when they exist, against the kinematic studies' CPU a trial and the issue's 8
-    CPU-hours."""
+    when there is one, else the sample of ``rigid_cost.json``; then each rigid study, its
+    sessions summed (``rigid``: name → its trials, sessions and :func:`more_starts`) and
+    its best trial's fresh runs when they exist, against the kinematic studies' CPU a
+    trial and the issue's 8 CPU-hours; with more than one, their CPU together."""
     t = pd.concat([a["trials"] for a in studies.values()])
     pruned = float((t["state"] == "PRUNED").mean())
     kin = float(t["cpu_s"].mean())
@@ -687,6 +718,7 @@ def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = No
             f"{trial['loss']:.1f} (mae {trial['mae']:.2f}, ρ {_rho_text(trial)}), against "
             f"{_start_loss(studies):.1f} for the kinematic start, trial 0 of the default "
             "study;")
+    total = 0.0
     for r, a in (rigid or {}).items():
         tr, sessions = a["trials"], a["sessions"]
         done = tr[tr["state"] == "COMPLETE"]
@@ -697,9 +729,14 @@ def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = No
         start = float(tr.loc[tr["number"] == 0, "loss"].iloc[0])
         meta = bf.folder(ASSETS, r, "summed") / "fresh_best.json"
         fresh = json.loads(meta.read_text()) if meta.is_file() else None
+        total += cpu
+        reading = "".join(f", `--set {o}`" for o in bf.overrides_of(r))
+        starts = "".join(f"; trial {k} the best complete trial of the `{o}` study (trial "
+                         f"{n})" for k, (o, n) in enumerate(a.get("more_starts", ()), 1))
         lines.append(
-            f"- the rigid study (`band_fit.py fit {r} --jobs 2`, the same eight values from "
-            f"`{bf.scenario_of(r)}`'s, the top force held): **{len(tr)} trials** "
+            f"- the rigid study `{r}` (`band_fit.py fit {r} --jobs 2`{reading}, the same "
+            f"eight values from `{bf.scenario_of(r)}`'s, the top force held; trial 0 its "
+            f"own values{starts}): **{len(tr)} trials** "
             f"({len(done)} complete, {(tr['state'] == 'PRUNED').sum()} pruned, "
             f"{(tr['state'] == 'FAIL').sum()} lost to a killed worker) in {len(sessions)} "
             f"session{'s' if len(sessions) > 1 else ''} of 2 processes, **{wall / 60:.1f} "
@@ -719,6 +756,11 @@ def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = No
             f"{kin:.1f} s for the kinematic twin ({per / kin:.1f} ×). The issue's 8 CPU-hours "
             f"buy ≈ {8 * 3600 / per:.0f} trials; this study has had {cpu / 3600:.2f} of "
             f"them ({cpu / (8 * 3600):.0%}).")
+    if len(rigid or {}) > 1:
+        lines.append(
+            f"- the {len(rigid)} rigid studies together: **{total / 3600:.2f} CPU-hours** of "
+            f"the issue's 8 ({total / (8 * 3600):.0%}), "
+            f"{8 - total / 3600:.2f} short of it.")
     if not rigid:
         lines.append(
             f"- at the kinematic studies' share of pruned trials ({pruned:.0%}), a rigid "

@@ -34,9 +34,18 @@ READINGS: dict[str, tuple[str, ...]] = {
 }
 """Readings of the paper a fit can take (``--set`` texts on :data:`SCENARIO`; the
 keys' equations are in docs/reference/model.md, "Readings of the paper")."""
-RIGID_FITS = {"rigid": ("paper/calibrated_rigid", ())}
+RIGID_FITS = {"rigid": ("paper/calibrated_rigid", ()),
+              "rigid_clip_avoid_collision": ("paper/calibrated_rigid",
+                                             ("robots.clip=avoid_collision",))}
 """Studies on rigid bodies: name → (start scenario, ``--set`` texts). The same eight
-values are fitted; the top force stays at the rigid twin's 3.6 N."""
+values are fitted; the top force stays at the rigid twin's 3.6 N. Appended only: a
+study's sampler seeds come from its place in ``[*READINGS, *RIGID_FITS]``."""
+MORE_STARTS = {"rigid_clip_avoid_collision": ("rigid",)}
+"""Studies whose first trials after the start scenario's values are the best complete
+trials of these other studies (same loss): starts a fit may take because those studies
+too saw only :func:`fit_cells` at :data:`FIT_SEEDS`. The short fit of the clip on rigid
+bodies (``readings.py --model rigid fit``) is not one: its grid holds 27 cells of
+:data:`HOLD_OUT`'s blocks."""
 
 
 TARGETS = {"kinematic": {"mae": 1.2, "steps_err": 0.10},
@@ -257,7 +266,9 @@ LABELS = {"start": "first fit (`paper/calibrated_kinematic`)", "default": "defau
           "clip_avoid_collision": "`clip: avoid_collision`, refit",
           "rays_sum": "`rays: sum`, refit", "side_obstacles": "`side: obstacles`, refit",
           "falloff_linear": "`falloff: linear`, refit", "rigid": "rigid bodies, refit",
-          "rigid_start": "first rigid twin (`paper/calibrated_rigid`)"}
+          "rigid_start": "first rigid twin (`paper/calibrated_rigid`)",
+          "rigid_clip_avoid_collision": "rigid bodies, `clip: avoid_collision`, refit",
+          "rigid_clip_avoid_collision_start": "first rigid twin, `clip: avoid_collision`"}
 
 
 def label(reading: str, loss: str = "score") -> str:
@@ -279,7 +290,7 @@ def fits_markdown(assets: Path, readings, loss: str = "score") -> str:
         a = load(assets, r, loss)
         s = sums[r] = trials_summary(a["trials"], loss=loss)
         fresh = fresh_fit_loss(a["fresh"], loss=loss)
-        conv = " / ".join(fmt.format(v) for _, v in s["best_number_by"])
+        conv = " / ".join(fmt.format(v) for _, v in s["best_number_by"]) or "– (< 25 trials)"
         lines.append(f"| {label(r, loss)} | {s['trials']} ({s['complete']} / {s['pruned']}) | "
                      f"{s['cpu_s'] / 60:.0f} min | {conv} | {fmt.format(s['best']['loss'])} | "
                      f"{fmt.format(fresh['loss'])} | {_n(s['best'].get('rho'))} / "

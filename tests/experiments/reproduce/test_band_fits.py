@@ -234,27 +234,137 @@ def test_the_resumed_rigid_study_keeps_its_first_trials():
                                                    "loss"].min()
 
 
-def test_the_rigid_best_and_start_ran_on_fresh_seeds():
+RIGID_STUDIES = [r for r in bf.RIGID_FITS
+                 if (ASSETS / "summed" / r / "fresh_best.csv.gz").is_file()]
+
+
+@pytest.mark.parametrize("study", RIGID_STUDIES)
+def test_the_rigid_best_and_start_ran_on_fresh_seeds(study):
     """``fresh_best`` is the rigid study's best complete trial and ``fresh_start`` its
-    trial 0 (``paper/calibrated_rigid``'s own values), each on every known cell at the
-    evaluation seeds, on rigid bodies; claim 7's lines at the same seeds."""
-    trials = pd.read_csv(RIGID / "trials.csv")
+    trial 0 (``paper/calibrated_rigid``'s own values, under the study's reading), each
+    on every known cell at the evaluation seeds, on rigid bodies; claim 7's lines at
+    the same seeds."""
+    folder = ASSETS / "summed" / study
+    trials = pd.read_csv(folder / "trials.csv")
     done = trials[trials["state"] == "COMPLETE"]
     for name, trial in (("best", done.loc[done["loss"].idxmin()]),
                         ("start", trials[trials["number"] == 0].iloc[0])):
-        meta = json.loads((RIGID / f"fresh_{name}.json").read_text())
+        meta = json.loads((folder / f"fresh_{name}.json").read_text())
         assert meta["values"] == {p: float(trial[p]) for p in bf.PARAMS}
-        assert (meta["scenario"], meta["overrides"]) == ("paper/calibrated_rigid", [])
+        assert (meta["scenario"], meta["overrides"]) == (
+            "paper/calibrated_rigid", list(bf.RIGID_FITS[study][1]))
         assert meta["seeds"] == list(bf.EVAL_SEEDS) and meta["cells"] == len(known_cells())
-        runs = pd.read_csv(RIGID / f"fresh_{name}.csv.gz")
+        assert meta["general_runs"] == len(known_cells()) * len(bf.EVAL_SEEDS)
+        runs = pd.read_csv(folder / f"fresh_{name}.csv.gz")
         assert len(runs) == len(known_cells()) * len(bf.EVAL_SEEDS)
         assert runs.groupby([W1, W2]).ngroups == len(known_cells())
         assert sorted(runs["seed"].unique()) == list(bf.EVAL_SEEDS)
-        lines = pd.read_csv(RIGID / f"lines_{name}.csv")
+        lines = pd.read_csv(folder / f"lines_{name}.csv")
         assert sorted(zip(lines[W1], lines[W2], lines["seed"])) == sorted(
             (w1, w2, s) for w1, w2 in bf.line_cells() for s in bf.EVAL_SEEDS)
         assert (lines["robot_robot_moving_episodes"] + lines["with_wreck"]
                 == lines["robot_robot_episodes"]).all()
+
+
+CLIP = ASSETS / "summed" / "rigid_clip_avoid_collision"
+
+
+def test_the_rigid_clip_study_is_appended_with_its_reading():
+    """The second rigid study comes after every earlier study, so their sampler seeds
+    (their place in ``[*READINGS, *RIGID_FITS]`` + 100 a worker) stay as they ran; it is
+    the rigid twin under ``robots.clip=avoid_collision``, on rigid targets."""
+    order = [*bf.READINGS, *bf.RIGID_FITS]
+    assert order.index("rigid") == 5 and order.index("rigid_clip_avoid_collision") == 6
+    assert bf.scenario_of("rigid_clip_avoid_collision") == "paper/calibrated_rigid"
+    assert bf.overrides_of("rigid_clip_avoid_collision") == ("robots.clip=avoid_collision",)
+    assert bf.model_of("rigid_clip_avoid_collision") == "rigid"
+    assert bf.MORE_STARTS == {"rigid_clip_avoid_collision": ("rigid",)}
+
+
+def test_the_short_fits_grid_holds_held_out_cells_so_its_best_is_no_start():
+    """The short fit of the readings table (``readings.py --model rigid fit``) ran on the
+    grid's 159 known cells: 27 of them lie in the held-out blocks (Table 1's w2 = 0.3 row
+    w1 0.1–1.0: 6 cells; the Table 2 block w1 7.5–8.9 × w2 2.0–2.6: 3 w1 × 7 w2), so its
+    best trial may not seed a study that keeps those blocks out."""
+    from swarmphys.experiments.reproduce import readings_table as rt
+
+    blocks = [fit.parse_block(b) for b in bf.HOLD_OUT]
+    held = [c for c in rt.known_grid() if any(fit.in_block(c, b) for b in blocks)]
+    assert len(rt.known_grid()) == 159 and len(held) == 6 + 3 * 7
+    assert all(s in {*bf.READINGS, *bf.RIGID_FITS} for v in bf.MORE_STARTS.values()
+               for s in v)   # only band_fit studies: fit cells at the fit seeds
+
+
+def test_a_new_study_enqueues_its_start_then_the_other_studies_best():
+    """``first_trials``: the start scenario's values, then for a study of
+    ``MORE_STARTS`` the best complete trial of each study it names (here the rigid
+    study's, found independently from its trial table); the rigid study only its start."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import band_fit
+
+    t = pd.read_csv(RIGID / "trials.csv")
+    best = t[t["state"] == "COMPLETE"].sort_values("loss").iloc[0]
+    start = band_fit.start_values("rigid")
+    assert band_fit.first_trials("rigid", "summed") == [start]
+    first = band_fit.first_trials("rigid_clip_avoid_collision", "summed")
+    assert first == [start, {p: float(best[p]) for p in bf.PARAMS}]
+    assert start["max_speed"] == pytest.approx(0.44547, abs=1e-5)   # the rigid twin's
+
+
+def test_more_starts_names_the_trial_each_start_came_from(tmp_path, monkeypatch):
+    """Trial 1 of a study with one more start is found in the other study's table by its
+    eight values (to 1e-12: csv text parsed twice); a trial 1 that is none of its trials
+    is refused."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import band_fit
+
+    monkeypatch.setattr(band_fit, "study_dir", lambda reading, loss: tmp_path / reading)
+    (tmp_path / "rigid").mkdir()
+    other = pd.DataFrame({"number": [6, 7], **{p: [0.5, 0.25] for p in bf.PARAMS}})
+    other.to_csv(tmp_path / "rigid" / "trials.csv", index=False)
+    mine = pd.DataFrame({"number": [0, 1], **{p: [0.9, 0.25 * (1 + 1e-15)]
+                                              for p in bf.PARAMS}})
+    assert band_fit.more_starts("rigid_clip_avoid_collision", mine) == [("rigid", 7)]
+    assert band_fit.more_starts("rigid", mine) == []
+    mine.loc[1, "gain"] = 0.3
+    with pytest.raises(ValueError, match="trial 1 is no trial of the rigid study"):
+        band_fit.more_starts("rigid_clip_avoid_collision", mine)
+
+
+def test_the_rigid_cost_lines_name_each_study_and_their_total():
+    """``rigid_markdown`` with two rigid studies (made-up tables): each its own line with
+    its reading and starts, each its CPU against the 8 CPU-hours, then both together:
+    3 600 + 7 200 s = 3.00 CPU-hours, 38 % of 8, 5.00 short."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import band_fit
+
+    def trials(n):
+        return pd.DataFrame({"number": range(n), "state": ["COMPLETE", "PRUNED"] * (n // 2),
+                             "loss": [10.0 - i for i in range(n)], "cpu_s": [5.0] * n})
+
+    cost = {"runs": 60, "scenario": "paper/calibrated_rigid", "seed": 101, "cpu_s": 2.0,
+            "cpu_per_run_s": 0.03, "paths": {"small": 60}, "fit_seeds": 3,
+            "complete_trial_cpu_s": 60}
+    rigid = {"rigid": {"trials": trials(10), "sessions": [
+                 {"cpu_s": 3600.0, "wall_s": 600.0}], "more_starts": []},
+             "rigid_clip_avoid_collision": {"trials": trials(20), "sessions": [
+                 {"cpu_s": 7200.0, "wall_s": 1200.0}], "more_starts": [("rigid", 251)]}}
+    text = band_fit.rigid_markdown(cost, {"default": {"trials": trials(4)}}, None, rigid)
+    lines = text.splitlines()
+    clip = next(x for x in lines if "the rigid study `rigid_clip_avoid_collision`" in x)
+    assert "`--set robots.clip=avoid_collision`" in clip
+    assert "trial 1 the best complete trial of the `rigid` study (trial 251)" in clip
+    assert "**20 trials** (10 complete, 10 pruned" in clip and "1.0 min" not in clip
+    assert "20.0 min of wall and 2.00 CPU-hours" in clip
+    assert "this study has had 2.00 of them (25%)" in text
+    assert lines[-1] == ("- the 2 rigid studies together: **3.00 CPU-hours** of the issue's 8 "
+                         "(38%), 5.00 short of it.")
 
 
 def test_target_checks_use_each_models_targets():
