@@ -723,6 +723,8 @@ def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = No
         tr, sessions = a["trials"], a["sessions"]
         done = tr[tr["state"] == "COMPLETE"]
         finished = int(tr["state"].isin(["COMPLETE", "PRUNED"]).sum())
+        total_trials = max([len(tr), *(x.get("trials_total", 0) for x in sessions)])
+        lost = int((tr["state"] == "FAIL").sum()) + total_trials - len(tr)
         cpu = sum(s["cpu_s"] for s in sessions)
         wall = sum(s["wall_s"] for s in sessions)
         best = done.loc[done["loss"].idxmin()]
@@ -736,9 +738,9 @@ def rigid_markdown(cost: dict, studies: dict[str, dict], trial: dict | None = No
         lines.append(
             f"- the rigid study `{r}` (`band_fit.py fit {r} --jobs 2`{reading}, the same "
             f"eight values from `{bf.scenario_of(r)}`'s, the top force held; trial 0 its "
-            f"own values{starts}): **{len(tr)} trials** "
+            f"own values{starts}): **{total_trials} trials** "
             f"({len(done)} complete, {(tr['state'] == 'PRUNED').sum()} pruned, "
-            f"{(tr['state'] == 'FAIL').sum()} lost to a killed worker) in {len(sessions)} "
+            f"{lost} lost to a killed worker) in {len(sessions)} "
             f"session{'s' if len(sessions) > 1 else ''} of 2 processes, **{wall / 60:.1f} "
             f"min of wall and {cpu / 3600:.2f} "
             f"CPU-hours** (the sessions table); best loss {best['loss']:.1f} (trial "
@@ -821,7 +823,8 @@ def sessions_markdown(studies: dict[str, dict]) -> str:
     def row(name, jobs, t, lo, hi, wall, cpu, started):
         mine = t[(t["number"] >= lo) & (t["number"] < hi)]
         done = mine["state"].isin(["COMPLETE", "PRUNED"]).sum()
-        lost = (mine["state"] == "FAIL").sum()
+        # FAIL rows, and trials a killed worker left RUNNING (not in the trial table)
+        lost = (mine["state"] == "FAIL").sum() + (hi - lo) - len(mine)
         rows.append(f"| {name} | {jobs} | {lo}–{hi - 1} ({(mine['state'] == 'COMPLETE').sum()}"
                     f" / {(mine['state'] == 'PRUNED').sum()}" + (f", {lost} lost" if lost
                                                                  else "")

@@ -91,6 +91,17 @@ def readings(model: str = "kinematic") -> dict[str, tuple[str, ...]]:
     return rows
 
 
+def full_studies(model: str, names) -> list[str]:
+    """The ``band_fit.py`` studies (:mod:`.band_fits`) that are full calibrations of
+    these rows: a kinematic row's reading of the same name, a rigid row's
+    ``rigid_<name>`` study."""
+    from .band_fits import READINGS, RIGID_FITS
+
+    studies = READINGS if model == "kinematic" else RIGID_FITS
+    keys = [n if model == "kinematic" else f"rigid_{n}" for n in names]
+    return [k for k in keys if k in studies]
+
+
 def grid() -> list[tuple[float, float]]:
     """The grid: 10 × 10 cells spanning both tables and the band (w1 ≥ 6, w2 = 2–3.5),
     Table 2's block (its 13 w1 × w2 2.0–2.6, all 23 listed cells, so ρ is defined) and
@@ -294,5 +305,8 @@ def fits_markdown(assets: Path, model: str, start: dict) -> str:
         words.append("- **Best on fresh seeds** (most targets met, then log-likelihood): "
                      + " and ".join(f"`{n.replace('+', '` + `')}` ({t} targets, "
                                     f"log-likelihood {ll:.0f})" for n, t, ll in best)
-                     + ": the candidates for a full calibration (none started).")
+                     + ": the candidates for a full calibration ("
+                     + (", ".join(f"`band_fit.py fit {k}`" for k in started) + " started"
+                        if (started := full_studies(model, [n for n, _, _ in best]))
+                        else "none started") + ").")
     return "\n".join(lines) + "\n\n" + "\n".join(words) + "\n"

@@ -149,7 +149,8 @@ def test_the_guides_band_fit_tables_are_the_assets():
     assert text.index("## The answer, on seeds no fit saw") < answer < text.index(
         "## Contact models") < text.index("<!-- band:targets -->")
     assert blocks["answer"].splitlines()[0].count("kinematic: ") == 3
-    assert blocks["answer"].splitlines()[0].count("rigid: ") == 2
+    assert blocks["answer"].splitlines()[0].count("rigid: ") == 3   # the clip's refit only
+    assert "first rigid twin, `clip: avoid_collision`" not in blocks["answer"]
 
 
 @pytest.mark.parametrize("reading", SUMMED)
@@ -267,6 +268,7 @@ def test_the_rigid_best_and_start_ran_on_fresh_seeds(study):
 
 
 CLIP = ASSETS / "summed" / "rigid_clip_avoid_collision"
+"""The rigid study under ``robots.clip=avoid_collision``."""
 
 
 def test_the_rigid_clip_study_is_appended_with_its_reading():
@@ -337,7 +339,8 @@ def test_more_starts_names_the_trial_each_start_came_from(tmp_path, monkeypatch)
 
 def test_the_rigid_cost_lines_name_each_study_and_their_total():
     """``rigid_markdown`` with two rigid studies (made-up tables): each its own line with
-    its reading and starts, each its CPU against the 8 CPU-hours, then both together:
+    its reading, starts and lost trials (one not in its table: left RUNNING), each its
+    CPU against the 8 CPU-hours, then both together:
     3 600 + 7 200 s = 3.00 CPU-hours, 38 % of 8, 5.00 short."""
     import sys
 
@@ -354,13 +357,14 @@ def test_the_rigid_cost_lines_name_each_study_and_their_total():
     rigid = {"rigid": {"trials": trials(10), "sessions": [
                  {"cpu_s": 3600.0, "wall_s": 600.0}], "more_starts": []},
              "rigid_clip_avoid_collision": {"trials": trials(20), "sessions": [
-                 {"cpu_s": 7200.0, "wall_s": 1200.0}], "more_starts": [("rigid", 251)]}}
+                 {"cpu_s": 7200.0, "wall_s": 1200.0, "trials_total": 21}],   # 1 left RUNNING
+                 "more_starts": [("rigid", 251)]}}
     text = band_fit.rigid_markdown(cost, {"default": {"trials": trials(4)}}, None, rigid)
     lines = text.splitlines()
     clip = next(x for x in lines if "the rigid study `rigid_clip_avoid_collision`" in x)
     assert "`--set robots.clip=avoid_collision`" in clip
     assert "trial 1 the best complete trial of the `rigid` study (trial 251)" in clip
-    assert "**20 trials** (10 complete, 10 pruned" in clip and "1.0 min" not in clip
+    assert "**21 trials** (10 complete, 10 pruned, 1 lost to a killed worker)" in clip
     assert "20.0 min of wall and 2.00 CPU-hours" in clip
     assert "this study has had 2.00 of them (25%)" in text
     assert lines[-1] == ("- the 2 rigid studies together: **3.00 CPU-hours** of the issue's 8 "
@@ -529,8 +533,9 @@ ANSWER = {"start": ("kinematic", ASSETS / "default" / "fresh_start.csv.gz",
           "clip": ("kinematic", ASSETS / "summed" / "clip_avoid_collision" / "fresh_best.csv.gz",
                    ASSETS / "summed" / "clip_avoid_collision" / "lines_best.csv"),
           "rigid_start": ("rigid", RIGID / "fresh_start.csv.gz", RIGID / "lines_start.csv"),
-          "rigid": ("rigid", RIGID / "fresh_best.csv.gz", RIGID / "lines_best.csv")}
-"""The guide's answer's five candidates: model, fresh-seed runs on every known cell,
+          "rigid": ("rigid", RIGID / "fresh_best.csv.gz", RIGID / "lines_best.csv"),
+          "rigid_clip": ("rigid", CLIP / "fresh_best.csv.gz", CLIP / "lines_best.csv")}
+"""The guide's answer's six candidates: model, fresh-seed runs on every known cell,
 claim 7's line runs."""
 
 
@@ -577,7 +582,7 @@ def test_the_answers_targets_sentences_are_the_assets(answer):
     assert never == ["arrival cells", "claim 3"]
     fewest = min(m, key=lambda k: m[k]["arrival_cells"]["max"])
     claim_3 = {k: m[k]["claims"][3][0] for k in m}
-    assert fewest == "rigid_start" and max(claim_3[k] for k in rig) == 0
+    assert fewest == "rigid_clip" and max(claim_3[k] for k in rig) == 0
     # the kinematic twin: the steps targets met by both refits, Table 1 by none
     assert all(ok[k][n] for k in ("default", "clip") for n in ("ρ", "steps error"))
     assert [k for k in kin if ok[k]["mae"]] == ["clip"]
@@ -589,13 +594,20 @@ def test_the_answers_targets_sentences_are_the_assets(answer):
         "mae", "Table 1", "steps error"]
     assert all(m[k]["claims"][c][0] == 0 for k in rig for c in (3, 5))
     assert not math.isfinite(m["rigid_start"]["rho"]) and ok["rigid"]["ρ"]
-    r, s = m["rigid_start"], m["rigid"]
+    r, s, c = m["rigid_start"], m["rigid"], m["rigid_clip"]
+    within_78 = sum(v <= 78 for v in c["arrival_cells"]["per_seed"].values())
+    from swarmphys.experiments.reproduce.targets import fresh_measures
+
+    clip_start = sum(ok for _, ok, _ in bf.target_checks(
+        fresh_measures(pd.read_csv(CLIP / "fresh_start.csv.gz")), "rigid"))
     words = [
         f"the best meet {max(met.values())} of 12",
         f"the first kinematic twin {met['start']}, the default refit {met['default']}, the "
         f"`clip: avoid_collision` refit {met['clip']}, the first rigid twin "
-        f"{met['rigid_start']}, the rigid refit {met['rigid']}",
-        f"The fewest are the first rigid twin's: {say[fewest]['arrival cells']}",
+        f"{met['rigid_start']}, the rigid refit {met['rigid']}, the rigid "
+        f"`clip: avoid_collision` refit {met['rigid_clip']}.",
+        f"The fewest are the rigid `clip: avoid_collision` refit's: "
+        f"{say[fewest]['arrival cells']} ({within_78} of its 5 draws within 78)",
         f"holds on at most {max(claim_3[k] for k in kin)} of 5 seeds in the kinematic twin "
         "and on none in rigid bodies",
         f"meet ρ ({_minus(m['default']['rho'])}, {_minus(m['clip']['rho'])}) and the steps "
@@ -609,6 +621,10 @@ def test_the_answers_targets_sentences_are_the_assets(answer):
         f"its ρ is not reported ({r['rho_cells']} of 23 Table 2 cells arrive); the refit "
         f"meets ρ ({_minus(s['rho'])}) and the steps error ({_pct(s['steps_err'])}) and "
         f"loses Table 1 ({s['table_1_mean']:.2f})",
+        f"thins the arrival cells to {c['arrival_cells']['mean']:.1f} a draw and keeps the "
+        f"steps error ({_pct(c['steps_err'])}), but loses ρ ({_minus(c['rho'])}) and Table 1 "
+        f"({c['table_1_mean']:.2f}): {met['rigid_clip']} targets, against 7 for the "
+        f"reading's 20-trial short fit on the grid and {clip_start} for its own trial 0",
     ]
     text = _answer_text()
     for w in words:
@@ -652,6 +668,10 @@ def test_the_answers_words_on_what_was_tried_are_the_assets(answer):
     trials = pd.read_csv(RIGID / "trials.csv")
     states = trials["state"].value_counts()
     rigid_cpu = sum(x["cpu_s"] for x in json.loads((RIGID / "fit.json").read_text())["sessions"])
+    clip = pd.read_csv(CLIP / "trials.csv")
+    clip_sessions = json.loads((CLIP / "fit.json").read_text())["sessions"]
+    clip_cpu = sum(x["cpu_s"] for x in clip_sessions)
+    clip_lost = sum(x["trials_total"] for x in clip_sessions) - len(clip)
     curve = pd.read_csv(RIGID / "convergence.csv")
     last_hour = curve[curve["cpu_s_so_far"] <= curve["cpu_s_so_far"].iloc[-1] - 3600]
     assert curve["best_so_far"].iloc[-1] < last_hour["best_so_far"].iloc[-1]   # not converged
@@ -710,7 +730,11 @@ def test_the_answers_words_on_what_was_tried_are_the_assets(answer):
         f"after {per_cell[0]} and {per_cell[1]} trials",
         f"on rigid bodies {len(trials)} trials ({states['COMPLETE']} complete, "
         f"{states['PRUNED']} pruned, {states['FAIL']} lost) in {rigid_cpu / 3600:.2f} "
-        f"CPU-hours, {_share(rigid_cpu / 3600 / 8)} of the issue's 8, not converged",
+        f"CPU-hours, {_share(rigid_cpu / 3600 / 8)} of the issue's 8, not converged, and "
+        f"under `clip: avoid_collision` {len(clip) + clip_lost} trials "
+        f"({(clip['state'] == 'COMPLETE').sum()} complete, {clip_lost} lost) in "
+        f"{clip_cpu / 3600:.2f} CPU-hours, cut short: {(rigid_cpu + clip_cpu) / 3600:.2f} of "
+        "the 8 CPU-hours in all",
         f"(ρ {_minus(singles['clip_avoid_collision'])} on the kinematic twin); refit, it has "
         f"the lowest kinematic mae ({kin['clip']['mae']:.2f}) and the nearest Table 1 "
         f"({kin['clip']['table_1_mean']:.2f}); on rigid bodies it has the highest "
@@ -739,3 +763,14 @@ def test_the_answers_words_on_what_was_tried_are_the_assets(answer):
                   "breaks the paper's steps ∝ 1/w2", "the paper counts collisions as failure",
                   "they do not follow from eq. (4) with crash-on-touch"):
         assert page.count(quote) >= (2 if quote in text.lower() else 1), quote
+
+
+def test_the_readings_table_names_the_full_studies_of_its_best_rows():
+    """A rigid row's full calibration is the ``rigid_<row>`` study, a kinematic row's the
+    study of its own name; a row without one (a pair) has none."""
+    from swarmphys.experiments.reproduce import readings_table as rt
+
+    best = ["clip_avoid_collision", "clip_avoid_collision+side_obstacles"]
+    assert rt.full_studies("rigid", best) == ["rigid_clip_avoid_collision"]
+    assert rt.full_studies("kinematic", best) == ["clip_avoid_collision"]
+    assert rt.full_studies("rigid", ["side_obstacles"]) == []
