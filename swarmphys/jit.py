@@ -31,7 +31,6 @@ the start (:func:`disabled`), and there is nothing to compile or cache.
 
 from __future__ import annotations
 
-import fcntl
 import hashlib
 import os
 import sys
@@ -86,7 +85,13 @@ class _KernelCache(FunctionCache):
         lock: two processes saving two signatures of one kernel at the same moment (test
         workers, sweep workers, the background warm-up beside a run) could both give theirs
         data file 1, and the index would then name the other one's machine code. The lock
-        is POSIX's (``lockf``): a process forked during a save does not inherit it."""
+        is POSIX's (``lockf``): a process forked during a save does not inherit it. Where
+        there is no lock (Windows: no ``fcntl``; a file system that refuses locks, such as
+        NFS without its lock daemon: ``ENOLCK``) numba saves unlocked, as before."""
+        try:
+            import fcntl
+        except ImportError:
+            return super().save_overload(sig, data)
         try:
             self._impl.locator.ensure_cache_path()
             fd = os.open(os.path.join(self._cache_path, SAVE_LOCK), os.O_RDWR | os.O_CREAT,
@@ -94,7 +99,10 @@ class _KernelCache(FunctionCache):
         except OSError:   # numba's own save says why it cannot write there, as before
             return super().save_overload(sig, data)
         try:
-            fcntl.lockf(fd, fcntl.LOCK_EX)
+            try:
+                fcntl.lockf(fd, fcntl.LOCK_EX)
+            except OSError:
+                pass
             return super().save_overload(sig, data)
         finally:
             os.close(fd)

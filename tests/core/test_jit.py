@@ -533,3 +533,36 @@ def test_a_kernels_cache_is_saved_holding_the_folders_lock(monkeypatch):
     cache.save_overload(None, None)
     assert seen == ["held"]
     assert another_process() == "free"   # released after the save
+
+
+def test_a_kernels_cache_is_saved_unlocked_where_locks_are_refused(monkeypatch):
+    """A file system that refuses POSIX locks (NFS without its lock daemon: ENOLCK) or a
+    system without ``fcntl`` (Windows) saves as numba does, unlocked, rather than fail."""
+    import builtins
+    import errno
+    import fcntl
+
+    from numba.core.caching import FunctionCache
+
+    from swarmphys.sensing import raycast
+
+    cache = jit.kernels()[raycast.cast_scan.py_func]._cache
+    seen = []
+    monkeypatch.setattr(FunctionCache, "save_overload",
+                        lambda self, sig, data: seen.append(sig) or "saved")
+
+    def refused(fd, cmd):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "lockf", refused)
+    assert cache.save_overload("nfs", None) == "saved"
+    real_import = builtins.__import__
+
+    def no_fcntl(name, *args, **kwargs):
+        if name == "fcntl":
+            raise ImportError("No module named 'fcntl'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_fcntl)
+    assert cache.save_overload("windows", None) == "saved"
+    assert seen == ["nfs", "windows"]
