@@ -48,7 +48,9 @@ def test_a_deferred_signal_runs_its_handler_at_the_next_chance_outside():
         signal.signal(signal.SIGUSR1, previous)
 
 
-def test_the_command_line_defers_ctrl_c_and_sigterm(monkeypatch):
+def _main_seeing_handlers(monkeypatch) -> dict:
+    """``cli.main`` on a command that records the SIGINT and SIGTERM handlers it runs
+    under; returns that record (filled by the call)."""
     from swarmphys import cli
 
     seen = {}
@@ -62,11 +64,40 @@ def test_the_command_line_defers_ctrl_c_and_sigterm(monkeypatch):
     monkeypatch.setattr(cli, "build_parser", lambda: parser)
     monkeypatch.setattr(args, "func", command, raising=False)
     monkeypatch.setattr(parser, "parse_args", lambda argv=None: args)
+    return seen
+
+
+def test_the_command_line_defers_ctrl_c_and_sigterm(monkeypatch):
+    from swarmphys import cli
+
+    seen = _main_seeing_handlers(monkeypatch)
     before = signal.getsignal(signal.SIGINT)
     assert cli.main([]) == 0
     assert seen[signal.SIGINT].handler is signal.default_int_handler
     assert seen[signal.SIGTERM].handler.func is cli._terminate
     assert signal.getsignal(signal.SIGINT) is before   # given back
+
+
+def test_the_command_line_keeps_an_ignored_ctrl_c_and_a_callers_handler(monkeypatch):
+    """A SIGINT the process inherited ignored (a background job of a shell script) stays
+    ignored; a caller's own handler (``main`` called in process) is the one deferred."""
+    from swarmphys import cli
+
+    seen = _main_seeing_handlers(monkeypatch)
+
+    def mine(signum, frame):
+        raise RuntimeError("the caller's")
+
+    before = signal.getsignal(signal.SIGINT)
+    try:
+        for handler in (signal.SIG_IGN, mine):
+            signal.signal(signal.SIGINT, handler)
+            assert cli.main([]) == 0
+            got = seen[signal.SIGINT]
+            assert got is signal.SIG_IGN if handler is signal.SIG_IGN else got.handler is mine
+            assert signal.getsignal(signal.SIGINT) is handler
+    finally:
+        signal.signal(signal.SIGINT, before)
 
 
 CTRL_C_WHILE_BUILDING_AND_RUNNING = """

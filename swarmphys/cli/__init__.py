@@ -93,9 +93,10 @@ def main(argv: list[str] | None = None) -> int:
     configure_logging(args.verbose, args.quiet)
     try:
         previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, deferring(
-                        functools.partial(_terminate, os.getpid()))),
-                    signal.SIGINT: signal.signal(signal.SIGINT,
-                                                 deferring(signal.default_int_handler))}
+                        functools.partial(_terminate, os.getpid())))}
+        ctrl_c = signal.getsignal(signal.SIGINT)
+        if callable(ctrl_c):   # Python's own or a caller's; an inherited SIG_IGN stays
+            previous[signal.SIGINT] = signal.signal(signal.SIGINT, deferring(ctrl_c))
     except ValueError:  # not the main thread: signals are not ours to handle
         previous = None
     try:
