@@ -8,6 +8,7 @@ import sys
 import time
 
 import pytest
+from ctrl_c_helpers import ctrl_c_loop
 
 from swarmphys.interrupts import deferring, in_callback
 
@@ -100,30 +101,11 @@ def test_the_command_line_keeps_an_ignored_ctrl_c_and_a_callers_handler(monkeypa
         signal.signal(signal.SIGINT, before)
 
 
-CTRL_C_WHILE_BUILDING_AND_RUNNING = """
-import collections, os, random, signal, sys, threading, time
-from swarmphys import Simulation, load_scenario
-from swarmphys.interrupts import deferring
-signal.signal(signal.SIGINT, deferring(signal.default_int_handler))
-sc = load_scenario(sys.argv[1], sys.argv[2:])
-Simulation(sc).run()
-t0 = time.perf_counter(); Simulation(sc).run(); span = time.perf_counter() - t0
-random.seed(2)
-seen = collections.Counter()
-for _ in range(40):
-    timer = threading.Timer(random.uniform(0, span),
-                            lambda: os.kill(os.getpid(), signal.SIGINT))
-    try:
-        timer.start()
-        Simulation(sc).run()
-        time.sleep(2 * span)
-        seen["none"] += 1
-    except KeyboardInterrupt:
-        seen["KeyboardInterrupt"] += 1
-    finally:
-        timer.join()
-print(dict(seen))
-"""
+CTRL_C_WHILE_BUILDING_AND_RUNNING = ctrl_c_loop(
+    "from swarmphys import Simulation, load_scenario\n"
+    "from swarmphys.interrupts import deferring\n"
+    "signal.signal(signal.SIGINT, deferring(signal.default_int_handler))\n"
+    "sc = load_scenario(sys.argv[1], sys.argv[2:])", "Simulation(sc).run()", 40, 2)
 
 
 @pytest.mark.slow

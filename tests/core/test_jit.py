@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from ctrl_c_helpers import ctrl_c_loop
 from numba import njit
 
 from swarmphys import Simulation, jit, load_scenario
@@ -465,33 +466,12 @@ def test_a_ctrl_c_inside_a_compiled_call_is_raised_as_itself():
     assert jit.call(lambda a, b: a + b, 2, 3) == 5
 
 
-CTRL_C_DURING_BATCHES = """
-import collections, os, random, signal, threading, time
-import swarmphys
-sc = "paper/calibrated_kinematic"
-ov = [[f"behaviors.avoid_collision.weight={w1}", "behaviors.move_to_goal.weight=0.5"]
-      for w1 in (1, 2, 3, 4, 5, 6, 7, 8)]
-swarmphys.run_batch(sc, overrides=ov, seeds=[1])
-t0 = time.perf_counter(); swarmphys.run_batch(sc, overrides=ov, seeds=[1])
-span = time.perf_counter() - t0
-random.seed(1)
-seen = collections.Counter()
-for _ in range(30):
-    timer = threading.Timer(random.uniform(0, span),
-                            lambda: os.kill(os.getpid(), signal.SIGINT))
-    try:
-        timer.start()
-        swarmphys.run_batch(sc, overrides=ov, seeds=[1])
-        time.sleep(2 * span)
-        seen["none"] += 1
-    except KeyboardInterrupt:
-        seen["KeyboardInterrupt"] += 1
-    except SystemError:
-        seen["SystemError"] += 1
-    finally:
-        timer.join()
-print(dict(seen))
-"""
+CTRL_C_DURING_BATCHES = ctrl_c_loop(
+    "import swarmphys\n"
+    'sc = "paper/calibrated_kinematic"\n'
+    'ov = [[f"behaviors.avoid_collision.weight={w1}", "behaviors.move_to_goal.weight=0.5"]\n'
+    "      for w1 in (1, 2, 3, 4, 5, 6, 7, 8)]",
+    "swarmphys.run_batch(sc, overrides=ov, seeds=[1])", 30, 1)
 
 
 @pytest.mark.slow
