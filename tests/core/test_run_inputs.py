@@ -238,3 +238,38 @@ def test_the_inputs_kept_with_the_simulation_are_its_inputs_until_a_source_chang
     assert got["step_path"] == "compiled"
     assert {k: v for k, v in got.items() if k not in TIMING_FIELDS} == \
         {k: v for k, v in want.items() if k not in TIMING_FIELDS}
+
+
+def test_the_kept_inputs_see_a_controller_term_replaced_its_clip_and_a_stall_distance():
+    """What a user can change between building a Simulation and its ``run()`` besides
+    whole parts: a behavior's term (its parameters are frozen, so it is replaced in
+    ``controller.terms``), the controller's clip and a stall rule's distance. Each is
+    read again, as ``Inputs(sim, inside=True)`` reads it."""
+    import dataclasses
+
+    from swarmphys.core.swarm.end_rules import Stall
+
+    sim = Simulation(load_scenario("paper/square9_kinematic", ["max_steps=400"]))
+    kept = whole_run.Inputs.at_start(sim)
+
+    def same_as_built(inputs):
+        built = whole_run.Inputs(sim, inside=True).args
+        return len(inputs.args) == len(built) and all(
+            same_bits(a, b) for a, b in zip(inputs.args, built))
+
+    terms = sim.controller.terms
+    k = next(i for i, t in enumerate(terms) if t[0] == "move_to_goal")
+    name, fn, p, trusted = terms[k]
+    faster = p.model_copy(update={"speed": p.speed * 2}) if hasattr(p, "model_copy") \
+        else dataclasses.replace(p, speed=p.speed * 2)
+    terms[k] = (name, fn, faster, trusted)
+    got = whole_run.Inputs.at_start(sim)
+    assert got is not kept and got.params[1] == p.speed * 2 and same_as_built(got)
+    sim.controller.clip = "move_to_goal"
+    clipped = whole_run.Inputs.at_start(sim)
+    assert clipped is not got and clipped.params[-1] == k and same_as_built(clipped)
+    stall = next(r for r in sim.end_rules.rules if isinstance(r, Stall))
+    stall.distance *= 3
+    slower = whole_run.Inputs.at_start(sim)
+    assert slower is not clipped and slower.stall_distance == stall.distance
+    assert same_as_built(slower) and whole_run.Inputs.at_start(sim) is slower

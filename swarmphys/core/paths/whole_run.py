@@ -189,11 +189,11 @@ class Inputs:
         """``Inputs(sim, inside=True)`` for ``sim``'s run, the same bits: the inputs
         :meth:`keep` made with the Simulation, with the robots' positions read again,
         while what the rest was read from is the same (the scenario, the world and its
-        :class:`StaticRows`, the lidar, the controller, the end rules and their rules,
-        the reference distances: the same objects, which a reset or a part replaced
-        changes; and the same crash thresholds), else built again. An array or rule
-        changed in place is not seen (docs/notes/performance.md, "perf9's whole run, the
-        third cut")."""
+        :class:`StaticRows`, the lidar, the controller and each of its terms, the end
+        rules and their rules, the reference distances: the same objects, which a reset
+        or a part replaced changes; and the same controller clip, stall distances and
+        crash thresholds), else built again. An array changed in place is not seen
+        (docs/notes/performance.md, "perf9's whole run, the third cut")."""
         kept = _KEPT.get(sim)
         if kept is None or kept._key != _sources(sim)[1]:
             return Inputs.keep(sim)
@@ -297,12 +297,16 @@ _KEPT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 def _sources(sim) -> tuple[tuple, tuple]:
     """What :class:`Inputs` reads of ``sim`` besides the robots' positions: (the objects,
-    a key of their ids and the crash thresholds). The kept inputs hold the objects, so
-    their ids name no other object while they live."""
-    rules = sim.end_rules
-    objects = (sim.scenario, sim.world, StaticRows.of(sim.world), sim.lidar, sim.controller,
-               rules, *rules.rules, sim.ref_distance)
-    return objects, (*map(id, objects), *sim.collisions.crash_speed.items())
+    a key of their ids, the controller's clip, the stall rules' distances and the crash
+    thresholds). The objects include each of the controller's terms (a list's entries: a
+    behavior's frozen parameters are changed by replacing its term). The kept inputs
+    hold the objects, so their ids name no other object while they live."""
+    rules, controller = sim.end_rules, sim.controller
+    objects = (sim.scenario, sim.world, StaticRows.of(sim.world), sim.lidar, controller,
+               *getattr(controller, "terms", ()), rules, *rules.rules, sim.ref_distance)
+    return objects, (*map(id, objects), getattr(controller, "clip", None),
+                     *(r.distance for r in rules.rules if isinstance(r, Stall)),
+                     *sim.collisions.crash_speed.items())
 
 
 def inputs_of(sc) -> Inputs | None:
