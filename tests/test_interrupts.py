@@ -72,11 +72,11 @@ def test_the_command_line_defers_ctrl_c_and_sigterm(monkeypatch):
     from swarmphys import cli
 
     seen = _main_seeing_handlers(monkeypatch)
-    before = signal.getsignal(signal.SIGINT)
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     assert cli.main([]) == 0
     assert seen[signal.SIGINT].handler is signal.default_int_handler
     assert seen[signal.SIGTERM].handler.func is cli._terminate
-    assert signal.getsignal(signal.SIGINT) is before   # given back
+    assert {s: signal.getsignal(s) for s in before} == before   # given back
 
 
 def test_the_command_line_keeps_an_ignored_ctrl_c_and_a_callers_handler(monkeypatch):
