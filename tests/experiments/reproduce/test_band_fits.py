@@ -631,13 +631,13 @@ def test_the_answers_targets_sentences_are_the_assets(answer):
         assert w in text, w
 
 
-@pytest.mark.slow
 def _share(x: float) -> str:
     """A share in words, as the guide writes the rigid study's CPU against its budget."""
     return min(((abs(x - v), w) for v, w in ((0.25, "a quarter"), (1 / 3, "a third"),
                                              (0.5, "half"), (1.0, "all"))))[1]
 
 
+@pytest.mark.slow
 def test_the_answers_words_on_what_was_tried_are_the_assets(answer):
     """Bullets 5–8: the readings and fits tried (their assets' rows, trials and CPU), the
     reading that mattered most, claims 4 and 7 as far as the runs go, and the mechanism
