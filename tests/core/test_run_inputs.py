@@ -30,6 +30,13 @@ def same_bits(a, b) -> bool:
     return type(a) is type(b) and (a == b or (a != a and b != b))
 
 
+def _same_as_built(sim, inputs) -> bool:
+    """``inputs``' arguments are ``Inputs(sim, inside=True)``'s, bit for bit."""
+    built = whole_run.Inputs(sim, inside=True).args
+    return len(inputs.args) == len(built) and all(
+        same_bits(a, b) for a, b in zip(inputs.args, built))
+
+
 def assert_same_inputs(sc) -> bool:
     """inputs_of(sc) is the Simulation's Inputs, or None; True when it was built."""
     try:
@@ -218,22 +225,17 @@ def test_the_inputs_kept_with_the_simulation_are_its_inputs_until_a_source_chang
     kept = whole_run.Inputs.at_start(sim)
     assert whole_run.Inputs.at_start(sim) is kept   # made by the constructor, reused
 
-    def same_as_built(inputs):
-        built = whole_run.Inputs(sim, inside=True).args
-        return len(inputs.args) == len(built) and all(
-            same_bits(a, b) for a, b in zip(inputs.args, built))
-
-    assert same_as_built(kept)
+    assert _same_as_built(sim, kept)
     sim.collisions.crash_speed["robot_obstacle"] = 0.125
     harder = whole_run.Inputs.at_start(sim)
-    assert harder is not kept and harder.crash[1] == 0.125 and same_as_built(harder)
+    assert harder is not kept and harder.crash[1] == 0.125 and _same_as_built(sim, harder)
     assert whole_run.Inputs.at_start(sim) is harder
     sim.ref_distance = sim.ref_distance * 2.0   # a part replaced: read again
     farther = whole_run.Inputs.at_start(sim)
-    assert farther is not harder and same_as_built(farther)
+    assert farther is not harder and _same_as_built(sim, farther)
     assert farther.ref.tolist() == sim.ref_distance.tolist()
     sim.reset(seed=7)   # a new world, and the kept inputs made with it
-    assert same_as_built(whole_run.Inputs.at_start(sim))
+    assert _same_as_built(sim, whole_run.Inputs.at_start(sim))
     got, want = build_report(sim.run()), build_report(Simulation(sim.scenario).run())
     assert got["step_path"] == "compiled"
     assert {k: v for k, v in got.items() if k not in TIMING_FIELDS} == \
@@ -252,11 +254,6 @@ def test_the_kept_inputs_see_a_controller_term_replaced_its_clip_and_a_stall_dis
     sim = Simulation(load_scenario("paper/square9_kinematic", ["max_steps=400"]))
     kept = whole_run.Inputs.at_start(sim)
 
-    def same_as_built(inputs):
-        built = whole_run.Inputs(sim, inside=True).args
-        return len(inputs.args) == len(built) and all(
-            same_bits(a, b) for a, b in zip(inputs.args, built))
-
     terms = sim.controller.terms
     k = next(i for i, t in enumerate(terms) if t[0] == "move_to_goal")
     name, fn, p, trusted = terms[k]
@@ -264,12 +261,12 @@ def test_the_kept_inputs_see_a_controller_term_replaced_its_clip_and_a_stall_dis
         else dataclasses.replace(p, speed=p.speed * 2)
     terms[k] = (name, fn, faster, trusted)
     got = whole_run.Inputs.at_start(sim)
-    assert got is not kept and got.params[1] == p.speed * 2 and same_as_built(got)
+    assert got is not kept and got.params[1] == p.speed * 2 and _same_as_built(sim, got)
     sim.controller.clip = "move_to_goal"
     clipped = whole_run.Inputs.at_start(sim)
-    assert clipped is not got and clipped.params[-1] == k and same_as_built(clipped)
+    assert clipped is not got and clipped.params[-1] == k and _same_as_built(sim, clipped)
     stall = next(r for r in sim.end_rules.rules if isinstance(r, Stall))
     stall.distance *= 3
     slower = whole_run.Inputs.at_start(sim)
     assert slower is not clipped and slower.stall_distance == stall.distance
-    assert same_as_built(slower) and whole_run.Inputs.at_start(sim) is slower
+    assert _same_as_built(sim, slower) and whole_run.Inputs.at_start(sim) is slower
