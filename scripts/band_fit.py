@@ -781,8 +781,9 @@ def rigid_change_markdown(reading: str, assets: dict, f: dict[str, dict]) -> str
     start = t[t["number"] == 0].iloc[0]
     done = t[t["state"] == "COMPLETE"]
     best = done.loc[done["loss"].idxmin()]
-    lines = [f"| value | range | start: `{bf.scenario_of(reading)}` (trial 0) | refit: best "
-             f"(trial {int(best['number'])}) | change, share of the range |",
+    lines = [f"| value | range | start: `{bf.scenario_of(reading)}` (trial 0) | best of "
+             f"{len(done)} complete trials (trial {int(best['number'])}) | change, share of "
+             "the range |",
              "|---|---|---:|---:|---:|"]
     for p in PARAMS:
         spec = cal.PARAMS[p]

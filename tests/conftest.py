@@ -4,6 +4,7 @@ freshly random): ``HYPOTHESIS_PROFILE=long python -m pytest tests/test_propertie
 tests/spec/test_loading.py``."""
 
 import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -14,6 +15,12 @@ settings.register_profile("ci", max_examples=100, deadline=None, derandomize=Tru
 settings.register_profile("long", max_examples=2500, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+# A suite started in the background of a non-interactive shell (a CI runner, `cmd &`)
+# inherits SIGINT ignored (POSIX), and so would every process a test starts; the tests of
+# Ctrl-C need it as a user at a terminal has it.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # A first run with numba's cache cold steps small swarms interpreted and compiles
 # in a background process (swarmphys.tools.warmup): never in tests unless a test asks.

@@ -12,6 +12,7 @@ def ctrl_c_loop(setup: str, call: str, count: int, seed: int) -> str:
     "none": n}`` (only the outcomes seen)."""
     return f"""
 import collections, os, random, signal, sys, threading, time
+signal.signal(signal.SIGINT, signal.default_int_handler)   # whatever the parent ignored
 {setup}
 {call}
 t0 = time.perf_counter(); {call}; span = time.perf_counter() - t0

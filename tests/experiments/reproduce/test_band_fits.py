@@ -605,8 +605,8 @@ def test_the_answers_targets_sentences_are_the_assets(answer):
         f"the first kinematic twin {met['start']}, the default refit {met['default']}, the "
         f"`clip: avoid_collision` refit {met['clip']}, the first rigid twin "
         f"{met['rigid_start']}, the rigid refit {met['rigid']}, the rigid "
-        f"`clip: avoid_collision` refit {met['rigid_clip']}.",
-        f"The fewest are the rigid `clip: avoid_collision` refit's: "
+        f"`clip: avoid_collision` study, cut short, {met['rigid_clip']}.",
+        f"The fewest are the cut-short rigid `clip: avoid_collision` study's: "
         f"{say[fewest]['arrival cells']} ({within_78} of its 5 draws within 78)",
         f"holds on at most {max(claim_3[k] for k in kin)} of 5 seeds in the kinematic twin "
         "and on none in rigid bodies",
