@@ -10,8 +10,8 @@ called back:
   from cffi callback"), so the Ctrl-C is lost and the callback is left half done: a
   contact's bookkeeping skipped in a run that goes on and is reported, or a space half
   freed, which later crashed the process in pymunk's body finalizer (``Fatal Python
-  error: Segmentation fault`` in ``freebody``, 3 of 3 tries of 60 random Ctrl-Cs
-  while Simulations were built and run);
+  error: Segmentation fault`` in ``freebody``, 2 of 2 loops of 60 random Ctrl-Cs
+  while the kinematic twin's Simulations were built and run);
 - numba's ``_numba_unpickle``, which a parallel kernel calls while it runs: the call
   comes out as a SystemError (:func:`swarmphys.jit.call`).
 
