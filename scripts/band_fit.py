@@ -9,6 +9,7 @@ fits").
     python scripts/band_fit.py evaluate default --loss summed      # best trial, fresh seeds
     python scripts/band_fit.py profile default                     # the loss along each value
     python scripts/band_fit.py bootstrap                           # the best values, bootstrapped
+    python scripts/band_fit.py bootstrap rigid --jobs 2            # a rigid study's, 2 processes
     python scripts/band_fit.py rigid-cost                          # what a rigid trial costs
     python scripts/band_fit.py doc                                 # the guide's tables
 
@@ -53,7 +54,6 @@ from swarmphys.experiments.reproduce.band_fits import (  # noqa: E402
     FIT_SEEDS,
     PARAMS,
     READINGS,
-    SCENARIO,
     STARTUP,
     fit_cells,
 )
@@ -68,13 +68,15 @@ PART = 1000
 KEEP = ("arrived", "last_arrival_step", "robot_robot_episodes")
 
 
-def run_cells(values: dict, reading: str, cells, seeds, scenario: str = SCENARIO
+def run_cells(values: dict, reading: str, cells, seeds, scenario: str | None = None
               ) -> tuple[list[list[dict]], int]:
     """Every cell at every seed through ``run_batch``: per cell its runs' metrics, and
-    how many runs left the compiled path (0 expected on the kinematic twin)."""
+    how many runs left the compiled path (0 expected on the kinematic twin). The
+    scenario is the reading's own (:func:`.band_fits.scenario_of`) unless given."""
     import swarmphys
     from swarmphys.output.report import flat_metrics
 
+    scenario = scenario or bf.scenario_of(reading)
     ov = [*bf.overrides_of(reading), *cal.overrides_for(values)]
     runs: list[list[dict]] = [[] for _ in cells]
     general = 0
@@ -376,45 +378,64 @@ def do_profile(reading: str, loss: str, params: list[str],
             write_table(rows, path)
 
 
-def do_bootstrap(readings: list[str], loss: str = "summed") -> None:
+def _bootstrap_row(job: tuple) -> dict:
+    """One (study, trial, seed) of :func:`do_bootstrap`: the trial's loss on that seed's
+    runs of the fit cells (a pool worker's task; module level so it pickles)."""
+    import numba
+
+    numba.set_num_threads(1)
+    reading, loss, rank, trial, seed = job
+    cells, _ = fit_cells()
+    t0 = time.process_time()
+    runs, general = run_cells({n: float(trial[n]) for n in PARAMS}, reading, cells, [seed])
+    m = fit.measures(cells, runs, bf.cell_weights(cells))
+    return {"rank": rank, "number": int(trial["number"]), "seed": seed,
+            "loss": fit.loss(m, fit.LOSSES[loss]), "fit_loss": float(trial["loss"]),
+            **{k: m[k] for k in ("nll_sum", "steps_nll", "rho_nll", "claims_nll", "mae",
+                                 "rho")},
+            "general_runs": general, "cpu_s": round(time.process_time() - t0, 2)}
+
+
+def do_bootstrap(readings: list[str], loss: str = "summed", jobs: int = 1) -> None:
     """The loss table of :mod:`.best_bootstrap`: each study's :data:`~.best_bootstrap.TOP`
     best complete trials on the fit cells at each of its :data:`~.best_bootstrap.SEEDS`,
     one seed's runs at a time, seed by seed across the studies (so a stopped run still
     leaves every study the same complete seeds); ``bootstrap.csv`` in each study's
-    folder, kept after every (trial, seed) and resumed from it."""
-    import numba
+    folder, kept after every (trial, seed) and resumed from it. ``jobs`` processes run
+    the (trial, seed) tasks in that order, and this one writes every row: a rigid
+    study's trial-seed is 20–70 s of CPU on the general step, a kinematic one 3–6 s."""
+    from concurrent.futures import ProcessPoolExecutor
 
     from swarmphys.experiments.reproduce import best_bootstrap as bb
 
-    numba.set_num_threads(1)
-    cells, _ = fit_cells()
-    weights = bf.cell_weights(cells)
-    plan = {}
+    plan, tasks = {}, []
     for r in readings:
         t = pd.read_csv(study_dir(r, loss) / "trials.csv")
         top = t[t["state"] == "COMPLETE"].sort_values("loss").head(bb.TOP)
         path = study_dir(r, loss) / bb.FILE
-        done = finished_rows(path)
-        plan[r] = (top, path, done)
-    for seed in bb.SEEDS:
-        for r, (top, path, done) in plan.items():
-            for rank, trial in enumerate(top.to_dict("records"), 1):
-                if any(d["number"] == trial["number"] and d["seed"] == seed for d in done):
-                    continue
-                t0 = time.process_time()
-                runs, general = run_cells({n: float(trial[n]) for n in PARAMS}, r, cells,
-                                          [seed])
-                m = fit.measures(cells, runs, weights)
-                done.append({"rank": rank, "number": int(trial["number"]), "seed": seed,
-                             "loss": fit.loss(m, fit.LOSSES[loss]),
-                             "fit_loss": float(trial["loss"]),
-                             **{k: m[k] for k in ("nll_sum", "steps_nll", "rho_nll",
-                                                  "claims_nll", "mae", "rho")},
-                             "general_runs": general,
-                             "cpu_s": round(time.process_time() - t0, 2)})
-                write_table(done, path)
-                print(f"{r} trial {trial['number']} (rank {rank}) seed {seed}: loss "
-                      f"{done[-1]['loss']:.1f} ({done[-1]['cpu_s']:.1f} s CPU)", flush=True)
+        plan[r] = (path, finished_rows(path))
+        for seed in bb.SEEDS:
+            tasks += [(seed, r, rank, trial) for rank, trial in
+                      enumerate(top.to_dict("records"), 1)
+                      if not any(d["number"] == trial["number"] and d["seed"] == seed
+                                 for d in plan[r][1])]
+    tasks.sort(key=lambda x: x[0])   # stable: seed by seed, studies and ranks in order
+    jobs_of = [(r, loss, rank, trial, seed) for seed, r, rank, trial in tasks]
+
+    def keep(job, row) -> None:
+        path, done = plan[job[0]]
+        done.append(row)
+        write_table(done, path)
+        print(f"{job[0]} trial {row['number']} (rank {row['rank']}) seed {row['seed']}: "
+              f"loss {row['loss']:.1f} ({row['cpu_s']:.1f} s CPU)", flush=True)
+
+    if jobs <= 1:
+        for job in jobs_of:
+            keep(job, _bootstrap_row(job))
+        return
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        for job, row in zip(jobs_of, pool.map(_bootstrap_row, jobs_of)):
+            keep(job, row)
 
 
 def convergence(trials: pd.DataFrame) -> pd.DataFrame:
@@ -856,8 +877,8 @@ def do_doc() -> None:
 
 def _reading(text: str) -> str:
     """A study's reading (``choices`` would refuse ``nargs="*"``'s empty list)."""
-    if text not in READINGS:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected one of {', '.join(READINGS)}")
+    if text not in (names := [*READINGS, *bf.RIGID_FITS]):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected one of {', '.join(names)}")
     return text
 
 
@@ -895,7 +916,9 @@ def main(argv=None) -> None:
                     default=PROFILE_STEPS, help="shares of each value's range, e.g. -0.05,0.05")
     bo = sub.add_parser("bootstrap")
     bo.add_argument("readings", nargs="*", type=_reading,
-                    help="studies (default: the two summed-loss fits)")
+                    help="studies (default: the two summed-loss kinematic fits)")
+    bo.add_argument("--jobs", type=int, default=1,
+                    help="processes running the (trial, seed) tasks")
     sub.add_parser("rigid-cost")
     sub.add_parser("rigid-trial")
     cu = sub.add_parser("curve")
@@ -916,7 +939,7 @@ def main(argv=None) -> None:
         readings = args.readings or ["default", "clip_avoid_collision"]
         if why := bootstrap_refusal(readings):
             ap.error(why)
-        do_bootstrap(readings)
+        do_bootstrap(readings, jobs=args.jobs)
     elif args.cmd == "profile":
         do_profile(args.reading, args.loss, args.param or list(PARAMS), args.offsets)
     elif args.cmd == "fit":

@@ -140,11 +140,11 @@ def study_summary(folder, params, resamples: int = RESAMPLES) -> dict | None:
 
 def assets_markdown(assets) -> str | None:
     """The guide's table from ``docs/assets/reproduction/band_fit/``: every summed-loss
-    study with a loss table (None if none)."""
+    study with a loss table, kinematic then rigid (None if none)."""
     from . import band_fits as bf
     from . import calibrate as cal
 
-    studies = {bf.label(r, "summed"): s for r in bf.READINGS
+    studies = {bf.label(r, "summed"): s for r in [*bf.READINGS, *bf.RIGID_FITS]
                if (s := study_summary(bf.folder(assets, r, "summed"), bf.PARAMS)) is not None}
     ranges = {p: (cal.PARAMS[p].low, cal.PARAMS[p].high) for p in bf.PARAMS}
     return table_markdown(studies, bf.PARAMS, ranges) if studies else None

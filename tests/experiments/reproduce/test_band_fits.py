@@ -774,3 +774,33 @@ def test_the_readings_table_names_the_full_studies_of_its_best_rows():
     assert rt.full_studies("rigid", best) == ["rigid_clip_avoid_collision"]
     assert rt.full_studies("kinematic", best) == ["clip_avoid_collision"]
     assert rt.full_studies("rigid", ["side_obstacles"]) == []
+
+
+def test_a_studys_runs_are_on_its_own_scenario(monkeypatch):
+    """``run_cells`` without a scenario runs the reading's own: the rigid studies'
+    ``paper/calibrated_rigid`` with their ``--set`` texts, a kinematic reading's
+    ``paper/calibrated_kinematic`` (the bootstrap and the profile call it so)."""
+    import sys
+
+    import swarmphys
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import band_fit
+
+    calls = []
+
+    def run_batch(scenario, seeds, overrides):
+        calls.append((scenario, overrides[0]))
+        return [{"step_path": "general"} for _ in overrides]
+
+    monkeypatch.setattr(swarmphys, "run_batch", run_batch)
+    monkeypatch.setattr("swarmphys.output.report.flat_metrics", lambda r: {})
+    cells = bf.fit_cells()[0][:3]
+    values = band_fit.start_values("default")
+    for reading in ("rigid_clip_avoid_collision", "default"):
+        runs, general = band_fit.run_cells(values, reading, cells, [301])
+        assert len(runs) == 3 and general == 3
+    (rigid, rigid_ov), (kin, kin_ov) = calls
+    assert (rigid, kin) == ("paper/calibrated_rigid", "paper/calibrated_kinematic")
+    assert "robots.clip=avoid_collision" in rigid_ov
+    assert "robots.clip=avoid_collision" not in kin_ov

@@ -16,7 +16,8 @@ from swarmphys.experiments.reproduce import best_bootstrap as bb
 ROOT = Path(__file__).resolve().parents[3]
 ASSETS = ROOT / "docs" / "assets" / "reproduction" / "band_fit"
 GUIDE = ROOT / "docs" / "guide" / "reproduction.md"
-BOOTED = [r for r in bf.READINGS if (ASSETS / "summed" / r / bb.FILE).is_file()]
+BOOTED = [r for r in [*bf.READINGS, *bf.RIGID_FITS]
+          if (ASSETS / "summed" / r / bb.FILE).is_file()]
 
 
 def _table(losses: list[list[float]], numbers: list[int]) -> pd.DataFrame:
@@ -79,7 +80,10 @@ def test_the_loss_tables_are_the_top_trials_on_the_fit_cells(reading):
     trials = pd.read_csv(folder / "trials.csv")
     top = trials[trials["state"] == "COMPLETE"].sort_values("loss").head(bb.TOP)
     assert sorted(table["number"].unique()) == sorted(top["number"])
-    assert set(table["seed"]) <= set(bb.SEEDS) and (table["general_runs"] == 0).all()
+    assert set(table["seed"]) <= set(bb.SEEDS)
+    # the kinematic twin on the compiled path; rigid contacts have none: every run general
+    general = 0 if bf.model_of(reading) == "kinematic" else len(bf.fit_cells()[0])
+    assert (table["general_runs"] == general).all()
     bb.loss_matrix(table)   # every trial at every seed run, once
     # each row's fit loss is its trial's, and rank 1 is the study's best
     fit_loss = dict(zip(trials["number"], trials["loss"]))
@@ -93,3 +97,62 @@ def test_the_guides_bootstrap_table_is_the_assets():
     body = bb.assets_markdown(ASSETS)
     assert f"<!-- band:bootstrap -->\n\n{body}\n<!-- /band:bootstrap -->" in \
         GUIDE.read_text(encoding="utf-8")
+
+
+def _fake_study(folder: Path) -> None:
+    """A trial table of 3 complete trials (numbers 4, 2, 9 by loss) and a pruned one."""
+    folder.mkdir()
+    rows = [(4, "COMPLETE", 10.0), (2, "COMPLETE", 11.0), (9, "COMPLETE", 12.0),
+            (5, "PRUNED", 1.0)]
+    pd.DataFrame([{"number": n, "state": st, "loss": x, **{p: 0.001 * n for p in bf.PARAMS}}
+                  for n, st, x in rows]).to_csv(folder / "trials.csv", index=False)
+
+
+def test_the_bootstrap_runs_each_trial_and_seed_once_in_one_process_or_two(tmp_path,
+                                                                            monkeypatch):
+    """``band_fit.py bootstrap --jobs 2`` writes the same rows as one process (the
+    order aside), each (trial, seed) of the top complete trials once, the rigid study's
+    runs on its own scenario; a second run resumes and adds nothing. The runs are a
+    stand-in whose loss is worked out by hand: gain × 1000 + seed / 1000."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import band_fit
+
+    from swarmphys.experiments.reproduce import fit
+
+    seen = tmp_path / "seen"
+    seen.mkdir()
+
+    def run_cells(values, reading, cells, seeds, scenario=None):
+        (seen / f"{reading}-{seeds[0]}-{values['gain']}").write_text(
+            scenario or bf.scenario_of(reading))
+        return [[{"x": values["gain"] * 1000 + seeds[0] / 1000}] for _ in cells], len(cells)
+
+    def measures(cells, runs, weights):
+        return {"x": runs[0][0]["x"], "nll_sum": 1.0, "steps_nll": 0.0, "rho_nll": 0.0,
+                "claims_nll": 0.0, "mae": 0.5, "rho": -0.9}
+
+    monkeypatch.setattr(band_fit, "run_cells", run_cells)
+    monkeypatch.setattr(fit, "measures", measures)
+    monkeypatch.setattr(fit, "loss", lambda m, w: m["x"])
+    tables = {}
+    for jobs in (1, 2):
+        root = tmp_path / f"jobs{jobs}"
+        root.mkdir()
+        _fake_study(root / "study")
+        monkeypatch.setattr(band_fit, "study_dir", lambda r, loss, root=root: root / "study")
+        band_fit.main(["bootstrap", "rigid_clip_avoid_collision", "--jobs", str(jobs)])
+        band_fit.do_bootstrap(["rigid_clip_avoid_collision"], jobs=jobs)   # resumed: no rows
+        t = pd.read_csv(root / "study" / bb.FILE)
+        tables[jobs] = t.drop(columns="cpu_s").sort_values(["number", "seed"]).reset_index(
+            drop=True)
+    assert tables[1].equals(tables[2])
+    t = tables[1]
+    assert len(t) == 3 * len(bb.SEEDS) and not t.duplicated(["number", "seed"]).any()
+    assert sorted(t["number"].unique()) == [2, 4, 9]          # the pruned trial 5 is not run
+    assert dict(zip(t["number"], t["rank"])) == {4: 1, 2: 2, 9: 3}
+    row = t[(t["number"] == 9) & (t["seed"] == bb.SEEDS[0])].iloc[0]
+    assert row["loss"] == pytest.approx(9.0 + bb.SEEDS[0] / 1000)
+    assert row["fit_loss"] == 12.0 and row["general_runs"] == len(bf.fit_cells()[0])
+    assert {p.read_text() for p in seen.iterdir()} == {"paper/calibrated_rigid"}
