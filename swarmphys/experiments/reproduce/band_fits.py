@@ -267,7 +267,7 @@ LABELS = {"start": "first fit (`paper/calibrated_kinematic`)", "default": "defau
           "rays_sum": "`rays: sum`, refit", "side_obstacles": "`side: obstacles`, refit",
           "falloff_linear": "`falloff: linear`, refit", "rigid": "rigid bodies, refit",
           "rigid_start": "first rigid twin (`paper/calibrated_rigid`)",
-          "rigid_clip_avoid_collision": "rigid bodies, `clip: avoid_collision`, cut short",
+          "rigid_clip_avoid_collision": "rigid bodies, `clip: avoid_collision`, refit",
           "rigid_clip_avoid_collision_start": "first rigid twin, `clip: avoid_collision`"}
 
 

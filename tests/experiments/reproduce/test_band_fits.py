@@ -581,8 +581,10 @@ def test_the_answers_targets_sentences_are_the_assets(answer):
     never = [n for n in ok["start"] if not any(v[n] for v in ok.values())]
     assert never == ["arrival cells", "claim 3"]
     fewest = min(m, key=lambda k: m[k]["arrival_cells"]["max"])
+    lowest_mean = min(m, key=lambda k: m[k]["arrival_cells"]["mean"])
     claim_3 = {k: m[k]["claims"][3][0] for k in m}
-    assert fewest == "rigid_clip" and max(claim_3[k] for k in rig) == 0
+    assert fewest == "rigid_start" and lowest_mean == "rigid_clip"
+    assert max(claim_3[k] for k in rig) == claim_3["rigid_clip"] == 1
     # the kinematic twin: the steps targets met by both refits, Table 1 by none
     assert all(ok[k][n] for k in ("default", "clip") for n in ("ρ", "steps error"))
     assert [k for k in kin if ok[k]["mae"]] == ["clip"]
@@ -592,10 +594,13 @@ def test_the_answers_targets_sentences_are_the_assets(answer):
     # rigid bodies: the first twin meets mae, Table 1 and steps; both miss claims 3 and 5
     assert [n for n in ("mae", "Table 1", "steps error") if ok["rigid_start"][n]] == [
         "mae", "Table 1", "steps error"]
-    assert all(m[k]["claims"][c][0] == 0 for k in rig for c in (3, 5))
+    assert all(m[k]["claims"][5][0] == 0 for k in rig)
+    assert all(m[k]["claims"][3][0] == 0 for k in ("rigid_start", "rigid"))
     assert not math.isfinite(m["rigid_start"]["rho"]) and ok["rigid"]["ρ"]
     r, s, c = m["rigid_start"], m["rigid"], m["rigid_clip"]
-    within_78 = sum(v <= 78 for v in c["arrival_cells"]["per_seed"].values())
+    within_78 = sum(v <= 78 for v in r["arrival_cells"]["per_seed"].values())
+    lls = {k: m[k]["ll"] for k in m}
+    assert max(lls, key=lls.get) == "rigid_clip"
     from swarmphys.experiments.reproduce.targets import fresh_measures
 
     clip_start = sum(ok for _, ok, _ in bf.target_checks(
@@ -605,11 +610,13 @@ def test_the_answers_targets_sentences_are_the_assets(answer):
         f"the first kinematic twin {met['start']}, the default refit {met['default']}, the "
         f"`clip: avoid_collision` refit {met['clip']}, the first rigid twin "
         f"{met['rigid_start']}, the rigid refit {met['rigid']}, the rigid "
-        f"`clip: avoid_collision` study, cut short, {met['rigid_clip']}.",
-        f"The fewest are the cut-short rigid `clip: avoid_collision` study's: "
-        f"{say[fewest]['arrival cells']} ({within_78} of its 5 draws within 78)",
+        f"`clip: avoid_collision` refit {met['rigid_clip']}.",
+        f"The fewest are the first rigid twin's: {say[fewest]['arrival cells']} ({within_78} "
+        f"of its 5 draws within 78); the lowest mean is the rigid `clip: avoid_collision` "
+        f"refit's, {c['arrival_cells']['mean']:.1f} (max {c['arrival_cells']['max']})",
         f"holds on at most {max(claim_3[k] for k in kin)} of 5 seeds in the kinematic twin "
-        "and on none in rigid bodies",
+        f"and on at most {claim_3['rigid_clip']} in rigid bodies (the `clip: avoid_collision` "
+        "refit)",
         f"meet ρ ({_minus(m['default']['rho'])}, {_minus(m['clip']['rho'])}) and the steps "
         f"error ({_pct(m['default']['steps_err'])}, {_pct(m['clip']['steps_err'])}), the "
         f"clip refit also the mae ({m['clip']['mae']:.2f})",
@@ -621,10 +628,12 @@ def test_the_answers_targets_sentences_are_the_assets(answer):
         f"its ρ is not reported ({r['rho_cells']} of 23 Table 2 cells arrive); the refit "
         f"meets ρ ({_minus(s['rho'])}) and the steps error ({_pct(s['steps_err'])}) and "
         f"loses Table 1 ({s['table_1_mean']:.2f})",
-        f"thins the arrival cells to {c['arrival_cells']['mean']:.1f} a draw and keeps the "
-        f"steps error ({_pct(c['steps_err'])}), but loses ρ ({_minus(c['rho'])}) and Table 1 "
-        f"({c['table_1_mean']:.2f}): {met['rigid_clip']} targets, against 7 for the "
-        f"reading's 20-trial short fit on the grid and {clip_start} for its own trial 0",
+        f"keeps the steps error ({_pct(c['steps_err'])}) and has the highest log-likelihood "
+        f"of the six ({c['ll']:.1f}), but misses ρ ({_minus(c['rho'])}), Table 1 "
+        f"({c['table_1_mean']:.2f}) and the mae ({c['mae']:.2f}), and "
+        f"{c['claim_5']['with_arrival']} of {c['claim_5']['runs']} runs arrive at w1 < 0.3: "
+        f"{met['rigid_clip']} targets, against 7 for the reading's 20-trial short fit on the "
+        f"grid and {clip_start} for its own trial 0".replace("(-", "(−"),
     ]
     text = _answer_text()
     for w in words:
@@ -671,7 +680,8 @@ def test_the_answers_words_on_what_was_tried_are_the_assets(answer):
     clip = pd.read_csv(CLIP / "trials.csv")
     clip_sessions = json.loads((CLIP / "fit.json").read_text())["sessions"]
     clip_cpu = sum(x["cpu_s"] for x in clip_sessions)
-    clip_lost = sum(x["trials_total"] for x in clip_sessions) - len(clip)
+    clip_total = max([len(clip), *(x["trials_total"] for x in clip_sessions)])
+    clip_lost = clip_total - len(clip) + int((clip["state"] == "FAIL").sum())
     curve = pd.read_csv(RIGID / "convergence.csv")
     last_hour = curve[curve["cpu_s_so_far"] <= curve["cpu_s_so_far"].iloc[-1] - 3600]
     assert curve["best_so_far"].iloc[-1] < last_hour["best_so_far"].iloc[-1]   # not converged
@@ -731,9 +741,10 @@ def test_the_answers_words_on_what_was_tried_are_the_assets(answer):
         f"on rigid bodies {len(trials)} trials ({states['COMPLETE']} complete, "
         f"{states['PRUNED']} pruned, {states['FAIL']} lost) in {rigid_cpu / 3600:.2f} "
         f"CPU-hours, {_share(rigid_cpu / 3600 / 8)} of the issue's 8, not converged, and "
-        f"under `clip: avoid_collision` {len(clip) + clip_lost} trials "
-        f"({(clip['state'] == 'COMPLETE').sum()} complete, {clip_lost} lost) in "
-        f"{clip_cpu / 3600:.2f} CPU-hours, cut short: {(rigid_cpu + clip_cpu) / 3600:.2f} of "
+        f"under `clip: avoid_collision` {clip_total} trials "
+        f"({(clip['state'] == 'COMPLETE').sum()} complete, "
+        f"{(clip['state'] == 'PRUNED').sum()} pruned, {clip_lost} lost) in "
+        f"{clip_cpu / 3600:.2f} CPU-hours: {(rigid_cpu + clip_cpu) / 3600:.2f} of "
         "the 8 CPU-hours in all",
         f"(ρ {_minus(singles['clip_avoid_collision'])} on the kinematic twin); refit, it has "
         f"the lowest kinematic mae ({kin['clip']['mae']:.2f}) and the nearest Table 1 "
