@@ -403,7 +403,7 @@ def do_bootstrap(readings: list[str], loss: str = "summed", jobs: int = 1) -> No
     leaves every study the same complete seeds); ``bootstrap.csv`` in each study's
     folder, kept after every (trial, seed) and resumed from it. ``jobs`` processes run
     the (trial, seed) tasks in that order, and this one writes every row: a rigid
-    study's trial-seed is 20–70 s of CPU on the general step, a kinematic one 3–6 s."""
+    study's trial-seed took 14–24 s of CPU on the general step, a kinematic one 3–6 s."""
     from concurrent.futures import ProcessPoolExecutor
 
     from swarmphys.experiments.reproduce import best_bootstrap as bb
