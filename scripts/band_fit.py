@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import json
 import math
 import os
@@ -378,6 +379,13 @@ def do_profile(reading: str, loss: str, params: list[str],
             write_table(rows, path)
 
 
+@functools.cache
+def _fit_cells_and_weights() -> tuple[list, list[float]]:
+    """The fit cells and their weights, built once a process (the bootstrap's tasks)."""
+    cells, _ = fit_cells()
+    return cells, bf.cell_weights(cells)
+
+
 def _bootstrap_row(job: tuple) -> dict:
     """One (study, trial, seed) of :func:`do_bootstrap`: the trial's loss on that seed's
     runs of the fit cells (a pool worker's task; module level so it pickles)."""
@@ -385,10 +393,10 @@ def _bootstrap_row(job: tuple) -> dict:
 
     numba.set_num_threads(1)
     reading, loss, rank, trial, seed = job
-    cells, _ = fit_cells()
+    cells, weights = _fit_cells_and_weights()
     t0 = time.process_time()
     runs, general = run_cells({n: float(trial[n]) for n in PARAMS}, reading, cells, [seed])
-    m = fit.measures(cells, runs, bf.cell_weights(cells))
+    m = fit.measures(cells, runs, weights)
     return {"rank": rank, "number": int(trial["number"]), "seed": seed,
             "loss": fit.loss(m, fit.LOSSES[loss]), "fit_loss": float(trial["loss"]),
             **{k: m[k] for k in ("nll_sum", "steps_nll", "rho_nll", "claims_nll", "mae",
