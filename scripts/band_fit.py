@@ -249,7 +249,7 @@ def do_worker(reading: str, trials: int, loss: str, worker: int, writer: int = 0
         runs: list[list[dict]] = [[] for _ in cells]
         general = 0
         for i, seed in enumerate(FIT_SEEDS):
-            more, g = run_cells(values, reading, cells, [seed], bf.scenario_of(reading))
+            more, g = run_cells(values, reading, cells, [seed])
             general += g
             for r, x in zip(runs, more):
                 r.extend(x)
@@ -416,19 +416,17 @@ def do_bootstrap(readings: list[str], loss: str = "summed", jobs: int = 1) -> No
 
     from swarmphys.experiments.reproduce import best_bootstrap as bb
 
-    plan, tasks = {}, []
+    plan, jobs_of = {}, []
     for r in readings:
         t = pd.read_csv(study_dir(r, loss) / "trials.csv")
         top = t[t["state"] == "COMPLETE"].sort_values("loss").head(bb.TOP)
         path = study_dir(r, loss) / bb.FILE
         plan[r] = (path, finished_rows(path))
-        for seed in bb.SEEDS:
-            tasks += [(seed, r, rank, trial) for rank, trial in
-                      enumerate(top.to_dict("records"), 1)
-                      if not any(d["number"] == trial["number"] and d["seed"] == seed
-                                 for d in plan[r][1])]
-    tasks.sort(key=lambda x: x[0])   # stable: seed by seed, studies and ranks in order
-    jobs_of = [(r, loss, rank, trial, seed) for seed, r, rank, trial in tasks]
+        jobs_of += [(r, loss, rank, trial, seed) for seed in bb.SEEDS
+                    for rank, trial in enumerate(top.to_dict("records"), 1)
+                    if not any(d["number"] == trial["number"] and d["seed"] == seed
+                               for d in plan[r][1])]
+    jobs_of.sort(key=lambda job: job[4])   # stable: seed by seed, studies and ranks in order
 
     def keep(job, row) -> None:
         path, done = plan[job[0]]
@@ -586,7 +584,7 @@ def do_evaluate(reading: str, start: bool = False, loss: str = "score") -> None:
               {n: float(best_trial(reading, loss)[n]) for n in PARAMS})
     cells = list(known_cells().values())
     t0, w0 = time.process_time(), time.time()
-    runs, general = run_cells(values, reading, cells, EVAL_SEEDS, bf.scenario_of(reading))
+    runs, general = run_cells(values, reading, cells, EVAL_SEEDS)
     cpu, wall = time.process_time() - t0, time.time() - w0
     rows = [{W1: c.w1, W2: c.w2, **r} for c, rs in zip(cells, runs) for r in rs]
     df = pd.DataFrame(rows)[[W1, W2, "seed", *KEEP, "status"]].sort_values([W1, W2, "seed"])
